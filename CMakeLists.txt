@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.20)
+project(nfbench VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(NF_BUILD_GUI "Build the Qt/Qwt desktop app (ui/, nfbench-gui)" OFF)
+option(NF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NF_WERROR "Treat warnings as errors" OFF)
+option(NF_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+include(CTest)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(NfTargets)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+add_subdirectory(estimation)
+add_subdirectory(bench)
+add_subdirectory(app)
+
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(NF_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()

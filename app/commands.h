@@ -1,0 +1,13 @@
+#pragma once
+// Each nfbench subcommand registers itself on the CLI11 app. A command reports failure by throwing
+// (std::exception); main() prints one line "nfbench <cmd>: error: <what>" and exits 1.
+#include <CLI/CLI.hpp>
+
+namespace nf::app {
+
+void addCovarianceCommand(CLI::App& app);
+void addBudgetCommand(CLI::App& app);
+void addSimulateImuCommand(CLI::App& app);
+void addAlignCommand(CLI::App& app);
+
+}  // namespace nf::app

@@ -1,0 +1,6 @@
+# Campaigns, procedures and file formats: everything that turns estimation/ into a bench.
+nf_add_library(bench
+  SOURCES
+    src/parameter_file.cpp
+    src/imu_file.cpp
+  DEPS nf::estimation nlohmann_json::nlohmann_json)

@@ -1,0 +1,1 @@
+#include "nf/bench/imu_file.h"

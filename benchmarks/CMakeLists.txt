@@ -1,0 +1,3 @@
+add_executable(bench_filters bench_filters.cpp)
+target_link_libraries(bench_filters PRIVATE nf::estimation benchmark::benchmark benchmark::benchmark_main)
+nf_setup_target(bench_filters)

@@ -1,0 +1,41 @@
+# One helper per kind of target, so every target gets the same warnings, sanitizer flags and alias.
+
+function(nf_setup_target target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(NF_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(NF_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# nf_add_library(<name> SOURCES ... [DEPS ...] [PRIVATE_DEPS ...])
+# Creates nf_<name> with the alias nf::<name>; public headers live in <dir>/include.
+function(nf_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(nf_${name} STATIC ${ARG_SOURCES})
+  add_library(nf::${name} ALIAS nf_${name})
+  target_include_directories(nf_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(nf_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  set_target_properties(nf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  nf_setup_target(nf_${name})
+endfunction()
+
+# nf_add_test(<source.cpp> LABELS <label...> DEPS <targets...>)
+# One executable per test file, named after the file, registered with CTest under its labels.
+function(nf_add_test source)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "LABELS;DEPS" ${ARGN})
+  get_filename_component(stem ${source} NAME_WE)
+  set(target ${stem})
+  add_executable(${target} ${source})
+  target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  nf_setup_target(${target})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
+                       PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+endfunction()

@@ -1,0 +1,16 @@
+# The mathematics: Eigen only, no I/O, no Qt, no file formats.
+nf_add_library(estimation
+  SOURCES
+    src/algorithm.cpp
+    src/earth.cpp
+    src/rotation.cpp
+    src/parameters.cpp
+    src/table_motion.cpp
+    src/imu_simulator.cpp
+    src/strapdown.cpp
+    src/coarse_alignment.cpp
+    src/error_budget.cpp
+    src/error_state_model.cpp
+    src/covariance_analysis.cpp
+    src/alignment_filter.cpp
+  DEPS Eigen3::Eigen)

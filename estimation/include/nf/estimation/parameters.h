@@ -1,0 +1,65 @@
+#pragma once
+// Sensor, site, filter and schedule parameters, all SI. The defaults are the reconstructed
+// reference set of ESTIMATION.md (Table 1R, §7.3); parsing from files lives outside estimation/.
+
+namespace nf::est {
+
+/// Stochastic error model of one gyro axis (all three axes share it, independently).
+/// ESTIMATION.md §2.1: ε = ε_b + ε_r + ε_m + w_g.
+struct GyroErrorModel {
+  double bias_sigma = 0.0;    ///< random-constant turn-on bias σ_b [rad/s]
+  double arw = 0.0;           ///< angle random walk N [rad/sqrt(s)] (white rate PSD N²)
+  double rrw = 0.0;           ///< rate random walk K [rad/s^1.5] (driving PSD K²)
+  double markov_sigma = 0.0;  ///< Gauss-Markov stationary σ_GM [rad/s]
+  double markov_tau = 60.0;   ///< Gauss-Markov correlation time τ [s]
+
+  /// Driving-noise PSD q_m = 2 σ_GM² / τ [rad²/s³].
+  double markovDrivingPsd() const { return 2.0 * markov_sigma * markov_sigma / markov_tau; }
+};
+
+/// Accelerometer error model of one axis: random constant plus white noise (§2.2).
+struct AccelErrorModel {
+  double bias_sigma = 0.0;  ///< random-constant bias σ_∇ [m/s²]
+  double vrw = 0.0;         ///< velocity random walk, white PSD VRW² [m/s/sqrt(s)]
+};
+
+struct ImuErrorModel {
+  GyroErrorModel gyro;
+  AccelErrorModel accel;
+};
+
+struct Site {
+  double latitude = 0.0;  ///< geodetic latitude [rad]
+  double height = 0.0;    ///< height above the ellipsoid [m]
+};
+
+/// Filter tuning: initial covariance and measurement noise (§7.3).
+struct FilterTuning {
+  double init_level_sigma = 0.0;     ///< φ_N, φ_E prior σ [rad]
+  double init_heading_sigma = 0.0;   ///< φ_D prior σ [rad]
+  double init_velocity_sigma = 0.0;  ///< δV prior σ [m/s]
+  double velocity_meas_sigma = 0.0;  ///< zero-velocity measurement σ per filter step [m/s]
+  /// Exact (19-state) extended observation: encoder/numerical noise as a fraction of N (§6.3).
+  double ext_exact_noise_fraction = 0.05;
+};
+
+/// Alignment schedule and table motion (§4.3, §7.2).
+struct AlignmentSchedule {
+  double duration = 600.0;       ///< fine-alignment length T [s]
+  double filter_dt = 0.04;       ///< Kalman step [s] (25 Hz)
+  double rotation_rate = 0.0;    ///< continuous rotation rate ω0 [rad/s]
+  double flip_time = 300.0;      ///< two-position: start of the 180° turn T1 [s]
+  double flip_duration = 18.0;   ///< two-position: duration of the turn [s]
+};
+
+struct Parameters {
+  ImuErrorModel imu;
+  Site site;
+  FilterTuning tuning;
+  AlignmentSchedule schedule;
+
+  /// ESTIMATION.md Table 1R and §7.3: the reconstructed reference set.
+  static Parameters reference();
+};
+
+}  // namespace nf::est

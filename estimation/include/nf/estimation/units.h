@@ -1,0 +1,27 @@
+#pragma once
+// Lab units <-> SI. Everything inside estimation/ is SI (rad, rad/s, m/s^2, s); these factors are
+// used only where values cross an edge (parameter files, CLI, reports). The factors are exact
+// (ESTIMATION.md §1.5), not rounded literals.
+
+namespace nf::units {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kRadPerDeg = kPi / 180.0;
+inline constexpr double kDegPerRad = 180.0 / kPi;
+inline constexpr double kSecondsPerHour = 3600.0;
+inline constexpr double kStandardGravity = 9.80665;  // m/s^2, defines the µg
+
+// One lab unit expressed in SI.
+inline constexpr double kDegPerHour = kRadPerDeg / kSecondsPerHour;        // -> rad/s
+inline constexpr double kDegPerRootHour = kRadPerDeg / 60.0;                // ARW -> rad/sqrt(s)
+inline constexpr double kDegPerHourPerRootHz = kDegPerHour;                 // ARW -> rad/sqrt(s)
+inline constexpr double kDegPerHourPerRootHour = kDegPerHour / 60.0;        // RRW -> rad/s^1.5
+inline constexpr double kDegPerHourPerRootSecond = kDegPerHour;             // RRW -> rad/s^1.5
+inline constexpr double kMicroG = 1e-6 * kStandardGravity;                  // -> m/s^2
+inline constexpr double kMicroGPerRootHz = kMicroG;                         // VRW -> m/s/sqrt(s)
+inline constexpr double kDegPerSecond = kRadPerDeg;                         // -> rad/s
+
+constexpr double degToRad(double deg) { return deg * kRadPerDeg; }
+constexpr double radToDeg(double rad) { return rad * kDegPerRad; }
+
+}  // namespace nf::units

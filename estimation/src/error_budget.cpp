@@ -1,0 +1,1 @@
+#include "nf/estimation/error_budget.h"

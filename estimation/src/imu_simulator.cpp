@@ -1,0 +1,1 @@
+#include "nf/estimation/imu_simulator.h"
