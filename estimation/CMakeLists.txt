@@ -13,4 +13,5 @@ nf_add_library(estimation
     src/error_state_model.cpp
     src/covariance_analysis.cpp
     src/alignment_filter.cpp
+    src/statistics.cpp
   DEPS Eigen3::Eigen)

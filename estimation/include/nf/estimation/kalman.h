@@ -19,15 +19,19 @@ void kalmanPredict(MatP& p, const MatPhi& phi, const MatQ& q_d) {
 /// K = P H^T (H P H^T + R)^{-1}, solved with LDLT. Throws if the innovation covariance is not
 /// positive definite (a modelling bug, never a data condition).
 template <typename MatP, typename MatH, typename MatR>
-auto kalmanGain(const MatP& p, const MatH& h, const MatR& r) {
-  const auto pht = (p * h.transpose()).eval();
-  const auto s = (h * pht + r).eval();
-  const auto ldlt = s.ldlt();
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+Eigen::Matrix<double, MatP::RowsAtCompileTime, MatH::RowsAtCompileTime> kalmanGain(const MatP& p, const MatH& h,
+                                                                                  const MatR& r) {
+  using Gain = Eigen::Matrix<double, MatP::RowsAtCompileTime, MatH::RowsAtCompileTime>;
+  using Innovation = Eigen::Matrix<double, MatH::RowsAtCompileTime, MatH::RowsAtCompileTime>;
+  const Gain pht = p * h.transpose();
+  const Innovation s = h * pht + r;
+  const Eigen::LDLT<Innovation> ldlt(s);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || (ldlt.vectorD().array() <= 0.0).any()) {
     throw std::runtime_error("kalmanGain: innovation covariance is not positive definite");
   }
   // K^T = S^{-1} (P H^T)^T, S symmetric.
-  return ldlt.solve(pht.transpose()).transpose().eval();
+  const Eigen::Matrix<double, MatH::RowsAtCompileTime, MatP::RowsAtCompileTime> kt = ldlt.solve(pht.transpose());
+  return kt.transpose();
 }
 
 /// Joseph form P ← (I − K H) P (I − K H)^T + K R K^T, symmetrized.
