@@ -1,6 +1,113 @@
-// placeholder: being written
+// nfbench align: run one north-finding algorithm on a recorded IMU file (format nfbench-imu-1):
+// inertial-frame coarse alignment on the first seconds (§8), then the chosen fine-alignment
+// filter on the rest (§9). Prints the table-zero heading, the filter's σ, and the error when the
+// file carries the simulated truth.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/imu_file.h"
+#include "nf/estimation/alignment_filter.h"
+#include "nf/estimation/coarse_alignment.h"
+#include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
 
 namespace nf::app {
-void addAlignCommand(CLI::App& app) { (void)app; }
+namespace {
+
+struct AlignArgs {
+  std::string input;
+  std::string algorithm;
+  std::string params_path;
+  std::optional<double> latitude_deg;
+  double coarse_s = 144.0;
+  double every_s = 0.0;
+  bool ext_z_only = false;
+};
+
+est::TableProfile profileNeeded(est::Algorithm a) {
+  switch (a) {
+    case est::Algorithm::kFixed: return est::TableProfile::kStatic;
+    case est::Algorithm::kTwoPosition: return est::TableProfile::kTwoPosition;
+    default: return est::TableProfile::kContinuous;
+  }
+}
+
+void printRow(const est::AlignmentFilter& f, const std::optional<double>& truth_rad) {
+  const double heading_deg = units::radToDeg(est::wrapTwoPi(f.tableHeading()));
+  std::cout << est::algorithmName(f.algorithm()) << ',' << std::setprecision(8) << f.time() << ','
+            << heading_deg << ',' << units::radToDeg(f.headingSigma()) << ',';
+  if (truth_rad) std::cout << units::radToDeg(est::wrapPi(f.tableHeading() - *truth_rad));
+  std::cout << '\n';
+}
+
+void run(const AlignArgs& args) {
+  const std::optional<est::Algorithm> algorithm = est::algorithmFromName(args.algorithm);
+  if (!algorithm) {
+    throw std::runtime_error("--algorithm '" + args.algorithm + "' is not one of: " + est::algorithmNameList());
+  }
+  est::Parameters params = loadParamsOrReference(args.params_path);
+  const bench::ImuFileData data = bench::readImuFile(args.input);
+  const bench::ImuFileMetadata& meta = data.metadata;
+  if (meta.profile != profileNeeded(*algorithm)) {
+    throw std::runtime_error("--algorithm " + args.algorithm + " needs a " +
+                             std::string(bench::tableProfileName(profileNeeded(*algorithm))) + " recording, but " +
+                             args.input + " has profile=" + std::string(bench::tableProfileName(meta.profile)));
+  }
+  if (args.latitude_deg) {
+    requireRange("--latitude", *args.latitude_deg, -89.0, 89.0);
+    params.site.latitude = units::degToRad(*args.latitude_deg);
+  } else if (meta.latitude_deg) {
+    params.site.latitude = units::degToRad(*meta.latitude_deg);
+  }
+  if (meta.height_m) params.site.height = *meta.height_m;
+  requireRange("--coarse", args.coarse_s, 1.0, 3600.0);
+  requireRange("--every", args.every_s, 0.0, 86400.0);
+  if (data.samples.empty() || data.samples.back().t < args.coarse_s + 1.0) {
+    throw std::runtime_error(args.input + ": the record is shorter than --coarse " + std::to_string(args.coarse_s) +
+                             " s plus 1 s of fine alignment");
+  }
+
+  est::InertialCoarseAlignment coarse(params.site, args.coarse_s);
+  std::size_t k = 0;
+  while (k < data.samples.size() && !coarse.complete()) coarse.addSample(data.samples[k++]);
+  const est::ImuSample& last = data.samples[k - 1];
+  est::AlignmentFilterOptions options;
+  options.extended_z_row_only = args.ext_z_only;
+  est::AlignmentFilter fine(*algorithm, params, coarse.bodyToNav(), last.t, last.table_angle, options);
+
+  std::optional<double> truth;
+  if (meta.true_heading_deg) truth = units::degToRad(*meta.true_heading_deg);
+  std::cout << "algorithm,time_s,heading_deg,sigma_deg,error_deg\n";
+  double next_report = last.t + args.every_s;
+  for (; k < data.samples.size(); ++k) {
+    fine.addSample(data.samples[k]);
+    if (args.every_s > 0.0 && fine.time() >= next_report - 1e-9) {
+      printRow(fine, truth);
+      next_report += args.every_s;
+    }
+  }
+  if (args.every_s <= 0.0 || fine.time() < next_report - args.every_s - 1e-9) printRow(fine, truth);
+}
+
+}  // namespace
+
+void addAlignCommand(CLI::App& app) {
+  auto args = std::make_shared<AlignArgs>();
+  CLI::App* cmd = app.add_subcommand("align", "Run one north-finding algorithm on a recorded IMU file");
+  cmd->add_option("--input", args->input, "IMU file (nfbench-imu-1, see docs/imu-file-format.md)")->required();
+  cmd->add_option("--algorithm", args->algorithm, "fixed|two-position|continuous|continuous-ext")->required();
+  cmd->add_option("--params", args->params_path, "parameter file (JSON, lab units); default: reference set");
+  cmd->add_option("--latitude", args->latitude_deg, "site latitude [deg] (default: the file's, else the parameters')");
+  cmd->add_option("--coarse", args->coarse_s, "coarse-alignment length [s] (default 144 = 4 turns at 10 deg/s)");
+  cmd->add_option("--every", args->every_s, "also print a row every S seconds of fine alignment");
+  cmd->add_flag("--ext-z-only", args->ext_z_only,
+                "continuous-ext: use only the z row of the per-turn observation (robust to axis misalignment)");
+  cmd->callback([args] { run(*args); });
+}
+
 }  // namespace nf::app

@@ -14,8 +14,17 @@ int main(int argc, char** argv) {
   nf::app::addAlignCommand(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other nfbench error (CLI11's own exit() adds a second "Run with
+    // --help" line); usage errors exit 2.
+    std::cerr << "nfbench: error: " << e.what() << " (see --help)\n";
+    return 2;
   } catch (const std::exception& e) {
     std::string command = app.get_subcommands().empty() ? "" : " " + app.get_subcommands().front()->get_name();
     std::cerr << "nfbench" << command << ": error: " << e.what() << "\n";
