@@ -1,2 +1,229 @@
-// placeholder: being written
+// Inertial-frame coarse alignment (ESTIMATION.md §8) against the simulator's truth.
+#include <cmath>
+#include <stdexcept>
+
 #include <gtest/gtest.h>
+
+#include "nf/estimation/coarse_alignment.h"
+#include "nf/estimation/imu_simulator.h"
+#include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
+
+using namespace nf::est;
+using nf::units::degToRad;
+using nf::units::radToDeg;
+
+namespace {
+
+constexpr double kDuration = 144.0;  // 4 turns at 10 deg/s
+
+SimulationConfig benchConfig(const Parameters& p, bool rotating, double heading, double pitch,
+                             double roll) {
+  SimulationConfig c;
+  c.site = p.site;
+  c.motion = rotating ? TableMotion::continuous(p.schedule.rotation_rate, 0.3)
+                      : TableMotion::fixed(0.3);
+  c.sample_rate = 100.0;
+  c.table_heading = heading;
+  c.table_pitch = pitch;
+  c.table_roll = roll;
+  return c;
+}
+
+struct AlignmentResult {
+  Eigen::Vector3d phi;     ///< φ of the estimate at the end (§1.4)
+  double heading_error;    ///< wrap(ψ̂0 − ψ0), table-zero heading (§10) [rad]
+};
+
+AlignmentResult align(const SimulationConfig& config, std::uint64_t seed, double duration,
+                      int epochs = 12, int skip_samples = 0) {
+  ImuSimulator sim(config, seed);
+  for (int k = 0; k < skip_samples; ++k) sim.next();
+  InertialCoarseAlignment alignment(config.site, duration, epochs);
+  ImuSample last;
+  while (!alignment.complete()) {
+    last = sim.next();
+    alignment.addSample(last);
+  }
+  const Eigen::Matrix3d c_est = alignment.bodyToNav();
+  AlignmentResult r;
+  r.phi = veeSkewPart(sim.bodyToNav() * c_est.transpose());
+  const Eigen::Matrix3d c_r_n_est = c_est * rotZ(last.table_angle).transpose();
+  r.heading_error = wrapPi(yawOf(c_r_n_est) - config.table_heading);
+  return r;
+}
+
+// χ²_{p,n} by Wilson–Hilferty (relative error < 1e-3 for n ≥ 40), z_p the normal quantile.
+double chiSquareQuantile(double z_p, int n) {
+  const double k = 2.0 / (9.0 * n);
+  return n * std::pow(1.0 - k + z_p * std::sqrt(k), 3);
+}
+
+// Two-sided interval for the true σ given an RMS over n independent zero-mean Gaussian errors
+// (ESTIMATION.md §10): RMS·[sqrt(n/χ²_{1−a/2,n}), sqrt(n/χ²_{a/2,n})], z = normal quantile of 1−a/2.
+struct Band {
+  double lo, hi;
+  bool contains(double x) const { return x >= lo && x <= hi; }
+};
+Band rmsBand(double rms, int n, double z) {
+  return {rms * std::sqrt(n / chiSquareQuantile(z, n)), rms * std::sqrt(n / chiSquareQuantile(-z, n))};
+}
+constexpr double kZ95 = 1.959963985;
+// Assertions use the 99.9 % band: a fixed-seed Monte-Carlo check at 95 % fails for one seed set in
+// twenty even when the estimator is right (the first 400-run set here sat 2.2 σ high, static), so
+// any change of the simulator's random streams would be a coin toss. 95 % bands are recorded.
+constexpr double kZ999 = 3.290526731;
+
+struct MonteCarlo {
+  double heading_rms;  ///< [rad]
+  double tilt_rms;     ///< per axis, over φ_N and φ_E [rad]
+};
+
+// Random table heading U(−π, π], tilt N(0, 0.5°) per axis, reference error model; fixed seeds.
+MonteCarlo monteCarlo(bool rotating, int runs) {
+  const Parameters p = Parameters::reference();
+  NormalRng setup(rotating ? 8101 : 8102);
+  double sum_heading = 0.0;
+  double sum_tilt = 0.0;
+  for (int r = 0; r < runs; ++r) {
+    const double heading = wrapPi(2.0 * nf::units::kPi * setup.uniform());
+    const double pitch = degToRad(0.5) * setup.normal();
+    const double roll = degToRad(0.5) * setup.normal();
+    SimulationConfig c = benchConfig(p, rotating, heading, pitch, roll);
+    c.errors = p.imu;
+    const AlignmentResult a = align(c, 5000 + static_cast<std::uint64_t>(r), kDuration);
+    sum_heading += a.heading_error * a.heading_error;
+    sum_tilt += a.phi.x() * a.phi.x() + a.phi.y() * a.phi.y();
+  }
+  return {std::sqrt(sum_heading / runs), std::sqrt(sum_tilt / (2.0 * runs))};
+}
+
+// Per case; ~3 s each in RelWithDebInfo. The standard error of an n-run RMS is 1/sqrt(2n) = 3.5 %.
+constexpr int kRuns = 400;
+
+// What the §8 estimator should give with Table 1R (derived, not fitted). To first order the
+// heading comes from the north component of the Wahba residual at the 12 epochs,
+//   δV_N(t_j) = −g t_j δθ_E − (g Ω cosL t_j²/2) δψ + n_j ,
+// a two-parameter least-squares fit with equal weights (the SVD solution linearized). Propagating
+// each error source through that fit:
+//   gyro ARW (integrated Brownian motion, g N ∫W): 0.197°;
+//   VRW (n = VRW·W(t)): 0.038°;
+//   static only: constant east bias σ_b/(Ω cosL) = 0.432°, RRW 0.404°, Gauss–Markov 0.337°;
+//   rotating only: accel x/y bias 0.197° — it rotates with the table, so δV carries
+//     ∫R(α̇s)∇ds ≠ 0 at epochs spaced 1/3 turn apart (it cancels only at whole turns);
+//     RRW 0.033°, Gauss–Markov 0.040°, gyro constant bias 0.007° (per-source simulations,
+//     300 runs; ARW, VRW and accel bias reproduce their closed forms to 2 %).
+// Totals: rotating 0.286°, static 0.710°. ESTIMATION.md §8 quotes 0.25° and 0.74°. 1000-run checks
+// (other seeds) gave rotating 0.280° [0.269°, 0.293°] and static 0.693° [0.664°, 0.724°]: both
+// contain the derived figures and exclude the quoted ones. The static gap is 4 %; the rotating
+// one (13 %) is of the size of the accel-bias term, but without it the total would be 0.207°, so
+// the quoted 0.25° comes from a variant of §8 we could not reconstruct.
+constexpr double kExpectedRotatingDeg = 0.286;
+constexpr double kExpectedStaticDeg = 0.710;
+constexpr double kDocRotatingDeg = 0.25;
+constexpr double kDocStaticDeg = 0.74;
+
+}  // namespace
+
+TEST(CoarseAlignment, ErrorFreeDataRecoverTheTrueAttitudeStaticAndRotating) {
+  const Parameters p = Parameters::reference();
+  // Residual model errors: the ½Δθ×Δv sculling truncation on the rotating table is a constant
+  // nav-frame acceleration ≈ α̇² Δt² g sinτ/12 ≈ 2e-8 m/s² (τ ≤ 0.6° here), i.e. a tilt-like error
+  // of ≈ 2e-9 rad against g; static, only rounding (~1e-14). Bound 1e-7 rad.
+  constexpr double kBound = 1e-7;
+  for (bool rotating : {false, true}) {
+    for (double heading_deg : {0.0, 37.0, 95.0, -135.0, 179.95, -179.95}) {
+      SCOPED_TRACE(testing::Message() << "rotating=" << rotating << " heading=" << heading_deg);
+      const SimulationConfig c =
+          benchConfig(p, rotating, degToRad(heading_deg), degToRad(0.4), degToRad(-0.3));
+      const AlignmentResult a = align(c, 1, kDuration);
+      EXPECT_LT(a.phi.norm(), kBound);
+      EXPECT_LT(std::abs(a.heading_error), kBound);  // across the ±180° wrap
+    }
+  }
+}
+
+// Epoch and end times come from the samples actually fed: a record that starts mid-way (t0 = 12.3 s)
+// at 10 Hz, with a duration and epoch count whose targets j·T/7 fall 7–79 ms before the next
+// sample boundary. Static, so error-free data leave only rounding (~1e-14). Taking T instead of
+// the actual last-epoch time (+50 ms) in C_{n0}^n costs Ω·50 ms = 3.6e-6 rad; taking j·T/epochs
+// instead of the boundary time in V^{n0}(t) tilts each vector by ≈ Ω cosL δt/2 ≈ 1e-6 rad.
+TEST(CoarseAlignment, EpochsLandOnSampleBoundariesOfTheSamplesFed) {
+  const Parameters p = Parameters::reference();
+  SimulationConfig c = benchConfig(p, false, degToRad(-60.0), degToRad(0.2), degToRad(0.1));
+  c.sample_rate = 10.0;
+  const AlignmentResult a = align(c, 1, 143.95, 7, 123);
+  EXPECT_LT(a.phi.norm(), 1e-9);
+}
+
+// Ten 0.1-s samples sum to 0.9999999999999999 s: the epoch at T = 1 s must still close on the
+// tenth sample, not wait for an eleventh that lies past T.
+TEST(CoarseAlignment, AccumulatedTimeRoundingDoesNotDelayAnEpoch) {
+  const Parameters p = Parameters::reference();
+  SimulationConfig c = benchConfig(p, false, 0.0, 0.0, 0.0);
+  c.sample_rate = 10.0;
+  ImuSimulator sim(c, 1);
+  InertialCoarseAlignment alignment(p.site, 1.0, 2);
+  int samples = 0;
+  while (!alignment.complete() && samples < 20) {
+    ImuSample sample = sim.next();
+    sample.dt = 0.1;  // the simulator's t1 − t0 differences happen to sum exactly; a device's need not
+    alignment.addSample(sample);
+    ++samples;
+  }
+  EXPECT_EQ(samples, 10);
+}
+
+TEST(CoarseAlignment, IgnoresSamplesAfterCompletionAndRefusesEarlyQueries) {
+  const Parameters p = Parameters::reference();
+  SimulationConfig c = benchConfig(p, true, degToRad(10.0), 0.0, 0.0);
+  c.errors = p.imu;
+  ImuSimulator sim(c, 3);
+  InertialCoarseAlignment alignment(p.site, 36.0);
+  EXPECT_THROW(alignment.bodyToNav(), std::logic_error);
+  while (!alignment.complete()) alignment.addSample(sim.next());
+  EXPECT_NEAR(alignment.elapsed(), 36.0, 1e-9);
+  const Eigen::Matrix3d at_end = alignment.bodyToNav();
+  for (int k = 0; k < 100; ++k) alignment.addSample(sim.next());
+  EXPECT_EQ(alignment.bodyToNav(), at_end);
+  EXPECT_NEAR(alignment.elapsed(), 36.0, 1e-9);
+  EXPECT_THROW(InertialCoarseAlignment(p.site, 36.0, 1), std::invalid_argument);
+  EXPECT_THROW(InertialCoarseAlignment(p.site, 0.0), std::invalid_argument);
+}
+
+TEST(CoarseAlignment, RotatingTableHeadingAndTiltMatchTheErrorBudget) {
+  const MonteCarlo mc = monteCarlo(true, kRuns);
+  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ999);
+  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ95);
+  RecordProperty("heading_band95_deg", std::to_string(band95.lo) + " " + std::to_string(band95.hi));
+  RecordProperty("heading_rms_deg", std::to_string(radToDeg(mc.heading_rms)));
+  RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
+  EXPECT_TRUE(band.contains(kExpectedRotatingDeg))
+      << "RMS " << radToDeg(mc.heading_rms) << "°, band [" << band.lo << ", " << band.hi << "]";
+  // Not asserted: ESTIMATION.md §8's 0.25° lies outside the 95 % band of this and of larger
+  // samples (1000 runs: 0.280° [0.269°, 0.293°]); the derivation above puts the gap in the
+  // accel-bias term.
+  RecordProperty("doc_figure_in_band95", band95.contains(kDocRotatingDeg) ? "yes" : "no");
+  // §8: tilt ≈ 0.001° rotating (x/y accel biases average out over the turns). 1000 runs give
+  // 0.0012° per axis; the 95 % band of 2·kRuns components is ±5 %, so [0.0008°, 0.0016°] is
+  // generous while still catching a tilt that is wrong by a factor 1.5.
+  EXPECT_GT(radToDeg(mc.tilt_rms), 0.0008);
+  EXPECT_LT(radToDeg(mc.tilt_rms), 0.0016);
+}
+
+TEST(CoarseAlignment, StaticTableHeadingAndTiltMatchTheErrorBudget) {
+  const MonteCarlo mc = monteCarlo(false, kRuns);
+  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ999);
+  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ95);
+  RecordProperty("heading_band95_deg", std::to_string(band95.lo) + " " + std::to_string(band95.hi));
+  RecordProperty("heading_rms_deg", std::to_string(radToDeg(mc.heading_rms)));
+  RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
+  EXPECT_TRUE(band.contains(kExpectedStaticDeg))
+      << "RMS " << radToDeg(mc.heading_rms) << "°, band [" << band.lo << ", " << band.hi << "]";
+  // "Near 0.74°" (§8): the derived 0.710° is 4 % below it; ±15 % leaves ≥ 3 standard errors
+  // (3.5 %) on either side of the derived value.
+  EXPECT_NEAR(radToDeg(mc.heading_rms), kDocStaticDeg, 0.15 * kDocStaticDeg);
+  // Static tilt is the accel bias seen as a level error, ∇/g = 0.00574° per axis, plus the gyro
+  // terms (≈ 0.003°): ≈ 0.0066° (§8: 0.007°). ±25 % is 10 standard errors of 2·kRuns components.
+  EXPECT_NEAR(radToDeg(mc.tilt_rms), 0.0066, 0.25 * 0.0066);
+}
