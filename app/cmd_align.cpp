@@ -24,7 +24,7 @@ struct AlignArgs {
   std::string algorithm;
   std::string params_path;
   std::optional<double> latitude_deg;
-  double coarse_s = 144.0;
+  std::optional<double> coarse_s;
   double every_s = 0.0;
   bool ext_z_only = false;
 };
@@ -65,14 +65,20 @@ void run(const AlignArgs& args) {
     params.site.latitude = units::degToRad(*meta.latitude_deg);
   }
   if (meta.height_m) params.site.height = *meta.height_m;
-  requireRange("--coarse", args.coarse_s, 1.0, 3600.0);
+  // §8: coarse alignment over an integer number of turns averages out the modulated x/y biases.
+  double coarse_s = args.coarse_s.value_or(144.0);
+  if (!args.coarse_s && meta.profile == est::TableProfile::kContinuous && meta.rotation_rate_deg_s > 0.0) {
+    const double turn_s = 360.0 / meta.rotation_rate_deg_s;
+    coarse_s = std::ceil(coarse_s / turn_s - 1e-9) * turn_s;
+  }
+  requireRange("--coarse", coarse_s, 1.0, 3600.0);
   requireRange("--every", args.every_s, 0.0, 86400.0);
-  if (data.samples.empty() || data.samples.back().t < args.coarse_s + 1.0) {
-    throw std::runtime_error(args.input + ": the record is shorter than --coarse " + std::to_string(args.coarse_s) +
+  if (data.samples.empty() || data.samples.back().t < coarse_s + 1.0) {
+    throw std::runtime_error(args.input + ": the record is shorter than --coarse " + std::to_string(coarse_s) +
                              " s plus 1 s of fine alignment");
   }
 
-  est::InertialCoarseAlignment coarse(params.site, args.coarse_s);
+  est::InertialCoarseAlignment coarse(params.site, coarse_s);
   std::size_t k = 0;
   while (k < data.samples.size() && !coarse.complete()) coarse.addSample(data.samples[k++]);
   const est::ImuSample& last = data.samples[k - 1];
@@ -103,7 +109,7 @@ void addAlignCommand(CLI::App& app) {
   cmd->add_option("--algorithm", args->algorithm, "fixed|two-position|continuous|continuous-ext")->required();
   cmd->add_option("--params", args->params_path, "parameter file (JSON, lab units); default: reference set");
   cmd->add_option("--latitude", args->latitude_deg, "site latitude [deg] (default: the file's, else the parameters')");
-  cmd->add_option("--coarse", args->coarse_s, "coarse-alignment length [s] (default 144 = 4 turns at 10 deg/s)");
+  cmd->add_option("--coarse", args->coarse_s, "coarse-alignment length [s] (default 144, rounded up to whole table turns)");
   cmd->add_option("--every", args->every_s, "also print a row every S seconds of fine alignment");
   cmd->add_flag("--ext-z-only", args->ext_z_only,
                 "continuous-ext: use only the z row of the per-turn observation (robust to axis misalignment)");

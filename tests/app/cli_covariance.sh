@@ -1,3 +1,55 @@
 #!/bin/sh
-# placeholder: being written
-exit 0
+# nfbench covariance: CSV contract of ARCHITECTURE.md and ESTIMATION.md §13.1's 600 s figures
+# through the real binary (5 % as in the unit suite). Needs NFBENCH (set by CTest).
+set -u
+: "${NFBENCH:?NFBENCH must point to the nfbench binary}"
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+
+# cell ALGORITHM TIME COLUMN -> value
+cell() { awk -F, -v a="$1" -v t="$2" -v c="$3" '$1 == a && $2 == t { print $c }' "$tmp/out.csv"; }
+within() { awk -v v="$1" -v e="$2" 'BEGIN { d = v - e; if (d < 0) d = -d; exit !(v != "" && d <= 0.05 * e) }'; }
+
+"$NFBENCH" covariance >"$tmp/out.csv" 2>"$tmp/err" || fail "exit non-zero: $(cat "$tmp/err")"
+case $(sed -n 1p "$tmp/out.csv") in
+  algorithm,time_s,heading_sigma_deg,true_sigma_deg*) ;;
+  *) fail "header: $(sed -n 1p "$tmp/out.csv")" ;;
+esac
+rows=$(($(wc -l <"$tmp/out.csv") - 1))
+[ "$rows" -eq 16 ] || fail "expected 4 algorithms x 4 times = 16 rows, got $rows"
+for t in 60 120 300 600; do
+  [ -n "$(cell continuous "$t" 3)" ] || fail "no continuous row at $t s"
+done
+# algorithm filter_sigma true_sigma at 600 s (ESTIMATION.md §13.1)
+while read -r alg f t; do
+  within "$(cell "$alg" 600 3)" "$f" || fail "$alg heading_sigma_deg at 600 s = $(cell "$alg" 600 3), expected $f"
+  within "$(cell "$alg" 600 4)" "$t" || fail "$alg true_sigma_deg at 600 s = $(cell "$alg" 600 4), expected $t"
+done <<'TABLE'
+fixed 0.087 0.948
+two-position 0.293 0.293
+continuous 0.092 0.092
+continuous-ext 0.090 0.090
+TABLE
+
+# One algorithm, short duration: default report times stop at the duration.
+"$NFBENCH" covariance --algorithm continuous --duration 100 >"$tmp/short.csv" 2>/dev/null || fail "short run failed"
+[ "$(cut -d, -f2 "$tmp/short.csv" | tail -n +2 | tr '\n' ' ')" = "60 100 " ] || fail "short run times: $(cut -d, -f2 "$tmp/short.csv" | tr '\n' ' ')"
+
+# JSON parses and carries the same numbers.
+"$NFBENCH" covariance --algorithm fixed --format json >"$tmp/out.json" 2>/dev/null || fail "json run failed"
+/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d[-1]["algorithm"]=="fixed" and abs(d[-1]["true_sigma_deg"]-0.948)<0.05' "$tmp/out.json" \
+  || fail "json output"
+
+# Bad options: non-zero exit, one line naming the option.
+for bad in "--algorithm nope" "--duration 0" "--format xml" "--times 900"; do
+  # shellcheck disable=SC2086
+  if "$NFBENCH" covariance $bad >/dev/null 2>"$tmp/err"; then fail "'$bad' exited 0"; fi
+  [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "'$bad': expected one line on stderr, got: $(cat "$tmp/err")"
+  opt=${bad%% *}
+  grep -q -- "$opt" "$tmp/err" || fail "'$bad': error does not name $opt: $(cat "$tmp/err")"
+done
+
+[ "$failures" -eq 0 ] && echo "cli_covariance: all checks passed"
+exit "$failures"
