@@ -76,3 +76,16 @@ TEST(ParameterFile, InvalidJsonNamesTheLine) {
   std::remove(path.c_str());
   EXPECT_THROW(nf::bench::loadParameterFile(path), ConfigError);
 }
+
+// The shipped example is the reference set, field for field (it documents the defaults).
+TEST(ParameterFile, ShippedReferenceExampleEqualsTheBuiltInDefaults) {
+  const auto from_file = nf::bench::loadParameterFile(std::string(NF_EXAMPLES_DIR) + "/reference-params.json");
+  const json expected = nf::bench::parametersToJson(nf::est::Parameters::reference());
+  const json got = nf::bench::parametersToJson(from_file);
+  for (auto& [section, fields] : expected.items()) {
+    for (auto& [name, value] : fields.items()) {
+      EXPECT_NEAR(got[section][name].get<double>(), value.get<double>(), 1e-12 * std::abs(value.get<double>()))
+          << section << "." << name;
+    }
+  }
+}
