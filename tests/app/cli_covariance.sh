@@ -2,11 +2,7 @@
 # nfbench covariance: CSV contract of ARCHITECTURE.md and ESTIMATION.md §13.1's 600 s figures
 # through the real binary (5 % as in the unit suite). Needs NFBENCH (set by CTest).
 set -u
-: "${NFBENCH:?NFBENCH must point to the nfbench binary}"
-tmp=$(mktemp -d) || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+. "$(dirname "$0")/lib.sh"
 
 # cell ALGORITHM TIME COLUMN -> value
 cell() { awk -F, -v a="$1" -v t="$2" -v c="$3" '$1 == a && $2 == t { print $c }' "$tmp/out.csv"; }
@@ -51,5 +47,4 @@ for bad in "--algorithm nope" "--duration 0" "--format xml" "--times 900"; do
   grep -q -- "$opt" "$tmp/err" || fail "'$bad': error does not name $opt: $(cat "$tmp/err")"
 done
 
-[ "$failures" -eq 0 ] && echo "cli_covariance: all checks passed"
-exit "$failures"
+finish cli_covariance

@@ -2,11 +2,7 @@
 # Every nfbench error is one line on stderr with a non-zero exit, and names what was wrong
 # (ARCHITECTURE.md CLI contract). Needs NFBENCH (set by CTest).
 set -u
-: "${NFBENCH:?NFBENCH must point to the nfbench binary}"
-tmp=$(mktemp -d) || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+. "$(dirname "$0")/lib.sh"
 
 # expect_error "WORD THAT MUST APPEAR" nfbench-args...
 expect_error() {
@@ -36,5 +32,4 @@ expect_error "--rate" simulate-imu --duration 10 --rate 0 --out "$tmp/x.csv"
 "$NFBENCH" --help >/dev/null 2>&1 || fail "--help exited non-zero"
 "$NFBENCH" --version >/dev/null 2>&1 || fail "--version exited non-zero"
 
-[ "$failures" -eq 0 ] && echo "cli_errors: all checks passed"
-exit "$failures"
+finish cli_errors

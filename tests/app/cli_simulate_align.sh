@@ -3,11 +3,7 @@
 # a few of its reported σ (a single fixed-seed run per algorithm: 4σ, or 4 × the 5-state
 # filter's true σ of 0.95°, keeps the false-alarm rate < 1e-4). Needs NFBENCH (set by CTest).
 set -u
-: "${NFBENCH:?NFBENCH must point to the nfbench binary}"
-tmp=$(mktemp -d) || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+. "$(dirname "$0")/lib.sh"
 
 for spec in fixed:static:3.8 two-position:two-position:1.2 continuous:continuous:0.4 continuous-ext:continuous:0.4; do
   alg=${spec%%:*}; rest=${spec#*:}; profile=${rest%%:*}; bound=${rest#*:}
@@ -33,5 +29,4 @@ if "$NFBENCH" align --input "$tmp/fixed.csv" --algorithm continuous >/dev/null 2
 fi
 grep -q "needs a continuous recording" "$tmp/err" || fail "mismatch message: $(cat "$tmp/err")"
 
-[ "$failures" -eq 0 ] && echo "cli_simulate_align: all checks passed"
-exit "$failures"
+finish cli_simulate_align
