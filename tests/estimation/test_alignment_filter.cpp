@@ -126,3 +126,16 @@ TEST(AlignmentFilter, SmallMonteCarloIsConsistentWithThePrediction) {
     }
   }
 }
+
+// The whole pipeline (simulator, mechanization, filter) is deterministic: the same seed gives
+// bit-identical results, another seed does not.
+TEST(AlignmentFilter, SameSeedGivesBitIdenticalResults) {
+  const Parameters p = Parameters::reference();
+  const TrialOutcome a = runTrial(Algorithm::kContinuousExt, p, 77);
+  const TrialOutcome b = runTrial(Algorithm::kContinuousExt, p, 77);
+  const TrialOutcome c = runTrial(Algorithm::kContinuousExt, p, 78);
+  EXPECT_EQ(a.heading_error, b.heading_error);
+  EXPECT_EQ(a.heading_sigma, b.heading_sigma);
+  EXPECT_EQ(a.drift_error, b.drift_error);
+  EXPECT_NE(a.heading_error, c.heading_error);
+}
