@@ -27,8 +27,10 @@ struct AlignmentFilterOptions {
 
 class AlignmentFilter {
  public:
-  /// [in] c_b_n: initial attitude (coarse alignment), [in] start_sample: the last sample before
-  /// fine alignment starts (its t and table_angle set the filter clock and the turn boundaries).
+  /// [in] c_b_n: initial attitude (from coarse alignment); [in] start_time, start_table_angle: the
+  /// time and encoder angle at which fine alignment starts (the end of the last sample before it).
+  /// They set the filter clock and the turn boundaries of the extended observation
+  /// (start_table_angle + 2πk).
   AlignmentFilter(Algorithm algorithm, const Parameters& params, const Eigen::Matrix3d& c_b_n,
                   double start_time, double start_table_angle, const AlignmentFilterOptions& options = {});
   ~AlignmentFilter();
