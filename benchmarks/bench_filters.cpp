@@ -22,10 +22,7 @@ const std::vector<ImuSample>& samplesFor(Algorithm a) {
     SimulationConfig cfg;
     cfg.site = p.site;
     cfg.errors = p.imu;
-    cfg.motion = a == Algorithm::kFixed ? TableMotion::fixed()
-                 : a == Algorithm::kTwoPosition
-                     ? TableMotion::twoPosition(p.schedule.flip_time, p.schedule.flip_duration)
-                     : TableMotion::continuous(p.schedule.rotation_rate);
+    cfg.motion = alignmentMotion(a, p.schedule);
     cfg.table_heading = 0.4;
     ImuSimulator sim(cfg, 42);
     s.reserve(60000);

@@ -164,6 +164,17 @@ class ErrorStateFilter {
 
 }  // namespace
 
+TableMotion alignmentMotion(Algorithm algorithm, const AlignmentSchedule& schedule, double start_angle) {
+  switch (algorithm) {
+    case Algorithm::kFixed: return TableMotion::fixed(start_angle);
+    case Algorithm::kTwoPosition:
+      return TableMotion::twoPosition(schedule.flip_time, schedule.flip_duration, start_angle);
+    case Algorithm::kContinuous:
+    case Algorithm::kContinuousExt: return TableMotion::continuous(schedule.rotation_rate, start_angle);
+  }
+  return TableMotion::fixed(start_angle);
+}
+
 struct AlignmentFilter::Impl {
   Impl(Algorithm algorithm_in, const Parameters& params_in, const Mat3& c_b_n, double start_time,
        double start_angle, const AlignmentFilterOptions& options_in)

@@ -20,21 +20,13 @@ struct TrialOutcome {
   Eigen::Vector3d drift_error = Eigen::Vector3d::Zero();  ///< estimated − true total drift [rad/s]
 };
 
-inline TableMotion motionFor(Algorithm a, const AlignmentSchedule& s) {
-  switch (a) {
-    case Algorithm::kFixed: return TableMotion::fixed();
-    case Algorithm::kTwoPosition: return TableMotion::twoPosition(s.flip_time, s.flip_duration);
-    default: return TableMotion::continuous(s.rotation_rate);
-  }
-}
-
 inline TrialOutcome runTrial(Algorithm algorithm, const Parameters& params, std::uint64_t seed,
                              const AlignmentFilterOptions& options = {}) {
   NormalRng rng(seed ^ 0x9E3779B97F4A7C15ull);
   SimulationConfig cfg;
   cfg.site = params.site;
   cfg.errors = params.imu;
-  cfg.motion = motionFor(algorithm, params.schedule);
+  cfg.motion = alignmentMotion(algorithm, params.schedule);
   cfg.sample_rate = 100.0;
   cfg.table_heading = 2.0 * units::kPi * rng.uniform() - units::kPi;
   cfg.table_pitch = units::degToRad(0.5) * rng.normal();

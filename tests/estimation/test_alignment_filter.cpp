@@ -22,7 +22,7 @@ std::unique_ptr<AlignmentFilter> runFilter(Algorithm a, const Parameters& filter
   SimulationConfig cfg;
   cfg.site = filter_params.site;
   cfg.errors = truth;
-  cfg.motion = motionFor(a, filter_params.schedule);
+  cfg.motion = alignmentMotion(a, filter_params.schedule);
   cfg.table_heading = heading;
   cfg.table_pitch = degToRad(0.3);
   cfg.table_roll = degToRad(-0.2);

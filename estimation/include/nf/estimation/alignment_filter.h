@@ -16,8 +16,13 @@
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
+#include "nf/estimation/table_motion.h"
 
 namespace nf::est {
+
+/// The table motion each algorithm needs during fine alignment: at rest (fixed), the 180° flip of
+/// the schedule (two-position), constant rotation (continuous, continuous-ext).
+TableMotion alignmentMotion(Algorithm algorithm, const AlignmentSchedule& schedule, double start_angle = 0.0);
 
 struct AlignmentFilterOptions {
   /// continuous-ext: use only the z row of the extended observation. It carries the whole heading
