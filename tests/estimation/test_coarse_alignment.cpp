@@ -7,6 +7,7 @@
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/rotation.h"
+#include "nf/estimation/statistics.h"
 #include "nf/estimation/units.h"
 
 using namespace nf::est;
@@ -53,26 +54,21 @@ AlignmentResult align(const SimulationConfig& config, std::uint64_t seed, double
   return r;
 }
 
-// χ²_{p,n} by Wilson–Hilferty (relative error < 1e-3 for n ≥ 40), z_p the normal quantile.
-double chiSquareQuantile(double z_p, int n) {
-  const double k = 2.0 / (9.0 * n);
-  return n * std::pow(1.0 - k + z_p * std::sqrt(k), 3);
-}
-
-// Two-sided interval for the true σ given an RMS over n independent zero-mean Gaussian errors
-// (ESTIMATION.md §10): RMS·[sqrt(n/χ²_{1−a/2,n}), sqrt(n/χ²_{a/2,n})], z = normal quantile of 1−a/2.
+// Interval for the true σ given an RMS over n independent zero-mean Gaussian errors (ESTIMATION.md
+// §10), from the shared χ² quantiles.
 struct Band {
   double lo, hi;
   bool contains(double x) const { return x >= lo && x <= hi; }
 };
-Band rmsBand(double rms, int n, double z) {
-  return {rms * std::sqrt(n / chiSquareQuantile(z, n)), rms * std::sqrt(n / chiSquareQuantile(-z, n))};
+Band rmsBand(double rms, int n, double confidence) {
+  const nf::est::Interval f = nf::est::rmsConfidenceFactors(n, confidence);
+  return {rms * f.lo, rms * f.hi};
 }
-constexpr double kZ95 = 1.959963985;
+constexpr double kConfidence95 = 0.95;
 // Assertions use the 99.9 % band: a fixed-seed Monte-Carlo check at 95 % fails for one seed set in
 // twenty even when the estimator is right (the first 400-run set here sat 2.2 σ high, static), so
 // any change of the simulator's random streams would be a coin toss. 95 % bands are recorded.
-constexpr double kZ999 = 3.290526731;
+constexpr double kConfidence999 = 0.999;
 
 struct MonteCarlo {
   double heading_rms;  ///< [rad]
@@ -193,8 +189,8 @@ TEST(CoarseAlignment, IgnoresSamplesAfterCompletionAndRefusesEarlyQueries) {
 
 TEST(CoarseAlignment, RotatingTableHeadingAndTiltMatchTheErrorBudget) {
   const MonteCarlo mc = monteCarlo(true, kRuns);
-  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ999);
-  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ95);
+  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence999);
+  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence95);
   RecordProperty("heading_band95_deg", std::to_string(band95.lo) + " " + std::to_string(band95.hi));
   RecordProperty("heading_rms_deg", std::to_string(radToDeg(mc.heading_rms)));
   RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
@@ -213,8 +209,8 @@ TEST(CoarseAlignment, RotatingTableHeadingAndTiltMatchTheErrorBudget) {
 
 TEST(CoarseAlignment, StaticTableHeadingAndTiltMatchTheErrorBudget) {
   const MonteCarlo mc = monteCarlo(false, kRuns);
-  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ999);
-  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kZ95);
+  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence999);
+  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence95);
   RecordProperty("heading_band95_deg", std::to_string(band95.lo) + " " + std::to_string(band95.hi));
   RecordProperty("heading_rms_deg", std::to_string(radToDeg(mc.heading_rms)));
   RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
