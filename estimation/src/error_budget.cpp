@@ -53,12 +53,6 @@ void requirePositive(double value, const char* what) {
   }
 }
 
-void requireNonNegative(double value, const char* what) {
-  if (!(value >= 0.0) || !std::isfinite(value)) {
-    throw std::invalid_argument(std::string("error budget: ") + what + " must be finite and >= 0");
-  }
-}
-
 void requireFinite(double value, const char* what) {
   if (!std::isfinite(value)) {
     throw std::invalid_argument(std::string("error budget: ") + what + " must be finite");
@@ -185,12 +179,8 @@ ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, doubl
   requireFinite(rotation_rate, "rotation rate");
   requireFinite(site.latitude, "latitude");
   requireFinite(site.height, "height");
-  requireNonNegative(gyro.bias_sigma, "gyro bias sigma");
-  requireNonNegative(gyro.arw, "gyro ARW");
-  requireNonNegative(gyro.rrw, "gyro RRW");
-  requireNonNegative(gyro.markov_sigma, "gyro Markov sigma");
-  requirePositive(gyro.markov_tau, "gyro Markov tau");
-  requireNonNegative(imu.accel.bias_sigma, "accel bias sigma");
+  validateErrorModel(imu, "error budget");
+  requirePositive(gyro.markov_tau, "gyro Markov tau");  // the closed forms divide by τ even when σ_GM = 0
 
   const double t = duration;
   const double w = rotation_rate;

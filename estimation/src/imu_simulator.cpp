@@ -27,13 +27,6 @@ double sinc(double x) {
   return std::sin(x) / x;
 }
 
-void requireNonNegative(double value, const char* name) {
-  if (!(value >= 0.0) || !std::isfinite(value)) {
-    throw std::invalid_argument(std::string("ImuSimulator: ") + name +
-                                " must be finite and >= 0, got " + std::to_string(value));
-  }
-}
-
 }  // namespace
 
 NormalRng::NormalRng(std::uint64_t seed) {
@@ -85,17 +78,9 @@ ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed)
   if (!(config.sample_rate > 0.0) || !std::isfinite(config.sample_rate)) {
     throw std::invalid_argument("ImuSimulator: sample_rate must be finite and > 0");
   }
+  validateErrorModel(config.errors, "ImuSimulator");
   const GyroErrorModel& gyro = config.errors.gyro;
   const AccelErrorModel& accel = config.errors.accel;
-  requireNonNegative(gyro.bias_sigma, "gyro.bias_sigma");
-  requireNonNegative(gyro.arw, "gyro.arw");
-  requireNonNegative(gyro.rrw, "gyro.rrw");
-  requireNonNegative(gyro.markov_sigma, "gyro.markov_sigma");
-  requireNonNegative(accel.bias_sigma, "accel.bias_sigma");
-  requireNonNegative(accel.vrw, "accel.vrw");
-  if (gyro.markov_sigma > 0.0 && !(gyro.markov_tau > 0.0)) {
-    throw std::invalid_argument("ImuSimulator: gyro.markov_tau must be > 0 when markov_sigma > 0");
-  }
   if (config.motion.profile == TableProfile::kTwoPosition && !(config.motion.flip_duration > 0.0)) {
     throw std::invalid_argument("ImuSimulator: two-position flip_duration must be > 0");
   }

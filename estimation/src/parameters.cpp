@@ -1,8 +1,26 @@
 #include "nf/estimation/parameters.h"
 
+#include <cmath>
+#include <stdexcept>
+
 #include "nf/estimation/units.h"
 
 namespace nf::est {
+
+void validateErrorModel(const ImuErrorModel& model, const std::string& who) {
+  const std::pair<const char*, double> levels[] = {
+      {"gyro.bias_sigma", model.gyro.bias_sigma},     {"gyro.arw", model.gyro.arw},
+      {"gyro.rrw", model.gyro.rrw},                   {"gyro.markov_sigma", model.gyro.markov_sigma},
+      {"accel.bias_sigma", model.accel.bias_sigma},   {"accel.vrw", model.accel.vrw}};
+  for (const auto& [name, value] : levels) {
+    if (!(value >= 0.0) || !std::isfinite(value)) {
+      throw std::invalid_argument(who + ": " + name + " must be finite and >= 0, got " + std::to_string(value));
+    }
+  }
+  if (model.gyro.markov_sigma > 0.0 && !(model.gyro.markov_tau > 0.0 && std::isfinite(model.gyro.markov_tau))) {
+    throw std::invalid_argument(who + ": gyro.markov_tau must be finite and > 0 when markov_sigma > 0");
+  }
+}
 
 Parameters Parameters::reference() {
   using namespace nf::units;

@@ -1,4 +1,5 @@
 #pragma once
+#include <string>
 // Sensor, site, filter and schedule parameters, all SI. The defaults are the reconstructed
 // reference set of ESTIMATION.md (Table 1R, §7.3); parsing from files lives outside estimation/.
 
@@ -27,6 +28,11 @@ struct ImuErrorModel {
   GyroErrorModel gyro;
   AccelErrorModel accel;
 };
+
+/// Throws std::invalid_argument ("<who>: gyro.arw must be finite and >= 0, got -1") for the first
+/// noise level that is negative or not finite, and for a non-positive Markov τ when the Markov
+/// process is on. Shared by every consumer of an error model, so all refuse the same inputs.
+void validateErrorModel(const ImuErrorModel& model, const std::string& who);
 
 struct Site {
   double latitude = 0.0;  ///< geodetic latitude [rad]
