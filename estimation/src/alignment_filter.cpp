@@ -192,16 +192,18 @@ struct AlignmentFilter::Impl {
     } else {
       full = std::make_unique<ErrorStateFilter<16>>(params, ErrorModel::kFull16);
     }
-    c_step_start = strapdown.bodyToNav();
+    c_current = strapdown.bodyToNav();
+    c_step_start = c_current;
   }
 
   void addSample(const ImuSample& s) {
     const Vec3 drift = full ? full->driftEstimate() : Vec3::Zero();
     Vec3 accel_bias = Vec3::Zero();
     if (full) accel_bias.head<2>() = full->accelBiasEstimate();
-    const Mat3 c_before = strapdown.bodyToNav();
+    const Mat3 c_before = c_current;
     strapdown.update(s.dtheta - drift * s.dt, s.dv - accel_bias * s.dt, s.dt);
-    const Mat3 c_after = strapdown.bodyToNav();
+    c_current = strapdown.bodyToNav();
+    const Mat3& c_after = c_current;
     if (algorithm == Algorithm::kContinuousExt) accumulateTurn(s, 0.5 * (c_before + c_after));
     t = s.t;
     table_angle = s.table_angle;
@@ -257,7 +259,8 @@ struct AlignmentFilter::Impl {
     }
     strapdown.correctAttitude(phi);
     strapdown.correctVelocity(dv);
-    c_step_start = strapdown.bodyToNav();
+    c_current = strapdown.bodyToNav();
+    c_step_start = c_current;
     step_time = 0.0;
   }
 
@@ -292,7 +295,8 @@ struct AlignmentFilter::Impl {
   double t;
   double table_angle;
   double step_time = 0.0;
-  Mat3 c_step_start;
+  Mat3 c_current;     // Ĉ_b^n after the last sample or correction (saves a quaternion-to-DCM per sample)
+  Mat3 c_step_start;  // Ĉ_b^n at the start of the current Kalman step
   // Extended observation: the turn in progress, and the last completed one awaiting its update.
   double turn_start_angle;
   int turn_count = 0;
