@@ -14,4 +14,7 @@ nf_add_library(estimation
     src/covariance_analysis.cpp
     src/alignment_filter.cpp
     src/statistics.cpp
+    src/allan.cpp
+    src/allan_fit.cpp
+    src/east_gyro.cpp
   DEPS Eigen3::Eigen)

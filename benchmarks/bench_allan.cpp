@@ -1,0 +1,2 @@
+// placeholder: being written
+#include <benchmark/benchmark.h>
