@@ -3,4 +3,5 @@ nf_add_library(bench
   SOURCES
     src/parameter_file.cpp
     src/imu_file.cpp
+    src/rate_file.cpp
   DEPS nf::estimation nlohmann_json::nlohmann_json)
