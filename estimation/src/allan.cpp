@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
+
+#include <sys/mman.h>
 
 #include "nf/estimation/statistics.h"
 
@@ -31,9 +35,29 @@ constexpr std::int64_t kBlock = 4096;           // leading-index block of the sw
 constexpr std::int64_t kMaxIdPoints = 1 << 16;  // averages used by the lag-1 ACF identification
 constexpr std::int64_t kMinIdPoints = 32;       // Riley & Greenhall: reliable for N ≳ 30
 
+// First touch of fresh pages dominates on VMs (measured ~0.45 s for the 160 MB of a 1e7-sample
+// phase with 4 KiB pages, ~0.3 s with transparent huge pages): ask for huge pages.
+struct FreeDeleter {
+  void operator()(double* p) const { std::free(p); }
+};
+using Buffer = std::unique_ptr<double[], FreeDeleter>;
+
+Buffer allocateBuffer(std::size_t count) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  const std::size_t bytes = (count * sizeof(double) + kHuge - 1) / kHuge * kHuge;
+  auto* p = static_cast<double*>(std::aligned_alloc(kHuge, bytes));
+  if (p == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(p, bytes, MADV_HUGEPAGE);  // advisory; failure only costs speed
+#endif
+  return Buffer(p);
+}
+
 struct SplitPhase {
-  std::vector<double> hi;  // multiples of quantum
-  std::vector<double> lo;  // θ − hi, |lo| ≤ quantum/2 (+ rounding)
+  explicit SplitPhase(std::size_t n) : size(n), hi(allocateBuffer(n)), lo(allocateBuffer(n)) {}
+  std::size_t size;
+  Buffer hi;  // multiples of quantum
+  Buffer lo;  // θ − hi, |lo| ≤ quantum/2 (+ rounding)
 };
 
 inline void twoSum(double a, double b, double& s, double& e) {
@@ -53,9 +77,7 @@ void checkFinite(const std::vector<double>& rate) {
 // Phase in units of Σ(y − y_0) (τ0 cancels in every deviation), N_θ = M + 1 points, θ_0 = 0.
 SplitPhase buildPhase(const std::vector<double>& rate) {
   const std::size_t n = rate.size() + 1;
-  SplitPhase p;
-  p.hi.resize(n);
-  p.lo.resize(n);
+  SplitPhase p(n);
   const double c = rate.empty() ? 0.0 : rate[0];
   double s_hi = 0.0, s_lo = 0.0, max_abs = 0.0;
   p.hi[0] = 0.0;
@@ -77,8 +99,11 @@ SplitPhase buildPhase(const std::vector<double>& rate) {
   std::frexp(max_abs, &exponent);  // max_abs < 2^exponent
   const double quantum = std::ldexp(1.0, exponent - 50);
   const double inv_quantum = std::ldexp(1.0, 50 - exponent);
+  // Round to nearest by the 1.5·2^52 trick (|θ/q| < 2^50): std::nearbyint is a libm call that
+  // touches the FP environment and cost ~0.4 s per 1e7 points.
+  constexpr double kRound = 6755399441055744.0;  // 1.5 · 2^52
   for (std::size_t i = 1; i < n; ++i) {
-    const double h = std::nearbyint(p.hi[i] * inv_quantum) * quantum;
+    const double h = ((p.hi[i] * inv_quantum + kRound) - kRound) * quantum;
     p.lo[i] = (p.hi[i] - h) + p.lo[i];  // p.hi[i] − h is exact (both on the ulp grid of p.hi[i])
     p.hi[i] = h;
   }
@@ -445,10 +470,10 @@ std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate
     }
   } else {
     if (order == 2) {
-      overlappingSums<2>(phase.hi.data(), phase.lo.data(), num_phase, cluster_sizes.data(), count, sums.data(),
+      overlappingSums<2>(phase.hi.get(), phase.lo.get(), num_phase, cluster_sizes.data(), count, sums.data(),
                          comp.data());
     } else {
-      overlappingSums<3>(phase.hi.data(), phase.lo.data(), num_phase, cluster_sizes.data(), count, sums.data(),
+      overlappingSums<3>(phase.hi.get(), phase.lo.get(), num_phase, cluster_sizes.data(), count, sums.data(),
                          comp.data());
     }
     for (std::size_t i = 0; i < count; ++i) {
