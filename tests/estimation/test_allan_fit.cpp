@@ -8,11 +8,18 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <optional>
+#include <string>
 #include <limits>
 #include <vector>
 
+#include "nf/estimation/allan.h"
+#include "nf/estimation/imu_simulator.h"
+#include "nf/estimation/parameters.h"
 #include "nf/estimation/statistics.h"
 #include "nf/estimation/units.h"
 
@@ -364,6 +371,143 @@ TEST(AllanReadings, ArwReadingIgnoresTheMarkovTail) {
   const double tail_n = kSigmaGm * std::sqrt(2.0 * 60.0);
   ASSERT_GT(std::abs(tail_n / kN - 1.0), 0.1);  // the tail line would read a different N
   EXPECT_LT(std::abs(*r.arw_at_1s / kN - 1.0), 0.03);
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Data from estimation's own IMU simulator: Table 1R gyro (ESTIMATION.md §2.5: N = 0.008 deg/√h,
+// K = 0.8 deg/h/√h, σ_GM = 0.1 deg/h, τ_m = 60 s, plus a random-constant bias), static and
+// level, 3-h records at 10 Hz, OADEV at octave cluster sizes (0.1 … 819 s).
+//
+// Expectation. The model has no quantization, flicker floor or ramp, so the fit uses N + K + GM.
+// §12.3 (caution, Part 4): in a 3-h record the RRW and the Markov +½ branch are confounded —
+// a free τ_m wanders (43 s for one record) and drags K; with τ_m fixed at the true 60 s a single
+// record still gave K = 0.91, and 24 pooled curves recovered N, K and σ_GM to < 1 %. So: τ_m
+// fixed at 60 s, and 8 records × 3 independent axes pooled (AVAR averaged per τ, edf summed,
+// which is what averaging independent estimates does to the variance 2σ⁴/edf). The constant
+// (Earth rate + turn-on bias) does not change an AVAR, so each axis's mean is just removed.
+// N is fixed by ~2·10⁶ samples of white rate at τ ≤ 1 s: its relative σ is ~0.1 %, so 2 % is a
+// loose check. K and σ_GM are checked against the fit's own 95 % intervals (which must then not
+// be vacuous: relative half-width below 25 %), the free-τ_m fit against its τ_m interval.
+
+struct PooledData {
+  std::vector<Point> pooled;                   ///< 24 curves averaged
+  std::vector<std::vector<Point>> single;      ///< each axis of each record
+};
+
+const PooledData& simulatedCurves() {
+  static const PooledData data = [] {
+    constexpr int kNumRecords = 8;
+    constexpr int kSamples = 108000;
+    SimulationConfig config;
+    config.site = Parameters::reference().site;
+    config.errors = Parameters::reference().imu;
+    config.sample_rate = kRate;
+    const std::vector<std::int64_t> m = octaveClusterSizes(kSamples);
+    PooledData out;
+    for (int record = 0; record < kNumRecords; ++record) {
+      ImuSimulator sim(config, 20260301u + static_cast<std::uint64_t>(record));
+      std::vector<std::vector<double>> rate(3, std::vector<double>(kSamples));
+      for (int k = 0; k < kSamples; ++k) {
+        const ImuSample s = sim.next();
+        for (int axis = 0; axis < 3; ++axis) rate[static_cast<std::size_t>(axis)][static_cast<std::size_t>(k)] = s.dtheta(axis) / s.dt;
+      }
+      for (std::vector<double>& y : rate) {
+        double mean = 0.0;
+        for (double v : y) mean += v;
+        mean /= kSamples;
+        for (double& v : y) v -= mean;
+        out.single.push_back(deviation(y, kRate, m));
+      }
+    }
+    out.pooled = out.single.front();
+    for (std::size_t i = 0; i < out.pooled.size(); ++i) {
+      double sum_var = 0.0, sum_edf = 0.0;
+      for (const std::vector<Point>& c : out.single) {
+        sum_var += c[i].deviation * c[i].deviation;
+        sum_edf += c[i].edf;
+      }
+      out.pooled[i].deviation = std::sqrt(sum_var / static_cast<double>(out.single.size()));
+      out.pooled[i].edf = sum_edf;
+    }
+    return out;
+  }();
+  return data;
+}
+
+FitOptions markovOptions(std::optional<double> tau_m) {
+  FitOptions o = onlyTerms(false, true, false, true, false);
+  o.gauss_markov = true;
+  o.markov_tau_s = tau_m;
+  o.confidence = 0.95;
+  return o;
+}
+
+void expectInside(const Term& t, double truth, const char* what) {
+  EXPECT_LE(t.lo, truth) << what << " = " << t.value << " [" << t.lo << ", " << t.hi << "]";
+  EXPECT_GE(t.hi, truth) << what << " = " << t.value << " [" << t.lo << ", " << t.hi << "]";
+}
+
+TEST(AllanFitSimulator, PooledRecordsRecoverTable1RWithMarkovTauFixed) {
+  const GyroErrorModel truth = Parameters::reference().imu.gyro;
+  const NoiseFit fit = fitNoiseTerms(simulatedCurves().pooled, markovOptions(truth.markov_tau));
+  const double n = fit.white_rate.value / units::kDegPerRootHour;
+  const double k = fit.rate_random_walk.value / units::kDegPerHourPerRootHour;
+  const double s = fit.markov_sigma.value / units::kDegPerHour;
+  RecordProperty("N_deg_per_root_h", std::to_string(n));
+  RecordProperty("K_deg_per_h_per_root_h", std::to_string(k));
+  RecordProperty("sigma_gm_deg_per_h", std::to_string(s));
+  std::printf("pooled, tau_m fixed: N %.5f [%.5f, %.5f] deg/rt-h, K %.4f [%.4f, %.4f] deg/h/rt-h, "
+              "sigma_GM %.4f [%.4f, %.4f] deg/h, chi2 %.1f / %d\n",
+              n, fit.white_rate.lo / units::kDegPerRootHour, fit.white_rate.hi / units::kDegPerRootHour, k,
+              fit.rate_random_walk.lo / units::kDegPerHourPerRootHour,
+              fit.rate_random_walk.hi / units::kDegPerHourPerRootHour, s, fit.markov_sigma.lo / units::kDegPerHour,
+              fit.markov_sigma.hi / units::kDegPerHour, fit.chi_square, fit.dof);
+  EXPECT_NEAR(fit.white_rate.value, truth.arw, 0.02 * truth.arw);
+  expectInside(fit.rate_random_walk, truth.rrw, "K");
+  expectInside(fit.markov_sigma, truth.markov_sigma, "σ_GM");
+  EXPECT_LT(fit.rate_random_walk.hi - fit.rate_random_walk.lo, 0.5 * truth.rrw);
+  EXPECT_LT(fit.markov_sigma.hi - fit.markov_sigma.lo, 0.5 * truth.markov_sigma);
+}
+
+TEST(AllanFitSimulator, PooledRecordsWithSearchedTauCoverTheTruth) {
+  const GyroErrorModel truth = Parameters::reference().imu.gyro;
+  const NoiseFit fit = fitNoiseTerms(simulatedCurves().pooled, markovOptions(std::nullopt));
+  std::printf("pooled, tau_m searched: tau_m %.1f [%.1f, %.1f] s, K %.4f [%.4f, %.4f], sigma_GM %.4f [%.4f, %.4f], "
+              "N %.5f\n",
+              fit.markov_tau.value, fit.markov_tau.lo, fit.markov_tau.hi,
+              fit.rate_random_walk.value / units::kDegPerHourPerRootHour,
+              fit.rate_random_walk.lo / units::kDegPerHourPerRootHour,
+              fit.rate_random_walk.hi / units::kDegPerHourPerRootHour, fit.markov_sigma.value / units::kDegPerHour,
+              fit.markov_sigma.lo / units::kDegPerHour, fit.markov_sigma.hi / units::kDegPerHour,
+              fit.white_rate.value / units::kDegPerRootHour);
+  EXPECT_NEAR(fit.white_rate.value, truth.arw, 0.02 * truth.arw);
+  expectInside(fit.markov_tau, truth.markov_tau, "τ_m");
+  expectInside(fit.rate_random_walk, truth.rrw, "K");
+  expectInside(fit.markov_sigma, truth.markov_sigma, "σ_GM");
+}
+
+// One axis of one record, τ_m fixed: the §12.3 single-record case (K = 0.91 there). K scatters
+// by ~15 % per record. The fit treats the τ points as independent, but overlapping AVARs at
+// neighbouring octaves are positively correlated (χ²/dof ≈ 0.6 here, where independent points
+// would give ≈ 1), so the reported σ_K is ≈ 0.7–0.8 of the actual scatter: over 120 simulated
+// curves (3 seed sets) the nominal 95 % interval held the truth for K in 94 (78 %), for σ_GM in
+// 106 (88 %). This test pins that calibration loosely: at least half the 24 curves (the seed
+// here gives 15 for K, 20 for σ_GM); intervals a further factor 3 too narrow would cover ≈ 40 %.
+TEST(AllanFitSimulator, SingleRecordIntervalsAreRoughlyCalibrated) {
+  const GyroErrorModel truth = Parameters::reference().imu.gyro;
+  int k_inside = 0, s_inside = 0;
+  const std::vector<std::vector<Point>>& curves = simulatedCurves().single;
+  for (const std::vector<Point>& c : curves) {
+    const NoiseFit fit = fitNoiseTerms(c, markovOptions(truth.markov_tau));
+    EXPECT_NEAR(fit.white_rate.value, truth.arw, 0.03 * truth.arw);  // N's σ ≈ 0.5 % per curve
+    k_inside += fit.rate_random_walk.lo <= truth.rrw && truth.rrw <= fit.rate_random_walk.hi;
+    s_inside += fit.markov_sigma.lo <= truth.markov_sigma && truth.markov_sigma <= fit.markov_sigma.hi;
+  }
+  std::printf("single curves: truth inside the 95%% interval for K %d/%zu, sigma_GM %d/%zu\n", k_inside,
+              curves.size(), s_inside, curves.size());
+  EXPECT_GE(k_inside, 12);
+  EXPECT_GE(s_inside, 12);
 }
 
 }  // namespace

@@ -19,8 +19,11 @@ struct FitOptions {
   bool rate_ramp = true;        ///< R
   bool gauss_markov = false;    ///< add σ_GM, τ_m
   std::optional<double> markov_tau_s;  ///< fixed τ_m; searched on a log grid when empty
-  double confidence = 0.683;    ///< of the reported term intervals
-  int iterations = 4;
+  /// Of the reported term intervals: linearised covariance of the coefficients (τ points taken as
+  /// independent, hence somewhat optimistic for overlapping estimates), c ± z·s clipped at 0,
+  /// mapped through the conversions; see allan_fit.cpp.
+  double confidence = 0.683;
+  int iterations = 4;           ///< re-solves with model weights after the first, data-weighted solve
 };
 
 struct Term {
