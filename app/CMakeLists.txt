@@ -3,7 +3,8 @@ add_executable(nfbench
   cmd_covariance.cpp
   cmd_budget.cpp
   cmd_simulate_imu.cpp
-  cmd_align.cpp)
+  cmd_align.cpp
+  cmd_allan.cpp)
 target_link_libraries(nfbench PRIVATE nf::bench nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)

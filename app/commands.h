@@ -9,5 +9,6 @@ void addCovarianceCommand(CLI::App& app);
 void addBudgetCommand(CLI::App& app);
 void addSimulateImuCommand(CLI::App& app);
 void addAlignCommand(CLI::App& app);
+void addAllanCommand(CLI::App& app);
 
 }  // namespace nf::app

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   nf::app::addBudgetCommand(app);
   nf::app::addSimulateImuCommand(app);
   nf::app::addAlignCommand(app);
+  nf::app::addAllanCommand(app);
   std::string names;
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) {

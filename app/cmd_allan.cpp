@@ -1,0 +1,233 @@
+// nfbench allan: overlapping Allan deviation of rate data with confidence bounds (ESTIMATION.md
+// §12), and optionally the noise-term fit with the IEEE-952 graphical readings.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "nf/bench/rate_file.h"
+#include "nf/estimation/allan.h"
+#include "nf/estimation/allan_fit.h"
+#include "nf/estimation/units.h"
+
+namespace nf::app {
+namespace {
+
+namespace allan = est::allan;
+
+struct AllanArgs {
+  std::string input;
+  double rate_hz = 0.0;
+  int column = 1;
+  bool binary = false;
+  std::string taus = "decade";
+  int per_decade = 10;
+  std::string estimator = "oadev";
+  std::string noise = "auto";
+  double confidence = 0.683;
+  bool fit = false;
+  bool markov = false;
+  std::optional<double> markov_tau_s;
+  std::string units = "deg/h";
+  std::string format = "csv";
+};
+
+constexpr int kMinClusters = 9;
+
+double rateUnitInRadPerSecond(const std::string& units) {
+  if (units == "deg/h") return units::kDegPerHour;
+  if (units == "deg/s") return units::kDegPerSecond;
+  if (units == "rad/s") return 1.0;
+  throw std::runtime_error("--units '" + units + "' is not one of: deg/h, deg/s, rad/s");
+}
+
+std::optional<allan::NoiseType> noiseFromName(const std::string& name) {
+  if (name == "auto") return std::nullopt;
+  if (name == "white-phase") return allan::NoiseType::kWhitePhase;
+  if (name == "flicker-phase") return allan::NoiseType::kFlickerPhase;
+  if (name == "white-rate") return allan::NoiseType::kWhiteRate;
+  if (name == "flicker-rate") return allan::NoiseType::kFlickerRate;
+  if (name == "random-walk-rate") return allan::NoiseType::kRandomWalkRate;
+  throw std::runtime_error("--noise '" + name +
+                           "' is not one of: auto, white-phase, flicker-phase, white-rate, flicker-rate, random-walk-rate");
+}
+
+const char* noiseName(allan::NoiseType n) {
+  switch (n) {
+    case allan::NoiseType::kWhitePhase: return "white-phase";
+    case allan::NoiseType::kFlickerPhase: return "flicker-phase";
+    case allan::NoiseType::kWhiteRate: return "white-rate";
+    case allan::NoiseType::kFlickerRate: return "flicker-rate";
+    case allan::NoiseType::kRandomWalkRate: return "random-walk-rate";
+  }
+  return "unknown";
+}
+
+allan::Estimator estimatorFromName(const std::string& name) {
+  if (name == "oadev") return allan::Estimator::kOverlappingAllan;
+  if (name == "adev") return allan::Estimator::kAllan;
+  if (name == "ohdev") return allan::Estimator::kOverlappingHadamard;
+  throw std::runtime_error("--estimator '" + name + "' is not one of: oadev, adev, ohdev");
+}
+
+std::vector<std::int64_t> clusterSizes(const AllanArgs& args, std::int64_t n) {
+  if (args.taus == "octave") return allan::octaveClusterSizes(n, kMinClusters);
+  if (args.taus == "decade") return allan::perDecadeClusterSizes(n, args.per_decade, kMinClusters);
+  if (args.taus == "all") return allan::allClusterSizes(n, kMinClusters);
+  std::vector<double> taus;
+  std::stringstream list(args.taus);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    std::size_t used = 0;
+    double tau = 0.0;
+    try {
+      tau = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) {
+      throw std::runtime_error("--taus '" + args.taus + "': '" + item +
+                               "' is not a number (use octave, decade, all, or a comma-separated list of seconds)");
+    }
+    taus.push_back(tau);
+  }
+  try {
+    return allan::clusterSizesForTaus(taus, args.rate_hz, n, kMinClusters);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--taus: ") + e.what());
+  }
+}
+
+// One fitted term in lab units: name, the SI factor of one lab unit, and the lab unit.
+struct LabTerm {
+  const char* name;
+  const allan::Term* term;
+  double si_per_lab;
+  const char* unit;
+};
+
+void run(const AllanArgs& args) {
+  requireRange("--rate", args.rate_hz, 1e-6, 1e7);
+  requireRange("--confidence", args.confidence, 0.01, 0.999);
+  requireRange("--per-decade", args.per_decade, 1, 100);
+  if (args.format != "csv" && args.format != "json") {
+    throw std::runtime_error("--format '" + args.format + "' is not one of: csv, json");
+  }
+  const double unit_si = rateUnitInRadPerSecond(args.units);
+  allan::Options options;
+  options.estimator = estimatorFromName(args.estimator);
+  options.confidence = args.confidence;
+  options.noise = noiseFromName(args.noise);
+  if (args.markov_tau_s) requireRange("--markov-tau", *args.markov_tau_s, 1e-6, 1e9);
+
+  const std::vector<double> rate =
+      args.binary ? bench::readBinaryFloat64(args.input) : bench::readTextColumn(args.input, {args.column});
+  // The smallest τ needs kMinClusters clusters of one sample (plus the second difference).
+  bench::requireSamples(args.input, rate.size(), 2 * kMinClusters,
+                        "an Allan deviation with " + std::to_string(kMinClusters) + " clusters at the smallest tau");
+  const std::vector<std::int64_t> sizes = clusterSizes(args, static_cast<std::int64_t>(rate.size()));
+  const std::vector<allan::Point> curve = allan::deviation(rate, args.rate_hz, sizes, options);
+
+  std::optional<allan::NoiseFit> fit;
+  allan::Readings readings;
+  if (args.fit) {
+    allan::FitOptions fit_options;
+    fit_options.gauss_markov = args.markov || args.markov_tau_s.has_value();
+    fit_options.markov_tau_s = args.markov_tau_s;
+    fit_options.confidence = args.confidence;
+    fit = allan::fitNoiseTerms(curve, fit_options);
+    readings = allan::graphicalReadings(curve);
+  }
+  // Terms carry the input's rate unit u: N in u·√s, B in u, K in u/√s, R in u/s, Q in u·s.
+  const double u = unit_si;
+  std::vector<LabTerm> terms;
+  if (fit) {
+    terms = {{"quantization", &fit->quantization, units::kRadPerDeg / u, "deg"},
+             {"arw", &fit->white_rate, units::kDegPerRootHour / u, "deg/sqrt(h)"},
+             {"bias_instability", &fit->bias_instability, units::kDegPerHour / u, "deg/h"},
+             {"rrw", &fit->rate_random_walk, units::kDegPerHourPerRootHour / u, "deg/h/sqrt(h)"},
+             {"rate_ramp", &fit->rate_ramp, units::kDegPerHour / units::kSecondsPerHour / u, "deg/h/h"},
+             {"markov_sigma", &fit->markov_sigma, units::kDegPerHour / u, "deg/h"},
+             {"markov_tau", &fit->markov_tau, 1.0, "s"}};
+  }
+
+  if (args.format == "csv") {
+    std::cout << "tau_s,adev,adev_lo,adev_hi,n,edf,noise\n" << std::setprecision(10);
+    for (const allan::Point& p : curve) {
+      std::cout << p.tau << ',' << p.deviation << ',' << p.lo << ',' << p.hi << ',' << p.terms << ',' << p.edf << ','
+                << noiseName(p.noise) << '\n';
+    }
+    if (fit) {
+      // A second table after a blank line: scripts that want the curve stop at the blank line.
+      std::cout << "\nterm,value,lo,hi,unit\n";
+      for (const LabTerm& t : terms) {
+        if (!t.term->fitted) continue;
+        std::cout << t.name << ',' << t.term->value / t.si_per_lab << ',' << t.term->lo / t.si_per_lab << ','
+                  << t.term->hi / t.si_per_lab << ',' << t.unit << '\n';
+      }
+      const auto reading = [&](const char* name, const std::optional<double>& v, double si_per_lab, const char* unit) {
+        if (v) std::cout << name << ',' << *v / si_per_lab << ",,," << unit << '\n';
+      };
+      reading("ieee_arw_at_1s", readings.arw_at_1s, units::kDegPerRootHour / u, "deg/sqrt(h)");
+      reading("ieee_rrw_at_3s", readings.rrw_at_3s, units::kDegPerHourPerRootHour / u, "deg/h/sqrt(h)");
+      reading("ieee_bias_instability", readings.bias_instability, units::kDegPerHour / u, "deg/h");
+    }
+    return;
+  }
+  nlohmann::json doc;
+  doc["units"] = args.units;
+  doc["estimator"] = args.estimator;
+  doc["confidence"] = args.confidence;
+  for (const allan::Point& p : curve) {
+    doc["curve"].push_back({{"tau_s", p.tau}, {"adev", p.deviation}, {"adev_lo", p.lo}, {"adev_hi", p.hi},
+                            {"n", p.terms}, {"edf", p.edf}, {"noise", noiseName(p.noise)}});
+  }
+  if (fit) {
+    for (const LabTerm& t : terms) {
+      if (!t.term->fitted) continue;
+      doc["fit"][t.name] = {{"value", t.term->value / t.si_per_lab}, {"lo", t.term->lo / t.si_per_lab},
+                            {"hi", t.term->hi / t.si_per_lab}, {"unit", t.unit}};
+    }
+    doc["fit_chi_square"] = fit->chi_square;
+    doc["fit_dof"] = fit->dof;
+    if (readings.arw_at_1s) doc["ieee"]["arw_at_1s_deg_rt_h"] = *readings.arw_at_1s * u / units::kDegPerRootHour;
+    if (readings.rrw_at_3s) doc["ieee"]["rrw_at_3s_deg_h_rt_h"] = *readings.rrw_at_3s * u / units::kDegPerHourPerRootHour;
+    if (readings.bias_instability) doc["ieee"]["bias_instability_deg_h"] = *readings.bias_instability * u / units::kDegPerHour;
+    doc["ieee"]["tau_min_s"] = readings.tau_min;
+  }
+  std::cout << doc.dump(2) << '\n';
+}
+
+}  // namespace
+
+void addAllanCommand(CLI::App& app) {
+  auto args = std::make_shared<AllanArgs>();
+  CLI::App* cmd = app.add_subcommand("allan", "Allan deviation of rate data with confidence bounds and noise-term fit");
+  cmd->add_option("--input", args->input, "rate samples: text/CSV column, or raw little-endian float64 with --binary")
+      ->required();
+  cmd->add_option("--rate", args->rate_hz, "sample rate [Hz]")->required();
+  cmd->add_option("--column", args->column, "1-based column of a text file (default 1)");
+  cmd->add_flag("--binary", args->binary, "input is raw little-endian float64");
+  cmd->add_option("--taus", args->taus,
+                  "octave (2^k samples), decade (--per-decade per decade), all, or a comma-separated list of seconds");
+  cmd->add_option("--per-decade", args->per_decade, "cluster times per decade for --taus decade (default 10)");
+  cmd->add_option("--estimator", args->estimator, "oadev (default), adev, ohdev (overlapping Hadamard)");
+  cmd->add_option("--noise", args->noise,
+                  "noise type for the confidence intervals: auto (identified per tau), white-phase, flicker-phase, "
+                  "white-rate, flicker-rate, random-walk-rate");
+  cmd->add_option("--confidence", args->confidence, "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %)");
+  cmd->add_flag("--fit", args->fit, "fit quantization, ARW, bias instability, RRW and rate ramp");
+  cmd->add_flag("--markov", args->markov, "with --fit: add a first-order Gauss-Markov term (tau searched)");
+  cmd->add_option("--markov-tau", args->markov_tau_s, "with --fit: Gauss-Markov term with this correlation time [s]");
+  cmd->add_option("--units", args->units, "rate unit of the input: deg/h (default), deg/s, rad/s (for the fit)");
+  cmd->add_option("--format", args->format, "csv|json");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace nf::app

@@ -1,0 +1,71 @@
+#!/bin/sh
+# nfbench allan: CSV contract (tau_s,adev,adev_lo,adev_hi,n), the white-rate law σ(τ) = N/√τ on
+# generated data, the fit's ARW, text and binary input, and the one-line refusals.
+# Needs NFBENCH (set by CTest).
+set -u
+. "$(dirname "$0")/lib.sh"
+PYTHON=/usr/bin/python3
+
+# 40 000 white-rate samples at 10 Hz, σ = 3 deg/h per sample: N = 3/√10 deg/h·√s, so
+# σ(1 s) = 0.9487 deg/h and N = 0.9487/60 deg/√h = 0.015811 deg/√h. Fixed seed.
+$PYTHON - "$tmp" <<'PY'
+import random, struct, sys
+random.seed(1234)
+d = sys.argv[1]
+v = [random.gauss(0.0, 3.0) for _ in range(40000)]
+with open(d + "/white.csv", "w") as f:
+    f.write("# white rate noise, deg/h\ntime_s,rate_deg_h\n")
+    for i, x in enumerate(v):
+        f.write("%.3f,%.17g\n" % (i / 10.0, x))
+with open(d + "/white.bin", "wb") as f:
+    f.write(struct.pack("<%dd" % len(v), *v))
+with open(d + "/nan.csv", "w") as f:
+    f.write("1\n2\nnan\n4\n")
+with open(d + "/short.csv", "w") as f:
+    f.write("\n".join(str(x) for x in v[:10]) + "\n")
+PY
+
+"$NFBENCH" allan --input "$tmp/white.csv" --column 2 --rate 10 --taus octave >"$tmp/out.csv" 2>"$tmp/err" \
+  || fail "allan exited non-zero: $(cat "$tmp/err")"
+case $(sed -n 1p "$tmp/out.csv") in
+  tau_s,adev,adev_lo,adev_hi,n*) ;;
+  *) fail "header: $(sed -n 1p "$tmp/out.csv")" ;;
+esac
+# τ = 0.8 s (m = 8): expected 0.9487/sqrt(0.8) = 1.0607; 1σ of the estimate ≈ 0.4 %, check 3 %.
+awk -F, 'NR > 1 && $1 == 0.8 { found = 1; e = 1.0607; d = $2 - e; if (d < 0) d = -d; if (d > 0.03 * e) exit 1;
+         if (!($3 < $2 && $2 < $4)) exit 1 } END { exit !found }' "$tmp/out.csv" \
+  || fail "adev at 0.8 s off the white-rate law: $(grep '^0.8,' "$tmp/out.csv")"
+
+"$NFBENCH" allan --input "$tmp/white.bin" --binary --rate 10 --taus octave >"$tmp/bin.csv" 2>/dev/null || fail "--binary failed"
+cmp -s "$tmp/out.csv" "$tmp/bin.csv" || fail "text and binary input give different curves"
+
+"$NFBENCH" allan --input "$tmp/white.csv" --column 2 --rate 10 --taus 1,10,100 >"$tmp/list.csv" 2>/dev/null || fail "--taus list failed"
+[ "$(cut -d, -f1 "$tmp/list.csv" | tail -n +2 | tr '\n' ' ')" = "1 10 100 " ] || fail "--taus 1,10,100 gave: $(cut -d, -f1 "$tmp/list.csv" | tr '\n' ' ')"
+
+# The fit's ARW (deg/√h) must be within 3 % of 0.015811 and its interval must contain it.
+"$NFBENCH" allan --input "$tmp/white.csv" --column 2 --rate 10 --fit --format json >"$tmp/fit.json" 2>"$tmp/err" \
+  || fail "--fit failed: $(cat "$tmp/err")"
+$PYTHON - "$tmp/fit.json" <<'PY' || fail "fit json: $(head -c 400 "$tmp/fit.json")"
+import json, sys
+d = json.load(open(sys.argv[1]))
+n = d["fit"]["arw"]
+assert abs(n["value"] - 0.015811) < 0.03 * 0.015811, n
+assert n["lo"] <= 0.015811 <= n["hi"], n
+assert d["fit"]["arw"]["unit"] == "deg/sqrt(h)"
+assert len(d["curve"]) > 10
+PY
+
+expect_error() {
+  word=$1; shift
+  if "$NFBENCH" allan "$@" >/dev/null 2>"$tmp/err"; then fail "'$*' exited 0"; return; fi
+  [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "'$*': expected one stderr line, got: $(cat "$tmp/err")"
+  grep -q -- "$word" "$tmp/err" || fail "'$*': message lacks '$word': $(cat "$tmp/err")"
+}
+expect_error "nan.csv:3" --input "$tmp/nan.csv" --rate 10
+expect_error "at least 18" --input "$tmp/short.csv" --rate 10
+expect_error "--taus" --input "$tmp/white.csv" --column 2 --rate 10 --taus 1,x
+expect_error "--units" --input "$tmp/white.csv" --column 2 --rate 10 --fit --units mph
+expect_error "--rate" --input "$tmp/white.csv" --column 2 --rate 0
+expect_error "not a multiple of 8" --input "$tmp/nan.csv" --binary --rate 10
+
+finish cli_allan
