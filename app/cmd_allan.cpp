@@ -26,6 +26,7 @@ struct AllanArgs {
   double rate_hz = 0.0;
   int column = 1;
   bool binary = false;
+  bool increments = false;
   std::string taus = "decade";
   int per_decade = 10;
   std::string estimator = "oadev";
@@ -126,8 +127,11 @@ void run(const AllanArgs& args) {
   options.noise = noiseFromName(args.noise);
   if (args.markov_tau_s) requireRange("--markov-tau", *args.markov_tau_s, 1e-6, 1e9);
 
-  const std::vector<double> rate =
+  std::vector<double> rate =
       args.binary ? bench::readBinaryFloat64(args.input) : bench::readTextColumn(args.input, {args.column});
+  if (args.increments) {
+    for (double& v : rate) v *= args.rate_hz;  // angle per sample -> mean rate over the sample
+  }
   // The smallest τ needs kMinClusters clusters of one sample (plus the second difference).
   bench::requireSamples(args.input, rate.size(), 2 * kMinClusters,
                         "an Allan deviation with " + std::to_string(kMinClusters) + " clusters at the smallest tau");
@@ -214,6 +218,9 @@ void addAllanCommand(CLI::App& app) {
   cmd->add_option("--rate", args->rate_hz, "sample rate [Hz]")->required();
   cmd->add_option("--column", args->column, "1-based column of a text file (default 1)");
   cmd->add_flag("--binary", args->binary, "input is raw little-endian float64");
+  cmd->add_flag("--increments", args->increments,
+                "values are angle increments per sample (e.g. dtheta_x_rad of an nfbench IMU file, with --units "
+                "rad/s); they are divided by the sample interval");
   cmd->add_option("--taus", args->taus,
                   "octave (2^k samples), decade (--per-decade per decade), all, or a comma-separated list of seconds");
   cmd->add_option("--per-decade", args->per_decade, "cluster times per decade for --taus decade (default 10)");

@@ -55,6 +55,14 @@ assert d["fit"]["arw"]["unit"] == "deg/sqrt(h)"
 assert len(d["curve"]) > 10
 PY
 
+# An nfbench IMU file read directly: angle increments of the x gyro, 3 h at 10 Hz, Table 1R errors.
+# ARW is estimated to ≈ 0.3 % from 1e5 samples, so the fit must land within 3 % of 0.008 deg/√h.
+"$NFBENCH" simulate-imu --duration 10800 --rate 10 --seed 5 --out "$tmp/imu.csv" 2>/dev/null || fail "simulate-imu failed"
+"$NFBENCH" allan --input "$tmp/imu.csv" --column 2 --increments --units rad/s --rate 10 --taus octave --fit \
+  --markov-tau 60 >"$tmp/imu_fit.csv" 2>"$tmp/err" || fail "allan on an IMU file: $(cat "$tmp/err")"
+awk -F, '$1 == "arw" { found = 1; d = $2 - 0.008; if (d < 0) d = -d; if (d > 0.03 * 0.008 || $5 != "deg/sqrt(h)") exit 1 }
+         END { exit !found }' "$tmp/imu_fit.csv" || fail "ARW from the IMU file: $(grep '^arw' "$tmp/imu_fit.csv")"
+
 expect_error() {
   word=$1; shift
   if "$NFBENCH" allan "$@" >/dev/null 2>"$tmp/err"; then fail "'$*' exited 0"; return; fi
