@@ -125,8 +125,11 @@ inline __attribute__((always_inline)) double blockSum(const double* hi, const do
   const double* l3 = lo + 3 * m;
   auto diff = [&](std::int64_t j) {
     if constexpr (kOrder == 2) {
-      const double dh = (h2[j] - h1[j]) - (h1[j] - h0[j]);  // exact: integers·quantum < 2^53
-      const double dl = (l2[j] - l1[j]) - (l1[j] - l0[j]);
+      // (h2 + h0) − 2·h1 is exact (integers·quantum: |h2 + h0| < 2^51 q, result < 2^53 q) with or
+      // without contraction to an FMA; the contracted form needs 1 add + 1 FMA instead of 3 adds,
+      // which relieves the add ports that bound this loop (~12% on 110 τ × 1e7).
+      const double dh = (h2[j] + h0[j]) - 2.0 * h1[j];
+      const double dl = (l2[j] + l0[j]) - 2.0 * l1[j];
       return dh + dl;
     } else {
       const double dh = ((h3[j] - h0[j]) - 3.0 * (h2[j] - h1[j]));
