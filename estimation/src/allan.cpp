@@ -20,7 +20,10 @@
 //    lo_j = θ_j − hi_j (|lo| ≤ q/2). Sums of ±hi with small integer weights are then exact
 //    integers·q, so a second (third) difference is exact in its hi part and carries only the
 //    rounding of the tiny lo part: relative error ~1e-16 whatever N, offset or noise type.
-//  * Memory: hi + lo = 2 doubles per phase point, i.e. twice the input; nothing per τ.
+//  * Memory: hi + lo = 2 doubles per phase point. The overlapping estimators keep only a ring of
+//    order·m_max + one block of them (filled as the sweep advances; ~35 MB for 1e7 samples at
+//    m ≤ M/9) plus ≤ 65536 averages per distinct identification factor; the non-overlapping
+//    Allan variance keeps the whole phase (twice the input).
 //  * Speed: the per-τ sums are memory bound if each τ streams the whole array (110 τ × 160 MB).
 //    All cluster sizes are instead swept together, block by block of the leading index, so the
 //    trailing windows (j+m, j) are still in cache from when they were the leading window; the
@@ -111,18 +114,19 @@ SplitPhase buildPhase(const std::vector<double>& rate) {
 }
 
 // Σ over j in [j0, j1) of (second or third difference at lag m)², 8 independent lanes.
+// h[k], l[k]: the window of phase index j + k·m at the first term; terms j = 0 … len − 1.
 template <int kOrder>
-inline __attribute__((always_inline)) double blockSum(const double* hi, const double* lo, std::int64_t j0,
-                                                      std::int64_t j1, std::int64_t m) {
+inline __attribute__((always_inline)) double blockSum(const double* const* h, const double* const* l,
+                                                      std::int64_t len) {
   double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  const double* h0 = hi;
-  const double* h1 = hi + m;
-  const double* h2 = hi + 2 * m;
-  const double* h3 = hi + 3 * m;
-  const double* l0 = lo;
-  const double* l1 = lo + m;
-  const double* l2 = lo + 2 * m;
-  const double* l3 = lo + 3 * m;
+  const double* h0 = h[0];
+  const double* h1 = h[1];
+  const double* h2 = h[2];
+  const double* h3 = h[kOrder == 3 ? 3 : 2];
+  const double* l0 = l[0];
+  const double* l1 = l[1];
+  const double* l2 = l[2];
+  const double* l3 = l[kOrder == 3 ? 3 : 2];
   auto diff = [&](std::int64_t j) {
     if constexpr (kOrder == 2) {
       // (h2 + h0) − 2·h1 is exact (integers·quantum: |h2 + h0| < 2^51 q, result < 2^53 q) with or
@@ -137,39 +141,131 @@ inline __attribute__((always_inline)) double blockSum(const double* hi, const do
       return dh + dl;
     }
   };
-  std::int64_t j = j0;
-  for (; j + 8 <= j1; j += 8) {
+  std::int64_t j = 0;
+  for (; j + 8 <= len; j += 8) {
     for (int k = 0; k < 8; ++k) {
       const double d = diff(j + k);
       acc[k] += d * d;
     }
   }
   double tail = 0.0;
-  for (; j < j1; ++j) {
+  for (; j < len; ++j) {
     const double d = diff(j);
     tail += d * d;
   }
   return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail;
 }
 
-// For each cluster size: Σ_j (difference of order kOrder)² over j = 0 … N_θ − kOrder·m − 1.
-// Blocks of the leading index j + kOrder·m so that all τ share the cached trailing windows.
+// For each cluster size, the terms of Σ_j (difference of order kOrder)² whose leading index
+// j + kOrder·m lies in the block [p0, p1): all τ share the cached trailing windows. The phase
+// lives in a ring of `ring` slots (index i at slot i mod ring) followed by a mirror of slots
+// [0, kBlock), so every window of ≤ kBlock points is contiguous.
 template <int kOrder>
-__attribute__((target_clones("avx512f", "avx2", "default"))) void overlappingSums(
-    const double* hi, const double* lo, std::int64_t num_phase, const std::int64_t* ms, std::size_t count,
-    double* sums, double* compensation) {
+__attribute__((target_clones("avx512f", "avx2", "default"))) void sweepBlock(
+    const double* hi, const double* lo, std::int64_t ring, std::int64_t p0, std::int64_t p1,
+    const std::int64_t* ms, std::size_t count, double* sums, double* compensation) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::int64_t lead = kOrder * ms[i];
+    const std::int64_t j0 = std::max<std::int64_t>(0, p0 - lead);
+    const std::int64_t j1 = p1 - lead;
+    if (j1 <= j0) continue;
+    const double* h[4];
+    const double* l[4];
+    for (int k = 0; k <= kOrder; ++k) {
+      const std::int64_t slot = (j0 + k * ms[i]) % ring;
+      h[k] = hi + slot;
+      l[k] = lo + slot;
+    }
+    const double b = blockSum<kOrder>(h, l, j1 - j0);
+    // Neumaier across ~N/4096 blocks (inside a block the 8 lanes sum ≤ 512 positive terms each).
+    const double t = sums[i] + b;
+    compensation[i] += std::abs(sums[i]) >= std::abs(b) ? (sums[i] - t) + b : (b - t) + sums[i];
+    sums[i] = t;
+  }
+}
+
+// Identification averages z_k = (θ_{(k+1)f} − θ_{kf})/f, k < count, collected as the phase streams.
+struct IdSeries {
+  std::int64_t f = 1;
+  std::int64_t count = 0;
+  std::int64_t next = 0;  // next multiple k of f to read
+  double prev_hi = 0.0, prev_lo = 0.0;
+  std::vector<double> z;
+};
+
+// Overlapping Allan / Hadamard sums without a full phase array: the split phase is produced block
+// by block into a ring of order·m_max + kBlock points (plus a kBlock mirror), ~35 MB instead of
+// 160 MB for 1e7 samples at m ≤ M/9, so most first-touch page faults and half the memory go.
+// The quantum comes from the bound Σ|y − c| ≥ max|θ| (one vectorized pass) instead of a serial
+// double-double pass: q is at most a few powers of two coarser, the split stays exact.
+void streamingOverlappingSums(const std::vector<double>& rate, int order, const std::vector<std::int64_t>& ms,
+                              double* sums, double* compensation, std::vector<IdSeries>& ids) {
+  const auto num_samples = static_cast<std::int64_t>(rate.size());
+  const std::int64_t num_phase = num_samples + 1;
+  const double c = rate.empty() ? 0.0 : rate[0];
+  double bound = 0.0;
+  for (double v : rate) bound += std::abs(v - c);
+  // Σ of M non-negative doubles: relative error ≤ (M − 1)·2^-53; |v − c| rounding adds 2^-53.
+  bound *= 1.0 + static_cast<double>(num_samples + 2) * 0x1p-52;
+  if (bound == 0.0) {  // constant data: every phase point is exactly 0
+    for (IdSeries& id : ids) id.z.assign(static_cast<std::size_t>(id.count), 0.0);
+    return;
+  }
+  int exponent = 0;
+  std::frexp(bound, &exponent);  // max|θ| ≤ bound < 2^exponent
+  const double quantum = std::ldexp(1.0, exponent - 50);
+  const double inv_quantum = std::ldexp(1.0, 50 - exponent);
+  constexpr double kRound = 6755399441055744.0;  // 1.5 · 2^52, see buildPhase
+
+  const std::int64_t m_max = ms.empty() ? 0 : *std::max_element(ms.begin(), ms.end());
+  const std::int64_t need = std::min(order * m_max + kBlock, num_phase);
+  const std::int64_t ring = (need + kBlock - 1) / kBlock * kBlock;
+  const Buffer hi = allocateBuffer(static_cast<std::size_t>(ring + kBlock));
+  const Buffer lo = allocateBuffer(static_cast<std::size_t>(ring + kBlock));
+  for (IdSeries& id : ids) id.z.resize(static_cast<std::size_t>(id.count));
+
+  double s_hi = 0.0, s_lo = 0.0;
   for (std::int64_t p0 = 0; p0 < num_phase; p0 += kBlock) {
     const std::int64_t p1 = std::min(num_phase, p0 + kBlock);
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::int64_t lead = kOrder * ms[i];
-      const std::int64_t j0 = std::max<std::int64_t>(0, p0 - lead);
-      const std::int64_t j1 = p1 - lead;
-      if (j1 <= j0) continue;
-      const double b = blockSum<kOrder>(hi, lo, j0, j1, ms[i]);
-      // Neumaier across ~N/4096 blocks (inside a block the 8 lanes sum ≤ 512 positive terms each).
-      const double t = sums[i] + b;
-      compensation[i] += std::abs(sums[i]) >= std::abs(b) ? (sums[i] - t) + b : (b - t) + sums[i];
-      sums[i] = t;
+    const std::int64_t base = p0 % ring;  // a multiple of kBlock: the block does not wrap
+    double* bh = hi.get() + base;
+    double* bl = lo.get() + base;
+    for (std::int64_t i = p0; i < p1; ++i) {
+      if (i == 0) {
+        bh[0] = 0.0;
+        bl[0] = 0.0;
+        continue;
+      }
+      double a_hi, a_lo;
+      twoSum(rate[static_cast<std::size_t>(i - 1)], -c, a_hi, a_lo);  // exact y − c
+      double t, e;
+      twoSum(s_hi, a_hi, t, e);
+      e += s_lo + a_lo;
+      s_hi = t + e;
+      s_lo = e - (s_hi - t);
+      const double h = ((s_hi * inv_quantum + kRound) - kRound) * quantum;
+      bh[i - p0] = h;
+      bl[i - p0] = (s_hi - h) + s_lo;
+    }
+    if (base == 0) {
+      std::copy(bh, bh + (p1 - p0), hi.get() + ring);
+      std::copy(bl, bl + (p1 - p0), lo.get() + ring);
+    }
+    for (IdSeries& id : ids) {
+      for (; id.next <= id.count && id.next * id.f < p1; ++id.next) {
+        const std::int64_t slot = (id.next * id.f) % ring;
+        const double h = hi[static_cast<std::size_t>(slot)], l = lo[static_cast<std::size_t>(slot)];
+        if (id.next > 0) {
+          id.z[static_cast<std::size_t>(id.next - 1)] = ((h - id.prev_hi) + (l - id.prev_lo)) / static_cast<double>(id.f);
+        }
+        id.prev_hi = h;
+        id.prev_lo = l;
+      }
+    }
+    if (order == 2) {
+      sweepBlock<2>(hi.get(), lo.get(), ring, p0, p1, ms.data(), ms.size(), sums, compensation);
+    } else {
+      sweepBlock<3>(hi.get(), lo.get(), ring, p0, p1, ms.data(), ms.size(), sums, compensation);
     }
   }
 }
@@ -460,28 +556,44 @@ std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate
     if (num_samples < order * m) throw std::invalid_argument(fitMessage(m, order * m, num_samples));
   }
   checkFinite(rate);
-  const SplitPhase phase = buildPhase(rate);
   const std::int64_t num_phase = num_samples + 1;
   const std::size_t count = cluster_sizes.size();
 
   std::vector<double> sums(count, 0.0), comp(count, 0.0);
   std::vector<std::int64_t> terms(count, 0);
+  std::vector<NoiseType> noise(count, NoiseType::kWhiteRate);
   if (options.estimator == Estimator::kAllan) {
+    const SplitPhase phase = buildPhase(rate);
     for (std::size_t i = 0; i < count; ++i) {
       terms[i] = num_samples / cluster_sizes[i] - 1;
       sums[i] = nonOverlappingSum(phase, cluster_sizes[i], terms[i]);
+      if (!options.noise) noise[i] = identifyFromPhase(phase, num_samples, cluster_sizes[i]);
     }
   } else {
-    if (order == 2) {
-      overlappingSums<2>(phase.hi.get(), phase.lo.get(), num_phase, cluster_sizes.data(), count, sums.data(),
-                         comp.data());
-    } else {
-      overlappingSums<3>(phase.hi.get(), phase.lo.get(), num_phase, cluster_sizes.data(), count, sums.data(),
-                         comp.data());
+    std::vector<IdSeries> ids;           // one per distinct identification factor
+    std::vector<std::size_t> id_of(count, 0);
+    if (!options.noise) {
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::int64_t f = identificationFactor(num_samples, cluster_sizes[i]);
+        auto it = std::find_if(ids.begin(), ids.end(), [f](const IdSeries& s) { return s.f == f; });
+        if (it == ids.end()) {
+          IdSeries s;
+          s.f = f;
+          s.count = std::min(num_samples / f, kMaxIdPoints);
+          ids.push_back(std::move(s));
+          it = ids.end() - 1;
+        }
+        id_of[i] = static_cast<std::size_t>(it - ids.begin());
+      }
     }
+    streamingOverlappingSums(rate, order, cluster_sizes, sums.data(), comp.data(), ids);
     for (std::size_t i = 0; i < count; ++i) {
       sums[i] += comp[i];
       terms[i] = num_phase - order * cluster_sizes[i];
+      if (!options.noise) {
+        const IdSeries& s = ids[id_of[i]];
+        noise[i] = s.count < 4 ? NoiseType::kWhiteRate : identifyFromAverages(s.z, 2);
+      }
     }
   }
 
@@ -497,7 +609,7 @@ std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate
     pt.tau = md / sample_rate_hz;
     pt.deviation = std::sqrt(variance);
     pt.terms = terms[i];
-    pt.noise = options.noise ? *options.noise : identifyFromPhase(phase, num_samples, m);
+    pt.noise = options.noise ? *options.noise : noise[i];
     const int alpha = static_cast<int>(pt.noise);
     switch (options.estimator) {
       case Estimator::kOverlappingAllan: pt.edf = overlappingAllanEdf(pt.noise, num_phase, m); break;
