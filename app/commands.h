@@ -10,5 +10,7 @@ void addBudgetCommand(CLI::App& app);
 void addSimulateImuCommand(CLI::App& app);
 void addAlignCommand(CLI::App& app);
 void addAllanCommand(CLI::App& app);
+void addSimTurntableCommand(CLI::App& app);
+void addTurntableCommand(CLI::App& app);
 
 }  // namespace nf::app

@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   nf::app::addSimulateImuCommand(app);
   nf::app::addAlignCommand(app);
   nf::app::addAllanCommand(app);
+  nf::app::addSimTurntableCommand(app);
+  nf::app::addTurntableCommand(app);
   std::string names;
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) {

@@ -1,4 +1,6 @@
 include(GoogleTest)
 add_subdirectory(estimation)
+add_subdirectory(hal)
+add_subdirectory(database)
 add_subdirectory(bench)
 add_subdirectory(app)

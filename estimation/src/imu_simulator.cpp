@@ -127,12 +127,13 @@ ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed)
   for (int i = 0; i < 3; ++i) errors_.gyro_markov[i] = gyro.markov_sigma * rng_.normal();
   for (int i = 0; i < 3; ++i) errors_.accel_bias[i] = accel.bias_sigma * rng_.normal();
   errors_.gyro_rrw.setZero();
+  last_alpha_ = config.motion.angle(0.0);
 }
 
 Eigen::Matrix3d ImuSimulator::tableToNav() const { return c_r_n_; }
 
 Eigen::Matrix3d ImuSimulator::bodyToNav() const {
-  return c_r_n_ * rotZ(config_.motion.angle(t_)) * c_b_table_;
+  return c_r_n_ * rotZ(last_alpha_) * c_b_table_;
 }
 
 ImuSample ImuSimulator::next() {
@@ -172,8 +173,40 @@ ImuSample ImuSimulator::next() {
   } else {
     addPiece(t0, t1, alpha0, alpha1);
   }
-  const double delta_alpha = alpha1 - alpha0;
+  return finishSample(t1, dt, int_cos, int_sin, alpha1 - alpha0, alpha1);
+}
 
+ImuSample ImuSimulator::nextDriven(const AnglePoint* knots, std::size_t count) {
+  const double t0 = static_cast<double>(seq_) / config_.sample_rate;
+  const double t1 = static_cast<double>(seq_ + 1) / config_.sample_rate;
+  if (count < 2 || knots[0].t > t0 + 1e-9 || std::abs(knots[count - 1].t - t1) > 1e-9) {
+    throw std::invalid_argument("ImuSimulator::nextDriven: knots must span the sample interval [" +
+                                std::to_string(t0) + ", " + std::to_string(t1) + "] s");
+  }
+  double int_cos = 0.0;
+  double int_sin = 0.0;
+  for (std::size_t i = 1; i < count; ++i) {
+    // Clip the first piece at t0 (a knot may sit before the interval's start).
+    double ta = knots[i - 1].t;
+    double aa = knots[i - 1].alpha;
+    const double tb = knots[i].t;
+    const double ab = knots[i].alpha;
+    if (tb <= t0) continue;
+    if (ta < t0) {
+      aa += (ab - aa) * (t0 - ta) / (tb - ta);
+      ta = t0;
+    }
+    const double h = tb - ta;
+    if (h <= 0.0) continue;
+    const double k = h * sinc(0.5 * (ab - aa));
+    int_cos += k * std::cos(0.5 * (aa + ab));
+    int_sin += k * std::sin(0.5 * (aa + ab));
+  }
+  return finishSample(t1, t1 - t0, int_cos, int_sin, knots[count - 1].alpha - last_alpha_, knots[count - 1].alpha);
+}
+
+ImuSample ImuSimulator::finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha,
+                                     double alpha1) {
   ImuSample sample;
   sample.t = t1;
   sample.dt = dt;
@@ -201,6 +234,7 @@ ImuSample ImuSimulator::next() {
 
   t_ = t1;
   ++seq_;
+  last_alpha_ = alpha1;
   return sample;
 }
 

@@ -5,6 +5,7 @@
 // and §2.2 are added with their exact discretisation. Same seed and config => bit-identical output
 // on the same platform (the normal deviates come from our own generator, not <random>'s
 // implementation-defined distributions).
+#include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -51,14 +52,26 @@ struct TrueSensorErrors {
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();   ///< ∇_b [m/s²]
 };
 
+/// The table's true angle at one instant, for a table driven from outside the simulator.
+struct AnglePoint {
+  double t = 0.0;      ///< [s]
+  double alpha = 0.0;  ///< [rad], unwrapped
+};
+
 class ImuSimulator {
  public:
   ImuSimulator(const SimulationConfig& config, std::uint64_t seed);
 
   /// The next sample over (t_k, t_k + 1/rate]; seq counts from 0, t of the first sample is 1/rate.
   ImuSample next();
+  /// The next sample when the table is driven from outside (a physical table model rather than
+  /// config().motion): `knots` covers the sample's interval in increasing time, the first knot at
+  /// or before its start, the last at its end (t = (seq+1)/rate); α is taken linear between knots.
+  ImuSample nextDriven(const AnglePoint* knots, std::size_t count);
 
   double time() const { return t_; }
+  /// The encoder angle after the last sample (config().motion's, or the last driven knot's).
+  double tableAngle() const { return last_alpha_; }
   const SimulationConfig& config() const { return config_; }
   /// C_r^n: the true attitude of the table-zero frame (constant: the table base is Earth-fixed).
   Eigen::Matrix3d tableToNav() const;
@@ -73,12 +86,15 @@ class ImuSimulator {
   NormalRng rng_;
   double t_ = 0.0;
   std::uint64_t seq_ = 0;
+  double last_alpha_ = 0.0;
   TrueSensorErrors errors_;
   // Implementation state (precomputed constants) is private to the .cpp.
   Eigen::Matrix3d c_r_n_;
   Eigen::Matrix3d c_b_table_;
   Eigen::Vector3d omega_ie_n_;
   Eigen::Vector3d f_n_;
+  /// Truth + errors for one sample, given ∫cos α dt and ∫sin α dt over it.
+  ImuSample finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha, double alpha1);
   // The truth increments need only these: the table axis u in body coordinates and the body
   // vectors at α = 0 split along u (parallel part, perpendicular part, u × v), ESTIMATION.md §2.4.
   Eigen::Vector3d table_axis_b_;

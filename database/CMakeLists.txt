@@ -1,0 +1,1 @@
+# SQLite store (filled by the database work).

@@ -1,0 +1,1 @@
+// Replaced by the CAN IMU sources.

@@ -1,0 +1,59 @@
+#pragma once
+// A stream of timestamped IMU increments (ARCHITECTURE.md "Hardware abstraction").
+//
+// Threading contract: read() blocks up to its timeout; call it from the bench's worker thread.
+// integrity() and lastStatus() may be called from any thread (they return copies).
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "nf/estimation/imu_sample.h"
+
+namespace nf::hal {
+
+/// Sample-integrity counters, as a trial reports them (issue "bench": drops, CRC failures, gaps,
+/// timestamp jitter).
+struct ImuIntegrity {
+  std::uint64_t frames = 0;             ///< frames received with one of our IDs
+  std::uint64_t samples = 0;            ///< complete samples delivered
+  std::uint64_t dropped_samples = 0;    ///< gaps in the sample counter
+  std::uint64_t duplicated_samples = 0;
+  std::uint64_t out_of_order_samples = 0;
+  std::uint64_t incomplete_samples = 0; ///< a sample whose frames never all arrived
+  std::uint64_t crc_errors = 0;
+  std::uint64_t bad_dlc = 0;
+  std::uint64_t rolling_counter_errors = 0;
+  std::uint64_t error_frames = 0;       ///< CAN error frames (SocketCAN only)
+  std::uint64_t unknown_frames = 0;     ///< other IDs on the bus
+  double max_gap_s = 0.0;               ///< largest receive-time gap between samples
+  double jitter_rms_s = 0.0;            ///< RMS of receive-time interval minus the nominal period
+};
+
+/// The IMU's status frame.
+struct ImuStatusReport {
+  double temperature_c = 0.0;
+  std::uint16_t bit_flags = 0;  ///< built-in-test flags, see docs/can-imu-protocol.md
+  std::uint32_t sample_counter = 0;
+};
+
+enum class ReadStatus { kSample, kTimeout, kEndOfStream };
+
+class ImuSource {
+ public:
+  virtual ~ImuSource() = default;
+  ImuSource() = default;
+  ImuSource(const ImuSource&) = delete;
+  ImuSource& operator=(const ImuSource&) = delete;
+
+  /// The next complete sample, in IMU time (t from the sample counter, dt = 1/rate); seq is the
+  /// IMU's sample counter, unwrapped. table_angle is left 0: the bench puts the turntable's angle on
+  /// the sample. Throws HalError on a transport failure.
+  virtual ReadStatus read(est::ImuSample& sample, double timeout_s) = 0;
+
+  virtual ImuIntegrity integrity() const = 0;
+  virtual std::optional<ImuStatusReport> lastStatus() const = 0;
+  virtual double sampleRate() const = 0;
+  virtual std::string identity() const = 0;
+};
+
+}  // namespace nf::hal

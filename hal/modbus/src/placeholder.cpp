@@ -1,0 +1,1 @@
+// Replaced by the Modbus turntable sources.

@@ -1,0 +1,81 @@
+#pragma once
+// The simulated world (ARCHITECTURE.md "Hardware abstraction"): one truth that the simulated
+// turntable and the simulated IMU share. Earth rate and gravity at the bench site, the table's
+// motion (TableModel, commanded over Modbus), the IMU's mounting on the table, and the stochastic
+// sensor errors of estimation/'s error model (ImuSimulator driven by the table's true angle).
+//
+// Time: a virtual clock advanced by nextSample(), one IMU period per call. At speed 0 ("max") it
+// runs as fast as the IMU emulator is read; at speed N it is paced so that virtual time runs N
+// times wall time. Thread-safe: the Modbus server thread and the IMU emulator thread share it.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "nf/estimation/imu_sample.h"
+#include "nf/estimation/imu_simulator.h"
+#include "nf/estimation/parameters.h"
+#include "nf/hal/sim/table_model.h"
+
+namespace nf::hal::sim {
+
+struct SimWorldConfig {
+  est::Site site;                  ///< bench latitude and height
+  est::ImuErrorModel errors;       ///< the IMU's true errors (zero => error-free)
+  double sample_rate = 100.0;      ///< IMU output rate [Hz]
+  double table_heading = 0.0;      ///< true heading of the table's zero mark [rad] (the answer)
+  double table_pitch = 0.0;        ///< tilt of the table base [rad]
+  double table_roll = 0.0;
+  Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
+  TableDynamics table;
+  double initial_table_angle = 0.0;  ///< [rad]
+  std::uint64_t seed = 1;
+  double speed = 0.0;  ///< 0: as fast as read; N > 0: N × wall time
+
+  /// The reference parameters' error model and site (ESTIMATION.md Table 1R).
+  static SimWorldConfig reference(std::uint64_t seed = 1);
+};
+
+class SimWorld {
+ public:
+  explicit SimWorld(const SimWorldConfig& config);
+
+  /// Advance the clock by one IMU period and return the sample the IMU measured over it
+  /// (table_angle = the true table angle at its end). At speed N, sleeps to keep pace.
+  est::ImuSample nextSample();
+
+  /// Run `fn` on the table model under the world's lock (the Modbus server's commands and reads).
+  template <typename Fn>
+  auto withTable(Fn&& fn) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return fn(table_);
+  }
+  TableState tableState() const;
+  /// Position latched at the last IMU sample (SyncLatch semantics: counter = that sample's seq).
+  SyncLatch syncLatch() const;
+
+  double time() const;
+  std::uint64_t samplesProduced() const;
+  double trueTableHeading() const { return config_.table_heading; }
+  const SimWorldConfig& config() const { return config_; }
+  void setSpeed(double speed);
+  /// The true C_b^n after the last sample and the true sensor errors (for tests).
+  Eigen::Matrix3d bodyToNav() const;
+  est::TrueSensorErrors sensorErrors() const;
+
+ private:
+  SimWorldConfig config_;
+  mutable std::mutex mutex_;
+  TableModel table_;
+  est::ImuSimulator imu_;
+  std::vector<AngleKnot> knots_;
+  SyncLatch latch_;
+  double speed_;
+  std::chrono::steady_clock::time_point pace_origin_wall_;
+  double pace_origin_virtual_ = 0.0;
+};
+
+}  // namespace nf::hal::sim

@@ -1,0 +1,1 @@
+#include "nf/hal/sim/sim_world.h"

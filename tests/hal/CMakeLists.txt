@@ -1,0 +1,3 @@
+add_subdirectory(sim)
+add_subdirectory(modbus)
+add_subdirectory(can)

@@ -1,0 +1,1 @@
+# CAN IMU tests (owned with hal/can).

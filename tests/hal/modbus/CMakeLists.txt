@@ -1,0 +1,1 @@
+# Modbus turntable tests (owned with hal/modbus).
