@@ -12,6 +12,7 @@ option(NF_BUILD_GUI "Build the Qt/Qwt desktop app (ui/, nfbench-gui)" OFF)
 option(NF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NF_WERROR "Treat warnings as errors" OFF)
 option(NF_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(NF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 include(CTest)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

@@ -4,4 +4,6 @@ nf_add_library(bench
     src/parameter_file.cpp
     src/imu_file.cpp
     src/rate_file.cpp
+    src/campaign_plan.cpp
+    src/report.cpp
   DEPS nf::estimation nlohmann_json::nlohmann_json)
