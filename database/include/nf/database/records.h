@@ -1,0 +1,220 @@
+#pragma once
+// Value types exchanged with the SQLite store (docs/database.md). Lab units at this edge: every
+// field carries its unit in its name, as the database column does.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nf/estimation/imu_sample.h"
+
+namespace nf::db {
+
+using RowId = std::int64_t;
+
+// ---- campaigns --------------------------------------------------------------------------------
+enum class CampaignStatus { Planned, Running, Paused, Completed, Aborted };
+const char* toString(CampaignStatus status);          ///< "planned", "running", ...
+CampaignStatus campaignStatusFromString(const std::string& text);  ///< throws StoreError
+
+struct DeviceIdentity {
+  std::string role;      ///< "turntable", "imu", "can-adapter", ...
+  std::string identity;  ///< free text or JSON: vendor, model, serial, firmware, URL
+};
+
+struct Provenance {
+  std::string nfbench_version;  ///< `git describe` of the build
+  std::string host;             ///< host name of the bench PC (hostName() gives this host's)
+  std::string started_utc;      ///< ISO-8601 UTC; empty = now
+  std::vector<DeviceIdentity> devices;
+};
+
+struct NewCampaign {
+  std::string name;             ///< optional label for lists
+  std::string plan_json;        ///< the campaign plan, stored verbatim (must be valid JSON)
+  std::string parameters_json;  ///< IMU/bench parameters in force (valid JSON; "{}" if none)
+  Provenance provenance;
+};
+
+struct CampaignRecord {
+  RowId id = 0;
+  std::string name;
+  std::string plan_json;
+  std::string parameters_json;
+  Provenance provenance;        ///< devices filled from the devices table
+  std::string created_utc;
+  CampaignStatus status = CampaignStatus::Planned;
+};
+
+// ---- trials -------------------------------------------------------------------------------------
+/// planned: not started; running: markRunning() was called and nothing else since (after a crash
+/// the trial stays 'running', i.e. not finished); finished: finishTrial() committed; failed /
+/// aborted: markFailed() / markAborted().
+enum class TrialStatus { Planned, Running, Finished, Failed, Aborted };
+const char* toString(TrialStatus status);
+TrialStatus trialStatusFromString(const std::string& text);
+
+struct PlannedTrial {
+  int index = 0;          ///< position in the plan's run order (unique per campaign)
+  double azimuth_deg = 0.0;
+  std::string algorithm;  ///< fixed | two-position | continuous | continuous-ext
+  int repeat = 0;
+};
+
+struct TrialRow {
+  RowId id = 0;
+  RowId campaign_id = 0;
+  int index = 0;
+  double azimuth_deg = 0.0;
+  std::string algorithm;
+  int repeat = 0;
+  TrialStatus status = TrialStatus::Planned;
+  int attempts = 0;                     ///< last attempt number given to markRunning (0 = never run)
+  std::string last_error;               ///< reason of the last markFailed / markAborted
+  std::optional<RowId> derived_from_trial_id;  ///< set for reprocessed results
+  std::string tuning_json;              ///< reprocess tuning ("" for plan trials)
+};
+
+enum class ReferenceSource { Truth, Surveyed, MeanOfTrials };
+const char* toString(ReferenceSource source);  ///< "truth" | "surveyed" | "mean-of-trials"
+ReferenceSource referenceSourceFromString(const std::string& text);
+
+/// Frame/sample integrity counters of one trial's IMU stream (hal/can's statistics).
+struct IntegrityCounters {
+  std::int64_t frames = 0;
+  std::int64_t samples = 0;
+  std::int64_t dropped = 0;
+  std::int64_t duplicated = 0;
+  std::int64_t out_of_order = 0;
+  std::int64_t crc_errors = 0;
+  std::int64_t bad_dlc = 0;
+  std::int64_t gaps = 0;
+  double max_gap_s = 0.0;
+  double jitter_rms_s = 0.0;
+};
+
+/// The result columns of a trial row.
+struct TrialResult {
+  double final_heading_deg = 0.0;
+  double heading_sigma_deg = 0.0;         ///< σ the filter reports
+  double reference_heading_deg = 0.0;
+  ReferenceSource reference_source = ReferenceSource::Truth;
+  double heading_error_deg = 0.0;         ///< final - reference, wrapped to (-180, 180]
+  std::optional<double> converge_time_s;  ///< none if the gate was never met
+  std::optional<double> predicted_sigma_deg;  ///< predicted true-error σ (covariance analysis)
+  IntegrityCounters integrity;
+  std::string started_utc;                ///< ISO-8601 UTC; empty = now
+  std::string finished_utc;               ///< ISO-8601 UTC; empty = now
+  double duration_s = 0.0;                ///< trial duration in IMU time
+  std::string gates_json;                 ///< pass/fail gates with values (valid JSON or empty)
+  std::string notes;
+};
+
+/// One point of the 1 Hz series (stored one row per point, table trial_series).
+struct SeriesPoint {
+  double t_s = 0.0;
+  double heading_deg = 0.0;
+  double sigma_deg = 0.0;
+};
+
+/// Quantisation of a raw IMU recording. Lossless at the CAN IMU's resolution when the LSBs are
+/// at or below the protocol's (docs/database.md "BLOB layout"); every chunk row stores its LSBs.
+struct RecordingFormat {
+  double sample_rate_hz = 100.0;
+  double angle_lsb_rad = 1e-10;       ///< dtheta quantum
+  double dv_lsb_m_s = 1e-9;           ///< dv quantum
+  double table_angle_lsb_rad = 1e-9;  ///< encoder angle quantum
+  double time_lsb_s = 1e-9;           ///< t and dt quantum
+  std::size_t chunk_samples = 6000;   ///< samples per BLOB chunk
+};
+
+struct BusLog {
+  std::string format;             ///< e.g. "candump-l", "slcan"
+  std::vector<std::uint8_t> data; ///< the log bytes as the transport wrote them
+};
+
+struct EventRecord {
+  std::string time_utc;  ///< ISO-8601 UTC; empty = now
+  std::string kind;      ///< connect | disconnect | fault | retry | pause | resume | abort | info
+  std::string message;
+};
+
+struct StoredEvent {
+  RowId id = 0;
+  RowId campaign_id = 0;
+  std::optional<RowId> trial_id;
+  EventRecord event;
+};
+
+/// Everything finishTrial() writes, in one transaction.
+struct TrialResultRecord {
+  RowId trial_id = 0;
+  TrialResult result;
+  std::vector<SeriesPoint> series;
+  std::vector<nf::est::ImuSample> raw_samples;  ///< move it in; empty = no recording stored
+  RecordingFormat recording_format;
+  std::optional<BusLog> bus_log;
+  std::vector<EventRecord> events;              ///< stored with this trial's id
+};
+
+/// A reprocessed result: the original's raw data run through another algorithm or tuning.
+struct DerivedResult {
+  std::string algorithm;
+  std::string tuning_json;  ///< valid JSON or empty
+  TrialResult result;
+  std::vector<SeriesPoint> series;
+};
+
+struct FinishedTrial {
+  TrialRow row;
+  TrialResult result;
+};
+
+struct RecordingInfo {
+  std::size_t chunks = 0;
+  std::size_t samples = 0;
+  std::size_t blob_bytes = 0;  ///< sum of the BLOB sizes
+};
+
+// ---- Allan, noise fits, plots ----------------------------------------------------------------
+struct AllanPoint {
+  double tau_s = 0.0;
+  double adev = 0.0;     ///< in the unit of the curve
+  double adev_lo = 0.0;
+  double adev_hi = 0.0;
+  std::int64_t n = 0;    ///< number of terms averaged
+};
+
+struct AllanCurveRecord {
+  std::string dataset;                ///< e.g. "gyro-x raw", "east-gyro compensated"
+  std::optional<RowId> campaign_id;
+  std::optional<RowId> trial_id;
+  std::string unit;                   ///< unit of adev, e.g. "deg/h"
+  std::vector<AllanPoint> points;
+};
+
+struct NoiseTermRecord {
+  std::string term;   ///< e.g. "arw", "bias_instability", "rrw", "quantization"
+  double value = 0.0;
+  double lo = 0.0;
+  double hi = 0.0;
+  std::string unit;   ///< e.g. "deg/sqrt(h)"
+};
+
+struct NoiseFitRecord {
+  std::string dataset;
+  std::optional<RowId> campaign_id;
+  std::optional<RowId> trial_id;
+  std::vector<NoiseTermRecord> terms;
+};
+
+struct PlotRecord {
+  RowId id = 0;                      ///< set by the store
+  std::optional<RowId> campaign_id;  ///< owner: campaign and/or trial
+  std::optional<RowId> trial_id;
+  std::string kind;                  ///< e.g. "allan", "convergence"
+  std::string format;                ///< png | svg | pdf
+  std::vector<std::uint8_t> data;
+};
+
+}  // namespace nf::db

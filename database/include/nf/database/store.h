@@ -1,0 +1,147 @@
+#pragma once
+// The nfbench SQLite store: one file per lab bench (docs/database.md).
+//
+// Contract:
+// - Store::open() refuses, with a one-line StoreError naming the file and before anything is
+//   written, a file that is not SQLite, an SQLite file of another application, a schema newer than
+//   this build, a read-only file or directory when writing is needed, and an older schema opened
+//   read-only. An older schema opened writable is migrated forward in one transaction.
+// - Every write method is one transaction: it commits completely or leaves nothing. finishTrial()
+//   writes the result row, the 1 Hz series, the raw IMU chunks, the bus log and the events together,
+//   so after a crash a trial is either finished with all its data or still not finished.
+// - All SQL is constant text with bound parameters.
+// - A Store is one connection: use it from one thread at a time. Several processes may open the
+//   same file; a writer waits up to OpenMode::busy_timeout_ms for another, then throws Busy.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "nf/database/records.h"
+
+namespace nf::db {
+
+/// `PRAGMA application_id` of an nfbench database: "NFB1" in ASCII.
+inline constexpr std::int32_t kApplicationId = 0x4E464231;
+/// `PRAGMA user_version` this build writes; older files are migrated up to it.
+inline constexpr int kSchemaVersion = 2;
+
+enum class StoreErrorKind {
+  NotFound,         ///< file missing and create_if_missing is false (or read-only)
+  NotSqlite,        ///< not an SQLite database file (bad header / SQLITE_NOTADB)
+  NotNfbench,       ///< an SQLite database of another application
+  SchemaTooNew,     ///< user_version newer than kSchemaVersion
+  NeedsMigration,   ///< older schema opened read-only
+  ReadOnly,         ///< writing needed but the file, its directory or the Store is read-only
+  Busy,             ///< locked by another connection beyond the busy timeout
+  Corrupt,          ///< integrity or chunk-check failure, SQLITE_CORRUPT
+  InvalidArgument,  ///< bad input: names the field
+  NoSuchRow,        ///< unknown campaign / trial id
+  Conflict,         ///< state does not allow the operation (e.g. trial already finished)
+  Sql,              ///< any other SQLite error
+};
+const char* toString(StoreErrorKind kind);
+
+class StoreError : public std::runtime_error {
+ public:
+  StoreError(StoreErrorKind kind, const std::string& message)
+      : std::runtime_error(message), kind_(kind) {}
+  StoreErrorKind kind() const noexcept { return kind_; }
+
+ private:
+  StoreErrorKind kind_;
+};
+
+struct OpenMode {
+  bool create_if_missing = true;
+  bool read_only = false;        ///< open with SQLITE_OPEN_READONLY; every write throws ReadOnly
+  int busy_timeout_ms = 5000;
+};
+
+class Store {
+ public:
+  /// Opens (or creates) the database at `path`; ":memory:" gives a private in-memory database.
+  static Store open(const std::string& path, OpenMode mode = {});
+
+  Store(Store&&) noexcept;
+  Store& operator=(Store&&) noexcept;
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+  ~Store();
+
+  const std::string& path() const;
+  bool readOnly() const;
+  int schemaVersion() const;  ///< user_version of the open file (== kSchemaVersion when writable)
+
+  // ---- campaigns ----
+  RowId createCampaign(const NewCampaign& campaign);  ///< status 'planned'; devices stored
+  void setCampaignStatus(RowId campaign_id, CampaignStatus status);
+  std::optional<CampaignRecord> campaign(RowId campaign_id) const;
+  std::vector<CampaignRecord> campaigns() const;  ///< oldest first
+  std::optional<RowId> latestCampaignId() const;
+  void addDevice(RowId campaign_id, const DeviceIdentity& device);
+
+  // ---- trials ----
+  /// Inserts the plan's trials (status 'planned') in one transaction; returns ids in input order.
+  /// Refuses duplicate indices (InvalidArgument naming the index).
+  std::vector<RowId> insertPlannedTrials(RowId campaign_id, const std::vector<PlannedTrial>& trials);
+  /// status 'running', attempts = attempt (>= 1), started_utc = now. Conflict if finished.
+  void markRunning(RowId trial_id, int attempt);
+  /// Writes everything of a finished trial in ONE transaction (see the contract above).
+  /// Conflict if the trial is already finished (so a trial is never stored twice).
+  void finishTrial(const TrialResultRecord& record);
+  void markFailed(RowId trial_id, const std::string& reason);   ///< Conflict if finished
+  void markAborted(RowId trial_id, const std::string& reason);  ///< Conflict if finished
+  /// Not-finished plan trials in plan order: planned, running (interrupted), aborted, and failed
+  /// with attempts < max_attempts. Derived (reprocessed) rows never appear.
+  std::vector<TrialRow> pendingTrials(RowId campaign_id, int max_attempts = 1 << 30) const;
+  std::vector<TrialRow> trials(RowId campaign_id) const;  ///< all plan trials, plan order
+  std::optional<TrialRow> trial(RowId trial_id) const;
+
+  // ---- results and raw data ----
+  /// Finished trials with their result columns, plan order (derived rows after their original
+  /// when include_derived).
+  std::vector<FinishedTrial> finishedTrials(RowId campaign_id, bool include_derived = false) const;
+  std::optional<TrialResult> trialResult(RowId trial_id) const;
+  std::vector<SeriesPoint> trialSeries(RowId trial_id) const;
+  /// Raw samples of a trial (of its original for a derived row); Corrupt naming trial and chunk
+  /// if a chunk fails its check.
+  std::vector<nf::est::ImuSample> readRecording(RowId trial_id) const;
+  RecordingInfo recordingInfo(RowId trial_id) const;
+  std::optional<BusLog> busLog(RowId trial_id) const;
+
+  /// Stores a reprocessed result as a new finished trial row linked to `original_trial_id`
+  /// (same campaign, index, azimuth, repeat); returns its id. The raw data stays with the original.
+  RowId insertDerivedResult(RowId original_trial_id, const DerivedResult& derived);
+  std::vector<TrialRow> derivedTrials(RowId original_trial_id) const;
+
+  // ---- events, Allan, noise fits, plots ----
+  RowId addEvent(RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& event);
+  std::vector<StoredEvent> events(RowId campaign_id) const;
+  RowId storeAllanCurve(const AllanCurveRecord& curve);  ///< returns the curve id
+  std::vector<AllanCurveRecord> allanCurves(std::optional<RowId> campaign_id) const;
+  RowId storeNoiseFit(const NoiseFitRecord& fit);
+  std::vector<NoiseFitRecord> noiseFits(std::optional<RowId> campaign_id) const;
+  RowId storePlot(const PlotRecord& plot);
+  std::vector<PlotRecord> plots(std::optional<RowId> campaign_id) const;
+
+  // ---- maintenance ----
+  /// Result of `PRAGMA integrity_check` ("ok" when sound; otherwise its messages joined by "; ").
+  std::string integrityCheck() const;
+  bool integrityOk() const { return integrityCheck() == "ok"; }
+
+  struct Impl;
+
+ private:
+  explicit Store(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// This host's name (gethostname), for Provenance::host.
+std::string hostName();
+/// Current UTC time as ISO-8601 with milliseconds, e.g. "2026-12-13T23:29:00.123Z".
+std::string nowUtc();
+
+}  // namespace nf::db
