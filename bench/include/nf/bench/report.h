@@ -1,0 +1,124 @@
+#pragma once
+// Campaign reports (ARCHITECTURE.md "Reports"; docs/reports.md): statistics of the heading error
+// per algorithm × azimuth and per algorithm overall, per-trial tables, the heading error against
+// azimuth, and the Allan deviation of the equivalent east gyro before and after compensation.
+// Formats: CSV (the ARCHITECTURE.md `report` columns first), Markdown and a self-contained HTML page.
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/estimation/algorithm.h"
+
+namespace nf::bench {
+
+enum class TrialStatus {
+  kCompleted,  ///< "completed": has a result; the only status that enters the statistics
+  kFailed,     ///< "failed": gates or device errors after all attempts
+  kAborted,    ///< "aborted": stopped by the operator
+  kPending,    ///< "pending": not run (yet)
+};
+std::string_view trialStatusName(TrialStatus status);
+std::optional<TrialStatus> trialStatusFromName(std::string_view name);
+
+/// One trial as the report sees it (lab units, as stored in the database).
+struct TrialOutcome {
+  std::string trial_id;  ///< database id or any label; shown in the per-trial table
+  int index = 0;         ///< position in the run order
+  est::Algorithm algorithm = est::Algorithm::kFixed;
+  double azimuth_deg = 0.0;
+  int repeat = 0;
+  TrialStatus status = TrialStatus::kCompleted;
+  double heading_error_deg = 0.0;    ///< final heading − reference, wrapped to (−180, 180]
+  double heading_sigma_deg = 0.0;    ///< σ the filter reported for its heading
+  double predicted_sigma_deg = 0.0;  ///< σ of the true error predicted by covariance analysis
+  std::optional<double> converge_time_s;  ///< absent: never stayed within the threshold
+  double final_heading_deg = 0.0;
+  double reference_heading_deg = 0.0;
+  /// Verdict as judged when the trial ran. The report re-judges every completed trial with the
+  /// limits it is given (so a report with new limits is consistent); this one is not used there.
+  std::optional<Verdict> verdict;
+};
+
+/// One row of `allan_curves` (ARCHITECTURE.md "Database"): dataset is e.g. "before" / "after"
+/// compensation; adev, lo, hi in deg/h.
+struct AllanCurveRow {
+  std::string dataset;
+  double tau_s = 0.0;
+  double adev = 0.0;
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
+/// Statistics of the completed trials of one algorithm at one azimuth, or overall.
+/// Undefined values (no trials; std with n < 2) are NaN and print as empty (CSV) or "—".
+struct ReportRow {
+  est::Algorithm algorithm = est::Algorithm::kFixed;
+  std::optional<double> azimuth_deg;  ///< nullopt: the algorithm's overall row ("all")
+  int n = 0;                          ///< completed trials
+  double rms_deg = 0.0;               ///< sqrt(Σe²/n)
+  double rms_lo_deg = 0.0;            ///< 95 % χ² interval of the RMS (n dof; docs/reports.md)
+  double rms_hi_deg = 0.0;
+  double mean_deg = 0.0;
+  double std_deg = 0.0;               ///< sample standard deviation (n − 1)
+  double max_abs_deg = 0.0;
+  double reported_sigma_deg = 0.0;    ///< mean reported σ
+  double predicted_sigma_deg = 0.0;   ///< mean predicted σ of the true error
+  double consistency = 0.0;           ///< rms_deg / reported_sigma_deg (> 1: the filter is optimistic)
+  int n_pass = 0;
+  int n_marginal = 0;
+  int n_fail = 0;
+  int n_not_completed = 0;            ///< failed, aborted or pending trials of this group
+  int n_converged = 0;                ///< completed trials with a converge time
+  double mean_converge_time_s = 0.0;  ///< over the converged ones
+};
+
+/// What the report says about itself (title, the reference note).
+struct ReportInfo {
+  std::string campaign_name;
+  ReferenceSource reference = ReferenceSource::kTruth;
+  std::optional<double> surveyed_heading_deg;
+  double converge_threshold_deg = 0.1;
+};
+ReportInfo reportInfoFromPlan(const CampaignPlan& plan);
+
+struct Report {
+  ReportInfo info;
+  std::vector<double> azimuths_deg;       ///< every azimuth seen, ascending
+  std::vector<est::Algorithm> algorithms; ///< every algorithm seen, in kAllAlgorithms order
+  /// Per algorithm (algorithms order): its azimuth rows ascending, then its overall row.
+  std::vector<ReportRow> rows;
+  std::vector<TrialOutcome> trials;       ///< all outcomes, sorted by index
+  std::map<est::Algorithm, AcceptanceLimits> limits;  ///< as used for the verdict counts
+  std::map<int, Verdict> verdicts;        ///< trial index -> verdict of each completed trial
+};
+
+/// Group and summarise. Azimuths are grouped when they agree within 1e-6 deg. An algorithm with
+/// no entry in `limits` uses defaultLimits().
+Report computeReport(const std::vector<TrialOutcome>& outcomes,
+                     const std::map<est::Algorithm, AcceptanceLimits>& limits,
+                     const ReportInfo& info = {});
+
+/// The row for (algorithm, azimuth) or the overall row (azimuth nullopt); nullptr if absent.
+const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::optional<double> azimuth_deg);
+
+/// Header `algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,
+/// predicted_sigma_deg` (ARCHITECTURE.md, exactly) then `reported_sigma_deg,consistency,n_pass,
+/// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s`; one line per row of
+/// report.rows, `all` as the azimuth of overall rows; numbers with 9 significant digits.
+std::string formatCsv(const Report& report);
+/// The per-trial table as CSV: `index,trial_id,algorithm,azimuth_deg,repeat,status,
+/// final_heading_deg,reference_heading_deg,heading_error_deg,heading_sigma_deg,
+/// predicted_sigma_deg,converge_time_s,verdict`.
+std::string formatTrialsCsv(const Report& report);
+/// Markdown: title, reference note, RMS table (rows algorithm, columns azimuth, then "all"; the
+/// paper's Fig. 7), mean-error table of the same shape, per-algorithm statistics, per-trial table.
+std::string formatMarkdown(const Report& report);
+/// A self-contained HTML page (no external resources): the same tables, an inline SVG scatter of
+/// heading error against azimuth per algorithm, and, if `allan` is not empty, the Allan deviation
+/// curves (log-log SVG, one polyline per dataset) with a table.
+std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& allan = {});
+
+}  // namespace nf::bench
