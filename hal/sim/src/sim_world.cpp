@@ -1,1 +1,113 @@
 #include "nf/hal/sim/sim_world.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "nf/estimation/rotation.h"
+
+namespace nf::hal::sim {
+namespace {
+
+est::SimulationConfig imuConfig(const SimWorldConfig& c) {
+  if (!(c.sample_rate > 0.0) || !std::isfinite(c.sample_rate)) {
+    throw std::invalid_argument("SimWorld: sample_rate must be finite and > 0");
+  }
+  if (!(c.speed >= 0.0) || !std::isfinite(c.speed)) throw std::invalid_argument("SimWorld: speed must be >= 0");
+  est::SimulationConfig s;
+  s.site = c.site;
+  s.errors = c.errors;
+  s.motion = est::TableMotion::fixed(c.initial_table_angle);
+  s.sample_rate = c.sample_rate;
+  s.table_heading = c.table_heading;
+  s.table_pitch = c.table_pitch;
+  s.table_roll = c.table_roll;
+  s.mounting_misalignment = c.mounting_misalignment;
+  return s;
+}
+
+}  // namespace
+
+SimWorldConfig SimWorldConfig::reference(std::uint64_t seed) {
+  const est::Parameters p = est::Parameters::reference();
+  SimWorldConfig c;
+  c.site = p.site;
+  c.errors = p.imu;
+  c.seed = seed;
+  return c;
+}
+
+SimWorld::SimWorld(const SimWorldConfig& config)
+    : config_(config),
+      table_(config.table, config.initial_table_angle, 0.0),
+      imu_(imuConfig(config), config.seed),
+      speed_(config.speed),
+      pace_origin_wall_(std::chrono::steady_clock::now()) {
+  latch_.position = table_.state().position;
+  knots_.reserve(64);
+}
+
+est::ImuSample SimWorld::nextSample() {
+  est::ImuSample sample;
+  double speed = 0.0;
+  std::chrono::steady_clock::time_point due;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // The same end time the simulator computes from its counter, (seq + 1) / rate, bit for bit.
+    const double t_end = (std::round(imu_.time() * config_.sample_rate) + 1.0) / config_.sample_rate;
+    knots_.clear();
+    knots_.push_back({table_.time(), table_.alpha()});
+    table_.advance(t_end, &knots_);
+    sample = imu_.nextDriven(knots_.data(), knots_.size());
+    latch_.position = table_.state().position;
+    latch_.sync_counter = static_cast<std::uint32_t>(sample.seq);
+    speed = speed_;
+    if (speed > 0.0) {
+      due = pace_origin_wall_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>((sample.t - pace_origin_virtual_) / speed));
+    }
+  }
+  // Sleep outside the lock so the Modbus server keeps answering while the clock waits for the wall.
+  if (speed > 0.0) std::this_thread::sleep_until(due);
+  return sample;
+}
+
+TableState SimWorld::tableState() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return table_.state();
+}
+
+SyncLatch SimWorld::syncLatch() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latch_;
+}
+
+double SimWorld::time() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return imu_.time();
+}
+
+std::uint64_t SimWorld::samplesProduced() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<std::uint64_t>(std::llround(imu_.time() * config_.sample_rate));
+}
+
+void SimWorld::setSpeed(double speed) {
+  if (!(speed >= 0.0) || !std::isfinite(speed)) throw std::invalid_argument("SimWorld: speed must be >= 0");
+  std::lock_guard<std::mutex> lock(mutex_);
+  speed_ = speed;
+  pace_origin_wall_ = std::chrono::steady_clock::now();
+  pace_origin_virtual_ = imu_.time();
+}
+
+Eigen::Matrix3d SimWorld::bodyToNav() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return imu_.bodyToNav();
+}
+
+est::TrueSensorErrors SimWorld::sensorErrors() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return imu_.sensorErrors();
+}
+
+}  // namespace nf::hal::sim

@@ -34,6 +34,8 @@ struct TableState {
   std::uint32_t encoder_counts = 0;
   std::uint16_t flags = 0;
   TurntableFault fault = TurntableFault::kNone;
+
+  bool has(std::uint16_t bit) const { return (flags & bit) != 0; }
 };
 
 class TableModel {
@@ -68,6 +70,7 @@ class TableModel {
  private:
   enum class Mode { kIdle, kMove, kRun, kStop };
   void step(double h);  // one control step of at most the knot spacing
+  void stepMove(double h, double limit);
   double quantise(double alpha) const;
 
   TableDynamics dynamics_;
