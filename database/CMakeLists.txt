@@ -1,1 +1,5 @@
-# SQLite store (filled by the database work).
+# SQLite store (docs/database.md): schema, migrations, repositories. No Qt.
+nf_add_library(database
+  SOURCES src/store.cpp src/schema.cpp src/imu_recording.cpp
+  DEPS nf::estimation
+  PRIVATE_DEPS SQLiteCpp nlohmann_json::nlohmann_json)

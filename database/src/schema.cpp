@@ -1,0 +1,161 @@
+#include "schema.h"
+
+namespace nf::db::detail {
+
+// Frozen once released: a change to the schema is a new step appended here, never an edit of an
+// old one (tests/database/test_store_migration.cpp keeps its own copy of version 1).
+const std::array<const char*, kSchemaVersion> kMigrations = {
+    // 0 -> 1: the first released schema.
+    R"sql(
+PRAGMA application_id = 1313227313;
+CREATE TABLE campaigns (
+  id              INTEGER PRIMARY KEY,
+  name            TEXT NOT NULL DEFAULT '',
+  plan_json       TEXT NOT NULL,
+  parameters_json TEXT NOT NULL,
+  nfbench_version TEXT NOT NULL,
+  host            TEXT NOT NULL,
+  started_utc     TEXT NOT NULL,
+  created_utc     TEXT NOT NULL,
+  status          TEXT NOT NULL
+                  CHECK (status IN ('planned', 'running', 'paused', 'completed', 'aborted'))
+);
+CREATE TABLE devices (
+  id          INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
+  role        TEXT NOT NULL,
+  identity    TEXT NOT NULL
+);
+CREATE INDEX devices_campaign ON devices(campaign_id);
+CREATE TABLE trials (
+  id                    INTEGER PRIMARY KEY,
+  campaign_id           INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
+  trial_index           INTEGER NOT NULL,
+  azimuth_deg           REAL NOT NULL,
+  algorithm             TEXT NOT NULL,
+  repeat                INTEGER NOT NULL,
+  status                TEXT NOT NULL
+                        CHECK (status IN ('planned', 'running', 'finished', 'failed', 'aborted')),
+  attempts              INTEGER NOT NULL DEFAULT 0,
+  last_error            TEXT NOT NULL DEFAULT '',
+  started_utc           TEXT,
+  finished_utc          TEXT,
+  duration_s            REAL,
+  final_heading_deg     REAL,
+  heading_sigma_deg     REAL,
+  reference_heading_deg REAL,
+  reference_source      TEXT CHECK (reference_source IN ('truth', 'surveyed', 'mean-of-trials')),
+  heading_error_deg     REAL,
+  converge_time_s       REAL,
+  predicted_sigma_deg   REAL,
+  frames                INTEGER,
+  samples               INTEGER,
+  dropped               INTEGER,
+  duplicated            INTEGER,
+  out_of_order          INTEGER,
+  crc_errors            INTEGER,
+  bad_dlc               INTEGER,
+  gaps                  INTEGER,
+  max_gap_s             REAL,
+  jitter_rms_s          REAL,
+  gates_json            TEXT,
+  notes                 TEXT
+);
+CREATE UNIQUE INDEX trials_plan_order ON trials(campaign_id, trial_index);
+CREATE TABLE trial_series (
+  trial_id    INTEGER NOT NULL REFERENCES trials(id) ON DELETE CASCADE,
+  t_s         REAL NOT NULL,
+  heading_deg REAL NOT NULL,
+  sigma_deg   REAL NOT NULL
+);
+CREATE INDEX trial_series_trial ON trial_series(trial_id, t_s);
+CREATE TABLE imu_recordings (
+  id                  INTEGER PRIMARY KEY,
+  trial_id            INTEGER NOT NULL REFERENCES trials(id) ON DELETE CASCADE,
+  chunk_index         INTEGER NOT NULL,
+  first_seq           INTEGER NOT NULL,
+  sample_count        INTEGER NOT NULL,
+  t0_s                REAL NOT NULL,
+  sample_rate_hz      REAL NOT NULL,
+  angle_lsb_rad       REAL NOT NULL,
+  dv_lsb_m_s          REAL NOT NULL,
+  table_angle_lsb_rad REAL NOT NULL,
+  time_lsb_s          REAL NOT NULL,
+  encoding            INTEGER NOT NULL,
+  crc32               INTEGER NOT NULL,
+  data                BLOB NOT NULL,
+  UNIQUE (trial_id, chunk_index)
+);
+CREATE TABLE events (
+  id          INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
+  trial_id    INTEGER REFERENCES trials(id) ON DELETE CASCADE,
+  time_utc    TEXT NOT NULL,
+  kind        TEXT NOT NULL,
+  message     TEXT NOT NULL
+);
+CREATE INDEX events_campaign ON events(campaign_id);
+CREATE TABLE allan_curves (
+  id          INTEGER PRIMARY KEY,
+  dataset     TEXT NOT NULL,
+  campaign_id INTEGER REFERENCES campaigns(id) ON DELETE CASCADE,
+  trial_id    INTEGER REFERENCES trials(id) ON DELETE CASCADE,
+  unit        TEXT NOT NULL,
+  created_utc TEXT NOT NULL
+);
+CREATE TABLE allan_points (
+  curve_id INTEGER NOT NULL REFERENCES allan_curves(id) ON DELETE CASCADE,
+  tau_s    REAL NOT NULL,
+  adev     REAL NOT NULL,
+  adev_lo  REAL NOT NULL,
+  adev_hi  REAL NOT NULL,
+  n        INTEGER NOT NULL
+);
+CREATE INDEX allan_points_curve ON allan_points(curve_id, tau_s);
+CREATE TABLE noise_fits (
+  id          INTEGER PRIMARY KEY,
+  dataset     TEXT NOT NULL,
+  campaign_id INTEGER REFERENCES campaigns(id) ON DELETE CASCADE,
+  trial_id    INTEGER REFERENCES trials(id) ON DELETE CASCADE,
+  created_utc TEXT NOT NULL
+);
+CREATE TABLE noise_terms (
+  fit_id INTEGER NOT NULL REFERENCES noise_fits(id) ON DELETE CASCADE,
+  term   TEXT NOT NULL,
+  value  REAL NOT NULL,
+  lo     REAL NOT NULL,
+  hi     REAL NOT NULL,
+  unit   TEXT NOT NULL
+);
+CREATE INDEX noise_terms_fit ON noise_terms(fit_id);
+CREATE TABLE plots (
+  id          INTEGER PRIMARY KEY,
+  campaign_id INTEGER REFERENCES campaigns(id) ON DELETE CASCADE,
+  trial_id    INTEGER REFERENCES trials(id) ON DELETE CASCADE,
+  kind        TEXT NOT NULL,
+  format      TEXT NOT NULL CHECK (format IN ('png', 'svg', 'pdf')),
+  data        BLOB NOT NULL,
+  created_utc TEXT NOT NULL
+);
+PRAGMA user_version = 1;
+)sql",
+    // 1 -> 2: reprocessed results (a trial row derived from another, with its tuning; the plan
+    // index stays unique among plan rows only) and the transport's bus log per trial.
+    R"sql(
+ALTER TABLE trials ADD COLUMN derived_from_trial_id INTEGER REFERENCES trials(id) ON DELETE CASCADE;
+ALTER TABLE trials ADD COLUMN tuning_json TEXT NOT NULL DEFAULT '';
+DROP INDEX trials_plan_order;
+CREATE UNIQUE INDEX trials_plan_order ON trials(campaign_id, trial_index)
+  WHERE derived_from_trial_id IS NULL;
+CREATE INDEX trials_derived ON trials(derived_from_trial_id)
+  WHERE derived_from_trial_id IS NOT NULL;
+CREATE TABLE trial_bus_logs (
+  trial_id INTEGER PRIMARY KEY REFERENCES trials(id) ON DELETE CASCADE,
+  format   TEXT NOT NULL,
+  data     BLOB NOT NULL
+);
+PRAGMA user_version = 2;
+)sql",
+};
+
+}  // namespace nf::db::detail
