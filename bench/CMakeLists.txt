@@ -6,4 +6,6 @@ nf_add_library(bench
     src/rate_file.cpp
     src/campaign_plan.cpp
     src/report.cpp
-  DEPS nf::estimation nlohmann_json::nlohmann_json)
+    src/table_angle_tracker.cpp
+    src/trial_procedure.cpp
+  DEPS nf::estimation nf::hal nlohmann_json::nlohmann_json)

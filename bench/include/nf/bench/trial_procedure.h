@@ -1,0 +1,113 @@
+#pragma once
+// One north-finding trial, through the hal/ interfaces only (ARCHITECTURE.md "Data flow of one
+// trial"): move to the azimuth, settle, pre-trial gates, coarse alignment, fine alignment with
+// the turntable choreography the algorithm needs (at rest, the 180° flip, continuous rotation),
+// result. The trial runs in IMU time: turntable commands go out when IMU time reaches their
+// schedule point, and the table's angle is put on IMU time through its sync latch.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nf/estimation/algorithm.h"
+#include "nf/estimation/imu_sample.h"
+#include "nf/estimation/parameters.h"
+#include "nf/hal/imu_source.h"
+#include "nf/hal/turntable.h"
+
+namespace nf::bench {
+
+struct TrialSettings {
+  est::Algorithm algorithm = est::Algorithm::kFixed;
+  double azimuth = 0.0;        ///< table position of the trial [rad], [0, 2π)
+  double settle_s = 2.0;       ///< IMU time at rest after in_position, before the gates
+  double coarse_s = 144.0;     ///< coarse alignment (continuous: while rotating)
+  double fine_s = 600.0;       ///< fine alignment
+  double flip_time_s = 300.0;  ///< two-position: flip command, from the start of fine alignment
+  double rotation_rate = 0.17453292519943295;  ///< continuous [rad/s]
+  /// The filters' model: error model, site, tuning; schedule is filled from the fields above.
+  est::Parameters params = est::Parameters::reference();
+  double max_tilt = 0.0174532925199433;  ///< gate [rad]
+  double noise_ratio_max = 2.0;         ///< gate: measured per-sample gyro noise / model ARW
+  double converge_threshold = 0.0017453292519943296;  ///< [rad] for the time-to-converge figure
+  /// Heading of the table's zero mark to score against (truth or surveyed); none: the runner
+  /// scores later against the mean of trials.
+  std::optional<double> reference_table_heading;
+  double motion_timeout_s = 120.0;  ///< IMU time allowed for a move or a spin-up
+  double imu_timeout_s = 2.0;       ///< wall time without a sample before the IMU counts as silent
+  double poll_interval_s = 0.5;     ///< IMU time between status polls at the latest
+  bool record_raw = true;
+  bool record_east_gyro = true;     ///< equivalent east gyro series for the Allan curves
+};
+
+struct GateResult {
+  std::string name;  ///< "settle", "tilt", "gyro-noise"
+  bool passed = true;
+  double value = 0.0;
+  double limit = 0.0;
+  std::string detail;  ///< one line with units
+};
+
+struct SeriesPoint {
+  double t_s = 0.0;  ///< since the start of fine alignment
+  double table_heading_deg = 0.0;
+  double sigma_deg = 0.0;
+};
+
+enum class TrialStatus { kFinished, kFailed, kAborted };
+const char* toString(TrialStatus status);
+
+/// Why a trial did not finish, so the runner can decide: retry, suspend until the device is back,
+/// or pause for the operator (e-stop).
+enum class FailureKind { kNone, kGate, kTurntable, kTurntableFault, kEmergencyStop, kImuSilent, kImu, kAborted };
+const char* toString(FailureKind kind);
+
+struct TrialResult {
+  TrialStatus status = TrialStatus::kFailed;
+  FailureKind failure = FailureKind::kNone;
+  std::string reason;  ///< one line
+  double table_heading = 0.0;    ///< estimated heading of the table's zero mark [rad], (-π, π]
+  double final_heading = 0.0;    ///< estimated heading of the IMU at the trial azimuth [rad], [0, 2π)
+  double heading_sigma = 0.0;    ///< filter-reported 1σ [rad]
+  std::optional<double> reference_table_heading;  ///< [rad]
+  std::optional<double> heading_error;            ///< wrap(estimate − reference) [rad]
+  std::optional<double> converge_time_s;  ///< first fine time after which |error| stays below the threshold
+  std::vector<SeriesPoint> series;       ///< 1 Hz during fine alignment
+  std::vector<est::ImuSample> raw;       ///< every sample of the trial, with table angles
+  std::uint64_t fine_start_seq = 0;      ///< first sample of fine alignment (for reprocessing)
+  std::uint64_t coarse_start_seq = 0;
+  Eigen::Matrix3d coarse_c_b_n = Eigen::Matrix3d::Identity();  ///< coarse alignment result
+  double fine_start_table_angle = 0.0;
+  hal::ImuIntegrity integrity;           ///< counters over this trial
+  std::vector<GateResult> gates;
+  std::vector<double> east_rate_static;       ///< [P48] at rest (fixed trials) [rad/s]
+  std::vector<double> east_rate_compensated;  ///< [P49] (rotating trials) [rad/s]
+  double imu_start_t = 0.0;
+  double imu_end_t = 0.0;
+};
+
+struct TrialControl {
+  const std::atomic<bool>* abort = nullptr;  ///< set from any thread: stop the table, mark aborted
+  /// Progress: fraction of the trial in [0, 1] and the phase name; called at most a few times per
+  /// IMU second.
+  std::function<void(double fraction, const char* phase)> progress;
+  /// Device events worth keeping (kind: "command", "fault", "gate", ...).
+  std::function<void(const std::string& kind, const std::string& message)> event;
+};
+
+/// Runs one trial. Never throws for device trouble: a failure is a result with its reason (the
+/// table is sent stop first). Throws std::invalid_argument for bad settings.
+TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,
+                     const TrialControl& control = {});
+
+/// Re-runs the fine alignment of a stored trial on its raw samples with another algorithm or
+/// tuning (the coarse result and fine start are recomputed the same way from the raw data).
+TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est::ImuSample>& raw,
+                           std::uint64_t coarse_start_seq);
+
+/// The predicted 1σ heading error (true error, ESTIMATION.md §7.4) of an algorithm after fine_s.
+double predictedHeadingSigma(const TrialSettings& settings);
+
+}  // namespace nf::bench

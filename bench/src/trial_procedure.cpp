@@ -1,0 +1,499 @@
+#include "nf/bench/trial_procedure.h"
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+
+#include "nf/bench/table_angle_tracker.h"
+#include "nf/estimation/alignment_filter.h"
+#include "nf/estimation/coarse_alignment.h"
+#include "nf/estimation/covariance_analysis.h"
+#include "nf/estimation/east_gyro.h"
+#include "nf/estimation/rotation.h"
+#include "nf/hal/hal_error.h"
+
+namespace nf::bench {
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+constexpr double kRadToDeg = 180.0 / kPi;
+// Seconds of fine alignment skipped before the compensated east gyro is recorded: the filter's
+// drift estimate has not converged before (ESTIMATION.md §11).
+constexpr double kEastGyroSkipS = 60.0;
+// Minimum IMU time between two status polls made only to cover new samples with a latch.
+constexpr double kMinPollGapS = 0.2;
+
+std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c);
+  return buf;
+}
+
+est::Parameters filterParameters(const TrialSettings& s) {
+  est::Parameters p = s.params;
+  p.schedule.duration = s.fine_s;
+  p.schedule.rotation_rate = s.rotation_rate;
+  p.schedule.flip_time = s.flip_time_s;
+  return p;
+}
+
+bool rotates(est::Algorithm a) { return a == est::Algorithm::kContinuous || a == est::Algorithm::kContinuousExt; }
+
+void validate(const TrialSettings& s) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string("trial settings: ") + name + " must be > 0");
+  };
+  positive(s.coarse_s, "coarse_s");
+  positive(s.fine_s, "fine_s");
+  positive(s.imu_timeout_s, "imu_timeout_s");
+  positive(s.poll_interval_s, "poll_interval_s");
+  positive(s.motion_timeout_s, "motion_timeout_s");
+  if (!(s.settle_s >= 0.0)) throw std::invalid_argument("trial settings: settle_s must be >= 0");
+  if (!(s.azimuth >= 0.0 && s.azimuth < 2 * kPi)) throw std::invalid_argument("trial settings: azimuth must be in [0, 2pi)");
+  if (rotates(s.algorithm)) positive(std::abs(s.rotation_rate), "rotation_rate");
+  if (s.algorithm == est::Algorithm::kTwoPosition && !(s.flip_time_s > 0.0 && s.flip_time_s < s.fine_s)) {
+    throw std::invalid_argument("trial settings: flip_time_s must be in (0, fine_s)");
+  }
+}
+
+/// Coarse then fine alignment over a stream of samples that carry table angles; shared by the
+/// live trial and by reprocessing.
+class AlignmentPipeline {
+ public:
+  explicit AlignmentPipeline(const TrialSettings& s)
+      : settings_(s), params_(filterParameters(s)), coarse_(s.params.site, s.coarse_s), east_(kEastGyroSkipS) {}
+
+  void add(const est::ImuSample& sample) {
+    if (!filter_) {
+      if (!coarse_started_) {
+        coarse_started_ = true;
+        coarse_start_seq_ = sample.seq;
+      }
+      coarse_.addSample(sample);
+      if (coarse_.complete()) {
+        c_coarse_ = coarse_.bodyToNav();
+        filter_ = std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t, sample.table_angle);
+        fine_start_t_ = sample.t;
+        fine_start_seq_ = sample.seq + 1;
+        fine_start_angle_ = sample.table_angle;
+        previous_angle_ = sample.table_angle;
+        next_series_t_ = 1.0;
+      }
+      return;
+    }
+    if (fineDone()) return;
+    const Eigen::Matrix3d c_before = filter_->bodyToNav();
+    filter_->addSample(sample);
+    if (settings_.record_east_gyro) {
+      if (rotates(settings_.algorithm)) {
+        east_.add(sample, previous_angle_, c_before, filter_->bodyToNav(), filter_->gyroDriftEstimate());
+      } else if (settings_.algorithm == est::Algorithm::kFixed) {
+        static_fine_.push_back(sample);
+      }
+    }
+    previous_angle_ = sample.table_angle;
+    const double elapsed = fineElapsed();
+    if (elapsed >= next_series_t_ - 1e-9) {
+      series_.push_back({elapsed, filter_->tableHeading() * kRadToDeg, filter_->headingSigma() * kRadToDeg});
+      next_series_t_ += 1.0;
+    }
+  }
+
+  bool inFine() const { return filter_ != nullptr; }
+  double fineElapsed() const { return filter_ ? filter_->time() - fine_start_t_ : 0.0; }
+  bool fineDone() const { return filter_ && fineElapsed() >= settings_.fine_s - 1e-9; }
+  double coarseElapsed() const { return coarse_.elapsed(); }
+
+  void finish(TrialResult& r) const {
+    r.table_heading = filter_->tableHeading();
+    r.final_heading = est::wrapTwoPi(r.table_heading + settings_.azimuth);
+    r.heading_sigma = filter_->headingSigma();
+    r.series = series_;
+    r.coarse_start_seq = coarse_start_seq_;
+    r.fine_start_seq = fine_start_seq_;
+    r.coarse_c_b_n = c_coarse_;
+    r.fine_start_table_angle = fine_start_angle_;
+    if (settings_.record_east_gyro) {
+      r.east_rate_compensated = east_.eastRate();
+      if (!static_fine_.empty()) r.east_rate_static = est::uncompensatedEastRate(static_fine_, filter_->bodyToNav());
+    }
+    r.reference_table_heading = settings_.reference_table_heading;
+    if (settings_.reference_table_heading) {
+      const double ref = *settings_.reference_table_heading;
+      r.heading_error = est::wrapPi(r.table_heading - ref);
+      // First fine time after which the error stays within the threshold for good.
+      std::optional<double> converged;
+      for (const SeriesPoint& p : series_) {
+        const double e = std::abs(est::wrapPi(p.table_heading_deg / kRadToDeg - ref));
+        if (e > settings_.converge_threshold) {
+          converged.reset();
+        } else if (!converged) {
+          converged = p.t_s;
+        }
+      }
+      r.converge_time_s = converged;
+    }
+    r.status = TrialStatus::kFinished;
+    r.failure = FailureKind::kNone;
+  }
+
+ private:
+  const TrialSettings& settings_;
+  est::Parameters params_;
+  est::InertialCoarseAlignment coarse_;
+  bool coarse_started_ = false;
+  std::uint64_t coarse_start_seq_ = 0;
+  Eigen::Matrix3d c_coarse_ = Eigen::Matrix3d::Identity();
+  std::unique_ptr<est::AlignmentFilter> filter_;
+  double fine_start_t_ = 0.0;
+  std::uint64_t fine_start_seq_ = 0;
+  double fine_start_angle_ = 0.0;
+  double previous_angle_ = 0.0;
+  double next_series_t_ = 1.0;
+  std::vector<SeriesPoint> series_;
+  est::CompensatedEastGyro east_;
+  std::vector<est::ImuSample> static_fine_;
+};
+
+hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegrity& start) {
+  hal::ImuIntegrity d = end;  // max gap and jitter are kept as measured since the source opened
+  d.frames -= start.frames;
+  d.samples -= start.samples;
+  d.dropped_samples -= start.dropped_samples;
+  d.duplicated_samples -= start.duplicated_samples;
+  d.out_of_order_samples -= start.out_of_order_samples;
+  d.incomplete_samples -= start.incomplete_samples;
+  d.crc_errors -= start.crc_errors;
+  d.bad_dlc -= start.bad_dlc;
+  d.rolling_counter_errors -= start.rolling_counter_errors;
+  d.error_frames -= start.error_frames;
+  d.unknown_frames -= start.unknown_frames;
+  return d;
+}
+
+struct TrialFailure {
+  FailureKind kind;
+  std::string reason;
+};
+
+class LiveTrial {
+ public:
+  LiveTrial(const TrialSettings& s, hal::Turntable& table, hal::ImuSource& imu, const TrialControl& control)
+      : s_(s), table_(table), imu_(imu), control_(control), pipeline_(s) {}
+
+  TrialResult run() {
+    TrialResult r;
+    const hal::ImuIntegrity integrity_start = imu_.integrity();
+    try {
+      const hal::TurntableStatus st = table_.status();
+      checkFault(st);
+      table_.setHeartbeat(true);
+      heartbeat_on_ = true;
+      table_.moveTo(s_.azimuth);
+      event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
+      loop(r);
+      if (rotates(s_.algorithm)) table_.stop();
+      pipeline_.finish(r);
+    } catch (const TrialFailure& f) {
+      r.status = f.kind == FailureKind::kAborted ? TrialStatus::kAborted : TrialStatus::kFailed;
+      r.failure = f.kind;
+      r.reason = f.reason;
+      safeStop();
+    } catch (const hal::HalError& e) {
+      r.status = TrialStatus::kFailed;
+      r.failure = FailureKind::kTurntable;
+      r.reason = e.what();
+      safeStop();
+    }
+    if (heartbeat_on_) {
+      try {
+        table_.setHeartbeat(false);
+      } catch (const std::exception&) {
+      }
+    }
+    r.gates = gates_;
+    r.integrity = difference(imu_.integrity(), integrity_start);
+    r.imu_start_t = first_t_;
+    r.imu_end_t = last_t_;
+    if (s_.record_raw) r.raw = std::move(raw_);
+    return r;
+  }
+
+ private:
+  enum class Phase { kMove, kSettle, kSpinUp, kAlign, kDone };
+
+  void event(const std::string& kind, const std::string& message) {
+    if (control_.event) control_.event(kind, message);
+  }
+
+  void safeStop() {
+    try {
+      table_.stop();
+    } catch (const std::exception&) {
+      // The link is gone: the table's own watchdog stops it.
+    }
+  }
+
+  void checkFault(const hal::TurntableStatus& st) {
+    if (st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop) {
+      throw TrialFailure{FailureKind::kEmergencyStop, "turntable emergency stop is latched"};
+    }
+    if (st.has(hal::status_bit::kFault) || st.fault != hal::TurntableFault::kNone) {
+      throw TrialFailure{FailureKind::kTurntableFault,
+                         std::string("turntable fault: ") + hal::toString(st.fault) + " (code " +
+                             std::to_string(static_cast<int>(st.fault)) + ")"};
+    }
+  }
+
+  void poll(std::uint64_t last_read_seq) {
+    const hal::TurntableStatus st = table_.status();
+    last_poll_t_ = last_t_;
+    std::uint64_t at = last_read_seq;
+    if (st.latch) {
+      tracker_.addLatch(st.latch->sync_counter, st.latch->position);
+      at = tracker_.latestLatchSeq().value_or(last_read_seq);
+    } else {
+      tracker_.addPoll(last_read_seq, st.position);
+    }
+    checkFault(st);
+    // The first observation counts: the phase changes after the sample the condition was seen at.
+    if (!condition_seq_ && phase_ == Phase::kMove && st.has(hal::status_bit::kInPosition) &&
+        !st.has(hal::status_bit::kMoving)) {
+      condition_seq_ = at;
+    }
+    if (!condition_seq_ && phase_ == Phase::kSpinUp && st.has(hal::status_bit::kAtRate)) condition_seq_ = at;
+    last_status_ = st;
+  }
+
+  void loop(TrialResult& r) {
+    (void)r;
+    est::ImuSample sample;
+    bool first = true;
+    poll(0);
+    while (phase_ != Phase::kDone) {
+      if (control_.abort && control_.abort->load(std::memory_order_relaxed)) {
+        throw TrialFailure{FailureKind::kAborted, "aborted by the operator"};
+      }
+      const hal::ReadStatus rs = imu_.read(sample, s_.imu_timeout_s);
+      if (rs == hal::ReadStatus::kTimeout) {
+        throw TrialFailure{FailureKind::kImuSilent,
+                           fmt("IMU silent for %.1f s (last sample at t = %.2f s)", s_.imu_timeout_s, last_t_)};
+      }
+      if (rs == hal::ReadStatus::kEndOfStream) {
+        throw TrialFailure{FailureKind::kImu, fmt("IMU stream ended at t = %.2f s", last_t_)};
+      }
+      if (first) {
+        first = false;
+        first_t_ = sample.t - sample.dt;
+        phase_start_t_ = first_t_;
+        last_poll_t_ = first_t_;
+      }
+      last_t_ = sample.t;
+      tracker_.push(sample);
+      const std::optional<std::uint64_t> covered = tracker_.latestLatchSeq();
+      const bool uncovered = !covered || *covered < sample.seq;
+      if ((uncovered && sample.t - last_poll_t_ >= kMinPollGapS) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
+        poll(sample.seq);
+      }
+      est::ImuSample ready;
+      while (phase_ != Phase::kDone && tracker_.pop(ready)) process(ready);
+    }
+  }
+
+  void process(const est::ImuSample& s) {
+    if (s_.record_raw) raw_.push_back(s);
+    switch (phase_) {
+      case Phase::kMove:
+        if (condition_seq_ && s.seq > *condition_seq_) {
+          condition_seq_.reset();
+          phase_ = Phase::kSettle;
+          phase_start_t_ = s.t - s.dt;
+          event("phase", fmt("in position at %.3f deg after %.1f s", s.table_angle * kRadToDeg, s.t - first_t_));
+          settle(s);
+        } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
+          throw TrialFailure{FailureKind::kTurntable,
+                             fmt("turntable did not reach %.3f deg within %.0f s (at %.3f deg)", s_.azimuth * kRadToDeg,
+                                 s_.motion_timeout_s, est::wrapTwoPi(s.table_angle) * kRadToDeg)};
+        }
+        break;
+      case Phase::kSettle: settle(s); break;
+      case Phase::kSpinUp:
+        if (condition_seq_ && s.seq > *condition_seq_) {
+          condition_seq_.reset();
+          phase_ = Phase::kAlign;
+          event("phase", fmt("at rate %.3f deg/s", s_.rotation_rate * kRadToDeg));
+          align(s);
+        } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
+          throw TrialFailure{FailureKind::kTurntable, fmt("turntable did not reach %.3f deg/s within %.0f s",
+                                                          s_.rotation_rate * kRadToDeg, s_.motion_timeout_s)};
+        }
+        break;
+      case Phase::kAlign: align(s); break;
+      case Phase::kDone: break;
+    }
+  }
+
+  void settle(const est::ImuSample& s) {
+    ++settle_n_;
+    settle_dtheta_sum_ += s.dtheta;
+    settle_dtheta_sq_ += s.dtheta.cwiseAbs2();
+    settle_dv_sum_ += s.dv;
+    settle_dt_ = s.dt;
+    if (s.t - phase_start_t_ < s_.settle_s - 1e-9 || settle_n_ < 2) return;
+    runGates();
+    if (rotates(s_.algorithm)) {
+      table_.runAtRate(s_.rotation_rate);
+      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * kRadToDeg));
+      phase_ = Phase::kSpinUp;
+      phase_start_t_ = s.t;
+    } else {
+      phase_ = Phase::kAlign;
+    }
+  }
+
+  void runGates() {
+    const double n = static_cast<double>(settle_n_);
+    GateResult settle{"settle", true, s_.settle_s, s_.settle_s, fmt("%.1f s at rest in position", s_.settle_s)};
+    gates_.push_back(settle);
+    const Eigen::Vector3d f = settle_dv_sum_ / (n * settle_dt_);
+    const double tilt = std::atan2(std::hypot(f.x(), f.y()), -f.z());
+    GateResult tilt_gate{"tilt", tilt <= s_.max_tilt, tilt * kRadToDeg, s_.max_tilt * kRadToDeg,
+                         fmt("tilt %.3f deg (limit %.3f deg)", tilt * kRadToDeg, s_.max_tilt * kRadToDeg)};
+    gates_.push_back(tilt_gate);
+    const double expected = s_.params.imu.gyro.arw * std::sqrt(settle_dt_);
+    const Eigen::Vector3d mean = settle_dtheta_sum_ / n;
+    const Eigen::Vector3d var = ((settle_dtheta_sq_ / n - mean.cwiseAbs2()) * n / (n - 1.0)).cwiseMax(0.0);
+    const double measured = std::sqrt(var.maxCoeff());
+    GateResult noise{"gyro-noise", true, 0.0, s_.noise_ratio_max, ""};
+    if (expected > 0.0) {
+      noise.value = measured / expected;
+      noise.passed = noise.value <= s_.noise_ratio_max;
+      noise.detail = fmt("gyro noise %.3g rad per sample is %.2f x the model ARW (limit %.2f)", measured, noise.value,
+                         s_.noise_ratio_max);
+    } else {
+      noise.detail = "model ARW is zero: gate not applicable";
+    }
+    gates_.push_back(noise);
+    for (const GateResult& g : gates_) {
+      event("gate", g.name + (g.passed ? " passed: " : " FAILED: ") + g.detail);
+      if (!g.passed) throw TrialFailure{FailureKind::kGate, "gate " + g.name + " failed: " + g.detail};
+    }
+  }
+
+  void align(const est::ImuSample& s) {
+    pipeline_.add(s);
+    if (s_.algorithm == est::Algorithm::kTwoPosition && !flipped_ && pipeline_.inFine() &&
+        pipeline_.fineElapsed() >= s_.flip_time_s - 1e-9) {
+      flipped_ = true;
+      const double target = est::wrapTwoPi(s_.azimuth + kPi);
+      table_.moveTo(target);
+      event("command", fmt("flip: move to %.3f deg", target * kRadToDeg));
+    }
+    if (control_.progress && s.t >= next_progress_t_) {
+      next_progress_t_ = s.t + 1.0;
+      const double done = pipeline_.inFine() ? s_.coarse_s + pipeline_.fineElapsed() : pipeline_.coarseElapsed();
+      control_.progress(done / (s_.coarse_s + s_.fine_s), pipeline_.inFine() ? "fine" : "coarse");
+    }
+    if (pipeline_.fineDone()) phase_ = Phase::kDone;
+  }
+
+  const TrialSettings& s_;
+  hal::Turntable& table_;
+  hal::ImuSource& imu_;
+  const TrialControl& control_;
+  AlignmentPipeline pipeline_;
+  TableAngleTracker tracker_;
+  Phase phase_ = Phase::kMove;
+  std::optional<std::uint64_t> condition_seq_;
+  hal::TurntableStatus last_status_;
+  bool heartbeat_on_ = false;
+  bool flipped_ = false;
+  double first_t_ = 0.0;
+  double last_t_ = 0.0;
+  double last_poll_t_ = 0.0;
+  double phase_start_t_ = 0.0;
+  double next_progress_t_ = 0.0;
+  std::size_t settle_n_ = 0;
+  double settle_dt_ = 0.01;
+  Eigen::Vector3d settle_dtheta_sum_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d settle_dtheta_sq_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d settle_dv_sum_ = Eigen::Vector3d::Zero();
+  std::vector<GateResult> gates_;
+  std::vector<est::ImuSample> raw_;
+};
+
+}  // namespace
+
+const char* toString(TrialStatus status) {
+  switch (status) {
+    case TrialStatus::kFinished: return "finished";
+    case TrialStatus::kFailed: return "failed";
+    case TrialStatus::kAborted: return "aborted";
+  }
+  return "unknown";
+}
+
+const char* toString(FailureKind kind) {
+  switch (kind) {
+    case FailureKind::kNone: return "none";
+    case FailureKind::kGate: return "gate";
+    case FailureKind::kTurntable: return "turntable";
+    case FailureKind::kTurntableFault: return "turntable-fault";
+    case FailureKind::kEmergencyStop: return "emergency-stop";
+    case FailureKind::kImuSilent: return "imu-silent";
+    case FailureKind::kImu: return "imu";
+    case FailureKind::kAborted: return "aborted";
+  }
+  return "unknown";
+}
+
+TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,
+                     const TrialControl& control) {
+  validate(settings);
+  LiveTrial trial(settings, table, imu, control);
+  return trial.run();
+}
+
+TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est::ImuSample>& raw,
+                           std::uint64_t coarse_start_seq) {
+  validate(settings);
+  TrialResult r;
+  AlignmentPipeline pipeline(settings);
+  bool rotated = false;
+  for (const est::ImuSample& s : raw) {
+    if (s.seq < coarse_start_seq) continue;
+    if (pipeline.inFine() && std::abs(s.table_angle - raw.front().table_angle) > 0.5 * kPi) rotated = true;
+    pipeline.add(s);
+    if (pipeline.fineDone()) break;
+  }
+  if (!pipeline.fineDone()) {
+    r.status = TrialStatus::kFailed;
+    r.failure = FailureKind::kImu;
+    r.reason = fmt("raw record too short: coarse %.0f s + fine %.0f s needed after the coarse start",
+                   settings.coarse_s, settings.fine_s);
+    return r;
+  }
+  if (rotates(settings.algorithm) && !rotated) {
+    r.status = TrialStatus::kFailed;
+    r.failure = FailureKind::kImu;
+    r.reason = "the record was taken at rest; this algorithm needs a rotating record";
+    return r;
+  }
+  pipeline.finish(r);
+  if (!raw.empty()) {
+    r.imu_start_t = raw.front().t - raw.front().dt;
+    r.imu_end_t = raw.back().t;
+  }
+  return r;
+}
+
+double predictedHeadingSigma(const TrialSettings& settings) {
+  est::CovarianceOptions options;
+  options.report_times = {settings.fine_s};
+  const std::vector<est::CovariancePoint> points =
+      est::analyzeCovariance(est::filterVariantOf(settings.algorithm), filterParameters(settings), options);
+  return points.empty() ? 0.0 : points.back().true_heading_sigma;
+}
+
+}  // namespace nf::bench

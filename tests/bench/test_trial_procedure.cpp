@@ -1,0 +1,205 @@
+// The trial procedure's phases, gates and failures over the simulated world (direct seam), and the
+// estimates it produces against the world's truth.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+
+#include "direct_sim_devices.h"
+#include "nf/bench/trial_procedure.h"
+#include "nf/estimation/rotation.h"
+
+namespace nf::bench {
+namespace {
+
+constexpr double kDeg = 0.017453292519943295;
+using testing::DirectSimImu;
+using testing::DirectSimTurntable;
+
+hal::sim::SimWorldConfig world(std::uint64_t seed, bool errors = true) {
+  hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(seed);
+  if (!errors) c.errors = est::ImuErrorModel{};
+  c.table_heading = 30.0 * kDeg;
+  return c;
+}
+
+TrialSettings settings(est::Algorithm a, double azimuth_deg) {
+  TrialSettings s;
+  s.algorithm = a;
+  s.azimuth = azimuth_deg * kDeg;
+  s.settle_s = 2.0;
+  s.coarse_s = 36.0;  // one turn at 10 deg/s
+  s.fine_s = 60.0;
+  s.flip_time_s = 30.0;
+  s.reference_table_heading = 30.0 * kDeg;
+  return s;
+}
+
+TEST(TrialProcedure, FixedTrialOnErrorFreeDataFindsTheTableHeading) {
+  hal::sim::SimWorld w(world(1, false));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialSettings s = settings(est::Algorithm::kFixed, 60.0);
+  s.params.imu = est::ImuErrorModel{};  // the gate's ARW is zero too
+  const TrialResult r = runTrial(s, table, imu);
+  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_TRUE(r.heading_error.has_value());
+  EXPECT_LT(std::abs(*r.heading_error), 0.01 * kDeg);
+  EXPECT_NEAR(r.final_heading, 90.0 * kDeg, 0.01 * kDeg);
+  EXPECT_EQ(r.series.size(), 60u);
+  EXPECT_FALSE(table.heartbeat);  // switched off again
+  // Every sample kept, in order, with the table's true angle put on it through the latch.
+  ASSERT_FALSE(r.raw.empty());
+  for (std::size_t i = 1; i < r.raw.size(); ++i) ASSERT_EQ(r.raw[i].seq, r.raw[i - 1].seq + 1);
+  EXPECT_NEAR(est::wrapTwoPi(r.raw.back().table_angle), 60.0 * kDeg, 1e-6);
+}
+
+TEST(TrialProcedure, TableAnglesFromTheLatchMatchTheTruthWhileRotating) {
+  hal::sim::SimWorld w(world(2));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  std::vector<double> truth;
+  imu.on_sample = [&](std::uint64_t) { truth.push_back(w.tableState().alpha); };
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
+  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_LE(r.raw.size(), truth.size());
+  // At constant rate the latch interpolation is exact to the encoder resolution (2π/2^24).
+  double worst_at_rate = 0.0;
+  for (const est::ImuSample& s : r.raw) {
+    if (s.seq >= r.fine_start_seq) worst_at_rate = std::max(worst_at_rate, std::abs(s.table_angle - truth.at(s.seq)));
+  }
+  EXPECT_LT(worst_at_rate, 2 * 6.283185307179586 / (1 << 24));
+}
+
+TEST(TrialProcedure, ContinuousExtErrorIsWithinFiveSigmaOfItsPrediction) {
+  hal::sim::SimWorld w(world(3));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  const TrialSettings s = settings(est::Algorithm::kContinuousExt, 120.0);
+  const TrialResult r = runTrial(s, table, imu);
+  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  const double predicted = predictedHeadingSigma(s);
+  EXPECT_GT(predicted, 0.0);
+  EXPECT_LT(std::abs(*r.heading_error), 5.0 * predicted);
+  EXPECT_GT(r.heading_sigma, 0.0);
+  EXPECT_FALSE(r.east_rate_compensated.empty());
+  EXPECT_GE(table.stops, 1);  // rotation stopped at the end
+}
+
+TEST(TrialProcedure, TwoPositionFlipsHalfATurnAtTheFlipTime) {
+  hal::sim::SimWorld w(world(4));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  const TrialResult r = runTrial(settings(est::Algorithm::kTwoPosition, 60.0), table, imu);
+  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  EXPECT_NEAR(est::wrapTwoPi(r.raw.back().table_angle), 240.0 * kDeg, 1e-5);
+  const std::uint64_t flip_seq = r.fine_start_seq + 3000;  // 30 s at 100 Hz
+  EXPECT_NEAR(est::wrapTwoPi(r.raw.at(flip_seq - r.raw.front().seq - 10).table_angle), 60.0 * kDeg, 1e-5);
+  EXPECT_TRUE(r.heading_error.has_value());
+}
+
+TEST(TrialProcedure, TiltGateFailsAndSaysWhy) {
+  hal::sim::SimWorldConfig c = world(5);
+  c.table_pitch = 2.0 * kDeg;
+  hal::sim::SimWorld w(c);
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
+  EXPECT_EQ(r.status, TrialStatus::kFailed);
+  EXPECT_EQ(r.failure, FailureKind::kGate);
+  EXPECT_NE(r.reason.find("tilt 2.0"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("limit 1.000 deg"), std::string::npos) << r.reason;
+}
+
+TEST(TrialProcedure, NoiseGateFailsWhenTheGyroIsNoisierThanItsModel) {
+  hal::sim::SimWorldConfig c = world(6);
+  c.errors.gyro.arw *= 3.0;
+  hal::sim::SimWorld w(c);
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
+  EXPECT_EQ(r.failure, FailureKind::kGate);
+  EXPECT_NE(r.reason.find("gyro-noise"), std::string::npos) << r.reason;
+}
+
+TEST(TrialProcedure, AbortStopsTheTableAndMarksTheTrialAborted) {
+  hal::sim::SimWorld w(world(7));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  std::atomic<bool> abort{false};
+  imu.on_sample = [&](std::uint64_t n) {
+    if (n == 3000) abort = true;
+  };
+  TrialControl control;
+  control.abort = &abort;
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
+  EXPECT_EQ(r.status, TrialStatus::kAborted);
+  EXPECT_GE(table.stops, 1);
+  EXPECT_FALSE(table.heartbeat);
+}
+
+TEST(TrialProcedure, EmergencyStopMidTrialFailsWithItsOwnKind) {
+  hal::sim::SimWorld w(world(8));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  imu.on_sample = [&](std::uint64_t n) {
+    if (n == 4000) w.withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
+  };
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
+  EXPECT_EQ(r.failure, FailureKind::kEmergencyStop) << r.reason;
+}
+
+TEST(TrialProcedure, SilentImuFailsTheTrialWithTheLastSampleTime) {
+  hal::sim::SimWorld w(world(9));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  imu.silent_after = 2500;
+  const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
+  EXPECT_EQ(r.failure, FailureKind::kImuSilent);
+  EXPECT_NE(r.reason.find("t = 25.00 s"), std::string::npos) << r.reason;
+}
+
+TEST(TrialProcedure, ReprocessingWithTheSameAlgorithmReproducesTheLiveResultExactly) {
+  hal::sim::SimWorld w(world(10));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  const TrialSettings s = settings(est::Algorithm::kContinuous, 300.0);
+  const TrialResult live = runTrial(s, table, imu);
+  ASSERT_EQ(live.status, TrialStatus::kFinished) << live.reason;
+  const TrialResult again = reprocessTrial(s, live.raw, live.coarse_start_seq);
+  ASSERT_EQ(again.status, TrialStatus::kFinished) << again.reason;
+  EXPECT_EQ(again.table_heading, live.table_heading);
+  EXPECT_EQ(again.heading_sigma, live.heading_sigma);
+  TrialSettings ext = s;
+  ext.algorithm = est::Algorithm::kContinuousExt;
+  const TrialResult other = reprocessTrial(ext, live.raw, live.coarse_start_seq);
+  ASSERT_EQ(other.status, TrialStatus::kFinished) << other.reason;
+  EXPECT_NE(other.table_heading, live.table_heading);
+}
+
+TEST(TrialProcedure, ReprocessRefusesARotatingAlgorithmOnARecordTakenAtRest) {
+  hal::sim::SimWorld w(world(11));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialSettings s = settings(est::Algorithm::kFixed, 0.0);
+  const TrialResult live = runTrial(s, table, imu);
+  ASSERT_EQ(live.status, TrialStatus::kFinished) << live.reason;
+  s.algorithm = est::Algorithm::kContinuousExt;
+  const TrialResult r = reprocessTrial(s, live.raw, live.coarse_start_seq);
+  EXPECT_EQ(r.status, TrialStatus::kFailed);
+  EXPECT_NE(r.reason.find("at rest"), std::string::npos);
+}
+
+TEST(TrialProcedure, RefusesBadSettings) {
+  hal::sim::SimWorld w(world(12));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialSettings s = settings(est::Algorithm::kTwoPosition, 0.0);
+  s.flip_time_s = 100.0;
+  EXPECT_THROW(runTrial(s, table, imu), std::invalid_argument);
+  s = settings(est::Algorithm::kFixed, 400.0);
+  EXPECT_THROW(runTrial(s, table, imu), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nf::bench
