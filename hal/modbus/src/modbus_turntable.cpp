@@ -1,0 +1,474 @@
+#include "nf/hal/modbus/modbus_turntable.h"
+
+#include <modbus.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <vector>
+
+#include "nf/hal/modbus/modbus_error.h"
+
+namespace nf::hal::modbus {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegPerRad = 180.0 / kPi;
+constexpr double kTwoPi = 2.0 * kPi;
+
+double wrapTwoPi(double a) {
+  double w = std::fmod(a, kTwoPi);
+  if (w < 0.0) w += kTwoPi;
+  return w >= kTwoPi ? 0.0 : w;
+}
+
+void setTimeout(modbus_t* ctx, std::chrono::milliseconds t) {
+  const auto ms = static_cast<std::uint32_t>(std::max<std::int64_t>(t.count(), 1));
+  modbus_set_response_timeout(ctx, ms / 1000, (ms % 1000) * 1000);
+}
+
+std::string describe(const char* fn, const std::string& what, std::uint16_t address, int count, int unit) {
+  std::ostringstream s;
+  s << "modbus: " << fn << " " << what << " (addr " << address;
+  if (count > 1) s << "-" << (address + count - 1);
+  s << ", unit " << unit << ")";
+  return s.str();
+}
+
+}  // namespace
+
+const char* exceptionName(std::uint8_t code) {
+  switch (code) {
+    case exception_code::kIllegalFunction: return "illegal function";
+    case exception_code::kIllegalDataAddress: return "illegal data address";
+    case exception_code::kIllegalDataValue: return "illegal data value";
+    case exception_code::kServerDeviceFailure: return "server device failure";
+    case exception_code::kAcknowledge: return "acknowledge";
+    case exception_code::kServerDeviceBusy: return "server device busy";
+    case exception_code::kMemoryParityError: return "memory parity error";
+    case exception_code::kGatewayPathUnavailable: return "gateway path unavailable";
+    case exception_code::kGatewayTargetFailed: return "gateway target device failed to respond";
+  }
+  return "unknown exception";
+}
+
+std::string functionName(std::uint8_t function) {
+  switch (function) {
+    case function_code::kReadHoldingRegisters: return "read holding registers";
+    case function_code::kReadInputRegisters: return "read input registers";
+    case function_code::kWriteSingleRegister: return "write single register";
+    case function_code::kWriteMultipleRegisters: return "write multiple registers";
+  }
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "function 0x%02x", function);
+  return buf;
+}
+
+struct ModbusTurntable::Channel {
+  modbus_t* ctx = nullptr;
+  bool connected = false;
+  std::mutex mutex;
+  ~Channel() {
+    if (ctx != nullptr) {
+      modbus_close(ctx);
+      modbus_free(ctx);
+    }
+  }
+};
+
+ModbusTurntable::ModbusTurntable(const std::string& url, RegisterProfile profile, ModbusTurntableOptions options)
+    : ModbusTurntable(ModbusUrl::parse(url), std::move(profile), options) {}
+
+ModbusTurntable::ModbusTurntable(const ModbusUrl& url, RegisterProfile profile, ModbusTurntableOptions options)
+    : url_(url), profile_(std::move(profile)), options_(options), unit_id_(url.unit.value_or(profile_.unit_id)) {
+  profile_.validate(profile_.name);
+  const auto inputs = profile_.registers(RegisterTable::kInput);
+  std::uint16_t lo = 0xFFFF;
+  int hi = -1;
+  for (const RegisterSpec* s : inputs) {
+    lo = std::min(lo, s->address);
+    hi = std::max(hi, int(s->lastAddress()));
+  }
+  input_first_ = lo;
+  input_count_ = hi - lo + 1;
+  if (input_count_ > MODBUS_MAX_READ_REGISTERS) {
+    throw HalError(HalErrorKind::kConfig, "profile " + profile_.name + ": input registers span " +
+                                              std::to_string(input_count_) + " addresses, more than one read (" +
+                                              std::to_string(MODBUS_MAX_READ_REGISTERS) + ")");
+  }
+  auto make = [&]() {
+    auto ch = std::make_unique<Channel>();
+    if (url_.transport == ModbusUrl::Transport::kTcp) {
+      ch->ctx = modbus_new_tcp_pi(url_.host.c_str(), std::to_string(url_.port).c_str());
+    } else {
+      ch->ctx = modbus_new_rtu(url_.device.c_str(), url_.baud, url_.parity, url_.data_bits, url_.stop_bits);
+    }
+    if (ch->ctx == nullptr) {
+      throw HalError(HalErrorKind::kConfig,
+                     "modbus: " + url_.toString() + ": cannot create a context: " + modbus_strerror(errno));
+    }
+    modbus_set_slave(ch->ctx, unit_id_);
+    return ch;
+  };
+  main_ = make();
+  if (url_.transport == ModbusUrl::Transport::kTcp) aux_ = make();
+}
+
+ModbusTurntable::~ModbusTurntable() {
+  try {
+    disconnect();
+  } catch (const std::exception&) {
+    // A destructor cannot report; the device's watchdog is the backstop for a failed stop.
+  }
+}
+
+ModbusTurntable::Channel& ModbusTurntable::auxChannel() { return aux_ ? *aux_ : *main_; }
+
+void ModbusTurntable::openChannel(Channel& ch) {
+  // libmodbus's TCP connect waits for the response timeout, so it doubles as connect timeout.
+  setTimeout(ch.ctx, options_.connect_timeout);
+  const int rc = modbus_connect(ch.ctx);
+  const int err = errno;
+  setTimeout(ch.ctx, options_.response_timeout);
+  if (rc == -1) {
+    modbus_close(ch.ctx);
+    errno = err;
+    throw HalError(HalErrorKind::kConnection, std::string(modbus_strerror(err)));
+  }
+  const auto byte_ms = static_cast<std::uint32_t>(options_.response_timeout.count());
+  modbus_set_byte_timeout(ch.ctx, byte_ms / 1000, (byte_ms % 1000) * 1000);
+  ch.connected = true;
+}
+
+void ModbusTurntable::closeChannel(Channel& ch) {
+  if (ch.connected) modbus_close(ch.ctx);
+  ch.connected = false;
+}
+
+void ModbusTurntable::ensureConnected(Channel& ch, bool force) {
+  if (!want_connected_ && !force) {
+    throw ModbusError(HalErrorKind::kConnection, "modbus: " + url_.toString() + ": not connected (call connect())", 0,
+                      "", 0, unit_id_);
+  }
+  if (ch.connected && url_.transport == ModbusUrl::Transport::kTcp) {
+    // A peer that closed the connection shows as EOF before we send anything: reconnecting now is
+    // not a retry (nothing went out), and spares the caller a needless kConnection.
+    char byte = 0;
+    const ssize_t n = recv(modbus_get_socket(ch.ctx), &byte, 1, MSG_PEEK | MSG_DONTWAIT);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) closeChannel(ch);
+    // n > 0: stray bytes of a late reply; flush them so they are not taken for the next answer.
+    if (n > 0) modbus_flush(ch.ctx);
+  }
+  if (ch.connected) return;
+  auto backoff = options_.reconnect_initial_backoff;
+  std::string last;
+  const int attempts = std::max(1, options_.reconnect_attempts);
+  for (int i = 0; i < attempts; ++i) {
+    try {
+      openChannel(ch);
+      return;
+    } catch (const HalError& e) {
+      last = e.what();
+    }
+    if (i + 1 < attempts) {
+      std::this_thread::sleep_for(backoff);
+      backoff = std::min(backoff * 2, options_.reconnect_max_backoff);
+    }
+  }
+  throw ModbusError(HalErrorKind::kConnection,
+                    "modbus: connect " + url_.toString() + " failed after " + std::to_string(attempts) +
+                        " attempt(s): " + last,
+                    0, "", 0, unit_id_);
+}
+
+void ModbusTurntable::throwTransactionError(Channel& ch, int err, std::uint8_t function, const std::string& what,
+                                            const std::string& register_name, std::uint16_t address) {
+  if (err > MODBUS_ENOBASE && err <= EMBXGTAR) {
+    const auto code = static_cast<std::uint8_t>(err - MODBUS_ENOBASE);
+    throw ModbusError(HalErrorKind::kDeviceException,
+                      what + ": exception " + std::to_string(code) + " " + exceptionName(code), function, register_name,
+                      address, unit_id_, code);
+  }
+  // Anything but an exception response leaves the link in an unknown state (a late reply would
+  // be read as the answer to the next request): close it, the next call reconnects.
+  closeChannel(ch);
+  if (err == ETIMEDOUT) {
+    throw ModbusError(HalErrorKind::kTimeout,
+                      what + ": no reply within " + std::to_string(options_.response_timeout.count()) + " ms",
+                      function, register_name, address, unit_id_);
+  }
+  if (err >= EMBBADCRC && err <= EMBBADSLAVE) {
+    throw ModbusError(HalErrorKind::kProtocol, what + ": bad reply: " + modbus_strerror(err), function, register_name,
+                      address, unit_id_);
+  }
+  throw ModbusError(HalErrorKind::kConnection, what + ": " + modbus_strerror(err), function, what, address,
+                    unit_id_);
+}
+
+void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count,
+                                std::uint16_t* dst, const std::string& what) {
+  const bool input = table == RegisterTable::kInput;
+  const std::uint8_t function = input ? function_code::kReadInputRegisters : function_code::kReadHoldingRegisters;
+  const std::string label = describe(functionName(function).c_str(), what, first, count, unit_id_);
+  const int rc = input ? modbus_read_input_registers(ch.ctx, first, count, dst)
+                       : modbus_read_registers(ch.ctx, first, count, dst);
+  const std::string bare = what.size() >= 2 && what.front() == '\'' && what.back() == '\'' ? what.substr(1, what.size() - 2) : what;
+  if (rc == -1) throwTransactionError(ch, errno, function, label, bare, first);
+  if (rc != count) {
+    throw ModbusError(HalErrorKind::kProtocol, label + ": " + std::to_string(rc) + " registers in the reply",
+                      function, what, first, unit_id_);
+  }
+}
+
+void ModbusTurntable::writeRegister(Channel& ch, const RegisterSpec& spec, double value) {
+  std::uint16_t words[2] = {0, 0};
+  encode(spec, profile_.word_order, value, words);  // kConfig before anything is sent
+  const bool single = spec.count() == 1;
+  const std::uint8_t function = single ? function_code::kWriteSingleRegister : function_code::kWriteMultipleRegisters;
+  const std::string label =
+      describe(functionName(function).c_str(), "'" + spec.name + "'", spec.address, spec.count(), unit_id_);
+  const int rc = single ? modbus_write_register(ch.ctx, spec.address, words[0])
+                        : modbus_write_registers(ch.ctx, spec.address, spec.count(), words);
+  if (rc == -1) throwTransactionError(ch, errno, function, label, spec.name, spec.address);
+}
+
+void ModbusTurntable::command(Channel& ch, TurntableCommand cmd) {
+  try {
+    writeRegister(ch, profile_.command, static_cast<double>(cmd));
+  } catch (const ModbusError& e) {
+    if (e.kind() != HalErrorKind::kDeviceException) throw;
+    // A refused command usually means a latched fault; say which, so the operator knows to clear it.
+    std::uint16_t words[2] = {0, 0};
+    try {
+      readBlock(ch, RegisterTable::kInput, profile_.status.address, 1, words, "'status'");
+      const auto flags = words[0];
+      readBlock(ch, RegisterTable::kInput, profile_.fault_code.address, 1, words, "'fault_code'");
+      const auto fault = static_cast<TurntableFault>(words[0]);
+      if ((flags & (status_bit::kFault | status_bit::kEstop)) != 0) {
+        throw ModbusError(HalErrorKind::kDeviceFault,
+                          std::string(e.what()) + ": refused while fault '" + toString(fault) +
+                              "' is latched (clear it first)",
+                          e.function(), e.registerName(), e.address(), e.unitId(), e.exceptionCode());
+      }
+    } catch (const ModbusError& inner) {
+      if (inner.kind() == HalErrorKind::kDeviceFault) throw;
+    }
+    throw;
+  }
+}
+
+void ModbusTurntable::connect() {
+  want_connected_ = true;
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  if (aux_) {
+    // The e-stop path is opened now so that an e-stop does not pay a connect first; if it fails the
+    // e-stop connects on demand.
+    std::lock_guard<std::mutex> aux_lock(aux_->mutex);
+    try {
+      ensureConnected(*aux_);
+    } catch (const HalError&) {
+    }
+  }
+}
+
+void ModbusTurntable::disconnect() {
+  std::string failure;
+  if (want_connected_ && main_->connected && options_.stop_on_close) {
+    std::lock_guard<std::mutex> lock(main_->mutex);
+    try {
+      ensureConnected(*main_);
+      command(*main_, TurntableCommand::kStop);
+    } catch (const HalError& e) {
+      failure = e.what();
+    }
+  }
+  try {
+    setHeartbeat(false);
+  } catch (const HalError&) {
+  }
+  want_connected_ = false;
+  {
+    std::lock_guard<std::mutex> lock(main_->mutex);
+    closeChannel(*main_);
+  }
+  if (aux_) {
+    std::lock_guard<std::mutex> lock(aux_->mutex);
+    closeChannel(*aux_);
+  }
+  if (!failure.empty()) throw HalError(HalErrorKind::kConnection, "disconnect: stop not confirmed: " + failure);
+}
+
+bool ModbusTurntable::isConnected() const { return want_connected_ && main_->connected; }
+
+void ModbusTurntable::moveTo(double angle_rad) {
+  if (!(angle_rad >= 0.0 && angle_rad < kTwoPi)) {
+    throw HalError(HalErrorKind::kConfig, "moveTo: angle " + std::to_string(angle_rad) + " rad is outside [0, 2pi)");
+  }
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  writeRegister(*main_, profile_.target_position_deg, angle_rad * kDegPerRad);
+  command(*main_, TurntableCommand::kMove);
+}
+
+void ModbusTurntable::runAtRate(double rate_rad_s) {
+  if (!std::isfinite(rate_rad_s)) throw HalError(HalErrorKind::kConfig, "runAtRate: rate is not finite");
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  writeRegister(*main_, profile_.target_rate_deg_s, rate_rad_s * kDegPerRad);
+  command(*main_, TurntableCommand::kRun);
+}
+
+void ModbusTurntable::stop() {
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  command(*main_, TurntableCommand::kStop);
+}
+
+void ModbusTurntable::home() {
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  command(*main_, TurntableCommand::kHome);
+}
+
+void ModbusTurntable::emergencyStop() {
+  Channel& ch = auxChannel();
+  std::lock_guard<std::mutex> lock(ch.mutex);
+  ensureConnected(ch, true);
+  try {
+    command(ch, TurntableCommand::kEmergencyStop);
+  } catch (const ModbusError& e) {
+    if (e.kind() != HalErrorKind::kConnection) throw;
+    // The one deliberate re-send in this driver: e-stop is idempotent and must arrive, and a
+    // connection error here means the link broke (the socket was already dead), so send it once
+    // more on a fresh connection.
+    ensureConnected(ch, true);
+    command(ch, TurntableCommand::kEmergencyStop);
+  }
+}
+
+void ModbusTurntable::clearFault() {
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  command(*main_, TurntableCommand::kClearFault);
+}
+
+void ModbusTurntable::setAccelLimit(double accel_rad_s2) {
+  if (!(accel_rad_s2 > 0.0 && std::isfinite(accel_rad_s2))) {
+    throw HalError(HalErrorKind::kConfig, "setAccelLimit: " + std::to_string(accel_rad_s2) + " rad/s^2 is not > 0");
+  }
+  std::lock_guard<std::mutex> lock(main_->mutex);
+  ensureConnected(*main_);
+  writeRegister(*main_, profile_.accel_limit_deg_s2, accel_rad_s2 * kDegPerRad);
+}
+
+TurntableStatus ModbusTurntable::status() {
+  std::vector<std::uint16_t> words(static_cast<std::size_t>(input_count_));
+  const auto inputs = profile_.registers(RegisterTable::kInput);
+  std::string label = "'" + inputs.front()->name + "'..'" + inputs.back()->name + "'";
+  {
+    std::lock_guard<std::mutex> lock(main_->mutex);
+    ensureConnected(*main_);
+    try {
+      readBlock(*main_, RegisterTable::kInput, input_first_, input_count_, words.data(), label);
+    } catch (const ModbusError& e) {
+      if (e.kind() == HalErrorKind::kConnection && options_.read_reconnects) {
+        ensureConnected(*main_);
+        readBlock(*main_, RegisterTable::kInput, input_first_, input_count_, words.data(), label);
+      } else if (e.kind() == HalErrorKind::kDeviceException) {
+        // Name the register the device refuses: reads are idempotent, so ask one at a time.
+        for (const RegisterSpec* s : inputs) {
+          std::uint16_t one[2] = {0, 0};
+          readBlock(*main_, RegisterTable::kInput, s->address, s->count(), one, "'" + s->name + "'");
+        }
+        throw;
+      } else {
+        throw;
+      }
+    }
+  }
+  auto at = [&](const RegisterSpec& s) { return decode(s, profile_.word_order, &words[s.address - input_first_]); };
+  TurntableStatus st;
+  st.position = wrapTwoPi(at(profile_.position_deg) / kDegPerRad);
+  st.rate = at(profile_.rate_deg_s) / kDegPerRad;
+  st.flags = static_cast<std::uint16_t>(at(profile_.status));
+  st.fault = static_cast<TurntableFault>(static_cast<std::uint16_t>(at(profile_.fault_code)));
+  st.encoder_counts = static_cast<std::uint32_t>(at(profile_.encoder_counts));
+  st.command_ack = static_cast<std::uint16_t>(at(profile_.command_ack));
+  if (profile_.latched_position_deg && profile_.latched_sync_counter) {
+    SyncLatch latch;
+    latch.position = wrapTwoPi(at(*profile_.latched_position_deg) / kDegPerRad);
+    latch.sync_counter = static_cast<std::uint32_t>(at(*profile_.latched_sync_counter));
+    st.latch = latch;
+  }
+  return st;
+}
+
+void ModbusTurntable::setHeartbeat(bool enabled) {
+  if (enabled) {
+    {
+      std::lock_guard<std::mutex> lock(heartbeat_mutex_);
+      if (heartbeat_run_) return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(main_->mutex);
+      ensureConnected(*main_);
+      writeRegister(*main_, profile_.watchdog_timeout, profile_.watchdog_timeout_ms);
+    }
+    std::lock_guard<std::mutex> lock(heartbeat_mutex_);
+    heartbeat_run_ = true;
+    heartbeat_thread_ = std::thread([this] { heartbeatLoop(); });
+    return;
+  }
+  const bool was_running = heartbeat_thread_.joinable();
+  stopHeartbeatThread();
+  if (was_running && main_->connected) {
+    std::lock_guard<std::mutex> lock(main_->mutex);
+    ensureConnected(*main_);
+    writeRegister(*main_, profile_.watchdog_timeout, 0.0);
+  }
+}
+
+void ModbusTurntable::stopHeartbeatThread() {
+  {
+    std::lock_guard<std::mutex> lock(heartbeat_mutex_);
+    heartbeat_run_ = false;
+  }
+  heartbeat_cv_.notify_all();
+  if (heartbeat_thread_.joinable()) heartbeat_thread_.join();
+}
+
+void ModbusTurntable::heartbeatLoop() {
+  const auto period = std::chrono::milliseconds(std::max<int>(1, profile_.heartbeat_period_ms));
+  std::unique_lock<std::mutex> lock(heartbeat_mutex_);
+  while (heartbeat_run_) {
+    lock.unlock();
+    try {
+      Channel& ch = auxChannel();
+      std::lock_guard<std::mutex> bus(ch.mutex);
+      ensureConnected(ch);
+      heartbeat_counter_ = static_cast<std::uint16_t>(heartbeat_counter_ + 1);
+      writeRegister(ch, profile_.watchdog_counter, heartbeat_counter_);
+    } catch (const std::exception& e) {
+      ++heartbeat_failures_;
+      std::lock_guard<std::mutex> err(heartbeat_error_mutex_);
+      heartbeat_error_ = e.what();
+    }
+    lock.lock();
+    heartbeat_cv_.wait_for(lock, period, [this] { return !heartbeat_run_; });
+  }
+}
+
+std::string ModbusTurntable::lastHeartbeatError() const {
+  std::lock_guard<std::mutex> lock(heartbeat_error_mutex_);
+  return heartbeat_error_;
+}
+
+std::string ModbusTurntable::identity() const {
+  return "modbus " + url_.toString() + " unit " + std::to_string(unit_id_) + " profile " + profile_.name;
+}
+
+}  // namespace nf::hal::modbus
