@@ -204,8 +204,8 @@ void ModbusTurntable::throwTransactionError(Channel& ch, int err, std::uint8_t f
     throw ModbusError(HalErrorKind::kProtocol, what + ": bad reply: " + modbus_strerror(err), function, register_name,
                       address, unit_id_);
   }
-  throw ModbusError(HalErrorKind::kConnection, what + ": " + modbus_strerror(err), function, what, address,
-                    unit_id_);
+  throw ModbusError(HalErrorKind::kConnection, what + ": " + modbus_strerror(err), function, register_name,
+                    address, unit_id_);
 }
 
 void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count,

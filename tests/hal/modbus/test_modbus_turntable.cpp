@@ -188,13 +188,16 @@ TEST(ModbusTurntable, BadValuesAreRefusedBeforeAnythingIsSent) {
 TEST(ModbusTurntable, TimeoutIsTypedAndTheNextCallReconnects) {
   SimBench b;
   auto t = b.driver();
-  b.server.delayReplies(std::chrono::milliseconds(800));  // response timeout 300 ms
+  b.server.delayReplies(std::chrono::milliseconds(450));  // response timeout 300 ms
   const ModbusError e = modbusError([&] { t->status(); });
   EXPECT_EQ(e.kind(), HalErrorKind::kTimeout);
   EXPECT_STREQ(e.what(),
                "modbus: read input registers 'position_deg'..'latched_sync_counter' (addr 0-12, unit 1): no reply "
                "within 300 ms");
   b.server.delayReplies(std::chrono::milliseconds(0));
+  // The server answers one request at a time: let it finish the delayed one (its late reply goes
+  // to the closed link) before asking again.
+  std::this_thread::sleep_for(std::chrono::milliseconds(250));
   b.advance(0.1);
   EXPECT_EQ(t->status().fault, TurntableFault::kNone);  // fresh link: the late reply is not taken
 }
@@ -317,7 +320,8 @@ TEST(ModbusTurntable, SeveralClientsAtOnce) {
   SimBench b;
   auto a = b.driver();
   auto c = b.driver();
-  EXPECT_EQ(b.server.clientCount(), 4u);  // each driver: main + e-stop/heartbeat link
+  // Each driver: main + e-stop/heartbeat link (the server accepts asynchronously).
+  EXPECT_TRUE(waitFor([&] { return b.server.clientCount() == 4u; }));
   a->moveTo(rad(30.0));
   b.advance(5.0);
   EXPECT_EQ(a->status().encoder_counts, c->status().encoder_counts);
