@@ -1,1 +1,528 @@
+#include "nf/bench/campaign_plan.h"
+
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "nf/estimation/units.h"
+
+namespace nf::bench {
+namespace {
+
+using est::Algorithm;
+using nlohmann::json;
+
+const std::string kExamples = NF_EXAMPLES_DIR;
+
+json readJson(const std::string& path) {
+  std::ifstream in(path);
+  return json::parse(in);
+}
+
+json minimal() { return json{{"name", "t"}, {"azimuths_deg", {0.0, 90.0}}}; }
+
+std::string errorOf(const json& doc, const std::string& source = "") {
+  try {
+    campaignPlanFromJson(doc, source);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+// A scratch directory removed at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    path_ = std::filesystem::temp_directory_path() /
+            ("nf_plan_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string write(const std::string& name, const std::string& text) const {
+    const auto p = path_ / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// --- the examples ---------------------------------------------------------------------------
+
+TEST(CampaignPlan, PaperCampaignHasThePapersExperiment) {
+  const CampaignPlan plan = loadCampaignPlan(kExamples + "/paper-campaign.json");
+  EXPECT_EQ(plan.azimuths_deg, (std::vector<double>{0, 60, 120, 180, 240, 300}));
+  EXPECT_EQ(plan.repeats, 5);
+  EXPECT_EQ(plan.algorithms, (std::vector<Algorithm>{Algorithm::kFixed, Algorithm::kTwoPosition,
+                                                     Algorithm::kContinuous, Algorithm::kContinuousExt}));
+  EXPECT_EQ(plan.durations.fine_s, 600.0);
+  EXPECT_EQ(plan.rotation_rate_deg_s, 10.0);
+  EXPECT_EQ(plan.two_position.flip_time_s, 300.0);
+  EXPECT_EQ(plan.devices.turntable.kind, TurntableKind::kSimulated);
+  EXPECT_EQ(plan.devices.imu.kind, ImuKind::kSimulated);
+  EXPECT_EQ(plan.devices.simulation.speed, 0.0);  // "max"
+  EXPECT_EQ(planTrials(plan).size(), 6u * 5u * 4u);
+}
+
+TEST(CampaignPlan, PaperCampaignStatesEveryFieldSoToJsonGivesBackTheFile) {
+  const json file = readJson(kExamples + "/paper-campaign.json");
+  EXPECT_EQ(campaignPlanToJson(campaignPlanFromJson(file)), file);
+}
+
+TEST(CampaignPlan, DemoCampaignIsShortAndRoundTrips) {
+  const CampaignPlan plan = loadCampaignPlan(kExamples + "/demo-campaign.json");
+  const auto trials = planTrials(plan);
+  EXPECT_EQ(trials.size(), 2u * 1u * 4u);
+  // Total virtual time of the demo, well under an hour of IMU time (seconds at speed max).
+  const double per_trial = plan.durations.settle_s + plan.durations.coarse_s + plan.durations.fine_s;
+  EXPECT_LE(per_trial * static_cast<double>(trials.size()), 600.0);
+  EXPECT_EQ(campaignPlanFromJson(campaignPlanToJson(plan)), plan);
+}
+
+// --- defaults and round trips ---------------------------------------------------------------
+
+TEST(CampaignPlan, MinimalPlanGetsTheDocumentedDefaults) {
+  const CampaignPlan plan = campaignPlanFromJson(minimal());
+  EXPECT_EQ(plan.bench.latitude_deg, 28.22);
+  EXPECT_EQ(plan.bench.reference, ReferenceSource::kTruth);
+  EXPECT_EQ(plan.devices.turntable.url, "tcp://127.0.0.1:0");
+  EXPECT_EQ(plan.devices.imu.sample_rate_hz, 100.0);
+  EXPECT_EQ(plan.devices.simulation.seed, 1u);
+  EXPECT_TRUE(plan.devices.simulation.parameters.is_null());
+  EXPECT_EQ(plan.repeats, 1);
+  EXPECT_EQ(plan.algorithms.size(), 4u);
+  EXPECT_EQ(plan.durations.fine_s, 600.0);
+  EXPECT_EQ(plan.order.mode, OrderMode::kInterleaved);
+  EXPECT_EQ(plan.max_attempts, 3);
+  ASSERT_EQ(plan.limits.size(), 4u);
+  EXPECT_EQ(plan.limits.at(Algorithm::kFixed), (AcceptanceLimits{2.0, 3.0}));
+  EXPECT_EQ(plan.limits.at(Algorithm::kContinuousExt), (AcceptanceLimits{0.2, 0.3}));
+  EXPECT_EQ(plan.converge_threshold_deg, 0.1);
+}
+
+TEST(CampaignPlan, LimitsAreFilledOnlyForThePlansAlgorithmsUnlessGiven) {
+  json doc = minimal();
+  doc["algorithms"] = {"continuous"};
+  doc["limits"] = {{"fixed", {{"pass_deg", 0.5}}}};
+  const CampaignPlan plan = campaignPlanFromJson(doc);
+  ASSERT_EQ(plan.limits.size(), 2u);
+  EXPECT_EQ(plan.limits.at(Algorithm::kFixed), (AcceptanceLimits{0.5, 3.0}));  // marginal defaulted
+  EXPECT_EQ(plan.limits.at(Algorithm::kContinuous), defaultLimits(Algorithm::kContinuous));
+}
+
+TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
+  json doc = minimal();
+  doc["description"] = "lab bench, real devices";
+  doc["bench"] = {{"latitude_deg", -33.5},
+                  {"height_m", 512.25},
+                  {"reference", "surveyed"},
+                  {"surveyed_heading_deg", 359.75},
+                  {"table_heading_deg", 12.5},
+                  {"tilt", {{"pitch_deg", 0.25}, {"roll_deg", -0.5}}}};
+  doc["devices"] = {
+      {"turntable",
+       {{"kind", "modbus"},
+        {"url", "rtu:/dev/ttyUSB0?baud=19200&parity=E&unit=7"},
+        {"profile", "profiles/acme.json"},
+        {"response_timeout_ms", 250},
+        {"watchdog_timeout_ms", 0},
+        {"move_timeout_s", 30.5}}},
+      {"imu", {{"kind", "slcan"}, {"port", "tcp://10.0.0.2:2000"}, {"bitrate", 500000}, {"sample_rate_hz", 200.0},
+               {"read_timeout_s", 0.5}}},
+      {"simulation", {{"seed", 18446744073709551615ull}, {"speed", 10.0},
+                      {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}}}}};
+  doc["repeats"] = 3;
+  doc["algorithms"] = {"continuous-ext", "fixed"};
+  doc["durations"] = {{"settle_s", 0.0}, {"coarse_s", 30.0}, {"fine_s", 120.0}};
+  doc["two_position"] = {{"flip_time_s", 100.0}, {"flip_duration_s", 5.0}};
+  doc["rotation_rate_deg_s"] = 6.0;
+  doc["order"] = {{"mode", "shuffled"}, {"seed", 42}};
+  doc["max_attempts"] = 1;
+  doc["gates"] = {{"max_tilt_deg", 0.5}, {"noise_ratio_max", 2.0}, {"max_missing_samples", 10}};
+  doc["limits"] = {{"fixed", {{"pass_deg", 1.0}, {"marginal_deg", 1.0}}},
+                   {"continuous-ext", {{"pass_deg", 0.05}, {"marginal_deg", 0.1}}}};
+  doc["converge_threshold_deg"] = 0.05;
+  doc["version"] = 1;
+
+  const CampaignPlan plan = campaignPlanFromJson(doc);
+  EXPECT_EQ(plan.devices.simulation.seed, 18446744073709551615ull);
+  EXPECT_EQ(plan.bench.surveyed_heading_deg, 359.75);
+  const json out = campaignPlanToJson(plan);
+  EXPECT_EQ(out, doc);  // every field was given, so the document comes back exactly
+  EXPECT_EQ(campaignPlanFromJson(out), plan);
+
+  // The other IMU kinds keep only their own connection field.
+  for (const json& imu : {json{{"kind", "socketcan"}, {"interface", "can0"}},
+                          json{{"kind", "candump"}, {"file", "run.log"}}}) {
+    json d = doc;
+    d["devices"]["imu"] = imu;
+    const CampaignPlan p = campaignPlanFromJson(d);
+    EXPECT_EQ(campaignPlanFromJson(campaignPlanToJson(p)), p) << imu.dump();
+  }
+}
+
+TEST(CampaignPlan, ChangedFieldMakesPlansUnequal) {
+  const CampaignPlan a = campaignPlanFromJson(minimal());
+  CampaignPlan b = a;
+  b.gates.max_missing_samples = 1;
+  EXPECT_NE(a, b);
+  b = a;
+  b.devices.simulation.parameters = json{{"gyro", {{"arw_deg_rt_h", 0.01}}}};
+  EXPECT_NE(a, b);
+}
+
+// --- refusals: one line, the JSON path, the allowed range -----------------------------------
+
+struct Refusal {
+  const char* pointer;  ///< JSON pointer to set
+  json value;
+  const char* message;
+};
+
+TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
+  const std::vector<Refusal> cases = {
+      {"/azimuths_deg", {0, 60, 400}, "campaign.azimuths_deg[2]: 400 is outside [0, 360)"},
+      {"/azimuths_deg", {360}, "campaign.azimuths_deg[0]: 360 is outside [0, 360)"},
+      {"/azimuths_deg", {0, 60, 0}, "campaign.azimuths_deg[2]: 0 repeats campaign.azimuths_deg[0] (use repeats)"},
+      {"/azimuths_deg", json::array(), "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
+      {"/azimuths_deg", {"north"}, "campaign.azimuths_deg[0]: must be a number, got \"north\""},
+      {"/repeats", 0, "campaign.repeats: 0 is outside [1, 1000]"},
+      {"/repeats", 2.5, "campaign.repeats: must be an integer, got 2.5"},
+      {"/repeats", "5", "campaign.repeats: must be an integer in [1, 1000], got \"5\""},
+      {"/version", 2, "campaign.version: 2 is outside [1, 1]"},
+      {"/name", "", "campaign.name: length 0 is outside [1, 200]"},
+      {"/algorithms", {"fixed", "gyrocompass"},
+       "campaign.algorithms[1]: 'gyrocompass' is not one of fixed, two-position, continuous, continuous-ext"},
+      {"/algorithms", {"fixed", "fixed"}, "campaign.algorithms[1]: 'fixed' is listed twice"},
+      {"/bench/latitude_deg", 90, "campaign.bench.latitude_deg: 90 is outside [-89, 89]"},
+      {"/bench/latitude_deg", "north", "campaign.bench.latitude_deg: must be a number, got \"north\""},
+      {"/bench/reference", "gps", "campaign.bench.reference: 'gps' is not one of truth, surveyed, mean-of-trials"},
+      {"/bench/tilt", {{"pitch_deg", 11}}, "campaign.bench.tilt.pitch_deg: 11 is outside [-10, 10]"},
+      {"/bench/surveyed_heading_deg", 10, "campaign.bench.surveyed_heading_deg: only allowed with reference 'surveyed'"},
+      {"/bench/colour", "red",
+       "campaign.bench.colour: unknown field (known: latitude_deg, height_m, reference, surveyed_heading_deg, "
+       "table_heading_deg, tilt)"},
+      {"/durations/fine_s", 0.5, "campaign.durations.fine_s: 0.5 is outside [1, 86400]"},
+      {"/durations/fine_s", 310,
+       "campaign.two_position.flip_time_s: 300 + flip_duration_s 18 must end before durations.fine_s 310"},
+      {"/rotation_rate_deg_s", 0.5,
+       "campaign.rotation_rate_deg_s: 0.5 deg/s turns once in 720 s, longer than durations.fine_s 600 "
+       "(continuous-ext needs at least one full turn)"},
+      {"/order/mode", "random", "campaign.order.mode: 'random' is not one of interleaved, shuffled, sequential"},
+      {"/order/seed", -1, "campaign.order.seed: must be an integer in [0, 18446744073709551615], got -1"},
+      {"/max_attempts", 0, "campaign.max_attempts: 0 is outside [1, 100]"},
+      {"/gates/noise_ratio_max", 0.5, "campaign.gates.noise_ratio_max: 0.5 is outside [1, 1000]"},
+      {"/gates/max_tilt_deg", 0, "campaign.gates.max_tilt_deg: 0 is outside (0, 90]"},
+      {"/limits/fixed", {{"pass_deg", 2}, {"marginal_deg", 1}}, "campaign.limits.fixed.marginal_deg: 1 is below pass_deg 2"},
+      {"/limits/kalman", {{"pass_deg", 2}},
+       "campaign.limits.kalman: unknown field (known: fixed, two-position, continuous, continuous-ext)"},
+      {"/converge_threshold_deg", 0, "campaign.converge_threshold_deg: 0 is outside (0, 180]"},
+      {"/devices/turntable/kind", "stepper", "campaign.devices.turntable.kind: 'stepper' is not one of simulated, modbus"},
+      {"/devices/turntable/url", "http://x:1",
+       "campaign.devices.turntable.url: 'http://x:1' is not tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1"},
+      {"/devices/turntable/url", "tcp://host:70000", "campaign.devices.turntable.url: port '70000' is outside [0, 65535]"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?unit=248", "campaign.devices.turntable.url: unit '248' is outside [1, 247]"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?parity=X", "campaign.devices.turntable.url: parity 'X' is not one of N, E, O"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?speed=9600",
+       "campaign.devices.turntable.url: unknown query key 'speed' (known: baud, parity, unit, data_bits, stop_bits)"},
+      {"/devices/turntable/response_timeout_ms", 0, "campaign.devices.turntable.response_timeout_ms: 0 is outside [1, 60000]"},
+      {"/devices/imu/interface", "can0", "campaign.devices.imu.interface: only for kind 'socketcan'"},
+      {"/devices/imu/sample_rate_hz", 0, "campaign.devices.imu.sample_rate_hz: 0 is outside [1, 10000]"},
+      {"/devices/simulation/speed", 0, "campaign.devices.simulation.speed: 0 is outside (0, 1000000]"},
+      {"/devices/simulation/speed", "fast",
+       "campaign.devices.simulation.speed: must be \"max\" or a number in (0, 1e6], got \"fast\""},
+      {"/devices/simulation/parameters", {{"gyro", {{"arw_deg_rt_h", -1}}}},
+       "campaign.devices.simulation.parameters: gyro.arw_deg_rt_h = -1 is out of range [0, 10]"},
+      {"/devices/simulation/parameters", {{"site", {{"latitude_deg", 10}}}},
+       "campaign.devices.simulation.parameters.site: not allowed here: set the site in campaign.bench"},
+      {"/devices/simulation/parameters", {{"schedule", {{"duration_s", 10}}}},
+       "campaign.devices.simulation.parameters.schedule: not allowed here: set the schedule in campaign.durations, "
+       "two_position and rotation_rate_deg_s"},
+      {"/azimuth", 0,
+       "campaign.azimuth: unknown field (known: version, name, description, bench, devices, azimuths_deg, repeats, "
+       "algorithms, durations, two_position, rotation_rate_deg_s, order, max_attempts, gates, limits, "
+       "converge_threshold_deg)"},
+  };
+  for (const Refusal& c : cases) {
+    json doc = minimal();
+    doc[json::json_pointer(c.pointer)] = c.value;
+    EXPECT_EQ(errorOf(doc), c.message) << c.pointer << " = " << c.value.dump();
+  }
+}
+
+TEST(CampaignPlan, CrossFieldRefusals) {
+  json doc = minimal();
+  doc["bench"]["reference"] = "surveyed";
+  EXPECT_EQ(errorOf(doc), "campaign.bench.surveyed_heading_deg: required with reference 'surveyed', in [0, 360)");
+
+  doc = minimal();
+  doc["devices"]["turntable"] = {{"kind", "modbus"}, {"url", "tcp://192.168.1.5:502"}};
+  EXPECT_EQ(errorOf(doc), "campaign.devices.imu.kind: 'simulated' needs a simulated turntable too");
+  doc["devices"]["imu"] = {{"kind", "socketcan"}, {"interface", "can0"}};
+  EXPECT_EQ(errorOf(doc),
+            "campaign.bench.reference: 'truth' needs simulated turntable and imu; use 'surveyed' or 'mean-of-trials'");
+  doc["bench"]["reference"] = "mean-of-trials";
+  EXPECT_EQ(errorOf(doc), "(accepted)");
+  doc["devices"]["turntable"]["url"] = "tcp://192.168.1.5:0";
+  EXPECT_EQ(errorOf(doc),
+            "campaign.devices.turntable.url: port 0 is only for a simulated turntable (a free port); a real one needs "
+            "[1, 65535]");
+  doc["devices"]["turntable"].erase("url");
+  EXPECT_EQ(errorOf(doc),
+            "campaign.devices.turntable.url: required for kind 'modbus' (tcp://HOST:PORT or "
+            "rtu:DEVICE?baud=N&parity=N&unit=1)");
+
+  doc = minimal();
+  doc["bench"]["reference"] = "mean-of-trials";
+  doc["devices"]["imu"] = {{"kind", "socketcan"}};
+  EXPECT_EQ(errorOf(doc), "campaign.devices.imu.interface: required for kind 'socketcan'");
+  doc["devices"]["imu"] = {{"kind", "slcan"}, {"port", "/dev/ttyACM0"}, {"bitrate", 300000}};
+  EXPECT_EQ(errorOf(doc),
+            "campaign.devices.imu.bitrate: 300000 is not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, "
+            "800000, 1000000");
+
+  doc = minimal();
+  doc["devices"]["simulation"] = {{"parameters_file", "p.json"}, {"parameters", json::object()}};
+  EXPECT_EQ(errorOf(doc), "campaign.devices.simulation.parameters: give either parameters or parameters_file, not both");
+
+  // Schedule checks apply only to the algorithms that use the schedule.
+  doc = minimal();
+  doc["durations"] = {{"fine_s", 60.0}};
+  doc["algorithms"] = {"fixed", "continuous"};
+  EXPECT_EQ(errorOf(doc), "(accepted)");
+}
+
+TEST(CampaignPlan, MissingRequiredFieldsAndWrongTopLevel) {
+  EXPECT_EQ(errorOf(json{{"azimuths_deg", {0}}}), "campaign.name: required: a name of 1..200 characters");
+  EXPECT_EQ(errorOf(json{{"name", "x"}}), "campaign.azimuths_deg: required: a list of 1..360 azimuths in [0, 360)");
+  EXPECT_EQ(errorOf(json::array()), "campaign: must be an object, got []");
+  EXPECT_EQ(errorOf(json{{"name", "x"}, {"azimuths_deg", {400}}}, "lab.json"),
+            "lab.json: campaign.azimuths_deg[0]: 400 is outside [0, 360)");
+}
+
+TEST(CampaignPlan, FileErrorsNameTheFileAndLine) {
+  TempDir dir;
+  const std::string bad = dir.write("bad.json", "{\n  \"name\": \"x\",\n  \"azimuths_deg\": [0,,]\n}\n");
+  try {
+    loadCampaignPlan(bad);
+    FAIL() << "accepted invalid JSON";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), bad + ":3: invalid JSON");
+  }
+  EXPECT_THROW(loadCampaignPlan(dir.write("x", "") + ".missing"), ConfigError);
+}
+
+// --- parameters ------------------------------------------------------------------------------
+
+TEST(CampaignPlan, ParametersFileIsRelativeToThePlanAndCheckedOnLoad) {
+  TempDir dir;
+  dir.write("params.json", R"({"gyro": {"arw_deg_rt_h": 0.02}, "site": {"latitude_deg": 10},
+                               "schedule": {"duration_s": 400, "filter_dt_s": 0.02}})");
+  json doc = minimal();
+  doc["bench"] = {{"latitude_deg", 45.0}, {"height_m", 100.0}};
+  doc["devices"]["simulation"] = {{"parameters_file", "params.json"}};
+  doc["rotation_rate_deg_s"] = 5.0;
+  const std::string plan_path = dir.write("plan.json", doc.dump());
+  const CampaignPlan plan = loadCampaignPlan(plan_path);
+  const est::Parameters p = planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
+  EXPECT_DOUBLE_EQ(p.imu.gyro.arw, 0.02 * units::kDegPerRootHour);          // from the file
+  EXPECT_DOUBLE_EQ(p.site.latitude, 45.0 * units::kRadPerDeg);               // bench wins over the file
+  EXPECT_EQ(p.site.height, 100.0);
+  EXPECT_EQ(p.schedule.duration, 600.0);                                     // durations.fine_s wins
+  EXPECT_EQ(p.schedule.filter_dt, 0.02);                                     // not a plan field: kept
+  EXPECT_DOUBLE_EQ(p.schedule.rotation_rate, 5.0 * units::kRadPerDeg);
+  EXPECT_EQ(p.schedule.flip_time, 300.0);
+  EXPECT_EQ(p.schedule.flip_duration, 18.0);
+
+  dir.write("params.json", R"({"gyro": {"arw_deg_rt_h": -1}})");
+  try {
+    loadCampaignPlan(plan_path);
+    FAIL() << "accepted a bad parameter file";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind(plan_path + ": campaign.devices.simulation.parameters_file: ", 0), 0u) << msg;
+    EXPECT_NE(msg.find("gyro.arw_deg_rt_h = -1 is out of range [0, 10]"), std::string::npos) << msg;
+  }
+}
+
+TEST(CampaignPlan, InlineParametersOrReferenceSet) {
+  json doc = minimal();
+  EXPECT_EQ(planParameters(campaignPlanFromJson(doc)).imu.gyro.arw, est::Parameters::reference().imu.gyro.arw);
+  doc["devices"]["simulation"]["parameters"] = {{"gyro", {{"bias_sigma_deg_h", 0.5}}}};
+  EXPECT_DOUBLE_EQ(planParameters(campaignPlanFromJson(doc)).imu.gyro.bias_sigma, 0.5 * units::kDegPerHour);
+}
+
+// --- trial order -----------------------------------------------------------------------------
+
+CampaignPlan paperPlan(OrderMode mode, std::uint64_t seed = 1) {
+  CampaignPlan plan = loadCampaignPlan(kExamples + "/paper-campaign.json");
+  plan.order.mode = mode;
+  plan.order.seed = seed;
+  return plan;
+}
+
+// Every (repeat, azimuth, algorithm) exactly once, indices 0..n-1 in order, fields consistent.
+void expectCompleteDesign(const CampaignPlan& plan, const std::vector<TrialSpec>& trials) {
+  ASSERT_EQ(trials.size(), plan.azimuths_deg.size() * plan.algorithms.size() * static_cast<std::size_t>(plan.repeats));
+  std::set<std::tuple<int, int, Algorithm>> seen;
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    const TrialSpec& t = trials[i];
+    EXPECT_EQ(t.index, static_cast<int>(i));
+    EXPECT_EQ(t.azimuth_deg, plan.azimuths_deg[static_cast<std::size_t>(t.azimuth_index)]);
+    EXPECT_TRUE(seen.insert({t.repeat, t.azimuth_index, t.algorithm}).second) << "duplicate trial " << i;
+  }
+}
+
+TEST(PlanTrials, InterleavedBlocksRotateTheAlgorithmOrder) {
+  const CampaignPlan plan = paperPlan(OrderMode::kInterleaved);
+  const auto trials = planTrials(plan);
+  expectCompleteDesign(plan, trials);
+  const int n_alg = 4;
+  const int n_az = 6;
+  for (std::size_t b = 0; b < trials.size() / n_alg; ++b) {
+    const int r = static_cast<int>(b) / n_az;
+    const int a = static_cast<int>(b) % n_az;
+    for (int j = 0; j < n_alg; ++j) {
+      const TrialSpec& t = trials[b * n_alg + static_cast<std::size_t>(j)];
+      EXPECT_EQ(t.repeat, r);
+      EXPECT_EQ(t.azimuth_index, a);  // one move per block
+      EXPECT_EQ(t.algorithm, plan.algorithms[static_cast<std::size_t>((j + r + a) % n_alg)]) << "block " << b;
+    }
+  }
+  // Spelled out: repeat 0 azimuth 1 starts with two-position, repeat 1 azimuth 0 too.
+  EXPECT_EQ(trials[4].algorithm, Algorithm::kTwoPosition);
+  EXPECT_EQ(trials[24].algorithm, Algorithm::kTwoPosition);
+}
+
+TEST(PlanTrials, InterleavedIsBalancedPerAzimuthAndPerRepeat) {
+  for (int repeats : {1, 4, 5, 7}) {
+    CampaignPlan plan = paperPlan(OrderMode::kInterleaved);
+    plan.repeats = repeats;
+    const auto trials = planTrials(plan);
+    // count[azimuth][algorithm][position within block]
+    std::map<std::tuple<int, Algorithm, int>, int> per_azimuth;
+    std::map<std::tuple<int, Algorithm, int>, int> per_repeat;
+    for (const TrialSpec& t : trials) {
+      const int pos = t.index % 4;
+      ++per_azimuth[{t.azimuth_index, t.algorithm, pos}];
+      ++per_repeat[{t.repeat, t.algorithm, pos}];
+    }
+    for (int a = 0; a < 6; ++a) {
+      for (int pos = 0; pos < 4; ++pos) {
+        int lo = 1 << 30, hi = 0;
+        for (Algorithm alg : plan.algorithms) {
+          const int c = per_azimuth[{a, alg, pos}];
+          lo = std::min(lo, c);
+          hi = std::max(hi, c);
+        }
+        EXPECT_LE(hi - lo, 1) << "azimuth " << a << " position " << pos << " repeats " << repeats;
+      }
+    }
+    for (int r = 0; r < repeats; ++r) {
+      for (int pos = 0; pos < 4; ++pos) {
+        int lo = 1 << 30, hi = 0;
+        for (Algorithm alg : plan.algorithms) {
+          const int c = per_repeat[{r, alg, pos}];
+          lo = std::min(lo, c);
+          hi = std::max(hi, c);
+        }
+        EXPECT_LE(hi - lo, 1) << "repeat " << r << " position " << pos;
+      }
+    }
+  }
+  // With 4 repeats at each azimuth every algorithm is first exactly once.
+  CampaignPlan plan = paperPlan(OrderMode::kInterleaved);
+  plan.repeats = 4;
+  std::map<std::pair<int, Algorithm>, int> first;
+  for (const TrialSpec& t : planTrials(plan)) {
+    if (t.index % 4 == 0) ++first[{t.azimuth_index, t.algorithm}];
+  }
+  for (const auto& [key, count] : first) EXPECT_EQ(count, 1);
+  EXPECT_EQ(first.size(), 24u);
+}
+
+TEST(PlanTrials, SequentialIsAlgorithmMajor) {
+  const CampaignPlan plan = paperPlan(OrderMode::kSequential);
+  const auto trials = planTrials(plan);
+  expectCompleteDesign(plan, trials);
+  for (const TrialSpec& t : trials) {
+    const int per_alg = 6 * 5;
+    EXPECT_EQ(t.algorithm, plan.algorithms[static_cast<std::size_t>(t.index / per_alg)]);
+    EXPECT_EQ(t.repeat, (t.index % per_alg) / 6);
+    EXPECT_EQ(t.azimuth_index, t.index % 6);
+  }
+}
+
+TEST(PlanTrials, ShuffledIsSeededAndKeepsRepeatsAndBlocksTogether) {
+  const CampaignPlan plan = paperPlan(OrderMode::kShuffled, 7);
+  const auto a = planTrials(plan);
+  expectCompleteDesign(plan, a);
+  EXPECT_EQ(planTrials(plan), a);  // same seed, same campaign
+  const auto b = planTrials(paperPlan(OrderMode::kShuffled, 8));
+  EXPECT_NE(a, b);
+  const auto interleaved = planTrials(paperPlan(OrderMode::kInterleaved));
+  EXPECT_NE(a, interleaved);
+
+  std::set<std::vector<Algorithm>> block_orders;
+  std::set<std::vector<int>> azimuth_orders;
+  for (std::size_t r = 0; r < 5; ++r) {
+    std::vector<int> az_order;
+    for (std::size_t blk = 0; blk < 6; ++blk) {
+      std::vector<Algorithm> order;
+      for (std::size_t j = 0; j < 4; ++j) {
+        const TrialSpec& t = a[(r * 6 + blk) * 4 + j];
+        EXPECT_EQ(t.repeat, static_cast<int>(r));  // repeat-major: drift protection kept
+        EXPECT_EQ(t.azimuth_index, a[(r * 6 + blk) * 4].azimuth_index);  // one move per block
+        order.push_back(t.algorithm);
+      }
+      block_orders.insert(order);
+      az_order.push_back(a[(r * 6 + blk) * 4].azimuth_index);
+    }
+    azimuth_orders.insert(az_order);
+  }
+  // 30 blocks drawn from 24 permutations: a working shuffle gives many distinct ones.
+  EXPECT_GE(block_orders.size(), 10u);
+  EXPECT_GE(azimuth_orders.size(), 3u);
+}
+
+TEST(PlanTrials, SingleAlgorithmAndSingleAzimuth) {
+  json doc = minimal();
+  doc["azimuths_deg"] = {45.0};
+  doc["algorithms"] = {"continuous"};
+  doc["repeats"] = 3;
+  for (const char* mode : {"interleaved", "shuffled", "sequential"}) {
+    doc["order"]["mode"] = mode;
+    const auto trials = planTrials(campaignPlanFromJson(doc));
+    ASSERT_EQ(trials.size(), 3u) << mode;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(trials[static_cast<std::size_t>(i)].repeat, i) << mode;
+      EXPECT_EQ(trials[static_cast<std::size_t>(i)].azimuth_deg, 45.0);
+    }
+  }
+}
+
+TEST(Verdicts, JudgeUsesInclusiveLimitsOnTheAbsoluteError) {
+  const AcceptanceLimits lim{0.1, 0.2};
+  EXPECT_EQ(judge(lim, 0.1), Verdict::kPass);
+  EXPECT_EQ(judge(lim, -0.1), Verdict::kPass);
+  EXPECT_EQ(judge(lim, 0.10001), Verdict::kMarginal);
+  EXPECT_EQ(judge(lim, -0.2), Verdict::kMarginal);
+  EXPECT_EQ(judge(lim, 0.2001), Verdict::kFail);
+  EXPECT_EQ(judge(lim, std::nan("")), Verdict::kFail);
+  EXPECT_EQ(verdictName(Verdict::kMarginal), "marginal");
+}
+
+}  // namespace
+}  // namespace nf::bench
