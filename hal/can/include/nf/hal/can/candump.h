@@ -1,0 +1,88 @@
+#pragma once
+// candump log files, the format of can-utils' `candump -l` / `-L` and python-can's LogReader:
+//   (1700000000.123456) can0 123#DEADBEEF
+// one frame per line: receive time (seconds.microseconds), interface, ID (3 hex digits standard,
+// 8 extended; error frames 8 digits with CAN_ERR_FLAG), '#', data as hex pairs ("R" for a remote
+// frame, optionally followed by its DLC digit). Record a trial's bus traffic, replay it as an IMU
+// source. docs/can-imu-protocol.md §9.
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "nf/hal/can/frame_io.h"
+
+namespace nf::hal::can {
+
+/// One log line (no newline), e.g. "(1700000000.123456) can0 101#0102030405060708".
+std::string formatCandumpLine(const struct can_frame& frame, double time_s, const std::string& interface);
+/// Parses a line; on failure returns false with `error` naming the field and position.
+bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& time_s, std::string& interface,
+                      std::string& error);
+
+/// Appends frames to a candump log (flushed at destruction / flush()).
+class CandumpWriter {
+ public:
+  /// Throws HalError kSystem naming the path if it cannot be created.
+  explicit CandumpWriter(const std::string& path, std::string interface = "can0");
+  void write(const struct can_frame& frame, double time_s);
+  void flush();
+  std::uint64_t frames() const { return frames_; }
+
+ private:
+  std::string path_;
+  std::string interface_;
+  std::ofstream out_;
+  std::uint64_t frames_ = 0;
+};
+
+/// Replays a candump log as a frame source: readFrame returns the logged frames with their logged
+/// times (as fast as read; timeouts never expire), then kEndOfStream. A malformed line throws
+/// HalError kProtocol "<path>:<line>: <reason>". writeFrame is refused (kConfig).
+class CandumpReplayIo : public FrameIo {
+ public:
+  explicit CandumpReplayIo(const std::string& path);
+  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
+  void writeFrame(const struct can_frame& frame) override;
+  std::string describe() const override { return "candump log " + path_; }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  std::uint64_t line_no_ = 0;
+};
+
+/// A FrameIo that writes every frame it sends to a candump log (a write-only "bus"; the simulated
+/// IMU recording a trial without a consumer). readFrame is refused (kConfig).
+class CandumpSinkIo : public FrameIo {
+ public:
+  explicit CandumpSinkIo(const std::string& path, std::string interface = "can0");
+  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
+  /// Stamped with the wall clock, or with the time given to setFrameTime (deterministic logs).
+  void writeFrame(const struct can_frame& frame) override;
+  std::string describe() const override { return "candump log " + path_; }
+  void setFrameTime(double time_s) { time_s_ = time_s; }  ///< time for the following frames
+  CandumpWriter& writer() { return writer_; }
+
+ private:
+  std::string path_;
+  CandumpWriter writer_;
+  double time_s_ = -1.0;  // < 0: use the wall clock
+};
+
+/// Tees every frame read through `inner` into a candump log: records a trial's bus traffic.
+class RecordingFrameIo : public FrameIo {
+ public:
+  RecordingFrameIo(FrameIo& inner, const std::string& path, std::string interface = "can0");
+  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
+  void writeFrame(const struct can_frame& frame) override { inner_.writeFrame(frame); }
+  void interrupt() override { inner_.interrupt(); }
+  std::string describe() const override { return inner_.describe() + " (recording)"; }
+  CandumpWriter& writer() { return writer_; }
+
+ private:
+  FrameIo& inner_;
+  CandumpWriter writer_;
+};
+
+}  // namespace nf::hal::can

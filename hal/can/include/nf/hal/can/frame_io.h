@@ -1,0 +1,101 @@
+#pragma once
+// Frame I/O: read a struct can_frame with a timeout and a receive timestamp, write one (blocking).
+// Implementations: FdFrameIo over any file descriptor carrying struct can_frame records (a
+// SocketCAN raw socket, a socketpair in tests, a pipe), SlcanFrameIo (slcan.h), candump logs
+// (candump.h). All system calls go through SocketApi so tests can fail them.
+#include <linux/can.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/types.h>
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace nf::hal::can {
+
+enum class IoStatus { kFrame, kTimeout, kEndOfStream };
+
+class FrameIo {
+ public:
+  virtual ~FrameIo() = default;
+  FrameIo() = default;
+  FrameIo(const FrameIo&) = delete;
+  FrameIo& operator=(const FrameIo&) = delete;
+
+  /// Waits up to timeout_s (< 0: forever) for one frame; rx_time_s is the receive time (kernel
+  /// SO_TIMESTAMP where available, else the log's time or CLOCK_REALTIME). Throws HalError.
+  virtual IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) = 0;
+  /// Writes one frame, blocking while the link is full (the back-pressure the simulated IMU uses).
+  /// Throws HalError (kConnection once the peer is gone or interrupt() was called).
+  virtual void writeFrame(const struct can_frame& frame) = 0;
+  /// Makes blocked and later readFrame/writeFrame calls return (EOF / throw) from another thread.
+  virtual void interrupt() {}
+  virtual std::string describe() const = 0;
+};
+
+/// The system calls of the fd transports: a seam for fault injection (STYLE.md item 8). The
+/// default implementation calls the OS; tests override single calls.
+class SocketApi {
+ public:
+  virtual ~SocketApi() = default;
+  virtual int socket(int domain, int type, int protocol);
+  virtual int bind(int fd, const struct sockaddr* addr, socklen_t len);
+  virtual int ioctl(int fd, unsigned long request, void* arg);
+  virtual int setsockopt(int fd, int level, int name, const void* value, socklen_t len);
+  virtual int getsockopt(int fd, int level, int name, void* value, socklen_t* len);
+  virtual ssize_t recvmsg(int fd, struct msghdr* msg, int flags);
+  virtual ssize_t send(int fd, const void* buf, std::size_t count, int flags);
+  virtual ssize_t read(int fd, void* buf, std::size_t count);
+  virtual ssize_t write(int fd, const void* buf, std::size_t count);
+  virtual int poll(struct pollfd* fds, nfds_t n, int timeout_ms);
+  virtual int shutdown(int fd, int how);
+  virtual int close(int fd);
+  /// The process-wide pass-through instance.
+  static SocketApi& system();
+};
+
+/// struct can_frame records over a file descriptor. Always writes CAN_MTU bytes (a CAN_RAW socket
+/// refuses anything else); reassembles records from short reads (stream fds, injected faults);
+/// EAGAIN waits in poll, EINTR retries, read() == 0 is end of stream. Uses recvmsg with
+/// SO_TIMESTAMP on sockets, read() on other fds.
+class FdFrameIo : public FrameIo {
+ public:
+  /// Takes ownership of `fd` (closed in the destructor when `owns`).
+  FdFrameIo(int fd, std::string description, SocketApi& api = SocketApi::system(), bool owns = true);
+  ~FdFrameIo() override;
+
+  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
+  void writeFrame(const struct can_frame& frame) override;
+  void interrupt() override;
+  std::string describe() const override { return description_; }
+  int fd() const { return fd_; }
+  /// Records of the wrong size on a record-oriented socket (a short datagram, or one longer than
+  /// CAN_MTU such as a CAN FD frame): discarded, counted here.
+  std::uint64_t badRecords() const { return bad_records_; }
+
+ private:
+  int fd_;
+  std::string description_;
+  SocketApi& api_;
+  bool owns_;
+  bool is_socket_ = false;
+  bool record_oriented_ = false;  // SOCK_SEQPACKET / SOCK_RAW / SOCK_DGRAM keep record boundaries
+  std::uint64_t bad_records_ = 0;
+  std::atomic<bool> interrupted_{false};
+  unsigned char partial_[CAN_MTU];
+  std::size_t have_ = 0;  // bytes of partial_ filled
+  double partial_time_ = 0.0;
+};
+
+/// Opens a SocketCAN raw socket on `interface` (e.g. "can0", "vcan0"): CAN_RAW_FILTER passing our
+/// IDs (protocol.h kFilterId/kFilterMask), error frames enabled (CAN_ERR_MASK), SO_TIMESTAMP, bound
+/// to the interface. Throws HalError naming the system call and the interface; on a kernel without
+/// CAN (EAFNOSUPPORT) the message says so and points to slcan / candump replay.
+std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api = SocketApi::system());
+
+/// Wall clock (CLOCK_REALTIME) in seconds, the time base of SO_TIMESTAMP and candump logs.
+double wallTimeNow();
+
+}  // namespace nf::hal::can

@@ -1,0 +1,68 @@
+#include "nf/hal/can/can_imu_source.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "nf/hal/hal_error.h"
+
+namespace nf::hal::can {
+
+namespace {
+double checkedRate(double rate) {
+  if (!(rate > 0.0) || !std::isfinite(rate)) {
+    throw HalError(HalErrorKind::kConfig, "CAN IMU sample_rate must be > 0 Hz, got " + std::to_string(rate));
+  }
+  return rate;
+}
+}  // namespace
+
+CanImuSource::CanImuSource(FrameIo& io, double sample_rate, unsigned reorder_depth)
+    : io_(&io), rate_(checkedRate(sample_rate)), assembler_(sample_rate, reorder_depth) {}
+
+CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, double sample_rate, unsigned reorder_depth)
+    : owned_(std::move(io)), io_(owned_.get()), rate_(checkedRate(sample_rate)), assembler_(sample_rate, reorder_depth) {}
+
+ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
+  using Clock = std::chrono::steady_clock;
+  const bool forever = timeout_s < 0;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (auto s = assembler_.pop()) {
+        sample = *s;
+        return ReadStatus::kSample;
+      }
+    }
+    if (ended_) return ReadStatus::kEndOfStream;
+    double left = -1.0;
+    if (!forever) {
+      left = std::chrono::duration<double>(deadline - Clock::now()).count();
+      if (left <= 0) return ReadStatus::kTimeout;
+    }
+    struct can_frame frame;
+    double rx = 0.0;
+    const IoStatus st = io_->readFrame(frame, rx, left);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (st == IoStatus::kFrame) {
+      assembler_.push(frame, rx);
+    } else if (st == IoStatus::kEndOfStream) {
+      assembler_.flush();
+      ended_ = true;
+    } else if (!forever) {
+      return ReadStatus::kTimeout;
+    }
+  }
+}
+
+ImuIntegrity CanImuSource::integrity() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return assembler_.integrity();
+}
+
+std::optional<ImuStatusReport> CanImuSource::lastStatus() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return assembler_.lastStatus();
+}
+
+}  // namespace nf::hal::can

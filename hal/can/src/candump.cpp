@@ -1,0 +1,231 @@
+#include "nf/hal/can/candump.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "nf/hal/hal_error.h"
+
+namespace nf::hal::can {
+namespace {
+
+constexpr char kHex[] = "0123456789ABCDEF";
+
+int hexValue(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+bool isDigits(const std::string& s, std::size_t from, std::size_t to) {
+  if (from >= to) return false;
+  for (std::size_t i = from; i < to; ++i) {
+    if (s[i] < '0' || s[i] > '9') return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string formatCandumpLine(const struct can_frame& frame, double time_s, const std::string& interface) {
+  // Whole microseconds, carried so 0.9999996 s prints as 1.000000, not 0.1000000.
+  double sec = std::floor(time_s);
+  long long usec = std::llround((time_s - sec) * 1e6);
+  if (usec >= 1000000) {
+    usec -= 1000000;
+    sec += 1.0;
+  }
+  char stamp[40];
+  std::snprintf(stamp, sizeof stamp, "(%010lld.%06lld) ", static_cast<long long>(sec), usec);
+  std::string s = stamp;
+  s += interface;
+  s += ' ';
+  const canid_t id = frame.can_id;
+  int digits;
+  std::uint32_t value;
+  if (id & CAN_ERR_FLAG) {
+    digits = 8;
+    value = id & (CAN_ERR_MASK | CAN_ERR_FLAG);
+  } else if (id & CAN_EFF_FLAG) {
+    digits = 8;
+    value = id & CAN_EFF_MASK;
+  } else {
+    digits = 3;
+    value = id & CAN_SFF_MASK;
+  }
+  for (int nib = digits - 1; nib >= 0; --nib) s += kHex[(value >> (4 * nib)) & 0xF];
+  s += '#';
+  const unsigned len = frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : frame.len;
+  if ((id & CAN_RTR_FLAG) && !(id & CAN_ERR_FLAG)) {
+    s += 'R';
+    if (len > 0) s += static_cast<char>('0' + len);
+    return s;
+  }
+  for (unsigned i = 0; i < len; ++i) {
+    s += kHex[frame.data[i] >> 4];
+    s += kHex[frame.data[i] & 0xF];
+  }
+  return s;
+}
+
+bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& time_s, std::string& interface,
+                      std::string& error) {
+  std::memset(&frame, 0, sizeof frame);
+  if (line.empty() || line[0] != '(') {
+    error = "expected '(' at position 0 (timestamp)";
+    return false;
+  }
+  const auto close = line.find(')');
+  const auto dot = line.find('.');
+  if (close == std::string::npos || dot == std::string::npos || dot > close || !isDigits(line, 1, dot) ||
+      !isDigits(line, dot + 1, close) || close - dot - 1 != 6) {
+    error = "timestamp must be (SECONDS.USEC) with 6 microsecond digits";
+    return false;
+  }
+  time_s = std::stod(line.substr(1, dot - 1)) + 1e-6 * std::stod(line.substr(dot + 1, 6));
+  if (close + 1 >= line.size() || line[close + 1] != ' ') {
+    error = "expected ' ' at position " + std::to_string(close + 1) + " (after timestamp)";
+    return false;
+  }
+  const auto iface_end = line.find(' ', close + 2);
+  if (iface_end == std::string::npos || iface_end == close + 2) {
+    error = "missing interface name at position " + std::to_string(close + 2);
+    return false;
+  }
+  interface = line.substr(close + 2, iface_end - close - 2);
+  const auto hash = line.find('#', iface_end + 1);
+  if (hash == std::string::npos) {
+    error = "missing '#' between ID and data";
+    return false;
+  }
+  const std::size_t id_pos = iface_end + 1;
+  const std::size_t id_len = hash - id_pos;
+  if (id_len != 3 && id_len != 8) {
+    error = "ID at position " + std::to_string(id_pos) + " must have 3 (standard) or 8 (extended) hex digits, has " + std::to_string(id_len);
+    return false;
+  }
+  std::uint32_t id = 0;
+  for (std::size_t i = id_pos; i < hash; ++i) {
+    const int v = hexValue(line[i]);
+    if (v < 0) {
+      error = std::string("bad hex digit '") + line[i] + "' at position " + std::to_string(i) + " (ID)";
+      return false;
+    }
+    id = id << 4 | static_cast<std::uint32_t>(v);
+  }
+  if (id_len == 3) {
+    if (id > CAN_SFF_MASK) {
+      error = "standard ID exceeds 7FF";
+      return false;
+    }
+    frame.can_id = id;
+  } else if (id & CAN_ERR_FLAG) {
+    frame.can_id = id & (CAN_ERR_MASK | CAN_ERR_FLAG);
+  } else {
+    if (id > CAN_EFF_MASK) {
+      error = "extended ID exceeds 1FFFFFFF";
+      return false;
+    }
+    frame.can_id = id | CAN_EFF_FLAG;
+  }
+  std::size_t p = hash + 1;
+  if (p < line.size() && line[p] == '#') {
+    error = "CAN FD frame ('##') at position " + std::to_string(hash) + ": only classic CAN is supported";
+    return false;
+  }
+  if (p < line.size() && (line[p] == 'R' || line[p] == 'r')) {
+    frame.can_id |= CAN_RTR_FLAG;
+    ++p;
+    if (p < line.size()) {
+      const int dlc = line[p] - '0';
+      if (dlc < 0 || dlc > CAN_MAX_DLEN || p + 1 != line.size()) {
+        error = "bad remote-frame DLC at position " + std::to_string(p);
+        return false;
+      }
+      frame.len = static_cast<std::uint8_t>(dlc);
+    }
+    return true;
+  }
+  std::size_t n = 0;
+  while (p < line.size()) {
+    if (line[p] == '.') {  // candump -l may separate bytes with dots
+      ++p;
+      continue;
+    }
+    if (line[p] == '\r') break;
+    if (p + 1 >= line.size()) {
+      error = "odd number of data digits at position " + std::to_string(p);
+      return false;
+    }
+    const int hi = hexValue(line[p]);
+    const int lo = hexValue(line[p + 1]);
+    if (hi < 0 || lo < 0) {
+      error = "bad hex digit at position " + std::to_string(hi < 0 ? p : p + 1) + " (data)";
+      return false;
+    }
+    if (n == CAN_MAX_DLEN) {
+      error = "more than 8 data bytes at position " + std::to_string(p);
+      return false;
+    }
+    frame.data[n++] = static_cast<std::uint8_t>(hi << 4 | lo);
+    p += 2;
+  }
+  frame.len = static_cast<std::uint8_t>(n);
+  return true;
+}
+
+CandumpWriter::CandumpWriter(const std::string& path, std::string interface)
+    : path_(path), interface_(std::move(interface)), out_(path, std::ios::out | std::ios::trunc) {
+  if (!out_) throw HalError(HalErrorKind::kSystem, "cannot create candump log " + path + ": " + std::strerror(errno));
+}
+
+void CandumpWriter::write(const struct can_frame& frame, double time_s) {
+  out_ << formatCandumpLine(frame, time_s, interface_) << '\n';
+  if (!out_) throw HalError(HalErrorKind::kSystem, "write to candump log " + path_ + " failed");
+  ++frames_;
+}
+
+void CandumpWriter::flush() { out_.flush(); }
+
+CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path), in_(path) {
+  if (!in_) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
+}
+
+IoStatus CandumpReplayIo::readFrame(struct can_frame& frame, double& rx_time_s, double /*timeout_s*/) {
+  std::string line;
+  while (std::getline(in_, line)) {
+    ++line_no_;
+    if (line.empty() || line[0] == '#') continue;  // blank lines and comments
+    std::string iface, error;
+    if (!parseCandumpLine(line, frame, rx_time_s, iface, error)) {
+      throw HalError(HalErrorKind::kProtocol, path_ + ":" + std::to_string(line_no_) + ": " + error);
+    }
+    return IoStatus::kFrame;
+  }
+  return IoStatus::kEndOfStream;
+}
+
+void CandumpReplayIo::writeFrame(const struct can_frame&) {
+  throw HalError(HalErrorKind::kConfig, "candump log " + path_ + " is opened for replay: cannot transmit");
+}
+
+CandumpSinkIo::CandumpSinkIo(const std::string& path, std::string interface) : path_(path), writer_(path, std::move(interface)) {}
+
+IoStatus CandumpSinkIo::readFrame(struct can_frame&, double&, double) {
+  throw HalError(HalErrorKind::kConfig, "candump log " + path_ + " is opened for recording: cannot receive");
+}
+
+void CandumpSinkIo::writeFrame(const struct can_frame& frame) { writer_.write(frame, time_s_ < 0 ? wallTimeNow() : time_s_); }
+
+RecordingFrameIo::RecordingFrameIo(FrameIo& inner, const std::string& path, std::string interface)
+    : inner_(inner), writer_(path, std::move(interface)) {}
+
+IoStatus RecordingFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
+  const IoStatus s = inner_.readFrame(frame, rx_time_s, timeout_s);
+  if (s == IoStatus::kFrame) writer_.write(frame, rx_time_s);
+  if (s == IoStatus::kEndOfStream) writer_.flush();
+  return s;
+}
+
+}  // namespace nf::hal::can

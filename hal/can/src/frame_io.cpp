@@ -1,0 +1,223 @@
+#include "nf/hal/can/frame_io.h"
+
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+
+#include "nf/hal/can/protocol.h"
+#include "nf/hal/hal_error.h"
+
+namespace nf::hal::can {
+
+int SocketApi::socket(int domain, int type, int protocol) { return ::socket(domain, type, protocol); }
+int SocketApi::bind(int fd, const struct sockaddr* addr, socklen_t len) { return ::bind(fd, addr, len); }
+int SocketApi::ioctl(int fd, unsigned long request, void* arg) { return ::ioctl(fd, request, arg); }
+int SocketApi::setsockopt(int fd, int level, int name, const void* value, socklen_t len) {
+  return ::setsockopt(fd, level, name, value, len);
+}
+int SocketApi::getsockopt(int fd, int level, int name, void* value, socklen_t* len) {
+  return ::getsockopt(fd, level, name, value, len);
+}
+ssize_t SocketApi::recvmsg(int fd, struct msghdr* msg, int flags) { return ::recvmsg(fd, msg, flags); }
+ssize_t SocketApi::send(int fd, const void* buf, std::size_t count, int flags) { return ::send(fd, buf, count, flags); }
+ssize_t SocketApi::read(int fd, void* buf, std::size_t count) { return ::read(fd, buf, count); }
+ssize_t SocketApi::write(int fd, const void* buf, std::size_t count) { return ::write(fd, buf, count); }
+int SocketApi::poll(struct pollfd* fds, nfds_t n, int timeout_ms) { return ::poll(fds, n, timeout_ms); }
+int SocketApi::shutdown(int fd, int how) { return ::shutdown(fd, how); }
+int SocketApi::close(int fd) { return ::close(fd); }
+SocketApi& SocketApi::system() {
+  static SocketApi api;
+  return api;
+}
+
+double wallTimeNow() {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+// Blocking waits are cut into slices so interrupt() is noticed on fds where shutdown() cannot
+// wake a poll (ttys, pipes).
+constexpr int kPollSliceMs = 100;
+
+[[noreturn]] void throwErrno(HalErrorKind kind, const std::string& call, const std::string& what, int err) {
+  throw HalError(kind, call + " on " + what + ": " + std::strerror(err));
+}
+
+int sliceMs(bool forever, Clock::time_point deadline) {
+  if (forever) return kPollSliceMs;
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  if (left <= 0) return 0;
+  return static_cast<int>(left < kPollSliceMs ? left : kPollSliceMs);
+}
+
+}  // namespace
+
+FdFrameIo::FdFrameIo(int fd, std::string description, SocketApi& api, bool owns)
+    : fd_(fd), description_(std::move(description)), api_(api), owns_(owns) {
+  int type = 0;
+  socklen_t len = sizeof type;
+  if (api_.getsockopt(fd_, SOL_SOCKET, SO_TYPE, &type, &len) == 0) {
+    is_socket_ = true;
+    record_oriented_ = type != SOCK_STREAM;
+    const int on = 1;
+    // Without SO_TIMESTAMP the receive time falls back to the wall clock after the read.
+    api_.setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on);
+  }
+}
+
+FdFrameIo::~FdFrameIo() {
+  if (owns_ && fd_ >= 0) api_.close(fd_);
+}
+
+void FdFrameIo::interrupt() {
+  interrupted_ = true;
+  if (is_socket_) api_.shutdown(fd_, SHUT_RDWR);
+}
+
+IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
+  const bool forever = timeout_s < 0;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  for (;;) {
+    if (interrupted_) return IoStatus::kEndOfStream;
+    struct pollfd p{fd_, POLLIN, 0};
+    const int ms = sliceMs(forever, deadline);
+    const int r = api_.poll(&p, 1, ms);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
+    }
+    if (r == 0) {
+      if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
+      continue;
+    }
+    if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
+
+    ssize_t n;
+    double stamp = 0.0;
+    bool stamped = false;
+    int msg_flags = 0;
+    if (is_socket_) {
+      struct iovec iov{partial_ + have_, CAN_MTU - have_};
+      alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
+      struct msghdr m;
+      std::memset(&m, 0, sizeof m);
+      m.msg_iov = &iov;
+      m.msg_iovlen = 1;
+      m.msg_control = control;
+      m.msg_controllen = sizeof control;
+      n = api_.recvmsg(fd_, &m, MSG_DONTWAIT);
+      if (n > 0) {
+        msg_flags = m.msg_flags;
+        for (struct cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c)) {
+          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
+            struct timeval tv;
+            std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
+            stamp = static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
+            stamped = true;
+          }
+        }
+      }
+    } else {
+      n = api_.read(fd_, partial_ + have_, CAN_MTU - have_);
+    }
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) continue;
+      if (errno == ECONNRESET) return IoStatus::kEndOfStream;
+      throwErrno(HalErrorKind::kSystem, is_socket_ ? "recvmsg" : "read", description_, errno);
+    }
+    if (n == 0) {
+      if (have_ > 0) {
+        throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
+                                                    std::to_string(have_) + " of " + std::to_string(CAN_MTU) + " bytes)");
+      }
+      return IoStatus::kEndOfStream;
+    }
+    if (have_ == 0) partial_time_ = stamped ? stamp : wallTimeNow();
+    if (record_oriented_ && (static_cast<std::size_t>(n) != CAN_MTU || (msg_flags & MSG_TRUNC))) {
+      ++bad_records_;  // a datagram is a whole record: its tail will not follow
+      continue;
+    }
+    have_ += static_cast<std::size_t>(n);
+    if (have_ < CAN_MTU) continue;  // stream fd: the rest of the record follows
+    std::memcpy(&frame, partial_, CAN_MTU);
+    have_ = 0;
+    rx_time_s = partial_time_;
+    return IoStatus::kFrame;
+  }
+}
+
+void FdFrameIo::writeFrame(const struct can_frame& frame) {
+  const auto* bytes = reinterpret_cast<const unsigned char*>(&frame);
+  std::size_t off = 0;
+  while (off < CAN_MTU) {
+    if (interrupted_) throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": interrupted");
+    // MSG_NOSIGNAL: a vanished peer is an error to report, not a SIGPIPE that kills the process.
+    const ssize_t n = is_socket_ ? api_.send(fd_, bytes + off, CAN_MTU - off, MSG_NOSIGNAL)
+                                 : api_.write(fd_, bytes + off, CAN_MTU - off);
+    if (n < 0) {
+      const int err = errno;
+      if (err == EINTR) continue;
+      if (err == EAGAIN || err == EWOULDBLOCK || err == ENOBUFS) {
+        struct pollfd p{fd_, POLLOUT, 0};
+        // CAN_RAW reports POLLOUT even when the device queue is full (ENOBUFS): the slice bounds
+        // the spin.
+        api_.poll(&p, 1, err == ENOBUFS ? 1 : kPollSliceMs);
+        continue;
+      }
+      if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) {
+        throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": peer closed (" + std::strerror(err) + ")");
+      }
+      throwErrno(HalErrorKind::kSystem, is_socket_ ? "send" : "write", description_, err);
+    }
+    off += static_cast<std::size_t>(n);
+  }
+}
+
+std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api) {
+  const std::string what = "CAN interface '" + interface + "'";
+  if (interface.empty() || interface.size() >= IFNAMSIZ) {
+    throw HalError(HalErrorKind::kConfig, what + ": interface name must be 1-" + std::to_string(IFNAMSIZ - 1) + " characters");
+  }
+  const int fd = api.socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) {
+    const int err = errno;
+    std::string msg = "socket(PF_CAN, SOCK_RAW, CAN_RAW) for " + what + ": " + std::strerror(err);
+    if (err == EAFNOSUPPORT) msg += " (this kernel has no CAN support; use an SLCAN adapter or replay a candump log)";
+    throw HalError(HalErrorKind::kSystem, msg);
+  }
+  auto fail = [&](const std::string& call) {
+    const int err = errno;
+    api.close(fd);
+    throwErrno(HalErrorKind::kSystem, call, what, err);
+  };
+  struct ifreq ifr;
+  std::memset(&ifr, 0, sizeof ifr);
+  std::memcpy(ifr.ifr_name, interface.c_str(), interface.size());
+  if (api.ioctl(fd, SIOCGIFINDEX, &ifr) < 0) fail("ioctl(SIOCGIFINDEX)");
+  // Only standard-ID data frames 0x100..0x107 pass (EFF and RTR bits are part of the match).
+  struct can_filter filter{kFilterId, kFilterMask | CAN_EFF_FLAG | CAN_RTR_FLAG};
+  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter) < 0) fail("setsockopt(CAN_RAW_FILTER)");
+  const can_err_mask_t err_mask = CAN_ERR_MASK;
+  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) fail("setsockopt(CAN_RAW_ERR_FILTER)");
+  const int on = 1;
+  if (api.setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) < 0) fail("setsockopt(SO_TIMESTAMP)");
+  struct sockaddr_can addr;
+  std::memset(&addr, 0, sizeof addr);
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  if (api.bind(fd, reinterpret_cast<const struct sockaddr*>(&addr), sizeof addr) < 0) fail("bind");
+  return std::make_unique<FdFrameIo>(fd, "SocketCAN " + interface, api);
+}
+
+}  // namespace nf::hal::can

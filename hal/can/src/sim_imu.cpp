@@ -1,0 +1,137 @@
+#include "nf/hal/can/sim_imu.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "nf/hal/hal_error.h"
+
+namespace nf::hal::can {
+
+namespace {
+struct Held {
+  std::array<struct can_frame, kFramesPerSample> frames;
+  std::uint64_t drop_mask;
+};
+}  // namespace
+
+SimImu::SimImu(FrameIo& out, SampleFn next, SimImuConfig config)
+    : out_(out), next_(std::move(next)), config_(std::move(config)) {
+  if (!(config_.sample_rate > 0.0)) throw HalError(HalErrorKind::kConfig, "SimImu sample_rate must be > 0 Hz");
+  for (const Fault& f : config_.faults) {
+    if (f.frame >= kFramesPerSample) {
+      throw HalError(HalErrorKind::kConfig, "SimImu fault at sample " + std::to_string(f.seq) + ": frame " +
+                                                std::to_string(f.frame) + " is not 0-5");
+    }
+  }
+}
+
+SimImu::~SimImu() { stop(); }
+
+void SimImu::start() { thread_ = std::thread([this] { loop(); }); }
+
+void SimImu::stop() {
+  stop_ = true;
+  if (thread_.joinable()) {
+    out_.interrupt();
+    thread_.join();
+  }
+}
+
+void SimImu::join() {
+  if (thread_.joinable()) thread_.join();
+}
+
+void SimImu::run() { loop(); }
+
+std::string SimImu::error() const {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  return error_;
+}
+
+void SimImu::send(const struct can_frame& f) {
+  out_.writeFrame(f);
+  ++frames_sent_;
+}
+
+void SimImu::sendSample(const std::array<struct can_frame, kFramesPerSample>& frames, std::uint64_t drop_mask) {
+  for (unsigned i = 0; i < kFramesPerSample; ++i) {
+    if (!(drop_mask & (1u << i))) send(frames[i]);
+  }
+}
+
+void SimImu::loop() {
+  const auto status_every = static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
+  std::uint16_t flags = config_.bit_flags;
+  std::uint64_t stall_until = 0;  // samples with seq < this are not sent
+  bool stalling = false;
+  std::vector<Held> reorder_held;
+  std::vector<Held> burst_held;
+  std::uint64_t burst_left = 0;
+  try {
+    while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
+      const est::ImuSample s = next_();
+      ++produced_;
+      std::uint64_t drop = 0;
+      bool duplicate = false, reorder = false;
+      for (const Fault& f : config_.faults) {
+        if (f.seq != s.seq) continue;
+        switch (f.kind) {
+          case FaultKind::kDropFrame: drop |= 1u << f.frame; break;
+          case FaultKind::kStallVirtual:
+            stalling = true;
+            stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
+            break;
+          case FaultKind::kStallWall:
+            std::this_thread::sleep_for(std::chrono::duration<double>(f.duration_s));
+            break;
+          case FaultKind::kReorder: reorder = true; break;
+          case FaultKind::kDuplicate: duplicate = true; break;
+          case FaultKind::kBurst: burst_left = std::max<std::uint64_t>(burst_left, f.count); break;
+          case FaultKind::kCorruptCrc:
+          case FaultKind::kBadDlc: break;  // applied to the encoded frame below
+        }
+      }
+      if (stalling && s.seq < stall_until) continue;  // the IMU is silent: nothing encoded, counters unused
+      stalling = false;
+
+      auto frames = encoder_.encode(s, &flags);
+      for (const Fault& f : config_.faults) {
+        if (f.seq != s.seq) continue;
+        if (f.kind == FaultKind::kCorruptCrc) frames[f.frame].data[kCrcByte] ^= 0x5A;
+        if (f.kind == FaultKind::kBadDlc) frames[f.frame].len = kPayloadBytes - 1;
+      }
+
+      if (burst_left > 0) {
+        burst_held.push_back({frames, drop});
+        if (--burst_left == 0) {
+          for (const Held& h : burst_held) sendSample(h.frames, h.drop_mask);
+          burst_held.clear();
+        }
+      } else if (reorder) {
+        reorder_held.push_back({frames, drop});
+      } else {
+        sendSample(frames, drop);
+        if (duplicate) sendSample(frames, drop);
+        for (const Held& h : reorder_held) sendSample(h.frames, h.drop_mask);
+        reorder_held.clear();
+      }
+      if ((s.seq + 1) % status_every == 0) {
+        ImuStatusReport st;
+        st.temperature_c = config_.temperature_c;
+        st.bit_flags = flags;
+        st.sample_counter = static_cast<std::uint32_t>(s.seq);
+        send(encoder_.encodeStatus(st));
+      }
+    }
+    for (const Held& h : burst_held) sendSample(h.frames, h.drop_mask);
+    for (const Held& h : reorder_held) sendSample(h.frames, h.drop_mask);
+  } catch (const HalError& e) {
+    // The consumer went away or stop() interrupted the write: the thread's normal end.
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (!stop_) error_ = e.what();
+    return;
+  }
+  if (!stop_ && config_.end_stream_when_done) out_.interrupt();
+}
+
+}  // namespace nf::hal::can
