@@ -211,16 +211,14 @@ struct Store::Impl {
     }
   }
 
-  void requireCampaign(RowId id) const {
-    SQLite::Statement st(const_cast<SQLite::Database&>(db), "SELECT 1 FROM campaigns WHERE id = ?");
+  void requireCampaign(RowId id) {
+    SQLite::Statement st(db, "SELECT 1 FROM campaigns WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(id));
     if (!st.executeStep()) {
       throw StoreError(StoreErrorKind::NoSuchRow,
                        "database '" + path + "': no campaign with id " + std::to_string(id));
     }
   }
-
-  SQLite::Database& mdb() const { return const_cast<SQLite::Database&>(db); }
 };
 
 namespace {
@@ -457,11 +455,11 @@ void Store::setCampaignStatus(RowId id, CampaignStatus status) {
 
 std::optional<CampaignRecord> Store::campaign(RowId id) const {
   return impl_->guarded("read campaign", [&]() -> std::optional<CampaignRecord> {
-    SQLite::Statement st(impl_->mdb(), std::string(kCampaignColumns) + " WHERE id = ?");
+    SQLite::Statement st(impl_->db, std::string(kCampaignColumns) + " WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(id));
     if (!st.executeStep()) return std::nullopt;
     CampaignRecord c = readCampaign(st);
-    readDevices(impl_->mdb(), c);
+    readDevices(impl_->db, c);
     return c;
   });
 }
@@ -469,16 +467,16 @@ std::optional<CampaignRecord> Store::campaign(RowId id) const {
 std::vector<CampaignRecord> Store::campaigns() const {
   return impl_->guarded("list campaigns", [&] {
     std::vector<CampaignRecord> out;
-    SQLite::Statement st(impl_->mdb(), std::string(kCampaignColumns) + " ORDER BY id");
+    SQLite::Statement st(impl_->db, std::string(kCampaignColumns) + " ORDER BY id");
     while (st.executeStep()) out.push_back(readCampaign(st));
-    for (auto& c : out) readDevices(impl_->mdb(), c);
+    for (auto& c : out) readDevices(impl_->db, c);
     return out;
   });
 }
 
 std::optional<RowId> Store::latestCampaignId() const {
   return impl_->guarded("find latest campaign", [&]() -> std::optional<RowId> {
-    SQLite::Statement st(impl_->mdb(), "SELECT max(id) FROM campaigns");
+    SQLite::Statement st(impl_->db, "SELECT max(id) FROM campaigns");
     st.executeStep();
     return optId(st.getColumn(0));
   });
@@ -547,7 +545,7 @@ void validateResult(const TrialResult& r) {
 
 // Binds the result columns at indices first..first+24 of the UPDATE/INSERT below.
 constexpr const char* kResultAssignments =
-    "started_utc = ?, finished_utc = ?, duration_s = ?, final_heading_deg = ?, "
+    "started_utc = coalesce(?, started_utc), finished_utc = ?, duration_s = ?, final_heading_deg = ?, "
     "heading_sigma_deg = ?, reference_heading_deg = ?, reference_source = ?, heading_error_deg = ?, "
     "converge_time_s = ?, predicted_sigma_deg = ?, frames = ?, samples = ?, dropped = ?, "
     "duplicated = ?, out_of_order = ?, crc_errors = ?, bad_dlc = ?, gaps = ?, max_gap_s = ?, "
@@ -556,7 +554,12 @@ constexpr int kResultBindCount = 22;
 
 void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
   int i = first;
-  st.bind(i++, orNow(r.started_utc));
+  // An empty start time keeps the one markRunning() recorded.
+  if (r.started_utc.empty()) {
+    st.bind(i++);
+  } else {
+    st.bind(i++, r.started_utc);
+  }
   st.bind(i++, orNow(r.finished_utc));
   st.bind(i++, r.duration_s);
   st.bind(i++, r.final_heading_deg);
@@ -779,7 +782,7 @@ void Store::markAborted(RowId trial_id, const std::string& reason) {
 
 std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) const {
   return impl_->guarded("list pending trials", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          std::string(kTrialColumns) +
                              " WHERE campaign_id = ? AND derived_from_trial_id IS NULL AND "
                              "(status IN ('planned', 'running', 'aborted') OR "
@@ -794,7 +797,7 @@ std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) 
 
 std::vector<TrialRow> Store::trials(RowId campaign_id) const {
   return impl_->guarded("list trials", [&] {
-    SQLite::Statement st(impl_->mdb(), std::string(kTrialColumns) +
+    SQLite::Statement st(impl_->db, std::string(kTrialColumns) +
                                            " WHERE campaign_id = ? AND derived_from_trial_id IS NULL "
                                            "ORDER BY trial_index");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
@@ -806,7 +809,7 @@ std::vector<TrialRow> Store::trials(RowId campaign_id) const {
 
 std::optional<TrialRow> Store::trial(RowId trial_id) const {
   return impl_->guarded("read trial", [&]() -> std::optional<TrialRow> {
-    SQLite::Statement st(impl_->mdb(), std::string(kTrialColumns) + " WHERE id = ?");
+    SQLite::Statement st(impl_->db, std::string(kTrialColumns) + " WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     if (!st.executeStep()) return std::nullopt;
     return readTrial(st);
@@ -865,7 +868,7 @@ RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
 std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include_derived) const {
   return impl_->guarded("list finished trials", [&] {
     // Derived rows sort right after their original: same plan index, then by id.
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          std::string("SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, "
                                      "status, attempts, last_error, derived_from_trial_id, tuning_json, ") +
                              kResultColumns +
@@ -882,7 +885,7 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
 
 std::optional<TrialResult> Store::trialResult(RowId trial_id) const {
   return impl_->guarded("read trial result", [&]() -> std::optional<TrialResult> {
-    SQLite::Statement st(impl_->mdb(), std::string("SELECT ") + kResultColumns +
+    SQLite::Statement st(impl_->db, std::string("SELECT ") + kResultColumns +
                                            " FROM trials WHERE id = ? AND status = 'finished'");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     if (!st.executeStep()) return std::nullopt;
@@ -892,7 +895,7 @@ std::optional<TrialResult> Store::trialResult(RowId trial_id) const {
 
 std::vector<SeriesPoint> Store::trialSeries(RowId trial_id) const {
   return impl_->guarded("read trial series", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT t_s, heading_deg, sigma_deg FROM trial_series WHERE trial_id = ? ORDER BY t_s, rowid");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     std::vector<SeriesPoint> out;
@@ -906,7 +909,7 @@ std::vector<SeriesPoint> Store::trialSeries(RowId trial_id) const {
 std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
   return impl_->guarded("read recording of trial " + std::to_string(trial_id), [&] {
     const RowId owner = recordingOwner(*impl_, trial_id);
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT chunk_index, sample_count, sample_rate_hz, angle_lsb_rad, dv_lsb_m_s, "
                          "table_angle_lsb_rad, time_lsb_s, encoding, crc32, data FROM imu_recordings "
                          "WHERE trial_id = ? ORDER BY chunk_index");
@@ -940,7 +943,7 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
 RecordingInfo Store::recordingInfo(RowId trial_id) const {
   return impl_->guarded("read recording info", [&] {
     const RowId owner = recordingOwner(*impl_, trial_id);
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT count(*), coalesce(sum(sample_count), 0), coalesce(sum(length(data)), 0) "
                          "FROM imu_recordings WHERE trial_id = ?");
     st.bind(1, static_cast<std::int64_t>(owner));
@@ -956,7 +959,7 @@ RecordingInfo Store::recordingInfo(RowId trial_id) const {
 std::optional<BusLog> Store::busLog(RowId trial_id) const {
   return impl_->guarded("read bus log", [&]() -> std::optional<BusLog> {
     const RowId owner = recordingOwner(*impl_, trial_id);
-    SQLite::Statement st(impl_->mdb(), "SELECT format, data FROM trial_bus_logs WHERE trial_id = ?");
+    SQLite::Statement st(impl_->db, "SELECT format, data FROM trial_bus_logs WHERE trial_id = ?");
     st.bind(1, static_cast<std::int64_t>(owner));
     if (!st.executeStep()) return std::nullopt;
     return BusLog{text(st.getColumn(0)), blob(st.getColumn(1))};
@@ -987,7 +990,8 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
     }
     SQLite::Statement ins(impl_->db,
                           "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, "
-                          "attempts, derived_from_trial_id, tuning_json) VALUES (?, ?, ?, ?, ?, 'finished', 1, ?, ?)");
+                          "attempts, derived_from_trial_id, tuning_json, started_utc) "
+                          "VALUES (?, ?, ?, ?, ?, 'finished', 1, ?, ?, ?)");
     ins.bind(1, find.getColumn(0).getInt64());
     ins.bind(2, find.getColumn(1).getInt());
     ins.bind(3, find.getColumn(2).getDouble());
@@ -995,6 +999,7 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
     ins.bind(5, find.getColumn(3).getInt());
     ins.bind(6, static_cast<std::int64_t>(original_trial_id));
     ins.bind(7, d.tuning_json);
+    ins.bind(8, nowUtc());
     ins.exec();
     const RowId id = impl_->db.getLastInsertRowid();
     SQLite::Statement up(impl_->db, std::string("UPDATE trials SET ") + kResultAssignments + " WHERE id = ?");
@@ -1009,7 +1014,7 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
 
 std::vector<TrialRow> Store::derivedTrials(RowId original_trial_id) const {
   return impl_->guarded("list derived trials", [&] {
-    SQLite::Statement st(impl_->mdb(), std::string(kTrialColumns) + " WHERE derived_from_trial_id = ? ORDER BY id");
+    SQLite::Statement st(impl_->db, std::string(kTrialColumns) + " WHERE derived_from_trial_id = ? ORDER BY id");
     st.bind(1, static_cast<std::int64_t>(original_trial_id));
     std::vector<TrialRow> out;
     while (st.executeStep()) out.push_back(readTrial(st));
@@ -1029,7 +1034,7 @@ RowId Store::addEvent(RowId campaign_id, std::optional<RowId> trial_id, const Ev
 
 std::vector<StoredEvent> Store::events(RowId campaign_id) const {
   return impl_->guarded("list events", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT id, campaign_id, trial_id, time_utc, kind, message FROM events "
                          "WHERE campaign_id = ? ORDER BY id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
@@ -1081,7 +1086,7 @@ RowId Store::storeAllanCurve(const AllanCurveRecord& curve) {
 
 std::vector<AllanCurveRecord> Store::allanCurves(std::optional<RowId> campaign_id) const {
   return impl_->guarded("list Allan curves", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT id, dataset, campaign_id, trial_id, unit FROM allan_curves "
                          "WHERE ? IS NULL OR campaign_id = ? ORDER BY id");
     bindOpt(st, 1, campaign_id);
@@ -1095,7 +1100,7 @@ std::vector<AllanCurveRecord> Store::allanCurves(std::optional<RowId> campaign_i
       c.unit = text(st.getColumn(4));
       curves.emplace_back(st.getColumn(0).getInt64(), std::move(c));
     }
-    SQLite::Statement pt(impl_->mdb(),
+    SQLite::Statement pt(impl_->db,
                          "SELECT tau_s, adev, adev_lo, adev_hi, n FROM allan_points WHERE curve_id = ? ORDER BY tau_s");
     std::vector<AllanCurveRecord> out;
     for (auto& [id, c] : curves) {
@@ -1148,7 +1153,7 @@ RowId Store::storeNoiseFit(const NoiseFitRecord& fit) {
 
 std::vector<NoiseFitRecord> Store::noiseFits(std::optional<RowId> campaign_id) const {
   return impl_->guarded("list noise fits", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT id, dataset, campaign_id, trial_id FROM noise_fits "
                          "WHERE ? IS NULL OR campaign_id = ? ORDER BY id");
     bindOpt(st, 1, campaign_id);
@@ -1161,7 +1166,7 @@ std::vector<NoiseFitRecord> Store::noiseFits(std::optional<RowId> campaign_id) c
       f.trial_id = optId(st.getColumn(3));
       fits.emplace_back(st.getColumn(0).getInt64(), std::move(f));
     }
-    SQLite::Statement tt(impl_->mdb(),
+    SQLite::Statement tt(impl_->db,
                          "SELECT term, value, lo, hi, unit FROM noise_terms WHERE fit_id = ? ORDER BY rowid");
     std::vector<NoiseFitRecord> out;
     for (auto& [id, f] : fits) {
@@ -1199,7 +1204,7 @@ RowId Store::storePlot(const PlotRecord& plot) {
 
 std::vector<PlotRecord> Store::plots(std::optional<RowId> campaign_id) const {
   return impl_->guarded("list plots", [&] {
-    SQLite::Statement st(impl_->mdb(),
+    SQLite::Statement st(impl_->db,
                          "SELECT id, campaign_id, trial_id, kind, format, data FROM plots "
                          "WHERE ? IS NULL OR campaign_id = ? ORDER BY id");
     bindOpt(st, 1, campaign_id);
@@ -1221,7 +1226,7 @@ std::vector<PlotRecord> Store::plots(std::optional<RowId> campaign_id) const {
 
 std::string Store::integrityCheck() const {
   return impl_->guarded("integrity check", [&] {
-    SQLite::Statement st(impl_->mdb(), "PRAGMA integrity_check");
+    SQLite::Statement st(impl_->db, "PRAGMA integrity_check");
     std::string out;
     while (st.executeStep()) out += (out.empty() ? "" : "; ") + text(st.getColumn(0));
     return out;

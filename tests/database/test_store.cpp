@@ -180,6 +180,7 @@ TEST(Store, FinishedTrialIsStoredOnceAndCannotBeReopened) {
     }
   }
   EXPECT_THROW(s.markFailed(t, "x"), StoreError);
+  EXPECT_EQ(s.trialResult(t)->started_utc, "2026-12-13T10:00:00.000Z");
   EXPECT_EQ(count(path, "SELECT count(*) FROM trial_series WHERE trial_id = ?", t), 60);
   EXPECT_EQ(count(path, "SELECT count(*) FROM imu_recordings WHERE trial_id = ?", t), 3);
   EXPECT_EQ(s.trial(t)->status, TrialStatus::Finished);
@@ -234,6 +235,20 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   EXPECT_EQ(ev[1].event.kind, "info");
   EXPECT_EQ(ev[1].event.message, "trial 2 done");
   EXPECT_EQ(s.recordingInfo(ids[1]).samples, 1500u);
+}
+
+TEST(Store, EmptyStartTimeKeepsTheOneOfMarkRunning) {
+  Store s = Store::open(":memory:");
+  const RowId c = s.createCampaign(testing::sampleCampaign());
+  const RowId t = s.insertPlannedTrials(c, samplePlan(1))[0];
+  s.markRunning(t, 1);
+  auto rec = sampleRecord(t, 1, 10, 2);
+  rec.result.started_utc.clear();
+  s.finishTrial(rec);
+  const std::string started = s.trialResult(t)->started_utc;
+  EXPECT_EQ(started.size(), 24u) << started;
+  EXPECT_NE(started, "2026-12-13T10:00:00.000Z");
+  EXPECT_LE(started, nowUtc());
 }
 
 TEST(Store, FinishTrialIsAllOrNothing) {

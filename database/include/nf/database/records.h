@@ -103,7 +103,7 @@ struct TrialResult {
   std::optional<double> converge_time_s;  ///< none if the gate was never met
   std::optional<double> predicted_sigma_deg;  ///< predicted true-error σ (covariance analysis)
   IntegrityCounters integrity;
-  std::string started_utc;                ///< ISO-8601 UTC; empty = now
+  std::string started_utc;                ///< ISO-8601 UTC; empty = the time of markRunning()
   std::string finished_utc;               ///< ISO-8601 UTC; empty = now
   double duration_s = 0.0;                ///< trial duration in IMU time
   std::string gates_json;                 ///< pass/fail gates with values (valid JSON or empty)
