@@ -1,1 +1,590 @@
-// Placeholder.
+#include "nf/bench/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "nf/estimation/statistics.h"
+
+namespace nf::bench {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Azimuths come from the plan, so equal ones are bit-equal; the tolerance only absorbs a round
+// trip through a text column of the database.
+constexpr double kAzimuthToleranceDeg = 1e-6;
+constexpr double kConfidence = 0.95;
+
+const std::vector<TrialStatus> kStatuses = {TrialStatus::kCompleted, TrialStatus::kFailed, TrialStatus::kAborted,
+                                            TrialStatus::kPending};
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+// CSV: full precision, undefined values empty (scripts read them as missing, not as zero).
+std::string csvNumber(double v) { return std::isfinite(v) ? fmt("%.9g", v) : ""; }
+// Tables for people: fixed decimals, undefined values as a dash.
+std::string cell(double v, const char* format = "%.4f") { return std::isfinite(v) ? fmt(format, v) : "\u2014"; }
+std::string azimuthLabel(double az) { return fmt("%g", az); }
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string markdownText(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') {
+      out += "\\|";
+    } else if (c == '<') {
+      out += "&lt;";
+    } else if (c == '>') {
+      out += "&gt;";
+    } else if (c == '\n' || c == '\r') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string htmlText(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string name(est::Algorithm a) { return std::string(est::algorithmName(a)); }
+
+ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, const std::vector<const TrialOutcome*>& group,
+                    const AcceptanceLimits& limits) {
+  ReportRow row;
+  row.algorithm = algorithm;
+  row.azimuth_deg = azimuth;
+  double sum = 0.0, sum_sq = 0.0, max_abs = 0.0, reported = 0.0, predicted = 0.0, converge = 0.0;
+  // A σ may be missing (NaN: e.g. no covariance prediction for a reprocessed trial); the means are
+  // over the trials that have one, so one gap does not blank the whole row.
+  int n_reported = 0, n_predicted = 0;
+  for (const TrialOutcome* t : group) {
+    if (t->status != TrialStatus::kCompleted) {
+      ++row.n_not_completed;
+      continue;
+    }
+    const double e = t->heading_error_deg;
+    ++row.n;
+    sum += e;
+    sum_sq += e * e;
+    max_abs = std::max(max_abs, std::abs(e));
+    if (std::isfinite(t->heading_sigma_deg)) {
+      reported += t->heading_sigma_deg;
+      ++n_reported;
+    }
+    if (std::isfinite(t->predicted_sigma_deg)) {
+      predicted += t->predicted_sigma_deg;
+      ++n_predicted;
+    }
+    if (t->converge_time_s) {
+      ++row.n_converged;
+      converge += *t->converge_time_s;
+    }
+    switch (judge(limits, e)) {
+      case Verdict::kPass: ++row.n_pass; break;
+      case Verdict::kMarginal: ++row.n_marginal; break;
+      case Verdict::kFail: ++row.n_fail; break;
+    }
+  }
+  const double n = row.n;
+  if (row.n == 0) {
+    row.rms_deg = row.rms_lo_deg = row.rms_hi_deg = row.mean_deg = row.std_deg = row.max_abs_deg = kNaN;
+    row.reported_sigma_deg = row.predicted_sigma_deg = row.consistency = kNaN;
+  } else {
+    row.rms_deg = std::sqrt(sum_sq / n);
+    const est::Interval f = est::rmsConfidenceFactors(row.n, kConfidence);
+    row.rms_lo_deg = row.rms_deg * f.lo;
+    row.rms_hi_deg = row.rms_deg * f.hi;
+    row.mean_deg = sum / n;
+    if (row.n >= 2) {
+      // Two-pass from the mean: the one-pass Σe² − n·mean² cancels badly when |mean| ≫ σ.
+      double ss = 0.0;
+      for (const TrialOutcome* t : group) {
+        if (t->status == TrialStatus::kCompleted) ss += (t->heading_error_deg - row.mean_deg) * (t->heading_error_deg - row.mean_deg);
+      }
+      row.std_deg = std::sqrt(ss / (n - 1.0));
+    } else {
+      row.std_deg = kNaN;
+    }
+    row.max_abs_deg = max_abs;
+    row.reported_sigma_deg = n_reported > 0 ? reported / n_reported : kNaN;
+    row.predicted_sigma_deg = n_predicted > 0 ? predicted / n_predicted : kNaN;
+    row.consistency = row.reported_sigma_deg > 0.0 ? row.rms_deg / row.reported_sigma_deg : kNaN;
+  }
+  row.mean_converge_time_s = row.n_converged > 0 ? converge / row.n_converged : kNaN;
+  return row;
+}
+
+std::string referenceNote(const ReportInfo& info) {
+  switch (info.reference) {
+    case ReferenceSource::kTruth:
+      return "Reference heading: truth (the simulated world's table heading).";
+    case ReferenceSource::kSurveyed:
+      return "Reference heading: surveyed" +
+             (info.surveyed_heading_deg ? " (" + fmt("%.4f", *info.surveyed_heading_deg) + " deg)" : std::string()) + ".";
+    case ReferenceSource::kMeanOfTrials:
+      return "Reference heading: the mean of the campaign's trials (as in the paper): errors show scatter, not "
+             "absolute accuracy.";
+  }
+  return "Reference heading: unknown.";
+}
+
+std::string statusOf(const Report& report, const TrialOutcome& t) {
+  const auto v = report.verdicts.find(t.index);
+  return v == report.verdicts.end() ? "" : std::string(verdictName(v->second));
+}
+
+// --- Markdown / HTML tables share one description: header cells and rows of cells. ---
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<bool> numeric;  // right-aligned
+  std::vector<std::vector<std::string>> rows;
+};
+
+Table matrixTable(const Report& report, double ReportRow::*field) {
+  Table t;
+  t.header.push_back("algorithm");
+  t.numeric.push_back(false);
+  for (double az : report.azimuths_deg) {
+    t.header.push_back(azimuthLabel(az) + "\u00b0");
+    t.numeric.push_back(true);
+  }
+  t.header.push_back("all");
+  t.numeric.push_back(true);
+  for (est::Algorithm a : report.algorithms) {
+    std::vector<std::string> row{name(a)};
+    for (double az : report.azimuths_deg) {
+      const ReportRow* r = findRow(report, a, az);
+      row.push_back(r ? cell(r->*field) : "\u2014");
+    }
+    const ReportRow* all = findRow(report, a, std::nullopt);
+    row.push_back(all ? cell(all->*field) : "\u2014");
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+Table statsTable(const Report& report) {
+  Table t;
+  t.header = {"algorithm", "azimuth", "n", "RMS", "RMS 95 % lo", "RMS 95 % hi", "mean", "σ", "max |e|",
+              "mean reported σ", "mean predicted σ", "RMS / reported σ", "pass", "marginal", "fail",
+              "not completed", "converged", "mean converge time [s]"};
+  t.numeric.assign(t.header.size(), true);
+  t.numeric[0] = t.numeric[1] = false;
+  for (const ReportRow& r : report.rows) {
+    t.rows.push_back({name(r.algorithm), r.azimuth_deg ? azimuthLabel(*r.azimuth_deg) + "\u00b0" : "all",
+                      std::to_string(r.n), cell(r.rms_deg), cell(r.rms_lo_deg), cell(r.rms_hi_deg), cell(r.mean_deg),
+                      cell(r.std_deg), cell(r.max_abs_deg), cell(r.reported_sigma_deg), cell(r.predicted_sigma_deg),
+                      cell(r.consistency, "%.2f"), std::to_string(r.n_pass), std::to_string(r.n_marginal),
+                      std::to_string(r.n_fail), std::to_string(r.n_not_completed), std::to_string(r.n_converged),
+                      cell(r.mean_converge_time_s, "%.1f")});
+  }
+  return t;
+}
+
+Table trialsTable(const Report& report) {
+  Table t;
+  t.header = {"#", "trial", "algorithm", "azimuth", "repeat", "status", "final heading", "reference", "error",
+              "reported σ", "predicted σ", "converge [s]", "verdict"};
+  t.numeric = {true, false, false, true, true, false, true, true, true, true, true, true, false};
+  for (const TrialOutcome& o : report.trials) {
+    const bool done = o.status == TrialStatus::kCompleted;
+    const auto num = [&](double v) { return done ? cell(v) : std::string("\u2014"); };
+    t.rows.push_back({std::to_string(o.index), o.trial_id, name(o.algorithm), azimuthLabel(o.azimuth_deg) + "\u00b0",
+                      std::to_string(o.repeat), std::string(trialStatusName(o.status)), num(o.final_heading_deg),
+                      num(o.reference_heading_deg), num(o.heading_error_deg), num(o.heading_sigma_deg),
+                      num(o.predicted_sigma_deg),
+                      done && o.converge_time_s ? cell(*o.converge_time_s, "%.1f") : std::string("\u2014"),
+                      done ? statusOf(report, o) : std::string("\u2014")});
+  }
+  return t;
+}
+
+std::string markdownTable(const Table& t) {
+  std::ostringstream out;
+  out << "|";
+  for (const std::string& h : t.header) out << " " << markdownText(h) << " |";
+  out << "\n|";
+  for (bool n : t.numeric) out << (n ? "---:|" : "---|");
+  out << "\n";
+  for (const auto& row : t.rows) {
+    out << "|";
+    for (const std::string& c : row) out << " " << markdownText(c) << " |";
+    out << "\n";
+  }
+  return out.str();
+}
+
+std::string htmlTable(const Table& t) {
+  std::ostringstream out;
+  out << "<table>\n<thead><tr>";
+  for (const std::string& h : t.header) out << "<th>" << htmlText(h) << "</th>";
+  out << "</tr></thead>\n<tbody>\n";
+  for (const auto& row : t.rows) {
+    out << "<tr>";
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      out << (i < t.numeric.size() && t.numeric[i] ? "<td class=\"num\">" : "<td>") << htmlText(row[i]) << "</td>";
+    }
+    out << "</tr>\n";
+  }
+  out << "</tbody>\n</table>\n";
+  return out.str();
+}
+
+// One colour per algorithm, fixed by the algorithm (not by position) so reports compare.
+const char* colourOf(est::Algorithm a) {
+  switch (a) {
+    case est::Algorithm::kFixed: return "#1f77b4";
+    case est::Algorithm::kTwoPosition: return "#ff7f0e";
+    case est::Algorithm::kContinuous: return "#2ca02c";
+    case est::Algorithm::kContinuousExt: return "#d62728";
+  }
+  return "#7f7f7f";
+}
+
+// A "nice" axis limit: 1, 2 or 5 × 10^k at or above v.
+double niceCeil(double v) {
+  if (!(v > 0.0) || !std::isfinite(v)) return 1.0;
+  const double p = std::pow(10.0, std::floor(std::log10(v)));
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (m * p >= v) return m * p;
+  }
+  return 10.0 * p;
+}
+
+std::string svgNumber(double v) { return fmt("%.2f", v); }
+
+// One panel per algorithm, each with its own symmetric axis: on a shared axis the fixed-position
+// errors would flatten the rotating algorithms' (ten times smaller) to a line.
+std::string scatterSvg(const Report& report, est::Algorithm algorithm) {
+  const double width = 640, height = 220, left = 70, right = 20, top = 24, bottom = 40;
+  const double plot_w = width - left - right, plot_h = height - top - bottom;
+  double max_abs = 0.0;
+  for (const TrialOutcome& t : report.trials) {
+    if (t.algorithm == algorithm && t.status == TrialStatus::kCompleted && std::isfinite(t.heading_error_deg)) {
+      max_abs = std::max(max_abs, std::abs(t.heading_error_deg));
+    }
+  }
+  const ReportRow* all = findRow(report, algorithm, std::nullopt);
+  const double rms = all && std::isfinite(all->rms_deg) ? all->rms_deg : 0.0;
+  const double y_max = niceCeil(std::max(max_abs, rms));
+  const auto x_of = [&](double az) { return left + plot_w * az / 360.0; };
+  const auto y_of = [&](double e) { return top + plot_h * (0.5 - 0.5 * e / y_max); };
+  const char* colour = colourOf(algorithm);
+
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" role=\"img\" aria-label=\""
+    << htmlText("heading error against azimuth, " + name(algorithm)) << "\">\n";
+  s << "<text x=\"" << left << "\" y=\"16\" font-weight=\"bold\">" << htmlText(name(algorithm)) << "</text>\n";
+  s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
+    << "\" fill=\"none\" stroke=\"#444\"/>\n";
+  for (int k = 0; k <= 6; ++k) {
+    const double az = 60.0 * k;
+    s << "<line x1=\"" << svgNumber(x_of(az)) << "\" y1=\"" << top << "\" x2=\"" << svgNumber(x_of(az)) << "\" y2=\""
+      << top + plot_h << "\" stroke=\"#ddd\"/>";
+    s << "<text x=\"" << svgNumber(x_of(az)) << "\" y=\"" << top + plot_h + 16 << "\" text-anchor=\"middle\">" << az
+      << "</text>\n";
+  }
+  for (int k = -2; k <= 2; ++k) {
+    const double e = y_max * k / 2.0;
+    s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y_of(e)) << "\" x2=\"" << left + plot_w << "\" y2=\""
+      << svgNumber(y_of(e)) << "\" stroke=\"" << (k == 0 ? "#888" : "#ddd") << "\"/>";
+    s << "<text x=\"" << left - 6 << "\" y=\"" << svgNumber(y_of(e) + 4) << "\" text-anchor=\"end\">" << fmt("%g", e)
+      << "</text>\n";
+  }
+  if (rms > 0.0) {
+    for (double e : {rms, -rms}) {
+      s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y_of(e)) << "\" x2=\"" << left + plot_w << "\" y2=\""
+        << svgNumber(y_of(e)) << "\" stroke=\"" << colour << "\" stroke-dasharray=\"5 4\"/>\n";
+    }
+    s << "<text x=\"" << left + plot_w << "\" y=\"16\" text-anchor=\"end\">dashed: \u00b1RMS " << fmt("%.4f", rms)
+      << " deg</text>\n";
+  }
+  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 6 << "\" text-anchor=\"middle\">azimuth [deg]</text>\n";
+  s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
+    << top + plot_h / 2 << ")\">error [deg]</text>\n";
+  for (const TrialOutcome& t : report.trials) {
+    if (t.algorithm != algorithm || t.status != TrialStatus::kCompleted || !std::isfinite(t.heading_error_deg)) continue;
+    // The tooltip wraps the point (not inside it): some SVG renderers skip shapes with children.
+    s << "<g><title>"
+      << htmlText(name(algorithm) + " at " + azimuthLabel(t.azimuth_deg) + " deg, repeat " + std::to_string(t.repeat) +
+                  ": " + fmt("%.4f", t.heading_error_deg) + " deg")
+      << "</title><circle cx=\"" << svgNumber(x_of(t.azimuth_deg)) << "\" cy=\"" << svgNumber(y_of(t.heading_error_deg))
+      << "\" r=\"3\" fill=\"" << colour << "\"/></g>\n";
+  }
+  s << "</svg>\n";
+  return s.str();
+}
+
+std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<std::string>& datasets) {
+  const double width = 640, height = 400, left = 70, right = 130, top = 20, bottom = 45;
+  const double plot_w = width - left - right, plot_h = height - top - bottom;
+  double lt_min = 1e300, lt_max = -1e300, ly_min = 1e300, ly_max = -1e300;
+  for (const AllanCurveRow& r : rows) {
+    if (!(r.tau_s > 0.0) || !(r.adev > 0.0)) continue;
+    lt_min = std::min(lt_min, std::log10(r.tau_s));
+    lt_max = std::max(lt_max, std::log10(r.tau_s));
+    for (double v : {r.adev, r.lo, r.hi}) {
+      if (v > 0.0) {
+        ly_min = std::min(ly_min, std::log10(v));
+        ly_max = std::max(ly_max, std::log10(v));
+      }
+    }
+  }
+  if (lt_min > lt_max) return "<p>No positive Allan deviation values to plot.</p>\n";
+  lt_min = std::floor(lt_min);
+  lt_max = std::max(std::ceil(lt_max), lt_min + 1.0);
+  ly_min = std::floor(ly_min);
+  ly_max = std::max(std::ceil(ly_max), ly_min + 1.0);
+  const auto x_of = [&](double tau) { return left + plot_w * (std::log10(tau) - lt_min) / (lt_max - lt_min); };
+  const auto y_of = [&](double v) { return top + plot_h * (1.0 - (std::log10(v) - ly_min) / (ly_max - ly_min)); };
+
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" role=\"img\" aria-label=\"Allan deviation\">\n";
+  s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
+    << "\" fill=\"none\" stroke=\"#444\"/>\n";
+  for (double d = lt_min; d <= lt_max + 0.5; d += 1.0) {
+    const double x = left + plot_w * (d - lt_min) / (lt_max - lt_min);
+    s << "<line x1=\"" << svgNumber(x) << "\" y1=\"" << top << "\" x2=\"" << svgNumber(x) << "\" y2=\"" << top + plot_h
+      << "\" stroke=\"#ddd\"/><text x=\"" << svgNumber(x) << "\" y=\"" << top + plot_h + 16
+      << "\" text-anchor=\"middle\">1e" << fmt("%g", d) << "</text>\n";
+  }
+  for (double d = ly_min; d <= ly_max + 0.5; d += 1.0) {
+    const double y = top + plot_h * (1.0 - (d - ly_min) / (ly_max - ly_min));
+    s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y) << "\" x2=\"" << left + plot_w << "\" y2=\""
+      << svgNumber(y) << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << svgNumber(y + 4)
+      << "\" text-anchor=\"end\">1e" << fmt("%g", d) << "</text>\n";
+  }
+  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">τ [s]</text>\n";
+  s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
+    << top + plot_h / 2 << ")\">Allan deviation [deg/h]</text>\n";
+  static const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"};
+  for (std::size_t i = 0; i < datasets.size(); ++i) {
+    const char* colour = kPalette[i % (sizeof kPalette / sizeof kPalette[0])];
+    std::string line, lo, hi;
+    for (const AllanCurveRow& r : rows) {
+      if (r.dataset != datasets[i] || !(r.tau_s > 0.0) || !(r.adev > 0.0)) continue;
+      line += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.adev)) + " ";
+      if (r.lo > 0.0) lo += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.lo)) + " ";
+      if (r.hi > 0.0) hi += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.hi)) + " ";
+    }
+    s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"2\" points=\"" << line << "\"/>\n";
+    for (const std::string* bound : {&lo, &hi}) {
+      if (!bound->empty()) {
+        s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-dasharray=\"4 3\" points=\"" << *bound
+          << "\"/>\n";
+      }
+    }
+    const double ly = top + 14 + 18 * static_cast<double>(i);
+    s << "<line x1=\"" << left + plot_w + 10 << "\" y1=\"" << ly - 4 << "\" x2=\"" << left + plot_w + 28 << "\" y2=\""
+      << ly - 4 << "\" stroke=\"" << colour << "\" stroke-width=\"2\"/><text x=\"" << left + plot_w + 34 << "\" y=\""
+      << ly << "\">" << htmlText(datasets[i]) << "</text>\n";
+  }
+  s << "</svg>\n";
+  return s.str();
+}
+
+}  // namespace
+
+std::string_view trialStatusName(TrialStatus status) {
+  switch (status) {
+    case TrialStatus::kCompleted: return "completed";
+    case TrialStatus::kFailed: return "failed";
+    case TrialStatus::kAborted: return "aborted";
+    case TrialStatus::kPending: return "pending";
+  }
+  return "unknown";
+}
+
+std::optional<TrialStatus> trialStatusFromName(std::string_view name) {
+  for (TrialStatus s : kStatuses) {
+    if (trialStatusName(s) == name) return s;
+  }
+  return std::nullopt;
+}
+
+ReportInfo reportInfoFromPlan(const CampaignPlan& plan) {
+  ReportInfo info;
+  info.campaign_name = plan.name;
+  info.reference = plan.bench.reference;
+  info.surveyed_heading_deg = plan.bench.surveyed_heading_deg;
+  info.converge_threshold_deg = plan.converge_threshold_deg;
+  return info;
+}
+
+Report computeReport(const std::vector<TrialOutcome>& outcomes,
+                     const std::map<est::Algorithm, AcceptanceLimits>& limits, const ReportInfo& info) {
+  Report report;
+  report.info = info;
+  report.trials = outcomes;
+  std::stable_sort(report.trials.begin(), report.trials.end(),
+                   [](const TrialOutcome& a, const TrialOutcome& b) { return a.index < b.index; });
+
+  const auto azimuthKey = [&](double az) -> double {
+    for (double known : report.azimuths_deg) {
+      if (std::abs(known - az) <= kAzimuthToleranceDeg) return known;
+    }
+    report.azimuths_deg.push_back(az);
+    return az;
+  };
+  std::vector<double> key_of(report.trials.size());
+  for (std::size_t i = 0; i < report.trials.size(); ++i) key_of[i] = azimuthKey(report.trials[i].azimuth_deg);
+  std::sort(report.azimuths_deg.begin(), report.azimuths_deg.end());
+
+  for (est::Algorithm a : est::kAllAlgorithms) {
+    const bool seen = std::any_of(report.trials.begin(), report.trials.end(),
+                                  [&](const TrialOutcome& t) { return t.algorithm == a; });
+    if (!seen) continue;
+    report.algorithms.push_back(a);
+    const auto found = limits.find(a);
+    report.limits[a] = found != limits.end() ? found->second : defaultLimits(a);
+  }
+
+  for (std::size_t i = 0; i < report.trials.size(); ++i) {
+    const TrialOutcome& t = report.trials[i];
+    if (t.status == TrialStatus::kCompleted) report.verdicts[t.index] = judge(report.limits.at(t.algorithm), t.heading_error_deg);
+  }
+
+  for (est::Algorithm a : report.algorithms) {
+    std::vector<const TrialOutcome*> all;
+    for (double az : report.azimuths_deg) {
+      std::vector<const TrialOutcome*> group;
+      for (std::size_t i = 0; i < report.trials.size(); ++i) {
+        if (report.trials[i].algorithm == a && key_of[i] == az) group.push_back(&report.trials[i]);
+      }
+      if (group.empty()) continue;
+      report.rows.push_back(summarise(a, az, group, report.limits.at(a)));
+      all.insert(all.end(), group.begin(), group.end());
+    }
+    report.rows.push_back(summarise(a, std::nullopt, all, report.limits.at(a)));
+  }
+  return report;
+}
+
+const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::optional<double> azimuth_deg) {
+  for (const ReportRow& r : report.rows) {
+    if (r.algorithm != algorithm || r.azimuth_deg.has_value() != azimuth_deg.has_value()) continue;
+    if (!azimuth_deg || std::abs(*r.azimuth_deg - *azimuth_deg) <= kAzimuthToleranceDeg) return &r;
+  }
+  return nullptr;
+}
+
+std::string formatCsv(const Report& report) {
+  std::ostringstream out;
+  out << "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
+         "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s\n";
+  for (const ReportRow& r : report.rows) {
+    out << name(r.algorithm) << "," << (r.azimuth_deg ? csvNumber(*r.azimuth_deg) : std::string("all")) << "," << r.n
+        << "," << csvNumber(r.rms_deg) << "," << csvNumber(r.rms_lo_deg) << "," << csvNumber(r.rms_hi_deg) << ","
+        << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
+        << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << ","
+        << csvNumber(r.consistency) << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << ","
+        << r.n_not_completed << "," << r.n_converged << "," << csvNumber(r.mean_converge_time_s) << "\n";
+  }
+  return out.str();
+}
+
+std::string formatTrialsCsv(const Report& report) {
+  std::ostringstream out;
+  out << "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
+         "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict\n";
+  for (const TrialOutcome& t : report.trials) {
+    const bool done = t.status == TrialStatus::kCompleted;
+    const auto num = [&](double v) { return done ? csvNumber(v) : std::string(); };
+    out << t.index << "," << csvField(t.trial_id) << "," << name(t.algorithm) << "," << csvNumber(t.azimuth_deg) << ","
+        << t.repeat << "," << trialStatusName(t.status) << "," << num(t.final_heading_deg) << ","
+        << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << "," << num(t.heading_sigma_deg) << ","
+        << num(t.predicted_sigma_deg) << "," << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "")
+        << "," << (done ? statusOf(report, t) : "") << "\n";
+  }
+  return out.str();
+}
+
+std::string formatMarkdown(const Report& report) {
+  std::ostringstream out;
+  out << "# Campaign report" << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name))
+      << "\n\n";
+  out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
+      << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
+      << "error stays within " << fmt("%g", report.info.converge_threshold_deg) << " deg.\n\n";
+  out << "## RMS heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::rms_deg)) << "\n";
+  out << "## Mean heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::mean_deg)) << "\n";
+  out << "## Statistics [deg]\n\n" << markdownTable(statsTable(report)) << "\n";
+  out << "## Trials\n\n" << markdownTable(trialsTable(report));
+  return out.str();
+}
+
+std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& allan) {
+  const std::string title =
+      "Campaign report" + (report.info.campaign_name.empty() ? "" : ": " + report.info.campaign_name);
+  std::ostringstream out;
+  out << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << htmlText(title)
+      << "</title>\n<style>\n"
+      << "body{font-family:sans-serif;margin:2em;color:#222}\n"
+      << "table{border-collapse:collapse;margin:0.5em 0 1.5em}\n"
+      << "th,td{border:1px solid #bbb;padding:0.2em 0.5em}\nth{background:#eee}\ntd.num{text-align:right}\n"
+      << "svg{font-size:12px;font-family:sans-serif}\n"
+      << "</style>\n</head>\n<body>\n";
+  out << "<h1>" << htmlText(title) << "</h1>\n";
+  out << "<p class=\"note\">" << htmlText(referenceNote(report.info))
+      << " Errors are final heading minus reference, in degrees; RMS intervals are 95 % χ² intervals (n degrees of "
+         "freedom); σ is the sample standard deviation (n − 1).</p>\n";
+  out << "<h2>RMS heading error [deg]</h2>\n" << htmlTable(matrixTable(report, &ReportRow::rms_deg));
+  out << "<h2>Mean heading error [deg]</h2>\n" << htmlTable(matrixTable(report, &ReportRow::mean_deg));
+  out << "<h2>Heading error against azimuth</h2>\n";
+  for (est::Algorithm a : report.algorithms) out << scatterSvg(report, a);
+  out << "<h2>Statistics [deg]</h2>\n" << htmlTable(statsTable(report));
+  out << "<h2>Trials</h2>\n" << htmlTable(trialsTable(report));
+  if (!allan.empty()) {
+    std::vector<std::string> datasets;
+    for (const AllanCurveRow& r : allan) {
+      if (std::find(datasets.begin(), datasets.end(), r.dataset) == datasets.end()) datasets.push_back(r.dataset);
+    }
+    out << "<h2>Allan deviation of the equivalent east gyro</h2>\n" << allanSvg(allan, datasets);
+    Table t;
+    t.header = {"dataset", "τ [s]", "ADEV [deg/h]", "lo", "hi"};
+    t.numeric = {false, true, true, true, true};
+    for (const std::string& d : datasets) {
+      for (const AllanCurveRow& r : allan) {
+        if (r.dataset == d) {
+          t.rows.push_back({d, fmt("%g", r.tau_s), fmt("%.4g", r.adev), fmt("%.4g", r.lo), fmt("%.4g", r.hi)});
+        }
+      }
+    }
+    out << htmlTable(t);
+  }
+  out << "</body>\n</html>\n";
+  return out.str();
+}
+
+}  // namespace nf::bench

@@ -64,8 +64,8 @@ struct ReportRow {
   double mean_deg = 0.0;
   double std_deg = 0.0;               ///< sample standard deviation (n − 1)
   double max_abs_deg = 0.0;
-  double reported_sigma_deg = 0.0;    ///< mean reported σ
-  double predicted_sigma_deg = 0.0;   ///< mean predicted σ of the true error
+  double reported_sigma_deg = 0.0;    ///< mean reported σ (over the trials whose σ is finite)
+  double predicted_sigma_deg = 0.0;   ///< mean predicted σ of the true error (likewise; NaN = none)
   double consistency = 0.0;           ///< rms_deg / reported_sigma_deg (> 1: the filter is optimistic)
   int n_pass = 0;
   int n_marginal = 0;
