@@ -116,9 +116,10 @@ std::string formatTrialsCsv(const Report& report);
 /// Markdown: title, reference note, RMS table (rows algorithm, columns azimuth, then "all"; the
 /// paper's Fig. 7), mean-error table of the same shape, per-algorithm statistics, per-trial table.
 std::string formatMarkdown(const Report& report);
-/// A self-contained HTML page (no external resources): the same tables, an inline SVG scatter of
-/// heading error against azimuth per algorithm, and, if `allan` is not empty, the Allan deviation
-/// curves (log-log SVG, one polyline per dataset) with a table.
+/// A self-contained HTML page (no external resources): the same tables, one inline SVG panel per
+/// algorithm of heading error against azimuth (own symmetric axis, ±RMS dashed), and, if `allan`
+/// is not empty, the Allan deviation curves (log-log SVG, one polyline per dataset, bounds dashed)
+/// with a table.
 std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& allan = {});
 
 }  // namespace nf::bench
