@@ -1,6 +1,114 @@
-// Placeholder: filled with the Modbus turntable work.
+// nfbench turntable: jog a turntable from the shell over Modbus (the libmodbus driver).
+// It is a jog tool: it leaves the table doing what it was told when it exits (no stop on close,
+// watchdog left as the device has it); `nfbench turntable ... stop` stops it.
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli_common.h"
 #include "commands.h"
+#include "nf/estimation/units.h"
+#include "nf/hal/modbus/modbus_turntable.h"
 
 namespace nf::app {
-void addTurntableCommand(CLI::App& app) { (void)app; }
+namespace {
+
+struct TurntableArgs {
+  std::string connect;
+  std::string profile;
+  int timeout_ms = 1000;
+  double value = 0.0;
+  bool wait = false;
+  double wait_timeout_s = 60.0;
+};
+
+constexpr double kDegPerRad = units::kDegPerRad;
+constexpr auto kWaitPoll = std::chrono::milliseconds(50);
+
+std::unique_ptr<hal::modbus::ModbusTurntable> open(const TurntableArgs& args) {
+  if (args.connect.empty()) throw std::runtime_error("--connect URL is required");
+  requireRange("--timeout-ms", args.timeout_ms, 1, 60000);
+  hal::modbus::ModbusTurntableOptions options;
+  options.response_timeout = std::chrono::milliseconds(args.timeout_ms);
+  options.connect_timeout = std::chrono::milliseconds(args.timeout_ms);
+  options.stop_on_close = false;
+  options.reconnect_attempts = 1;
+  const hal::modbus::RegisterProfile profile = args.profile.empty() ? hal::modbus::RegisterProfile::defaults()
+                                                                    : hal::modbus::RegisterProfile::load(args.profile);
+  auto table = std::make_unique<hal::modbus::ModbusTurntable>(args.connect, profile, options);
+  table->connect();
+  return table;
+}
+
+void printStatus(const hal::TurntableStatus& s) {
+  std::cout << "position_deg,rate_deg_s,status,fault_code,encoder_counts,command_ack\n"
+            << std::fixed << std::setprecision(6) << s.position * kDegPerRad << "," << s.rate * kDegPerRad << ","
+            << s.flags << "," << static_cast<unsigned>(s.fault) << "," << s.encoder_counts << "," << s.command_ack
+            << "\n";
+}
+
+void waitInPosition(hal::modbus::ModbusTurntable& table, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  // The first status may still show the previous in_position: wait for an ack-ed, settled move.
+  while (true) {
+    const hal::TurntableStatus s = table.status();
+    if (s.has(hal::status_bit::kFault)) {
+      throw std::runtime_error(std::string("turntable fault '") + hal::toString(s.fault) + "' while moving");
+    }
+    if (s.has(hal::status_bit::kInPosition) && !s.has(hal::status_bit::kMoving)) {
+      printStatus(s);
+      return;
+    }
+    if (std::chrono::steady_clock::now() > end) {
+      std::ostringstream m;
+      m << "--wait: not in position after " << timeout_s << " s";
+      throw std::runtime_error(m.str());
+    }
+    std::this_thread::sleep_for(kWaitPoll);
+  }
+}
+
+void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
+  cmd->add_option("--connect", args.connect, "tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1");
+  cmd->add_option("--profile", args.profile, "register-map profile JSON (default: ARCHITECTURE.md's map)");
+  cmd->add_option("--timeout-ms", args.timeout_ms, "connect and response timeout")->capture_default_str();
+}
+
+}  // namespace
+
+void addTurntableCommand(CLI::App& app) {
+  auto args = std::make_shared<TurntableArgs>();
+  CLI::App* cmd = app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, clear");
+  cmd->require_subcommand(1);
+  cmd->fallthrough();
+  addConnectionOptions(cmd, *args);
+
+  cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
+      ->callback([args] { printStatus(open(*args)->status()); });
+  CLI::App* move = cmd->add_subcommand("move", "move to an absolute angle [deg], the shorter way round");
+  move->add_option("DEG", args->value, "target angle [deg], [0, 360)")->required();
+  move->add_flag("--wait", args->wait, "wait until in position, then print the status");
+  move->add_option("--wait-timeout", args->wait_timeout_s, "seconds to wait with --wait")->capture_default_str();
+  move->callback([args] {
+    requireRange("DEG", args->value, 0.0, std::nextafter(360.0, 0.0));
+    auto table = open(*args);
+    table->moveTo(args->value * units::kRadPerDeg);
+    if (args->wait) waitInPosition(*table, args->wait_timeout_s);
+  });
+  CLI::App* rate = cmd->add_subcommand("rate", "run at a signed rate [deg/s] until stopped");
+  rate->add_option("DEG_S", args->value, "rate [deg/s]")->required();
+  rate->callback([args] { open(*args)->runAtRate(args->value * units::kRadPerDeg); });
+  cmd->add_subcommand("stop", "decelerate to rest")->callback([args] { open(*args)->stop(); });
+  cmd->add_subcommand("estop", "emergency stop (latches until clear)")->callback([args] {
+    open(*args)->emergencyStop();
+  });
+  cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")->callback([args] {
+    open(*args)->clearFault();
+  });
+}
+
 }  // namespace nf::app
