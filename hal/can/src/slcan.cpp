@@ -161,8 +161,9 @@ void SlcanFrameIo::interrupt() {
   api_.shutdown(fd_, SHUT_RDWR);
 }
 
-void SlcanFrameIo::sendLine(const std::string& line) {
-  const std::string out = line + kSlcanOk;
+void SlcanFrameIo::sendLine(const std::string& line) { sendRaw(line + kSlcanOk); }
+
+void SlcanFrameIo::sendRaw(const std::string& out) {
   std::size_t off = 0;
   while (off < out.size()) {
     if (interrupted_) throw HalError(HalErrorKind::kConnection, "SLCAN write to " + description_ + ": interrupted");
@@ -204,12 +205,12 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     if (!parseSlcanFrame(line, f, error)) {
       ++bad_lines_;
       last_bad_line_ = "SLCAN line '" + line + "' from " + description_ + ": " + error;
-      if (options_.role == SlcanRole::kAdapter) answer(std::string(1, kSlcanError));
+      if (options_.role == SlcanRole::kAdapter) refuse();
       return;
     }
     if (options_.role == SlcanRole::kAdapter) {
       if (!open_) {  // a closed adapter does not transmit
-        answer(std::string(1, kSlcanError));
+        refuse();
         return;
       }
       answer(c == 't' || c == 'r' ? "z" : "Z");
@@ -225,7 +226,7 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     case 'S':
     case 's':
       if (open_) {
-        answer(std::string(1, kSlcanError));  // bitrate changes only while closed
+        refuse();  // bitrate changes only while closed
       } else {
         answer("");
       }
@@ -237,7 +238,7 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     default:
       ++bad_lines_;
       last_bad_line_ = "SLCAN command '" + line + "' from " + description_ + ": unknown";
-      answer(std::string(1, kSlcanError));
+      refuse();
   }
 }
 
@@ -271,13 +272,20 @@ bool SlcanFrameIo::pump(double timeout_s, bool forever) {
     if (ch == kSlcanOk || ch == kSlcanError) {
       const std::string line = buffer_;
       buffer_.clear();
+      if (discarding_) {
+        discarding_ = false;
+        continue;
+      }
       handleLine(line, ch);
     } else if (ch == '\n') {
       // some adapters and terminals send CR LF: the LF carries nothing
+    } else if (discarding_) {
+      // the rest of an overlong line
     } else if (buffer_.size() >= kSlcanMaxLine) {
       ++bad_lines_;
       last_bad_line_ = "SLCAN line from " + description_ + " longer than " + std::to_string(kSlcanMaxLine) + " characters";
       buffer_.clear();
+      discarding_ = true;
     } else {
       buffer_ += ch;
     }

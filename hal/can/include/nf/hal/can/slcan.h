@@ -60,7 +60,10 @@ class SlcanFrameIo : public FrameIo {
   void sendLine(const std::string& line);
   bool pump(double timeout_s, bool forever);  // read once (waiting up to timeout); false on EOF
   void handleLine(const std::string& line, char terminator);
+  void sendRaw(const std::string& bytes);
   void answer(const std::string& reply) { sendLine(reply); }
+  void refuse() { sendRaw(std::string(1, kSlcanError)); }  // Lawicel: a bare BEL, no '\r'
+
 
   int fd_;
   std::string description_;
@@ -71,6 +74,7 @@ class SlcanFrameIo : public FrameIo {
   bool is_socket_ = false;  // send(MSG_NOSIGNAL) instead of write: a closed peer is an error, not SIGPIPE
   bool open_ = false;  // adapter role: the host has sent "O"
   std::string buffer_;
+  bool discarding_ = false;  // inside an overlong line: drop up to its terminator
   std::deque<std::pair<struct can_frame, double>> frames_;
   std::deque<std::string> pending_commands_;  // host role: commands awaiting '\r' / BEL
   std::uint64_t bad_lines_ = 0;

@@ -1,0 +1,167 @@
+// candump log lines (can-utils `candump -l` format), the writer, replay and recording.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <random>
+
+#include "nf/hal/can/candump.h"
+#include "nf/hal/can/codec.h"
+#include "nf/hal/hal_error.h"
+
+#include <linux/can/error.h>
+
+namespace nf::hal::can {
+namespace {
+
+std::string tempPath(const char* stem) {
+  return (testing::TempDir() + stem + std::to_string(::getpid()) + ".log");
+}
+
+struct can_frame frame(canid_t id, std::initializer_list<std::uint8_t> data) {
+  struct can_frame f;
+  std::memset(&f, 0, sizeof f);
+  f.can_id = id;
+  f.len = static_cast<std::uint8_t>(data.size());
+  std::copy(data.begin(), data.end(), f.data);
+  return f;
+}
+
+TEST(CandumpLine, FormatsLikeCandumpL) {
+  EXPECT_EQ(formatCandumpLine(frame(0x101, {1, 2, 3, 4, 5, 6, 7, 8}), 1700000000.123456, "can0"),
+            "(1700000000.123456) can0 101#0102030405060708");
+  EXPECT_EQ(formatCandumpLine(frame(0x1ABCDEF0 | CAN_EFF_FLAG, {0xFF}), 12.5, "vcan1"), "(0000000012.500000) vcan1 1ABCDEF0#FF");
+  EXPECT_EQ(formatCandumpLine(frame(0x123 | CAN_RTR_FLAG, {0, 0, 0}), 1.0, "can0"), "(0000000001.000000) can0 123#R3");
+  EXPECT_EQ(formatCandumpLine(frame(0x7FF, {}), 1.0, "can0"), "(0000000001.000000) can0 7FF#");
+  EXPECT_EQ(formatCandumpLine(frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0}), 1.0, "can0"),
+            "(0000000001.000000) can0 20000040#0000000000000000");
+  // Microseconds round and carry into the seconds.
+  EXPECT_EQ(formatCandumpLine(frame(0x101, {}), 41.9999996, "can0"), "(0000000042.000000) can0 101#");
+}
+
+TEST(CandumpLine, ParsesWhatItFormats) {
+  const struct can_frame in[] = {frame(0x101, {1, 2, 3, 4, 5, 6, 7, 8}), frame(0x1ABCDEF0 | CAN_EFF_FLAG, {0xFF}),
+                                 frame(0x123 | CAN_RTR_FLAG, {0, 0, 0}), frame(0x7FF, {}),
+                                 frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0})};
+  for (const auto& f : in) {
+    const std::string line = formatCandumpLine(f, 1700000000.25, "can0");
+    struct can_frame out;
+    double t;
+    std::string iface, err;
+    ASSERT_TRUE(parseCandumpLine(line, out, t, iface, err)) << line << ": " << err;
+    EXPECT_EQ(std::memcmp(&out, &f, sizeof f), 0) << line;
+    EXPECT_DOUBLE_EQ(t, 1700000000.25);
+    EXPECT_EQ(iface, "can0");
+  }
+}
+
+TEST(CandumpLine, MalformedLinesNameTheField) {
+  struct can_frame f;
+  double t;
+  std::string iface, err;
+  const std::pair<const char*, const char*> cases[] = {
+      {"1700000000.123456 can0 101#00", "expected '(' at position 0 (timestamp)"},
+      {"(1700000000.1234) can0 101#00", "timestamp must be (SECONDS.USEC) with 6 microsecond digits"},
+      {"(1700000000.123456) can0 1011#00", "ID at position 25 must have 3 (standard) or 8 (extended) hex digits, has 4"},
+      {"(1700000000.123456) can0 1G1#00", "bad hex digit 'G' at position 26 (ID)"},
+      {"(1700000000.123456) can0 101#0", "odd number of data digits at position 29"},
+      {"(1700000000.123456) can0 101#000102030405060708", "more than 8 data bytes at position 45"},
+      {"(1700000000.123456) can0 101##1000102", "CAN FD frame ('##') at position 28: only classic CAN is supported"},
+      {"(1700000000.123456) can0 101", "missing '#' between ID and data"},
+      {"(1700000000.123456) can0 101#0Z", "bad hex digit at position 30 (data)"},
+      {"(1700000000.123456) can0 800#", "standard ID exceeds 7FF"},
+  };
+  for (const auto& [line, expected] : cases) {
+    EXPECT_FALSE(parseCandumpLine(line, f, t, iface, err)) << line;
+    EXPECT_EQ(err, expected) << line;
+  }
+}
+
+TEST(Candump, WriterAndReplayRoundTripWithMicrosecondTimes) {
+  const std::string path = tempPath("roundtrip");
+  std::mt19937_64 rng(3);
+  std::vector<std::pair<struct can_frame, double>> sent;
+  {
+    CandumpWriter w(path, "can0");
+    SampleEncoder enc;
+    for (std::uint64_t k = 0; k < 500; ++k) {
+      est::ImuSample s;
+      s.seq = k;
+      s.dtheta = Eigen::Vector3d::Random() * 1e-3;
+      s.dv = Eigen::Vector3d::Random() * 0.1;
+      for (const auto& f : enc.encode(s)) {
+        const double t = 1700000000.0 + 1e-6 * static_cast<double>(rng() % 1000000000);
+        w.write(f, t);
+        sent.emplace_back(f, t);
+      }
+    }
+  }
+  CandumpReplayIo replay(path);
+  for (const auto& [f, t] : sent) {
+    struct can_frame g;
+    double tg;
+    ASSERT_EQ(replay.readFrame(g, tg, 0.0), IoStatus::kFrame);
+    ASSERT_EQ(std::memcmp(&f, &g, sizeof f), 0);
+    ASSERT_NEAR(tg, t, 1e-6);
+  }
+  struct can_frame g;
+  double tg;
+  EXPECT_EQ(replay.readFrame(g, tg, 0.0), IoStatus::kEndOfStream);
+  EXPECT_THROW(replay.writeFrame(g), HalError);
+  std::remove(path.c_str());
+}
+
+TEST(Candump, ReplayErrorNamesFileAndLine) {
+  const std::string path = tempPath("bad");
+  {
+    std::ofstream o(path);
+    o << "(0000000001.000000) can0 101#00\n\n(0000000001.000100) can0 10X#00\n";
+  }
+  CandumpReplayIo replay(path);
+  struct can_frame f;
+  double t;
+  ASSERT_EQ(replay.readFrame(f, t, 0.0), IoStatus::kFrame);
+  try {
+    replay.readFrame(f, t, 0.0);
+    FAIL();
+  } catch (const HalError& e) {
+    EXPECT_EQ(e.kind(), HalErrorKind::kProtocol);
+    EXPECT_EQ(std::string(e.what()), path + ":3: bad hex digit 'X' at position 27 (ID)");
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Candump, RecordingTeesEveryReadFrame) {
+  const std::string src = tempPath("src"), rec = tempPath("rec");
+  {
+    CandumpWriter w(src);
+    for (int i = 0; i < 10; ++i) w.write(frame(0x100 + static_cast<canid_t>(i % 8), {static_cast<std::uint8_t>(i)}), 5.0 + i);
+  }
+  {
+    CandumpReplayIo replay(src);
+    RecordingFrameIo recording(replay, rec);
+    struct can_frame f;
+    double t;
+    while (recording.readFrame(f, t, 0.0) == IoStatus::kFrame) {
+    }
+    EXPECT_EQ(recording.writer().frames(), 10u);
+  }
+  std::ifstream a(src), b(rec);
+  const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(sa, sb);
+  std::remove(src.c_str());
+  std::remove(rec.c_str());
+}
+
+TEST(Candump, UnwritablePathIsASystemError) {
+  try {
+    CandumpWriter w("/nonexistent-dir/x.log");
+    FAIL();
+  } catch (const HalError& e) {
+    EXPECT_STREQ(e.what(), "cannot create candump log /nonexistent-dir/x.log: No such file or directory");
+  }
+}
+
+}  // namespace
+}  // namespace nf::hal::can
