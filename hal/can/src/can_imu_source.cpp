@@ -26,6 +26,10 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
   using Clock = std::chrono::steady_clock;
   const bool forever = timeout_s < 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  // Frames keep coming past the deadline only while they are already queued; a bus carrying
+  // frames but no complete sample (all foreign or corrupt) still times out after this many.
+  constexpr int kFramesPastDeadline = 64;
+  int past_deadline = 0;
   for (;;) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -38,7 +42,10 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
     double left = -1.0;
     if (!forever) {
       left = std::chrono::duration<double>(deadline - Clock::now()).count();
-      if (left <= 0) return ReadStatus::kTimeout;
+      if (left <= 0) {
+        left = 0.0;  // timeout 0 polls: take what is already queued
+        if (++past_deadline > kFramesPastDeadline) return ReadStatus::kTimeout;
+      }
     }
     struct can_frame frame;
     double rx = 0.0;
