@@ -69,7 +69,7 @@ std::string functionName(std::uint8_t function) {
 
 struct ModbusTurntable::Channel {
   modbus_t* ctx = nullptr;
-  bool connected = false;
+  std::atomic<bool> connected{false};  // written under `mutex`, read by isConnected() without it
   std::mutex mutex;
   ~Channel() {
     if (ctx != nullptr) {
@@ -277,7 +277,9 @@ void ModbusTurntable::connect() {
 
 void ModbusTurntable::disconnect() {
   std::string failure;
-  if (want_connected_ && main_->connected && options_.stop_on_close) {
+  if (want_connected_ && options_.stop_on_close) {
+    // Also when the link broke since (after a timeout, say): a table left spinning is a hazard,
+    // worth one reconnect.
     std::lock_guard<std::mutex> lock(main_->mutex);
     try {
       ensureConnected(*main_);
@@ -425,10 +427,12 @@ void ModbusTurntable::setHeartbeat(bool enabled) {
   }
   const bool was_running = heartbeat_thread_.joinable();
   stopHeartbeatThread();
-  if (was_running && main_->connected) {
+  if (was_running) {
     std::lock_guard<std::mutex> lock(main_->mutex);
-    ensureConnected(*main_);
-    writeRegister(*main_, profile_.watchdog_timeout, 0.0);
+    if (main_->connected) {
+      ensureConnected(*main_);
+      writeRegister(*main_, profile_.watchdog_timeout, 0.0);
+    }
   }
 }
 

@@ -26,7 +26,8 @@
 // thread that increments `watchdog_counter` every heartbeat_period_ms; setHeartbeat(false) stops
 // it and writes 0 (watchdog disarmed). So the device stops the table if the host dies mid-trial.
 //
-// disconnect() and the destructor command stop first when connected and `stop_on_close` is set.
+// disconnect() and the destructor command stop first when connect() was called and `stop_on_close`
+// is set (reconnecting once if the link broke meanwhile), then disarm the watchdog and close.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
