@@ -339,6 +339,8 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
   r.context().fail(path, "'" + url + "' is not " + forms);
 }
 
+constexpr double kAzimuthGroupToleranceDeg = 1e-6;  // as report.cpp's grouping
+
 // Lawicel SLCAN "Sn" bit rates (CAN232/CANUSB manual, command S0..S8).
 constexpr int kSlcanBitrates[] = {10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000};
 
@@ -469,7 +471,8 @@ void readTrials(const ObjectReader& root, CampaignPlan& plan) {
     const std::string path = root.at("azimuths_deg") + "[" + std::to_string(k) + "]";
     const double a = root.checkedNumber(az[k], path, {0.0, 360.0, false, true});
     for (std::size_t j = 0; j < plan.azimuths_deg.size(); ++j) {
-      if (plan.azimuths_deg[j] == a) {
+      // Reports group azimuths that agree within 1e-6 deg; two such plan azimuths would merge.
+      if (std::abs(plan.azimuths_deg[j] - a) <= kAzimuthGroupToleranceDeg) {
         ctx.fail(path, num(a) + " repeats campaign.azimuths_deg[" + std::to_string(j) + "] (use repeats)");
       }
     }

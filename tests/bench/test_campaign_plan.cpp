@@ -196,6 +196,7 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
       {"/azimuths_deg", {0, 60, 400}, "campaign.azimuths_deg[2]: 400 is outside [0, 360)"},
       {"/azimuths_deg", {360}, "campaign.azimuths_deg[0]: 360 is outside [0, 360)"},
       {"/azimuths_deg", {0, 60, 0}, "campaign.azimuths_deg[2]: 0 repeats campaign.azimuths_deg[0] (use repeats)"},
+      {"/azimuths_deg", {0, 60, 60.0000001}, "campaign.azimuths_deg[2]: 60.0000001 repeats campaign.azimuths_deg[1] (use repeats)"},
       {"/azimuths_deg", json::array(), "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
       {"/azimuths_deg", {"north"}, "campaign.azimuths_deg[0]: must be a number, got \"north\""},
       {"/repeats", 0, "campaign.repeats: 0 is outside [1, 1000]"},

@@ -148,7 +148,7 @@ struct CampaignPlan {
   std::string description;          ///< free text
   BenchConfig bench;
   DevicesConfig devices;
-  std::vector<double> azimuths_deg;  ///< required, 1..360 distinct values in [0, 360)
+  std::vector<double> azimuths_deg;  ///< required, 1..360 values in [0, 360), no two within 1e-6
   int repeats = 1;                   ///< [1, 1000]
   std::vector<est::Algorithm> algorithms{est::kAllAlgorithms.begin(), est::kAllAlgorithms.end()};  ///< unique
   Durations durations;
