@@ -6,7 +6,18 @@ add_executable(nfbench
   cmd_align.cpp
   cmd_allan.cpp
   cmd_sim_turntable.cpp
-  cmd_turntable.cpp)
-target_link_libraries(nfbench PRIVATE nf::bench nf::hal_modbus nf::hal_can nf::estimation CLI11::CLI11)
+  cmd_turntable.cpp
+  cmd_run.cpp
+  cmd_report.cpp
+  cmd_reprocess.cpp)
+target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database nf::hal_modbus nf::hal_can nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)
+
+# `git describe` of the build, for each campaign's provenance (ARCHITECTURE.md "Database").
+execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE NF_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT NF_GIT_DESCRIBE)
+  set(NF_GIT_DESCRIBE "${PROJECT_VERSION}")
+endif()
+target_compile_definitions(nfbench PRIVATE NF_GIT_DESCRIBE="${PROJECT_VERSION}-${NF_GIT_DESCRIBE}")

@@ -12,5 +12,8 @@ void addAlignCommand(CLI::App& app);
 void addAllanCommand(CLI::App& app);
 void addSimTurntableCommand(CLI::App& app);
 void addTurntableCommand(CLI::App& app);
+void addRunCommand(CLI::App& app);
+void addReportCommand(CLI::App& app);
+void addReprocessCommand(CLI::App& app);
 
 }  // namespace nf::app

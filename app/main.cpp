@@ -8,6 +8,9 @@ int main(int argc, char** argv) {
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(NF_VERSION));
+  nf::app::addRunCommand(app);
+  nf::app::addReportCommand(app);
+  nf::app::addReprocessCommand(app);
   nf::app::addCovarianceCommand(app);
   nf::app::addBudgetCommand(app);
   nf::app::addSimulateImuCommand(app);

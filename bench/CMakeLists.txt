@@ -8,4 +8,12 @@ nf_add_library(bench
     src/report.cpp
     src/table_angle_tracker.cpp
     src/trial_procedure.cpp
-  DEPS nf::estimation nf::hal nlohmann_json::nlohmann_json)
+    src/campaign_runner.cpp
+    src/campaign_report.cpp
+  DEPS nf::estimation nf::hal nf::database nlohmann_json::nlohmann_json)
+
+# The device sessions (simulated pair through the real protocol stacks, or the lab's devices): a
+# separate target so the rest of bench/ builds and tests without the device drivers.
+nf_add_library(bench_devices
+  SOURCES src/device_session.cpp
+  DEPS nf::bench nf::hal_modbus nf::hal_can nf::hal_sim)

@@ -134,7 +134,7 @@ class AlignmentPipeline {
       }
       r.converge_time_s = converged;
     }
-    r.status = TrialStatus::kFinished;
+    r.status = RunStatus::kFinished;
     r.failure = FailureKind::kNone;
   }
 
@@ -196,12 +196,12 @@ class LiveTrial {
       if (rotates(s_.algorithm)) table_.stop();
       pipeline_.finish(r);
     } catch (const TrialFailure& f) {
-      r.status = f.kind == FailureKind::kAborted ? TrialStatus::kAborted : TrialStatus::kFailed;
+      r.status = f.kind == FailureKind::kAborted ? RunStatus::kAborted : RunStatus::kFailed;
       r.failure = f.kind;
       r.reason = f.reason;
       safeStop();
     } catch (const hal::HalError& e) {
-      r.status = TrialStatus::kFailed;
+      r.status = RunStatus::kFailed;
       r.failure = FailureKind::kTurntable;
       r.reason = e.what();
       safeStop();
@@ -425,11 +425,11 @@ class LiveTrial {
 
 }  // namespace
 
-const char* toString(TrialStatus status) {
+const char* toString(RunStatus status) {
   switch (status) {
-    case TrialStatus::kFinished: return "finished";
-    case TrialStatus::kFailed: return "failed";
-    case TrialStatus::kAborted: return "aborted";
+    case RunStatus::kFinished: return "finished";
+    case RunStatus::kFailed: return "failed";
+    case RunStatus::kAborted: return "aborted";
   }
   return "unknown";
 }
@@ -468,14 +468,14 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
     if (pipeline.fineDone()) break;
   }
   if (!pipeline.fineDone()) {
-    r.status = TrialStatus::kFailed;
+    r.status = RunStatus::kFailed;
     r.failure = FailureKind::kImu;
     r.reason = fmt("raw record too short: coarse %.0f s + fine %.0f s needed after the coarse start",
                    settings.coarse_s, settings.fine_s);
     return r;
   }
   if (rotates(settings.algorithm) && !rotated) {
-    r.status = TrialStatus::kFailed;
+    r.status = RunStatus::kFailed;
     r.failure = FailureKind::kImu;
     r.reason = "the record was taken at rest; this algorithm needs a rotating record";
     return r;

@@ -33,7 +33,9 @@ TEST(TableAngleTracker, InterpolatesExactlyAtConstantRateAcrossTheZeroCrossing) 
       if (out.seq < 60) continue;
       // The first latch fixes the branch (it was already wrapped); after it the angle is continuous.
       ASSERT_NEAR(est::wrapPi(out.table_angle - angle(out.seq)), 0.0, 1e-9) << out.seq;
-      if (out.seq > 60) ASSERT_NEAR(out.table_angle - previous, rate_per_sample, 1e-9) << out.seq;
+      if (out.seq > 60) {
+        ASSERT_NEAR(out.table_angle - previous, rate_per_sample, 1e-9) << out.seq;
+      }
       previous = out.table_angle;
     }
   }

@@ -42,7 +42,7 @@ TEST(TrialProcedure, FixedTrialOnErrorFreeDataFindsTheTableHeading) {
   TrialSettings s = settings(est::Algorithm::kFixed, 60.0);
   s.params.imu = est::ImuErrorModel{};  // the gate's ARW is zero too
   const TrialResult r = runTrial(s, table, imu);
-  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
   ASSERT_TRUE(r.heading_error.has_value());
   EXPECT_LT(std::abs(*r.heading_error), 0.01 * kDeg);
   EXPECT_NEAR(r.final_heading, 90.0 * kDeg, 0.01 * kDeg);
@@ -61,7 +61,7 @@ TEST(TrialProcedure, TableAnglesFromTheLatchMatchTheTruthWhileRotating) {
   std::vector<double> truth;
   imu.on_sample = [&](std::uint64_t) { truth.push_back(w.tableState().alpha); };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
-  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
   ASSERT_LE(r.raw.size(), truth.size());
   // At constant rate the latch interpolation is exact to the encoder resolution (2π/2^24).
   double worst_at_rate = 0.0;
@@ -77,7 +77,7 @@ TEST(TrialProcedure, ContinuousExtErrorIsWithinFiveSigmaOfItsPrediction) {
   DirectSimImu imu(w);
   const TrialSettings s = settings(est::Algorithm::kContinuousExt, 120.0);
   const TrialResult r = runTrial(s, table, imu);
-  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
   const double predicted = predictedHeadingSigma(s);
   EXPECT_GT(predicted, 0.0);
   EXPECT_LT(std::abs(*r.heading_error), 5.0 * predicted);
@@ -91,7 +91,7 @@ TEST(TrialProcedure, TwoPositionFlipsHalfATurnAtTheFlipTime) {
   DirectSimTurntable table(w);
   DirectSimImu imu(w);
   const TrialResult r = runTrial(settings(est::Algorithm::kTwoPosition, 60.0), table, imu);
-  ASSERT_EQ(r.status, TrialStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
   EXPECT_NEAR(est::wrapTwoPi(r.raw.back().table_angle), 240.0 * kDeg, 1e-5);
   const std::uint64_t flip_seq = r.fine_start_seq + 3000;  // 30 s at 100 Hz
   EXPECT_NEAR(est::wrapTwoPi(r.raw.at(flip_seq - r.raw.front().seq - 10).table_angle), 60.0 * kDeg, 1e-5);
@@ -105,7 +105,7 @@ TEST(TrialProcedure, TiltGateFailsAndSaysWhy) {
   DirectSimTurntable table(w);
   DirectSimImu imu(w);
   const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
-  EXPECT_EQ(r.status, TrialStatus::kFailed);
+  EXPECT_EQ(r.status, RunStatus::kFailed);
   EXPECT_EQ(r.failure, FailureKind::kGate);
   EXPECT_NE(r.reason.find("tilt 2.0"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("limit 1.000 deg"), std::string::npos) << r.reason;
@@ -133,7 +133,7 @@ TEST(TrialProcedure, AbortStopsTheTableAndMarksTheTrialAborted) {
   TrialControl control;
   control.abort = &abort;
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
-  EXPECT_EQ(r.status, TrialStatus::kAborted);
+  EXPECT_EQ(r.status, RunStatus::kAborted);
   EXPECT_GE(table.stops, 1);
   EXPECT_FALSE(table.heartbeat);
 }
@@ -165,15 +165,15 @@ TEST(TrialProcedure, ReprocessingWithTheSameAlgorithmReproducesTheLiveResultExac
   DirectSimImu imu(w);
   const TrialSettings s = settings(est::Algorithm::kContinuous, 300.0);
   const TrialResult live = runTrial(s, table, imu);
-  ASSERT_EQ(live.status, TrialStatus::kFinished) << live.reason;
+  ASSERT_EQ(live.status, RunStatus::kFinished) << live.reason;
   const TrialResult again = reprocessTrial(s, live.raw, live.coarse_start_seq);
-  ASSERT_EQ(again.status, TrialStatus::kFinished) << again.reason;
+  ASSERT_EQ(again.status, RunStatus::kFinished) << again.reason;
   EXPECT_EQ(again.table_heading, live.table_heading);
   EXPECT_EQ(again.heading_sigma, live.heading_sigma);
   TrialSettings ext = s;
   ext.algorithm = est::Algorithm::kContinuousExt;
   const TrialResult other = reprocessTrial(ext, live.raw, live.coarse_start_seq);
-  ASSERT_EQ(other.status, TrialStatus::kFinished) << other.reason;
+  ASSERT_EQ(other.status, RunStatus::kFinished) << other.reason;
   EXPECT_NE(other.table_heading, live.table_heading);
 }
 
@@ -183,10 +183,10 @@ TEST(TrialProcedure, ReprocessRefusesARotatingAlgorithmOnARecordTakenAtRest) {
   DirectSimImu imu(w);
   TrialSettings s = settings(est::Algorithm::kFixed, 0.0);
   const TrialResult live = runTrial(s, table, imu);
-  ASSERT_EQ(live.status, TrialStatus::kFinished) << live.reason;
+  ASSERT_EQ(live.status, RunStatus::kFinished) << live.reason;
   s.algorithm = est::Algorithm::kContinuousExt;
   const TrialResult r = reprocessTrial(s, live.raw, live.coarse_start_seq);
-  EXPECT_EQ(r.status, TrialStatus::kFailed);
+  EXPECT_EQ(r.status, RunStatus::kFailed);
   EXPECT_NE(r.reason.find("at rest"), std::string::npos);
 }
 

@@ -56,8 +56,8 @@ struct SeriesPoint {
   double sigma_deg = 0.0;
 };
 
-enum class TrialStatus { kFinished, kFailed, kAborted };
-const char* toString(TrialStatus status);
+enum class RunStatus { kFinished, kFailed, kAborted };
+const char* toString(RunStatus status);
 
 /// Why a trial did not finish, so the runner can decide: retry, suspend until the device is back,
 /// or pause for the operator (e-stop).
@@ -65,7 +65,7 @@ enum class FailureKind { kNone, kGate, kTurntable, kTurntableFault, kEmergencySt
 const char* toString(FailureKind kind);
 
 struct TrialResult {
-  TrialStatus status = TrialStatus::kFailed;
+  RunStatus status = RunStatus::kFailed;
   FailureKind failure = FailureKind::kNone;
   std::string reason;  ///< one line
   double table_heading = 0.0;    ///< estimated heading of the table's zero mark [rad], (-π, π]

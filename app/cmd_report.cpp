@@ -1,0 +1,66 @@
+// nfbench report: the RMS heading table and per-trial results of a stored campaign.
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+#include "nf/bench/campaign_report.h"
+#include "nf/database/store.h"
+
+namespace nf::app {
+namespace {
+
+struct ReportArgs {
+  std::string db;
+  std::optional<long long> campaign;
+  std::string format = "csv";
+  std::string out;
+  std::string plots;
+  bool trials = false;
+};
+
+void run(const ReportArgs& args) {
+  if (args.format != "csv" && args.format != "md" && args.format != "html") {
+    throw std::runtime_error("--format '" + args.format + "' is not one of csv, md, html");
+  }
+  if (!args.plots.empty()) {
+    throw std::runtime_error("--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
+  }
+  db::OpenMode mode;
+  mode.create_if_missing = false;
+  mode.read_only = true;
+  const db::Store store = db::Store::open(args.db, mode);
+  std::optional<db::RowId> id;
+  if (args.campaign) id = *args.campaign;
+  const bench::StoredReport stored = bench::loadStoredReport(store, id);
+  std::string text;
+  if (args.format == "csv") {
+    text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
+  } else if (args.format == "md") {
+    text = bench::formatMarkdown(stored.report);
+  } else {
+    text = bench::formatHtml(stored.report, stored.allan);
+  }
+  if (args.out.empty()) {
+    std::cout << text;
+    return;
+  }
+  std::ofstream f(args.out, std::ios::binary);
+  f << text;
+  if (!f) throw std::runtime_error("--out " + args.out + ": cannot write");
+}
+
+}  // namespace
+
+void addReportCommand(CLI::App& app) {
+  auto args = std::make_shared<ReportArgs>();
+  CLI::App* cmd = app.add_subcommand("report", "RMS heading error per algorithm x azimuth and per-trial results");
+  cmd->add_option("--db", args->db, "SQLite database file")->required();
+  cmd->add_option("--campaign", args->campaign, "Campaign id (default: the latest)");
+  cmd->add_option("--format", args->format, "csv, md or html")->capture_default_str();
+  cmd->add_option("--out", args->out, "Write to this file instead of stdout");
+  cmd->add_option("--plots", args->plots, "Render the Allan and convergence plots into this directory (GUI build)");
+  cmd->add_flag("--trials", args->trials, "With --format csv: the per-trial table instead of the statistics");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace nf::app

@@ -1,0 +1,153 @@
+// nfbench run: run (or resume) a campaign on the simulated or real devices into the SQLite store,
+// with one updating progress line on the terminal, then print the RMS table.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "nf/bench/campaign_report.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_session.h"
+#include "nf/database/store.h"
+
+namespace nf::app {
+namespace {
+
+std::atomic<bool> g_abort{false};
+
+extern "C" void onInterrupt(int) {
+  // First signal: stop the table and mark the trial aborted (the campaign can be resumed). A
+  // second one falls back to the default action, for an operator who must kill it now.
+  g_abort.store(true);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+struct RunArgs {
+  std::string campaign;
+  std::string db;
+  bool sim = false;
+  std::string speed;
+  bool resume = false;
+  std::optional<long long> campaign_id;
+  bool quiet = false;
+  bool bus_log = false;
+  bool no_raw = false;
+  std::vector<std::string> sim_faults;
+};
+
+std::string clock(double s) {
+  if (s < 0) return "--:--:--";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  return buf;
+}
+
+void run(const RunArgs& args) {
+  bench::CampaignPlan plan = bench::loadCampaignPlan(args.campaign);
+  if (!args.speed.empty()) {
+    if (args.speed == "max") {
+      plan.devices.simulation.speed = 0.0;
+    } else {
+      std::size_t used = 0;
+      double v = -1;
+      try {
+        v = std::stod(args.speed, &used);
+      } catch (const std::exception&) {
+      }
+      if (used != args.speed.size() || !(v > 0.0 && v <= 1e6)) {
+        throw std::runtime_error("--speed '" + args.speed + "' is not 'max' or a number in (0, 1e6]");
+      }
+      plan.devices.simulation.speed = v;
+    }
+  }
+  const std::string plan_dir = std::filesystem::path(args.campaign).parent_path().string();
+  std::ifstream in(args.campaign);
+  std::stringstream text;
+  text << in.rdbuf();
+
+  bench::SessionOptions session_options;
+  session_options.record_bus_log = args.bus_log;
+  for (const std::string& f : args.sim_faults) session_options.sim_faults.push_back(bench::parseSimFault(f));
+  const est::Parameters params = bench::planParameters(plan, plan_dir.empty() ? "." : plan_dir);
+  db::Store store = db::Store::open(args.db);
+  std::unique_ptr<bench::DeviceSession> devices =
+      bench::openDeviceSession(plan, params, plan_dir.empty() ? "." : plan_dir, args.sim, session_options);
+
+  bench::RunOptions options;
+  options.resume = args.resume;
+  if (args.campaign_id) options.campaign_id = *args.campaign_id;
+  options.plan_dir = plan_dir.empty() ? "." : plan_dir;
+  // The plan as validated (with --speed applied it is still the same campaign): canonical JSON,
+  // so --resume finds it whatever the file's formatting.
+  nlohmann::json canonical = bench::campaignPlanToJson(bench::loadCampaignPlan(args.campaign));
+  options.plan_json = canonical.dump(2);
+  options.nfbench_version = NF_GIT_DESCRIBE;
+  options.abort = &g_abort;
+  options.record_raw = !args.no_raw;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  int last_position = -1;
+  options.progress = [&](const bench::RunProgress& p) {
+    if (args.quiet) return;
+    char line[256];
+    std::snprintf(line, sizeof line, "trial %d of %d  %-14s az %6.1f  %-8s %3.0f%%  done %d  ETA %s", p.position, p.total,
+                  std::string(est::algorithmName(p.spec.algorithm)).c_str(), p.spec.azimuth_deg, p.phase.c_str(),
+                  100.0 * p.trial_fraction, p.finished, clock(p.eta_s).c_str());
+    if (tty) {
+      std::cerr << "\r\033[K" << line << std::flush;
+    } else if (p.position != last_position) {
+      std::cerr << line << "\n";
+    }
+    last_position = p.position;
+  };
+  options.log = [&](const std::string& message) {
+    if (tty && !args.quiet) std::cerr << "\r\033[K";
+    std::cerr << "nfbench run: " << message << "\n";
+  };
+  std::signal(SIGINT, onInterrupt);
+  std::signal(SIGTERM, onInterrupt);
+  const bench::RunSummary summary = bench::runCampaign(plan, store, *devices, options);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (tty && !args.quiet) std::cerr << "\r\033[K";
+
+  const bench::StoredReport report = bench::loadStoredReport(store, summary.campaign_id);
+  std::cout << "campaign " << summary.campaign_id << " (" << args.db << "): " << summary.finished_total << " of "
+            << summary.planned << " trials finished";
+  if (summary.failed > 0) std::cout << ", " << summary.failed << " failed after all attempts";
+  if (summary.retries > 0) std::cout << ", " << summary.retries << " retries";
+  std::cout << "\n" << bench::formatRmsTable(report.report);
+  if (!summary.completed) {
+    throw std::runtime_error("campaign " + std::to_string(summary.campaign_id) + " stopped: " + summary.stop_reason +
+                             " (continue with --resume)");
+  }
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run", "Run a campaign (azimuths x repeats x algorithms) into the SQLite store");
+  cmd->add_option("--campaign", args->campaign, "Campaign plan (JSON, docs/campaign-plan.md)")->required();
+  cmd->add_option("--db", args->db, "SQLite database file (created if missing)")->required();
+  cmd->add_flag("--sim", args->sim, "Use the simulated turntable and IMU whatever the plan's devices say");
+  cmd->add_option("--speed", args->speed, "Simulation speed: max, or N x wall time (overrides the plan)");
+  cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
+  cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume");
+  cmd->add_flag("--quiet", args->quiet, "No progress line");
+  cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
+  cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
+  cmd->add_option("--sim-fault", args->sim_faults,
+                  "Inject a fault into the simulated devices: imu-stall:TRIAL:AT_S:WALL_S, turntable-drop:TRIAL:AT_S, "
+                  "estop:TRIAL:AT_S, drive-fault:TRIAL:AT_S (TRIAL = 0-based plan index)");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace nf::app

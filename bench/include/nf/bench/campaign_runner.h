@@ -1,0 +1,108 @@
+#pragma once
+// The campaign runner (ARCHITECTURE.md "Bench"): runs the plan's trials in order through a device
+// session, persists each finished trial in one transaction, reports progress, pauses, resumes and
+// aborts, suspends while a device is unhealthy, retries failed trials up to the plan's limit, and
+// resumes an interrupted campaign running exactly the trials not yet finished.
+#include <atomic>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/trial_procedure.h"
+#include "nf/database/store.h"
+#include "nf/hal/imu_source.h"
+#include "nf/hal/turntable.h"
+
+namespace nf::bench {
+
+/// The devices a campaign runs on: the simulated pair (fresh world per trial attempt, so trials
+/// are independent draws and a resumed trial is the same trial) or the lab's real ones.
+/// Thread contract: used from the runner's worker thread only.
+class DeviceSession {
+ public:
+  virtual ~DeviceSession() = default;
+  DeviceSession() = default;
+  DeviceSession(const DeviceSession&) = delete;
+  DeviceSession& operator=(const DeviceSession&) = delete;
+
+  /// Make the devices ready for a trial. Throws hal::HalError when a device cannot be reached.
+  virtual void beginTrial(const TrialSpec& spec, int attempt) = 0;
+  virtual void endTrial() {}
+  /// After a device failure: try once to bring the devices back (reconnect, wait for the IMU).
+  /// Returns true when healthy, else false with `why` (one line); the runner keeps asking.
+  virtual bool recover(std::string& why) = 0;
+  virtual hal::Turntable& turntable() = 0;
+  virtual hal::ImuSource& imu() = 0;
+  /// The true heading of the table's zero mark, where the session knows it (simulation).
+  virtual std::optional<double> truthTableHeading() const { return std::nullopt; }
+  virtual std::vector<db::DeviceIdentity> identities() const = 0;
+  /// The bus traffic of the trial that just ended, where the transport records one.
+  virtual std::optional<db::BusLog> takeBusLog() { return std::nullopt; }
+};
+
+struct RunProgress {
+  int position = 0;  ///< 1-based position of the trial in the run order
+  int total = 0;     ///< trials in the plan
+  int finished = 0;  ///< finished trials of the campaign so far
+  TrialSpec spec;
+  int attempt = 1;
+  double trial_fraction = 0.0;
+  std::string phase;    ///< "coarse", "fine", "suspended: <why>", "paused"
+  double eta_s = -1.0;  ///< wall seconds to the end of the campaign; < 0: not known yet
+};
+
+struct RunOptions {
+  bool resume = false;
+  std::optional<db::RowId> campaign_id;  ///< with resume: this campaign (default: the latest unfinished one of this plan)
+  std::string plan_dir = ".";            ///< resolves the plan's relative parameter file
+  std::string plan_json;                 ///< the plan text to store (default: campaignPlanToJson)
+  std::string nfbench_version = "unknown";
+  const std::atomic<bool>* abort = nullptr;  ///< SIGINT: stop the table, mark the trial aborted, return
+  const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
+  std::function<void(const RunProgress&)> progress;
+  std::function<void(const std::string&)> log;  ///< one-line notices: suspend, resume, retry
+  double suspend_poll_s = 0.5;     ///< wall time between recovery attempts
+  double suspend_limit_s = 600.0;  ///< give up (campaign paused) after this long suspended
+  bool record_raw = true;
+  bool store_allan = true;  ///< east-gyro Allan curves when the campaign completes
+};
+
+struct RunSummary {
+  db::RowId campaign_id = 0;
+  int planned = 0;
+  int finished_now = 0;  ///< trials finished by this run
+  int finished_total = 0;
+  int failed = 0;        ///< trials given up after max_attempts
+  int retries = 0;
+  bool completed = false;
+  std::string stop_reason;  ///< why the run stopped early (empty when completed)
+};
+
+/// The settings of one trial of the plan (SI) with the filters' parameters.
+TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec);
+
+/// Runs (or resumes) the campaign. Throws std::runtime_error for a refusal before anything runs
+/// (e.g. --resume with no unfinished campaign of this plan).
+RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options);
+
+/// The equivalent east gyro's Allan deviation before (a fixed trial at rest, [P48]) and after
+/// compensation (a continuous-ext trial, [P49]), from the stored raw data; stored in
+/// allan_curves unless the campaign has them. Returns the number of curves stored.
+int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store, db::RowId campaign_id);
+
+/// Heading error per trial against the plan's reference (for mean-of-trials the inverse-variance
+/// weighted mean of the table-zero estimates, weights from the predicted true σ).
+struct ScoredTrial {
+  db::FinishedTrial trial;
+  double reference_heading_deg = 0.0;
+  double heading_error_deg = 0.0;
+};
+std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trials);
+
+/// The raw-record sample where the live trial's coarse alignment started (stored in the notes).
+std::uint64_t coarseStartSeq(const db::TrialResult& result);
+
+}  // namespace nf::bench

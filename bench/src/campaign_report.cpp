@@ -1,0 +1,97 @@
+#include "nf/bench/campaign_report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "nf/bench/campaign_runner.h"
+
+namespace nf::bench {
+
+StoredReport loadStoredReport(const db::Store& store, std::optional<db::RowId> campaign_id) {
+  StoredReport out;
+  if (!campaign_id) campaign_id = store.latestCampaignId();
+  if (!campaign_id) throw std::runtime_error(store.path() + ": the database holds no campaign yet");
+  const std::optional<db::CampaignRecord> campaign = store.campaign(*campaign_id);
+  if (!campaign) throw std::runtime_error(store.path() + ": no campaign " + std::to_string(*campaign_id));
+  out.campaign_id = *campaign_id;
+  try {
+    out.plan = campaignPlanFromJson(nlohmann::json::parse(campaign->plan_json), "campaign " + std::to_string(*campaign_id));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error("campaign " + std::to_string(*campaign_id) + ": stored plan is not JSON: " + e.what());
+  }
+
+  std::vector<TrialOutcome> outcomes;
+  for (const ScoredTrial& s : scoreTrials(store.finishedTrials(*campaign_id))) {
+    TrialOutcome o;
+    o.trial_id = std::to_string(s.trial.row.id);
+    o.index = s.trial.row.index;
+    o.algorithm = est::algorithmFromName(s.trial.row.algorithm).value_or(est::Algorithm::kFixed);
+    o.azimuth_deg = s.trial.row.azimuth_deg;
+    o.repeat = s.trial.row.repeat;
+    o.status = TrialStatus::kCompleted;
+    o.heading_error_deg = s.heading_error_deg;
+    o.heading_sigma_deg = s.trial.result.heading_sigma_deg;
+    o.predicted_sigma_deg = s.trial.result.predicted_sigma_deg.value_or(std::nan(""));
+    o.converge_time_s = s.trial.result.converge_time_s;
+    o.final_heading_deg = s.trial.result.final_heading_deg;
+    o.reference_heading_deg = s.reference_heading_deg;
+    outcomes.push_back(o);
+  }
+  for (const db::TrialRow& row : store.trials(*campaign_id)) {
+    if (row.status == db::TrialStatus::Finished) continue;
+    TrialOutcome o;
+    o.trial_id = std::to_string(row.id);
+    o.index = row.index;
+    o.algorithm = est::algorithmFromName(row.algorithm).value_or(est::Algorithm::kFixed);
+    o.azimuth_deg = row.azimuth_deg;
+    o.repeat = row.repeat;
+    o.status = row.status == db::TrialStatus::Failed    ? TrialStatus::kFailed
+               : row.status == db::TrialStatus::Aborted ? TrialStatus::kAborted
+                                                        : TrialStatus::kPending;
+    outcomes.push_back(o);
+  }
+  ReportInfo info = reportInfoFromPlan(out.plan);
+  out.report = computeReport(outcomes, out.plan.limits, info);
+  for (const db::AllanCurveRecord& c : store.allanCurves(*campaign_id)) {
+    for (const db::AllanPoint& p : c.points) out.allan.push_back({c.dataset, p.tau_s, p.adev, p.adev_lo, p.adev_hi});
+  }
+  return out;
+}
+
+std::string formatRmsTable(const Report& report) {
+  std::ostringstream os;
+  auto cell = [](const ReportRow* row) {
+    if (!row || row->n == 0) return std::string("-");
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3f [%.3f,%.3f]", row->rms_deg, row->rms_lo_deg, row->rms_hi_deg);
+    return std::string(buf);
+  };
+  constexpr int kAlgWidth = 16;
+  constexpr int kCellWidth = 22;
+  os << "RMS heading error [deg] with 95 % chi-square interval, " << report.info.campaign_name << "\n";
+  os << std::left << std::setw(kAlgWidth) << "algorithm";
+  for (double az : report.azimuths_deg) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "az %g", az);
+    os << std::setw(kCellWidth) << buf;
+  }
+  os << std::setw(kCellWidth) << "all" << std::setw(6) << "n" << "predicted sigma\n";
+  for (est::Algorithm a : report.algorithms) {
+    os << std::setw(kAlgWidth) << std::string(est::algorithmName(a));
+    for (double az : report.azimuths_deg) os << std::setw(kCellWidth) << cell(findRow(report, a, az));
+    const ReportRow* all = findRow(report, a, std::nullopt);
+    os << std::setw(kCellWidth) << cell(all) << std::setw(6) << (all ? all->n : 0);
+    if (all && all->n > 0 && std::isfinite(all->predicted_sigma_deg)) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.3f", all->predicted_sigma_deg);
+      os << buf;
+    }
+    os << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace nf::bench

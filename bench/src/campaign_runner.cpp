@@ -1,0 +1,469 @@
+#include "nf/bench/campaign_runner.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "nf/estimation/allan.h"
+#include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
+
+namespace nf::bench {
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+constexpr double kDeg = kPi / 180.0;
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+bool set(const std::atomic<bool>* flag) { return flag && flag->load(); }
+
+db::ReferenceSource dbReference(ReferenceSource r) {
+  switch (r) {
+    case ReferenceSource::kTruth: return db::ReferenceSource::Truth;
+    case ReferenceSource::kSurveyed: return db::ReferenceSource::Surveyed;
+    case ReferenceSource::kMeanOfTrials: return db::ReferenceSource::MeanOfTrials;
+  }
+  return db::ReferenceSource::Truth;
+}
+
+std::string gatesJson(const std::vector<GateResult>& gates) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const GateResult& g : gates) {
+    j.push_back({{"name", g.name}, {"passed", g.passed}, {"value", g.value}, {"limit", g.limit}, {"detail", g.detail}});
+  }
+  return j.dump();
+}
+
+db::IntegrityCounters counters(const hal::ImuIntegrity& i) {
+  db::IntegrityCounters c;
+  c.frames = static_cast<std::int64_t>(i.frames);
+  c.samples = static_cast<std::int64_t>(i.samples);
+  c.dropped = static_cast<std::int64_t>(i.dropped_samples);
+  c.duplicated = static_cast<std::int64_t>(i.duplicated_samples);
+  c.out_of_order = static_cast<std::int64_t>(i.out_of_order_samples);
+  c.crc_errors = static_cast<std::int64_t>(i.crc_errors);
+  c.bad_dlc = static_cast<std::int64_t>(i.bad_dlc);
+  c.gaps = static_cast<std::int64_t>(i.dropped_samples + i.incomplete_samples);
+  c.max_gap_s = i.max_gap_s;
+  c.jitter_rms_s = i.jitter_rms_s;
+  return c;
+}
+
+std::vector<db::SeriesPoint> dbSeries(const std::vector<SeriesPoint>& series) {
+  std::vector<db::SeriesPoint> out;
+  out.reserve(series.size());
+  for (const SeriesPoint& p : series) out.push_back({p.t_s, p.table_heading_deg, p.sigma_deg});
+  return out;
+}
+
+db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double predicted_sigma,
+                         const std::string& started_utc) {
+  db::TrialResult out;
+  out.final_heading_deg = r.final_heading / kDeg;
+  out.heading_sigma_deg = r.heading_sigma / kDeg;
+  out.reference_source = dbReference(plan.bench.reference);
+  if (r.reference_table_heading && r.heading_error) {
+    out.reference_heading_deg = est::wrapTwoPi(*r.reference_table_heading + (r.final_heading - r.table_heading)) / kDeg;
+    out.heading_error_deg = *r.heading_error / kDeg;
+  } else {
+    // Mean of trials: scored when the report is made (scoreTrials); stored as the estimate itself.
+    out.reference_heading_deg = out.final_heading_deg;
+    out.heading_error_deg = 0.0;
+  }
+  out.converge_time_s = r.converge_time_s;
+  out.predicted_sigma_deg = predicted_sigma / kDeg;
+  out.integrity = counters(r.integrity);
+  out.started_utc = started_utc;
+  out.duration_s = r.imu_end_t - r.imu_start_t;
+  out.gates_json = gatesJson(r.gates);
+  // Where coarse and fine alignment started in the raw record, so reprocessing and the Allan
+  // curves cut the record the same way the live trial did.
+  out.notes = nlohmann::json{{"coarse_start_seq", r.coarse_start_seq}, {"fine_start_seq", r.fine_start_seq}}.dump();
+  return out;
+}
+
+std::optional<db::RowId> findResumable(const db::Store& store, const std::string& plan_json) {
+  const nlohmann::json wanted = nlohmann::json::parse(plan_json);
+  std::optional<db::RowId> found;
+  for (const db::CampaignRecord& c : store.campaigns()) {
+    if (c.status == db::CampaignStatus::Completed) continue;
+    nlohmann::json stored;
+    try {
+      stored = nlohmann::json::parse(c.plan_json);
+    } catch (const std::exception&) {
+      continue;
+    }
+    if (stored == wanted) found = c.id;  // the latest one wins
+  }
+  return found;
+}
+
+class Runner {
+ public:
+  Runner(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options)
+      : plan_(plan), store_(store), devices_(devices), options_(options),
+        params_(planParameters(plan, options.plan_dir)), specs_(planTrials(plan)) {}
+
+  RunSummary run() {
+    const std::string plan_json = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    if (options_.resume) {
+      std::optional<db::RowId> id = options_.campaign_id ? options_.campaign_id : findResumable(store_, plan_json);
+      if (!id || !store_.campaign(*id)) {
+        throw std::runtime_error("--resume: the database holds no unfinished campaign of this plan");
+      }
+      summary_.campaign_id = *id;
+      log("resuming campaign " + std::to_string(*id));
+    } else {
+      db::NewCampaign c;
+      c.name = plan_.name;
+      c.plan_json = plan_json;
+      c.parameters_json = parametersToJson(params_).dump();
+      c.provenance.nfbench_version = options_.nfbench_version;
+      c.provenance.host = db::hostName();
+      c.provenance.devices = devices_.identities();
+      summary_.campaign_id = store_.createCampaign(c);
+      std::vector<db::PlannedTrial> planned;
+      for (const TrialSpec& s : specs_) {
+        planned.push_back({s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat});
+      }
+      store_.insertPlannedTrials(summary_.campaign_id, planned);
+    }
+    summary_.planned = static_cast<int>(specs_.size());
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+    event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
+
+    const std::vector<db::TrialRow> pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts);
+    summary_.finished_total = static_cast<int>(store_.finishedTrials(summary_.campaign_id).size());
+    to_run_ = static_cast<int>(pending.size());
+    run_started_ = Clock::now();
+    for (const db::TrialRow& row : pending) {
+      if (!runOne(row)) break;
+    }
+    finish();
+    return summary_;
+  }
+
+ private:
+  void log(const std::string& line) {
+    if (options_.log) options_.log(line);
+  }
+  void event(std::optional<db::RowId> trial, const std::string& kind, const std::string& message) {
+    db::EventRecord e;
+    e.kind = kind;
+    e.message = message;
+    store_.addEvent(summary_.campaign_id, trial, e);
+  }
+
+  double predicted(est::Algorithm a, const TrialSettings& settings) {
+    auto it = predicted_.find(a);
+    if (it == predicted_.end()) it = predicted_.emplace(a, predictedHeadingSigma(settings)).first;
+    return it->second;
+  }
+
+  void progress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase) {
+    if (!options_.progress) return;
+    RunProgress p;
+    p.position = spec.index + 1;
+    p.total = summary_.planned;
+    p.finished = summary_.finished_total;
+    p.spec = spec;
+    p.attempt = attempt;
+    p.trial_fraction = fraction;
+    p.phase = phase;
+    const double done = static_cast<double>(done_in_run_) + fraction;
+    if (done > 0.05) {
+      const double per_trial = seconds(Clock::now() - run_started_) / done;
+      p.eta_s = per_trial * (static_cast<double>(to_run_) - done);
+    }
+    options_.progress(p);
+  }
+
+  /// Waits while paused; false if aborted meanwhile.
+  bool holdWhilePaused(const TrialSpec& spec) {
+    bool announced = false;
+    while (set(options_.pause)) {
+      if (set(options_.abort)) return false;
+      if (!announced) {
+        announced = true;
+        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+        event(std::nullopt, "pause", "paused by the operator");
+        progress(spec, 1, 0.0, "paused");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (announced) {
+      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+      event(std::nullopt, "resume", "resumed by the operator");
+    }
+    return true;
+  }
+
+  /// Suspends until the devices recover; false if aborted or the limit passed.
+  bool suspend(const TrialSpec& spec, int attempt, const std::string& reason) {
+    log("suspended: " + reason);
+    event(std::nullopt, "fault", "suspended: " + reason);
+    const Clock::time_point start = Clock::now();
+    std::string why = reason;
+    while (true) {
+      if (set(options_.abort)) return false;
+      progress(spec, attempt, 0.0, "suspended: " + why);
+      if (devices_.recover(why)) {
+        log("resumed after " + std::to_string(static_cast<int>(seconds(Clock::now() - start))) + " s");
+        event(std::nullopt, "resume", "devices healthy again");
+        return true;
+      }
+      if (seconds(Clock::now() - start) > options_.suspend_limit_s) {
+        summary_.stop_reason = "devices did not recover within " +
+                               std::to_string(static_cast<int>(options_.suspend_limit_s)) + " s: " + why;
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::duration<double>(options_.suspend_poll_s));
+    }
+  }
+
+  const TrialSpec& specOf(const db::TrialRow& row) const {
+    for (const TrialSpec& s : specs_) {
+      if (s.index == row.index) return s;
+    }
+    throw std::runtime_error("campaign " + std::to_string(row.campaign_id) + ": trial index " +
+                             std::to_string(row.index) + " is not in the plan");
+  }
+
+  /// Runs a trial until it finishes or its attempts are used up. False: stop the campaign.
+  bool runOne(const db::TrialRow& row) {
+    const TrialSpec& spec = specOf(row);
+    int attempt = row.attempts;
+    while (true) {
+      if (!holdWhilePaused(spec)) return stopAborted(row.id, "aborted by the operator");
+      if (set(options_.abort)) return stopAborted(row.id, "aborted by the operator");
+      ++attempt;
+      if (attempt > row.attempts + 1) ++summary_.retries;
+      store_.markRunning(row.id, attempt);
+      try {
+        devices_.beginTrial(spec, attempt);
+      } catch (const std::exception& e) {
+        store_.markFailed(row.id, std::string("devices: ") + e.what());
+        if (!suspend(spec, attempt, e.what())) return stopAborted(std::nullopt, summary_.stop_reason);
+        if (attempt >= plan_.max_attempts) return giveUp(row.id);
+        continue;
+      }
+      TrialSettings settings = trialSettings(plan_, params_, spec);
+      settings.record_raw = options_.record_raw;
+      settings.reference_table_heading = reference();
+      TrialControl control;
+      control.abort = options_.abort;
+      control.progress = [&](double f, const char* phase) { progress(spec, attempt, f, phase); };
+      std::vector<db::EventRecord> events;
+      control.event = [&](const std::string& kind, const std::string& message) {
+        db::EventRecord e;
+        e.time_utc = db::nowUtc();
+        e.kind = kind == "fault" ? "fault" : "info";
+        e.message = kind + ": " + message;
+        events.push_back(e);
+      };
+      const std::string started = db::nowUtc();
+      TrialResult result = runTrial(settings, devices_.turntable(), devices_.imu(), control);
+      devices_.endTrial();
+      if (result.status == RunStatus::kFinished) {
+        db::TrialResultRecord record;
+        record.trial_id = row.id;
+        record.result = dbResult(plan_, result, predicted(spec.algorithm, settings), started);
+        record.series = dbSeries(result.series);
+        record.raw_samples = std::move(result.raw);
+        record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
+        record.bus_log = devices_.takeBusLog();
+        record.events = std::move(events);
+        store_.finishTrial(record);
+        ++summary_.finished_now;
+        ++summary_.finished_total;
+        ++done_in_run_;
+        return true;
+      }
+      for (const db::EventRecord& e : events) store_.addEvent(summary_.campaign_id, row.id, e);
+      if (result.status == RunStatus::kAborted) return stopAborted(row.id, result.reason);
+      if (result.failure == FailureKind::kEmergencyStop) {
+        store_.markAborted(row.id, result.reason);
+        summary_.stop_reason = "emergency stop: " + result.reason +
+                               "; the table is stopped. Clear the e-stop, then resume the campaign";
+        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+        event(row.id, "pause", summary_.stop_reason);
+        log(summary_.stop_reason);
+        return false;
+      }
+      store_.markFailed(row.id, result.reason);
+      log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) + " failed: " + result.reason);
+      const bool device_trouble = result.failure == FailureKind::kImuSilent || result.failure == FailureKind::kImu ||
+                                  result.failure == FailureKind::kTurntable ||
+                                  result.failure == FailureKind::kTurntableFault;
+      if (device_trouble && !suspend(spec, attempt, result.reason)) {
+        return stopAborted(std::nullopt, summary_.stop_reason);
+      }
+      if (attempt >= plan_.max_attempts) return giveUp(row.id);
+      event(row.id, "retry", "retrying (attempt " + std::to_string(attempt + 1) + " of " +
+                                 std::to_string(plan_.max_attempts) + ")");
+    }
+  }
+
+  bool giveUp(db::RowId) {
+    ++summary_.failed;
+    ++done_in_run_;
+    return true;  // the campaign goes on
+  }
+
+  bool stopAborted(std::optional<db::RowId> trial, const std::string& reason) {
+    if (trial) store_.markAborted(*trial, reason);
+    if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
+    event(trial, "abort", reason);
+    return false;
+  }
+
+  std::optional<double> reference() const {
+    switch (plan_.bench.reference) {
+      case ReferenceSource::kTruth: return devices_.truthTableHeading();
+      case ReferenceSource::kSurveyed: return plan_.bench.surveyed_heading_deg.value_or(0.0) * kDeg;
+      case ReferenceSource::kMeanOfTrials: return std::nullopt;
+    }
+    return std::nullopt;
+  }
+
+  void finish() {
+    if (!summary_.stop_reason.empty()) return;
+    summary_.completed = true;
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Completed);
+    event(std::nullopt, "info",
+          "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
+              " trials finished");
+    if (options_.store_allan && options_.record_raw) {
+      try {
+        storeEastGyroAllan(plan_, params_, store_, summary_.campaign_id);
+      } catch (const std::exception& e) {
+        log(std::string("east-gyro Allan curves not stored: ") + e.what());
+      }
+    }
+  }
+
+  const CampaignPlan& plan_;
+  db::Store& store_;
+  DeviceSession& devices_;
+  const RunOptions& options_;
+  est::Parameters params_;
+  std::vector<TrialSpec> specs_;
+  std::map<est::Algorithm, double> predicted_;
+  RunSummary summary_;
+  int to_run_ = 0;
+  int done_in_run_ = 0;
+  Clock::time_point run_started_;
+};
+
+}  // namespace
+
+TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec) {
+  TrialSettings s;
+  s.algorithm = spec.algorithm;
+  s.azimuth = est::wrapTwoPi(spec.azimuth_deg * kDeg);
+  s.settle_s = plan.durations.settle_s;
+  s.coarse_s = plan.durations.coarse_s;
+  s.fine_s = plan.durations.fine_s;
+  s.flip_time_s = plan.two_position.flip_time_s;
+  s.rotation_rate = plan.rotation_rate_deg_s * kDeg;
+  s.params = params;
+  s.max_tilt = plan.gates.max_tilt_deg * kDeg;
+  s.noise_ratio_max = plan.gates.noise_ratio_max;
+  s.converge_threshold = plan.converge_threshold_deg * kDeg;
+  s.motion_timeout_s = plan.devices.turntable.move_timeout_s;
+  s.imu_timeout_s = plan.devices.imu.read_timeout_s;
+  return s;
+}
+
+RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options) {
+  Runner runner(plan, store, devices, options);
+  return runner.run();
+}
+
+std::uint64_t coarseStartSeq(const db::TrialResult& result) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(result.notes);
+    return j.at("coarse_start_seq").get<std::uint64_t>();
+  } catch (const std::exception&) {
+    throw std::runtime_error("trial result has no coarse_start_seq in its notes (not recorded by nfbench run)");
+  }
+}
+
+std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trials) {
+  std::vector<ScoredTrial> out;
+  // Inverse-variance weighted circular mean of the table-zero estimates, weights from the
+  // predicted true σ: the reported σ of an over-confident filter would over-weight it.
+  double sx = 0.0;
+  double sy = 0.0;
+  bool need_mean = false;
+  for (const db::FinishedTrial& t : trials) {
+    if (t.result.reference_source != db::ReferenceSource::MeanOfTrials) continue;
+    need_mean = true;
+    const double zero = (t.result.final_heading_deg - t.row.azimuth_deg) * kDeg;
+    const double sigma = t.result.predicted_sigma_deg.value_or(t.result.heading_sigma_deg) * kDeg;
+    const double w = sigma > 0.0 ? 1.0 / (sigma * sigma) : 1.0;
+    sx += w * std::cos(zero);
+    sy += w * std::sin(zero);
+  }
+  const double mean_zero = need_mean ? std::atan2(sy, sx) : 0.0;
+  for (const db::FinishedTrial& t : trials) {
+    ScoredTrial s{t, t.result.reference_heading_deg, t.result.heading_error_deg};
+    if (t.result.reference_source == db::ReferenceSource::MeanOfTrials) {
+      s.reference_heading_deg = est::wrapTwoPi(mean_zero + t.row.azimuth_deg * kDeg) / kDeg;
+      s.heading_error_deg = est::wrapPi((t.result.final_heading_deg - s.reference_heading_deg) * kDeg) / kDeg;
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store, db::RowId campaign_id) {
+  for (const db::AllanCurveRecord& c : store.allanCurves(campaign_id)) {
+    if (c.dataset.rfind("east-gyro", 0) == 0) return 0;
+  }
+  const std::vector<db::FinishedTrial> trials = store.finishedTrials(campaign_id);
+  auto first = [&](const char* algorithm) -> const db::FinishedTrial* {
+    for (const db::FinishedTrial& t : trials) {
+      if (t.row.algorithm == algorithm && store.recordingInfo(t.row.id).samples > 0) return &t;
+    }
+    return nullptr;
+  };
+  int stored = 0;
+  const double rate_hz = plan.devices.imu.sample_rate_hz;
+  auto storeCurve = [&](const std::vector<double>& east_rad_s, const db::FinishedTrial& t, const std::string& name) {
+    if (east_rad_s.size() < 100) return;
+    std::vector<double> east_deg_h(east_rad_s.size());
+    for (std::size_t i = 0; i < east_rad_s.size(); ++i) east_deg_h[i] = east_rad_s[i] / units::kDegPerHour;
+    const auto m = est::allan::octaveClusterSizes(static_cast<std::int64_t>(east_deg_h.size()));
+    db::AllanCurveRecord curve;
+    curve.dataset = name;
+    curve.campaign_id = campaign_id;
+    curve.trial_id = t.row.id;
+    curve.unit = "deg/h";
+    for (const est::allan::Point& p : est::allan::deviation(east_deg_h, rate_hz, m)) {
+      curve.points.push_back({p.tau, p.deviation, p.lo, p.hi, p.terms});
+    }
+    store.storeAllanCurve(curve);
+    ++stored;
+  };
+  auto reprocess = [&](const db::FinishedTrial& t) {
+    const std::optional<est::Algorithm> a = est::algorithmFromName(t.row.algorithm);
+    TrialSpec spec{t.row.index, 0, t.row.azimuth_deg, *a, t.row.repeat};
+    return reprocessTrial(trialSettings(plan, params, spec), store.readRecording(t.row.id), coarseStartSeq(t.result));
+  };
+  if (const db::FinishedTrial* t = first("fixed")) {
+    storeCurve(reprocess(*t).east_rate_static, *t, "east-gyro before compensation");
+  }
+  if (const db::FinishedTrial* t = first("continuous-ext")) {
+    storeCurve(reprocess(*t).east_rate_compensated, *t, "east-gyro after compensation");
+  }
+  return stored;
+}
+
+}  // namespace nf::bench

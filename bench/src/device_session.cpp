@@ -1,0 +1,359 @@
+#include "nf/bench/device_session.h"
+
+#include <sys/socket.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include "nf/hal/can/can_imu_source.h"
+#include "nf/hal/can/candump.h"
+#include "nf/hal/can/frame_io.h"
+#include "nf/hal/can/sim_imu.h"
+#include "nf/hal/can/slcan.h"
+#include "nf/hal/hal_error.h"
+#include "nf/hal/modbus/modbus_turntable.h"
+#include "nf/hal/modbus/sim_turntable_server.h"
+#include "nf/hal/sim/sim_world.h"
+
+namespace nf::bench {
+namespace {
+
+constexpr double kDeg = 3.141592653589793 / 180.0;
+
+std::string resolve(const std::string& path, const std::string& dir) {
+  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(dir) / path).string();
+}
+
+hal::modbus::RegisterProfile profileOf(const TurntableConfig& t, const std::string& plan_dir) {
+  hal::modbus::RegisterProfile p =
+      t.profile.empty() ? hal::modbus::RegisterProfile::defaults() : hal::modbus::RegisterProfile::load(resolve(t.profile, plan_dir));
+  p.watchdog_timeout_ms = static_cast<std::uint16_t>(t.watchdog_timeout_ms);
+  if (p.watchdog_timeout_ms != 0 && p.heartbeat_period_ms > p.watchdog_timeout_ms / 2) {
+    p.heartbeat_period_ms = static_cast<std::uint16_t>(std::max(1, p.watchdog_timeout_ms / 4));
+  }
+  return p;
+}
+
+hal::modbus::ModbusTurntableOptions driverOptions(const TurntableConfig& t) {
+  hal::modbus::ModbusTurntableOptions o;
+  o.response_timeout = std::chrono::milliseconds(t.response_timeout_ms);
+  return o;
+}
+
+// Seeds of the simulated world: one per (trial, attempt), so a trial's draw is independent of the
+// others and a resumed campaign re-runs an interrupted trial on the same draw.
+std::uint64_t trialSeed(std::uint64_t campaign_seed, int index, int attempt) {
+  std::uint64_t z = campaign_seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(index + 1) +
+                    0xbf58476d1ce4e5b9ULL * static_cast<std::uint64_t>(attempt);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+/// Records what crosses a FrameIo into a candump log in memory.
+class LoggingFrameIo : public hal::can::FrameIo {
+ public:
+  explicit LoggingFrameIo(hal::can::FrameIo& inner) : inner_(inner) {}
+  hal::can::IoStatus readFrame(struct can_frame& f, double& t, double timeout_s) override {
+    const hal::can::IoStatus s = inner_.readFrame(f, t, timeout_s);
+    if (s == hal::can::IoStatus::kFrame) log_ << hal::can::formatCandumpLine(f, t, "can0") << '\n';
+    return s;
+  }
+  void writeFrame(const struct can_frame& f) override { inner_.writeFrame(f); }
+  void interrupt() override { inner_.interrupt(); }
+  std::string describe() const override { return inner_.describe(); }
+  std::string take() {
+    std::string s = log_.str();
+    log_.str("");
+    return s;
+  }
+
+ private:
+  hal::can::FrameIo& inner_;
+  std::ostringstream log_;
+};
+
+class SimulatedSession : public DeviceSession {
+ public:
+  SimulatedSession(const CampaignPlan& plan, const est::Parameters& params, const std::string& plan_dir,
+                   const SessionOptions& options)
+      : plan_(plan), params_(params), options_(options), profile_(profileOf(plan.devices.turntable, plan_dir)) {}
+  ~SimulatedSession() override { teardown(); }
+
+  void beginTrial(const TrialSpec& spec, int attempt) override {
+    teardown();
+    hal::sim::SimWorldConfig c;
+    c.site = params_.site;
+    c.errors = params_.imu;
+    c.sample_rate = plan_.devices.imu.sample_rate_hz;
+    c.table_heading = plan_.bench.table_heading_deg * kDeg;
+    c.table_pitch = plan_.bench.tilt_pitch_deg * kDeg;
+    c.table_roll = plan_.bench.tilt_roll_deg * kDeg;
+    c.seed = trialSeed(plan_.devices.simulation.seed, spec.index, attempt);
+    c.speed = plan_.devices.simulation.speed;
+    world_ = std::make_unique<hal::sim::SimWorld>(c);
+
+    server_ = std::make_unique<hal::modbus::SimTurntableServer>(*world_, profile_, "127.0.0.1", listenPort());
+    table_ = std::make_unique<hal::modbus::ModbusTurntable>(server_->url(), profile_, driverOptions(plan_.devices.turntable));
+    table_->connect();
+
+    int fds[2];
+    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds) != 0) {
+      throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
+    }
+    tx_ = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
+    rx_ = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
+    hal::can::FrameIo* rx = rx_.get();
+    if (options_.record_bus_log) {
+      logging_ = std::make_unique<LoggingFrameIo>(*rx_);
+      rx = logging_.get();
+    }
+    hal::can::SimImuConfig imu_config;
+    imu_config.sample_rate = c.sample_rate;
+    hal::can::SimImu::SampleFn next = hal::can::SimImu::fromWorld(*world_);
+    for (const SimFault& f : options_.sim_faults) {
+      if (f.trial_index != spec.index || attempt != 1) continue;
+      const auto at_seq = static_cast<std::uint64_t>(std::llround(f.at_s * c.sample_rate));
+      switch (f.kind) {
+        case SimFault::Kind::kImuStall:
+          imu_config.faults.push_back({hal::can::FaultKind::kStallWall, at_seq, 0, f.duration_s, 0});
+          break;
+        case SimFault::Kind::kDriveFault: server_->scheduleDriveFault(f.at_s); break;
+        case SimFault::Kind::kTurntableDrop:
+        case SimFault::Kind::kEmergencyStop: {
+          // Fired from the IMU thread at that sample: the world's own clock, not the wall's.
+          hal::sim::SimWorld* world = world_.get();
+          hal::modbus::SimTurntableServer* server = server_.get();
+          const bool drop = f.kind == SimFault::Kind::kTurntableDrop;
+          next = [next, world, server, at_seq, drop] {
+            est::ImuSample s = next();
+            if (s.seq == at_seq) {
+              if (drop) {
+                server->dropConnections();
+              } else {
+                world->withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
+              }
+            }
+            return s;
+          };
+          break;
+        }
+      }
+    }
+    sim_imu_ = std::make_unique<hal::can::SimImu>(*tx_, next, imu_config);
+    imu_ = std::make_unique<hal::can::CanImuSource>(*rx, c.sample_rate);
+    sim_imu_->start();
+  }
+
+  void endTrial() override {
+    if (logging_) bus_log_ = logging_->take();
+    teardown();
+  }
+
+  bool recover(std::string& why) override {
+    if (!world_) return true;  // the next beginTrial builds a fresh simulation
+    try {
+      est::ImuSample s;
+      if (imu_->read(s, 0.2) != hal::ReadStatus::kSample) {
+        why = "simulated IMU still silent";
+        return false;
+      }
+      table_->status();
+      return true;
+    } catch (const std::exception& e) {
+      why = e.what();
+      return false;
+    }
+  }
+
+  hal::Turntable& turntable() override { return *table_; }
+  hal::ImuSource& imu() override { return *imu_; }
+  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
+  std::vector<db::DeviceIdentity> identities() const override {
+    return {{"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_.name + ")"},
+            {"imu", "simulated CAN IMU (docs/can-imu-protocol.md frames over a socketpair, " +
+                        std::to_string(plan_.devices.imu.sample_rate_hz) + " Hz)"}};
+  }
+  std::optional<db::BusLog> takeBusLog() override {
+    if (bus_log_.empty()) return std::nullopt;
+    db::BusLog log;
+    log.format = "candump-l";
+    log.data.assign(bus_log_.begin(), bus_log_.end());
+    bus_log_.clear();
+    return log;
+  }
+
+ private:
+  int listenPort() const {
+    const std::string& url = plan_.devices.turntable.url;
+    const std::size_t colon = url.rfind(':');
+    if (url.rfind("tcp://", 0) != 0 || colon == std::string::npos) return 0;
+    return std::atoi(url.c_str() + colon + 1);
+  }
+
+  void teardown() {
+    // Stop the producer first (it uses the world and the tx end), then the consumer side, then
+    // the table driver (it sends stop) before its server, and the world last.
+    if (sim_imu_) sim_imu_->stop();
+    sim_imu_.reset();
+    imu_.reset();
+    logging_.reset();
+    rx_.reset();
+    tx_.reset();
+    table_.reset();
+    server_.reset();
+    world_.reset();
+  }
+
+  const CampaignPlan& plan_;
+  est::Parameters params_;
+  SessionOptions options_;
+  hal::modbus::RegisterProfile profile_;
+  std::unique_ptr<hal::sim::SimWorld> world_;
+  std::unique_ptr<hal::modbus::SimTurntableServer> server_;
+  std::unique_ptr<hal::modbus::ModbusTurntable> table_;
+  std::unique_ptr<hal::can::FdFrameIo> tx_;
+  std::unique_ptr<hal::can::FdFrameIo> rx_;
+  std::unique_ptr<LoggingFrameIo> logging_;
+  std::unique_ptr<hal::can::SimImu> sim_imu_;
+  std::unique_ptr<hal::can::CanImuSource> imu_;
+  std::string bus_log_;
+};
+
+class HardwareSession : public DeviceSession {
+ public:
+  HardwareSession(const CampaignPlan& plan, const std::string& plan_dir, const SessionOptions& options)
+      : plan_(plan), plan_dir_(plan_dir), options_(options) {
+    if (plan.devices.turntable.kind != TurntableKind::kModbus) {
+      throw ConfigError("campaign.devices.turntable.kind: 'simulated' needs the simulated IMU too (or run with --sim)");
+    }
+    table_ = std::make_unique<hal::modbus::ModbusTurntable>(plan.devices.turntable.url, profileOf(plan.devices.turntable, plan_dir),
+                                                            driverOptions(plan.devices.turntable));
+  }
+
+  void beginTrial(const TrialSpec&, int) override {
+    if (!table_->isConnected()) table_->connect();
+    if (!imu_) openImu();
+  }
+
+  bool recover(std::string& why) override {
+    try {
+      if (!table_->isConnected()) table_->connect();
+      const hal::TurntableStatus st = table_->status();
+      if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
+        why = std::string("turntable fault latched: ") + hal::toString(st.fault) + " (clear it on the controller)";
+        return false;
+      }
+      if (!imu_) openImu();
+      est::ImuSample s;
+      if (imu_->read(s, 0.5) != hal::ReadStatus::kSample) {
+        why = "IMU silent";
+        return false;
+      }
+      return true;
+    } catch (const std::exception& e) {
+      why = e.what();
+      imu_.reset();
+      io_.reset();
+      return false;
+    }
+  }
+
+  hal::Turntable& turntable() override { return *table_; }
+  hal::ImuSource& imu() override { return *imu_; }
+  std::vector<db::DeviceIdentity> identities() const override {
+    return {{"turntable", table_->identity()}, {"imu", imuDescription()}};
+  }
+
+ private:
+  std::string imuDescription() const {
+    const ImuConfig& c = plan_.devices.imu;
+    switch (c.kind) {
+      case ImuKind::kSocketCan: return "CAN IMU on SocketCAN " + c.interface;
+      case ImuKind::kSlcan: return "CAN IMU on SLCAN " + c.port;
+      case ImuKind::kCandump: return "CAN IMU replayed from " + c.file;
+      case ImuKind::kSimulated: return "simulated";
+    }
+    return "?";
+  }
+
+  void openImu() {
+    const ImuConfig& c = plan_.devices.imu;
+    switch (c.kind) {
+      case ImuKind::kSocketCan: io_ = hal::can::openSocketCan(c.interface); break;
+      case ImuKind::kSlcan: {
+        hal::can::SlcanOptions o;
+        o.bitrate = c.bitrate;
+        io_ = hal::can::openSlcan(c.port, o);
+        break;
+      }
+      case ImuKind::kCandump: io_ = std::make_unique<hal::can::CandumpReplayIo>(resolve(c.file, plan_dir_)); break;
+      case ImuKind::kSimulated:
+        throw ConfigError("campaign.devices.imu.kind: a simulated IMU needs the simulated turntable (run with --sim)");
+    }
+    imu_ = std::make_unique<hal::can::CanImuSource>(*io_, c.sample_rate_hz);
+  }
+
+  const CampaignPlan& plan_;
+  std::string plan_dir_;
+  SessionOptions options_;
+  std::unique_ptr<hal::modbus::ModbusTurntable> table_;
+  std::unique_ptr<hal::can::FrameIo> io_;
+  std::unique_ptr<hal::can::CanImuSource> imu_;
+};
+
+}  // namespace
+
+SimFault parseSimFault(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream ss(text);
+  for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+  auto number = [&](std::size_t i, const char* what) {
+    if (i >= parts.size()) throw ConfigError("--sim-fault '" + text + "': missing " + what);
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(parts[i], &used);
+      if (used != parts[i].size() || !std::isfinite(v) || v < 0) throw std::invalid_argument("");
+      return v;
+    } catch (const std::exception&) {
+      throw ConfigError("--sim-fault '" + text + "': " + what + " '" + parts[i] + "' is not a number >= 0");
+    }
+  };
+  SimFault f;
+  if (parts.empty()) throw ConfigError("--sim-fault: empty");
+  const std::string& kind = parts[0];
+  std::size_t expected = 3;
+  if (kind == "imu-stall") {
+    f.kind = SimFault::Kind::kImuStall;
+    expected = 4;
+  } else if (kind == "turntable-drop") {
+    f.kind = SimFault::Kind::kTurntableDrop;
+  } else if (kind == "estop") {
+    f.kind = SimFault::Kind::kEmergencyStop;
+  } else if (kind == "drive-fault") {
+    f.kind = SimFault::Kind::kDriveFault;
+  } else {
+    throw ConfigError("--sim-fault '" + text + "': kind '" + kind +
+                      "' is not one of imu-stall, turntable-drop, estop, drive-fault");
+  }
+  f.trial_index = static_cast<int>(number(1, "trial index"));
+  f.at_s = number(2, "time [s]");
+  if (expected == 4) f.duration_s = number(3, "stall [s]");
+  if (parts.size() != expected) throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields");
+  return f;
+}
+
+std::unique_ptr<DeviceSession> openDeviceSession(const CampaignPlan& plan, const est::Parameters& params,
+                                                 const std::string& plan_dir, bool force_simulated,
+                                                 const SessionOptions& options) {
+  const bool simulated = force_simulated || (plan.devices.turntable.kind == TurntableKind::kSimulated &&
+                                             plan.devices.imu.kind == ImuKind::kSimulated);
+  if (simulated) return std::make_unique<SimulatedSession>(plan, params, plan_dir, options);
+  return std::make_unique<HardwareSession>(plan, plan_dir, options);
+}
+
+}  // namespace nf::bench
