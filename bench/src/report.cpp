@@ -346,8 +346,11 @@ std::string scatterSvg(const Report& report, est::Algorithm algorithm) {
 }
 
 std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<std::string>& datasets) {
-  const double width = 640, height = 400, left = 70, right = 130, top = 20, bottom = 45;
-  const double plot_w = width - left - right, plot_h = height - top - bottom;
+  // The legend goes under the plot, one line per dataset: names like "east-gyro before
+  // compensation" do not fit beside it.
+  const double width = 640, left = 70, right = 20, top = 20, bottom = 45, plot_h = 335;
+  const double height = top + plot_h + bottom + 18.0 * static_cast<double>(datasets.size()) + 6.0;
+  const double plot_w = width - left - right;
   double lt_min = 1e300, lt_max = -1e300, ly_min = 1e300, ly_max = -1e300;
   for (const AllanCurveRow& r : rows) {
     if (!(r.tau_s > 0.0) || !(r.adev > 0.0)) continue;
@@ -385,7 +388,8 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
       << svgNumber(y) << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << svgNumber(y + 4)
       << "\" text-anchor=\"end\">1e" << fmt("%g", d) << "</text>\n";
   }
-  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">τ [s]</text>\n";
+  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << top + plot_h + bottom - 8
+    << "\" text-anchor=\"middle\">τ [s]</text>\n";
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
     << top + plot_h / 2 << ")\">Allan deviation [deg/h]</text>\n";
   static const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"};
@@ -405,10 +409,10 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
           << "\"/>\n";
       }
     }
-    const double ly = top + 14 + 18 * static_cast<double>(i);
-    s << "<line x1=\"" << left + plot_w + 10 << "\" y1=\"" << ly - 4 << "\" x2=\"" << left + plot_w + 28 << "\" y2=\""
-      << ly - 4 << "\" stroke=\"" << colour << "\" stroke-width=\"2\"/><text x=\"" << left + plot_w + 34 << "\" y=\""
-      << ly << "\">" << htmlText(datasets[i]) << "</text>\n";
+    const double ly = top + plot_h + bottom + 14 + 18 * static_cast<double>(i);
+    s << "<line x1=\"" << left << "\" y1=\"" << ly - 4 << "\" x2=\"" << left + 18 << "\" y2=\"" << ly - 4
+      << "\" stroke=\"" << colour << "\" stroke-width=\"2\"/><text x=\"" << left + 24 << "\" y=\"" << ly << "\">"
+      << htmlText(datasets[i]) << " (dashed: confidence bounds)</text>\n";
   }
   s << "</svg>\n";
   return s.str();
