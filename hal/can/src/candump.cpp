@@ -147,14 +147,25 @@ bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& 
     }
     return true;
   }
+  // Newer can-utils and python-can append a direction flag: " R" (received) or " T" (sent).
+  std::size_t end = line.size();
+  while (end > p && (line[end - 1] == '\r' || line[end - 1] == ' ')) --end;
+  const auto space = line.find(' ', p);
+  if (space != std::string::npos && space < end) {
+    const std::string flag = line.substr(space + 1, end - space - 1);
+    if (flag != "R" && flag != "T" && flag != "r" && flag != "t") {
+      error = "unexpected '" + flag + "' at position " + std::to_string(space + 1) + " (expected direction R or T)";
+      return false;
+    }
+    end = space;
+  }
   std::size_t n = 0;
-  while (p < line.size()) {
+  while (p < end) {
     if (line[p] == '.') {  // candump -l may separate bytes with dots
       ++p;
       continue;
     }
-    if (line[p] == '\r') break;
-    if (p + 1 >= line.size()) {
+    if (p + 1 >= end) {
       error = "odd number of data digits at position " + std::to_string(p);
       return false;
     }

@@ -71,11 +71,24 @@ TEST(CandumpLine, MalformedLinesNameTheField) {
       {"(1700000000.123456) can0 101", "missing '#' between ID and data"},
       {"(1700000000.123456) can0 101#0Z", "bad hex digit at position 30 (data)"},
       {"(1700000000.123456) can0 800#", "standard ID exceeds 7FF"},
+      {"(1700000000.123456) can0 101#00 X", "unexpected 'X' at position 32 (expected direction R or T)"},
   };
   for (const auto& [line, expected] : cases) {
     EXPECT_FALSE(parseCandumpLine(line, f, t, iface, err)) << line;
     EXPECT_EQ(err, expected) << line;
   }
+}
+
+TEST(CandumpLine, AcceptsTheDirectionFlagOfNewerWriters) {
+  // python-can's CanutilsLogWriter and candump -L of can-utils >= 2021 append " R" / " T".
+  struct can_frame f;
+  double t;
+  std::string iface, err;
+  ASSERT_TRUE(parseCandumpLine("(1700000000.000010) can0 102#FCFFFFFF000000F5 R", f, t, iface, err)) << err;
+  EXPECT_EQ(f.len, 8);
+  EXPECT_EQ(f.data[7], 0xF5);
+  ASSERT_TRUE(parseCandumpLine("(1700000000.000010) can0 102#01 T\r", f, t, iface, err)) << err;
+  EXPECT_EQ(f.len, 1);
 }
 
 TEST(Candump, WriterAndReplayRoundTripWithMicrosecondTimes) {
