@@ -11,7 +11,10 @@ nlohmann-json3-dev
 libcli11-dev
 libgtest-dev libgmock-dev
 libbenchmark-dev
+libmodbus-dev
+libsqlite3-dev libsqlitecpp-dev
 python3
+mbpoll socat can-utils python3-can
 "
 
 missing=""
@@ -23,13 +26,22 @@ done
 
 if [ -z "$missing" ]; then
   echo "install-deps: all packages present"
-  exit 0
+else
+  echo "install-deps: installing:$missing"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  # shellcheck disable=SC2086
+  $SUDO apt-get install -y -qq --no-install-recommends $missing
 fi
 
-echo "install-deps: installing:$missing"
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-# shellcheck disable=SC2086
-$SUDO apt-get install -y -qq --no-install-recommends $missing
+# The third-party Modbus server the turntable driver is tested against (tests/peers/): npm's
+# modbus-serial, pinned by its package-lock.json. Skipped when already installed; a failure
+# (no registry) leaves the peer test to report itself skipped.
+peers="$(dirname "$0")/../tests/peers/modbus-serial"
+if [ -f "$peers/package-lock.json" ] && [ ! -d "$peers/node_modules/modbus-serial" ] && command -v npm >/dev/null; then
+  echo "install-deps: npm ci in tests/peers/modbus-serial"
+  (cd "$peers" && npm ci --omit=optional --no-audit --no-fund --loglevel=error) ||
+    echo "install-deps: warning: npm ci failed; the modbus-serial peer test will be skipped"
+fi

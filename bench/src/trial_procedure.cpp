@@ -1,5 +1,6 @@
 #include "nf/bench/trial_procedure.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -21,8 +22,12 @@ constexpr double kRadToDeg = 180.0 / kPi;
 // Seconds of fine alignment skipped before the compensated east gyro is recorded: the filter's
 // drift estimate has not converged before (ESTIMATION.md §11).
 constexpr double kEastGyroSkipS = 60.0;
-// Minimum IMU time between two status polls made only to cover new samples with a latch.
-constexpr double kMinPollGapS = 0.2;
+// Minimum IMU time between two status polls made only to cover new samples with a latch: short
+// while the procedure waits for the table (a move, a spin-up), long during the alignment, where
+// the table is at rest or at constant rate and the interpolation between latches is exact (the
+// two-position flip is the exception; there only the angle at rest afterwards matters).
+constexpr double kWaitPollGapS = 0.1;
+constexpr double kAlignPollGapS = 2.0;
 
 std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0) {
   char buf[256];
@@ -293,7 +298,10 @@ class LiveTrial {
       tracker_.push(sample);
       const std::optional<std::uint64_t> covered = tracker_.latestLatchSeq();
       const bool uncovered = !covered || *covered < sample.seq;
-      if ((uncovered && sample.t - last_poll_t_ >= kMinPollGapS) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
+      // Latches a quarter turn apart at most, so unwrapping between them stays unambiguous.
+      const double quarter_turn_s = rotates(s_.algorithm) ? 0.5 * kPi / std::abs(s_.rotation_rate) : kAlignPollGapS;
+      const double gap = phase_ == Phase::kAlign ? std::min(kAlignPollGapS, quarter_turn_s) : kWaitPollGapS;
+      if ((uncovered && sample.t - last_poll_t_ >= gap) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
         poll(sample.seq);
       }
       est::ImuSample ready;

@@ -37,7 +37,7 @@ struct TrialSettings {
   std::optional<double> reference_table_heading;
   double motion_timeout_s = 120.0;  ///< IMU time allowed for a move or a spin-up
   double imu_timeout_s = 2.0;       ///< wall time without a sample before the IMU counts as silent
-  double poll_interval_s = 0.5;     ///< IMU time between status polls at the latest
+  double poll_interval_s = 5.0;     ///< IMU time between status polls at the latest (fault detection)
   bool record_raw = true;
   bool record_east_gyro = true;     ///< equivalent east gyro series for the Allan curves
 };

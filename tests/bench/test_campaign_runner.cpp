@@ -1,0 +1,241 @@
+// The campaign runner over a direct simulated session (the protocol stacks are exercised by the
+// integration tests): persistence of every trial exactly once, resume, retries, suspend, e-stop
+// pause, abort, and the mean-of-trials scoring.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <memory>
+
+#include "direct_sim_devices.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/database/store.h"
+
+namespace nf::bench {
+namespace {
+
+constexpr double kDeg = 0.017453292519943295;
+
+CampaignPlan smallPlan() {
+  CampaignPlan p;
+  p.name = "runner test";
+  p.azimuths_deg = {0.0, 90.0};
+  p.repeats = 1;
+  p.algorithms = {est::Algorithm::kFixed, est::Algorithm::kContinuousExt};
+  p.durations.settle_s = 1.0;
+  p.durations.coarse_s = 18.0;  // one turn at 20 deg/s
+  p.durations.fine_s = 20.0;
+  p.rotation_rate_deg_s = 20.0;
+  p.two_position.flip_time_s = 10.0;
+  p.two_position.flip_duration_s = 5.0;
+  p.max_attempts = 2;
+  p.bench.table_heading_deg = 30.0;
+  return campaignPlanFromJson(campaignPlanToJson(p));  // defaults filled in as a file would have them
+}
+
+/// Fresh world per attempt (as the real simulated session), with scripted trouble.
+class DirectSession : public DeviceSession {
+ public:
+  explicit DirectSession(const CampaignPlan& plan) : plan_(plan) {}
+  void beginTrial(const TrialSpec& spec, int attempt) override {
+    ++begun;
+    hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(1000 + spec.index * 10 + attempt);
+    c.table_heading = plan_.bench.table_heading_deg * kDeg;
+    if (spec.index == tilt_trial && attempt == 1) c.table_pitch = 5.0 * kDeg;
+    world_ = std::make_unique<hal::sim::SimWorld>(c);
+    table_ = std::make_unique<testing::DirectSimTurntable>(*world_);
+    imu_ = std::make_unique<testing::DirectSimImu>(*world_);
+    if (spec.index == silent_trial && attempt == 1) imu_->silent_after = 1500;
+    hal::sim::SimWorld* w = world_.get();
+    const int index = spec.index;
+    const bool abort_here = abort_in_begun && begun == *abort_in_begun;
+    imu_->on_sample = [this, w, index, abort_here](std::uint64_t n) {
+      if (index == estop_trial && n == 2000) w->withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
+      if (abort_here && n == 500) abort.store(true);
+    };
+  }
+  bool recover(std::string& why) override {
+    ++recover_calls;
+    if (recover_calls < 3) {
+      why = "still silent";
+      return false;
+    }
+    return true;
+  }
+  hal::Turntable& turntable() override { return *table_; }
+  hal::ImuSource& imu() override { return *imu_; }
+  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
+  std::vector<db::DeviceIdentity> identities() const override { return {{"turntable", "direct"}, {"imu", "direct"}}; }
+
+  int tilt_trial = -1;
+  int silent_trial = -1;
+  int estop_trial = -1;
+  std::optional<int> abort_in_begun;  ///< set the abort flag early in the N-th trial begun (1-based)
+  std::atomic<bool> abort{false};
+  int begun = 0;
+  int recover_calls = 0;
+
+ private:
+  const CampaignPlan& plan_;
+  std::unique_ptr<hal::sim::SimWorld> world_;
+  std::unique_ptr<testing::DirectSimTurntable> table_;
+  std::unique_ptr<testing::DirectSimImu> imu_;
+};
+
+RunOptions quickOptions(DirectSession& s) {
+  RunOptions o;
+  o.abort = &s.abort;
+  o.suspend_poll_s = 0.001;
+  o.store_allan = true;
+  return o;
+}
+
+TEST(CampaignRunner, RunsEveryPlannedTrialAndStoresItOnce) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_EQ(s.planned, 4);
+  EXPECT_EQ(s.finished_now, 4);
+  const std::vector<db::FinishedTrial> finished = store.finishedTrials(s.campaign_id);
+  ASSERT_EQ(finished.size(), 4u);
+  for (const db::FinishedTrial& t : finished) {
+    EXPECT_EQ(store.trialSeries(t.row.id).size(), 20u);
+    EXPECT_GT(store.recordingInfo(t.row.id).samples, 3900u);  // settle + coarse + fine at 100 Hz
+    EXPECT_EQ(t.result.reference_source, db::ReferenceSource::Truth);
+    EXPECT_NEAR(std::remainder(t.result.reference_heading_deg - (30.0 + t.row.azimuth_deg), 360.0), 0.0, 1e-9);
+    ASSERT_TRUE(t.result.predicted_sigma_deg.has_value());
+    EXPECT_GT(*t.result.predicted_sigma_deg, 0.0);
+  }
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Completed);
+  // The east gyro before compensation, from the fixed trial; the compensated one needs more than
+  // the filter's 60 s convergence skip of fine alignment, which this short plan does not have.
+  const std::vector<db::AllanCurveRecord> curves = store.allanCurves(s.campaign_id);
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_EQ(curves[0].dataset, "east-gyro before compensation");
+  EXPECT_EQ(curves[0].unit, "deg/h");
+  EXPECT_GE(curves[0].points.size(), 5u);
+}
+
+TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession first(plan);
+  first.abort_in_begun = 3;
+  const RunSummary a = runCampaign(plan, store, first, quickOptions(first));
+  EXPECT_FALSE(a.completed);
+  EXPECT_EQ(a.finished_now, 2);
+  EXPECT_NE(a.stop_reason.find("aborted"), std::string::npos);
+  EXPECT_EQ(store.campaign(a.campaign_id)->status, db::CampaignStatus::Aborted);
+  EXPECT_EQ(store.pendingTrials(a.campaign_id).size(), 2u);
+
+  DirectSession second(plan);
+  RunOptions o = quickOptions(second);
+  o.resume = true;
+  const RunSummary b = runCampaign(plan, store, second, o);
+  EXPECT_TRUE(b.completed) << b.stop_reason;
+  EXPECT_EQ(b.campaign_id, a.campaign_id);
+  EXPECT_EQ(b.finished_now, 2);
+  EXPECT_EQ(second.begun, 2);
+  EXPECT_EQ(store.finishedTrials(a.campaign_id).size(), 4u);
+  EXPECT_EQ(store.campaigns().size(), 1u);
+}
+
+TEST(CampaignRunner, AFailedGateIsRetriedAndCounted) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.tilt_trial = 1;
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  EXPECT_TRUE(s.completed);
+  EXPECT_EQ(s.retries, 1);
+  EXPECT_EQ(store.finishedTrials(s.campaign_id).size(), 4u);
+  const std::vector<db::TrialRow> rows = store.trials(s.campaign_id);
+  EXPECT_EQ(rows.at(1).attempts, 2);
+  bool saw_retry = false;
+  for (const db::StoredEvent& e : store.events(s.campaign_id)) saw_retry |= e.event.kind == "retry";
+  EXPECT_TRUE(saw_retry);
+}
+
+TEST(CampaignRunner, ATrialThatFailsEveryAttemptIsGivenUpAndTheCampaignGoesOn) {
+  CampaignPlan plan = smallPlan();
+  plan.max_attempts = 1;
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.tilt_trial = 0;
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  EXPECT_TRUE(s.completed);
+  EXPECT_EQ(s.failed, 1);
+  EXPECT_EQ(store.finishedTrials(s.campaign_id).size(), 3u);
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Failed);
+  EXPECT_NE(store.trials(s.campaign_id).at(0).last_error.find("tilt"), std::string::npos);
+}
+
+TEST(CampaignRunner, ASilentImuSuspendsUntilTheDevicesRecoverThenRetries) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.silent_trial = 0;
+  std::vector<std::string> log;
+  RunOptions o = quickOptions(session);
+  o.log = [&](const std::string& line) { log.push_back(line); };
+  const RunSummary s = runCampaign(plan, store, session, o);
+  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_EQ(session.recover_calls, 3);
+  EXPECT_EQ(store.finishedTrials(s.campaign_id).size(), 4u);
+  bool suspended = false;
+  for (const std::string& l : log) suspended |= l.find("suspended: IMU silent") != std::string::npos;
+  EXPECT_TRUE(suspended);
+}
+
+TEST(CampaignRunner, AnEmergencyStopPausesTheCampaignAndLeavesTheTrialToResume) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.estop_trial = 1;
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  EXPECT_FALSE(s.completed);
+  EXPECT_NE(s.stop_reason.find("emergency stop"), std::string::npos) << s.stop_reason;
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);
+  EXPECT_EQ(store.trials(s.campaign_id).at(1).status, db::TrialStatus::Aborted);
+  EXPECT_EQ(store.pendingTrials(s.campaign_id).size(), 3u);
+}
+
+TEST(CampaignRunner, ResumeWithoutAnUnfinishedCampaignIsRefused) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  RunOptions o = quickOptions(session);
+  o.resume = true;
+  EXPECT_THROW(runCampaign(plan, store, session, o), std::runtime_error);
+  EXPECT_TRUE(store.campaigns().empty());
+}
+
+TEST(ScoreTrials, MeanOfTrialsIsTheInverseVarianceWeightedMeanOfTheTableZeroEstimates) {
+  std::vector<db::FinishedTrial> trials(3);
+  const double zero[] = {10.0, 10.4, 9.0};  // table-zero estimates
+  const double sigma[] = {0.1, 0.2, 1.0};   // predicted σ
+  const double azimuth[] = {0.0, 60.0, 120.0};
+  for (int i = 0; i < 3; ++i) {
+    trials[i].row.azimuth_deg = azimuth[i];
+    trials[i].result.reference_source = db::ReferenceSource::MeanOfTrials;
+    trials[i].result.final_heading_deg = zero[i] + azimuth[i];
+    trials[i].result.predicted_sigma_deg = sigma[i];
+  }
+  // For estimates this close the circular mean equals the linear one to ~1e-6 deg.
+  double wsum = 0.0, sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    wsum += 1.0 / (sigma[i] * sigma[i]);
+    sum += zero[i] / (sigma[i] * sigma[i]);
+  }
+  const double mean = sum / wsum;
+  const std::vector<ScoredTrial> scored = scoreTrials(trials);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(scored[i].heading_error_deg, zero[i] - mean, 1e-5);
+    EXPECT_NEAR(scored[i].reference_heading_deg, mean + azimuth[i], 1e-5);
+  }
+}
+
+}  // namespace
+}  // namespace nf::bench
