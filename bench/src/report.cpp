@@ -116,7 +116,7 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, con
   const double n = row.n;
   if (row.n == 0) {
     row.rms_deg = row.rms_lo_deg = row.rms_hi_deg = row.mean_deg = row.std_deg = row.max_abs_deg = kNaN;
-    row.reported_sigma_deg = row.predicted_sigma_deg = row.consistency = kNaN;
+    row.reported_sigma_deg = row.predicted_sigma_deg = row.consistency = row.rms_over_predicted = kNaN;
   } else {
     row.rms_deg = std::sqrt(sum_sq / n);
     const est::Interval f = est::rmsConfidenceFactors(row.n, kConfidence);
@@ -137,6 +137,7 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, con
     row.reported_sigma_deg = n_reported > 0 ? reported / n_reported : kNaN;
     row.predicted_sigma_deg = n_predicted > 0 ? predicted / n_predicted : kNaN;
     row.consistency = row.reported_sigma_deg > 0.0 ? row.rms_deg / row.reported_sigma_deg : kNaN;
+    row.rms_over_predicted = row.predicted_sigma_deg > 0.0 ? row.rms_deg / row.predicted_sigma_deg : kNaN;
   }
   row.mean_converge_time_s = row.n_converged > 0 ? converge / row.n_converged : kNaN;
   return row;
@@ -195,7 +196,7 @@ Table matrixTable(const Report& report, double ReportRow::*field) {
 Table statsTable(const Report& report) {
   Table t;
   t.header = {"algorithm", "azimuth", "n", "RMS", "RMS 95 % lo", "RMS 95 % hi", "mean", "σ", "max |e|",
-              "mean reported σ", "mean predicted σ", "RMS / reported σ", "pass", "marginal", "fail",
+              "mean reported σ", "mean predicted σ", "RMS / reported σ", "RMS / predicted σ", "pass", "marginal", "fail",
               "not completed", "converged", "mean converge time [s]"};
   t.numeric.assign(t.header.size(), true);
   t.numeric[0] = t.numeric[1] = false;
@@ -203,7 +204,7 @@ Table statsTable(const Report& report) {
     t.rows.push_back({name(r.algorithm), r.azimuth_deg ? azimuthLabel(*r.azimuth_deg) + "\u00b0" : "all",
                       std::to_string(r.n), cell(r.rms_deg), cell(r.rms_lo_deg), cell(r.rms_hi_deg), cell(r.mean_deg),
                       cell(r.std_deg), cell(r.max_abs_deg), cell(r.reported_sigma_deg), cell(r.predicted_sigma_deg),
-                      cell(r.consistency, "%.2f"), std::to_string(r.n_pass), std::to_string(r.n_marginal),
+                      cell(r.consistency, "%.2f"), cell(r.rms_over_predicted, "%.2f"), std::to_string(r.n_pass), std::to_string(r.n_marginal),
                       std::to_string(r.n_fail), std::to_string(r.n_not_completed), std::to_string(r.n_converged),
                       cell(r.mean_converge_time_s, "%.1f")});
   }
@@ -506,14 +507,16 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
 std::string formatCsv(const Report& report) {
   std::ostringstream out;
   out << "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
-         "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s\n";
+         "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,"
+         "rms_over_predicted\n";
   for (const ReportRow& r : report.rows) {
     out << name(r.algorithm) << "," << (r.azimuth_deg ? csvNumber(*r.azimuth_deg) : std::string("all")) << "," << r.n
         << "," << csvNumber(r.rms_deg) << "," << csvNumber(r.rms_lo_deg) << "," << csvNumber(r.rms_hi_deg) << ","
         << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
         << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << ","
         << csvNumber(r.consistency) << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << ","
-        << r.n_not_completed << "," << r.n_converged << "," << csvNumber(r.mean_converge_time_s) << "\n";
+        << r.n_not_completed << "," << r.n_converged << "," << csvNumber(r.mean_converge_time_s) << ","
+        << csvNumber(r.rms_over_predicted) << "\n";
   }
   return out.str();
 }

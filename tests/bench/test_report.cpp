@@ -136,6 +136,7 @@ TEST(Report, StatisticsMatchClosedForms) {
   EXPECT_NEAR(fall->reported_sigma_deg, 0.1, 1e-15);
   EXPECT_NEAR(fall->consistency, fall->rms_deg / 0.1, 1e-12);
   EXPECT_GT(fall->consistency, 2.0);  // errors of ~0.27 deg against a reported 0.1: shown as optimistic
+  EXPECT_NEAR(fall->rms_over_predicted, fall->rms_deg / ((0.2 + 0.2 + 0.2 + 0.4 + 0.2) / 5.0), 1e-12);
   // Limits 0.25 / 0.35: pass {-0.1, 0.2, 0.1}, marginal {0.3, -0.3}, fail {0.4}.
   EXPECT_EQ(fall->n_pass, 3);
   EXPECT_EQ(fall->n_marginal, 2);

@@ -67,6 +67,7 @@ struct ReportRow {
   double reported_sigma_deg = 0.0;    ///< mean reported σ (over the trials whose σ is finite)
   double predicted_sigma_deg = 0.0;   ///< mean predicted σ of the true error (likewise; NaN = none)
   double consistency = 0.0;           ///< rms_deg / reported_sigma_deg (> 1: the filter is optimistic)
+  double rms_over_predicted = 0.0;    ///< rms_deg / predicted_sigma_deg (≈ 1: the bench behaves as modelled)
   int n_pass = 0;
   int n_marginal = 0;
   int n_fail = 0;
@@ -106,7 +107,7 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
 
 /// Header `algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,
 /// predicted_sigma_deg` (ARCHITECTURE.md, exactly) then `reported_sigma_deg,consistency,n_pass,
-/// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s`; one line per row of
+/// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,rms_over_predicted`; one line per row of
 /// report.rows, `all` as the azimuth of overall rows; numbers with 9 significant digits.
 std::string formatCsv(const Report& report);
 /// The per-trial table as CSV: `index,trial_id,algorithm,azimuth_deg,repeat,status,
