@@ -82,7 +82,7 @@ void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
 
 void addTurntableCommand(CLI::App& app) {
   auto args = std::make_shared<TurntableArgs>();
-  CLI::App* cmd = app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, clear");
+  CLI::App* cmd = app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, home, clear");
   cmd->require_subcommand(1);
   cmd->fallthrough();
   addConnectionOptions(cmd, *args);
@@ -94,7 +94,11 @@ void addTurntableCommand(CLI::App& app) {
   move->add_flag("--wait", args->wait, "wait until in position, then print the status");
   move->add_option("--wait-timeout", args->wait_timeout_s, "seconds to wait with --wait")->capture_default_str();
   move->callback([args] {
-    requireRange("DEG", args->value, 0.0, std::nextafter(360.0, 0.0));
+    if (!(args->value >= 0.0 && args->value < 360.0)) {
+      std::ostringstream m;
+      m << "DEG = " << args->value << " is outside [0, 360)";
+      throw std::runtime_error(m.str());
+    }
     auto table = open(*args);
     table->moveTo(args->value * units::kRadPerDeg);
     if (args->wait) waitInPosition(*table, args->wait_timeout_s);
@@ -106,6 +110,7 @@ void addTurntableCommand(CLI::App& app) {
   cmd->add_subcommand("estop", "emergency stop (latches until clear)")->callback([args] {
     open(*args)->emergencyStop();
   });
+  cmd->add_subcommand("home", "move to 0 and set the homed flag")->callback([args] { open(*args)->home(); });
   cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")->callback([args] {
     open(*args)->clearFault();
   });

@@ -215,6 +215,26 @@ TEST(ModbusTurntable, ReconnectsAfterTheServerDropsTheConnection) {
   EXPECT_EQ(t->status().command_ack, 1);
 }
 
+TEST(ModbusTurntable, AReadReconnectsOnceOnlyWhenConfigured) {
+  SimBench b;
+  RequestFault drop;
+  drop.function = function_code::kReadInputRegisters;
+  drop.action = FaultAction::kDrop;
+  drop.count = 1;
+  auto t = b.driver();
+  b.server.injectFault(drop);
+  EXPECT_EQ(t->status().fault, TurntableFault::kNone);  // dropped, reconnected, read again
+  EXPECT_EQ(b.server.requestCount(function_code::kReadInputRegisters, 0), 2u);
+
+  ModbusTurntableOptions o = fastOptions();
+  o.read_reconnects = false;
+  auto strict = b.driver(o);
+  b.server.injectFault(drop);
+  EXPECT_EQ(modbusError([&] { strict->status(); }).kind(), HalErrorKind::kConnection);
+  EXPECT_EQ(b.server.requestCount(function_code::kReadInputRegisters, 0), 3u);
+  EXPECT_EQ(strict->status().fault, TurntableFault::kNone);  // the next call reconnects
+}
+
 TEST(ModbusTurntable, ACommandIsNeverRetried) {
   SimBench b;
   auto t = b.driver();
