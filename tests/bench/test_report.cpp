@@ -205,6 +205,9 @@ TEST(Report, CsvHasTheArchitectureHeaderThenRowsWithAllForOverall) {
   const std::string contract =
       "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg";
   EXPECT_EQ(csv[0].substr(0, contract.size() + 1), contract + ",");
+  EXPECT_EQ(csv[0], contract +
+                        ",reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,"
+                        "mean_converge_time_s,rms_over_predicted");  // the documented extras, in order
   EXPECT_EQ(csv.size(), r.rows.size() + 1);
   const std::size_t columns = split(csv[0], ',').size();
   for (const std::string& line : csv) EXPECT_EQ(split(line, ',').size(), columns) << line;
