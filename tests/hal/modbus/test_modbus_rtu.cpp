@@ -2,6 +2,8 @@
 // CRC, unit addressing on a serial line, and e-stop sharing the bus.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "nf/hal/modbus/modbus_error.h"
 #include "sim_bench.h"
 
@@ -51,6 +53,35 @@ TEST(ModbusRtu, EmergencyStopAndExceptionOnTheSharedBus) {
   } catch (const ModbusError& e) {
     EXPECT_STREQ(e.what(), "modbus: read input registers 'fault_code' (addr 5, unit 1): exception 6 server device busy");
   }
+}
+
+// RTU has one line: an e-stop from another thread waits for the transaction in flight (here one
+// that times out), then goes out on a fresh open of the line.
+TEST(ModbusRtu, EmergencyStopFromAnotherThreadWaitsForTheBusOnly) {
+  RtuBench b;
+  ModbusTurntable t(b.server.url(), b.profile, fastOptions());
+  t.connect();
+  t.runAtRate(rad(30.0));
+  b.advance(1.0);
+  RequestFault swallow;
+  swallow.function = function_code::kReadInputRegisters;
+  swallow.action = FaultAction::kIgnore;
+  swallow.count = 1;
+  b.server.injectFault(swallow);
+  HalErrorKind worker_error = HalErrorKind::kSystem;
+  std::thread worker([&] {
+    try {
+      t.status();
+    } catch (const HalError& e) {
+      worker_error = e.kind();
+    }
+  });
+  ASSERT_TRUE(waitFor([&] { return b.server.requestCount(function_code::kReadInputRegisters, 0) > 0; }));
+  t.emergencyStop();
+  worker.join();
+  EXPECT_EQ(worker_error, HalErrorKind::kTimeout);
+  EXPECT_TRUE(b.world.tableState().flags & status_bit::kEstop);
+  EXPECT_EQ(t.status().fault, TurntableFault::kEmergencyStop);
 }
 
 TEST(ModbusRtu, CdabProfileAndAnotherUnitOnTheLineStaysSilent) {
