@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <algorithm>
 #include <cstring>
 #include <ctime>
 
@@ -27,6 +28,7 @@ int SocketApi::getsockopt(int fd, int level, int name, void* value, socklen_t* l
 }
 ssize_t SocketApi::recvmsg(int fd, struct msghdr* msg, int flags) { return ::recvmsg(fd, msg, flags); }
 ssize_t SocketApi::send(int fd, const void* buf, std::size_t count, int flags) { return ::send(fd, buf, count, flags); }
+int SocketApi::sendmmsg(int fd, struct mmsghdr* msgs, unsigned int n, int flags) { return ::sendmmsg(fd, msgs, n, flags); }
 ssize_t SocketApi::read(int fd, void* buf, std::size_t count) { return ::read(fd, buf, count); }
 ssize_t SocketApi::write(int fd, const void* buf, std::size_t count) { return ::write(fd, buf, count); }
 int SocketApi::poll(struct pollfd* fds, nfds_t n, int timeout_ms) { return ::poll(fds, n, timeout_ms); }
@@ -88,20 +90,26 @@ void FdFrameIo::interrupt() {
 IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
   const bool forever = timeout_s < 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  // Sockets are read with MSG_DONTWAIT before any poll: when frames are queued (the simulated
+  // IMU running ahead) that is one system call per frame instead of two.
+  bool wait_first = !is_socket_;
   for (;;) {
     if (interrupted_) return IoStatus::kEndOfStream;
-    struct pollfd p{fd_, POLLIN, 0};
-    const int ms = sliceMs(forever, deadline);
-    const int r = api_.poll(&p, 1, ms);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
+    if (wait_first) {
+      struct pollfd p{fd_, POLLIN, 0};
+      const int ms = sliceMs(forever, deadline);
+      const int r = api_.poll(&p, 1, ms);
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
+      }
+      if (r == 0) {
+        if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
+        continue;
+      }
+      if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
     }
-    if (r == 0) {
-      if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
-      continue;
-    }
-    if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
+    wait_first = !is_socket_;
 
     ssize_t n;
     double stamp = 0.0;
@@ -132,7 +140,11 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
       n = api_.read(fd_, partial_ + have_, CAN_MTU - have_);
     }
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) continue;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        wait_first = true;
+        continue;
+      }
+      if (errno == EINTR) continue;
       if (errno == ECONNRESET) return IoStatus::kEndOfStream;
       throwErrno(HalErrorKind::kSystem, is_socket_ ? "recvmsg" : "read", description_, errno);
     }
@@ -157,30 +169,73 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
   }
 }
 
-void FdFrameIo::writeFrame(const struct can_frame& frame) {
-  const auto* bytes = reinterpret_cast<const unsigned char*>(&frame);
+void FdFrameIo::waitWritable(int err) {
+  struct pollfd p{fd_, POLLOUT, 0};
+  // CAN_RAW reports POLLOUT even when the device queue is full (ENOBUFS): the short slice bounds
+  // the spin.
+  api_.poll(&p, 1, err == ENOBUFS ? 1 : kPollSliceMs);
+}
+
+void FdFrameIo::throwWriteError(int err, const char* call) {
+  if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) {
+    throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": peer closed (" + std::strerror(err) + ")");
+  }
+  throwErrno(HalErrorKind::kSystem, call, description_, err);
+}
+
+void FdFrameIo::writeBytes(const unsigned char* bytes, std::size_t size) {
   std::size_t off = 0;
-  while (off < CAN_MTU) {
+  while (off < size) {
     if (interrupted_) throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": interrupted");
     // MSG_NOSIGNAL: a vanished peer is an error to report, not a SIGPIPE that kills the process.
-    const ssize_t n = is_socket_ ? api_.send(fd_, bytes + off, CAN_MTU - off, MSG_NOSIGNAL)
-                                 : api_.write(fd_, bytes + off, CAN_MTU - off);
+    const ssize_t n = is_socket_ ? api_.send(fd_, bytes + off, size - off, MSG_NOSIGNAL) : api_.write(fd_, bytes + off, size - off);
     if (n < 0) {
       const int err = errno;
       if (err == EINTR) continue;
       if (err == EAGAIN || err == EWOULDBLOCK || err == ENOBUFS) {
-        struct pollfd p{fd_, POLLOUT, 0};
-        // CAN_RAW reports POLLOUT even when the device queue is full (ENOBUFS): the slice bounds
-        // the spin.
-        api_.poll(&p, 1, err == ENOBUFS ? 1 : kPollSliceMs);
+        waitWritable(err);
         continue;
       }
-      if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) {
-        throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": peer closed (" + std::strerror(err) + ")");
-      }
-      throwErrno(HalErrorKind::kSystem, is_socket_ ? "send" : "write", description_, err);
+      throwWriteError(err, is_socket_ ? "send" : "write");
     }
     off += static_cast<std::size_t>(n);
+  }
+}
+
+void FdFrameIo::writeFrame(const struct can_frame& frame) {
+  writeBytes(reinterpret_cast<const unsigned char*>(&frame), CAN_MTU);
+}
+
+void FdFrameIo::writeFrames(const struct can_frame* frames, std::size_t count) {
+  if (!record_oriented_) {
+    writeBytes(reinterpret_cast<const unsigned char*>(frames), count * CAN_MTU);
+    return;
+  }
+  constexpr std::size_t kBatch = 16;
+  std::size_t done = 0;
+  while (done < count) {
+    if (interrupted_) throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": interrupted");
+    struct iovec iov[kBatch];
+    struct mmsghdr msgs[kBatch];
+    const std::size_t n = std::min(kBatch, count - done);
+    std::memset(msgs, 0, sizeof msgs);
+    for (std::size_t i = 0; i < n; ++i) {
+      iov[i].iov_base = const_cast<struct can_frame*>(&frames[done + i]);
+      iov[i].iov_len = CAN_MTU;
+      msgs[i].msg_hdr.msg_iov = &iov[i];
+      msgs[i].msg_hdr.msg_iovlen = 1;
+    }
+    const int sent = api_.sendmmsg(fd_, msgs, static_cast<unsigned>(n), MSG_NOSIGNAL);
+    if (sent < 0) {
+      const int err = errno;
+      if (err == EINTR) continue;
+      if (err == EAGAIN || err == EWOULDBLOCK || err == ENOBUFS) {
+        waitWritable(err);
+        continue;
+      }
+      throwWriteError(err, "sendmmsg");
+    }
+    done += static_cast<std::size_t>(sent);
   }
 }
 

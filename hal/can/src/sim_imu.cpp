@@ -54,9 +54,14 @@ void SimImu::send(const struct can_frame& f) {
 }
 
 void SimImu::sendSample(const std::array<struct can_frame, kFramesPerSample>& frames, std::uint64_t drop_mask) {
+  // One batch per sample: one system call and one wake-up of the reader instead of six.
+  std::array<struct can_frame, kFramesPerSample> out;
+  std::size_t n = 0;
   for (unsigned i = 0; i < kFramesPerSample; ++i) {
-    if (!(drop_mask & (1u << i))) send(frames[i]);
+    if (!(drop_mask & (1u << i))) out[n++] = frames[i];
   }
+  out_.writeFrames(out.data(), n);
+  frames_sent_ += n;
 }
 
 void SimImu::loop() {

@@ -287,6 +287,31 @@ TEST(FdFrameIo, InterruptWakesABlockedReaderAndWriter) {
   EXPECT_THROW(tx.writeFrame(frameN(1)), HalError);
 }
 
+TEST(FdFrameIo, BatchedWritesKeepRecordsAndOrder) {
+  for (const int type : {SOCK_SEQPACKET, SOCK_STREAM}) {
+    Pair p(type);
+    FdFrameIo tx(p.a, "tx"), rx(p.b, "rx");
+    std::vector<struct can_frame> frames;
+    for (int i = 0; i < 10; ++i) frames.push_back(frameN(i));  // within the seqpacket queue (10)
+    tx.writeFrames(frames.data(), frames.size());
+    for (int i = 0; i < 10; ++i) {
+      struct can_frame f;
+      double t;
+      ASSERT_EQ(rx.readFrame(f, t, 1.0), IoStatus::kFrame) << type;
+      EXPECT_EQ(std::memcmp(&f, &frames[static_cast<std::size_t>(i)], sizeof f), 0) << type << " frame " << i;
+    }
+    EXPECT_EQ(rx.badRecords(), 0u);
+  }
+}
+
+TEST(FdFrameIo, BatchedWriteToAClosedPeerIsAConnectionError) {
+  Pair p;
+  FdFrameIo tx(p.a, "imu link");
+  close(p.b);
+  const struct can_frame frames[2] = {frameN(1), frameN(2)};
+  EXPECT_THROW(tx.writeFrames(frames, 2), HalError);
+}
+
 TEST(SocketCan, NoKernelCanGivesAClearError) {
   ScriptedApi api;
   api.on_socket = [](int, int, int) {

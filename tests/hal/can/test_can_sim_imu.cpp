@@ -4,7 +4,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <poll.h>
+
 #include <cmath>
+#include <thread>
 #include <memory>
 #include <vector>
 
@@ -202,7 +205,14 @@ TEST(SimImu, StopReturnsWhileTheConsumerIsNotReading) {
   CanImuSource source(*link.bench_end, 100.0);
   est::ImuSample s;
   ASSERT_EQ(source.read(s, 5.0), ReadStatus::kSample);
-  // The emulator is now blocked on a full socket; stop() must wake and join it.
+  // Let the emulator run ahead until the socket queue fills and its write blocks (it cannot get
+  // further: nobody reads); stop() must wake and join it.
+  const int fd = link.imu_end->fd();
+  for (;;) {
+    struct pollfd p{fd, POLLOUT, 0};
+    if (::poll(&p, 1, 0) == 0) break;  // queue full
+    std::this_thread::yield();
+  }
   imu.stop();
   EXPECT_EQ(imu.error(), "");
   EXPECT_GT(imu.samplesProduced(), 1u);

@@ -30,6 +30,11 @@ class FrameIo {
   /// Writes one frame, blocking while the link is full (the back-pressure the simulated IMU uses).
   /// Throws HalError (kConnection once the peer is gone or interrupt() was called).
   virtual void writeFrame(const struct can_frame& frame) = 0;
+  /// Writes `count` frames in order; transports that can batch them (one system call for a
+  /// sample's frames, one wake-up of the reader) override it.
+  virtual void writeFrames(const struct can_frame* frames, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) writeFrame(frames[i]);
+  }
   /// Makes blocked and later readFrame/writeFrame calls return (EOF / throw) from another thread.
   virtual void interrupt() {}
   virtual std::string describe() const = 0;
@@ -47,6 +52,7 @@ class SocketApi {
   virtual int getsockopt(int fd, int level, int name, void* value, socklen_t* len);
   virtual ssize_t recvmsg(int fd, struct msghdr* msg, int flags);
   virtual ssize_t send(int fd, const void* buf, std::size_t count, int flags);
+  virtual int sendmmsg(int fd, struct mmsghdr* msgs, unsigned int n, int flags);
   virtual ssize_t read(int fd, void* buf, std::size_t count);
   virtual ssize_t write(int fd, const void* buf, std::size_t count);
   virtual int poll(struct pollfd* fds, nfds_t n, int timeout_ms);
@@ -68,6 +74,8 @@ class FdFrameIo : public FrameIo {
 
   IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
   void writeFrame(const struct can_frame& frame) override;
+  /// Record sockets: sendmmsg, one record per frame; streams: one contiguous write.
+  void writeFrames(const struct can_frame* frames, std::size_t count) override;
   void interrupt() override;
   std::string describe() const override { return description_; }
   int fd() const { return fd_; }
@@ -87,6 +95,9 @@ class FdFrameIo : public FrameIo {
   unsigned char partial_[CAN_MTU];
   std::size_t have_ = 0;  // bytes of partial_ filled
   double partial_time_ = 0.0;
+  void writeBytes(const unsigned char* bytes, std::size_t size);
+  [[noreturn]] void throwWriteError(int err, const char* call);
+  void waitWritable(int err);
 };
 
 /// Opens a SocketCAN raw socket on `interface` (e.g. "can0", "vcan0"): CAN_RAW_FILTER passing our
