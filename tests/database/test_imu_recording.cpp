@@ -12,6 +12,7 @@
 
 #include "nf/database/imu_recording.h"
 #include "nf/database/store.h"
+#include "nf/hal/can/protocol.h"
 #include "store_test_util.h"
 
 namespace nf::db {
@@ -54,10 +55,17 @@ TEST(ImuRecording, SimulatorDataRoundTripsWithinHalfAnLsb) {
   EXPECT_LT(per_sample, 24.0);
 }
 
+// The recording keeps what the CAN transport delivers without loss only if its LSBs are the
+// protocol's (or finer).
+static_assert(RecordingFormat{}.angle_lsb_rad == nf::hal::can::kDthetaLsb);
+static_assert(RecordingFormat{}.dv_lsb_m_s == nf::hal::can::kDvLsb);
+
+// Values k·LSB with int32 k: exactly what the CAN decoder produces (raw · kDthetaLsb).
 TEST(ImuRecording, ValuesOnTheLsbGridAreExact) {
   const RecordingFormat f;
   std::mt19937_64 gen(99);
-  std::uniform_int_distribution<std::int64_t> small(-2000000000LL, 2000000000LL);
+  std::uniform_int_distribution<std::int64_t> small(std::numeric_limits<std::int32_t>::min(),
+                                                    std::numeric_limits<std::int32_t>::max());
   std::vector<nf::est::ImuSample> in(777);
   std::uint64_t seq = 1000;
   for (auto& s : in) {

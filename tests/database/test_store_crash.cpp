@@ -21,17 +21,17 @@ constexpr int kTrials = 24;
 constexpr std::size_t kSamples = 3000;  // 5 chunks of 600
 constexpr std::size_t kSeries = 30;
 
-// Runs the campaign's pending trials in this process, as a resuming runner would; writes one byte
-// to `progress_fd` after each committed trial (if >= 0).
-void runPending(const std::string& path, RowId campaign, int progress_fd) {
+// Runs the campaign's pending trials in this process, as a resuming runner would. With fds >= 0
+// it reads one token from `token_fd` before each trial (so a round can never run away and finish
+// the campaign before the kill) and writes one byte to `progress_fd` after each commit.
+void runPending(const std::string& path, RowId campaign, int token_fd, int progress_fd) {
   Store s = Store::open(path);
   for (const TrialRow& t : s.pendingTrials(campaign)) {
+    char b = 0;
+    if (token_fd >= 0 && ::read(token_fd, &b, 1) != 1) ::_exit(4);
     s.markRunning(t.id, t.attempts + 1);
     s.finishTrial(sampleRecord(t.id, t.index, kSamples, kSeries));
-    if (progress_fd >= 0) {
-      const char b = 'x';
-      if (::write(progress_fd, &b, 1) != 1) ::_exit(3);
-    }
+    if (progress_fd >= 0 && ::write(progress_fd, &b, 1) != 1) ::_exit(3);
   }
 }
 
@@ -83,40 +83,47 @@ TEST(StoreCrash, KilledWritersLoseAndDuplicateNothing) {
     s.insertPlannedTrials(campaign, testing::samplePlan(kTrials));
   }
   int finished = 0;
-  // Kill after 2, 3 and 4 more commits: the child is then somewhere inside the next trial
-  // (encoding, in the transaction, or committing), a different place each round.
+  // Each round lets the child start `commits + 1` trials and kills it once `commits` are
+  // committed: it is then inside the next trial (encoding, in the transaction, committing) or,
+  // if it was quick, waiting between trials. The place differs from round to round.
   for (int round = 0; round < 3; ++round) {
-    int fds[2];
-    ASSERT_EQ(::pipe(fds), 0);
+    const int commits = 2 + round;
+    int progress[2];
+    int tokens[2];
+    ASSERT_EQ(::pipe(progress), 0);
+    ASSERT_EQ(::pipe(tokens), 0);
+    const std::string go(static_cast<std::size_t>(commits + 1), 'g');
+    ASSERT_EQ(::write(tokens[1], go.data(), go.size()), static_cast<ssize_t>(go.size()));
     const pid_t pid = ::fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
-      ::close(fds[0]);
+      ::close(progress[0]);
+      ::close(tokens[1]);
       try {
-        runPending(path, campaign, fds[1]);
+        runPending(path, campaign, tokens[0], progress[1]);
       } catch (...) {
         ::_exit(2);
       }
       ::_exit(0);
     }
-    ::close(fds[1]);
-    const int wait_for = 2 + round;
-    for (int got = 0; got < wait_for;) {
+    ::close(progress[1]);
+    ::close(tokens[0]);
+    for (int got = 0; got < commits; ++got) {
       char b;
-      const ssize_t n = ::read(fds[0], &b, 1);
-      ASSERT_EQ(n, 1) << "child stopped early";
-      ++got;
+      ASSERT_EQ(::read(progress[0], &b, 1), 1) << "child stopped early";
     }
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
-    ::close(fds[0]);
+    ::close(progress[0]);
+    ::close(tokens[1]);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
 
     const int before = finished;
     checkConsistent(path, campaign, &finished);
-    EXPECT_GE(finished, before + wait_for) << "committed trials were lost";
     if (HasFatalFailure()) return;
+    EXPECT_GE(finished, before + commits) << "committed trials were lost";
+    EXPECT_LE(finished, before + commits + 1);
   }
   ASSERT_LT(finished, kTrials) << "the kills must have interrupted the campaign";
   {
@@ -125,7 +132,7 @@ TEST(StoreCrash, KilledWritersLoseAndDuplicateNothing) {
     const auto pending = s.pendingTrials(campaign);
     EXPECT_EQ(static_cast<int>(pending.size()), kTrials - finished);
   }
-  runPending(path, campaign, -1);
+  runPending(path, campaign, -1, -1);
   checkConsistent(path, campaign, &finished);
   EXPECT_EQ(finished, kTrials);
   SQLite::Database raw(path, SQLite::OPEN_READONLY);

@@ -117,8 +117,10 @@ struct SeriesPoint {
   double sigma_deg = 0.0;
 };
 
-/// Quantisation of a raw IMU recording. Lossless at the CAN IMU's resolution when the LSBs are
-/// at or below the protocol's (docs/database.md "BLOB layout"); every chunk row stores its LSBs.
+/// Quantisation of a raw IMU recording (docs/database.md "BLOB layout"); every chunk row stores
+/// its LSBs. The defaults for dtheta and dv are the CAN IMU protocol's (docs/can-imu-protocol.md
+/// §4, nf::hal::can::kDthetaLsb / kDvLsb; a test checks they agree), so samples decoded from CAN
+/// frames (raw · LSB) come back bit-exact.
 struct RecordingFormat {
   double sample_rate_hz = 100.0;
   double angle_lsb_rad = 1e-10;       ///< dtheta quantum
