@@ -360,7 +360,16 @@ Store Store::open(const std::string& path, OpenMode mode) {
         throw StoreError(StoreErrorKind::Sql, quoted + ": cannot switch to WAL mode (got '" + journal + "')");
       }
       impl->db.exec("PRAGMA synchronous = NORMAL");
-      if (fresh || version < kSchemaVersion) applyMigrations(*impl, fresh ? 0 : version);
+      if (fresh || version < kSchemaVersion) {
+        const int from = fresh ? 0 : version;
+        try {
+          applyMigrations(*impl, from);
+        } catch (const SQLite::Exception& e) {
+          throw translate(e, path, (fresh ? std::string("cannot create the schema")
+                                          : "cannot migrate it from schema version " + std::to_string(from) +
+                                                " to " + std::to_string(kSchemaVersion) + " (left unchanged)"));
+        }
+      }
     }
     impl->version = impl->db.execAndGet("PRAGMA user_version").getInt();
   } catch (const SQLite::Exception& e) {

@@ -249,6 +249,29 @@ TEST(StoreMigration, MigratedSchemaEqualsFreshSchema) {
   EXPECT_EQ(db.execAndGet("PRAGMA application_id").getInt(), kApplicationId);
 }
 
+TEST(StoreMigration, AFailingStepLeavesTheFileAtItsVersion) {
+  ScratchDir dir;
+  const std::string path = writeVersion1(dir);
+  {
+    // A table in the way of the 1 -> 2 step's CREATE TABLE, which runs after its ALTER TABLEs.
+    SQLite::Database db(path, SQLite::OPEN_READWRITE);
+    db.exec("CREATE TABLE trial_bus_logs (x)");
+  }
+  const std::string before = schemaText(path);
+  try {
+    Store::open(path);
+    FAIL() << "migrated through a conflicting table";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::Sql);
+    EXPECT_NE(std::string(e.what()).find("cannot migrate it from schema version 1 to 2 (left unchanged)"),
+              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("table trial_bus_logs already exists"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(schemaText(path), before) << "the ALTER TABLEs before the failure were not rolled back";
+  SQLite::Database db(path, SQLite::OPEN_READONLY);
+  EXPECT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 1);
+}
+
 TEST(StoreMigration, PlanIndexStaysUniqueAmongPlanTrialsAfterMigration) {
   ScratchDir dir;
   Store s = Store::open(writeVersion1(dir));
