@@ -15,6 +15,7 @@ namespace {
 constexpr double kMaxQuantum = 1152921504606846976.0;  // 2^60
 
 constexpr int kChannels = 10;
+constexpr std::size_t kMaxChunkSamples = 1000000;
 // Prediction order per channel: 2 where the value grows linearly (seq, t, unwrapped table angle,
 // so a steady stream costs one byte), 1 where consecutive values are close (increments, dt).
 constexpr std::array<int, kChannels> kOrder = {2, 2, 1, 1, 1, 1, 1, 1, 1, 2};
@@ -102,8 +103,12 @@ void checkFormat(const RecordingFormat& f) {
   positive(f.dv_lsb_m_s, "dv_lsb_m_s");
   positive(f.table_angle_lsb_rad, "table_angle_lsb_rad");
   positive(f.time_lsb_s, "time_lsb_s");
-  if (f.chunk_samples == 0) {
-    throw StoreError(StoreErrorKind::InvalidArgument, "recording format: chunk_samples must be >= 1");
+  // At most 10 varints of <= 10 bytes a sample: this keeps a chunk far below SQLite's default
+  // 1e9-byte BLOB limit (SQLITE_MAX_LENGTH) and the int size of sqlite3_bind_blob.
+  if (f.chunk_samples == 0 || f.chunk_samples > kMaxChunkSamples) {
+    throw StoreError(StoreErrorKind::InvalidArgument,
+                     "recording format: chunk_samples must be in [1, " + std::to_string(kMaxChunkSamples) +
+                         "], got " + std::to_string(f.chunk_samples));
   }
 }
 

@@ -699,6 +699,13 @@ void Store::finishTrial(const TrialResultRecord& record) {
                                      " (chunk " + std::to_string(chunks.size()) + ")");
     }
   }
+  // SQLite's default SQLITE_MAX_LENGTH: a longer BLOB would fail inside the transaction.
+  constexpr std::size_t kMaxBlobBytes = 1000000000;
+  if (record.bus_log && record.bus_log->data.size() > kMaxBlobBytes) {
+    throw StoreError(StoreErrorKind::InvalidArgument,
+                     "trial " + std::to_string(record.trial_id) + ": bus log is " +
+                         std::to_string(record.bus_log->data.size()) + " bytes, over SQLite's 1e9-byte BLOB limit");
+  }
   impl_->guarded("finish trial " + std::to_string(record.trial_id), [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement find(impl_->db, "SELECT campaign_id, status, derived_from_trial_id FROM trials WHERE id = ?");

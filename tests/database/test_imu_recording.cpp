@@ -123,6 +123,9 @@ TEST(ImuRecording, RefusesNonFiniteAndOutOfRangeNamingSampleAndField) {
   in[1].t = 1e10;  // 1e19 ns: beyond the quantiser
   EXPECT_THROW(encodeChunk(in.data(), in.size(), f), StoreError);
   in[1].t = 0.0;
+  f.chunk_samples = 0;
+  EXPECT_THROW(encodeChunk(in.data(), in.size(), f), StoreError);
+  f.chunk_samples = 6000;
   f.angle_lsb_rad = 0.0;
   try {
     encodeChunk(in.data(), in.size(), f);
