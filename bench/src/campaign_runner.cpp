@@ -118,6 +118,16 @@ class Runner {
       }
       summary_.campaign_id = *id;
       log("resuming campaign " + std::to_string(*id));
+      // A crash between creating the campaign and inserting its plan leaves trials missing:
+      // add them now, so resuming still runs the whole plan.
+      std::vector<db::PlannedTrial> missing;
+      const std::vector<db::TrialRow> existing = store_.trials(*id);
+      for (const TrialSpec& s : specs_) {
+        bool found = false;
+        for (const db::TrialRow& r : existing) found |= r.index == s.index;
+        if (!found) missing.push_back({s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat});
+      }
+      if (!missing.empty()) store_.insertPlannedTrials(*id, missing);
     } else {
       db::NewCampaign c;
       c.name = plan_.name;

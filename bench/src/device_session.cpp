@@ -41,6 +41,9 @@ hal::modbus::RegisterProfile profileOf(const TurntableConfig& t, const std::stri
 hal::modbus::ModbusTurntableOptions driverOptions(const TurntableConfig& t) {
   hal::modbus::ModbusTurntableOptions o;
   o.response_timeout = std::chrono::milliseconds(t.response_timeout_ms);
+  // A link lost mid-trial must fail the trial (the table may have stopped on its watchdog), not
+  // be papered over by a silent reconnect; the runner reconnects in recover().
+  o.read_reconnects = false;
   return o;
 }
 
@@ -162,6 +165,7 @@ class SimulatedSession : public DeviceSession {
         why = "simulated IMU still silent";
         return false;
       }
+      if (!table_->isConnected()) table_->connect();
       table_->status();
       return true;
     } catch (const std::exception& e) {

@@ -45,6 +45,16 @@ est::Parameters filterParameters(const TrialSettings& s) {
 
 bool rotates(est::Algorithm a) { return a == est::Algorithm::kContinuous || a == est::Algorithm::kContinuousExt; }
 
+// The inertial-frame coarse alignment gains from rotation only over several turns: the
+// horizontal accelerometer biases average out at whole turns, and with its 12 Wahba epochs a
+// third of a turn apart one or two turns alias badly (seed-averaged RMS at 10 deg/s: 5.8 deg over
+// 36 s, 0.88 over 72 s, 0.34 over 108 s, 0.22 over 144 s; at rest 0.71, 0.63, 0.64 deg over 36,
+// 60, 144 s). Below three turns the rotating algorithms align coarsely at rest and spin up after.
+constexpr double kMinCoarseTurns = 3.0;
+bool coarseWhileRotating(const TrialSettings& s) {
+  return rotates(s.algorithm) && s.coarse_s * std::abs(s.rotation_rate) >= kMinCoarseTurns * 2.0 * kPi;
+}
+
 void validate(const TrialSettings& s) {
   auto positive = [](double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string("trial settings: ") + name + " must be > 0");
@@ -191,6 +201,7 @@ class LiveTrial {
     TrialResult r;
     const hal::ImuIntegrity integrity_start = imu_.integrity();
     try {
+      link_losses_start_ = table_.linkLosses();
       const hal::TurntableStatus st = table_.status();
       checkFault(st);
       table_.setHeartbeat(true);
@@ -253,6 +264,10 @@ class LiveTrial {
 
   void poll(std::uint64_t last_read_seq) {
     const hal::TurntableStatus st = table_.status();
+    if (table_.linkLosses() != link_losses_start_) {
+      throw TrialFailure{FailureKind::kTurntable,
+                         fmt("turntable link lost and re-established during the trial (at t = %.2f s)", last_t_)};
+    }
     last_poll_t_ = last_t_;
     std::uint64_t at = last_read_seq;
     if (st.latch) {
@@ -268,6 +283,12 @@ class LiveTrial {
       condition_seq_ = at;
     }
     if (!condition_seq_ && phase_ == Phase::kSpinUp && st.has(hal::status_bit::kAtRate)) condition_seq_ = at;
+    // A spin-up or the flip during alignment: dense latches until the table is steady again, so
+    // the interpolated angle follows the acceleration.
+    if (motion_pending_ && (st.has(hal::status_bit::kAtRate) ||
+                            (st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving)))) {
+      motion_pending_ = false;
+    }
     last_status_ = st;
   }
 
@@ -300,8 +321,10 @@ class LiveTrial {
       const bool uncovered = !covered || *covered < sample.seq;
       // Latches a quarter turn apart at most, so unwrapping between them stays unambiguous.
       const double quarter_turn_s = rotates(s_.algorithm) ? 0.5 * kPi / std::abs(s_.rotation_rate) : kAlignPollGapS;
-      const double gap = phase_ == Phase::kAlign ? std::min(kAlignPollGapS, quarter_turn_s) : kWaitPollGapS;
-      if ((uncovered && sample.t - last_poll_t_ >= gap) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
+      const bool steady = phase_ == Phase::kAlign && !motion_pending_;
+      const double gap = steady ? std::min(kAlignPollGapS, quarter_turn_s) : kWaitPollGapS;
+      // 1e-9: sample times are multiples of 1/rate, and 0.1 s must mean 10 samples, not 11.
+      if ((uncovered && sample.t - last_poll_t_ >= gap - 1e-9) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
         poll(sample.seq);
       }
       est::ImuSample ready;
@@ -350,8 +373,9 @@ class LiveTrial {
     settle_dt_ = s.dt;
     if (s.t - phase_start_t_ < s_.settle_s - 1e-9 || settle_n_ < 2) return;
     runGates();
-    if (rotates(s_.algorithm)) {
+    if (coarseWhileRotating(s_)) {
       table_.runAtRate(s_.rotation_rate);
+      spinning_ = true;
       event("command", fmt("run at %.3f deg/s", s_.rotation_rate * kRadToDeg));
       phase_ = Phase::kSpinUp;
       phase_start_t_ = s.t;
@@ -391,11 +415,19 @@ class LiveTrial {
 
   void align(const est::ImuSample& s) {
     pipeline_.add(s);
+    if (rotates(s_.algorithm) && !spinning_ && pipeline_.inFine()) {
+      // Coarse alignment was at rest: the rotation starts with fine alignment.
+      spinning_ = true;
+      table_.runAtRate(s_.rotation_rate);
+      motion_pending_ = true;
+      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * kRadToDeg));
+    }
     if (s_.algorithm == est::Algorithm::kTwoPosition && !flipped_ && pipeline_.inFine() &&
         pipeline_.fineElapsed() >= s_.flip_time_s - 1e-9) {
       flipped_ = true;
       const double target = est::wrapTwoPi(s_.azimuth + kPi);
       table_.moveTo(target);
+      motion_pending_ = true;
       event("command", fmt("flip: move to %.3f deg", target * kRadToDeg));
     }
     if (control_.progress && s.t >= next_progress_t_) {
@@ -417,6 +449,9 @@ class LiveTrial {
   hal::TurntableStatus last_status_;
   bool heartbeat_on_ = false;
   bool flipped_ = false;
+  bool spinning_ = false;
+  bool motion_pending_ = false;
+  std::uint64_t link_losses_start_ = 0;
   double first_t_ = 0.0;
   double last_t_ = 0.0;
   double last_poll_t_ = 0.0;

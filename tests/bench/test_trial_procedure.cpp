@@ -63,12 +63,22 @@ TEST(TrialProcedure, TableAnglesFromTheLatchMatchTheTruthWhileRotating) {
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
   ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
   ASSERT_LE(r.raw.size(), truth.size());
-  // At constant rate the latch interpolation is exact to the encoder resolution (2π/2^24).
+  // One turn of coarse alignment is too short to gain from rotation, so the table spins up when
+  // fine alignment starts (0.5 s at 20 deg/s^2). At constant rate the latch interpolation is exact
+  // to the encoder resolution (2π/2^24); during the spin-up, latches 0.1 s apart bound the
+  // interpolation error by a T²/8 = 20 deg/s^2 (0.1 s)^2 / 8 = 4.363e-4 rad, plus one encoder
+  // count (3.7e-7 rad).
   double worst_at_rate = 0.0;
+  double worst_spin_up = 0.0;
   for (const est::ImuSample& s : r.raw) {
-    if (s.seq >= r.fine_start_seq) worst_at_rate = std::max(worst_at_rate, std::abs(s.table_angle - truth.at(s.seq)));
+    if (s.seq < r.fine_start_seq) continue;
+    const double e = std::abs(s.table_angle - truth.at(s.seq));
+    (s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up) = std::max(
+        s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up, e);
   }
   EXPECT_LT(worst_at_rate, 2 * 6.283185307179586 / (1 << 24));
+  EXPECT_LT(worst_spin_up, 4.367e-4);
+  EXPECT_GT(worst_spin_up, 1e-5);  // the spin-up does happen inside fine alignment
 }
 
 TEST(TrialProcedure, ContinuousExtErrorIsWithinFiveSigmaOfItsPrediction) {

@@ -71,6 +71,7 @@ std::string functionName(std::uint8_t function) {
 struct ModbusTurntable::Channel {
   modbus_t* ctx = nullptr;
   std::atomic<bool> connected{false};  // written under `mutex`, read by isConnected() without it
+  bool opened_before = false;          // since connect(): a later open is a re-established link
   std::mutex mutex;
   ~Channel() {
     if (ctx != nullptr) {
@@ -142,6 +143,8 @@ void ModbusTurntable::openChannel(Channel& ch) {
   const auto byte_ms = static_cast<std::uint32_t>(options_.response_timeout.count());
   modbus_set_byte_timeout(ch.ctx, byte_ms / 1000, (byte_ms % 1000) * 1000);
   ch.connected = true;
+  if (ch.opened_before && &ch == main_.get()) ++link_losses_;
+  ch.opened_before = true;
 }
 
 void ModbusTurntable::closeChannel(Channel& ch) {
@@ -297,6 +300,7 @@ void ModbusTurntable::disconnect() {
   {
     std::lock_guard<std::mutex> lock(main_->mutex);
     closeChannel(*main_);
+    main_->opened_before = false;  // a deliberate disconnect is not a lost link
   }
   if (aux_) {
     std::lock_guard<std::mutex> lock(aux_->mutex);

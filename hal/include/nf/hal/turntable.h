@@ -95,6 +95,11 @@ class Turntable {
   /// period; a trial enables it for its duration.
   virtual void setHeartbeat(bool enabled) = 0;
 
+  /// How often the link to the device was found broken and re-established since connect(): a trial
+  /// that sees it change cannot vouch for the table's motion meanwhile (its watchdog may have
+  /// stopped it), so it fails. Safe from any thread.
+  virtual std::uint64_t linkLosses() const { return 0; }
+
   /// Human-readable identity for provenance ("modbus tcp://127.0.0.1:1502 unit 1 profile default").
   virtual std::string identity() const = 0;
 };

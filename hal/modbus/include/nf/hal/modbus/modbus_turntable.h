@@ -74,6 +74,7 @@ class ModbusTurntable final : public Turntable {
   TurntableStatus status() override;
   void setHeartbeat(bool enabled) override;
   std::string identity() const override;
+  std::uint64_t linkLosses() const override { return link_losses_.load(); }
 
   void home();
   const RegisterProfile& profile() const { return profile_; }
@@ -105,6 +106,7 @@ class ModbusTurntable final : public Turntable {
   std::unique_ptr<Channel> main_;
   std::unique_ptr<Channel> aux_;  // TCP only; RTU uses main_
   std::atomic<bool> want_connected_{false};
+  std::atomic<std::uint64_t> link_losses_{0};
   std::uint16_t input_first_ = 0;  // the status block: all mapped input registers
   int input_count_ = 0;
 
