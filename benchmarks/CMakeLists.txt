@@ -13,3 +13,7 @@ nf_setup_target(bench_modbus)
 add_executable(bench_can bench_can.cpp)
 target_link_libraries(bench_can PRIVATE nf::hal_can nf::hal_sim benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_can)
+
+add_executable(bench_database bench_database.cpp)
+target_link_libraries(bench_database PRIVATE nf::database benchmark::benchmark benchmark::benchmark_main)
+nf_setup_target(bench_database)

@@ -12,7 +12,7 @@ libcli11-dev
 libgtest-dev libgmock-dev
 libbenchmark-dev
 libmodbus-dev
-libsqlite3-dev libsqlitecpp-dev
+libsqlite3-dev libsqlitecpp-dev zlib1g-dev
 python3
 mbpoll socat can-utils python3-can
 "
