@@ -15,5 +15,22 @@ add_test(NAME can_peer_candump COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_D
 add_test(NAME can_peer_slcan_host COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_slcan.py host)
 add_test(NAME can_peer_slcan_adapter COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_slcan.py adapter)
 add_test(NAME can_peer_socketcan COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/peer_socketcan.sh)
-set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter can_peer_socketcan
-                     PROPERTIES LABELS integration ENVIRONMENT "${can_peer_env}" TIMEOUT 120 SKIP_RETURN_CODE 77)
+add_test(NAME can_peer_dbc COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_dbc.py)
+set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter can_peer_socketcan can_peer_dbc
+                     PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "${can_peer_env};NF_IMU_DBC=${PROJECT_SOURCE_DIR}/docs/nfbench-imu.dbc")
+
+# libFuzzer target (needs clang: configure a separate build dir with CMAKE_CXX_COMPILER=clang++).
+# It compiles the codec, SLCAN and candump sources itself, instrumented, and does not link
+# nf::hal_can: that would pull in nf::estimation, whose allan.cpp clang 14 rejects
+# (target_clones on a template).
+if(NF_BUILD_FUZZ)
+  set(can_src ${PROJECT_SOURCE_DIR}/hal/can/src)
+  add_executable(fuzz_can_frames fuzz_can_frames.cpp ${can_src}/codec.cpp ${can_src}/slcan.cpp
+                                 ${can_src}/candump.cpp ${can_src}/frame_io.cpp)
+  target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen)
+  target_compile_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
+  nf_setup_target(fuzz_can_frames)
+endif()

@@ -16,8 +16,7 @@
 
 namespace nf::hal::can {
 
-/// CRC-8 SAE J1850 (protocol.h §6) over `size` bytes, starting from `crc` (pass kCrcInit for a
-/// fresh CRC; the final XOR is applied).
+/// CRC-8 SAE J1850 (protocol.h §6) over `size` bytes: init 0xFF, final XOR 0xFF applied.
 std::uint8_t crc8J1850(const std::uint8_t* data, std::size_t size);
 /// The CRC our frames carry: over the 11-bit ID (two bytes, high first) and payload bytes 0..6.
 std::uint8_t frameCrc(std::uint32_t id, const std::uint8_t* payload);
