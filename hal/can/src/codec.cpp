@@ -190,6 +190,15 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
     newest_ = std::max(newest_, seq);
   }
 
+  if (seq + kWindow < next_) {
+    // Far older than anything the reorder window explains. A run of these is an IMU that
+    // restarted (counter back near 0): resynchronise on it rather than discard its data until the
+    // counter catches up. Until then they count as out of order (once per sample).
+    if (d.index == 0) ++integrity_.out_of_order_samples;
+    if (++stale_run_ >= kResyncFrames) resynchronise();
+    return;
+  }
+  stale_run_ = 0;
   if (seq < next_) {
     Slot& s = slot(seq);
     if (s.used && s.seq == seq) {
@@ -200,7 +209,7 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
         ++integrity_.out_of_order_samples;
       }
     } else if (d.index == 0) {
-      ++integrity_.out_of_order_samples;  // older than the window: count its first frame only
+      ++integrity_.out_of_order_samples;  // its slot was reused: count its first frame only
     }
     return;
   }
@@ -227,6 +236,17 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
     ++complete_ahead_;
   }
   advance();
+}
+
+void SampleAssembler::resynchronise() {
+  // Everything complete was delivered already (delivery is in order); partial samples of the old
+  // epoch are abandoned uncounted, as the restart itself is the event.
+  slots_ = {};
+  started_ = false;
+  complete_ahead_ = 0;
+  max_complete_.reset();
+  last_rolling_.fill(-1);
+  stale_run_ = 0;
 }
 
 void SampleAssembler::noteDuplicate(Slot& s) {

@@ -156,6 +156,22 @@ TEST_F(AssemblerTest, SixteenBitCounterUnwrapsAcrossItsWrap) {
   EXPECT_EQ(a_.integrity().dropped_samples, 0u);
 }
 
+TEST_F(AssemblerTest, ImuRestartResynchronisesAfterEightSamples) {
+  for (std::uint64_t k = 0; k < 200; ++k) push(encode(k));
+  SampleEncoder rebooted;  // a fresh IMU: counters and rolling counters from 0 again
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    for (const auto& f : rebooted.encode(sampleFor(k))) a_.push(f, t_ += 0.001);
+  }
+  a_.flush();
+  const auto seqs = drain();
+  ASSERT_EQ(seqs.size(), 200u + 42u);
+  EXPECT_EQ(seqs[199], 199u);
+  EXPECT_EQ(seqs[200], 8u);  // the first 8 samples of the new epoch were the evidence
+  EXPECT_EQ(seqs.back(), 49u);
+  EXPECT_EQ(a_.integrity().out_of_order_samples, 8u);
+  EXPECT_EQ(a_.integrity().dropped_samples, 0u);
+}
+
 TEST_F(AssemblerTest, StatusFrameIsKeptAsLastStatus) {
   ImuStatusReport s;
   s.temperature_c = 31.5;

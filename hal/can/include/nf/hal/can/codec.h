@@ -76,7 +76,9 @@ class SampleEncoder {
 /// for a (sample, index) already received, or for a sample already delivered, marks that sample
 /// duplicated (once). Frames rejected by decodeFrame count as crc_errors / bad_dlc /
 /// error_frames / unknown_frames; a rolling counter that is neither last+1 nor a repeat of last
-/// counts in rolling_counter_errors.
+/// counts in rolling_counter_errors. 48 consecutive frames (8 samples) more than 64 samples behind
+/// the delivery point are an IMU restart: those 8 count as out of order, and the receiver
+/// resynchronises on the new counter (delivered seq then starts again from it).
 class SampleAssembler {
  public:
   explicit SampleAssembler(double sample_rate, unsigned reorder_depth = 3);
@@ -94,6 +96,8 @@ class SampleAssembler {
 
  private:
   static constexpr std::size_t kWindow = 64;  // samples tracked around the delivery point
+  // Consecutive frames more than kWindow samples behind that are taken as an IMU restart (§7).
+  static constexpr unsigned kResyncFrames = 8 * kFramesPerSample;
   struct Slot {
     std::uint64_t seq = 0;
     bool used = false;
@@ -111,6 +115,7 @@ class SampleAssembler {
   bool deliverNext();  // deliver the sample at next_ if complete
   void giveUpNext();   // count the sample at next_ as dropped / incomplete and pass it
   void noteDuplicate(Slot& s);
+  void resynchronise();
   void recordTiming(double rx_time);
 
   double rate_;
@@ -121,6 +126,7 @@ class SampleAssembler {
   std::uint64_t next_ = 0;       // next sample to deliver
   std::uint64_t complete_ahead_ = 0;  // complete samples waiting behind a gap
   std::optional<std::uint64_t> max_complete_;
+  unsigned stale_run_ = 0;
   std::array<int, kFramesPerSample + 1> last_rolling_;
   std::deque<est::ImuSample> ready_;
   ImuIntegrity integrity_;
