@@ -20,6 +20,11 @@ namespace nf::app {
 namespace {
 
 std::atomic<bool> g_abort{false};
+std::atomic<bool> g_pause{false};
+
+// SIGUSR1 toggles pause: the campaign holds before its next trial (the table at rest, nothing
+// running), and goes on at the next SIGUSR1. `kill -USR1 PID` from another terminal.
+extern "C" void onPauseToggle(int) { g_pause.store(!g_pause.load()); }
 
 extern "C" void onInterrupt(int) {
   // First signal: stop the table and mark the trial aborted (the campaign can be resumed). A
@@ -91,6 +96,7 @@ void run(const RunArgs& args) {
   options.plan_json = canonical.dump(2);
   options.nfbench_version = NF_GIT_DESCRIBE;
   options.abort = &g_abort;
+  options.pause = &g_pause;
   options.record_raw = !args.no_raw;
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_position = -1;
@@ -113,9 +119,11 @@ void run(const RunArgs& args) {
   };
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
+  std::signal(SIGUSR1, onPauseToggle);
   const bench::RunSummary summary = bench::runCampaign(plan, store, *devices, options);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGUSR1, SIG_DFL);
   if (tty && !args.quiet) std::cerr << "\r\033[K";
 
   const bench::StoredReport report = bench::loadStoredReport(store, summary.campaign_id);
@@ -140,6 +148,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--sim", args->sim, "Use the simulated turntable and IMU whatever the plan's devices say");
   cmd->add_option("--speed", args->speed, "Simulation speed: max, or N x wall time (overrides the plan)");
   cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
+  cmd->footer("Ctrl-C (SIGINT) stops the table, marks the running trial aborted and exits; --resume continues.\n"
+              "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.");
   cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume");
   cmd->add_flag("--quiet", args->quiet, "No progress line");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");

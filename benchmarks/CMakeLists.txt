@@ -17,3 +17,9 @@ nf_setup_target(bench_can)
 add_executable(bench_database bench_database.cpp)
 target_link_libraries(bench_database PRIVATE nf::database benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_database)
+
+# Not Google Benchmark: one long run of the paper campaign, printed as a table.
+add_executable(bench_campaign bench_campaign.cpp)
+target_link_libraries(bench_campaign PRIVATE nf::bench_devices nf::bench nf::database)
+target_compile_definitions(bench_campaign PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_setup_target(bench_campaign)

@@ -2,7 +2,10 @@
 # The simulated paper campaign (6 azimuths x 5 repeats x 4 algorithms, 600 s each) through the
 # whole stack (Modbus TCP turntable, CAN IMU, SQLite), checked against ESTIMATION.md §13:
 #  - the ordering fixed > two-position > continuous of the overall RMS;
-#  - continuous-ext inside the 95 % chi-square band of continuous;
+#  - continuous-ext consistent with continuous's prediction: its RMS inside the 99 % acceptance
+#    region of an RMS of n errors with the continuous algorithm's predicted sigma (the two
+#    algorithms are predicted 0.092 and 0.090 deg; the extended observation must not make it
+#    significantly worse or better than the plain rotation predicts);
 #  - each algorithm's predicted true-error sigma inside the 99 % chi-square band of its RMS
 #    (99 % per algorithm so that the four checks together hold with ~96 % for a correct model).
 # Label: slow.
@@ -29,8 +32,13 @@ for name, r in rows.items():
     print(f"{name:15s} n={n} rms={rms:.4f} 99% band [{lo:.4f}, {hi:.4f}] predicted {pred:.4f} {'ok' if inside else 'OUTSIDE'}")
 f, t, c, e = (float(rows[a]["rms_deg"]) for a in ("fixed", "two-position", "continuous", "continuous-ext"))
 order = f > t > c
-band = float(rows["continuous"]["rms_lo_deg"]) <= e <= float(rows["continuous"]["rms_hi_deg"])
-print(f"ordering fixed > two-position > continuous: {order}; continuous-ext in the band of continuous: {band}")
+n_e = int(rows["continuous-ext"]["n"])
+sigma_c = float(rows["continuous"]["predicted_sigma_deg"])
+lo = sigma_c * math.sqrt(chi2_quantile(0.005, n_e) / n_e)
+hi = sigma_c * math.sqrt(chi2_quantile(0.995, n_e) / n_e)
+band = lo <= e <= hi
+print(f"ordering fixed > two-position > continuous: {order}")
+print(f"continuous-ext rms {e:.4f} in the 99% region [{lo:.4f}, {hi:.4f}] of continuous's predicted sigma: {band}")
 sys.exit(0 if ok and order and band else 1)
 PY
 finish cli_paper_campaign_slow

@@ -1,0 +1,84 @@
+// The paper campaign (examples/paper-campaign.json: 6 azimuths x 5 repeats x 4 algorithms, 600 s
+// of fine alignment at 100 Hz) through the whole stack at speed max: simulated turntable over
+// Modbus TCP, simulated IMU over CAN frames on a socketpair, raw recordings into a new SQLite
+// file. Prints a table: wall and CPU time, simulated seconds per wall second, database size per
+// trial. Usage: bench_campaign [PLAN] [--trials N] (N: stop after N trials, for a quick look).
+#include <sys/resource.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_session.h"
+#include "nf/database/store.h"
+
+namespace {
+double cpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string plan_path = NF_EXAMPLES_DIR "/paper-campaign.json";
+  int max_trials = -1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--trials" && i + 1 < argc) {
+      max_trials = std::atoi(argv[++i]);
+    } else {
+      plan_path = a;
+    }
+  }
+  try {
+    const nf::bench::CampaignPlan plan = nf::bench::loadCampaignPlan(plan_path);
+    const nf::est::Parameters params = nf::bench::planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
+    const std::string db_path = (std::filesystem::temp_directory_path() / "nfbench-bench-campaign.db").string();
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
+    nf::db::Store store = nf::db::Store::open(db_path);
+    auto session = nf::bench::openDeviceSession(plan, params, ".", true);
+    std::atomic<bool> abort{false};
+    int started = 0;
+    nf::bench::RunOptions options;
+    options.abort = &abort;
+    options.progress = [&](const nf::bench::RunProgress& p) {
+      if (max_trials > 0 && p.finished >= max_trials) abort = true;
+      started = p.position;
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = cpuSeconds();
+    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, store, *session, options);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = cpuSeconds() - cpu0;
+    double simulated = 0.0;
+    std::size_t samples = 0;
+    for (const nf::db::FinishedTrial& t : store.finishedTrials(s.campaign_id)) {
+      simulated += t.result.duration_s;
+      samples += store.recordingInfo(t.row.id).samples;
+    }
+    store = nf::db::Store::open(":memory:");  // close the file before measuring it
+    const double bytes = static_cast<double>(std::filesystem::file_size(db_path));
+    const int n = s.finished_total;
+    std::printf("| measure | value |\n|---|---|\n");
+    std::printf("| plan | %s |\n", plan_path.c_str());
+    std::printf("| trials finished | %d of %d |\n", n, s.planned);
+    std::printf("| simulated time | %.0f s (%.2f M samples) |\n", simulated, static_cast<double>(samples) * 1e-6);
+    std::printf("| wall time | %.1f s |\n", wall);
+    std::printf("| CPU time (all threads) | %.1f s |\n", cpu);
+    std::printf("| simulated s per wall s | %.0f |\n", simulated / wall);
+    std::printf("| samples per wall s | %.0f |\n", static_cast<double>(samples) / wall);
+    std::printf("| database size | %.1f MB, %.2f MB per trial |\n", bytes * 1e-6, n > 0 ? bytes * 1e-6 / n : 0.0);
+    std::filesystem::remove(db_path);
+    (void)started;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_campaign: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
