@@ -1,11 +1,9 @@
 #!/bin/sh
-# The main job, until the bench exists: the four algorithms compared by covariance analysis
-# (reported vs true heading σ) and the closed-form azimuth error budget, static vs rotating.
+# The main job: the simulated paper campaign (6 azimuths x 5 repeats x 4 algorithms, 600 s of fine
+# alignment each), headless, through the simulated turntable (Modbus TCP) and IMU (CAN frames),
+# into the default SQLite file nfbench.db; prints the RMS table at the end. Extra arguments go to
+# `nfbench run` (e.g. --resume after an interruption).
 set -eu
 cd "$(dirname "$0")/.."
 scripts/build.sh >/dev/null
-echo "== nfbench covariance (heading 1-sigma, deg: what each filter reports vs its true error) =="
-build/app/nfbench covariance "$@"
-echo
-echo "== nfbench budget (closed-form azimuth error per gyro noise source, deg, 600 s) =="
-build/app/nfbench budget
+exec build/app/nfbench run --campaign examples/paper-campaign.json --sim --db nfbench.db "$@"
