@@ -16,8 +16,8 @@ head -1 "$tmp/report.csv" | grep -q '^algorithm,azimuth_deg,n,rms_deg,rms_lo_deg
   fail "report header: $(head -1 "$tmp/report.csv")"
 # 4 algorithms x (2 azimuth rows + 1 overall row), each azimuth row n=1, each overall row n=2.
 [ "$(tail -n +2 "$tmp/report.csv" | wc -l)" -eq 12 ] || fail "expected 12 report rows: $(cat "$tmp/report.csv")"
-[ "$(grep -c ',all,2,' "$tmp/report.csv")" -eq 4 ] || fail "overall rows with n=2: $(cat "$tmp/report.csv")"
-[ "$(grep -Ec ',(0|90),1,' "$tmp/report.csv")" -eq 8 ] || fail "azimuth rows with n=1: $(cat "$tmp/report.csv")"
+[ "$(grep -Ec '^[a-z-]+,all,2,' "$tmp/report.csv")" -eq 4 ] || fail "overall rows with n=2: $(cat "$tmp/report.csv")"
+[ "$(grep -Ec '^[a-z-]+,(0|90),1,' "$tmp/report.csv")" -eq 8 ] || fail "azimuth rows with n=1: $(cat "$tmp/report.csv")"
 
 "$NFBENCH" report --db "$tmp/bench.db" --format csv --trials >"$tmp/trials.csv" || fail "report --trials exited $?"
 [ "$(grep -c ',completed,' "$tmp/trials.csv")" -eq 8 ] || fail "8 completed trials expected: $(cat "$tmp/trials.csv")"

@@ -4,7 +4,7 @@
 # passes PRAGMA integrity_check.
 set -u
 . "$(dirname "$0")/lib.sh"
-plan="$(dirname "$0")/data/short-campaign.json"
+plan="$(dirname "$0")/data/crash-campaign.json"  # 32 trials, a few seconds at speed max
 db="$tmp/crash.db"
 py=/usr/bin/python3
 
@@ -16,7 +16,7 @@ completed() {
 }
 
 # Kill delays in seconds, from a fixed seed (awk's rand is deterministic for a given srand).
-delays=$(awk 'BEGIN { srand(20261213); for (i = 0; i < 4; i++) printf "%.2f ", 0.3 + 2.5 * rand() }')
+delays=$(awk 'BEGIN { srand(20261213); for (i = 0; i < 4; i++) printf "%.2f ", 0.2 + 1.2 * rand() }')
 kills=0
 for d in $delays; do
   if has_campaign; then resume=--resume; else resume=; fi
@@ -27,6 +27,7 @@ for d in $delays; do
   wait "$pid" 2>/dev/null
   if completed; then break; fi
 done
+echo "killed $kills runs (delays $delays)"
 [ "$kills" -ge 2 ] || fail "only $kills runs were killed mid-campaign (delays: $delays)"
 
 if ! completed; then
@@ -43,7 +44,7 @@ campaigns = db.execute("SELECT id, status FROM campaigns").fetchall()
 assert len(campaigns) == 1 and campaigns[0][1] == "completed", campaigns
 per_index = db.execute("SELECT trial_index, COUNT(*), SUM(status = 'finished') FROM trials "
                        "WHERE derived_from_trial_id IS NULL GROUP BY trial_index ORDER BY trial_index").fetchall()
-assert [r[0] for r in per_index] == list(range(8)), per_index
+assert [r[0] for r in per_index] == list(range(32)), per_index
 assert all(r[1] == 1 and r[2] == 1 for r in per_index), per_index
 # Every finished trial has its whole raw recording and series (written in one transaction).
 for (tid,) in db.execute("SELECT id FROM trials WHERE status = 'finished'"):
