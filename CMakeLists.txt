@@ -8,7 +8,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-option(NF_BUILD_GUI "Build the Qt/Qwt desktop app (ui/, nfbench-gui)" OFF)
+option(NF_BUILD_GUI "Build the Qt/Qwt desktop app (ui/, nfbench-gui) and nfbench report --plots" ON)
 option(NF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NF_WERROR "Treat warnings as errors" OFF)
 option(NF_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
@@ -30,6 +30,19 @@ add_subdirectory(estimation)
 add_subdirectory(hal)
 add_subdirectory(database)
 add_subdirectory(bench)
+if(NF_BUILD_GUI)
+  # Qt and Qwt belong to ui/ and app/ only (ARCHITECTURE.md "Layers").
+  set(CMAKE_AUTOMOC ON)
+  find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Concurrent Svg PrintSupport Test)
+  # Debian's Qwt has no CMake config (TOOLCHAIN.md): an imported target by hand.
+  find_path(QWT_INCLUDE_DIR qwt_plot.h PATHS /usr/include/qwt /usr/include/qt5/qwt REQUIRED)
+  find_library(QWT_LIBRARY NAMES qwt-qt5 qwt6-qt5 qwt REQUIRED)
+  add_library(Qwt::Qwt UNKNOWN IMPORTED)
+  set_target_properties(Qwt::Qwt PROPERTIES IMPORTED_LOCATION "${QWT_LIBRARY}"
+                        INTERFACE_INCLUDE_DIRECTORIES "${QWT_INCLUDE_DIR}"
+                        INTERFACE_LINK_LIBRARIES "Qt5::Widgets;Qt5::Svg;Qt5::PrintSupport")
+  add_subdirectory(ui)
+endif()
 add_subdirectory(app)
 
 if(BUILD_TESTING)

@@ -21,3 +21,13 @@ if(NOT NF_GIT_DESCRIBE)
   set(NF_GIT_DESCRIBE "${PROJECT_VERSION}")
 endif()
 target_compile_definitions(nfbench PRIVATE NF_GIT_DESCRIBE="${PROJECT_VERSION}-${NF_GIT_DESCRIBE}")
+
+if(NF_BUILD_GUI)
+  # `nfbench report --plots` renders the same Qwt plots as the desktop app, offscreen.
+  target_link_libraries(nfbench PRIVATE nf::ui_plots)
+  target_compile_definitions(nfbench PRIVATE NF_WITH_GUI=1)
+  add_executable(nfbench-gui gui_main.cpp)
+  target_link_libraries(nfbench-gui PRIVATE nf::ui CLI11::CLI11)
+  target_compile_definitions(nfbench-gui PRIVATE NF_GIT_DESCRIBE="${PROJECT_VERSION}-${NF_GIT_DESCRIBE}")
+  nf_setup_target(nfbench-gui)
+endif()

@@ -15,6 +15,7 @@ libmodbus-dev
 libsqlite3-dev libsqlitecpp-dev zlib1g-dev
 python3
 mbpoll socat can-utils python3-can
+qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
 "
 
 missing=""

@@ -1,0 +1,2 @@
+// Placeholder until the desktop app lands.
+int main() { return 0; }
