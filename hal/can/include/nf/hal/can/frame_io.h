@@ -65,7 +65,8 @@ class SocketApi {
 /// struct can_frame records over a file descriptor. Always writes CAN_MTU bytes (a CAN_RAW socket
 /// refuses anything else); reassembles records from short reads (stream fds, injected faults);
 /// EAGAIN waits in poll, EINTR retries, read() == 0 is end of stream. Uses recvmsg with
-/// SO_TIMESTAMP on sockets, read() on other fds.
+/// SO_TIMESTAMP on sockets, read() on other fds. One reader thread and one writer thread may use
+/// it at the same time (a SocketCAN socket that both receives and transmits).
 class FdFrameIo : public FrameIo {
  public:
   /// Takes ownership of `fd` (closed in the destructor when `owns`).

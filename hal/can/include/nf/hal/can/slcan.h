@@ -39,6 +39,8 @@ struct SlcanOptions {
   int tty_baud = 115200;  ///< serial line speed (devices only)
 };
 
+/// Threading: one thread at a time may call readFrame/writeFrame (in the adapter role writeFrame
+/// also reads the host's commands); interrupt() may be called from any thread.
 class SlcanFrameIo : public FrameIo {
  public:
   /// Over an open byte-stream fd (tty, TCP socket, pty, socketpair); takes ownership. Host role
