@@ -1,3 +1,4 @@
+set(CMAKE_AUTOMOC ON)
 # The desktop app's library: the bench worker thread, the main window and its panels.
 add_subdirectory(plots)
 nf_add_library(ui

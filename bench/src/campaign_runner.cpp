@@ -268,6 +268,14 @@ class Runner {
       TrialControl control;
       control.abort = options_.abort;
       control.progress = [&](double f, const char* phase) { progress(spec, attempt, f, phase); };
+      if (options_.live) {
+        RunProgress where;
+        where.position = spec.index + 1;
+        where.total = summary_.planned;
+        where.spec = spec;
+        where.attempt = attempt;
+        control.live = [this, where](const LiveSample& l) { options_.live(where, l); };
+      }
       std::vector<db::EventRecord> events;
       control.event = [&](const std::string& kind, const std::string& message) {
         db::EventRecord e;
@@ -279,6 +287,7 @@ class Runner {
       const std::string started = db::nowUtc();
       TrialResult result = runTrial(settings, devices_.turntable(), devices_.imu(), control);
       devices_.endTrial();
+      if (options_.trial_done) options_.trial_done(row.id, result);
       if (result.status == RunStatus::kFinished) {
         db::TrialResultRecord record;
         record.trial_id = row.id;

@@ -67,6 +67,7 @@ class LoggingFrameIo : public hal::can::FrameIo {
     return s;
   }
   void writeFrame(const struct can_frame& f) override { inner_.writeFrame(f); }
+  void writeFrames(const struct can_frame* f, std::size_t n) override { inner_.writeFrames(f, n); }
   void interrupt() override { inner_.interrupt(); }
   std::string describe() const override { return inner_.describe(); }
   std::string take() {
@@ -104,10 +105,17 @@ class SimulatedSession : public DeviceSession {
     table_ = std::make_unique<hal::modbus::ModbusTurntable>(server_->url(), profile_, driverOptions(plan_.devices.turntable));
     table_->connect();
 
+    // A stream socketpair carrying struct can_frame records (FdFrameIo reassembles them and reads
+    // ahead in blocks). A SEQPACKET pair queues only net.unix.max_dgram_qlen (10) records, so the
+    // two threads would hand over every sample or two; a small stream buffer lets the simulated
+    // IMU run up to about a second ahead (the bench reads the table angle from the sync latch, so
+    // the lead does not bias anything) and the reader take a block per system call.
     int fds[2];
-    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds) != 0) {
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
       throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
     }
+    const int buffer_bytes = 8192;
+    ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
     tx_ = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
     rx_ = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
     hal::can::FrameIo* rx = rx_.get();
@@ -117,6 +125,8 @@ class SimulatedSession : public DeviceSession {
     }
     hal::can::SimImuConfig imu_config;
     imu_config.sample_rate = c.sample_rate;
+    // At speed max nobody watches the wall clock: 16 samples per write; paced, every sample at once.
+    imu_config.samples_per_write = c.speed == 0.0 ? 16 : 1;
     hal::can::SimImu::SampleFn next = hal::can::SimImu::fromWorld(*world_);
     for (const SimFault& f : options_.sim_faults) {
       if (f.trial_index != spec.index || attempt != 1) continue;

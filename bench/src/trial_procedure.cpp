@@ -116,6 +116,8 @@ class AlignmentPipeline {
   }
 
   bool inFine() const { return filter_ != nullptr; }
+  double tableHeading() const { return filter_ ? filter_->tableHeading() : 0.0; }
+  double headingSigma() const { return filter_ ? filter_->headingSigma() : 0.0; }
   double fineElapsed() const { return filter_ ? filter_->time() - fine_start_t_ : 0.0; }
   bool fineDone() const { return filter_ && fineElapsed() >= settings_.fine_s - 1e-9; }
   double coarseElapsed() const { return coarse_.elapsed(); }
@@ -334,6 +336,7 @@ class LiveTrial {
 
   void process(const est::ImuSample& s) {
     if (s_.record_raw) raw_.push_back(s);
+    if (control_.live) live(s);
     switch (phase_) {
       case Phase::kMove:
         if (condition_seq_ && s.seq > *condition_seq_) {
@@ -363,6 +366,28 @@ class LiveTrial {
       case Phase::kAlign: align(s); break;
       case Phase::kDone: break;
     }
+  }
+
+  void live(const est::ImuSample& s) {
+    LiveSample l;
+    l.t_s = s.t - first_t_;
+    switch (phase_) {
+      case Phase::kMove: l.phase = "move"; break;
+      case Phase::kSettle: l.phase = "settle"; break;
+      case Phase::kSpinUp: l.phase = "spin-up"; break;
+      case Phase::kAlign: l.phase = pipeline_.inFine() ? "fine" : "coarse"; break;
+      case Phase::kDone: l.phase = "done"; break;
+    }
+    l.gyro_rate = s.dtheta / s.dt;
+    l.specific_force = s.dv / s.dt;
+    l.table_angle = s.table_angle;
+    if (pipeline_.inFine()) {
+      l.has_estimate = true;
+      l.fine_t_s = pipeline_.fineElapsed();
+      l.table_heading = pipeline_.tableHeading();
+      l.heading_sigma = pipeline_.headingSigma();
+    }
+    control_.live(l);
   }
 
   void settle(const est::ImuSample& s) {

@@ -4,7 +4,7 @@
 # passes PRAGMA integrity_check.
 set -u
 . "$(dirname "$0")/lib.sh"
-plan="$(dirname "$0")/data/crash-campaign.json"  # 32 trials, a few seconds at speed max
+plan="$(dirname "$0")/data/crash-campaign.json"  # 48 trials
 db="$tmp/crash.db"
 py=/usr/bin/python3
 
@@ -16,11 +16,13 @@ completed() {
 }
 
 # Kill delays in seconds, from a fixed seed (awk's rand is deterministic for a given srand).
-delays=$(awk 'BEGIN { srand(20261213); for (i = 0; i < 4; i++) printf "%.2f ", 0.2 + 1.2 * rand() }')
+# The campaign runs paced at 300 x wall time (48 trials of ~60 s: about 10 s a run), so the kills
+# land inside it whatever the machine's speed at `max`.
+delays=$(awk 'BEGIN { srand(20261213); for (i = 0; i < 4; i++) printf "%.2f ", 0.3 + 4.0 * rand() }')
 kills=0
 for d in $delays; do
   if has_campaign; then resume=--resume; else resume=; fi
-  "$NFBENCH" run --campaign "$plan" --db "$db" --quiet $resume >/dev/null 2>"$tmp/err" &
+  "$NFBENCH" run --campaign "$plan" --db "$db" --quiet --speed 300 $resume >/dev/null 2>"$tmp/err" &
   pid=$!
   sleep "$d"
   if kill -9 "$pid" 2>/dev/null; then kills=$((kills + 1)); fi
@@ -44,7 +46,7 @@ campaigns = db.execute("SELECT id, status FROM campaigns").fetchall()
 assert len(campaigns) == 1 and campaigns[0][1] == "completed", campaigns
 per_index = db.execute("SELECT trial_index, COUNT(*), SUM(status = 'finished') FROM trials "
                        "WHERE derived_from_trial_id IS NULL GROUP BY trial_index ORDER BY trial_index").fetchall()
-assert [r[0] for r in per_index] == list(range(32)), per_index
+assert [r[0] for r in per_index] == list(range(48)), per_index
 assert all(r[1] == 1 and r[2] == 1 for r in per_index), per_index
 # Every finished trial has its whole raw recording and series (written in one transaction).
 for (tid,) in db.execute("SELECT id FROM trials WHERE status = 'finished'"):

@@ -1,1 +1,2 @@
+set(CMAKE_AUTOMOC ON)
 add_subdirectory(plots)

@@ -29,14 +29,27 @@ double lsbOf(unsigned index) { return index < 3 ? kDthetaLsb : kDvLsb; }
 
 }  // namespace
 
-std::uint8_t crc8J1850(const std::uint8_t* data, std::size_t size) {
-  std::uint8_t crc = kCrcInit;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int b = 0; b < 8; ++b) {
-      crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ kCrcPolynomial) : static_cast<std::uint8_t>(crc << 1);
+namespace {
+// The bitwise CRC of each byte value, so the per-frame CRC costs one lookup per byte (it was a
+// fifth of the simulated IMU's time bit by bit).
+struct CrcTable {
+  std::uint8_t entry[256];
+  CrcTable() {
+    for (int v = 0; v < 256; ++v) {
+      auto crc = static_cast<std::uint8_t>(v);
+      for (int b = 0; b < 8; ++b) {
+        crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ kCrcPolynomial) : static_cast<std::uint8_t>(crc << 1);
+      }
+      entry[v] = crc;
     }
   }
+};
+const CrcTable kCrcTable;
+}  // namespace
+
+std::uint8_t crc8J1850(const std::uint8_t* data, std::size_t size) {
+  std::uint8_t crc = kCrcInit;
+  for (std::size_t i = 0; i < size; ++i) crc = kCrcTable.entry[crc ^ data[i]];
   return crc ^ kCrcXorOut;
 }
 

@@ -87,7 +87,85 @@ void FdFrameIo::interrupt() {
   if (is_socket_) api_.shutdown(fd_, SHUT_RDWR);
 }
 
+IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
+  const bool forever = timeout_s < 0;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  bool wait_first = false;  // try a non-blocking read before any poll (see readFrame)
+  for (;;) {
+    if (ahead_end_ - ahead_begin_ >= CAN_MTU) {
+      std::memcpy(&frame, ahead_ + ahead_begin_, CAN_MTU);
+      ahead_begin_ += CAN_MTU;
+      rx_time_s = ahead_time_;
+      return IoStatus::kFrame;
+    }
+    if (interrupted_) return IoStatus::kEndOfStream;
+    if (ahead_begin_ > 0) {  // keep the partial record, make room behind it
+      std::memmove(ahead_, ahead_ + ahead_begin_, ahead_end_ - ahead_begin_);
+      ahead_end_ -= ahead_begin_;
+      ahead_begin_ = 0;
+    }
+    if (wait_first) {
+      struct pollfd p{fd_, POLLIN, 0};
+      const int r = api_.poll(&p, 1, sliceMs(forever, deadline));
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
+      }
+      if (r == 0) {
+        if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
+        continue;
+      }
+      if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
+    }
+    wait_first = false;
+    ssize_t n;
+    double stamp = 0.0;
+    bool stamped = false;
+    {
+      struct iovec iov{ahead_ + ahead_end_, kReadAheadBytes - ahead_end_};
+      alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
+      struct msghdr m;
+      std::memset(&m, 0, sizeof m);
+      m.msg_iov = &iov;
+      m.msg_iovlen = 1;
+      m.msg_control = control;
+      m.msg_controllen = sizeof control;
+      n = api_.recvmsg(fd_, &m, MSG_DONTWAIT);
+      if (n > 0) {
+        for (struct cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c)) {
+          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
+            struct timeval tv;
+            std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
+            stamp = static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
+            stamped = true;
+          }
+        }
+      }
+    }
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        wait_first = true;
+        continue;
+      }
+      if (errno == EINTR) continue;
+      if (errno == ECONNRESET) return IoStatus::kEndOfStream;
+      throwErrno(HalErrorKind::kSystem, "recvmsg", description_, errno);
+    }
+    if (n == 0) {
+      if (ahead_end_ > 0) {
+        throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
+                                                    std::to_string(ahead_end_) + " of " + std::to_string(CAN_MTU) + " bytes)");
+      }
+      return IoStatus::kEndOfStream;
+    }
+    // A record split over two reads takes the time of the read that completed it.
+    ahead_time_ = stamped ? stamp : wallTimeNow();
+    ahead_end_ += static_cast<std::size_t>(n);
+  }
+}
+
 IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
+  if (is_socket_ && !record_oriented_) return readStreamFrame(frame, rx_time_s, timeout_s);
   const bool forever = timeout_s < 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   // Sockets are read with MSG_DONTWAIT before any poll: when frames are queued (the simulated

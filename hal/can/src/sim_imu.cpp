@@ -1,5 +1,6 @@
 #include "nf/hal/can/sim_imu.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -49,19 +50,28 @@ std::string SimImu::error() const {
 }
 
 void SimImu::send(const struct can_frame& f) {
-  out_.writeFrame(f);
-  ++frames_sent_;
+  pending_.push_back(f);
+  if (pending_.size() >= batchFrames()) flush();
+}
+
+std::size_t SimImu::batchFrames() const {
+  return kFramesPerSample * std::max<std::size_t>(1, config_.samples_per_write);
+}
+
+void SimImu::flush() {
+  if (pending_.empty()) return;
+  out_.writeFrames(pending_.data(), pending_.size());
+  frames_sent_ += pending_.size();
+  pending_.clear();
 }
 
 void SimImu::sendSample(const std::array<struct can_frame, kFramesPerSample>& frames, std::uint64_t drop_mask) {
-  // One batch per sample: one system call and one wake-up of the reader instead of six.
-  std::array<struct can_frame, kFramesPerSample> out;
-  std::size_t n = 0;
+  // One batch per sample (or per samples_per_write samples): one system call and one wake-up of
+  // the reader instead of six.
   for (unsigned i = 0; i < kFramesPerSample; ++i) {
-    if (!(drop_mask & (1u << i))) out[n++] = frames[i];
+    if (!(drop_mask & (1u << i))) pending_.push_back(frames[i]);
   }
-  out_.writeFrames(out.data(), n);
-  frames_sent_ += n;
+  if (pending_.size() >= batchFrames()) flush();
 }
 
 void SimImu::loop() {
@@ -87,6 +97,7 @@ void SimImu::loop() {
             stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
             break;
           case FaultKind::kStallWall:
+            flush();  // what was sent before the stall arrives before it
             std::this_thread::sleep_for(std::chrono::duration<double>(f.duration_s));
             break;
           case FaultKind::kReorder: reorder = true; break;
@@ -120,6 +131,7 @@ void SimImu::loop() {
         for (const Held& h : reorder_held) sendSample(h.frames, h.drop_mask);
         reorder_held.clear();
       }
+      if (config_.samples_per_write <= 1) flush();
       if ((s.seq + 1) % status_every == 0) {
         ImuStatusReport st;
         st.temperature_c = config_.temperature_c;
@@ -130,6 +142,7 @@ void SimImu::loop() {
     }
     for (const Held& h : burst_held) sendSample(h.frames, h.drop_mask);
     for (const Held& h : reorder_held) sendSample(h.frames, h.drop_mask);
+    flush();
   } catch (const HalError& e) {
     // The consumer went away or stop() interrupted the write: the thread's normal end.
     std::lock_guard<std::mutex> lock(error_mutex_);

@@ -64,6 +64,10 @@ struct RunOptions {
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
   std::function<void(const RunProgress&)> progress;
   std::function<void(const std::string&)> log;  ///< one-line notices: suspend, resume, retry
+  /// Every processed sample of the running trial (live plots); on the runner's thread.
+  std::function<void(const RunProgress&, const LiveSample&)> live;
+  /// Called after each trial ends (finished, failed or aborted), with its trial row id.
+  std::function<void(db::RowId trial_id, const TrialResult& result)> trial_done;
   double suspend_poll_s = 0.5;     ///< wall time between recovery attempts
   double suspend_limit_s = 600.0;  ///< give up (campaign paused) after this long suspended
   bool record_raw = true;

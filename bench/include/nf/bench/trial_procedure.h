@@ -88,6 +88,19 @@ struct TrialResult {
   double imu_end_t = 0.0;
 };
 
+/// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
+struct LiveSample {
+  double t_s = 0.0;                 ///< IMU time since the trial's first sample
+  const char* phase = "";           ///< "move", "settle", "spin-up", "coarse", "fine"
+  Eigen::Vector3d gyro_rate = Eigen::Vector3d::Zero();  ///< dθ/dt [rad/s]
+  Eigen::Vector3d specific_force = Eigen::Vector3d::Zero();  ///< dv/dt [m/s²]
+  double table_angle = 0.0;         ///< [rad], unwrapped
+  bool has_estimate = false;        ///< fine alignment: the filter's current estimate
+  double fine_t_s = 0.0;            ///< since the start of fine alignment
+  double table_heading = 0.0;       ///< [rad]
+  double heading_sigma = 0.0;       ///< [rad]
+};
+
 struct TrialControl {
   const std::atomic<bool>* abort = nullptr;  ///< set from any thread: stop the table, mark aborted
   /// Progress: fraction of the trial in [0, 1] and the phase name; called at most a few times per
@@ -95,6 +108,8 @@ struct TrialControl {
   std::function<void(double fraction, const char* phase)> progress;
   /// Device events worth keeping (kind: "command", "fault", "gate", ...).
   std::function<void(const std::string& kind, const std::string& message)> event;
+  /// Every processed sample, in order, on the trial's thread (keep it cheap; copy and return).
+  std::function<void(const LiveSample&)> live;
 };
 
 /// Runs one trial. Never throws for device trouble: a failure is a result with its reason (the

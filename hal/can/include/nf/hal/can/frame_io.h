@@ -96,6 +96,14 @@ class FdFrameIo : public FrameIo {
   unsigned char partial_[CAN_MTU];
   std::size_t have_ = 0;  // bytes of partial_ filled
   double partial_time_ = 0.0;
+  // Stream sockets are read ahead in blocks: one system call then
+  // serves up to kReadAheadBytes / CAN_MTU records, where reading record by record cost one each.
+  static constexpr std::size_t kReadAheadBytes = 4096;
+  IoStatus readStreamFrame(struct can_frame& frame, double& rx_time_s, double timeout_s);
+  unsigned char ahead_[kReadAheadBytes];
+  std::size_t ahead_begin_ = 0;
+  std::size_t ahead_end_ = 0;
+  double ahead_time_ = 0.0;  // receive time of the block the next record comes from
   void writeBytes(const unsigned char* bytes, std::size_t size);
   [[noreturn]] void throwWriteError(int err, const char* call);
   void waitWritable(int err);

@@ -45,6 +45,9 @@ struct SimImuConfig {
   std::uint64_t max_samples = 0;  ///< stop after this many samples (0: until stop())
   bool end_stream_when_done = true;  ///< interrupt() the transport after max_samples: readers see EOF
   std::vector<Fault> faults;
+  /// Samples written per system call. 1 (the default) sends each sample as it is made; more
+  /// trades latency for throughput when the consumer reads as fast as it can (speed "max").
+  std::size_t samples_per_write = 1;
 };
 
 class SimImu {
@@ -78,12 +81,15 @@ class SimImu {
  private:
   void loop();
   void send(const struct can_frame& f);
+  void flush();
+  std::size_t batchFrames() const;
   void sendSample(const std::array<struct can_frame, kFramesPerSample>& frames, std::uint64_t drop_mask);
 
   FrameIo& out_;
   SampleFn next_;
   SimImuConfig config_;
   SampleEncoder encoder_;
+  std::vector<struct can_frame> pending_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> produced_{0};
