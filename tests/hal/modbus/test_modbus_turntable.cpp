@@ -215,6 +215,23 @@ TEST(ModbusTurntable, ReconnectsAfterTheServerDropsTheConnection) {
   EXPECT_EQ(t->status().command_ack, 1);
 }
 
+TEST(ModbusTurntable, ReEstablishedLinksAreCountedButADeliberateReconnectIsNot) {
+  SimBench b;
+  auto t = b.driver();
+  t->status();
+  EXPECT_EQ(t->linkLosses(), 0u);
+  b.server.dropConnections();
+  t->status();  // finds the socket closed, reconnects silently
+  EXPECT_EQ(t->linkLosses(), 1u);
+  b.server.dropConnections();
+  t->stop();
+  EXPECT_EQ(t->linkLosses(), 2u);
+  t->disconnect();
+  t->connect();
+  t->status();
+  EXPECT_EQ(t->linkLosses(), 2u);
+}
+
 TEST(ModbusTurntable, AReadReconnectsOnceOnlyWhenConfigured) {
   SimBench b;
   RequestFault drop;
