@@ -63,6 +63,38 @@ int sliceMs(bool forever, Clock::time_point deadline) {
   return static_cast<int>(left < kPollSliceMs ? left : kPollSliceMs);
 }
 
+// One non-blocking recvmsg with the SO_TIMESTAMP receive time, when the kernel attached one.
+struct Received {
+  ssize_t n = 0;
+  int flags = 0;
+  bool stamped = false;
+  double stamp = 0.0;
+};
+
+Received receiveStamped(SocketApi& api, int fd, unsigned char* buf, std::size_t size) {
+  Received r;
+  struct iovec iov{buf, size};
+  alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
+  struct msghdr m;
+  std::memset(&m, 0, sizeof m);
+  m.msg_iov = &iov;
+  m.msg_iovlen = 1;
+  m.msg_control = control;
+  m.msg_controllen = sizeof control;
+  r.n = api.recvmsg(fd, &m, MSG_DONTWAIT);
+  if (r.n <= 0) return r;
+  r.flags = m.msg_flags;
+  for (struct cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
+      struct timeval tv;
+      std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
+      r.stamp = static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
+      r.stamped = true;
+    }
+  }
+  return r;
+}
+
 }  // namespace
 
 FdFrameIo::FdFrameIo(int fd, std::string description, SocketApi& api, bool owns)
@@ -118,30 +150,10 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
       if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
     }
     wait_first = false;
-    ssize_t n;
-    double stamp = 0.0;
-    bool stamped = false;
-    {
-      struct iovec iov{ahead_ + ahead_end_, kReadAheadBytes - ahead_end_};
-      alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
-      struct msghdr m;
-      std::memset(&m, 0, sizeof m);
-      m.msg_iov = &iov;
-      m.msg_iovlen = 1;
-      m.msg_control = control;
-      m.msg_controllen = sizeof control;
-      n = api_.recvmsg(fd_, &m, MSG_DONTWAIT);
-      if (n > 0) {
-        for (struct cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c)) {
-          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
-            struct timeval tv;
-            std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
-            stamp = static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
-            stamped = true;
-          }
-        }
-      }
-    }
+    const Received got = receiveStamped(api_, fd_, ahead_ + ahead_end_, kReadAheadBytes - ahead_end_);
+    const ssize_t n = got.n;
+    const double stamp = got.stamp;
+    const bool stamped = got.stamped;
     if (n < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK) {
         wait_first = true;
@@ -194,26 +206,11 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
     bool stamped = false;
     int msg_flags = 0;
     if (is_socket_) {
-      struct iovec iov{partial_ + have_, CAN_MTU - have_};
-      alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
-      struct msghdr m;
-      std::memset(&m, 0, sizeof m);
-      m.msg_iov = &iov;
-      m.msg_iovlen = 1;
-      m.msg_control = control;
-      m.msg_controllen = sizeof control;
-      n = api_.recvmsg(fd_, &m, MSG_DONTWAIT);
-      if (n > 0) {
-        msg_flags = m.msg_flags;
-        for (struct cmsghdr* c = CMSG_FIRSTHDR(&m); c; c = CMSG_NXTHDR(&m, c)) {
-          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
-            struct timeval tv;
-            std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
-            stamp = static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
-            stamped = true;
-          }
-        }
-      }
+      const Received got = receiveStamped(api_, fd_, partial_ + have_, CAN_MTU - have_);
+      n = got.n;
+      msg_flags = got.flags;
+      stamp = got.stamp;
+      stamped = got.stamped;
     } else {
       n = api_.read(fd_, partial_ + have_, CAN_MTU - have_);
     }
