@@ -1,5 +1,7 @@
 # Qwt wrapped once (plot widget with throttled replots), the results / Allan / analysis panels and
 # the offscreen renderer behind `nfbench report --plots`.
 nf_add_library(ui_plots
-  SOURCES src/placeholder.cpp
+  SOURCES
+    include/nf/ui/plots/plot_widget.h
+    src/plot_widget.cpp
   DEPS nf::bench nf::database nf::estimation Qt5::Widgets Qt5::Svg Qt5::PrintSupport Qwt::Qwt)
