@@ -1,2 +1,72 @@
-// Placeholder until the desktop app lands.
-int main() { return 0; }
+// nfbench-gui: the desktop app (ARCHITECTURE.md "Desktop app"). With --autostart --quit-when-done
+// --screenshot DIR under QT_QPA_PLATFORM=offscreen it runs the campaign through the window, saves
+// a PNG of every tab and quits: the screenshots of docs/ and a smoke test of the whole app.
+#include <QApplication>
+#include <QDir>
+#include <QTimer>
+
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <string>
+
+#include "nf/ui/campaign_panel.h"
+#include "nf/ui/main_window.h"
+
+int main(int argc, char** argv) {
+  CLI::App cli{"nfbench-gui: the north-finding test bench's desktop app"};
+  bool sim = false;
+  std::string campaign;
+  std::string db;
+  bool autostart = false;
+  bool quit_when_done = false;
+  std::string screenshot_dir;
+  cli.add_flag("--sim", sim, "Simulated turntable and IMU (campaigns and the hardware panel)");
+  cli.add_option("--campaign", campaign, "Campaign plan to load (JSON, docs/campaign-plan.md)");
+  cli.add_option("--db", db, "SQLite database (default: nfbench.db in the working directory)");
+  cli.add_flag("--autostart", autostart, "Start the campaign as soon as the window is up");
+  cli.add_flag("--quit-when-done", quit_when_done, "Quit when the campaign ends (exit 1 unless it completed)");
+  cli.add_option("--screenshot", screenshot_dir, "After the campaign: save a PNG of every tab to this directory");
+  // Qt takes its own options (-platform, -style) first; CLI11 sees the rest.
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("nfbench");
+  QApplication::setApplicationName("nfbench-gui");
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+
+  nf::ui::MainWindowOptions options;
+  options.simulated = sim;
+  options.db_path = QString::fromStdString(db);
+  options.campaign_path = QString::fromStdString(campaign);
+  nf::ui::MainWindow window(options);
+  window.resize(1280, 800);
+  window.show();
+
+  int exit_code = 0;
+  QObject::connect(&window, &nf::ui::MainWindow::campaignEnded, &app, [&](bool completed) {
+    if (!screenshot_dir.empty()) {
+      for (const QString& f : window.saveScreenshots(QString::fromStdString(screenshot_dir))) {
+        std::cout << "wrote " << f.toStdString() << "\n";
+      }
+    }
+    if (quit_when_done) {
+      exit_code = completed ? 0 : 1;
+      QTimer::singleShot(0, &app, &QApplication::quit);
+    }
+  });
+  if (autostart) {
+    QTimer::singleShot(0, &window, [&] {
+      if (!window.campaignPanel()->plan()) {
+        std::cerr << "nfbench-gui: cannot start: " << window.campaignPanel()->validationMessage().toStdString() << "\n";
+        if (quit_when_done) QApplication::exit(2);
+        return;
+      }
+      window.startCampaign();
+    });
+  }
+  const int rc = QApplication::exec();
+  return rc != 0 ? rc : exit_code;
+}

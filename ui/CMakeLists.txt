@@ -2,5 +2,15 @@ set(CMAKE_AUTOMOC ON)
 # The desktop app's library: the bench worker thread, the main window and its panels.
 add_subdirectory(plots)
 nf_add_library(ui
-  SOURCES src/placeholder.cpp
+  SOURCES
+    include/nf/ui/bench_worker.h
+    src/bench_worker.cpp
+    include/nf/ui/hardware_panel.h
+    src/hardware_panel.cpp
+    include/nf/ui/campaign_panel.h
+    src/campaign_panel.cpp
+    include/nf/ui/live_panel.h
+    src/live_panel.cpp
+    include/nf/ui/main_window.h
+    src/main_window.cpp
   DEPS nf::ui_plots nf::bench nf::bench_devices nf::database Qt5::Widgets Qt5::Concurrent Qwt::Qwt)

@@ -1,0 +1,135 @@
+#pragma once
+// The campaign's worker (ARCHITECTURE.md "Desktop app"): a QObject moved to its own QThread that
+// owns the Store and the DeviceSession of one run, runs nf::bench::runCampaign there and hands
+// everything back to the GUI by queued signals. Live samples arrive far faster than a display can
+// use at speed max (hundreds of thousands per second), so they are buffered here and drained by
+// the GUI's timer (takeLive) rather than signalled one by one.
+#include <QObject>
+#include <QString>
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_report.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/hal/imu_source.h"
+#include "nf/hal/turntable.h"
+
+namespace nf::ui {
+
+/// What to run: the validated plan and where its results go.
+struct CampaignJob {
+  bench::CampaignPlan plan;
+  std::string plan_dir = ".";  ///< resolves the plan's relative parameters file
+  std::string db_path;
+  bool force_simulated = false;  ///< --sim: the simulated pair whatever the plan's devices say
+  bool resume = false;
+};
+
+/// RunProgress in Qt-friendly form (queued signals copy it).
+struct ProgressInfo {
+  int position = 0;
+  int total = 0;
+  int finished = 0;
+  int index = 0;  ///< 0-based run-order index of the trial (the queue's row)
+  int attempt = 1;
+  double azimuth_deg = 0.0;
+  QString algorithm;
+  QString phase;
+  double trial_fraction = 0.0;
+  double eta_s = -1.0;
+};
+
+/// One finished (or failed/aborted) trial attempt as the queue shows it.
+struct TrialDoneInfo {
+  int index = 0;
+  qint64 trial_id = 0;
+  QString status;  ///< "finished", "failed", "aborted"
+  bool has_error = false;
+  double heading_error_deg = 0.0;
+  double heading_sigma_deg = 0.0;
+  QString reason;
+  hal::ImuIntegrity integrity;
+};
+
+/// The live samples gathered since the last drain: columns of equal length, angles in degrees.
+struct LiveBatch {
+  QString trial_label;  ///< "trial 3 of 8: fixed at 90.0 deg"; changes when a new trial starts
+  QString phase;
+  int trial_index = -1;
+  std::vector<double> t_s, gyro_x, gyro_y, gyro_z, acc_x, acc_y, acc_z, table_deg;  ///< rates in deg/s, m/s²
+  std::vector<double> est_t_s, est_heading_deg, est_sigma_deg;  ///< fine alignment (t since the trial's start)
+  std::uint64_t samples_seen = 0;  ///< every sample delivered by the runner since the run started
+  std::uint64_t samples_kept = 0;  ///< of which buffered for display
+  bool empty() const { return t_s.empty() && est_t_s.empty(); }
+};
+
+class BenchWorker : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit BenchWorker(QObject* parent = nullptr);
+  ~BenchWorker() override;
+
+  /// Thread-safe: flags read by the runner between trials (pause) or at once (abort).
+  void setPaused(bool paused) { pause_.store(paused); }
+  void requestAbort() { abort_.store(true); }
+  bool running() const { return running_.load(); }
+  /// Any thread (never blocks on the worker): e-stops the running trial's turntable, and aborts the
+  /// run so no further trial moves the table. Returns false when no trial holds a turntable.
+  bool emergencyStop();
+  /// GUI thread, from its drain timer: everything buffered since the previous call.
+  LiveBatch takeLive();
+
+  /// At speed max one sample in this many is kept for display (all are counted); at a finite
+  /// speed every sample is kept.
+  static constexpr int kMaxSpeedDecimation = 10;
+  /// Display buffer bound at speed max between drains (the oldest kept points go first).
+  static constexpr std::size_t kMaxSpeedBufferedPoints = 50000;
+
+ public slots:
+  /// Runs the whole campaign on this object's thread; emits finished() or failed() at the end.
+  void run(const nf::ui::CampaignJob& job);
+
+ signals:
+  void started(qint64 planned_trials);
+  void progress(const nf::ui::ProgressInfo& info);
+  void logLine(const QString& line);
+  void trialDone(const nf::ui::TrialDoneInfo& info);
+  /// The run ended (completed or stopped); `report` is loadStoredReport of the campaign.
+  void finished(qint64 campaign_id, bool completed, const QString& stop_reason,
+                std::shared_ptr<const nf::bench::StoredReport> report);
+  /// The run was refused or threw (bad plan, device unreachable, database error): one line.
+  void failed(const QString& message);
+
+ private:
+  class GuardedSession;
+  void setCurrentTurntable(hal::Turntable* table);
+  void addLive(const bench::RunProgress& p, const bench::LiveSample& s, bool keep_all);
+
+  std::atomic<bool> abort_{false};
+  std::atomic<bool> pause_{false};
+  std::atomic<bool> running_{false};
+
+  // The running trial's turntable: set by the session wrapper on the worker thread between
+  // beginTrial and endTrial, read by emergencyStop from any thread under the same lock, so the
+  // object cannot be destroyed while e-stop uses it.
+  std::mutex table_mutex_;
+  hal::Turntable* current_table_ = nullptr;
+
+  std::mutex live_mutex_;
+  LiveBatch live_;
+  int live_counter_ = 0;
+};
+
+}  // namespace nf::ui
+
+Q_DECLARE_METATYPE(nf::ui::CampaignJob)
+Q_DECLARE_METATYPE(nf::ui::ProgressInfo)
+Q_DECLARE_METATYPE(nf::ui::TrialDoneInfo)
+Q_DECLARE_METATYPE(std::shared_ptr<const nf::bench::StoredReport>)

@@ -1,0 +1,152 @@
+#pragma once
+// The campaign editor and run control: the plan's fields with units, validated on every edit by
+// campaignPlanFromJson (the offending field turns red and the ConfigError line is shown; Start is
+// disabled while the plan is invalid), load/save JSON, Start/Pause/Resume/Abort, progress with ETA
+// and the trial queue with each trial's status updated live.
+#include <QAbstractTableModel>
+#include <QString>
+#include <QWidget>
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_report.h"
+#include "nf/ui/bench_worker.h"
+
+class QCheckBox;
+class QComboBox;
+class QDoubleSpinBox;
+class QLabel;
+class QLineEdit;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+class QTableView;
+
+namespace nf::ui {
+
+/// The plan's trials in run order and what became of each.
+class TrialQueueModel : public QAbstractTableModel {
+  Q_OBJECT
+
+ public:
+  enum Column { kIndex, kAzimuth, kAlgorithm, kRepeat, kStatus, kAttempt, kError, kSigma, kVerdict, kDetail, kColumns };
+  struct Row {
+    bench::TrialSpec spec;
+    QString status = "pending";
+    int attempt = 0;
+    std::optional<double> heading_error_deg;
+    std::optional<double> sigma_deg;
+    QString verdict;
+    QString detail;
+  };
+
+  using QAbstractTableModel::QAbstractTableModel;
+  void setPlan(const bench::CampaignPlan& plan);
+  void onProgress(const ProgressInfo& info);
+  void onTrialDone(const TrialDoneInfo& info);
+  /// The stored campaign's outcomes replace the live ones (the same numbers `nfbench report` gives).
+  void setReport(const bench::StoredReport& report);
+  const std::vector<Row>& rows() const { return rows_; }
+
+  int rowCount(const QModelIndex& parent = {}) const override;
+  int columnCount(const QModelIndex& parent = {}) const override;
+  QVariant data(const QModelIndex& index, int role) const override;
+  QVariant headerData(int section, Qt::Orientation orientation, int role) const override;
+
+ private:
+  void changed(int row);
+  std::vector<Row> rows_;
+};
+
+class CampaignPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit CampaignPanel(QWidget* parent = nullptr);
+
+  /// Loads a plan file into the editor; false with `error` (one line) when it does not parse.
+  bool loadPlanFile(const QString& path, QString* error = nullptr);
+  bool savePlanFile(const QString& path, QString* error = nullptr);
+  void setPlan(const bench::CampaignPlan& plan, const QString& path = {});
+  /// The editor's plan when valid.
+  const std::optional<bench::CampaignPlan>& plan() const { return plan_; }
+  QString planPath() const { return plan_path_; }
+  QString validationMessage() const;
+  bool isRunning() const { return running_; }
+  TrialQueueModel* queue() const { return queue_; }
+
+  // Run state, driven by the main window from the worker's signals.
+  void onStarted();
+  void onProgress(const ProgressInfo& info);
+  void onTrialDone(const TrialDoneInfo& info);
+  void onFinished(bool completed, const QString& stop_reason, const std::shared_ptr<const bench::StoredReport>& report);
+  void onFailed(const QString& message);
+  void onLog(const QString& line);
+  void setPausedState(bool paused);
+
+  // Widgets (tests drive them like an operator).
+  QPushButton* startButton() const { return start_button_; }
+  QPushButton* pauseButton() const { return pause_button_; }
+  QPushButton* abortButton() const { return abort_button_; }
+  QSpinBox* repeatsField() const { return repeats_; }
+  QLineEdit* azimuthsField() const { return azimuths_; }
+  QLabel* validationLabel() const { return validation_label_; }
+
+ signals:
+  void startRequested(const nf::bench::CampaignPlan& plan, const QString& plan_dir);
+  void pauseRequested(bool paused);
+  void abortRequested();
+  void planPathChanged(const QString& path);
+
+ private:
+  void buildEditor();
+  void fillFields(const bench::CampaignPlan& plan);
+  void validate();
+  void updateButtons();
+  QWidget* fieldForPath(const std::string& path) const;
+
+  nlohmann::json base_;  // the loaded plan's document: fields the editor does not show are kept
+  std::optional<bench::CampaignPlan> plan_;
+  QString plan_path_;
+  QString error_;
+  bool filling_ = false;
+  bool running_ = false;
+  bool paused_ = false;
+  QWidget* bad_field_ = nullptr;
+
+  QLineEdit* name_ = nullptr;
+  QLineEdit* azimuths_ = nullptr;
+  QSpinBox* repeats_ = nullptr;
+  std::map<est::Algorithm, QCheckBox*> algorithm_boxes_;
+  QDoubleSpinBox* settle_ = nullptr;
+  QDoubleSpinBox* coarse_ = nullptr;
+  QDoubleSpinBox* fine_ = nullptr;
+  QDoubleSpinBox* rotation_rate_ = nullptr;
+  QDoubleSpinBox* flip_time_ = nullptr;
+  QDoubleSpinBox* flip_duration_ = nullptr;
+  QComboBox* order_ = nullptr;
+  QSpinBox* order_seed_ = nullptr;
+  QSpinBox* max_attempts_ = nullptr;
+  std::map<est::Algorithm, std::pair<QDoubleSpinBox*, QDoubleSpinBox*>> limit_fields_;
+  QLabel* validation_label_ = nullptr;
+  QPushButton* load_button_ = nullptr;
+  QPushButton* save_button_ = nullptr;
+  QPushButton* start_button_ = nullptr;
+  QPushButton* pause_button_ = nullptr;
+  QPushButton* abort_button_ = nullptr;
+  QProgressBar* progress_ = nullptr;
+  QLabel* progress_label_ = nullptr;
+  QLabel* log_label_ = nullptr;
+  QTableView* queue_view_ = nullptr;
+  TrialQueueModel* queue_ = nullptr;
+};
+
+}  // namespace nf::ui
+
+Q_DECLARE_METATYPE(nf::bench::CampaignPlan)

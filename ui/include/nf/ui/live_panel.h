@@ -1,0 +1,58 @@
+#pragma once
+// The running trial: heading estimate with its ±σ band, gyro and accelerometer rates and the table
+// angle against IMU time, with the phase and the trial's label. A 10 Hz timer drains the worker's
+// live buffer; the plots coalesce their replots (PlotWidget), so nothing repaints per sample.
+#include <QWidget>
+
+#include <cstdint>
+#include <vector>
+
+class QLabel;
+class QTimer;
+
+namespace nf::ui {
+
+class BenchWorker;
+class PlotWidget;
+struct LiveBatch;
+
+class LivePanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  /// Drain period of the live buffer [ms] (10 Hz).
+  static constexpr int kDrainIntervalMs = 100;
+  /// Points kept per rate curve (a rolling window: 100 Hz × 1000 s).
+  static constexpr int kRollingPoints = 100000;
+
+  explicit LivePanel(QWidget* parent = nullptr);
+  /// Starts draining `worker` (GUI thread); nullptr stops.
+  void setWorker(BenchWorker* worker);
+  /// Drains once now (the timer's slot; tests call it directly).
+  void drain();
+  void clearTrial();
+
+  std::uint64_t samplesSeen() const { return samples_seen_; }
+  std::uint64_t samplesShown() const { return samples_shown_; }
+  QString trialLabel() const;
+  PlotWidget* headingPlot() const { return heading_plot_; }
+
+ private:
+  void addBatch(const LiveBatch& batch);
+
+  BenchWorker* worker_ = nullptr;
+  QTimer* timer_ = nullptr;
+  QLabel* trial_label_ = nullptr;
+  QLabel* phase_label_ = nullptr;
+  QLabel* counts_label_ = nullptr;
+  PlotWidget* heading_plot_ = nullptr;
+  PlotWidget* gyro_plot_ = nullptr;
+  PlotWidget* acc_plot_ = nullptr;
+  PlotWidget* table_plot_ = nullptr;
+  int trial_index_ = -1;
+  std::vector<double> est_t_, est_heading_, est_lo_, est_hi_;
+  std::uint64_t samples_seen_ = 0;
+  std::uint64_t samples_shown_ = 0;
+};
+
+}  // namespace nf::ui

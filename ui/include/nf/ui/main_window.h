@@ -1,0 +1,86 @@
+#pragma once
+// The desktop app's window: composes the panels as tabs and wires them to the campaign worker and
+// to each other; it holds no bench logic of its own. The emergency stop sits in the toolbar (red,
+// Esc / F12) and reaches both the hardware panel's table and a running campaign's table.
+#include <QMainWindow>
+#include <QString>
+#include <QStringList>
+
+#include <memory>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_report.h"
+
+class QAction;
+class QLabel;
+class QMenu;
+class QTabWidget;
+class QThread;
+
+namespace nf::ui {
+
+class BenchWorker;
+class CampaignPanel;
+class HardwarePanel;
+class LivePanel;
+
+struct MainWindowOptions {
+  bool simulated = false;  ///< --sim: simulated devices for campaigns and the hardware panel
+  QString db_path;         ///< empty: the last database (QSettings), else nfbench.db here
+  QString campaign_path;   ///< empty: the last plan (QSettings), if any
+};
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(const MainWindowOptions& options, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  HardwarePanel* hardwarePanel() const { return hardware_; }
+  CampaignPanel* campaignPanel() const { return campaign_; }
+  LivePanel* livePanel() const { return live_; }
+  QTabWidget* tabs() const { return tabs_; }
+  QAction* estopAction() const { return estop_action_; }
+  QAction* startAction() const { return start_action_; }
+  QString databasePath() const { return db_path_; }
+  void setDatabasePath(const QString& path);
+  /// The last campaign report (after a run ends), or nullptr.
+  std::shared_ptr<const bench::StoredReport> lastReport() const { return last_report_; }
+  /// Saves a PNG of every tab to `dir` as <n>-<tab>.png; returns the files written.
+  QStringList saveScreenshots(const QString& dir);
+
+ public slots:
+  void startCampaign();
+  void emergencyStop();
+
+ signals:
+  /// A campaign run ended (completed, stopped, or refused).
+  void campaignEnded(bool completed);
+
+ private:
+  void buildActions();
+  void updateRecentMenu();
+  void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
+                  std::shared_ptr<const bench::StoredReport> report);
+
+  MainWindowOptions options_;
+  QString db_path_;
+  QThread* worker_thread_ = nullptr;
+  BenchWorker* worker_ = nullptr;
+  QTabWidget* tabs_ = nullptr;
+  HardwarePanel* hardware_ = nullptr;
+  CampaignPanel* campaign_ = nullptr;
+  LivePanel* live_ = nullptr;
+  QLabel* results_placeholder_ = nullptr;
+  QLabel* db_label_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QAction* estop_action_ = nullptr;
+  QAction* start_action_ = nullptr;
+  QAction* pause_action_ = nullptr;
+  QAction* abort_action_ = nullptr;
+  bool paused_ = false;
+  std::shared_ptr<const bench::StoredReport> last_report_;
+};
+
+}  // namespace nf::ui

@@ -1,0 +1,537 @@
+#include "nf/ui/campaign_panel.h"
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QFile>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSpinBox>
+#include <QTableView>
+#include <QVBoxLayout>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace nf::ui {
+
+namespace {
+constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #c00000;";
+
+QString algorithmText(est::Algorithm a) { return QString::fromStdString(std::string(est::algorithmName(a))); }
+
+QString clock(double s) {
+  if (s < 0) return "--:--:--";
+  const long t = static_cast<long>(s + 0.5);
+  return QString("%1:%2:%3").arg(t / 3600, 2, 10, QChar('0')).arg((t / 60) % 60, 2, 10, QChar('0')).arg(t % 60, 2, 10, QChar('0'));
+}
+
+QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& unit) {
+  // The spin box's own range is wider than the plan allows, so an out-of-range value reaches the
+  // plan's validator and its message (which names the allowed range) rather than being clamped.
+  auto* f = new QDoubleSpinBox;
+  f->setRange(lo, hi);
+  f->setDecimals(decimals);
+  f->setSuffix(" " + unit);
+  f->setKeyboardTracking(true);
+  return f;
+}
+}  // namespace
+
+// --- TrialQueueModel ---------------------------------------------------------------------------
+
+void TrialQueueModel::setPlan(const bench::CampaignPlan& plan) {
+  beginResetModel();
+  rows_.clear();
+  for (const bench::TrialSpec& s : bench::planTrials(plan)) {
+    Row r;
+    r.spec = s;
+    rows_.push_back(r);
+  }
+  endResetModel();
+}
+
+void TrialQueueModel::changed(int row) { emit dataChanged(index(row, 0), index(row, kColumns - 1)); }
+
+void TrialQueueModel::onProgress(const ProgressInfo& info) {
+  if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
+  Row& r = rows_[static_cast<std::size_t>(info.index)];
+  r.status = QString("running: %1 %2%").arg(info.phase).arg(100.0 * info.trial_fraction, 0, 'f', 0);
+  r.attempt = info.attempt;
+  changed(info.index);
+}
+
+void TrialQueueModel::onTrialDone(const TrialDoneInfo& info) {
+  if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
+  Row& r = rows_[static_cast<std::size_t>(info.index)];
+  r.status = info.status;
+  if (info.has_error) r.heading_error_deg = info.heading_error_deg;
+  r.sigma_deg = info.heading_sigma_deg;
+  r.detail = info.reason;
+  changed(info.index);
+}
+
+void TrialQueueModel::setReport(const bench::StoredReport& report) {
+  beginResetModel();
+  for (const bench::TrialOutcome& t : report.report.trials) {
+    if (t.index < 0 || t.index >= static_cast<int>(rows_.size())) continue;
+    Row& r = rows_[static_cast<std::size_t>(t.index)];
+    r.status = QString::fromStdString(std::string(bench::trialStatusName(t.status)));
+    if (t.status == bench::TrialStatus::kCompleted) {
+      r.heading_error_deg = t.heading_error_deg;
+      r.sigma_deg = t.heading_sigma_deg;
+    }
+    const auto v = report.report.verdicts.find(t.index);
+    r.verdict = v == report.report.verdicts.end() ? QString() : QString::fromStdString(std::string(bench::verdictName(v->second)));
+  }
+  endResetModel();
+}
+
+int TrialQueueModel::rowCount(const QModelIndex& parent) const {
+  return parent.isValid() ? 0 : static_cast<int>(rows_.size());
+}
+int TrialQueueModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : kColumns; }
+
+QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
+  if (!index.isValid() || index.row() >= static_cast<int>(rows_.size())) return {};
+  const Row& r = rows_[static_cast<std::size_t>(index.row())];
+  if (role == Qt::DisplayRole || role == Qt::UserRole) {
+    const bool raw = role == Qt::UserRole;
+    switch (index.column()) {
+      case kIndex: return r.spec.index + 1;
+      case kAzimuth: return raw ? QVariant(r.spec.azimuth_deg) : QVariant(QString::number(r.spec.azimuth_deg, 'f', 1));
+      case kAlgorithm: return algorithmText(r.spec.algorithm);
+      case kRepeat: return r.spec.repeat + 1;
+      case kStatus: return r.status;
+      case kAttempt: return r.attempt > 0 ? QVariant(r.attempt) : QVariant();
+      case kError:
+        if (!r.heading_error_deg) return {};
+        return raw ? QVariant(*r.heading_error_deg) : QVariant(QString::number(*r.heading_error_deg, 'f', 4));
+      case kSigma:
+        if (!r.sigma_deg) return {};
+        return raw ? QVariant(*r.sigma_deg) : QVariant(QString::number(*r.sigma_deg, 'f', 4));
+      case kVerdict: return r.verdict;
+      case kDetail: return r.detail;
+      default: return {};
+    }
+  }
+  if (role == Qt::TextAlignmentRole && index.column() != kDetail && index.column() != kStatus) {
+    return int(Qt::AlignRight | Qt::AlignVCenter);
+  }
+  if (role == Qt::ForegroundRole) {
+    if (r.verdict == "fail" || r.status == "failed" || r.status == "aborted") return QColor(0xb0, 0, 0);
+    if (r.verdict == "marginal") return QColor(0xa0, 0x60, 0);
+    if (r.verdict == "pass") return QColor(0, 0x80, 0);
+  }
+  return {};
+}
+
+QVariant TrialQueueModel::headerData(int section, Qt::Orientation orientation, int role) const {
+  if (orientation != Qt::Horizontal || role != Qt::DisplayRole) return {};
+  static const char* names[kColumns] = {"#",       "Azimuth [deg]",    "Algorithm", "Repeat", "Status",
+                                        "Attempt", "Error [deg]", "σ [deg]",   "Verdict", "Detail"};
+  return section >= 0 && section < kColumns ? QVariant(QString::fromUtf8(names[section])) : QVariant();
+}
+
+// --- CampaignPanel -----------------------------------------------------------------------------
+
+CampaignPanel::CampaignPanel(QWidget* parent) : QWidget(parent) {
+  buildEditor();
+  bench::CampaignPlan initial;
+  initial.name = "new campaign";
+  initial.azimuths_deg = {0.0, 90.0, 180.0, 270.0};
+  setPlan(bench::campaignPlanFromJson(bench::campaignPlanToJson(initial)));
+}
+
+void CampaignPanel::buildEditor() {
+  auto* plan_box = new QGroupBox("Plan");
+  auto* form = new QFormLayout(plan_box);
+  name_ = new QLineEdit;
+  form->addRow("Name", name_);
+  azimuths_ = new QLineEdit;
+  azimuths_->setPlaceholderText("comma-separated, e.g. 0, 90, 180, 270");
+  form->addRow("Azimuths [deg]", azimuths_);
+  repeats_ = new QSpinBox;
+  repeats_->setRange(0, 100000);
+  repeats_->setSuffix(" ×");
+  form->addRow("Repeats", repeats_);
+  auto* algorithms = new QHBoxLayout;
+  for (est::Algorithm a : est::kAllAlgorithms) {
+    auto* box = new QCheckBox(algorithmText(a));
+    algorithm_boxes_[a] = box;
+    algorithms->addWidget(box);
+  }
+  algorithms->addStretch(1);
+  form->addRow("Algorithms", algorithms);
+  settle_ = numberField(-1e6, 1e7, 1, "s");
+  coarse_ = numberField(-1e6, 1e7, 1, "s");
+  fine_ = numberField(-1e6, 1e7, 1, "s");
+  auto* durations = new QHBoxLayout;
+  durations->addWidget(new QLabel("settle"));
+  durations->addWidget(settle_);
+  durations->addWidget(new QLabel("coarse"));
+  durations->addWidget(coarse_);
+  durations->addWidget(new QLabel("fine"));
+  durations->addWidget(fine_);
+  form->addRow("Durations", durations);
+  rotation_rate_ = numberField(-1e4, 1e4, 2, "deg/s");
+  form->addRow("Rotation rate", rotation_rate_);
+  flip_time_ = numberField(-1e6, 1e7, 1, "s");
+  flip_duration_ = numberField(-1e6, 1e7, 1, "s");
+  auto* flip = new QHBoxLayout;
+  flip->addWidget(new QLabel("at"));
+  flip->addWidget(flip_time_);
+  flip->addWidget(new QLabel("lasting"));
+  flip->addWidget(flip_duration_);
+  form->addRow("Two-position flip", flip);
+  order_ = new QComboBox;
+  order_->addItems({"interleaved", "shuffled", "sequential"});
+  order_seed_ = new QSpinBox;
+  order_seed_->setRange(0, 2147483647);
+  order_seed_->setPrefix("seed ");
+  auto* order = new QHBoxLayout;
+  order->addWidget(order_);
+  order->addWidget(order_seed_);
+  form->addRow("Order", order);
+  max_attempts_ = new QSpinBox;
+  max_attempts_->setRange(0, 100000);
+  max_attempts_->setSuffix(" attempts");
+  form->addRow("Max attempts per trial", max_attempts_);
+
+  auto* limits_box = new QGroupBox("Acceptance limits |heading error|");
+  auto* limits = new QGridLayout(limits_box);
+  limits->addWidget(new QLabel("pass ≤"), 0, 1);
+  limits->addWidget(new QLabel("marginal ≤"), 0, 2);
+  int row = 1;
+  for (est::Algorithm a : est::kAllAlgorithms) {
+    auto* pass = numberField(-1e3, 1e3, 3, "deg");
+    auto* marginal = numberField(-1e3, 1e3, 3, "deg");
+    limit_fields_[a] = {pass, marginal};
+    limits->addWidget(new QLabel(algorithmText(a)), row, 0);
+    limits->addWidget(pass, row, 1);
+    limits->addWidget(marginal, row, 2);
+    ++row;
+  }
+
+  validation_label_ = new QLabel;
+  validation_label_->setWordWrap(true);
+
+  load_button_ = new QPushButton("Load plan...");
+  save_button_ = new QPushButton("Save plan...");
+  start_button_ = new QPushButton("Start");
+  start_button_->setToolTip("Start the campaign (Ctrl+R)");
+  pause_button_ = new QPushButton("Pause");
+  pause_button_->setToolTip("Hold before the next trial (Ctrl+P)");
+  abort_button_ = new QPushButton("Abort");
+  abort_button_->setToolTip("Stop the table, mark the running trial aborted (Ctrl+.)");
+  auto* buttons = new QHBoxLayout;
+  buttons->addWidget(load_button_);
+  buttons->addWidget(save_button_);
+  buttons->addStretch(1);
+  buttons->addWidget(start_button_);
+  buttons->addWidget(pause_button_);
+  buttons->addWidget(abort_button_);
+
+  progress_ = new QProgressBar;
+  progress_->setRange(0, 1000);
+  progress_->setValue(0);
+  progress_->setTextVisible(false);
+  progress_label_ = new QLabel("idle");
+  log_label_ = new QLabel;
+  log_label_->setWordWrap(true);
+
+  queue_ = new TrialQueueModel(this);
+  queue_view_ = new QTableView;
+  queue_view_->setModel(queue_);
+  queue_view_->verticalHeader()->setVisible(false);
+  queue_view_->horizontalHeader()->setStretchLastSection(true);
+  queue_view_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  queue_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  queue_view_->verticalHeader()->setDefaultSectionSize(22);
+  queue_view_->setColumnWidth(TrialQueueModel::kIndex, 40);
+  queue_view_->setColumnWidth(TrialQueueModel::kAzimuth, 100);
+  queue_view_->setColumnWidth(TrialQueueModel::kAlgorithm, 120);
+  queue_view_->setColumnWidth(TrialQueueModel::kRepeat, 60);
+  queue_view_->setColumnWidth(TrialQueueModel::kStatus, 160);
+  queue_view_->setColumnWidth(TrialQueueModel::kAttempt, 65);
+
+  auto* left = new QVBoxLayout;
+  left->addWidget(plan_box);
+  left->addWidget(limits_box);
+  left->addWidget(validation_label_);
+  left->addStretch(1);
+  auto* right = new QVBoxLayout;
+  right->addLayout(buttons);
+  right->addWidget(progress_);
+  right->addWidget(progress_label_);
+  right->addWidget(queue_view_, 1);
+  right->addWidget(log_label_);
+  auto* top = new QHBoxLayout(this);
+  top->addLayout(left, 0);
+  top->addLayout(right, 1);
+
+  auto revalidate = [this] {
+    if (!filling_) validate();
+  };
+  connect(name_, &QLineEdit::textEdited, this, revalidate);
+  connect(azimuths_, &QLineEdit::textEdited, this, revalidate);
+  connect(repeats_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
+  connect(order_seed_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
+  connect(max_attempts_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
+  connect(order_, qOverload<int>(&QComboBox::currentIndexChanged), this, revalidate);
+  for (auto& [a, box] : algorithm_boxes_) connect(box, &QCheckBox::toggled, this, revalidate);
+  for (QDoubleSpinBox* f : {settle_, coarse_, fine_, rotation_rate_, flip_time_, flip_duration_}) {
+    connect(f, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
+  }
+  for (auto& [a, fields] : limit_fields_) {
+    connect(fields.first, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
+    connect(fields.second, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
+  }
+
+  connect(load_button_, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Load campaign plan", plan_path_, "Campaign plans (*.json)");
+    if (path.isEmpty()) return;
+    QString error;
+    if (!loadPlanFile(path, &error)) validation_label_->setText("<b>Cannot load:</b> " + error.toHtmlEscaped());
+  });
+  connect(save_button_, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Save campaign plan", plan_path_, "Campaign plans (*.json)");
+    if (path.isEmpty()) return;
+    QString error;
+    if (!savePlanFile(path, &error)) validation_label_->setText("<b>Cannot save:</b> " + error.toHtmlEscaped());
+  });
+  connect(start_button_, &QPushButton::clicked, this, [this] {
+    if (!plan_ || running_) return;
+    const QString dir = plan_path_.isEmpty() ? QStringLiteral(".") : QFileInfo(plan_path_).absolutePath();
+    emit startRequested(*plan_, dir);
+  });
+  connect(pause_button_, &QPushButton::clicked, this, [this] {
+    if (running_) emit pauseRequested(!paused_);
+  });
+  connect(abort_button_, &QPushButton::clicked, this, [this] {
+    if (running_) emit abortRequested();
+  });
+}
+
+void CampaignPanel::fillFields(const bench::CampaignPlan& plan) {
+  filling_ = true;
+  name_->setText(QString::fromStdString(plan.name));
+  QStringList az;
+  for (double a : plan.azimuths_deg) az << QString::number(a, 'g', 10);
+  azimuths_->setText(az.join(", "));
+  repeats_->setValue(plan.repeats);
+  for (auto& [a, box] : algorithm_boxes_) {
+    box->setChecked(std::find(plan.algorithms.begin(), plan.algorithms.end(), a) != plan.algorithms.end());
+  }
+  settle_->setValue(plan.durations.settle_s);
+  coarse_->setValue(plan.durations.coarse_s);
+  fine_->setValue(plan.durations.fine_s);
+  rotation_rate_->setValue(plan.rotation_rate_deg_s);
+  flip_time_->setValue(plan.two_position.flip_time_s);
+  flip_duration_->setValue(plan.two_position.flip_duration_s);
+  order_->setCurrentText(QString::fromStdString(std::string(bench::orderModeName(plan.order.mode))));
+  order_seed_->setValue(static_cast<int>(plan.order.seed));
+  max_attempts_->setValue(plan.max_attempts);
+  for (auto& [a, fields] : limit_fields_) {
+    const auto it = plan.limits.find(a);
+    const bench::AcceptanceLimits l = it != plan.limits.end() ? it->second : bench::defaultLimits(a);
+    fields.first->setValue(l.pass_deg);
+    fields.second->setValue(l.marginal_deg);
+  }
+  filling_ = false;
+}
+
+void CampaignPanel::setPlan(const bench::CampaignPlan& plan, const QString& path) {
+  base_ = bench::campaignPlanToJson(plan);
+  plan_path_ = path;
+  fillFields(plan);
+  validate();
+  if (!path.isEmpty()) emit planPathChanged(path);
+}
+
+bool CampaignPanel::loadPlanFile(const QString& path, QString* error) {
+  try {
+    setPlan(bench::loadCampaignPlan(path.toStdString()), path);
+    return true;
+  } catch (const std::exception& e) {
+    if (error != nullptr) *error = QString::fromStdString(e.what());
+    return false;
+  }
+}
+
+bool CampaignPanel::savePlanFile(const QString& path, QString* error) {
+  if (!plan_) {
+    if (error != nullptr) *error = "the plan is not valid: " + error_;
+    return false;
+  }
+  std::ofstream out(path.toStdString());
+  out << bench::campaignPlanToJson(*plan_).dump(2) << "\n";
+  if (!out) {
+    if (error != nullptr) *error = path + ": cannot write";
+    return false;
+  }
+  plan_path_ = path;
+  emit planPathChanged(path);
+  return true;
+}
+
+QWidget* CampaignPanel::fieldForPath(const std::string& path) const {
+  auto starts = [&](const char* prefix) { return path.rfind(prefix, 0) == 0; };
+  if (starts("campaign.name")) return name_;
+  if (starts("campaign.azimuths_deg")) return azimuths_;
+  if (starts("campaign.repeats")) return repeats_;
+  if (starts("campaign.algorithms")) return algorithm_boxes_.begin()->second->parentWidget();
+  if (starts("campaign.durations.settle_s")) return settle_;
+  if (starts("campaign.durations.coarse_s")) return coarse_;
+  if (starts("campaign.durations.fine_s")) return fine_;
+  if (starts("campaign.rotation_rate_deg_s")) return rotation_rate_;
+  if (starts("campaign.two_position.flip_time_s")) return flip_time_;
+  if (starts("campaign.two_position.flip_duration_s")) return flip_duration_;
+  if (starts("campaign.order.seed")) return order_seed_;
+  if (starts("campaign.order")) return order_;
+  if (starts("campaign.max_attempts")) return max_attempts_;
+  for (const auto& [a, fields] : limit_fields_) {
+    const std::string prefix = "campaign.limits." + std::string(est::algorithmName(a));
+    if (starts(prefix.c_str())) return path.find("marginal") != std::string::npos ? fields.second : fields.first;
+  }
+  return nullptr;
+}
+
+void CampaignPanel::validate() {
+  nlohmann::json doc = base_;
+  std::string field_error;  // an azimuth that is not even a number: the editor's own message
+  doc["name"] = name_->text().toStdString();
+  nlohmann::json az = nlohmann::json::array();
+  const QStringList parts = azimuths_->text().split(',', Qt::SkipEmptyParts);
+  for (int i = 0; i < parts.size(); ++i) {
+    bool ok = false;
+    const double v = parts[i].trimmed().toDouble(&ok);
+    if (!ok && field_error.empty()) {
+      field_error = "campaign.azimuths_deg[" + std::to_string(i) + "]: '" + parts[i].trimmed().toStdString() +
+                    "' is not a number";
+    }
+    az.push_back(v);
+  }
+  doc["azimuths_deg"] = az;
+  doc["repeats"] = repeats_->value();
+  nlohmann::json algorithms = nlohmann::json::array();
+  for (est::Algorithm a : est::kAllAlgorithms) {
+    if (algorithm_boxes_.at(a)->isChecked()) algorithms.push_back(std::string(est::algorithmName(a)));
+  }
+  doc["algorithms"] = algorithms;
+  doc["durations"]["settle_s"] = settle_->value();
+  doc["durations"]["coarse_s"] = coarse_->value();
+  doc["durations"]["fine_s"] = fine_->value();
+  doc["rotation_rate_deg_s"] = rotation_rate_->value();
+  doc["two_position"]["flip_time_s"] = flip_time_->value();
+  doc["two_position"]["flip_duration_s"] = flip_duration_->value();
+  doc["order"]["mode"] = order_->currentText().toStdString();
+  doc["order"]["seed"] = order_seed_->value();
+  doc["max_attempts"] = max_attempts_->value();
+  nlohmann::json limits = nlohmann::json::object();
+  for (const auto& [a, fields] : limit_fields_) {
+    limits[std::string(est::algorithmName(a))] = {{"pass_deg", fields.first->value()},
+                                                  {"marginal_deg", fields.second->value()}};
+  }
+  doc["limits"] = limits;
+
+  if (bad_field_ != nullptr) bad_field_->setStyleSheet({});
+  bad_field_ = nullptr;
+  std::string message = field_error;
+  if (message.empty()) {
+    try {
+      plan_ = bench::campaignPlanFromJson(doc);
+      error_.clear();
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
+  }
+  if (!message.empty()) {
+    plan_.reset();
+    error_ = QString::fromStdString(message);
+    bad_field_ = fieldForPath(message.substr(0, message.find(": ")));
+    if (bad_field_ != nullptr) bad_field_->setStyleSheet(kBadFieldStyle);
+    validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() + "</span>");
+  } else {
+    const std::size_t n = bench::planTrials(*plan_).size();
+    validation_label_->setText(QString("<span style='color:#006000'>Plan valid: %1 trials.</span>").arg(n));
+    if (!running_) queue_->setPlan(*plan_);
+  }
+  updateButtons();
+}
+
+QString CampaignPanel::validationMessage() const { return error_; }
+
+void CampaignPanel::updateButtons() {
+  start_button_->setEnabled(plan_.has_value() && !running_);
+  start_button_->setToolTip(plan_ ? QString("Start the campaign (Ctrl+R)") : "Cannot start: " + error_);
+  pause_button_->setEnabled(running_);
+  pause_button_->setText(paused_ ? "Resume" : "Pause");
+  abort_button_->setEnabled(running_);
+  load_button_->setEnabled(!running_);
+}
+
+void CampaignPanel::onStarted() {
+  running_ = true;
+  paused_ = false;
+  if (plan_) queue_->setPlan(*plan_);
+  progress_->setValue(0);
+  progress_label_->setText("starting...");
+  log_label_->clear();
+  updateButtons();
+}
+
+void CampaignPanel::onProgress(const ProgressInfo& info) {
+  queue_->onProgress(info);
+  const double done = info.total > 0 ? (info.finished + info.trial_fraction) / info.total : 0.0;
+  progress_->setValue(static_cast<int>(std::lround(1000.0 * std::min(1.0, done))));
+  progress_label_->setText(QString("trial %1 of %2: %3 at %4 deg, %5 %6%   finished %7   ETA %8")
+                               .arg(info.position)
+                               .arg(info.total)
+                               .arg(info.algorithm)
+                               .arg(info.azimuth_deg, 0, 'f', 1)
+                               .arg(info.phase)
+                               .arg(100.0 * info.trial_fraction, 0, 'f', 0)
+                               .arg(info.finished)
+                               .arg(clock(info.eta_s)));
+}
+
+void CampaignPanel::onTrialDone(const TrialDoneInfo& info) { queue_->onTrialDone(info); }
+
+void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
+                               const std::shared_ptr<const bench::StoredReport>& report) {
+  running_ = false;
+  paused_ = false;
+  if (report) queue_->setReport(*report);
+  if (completed) progress_->setValue(1000);
+  progress_label_->setText(completed ? QString("campaign %1 completed").arg(report ? report->campaign_id : 0)
+                                     : "stopped: " + stop_reason + " (Start resumes it)");
+  updateButtons();
+}
+
+void CampaignPanel::onFailed(const QString& message) {
+  running_ = false;
+  paused_ = false;
+  progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b> " + message.toHtmlEscaped() + "</span>");
+  updateButtons();
+}
+
+void CampaignPanel::onLog(const QString& line) { log_label_->setText(line); }
+
+void CampaignPanel::setPausedState(bool paused) {
+  paused_ = paused;
+  if (paused) progress_label_->setText(progress_label_->text() + "   (pausing before the next trial)");
+  updateButtons();
+}
+
+}  // namespace nf::ui

@@ -1,0 +1,273 @@
+#include "nf/ui/main_window.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QDir>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFontDatabase>
+#include <QLabel>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QPlainTextEdit>
+#include <QPushButton>
+#include <QSettings>
+#include <QStatusBar>
+#include <QTabWidget>
+#include <QThread>
+#include <QToolBar>
+#include <QToolButton>
+#include <QtConcurrent/QtConcurrent>
+
+#include "nf/ui/bench_worker.h"
+#include "nf/ui/campaign_panel.h"
+#include "nf/ui/hardware_panel.h"
+#include "nf/ui/live_panel.h"
+
+namespace nf::ui {
+
+namespace {
+constexpr int kMaxRecentDatabases = 8;
+const char* kLastPlanKey = "campaign/last_plan";
+const char* kLastDbKey = "database/last";
+const char* kRecentDbKey = "database/recent";
+}  // namespace
+
+MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
+  setWindowTitle("nfbench — north-finding test bench");
+  QSettings settings;
+
+  worker_thread_ = new QThread(this);
+  worker_thread_->setObjectName("campaign");
+  worker_ = new BenchWorker;
+  worker_->moveToThread(worker_thread_);
+  connect(worker_thread_, &QThread::finished, worker_, &QObject::deleteLater);
+  worker_thread_->start();
+
+  hardware_ = new HardwarePanel(options.simulated);
+  campaign_ = new CampaignPanel;
+  live_ = new LivePanel;
+  live_->setWorker(worker_);
+
+  tabs_ = new QTabWidget;
+  tabs_->addTab(hardware_, "Hardware");
+  tabs_->addTab(campaign_, "Campaign");
+  tabs_->addTab(live_, "Live");
+  auto* results = new QPlainTextEdit;
+  results->setReadOnly(true);
+  results->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
+  results->setPlainText("No campaign report yet: run a campaign, or open a database (File > Open database).\n\n"
+                        "(The results table and plots panel of ui/plots is not in this build yet; this tab shows "
+                        "the RMS table of `nfbench report` meanwhile.)");
+  results->setObjectName("results_text");
+  tabs_->addTab(results, "Results");
+  for (const char* name : {"Allan", "Analysis"}) {
+    auto* placeholder = new QLabel(QString("The %1 panel (ui/plots) is not in this build yet.").arg(name));
+    placeholder->setAlignment(Qt::AlignCenter);
+    tabs_->addTab(placeholder, name);
+  }
+  setCentralWidget(tabs_);
+
+  db_label_ = new QLabel;
+  statusBar()->addPermanentWidget(db_label_);
+  buildActions();
+
+  QString db = options.db_path;
+  if (db.isEmpty()) db = QDir::current().absoluteFilePath("nfbench.db");
+  setDatabasePath(db);
+  QString plan_path = options.campaign_path;
+  if (plan_path.isEmpty()) plan_path = settings.value(kLastPlanKey).toString();
+  if (!plan_path.isEmpty()) {
+    QString error;
+    if (!campaign_->loadPlanFile(plan_path, &error)) statusBar()->showMessage("Cannot load plan: " + error, 10000);
+  }
+
+  connect(campaign_, &CampaignPanel::startRequested, this, [this] { startCampaign(); });
+  connect(campaign_, &CampaignPanel::pauseRequested, this, [this](bool paused) {
+    paused_ = paused;
+    worker_->setPaused(paused);
+    campaign_->setPausedState(paused);
+    pause_action_->setText(paused ? "Resume" : "Pause");
+  });
+  connect(campaign_, &CampaignPanel::abortRequested, this, [this] { worker_->requestAbort(); });
+  connect(campaign_, &CampaignPanel::planPathChanged, this,
+          [](const QString& path) { QSettings().setValue(kLastPlanKey, QFileInfo(path).absoluteFilePath()); });
+
+  connect(worker_, &BenchWorker::started, campaign_, [this](qint64) { campaign_->onStarted(); });
+  connect(worker_, &BenchWorker::progress, campaign_, &CampaignPanel::onProgress);
+  connect(worker_, &BenchWorker::trialDone, campaign_, &CampaignPanel::onTrialDone);
+  connect(worker_, &BenchWorker::trialDone, hardware_, [this](const TrialDoneInfo& info) {
+    hardware_->showImuIntegrity(info.integrity, QString("campaign trial %1").arg(info.index + 1));
+  });
+  connect(worker_, &BenchWorker::logLine, campaign_, &CampaignPanel::onLog);
+  connect(worker_, &BenchWorker::logLine, this, [this](const QString& line) { statusBar()->showMessage(line, 10000); });
+  connect(worker_, &BenchWorker::finished, this, &MainWindow::onFinished);
+  connect(worker_, &BenchWorker::failed, this, [this](const QString& message) {
+    campaign_->onFailed(message);
+    statusBar()->showMessage("Run refused: " + message, 15000);
+    emit campaignEnded(false);
+  });
+}
+
+MainWindow::~MainWindow() {
+  // A campaign still running is aborted (its table stopped, the trial marked aborted) before the
+  // thread ends, so the database is left resumable.
+  worker_->requestAbort();
+  worker_thread_->quit();
+  worker_thread_->wait();
+}
+
+void MainWindow::buildActions() {
+  QMenu* file = menuBar()->addMenu("&File");
+  QAction* open_plan = file->addAction("Open plan...");
+  connect(open_plan, &QAction::triggered, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Open campaign plan", {}, "Campaign plans (*.json)");
+    QString error;
+    if (!path.isEmpty() && !campaign_->loadPlanFile(path, &error)) statusBar()->showMessage(error, 10000);
+  });
+  QAction* save_plan = file->addAction("Save plan as...");
+  connect(save_plan, &QAction::triggered, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
+    QString error;
+    if (!path.isEmpty() && !campaign_->savePlanFile(path, &error)) statusBar()->showMessage(error, 10000);
+  });
+  file->addSeparator();
+  QAction* open_db = file->addAction("Open database...");
+  connect(open_db, &QAction::triggered, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Open or create database", db_path_, "SQLite (*.db)",
+                                                      nullptr, QFileDialog::DontConfirmOverwrite);
+    if (!path.isEmpty()) setDatabasePath(path);
+  });
+  recent_menu_ = file->addMenu("Recent databases");
+  file->addSeparator();
+  QAction* quit = file->addAction("Quit");
+  quit->setShortcut(QKeySequence::Quit);
+  connect(quit, &QAction::triggered, this, &QWidget::close);
+
+  QMenu* run = menuBar()->addMenu("&Campaign");
+  start_action_ = run->addAction("Start");
+  start_action_->setShortcut(QKeySequence("Ctrl+R"));
+  connect(start_action_, &QAction::triggered, this, &MainWindow::startCampaign);
+  pause_action_ = run->addAction("Pause");
+  pause_action_->setShortcut(QKeySequence("Ctrl+P"));
+  connect(pause_action_, &QAction::triggered, campaign_->pauseButton(), &QPushButton::click);
+  abort_action_ = run->addAction("Abort");
+  abort_action_->setShortcut(QKeySequence("Ctrl+."));
+  connect(abort_action_, &QAction::triggered, campaign_->abortButton(), &QPushButton::click);
+
+  QToolBar* bar = addToolBar("Emergency stop");
+  bar->setMovable(false);
+  bar->setObjectName("estop_toolbar");
+  estop_action_ = new QAction("EMERGENCY STOP  (Esc / F12)", this);
+  estop_action_->setShortcuts({QKeySequence(Qt::Key_Escape), QKeySequence(Qt::Key_F12)});
+  estop_action_->setShortcutContext(Qt::ApplicationShortcut);
+  estop_action_->setToolTip("Stop the turntable now (hardware panel and running campaign); Esc or F12");
+  connect(estop_action_, &QAction::triggered, this, &MainWindow::emergencyStop);
+  bar->addAction(estop_action_);
+  if (auto* button = qobject_cast<QToolButton*>(bar->widgetForAction(estop_action_))) {
+    button->setObjectName("estop_button");
+    button->setStyleSheet("QToolButton { background: #c00000; color: white; font-weight: bold; font-size: 14pt;"
+                          " padding: 6px 24px; border-radius: 4px; } QToolButton:pressed { background: #800000; }");
+  }
+  bar->addSeparator();
+  bar->addAction(start_action_);
+  bar->addAction(pause_action_);
+  bar->addAction(abort_action_);
+  addAction(estop_action_);  // the shortcut works whichever tab has focus
+}
+
+void MainWindow::setDatabasePath(const QString& path) {
+  db_path_ = QFileInfo(path).absoluteFilePath();
+  db_label_->setText("Database: " + db_path_);
+  QSettings settings;
+  settings.setValue(kLastDbKey, db_path_);
+  QStringList recent = settings.value(kRecentDbKey).toStringList();
+  recent.removeAll(db_path_);
+  recent.prepend(db_path_);
+  while (recent.size() > kMaxRecentDatabases) recent.removeLast();
+  settings.setValue(kRecentDbKey, recent);
+  updateRecentMenu();
+}
+
+void MainWindow::updateRecentMenu() {
+  recent_menu_->clear();
+  for (const QString& path : QSettings().value(kRecentDbKey).toStringList()) {
+    QAction* a = recent_menu_->addAction(path);
+    connect(a, &QAction::triggered, this, [this, path] { setDatabasePath(path); });
+  }
+}
+
+void MainWindow::startCampaign() {
+  if (campaign_->isRunning()) return;
+  if (!campaign_->plan()) {
+    statusBar()->showMessage("Cannot start: " + campaign_->validationMessage(), 10000);
+    tabs_->setCurrentWidget(campaign_);
+    return;
+  }
+  CampaignJob job;
+  job.plan = *campaign_->plan();
+  job.plan_dir = campaign_->planPath().isEmpty() ? QStringLiteral(".").toStdString()
+                                                 : QFileInfo(campaign_->planPath()).absolutePath().toStdString();
+  job.db_path = db_path_.toStdString();
+  job.force_simulated = options_.simulated;
+  // Start after a stopped run of this plan continues it, as `nfbench run --resume` would.
+  job.resume = last_report_ && last_report_->plan == job.plan &&
+               static_cast<int>(last_report_->report.trials.size()) > 0 &&
+               std::any_of(last_report_->report.trials.begin(), last_report_->report.trials.end(),
+                           [](const bench::TrialOutcome& t) { return t.status != bench::TrialStatus::kCompleted; });
+  paused_ = false;
+  worker_->setPaused(false);
+  pause_action_->setText("Pause");
+  live_->clearTrial();
+  campaign_->onStarted();
+  tabs_->setCurrentWidget(live_);
+  statusBar()->showMessage(job.resume ? "Resuming the campaign..." : "Campaign started", 5000);
+  QMetaObject::invokeMethod(worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
+}
+
+void MainWindow::emergencyStop() {
+  hardware_->emergencyStop();
+  // Off the GUI thread: the worker's e-stop takes a lock the worker holds while it swaps tables.
+  BenchWorker* w = worker_;
+  QtConcurrent::run([w] { w->emergencyStop(); });
+  statusBar()->showMessage("EMERGENCY STOP sent", 15000);
+}
+
+void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
+                            std::shared_ptr<const bench::StoredReport> report) {
+  last_report_ = report;
+  campaign_->onFinished(completed, stop_reason, report);
+  live_->drain();
+  if (report) {
+    if (auto* results = tabs_->findChild<QPlainTextEdit*>("results_text")) {
+      results->setPlainText(QString("Campaign %1 '%2' (%3)\n\n%4")
+                                .arg(campaign_id)
+                                .arg(QString::fromStdString(report->plan.name))
+                                .arg(db_path_)
+                                .arg(QString::fromStdString(bench::formatRmsTable(report->report))));
+    }
+  }
+  statusBar()->showMessage(completed ? QString("Campaign %1 completed").arg(campaign_id)
+                                     : QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason),
+                           15000);
+  emit campaignEnded(completed);
+}
+
+QStringList MainWindow::saveScreenshots(const QString& dir) {
+  QDir().mkpath(dir);
+  QStringList written;
+  const int current = tabs_->currentIndex();
+  for (int i = 0; i < tabs_->count(); ++i) {
+    tabs_->setCurrentIndex(i);
+    QApplication::processEvents();
+    for (auto* plot : tabs_->widget(i)->findChildren<QWidget*>()) plot->update();
+    QApplication::processEvents();
+    const QString name = QString("%1-%2.png").arg(i + 1).arg(tabs_->tabText(i).toLower());
+    const QString path = QDir(dir).filePath(name);
+    if (grab().save(path)) written << path;
+  }
+  tabs_->setCurrentIndex(current);
+  return written;
+}
+
+}  // namespace nf::ui
