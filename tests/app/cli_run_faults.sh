@@ -24,6 +24,13 @@ grep -q "suspended: IMU silent" "$tmp/err" || fail "stall: not suspended: $(cat 
 grep -q "resumed after" "$tmp/err" || fail "stall: not resumed: $(cat "$tmp/err")"
 grep -q "8 of 8 trials finished" "$tmp/out" || fail "stall: $(cat "$tmp/out")"
 
+# 2b. A drive fault raised by the turntable in trial 3: the trial fails naming the fault, the
+#     runner suspends until the devices are healthy, and the retry finishes it.
+"$NFBENCH" run --campaign "$plan" --db "$tmp/drive.db" --quiet --sim-fault drive-fault:3:25 >"$tmp/out" 2>"$tmp/err" ||
+  fail "drive fault: run exited $?: $(cat "$tmp/err")"
+grep -q "trial 4 attempt 1 failed: turntable fault: drive fault" "$tmp/err" || fail "drive fault: $(cat "$tmp/err")"
+grep -q "8 of 8 trials finished" "$tmp/out" || fail "drive fault: $(cat "$tmp/out")"
+
 # 3. E-stop in trial 2: the campaign pauses (exit 1, one line saying why), the table is stopped;
 #    --resume runs the rest.
 if "$NFBENCH" run --campaign "$plan" --db "$tmp/estop.db" --quiet --sim-fault estop:2:25 >"$tmp/out" 2>"$tmp/err"; then
