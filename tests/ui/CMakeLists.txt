@@ -1,2 +1,11 @@
 set(CMAKE_AUTOMOC ON)
 add_subdirectory(plots)
+
+# The desktop app through its widgets, offscreen: its own main() makes the QApplication (and
+# defaults QT_QPA_PLATFORM=offscreen, so test discovery cannot fail on a headless machine).
+add_executable(test_gui test_gui.cpp)
+target_link_libraries(test_gui PRIVATE nf::ui Qt5::Test GTest::gtest)
+target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+nf_setup_target(test_gui)
+gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST
+                     PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")

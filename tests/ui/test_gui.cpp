@@ -1,0 +1,172 @@
+// The desktop app through its widgets, offscreen: the window and its tabs, a simulated campaign
+// started by clicking Start against the stored report, the e-stop against the simulated table's
+// Modbus status, and the editor's validation blocking Start.
+#include <gtest/gtest.h>
+
+#include <QAction>
+#include <QApplication>
+#include <QDir>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPlainTextEdit>
+#include <QPushButton>
+#include <QSignalSpy>
+#include <QSpinBox>
+#include <QStandardPaths>
+#include <QTabWidget>
+#include <QTemporaryDir>
+#include <QTest>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "nf/bench/campaign_report.h"
+#include "nf/database/store.h"
+#include "nf/hal/turntable.h"
+#include "nf/ui/campaign_panel.h"
+#include "nf/ui/hardware_panel.h"
+#include "nf/ui/live_panel.h"
+#include "nf/ui/main_window.h"
+
+namespace {
+
+using nf::ui::MainWindow;
+using nf::ui::MainWindowOptions;
+using nf::ui::TrialQueueModel;
+
+const QString kTinyCampaign = QString(NF_TEST_DATA_DIR) + "/tiny-campaign.json";
+
+class GuiTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(dir_.isValid());
+    options_.simulated = true;
+    options_.db_path = dir_.filePath("gui.db");
+    options_.campaign_path = kTinyCampaign;
+  }
+  QTemporaryDir dir_;
+  MainWindowOptions options_;
+};
+
+TEST_F(GuiTest, WindowHasEveryTabAndTheEstopInTheToolbar) {
+  MainWindow window(options_);
+  window.resize(1280, 800);
+  window.show();
+  QStringList tabs;
+  for (int i = 0; i < window.tabs()->count(); ++i) tabs << window.tabs()->tabText(i);
+  EXPECT_EQ(tabs, (QStringList{"Hardware", "Campaign", "Live", "Results", "Allan", "Analysis"}));
+  EXPECT_TRUE(window.estopAction()->shortcuts().contains(QKeySequence(Qt::Key_Escape)));
+  EXPECT_TRUE(window.estopAction()->shortcuts().contains(QKeySequence(Qt::Key_F12)));
+  EXPECT_EQ(window.startAction()->shortcut(), QKeySequence("Ctrl+R"));
+  EXPECT_EQ(window.databasePath(), QFileInfo(options_.db_path).absoluteFilePath());
+  ASSERT_TRUE(window.campaignPanel()->plan().has_value()) << window.campaignPanel()->validationMessage().toStdString();
+  EXPECT_EQ(window.campaignPanel()->plan()->name, "gui test campaign");
+  EXPECT_EQ(window.campaignPanel()->queue()->rowCount(), 4);
+}
+
+TEST_F(GuiTest, BadFieldBlocksStartAndTheMessageNamesIt) {
+  MainWindow window(options_);
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->startButton()->isEnabled());
+
+  panel->repeatsField()->setValue(0);
+  EXPECT_FALSE(panel->startButton()->isEnabled());
+  EXPECT_FALSE(panel->plan().has_value());
+  EXPECT_TRUE(panel->validationMessage().startsWith("campaign.repeats:")) << panel->validationMessage().toStdString();
+  EXPECT_TRUE(panel->validationLabel()->text().contains("campaign.repeats"));
+  EXPECT_FALSE(panel->repeatsField()->styleSheet().isEmpty());  // highlighted
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  panel->startButton()->click();
+  window.startAction()->trigger();
+  EXPECT_FALSE(panel->isRunning());
+
+  panel->repeatsField()->setValue(1);
+  EXPECT_TRUE(panel->startButton()->isEnabled());
+  EXPECT_TRUE(panel->repeatsField()->styleSheet().isEmpty());
+
+  QTest::keyClicks(panel->azimuthsField(), ", 400");  // "0, 90, 400"
+  EXPECT_FALSE(panel->startButton()->isEnabled());
+  EXPECT_EQ(panel->validationMessage(), "campaign.azimuths_deg[2]: 400 is outside [0, 360)");
+  EXPECT_FALSE(panel->azimuthsField()->styleSheet().isEmpty());
+  EXPECT_TRUE(panel->repeatsField()->styleSheet().isEmpty());  // only the bad field is red
+
+  panel->azimuthsField()->clear();
+  QTest::keyClicks(panel->azimuthsField(), "0, ninety");
+  EXPECT_FALSE(panel->startButton()->isEnabled());
+  EXPECT_EQ(panel->validationMessage(), "campaign.azimuths_deg[1]: 'ninety' is not a number");
+}
+
+TEST_F(GuiTest, SimulatedCampaignStartedFromTheUiMatchesTheStoredReport) {
+  MainWindow window(options_);
+  window.resize(1280, 800);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  EXPECT_TRUE(window.campaignPanel()->isRunning());
+  ASSERT_TRUE(ended.wait(60000));
+  ASSERT_EQ(ended.count(), 1);
+  EXPECT_TRUE(ended.at(0).at(0).toBool());
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
+  const TrialQueueModel* queue = window.campaignPanel()->queue();
+  ASSERT_EQ(stored.report.trials.size(), 4u);
+  ASSERT_EQ(queue->rowCount(), 4);
+  for (const nf::bench::TrialOutcome& t : stored.report.trials) {
+    SCOPED_TRACE(t.index);
+    const int row = t.index;
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kStatus), Qt::DisplayRole).toString(), "completed");
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kAlgorithm), Qt::DisplayRole).toString().toStdString(),
+              std::string(nf::est::algorithmName(t.algorithm)));
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kAzimuth), Qt::UserRole).toDouble(), t.azimuth_deg);
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kError), Qt::UserRole).toDouble(), t.heading_error_deg);
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kSigma), Qt::UserRole).toDouble(), t.heading_sigma_deg);
+    EXPECT_EQ(queue->data(queue->index(row, TrialQueueModel::kVerdict), Qt::DisplayRole).toString().toStdString(),
+              std::string(nf::bench::verdictName(stored.report.verdicts.at(t.index))));
+    // The truth is 30 deg: a completed 30 s trial is within a few degrees of it.
+    EXPECT_LT(std::abs(t.heading_error_deg), 10.0);
+  }
+  // The results tab shows `nfbench report`'s RMS table of that database.
+  const auto* results = window.findChild<QPlainTextEdit*>("results_text");
+  ASSERT_NE(results, nullptr);
+  EXPECT_TRUE(results->toPlainText().contains(QString::fromStdString(nf::bench::formatRmsTable(stored.report))));
+  // Live samples reached the live panel, decimated at speed max but all counted.
+  window.livePanel()->drain();
+  EXPECT_GT(window.livePanel()->samplesSeen(), 4u * 100u * 30u);
+  EXPECT_GT(window.livePanel()->samplesShown(), 0u);
+  EXPECT_LT(window.livePanel()->samplesShown(), window.livePanel()->samplesSeen());
+  EXPECT_TRUE(window.livePanel()->trialLabel().startsWith("trial 4 of 4"));
+}
+
+TEST_F(GuiTest, EmergencyStopStopsTheSimulatedTable) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  hw->rateField()->setValue(20.0);
+  hw->runButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(std::abs(hw->lastStatus().rate_deg_s) > 5.0, 10000);
+  EXPECT_FALSE(hw->lastStatus().flags & nf::hal::status_bit::kEstop);
+
+  window.estopAction()->trigger();
+  QTRY_VERIFY_WITH_TIMEOUT((hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 &&
+                               hw->lastStatus().rate_deg_s == 0.0,
+                           10000);
+  EXPECT_TRUE(hw->statusText().contains("estop")) << hw->statusText().toStdString();
+  EXPECT_TRUE(hw->statusText().contains("0.000 deg/s")) << hw->statusText().toStdString();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (std::getenv("QT_QPA_PLATFORM") == nullptr) setenv("QT_QPA_PLATFORM", "offscreen", 1);
+  QTemporaryDir runtime_dir;  // silences Qt's XDG_RUNTIME_DIR warning
+  if (std::getenv("XDG_RUNTIME_DIR") == nullptr) setenv("XDG_RUNTIME_DIR", runtime_dir.path().toUtf8().constData(), 1);
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("nfbench-test");
+  QStandardPaths::setTestModeEnabled(true);  // QSettings off the user's real configuration
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
