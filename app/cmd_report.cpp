@@ -6,6 +6,14 @@
 #include "nf/bench/campaign_report.h"
 #include "nf/database/store.h"
 
+#ifdef NF_WITH_GUI
+#include <QApplication>
+#include <cstdlib>
+#include <memory>
+
+#include "nf/ui/plots/report_plots.h"
+#endif
+
 namespace nf::app {
 namespace {
 
@@ -22,16 +30,35 @@ void run(const ReportArgs& args) {
   if (args.format != "csv" && args.format != "md" && args.format != "html") {
     throw std::runtime_error("--format '" + args.format + "' is not one of csv, md, html");
   }
+#ifndef NF_WITH_GUI
   if (!args.plots.empty()) {
     throw std::runtime_error("--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
   }
+#endif
   db::OpenMode mode;
   mode.create_if_missing = false;
-  mode.read_only = true;
-  const db::Store store = db::Store::open(args.db, mode);
+  // --plots stores the rendered Allan and convergence plots in the database's plots table.
+  mode.read_only = args.plots.empty();
+  db::Store store = db::Store::open(args.db, mode);
   std::optional<db::RowId> id;
   if (args.campaign) id = *args.campaign;
   const bench::StoredReport stored = bench::loadStoredReport(store, id);
+#ifdef NF_WITH_GUI
+  if (!args.plots.empty()) {
+    // Qwt plots are widgets: a QApplication on the offscreen platform, so no display is needed.
+    if (!std::getenv("QT_QPA_PLATFORM")) setenv("QT_QPA_PLATFORM", "offscreen", 0);
+    std::unique_ptr<QApplication> qapp;
+    if (!QCoreApplication::instance()) {
+      static int argc = 1;
+      static char arg0[] = "nfbench";
+      static char* argv[] = {arg0, nullptr};
+      qapp = std::make_unique<QApplication>(argc, argv);
+    }
+    const std::vector<std::string> written =
+        ui::renderReportPlots(store, &store, stored.campaign_id, args.plots, {"png", "svg", "pdf"});
+    std::cerr << "wrote " << written.size() << " plot files to " << args.plots << "\n";
+  }
+#endif
   std::string text;
   if (args.format == "csv") {
     text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);

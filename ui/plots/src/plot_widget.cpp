@@ -335,7 +335,7 @@ void PlotWidget::clear() {
     delete m;
   }
   impl_->markers.clear();
-  impl_->schedule();
+  clearRanges();
 }
 
 QStringList PlotWidget::curveNames() const { return impl_->order; }
@@ -465,8 +465,9 @@ void PlotWidget::addVerticalMarker(double x, const QString& label, const QColor&
   impl_->schedule();
 }
 
-void PlotWidget::addHorizontalMarker(double y, const QString& label, const QColor& color) {
+void PlotWidget::addHorizontalMarker(double y, const QString& label, const QColor& color, Qt::Alignment side) {
   auto* m = makeMarker(label, color, QwtPlotMarker::HLine);
+  m->setLabelAlignment(Qt::AlignLeft | (side & Qt::AlignBottom ? Qt::AlignBottom : Qt::AlignTop));
   m->setYValue(y);
   m->attach(impl_->plot);
   impl_->markers.push_back(m);

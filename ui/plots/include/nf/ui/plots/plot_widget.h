@@ -58,7 +58,7 @@ class PlotWidget : public QWidget {
   void addCurve(const QString& name, const CurveOptions& options = {});
   bool hasCurve(const QString& name) const;
   void removeCurve(const QString& name);
-  void clear();  // every curve, bar chart and marker
+  void clear();  // every curve, bar chart and marker; axes back to autoscale
   QStringList curveNames() const;
   // Number of samples held by a curve (for tests and status bars); 0 for an unknown name.
   int sampleCount(const QString& name) const;
@@ -77,9 +77,11 @@ class PlotWidget : public QWidget {
   // values[category][series]. Replaces any previous bar chart.
   void setBars(const QStringList& categories, const QStringList& series,
                const std::vector<std::vector<double>>& values);
-  // A vertical or horizontal reference line with a label (e.g. the true heading).
+  // A vertical or horizontal reference line with a label (e.g. the true heading); the label sits
+  // above (AlignTop) or below (AlignBottom) a horizontal line, right of a vertical one.
   void addVerticalMarker(double x, const QString& label, const QColor& color = Qt::darkGray);
-  void addHorizontalMarker(double y, const QString& label, const QColor& color = Qt::darkGray);
+  void addHorizontalMarker(double y, const QString& label, const QColor& color = Qt::darkGray,
+                           Qt::Alignment side = Qt::AlignTop);
 
   // Repaint now instead of at the next tick (before grab() or renderTo()).
   void replotNow();
