@@ -13,6 +13,7 @@
 #include <QSignalSpy>
 #include <QSpinBox>
 #include <QStandardPaths>
+#include <QStatusBar>
 #include <QTabWidget>
 #include <QTemporaryDir>
 #include <QTest>
@@ -156,6 +157,35 @@ TEST_F(GuiTest, EmergencyStopStopsTheSimulatedTable) {
                            10000);
   EXPECT_TRUE(hw->statusText().contains("estop")) << hw->statusText().toStdString();
   EXPECT_TRUE(hw->statusText().contains("0.000 deg/s")) << hw->statusText().toStdString();
+}
+
+TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
+  MainWindow window(options_);
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->plan().has_value());
+  nf::bench::CampaignPlan paced = *panel->plan();
+  paced.devices.simulation.speed = 20.0;  // a trial lasts about two wall seconds
+  panel->setPlan(paced);
+  window.show();
+  QApplication::setActiveWindow(&window);
+  ASSERT_TRUE(QTest::qWaitForWindowActive(&window));
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  panel->startButton()->click();
+  const TrialQueueModel* queue = panel->queue();
+  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].status.startsWith("running: coarse"), 20000);
+  QTest::keyClick(window.tabs(), Qt::Key_F12);  // the operator's shortcut, whichever tab has focus
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  EXPECT_FALSE(ended.at(0).at(0).toBool());
+  EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop")) << window.statusBar()->currentMessage().toStdString();
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
+  ASSERT_FALSE(stored.report.trials.empty());
+  EXPECT_EQ(stored.report.trials[0].status, nf::bench::TrialStatus::kAborted);
+  EXPECT_EQ(queue->rows()[0].status, "aborted");
+  for (const auto& t : stored.report.trials) EXPECT_NE(t.status, nf::bench::TrialStatus::kCompleted);
 }
 
 }  // namespace

@@ -86,9 +86,15 @@ void BenchWorker::setCurrentTurntable(hal::Turntable* table) {
 }
 
 bool BenchWorker::emergencyStop() {
-  abort_.store(true);
   std::lock_guard<std::mutex> lock(table_mutex_);
-  if (current_table_ == nullptr) return false;
+  if (current_table_ == nullptr) {
+    // Between trials (or in recovery): no table to stop, so make sure no further trial starts one.
+    if (running_.load()) abort_.store(true);
+    return false;
+  }
+  // The trial sees the latched e-stop and the runner pauses the campaign with "emergency stop"
+  // (resumable once cleared); an abort here would hide that reason behind "aborted".
+
   try {
     current_table_->emergencyStop();
   } catch (const std::exception&) {

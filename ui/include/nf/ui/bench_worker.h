@@ -80,8 +80,9 @@ class BenchWorker : public QObject {
   void setPaused(bool paused) { pause_.store(paused); }
   void requestAbort() { abort_.store(true); }
   bool running() const { return running_.load(); }
-  /// Any thread (never blocks on the worker): e-stops the running trial's turntable, and aborts the
-  /// run so no further trial moves the table. Returns false when no trial holds a turntable.
+  /// Any thread (never blocks on the worker): e-stops the running trial's turntable (the runner then
+  /// pauses the campaign), or between trials aborts the run so no further trial moves the table.
+  /// Returns false when no trial holds a turntable.
   bool emergencyStop();
   /// GUI thread, from its drain timer: everything buffered since the previous call.
   LiveBatch takeLive();
