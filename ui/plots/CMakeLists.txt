@@ -6,4 +6,10 @@ nf_add_library(ui_plots
     src/plot_widget.cpp
     include/nf/ui/plots/report_plots.h
     src/report_plots.cpp
-  DEPS nf::bench nf::database nf::estimation Qt5::Widgets Qt5::Svg Qt5::PrintSupport Qwt::Qwt)
+    include/nf/ui/plots/results_panel.h
+    src/results_panel.cpp
+    include/nf/ui/plots/allan_panel.h
+    src/allan_panel.cpp
+    include/nf/ui/plots/analysis_panel.h
+    src/analysis_panel.cpp
+  DEPS nf::bench nf::database nf::estimation Qt5::Widgets Qt5::Concurrent Qt5::Svg Qt5::PrintSupport Qwt::Qwt)

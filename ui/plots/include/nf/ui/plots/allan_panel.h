@@ -1,0 +1,61 @@
+#pragma once
+// Allan deviation of a rate record (a data file, or a campaign's stored east-gyro curves before
+// and after compensation): the log-log plot with confidence bars, the fitted noise model and its
+// terms, and the terms with their intervals in a table (nf::est::allan, the same fit as
+// `nfbench allan`).
+#include <QString>
+#include <QWidget>
+
+#include <memory>
+#include <vector>
+
+#include "nf/estimation/allan.h"
+#include "nf/estimation/allan_fit.h"
+
+class QStandardItemModel;
+
+namespace nf::ui {
+
+class PlotWidget;
+
+class AllanPanel : public QWidget {
+  Q_OBJECT
+ public:
+  enum class RateUnit { kDegPerHour, kDegPerSecond, kRadPerSecond };
+
+  explicit AllanPanel(QWidget* parent = nullptr);
+  ~AllanPanel() override;
+
+  /// Rate samples in `unit` at sample_rate_hz: the octave Allan curve (overlapping estimator),
+  /// converted to deg/h, then the fit (no quantization/ramp terms unless the options say so).
+  void setRateData(const QString& name, const std::vector<double>& rate, double sample_rate_hz, RateUnit unit);
+  /// A text/CSV column (1-based) or, for a .bin/.f64 file, raw float64 (rate_file.h readers).
+  bool loadRateFile(const QString& path, int column, double sample_rate_hz, RateUnit unit);
+  /// The campaign's stored east-gyro curves (deg/h); the last dataset is fitted. id <= 0: latest.
+  bool loadStoredCurves(const QString& db_path, long long campaign_id);
+
+  void setFitOptions(const est::allan::FitOptions& options);
+  const est::allan::FitOptions& fitOptions() const;
+
+  /// The fitted curve (deg/h) and its fit; fitValid() is false when the fit threw (lastError()).
+  const std::vector<est::allan::Point>& fittedCurve() const;
+  const est::allan::NoiseFit& fit() const;
+  bool fitValid() const;
+  /// term, value, lo, hi, unit (datasheet units: deg/sqrt(h), deg/h, deg/h/sqrt(h)).
+  QStandardItemModel* termsModel() const;
+  PlotWidget* plot() const;
+  QString lastError() const;
+  bool exportPlot(const QString& path);    ///< .png | .svg | .pdf
+  bool exportTerms(const QString& path);   ///< CSV of the terms table
+
+ signals:
+  void errorOccurred(const QString& message);
+
+ private:
+  void refit();
+  void fail(const QString& message);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nf::ui

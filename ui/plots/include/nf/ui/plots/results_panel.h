@@ -1,0 +1,63 @@
+#pragma once
+// Results of a stored campaign: the RMS table per algorithm x azimuth (the numbers of `nfbench
+// report`, from loadStoredReport), its bar chart, the per-trial list, the convergence overlay per
+// algorithm and the heading error against azimuth; exports the report (CSV/Markdown/HTML) and the
+// plots (PNG/SVG/PDF). Reads the database read-only, on the GUI thread (no device is touched).
+#include <QString>
+#include <QWidget>
+
+#include <memory>
+
+class QStandardItemModel;
+
+namespace nf::bench {
+struct StoredReport;
+}
+
+namespace nf::ui {
+
+class PlotWidget;
+
+class ResultsPanel : public QWidget {
+  Q_OBJECT
+ public:
+  /// Qt::UserRole of an RMS cell holds rms_deg as a double (the text adds the 95 % interval).
+  static constexpr int kValueRole = Qt::UserRole;
+
+  explicit ResultsPanel(QWidget* parent = nullptr);
+  ~ResultsPanel() override;
+
+  /// The loaded report, or nullptr before a successful showCampaign().
+  const bench::StoredReport* report() const;
+  QStandardItemModel* rmsModel() const;     ///< rows algorithms, columns azimuths then "all"
+  QStandardItemModel* trialsModel() const;  ///< one row per plan trial
+  PlotWidget* barsPlot() const;
+  PlotWidget* convergencePlot() const;
+  PlotWidget* azimuthPlot() const;
+  QString lastError() const;
+
+  /// Report by suffix: .csv (statistics), .md, .html. False with lastError() set on failure.
+  bool exportReport(const QString& path);
+  /// The three plots plus one convergence plot per algorithm into `dir`, format png | svg | pdf.
+  bool exportPlots(const QString& dir, const QString& format);
+
+ public slots:
+  /// Opens `path` read-only and shows its latest campaign. False with lastError() on failure.
+  bool setDatabase(const QString& path);
+  /// Shows campaign `id` (<= 0: the latest) of the open database; call after a campaign run.
+  bool showCampaign(long long id);
+  /// Re-reads the shown campaign (e.g. while or after it runs).
+  void reload();
+
+ signals:
+  void errorOccurred(const QString& message);
+  void campaignShown(long long id);
+
+ private:
+  void fail(const QString& message);
+  void showConvergenceFor(int algorithm_row);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nf::ui

@@ -1,0 +1,242 @@
+#include "nf/ui/plots/allan_panel.h"
+
+#include <QFile>
+#include <QFileInfo>
+#include <QHeaderView>
+#include <QLabel>
+#include <QSplitter>
+#include <QStandardItemModel>
+#include <QTableView>
+#include <QVBoxLayout>
+
+#include <cmath>
+#include <optional>
+
+#include "nf/bench/campaign_report.h"
+#include "nf/bench/rate_file.h"
+#include "nf/database/store.h"
+#include "nf/estimation/units.h"
+#include "nf/ui/plots/plot_widget.h"
+#include "nf/ui/plots/report_plots.h"
+
+namespace nf::ui {
+namespace {
+
+// Factor from the input unit to deg/h, the unit of every curve this panel shows.
+double toDegPerHour(AllanPanel::RateUnit unit) {
+  switch (unit) {
+    case AllanPanel::RateUnit::kDegPerHour: return 1.0;
+    case AllanPanel::RateUnit::kDegPerSecond: return units::kSecondsPerHour;
+    case AllanPanel::RateUnit::kRadPerSecond: return units::kDegPerRad * units::kSecondsPerHour;
+  }
+  return 1.0;
+}
+
+AllanSeries seriesOf(const QString& name, const std::vector<est::allan::Point>& pts) {
+  AllanSeries s;
+  s.name = name.toStdString();
+  for (const est::allan::Point& p : pts) {
+    s.tau_s.push_back(p.tau);
+    s.adev.push_back(p.deviation);
+    s.lo.push_back(p.lo);
+    s.hi.push_back(p.hi);
+  }
+  return s;
+}
+
+}  // namespace
+
+struct AllanPanel::Impl {
+  std::vector<AllanSeries> shown;          // every curve on the plot
+  std::vector<est::allan::Point> fitted;   // the one that is fitted (the last)
+  est::allan::FitOptions options;
+  est::allan::NoiseFit fit;
+  bool fit_valid = false;
+  QString last_error;
+  QLabel* source = nullptr;
+  PlotWidget* plot = nullptr;
+  QStandardItemModel* terms = nullptr;
+};
+
+AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+  // Datasheet terms only by default: quantization and rate ramp are rarely resolved by a bench run.
+  impl_->options.quantization = false;
+  impl_->options.rate_ramp = false;
+  impl_->source = new QLabel(tr("No data loaded"));
+  impl_->plot = new PlotWidget;
+  impl_->terms = new QStandardItemModel(this);
+  auto* view = new QTableView;
+  view->setModel(impl_->terms);
+  view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  auto* split = new QSplitter(Qt::Vertical);
+  split->addWidget(impl_->plot);
+  split->addWidget(view);
+  split->setStretchFactor(0, 3);
+  auto* layout = new QVBoxLayout(this);
+  layout->addWidget(impl_->source);
+  layout->addWidget(split, 1);
+  buildAllanPlot(*impl_->plot, {}, {});
+}
+
+AllanPanel::~AllanPanel() = default;
+
+void AllanPanel::fail(const QString& message) {
+  impl_->last_error = message;
+  emit errorOccurred(message);
+}
+
+void AllanPanel::setRateData(const QString& name, const std::vector<double>& rate, double sample_rate_hz,
+                             RateUnit unit) {
+  impl_->shown.clear();
+  impl_->fitted.clear();
+  try {
+    const double k = toDegPerHour(unit);
+    std::vector<double> deg_h(rate.size());
+    for (size_t i = 0; i < rate.size(); ++i) deg_h[i] = rate[i] * k;
+    impl_->fitted = est::allan::deviation(deg_h, sample_rate_hz,
+                                          est::allan::octaveClusterSizes(static_cast<std::int64_t>(deg_h.size())));
+  } catch (const std::exception& e) {
+    fail(QString::fromStdString(e.what()));
+  }
+  impl_->shown.push_back(seriesOf(name, impl_->fitted));
+  impl_->source->setText(tr("%1: %2 samples at %3 Hz").arg(name).arg(rate.size()).arg(sample_rate_hz));
+  refit();
+}
+
+bool AllanPanel::loadRateFile(const QString& path, int column, double sample_rate_hz, RateUnit unit) {
+  try {
+    const QString suffix = QFileInfo(path).suffix().toLower();
+    std::vector<double> rate;
+    if (suffix == QLatin1String("bin") || suffix == QLatin1String("f64")) {
+      rate = bench::readBinaryFloat64(path.toStdString());
+    } else {
+      bench::TextColumnOptions o;
+      o.column = column;
+      rate = bench::readTextColumn(path.toStdString(), o);
+    }
+    bench::requireSamples(path.toStdString(), rate.size(), 18, "an Allan curve");
+    setRateData(QFileInfo(path).fileName(), rate, sample_rate_hz, unit);
+  } catch (const std::exception& e) {
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  return impl_->last_error.isEmpty();
+}
+
+bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id) {
+  try {
+    db::OpenMode mode;
+    mode.create_if_missing = false;
+    mode.read_only = true;
+    const db::Store store = db::Store::open(db_path.toStdString(), mode);
+    std::optional<db::RowId> id;
+    if (campaign_id > 0) id = campaign_id;
+    const bench::StoredReport sr = bench::loadStoredReport(store, id);
+    if (sr.allan.empty()) {
+      fail(tr("%1: campaign %2 has no stored Allan curves").arg(db_path).arg(sr.campaign_id));
+      return false;
+    }
+    impl_->shown = allanSeriesFromRows(sr.allan);
+    impl_->fitted = allanPointsFromSeries(impl_->shown.back());
+    impl_->source->setText(tr("%1, campaign %2: stored east-gyro curves (fit: %3)")
+                               .arg(db_path)
+                               .arg(sr.campaign_id)
+                               .arg(QString::fromStdString(impl_->shown.back().name)));
+  } catch (const std::exception& e) {
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  impl_->last_error.clear();
+  refit();
+  return impl_->fit_valid;
+}
+
+void AllanPanel::setFitOptions(const est::allan::FitOptions& options) {
+  impl_->options = options;
+  refit();
+}
+const est::allan::FitOptions& AllanPanel::fitOptions() const { return impl_->options; }
+const std::vector<est::allan::Point>& AllanPanel::fittedCurve() const { return impl_->fitted; }
+const est::allan::NoiseFit& AllanPanel::fit() const { return impl_->fit; }
+bool AllanPanel::fitValid() const { return impl_->fit_valid; }
+QStandardItemModel* AllanPanel::termsModel() const { return impl_->terms; }
+PlotWidget* AllanPanel::plot() const { return impl_->plot; }
+QString AllanPanel::lastError() const { return impl_->last_error; }
+
+void AllanPanel::refit() {
+  impl_->fit_valid = false;
+  impl_->fit = {};
+  std::vector<AllanFitLine> lines;
+  if (!impl_->fitted.empty()) {
+    try {
+      impl_->fit = est::allan::fitNoiseTerms(impl_->fitted, impl_->options);
+      impl_->fit_valid = true;
+      lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit});
+    } catch (const std::exception& e) {
+      fail(tr("fit: %1").arg(QString::fromStdString(e.what())));
+    }
+  }
+  buildAllanPlot(*impl_->plot, impl_->shown, lines);
+
+  // Terms in datasheet units; the curve is in deg/h with τ in s (allan_fit.h: N in (deg/h)·√s).
+  impl_->terms->clear();
+  impl_->terms->setHorizontalHeaderLabels({tr("term"), tr("value"), tr("low"), tr("high"), tr("unit")});
+  if (!impl_->fit_valid) return;
+  struct Row {
+    QString name;
+    const est::allan::Term* term;
+    double factor;
+    QString unit;
+  };
+  const est::allan::NoiseFit& f = impl_->fit;
+  const Row rows[] = {
+      {tr("quantization Q"), &f.quantization, 1.0, QStringLiteral("arcsec")},  // (deg/h)·s = 1″
+      {tr("angle random walk N"), &f.white_rate, 1.0 / 60.0, QStringLiteral("deg/√h")},
+      {tr("bias instability B"), &f.bias_instability, 1.0, QStringLiteral("deg/h")},
+      {tr("rate random walk K"), &f.rate_random_walk, 60.0, QStringLiteral("deg/h/√h")},
+      {tr("rate ramp R"), &f.rate_ramp, 3600.0, QStringLiteral("deg/h²")},
+      {tr("Gauss-Markov σ"), &f.markov_sigma, 1.0, QStringLiteral("deg/h")},
+      {tr("Gauss-Markov τ"), &f.markov_tau, 1.0, QStringLiteral("s")},
+  };
+  for (const Row& r : rows) {
+    if (!r.term->fitted) continue;
+    auto cell = [](double v) {
+      auto* i = new QStandardItem(QString::number(v, 'g', 4));
+      i->setData(v, Qt::UserRole);
+      i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+      return i;
+    };
+    impl_->terms->appendRow({new QStandardItem(r.name), cell(r.term->value * r.factor), cell(r.term->lo * r.factor),
+                             cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
+  }
+}
+
+bool AllanPanel::exportPlot(const QString& path) {
+  QString error;
+  if (impl_->plot->renderTo(path, QSize(1000, 620), &error)) return true;
+  fail(error);
+  return false;
+}
+
+bool AllanPanel::exportTerms(const QString& path) {
+  QFile f(path);
+  if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) {
+    fail(tr("%1: cannot write").arg(path));
+    return false;
+  }
+  QString text = QStringLiteral("term,value,lo,hi,unit\n");
+  for (int r = 0; r < impl_->terms->rowCount(); ++r) {
+    QStringList cells;
+    for (int c = 0; c < impl_->terms->columnCount(); ++c) {
+      const QStandardItem* i = impl_->terms->item(r, c);
+      const QVariant v = i->data(Qt::UserRole);
+      cells << (v.isValid() ? QString::number(v.toDouble(), 'g', 9) : i->text());
+    }
+    text += cells.join(QLatin1Char(',')) + QLatin1Char('\n');
+  }
+  f.write(text.toUtf8());
+  return true;
+}
+
+}  // namespace nf::ui

@@ -1,0 +1,221 @@
+#include "nf/ui/plots/analysis_panel.h"
+
+#include <QDoubleSpinBox>
+#include <QFormLayout>
+#include <QFutureWatcher>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QPushButton>
+#include <QSplitter>
+#include <QStandardItemModel>
+#include <QTableView>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
+
+#include <vector>
+
+#include "nf/estimation/covariance_analysis.h"
+#include "nf/estimation/error_budget.h"
+#include "nf/estimation/units.h"
+#include "nf/ui/plots/plot_widget.h"
+#include "nf/ui/plots/report_plots.h"
+
+namespace nf::ui {
+namespace {
+
+// One form field: its lab unit and the factor from that unit to SI.
+struct Field {
+  const char* label;
+  const char* unit;
+  double si_per_unit;
+  double max;
+  int decimals;
+};
+
+enum FieldId { kArw, kBias, kRrw, kMarkovSigma, kMarkovTau, kAccelBias, kVrw, kLatitude, kDuration, kRotation, kCount };
+
+const Field kFields[kCount] = {
+    {"gyro angle random walk N", "deg/√h", units::kDegPerRootHour, 10.0, 5},
+    {"gyro turn-on bias σ", "deg/h", units::kDegPerHour, 1000.0, 4},
+    {"gyro rate random walk K", "deg/h/√h", units::kDegPerHourPerRootHour, 100.0, 5},
+    {"gyro Gauss-Markov σ", "deg/h", units::kDegPerHour, 1000.0, 4},
+    {"gyro Gauss-Markov τ", "s", 1.0, 1e6, 1},
+    {"accelerometer bias σ", "µg", units::kMicroG, 1e5, 1},
+    {"accelerometer VRW", "µg/√Hz", units::kMicroGPerRootHz, 1e5, 1},
+    {"latitude", "deg", units::kRadPerDeg, 89.0, 4},
+    {"fine-alignment duration T", "s", 1.0, 86400.0, 0},
+    {"rotation rate ω0", "deg/s", units::kDegPerSecond, 360.0, 3},
+};
+
+double* siOf(est::Parameters& p, int id) {
+  switch (id) {
+    case kArw: return &p.imu.gyro.arw;
+    case kBias: return &p.imu.gyro.bias_sigma;
+    case kRrw: return &p.imu.gyro.rrw;
+    case kMarkovSigma: return &p.imu.gyro.markov_sigma;
+    case kMarkovTau: return &p.imu.gyro.markov_tau;
+    case kAccelBias: return &p.imu.accel.bias_sigma;
+    case kVrw: return &p.imu.accel.vrw;
+    case kLatitude: return &p.site.latitude;
+    case kDuration: return &p.schedule.duration;
+    case kRotation: return &p.schedule.rotation_rate;
+    default: return nullptr;
+  }
+}
+
+struct Outcome {
+  std::vector<CovarianceCurve> curves;
+  QString error;
+};
+
+Outcome analyse(est::Parameters params) {
+  Outcome out;
+  try {
+    est::CovarianceOptions options;
+    constexpr int kPoints = 150;
+    for (int i = 1; i <= kPoints; ++i) options.report_times.push_back(params.schedule.duration * i / kPoints);
+    for (est::Algorithm a : est::kAllAlgorithms)
+      out.curves.push_back({a, est::analyzeCovariance(est::filterVariantOf(a), params, options)});
+  } catch (const std::exception& e) {
+    out.error = QString::fromStdString(e.what());
+  }
+  return out;
+}
+
+}  // namespace
+
+struct AnalysisPanel::Impl {
+  est::Parameters base = est::Parameters::reference();  // fields not on the form come from here
+  QDoubleSpinBox* spins[kCount] = {};
+  PlotWidget* plot = nullptr;
+  QStandardItemModel* budget = nullptr;
+  QLabel* status = nullptr;
+  QFutureWatcher<Outcome> watcher;
+  bool rerun = false;  // parameters changed while a run was in flight
+  QString last_error;
+};
+
+AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+  auto* form_box = new QGroupBox(tr("Parameters"));
+  auto* form = new QFormLayout(form_box);
+  for (int i = 0; i < kCount; ++i) {
+    auto* spin = new QDoubleSpinBox;
+    spin->setDecimals(kFields[i].decimals);
+    spin->setRange(i == kLatitude ? -kFields[i].max : 0.0, kFields[i].max);
+    spin->setSuffix(QStringLiteral(" ") + QString::fromUtf8(kFields[i].unit));
+    spin->setKeyboardTracking(false);
+    form->addRow(tr(kFields[i].label) + QLatin1Char(':'), spin);
+    impl_->spins[i] = spin;
+  }
+  auto* run = new QPushButton(tr("Recompute"));
+  auto* reset = new QPushButton(tr("Reference set"));
+  auto* buttons = new QHBoxLayout;
+  buttons->addWidget(reset);
+  buttons->addWidget(run);
+  form->addRow(buttons);
+  impl_->status = new QLabel;
+  form->addRow(impl_->status);
+
+  impl_->plot = new PlotWidget;
+  impl_->budget = new QStandardItemModel(this);
+  auto* view = new QTableView;
+  view->setModel(impl_->budget);
+  view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  auto* right = new QSplitter(Qt::Vertical);
+  right->addWidget(impl_->plot);
+  right->addWidget(view);
+  right->setStretchFactor(0, 3);
+  auto* layout = new QHBoxLayout(this);
+  layout->addWidget(form_box);
+  layout->addWidget(right, 1);
+
+  connect(run, &QPushButton::clicked, this, &AnalysisPanel::recompute);
+  connect(reset, &QPushButton::clicked, this, [this] {
+    setParameters(est::Parameters::reference());
+    recompute();
+  });
+  connect(&impl_->watcher, &QFutureWatcher<Outcome>::finished, this, [this] {
+    const Outcome out = impl_->watcher.result();
+    if (impl_->rerun) {
+      impl_->rerun = false;
+      recompute();
+      return;
+    }
+    if (!out.error.isEmpty()) {
+      impl_->last_error = out.error;
+      impl_->status->setText(tr("covariance analysis failed: %1").arg(out.error));
+      emit errorOccurred(out.error);
+    } else {
+      buildCovariancePlot(*impl_->plot, out.curves);
+      impl_->status->setText(tr("covariance analysis done"));
+    }
+    emit analysisFinished();
+  });
+  setParameters(impl_->base);
+  buildCovariancePlot(*impl_->plot, {});
+}
+
+AnalysisPanel::~AnalysisPanel() { impl_->watcher.waitForFinished(); }
+
+est::Parameters AnalysisPanel::parameters() const {
+  est::Parameters p = impl_->base;
+  for (int i = 0; i < kCount; ++i) *siOf(p, i) = impl_->spins[i]->value() * kFields[i].si_per_unit;
+  // Keep the two-position turn inside a shortened run: the paper flips at T/2.
+  if (p.schedule.flip_time + p.schedule.flip_duration >= p.schedule.duration)
+    p.schedule.flip_time = 0.5 * (p.schedule.duration - p.schedule.flip_duration);
+  return p;
+}
+
+void AnalysisPanel::setParameters(const est::Parameters& params) {
+  impl_->base = params;
+  est::Parameters p = params;
+  for (int i = 0; i < kCount; ++i) impl_->spins[i]->setValue(*siOf(p, i) / kFields[i].si_per_unit);
+}
+
+QStandardItemModel* AnalysisPanel::budgetModel() const { return impl_->budget; }
+PlotWidget* AnalysisPanel::plot() const { return impl_->plot; }
+bool AnalysisPanel::busy() const { return impl_->watcher.isRunning(); }
+QString AnalysisPanel::lastError() const { return impl_->last_error; }
+
+void AnalysisPanel::recompute() {
+  const est::Parameters p = parameters();
+  impl_->last_error.clear();
+  impl_->budget->clear();
+  impl_->budget->setHorizontalHeaderLabels(
+      {tr("error source"), tr("static σ [deg]"), tr("rotating σ [deg]"), tr("two-position σ [deg]")});
+  try {
+    for (const est::BudgetLine& l : est::azimuthErrorBudget(p).lines()) {
+      auto cell = [](double rad) {
+        auto* i = new QStandardItem(QString::number(units::radToDeg(rad), 'g', 4));
+        i->setData(units::radToDeg(rad), Qt::UserRole);
+        i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+        return i;
+      };
+      impl_->budget->appendRow({new QStandardItem(QString::fromStdString(l.source)), cell(l.static_sigma),
+                                cell(l.rotating_sigma), cell(l.two_position_sigma)});
+    }
+  } catch (const std::exception& e) {
+    impl_->last_error = QString::fromStdString(e.what());
+    impl_->status->setText(tr("error budget: %1").arg(impl_->last_error));
+    emit errorOccurred(impl_->last_error);
+  }
+  if (impl_->watcher.isRunning()) {
+    impl_->rerun = true;
+    return;
+  }
+  impl_->status->setText(tr("computing the covariance analysis…"));
+  impl_->watcher.setFuture(QtConcurrent::run(analyse, p));
+}
+
+bool AnalysisPanel::exportPlot(const QString& path) {
+  QString error;
+  if (impl_->plot->renderTo(path, QSize(1000, 620), &error)) return true;
+  impl_->last_error = error;
+  emit errorOccurred(error);
+  return false;
+}
+
+}  // namespace nf::ui

@@ -1,0 +1,335 @@
+#include "nf/ui/plots/results_panel.h"
+
+#include <QComboBox>
+#include <QDir>
+#include <QFile>
+#include <QFileInfo>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QPushButton>
+#include <QSplitter>
+#include <QStandardItemModel>
+#include <QTabWidget>
+#include <QTableView>
+#include <QVBoxLayout>
+
+#include <cmath>
+#include <optional>
+
+#include "nf/bench/campaign_report.h"
+#include "nf/database/store.h"
+#include "nf/ui/plots/plot_widget.h"
+#include "nf/ui/plots/report_plots.h"
+
+namespace nf::ui {
+namespace {
+
+QString num(double v, int decimals = 3) {
+  return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
+}
+
+QString algName(est::Algorithm a) { return QString::fromStdString(std::string(est::algorithmName(a))); }
+
+}  // namespace
+
+struct ResultsPanel::Impl {
+  std::optional<db::Store> store;
+  QString db_path;
+  std::optional<bench::StoredReport> report;
+  long long shown_id = 0;
+  QString last_error;
+
+  QLabel* title = nullptr;
+  QComboBox* campaigns = nullptr;
+  QComboBox* convergence_algorithm = nullptr;
+  QComboBox* convergence_quantity = nullptr;
+  QStandardItemModel* rms = nullptr;
+  QStandardItemModel* trials = nullptr;
+  PlotWidget* bars = nullptr;
+  PlotWidget* convergence = nullptr;
+  PlotWidget* azimuth = nullptr;
+};
+
+ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+  auto* top = new QHBoxLayout;
+  impl_->title = new QLabel(tr("No database open"));
+  impl_->campaigns = new QComboBox;
+  impl_->campaigns->setMinimumContentsLength(24);
+  auto* reload = new QPushButton(tr("Reload"));
+  auto* export_report = new QPushButton(tr("Export report…"));
+  export_report->setToolTip(tr("Use exportReport(): .csv, .md or .html by suffix"));
+  top->addWidget(new QLabel(tr("Campaign:")));
+  top->addWidget(impl_->campaigns);
+  top->addWidget(reload);
+  top->addStretch(1);
+  top->addWidget(impl_->title);
+
+  impl_->rms = new QStandardItemModel(this);
+  impl_->trials = new QStandardItemModel(this);
+  impl_->bars = new PlotWidget;
+  impl_->convergence = new PlotWidget;
+  impl_->azimuth = new PlotWidget;
+
+  auto* rms_view = new QTableView;
+  rms_view->setModel(impl_->rms);
+  rms_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  rms_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  auto* rms_tab = new QSplitter(Qt::Vertical);
+  rms_tab->addWidget(rms_view);
+  rms_tab->addWidget(impl_->bars);
+  rms_tab->setStretchFactor(1, 3);
+
+  auto* trials_view = new QTableView;
+  trials_view->setModel(impl_->trials);
+  trials_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  trials_view->setSortingEnabled(true);
+  trials_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+
+  auto* conv_tab = new QWidget;
+  auto* conv_layout = new QVBoxLayout(conv_tab);
+  auto* conv_bar = new QHBoxLayout;
+  impl_->convergence_algorithm = new QComboBox;
+  impl_->convergence_quantity = new QComboBox;
+  impl_->convergence_quantity->addItems({tr("heading error"), tr("heading of the table zero")});
+  conv_bar->addWidget(new QLabel(tr("Algorithm:")));
+  conv_bar->addWidget(impl_->convergence_algorithm);
+  conv_bar->addWidget(new QLabel(tr("Show:")));
+  conv_bar->addWidget(impl_->convergence_quantity);
+  conv_bar->addStretch(1);
+  conv_layout->addLayout(conv_bar);
+  conv_layout->addWidget(impl_->convergence, 1);
+
+  auto* tabs = new QTabWidget;
+  tabs->addTab(rms_tab, tr("RMS per algorithm × azimuth"));
+  tabs->addTab(trials_view, tr("Trials"));
+  tabs->addTab(conv_tab, tr("Convergence"));
+  tabs->addTab(impl_->azimuth, tr("Error against azimuth"));
+
+  auto* layout = new QVBoxLayout(this);
+  layout->addLayout(top);
+  layout->addWidget(tabs, 1);
+
+  connect(reload, &QPushButton::clicked, this, &ResultsPanel::reload);
+  connect(impl_->campaigns, QOverload<int>::of(&QComboBox::activated), this, [this](int i) {
+    showCampaign(impl_->campaigns->itemData(i).toLongLong());
+  });
+  connect(impl_->convergence_algorithm, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
+          [this](int i) { showConvergenceFor(i); });
+  connect(impl_->convergence_quantity, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
+          [this](int) { showConvergenceFor(impl_->convergence_algorithm->currentIndex()); });
+  connect(export_report, &QPushButton::clicked, this, [this] {
+    // The desktop shell owns file dialogs; without one, export next to the database.
+    if (impl_->report) exportReport(impl_->db_path + QStringLiteral(".report.html"));
+  });
+  top->addWidget(export_report);
+}
+
+ResultsPanel::~ResultsPanel() = default;
+
+const bench::StoredReport* ResultsPanel::report() const { return impl_->report ? &*impl_->report : nullptr; }
+QStandardItemModel* ResultsPanel::rmsModel() const { return impl_->rms; }
+QStandardItemModel* ResultsPanel::trialsModel() const { return impl_->trials; }
+PlotWidget* ResultsPanel::barsPlot() const { return impl_->bars; }
+PlotWidget* ResultsPanel::convergencePlot() const { return impl_->convergence; }
+PlotWidget* ResultsPanel::azimuthPlot() const { return impl_->azimuth; }
+QString ResultsPanel::lastError() const { return impl_->last_error; }
+
+void ResultsPanel::fail(const QString& message) {
+  impl_->last_error = message;
+  emit errorOccurred(message);
+}
+
+bool ResultsPanel::setDatabase(const QString& path) {
+  try {
+    db::OpenMode mode;
+    mode.create_if_missing = false;
+    mode.read_only = true;
+    impl_->store.emplace(db::Store::open(path.toStdString(), mode));
+  } catch (const std::exception& e) {
+    impl_->store.reset();
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  impl_->db_path = path;
+  return showCampaign(0);
+}
+
+bool ResultsPanel::showCampaign(long long id) {
+  if (!impl_->store) {
+    fail(tr("no database open"));
+    return false;
+  }
+  try {
+    std::optional<db::RowId> wanted;
+    if (id > 0) wanted = id;
+    impl_->report.emplace(bench::loadStoredReport(*impl_->store, wanted));
+  } catch (const std::exception& e) {
+    impl_->report.reset();
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  const bench::StoredReport& sr = *impl_->report;
+  const bench::Report& r = sr.report;
+  impl_->shown_id = sr.campaign_id;
+
+  {
+    const QSignalBlocker block(impl_->campaigns);
+    impl_->campaigns->clear();
+    for (const db::CampaignRecord& c : impl_->store->campaigns()) {
+      impl_->campaigns->addItem(QStringLiteral("#%1 %2").arg(c.id).arg(QString::fromStdString(c.name)),
+                                static_cast<qlonglong>(c.id));
+      if (c.id == sr.campaign_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
+    }
+  }
+  impl_->title->setText(tr("%1 — %2 trials, reference: %3")
+                            .arg(QString::fromStdString(r.info.campaign_name))
+                            .arg(r.trials.size())
+                            .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))));
+
+  // RMS table: the same cells as formatRmsTable (nfbench report).
+  impl_->rms->clear();
+  QStringList columns;
+  for (double az : r.azimuths_deg) columns << tr("az %1°").arg(az);
+  columns << tr("all") << tr("n") << tr("predicted σ [deg]");
+  impl_->rms->setHorizontalHeaderLabels(columns);
+  QStringList rows;
+  for (est::Algorithm a : r.algorithms) {
+    QList<QStandardItem*> items;
+    for (size_t c = 0; c <= r.azimuths_deg.size(); ++c) {
+      const std::optional<double> az = c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
+      const bench::ReportRow* row = bench::findRow(r, a, az);
+      auto* item = new QStandardItem;
+      if (row) {
+        item->setText(QStringLiteral("%1 [%2, %3]").arg(num(row->rms_deg), num(row->rms_lo_deg), num(row->rms_hi_deg)));
+        item->setData(row->rms_deg, kValueRole);
+        item->setToolTip(tr("RMS heading error [deg] of %1 trials with its 95 % interval").arg(row->n));
+      } else {
+        item->setText(QStringLiteral("—"));
+      }
+      item->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+      items << item;
+    }
+    const bench::ReportRow* all = bench::findRow(r, a, std::nullopt);
+    auto* n = new QStandardItem(all ? QString::number(all->n) : QStringLiteral("0"));
+    if (all) n->setData(all->n, kValueRole);
+    auto* pred = new QStandardItem(all ? num(all->predicted_sigma_deg) : QStringLiteral("—"));
+    if (all) pred->setData(all->predicted_sigma_deg, kValueRole);
+    items << n << pred;
+    impl_->rms->appendRow(items);
+    rows << algName(a);
+  }
+  impl_->rms->setVerticalHeaderLabels(rows);
+
+  // Per-trial list.
+  impl_->trials->clear();
+  impl_->trials->setHorizontalHeaderLabels({tr("index"), tr("trial id"), tr("algorithm"), tr("azimuth [deg]"),
+                                            tr("repeat"), tr("status"), tr("heading error [deg]"),
+                                            tr("reported σ [deg]"), tr("predicted σ [deg]"),
+                                            tr("converge time [s]"), tr("verdict")});
+  for (const bench::TrialOutcome& t : r.trials) {
+    const bool done = t.status == bench::TrialStatus::kCompleted;
+    auto cell = [](const QString& s, const QVariant& v = {}) {
+      auto* i = new QStandardItem(s);
+      if (v.isValid()) i->setData(v, kValueRole);
+      return i;
+    };
+    const auto verdict = r.verdicts.find(t.index);
+    impl_->trials->appendRow(
+        {cell(QString::number(t.index), t.index), cell(QString::fromStdString(t.trial_id)), cell(algName(t.algorithm)),
+         cell(QString::number(t.azimuth_deg), t.azimuth_deg), cell(QString::number(t.repeat), t.repeat),
+         cell(QString::fromStdString(std::string(bench::trialStatusName(t.status)))),
+         cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"), done ? QVariant(t.heading_error_deg) : QVariant()),
+         cell(done ? num(t.heading_sigma_deg, 4) : QStringLiteral("—")),
+         cell(done ? num(t.predicted_sigma_deg, 4) : QStringLiteral("—")),
+         cell(t.converge_time_s ? num(*t.converge_time_s, 0) : QStringLiteral("—")),
+         cell(verdict != r.verdicts.end() ? QString::fromStdString(std::string(bench::verdictName(verdict->second)))
+                                          : QStringLiteral("—"))});
+  }
+
+  buildRmsBars(*impl_->bars, r);
+  buildHeadingErrorVsAzimuth(*impl_->azimuth, r);
+  {
+    const QSignalBlocker block(impl_->convergence_algorithm);
+    impl_->convergence_algorithm->clear();
+    for (est::Algorithm a : r.algorithms) impl_->convergence_algorithm->addItem(algName(a));
+  }
+  showConvergenceFor(0);
+  impl_->last_error.clear();
+  emit campaignShown(sr.campaign_id);
+  return true;
+}
+
+void ResultsPanel::showConvergenceFor(int algorithm_row) {
+  if (!impl_->report || !impl_->store) return;
+  const bench::Report& r = impl_->report->report;
+  if (algorithm_row < 0 || algorithm_row >= static_cast<int>(r.algorithms.size())) {
+    impl_->convergence->clear();
+    return;
+  }
+  const est::Algorithm a = r.algorithms[algorithm_row];
+  const auto quantity = impl_->convergence_quantity->currentIndex() == 1 ? ConvergenceQuantity::kHeading
+                                                                          : ConvergenceQuantity::kHeadingError;
+  buildConvergencePlot(*impl_->convergence, a, loadTrialSeries(*impl_->store, r, a), quantity,
+                       r.info.converge_threshold_deg);
+}
+
+void ResultsPanel::reload() {
+  if (impl_->store) showCampaign(impl_->shown_id);
+}
+
+bool ResultsPanel::exportReport(const QString& path) {
+  if (!impl_->report) {
+    fail(tr("no campaign shown"));
+    return false;
+  }
+  const QString suffix = QFileInfo(path).suffix().toLower();
+  std::string text;
+  if (suffix == QLatin1String("csv")) {
+    text = bench::formatCsv(impl_->report->report);
+  } else if (suffix == QLatin1String("md")) {
+    text = bench::formatMarkdown(impl_->report->report);
+  } else if (suffix == QLatin1String("html") || suffix == QLatin1String("htm")) {
+    text = bench::formatHtml(impl_->report->report, impl_->report->allan);
+  } else {
+    fail(tr("%1: unknown report format '%2' (expected csv, md or html)").arg(path, suffix));
+    return false;
+  }
+  QFile f(path);
+  if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate) ||
+      f.write(text.data(), static_cast<qint64>(text.size())) != static_cast<qint64>(text.size())) {
+    fail(tr("%1: cannot write").arg(path));
+    return false;
+  }
+  return true;
+}
+
+bool ResultsPanel::exportPlots(const QString& dir, const QString& format) {
+  if (!impl_->report) {
+    fail(tr("no campaign shown"));
+    return false;
+  }
+  if (!QDir().mkpath(dir)) {
+    fail(tr("%1: cannot create the directory").arg(dir));
+    return false;
+  }
+  const QSize size(1000, 620);
+  QString error;
+  auto put = [&](PlotWidget& p, const QString& stem) {
+    if (p.renderTo(QDir(dir).filePath(stem + QLatin1Char('.') + format), size, &error)) return true;
+    fail(error);
+    return false;
+  };
+  if (!put(*impl_->bars, QStringLiteral("rms-bars")) || !put(*impl_->azimuth, QStringLiteral("heading-error-vs-azimuth")))
+    return false;
+  const bench::Report& r = impl_->report->report;
+  PlotWidget conv;
+  for (est::Algorithm a : r.algorithms) {
+    buildConvergencePlot(conv, a, loadTrialSeries(*impl_->store, r, a), ConvergenceQuantity::kHeadingError,
+                         r.info.converge_threshold_deg);
+    if (!put(conv, QStringLiteral("convergence-") + algName(a))) return false;
+  }
+  return true;
+}
+
+}  // namespace nf::ui
