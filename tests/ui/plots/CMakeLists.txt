@@ -1,1 +1,15 @@
-# Plot tests.
+# Plot tests: offscreen widgets with a QApplication main (hence GTest::gtest, not gtest_main).
+set(ui_plots_env "QT_QPA_PLATFORM=offscreen;XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/xdg")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/xdg)
+add_executable(test_ui_plots test_ui_plots.cpp)
+target_link_libraries(test_ui_plots PRIVATE nf::ui_plots nf::bench_devices Qt5::Test GTest::gtest)
+target_compile_definitions(test_ui_plots PRIVATE NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json"
+                                                 NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_setup_target(test_ui_plots)
+gtest_discover_tests(test_ui_plots DISCOVERY_MODE PRE_TEST
+                     PROPERTIES LABELS gui ENVIRONMENT "${ui_plots_env}" TIMEOUT 120)
+
+# `nfbench report --plots DIR` end to end through the binary.
+add_test(NAME cli_report_plots COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_report_plots.sh)
+set_tests_properties(cli_report_plots PROPERTIES LABELS "gui;integration" TIMEOUT 300
+                     ENVIRONMENT "NFBENCH=$<TARGET_FILE:nfbench>;DEMO_PLAN=${PROJECT_SOURCE_DIR}/examples/demo-campaign.json;${ui_plots_env}")

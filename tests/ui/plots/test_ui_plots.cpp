@@ -1,0 +1,326 @@
+// GUI tests of nf::ui_plots, offscreen. A QApplication must exist before any widget, so this file
+// has its own main (TOOLCHAIN.md: gtest discovery runs the binary too, hence no work in statics).
+#include <gtest/gtest.h>
+
+#include <QApplication>
+#include <QDir>
+#include <QFile>
+#include <QImage>
+#include <QSignalSpy>
+#include <QStandardItemModel>
+#include <QTemporaryDir>
+#include <QTest>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_report.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_session.h"
+#include "nf/database/store.h"
+#include "nf/estimation/allan.h"
+#include "nf/estimation/allan_fit.h"
+#include "nf/estimation/error_budget.h"
+#include "nf/estimation/units.h"
+#include "nf/ui/plots/allan_panel.h"
+#include "nf/ui/plots/analysis_panel.h"
+#include "nf/ui/plots/plot_widget.h"
+#include "nf/ui/plots/report_plots.h"
+#include "nf/ui/plots/results_panel.h"
+
+namespace {
+
+using nf::ui::PlotWidget;
+
+// Pixels that differ from the corner (background) colour: a blank or one-colour image has none.
+int distinctColours(const QImage& image) {
+  QSet<QRgb> colours;
+  for (int y = 0; y < image.height(); y += 3)
+    for (int x = 0; x < image.width(); x += 3) colours.insert(image.pixel(x, y));
+  return colours.size();
+}
+
+QByteArray head(const QString& path, int n) {
+  QFile f(path);
+  if (!f.open(QIODevice::ReadOnly)) return {};
+  return f.read(n);
+}
+
+void fillDemo(PlotWidget& p) {
+  p.setTitle("demo");
+  p.setAxisTitles("time [s]", "heading error [deg]");
+  for (int i = 0; i < 50; ++i) p.append("a", i, std::sin(i * 0.2));
+  p.setBand("band", {0, 49}, {-0.5, -0.5}, {0.5, 0.5});
+}
+
+// Where screenshots for a human go (NF_UI_SHOTS_DIR); nothing is written when unset.
+void shot(QWidget& w, const QString& name) {
+  const char* dir = std::getenv("NF_UI_SHOTS_DIR");
+  if (!dir) return;
+  w.resize(1200, 800);
+  w.show();
+  QApplication::processEvents();
+  w.grab().save(QDir(dir).filePath(name + ".png"));
+}
+
+TEST(PlotWidget, AppendIsCoalescedIntoOneReplot) {
+  PlotWidget p;
+  const int before = p.replotCount();
+  for (int i = 0; i < 1000; ++i) p.append("live", i * 0.01, i);
+  // Nothing is repainted per sample: the timer has not fired yet.
+  EXPECT_EQ(p.replotCount(), before);
+  QTest::qWait(PlotWidget::kReplotIntervalMs * 3);
+  EXPECT_EQ(p.replotCount(), before + 1);
+  EXPECT_EQ(p.sampleCount("live"), 1000);
+}
+
+TEST(PlotWidget, RollingWindowKeepsTheNewestPoints) {
+  PlotWidget p;
+  nf::ui::CurveOptions o;
+  o.max_points = 100;
+  p.addCurve("live", o);
+  for (int i = 0; i < 1000; ++i) p.append("live", i, i);
+  p.replotNow();
+  EXPECT_EQ(p.sampleCount("live"), 100);
+}
+
+TEST(PlotWidget, PngHasTheRequestedSizeAndContent) {
+  QTemporaryDir dir;
+  PlotWidget p;
+  fillDemo(p);
+  const QString path = dir.filePath("a.png");
+  QString error;
+  ASSERT_TRUE(p.renderTo(path, QSize(640, 400), &error)) << error.toStdString();
+  QImage image(path);
+  ASSERT_FALSE(image.isNull());
+  EXPECT_EQ(image.width(), 640);
+  EXPECT_EQ(image.height(), 400);
+  EXPECT_GT(distinctColours(image), 3);
+}
+
+TEST(PlotWidget, SvgAndPdfStartWithTheirMagic) {
+  QTemporaryDir dir;
+  PlotWidget p;
+  fillDemo(p);
+  ASSERT_TRUE(p.renderTo(dir.filePath("a.svg"), QSize(640, 400)));
+  ASSERT_TRUE(p.renderTo(dir.filePath("a.pdf"), QSize(640, 400)));
+  const QByteArray svg = head(dir.filePath("a.svg"), 200);
+  EXPECT_TRUE(svg.startsWith("<?xml")) << svg.toStdString();
+  EXPECT_TRUE(svg.contains("<svg"));
+  EXPECT_TRUE(head(dir.filePath("a.pdf"), 5).startsWith("%PDF-"));
+  EXPECT_GT(QFileInfo(dir.filePath("a.pdf")).size(), 1000);
+}
+
+TEST(PlotWidget, UnknownFormatIsRefusedNamingTheFile) {
+  PlotWidget p;
+  QString error;
+  EXPECT_FALSE(p.renderTo("/tmp/x.bmpx", QSize(10, 10), &error));
+  EXPECT_EQ(error.toStdString(), "/tmp/x.bmpx: unknown plot format 'bmpx' (expected png, svg or pdf)");
+}
+
+// A short simulated campaign through the real runner, once for the whole file.
+class Campaign : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new QTemporaryDir;
+    db_path_ = dir_->filePath("c.db").toStdString();
+    nf::bench::CampaignPlan plan = nf::bench::loadCampaignPlan(NF_DEMO_PLAN);
+    const nf::est::Parameters params = nf::bench::planParameters(plan, NF_EXAMPLES_DIR);
+    auto session = nf::bench::openDeviceSession(plan, params, NF_EXAMPLES_DIR, /*force_simulated=*/true);
+    nf::db::Store store = nf::db::Store::open(db_path_);
+    nf::bench::RunOptions options;
+    options.plan_dir = NF_EXAMPLES_DIR;
+    summary_ = nf::bench::runCampaign(plan, store, *session, options);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static nf::db::Store readOnly() {
+    nf::db::OpenMode m;
+    m.create_if_missing = false;
+    m.read_only = true;
+    return nf::db::Store::open(db_path_, m);
+  }
+  static QTemporaryDir* dir_;
+  static std::string db_path_;
+  static nf::bench::RunSummary summary_;
+};
+QTemporaryDir* Campaign::dir_ = nullptr;
+std::string Campaign::db_path_;
+nf::bench::RunSummary Campaign::summary_;
+
+TEST_F(Campaign, ResultsPanelRmsTableIsTheStoredReport) {
+  ASSERT_TRUE(summary_.completed) << summary_.stop_reason;
+  nf::ui::ResultsPanel panel;
+  ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_))) << panel.lastError().toStdString();
+  const nf::db::Store store = readOnly();
+  const nf::bench::StoredReport expected = nf::bench::loadStoredReport(store);
+  const nf::bench::Report& r = expected.report;
+  const QStandardItemModel* m = panel.rmsModel();
+  ASSERT_EQ(m->rowCount(), static_cast<int>(r.algorithms.size()));
+  ASSERT_GE(m->columnCount(), static_cast<int>(r.azimuths_deg.size()) + 1);
+  int compared = 0;
+  for (size_t a = 0; a < r.algorithms.size(); ++a) {
+    EXPECT_EQ(m->verticalHeaderItem(static_cast<int>(a))->text().toStdString(),
+              std::string(nf::est::algorithmName(r.algorithms[a])));
+    for (size_t c = 0; c <= r.azimuths_deg.size(); ++c) {
+      const std::optional<double> az = c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
+      const nf::bench::ReportRow* row = nf::bench::findRow(r, r.algorithms[a], az);
+      ASSERT_NE(row, nullptr);
+      const QVariant v = m->item(static_cast<int>(a), static_cast<int>(c))->data(nf::ui::ResultsPanel::kValueRole);
+      ASSERT_TRUE(v.isValid());
+      EXPECT_DOUBLE_EQ(v.toDouble(), row->rms_deg);
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 4 * 3);  // demo plan: 4 algorithms x (2 azimuths + all)
+  EXPECT_EQ(panel.trialsModel()->rowCount(), static_cast<int>(r.trials.size()));
+  EXPECT_EQ(panel.convergencePlot()->curveNames().size(), 2);  // 2 trials of the first algorithm
+  shot(panel, "results-panel");
+}
+
+TEST_F(Campaign, ResultsPanelExportsTheReportFormatters) {
+  nf::ui::ResultsPanel panel;
+  ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_)));
+  QTemporaryDir out;
+  ASSERT_TRUE(panel.exportReport(out.filePath("r.csv")));
+  QFile f(out.filePath("r.csv"));
+  ASSERT_TRUE(f.open(QIODevice::ReadOnly));
+  const nf::db::Store store = readOnly();
+  EXPECT_EQ(f.readAll().toStdString(), nf::bench::formatCsv(nf::bench::loadStoredReport(store).report));
+  EXPECT_FALSE(panel.exportReport(out.filePath("r.doc")));
+  EXPECT_EQ(panel.lastError().toStdString(), out.filePath("r.doc").toStdString() +
+                                                 ": unknown report format 'doc' (expected csv, md or html)");
+  ASSERT_TRUE(panel.exportPlots(out.path(), "png"));
+  EXPECT_EQ(QImage(out.filePath("rms-bars.png")).size(), QSize(1000, 620));
+}
+
+TEST_F(Campaign, ResultsPanelRefusesAMissingDatabase) {
+  nf::ui::ResultsPanel panel;
+  QSignalSpy spy(&panel, &nf::ui::ResultsPanel::errorOccurred);
+  EXPECT_FALSE(panel.setDatabase("/nonexistent/x.db"));
+  EXPECT_EQ(spy.count(), 1);
+  EXPECT_TRUE(panel.lastError().contains("/nonexistent/x.db")) << panel.lastError().toStdString();
+}
+
+TEST_F(Campaign, RendererWritesFilesAndStoresPlotRows) {
+  QTemporaryDir out;
+  nf::db::OpenMode m;
+  m.create_if_missing = false;
+  nf::db::Store store = nf::db::Store::open(db_path_, m);
+  const auto before = store.plots(summary_.campaign_id).size();
+  const std::vector<std::string> written =
+      nf::ui::renderReportPlots(store, &store, summary_.campaign_id, out.path().toStdString(), {"png", "svg", "pdf"});
+  // 4 convergence + azimuth + bars + Allan, 3 formats each.
+  EXPECT_EQ(written.size(), 7u * 3u);
+  const QImage allan(out.filePath("allan-east-gyro.png"));
+  EXPECT_EQ(allan.size(), QSize(1000, 620));
+  EXPECT_GT(distinctColours(allan), 3);
+  EXPECT_TRUE(head(out.filePath("rms-bars.pdf"), 5).startsWith("%PDF-"));
+  EXPECT_TRUE(head(out.filePath("convergence-fixed.svg"), 200).contains("<svg"));
+  const std::vector<nf::db::PlotRecord> rows = store.plots(summary_.campaign_id);
+  ASSERT_EQ(rows.size() - before, 5u * 3u);  // Allan + 4 convergence, 3 formats
+  int allan_png = 0;
+  for (const nf::db::PlotRecord& r : rows) {
+    if (r.kind != "allan" || r.format != "png") continue;
+    ++allan_png;
+    QImage decoded;
+    ASSERT_TRUE(decoded.loadFromData(r.data.data(), static_cast<int>(r.data.size()), "PNG"));
+    EXPECT_EQ(decoded.size(), QSize(1000, 620));
+  }
+  EXPECT_EQ(allan_png, 1);
+}
+
+TEST_F(Campaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
+  nf::ui::AllanPanel panel;
+  ASSERT_TRUE(panel.loadStoredCurves(QString::fromStdString(db_path_), 0)) << panel.lastError().toStdString();
+  const nf::db::Store store = readOnly();
+  const auto series = nf::ui::allanSeriesFromRows(nf::bench::loadStoredReport(store).allan);
+  ASSERT_EQ(series.size(), 2u);
+  const auto fit = nf::est::allan::fitNoiseTerms(nf::ui::allanPointsFromSeries(series.back()), panel.fitOptions());
+  EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
+  EXPECT_GT(panel.termsModel()->rowCount(), 0);
+  shot(panel, "allan-panel-stored");
+}
+
+TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
+  // White rate noise of known N: σ_rate = N·sqrt(fs). N = 0.01 deg/√h = 0.6 (deg/h)·√s.
+  const double fs = 100.0;
+  const double n_deg_h_rs = 0.6;
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> g(0.0, n_deg_h_rs * std::sqrt(fs));
+  std::vector<double> rate(200000);
+  for (double& v : rate) v = g(rng);
+  nf::ui::AllanPanel panel;
+  panel.setRateData("white", rate, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour);
+  ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
+  const auto curve = nf::est::allan::deviation(rate, fs, nf::est::allan::octaveClusterSizes(200000));
+  const auto fit = nf::est::allan::fitNoiseTerms(curve, panel.fitOptions());
+  EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
+  EXPECT_NEAR(panel.fit().white_rate.value, n_deg_h_rs, 0.05 * n_deg_h_rs);
+  // The table shows N in deg/√h: (deg/h)·√s / 60.
+  const QStandardItemModel* t = panel.termsModel();
+  bool found = false;
+  for (int r = 0; r < t->rowCount(); ++r) {
+    if (!t->item(r, 0)->text().startsWith("angle random walk")) continue;
+    found = true;
+    EXPECT_NEAR(t->item(r, 1)->data(Qt::UserRole).toDouble(), fit.white_rate.value / 60.0, 1e-15);
+    EXPECT_EQ(t->item(r, 4)->text(), QString::fromUtf8("deg/√h"));
+  }
+  EXPECT_TRUE(found);
+  // deg/s input is the same curve scaled by 3600.
+  std::vector<double> deg_s(rate.size());
+  for (size_t i = 0; i < rate.size(); ++i) deg_s[i] = rate[i] / 3600.0;
+  nf::ui::AllanPanel panel2;
+  panel2.setRateData("white", deg_s, fs, nf::ui::AllanPanel::RateUnit::kDegPerSecond);
+  EXPECT_NEAR(panel2.fit().white_rate.value, fit.white_rate.value, 1e-9 * fit.white_rate.value);
+  shot(panel, "allan-panel-white");
+}
+
+TEST(AllanPanel, BadFileNamesTheFileAndLine) {
+  QTemporaryDir dir;
+  const QString path = dir.filePath("g.csv");
+  QFile f(path);
+  ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+  f.write("rate\n1.0\nabc\n");
+  f.close();
+  nf::ui::AllanPanel panel;
+  EXPECT_FALSE(panel.loadRateFile(path, 1, 100.0, nf::ui::AllanPanel::RateUnit::kDegPerHour));
+  EXPECT_TRUE(panel.lastError().startsWith(path + ":3")) << panel.lastError().toStdString();
+}
+
+TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
+  nf::ui::AnalysisPanel panel;
+  const nf::est::Parameters ref = nf::est::Parameters::reference();
+  const nf::est::Parameters shown = panel.parameters();
+  EXPECT_NEAR(shown.imu.gyro.arw, ref.imu.gyro.arw, 1e-5 * nf::units::kDegPerRootHour);
+  EXPECT_NEAR(shown.site.latitude, ref.site.latitude, 1e-4 * nf::units::kRadPerDeg);
+  EXPECT_DOUBLE_EQ(shown.schedule.duration, ref.schedule.duration);
+  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::analysisFinished);
+  panel.recompute();
+  EXPECT_TRUE(panel.busy());  // the covariance analysis is off the GUI thread
+  const nf::est::ErrorBudget budget = nf::est::azimuthErrorBudget(shown);
+  const auto lines = budget.lines();
+  ASSERT_EQ(panel.budgetModel()->rowCount(), static_cast<int>(lines.size()));
+  for (size_t i = 0; i < lines.size(); ++i) {
+    EXPECT_EQ(panel.budgetModel()->item(static_cast<int>(i), 0)->text().toStdString(), lines[i].source);
+    EXPECT_DOUBLE_EQ(panel.budgetModel()->item(static_cast<int>(i), 1)->data(Qt::UserRole).toDouble(),
+                     nf::units::radToDeg(lines[i].static_sigma));
+  }
+  ASSERT_TRUE(done.wait(60000));
+  EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
+  EXPECT_EQ(panel.plot()->curveNames().size(), 8);  // reported + true for the 4 algorithms
+  shot(panel, "analysis-panel");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (!std::getenv("QT_QPA_PLATFORM")) setenv("QT_QPA_PLATFORM", "offscreen", 1);
+  QApplication app(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
