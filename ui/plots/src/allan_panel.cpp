@@ -69,6 +69,7 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   view->setModel(impl_->terms);
   view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  view->verticalHeader()->hide();
   auto* split = new QSplitter(Qt::Vertical);
   split->addWidget(impl_->plot);
   split->addWidget(view);

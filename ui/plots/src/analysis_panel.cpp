@@ -124,6 +124,7 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   view->setModel(impl_->budget);
   view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  view->verticalHeader()->hide();
   auto* right = new QSplitter(Qt::Vertical);
   right->addWidget(impl_->plot);
   right->addWidget(view);

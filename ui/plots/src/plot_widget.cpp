@@ -116,6 +116,8 @@ struct PlotWidget::Impl {
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowLine, false);
         } else {
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowLine, true);
+          // Wide enough to tell a dashed "true" line from a solid "reported" one.
+          c.curve->setLegendIconSize(QSize(28, 10));
         }
         c.curve->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
         c.curve->attach(plot);
@@ -132,6 +134,7 @@ struct PlotWidget::Impl {
         c.interval->setPen(edge);
         c.interval->setRenderHint(QwtPlotItem::RenderAntialiased, true);
         c.interval->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
+        c.interval->setLegendIconSize(QSize(20, 10));
         c.interval->attach(plot);
         break;
       }
