@@ -246,6 +246,27 @@ TEST_F(Campaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
   shot(panel, "allan-panel-stored");
 }
 
+TEST_F(Campaign, AllanPanelTrialEastGyroIsTheStoredBeforeCurve) {
+  // The runner stores "before compensation" from the first fixed trial's raw data through the
+  // same reprocessing; the panel's curve of that trial must be the same numbers.
+  const nf::db::Store store = readOnly();
+  const auto curves = store.allanCurves(summary_.campaign_id);
+  const nf::db::AllanCurveRecord* before = nullptr;
+  for (const auto& c : curves)
+    if (c.dataset == "east-gyro before compensation") before = &c;
+  ASSERT_NE(before, nullptr);
+  ASSERT_TRUE(before->trial_id.has_value());
+  nf::ui::AllanPanel panel;
+  ASSERT_TRUE(panel.loadTrialEastGyro(QString::fromStdString(db_path_), *before->trial_id, NF_EXAMPLES_DIR))
+      << panel.lastError().toStdString();
+  const auto& mine = panel.fittedCurve();
+  ASSERT_EQ(mine.size(), before->points.size());
+  for (size_t i = 0; i < mine.size(); ++i) {
+    EXPECT_DOUBLE_EQ(mine[i].tau, before->points[i].tau_s);
+    EXPECT_NEAR(mine[i].deviation, before->points[i].adev, 1e-9 * before->points[i].adev);
+  }
+}
+
 TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   // White rate noise of known N: σ_rate = N·sqrt(fs). N = 0.01 deg/√h = 0.6 (deg/h)·√s.
   const double fs = 100.0;

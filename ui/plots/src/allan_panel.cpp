@@ -13,7 +13,9 @@
 #include <optional>
 
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/campaign_runner.h"
 #include "nf/bench/rate_file.h"
+#include "nf/bench/trial_procedure.h"
 #include "nf/database/store.h"
 #include "nf/estimation/units.h"
 #include "nf/ui/plots/plot_widget.h"
@@ -123,6 +125,45 @@ bool AllanPanel::loadRateFile(const QString& path, int column, double sample_rat
     return false;
   }
   return impl_->last_error.isEmpty();
+}
+
+bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, const QString& plan_dir) {
+  try {
+    db::OpenMode mode;
+    mode.create_if_missing = false;
+    mode.read_only = true;
+    const db::Store store = db::Store::open(db_path.toStdString(), mode);
+    const std::optional<db::TrialRow> row = store.trial(trial_id);
+    const std::optional<db::TrialResult> result = store.trialResult(trial_id);
+    if (!row || !result) {
+      fail(tr("%1: trial %2 does not exist or has no result").arg(db_path).arg(trial_id));
+      return false;
+    }
+    const std::optional<est::Algorithm> algorithm = est::algorithmFromName(row->algorithm);
+    if (!algorithm) {
+      fail(tr("%1: trial %2: unknown algorithm '%3'").arg(db_path).arg(trial_id).arg(QString::fromStdString(row->algorithm)));
+      return false;
+    }
+    const bench::StoredReport sr = bench::loadStoredReport(store, row->campaign_id);
+    const est::Parameters params = bench::planParameters(sr.plan, plan_dir.toStdString());
+    const bench::TrialSpec spec{row->index, 0, row->azimuth_deg, *algorithm, row->repeat};
+    const bench::TrialResult r = bench::reprocessTrial(bench::trialSettings(sr.plan, params, spec),
+                                                       store.readRecording(trial_id), bench::coarseStartSeq(*result));
+    const bool at_rest = !r.east_rate_static.empty();
+    const std::vector<double>& east = at_rest ? r.east_rate_static : r.east_rate_compensated;
+    if (east.size() < 18) {
+      fail(tr("%1: trial %2 gives only %3 east-gyro samples").arg(db_path).arg(trial_id).arg(east.size()));
+      return false;
+    }
+    impl_->last_error.clear();
+    setRateData(tr("trial %1 (%2) east gyro, %3").arg(trial_id).arg(QString::fromStdString(row->algorithm))
+                    .arg(at_rest ? tr("at rest") : tr("compensated")),
+                east, sr.plan.devices.imu.sample_rate_hz, RateUnit::kRadPerSecond);
+  } catch (const std::exception& e) {
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  return impl_->fit_valid;
 }
 
 bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id) {

@@ -31,6 +31,11 @@ class AllanPanel : public QWidget {
   void setRateData(const QString& name, const std::vector<double>& rate, double sample_rate_hz, RateUnit unit);
   /// A text/CSV column (1-based) or, for a .bin/.f64 file, raw float64 (rate_file.h readers).
   bool loadRateFile(const QString& path, int column, double sample_rate_hz, RateUnit unit);
+  /// A stored trial's raw recording, re-run through its algorithm (bench::reprocessTrial) for the
+  /// equivalent east gyro: at rest [P48] for a fixed trial, compensated [P49] for a rotating one.
+  /// `plan_dir` resolves a relative parameter file of the plan. Runs on the calling thread
+  /// (about the trial's filter time); no device is involved.
+  bool loadTrialEastGyro(const QString& db_path, long long trial_id, const QString& plan_dir = QStringLiteral("."));
   /// The campaign's stored east-gyro curves (deg/h); the last dataset is fitted. id <= 0: latest.
   bool loadStoredCurves(const QString& db_path, long long campaign_id);
 
