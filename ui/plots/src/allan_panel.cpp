@@ -1,6 +1,12 @@
 #include "nf/ui/plots/allan_panel.h"
 
+#include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QFile>
+#include <QFileDialog>
+#include <QHBoxLayout>
+#include <QPushButton>
+#include <QSpinBox>
 #include <QFileInfo>
 #include <QHeaderView>
 #include <QLabel>
@@ -76,7 +82,47 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   split->addWidget(impl_->plot);
   split->addWidget(view);
   split->setStretchFactor(0, 3);
+  // File input: the sample rate, unit and column of a rate record are not in the file itself.
+  auto* bar = new QHBoxLayout;
+  auto* open = new QPushButton(tr("Open rate file…"));
+  auto* rate = new QDoubleSpinBox;
+  rate->setRange(0.001, 1e6);
+  rate->setValue(100.0);
+  rate->setSuffix(QStringLiteral(" Hz"));
+  auto* unit = new QComboBox;
+  unit->addItems({QStringLiteral("deg/h"), QStringLiteral("deg/s"), QStringLiteral("rad/s")});
+  auto* column = new QSpinBox;
+  column->setRange(1, 1000);
+  column->setPrefix(tr("column "));
+  auto* export_plot = new QPushButton(tr("Export plot…"));
+  auto* export_terms = new QPushButton(tr("Export terms…"));
+  bar->addWidget(open);
+  bar->addWidget(new QLabel(tr("sample rate:")));
+  bar->addWidget(rate);
+  bar->addWidget(new QLabel(tr("unit:")));
+  bar->addWidget(unit);
+  bar->addWidget(column);
+  bar->addStretch(1);
+  bar->addWidget(export_plot);
+  bar->addWidget(export_terms);
+  connect(open, &QPushButton::clicked, this, [this, rate, unit, column] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open rate record"), QString(),
+                                                      tr("Text or CSV (*.csv *.txt *.dat);;float64 (*.bin *.f64);;All files (*)"));
+    if (!path.isEmpty())
+      loadRateFile(path, column->value(), rate->value(), static_cast<RateUnit>(unit->currentIndex()));
+  });
+  connect(export_plot, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export Allan plot"), QStringLiteral("allan.png"),
+                                                      tr("PNG (*.png);;SVG (*.svg);;PDF (*.pdf)"));
+    if (!path.isEmpty()) exportPlot(path);
+  });
+  connect(export_terms, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export noise terms"), QStringLiteral("allan-terms.csv"),
+                                                      tr("CSV (*.csv)"));
+    if (!path.isEmpty()) exportTerms(path);
+  });
   auto* layout = new QVBoxLayout(this);
+  layout->addLayout(bar);
   layout->addWidget(impl_->source);
   layout->addWidget(split, 1);
   buildAllanPlot(*impl_->plot, {}, {});

@@ -3,6 +3,7 @@
 #include <QComboBox>
 #include <QDir>
 #include <QFile>
+#include <QFileDialog>
 #include <QFileInfo>
 #include <QHBoxLayout>
 #include <QHeaderView>
@@ -57,8 +58,12 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->campaigns = new QComboBox;
   impl_->campaigns->setMinimumContentsLength(24);
   auto* reload = new QPushButton(tr("Reload"));
+  auto* open_db = new QPushButton(tr("Open database…"));
   auto* export_report = new QPushButton(tr("Export report…"));
-  export_report->setToolTip(tr("Use exportReport(): .csv, .md or .html by suffix"));
+  export_report->setToolTip(tr("CSV, Markdown or HTML, chosen by the file suffix"));
+  auto* export_plots = new QPushButton(tr("Export plots…"));
+  export_plots->setToolTip(tr("All plots of this campaign as PNG, SVG and PDF into a directory"));
+  top->addWidget(open_db);
   top->addWidget(new QLabel(tr("Campaign:")));
   top->addWidget(impl_->campaigns);
   top->addWidget(reload);
@@ -118,11 +123,26 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
           [this](int i) { showConvergenceFor(i); });
   connect(impl_->convergence_quantity, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
           [this](int) { showConvergenceFor(impl_->convergence_algorithm->currentIndex()); });
+  connect(open_db, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open campaign database"), impl_->db_path,
+                                                      tr("SQLite databases (*.db *.sqlite);;All files (*)"));
+    if (!path.isEmpty()) setDatabase(path);
+  });
   connect(export_report, &QPushButton::clicked, this, [this] {
-    // The desktop shell owns file dialogs; without one, export next to the database.
-    if (impl_->report) exportReport(impl_->db_path + QStringLiteral(".report.html"));
+    if (!impl_->report) return;
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export report"), impl_->db_path + QStringLiteral(".html"),
+                                                      tr("HTML (*.html);;Markdown (*.md);;CSV (*.csv)"));
+    if (!path.isEmpty()) exportReport(path);
+  });
+  connect(export_plots, &QPushButton::clicked, this, [this] {
+    if (!impl_->report) return;
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Export plots into"));
+    if (dir.isEmpty()) return;
+    for (const QString& f : {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")})
+      if (!exportPlots(dir, f)) return;
   });
   top->addWidget(export_report);
+  top->addWidget(export_plots);
 }
 
 ResultsPanel::~ResultsPanel() = default;
