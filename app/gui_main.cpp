@@ -10,7 +10,10 @@
 #include <iostream>
 #include <string>
 
+#include <QPushButton>
+
 #include "nf/ui/campaign_panel.h"
+#include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
 
 int main(int argc, char** argv) {
@@ -65,6 +68,8 @@ int main(int argc, char** argv) {
         return;
       }
       window.startCampaign();
+      // The hardware panel's own simulated table, so its status is live (and in the screenshots).
+      if (sim) window.hardwarePanel()->connectButton()->click();
     });
   }
   const int rc = QApplication::exec();

@@ -8,7 +8,7 @@
 #include <QDir>
 #include <QLabel>
 #include <QLineEdit>
-#include <QPlainTextEdit>
+#include <QStandardItemModel>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QSpinBox>
@@ -28,6 +28,7 @@
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
+#include "nf/ui/plots/results_panel.h"
 
 namespace {
 
@@ -129,10 +130,26 @@ TEST_F(GuiTest, SimulatedCampaignStartedFromTheUiMatchesTheStoredReport) {
     // The truth is 30 deg: a completed 30 s trial is within a few degrees of it.
     EXPECT_LT(std::abs(t.heading_error_deg), 10.0);
   }
-  // The results tab shows `nfbench report`'s RMS table of that database.
-  const auto* results = window.findChild<QPlainTextEdit*>("results_text");
-  ASSERT_NE(results, nullptr);
-  EXPECT_TRUE(results->toPlainText().contains(QString::fromStdString(nf::bench::formatRmsTable(stored.report))));
+  // The results tab (ui/plots) shows `nfbench report`'s RMS table of that database.
+  nf::ui::ResultsPanel* results = window.resultsPanel();
+  ASSERT_NE(results->report(), nullptr) << results->lastError().toStdString();
+  EXPECT_EQ(results->report()->campaign_id, stored.campaign_id);
+  const QStandardItemModel* rms = results->rmsModel();
+  const auto& azimuths = stored.report.azimuths_deg;
+  ASSERT_EQ(rms->rowCount(), static_cast<int>(stored.report.algorithms.size()));
+  ASSERT_EQ(rms->columnCount(), static_cast<int>(azimuths.size()) + 3);  // azimuths, all, n, predicted σ
+  for (const nf::bench::ReportRow& r : stored.report.rows) {
+    const int row = static_cast<int>(std::find(stored.report.algorithms.begin(), stored.report.algorithms.end(), r.algorithm) -
+                                     stored.report.algorithms.begin());
+    const int column = r.azimuth_deg ? static_cast<int>(std::find(azimuths.begin(), azimuths.end(), *r.azimuth_deg) -
+                                                        azimuths.begin())
+                                     : static_cast<int>(azimuths.size());
+    EXPECT_DOUBLE_EQ(rms->data(rms->index(row, column), nf::ui::ResultsPanel::kValueRole).toDouble(), r.rms_deg)
+        << "row " << row << " column " << column;
+    if (!r.azimuth_deg) {
+      EXPECT_EQ(rms->data(rms->index(row, column + 1), nf::ui::ResultsPanel::kValueRole).toInt(), r.n);
+    }
+  }
   // Live samples reached the live panel, decimated at speed max but all counted.
   window.livePanel()->drain();
   EXPECT_GT(window.livePanel()->samplesSeen(), 4u * 100u * 30u);
@@ -186,6 +203,10 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_EQ(stored.report.trials[0].status, nf::bench::TrialStatus::kAborted);
   EXPECT_EQ(queue->rows()[0].status, "aborted");
   for (const auto& t : stored.report.trials) EXPECT_NE(t.status, nf::bench::TrialStatus::kCompleted);
+  // A paced simulation keeps every live sample for display.
+  window.livePanel()->drain();
+  EXPECT_GT(window.livePanel()->samplesSeen(), 0u);
+  EXPECT_EQ(window.livePanel()->samplesShown(), window.livePanel()->samplesSeen());
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
+#include <QFontMetrics>
 #include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
@@ -258,14 +259,24 @@ void CampaignPanel::buildEditor() {
   queue_view_->setSelectionBehavior(QAbstractItemView::SelectRows);
   queue_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   queue_view_->verticalHeader()->setDefaultSectionSize(22);
-  queue_view_->setColumnWidth(TrialQueueModel::kIndex, 40);
-  queue_view_->setColumnWidth(TrialQueueModel::kAzimuth, 100);
-  queue_view_->setColumnWidth(TrialQueueModel::kAlgorithm, 120);
-  queue_view_->setColumnWidth(TrialQueueModel::kRepeat, 60);
-  queue_view_->setColumnWidth(TrialQueueModel::kStatus, 160);
-  queue_view_->setColumnWidth(TrialQueueModel::kAttempt, 65);
+  {
+    // Widths from the font (header text or the widest expected value), so nothing is elided.
+    const QFontMetrics fm(queue_view_->font());
+    const std::pair<int, const char*> widest[] = {
+        {TrialQueueModel::kIndex, "9999"},           {TrialQueueModel::kAzimuth, "Azimuth [deg]"},
+        {TrialQueueModel::kAlgorithm, "continuous-ext"}, {TrialQueueModel::kRepeat, "Repeat"},
+        {TrialQueueModel::kStatus, "running: spin-up 100%"}, {TrialQueueModel::kAttempt, "Attempt"},
+        {TrialQueueModel::kError, "-180.0000"},      {TrialQueueModel::kSigma, "σ [deg]  "},
+        {TrialQueueModel::kVerdict, "marginal"}};
+    for (const auto& [column, text] : widest) {
+      queue_view_->setColumnWidth(column, fm.horizontalAdvance(QString::fromUtf8(text)) + 24);
+    }
+  }
 
-  auto* left = new QVBoxLayout;
+  auto* left_widget = new QWidget;
+  left_widget->setMaximumWidth(620);
+  auto* left = new QVBoxLayout(left_widget);
+  left->setContentsMargins(0, 0, 0, 0);
   left->addWidget(plan_box);
   left->addWidget(limits_box);
   left->addWidget(validation_label_);
@@ -277,7 +288,7 @@ void CampaignPanel::buildEditor() {
   right->addWidget(queue_view_, 1);
   right->addWidget(log_label_);
   auto* top = new QHBoxLayout(this);
-  top->addLayout(left, 0);
+  top->addWidget(left_widget, 0);
   top->addLayout(right, 1);
 
   auto revalidate = [this] {

@@ -4,12 +4,11 @@
 #include <QApplication>
 #include <QDir>
 #include <QFileDialog>
+#include <QElapsedTimer>
 #include <QFileInfo>
-#include <QFontDatabase>
 #include <QLabel>
 #include <QMenuBar>
 #include <QMessageBox>
-#include <QPlainTextEdit>
 #include <QPushButton>
 #include <QSettings>
 #include <QStatusBar>
@@ -23,11 +22,16 @@
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
+#include "nf/ui/plots/allan_panel.h"
+#include "nf/ui/plots/analysis_panel.h"
+#include "nf/ui/plots/plot_widget.h"
+#include "nf/ui/plots/results_panel.h"
 
 namespace nf::ui {
 
 namespace {
 constexpr int kMaxRecentDatabases = 8;
+constexpr int kScreenshotWaitMs = 60000;
 const char* kLastPlanKey = "campaign/last_plan";
 const char* kLastDbKey = "database/last";
 const char* kRecentDbKey = "database/recent";
@@ -53,19 +57,12 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   tabs_->addTab(hardware_, "Hardware");
   tabs_->addTab(campaign_, "Campaign");
   tabs_->addTab(live_, "Live");
-  auto* results = new QPlainTextEdit;
-  results->setReadOnly(true);
-  results->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
-  results->setPlainText("No campaign report yet: run a campaign, or open a database (File > Open database).\n\n"
-                        "(The results table and plots panel of ui/plots is not in this build yet; this tab shows "
-                        "the RMS table of `nfbench report` meanwhile.)");
-  results->setObjectName("results_text");
-  tabs_->addTab(results, "Results");
-  for (const char* name : {"Allan", "Analysis"}) {
-    auto* placeholder = new QLabel(QString("The %1 panel (ui/plots) is not in this build yet.").arg(name));
-    placeholder->setAlignment(Qt::AlignCenter);
-    tabs_->addTab(placeholder, name);
-  }
+  results_ = new ResultsPanel;
+  allan_ = new AllanPanel;
+  analysis_ = new AnalysisPanel;
+  tabs_->addTab(results_, "Results");
+  tabs_->addTab(allan_, "Allan");
+  tabs_->addTab(analysis_, "Analysis");
   setCentralWidget(tabs_);
 
   db_label_ = new QLabel;
@@ -176,6 +173,12 @@ void MainWindow::buildActions() {
   addAction(estop_action_);  // the shortcut works whichever tab has focus
 }
 
+void MainWindow::showStoredCampaign(long long campaign_id) {
+  if (!QFileInfo::exists(db_path_)) return;
+  if (results_->setDatabase(db_path_)) results_->showCampaign(campaign_id);
+  allan_->loadStoredCurves(db_path_, campaign_id);
+}
+
 void MainWindow::setDatabasePath(const QString& path) {
   db_path_ = QFileInfo(path).absoluteFilePath();
   db_label_->setText("Database: " + db_path_);
@@ -187,6 +190,7 @@ void MainWindow::setDatabasePath(const QString& path) {
   while (recent.size() > kMaxRecentDatabases) recent.removeLast();
   settings.setValue(kRecentDbKey, recent);
   updateRecentMenu();
+  showStoredCampaign(0);
 }
 
 void MainWindow::updateRecentMenu() {
@@ -238,13 +242,16 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
   last_report_ = report;
   campaign_->onFinished(completed, stop_reason, report);
   live_->drain();
+  showStoredCampaign(campaign_id);
   if (report) {
-    if (auto* results = tabs_->findChild<QPlainTextEdit*>("results_text")) {
-      results->setPlainText(QString("Campaign %1 '%2' (%3)\n\n%4")
-                                .arg(campaign_id)
-                                .arg(QString::fromStdString(report->plan.name))
-                                .arg(db_path_)
-                                .arg(QString::fromStdString(bench::formatRmsTable(report->report))));
+    // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI).
+    try {
+      analysis_->setParameters(bench::planParameters(report->plan, campaign_->planPath().isEmpty()
+                                                                       ? std::string(".")
+                                                                       : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
+      analysis_->recompute();
+    } catch (const std::exception& e) {
+      statusBar()->showMessage(QString("Analysis: %1").arg(e.what()), 10000);
     }
   }
   statusBar()->showMessage(completed ? QString("Campaign %1 completed").arg(campaign_id)
@@ -255,12 +262,19 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
 
 QStringList MainWindow::saveScreenshots(const QString& dir) {
   QDir().mkpath(dir);
+  // The analysis tab's covariance run (a few seconds on its worker) belongs in its screenshot.
+  QElapsedTimer waited;
+  waited.start();
+  while (analysis_->busy() && waited.elapsed() < kScreenshotWaitMs) {
+    QApplication::processEvents(QEventLoop::AllEvents, 50);
+    QThread::msleep(20);
+  }
   QStringList written;
   const int current = tabs_->currentIndex();
   for (int i = 0; i < tabs_->count(); ++i) {
     tabs_->setCurrentIndex(i);
     QApplication::processEvents();
-    for (auto* plot : tabs_->widget(i)->findChildren<QWidget*>()) plot->update();
+    for (PlotWidget* plot : tabs_->widget(i)->findChildren<PlotWidget*>()) plot->replotNow();
     QApplication::processEvents();
     const QString name = QString("%1-%2.png").arg(i + 1).arg(tabs_->tabText(i).toLower());
     const QString path = QDir(dir).filePath(name);

@@ -19,8 +19,11 @@ class QThread;
 
 namespace nf::ui {
 
+class AllanPanel;
+class AnalysisPanel;
 class BenchWorker;
 class CampaignPanel;
+class ResultsPanel;
 class HardwarePanel;
 class LivePanel;
 
@@ -40,6 +43,9 @@ class MainWindow : public QMainWindow {
   HardwarePanel* hardwarePanel() const { return hardware_; }
   CampaignPanel* campaignPanel() const { return campaign_; }
   LivePanel* livePanel() const { return live_; }
+  ResultsPanel* resultsPanel() const { return results_; }
+  AllanPanel* allanPanel() const { return allan_; }
+  AnalysisPanel* analysisPanel() const { return analysis_; }
   QTabWidget* tabs() const { return tabs_; }
   QAction* estopAction() const { return estop_action_; }
   QAction* startAction() const { return start_action_; }
@@ -61,6 +67,8 @@ class MainWindow : public QMainWindow {
  private:
   void buildActions();
   void updateRecentMenu();
+  /// Shows the database's campaign (<= 0: the latest) in the results and Allan tabs.
+  void showStoredCampaign(long long campaign_id);
   void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
                   std::shared_ptr<const bench::StoredReport> report);
 
@@ -72,7 +80,9 @@ class MainWindow : public QMainWindow {
   HardwarePanel* hardware_ = nullptr;
   CampaignPanel* campaign_ = nullptr;
   LivePanel* live_ = nullptr;
-  QLabel* results_placeholder_ = nullptr;
+  ResultsPanel* results_ = nullptr;
+  AllanPanel* allan_ = nullptr;
+  AnalysisPanel* analysis_ = nullptr;
   QLabel* db_label_ = nullptr;
   QMenu* recent_menu_ = nullptr;
   QAction* estop_action_ = nullptr;
