@@ -121,7 +121,7 @@ TEST(PlotWidget, UnknownFormatIsRefusedNamingTheFile) {
 }
 
 // A short simulated campaign through the real runner, once for the whole file.
-class Campaign : public ::testing::Test {
+class PlotsCampaign : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new QTemporaryDir;
@@ -148,11 +148,11 @@ class Campaign : public ::testing::Test {
   static std::string db_path_;
   static nf::bench::RunSummary summary_;
 };
-QTemporaryDir* Campaign::dir_ = nullptr;
-std::string Campaign::db_path_;
-nf::bench::RunSummary Campaign::summary_;
+QTemporaryDir* PlotsCampaign::dir_ = nullptr;
+std::string PlotsCampaign::db_path_;
+nf::bench::RunSummary PlotsCampaign::summary_;
 
-TEST_F(Campaign, ResultsPanelRmsTableIsTheStoredReport) {
+TEST_F(PlotsCampaign, ResultsPanelRmsTableIsTheStoredReport) {
   ASSERT_TRUE(summary_.completed) << summary_.stop_reason;
   nf::ui::ResultsPanel panel;
   ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_))) << panel.lastError().toStdString();
@@ -182,7 +182,7 @@ TEST_F(Campaign, ResultsPanelRmsTableIsTheStoredReport) {
   shot(panel, "results-panel");
 }
 
-TEST_F(Campaign, ResultsPanelExportsTheReportFormatters) {
+TEST_F(PlotsCampaign, ResultsPanelExportsTheReportFormatters) {
   nf::ui::ResultsPanel panel;
   ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_)));
   QTemporaryDir out;
@@ -198,7 +198,7 @@ TEST_F(Campaign, ResultsPanelExportsTheReportFormatters) {
   EXPECT_EQ(QImage(out.filePath("rms-bars.png")).size(), QSize(1000, 620));
 }
 
-TEST_F(Campaign, ResultsPanelRefusesAMissingDatabase) {
+TEST_F(PlotsCampaign, ResultsPanelRefusesAMissingDatabase) {
   nf::ui::ResultsPanel panel;
   QSignalSpy spy(&panel, &nf::ui::ResultsPanel::errorOccurred);
   EXPECT_FALSE(panel.setDatabase("/nonexistent/x.db"));
@@ -206,7 +206,7 @@ TEST_F(Campaign, ResultsPanelRefusesAMissingDatabase) {
   EXPECT_TRUE(panel.lastError().contains("/nonexistent/x.db")) << panel.lastError().toStdString();
 }
 
-TEST_F(Campaign, RendererWritesFilesAndStoresPlotRows) {
+TEST_F(PlotsCampaign, RendererWritesFilesAndStoresPlotRows) {
   QTemporaryDir out;
   nf::db::OpenMode m;
   m.create_if_missing = false;
@@ -234,7 +234,7 @@ TEST_F(Campaign, RendererWritesFilesAndStoresPlotRows) {
   EXPECT_EQ(allan_png, 1);
 }
 
-TEST_F(Campaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
+TEST_F(PlotsCampaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
   nf::ui::AllanPanel panel;
   ASSERT_TRUE(panel.loadStoredCurves(QString::fromStdString(db_path_), 0)) << panel.lastError().toStdString();
   const nf::db::Store store = readOnly();
@@ -246,7 +246,7 @@ TEST_F(Campaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
   shot(panel, "allan-panel-stored");
 }
 
-TEST_F(Campaign, AllanPanelTrialEastGyroIsTheStoredBeforeCurve) {
+TEST_F(PlotsCampaign, AllanPanelTrialEastGyroIsTheStoredBeforeCurve) {
   // The runner stores "before compensation" from the first fixed trial's raw data through the
   // same reprocessing; the panel's curve of that trial must be the same numbers.
   const nf::db::Store store = readOnly();

@@ -103,7 +103,8 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   for (int i = 0; i < kCount; ++i) {
     auto* spin = new QDoubleSpinBox;
     spin->setDecimals(kFields[i].decimals);
-    spin->setRange(i == kLatitude ? -kFields[i].max : 0.0, kFields[i].max);
+    // Latitude is signed; the rotation sense does not matter to the analysis but a plan may give it.
+    spin->setRange(i == kLatitude || i == kRotation ? -kFields[i].max : 0.0, kFields[i].max);
     spin->setSuffix(QStringLiteral(" ") + QString::fromUtf8(kFields[i].unit));
     spin->setKeyboardTracking(false);
     form->addRow(tr(kFields[i].label) + QLatin1Char(':'), spin);
