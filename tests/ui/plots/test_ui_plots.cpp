@@ -8,6 +8,7 @@
 #include <QImage>
 #include <QSignalSpy>
 #include <QStandardItemModel>
+#include <QTabWidget>
 #include <QTemporaryDir>
 #include <QTest>
 
@@ -180,6 +181,12 @@ TEST_F(PlotsCampaign, ResultsPanelRmsTableIsTheStoredReport) {
   EXPECT_EQ(panel.trialsModel()->rowCount(), static_cast<int>(r.trials.size()));
   EXPECT_EQ(panel.convergencePlot()->curveNames().size(), 2);  // 2 trials of the first algorithm
   shot(panel, "results-panel");
+  if (auto* tabs = panel.findChild<QTabWidget*>()) {
+    for (int i = 1; i < tabs->count(); ++i) {
+      tabs->setCurrentIndex(i);
+      shot(panel, QString("results-panel-tab%1").arg(i));
+    }
+  }
 }
 
 TEST_F(PlotsCampaign, ResultsPanelExportsTheReportFormatters) {

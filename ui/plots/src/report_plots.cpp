@@ -75,7 +75,7 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
   // Many trials make a legend useless; the azimuth is what distinguishes them.
   plot.setLegendVisible(trials.size() <= 12);
   for (const TrialSeries& t : trials) {
-    const QString name = QStringLiteral("#%1 az %2° r%3").arg(t.index).arg(t.azimuth_deg).arg(t.repeat);
+    const QString name = QStringLiteral("trial %1, az %2°, rep %3").arg(t.index).arg(t.azimuth_deg).arg(t.repeat);
     std::vector<double> x, y;
     x.reserve(t.series.size());
     y.reserve(t.series.size());

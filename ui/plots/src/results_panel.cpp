@@ -72,6 +72,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
 
   impl_->rms = new QStandardItemModel(this);
   impl_->trials = new QStandardItemModel(this);
+  impl_->trials->setSortRole(kValueRole);
   impl_->bars = new PlotWidget;
   impl_->convergence = new PlotWidget;
   impl_->azimuth = new PlotWidget;
@@ -89,6 +90,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   trials_view->setModel(impl_->trials);
   trials_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   trials_view->setSortingEnabled(true);
+  trials_view->verticalHeader()->hide();
   trials_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
 
   auto* conv_tab = new QWidget;
@@ -249,20 +251,22 @@ bool ResultsPanel::showCampaign(long long id) {
                                             tr("converge time [s]"), tr("verdict")});
   for (const bench::TrialOutcome& t : r.trials) {
     const bool done = t.status == bench::TrialStatus::kCompleted;
+    // Every cell carries a sort key (numbers as numbers, so trial 10 sorts after trial 9).
     auto cell = [](const QString& s, const QVariant& v = {}) {
       auto* i = new QStandardItem(s);
-      if (v.isValid()) i->setData(v, kValueRole);
+      i->setData(v.isValid() ? v : QVariant(s), kValueRole);
       return i;
     };
     const auto verdict = r.verdicts.find(t.index);
     impl_->trials->appendRow(
-        {cell(QString::number(t.index), t.index), cell(QString::fromStdString(t.trial_id)), cell(algName(t.algorithm)),
+        {cell(QString::number(t.index), t.index), cell(QString::fromStdString(t.trial_id), QString::fromStdString(t.trial_id).toLongLong()), cell(algName(t.algorithm)),
          cell(QString::number(t.azimuth_deg), t.azimuth_deg), cell(QString::number(t.repeat), t.repeat),
          cell(QString::fromStdString(std::string(bench::trialStatusName(t.status)))),
          cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"), done ? QVariant(t.heading_error_deg) : QVariant()),
          cell(done ? num(t.heading_sigma_deg, 4) : QStringLiteral("—")),
          cell(done ? num(t.predicted_sigma_deg, 4) : QStringLiteral("—")),
-         cell(t.converge_time_s ? num(*t.converge_time_s, 0) : QStringLiteral("—")),
+         cell(t.converge_time_s ? num(*t.converge_time_s, 0) : QStringLiteral("—"),
+              t.converge_time_s ? QVariant(*t.converge_time_s) : QVariant(1e300)),
          cell(verdict != r.verdicts.end() ? QString::fromStdString(std::string(bench::verdictName(verdict->second)))
                                           : QStringLiteral("—"))});
   }
