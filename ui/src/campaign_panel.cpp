@@ -16,6 +16,7 @@
 #include <QLineEdit>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSpinBox>
 #include <QTableView>
 #include <QVBoxLayout>
@@ -139,8 +140,8 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
 
 QVariant TrialQueueModel::headerData(int section, Qt::Orientation orientation, int role) const {
   if (orientation != Qt::Horizontal || role != Qt::DisplayRole) return {};
-  static const char* names[kColumns] = {"#",       "Azimuth [deg]",    "Algorithm", "Repeat", "Status",
-                                        "Attempt", "Error [deg]", "σ [deg]",   "Verdict", "Detail"};
+  static const char* names[kColumns] = {"#",           "Az [deg]", "Algorithm", "Rep",     "Status",
+                                        "Error [deg]", "σ [deg]",  "Verdict",   "Attempt", "Detail"};
   return section >= 0 && section < kColumns ? QVariant(QString::fromUtf8(names[section])) : QVariant();
 }
 
@@ -166,25 +167,21 @@ void CampaignPanel::buildEditor() {
   repeats_->setRange(0, 100000);
   repeats_->setSuffix(" ×");
   form->addRow("Repeats", repeats_);
-  auto* algorithms = new QHBoxLayout;
+  auto* algorithms = new QGridLayout;
+  int slot = 0;
   for (est::Algorithm a : est::kAllAlgorithms) {
     auto* box = new QCheckBox(algorithmText(a));
     algorithm_boxes_[a] = box;
-    algorithms->addWidget(box);
+    algorithms->addWidget(box, slot / 2, slot % 2);
+    ++slot;
   }
-  algorithms->addStretch(1);
   form->addRow("Algorithms", algorithms);
   settle_ = numberField(-1e6, 1e7, 1, "s");
   coarse_ = numberField(-1e6, 1e7, 1, "s");
   fine_ = numberField(-1e6, 1e7, 1, "s");
-  auto* durations = new QHBoxLayout;
-  durations->addWidget(new QLabel("settle"));
-  durations->addWidget(settle_);
-  durations->addWidget(new QLabel("coarse"));
-  durations->addWidget(coarse_);
-  durations->addWidget(new QLabel("fine"));
-  durations->addWidget(fine_);
-  form->addRow("Durations", durations);
+  form->addRow("Settle after each move", settle_);
+  form->addRow("Coarse alignment", coarse_);
+  form->addRow("Fine alignment", fine_);
   rotation_rate_ = numberField(-1e4, 1e4, 2, "deg/s");
   form->addRow("Rotation rate", rotation_rate_);
   flip_time_ = numberField(-1e6, 1e7, 1, "s");
@@ -263,10 +260,10 @@ void CampaignPanel::buildEditor() {
     // Widths from the font (header text or the widest expected value), so nothing is elided.
     const QFontMetrics fm(queue_view_->font());
     const std::pair<int, const char*> widest[] = {
-        {TrialQueueModel::kIndex, "9999"},           {TrialQueueModel::kAzimuth, "Azimuth [deg]"},
-        {TrialQueueModel::kAlgorithm, "continuous-ext"}, {TrialQueueModel::kRepeat, "Repeat"},
-        {TrialQueueModel::kStatus, "running: spin-up 100%"}, {TrialQueueModel::kAttempt, "Attempt"},
-        {TrialQueueModel::kError, "-180.0000"},      {TrialQueueModel::kSigma, "σ [deg]  "},
+        {TrialQueueModel::kIndex, "9999"},           {TrialQueueModel::kAzimuth, "Az [deg]"},
+        {TrialQueueModel::kAlgorithm, "continuous-ext"}, {TrialQueueModel::kRepeat, "Rep"},
+        {TrialQueueModel::kStatus, "completed  "}, {TrialQueueModel::kAttempt, "Attempt"},
+        {TrialQueueModel::kError, "Error [deg]"},      {TrialQueueModel::kSigma, "σ [deg]  "},
         {TrialQueueModel::kVerdict, "marginal"}};
     for (const auto& [column, text] : widest) {
       queue_view_->setColumnWidth(column, fm.horizontalAdvance(QString::fromUtf8(text)) + 24);
@@ -274,21 +271,29 @@ void CampaignPanel::buildEditor() {
   }
 
   auto* left_widget = new QWidget;
-  left_widget->setMaximumWidth(620);
+  left_widget->setMaximumWidth(560);
   auto* left = new QVBoxLayout(left_widget);
   left->setContentsMargins(0, 0, 0, 0);
   left->addWidget(plan_box);
   left->addWidget(limits_box);
-  left->addWidget(validation_label_);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
   right->addLayout(buttons);
+  right->addWidget(validation_label_);  // next to Start, outside the scrolling editor
   right->addWidget(progress_);
   right->addWidget(progress_label_);
   right->addWidget(queue_view_, 1);
   right->addWidget(log_label_);
   auto* top = new QHBoxLayout(this);
-  top->addWidget(left_widget, 0);
+  // The editor scrolls rather than forcing the window taller than a laptop screen.
+  auto* left_scroll = new QScrollArea;
+  left_scroll->setWidget(left_widget);
+  left_scroll->setWidgetResizable(true);
+  left_scroll->setFrameShape(QFrame::NoFrame);
+  left_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  left_scroll->setMinimumWidth(left_widget->sizeHint().width() + 20);
+  left_scroll->setMaximumWidth(560);
+  top->addWidget(left_scroll, 0);
   top->addLayout(right, 1);
 
   auto revalidate = [this] {

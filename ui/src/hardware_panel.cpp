@@ -268,6 +268,11 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   // --- IMU connection (the campaign opens the IMU itself; these settings describe it)
   auto* imu_box = new QGroupBox("IMU connection");
   auto* imu_form = new QFormLayout(imu_box);
+  auto* imu_note = new QLabel("A campaign opens the IMU named by its plan's devices (or the simulated one with "
+                              "--sim); this panel does not hold an IMU connection of its own yet.");
+  imu_note->setWordWrap(true);
+  imu_note->setStyleSheet("color: #555555;");
+  imu_form->addRow(imu_note);
   imu_kind_ = new QComboBox;
   imu_kind_->addItems({"simulated", "socketcan", "slcan", "candump"});
   imu_kind_->setCurrentIndex(0);

@@ -35,7 +35,7 @@ class TrialQueueModel : public QAbstractTableModel {
   Q_OBJECT
 
  public:
-  enum Column { kIndex, kAzimuth, kAlgorithm, kRepeat, kStatus, kAttempt, kError, kSigma, kVerdict, kDetail, kColumns };
+  enum Column { kIndex, kAzimuth, kAlgorithm, kRepeat, kStatus, kError, kSigma, kVerdict, kAttempt, kDetail, kColumns };
   struct Row {
     bench::TrialSpec spec;
     QString status = "pending";
