@@ -68,8 +68,11 @@ int main(int argc, char** argv) {
         return;
       }
       window.startCampaign();
-      // The hardware panel's own simulated table, so its status is live (and in the screenshots).
-      if (sim) window.hardwarePanel()->connectButton()->click();
+      // The hardware panel's own simulated table and IMU, so their status is live (and in the screenshots).
+      if (sim) {
+        window.hardwarePanel()->connectButton()->click();
+        window.hardwarePanel()->imuConnectButton()->click();
+      }
     });
   }
   const int rc = QApplication::exec();

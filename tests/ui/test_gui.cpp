@@ -176,6 +176,23 @@ TEST_F(GuiTest, EmergencyStopStopsTheSimulatedTable) {
   EXPECT_TRUE(hw->statusText().contains("0.000 deg/s")) << hw->statusText().toStdString();
 }
 
+TEST_F(GuiTest, SimulatedImuMonitorCountsFramesAndSamples) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->imuConnectButton()->click();  // source "simulated": CAN frames over a socketpair at wall speed
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 20, 10000);
+  const nf::ui::ImuSnapshot s = hw->imuSnapshot();
+  EXPECT_TRUE(s.open);
+  EXPECT_TRUE(s.error.isEmpty()) << s.error.toStdString();
+  EXPECT_EQ(s.integrity.dropped_samples, 0u);
+  EXPECT_EQ(s.integrity.crc_errors, 0u);
+  EXPECT_GE(s.integrity.frames, s.integrity.samples);  // several frames per sample
+  // At rest on a level table the accelerometers see about g, up or down on z.
+  EXPECT_NEAR(std::abs(s.acc_m_s2[2]), 9.79, 0.05);
+  hw->imuConnectButton()->click();
+  EXPECT_FALSE(hw->imuSnapshot().open);
+}
+
 TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();

@@ -20,6 +20,21 @@
 #include <cmath>
 #include <exception>
 
+#include <sys/socket.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "nf/hal/can/can_imu_source.h"
+#include "nf/hal/can/candump.h"
+#include "nf/hal/can/frame_io.h"
+#include "nf/hal/can/sim_imu.h"
+// Qt defines a `forever` macro; slcan.h names a parameter `forever`.
+#pragma push_macro("forever")
+#undef forever
+#include "nf/hal/can/slcan.h"
+#pragma pop_macro("forever")
+#include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_turntable.h"
 #include "nf/hal/modbus/register_profile.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
@@ -203,6 +218,109 @@ void TurntableController::poll() {
 
 // ---------------------------------------------------------------------------------------------
 
+struct ImuMonitor::Devices {
+  // The simulated IMU: its own world at wall speed, real CAN frames over a socketpair.
+  std::unique_ptr<hal::sim::SimWorld> world;
+  std::unique_ptr<hal::can::FdFrameIo> tx;
+  std::unique_ptr<hal::can::SimImu> sim_imu;
+  std::unique_ptr<hal::can::FrameIo> io;
+  std::unique_ptr<hal::can::CanImuSource> imu;
+};
+
+ImuMonitor::ImuMonitor() = default;
+ImuMonitor::~ImuMonitor() { close(); }
+
+void ImuMonitor::open(const ImuEndpoint& e) {
+  close();
+  auto d = std::make_unique<Devices>();
+  QString identity;
+  switch (e.kind) {
+    case ImuEndpoint::Kind::kSimulated: {
+      int fds[2];
+      if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
+        throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
+      }
+      hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(kSimulatedSeed);
+      c.speed = kSimulatedSpeed;
+      d->world = std::make_unique<hal::sim::SimWorld>(c);
+      d->tx = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
+      d->io = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
+      hal::can::SimImuConfig imu_config;
+      imu_config.sample_rate = c.sample_rate;
+      d->sim_imu = std::make_unique<hal::can::SimImu>(*d->tx, hal::can::SimImu::fromWorld(*d->world), imu_config);
+      identity = "simulated IMU (CAN frames over a socketpair)";
+      break;
+    }
+    case ImuEndpoint::Kind::kSocketCan:
+      d->io = hal::can::openSocketCan(e.interface);
+      identity = QString::fromStdString("SocketCAN " + e.interface);
+      break;
+    case ImuEndpoint::Kind::kSlcan:
+      d->io = hal::can::openSlcan(e.port);
+      identity = QString::fromStdString("SLCAN " + e.port);
+      break;
+    case ImuEndpoint::Kind::kCandump:
+      d->io = std::make_unique<hal::can::CandumpReplayIo>(e.file);
+      identity = QString::fromStdString("candump replay " + e.file);
+      break;
+  }
+  d->imu = std::make_unique<hal::can::CanImuSource>(*d->io, e.sample_rate_hz);
+  if (d->sim_imu) d->sim_imu->start();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    snapshot_ = ImuSnapshot{};
+    snapshot_.open = true;
+    snapshot_.identity = identity;
+  }
+  devices_ = std::move(d);
+  running_.store(true);
+  hal::ImuSource* imu = devices_->imu.get();
+  reader_ = std::thread([this, imu] {
+    constexpr double kReadTimeoutS = 0.2;  // lets close() end the loop promptly
+    constexpr double kDegPerRadLocal = 180.0 / 3.14159265358979323846;
+    while (running_.load()) {
+      est::ImuSample sample;
+      try {
+        const hal::ReadStatus status = imu->read(sample, kReadTimeoutS);
+        std::lock_guard<std::mutex> lock(mutex_);
+        snapshot_.integrity = imu->integrity();
+        if (status == hal::ReadStatus::kEndOfStream) {
+          snapshot_.ended = true;
+          break;
+        }
+        if (status == hal::ReadStatus::kSample && sample.dt > 0) {
+          snapshot_.t_s = sample.t;
+          for (int i = 0; i < 3; ++i) {
+            snapshot_.gyro_deg_s[i] = sample.dtheta[i] / sample.dt * kDegPerRadLocal;
+            snapshot_.acc_m_s2[i] = sample.dv[i] / sample.dt;
+          }
+        }
+      } catch (const std::exception& ex) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        snapshot_.error = QString::fromStdString(ex.what());
+        break;
+      }
+    }
+  });
+}
+
+void ImuMonitor::close() {
+  running_.store(false);
+  if (devices_ && devices_->sim_imu) devices_->sim_imu->stop();
+  if (devices_ && devices_->io) devices_->io->interrupt();
+  if (reader_.joinable()) reader_.join();
+  devices_.reset();
+  std::lock_guard<std::mutex> lock(mutex_);
+  snapshot_.open = false;
+}
+
+ImuSnapshot ImuMonitor::snapshot() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return snapshot_;
+}
+
+// ---------------------------------------------------------------------------------------------
+
 HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(parent) {
   thread_ = new QThread(this);
   thread_->setObjectName("turntable");
@@ -268,8 +386,8 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   // --- IMU connection (the campaign opens the IMU itself; these settings describe it)
   auto* imu_box = new QGroupBox("IMU connection");
   auto* imu_form = new QFormLayout(imu_box);
-  auto* imu_note = new QLabel("A campaign opens the IMU named by its plan's devices (or the simulated one with "
-                              "--sim); this panel does not hold an IMU connection of its own yet.");
+  auto* imu_note = new QLabel("A campaign opens the IMU named by its plan's devices (or the simulated one with --sim). "
+                              "Connect here monitors an IMU on its own; disconnect it before a campaign uses the same bus.");
   imu_note->setWordWrap(true);
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
@@ -284,9 +402,20 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_form->addRow("SocketCAN interface", imu_interface_);
   imu_form->addRow("SLCAN port", imu_port_);
   imu_form->addRow("candump file", imu_file_);
-  imu_label_ = new QLabel("no IMU data yet (counters of the running campaign's IMU appear here)");
+  auto* imu_row = new QHBoxLayout;
+  imu_connect_button_ = new QPushButton("Connect IMU");
+  imu_live_label_ = new QLabel("not connected");
+  imu_live_label_->setWordWrap(true);
+  imu_row->addWidget(imu_connect_button_);
+  imu_row->addWidget(imu_live_label_, 1);
+  imu_form->addRow(imu_row);
+  imu_label_ = new QLabel("no IMU data yet");
   imu_label_->setWordWrap(true);
   imu_form->addRow("Integrity", imu_label_);
+  imu_timer_ = new QTimer(this);
+  imu_timer_->setInterval(kPollPeriodMs);
+  connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
+  connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
   auto update_imu_fields = [this] {
     const QString k = imu_kind_->currentText();
     imu_interface_->setEnabled(k == "socketcan");
@@ -384,7 +513,55 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(controller_, &TurntableController::error, this, [this](const QString& m) { error_label_->setText(m); });
 }
 
+void HardwarePanel::onImuConnectClicked() {
+  if (imu_ && imu_->snapshot().open) {
+    imu_timer_->stop();
+    imu_->close();
+    imu_connect_button_->setText("Connect IMU");
+    imu_live_label_->setText("not connected");
+    imu_kind_->setEnabled(true);
+    return;
+  }
+  ImuEndpoint e;
+  e.kind = static_cast<ImuEndpoint::Kind>(imu_kind_->currentIndex());
+  e.interface = imu_interface_->text().trimmed().toStdString();
+  e.port = imu_port_->text().trimmed().toStdString();
+  e.file = imu_file_->text().trimmed().toStdString();
+  if (!imu_) imu_ = std::make_unique<ImuMonitor>();
+  try {
+    // Opening is quick (a socket, a serial port or a file); the reads run on the monitor's thread.
+    imu_->open(e);
+  } catch (const std::exception& ex) {
+    imu_live_label_->setText(QString("cannot open: %1").arg(ex.what()));
+    return;
+  }
+  imu_connect_button_->setText("Disconnect IMU");
+  imu_kind_->setEnabled(false);
+  imu_timer_->start();
+  refreshImu();
+}
+
+void HardwarePanel::refreshImu() {
+  if (!imu_) return;
+  const ImuSnapshot s = imu_->snapshot();
+  QString live = s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
+                                  .arg(s.t_s, 0, 'f', 2)
+                                  .arg(s.gyro_deg_s[0], 0, 'f', 4)
+                                  .arg(s.gyro_deg_s[1], 0, 'f', 4)
+                                  .arg(s.gyro_deg_s[2], 0, 'f', 4)
+                                  .arg(s.acc_m_s2[0], 0, 'f', 3)
+                                  .arg(s.acc_m_s2[1], 0, 'f', 3)
+                                  .arg(s.acc_m_s2[2], 0, 'f', 3);
+  if (s.ended) live += " (end of stream)";
+  if (!s.error.isEmpty()) live += " — error: " + s.error;
+  imu_live_label_->setText(live);
+  showImuIntegrity(s.integrity, "this panel's IMU");
+}
+
+ImuSnapshot HardwarePanel::imuSnapshot() const { return imu_ ? imu_->snapshot() : ImuSnapshot{}; }
+
 HardwarePanel::~HardwarePanel() {
+  if (imu_) imu_->close();
   // Disconnect on the controller's thread (it stops the table), then end the thread.
   QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::BlockingQueuedConnection);
   thread_->quit();

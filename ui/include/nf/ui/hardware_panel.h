@@ -97,6 +97,49 @@ class TurntableController : public QObject {
   QTimer* poll_timer_ = nullptr;
 };
 
+/// How to reach the IMU for the panel's own monitor (the campaign opens its IMU from the plan).
+struct ImuEndpoint {
+  enum class Kind { kSimulated, kSocketCan, kSlcan, kCandump };
+  Kind kind = Kind::kSimulated;
+  std::string interface = "can0";
+  std::string port;
+  std::string file;
+  double sample_rate_hz = 100.0;
+};
+
+/// What the IMU monitor saw so far (copied under its lock by the GUI's timer).
+struct ImuSnapshot {
+  bool open = false;
+  bool ended = false;  ///< end of stream (a replayed log is done)
+  QString error;       ///< last transport error, one line
+  QString identity;
+  hal::ImuIntegrity integrity;
+  double t_s = 0.0;
+  double gyro_deg_s[3] = {0, 0, 0};
+  double acc_m_s2[3] = {0, 0, 0};
+};
+
+/// Reads the IMU on its own thread (every ImuSource call happens there) and keeps a snapshot.
+class ImuMonitor {
+ public:
+  ImuMonitor();
+  ~ImuMonitor();
+  ImuMonitor(const ImuMonitor&) = delete;
+  ImuMonitor& operator=(const ImuMonitor&) = delete;
+  /// Opens the transport and starts reading; throws HalError with one line when it cannot open.
+  void open(const ImuEndpoint& endpoint);
+  void close();
+  ImuSnapshot snapshot() const;
+
+ private:
+  struct Devices;
+  std::unique_ptr<Devices> devices_;
+  std::atomic<bool> running_{false};
+  std::thread reader_;
+  mutable std::mutex mutex_;
+  ImuSnapshot snapshot_;
+};
+
 class HardwarePanel : public QWidget {
   Q_OBJECT
 
@@ -119,6 +162,9 @@ class HardwarePanel : public QWidget {
   QPushButton* estopButton() const { return estop_button_; }
   QPushButton* runButton() const { return run_button_; }
   QDoubleSpinBox* rateField() const { return rate_field_; }
+  QPushButton* imuConnectButton() const { return imu_connect_button_; }
+  /// The panel's IMU monitor state (nothing open: open == false).
+  ImuSnapshot imuSnapshot() const;
 
  signals:
   void statusUpdated(const nf::ui::TableStatusInfo& info);
@@ -128,6 +174,8 @@ class HardwarePanel : public QWidget {
   void onConnectClicked();
   void onConnectionChanged(bool connected, const QString& identity);
   void onStatus(const TableStatusInfo& info);
+  void onImuConnectClicked();
+  void refreshImu();
 
   QThread* thread_ = nullptr;
   TurntableController* controller_ = nullptr;
@@ -154,6 +202,10 @@ class HardwarePanel : public QWidget {
   QLabel* flags_label_ = nullptr;
   QLabel* fault_label_ = nullptr;
   QLabel* imu_label_ = nullptr;
+  QLabel* imu_live_label_ = nullptr;
+  QPushButton* imu_connect_button_ = nullptr;
+  QTimer* imu_timer_ = nullptr;
+  std::unique_ptr<ImuMonitor> imu_;
   QLabel* error_label_ = nullptr;
   QDoubleSpinBox* angle_field_ = nullptr;
   QDoubleSpinBox* rate_field_ = nullptr;
