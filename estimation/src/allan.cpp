@@ -36,7 +36,12 @@ namespace {
 
 constexpr std::int64_t kBlock = 4096;           // leading-index block of the sweep (L2-sized)
 constexpr std::int64_t kMaxIdPoints = 1 << 16;  // averages used by the lag-1 ACF identification
-constexpr std::int64_t kMinIdPoints = 32;       // Riley & Greenhall: reliable for N ≳ 30
+// Riley & Greenhall call the lag-1 ACF usable from N ≈ 30, but at 32 points r1's standard error
+// (≈ 1/√N = 0.18) misnames white rate noise as flicker phase often enough to matter: on a white
+// record (200 000 samples, octave τ) the last two points got EDF 1294 and 490 instead of ≈ 35 and
+// 17, so bounds far too narrow. 128 points (σ(r1) ≈ 0.09) keep that below one in a thousand;
+// longer τ inherit the type found there.
+constexpr std::int64_t kMinIdPoints = 128;
 
 // First touch of fresh pages dominates on VMs (measured ~0.45 s for the 160 MB of a 1e7-sample
 // phase with 4 KiB pages, ~0.3 s with transparent huge pages): ask for huge pages.
@@ -330,8 +335,8 @@ NoiseType identifyFromAverages(std::vector<double> z, int dmax) {
   }
 }
 
-// Averaging factor actually used for identification: at most M/kMinIdPoints (the ACF needs ~30
-// points; larger τ inherit the type found there).
+// Averaging factor actually used for identification: at most M/kMinIdPoints (see there; larger
+// τ inherit the type found at that factor).
 std::int64_t identificationFactor(std::int64_t num_samples, std::int64_t m) {
   return std::max<std::int64_t>(1, std::min(m, num_samples / kMinIdPoints));
 }

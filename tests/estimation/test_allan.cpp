@@ -299,6 +299,22 @@ TEST(Allan, OverlappingEdfFormulasOfSection12) {
 
 // --- Noise identification ----------------------------------------------------------------------
 
+TEST(Allan, FewClustersDoNotMisnameWhiteRateNoiseAndNarrowTheBounds) {
+  // The case found by the plots work: 200 000 white samples at 100 Hz, octave τ. Every point must
+  // be named white rate, so the largest τ keeps the white-rate EDF (about 17 for ~24 clusters),
+  // not the flicker-phase one (hundreds), which would make its interval far too narrow.
+  const std::int64_t n = 200000;
+  for (std::uint64_t seed : {42u, 43u, 44u, 45u}) {
+    const auto y = whiteRate(n, 1.0, seed);
+    const auto pts = deviation(y, 100.0, octaveClusterSizes(n));
+    for (const Point& p : pts) {
+      ASSERT_EQ(p.noise, NoiseType::kWhiteRate) << "seed " << seed << " tau " << p.tau;
+      ASSERT_NEAR(p.edf, overlappingAllanEdf(NoiseType::kWhiteRate, n + 1, p.m), 1e-9);
+    }
+    EXPECT_LT(pts.back().edf, 60.0);
+  }
+}
+
 TEST(Allan, IdentifiesPowerLawNoise) {
   const std::int64_t n = 100000;
   EXPECT_EQ(identifyNoise(whiteRate(n, 1.0, 21), 1), NoiseType::kWhiteRate);
