@@ -479,12 +479,12 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
 
   auto* left = new QVBoxLayout;
   left->addWidget(table_box);
-  left->addWidget(imu_box);
+  left->addWidget(status_box);
+  left->addWidget(error_label_);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
-  right->addWidget(status_box);
   right->addWidget(jog_box);
-  right->addWidget(error_label_);
+  right->addWidget(imu_box);
   right->addStretch(1);
   auto* top = new QHBoxLayout(this);
   top->addLayout(left, 1);
