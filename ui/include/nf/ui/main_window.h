@@ -29,7 +29,7 @@ class LivePanel;
 
 struct MainWindowOptions {
   bool simulated = false;  ///< --sim: simulated devices for campaigns and the hardware panel
-  QString db_path;         ///< empty: the last database (QSettings), else nfbench.db here
+  QString db_path;         ///< empty: nfbench.db in the working directory (File > Recent databases has the others)
   QString campaign_path;   ///< empty: the last plan (QSettings), if any
 };
 
