@@ -29,11 +29,7 @@
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/frame_io.h"
 #include "nf/hal/can/sim_imu.h"
-// Qt defines a `forever` macro; slcan.h names a parameter `forever`.
-#pragma push_macro("forever")
-#undef forever
 #include "nf/hal/can/slcan.h"
-#pragma pop_macro("forever")
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_turntable.h"
 #include "nf/hal/modbus/register_profile.h"

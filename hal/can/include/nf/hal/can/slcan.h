@@ -60,7 +60,7 @@ class SlcanFrameIo : public FrameIo {
 
  private:
   void sendLine(const std::string& line);
-  bool pump(double timeout_s, bool forever);  // read once (waiting up to timeout); false on EOF
+  bool pump(double timeout_s, bool wait_forever);  // read once (waiting up to timeout); false on EOF
   void handleLine(const std::string& line, char terminator);
   void sendRaw(const std::string& bytes);
   void answer(const std::string& reply) { sendLine(reply); }
