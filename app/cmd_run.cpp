@@ -6,9 +6,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
@@ -57,6 +55,9 @@ std::string clock(double s) {
 
 void run(const RunArgs& args) {
   bench::CampaignPlan plan = bench::loadCampaignPlan(args.campaign);
+  // The plan as validated, before --speed (a faster run is still the same campaign): canonical
+  // JSON, so --resume finds it whatever the file's formatting.
+  const std::string plan_json = bench::campaignPlanToJson(plan).dump(2);
   if (!args.speed.empty()) {
     if (args.speed == "max") {
       plan.devices.simulation.speed = 0.0;
@@ -74,9 +75,6 @@ void run(const RunArgs& args) {
     }
   }
   const std::string plan_dir = std::filesystem::path(args.campaign).parent_path().string();
-  std::ifstream in(args.campaign);
-  std::stringstream text;
-  text << in.rdbuf();
 
   bench::SessionOptions session_options;
   session_options.record_bus_log = args.bus_log;
@@ -90,10 +88,7 @@ void run(const RunArgs& args) {
   options.resume = args.resume;
   if (args.campaign_id) options.campaign_id = *args.campaign_id;
   options.plan_dir = plan_dir.empty() ? "." : plan_dir;
-  // The plan as validated (with --speed applied it is still the same campaign): canonical JSON,
-  // so --resume finds it whatever the file's formatting.
-  nlohmann::json canonical = bench::campaignPlanToJson(bench::loadCampaignPlan(args.campaign));
-  options.plan_json = canonical.dump(2);
+  options.plan_json = plan_json;
   options.nfbench_version = NF_GIT_DESCRIBE;
   options.abort = &g_abort;
   options.pause = &g_pause;

@@ -14,7 +14,11 @@ q() { $py -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); print(c.execut
 "$NFBENCH" run --campaign "$plan" --db "$tmp/drop.db" --quiet --sim-fault turntable-drop:1:30 >"$tmp/out" 2>"$tmp/err" ||
   fail "drop: run exited $?: $(cat "$tmp/err")"
 grep -q "8 of 8 trials finished" "$tmp/out" || fail "drop: $(cat "$tmp/out")"
-grep -q "trial 2 attempt 1 failed: turntable link lost" "$tmp/err" || fail "drop: no failure with the reason: $(cat "$tmp/err")"
+# Which way the drop shows depends on where the poll is when it happens: a read in flight gets the
+# reset ("modbus: ... Connection reset by peer"), a later poll finds the socket closed and the
+# re-established link fails the trial ("turntable link lost"). Either way the trial fails, naming it.
+grep -Eq "trial 2 attempt 1 failed: (turntable link lost|modbus: .*(reset|closed|Connection))" "$tmp/err" ||
+  fail "drop: no failure with the reason: $(cat "$tmp/err")"
 [ "$(q "$tmp/drop.db" "select attempts from trials where trial_index = 1")" = 2 ] || fail "drop: trial 1 not retried once"
 
 # 2. IMU silent for 3 s of wall time in trial 0: suspended, resumed, completed.
