@@ -63,6 +63,23 @@ int sliceMs(bool forever, Clock::time_point deadline) {
   return static_cast<int>(left < kPollSliceMs ? left : kPollSliceMs);
 }
 
+// One poll slice for input: ready, nothing yet (slice over or EINTR: poll again), or the
+// deadline passed.
+enum class Readable { kReady, kNotYet, kTimeout };
+
+Readable waitReadable(SocketApi& api, int fd, const std::string& description, bool forever,
+                      Clock::time_point deadline) {
+  struct pollfd p{fd, POLLIN, 0};
+  const int r = api.poll(&p, 1, sliceMs(forever, deadline));
+  if (r < 0) {
+    if (errno == EINTR) return Readable::kNotYet;
+    throwErrno(HalErrorKind::kSystem, "poll", description, errno);
+  }
+  if (r == 0) return !forever && Clock::now() >= deadline ? Readable::kTimeout : Readable::kNotYet;
+  if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description + ": file descriptor not open");
+  return Readable::kReady;
+}
+
 // One non-blocking recvmsg with the SO_TIMESTAMP receive time, when the kernel attached one.
 struct Received {
   ssize_t n = 0;
@@ -137,17 +154,9 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
       ahead_begin_ = 0;
     }
     if (wait_first) {
-      struct pollfd p{fd_, POLLIN, 0};
-      const int r = api_.poll(&p, 1, sliceMs(forever, deadline));
-      if (r < 0) {
-        if (errno == EINTR) continue;
-        throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
-      }
-      if (r == 0) {
-        if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
-        continue;
-      }
-      if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
+      const Readable r = waitReadable(api_, fd_, description_, forever, deadline);
+      if (r == Readable::kTimeout) return IoStatus::kTimeout;
+      if (r == Readable::kNotYet) continue;
     }
     wait_first = false;
     const Received got = receiveStamped(api_, fd_, ahead_ + ahead_end_, kReadAheadBytes - ahead_end_);
@@ -186,18 +195,9 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
   for (;;) {
     if (interrupted_) return IoStatus::kEndOfStream;
     if (wait_first) {
-      struct pollfd p{fd_, POLLIN, 0};
-      const int ms = sliceMs(forever, deadline);
-      const int r = api_.poll(&p, 1, ms);
-      if (r < 0) {
-        if (errno == EINTR) continue;
-        throwErrno(HalErrorKind::kSystem, "poll", description_, errno);
-      }
-      if (r == 0) {
-        if (!forever && Clock::now() >= deadline) return IoStatus::kTimeout;
-        continue;
-      }
-      if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description_ + ": file descriptor not open");
+      const Readable r = waitReadable(api_, fd_, description_, forever, deadline);
+      if (r == Readable::kTimeout) return IoStatus::kTimeout;
+      if (r == Readable::kNotYet) continue;
     }
     wait_first = !is_socket_;
 
