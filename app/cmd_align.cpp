@@ -31,16 +31,19 @@ struct AlignArgs {
 
 est::TableProfile profileNeeded(est::Algorithm a) {
   switch (a) {
-    case est::Algorithm::kFixed: return est::TableProfile::kStatic;
-    case est::Algorithm::kTwoPosition: return est::TableProfile::kTwoPosition;
-    default: return est::TableProfile::kContinuous;
+    case est::Algorithm::kFixed:
+      return est::TableProfile::kStatic;
+    case est::Algorithm::kTwoPosition:
+      return est::TableProfile::kTwoPosition;
+    default:
+      return est::TableProfile::kContinuous;
   }
 }
 
 void printRow(const est::AlignmentFilter& f, const std::optional<double>& truth_rad) {
   const double heading_deg = units::radToDeg(est::wrapTwoPi(f.tableHeading()));
-  std::cout << est::algorithmName(f.algorithm()) << ',' << std::setprecision(8) << f.time() << ','
-            << heading_deg << ',' << units::radToDeg(f.headingSigma()) << ',';
+  std::cout << est::algorithmName(f.algorithm()) << ',' << std::setprecision(8) << f.time() << ',' << heading_deg << ','
+            << units::radToDeg(f.headingSigma()) << ',';
   if (truth_rad) std::cout << units::radToDeg(est::wrapPi(f.tableHeading() - *truth_rad));
   std::cout << '\n';
 }
@@ -109,7 +112,8 @@ void addAlignCommand(CLI::App& app) {
   cmd->add_option("--algorithm", args->algorithm, "fixed|two-position|continuous|continuous-ext")->required();
   cmd->add_option("--params", args->params_path, "parameter file (JSON, lab units); default: reference set");
   cmd->add_option("--latitude", args->latitude_deg, "site latitude [deg] (default: the file's, else the parameters')");
-  cmd->add_option("--coarse", args->coarse_s, "coarse-alignment length [s] (default 144, rounded up to whole table turns)");
+  cmd->add_option("--coarse", args->coarse_s,
+                  "coarse-alignment length [s] (default 144, rounded up to whole table turns)");
   cmd->add_option("--every", args->every_s, "also print a row every S seconds of fine alignment");
   cmd->add_flag("--ext-z-only", args->ext_z_only,
                 "continuous-ext: use only the z row of the per-turn observation (robust to axis misalignment)");

@@ -55,17 +55,23 @@ std::optional<allan::NoiseType> noiseFromName(const std::string& name) {
   if (name == "white-rate") return allan::NoiseType::kWhiteRate;
   if (name == "flicker-rate") return allan::NoiseType::kFlickerRate;
   if (name == "random-walk-rate") return allan::NoiseType::kRandomWalkRate;
-  throw std::runtime_error("--noise '" + name +
-                           "' is not one of: auto, white-phase, flicker-phase, white-rate, flicker-rate, random-walk-rate");
+  throw std::runtime_error(
+      "--noise '" + name +
+      "' is not one of: auto, white-phase, flicker-phase, white-rate, flicker-rate, random-walk-rate");
 }
 
 const char* noiseName(allan::NoiseType n) {
   switch (n) {
-    case allan::NoiseType::kWhitePhase: return "white-phase";
-    case allan::NoiseType::kFlickerPhase: return "flicker-phase";
-    case allan::NoiseType::kWhiteRate: return "white-rate";
-    case allan::NoiseType::kFlickerRate: return "flicker-rate";
-    case allan::NoiseType::kRandomWalkRate: return "random-walk-rate";
+    case allan::NoiseType::kWhitePhase:
+      return "white-phase";
+    case allan::NoiseType::kFlickerPhase:
+      return "flicker-phase";
+    case allan::NoiseType::kWhiteRate:
+      return "white-rate";
+    case allan::NoiseType::kFlickerRate:
+      return "flicker-rate";
+    case allan::NoiseType::kRandomWalkRate:
+      return "random-walk-rate";
   }
   return "unknown";
 }
@@ -189,20 +195,29 @@ void run(const AllanArgs& args) {
   doc["estimator"] = args.estimator;
   doc["confidence"] = args.confidence;
   for (const allan::Point& p : curve) {
-    doc["curve"].push_back({{"tau_s", p.tau}, {"adev", p.deviation}, {"adev_lo", p.lo}, {"adev_hi", p.hi},
-                            {"n", p.terms}, {"edf", p.edf}, {"noise", noiseName(p.noise)}});
+    doc["curve"].push_back({{"tau_s", p.tau},
+                            {"adev", p.deviation},
+                            {"adev_lo", p.lo},
+                            {"adev_hi", p.hi},
+                            {"n", p.terms},
+                            {"edf", p.edf},
+                            {"noise", noiseName(p.noise)}});
   }
   if (fit) {
     for (const LabTerm& t : terms) {
       if (!t.term->fitted) continue;
-      doc["fit"][t.name] = {{"value", t.term->value / t.si_per_lab}, {"lo", t.term->lo / t.si_per_lab},
-                            {"hi", t.term->hi / t.si_per_lab}, {"unit", t.unit}};
+      doc["fit"][t.name] = {{"value", t.term->value / t.si_per_lab},
+                            {"lo", t.term->lo / t.si_per_lab},
+                            {"hi", t.term->hi / t.si_per_lab},
+                            {"unit", t.unit}};
     }
     doc["fit_chi_square"] = fit->chi_square;
     doc["fit_dof"] = fit->dof;
     if (readings.arw_at_1s) doc["ieee"]["arw_at_1s_deg_rt_h"] = *readings.arw_at_1s * u / units::kDegPerRootHour;
-    if (readings.rrw_at_3s) doc["ieee"]["rrw_at_3s_deg_h_rt_h"] = *readings.rrw_at_3s * u / units::kDegPerHourPerRootHour;
-    if (readings.bias_instability) doc["ieee"]["bias_instability_deg_h"] = *readings.bias_instability * u / units::kDegPerHour;
+    if (readings.rrw_at_3s)
+      doc["ieee"]["rrw_at_3s_deg_h_rt_h"] = *readings.rrw_at_3s * u / units::kDegPerHourPerRootHour;
+    if (readings.bias_instability)
+      doc["ieee"]["bias_instability_deg_h"] = *readings.bias_instability * u / units::kDegPerHour;
     doc["ieee"]["tau_min_s"] = readings.tau_min;
   }
   std::cout << doc.dump(2) << '\n';
@@ -228,7 +243,8 @@ void addAllanCommand(CLI::App& app) {
   cmd->add_option("--noise", args->noise,
                   "noise type for the confidence intervals: auto (identified per tau), white-phase, flicker-phase, "
                   "white-rate, flicker-rate, random-walk-rate");
-  cmd->add_option("--confidence", args->confidence, "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %)");
+  cmd->add_option("--confidence", args->confidence,
+                  "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %)");
   cmd->add_flag("--fit", args->fit, "fit quantization, ARW, bias instability, RRW and rate ramp");
   cmd->add_flag("--markov", args->markov, "with --fit: add a first-order Gauss-Markov term (tau searched)");
   cmd->add_option("--markov-tau", args->markov_tau_s, "with --fit: Gauss-Markov term with this correlation time [s]");

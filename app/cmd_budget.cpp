@@ -43,8 +43,8 @@ struct BudgetOptions {
 }
 
 est::Parameters effectiveParameters(const BudgetOptions& opt) {
-  est::Parameters params = opt.params_path.empty() ? est::Parameters::reference()
-                                                   : bench::loadParameterFile(opt.params_path);
+  est::Parameters params =
+      opt.params_path.empty() ? est::Parameters::reference() : bench::loadParameterFile(opt.params_path);
   // NaN fails every comparison below, so it is refused as out of range too.
   if (opt.duration_opt->count() > 0) {
     if (!(opt.duration_s > 0.0 && opt.duration_s <= kMaxDurationS)) {
@@ -71,8 +71,8 @@ void writeCsv(const est::ErrorBudget& budget, std::ostream& out) {
   // Header is a contract (ARCHITECTURE.md); extra sources come as rows after `total`.
   out << "source,static_deg,rotating_deg\n" << std::fixed << std::setprecision(6);
   for (const est::BudgetLine& line : budget.lines()) {
-    out << line.source << ',' << units::radToDeg(line.static_sigma) << ','
-        << units::radToDeg(line.rotating_sigma) << '\n';
+    out << line.source << ',' << units::radToDeg(line.static_sigma) << ',' << units::radToDeg(line.rotating_sigma)
+        << '\n';
   }
 }
 
@@ -114,8 +114,8 @@ void addBudgetCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "budget", "Closed-form azimuth error budget per noise source, static and rotating (ESTIMATION.md §3)");
   cmd->add_option("--params", opt->params_path, "Parameter file (JSON, lab units); default: reference set");
-  opt->duration_opt =
-      cmd->add_option("--duration", opt->duration_s, "Alignment length T [s], (0, 86400]; default: schedule.duration_s");
+  opt->duration_opt = cmd->add_option("--duration", opt->duration_s,
+                                      "Alignment length T [s], (0, 86400]; default: schedule.duration_s");
   opt->latitude_opt =
       cmd->add_option("--latitude", opt->latitude_deg, "Site latitude [deg], (-89, 89); default: site.latitude_deg");
   opt->rotation_rate_opt = cmd->add_option("--rotation-rate", opt->rotation_rate_deg_s,

@@ -25,10 +25,12 @@ struct CovarianceArgs {
   std::vector<double> times_s;
 };
 
-const est::FilterVariant kAllVariants[] = {
-    est::FilterVariant::kFixed5,     est::FilterVariant::kFixed16,
-    est::FilterVariant::kTwoPosition, est::FilterVariant::kContinuous,
-    est::FilterVariant::kContinuousExtPaper, est::FilterVariant::kContinuousExtExact};
+const est::FilterVariant kAllVariants[] = {est::FilterVariant::kFixed5,
+                                           est::FilterVariant::kFixed16,
+                                           est::FilterVariant::kTwoPosition,
+                                           est::FilterVariant::kContinuous,
+                                           est::FilterVariant::kContinuousExtPaper,
+                                           est::FilterVariant::kContinuousExtExact};
 
 std::vector<est::FilterVariant> selectVariants(const std::string& name) {
   if (name == "all") {

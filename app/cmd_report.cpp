@@ -32,7 +32,8 @@ void run(const ReportArgs& args) {
   }
 #ifndef NF_WITH_GUI
   if (!args.plots.empty()) {
-    throw std::runtime_error("--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
+    throw std::runtime_error(
+        "--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
   }
 #endif
   db::OpenMode mode;

@@ -22,14 +22,16 @@ struct ReprocessArgs {
 
 void run(const ReprocessArgs& args) {
   const std::optional<est::Algorithm> algorithm = est::algorithmFromName(args.algorithm);
-  if (!algorithm) throw std::runtime_error("--algorithm '" + args.algorithm + "' is not one of: " + est::algorithmNameList());
+  if (!algorithm)
+    throw std::runtime_error("--algorithm '" + args.algorithm + "' is not one of: " + est::algorithmNameList());
   db::OpenMode mode;
   mode.create_if_missing = false;
   db::Store store = db::Store::open(args.db, mode);
   const std::optional<db::TrialRow> row = store.trial(args.trial);
   if (!row) throw std::runtime_error("--trial " + std::to_string(args.trial) + ": no such trial in " + args.db);
   if (row->status != db::TrialStatus::Finished) {
-    throw std::runtime_error("--trial " + std::to_string(args.trial) + " is " + db::toString(row->status) + ", not finished");
+    throw std::runtime_error("--trial " + std::to_string(args.trial) + " is " + db::toString(row->status) +
+                             ", not finished");
   }
   const std::optional<db::TrialResult> original = store.trialResult(row->id);
   const std::optional<db::CampaignRecord> campaign = store.campaign(row->campaign_id);
@@ -51,9 +53,11 @@ void run(const ReprocessArgs& args) {
     settings.reference_table_heading = est::wrapPi((original->reference_heading_deg - row->azimuth_deg) * kDeg);
   }
   const std::vector<est::ImuSample> raw = store.readRecording(row->id);
-  if (raw.empty()) throw std::runtime_error("trial " + std::to_string(row->id) + " has no raw recording (run without --no-raw)");
+  if (raw.empty())
+    throw std::runtime_error("trial " + std::to_string(row->id) + " has no raw recording (run without --no-raw)");
   const bench::TrialResult r = bench::reprocessTrial(settings, raw, bench::coarseStartSeq(*original));
-  if (r.status != bench::RunStatus::kFinished) throw std::runtime_error("trial " + std::to_string(row->id) + ": " + r.reason);
+  if (r.status != bench::RunStatus::kFinished)
+    throw std::runtime_error("trial " + std::to_string(row->id) + ": " + r.reason);
 
   db::DerivedResult derived;
   derived.algorithm = args.algorithm;
@@ -67,8 +71,9 @@ void run(const ReprocessArgs& args) {
   for (const bench::SeriesPoint& p : r.series) derived.series.push_back({p.t_s, p.table_heading_deg, p.sigma_deg});
   const db::RowId id = store.insertDerivedResult(row->id, derived);
   std::cout << "trial_id,derived_trial_id,algorithm,final_heading_deg,heading_sigma_deg,heading_error_deg\n"
-            << row->id << ',' << id << ',' << args.algorithm << ',' << std::setprecision(9) << derived.result.final_heading_deg
-            << ',' << derived.result.heading_sigma_deg << ',' << derived.result.heading_error_deg << '\n';
+            << row->id << ',' << id << ',' << args.algorithm << ',' << std::setprecision(9)
+            << derived.result.final_heading_deg << ',' << derived.result.heading_sigma_deg << ','
+            << derived.result.heading_error_deg << '\n';
 }
 
 }  // namespace

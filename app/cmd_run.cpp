@@ -22,7 +22,9 @@ std::atomic<bool> g_pause{false};
 
 // SIGUSR1 toggles pause: the campaign holds before its next trial (the table at rest, nothing
 // running), and goes on at the next SIGUSR1. `kill -USR1 PID` from another terminal.
-extern "C" void onPauseToggle(int) { g_pause.store(!g_pause.load()); }
+extern "C" void onPauseToggle(int) {
+  g_pause.store(!g_pause.load());
+}
 
 extern "C" void onInterrupt(int) {
   // First signal: stop the table and mark the trial aborted (the campaign can be resumed). A
@@ -98,9 +100,9 @@ void run(const RunArgs& args) {
   options.progress = [&](const bench::RunProgress& p) {
     if (args.quiet) return;
     char line[256];
-    std::snprintf(line, sizeof line, "trial %d of %d  %-14s az %6.1f  %-8s %3.0f%%  done %d  ETA %s", p.position, p.total,
-                  std::string(est::algorithmName(p.spec.algorithm)).c_str(), p.spec.azimuth_deg, p.phase.c_str(),
-                  100.0 * p.trial_fraction, p.finished, clock(p.eta_s).c_str());
+    std::snprintf(line, sizeof line, "trial %d of %d  %-14s az %6.1f  %-8s %3.0f%%  done %d  ETA %s", p.position,
+                  p.total, std::string(est::algorithmName(p.spec.algorithm)).c_str(), p.spec.azimuth_deg,
+                  p.phase.c_str(), 100.0 * p.trial_fraction, p.finished, clock(p.eta_s).c_str());
     if (tty) {
       std::cerr << "\r\033[K" << line << std::flush;
     } else if (p.position != last_position) {
@@ -143,8 +145,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--sim", args->sim, "Use the simulated turntable and IMU whatever the plan's devices say");
   cmd->add_option("--speed", args->speed, "Simulation speed: max, or N x wall time (overrides the plan)");
   cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
-  cmd->footer("Ctrl-C (SIGINT) stops the table, marks the running trial aborted and exits; --resume continues.\n"
-              "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.");
+  cmd->footer(
+      "Ctrl-C (SIGINT) stops the table, marks the running trial aborted and exits; --resume continues.\n"
+      "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.");
   cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume");
   cmd->add_flag("--quiet", args->quiet, "No progress line");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");

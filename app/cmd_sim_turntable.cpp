@@ -48,8 +48,8 @@ std::pair<std::string, int> splitHostPort(const std::string& listen) {
 
 void run(const SimTurntableArgs& args) {
   requireRange("--speed", args.speed, 1e-3, 1e4);
-  const hal::modbus::RegisterProfile profile =
-      args.profile.empty() ? hal::modbus::RegisterProfile::defaults() : hal::modbus::RegisterProfile::load(args.profile);
+  const hal::modbus::RegisterProfile profile = args.profile.empty() ? hal::modbus::RegisterProfile::defaults()
+                                                                    : hal::modbus::RegisterProfile::load(args.profile);
   const auto [host, port] = splitHostPort(args.listen);
 
   // Block the stop signals in every thread (the server and pacer inherit the mask) and take them

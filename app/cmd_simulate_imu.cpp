@@ -57,8 +57,8 @@ void run(const SimulateArgs& args) {
     throw std::runtime_error("--profile '" + profile_name + "' is not one of: static, two-position, continuous");
   }
   if (args.rotation_rate_deg_s && *profile != est::TableProfile::kContinuous) {
-    throw std::runtime_error("--rotation-rate applies only to --profile continuous (got --profile " +
-                             profile_name + ")");
+    throw std::runtime_error("--rotation-rate applies only to --profile continuous (got --profile " + profile_name +
+                             ")");
   }
   if ((args.flip_time_s || args.flip_duration_s) && *profile != est::TableProfile::kTwoPosition) {
     throw std::runtime_error("--flip-time/--flip-duration apply only to --profile two-position (got --profile " +
@@ -84,8 +84,7 @@ void run(const SimulateArgs& args) {
       motion_text << "static";
       break;
     case est::TableProfile::kContinuous: {
-      const double rate_deg_s =
-          args.rotation_rate_deg_s.value_or(params.schedule.rotation_rate * units::kDegPerRad);
+      const double rate_deg_s = args.rotation_rate_deg_s.value_or(params.schedule.rotation_rate * units::kDegPerRad);
       if (!(std::abs(rate_deg_s) >= 0.1 && std::abs(rate_deg_s) <= 360.0)) {
         std::ostringstream s;
         s << "--rotation-rate = " << rate_deg_s << " is out of range: |rate| in [0.1, 360] deg/s";
@@ -101,8 +100,7 @@ void run(const SimulateArgs& args) {
       requireRange("--flip-duration", flip_duration, 0.1, 600.0);
       if (flip_duration > duration) {
         std::ostringstream s;
-        s << "--duration = " << duration << " is shorter than the flip (--flip-duration = " << flip_duration
-          << " s)";
+        s << "--duration = " << duration << " is shorter than the flip (--flip-duration = " << flip_duration << " s)";
         throw std::runtime_error(s.str());
       }
       double flip_time = args.flip_time_s.value_or(params.schedule.flip_time);
@@ -110,8 +108,7 @@ void run(const SimulateArgs& args) {
         // The default schedule (300 s + 18 s) does not fit a short record: centre the flip, as
         // `nfbench covariance` does, rather than silently writing static data.
         flip_time = 0.5 * (duration - flip_duration);
-        std::cerr << "nfbench simulate-imu: note: the flip is moved to t = " << flip_time
-                  << " s to fit the duration\n";
+        std::cerr << "nfbench simulate-imu: note: the flip is moved to t = " << flip_time << " s to fit the duration\n";
       }
       requireRange("--flip-time", flip_time, 0.0, duration - flip_duration);
       config.motion = est::TableMotion::twoPosition(flip_time, flip_duration);

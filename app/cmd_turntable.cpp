@@ -82,13 +82,15 @@ void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
 
 void addTurntableCommand(CLI::App& app) {
   auto args = std::make_shared<TurntableArgs>();
-  CLI::App* cmd = app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, home, clear");
+  CLI::App* cmd =
+      app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, home, clear");
   cmd->require_subcommand(1);
   cmd->fallthrough();
   addConnectionOptions(cmd, *args);
 
-  cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
-      ->callback([args] { printStatus(open(*args)->status()); });
+  cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")->callback([args] {
+    printStatus(open(*args)->status());
+  });
   CLI::App* move = cmd->add_subcommand("move", "move to an absolute angle [deg], the shorter way round");
   move->add_option("DEG", args->value, "target angle [deg], [0, 360)")->required();
   move->add_flag("--wait", args->wait, "wait until in position, then print the status");

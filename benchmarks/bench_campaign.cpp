@@ -21,7 +21,8 @@ namespace {
 double cpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 }  // namespace
 
@@ -38,7 +39,8 @@ int main(int argc, char** argv) {
   }
   try {
     const nf::bench::CampaignPlan plan = nf::bench::loadCampaignPlan(plan_path);
-    const nf::est::Parameters params = nf::bench::planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
+    const nf::est::Parameters params =
+        nf::bench::planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
     const std::string db_path = (std::filesystem::temp_directory_path() / "nfbench-bench-campaign.db").string();
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
     nf::db::Store store = nf::db::Store::open(db_path);

@@ -43,7 +43,8 @@ void BM_CanDecode(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * frames.size()));
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * frames.size()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * frames.size()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CanDecode);
 
@@ -54,7 +55,8 @@ void BM_CanAssemble(benchmark::State& state) {
     for (const auto& f : frames) a.push(f, 0.0);
     while (auto s = a.pop()) benchmark::DoNotOptimize(*s);
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * frames.size()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * frames.size()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CanAssemble);
 
@@ -67,7 +69,8 @@ void BM_CanEncode(benchmark::State& state) {
     ++s.seq;
     benchmark::DoNotOptimize(enc.encode(s));
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * kFramesPerSample), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kFramesPerSample), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CanEncode);
 
@@ -104,10 +107,18 @@ void BM_SimImuSocketpairPair(benchmark::State& state) {
     }
     imu.join();
   }
-  state.counters["sim_s_per_wall_s"] = benchmark::Counter(static_cast<double>(delivered) / kRate, benchmark::Counter::kIsRate);
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(delivered) * 6.01, benchmark::Counter::kIsRate);
+  state.counters["sim_s_per_wall_s"] =
+      benchmark::Counter(static_cast<double>(delivered) / kRate, benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(delivered) * 6.01, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SimImuSocketpairPair)->Args({6000, 0, 0})->Args({6000, 1, 0})->Args({6000, 0, 1})->Args({6000, 1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SimImuSocketpairPair)
+    ->Args({6000, 0, 0})
+    ->Args({6000, 1, 0})
+    ->Args({6000, 0, 1})
+    ->Args({6000, 1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 /// Baseline: the world alone produces its samples (what the CAN path adds is the difference).
 void BM_SimWorldAlone(benchmark::State& state) {
@@ -141,7 +152,8 @@ void BM_CandumpReplay(benchmark::State& state) {
     while (source.read(s, 0.0) == nf::hal::ReadStatus::kSample) ++delivered;
   }
   std::remove(path.c_str());
-  state.counters["sim_s_per_wall_s"] = benchmark::Counter(static_cast<double>(delivered) / kRate, benchmark::Counter::kIsRate);
+  state.counters["sim_s_per_wall_s"] =
+      benchmark::Counter(static_cast<double>(delivered) / kRate, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CandumpReplay)->Unit(benchmark::kMillisecond);
 

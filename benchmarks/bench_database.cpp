@@ -83,7 +83,8 @@ void BM_DecodeTrial(benchmark::State& state) {
   const auto& s = trialSamples();
   const nf::db::RecordingFormat f;
   std::vector<nf::db::EncodedChunk> chunks;
-  for (std::size_t b = 0; b < s.size(); b += f.chunk_samples) chunks.push_back(nf::db::encodeChunk(s.data() + b, f.chunk_samples, f));
+  for (std::size_t b = 0; b < s.size(); b += f.chunk_samples)
+    chunks.push_back(nf::db::encodeChunk(s.data() + b, f.chunk_samples, f));
   std::vector<nf::est::ImuSample> out;
   for (auto _ : state) {
     out.clear();

@@ -4,5 +4,13 @@ set -eu
 cd "$(dirname "$0")/.."
 build_dir=${NF_BUILD_DIR:-build}
 scripts/install-deps.sh
-cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=${NF_BUILD_TYPE:-RelWithDebInfo} "$@" >/dev/null
+# ccache, when the machine has it, makes rebuilds in a second checkout or build directory cheap;
+# the base directory makes its hashes independent of where the checkout lives.
+launcher=""
+if command -v ccache >/dev/null 2>&1; then
+  launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+  CCACHE_BASEDIR="$(pwd)"
+  export CCACHE_BASEDIR
+fi
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=${NF_BUILD_TYPE:-RelWithDebInfo} $launcher "$@" >/dev/null
 cmake --build "$build_dir" -j "$(nproc)"

@@ -21,9 +21,12 @@ using nlohmann::json;
 
 std::string_view referenceSourceName(ReferenceSource source) {
   switch (source) {
-    case ReferenceSource::kTruth: return "truth";
-    case ReferenceSource::kSurveyed: return "surveyed";
-    case ReferenceSource::kMeanOfTrials: return "mean-of-trials";
+    case ReferenceSource::kTruth:
+      return "truth";
+    case ReferenceSource::kSurveyed:
+      return "surveyed";
+    case ReferenceSource::kMeanOfTrials:
+      return "mean-of-trials";
   }
   return "unknown";
 }
@@ -37,36 +40,48 @@ std::optional<ReferenceSource> referenceSourceFromName(std::string_view name) {
 
 std::string_view turntableKindName(TurntableKind kind) {
   switch (kind) {
-    case TurntableKind::kSimulated: return "simulated";
-    case TurntableKind::kModbus: return "modbus";
+    case TurntableKind::kSimulated:
+      return "simulated";
+    case TurntableKind::kModbus:
+      return "modbus";
   }
   return "unknown";
 }
 
 std::string_view imuKindName(ImuKind kind) {
   switch (kind) {
-    case ImuKind::kSimulated: return "simulated";
-    case ImuKind::kSocketCan: return "socketcan";
-    case ImuKind::kSlcan: return "slcan";
-    case ImuKind::kCandump: return "candump";
+    case ImuKind::kSimulated:
+      return "simulated";
+    case ImuKind::kSocketCan:
+      return "socketcan";
+    case ImuKind::kSlcan:
+      return "slcan";
+    case ImuKind::kCandump:
+      return "candump";
   }
   return "unknown";
 }
 
 std::string_view orderModeName(OrderMode mode) {
   switch (mode) {
-    case OrderMode::kInterleaved: return "interleaved";
-    case OrderMode::kShuffled: return "shuffled";
-    case OrderMode::kSequential: return "sequential";
+    case OrderMode::kInterleaved:
+      return "interleaved";
+    case OrderMode::kShuffled:
+      return "shuffled";
+    case OrderMode::kSequential:
+      return "sequential";
   }
   return "unknown";
 }
 
 std::string_view verdictName(Verdict verdict) {
   switch (verdict) {
-    case Verdict::kPass: return "pass";
-    case Verdict::kMarginal: return "marginal";
-    case Verdict::kFail: return "fail";
+    case Verdict::kPass:
+      return "pass";
+    case Verdict::kMarginal:
+      return "marginal";
+    case Verdict::kFail:
+      return "fail";
   }
   return "unknown";
 }
@@ -80,10 +95,14 @@ Verdict judge(const AcceptanceLimits& limits, double heading_error_deg) {
 
 AcceptanceLimits defaultLimits(est::Algorithm algorithm) {
   switch (algorithm) {
-    case est::Algorithm::kFixed: return {2.0, 3.0};
-    case est::Algorithm::kTwoPosition: return {1.0, 1.5};
-    case est::Algorithm::kContinuous: return {0.2, 0.3};
-    case est::Algorithm::kContinuousExt: return {0.2, 0.3};
+    case est::Algorithm::kFixed:
+      return {2.0, 3.0};
+    case est::Algorithm::kTwoPosition:
+      return {1.0, 1.5};
+    case est::Algorithm::kContinuous:
+      return {0.2, 0.3};
+    case est::Algorithm::kContinuousExt:
+      return {0.2, 0.3};
   }
   return {0.2, 0.3};
 }
@@ -116,7 +135,9 @@ bool Durations::operator==(const Durations& o) const {
 bool TwoPositionConfig::operator==(const TwoPositionConfig& o) const {
   return flip_time_s == o.flip_time_s && flip_duration_s == o.flip_duration_s;
 }
-bool OrderConfig::operator==(const OrderConfig& o) const { return mode == o.mode && seed == o.seed; }
+bool OrderConfig::operator==(const OrderConfig& o) const {
+  return mode == o.mode && seed == o.seed;
+}
 bool Gates::operator==(const Gates& o) const {
   return max_tilt_deg == o.max_tilt_deg && noise_ratio_max == o.noise_ratio_max &&
          max_missing_samples == o.max_missing_samples;
@@ -126,10 +147,10 @@ bool AcceptanceLimits::operator==(const AcceptanceLimits& o) const {
 }
 bool CampaignPlan::operator==(const CampaignPlan& o) const {
   return version == o.version && name == o.name && description == o.description && bench == o.bench &&
-         devices == o.devices && azimuths_deg == o.azimuths_deg && repeats == o.repeats &&
-         algorithms == o.algorithms && durations == o.durations && two_position == o.two_position &&
-         rotation_rate_deg_s == o.rotation_rate_deg_s && order == o.order && max_attempts == o.max_attempts &&
-         gates == o.gates && limits == o.limits && converge_threshold_deg == o.converge_threshold_deg;
+         devices == o.devices && azimuths_deg == o.azimuths_deg && repeats == o.repeats && algorithms == o.algorithms &&
+         durations == o.durations && two_position == o.two_position && rotation_rate_deg_s == o.rotation_rate_deg_s &&
+         order == o.order && max_attempts == o.max_attempts && gates == o.gates && limits == o.limits &&
+         converge_threshold_deg == o.converge_threshold_deg;
 }
 bool TrialSpec::operator==(const TrialSpec& o) const {
   return index == o.index && azimuth_index == o.azimuth_index && azimuth_deg == o.azimuth_deg &&
@@ -229,8 +250,7 @@ class ObjectReader {
     if (!has(key)) return fallback;
     const json& v = raw(key);
     // Only an exact JSON integer: a float would lose the low bits of large seeds silently.
-    const bool non_negative_integer =
-        v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+    const bool non_negative_integer = v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
     if (!non_negative_integer) {
       ctx_.fail(at(key), "must be an integer in [0, 18446744073709551615], got " + v.dump());
     }
@@ -295,8 +315,8 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
     }
     long long port = 0;
     if (!parseUnsigned(rest.substr(colon + 1), kMaxTcpPort, port)) {
-      r.context().fail(path, "port '" + rest.substr(colon + 1) + "' is outside [" +
-                                 (allow_port_zero ? "0" : "1") + ", 65535]");
+      r.context().fail(
+          path, "port '" + rest.substr(colon + 1) + "' is outside [" + (allow_port_zero ? "0" : "1") + ", 65535]");
     }
     if (port == 0 && !allow_port_zero) {
       r.context().fail(path, "port 0 is only for a simulated turntable (a free port); a real one needs [1, 65535]");
@@ -319,11 +339,14 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
       const std::string val = eq == std::string::npos ? "" : item.substr(eq + 1);
       long long n = 0;
       if (key == "baud") {
-        if (!parseUnsigned(val, 4000000, n) || n < 300) r.context().fail(path, "baud '" + val + "' is outside [300, 4000000]");
+        if (!parseUnsigned(val, 4000000, n) || n < 300)
+          r.context().fail(path, "baud '" + val + "' is outside [300, 4000000]");
       } else if (key == "parity") {
-        if (val != "N" && val != "E" && val != "O") r.context().fail(path, "parity '" + val + "' is not one of N, E, O");
+        if (val != "N" && val != "E" && val != "O")
+          r.context().fail(path, "parity '" + val + "' is not one of N, E, O");
       } else if (key == "unit") {
-        if (!parseUnsigned(val, kMaxRtuUnit, n) || n < kMinRtuUnit) r.context().fail(path, "unit '" + val + "' is outside [1, 247]");
+        if (!parseUnsigned(val, kMaxRtuUnit, n) || n < kMinRtuUnit)
+          r.context().fail(path, "unit '" + val + "' is outside [1, 247]");
       } else if (key == "data_bits") {
         if (val != "7" && val != "8") r.context().fail(path, "data_bits '" + val + "' is not one of 7, 8");
       } else if (key == "stop_bits") {
@@ -346,11 +369,13 @@ constexpr int kSlcanBitrates[] = {10000, 20000, 50000, 100000, 125000, 250000, 5
 
 const std::vector<est::Algorithm> kAlgorithmList(est::kAllAlgorithms.begin(), est::kAllAlgorithms.end());
 
-std::string algorithmNames() { return est::algorithmNameList(); }
+std::string algorithmNames() {
+  return est::algorithmNameList();
+}
 
 void readBench(const ObjectReader& root, CampaignPlan& plan) {
-  const ObjectReader b = root.object("bench", {"latitude_deg", "height_m", "reference", "surveyed_heading_deg",
-                                               "table_heading_deg", "tilt"});
+  const ObjectReader b = root.object(
+      "bench", {"latitude_deg", "height_m", "reference", "surveyed_heading_deg", "table_heading_deg", "tilt"});
   BenchConfig& out = plan.bench;
   out.latitude_deg = b.number("latitude_deg", out.latitude_deg, {-89.0, 89.0});
   out.height_m = b.number("height_m", out.height_m, {-500.0, 10000.0});
@@ -374,8 +399,8 @@ void readBench(const ObjectReader& root, CampaignPlan& plan) {
 void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   const ObjectReader d = root.object("devices", {"turntable", "imu", "simulation"});
 
-  const ObjectReader t = d.object("turntable", {"kind", "url", "profile", "response_timeout_ms",
-                                                "watchdog_timeout_ms", "move_timeout_s"});
+  const ObjectReader t =
+      d.object("turntable", {"kind", "url", "profile", "response_timeout_ms", "watchdog_timeout_ms", "move_timeout_s"});
   TurntableConfig& tt = plan.devices.turntable;
   tt.kind = t.choice("kind", tt.kind, {TurntableKind::kSimulated, TurntableKind::kModbus}, turntableKindName);
   if (tt.kind == TurntableKind::kModbus && !t.has("url")) {
@@ -388,8 +413,8 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   tt.watchdog_timeout_ms = t.integer("watchdog_timeout_ms", tt.watchdog_timeout_ms, 0, 65535);
   tt.move_timeout_s = t.number("move_timeout_s", tt.move_timeout_s, {0.0, 3600.0, true, false});
 
-  const ObjectReader i = d.object("imu", {"kind", "interface", "port", "bitrate", "file", "sample_rate_hz",
-                                          "read_timeout_s"});
+  const ObjectReader i =
+      d.object("imu", {"kind", "interface", "port", "bitrate", "file", "sample_rate_hz", "read_timeout_s"});
   ImuConfig& imu = plan.devices.imu;
   imu.kind = i.choice("kind", imu.kind, {ImuKind::kSimulated, ImuKind::kSocketCan, ImuKind::kSlcan, ImuKind::kCandump},
                       imuKindName);
@@ -411,8 +436,9 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
     if (imu.kind != ImuKind::kSlcan) i.context().fail(i.at("bitrate"), "only for kind 'slcan'");
     const int rate = i.integer("bitrate", imu.bitrate, 1, 1000000);
     if (std::find(std::begin(kSlcanBitrates), std::end(kSlcanBitrates), rate) == std::end(kSlcanBitrates)) {
-      i.context().fail(i.at("bitrate"), std::to_string(rate) +
-                                            " is not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000");
+      i.context().fail(
+          i.at("bitrate"),
+          std::to_string(rate) + " is not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000");
     }
     imu.bitrate = rate;
   }
@@ -425,7 +451,8 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   if (s.has("speed")) {
     const json& v = s.raw("speed");
     if (v.is_string()) {
-      if (v.get<std::string>() != "max") s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + v.dump());
+      if (v.get<std::string>() != "max")
+        s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + v.dump());
       sim.speed = 0.0;
     } else if (v.is_number()) {
       sim.speed = s.checkedNumber(v, s.at("speed"), {0.0, 1e6, true, false});
@@ -434,7 +461,8 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
     }
   }
   sim.parameters_file = s.string("parameters_file", "");
-  if (s.has("parameters_file") && sim.parameters_file.empty()) s.context().fail(s.at("parameters_file"), "must not be empty");
+  if (s.has("parameters_file") && sim.parameters_file.empty())
+    s.context().fail(s.at("parameters_file"), "must not be empty");
   if (s.has("parameters")) {
     if (s.has("parameters_file")) {
       s.context().fail(s.at("parameters"), "give either parameters or parameters_file, not both");
@@ -446,8 +474,9 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
       if (p.contains(section)) {
         s.context().fail(path + "." + section,
                          std::string("not allowed here: set the ") +
-                             (section == std::string("site") ? "site in campaign.bench"
-                                                              : "schedule in campaign.durations, two_position and rotation_rate_deg_s"));
+                             (section == std::string("site")
+                                  ? "site in campaign.bench"
+                                  : "schedule in campaign.durations, two_position and rotation_rate_deg_s"));
       }
     }
     try {
@@ -464,7 +493,8 @@ void readTrials(const ObjectReader& root, CampaignPlan& plan) {
   const Context& ctx = root.context();
   if (!root.has("azimuths_deg")) ctx.fail(root.at("azimuths_deg"), "required: a list of 1..360 azimuths in [0, 360)");
   const json& az = root.raw("azimuths_deg");
-  if (!az.is_array() || az.empty()) ctx.fail(root.at("azimuths_deg"), "must be a non-empty list of numbers in [0, 360), got " + az.dump());
+  if (!az.is_array() || az.empty())
+    ctx.fail(root.at("azimuths_deg"), "must be a non-empty list of numbers in [0, 360), got " + az.dump());
   if (az.size() > 360) ctx.fail(root.at("azimuths_deg"), std::to_string(az.size()) + " azimuths, at most 360");
   plan.azimuths_deg.clear();
   for (std::size_t k = 0; k < az.size(); ++k) {
@@ -527,9 +557,9 @@ void readSchedule(const ObjectReader& root, CampaignPlan& plan) {
   // The extended observation integrates the gyros over whole turns (ESTIMATION.md §6).
   if (uses(plan, est::Algorithm::kContinuousExt) && 360.0 / plan.rotation_rate_deg_s > plan.durations.fine_s) {
     root.context().fail(root.at("rotation_rate_deg_s"),
-                        num(plan.rotation_rate_deg_s) + " deg/s turns once in " + num(360.0 / plan.rotation_rate_deg_s) +
-                            " s, longer than durations.fine_s " + num(plan.durations.fine_s) +
-                            " (continuous-ext needs at least one full turn)");
+                        num(plan.rotation_rate_deg_s) + " deg/s turns once in " +
+                            num(360.0 / plan.rotation_rate_deg_s) + " s, longer than durations.fine_s " +
+                            num(plan.durations.fine_s) + " (continuous-ext needs at least one full turn)");
   }
 
   const ObjectReader o = root.object("order", {"mode", "seed"});
@@ -561,7 +591,8 @@ void readSchedule(const ObjectReader& root, CampaignPlan& plan) {
     plan.limits[a] = lim;
   }
 
-  plan.converge_threshold_deg = root.number("converge_threshold_deg", plan.converge_threshold_deg, {0.0, 180.0, true, false});
+  plan.converge_threshold_deg =
+      root.number("converge_threshold_deg", plan.converge_threshold_deg, {0.0, 180.0, true, false});
 }
 
 void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
@@ -589,10 +620,10 @@ std::string readWholeFile(const std::string& path, const std::string& what) {
 
 CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
   const Context ctx(source);
-  const ObjectReader root(ctx, doc, "campaign",
-                          {"version", "name", "description", "bench", "devices", "azimuths_deg", "repeats",
-                           "algorithms", "durations", "two_position", "rotation_rate_deg_s", "order",
-                           "max_attempts", "gates", "limits", "converge_threshold_deg"});
+  const ObjectReader root(
+      ctx, doc, "campaign",
+      {"version", "name", "description", "bench", "devices", "azimuths_deg", "repeats", "algorithms", "durations",
+       "two_position", "rotation_rate_deg_s", "order", "max_attempts", "gates", "limits", "converge_threshold_deg"});
   CampaignPlan plan;
   plan.version = root.integer("version", 1, 1, 1);
   if (!root.has("name")) ctx.fail(root.at("name"), "required: a name of 1..200 characters");
@@ -657,10 +688,18 @@ json campaignPlanToJson(const CampaignPlan& plan) {
   const ImuConfig& im = plan.devices.imu;
   json imu = {{"kind", std::string(imuKindName(im.kind))}};
   switch (im.kind) {
-    case ImuKind::kSimulated: break;
-    case ImuKind::kSocketCan: imu["interface"] = im.interface; break;
-    case ImuKind::kSlcan: imu["port"] = im.port; imu["bitrate"] = im.bitrate; break;
-    case ImuKind::kCandump: imu["file"] = im.file; break;
+    case ImuKind::kSimulated:
+      break;
+    case ImuKind::kSocketCan:
+      imu["interface"] = im.interface;
+      break;
+    case ImuKind::kSlcan:
+      imu["port"] = im.port;
+      imu["bitrate"] = im.bitrate;
+      break;
+    case ImuKind::kCandump:
+      imu["file"] = im.file;
+      break;
   }
   imu["sample_rate_hz"] = im.sample_rate_hz;
   imu["read_timeout_s"] = im.read_timeout_s;
@@ -680,9 +719,8 @@ json campaignPlanToJson(const CampaignPlan& plan) {
   json algorithms = json::array();
   for (est::Algorithm a : plan.algorithms) algorithms.push_back(std::string(est::algorithmName(a)));
   doc["algorithms"] = algorithms;
-  doc["durations"] = {{"settle_s", plan.durations.settle_s},
-                      {"coarse_s", plan.durations.coarse_s},
-                      {"fine_s", plan.durations.fine_s}};
+  doc["durations"] = {
+      {"settle_s", plan.durations.settle_s}, {"coarse_s", plan.durations.coarse_s}, {"fine_s", plan.durations.fine_s}};
   doc["two_position"] = {{"flip_time_s", plan.two_position.flip_time_s},
                          {"flip_duration_s", plan.two_position.flip_duration_s}};
   doc["rotation_rate_deg_s"] = plan.rotation_rate_deg_s;

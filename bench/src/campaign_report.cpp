@@ -18,7 +18,8 @@ StoredReport loadStoredReport(const db::Store& store, std::optional<db::RowId> c
   if (!campaign) throw std::runtime_error(store.path() + ": no campaign " + std::to_string(*campaign_id));
   out.campaign_id = *campaign_id;
   try {
-    out.plan = campaignPlanFromJson(nlohmann::json::parse(campaign->plan_json), "campaign " + std::to_string(*campaign_id));
+    out.plan =
+        campaignPlanFromJson(nlohmann::json::parse(campaign->plan_json), "campaign " + std::to_string(*campaign_id));
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error("campaign " + std::to_string(*campaign_id) + ": stored plan is not JSON: " + e.what());
   }
@@ -78,7 +79,8 @@ std::string formatRmsTable(const Report& report) {
     std::snprintf(buf, sizeof buf, "az %g", az);
     os << std::setw(kCellWidth) << buf;
   }
-  os << std::setw(kCellWidth) << "all" << std::setw(6) << "n" << "predicted sigma\n";
+  os << std::setw(kCellWidth) << "all" << std::setw(6) << "n"
+     << "predicted sigma\n";
   for (est::Algorithm a : report.algorithms) {
     os << std::setw(kAlgWidth) << std::string(est::algorithmName(a));
     for (double az : report.azimuths_deg) os << std::setw(kCellWidth) << cell(findRow(report, a, az));

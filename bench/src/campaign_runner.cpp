@@ -18,15 +18,22 @@ constexpr double kPi = 3.141592653589793;
 constexpr double kDeg = kPi / 180.0;
 using Clock = std::chrono::steady_clock;
 
-double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
-bool set(const std::atomic<bool>* flag) { return flag && flag->load(); }
+bool set(const std::atomic<bool>* flag) {
+  return flag && flag->load();
+}
 
 db::ReferenceSource dbReference(ReferenceSource r) {
   switch (r) {
-    case ReferenceSource::kTruth: return db::ReferenceSource::Truth;
-    case ReferenceSource::kSurveyed: return db::ReferenceSource::Surveyed;
-    case ReferenceSource::kMeanOfTrials: return db::ReferenceSource::MeanOfTrials;
+    case ReferenceSource::kTruth:
+      return db::ReferenceSource::Truth;
+    case ReferenceSource::kSurveyed:
+      return db::ReferenceSource::Surveyed;
+    case ReferenceSource::kMeanOfTrials:
+      return db::ReferenceSource::MeanOfTrials;
   }
   return db::ReferenceSource::Truth;
 }
@@ -106,8 +113,12 @@ std::optional<db::RowId> findResumable(const db::Store& store, const std::string
 class Runner {
  public:
   Runner(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options)
-      : plan_(plan), store_(store), devices_(devices), options_(options),
-        params_(planParameters(plan, options.plan_dir)), specs_(planTrials(plan)) {}
+      : plan_(plan),
+        store_(store),
+        devices_(devices),
+        options_(options),
+        params_(planParameters(plan, options.plan_dir)),
+        specs_(planTrials(plan)) {}
 
   RunSummary run() {
     const std::string plan_json = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
@@ -307,15 +318,16 @@ class Runner {
       if (result.status == RunStatus::kAborted) return stopAborted(row.id, result.reason);
       if (result.failure == FailureKind::kEmergencyStop) {
         store_.markAborted(row.id, result.reason);
-        summary_.stop_reason = "emergency stop: " + result.reason +
-                               "; the table is stopped. Clear the e-stop, then resume the campaign";
+        summary_.stop_reason =
+            "emergency stop: " + result.reason + "; the table is stopped. Clear the e-stop, then resume the campaign";
         store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
         event(row.id, "pause", summary_.stop_reason);
         log(summary_.stop_reason);
         return false;
       }
       store_.markFailed(row.id, result.reason);
-      log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) + " failed: " + result.reason);
+      log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) +
+          " failed: " + result.reason);
       const bool device_trouble = result.failure == FailureKind::kImuSilent || result.failure == FailureKind::kImu ||
                                   result.failure == FailureKind::kTurntable ||
                                   result.failure == FailureKind::kTurntableFault;
@@ -323,8 +335,8 @@ class Runner {
         return stopAborted(std::nullopt, summary_.stop_reason);
       }
       if (attempt >= plan_.max_attempts) return giveUp(row.id);
-      event(row.id, "retry", "retrying (attempt " + std::to_string(attempt + 1) + " of " +
-                                 std::to_string(plan_.max_attempts) + ")");
+      event(row.id, "retry",
+            "retrying (attempt " + std::to_string(attempt + 1) + " of " + std::to_string(plan_.max_attempts) + ")");
     }
   }
 
@@ -344,9 +356,12 @@ class Runner {
 
   std::optional<double> reference() const {
     switch (plan_.bench.reference) {
-      case ReferenceSource::kTruth: return devices_.truthTableHeading();
-      case ReferenceSource::kSurveyed: return plan_.bench.surveyed_heading_deg.value_or(0.0) * kDeg;
-      case ReferenceSource::kMeanOfTrials: return std::nullopt;
+      case ReferenceSource::kTruth:
+        return devices_.truthTableHeading();
+      case ReferenceSource::kSurveyed:
+        return plan_.bench.surveyed_heading_deg.value_or(0.0) * kDeg;
+      case ReferenceSource::kMeanOfTrials:
+        return std::nullopt;
     }
     return std::nullopt;
   }
@@ -442,7 +457,8 @@ std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trial
   return out;
 }
 
-int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store, db::RowId campaign_id) {
+int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store,
+                       db::RowId campaign_id) {
   for (const db::AllanCurveRecord& c : store.allanCurves(campaign_id)) {
     if (c.dataset.rfind("east-gyro", 0) == 0) return 0;
   }

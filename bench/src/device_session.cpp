@@ -29,8 +29,8 @@ std::string resolve(const std::string& path, const std::string& dir) {
 }
 
 hal::modbus::RegisterProfile profileOf(const TurntableConfig& t, const std::string& plan_dir) {
-  hal::modbus::RegisterProfile p =
-      t.profile.empty() ? hal::modbus::RegisterProfile::defaults() : hal::modbus::RegisterProfile::load(resolve(t.profile, plan_dir));
+  hal::modbus::RegisterProfile p = t.profile.empty() ? hal::modbus::RegisterProfile::defaults()
+                                                     : hal::modbus::RegisterProfile::load(resolve(t.profile, plan_dir));
   p.watchdog_timeout_ms = static_cast<std::uint16_t>(t.watchdog_timeout_ms);
   if (p.watchdog_timeout_ms != 0 && p.heartbeat_period_ms > p.watchdog_timeout_ms / 2) {
     p.heartbeat_period_ms = static_cast<std::uint16_t>(std::max(1, p.watchdog_timeout_ms / 4));
@@ -102,7 +102,8 @@ class SimulatedSession : public DeviceSession {
     world_ = std::make_unique<hal::sim::SimWorld>(c);
 
     server_ = std::make_unique<hal::modbus::SimTurntableServer>(*world_, profile_, "127.0.0.1", listenPort());
-    table_ = std::make_unique<hal::modbus::ModbusTurntable>(server_->url(), profile_, driverOptions(plan_.devices.turntable));
+    table_ = std::make_unique<hal::modbus::ModbusTurntable>(server_->url(), profile_,
+                                                            driverOptions(plan_.devices.turntable));
     table_->connect();
 
     // A stream socketpair carrying struct can_frame records (FdFrameIo reassembles them and reads
@@ -135,7 +136,9 @@ class SimulatedSession : public DeviceSession {
         case SimFault::Kind::kImuStall:
           imu_config.faults.push_back({hal::can::FaultKind::kStallWall, at_seq, 0, f.duration_s, 0});
           break;
-        case SimFault::Kind::kDriveFault: server_->scheduleDriveFault(f.at_s); break;
+        case SimFault::Kind::kDriveFault:
+          server_->scheduleDriveFault(f.at_s);
+          break;
         case SimFault::Kind::kTurntableDrop:
         case SimFault::Kind::kEmergencyStop: {
           // Fired from the IMU thread at that sample: the world's own clock, not the wall's.
@@ -245,8 +248,8 @@ class HardwareSession : public DeviceSession {
     if (plan.devices.turntable.kind != TurntableKind::kModbus) {
       throw ConfigError("campaign.devices.turntable.kind: 'simulated' needs the simulated IMU too (or run with --sim)");
     }
-    table_ = std::make_unique<hal::modbus::ModbusTurntable>(plan.devices.turntable.url, profileOf(plan.devices.turntable, plan_dir),
-                                                            driverOptions(plan.devices.turntable));
+    table_ = std::make_unique<hal::modbus::ModbusTurntable>(
+        plan.devices.turntable.url, profileOf(plan.devices.turntable, plan_dir), driverOptions(plan.devices.turntable));
   }
 
   void beginTrial(const TrialSpec&, int) override {
@@ -287,10 +290,14 @@ class HardwareSession : public DeviceSession {
   std::string imuDescription() const {
     const ImuConfig& c = plan_.devices.imu;
     switch (c.kind) {
-      case ImuKind::kSocketCan: return "CAN IMU on SocketCAN " + c.interface;
-      case ImuKind::kSlcan: return "CAN IMU on SLCAN " + c.port;
-      case ImuKind::kCandump: return "CAN IMU replayed from " + c.file;
-      case ImuKind::kSimulated: return "simulated";
+      case ImuKind::kSocketCan:
+        return "CAN IMU on SocketCAN " + c.interface;
+      case ImuKind::kSlcan:
+        return "CAN IMU on SLCAN " + c.port;
+      case ImuKind::kCandump:
+        return "CAN IMU replayed from " + c.file;
+      case ImuKind::kSimulated:
+        return "simulated";
     }
     return "?";
   }
@@ -298,14 +305,18 @@ class HardwareSession : public DeviceSession {
   void openImu() {
     const ImuConfig& c = plan_.devices.imu;
     switch (c.kind) {
-      case ImuKind::kSocketCan: io_ = hal::can::openSocketCan(c.interface); break;
+      case ImuKind::kSocketCan:
+        io_ = hal::can::openSocketCan(c.interface);
+        break;
       case ImuKind::kSlcan: {
         hal::can::SlcanOptions o;
         o.bitrate = c.bitrate;
         io_ = hal::can::openSlcan(c.port, o);
         break;
       }
-      case ImuKind::kCandump: io_ = std::make_unique<hal::can::CandumpReplayIo>(resolve(c.file, plan_dir_)); break;
+      case ImuKind::kCandump:
+        io_ = std::make_unique<hal::can::CandumpReplayIo>(resolve(c.file, plan_dir_));
+        break;
       case ImuKind::kSimulated:
         throw ConfigError("campaign.devices.imu.kind: a simulated IMU needs the simulated turntable (run with --sim)");
     }
@@ -357,7 +368,8 @@ SimFault parseSimFault(const std::string& text) {
   f.trial_index = static_cast<int>(number(1, "trial index"));
   f.at_s = number(2, "time [s]");
   if (expected == 4) f.duration_s = number(3, "stall [s]");
-  if (parts.size() != expected) throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields");
+  if (parts.size() != expected)
+    throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields");
   return f;
 }
 

@@ -70,8 +70,8 @@ std::optional<MetadataProblem> checkMetadata(const ImuFileMetadata& m) {
   }
   if (m.profile == est::TableProfile::kTwoPosition) {
     if (!(m.flip_duration_s > 0.0)) {
-      return MetadataProblem{"flip_duration_s", "must be > 0 for profile two-position, got " +
-                                                    numberText(m.flip_duration_s)};
+      return MetadataProblem{"flip_duration_s",
+                             "must be > 0 for profile two-position, got " + numberText(m.flip_duration_s)};
     }
     if (!(m.flip_time_s >= 0.0)) {
       return MetadataProblem{"flip_time_s", "must be >= 0, got " + numberText(m.flip_time_s)};
@@ -85,8 +85,8 @@ std::optional<MetadataProblem> checkMetadata(const ImuFileMetadata& m) {
 
 const std::set<std::string, std::less<>>& knownKeys() {
   static const std::set<std::string, std::less<>> keys = {
-      "format", "rate_hz", "latitude_deg", "height_m", "profile", "rotation_rate_deg_s",
-      "flip_time_s", "flip_duration_s", "seed", "true_heading_deg", "true_pitch_deg", "true_roll_deg"};
+      "format",      "rate_hz",         "latitude_deg", "height_m",         "profile",        "rotation_rate_deg_s",
+      "flip_time_s", "flip_duration_s", "seed",         "true_heading_deg", "true_pitch_deg", "true_roll_deg"};
   return keys;
 }
 
@@ -103,16 +103,19 @@ std::string expectedHeader() {
 
 std::string_view tableProfileName(est::TableProfile profile) {
   switch (profile) {
-    case est::TableProfile::kStatic: return "static";
-    case est::TableProfile::kTwoPosition: return "two-position";
-    case est::TableProfile::kContinuous: return "continuous";
+    case est::TableProfile::kStatic:
+      return "static";
+    case est::TableProfile::kTwoPosition:
+      return "two-position";
+    case est::TableProfile::kContinuous:
+      return "continuous";
   }
   return "static";
 }
 
 std::optional<est::TableProfile> tableProfileFromName(std::string_view name) {
-  for (est::TableProfile p : {est::TableProfile::kStatic, est::TableProfile::kTwoPosition,
-                              est::TableProfile::kContinuous}) {
+  for (est::TableProfile p :
+       {est::TableProfile::kStatic, est::TableProfile::kTwoPosition, est::TableProfile::kContinuous}) {
     if (name == tableProfileName(p)) return p;
   }
   return std::nullopt;
@@ -120,8 +123,10 @@ std::optional<est::TableProfile> tableProfileFromName(std::string_view name) {
 
 est::TableMotion ImuFileMetadata::tableMotion() const {
   switch (profile) {
-    case est::TableProfile::kStatic: return est::TableMotion::fixed();
-    case est::TableProfile::kTwoPosition: return est::TableMotion::twoPosition(flip_time_s, flip_duration_s);
+    case est::TableProfile::kStatic:
+      return est::TableMotion::fixed();
+    case est::TableProfile::kTwoPosition:
+      return est::TableMotion::twoPosition(flip_time_s, flip_duration_s);
     case est::TableProfile::kContinuous:
       return est::TableMotion::continuous(rotation_rate_deg_s * units::kRadPerDeg);
   }
@@ -168,15 +173,15 @@ ImuFileWriter::ImuFileWriter(std::ostream& out, const ImuFileMetadata& m, std::s
 }
 
 void ImuFileWriter::write(const est::ImuSample& s) {
-  const double values[kColumnCount] = {s.t,     s.dtheta.x(), s.dtheta.y(), s.dtheta.z(),
-                                       s.dv.x(), s.dv.y(),    s.dv.z(),     s.table_angle * units::kDegPerRad};
+  const double values[kColumnCount] = {s.t,      s.dtheta.x(), s.dtheta.y(), s.dtheta.z(),
+                                       s.dv.x(), s.dv.y(),     s.dv.z(),     s.table_angle * units::kDegPerRad};
   // One row is at most 8 × 24 characters; a stack buffer keeps the per-row cost allocation-free.
   char row[kColumnCount * 32];
   char* p = row;
   for (std::size_t i = 0; i < kColumnCount; ++i) {
     if (!std::isfinite(values[i])) {
-      throw ImuFileError(name_ + ": row " + std::to_string(rows_ + 1) + ": column " +
-                         std::string(kImuFileColumns[i]) + ": not finite");
+      throw ImuFileError(name_ + ": row " + std::to_string(rows_ + 1) + ": column " + std::string(kImuFileColumns[i]) +
+                         ": not finite");
     }
     if (i) *p++ = ',';
     p = std::to_chars(p, row + sizeof row, values[i]).ptr;
@@ -240,16 +245,19 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
       }
       if (key == "format") {
         if (value != kImuFileFormat) {
-          throw ImuFileError(located(source, line_no, "metadata format: expected '" + std::string(kImuFileFormat) +
-                                                          "', got '" + std::string(value) + "'"));
+          throw ImuFileError(located(
+              source, line_no,
+              "metadata format: expected '" + std::string(kImuFileFormat) + "', got '" + std::string(value) + "'"));
         }
       } else if (key == "rate_hz") {
         m.rate_hz = metaNumber(key, value);
       } else if (key == "profile") {
         const auto p = tableProfileFromName(value);
         if (!p) {
-          throw ImuFileError(located(source, line_no, "metadata profile: must be static, two-position or "
-                                                      "continuous, got '" + std::string(value) + "'"));
+          throw ImuFileError(located(source, line_no,
+                                     "metadata profile: must be static, two-position or "
+                                     "continuous, got '" +
+                                         std::string(value) + "'"));
         }
         m.profile = *p;
       } else if (key == "rotation_rate_deg_s") {
@@ -272,8 +280,8 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
         std::uint64_t seed = 0;
         const auto res = std::from_chars(value.data(), value.data() + value.size(), seed);
         if (value.empty() || res.ec != std::errc() || res.ptr != value.data() + value.size()) {
-          throw ImuFileError(located(source, line_no, "metadata seed: not an unsigned 64-bit integer '" +
-                                                          std::string(value) + "'"));
+          throw ImuFileError(
+              located(source, line_no, "metadata seed: not an unsigned 64-bit integer '" + std::string(value) + "'"));
         }
         m.seed = seed;
       } else {
@@ -287,7 +295,8 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
     std::size_t start = 0;
     while (true) {
       const auto comma = text.find(',', start);
-      fields.push_back(trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+      fields.push_back(
+          trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
       if (comma == std::string_view::npos) break;
       start = comma + 1;
     }
@@ -296,13 +305,14 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
       bool ok = fields.size() >= kColumnCount;
       for (std::size_t i = 0; ok && i < kColumnCount; ++i) ok = fields[i] == kImuFileColumns[i];
       if (!ok) {
-        throw ImuFileError(located(source, line_no, "missing header row '" + expectedHeader() + "' (found '" +
-                                                        std::string(text.substr(0, 80)) + "')"));
+        throw ImuFileError(
+            located(source, line_no,
+                    "missing header row '" + expectedHeader() + "' (found '" + std::string(text.substr(0, 80)) + "')"));
       }
       for (const char* required : {"format", "rate_hz", "profile"}) {
         if (!key_lines.count(required)) {
-          throw ImuFileError(located(source, line_no, std::string("missing metadata line '# ") + required +
-                                                          "=...' before the header"));
+          throw ImuFileError(located(source, line_no,
+                                     std::string("missing metadata line '# ") + required + "=...' before the header"));
         }
       }
       if (m.profile == est::TableProfile::kContinuous && !key_lines.count("rotation_rate_deg_s")) {
@@ -310,19 +320,21 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
       }
       if (m.profile == est::TableProfile::kTwoPosition &&
           (!key_lines.count("flip_time_s") || !key_lines.count("flip_duration_s"))) {
-        throw ImuFileError(located(source, line_no,
-                                   "missing metadata flip_time_s / flip_duration_s (profile two-position)"));
+        throw ImuFileError(
+            located(source, line_no, "missing metadata flip_time_s / flip_duration_s (profile two-position)"));
       }
       if (auto problem = checkMetadata(m)) {
-        throw ImuFileError(located(source, key_lines[problem->key], "metadata " + problem->key + ": " + problem->reason));
+        throw ImuFileError(
+            located(source, key_lines[problem->key], "metadata " + problem->key + ": " + problem->reason));
       }
       header_columns = fields.size();
       continue;
     }
 
     if (fields.size() != header_columns) {
-      throw ImuFileError(located(source, line_no, "expected " + std::to_string(header_columns) +
-                                                      " columns, found " + std::to_string(fields.size())));
+      throw ImuFileError(
+          located(source, line_no,
+                  "expected " + std::to_string(header_columns) + " columns, found " + std::to_string(fields.size())));
     }
     double v[kColumnCount];
     for (std::size_t i = 0; i < kColumnCount; ++i) {
@@ -341,8 +353,9 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
     } else {
       const double t_prev = data.samples.back().t;
       if (!(s.t > t_prev)) {
-        throw ImuFileError(located(source, line_no, "column t_s: time not increasing (" + numberText(s.t) +
-                                                        " after " + numberText(t_prev) + ")"));
+        throw ImuFileError(
+            located(source, line_no,
+                    "column t_s: time not increasing (" + numberText(s.t) + " after " + numberText(t_prev) + ")"));
       }
       s.dt = s.t - t_prev;
     }

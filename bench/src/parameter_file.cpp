@@ -30,21 +30,30 @@ std::vector<Field> fieldTable() {
   return {
       {"site", "latitude_deg", [](P& p) -> double& { return p.site.latitude; }, kRadPerDeg, -89.0, 89.0, false},
       {"site", "height_m", [](P& p) -> double& { return p.site.height; }, 1.0, -500.0, 10000.0, false},
-      {"gyro", "bias_sigma_deg_h", [](P& p) -> double& { return p.imu.gyro.bias_sigma; }, kDegPerHour, 0.0, 1000.0, false},
+      {"gyro", "bias_sigma_deg_h", [](P& p) -> double& { return p.imu.gyro.bias_sigma; }, kDegPerHour, 0.0, 1000.0,
+       false},
       {"gyro", "arw_deg_rt_h", [](P& p) -> double& { return p.imu.gyro.arw; }, kDegPerRootHour, 0.0, 10.0, false},
-      {"gyro", "rrw_deg_h_rt_h", [](P& p) -> double& { return p.imu.gyro.rrw; }, kDegPerHourPerRootHour, 0.0, 1000.0, false},
-      {"gyro", "markov_sigma_deg_h", [](P& p) -> double& { return p.imu.gyro.markov_sigma; }, kDegPerHour, 0.0, 1000.0, false},
+      {"gyro", "rrw_deg_h_rt_h", [](P& p) -> double& { return p.imu.gyro.rrw; }, kDegPerHourPerRootHour, 0.0, 1000.0,
+       false},
+      {"gyro", "markov_sigma_deg_h", [](P& p) -> double& { return p.imu.gyro.markov_sigma; }, kDegPerHour, 0.0, 1000.0,
+       false},
       {"gyro", "markov_tau_s", [](P& p) -> double& { return p.imu.gyro.markov_tau; }, 1.0, 0.0, 1e6, true},
       {"accel", "bias_sigma_ug", [](P& p) -> double& { return p.imu.accel.bias_sigma; }, kMicroG, 0.0, 1e5, false},
       {"accel", "vrw_ug_rt_hz", [](P& p) -> double& { return p.imu.accel.vrw; }, kMicroGPerRootHz, 0.0, 1e5, false},
-      {"filter", "init_level_sigma_deg", [](P& p) -> double& { return p.tuning.init_level_sigma; }, kRadPerDeg, 0.0, 10.0, true},
-      {"filter", "init_heading_sigma_deg", [](P& p) -> double& { return p.tuning.init_heading_sigma; }, kRadPerDeg, 0.0, 180.0, true},
-      {"filter", "init_velocity_sigma_m_s", [](P& p) -> double& { return p.tuning.init_velocity_sigma; }, 1.0, 0.0, 10.0, true},
-      {"filter", "velocity_meas_sigma_m_s", [](P& p) -> double& { return p.tuning.velocity_meas_sigma; }, 1.0, 0.0, 10.0, true},
-      {"filter", "ext_exact_noise_fraction", [](P& p) -> double& { return p.tuning.ext_exact_noise_fraction; }, 1.0, 0.0, 10.0, true},
+      {"filter", "init_level_sigma_deg", [](P& p) -> double& { return p.tuning.init_level_sigma; }, kRadPerDeg, 0.0,
+       10.0, true},
+      {"filter", "init_heading_sigma_deg", [](P& p) -> double& { return p.tuning.init_heading_sigma; }, kRadPerDeg, 0.0,
+       180.0, true},
+      {"filter", "init_velocity_sigma_m_s", [](P& p) -> double& { return p.tuning.init_velocity_sigma; }, 1.0, 0.0,
+       10.0, true},
+      {"filter", "velocity_meas_sigma_m_s", [](P& p) -> double& { return p.tuning.velocity_meas_sigma; }, 1.0, 0.0,
+       10.0, true},
+      {"filter", "ext_exact_noise_fraction", [](P& p) -> double& { return p.tuning.ext_exact_noise_fraction; }, 1.0,
+       0.0, 10.0, true},
       {"schedule", "duration_s", [](P& p) -> double& { return p.schedule.duration; }, 1.0, 1.0, 86400.0, false},
       {"schedule", "filter_dt_s", [](P& p) -> double& { return p.schedule.filter_dt; }, 1.0, 1e-4, 1.0, false},
-      {"schedule", "rotation_rate_deg_s", [](P& p) -> double& { return p.schedule.rotation_rate; }, kRadPerDeg, 0.1, 360.0, false},
+      {"schedule", "rotation_rate_deg_s", [](P& p) -> double& { return p.schedule.rotation_rate; }, kRadPerDeg, 0.1,
+       360.0, false},
       {"schedule", "flip_time_s", [](P& p) -> double& { return p.schedule.flip_time; }, 1.0, 0.0, 86400.0, false},
       {"schedule", "flip_duration_s", [](P& p) -> double& { return p.schedule.flip_duration; }, 1.0, 0.1, 600.0, false},
   };
@@ -83,8 +92,8 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
         if (item.key() == f.name) field = &f;
       }
       if (field == nullptr) {
-        throw ConfigError(source + ": unknown field '" + path + "' (allowed in " + section.key() +
-                          ": " + allowed + ")");
+        throw ConfigError(source + ": unknown field '" + path + "' (allowed in " + section.key() + ": " + allowed +
+                          ")");
       }
       if (!item.value().is_number()) {
         throw ConfigError(source + ": " + path + " must be a number, got " + item.value().dump());

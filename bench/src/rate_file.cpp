@@ -9,7 +9,9 @@
 namespace nf::bench {
 namespace {
 
-bool isSeparator(char c) { return c == ',' || c == ';' || c == '\t' || c == ' '; }
+bool isSeparator(char c) {
+  return c == ',' || c == ';' || c == '\t' || c == ' ';
+}
 
 // The 1-based field `column` of `line`; empty fields between commas count, runs of blanks do not.
 bool field(const std::string& line, int column, std::string& out) {
@@ -91,7 +93,8 @@ std::vector<double> readBinaryFloat64(const std::string& path) {
     std::uint64_t bits = 0;
     for (int b = 7; b >= 0; --b) bits = (bits << 8) | bytes[8 * k + static_cast<std::size_t>(b)];
     std::memcpy(&values[k], &bits, sizeof bits);  // little-endian file on any host
-    if (!std::isfinite(values[k])) throw RateFileError(path + ": sample " + std::to_string(k) + ": not a finite number");
+    if (!std::isfinite(values[k]))
+      throw RateFileError(path + ": sample " + std::to_string(k) + ": not a finite number");
   }
   return values;
 }

@@ -28,10 +28,16 @@ std::string fmt(const char* format, double v) {
 }
 
 // CSV: full precision, undefined values empty (scripts read them as missing, not as zero).
-std::string csvNumber(double v) { return std::isfinite(v) ? fmt("%.9g", v) : ""; }
+std::string csvNumber(double v) {
+  return std::isfinite(v) ? fmt("%.9g", v) : "";
+}
 // Tables for people: fixed decimals, undefined values as a dash.
-std::string cell(double v, const char* format = "%.4f") { return std::isfinite(v) ? fmt(format, v) : "\u2014"; }
-std::string azimuthLabel(double az) { return fmt("%g", az); }
+std::string cell(double v, const char* format = "%.4f") {
+  return std::isfinite(v) ? fmt(format, v) : "\u2014";
+}
+std::string azimuthLabel(double az) {
+  return fmt("%g", az);
+}
 
 std::string csvField(const std::string& s) {
   if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
@@ -63,21 +69,34 @@ std::string htmlText(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
 }
 
-std::string name(est::Algorithm a) { return std::string(est::algorithmName(a)); }
+std::string name(est::Algorithm a) {
+  return std::string(est::algorithmName(a));
+}
 
-ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, const std::vector<const TrialOutcome*>& group,
-                    const AcceptanceLimits& limits) {
+ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
+                    const std::vector<const TrialOutcome*>& group, const AcceptanceLimits& limits) {
   ReportRow row;
   row.algorithm = algorithm;
   row.azimuth_deg = azimuth;
@@ -108,9 +127,15 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, con
       converge += *t->converge_time_s;
     }
     switch (judge(limits, e)) {
-      case Verdict::kPass: ++row.n_pass; break;
-      case Verdict::kMarginal: ++row.n_marginal; break;
-      case Verdict::kFail: ++row.n_fail; break;
+      case Verdict::kPass:
+        ++row.n_pass;
+        break;
+      case Verdict::kMarginal:
+        ++row.n_marginal;
+        break;
+      case Verdict::kFail:
+        ++row.n_fail;
+        break;
     }
   }
   const double n = row.n;
@@ -127,7 +152,8 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth, con
       // Two-pass from the mean: the one-pass Σe² − n·mean² cancels badly when |mean| ≫ σ.
       double ss = 0.0;
       for (const TrialOutcome* t : group) {
-        if (t->status == TrialStatus::kCompleted) ss += (t->heading_error_deg - row.mean_deg) * (t->heading_error_deg - row.mean_deg);
+        if (t->status == TrialStatus::kCompleted)
+          ss += (t->heading_error_deg - row.mean_deg) * (t->heading_error_deg - row.mean_deg);
       }
       row.std_deg = std::sqrt(ss / (n - 1.0));
     } else {
@@ -149,7 +175,8 @@ std::string referenceNote(const ReportInfo& info) {
       return "Reference heading: truth (the simulated world's table heading).";
     case ReferenceSource::kSurveyed:
       return "Reference heading: surveyed" +
-             (info.surveyed_heading_deg ? " (" + fmt("%.4f", *info.surveyed_heading_deg) + " deg)" : std::string()) + ".";
+             (info.surveyed_heading_deg ? " (" + fmt("%.4f", *info.surveyed_heading_deg) + " deg)" : std::string()) +
+             ".";
     case ReferenceSource::kMeanOfTrials:
       return "Reference heading: the mean of the campaign's trials (as in the paper): errors show scatter, not "
              "absolute accuracy.";
@@ -195,26 +222,42 @@ Table matrixTable(const Report& report, double ReportRow::*field) {
 
 Table statsTable(const Report& report) {
   Table t;
-  t.header = {"algorithm", "azimuth", "n", "RMS", "RMS 95 % lo", "RMS 95 % hi", "mean", "σ", "max |e|",
-              "mean reported σ", "mean predicted σ", "RMS / reported σ", "RMS / predicted σ", "pass", "marginal", "fail",
-              "not completed", "converged", "mean converge time [s]"};
+  t.header = {"algorithm",
+              "azimuth",
+              "n",
+              "RMS",
+              "RMS 95 % lo",
+              "RMS 95 % hi",
+              "mean",
+              "σ",
+              "max |e|",
+              "mean reported σ",
+              "mean predicted σ",
+              "RMS / reported σ",
+              "RMS / predicted σ",
+              "pass",
+              "marginal",
+              "fail",
+              "not completed",
+              "converged",
+              "mean converge time [s]"};
   t.numeric.assign(t.header.size(), true);
   t.numeric[0] = t.numeric[1] = false;
   for (const ReportRow& r : report.rows) {
     t.rows.push_back({name(r.algorithm), r.azimuth_deg ? azimuthLabel(*r.azimuth_deg) + "\u00b0" : "all",
                       std::to_string(r.n), cell(r.rms_deg), cell(r.rms_lo_deg), cell(r.rms_hi_deg), cell(r.mean_deg),
                       cell(r.std_deg), cell(r.max_abs_deg), cell(r.reported_sigma_deg), cell(r.predicted_sigma_deg),
-                      cell(r.consistency, "%.2f"), cell(r.rms_over_predicted, "%.2f"), std::to_string(r.n_pass), std::to_string(r.n_marginal),
-                      std::to_string(r.n_fail), std::to_string(r.n_not_completed), std::to_string(r.n_converged),
-                      cell(r.mean_converge_time_s, "%.1f")});
+                      cell(r.consistency, "%.2f"), cell(r.rms_over_predicted, "%.2f"), std::to_string(r.n_pass),
+                      std::to_string(r.n_marginal), std::to_string(r.n_fail), std::to_string(r.n_not_completed),
+                      std::to_string(r.n_converged), cell(r.mean_converge_time_s, "%.1f")});
   }
   return t;
 }
 
 Table trialsTable(const Report& report) {
   Table t;
-  t.header = {"#", "trial", "algorithm", "azimuth", "repeat", "status", "final heading", "reference", "error",
-              "reported σ", "predicted σ", "converge [s]", "verdict"};
+  t.header = {"#",         "trial", "algorithm",  "azimuth",     "repeat",       "status", "final heading",
+              "reference", "error", "reported σ", "predicted σ", "converge [s]", "verdict"};
   t.numeric = {true, false, false, true, true, false, true, true, true, true, true, true, false};
   for (const TrialOutcome& o : report.trials) {
     const bool done = o.status == TrialStatus::kCompleted;
@@ -263,10 +306,14 @@ std::string htmlTable(const Table& t) {
 // One colour per algorithm, fixed by the algorithm (not by position) so reports compare.
 const char* colourOf(est::Algorithm a) {
   switch (a) {
-    case est::Algorithm::kFixed: return "#1f77b4";
-    case est::Algorithm::kTwoPosition: return "#ff7f0e";
-    case est::Algorithm::kContinuous: return "#2ca02c";
-    case est::Algorithm::kContinuousExt: return "#d62728";
+    case est::Algorithm::kFixed:
+      return "#1f77b4";
+    case est::Algorithm::kTwoPosition:
+      return "#ff7f0e";
+    case est::Algorithm::kContinuous:
+      return "#2ca02c";
+    case est::Algorithm::kContinuousExt:
+      return "#d62728";
   }
   return "#7f7f7f";
 }
@@ -281,7 +328,9 @@ double niceCeil(double v) {
   return 10.0 * p;
 }
 
-std::string svgNumber(double v) { return fmt("%.2f", v); }
+std::string svgNumber(double v) {
+  return fmt("%.2f", v);
+}
 
 // One panel per algorithm, each with its own symmetric axis: on a shared axis the fixed-position
 // errors would flatten the rotating algorithms' (ten times smaller) to a line.
@@ -302,8 +351,8 @@ std::string scatterSvg(const Report& report, est::Algorithm algorithm) {
   const char* colour = colourOf(algorithm);
 
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << width << " " << height << "\" role=\"img\" aria-label=\""
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 "
+    << width << " " << height << "\" role=\"img\" aria-label=\""
     << htmlText("heading error against azimuth, " + name(algorithm)) << "\">\n";
   s << "<text x=\"" << left << "\" y=\"16\" font-weight=\"bold\">" << htmlText(name(algorithm)) << "</text>\n";
   s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
@@ -330,11 +379,13 @@ std::string scatterSvg(const Report& report, est::Algorithm algorithm) {
     s << "<text x=\"" << left + plot_w << "\" y=\"16\" text-anchor=\"end\">dashed: \u00b1RMS " << fmt("%.4f", rms)
       << " deg</text>\n";
   }
-  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 6 << "\" text-anchor=\"middle\">azimuth [deg]</text>\n";
+  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 6
+    << "\" text-anchor=\"middle\">azimuth [deg]</text>\n";
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
     << top + plot_h / 2 << ")\">error [deg]</text>\n";
   for (const TrialOutcome& t : report.trials) {
-    if (t.algorithm != algorithm || t.status != TrialStatus::kCompleted || !std::isfinite(t.heading_error_deg)) continue;
+    if (t.algorithm != algorithm || t.status != TrialStatus::kCompleted || !std::isfinite(t.heading_error_deg))
+      continue;
     // The tooltip wraps the point (not inside it): some SVG renderers skip shapes with children.
     s << "<g><title>"
       << htmlText(name(algorithm) + " at " + azimuthLabel(t.azimuth_deg) + " deg, repeat " + std::to_string(t.repeat) +
@@ -373,8 +424,8 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
   const auto y_of = [&](double v) { return top + plot_h * (1.0 - (std::log10(v) - ly_min) / (ly_max - ly_min)); };
 
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << width << " " << height << "\" role=\"img\" aria-label=\"Allan deviation\">\n";
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 "
+    << width << " " << height << "\" role=\"img\" aria-label=\"Allan deviation\">\n";
   s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
     << "\" fill=\"none\" stroke=\"#444\"/>\n";
   for (double d = lt_min; d <= lt_max + 0.5; d += 1.0) {
@@ -423,10 +474,14 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
 
 std::string_view trialStatusName(TrialStatus status) {
   switch (status) {
-    case TrialStatus::kCompleted: return "completed";
-    case TrialStatus::kFailed: return "failed";
-    case TrialStatus::kAborted: return "aborted";
-    case TrialStatus::kPending: return "pending";
+    case TrialStatus::kCompleted:
+      return "completed";
+    case TrialStatus::kFailed:
+      return "failed";
+    case TrialStatus::kAborted:
+      return "aborted";
+    case TrialStatus::kPending:
+      return "pending";
   }
   return "unknown";
 }
@@ -477,7 +532,8 @@ Report computeReport(const std::vector<TrialOutcome>& outcomes,
 
   for (std::size_t i = 0; i < report.trials.size(); ++i) {
     const TrialOutcome& t = report.trials[i];
-    if (t.status == TrialStatus::kCompleted) report.verdicts[t.index] = judge(report.limits.at(t.algorithm), t.heading_error_deg);
+    if (t.status == TrialStatus::kCompleted)
+      report.verdicts[t.index] = judge(report.limits.at(t.algorithm), t.heading_error_deg);
   }
 
   for (est::Algorithm a : report.algorithms) {
@@ -513,10 +569,9 @@ std::string formatCsv(const Report& report) {
     out << name(r.algorithm) << "," << (r.azimuth_deg ? csvNumber(*r.azimuth_deg) : std::string("all")) << "," << r.n
         << "," << csvNumber(r.rms_deg) << "," << csvNumber(r.rms_lo_deg) << "," << csvNumber(r.rms_hi_deg) << ","
         << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
-        << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << ","
-        << csvNumber(r.consistency) << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << ","
-        << r.n_not_completed << "," << r.n_converged << "," << csvNumber(r.mean_converge_time_s) << ","
-        << csvNumber(r.rms_over_predicted) << "\n";
+        << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << "," << csvNumber(r.consistency)
+        << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << "," << r.n_not_completed << "," << r.n_converged
+        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "\n";
   }
   return out.str();
 }
@@ -531,16 +586,16 @@ std::string formatTrialsCsv(const Report& report) {
     out << t.index << "," << csvField(t.trial_id) << "," << name(t.algorithm) << "," << csvNumber(t.azimuth_deg) << ","
         << t.repeat << "," << trialStatusName(t.status) << "," << num(t.final_heading_deg) << ","
         << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << "," << num(t.heading_sigma_deg) << ","
-        << num(t.predicted_sigma_deg) << "," << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "")
-        << "," << (done ? statusOf(report, t) : "") << "\n";
+        << num(t.predicted_sigma_deg) << "," << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << ","
+        << (done ? statusOf(report, t) : "") << "\n";
   }
   return out.str();
 }
 
 std::string formatMarkdown(const Report& report) {
   std::ostringstream out;
-  out << "# Campaign report" << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name))
-      << "\n\n";
+  out << "# Campaign report"
+      << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name)) << "\n\n";
   out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
       << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
       << "error stays within " << fmt("%g", report.info.converge_threshold_deg) << " deg.\n\n";

@@ -34,7 +34,9 @@ void TableAngleTracker::addLatch(std::uint32_t sync_counter, double position) {
   addPoint(extendCounter(sync_counter), position);
 }
 
-void TableAngleTracker::addPoll(std::uint64_t last_read_seq, double position) { addPoint(last_read_seq, position); }
+void TableAngleTracker::addPoll(std::uint64_t last_read_seq, double position) {
+  addPoint(last_read_seq, position);
+}
 
 void TableAngleTracker::push(const est::ImuSample& sample) {
   pending_.push_back(sample);

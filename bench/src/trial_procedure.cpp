@@ -43,7 +43,9 @@ est::Parameters filterParameters(const TrialSettings& s) {
   return p;
 }
 
-bool rotates(est::Algorithm a) { return a == est::Algorithm::kContinuous || a == est::Algorithm::kContinuousExt; }
+bool rotates(est::Algorithm a) {
+  return a == est::Algorithm::kContinuous || a == est::Algorithm::kContinuousExt;
+}
 
 // The inertial-frame coarse alignment gains from rotation only over several turns: the
 // horizontal accelerometer biases average out at whole turns, and with its 12 Wahba epochs a
@@ -57,7 +59,8 @@ bool coarseWhileRotating(const TrialSettings& s) {
 
 void validate(const TrialSettings& s) {
   auto positive = [](double v, const char* name) {
-    if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string("trial settings: ") + name + " must be > 0");
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::invalid_argument(std::string("trial settings: ") + name + " must be > 0");
   };
   positive(s.coarse_s, "coarse_s");
   positive(s.fine_s, "fine_s");
@@ -65,7 +68,8 @@ void validate(const TrialSettings& s) {
   positive(s.poll_interval_s, "poll_interval_s");
   positive(s.motion_timeout_s, "motion_timeout_s");
   if (!(s.settle_s >= 0.0)) throw std::invalid_argument("trial settings: settle_s must be >= 0");
-  if (!(s.azimuth >= 0.0 && s.azimuth < 2 * kPi)) throw std::invalid_argument("trial settings: azimuth must be in [0, 2pi)");
+  if (!(s.azimuth >= 0.0 && s.azimuth < 2 * kPi))
+    throw std::invalid_argument("trial settings: azimuth must be in [0, 2pi)");
   if (rotates(s.algorithm)) positive(std::abs(s.rotation_rate), "rotation_rate");
   if (s.algorithm == est::Algorithm::kTwoPosition && !(s.flip_time_s > 0.0 && s.flip_time_s < s.fine_s)) {
     throw std::invalid_argument("trial settings: flip_time_s must be in (0, fine_s)");
@@ -88,7 +92,8 @@ class AlignmentPipeline {
       coarse_.addSample(sample);
       if (coarse_.complete()) {
         c_coarse_ = coarse_.bodyToNav();
-        filter_ = std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t, sample.table_angle);
+        filter_ = std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t,
+                                                         sample.table_angle);
         fine_start_t_ = sample.t;
         fine_start_seq_ = sample.seq + 1;
         fine_start_angle_ = sample.table_angle;
@@ -258,9 +263,9 @@ class LiveTrial {
       throw TrialFailure{FailureKind::kEmergencyStop, "turntable emergency stop is latched"};
     }
     if (st.has(hal::status_bit::kFault) || st.fault != hal::TurntableFault::kNone) {
-      throw TrialFailure{FailureKind::kTurntableFault,
-                         std::string("turntable fault: ") + hal::toString(st.fault) + " (code " +
-                             std::to_string(static_cast<int>(st.fault)) + ")"};
+      throw TrialFailure{FailureKind::kTurntableFault, std::string("turntable fault: ") + hal::toString(st.fault) +
+                                                           " (code " + std::to_string(static_cast<int>(st.fault)) +
+                                                           ")"};
     }
   }
 
@@ -351,7 +356,9 @@ class LiveTrial {
                                  s_.motion_timeout_s, est::wrapTwoPi(s.table_angle) * kRadToDeg)};
         }
         break;
-      case Phase::kSettle: settle(s); break;
+      case Phase::kSettle:
+        settle(s);
+        break;
       case Phase::kSpinUp:
         if (condition_seq_ && s.seq > *condition_seq_) {
           condition_seq_.reset();
@@ -363,8 +370,11 @@ class LiveTrial {
                                                           s_.rotation_rate * kRadToDeg, s_.motion_timeout_s)};
         }
         break;
-      case Phase::kAlign: align(s); break;
-      case Phase::kDone: break;
+      case Phase::kAlign:
+        align(s);
+        break;
+      case Phase::kDone:
+        break;
     }
   }
 
@@ -372,11 +382,21 @@ class LiveTrial {
     LiveSample l;
     l.t_s = s.t - first_t_;
     switch (phase_) {
-      case Phase::kMove: l.phase = "move"; break;
-      case Phase::kSettle: l.phase = "settle"; break;
-      case Phase::kSpinUp: l.phase = "spin-up"; break;
-      case Phase::kAlign: l.phase = pipeline_.inFine() ? "fine" : "coarse"; break;
-      case Phase::kDone: l.phase = "done"; break;
+      case Phase::kMove:
+        l.phase = "move";
+        break;
+      case Phase::kSettle:
+        l.phase = "settle";
+        break;
+      case Phase::kSpinUp:
+        l.phase = "spin-up";
+        break;
+      case Phase::kAlign:
+        l.phase = pipeline_.inFine() ? "fine" : "coarse";
+        break;
+      case Phase::kDone:
+        l.phase = "done";
+        break;
     }
     l.gyro_rate = s.dtheta / s.dt;
     l.specific_force = s.dv / s.dt;
@@ -495,23 +515,34 @@ class LiveTrial {
 
 const char* toString(RunStatus status) {
   switch (status) {
-    case RunStatus::kFinished: return "finished";
-    case RunStatus::kFailed: return "failed";
-    case RunStatus::kAborted: return "aborted";
+    case RunStatus::kFinished:
+      return "finished";
+    case RunStatus::kFailed:
+      return "failed";
+    case RunStatus::kAborted:
+      return "aborted";
   }
   return "unknown";
 }
 
 const char* toString(FailureKind kind) {
   switch (kind) {
-    case FailureKind::kNone: return "none";
-    case FailureKind::kGate: return "gate";
-    case FailureKind::kTurntable: return "turntable";
-    case FailureKind::kTurntableFault: return "turntable-fault";
-    case FailureKind::kEmergencyStop: return "emergency-stop";
-    case FailureKind::kImuSilent: return "imu-silent";
-    case FailureKind::kImu: return "imu";
-    case FailureKind::kAborted: return "aborted";
+    case FailureKind::kNone:
+      return "none";
+    case FailureKind::kGate:
+      return "gate";
+    case FailureKind::kTurntable:
+      return "turntable";
+    case FailureKind::kTurntableFault:
+      return "turntable-fault";
+    case FailureKind::kEmergencyStop:
+      return "emergency-stop";
+    case FailureKind::kImuSilent:
+      return "imu-silent";
+    case FailureKind::kImu:
+      return "imu";
+    case FailureKind::kAborted:
+      return "aborted";
   }
   return "unknown";
 }
@@ -538,8 +569,8 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
   if (!pipeline.fineDone()) {
     r.status = RunStatus::kFailed;
     r.failure = FailureKind::kImu;
-    r.reason = fmt("raw record too short: coarse %.0f s + fine %.0f s needed after the coarse start",
-                   settings.coarse_s, settings.fine_s);
+    r.reason = fmt("raw record too short: coarse %.0f s + fine %.0f s needed after the coarse start", settings.coarse_s,
+                   settings.fine_s);
     return r;
   }
   if (rotates(settings.algorithm) && !rotated) {

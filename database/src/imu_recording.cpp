@@ -19,52 +19,75 @@ constexpr std::size_t kMaxChunkSamples = 1000000;
 // Prediction order per channel: 2 where the value grows linearly (seq, t, unwrapped table angle,
 // so a steady stream costs one byte), 1 where consecutive values are close (increments, dt).
 constexpr std::array<int, kChannels> kOrder = {2, 2, 1, 1, 1, 1, 1, 1, 1, 2};
-constexpr std::array<const char*, kChannels> kChannelName = {
-    "seq", "t", "dt", "dtheta.x", "dtheta.y", "dtheta.z", "dv.x", "dv.y", "dv.z", "table_angle"};
+constexpr std::array<const char*, kChannels> kChannelName = {"seq",      "t",    "dt",   "dtheta.x", "dtheta.y",
+                                                             "dtheta.z", "dv.x", "dv.y", "dv.z",     "table_angle"};
 
 double lsbOf(int channel, const RecordingFormat& f) {
   switch (channel) {
-    case 0: return 1.0;
+    case 0:
+      return 1.0;
     case 1:
-    case 2: return f.time_lsb_s;
+    case 2:
+      return f.time_lsb_s;
     case 3:
     case 4:
-    case 5: return f.angle_lsb_rad;
+    case 5:
+      return f.angle_lsb_rad;
     case 6:
     case 7:
-    case 8: return f.dv_lsb_m_s;
-    default: return f.table_angle_lsb_rad;
+    case 8:
+      return f.dv_lsb_m_s;
+    default:
+      return f.table_angle_lsb_rad;
   }
 }
 
 double valueOf(int channel, const nf::est::ImuSample& s) {
   switch (channel) {
-    case 0: return static_cast<double>(s.seq);  // not used: seq is quantised exactly below
-    case 1: return s.t;
-    case 2: return s.dt;
+    case 0:
+      return static_cast<double>(s.seq);  // not used: seq is quantised exactly below
+    case 1:
+      return s.t;
+    case 2:
+      return s.dt;
     case 3:
     case 4:
-    case 5: return s.dtheta[channel - 3];
+    case 5:
+      return s.dtheta[channel - 3];
     case 6:
     case 7:
-    case 8: return s.dv[channel - 6];
-    default: return s.table_angle;
+    case 8:
+      return s.dv[channel - 6];
+    default:
+      return s.table_angle;
   }
 }
 
 void setValue(int channel, nf::est::ImuSample& s, std::int64_t q, double lsb) {
   const double x = static_cast<double>(q) * lsb;
   switch (channel) {
-    case 0: s.seq = static_cast<std::uint64_t>(q); break;
-    case 1: s.t = x; break;
-    case 2: s.dt = x; break;
+    case 0:
+      s.seq = static_cast<std::uint64_t>(q);
+      break;
+    case 1:
+      s.t = x;
+      break;
+    case 2:
+      s.dt = x;
+      break;
     case 3:
     case 4:
-    case 5: s.dtheta[channel - 3] = x; break;
+    case 5:
+      s.dtheta[channel - 3] = x;
+      break;
     case 6:
     case 7:
-    case 8: s.dv[channel - 6] = x; break;
-    default: s.table_angle = x; break;
+    case 8:
+      s.dv[channel - 6] = x;
+      break;
+    default:
+      s.table_angle = x;
+      break;
   }
 }
 
@@ -106,16 +129,15 @@ void checkFormat(const RecordingFormat& f) {
   // At most 10 varints of <= 10 bytes a sample: this keeps a chunk far below SQLite's default
   // 1e9-byte BLOB limit (SQLITE_MAX_LENGTH) and the int size of sqlite3_bind_blob.
   if (f.chunk_samples == 0 || f.chunk_samples > kMaxChunkSamples) {
-    throw StoreError(StoreErrorKind::InvalidArgument,
-                     "recording format: chunk_samples must be in [1, " + std::to_string(kMaxChunkSamples) +
-                         "], got " + std::to_string(f.chunk_samples));
+    throw StoreError(StoreErrorKind::InvalidArgument, "recording format: chunk_samples must be in [1, " +
+                                                          std::to_string(kMaxChunkSamples) + "], got " +
+                                                          std::to_string(f.chunk_samples));
   }
 }
 
 class Reader {
  public:
-  Reader(const std::vector<std::uint8_t>& data, const std::string& context)
-      : data_(data), context_(context) {}
+  Reader(const std::vector<std::uint8_t>& data, const std::string& context) : data_(data), context_(context) {}
 
   std::uint64_t varint() {
     std::uint64_t v = 0;
@@ -133,8 +155,7 @@ class Reader {
   }
   bool atEnd() const { return pos_ == data_.size(); }
   [[noreturn]] void fail(const std::string& what) const {
-    throw StoreError(StoreErrorKind::Corrupt,
-                     context_ + ": " + what + " at byte " + std::to_string(pos_));
+    throw StoreError(StoreErrorKind::Corrupt, context_ + ": " + what + " at byte " + std::to_string(pos_));
   }
 
  private:
@@ -160,8 +181,7 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
   return c ^ 0xFFFFFFFFu;
 }
 
-EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count,
-                         const RecordingFormat& format) {
+EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count, const RecordingFormat& format) {
   checkFormat(format);
   EncodedChunk chunk;
   chunk.count = count;
@@ -189,9 +209,8 @@ EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count,
         const double scaled = valueOf(c, samples[i]) * inv;
         if (!(std::fabs(scaled) < kMaxQuantum)) {  // also rejects NaN
           throw StoreError(StoreErrorKind::InvalidArgument,
-                           "recording sample " + std::to_string(i) + " (seq " +
-                               std::to_string(samples[i].seq) + "): " + kChannelName[c] +
-                               " is not finite or beyond 2^60 LSB");
+                           "recording sample " + std::to_string(i) + " (seq " + std::to_string(samples[i].seq) +
+                               "): " + kChannelName[c] + " is not finite or beyond 2^60 LSB");
         }
         q[i] = std::llround(scaled);
       }
@@ -211,8 +230,7 @@ EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count,
 }
 
 void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::uint32_t crc,
-                 const RecordingFormat& format, const std::string& context,
-                 std::vector<nf::est::ImuSample>& out) {
+                 const RecordingFormat& format, const std::string& context, std::vector<nf::est::ImuSample>& out) {
   const std::uint32_t actual = crc32(data.data(), data.size());
   if (actual != crc) {
     char buf[96];
@@ -228,8 +246,7 @@ void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::
   }
   const std::uint64_t stored_count = in.varint();
   if (stored_count != count) {
-    in.fail("BLOB holds " + std::to_string(stored_count) + " samples, its row says " +
-            std::to_string(count));
+    in.fail("BLOB holds " + std::to_string(stored_count) + " samples, its row says " + std::to_string(count));
   }
   const std::size_t base = out.size();
   out.resize(base + count);
@@ -240,8 +257,8 @@ void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::
     std::int64_t q2 = 0;
     for (std::size_t i = 0; i < count; ++i) {
       const std::int64_t p = i == 0 ? 0 : (i == 1 ? q1 : predict(kOrder[c], q1, q2));
-      const auto q = static_cast<std::int64_t>(static_cast<std::uint64_t>(p) +
-                                                static_cast<std::uint64_t>(unzigzag(in.varint())));
+      const auto q =
+          static_cast<std::int64_t>(static_cast<std::uint64_t>(p) + static_cast<std::uint64_t>(unzigzag(in.varint())));
       setValue(c, s[i], q, lsb);
       q2 = q1;
       q1 = q;

@@ -31,45 +31,60 @@ Enum fromString(const std::array<const char*, N>& names, const std::string& text
   }
   std::string allowed;
   for (const char* n : names) allowed += (allowed.empty() ? "" : ", ") + std::string(n);
-  throw StoreError(StoreErrorKind::InvalidArgument,
-                   std::string(what) + " '" + text + "' is not one of " + allowed);
+  throw StoreError(StoreErrorKind::InvalidArgument, std::string(what) + " '" + text + "' is not one of " + allowed);
 }
 
-constexpr std::array<const char*, 5> kCampaignStatus = {"planned", "running", "paused",
-                                                        "completed", "aborted"};
-constexpr std::array<const char*, 5> kTrialStatus = {"planned", "running", "finished", "failed",
-                                                     "aborted"};
+constexpr std::array<const char*, 5> kCampaignStatus = {"planned", "running", "paused", "completed", "aborted"};
+constexpr std::array<const char*, 5> kTrialStatus = {"planned", "running", "finished", "failed", "aborted"};
 constexpr std::array<const char*, 3> kReferenceSource = {"truth", "surveyed", "mean-of-trials"};
 
 }  // namespace
 
-const char* toString(CampaignStatus s) { return kCampaignStatus[static_cast<std::size_t>(s)]; }
+const char* toString(CampaignStatus s) {
+  return kCampaignStatus[static_cast<std::size_t>(s)];
+}
 CampaignStatus campaignStatusFromString(const std::string& t) {
   return fromString<CampaignStatus>(kCampaignStatus, t, "campaign status");
 }
-const char* toString(TrialStatus s) { return kTrialStatus[static_cast<std::size_t>(s)]; }
+const char* toString(TrialStatus s) {
+  return kTrialStatus[static_cast<std::size_t>(s)];
+}
 TrialStatus trialStatusFromString(const std::string& t) {
   return fromString<TrialStatus>(kTrialStatus, t, "trial status");
 }
-const char* toString(ReferenceSource s) { return kReferenceSource[static_cast<std::size_t>(s)]; }
+const char* toString(ReferenceSource s) {
+  return kReferenceSource[static_cast<std::size_t>(s)];
+}
 ReferenceSource referenceSourceFromString(const std::string& t) {
   return fromString<ReferenceSource>(kReferenceSource, t, "reference_source");
 }
 
 const char* toString(StoreErrorKind kind) {
   switch (kind) {
-    case StoreErrorKind::NotFound: return "not-found";
-    case StoreErrorKind::NotSqlite: return "not-sqlite";
-    case StoreErrorKind::NotNfbench: return "not-nfbench";
-    case StoreErrorKind::SchemaTooNew: return "schema-too-new";
-    case StoreErrorKind::NeedsMigration: return "needs-migration";
-    case StoreErrorKind::ReadOnly: return "read-only";
-    case StoreErrorKind::Busy: return "busy";
-    case StoreErrorKind::Corrupt: return "corrupt";
-    case StoreErrorKind::InvalidArgument: return "invalid-argument";
-    case StoreErrorKind::NoSuchRow: return "no-such-row";
-    case StoreErrorKind::Conflict: return "conflict";
-    case StoreErrorKind::Sql: return "sql";
+    case StoreErrorKind::NotFound:
+      return "not-found";
+    case StoreErrorKind::NotSqlite:
+      return "not-sqlite";
+    case StoreErrorKind::NotNfbench:
+      return "not-nfbench";
+    case StoreErrorKind::SchemaTooNew:
+      return "schema-too-new";
+    case StoreErrorKind::NeedsMigration:
+      return "needs-migration";
+    case StoreErrorKind::ReadOnly:
+      return "read-only";
+    case StoreErrorKind::Busy:
+      return "busy";
+    case StoreErrorKind::Corrupt:
+      return "corrupt";
+    case StoreErrorKind::InvalidArgument:
+      return "invalid-argument";
+    case StoreErrorKind::NoSuchRow:
+      return "no-such-row";
+    case StoreErrorKind::Conflict:
+      return "conflict";
+    case StoreErrorKind::Sql:
+      return "sql";
   }
   return "unknown";
 }
@@ -99,13 +114,20 @@ namespace {
 StoreErrorKind kindOf(int sqlite_code) {
   switch (sqlite_code & 0xFF) {
     case SQLITE_BUSY:
-    case SQLITE_LOCKED: return StoreErrorKind::Busy;
-    case SQLITE_READONLY: return StoreErrorKind::ReadOnly;
-    case SQLITE_NOTADB: return StoreErrorKind::NotSqlite;
-    case SQLITE_CORRUPT: return StoreErrorKind::Corrupt;
-    case SQLITE_CONSTRAINT: return StoreErrorKind::Conflict;
-    case SQLITE_CANTOPEN: return StoreErrorKind::NotFound;
-    default: return StoreErrorKind::Sql;
+    case SQLITE_LOCKED:
+      return StoreErrorKind::Busy;
+    case SQLITE_READONLY:
+      return StoreErrorKind::ReadOnly;
+    case SQLITE_NOTADB:
+      return StoreErrorKind::NotSqlite;
+    case SQLITE_CORRUPT:
+      return StoreErrorKind::Corrupt;
+    case SQLITE_CONSTRAINT:
+      return StoreErrorKind::Conflict;
+    case SQLITE_CANTOPEN:
+      return StoreErrorKind::NotFound;
+    default:
+      return StoreErrorKind::Sql;
   }
 }
 
@@ -126,7 +148,9 @@ void requireFinite(double v, const char* field) {
   }
 }
 
-std::string orNow(const std::string& t) { return t.empty() ? nowUtc() : t; }
+std::string orNow(const std::string& t) {
+  return t.empty() ? nowUtc() : t;
+}
 
 std::string directoryOf(const std::string& path) {
   const auto slash = path.find_last_of('/');
@@ -163,7 +187,9 @@ std::optional<double> optDouble(const SQLite::Column& c) {
   if (c.isNull()) return std::nullopt;
   return c.getDouble();
 }
-std::string text(const SQLite::Column& c) { return c.isNull() ? std::string() : c.getString(); }
+std::string text(const SQLite::Column& c) {
+  return c.isNull() ? std::string() : c.getString();
+}
 
 void bindOpt(SQLite::Statement& st, int index, const std::optional<RowId>& v) {
   if (v) {
@@ -197,8 +223,7 @@ struct Store::Impl {
 
   void requireWritable(const char* what) const {
     if (read_only) {
-      throw StoreError(StoreErrorKind::ReadOnly,
-                       "database '" + path + "' is open read-only: cannot " + what);
+      throw StoreError(StoreErrorKind::ReadOnly, "database '" + path + "' is open read-only: cannot " + what);
     }
   }
 
@@ -215,8 +240,7 @@ struct Store::Impl {
     SQLite::Statement st(db, "SELECT 1 FROM campaigns WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(id));
     if (!st.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow,
-                       "database '" + path + "': no campaign with id " + std::to_string(id));
+      throw StoreError(StoreErrorKind::NoSuchRow, "database '" + path + "': no campaign with id " + std::to_string(id));
     }
   }
 };
@@ -229,9 +253,9 @@ void applyMigrations(Store::Impl& impl, int from) {
   SQLite::Transaction tx(impl.db, SQLite::TransactionBehavior::IMMEDIATE);
   int v = impl.db.execAndGet("PRAGMA user_version").getInt();
   if (v != from && v > kSchemaVersion) {
-    throw StoreError(StoreErrorKind::SchemaTooNew,
-                     "database '" + impl.path + "' has schema version " + std::to_string(v) +
-                         ", newer than this nfbench's " + std::to_string(kSchemaVersion));
+    throw StoreError(StoreErrorKind::SchemaTooNew, "database '" + impl.path + "' has schema version " +
+                                                       std::to_string(v) + ", newer than this nfbench's " +
+                                                       std::to_string(kSchemaVersion));
   }
   for (; v < kSchemaVersion; ++v) impl.db.exec(detail::kMigrations[static_cast<std::size_t>(v)]);
   tx.commit();
@@ -277,21 +301,18 @@ Store Store::open(const std::string& path, OpenMode mode) {
     const auto got = in.gcount();
     if (got == 0) {
       fresh = true;  // an empty file is an empty database to SQLite too
-    } else if (got < static_cast<std::streamsize>(sizeof header) ||
-               std::memcmp(header, kMagic, sizeof kMagic) != 0) {
-      throw StoreError(StoreErrorKind::NotSqlite,
-                       quoted + " is not an SQLite database (no SQLite header)");
+    } else if (got < static_cast<std::streamsize>(sizeof header) || std::memcmp(header, kMagic, sizeof kMagic) != 0) {
+      throw StoreError(StoreErrorKind::NotSqlite, quoted + " is not an SQLite database (no SQLite header)");
     }
     if (!mode.read_only) {
       if (::access(path.c_str(), W_OK) != 0) {
-        throw StoreError(StoreErrorKind::ReadOnly,
-                         quoted + " is not writable (" + std::string(std::strerror(errno)) +
-                             "); open it read-only to read it");
+        throw StoreError(StoreErrorKind::ReadOnly, quoted + " is not writable (" + std::string(std::strerror(errno)) +
+                                                       "); open it read-only to read it");
       }
       if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-        throw StoreError(StoreErrorKind::ReadOnly,
-                         quoted + ": directory '" + dir + "' is not writable (" + std::strerror(errno) +
-                             "), and SQLite needs it for the WAL and journal files");
+        throw StoreError(StoreErrorKind::ReadOnly, quoted + ": directory '" + dir + "' is not writable (" +
+                                                       std::strerror(errno) +
+                                                       "), and SQLite needs it for the WAL and journal files");
       }
     } else if (::access(dir.c_str(), W_OK) != 0 && !exists(path + "-wal")) {
       // Reading a WAL database needs its -shm file, which cannot be created here; with no -wal
@@ -337,15 +358,14 @@ Store Store::open(const std::string& path, OpenMode mode) {
                     static_cast<unsigned>(app_id), static_cast<unsigned>(kApplicationId));
       throw StoreError(StoreErrorKind::NotNfbench, quoted + buf);
     } else if (version > kSchemaVersion) {
-      throw StoreError(StoreErrorKind::SchemaTooNew,
-                       quoted + " has schema version " + std::to_string(version) +
-                           ", newer than this nfbench's " + std::to_string(kSchemaVersion) +
-                           ": use a newer nfbench");
+      throw StoreError(StoreErrorKind::SchemaTooNew, quoted + " has schema version " + std::to_string(version) +
+                                                         ", newer than this nfbench's " +
+                                                         std::to_string(kSchemaVersion) + ": use a newer nfbench");
     } else if (version < kSchemaVersion && mode.read_only) {
-      throw StoreError(StoreErrorKind::NeedsMigration,
-                       quoted + " has schema version " + std::to_string(version) +
-                           "; this nfbench would migrate it to " + std::to_string(kSchemaVersion) +
-                           " but it is opened read-only");
+      throw StoreError(StoreErrorKind::NeedsMigration, quoted + " has schema version " + std::to_string(version) +
+                                                           "; this nfbench would migrate it to " +
+                                                           std::to_string(kSchemaVersion) +
+                                                           " but it is opened read-only");
     }
 
     impl->db.exec("PRAGMA foreign_keys = ON");
@@ -365,9 +385,10 @@ Store Store::open(const std::string& path, OpenMode mode) {
         try {
           applyMigrations(*impl, from);
         } catch (const SQLite::Exception& e) {
-          throw translate(e, path, (fresh ? std::string("cannot create the schema")
-                                          : "cannot migrate it from schema version " + std::to_string(from) +
-                                                " to " + std::to_string(kSchemaVersion) + " (left unchanged)"));
+          throw translate(e, path,
+                          (fresh ? std::string("cannot create the schema")
+                                 : "cannot migrate it from schema version " + std::to_string(from) + " to " +
+                                       std::to_string(kSchemaVersion) + " (left unchanged)"));
         }
       }
     }
@@ -383,9 +404,15 @@ Store::Store(Store&&) noexcept = default;
 Store& Store::operator=(Store&&) noexcept = default;
 Store::~Store() = default;
 
-const std::string& Store::path() const { return impl_->path; }
-bool Store::readOnly() const { return impl_->read_only; }
-int Store::schemaVersion() const { return impl_->version; }
+const std::string& Store::path() const {
+  return impl_->path;
+}
+bool Store::readOnly() const {
+  return impl_->read_only;
+}
+int Store::schemaVersion() const {
+  return impl_->version;
+}
 
 // ---- campaigns ----------------------------------------------------------------------------------
 namespace {
@@ -535,8 +562,7 @@ TrialStatus statusOf(Store::Impl& impl, RowId trial_id) {
 
 void requireNotFinished(Store::Impl& impl, RowId trial_id, const char* what) {
   if (statusOf(impl, trial_id) == TrialStatus::Finished) {
-    throw StoreError(StoreErrorKind::Conflict, "database '" + impl.path + "': trial " +
-                                                   std::to_string(trial_id) +
+    throw StoreError(StoreErrorKind::Conflict, "database '" + impl.path + "': trial " + std::to_string(trial_id) +
                                                    " is already finished: cannot " + what);
   }
 }
@@ -579,8 +605,8 @@ void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
   bindOpt(st, i++, r.converge_time_s);
   bindOpt(st, i++, r.predicted_sigma_deg);
   const IntegrityCounters& c = r.integrity;
-  for (const std::int64_t v : {c.frames, c.samples, c.dropped, c.duplicated, c.out_of_order,
-                               c.crc_errors, c.bad_dlc, c.gaps}) {
+  for (const std::int64_t v :
+       {c.frames, c.samples, c.dropped, c.duplicated, c.out_of_order, c.crc_errors, c.bad_dlc, c.gaps}) {
     st.bind(i++, static_cast<std::int64_t>(v));
   }
   st.bind(i++, c.max_gap_s);
@@ -602,7 +628,8 @@ void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<Series
 }
 
 void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& e) {
-  SQLite::Statement st(db, "INSERT INTO events (campaign_id, trial_id, time_utc, kind, message) VALUES (?, ?, ?, ?, ?)");
+  SQLite::Statement st(db,
+                       "INSERT INTO events (campaign_id, trial_id, time_utc, kind, message) VALUES (?, ?, ?, ?, ?)");
   st.bind(1, static_cast<std::int64_t>(campaign_id));
   bindOpt(st, 2, trial_id);
   st.bind(3, orNow(e.time_utc));
@@ -615,8 +642,7 @@ void validateSeries(const std::vector<SeriesPoint>& series) {
   for (std::size_t i = 0; i < series.size(); ++i) {
     const SeriesPoint& p = series[i];
     if (!std::isfinite(p.t_s) || !std::isfinite(p.heading_deg) || !std::isfinite(p.sigma_deg)) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
-                       "series point " + std::to_string(i) + " is not finite");
+      throw StoreError(StoreErrorKind::InvalidArgument, "series point " + std::to_string(i) + " is not finite");
     }
   }
 }
@@ -650,9 +676,9 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
         st.exec();
       } catch (const SQLite::Exception& e) {
         if ((e.getErrorCode() & 0xFF) == SQLITE_CONSTRAINT) {
-          throw StoreError(StoreErrorKind::InvalidArgument,
-                           "campaign " + std::to_string(campaign_id) + ": trial index " +
-                               std::to_string(t.index) + " is already planned");
+          throw StoreError(StoreErrorKind::InvalidArgument, "campaign " + std::to_string(campaign_id) +
+                                                                ": trial index " + std::to_string(t.index) +
+                                                                " is already planned");
         }
         throw;
       }
@@ -672,8 +698,7 @@ void Store::markRunning(RowId trial_id, int attempt) {
   impl_->guarded("mark trial running", [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     requireNotFinished(*impl_, trial_id, "mark it running");
-    SQLite::Statement st(impl_->db,
-                         "UPDATE trials SET status = 'running', attempts = ?, started_utc = ? WHERE id = ?");
+    SQLite::Statement st(impl_->db, "UPDATE trials SET status = 'running', attempts = ?, started_utc = ? WHERE id = ?");
     st.bind(1, attempt);
     st.bind(2, nowUtc());
     st.bind(3, static_cast<std::int64_t>(trial_id));
@@ -695,24 +720,24 @@ void Store::finishTrial(const TrialResultRecord& record) {
     try {
       chunks.push_back(encodeChunk(record.raw_samples.data() + begin, count, fmt));
     } catch (const StoreError& e) {
-      throw StoreError(e.kind(), "trial " + std::to_string(record.trial_id) + ": " + e.what() +
-                                     " (chunk " + std::to_string(chunks.size()) + ")");
+      throw StoreError(e.kind(), "trial " + std::to_string(record.trial_id) + ": " + e.what() + " (chunk " +
+                                     std::to_string(chunks.size()) + ")");
     }
   }
   // SQLite's default SQLITE_MAX_LENGTH: a longer BLOB would fail inside the transaction.
   constexpr std::size_t kMaxBlobBytes = 1000000000;
   if (record.bus_log && record.bus_log->data.size() > kMaxBlobBytes) {
-    throw StoreError(StoreErrorKind::InvalidArgument,
-                     "trial " + std::to_string(record.trial_id) + ": bus log is " +
-                         std::to_string(record.bus_log->data.size()) + " bytes, over SQLite's 1e9-byte BLOB limit");
+    throw StoreError(StoreErrorKind::InvalidArgument, "trial " + std::to_string(record.trial_id) + ": bus log is " +
+                                                          std::to_string(record.bus_log->data.size()) +
+                                                          " bytes, over SQLite's 1e9-byte BLOB limit");
   }
   impl_->guarded("finish trial " + std::to_string(record.trial_id), [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement find(impl_->db, "SELECT campaign_id, status, derived_from_trial_id FROM trials WHERE id = ?");
     find.bind(1, static_cast<std::int64_t>(record.trial_id));
     if (!find.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow, "database '" + impl_->path + "': no trial with id " +
-                                                      std::to_string(record.trial_id));
+      throw StoreError(StoreErrorKind::NoSuchRow,
+                       "database '" + impl_->path + "': no trial with id " + std::to_string(record.trial_id));
     }
     const RowId campaign_id = find.getColumn(0).getInt64();
     if (trialStatusFromString(text(find.getColumn(1))) == TrialStatus::Finished) {
@@ -721,13 +746,13 @@ void Store::finishTrial(const TrialResultRecord& record) {
                                                      " is already finished: it is stored once");
     }
     if (!find.getColumn(2).isNull()) {
-      throw StoreError(StoreErrorKind::Conflict, "trial " + std::to_string(record.trial_id) +
-                                                     " is a derived result: use insertDerivedResult");
+      throw StoreError(StoreErrorKind::Conflict,
+                       "trial " + std::to_string(record.trial_id) + " is a derived result: use insertDerivedResult");
     }
     find.reset();
 
-    SQLite::Statement up(impl_->db, std::string("UPDATE trials SET status = 'finished', ") +
-                                        kResultAssignments + " WHERE id = ?");
+    SQLite::Statement up(impl_->db,
+                         std::string("UPDATE trials SET status = 'finished', ") + kResultAssignments + " WHERE id = ?");
     bindResult(up, 1, record.result);
     up.bind(kResultBindCount + 1, static_cast<std::int64_t>(record.trial_id));
     up.exec();
@@ -798,11 +823,10 @@ void Store::markAborted(RowId trial_id, const std::string& reason) {
 
 std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) const {
   return impl_->guarded("list pending trials", [&] {
-    SQLite::Statement st(impl_->db,
-                         std::string(kTrialColumns) +
-                             " WHERE campaign_id = ? AND derived_from_trial_id IS NULL AND "
-                             "(status IN ('planned', 'running', 'aborted') OR "
-                             "(status = 'failed' AND attempts < ?)) ORDER BY trial_index");
+    SQLite::Statement st(impl_->db, std::string(kTrialColumns) +
+                                        " WHERE campaign_id = ? AND derived_from_trial_id IS NULL AND "
+                                        "(status IN ('planned', 'running', 'aborted') OR "
+                                        "(status = 'failed' AND attempts < ?)) ORDER BY trial_index");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, max_attempts);
     std::vector<TrialRow> out;
@@ -814,8 +838,8 @@ std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) 
 std::vector<TrialRow> Store::trials(RowId campaign_id) const {
   return impl_->guarded("list trials", [&] {
     SQLite::Statement st(impl_->db, std::string(kTrialColumns) +
-                                           " WHERE campaign_id = ? AND derived_from_trial_id IS NULL "
-                                           "ORDER BY trial_index");
+                                        " WHERE campaign_id = ? AND derived_from_trial_id IS NULL "
+                                        "ORDER BY trial_index");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<TrialRow> out;
     while (st.executeStep()) out.push_back(readTrial(st));
@@ -855,8 +879,8 @@ TrialResult readResult(SQLite::Statement& st, int first) {
   r.converge_time_s = optDouble(st.getColumn(i++));
   r.predicted_sigma_deg = optDouble(st.getColumn(i++));
   IntegrityCounters& c = r.integrity;
-  for (std::int64_t* v : {&c.frames, &c.samples, &c.dropped, &c.duplicated, &c.out_of_order,
-                          &c.crc_errors, &c.bad_dlc, &c.gaps}) {
+  for (std::int64_t* v :
+       {&c.frames, &c.samples, &c.dropped, &c.duplicated, &c.out_of_order, &c.crc_errors, &c.bad_dlc, &c.gaps}) {
     *v = st.getColumn(i++).getInt64();
   }
   c.max_gap_s = st.getColumn(i++).getDouble();
@@ -884,13 +908,12 @@ RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
 std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include_derived) const {
   return impl_->guarded("list finished trials", [&] {
     // Derived rows sort right after their original: same plan index, then by id.
-    SQLite::Statement st(impl_->db,
-                         std::string("SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, "
-                                     "status, attempts, last_error, derived_from_trial_id, tuning_json, ") +
-                             kResultColumns +
-                             " FROM trials WHERE campaign_id = ? AND status = 'finished' AND "
-                             "(? OR derived_from_trial_id IS NULL) "
-                             "ORDER BY trial_index, derived_from_trial_id IS NOT NULL, id");
+    SQLite::Statement st(impl_->db, std::string("SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, "
+                                                "status, attempts, last_error, derived_from_trial_id, tuning_json, ") +
+                                        kResultColumns +
+                                        " FROM trials WHERE campaign_id = ? AND status = 'finished' AND "
+                                        "(? OR derived_from_trial_id IS NULL) "
+                                        "ORDER BY trial_index, derived_from_trial_id IS NOT NULL, id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, include_derived ? 1 : 0);
     std::vector<FinishedTrial> out;
@@ -901,8 +924,8 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
 
 std::optional<TrialResult> Store::trialResult(RowId trial_id) const {
   return impl_->guarded("read trial result", [&]() -> std::optional<TrialResult> {
-    SQLite::Statement st(impl_->db, std::string("SELECT ") + kResultColumns +
-                                           " FROM trials WHERE id = ? AND status = 'finished'");
+    SQLite::Statement st(impl_->db,
+                         std::string("SELECT ") + kResultColumns + " FROM trials WHERE id = ? AND status = 'finished'");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     if (!st.executeStep()) return std::nullopt;
     return readResult(st, 0);
@@ -936,9 +959,8 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
       const std::int64_t chunk = st.getColumn(0).getInt64();
       const std::string context = "trial " + std::to_string(owner) + " recording chunk " + std::to_string(chunk);
       if (chunk != expected_chunk) {
-        throw StoreError(StoreErrorKind::Corrupt,
-                         "trial " + std::to_string(owner) + " recording: chunk " +
-                             std::to_string(expected_chunk) + " is missing");
+        throw StoreError(StoreErrorKind::Corrupt, "trial " + std::to_string(owner) + " recording: chunk " +
+                                                      std::to_string(expected_chunk) + " is missing");
       }
       ++expected_chunk;
       RecordingFormat fmt;
@@ -949,8 +971,8 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
       fmt.time_lsb_s = st.getColumn(6).getDouble();
       const auto count = static_cast<std::size_t>(st.getColumn(1).getInt64());
       out.reserve(out.size() + count);
-      decodeChunk(blob(st.getColumn(9)), count, static_cast<std::uint32_t>(st.getColumn(8).getInt64()), fmt,
-                  context, out);
+      decodeChunk(blob(st.getColumn(9)), count, static_cast<std::uint32_t>(st.getColumn(8).getInt64()), fmt, context,
+                  out);
     }
     return out;
   });
@@ -995,14 +1017,13 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
                            "FROM trials WHERE id = ?");
     find.bind(1, static_cast<std::int64_t>(original_trial_id));
     if (!find.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow, "database '" + impl_->path + "': no trial with id " +
-                                                      std::to_string(original_trial_id));
+      throw StoreError(StoreErrorKind::NoSuchRow,
+                       "database '" + impl_->path + "': no trial with id " + std::to_string(original_trial_id));
     }
     if (!find.getColumn(4).isNull()) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
-                       "trial " + std::to_string(original_trial_id) +
-                           " is itself derived: reprocess its original, trial " +
-                           std::to_string(find.getColumn(4).getInt64()));
+      throw StoreError(StoreErrorKind::InvalidArgument, "trial " + std::to_string(original_trial_id) +
+                                                            " is itself derived: reprocess its original, trial " +
+                                                            std::to_string(find.getColumn(4).getInt64()));
     }
     SQLite::Statement ins(impl_->db,
                           "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, "
@@ -1056,7 +1077,9 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<StoredEvent> out;
     while (st.executeStep()) {
-      out.push_back({st.getColumn(0).getInt64(), st.getColumn(1).getInt64(), optId(st.getColumn(2)),
+      out.push_back({st.getColumn(0).getInt64(),
+                     st.getColumn(1).getInt64(),
+                     optId(st.getColumn(2)),
                      {text(st.getColumn(3)), text(st.getColumn(4)), text(st.getColumn(5))}});
     }
     return out;
@@ -1074,8 +1097,9 @@ RowId Store::storeAllanCurve(const AllanCurveRecord& curve) {
   }
   return impl_->guarded("store Allan curve", [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement st(impl_->db,
-                         "INSERT INTO allan_curves (dataset, campaign_id, trial_id, unit, created_utc) VALUES (?, ?, ?, ?, ?)");
+    SQLite::Statement st(
+        impl_->db,
+        "INSERT INTO allan_curves (dataset, campaign_id, trial_id, unit, created_utc) VALUES (?, ?, ?, ?, ?)");
     st.bind(1, curve.dataset);
     bindOpt(st, 2, curve.campaign_id);
     bindOpt(st, 3, curve.trial_id);
@@ -1083,8 +1107,8 @@ RowId Store::storeAllanCurve(const AllanCurveRecord& curve) {
     st.bind(5, nowUtc());
     st.exec();
     const RowId id = impl_->db.getLastInsertRowid();
-    SQLite::Statement pt(impl_->db,
-                         "INSERT INTO allan_points (curve_id, tau_s, adev, adev_lo, adev_hi, n) VALUES (?, ?, ?, ?, ?, ?)");
+    SQLite::Statement pt(
+        impl_->db, "INSERT INTO allan_points (curve_id, tau_s, adev, adev_lo, adev_hi, n) VALUES (?, ?, ?, ?, ?, ?)");
     for (const AllanPoint& p : curve.points) {
       pt.bind(1, static_cast<std::int64_t>(id));
       pt.bind(2, p.tau_s);
@@ -1201,12 +1225,12 @@ std::vector<NoiseFitRecord> Store::noiseFits(std::optional<RowId> campaign_id) c
 RowId Store::storePlot(const PlotRecord& plot) {
   impl_->requireWritable("store a plot");
   if (plot.format != "png" && plot.format != "svg" && plot.format != "pdf") {
-    throw StoreError(StoreErrorKind::InvalidArgument,
-                     "plot format '" + plot.format + "' is not one of png, svg, pdf");
+    throw StoreError(StoreErrorKind::InvalidArgument, "plot format '" + plot.format + "' is not one of png, svg, pdf");
   }
   return impl_->guarded("store plot", [&] {
-    SQLite::Statement st(impl_->db,
-                         "INSERT INTO plots (campaign_id, trial_id, kind, format, data, created_utc) VALUES (?, ?, ?, ?, ?, ?)");
+    SQLite::Statement st(
+        impl_->db,
+        "INSERT INTO plots (campaign_id, trial_id, kind, format, data, created_utc) VALUES (?, ?, ?, ?, ?, ?)");
     bindOpt(st, 1, plot.campaign_id);
     bindOpt(st, 2, plot.trial_id);
     st.bind(3, plot.kind);

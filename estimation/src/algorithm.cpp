@@ -4,10 +4,14 @@ namespace nf::est {
 
 std::string_view algorithmName(Algorithm algorithm) {
   switch (algorithm) {
-    case Algorithm::kFixed: return "fixed";
-    case Algorithm::kTwoPosition: return "two-position";
-    case Algorithm::kContinuous: return "continuous";
-    case Algorithm::kContinuousExt: return "continuous-ext";
+    case Algorithm::kFixed:
+      return "fixed";
+    case Algorithm::kTwoPosition:
+      return "two-position";
+    case Algorithm::kContinuous:
+      return "continuous";
+    case Algorithm::kContinuousExt:
+      return "continuous-ext";
   }
   return "unknown";
 }

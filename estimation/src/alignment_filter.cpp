@@ -47,8 +47,8 @@ class ErrorStateFilter {
     // F_vv = −2[ω_ie×] (horizontal part); Ω_D = −ΩsinL.
     a(3, 4) = 2.0 * omega_ie_.z();
     a(4, 3) = -2.0 * omega_ie_.z();
-    const Eigen::Matrix<double, kNav, kNav> phi_nn = Eigen::Matrix<double, kNav, kNav>::Identity() + a * dt +
-                                                      0.5 * a * a * dt * dt;
+    const Eigen::Matrix<double, kNav, kNav> phi_nn =
+        Eigen::Matrix<double, kNav, kNav>::Identity() + a * dt + 0.5 * a * a * dt * dt;
     const auto& gyro = params_.imu.gyro;
     // GQG^T of the nav block: gyro white noise through −C, accel white noise through C_2.
     Eigen::Matrix<double, kNav, kNav> q_nn = Eigen::Matrix<double, kNav, kNav>::Zero();
@@ -83,7 +83,8 @@ class ErrorStateFilter {
       MatNS new_ns = top * phi_ss.asDiagonal();
       Eigen::Matrix<double, kSensors, kSensors> new_ss = phi_ss.asDiagonal() * p_ss * phi_ss.asDiagonal();
       // Q_d trapezoid: ½(Φ Qc Φ^T + Qc) Δt with Qc = blkdiag(q_nn, diag(q_ss)).
-      new_nn += 0.5 * dt * (phi_nn * q_nn * phi_nn.transpose() + phi_ns * q_ss.asDiagonal() * phi_ns.transpose() + q_nn);
+      new_nn +=
+          0.5 * dt * (phi_nn * q_nn * phi_nn.transpose() + phi_ns * q_ss.asDiagonal() * phi_ns.transpose() + q_nn);
       new_ns += 0.5 * dt * (phi_ns * (q_ss.cwiseProduct(phi_ss)).asDiagonal());
       new_ss.diagonal() += 0.5 * dt * (q_ss.cwiseProduct(phi_ss.cwiseProduct(phi_ss)) + q_ss);
       p_.template topLeftCorner<kNav, kNav>() = 0.5 * (new_nn + new_nn.transpose());
@@ -166,18 +167,20 @@ class ErrorStateFilter {
 
 TableMotion alignmentMotion(Algorithm algorithm, const AlignmentSchedule& schedule, double start_angle) {
   switch (algorithm) {
-    case Algorithm::kFixed: return TableMotion::fixed(start_angle);
+    case Algorithm::kFixed:
+      return TableMotion::fixed(start_angle);
     case Algorithm::kTwoPosition:
       return TableMotion::twoPosition(schedule.flip_time, schedule.flip_duration, start_angle);
     case Algorithm::kContinuous:
-    case Algorithm::kContinuousExt: return TableMotion::continuous(schedule.rotation_rate, start_angle);
+    case Algorithm::kContinuousExt:
+      return TableMotion::continuous(schedule.rotation_rate, start_angle);
   }
   return TableMotion::fixed(start_angle);
 }
 
 struct AlignmentFilter::Impl {
-  Impl(Algorithm algorithm_in, const Parameters& params_in, const Mat3& c_b_n, double start_time,
-       double start_angle, const AlignmentFilterOptions& options_in)
+  Impl(Algorithm algorithm_in, const Parameters& params_in, const Mat3& c_b_n, double start_time, double start_angle,
+       const AlignmentFilterOptions& options_in)
       : algorithm(algorithm_in),
         params(params_in),
         options(options_in),
@@ -316,10 +319,18 @@ AlignmentFilter::AlignmentFilter(Algorithm algorithm, const Parameters& params, 
 
 AlignmentFilter::~AlignmentFilter() = default;
 
-void AlignmentFilter::addSample(const ImuSample& sample) { impl_->addSample(sample); }
-Algorithm AlignmentFilter::algorithm() const { return impl_->algorithm; }
-double AlignmentFilter::time() const { return impl_->t; }
-Eigen::Matrix3d AlignmentFilter::bodyToNav() const { return impl_->strapdown.bodyToNav(); }
+void AlignmentFilter::addSample(const ImuSample& sample) {
+  impl_->addSample(sample);
+}
+Algorithm AlignmentFilter::algorithm() const {
+  return impl_->algorithm;
+}
+double AlignmentFilter::time() const {
+  return impl_->t;
+}
+Eigen::Matrix3d AlignmentFilter::bodyToNav() const {
+  return impl_->strapdown.bodyToNav();
+}
 
 double AlignmentFilter::tableHeading() const {
   return wrapPi(yawOf(impl_->strapdown.bodyToNav() * rotZ(impl_->table_angle).transpose()));
@@ -345,7 +356,11 @@ Eigen::Vector3d AlignmentFilter::gyroDriftEstimate() const {
 Eigen::Vector2d AlignmentFilter::accelBiasEstimate() const {
   return impl_->full ? impl_->full->accelBiasEstimate() : Eigen::Vector2d::Zero();
 }
-Eigen::Vector2d AlignmentFilter::velocity() const { return impl_->strapdown.velocityNe(); }
-int AlignmentFilter::extendedUpdates() const { return impl_->ext_updates; }
+Eigen::Vector2d AlignmentFilter::velocity() const {
+  return impl_->strapdown.velocityNe();
+}
+int AlignmentFilter::extendedUpdates() const {
+  return impl_->ext_updates;
+}
 
 }  // namespace nf::est

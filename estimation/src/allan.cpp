@@ -96,7 +96,7 @@ SplitPhase buildPhase(const std::vector<double>& rate) {
     double t, e;
     twoSum(s_hi, a_hi, t, e);
     e += s_lo + a_lo;
-    s_hi = t + e;                         // renormalize (fast two-sum, |t| ≥ |e|)
+    s_hi = t + e;  // renormalize (fast two-sum, |t| ≥ |e|)
     s_lo = e - (s_hi - t);
     p.hi[i] = s_hi;
     p.lo[i] = s_lo;
@@ -166,9 +166,11 @@ inline __attribute__((always_inline)) double blockSum(const double* const* h, co
 // lives in a ring of `ring` slots (index i at slot i mod ring) followed by a mirror of slots
 // [0, kBlock), so every window of ≤ kBlock points is contiguous.
 template <int kOrder>
-__attribute__((target_clones("avx512f", "avx2", "default"))) void sweepBlock(
-    const double* hi, const double* lo, std::int64_t ring, std::int64_t p0, std::int64_t p1,
-    const std::int64_t* ms, std::size_t count, double* sums, double* compensation) {
+__attribute__((target_clones("avx512f", "avx2", "default"))) void sweepBlock(const double* hi, const double* lo,
+                                                                             std::int64_t ring, std::int64_t p0,
+                                                                             std::int64_t p1, const std::int64_t* ms,
+                                                                             std::size_t count, double* sums,
+                                                                             double* compensation) {
   for (std::size_t i = 0; i < count; ++i) {
     const std::int64_t lead = kOrder * ms[i];
     const std::int64_t j0 = std::max<std::int64_t>(0, p0 - lead);
@@ -261,7 +263,8 @@ void streamingOverlappingSums(const std::vector<double>& rate, int order, const 
         const std::int64_t slot = (id.next * id.f) % ring;
         const double h = hi[static_cast<std::size_t>(slot)], l = lo[static_cast<std::size_t>(slot)];
         if (id.next > 0) {
-          id.z[static_cast<std::size_t>(id.next - 1)] = ((h - id.prev_hi) + (l - id.prev_lo)) / static_cast<double>(id.f);
+          id.z[static_cast<std::size_t>(id.next - 1)] =
+              ((h - id.prev_hi) + (l - id.prev_lo)) / static_cast<double>(id.f);
         }
         id.prev_hi = h;
         id.prev_lo = l;
@@ -360,13 +363,20 @@ NoiseType identifyFromPhase(const SplitPhase& p, std::int64_t num_samples, std::
 double gSw(double t, int alpha) {
   const double at = std::abs(t);
   switch (alpha) {
-    case 2: return -at;
-    case 1: return at == 0.0 ? 0.0 : t * t * std::log(at);
-    case 0: return at * at * at;
-    case -1: return at == 0.0 ? 0.0 : t * t * t * t * std::log(at);
-    case -2: return at * at * at * at * at;
-    case -3: return at == 0.0 ? 0.0 : std::pow(t, 6) * std::log(at);
-    default: return std::pow(at, 7);  // α = −4
+    case 2:
+      return -at;
+    case 1:
+      return at == 0.0 ? 0.0 : t * t * std::log(at);
+    case 0:
+      return at * at * at;
+    case -1:
+      return at == 0.0 ? 0.0 : t * t * t * t * std::log(at);
+    case -2:
+      return at * at * at * at * at;
+    case -3:
+      return at == 0.0 ? 0.0 : std::pow(t, 6) * std::log(at);
+    default:
+      return std::pow(at, 7);  // α = −4
   }
 }
 
@@ -400,12 +410,11 @@ double greenhallEdf(int alpha, int d, std::int64_t m_int, std::int64_t num_phase
   constexpr double kJMax = 100.0;
   const double r = big_m / s;
   // Table 2 of Greenhall (unmodified variances), rows α = +2 … −2, columns d = 1 … 3.
-  static const double kTable2[5][3][2] = {
-      {{1.5, 0.5}, {35.0 / 18.0, 1.0}, {2.31, 1.5}},
-      {{78.6, 25.2}, {790.0, 410.0}, {9950.0, 6520.0}},
-      {{2.0 / 3.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 3.0}, {7.0 / 9.0, 0.5}},
-      {{-1, -1}, {0.852, 0.375}, {0.997, 0.617}},
-      {{-1, -1}, {1.079, 0.368}, {1.033, 0.607}}};
+  static const double kTable2[5][3][2] = {{{1.5, 0.5}, {35.0 / 18.0, 1.0}, {2.31, 1.5}},
+                                          {{78.6, 25.2}, {790.0, 410.0}, {9950.0, 6520.0}},
+                                          {{2.0 / 3.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 3.0}, {7.0 / 9.0, 0.5}},
+                                          {{-1, -1}, {0.852, 0.375}, {0.997, 0.617}},
+                                          {{-1, -1}, {1.079, 0.368}, {1.033, 0.607}}};
   static const double kTable3[3][2] = {{6.0, 4.0}, {15.23, 12.0}, {47.8, 40.0}};
   const auto& t2 = kTable2[2 - alpha][d - 1];
   double inv_edf = 0.0;
@@ -432,7 +441,7 @@ double greenhallEdf(int alpha, int d, std::int64_t m_int, std::int64_t num_phase
   } else {  // α = 2
     const double k = std::ceil(r);
     if (k <= d) return std::max(1.0, big_m / (d + 1));  // too few terms for the formula; conservative
-    double binom_4d = 1.0, binom_2d = 1.0;  // C(4d, 2d) and C(2d, d)
+    double binom_4d = 1.0, binom_2d = 1.0;              // C(4d, 2d) and C(2d, d)
     for (int i = 1; i <= 2 * d; ++i) binom_4d = binom_4d * (2 * d + i) / i;
     for (int i = 1; i <= d; ++i) binom_2d = binom_2d * (d + i) / i;
     inv_edf = (binom_4d / (binom_2d * binom_2d) - 0.5 * d / r) / big_m;
@@ -441,8 +450,8 @@ double greenhallEdf(int alpha, int d, std::int64_t m_int, std::int64_t num_phase
 }
 
 std::string fitMessage(std::int64_t m, std::int64_t need, std::int64_t have) {
-  return "allan: cluster size m=" + std::to_string(m) + " needs at least " + std::to_string(need) +
-         " samples, have " + std::to_string(have);
+  return "allan: cluster size m=" + std::to_string(m) + " needs at least " + std::to_string(need) + " samples, have " +
+         std::to_string(have);
 }
 
 std::vector<std::int64_t> uniqueSorted(std::vector<std::int64_t> v) {
@@ -501,8 +510,7 @@ std::vector<std::int64_t> clusterSizesForTaus(const std::vector<double>& taus_s,
     if (m > m_max) {
       throw std::invalid_argument("allan: tau=" + std::to_string(tau) + " s (m=" + std::to_string(m) +
                                   ") leaves fewer than " + std::to_string(min_clusters) + " clusters; needs " +
-                                  std::to_string(m * min_clusters) + " samples, have " +
-                                  std::to_string(num_samples));
+                                  std::to_string(m * min_clusters) + " samples, have " + std::to_string(num_samples));
     }
     out.push_back(m);
   }
@@ -533,7 +541,8 @@ double overlappingAllanEdf(NoiseType noise, std::int64_t num_phase_points, std::
 NoiseType identifyNoise(const std::vector<double>& rate, std::int64_t m) {
   checkFinite(rate);
   const auto num_samples = static_cast<std::int64_t>(rate.size());
-  if (m < 1 || num_samples < 4 * m) throw std::invalid_argument(fitMessage(m, 4 * std::max<std::int64_t>(m, 1), num_samples));
+  if (m < 1 || num_samples < 4 * m)
+    throw std::invalid_argument(fitMessage(m, 4 * std::max<std::int64_t>(m, 1), num_samples));
   const std::int64_t f = identificationFactor(num_samples, m);
   const std::int64_t count = std::min(num_samples / f, kMaxIdPoints);
   std::vector<double> z(static_cast<std::size_t>(count));
@@ -575,7 +584,7 @@ std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate
       if (!options.noise) noise[i] = identifyFromPhase(phase, num_samples, cluster_sizes[i]);
     }
   } else {
-    std::vector<IdSeries> ids;           // one per distinct identification factor
+    std::vector<IdSeries> ids;  // one per distinct identification factor
     std::vector<std::size_t> id_of(count, 0);
     if (!options.noise) {
       for (std::size_t i = 0; i < count; ++i) {
@@ -617,9 +626,15 @@ std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate
     pt.noise = options.noise ? *options.noise : noise[i];
     const int alpha = static_cast<int>(pt.noise);
     switch (options.estimator) {
-      case Estimator::kOverlappingAllan: pt.edf = overlappingAllanEdf(pt.noise, num_phase, m); break;
-      case Estimator::kAllan: pt.edf = greenhallEdf(alpha, 2, m, num_phase, false); break;
-      case Estimator::kOverlappingHadamard: pt.edf = greenhallEdf(alpha, 3, m, num_phase, true); break;
+      case Estimator::kOverlappingAllan:
+        pt.edf = overlappingAllanEdf(pt.noise, num_phase, m);
+        break;
+      case Estimator::kAllan:
+        pt.edf = greenhallEdf(alpha, 2, m, num_phase, false);
+        break;
+      case Estimator::kOverlappingHadamard:
+        pt.edf = greenhallEdf(alpha, 3, m, num_phase, true);
+        break;
     }
     // The simple formulas can dip below 1 at the edge of validity (few clusters); χ² needs edf > 0.
     pt.edf = std::max(pt.edf, 1.0);

@@ -87,36 +87,54 @@ double markovShapeDLogTau(double tau, double tau_m) {
 
 double basis(int term, double tau, double tau_m) {
   switch (term) {
-    case kQ: return 1.0 / (tau * tau);
-    case kN: return 1.0 / tau;
-    case kB: return 1.0;
-    case kK: return tau;
-    case kR: return tau * tau;
-    default: return markovShape(tau, tau_m);
+    case kQ:
+      return 1.0 / (tau * tau);
+    case kN:
+      return 1.0 / tau;
+    case kB:
+      return 1.0;
+    case kK:
+      return tau;
+    case kR:
+      return tau * tau;
+    default:
+      return markovShape(tau, tau_m);
   }
 }
 
 /// Term value from its coefficient (§12.3 conversions); all monotone in c.
 double termFromCoefficient(int term, double c) {
   switch (term) {
-    case kQ: return std::sqrt(c / 3.0);
-    case kN: return std::sqrt(c);
-    case kB: return std::sqrt(c / kFloorVarianceFactor);
-    case kK: return std::sqrt(3.0 * c);
-    case kR: return std::sqrt(2.0 * c);
-    default: return std::sqrt(c);
+    case kQ:
+      return std::sqrt(c / 3.0);
+    case kN:
+      return std::sqrt(c);
+    case kB:
+      return std::sqrt(c / kFloorVarianceFactor);
+    case kK:
+      return std::sqrt(3.0 * c);
+    case kR:
+      return std::sqrt(2.0 * c);
+    default:
+      return std::sqrt(c);
   }
 }
 
 double coefficientFromTerm(int term, double value) {
   const double v2 = value * value;
   switch (term) {
-    case kQ: return 3.0 * v2;
-    case kN: return v2;
-    case kB: return kFloorVarianceFactor * v2;
-    case kK: return v2 / 3.0;
-    case kR: return 0.5 * v2;
-    default: return v2;
+    case kQ:
+      return 3.0 * v2;
+    case kN:
+      return v2;
+    case kB:
+      return kFloorVarianceFactor * v2;
+    case kK:
+      return v2 / 3.0;
+    case kR:
+      return 0.5 * v2;
+    default:
+      return v2;
   }
 }
 
@@ -194,15 +212,14 @@ NnlsResult nnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
 
 /// The reweighted NNLS at one τ_m (τ_m is ignored when there is no GM term).
 struct LinearFit {
-  std::array<double, kNumTerms> c{};      ///< coefficients (0 for terms not in the model)
-  std::array<bool, kNumTerms> free{};     ///< coefficient > 0 and off the constraint
-  Eigen::VectorXd model;                  ///< σ²_model(τ_i)
-  Eigen::VectorXd weight;                 ///< w_i from the final model
+  std::array<double, kNumTerms> c{};   ///< coefficients (0 for terms not in the model)
+  std::array<bool, kNumTerms> free{};  ///< coefficient > 0 and off the constraint
+  Eigen::VectorXd model;               ///< σ²_model(τ_i)
+  Eigen::VectorXd weight;              ///< w_i from the final model
   double chi_square = 0.0;
 };
 
-LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m,
-                    int iterations) {
+LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m, int iterations) {
   const auto np = static_cast<Eigen::Index>(curve.size());
   const auto nt = static_cast<Eigen::Index>(terms.size());
   Eigen::MatrixXd design(np, nt);
@@ -228,7 +245,8 @@ LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& ter
     const Eigen::VectorXd model = design * c;
     for (Eigen::Index k = 0; k < nt; ++k) {
       fit.c[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] = c(k);
-      fit.free[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] = r.free[static_cast<std::size_t>(k)] && c(k) > 0.0;
+      fit.free[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] =
+          r.free[static_cast<std::size_t>(k)] && c(k) > 0.0;
     }
     // A point the model cannot reach (all its terms 0) keeps its previous weight instead of an
     // infinite one.
@@ -401,8 +419,8 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
     if (lf.free[static_cast<std::size_t>(t)]) free_terms.push_back(t);
   const Eigen::VectorXd var = parameterVariances(jacobian(free_terms, tau_column));
 
-  Term* slots[kNumTerms] = {&fit.quantization, &fit.white_rate, &fit.bias_instability,
-                            &fit.rate_random_walk, &fit.rate_ramp, &fit.markov_sigma};
+  Term* slots[kNumTerms] = {&fit.quantization,     &fit.white_rate, &fit.bias_instability,
+                            &fit.rate_random_walk, &fit.rate_ramp,  &fit.markov_sigma};
   for (int t : terms) {
     Term& out = *slots[t];
     out.fitted = true;
@@ -491,8 +509,8 @@ Readings graphicalReadings(const std::vector<Point>& curve) {
 
 double modelDeviation(const NoiseFit& fit, double tau) {
   if (!(std::isfinite(tau) && tau > 0.0)) throw std::invalid_argument("modelDeviation: τ must be finite and > 0");
-  const Term* slots[kNumTerms] = {&fit.quantization, &fit.white_rate, &fit.bias_instability,
-                                  &fit.rate_random_walk, &fit.rate_ramp, &fit.markov_sigma};
+  const Term* slots[kNumTerms] = {&fit.quantization,     &fit.white_rate, &fit.bias_instability,
+                                  &fit.rate_random_walk, &fit.rate_ramp,  &fit.markov_sigma};
   double s2 = 0.0;
   for (int t = 0; t < kNumTerms; ++t) {
     if (!slots[t]->fitted) continue;

@@ -60,15 +60,16 @@ void InertialCoarseAlignment::addSample(const ImuSample& sample) {
   // Time runs from the start of the first sample, so elapsed_ is the end of this sample.
   elapsed_ += sample.dt;
   const double tolerance = kEpochTolerance * sample.dt;
-  while (next_epoch_ <= epochs_ &&
-         elapsed_ + tolerance >= duration_ * next_epoch_ / static_cast<double>(epochs_)) {
+  while (next_epoch_ <= epochs_ && elapsed_ + tolerance >= duration_ * next_epoch_ / static_cast<double>(epochs_)) {
     v_b0_epochs_.push_back(v_b0_);
     t_epochs_.push_back(elapsed_);
     ++next_epoch_;
   }
 }
 
-bool InertialCoarseAlignment::complete() const { return next_epoch_ > epochs_; }
+bool InertialCoarseAlignment::complete() const {
+  return next_epoch_ > epochs_;
+}
 
 Eigen::Matrix3d InertialCoarseAlignment::bodyToNav() const {
   if (!complete()) throw std::logic_error("InertialCoarseAlignment::bodyToNav before complete()");

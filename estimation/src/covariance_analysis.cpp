@@ -14,31 +14,44 @@ namespace nf::est {
 
 FilterVariant filterVariantOf(Algorithm algorithm) {
   switch (algorithm) {
-    case Algorithm::kFixed: return FilterVariant::kFixed5;
-    case Algorithm::kTwoPosition: return FilterVariant::kTwoPosition;
-    case Algorithm::kContinuous: return FilterVariant::kContinuous;
-    case Algorithm::kContinuousExt: return FilterVariant::kContinuousExtPaper;
+    case Algorithm::kFixed:
+      return FilterVariant::kFixed5;
+    case Algorithm::kTwoPosition:
+      return FilterVariant::kTwoPosition;
+    case Algorithm::kContinuous:
+      return FilterVariant::kContinuous;
+    case Algorithm::kContinuousExt:
+      return FilterVariant::kContinuousExtPaper;
   }
   throw std::logic_error("filterVariantOf: unknown algorithm");
 }
 
 std::string_view filterVariantName(FilterVariant variant) {
   switch (variant) {
-    case FilterVariant::kFixed5: return "fixed";
-    case FilterVariant::kFixed16: return "fixed-16";
-    case FilterVariant::kTwoPosition: return "two-position";
-    case FilterVariant::kContinuous: return "continuous";
-    case FilterVariant::kContinuousExtPaper: return "continuous-ext";
-    case FilterVariant::kContinuousExtExact: return "continuous-ext-exact";
+    case FilterVariant::kFixed5:
+      return "fixed";
+    case FilterVariant::kFixed16:
+      return "fixed-16";
+    case FilterVariant::kTwoPosition:
+      return "two-position";
+    case FilterVariant::kContinuous:
+      return "continuous";
+    case FilterVariant::kContinuousExtPaper:
+      return "continuous-ext";
+    case FilterVariant::kContinuousExtExact:
+      return "continuous-ext-exact";
   }
   return "unknown";
 }
 
 ErrorModel filterErrorModel(FilterVariant variant) {
   switch (variant) {
-    case FilterVariant::kFixed5: return ErrorModel::kNav5;
-    case FilterVariant::kContinuousExtExact: return ErrorModel::kExact19;
-    default: return ErrorModel::kFull16;
+    case FilterVariant::kFixed5:
+      return ErrorModel::kNav5;
+    case FilterVariant::kContinuousExtExact:
+      return ErrorModel::kExact19;
+    default:
+      return ErrorModel::kFull16;
   }
 }
 
@@ -47,9 +60,12 @@ namespace {
 TableMotion motionOf(FilterVariant variant, const AlignmentSchedule& s) {
   switch (variant) {
     case FilterVariant::kFixed5:
-    case FilterVariant::kFixed16: return TableMotion::fixed();
-    case FilterVariant::kTwoPosition: return TableMotion::twoPosition(s.flip_time, s.flip_duration);
-    default: return TableMotion::continuous(s.rotation_rate);
+    case FilterVariant::kFixed16:
+      return TableMotion::fixed();
+    case FilterVariant::kTwoPosition:
+      return TableMotion::twoPosition(s.flip_time, s.flip_duration);
+    default:
+      return TableMotion::continuous(s.rotation_rate);
   }
 }
 
@@ -206,8 +222,9 @@ std::vector<CovariancePoint> analyzeCovariance(FilterVariant variant, const Para
         Eigen::MatrixXd h_t = Eigen::MatrixXd::Zero(3, nt);
         h_t.block<3, 3>(0, kAttitude) = h_phi;
         h_t.block<3, 3>(0, kGyroIntegral) = Eigen::Matrix3d::Identity() / turn_time;
-        const Eigen::Matrix3d r_true = (options.truth_sources.measurement_noise ? exact_frac_sq * arw_psd / turn_time : 0.0) *
-                                       Eigen::Matrix3d::Identity();
+        const Eigen::Matrix3d r_true =
+            (options.truth_sources.measurement_noise ? exact_frac_sq * arw_psd / turn_time : 0.0) *
+            Eigen::Matrix3d::Identity();
         Eigen::MatrixXd h_f;
         Eigen::Matrix3d r_f;
         if (variant == FilterVariant::kContinuousExtExact) {

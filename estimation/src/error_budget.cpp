@@ -25,8 +25,7 @@ double sinc(double y) {
 double xMinusSinOverCube(double x) {
   if (std::abs(x) < 0.5) {
     const double x2 = x * x;
-    return 1.0 / 6.0 - x2 / 120.0 + x2 * x2 / 5040.0 - x2 * x2 * x2 / 362880.0 +
-           x2 * x2 * x2 * x2 / 39916800.0;
+    return 1.0 / 6.0 - x2 / 120.0 + x2 * x2 / 5040.0 - x2 * x2 * x2 / 362880.0 + x2 * x2 * x2 * x2 / 39916800.0;
   }
   return (x - std::sin(x)) / (x * x * x);
 }
@@ -34,8 +33,8 @@ double xMinusSinOverCube(double x) {
 // f(u) = 2u − 3 + 4e^{−u} − e^{−2u} = Σ_{n≥3} (−1)^n (4 − 2^n) u^n / n!   (≈ 2u³/3 for small u).
 double markovShape(double u) {
   if (u >= 1.0) return 2.0 * u - 3.0 + 4.0 * std::exp(-u) - std::exp(-2.0 * u);
-  double un = u * u * u / 6.0;       // u^n / n!
-  double two_un = 8.0 * un;          // (2u)^n / n!
+  double un = u * u * u / 6.0;  // u^n / n!
+  double two_un = 8.0 * un;     // (2u)^n / n!
   double sum = 0.0;
   for (int n = 3; n < 60; ++n) {
     const double term = (n % 2 == 0 ? 1.0 : -1.0) * (4.0 * un - two_un);
@@ -59,7 +58,9 @@ void requireFinite(double value, const char* what) {
   }
 }
 
-double rss(double a, double b) { return std::sqrt(a * a + b * b); }
+double rss(double a, double b) {
+  return std::sqrt(a * a + b * b);
+}
 
 BudgetLine rssLine(std::string source, const std::vector<const BudgetLine*>& parts) {
   BudgetLine out{std::move(source)};
@@ -79,7 +80,9 @@ double staticBiasVariance(double bias_sigma, double duration) {
   return bias_sigma * bias_sigma * duration * duration;
 }
 
-double staticArwVariance(double arw, double duration) { return arw * arw * duration; }
+double staticArwVariance(double arw, double duration) {
+  return arw * arw * duration;
+}
 
 double staticRrwVariance(double rrw, double duration) {
   return rrw * rrw * duration * duration * duration / 3.0;
@@ -137,9 +140,13 @@ double rotatingMarkovInitVariance(double initial_variance, double tau, double ro
   return initial_variance * tau * tau / d * shape;
 }
 
-double twoPositionBiasVariance(double /*bias_sigma*/, double /*duration*/) { return 0.0; }
+double twoPositionBiasVariance(double /*bias_sigma*/, double /*duration*/) {
+  return 0.0;
+}
 
-double twoPositionArwVariance(double arw, double duration) { return arw * arw * duration; }
+double twoPositionArwVariance(double arw, double duration) {
+  return arw * arw * duration;
+}
 
 double twoPositionRrwVariance(double rrw, double duration) {
   return rrw * rrw * duration * duration * duration / 12.0;
@@ -171,8 +178,7 @@ std::vector<BudgetLine> ErrorBudget::lines() const {
   return {bias, arw, rrw, markov, total, markov_drive, markov_init, accel};
 }
 
-ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, double duration,
-                               double rotation_rate) {
+ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, double duration, double rotation_rate) {
   using namespace budget;
   const GyroErrorModel& gyro = imu.gyro;
   requirePositive(duration, "duration");
@@ -212,9 +218,9 @@ ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, doubl
   const double g = normalGravity(lat, site.height);
   const double accel_scale = std::abs(std::tan(lat)) / g;
   const double accel_bias = imu.accel.bias_sigma;
-  b.accel = BudgetLine{"accel", accel_scale * accel_bias,
-                       accel_scale * std::sqrt(rotatingBiasVariance(accel_bias, w, t)) / t,
-                       accel_scale * std::sqrt(twoPositionBiasVariance(accel_bias, t)) / t};
+  b.accel =
+      BudgetLine{"accel", accel_scale * accel_bias, accel_scale * std::sqrt(rotatingBiasVariance(accel_bias, w, t)) / t,
+                 accel_scale * std::sqrt(twoPositionBiasVariance(accel_bias, t)) / t};
   return b;
 }
 

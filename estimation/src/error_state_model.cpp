@@ -12,9 +12,12 @@ namespace nf::est {
 
 int stateCount(ErrorModel model) {
   switch (model) {
-    case ErrorModel::kNav5: return state::kNav;
-    case ErrorModel::kFull16: return state::kFull;
-    case ErrorModel::kExact19: return state::kExact;
+    case ErrorModel::kNav5:
+      return state::kNav;
+    case ErrorModel::kFull16:
+      return state::kFull;
+    case ErrorModel::kExact19:
+      return state::kExact;
   }
   throw std::logic_error("stateCount: unknown model");
 }
@@ -78,8 +81,7 @@ Eigen::MatrixXd initialCovariance(ErrorModel model, const Parameters& params, co
   const auto sq = [](double x) { return x * x; };
   const auto& tuning = params.tuning;
   if (sources.initial_attitude) {
-    d.segment<3>(kAttitude) << sq(tuning.init_level_sigma), sq(tuning.init_level_sigma),
-        sq(tuning.init_heading_sigma);
+    d.segment<3>(kAttitude) << sq(tuning.init_level_sigma), sq(tuning.init_level_sigma), sq(tuning.init_heading_sigma);
   }
   if (sources.initial_velocity) d.segment<2>(kVelocity).setConstant(sq(tuning.init_velocity_sigma));
   if (model != ErrorModel::kNav5) {

@@ -18,7 +18,9 @@ std::uint64_t splitmix64(std::uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+std::uint64_t rotl(std::uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
 
 // sin(x)/x; the quotient itself is accurate for any x != 0, only x = 0 needs the limit. The series
 // below 1e-4 keeps the result smooth in x (the next term, x^4/120, is below 1e-18).
@@ -73,8 +75,7 @@ double NormalRng::normal() {
   return u * factor;
 }
 
-ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed)
-    : config_(config), rng_(seed) {
+ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed) : config_(config), rng_(seed) {
   if (!(config.sample_rate > 0.0) || !std::isfinite(config.sample_rate)) {
     throw std::invalid_argument("ImuSimulator: sample_rate must be finite and > 0");
   }
@@ -130,7 +131,9 @@ ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed)
   last_alpha_ = config.motion.angle(0.0);
 }
 
-Eigen::Matrix3d ImuSimulator::tableToNav() const { return c_r_n_; }
+Eigen::Matrix3d ImuSimulator::tableToNav() const {
+  return c_r_n_;
+}
 
 Eigen::Matrix3d ImuSimulator::bodyToNav() const {
   return c_r_n_ * rotZ(last_alpha_) * c_b_table_;
@@ -180,8 +183,8 @@ ImuSample ImuSimulator::nextDriven(const AnglePoint* knots, std::size_t count) {
   const double t0 = static_cast<double>(seq_) / config_.sample_rate;
   const double t1 = static_cast<double>(seq_ + 1) / config_.sample_rate;
   if (count < 2 || knots[0].t > t0 + 1e-9 || std::abs(knots[count - 1].t - t1) > 1e-9) {
-    throw std::invalid_argument("ImuSimulator::nextDriven: knots must span the sample interval [" +
-                                std::to_string(t0) + ", " + std::to_string(t1) + "] s");
+    throw std::invalid_argument("ImuSimulator::nextDriven: knots must span the sample interval [" + std::to_string(t0) +
+                                ", " + std::to_string(t1) + "] s");
   }
   double int_cos = 0.0;
   double int_sin = 0.0;
@@ -213,8 +216,7 @@ ImuSample ImuSimulator::finishSample(double t1, double dt, double int_cos, doubl
   sample.seq = seq_;
   sample.table_angle = alpha1;
   // M_k v = Ic v_perp − Is (u × v) + Δt v_par (§2.4, general axis u); table term Δα u.
-  sample.dtheta = int_cos * omega_perp_b_ - int_sin * omega_cross_b_ + dt * omega_par_b_ +
-                  delta_alpha * table_axis_b_;
+  sample.dtheta = int_cos * omega_perp_b_ - int_sin * omega_cross_b_ + dt * omega_par_b_ + delta_alpha * table_axis_b_;
   sample.dv = int_cos * f_perp_b_ - int_sin * f_cross_b_ + dt * f_par_b_;
 
   for (int i = 0; i < 3; ++i) {

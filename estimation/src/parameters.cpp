@@ -8,10 +8,12 @@
 namespace nf::est {
 
 void validateErrorModel(const ImuErrorModel& model, const std::string& who) {
-  const std::pair<const char*, double> levels[] = {
-      {"gyro.bias_sigma", model.gyro.bias_sigma},     {"gyro.arw", model.gyro.arw},
-      {"gyro.rrw", model.gyro.rrw},                   {"gyro.markov_sigma", model.gyro.markov_sigma},
-      {"accel.bias_sigma", model.accel.bias_sigma},   {"accel.vrw", model.accel.vrw}};
+  const std::pair<const char*, double> levels[] = {{"gyro.bias_sigma", model.gyro.bias_sigma},
+                                                   {"gyro.arw", model.gyro.arw},
+                                                   {"gyro.rrw", model.gyro.rrw},
+                                                   {"gyro.markov_sigma", model.gyro.markov_sigma},
+                                                   {"accel.bias_sigma", model.accel.bias_sigma},
+                                                   {"accel.vrw", model.accel.vrw}};
   for (const auto& [name, value] : levels) {
     if (!(value >= 0.0) || !std::isfinite(value)) {
       throw std::invalid_argument(who + ": " + name + " must be finite and >= 0, got " + std::to_string(value));

@@ -40,9 +40,15 @@ Eigen::Matrix3d dcmFromEuler(double yaw, double pitch, double roll) {
   return rotZ(yaw) * rotY(pitch) * rotX(roll);
 }
 
-double yawOf(const Eigen::Matrix3d& c) { return std::atan2(c(1, 0), c(0, 0)); }
-double pitchOf(const Eigen::Matrix3d& c) { return -std::asin(std::clamp(c(2, 0), -1.0, 1.0)); }
-double rollOf(const Eigen::Matrix3d& c) { return std::atan2(c(2, 1), c(2, 2)); }
+double yawOf(const Eigen::Matrix3d& c) {
+  return std::atan2(c(1, 0), c(0, 0));
+}
+double pitchOf(const Eigen::Matrix3d& c) {
+  return -std::asin(std::clamp(c(2, 0), -1.0, 1.0));
+}
+double rollOf(const Eigen::Matrix3d& c) {
+  return std::atan2(c(2, 1), c(2, 2));
+}
 
 Eigen::Quaterniond quatFromRotationVector(const Eigen::Vector3d& v) {
   const double angle_sq = v.squaredNorm();

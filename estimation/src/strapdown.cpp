@@ -64,6 +64,8 @@ void Strapdown::correctAttitude(const Eigen::Vector3d& phi) {
   q_b_n_.normalize();
 }
 
-void Strapdown::correctVelocity(const Eigen::Vector2d& dv_ne) { v_ne_ -= dv_ne; }
+void Strapdown::correctVelocity(const Eigen::Vector2d& dv_ne) {
+  v_ne_ -= dv_ne;
+}
 
 }  // namespace nf::est

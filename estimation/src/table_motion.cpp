@@ -30,8 +30,10 @@ TableMotion TableMotion::continuous(double rotation_rate, double start_angle) {
 
 double TableMotion::angle(double t) const {
   switch (profile) {
-    case TableProfile::kStatic: return start_angle;
-    case TableProfile::kContinuous: return start_angle + rotation_rate * t;
+    case TableProfile::kStatic:
+      return start_angle;
+    case TableProfile::kContinuous:
+      return start_angle + rotation_rate * t;
     case TableProfile::kTwoPosition:
       if (t <= flip_time) return start_angle;
       if (t >= flip_time + flip_duration) return start_angle + units::kPi;
@@ -42,8 +44,10 @@ double TableMotion::angle(double t) const {
 
 double TableMotion::rate(double t) const {
   switch (profile) {
-    case TableProfile::kStatic: return 0.0;
-    case TableProfile::kContinuous: return rotation_rate;
+    case TableProfile::kStatic:
+      return 0.0;
+    case TableProfile::kContinuous:
+      return rotation_rate;
     case TableProfile::kTwoPosition:
       return (t >= flip_time && t < flip_time + flip_duration) ? units::kPi / flip_duration : 0.0;
   }

@@ -28,7 +28,9 @@ json readJson(const std::string& path) {
   return json::parse(in);
 }
 
-json minimal() { return json{{"name", "t"}, {"azimuths_deg", {0.0, 90.0}}}; }
+json minimal() {
+  return json{{"name", "t"}, {"azimuths_deg", {0.0, 90.0}}};
+}
 
 std::string errorOf(const json& doc, const std::string& source = "") {
   try {
@@ -65,8 +67,8 @@ TEST(CampaignPlan, PaperCampaignHasThePapersExperiment) {
   const CampaignPlan plan = loadCampaignPlan(kExamples + "/paper-campaign.json");
   EXPECT_EQ(plan.azimuths_deg, (std::vector<double>{0, 60, 120, 180, 240, 300}));
   EXPECT_EQ(plan.repeats, 5);
-  EXPECT_EQ(plan.algorithms, (std::vector<Algorithm>{Algorithm::kFixed, Algorithm::kTwoPosition,
-                                                     Algorithm::kContinuous, Algorithm::kContinuousExt}));
+  EXPECT_EQ(plan.algorithms, (std::vector<Algorithm>{Algorithm::kFixed, Algorithm::kTwoPosition, Algorithm::kContinuous,
+                                                     Algorithm::kContinuousExt}));
   EXPECT_EQ(plan.durations.fine_s, 600.0);
   EXPECT_EQ(plan.rotation_rate_deg_s, 10.0);
   EXPECT_EQ(plan.two_position.flip_time_s, 300.0);
@@ -125,12 +127,9 @@ TEST(CampaignPlan, LimitsAreFilledOnlyForThePlansAlgorithmsUnlessGiven) {
 TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
   json doc = minimal();
   doc["description"] = "lab bench, real devices";
-  doc["bench"] = {{"latitude_deg", -33.5},
-                  {"height_m", 512.25},
-                  {"reference", "surveyed"},
-                  {"surveyed_heading_deg", 359.75},
-                  {"table_heading_deg", 12.5},
-                  {"tilt", {{"pitch_deg", 0.25}, {"roll_deg", -0.5}}}};
+  doc["bench"] = {{"latitude_deg", -33.5},     {"height_m", 512.25},
+                  {"reference", "surveyed"},   {"surveyed_heading_deg", 359.75},
+                  {"table_heading_deg", 12.5}, {"tilt", {{"pitch_deg", 0.25}, {"roll_deg", -0.5}}}};
   doc["devices"] = {
       {"turntable",
        {{"kind", "modbus"},
@@ -139,10 +138,14 @@ TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
         {"response_timeout_ms", 250},
         {"watchdog_timeout_ms", 0},
         {"move_timeout_s", 30.5}}},
-      {"imu", {{"kind", "slcan"}, {"port", "tcp://10.0.0.2:2000"}, {"bitrate", 500000}, {"sample_rate_hz", 200.0},
-               {"read_timeout_s", 0.5}}},
-      {"simulation", {{"seed", 18446744073709551615ull}, {"speed", 10.0},
-                      {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}}}}};
+      {"imu",
+       {{"kind", "slcan"},
+        {"port", "tcp://10.0.0.2:2000"},
+        {"bitrate", 500000},
+        {"sample_rate_hz", 200.0},
+        {"read_timeout_s", 0.5}}},
+      {"simulation",
+       {{"seed", 18446744073709551615ull}, {"speed", 10.0}, {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}}}}};
   doc["repeats"] = 3;
   doc["algorithms"] = {"continuous-ext", "fixed"};
   doc["durations"] = {{"settle_s", 0.0}, {"coarse_s", 30.0}, {"fine_s", 120.0}};
@@ -164,8 +167,8 @@ TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
   EXPECT_EQ(campaignPlanFromJson(out), plan);
 
   // The other IMU kinds keep only their own connection field.
-  for (const json& imu : {json{{"kind", "socketcan"}, {"interface", "can0"}},
-                          json{{"kind", "candump"}, {"file", "run.log"}}}) {
+  for (const json& imu :
+       {json{{"kind", "socketcan"}, {"interface", "can0"}}, json{{"kind", "candump"}, {"file", "run.log"}}}) {
     json d = doc;
     d["devices"]["imu"] = imu;
     const CampaignPlan p = campaignPlanFromJson(d);
@@ -196,22 +199,27 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
       {"/azimuths_deg", {0, 60, 400}, "campaign.azimuths_deg[2]: 400 is outside [0, 360)"},
       {"/azimuths_deg", {360}, "campaign.azimuths_deg[0]: 360 is outside [0, 360)"},
       {"/azimuths_deg", {0, 60, 0}, "campaign.azimuths_deg[2]: 0 repeats campaign.azimuths_deg[0] (use repeats)"},
-      {"/azimuths_deg", {0, 60, 60.0000001}, "campaign.azimuths_deg[2]: 60.0000001 repeats campaign.azimuths_deg[1] (use repeats)"},
-      {"/azimuths_deg", json::array(), "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
+      {"/azimuths_deg",
+       {0, 60, 60.0000001},
+       "campaign.azimuths_deg[2]: 60.0000001 repeats campaign.azimuths_deg[1] (use repeats)"},
+      {"/azimuths_deg", json::array(),
+       "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
       {"/azimuths_deg", {"north"}, "campaign.azimuths_deg[0]: must be a number, got \"north\""},
       {"/repeats", 0, "campaign.repeats: 0 is outside [1, 1000]"},
       {"/repeats", 2.5, "campaign.repeats: must be an integer, got 2.5"},
       {"/repeats", "5", "campaign.repeats: must be an integer in [1, 1000], got \"5\""},
       {"/version", 2, "campaign.version: 2 is outside [1, 1]"},
       {"/name", "", "campaign.name: length 0 is outside [1, 200]"},
-      {"/algorithms", {"fixed", "gyrocompass"},
+      {"/algorithms",
+       {"fixed", "gyrocompass"},
        "campaign.algorithms[1]: 'gyrocompass' is not one of fixed, two-position, continuous, continuous-ext"},
       {"/algorithms", {"fixed", "fixed"}, "campaign.algorithms[1]: 'fixed' is listed twice"},
       {"/bench/latitude_deg", 90, "campaign.bench.latitude_deg: 90 is outside [-89, 89]"},
       {"/bench/latitude_deg", "north", "campaign.bench.latitude_deg: must be a number, got \"north\""},
       {"/bench/reference", "gps", "campaign.bench.reference: 'gps' is not one of truth, surveyed, mean-of-trials"},
       {"/bench/tilt", {{"pitch_deg", 11}}, "campaign.bench.tilt.pitch_deg: 11 is outside [-10, 10]"},
-      {"/bench/surveyed_heading_deg", 10, "campaign.bench.surveyed_heading_deg: only allowed with reference 'surveyed'"},
+      {"/bench/surveyed_heading_deg", 10,
+       "campaign.bench.surveyed_heading_deg: only allowed with reference 'surveyed'"},
       {"/bench/colour", "red",
        "campaign.bench.colour: unknown field (known: latitude_deg, height_m, reference, surveyed_heading_deg, "
        "table_heading_deg, tilt)"},
@@ -226,29 +234,40 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
       {"/max_attempts", 0, "campaign.max_attempts: 0 is outside [1, 100]"},
       {"/gates/noise_ratio_max", 0.5, "campaign.gates.noise_ratio_max: 0.5 is outside [1, 1000]"},
       {"/gates/max_tilt_deg", 0, "campaign.gates.max_tilt_deg: 0 is outside (0, 90]"},
-      {"/limits/fixed", {{"pass_deg", 2}, {"marginal_deg", 1}}, "campaign.limits.fixed.marginal_deg: 1 is below pass_deg 2"},
-      {"/limits/kalman", {{"pass_deg", 2}},
+      {"/limits/fixed",
+       {{"pass_deg", 2}, {"marginal_deg", 1}},
+       "campaign.limits.fixed.marginal_deg: 1 is below pass_deg 2"},
+      {"/limits/kalman",
+       {{"pass_deg", 2}},
        "campaign.limits.kalman: unknown field (known: fixed, two-position, continuous, continuous-ext)"},
       {"/converge_threshold_deg", 0, "campaign.converge_threshold_deg: 0 is outside (0, 180]"},
-      {"/devices/turntable/kind", "stepper", "campaign.devices.turntable.kind: 'stepper' is not one of simulated, modbus"},
+      {"/devices/turntable/kind", "stepper",
+       "campaign.devices.turntable.kind: 'stepper' is not one of simulated, modbus"},
       {"/devices/turntable/url", "http://x:1",
        "campaign.devices.turntable.url: 'http://x:1' is not tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1"},
-      {"/devices/turntable/url", "tcp://host:70000", "campaign.devices.turntable.url: port '70000' is outside [0, 65535]"},
-      {"/devices/turntable/url", "rtu:/dev/ttyS0?unit=248", "campaign.devices.turntable.url: unit '248' is outside [1, 247]"},
-      {"/devices/turntable/url", "rtu:/dev/ttyS0?parity=X", "campaign.devices.turntable.url: parity 'X' is not one of N, E, O"},
+      {"/devices/turntable/url", "tcp://host:70000",
+       "campaign.devices.turntable.url: port '70000' is outside [0, 65535]"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?unit=248",
+       "campaign.devices.turntable.url: unit '248' is outside [1, 247]"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?parity=X",
+       "campaign.devices.turntable.url: parity 'X' is not one of N, E, O"},
       {"/devices/turntable/url", "rtu:/dev/ttyS0?speed=9600",
        "campaign.devices.turntable.url: unknown query key 'speed' (known: baud, parity, unit, data_bits, stop_bits)"},
-      {"/devices/turntable/response_timeout_ms", 0, "campaign.devices.turntable.response_timeout_ms: 0 is outside [1, 60000]"},
+      {"/devices/turntable/response_timeout_ms", 0,
+       "campaign.devices.turntable.response_timeout_ms: 0 is outside [1, 60000]"},
       {"/devices/imu/interface", "can0", "campaign.devices.imu.interface: only for kind 'socketcan'"},
       {"/devices/imu/sample_rate_hz", 0, "campaign.devices.imu.sample_rate_hz: 0 is outside [1, 10000]"},
       {"/devices/simulation/speed", 0, "campaign.devices.simulation.speed: 0 is outside (0, 1000000]"},
       {"/devices/simulation/speed", "fast",
        "campaign.devices.simulation.speed: must be \"max\" or a number in (0, 1e6], got \"fast\""},
-      {"/devices/simulation/parameters", {{"gyro", {{"arw_deg_rt_h", -1}}}},
+      {"/devices/simulation/parameters",
+       {{"gyro", {{"arw_deg_rt_h", -1}}}},
        "campaign.devices.simulation.parameters: gyro.arw_deg_rt_h = -1 is out of range [0, 10]"},
-      {"/devices/simulation/parameters", {{"site", {{"latitude_deg", 10}}}},
+      {"/devices/simulation/parameters",
+       {{"site", {{"latitude_deg", 10}}}},
        "campaign.devices.simulation.parameters.site: not allowed here: set the site in campaign.bench"},
-      {"/devices/simulation/parameters", {{"schedule", {{"duration_s", 10}}}},
+      {"/devices/simulation/parameters",
+       {{"schedule", {{"duration_s", 10}}}},
        "campaign.devices.simulation.parameters.schedule: not allowed here: set the schedule in campaign.durations, "
        "two_position and rotation_rate_deg_s"},
       {"/azimuth", 0,
@@ -296,7 +315,8 @@ TEST(CampaignPlan, CrossFieldRefusals) {
 
   doc = minimal();
   doc["devices"]["simulation"] = {{"parameters_file", "p.json"}, {"parameters", json::object()}};
-  EXPECT_EQ(errorOf(doc), "campaign.devices.simulation.parameters: give either parameters or parameters_file, not both");
+  EXPECT_EQ(errorOf(doc),
+            "campaign.devices.simulation.parameters: give either parameters or parameters_file, not both");
 
   // Schedule checks apply only to the algorithms that use the schedule.
   doc = minimal();
@@ -338,11 +358,11 @@ TEST(CampaignPlan, ParametersFileIsRelativeToThePlanAndCheckedOnLoad) {
   const std::string plan_path = dir.write("plan.json", doc.dump());
   const CampaignPlan plan = loadCampaignPlan(plan_path);
   const est::Parameters p = planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
-  EXPECT_DOUBLE_EQ(p.imu.gyro.arw, 0.02 * units::kDegPerRootHour);          // from the file
-  EXPECT_DOUBLE_EQ(p.site.latitude, 45.0 * units::kRadPerDeg);               // bench wins over the file
+  EXPECT_DOUBLE_EQ(p.imu.gyro.arw, 0.02 * units::kDegPerRootHour);  // from the file
+  EXPECT_DOUBLE_EQ(p.site.latitude, 45.0 * units::kRadPerDeg);      // bench wins over the file
   EXPECT_EQ(p.site.height, 100.0);
-  EXPECT_EQ(p.schedule.duration, 600.0);                                     // durations.fine_s wins
-  EXPECT_EQ(p.schedule.filter_dt, 0.02);                                     // not a plan field: kept
+  EXPECT_EQ(p.schedule.duration, 600.0);  // durations.fine_s wins
+  EXPECT_EQ(p.schedule.filter_dt, 0.02);  // not a plan field: kept
   EXPECT_DOUBLE_EQ(p.schedule.rotation_rate, 5.0 * units::kRadPerDeg);
   EXPECT_EQ(p.schedule.flip_time, 300.0);
   EXPECT_EQ(p.schedule.flip_duration, 18.0);
@@ -484,7 +504,7 @@ TEST(PlanTrials, ShuffledIsSeededAndKeepsRepeatsAndBlocksTogether) {
       std::vector<Algorithm> order;
       for (std::size_t j = 0; j < 4; ++j) {
         const TrialSpec& t = a[(r * 6 + blk) * 4 + j];
-        EXPECT_EQ(t.repeat, static_cast<int>(r));  // repeat-major: drift protection kept
+        EXPECT_EQ(t.repeat, static_cast<int>(r));                        // repeat-major: drift protection kept
         EXPECT_EQ(t.azimuth_index, a[(r * 6 + blk) * 4].azimuth_index);  // one move per block
         order.push_back(t.algorithm);
       }

@@ -18,7 +18,9 @@
 namespace nf::bench {
 namespace {
 
-bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool sameBits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 ImuFileMetadata simulatedMetadata() {
   ImuFileMetadata m;
@@ -98,8 +100,8 @@ TEST(ImuFile, SimulatedDataRoundTripsBitForBit) {
 }
 
 TEST(ImuFile, ExtremeValuesRoundTrip) {
-  const double values[] = {5e-324, -2.2250738585072014e-308, 1.7976931348623157e308, -0.0,
-                           0.1, 1.0 / 3.0, -123456789.123456789, 6.02214076e23};
+  const double values[] = {5e-324,    -2.2250738585072014e-308, 1.7976931348623157e308, -0.0, 0.1,
+                           1.0 / 3.0, -123456789.123456789,     6.02214076e23};
   std::vector<est::ImuSample> samples;
   double t = 1e-9;
   for (double v : values) {
@@ -205,15 +207,12 @@ TEST(ImuFileRefuses, NanAndInfinity) {
 TEST(ImuFileRefuses, PartialNumbersAndEmptyFields) {
   EXPECT_EQ(errorOf(std::string(kGoodHead) + "0.04,1e-6x,0,0,0,0,0,0\n"),
             "imu.csv:5: column dtheta_x_rad: not a number '1e-6x'");
-  EXPECT_EQ(errorOf(std::string(kGoodHead) + "0.04,0,,0,0,0,0,0\n"),
-            "imu.csv:5: column dtheta_y_rad: empty value");
+  EXPECT_EQ(errorOf(std::string(kGoodHead) + "0.04,0,,0,0,0,0,0\n"), "imu.csv:5: column dtheta_y_rad: empty value");
 }
 
 TEST(ImuFileRefuses, WrongColumnCount) {
-  EXPECT_EQ(errorOf(std::string(kGoodHead) + kRow1 + "0.08,0,0,0,0,0,0\n"),
-            "imu.csv:6: expected 8 columns, found 7");
-  EXPECT_EQ(errorOf(std::string(kGoodHead) + "0.04,0,0,0,0,0,0,0,9\n"),
-            "imu.csv:5: expected 8 columns, found 9");
+  EXPECT_EQ(errorOf(std::string(kGoodHead) + kRow1 + "0.08,0,0,0,0,0,0\n"), "imu.csv:6: expected 8 columns, found 7");
+  EXPECT_EQ(errorOf(std::string(kGoodHead) + "0.04,0,0,0,0,0,0,0,9\n"), "imu.csv:5: expected 8 columns, found 9");
 }
 
 TEST(ImuFileRefuses, NonIncreasingTime) {
@@ -241,17 +240,20 @@ TEST(ImuFileRefuses, BadOrMissingMetadata) {
   const std::string header = "t_s,dtheta_x_rad,dtheta_y_rad,dtheta_z_rad,dv_x_m_s,dv_y_m_s,dv_z_m_s,table_angle_deg\n";
   EXPECT_EQ(errorOf("# rate_hz=25\n# profile=static\n" + header + kRow1),
             "imu.csv:3: missing metadata line '# format=...' before the header");
-  EXPECT_EQ(errorOf("# format=nfbench-imu-2\n"), "imu.csv:1: metadata format: expected 'nfbench-imu-1', got 'nfbench-imu-2'");
+  EXPECT_EQ(errorOf("# format=nfbench-imu-2\n"),
+            "imu.csv:1: metadata format: expected 'nfbench-imu-1', got 'nfbench-imu-2'");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=fast\n"), "imu.csv:2: metadata rate_hz: not a number 'fast'");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=-25\n# profile=static\n" + header + kRow1),
             "imu.csv:2: metadata rate_hz: must be > 0, got -25");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# profile=spinning\n"),
             "imu.csv:2: metadata profile: must be static, two-position or continuous, got 'spinning'");
-  EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=25\n# rate_hz=50\n"), "imu.csv:3: metadata rate_hz: given twice");
+  EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=25\n# rate_hz=50\n"),
+            "imu.csv:3: metadata rate_hz: given twice");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=25\n# profile=continuous\n" + header + kRow1),
             "imu.csv:4: missing metadata rotation_rate_deg_s (profile continuous)");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# flip_duration_s=0\n# rate_hz=25\n# profile=two-position\n"
-                    "# flip_time_s=300\n" + header + kRow1),
+                    "# flip_time_s=300\n" +
+                    header + kRow1),
             "imu.csv:2: metadata flip_duration_s: must be > 0 for profile two-position, got 0");
   EXPECT_EQ(errorOf("# format=nfbench-imu-1\n# rate_hz=25\n# seed=-1\n"),
             "imu.csv:3: metadata seed: not an unsigned 64-bit integer '-1'");

@@ -27,7 +27,7 @@ TEST(ParameterFile, EmptyDocumentIsTheReferenceSet) {
   const auto r = nf::est::Parameters::reference();
   EXPECT_EQ(p.imu.gyro.arw, r.imu.gyro.arw);
   EXPECT_EQ(p.schedule.rotation_rate, r.schedule.rotation_rate);
-  EXPECT_NEAR(r.imu.gyro.arw, 2.327e-6, 1e-9);                   // Table 1R SI column
+  EXPECT_NEAR(r.imu.gyro.arw, 2.327e-6, 1e-9);  // Table 1R SI column
   EXPECT_NEAR(r.imu.gyro.rrw, 6.464e-8, 1e-11);
   EXPECT_NEAR(r.imu.gyro.markovDrivingPsd(), 7.835e-15, 1e-18);
 }

@@ -112,7 +112,8 @@ void expectStats(const ReportRow& row, const std::vector<double>& e) {
 TEST(Report, StatisticsMatchClosedForms) {
   const Report r = sampleReport();
   EXPECT_EQ(r.azimuths_deg, (std::vector<double>{0.0, 60.0}));
-  EXPECT_EQ(r.algorithms, (std::vector<Algorithm>{Algorithm::kFixed, Algorithm::kContinuous, Algorithm::kContinuousExt}));
+  EXPECT_EQ(r.algorithms,
+            (std::vector<Algorithm>{Algorithm::kFixed, Algorithm::kContinuous, Algorithm::kContinuousExt}));
 
   const ReportRow* f0 = findRow(r, Algorithm::kFixed, 0.0);
   ASSERT_NE(f0, nullptr);
@@ -237,8 +238,9 @@ TEST(Report, TrialsCsvQuotesIdsAndLeavesUnfinishedValuesEmpty) {
   o[1].trial_id = "run \"a\", 1";
   const Report r = computeReport(o, kLimits);
   const auto csv = lines(formatTrialsCsv(r));
-  EXPECT_EQ(csv[0], "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
-                    "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict");
+  EXPECT_EQ(csv[0],
+            "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
+            "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict");
   ASSERT_EQ(csv.size(), 10u);
   EXPECT_EQ(csv[1], "0,\"run \"\"a\"\", 1\",fixed,0,0,completed,100.3,100,0.3,0.1,0.2,100,marginal");
   EXPECT_EQ(csv[8], "7,t7,fixed,60,0,failed,,,,,,,");
@@ -301,7 +303,8 @@ TEST(Report, ReferenceNoteSaysTheSource) {
   info.reference = ReferenceSource::kTruth;
   EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info)).find("Reference heading: truth"), std::string::npos);
   info.reference = ReferenceSource::kMeanOfTrials;
-  EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info)).find("Reference heading: the mean of the campaign's trials"),
+  EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info))
+                .find("Reference heading: the mean of the campaign's trials"),
             std::string::npos);
 }
 
@@ -377,7 +380,7 @@ TEST(Report, HtmlAllanSectionDrawsEachDataset) {
   const std::string html = formatHtml(sampleReport(), allan);
   expectWellNested(html);
   EXPECT_NE(html.find("Allan deviation of the equivalent east gyro"), std::string::npos);
-  EXPECT_EQ(count(html, "<svg"), 3u + 1u);  // three scatter panels, one Allan plot
+  EXPECT_EQ(count(html, "<svg"), 3u + 1u);       // three scatter panels, one Allan plot
   EXPECT_EQ(count(html, "<polyline"), 2u * 3u);  // curve + lo + hi per dataset
   EXPECT_NE(html.find("after &lt;comp&gt;"), std::string::npos);
   EXPECT_EQ(count(html, "<table>"), 5u);
@@ -398,10 +401,12 @@ TEST(Report, StatusNamesRoundTrip) {
 }
 
 TEST(Report, InfoFromPlan) {
-  CampaignPlan plan = campaignPlanFromJson(nlohmann::json{{"name", "p"}, {"azimuths_deg", {0}},
+  CampaignPlan plan = campaignPlanFromJson(nlohmann::json{{"name", "p"},
+                                                          {"azimuths_deg", {0}},
                                                           {"bench", {{"reference", "mean-of-trials"}}},
-                                                          {"devices", {{"turntable", {{"kind", "modbus"}, {"url", "tcp://h:502"}}},
-                                                                       {"imu", {{"kind", "socketcan"}, {"interface", "can0"}}}}},
+                                                          {"devices",
+                                                           {{"turntable", {{"kind", "modbus"}, {"url", "tcp://h:502"}}},
+                                                            {"imu", {{"kind", "socketcan"}, {"interface", "can0"}}}}},
                                                           {"converge_threshold_deg", 0.3}});
   const ReportInfo info = reportInfoFromPlan(plan);
   EXPECT_EQ(info.campaign_name, "p");

@@ -73,8 +73,8 @@ TEST(TrialProcedure, TableAnglesFromTheLatchMatchTheTruthWhileRotating) {
   for (const est::ImuSample& s : r.raw) {
     if (s.seq < r.fine_start_seq) continue;
     const double e = std::abs(s.table_angle - truth.at(s.seq));
-    (s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up) = std::max(
-        s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up, e);
+    (s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up) =
+        std::max(s.seq > r.fine_start_seq + 300 ? worst_at_rate : worst_spin_up, e);
   }
   EXPECT_LT(worst_at_rate, 2 * 6.283185307179586 / (1 << 24));
   EXPECT_LT(worst_spin_up, 4.367e-4);

@@ -34,8 +34,8 @@ class ScratchDir {
     std::filesystem::permissions(path_, std::filesystem::perms::owner_all, ec);
     for (auto it = std::filesystem::recursive_directory_iterator(path_, ec);
          it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
-      std::filesystem::permissions(it->path(), std::filesystem::perms::owner_all,
-                                   std::filesystem::perm_options::add, ec);
+      std::filesystem::permissions(it->path(), std::filesystem::perms::owner_all, std::filesystem::perm_options::add,
+                                   ec);
     }
     std::filesystem::remove_all(path_, ec);
   }
@@ -108,8 +108,7 @@ inline std::vector<PlannedTrial> samplePlan(int n) {
 }
 
 /// A complete record whose every value depends on `k`, so a read-back can be checked exactly.
-inline TrialResultRecord sampleRecord(RowId trial_id, int k, std::size_t samples = 1500,
-                                      std::size_t series = 60) {
+inline TrialResultRecord sampleRecord(RowId trial_id, int k, std::size_t samples = 1500, std::size_t series = 60) {
   TrialResultRecord r;
   r.trial_id = trial_id;
   TrialResult& res = r.result;

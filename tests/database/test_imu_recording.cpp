@@ -30,7 +30,9 @@ std::vector<nf::est::ImuSample> roundTrip(const std::vector<nf::est::ImuSample>&
 }
 
 // Half an LSB, plus the rounding of q·lsb in double.
-double bound(double lsb, double x) { return 0.5 * lsb + 4.0 * std::numeric_limits<double>::epsilon() * std::fabs(x); }
+double bound(double lsb, double x) {
+  return 0.5 * lsb + 4.0 * std::numeric_limits<double>::epsilon() * std::fabs(x);
+}
 
 TEST(ImuRecording, SimulatorDataRoundTripsWithinHalfAnLsb) {
   const auto in = testing::simulatedSamples(6000, 7);
@@ -209,7 +211,8 @@ TEST(ImuRecording, StoreNamesTrialAndChunkOfACorruptBlob) {
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt);
     EXPECT_NE(std::string(e.what()).find("trial " + std::to_string(t) + " recording chunk 2: CRC-32 mismatch"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
   {
     SQLite::Database raw(path, SQLite::OPEN_READWRITE);

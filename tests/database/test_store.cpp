@@ -10,9 +10,9 @@
 namespace nf::db {
 namespace {
 
-using testing::ScratchDir;
 using testing::samplePlan;
 using testing::sampleRecord;
+using testing::ScratchDir;
 
 std::int64_t count(const std::string& path, const char* sql, std::int64_t id) {
   SQLite::Database db(path, SQLite::OPEN_READONLY);
@@ -25,7 +25,10 @@ std::int64_t count(const std::string& path, const char* sql, std::int64_t id) {
 TEST(Store, CreateSetsWalForeignKeysApplicationIdAndVersion) {
   ScratchDir dir;
   const std::string path = dir.file("bench.db");
-  { Store s = Store::open(path); EXPECT_EQ(s.schemaVersion(), kSchemaVersion); }
+  {
+    Store s = Store::open(path);
+    EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
+  }
   SQLite::Database raw(path, SQLite::OPEN_READONLY);
   EXPECT_EQ(raw.execAndGet("PRAGMA journal_mode").getString(), "wal");
   EXPECT_EQ(raw.execAndGet("PRAGMA application_id").getInt(), kApplicationId);
@@ -92,8 +95,8 @@ TEST(Store, BadJsonNamesTheField) {
 }
 
 TEST(Store, StatusNamesRoundTripAndRefuseUnknown) {
-  for (auto st : {CampaignStatus::Planned, CampaignStatus::Running, CampaignStatus::Paused,
-                  CampaignStatus::Completed, CampaignStatus::Aborted}) {
+  for (auto st : {CampaignStatus::Planned, CampaignStatus::Running, CampaignStatus::Paused, CampaignStatus::Completed,
+                  CampaignStatus::Aborted}) {
     EXPECT_EQ(campaignStatusFromString(toString(st)), st);
   }
   EXPECT_STREQ(toString(ReferenceSource::MeanOfTrials), "mean-of-trials");
@@ -361,7 +364,8 @@ TEST(Store, DerivedResultLinksToOriginalAndSharesItsRawData) {
 TEST(Store, AllanCurvesNoiseFitsAndPlots) {
   Store s = Store::open(":memory:");
   const RowId c = s.createCampaign(testing::sampleCampaign());
-  AllanCurveRecord curve{"east gyro raw", c, std::nullopt, "deg/h", {{0.01, 3.0, 2.5, 3.6, 59999}, {0.02, 2.1, 1.8, 2.5, 29998}}};
+  AllanCurveRecord curve{
+      "east gyro raw", c, std::nullopt, "deg/h", {{0.01, 3.0, 2.5, 3.6, 59999}, {0.02, 2.1, 1.8, 2.5, 29998}}};
   s.storeAllanCurve(curve);
   s.storeAllanCurve({"global", std::nullopt, std::nullopt, "deg/h", {{1.0, 0.1, 0.09, 0.11, 10}}});
   const auto curves = s.allanCurves(c);
@@ -372,7 +376,10 @@ TEST(Store, AllanCurvesNoiseFitsAndPlots) {
   EXPECT_EQ(curves[0].points[1].adev_hi, 2.5);
   EXPECT_EQ(s.allanCurves(std::nullopt).size(), 2u);
 
-  s.storeNoiseFit({"east gyro raw", c, std::nullopt, {{"arw", 0.005, 0.004, 0.006, "deg/sqrt(h)"}, {"rrw", 0.01, 0.0, 0.02, "deg/h/sqrt(h)"}}});
+  s.storeNoiseFit({"east gyro raw",
+                   c,
+                   std::nullopt,
+                   {{"arw", 0.005, 0.004, 0.006, "deg/sqrt(h)"}, {"rrw", 0.01, 0.0, 0.02, "deg/h/sqrt(h)"}}});
   const auto fits = s.noiseFits(c);
   ASSERT_EQ(fits.size(), 1u);
   ASSERT_EQ(fits[0].terms.size(), 2u);

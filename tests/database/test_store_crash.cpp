@@ -14,8 +14,8 @@
 namespace nf::db {
 namespace {
 
-using testing::ScratchDir;
 using testing::sampleRecord;
+using testing::ScratchDir;
 
 constexpr int kTrials = 24;
 constexpr std::size_t kSamples = 3000;  // 5 chunks of 600

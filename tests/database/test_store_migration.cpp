@@ -186,13 +186,21 @@ std::string writeVersion1(const ScratchDir& dir) {
   db.exec(kVersion1Data);
   // A v1 chunk: two samples encoded by this build's codec (encoding 1 is unchanged in v2).
   std::vector<nf::est::ImuSample> s(2);
-  s[0].seq = 5; s[0].t = 0.06; s[0].dt = 0.01; s[0].dtheta = {1e-6, 2e-6, 3e-6}; s[0].dv = {0.0, 0.0, -0.098};
-  s[1] = s[0]; s[1].seq = 6; s[1].t = 0.07; s[1].table_angle = 1e-3;
+  s[0].seq = 5;
+  s[0].t = 0.06;
+  s[0].dt = 0.01;
+  s[0].dtheta = {1e-6, 2e-6, 3e-6};
+  s[0].dv = {0.0, 0.0, -0.098};
+  s[1] = s[0];
+  s[1].seq = 6;
+  s[1].t = 0.07;
+  s[1].table_angle = 1e-3;
   const RecordingFormat fmt;
   const EncodedChunk c = encodeChunk(s.data(), s.size(), fmt);
-  SQLite::Statement ins(db, "INSERT INTO imu_recordings (trial_id, chunk_index, first_seq, sample_count, t0_s, "
-                            "sample_rate_hz, angle_lsb_rad, dv_lsb_m_s, table_angle_lsb_rad, time_lsb_s, encoding, "
-                            "crc32, data) VALUES (1, 0, 5, 2, 0.06, 100, 1e-10, 1e-9, 1e-9, 1e-9, 1, ?, ?)");
+  SQLite::Statement ins(db,
+                        "INSERT INTO imu_recordings (trial_id, chunk_index, first_seq, sample_count, t0_s, "
+                        "sample_rate_hz, angle_lsb_rad, dv_lsb_m_s, table_angle_lsb_rad, time_lsb_s, encoding, "
+                        "crc32, data) VALUES (1, 0, 5, 2, 0.06, 100, 1e-10, 1e-9, 1e-9, 1e-9, 1, ?, ?)");
   ins.bind(1, static_cast<std::int64_t>(c.crc32));
   ins.bind(2, c.data.data(), static_cast<int>(c.data.size()));
   ins.exec();
@@ -264,7 +272,8 @@ TEST(StoreMigration, AFailingStepLeavesTheFileAtItsVersion) {
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::Sql);
     EXPECT_NE(std::string(e.what()).find("cannot migrate it from schema version 1 to 2 (left unchanged)"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("table trial_bus_logs already exists"), std::string::npos) << e.what();
   }
   EXPECT_EQ(schemaText(path), before) << "the ALTER TABLEs before the failure were not rolled back";

@@ -231,7 +231,10 @@ TEST(StoreRefusal, ReadOnlyDirectoryWhenWritingIsNeeded) {
   const std::string sub = dir.file("locked-dir");
   std::filesystem::create_directory(sub);
   const std::string path = sub + "/bench.db";
-  { Store s = Store::open(path); s.createCampaign(testing::sampleCampaign()); }
+  {
+    Store s = Store::open(path);
+    s.createCampaign(testing::sampleCampaign());
+  }
   ASSERT_FALSE(std::filesystem::exists(path + "-wal")) << "a clean close removes the WAL";
   ::chmod(dir.path().c_str(), 0755);
   chownForChild(path);  // the file itself stays writable for the child: only its directory is not
@@ -239,8 +242,8 @@ TEST(StoreRefusal, ReadOnlyDirectoryWhenWritingIsNeeded) {
   const auto before = snapshot(path);
   expectRefusal(asUnprivileged([&] { return tryOpen(path); }), StoreErrorKind::ReadOnly, path,
                 {"directory '" + sub + "' is not writable", "WAL"});
-  expectRefusal(asUnprivileged([&] { return tryOpen(sub + "/new.db"); }), StoreErrorKind::ReadOnly,
-                sub + "/new.db", {"cannot create it", "not writable"});
+  expectRefusal(asUnprivileged([&] { return tryOpen(sub + "/new.db"); }), StoreErrorKind::ReadOnly, sub + "/new.db",
+                {"cannot create it", "not writable"});
   EXPECT_TRUE(snapshot(path) == before);
   EXPECT_FALSE(std::filesystem::exists(sub + "/new.db"));
   // Reading still works: with no -wal file the database is opened immutable (no -shm needed).
@@ -254,7 +257,8 @@ TEST(StoreRefusal, OlderSchemaReadOnlyNeedsMigration) {
   const std::string path = dir.file("v1.db");
   {
     SQLite::Database db(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
-    db.exec("PRAGMA application_id = 1313227313; CREATE TABLE campaigns (id INTEGER PRIMARY KEY); PRAGMA user_version = 1");
+    db.exec(
+        "PRAGMA application_id = 1313227313; CREATE TABLE campaigns (id INTEGER PRIMARY KEY); PRAGMA user_version = 1");
   }
   const auto before = snapshot(path);
   expectRefusal(tryOpen(path, {false, true, 100}), StoreErrorKind::NeedsMigration, path,

@@ -15,8 +15,8 @@
 namespace nf::est::testing {
 
 struct TrialOutcome {
-  double heading_error = 0.0;  ///< wrap(ψ̂0 − ψ0) [rad]
-  double heading_sigma = 0.0;  ///< filter-reported [rad]
+  double heading_error = 0.0;                             ///< wrap(ψ̂0 − ψ0) [rad]
+  double heading_sigma = 0.0;                             ///< filter-reported [rad]
   Eigen::Vector3d drift_error = Eigen::Vector3d::Zero();  ///< estimated − true total drift [rad/s]
 };
 
@@ -52,9 +52,9 @@ inline TrialOutcome runTrial(Algorithm algorithm, const Parameters& params, std:
 
 struct MonteCarloSummary {
   int runs = 0;
-  double rms = 0.0;         ///< RMS heading error [rad]
-  double mean_sigma = 0.0;  ///< mean reported σ [rad]
-  Interval band;            ///< χ² interval of the RMS [rad] at the requested confidence
+  double rms = 0.0;                                     ///< RMS heading error [rad]
+  double mean_sigma = 0.0;                              ///< mean reported σ [rad]
+  Interval band;                                        ///< χ² interval of the RMS [rad] at the requested confidence
   Eigen::Vector3d drift_rms = Eigen::Vector3d::Zero();  ///< RMS total-drift error per axis [rad/s]
 };
 

@@ -72,7 +72,9 @@ double referenceVariance(const std::vector<double>& y, std::int64_t m, Estimator
   return static_cast<double>(sum / (2 * static_cast<Quad>(m) * m * terms));
 }
 
-double relErr(double a, double b) { return std::abs(a - b) / std::abs(b); }
+double relErr(double a, double b) {
+  return std::abs(a - b) / std::abs(b);
+}
 
 // Exact expectation of the Allan variance of point samples of a stationary AR(1) rate
 // (R(k) = σ² a^|k|): Var(ȳ_B − ȳ_A)/2 from the autocovariance sums.
@@ -285,8 +287,8 @@ TEST(Allan, EdfMatchesMonteCarloSpread) {
     const double mean = s1 / runs, var = s2 / runs - mean * mean;
     const double edf_mc = 2.0 * mean * mean / var;
     // The sample variance of `runs` draws is itself uncertain by ~sqrt(2/runs)·(kurtosis) ≈ 10 %.
-    EXPECT_NEAR(edf / edf_mc, 1.0, 0.2) << "estimator " << static_cast<int>(c.estimator) << " edf " << edf
-                                        << " mc " << edf_mc;
+    EXPECT_NEAR(edf / edf_mc, 1.0, 0.2) << "estimator " << static_cast<int>(c.estimator) << " edf " << edf << " mc "
+                                        << edf_mc;
   }
 }
 

@@ -12,9 +12,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <string>
-#include <limits>
 #include <vector>
 
 #include "nf/estimation/allan.h"
@@ -38,12 +38,12 @@ struct Coefficients {
 
 /// Table-1R-like terms (ESTIMATION.md §2.5), plus a quantization and a rate ramp chosen so each
 /// of the six terms dominates or at least bends the curve somewhere in 0.1 … 1000 s.
-constexpr double kQ = 2e-7;                                    // rad
-constexpr double kN = 0.008 * units::kDegPerRootHour;         // rad/√s
-constexpr double kB = 0.1 * units::kDegPerHour;               // rad/s
-constexpr double kK = 0.8 * units::kDegPerHourPerRootHour;    // rad/s^1.5
-constexpr double kR = 1e-9;                                    // rad/s²
-constexpr double kSigmaGm = 0.1 * units::kDegPerHour;         // rad/s
+constexpr double kQ = 2e-7;                                 // rad
+constexpr double kN = 0.008 * units::kDegPerRootHour;       // rad/√s
+constexpr double kB = 0.1 * units::kDegPerHour;             // rad/s
+constexpr double kK = 0.8 * units::kDegPerHourPerRootHour;  // rad/s^1.5
+constexpr double kR = 1e-9;                                 // rad/s²
+constexpr double kSigmaGm = 0.1 * units::kDegPerHour;       // rad/s
 
 Coefficients fromTerms(double q, double n, double b, double k, double r, double sigma_gm, double tau_m) {
   Coefficients c;
@@ -128,8 +128,8 @@ TEST(AllanFitAnalytic, RecoversAllFiveTermsExactly) {
   EXPECT_EQ(fit.dof, static_cast<int>(curve.size()) - 5);
   // χ² of exact data: relative residuals at rounding level times Σ edf/2 ≈ 1e5.
   EXPECT_LT(fit.chi_square, 1e-12);
-  for (const Term* t : {&fit.quantization, &fit.white_rate, &fit.bias_instability, &fit.rate_random_walk,
-                        &fit.rate_ramp})
+  for (const Term* t :
+       {&fit.quantization, &fit.white_rate, &fit.bias_instability, &fit.rate_random_walk, &fit.rate_ramp})
     expectIntervalHolds(*t, "five-term interval");
   for (const Point& p : curve) expectRelNear(modelDeviation(fit, p.tau), p.deviation, 1e-9, "modelDeviation");
 }
@@ -373,7 +373,6 @@ TEST(AllanReadings, ArwReadingIgnoresTheMarkovTail) {
   EXPECT_LT(std::abs(*r.arw_at_1s / kN - 1.0), 0.03);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Data from estimation's own IMU simulator: Table 1R gyro (ESTIMATION.md §2.5: N = 0.008 deg/√h,
 // K = 0.8 deg/h/√h, σ_GM = 0.1 deg/h, τ_m = 60 s, plus a random-constant bias), static and
@@ -391,8 +390,8 @@ TEST(AllanReadings, ArwReadingIgnoresTheMarkovTail) {
 // be vacuous: relative half-width below 25 %), the free-τ_m fit against its τ_m interval.
 
 struct PooledData {
-  std::vector<Point> pooled;                   ///< 24 curves averaged
-  std::vector<std::vector<Point>> single;      ///< each axis of each record
+  std::vector<Point> pooled;               ///< 24 curves averaged
+  std::vector<std::vector<Point>> single;  ///< each axis of each record
 };
 
 const PooledData& simulatedCurves() {
@@ -410,7 +409,8 @@ const PooledData& simulatedCurves() {
       std::vector<std::vector<double>> rate(3, std::vector<double>(kSamples));
       for (int k = 0; k < kSamples; ++k) {
         const ImuSample s = sim.next();
-        for (int axis = 0; axis < 3; ++axis) rate[static_cast<std::size_t>(axis)][static_cast<std::size_t>(k)] = s.dtheta(axis) / s.dt;
+        for (int axis = 0; axis < 3; ++axis)
+          rate[static_cast<std::size_t>(axis)][static_cast<std::size_t>(k)] = s.dtheta(axis) / s.dt;
       }
       for (std::vector<double>& y : rate) {
         double mean = 0.0;
@@ -457,12 +457,12 @@ TEST(AllanFitSimulator, PooledRecordsRecoverTable1RWithMarkovTauFixed) {
   RecordProperty("N_deg_per_root_h", std::to_string(n));
   RecordProperty("K_deg_per_h_per_root_h", std::to_string(k));
   RecordProperty("sigma_gm_deg_per_h", std::to_string(s));
-  std::printf("pooled, tau_m fixed: N %.5f [%.5f, %.5f] deg/rt-h, K %.4f [%.4f, %.4f] deg/h/rt-h, "
-              "sigma_GM %.4f [%.4f, %.4f] deg/h, chi2 %.1f / %d\n",
-              n, fit.white_rate.lo / units::kDegPerRootHour, fit.white_rate.hi / units::kDegPerRootHour, k,
-              fit.rate_random_walk.lo / units::kDegPerHourPerRootHour,
-              fit.rate_random_walk.hi / units::kDegPerHourPerRootHour, s, fit.markov_sigma.lo / units::kDegPerHour,
-              fit.markov_sigma.hi / units::kDegPerHour, fit.chi_square, fit.dof);
+  std::printf(
+      "pooled, tau_m fixed: N %.5f [%.5f, %.5f] deg/rt-h, K %.4f [%.4f, %.4f] deg/h/rt-h, "
+      "sigma_GM %.4f [%.4f, %.4f] deg/h, chi2 %.1f / %d\n",
+      n, fit.white_rate.lo / units::kDegPerRootHour, fit.white_rate.hi / units::kDegPerRootHour, k,
+      fit.rate_random_walk.lo / units::kDegPerHourPerRootHour, fit.rate_random_walk.hi / units::kDegPerHourPerRootHour,
+      s, fit.markov_sigma.lo / units::kDegPerHour, fit.markov_sigma.hi / units::kDegPerHour, fit.chi_square, fit.dof);
   EXPECT_NEAR(fit.white_rate.value, truth.arw, 0.02 * truth.arw);
   expectInside(fit.rate_random_walk, truth.rrw, "K");
   expectInside(fit.markov_sigma, truth.markov_sigma, "σ_GM");
@@ -473,14 +473,14 @@ TEST(AllanFitSimulator, PooledRecordsRecoverTable1RWithMarkovTauFixed) {
 TEST(AllanFitSimulator, PooledRecordsWithSearchedTauCoverTheTruth) {
   const GyroErrorModel truth = Parameters::reference().imu.gyro;
   const NoiseFit fit = fitNoiseTerms(simulatedCurves().pooled, markovOptions(std::nullopt));
-  std::printf("pooled, tau_m searched: tau_m %.1f [%.1f, %.1f] s, K %.4f [%.4f, %.4f], sigma_GM %.4f [%.4f, %.4f], "
-              "N %.5f\n",
-              fit.markov_tau.value, fit.markov_tau.lo, fit.markov_tau.hi,
-              fit.rate_random_walk.value / units::kDegPerHourPerRootHour,
-              fit.rate_random_walk.lo / units::kDegPerHourPerRootHour,
-              fit.rate_random_walk.hi / units::kDegPerHourPerRootHour, fit.markov_sigma.value / units::kDegPerHour,
-              fit.markov_sigma.lo / units::kDegPerHour, fit.markov_sigma.hi / units::kDegPerHour,
-              fit.white_rate.value / units::kDegPerRootHour);
+  std::printf(
+      "pooled, tau_m searched: tau_m %.1f [%.1f, %.1f] s, K %.4f [%.4f, %.4f], sigma_GM %.4f [%.4f, %.4f], "
+      "N %.5f\n",
+      fit.markov_tau.value, fit.markov_tau.lo, fit.markov_tau.hi,
+      fit.rate_random_walk.value / units::kDegPerHourPerRootHour,
+      fit.rate_random_walk.lo / units::kDegPerHourPerRootHour, fit.rate_random_walk.hi / units::kDegPerHourPerRootHour,
+      fit.markov_sigma.value / units::kDegPerHour, fit.markov_sigma.lo / units::kDegPerHour,
+      fit.markov_sigma.hi / units::kDegPerHour, fit.white_rate.value / units::kDegPerRootHour);
   EXPECT_NEAR(fit.white_rate.value, truth.arw, 0.02 * truth.arw);
   expectInside(fit.markov_tau, truth.markov_tau, "τ_m");
   expectInside(fit.rate_random_walk, truth.rrw, "K");
@@ -504,8 +504,8 @@ TEST(AllanFitSimulator, SingleRecordIntervalsAreRoughlyCalibrated) {
     k_inside += fit.rate_random_walk.lo <= truth.rrw && truth.rrw <= fit.rate_random_walk.hi;
     s_inside += fit.markov_sigma.lo <= truth.markov_sigma && truth.markov_sigma <= fit.markov_sigma.hi;
   }
-  std::printf("single curves: truth inside the 95%% interval for K %d/%zu, sigma_GM %d/%zu\n", k_inside,
-              curves.size(), s_inside, curves.size());
+  std::printf("single curves: truth inside the 95%% interval for K %d/%zu, sigma_GM %d/%zu\n", k_inside, curves.size(),
+              s_inside, curves.size());
   EXPECT_GE(k_inside, 12);
   EXPECT_GE(s_inside, 12);
 }

@@ -18,12 +18,10 @@ namespace {
 
 constexpr double kDuration = 144.0;  // 4 turns at 10 deg/s
 
-SimulationConfig benchConfig(const Parameters& p, bool rotating, double heading, double pitch,
-                             double roll) {
+SimulationConfig benchConfig(const Parameters& p, bool rotating, double heading, double pitch, double roll) {
   SimulationConfig c;
   c.site = p.site;
-  c.motion = rotating ? TableMotion::continuous(p.schedule.rotation_rate, 0.3)
-                      : TableMotion::fixed(0.3);
+  c.motion = rotating ? TableMotion::continuous(p.schedule.rotation_rate, 0.3) : TableMotion::fixed(0.3);
   c.sample_rate = 100.0;
   c.table_heading = heading;
   c.table_pitch = pitch;
@@ -32,12 +30,12 @@ SimulationConfig benchConfig(const Parameters& p, bool rotating, double heading,
 }
 
 struct AlignmentResult {
-  Eigen::Vector3d phi;     ///< φ of the estimate at the end (§1.4)
-  double heading_error;    ///< wrap(ψ̂0 − ψ0), table-zero heading (§10) [rad]
+  Eigen::Vector3d phi;   ///< φ of the estimate at the end (§1.4)
+  double heading_error;  ///< wrap(ψ̂0 − ψ0), table-zero heading (§10) [rad]
 };
 
-AlignmentResult align(const SimulationConfig& config, std::uint64_t seed, double duration,
-                      int epochs = 12, int skip_samples = 0) {
+AlignmentResult align(const SimulationConfig& config, std::uint64_t seed, double duration, int epochs = 12,
+                      int skip_samples = 0) {
   ImuSimulator sim(config, seed);
   for (int k = 0; k < skip_samples; ++k) sim.next();
   InertialCoarseAlignment alignment(config.site, duration, epochs);
@@ -130,8 +128,7 @@ TEST(CoarseAlignment, ErrorFreeDataRecoverTheTrueAttitudeStaticAndRotating) {
   for (bool rotating : {false, true}) {
     for (double heading_deg : {0.0, 37.0, 95.0, -135.0, 179.95, -179.95}) {
       SCOPED_TRACE(testing::Message() << "rotating=" << rotating << " heading=" << heading_deg);
-      const SimulationConfig c =
-          benchConfig(p, rotating, degToRad(heading_deg), degToRad(0.4), degToRad(-0.3));
+      const SimulationConfig c = benchConfig(p, rotating, degToRad(heading_deg), degToRad(0.4), degToRad(-0.3));
       const AlignmentResult a = align(c, 1, kDuration);
       EXPECT_LT(a.phi.norm(), kBound);
       EXPECT_LT(std::abs(a.heading_error), kBound);  // across the ±180° wrap

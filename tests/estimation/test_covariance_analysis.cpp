@@ -23,18 +23,30 @@ struct Expected {
 
 // ESTIMATION.md §13.1 table and "Figure 3" table (filter / true 1σ heading, deg).
 const Expected kTable[] = {
-    {FilterVariant::kFixed5, 60, 0.365, 0.667},   {FilterVariant::kFixed5, 120, 0.215, 0.677},
-    {FilterVariant::kFixed5, 300, 0.126, 0.773},  {FilterVariant::kFixed5, 600, 0.087, 0.948},
-    {FilterVariant::kFixed16, 60, 0.601, 0.601},  {FilterVariant::kFixed16, 120, 0.568, 0.568},
-    {FilterVariant::kFixed16, 300, 0.560, 0.560}, {FilterVariant::kFixed16, 600, 0.560, 0.560},
-    {FilterVariant::kTwoPosition, 60, 0.601, 0.601}, {FilterVariant::kTwoPosition, 120, 0.568, 0.568},
-    {FilterVariant::kTwoPosition, 300, 0.560, 0.560}, {FilterVariant::kTwoPosition, 600, 0.293, 0.293},
-    {FilterVariant::kContinuous, 60, 0.376, 0.376}, {FilterVariant::kContinuous, 120, 0.224, 0.224},
-    {FilterVariant::kContinuous, 300, 0.130, 0.130}, {FilterVariant::kContinuous, 600, 0.092, 0.092},
-    {FilterVariant::kContinuousExtPaper, 60, 0.375, 0.377}, {FilterVariant::kContinuousExtPaper, 120, 0.223, 0.224},
-    {FilterVariant::kContinuousExtPaper, 300, 0.130, 0.130}, {FilterVariant::kContinuousExtPaper, 600, 0.090, 0.090},
-    {FilterVariant::kContinuousExtExact, 60, 0.374, 0.374}, {FilterVariant::kContinuousExtExact, 120, 0.223, 0.223},
-    {FilterVariant::kContinuousExtExact, 300, 0.130, 0.130}, {FilterVariant::kContinuousExtExact, 600, 0.090, 0.090},
+    {FilterVariant::kFixed5, 60, 0.365, 0.667},
+    {FilterVariant::kFixed5, 120, 0.215, 0.677},
+    {FilterVariant::kFixed5, 300, 0.126, 0.773},
+    {FilterVariant::kFixed5, 600, 0.087, 0.948},
+    {FilterVariant::kFixed16, 60, 0.601, 0.601},
+    {FilterVariant::kFixed16, 120, 0.568, 0.568},
+    {FilterVariant::kFixed16, 300, 0.560, 0.560},
+    {FilterVariant::kFixed16, 600, 0.560, 0.560},
+    {FilterVariant::kTwoPosition, 60, 0.601, 0.601},
+    {FilterVariant::kTwoPosition, 120, 0.568, 0.568},
+    {FilterVariant::kTwoPosition, 300, 0.560, 0.560},
+    {FilterVariant::kTwoPosition, 600, 0.293, 0.293},
+    {FilterVariant::kContinuous, 60, 0.376, 0.376},
+    {FilterVariant::kContinuous, 120, 0.224, 0.224},
+    {FilterVariant::kContinuous, 300, 0.130, 0.130},
+    {FilterVariant::kContinuous, 600, 0.092, 0.092},
+    {FilterVariant::kContinuousExtPaper, 60, 0.375, 0.377},
+    {FilterVariant::kContinuousExtPaper, 120, 0.223, 0.224},
+    {FilterVariant::kContinuousExtPaper, 300, 0.130, 0.130},
+    {FilterVariant::kContinuousExtPaper, 600, 0.090, 0.090},
+    {FilterVariant::kContinuousExtExact, 60, 0.374, 0.374},
+    {FilterVariant::kContinuousExtExact, 120, 0.223, 0.223},
+    {FilterVariant::kContinuousExtExact, 300, 0.130, 0.130},
+    {FilterVariant::kContinuousExtExact, 600, 0.090, 0.090},
 };
 
 // The reference-parameter runs are shared by several tests; each takes ~0.5 s.
@@ -49,7 +61,6 @@ std::map<double, CovariancePoint> analyze(FilterVariant v) {
 }
 
 }  // namespace
-
 
 // The §13.1 table within the 5 % (filter-reported and true σ at 60, 120, 300, 600 s).
 TEST(CovarianceAnalysis, ReproducesEstimationTable13_1) {
@@ -104,12 +115,16 @@ TEST(CovarianceAnalysis, PerSourceVariancesAddUpToTheTotal) {
     const double total = analyzeCovariance(v, p, opt).front().true_heading_sigma;
     double sum_var = 0.0;
     std::map<std::string, double> by_source;
-    const std::pair<const char*, bool ErrorSources::*> sources[] = {
-        {"init_att", &ErrorSources::initial_attitude}, {"init_vel", &ErrorSources::initial_velocity},
-        {"accel_bias", &ErrorSources::accel_bias},     {"vrw", &ErrorSources::accel_white},
-        {"gyro_bias", &ErrorSources::gyro_bias},       {"arw", &ErrorSources::gyro_white},
-        {"rrw", &ErrorSources::gyro_rrw},              {"markov_drive", &ErrorSources::markov_drive},
-        {"markov_init", &ErrorSources::markov_initial}, {"meas", &ErrorSources::measurement_noise}};
+    const std::pair<const char*, bool ErrorSources::*> sources[] = {{"init_att", &ErrorSources::initial_attitude},
+                                                                    {"init_vel", &ErrorSources::initial_velocity},
+                                                                    {"accel_bias", &ErrorSources::accel_bias},
+                                                                    {"vrw", &ErrorSources::accel_white},
+                                                                    {"gyro_bias", &ErrorSources::gyro_bias},
+                                                                    {"arw", &ErrorSources::gyro_white},
+                                                                    {"rrw", &ErrorSources::gyro_rrw},
+                                                                    {"markov_drive", &ErrorSources::markov_drive},
+                                                                    {"markov_init", &ErrorSources::markov_initial},
+                                                                    {"meas", &ErrorSources::measurement_noise}};
     for (const auto& [name, member] : sources) {
       opt.truth_sources = ErrorSources::none();
       opt.truth_sources.*member = true;

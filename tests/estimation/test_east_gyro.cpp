@@ -43,8 +43,7 @@ std::vector<allan::Point> oadevDegH(const std::vector<double>& rate_rad_s) {
   for (std::size_t i = 0; i < deg_h.size(); ++i) deg_h[i] = rate_rad_s[i] / kDegPerHour;
   allan::Options options;
   options.confidence = 0.95;
-  return allan::deviation(deg_h, kRateHz, allan::octaveClusterSizes(static_cast<std::int64_t>(deg_h.size())),
-                          options);
+  return allan::deviation(deg_h, kRateHz, allan::octaveClusterSizes(static_cast<std::int64_t>(deg_h.size())), options);
 }
 
 const allan::Point& pointAt(const std::vector<allan::Point>& curve, double tau) {
@@ -57,10 +56,11 @@ const allan::Point& pointAt(const std::vector<allan::Point>& curve, double tau) 
 // Analytic ADEV [deg/h] of one axis of the Table 1R gyro (§2.3): ARW N²/τ + RRW K²τ/3 + the
 // Gauss-Markov closed form (the constant bias does not show).
 double referenceAdevDegH(double tau) {
-  const double n = 0.008 * 60.0;         // deg/h·√s
-  const double k = 0.8 / 60.0;           // deg/h/√s
-  const double s = 0.1, tm = 60.0;       // deg/h, s
-  const double gm = 2.0 * s * s * tm / tau * (1.0 - tm / (2.0 * tau) * (3.0 - 4.0 * std::exp(-tau / tm) + std::exp(-2.0 * tau / tm)));
+  const double n = 0.008 * 60.0;    // deg/h·√s
+  const double k = 0.8 / 60.0;      // deg/h/√s
+  const double s = 0.1, tm = 60.0;  // deg/h, s
+  const double gm =
+      2.0 * s * s * tm / tau * (1.0 - tm / (2.0 * tau) * (3.0 - 4.0 * std::exp(-tau / tm) + std::exp(-2.0 * tau / tm)));
   return std::sqrt(n * n / tau + k * k * tau / 3.0 + gm);
 }
 

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <unsupported/Eigen/MatrixFunctions>
-#include <gtest/gtest.h>
 
 #include "nf/estimation/earth.h"
 #include "nf/estimation/error_budget.h"
@@ -70,8 +70,12 @@ std::map<double, double> propagateIntegralVariance(const LinearSde& sde, const s
 // East-projection weights of a level table turning at ω0 from heading ψ0 ([B1]). ψ0 ≠ 0 on
 // purpose: the closed forms claim it drops out.
 constexpr double kPsi0 = 0.7;
-double eastSin(double w, double t) { return std::sin(kPsi0 + w * t); }
-double eastCos(double w, double t) { return std::cos(kPsi0 + w * t); }
+double eastSin(double w, double t) {
+  return std::sin(kPsi0 + w * t);
+}
+double eastCos(double w, double t) {
+  return std::cos(kPsi0 + w * t);
+}
 
 Eigen::MatrixXd diag(std::initializer_list<double> v) {
   Eigen::VectorXd d(static_cast<Eigen::Index>(v.size()));
@@ -104,8 +108,7 @@ LinearSde rotatingSde(double w, double inv_tau, double driving_psd, double initi
 }
 
 // One east gyro whose projection is s(t) (1 static, ±1 two-position): θ̇ = s ε, ε̇ = −ε/τ + w. [A5, A11]
-LinearSde singleAxisSde(std::function<double(double)> s, double inv_tau, double driving_psd,
-                        double initial_variance) {
+LinearSde singleAxisSde(std::function<double(double)> s, double inv_tau, double driving_psd, double initial_variance) {
   LinearSde sde;
   sde.a = [s, inv_tau](double t) {
     Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2, 2);
@@ -179,8 +182,7 @@ TEST(ErrorBudgetPropagation, StaticFormsMatchAppendixAStateSpace) {
   arw.g = [](double) { return Eigen::MatrixXd::Ones(1, 1).eval(); };
   arw.q = Eigen::MatrixXd::Constant(1, 1, kN * kN);
   arw.p0 = Eigen::MatrixXd::Zero(1, 1);
-  expectRatios("static arw", propagateIntegralVariance(arw, kTimes),
-               [](double t) { return staticArwVariance(kN, t); });
+  expectRatios("static arw", propagateIntegralVariance(arw, kTimes), [](double t) { return staticArwVariance(kN, t); });
   expectRatios("static rrw", propagateIntegralVariance(singleAxisSde(one, 0.0, kK * kK, 0.0), kTimes),
                [](double t) { return staticRrwVariance(kK, t); });
   expectRatios("static markov drive", propagateIntegralVariance(singleAxisSde(one, 1.0 / kTau, kQm, 0.0), kTimes),
@@ -220,7 +222,8 @@ TEST(ErrorBudgetPropagation, TwoPositionFormsMatchFlippedStateSpace) {
                  propagateIntegralVariance(singleAxisSde(flip, 1.0 / kTau, 0.0, kPm0), at_end),
                  [](double t) { return twoPositionMarkovInitVariance(kPm0, kTau, t); });
     // The bias must cancel to rounding, not merely be small.
-    const double p_bias = propagateIntegralVariance(singleAxisSde(flip, 0.0, 0.0, kSigmaB * kSigmaB), at_end).at(t_total);
+    const double p_bias =
+        propagateIntegralVariance(singleAxisSde(flip, 0.0, 0.0, kSigmaB * kSigmaB), at_end).at(t_total);
     EXPECT_LT(p_bias, 1e-12 * staticBiasVariance(kSigmaB, t_total));
     EXPECT_EQ(twoPositionBiasVariance(kSigmaB, t_total), 0.0);
     EXPECT_DOUBLE_EQ(twoPositionArwVariance(kN, t_total), kN * kN * t_total);
@@ -253,14 +256,14 @@ TEST(ErrorBudgetReference, Section34RotatingNumbers) {
   EXPECT_PRINTED(b.total.rotating_sigma, 0.089, 3);
   // [B8]: rotation turns RRW into white noise of level sqrt(2) K/ω0 = 0.0018 deg/√h.
   EXPECT_NEAR(std::sqrt(2.0) * kK / kOmega0 / nf::units::kDegPerRootHour, 0.0018, 0.00005);
-  const double b8 = std::sqrt(2.0) * kK / (kOmega0 * std::sqrt(kRef.schedule.duration) * kEarthRate *
-                                           std::cos(kRef.site.latitude));
+  const double b8 =
+      std::sqrt(2.0) * kK / (kOmega0 * std::sqrt(kRef.schedule.duration) * kEarthRate * std::cos(kRef.site.latitude));
   EXPECT_NEAR(b.rrw.rotating_sigma / b8, 1.0, 0.01);
 }
 
 TEST(ErrorBudgetReference, TwoPositionAndAccelerometerNumbers) {
   const ErrorBudget b = azimuthErrorBudget(kRef);
-  EXPECT_PRINTED(b.rrw.two_position_sigma, 0.408, 3);                 // §3.5: half the static σ
+  EXPECT_PRINTED(b.rrw.two_position_sigma, 0.408, 3);  // §3.5: half the static σ
   EXPECT_NEAR(b.rrw.two_position_sigma / b.rrw.static_sigma, 0.5, 1e-12);
   EXPECT_EQ(b.bias.two_position_sigma, 0.0);
   // §14.2 quotes "≈ 0.46°" for the averaging estimator, using §3.5's "Markov ≈ unchanged":
@@ -276,8 +279,7 @@ TEST(ErrorBudgetReference, TwoPositionAndAccelerometerNumbers) {
   // §3.1: 100 µg → 0.003°; not part of the gyro total.
   EXPECT_PRINTED(b.accel.static_sigma, 0.003, 3);
   EXPECT_NEAR(b.accel.static_sigma,
-              std::tan(kRef.site.latitude) * kRef.imu.accel.bias_sigma / normalGravity(kRef.site.latitude, 0.0),
-              1e-15);
+              std::tan(kRef.site.latitude) * kRef.imu.accel.bias_sigma / normalGravity(kRef.site.latitude, 0.0), 1e-15);
   const double gyro_rss = std::sqrt(std::pow(b.bias.static_sigma, 2) + std::pow(b.arw.static_sigma, 2) +
                                     std::pow(b.rrw.static_sigma, 2) + std::pow(b.markov.static_sigma, 2));
   EXPECT_NEAR(b.total.static_sigma, gyro_rss, 1e-15);
@@ -305,7 +307,8 @@ TEST(ErrorBudgetReference, RotatingAccelTermIsTheMeanOfTheModulatedBias) {
 
 TEST(ErrorBudgetReference, LinesComeInReportOrderWithTheirNames) {
   const std::vector<BudgetLine> lines = azimuthErrorBudget(kRef).lines();
-  const std::vector<std::string> names = {"bias", "arw", "rrw", "markov", "total", "markov_drive", "markov_init", "accel"};
+  const std::vector<std::string> names = {"bias",  "arw",          "rrw",         "markov",
+                                          "total", "markov_drive", "markov_init", "accel"};
   ASSERT_EQ(lines.size(), names.size());
   for (std::size_t i = 0; i < names.size(); ++i) EXPECT_EQ(lines[i].source, names[i]);
 }

@@ -169,8 +169,8 @@ Eigen::Matrix<long double, 3, 1> simpson(F f, double a, double b, int intervals)
 }
 
 // Integrate over (t0, t1], splitting at the flip edges so that every piece is smooth.
-void quadrature(const SimulationConfig& c, const FlipProfile& p, double t0, double t1,
-                Eigen::Vector3d& dtheta, Eigen::Vector3d& dv) {
+void quadrature(const SimulationConfig& c, const FlipProfile& p, double t0, double t1, Eigen::Vector3d& dtheta,
+                Eigen::Vector3d& dv) {
   std::vector<double> edges{t0};
   for (double e : {p.t1, p.t1 + p.duration}) {
     if (e > t0 && e < t1) edges.push_back(e);
@@ -183,9 +183,7 @@ void quadrature(const SimulationConfig& c, const FlipProfile& p, double t0, doub
     const double lo = edges[i];
     const double hi = edges[i + 1];
     const FlipProfile q = p;
-    auto omega = [&](double t) {
-      return bodyRates(c, q, std::min(std::max(t, lo + 1e-15), hi - 1e-15)).omega;
-    };
+    auto omega = [&](double t) { return bodyRates(c, q, std::min(std::max(t, lo + 1e-15), hi - 1e-15)).omega; };
     auto force = [&](double t) { return bodyRates(c, q, t).f; };
     th += simpson(omega, lo, hi, 1000);
     v += simpson(force, lo, hi, 1000);
@@ -248,8 +246,8 @@ TEST(ImuSimulatorTruth, BodyToNavFollowsTableAngle) {
   SimulationConfig c = tiltedMisalignedFlip(0.5, 1.0);
   ImuSimulator sim(c, 5);
   for (int k = 0; k < 80; ++k) sim.next();  // t = 0.8 s: mid-flip, α = 0.3π
-  const Eigen::Matrix3d expected = dcmFromEuler(c.table_heading, c.table_pitch, c.table_roll) *
-                                   rotZ(0.3 * kPi) * dcmFromRotationVector(c.mounting_misalignment);
+  const Eigen::Matrix3d expected = dcmFromEuler(c.table_heading, c.table_pitch, c.table_roll) * rotZ(0.3 * kPi) *
+                                   dcmFromRotationVector(c.mounting_misalignment);
   EXPECT_LT((sim.bodyToNav() - expected).cwiseAbs().maxCoeff(), 1e-14);
   EXPECT_LT((sim.tableToNav() - dcmFromEuler(c.table_heading, c.table_pitch, c.table_roll)).norm(), 1e-15);
   EXPECT_EQ(sim.trueTableHeading(), c.table_heading);
@@ -276,7 +274,9 @@ std::vector<Eigen::Vector3d> gyroErrors(const SimulationConfig& noisy, std::uint
 
 // For n iid N(0, σ²) values, the mean square over σ² is χ²_n/n: mean 1, std sqrt(2/n). A 5σ
 // bound fails by chance with probability ~6e-7, yet catches any wrong scale factor (√Δt vs Δt).
-double chiSquareBound(std::size_t n) { return 5.0 * std::sqrt(2.0 / static_cast<double>(n)); }
+double chiSquareBound(std::size_t n) {
+  return 5.0 * std::sqrt(2.0 / static_cast<double>(n));
+}
 
 TEST(ImuSimulatorStatistics, ArwIncrementsHaveStdNRootDt) {
   SimulationConfig c = errorFreeConfig(100.0);
@@ -453,8 +453,7 @@ TEST(ImuSimulatorStatistics, NormalRngMomentsAndTails) {
 TEST(ImuSimulatorStatistics, UniformIsXoshiro256StarStarSeededBySplitmix64) {
   // splitmix64 from state 0 gives the published sequence e220a8397b1dcdaf, 6e789e6aa1b965f4,
   // 06c45d188009454f, f88bb8a8724c81ec; xoshiro256** is run here from its reference definition.
-  std::uint64_t s[4] = {0xe220a8397b1dcdafULL, 0x6e789e6aa1b965f4ULL, 0x06c45d188009454fULL,
-                        0xf88bb8a8724c81ecULL};
+  std::uint64_t s[4] = {0xe220a8397b1dcdafULL, 0x6e789e6aa1b965f4ULL, 0x06c45d188009454fULL, 0xf88bb8a8724c81ecULL};
   auto rotl = [](std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); };
   NormalRng rng(0);
   for (int k = 0; k < 5; ++k) {

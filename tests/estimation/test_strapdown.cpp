@@ -81,9 +81,8 @@ TEST(Strapdown, ErrorFreeRotatingTableKeepsTheTrueAttitudeAndZeroVelocity) {
   // 2Ω sinL T = 0.04 rad). Bound: 2× that. The attitude error adds g·|φ|·T < 6e-8 m/s.
   const double tilt = std::acos(std::cos(kPitch) * std::cos(kRoll));
   const double g = normalGravity(kLatitude, 0.0);
-  const double sculling_residual = kDt * kDt / 12.0 * kTableRate *
-                                   (kTableRate * std::sin(tilt) + kEarthRate * std::cos(kLatitude)) *
-                                   g * 600.0;
+  const double sculling_residual =
+      kDt * kDt / 12.0 * kTableRate * (kTableRate * std::sin(tilt) + kEarthRate * std::cos(kLatitude)) * g * 600.0;
   EXPECT_LT(r.max_v, 2.0 * sculling_residual);
   EXPECT_LT(r.max_v, 2.0e-5);  // the same bound in numbers (sculling_residual = 9.93e-6 m/s)
 }
@@ -99,8 +98,7 @@ TEST(Strapdown, ErrorFreeStaticTableKeepsTheTrueAttitudeAndZeroVelocity) {
 }
 
 TEST(Strapdown, ErrorFreeTwoPositionProfileKeepsTheTrueAttitudeAndZeroVelocity) {
-  const RunResult r =
-      runErrorFree(benchConfig(TableMotion::twoPosition(300.0, 18.0, 0.4)), 600.0);
+  const RunResult r = runErrorFree(benchConfig(TableMotion::twoPosition(300.0, 18.0, 0.4)), 600.0);
   EXPECT_LT(r.max_phi, kAttitudeRoundingBound);
   // The 18-s flip turns at π/18 rad/s = 10 deg/s, so it collects the rotating-table sculling
   // residual for 18 s only: ≈ 1.0e-5 · 18/600 = 3e-7 m/s, plus the rate steps at the flip edges
@@ -171,16 +169,14 @@ TEST(Strapdown, ConstantGyroBiasDriftsAsTheLinearErrorModelPredicts) {
   const double t = sim.time();
   const double x = kEarthRate * t;
   const Eigen::Vector3d predicted =
-      -(t * b - (1.0 - std::cos(x)) / kEarthRate * u.cross(b) +
-        (t - std::sin(x) / kEarthRate) * u.cross(u.cross(b)));
+      -(t * b - (1.0 - std::cos(x)) / kEarthRate * u.cross(b) + (t - std::sin(x) / kEarthRate) * u.cross(u.cross(b)));
   const Eigen::Vector3d phi = attitudeError(sim.bodyToNav(), sd.bodyToNav());
 
   // What the linear model neglects: here E = exp(−[ω^n×]t) C exp([ω^b×]t) exp(−[(ω^b+ε)×]t) C^T
   // exp([ω^n×]t), and the first term of exp(X)exp(Y) (Baker–Campbell–Hausdorff) that is quadratic
   // in ε is t³/12 [ε,[ε,ω^b]], at most |ε|² Ω t³/12 ≈ 4.3e-9 rad; reading φ off E with vee(skew)
   // costs |φ|³/6 ≈ 2e-10 rad. Measured difference 4.28e-9 rad; bound 2× their sum.
-  const double nonlinear = eps.squaredNorm() * kEarthRate * t * t * t / 12.0 +
-                           std::pow(predicted.norm(), 3) / 6.0;
+  const double nonlinear = eps.squaredNorm() * kEarthRate * t * t * t / 12.0 + std::pow(predicted.norm(), 3) / 6.0;
   EXPECT_LT((phi - predicted).norm(), 2.0 * nonlinear);
   // The Earth-rate coupling matters: the plain −b t misses it by ≈ ΩT/2 |b t| ≈ 2.4e-5 rad.
   EXPECT_GT((phi + b * t).norm(), 1e3 * nonlinear);

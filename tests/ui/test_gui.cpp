@@ -8,10 +8,10 @@
 #include <QDir>
 #include <QLabel>
 #include <QLineEdit>
-#include <QStandardItemModel>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QSpinBox>
+#include <QStandardItemModel>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
@@ -139,11 +139,12 @@ TEST_F(GuiTest, SimulatedCampaignStartedFromTheUiMatchesTheStoredReport) {
   ASSERT_EQ(rms->rowCount(), static_cast<int>(stored.report.algorithms.size()));
   ASSERT_EQ(rms->columnCount(), static_cast<int>(azimuths.size()) + 3);  // azimuths, all, n, predicted σ
   for (const nf::bench::ReportRow& r : stored.report.rows) {
-    const int row = static_cast<int>(std::find(stored.report.algorithms.begin(), stored.report.algorithms.end(), r.algorithm) -
-                                     stored.report.algorithms.begin());
-    const int column = r.azimuth_deg ? static_cast<int>(std::find(azimuths.begin(), azimuths.end(), *r.azimuth_deg) -
-                                                        azimuths.begin())
-                                     : static_cast<int>(azimuths.size());
+    const int row =
+        static_cast<int>(std::find(stored.report.algorithms.begin(), stored.report.algorithms.end(), r.algorithm) -
+                         stored.report.algorithms.begin());
+    const int column =
+        r.azimuth_deg ? static_cast<int>(std::find(azimuths.begin(), azimuths.end(), *r.azimuth_deg) - azimuths.begin())
+                      : static_cast<int>(azimuths.size());
     EXPECT_DOUBLE_EQ(rms->data(rms->index(row, column), nf::ui::ResultsPanel::kValueRole).toDouble(), r.rms_deg)
         << "row " << row << " column " << column;
     if (!r.azimuth_deg) {
@@ -169,9 +170,8 @@ TEST_F(GuiTest, EmergencyStopStopsTheSimulatedTable) {
   EXPECT_FALSE(hw->lastStatus().flags & nf::hal::status_bit::kEstop);
 
   window.estopAction()->trigger();
-  QTRY_VERIFY_WITH_TIMEOUT((hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 &&
-                               hw->lastStatus().rate_deg_s == 0.0,
-                           10000);
+  QTRY_VERIFY_WITH_TIMEOUT(
+      (hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 && hw->lastStatus().rate_deg_s == 0.0, 10000);
   EXPECT_TRUE(hw->statusText().contains("estop")) << hw->statusText().toStdString();
   EXPECT_TRUE(hw->statusText().contains("0.000 deg/s")) << hw->statusText().toStdString();
 }
@@ -210,7 +210,8 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   QTest::keyClick(window.tabs(), Qt::Key_F12);  // the operator's shortcut, whichever tab has focus
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_FALSE(ended.at(0).at(0).toBool());
-  EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop")) << window.statusBar()->currentMessage().toStdString();
+  EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop"))
+      << window.statusBar()->currentMessage().toStdString();
 
   nf::db::OpenMode mode;
   mode.read_only = true;

@@ -165,8 +165,8 @@ void BenchWorker::addLive(const bench::RunProgress& p, const bench::LiveSample& 
   if (!keep_all && live_.t_s.size() > kMaxSpeedBufferedPoints) {
     // The GUI has not drained for a while (busy): keep the newest half.
     const std::size_t drop = live_.t_s.size() / 2;
-    for (auto* v : {&live_.t_s, &live_.gyro_x, &live_.gyro_y, &live_.gyro_z, &live_.acc_x, &live_.acc_y,
-                    &live_.acc_z, &live_.table_deg}) {
+    for (auto* v : {&live_.t_s, &live_.gyro_x, &live_.gyro_y, &live_.gyro_z, &live_.acc_x, &live_.acc_y, &live_.acc_z,
+                    &live_.table_deg}) {
       v->erase(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(drop));
     }
   }
@@ -184,8 +184,9 @@ void BenchWorker::run(const CampaignJob& job) {
     db::Store store = db::Store::open(job.db_path);
     GuardedSession session(*this, bench::openDeviceSession(job.plan, params, job.plan_dir, job.force_simulated));
     // Real devices run at wall speed (100 Hz): every sample is displayed; so is a paced simulation.
-    const bool simulated = job.force_simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
-                                                   job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
+    const bool simulated =
+        job.force_simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
+                                job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
     const bool keep_all = !simulated || job.plan.devices.simulation.speed > 0.0;
     bench::RunOptions options;
     options.resume = job.resume;

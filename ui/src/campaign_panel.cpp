@@ -6,11 +6,11 @@
 #include <QFile>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QFontMetrics>
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
-#include <QFontMetrics>
 #include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
@@ -30,12 +30,17 @@ namespace nf::ui {
 namespace {
 constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #c00000;";
 
-QString algorithmText(est::Algorithm a) { return QString::fromStdString(std::string(est::algorithmName(a))); }
+QString algorithmText(est::Algorithm a) {
+  return QString::fromStdString(std::string(est::algorithmName(a)));
+}
 
 QString clock(double s) {
   if (s < 0) return "--:--:--";
   const long t = static_cast<long>(s + 0.5);
-  return QString("%1:%2:%3").arg(t / 3600, 2, 10, QChar('0')).arg((t / 60) % 60, 2, 10, QChar('0')).arg(t % 60, 2, 10, QChar('0'));
+  return QString("%1:%2:%3")
+      .arg(t / 3600, 2, 10, QChar('0'))
+      .arg((t / 60) % 60, 2, 10, QChar('0'))
+      .arg(t % 60, 2, 10, QChar('0'));
 }
 
 QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& unit) {
@@ -63,7 +68,9 @@ void TrialQueueModel::setPlan(const bench::CampaignPlan& plan) {
   endResetModel();
 }
 
-void TrialQueueModel::changed(int row) { emit dataChanged(index(row, 0), index(row, kColumns - 1)); }
+void TrialQueueModel::changed(int row) {
+  emit dataChanged(index(row, 0), index(row, kColumns - 1));
+}
 
 void TrialQueueModel::onProgress(const ProgressInfo& info) {
   if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
@@ -94,7 +101,8 @@ void TrialQueueModel::setReport(const bench::StoredReport& report) {
       r.sigma_deg = t.heading_sigma_deg;
     }
     const auto v = report.report.verdicts.find(t.index);
-    r.verdict = v == report.report.verdicts.end() ? QString() : QString::fromStdString(std::string(bench::verdictName(v->second)));
+    r.verdict = v == report.report.verdicts.end() ? QString()
+                                                  : QString::fromStdString(std::string(bench::verdictName(v->second)));
   }
   endResetModel();
 }
@@ -102,7 +110,9 @@ void TrialQueueModel::setReport(const bench::StoredReport& report) {
 int TrialQueueModel::rowCount(const QModelIndex& parent) const {
   return parent.isValid() ? 0 : static_cast<int>(rows_.size());
 }
-int TrialQueueModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : kColumns; }
+int TrialQueueModel::columnCount(const QModelIndex& parent) const {
+  return parent.isValid() ? 0 : kColumns;
+}
 
 QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
   if (!index.isValid() || index.row() >= static_cast<int>(rows_.size())) return {};
@@ -110,21 +120,30 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
   if (role == Qt::DisplayRole || role == Qt::UserRole) {
     const bool raw = role == Qt::UserRole;
     switch (index.column()) {
-      case kIndex: return r.spec.index + 1;
-      case kAzimuth: return raw ? QVariant(r.spec.azimuth_deg) : QVariant(QString::number(r.spec.azimuth_deg, 'f', 1));
-      case kAlgorithm: return algorithmText(r.spec.algorithm);
-      case kRepeat: return r.spec.repeat + 1;
-      case kStatus: return r.status;
-      case kAttempt: return r.attempt > 0 ? QVariant(r.attempt) : QVariant();
+      case kIndex:
+        return r.spec.index + 1;
+      case kAzimuth:
+        return raw ? QVariant(r.spec.azimuth_deg) : QVariant(QString::number(r.spec.azimuth_deg, 'f', 1));
+      case kAlgorithm:
+        return algorithmText(r.spec.algorithm);
+      case kRepeat:
+        return r.spec.repeat + 1;
+      case kStatus:
+        return r.status;
+      case kAttempt:
+        return r.attempt > 0 ? QVariant(r.attempt) : QVariant();
       case kError:
         if (!r.heading_error_deg) return {};
         return raw ? QVariant(*r.heading_error_deg) : QVariant(QString::number(*r.heading_error_deg, 'f', 4));
       case kSigma:
         if (!r.sigma_deg) return {};
         return raw ? QVariant(*r.sigma_deg) : QVariant(QString::number(*r.sigma_deg, 'f', 4));
-      case kVerdict: return r.verdict;
-      case kDetail: return r.detail;
-      default: return {};
+      case kVerdict:
+        return r.verdict;
+      case kDetail:
+        return r.detail;
+      default:
+        return {};
     }
   }
   if (role == Qt::TextAlignmentRole && index.column() != kDetail && index.column() != kStatus) {
@@ -259,12 +278,15 @@ void CampaignPanel::buildEditor() {
   {
     // Widths from the font (header text or the widest expected value), so nothing is elided.
     const QFontMetrics fm(queue_view_->font());
-    const std::pair<int, const char*> widest[] = {
-        {TrialQueueModel::kIndex, "9999"},           {TrialQueueModel::kAzimuth, "Az [deg]"},
-        {TrialQueueModel::kAlgorithm, "continuous-ext"}, {TrialQueueModel::kRepeat, "Rep"},
-        {TrialQueueModel::kStatus, "completed  "}, {TrialQueueModel::kAttempt, "Attempt"},
-        {TrialQueueModel::kError, "Error [deg]"},      {TrialQueueModel::kSigma, "σ [deg]  "},
-        {TrialQueueModel::kVerdict, "marginal"}};
+    const std::pair<int, const char*> widest[] = {{TrialQueueModel::kIndex, "9999"},
+                                                  {TrialQueueModel::kAzimuth, "Az [deg]"},
+                                                  {TrialQueueModel::kAlgorithm, "continuous-ext"},
+                                                  {TrialQueueModel::kRepeat, "Rep"},
+                                                  {TrialQueueModel::kStatus, "completed  "},
+                                                  {TrialQueueModel::kAttempt, "Attempt"},
+                                                  {TrialQueueModel::kError, "Error [deg]"},
+                                                  {TrialQueueModel::kSigma, "σ [deg]  "},
+                                                  {TrialQueueModel::kVerdict, "marginal"}};
     for (const auto& [column, text] : widest) {
       queue_view_->setColumnWidth(column, fm.horizontalAdvance(QString::fromUtf8(text)) + 24);
     }
@@ -315,13 +337,15 @@ void CampaignPanel::buildEditor() {
   }
 
   connect(load_button_, &QPushButton::clicked, this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, "Load campaign plan", plan_path_, "Campaign plans (*.json)");
+    const QString path =
+        QFileDialog::getOpenFileName(this, "Load campaign plan", plan_path_, "Campaign plans (*.json)");
     if (path.isEmpty()) return;
     QString error;
     if (!loadPlanFile(path, &error)) validation_label_->setText("<b>Cannot load:</b> " + error.toHtmlEscaped());
   });
   connect(save_button_, &QPushButton::clicked, this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Save campaign plan", plan_path_, "Campaign plans (*.json)");
+    const QString path =
+        QFileDialog::getSaveFileName(this, "Save campaign plan", plan_path_, "Campaign plans (*.json)");
     if (path.isEmpty()) return;
     QString error;
     if (!savePlanFile(path, &error)) validation_label_->setText("<b>Cannot save:</b> " + error.toHtmlEscaped());
@@ -477,7 +501,8 @@ void CampaignPanel::validate() {
     error_ = QString::fromStdString(message);
     bad_field_ = fieldForPath(message.substr(0, message.find(": ")));
     if (bad_field_ != nullptr) bad_field_->setStyleSheet(kBadFieldStyle);
-    validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() + "</span>");
+    validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() +
+                               "</span>");
   } else {
     const std::size_t n = bench::planTrials(*plan_).size();
     validation_label_->setText(QString("<span style='color:#006000'>Plan valid: %1 trials.</span>").arg(n));
@@ -486,7 +511,9 @@ void CampaignPanel::validate() {
   updateButtons();
 }
 
-QString CampaignPanel::validationMessage() const { return error_; }
+QString CampaignPanel::validationMessage() const {
+  return error_;
+}
 
 void CampaignPanel::updateButtons() {
   start_button_->setEnabled(plan_.has_value() && !running_);
@@ -522,7 +549,9 @@ void CampaignPanel::onProgress(const ProgressInfo& info) {
                                .arg(clock(info.eta_s)));
 }
 
-void CampaignPanel::onTrialDone(const TrialDoneInfo& info) { queue_->onTrialDone(info); }
+void CampaignPanel::onTrialDone(const TrialDoneInfo& info) {
+  queue_->onTrialDone(info);
+}
 
 void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
                                const std::shared_ptr<const bench::StoredReport>& report) {
@@ -542,7 +571,9 @@ void CampaignPanel::onFailed(const QString& message) {
   updateButtons();
 }
 
-void CampaignPanel::onLog(const QString& line) { log_label_->setText(line); }
+void CampaignPanel::onLog(const QString& line) {
+  log_label_->setText(line);
+}
 
 void CampaignPanel::setPausedState(bool paused) {
   paused_ = paused;

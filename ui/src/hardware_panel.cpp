@@ -50,10 +50,10 @@ constexpr std::uint64_t kSimulatedSeed = 1;
 QString flagNames(quint16 flags) {
   namespace b = hal::status_bit;
   QStringList names;
-  const std::pair<std::uint16_t, const char*> bits[] = {{b::kReady, "ready"},     {b::kMoving, "moving"},
-                                                        {b::kInPosition, "in-position"}, {b::kAtRate, "at-rate"},
-                                                        {b::kFault, "fault"},     {b::kEstop, "estop"},
-                                                        {b::kHomed, "homed"}};
+  const std::pair<std::uint16_t, const char*> bits[] = {
+      {b::kReady, "ready"},    {b::kMoving, "moving"}, {b::kInPosition, "in-position"},
+      {b::kAtRate, "at-rate"}, {b::kFault, "fault"},   {b::kEstop, "estop"},
+      {b::kHomed, "homed"}};
   for (const auto& [bit, name] : bits) {
     if ((flags & bit) != 0) names << name;
   }
@@ -81,7 +81,9 @@ TurntableController::TurntableController(QObject* parent) : QObject(parent) {
   (void)registered;
 }
 
-TurntableController::~TurntableController() { teardown(); }
+TurntableController::~TurntableController() {
+  teardown();
+}
 
 bool TurntableController::emergencyStop() {
   std::shared_ptr<hal::Turntable> table;
@@ -121,9 +123,9 @@ void TurntableController::teardown() {
 void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
   teardown();
   try {
-    const hal::modbus::RegisterProfile profile = endpoint.profile_file.isEmpty()
-                                                     ? hal::modbus::RegisterProfile::defaults()
-                                                     : hal::modbus::RegisterProfile::load(endpoint.profile_file.toStdString());
+    const hal::modbus::RegisterProfile profile =
+        endpoint.profile_file.isEmpty() ? hal::modbus::RegisterProfile::defaults()
+                                        : hal::modbus::RegisterProfile::load(endpoint.profile_file.toStdString());
     std::string url = endpoint.url().toStdString();
     if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) {
       // As `nfbench sim-turntable` does: the world's clock paced to wall time by a thread standing
@@ -183,7 +185,8 @@ void TurntableController::command(const char* what, F&& f) {
 }
 
 void TurntableController::moveTo(double angle_deg) {
-  command("move", [&](hal::Turntable& t) { t.moveTo(std::fmod(std::fmod(angle_deg, 360.0) + 360.0, 360.0) / kDegPerRad); });
+  command("move",
+          [&](hal::Turntable& t) { t.moveTo(std::fmod(std::fmod(angle_deg, 360.0) + 360.0, 360.0) / kDegPerRad); });
   poll();
 }
 void TurntableController::runAtRate(double rate_deg_s) {
@@ -224,7 +227,9 @@ struct ImuMonitor::Devices {
 };
 
 ImuMonitor::ImuMonitor() = default;
-ImuMonitor::~ImuMonitor() { close(); }
+ImuMonitor::~ImuMonitor() {
+  close();
+}
 
 void ImuMonitor::open(const ImuEndpoint& e) {
   close();
@@ -382,8 +387,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   // --- IMU connection (the campaign opens the IMU itself; these settings describe it)
   auto* imu_box = new QGroupBox("IMU connection");
   auto* imu_form = new QFormLayout(imu_box);
-  auto* imu_note = new QLabel("A campaign opens the IMU named by its plan's devices (or the simulated one with --sim). "
-                              "Connect here monitors an IMU on its own; disconnect it before a campaign uses the same bus.");
+  auto* imu_note = new QLabel(
+      "A campaign opens the IMU named by its plan's devices (or the simulated one with --sim). "
+      "Connect here monitors an IMU on its own; disconnect it before a campaign uses the same bus.");
   imu_note->setWordWrap(true);
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
@@ -493,11 +499,13 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(connect_button_, &QPushButton::clicked, this, &HardwarePanel::onConnectClicked);
   connect(move_button_, &QPushButton::clicked, this, [this] {
     const double a = angle_field_->value();
-    QMetaObject::invokeMethod(controller_, [c = controller_, a] { c->moveTo(a); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        controller_, [c = controller_, a] { c->moveTo(a); }, Qt::QueuedConnection);
   });
   connect(run_button_, &QPushButton::clicked, this, [this] {
     const double r = rate_field_->value();
-    QMetaObject::invokeMethod(controller_, [c = controller_, r] { c->runAtRate(r); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        controller_, [c = controller_, r] { c->runAtRate(r); }, Qt::QueuedConnection);
   });
   connect(stop_button_, &QPushButton::clicked, this,
           [this] { QMetaObject::invokeMethod(controller_, &TurntableController::stop, Qt::QueuedConnection); });
@@ -554,7 +562,9 @@ void HardwarePanel::refreshImu() {
   showImuIntegrity(s.integrity, "this panel's IMU");
 }
 
-ImuSnapshot HardwarePanel::imuSnapshot() const { return imu_ ? imu_->snapshot() : ImuSnapshot{}; }
+ImuSnapshot HardwarePanel::imuSnapshot() const {
+  return imu_ ? imu_->snapshot() : ImuSnapshot{};
+}
 
 HardwarePanel::~HardwarePanel() {
   if (imu_) imu_->close();
@@ -586,7 +596,8 @@ void HardwarePanel::onConnectClicked() {
   } else {
     connection_label_->setText("connecting...");
     const TurntableEndpoint e = endpoint();
-    QMetaObject::invokeMethod(controller_, [c = controller_, e] { c->connectTable(e); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        controller_, [c = controller_, e] { c->connectTable(e); }, Qt::QueuedConnection);
   }
 }
 
@@ -618,8 +629,8 @@ void HardwarePanel::onStatus(const TableStatusInfo& info) {
 }
 
 QString HardwarePanel::statusText() const {
-  return QString("%1 | %2 | %3 | %4").arg(angle_label_->text(), rate_label_->text(), flags_label_->text(),
-                                          fault_label_->text());
+  return QString("%1 | %2 | %3 | %4")
+      .arg(angle_label_->text(), rate_label_->text(), flags_label_->text(), fault_label_->text());
 }
 
 void HardwarePanel::emergencyStop() {

@@ -104,7 +104,9 @@ void LivePanel::clearTrial() {
   est_hi_.clear();
 }
 
-QString LivePanel::trialLabel() const { return trial_label_->text(); }
+QString LivePanel::trialLabel() const {
+  return trial_label_->text();
+}
 
 void LivePanel::drain() {
   if (worker_ == nullptr) return;

@@ -3,8 +3,8 @@
 #include <QAction>
 #include <QApplication>
 #include <QDir>
-#include <QFileDialog>
 #include <QElapsedTimer>
+#include <QFileDialog>
 #include <QFileInfo>
 #include <QLabel>
 #include <QMenuBar>
@@ -163,8 +163,9 @@ void MainWindow::buildActions() {
   bar->addAction(estop_action_);
   if (auto* button = qobject_cast<QToolButton*>(bar->widgetForAction(estop_action_))) {
     button->setObjectName("estop_button");
-    button->setStyleSheet("QToolButton { background: #c00000; color: white; font-weight: bold; font-size: 14pt;"
-                          " padding: 6px 24px; border-radius: 4px; } QToolButton:pressed { background: #800000; }");
+    button->setStyleSheet(
+        "QToolButton { background: #c00000; color: white; font-weight: bold; font-size: 14pt;"
+        " padding: 6px 24px; border-radius: 4px; } QToolButton:pressed { background: #800000; }");
   }
   bar->addSeparator();
   bar->addAction(start_action_);
@@ -226,7 +227,8 @@ void MainWindow::startCampaign() {
   campaign_->onStarted();
   tabs_->setCurrentWidget(live_);
   statusBar()->showMessage(job.resume ? "Resuming the campaign..." : "Campaign started", 5000);
-  QMetaObject::invokeMethod(worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
+  QMetaObject::invokeMethod(
+      worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
 }
 
 void MainWindow::emergencyStop() {
@@ -246,9 +248,10 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
   if (report) {
     // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI).
     try {
-      analysis_->setParameters(bench::planParameters(report->plan, campaign_->planPath().isEmpty()
-                                                                       ? std::string(".")
-                                                                       : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
+      analysis_->setParameters(
+          bench::planParameters(report->plan, campaign_->planPath().isEmpty()
+                                                  ? std::string(".")
+                                                  : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
       analysis_->recompute();
     } catch (const std::exception& e) {
       statusBar()->showMessage(QString("Analysis: %1").arg(e.what()), 10000);

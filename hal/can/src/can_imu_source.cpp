@@ -20,12 +20,16 @@ CanImuSource::CanImuSource(FrameIo& io, double sample_rate, unsigned reorder_dep
     : io_(&io), rate_(checkedRate(sample_rate)), assembler_(sample_rate, reorder_depth) {}
 
 CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, double sample_rate, unsigned reorder_depth)
-    : owned_(std::move(io)), io_(owned_.get()), rate_(checkedRate(sample_rate)), assembler_(sample_rate, reorder_depth) {}
+    : owned_(std::move(io)),
+      io_(owned_.get()),
+      rate_(checkedRate(sample_rate)),
+      assembler_(sample_rate, reorder_depth) {}
 
 ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
   using Clock = std::chrono::steady_clock;
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   // Frames keep coming past the deadline only while they are already queued; a bus carrying
   // frames but no complete sample (all foreign or corrupt) still times out after this many.
   constexpr int kFramesPastDeadline = 64;

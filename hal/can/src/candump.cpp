@@ -102,7 +102,8 @@ bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& 
   const std::size_t id_pos = iface_end + 1;
   const std::size_t id_len = hash - id_pos;
   if (id_len != 3 && id_len != 8) {
-    error = "ID at position " + std::to_string(id_pos) + " must have 3 (standard) or 8 (extended) hex digits, has " + std::to_string(id_len);
+    error = "ID at position " + std::to_string(id_pos) + " must have 3 (standard) or 8 (extended) hex digits, has " +
+            std::to_string(id_len);
     return false;
   }
   std::uint32_t id = 0;
@@ -197,7 +198,9 @@ void CandumpWriter::write(const struct can_frame& frame, double time_s) {
   ++frames_;
 }
 
-void CandumpWriter::flush() { out_.flush(); }
+void CandumpWriter::flush() {
+  out_.flush();
+}
 
 CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path), in_(path) {
   if (!in_) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
@@ -221,13 +224,16 @@ void CandumpReplayIo::writeFrame(const struct can_frame&) {
   throw HalError(HalErrorKind::kConfig, "candump log " + path_ + " is opened for replay: cannot transmit");
 }
 
-CandumpSinkIo::CandumpSinkIo(const std::string& path, std::string interface) : path_(path), writer_(path, std::move(interface)) {}
+CandumpSinkIo::CandumpSinkIo(const std::string& path, std::string interface)
+    : path_(path), writer_(path, std::move(interface)) {}
 
 IoStatus CandumpSinkIo::readFrame(struct can_frame&, double&, double) {
   throw HalError(HalErrorKind::kConfig, "candump log " + path_ + " is opened for recording: cannot receive");
 }
 
-void CandumpSinkIo::writeFrame(const struct can_frame& frame) { writer_.write(frame, time_s_ < 0 ? wallTimeNow() : time_s_); }
+void CandumpSinkIo::writeFrame(const struct can_frame& frame) {
+  writer_.write(frame, time_s_ < 0 ? wallTimeNow() : time_s_);
+}
 
 RecordingFrameIo::RecordingFrameIo(FrameIo& inner, const std::string& path, std::string interface)
     : inner_(inner), writer_(path, std::move(interface)) {}

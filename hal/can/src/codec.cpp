@@ -23,9 +23,13 @@ struct can_frame blankFrame(std::uint32_t id) {
   return f;
 }
 
-void seal(struct can_frame& f) { f.data[kCrcByte] = frameCrc(f.can_id & CAN_SFF_MASK, f.data); }
+void seal(struct can_frame& f) {
+  f.data[kCrcByte] = frameCrc(f.can_id & CAN_SFF_MASK, f.data);
+}
 
-double lsbOf(unsigned index) { return index < 3 ? kDthetaLsb : kDvLsb; }
+double lsbOf(unsigned index) {
+  return index < 3 ? kDthetaLsb : kDvLsb;
+}
 
 }  // namespace
 
@@ -38,7 +42,8 @@ struct CrcTable {
     for (int v = 0; v < 256; ++v) {
       auto crc = static_cast<std::uint8_t>(v);
       for (int b = 0; b < 8; ++b) {
-        crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ kCrcPolynomial) : static_cast<std::uint8_t>(crc << 1);
+        crc =
+            (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ kCrcPolynomial) : static_cast<std::uint8_t>(crc << 1);
       }
       entry[v] = crc;
     }
@@ -65,11 +70,16 @@ std::uint8_t frameCrc(std::uint32_t id, const std::uint8_t* payload) {
 
 const char* toString(DecodeError error) {
   switch (error) {
-    case DecodeError::kNone: return "ok";
-    case DecodeError::kErrorFrame: return "CAN error frame";
-    case DecodeError::kUnknownId: return "unknown CAN ID";
-    case DecodeError::kBadDlc: return "bad DLC (expected 8)";
-    case DecodeError::kBadCrc: return "CRC-8 mismatch";
+    case DecodeError::kNone:
+      return "ok";
+    case DecodeError::kErrorFrame:
+      return "CAN error frame";
+    case DecodeError::kUnknownId:
+      return "unknown CAN ID";
+    case DecodeError::kBadDlc:
+      return "bad DLC (expected 8)";
+    case DecodeError::kBadCrc:
+      return "CRC-8 mismatch";
   }
   return "?";
 }
@@ -131,7 +141,8 @@ struct can_frame makeStatusFrame(const ImuStatusReport& status, std::uint8_t rol
   return f;
 }
 
-std::array<struct can_frame, kFramesPerSample> SampleEncoder::encode(const est::ImuSample& sample, std::uint16_t* saturated) {
+std::array<struct can_frame, kFramesPerSample> SampleEncoder::encode(const est::ImuSample& sample,
+                                                                     std::uint16_t* saturated) {
   std::array<struct can_frame, kFramesPerSample> frames;
   const auto counter = static_cast<std::uint16_t>(sample.seq);
   constexpr double kMax = std::numeric_limits<std::int32_t>::max();
@@ -141,7 +152,9 @@ std::array<struct can_frame, kFramesPerSample> SampleEncoder::encode(const est::
     const double x = value / lsbOf(i) + residual_[i];
     std::int32_t raw;
     if (!(x >= kMin && x <= kMax)) {  // also catches NaN
-      raw = !std::isfinite(x) ? 0 : (x > 0 ? std::numeric_limits<std::int32_t>::max() : std::numeric_limits<std::int32_t>::min());
+      raw = !std::isfinite(x)
+                ? 0
+                : (x > 0 ? std::numeric_limits<std::int32_t>::max() : std::numeric_limits<std::int32_t>::min());
       residual_[i] = 0.0;
       if (saturated) *saturated |= i < 3 ? kBitGyroSaturated : kBitAccelSaturated;
     } else {
@@ -170,11 +183,22 @@ SampleAssembler::SampleAssembler(double sample_rate, unsigned reorder_depth)
 void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
   DecodedFrame d;
   switch (decodeFrame(frame, d)) {
-    case DecodeError::kErrorFrame: ++integrity_.error_frames; return;
-    case DecodeError::kUnknownId: ++integrity_.unknown_frames; return;
-    case DecodeError::kBadDlc: ++integrity_.frames; ++integrity_.bad_dlc; return;
-    case DecodeError::kBadCrc: ++integrity_.frames; ++integrity_.crc_errors; return;
-    case DecodeError::kNone: break;
+    case DecodeError::kErrorFrame:
+      ++integrity_.error_frames;
+      return;
+    case DecodeError::kUnknownId:
+      ++integrity_.unknown_frames;
+      return;
+    case DecodeError::kBadDlc:
+      ++integrity_.frames;
+      ++integrity_.bad_dlc;
+      return;
+    case DecodeError::kBadCrc:
+      ++integrity_.frames;
+      ++integrity_.crc_errors;
+      return;
+    case DecodeError::kNone:
+      break;
   }
   ++integrity_.frames;
   const unsigned rc_slot = d.kind == FrameKind::kStatus ? kFramesPerSample : d.index;
@@ -194,7 +218,8 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
     seq = d.counter16;
     newest_ = next_ = seq;
   } else {
-    const auto delta = static_cast<std::int16_t>(static_cast<std::uint16_t>(d.counter16 - static_cast<std::uint16_t>(newest_)));
+    const auto delta =
+        static_cast<std::int16_t>(static_cast<std::uint16_t>(d.counter16 - static_cast<std::uint16_t>(newest_)));
     if (delta < 0 && newest_ < static_cast<std::uint64_t>(-static_cast<int>(delta))) {
       if (d.index == 0) ++integrity_.out_of_order_samples;  // before the first counter we saw
       return;

@@ -6,9 +6,9 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <algorithm>
 #include <cstring>
 #include <ctime>
 
@@ -17,23 +17,45 @@
 
 namespace nf::hal::can {
 
-int SocketApi::socket(int domain, int type, int protocol) { return ::socket(domain, type, protocol); }
-int SocketApi::bind(int fd, const struct sockaddr* addr, socklen_t len) { return ::bind(fd, addr, len); }
-int SocketApi::ioctl(int fd, unsigned long request, void* arg) { return ::ioctl(fd, request, arg); }
+int SocketApi::socket(int domain, int type, int protocol) {
+  return ::socket(domain, type, protocol);
+}
+int SocketApi::bind(int fd, const struct sockaddr* addr, socklen_t len) {
+  return ::bind(fd, addr, len);
+}
+int SocketApi::ioctl(int fd, unsigned long request, void* arg) {
+  return ::ioctl(fd, request, arg);
+}
 int SocketApi::setsockopt(int fd, int level, int name, const void* value, socklen_t len) {
   return ::setsockopt(fd, level, name, value, len);
 }
 int SocketApi::getsockopt(int fd, int level, int name, void* value, socklen_t* len) {
   return ::getsockopt(fd, level, name, value, len);
 }
-ssize_t SocketApi::recvmsg(int fd, struct msghdr* msg, int flags) { return ::recvmsg(fd, msg, flags); }
-ssize_t SocketApi::send(int fd, const void* buf, std::size_t count, int flags) { return ::send(fd, buf, count, flags); }
-int SocketApi::sendmmsg(int fd, struct mmsghdr* msgs, unsigned int n, int flags) { return ::sendmmsg(fd, msgs, n, flags); }
-ssize_t SocketApi::read(int fd, void* buf, std::size_t count) { return ::read(fd, buf, count); }
-ssize_t SocketApi::write(int fd, const void* buf, std::size_t count) { return ::write(fd, buf, count); }
-int SocketApi::poll(struct pollfd* fds, nfds_t n, int timeout_ms) { return ::poll(fds, n, timeout_ms); }
-int SocketApi::shutdown(int fd, int how) { return ::shutdown(fd, how); }
-int SocketApi::close(int fd) { return ::close(fd); }
+ssize_t SocketApi::recvmsg(int fd, struct msghdr* msg, int flags) {
+  return ::recvmsg(fd, msg, flags);
+}
+ssize_t SocketApi::send(int fd, const void* buf, std::size_t count, int flags) {
+  return ::send(fd, buf, count, flags);
+}
+int SocketApi::sendmmsg(int fd, struct mmsghdr* msgs, unsigned int n, int flags) {
+  return ::sendmmsg(fd, msgs, n, flags);
+}
+ssize_t SocketApi::read(int fd, void* buf, std::size_t count) {
+  return ::read(fd, buf, count);
+}
+ssize_t SocketApi::write(int fd, const void* buf, std::size_t count) {
+  return ::write(fd, buf, count);
+}
+int SocketApi::poll(struct pollfd* fds, nfds_t n, int timeout_ms) {
+  return ::poll(fds, n, timeout_ms);
+}
+int SocketApi::shutdown(int fd, int how) {
+  return ::shutdown(fd, how);
+}
+int SocketApi::close(int fd) {
+  return ::close(fd);
+}
 SocketApi& SocketApi::system() {
   static SocketApi api;
   return api;
@@ -69,14 +91,17 @@ enum class Readable { kReady, kNotYet, kTimeout };
 
 Readable waitReadable(SocketApi& api, int fd, const std::string& description, bool forever,
                       Clock::time_point deadline) {
-  struct pollfd p{fd, POLLIN, 0};
+  struct pollfd p {
+    fd, POLLIN, 0
+  };
   const int r = api.poll(&p, 1, sliceMs(forever, deadline));
   if (r < 0) {
     if (errno == EINTR) return Readable::kNotYet;
     throwErrno(HalErrorKind::kSystem, "poll", description, errno);
   }
   if (r == 0) return !forever && Clock::now() >= deadline ? Readable::kTimeout : Readable::kNotYet;
-  if (p.revents & POLLNVAL) throw HalError(HalErrorKind::kSystem, "poll on " + description + ": file descriptor not open");
+  if (p.revents & POLLNVAL)
+    throw HalError(HalErrorKind::kSystem, "poll on " + description + ": file descriptor not open");
   return Readable::kReady;
 }
 
@@ -90,7 +115,9 @@ struct Received {
 
 Received receiveStamped(SocketApi& api, int fd, unsigned char* buf, std::size_t size) {
   Received r;
-  struct iovec iov{buf, size};
+  struct iovec iov {
+    buf, size
+  };
   alignas(struct cmsghdr) unsigned char control[CMSG_SPACE(sizeof(struct timeval))];
   struct msghdr m;
   std::memset(&m, 0, sizeof m);
@@ -138,7 +165,8 @@ void FdFrameIo::interrupt() {
 
 IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   bool wait_first = false;  // try a non-blocking read before any poll (see readFrame)
   for (;;) {
     if (ahead_end_ - ahead_begin_ >= CAN_MTU) {
@@ -175,7 +203,8 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
     if (n == 0) {
       if (ahead_end_ > 0) {
         throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
-                                                    std::to_string(ahead_end_) + " of " + std::to_string(CAN_MTU) + " bytes)");
+                                                    std::to_string(ahead_end_) + " of " + std::to_string(CAN_MTU) +
+                                                    " bytes)");
       }
       return IoStatus::kEndOfStream;
     }
@@ -188,7 +217,8 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
 IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
   if (is_socket_ && !record_oriented_) return readStreamFrame(frame, rx_time_s, timeout_s);
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   // Sockets are read with MSG_DONTWAIT before any poll: when frames are queued (the simulated
   // IMU running ahead) that is one system call per frame instead of two.
   bool wait_first = !is_socket_;
@@ -226,7 +256,8 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
     if (n == 0) {
       if (have_ > 0) {
         throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
-                                                    std::to_string(have_) + " of " + std::to_string(CAN_MTU) + " bytes)");
+                                                    std::to_string(have_) + " of " + std::to_string(CAN_MTU) +
+                                                    " bytes)");
       }
       return IoStatus::kEndOfStream;
     }
@@ -245,7 +276,9 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
 }
 
 void FdFrameIo::waitWritable(int err) {
-  struct pollfd p{fd_, POLLOUT, 0};
+  struct pollfd p {
+    fd_, POLLOUT, 0
+  };
   // CAN_RAW reports POLLOUT even when the device queue is full (ENOBUFS): the short slice bounds
   // the spin.
   api_.poll(&p, 1, err == ENOBUFS ? 1 : kPollSliceMs);
@@ -253,7 +286,8 @@ void FdFrameIo::waitWritable(int err) {
 
 void FdFrameIo::throwWriteError(int err, const char* call) {
   if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) {
-    throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": peer closed (" + std::strerror(err) + ")");
+    throw HalError(HalErrorKind::kConnection,
+                   "write to " + description_ + ": peer closed (" + std::strerror(err) + ")");
   }
   throwErrno(HalErrorKind::kSystem, call, description_, err);
 }
@@ -263,7 +297,8 @@ void FdFrameIo::writeBytes(const unsigned char* bytes, std::size_t size) {
   while (off < size) {
     if (interrupted_) throw HalError(HalErrorKind::kConnection, "write to " + description_ + ": interrupted");
     // MSG_NOSIGNAL: a vanished peer is an error to report, not a SIGPIPE that kills the process.
-    const ssize_t n = is_socket_ ? api_.send(fd_, bytes + off, size - off, MSG_NOSIGNAL) : api_.write(fd_, bytes + off, size - off);
+    const ssize_t n =
+        is_socket_ ? api_.send(fd_, bytes + off, size - off, MSG_NOSIGNAL) : api_.write(fd_, bytes + off, size - off);
     if (n < 0) {
       const int err = errno;
       if (err == EINTR) continue;
@@ -317,7 +352,8 @@ void FdFrameIo::writeFrames(const struct can_frame* frames, std::size_t count) {
 std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api) {
   const std::string what = "CAN interface '" + interface + "'";
   if (interface.empty() || interface.size() >= IFNAMSIZ) {
-    throw HalError(HalErrorKind::kConfig, what + ": interface name must be 1-" + std::to_string(IFNAMSIZ - 1) + " characters");
+    throw HalError(HalErrorKind::kConfig,
+                   what + ": interface name must be 1-" + std::to_string(IFNAMSIZ - 1) + " characters");
   }
   const int fd = api.socket(PF_CAN, SOCK_RAW, CAN_RAW);
   if (fd < 0) {
@@ -336,10 +372,13 @@ std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi
   std::memcpy(ifr.ifr_name, interface.c_str(), interface.size());
   if (api.ioctl(fd, SIOCGIFINDEX, &ifr) < 0) fail("ioctl(SIOCGIFINDEX)");
   // Only standard-ID data frames 0x100..0x107 pass (EFF and RTR bits are part of the match).
-  struct can_filter filter{kFilterId, kFilterMask | CAN_EFF_FLAG | CAN_RTR_FLAG};
+  struct can_filter filter {
+    kFilterId, kFilterMask | CAN_EFF_FLAG | CAN_RTR_FLAG
+  };
   if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter) < 0) fail("setsockopt(CAN_RAW_FILTER)");
   const can_err_mask_t err_mask = CAN_ERR_MASK;
-  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) fail("setsockopt(CAN_RAW_ERR_FILTER)");
+  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0)
+    fail("setsockopt(CAN_RAW_ERR_FILTER)");
   const int on = 1;
   if (api.setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) < 0) fail("setsockopt(SO_TIMESTAMP)");
   struct sockaddr_can addr;

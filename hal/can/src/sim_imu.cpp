@@ -26,9 +26,13 @@ SimImu::SimImu(FrameIo& out, SampleFn next, SimImuConfig config)
   }
 }
 
-SimImu::~SimImu() { stop(); }
+SimImu::~SimImu() {
+  stop();
+}
 
-void SimImu::start() { thread_ = std::thread([this] { loop(); }); }
+void SimImu::start() {
+  thread_ = std::thread([this] { loop(); });
+}
 
 void SimImu::stop() {
   stop_ = true;
@@ -42,7 +46,9 @@ void SimImu::join() {
   if (thread_.joinable()) thread_.join();
 }
 
-void SimImu::run() { loop(); }
+void SimImu::run() {
+  loop();
+}
 
 std::string SimImu::error() const {
   std::lock_guard<std::mutex> lock(error_mutex_);
@@ -75,7 +81,8 @@ void SimImu::sendSample(const std::array<struct can_frame, kFramesPerSample>& fr
 }
 
 void SimImu::loop() {
-  const auto status_every = static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
+  const auto status_every =
+      static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
   std::uint16_t flags = config_.bit_flags;
   std::uint64_t stall_until = 0;  // samples with seq < this are not sent
   bool stalling = false;
@@ -91,7 +98,9 @@ void SimImu::loop() {
       for (const Fault& f : config_.faults) {
         if (f.seq != s.seq) continue;
         switch (f.kind) {
-          case FaultKind::kDropFrame: drop |= 1u << f.frame; break;
+          case FaultKind::kDropFrame:
+            drop |= 1u << f.frame;
+            break;
           case FaultKind::kStallVirtual:
             stalling = true;
             stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
@@ -100,11 +109,18 @@ void SimImu::loop() {
             flush();  // what was sent before the stall arrives before it
             std::this_thread::sleep_for(std::chrono::duration<double>(f.duration_s));
             break;
-          case FaultKind::kReorder: reorder = true; break;
-          case FaultKind::kDuplicate: duplicate = true; break;
-          case FaultKind::kBurst: burst_left = std::max<std::uint64_t>(burst_left, f.count); break;
+          case FaultKind::kReorder:
+            reorder = true;
+            break;
+          case FaultKind::kDuplicate:
+            duplicate = true;
+            break;
+          case FaultKind::kBurst:
+            burst_left = std::max<std::uint64_t>(burst_left, f.count);
+            break;
           case FaultKind::kCorruptCrc:
-          case FaultKind::kBadDlc: break;  // applied to the encoded frame below
+          case FaultKind::kBadDlc:
+            break;  // applied to the encoded frame below
         }
       }
       if (stalling && s.seq < stall_until) continue;  // the IMU is silent: nothing encoded, counters unused

@@ -161,7 +161,9 @@ void SlcanFrameIo::interrupt() {
   api_.shutdown(fd_, SHUT_RDWR);
 }
 
-void SlcanFrameIo::sendLine(const std::string& line) { sendRaw(line + kSlcanOk); }
+void SlcanFrameIo::sendLine(const std::string& line) {
+  sendRaw(line + kSlcanOk);
+}
 
 void SlcanFrameIo::sendRaw(const std::string& out) {
   std::size_t off = 0;
@@ -173,7 +175,9 @@ void SlcanFrameIo::sendRaw(const std::string& out) {
       const int err = errno;
       if (err == EINTR) continue;
       if (err == EAGAIN || err == EWOULDBLOCK) {
-        struct pollfd p{fd_, POLLOUT, 0};
+        struct pollfd p {
+          fd_, POLLOUT, 0
+        };
         api_.poll(&p, 1, 100);
         continue;
       }
@@ -189,7 +193,8 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     if (options_.role == SlcanRole::kHost && !pending_commands_.empty()) {
       const std::string cmd = pending_commands_.front();
       pending_commands_.pop_front();
-      throw HalError(HalErrorKind::kDeviceException, "SLCAN adapter on " + description_ + " refused command '" + cmd + "' (BEL)");
+      throw HalError(HalErrorKind::kDeviceException,
+                     "SLCAN adapter on " + description_ + " refused command '" + cmd + "' (BEL)");
     }
     ++adapter_errors_;
     return;
@@ -221,8 +226,14 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
   if (options_.role == SlcanRole::kHost) return;  // z/Z transmit acks, version or status replies
   // Adapter role: answer the host's commands as a Lawicel CANUSB does.
   switch (c) {
-    case 'O': open_ = true; answer(""); return;
-    case 'C': open_ = false; answer(""); return;
+    case 'O':
+      open_ = true;
+      answer("");
+      return;
+    case 'C':
+      open_ = false;
+      answer("");
+      return;
     case 'S':
     case 's':
       if (open_) {
@@ -231,10 +242,23 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
         answer("");
       }
       return;
-    case 'V': answer("V1013"); return;
-    case 'N': answer("NNFB1"); return;
-    case 'F': answer("F00"); return;
-    case 'Z': case 'X': case 'W': case 'M': case 'm': case 'Q': answer(""); return;
+    case 'V':
+      answer("V1013");
+      return;
+    case 'N':
+      answer("NNFB1");
+      return;
+    case 'F':
+      answer("F00");
+      return;
+    case 'Z':
+    case 'X':
+    case 'W':
+    case 'M':
+    case 'm':
+    case 'Q':
+      answer("");
+      return;
     default:
       ++bad_lines_;
       last_bad_line_ = "SLCAN command '" + line + "' from " + description_ + ": unknown";
@@ -244,7 +268,9 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
 
 bool SlcanFrameIo::pump(double timeout_s, bool forever) {
   if (eof_ || interrupted_) return false;
-  struct pollfd p{fd_, POLLIN, 0};
+  struct pollfd p {
+    fd_, POLLIN, 0
+  };
   int ms = forever ? 100 : static_cast<int>(timeout_s * 1000.0 + 0.999);
   if (ms > 100) ms = 100;  // slices, so interrupt() is seen on ttys too
   const int r = api_.poll(&p, 1, ms);
@@ -283,7 +309,8 @@ bool SlcanFrameIo::pump(double timeout_s, bool forever) {
       // the rest of an overlong line
     } else if (buffer_.size() >= kSlcanMaxLine) {
       ++bad_lines_;
-      last_bad_line_ = "SLCAN line from " + description_ + " longer than " + std::to_string(kSlcanMaxLine) + " characters";
+      last_bad_line_ =
+          "SLCAN line from " + description_ + " longer than " + std::to_string(kSlcanMaxLine) + " characters";
       buffer_.clear();
       discarding_ = true;
     } else {
@@ -295,7 +322,8 @@ bool SlcanFrameIo::pump(double timeout_s, bool forever) {
 
 IoStatus SlcanFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   for (;;) {
     if (!frames_.empty()) {
       frame = frames_.front().first;
@@ -315,11 +343,15 @@ void SlcanFrameIo::writeFrame(const struct can_frame& frame) {
     // host's commands are answered here (this thread is the adapter's only reader until then).
     while (!open_) {
       if (interrupted_) throw HalError(HalErrorKind::kConnection, "SLCAN write to " + description_ + ": interrupted");
-      if (!pump(0.1, false)) throw HalError(HalErrorKind::kConnection, "SLCAN host on " + description_ + " disconnected before opening the channel");
+      if (!pump(0.1, false))
+        throw HalError(HalErrorKind::kConnection,
+                       "SLCAN host on " + description_ + " disconnected before opening the channel");
     }
     // Process commands that arrived meanwhile (e.g. "C") without blocking.
     while (!eof_) {
-      struct pollfd p{fd_, POLLIN, 0};
+      struct pollfd p {
+        fd_, POLLIN, 0
+      };
       if (api_.poll(&p, 1, 0) <= 0) break;
       pump(0.0, false);
     }
@@ -375,20 +407,43 @@ std::unique_ptr<SlcanFrameIo> openSlcan(const std::string& where, const SlcanOpt
   cfmakeraw(&tio);
   speed_t speed;
   switch (options.tty_baud) {
-    case 9600: speed = B9600; break;
-    case 19200: speed = B19200; break;
-    case 38400: speed = B38400; break;
-    case 57600: speed = B57600; break;
-    case 115200: speed = B115200; break;
-    case 230400: speed = B230400; break;
-    case 460800: speed = B460800; break;
-    case 921600: speed = B921600; break;
-    case 1000000: speed = B1000000; break;
-    case 2000000: speed = B2000000; break;
-    case 3000000: speed = B3000000; break;
+    case 9600:
+      speed = B9600;
+      break;
+    case 19200:
+      speed = B19200;
+      break;
+    case 38400:
+      speed = B38400;
+      break;
+    case 57600:
+      speed = B57600;
+      break;
+    case 115200:
+      speed = B115200;
+      break;
+    case 230400:
+      speed = B230400;
+      break;
+    case 460800:
+      speed = B460800;
+      break;
+    case 921600:
+      speed = B921600;
+      break;
+    case 1000000:
+      speed = B1000000;
+      break;
+    case 2000000:
+      speed = B2000000;
+      break;
+    case 3000000:
+      speed = B3000000;
+      break;
     default:
       ::close(fd);
-      throw HalError(HalErrorKind::kConfig, "SLCAN device " + where + ": tty_baud " + std::to_string(options.tty_baud) + " is not a standard rate");
+      throw HalError(HalErrorKind::kConfig, "SLCAN device " + where + ": tty_baud " + std::to_string(options.tty_baud) +
+                                                " is not a standard rate");
   }
   cfsetispeed(&tio, speed);
   cfsetospeed(&tio, speed);
@@ -405,7 +460,8 @@ std::unique_ptr<SlcanFrameIo> openSlcan(const std::string& where, const SlcanOpt
 
 TcpListener::TcpListener(const std::string& host, int port) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) throw HalError(HalErrorKind::kSystem, std::string("socket(AF_INET) for the TCP listener: ") + std::strerror(errno));
+  if (fd_ < 0)
+    throw HalError(HalErrorKind::kSystem, std::string("socket(AF_INET) for the TCP listener: ") + std::strerror(errno));
   const int one = 1;
   ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   struct sockaddr_in addr;
@@ -419,7 +475,8 @@ TcpListener::TcpListener(const std::string& host, int port) {
   if (::bind(fd_, reinterpret_cast<struct sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd_, 1) != 0) {
     const int err = errno;
     ::close(fd_);
-    throw HalError(HalErrorKind::kSystem, "bind/listen on " + host + ":" + std::to_string(port) + ": " + std::strerror(err));
+    throw HalError(HalErrorKind::kSystem,
+                   "bind/listen on " + host + ":" + std::to_string(port) + ": " + std::strerror(err));
   }
   socklen_t len = sizeof addr;
   ::getsockname(fd_, reinterpret_cast<struct sockaddr*>(&addr), &len);
@@ -431,7 +488,9 @@ TcpListener::~TcpListener() {
 }
 
 int TcpListener::accept(double timeout_s) {
-  struct pollfd p{fd_, POLLIN, 0};
+  struct pollfd p {
+    fd_, POLLIN, 0
+  };
   const int r = ::poll(&p, 1, static_cast<int>(timeout_s * 1000));
   if (r < 0) throw HalError(HalErrorKind::kSystem, std::string("poll on TCP listener: ") + std::strerror(errno));
   if (r == 0) return -1;

@@ -43,25 +43,38 @@ std::string describe(const char* fn, const std::string& what, std::uint16_t addr
 
 const char* exceptionName(std::uint8_t code) {
   switch (code) {
-    case exception_code::kIllegalFunction: return "illegal function";
-    case exception_code::kIllegalDataAddress: return "illegal data address";
-    case exception_code::kIllegalDataValue: return "illegal data value";
-    case exception_code::kServerDeviceFailure: return "server device failure";
-    case exception_code::kAcknowledge: return "acknowledge";
-    case exception_code::kServerDeviceBusy: return "server device busy";
-    case exception_code::kMemoryParityError: return "memory parity error";
-    case exception_code::kGatewayPathUnavailable: return "gateway path unavailable";
-    case exception_code::kGatewayTargetFailed: return "gateway target device failed to respond";
+    case exception_code::kIllegalFunction:
+      return "illegal function";
+    case exception_code::kIllegalDataAddress:
+      return "illegal data address";
+    case exception_code::kIllegalDataValue:
+      return "illegal data value";
+    case exception_code::kServerDeviceFailure:
+      return "server device failure";
+    case exception_code::kAcknowledge:
+      return "acknowledge";
+    case exception_code::kServerDeviceBusy:
+      return "server device busy";
+    case exception_code::kMemoryParityError:
+      return "memory parity error";
+    case exception_code::kGatewayPathUnavailable:
+      return "gateway path unavailable";
+    case exception_code::kGatewayTargetFailed:
+      return "gateway target device failed to respond";
   }
   return "unknown exception";
 }
 
 std::string functionName(std::uint8_t function) {
   switch (function) {
-    case function_code::kReadHoldingRegisters: return "read holding registers";
-    case function_code::kReadInputRegisters: return "read input registers";
-    case function_code::kWriteSingleRegister: return "write single register";
-    case function_code::kWriteMultipleRegisters: return "write multiple registers";
+    case function_code::kReadHoldingRegisters:
+      return "read holding registers";
+    case function_code::kReadInputRegisters:
+      return "read input registers";
+    case function_code::kWriteSingleRegister:
+      return "write single register";
+    case function_code::kWriteMultipleRegisters:
+      return "write multiple registers";
   }
   char buf[16];
   std::snprintf(buf, sizeof buf, "function 0x%02x", function);
@@ -127,7 +140,9 @@ ModbusTurntable::~ModbusTurntable() {
   }
 }
 
-ModbusTurntable::Channel& ModbusTurntable::auxChannel() { return aux_ ? *aux_ : *main_; }
+ModbusTurntable::Channel& ModbusTurntable::auxChannel() {
+  return aux_ ? *aux_ : *main_;
+}
 
 void ModbusTurntable::openChannel(Channel& ch) {
   // libmodbus's TCP connect waits for the response timeout, so it doubles as connect timeout.
@@ -182,10 +197,10 @@ void ModbusTurntable::ensureConnected(Channel& ch, bool force) {
       backoff = std::min(backoff * 2, options_.reconnect_max_backoff);
     }
   }
-  throw ModbusError(HalErrorKind::kConnection,
-                    "modbus: connect " + url_.toString() + " failed after " + std::to_string(attempts) +
-                        " attempt(s): " + last,
-                    0, "", 0, unit_id_);
+  throw ModbusError(
+      HalErrorKind::kConnection,
+      "modbus: connect " + url_.toString() + " failed after " + std::to_string(attempts) + " attempt(s): " + last, 0,
+      "", 0, unit_id_);
 }
 
 void ModbusTurntable::throwTransactionError(Channel& ch, int err, std::uint8_t function, const std::string& what,
@@ -201,29 +216,30 @@ void ModbusTurntable::throwTransactionError(Channel& ch, int err, std::uint8_t f
   closeChannel(ch);
   if (err == ETIMEDOUT) {
     throw ModbusError(HalErrorKind::kTimeout,
-                      what + ": no reply within " + std::to_string(options_.response_timeout.count()) + " ms",
-                      function, register_name, address, unit_id_);
+                      what + ": no reply within " + std::to_string(options_.response_timeout.count()) + " ms", function,
+                      register_name, address, unit_id_);
   }
   if (err >= EMBBADCRC && err <= EMBBADSLAVE) {
     throw ModbusError(HalErrorKind::kProtocol, what + ": bad reply: " + modbus_strerror(err), function, register_name,
                       address, unit_id_);
   }
-  throw ModbusError(HalErrorKind::kConnection, what + ": " + modbus_strerror(err), function, register_name,
-                    address, unit_id_);
+  throw ModbusError(HalErrorKind::kConnection, what + ": " + modbus_strerror(err), function, register_name, address,
+                    unit_id_);
 }
 
-void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count,
-                                std::uint16_t* dst, const std::string& what) {
+void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count, std::uint16_t* dst,
+                                const std::string& what) {
   const bool input = table == RegisterTable::kInput;
   const std::uint8_t function = input ? function_code::kReadInputRegisters : function_code::kReadHoldingRegisters;
   const std::string label = describe(functionName(function).c_str(), what, first, count, unit_id_);
-  const int rc = input ? modbus_read_input_registers(ch.ctx, first, count, dst)
-                       : modbus_read_registers(ch.ctx, first, count, dst);
-  const std::string bare = what.size() >= 2 && what.front() == '\'' && what.back() == '\'' ? what.substr(1, what.size() - 2) : what;
+  const int rc =
+      input ? modbus_read_input_registers(ch.ctx, first, count, dst) : modbus_read_registers(ch.ctx, first, count, dst);
+  const std::string bare =
+      what.size() >= 2 && what.front() == '\'' && what.back() == '\'' ? what.substr(1, what.size() - 2) : what;
   if (rc == -1) throwTransactionError(ch, errno, function, label, bare, first);
   if (rc != count) {
-    throw ModbusError(HalErrorKind::kProtocol, label + ": " + std::to_string(rc) + " registers in the reply",
-                      function, what, first, unit_id_);
+    throw ModbusError(HalErrorKind::kProtocol, label + ": " + std::to_string(rc) + " registers in the reply", function,
+                      what, first, unit_id_);
   }
 }
 
@@ -252,10 +268,10 @@ void ModbusTurntable::command(Channel& ch, TurntableCommand cmd) {
       readBlock(ch, RegisterTable::kInput, profile_.fault_code.address, 1, words, "'fault_code'");
       const auto fault = static_cast<TurntableFault>(words[0]);
       if ((flags & (status_bit::kFault | status_bit::kEstop)) != 0) {
-        throw ModbusError(HalErrorKind::kDeviceFault,
-                          std::string(e.what()) + ": refused while fault '" + toString(fault) +
-                              "' is latched (clear it first)",
-                          e.function(), e.registerName(), e.address(), e.unitId(), e.exceptionCode());
+        throw ModbusError(
+            HalErrorKind::kDeviceFault,
+            std::string(e.what()) + ": refused while fault '" + toString(fault) + "' is latched (clear it first)",
+            e.function(), e.registerName(), e.address(), e.unitId(), e.exceptionCode());
       }
     } catch (const ModbusError& inner) {
       if (inner.kind() == HalErrorKind::kDeviceFault) throw;
@@ -309,7 +325,9 @@ void ModbusTurntable::disconnect() {
   if (!failure.empty()) throw HalError(HalErrorKind::kConnection, "disconnect: stop not confirmed: " + failure);
 }
 
-bool ModbusTurntable::isConnected() const { return want_connected_ && main_->connected; }
+bool ModbusTurntable::isConnected() const {
+  return want_connected_ && main_->connected;
+}
 
 void ModbusTurntable::moveTo(double angle_rad) {
   if (!(angle_rad >= 0.0 && angle_rad < kTwoPi)) {

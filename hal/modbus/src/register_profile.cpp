@@ -16,15 +16,21 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void configError(const std::string& what) { throw HalError(HalErrorKind::kConfig, what); }
+[[noreturn]] void configError(const std::string& what) {
+  throw HalError(HalErrorKind::kConfig, what);
+}
 
 std::uint32_t join32(WordOrder order, const std::uint16_t* w) {
   auto swap = [](std::uint16_t v) { return static_cast<std::uint16_t>((v >> 8) | (v << 8)); };
   switch (order) {
-    case WordOrder::kABCD: return (std::uint32_t{w[0]} << 16) | w[1];
-    case WordOrder::kCDAB: return (std::uint32_t{w[1]} << 16) | w[0];
-    case WordOrder::kBADC: return (std::uint32_t{swap(w[0])} << 16) | swap(w[1]);
-    case WordOrder::kDCBA: return (std::uint32_t{swap(w[1])} << 16) | swap(w[0]);
+    case WordOrder::kABCD:
+      return (std::uint32_t{w[0]} << 16) | w[1];
+    case WordOrder::kCDAB:
+      return (std::uint32_t{w[1]} << 16) | w[0];
+    case WordOrder::kBADC:
+      return (std::uint32_t{swap(w[0])} << 16) | swap(w[1]);
+    case WordOrder::kDCBA:
+      return (std::uint32_t{swap(w[1])} << 16) | swap(w[0]);
   }
   return 0;
 }
@@ -34,10 +40,22 @@ void split32(WordOrder order, std::uint32_t v, std::uint16_t* w) {
   const auto hi = static_cast<std::uint16_t>(v >> 16);
   const auto lo = static_cast<std::uint16_t>(v & 0xFFFFu);
   switch (order) {
-    case WordOrder::kABCD: w[0] = hi; w[1] = lo; break;
-    case WordOrder::kCDAB: w[0] = lo; w[1] = hi; break;
-    case WordOrder::kBADC: w[0] = swap(hi); w[1] = swap(lo); break;
-    case WordOrder::kDCBA: w[0] = swap(lo); w[1] = swap(hi); break;
+    case WordOrder::kABCD:
+      w[0] = hi;
+      w[1] = lo;
+      break;
+    case WordOrder::kCDAB:
+      w[0] = lo;
+      w[1] = hi;
+      break;
+    case WordOrder::kBADC:
+      w[0] = swap(hi);
+      w[1] = swap(lo);
+      break;
+    case WordOrder::kDCBA:
+      w[0] = swap(lo);
+      w[1] = swap(hi);
+      break;
   }
 }
 
@@ -81,7 +99,9 @@ constexpr Slot kSlots[] = {
     {"command_ack", RegisterTable::kInput, &RegisterProfile::command_ack, true},
 };
 
-const char* tableKey(RegisterTable t) { return t == RegisterTable::kHolding ? "holding" : "input"; }
+const char* tableKey(RegisterTable t) {
+  return t == RegisterTable::kHolding ? "holding" : "input";
+}
 
 RegisterSpec parseSpec(const json& j, const std::string& key, RegisterTable table, const std::string& field) {
   if (!j.is_object()) configError(field + ": expected an object {\"address\": N, \"type\": T}");
@@ -144,26 +164,37 @@ std::uint16_t parseU16(const json& root, const char* key, std::uint16_t fallback
 
 const char* toString(RegisterType type) {
   switch (type) {
-    case RegisterType::kUint16: return "uint16";
-    case RegisterType::kInt16: return "int16";
-    case RegisterType::kUint32: return "uint32";
-    case RegisterType::kInt32: return "int32";
-    case RegisterType::kFloat32: return "float32";
+    case RegisterType::kUint16:
+      return "uint16";
+    case RegisterType::kInt16:
+      return "int16";
+    case RegisterType::kUint32:
+      return "uint32";
+    case RegisterType::kInt32:
+      return "int32";
+    case RegisterType::kFloat32:
+      return "float32";
   }
   return "unknown";
 }
 
 const char* toString(WordOrder order) {
   switch (order) {
-    case WordOrder::kABCD: return "ABCD";
-    case WordOrder::kCDAB: return "CDAB";
-    case WordOrder::kBADC: return "BADC";
-    case WordOrder::kDCBA: return "DCBA";
+    case WordOrder::kABCD:
+      return "ABCD";
+    case WordOrder::kCDAB:
+      return "CDAB";
+    case WordOrder::kBADC:
+      return "BADC";
+    case WordOrder::kDCBA:
+      return "DCBA";
   }
   return "unknown";
 }
 
-const char* toString(RegisterTable table) { return tableKey(table); }
+const char* toString(RegisterTable table) {
+  return tableKey(table);
+}
 
 int registerCount(RegisterType type) {
   return (type == RegisterType::kUint16 || type == RegisterType::kInt16) ? 1 : 2;
@@ -178,18 +209,22 @@ void encode(const RegisterSpec& spec, WordOrder order, double value, std::uint16
     const double r = std::round(raw);
     if (!(r >= lo && r <= hi)) {
       std::ostringstream s;
-      s << "register '" << spec.name << "': " << value << " does not fit " << toString(spec.type)
-        << " with scale " << spec.scale;
+      s << "register '" << spec.name << "': " << value << " does not fit " << toString(spec.type) << " with scale "
+        << spec.scale;
       configError(s.str());
     }
     return r;
   };
   switch (spec.type) {
-    case RegisterType::kUint16: words[0] = static_cast<std::uint16_t>(checked(0, 65535)); return;
+    case RegisterType::kUint16:
+      words[0] = static_cast<std::uint16_t>(checked(0, 65535));
+      return;
     case RegisterType::kInt16:
       words[0] = static_cast<std::uint16_t>(static_cast<std::int16_t>(checked(-32768, 32767)));
       return;
-    case RegisterType::kUint32: split32(order, static_cast<std::uint32_t>(checked(0, 4294967295.0)), words); return;
+    case RegisterType::kUint32:
+      split32(order, static_cast<std::uint32_t>(checked(0, 4294967295.0)), words);
+      return;
     case RegisterType::kInt32:
       split32(order, static_cast<std::uint32_t>(static_cast<std::int32_t>(checked(-2147483648.0, 2147483647.0))),
               words);
@@ -208,10 +243,18 @@ void encode(const RegisterSpec& spec, WordOrder order, double value, std::uint16
 double decode(const RegisterSpec& spec, WordOrder order, const std::uint16_t* words) {
   double raw = 0.0;
   switch (spec.type) {
-    case RegisterType::kUint16: raw = words[0]; break;
-    case RegisterType::kInt16: raw = static_cast<std::int16_t>(words[0]); break;
-    case RegisterType::kUint32: raw = join32(order, words); break;
-    case RegisterType::kInt32: raw = static_cast<std::int32_t>(join32(order, words)); break;
+    case RegisterType::kUint16:
+      raw = words[0];
+      break;
+    case RegisterType::kInt16:
+      raw = static_cast<std::int16_t>(words[0]);
+      break;
+    case RegisterType::kUint32:
+      raw = join32(order, words);
+      break;
+    case RegisterType::kInt32:
+      raw = static_cast<std::int32_t>(join32(order, words));
+      break;
     case RegisterType::kFloat32: {
       const std::uint32_t bits = join32(order, words);
       float f = 0.0f;
@@ -253,8 +296,8 @@ RegisterProfile RegisterProfile::fromJson(const std::string& text, const std::st
     configError(source + ": not valid JSON (" + e.what() + ")");
   }
   if (!root.is_object()) configError(source + ": expected a JSON object");
-  static const std::set<std::string> kTop = {"name", "unit_id", "word_order", "watchdog_timeout_ms",
-                                             "heartbeat_period_ms", "holding", "input"};
+  static const std::set<std::string> kTop = {
+      "name", "unit_id", "word_order", "watchdog_timeout_ms", "heartbeat_period_ms", "holding", "input"};
   for (const auto& item : root.items()) {
     if (kTop.count(item.key()) == 0) {
       configError(source + ": " + item.key() +

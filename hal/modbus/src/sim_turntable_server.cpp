@@ -25,11 +25,15 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegPerRad = 180.0 / kPi;
 constexpr double kFullTurnDeg = 360.0;
 constexpr int kMaxClients = 16;
-constexpr int kTickUs = 10000;  // watchdog and scheduled-fault resolution (wall time)
+constexpr int kTickUs = 10000;    // watchdog and scheduled-fault resolution (wall time)
 constexpr int kRtuBaud = 115200;  // nominal: a pty ignores the line speed
 
-modbus_t* mb(void* p) { return static_cast<modbus_t*>(p); }
-modbus_mapping_t* map(void* p) { return static_cast<modbus_mapping_t*>(p); }
+modbus_t* mb(void* p) {
+  return static_cast<modbus_t*>(p);
+}
+modbus_mapping_t* map(void* p) {
+  return static_cast<modbus_mapping_t*>(p);
+}
 
 [[noreturn]] void systemError(const std::string& what) {
   throw HalError(HalErrorKind::kSystem, "sim turntable: " + what + ": " + std::strerror(errno));
@@ -47,8 +51,7 @@ bool covers(const RegisterSpec& s, std::uint16_t first, int n) {
 
 }  // namespace
 
-SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile profile, const std::string& host,
-                                       int port)
+SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile profile, const std::string& host, int port)
     : world_(world), profile_(std::move(profile)), transport_(Transport::kTcp), host_(host) {
   profile_.validate(profile_.name);
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) systemError("pipe");
@@ -61,7 +64,8 @@ SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile pro
   socklen_t len = sizeof addr;
   if (getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) systemError("getsockname");
   port_ = ntohs(addr.sin_port);
-  mapping_ = modbus_mapping_new(0, 0, mapSize(profile_, RegisterTable::kHolding), mapSize(profile_, RegisterTable::kInput));
+  mapping_ =
+      modbus_mapping_new(0, 0, mapSize(profile_, RegisterTable::kHolding), mapSize(profile_, RegisterTable::kInput));
   if (mapping_ == nullptr) systemError("modbus_mapping_new");
   watchdog_reference_ = std::chrono::steady_clock::now();
   refreshInputs();
@@ -86,7 +90,8 @@ SimTurntableServer::SimTurntableServer(RtuTag, sim::SimWorld& world, RegisterPro
   if (ctx_ == nullptr) systemError("modbus_new_rtu " + pty_path_);
   modbus_set_slave(mb(ctx_), profile_.unit_id);
   modbus_set_socket(mb(ctx_), pty_master_);
-  mapping_ = modbus_mapping_new(0, 0, mapSize(profile_, RegisterTable::kHolding), mapSize(profile_, RegisterTable::kInput));
+  mapping_ =
+      modbus_mapping_new(0, 0, mapSize(profile_, RegisterTable::kHolding), mapSize(profile_, RegisterTable::kInput));
   if (mapping_ == nullptr) systemError("modbus_mapping_new");
   watchdog_reference_ = std::chrono::steady_clock::now();
   refreshInputs();
@@ -414,7 +419,8 @@ bool SimTurntableServer::applyWrite(std::uint8_t function, std::uint16_t first, 
     std::uint8_t refusal = 0;
     world_.withTable([&](sim::TableModel& t) {
       switch (cmd) {
-        case TurntableCommand::kNone: return;
+        case TurntableCommand::kNone:
+          return;
         case TurntableCommand::kMove: {
           const double deg = value(profile_.target_position_deg);
           if (!(deg >= 0.0 && deg < kFullTurnDeg)) {
@@ -434,13 +440,21 @@ bool SimTurntableServer::applyWrite(std::uint8_t function, std::uint16_t first, 
           if (!t.commandRate(rate)) refusal = exception_code::kServerDeviceFailure;
           break;
         }
-        case TurntableCommand::kStop: t.commandStop(); break;
-        case TurntableCommand::kEmergencyStop: t.emergencyStop(); break;
-        case TurntableCommand::kClearFault: t.clearFault(); break;
+        case TurntableCommand::kStop:
+          t.commandStop();
+          break;
+        case TurntableCommand::kEmergencyStop:
+          t.emergencyStop();
+          break;
+        case TurntableCommand::kClearFault:
+          t.clearFault();
+          break;
         case TurntableCommand::kHome:
           if (!t.home()) refusal = exception_code::kServerDeviceFailure;
           break;
-        default: refusal = exception_code::kIllegalDataValue; return;
+        default:
+          refusal = exception_code::kIllegalDataValue;
+          return;
       }
       if (refusal == 0) accepted_command = true;
     });

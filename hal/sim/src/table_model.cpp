@@ -107,7 +107,7 @@ void TableModel::stepMove(double h, double limit) {
   const double dir = error >= 0.0 ? 1.0 : -1.0;
   const double distance = std::abs(error);
   const double speed = rate_ * dir;  // towards the target
-  double accel = 0.0;              // towards the target
+  double accel = 0.0;                // towards the target
   if (speed <= 0.0) {
     accel = limit;
   } else {
@@ -132,9 +132,10 @@ void TableModel::stepMove(double h, double limit) {
 void TableModel::advance(double t1, std::vector<AngleKnot>* knots, double max_knot_spacing) {
   while (time_ < t1) {
     const double remaining = t1 - time_;
-    const bool cruising = (mode_ == Mode::kIdle && rate_ == 0.0) || (mode_ == Mode::kRun && rate_ == target_rate_ &&
-                                                                     fault_ == TurntableFault::kNone && !estop_) ||
-                          (mode_ == Mode::kMove && rate_ == 0.0 && alpha_ == target_alpha_);
+    const bool cruising =
+        (mode_ == Mode::kIdle && rate_ == 0.0) ||
+        (mode_ == Mode::kRun && rate_ == target_rate_ && fault_ == TurntableFault::kNone && !estop_) ||
+        (mode_ == Mode::kMove && rate_ == 0.0 && alpha_ == target_alpha_);
     if (cruising) {
       // Linear motion needs no sub-steps: one knot per call keeps a steady rotation cheap.
       alpha_ += rate_ * remaining;
@@ -169,7 +170,8 @@ TableState TableModel::state() const {
   if (mode_ == Mode::kMove && in_window_since_ >= 0.0 && time_ - in_window_since_ >= dynamics_.settle_time) {
     flags |= status_bit::kInPosition;
   }
-  if (mode_ == Mode::kRun && std::abs(rate_ - target_rate_) <= dynamics_.at_rate_tolerance) flags |= status_bit::kAtRate;
+  if (mode_ == Mode::kRun && std::abs(rate_ - target_rate_) <= dynamics_.at_rate_tolerance)
+    flags |= status_bit::kAtRate;
   if (fault_ != TurntableFault::kNone) flags |= status_bit::kFault;
   if (estop_) flags |= status_bit::kEstop;
   if (homed_) flags |= status_bit::kHomed;

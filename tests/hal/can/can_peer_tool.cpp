@@ -29,7 +29,8 @@ using namespace nf::hal::can;
 std::string show(const struct can_frame& f) {
   char buf[64];
   int n = std::snprintf(buf, sizeof buf, "%03X ", f.can_id & CAN_SFF_MASK);
-  for (unsigned i = 0; i < f.len && i < 8; ++i) n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "%02X", f.data[i]);
+  for (unsigned i = 0; i < f.len && i < 8; ++i)
+    n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "%02X", f.data[i]);
   return buf;
 }
 
@@ -37,7 +38,9 @@ std::string show(const struct can_frame& f) {
 class PrintingIo : public FrameIo {
  public:
   PrintingIo(FrameIo& inner, const char* prefix) : inner_(inner), prefix_(prefix) {}
-  IoStatus readFrame(struct can_frame& f, double& t, double timeout) override { return inner_.readFrame(f, t, timeout); }
+  IoStatus readFrame(struct can_frame& f, double& t, double timeout) override {
+    return inner_.readFrame(f, t, timeout);
+  }
   void writeFrame(const struct can_frame& f) override {
     inner_.writeFrame(f);
     std::cout << prefix_ << show(f) << '\n';
@@ -71,11 +74,14 @@ int writeLog(const std::string& path, std::uint64_t samples) {
   SimImuConfig cfg;
   cfg.max_samples = samples;
   auto gen = pattern();
-  SimImu imu(out, [&] {
-    auto s = gen();
-    sink.setFrameTime(1700000000.0 + s.t);
-    return s;
-  }, cfg);
+  SimImu imu(
+      out,
+      [&] {
+        auto s = gen();
+        sink.setFrameTime(1700000000.0 + s.t);
+        return s;
+      },
+      cfg);
   imu.run();
   sink.writer().flush();
   return 0;
@@ -113,7 +119,9 @@ int slcanServe(const std::string& role, std::uint64_t samples, int echo) {
     // pyserial's socket:// handler discards whatever arrived before its open() finished, so a
     // host that transmits at once loses frames. Wait for python-can's own setup commands (sent
     // after that reset); the adapter role waits for "O" by itself.
-    struct pollfd p{fd, POLLIN, 0};
+    struct pollfd p {
+      fd, POLLIN, 0
+    };
     ::poll(&p, 1, 30000);
   }
   SlcanFrameIo io(fd, "SLCAN peer", o);
@@ -128,7 +136,8 @@ int slcanServe(const std::string& role, std::uint64_t samples, int echo) {
     struct can_frame f;
     double t;
     const IoStatus st = io.readFrame(f, t, 30.0);
-    if (st != IoStatus::kFrame) throw nf::hal::HalError(nf::hal::HalErrorKind::kTimeout, "peer sent only " + std::to_string(n) + " frames");
+    if (st != IoStatus::kFrame)
+      throw nf::hal::HalError(nf::hal::HalErrorKind::kTimeout, "peer sent only " + std::to_string(n) + " frames");
     std::cout << "RECV " << show(f) << '\n';
     ++n;
   }
@@ -148,7 +157,9 @@ int socketcan(const std::string& iface, std::uint64_t samples) {
   nf::est::ImuSample s;
   std::uint64_t n = 0;
   while (n < samples && source.read(s, 5.0) == nf::hal::ReadStatus::kSample) {
-    if (s.seq != n) throw nf::hal::HalError(nf::hal::HalErrorKind::kProtocol, "sample " + std::to_string(n) + " arrived as " + std::to_string(s.seq));
+    if (s.seq != n)
+      throw nf::hal::HalError(nf::hal::HalErrorKind::kProtocol,
+                              "sample " + std::to_string(n) + " arrived as " + std::to_string(s.seq));
     ++n;
   }
   imu.join();
@@ -166,7 +177,8 @@ int main(int argc, char** argv) {
     if (cmd == "decode-log" && argc == 4) return decodeLog(argv[2], std::stod(argv[3]));
     if (cmd == "slcan-serve" && argc == 5) return slcanServe(argv[2], std::stoull(argv[3]), std::stoi(argv[4]));
     if (cmd == "socketcan" && argc == 4) return socketcan(argv[2], std::stoull(argv[3]));
-    std::cerr << "usage: can_peer_tool write-log PATH N | decode-log PATH RATE | slcan-serve host|adapter N ECHO | socketcan IFACE N\n";
+    std::cerr << "usage: can_peer_tool write-log PATH N | decode-log PATH RATE | slcan-serve host|adapter N ECHO | "
+                 "socketcan IFACE N\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "can_peer_tool: " << e.what() << '\n';

@@ -31,7 +31,8 @@ struct can_frame frame(canid_t id, std::initializer_list<std::uint8_t> data) {
 TEST(CandumpLine, FormatsLikeCandumpL) {
   EXPECT_EQ(formatCandumpLine(frame(0x101, {1, 2, 3, 4, 5, 6, 7, 8}), 1700000000.123456, "can0"),
             "(1700000000.123456) can0 101#0102030405060708");
-  EXPECT_EQ(formatCandumpLine(frame(0x1ABCDEF0 | CAN_EFF_FLAG, {0xFF}), 12.5, "vcan1"), "(0000000012.500000) vcan1 1ABCDEF0#FF");
+  EXPECT_EQ(formatCandumpLine(frame(0x1ABCDEF0 | CAN_EFF_FLAG, {0xFF}), 12.5, "vcan1"),
+            "(0000000012.500000) vcan1 1ABCDEF0#FF");
   EXPECT_EQ(formatCandumpLine(frame(0x123 | CAN_RTR_FLAG, {0, 0, 0}), 1.0, "can0"), "(0000000001.000000) can0 123#R3");
   EXPECT_EQ(formatCandumpLine(frame(0x7FF, {}), 1.0, "can0"), "(0000000001.000000) can0 7FF#");
   EXPECT_EQ(formatCandumpLine(frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0}), 1.0, "can0"),
@@ -63,7 +64,8 @@ TEST(CandumpLine, MalformedLinesNameTheField) {
   const std::pair<const char*, const char*> cases[] = {
       {"1700000000.123456 can0 101#00", "expected '(' at position 0 (timestamp)"},
       {"(1700000000.1234) can0 101#00", "timestamp must be (SECONDS.USEC) with 6 microsecond digits"},
-      {"(1700000000.123456) can0 1011#00", "ID at position 25 must have 3 (standard) or 8 (extended) hex digits, has 4"},
+      {"(1700000000.123456) can0 1011#00",
+       "ID at position 25 must have 3 (standard) or 8 (extended) hex digits, has 4"},
       {"(1700000000.123456) can0 1G1#00", "bad hex digit 'G' at position 26 (ID)"},
       {"(1700000000.123456) can0 101#0", "odd number of data digits at position 29"},
       {"(1700000000.123456) can0 101#000102030405060708", "more than 8 data bytes at position 45"},
@@ -149,7 +151,8 @@ TEST(Candump, RecordingTeesEveryReadFrame) {
   const std::string src = tempPath("src"), rec = tempPath("rec");
   {
     CandumpWriter w(src);
-    for (int i = 0; i < 10; ++i) w.write(frame(0x100 + static_cast<canid_t>(i % 8), {static_cast<std::uint8_t>(i)}), 5.0 + i);
+    for (int i = 0; i < 10; ++i)
+      w.write(frame(0x100 + static_cast<canid_t>(i % 8), {static_cast<std::uint8_t>(i)}), 5.0 + i);
   }
   {
     CandumpReplayIo replay(src);

@@ -186,9 +186,12 @@ TEST(CanCodec, MillionRandomRecordsNeverCrashAndEveryFrameIsCounted) {
     }
     DecodedFrame d;
     const DecodeError e = decodeFrame(f, d);
-    if (e == DecodeError::kErrorFrame) ++errors;
-    else if (e == DecodeError::kUnknownId) ++foreign;
-    else ++ours;
+    if (e == DecodeError::kErrorFrame)
+      ++errors;
+    else if (e == DecodeError::kUnknownId)
+      ++foreign;
+    else
+      ++ours;
     if (e == DecodeError::kNone) ++accepted;
     a.push(f, 0.01 * k);
   }

@@ -32,12 +32,14 @@ class ScriptedApi : public SocketApi {
   std::function<int(int, int, int)> on_socket;
   std::function<int(int, unsigned long, void*)> on_ioctl;
   std::vector<std::pair<int, int>> setsockopts;  // (level, name)
-  struct can_filter filter{};
+  struct can_filter filter {};
   bool bound = false;
   int recv_calls = 0;
 
   int socket(int d, int t, int p) override { return on_socket ? on_socket(d, t, p) : SocketApi::socket(d, t, p); }
-  int ioctl(int fd, unsigned long r, void* a) override { return on_ioctl ? on_ioctl(fd, r, a) : SocketApi::ioctl(fd, r, a); }
+  int ioctl(int fd, unsigned long r, void* a) override {
+    return on_ioctl ? on_ioctl(fd, r, a) : SocketApi::ioctl(fd, r, a);
+  }
   int setsockopt(int fd, int level, int name, const void* v, socklen_t len) override {
     setsockopts.emplace_back(level, name);
     if (level == SOL_CAN_RAW && name == CAN_RAW_FILTER) std::memcpy(&filter, v, sizeof filter);
@@ -60,7 +62,7 @@ class ScriptedApi : public SocketApi {
       if (f.eof) return 0;
       if (f.short_len >= 0) {
         const ssize_t n = SocketApi::recvmsg(fd, m, flags);  // consume the whole record...
-        return n < 0 ? n : std::min(n, f.short_len);       // ...but report it short
+        return n < 0 ? n : std::min(n, f.short_len);         // ...but report it short
       }
     }
     return SocketApi::recvmsg(fd, m, flags);
@@ -112,7 +114,9 @@ struct Pair {
   }
 };
 
-struct can_frame frameN(int n) { return makeDataFrame(static_cast<unsigned>(n % 6), n * 1000, static_cast<std::uint16_t>(n), 0); }
+struct can_frame frameN(int n) {
+  return makeDataFrame(static_cast<unsigned>(n % 6), n * 1000, static_cast<std::uint16_t>(n), 0);
+}
 
 TEST(FdFrameIo, SocketpairCarriesRecordsWithKernelTimestamps) {
   Pair p;
@@ -335,7 +339,8 @@ TEST(SocketCan, ThisMachinesKernelEitherOpensOrSaysWhy) {
     FAIL() << "an interface of that name should not exist";
   } catch (const HalError& e) {
     const std::string what = e.what();
-    EXPECT_TRUE(what.find("no CAN support") != std::string::npos || what.find("ioctl(SIOCGIFINDEX)") != std::string::npos)
+    EXPECT_TRUE(what.find("no CAN support") != std::string::npos ||
+                what.find("ioctl(SIOCGIFINDEX)") != std::string::npos)
         << what;
   }
 }
@@ -380,7 +385,8 @@ TEST(SocketCan, OpenerSetsOurFilterErrorFramesAndTimestampsThenBinds) {
     EXPECT_EQ(pass, id >= 0x100 && id <= 0x107) << std::hex << id;
   }
   const auto has = [&](int level, int name) {
-    return std::find(api.setsockopts.begin(), api.setsockopts.end(), std::make_pair(level, name)) != api.setsockopts.end();
+    return std::find(api.setsockopts.begin(), api.setsockopts.end(), std::make_pair(level, name)) !=
+           api.setsockopts.end();
   };
   EXPECT_TRUE(has(SOL_CAN_RAW, CAN_RAW_ERR_FILTER));
   EXPECT_TRUE(has(SOL_SOCKET, SO_TIMESTAMP));

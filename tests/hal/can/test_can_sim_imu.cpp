@@ -7,8 +7,8 @@
 #include <poll.h>
 
 #include <cmath>
-#include <thread>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "nf/hal/can/can_imu_source.h"
@@ -209,7 +209,9 @@ TEST(SimImu, StopReturnsWhileTheConsumerIsNotReading) {
   // further: nobody reads); stop() must wake and join it.
   const int fd = link.imu_end->fd();
   for (;;) {
-    struct pollfd p{fd, POLLOUT, 0};
+    struct pollfd p {
+      fd, POLLOUT, 0
+    };
     if (::poll(&p, 1, 0) == 0) break;  // queue full
     std::this_thread::yield();
   }
@@ -247,12 +249,15 @@ TEST(CanImuSourceReplay, ARecordedCandumpLogReplaysAsTheSameSamples) {
     SimImuConfig cfg;
     cfg.max_samples = 500;
     auto gen = ramp();
-    SimImu imu(sink, [&] {
-      est::ImuSample s = gen();
-      sink.setFrameTime(1700000000.0 + s.t);
-      sent.push_back(s);
-      return s;
-    }, cfg);
+    SimImu imu(
+        sink,
+        [&] {
+          est::ImuSample s = gen();
+          sink.setFrameTime(1700000000.0 + s.t);
+          sent.push_back(s);
+          return s;
+        },
+        cfg);
     imu.run();
   }
   CanImuSource source(std::make_unique<CandumpReplayIo>(path), 100.0);

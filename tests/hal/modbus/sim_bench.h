@@ -15,8 +15,12 @@
 namespace nf::hal::modbus::testing {
 
 inline constexpr double kPi = 3.14159265358979323846;
-inline double rad(double deg) { return deg * kPi / 180.0; }
-inline double deg(double rad) { return rad * 180.0 / kPi; }
+inline double rad(double deg) {
+  return deg * kPi / 180.0;
+}
+inline double deg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 inline sim::SimWorldConfig worldConfig() {
   sim::SimWorldConfig c;  // error-free IMU: these tests are about the table and the protocol
@@ -35,11 +39,13 @@ inline ModbusTurntableOptions fastOptions() {
   return o;
 }
 
-inline std::string profilePath(const std::string& name) { return std::string(NF_MODBUS_PROFILE_DIR) + "/" + name; }
+inline std::string profilePath(const std::string& name) {
+  return std::string(NF_MODBUS_PROFILE_DIR) + "/" + name;
+}
 
 struct SimBench {
-  explicit SimBench(RegisterProfile p = RegisterProfile::defaults()) : profile(p), world(worldConfig()),
-                                                                        server(world, p) {}
+  explicit SimBench(RegisterProfile p = RegisterProfile::defaults())
+      : profile(p), world(worldConfig()), server(world, p) {}
   std::unique_ptr<ModbusTurntable> driver(ModbusTurntableOptions o = fastOptions()) {
     auto d = std::make_unique<ModbusTurntable>(server.url(), profile, o);
     d->connect();

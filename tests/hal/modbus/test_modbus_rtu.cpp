@@ -51,7 +51,8 @@ TEST(ModbusRtu, EmergencyStopAndExceptionOnTheSharedBus) {
     t.status();
     FAIL();
   } catch (const ModbusError& e) {
-    EXPECT_STREQ(e.what(), "modbus: read input registers 'fault_code' (addr 5, unit 1): exception 6 server device busy");
+    EXPECT_STREQ(e.what(),
+                 "modbus: read input registers 'fault_code' (addr 5, unit 1): exception 6 server device busy");
   }
 }
 

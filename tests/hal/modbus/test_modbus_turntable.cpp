@@ -3,8 +3,8 @@
 // (accel 20 deg/s^2 default, max 60 deg/s); the clock is advanced by the test thread only.
 #include <gtest/gtest.h>
 
-#include <sys/socket.h>
 #include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -18,7 +18,7 @@ namespace nf::hal::modbus {
 namespace {
 
 using namespace testing;
-constexpr double kFloatTolDeg = 1e-4;      // float32 near 360 deg: 2^-15 deg
+constexpr double kFloatTolDeg = 1e-4;             // float32 near 360 deg: 2^-15 deg
 constexpr double kCountDeg = 360.0 / (1u << 24);  // one encoder count of the default table
 
 template <typename Fn>

@@ -51,16 +51,19 @@ TEST(TableModel, LongMoveIsTrapezoidalAndTakesDistanceOverRatePlusRateOverAccel)
 TEST(TableModel, ShortMoveIsTriangularAndInPositionWaitsForTheSettleTime) {
   TableModel table(dynamics(), 0.0);
   ASSERT_TRUE(table.commandMove(10.0 * kDeg));
-  const double at_rest = runUntil(table, [](const TableState& s) { return s.rate == 0.0 && s.alpha > 0.1; }, 10.0);
+  const double at_rest = runUntil(
+      table, [](const TableState& s) { return s.rate == 0.0 && s.alpha > 0.1; }, 10.0);
   EXPECT_NEAR(at_rest, 2.0 * std::sqrt(10.0 / 20.0), 0.02);  // 2 sqrt(d/a)
-  const double in_position = runUntil(table, [](const TableState& s) { return s.has(status_bit::kInPosition); }, 10.0);
+  const double in_position = runUntil(
+      table, [](const TableState& s) { return s.has(status_bit::kInPosition); }, 10.0);
   EXPECT_NEAR(in_position - at_rest, 0.5, 0.02);
 }
 
 TEST(TableModel, MoveTakesTheShorterWayRound) {
   TableModel table(dynamics(), 350.0 * kDeg);
   ASSERT_TRUE(table.commandMove(10.0 * kDeg));
-  runUntil(table, [](const TableState& s) { return s.has(status_bit::kInPosition); }, 20.0);
+  runUntil(
+      table, [](const TableState& s) { return s.has(status_bit::kInPosition); }, 20.0);
   EXPECT_NEAR(table.alpha(), 370.0 * kDeg, 1e-9);
   EXPECT_NEAR(table.state().position, 10.0 * kDeg, 2 * 6.283185307179586 / (1 << 24));
 }

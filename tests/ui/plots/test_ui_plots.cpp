@@ -168,7 +168,8 @@ TEST_F(PlotsCampaign, ResultsPanelRmsTableIsTheStoredReport) {
     EXPECT_EQ(m->verticalHeaderItem(static_cast<int>(a))->text().toStdString(),
               std::string(nf::est::algorithmName(r.algorithms[a])));
     for (size_t c = 0; c <= r.azimuths_deg.size(); ++c) {
-      const std::optional<double> az = c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
+      const std::optional<double> az =
+          c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
       const nf::bench::ReportRow* row = nf::bench::findRow(r, r.algorithms[a], az);
       ASSERT_NE(row, nullptr);
       const QVariant v = m->item(static_cast<int>(a), static_cast<int>(c))->data(nf::ui::ResultsPanel::kValueRole);
@@ -199,8 +200,8 @@ TEST_F(PlotsCampaign, ResultsPanelExportsTheReportFormatters) {
   const nf::db::Store store = readOnly();
   EXPECT_EQ(f.readAll().toStdString(), nf::bench::formatCsv(nf::bench::loadStoredReport(store).report));
   EXPECT_FALSE(panel.exportReport(out.filePath("r.doc")));
-  EXPECT_EQ(panel.lastError().toStdString(), out.filePath("r.doc").toStdString() +
-                                                 ": unknown report format 'doc' (expected csv, md or html)");
+  EXPECT_EQ(panel.lastError().toStdString(),
+            out.filePath("r.doc").toStdString() + ": unknown report format 'doc' (expected csv, md or html)");
   ASSERT_TRUE(panel.exportPlots(out.path(), "png"));
   EXPECT_EQ(QImage(out.filePath("rms-bars.png")).size(), QSize(1000, 620));
 }

@@ -4,12 +4,12 @@
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QFileDialog>
-#include <QHBoxLayout>
-#include <QPushButton>
-#include <QSpinBox>
 #include <QFileInfo>
+#include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
+#include <QPushButton>
+#include <QSpinBox>
 #include <QSplitter>
 #include <QStandardItemModel>
 #include <QTableView>
@@ -33,9 +33,12 @@ namespace {
 // Factor from the input unit to deg/h, the unit of every curve this panel shows.
 double toDegPerHour(AllanPanel::RateUnit unit) {
   switch (unit) {
-    case AllanPanel::RateUnit::kDegPerHour: return 1.0;
-    case AllanPanel::RateUnit::kDegPerSecond: return units::kSecondsPerHour;
-    case AllanPanel::RateUnit::kRadPerSecond: return units::kDegPerRad * units::kSecondsPerHour;
+    case AllanPanel::RateUnit::kDegPerHour:
+      return 1.0;
+    case AllanPanel::RateUnit::kDegPerSecond:
+      return units::kSecondsPerHour;
+    case AllanPanel::RateUnit::kRadPerSecond:
+      return units::kDegPerRad * units::kSecondsPerHour;
   }
   return 1.0;
 }
@@ -55,8 +58,8 @@ AllanSeries seriesOf(const QString& name, const std::vector<est::allan::Point>& 
 }  // namespace
 
 struct AllanPanel::Impl {
-  std::vector<AllanSeries> shown;          // every curve on the plot
-  std::vector<est::allan::Point> fitted;   // the one that is fitted (the last)
+  std::vector<AllanSeries> shown;         // every curve on the plot
+  std::vector<est::allan::Point> fitted;  // the one that is fitted (the last)
   est::allan::FitOptions options;
   est::allan::NoiseFit fit;
   bool fit_valid = false;
@@ -106,8 +109,9 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   bar->addWidget(export_plot);
   bar->addWidget(export_terms);
   connect(open, &QPushButton::clicked, this, [this, rate, unit, column] {
-    const QString path = QFileDialog::getOpenFileName(this, tr("Open rate record"), QString(),
-                                                      tr("Text or CSV (*.csv *.txt *.dat);;float64 (*.bin *.f64);;All files (*)"));
+    const QString path =
+        QFileDialog::getOpenFileName(this, tr("Open rate record"), QString(),
+                                     tr("Text or CSV (*.csv *.txt *.dat);;float64 (*.bin *.f64);;All files (*)"));
     if (!path.isEmpty())
       loadRateFile(path, column->value(), rate->value(), static_cast<RateUnit>(unit->currentIndex()));
   });
@@ -187,7 +191,10 @@ bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, c
     }
     const std::optional<est::Algorithm> algorithm = est::algorithmFromName(row->algorithm);
     if (!algorithm) {
-      fail(tr("%1: trial %2: unknown algorithm '%3'").arg(db_path).arg(trial_id).arg(QString::fromStdString(row->algorithm)));
+      fail(tr("%1: trial %2: unknown algorithm '%3'")
+               .arg(db_path)
+               .arg(trial_id)
+               .arg(QString::fromStdString(row->algorithm)));
       return false;
     }
     const bench::StoredReport sr = bench::loadStoredReport(store, row->campaign_id);
@@ -202,7 +209,9 @@ bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, c
       return false;
     }
     impl_->last_error.clear();
-    setRateData(tr("trial %1 (%2) east gyro, %3").arg(trial_id).arg(QString::fromStdString(row->algorithm))
+    setRateData(tr("trial %1 (%2) east gyro, %3")
+                    .arg(trial_id)
+                    .arg(QString::fromStdString(row->algorithm))
                     .arg(at_rest ? tr("at rest") : tr("compensated")),
                 east, sr.plan.devices.imu.sample_rate_hz, RateUnit::kRadPerSecond);
   } catch (const std::exception& e) {
@@ -244,13 +253,27 @@ void AllanPanel::setFitOptions(const est::allan::FitOptions& options) {
   impl_->options = options;
   refit();
 }
-const est::allan::FitOptions& AllanPanel::fitOptions() const { return impl_->options; }
-const std::vector<est::allan::Point>& AllanPanel::fittedCurve() const { return impl_->fitted; }
-const est::allan::NoiseFit& AllanPanel::fit() const { return impl_->fit; }
-bool AllanPanel::fitValid() const { return impl_->fit_valid; }
-QStandardItemModel* AllanPanel::termsModel() const { return impl_->terms; }
-PlotWidget* AllanPanel::plot() const { return impl_->plot; }
-QString AllanPanel::lastError() const { return impl_->last_error; }
+const est::allan::FitOptions& AllanPanel::fitOptions() const {
+  return impl_->options;
+}
+const std::vector<est::allan::Point>& AllanPanel::fittedCurve() const {
+  return impl_->fitted;
+}
+const est::allan::NoiseFit& AllanPanel::fit() const {
+  return impl_->fit;
+}
+bool AllanPanel::fitValid() const {
+  return impl_->fit_valid;
+}
+QStandardItemModel* AllanPanel::termsModel() const {
+  return impl_->terms;
+}
+PlotWidget* AllanPanel::plot() const {
+  return impl_->plot;
+}
+QString AllanPanel::lastError() const {
+  return impl_->last_error;
+}
 
 void AllanPanel::refit() {
   impl_->fit_valid = false;

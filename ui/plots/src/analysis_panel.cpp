@@ -51,17 +51,28 @@ const Field kFields[kCount] = {
 
 double* siOf(est::Parameters& p, int id) {
   switch (id) {
-    case kArw: return &p.imu.gyro.arw;
-    case kBias: return &p.imu.gyro.bias_sigma;
-    case kRrw: return &p.imu.gyro.rrw;
-    case kMarkovSigma: return &p.imu.gyro.markov_sigma;
-    case kMarkovTau: return &p.imu.gyro.markov_tau;
-    case kAccelBias: return &p.imu.accel.bias_sigma;
-    case kVrw: return &p.imu.accel.vrw;
-    case kLatitude: return &p.site.latitude;
-    case kDuration: return &p.schedule.duration;
-    case kRotation: return &p.schedule.rotation_rate;
-    default: return nullptr;
+    case kArw:
+      return &p.imu.gyro.arw;
+    case kBias:
+      return &p.imu.gyro.bias_sigma;
+    case kRrw:
+      return &p.imu.gyro.rrw;
+    case kMarkovSigma:
+      return &p.imu.gyro.markov_sigma;
+    case kMarkovTau:
+      return &p.imu.gyro.markov_tau;
+    case kAccelBias:
+      return &p.imu.accel.bias_sigma;
+    case kVrw:
+      return &p.imu.accel.vrw;
+    case kLatitude:
+      return &p.site.latitude;
+    case kDuration:
+      return &p.schedule.duration;
+    case kRotation:
+      return &p.schedule.rotation_rate;
+    default:
+      return nullptr;
   }
 }
 
@@ -160,7 +171,9 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   buildCovariancePlot(*impl_->plot, {});
 }
 
-AnalysisPanel::~AnalysisPanel() { impl_->watcher.waitForFinished(); }
+AnalysisPanel::~AnalysisPanel() {
+  impl_->watcher.waitForFinished();
+}
 
 est::Parameters AnalysisPanel::parameters() const {
   est::Parameters p = impl_->base;
@@ -177,10 +190,18 @@ void AnalysisPanel::setParameters(const est::Parameters& params) {
   for (int i = 0; i < kCount; ++i) impl_->spins[i]->setValue(*siOf(p, i) / kFields[i].si_per_unit);
 }
 
-QStandardItemModel* AnalysisPanel::budgetModel() const { return impl_->budget; }
-PlotWidget* AnalysisPanel::plot() const { return impl_->plot; }
-bool AnalysisPanel::busy() const { return impl_->watcher.isRunning(); }
-QString AnalysisPanel::lastError() const { return impl_->last_error; }
+QStandardItemModel* AnalysisPanel::budgetModel() const {
+  return impl_->budget;
+}
+PlotWidget* AnalysisPanel::plot() const {
+  return impl_->plot;
+}
+bool AnalysisPanel::busy() const {
+  return impl_->watcher.isRunning();
+}
+QString AnalysisPanel::lastError() const {
+  return impl_->last_error;
+}
 
 void AnalysisPanel::recompute() {
   const est::Parameters p = parameters();

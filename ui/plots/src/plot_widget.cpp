@@ -31,10 +31,9 @@ namespace nf::ui {
 namespace {
 
 // Tableau-10: distinguishable on white and for the common colour-vision deficiencies.
-const QColor kPalette[] = {QColor(31, 119, 180), QColor(255, 127, 14), QColor(44, 160, 44),
-                           QColor(214, 39, 40),  QColor(148, 103, 189), QColor(140, 86, 75),
-                           QColor(227, 119, 194), QColor(127, 127, 127), QColor(188, 189, 34),
-                           QColor(23, 190, 207)};
+const QColor kPalette[] = {QColor(31, 119, 180),  QColor(255, 127, 14), QColor(44, 160, 44),   QColor(214, 39, 40),
+                           QColor(148, 103, 189), QColor(140, 86, 75),  QColor(227, 119, 194), QColor(127, 127, 127),
+                           QColor(188, 189, 34),  QColor(23, 190, 207)};
 constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
 
 // Bars are placed at x = 0, 1, 2, ...; this draws the category name instead of the index.
@@ -56,10 +55,10 @@ class CategoryScaleDraw : public QwtScaleDraw {
 struct Curve {
   CurveOptions options;
   QColor color;
-  QwtPlotCurve* curve = nullptr;                 // Line / Points
-  QwtPlotIntervalCurve* interval = nullptr;      // Band / ErrorBars
-  QwtPlotCurve* centres = nullptr;               // ErrorBars: the markers at y
-  QVector<QPointF> points;                       // Line / Points data, including pending
+  QwtPlotCurve* curve = nullptr;             // Line / Points
+  QwtPlotIntervalCurve* interval = nullptr;  // Band / ErrorBars
+  QwtPlotCurve* centres = nullptr;           // ErrorBars: the markers at y
+  QVector<QPointF> points;                   // Line / Points data, including pending
   bool dirty = false;
 };
 
@@ -110,8 +109,8 @@ struct PlotWidget::Impl {
         if (o.style == CurveStyle::Points) {
           c.curve->setStyle(QwtPlotCurve::NoCurve);
           const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
-          c.curve->setSymbol(new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)),
-                                           QSize(s, s)));
+          c.curve->setSymbol(
+              new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)), QSize(s, s)));
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowLine, false);
         } else {
@@ -150,8 +149,8 @@ struct PlotWidget::Impl {
         c.centres = new QwtPlotCurve(name);
         c.centres->setStyle(QwtPlotCurve::NoCurve);
         const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
-        c.centres->setSymbol(new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)),
-                                           QSize(s, s)));
+        c.centres->setSymbol(
+            new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)), QSize(s, s)));
         c.centres->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
         c.centres->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
         c.centres->attach(plot);
@@ -210,7 +209,8 @@ PlotWidget::PlotWidget(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   layout->addWidget(impl_->plot);
   impl_->plot->setCanvasBackground(Qt::white);
   impl_->plot->setAutoReplot(false);
-  if (auto* canvas = qobject_cast<QwtPlotCanvas*>(impl_->plot->canvas())) canvas->setFrameStyle(QFrame::Box | QFrame::Plain);
+  if (auto* canvas = qobject_cast<QwtPlotCanvas*>(impl_->plot->canvas()))
+    canvas->setFrameStyle(QFrame::Box | QFrame::Plain);
   impl_->grid = new QwtPlotGrid;
   impl_->grid->setMajorPen(QColor(210, 210, 210), 0.0, Qt::DotLine);
   impl_->grid->setMinorPen(QColor(235, 235, 235), 0.0, Qt::DotLine);
@@ -241,18 +241,16 @@ void PlotWidget::setAxisTitles(const QString& x_title, const QString& y_title) {
 
 void PlotWidget::setLogX(bool on) {
   impl_->log_x = on;
-  impl_->plot->setAxisScaleEngine(QwtPlot::xBottom,
-                                  on ? static_cast<QwtScaleEngine*>(new QwtLogScaleEngine)
-                                     : static_cast<QwtScaleEngine*>(new QwtLinearScaleEngine));
+  impl_->plot->setAxisScaleEngine(QwtPlot::xBottom, on ? static_cast<QwtScaleEngine*>(new QwtLogScaleEngine)
+                                                       : static_cast<QwtScaleEngine*>(new QwtLinearScaleEngine));
   for (auto& [n, c] : impl_->curves) c.dirty = true;
   impl_->schedule();
 }
 
 void PlotWidget::setLogY(bool on) {
   impl_->log_y = on;
-  impl_->plot->setAxisScaleEngine(QwtPlot::yLeft,
-                                  on ? static_cast<QwtScaleEngine*>(new QwtLogScaleEngine)
-                                     : static_cast<QwtScaleEngine*>(new QwtLinearScaleEngine));
+  impl_->plot->setAxisScaleEngine(QwtPlot::yLeft, on ? static_cast<QwtScaleEngine*>(new QwtLogScaleEngine)
+                                                     : static_cast<QwtScaleEngine*>(new QwtLinearScaleEngine));
   for (auto& [n, c] : impl_->curves) c.dirty = true;
   impl_->schedule();
 }
@@ -304,13 +302,14 @@ void PlotWidget::addCurve(const QString& name, const CurveOptions& options) {
   c->options = options;
   if (options.color.isValid()) c->color = options.color;
   impl_->build(name, *c);
-  if (style_changed && (options.style == CurveStyle::Band || options.style == CurveStyle::ErrorBars))
-    c->points.clear();
+  if (style_changed && (options.style == CurveStyle::Band || options.style == CurveStyle::ErrorBars)) c->points.clear();
   c->dirty = true;
   impl_->schedule();
 }
 
-bool PlotWidget::hasCurve(const QString& name) const { return impl_->curves.count(name) != 0; }
+bool PlotWidget::hasCurve(const QString& name) const {
+  return impl_->curves.count(name) != 0;
+}
 
 void PlotWidget::removeCurve(const QString& name) {
   auto it = impl_->curves.find(name);
@@ -341,7 +340,9 @@ void PlotWidget::clear() {
   clearRanges();
 }
 
-QStringList PlotWidget::curveNames() const { return impl_->order; }
+QStringList PlotWidget::curveNames() const {
+  return impl_->order;
+}
 
 int PlotWidget::sampleCount(const QString& name) const {
   auto it = impl_->curves.find(name);
@@ -482,7 +483,9 @@ void PlotWidget::replotNow() {
   impl_->flush();
 }
 
-int PlotWidget::replotCount() const { return impl_->replots; }
+int PlotWidget::replotCount() const {
+  return impl_->replots;
+}
 
 QImage PlotWidget::renderImage(const QSize& size) {
   replotNow();

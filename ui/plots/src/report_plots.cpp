@@ -23,16 +23,24 @@ double wrapDeg(double a) {
   return w - 180.0;
 }
 
-QString q(const std::string& s) { return QString::fromStdString(s); }
-QString algName(est::Algorithm a) { return q(std::string(est::algorithmName(a))); }
+QString q(const std::string& s) {
+  return QString::fromStdString(s);
+}
+QString algName(est::Algorithm a) {
+  return q(std::string(est::algorithmName(a)));
+}
 
 // Colour per algorithm, kept the same on every plot so an operator can read across them.
 QColor algorithmColour(est::Algorithm a) {
   switch (a) {
-    case est::Algorithm::kFixed: return QColor(31, 119, 180);
-    case est::Algorithm::kTwoPosition: return QColor(255, 127, 14);
-    case est::Algorithm::kContinuous: return QColor(44, 160, 44);
-    case est::Algorithm::kContinuousExt: return QColor(214, 39, 40);
+    case est::Algorithm::kFixed:
+      return QColor(31, 119, 180);
+    case est::Algorithm::kTwoPosition:
+      return QColor(255, 127, 14);
+    case est::Algorithm::kContinuous:
+      return QColor(44, 160, 44);
+    case est::Algorithm::kContinuousExt:
+      return QColor(214, 39, 40);
   }
   return Qt::black;
 }
@@ -43,7 +51,9 @@ double seriesError(const TrialSeries& t, const db::SeriesPoint& p) {
   return wrapDeg(p.heading_deg + t.azimuth_deg - t.reference_heading_deg);
 }
 
-QString fmtValue(double v) { return QString::number(v, 'g', 3); }
+QString fmtValue(double v) {
+  return QString::number(v, 'g', 3);
+}
 
 }  // namespace
 
@@ -69,8 +79,8 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
   plot.clear();
   const bool error = quantity == ConvergenceQuantity::kHeadingError;
   plot.setTitle(QStringLiteral("Convergence, %1 (%2 trials)").arg(algName(algorithm)).arg(trials.size()));
-  plot.setAxisTitles(QStringLiteral("time [s]"), error ? QStringLiteral("heading error [deg]")
-                                                       : QStringLiteral("heading of the table zero [deg]"));
+  plot.setAxisTitles(QStringLiteral("time [s]"),
+                     error ? QStringLiteral("heading error [deg]") : QStringLiteral("heading of the table zero [deg]"));
   plot.setLogLog(false);
   // Many trials make a legend useless; the azimuth is what distinguishes them.
   plot.setLegendVisible(trials.size() <= 12);
@@ -89,8 +99,7 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
     plot.setData(name, x, y);
   }
   if (error && converge_threshold_deg > 0) {
-    plot.addHorizontalMarker(converge_threshold_deg,
-                             QStringLiteral("+%1° threshold").arg(converge_threshold_deg));
+    plot.addHorizontalMarker(converge_threshold_deg, QStringLiteral("+%1° threshold").arg(converge_threshold_deg));
     plot.addHorizontalMarker(-converge_threshold_deg, QStringLiteral("−%1° threshold").arg(converge_threshold_deg),
                              Qt::darkGray, Qt::AlignBottom);
   }

@@ -30,7 +30,9 @@ QString num(double v, int decimals = 3) {
   return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
 }
 
-QString algName(est::Algorithm a) { return QString::fromStdString(std::string(est::algorithmName(a))); }
+QString algName(est::Algorithm a) {
+  return QString::fromStdString(std::string(est::algorithmName(a)));
+}
 
 }  // namespace
 
@@ -118,9 +120,8 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   layout->addWidget(tabs, 1);
 
   connect(reload, &QPushButton::clicked, this, &ResultsPanel::reload);
-  connect(impl_->campaigns, QOverload<int>::of(&QComboBox::activated), this, [this](int i) {
-    showCampaign(impl_->campaigns->itemData(i).toLongLong());
-  });
+  connect(impl_->campaigns, QOverload<int>::of(&QComboBox::activated), this,
+          [this](int i) { showCampaign(impl_->campaigns->itemData(i).toLongLong()); });
   connect(impl_->convergence_algorithm, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
           [this](int i) { showConvergenceFor(i); });
   connect(impl_->convergence_quantity, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
@@ -132,8 +133,9 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   });
   connect(export_report, &QPushButton::clicked, this, [this] {
     if (!impl_->report) return;
-    const QString path = QFileDialog::getSaveFileName(this, tr("Export report"), impl_->db_path + QStringLiteral(".html"),
-                                                      tr("HTML (*.html);;Markdown (*.md);;CSV (*.csv)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("Export report"), impl_->db_path + QStringLiteral(".html"),
+                                     tr("HTML (*.html);;Markdown (*.md);;CSV (*.csv)"));
     if (!path.isEmpty()) exportReport(path);
   });
   connect(export_plots, &QPushButton::clicked, this, [this] {
@@ -149,13 +151,27 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
 
 ResultsPanel::~ResultsPanel() = default;
 
-const bench::StoredReport* ResultsPanel::report() const { return impl_->report ? &*impl_->report : nullptr; }
-QStandardItemModel* ResultsPanel::rmsModel() const { return impl_->rms; }
-QStandardItemModel* ResultsPanel::trialsModel() const { return impl_->trials; }
-PlotWidget* ResultsPanel::barsPlot() const { return impl_->bars; }
-PlotWidget* ResultsPanel::convergencePlot() const { return impl_->convergence; }
-PlotWidget* ResultsPanel::azimuthPlot() const { return impl_->azimuth; }
-QString ResultsPanel::lastError() const { return impl_->last_error; }
+const bench::StoredReport* ResultsPanel::report() const {
+  return impl_->report ? &*impl_->report : nullptr;
+}
+QStandardItemModel* ResultsPanel::rmsModel() const {
+  return impl_->rms;
+}
+QStandardItemModel* ResultsPanel::trialsModel() const {
+  return impl_->trials;
+}
+PlotWidget* ResultsPanel::barsPlot() const {
+  return impl_->bars;
+}
+PlotWidget* ResultsPanel::convergencePlot() const {
+  return impl_->convergence;
+}
+PlotWidget* ResultsPanel::azimuthPlot() const {
+  return impl_->azimuth;
+}
+QString ResultsPanel::lastError() const {
+  return impl_->last_error;
+}
 
 void ResultsPanel::fail(const QString& message) {
   impl_->last_error = message;
@@ -219,7 +235,8 @@ bool ResultsPanel::showCampaign(long long id) {
   for (est::Algorithm a : r.algorithms) {
     QList<QStandardItem*> items;
     for (size_t c = 0; c <= r.azimuths_deg.size(); ++c) {
-      const std::optional<double> az = c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
+      const std::optional<double> az =
+          c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
       const bench::ReportRow* row = bench::findRow(r, a, az);
       auto* item = new QStandardItem;
       if (row) {
@@ -247,8 +264,8 @@ bool ResultsPanel::showCampaign(long long id) {
   impl_->trials->clear();
   impl_->trials->setHorizontalHeaderLabels({tr("index"), tr("trial id"), tr("algorithm"), tr("azimuth [deg]"),
                                             tr("repeat"), tr("status"), tr("heading error [deg]"),
-                                            tr("reported σ [deg]"), tr("predicted σ [deg]"),
-                                            tr("converge time [s]"), tr("verdict")});
+                                            tr("reported σ [deg]"), tr("predicted σ [deg]"), tr("converge time [s]"),
+                                            tr("verdict")});
   for (const bench::TrialOutcome& t : r.trials) {
     const bool done = t.status == bench::TrialStatus::kCompleted;
     // Every cell carries a sort key (numbers as numbers, so trial 10 sorts after trial 9).
@@ -259,10 +276,13 @@ bool ResultsPanel::showCampaign(long long id) {
     };
     const auto verdict = r.verdicts.find(t.index);
     impl_->trials->appendRow(
-        {cell(QString::number(t.index), t.index), cell(QString::fromStdString(t.trial_id), QString::fromStdString(t.trial_id).toLongLong()), cell(algName(t.algorithm)),
-         cell(QString::number(t.azimuth_deg), t.azimuth_deg), cell(QString::number(t.repeat), t.repeat),
+        {cell(QString::number(t.index), t.index),
+         cell(QString::fromStdString(t.trial_id), QString::fromStdString(t.trial_id).toLongLong()),
+         cell(algName(t.algorithm)), cell(QString::number(t.azimuth_deg), t.azimuth_deg),
+         cell(QString::number(t.repeat), t.repeat),
          cell(QString::fromStdString(std::string(bench::trialStatusName(t.status)))),
-         cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"), done ? QVariant(t.heading_error_deg) : QVariant()),
+         cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"),
+              done ? QVariant(t.heading_error_deg) : QVariant()),
          cell(done ? num(t.heading_sigma_deg, 4) : QStringLiteral("—")),
          cell(done ? num(t.predicted_sigma_deg, 4) : QStringLiteral("—")),
          cell(t.converge_time_s ? num(*t.converge_time_s, 0) : QStringLiteral("—"),
@@ -293,7 +313,7 @@ void ResultsPanel::showConvergenceFor(int algorithm_row) {
   }
   const est::Algorithm a = r.algorithms[algorithm_row];
   const auto quantity = impl_->convergence_quantity->currentIndex() == 1 ? ConvergenceQuantity::kHeading
-                                                                          : ConvergenceQuantity::kHeadingError;
+                                                                         : ConvergenceQuantity::kHeadingError;
   buildConvergencePlot(*impl_->convergence, a, loadTrialSeries(*impl_->store, r, a), quantity,
                        r.info.converge_threshold_deg);
 }
@@ -344,7 +364,8 @@ bool ResultsPanel::exportPlots(const QString& dir, const QString& format) {
     fail(error);
     return false;
   };
-  if (!put(*impl_->bars, QStringLiteral("rms-bars")) || !put(*impl_->azimuth, QStringLiteral("heading-error-vs-azimuth")))
+  if (!put(*impl_->bars, QStringLiteral("rms-bars")) ||
+      !put(*impl_->azimuth, QStringLiteral("heading-error-vs-azimuth")))
     return false;
   const bench::Report& r = impl_->report->report;
   PlotWidget conv;

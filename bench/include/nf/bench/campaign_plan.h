@@ -59,10 +59,10 @@ struct TurntableConfig {
   /// where its Modbus server listens; port 0 (the default, tcp://127.0.0.1:0) picks a free port.
   /// Required for kModbus; port 0 is refused there.
   std::string url = "tcp://127.0.0.1:0";
-  std::string profile;                  ///< register-map profile file; empty = profile "default"
-  int response_timeout_ms = 500;        ///< per Modbus request, [1, 60000]
-  int watchdog_timeout_ms = 1000;       ///< written to the table's watchdog register; 0 disables, [0, 65535]
-  double move_timeout_s = 120.0;        ///< a move must reach in-position within this, (0, 3600]
+  std::string profile;             ///< register-map profile file; empty = profile "default"
+  int response_timeout_ms = 500;   ///< per Modbus request, [1, 60000]
+  int watchdog_timeout_ms = 1000;  ///< written to the table's watchdog register; 0 disables, [0, 65535]
+  double move_timeout_s = 120.0;   ///< a move must reach in-position within this, (0, 3600]
   bool operator==(const TurntableConfig& o) const;
 };
 
@@ -71,10 +71,10 @@ std::string_view imuKindName(ImuKind kind);
 
 struct ImuConfig {
   ImuKind kind = ImuKind::kSimulated;
-  std::string interface;    ///< socketcan only (required): network interface, e.g. "can0"
-  std::string port;         ///< slcan only (required): serial device or tcp://HOST:PORT
-  int bitrate = 1000000;    ///< slcan only: CAN bit rate, one of Lawicel S0..S8 (10k..1M)
-  std::string file;         ///< candump only (required): `candump -l` log to replay
+  std::string interface;          ///< socketcan only (required): network interface, e.g. "can0"
+  std::string port;               ///< slcan only (required): serial device or tcp://HOST:PORT
+  int bitrate = 1000000;          ///< slcan only: CAN bit rate, one of Lawicel S0..S8 (10k..1M)
+  std::string file;               ///< candump only (required): `candump -l` log to replay
   double sample_rate_hz = 100.0;  ///< IMU output rate, [1, 10000]
   double read_timeout_s = 1.0;    ///< no sample for this long is a device error, (0, 60]
   bool operator==(const ImuConfig& o) const;
@@ -123,9 +123,9 @@ struct OrderConfig {
 
 /// Checks a trial must pass before its result counts; a failed gate is retried (max_attempts).
 struct Gates {
-  double max_tilt_deg = 1.0;       ///< coarse-alignment tilt of the table, (0, 90]
-  double noise_ratio_max = 3.0;    ///< measured gyro noise / model ARW, [1, 1000]
-  int max_missing_samples = 0;     ///< IMU sequence gaps tolerated per trial, [0, 1000000]
+  double max_tilt_deg = 1.0;     ///< coarse-alignment tilt of the table, (0, 90]
+  double noise_ratio_max = 3.0;  ///< measured gyro noise / model ARW, [1, 1000]
+  int max_missing_samples = 0;   ///< IMU sequence gaps tolerated per trial, [0, 1000000]
   bool operator==(const Gates& o) const;
 };
 
@@ -143,9 +143,9 @@ Verdict judge(const AcceptanceLimits& limits, double heading_error_deg);
 AcceptanceLimits defaultLimits(est::Algorithm algorithm);
 
 struct CampaignPlan {
-  int version = 1;  ///< format version, only 1
-  std::string name;                 ///< required, 1..200 characters
-  std::string description;          ///< free text
+  int version = 1;          ///< format version, only 1
+  std::string name;         ///< required, 1..200 characters
+  std::string description;  ///< free text
   BenchConfig bench;
   DevicesConfig devices;
   std::vector<double> azimuths_deg;  ///< required, 1..360 values in [0, 360), no two within 1e-6
@@ -185,7 +185,7 @@ struct TrialSpec {
   int azimuth_index = 0;  ///< into plan.azimuths_deg
   double azimuth_deg = 0.0;
   est::Algorithm algorithm = est::Algorithm::kFixed;
-  int repeat = 0;         ///< 0-based
+  int repeat = 0;  ///< 0-based
   bool operator==(const TrialSpec& o) const;
 };
 

@@ -56,9 +56,10 @@ struct RunProgress {
 
 struct RunOptions {
   bool resume = false;
-  std::optional<db::RowId> campaign_id;  ///< with resume: this campaign (default: the latest unfinished one of this plan)
-  std::string plan_dir = ".";            ///< resolves the plan's relative parameter file
-  std::string plan_json;                 ///< the plan text to store (default: campaignPlanToJson)
+  std::optional<db::RowId>
+      campaign_id;             ///< with resume: this campaign (default: the latest unfinished one of this plan)
+  std::string plan_dir = ".";  ///< resolves the plan's relative parameter file
+  std::string plan_json;       ///< the plan text to store (default: campaignPlanToJson)
   std::string nfbench_version = "unknown";
   const std::atomic<bool>* abort = nullptr;  ///< SIGINT: stop the table, mark the trial aborted, return
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
@@ -79,7 +80,7 @@ struct RunSummary {
   int planned = 0;
   int finished_now = 0;  ///< trials finished by this run
   int finished_total = 0;
-  int failed = 0;        ///< trials given up after max_attempts
+  int failed = 0;  ///< trials given up after max_attempts
   int retries = 0;
   bool completed = false;
   std::string stop_reason;  ///< why the run stopped early (empty when completed)
@@ -95,7 +96,8 @@ RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession
 /// The equivalent east gyro's Allan deviation before (a fixed trial at rest, [P48]) and after
 /// compensation (a continuous-ext trial, [P49]), from the stored raw data; stored in
 /// allan_curves unless the campaign has them. Returns the number of curves stored.
-int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store, db::RowId campaign_id);
+int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store,
+                       db::RowId campaign_id);
 
 /// Heading error per trial against the plan's reference (for mean-of-trials the inverse-variance
 /// weighted mean of the table-zero estimates, weights from the predicted true σ).

@@ -34,9 +34,8 @@ class ImuFileError : public std::runtime_error {
 
 inline constexpr std::string_view kImuFileFormat = "nfbench-imu-1";
 /// The required header columns, in order. Readers ignore further columns after these.
-inline constexpr std::string_view kImuFileColumns[] = {
-    "t_s", "dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad",
-    "dv_x_m_s", "dv_y_m_s", "dv_z_m_s", "table_angle_deg"};
+inline constexpr std::string_view kImuFileColumns[] = {"t_s",      "dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad",
+                                                       "dv_x_m_s", "dv_y_m_s",     "dv_z_m_s",     "table_angle_deg"};
 
 /// "static", "two-position", "continuous" (the CLI's and the file's spelling).
 std::string_view tableProfileName(est::TableProfile profile);
@@ -47,9 +46,9 @@ std::optional<est::TableProfile> tableProfileFromName(std::string_view name);
 struct ImuFileMetadata {
   double rate_hz = 0.0;  ///< required, > 0: nominal sample rate (sets dt of the first sample)
   est::TableProfile profile = est::TableProfile::kStatic;  ///< required
-  double rotation_rate_deg_s = 0.0;  ///< required when profile is continuous
-  double flip_time_s = 0.0;          ///< required when profile is two-position
-  double flip_duration_s = 0.0;      ///< required when profile is two-position (> 0)
+  double rotation_rate_deg_s = 0.0;                        ///< required when profile is continuous
+  double flip_time_s = 0.0;                                ///< required when profile is two-position
+  double flip_duration_s = 0.0;                            ///< required when profile is two-position (> 0)
   std::optional<double> latitude_deg;
   std::optional<double> height_m;
   std::optional<std::uint64_t> seed;  ///< simulated data only
@@ -86,8 +85,7 @@ class ImuFileWriter {
 };
 
 /// Write a whole file at `path` ("-" is not special here).
-void writeImuFile(const std::string& path, const ImuFileMetadata& metadata,
-                  const std::vector<est::ImuSample>& samples);
+void writeImuFile(const std::string& path, const ImuFileMetadata& metadata, const std::vector<est::ImuSample>& samples);
 
 /// Parse a file's contents; `source` is the name used in error messages (usually the path).
 ImuFileData parseImuFile(std::istream& in, const std::string& source);

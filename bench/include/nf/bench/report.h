@@ -31,9 +31,9 @@ struct TrialOutcome {
   double azimuth_deg = 0.0;
   int repeat = 0;
   TrialStatus status = TrialStatus::kCompleted;
-  double heading_error_deg = 0.0;    ///< final heading − reference, wrapped to (−180, 180]
-  double heading_sigma_deg = 0.0;    ///< σ the filter reported for its heading
-  double predicted_sigma_deg = 0.0;  ///< σ of the true error predicted by covariance analysis
+  double heading_error_deg = 0.0;         ///< final heading − reference, wrapped to (−180, 180]
+  double heading_sigma_deg = 0.0;         ///< σ the filter reported for its heading
+  double predicted_sigma_deg = 0.0;       ///< σ of the true error predicted by covariance analysis
   std::optional<double> converge_time_s;  ///< absent: never stayed within the threshold
   double final_heading_deg = 0.0;
   double reference_heading_deg = 0.0;
@@ -62,12 +62,12 @@ struct ReportRow {
   double rms_lo_deg = 0.0;            ///< 95 % χ² interval of the RMS (n dof; docs/reports.md)
   double rms_hi_deg = 0.0;
   double mean_deg = 0.0;
-  double std_deg = 0.0;               ///< sample standard deviation (n − 1)
+  double std_deg = 0.0;  ///< sample standard deviation (n − 1)
   double max_abs_deg = 0.0;
-  double reported_sigma_deg = 0.0;    ///< mean reported σ (over the trials whose σ is finite)
-  double predicted_sigma_deg = 0.0;   ///< mean predicted σ of the true error (likewise; NaN = none)
-  double consistency = 0.0;           ///< rms_deg / reported_sigma_deg (> 1: the filter is optimistic)
-  double rms_over_predicted = 0.0;    ///< rms_deg / predicted_sigma_deg (≈ 1: the bench behaves as modelled)
+  double reported_sigma_deg = 0.0;   ///< mean reported σ (over the trials whose σ is finite)
+  double predicted_sigma_deg = 0.0;  ///< mean predicted σ of the true error (likewise; NaN = none)
+  double consistency = 0.0;          ///< rms_deg / reported_sigma_deg (> 1: the filter is optimistic)
+  double rms_over_predicted = 0.0;   ///< rms_deg / predicted_sigma_deg (≈ 1: the bench behaves as modelled)
   int n_pass = 0;
   int n_marginal = 0;
   int n_fail = 0;
@@ -87,20 +87,19 @@ ReportInfo reportInfoFromPlan(const CampaignPlan& plan);
 
 struct Report {
   ReportInfo info;
-  std::vector<double> azimuths_deg;       ///< every azimuth seen, ascending
-  std::vector<est::Algorithm> algorithms; ///< every algorithm seen, in kAllAlgorithms order
+  std::vector<double> azimuths_deg;        ///< every azimuth seen, ascending
+  std::vector<est::Algorithm> algorithms;  ///< every algorithm seen, in kAllAlgorithms order
   /// Per algorithm (algorithms order): its azimuth rows ascending, then its overall row.
   std::vector<ReportRow> rows;
-  std::vector<TrialOutcome> trials;       ///< all outcomes, sorted by index
+  std::vector<TrialOutcome> trials;                   ///< all outcomes, sorted by index
   std::map<est::Algorithm, AcceptanceLimits> limits;  ///< as used for the verdict counts
-  std::map<int, Verdict> verdicts;        ///< trial index -> verdict of each completed trial
+  std::map<int, Verdict> verdicts;                    ///< trial index -> verdict of each completed trial
 };
 
 /// Group and summarise. Azimuths are grouped when they agree within 1e-6 deg. An algorithm with
 /// no entry in `limits` uses defaultLimits().
 Report computeReport(const std::vector<TrialOutcome>& outcomes,
-                     const std::map<est::Algorithm, AcceptanceLimits>& limits,
-                     const ReportInfo& info = {});
+                     const std::map<est::Algorithm, AcceptanceLimits>& limits, const ReportInfo& info = {});
 
 /// The row for (algorithm, azimuth) or the overall row (azimuth nullopt); nullptr if absent.
 const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::optional<double> azimuth_deg);

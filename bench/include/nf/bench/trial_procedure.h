@@ -21,16 +21,16 @@ namespace nf::bench {
 
 struct TrialSettings {
   est::Algorithm algorithm = est::Algorithm::kFixed;
-  double azimuth = 0.0;        ///< table position of the trial [rad], [0, 2π)
-  double settle_s = 2.0;       ///< IMU time at rest after in_position, before the gates
-  double coarse_s = 144.0;     ///< coarse alignment (continuous: while rotating)
-  double fine_s = 600.0;       ///< fine alignment
-  double flip_time_s = 300.0;  ///< two-position: flip command, from the start of fine alignment
+  double azimuth = 0.0;                        ///< table position of the trial [rad], [0, 2π)
+  double settle_s = 2.0;                       ///< IMU time at rest after in_position, before the gates
+  double coarse_s = 144.0;                     ///< coarse alignment (continuous: while rotating)
+  double fine_s = 600.0;                       ///< fine alignment
+  double flip_time_s = 300.0;                  ///< two-position: flip command, from the start of fine alignment
   double rotation_rate = 0.17453292519943295;  ///< continuous [rad/s]
   /// The filters' model: error model, site, tuning; schedule is filled from the fields above.
   est::Parameters params = est::Parameters::reference();
-  double max_tilt = 0.0174532925199433;  ///< gate [rad]
-  double noise_ratio_max = 2.0;         ///< gate: measured per-sample gyro noise / model ARW
+  double max_tilt = 0.0174532925199433;               ///< gate [rad]
+  double noise_ratio_max = 2.0;                       ///< gate: measured per-sample gyro noise / model ARW
   double converge_threshold = 0.0017453292519943296;  ///< [rad] for the time-to-converge figure
   /// Heading of the table's zero mark to score against (truth or surveyed); none: the runner
   /// scores later against the mean of trials.
@@ -39,7 +39,7 @@ struct TrialSettings {
   double imu_timeout_s = 2.0;       ///< wall time without a sample before the IMU counts as silent
   double poll_interval_s = 5.0;     ///< IMU time between status polls at the latest (fault detection)
   bool record_raw = true;
-  bool record_east_gyro = true;     ///< equivalent east gyro series for the Allan curves
+  bool record_east_gyro = true;  ///< equivalent east gyro series for the Allan curves
 };
 
 struct GateResult {
@@ -67,20 +67,20 @@ const char* toString(FailureKind kind);
 struct TrialResult {
   RunStatus status = RunStatus::kFailed;
   FailureKind failure = FailureKind::kNone;
-  std::string reason;  ///< one line
-  double table_heading = 0.0;    ///< estimated heading of the table's zero mark [rad], (-π, π]
-  double final_heading = 0.0;    ///< estimated heading of the IMU at the trial azimuth [rad], [0, 2π)
-  double heading_sigma = 0.0;    ///< filter-reported 1σ [rad]
+  std::string reason;                             ///< one line
+  double table_heading = 0.0;                     ///< estimated heading of the table's zero mark [rad], (-π, π]
+  double final_heading = 0.0;                     ///< estimated heading of the IMU at the trial azimuth [rad], [0, 2π)
+  double heading_sigma = 0.0;                     ///< filter-reported 1σ [rad]
   std::optional<double> reference_table_heading;  ///< [rad]
   std::optional<double> heading_error;            ///< wrap(estimate − reference) [rad]
-  std::optional<double> converge_time_s;  ///< first fine time after which |error| stays below the threshold
-  std::vector<SeriesPoint> series;       ///< 1 Hz during fine alignment
-  std::vector<est::ImuSample> raw;       ///< every sample of the trial, with table angles
-  std::uint64_t fine_start_seq = 0;      ///< first sample of fine alignment (for reprocessing)
+  std::optional<double> converge_time_s;          ///< first fine time after which |error| stays below the threshold
+  std::vector<SeriesPoint> series;                ///< 1 Hz during fine alignment
+  std::vector<est::ImuSample> raw;                ///< every sample of the trial, with table angles
+  std::uint64_t fine_start_seq = 0;               ///< first sample of fine alignment (for reprocessing)
   std::uint64_t coarse_start_seq = 0;
   Eigen::Matrix3d coarse_c_b_n = Eigen::Matrix3d::Identity();  ///< coarse alignment result
   double fine_start_table_angle = 0.0;
-  hal::ImuIntegrity integrity;           ///< counters over this trial
+  hal::ImuIntegrity integrity;  ///< counters over this trial
   std::vector<GateResult> gates;
   std::vector<double> east_rate_static;       ///< [P48] at rest (fixed trials) [rad/s]
   std::vector<double> east_rate_compensated;  ///< [P49] (rotating trials) [rad/s]
@@ -90,15 +90,15 @@ struct TrialResult {
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
 struct LiveSample {
-  double t_s = 0.0;                 ///< IMU time since the trial's first sample
-  const char* phase = "";           ///< "move", "settle", "spin-up", "coarse", "fine"
-  Eigen::Vector3d gyro_rate = Eigen::Vector3d::Zero();  ///< dθ/dt [rad/s]
+  double t_s = 0.0;                                          ///< IMU time since the trial's first sample
+  const char* phase = "";                                    ///< "move", "settle", "spin-up", "coarse", "fine"
+  Eigen::Vector3d gyro_rate = Eigen::Vector3d::Zero();       ///< dθ/dt [rad/s]
   Eigen::Vector3d specific_force = Eigen::Vector3d::Zero();  ///< dv/dt [m/s²]
-  double table_angle = 0.0;         ///< [rad], unwrapped
-  bool has_estimate = false;        ///< fine alignment: the filter's current estimate
-  double fine_t_s = 0.0;            ///< since the start of fine alignment
-  double table_heading = 0.0;       ///< [rad]
-  double heading_sigma = 0.0;       ///< [rad]
+  double table_angle = 0.0;                                  ///< [rad], unwrapped
+  bool has_estimate = false;                                 ///< fine alignment: the filter's current estimate
+  double fine_t_s = 0.0;                                     ///< since the start of fine alignment
+  double table_heading = 0.0;                                ///< [rad]
+  double heading_sigma = 0.0;                                ///< [rad]
 };
 
 struct TrialControl {

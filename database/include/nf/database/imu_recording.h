@@ -24,14 +24,12 @@ struct EncodedChunk {
 
 /// Encodes samples [begin, begin+count) with `format`'s LSBs. Throws StoreError InvalidArgument
 /// naming sample and field for a non-finite value or one beyond the quantiser's range.
-EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count,
-                         const RecordingFormat& format);
+EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count, const RecordingFormat& format);
 
 /// Decodes a chunk, appending to `out`. Throws StoreError Corrupt (message starts with
 /// `context`, e.g. "trial 12 recording chunk 3") on CRC mismatch, truncation or trailing bytes.
 void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::uint32_t crc32,
-                 const RecordingFormat& format, const std::string& context,
-                 std::vector<nf::est::ImuSample>& out);
+                 const RecordingFormat& format, const std::string& context, std::vector<nf::est::ImuSample>& out);
 
 /// CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib's crc32().
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size);

@@ -14,7 +14,7 @@ using RowId = std::int64_t;
 
 // ---- campaigns --------------------------------------------------------------------------------
 enum class CampaignStatus { Planned, Running, Paused, Completed, Aborted };
-const char* toString(CampaignStatus status);          ///< "planned", "running", ...
+const char* toString(CampaignStatus status);                       ///< "planned", "running", ...
 CampaignStatus campaignStatusFromString(const std::string& text);  ///< throws StoreError
 
 struct DeviceIdentity {
@@ -41,7 +41,7 @@ struct CampaignRecord {
   std::string name;
   std::string plan_json;
   std::string parameters_json;
-  Provenance provenance;        ///< devices filled from the devices table
+  Provenance provenance;  ///< devices filled from the devices table
   std::string created_utc;
   CampaignStatus status = CampaignStatus::Planned;
 };
@@ -55,7 +55,7 @@ const char* toString(TrialStatus status);
 TrialStatus trialStatusFromString(const std::string& text);
 
 struct PlannedTrial {
-  int index = 0;          ///< position in the plan's run order (unique per campaign)
+  int index = 0;  ///< position in the plan's run order (unique per campaign)
   double azimuth_deg = 0.0;
   std::string algorithm;  ///< fixed | two-position | continuous | continuous-ext
   int repeat = 0;
@@ -69,10 +69,10 @@ struct TrialRow {
   std::string algorithm;
   int repeat = 0;
   TrialStatus status = TrialStatus::Planned;
-  int attempts = 0;                     ///< last attempt number given to markRunning (0 = never run)
-  std::string last_error;               ///< reason of the last markFailed / markAborted
+  int attempts = 0;                            ///< last attempt number given to markRunning (0 = never run)
+  std::string last_error;                      ///< reason of the last markFailed / markAborted
   std::optional<RowId> derived_from_trial_id;  ///< set for reprocessed results
-  std::string tuning_json;              ///< reprocess tuning ("" for plan trials)
+  std::string tuning_json;                     ///< reprocess tuning ("" for plan trials)
 };
 
 enum class ReferenceSource { Truth, Surveyed, MeanOfTrials };
@@ -96,17 +96,17 @@ struct IntegrityCounters {
 /// The result columns of a trial row.
 struct TrialResult {
   double final_heading_deg = 0.0;
-  double heading_sigma_deg = 0.0;         ///< σ the filter reports
+  double heading_sigma_deg = 0.0;  ///< σ the filter reports
   double reference_heading_deg = 0.0;
   ReferenceSource reference_source = ReferenceSource::Truth;
-  double heading_error_deg = 0.0;         ///< final - reference, wrapped to (-180, 180]
-  std::optional<double> converge_time_s;  ///< none if the gate was never met
+  double heading_error_deg = 0.0;             ///< final - reference, wrapped to (-180, 180]
+  std::optional<double> converge_time_s;      ///< none if the gate was never met
   std::optional<double> predicted_sigma_deg;  ///< predicted true-error σ (covariance analysis)
   IntegrityCounters integrity;
-  std::string started_utc;                ///< ISO-8601 UTC; empty = the time of markRunning()
-  std::string finished_utc;               ///< ISO-8601 UTC; empty = now
-  double duration_s = 0.0;                ///< trial duration in IMU time
-  std::string gates_json;                 ///< pass/fail gates with values (valid JSON or empty)
+  std::string started_utc;   ///< ISO-8601 UTC; empty = the time of markRunning()
+  std::string finished_utc;  ///< ISO-8601 UTC; empty = now
+  double duration_s = 0.0;   ///< trial duration in IMU time
+  std::string gates_json;    ///< pass/fail gates with values (valid JSON or empty)
   std::string notes;
 };
 
@@ -131,8 +131,8 @@ struct RecordingFormat {
 };
 
 struct BusLog {
-  std::string format;             ///< e.g. "candump-l", "slcan"
-  std::vector<std::uint8_t> data; ///< the log bytes as the transport wrote them
+  std::string format;              ///< e.g. "candump-l", "slcan"
+  std::vector<std::uint8_t> data;  ///< the log bytes as the transport wrote them
 };
 
 struct EventRecord {
@@ -156,7 +156,7 @@ struct TrialResultRecord {
   std::vector<nf::est::ImuSample> raw_samples;  ///< move it in; empty = no recording stored
   RecordingFormat recording_format;
   std::optional<BusLog> bus_log;
-  std::vector<EventRecord> events;              ///< stored with this trial's id
+  std::vector<EventRecord> events;  ///< stored with this trial's id
 };
 
 /// A reprocessed result: the original's raw data run through another algorithm or tuning.
@@ -181,26 +181,26 @@ struct RecordingInfo {
 // ---- Allan, noise fits, plots ----------------------------------------------------------------
 struct AllanPoint {
   double tau_s = 0.0;
-  double adev = 0.0;     ///< in the unit of the curve
+  double adev = 0.0;  ///< in the unit of the curve
   double adev_lo = 0.0;
   double adev_hi = 0.0;
-  std::int64_t n = 0;    ///< number of terms averaged
+  std::int64_t n = 0;  ///< number of terms averaged
 };
 
 struct AllanCurveRecord {
-  std::string dataset;                ///< e.g. "gyro-x raw", "east-gyro compensated"
+  std::string dataset;  ///< e.g. "gyro-x raw", "east-gyro compensated"
   std::optional<RowId> campaign_id;
   std::optional<RowId> trial_id;
-  std::string unit;                   ///< unit of adev, e.g. "deg/h"
+  std::string unit;  ///< unit of adev, e.g. "deg/h"
   std::vector<AllanPoint> points;
 };
 
 struct NoiseTermRecord {
-  std::string term;   ///< e.g. "arw", "bias_instability", "rrw", "quantization"
+  std::string term;  ///< e.g. "arw", "bias_instability", "rrw", "quantization"
   double value = 0.0;
   double lo = 0.0;
   double hi = 0.0;
-  std::string unit;   ///< e.g. "deg/sqrt(h)"
+  std::string unit;  ///< e.g. "deg/sqrt(h)"
 };
 
 struct NoiseFitRecord {
@@ -214,8 +214,8 @@ struct PlotRecord {
   RowId id = 0;                      ///< set by the store
   std::optional<RowId> campaign_id;  ///< owner: campaign and/or trial
   std::optional<RowId> trial_id;
-  std::string kind;                  ///< e.g. "allan", "convergence"
-  std::string format;                ///< png | svg | pdf
+  std::string kind;    ///< e.g. "allan", "convergence"
+  std::string format;  ///< png | svg | pdf
   std::vector<std::uint8_t> data;
 };
 

@@ -46,8 +46,7 @@ const char* toString(StoreErrorKind kind);
 
 class StoreError : public std::runtime_error {
  public:
-  StoreError(StoreErrorKind kind, const std::string& message)
-      : std::runtime_error(message), kind_(kind) {}
+  StoreError(StoreErrorKind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
   StoreErrorKind kind() const noexcept { return kind_; }
 
  private:
@@ -56,7 +55,7 @@ class StoreError : public std::runtime_error {
 
 struct OpenMode {
   bool create_if_missing = true;
-  bool read_only = false;        ///< open with SQLITE_OPEN_READONLY; every write throws ReadOnly
+  bool read_only = false;  ///< open with SQLITE_OPEN_READONLY; every write throws ReadOnly
   int busy_timeout_ms = 5000;
 };
 

@@ -14,8 +14,8 @@ enum class Algorithm {
   kContinuousExt,  ///< continuous rotation + per-turn gyro-integral observation (§6), 16 states
 };
 
-inline constexpr std::array<Algorithm, 4> kAllAlgorithms = {
-    Algorithm::kFixed, Algorithm::kTwoPosition, Algorithm::kContinuous, Algorithm::kContinuousExt};
+inline constexpr std::array<Algorithm, 4> kAllAlgorithms = {Algorithm::kFixed, Algorithm::kTwoPosition,
+                                                            Algorithm::kContinuous, Algorithm::kContinuousExt};
 
 std::string_view algorithmName(Algorithm algorithm);
 std::optional<Algorithm> algorithmFromName(std::string_view name);

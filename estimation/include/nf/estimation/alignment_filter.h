@@ -36,8 +36,8 @@ class AlignmentFilter {
   /// time and encoder angle at which fine alignment starts (the end of the last sample before it).
   /// They set the filter clock and the turn boundaries of the extended observation
   /// (start_table_angle + 2πk).
-  AlignmentFilter(Algorithm algorithm, const Parameters& params, const Eigen::Matrix3d& c_b_n,
-                  double start_time, double start_table_angle, const AlignmentFilterOptions& options = {});
+  AlignmentFilter(Algorithm algorithm, const Parameters& params, const Eigen::Matrix3d& c_b_n, double start_time,
+                  double start_table_angle, const AlignmentFilterOptions& options = {});
   ~AlignmentFilter();
   AlignmentFilter(const AlignmentFilter&) = delete;
   AlignmentFilter& operator=(const AlignmentFilter&) = delete;
@@ -46,8 +46,8 @@ class AlignmentFilter {
   void addSample(const ImuSample& sample);
 
   Algorithm algorithm() const;
-  double time() const;                  ///< time of the last sample [s]
-  Eigen::Matrix3d bodyToNav() const;    ///< Ĉ_b^n
+  double time() const;                ///< time of the last sample [s]
+  Eigen::Matrix3d bodyToNav() const;  ///< Ĉ_b^n
   /// Heading of the table zero, ψ̂0 = yaw(Ĉ_b^n Rz(α)^T), in (-π, π] (§10).
   double tableHeading() const;
   /// Filter-reported 1σ of the table-zero heading [rad].
@@ -58,8 +58,8 @@ class AlignmentFilter {
   Eigen::Vector3d gyroDriftEstimate() const;
   /// Estimated horizontal accelerometer bias [m/s²] (zero for the 5-state filter).
   Eigen::Vector2d accelBiasEstimate() const;
-  Eigen::Vector2d velocity() const;     ///< V̂_N, V̂_E [m/s]
-  int extendedUpdates() const;          ///< completed turns used by the extended observation
+  Eigen::Vector2d velocity() const;  ///< V̂_N, V̂_E [m/s]
+  int extendedUpdates() const;       ///< completed turns used by the extended observation
 
  private:
   struct Impl;

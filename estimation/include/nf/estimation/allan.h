@@ -10,18 +10,18 @@
 namespace nf::est::allan {
 
 enum class Estimator {
-  kOverlappingAllan,      ///< OADEV, the default
-  kAllan,                 ///< non-overlapping ADEV
-  kOverlappingHadamard,   ///< OHDEV: third differences of phase, insensitive to a rate ramp
+  kOverlappingAllan,     ///< OADEV, the default
+  kAllan,                ///< non-overlapping ADEV
+  kOverlappingHadamard,  ///< OHDEV: third differences of phase, insensitive to a rate ramp
 };
 
 /// Dominant noise at a τ, by the exponent α of the *rate* PSD S_y(f) ∝ f^α (§12.2).
 enum class NoiseType {
-  kWhitePhase = 2,     ///< quantization
+  kWhitePhase = 2,  ///< quantization
   kFlickerPhase = 1,
-  kWhiteRate = 0,      ///< angle random walk
-  kFlickerRate = -1,   ///< bias instability
-  kRandomWalkRate = -2 ///< rate random walk
+  kWhiteRate = 0,       ///< angle random walk
+  kFlickerRate = -1,    ///< bias instability
+  kRandomWalkRate = -2  ///< rate random walk
 };
 
 /// Cluster sizes m (τ = m/rate), ascending, unique, each with at least `min_clusters` clusters
@@ -36,18 +36,18 @@ std::vector<std::int64_t> clusterSizesForTaus(const std::vector<double>& taus_s,
 
 struct Options {
   Estimator estimator = Estimator::kOverlappingAllan;
-  double confidence = 0.683;             ///< two-sided confidence of [lo, hi]
-  std::optional<NoiseType> noise;        ///< given noise type for the EDF; identified per τ if empty
+  double confidence = 0.683;       ///< two-sided confidence of [lo, hi]
+  std::optional<NoiseType> noise;  ///< given noise type for the EDF; identified per τ if empty
 };
 
 struct Point {
-  double tau = 0.0;        ///< [s]
-  std::int64_t m = 0;      ///< cluster size
-  double deviation = 0.0;  ///< σ(τ), input units
-  double lo = 0.0;         ///< lower confidence bound of σ(τ)
-  double hi = 0.0;         ///< upper confidence bound of σ(τ)
-  std::int64_t terms = 0;  ///< number of squared differences averaged
-  double edf = 0.0;        ///< equivalent degrees of freedom used for [lo, hi]
+  double tau = 0.0;                         ///< [s]
+  std::int64_t m = 0;                       ///< cluster size
+  double deviation = 0.0;                   ///< σ(τ), input units
+  double lo = 0.0;                          ///< lower confidence bound of σ(τ)
+  double hi = 0.0;                          ///< upper confidence bound of σ(τ)
+  std::int64_t terms = 0;                   ///< number of squared differences averaged
+  double edf = 0.0;                         ///< equivalent degrees of freedom used for [lo, hi]
   NoiseType noise = NoiseType::kWhiteRate;  ///< noise type used for the EDF
 };
 

@@ -26,9 +26,9 @@ namespace nf::est {
 namespace budget {
 
 // Static, App. A.
-double staticBiasVariance(double bias_sigma, double duration);                     ///< σ_b² T²  [P8]
-double staticArwVariance(double arw, double duration);                             ///< N² T  [A1–A3]
-double staticRrwVariance(double rrw, double duration);                             ///< K² T³/3  [A8]
+double staticBiasVariance(double bias_sigma, double duration);  ///< σ_b² T²  [P8]
+double staticArwVariance(double arw, double duration);          ///< N² T  [A1–A3]
+double staticRrwVariance(double rrw, double duration);          ///< K² T³/3  [A8]
 /// (q_m τ²/2)(2T − 3τ + 4τ e^{−T/τ} − τ e^{−2T/τ})  [A14, drive part]; q_m = driving PSD.
 double staticMarkovDriveVariance(double driving_psd, double tau, double duration);
 /// P_m0 τ² (1 − e^{−T/τ})²  [A14, initial-value part]; P_m0 = initial variance of ε_m.
@@ -37,7 +37,7 @@ double staticMarkovInitVariance(double initial_variance, double tau, double dura
 // Continuous rotation at ω0, App. B (exact forms, T need not be a whole number of turns).
 double rotatingBiasVariance(double bias_sigma, double rotation_rate, double duration);  ///< σ_b²(2 − 2cos ω0T)/ω0²
 double rotatingArwVariance(double arw, double rotation_rate, double duration);          ///< N² T  [B3]
-double rotatingRrwVariance(double rrw, double rotation_rate, double duration);          ///< (2K²/ω0²)(T − sin ω0T/ω0)  [B7]
+double rotatingRrwVariance(double rrw, double rotation_rate, double duration);  ///< (2K²/ω0²)(T − sin ω0T/ω0)  [B7]
 /// Drive part of [B14]: q_m τ²/(2D²)[2TD − 3τ − τe^{−2T/τ} + τ³ω0²(1 − e^{−2T/τ})
 ///                       + 4τ e^{−T/τ} cos ω0T − 4τ²ω0 e^{−T/τ} sin ω0T],  D = 1 + τ²ω0².
 double rotatingMarkovDriveVariance(double driving_psd, double tau, double rotation_rate, double duration);
@@ -85,8 +85,7 @@ struct ErrorBudget {
 /// `rotation_rate` ω0 [rad/s] (sign irrelevant; 0 makes the rotating column static).
 /// g is the normal gravity at the site. Throws std::invalid_argument on out-of-domain inputs
 /// (non-finite values, T ≤ 0, |L| ≥ 90°, τ ≤ 0, negative noise magnitudes).
-ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, double duration,
-                               double rotation_rate);
+ErrorBudget azimuthErrorBudget(const ImuErrorModel& imu, const Site& site, double duration, double rotation_rate);
 
 /// Same, with duration and rotation rate from `params.schedule`.
 ErrorBudget azimuthErrorBudget(const Parameters& params);

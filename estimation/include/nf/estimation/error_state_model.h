@@ -35,9 +35,9 @@ inline constexpr int kCount = 11;
 }  // namespace noise
 
 enum class ErrorModel {
-  kNav5,      ///< [φ, δV]: the fixed-position filter of Eq 50 (no sensor states)
-  kFull16,    ///< the 16-state model
-  kExact19,   ///< 16 states + S for the exact extended observation (§6.3)
+  kNav5,     ///< [φ, δV]: the fixed-position filter of Eq 50 (no sensor states)
+  kFull16,   ///< the 16-state model
+  kExact19,  ///< 16 states + S for the exact extended observation (§6.3)
 };
 
 int stateCount(ErrorModel model);

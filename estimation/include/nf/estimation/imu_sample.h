@@ -7,12 +7,12 @@
 namespace nf::est {
 
 struct ImuSample {
-  double t = 0.0;                 ///< end of the integration interval [s]
-  double dt = 0.0;                ///< interval length [s]
+  double t = 0.0;                                    ///< end of the integration interval [s]
+  double dt = 0.0;                                   ///< interval length [s]
   Eigen::Vector3d dtheta = Eigen::Vector3d::Zero();  ///< angle increment [rad]
   Eigen::Vector3d dv = Eigen::Vector3d::Zero();      ///< velocity increment [m/s]
-  std::uint64_t seq = 0;          ///< sample counter
-  double table_angle = 0.0;       ///< encoder angle α at t [rad], unwrapped
+  std::uint64_t seq = 0;                             ///< sample counter
+  double table_angle = 0.0;                          ///< encoder angle α at t [rad], unwrapped
 };
 
 }  // namespace nf::est

@@ -31,7 +31,7 @@ class NormalRng {
 
 struct SimulationConfig {
   Site site;
-  ImuErrorModel errors;      ///< the truth error model; zero => error-free data
+  ImuErrorModel errors;  ///< the truth error model; zero => error-free data
   TableMotion motion;
   double sample_rate = 100.0;  ///< IMU output rate [Hz]
   /// Attitude of the turntable-zero frame r in NED: C_r^n = Rz(heading) Ry(pitch) Rx(roll) [rad].
@@ -101,11 +101,11 @@ class ImuSimulator {
   Eigen::Vector3d omega_par_b_, omega_perp_b_, omega_cross_b_;
   Eigen::Vector3d f_par_b_, f_perp_b_, f_cross_b_;
   // Per-step noise scale factors at the nominal interval 1/rate.
-  double markov_a_ = 0.0;      ///< exp(−Δt/τ)
-  double markov_step_ = 0.0;   ///< σ_GM sqrt(1 − a²)
-  double rrw_step_ = 0.0;      ///< K sqrt(Δt)
-  double arw_step_ = 0.0;      ///< N sqrt(Δt)
-  double vrw_step_ = 0.0;      ///< VRW sqrt(Δt)
+  double markov_a_ = 0.0;     ///< exp(−Δt/τ)
+  double markov_step_ = 0.0;  ///< σ_GM sqrt(1 − a²)
+  double rrw_step_ = 0.0;     ///< K sqrt(Δt)
+  double arw_step_ = 0.0;     ///< N sqrt(Δt)
+  double vrw_step_ = 0.0;     ///< VRW sqrt(Δt)
 };
 
 }  // namespace nf::est

@@ -20,7 +20,7 @@ void kalmanPredict(MatP& p, const MatPhi& phi, const MatQ& q_d) {
 /// positive definite (a modelling bug, never a data condition).
 template <typename MatP, typename MatH, typename MatR>
 Eigen::Matrix<double, MatP::RowsAtCompileTime, MatH::RowsAtCompileTime> kalmanGain(const MatP& p, const MatH& h,
-                                                                                  const MatR& r) {
+                                                                                   const MatR& r) {
   using Gain = Eigen::Matrix<double, MatP::RowsAtCompileTime, MatH::RowsAtCompileTime>;
   using Innovation = Eigen::Matrix<double, MatH::RowsAtCompileTime, MatH::RowsAtCompileTime>;
   const Gain pht = p * h.transpose();

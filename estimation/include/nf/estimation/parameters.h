@@ -51,11 +51,11 @@ struct FilterTuning {
 
 /// Alignment schedule and table motion (§4.3, §7.2).
 struct AlignmentSchedule {
-  double duration = 600.0;       ///< fine-alignment length T [s]
-  double filter_dt = 0.04;       ///< Kalman step [s] (25 Hz)
-  double rotation_rate = 0.0;    ///< continuous rotation rate ω0 [rad/s]
-  double flip_time = 300.0;      ///< two-position: start of the 180° turn T1 [s]
-  double flip_duration = 18.0;   ///< two-position: duration of the turn [s]
+  double duration = 600.0;      ///< fine-alignment length T [s]
+  double filter_dt = 0.04;      ///< Kalman step [s] (25 Hz)
+  double rotation_rate = 0.0;   ///< continuous rotation rate ω0 [rad/s]
+  double flip_time = 300.0;     ///< two-position: start of the 180° turn T1 [s]
+  double flip_duration = 18.0;  ///< two-position: duration of the turn [s]
 };
 
 struct Parameters {

@@ -19,9 +19,9 @@ class Strapdown {
   /// Advance by one sample: dtheta [rad], dv [m/s] over dt [s], body frame, compensated.
   void update(const Eigen::Vector3d& dtheta, const Eigen::Vector3d& dv, double dt);
 
-  const Eigen::Quaterniond& attitude() const { return q_b_n_; }  ///< q_b^n
+  const Eigen::Quaterniond& attitude() const { return q_b_n_; }            ///< q_b^n
   Eigen::Matrix3d bodyToNav() const { return q_b_n_.toRotationMatrix(); }  ///< C_b^n
-  const Eigen::Vector2d& velocityNe() const { return v_ne_; }          ///< [V_N, V_E] [m/s]
+  const Eigen::Vector2d& velocityNe() const { return v_ne_; }              ///< [V_N, V_E] [m/s]
 
   /// Apply an estimated attitude error φ (phi-angle, nav frame): Ĉ ← exp([φ×]) Ĉ.
   void correctAttitude(const Eigen::Vector3d& phi);

@@ -12,16 +12,20 @@ inline constexpr double kSecondsPerHour = 3600.0;
 inline constexpr double kStandardGravity = 9.80665;  // m/s^2, defines the µg
 
 // One lab unit expressed in SI.
-inline constexpr double kDegPerHour = kRadPerDeg / kSecondsPerHour;        // -> rad/s
-inline constexpr double kDegPerRootHour = kRadPerDeg / 60.0;                // ARW -> rad/sqrt(s)
-inline constexpr double kDegPerHourPerRootHz = kDegPerHour;                 // ARW -> rad/sqrt(s)
-inline constexpr double kDegPerHourPerRootHour = kDegPerHour / 60.0;        // RRW -> rad/s^1.5
-inline constexpr double kDegPerHourPerRootSecond = kDegPerHour;             // RRW -> rad/s^1.5
-inline constexpr double kMicroG = 1e-6 * kStandardGravity;                  // -> m/s^2
-inline constexpr double kMicroGPerRootHz = kMicroG;                         // VRW -> m/s/sqrt(s)
-inline constexpr double kDegPerSecond = kRadPerDeg;                         // -> rad/s
+inline constexpr double kDegPerHour = kRadPerDeg / kSecondsPerHour;   // -> rad/s
+inline constexpr double kDegPerRootHour = kRadPerDeg / 60.0;          // ARW -> rad/sqrt(s)
+inline constexpr double kDegPerHourPerRootHz = kDegPerHour;           // ARW -> rad/sqrt(s)
+inline constexpr double kDegPerHourPerRootHour = kDegPerHour / 60.0;  // RRW -> rad/s^1.5
+inline constexpr double kDegPerHourPerRootSecond = kDegPerHour;       // RRW -> rad/s^1.5
+inline constexpr double kMicroG = 1e-6 * kStandardGravity;            // -> m/s^2
+inline constexpr double kMicroGPerRootHz = kMicroG;                   // VRW -> m/s/sqrt(s)
+inline constexpr double kDegPerSecond = kRadPerDeg;                   // -> rad/s
 
-constexpr double degToRad(double deg) { return deg * kRadPerDeg; }
-constexpr double radToDeg(double rad) { return rad * kDegPerRad; }
+constexpr double degToRad(double deg) {
+  return deg * kRadPerDeg;
+}
+constexpr double radToDeg(double rad) {
+  return rad * kDegPerRad;
+}
 
 }  // namespace nf::units

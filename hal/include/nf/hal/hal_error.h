@@ -8,13 +8,13 @@
 namespace nf::hal {
 
 enum class HalErrorKind {
-  kConfig,      ///< bad profile, URL or setting (nothing was sent)
-  kConnection,  ///< connect failed or the link dropped
-  kTimeout,     ///< no reply within the configured timeout
+  kConfig,           ///< bad profile, URL or setting (nothing was sent)
+  kConnection,       ///< connect failed or the link dropped
+  kTimeout,          ///< no reply within the configured timeout
   kDeviceException,  ///< the device answered with a protocol exception (Modbus exception code)
-  kProtocol,    ///< a malformed or unexpected reply / frame
-  kDeviceFault, ///< the device reports a fault (drive fault, e-stop latched, watchdog)
-  kSystem,      ///< an operating-system call failed (errno)
+  kProtocol,         ///< a malformed or unexpected reply / frame
+  kDeviceFault,      ///< the device reports a fault (drive fault, e-stop latched, watchdog)
+  kSystem,           ///< an operating-system call failed (errno)
 };
 
 const char* toString(HalErrorKind kind);

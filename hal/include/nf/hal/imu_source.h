@@ -14,19 +14,19 @@ namespace nf::hal {
 /// Sample-integrity counters, as a trial reports them (issue "bench": drops, CRC failures, gaps,
 /// timestamp jitter).
 struct ImuIntegrity {
-  std::uint64_t frames = 0;             ///< frames received with one of our IDs
-  std::uint64_t samples = 0;            ///< complete samples delivered
-  std::uint64_t dropped_samples = 0;    ///< gaps in the sample counter
+  std::uint64_t frames = 0;           ///< frames received with one of our IDs
+  std::uint64_t samples = 0;          ///< complete samples delivered
+  std::uint64_t dropped_samples = 0;  ///< gaps in the sample counter
   std::uint64_t duplicated_samples = 0;
   std::uint64_t out_of_order_samples = 0;
-  std::uint64_t incomplete_samples = 0; ///< a sample whose frames never all arrived
+  std::uint64_t incomplete_samples = 0;  ///< a sample whose frames never all arrived
   std::uint64_t crc_errors = 0;
   std::uint64_t bad_dlc = 0;
   std::uint64_t rolling_counter_errors = 0;
-  std::uint64_t error_frames = 0;       ///< CAN error frames (SocketCAN only)
-  std::uint64_t unknown_frames = 0;     ///< other IDs on the bus
-  double max_gap_s = 0.0;               ///< largest receive-time gap between samples
-  double jitter_rms_s = 0.0;            ///< RMS of receive-time interval minus the nominal period
+  std::uint64_t error_frames = 0;    ///< CAN error frames (SocketCAN only)
+  std::uint64_t unknown_frames = 0;  ///< other IDs on the bus
+  double max_gap_s = 0.0;            ///< largest receive-time gap between samples
+  double jitter_rms_s = 0.0;         ///< RMS of receive-time interval minus the nominal period
 };
 
 /// The IMU's status frame.

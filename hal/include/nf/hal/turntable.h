@@ -55,8 +55,8 @@ struct SyncLatch {
 };
 
 struct TurntableStatus {
-  double position = 0.0;  ///< measured angle [rad], [0, 2π)
-  double rate = 0.0;      ///< measured rate [rad/s]
+  double position = 0.0;    ///< measured angle [rad], [0, 2π)
+  double rate = 0.0;        ///< measured rate [rad/s]
   std::uint16_t flags = 0;  ///< status_bit::*
   TurntableFault fault = TurntableFault::kNone;
   std::uint32_t encoder_counts = 0;

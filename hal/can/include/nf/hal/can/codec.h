@@ -24,9 +24,9 @@ std::uint8_t frameCrc(std::uint32_t id, const std::uint8_t* payload);
 enum class FrameKind { kData, kStatus };
 enum class DecodeError {
   kNone,
-  kErrorFrame,   ///< CAN_ERR_FLAG set
-  kUnknownId,    ///< not one of ours (incl. extended and remote frames)
-  kBadDlc,       ///< one of our IDs with a DLC other than 8
+  kErrorFrame,  ///< CAN_ERR_FLAG set
+  kUnknownId,   ///< not one of ours (incl. extended and remote frames)
+  kBadDlc,      ///< one of our IDs with a DLC other than 8
   kBadCrc,
 };
 const char* toString(DecodeError error);
@@ -58,7 +58,8 @@ class SampleEncoder {
  public:
   /// The six data frames of `sample` (seq's low 16 bits as the counter). `saturated` gets the
   /// kBitGyroSaturated / kBitAccelSaturated flags if a value had to be clipped.
-  std::array<struct can_frame, kFramesPerSample> encode(const est::ImuSample& sample, std::uint16_t* saturated = nullptr);
+  std::array<struct can_frame, kFramesPerSample> encode(const est::ImuSample& sample,
+                                                        std::uint16_t* saturated = nullptr);
   struct can_frame encodeStatus(const ImuStatusReport& status);
 
  private:
@@ -122,8 +123,8 @@ class SampleAssembler {
   unsigned reorder_depth_;
   std::array<Slot, kWindow> slots_{};
   bool started_ = false;
-  std::uint64_t newest_ = 0;     // newest unwrapped counter seen
-  std::uint64_t next_ = 0;       // next sample to deliver
+  std::uint64_t newest_ = 0;          // newest unwrapped counter seen
+  std::uint64_t next_ = 0;            // next sample to deliver
   std::uint64_t complete_ahead_ = 0;  // complete samples waiting behind a gap
   std::optional<std::uint64_t> max_complete_;
   unsigned stale_run_ = 0;

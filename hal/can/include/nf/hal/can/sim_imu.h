@@ -42,7 +42,7 @@ struct SimImuConfig {
   double status_period_s = kStatusPeriodS;
   double temperature_c = 25.0;
   std::uint16_t bit_flags = 0;
-  std::uint64_t max_samples = 0;  ///< stop after this many samples (0: until stop())
+  std::uint64_t max_samples = 0;     ///< stop after this many samples (0: until stop())
   bool end_stream_when_done = true;  ///< interrupt() the transport after max_samples: readers see EOF
   std::vector<Fault> faults;
   /// Samples written per system call. 1 (the default) sends each sample as it is made; more

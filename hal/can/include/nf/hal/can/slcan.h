@@ -55,7 +55,7 @@ class SlcanFrameIo : public FrameIo {
 
   std::uint64_t badLines() const { return bad_lines_; }
   const std::string& lastBadLine() const { return last_bad_line_; }  ///< reason for the last one
-  std::uint64_t adapterErrors() const { return adapter_errors_; }     ///< BELs not tied to a command
+  std::uint64_t adapterErrors() const { return adapter_errors_; }    ///< BELs not tied to a command
   bool channelOpen() const { return open_; }
 
  private:
@@ -66,7 +66,6 @@ class SlcanFrameIo : public FrameIo {
   void answer(const std::string& reply) { sendLine(reply); }
   void refuse() { sendRaw(std::string(1, kSlcanError)); }  // Lawicel: a bare BEL, no '\r'
 
-
   int fd_;
   std::string description_;
   SlcanOptions options_;
@@ -74,7 +73,7 @@ class SlcanFrameIo : public FrameIo {
   std::atomic<bool> interrupted_{false};
   bool eof_ = false;
   bool is_socket_ = false;  // send(MSG_NOSIGNAL) instead of write: a closed peer is an error, not SIGPIPE
-  bool open_ = false;  // adapter role: the host has sent "O"
+  bool open_ = false;       // adapter role: the host has sent "O"
   std::string buffer_;
   bool discarding_ = false;  // inside an overlong line: drop up to its terminator
   std::deque<std::pair<struct can_frame, double>> frames_;

@@ -9,8 +9,8 @@ namespace nf::hal::modbus {
 struct ModbusUrl {
   enum class Transport { kTcp, kRtu };
   Transport transport = Transport::kTcp;
-  std::string host;  ///< tcp
-  int port = 502;    ///< tcp (Modbus/TCP's registered port when omitted)
+  std::string host;    ///< tcp
+  int port = 502;      ///< tcp (Modbus/TCP's registered port when omitted)
   std::string device;  ///< rtu, e.g. /dev/ttyUSB0
   int baud = 19200;    ///< rtu
   char parity = 'N';   ///< rtu: N, E or O

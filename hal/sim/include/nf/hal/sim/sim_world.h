@@ -23,11 +23,11 @@
 namespace nf::hal::sim {
 
 struct SimWorldConfig {
-  est::Site site;                  ///< bench latitude and height
-  est::ImuErrorModel errors;       ///< the IMU's true errors (zero => error-free)
-  double sample_rate = 100.0;      ///< IMU output rate [Hz]
-  double table_heading = 0.0;      ///< true heading of the table's zero mark [rad] (the answer)
-  double table_pitch = 0.0;        ///< tilt of the table base [rad]
+  est::Site site;              ///< bench latitude and height
+  est::ImuErrorModel errors;   ///< the IMU's true errors (zero => error-free)
+  double sample_rate = 100.0;  ///< IMU output rate [Hz]
+  double table_heading = 0.0;  ///< true heading of the table's zero mark [rad] (the answer)
+  double table_pitch = 0.0;    ///< tilt of the table base [rad]
   double table_roll = 0.0;
   Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
   TableDynamics table;

@@ -11,13 +11,13 @@
 namespace nf::hal::sim {
 
 struct TableDynamics {
-  double max_rate = 1.0471975511965976;     ///< [rad/s] (60 deg/s)
-  double default_accel = 0.3490658503988659;  ///< [rad/s^2] (20 deg/s^2) until the host writes one
-  double max_accel = 1.7453292519943295;    ///< [rad/s^2] (100 deg/s^2): commands above are refused
-  double estop_decel = 1.7453292519943295;  ///< [rad/s^2] e-stop braking
+  double max_rate = 1.0471975511965976;               ///< [rad/s] (60 deg/s)
+  double default_accel = 0.3490658503988659;          ///< [rad/s^2] (20 deg/s^2) until the host writes one
+  double max_accel = 1.7453292519943295;              ///< [rad/s^2] (100 deg/s^2): commands above are refused
+  double estop_decel = 1.7453292519943295;            ///< [rad/s^2] e-stop braking
   double in_position_window = 1.7453292519943296e-5;  ///< [rad] (0.001 deg)
-  double settle_time = 0.5;                 ///< [s] inside the window before in_position is set
-  double at_rate_tolerance = 1.7453292519943296e-4;  ///< [rad/s] (0.01 deg/s)
+  double settle_time = 0.5;                           ///< [s] inside the window before in_position is set
+  double at_rate_tolerance = 1.7453292519943296e-4;   ///< [rad/s] (0.01 deg/s)
   std::uint32_t encoder_counts_per_rev = 1u << 24;
 };
 
@@ -28,8 +28,8 @@ using AngleKnot = est::AnglePoint;
 /// The model's own view, in SI (the Modbus server converts to the register map).
 struct TableState {
   double time = 0.0;
-  double alpha = 0.0;  ///< true angle, unwrapped [rad]
-  double rate = 0.0;   ///< true rate [rad/s]
+  double alpha = 0.0;     ///< true angle, unwrapped [rad]
+  double rate = 0.0;      ///< true rate [rad/s]
   double position = 0.0;  ///< measured (quantised) angle in [0, 2π) [rad]
   std::uint32_t encoder_counts = 0;
   std::uint16_t flags = 0;

@@ -50,8 +50,8 @@ class AllanPanel : public QWidget {
   QStandardItemModel* termsModel() const;
   PlotWidget* plot() const;
   QString lastError() const;
-  bool exportPlot(const QString& path);    ///< .png | .svg | .pdf
-  bool exportTerms(const QString& path);   ///< CSV of the terms table
+  bool exportPlot(const QString& path);   ///< .png | .svg | .pdf
+  bool exportTerms(const QString& path);  ///< CSV of the terms table
 
  signals:
   void errorOccurred(const QString& message);

@@ -25,11 +25,11 @@ enum class CurveStyle {
 
 struct CurveOptions {
   CurveStyle style = CurveStyle::Line;
-  QColor color;            // invalid = next colour of the palette
-  double width_px = 1.5;   // line width or marker size
+  QColor color;           // invalid = next colour of the palette
+  double width_px = 1.5;  // line width or marker size
   bool dashed = false;
   bool in_legend = true;
-  int max_points = 0;      // > 0: append() keeps only the newest max_points (live rolling window)
+  int max_points = 0;  // > 0: append() keeps only the newest max_points (live rolling window)
 };
 
 class PlotWidget : public QWidget {
@@ -46,7 +46,10 @@ class PlotWidget : public QWidget {
   void setAxisTitles(const QString& x_title, const QString& y_title);
   void setLogX(bool on);
   void setLogY(bool on);
-  void setLogLog(bool on) { setLogX(on); setLogY(on); }
+  void setLogLog(bool on) {
+    setLogX(on);
+    setLogY(on);
+  }
   void setLegendVisible(bool on);
   void setGridVisible(bool on);
   // Fixed axis ranges; an unset axis autoscales. clearRanges() returns both to autoscale.

@@ -29,8 +29,7 @@ struct TrialSeries {
 
 /// The completed trials of `algorithm` in `report` with their series read from `store`
 /// (trial ids are the report's, i.e. database row ids).
-std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report,
-                                         est::Algorithm algorithm);
+std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report, est::Algorithm algorithm);
 
 enum class ConvergenceQuantity { kHeadingError, kHeading };
 
@@ -66,8 +65,8 @@ struct AllanFitLine {
 };
 /// Log-log Allan deviation with CI error bars per series; for each fit the total model and its
 /// individual straight-line terms (N τ^-1/2, B floor, K τ^1/2) across the data's τ range.
-void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series,
-                    const std::vector<AllanFitLine>& fits, const std::string& unit = "deg/h");
+void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series, const std::vector<AllanFitLine>& fits,
+                    const std::string& unit = "deg/h");
 
 /// σ of the heading against time per algorithm: reported by the filter (solid) and true (dashed)
 /// (Fig. 3 of the paper). Values in degrees.
