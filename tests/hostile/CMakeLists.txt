@@ -1,0 +1,16 @@
+# Hostile and unlucky inputs (issue 12): every case a probe found, replayed through the real CLI.
+# One script per area, each sourcing lib.sh; a script is added by naming it in one of the lists
+# (two lists, so the two areas' owners do not edit the same lines). Each becomes hostile_<script>.
+set(hostile_env "NFBENCH=$<TARGET_FILE:nfbench>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# Input files, JSON, numeric outputs, messages.
+set(hostile_scripts_inputs)
+
+# Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
+set(hostile_scripts_devices)
+
+foreach(script ${hostile_scripts_inputs} ${hostile_scripts_devices})
+  add_test(NAME hostile_${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
+  set_tests_properties(hostile_${script} PROPERTIES LABELS integration ENVIRONMENT "${hostile_env}"
+                                                    TIMEOUT 300)
+endforeach()
