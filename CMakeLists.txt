@@ -31,10 +31,10 @@ add_subdirectory(hal)
 add_subdirectory(database)
 add_subdirectory(bench)
 if(NF_BUILD_GUI)
-  # Qt and Qwt belong to ui/ and app/ only (ARCHITECTURE.md "Layers"); AUTOMOC is switched on in
+  # Qt and Qwt belong to ui/ and app/ only (docs/architecture.md "Layers"); AUTOMOC is switched on in
   # those directories only.
   find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Concurrent Svg PrintSupport Test)
-  # Debian's Qwt has no CMake config (TOOLCHAIN.md): an imported target by hand.
+  # Debian's Qwt has no CMake config (docs/toolchain.md): an imported target by hand.
   find_path(QWT_INCLUDE_DIR qwt_plot.h PATHS /usr/include/qwt /usr/include/qt5/qwt REQUIRED)
   find_library(QWT_LIBRARY NAMES qwt-qt5 qwt6-qt5 qwt REQUIRED)
   add_library(Qwt::Qwt UNKNOWN IMPORTED)

@@ -14,7 +14,7 @@ target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database n
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)
 
-# `git describe` of the build, for each campaign's provenance (ARCHITECTURE.md "Database").
+# `git describe` of the build, for each campaign's provenance (docs/database.md).
 execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE NF_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 if(NOT NF_GIT_DESCRIBE)

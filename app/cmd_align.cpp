@@ -1,5 +1,5 @@
 // nfbench align: run one north-finding algorithm on a recorded IMU file (format nfbench-imu-1):
-// inertial-frame coarse alignment on the first seconds (§8), then the chosen fine-alignment
+// inertial-frame coarse alignment on the first seconds (docs/theory.md §8), then the chosen fine-alignment
 // filter on the rest (§9). Prints the table-zero heading, the filter's σ, and the error when the
 // file carries the simulated truth.
 #include <cmath>

@@ -1,4 +1,4 @@
-// nfbench allan: overlapping Allan deviation of rate data with confidence bounds (ESTIMATION.md
+// nfbench allan: overlapping Allan deviation of rate data with confidence bounds (docs/theory.md
 // §12), and optionally the noise-term fit with the IEEE-952 graphical readings.
 #include <cmath>
 #include <iomanip>

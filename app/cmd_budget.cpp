@@ -1,4 +1,4 @@
-// nfbench budget: the closed-form azimuth error budget (ESTIMATION.md §3) per noise source.
+// nfbench budget: the closed-form azimuth error budget (docs/theory.md §3) per noise source.
 // Lab units at this edge (deg, s, deg/s); SI inside. See docs/error-budget.md.
 #include <cmath>
 #include <iomanip>
@@ -68,7 +68,7 @@ est::Parameters effectiveParameters(const BudgetOptions& opt) {
 }
 
 void writeCsv(const est::ErrorBudget& budget, std::ostream& out) {
-  // Header is a contract (ARCHITECTURE.md); extra sources come as rows after `total`.
+  // Header is a contract (docs/architecture.md "CLI contract"); extra sources come as rows after `total`.
   out << "source,static_deg,rotating_deg\n" << std::fixed << std::setprecision(6);
   for (const est::BudgetLine& line : budget.lines()) {
     out << line.source << ',' << units::radToDeg(line.static_sigma) << ',' << units::radToDeg(line.rotating_sigma)
@@ -112,7 +112,7 @@ void runBudget(const BudgetOptions& opt) {
 void addBudgetCommand(CLI::App& app) {
   auto opt = std::make_shared<BudgetOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "budget", "Closed-form azimuth error budget per noise source, static and rotating (ESTIMATION.md §3)");
+      "budget", "Closed-form azimuth error budget per noise source, static and rotating (docs/theory.md §3)");
   cmd->add_option("--params", opt->params_path, "Parameter file (JSON, lab units); default: reference set");
   opt->duration_opt = cmd->add_option("--duration", opt->duration_s,
                                       "Alignment length T [s], (0, 86400]; default: schedule.duration_s");

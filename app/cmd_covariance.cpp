@@ -1,5 +1,5 @@
 // nfbench covariance: Riccati covariance analysis of the alignment filters, with each filter's
-// reported σ beside its true σ against the full truth model (ESTIMATION.md §7, §13.1).
+// reported σ beside its true σ against the full truth model (docs/theory.md §7, §13.1).
 #include <cmath>
 #include <iomanip>
 #include <iostream>

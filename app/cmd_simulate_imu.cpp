@@ -1,5 +1,5 @@
 // nfbench simulate-imu: write a simulated IMU record (file format nfbench-imu-1,
-// docs/imu-file-format.md) from the truth model of ESTIMATION.md §2.4.
+// docs/imu-file-format.md) from the truth model of docs/theory.md §2.4.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>

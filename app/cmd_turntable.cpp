@@ -74,7 +74,7 @@ void waitInPosition(hal::modbus::ModbusTurntable& table, double timeout_s) {
 
 void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
   cmd->add_option("--connect", args.connect, "tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1");
-  cmd->add_option("--profile", args.profile, "register-map profile JSON (default: ARCHITECTURE.md's map)");
+  cmd->add_option("--profile", args.profile, "register-map profile JSON (default: docs/turntable-modbus.md's map)");
   cmd->add_option("--timeout-ms", args.timeout_ms, "connect and response timeout")->capture_default_str();
 }
 

@@ -1,4 +1,4 @@
-// nfbench-gui: the desktop app (ARCHITECTURE.md "Desktop app"). With --autostart --quit-when-done
+// nfbench-gui: the desktop app (docs/desktop-app.md). With --autostart --quit-when-done
 // --screenshot DIR under QT_QPA_PLATFORM=offscreen it runs the campaign through the window, saves
 // a PNG of every tab and quits: the screenshots of docs/ and a smoke test of the whole app.
 #include <QApplication>

@@ -1,4 +1,4 @@
-// Allan deviation of 1e7 rate samples (rate random walk + white noise), ESTIMATION.md §12:
+// Allan deviation of 1e7 rate samples (rate random walk + white noise), docs/theory.md §12:
 // ~110 log-spaced τ (20 per decade) and the octave set, with per-τ noise identification and EDF.
 #include <benchmark/benchmark.h>
 

@@ -8,3 +8,7 @@ if(NF_BUILD_GUI)
   add_subdirectory(ui)
 endif()
 add_subdirectory(hostile)
+
+# Every document the tree cites is in the tree (docs/contributing.md §8).
+add_test(NAME doc_refs COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-doc-refs.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(doc_refs PROPERTIES LABELS unit)

@@ -554,7 +554,7 @@ void readSchedule(const ObjectReader& root, CampaignPlan& plan) {
   }
 
   plan.rotation_rate_deg_s = root.number("rotation_rate_deg_s", plan.rotation_rate_deg_s, {0.1, 360.0});
-  // The extended observation integrates the gyros over whole turns (ESTIMATION.md §6).
+  // The extended observation integrates the gyros over whole turns (docs/theory.md §6).
   if (uses(plan, est::Algorithm::kContinuousExt) && 360.0 / plan.rotation_rate_deg_s > plan.durations.fine_s) {
     root.context().fail(root.at("rotation_rate_deg_s"),
                         num(plan.rotation_rate_deg_s) + " deg/s turns once in " +

@@ -20,7 +20,7 @@ namespace {
 constexpr double kPi = 3.141592653589793;
 constexpr double kRadToDeg = 180.0 / kPi;
 // Seconds of fine alignment skipped before the compensated east gyro is recorded: the filter's
-// drift estimate has not converged before (ESTIMATION.md §11).
+// drift estimate has not converged before (docs/theory.md §11).
 constexpr double kEastGyroSkipS = 60.0;
 // Minimum IMU time between two status polls made only to cover new samples with a latch: short
 // while the procedure waits for the table (a move, a spin-up), long during the alignment, where

@@ -528,7 +528,7 @@ double overlappingAllanEdf(NoiseType noise, std::int64_t num_phase_points, std::
     case NoiseType::kWhiteRate:
       return (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n) * 4.0 * m * m / (4.0 * m * m + 5.0);
     case NoiseType::kFlickerRate:
-      // Stein / SP 1065 Table 5: 2(N−2)²/(2.3N−4.9) at m = 1. (ESTIMATION.md §12.2 and allantools
+      // Stein / SP 1065 Table 5: 2(N−2)²/(2.3N−4.9) at m = 1. (docs/theory.md §12.2 and allantools
       // drop the square, which gives edf < 1 for any N — a transcription slip.)
       if (m_int == 1) return 2.0 * (n - 2.0) * (n - 2.0) / (2.3 * n - 4.9);
       return 5.0 * n * n / (4.0 * m * (n + 3.0 * m));

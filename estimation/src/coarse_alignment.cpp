@@ -17,7 +17,7 @@ namespace {
 // the last epoch past T, where samples are ignored).
 constexpr double kEpochTolerance = 1e-6;
 
-// ∫_0^t C_n^{n0}(s) f^n ds with C_n^{n0}(s) = exp([u×] Ω s) (ESTIMATION.md §8 step 3), written
+// ∫_0^t C_n^{n0}(s) f^n ds with C_n^{n0}(s) = exp([u×] Ω s) (docs/theory.md §8 step 3), written
 // without the cancellations of 1 − cos x and t − sin(x)/Ω (x = Ωt ≈ 0.01 over a short alignment).
 Eigen::Vector3d gravityVelocityN0(const Eigen::Vector3d& u, const Eigen::Vector3d& f_n, double t) {
   const double x = kEarthRate * t;

@@ -5,7 +5,7 @@
 namespace nf::est {
 
 double normalGravity(double latitude, double height) {
-  // Somigliana closed form with WGS-84 constants, plus the free-air gradient (ESTIMATION.md §1.3).
+  // Somigliana closed form with WGS-84 constants, plus the free-air gradient (docs/theory.md §1.3).
   constexpr double kGammaEquator = 9.7803253359;
   constexpr double kSomiglianaK = 0.00193185265241;
   constexpr double kEccentricitySquared = 0.00669437999013;

@@ -59,7 +59,7 @@ void Strapdown::update(const Eigen::Vector3d& dtheta, const Eigen::Vector3d& dv,
 }
 
 void Strapdown::correctAttitude(const Eigen::Vector3d& phi) {
-  // C ≈ (I + [φ×]) Ĉ (ESTIMATION.md §1.4): the correction multiplies on the nav (left) side.
+  // C ≈ (I + [φ×]) Ĉ (docs/theory.md §1.4): the correction multiplies on the nav (left) side.
   q_b_n_ = incrementQuat(phi) * q_b_n_;
   q_b_n_.normalize();
 }

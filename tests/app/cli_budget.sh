@@ -1,11 +1,11 @@
 #!/bin/sh
-# nfbench budget: the CLI contract of ARCHITECTURE.md (header, sources, one-line errors) and the
-# reference numbers of ESTIMATION.md Table 2R / §3.4 through the real binary.
+# nfbench budget: the CLI contract of docs/architecture.md (header, sources, one-line errors) and the
+# reference numbers of docs/theory.md Table 2R / §3.4 through the real binary.
 # Needs NFBENCH = path to the nfbench executable (set by CTest).
 set -u
 
 : "${NFBENCH:?NFBENCH must point to the nfbench binary}"
-PYTHON=/usr/bin/python3  # Debian's interpreter, not a pyenv shim (TOOLCHAIN.md)
+PYTHON=/usr/bin/python3  # Debian's interpreter, not a pyenv shim (docs/toolchain.md)
 
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT INT TERM
@@ -45,7 +45,7 @@ sources=$(sed 1d "$tmp/out.csv" | cut -d, -f1 | tr '\n' ' ')
 [ "$sources" = "bias arw rrw markov total markov_drive markov_init accel " ] || fail "sources are '$sources'"
 awk -F, 'NR > 1 && NF != 3 { exit 1 }' "$tmp/out.csv" || fail "a data row does not have 3 fields"
 
-# Table 2R (static) and §3.4 (rotating), at ESTIMATION.md's printed precision.
+# Table 2R (static) and §3.4 (rotating), at docs/theory.md's printed precision.
 expect_near default total 2 0.945 0.0005 "$tmp/out.csv"
 expect_near default total 3 0.089 0.0005 "$tmp/out.csv"
 expect_near default bias 2 0.432 0.0005 "$tmp/out.csv"

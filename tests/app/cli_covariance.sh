@@ -1,5 +1,5 @@
 #!/bin/sh
-# nfbench covariance: CSV contract of ARCHITECTURE.md and ESTIMATION.md §13.1's 600 s figures
+# nfbench covariance: CSV contract of docs/architecture.md and docs/theory.md §13.1's 600 s figures
 # through the real binary (5 % as in the unit suite). Needs NFBENCH (set by CTest).
 set -u
 . "$(dirname "$0")/lib.sh"
@@ -18,7 +18,7 @@ rows=$(($(wc -l <"$tmp/out.csv") - 1))
 for t in 60 120 300 600; do
   [ -n "$(cell continuous "$t" 3)" ] || fail "no continuous row at $t s"
 done
-# algorithm filter_sigma true_sigma at 600 s (ESTIMATION.md §13.1)
+# algorithm filter_sigma true_sigma at 600 s (docs/theory.md §13.1)
 while read -r alg f t; do
   within "$(cell "$alg" 600 3)" "$f" || fail "$alg heading_sigma_deg at 600 s = $(cell "$alg" 600 3), expected $f"
   within "$(cell "$alg" 600 4)" "$t" || fail "$alg true_sigma_deg at 600 s = $(cell "$alg" 600 4), expected $t"

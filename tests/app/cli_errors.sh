@@ -1,6 +1,6 @@
 #!/bin/sh
 # Every nfbench error is one line on stderr with a non-zero exit, and names what was wrong
-# (ARCHITECTURE.md CLI contract). Needs NFBENCH (set by CTest).
+# (docs/architecture.md "CLI contract"). Needs NFBENCH (set by CTest).
 set -u
 . "$(dirname "$0")/lib.sh"
 

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The simulated paper campaign (6 azimuths x 5 repeats x 4 algorithms, 600 s each) through the
-# whole stack (Modbus TCP turntable, CAN IMU, SQLite), checked against ESTIMATION.md §13:
+# whole stack (Modbus TCP turntable, CAN IMU, SQLite), checked against docs/theory.md §13:
 #  - the ordering fixed > two-position > continuous of the overall RMS;
 #  - continuous-ext consistent with continuous's prediction: its RMS inside the 99 % acceptance
 #    region of an RMS of n errors with the continuous algorithm's predicted sigma (the two

@@ -1,5 +1,5 @@
 #pragma once
-// Closed-loop Monte-Carlo trial shared by the unit and slow suites (ESTIMATION.md §13.2): random
+// Closed-loop Monte-Carlo trial shared by the unit and slow suites (docs/theory.md §13.2): random
 // table heading, tilt N(0, 0.5°) per axis, sensor errors drawn from the model, the filter started
 // at the truth perturbed by a draw from its own P0, fine alignment over schedule.duration.
 #include <cmath>

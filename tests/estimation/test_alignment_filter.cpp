@@ -71,7 +71,7 @@ TEST(AlignmentFilter, ReportedSigmaMatchesTheCovarianceAnalysis) {
 
 // With error-free sensors, a 1° initial heading error is removed as far as the linear analysis
 // says: its residual is bounded by the covariance analysis's initial-attitude-only budget (for
-// two-position 0.085°, §13.1: before the flip part of it is taken as east drift).
+// two-position 0.085°, docs/theory.md §13.1: before the flip part of it is taken as east drift).
 TEST(AlignmentFilter, RemovesAnInitialHeadingErrorAsTheLinearAnalysisPredicts) {
   const Parameters p = Parameters::reference();
   for (Algorithm a : kAllAlgorithms) {

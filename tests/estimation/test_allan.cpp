@@ -1,4 +1,4 @@
-// Allan-family deviations (ESTIMATION.md §12): published NBS14 values, analytic expectations,
+// Allan-family deviations (docs/theory.md §12): published NBS14 values, analytic expectations,
 // an extended-precision reference, EDF checked by Monte Carlo, refusals.
 #include <cmath>
 #include <cstdint>
@@ -89,7 +89,7 @@ double gaussMarkovDiscreteAvar(double sigma, double a, std::int64_t m) {
   return sigma * sigma * (2.0 * within - 2.0 * cross) / (md * md) / 2.0;
 }
 
-// ESTIMATION.md §2.3 closed form for a first-order Gauss–Markov rate.
+// docs/theory.md §2.3 closed form for a first-order Gauss–Markov rate.
 double gaussMarkovAvar(double sigma, double tau_m, double tau) {
   const double x = tau / tau_m;
   return 2.0 * sigma * sigma * tau_m / tau * (1.0 - (3.0 - 4.0 * std::exp(-x) + std::exp(-2.0 * x)) / (2.0 * x));

@@ -1,4 +1,4 @@
-// Noise-term fit of an Allan curve (ESTIMATION.md §12.3). Analytic curves built from the model
+// Noise-term fit of an Allan curve (docs/theory.md §12.3). Analytic curves built from the model
 // itself must be recovered exactly (to rounding); constrained terms must come out exactly 0; the
 // reported intervals follow the documented covariance mapping; the IEEE-952 graphical readings
 // read back the lines they are defined by.
@@ -36,7 +36,7 @@ struct Coefficients {
   double tau_m = 60.0;
 };
 
-/// Table-1R-like terms (ESTIMATION.md §2.5), plus a quantization and a rate ramp chosen so each
+/// Table-1R-like terms (docs/theory.md §2.5), plus a quantization and a rate ramp chosen so each
 /// of the six terms dominates or at least bends the curve somewhere in 0.1 … 1000 s.
 constexpr double kQ = 2e-7;                                 // rad
 constexpr double kN = 0.008 * units::kDegPerRootHour;       // rad/√s
@@ -156,7 +156,7 @@ TEST(AllanFitAnalytic, RecoversGaussMarkovWithFixedTau) {
     expectRelNear(modelDeviation(fit, tau), std::sqrt(modelAvar(truth, tau)), 1e-7, "model off the points");
 }
 
-// The searched τ_m: log grid over the curve's τ span (10 per decade, ESTIMATION.md §12.3 "grid
+// The searched τ_m: log grid over the curve's τ span (10 per decade, docs/theory.md §12.3 "grid
 // over τ_m"), then golden-section refinement in ln τ_m. τ_m on a grid node and between nodes.
 TEST(AllanFitAnalytic, RecoversGaussMarkovTauOnAndOffTheSearchGrid) {
   const std::vector<Point> probe = analyticCurve(fromTerms(0, kN, 0, kK, 0, kSigmaGm, 60.0));
@@ -374,7 +374,7 @@ TEST(AllanReadings, ArwReadingIgnoresTheMarkovTail) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Data from estimation's own IMU simulator: Table 1R gyro (ESTIMATION.md §2.5: N = 0.008 deg/√h,
+// Data from estimation's own IMU simulator: Table 1R gyro (docs/theory.md §2.5: N = 0.008 deg/√h,
 // K = 0.8 deg/h/√h, σ_GM = 0.1 deg/h, τ_m = 60 s, plus a random-constant bias), static and
 // level, 3-h records at 10 Hz, OADEV at octave cluster sizes (0.1 … 819 s).
 //

@@ -1,5 +1,5 @@
 // Precision of the overlapping Allan/Hadamard variance on 1e7 samples of rate random walk
-// against a binary128 (__float128) evaluation of the definition (ESTIMATION.md §12.1), and the
+// against a binary128 (__float128) evaluation of the definition (docs/theory.md §12.1), and the
 // same against the textbook double phase array (cumulative sum, then second differences).
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Inertial-frame coarse alignment (ESTIMATION.md §8) against the simulator's truth.
+// Inertial-frame coarse alignment (docs/theory.md §8) against the simulator's truth.
 #include <cmath>
 #include <stdexcept>
 
@@ -52,7 +52,7 @@ AlignmentResult align(const SimulationConfig& config, std::uint64_t seed, double
   return r;
 }
 
-// Interval for the true σ given an RMS over n independent zero-mean Gaussian errors (ESTIMATION.md
+// Interval for the true σ given an RMS over n independent zero-mean Gaussian errors (docs/theory.md
 // §10), from the shared χ² quantiles.
 struct Band {
   double lo, hi;
@@ -107,7 +107,7 @@ constexpr int kRuns = 400;
 //     ∫R(α̇s)∇ds ≠ 0 at epochs spaced 1/3 turn apart (it cancels only at whole turns);
 //     RRW 0.033°, Gauss–Markov 0.040°, gyro constant bias 0.007° (per-source simulations,
 //     300 runs; ARW, VRW and accel bias reproduce their closed forms to 2 %).
-// Totals: rotating 0.286°, static 0.710°. ESTIMATION.md §8 quotes 0.25° and 0.74°. 1000-run checks
+// Totals: rotating 0.286°, static 0.710°. docs/theory.md §8 quotes 0.25° and 0.74°. 1000-run checks
 // (other seeds) gave rotating 0.280° [0.269°, 0.293°] and static 0.693° [0.664°, 0.724°]: both
 // contain the derived figures and exclude the quoted ones. The static gap is 4 %; the rotating
 // one (13 %) is of the size of the accel-bias term, but without it the total would be 0.207°, so
@@ -193,7 +193,7 @@ TEST(CoarseAlignment, RotatingTableHeadingAndTiltMatchTheErrorBudget) {
   RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
   EXPECT_TRUE(band.contains(kExpectedRotatingDeg))
       << "RMS " << radToDeg(mc.heading_rms) << "°, band [" << band.lo << ", " << band.hi << "]";
-  // Not asserted: ESTIMATION.md §8's 0.25° lies outside the 95 % band of this and of larger
+  // Not asserted: docs/theory.md §8's 0.25° lies outside the 95 % band of this and of larger
   // samples (1000 runs: 0.280° [0.269°, 0.293°]); the derivation above puts the gap in the
   // accel-bias term.
   RecordProperty("doc_figure_in_band95", band95.contains(kDocRotatingDeg) ? "yes" : "no");

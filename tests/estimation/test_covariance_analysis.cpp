@@ -1,4 +1,4 @@
-// Covariance analysis against ESTIMATION.md §13.1 (the reference check's numbers), within the
+// Covariance analysis against docs/theory.md §13.1 (the reference check's numbers), within the
 // issue's 5 %, plus structural checks that do not depend on those numbers.
 #include <cmath>
 #include <map>
@@ -21,7 +21,7 @@ struct Expected {
   double true_deg;
 };
 
-// ESTIMATION.md §13.1 table and "Figure 3" table (filter / true 1σ heading, deg).
+// docs/theory.md §13.1 table and "Figure 3" table (filter / true 1σ heading, deg).
 const Expected kTable[] = {
     {FilterVariant::kFixed5, 60, 0.365, 0.667},
     {FilterVariant::kFixed5, 120, 0.215, 0.677},
@@ -134,7 +134,7 @@ TEST(CovarianceAnalysis, PerSourceVariancesAddUpToTheTotal) {
     }
     EXPECT_NEAR(std::sqrt(sum_var), total, 1e-7 * total) << filterVariantName(v);
     if (v == FilterVariant::kFixed5) {
-      // ESTIMATION.md §13.1 per-source column for the 5-state filter.
+      // docs/theory.md §13.1 per-source column for the 5-state filter.
       EXPECT_NEAR(by_source["gyro_bias"], 0.429, 0.05 * 0.429);
       EXPECT_NEAR(by_source["arw"], 0.086, 0.05 * 0.086);
       EXPECT_NEAR(by_source["rrw"], 0.820, 0.05 * 0.820);
@@ -147,7 +147,7 @@ TEST(CovarianceAnalysis, PerSourceVariancesAddUpToTheTotal) {
   }
 }
 
-// With a larger RRW the extended observation pays off on heading (ESTIMATION.md §13.1
+// With a larger RRW the extended observation pays off on heading (docs/theory.md §13.1
 // sensitivity, K = 3.2 deg/h/√h: 3.313 / 0.554 / 0.130 / 0.104).
 TEST(CovarianceAnalysis, ExtendedObservationGainsWithLargeRrw) {
   Parameters p = Parameters::reference();

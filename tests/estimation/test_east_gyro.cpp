@@ -1,4 +1,4 @@
-// Equivalent east gyro before and after compensation (ESTIMATION.md §11, the paper's Fig. 4):
+// Equivalent east gyro before and after compensation (docs/theory.md §11, the paper's Fig. 4):
 // 3 h at 10 Hz with the reference error model. Static and uncompensated, the east channel shows
 // the whole gyro error (ARW, Markov floor, RRW rise); rotating with continuous-ext, after the
 // filter's drift estimates are removed, the floor and the rise are gone while the ARW line stays.

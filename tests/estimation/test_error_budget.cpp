@@ -1,8 +1,8 @@
-// The closed-form azimuth error budget (ESTIMATION.md §3) against three independent things:
+// The closed-form azimuth error budget (docs/theory.md §3) against three independent things:
 //  (a) a direct covariance propagation of the same single noise source through its state-space
 //      form (App. A; [B5], [B12] for rotation; the flip of §3.5), Van Loan discretisation per
 //      0.04 s step with A(t), G(t) at mid-step and Eigen's matrix exponential;
-//  (b) the numbers ESTIMATION.md prints (Table 2R, §3.4, §3.5, §3.1), at their printed precision;
+//  (b) the numbers docs/theory.md prints (Table 2R, §3.4, §3.5, §3.1), at their printed precision;
 //  (c) limits: ω0 → 0, τ → ∞ and τ → 0 of the Markov process, zero noise.
 #include <algorithm>
 #include <cmath>
@@ -230,7 +230,7 @@ TEST(ErrorBudgetPropagation, TwoPositionFormsMatchFlippedStateSpace) {
   }
 }
 
-// ---------------------------------------------------------------- (b) ESTIMATION.md numbers
+// ---------------------------------------------------------------- (b) docs/theory.md numbers
 
 // Half a unit in the last printed digit.
 #define EXPECT_PRINTED(value_rad, printed_deg, decimals) \

@@ -1,4 +1,4 @@
-// ImuSimulator (ESTIMATION.md §2.4): exact truth increments checked against closed forms and an
+// ImuSimulator (docs/theory.md §2.4): exact truth increments checked against closed forms and an
 // independent quadrature; stochastic error terms checked against their statistics with bounds
 // derived in each test; determinism of the seeded generator.
 #include "nf/estimation/imu_simulator.h"
@@ -66,7 +66,7 @@ TEST(ImuSimulatorTruth, StaticLevelMatchesEarthRateAndGravityClosedForm) {
       EXPECT_EQ(s.table_angle, 0.0);
     }
   }
-  // Independent anchor for g at the reference latitude (ESTIMATION.md §1.3, 6 decimals).
+  // Independent anchor for g at the reference latitude (docs/theory.md §1.3, 6 decimals).
   EXPECT_NEAR(normalGravity(lat, 0.0), 9.791881, 1e-6);
 }
 
@@ -89,7 +89,7 @@ TEST(ImuSimulatorTruth, SampleTimingSequenceAndUnwrappedTableAngle) {
 // ---------------------------------------------------------------------------------------------
 // (b) Rotating table.
 
-// ESTIMATION.md §6.1: over one full turn at constant rate ∫Rz(α)^T dt = T_c diag(0,0,1), so
+// docs/theory.md §6.1: over one full turn at constant rate ∫Rz(α)^T dt = T_c diag(0,0,1), so
 // ΣΔθ = [0,0,2π] + T_c (a·ω_ie) e_z with a the table axis in NED (§1.2 closed form).
 TEST(ImuSimulatorTruth, FullTurnSumMatchesExtendedObservationClosedForm) {
   SimulationConfig c = errorFreeConfig(100.0);
@@ -126,7 +126,7 @@ TEST(ImuSimulatorTruth, FullTurnSumMatchesExtendedObservationClosedForm) {
   EXPECT_NEAR(sum_dv.z(), t_c * a_dot_f, 1e-10);
 }
 
-// Table angle of the two-position profile, written out from ESTIMATION.md §4.3 (not TableMotion).
+// Table angle of the two-position profile, written out from docs/theory.md §4.3 (not TableMotion).
 struct FlipProfile {
   double t1;
   double duration;

@@ -11,7 +11,7 @@ using namespace nf::est;
 using nf::units::degToRad;
 
 TEST(Earth, GravityAndEarthRateAtBenchLatitudeMatchEstimationMd) {
-  // ESTIMATION.md §1.3 quotes these values at L = 28.22° N.
+  // docs/theory.md §1.3 quotes these values at L = 28.22° N.
   const double lat = degToRad(28.22);
   EXPECT_NEAR(normalGravity(lat, 0.0), 9.791881, 1e-6);
   EXPECT_NEAR(earthRateNed(lat).x(), 6.425363e-5, 1e-10);
@@ -33,7 +33,7 @@ TEST(Rotation, EulerRoundTripAndElementwiseFormula) {
   EXPECT_NEAR(yawOf(c), yaw, 1e-14);
   EXPECT_NEAR(pitchOf(c), pitch, 1e-14);
   EXPECT_NEAR(rollOf(c), roll, 1e-14);
-  // Element (1,2) of ESTIMATION.md §1.2 written out: cψ sθ sγ − sψ cγ.
+  // Element (1,2) of docs/theory.md §1.2 written out: cψ sθ sγ − sψ cγ.
   EXPECT_NEAR(c(0, 1), std::cos(yaw) * std::sin(pitch) * std::sin(roll) - std::sin(yaw) * std::cos(roll), 1e-15);
   EXPECT_NEAR(c(2, 0), -std::sin(pitch), 1e-15);
 }

@@ -21,7 +21,7 @@ TEST(Statistics, CdfClosedFormsForTwoDegreesOfFreedom) {
 }
 
 TEST(Statistics, RmsBandFactorsOfEstimationMd) {
-  // ESTIMATION.md §10: n = 5: ×[0.62, 2.45]; n = 30: ×[0.80, 1.34].
+  // docs/theory.md §10: n = 5: ×[0.62, 2.45]; n = 30: ×[0.80, 1.34].
   const Interval five = rmsConfidenceFactors(5);
   EXPECT_NEAR(five.lo, 0.62, 0.005);
   EXPECT_NEAR(five.hi, 2.45, 0.005);

@@ -1,4 +1,4 @@
-// Strapdown mechanization (ESTIMATION.md §9.1, §9.2) against the simulator's exact truth.
+// Strapdown mechanization (docs/theory.md §9.1, §9.2) against the simulator's exact truth.
 #include <algorithm>
 #include <cmath>
 
@@ -33,7 +33,7 @@ SimulationConfig benchConfig(const TableMotion& motion) {
   return c;
 }
 
-// φ from E = C_true Ĉ^T (ESTIMATION.md §1.4).
+// φ from E = C_true Ĉ^T (docs/theory.md §1.4).
 Eigen::Vector3d attitudeError(const Eigen::Matrix3d& c_true, const Eigen::Matrix3d& c_est) {
   return veeSkewPart(c_true * c_est.transpose());
 }

@@ -374,7 +374,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged), table_pages_, &QStackedWidget::setCurrentIndex);
   table_form->addRow(table_pages_);
   profile_ = new QLineEdit;
-  profile_->setPlaceholderText("default register map (ARCHITECTURE.md)");
+  profile_->setPlaceholderText("default register map (docs/turntable-modbus.md)");
   table_form->addRow("Profile file", profile_);
   auto* connect_row = new QHBoxLayout;
   connect_button_ = new QPushButton("Connect");

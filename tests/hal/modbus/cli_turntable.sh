@@ -1,5 +1,5 @@
 #!/bin/bash
-# nfbench sim-turntable + nfbench turntable, TCP and RTU: the CLI contract of ARCHITECTURE.md
+# nfbench sim-turntable + nfbench turntable, TCP and RTU: the CLI contract of docs/architecture.md
 # (status CSV header, one-line errors, exit codes) over the real protocol.
 . "$(dirname "$0")/lib_modbus.sh"
 

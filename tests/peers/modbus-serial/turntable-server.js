@@ -1,4 +1,4 @@
-// A turntable scripted to nfbench's default register map (ARCHITECTURE.md), served by the npm
+// A turntable scripted to nfbench's default register map (docs/turntable-modbus.md), served by the npm
 // modbus-serial ServerTCP: a Modbus implementation written by others, so the nfbench driver's
 // framing, word order and command sequence are checked against an independent peer.
 // The "table" is trivial on purpose: a move jumps to its target, a run reports its rate.

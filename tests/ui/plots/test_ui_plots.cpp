@@ -1,5 +1,5 @@
 // GUI tests of nf::ui_plots, offscreen. A QApplication must exist before any widget, so this file
-// has its own main (TOOLCHAIN.md: gtest discovery runs the binary too, hence no work in statics).
+// has its own main (docs/toolchain.md: gtest discovery runs the binary too, hence no work in statics).
 #include <gtest/gtest.h>
 
 #include <QApplication>

@@ -1,5 +1,5 @@
 #pragma once
-// Campaign plans (ARCHITECTURE.md "Bench"; docs/campaign-plan.md documents every field): a JSON
+// Campaign plans (docs/bench.md; docs/campaign-plan.md documents every field): a JSON
 // document saying where the bench is, which devices to use, and which trials to run (azimuths ×
 // repeats × algorithms) with which schedule, gates and acceptance limits.
 //
@@ -26,7 +26,7 @@
 
 namespace nf::bench {
 
-/// Where the reference heading of each trial comes from (ARCHITECTURE.md "Reference heading").
+/// Where the reference heading of each trial comes from (docs/bench.md "Reference heading").
 enum class ReferenceSource {
   kTruth,         ///< "truth": the simulated world's table heading (simulated devices only)
   kSurveyed,      ///< "surveyed": an operator-entered surveyed heading of the table's zero mark

@@ -1,5 +1,5 @@
 #pragma once
-// The campaign runner (ARCHITECTURE.md "Bench"): runs the plan's trials in order through a device
+// The campaign runner (docs/bench.md): runs the plan's trials in order through a device
 // session, persists each finished trial in one transaction, reports progress, pauses, resumes and
 // aborts, suspends while a device is unhealthy, retries failed trials up to the plan's limit, and
 // resumes an interrupted campaign running exactly the trials not yet finished.

@@ -1,6 +1,6 @@
 #pragma once
 // Parameter files (JSON, lab units) <-> est::Parameters (SI). Every field is optional and defaults
-// to the reference set (ESTIMATION.md Table 1R); unknown fields and out-of-range values are refused
+// to the reference set (docs/theory.md Table 1R); unknown fields and out-of-range values are refused
 // with a message naming the field and its allowed range. See docs/parameters.md.
 #include <stdexcept>
 #include <string>

@@ -1,8 +1,8 @@
 #pragma once
-// Campaign reports (ARCHITECTURE.md "Reports"; docs/reports.md): statistics of the heading error
+// Campaign reports (docs/reports.md): statistics of the heading error
 // per algorithm × azimuth and per algorithm overall, per-trial tables, the heading error against
 // azimuth, and the Allan deviation of the equivalent east gyro before and after compensation.
-// Formats: CSV (the ARCHITECTURE.md `report` columns first), Markdown and a self-contained HTML page.
+// Formats: CSV (the contract `report` columns of docs/reports.md first), Markdown and a self-contained HTML page.
 #include <map>
 #include <optional>
 #include <string>
@@ -42,7 +42,7 @@ struct TrialOutcome {
   std::optional<Verdict> verdict;
 };
 
-/// One row of `allan_curves` (ARCHITECTURE.md "Database"): dataset is e.g. "before" / "after"
+/// One row of `allan_curves` (docs/database.md): dataset is e.g. "before" / "after"
 /// compensation; adev, lo, hi in deg/h.
 struct AllanCurveRow {
   std::string dataset;
@@ -105,7 +105,7 @@ Report computeReport(const std::vector<TrialOutcome>& outcomes,
 const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::optional<double> azimuth_deg);
 
 /// Header `algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,
-/// predicted_sigma_deg` (ARCHITECTURE.md, exactly) then `reported_sigma_deg,consistency,n_pass,
+/// predicted_sigma_deg` (docs/reports.md, exactly) then `reported_sigma_deg,consistency,n_pass,
 /// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,rms_over_predicted`; one line per row of
 /// report.rows, `all` as the azimuth of overall rows; numbers with 9 significant digits.
 std::string formatCsv(const Report& report);

@@ -1,5 +1,5 @@
 #pragma once
-// One north-finding trial, through the hal/ interfaces only (ARCHITECTURE.md "Data flow of one
+// One north-finding trial, through the hal/ interfaces only (docs/architecture.md "Data flow of one
 // trial"): move to the azimuth, settle, pre-trial gates, coarse alignment, fine alignment with
 // the turntable choreography the algorithm needs (at rest, the 180° flip, continuous rotation),
 // result. The trial runs in IMU time: turntable commands go out when IMU time reaches their
@@ -122,7 +122,7 @@ TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::
 TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est::ImuSample>& raw,
                            std::uint64_t coarse_start_seq);
 
-/// The predicted 1σ heading error (true error, ESTIMATION.md §7.4) of an algorithm after fine_s.
+/// The predicted 1σ heading error (true error, docs/theory.md §7.4) of an algorithm after fine_s.
 double predictedHeadingSigma(const TrialSettings& settings);
 
 }  // namespace nf::bench

@@ -11,7 +11,7 @@ enum class Algorithm {
   kFixed,          ///< fixed position, 5-state filter [P50]
   kTwoPosition,    ///< 180° flip at T1, 16 states
   kContinuous,     ///< continuous rotation, 16 states, zero-velocity updates only
-  kContinuousExt,  ///< continuous rotation + per-turn gyro-integral observation (§6), 16 states
+  kContinuousExt,  ///< continuous rotation + per-turn gyro-integral observation (docs/theory.md §6), 16 states
 };
 
 inline constexpr std::array<Algorithm, 4> kAllAlgorithms = {Algorithm::kFixed, Algorithm::kTwoPosition,

@@ -1,5 +1,5 @@
 #pragma once
-// Closed-loop fine alignment on real samples (ESTIMATION.md §9.3): strapdown mechanization at the
+// Closed-loop fine alignment on real samples (docs/theory.md §9.3): strapdown mechanization at the
 // IMU rate, an error-state Kalman filter at schedule.filter_dt with zero-velocity updates, and for
 // continuous-ext the per-turn gyro-integral observation (§6.4, paper form). Attitude and velocity
 // errors are fed back and reset; sensor states are kept as total errors (not reset) so the Markov

@@ -1,5 +1,5 @@
 #pragma once
-// Allan-family deviations of rate data (IEEE Std 952 / 1554; ESTIMATION.md §12): overlapping
+// Allan-family deviations of rate data (IEEE Std 952 / 1554; docs/theory.md §12): overlapping
 // Allan (the estimator of allantools' `oadev`, data_type='freq'), non-overlapping Allan, and
 // overlapping Hadamard; cluster-size sets; equivalent-degrees-of-freedom confidence intervals.
 // Units: whatever the input rate is in (rad/s inside nfbench); τ in seconds. No I/O.

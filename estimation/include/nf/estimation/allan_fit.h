@@ -1,5 +1,5 @@
 #pragma once
-// Noise-term fit of an Allan-variance curve (ESTIMATION.md §12.3): weighted non-negative least
+// Noise-term fit of an Allan-variance curve (docs/theory.md §12.3): weighted non-negative least
 // squares of σ²(τ) = c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² [+ c_GM g(τ; τ_m)], weights from each
 // point's EDF, iterated with the current model; an optional first-order Gauss–Markov term with τ_m
 // fixed or searched on a grid. Also the IEEE-952 graphical readings. Units follow the input

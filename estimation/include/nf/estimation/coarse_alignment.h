@@ -1,5 +1,5 @@
 #pragma once
-// Coarse alignment in the inertial frame (ESTIMATION.md §8): gravity's drift in the initial
+// Coarse alignment in the inertial frame (docs/theory.md §8): gravity's drift in the initial
 // body-inertial frame b0 against its analytic course in the initial nav frame n0, solved as a
 // Wahba problem. Needs no stationarity of the body, so it works while the table rotates.
 #include <vector>

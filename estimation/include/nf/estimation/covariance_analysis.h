@@ -1,5 +1,5 @@
 #pragma once
-// Covariance analysis of the alignment filters (ESTIMATION.md §7): each filter's own Riccati
+// Covariance analysis of the alignment filters (docs/theory.md §7): each filter's own Riccati
 // recursion (what it reports), and its true error covariance against the full truth model
 // (§7.4: augmented truth/filter vector, truth = 19 states with the exact per-turn gyro
 // integral), which exposes filters that ignore error sources (the 5-state fixed filter).

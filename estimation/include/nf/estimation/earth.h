@@ -1,5 +1,5 @@
 #pragma once
-// WGS-84 Earth model at a fixed site (ESTIMATION.md §1.3). NED navigation frame.
+// WGS-84 Earth model at a fixed site (docs/theory.md §1.3). NED navigation frame.
 #include <Eigen/Core>
 
 namespace nf::est {

@@ -1,5 +1,5 @@
 #pragma once
-// The equivalent east gyro (ESTIMATION.md §11, paper Eqs 48–49): the gyro error as it projects on
+// The equivalent east gyro (docs/theory.md §11, paper Eqs 48–49): the gyro error as it projects on
 // the east axis, which is what drives the heading error of gyrocompassing. Its Allan deviation
 // before and after compensation shows what the rotating filter removes (the paper's Fig. 4).
 //   uncompensated, table at rest [P48]:  ω̃_E = e_E^T Ĉ_b^n ω̃_ib^b                  = ε_E + const

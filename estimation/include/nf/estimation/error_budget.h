@@ -1,5 +1,5 @@
 #pragma once
-// Closed-form azimuth error budget of gyrocompassing (ESTIMATION.md §3, Appendix A and B).
+// Closed-form azimuth error budget of gyrocompassing (docs/theory.md §3, Appendix A and B).
 //
 // Averaging model (§3.2): a fine alignment of length T uses the mean east drift, so the azimuth
 // error is φ_D ≈ θ_E(T) / (T Ω cos L) with θ_E(t) = ∫_0^t ε_E dt. Each gyro noise source gives

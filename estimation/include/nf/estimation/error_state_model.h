@@ -1,5 +1,5 @@
 #pragma once
-// The stationary SINS error-state model (ESTIMATION.md §4.2, §5, §6.3): named state blocks,
+// The stationary SINS error-state model (docs/theory.md §4.2, §5, §6.3): named state blocks,
 // continuous-time F, G, Q at a given attitude, the initial covariance, and Van Loan
 // discretisation. Dynamic-size matrices: this is the reference model used by the covariance
 // analysis and by the tests of the real-time filter (which has its own fixed-size fast path).

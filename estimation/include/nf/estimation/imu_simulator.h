@@ -1,5 +1,5 @@
 #pragma once
-// Seeded, deterministic IMU simulator: an IMU on a turntable at a fixed site (ESTIMATION.md §2.4).
+// Seeded, deterministic IMU simulator: an IMU on a turntable at a fixed site (docs/theory.md §2.4).
 // Truth increments are the exact integrals over each sample of the body rate and specific force
 // (Earth rate and gravity seen through the table's motion); the stochastic sensor errors of §2.1
 // and §2.2 are added with their exact discretisation. Same seed and config => bit-identical output
@@ -39,7 +39,7 @@ struct SimulationConfig {
   double table_pitch = 0.0;
   double table_roll = 0.0;
   /// Small rotation vector of the IMU body from the table frame (C_b^table = exp([μ×])); zero
-  /// means the IMU z axis is the table axis (ESTIMATION.md §6.5 misalignment hazard).
+  /// means the IMU z axis is the table axis (docs/theory.md §6.5 misalignment hazard).
   Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
 };
 
@@ -96,7 +96,7 @@ class ImuSimulator {
   /// Truth + errors for one sample, given ∫cos α dt and ∫sin α dt over it.
   ImuSample finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha, double alpha1);
   // The truth increments need only these: the table axis u in body coordinates and the body
-  // vectors at α = 0 split along u (parallel part, perpendicular part, u × v), ESTIMATION.md §2.4.
+  // vectors at α = 0 split along u (parallel part, perpendicular part, u × v), docs/theory.md §2.4.
   Eigen::Vector3d table_axis_b_;
   Eigen::Vector3d omega_par_b_, omega_perp_b_, omega_cross_b_;
   Eigen::Vector3d f_par_b_, f_perp_b_, f_cross_b_;

@@ -1,5 +1,5 @@
 #pragma once
-// Generic Kalman-filter steps (ESTIMATION.md §7.2), for fixed-size and dynamic Eigen matrices.
+// Generic Kalman-filter steps (docs/theory.md §7.2), for fixed-size and dynamic Eigen matrices.
 // The gain comes from an LDLT solve of the innovation covariance (no explicit inverse) and the
 // update uses the Joseph form, so P stays symmetric positive semi-definite with any gain.
 #include <stdexcept>

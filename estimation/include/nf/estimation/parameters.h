@@ -1,12 +1,12 @@
 #pragma once
 #include <string>
 // Sensor, site, filter and schedule parameters, all SI. The defaults are the reconstructed
-// reference set of ESTIMATION.md (Table 1R, §7.3); parsing from files lives outside estimation/.
+// reference set of docs/theory.md (Table 1R, §7.3); parsing from files lives outside estimation/.
 
 namespace nf::est {
 
 /// Stochastic error model of one gyro axis (all three axes share it, independently).
-/// ESTIMATION.md §2.1: ε = ε_b + ε_r + ε_m + w_g.
+/// docs/theory.md §2.1: ε = ε_b + ε_r + ε_m + w_g.
 struct GyroErrorModel {
   double bias_sigma = 0.0;    ///< random-constant turn-on bias σ_b [rad/s]
   double arw = 0.0;           ///< angle random walk N [rad/sqrt(s)] (white rate PSD N²)
@@ -64,7 +64,7 @@ struct Parameters {
   FilterTuning tuning;
   AlignmentSchedule schedule;
 
-  /// ESTIMATION.md Table 1R and §7.3: the reconstructed reference set.
+  /// docs/theory.md Table 1R and §7.3: the reconstructed reference set.
   static Parameters reference();
 };
 

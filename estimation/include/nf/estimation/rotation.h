@@ -1,5 +1,5 @@
 #pragma once
-// Rotation helpers (ESTIMATION.md §1.2). DCMs map the subscript frame to the superscript frame:
+// Rotation helpers (docs/theory.md §1.2). DCMs map the subscript frame to the superscript frame:
 // v^n = C_b^n v^b. Quaternions are Eigen's (Hamilton, active), q_b^n rotates b into n.
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -12,7 +12,7 @@ double chiSquareCdf(double x, double k);
 double chiSquareQuantile(double p, double k);
 
 /// 95 % (or other) interval of an RMS computed from n zero-mean normal errors:
-/// RMS·[sqrt(n/χ²_{1−β/2,n}), sqrt(n/χ²_{β/2,n})] (ESTIMATION.md §10).
+/// RMS·[sqrt(n/χ²_{1−β/2,n}), sqrt(n/χ²_{β/2,n})] (docs/theory.md §10).
 struct Interval {
   double lo;
   double hi;

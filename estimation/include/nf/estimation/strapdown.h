@@ -1,5 +1,5 @@
 #pragma once
-// Strapdown mechanization at a fixed site (ESTIMATION.md §9.1, §9.2): quaternion attitude from
+// Strapdown mechanization at a fixed site (docs/theory.md §9.1, §9.2): quaternion attitude from
 // angle increments with two-sample coning, horizontal NED velocity with Earth rate and Coriolis
 // (V_D ≡ 0: the vertical channel is not mechanized). Inputs are increments already compensated for
 // the estimated sensor errors; error feedback (§9.3 step 7) goes through correctAttitude /

@@ -1,5 +1,5 @@
 #pragma once
-// Encoder angle α(t) of the turntable for the three motion profiles (ESTIMATION.md §4.3).
+// Encoder angle α(t) of the turntable for the three motion profiles (docs/theory.md §4.3).
 // α is positive clockwise seen from above (positive yaw about the down axis).
 #include <vector>
 

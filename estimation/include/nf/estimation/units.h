@@ -1,7 +1,7 @@
 #pragma once
 // Lab units <-> SI. Everything inside estimation/ is SI (rad, rad/s, m/s^2, s); these factors are
 // used only where values cross an edge (parameter files, CLI, reports). The factors are exact
-// (ESTIMATION.md §1.5), not rounded literals.
+// (docs/theory.md §1.5), not rounded literals.
 
 namespace nf::units {
 

@@ -1,5 +1,5 @@
 #pragma once
-// A stream of timestamped IMU increments (ARCHITECTURE.md "Hardware abstraction").
+// A stream of timestamped IMU increments (docs/architecture.md "Hardware abstraction").
 //
 // Threading contract: read() blocks up to its timeout; call it from the bench's worker thread.
 // integrity() and lastStatus() may be called from any thread (they return copies).

@@ -1,5 +1,5 @@
 #pragma once
-// The turntable as the bench sees it (ARCHITECTURE.md "Hardware abstraction"). Angles and rates in
+// The turntable as the bench sees it (docs/architecture.md "Hardware abstraction"). Angles and rates in
 // SI (rad, rad/s) here; the register map's degrees live in the Modbus profile.
 //
 // Threading contract: every method may block on device I/O (up to the driver's timeout, or its
@@ -12,7 +12,7 @@
 
 namespace nf::hal {
 
-/// Status bits of input register `status` (ARCHITECTURE.md, default map).
+/// Status bits of input register `status` (docs/turntable-modbus.md, default map).
 namespace status_bit {
 inline constexpr std::uint16_t kReady = 1u << 0;
 inline constexpr std::uint16_t kMoving = 1u << 1;
@@ -23,7 +23,7 @@ inline constexpr std::uint16_t kEstop = 1u << 5;
 inline constexpr std::uint16_t kHomed = 1u << 6;
 }  // namespace status_bit
 
-/// Input register `fault_code` (ARCHITECTURE.md).
+/// Input register `fault_code` (docs/turntable-modbus.md).
 enum class TurntableFault : std::uint16_t {
   kNone = 0,
   kWatchdog = 1,
@@ -34,7 +34,7 @@ enum class TurntableFault : std::uint16_t {
 };
 const char* toString(TurntableFault fault);
 
-/// Holding register `command` values (ARCHITECTURE.md).
+/// Holding register `command` values (docs/turntable-modbus.md).
 enum class TurntableCommand : std::uint16_t {
   kNone = 0,
   kMove = 1,

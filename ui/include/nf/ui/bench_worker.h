@@ -1,5 +1,5 @@
 #pragma once
-// The campaign's worker (ARCHITECTURE.md "Desktop app"): a QObject moved to its own QThread that
+// The campaign's worker (docs/desktop-app.md): a QObject moved to its own QThread that
 // owns the Store and the DeviceSession of one run, runs nf::bench::runCampaign there and hands
 // everything back to the GUI by queued signals. Live samples arrive far faster than a display can
 // use at speed max (hundreds of thousands per second), so they are buffered here and drained by

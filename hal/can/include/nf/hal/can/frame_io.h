@@ -40,7 +40,7 @@ class FrameIo {
   virtual std::string describe() const = 0;
 };
 
-/// The system calls of the fd transports: a seam for fault injection (STYLE.md item 8). The
+/// The system calls of the fd transports: a seam for fault injection (docs/contributing.md §5). The
 /// default implementation calls the OS; tests override single calls.
 class SocketApi {
  public:

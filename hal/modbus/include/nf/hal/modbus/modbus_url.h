@@ -1,6 +1,6 @@
 #pragma once
 // Where a Modbus device is: `tcp://HOST:PORT[?unit=N]` or `rtu:DEVICE?baud=N&parity=N|E|O&unit=N`
-// (ARCHITECTURE.md CLI table). `unit` overrides the profile's unit id.
+// (docs/turntable-modbus.md "URLs"). `unit` overrides the profile's unit id.
 #include <optional>
 #include <string>
 

@@ -1,5 +1,5 @@
 #pragma once
-// A turntable's Modbus register map as data (ARCHITECTURE.md "Default turntable register map"):
+// A turntable's Modbus register map as data (docs/turntable-modbus.md "Register map"):
 // which holding / input registers carry which quantity, their types, scaling and word order, the
 // unit id, and the watchdog timing. The driver (ModbusTurntable) and the simulated server
 // (SimTurntableServer) both read and write registers only through a profile, so a drive with
@@ -51,7 +51,7 @@ struct RegisterProfile {
   WordOrder word_order = WordOrder::kABCD;
   /// Written to `watchdog_timeout_ms` while the heartbeat runs; 0 leaves the watchdog disabled.
   std::uint16_t watchdog_timeout_ms = 1000;
-  /// Heartbeat write period; at most watchdog_timeout_ms / 2 (ARCHITECTURE.md).
+  /// Heartbeat write period; at most watchdog_timeout_ms / 2 (docs/turntable-modbus.md "Watchdog and heartbeat").
   std::uint16_t heartbeat_period_ms = 250;
 
   // Holding registers (read/write).
@@ -73,7 +73,7 @@ struct RegisterProfile {
   std::optional<RegisterSpec> latched_position_deg;
   std::optional<RegisterSpec> latched_sync_counter;
 
-  /// ARCHITECTURE.md's map plus the latch registers at input 9-10 (float32) and 11-12 (uint32).
+  /// The default map of docs/turntable-modbus.md plus the latch registers at input 9-10 (float32) and 11-12 (uint32).
   static RegisterProfile defaults();
   /// Parse a profile; errors are one line naming the source and the field
   /// ("profile.json: input.status.address: 70000 is out of range [0, 65535]"), HalError(kConfig).

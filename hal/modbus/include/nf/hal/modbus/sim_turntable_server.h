@@ -5,7 +5,7 @@
 // `command`, `command_ack` counting accepted commands, exception responses for refused or bad
 // values, the watchdog and the e-stop latch (the table model holds the latch).
 //
-// Replies to refused commands (ARCHITECTURE.md "Exception responses"):
+// Replies to refused commands (docs/turntable-modbus.md "Errors"):
 //   * a target out of range (position outside [0, 360), |rate| above the table's limit, accel <= 0
 //     or above its limit, an unknown command value) -> exception 3 illegal data value;
 //   * a motion command while a fault or e-stop is latched -> exception 4 server device failure;

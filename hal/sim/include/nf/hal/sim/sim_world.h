@@ -1,5 +1,5 @@
 #pragma once
-// The simulated world (ARCHITECTURE.md "Hardware abstraction"): one truth that the simulated
+// The simulated world (docs/architecture.md "Hardware abstraction"): one truth that the simulated
 // turntable and the simulated IMU share. Earth rate and gravity at the bench site, the table's
 // motion (TableModel, commanded over Modbus), the IMU's mounting on the table, and the stochastic
 // sensor errors of estimation/'s error model (ImuSimulator driven by the table's true angle).
@@ -35,7 +35,7 @@ struct SimWorldConfig {
   std::uint64_t seed = 1;
   double speed = 0.0;  ///< 0: as fast as read; N > 0: N × wall time
 
-  /// The reference parameters' error model and site (ESTIMATION.md Table 1R).
+  /// The reference parameters' error model and site (docs/theory.md Table 1R).
   static SimWorldConfig reference(std::uint64_t seed = 1);
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// The one place Qwt is wrapped (STYLE.md §15): panels and the offscreen renderer speak in curves,
+// The one place Qwt is wrapped (docs/contributing.md §6): panels and the offscreen renderer speak in curves,
 // axes and files; QwtPlot stays behind the pimpl. Replots are coalesced by a single-shot timer so a
 // live feed at 100 Hz costs at most ~10 repaints a second.
 
