@@ -156,6 +156,21 @@ CREATE TABLE trial_bus_logs (
 );
 PRAGMA user_version = 2;
 )sql",
+    // 2 -> 3: ownership locks (one process runs a campaign and drives a bench's devices at a
+    // time; the owner's pid, host and process start time tell a live owner from a stale lock) and
+    // the transport's malformed-line counter among a trial's integrity counters.
+    R"sql(
+CREATE TABLE locks (
+  resource      TEXT PRIMARY KEY,
+  campaign_id   INTEGER REFERENCES campaigns(id) ON DELETE CASCADE,
+  pid           INTEGER NOT NULL,
+  host          TEXT NOT NULL,
+  process_start TEXT NOT NULL,
+  acquired_utc  TEXT NOT NULL
+);
+ALTER TABLE trials ADD COLUMN bad_lines INTEGER;
+PRAGMA user_version = 3;
+)sql",
 };
 
 }  // namespace nf::db::detail

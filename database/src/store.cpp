@@ -1,5 +1,6 @@
 #include "nf/database/store.h"
 
+#include <signal.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "nf/database/imu_recording.h"
 #include "schema.h"
@@ -583,9 +585,9 @@ constexpr const char* kResultAssignments =
     "started_utc = coalesce(?, started_utc), finished_utc = ?, duration_s = ?, final_heading_deg = ?, "
     "heading_sigma_deg = ?, reference_heading_deg = ?, reference_source = ?, heading_error_deg = ?, "
     "converge_time_s = ?, predicted_sigma_deg = ?, frames = ?, samples = ?, dropped = ?, "
-    "duplicated = ?, out_of_order = ?, crc_errors = ?, bad_dlc = ?, gaps = ?, max_gap_s = ?, "
+    "duplicated = ?, out_of_order = ?, crc_errors = ?, bad_dlc = ?, gaps = ?, bad_lines = ?, max_gap_s = ?, "
     "jitter_rms_s = ?, gates_json = ?, notes = ?";
-constexpr int kResultBindCount = 22;
+constexpr int kResultBindCount = 23;
 
 void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
   int i = first;
@@ -606,7 +608,7 @@ void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
   bindOpt(st, i++, r.predicted_sigma_deg);
   const IntegrityCounters& c = r.integrity;
   for (const std::int64_t v :
-       {c.frames, c.samples, c.dropped, c.duplicated, c.out_of_order, c.crc_errors, c.bad_dlc, c.gaps}) {
+       {c.frames, c.samples, c.dropped, c.duplicated, c.out_of_order, c.crc_errors, c.bad_dlc, c.gaps, c.bad_lines}) {
     st.bind(i++, static_cast<std::int64_t>(v));
   }
   st.bind(i++, c.max_gap_s);
@@ -863,7 +865,7 @@ constexpr const char* kResultColumns =
     "started_utc, finished_utc, duration_s, final_heading_deg, heading_sigma_deg, "
     "reference_heading_deg, reference_source, heading_error_deg, converge_time_s, "
     "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, "
-    "gaps, max_gap_s, jitter_rms_s, gates_json, notes";
+    "gaps, bad_lines, max_gap_s, jitter_rms_s, gates_json, notes";
 
 TrialResult readResult(SQLite::Statement& st, int first) {
   TrialResult r;
@@ -879,8 +881,8 @@ TrialResult readResult(SQLite::Statement& st, int first) {
   r.converge_time_s = optDouble(st.getColumn(i++));
   r.predicted_sigma_deg = optDouble(st.getColumn(i++));
   IntegrityCounters& c = r.integrity;
-  for (std::int64_t* v :
-       {&c.frames, &c.samples, &c.dropped, &c.duplicated, &c.out_of_order, &c.crc_errors, &c.bad_dlc, &c.gaps}) {
+  for (std::int64_t* v : {&c.frames, &c.samples, &c.dropped, &c.duplicated, &c.out_of_order, &c.crc_errors, &c.bad_dlc,
+                          &c.gaps, &c.bad_lines}) {
     *v = st.getColumn(i++).getInt64();
   }
   c.max_gap_s = st.getColumn(i++).getDouble();
@@ -1082,6 +1084,128 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
                      optId(st.getColumn(2)),
                      {text(st.getColumn(3)), text(st.getColumn(4)), text(st.getColumn(5))}});
     }
+    return out;
+  });
+}
+
+// ---- ownership locks ----------------------------------------------------------------------------
+namespace {
+
+std::string readFirstLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+// Field 22 of /proc/PID/stat (start time in clock ticks after boot); "" when the process is gone
+// or a zombie (killed, not yet reaped: it holds nothing any more).
+std::string startTicks(std::int64_t pid) {
+  const std::string stat = readFirstLine("/proc/" + std::to_string(pid) + "/stat");
+  const auto close = stat.rfind(')');  // the command name may hold spaces and parentheses
+  if (close == std::string::npos) return "";
+  std::istringstream rest(stat.substr(close + 2));
+  std::string field;
+  for (int i = 3; i <= 22 && rest >> field; ++i) {
+    if (i == 3 && (field == "Z" || field == "X")) return "";
+    if (i == 22) return field;
+  }
+  return "";
+}
+
+std::string processStart(std::int64_t pid) {
+  const std::string ticks = startTicks(pid);
+  if (ticks.empty()) return "";
+  return readFirstLine("/proc/sys/kernel/random/boot_id") + ":" + ticks;
+}
+
+LockHolder readLock(SQLite::Statement& st) {
+  LockHolder h;
+  h.resource = text(st.getColumn(0));
+  h.campaign_id = optId(st.getColumn(1));
+  h.pid = st.getColumn(2).getInt64();
+  h.host = text(st.getColumn(3));
+  h.process_start = text(st.getColumn(4));
+  h.acquired_utc = text(st.getColumn(5));
+  return h;
+}
+
+constexpr const char* kLockColumns = "SELECT resource, campaign_id, pid, host, process_start, acquired_utc FROM locks";
+
+}  // namespace
+
+LockHolder thisProcess() {
+  LockHolder h;
+  h.pid = static_cast<std::int64_t>(::getpid());
+  h.host = hostName();
+  h.process_start = processStart(h.pid);
+  return h;
+}
+
+bool holderIsGone(const LockHolder& holder) {
+  if (holder.host != hostName()) return false;  // another host's process cannot be checked from here
+  if (holder.pid <= 0) return true;
+  if (::kill(static_cast<pid_t>(holder.pid), 0) != 0 && errno == ESRCH) return true;
+  // The pid is in use: by the holder, or by a later process that was given the same pid (after
+  // the holder died, or after a reboot).
+  const std::string now = processStart(holder.pid);
+  return now.empty() || (!holder.process_start.empty() && now != holder.process_start);
+}
+
+std::optional<LockHolder> Store::tryLock(const std::string& resource, std::optional<RowId> campaign_id) {
+  impl_->requireWritable("take a lock");
+  return impl_->guarded("take lock '" + resource + "'", [&]() -> std::optional<LockHolder> {
+    SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
+    const LockHolder me = thisProcess();
+    SQLite::Statement get(impl_->db, std::string(kLockColumns) + " WHERE resource = ?");
+    get.bind(1, resource);
+    if (get.executeStep()) {
+      const LockHolder held = readLock(get);
+      const bool mine = held.host == me.host && held.pid == me.pid && held.process_start == me.process_start;
+      if (!mine && !holderIsGone(held)) return held;
+    }
+    get.reset();
+    SQLite::Statement put(impl_->db,
+                          "INSERT OR REPLACE INTO locks (resource, campaign_id, pid, host, process_start, "
+                          "acquired_utc) VALUES (?, ?, ?, ?, ?, ?)");
+    put.bind(1, resource);
+    bindOpt(put, 2, campaign_id);
+    put.bind(3, me.pid);
+    put.bind(4, me.host);
+    put.bind(5, me.process_start);
+    put.bind(6, nowUtc());
+    put.exec();
+    tx.commit();
+    return std::nullopt;
+  });
+}
+
+void Store::unlock(const std::string& resource) {
+  impl_->requireWritable("release a lock");
+  impl_->guarded("release lock '" + resource + "'", [&] {
+    const LockHolder me = thisProcess();
+    SQLite::Statement st(impl_->db, "DELETE FROM locks WHERE resource = ? AND pid = ? AND host = ?");
+    st.bind(1, resource);
+    st.bind(2, me.pid);
+    st.bind(3, me.host);
+    st.exec();
+  });
+}
+
+void Store::breakLock(const std::string& resource) {
+  impl_->requireWritable("break a lock");
+  impl_->guarded("break lock '" + resource + "'", [&] {
+    SQLite::Statement st(impl_->db, "DELETE FROM locks WHERE resource = ?");
+    st.bind(1, resource);
+    st.exec();
+  });
+}
+
+std::vector<LockHolder> Store::locks() const {
+  return impl_->guarded("list locks", [&] {
+    std::vector<LockHolder> out;
+    SQLite::Statement st(impl_->db, std::string(kLockColumns) + " ORDER BY resource");
+    while (st.executeStep()) out.push_back(readLock(st));
     return out;
   });
 }

@@ -119,7 +119,7 @@ inline TrialResultRecord sampleRecord(RowId trial_id, int k, std::size_t samples
   res.heading_error_deg = 0.01 * k;
   if (k % 3 != 0) res.converge_time_s = 100.0 + k;
   res.predicted_sigma_deg = 0.07;
-  res.integrity = {1000 + k, 900 + k, 1, 2, 3, 4, 5, 6, 0.25, 1e-4};
+  res.integrity = {1000 + k, 900 + k, 1, 2, 3, 4, 5, 6, 0.25, 1e-4, 70 + k};
   res.started_utc = "2026-12-13T10:00:00.000Z";
   res.finished_utc = "2026-12-13T10:10:00.000Z";
   res.duration_s = 600.0;

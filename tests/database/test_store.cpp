@@ -3,6 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <stdexcept>
 
 #include "nf/database/store.h"
 #include "store_test_util.h"
@@ -215,6 +220,7 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   EXPECT_EQ(r.integrity.gaps, 6);
   EXPECT_EQ(r.integrity.max_gap_s, 0.25);
   EXPECT_EQ(r.integrity.jitter_rms_s, 1e-4);
+  EXPECT_EQ(r.integrity.bad_lines, 72);  // (v3) malformed transport lines
   EXPECT_EQ(r.started_utc, "2026-12-13T10:00:00.000Z");
   EXPECT_EQ(r.duration_s, 600.0);
   EXPECT_EQ(r.gates_json, want.result.gates_json);
@@ -445,6 +451,113 @@ TEST(Store, NowUtcIsIso8601) {
   EXPECT_EQ(t[19], '.');
   EXPECT_EQ(t.back(), 'Z');
   EXPECT_FALSE(hostName().empty());
+}
+
+// A child process that takes `resource` in `path` and waits on a pipe (closed by the parent to let
+// it go, or killed); the parent learns it holds the lock when it reads one byte.
+struct LockingChild {
+  pid_t pid = -1;
+  int release_fd = -1;
+  LockingChild(const std::string& path, const std::string& resource) {
+    int ready[2];
+    int release[2];
+    if (pipe(ready) != 0 || pipe(release) != 0) throw std::runtime_error("pipe");
+    pid = fork();
+    if (pid == 0) {
+      close(ready[0]);
+      close(release[1]);
+      Store child = Store::open(path);
+      const bool taken = !child.tryLock(resource).has_value();
+      const char c = taken ? 'y' : 'n';
+      if (write(ready[1], &c, 1) != 1) _exit(3);
+      char x;
+      (void)!read(release[0], &x, 1);
+      child.unlock(resource);
+      _exit(0);
+    }
+    close(ready[1]);
+    close(release[0]);
+    release_fd = release[1];
+    char c = 0;
+    if (read(ready[0], &c, 1) != 1 || c != 'y') throw std::runtime_error("child did not take the lock");
+    close(ready[0]);
+  }
+  void release() {
+    close(release_fd);
+    waitpid(pid, nullptr, 0);
+  }
+  void kill9() {
+    ::kill(pid, SIGKILL);
+    waitpid(pid, nullptr, 0);
+    close(release_fd);
+  }
+};
+
+TEST(Store, ALockIsOwnedByOneLiveProcessAtATime) {
+  ScratchDir dir;
+  const std::string path = dir.file("lock.db");
+  Store s = Store::open(path);
+  const RowId c = s.createCampaign(testing::sampleCampaign());
+  LockingChild child(path, "campaign:1");
+  const std::optional<LockHolder> holder = s.tryLock("campaign:1", c);
+  ASSERT_TRUE(holder);
+  EXPECT_EQ(holder->pid, child.pid);
+  EXPECT_EQ(holder->host, hostName());
+  EXPECT_FALSE(holder->process_start.empty());
+  EXPECT_FALSE(s.tryLock("turntable:tcp://10.0.0.1:502"));  // another resource is free
+  child.release();                                          // it unlocks on its way out
+  EXPECT_FALSE(s.tryLock("campaign:1", c));
+  EXPECT_FALSE(s.tryLock("campaign:1", c)) << "taking a lock this process holds again";
+  ASSERT_EQ(s.locks().size(), 2u);
+  EXPECT_EQ(s.locks()[0].pid, static_cast<std::int64_t>(getpid()));
+  s.unlock("campaign:1");
+  EXPECT_EQ(s.locks().size(), 1u);
+}
+
+TEST(Store, AStaleLockOfThisHostIsTakenOver) {
+  ScratchDir dir;
+  const std::string path = dir.file("stale.db");
+  Store s = Store::open(path);
+  LockingChild child(path, "campaign:7");
+  ASSERT_TRUE(s.tryLock("campaign:7"));
+  child.kill9();  // dies holding it
+  EXPECT_FALSE(s.tryLock("campaign:7"));
+  EXPECT_EQ(s.locks().at(0).pid, static_cast<std::int64_t>(getpid()));
+
+  // A pid in use by a later process (the holder's pid recycled, or a reboot): its start differs.
+  LockHolder recycled = thisProcess();
+  recycled.process_start = "other-boot:1";
+  EXPECT_TRUE(holderIsGone(recycled));
+  EXPECT_FALSE(holderIsGone(thisProcess()));
+  LockHolder remote = thisProcess();
+  remote.host = hostName() + "-elsewhere";
+  remote.pid = 999999999;
+  EXPECT_FALSE(holderIsGone(remote)) << "another host's process cannot be checked from here";
+}
+
+TEST(Store, AnotherHostsLockHoldsUntilBroken) {
+  ScratchDir dir;
+  const std::string path = dir.file("remote.db");
+  {
+    Store s = Store::open(path);
+    s.createCampaign(testing::sampleCampaign());
+  }
+  {
+    SQLite::Database raw(path, SQLite::OPEN_READWRITE);
+    raw.exec(
+        "INSERT INTO locks (resource, campaign_id, pid, host, process_start, acquired_utc) "
+        "VALUES ('campaign:1', 1, 4242, 'lab-pc-2', 'x:1', '2026-12-16T10:00:00.000Z')");
+  }
+  Store s = Store::open(path);
+  const std::optional<LockHolder> holder = s.tryLock("campaign:1", 1);
+  ASSERT_TRUE(holder);
+  EXPECT_EQ(holder->host, "lab-pc-2");
+  EXPECT_EQ(holder->pid, 4242);
+  EXPECT_EQ(holder->acquired_utc, "2026-12-16T10:00:00.000Z");
+  s.unlock("campaign:1");  // not ours: left alone
+  EXPECT_TRUE(s.tryLock("campaign:1", 1));
+  s.breakLock("campaign:1");
+  EXPECT_FALSE(s.tryLock("campaign:1", 1));
 }
 
 }  // namespace

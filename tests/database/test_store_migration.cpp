@@ -271,7 +271,8 @@ TEST(StoreMigration, AFailingStepLeavesTheFileAtItsVersion) {
     FAIL() << "migrated through a conflicting table";
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::Sql);
-    EXPECT_NE(std::string(e.what()).find("cannot migrate it from schema version 1 to 2 (left unchanged)"),
+    EXPECT_NE(std::string(e.what()).find("cannot migrate it from schema version 1 to " +
+                                         std::to_string(kSchemaVersion) + " (left unchanged)"),
               std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("table trial_bus_logs already exists"), std::string::npos) << e.what();

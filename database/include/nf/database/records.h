@@ -91,6 +91,17 @@ struct IntegrityCounters {
   std::int64_t gaps = 0;
   double max_gap_s = 0.0;
   double jitter_rms_s = 0.0;
+  std::int64_t bad_lines = 0;  ///< (v3) transport lines/records that did not parse, dropped
+};
+
+/// The holder of an ownership lock (Store::tryLock).
+struct LockHolder {
+  std::string resource;
+  std::optional<RowId> campaign_id;
+  std::int64_t pid = 0;
+  std::string host;
+  std::string process_start;  ///< "BOOT_ID:START_TICKS" of the holder (/proc/PID/stat field 22)
+  std::string acquired_utc;
 };
 
 /// The result columns of a trial row.

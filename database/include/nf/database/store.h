@@ -26,7 +26,7 @@ namespace nf::db {
 /// `PRAGMA application_id` of an nfbench database: "NFB1" in ASCII.
 inline constexpr std::int32_t kApplicationId = 0x4E464231;
 /// `PRAGMA user_version` this build writes; older files are migrated up to it.
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 enum class StoreErrorKind {
   NotFound,         ///< file missing and create_if_missing is false (or read-only)
@@ -126,6 +126,19 @@ class Store {
   RowId storePlot(const PlotRecord& plot);
   std::vector<PlotRecord> plots(std::optional<RowId> campaign_id) const;
 
+  // ---- ownership locks ----
+  /// Takes the lock on `resource` ("campaign:12", "turntable:tcp://…") for this process, in one
+  /// transaction. Returns nullopt when taken (also when this process held it, or the holder is
+  /// stale: on this host, and its pid is gone or belongs to a newer process or an earlier boot);
+  /// otherwise the live holder, and nothing is written. A lock of another host is live until that
+  /// host releases it or it is broken with breakLock().
+  std::optional<LockHolder> tryLock(const std::string& resource, std::optional<RowId> campaign_id = std::nullopt);
+  /// Releases a lock this process holds (a no-op otherwise).
+  void unlock(const std::string& resource);
+  /// Removes the lock whoever holds it (the operator's override for a lock of a dead host).
+  void breakLock(const std::string& resource);
+  std::vector<LockHolder> locks() const;
+
   // ---- maintenance ----
   /// Result of `PRAGMA integrity_check` ("ok" when sound; otherwise its messages joined by "; ").
   std::string integrityCheck() const;
@@ -137,6 +150,12 @@ class Store {
   explicit Store(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// The identity of this process as lock holders record it: pid and boot id plus start time
+/// (/proc), so a recycled pid or a reboot is not taken for the holder.
+LockHolder thisProcess();
+/// Whether `holder` is this host's and no longer running (a stale lock).
+bool holderIsGone(const LockHolder& holder);
 
 /// This host's name (gethostname), for Provenance::host.
 std::string hostName();
