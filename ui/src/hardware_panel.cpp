@@ -643,7 +643,7 @@ void HardwarePanel::emergencyStop() {
 
 void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {
   imu_label_->setText(QString("%1: %2 samples, %3 frames, dropped %4, duplicated %5, out of order %6, incomplete %7, "
-                              "CRC errors %8, bad DLC %9, rolling counter %10, max gap %11 s")
+                              "CRC errors %8, bad DLC %9, rolling counter %10, bad lines %11, max gap %12 s")
                           .arg(source)
                           .arg(i.samples)
                           .arg(i.frames)
@@ -654,6 +654,7 @@ void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& 
                           .arg(i.crc_errors)
                           .arg(i.bad_dlc)
                           .arg(i.rolling_counter_errors)
+                          .arg(i.bad_lines)
                           .arg(i.max_gap_s, 0, 'f', 3));
 }
 

@@ -68,7 +68,9 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
 
 ImuIntegrity CanImuSource::integrity() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return assembler_.integrity();
+  ImuIntegrity i = assembler_.integrity();
+  i.bad_lines = io_->badInput();
+  return i;
 }
 
 std::optional<ImuStatusReport> CanImuSource::lastStatus() const {

@@ -80,6 +80,16 @@ void SimImu::sendSample(const std::array<struct can_frame, kFramesPerSample>& fr
   if (pending_.size() >= batchFrames()) flush();
 }
 
+void SimImu::stallWall(double seconds) {
+  // In short sleeps: stop() must end a stall at once (an operator's Ctrl-C tears the devices down
+  // while the IMU is silent), not after it.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                            std::chrono::duration<double>(seconds));
+  while (!stop_ && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 void SimImu::loop() {
   const auto status_every =
       static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
@@ -107,7 +117,7 @@ void SimImu::loop() {
             break;
           case FaultKind::kStallWall:
             flush();  // what was sent before the stall arrives before it
-            std::this_thread::sleep_for(std::chrono::duration<double>(f.duration_s));
+            stallWall(f.duration_s);
             break;
           case FaultKind::kReorder:
             reorder = true;

@@ -333,9 +333,15 @@ void ModbusTurntable::moveTo(double angle_rad) {
   if (!(angle_rad >= 0.0 && angle_rad < kTwoPi)) {
     throw HalError(HalErrorKind::kConfig, "moveTo: angle " + std::to_string(angle_rad) + " rad is outside [0, 2pi)");
   }
+  double deg = angle_rad * kDegPerRad;
+  // Angles just under a full turn may round to 360 in the register (float32 keeps 24 bits, a
+  // scaled integer rounds to its step), which a table refuses: 360 is the direction of 0.
+  std::uint16_t words[2] = {0, 0};
+  encode(profile_.target_position_deg, profile_.word_order, deg, words);
+  if (decode(profile_.target_position_deg, profile_.word_order, words) >= 360.0) deg = 0.0;
   std::lock_guard<std::mutex> lock(main_->mutex);
   ensureConnected(*main_);
-  writeRegister(*main_, profile_.target_position_deg, angle_rad * kDegPerRad);
+  writeRegister(*main_, profile_.target_position_deg, deg);
   command(*main_, TurntableCommand::kMove);
 }
 

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <modbus.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <pty.h>
 #include <sys/select.h>
@@ -39,6 +40,25 @@ modbus_mapping_t* map(void* p) {
   throw HalError(HalErrorKind::kSystem, "sim turntable: " + what + ": " + std::strerror(errno));
 }
 
+// libmodbus's server takes a dotted IPv4 address only (inet_addr: a name such as "localhost"
+// becomes INADDR_NONE, i.e. 255.255.255.255): resolve names here and bind what they name.
+std::string resolveListenAddress(const std::string& host) {
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE;
+  addrinfo* found = nullptr;
+  const int rc = getaddrinfo(host.empty() ? nullptr : host.c_str(), nullptr, &hints, &found);
+  if (rc != 0 || found == nullptr) {
+    throw HalError(HalErrorKind::kConfig, "sim turntable: listen address '" + host +
+                                              "' does not resolve to an IPv4 address (" + gai_strerror(rc) + ")");
+  }
+  char text[INET_ADDRSTRLEN] = {0};
+  inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof text);
+  freeaddrinfo(found);
+  return text;
+}
+
 int mapSize(const RegisterProfile& p, RegisterTable table) {
   int hi = -1;
   for (const RegisterSpec* s : p.registers(table)) hi = std::max(hi, int(s->lastAddress()));
@@ -52,14 +72,17 @@ bool covers(const RegisterSpec& s, std::uint16_t first, int n) {
 }  // namespace
 
 SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile profile, const std::string& host, int port)
-    : world_(world), profile_(std::move(profile)), transport_(Transport::kTcp), host_(host) {
+    : world_(world), profile_(std::move(profile)), transport_(Transport::kTcp), host_(resolveListenAddress(host)) {
   profile_.validate(profile_.name);
+  if (port < 0 || port > 65535) {
+    throw HalError(HalErrorKind::kConfig, "sim turntable: port " + std::to_string(port) + " is not in [0, 65535]");
+  }
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) systemError("pipe");
-  ctx_ = modbus_new_tcp(host.c_str(), port);
-  if (ctx_ == nullptr) systemError("modbus_new_tcp " + host);
+  ctx_ = modbus_new_tcp(host_.c_str(), port);
+  if (ctx_ == nullptr) systemError("modbus_new_tcp " + host_);
   modbus_set_slave(mb(ctx_), profile_.unit_id);
   listen_fd_ = modbus_tcp_listen(mb(ctx_), kMaxClients);
-  if (listen_fd_ == -1) systemError("listen on " + host + ":" + std::to_string(port));
+  if (listen_fd_ == -1) systemError("listen on " + host_ + ":" + std::to_string(port));
   sockaddr_in addr{};
   socklen_t len = sizeof addr;
   if (getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) systemError("getsockname");

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/slcan.h"
 #include "nf/hal/hal_error.h"
@@ -159,6 +160,38 @@ TEST(Slcan, ClosedAdapterRefusesFramesAndGarbageIsCounted) {
   // overlong line (dropped up to its terminator), z for the frame.
   EXPECT_EQ(readAll(fds[0], 6), "\a\a\r\az\r");
   ::close(fds[0]);
+}
+
+TEST(Slcan, MalformedLinesShowInTheImuIntegrityCounters) {
+  // An adapter sends two complete samples with malformed lines between their frames: the samples
+  // arrive, and every dropped line is counted where a trial stores its integrity (bad_lines).
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+  SlcanFrameIo host(fds[0], "host", SlcanOptions{});
+  CanImuSource source(host, 100.0);
+  EXPECT_EQ(readAll(fds[1], 7), "C\rS6\rO\r");
+  std::string in = "\r\r\r";  // the adapter accepts C, S6, O
+  int bad = 0;
+  for (std::uint16_t counter = 0; counter < 2; ++counter) {
+    for (unsigned i = 0; i < 6; ++i) {
+      in += formatSlcanFrame(
+                makeDataFrame(i, 1000 + static_cast<std::int32_t>(i), counter, static_cast<std::uint8_t>(counter))) +
+            "\r";
+      in += i % 2 == 0 ? "t10G8\r" : std::string(40, '7') + "\r";  // a bad hex digit; an overlong line
+      ++bad;
+    }
+  }
+  ASSERT_EQ(::write(fds[1], in.data(), in.size()), static_cast<ssize_t>(in.size()));
+  ::shutdown(fds[1], SHUT_WR);
+  est::ImuSample sample;
+  int samples = 0;
+  while (source.read(sample, 1.0) == ReadStatus::kSample) ++samples;
+  EXPECT_EQ(samples, 2);
+  const ImuIntegrity i = source.integrity();
+  EXPECT_EQ(i.bad_lines, static_cast<std::uint64_t>(bad));
+  EXPECT_EQ(i.bad_lines, host.badLines());
+  EXPECT_EQ(i.crc_errors, 0u);
+  ::close(fds[1]);
 }
 
 TEST(Slcan, SerialDevicePathOverAPty) {

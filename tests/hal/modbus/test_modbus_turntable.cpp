@@ -8,8 +8,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <thread>
+#include <vector>
 
 #include "nf/hal/modbus/modbus_error.h"
 #include "sim_bench.h"
@@ -183,6 +186,23 @@ TEST(ModbusTurntable, BadValuesAreRefusedBeforeAnythingIsSent) {
   }
   EXPECT_EQ(b.server.requestCount(function_code::kWriteMultipleRegisters, 1), 0u);
   EXPECT_EQ(b.server.requestCount(function_code::kWriteSingleRegister, 0), 0u);
+}
+
+TEST(ModbusTurntable, AnAngleJustUnderAFullTurnIsSentAsZero) {
+  // float32 rounds 359.9999999999 deg to 360.0, which the table refuses (exception 3): the driver
+  // sends the same direction as 0 instead.
+  SimBench b;
+  auto t = b.driver();
+  t->moveTo(rad(90.0));
+  b.advance(6.0);
+  EXPECT_NO_THROW(t->moveTo(2.0 * 3.141592653589793 - 1e-12));
+  EXPECT_EQ(b.server.holdingWord(1), 0x0000);
+  EXPECT_EQ(b.server.holdingWord(2), 0x0000);
+  b.advance(6.0);
+  const TurntableStatus s = t->status();
+  EXPECT_NEAR(std::remainder(deg(s.position), 360.0), 0.0, kCountDeg + kFloatTolDeg);
+  EXPECT_TRUE(s.has(status_bit::kInPosition));
+  EXPECT_EQ(s.fault, TurntableFault::kNone);
 }
 
 TEST(ModbusTurntable, TimeoutIsTypedAndTheNextCallReconnects) {

@@ -25,8 +25,11 @@ struct ImuIntegrity {
   std::uint64_t rolling_counter_errors = 0;
   std::uint64_t error_frames = 0;    ///< CAN error frames (SocketCAN only)
   std::uint64_t unknown_frames = 0;  ///< other IDs on the bus
-  double max_gap_s = 0.0;            ///< largest receive-time gap between samples
-  double jitter_rms_s = 0.0;         ///< RMS of receive-time interval minus the nominal period
+  /// Transport input that did not parse and was dropped: malformed or overlong SLCAN lines,
+  /// wrong-size records on a record socket. Like crc_errors, a frame may have been lost with it.
+  std::uint64_t bad_lines = 0;
+  double max_gap_s = 0.0;     ///< largest receive-time gap between samples
+  double jitter_rms_s = 0.0;  ///< RMS of receive-time interval minus the nominal period
 };
 
 /// The IMU's status frame.

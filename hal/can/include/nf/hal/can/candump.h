@@ -78,6 +78,7 @@ class RecordingFrameIo : public FrameIo {
   void writeFrame(const struct can_frame& frame) override { inner_.writeFrame(frame); }
   void interrupt() override { inner_.interrupt(); }
   std::string describe() const override { return inner_.describe() + " (recording)"; }
+  std::uint64_t badInput() const override { return inner_.badInput(); }
   CandumpWriter& writer() { return writer_; }
 
  private:

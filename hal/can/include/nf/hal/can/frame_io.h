@@ -38,6 +38,8 @@ class FrameIo {
   /// Makes blocked and later readFrame/writeFrame calls return (EOF / throw) from another thread.
   virtual void interrupt() {}
   virtual std::string describe() const = 0;
+  /// Received input dropped because it did not parse (ImuIntegrity::bad_lines); any thread.
+  virtual std::uint64_t badInput() const { return 0; }
 };
 
 /// The system calls of the fd transports: a seam for fault injection (docs/contributing.md §5). The
@@ -83,6 +85,7 @@ class FdFrameIo : public FrameIo {
   /// Records of the wrong size on a record-oriented socket (a short datagram, or one longer than
   /// CAN_MTU such as a CAN FD frame): discarded, counted here.
   std::uint64_t badRecords() const { return bad_records_; }
+  std::uint64_t badInput() const override { return bad_records_; }
 
  private:
   int fd_;
@@ -91,7 +94,7 @@ class FdFrameIo : public FrameIo {
   bool owns_;
   bool is_socket_ = false;
   bool record_oriented_ = false;  // SOCK_SEQPACKET / SOCK_RAW / SOCK_DGRAM keep record boundaries
-  std::uint64_t bad_records_ = 0;
+  std::atomic<std::uint64_t> bad_records_{0};
   std::atomic<bool> interrupted_{false};
   unsigned char partial_[CAN_MTU];
   std::size_t have_ = 0;  // bytes of partial_ filled

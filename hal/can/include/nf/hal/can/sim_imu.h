@@ -82,6 +82,7 @@ class SimImu {
   void loop();
   void send(const struct can_frame& f);
   void flush();
+  void stallWall(double seconds);
   std::size_t batchFrames() const;
   void sendSample(const std::array<struct can_frame, kFramesPerSample>& frames, std::uint64_t drop_mask);
 

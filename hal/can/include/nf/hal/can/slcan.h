@@ -4,6 +4,7 @@
 // command with '\r' and refuses it with BEL ('\a'). Frames: "tIIILDD..", "TIIIIIIIILDD..",
 // "rIIIL", "RIIIIIIIIL" (hex, L = DLC 0-8). Setup: "C" close, "S0".."S8" bitrate, "O" open.
 // See docs/can-imu-protocol.md §8.
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -54,6 +55,7 @@ class SlcanFrameIo : public FrameIo {
   std::string describe() const override { return description_; }
 
   std::uint64_t badLines() const { return bad_lines_; }
+  std::uint64_t badInput() const override { return bad_lines_; }
   const std::string& lastBadLine() const { return last_bad_line_; }  ///< reason for the last one
   std::uint64_t adapterErrors() const { return adapter_errors_; }    ///< BELs not tied to a command
   bool channelOpen() const { return open_; }
@@ -78,7 +80,7 @@ class SlcanFrameIo : public FrameIo {
   bool discarding_ = false;  // inside an overlong line: drop up to its terminator
   std::deque<std::pair<struct can_frame, double>> frames_;
   std::deque<std::string> pending_commands_;  // host role: commands awaiting '\r' / BEL
-  std::uint64_t bad_lines_ = 0;
+  std::atomic<std::uint64_t> bad_lines_{0};   // read by integrity() from other threads
   std::uint64_t adapter_errors_ = 0;
   std::string last_bad_line_;
 };
