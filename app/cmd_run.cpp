@@ -17,6 +17,13 @@
 namespace nf::app {
 namespace {
 
+// Exit codes of nfbench run (docs/bench.md "Exit codes"); 1 and 2 are every command's error and
+// usage codes.
+constexpr int kExitSomeFailed = 3;
+constexpr int kExitAborted = 4;
+constexpr int kExitPaused = 5;
+constexpr int kExitOwnedElsewhere = 6;
+
 std::atomic<bool> g_abort{false};
 std::atomic<bool> g_pause{false};
 
@@ -80,7 +87,30 @@ void run(const RunArgs& args) {
 
   bench::SessionOptions session_options;
   session_options.record_bus_log = args.bus_log;
-  for (const std::string& f : args.sim_faults) session_options.sim_faults.push_back(bench::parseSimFault(f));
+  const bool simulated = args.sim || (plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
+                                      plan.devices.imu.kind == bench::ImuKind::kSimulated);
+  const std::size_t plan_trials = bench::planTrials(plan).size();
+  for (const std::string& text : args.sim_faults) {
+    const bench::SimFault f = bench::parseSimFault(text);
+    // A fault that cannot fire would make a test pass for the wrong reason.
+    if (!simulated) {
+      throw std::runtime_error("--sim-fault '" + text +
+                               "': the plan's devices are real; faults go into simulated "
+                               "devices only (add --sim)");
+    }
+    if (static_cast<std::size_t>(f.trial_index) >= plan_trials) {
+      throw std::runtime_error("--sim-fault '" + text + "': trial " + std::to_string(f.trial_index) +
+                               " is beyond the plan's " + std::to_string(plan_trials) + " trials (0.." +
+                               std::to_string(plan_trials - 1) + ")");
+    }
+    const double longest_s = plan.devices.turntable.move_timeout_s * 2 + plan.durations.settle_s +
+                             plan.durations.coarse_s + plan.durations.fine_s;
+    if (f.at_s > longest_s) {
+      throw std::runtime_error("--sim-fault '" + text + "': time " + std::to_string(f.at_s) +
+                               " s is beyond the longest trial of the plan (" + std::to_string(longest_s) + " s)");
+    }
+    session_options.sim_faults.push_back(f);
+  }
   const est::Parameters params = bench::planParameters(plan, plan_dir.empty() ? "." : plan_dir);
   db::Store store = db::Store::open(args.db);
   std::unique_ptr<bench::DeviceSession> devices =
@@ -117,7 +147,12 @@ void run(const RunArgs& args) {
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
   std::signal(SIGUSR1, onPauseToggle);
-  const bench::RunSummary summary = bench::runCampaign(plan, store, *devices, options);
+  bench::RunSummary summary;
+  try {
+    summary = bench::runCampaign(plan, store, *devices, options);
+  } catch (const bench::OwnedElsewhere& e) {
+    throw CommandExit(kExitOwnedElsewhere, std::string("error: ") + e.what());
+  }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   std::signal(SIGUSR1, SIG_DFL);
@@ -129,9 +164,17 @@ void run(const RunArgs& args) {
   if (summary.failed > 0) std::cout << ", " << summary.failed << " failed after all attempts";
   if (summary.retries > 0) std::cout << ", " << summary.retries << " retries";
   std::cout << "\n" << bench::formatRmsTable(report.report);
-  if (!summary.completed) {
-    throw std::runtime_error("campaign " + std::to_string(summary.campaign_id) + " stopped: " + summary.stop_reason +
-                             " (continue with --resume)");
+  const std::string campaign = "campaign " + std::to_string(summary.campaign_id);
+  switch (summary.outcome) {
+    case bench::RunOutcome::kAllFinished:
+      return;
+    case bench::RunOutcome::kSomeFailed:
+      throw CommandExit(kExitSomeFailed, campaign + " completed with " + std::to_string(summary.failed_total) +
+                                             " trial(s) failed after all attempts");
+    case bench::RunOutcome::kAborted:
+      throw CommandExit(kExitAborted, campaign + " aborted: " + summary.stop_reason + " (continue with --resume)");
+    case bench::RunOutcome::kPaused:
+      throw CommandExit(kExitPaused, campaign + " paused: " + summary.stop_reason + " (continue with --resume)");
   }
 }
 
@@ -144,11 +187,16 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--db", args->db, "SQLite database file (created if missing)")->required();
   cmd->add_flag("--sim", args->sim, "Use the simulated turntable and IMU whatever the plan's devices say");
   cmd->add_option("--speed", args->speed, "Simulation speed: max, or N x wall time (overrides the plan)");
-  cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
+  auto* resume =
+      cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
   cmd->footer(
       "Ctrl-C (SIGINT) stops the table, marks the running trial aborted and exits; --resume continues.\n"
-      "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.");
-  cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume");
+      "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.\n"
+      "Exit codes: 0 every trial finished; 1 error (nothing run, or the database refused); 2 usage;\n"
+      "3 completed, some trials failed after all attempts; 4 aborted (SIGINT/SIGTERM); 5 paused on a\n"
+      "device condition (e-stop, devices not recovered, replayed log ended); 6 another process owns\n"
+      "the campaign or the bench's devices. 4 and 5: --resume continues.");
+  cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume")->needs(resume);
   cmd->add_flag("--quiet", args->quiet, "No progress line");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");

@@ -2,8 +2,21 @@
 // Each nfbench subcommand registers itself on the CLI11 app. A command reports failure by throwing
 // (std::exception); main() prints one line "nfbench <cmd>: error: <what>" and exits 1.
 #include <CLI/CLI.hpp>
+#include <stdexcept>
+#include <string>
 
 namespace nf::app {
+
+/// A command's outcome with its own exit code (nfbench run: docs/bench.md "Exit codes"); main()
+/// prints the message as the one error line when it is not empty.
+class CommandExit : public std::runtime_error {
+ public:
+  CommandExit(int code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  int code() const noexcept { return code_; }
+
+ private:
+  int code_;
+};
 
 void addCovarianceCommand(CLI::App& app);
 void addBudgetCommand(CLI::App& app);

@@ -41,6 +41,10 @@ int main(int argc, char** argv) {
     // --help" line); usage errors exit 2.
     std::cerr << "nfbench: error: " << e.what() << " (see --help)\n";
     return 2;
+  } catch (const nf::app::CommandExit& e) {
+    std::string command = app.get_subcommands().empty() ? "" : " " + app.get_subcommands().front()->get_name();
+    if (*e.what() != '\0') std::cerr << "nfbench" << command << ": " << e.what() << "\n";
+    return e.code();
   } catch (const std::exception& e) {
     std::string command = app.get_subcommands().empty() ? "" : " " + app.get_subcommands().front()->get_name();
     std::cerr << "nfbench" << command << ": error: " << e.what() << "\n";

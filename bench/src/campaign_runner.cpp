@@ -1,5 +1,6 @@
 #include "nf/bench/campaign_runner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -56,6 +57,7 @@ db::IntegrityCounters counters(const hal::ImuIntegrity& i) {
   c.crc_errors = static_cast<std::int64_t>(i.crc_errors);
   c.bad_dlc = static_cast<std::int64_t>(i.bad_dlc);
   c.gaps = static_cast<std::int64_t>(i.dropped_samples + i.incomplete_samples);
+  c.bad_lines = static_cast<std::int64_t>(i.bad_lines);
   c.max_gap_s = i.max_gap_s;
   c.jitter_rms_s = i.jitter_rms_s;
   return c;
@@ -120,12 +122,30 @@ class Runner {
         params_(planParameters(plan, options.plan_dir)),
         specs_(planTrials(plan)) {}
 
+  ~Runner() {
+    for (const std::string& r : held_) {
+      try {
+        store_.unlock(r);
+      } catch (const std::exception&) {
+        // A stale lock of this pid is taken over by the next run on this host.
+      }
+    }
+  }
+
   RunSummary run() {
     const std::string plan_json = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    // The devices first: a refusal must come before anything is written.
+    for (const std::string& r : devices_.exclusiveResources()) lock(r, std::nullopt, "the bench's " + r);
     if (options_.resume) {
       std::optional<db::RowId> id = options_.campaign_id ? options_.campaign_id : findResumable(store_, plan_json);
+      if (options_.campaign_id) checkResumable(*options_.campaign_id, plan_json);
       if (!id || !store_.campaign(*id)) {
         throw std::runtime_error("--resume: the database holds no unfinished campaign of this plan");
+      }
+      lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
+      // Another process may have completed it while we looked for it.
+      if (store_.campaign(*id)->status == db::CampaignStatus::Completed) {
+        throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
       }
       summary_.campaign_id = *id;
       log("resuming campaign " + std::to_string(*id));
@@ -148,6 +168,8 @@ class Runner {
       c.provenance.host = db::hostName();
       c.provenance.devices = devices_.identities();
       summary_.campaign_id = store_.createCampaign(c);
+      lock("campaign:" + std::to_string(summary_.campaign_id), summary_.campaign_id,
+           "campaign " + std::to_string(summary_.campaign_id));
       std::vector<db::PlannedTrial> planned;
       for (const TrialSpec& s : specs_) {
         planned.push_back({s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat});
@@ -170,6 +192,40 @@ class Runner {
   }
 
  private:
+  /// Takes the lock on `resource` or throws OwnedElsewhere naming its live holder.
+  void lock(const std::string& resource, std::optional<db::RowId> campaign, const std::string& what) {
+    std::optional<db::LockHolder> before;
+    for (const db::LockHolder& h : store_.locks()) {
+      if (h.resource == resource) before = h;
+    }
+    if (const std::optional<db::LockHolder> holder = store_.tryLock(resource, campaign)) {
+      throw OwnedElsewhere(what + " is owned by another nfbench process (pid " + std::to_string(holder->pid) +
+                           " on host '" + holder->host + "' since " + holder->acquired_utc +
+                           "): wait for it to end or stop it");
+    }
+    held_.push_back(resource);
+    const db::LockHolder me = db::thisProcess();
+    if (before && !(before->pid == me.pid && before->host == me.host)) {
+      log("took over the lock of " + what + " from pid " + std::to_string(before->pid) + " on host '" + before->host +
+          "' (no longer running)");
+    }
+  }
+
+  /// --campaign-id: the campaign must exist, be unfinished and have been run with this plan (its
+  /// trial rows are this plan's trials).
+  void checkResumable(db::RowId id, const std::string& plan_json) const {
+    const std::optional<db::CampaignRecord> c = store_.campaign(id);
+    const std::string which = "--campaign-id " + std::to_string(id);
+    if (!c) throw std::runtime_error(which + ": the database has no such campaign");
+    if (c->status == db::CampaignStatus::Completed) throw std::runtime_error(which + ": the campaign is completed");
+    bool same = false;
+    try {
+      same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
+    } catch (const std::exception&) {
+    }
+    if (!same) throw std::runtime_error(which + ": the campaign was run with another plan than --campaign");
+  }
+
   void log(const std::string& line) {
     if (options_.log) options_.log(line);
   }
@@ -224,27 +280,50 @@ class Runner {
     return true;
   }
 
-  /// Suspends until the devices recover; false if aborted or the limit passed.
-  bool suspend(const TrialSpec& spec, int attempt, const std::string& reason) {
+  enum class Suspend { kRecovered, kAborted, kGaveUp };
+
+  /// Suspends until the devices recover, the operator aborts, or the limit passes.
+  Suspend suspend(const TrialSpec& spec, int attempt, const std::string& reason) {
     log("suspended: " + reason);
     event(std::nullopt, "fault", "suspended: " + reason);
     const Clock::time_point start = Clock::now();
     std::string why = reason;
     while (true) {
-      if (set(options_.abort)) return false;
+      if (set(options_.abort)) return Suspend::kAborted;
       progress(spec, attempt, 0.0, "suspended: " + why);
       if (devices_.recover(why)) {
         log("resumed after " + std::to_string(static_cast<int>(seconds(Clock::now() - start))) + " s");
         event(std::nullopt, "resume", "devices healthy again");
-        return true;
+        return Suspend::kRecovered;
       }
       if (seconds(Clock::now() - start) > options_.suspend_limit_s) {
         summary_.stop_reason = "devices did not recover within " +
                                std::to_string(static_cast<int>(options_.suspend_limit_s)) + " s: " + why;
-        return false;
+        return Suspend::kGaveUp;
       }
-      std::this_thread::sleep_for(std::chrono::duration<double>(options_.suspend_poll_s));
+      // Short sleeps: a signal must end the suspension within a fraction of a second, whatever
+      // the poll period.
+      const Clock::time_point next = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                        std::chrono::duration<double>(options_.suspend_poll_s));
+      for (Clock::time_point t = Clock::now(); t < next && !set(options_.abort); t = Clock::now()) {
+        std::this_thread::sleep_for(std::min<Clock::duration>(next - t, std::chrono::milliseconds(20)));
+      }
     }
+  }
+
+  /// After a failed attempt and its suspension: false (stop the campaign) unless it recovered.
+  /// An abort during the suspension marks the trial aborted, so --resume runs it again whatever
+  /// its attempts; giving up pauses the campaign.
+  bool afterSuspend(Suspend s, db::RowId trial) {
+    switch (s) {
+      case Suspend::kRecovered:
+        return true;
+      case Suspend::kAborted:
+        return stopAborted(trial, "aborted by the operator");
+      case Suspend::kGaveUp:
+        return stopPaused(trial, summary_.stop_reason);
+    }
+    return false;
   }
 
   const TrialSpec& specOf(const db::TrialRow& row) const {
@@ -269,13 +348,15 @@ class Runner {
         devices_.beginTrial(spec, attempt);
       } catch (const std::exception& e) {
         store_.markFailed(row.id, std::string("devices: ") + e.what());
-        if (!suspend(spec, attempt, e.what())) return stopAborted(std::nullopt, summary_.stop_reason);
+        if (!afterSuspend(suspend(spec, attempt, e.what()), row.id)) return false;
         if (attempt >= plan_.max_attempts) return giveUp(row.id);
         continue;
       }
       TrialSettings settings = trialSettings(plan_, params_, spec);
       settings.record_raw = options_.record_raw;
       settings.reference_table_heading = reference();
+      settings.use_sync_latch = !devices_.replayedLog();
+      settings.move_only_when_needed = devices_.replayedLog().has_value();
       TrialControl control;
       control.abort = options_.abort;
       control.progress = [&](double f, const char* phase) { progress(spec, attempt, f, phase); };
@@ -317,23 +398,22 @@ class Runner {
       for (const db::EventRecord& e : events) store_.addEvent(summary_.campaign_id, row.id, e);
       if (result.status == RunStatus::kAborted) return stopAborted(row.id, result.reason);
       if (result.failure == FailureKind::kEmergencyStop) {
-        store_.markAborted(row.id, result.reason);
-        summary_.stop_reason =
-            "emergency stop: " + result.reason + "; the table is stopped. Clear the e-stop, then resume the campaign";
-        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
-        event(row.id, "pause", summary_.stop_reason);
-        log(summary_.stop_reason);
-        return false;
+        return stopPaused(row.id, "emergency stop: " + result.reason +
+                                      "; the table is stopped. Clear the e-stop, then resume the campaign");
+      }
+      if (result.failure == FailureKind::kImuEnded && devices_.replayedLog()) {
+        // Every trial replays the log from its start: the next one would end at the same place.
+        return stopPaused(row.id, "trial " + std::to_string(spec.index + 1) + ": the replayed log '" +
+                                      *devices_.replayedLog() + "' ended: " + result.reason);
       }
       store_.markFailed(row.id, result.reason);
       log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) +
           " failed: " + result.reason);
       const bool device_trouble = result.failure == FailureKind::kImuSilent || result.failure == FailureKind::kImu ||
+                                  result.failure == FailureKind::kImuEnded ||
                                   result.failure == FailureKind::kTurntable ||
                                   result.failure == FailureKind::kTurntableFault;
-      if (device_trouble && !suspend(spec, attempt, result.reason)) {
-        return stopAborted(std::nullopt, summary_.stop_reason);
-      }
+      if (device_trouble && !afterSuspend(suspend(spec, attempt, result.reason), row.id)) return false;
       if (attempt >= plan_.max_attempts) return giveUp(row.id);
       event(row.id, "retry",
             "retrying (attempt " + std::to_string(attempt + 1) + " of " + std::to_string(plan_.max_attempts) + ")");
@@ -349,8 +429,20 @@ class Runner {
   bool stopAborted(std::optional<db::RowId> trial, const std::string& reason) {
     if (trial) store_.markAborted(*trial, reason);
     if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
+    summary_.outcome = RunOutcome::kAborted;
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
     event(trial, "abort", reason);
+    return false;
+  }
+
+  /// The devices cannot go on by themselves (gave up waiting, e-stop, end of a replayed log):
+  /// the campaign is paused, the trial aborted so --resume runs it again.
+  bool stopPaused(std::optional<db::RowId> trial, const std::string& reason) {
+    if (trial) store_.markAborted(*trial, reason);
+    if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
+    summary_.outcome = RunOutcome::kPaused;
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+    event(trial, "pause", reason);
     return false;
   }
 
@@ -368,7 +460,19 @@ class Runner {
 
   void finish() {
     if (!summary_.stop_reason.empty()) return;
+    // Completed means every trial is done: finished, or failed with all its attempts used.
+    const std::size_t pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts).size();
+    if (pending > 0) {
+      stopPaused(std::nullopt, std::to_string(pending) + " trial(s) not finished");
+      return;
+    }
     summary_.completed = true;
+    // Failed trials of earlier runs count too: the outcome is the campaign's, not this run's.
+    summary_.failed_total = 0;
+    for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
+      if (r.status == db::TrialStatus::Failed) ++summary_.failed_total;
+    }
+    summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Completed);
     event(std::nullopt, "info",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
@@ -390,6 +494,7 @@ class Runner {
   std::vector<TrialSpec> specs_;
   std::map<est::Algorithm, double> predicted_;
   RunSummary summary_;
+  std::vector<std::string> held_;  // locks to release
   int to_run_ = 0;
   int done_in_run_ = 0;
   Clock::time_point run_started_;

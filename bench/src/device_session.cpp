@@ -44,6 +44,10 @@ hal::modbus::ModbusTurntableOptions driverOptions(const TurntableConfig& t) {
   // A link lost mid-trial must fail the trial (the table may have stopped on its watchdog), not
   // be papered over by a silent reconnect; the runner reconnects in recover().
   o.read_reconnects = false;
+  // One connect attempt per call, briefly: the runner's suspension retries every 0.5 s itself,
+  // and a recovery attempt must not hold off Ctrl-C for the driver's whole backoff (seconds).
+  o.reconnect_attempts = 1;
+  o.connect_timeout = std::chrono::milliseconds(500);
   return o;
 }
 
@@ -70,6 +74,7 @@ class LoggingFrameIo : public hal::can::FrameIo {
   void writeFrames(const struct can_frame* f, std::size_t n) override { inner_.writeFrames(f, n); }
   void interrupt() override { inner_.interrupt(); }
   std::string describe() const override { return inner_.describe(); }
+  std::uint64_t badInput() const override { return inner_.badInput(); }
   std::string take() {
     std::string s = log_.str();
     log_.str("");
@@ -254,7 +259,17 @@ class HardwareSession : public DeviceSession {
 
   void beginTrial(const TrialSpec&, int) override {
     if (!table_->isConnected()) table_->connect();
+    if (plan_.devices.imu.kind == ImuKind::kCandump) {
+      // From the start of the log for every trial (and retry): the same data, the same trial.
+      imu_.reset();
+      io_.reset();
+    }
     if (!imu_) openImu();
+  }
+
+  std::optional<std::string> replayedLog() const override {
+    if (plan_.devices.imu.kind != ImuKind::kCandump) return std::nullopt;
+    return resolve(plan_.devices.imu.file, plan_dir_);
   }
 
   bool recover(std::string& why) override {
@@ -267,7 +282,7 @@ class HardwareSession : public DeviceSession {
       }
       if (!imu_) openImu();
       est::ImuSample s;
-      if (imu_->read(s, 0.5) != hal::ReadStatus::kSample) {
+      if (imu_->read(s, 0.3) != hal::ReadStatus::kSample) {
         why = "IMU silent";
         return false;
       }
@@ -284,6 +299,14 @@ class HardwareSession : public DeviceSession {
   hal::ImuSource& imu() override { return *imu_; }
   std::vector<db::DeviceIdentity> identities() const override {
     return {{"turntable", table_->identity()}, {"imu", imuDescription()}};
+  }
+  std::vector<std::string> exclusiveResources() const override {
+    std::vector<std::string> r{"turntable:" + plan_.devices.turntable.url};
+    const ImuConfig& c = plan_.devices.imu;
+    // A replayed log can be read by any number of processes; a bus interface or serial port not.
+    if (c.kind == ImuKind::kSocketCan) r.push_back("imu:socketcan:" + c.interface);
+    if (c.kind == ImuKind::kSlcan) r.push_back("imu:slcan:" + c.port);
+    return r;
   }
 
  private:

@@ -191,6 +191,7 @@ hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegri
   d.rolling_counter_errors -= start.rolling_counter_errors;
   d.error_frames -= start.error_frames;
   d.unknown_frames -= start.unknown_frames;
+  d.bad_lines -= start.bad_lines;
   return d;
 }
 
@@ -213,8 +214,15 @@ class LiveTrial {
       checkFault(st);
       table_.setHeartbeat(true);
       heartbeat_on_ = true;
-      table_.moveTo(s_.azimuth);
-      event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
+      // 1e-5 rad: float32 registers carry 360 deg to 5e-7 rad.
+      const bool there = st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
+                         std::abs(est::wrapPi(st.position - s_.azimuth)) < 1e-5;
+      if (s_.move_only_when_needed && there) {
+        event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * kRadToDeg));
+      } else {
+        table_.moveTo(s_.azimuth);
+        event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
+      }
       loop(r);
       if (rotates(s_.algorithm)) table_.stop();
       pipeline_.finish(r);
@@ -237,6 +245,12 @@ class LiveTrial {
     }
     r.gates = gates_;
     r.integrity = difference(imu_.integrity(), integrity_start);
+    if (r.integrity.bad_lines + r.integrity.crc_errors + r.integrity.bad_dlc > 0) {
+      // Dropped input may have been frames: say so with the result, not only in the counters.
+      event("integrity", fmt("IMU input dropped: %.0f malformed transport line(s), %.0f CRC error(s), %.0f bad DLC",
+                             static_cast<double>(r.integrity.bad_lines), static_cast<double>(r.integrity.crc_errors),
+                             static_cast<double>(r.integrity.bad_dlc)));
+    }
     r.imu_start_t = first_t_;
     r.imu_end_t = last_t_;
     if (s_.record_raw) r.raw = std::move(raw_);
@@ -277,7 +291,7 @@ class LiveTrial {
     }
     last_poll_t_ = last_t_;
     std::uint64_t at = last_read_seq;
-    if (st.latch) {
+    if (st.latch && s_.use_sync_latch) {
       tracker_.addLatch(st.latch->sync_counter, st.latch->position);
       at = tracker_.latestLatchSeq().value_or(last_read_seq);
     } else {
@@ -308,13 +322,15 @@ class LiveTrial {
       if (control_.abort && control_.abort->load(std::memory_order_relaxed)) {
         throw TrialFailure{FailureKind::kAborted, "aborted by the operator"};
       }
-      const hal::ReadStatus rs = imu_.read(sample, s_.imu_timeout_s);
+      const hal::ReadStatus rs = readSample(sample);
       if (rs == hal::ReadStatus::kTimeout) {
         throw TrialFailure{FailureKind::kImuSilent,
                            fmt("IMU silent for %.1f s (last sample at t = %.2f s)", s_.imu_timeout_s, last_t_)};
       }
       if (rs == hal::ReadStatus::kEndOfStream) {
-        throw TrialFailure{FailureKind::kImu, fmt("IMU stream ended at t = %.2f s", last_t_)};
+        throw TrialFailure{FailureKind::kImuEnded,
+                           fmt("IMU stream ended after %.2f s of samples (the trial needs %.0f s after the move)",
+                               first ? 0.0 : last_t_ - first_t_, s_.settle_s + s_.coarse_s + s_.fine_s)};
       }
       if (first) {
         first = false;
@@ -336,6 +352,23 @@ class LiveTrial {
       }
       est::ImuSample ready;
       while (phase_ != Phase::kDone && tracker_.pop(ready)) process(ready);
+    }
+  }
+
+  bool aborted() const { return control_.abort && control_.abort->load(std::memory_order_relaxed); }
+
+  /// imu_.read with the trial's silence timeout, in slices so an abort is seen within one slice
+  /// while the IMU is silent (a timeout of many seconds must not delay Ctrl-C).
+  hal::ReadStatus readSample(est::ImuSample& sample) {
+    constexpr double kAbortSliceS = 0.2;
+    double waited = 0.0;
+    while (true) {
+      const double slice = std::min(kAbortSliceS, s_.imu_timeout_s - waited);
+      const hal::ReadStatus rs = imu_.read(sample, slice);
+      if (rs != hal::ReadStatus::kTimeout) return rs;
+      waited += slice;
+      if (waited >= s_.imu_timeout_s - 1e-9) return rs;
+      if (aborted()) throw TrialFailure{FailureKind::kAborted, "aborted by the operator"};
     }
   }
 
@@ -541,6 +574,8 @@ const char* toString(FailureKind kind) {
       return "imu-silent";
     case FailureKind::kImu:
       return "imu";
+    case FailureKind::kImuEnded:
+      return "imu-ended";
     case FailureKind::kAborted:
       return "aborted";
   }

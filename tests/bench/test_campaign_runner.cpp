@@ -2,9 +2,13 @@
 // integration tests): persistence of every trial exactly once, resume, retries, suspend, e-stop
 // pause, abort, and the mean-of-trials scoring.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 
 #include "direct_sim_devices.h"
@@ -56,7 +60,8 @@ class DirectSession : public DeviceSession {
   }
   bool recover(std::string& why) override {
     ++recover_calls;
-    if (recover_calls < 3) {
+    if (recover_calls == abort_at_recover) abort.store(true);
+    if (recover_calls < 3 || never_recover) {
       why = "still silent";
       return false;
     }
@@ -71,6 +76,8 @@ class DirectSession : public DeviceSession {
   int silent_trial = -1;
   int estop_trial = -1;
   std::optional<int> abort_in_begun;  ///< set the abort flag early in the N-th trial begun (1-based)
+  int abort_at_recover = -1;          ///< set the abort flag in the N-th recover() call
+  bool never_recover = false;
   std::atomic<bool> abort{false};
   int begun = 0;
   int recover_calls = 0;
@@ -200,6 +207,120 @@ TEST(CampaignRunner, AnEmergencyStopPausesTheCampaignAndLeavesTheTrialToResume) 
   EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);
   EXPECT_EQ(store.trials(s.campaign_id).at(1).status, db::TrialStatus::Aborted);
   EXPECT_EQ(store.pendingTrials(s.campaign_id).size(), 3u);
+}
+
+TEST(CampaignRunner, AnAbortWhileSuspendedAbortsTheCampaignInsteadOfCompletingIt) {
+  // Issue 12 item 5: the abort ended the suspension, and the campaign was then marked completed
+  // with its trials unfinished.
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.silent_trial = 0;
+  session.never_recover = true;
+  session.abort_at_recover = 5;
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.outcome, RunOutcome::kAborted);
+  EXPECT_NE(s.stop_reason.find("aborted by the operator"), std::string::npos) << s.stop_reason;
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Aborted);
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
+  EXPECT_EQ(store.pendingTrials(s.campaign_id, plan.max_attempts).size(), 4u);
+  EXPECT_EQ(session.begun, 1);
+}
+
+TEST(CampaignRunner, DevicesThatNeverRecoverPauseTheCampaign) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.silent_trial = 0;
+  session.never_recover = true;
+  RunOptions o = quickOptions(session);
+  o.suspend_limit_s = 0.05;
+  const RunSummary s = runCampaign(plan, store, session, o);
+  EXPECT_FALSE(s.completed);
+  EXPECT_EQ(s.outcome, RunOutcome::kPaused);
+  EXPECT_NE(s.stop_reason.find("did not recover"), std::string::npos) << s.stop_reason;
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);  // docs/bench.md "Suspend"
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
+}
+
+TEST(CampaignRunner, OutcomesTellAllFinishedFromSomeFailed) {
+  CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession all(plan);
+  EXPECT_EQ(runCampaign(plan, store, all, quickOptions(all)).outcome, RunOutcome::kAllFinished);
+  plan.max_attempts = 1;
+  DirectSession some(plan);
+  some.tilt_trial = 0;
+  const RunSummary s = runCampaign(plan, store, some, quickOptions(some));
+  EXPECT_TRUE(s.completed);
+  EXPECT_EQ(s.outcome, RunOutcome::kSomeFailed);
+  EXPECT_EQ(s.failed_total, 1);
+}
+
+TEST(CampaignRunner, ACampaignOwnedByAnotherProcessIsRefusedBeforeAnythingIsWritten) {
+  const CampaignPlan plan = smallPlan();
+  char dir[] = "/tmp/nfrunner-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string path = std::string(dir) + "/owned.db";
+  RunSummary a;
+  {
+    // Closed before the fork: an SQLite connection must not be carried into a child.
+    db::Store store = db::Store::open(path);
+    DirectSession first(plan);
+    first.abort_in_begun = 2;
+    a = runCampaign(plan, store, first, quickOptions(first));
+    ASSERT_FALSE(a.completed);
+    EXPECT_TRUE(store.locks().empty()) << "the run released its lock";
+  }
+
+  // Another live process takes the campaign and keeps it until the pipe closes.
+  int ready[2];
+  int release[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe(release), 0);
+  const pid_t child = fork();
+  if (child == 0) {
+    close(ready[0]);
+    close(release[1]);
+    db::Store other = db::Store::open(path);
+    const char c = other.tryLock("campaign:" + std::to_string(a.campaign_id)) ? 'n' : 'y';
+    if (write(ready[1], &c, 1) != 1) _exit(3);
+    char x;
+    (void)!read(release[0], &x, 1);
+    _exit(0);
+  }
+  close(ready[1]);
+  close(release[0]);
+  char c = 0;
+  ASSERT_EQ(read(ready[0], &c, 1), 1);
+  ASSERT_EQ(c, 'y');
+  db::Store store = db::Store::open(path);
+  const std::size_t events = store.events(a.campaign_id).size();
+  const std::vector<db::TrialRow> before = store.trials(a.campaign_id);
+  DirectSession second(plan);
+  RunOptions o = quickOptions(second);
+  o.resume = true;
+  try {
+    runCampaign(plan, store, second, o);
+    ADD_FAILURE() << "a campaign owned by another process was resumed";
+  } catch (const OwnedElsewhere& e) {
+    EXPECT_NE(std::string(e.what()).find("campaign " + std::to_string(a.campaign_id) +
+                                         " is owned by another nfbench process (pid " + std::to_string(child)),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(second.begun, 0);
+  EXPECT_EQ(store.events(a.campaign_id).size(), events);
+  const std::vector<db::TrialRow> after = store.trials(a.campaign_id);
+  ASSERT_EQ(after.size(), before.size());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].status, before[i].status);
+    EXPECT_EQ(after[i].attempts, before[i].attempts);
+  }
+  close(release[1]);
+  waitpid(child, nullptr, 0);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(CampaignRunner, ResumeWithoutAnUnfinishedCampaignIsRefused) {

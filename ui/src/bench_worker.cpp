@@ -67,6 +67,8 @@ class BenchWorker::GuardedSession final : public bench::DeviceSession {
   std::optional<double> truthTableHeading() const override { return inner_->truthTableHeading(); }
   std::vector<db::DeviceIdentity> identities() const override { return inner_->identities(); }
   std::optional<db::BusLog> takeBusLog() override { return inner_->takeBusLog(); }
+  std::vector<std::string> exclusiveResources() const override { return inner_->exclusiveResources(); }
+  std::optional<std::string> replayedLog() const override { return inner_->replayedLog(); }
 
  private:
   BenchWorker& owner_;

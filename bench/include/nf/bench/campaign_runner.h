@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,19 @@ class DeviceSession {
   virtual std::vector<db::DeviceIdentity> identities() const = 0;
   /// The bus traffic of the trial that just ended, where the transport records one.
   virtual std::optional<db::BusLog> takeBusLog() { return std::nullopt; }
+  /// Devices one process at a time may drive ("turntable:URL", "imu:…"): the runner locks them in
+  /// the database for the run (one database per bench).
+  virtual std::vector<std::string> exclusiveResources() const { return {}; }
+  /// The log file the IMU replays, if it does: every trial replays it from its start (so a
+  /// replayed trial is deterministic), and its end is the end of the data, not a device fault.
+  virtual std::optional<std::string> replayedLog() const { return std::nullopt; }
+};
+
+/// The campaign or a device is owned by another live process (its lock in the database): the run
+/// is refused before anything is written.
+class OwnedElsewhere : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 struct RunProgress {
@@ -75,14 +89,24 @@ struct RunOptions {
   bool store_allan = true;  ///< east-gyro Allan curves when the campaign completes
 };
 
+/// How a run ended, for nfbench run's exit code (docs/bench.md "Exit codes").
+enum class RunOutcome {
+  kAllFinished,  ///< the campaign is completed and every trial finished
+  kSomeFailed,   ///< completed, but some trials failed after all their attempts
+  kAborted,      ///< stopped by the operator (SIGINT/SIGTERM); --resume continues
+  kPaused,       ///< stopped on a device condition it cannot clear itself; --resume continues
+};
+
 struct RunSummary {
   db::RowId campaign_id = 0;
   int planned = 0;
   int finished_now = 0;  ///< trials finished by this run
   int finished_total = 0;
-  int failed = 0;  ///< trials given up after max_attempts
+  int failed = 0;        ///< trials given up after max_attempts in this run
+  int failed_total = 0;  ///< trials of the campaign given up after max_attempts (set when completed)
   int retries = 0;
-  bool completed = false;
+  bool completed = false;  ///< every trial finished or failed after all its attempts
+  RunOutcome outcome = RunOutcome::kPaused;
   std::string stop_reason;  ///< why the run stopped early (empty when completed)
 };
 
@@ -90,7 +114,8 @@ struct RunSummary {
 TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec);
 
 /// Runs (or resumes) the campaign. Throws std::runtime_error for a refusal before anything runs
-/// (e.g. --resume with no unfinished campaign of this plan).
+/// (e.g. --resume with no unfinished campaign of this plan), OwnedElsewhere when another process
+/// holds the campaign's or a device's lock. The locks are held for the run and released after.
 RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options);
 
 /// The equivalent east gyro's Allan deviation before (a fixed trial at rest, [P48]) and after

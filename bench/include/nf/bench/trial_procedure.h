@@ -40,6 +40,14 @@ struct TrialSettings {
   double poll_interval_s = 5.0;     ///< IMU time between status polls at the latest (fault detection)
   bool record_raw = true;
   bool record_east_gyro = true;  ///< equivalent east gyro series for the Allan curves
+  /// Put the table angle on samples through the sync latch (when the table has one). Off for a
+  /// replayed IMU log: the latch counts the pulses of a live IMU, not the log's samples, so the
+  /// angle comes from the polls (exact at rest).
+  bool use_sync_latch = true;
+  /// No move command when the table is already in position at the azimuth, so the trial starts
+  /// with its first sample. For a replayed log: its data hold the recorded move already, and the
+  /// live table's timing must not decide where the trial's phases begin (determinism).
+  bool move_only_when_needed = false;
 };
 
 struct GateResult {
@@ -61,7 +69,17 @@ const char* toString(RunStatus status);
 
 /// Why a trial did not finish, so the runner can decide: retry, suspend until the device is back,
 /// or pause for the operator (e-stop).
-enum class FailureKind { kNone, kGate, kTurntable, kTurntableFault, kEmergencyStop, kImuSilent, kImu, kAborted };
+enum class FailureKind {
+  kNone,
+  kGate,
+  kTurntable,
+  kTurntableFault,
+  kEmergencyStop,
+  kImuSilent,
+  kImu,
+  kImuEnded,  ///< the IMU stream ended (a replayed log ran out; a closed bus)
+  kAborted
+};
 const char* toString(FailureKind kind);
 
 struct TrialResult {
