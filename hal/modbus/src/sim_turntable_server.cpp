@@ -5,6 +5,7 @@
 #include <modbus.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <pty.h>
 #include <sys/select.h>
 #include <sys/socket.h>
@@ -25,7 +26,14 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegPerRad = 180.0 / kPi;
 constexpr double kFullTurnDeg = 360.0;
-constexpr int kMaxClients = 16;
+constexpr int kListenBacklog = 128;  // a burst of connects waits here, not in SYN retries
+// Connections served at once; more are accepted and closed at once. Far above any bench (the
+// runner, the GUI, a jog tool, mbpoll), far below the process's descriptor limit.
+constexpr std::size_t kMaxClients = 256;
+// A frame must be complete this long after its first byte (libmodbus's default byte timeout).
+constexpr auto kPartialFrameTimeout = std::chrono::milliseconds(500);
+constexpr auto kAcceptPause = std::chrono::milliseconds(100);
+constexpr std::size_t kMbapHeaderBytes = 7;
 constexpr int kTickUs = 10000;    // watchdog and scheduled-fault resolution (wall time)
 constexpr int kRtuBaud = 115200;  // nominal: a pty ignores the line speed
 
@@ -81,8 +89,9 @@ SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile pro
   ctx_ = modbus_new_tcp(host_.c_str(), port);
   if (ctx_ == nullptr) systemError("modbus_new_tcp " + host_);
   modbus_set_slave(mb(ctx_), profile_.unit_id);
-  listen_fd_ = modbus_tcp_listen(mb(ctx_), kMaxClients);
+  listen_fd_ = modbus_tcp_listen(mb(ctx_), kListenBacklog);
   if (listen_fd_ == -1) systemError("listen on " + host_ + ":" + std::to_string(port));
+  fcntl(listen_fd_, F_SETFL, fcntl(listen_fd_, F_GETFL) | O_NONBLOCK);
   sockaddr_in addr{};
   socklen_t len = sizeof addr;
   if (getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) systemError("getsockname");
@@ -94,6 +103,7 @@ SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile pro
   refreshInputs();
   running_ = true;
   thread_ = std::thread([this] { serveTcp(); });
+  watchdog_thread_ = std::thread([this] { watchdogLoop(); });
 }
 
 SimTurntableServer::SimTurntableServer(RtuTag, sim::SimWorld& world, RegisterProfile profile)
@@ -120,13 +130,19 @@ SimTurntableServer::SimTurntableServer(RtuTag, sim::SimWorld& world, RegisterPro
   refreshInputs();
   running_ = true;
   thread_ = std::thread([this] { serveRtu(); });
+  watchdog_thread_ = std::thread([this] { watchdogLoop(); });
 }
 
 SimTurntableServer::~SimTurntableServer() {
-  running_ = false;
+  {
+    std::lock_guard<std::mutex> lock(watchdog_mutex_);
+    running_ = false;
+  }
+  watchdog_cv_.notify_all();
   wake();
   if (thread_.joinable()) thread_.join();
-  for (int fd : clients_) close(fd);
+  if (watchdog_thread_.joinable()) watchdog_thread_.join();
+  for (const Client& c : clients_) close(c.fd);
   if (ctx_ != nullptr) {
     modbus_set_socket(mb(ctx_), -1);  // the descriptors are ours to close, not libmodbus's
     modbus_free(mb(ctx_));
@@ -204,6 +220,11 @@ std::uint64_t SimTurntableServer::requestCount(int function, int address) const 
   return it == counts_.end() ? 0 : it->second;
 }
 
+std::uint64_t SimTurntableServer::refusedConnections() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return refused_connections_;
+}
+
 std::size_t SimTurntableServer::clientCount() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return client_count_;
@@ -215,65 +236,97 @@ std::uint16_t SimTurntableServer::holdingWord(std::uint16_t address) const {
   return address < m->nb_registers ? m->tab_registers[address] : 0;
 }
 
-void SimTurntableServer::serveTcp() {
-  std::vector<std::uint8_t> query(MODBUS_TCP_MAX_ADU_LENGTH);
-  while (running_) {
-    fd_set set;
-    FD_ZERO(&set);
-    FD_SET(listen_fd_, &set);
-    FD_SET(wake_pipe_[0], &set);
-    int max_fd = std::max(listen_fd_, wake_pipe_[0]);
-    for (int fd : clients_) {
-      FD_SET(fd, &set);
-      max_fd = std::max(max_fd, fd);
+void SimTurntableServer::acceptClient() {
+  // The whole backlog at once (the listening socket does not block): a burst of connections must
+  // not wait in a 16-deep queue, where the kernel drops further SYNs and clients retry for seconds.
+  for (int k = 0; k < 256; ++k) {
+    const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
+    if (fd < 0) {
+      // Out of descriptors: the pending connection stays in the backlog and the listening socket
+      // stays readable, so stop polling it for a while instead of spinning.
+      if (errno == EMFILE || errno == ENFILE) accept_paused_until_ = std::chrono::steady_clock::now() + kAcceptPause;
+      return;
     }
-    timeval tv{0, kTickUs};
-    const int rc = select(max_fd + 1, &set, nullptr, nullptr, &tv);
-    checkTimedFaults();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (clients_.size() >= kMaxClients) {
+      close(fd);  // refused: the client sees its connection closed at once, the others go on
+      ++refused_connections_;
+      continue;
+    }
+    clients_.push_back(Client{fd, {}, {}, 0});
+    client_count_ = clients_.size();
+  }
+}
+
+bool SimTurntableServer::readClient(Client& c) {
+  std::uint8_t buf[512];
+  const ssize_t n = recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
+  if (n == 0) return false;  // EOF
+  if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
+  if (c.pending.empty()) c.frame_start = std::chrono::steady_clock::now();
+  c.pending.insert(c.pending.end(), buf, buf + n);
+  // Modbus/TCP frames: the MBAP header's length field (bytes 4-5) counts the unit id and the PDU.
+  while (c.pending.size() >= kMbapHeaderBytes) {
+    const unsigned protocol = (c.pending[2] << 8) | c.pending[3];
+    const std::size_t length = (static_cast<std::size_t>(c.pending[4]) << 8) | c.pending[5];
+    if (protocol != 0 || length < 2 || 6 + length > MODBUS_TCP_MAX_ADU_LENGTH) return false;  // not Modbus/TCP
+    const std::size_t total = 6 + length;
+    if (c.pending.size() < total) break;
+    modbus_set_socket(mb(ctx_), c.fd);
+    const bool keep = handle(c.fd, c.pending.data(), static_cast<int>(total));
+    c.pending.erase(c.pending.begin(), c.pending.begin() + static_cast<std::ptrdiff_t>(total));
+    if (!keep) return false;
+    c.frame_start = std::chrono::steady_clock::now();
+  }
+  return true;
+}
+
+void SimTurntableServer::serveTcp() {
+  // poll, not select: descriptors above FD_SETSIZE (1024) are fine, and the client cap (not the
+  // descriptor numbers) bounds the work. Each client's bytes are collected without blocking, so
+  // a slow or stuck client delays nobody; the watchdog runs on its own thread.
+  std::vector<pollfd> fds;
+  while (running_) {
+    fds.clear();
+    fds.push_back({wake_pipe_[0], POLLIN, 0});
+    const bool accepting = std::chrono::steady_clock::now() >= accept_paused_until_;
+    fds.push_back({accepting ? listen_fd_ : -1, POLLIN, 0});  // a negative fd is skipped
+    for (const Client& c : clients_) fds.push_back({c.fd, POLLIN, 0});
+    const int rc = poll(fds.data(), fds.size(), kTickUs / 1000);
     if (rc < 0) {
       if (errno == EINTR) continue;
       break;
     }
-    if (FD_ISSET(wake_pipe_[0], &set)) {
+    for (std::size_t i = 0; i < clients_.size(); ++i) clients_[i].revents = fds[i + 2].revents;
+    if (fds[0].revents & POLLIN) {
       char buf[64];
       while (read(wake_pipe_[0], buf, sizeof buf) > 0) {
       }
       std::lock_guard<std::mutex> lock(mutex_);
       if (drops_done_ < drop_requests_) {
-        for (int fd : clients_) close(fd);
+        for (const Client& c : clients_) close(c.fd);
         clients_.clear();
         client_count_ = 0;
         drops_done_ = drop_requests_;
         cv_.notify_all();
-        continue;  // the fd_set refers to closed descriptors now
+        continue;
       }
     }
-    if (FD_ISSET(listen_fd_, &set)) {
-      const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
-      if (fd >= 0) {
-        clients_.push_back(fd);
-        std::lock_guard<std::mutex> lock(mutex_);
-        client_count_ = clients_.size();
-      }
-    }
+    if (fds[1].revents & POLLIN) acceptClient();
+    const auto now = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < clients_.size();) {
-      const int fd = clients_[i];
+      Client& c = clients_[i];
       bool keep = true;
-      if (FD_ISSET(fd, &set)) {
-        modbus_set_socket(mb(ctx_), fd);
-        const int n = modbus_receive(mb(ctx_), query.data());
-        if (n == -1) {
-          keep = false;  // EOF, reset or a malformed frame: the client goes
-        } else if (n > 0) {
-          keep = handle(fd, query.data(), n);
-        }
-      }
+      if (c.revents & (POLLIN | POLLHUP | POLLERR)) keep = readClient(c);
+      // A frame begun and not completed in time: the client is gone or hostile (one byte every
+      // 0.4 s held the old server, which read a frame to its end, for everyone).
+      if (keep && !c.pending.empty() && now - c.frame_start > kPartialFrameTimeout) keep = false;
       if (keep) {
         ++i;
       } else {
-        close(fd);
-        clients_.erase(clients_.begin() + static_cast<std::ptrdiff_t>(i));
+        close(c.fd);
         std::lock_guard<std::mutex> lock(mutex_);
+        clients_.erase(clients_.begin() + static_cast<std::ptrdiff_t>(i));
         client_count_ = clients_.size();
       }
     }
@@ -281,6 +334,16 @@ void SimTurntableServer::serveTcp() {
   std::lock_guard<std::mutex> lock(mutex_);
   drops_done_ = drop_requests_;
   cv_.notify_all();
+}
+
+void SimTurntableServer::watchdogLoop() {
+  // Its own thread and its own time: whatever a client does to the serving thread (a slow frame,
+  // a delayed reply), the watchdog and the scheduled faults are checked every tick.
+  while (running_) {
+    checkTimedFaults();
+    std::unique_lock<std::mutex> lock(watchdog_mutex_);
+    watchdog_cv_.wait_for(lock, std::chrono::microseconds(kTickUs), [this] { return !running_; });
+  }
 }
 
 void SimTurntableServer::serveRtu() {
@@ -292,7 +355,6 @@ void SimTurntableServer::serveRtu() {
     FD_SET(wake_pipe_[0], &set);
     timeval tv{0, kTickUs};
     const int rc = select(std::max(pty_master_, wake_pipe_[0]) + 1, &set, nullptr, nullptr, &tv);
-    checkTimedFaults();
     if (rc < 0) {
       if (errno == EINTR) continue;
       break;

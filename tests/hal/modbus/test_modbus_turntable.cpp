@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <netinet/in.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -383,6 +384,109 @@ TEST(ModbusTurntable, SeveralClientsAtOnce) {
   b.advance(5.0);
   EXPECT_EQ(a->status().encoder_counts, c->status().encoder_counts);
   EXPECT_EQ(c->status().command_ack, 1);
+}
+
+int rawConnect(int port) {
+  const int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (s < 0 || connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    if (s >= 0) close(s);
+    return -1;
+  }
+  return s;
+}
+
+TEST(SimTurntableServer, SlowClientsStallNeitherOtherClientsNorTheWatchdog) {
+  // Issue 12 item 4: 8 clients sending a read request one byte every 0.4 s held the server (it
+  // read each frame to its end) for everyone, and its watchdog with it: the fault came 15.7 s
+  // after the controlling client died instead of after its 1 s timeout.
+  RegisterProfile p = RegisterProfile::defaults();
+  p.watchdog_timeout_ms = 1000;
+  p.heartbeat_period_ms = 100;
+  SimBench b(p);
+  auto controller = b.driver();
+  controller->runAtRate(rad(10.0));
+  b.advance(1.0);
+  controller->setHeartbeat(true);
+  const unsigned char request[] = {0, 1, 0, 0, 0, 6, 1, 4, 0, 0, 0, 6};  // read input registers 0-5
+  std::atomic<bool> stop{false};
+  std::atomic<int> dropped{0};
+  std::vector<std::thread> slow;
+  for (int k = 0; k < 8; ++k) {
+    slow.emplace_back([&] {
+      const int fd = rawConnect(b.server.port());
+      bool closed = false;
+      for (unsigned char byte : request) {
+        for (int i = 0; i < 40 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        if (stop) break;
+        if (send(fd, &byte, 1, MSG_NOSIGNAL) != 1) {
+          closed = true;
+          break;
+        }
+      }
+      if (!closed) {
+        char c;
+        struct timeval tv {
+          0, 100000
+        };
+        setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+        const ssize_t r = recv(fd, &c, 1, 0);
+        closed = r == 0 || (r < 0 && errno == ECONNRESET);  // closed for its unfinished frame
+      }
+      if (closed) ++dropped;
+      close(fd);
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  auto monitor = b.driver();
+  for (int i = 0; i < 4; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_NO_THROW(monitor->status());  // within the driver's 300 ms response timeout
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(300));
+  }
+  // The controlling host dies: its heartbeat stops (the drop is the host's, not the table's).
+  const auto lost = std::chrono::steady_clock::now();
+  b.server.injectFault(RequestFault{function_code::kWriteSingleRegister, 7, FaultAction::kIgnore});
+  ASSERT_TRUE(
+      waitFor([&] { return monitor->status().fault == TurntableFault::kWatchdog; }, std::chrono::milliseconds(10000)));
+  const double after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - lost).count();
+  // The timeout counts from the last counter change, up to one heartbeat period before `lost`.
+  EXPECT_GT(after_s, 0.85);
+  EXPECT_LT(after_s, 1.5) << "watchdog fault " << after_s << " s after the heartbeat stopped (timeout 1 s)";
+  stop = true;
+  for (std::thread& t : slow) t.join();
+  EXPECT_GT(dropped.load(), 0) << "no slow client was closed for its unfinished frame";
+  controller.reset();
+}
+
+TEST(SimTurntableServer, ConnectionsBeyondItsClientLimitAreRefusedAndItServesOn) {
+  // Issue 12 item 3: about 1,020 connections aborted the server (FD_SETSIZE overflow in select).
+  rlimit lim{};
+  getrlimit(RLIMIT_NOFILE, &lim);
+  rlimit raised = lim;
+  raised.rlim_cur = std::min<rlim_t>(lim.rlim_max, 4096);
+  setrlimit(RLIMIT_NOFILE, &raised);
+  if (raised.rlim_cur < 1200) GTEST_SKIP() << "descriptor limit " << raised.rlim_cur << " below 1,200";
+  SimBench b;
+  std::vector<int> fds;
+  for (int i = 0; i < 1100; ++i) {
+    const int fd = rawConnect(b.server.port());
+    if (fd >= 0) fds.push_back(fd);
+  }
+  ASSERT_TRUE(waitFor([&] { return b.server.clientCount() + b.server.refusedConnections() >= fds.size(); },
+                      std::chrono::milliseconds(20000)));
+  EXPECT_GT(b.server.refusedConnections(), 0u);
+  EXPECT_LE(b.server.clientCount(), 256u);
+  for (int fd : fds) close(fd);
+  ASSERT_TRUE(waitFor([&] { return b.server.clientCount() == 0u; }));
+  auto t = b.driver();
+  t->moveTo(rad(30.0));
+  b.advance(5.0);
+  EXPECT_NEAR(deg(t->status().position), 30.0, 1e-3);
+  setrlimit(RLIMIT_NOFILE, &lim);
 }
 
 TEST(ModbusTurntable, DestructorAndDisconnectStopTheTable) {

@@ -16,7 +16,9 @@
 // motion runs on the world's virtual clock). When `watchdog_timeout_ms` != 0 and
 // `watchdog_counter` has not changed for that long while the table moves, the server raises
 // TurntableFault::kWatchdog (the table brakes and latches the fault). The timer restarts when the
-// table starts moving and at each counter change.
+// table starts moving and at each counter change. The watchdog has its own thread: no client can
+// delay it (a slow client, a delayed reply). TCP: at most 256 clients (more are closed at once),
+// each frame complete within 0.5 s of its first byte or the client is closed.
 //
 // Time: the server never advances the world's clock; whoever owns the world calls nextSample()
 // (the IMU emulator, a test, or `nfbench sim-turntable`'s pacer).
@@ -97,12 +99,23 @@ class SimTurntableServer {
   /// Requests received with `function` that covered `address` (counted before any fault applies).
   std::uint64_t requestCount(int function, int address) const;
   std::size_t clientCount() const;
+  /// TCP connections closed at once because the server already had its maximum of clients.
+  std::uint64_t refusedConnections() const;
   /// A holding register's raw word.
   std::uint16_t holdingWord(std::uint16_t address) const;
 
  private:
+  struct Client {
+    int fd = -1;
+    std::vector<std::uint8_t> pending;  // bytes of a frame not yet complete
+    std::chrono::steady_clock::time_point frame_start;
+    short revents = 0;
+  };
   void serveTcp();
   void serveRtu();
+  void acceptClient();
+  bool readClient(Client& c);  // false: close the client
+  void watchdogLoop();
   void wake();
   // One request: returns false when the client must be closed.
   bool handle(int fd, const std::uint8_t* req, int length);
@@ -124,8 +137,12 @@ class SimTurntableServer {
   void* mapping_ = nullptr;  // modbus_mapping_t*
   int listen_fd_ = -1;
   int wake_pipe_[2] = {-1, -1};
-  std::vector<int> clients_;
+  std::vector<Client> clients_;  // the serving thread's; changes under mutex_ (clientCount)
+  std::chrono::steady_clock::time_point accept_paused_until_;
   std::thread thread_;
+  std::thread watchdog_thread_;
+  std::mutex watchdog_mutex_;
+  std::condition_variable watchdog_cv_;
   std::atomic<bool> running_{false};
 
   mutable std::mutex mutex_;  // guards everything below and the mapping
@@ -136,6 +153,7 @@ class SimTurntableServer {
   std::uint64_t drop_requests_ = 0;
   std::uint64_t drops_done_ = 0;
   std::size_t client_count_ = 0;
+  std::uint64_t refused_connections_ = 0;
   std::uint16_t command_ack_ = 0;
   std::uint16_t last_watchdog_counter_ = 0;
   std::chrono::steady_clock::time_point watchdog_reference_;
