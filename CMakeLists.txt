@@ -27,6 +27,7 @@ find_package(SQLiteCpp 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(estimation)
+add_subdirectory(input)
 add_subdirectory(hal)
 add_subdirectory(database)
 add_subdirectory(bench)

@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the nfbench subcommands: parameter loading and one-line option errors.
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,33 @@ namespace nf::app {
 /// The reference set, or the file's values when a path is given.
 inline est::Parameters loadParamsOrReference(const std::string& path) {
   return path.empty() ? est::Parameters::reference() : bench::loadParameterFile(path);
+}
+
+/// A number for a message, six significant digits ("0.04", "1e+308").
+inline std::string numberText(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+/// Throws "<input>: <what> is not finite (<why>)" unless v is finite: a NaN or inf never reaches
+/// the output with exit 0.
+inline void requireFiniteResult(double v, const std::string& input, const std::string& what, const std::string& why) {
+  if (!std::isfinite(v)) throw std::runtime_error(input + ": " + what + " is not finite (" + why + ")");
+}
+
+/// What makes a filter's innovation covariance lose positive definiteness, in the parameter
+/// file's own field names and values: the velocity measurement left without variance (a tiny
+/// velocity_meas_sigma_m_s squared underflows; with vrw and the velocity sigma near 0 nothing adds
+/// to it).
+inline std::string velocityNoiseHint(const est::Parameters& params, const std::string& params_path) {
+  const nlohmann::json lab = bench::parametersToJson(params);
+  const auto value = [&](const char* section, const char* field) {
+    return std::string(section) + "." + field + " = " + numberText(lab[section][field].get<double>());
+  };
+  return "no velocity noise left: raise " + value("filter", "velocity_meas_sigma_m_s") + ", " +
+         value("filter", "init_velocity_sigma_m_s") + " or " + value("accel", "vrw_ug_rt_hz") +
+         (params_path.empty() ? std::string(" (reference set)") : " in " + params_path);
 }
 
 /// Throws "--option = value is out of range [lo, hi]" unless lo <= value <= hi.

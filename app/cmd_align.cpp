@@ -3,6 +3,7 @@
 // filter on the rest (§9). Prints the table-zero heading, the filter's σ, and the error when the
 // file carries the simulated truth.
 #include <cmath>
+#include <cstdint>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -27,6 +28,7 @@ struct AlignArgs {
   std::optional<double> coarse_s;
   double every_s = 0.0;
   bool ext_z_only = false;
+  bool allow_gaps = false;
 };
 
 est::TableProfile profileNeeded(est::Algorithm a) {
@@ -54,7 +56,21 @@ void run(const AlignArgs& args) {
     throw std::runtime_error("--algorithm '" + args.algorithm + "' is not one of: " + est::algorithmNameList());
   }
   est::Parameters params = loadParamsOrReference(args.params_path);
-  const bench::ImuFileData data = bench::readImuFile(args.input);
+  bench::ImuReadOptions read_options;
+  read_options.allow_gaps = args.allow_gaps;
+  const bench::ImuFileData data = bench::readImuFile(args.input, read_options);
+  if (!data.gaps.empty()) {
+    // Accepted, but never silently: the heading below was computed across the gaps.
+    std::uint64_t missing = 0;
+    double missing_s = 0.0;
+    for (const bench::ImuTimeGap& g : data.gaps) {
+      missing += g.missing_samples;
+      missing_s += g.t_after_s - g.t_before_s - 1.0 / data.metadata.rate_hz;
+    }
+    std::cerr << "nfbench align: warning: " << args.input << ": " << data.gaps.size() << " time gap"
+              << (data.gaps.size() == 1 ? "" : "s") << " (about " << missing << " rows, " << missing_s
+              << " s missing; first at line " << data.gaps.front().line << ")\n";
+  }
   const bench::ImuFileMetadata& meta = data.metadata;
   if (meta.profile != profileNeeded(*algorithm)) {
     throw std::runtime_error("--algorithm " + args.algorithm + " needs a " +
@@ -85,16 +101,34 @@ void run(const AlignArgs& args) {
   std::size_t k = 0;
   while (k < data.samples.size() && !coarse.complete()) coarse.addSample(data.samples[k++]);
   const est::ImuSample& last = data.samples[k - 1];
+  if (!coarse.bodyToNav().allFinite()) {
+    throw std::runtime_error(args.input + ": coarse alignment over the first " + numberText(coarse_s) +
+                             " s gave no attitude: the dv_*_m_s columns sum to zero or beyond the range of a double");
+  }
   est::AlignmentFilterOptions options;
   options.extended_z_row_only = args.ext_z_only;
   est::AlignmentFilter fine(*algorithm, params, coarse.bodyToNav(), last.t, last.table_angle, options);
+  // A filter that cannot go on (innovation covariance not positive definite, a non-finite heading)
+  // is told in the file's and the parameters' terms: what the operator can change.
+  const auto degenerate = [&](const est::ImuSample& s, const std::string& what) {
+    return std::runtime_error(args.input + ": at t_s = " + numberText(s.t) + ": the " + args.algorithm + " filter " +
+                              what + " (samples beyond its range, or " + velocityNoiseHint(params, args.params_path) +
+                              ")");
+  };
 
   std::optional<double> truth;
   if (meta.true_heading_deg) truth = units::degToRad(*meta.true_heading_deg);
   std::cout << "algorithm,time_s,heading_deg,sigma_deg,error_deg\n";
   double next_report = last.t + args.every_s;
   for (; k < data.samples.size(); ++k) {
-    fine.addSample(data.samples[k]);
+    try {
+      fine.addSample(data.samples[k]);
+    } catch (const std::runtime_error&) {
+      throw degenerate(data.samples[k], "lost its covariance (innovation covariance not positive definite)");
+    }
+    if (!std::isfinite(fine.tableHeading()) || !std::isfinite(fine.headingSigma())) {
+      throw degenerate(data.samples[k], "gave a non-finite heading or sigma");
+    }
     if (args.every_s > 0.0 && fine.time() >= next_report - 1e-9) {
       printRow(fine, truth);
       next_report += args.every_s;
@@ -115,6 +149,9 @@ void addAlignCommand(CLI::App& app) {
   cmd->add_option("--coarse", args->coarse_s,
                   "coarse-alignment length [s] (default 144, rounded up to whole table turns)");
   cmd->add_option("--every", args->every_s, "also print a row every S seconds of fine alignment");
+  cmd->add_flag("--allow-gaps", args->allow_gaps,
+                "accept time gaps in the file (rows missing against rate_hz): counted and reported on stderr "
+                "instead of refused");
   cmd->add_flag("--ext-z-only", args->ext_z_only,
                 "continuous-ext: use only the z row of the per-turn observation (robust to axis misalignment)");
   cmd->callback([args] { run(*args); });

@@ -143,6 +143,15 @@ void run(const AllanArgs& args) {
                         "an Allan deviation with " + std::to_string(kMinClusters) + " clusters at the smallest tau");
   const std::vector<std::int64_t> sizes = clusterSizes(args, static_cast<std::int64_t>(rate.size()));
   const std::vector<allan::Point> curve = allan::deviation(rate, args.rate_hz, sizes, options);
+  for (const allan::Point& p : curve) {
+    // Values near the double's limit overflow the cluster sums (1e308 gives NaN); a NaN must not
+    // reach the output with exit 0.
+    const std::string at = "the Allan deviation at tau = " + numberText(p.tau) + " s";
+    const std::string why = "the values are too large for its sums; give them in smaller units";
+    requireFiniteResult(p.deviation, args.input, at, why);
+    requireFiniteResult(p.lo, args.input, "the lower bound of " + at, why);
+    requireFiniteResult(p.hi, args.input, "the upper bound of " + at, why);
+  }
 
   std::optional<allan::NoiseFit> fit;
   allan::Readings readings;
@@ -151,8 +160,18 @@ void run(const AllanArgs& args) {
     fit_options.gauss_markov = args.markov || args.markov_tau_s.has_value();
     fit_options.markov_tau_s = args.markov_tau_s;
     fit_options.confidence = args.confidence;
-    fit = allan::fitNoiseTerms(curve, fit_options);
-    readings = allan::graphicalReadings(curve);
+    for (const allan::Point& p : curve) {
+      if (!(p.deviation > 0.0)) {
+        throw std::runtime_error(args.input + ": --fit: the Allan deviation is 0 at tau = " + numberText(p.tau) +
+                                 " s (the rate values are constant): there is no noise to fit");
+      }
+    }
+    try {
+      fit = allan::fitNoiseTerms(curve, fit_options);
+      readings = allan::graphicalReadings(curve);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(args.input + ": --fit: " + e.what());
+    }
   }
   // Terms carry the input's rate unit u: N in u·√s, B in u, K in u/√s, R in u/s, Q in u·s.
   const double u = unit_si;
@@ -165,6 +184,16 @@ void run(const AllanArgs& args) {
              {"rate_ramp", &fit->rate_ramp, units::kDegPerHour / units::kSecondsPerHour / u, "deg/h/h"},
              {"markov_sigma", &fit->markov_sigma, units::kDegPerHour / u, "deg/h"},
              {"markov_tau", &fit->markov_tau, 1.0, "s"}};
+    for (const LabTerm& t : terms) {
+      if (!t.term->fitted) continue;
+      // hi is +inf by design for a term the data do not bound from above; value and lo never are.
+      const std::string why = "the Allan curve is beyond the fit's numerical range";
+      requireFiniteResult(t.term->value, args.input, std::string("--fit: ") + t.name, why);
+      requireFiniteResult(t.term->lo, args.input, std::string("--fit: the lower bound of ") + t.name, why);
+      if (std::isnan(t.term->hi)) {
+        requireFiniteResult(t.term->hi, args.input, std::string("--fit: the upper bound of ") + t.name, why);
+      }
+    }
   }
 
   if (args.format == "csv") {

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/parameter_file.h"
 #include "nf/estimation/error_budget.h"
@@ -100,6 +101,13 @@ void runBudget(const BudgetOptions& opt) {
   }
   const est::Parameters params = effectiveParameters(opt);
   const est::ErrorBudget budget = est::azimuthErrorBudget(params);
+  const std::string input = opt.params_path.empty() ? std::string("the reference parameters") : opt.params_path;
+  for (const est::BudgetLine& line : budget.lines()) {
+    for (double sigma : {line.static_sigma, line.rotating_sigma, line.two_position_sigma}) {
+      requireFiniteResult(sigma, input, "the error budget's " + line.source + " line",
+                          "the noise terms, --duration, --latitude or --rotation-rate are beyond its range");
+    }
+  }
   if (opt.format == "csv") {
     writeCsv(budget, std::cout);
   } else {

@@ -84,10 +84,30 @@ void run(const CovarianceArgs& args) {
     std::cout << "algorithm,time_s,heading_sigma_deg,true_sigma_deg,drift_sigma_x_deg_h,drift_true_x_deg_h,"
                  "drift_sigma_z_deg_h,drift_true_z_deg_h\n";
   }
+  // What the operator can change when a result is not finite: the parameter file or the options.
+  const std::string input = args.params_path.empty() ? std::string("the reference parameters") : args.params_path;
   for (est::FilterVariant v : variants) {
-    for (const est::CovariancePoint& pt : est::analyzeCovariance(v, params, options)) {
+    const std::string variant(est::filterVariantName(v));
+    std::vector<est::CovariancePoint> points;
+    try {
+      points = est::analyzeCovariance(v, params, options);
+    } catch (const std::runtime_error&) {
+      throw std::runtime_error(
+          input + ": covariance analysis of " + variant +
+          " failed (innovation covariance not positive definite): " + velocityNoiseHint(params, args.params_path));
+    }
+    for (const est::CovariancePoint& pt : points) {
       const double filter_deg = units::radToDeg(pt.filter_heading_sigma);
       const double true_deg = units::radToDeg(pt.true_heading_sigma);
+      const std::string at = variant + " at t = " + numberText(pt.time) + " s";
+      const std::string why = "the noise terms or filter.*_sigma_* are out of the filter's numerical range";
+      requireFiniteResult(filter_deg, input, "the heading sigma of " + at, why);
+      requireFiniteResult(true_deg, input, "the true heading sigma of " + at, why);
+      // No drift states (the 5-state filter): all NaN by design; otherwise each must be finite.
+      if (!pt.filter_drift_sigma.array().isNaN().all() || !pt.true_drift_sigma.array().isNaN().all()) {
+        requireFiniteResult(pt.filter_drift_sigma.sum() + pt.true_drift_sigma.sum(), input, "a drift sigma of " + at,
+                            why);
+      }
       const auto dph = [](double x) { return x / units::kDegPerHour; };
       if (args.format == "csv") {
         std::cout << est::filterVariantName(v) << ',' << pt.time << ',' << std::setprecision(6) << filter_deg << ','

@@ -9,6 +9,7 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/database/store.h"
 #include "nf/estimation/rotation.h"
+#include "nf/input/json_input.h"
 
 namespace nf::app {
 namespace {
@@ -35,8 +36,9 @@ void run(const ReprocessArgs& args) {
   }
   const std::optional<db::TrialResult> original = store.trialResult(row->id);
   const std::optional<db::CampaignRecord> campaign = store.campaign(row->campaign_id);
-  const bench::CampaignPlan plan = bench::campaignPlanFromJson(nlohmann::json::parse(campaign->plan_json),
-                                                               "campaign " + std::to_string(row->campaign_id));
+  const std::string plan_source = args.db + ": campaign " + std::to_string(row->campaign_id) + " plan";
+  const bench::CampaignPlan plan =
+      bench::campaignPlanFromJson(input::parseJson(campaign->plan_json, plan_source), plan_source);
   est::Parameters params = bench::planParameters(plan);
   std::string tuning_json;
   if (!args.params.empty()) {

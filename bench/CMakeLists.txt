@@ -10,7 +10,7 @@ nf_add_library(bench
     src/trial_procedure.cpp
     src/campaign_runner.cpp
     src/campaign_report.cpp
-  DEPS nf::estimation nf::hal nf::database nlohmann_json::nlohmann_json)
+  DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
 
 # The device sessions (simulated pair through the real protocol stacks, or the lab's devices): a
 # separate target so the rest of bench/ builds and tests without the device drivers.

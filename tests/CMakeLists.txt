@@ -1,5 +1,6 @@
 include(GoogleTest)
 add_subdirectory(estimation)
+add_subdirectory(input)
 add_subdirectory(hal)
 add_subdirectory(database)
 add_subdirectory(bench)
@@ -7,6 +8,7 @@ add_subdirectory(app)
 if(NF_BUILD_GUI)
   add_subdirectory(ui)
 endif()
+add_subdirectory(fuzz)
 add_subdirectory(hostile)
 
 # Every document the tree cites is in the tree (docs/contributing.md §8).

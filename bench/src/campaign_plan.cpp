@@ -4,13 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <utility>
 
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/units.h"
+#include "nf/input/json_input.h"
 
 namespace nf::bench {
 
@@ -210,10 +209,10 @@ class ObjectReader {
  public:
   ObjectReader(const Context& ctx, const json& value, std::string path, std::vector<std::string> known)
       : ctx_(ctx), value_(value), path_(std::move(path)) {
-    if (!value_.is_object()) ctx_.fail(path_, "must be an object, got " + value_.dump());
+    if (!value_.is_object()) ctx_.fail(path_, "must be an object, got " + input::jsonExcerpt(value_));
     for (auto it = value_.begin(); it != value_.end(); ++it) {
       if (std::find(known.begin(), known.end(), it.key()) == known.end()) {
-        ctx_.fail(at(it.key()), "unknown field (known: " + join(known) + ")");
+        ctx_.fail(at(input::excerpt(it.key())), "unknown field (known: " + join(known) + ")");
       }
     }
   }
@@ -229,7 +228,7 @@ class ObjectReader {
     return checkedNumber(raw(key), at(key), range);
   }
   double checkedNumber(const json& v, const std::string& path, const Range& range) const {
-    if (!v.is_number()) ctx_.fail(path, "must be a number, got " + v.dump());
+    if (!v.is_number()) ctx_.fail(path, "must be a number, got " + input::jsonExcerpt(v));
     const double x = v.get<double>();
     if (!range.contains(x)) ctx_.fail(path, num(x) + " is outside " + range.text());
     return x;
@@ -239,9 +238,9 @@ class ObjectReader {
     if (!has(key)) return fallback;
     const json& v = raw(key);
     const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!v.is_number()) ctx_.fail(at(key), "must be an integer in " + range + ", got " + v.dump());
+    if (!v.is_number()) ctx_.fail(at(key), "must be an integer in " + range + ", got " + input::jsonExcerpt(v));
     const double x = v.get<double>();
-    if (x != std::floor(x)) ctx_.fail(at(key), "must be an integer, got " + v.dump());
+    if (x != std::floor(x)) ctx_.fail(at(key), "must be an integer, got " + input::jsonExcerpt(v));
     if (x < lo || x > hi) ctx_.fail(at(key), num(x) + " is outside " + range);
     return static_cast<int>(x);
   }
@@ -252,7 +251,7 @@ class ObjectReader {
     // Only an exact JSON integer: a float would lose the low bits of large seeds silently.
     const bool non_negative_integer = v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
     if (!non_negative_integer) {
-      ctx_.fail(at(key), "must be an integer in [0, 18446744073709551615], got " + v.dump());
+      ctx_.fail(at(key), "must be an integer in [0, 18446744073709551615], got " + input::jsonExcerpt(v));
     }
     return v.get<std::uint64_t>();
   }
@@ -260,7 +259,7 @@ class ObjectReader {
   std::string string(const std::string& key, const std::string& fallback) const {
     if (!has(key)) return fallback;
     const json& v = raw(key);
-    if (!v.is_string()) ctx_.fail(at(key), "must be a string, got " + v.dump());
+    if (!v.is_string()) ctx_.fail(at(key), "must be a string, got " + input::jsonExcerpt(v));
     return v.get<std::string>();
   }
 
@@ -273,7 +272,7 @@ class ObjectReader {
       if (name(e) == s) return e;
       names.emplace_back(name(e));
     }
-    ctx_.fail(at(key), "'" + s + "' is not one of " + join(names));
+    ctx_.fail(at(key), "'" + input::excerpt(s) + "' is not one of " + join(names));
   }
 
   ObjectReader object(const std::string& key, std::vector<std::string> known) const {
@@ -311,12 +310,12 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
     const std::string rest = url.substr(6);
     const auto colon = rest.rfind(':');
     if (colon == std::string::npos || colon == 0 || rest.find('/') != std::string::npos) {
-      r.context().fail(path, "'" + url + "' is not " + forms);
+      r.context().fail(path, "'" + input::excerpt(url) + "' is not " + forms);
     }
     long long port = 0;
     if (!parseUnsigned(rest.substr(colon + 1), kMaxTcpPort, port)) {
-      r.context().fail(
-          path, "port '" + rest.substr(colon + 1) + "' is outside [" + (allow_port_zero ? "0" : "1") + ", 65535]");
+      r.context().fail(path, "port '" + input::excerpt(rest.substr(colon + 1)) + "' is outside [" +
+                                 (allow_port_zero ? "0" : "1") + ", 65535]");
     }
     if (port == 0 && !allow_port_zero) {
       r.context().fail(path, "port 0 is only for a simulated turntable (a free port); a real one needs [1, 65535]");
@@ -327,7 +326,7 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
     const std::string rest = url.substr(4);
     const auto q = rest.find('?');
     const std::string device = rest.substr(0, q);
-    if (device.empty()) r.context().fail(path, "'" + url + "' has no serial device (" + forms + ")");
+    if (device.empty()) r.context().fail(path, "'" + input::excerpt(url) + "' has no serial device (" + forms + ")");
     if (q == std::string::npos) return;
     std::string query = rest.substr(q + 1);
     std::size_t pos = 0;
@@ -340,26 +339,29 @@ void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zer
       long long n = 0;
       if (key == "baud") {
         if (!parseUnsigned(val, 4000000, n) || n < 300)
-          r.context().fail(path, "baud '" + val + "' is outside [300, 4000000]");
+          r.context().fail(path, "baud '" + input::excerpt(val) + "' is outside [300, 4000000]");
       } else if (key == "parity") {
         if (val != "N" && val != "E" && val != "O")
-          r.context().fail(path, "parity '" + val + "' is not one of N, E, O");
+          r.context().fail(path, "parity '" + input::excerpt(val) + "' is not one of N, E, O");
       } else if (key == "unit") {
         if (!parseUnsigned(val, kMaxRtuUnit, n) || n < kMinRtuUnit)
-          r.context().fail(path, "unit '" + val + "' is outside [1, 247]");
+          r.context().fail(path, "unit '" + input::excerpt(val) + "' is outside [1, 247]");
       } else if (key == "data_bits") {
-        if (val != "7" && val != "8") r.context().fail(path, "data_bits '" + val + "' is not one of 7, 8");
+        if (val != "7" && val != "8")
+          r.context().fail(path, "data_bits '" + input::excerpt(val) + "' is not one of 7, 8");
       } else if (key == "stop_bits") {
-        if (val != "1" && val != "2") r.context().fail(path, "stop_bits '" + val + "' is not one of 1, 2");
+        if (val != "1" && val != "2")
+          r.context().fail(path, "stop_bits '" + input::excerpt(val) + "' is not one of 1, 2");
       } else {
-        r.context().fail(path, "unknown query key '" + key + "' (known: baud, parity, unit, data_bits, stop_bits)");
+        r.context().fail(
+            path, "unknown query key '" + input::excerpt(key) + "' (known: baud, parity, unit, data_bits, stop_bits)");
       }
       if (amp == std::string::npos) break;
       pos = amp + 1;
     }
     return;
   }
-  r.context().fail(path, "'" + url + "' is not " + forms);
+  r.context().fail(path, "'" + input::excerpt(url) + "' is not " + forms);
 }
 
 constexpr double kAzimuthGroupToleranceDeg = 1e-6;  // as report.cpp's grouping
@@ -452,12 +454,12 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
     const json& v = s.raw("speed");
     if (v.is_string()) {
       if (v.get<std::string>() != "max")
-        s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + v.dump());
+        s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + input::jsonExcerpt(v));
       sim.speed = 0.0;
     } else if (v.is_number()) {
       sim.speed = s.checkedNumber(v, s.at("speed"), {0.0, 1e6, true, false});
     } else {
-      s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + v.dump());
+      s.context().fail(s.at("speed"), "must be \"max\" or a number in (0, 1e6], got " + input::jsonExcerpt(v));
     }
   }
   sim.parameters_file = s.string("parameters_file", "");
@@ -469,7 +471,7 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
     }
     const json& p = s.raw("parameters");
     const std::string path = s.at("parameters");
-    if (!p.is_object()) s.context().fail(path, "must be an object, got " + p.dump());
+    if (!p.is_object()) s.context().fail(path, "must be an object, got " + input::jsonExcerpt(p));
     for (const char* section : {"site", "schedule"}) {
       if (p.contains(section)) {
         s.context().fail(path + "." + section,
@@ -494,7 +496,7 @@ void readTrials(const ObjectReader& root, CampaignPlan& plan) {
   if (!root.has("azimuths_deg")) ctx.fail(root.at("azimuths_deg"), "required: a list of 1..360 azimuths in [0, 360)");
   const json& az = root.raw("azimuths_deg");
   if (!az.is_array() || az.empty())
-    ctx.fail(root.at("azimuths_deg"), "must be a non-empty list of numbers in [0, 360), got " + az.dump());
+    ctx.fail(root.at("azimuths_deg"), "must be a non-empty list of numbers in [0, 360), got " + input::jsonExcerpt(az));
   if (az.size() > 360) ctx.fail(root.at("azimuths_deg"), std::to_string(az.size()) + " azimuths, at most 360");
   plan.azimuths_deg.clear();
   for (std::size_t k = 0; k < az.size(); ++k) {
@@ -514,16 +516,18 @@ void readTrials(const ObjectReader& root, CampaignPlan& plan) {
   if (root.has("algorithms")) {
     const json& al = root.raw("algorithms");
     if (!al.is_array() || al.empty()) {
-      ctx.fail(root.at("algorithms"), "must be a non-empty list of " + algorithmNames() + ", got " + al.dump());
+      ctx.fail(root.at("algorithms"),
+               "must be a non-empty list of " + algorithmNames() + ", got " + input::jsonExcerpt(al));
     }
     plan.algorithms.clear();
     for (std::size_t k = 0; k < al.size(); ++k) {
       const std::string path = root.at("algorithms") + "[" + std::to_string(k) + "]";
-      if (!al[k].is_string()) ctx.fail(path, "must be a string (" + algorithmNames() + "), got " + al[k].dump());
+      if (!al[k].is_string())
+        ctx.fail(path, "must be a string (" + algorithmNames() + "), got " + input::jsonExcerpt(al[k]));
       const auto a = est::algorithmFromName(al[k].get<std::string>());
-      if (!a) ctx.fail(path, "'" + al[k].get<std::string>() + "' is not one of " + algorithmNames());
+      if (!a) ctx.fail(path, "'" + input::excerpt(al[k].get<std::string>()) + "' is not one of " + algorithmNames());
       if (std::find(plan.algorithms.begin(), plan.algorithms.end(), *a) != plan.algorithms.end()) {
-        ctx.fail(path, "'" + al[k].get<std::string>() + "' is listed twice");
+        ctx.fail(path, "'" + input::excerpt(al[k].get<std::string>()) + "' is listed twice");
       }
       plan.algorithms.push_back(*a);
     }
@@ -608,12 +612,6 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
   }
 }
 
-std::string readWholeFile(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open " + what);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -641,15 +639,11 @@ CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
 }
 
 CampaignPlan loadCampaignPlan(const std::string& path) {
-  const std::string text = readWholeFile(path, "campaign plan");
   json doc;
   try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // nlohmann reports a byte offset; the operator wants a line.
-    const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
-    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
-    throw ConfigError(path + ":" + std::to_string(line) + ": invalid JSON");
+    doc = input::readJsonFile(path, "campaign plan");
+  } catch (const input::InputError& e) {
+    throw ConfigError(e.what());
   }
   CampaignPlan plan = campaignPlanFromJson(doc, path);
   if (!plan.devices.simulation.parameters_file.empty()) {

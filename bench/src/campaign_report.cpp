@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/input/json_input.h"
 
 namespace nf::bench {
 
@@ -17,11 +18,11 @@ StoredReport loadStoredReport(const db::Store& store, std::optional<db::RowId> c
   const std::optional<db::CampaignRecord> campaign = store.campaign(*campaign_id);
   if (!campaign) throw std::runtime_error(store.path() + ": no campaign " + std::to_string(*campaign_id));
   out.campaign_id = *campaign_id;
+  const std::string source = store.path() + ": campaign " + std::to_string(*campaign_id) + " plan";
   try {
-    out.plan =
-        campaignPlanFromJson(nlohmann::json::parse(campaign->plan_json), "campaign " + std::to_string(*campaign_id));
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error("campaign " + std::to_string(*campaign_id) + ": stored plan is not JSON: " + e.what());
+    out.plan = campaignPlanFromJson(input::parseJson(campaign->plan_json, source), source);
+  } catch (const input::InputError& e) {
+    throw std::runtime_error(e.what());
   }
 
   std::vector<TrialOutcome> outcomes;

@@ -11,6 +11,7 @@
 #include "nf/estimation/allan.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
+#include "nf/input/json_input.h"
 
 namespace nf::bench {
 namespace {
@@ -97,13 +98,13 @@ db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double 
 }
 
 std::optional<db::RowId> findResumable(const db::Store& store, const std::string& plan_json) {
-  const nlohmann::json wanted = nlohmann::json::parse(plan_json);
+  const nlohmann::json wanted = input::parseJson(plan_json, "the campaign plan");
   std::optional<db::RowId> found;
   for (const db::CampaignRecord& c : store.campaigns()) {
     if (c.status == db::CampaignStatus::Completed) continue;
     nlohmann::json stored;
     try {
-      stored = nlohmann::json::parse(c.plan_json);
+      stored = input::parseJson(c.plan_json, "campaign " + std::to_string(c.id) + " plan");
     } catch (const std::exception&) {
       continue;
     }
@@ -527,7 +528,7 @@ RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession
 
 std::uint64_t coarseStartSeq(const db::TrialResult& result) {
   try {
-    const nlohmann::json j = nlohmann::json::parse(result.notes);
+    const nlohmann::json j = input::parseJson(result.notes, "trial notes");
     return j.at("coarse_start_seq").get<std::uint64_t>();
   } catch (const std::exception&) {
     throw std::runtime_error("trial result has no coarse_start_seq in its notes (not recorded by nfbench run)");

@@ -1,7 +1,9 @@
 #include "nf/bench/imu_file.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <istream>
 #include <iterator>
@@ -11,6 +13,7 @@
 #include <utility>
 
 #include "nf/estimation/units.h"
+#include "nf/input/input_file.h"
 
 namespace nf::bench {
 namespace {
@@ -38,15 +41,21 @@ std::string numberText(double v) {
   return s;
 }
 
+// Six significant digits: a step of 0.12 − 0.04 reads "0.08", not "0.07999999999999999".
+std::string roundedText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
 // Parses the whole token as a finite double; on failure returns the reason.
 std::optional<std::string> parseFinite(std::string_view text, double& value) {
   if (text.empty()) return std::string("empty value");
   const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (res.ec == std::errc::result_out_of_range) return "out of range '" + std::string(text) + "'";
-  if (res.ec != std::errc() || res.ptr != text.data() + text.size()) {
-    return "not a number '" + std::string(text) + "'";
-  }
-  if (!std::isfinite(value)) return "not finite '" + std::string(text) + "'";
+  const std::string quoted = "'" + input::excerpt(std::string(text)) + "'";
+  if (res.ec == std::errc::result_out_of_range) return "out of range " + quoted;
+  if (res.ec != std::errc() || res.ptr != text.data() + text.size()) return "not a number " + quoted;
+  if (!std::isfinite(value)) return "not finite " + quoted;
   return std::nullopt;
 }
 
@@ -205,7 +214,7 @@ void writeImuFile(const std::string& path, const ImuFileMetadata& metadata,
 // ---------------------------------------------------------------------------------------------
 // Reader
 
-ImuFileData parseImuFile(std::istream& in, const std::string& source) {
+ImuFileData parseImuFile(std::istream& in, const std::string& source, const ImuReadOptions& options) {
   ImuFileData data;
   ImuFileMetadata& m = data.metadata;
   std::map<std::string, std::size_t> key_lines;  // metadata key -> its line, for messages
@@ -241,13 +250,13 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
       const std::string_view value = trim(body.substr(eq + 1));
       if (key.empty()) throw ImuFileError(located(source, line_no, "metadata line without a key"));
       if (!key_lines.emplace(key, line_no).second) {
-        throw ImuFileError(located(source, line_no, "metadata " + key + ": given twice"));
+        throw ImuFileError(located(source, line_no, "metadata " + input::excerpt(key) + ": given twice"));
       }
       if (key == "format") {
         if (value != kImuFileFormat) {
-          throw ImuFileError(located(
-              source, line_no,
-              "metadata format: expected '" + std::string(kImuFileFormat) + "', got '" + std::string(value) + "'"));
+          throw ImuFileError(located(source, line_no,
+                                     "metadata format: expected '" + std::string(kImuFileFormat) + "', got '" +
+                                         input::excerpt(std::string(value)) + "'"));
         }
       } else if (key == "rate_hz") {
         m.rate_hz = metaNumber(key, value);
@@ -257,7 +266,7 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
           throw ImuFileError(located(source, line_no,
                                      "metadata profile: must be static, two-position or "
                                      "continuous, got '" +
-                                         std::string(value) + "'"));
+                                         input::excerpt(std::string(value)) + "'"));
         }
         m.profile = *p;
       } else if (key == "rotation_rate_deg_s") {
@@ -281,7 +290,8 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
         const auto res = std::from_chars(value.data(), value.data() + value.size(), seed);
         if (value.empty() || res.ec != std::errc() || res.ptr != value.data() + value.size()) {
           throw ImuFileError(
-              located(source, line_no, "metadata seed: not an unsigned 64-bit integer '" + std::string(value) + "'"));
+              located(source, line_no,
+                      "metadata seed: not an unsigned 64-bit integer '" + input::excerpt(std::string(value)) + "'"));
         }
         m.seed = seed;
       } else {
@@ -305,9 +315,9 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
       bool ok = fields.size() >= kColumnCount;
       for (std::size_t i = 0; ok && i < kColumnCount; ++i) ok = fields[i] == kImuFileColumns[i];
       if (!ok) {
-        throw ImuFileError(
-            located(source, line_no,
-                    "missing header row '" + expectedHeader() + "' (found '" + std::string(text.substr(0, 80)) + "')"));
+        throw ImuFileError(located(
+            source, line_no,
+            "missing header row '" + expectedHeader() + "' (found '" + input::excerpt(std::string(text), 80) + "')"));
       }
       for (const char* required : {"format", "rate_hz", "profile"}) {
         if (!key_lines.count(required)) {
@@ -358,6 +368,26 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
                     "column t_s: time not increasing (" + numberText(s.t) + " after " + numberText(t_prev) + ")"));
       }
       s.dt = s.t - t_prev;
+      // Held to the stated rate: a missing second of rows otherwise shifts the heading by tenths
+      // of a degree with nothing to show for it.
+      const double periods = s.dt * m.rate_hz;
+      if (periods < 0.5) {
+        throw ImuFileError(
+            located(source, line_no,
+                    "column t_s: step " + roundedText(s.dt) + " s after " + roundedText(t_prev) +
+                        " is shorter than half the sample period 1/rate_hz = " + roundedText(1.0 / m.rate_hz) + " s"));
+      }
+      if (periods > 1.5) {
+        const auto missing = static_cast<std::uint64_t>(std::min(std::round(periods) - 1.0, 1e18));
+        if (!options.allow_gaps) {
+          throw ImuFileError(located(source, line_no,
+                                     "column t_s: time gap of " + roundedText(s.dt) + " s after " +
+                                         roundedText(t_prev) + " (about " + std::to_string(missing) +
+                                         " rows missing at rate_hz = " + roundedText(m.rate_hz) +
+                                         "; align --allow-gaps accepts gaps)"));
+        }
+        data.gaps.push_back({line_no, t_prev, s.t, missing});
+      }
     }
     data.samples.push_back(s);
   }
@@ -368,10 +398,14 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source) {
   return data;
 }
 
-ImuFileData readImuFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ImuFileError(path + ": cannot open for reading");
-  return parseImuFile(in, path);
+ImuFileData readImuFile(const std::string& path, const ImuReadOptions& options) {
+  std::ifstream in;
+  try {
+    in = input::openInputFile(path, "IMU file", input::kMaxDataFileBytes);
+  } catch (const input::InputError& e) {
+    throw ImuFileError(e.what());
+  }
+  return parseImuFile(in, path, options);
 }
 
 }  // namespace nf::bench

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <sstream>
 #include <vector>
 
 #include "nf/estimation/units.h"
+#include "nf/input/json_input.h"
 
 namespace nf::bench {
 namespace {
@@ -76,14 +76,15 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
     bool known_section = false;
     for (const Field& f : fields) known_section |= (section.key() == f.section);
     if (!known_section) {
-      throw ConfigError(source + ": unknown section '" + section.key() +
+      throw ConfigError(source + ": unknown section '" + input::excerpt(section.key()) +
                         "' (allowed: site, gyro, accel, filter, schedule)");
     }
     if (!section.value().is_object()) {
-      throw ConfigError(source + ": '" + section.key() + "' must be an object");
+      throw ConfigError(source + ": '" + section.key() + "' must be an object, got " +
+                        input::jsonExcerpt(section.value()));
     }
     for (auto item = section.value().begin(); item != section.value().end(); ++item) {
-      const std::string path = section.key() + "." + item.key();
+      const std::string path = section.key() + "." + input::excerpt(item.key());
       const Field* field = nullptr;
       std::string allowed;
       for (const Field& f : fields) {
@@ -96,7 +97,7 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
                           ")");
       }
       if (!item.value().is_number()) {
-        throw ConfigError(source + ": " + path + " must be a number, got " + item.value().dump());
+        throw ConfigError(source + ": " + path + " must be a number, got " + input::jsonExcerpt(item.value()));
       }
       const double v = item.value().get<double>();
       const bool below = field->min_exclusive ? v <= field->min_lab : v < field->min_lab;
@@ -115,18 +116,11 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
 }
 
 est::Parameters loadParameterFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open parameter file");
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann reports a byte offset; translate it to a line for the operator.
-    std::ifstream again(path);
-    std::string text((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>());
-    const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
-    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(upto), '\n');
-    throw ConfigError(path + ":" + std::to_string(line) + ": invalid JSON");
+    doc = input::readJsonFile(path, "parameter file");
+  } catch (const input::InputError& e) {
+    throw ConfigError(e.what());
   }
   return parametersFromJson(doc, path);
 }

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <fstream>
 
+#include "nf/input/input_file.h"
+
 namespace nf::bench {
 namespace {
 
@@ -42,12 +44,19 @@ bool parseNumber(const std::string& text, double& value) {
   return result.ec == std::errc() && result.ptr == end;
 }
 
+std::ifstream open(const std::string& path) {
+  try {
+    return input::openInputFile(path, "rate file", input::kMaxDataFileBytes);
+  } catch (const input::InputError& e) {
+    throw RateFileError(e.what());
+  }
+}
+
 }  // namespace
 
 std::vector<double> readTextColumn(const std::string& path, const TextColumnOptions& options) {
   if (options.column < 1) throw RateFileError(path + ": --column must be >= 1");
-  std::ifstream in(path);
-  if (!in) throw RateFileError(path + ": cannot open file");
+  std::ifstream in = open(path);
   std::vector<double> values;
   std::string line, text;
   long line_no = 0;
@@ -68,18 +77,18 @@ std::vector<double> readTextColumn(const std::string& path, const TextColumnOpti
         first_data_line = false;
         continue;
       }
-      throw RateFileError(where + ": not a number '" + text + "'");
+      throw RateFileError(where + ": not a number '" + input::excerpt(text) + "'");
     }
     first_data_line = false;
-    if (!std::isfinite(v)) throw RateFileError(where + ": not a finite number '" + text + "'");
+    if (!std::isfinite(v)) throw RateFileError(where + ": not a finite number '" + input::excerpt(text) + "'");
     values.push_back(v);
   }
   return values;
 }
 
 std::vector<double> readBinaryFloat64(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw RateFileError(path + ": cannot open file");
+  std::ifstream in = open(path);
+  in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
   if (size % 8 != 0) {
     throw RateFileError(path + ": size " + std::to_string(size) + " bytes is not a multiple of 8 (float64 samples)");

@@ -110,6 +110,12 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
       continue;
     }
     const double e = t->heading_error_deg;
+    if (!std::isfinite(e)) {
+      // No heading error (a NULL in a damaged database): failed, and outside the statistics, which
+      // one NaN would blank, or one 0 would flatter.
+      ++row.n_fail;
+      continue;
+    }
     ++row.n;
     sum += e;
     sum_sq += e * e;
@@ -152,7 +158,7 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
       // Two-pass from the mean: the one-pass Σe² − n·mean² cancels badly when |mean| ≫ σ.
       double ss = 0.0;
       for (const TrialOutcome* t : group) {
-        if (t->status == TrialStatus::kCompleted)
+        if (t->status == TrialStatus::kCompleted && std::isfinite(t->heading_error_deg))
           ss += (t->heading_error_deg - row.mean_deg) * (t->heading_error_deg - row.mean_deg);
       }
       row.std_deg = std::sqrt(ss / (n - 1.0));

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -189,6 +190,11 @@ std::optional<double> optDouble(const SQLite::Column& c) {
   if (c.isNull()) return std::nullopt;
   return c.getDouble();
 }
+// A result column that must hold a number: NULL (a damaged or hand-edited file) reads as NaN,
+// never as the 0.0 SQLite would give, so a missing heading error cannot pass as a perfect one.
+double numberOrNaN(const SQLite::Column& c) {
+  return c.isNull() ? std::numeric_limits<double>::quiet_NaN() : c.getDouble();
+}
 std::string text(const SQLite::Column& c) {
   return c.isNull() ? std::string() : c.getString();
 }
@@ -275,6 +281,10 @@ Store Store::open(const std::string& path, OpenMode mode) {
 
   // Every refusal below happens before SQLite has the file open for writing, so a refused file
   // is left byte-for-byte as it was.
+  if (path.empty()) {
+    // SQLite would open a private temporary database, and the run's results would vanish.
+    throw StoreError(StoreErrorKind::InvalidArgument, "database '': the file name is empty");
+  }
   if (!memory && !present) {
     if (mode.read_only || !mode.create_if_missing) {
       throw StoreError(StoreErrorKind::NotFound, quoted + ": no such file");
@@ -322,7 +332,8 @@ Store Store::open(const std::string& path, OpenMode mode) {
       immutable = true;
     }
   }
-  if (fresh && mode.read_only) {
+  if (fresh && (mode.read_only || !mode.create_if_missing)) {
+    // A reader (report, reprocess) never turns an empty file into a database.
     throw StoreError(StoreErrorKind::NotNfbench, quoted + " is empty, not an nfbench database");
   }
 
@@ -348,7 +359,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
     if (app_id == 0 && version == 0 && objects == 0) {
       // No schema at all: an empty file, or one whose creation was interrupted before its first
       // commit. Either way there is nothing to lose by creating the schema in it.
-      if (mode.read_only) {
+      if (mode.read_only || !mode.create_if_missing) {
         throw StoreError(StoreErrorKind::NotNfbench, quoted + " is empty, not an nfbench database");
       }
       fresh = true;
@@ -872,12 +883,12 @@ TrialResult readResult(SQLite::Statement& st, int first) {
   int i = first;
   r.started_utc = text(st.getColumn(i++));
   r.finished_utc = text(st.getColumn(i++));
-  r.duration_s = st.getColumn(i++).getDouble();
-  r.final_heading_deg = st.getColumn(i++).getDouble();
-  r.heading_sigma_deg = st.getColumn(i++).getDouble();
-  r.reference_heading_deg = st.getColumn(i++).getDouble();
+  r.duration_s = numberOrNaN(st.getColumn(i++));
+  r.final_heading_deg = numberOrNaN(st.getColumn(i++));
+  r.heading_sigma_deg = numberOrNaN(st.getColumn(i++));
+  r.reference_heading_deg = numberOrNaN(st.getColumn(i++));
   r.reference_source = referenceSourceFromString(text(st.getColumn(i++)));
-  r.heading_error_deg = st.getColumn(i++).getDouble();
+  r.heading_error_deg = numberOrNaN(st.getColumn(i++));
   r.converge_time_s = optDouble(st.getColumn(i++));
   r.predicted_sigma_deg = optDouble(st.getColumn(i++));
   IntegrityCounters& c = r.integrity;
@@ -959,12 +970,23 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
     std::int64_t expected_chunk = 0;
     while (st.executeStep()) {
       const std::int64_t chunk = st.getColumn(0).getInt64();
-      const std::string context = "trial " + std::to_string(owner) + " recording chunk " + std::to_string(chunk);
+      const std::string context = "database '" + impl_->path + "': trial " + std::to_string(owner) +
+                                  " recording chunk " + std::to_string(chunk);
       if (chunk != expected_chunk) {
-        throw StoreError(StoreErrorKind::Corrupt, "trial " + std::to_string(owner) + " recording: chunk " +
-                                                      std::to_string(expected_chunk) + " is missing");
+        throw StoreError(StoreErrorKind::Corrupt, "database '" + impl_->path + "': trial " + std::to_string(owner) +
+                                                      " recording: chunk " + std::to_string(expected_chunk) +
+                                                      " is missing");
       }
       ++expected_chunk;
+      // The column says how to read the BLOB; a value this build does not know is refused here,
+      // not left to whatever the BLOB's first byte happens to say.
+      const SQLite::Column encoding = st.getColumn(7);
+      if (encoding.isNull() || encoding.getInt64() != kRecordingEncoding) {
+        throw StoreError(StoreErrorKind::Corrupt, context + ": encoding column " +
+                                                      (encoding.isNull() ? std::string("NULL") : encoding.getString()) +
+                                                      " is not one this nfbench reads (" +
+                                                      std::to_string(kRecordingEncoding) + ")");
+      }
       RecordingFormat fmt;
       fmt.sample_rate_hz = st.getColumn(2).getDouble();
       fmt.angle_lsb_rad = st.getColumn(3).getDouble();

@@ -340,7 +340,7 @@ TEST(CampaignPlan, FileErrorsNameTheFileAndLine) {
     loadCampaignPlan(bad);
     FAIL() << "accepted invalid JSON";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), bad + ":3: invalid JSON");
+    EXPECT_EQ(std::string(e.what()), bad + ":3:22: invalid JSON (in azimuths_deg[1])");
   }
   EXPECT_THROW(loadCampaignPlan(dir.write("x", "") + ".missing"), ConfigError);
 }

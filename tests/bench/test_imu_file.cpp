@@ -107,7 +107,7 @@ TEST(ImuFile, ExtremeValuesRoundTrip) {
   for (double v : values) {
     est::ImuSample s;
     s.t = t;
-    t = std::nextafter(t, 1.0);  // strictly increasing by a single ulp
+    t += 1e-9;  // one period of rate_hz, as the reader requires
     s.dtheta = {v, -v, v * 0.5};
     s.dv = {v, 0.0, -v};
     samples.push_back(s);
@@ -222,6 +222,35 @@ TEST(ImuFileRefuses, NonIncreasingTime) {
             "imu.csv:6: column t_s: time not increasing (0.04 after 0.08)");
 }
 
+TEST(ImuFileRefuses, TimeGapsAgainstTheRate) {
+  // 25 Hz: rows 0.04 s apart; 0.12 after 0.04 leaves out one row (the 0.08 s one).
+  const std::string gap = std::string(kGoodHead) + kRow1 + "0.12,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n";
+  EXPECT_EQ(errorOf(gap),
+            "imu.csv:6: column t_s: time gap of 0.08 s after 0.04 (about 1 rows missing at rate_hz = 25; "
+            "align --allow-gaps accepts gaps)");
+  EXPECT_EQ(errorOf(std::string(kGoodHead) + kRow1 + "1000.04,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n").substr(0, 60),
+            "imu.csv:6: column t_s: time gap of 1000 s after 0.04 (about ");
+  // Up to 1.5 periods is jitter, not a gap; below half a period the rate is not the file's.
+  std::istringstream jitter(std::string(kGoodHead) + kRow1 + "0.099,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n");
+  EXPECT_EQ(parseImuFile(jitter, "imu.csv").samples.size(), 2u);
+  EXPECT_EQ(errorOf(std::string(kGoodHead) + kRow1 + "0.059,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n"),
+            "imu.csv:6: column t_s: step 0.019 s after 0.04 is shorter than half the sample period 1/rate_hz = "
+            "0.04 s");
+
+  std::istringstream in(gap + "0.16,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n2.16,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n");
+  ImuReadOptions options;
+  options.allow_gaps = true;
+  const ImuFileData data = parseImuFile(in, "imu.csv", options);
+  ASSERT_EQ(data.gaps.size(), 2u);
+  EXPECT_EQ(data.samples.size(), 4u);
+  EXPECT_EQ(data.gaps[0].line, 6u);
+  EXPECT_EQ(data.gaps[0].missing_samples, 1u);
+  EXPECT_EQ(data.gaps[1].line, 8u);
+  EXPECT_EQ(data.gaps[1].missing_samples, 49u);
+  EXPECT_DOUBLE_EQ(data.gaps[1].t_after_s - data.gaps[1].t_before_s, 2.0);
+  EXPECT_DOUBLE_EQ(data.samples[3].dt, 2.0);  // the filter sees the gap's length
+}
+
 TEST(ImuFileRefuses, MissingHeader) {
   const std::string no_header = "# format=nfbench-imu-1\n# rate_hz=25\n# profile=static\n";
   EXPECT_EQ(errorOf(no_header + kRow1).rfind("imu.csv:4: missing header row 't_s,dtheta_x_rad,", 0), 0u);
@@ -266,7 +295,7 @@ TEST(ImuFileRefuses, UnreadableFile) {
     readImuFile("/nonexistent/dir/imu.csv");
     FAIL() << "accepted a missing file";
   } catch (const ImuFileError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/dir/imu.csv: cannot open for reading");
+    EXPECT_STREQ(e.what(), "/nonexistent/dir/imu.csv: cannot read IMU file: No such file or directory");
   }
 }
 

@@ -71,7 +71,7 @@ TEST(ParameterFile, InvalidJsonNamesTheLine) {
     nf::bench::loadParameterFile(path);
     FAIL() << "expected ConfigError";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ":4: invalid JSON");
+    EXPECT_EQ(std::string(e.what()), path + ":4:3: invalid JSON (in gyro.arw_deg_rt_h)");
   }
   std::remove(path.c_str());
   EXPECT_THROW(nf::bench::loadParameterFile(path), ConfigError);

@@ -52,7 +52,8 @@ TEST(RateFile, RefusesBadValuesWithLineAndColumn) {
   EXPECT_EQ(errorOf(nan), nan + ":2: column 1: not a finite number 'nan'");
   const auto short_line = write("short.csv", "1,2\n3\n");
   EXPECT_EQ(errorOf(short_line, 2), short_line + ":2: column 2: missing (the line has fewer columns)");
-  EXPECT_NE(errorOf(testing::TempDir() + "/does-not-exist.csv").find("cannot open"), std::string::npos);
+  EXPECT_NE(errorOf(testing::TempDir() + "/does-not-exist.csv").find("cannot read rate file: No such file"),
+            std::string::npos);
 }
 
 TEST(RateFile, BinaryIsLittleEndianFloat64AndRefusesBadSizeOrNaN) {

@@ -2,6 +2,8 @@
 // finishTrial, derived (reprocessed) results, and the side tables.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -244,6 +246,58 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   EXPECT_EQ(ev[1].event.kind, "info");
   EXPECT_EQ(ev[1].event.message, "trial 2 done");
   EXPECT_EQ(s.recordingInfo(ids[1]).samples, 1500u);
+}
+
+TEST(Store, NullResultNumbersReadAsNaNNotZero) {
+  // A damaged or hand-edited file: SQLite would give 0.0 for NULL, a perfect heading error.
+  testing::ScratchDir dir;
+  const std::string path = dir.file("null.db");
+  RowId trial = 0;
+  {
+    Store s = Store::open(path);
+    const RowId c = s.createCampaign(testing::sampleCampaign());
+    trial = s.insertPlannedTrials(c, samplePlan(1)).front();
+    s.markRunning(trial, 1);
+    s.finishTrial(sampleRecord(trial, 1));
+  }
+  {
+    SQLite::Database db(path, SQLite::OPEN_READWRITE);
+    db.exec("UPDATE trials SET heading_error_deg = NULL, final_heading_deg = NULL, heading_sigma_deg = NULL");
+  }
+  const Store s = Store::open(path, {false, true, 100});
+  const std::optional<TrialResult> r = s.trialResult(trial);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(std::isnan(r->heading_error_deg));
+  EXPECT_TRUE(std::isnan(r->final_heading_deg));
+  EXPECT_TRUE(std::isnan(r->heading_sigma_deg));
+  EXPECT_EQ(r->reference_heading_deg, 40.0);
+}
+
+TEST(Store, UnknownRecordingEncodingIsRefused) {
+  testing::ScratchDir dir;
+  const std::string path = dir.file("enc.db");
+  RowId trial = 0;
+  {
+    Store s = Store::open(path);
+    const RowId c = s.createCampaign(testing::sampleCampaign());
+    trial = s.insertPlannedTrials(c, samplePlan(1)).front();
+    s.markRunning(trial, 1);
+    s.finishTrial(sampleRecord(trial, 1));
+    ASSERT_FALSE(s.readRecording(trial).empty());
+  }
+  {
+    SQLite::Database db(path, SQLite::OPEN_READWRITE);
+    db.exec("UPDATE imu_recordings SET encoding = 2 WHERE chunk_index = 0");
+  }
+  const Store s = Store::open(path, {false, true, 100});
+  try {
+    (void)s.readRecording(trial);
+    FAIL() << "read a chunk of encoding 2";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt);
+    EXPECT_EQ(std::string(e.what()), "database '" + path + "': trial " + std::to_string(trial) +
+                                         " recording chunk 0: encoding column 2 is not one this nfbench reads (1)");
+  }
 }
 
 TEST(Store, EmptyStartTimeKeepsTheOneOfMarkRunning) {

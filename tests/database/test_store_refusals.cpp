@@ -148,6 +148,36 @@ TEST(StoreRefusal, EmptyFileOpenedReadOnly) {
   EXPECT_EQ(Store::open(path, {false, true, 100}).schemaVersion(), kSchemaVersion);
 }
 
+TEST(StoreRefusal, ReaderNeverInitialisesAnEmptyOrSchemalessFile) {
+  // create_if_missing = false is a reader (report, reprocess): it must not turn a 0-byte file, or
+  // an SQLite file without a schema, into a database, even when it opens writable.
+  ScratchDir dir;
+  const std::string empty = dir.file("empty.db");
+  testing::writeBytes(empty, {});
+  expectRefusal(tryOpen(empty, {false, false, 100}), StoreErrorKind::NotNfbench, empty, {"is empty"});
+  EXPECT_EQ(std::filesystem::file_size(empty), 0u);
+  EXPECT_FALSE(std::filesystem::exists(empty + "-wal"));
+
+  const std::string bare = dir.file("bare.db");
+  {
+    SQLite::Database db(bare, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    db.exec("CREATE TABLE t (x); DROP TABLE t");
+  }
+  const auto before = snapshot(bare);
+  expectRefusal(tryOpen(bare, {false, false, 100}), StoreErrorKind::NotNfbench, bare, {"is empty"});
+  EXPECT_EQ(snapshot(bare).bytes, before.bytes);
+}
+
+TEST(StoreRefusal, EmptyFileName) {
+  // SQLite opens "" as a private temporary database: results written there would vanish.
+  for (const OpenMode mode : {OpenMode{}, OpenMode{false, false, 100}, OpenMode{false, true, 100}}) {
+    const Outcome o = tryOpen("", mode);
+    ASSERT_TRUE(o.threw);
+    EXPECT_EQ(o.kind, StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(o.message, "database '': the file name is empty");
+  }
+}
+
 TEST(StoreRefusal, LockedByAnotherWriterIsBusy) {
   ScratchDir dir;
   const std::string path = makeNfbenchFile(dir, "locked.db");

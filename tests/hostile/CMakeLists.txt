@@ -4,7 +4,7 @@
 set(hostile_env "NFBENCH=$<TARGET_FILE:nfbench>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # Input files, JSON, numeric outputs, messages.
-set(hostile_scripts_inputs)
+set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite align_gaps messages stored_data)
 
 # Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
 set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients)

@@ -1,8 +1,6 @@
 #include "nf/hal/modbus/register_profile.h"
 
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -10,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nf/hal/hal_error.h"
+#include "nf/input/json_input.h"
 
 namespace nf::hal::modbus {
 namespace {
@@ -65,7 +64,7 @@ RegisterType typeFromName(const std::string& name, const std::string& field) {
   if (name == "uint32") return RegisterType::kUint32;
   if (name == "int32") return RegisterType::kInt32;
   if (name == "float32") return RegisterType::kFloat32;
-  configError(field + ": '" + name + "' is not one of: uint16, int16, uint32, int32, float32");
+  configError(field + ": '" + input::excerpt(name) + "' is not one of: uint16, int16, uint32, int32, float32");
 }
 
 WordOrder orderFromName(const std::string& name, const std::string& field) {
@@ -73,7 +72,7 @@ WordOrder orderFromName(const std::string& name, const std::string& field) {
   if (name == "CDAB") return WordOrder::kCDAB;
   if (name == "BADC") return WordOrder::kBADC;
   if (name == "DCBA") return WordOrder::kDCBA;
-  configError(field + ": '" + name + "' is not one of: ABCD, CDAB, BADC, DCBA");
+  configError(field + ": '" + input::excerpt(name) + "' is not one of: ABCD, CDAB, BADC, DCBA");
 }
 
 // One register slot of the map: its JSON key, where it lives, and what it may be.
@@ -107,7 +106,7 @@ RegisterSpec parseSpec(const json& j, const std::string& key, RegisterTable tabl
   if (!j.is_object()) configError(field + ": expected an object {\"address\": N, \"type\": T}");
   for (const auto& item : j.items()) {
     if (item.key() != "address" && item.key() != "type" && item.key() != "scale") {
-      configError(field + "." + item.key() + ": unknown field (allowed: address, type, scale)");
+      configError(field + "." + input::excerpt(item.key()) + ": unknown field (allowed: address, type, scale)");
     }
   }
   RegisterSpec spec;
@@ -291,16 +290,16 @@ RegisterProfile RegisterProfile::defaults() {
 RegisterProfile RegisterProfile::fromJson(const std::string& text, const std::string& source) {
   json root;
   try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    configError(source + ": not valid JSON (" + e.what() + ")");
+    root = input::parseJson(text, source);
+  } catch (const input::InputError& e) {
+    configError(e.what());
   }
   if (!root.is_object()) configError(source + ": expected a JSON object");
   static const std::set<std::string> kTop = {
       "name", "unit_id", "word_order", "watchdog_timeout_ms", "heartbeat_period_ms", "holding", "input"};
   for (const auto& item : root.items()) {
     if (kTop.count(item.key()) == 0) {
-      configError(source + ": " + item.key() +
+      configError(source + ": " + input::excerpt(item.key()) +
                   ": unknown field (allowed: name, unit_id, word_order, watchdog_timeout_ms, heartbeat_period_ms, "
                   "holding, input)");
     }
@@ -351,7 +350,7 @@ RegisterProfile RegisterProfile::fromJson(const std::string& text, const std::st
     }
     for (const auto& item : regs.items()) {
       if (known.count(item.key()) == 0) {
-        configError(source + ": " + tkey + "." + item.key() + ": unknown register");
+        configError(source + ": " + tkey + "." + input::excerpt(item.key()) + ": unknown register");
       }
     }
   }
@@ -360,11 +359,13 @@ RegisterProfile RegisterProfile::fromJson(const std::string& text, const std::st
 }
 
 RegisterProfile RegisterProfile::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) configError("profile '" + path + "': cannot open: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return fromJson(text.str(), path);
+  std::string text;
+  try {
+    text = input::readInputFile(path, "register profile", input::kMaxConfigFileBytes);
+  } catch (const input::InputError& e) {
+    configError(e.what());
+  }
+  return fromJson(text, path);
 }
 
 std::string RegisterProfile::toJson() const {

@@ -148,7 +148,7 @@ TEST(RegisterProfile, BadFieldsAreNamedOnOneLine) {
   EXPECT_EQ(parseError(defaultWith(",\n    \"latched_sync_counter\": {\"address\": 11, \"type\": \"uint32\"}", "")),
             "p.json: input.latched_position_deg and input.latched_sync_counter: map both or neither");
   EXPECT_EQ(parseError(defaultWith("\"name\"", "\"nme\"")).substr(0, 24), "p.json: nme: unknown fie");
-  EXPECT_EQ(parseError("{").substr(0, 22), "p.json: not valid JSON");
+  EXPECT_EQ(parseError("{"), "p.json:1:2: invalid JSON");  // the column where the object ends unclosed
 }
 
 TEST(RegisterProfile, MissingFileIsNamed) {
@@ -156,7 +156,7 @@ TEST(RegisterProfile, MissingFileIsNamed) {
     RegisterProfile::load("/nonexistent/x.json");
     FAIL();
   } catch (const HalError& e) {
-    EXPECT_EQ(std::string(e.what()), "profile '/nonexistent/x.json': cannot open: No such file or directory");
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/x.json: cannot read register profile: No such file or directory");
   }
 }
 

@@ -63,10 +63,27 @@ struct ImuFileMetadata {
   est::TableMotion tableMotion() const;
 };
 
+/// A step of the time column longer than 1.5 sample periods: rows are missing before `line`.
+struct ImuTimeGap {
+  std::size_t line = 0;  ///< the row after the gap
+  double t_before_s = 0.0;
+  double t_after_s = 0.0;
+  std::uint64_t missing_samples = 0;  ///< round((t_after − t_before)·rate_hz) − 1
+};
+
 struct ImuFileData {
   ImuFileMetadata metadata;
   /// seq = row index from 0; dt = t_k − t_{k−1}, and 1/rate_hz for the first row.
   std::vector<est::ImuSample> samples;
+  /// Only with ImuReadOptions::allow_gaps (otherwise a gap is an ImuFileError).
+  std::vector<ImuTimeGap> gaps;
+};
+
+/// How strictly the time column is held to rate_hz (docs/imu-file-format.md "Time column"):
+/// a step shorter than half a period is always refused; a step longer than 1.5 periods (missing
+/// rows) is refused unless allow_gaps, when it is listed in ImuFileData::gaps.
+struct ImuReadOptions {
+  bool allow_gaps = false;
 };
 
 /// Streams a file: the metadata and header on construction, then one row per write().
@@ -88,8 +105,9 @@ class ImuFileWriter {
 void writeImuFile(const std::string& path, const ImuFileMetadata& metadata, const std::vector<est::ImuSample>& samples);
 
 /// Parse a file's contents; `source` is the name used in error messages (usually the path).
-ImuFileData parseImuFile(std::istream& in, const std::string& source);
-/// Open and parse `path`; a file that cannot be opened is an ImuFileError too.
-ImuFileData readImuFile(const std::string& path);
+ImuFileData parseImuFile(std::istream& in, const std::string& source, const ImuReadOptions& options = {});
+/// Open and parse `path`; a file that cannot be opened, is not a regular file or is larger than
+/// input::kMaxDataFileBytes is an ImuFileError too.
+ImuFileData readImuFile(const std::string& path, const ImuReadOptions& options = {});
 
 }  // namespace nf::bench

@@ -57,7 +57,7 @@ struct AllanCurveRow {
 struct ReportRow {
   est::Algorithm algorithm = est::Algorithm::kFixed;
   std::optional<double> azimuth_deg;  ///< nullopt: the algorithm's overall row ("all")
-  int n = 0;                          ///< completed trials
+  int n = 0;                          ///< completed trials with a finite heading error
   double rms_deg = 0.0;               ///< sqrt(Σe²/n)
   double rms_lo_deg = 0.0;            ///< 95 % χ² interval of the RMS (n dof; docs/reports.md)
   double rms_hi_deg = 0.0;

@@ -54,6 +54,8 @@ class StoreError : public std::runtime_error {
 };
 
 struct OpenMode {
+  /// false for readers (report, reprocess): a missing file, an empty one or an SQLite file without
+  /// a schema is refused, never created or initialised.
   bool create_if_missing = true;
   bool read_only = false;  ///< open with SQLITE_OPEN_READONLY; every write throws ReadOnly
   int busy_timeout_ms = 5000;
