@@ -113,6 +113,38 @@ std::optional<db::RowId> findResumable(const db::Store& store, const std::string
   return found;
 }
 
+// Ends the device session of a trial on every way out of the attempt, an exception included. An
+// endTrial() that throws is kept as a message for the log: the trial's outcome is already decided.
+class TrialScope {
+ public:
+  explicit TrialScope(DeviceSession& devices) : devices_(devices) {}
+  TrialScope(const TrialScope&) = delete;
+  TrialScope& operator=(const TrialScope&) = delete;
+  ~TrialScope() { end(); }
+
+  void end() noexcept {
+    if (ended_) return;
+    ended_ = true;
+    try {
+      devices_.endTrial();
+    } catch (const std::exception& e) {
+      failed_ = true;
+      error_ = std::string("ending the device session failed: ") + e.what();
+    } catch (...) {
+      failed_ = true;
+      error_ = "ending the device session failed: unknown exception";
+    }
+  }
+  bool failed() const { return failed_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  DeviceSession& devices_;
+  bool ended_ = false;
+  bool failed_ = false;
+  std::string error_;
+};
+
 class Runner {
  public:
   Runner(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options)
@@ -353,6 +385,7 @@ class Runner {
         if (attempt >= plan_.max_attempts) return giveUp(row.id);
         continue;
       }
+      TrialScope scope(devices_);
       TrialSettings settings = trialSettings(plan_, params_, spec);
       settings.record_raw = options_.record_raw;
       settings.reference_table_heading = reference();
@@ -379,23 +412,16 @@ class Runner {
       };
       const std::string started = db::nowUtc();
       TrialResult result = runTrial(settings, devices_.turntable(), devices_.imu(), control);
-      devices_.endTrial();
-      if (options_.trial_done) options_.trial_done(row.id, result);
-      if (result.status == RunStatus::kFinished) {
-        db::TrialResultRecord record;
-        record.trial_id = row.id;
-        record.result = dbResult(plan_, result, predicted(spec.algorithm, settings), started);
-        record.series = dbSeries(result.series);
-        record.raw_samples = std::move(result.raw);
-        record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
-        record.bus_log = devices_.takeBusLog();
-        record.events = std::move(events);
-        store_.finishTrial(record);
+      scope.end();
+      if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
+      if (result.status == RunStatus::kFinished && commit(row, spec, settings, started, result, events)) {
+        if (options_.trial_done) options_.trial_done(row.id, result);
         ++summary_.finished_now;
         ++summary_.finished_total;
         ++done_in_run_;
         return true;
       }
+      if (options_.trial_done) options_.trial_done(row.id, result);
       for (const db::EventRecord& e : events) store_.addEvent(summary_.campaign_id, row.id, e);
       if (result.status == RunStatus::kAborted) return stopAborted(row.id, result.reason);
       if (result.failure == FailureKind::kEmergencyStop) {
@@ -418,6 +444,31 @@ class Runner {
       if (attempt >= plan_.max_attempts) return giveUp(row.id);
       event(row.id, "retry",
             "retrying (attempt " + std::to_string(attempt + 1) + " of " + std::to_string(plan_.max_attempts) + ")");
+    }
+  }
+
+  /// Stores a finished trial in one transaction. A store that fails turns the trial into an
+  /// internal failure (nothing of it was committed), which the caller marks and retries.
+  bool commit(const db::TrialRow& row, const TrialSpec& spec, const TrialSettings& settings, const std::string& started,
+              TrialResult& result, std::vector<db::EventRecord>& events) {
+    db::TrialResultRecord record;
+    try {
+      record.trial_id = row.id;
+      record.result = dbResult(plan_, result, predicted(spec.algorithm, settings), started);
+      record.series = dbSeries(result.series);
+      record.raw_samples = std::move(result.raw);
+      record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
+      record.bus_log = devices_.takeBusLog();
+      record.events = events;
+      store_.finishTrial(record);
+      result.raw = std::move(record.raw_samples);
+      return true;
+    } catch (const std::exception& e) {
+      result.raw = std::move(record.raw_samples);
+      result.status = RunStatus::kFailed;
+      result.failure = FailureKind::kInternal;
+      result.reason = std::string("internal error: the trial could not be stored: ") + e.what();
+      return false;
     }
   }
 

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <new>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "nf/bench/table_angle_tracker.h"
 #include "nf/estimation/alignment_filter.h"
@@ -200,6 +203,49 @@ struct TrialFailure {
   std::string reason;
 };
 
+// Ends the table's part of a trial on every way out of it, an exception included: stop (unless the
+// trial ended at rest with nothing left to stop) and heartbeat off. A failed command cannot make
+// the outcome worse, so it is kept as a message for the trial's events; the table's own watchdog
+// is the backstop then.
+class TableTeardown {
+ public:
+  TableTeardown(hal::Turntable& table, std::vector<std::string>& errors) : table_(table), errors_(errors) {}
+  TableTeardown(const TableTeardown&) = delete;
+  TableTeardown& operator=(const TableTeardown&) = delete;
+  ~TableTeardown() {
+    if (stop_) attempt("stop", [this] { table_.stop(); });
+    if (heartbeat_) attempt("heartbeat off", [this] { table_.setHeartbeat(false); });
+  }
+
+  void heartbeatOn() {
+    table_.setHeartbeat(true);
+    heartbeat_ = true;
+  }
+  /// The trial ended normally with the table at rest: no stop on the way out.
+  void stopped() { stop_ = false; }
+
+ private:
+  template <typename Command>
+  void attempt(const char* what, Command command) noexcept {
+    try {
+      try {
+        command();
+      } catch (const std::exception& e) {
+        errors_.push_back(std::string("teardown: ") + what + " failed: " + e.what());
+      } catch (...) {
+        errors_.push_back(std::string("teardown: ") + what + " failed: unknown exception");
+      }
+    } catch (const std::bad_alloc&) {
+      // No memory for the message, in a destructor: the message is lost, the failure was handled.
+    }
+  }
+
+  hal::Turntable& table_;
+  std::vector<std::string>& errors_;
+  bool stop_ = true;
+  bool heartbeat_ = false;
+};
+
 class LiveTrial {
  public:
   LiveTrial(const TrialSettings& s, hal::Turntable& table, hal::ImuSource& imu, const TrialControl& control)
@@ -208,41 +254,42 @@ class LiveTrial {
   TrialResult run() {
     TrialResult r;
     const hal::ImuIntegrity integrity_start = imu_.integrity();
-    try {
-      link_losses_start_ = table_.linkLosses();
-      const hal::TurntableStatus st = table_.status();
-      checkFault(st);
-      table_.setHeartbeat(true);
-      heartbeat_on_ = true;
-      // 1e-5 rad: float32 registers carry 360 deg to 5e-7 rad.
-      const bool there = st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
-                         std::abs(est::wrapPi(st.position - s_.azimuth)) < 1e-5;
-      if (s_.move_only_when_needed && there) {
-        event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * kRadToDeg));
-      } else {
-        table_.moveTo(s_.azimuth);
-        event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
-      }
-      loop(r);
-      if (rotates(s_.algorithm)) table_.stop();
-      pipeline_.finish(r);
-    } catch (const TrialFailure& f) {
-      r.status = f.kind == FailureKind::kAborted ? RunStatus::kAborted : RunStatus::kFailed;
-      r.failure = f.kind;
-      r.reason = f.reason;
-      safeStop();
-    } catch (const hal::HalError& e) {
-      r.status = RunStatus::kFailed;
-      r.failure = FailureKind::kTurntable;
-      r.reason = e.what();
-      safeStop();
-    }
-    if (heartbeat_on_) {
+    std::vector<std::string> teardown_errors;
+    {
+      TableTeardown teardown(table_, teardown_errors);
       try {
-        table_.setHeartbeat(false);
-      } catch (const std::exception&) {
+        link_losses_start_ = table_.linkLosses();
+        const hal::TurntableStatus st = table_.status();
+        checkFault(st);
+        teardown.heartbeatOn();
+        // 1e-5 rad: float32 registers carry 360 deg to 5e-7 rad.
+        const bool there = st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
+                           std::abs(est::wrapPi(st.position - s_.azimuth)) < 1e-5;
+        if (s_.move_only_when_needed && there) {
+          event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * kRadToDeg));
+        } else {
+          table_.moveTo(s_.azimuth);
+          event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
+        }
+        loop();
+        // A rotating trial ends with a stop that must succeed (a failure fails the trial); one at
+        // rest needs none.
+        if (rotates(s_.algorithm)) table_.stop();
+        teardown.stopped();
+        pipeline_.finish(r);
+      } catch (const TrialFailure& f) {
+        fail(r, f.kind, f.reason);
+      } catch (const hal::HalError& e) {
+        // The IMU's errors were named at the read (readImu), so a HalError here is the table's.
+        fail(r, FailureKind::kTurntable, e.what());
+      } catch (const std::exception& e) {
+        fail(r, FailureKind::kInternal, std::string("internal error: ") + e.what());
+      } catch (...) {
+        fail(r, FailureKind::kInternal, "internal error: unknown exception");
       }
     }
+    r.teardown_failures = static_cast<int>(teardown_errors.size());
+    for (const std::string& e : teardown_errors) event("fault", e);
     r.gates = gates_;
     r.integrity = difference(imu_.integrity(), integrity_start);
     if (r.integrity.bad_lines + r.integrity.crc_errors + r.integrity.bad_dlc > 0) {
@@ -264,11 +311,18 @@ class LiveTrial {
     if (control_.event) control_.event(kind, message);
   }
 
-  void safeStop() {
+  static void fail(TrialResult& r, FailureKind kind, const std::string& reason) {
+    r.status = kind == FailureKind::kAborted ? RunStatus::kAborted : RunStatus::kFailed;
+    r.failure = kind;
+    r.reason = reason;
+  }
+
+  /// An IMU read whose device errors are named as the IMU's.
+  hal::ReadStatus readImu(est::ImuSample& sample, double timeout_s) {
     try {
-      table_.stop();
-    } catch (const std::exception&) {
-      // The link is gone: the table's own watchdog stops it.
+      return imu_.read(sample, timeout_s);
+    } catch (const hal::HalError& e) {
+      throw TrialFailure{FailureKind::kImu, std::string("IMU: ") + e.what()};
     }
   }
 
@@ -313,8 +367,7 @@ class LiveTrial {
     last_status_ = st;
   }
 
-  void loop(TrialResult& r) {
-    (void)r;
+  void loop() {
     est::ImuSample sample;
     bool first = true;
     poll(0);
@@ -364,7 +417,7 @@ class LiveTrial {
     double waited = 0.0;
     while (true) {
       const double slice = std::min(kAbortSliceS, s_.imu_timeout_s - waited);
-      const hal::ReadStatus rs = imu_.read(sample, slice);
+      const hal::ReadStatus rs = readImu(sample, slice);
       if (rs != hal::ReadStatus::kTimeout) return rs;
       waited += slice;
       if (waited >= s_.imu_timeout_s - 1e-9) return rs;
@@ -525,7 +578,6 @@ class LiveTrial {
   Phase phase_ = Phase::kMove;
   std::optional<std::uint64_t> condition_seq_;
   hal::TurntableStatus last_status_;
-  bool heartbeat_on_ = false;
   bool flipped_ = false;
   bool spinning_ = false;
   bool motion_pending_ = false;
@@ -578,6 +630,8 @@ const char* toString(FailureKind kind) {
       return "imu-ended";
     case FailureKind::kAborted:
       return "aborted";
+    case FailureKind::kInternal:
+      return "internal";
   }
   return "unknown";
 }

@@ -7,9 +7,14 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
+
+#include <SQLiteCpp/SQLiteCpp.h>
 
 #include "direct_sim_devices.h"
 #include "nf/bench/campaign_runner.h"
@@ -53,11 +58,14 @@ class DirectSession : public DeviceSession {
     hal::sim::SimWorld* w = world_.get();
     const int index = spec.index;
     const bool abort_here = abort_in_begun && begun == *abort_in_begun;
-    imu_->on_sample = [this, w, index, abort_here](std::uint64_t n) {
+    const int throwing_imu_trial_now = attempt == 1 ? throwing_imu_trial : -1;
+    imu_->on_sample = [this, w, index, abort_here, throwing_imu_trial_now](std::uint64_t n) {
       if (index == estop_trial && n == 2000) w->withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
       if (abort_here && n == 500) abort.store(true);
+      if (index == throwing_imu_trial_now && n == 3000) throw hal::HalError(hal::HalErrorKind::kSystem, "recvmsg: EIO");
     };
   }
+  void endTrial() override { ++ended; }
   bool recover(std::string& why) override {
     ++recover_calls;
     if (recover_calls == abort_at_recover) abort.store(true);
@@ -67,7 +75,10 @@ class DirectSession : public DeviceSession {
     }
     return true;
   }
-  hal::Turntable& turntable() override { return *table_; }
+  hal::Turntable& turntable() override {
+    if (turntable_throws) throw std::runtime_error("no turntable configured");
+    return *table_;
+  }
   hal::ImuSource& imu() override { return *imu_; }
   std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
   std::vector<db::DeviceIdentity> identities() const override { return {{"turntable", "direct"}, {"imu", "direct"}}; }
@@ -79,8 +90,12 @@ class DirectSession : public DeviceSession {
   int abort_at_recover = -1;          ///< set the abort flag in the N-th recover() call
   bool never_recover = false;
   std::atomic<bool> abort{false};
+  int throwing_imu_trial = -1;
+  bool turntable_throws = false;
   int begun = 0;
+  int ended = 0;
   int recover_calls = 0;
+  hal::sim::SimWorld& world() { return *world_; }
 
  private:
   const CampaignPlan& plan_;
@@ -321,6 +336,81 @@ TEST(CampaignRunner, ACampaignOwnedByAnotherProcessIsRefusedBeforeAnythingIsWrit
   close(release[1]);
   waitpid(child, nullptr, 0);
   std::filesystem::remove_all(dir);
+
+// After an attempt, let simulated time run on: a table that was sent stop comes to rest.
+double rateAfter(hal::sim::SimWorld& w, double seconds) {
+  const auto n = static_cast<int>(seconds * w.config().sample_rate);
+  for (int i = 0; i < n; ++i) w.nextSample();
+  return w.tableState().rate;
+}
+
+TEST(CampaignRunner, AnImuThatThrowsFailsTheTrialAsAnImuFailureSuspendsAndRetries) {
+  CampaignPlan plan = smallPlan();
+  plan.azimuths_deg = {0.0};
+  plan.algorithms = {est::Algorithm::kContinuousExt};
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.throwing_imu_trial = 0;
+  std::vector<FailureKind> kinds;
+  RunOptions o = quickOptions(session);
+  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.failure); };
+  const RunSummary s = runCampaign(plan, store, session, o);
+  EXPECT_TRUE(s.completed) << s.stop_reason;
+  ASSERT_EQ(kinds.size(), 2u);
+  EXPECT_EQ(kinds[0], FailureKind::kImu);
+  EXPECT_EQ(kinds[1], FailureKind::kNone);
+  EXPECT_EQ(session.recover_calls, 3);  // device trouble: suspended until the devices recover
+  EXPECT_EQ(session.ended, session.begun);
+  bool saw = false;
+  for (const db::StoredEvent& e : store.events(s.campaign_id))
+    saw |= e.event.message.find("IMU: recvmsg: EIO") != std::string::npos;
+  EXPECT_TRUE(saw);
+}
+
+TEST(CampaignRunner, AStoreThatThrowsMidCommitIsAnInternalFailureAndTheTableIsStopped) {
+  CampaignPlan plan = smallPlan();
+  plan.azimuths_deg = {0.0};
+  plan.algorithms = {est::Algorithm::kContinuousExt};
+  const std::string path = ::testing::TempDir() + "runner-store-throws.db";
+  std::remove(path.c_str());
+  { db::Store::open(path); }
+  {
+    // finishTrial's transaction writes the trial row and its series before the recording: the
+    // failure comes in the middle of the commit.
+    SQLite::Database raw(path, SQLite::OPEN_READWRITE);
+    raw.exec(
+        "CREATE TRIGGER fail_recording BEFORE INSERT ON imu_recordings BEGIN SELECT RAISE(ABORT, 'disk full'); END");
+  }
+  db::Store store = db::Store::open(path);
+  DirectSession session(plan);
+  std::vector<FailureKind> kinds;
+  RunOptions o = quickOptions(session);
+  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.failure); };
+  const RunSummary s = runCampaign(plan, store, session, o);
+  EXPECT_EQ(s.failed, 1);
+  ASSERT_EQ(kinds.size(), 2u);  // both attempts
+  EXPECT_EQ(kinds[0], FailureKind::kInternal);
+  EXPECT_EQ(kinds[1], FailureKind::kInternal);
+  EXPECT_EQ(session.recover_calls, 0);  // not the devices' fault: no suspend
+  EXPECT_EQ(session.ended, session.begun);
+  const db::TrialRow row = store.trials(s.campaign_id).at(0);
+  EXPECT_EQ(row.status, db::TrialStatus::Failed);
+  EXPECT_EQ(row.last_error.rfind("internal error: the trial could not be stored: ", 0), 0u) << row.last_error;
+  EXPECT_NE(row.last_error.find("disk full"), std::string::npos) << row.last_error;
+  EXPECT_TRUE(store.finishedTrials(s.campaign_id).empty());
+  EXPECT_TRUE(store.trialSeries(row.id).empty());  // the transaction was rolled back
+  EXPECT_EQ(rateAfter(session.world(), 5.0), 0.0);
+  std::remove(path.c_str());
+}
+
+TEST(CampaignRunner, AnExceptionOutsideTheTrialStillEndsTheDeviceSession) {
+  const CampaignPlan plan = smallPlan();
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  session.turntable_throws = true;
+  EXPECT_THROW(runCampaign(plan, store, session, quickOptions(session)), std::runtime_error);
+  EXPECT_EQ(session.begun, 1);
+  EXPECT_EQ(session.ended, 1);
 }
 
 TEST(CampaignRunner, ResumeWithoutAnUnfinishedCampaignIsRefused) {

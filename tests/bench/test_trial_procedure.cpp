@@ -4,6 +4,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "direct_sim_devices.h"
 #include "nf/bench/trial_procedure.h"
@@ -198,6 +201,105 @@ TEST(TrialProcedure, ReprocessRefusesARotatingAlgorithmOnARecordTakenAtRest) {
   const TrialResult r = reprocessTrial(s, live.raw, live.coarse_start_seq);
   EXPECT_EQ(r.status, RunStatus::kFailed);
   EXPECT_NE(r.reason.find("at rest"), std::string::npos);
+}
+
+// After a trial, let simulated time run on: a table that was sent stop comes to rest; one that
+// was not keeps turning at the trial's rate.
+double rateAfter(hal::sim::SimWorld& w, double seconds) {
+  const auto n = static_cast<int>(seconds * w.config().sample_rate);
+  for (int i = 0; i < n; ++i) w.nextSample();
+  return w.tableState().rate;
+}
+
+// A turntable whose link breaks: every command and poll after the first `working` polls throws,
+// as the Modbus driver does when the TCP connection is gone.
+class BreakingTurntable : public DirectSimTurntable {
+ public:
+  BreakingTurntable(hal::sim::SimWorld& w, int working) : DirectSimTurntable(w), working_(working) {}
+  hal::TurntableStatus status() override {
+    if (polls >= working_) broken = true;
+    if (broken) throw hal::HalError(hal::HalErrorKind::kConnection, "modbus: read holding registers: Broken pipe");
+    return DirectSimTurntable::status();
+  }
+  void stop() override {
+    if (broken) throw hal::HalError(hal::HalErrorKind::kConnection, "modbus: write register: Broken pipe");
+    DirectSimTurntable::stop();
+  }
+  bool broken = false;
+
+ private:
+  int working_;
+};
+
+TEST(TrialProcedure, AnImuThatThrowsFailsAsAnImuFailureAndTheTableIsStopped) {
+  hal::sim::SimWorld w(world(11));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  imu.on_sample = [&](std::uint64_t n) {
+    // Well into fine alignment, with the table turning.
+    if (n == 5000) throw hal::HalError(hal::HalErrorKind::kSystem, "can0: recvmsg: Network is down");
+  };
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
+  EXPECT_EQ(r.status, RunStatus::kFailed);
+  EXPECT_EQ(r.failure, FailureKind::kImu) << r.reason;
+  EXPECT_NE(r.reason.find("recvmsg: Network is down"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.teardown_failures, 0);
+  EXPECT_FALSE(table.heartbeat);
+  EXPECT_NE(w.tableState().rate, 0.0);  // it was turning when the IMU failed
+  EXPECT_EQ(rateAfter(w, 5.0), 0.0);
+}
+
+TEST(TrialProcedure, AFilterThatThrowsIsAnInternalFailureAndTheTableIsStopped) {
+  hal::sim::SimWorld w(world(12));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialSettings s = settings(est::Algorithm::kContinuous, 0.0);
+  // A NaN measurement σ makes the first zero-velocity update's innovation covariance not
+  // positive definite; the checked update throws std::runtime_error after the spin-up command.
+  s.params.tuning.velocity_meas_sigma = std::nan("");
+  const TrialResult r = runTrial(s, table, imu);
+  EXPECT_EQ(r.status, RunStatus::kFailed);
+  EXPECT_EQ(r.failure, FailureKind::kInternal) << r.reason;
+  EXPECT_EQ(r.reason.rfind("internal error: ", 0), 0u) << r.reason;
+  EXPECT_NE(r.reason.find("not positive definite"), std::string::npos) << r.reason;
+  EXPECT_GE(table.stops, 1);
+  EXPECT_FALSE(table.heartbeat);
+  EXPECT_EQ(rateAfter(w, 5.0), 0.0);
+}
+
+TEST(TrialProcedure, AnyOtherExceptionIsAnInternalFailureWithItsMessage) {
+  hal::sim::SimWorld w(world(13));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialControl control;
+  control.live = [](const LiveSample& l) {
+    if (std::string(l.phase) == "fine") throw std::logic_error("live plot: series full");
+  };
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
+  EXPECT_EQ(r.failure, FailureKind::kInternal) << r.reason;
+  EXPECT_EQ(r.reason, "internal error: live plot: series full");
+  EXPECT_FALSE(table.heartbeat);
+  EXPECT_EQ(rateAfter(w, 5.0), 0.0);
+}
+
+TEST(TrialProcedure, ATurntableErrorIsATurntableFailureAndAFailedTeardownIsCounted) {
+  hal::sim::SimWorld w(world(14));
+  BreakingTurntable table(w, 20);
+  DirectSimImu imu(w);
+  std::vector<std::string> faults;
+  TrialControl control;
+  control.event = [&](const std::string& kind, const std::string& message) {
+    if (kind == "fault") faults.push_back(message);
+  };
+  const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
+  EXPECT_EQ(r.failure, FailureKind::kTurntable) << r.reason;
+  EXPECT_NE(r.reason.find("read holding registers"), std::string::npos) << r.reason;
+  // The stop could not be sent over the broken link; the heartbeat-off could (this table's
+  // setHeartbeat does not break), so one failure.
+  EXPECT_EQ(r.teardown_failures, 1);
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_NE(faults[0].find("teardown: stop failed"), std::string::npos) << faults[0];
+  EXPECT_FALSE(table.heartbeat);
 }
 
 TEST(TrialProcedure, RefusesBadSettings) {

@@ -68,7 +68,10 @@ enum class RunStatus { kFinished, kFailed, kAborted };
 const char* toString(RunStatus status);
 
 /// Why a trial did not finish, so the runner can decide: retry, suspend until the device is back,
-/// or pause for the operator (e-stop).
+/// or pause for the operator (e-stop). A device error is named for the device it came from
+/// (kTurntable: a turntable command or poll failed; kImu: the IMU source failed; kImuEnded: its
+/// stream ended); kInternal is anything else that escaped the procedure (a filter, a callback, the
+/// store), with its message.
 enum class FailureKind {
   kNone,
   kGate,
@@ -78,7 +81,8 @@ enum class FailureKind {
   kImuSilent,
   kImu,
   kImuEnded,  ///< the IMU stream ended (a replayed log ran out; a closed bus)
-  kAborted
+  kAborted,
+  kInternal
 };
 const char* toString(FailureKind kind);
 
@@ -104,6 +108,9 @@ struct TrialResult {
   std::vector<double> east_rate_compensated;  ///< [P49] (rotating trials) [rad/s]
   double imu_start_t = 0.0;
   double imu_end_t = 0.0;
+  /// Stop or heartbeat-off commands of the teardown that failed (the link was gone; the table's
+  /// own watchdog stops it then). Each one is also reported as a "fault" event.
+  int teardown_failures = 0;
 };
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
@@ -130,8 +137,10 @@ struct TrialControl {
   std::function<void(const LiveSample&)> live;
 };
 
-/// Runs one trial. Never throws for device trouble: a failure is a result with its reason (the
-/// table is sent stop first). Throws std::invalid_argument for bad settings.
+/// Runs one trial. Never throws once it has started: every failure, a device's or any other
+/// exception, is a result with its kind and reason, and on every way out the table is sent stop
+/// (unless the trial finished at rest) and the heartbeat is switched off. Throws
+/// std::invalid_argument for bad settings, before anything is sent.
 TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,
                      const TrialControl& control = {});
 
