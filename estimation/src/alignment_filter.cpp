@@ -102,7 +102,7 @@ class ErrorStateFilter {
     const Eigen::Matrix<double, 2, N> hp = p_.template middleRows<2>(state::kVelocity);
     Eigen::Matrix2d s = hp.template middleCols<2>(state::kVelocity);
     s.diagonal().array() += r;
-    const Eigen::Matrix<double, N, 2> k = s.ldlt().solve(hp).transpose();
+    const Eigen::Matrix<double, N, 2> k = checkedGain(Eigen::Matrix<double, N, 2>(hp.transpose()), s);
     const Eigen::Vector2d innovation = v_ne - x_.template segment<2>(state::kVelocity);
     x_ += k * innovation;
     const MatN khp = k * hp;
@@ -122,8 +122,8 @@ class ErrorStateFilter {
   /// Scalar update (one measurement row), Joseph form.
   void scalarUpdate(double innovation, const Eigen::Matrix<double, N, 1>& h_col, double r) {
     const VecN pht = p_ * h_col;
-    const double s = h_col.dot(pht) + r;
-    const VecN k = pht / s;
+    const Eigen::Matrix<double, 1, 1> s(h_col.dot(pht) + r);
+    const VecN k = checkedGain(pht, s);
     x_ += k * innovation;
     const MatN i_kh = MatN::Identity() - k * h_col.transpose();
     MatN next = i_kh * p_ * i_kh.transpose() + r * k * k.transpose();

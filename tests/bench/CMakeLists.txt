@@ -7,4 +7,6 @@ target_compile_definitions(test_campaign_plan PRIVATE NF_EXAMPLES_DIR="${PROJECT
 nf_add_test(test_report.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_table_angle_tracker.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_trial_procedure.cpp LABELS unit DEPS nf::bench nf::hal_sim)
-nf_add_test(test_campaign_runner.cpp LABELS unit DEPS nf::bench nf::hal_sim)
+nf_add_test(test_campaign_runner.cpp LABELS unit threaded DEPS nf::bench nf::hal_sim SQLiteCpp)
+nf_add_test(test_device_session.cpp LABELS unit threaded DEPS nf::bench_devices)
+nf_add_test(test_device_urls.cpp LABELS unit DEPS nf::bench nf::hal_modbus nf::hal_can)
