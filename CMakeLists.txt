@@ -10,10 +10,16 @@ endif()
 
 option(NF_BUILD_GUI "Build the Qt/Qwt desktop app (ui/, nfbench-gui) and nfbench report --plots" ON)
 option(NF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NF_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(NF_WERROR "Treat warnings as errors" OFF)
 option(NF_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(NF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 include(CTest)
+if(NF_SANITIZE AND NF_SANITIZE_THREAD)
+  message(FATAL_ERROR "NF_SANITIZE and NF_SANITIZE_THREAD cannot be combined")
+endif()
+# compile_commands.json for scripts/tidy.sh.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(NfTargets)

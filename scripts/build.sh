@@ -1,5 +1,6 @@
 #!/bin/sh
-# Configure and build into ./build (or $NF_BUILD_DIR). Extra arguments go to CMake's configure.
+# Configure and build into ./build (or $NF_BUILD_DIR). Extra arguments go to CMake's configure;
+# $NF_BUILD_TARGETS (space-separated) builds only those targets, e.g. "tests_unit tests_gui".
 set -eu
 cd "$(dirname "$0")/.."
 build_dir=${NF_BUILD_DIR:-build}
@@ -13,4 +14,9 @@ if command -v ccache >/dev/null 2>&1; then
   export CCACHE_BASEDIR
 fi
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=${NF_BUILD_TYPE:-RelWithDebInfo} $launcher "$@" >/dev/null
-cmake --build "$build_dir" -j "$(nproc)"
+if [ -n "${NF_BUILD_TARGETS:-}" ]; then
+  # shellcheck disable=SC2086
+  cmake --build "$build_dir" -j "$(nproc)" --target $NF_BUILD_TARGETS
+else
+  cmake --build "$build_dir" -j "$(nproc)"
+fi

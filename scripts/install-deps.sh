@@ -1,6 +1,8 @@
 #!/bin/sh
 # Installs the Debian 12 packages nfbench builds and tests with. Skips apt entirely (no update,
 # no install) when every package is already present, so a warm run takes about a second.
+# --ci adds the tools only CI needs: clang-format-14 and clang-tidy-14 (scripts/check-format.sh,
+# scripts/tidy.sh).
 set -eu
 
 # Why each is here (see README "Dependencies"):
@@ -17,6 +19,9 @@ python3
 mbpoll socat can-utils python3-can
 qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
 "
+if [ "${1:-}" = "--ci" ]; then
+  PACKAGES="$PACKAGES clang-format-14 clang-tidy-14"
+fi
 
 missing=""
 for p in $PACKAGES; do

@@ -14,3 +14,13 @@ add_subdirectory(hostile)
 # Every document the tree cites is in the tree (docs/contributing.md §8).
 add_test(NAME doc_refs COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-doc-refs.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_refs PROPERTIES LABELS unit)
+
+# One target per label that builds exactly the executables of its tests (the sanitizer builds of
+# .ci/run build these instead of the whole tree).
+foreach(label unit gui threaded)
+  get_property(targets GLOBAL PROPERTY NF_TESTS_${label})
+  add_custom_target(tests_${label})
+  if(targets)
+    add_dependencies(tests_${label} ${targets})
+  endif()
+endforeach()

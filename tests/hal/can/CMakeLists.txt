@@ -1,10 +1,10 @@
 # CAN IMU tests (owned with hal/can).
 nf_add_test(test_can_codec.cpp LABELS unit DEPS nf::hal_can nf::estimation)
 nf_add_test(test_can_assembler.cpp LABELS unit DEPS nf::hal_can)
-nf_add_test(test_can_fd_io.cpp LABELS unit DEPS nf::hal_can)
+nf_add_test(test_can_fd_io.cpp LABELS unit threaded DEPS nf::hal_can)
 nf_add_test(test_can_slcan.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
-nf_add_test(test_can_sim_imu.cpp LABELS unit DEPS nf::hal_can nf::hal_sim TIMEOUT 60)
+nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can nf::hal_sim TIMEOUT 60)
 
 # Peers (programs we did not write): python-can, can-utils, the kernel's vcan where available.
 add_executable(can_peer_tool can_peer_tool.cpp)

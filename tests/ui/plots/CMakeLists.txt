@@ -6,6 +6,7 @@ target_link_libraries(test_ui_plots PRIVATE nf::ui_plots nf::bench_devices Qt5::
 target_compile_definitions(test_ui_plots PRIVATE NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json"
                                                  NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_setup_target(test_ui_plots)
+nf_label_test(test_ui_plots gui)
 gtest_discover_tests(test_ui_plots DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS gui ENVIRONMENT "${ui_plots_env}" TIMEOUT 120)
 
