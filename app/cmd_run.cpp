@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -71,13 +72,10 @@ void run(const RunArgs& args) {
     if (args.speed == "max") {
       plan.devices.simulation.speed = 0.0;
     } else {
-      std::size_t used = 0;
-      double v = -1;
-      try {
-        v = std::stod(args.speed, &used);
-      } catch (const std::exception&) {
-      }
-      if (used != args.speed.size() || !(v > 0.0 && v <= 1e6)) {
+      // strtod, not stod: a malformed number is an ordinary outcome here, not an exception.
+      char* end = nullptr;
+      const double v = std::strtod(args.speed.c_str(), &end);
+      if (args.speed.empty() || end != args.speed.c_str() + args.speed.size() || !(v > 0.0 && v <= 1e6)) {
         throw std::runtime_error("--speed '" + args.speed + "' is not 'max' or a number in (0, 1e6]");
       }
       plan.devices.simulation.speed = v;

@@ -11,6 +11,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/hal/device_url.h"
 #include "nf/hal/modbus/register_profile.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
 #include "nf/hal/sim/sim_world.h"
@@ -26,31 +27,13 @@ struct SimTurntableArgs {
   std::uint64_t seed = 1;
 };
 
-std::pair<std::string, int> splitHostPort(const std::string& listen) {
-  const auto colon = listen.rfind(':');
-  if (colon == std::string::npos || colon == 0) {
-    throw std::runtime_error("--listen '" + listen + "': expected HOST:PORT (PORT 0 picks a free port)");
-  }
-  const std::string host = listen.substr(0, colon);
-  const std::string port_text = listen.substr(colon + 1);
-  std::size_t used = 0;
-  int port = -1;
-  try {
-    port = std::stoi(port_text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != port_text.size() || port < 0 || port > 65535) {
-    throw std::runtime_error("--listen '" + listen + "': port '" + port_text + "' is not in [0, 65535]");
-  }
-  return {host, port};
-}
-
 void run(const SimTurntableArgs& args) {
   requireRange("--speed", args.speed, 1e-3, 1e4);
   const hal::modbus::RegisterProfile profile = args.profile.empty() ? hal::modbus::RegisterProfile::defaults()
                                                                     : hal::modbus::RegisterProfile::load(args.profile);
-  const auto [host, port] = splitHostPort(args.listen);
+  const hal::HostPort listen = hal::parseHostPort(args.listen, hal::UrlUse::kListen);
+  const std::string& host = listen.host;
+  const int port = listen.port;
 
   // Block the stop signals in every thread (the server and pacer inherit the mask) and take them
   // synchronously below, so shutdown runs in ordinary code, not in a handler.

@@ -9,6 +9,8 @@
 
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/units.h"
+#include "nf/hal/device_url.h"
+#include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
 
 namespace nf::bench {
@@ -285,89 +287,21 @@ class ObjectReader {
   std::string path_;
 };
 
-// --- URL syntax (the turntable drivers parse it again; here it is only checked, so that a typo
-// is refused when the plan loads, not when the first trial starts). ---
+// --- Device addresses: checked with the drivers' own parsers (nf/hal/device_url.h), so that a
+// typo is refused when the plan loads, not when the first trial starts, and the plan accepts
+// exactly what the drivers accept. ---
 
-bool parseUnsigned(const std::string& s, long long max, long long& out) {
-  if (s.empty() || s.size() > 10) return false;
-  for (char c : s) {
-    if (c < '0' || c > '9') return false;
+// Runs a hal:: address check; its HalError becomes the plan's error at `key`.
+template <typename Check>
+void checkAddress(const ObjectReader& r, const char* key, Check check) {
+  try {
+    check();
+  } catch (const hal::HalError& e) {
+    r.context().fail(r.at(key), e.what());
   }
-  out = std::stoll(s);
-  return out <= max;
-}
-
-constexpr long long kMaxTcpPort = 65535;
-// Modbus over serial line (Modbus.org MODBUS over Serial Line v1.02, §2.2): unicast addresses
-// 1..247.
-constexpr long long kMinRtuUnit = 1;
-constexpr long long kMaxRtuUnit = 247;
-
-void checkUrl(const ObjectReader& r, const std::string& url, bool allow_port_zero) {
-  const std::string path = r.at("url");
-  const std::string forms = "tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1";
-  if (url.rfind("tcp://", 0) == 0) {
-    const std::string rest = url.substr(6);
-    const auto colon = rest.rfind(':');
-    if (colon == std::string::npos || colon == 0 || rest.find('/') != std::string::npos) {
-      r.context().fail(path, "'" + input::excerpt(url) + "' is not " + forms);
-    }
-    long long port = 0;
-    if (!parseUnsigned(rest.substr(colon + 1), kMaxTcpPort, port)) {
-      r.context().fail(path, "port '" + input::excerpt(rest.substr(colon + 1)) + "' is outside [" +
-                                 (allow_port_zero ? "0" : "1") + ", 65535]");
-    }
-    if (port == 0 && !allow_port_zero) {
-      r.context().fail(path, "port 0 is only for a simulated turntable (a free port); a real one needs [1, 65535]");
-    }
-    return;
-  }
-  if (url.rfind("rtu:", 0) == 0) {
-    const std::string rest = url.substr(4);
-    const auto q = rest.find('?');
-    const std::string device = rest.substr(0, q);
-    if (device.empty()) r.context().fail(path, "'" + input::excerpt(url) + "' has no serial device (" + forms + ")");
-    if (q == std::string::npos) return;
-    std::string query = rest.substr(q + 1);
-    std::size_t pos = 0;
-    while (pos <= query.size()) {
-      const auto amp = query.find('&', pos);
-      const std::string item = query.substr(pos, amp == std::string::npos ? std::string::npos : amp - pos);
-      const auto eq = item.find('=');
-      const std::string key = item.substr(0, eq);
-      const std::string val = eq == std::string::npos ? "" : item.substr(eq + 1);
-      long long n = 0;
-      if (key == "baud") {
-        if (!parseUnsigned(val, 4000000, n) || n < 300)
-          r.context().fail(path, "baud '" + input::excerpt(val) + "' is outside [300, 4000000]");
-      } else if (key == "parity") {
-        if (val != "N" && val != "E" && val != "O")
-          r.context().fail(path, "parity '" + input::excerpt(val) + "' is not one of N, E, O");
-      } else if (key == "unit") {
-        if (!parseUnsigned(val, kMaxRtuUnit, n) || n < kMinRtuUnit)
-          r.context().fail(path, "unit '" + input::excerpt(val) + "' is outside [1, 247]");
-      } else if (key == "data_bits") {
-        if (val != "7" && val != "8")
-          r.context().fail(path, "data_bits '" + input::excerpt(val) + "' is not one of 7, 8");
-      } else if (key == "stop_bits") {
-        if (val != "1" && val != "2")
-          r.context().fail(path, "stop_bits '" + input::excerpt(val) + "' is not one of 1, 2");
-      } else {
-        r.context().fail(
-            path, "unknown query key '" + input::excerpt(key) + "' (known: baud, parity, unit, data_bits, stop_bits)");
-      }
-      if (amp == std::string::npos) break;
-      pos = amp + 1;
-    }
-    return;
-  }
-  r.context().fail(path, "'" + input::excerpt(url) + "' is not " + forms);
 }
 
 constexpr double kAzimuthGroupToleranceDeg = 1e-6;  // as report.cpp's grouping
-
-// Lawicel SLCAN "Sn" bit rates (CAN232/CANUSB manual, command S0..S8).
-constexpr int kSlcanBitrates[] = {10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000};
 
 const std::vector<est::Algorithm> kAlgorithmList(est::kAllAlgorithms.begin(), est::kAllAlgorithms.end());
 
@@ -406,10 +340,13 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   TurntableConfig& tt = plan.devices.turntable;
   tt.kind = t.choice("kind", tt.kind, {TurntableKind::kSimulated, TurntableKind::kModbus}, turntableKindName);
   if (tt.kind == TurntableKind::kModbus && !t.has("url")) {
-    t.context().fail(t.at("url"), "required for kind 'modbus' (tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1)");
+    t.context().fail(t.at("url"), "required for kind 'modbus' (tcp://HOST[:PORT] or rtu:DEVICE[?baud=N&...])");
   }
   tt.url = t.string("url", tt.url);
-  checkUrl(t, tt.url, tt.kind == TurntableKind::kSimulated);
+  // A simulated turntable's server listens there (port 0: a free one); a real one is connected to.
+  checkAddress(t, "url", [&] {
+    hal::ModbusUrl::parse(tt.url, tt.kind == TurntableKind::kSimulated ? hal::UrlUse::kListen : hal::UrlUse::kConnect);
+  });
   tt.profile = t.string("profile", tt.profile);
   tt.response_timeout_ms = t.integer("response_timeout_ms", tt.response_timeout_ms, 1, 60000);
   tt.watchdog_timeout_ms = t.integer("watchdog_timeout_ms", tt.watchdog_timeout_ms, 0, 65535);
@@ -434,14 +371,12 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   kindField("interface", ImuKind::kSocketCan, imu.interface);
   kindField("port", ImuKind::kSlcan, imu.port);
   kindField("file", ImuKind::kCandump, imu.file);
+  if (imu.kind == ImuKind::kSocketCan) checkAddress(i, "interface", [&] { hal::checkCanInterface(imu.interface); });
+  if (imu.kind == ImuKind::kSlcan) checkAddress(i, "port", [&] { hal::SlcanPort::parse(imu.port); });
   if (i.has("bitrate")) {
     if (imu.kind != ImuKind::kSlcan) i.context().fail(i.at("bitrate"), "only for kind 'slcan'");
     const int rate = i.integer("bitrate", imu.bitrate, 1, 1000000);
-    if (std::find(std::begin(kSlcanBitrates), std::end(kSlcanBitrates), rate) == std::end(kSlcanBitrates)) {
-      i.context().fail(
-          i.at("bitrate"),
-          std::to_string(rate) + " is not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000");
-    }
+    checkAddress(i, "bitrate", [&] { hal::checkSlcanBitrate(rate); });
     imu.bitrate = rate;
   }
   imu.sample_rate_hz = i.number("sample_rate_hz", imu.sample_rate_hz, {1.0, 10000.0});

@@ -13,6 +13,7 @@
 #include "nf/hal/can/frame_io.h"
 #include "nf/hal/can/sim_imu.h"
 #include "nf/hal/can/slcan.h"
+#include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_turntable.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
@@ -106,7 +107,8 @@ class SimulatedSession : public DeviceSession {
     c.speed = plan_.devices.simulation.speed;
     world_ = std::make_unique<hal::sim::SimWorld>(c);
 
-    server_ = std::make_unique<hal::modbus::SimTurntableServer>(*world_, profile_, "127.0.0.1", listenPort());
+    const hal::ModbusUrl listen = hal::ModbusUrl::parse(plan_.devices.turntable.url, hal::UrlUse::kListen);
+    server_ = std::make_unique<hal::modbus::SimTurntableServer>(*world_, profile_, listen.host, listen.port);
     table_ = std::make_unique<hal::modbus::ModbusTurntable>(server_->url(), profile_,
                                                             driverOptions(plan_.devices.turntable));
     table_->connect();
@@ -210,13 +212,6 @@ class SimulatedSession : public DeviceSession {
   }
 
  private:
-  int listenPort() const {
-    const std::string& url = plan_.devices.turntable.url;
-    const std::size_t colon = url.rfind(':');
-    if (url.rfind("tcp://", 0) != 0 || colon == std::string::npos) return 0;
-    return std::atoi(url.c_str() + colon + 1);
-  }
-
   void teardown() {
     // Stop the producer first (it uses the world and the tx end), then the consumer side, then
     // the table driver (it sends stop) before its server, and the world last.

@@ -243,16 +243,24 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
       {"/converge_threshold_deg", 0, "campaign.converge_threshold_deg: 0 is outside (0, 180]"},
       {"/devices/turntable/kind", "stepper",
        "campaign.devices.turntable.kind: 'stepper' is not one of simulated, modbus"},
+      // The simulated turntable's URL is where its server listens (docs/device-urls.md); the
+      // driver-side forms are compared with the drivers in test_device_urls.cpp.
       {"/devices/turntable/url", "http://x:1",
-       "campaign.devices.turntable.url: 'http://x:1' is not tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1"},
+       "campaign.devices.turntable.url: url 'http://x:1': unknown scheme (expected tcp://HOST[:PORT][?unit=N] or "
+       "rtu:DEVICE[?baud=N&parity=N|E|O&data_bits=7|8&stop_bits=1|2&unit=N])"},
       {"/devices/turntable/url", "tcp://host:70000",
-       "campaign.devices.turntable.url: port '70000' is outside [0, 65535]"},
-      {"/devices/turntable/url", "rtu:/dev/ttyS0?unit=248",
-       "campaign.devices.turntable.url: unit '248' is outside [1, 247]"},
-      {"/devices/turntable/url", "rtu:/dev/ttyS0?parity=X",
-       "campaign.devices.turntable.url: parity 'X' is not one of N, E, O"},
-      {"/devices/turntable/url", "rtu:/dev/ttyS0?speed=9600",
-       "campaign.devices.turntable.url: unknown query key 'speed' (known: baud, parity, unit, data_bits, stop_bits)"},
+       "campaign.devices.turntable.url: url 'tcp://host:70000': port '70000' is not an integer in [0, 65535]"},
+      {"/devices/turntable/url", "tcp://h:1?unit=248",
+       "campaign.devices.turntable.url: url 'tcp://h:1?unit=248': unit '248' is not an integer in [1, 247] (expected "
+       "tcp://HOST[:PORT][?unit=N] or rtu:DEVICE[?baud=N&parity=N|E|O&data_bits=7|8&stop_bits=1|2&unit=N])"},
+      {"/devices/turntable/url", "rtu:/dev/ttyS0?parity=E",
+       "campaign.devices.turntable.url: url 'rtu:/dev/ttyS0?parity=E': a simulated turntable listens on "
+       "tcp://HOST:PORT "
+       "only (expected tcp://HOST[:PORT][?unit=N] or "
+       "rtu:DEVICE[?baud=N&parity=N|E|O&data_bits=7|8&stop_bits=1|2&unit=N])"},
+      {"/devices/turntable/url", "tcp://h:1?speed=9600",
+       "campaign.devices.turntable.url: url 'tcp://h:1?speed=9600': unknown query key 'speed' (known: unit) (expected "
+       "tcp://HOST[:PORT][?unit=N] or rtu:DEVICE[?baud=N&parity=N|E|O&data_bits=7|8&stop_bits=1|2&unit=N])"},
       {"/devices/turntable/response_timeout_ms", 0,
        "campaign.devices.turntable.response_timeout_ms: 0 is outside [1, 60000]"},
       {"/devices/imu/interface", "can0", "campaign.devices.imu.interface: only for kind 'socketcan'"},
@@ -297,12 +305,12 @@ TEST(CampaignPlan, CrossFieldRefusals) {
   EXPECT_EQ(errorOf(doc), "(accepted)");
   doc["devices"]["turntable"]["url"] = "tcp://192.168.1.5:0";
   EXPECT_EQ(errorOf(doc),
-            "campaign.devices.turntable.url: port 0 is only for a simulated turntable (a free port); a real one needs "
-            "[1, 65535]");
+            "campaign.devices.turntable.url: url 'tcp://192.168.1.5:0': port '0' is not an integer in [1, 65535] (port "
+            "0, a free port, is only for listening)");
   doc["devices"]["turntable"].erase("url");
-  EXPECT_EQ(errorOf(doc),
-            "campaign.devices.turntable.url: required for kind 'modbus' (tcp://HOST:PORT or "
-            "rtu:DEVICE?baud=N&parity=N&unit=1)");
+  EXPECT_EQ(
+      errorOf(doc),
+      "campaign.devices.turntable.url: required for kind 'modbus' (tcp://HOST[:PORT] or rtu:DEVICE[?baud=N&...])");
 
   doc = minimal();
   doc["bench"]["reference"] = "mean-of-trials";

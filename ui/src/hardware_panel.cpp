@@ -30,7 +30,9 @@
 #include "nf/hal/can/frame_io.h"
 #include "nf/hal/can/sim_imu.h"
 #include "nf/hal/can/slcan.h"
+#include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
+#include "nf/hal/ignored_errors.h"
 #include "nf/hal/modbus/modbus_turntable.h"
 #include "nf/hal/modbus/register_profile.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
@@ -68,10 +70,18 @@ int registerTypes() {
 }  // namespace
 
 QString TurntableEndpoint::url() const {
+  hal::ModbusUrl u;
   if (kind == Kind::kRtu) {
-    return QString("rtu:%1?baud=%2&parity=%3&unit=%4").arg(device).arg(baud).arg(parity).arg(unit);
+    u.transport = hal::ModbusUrl::Transport::kRtu;
+    u.device = device.toStdString();
+    u.baud = baud;
+    u.parity = parity.toLatin1();
+  } else {
+    u.host = host.toStdString();
+    u.port = port;
   }
-  return QString("tcp://%1:%2").arg(host).arg(port);
+  u.unit = unit;
+  return QString::fromStdString(u.toString());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -110,7 +120,9 @@ void TurntableController::teardown() {
   if (table) {
     try {
       table->disconnect();  // sends stop first: a table left spinning is a hazard
-    } catch (const std::exception&) {
+    } catch (const std::exception& e) {
+      // The panel is closing the table; its watchdog stops it if the stop could not be sent.
+      hal::noteIgnoredError("hardware panel: turntable disconnect", e.what());
     }
   }
   table.reset();
@@ -358,7 +370,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
     device_ = new QLineEdit("/dev/ttyUSB0");
     baud_ = new QComboBox;
     baud_->addItems({"9600", "19200", "38400", "57600", "115200"});
-    baud_->setCurrentText("115200");
+    baud_->setCurrentText(QString::number(hal::ModbusUrl::kDefaultBaud));
     parity_ = new QComboBox;
     parity_->addItems({"N", "E", "O"});
     unit_ = new QSpinBox;

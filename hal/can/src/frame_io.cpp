@@ -13,6 +13,7 @@
 #include <ctime>
 
 #include "nf/hal/can/protocol.h"
+#include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 
 namespace nf::hal::can {
@@ -351,10 +352,7 @@ void FdFrameIo::writeFrames(const struct can_frame* frames, std::size_t count) {
 
 std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api) {
   const std::string what = "CAN interface '" + interface + "'";
-  if (interface.empty() || interface.size() >= IFNAMSIZ) {
-    throw HalError(HalErrorKind::kConfig,
-                   what + ": interface name must be 1-" + std::to_string(IFNAMSIZ - 1) + " characters");
-  }
+  checkCanInterface(interface);
   const int fd = api.socket(PF_CAN, SOCK_RAW, CAN_RAW);
   if (fd < 0) {
     const int err = errno;

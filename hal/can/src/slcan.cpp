@@ -11,8 +11,10 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <optional>
 
 #include "nf/hal/hal_error.h"
+#include "nf/hal/ignored_errors.h"
 
 namespace nf::hal::can {
 namespace {
@@ -38,13 +40,6 @@ bool parseHex(const std::string& line, std::size_t pos, std::size_t digits, cons
     out = out << 4 | static_cast<std::uint32_t>(v);
   }
   return true;
-}
-
-int bitrateCode(int bitrate) {
-  for (int i = 0; i < static_cast<int>(sizeof kSlcanBitrates / sizeof kSlcanBitrates[0]); ++i) {
-    if (kSlcanBitrates[i] == bitrate) return i;
-  }
-  return -1;
 }
 
 using Clock = std::chrono::steady_clock;
@@ -129,15 +124,18 @@ SlcanFrameIo::SlcanFrameIo(int fd, std::string description, const SlcanOptions& 
   socklen_t len = sizeof type;
   is_socket_ = api_.getsockopt(fd_, SOL_SOCKET, SO_TYPE, &type, &len) == 0;
   if (options_.role == SlcanRole::kHost) {
-    const int code = bitrateCode(options_.bitrate);
-    if (code < 0) {
+    const std::optional<int> code = slcanBitrateCode(options_.bitrate);
+    if (!code) {
       api_.close(fd_);
       fd_ = -1;
-      throw HalError(HalErrorKind::kConfig, description_ + ": SLCAN bitrate " + std::to_string(options_.bitrate) +
-                                                " is not one of 10k,20k,50k,100k,125k,250k,500k,800k,1M");
+      try {
+        checkSlcanBitrate(options_.bitrate);
+      } catch (const HalError& e) {
+        throw HalError(HalErrorKind::kConfig, description_ + ": " + e.what());
+      }
     }
     // Close first: an adapter left open by an earlier session refuses "Sn" while open.
-    for (const std::string& cmd : {std::string("C"), "S" + std::to_string(code), std::string("O")}) {
+    for (const std::string& cmd : {std::string("C"), "S" + std::to_string(*code), std::string("O")}) {
       pending_commands_.push_back(cmd);
       sendLine(cmd);
     }
@@ -149,7 +147,10 @@ SlcanFrameIo::~SlcanFrameIo() {
     if (options_.role == SlcanRole::kHost && !eof_ && !interrupted_) {
       try {
         sendLine("C");  // leave the adapter closed, as we found it
-      } catch (const HalError&) {
+      } catch (const HalError& e) {
+        // A destructor cannot report; the next session sends "C" first anyway (see the
+        // constructor). Counted for the diagnostics.
+        noteIgnoredError("SLCAN close", e.what());
       }
     }
     api_.close(fd_);
@@ -361,15 +362,10 @@ void SlcanFrameIo::writeFrame(const struct can_frame& frame) {
 }
 
 std::unique_ptr<SlcanFrameIo> openSlcan(const std::string& where, const SlcanOptions& options) {
-  const std::string tcp = "tcp://";
-  if (where.rfind(tcp, 0) == 0) {
-    const std::string hostport = where.substr(tcp.size());
-    const auto colon = hostport.rfind(':');
-    if (colon == std::string::npos || colon == 0 || colon + 1 == hostport.size()) {
-      throw HalError(HalErrorKind::kConfig, "SLCAN URL '" + where + "': expected tcp://HOST:PORT");
-    }
-    const std::string host = hostport.substr(0, colon);
-    const std::string port = hostport.substr(colon + 1);
+  const SlcanPort at = SlcanPort::parse(where);
+  if (at.tcp) {
+    const std::string host = at.address.host;
+    const std::string port = std::to_string(at.address.port);
     struct addrinfo hints;
     std::memset(&hints, 0, sizeof hints);
     hints.ai_family = AF_UNSPEC;

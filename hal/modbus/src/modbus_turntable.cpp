@@ -11,6 +11,7 @@
 #include <sstream>
 #include <vector>
 
+#include "nf/hal/ignored_errors.h"
 #include "nf/hal/modbus/modbus_error.h"
 
 namespace nf::hal::modbus {
@@ -290,7 +291,8 @@ void ModbusTurntable::connect() {
     std::lock_guard<std::mutex> aux_lock(aux_->mutex);
     try {
       ensureConnected(*aux_);
-    } catch (const HalError&) {
+    } catch (const HalError& e) {
+      noteIgnoredError("modbus: e-stop channel connect (retried on demand)", e.what());
     }
   }
 }
@@ -310,7 +312,10 @@ void ModbusTurntable::disconnect() {
   }
   try {
     setHeartbeat(false);
-  } catch (const HalError&) {
+  } catch (const HalError& e) {
+    // A watchdog left armed trips once the heartbeat has stopped and stops the table: the safe
+    // side, so the disconnect goes on.
+    noteIgnoredError("modbus: heartbeat off on disconnect", e.what());
   }
   want_connected_ = false;
   {

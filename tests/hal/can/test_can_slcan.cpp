@@ -137,7 +137,9 @@ TEST(Slcan, UnsupportedBitrateIsAConfigError) {
     FAIL();
   } catch (const HalError& e) {
     EXPECT_EQ(e.kind(), HalErrorKind::kConfig);
-    EXPECT_STREQ(e.what(), "x: SLCAN bitrate 333333 is not one of 10k,20k,50k,100k,125k,250k,500k,800k,1M");
+    EXPECT_STREQ(
+        e.what(),
+        "x: SLCAN bitrate 333333: not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000");
   }
   ::close(fds[1]);
 }
@@ -241,7 +243,7 @@ TEST(Slcan, BadUrlsAreRejectedWithTheUrl) {
     openSlcan("tcp://localhost");
     FAIL();
   } catch (const HalError& e) {
-    EXPECT_STREQ(e.what(), "SLCAN URL 'tcp://localhost': expected tcp://HOST:PORT");
+    EXPECT_STREQ(e.what(), "SLCAN port 'tcp://localhost' (expected tcp://HOST:PORT): missing :PORT");
   }
   try {
     openSlcan("/nonexistent/ttyUSB9");

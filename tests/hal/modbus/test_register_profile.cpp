@@ -186,13 +186,16 @@ TEST(ModbusUrl, BadPartsAreNamed) {
     }
     return std::string("no error");
   };
-  const std::string forms = " (expected tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1)";
+  const std::string forms =
+      " (expected tcp://HOST[:PORT][?unit=N] or "
+      "rtu:DEVICE[?baud=N&parity=N|E|O&data_bits=7|8&stop_bits=1|2&unit=N])";
   EXPECT_EQ(error("udp://x:1"), "url 'udp://x:1': unknown scheme" + forms);
-  EXPECT_EQ(error("tcp://h:99999"), "url 'tcp://h:99999': port 99999 is out of range [1, 65535]" + forms);
-  EXPECT_EQ(error("rtu:/dev/x?parity=X"), "url 'rtu:/dev/x?parity=X': parity 'X' is not N, E or O" + forms);
-  EXPECT_EQ(error("rtu:/dev/x?baud=fast"), "url 'rtu:/dev/x?baud=fast': baud 'fast' is not an integer" + forms);
-  EXPECT_EQ(error("tcp://h:1?baud=9600"), "url 'tcp://h:1?baud=9600': unknown option 'baud'" + forms);
-  EXPECT_EQ(error("rtu:?baud=9600"), "url 'rtu:?baud=9600': missing device" + forms);
+  EXPECT_EQ(error("tcp://h:99999"), "url 'tcp://h:99999': port '99999' is not an integer in [1, 65535]");
+  EXPECT_EQ(error("rtu:/dev/x?parity=X"), "url 'rtu:/dev/x?parity=X': parity 'X' is not one of N, E, O" + forms);
+  EXPECT_EQ(error("rtu:/dev/x?baud=fast"),
+            "url 'rtu:/dev/x?baud=fast': baud 'fast' is not an integer in [300, 4000000]" + forms);
+  EXPECT_EQ(error("tcp://h:1?baud=9600"), "url 'tcp://h:1?baud=9600': unknown query key 'baud' (known: unit)" + forms);
+  EXPECT_EQ(error("rtu:?baud=9600"), "url 'rtu:?baud=9600': missing serial device" + forms);
 }
 
 }  // namespace

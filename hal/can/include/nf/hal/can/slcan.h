@@ -12,11 +12,10 @@
 #include <utility>
 
 #include "nf/hal/can/frame_io.h"
+#include "nf/hal/device_url.h"  // kSlcanBitrates, SlcanPort
 
 namespace nf::hal::can {
 
-/// Lawicel "Sn" codes: bitrates in bit/s for n = 0..8.
-inline constexpr int kSlcanBitrates[] = {10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000};
 inline constexpr char kSlcanOk = '\r';
 inline constexpr char kSlcanError = '\a';
 inline constexpr std::size_t kSlcanMaxLine = 32;  ///< longest valid line: "T" + 8 + 1 + 16 + 4 (timestamp)
@@ -85,7 +84,7 @@ class SlcanFrameIo : public FrameIo {
   std::string last_bad_line_;
 };
 
-/// Opens `where`: "tcp://HOST:PORT" (connects) or a serial device path (raw 8N1 at
+/// Opens `where` (SlcanPort syntax): "tcp://HOST:PORT" (connects) or a serial device path (raw 8N1 at
 /// options.tty_baud). Throws HalError naming the URL and the failing call.
 std::unique_ptr<SlcanFrameIo> openSlcan(const std::string& where, const SlcanOptions& options = {});
 

@@ -37,7 +37,7 @@
 #include <string>
 #include <thread>
 
-#include "nf/hal/modbus/modbus_url.h"
+#include "nf/hal/device_url.h"
 #include "nf/hal/modbus/register_profile.h"
 #include "nf/hal/turntable.h"
 
