@@ -1,7 +1,8 @@
 #!/bin/sh
 # clang-tidy (.clang-tidy: every finding is an error) over the project's own sources in
 # compile_commands.json of a configured and built tree (./build or $1; the GUI's moc files must
-# exist). Runs one clang-tidy per core.
+# exist). Runs one clang-tidy per core. Exits non-zero on any finding; .ci/run treats that as
+# advisory until the tree is clean (NF_TIDY_STRICT=1 makes it fatal there).
 set -eu
 cd "$(dirname "$0")/.."
 root=$(pwd)
