@@ -16,4 +16,4 @@ nf_add_library(bench
 # separate target so the rest of bench/ builds and tests without the device drivers.
 nf_add_library(bench_devices
   SOURCES src/device_session.cpp
-  DEPS nf::bench nf::hal_modbus nf::hal_can nf::hal_sim)
+  DEPS nf::bench nf::hal_modbus_sim nf::hal_can_sim)

@@ -7,11 +7,11 @@ target_link_libraries(bench_allan PRIVATE nf::estimation benchmark::benchmark be
 nf_setup_target(bench_allan)
 
 add_executable(bench_modbus bench_modbus.cpp)
-target_link_libraries(bench_modbus PRIVATE nf::hal_modbus nf::hal_sim benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_modbus PRIVATE nf::hal_modbus_sim benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_modbus)
 
 add_executable(bench_can bench_can.cpp)
-target_link_libraries(bench_can PRIVATE nf::hal_can nf::hal_sim benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_can PRIVATE nf::hal_can_sim benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_can)
 
 add_executable(bench_database bench_database.cpp)

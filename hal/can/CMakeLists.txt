@@ -1,6 +1,11 @@
-# CAN IMU: protocol constants, codec, frame I/O over SocketCAN / any fd / SLCAN / candump logs, the
-# ImuSource over them, and the simulated IMU that emits the frames (docs/can-imu-protocol.md).
+# CAN IMU: protocol constants, codec, frame I/O over SocketCAN / any fd / SLCAN / candump logs and
+# the ImuSource over them (docs/can-imu-protocol.md). The simulated IMU that emits the frames is its
+# own target, so the driver links no simulator.
 nf_add_library(hal_can
-  SOURCES src/codec.cpp src/frame_io.cpp src/slcan.cpp src/candump.cpp src/can_imu_source.cpp src/sim_imu.cpp
-  DEPS nf::hal nf::hal_sim
+  SOURCES src/codec.cpp src/frame_io.cpp src/slcan.cpp src/candump.cpp src/can_imu_source.cpp
+  DEPS nf::hal
+  PRIVATE_DEPS Threads::Threads)
+nf_add_library(hal_can_sim
+  SOURCES src/sim_imu.cpp
+  DEPS nf::hal_can nf::hal_sim
   PRIVATE_DEPS Threads::Threads)

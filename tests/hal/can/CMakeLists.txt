@@ -4,11 +4,11 @@ nf_add_test(test_can_assembler.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_fd_io.cpp LABELS unit threaded DEPS nf::hal_can)
 nf_add_test(test_can_slcan.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
-nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can nf::hal_sim TIMEOUT 60)
+nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
 
 # Peers (programs we did not write): python-can, can-utils, the kernel's vcan where available.
 add_executable(can_peer_tool can_peer_tool.cpp)
-target_link_libraries(can_peer_tool PRIVATE nf::hal_can)
+target_link_libraries(can_peer_tool PRIVATE nf::hal_can_sim)
 nf_setup_target(can_peer_tool)
 set(can_peer_env "CAN_PEER_TOOL=$<TARGET_FILE:can_peer_tool>")
 add_test(NAME can_peer_candump COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_candump.py)

@@ -3,7 +3,7 @@
 # third-party peers (mbpoll, npm modbus-serial) as integration scripts.
 set(modbus_profile_dir "${PROJECT_SOURCE_DIR}/hal/modbus/profiles")
 foreach(test test_register_profile test_modbus_turntable test_modbus_rtu)
-  nf_add_test(${test}.cpp LABELS unit threaded DEPS nf::hal_modbus nf::hal_sim TIMEOUT 60)
+  nf_add_test(${test}.cpp LABELS unit threaded DEPS nf::hal_modbus_sim TIMEOUT 60)
   target_compile_definitions(${test} PRIVATE NF_MODBUS_PROFILE_DIR="${modbus_profile_dir}")
 endforeach()
 
