@@ -336,6 +336,7 @@ TEST(CampaignRunner, ACampaignOwnedByAnotherProcessIsRefusedBeforeAnythingIsWrit
   close(release[1]);
   waitpid(child, nullptr, 0);
   std::filesystem::remove_all(dir);
+}
 
 // After an attempt, let simulated time run on: a table that was sent stop comes to rest.
 double rateAfter(hal::sim::SimWorld& w, double seconds) {
