@@ -7,8 +7,8 @@
 #include <fstream>
 #include <string>
 
+#include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
-#include "nf/hal/modbus/modbus_url.h"
 #include "nf/hal/modbus/register_profile.h"
 
 namespace nf::hal::modbus {
