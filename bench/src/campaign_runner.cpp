@@ -255,6 +255,7 @@ class Runner {
     try {
       same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
     } catch (const std::exception&) {
+      // A stored plan that does not parse is not this plan: `same` stays false and says so below.
     }
     if (!same) throw std::runtime_error(which + ": the campaign was run with another plan than --campaign");
   }
