@@ -318,8 +318,8 @@ TEST(CampaignPlan, CrossFieldRefusals) {
   EXPECT_EQ(errorOf(doc), "campaign.devices.imu.interface: required for kind 'socketcan'");
   doc["devices"]["imu"] = {{"kind", "slcan"}, {"port", "/dev/ttyACM0"}, {"bitrate", 300000}};
   EXPECT_EQ(errorOf(doc),
-            "campaign.devices.imu.bitrate: 300000 is not one of 10000, 20000, 50000, 100000, 125000, 250000, 500000, "
-            "800000, 1000000");
+            "campaign.devices.imu.bitrate: SLCAN bitrate 300000: not one of 10000, 20000, 50000, 100000, 125000, "
+            "250000, 500000, 800000, 1000000");
 
   doc = minimal();
   doc["devices"]["simulation"] = {{"parameters_file", "p.json"}, {"parameters", json::object()}};

@@ -56,7 +56,10 @@ TEST(DeviceUrls, ThePlanAcceptsExactlyTheModbusUrlsTheDriverAccepts) {
     } catch (const hal::HalError&) {
       driver = false;
     }
-    const bool plan = planAccepts({{"turntable", {{"kind", "modbus"}, {"url", url}}}});
+    // A real turntable goes with a real IMU (the plan refuses a simulated IMU without the
+    // simulated table).
+    const bool plan = planAccepts(
+        {{"turntable", {{"kind", "modbus"}, {"url", url}}}, {"imu", {{"kind", "socketcan"}, {"interface", "can0"}}}});
     EXPECT_EQ(plan, driver) << url;
     accepted += driver ? 1 : 0;
   }
@@ -109,7 +112,9 @@ TEST(DeviceUrls, ThePlanAcceptsExactlyTheSlcanPortsAndCanInterfacesTheDriversPar
       driver = false;
     }
     // openSocketCan refuses the same names before it creates a socket.
-    if (!driver) EXPECT_THROW(hal::can::openSocketCan(name), hal::HalError) << name;
+    if (!driver) {
+      EXPECT_THROW(hal::can::openSocketCan(name), hal::HalError) << name;
+    }
     EXPECT_EQ(planAccepts({{"imu", {{"kind", "socketcan"}, {"interface", name}}}}), driver) << name;
   }
 }
