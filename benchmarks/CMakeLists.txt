@@ -23,3 +23,9 @@ add_executable(bench_campaign bench_campaign.cpp)
 target_link_libraries(bench_campaign PRIVATE nf::bench_devices nf::bench nf::database)
 target_compile_definitions(bench_campaign PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_setup_target(bench_campaign)
+
+# Not Google Benchmark: predicted vs achieved sigma over a 960-trial simulated campaign.
+add_executable(bench_prediction bench_prediction.cpp)
+target_link_libraries(bench_prediction PRIVATE nf::bench_devices nf::bench nf::database)
+target_compile_definitions(bench_prediction PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_setup_target(bench_prediction)

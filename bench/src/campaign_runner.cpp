@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <thread>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -95,6 +96,24 @@ db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double 
   // curves cut the record the same way the live trial did.
   out.notes = nlohmann::json{{"coarse_start_seq", r.coarse_start_seq}, {"fine_start_seq", r.fine_start_seq}}.dump();
   return out;
+}
+
+// What a trial's prediction depends on beyond the plan: the algorithm, the random walk's age at
+// fine start (to 0.1 s: K² × 0.1 s is far below what a report shows) and the motion as driven (its
+// angles to 10 µrad every 0.1 s, which tells a spin-up or a flip 10 ms later apart).
+using PredictionKey = std::tuple<est::Algorithm, long long, std::uint64_t>;
+
+PredictionKey predictionKey(const TrialSettings& settings, const TrialResult& result) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the quantised samples
+  auto mix = [&h](long long v) {
+    for (int i = 0; i < 8; ++i) {
+      h ^= static_cast<std::uint64_t>(v >> (8 * i)) & 0xffU;
+      h *= 1099511628211ULL;
+    }
+  };
+  const est::TableMotion& m = result.fine_motion;
+  for (double t = 0.0; t <= settings.fine_s + 1e-9; t += 0.1) mix(std::llround(m.angle(t) * 1e5));
+  return {settings.algorithm, std::llround(result.fine_start_rrw_age_s * 10.0), h};
 }
 
 std::optional<db::RowId> findResumable(const db::Store& store, const std::string& plan_json) {
@@ -270,9 +289,13 @@ class Runner {
     store_.addEvent(summary_.campaign_id, trial, e);
   }
 
-  double predicted(est::Algorithm a, const TrialSettings& settings) {
-    auto it = predicted_.find(a);
-    if (it == predicted_.end()) it = predicted_.emplace(a, predictedHeadingSigma(settings)).first;
+  /// The trial's own prediction (its motion as driven, its random walk's age). Trials that drove the
+  /// same motion at the same age share one covariance analysis: in a simulated campaign that is
+  /// one per algorithm and move length; on real hardware each trial gets its own.
+  double predicted(const TrialSettings& settings, const TrialResult& result) {
+    const PredictionKey key = predictionKey(settings, result);
+    auto it = predicted_.find(key);
+    if (it == predicted_.end()) it = predicted_.emplace(key, predictedHeadingSigma(settings, result)).first;
     return it->second;
   }
 
@@ -450,12 +473,12 @@ class Runner {
 
   /// Stores a finished trial in one transaction. A store that fails turns the trial into an
   /// internal failure (nothing of it was committed), which the caller marks and retries.
-  bool commit(const db::TrialRow& row, const TrialSpec& spec, const TrialSettings& settings, const std::string& started,
-              TrialResult& result, std::vector<db::EventRecord>& events) {
+  bool commit(const db::TrialRow& row, const TrialSpec& /*spec*/, const TrialSettings& settings,
+              const std::string& started, TrialResult& result, std::vector<db::EventRecord>& events) {
     db::TrialResultRecord record;
     try {
       record.trial_id = row.id;
-      record.result = dbResult(plan_, result, predicted(spec.algorithm, settings), started);
+      record.result = dbResult(plan_, result, predicted(settings, result), started);
       record.series = dbSeries(result.series);
       record.raw_samples = std::move(result.raw);
       record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
@@ -545,7 +568,7 @@ class Runner {
   const RunOptions& options_;
   est::Parameters params_;
   std::vector<TrialSpec> specs_;
-  std::map<est::Algorithm, double> predicted_;
+  std::map<PredictionKey, double> predicted_;
   RunSummary summary_;
   std::vector<std::string> held_;  // locks to release
   int to_run_ = 0;
@@ -563,13 +586,16 @@ TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& par
   s.coarse_s = plan.durations.coarse_s;
   s.fine_s = plan.durations.fine_s;
   s.flip_time_s = plan.two_position.flip_time_s;
+  s.flip_duration_s = plan.two_position.flip_duration_s;
   s.rotation_rate = plan.rotation_rate_deg_s * kDeg;
   s.params = params;
   s.max_tilt = plan.gates.max_tilt_deg * kDeg;
   s.noise_ratio_max = plan.gates.noise_ratio_max;
+  s.max_missing_samples = static_cast<std::uint64_t>(plan.gates.max_missing_samples);
   s.converge_threshold = plan.converge_threshold_deg * kDeg;
   s.motion_timeout_s = plan.devices.turntable.move_timeout_s;
   s.imu_timeout_s = plan.devices.imu.read_timeout_s;
+  s.imu_warmup_s = plan.devices.imu.warmup_s;
   return s;
 }
 

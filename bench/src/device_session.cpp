@@ -62,6 +62,31 @@ std::uint64_t trialSeed(std::uint64_t campaign_seed, int index, int attempt) {
   return z ^ (z >> 31);
 }
 
+// How far the simulated world may run ahead of the trial at speed max (samples). It is also the
+// simulated table's command latency in IMU time: 0.32 s at 200 Hz, 0.64 s at 100 Hz, like a real
+// drive's, and long enough that the producer writes whole batches between hand-overs.
+constexpr std::uint64_t kLockstepWindowSamples = 64;
+
+/// Tells the simulated world how far the trial has read, so the world's lockstep can hold it to a
+/// fixed lead (hal/sim/sim_world.h).
+class LockstepImuSource : public hal::ImuSource {
+ public:
+  LockstepImuSource(hal::ImuSource& inner, hal::sim::SimWorld& world) : inner_(inner), world_(world) {}
+  hal::ReadStatus read(est::ImuSample& sample, double timeout_s) override {
+    const hal::ReadStatus s = inner_.read(sample, timeout_s);
+    if (s == hal::ReadStatus::kSample) world_.noteConsumed(sample.seq + 1);
+    return s;
+  }
+  hal::ImuIntegrity integrity() const override { return inner_.integrity(); }
+  std::optional<hal::ImuStatusReport> lastStatus() const override { return inner_.lastStatus(); }
+  double sampleRate() const override { return inner_.sampleRate(); }
+  std::string identity() const override { return inner_.identity(); }
+
+ private:
+  hal::ImuSource& inner_;
+  hal::sim::SimWorld& world_;
+};
+
 /// Records what crosses a FrameIo into a candump log in memory.
 class LoggingFrameIo : public hal::can::FrameIo {
  public:
@@ -115,14 +140,15 @@ class SimulatedSession : public DeviceSession {
 
     // A stream socketpair carrying struct can_frame records (FdFrameIo reassembles them and reads
     // ahead in blocks). A SEQPACKET pair queues only net.unix.max_dgram_qlen (10) records, so the
-    // two threads would hand over every sample or two; a small stream buffer lets the simulated
-    // IMU run up to about a second ahead (the bench reads the table angle from the sync latch, so
-    // the lead does not bias anything) and the reader take a block per system call.
+    // two threads would hand over every sample or two. At speed max the world's lockstep bounds
+    // the lead (kLockstepWindowSamples); the buffer must hold that whole window, or the producer
+    // would block on the socket before the world reaches the lockstep point. Paced, the world runs
+    // behind the wall and the buffer stays nearly empty.
     int fds[2];
     if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
       throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
     }
-    const int buffer_bytes = 8192;
+    const int buffer_bytes = 65536;
     ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
     tx_ = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
     rx_ = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
@@ -135,6 +161,10 @@ class SimulatedSession : public DeviceSession {
     imu_config.sample_rate = c.sample_rate;
     // At speed max nobody watches the wall clock: 16 samples per write; paced, every sample at once.
     imu_config.samples_per_write = c.speed == 0.0 ? 16 : 1;
+    if (c.speed == 0.0) {
+      hal::sim::SimWorld* world = world_.get();
+      imu_config.source_would_wait = [world] { return world->producerWouldWait(); };
+    }
     hal::can::SimImu::SampleFn next = hal::can::SimImu::fromWorld(*world_);
     for (const SimFault& f : options_.sim_faults) {
       if (f.trial_index != spec.index || attempt != 1) continue;
@@ -169,6 +199,11 @@ class SimulatedSession : public DeviceSession {
     }
     sim_imu_ = std::make_unique<hal::can::SimImu>(*tx_, next, imu_config);
     imu_ = std::make_unique<hal::can::CanImuSource>(*rx, c.sample_rate);
+    if (c.speed == 0.0) {
+      lockstep_imu_ = std::make_unique<LockstepImuSource>(*imu_, *world_);
+      // On only now: the driver's connect() above must not wait for an IMU that is not running.
+      world_->setLockstep(kLockstepWindowSamples);
+    }
     sim_imu_->start();
   }
 
@@ -181,7 +216,7 @@ class SimulatedSession : public DeviceSession {
     if (!world_) return true;  // the next beginTrial builds a fresh simulation
     try {
       est::ImuSample s;
-      if (imu_->read(s, 0.2) != hal::ReadStatus::kSample) {
+      if (imu().read(s, 0.2) != hal::ReadStatus::kSample) {
         why = "simulated IMU still silent";
         return false;
       }
@@ -195,7 +230,10 @@ class SimulatedSession : public DeviceSession {
   }
 
   hal::Turntable& turntable() override { return *table_; }
-  hal::ImuSource& imu() override { return *imu_; }
+  hal::ImuSource& imu() override {
+    if (lockstep_imu_) return *lockstep_imu_;
+    return *imu_;
+  }
   std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
   std::vector<db::DeviceIdentity> identities() const override {
     return {{"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_.name + ")"},
@@ -214,9 +252,12 @@ class SimulatedSession : public DeviceSession {
  private:
   void teardown() {
     // Stop the producer first (it uses the world and the tx end), then the consumer side, then
-    // the table driver (it sends stop) before its server, and the world last.
+    // the table driver (it sends stop) before its server, and the world last. The lockstep goes
+    // off first: the consumer has stopped reading, and a producer waiting for it would never join.
+    if (world_) world_->setLockstep(0);
     if (sim_imu_) sim_imu_->stop();
     sim_imu_.reset();
+    lockstep_imu_.reset();
     imu_.reset();
     logging_.reset();
     rx_.reset();
@@ -238,6 +279,7 @@ class SimulatedSession : public DeviceSession {
   std::unique_ptr<LoggingFrameIo> logging_;
   std::unique_ptr<hal::can::SimImu> sim_imu_;
   std::unique_ptr<hal::can::CanImuSource> imu_;
+  std::unique_ptr<LockstepImuSource> lockstep_imu_;
   std::string bus_log_;
 };
 

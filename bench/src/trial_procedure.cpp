@@ -43,6 +43,7 @@ est::Parameters filterParameters(const TrialSettings& s) {
   p.schedule.duration = s.fine_s;
   p.schedule.rotation_rate = s.rotation_rate;
   p.schedule.flip_time = s.flip_time_s;
+  p.schedule.flip_duration = s.flip_duration_s;
   return p;
 }
 
@@ -74,6 +75,9 @@ void validate(const TrialSettings& s) {
   if (!(s.azimuth >= 0.0 && s.azimuth < 2 * kPi))
     throw std::invalid_argument("trial settings: azimuth must be in [0, 2pi)");
   if (rotates(s.algorithm)) positive(std::abs(s.rotation_rate), "rotation_rate");
+  if (s.algorithm == est::Algorithm::kTwoPosition && !(s.flip_duration_s > 0.0)) {
+    throw std::invalid_argument("trial settings: flip_duration_s must be > 0");
+  }
   if (s.algorithm == est::Algorithm::kTwoPosition && !(s.flip_time_s > 0.0 && s.flip_time_s < s.fine_s)) {
     throw std::invalid_argument("trial settings: flip_time_s must be in (0, fine_s)");
   }
@@ -95,6 +99,8 @@ class AlignmentPipeline {
       coarse_.addSample(sample);
       if (coarse_.complete()) {
         c_coarse_ = coarse_.bodyToNav();
+        // The filter's random-walk prior is the walk's real age: the IMU's time since power-on.
+        params_.schedule.gyro_rrw_age = sample.t + settings_.imu_warmup_s;
         filter_ = std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t,
                                                          sample.table_angle);
         fine_start_t_ = sample.t;
@@ -102,12 +108,16 @@ class AlignmentPipeline {
         fine_start_angle_ = sample.table_angle;
         previous_angle_ = sample.table_angle;
         next_series_t_ = 1.0;
+        motion_t_ = {0.0};
+        motion_angle_ = {0.0};
       }
       return;
     }
     if (fineDone()) return;
     const Eigen::Matrix3d c_before = filter_->bodyToNav();
     filter_->addSample(sample);
+    motion_t_.push_back(sample.t - fine_start_t_);
+    motion_angle_.push_back(sample.table_angle - fine_start_angle_);
     if (settings_.record_east_gyro) {
       if (rotates(settings_.algorithm)) {
         east_.add(sample, previous_angle_, c_before, filter_->bodyToNav(), filter_->gyroDriftEstimate());
@@ -139,6 +149,8 @@ class AlignmentPipeline {
     r.fine_start_seq = fine_start_seq_;
     r.coarse_c_b_n = c_coarse_;
     r.fine_start_table_angle = fine_start_angle_;
+    r.fine_motion = est::TableMotion::sampled(motion_t_, motion_angle_);
+    r.fine_start_rrw_age_s = params_.schedule.gyro_rrw_age;
     if (settings_.record_east_gyro) {
       r.east_rate_compensated = east_.eastRate();
       if (!static_fine_.empty()) r.east_rate_static = est::uncompensatedEastRate(static_fine_, filter_->bodyToNav());
@@ -177,6 +189,8 @@ class AlignmentPipeline {
   double previous_angle_ = 0.0;
   double next_series_t_ = 1.0;
   std::vector<SeriesPoint> series_;
+  std::vector<double> motion_t_;
+  std::vector<double> motion_angle_;
   est::CompensatedEastGyro east_;
   std::vector<est::ImuSample> static_fine_;
 };
@@ -253,7 +267,8 @@ class LiveTrial {
 
   TrialResult run() {
     TrialResult r;
-    const hal::ImuIntegrity integrity_start = imu_.integrity();
+    integrity_start_ = imu_.integrity();
+    const hal::ImuIntegrity& integrity_start = integrity_start_;
     std::vector<std::string> teardown_errors;
     {
       TableTeardown teardown(table_, teardown_errors);
@@ -272,6 +287,7 @@ class LiveTrial {
           event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
         }
         loop();
+        checkMissingSamples(true);
         // A rotating trial ends with a stop that must succeed (a failure fails the trial); one at
         // rest needs none.
         if (rotates(s_.algorithm)) table_.stop();
@@ -337,7 +353,22 @@ class LiveTrial {
     }
   }
 
+  // The stream's losses so far against the plan's limit: checked at every status poll (at least
+  // every poll_interval_s of IMU time) and once more at the end of the trial.
+  void checkMissingSamples(bool final_check) {
+    const std::uint64_t lost = imu_.integrity().dropped_samples - integrity_start_.dropped_samples;
+    if (lost <= s_.max_missing_samples && !final_check) return;
+    GateResult g{"missing-samples", lost <= s_.max_missing_samples, static_cast<double>(lost),
+                 static_cast<double>(s_.max_missing_samples),
+                 std::to_string(lost) + " samples lost from the IMU stream (limit " +
+                     std::to_string(s_.max_missing_samples) + ", gates.max_missing_samples)"};
+    gates_.push_back(g);
+    event("gate", g.name + (g.passed ? " passed: " : " FAILED: ") + g.detail);
+    if (!g.passed) throw TrialFailure{FailureKind::kGate, "gate " + g.name + " failed: " + g.detail};
+  }
+
   void poll(std::uint64_t last_read_seq) {
+    checkMissingSamples(false);
     const hal::TurntableStatus st = table_.status();
     if (table_.linkLosses() != link_losses_start_) {
       throw TrialFailure{FailureKind::kTurntable,
@@ -556,10 +587,17 @@ class LiveTrial {
     if (s_.algorithm == est::Algorithm::kTwoPosition && !flipped_ && pipeline_.inFine() &&
         pipeline_.fineElapsed() >= s_.flip_time_s - 1e-9) {
       flipped_ = true;
+      flip_command_fine_t_ = pipeline_.fineElapsed();
       const double target = est::wrapTwoPi(s_.azimuth + kPi);
       table_.moveTo(target);
       motion_pending_ = true;
       event("command", fmt("flip: move to %.3f deg", target * kRadToDeg));
+    }
+    if (flipped_ && motion_pending_ && pipeline_.fineElapsed() - flip_command_fine_t_ > s_.flip_duration_s + 1e-9) {
+      throw TrialFailure{FailureKind::kTurntable,
+                         fmt("the flip did not end within %.1f s of its command (two_position.flip_duration_s; at "
+                             "%.3f deg)",
+                             s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * kRadToDeg)};
     }
     if (control_.progress && s.t >= next_progress_t_) {
       next_progress_t_ = s.t + 1.0;
@@ -582,6 +620,8 @@ class LiveTrial {
   bool spinning_ = false;
   bool motion_pending_ = false;
   std::uint64_t link_losses_start_ = 0;
+  hal::ImuIntegrity integrity_start_;
+  double flip_command_fine_t_ = 0.0;
   double first_t_ = 0.0;
   double last_t_ = 0.0;
   double last_poll_t_ = 0.0;
@@ -681,6 +721,17 @@ double predictedHeadingSigma(const TrialSettings& settings) {
   options.report_times = {settings.fine_s};
   const std::vector<est::CovariancePoint> points =
       est::analyzeCovariance(est::filterVariantOf(settings.algorithm), filterParameters(settings), options);
+  return points.empty() ? 0.0 : points.back().true_heading_sigma;
+}
+
+double predictedHeadingSigma(const TrialSettings& settings, const TrialResult& trial) {
+  est::Parameters params = filterParameters(settings);
+  params.schedule.gyro_rrw_age = trial.fine_start_rrw_age_s;
+  est::CovarianceOptions options;
+  options.report_times = {settings.fine_s};
+  options.motion = trial.fine_motion;
+  const std::vector<est::CovariancePoint> points =
+      est::analyzeCovariance(est::filterVariantOf(settings.algorithm), params, options);
   return points.empty() ? 0.0 : points.back().true_heading_sigma;
 }
 

@@ -104,7 +104,7 @@ std::vector<CovariancePoint> analyzeCovariance(FilterVariant variant, const Para
   const int nt = stateCount(truth_model);
   const int nf = stateCount(filter_model);
   const int nz = nt + nf;
-  const TableMotion motion = motionOf(variant, sched);
+  const TableMotion motion = options.motion ? *options.motion : motionOf(variant, sched);
   const bool with_ext = usesExtendedObservation(variant);
   const Eigen::Matrix3d c_r_n = dcmFromEuler(options.table_heading, options.table_pitch, options.table_roll);
   const Eigen::Vector3d omega_ie = earthRateNed(params.site.latitude);
@@ -125,20 +125,26 @@ std::vector<CovariancePoint> analyzeCovariance(FilterVariant variant, const Para
   Eigen::MatrixXd h_vel_f = Eigen::MatrixXd::Zero(2, nf);
   h_vel_f.block<2, 2>(0, kVelocity).setIdentity();
 
-  // Augmented update: x_hat ← (I − K H_f) x_hat + K (H_t x_t + v).
+  // Augmented update: x_hat ← (I − K H_f) x_hat + K (H_t x_t + v), i.e. z ← U z with
+  // U = I + E M, E = [0; K] (nz × m), M = [H_t, −H_f] (m × nz). With m = 2 or 3 measurements
+  // U P Uᵀ = P + E (M P) + (M P)ᵀ Eᵀ + E (M P Mᵀ) Eᵀ costs O(m nz²) instead of the O(nz³) of the
+  // dense product, which dominated the analysis (a trial's prediction runs one per trial).
   auto augmentedUpdate = [&](const Eigen::MatrixXd& k, const Eigen::MatrixXd& h_t, const Eigen::MatrixXd& h_f,
                              const Eigen::MatrixXd& r_true) {
-    Eigen::MatrixXd u = Eigen::MatrixXd::Identity(nz, nz);
-    u.bottomLeftCorner(nf, nt) = k * h_t;
-    u.bottomRightCorner(nf, nf) -= k * h_f;
-    Eigen::MatrixXd next = u * p_z * u.transpose();
-    next.bottomRightCorner(nf, nf) += k * r_true * k.transpose();
-    p_z = 0.5 * (next + next.transpose());
+    const Eigen::MatrixXd mp = h_t * p_z.topRows(nt) - h_f * p_z.bottomRows(nf);  // M P (m × nz)
+    const Eigen::MatrixXd mpm = mp.leftCols(nt) * h_t.transpose() - mp.rightCols(nf) * h_f.transpose();
+    const Eigen::MatrixXd kmp = k * mp;  // the non-zero rows of E M P (nf × nz)
+    p_z.bottomRows(nf) += kmp;
+    p_z.rightCols(nf) += kmp.transpose();
+    p_z.bottomRightCorner(nf, nf) += k * (mpm + r_true) * k.transpose();
+    p_z = 0.5 * (p_z + p_z.transpose()).eval();
   };
 
   std::map<long long, StepModels> cache;
   auto modelsAt = [&](double alpha) -> const StepModels& {
-    const long long key = std::llround(wrapTwoPi(alpha) * 1e9);
+    // 1 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's
+    // resolution, and a µrad of attitude changes F and Q far below anything the analysis reports.
+    const long long key = std::llround(wrapTwoPi(alpha) * 1e6);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     const Eigen::Matrix3d c_b_n = c_r_n * rotZ(alpha);

@@ -1,5 +1,6 @@
 #include "nf/estimation/error_state_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -87,7 +88,11 @@ Eigen::MatrixXd initialCovariance(ErrorModel model, const Parameters& params, co
   if (model != ErrorModel::kNav5) {
     if (sources.accel_bias) d.segment<2>(kAccelBias).setConstant(sq(params.imu.accel.bias_sigma));
     if (sources.gyro_bias) d.segment<3>(kGyroBias).setConstant(sq(params.imu.gyro.bias_sigma));
-    // ε_r starts at zero (its initial value is lumped into ε_b); ε_m starts stationary.
+    // ε_r starts at zero at power-on (its turn-on value is lumped into ε_b) and has walked for
+    // schedule.gyro_rrw_age by the start of fine alignment; ε_m starts stationary.
+    if (sources.gyro_rrw) {
+      d.segment<3>(kGyroRrw).setConstant(sq(params.imu.gyro.rrw) * std::max(0.0, params.schedule.gyro_rrw_age));
+    }
     if (sources.markov_initial) d.segment<3>(kGyroMarkov).setConstant(sq(params.imu.gyro.markov_sigma));
   }
   return d.asDiagonal();

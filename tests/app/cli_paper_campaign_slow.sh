@@ -8,6 +8,8 @@
 #    significantly worse or better than the plain rotation predicts);
 #  - each algorithm's predicted true-error sigma inside the 99 % chi-square band of its RMS
 #    (99 % per algorithm so that the four checks together hold with ~96 % for a correct model).
+#  - determinism: a second run of the same plan gives the identical report (every RMS, band and
+#    prediction to the last printed digit; docs/bench.md "Determinism").
 # Label: slow.
 set -u
 . "$(dirname "$0")/lib.sh"
@@ -41,4 +43,9 @@ print(f"ordering fixed > two-position > continuous: {order}")
 print(f"continuous-ext rms {e:.4f} in the 99% region [{lo:.4f}, {hi:.4f}] of continuous's predicted sigma: {band}")
 sys.exit(0 if ok and order and band else 1)
 PY
+"$NFBENCH" run --campaign "$plan" --sim --db "$tmp/paper2.db" --quiet --no-raw >"$tmp/out2" 2>"$tmp/err2" ||
+  fail "second run exited $?: $(cat "$tmp/err2")"
+"$NFBENCH" report --db "$tmp/paper2.db" --format csv >"$tmp/report2.csv" || fail "second report exited $?"
+cmp -s "$tmp/report.csv" "$tmp/report2.csv" ||
+  fail "the same plan gave another report: $(diff "$tmp/report.csv" "$tmp/report2.csv" | head -4)"
 finish cli_paper_campaign_slow

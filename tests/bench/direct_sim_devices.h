@@ -2,8 +2,10 @@
 // Test seam: the hal interfaces straight onto a SimWorld, without Modbus or CAN, so the trial
 // procedure's logic (phases, gates, failures) can be unit-tested in isolation. The integration
 // tests run the same procedure through the real protocol stacks.
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include "nf/hal/hal_error.h"
 #include "nf/hal/imu_source.h"
@@ -73,6 +75,11 @@ class DirectSimImu : public hal::ImuSource {
   hal::ReadStatus read(est::ImuSample& sample, double) override {
     if (silent_after && produced_ >= *silent_after) return hal::ReadStatus::kTimeout;
     sample = world_.nextSample();
+    // A sample lost on the way: the world made it, the reader never sees it (a counter gap).
+    while (std::find(lost_seqs.begin(), lost_seqs.end(), sample.seq) != lost_seqs.end()) {
+      ++dropped_;
+      sample = world_.nextSample();
+    }
     sample.table_angle = 0.0;  // an IMU does not know the table
     ++produced_;
     if (on_sample) on_sample(produced_);
@@ -81,6 +88,7 @@ class DirectSimImu : public hal::ImuSource {
   hal::ImuIntegrity integrity() const override {
     hal::ImuIntegrity i;
     i.samples = produced_;
+    i.dropped_samples = dropped_;
     return i;
   }
   std::optional<hal::ImuStatusReport> lastStatus() const override { return std::nullopt; }
@@ -88,11 +96,13 @@ class DirectSimImu : public hal::ImuSource {
   std::string identity() const override { return "direct sim imu"; }
 
   std::optional<std::uint64_t> silent_after;
+  std::vector<std::uint64_t> lost_seqs;
   std::function<void(std::uint64_t)> on_sample;
 
  private:
   hal::sim::SimWorld& world_;
   std::uint64_t produced_ = 0;
+  std::uint64_t dropped_ = 0;
 };
 
 }  // namespace nf::bench::testing

@@ -2,6 +2,7 @@
 // estimates it produces against the world's truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
@@ -10,7 +11,9 @@
 
 #include "direct_sim_devices.h"
 #include "nf/bench/trial_procedure.h"
+#include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
 
 namespace nf::bench {
 namespace {
@@ -109,6 +112,84 @@ TEST(TrialProcedure, TwoPositionFlipsHalfATurnAtTheFlipTime) {
   const std::uint64_t flip_seq = r.fine_start_seq + 3000;  // 30 s at 100 Hz
   EXPECT_NEAR(est::wrapTwoPi(r.raw.at(flip_seq - r.raw.front().seq - 10).table_angle), 60.0 * kDeg, 1e-5);
   EXPECT_TRUE(r.heading_error.has_value());
+}
+
+TEST(TrialProcedure, AFlipSlowerThanFlipDurationFailsTheTrial) {
+  // The simulated table turns 180 deg in about 6 s; 2 s is not enough, 18 s is.
+  for (const double allowed_s : {2.0, 18.0}) {
+    hal::sim::SimWorld w(world(4));
+    DirectSimTurntable table(w);
+    DirectSimImu imu(w);
+    TrialSettings s = settings(est::Algorithm::kTwoPosition, 60.0);
+    s.flip_duration_s = allowed_s;
+    const TrialResult r = runTrial(s, table, imu);
+    if (allowed_s < 6.0) {
+      EXPECT_EQ(r.status, RunStatus::kFailed);
+      EXPECT_EQ(r.failure, FailureKind::kTurntable);
+      EXPECT_NE(r.reason.find("flip did not end within 2.0 s"), std::string::npos) << r.reason;
+      EXPECT_NE(r.reason.find("two_position.flip_duration_s"), std::string::npos) << r.reason;
+    } else {
+      EXPECT_EQ(r.status, RunStatus::kFinished) << r.reason;
+    }
+  }
+}
+
+TEST(TrialProcedure, LostSamplesBeyondTheGateFailTheTrialWithTheCount) {
+  for (const std::uint64_t limit : {2u, 3u}) {
+    hal::sim::SimWorld w(world(5));
+    DirectSimTurntable table(w);
+    DirectSimImu imu(w);
+    imu.lost_seqs = {4000, 4500, 5000};  // during coarse and fine alignment
+    TrialSettings s = settings(est::Algorithm::kFixed, 0.0);
+    s.max_missing_samples = limit;
+    const TrialResult r = runTrial(s, table, imu);
+    const auto gate =
+        std::find_if(r.gates.begin(), r.gates.end(), [](const GateResult& g) { return g.name == "missing-samples"; });
+    ASSERT_NE(gate, r.gates.end());
+    EXPECT_EQ(gate->value, 3.0);
+    EXPECT_EQ(gate->limit, static_cast<double>(limit));
+    if (limit < 3) {
+      EXPECT_EQ(r.status, RunStatus::kFailed);
+      EXPECT_EQ(r.failure, FailureKind::kGate);
+      EXPECT_NE(r.reason.find("3 samples lost"), std::string::npos) << r.reason;
+      EXPECT_NE(r.reason.find("gates.max_missing_samples"), std::string::npos) << r.reason;
+    } else {
+      EXPECT_EQ(r.status, RunStatus::kFinished) << r.reason;
+      EXPECT_TRUE(gate->passed);
+    }
+  }
+}
+
+TEST(TrialProcedure, TheTrialRecordsItsDrivenMotionAndTheRandomWalksAge) {
+  hal::sim::SimWorld w(world(7));
+  DirectSimTurntable table(w);
+  DirectSimImu imu(w);
+  TrialSettings s = settings(est::Algorithm::kTwoPosition, 90.0);
+  s.imu_warmup_s = 100.0;
+  const TrialResult r = runTrial(s, table, imu);
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  // The world's clock starts at power-on; fine alignment starts after the move, settle and coarse.
+  const double fine_start_t = r.raw.at(r.fine_start_seq - r.raw.front().seq).t - 0.01;
+  EXPECT_NEAR(r.fine_start_rrw_age_s, 100.0 + fine_start_t, 1e-9);
+  EXPECT_GT(fine_start_t, s.settle_s + s.coarse_s);
+  // At rest before the flip, half a turn after it, in between while it turns.
+  EXPECT_NEAR(r.fine_motion.angle(29.0), 0.0, 1e-5);
+  EXPECT_NEAR(r.fine_motion.angle(59.0), units::kPi, 1e-5);
+  EXPECT_GT(r.fine_motion.angle(33.0), 0.1);
+  EXPECT_LT(r.fine_motion.angle(33.0), units::kPi - 0.1);
+  // The prediction for this trial differs from the ideal schedule's (a 6 s flip instead of 18 s,
+  // and the walk's age) and is what covariance analysis gives for the recorded motion.
+  const double ideal = predictedHeadingSigma(s);
+  const double own = predictedHeadingSigma(s, r);
+  EXPECT_GT(std::abs(own - ideal), 1e-4 * ideal);
+  est::Parameters p = s.params;
+  p.schedule.duration = s.fine_s;
+  p.schedule.flip_time = s.flip_time_s;
+  p.schedule.gyro_rrw_age = r.fine_start_rrw_age_s;
+  est::CovarianceOptions o;
+  o.report_times = {s.fine_s};
+  o.motion = r.fine_motion;
+  EXPECT_DOUBLE_EQ(own, est::analyzeCovariance(est::FilterVariant::kTwoPosition, p, o).back().true_heading_sigma);
 }
 
 TEST(TrialProcedure, TiltGateFailsAndSaysWhy) {

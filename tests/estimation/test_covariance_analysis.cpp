@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -186,4 +187,79 @@ TEST(CovarianceAnalysis, RefusesReportTimesOutsideTheSchedule) {
   CovarianceOptions opt;
   opt.report_times = {700};
   EXPECT_THROW(analyzeCovariance(FilterVariant::kContinuous, Parameters::reference(), opt), std::invalid_argument);
+}
+
+// A recorded (sampled) motion that is the ideal profile, sampled at the IMU's 100 Hz, gives the
+// ideal profile's figures: the sampled path and the angle buckets change nothing.
+TEST(CovarianceAnalysis, ASampledMotionEqualToTheIdealProfileGivesTheSameSigma) {
+  Parameters p = Parameters::reference();
+  p.schedule.duration = 120.0;
+  p.schedule.flip_time = 50.0;
+  p.schedule.flip_duration = 10.0;
+  p.schedule.rotation_rate = nf::units::degToRad(10.0);
+  for (const FilterVariant v :
+       {FilterVariant::kTwoPosition, FilterVariant::kContinuous, FilterVariant::kContinuousExtPaper}) {
+    const TableMotion ideal = v == FilterVariant::kTwoPosition
+                                  ? TableMotion::twoPosition(p.schedule.flip_time, p.schedule.flip_duration)
+                                  : TableMotion::continuous(p.schedule.rotation_rate);
+    std::vector<double> t, a;
+    for (int k = 0; k <= 12000; ++k) {
+      t.push_back(k * 0.01);
+      a.push_back(ideal.angle(k * 0.01));
+    }
+    CovarianceOptions ideal_opt;
+    ideal_opt.report_times = {120.0};
+    CovarianceOptions sampled_opt = ideal_opt;
+    sampled_opt.motion = TableMotion::sampled(t, a);
+    const CovariancePoint want = analyzeCovariance(v, p, ideal_opt).back();
+    const CovariancePoint got = analyzeCovariance(v, p, sampled_opt).back();
+    EXPECT_NEAR(got.true_heading_sigma, want.true_heading_sigma, 1e-6 * want.true_heading_sigma)
+        << filterVariantName(v);
+    EXPECT_NEAR(got.filter_heading_sigma, want.filter_heading_sigma, 1e-6 * want.filter_heading_sigma)
+        << filterVariantName(v);
+  }
+}
+
+// The rate random walk's initial value after `age` seconds has variance K²·age and, like the
+// turn-on bias, is constant unless driven: to every filter (whose drift states are integrators
+// summed by the same observation) and to the truth it is the same as a turn-on bias of variance
+// σ_b² + K²·age. An independent route to the same figures.
+TEST(CovarianceAnalysis, TheRandomWalksAgeActsAsExtraTurnOnBias) {
+  const double age = 3600.0;
+  for (const FilterVariant v : {FilterVariant::kFixed5, FilterVariant::kTwoPosition, FilterVariant::kContinuous}) {
+    Parameters aged = Parameters::reference();
+    aged.schedule.duration = 300.0;
+    aged.schedule.flip_time = 150.0;
+    aged.schedule.gyro_rrw_age = age;
+    Parameters biased = aged;
+    biased.schedule.gyro_rrw_age = 0.0;
+    biased.imu.gyro.bias_sigma = std::hypot(aged.imu.gyro.bias_sigma, aged.imu.gyro.rrw * std::sqrt(age));
+    CovarianceOptions opt;
+    opt.report_times = {300.0};
+    const CovariancePoint a = analyzeCovariance(v, aged, opt).back();
+    const CovariancePoint b = analyzeCovariance(v, biased, opt).back();
+    // 1e-7: the two routes round differently over 7 500 steps (seen: 2e-9 relative).
+    EXPECT_NEAR(a.true_heading_sigma, b.true_heading_sigma, 1e-7 * b.true_heading_sigma) << filterVariantName(v);
+    EXPECT_NEAR(a.filter_heading_sigma, b.filter_heading_sigma, 1e-7 * b.filter_heading_sigma) << filterVariantName(v);
+    // And an hour of walk matters: the fixed filter's true error grows with the drift it ignores.
+    Parameters fresh = aged;
+    fresh.schedule.gyro_rrw_age = 0.0;
+    if (v == FilterVariant::kFixed5) {
+      EXPECT_GT(a.true_heading_sigma, 1.2 * analyzeCovariance(v, fresh, opt).back().true_heading_sigma);
+    }
+  }
+}
+
+TEST(TableMotion, SampledMotionInterpolatesAndHoldsItsEnds) {
+  const TableMotion m = TableMotion::sampled({0.0, 1.0, 3.0}, {0.0, 0.5, 0.5});
+  EXPECT_DOUBLE_EQ(m.angle(-1.0), 0.0);
+  EXPECT_DOUBLE_EQ(m.angle(0.5), 0.25);
+  EXPECT_DOUBLE_EQ(m.angle(2.0), 0.5);
+  EXPECT_DOUBLE_EQ(m.angle(9.0), 0.5);
+  EXPECT_DOUBLE_EQ(m.rate(0.5), 0.5);
+  EXPECT_DOUBLE_EQ(m.rate(2.0), 0.0);
+  EXPECT_EQ(m.breakpoints(0.5, 3.0), std::vector<double>({1.0}));
+  EXPECT_THROW(TableMotion::sampled({0.0, 0.0}, {0.0, 1.0}), std::invalid_argument);
+  EXPECT_THROW(TableMotion::sampled({0.0, 1.0}, {0.0}), std::invalid_argument);
+  EXPECT_THROW(TableMotion::sampled({}, {}), std::invalid_argument);
 }

@@ -21,7 +21,10 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_session.h"
 #include "nf/database/store.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
@@ -157,6 +160,38 @@ TEST_F(GuiTest, SimulatedCampaignStartedFromTheUiMatchesTheStoredReport) {
   EXPECT_GT(window.livePanel()->samplesShown(), 0u);
   EXPECT_LT(window.livePanel()->samplesShown(), window.livePanel()->samplesSeen());
   EXPECT_TRUE(window.livePanel()->trialLabel().startsWith("trial 4 of 4"));
+}
+
+// The desktop app runs a campaign through the same device session as `nfbench run`, and the
+// simulated world's lockstep makes it deterministic: the same plan run from the window and run
+// headless gives every trial's heading error and σ to the last bit.
+TEST_F(GuiTest, ACampaignRunFromTheWindowEqualsTheHeadlessRunBitForBit) {
+  MainWindow window(options_);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+
+  const nf::bench::CampaignPlan plan = nf::bench::loadCampaignPlan(kTinyCampaign.toStdString());
+  const nf::est::Parameters params = nf::bench::planParameters(plan, NF_TEST_DATA_DIR);
+  nf::db::Store headless = nf::db::Store::open(dir_.filePath("headless.db").toStdString());
+  auto session = nf::bench::openDeviceSession(plan, params, NF_TEST_DATA_DIR, true);
+  const nf::bench::RunSummary summary = nf::bench::runCampaign(plan, headless, *session, {});
+  ASSERT_EQ(summary.finished_total, 4);
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store gui = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const auto gui_trials = gui.finishedTrials(gui.campaigns().back().id);
+  const auto cli_trials = headless.finishedTrials(summary.campaign_id);
+  ASSERT_EQ(gui_trials.size(), 4u);
+  ASSERT_EQ(cli_trials.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(gui_trials[i].row.index, cli_trials[i].row.index);
+    EXPECT_EQ(gui_trials[i].result.heading_error_deg, cli_trials[i].result.heading_error_deg);
+    EXPECT_EQ(gui_trials[i].result.heading_sigma_deg, cli_trials[i].result.heading_sigma_deg);
+  }
 }
 
 TEST_F(GuiTest, EmergencyStopStopsTheSimulatedTable) {

@@ -101,6 +101,7 @@ void SimImu::loop() {
   std::uint64_t burst_left = 0;
   try {
     while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
+      if (config_.source_would_wait && !pending_.empty() && config_.source_would_wait()) flush();
       const est::ImuSample s = next_();
       ++produced_;
       std::uint64_t drop = 0;

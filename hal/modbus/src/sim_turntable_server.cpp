@@ -36,6 +36,10 @@ constexpr auto kAcceptPause = std::chrono::milliseconds(100);
 constexpr std::size_t kMbapHeaderBytes = 7;
 constexpr int kTickUs = 10000;    // watchdog and scheduled-fault resolution (wall time)
 constexpr int kRtuBaud = 115200;  // nominal: a pty ignores the line speed
+// How long a request waits for the world's lockstep point. The consumer's own requests find it at
+// once (the world fills its window while the consumer waits for the reply); a request from another
+// thread (a monitor, a GUI) may not, and is then served at the world's current time.
+constexpr std::chrono::milliseconds kLockstepWaitLimit{250};
 
 modbus_t* mb(void* p) {
   return static_cast<modbus_t*>(p);
@@ -75,6 +79,27 @@ int mapSize(const RegisterProfile& p, RegisterTable table) {
 
 bool covers(const RegisterSpec& s, std::uint16_t first, int n) {
   return n > 0 && first <= s.lastAddress() && int(s.address) < int(first) + n;
+}
+
+// Whether a request acts on or observes the table's motion, and so must be served at the world's
+// lockstep point. The heartbeat (watchdog counter only) runs on wall time and does not; neither
+// does an emergency stop, which acts at once whatever the lockstep says.
+bool needsLockstepPoint(const RegisterProfile& p, std::uint8_t function, std::uint16_t first, int n,
+                        const std::uint8_t* req, int length, int off) {
+  if (function == function_code::kReadInputRegisters) return true;
+  if (function != function_code::kWriteSingleRegister && function != function_code::kWriteMultipleRegisters) {
+    return false;
+  }
+  if (n == 1 && first == p.watchdog_counter.address) return false;
+  if (covers(p.command, first, n)) {
+    const int at =
+        function == function_code::kWriteSingleRegister ? off + 3 : off + 6 + 2 * (p.command.address - first);
+    if (at + 1 < length) {
+      const auto cmd = static_cast<std::uint16_t>((req[at] << 8) | req[at + 1]);
+      if (cmd == static_cast<std::uint16_t>(TurntableCommand::kEmergencyStop)) return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -437,6 +462,9 @@ bool SimTurntableServer::handle(int fd, const std::uint8_t* req, int length) {
   if (fault && fault->action == FaultAction::kException) {
     modbus_reply_exception(ctx, req, fault->exception_code);
     return true;
+  }
+  if (needsLockstepPoint(profile_, function, first, n, req, length, off)) {
+    if (!world_.awaitLockstepPoint(kLockstepWaitLimit)) ++lockstep_misses_;
   }
 
   std::lock_guard<std::mutex> lock(mutex_);

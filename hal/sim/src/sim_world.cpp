@@ -1,5 +1,6 @@
 #include "nf/hal/sim/sim_world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -47,12 +48,76 @@ SimWorld::SimWorld(const SimWorldConfig& config)
   knots_.reserve(64);
 }
 
+bool SimWorld::mayProduceLocked() {
+  if (lead_window_ == 0) return true;
+  const std::uint64_t ahead = produced_ - std::min(produced_, consumed_);
+  if (ahead >= lead_window_) {
+    refilling_ = true;
+    return false;
+  }
+  // Hysteresis: after a full window, wait until half of it is consumed, so producer and consumer
+  // hand over every lead_window/2 samples instead of every sample. A server waiting for the
+  // lockstep point needs the window full, so it overrides the pause.
+  if (refilling_ && lockstep_awaiters_ == 0 && ahead > lead_window_ / 2) return false;
+  refilling_ = false;
+  return true;
+}
+
+bool SimWorld::producerWouldWait() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (lead_window_ == 0) return false;
+  const std::uint64_t ahead = produced_ - std::min(produced_, consumed_);
+  return ahead >= lead_window_ || (refilling_ && lockstep_awaiters_ == 0 && ahead > lead_window_ / 2);
+}
+
+void SimWorld::setLockstep(std::uint64_t lead_window) {
+  if (lead_window == 1) throw std::invalid_argument("SimWorld: a lockstep window needs at least 2 samples");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    lead_window_ = lead_window;
+    refilling_ = false;
+  }
+  lockstep_cv_.notify_all();
+}
+
+std::uint64_t SimWorld::lockstepWindow() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lead_window_;
+}
+
+void SimWorld::noteConsumed(std::uint64_t count) {
+  bool wake = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (count <= consumed_) return;
+    consumed_ = count;
+    wake = producer_waiting_;
+  }
+  if (wake) lockstep_cv_.notify_all();
+}
+
+bool SimWorld::awaitLockstepPoint(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (lead_window_ == 0) return true;
+  ++lockstep_awaiters_;
+  lockstep_cv_.notify_all();  // a producer pausing on the hysteresis must fill the window now
+  const bool at_point = lockstep_cv_.wait_for(
+      lock, timeout, [this] { return lead_window_ == 0 || produced_ >= consumed_ + lead_window_; });
+  --lockstep_awaiters_;
+  return at_point;
+}
+
 est::ImuSample SimWorld::nextSample() {
   est::ImuSample sample;
   double speed = 0.0;
   std::chrono::steady_clock::time_point due;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!mayProduceLocked()) {
+      producer_waiting_ = true;
+      lockstep_cv_.wait(lock, [this] { return mayProduceLocked(); });
+      producer_waiting_ = false;
+    }
     // The same end time the simulator computes from its counter, (seq + 1) / rate, bit for bit.
     const double t_end = (std::round(imu_.time() * config_.sample_rate) + 1.0) / config_.sample_rate;
     knots_.clear();
@@ -61,6 +126,8 @@ est::ImuSample SimWorld::nextSample() {
     sample = imu_.nextDriven(knots_.data(), knots_.size());
     latch_.position = table_.state().position;
     latch_.sync_counter = static_cast<std::uint32_t>(sample.seq);
+    ++produced_;
+    if (lockstep_awaiters_ > 0) lockstep_cv_.notify_all();
     speed = speed_;
     if (speed > 0.0) {
       due = pace_origin_wall_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

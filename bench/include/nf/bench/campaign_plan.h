@@ -77,6 +77,10 @@ struct ImuConfig {
   std::string file;               ///< candump only (required): `candump -l` log to replay
   double sample_rate_hz = 100.0;  ///< IMU output rate, [1, 10000]
   double read_timeout_s = 1.0;    ///< no sample for this long is a device error, (0, 60]
+  /// How long the IMU had run when its sample counter read zero [s], [0, 1e7]: a sample's time
+  /// since power-on is this plus its counter time (the rate random walk's age, which the filter's
+  /// prior and the trial's prediction use). 0 for an IMU whose counter starts at power-on.
+  double warmup_s = 0.0;
   bool operator==(const ImuConfig& o) const;
 };
 

@@ -14,6 +14,7 @@
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
+#include "nf/estimation/table_motion.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
 
@@ -21,16 +22,22 @@ namespace nf::bench {
 
 struct TrialSettings {
   est::Algorithm algorithm = est::Algorithm::kFixed;
-  double azimuth = 0.0;                        ///< table position of the trial [rad], [0, 2π)
-  double settle_s = 2.0;                       ///< IMU time at rest after in_position, before the gates
-  double coarse_s = 144.0;                     ///< coarse alignment (continuous: while rotating)
-  double fine_s = 600.0;                       ///< fine alignment
-  double flip_time_s = 300.0;                  ///< two-position: flip command, from the start of fine alignment
+  double azimuth = 0.0;        ///< table position of the trial [rad], [0, 2π)
+  double settle_s = 2.0;       ///< IMU time at rest after in_position, before the gates
+  double coarse_s = 144.0;     ///< coarse alignment (continuous: while rotating)
+  double fine_s = 600.0;       ///< fine alignment
+  double flip_time_s = 300.0;  ///< two-position: flip command, from the start of fine alignment
+  /// two-position: time the flip may take from its command; the table turns at its own move
+  /// limits, and a flip that has not ended by then fails the trial (and the ideal prediction,
+  /// before any trial, assumes a flip of this length)
+  double flip_duration_s = 18.0;
   double rotation_rate = 0.17453292519943295;  ///< continuous [rad/s]
   /// The filters' model: error model, site, tuning; schedule is filled from the fields above.
   est::Parameters params = est::Parameters::reference();
-  double max_tilt = 0.0174532925199433;               ///< gate [rad]
-  double noise_ratio_max = 2.0;                       ///< gate: measured per-sample gyro noise / model ARW
+  double max_tilt = 0.0174532925199433;  ///< gate [rad]
+  double noise_ratio_max = 2.0;          ///< gate: measured per-sample gyro noise / model ARW
+  /// gate: samples the IMU stream may lose (gaps in its counter) over the trial; one more fails it
+  std::uint64_t max_missing_samples = 0;
   double converge_threshold = 0.0017453292519943296;  ///< [rad] for the time-to-converge figure
   /// Heading of the table's zero mark to score against (truth or surveyed); none: the runner
   /// scores later against the mean of trials.
@@ -38,6 +45,11 @@ struct TrialSettings {
   double motion_timeout_s = 120.0;  ///< IMU time allowed for a move or a spin-up
   double imu_timeout_s = 2.0;       ///< wall time without a sample before the IMU counts as silent
   double poll_interval_s = 5.0;     ///< IMU time between status polls at the latest (fault detection)
+  /// How long the IMU had been powered when its sample counter read zero [s]. A sample's time since
+  /// power-on is this plus its counter time; at the start of fine alignment that is the age of the
+  /// gyros' rate random walk (est::AlignmentSchedule::gyro_rrw_age). 0 for the simulated IMU,
+  /// whose counter starts at power-on.
+  double imu_warmup_s = 0.0;
   bool record_raw = true;
   bool record_east_gyro = true;  ///< equivalent east gyro series for the Allan curves
   /// Put the table angle on samples through the sync latch (when the table has one). Off for a
@@ -111,6 +123,10 @@ struct TrialResult {
   /// Stop or heartbeat-off commands of the teardown that failed (the link was gone; the table's
   /// own watchdog stops it then). Each one is also reported as a "fault" event.
   int teardown_failures = 0;
+  /// The table's angle over fine alignment as driven (time and angle from its start), and the
+  /// gyros' rate-random-walk age at that start: what the trial's prediction is computed for.
+  est::TableMotion fine_motion;
+  double fine_start_rrw_age_s = 0.0;
 };
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
@@ -149,7 +165,12 @@ TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::
 TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est::ImuSample>& raw,
                            std::uint64_t coarse_start_seq);
 
-/// The predicted 1σ heading error (true error, docs/theory.md §7.4) of an algorithm after fine_s.
+/// The predicted 1σ heading error (true error, docs/theory.md §7.4) of an algorithm after fine_s,
+/// for the ideal schedule: the rotation or flip starting with fine alignment, the flip at the
+/// plan's flip duration, the random walk starting at fine start. For planning, before any trial.
 double predictedHeadingSigma(const TrialSettings& settings);
+/// The same for the trial that ran: the table motion it drove (spin-up, flip, command latency) and
+/// the rate random walk's age at its fine start.
+double predictedHeadingSigma(const TrialSettings& settings, const TrialResult& trial);
 
 }  // namespace nf::bench

@@ -4,6 +4,7 @@
 // (§7.4: augmented truth/filter vector, truth = 19 states with the exact per-turn gyro
 // integral), which exposes filters that ignore error sources (the 5-state fixed filter).
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/error_state_model.h"
 #include "nf/estimation/parameters.h"
+#include "nf/estimation/table_motion.h"
 
 namespace nf::est {
 
@@ -39,6 +41,9 @@ struct CovarianceOptions {
   ErrorSources truth_sources = ErrorSources::all();
   /// Times [s] at which to report, each rounded to the nearest filter step; must be ≤ duration.
   std::vector<double> report_times;
+  /// The table motion over fine alignment (time from its start); default: the variant's ideal
+  /// profile from params.schedule. A trial's prediction passes the motion it actually drove.
+  std::optional<TableMotion> motion;
 };
 
 struct CovariancePoint {

@@ -56,6 +56,11 @@ struct AlignmentSchedule {
   double rotation_rate = 0.0;   ///< continuous rotation rate ω0 [rad/s]
   double flip_time = 300.0;     ///< two-position: start of the 180° turn T1 [s]
   double flip_duration = 18.0;  ///< two-position: duration of the turn [s]
+  /// How long the gyros' rate random walk has been running when fine alignment starts [s]: the
+  /// IMU's time since power-on. The walk starts at zero at power-on, so at fine start each axis
+  /// carries K²·age of variance on top of the turn-on bias; it is the ε_r prior of the filter and
+  /// of the truth model alike (docs/theory.md §7.3). 0: the walk starts with fine alignment.
+  double gyro_rrw_age = 0.0;
 };
 
 struct Parameters {

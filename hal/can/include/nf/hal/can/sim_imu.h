@@ -48,6 +48,9 @@ struct SimImuConfig {
   /// Samples written per system call. 1 (the default) sends each sample as it is made; more
   /// trades latency for throughput when the consumer reads as fast as it can (speed "max").
   std::size_t samples_per_write = 1;
+  /// When set and true before a sample is asked for, the source is about to wait for the consumer
+  /// (the world's lockstep): the batch so far is written first, or both sides would wait forever.
+  std::function<bool()> source_would_wait;
 };
 
 class SimImu {

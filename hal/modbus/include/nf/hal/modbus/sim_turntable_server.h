@@ -98,6 +98,9 @@ class SimTurntableServer {
   // --- observation (tests) ---
   /// Requests received with `function` that covered `address` (counted before any fault applies).
   std::uint64_t requestCount(int function, int address) const;
+  /// Requests that gave up waiting for the world's lockstep point and were served at its current
+  /// time (0 in a deterministic run: a non-zero count says why two runs could differ).
+  std::uint64_t lockstepMisses() const { return lockstep_misses_; }
   std::size_t clientCount() const;
   /// TCP connections closed at once because the server already had its maximum of clients.
   std::uint64_t refusedConnections() const;
@@ -144,6 +147,7 @@ class SimTurntableServer {
   std::mutex watchdog_mutex_;
   std::condition_variable watchdog_cv_;
   std::atomic<bool> running_{false};
+  std::atomic<std::uint64_t> lockstep_misses_{0};
 
   mutable std::mutex mutex_;  // guards everything below and the mapping
   std::condition_variable cv_;

@@ -7,7 +7,15 @@
 // Time: a virtual clock advanced by nextSample(), one IMU period per call. At speed 0 ("max") it
 // runs as fast as the IMU emulator is read; at speed N it is paced so that virtual time runs N
 // times wall time. Thread-safe: the Modbus server thread and the IMU emulator thread share it.
+//
+// Lockstep (speed max): the consumer reports how many samples it has taken (noteConsumed), the
+// world never produces more than `lead_window` samples beyond that, and the simulated server
+// applies commands and serves status only at the lockstep point, where the world is exactly
+// `lead_window` samples ahead of the consumer (awaitLockstepPoint). A command issued after
+// consuming sample k therefore acts at the end of sample k + lead_window, whatever the thread
+// timing: the same seed gives the same trial, bit for bit. Paced runs keep wall-time behaviour.
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -54,6 +62,17 @@ class SimWorld {
     return fn(table_);
   }
   TableState tableState() const;
+
+  /// Switch the lockstep on (`lead_window` samples, >= 2) or off (0). Off wakes a waiting producer.
+  void setLockstep(std::uint64_t lead_window);
+  std::uint64_t lockstepWindow() const;
+  /// The consumer has taken `count` samples (the last one's seq + 1). Monotonic.
+  void noteConsumed(std::uint64_t count);
+  /// True when nextSample() would wait for the consumer now (the producer flushes its queue first).
+  bool producerWouldWait() const;
+  /// Wait (at most `timeout`) until the world stands at the lockstep point; true if it does (or
+  /// the lockstep is off). Called by the simulated server before it acts on a request.
+  bool awaitLockstepPoint(std::chrono::milliseconds timeout);
   /// Position latched at the last IMU sample (SyncLatch semantics: counter = that sample's seq).
   SyncLatch syncLatch() const;
 
@@ -72,6 +91,14 @@ class SimWorld {
   TableModel table_;
   est::ImuSimulator imu_;
   std::vector<AngleKnot> knots_;
+  bool mayProduceLocked();
+  std::condition_variable lockstep_cv_;
+  std::uint64_t lead_window_ = 0;  ///< 0: no lockstep
+  std::uint64_t consumed_ = 0;
+  std::uint64_t produced_ = 0;
+  bool refilling_ = false;  ///< the window was full: wait until half of it is consumed
+  bool producer_waiting_ = false;
+  int lockstep_awaiters_ = 0;
   SyncLatch latch_;
   double speed_;
   std::chrono::steady_clock::time_point pace_origin_wall_;
