@@ -117,6 +117,8 @@ void run(const SimulateArgs& args) {
       motion_text << "two-position, flip at " << flip_time << " s for " << flip_duration << " s";
       break;
     }
+    case est::TableProfile::kSampled:
+      throw std::logic_error("--profile: a recorded table motion has no profile name");
   }
   meta.latitude_deg = units::radToDeg(config.site.latitude);
   meta.height_m = config.site.height;

@@ -99,21 +99,32 @@ db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double 
 }
 
 // What a trial's prediction depends on beyond the plan: the algorithm, the random walk's age at
-// fine start (to 0.1 s: K² × 0.1 s is far below what a report shows) and the motion as driven (its
-// angles to 10 µrad every 0.1 s, which tells a spin-up or a flip 10 ms later apart).
-using PredictionKey = std::tuple<est::Algorithm, long long, std::uint64_t>;
+// fine start (to 0.1 s: K² × 0.1 s is far below what a report shows) and the motion as driven.
+// Two motions count as the same when their angles agree within 0.1 mrad every 0.1 s: the encoder
+// and the latch interpolation make repeated spin-ups and flips differ by about 0.1 µrad, and a
+// tenth of a milliradian of table angle changes the model's matrices far below a report's digits.
+struct PredictionKey {
+  est::Algorithm algorithm;
+  long long age_ds;  ///< age at fine start [0.1 s]
+  bool operator<(const PredictionKey& o) const {
+    return std::tie(algorithm, age_ds) < std::tie(o.algorithm, o.age_ds);
+  }
+};
+constexpr double kMotionStepS = 0.1;
+constexpr double kMotionToleranceRad = 1e-4;
 
-PredictionKey predictionKey(const TrialSettings& settings, const TrialResult& result) {
-  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the quantised samples
-  auto mix = [&h](long long v) {
-    for (int i = 0; i < 8; ++i) {
-      h ^= static_cast<std::uint64_t>(v >> (8 * i)) & 0xffU;
-      h *= 1099511628211ULL;
-    }
-  };
-  const est::TableMotion& m = result.fine_motion;
-  for (double t = 0.0; t <= settings.fine_s + 1e-9; t += 0.1) mix(std::llround(m.angle(t) * 1e5));
-  return {settings.algorithm, std::llround(result.fine_start_rrw_age_s * 10.0), h};
+std::vector<double> motionProfile(const TrialSettings& settings, const TrialResult& result) {
+  std::vector<double> angles;
+  for (double t = 0.0; t <= settings.fine_s + 1e-9; t += kMotionStepS) angles.push_back(result.fine_motion.angle(t));
+  return angles;
+}
+
+bool sameMotion(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::abs(a[i] - b[i]) > kMotionToleranceRad) return false;
+  }
+  return true;
 }
 
 std::optional<db::RowId> findResumable(const db::Store& store, const std::string& plan_json) {
@@ -293,10 +304,14 @@ class Runner {
   /// same motion at the same age share one covariance analysis: in a simulated campaign that is
   /// one per algorithm and move length; on real hardware each trial gets its own.
   double predicted(const TrialSettings& settings, const TrialResult& result) {
-    const PredictionKey key = predictionKey(settings, result);
-    auto it = predicted_.find(key);
-    if (it == predicted_.end()) it = predicted_.emplace(key, predictedHeadingSigma(settings, result)).first;
-    return it->second;
+    const PredictionKey key{settings.algorithm, std::llround(result.fine_start_rrw_age_s * 10.0)};
+    std::vector<double> profile = motionProfile(settings, result);
+    std::vector<CachedPrediction>& cached = predicted_[key];
+    for (const CachedPrediction& c : cached) {
+      if (sameMotion(c.profile, profile)) return c.sigma;
+    }
+    cached.push_back({std::move(profile), predictedHeadingSigma(settings, result)});
+    return cached.back().sigma;
   }
 
   void progress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase) {
@@ -568,7 +583,11 @@ class Runner {
   const RunOptions& options_;
   est::Parameters params_;
   std::vector<TrialSpec> specs_;
-  std::map<PredictionKey, double> predicted_;
+  struct CachedPrediction {
+    std::vector<double> profile;  ///< fine-alignment table angle every kMotionStepS
+    double sigma = 0.0;
+  };
+  std::map<PredictionKey, std::vector<CachedPrediction>> predicted_;
   RunSummary summary_;
   std::vector<std::string> held_;  // locks to release
   int to_run_ = 0;

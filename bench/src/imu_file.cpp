@@ -9,6 +9,7 @@
 #include <iterator>
 #include <ostream>
 #include <set>
+#include <stdexcept>
 #include <system_error>
 #include <utility>
 
@@ -118,6 +119,8 @@ std::string_view tableProfileName(est::TableProfile profile) {
       return "two-position";
     case est::TableProfile::kContinuous:
       return "continuous";
+    case est::TableProfile::kSampled:
+      return "sampled";  // a trial's recorded motion; no IMU file declares it
   }
   return "static";
 }
@@ -138,6 +141,8 @@ est::TableMotion ImuFileMetadata::tableMotion() const {
       return est::TableMotion::twoPosition(flip_time_s, flip_duration_s);
     case est::TableProfile::kContinuous:
       return est::TableMotion::continuous(rotation_rate_deg_s * units::kRadPerDeg);
+    case est::TableProfile::kSampled:
+      throw std::logic_error("IMU file metadata: a recorded (sampled) table motion has no metadata form");
   }
   return est::TableMotion::fixed();
 }

@@ -142,9 +142,10 @@ std::vector<CovariancePoint> analyzeCovariance(FilterVariant variant, const Para
 
   std::map<long long, StepModels> cache;
   auto modelsAt = [&](double alpha) -> const StepModels& {
-    // 1 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's
-    // resolution, and a µrad of attitude changes F and Q far below anything the analysis reports.
-    const long long key = std::llround(wrapTwoPi(alpha) * 1e6);
+    // 10 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's and
+    // the latch interpolation's resolution (about 0.1 µrad), and 10 µrad of attitude changes F and
+    // Q far below anything the analysis reports, while a turn at constant rate keeps its cache.
+    const long long key = std::llround(wrapTwoPi(alpha) * 1e5);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     const Eigen::Matrix3d c_b_n = c_r_n * rotZ(alpha);
