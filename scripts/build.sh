@@ -10,8 +10,11 @@ scripts/install-deps.sh
 launcher=""
 if command -v ccache >/dev/null 2>&1; then
   launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+  # Without NOHASHDIR the debug info's build directory enters every hash, and no second checkout
+  # ever hits.
   CCACHE_BASEDIR="$(pwd)"
-  export CCACHE_BASEDIR
+  CCACHE_NOHASHDIR=1
+  export CCACHE_BASEDIR CCACHE_NOHASHDIR
 fi
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=${NF_BUILD_TYPE:-RelWithDebInfo} $launcher "$@" >/dev/null
 if [ -n "${NF_BUILD_TARGETS:-}" ]; then
