@@ -106,9 +106,7 @@ db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double 
 struct PredictionKey {
   est::Algorithm algorithm;
   long long age_ds;  ///< age at fine start [0.1 s]
-  bool operator<(const PredictionKey& o) const {
-    return std::tie(algorithm, age_ds) < std::tie(o.algorithm, o.age_ds);
-  }
+  bool operator<(const PredictionKey& o) const { return std::tie(algorithm, age_ds) < std::tie(o.algorithm, o.age_ds); }
 };
 constexpr double kMotionStepS = 0.1;
 constexpr double kMotionToleranceRad = 1e-4;
