@@ -116,8 +116,12 @@ class AlignmentPipeline {
     if (fineDone()) return;
     const Eigen::Matrix3d c_before = filter_->bodyToNav();
     filter_->addSample(sample);
-    motion_t_.push_back(sample.t - fine_start_t_);
-    motion_angle_.push_back(sample.table_angle - fine_start_angle_);
+    // Only forward in time: a sample stamped like the one before (a replayed or glitching stream)
+    // would make the recorded motion ill-formed and adds nothing to it.
+    if (sample.t - fine_start_t_ > motion_t_.back()) {
+      motion_t_.push_back(sample.t - fine_start_t_);
+      motion_angle_.push_back(sample.table_angle - fine_start_angle_);
+    }
     if (settings_.record_east_gyro) {
       if (rotates(settings_.algorithm)) {
         east_.add(sample, previous_angle_, c_before, filter_->bodyToNav(), filter_->gyroDriftEstimate());
