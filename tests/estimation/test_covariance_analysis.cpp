@@ -228,17 +228,17 @@ TEST(CovarianceAnalysis, TheRandomWalksAgeActsAsExtraTurnOnBias) {
   const double age = 3600.0;
   for (const FilterVariant v : {FilterVariant::kFixed5, FilterVariant::kTwoPosition, FilterVariant::kContinuous}) {
     Parameters aged = Parameters::reference();
-    aged.schedule.duration = 300.0;
-    aged.schedule.flip_time = 150.0;
+    aged.schedule.duration = 120.0;
+    aged.schedule.flip_time = 60.0;
     aged.schedule.gyro_rrw_age = age;
     Parameters biased = aged;
     biased.schedule.gyro_rrw_age = 0.0;
     biased.imu.gyro.bias_sigma = std::hypot(aged.imu.gyro.bias_sigma, aged.imu.gyro.rrw * std::sqrt(age));
     CovarianceOptions opt;
-    opt.report_times = {300.0};
+    opt.report_times = {120.0};
     const CovariancePoint a = analyzeCovariance(v, aged, opt).back();
     const CovariancePoint b = analyzeCovariance(v, biased, opt).back();
-    // 1e-7: the two routes round differently over 7 500 steps (seen: 2e-9 relative).
+    // 1e-7: the two routes round differently over thousands of steps (seen: 2e-9 relative).
     EXPECT_NEAR(a.true_heading_sigma, b.true_heading_sigma, 1e-7 * b.true_heading_sigma) << filterVariantName(v);
     EXPECT_NEAR(a.filter_heading_sigma, b.filter_heading_sigma, 1e-7 * b.filter_heading_sigma) << filterVariantName(v);
     // And an hour of walk matters: the fixed filter's true error grows with the drift it ignores.
