@@ -5,6 +5,7 @@ add_executable(nfbench
   cmd_simulate_imu.cpp
   cmd_align.cpp
   cmd_allan.cpp
+  cmd_design.cpp
   cmd_sim_turntable.cpp
   cmd_turntable.cpp
   cmd_run.cpp

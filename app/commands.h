@@ -23,6 +23,7 @@ void addBudgetCommand(CLI::App& app);
 void addSimulateImuCommand(CLI::App& app);
 void addAlignCommand(CLI::App& app);
 void addAllanCommand(CLI::App& app);
+void addDesignCommand(CLI::App& app);
 void addSimTurntableCommand(CLI::App& app);
 void addTurntableCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   nf::app::addSimulateImuCommand(app);
   nf::app::addAlignCommand(app);
   nf::app::addAllanCommand(app);
+  nf::app::addDesignCommand(app);
   nf::app::addSimTurntableCommand(app);
   nf::app::addTurntableCommand(app);
   std::string names;

@@ -29,3 +29,7 @@ add_executable(bench_prediction bench_prediction.cpp)
 target_link_libraries(bench_prediction PRIVATE nf::bench_devices nf::bench nf::database)
 target_compile_definitions(bench_prediction PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_setup_target(bench_prediction)
+
+add_executable(bench_design bench_design.cpp)
+target_link_libraries(bench_design PRIVATE nf::estimation benchmark::benchmark benchmark::benchmark_main)
+nf_setup_target(bench_design)

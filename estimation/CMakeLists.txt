@@ -16,5 +16,6 @@ nf_add_library(estimation
     src/statistics.cpp
     src/allan.cpp
     src/allan_fit.cpp
+    src/gyro_record.cpp
     src/east_gyro.cpp
   DEPS Eigen3::Eigen)

@@ -86,6 +86,21 @@ std::vector<double> readTextColumn(const std::string& path, const TextColumnOpti
   return values;
 }
 
+std::string readTextColumnHeader(const std::string& path, int column) {
+  std::ifstream in(path);
+  if (!in) throw RateFileError(path + ": cannot open file");
+  std::string line, text;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t start = line.find_first_not_of(" \t");
+    if (start == std::string::npos || line[start] == '#' || line[start] == '%') continue;
+    double v = 0.0;
+    if (field(line, column, text) && !parseNumber(text, v)) return text;
+    return "";
+  }
+  return "";
+}
+
 std::vector<double> readBinaryFloat64(const std::string& path) {
   std::ifstream in = open(path);
   in.seekg(0, std::ios::end);

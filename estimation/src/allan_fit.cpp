@@ -29,6 +29,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -219,7 +220,8 @@ struct LinearFit {
   double chi_square = 0.0;
 };
 
-LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m, int iterations) {
+LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m, int iterations,
+                    double edf_cap) {
   const auto np = static_cast<Eigen::Index>(curve.size());
   const auto nt = static_cast<Eigen::Index>(terms.size());
   Eigen::MatrixXd design(np, nt);
@@ -228,7 +230,7 @@ LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& ter
     const Point& p = curve[static_cast<std::size_t>(i)];
     for (Eigen::Index k = 0; k < nt; ++k) design(i, k) = basis(terms[static_cast<std::size_t>(k)], p.tau, tau_m);
     s2(i) = p.deviation * p.deviation;
-    half_edf(i) = 0.5 * p.edf;
+    half_edf(i) = 0.5 * std::min(p.edf, edf_cap);
   }
   LinearFit fit;
   fit.model = s2;  // first pass: the data are the best model there is
@@ -308,7 +310,7 @@ struct GmFit {
   double tau_m = 0.0;
 };
 
-GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& terms, int iterations) {
+GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& terms, int iterations, double edf_cap) {
   double tau_lo = kInfinity, tau_hi = 0.0;
   for (const Point& p : curve) {
     tau_lo = std::min(tau_lo, p.tau);
@@ -320,7 +322,9 @@ GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& t
   std::vector<double> grid_log(static_cast<std::size_t>(cells) + 1);
   for (int j = 0; j <= cells; ++j)
     grid_log[static_cast<std::size_t>(j)] = std::log(tau_lo) + (std::log(tau_hi) - std::log(tau_lo)) * j / cells;
-  auto chi2At = [&](double log_tau) { return fitLinear(curve, terms, std::exp(log_tau), iterations).chi_square; };
+  auto chi2At = [&](double log_tau) {
+    return fitLinear(curve, terms, std::exp(log_tau), iterations, edf_cap).chi_square;
+  };
   std::size_t best = 0;
   double best_chi2 = kInfinity;
   for (std::size_t j = 0; j < grid_log.size(); ++j) {
@@ -356,7 +360,7 @@ GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& t
   if (std::min(f1, f2) <= best_chi2) log_tau = refined;
   GmFit out;
   out.tau_m = std::exp(log_tau);
-  out.linear = fitLinear(curve, terms, out.tau_m, iterations);
+  out.linear = fitLinear(curve, terms, out.tau_m, iterations, edf_cap);
   return out;
 }
 
@@ -385,19 +389,26 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
     throw std::invalid_argument("fitNoiseTerms: " + std::to_string(curve.size()) + " points cannot determine " +
                                 std::to_string(num_params) + " parameters");
 
+  if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
+    throw std::invalid_argument("fitNoiseTerms: relative_sigma_floor must be in [0, 1)");
+  if (!(options.interval_scale >= 1.0 && std::isfinite(options.interval_scale)))
+    throw std::invalid_argument("fitNoiseTerms: interval_scale must be finite and >= 1");
+  const double edf_cap = options.relative_sigma_floor > 0.0
+                             ? 2.0 / (options.relative_sigma_floor * options.relative_sigma_floor)
+                             : kInfinity;
   GmFit gm;
   if (search_tau) {
-    gm = searchMarkovTau(curve, terms, options.iterations);
+    gm = searchMarkovTau(curve, terms, options.iterations, edf_cap);
   } else {
     gm.tau_m = options.gauss_markov ? *options.markov_tau_s : 1.0;  // 1.0: unused placeholder
-    gm.linear = fitLinear(curve, terms, gm.tau_m, options.iterations);
+    gm.linear = fitLinear(curve, terms, gm.tau_m, options.iterations, edf_cap);
   }
   const LinearFit& lf = gm.linear;
 
   NoiseFit fit;
   fit.chi_square = lf.chi_square;
   fit.dof = static_cast<int>(curve.size()) - num_params;
-  const double z = std::sqrt(chiSquareQuantile(options.confidence, 1.0));
+  const double z = std::sqrt(chiSquareQuantile(options.confidence, 1.0)) * options.interval_scale;
   const bool tau_column = search_tau && lf.free[kGM];
 
   // Weighted Jacobian of σ²_model over a parameter list (coefficients, then optionally ln τ_m).
@@ -448,9 +459,8 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
       fit.markov_tau.lo = std::isfinite(sd_log) ? gm.tau_m * std::exp(-z * sd_log) : 0.0;
       fit.markov_tau.hi = std::isfinite(sd_log) ? gm.tau_m * std::exp(z * sd_log) : kInfinity;
     } else if (search_tau) {
-      // σ_GM = 0: every τ_m fits equally well, nothing is known about it.
-      fit.markov_tau.lo = 0.0;
-      fit.markov_tau.hi = kInfinity;
+      // σ_GM = 0: every τ_m fits equally well, nothing is known about it, so no τ_m is reported.
+      fit.markov_tau = Term{};
     }
   }
   return fit;
@@ -518,6 +528,236 @@ double modelDeviation(const NoiseFit& fit, double tau) {
     s2 += coefficientFromTerm(t, slots[t]->value) * basis(t, tau, fit.markov_tau.value);
   }
   return std::sqrt(s2);
+}
+
+namespace {
+
+/// A leading segment fits the short-τ end of the model when its slope is between quantization's
+/// −1 and ARW's −½: band-limiting flattens the slope above −½, a spectral line makes it oscillate
+/// outside [−1, −½]. Above −½ the allowance is 3 standard errors of the measured slope (from the
+/// two points' EDF) plus kSlopeModelSlack; no term of the model flattens the curve at short τ, so
+/// a significant excess is the filter. Below −1 the allowance is kSlopeBelowQuantization.
+constexpr double kSlopeModelSlack = 0.02;
+constexpr double kSlopeBelowQuantization = 0.15;
+
+std::string formatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+bool whiteLike(NoiseType n) {
+  return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
+}
+
+}  // namespace
+
+ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& options) {
+  validateCurve(curve, "fitNoiseModel", true);
+  for (std::size_t i = 1; i < curve.size(); ++i)
+    if (!(curve[i].tau > curve[i - 1].tau))
+      throw std::invalid_argument("fitNoiseModel: τ must be strictly ascending (point " + std::to_string(i) + ")");
+  if (!(options.min_clusters >= 2.0)) throw std::invalid_argument("fitNoiseModel: min_clusters must be >= 2");
+  if (!(options.misfit_p > 0.0 && options.misfit_p < 1.0))
+    throw std::invalid_argument("fitNoiseModel: misfit_p must be in (0, 1)");
+  const std::size_t n = curve.size();
+
+  // Long τ: clusters = samples / m. OADEV averages N + 1 − 2m squared differences.
+  std::int64_t samples = options.num_samples;
+  if (samples <= 0)
+    for (const Point& p : curve) samples = std::max(samples, p.terms + 2 * p.m - 1);
+  std::size_t last = n - 1;
+  while (last > 0 && static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
+                         options.min_clusters)
+    --last;
+
+  // Short τ: start at the first point from which two segments in a row look like Q/ARW and the
+  // noise identified there is white-like; search only well below the curve's minimum.
+  std::vector<double> slope(n > 1 ? n - 1 : 0);
+  for (std::size_t i = 0; i + 1 < n; ++i)
+    slope[i] = std::log(curve[i + 1].deviation / curve[i].deviation) / std::log(curve[i + 1].tau / curve[i].tau);
+  std::size_t k_min = 0;
+  for (std::size_t i = 1; i <= last; ++i)
+    if (curve[i].deviation < curve[k_min].deviation) k_min = i;
+  auto good = [&](std::size_t i) {
+    if (i + 2 > last) return false;
+    for (std::size_t j = i; j < i + 2; ++j) {
+      // σ of ln σ² is sqrt(2/edf), of ln σ half that.
+      const double se =
+          std::sqrt(0.5 / curve[j].edf + 0.5 / curve[j + 1].edf) / std::log(curve[j + 1].tau / curve[j].tau);
+      if (!(slope[j] >= -1.0 - kSlopeBelowQuantization && slope[j] <= -0.5 + kSlopeModelSlack + 3.0 * se)) return false;
+    }
+    return whiteLike(curve[i].noise);
+  };
+  std::size_t first = 0;
+  ModelFit out;
+  if (!good(0)) {
+    for (std::size_t i = 1; i <= last && i < n / 2 && curve[i].tau <= curve[k_min].tau / 8.0; ++i) {
+      if (good(i)) {
+        first = i;
+        break;
+      }
+    }
+    if (first > 0)
+      out.short_tau_reason = std::to_string(first) + " short-tau point(s) left out: local slope " +
+                             formatNumber(slope[0]) + " at " + formatNumber(curve[0].tau) +
+                             " s is not the -1 .. -1/2 of quantization/ARW (band-limited output or a spectral line)";
+  }
+  std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
+                           curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+  out.first = first;
+  out.last = last;
+  out.tau_lo = range.front().tau;
+  out.tau_hi = range.back().tau;
+  if (!out.short_tau_reason.empty()) out.warnings.push_back(out.short_tau_reason);
+
+  std::size_t r_min = 0;
+  for (std::size_t i = 1; i < range.size(); ++i)
+    if (range[i].deviation < range[r_min].deviation) r_min = i;
+  const bool no_minimum = r_min + 1 >= range.size();
+  std::vector<int> allowed;
+  const FitOptions& base = options.terms;
+  if (base.quantization) allowed.push_back(kQ);
+  if (base.white_rate) allowed.push_back(kN);
+  if (base.bias_instability) allowed.push_back(kB);
+  if (base.rate_random_walk) allowed.push_back(kK);
+  if (base.rate_ramp) allowed.push_back(kR);
+  if (base.gauss_markov) allowed.push_back(kGM);
+  if (allowed.empty()) throw std::invalid_argument("fitNoiseModel: no term enabled");
+  const bool search_tau = base.gauss_markov && !base.markov_tau_s;
+
+  auto optionsFor = [&](unsigned mask, double scale) {
+    FitOptions o = base;
+    o.quantization = o.white_rate = o.bias_instability = o.rate_random_walk = o.rate_ramp = o.gauss_markov = false;
+    bool* flags[kNumTerms] = {&o.quantization,     &o.white_rate, &o.bias_instability,
+                              &o.rate_random_walk, &o.rate_ramp,  &o.gauss_markov};
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (mask & (1u << j)) *flags[allowed[j]] = true;
+    o.relative_sigma_floor = options.relative_sigma_floor;
+    o.interval_scale = scale;
+    return o;
+  };
+  auto paramsOf = [&](unsigned mask) {
+    int k = 0;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (mask & (1u << j)) k += (allowed[j] == kGM && search_tau) ? 2 : 1;
+    return k;
+  };
+  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  const auto np = static_cast<int>(range.size());
+  const unsigned full = (1u << allowed.size()) - 1u;
+
+  // QAICc (Burnham & Anderson 2002): χ² divided by the overdispersion ĉ of the largest model that
+  // the points can carry, so that a misfit does not make every extra term look significant.
+  unsigned largest = full;
+  while (paramsOf(largest) >= np && largest != 0) largest &= largest - 1u;  // drop the lowest terms first
+  double c_hat = 1.0;
+  if (largest != 0) {
+    const NoiseFit f = fitNoiseTerms(range, optionsFor(largest, 1.0));
+    if (f.dof > 0) c_hat = std::max(1.0, f.chi_square / f.dof);
+  }
+  unsigned best = 0;
+  double best_score = kInfinity;
+  for (unsigned mask = 1; mask <= full; ++mask) {
+    const int k = paramsOf(mask);
+    if (np - k - 1 <= 0) continue;
+    const NoiseFit f = fitNoiseTerms(range, optionsFor(mask, 1.0));
+    bool all_free = true;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+    if (!all_free) continue;  // the same fit as a smaller subset
+    const double score = f.chi_square / c_hat + 2.0 * k + 2.0 * k * (k + 1.0) / (np - k - 1.0);
+    if (score < best_score) {
+      best_score = score;
+      best = mask;
+    }
+  }
+  if (best == 0)
+    throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
+                                " points in the fitted range cannot determine any term subset");
+
+  const NoiseFit chosen = fitNoiseTerms(range, optionsFor(best, 1.0));
+  out.reduced_chi_square = chosen.dof > 0 ? chosen.chi_square / chosen.dof : std::numeric_limits<double>::quiet_NaN();
+  out.misfit_threshold =
+      chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
+  out.misfit = chosen.dof > 0 && out.reduced_chi_square > out.misfit_threshold;
+  out.interval_scale = chosen.dof > 0 ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
+  out.fit = fitNoiseTerms(range, optionsFor(best, out.interval_scale));
+  if (out.misfit)
+    out.warnings.push_back("misfit: reduced chi-square " + formatNumber(out.reduced_chi_square) + " > " +
+                           formatNumber(out.misfit_threshold) + " (p < " + formatNumber(options.misfit_p) + ", " +
+                           std::to_string(chosen.dof) +
+                           " dof): the noise model does not represent the curve; "
+                           "intervals widened x" +
+                           formatNumber(out.interval_scale));
+
+  // Every allowed term left out: not resolved, with the bound of the chosen model plus that term.
+  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
+                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
+  for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (best & (1u << j)) continue;
+    Term bound{};
+    bound.fitted = true;
+    bound.resolved = false;
+    if (paramsOf(best | (1u << j)) < np) {
+      const NoiseFit with = fitNoiseTerms(range, optionsFor(best | (1u << j), out.interval_scale));
+      bound.hi = (with.*members[allowed[j]]).hi;
+    } else {
+      bound.hi = kInfinity;
+    }
+    *slots[allowed[j]] = bound;
+  }
+  if (!out.fit.markov_sigma.resolved || !(out.fit.markov_sigma.value > 0.0)) out.fit.markov_tau = Term{};
+  // A curve that never turns up has not shown the long-τ terms; say so rather than leave a bound
+  // that reads like a measurement.
+  out.record_too_short = no_minimum && !out.fit.rate_random_walk.resolved;
+  if (out.record_too_short)
+    out.warnings.push_back("record too short: the curve still falls at tau = " + formatNumber(out.tau_hi) +
+                           " s, so rate random walk is not resolved (only an upper bound)");
+  return out;
+}
+
+SpikeReport findSpikes(std::vector<double>& rate, double k_sigma, bool replace) {
+  if (!(k_sigma > 0.0 && std::isfinite(k_sigma))) throw std::invalid_argument("findSpikes: k must be finite and > 0");
+  constexpr std::size_t kBlock = 64;
+  const std::size_t n = rate.size();
+  std::vector<double> centre(n), residual(n), scratch;
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    scratch.assign(rate.begin() + static_cast<std::ptrdiff_t>(b), rate.begin() + static_cast<std::ptrdiff_t>(e));
+    auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+    std::nth_element(scratch.begin(), mid, scratch.end());
+    for (std::size_t i = b; i < e; ++i) {
+      centre[i] = *mid;
+      residual[i] = rate[i] - *mid;
+    }
+  }
+  SpikeReport r;
+  if (n == 0) return r;
+  scratch = residual;
+  auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(scratch.begin(), mid, scratch.end());
+  const double med = *mid;
+  for (double& v : scratch) v = std::abs(v - med);
+  std::nth_element(scratch.begin(), mid, scratch.end());
+  r.robust_sigma = 1.4826 * *mid;
+  if (!(r.robust_sigma > 0.0)) {
+    // Coarse quantization can make most residuals equal: fall back to their RMS.
+    double ss = 0.0;
+    for (double v : residual) ss += (v - med) * (v - med);
+    r.robust_sigma = std::sqrt(ss / static_cast<double>(n));
+  }
+  r.threshold = k_sigma * r.robust_sigma;
+  if (!(r.threshold > 0.0)) return r;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(residual[i] - med) > r.threshold) {
+      ++r.count;
+      if (replace) rate[i] = centre[i];
+    }
+  }
+  return r;
 }
 
 }  // namespace nf::est::allan

@@ -6,5 +6,8 @@ foreach(script cli_covariance cli_budget cli_simulate_align cli_errors cli_allan
   add_test(NAME ${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(${script} PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 300)
 endforeach()
+# A grid of covariance analyses: minutes on a loaded 2-core machine (docs/design.md "Speed").
+add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)
+set_tests_properties(cli_design PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 1200)
 add_test(NAME cli_paper_campaign_slow COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_paper_campaign_slow.sh)
 set_tests_properties(cli_paper_campaign_slow PROPERTIES LABELS slow ENVIRONMENT "${cli_test_env}" TIMEOUT 2400)

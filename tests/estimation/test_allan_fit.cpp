@@ -255,8 +255,7 @@ TEST(AllanFitNonNegativity, MarkovTermAbsentGivesZeroSigmaAndUnknownTau) {
   o.gauss_markov = true;
   const NoiseFit fit = fitNoiseTerms(curve, o);
   EXPECT_EQ(fit.markov_sigma.value, 0.0);
-  EXPECT_EQ(fit.markov_tau.lo, 0.0);
-  EXPECT_EQ(fit.markov_tau.hi, std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(fit.markov_tau.fitted);  // no τ_m is printed for an absent process
   expectRelNear(fit.white_rate.value, kN, 1e-9, "N");
   expectRelNear(fit.rate_random_walk.value, kK, 1e-9, "K");
 }

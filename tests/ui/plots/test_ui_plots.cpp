@@ -248,7 +248,9 @@ TEST_F(PlotsCampaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
   const nf::db::Store store = readOnly();
   const auto series = nf::ui::allanSeriesFromRows(nf::bench::loadStoredReport(store).allan);
   ASSERT_EQ(series.size(), 2u);
-  const auto fit = nf::est::allan::fitNoiseTerms(nf::ui::allanPointsFromSeries(series.back()), panel.fitOptions());
+  nf::est::allan::ModelFitOptions mo;
+  mo.terms = panel.fitOptions();
+  const auto fit = nf::est::allan::fitNoiseModel(nf::ui::allanPointsFromSeries(series.back()), mo).fit;
   EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
   EXPECT_GT(panel.termsModel()->rowCount(), 0);
   shot(panel, "allan-panel-stored");
@@ -287,7 +289,9 @@ TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   panel.setRateData("white", rate, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour);
   ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
   const auto curve = nf::est::allan::deviation(rate, fs, nf::est::allan::octaveClusterSizes(200000));
-  const auto fit = nf::est::allan::fitNoiseTerms(curve, panel.fitOptions());
+  nf::est::allan::ModelFitOptions mo;
+  mo.terms = panel.fitOptions();
+  const auto fit = nf::est::allan::fitNoiseModel(curve, mo).fit;
   EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
   EXPECT_NEAR(panel.fit().white_rate.value, n_deg_h_rs, 0.05 * n_deg_h_rs);
   // The table shows N in deg/√h: (deg/h)·√s / 60.
@@ -307,6 +311,33 @@ TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   panel2.setRateData("white", deg_s, fs, nf::ui::AllanPanel::RateUnit::kDegPerSecond);
   EXPECT_NEAR(panel2.fit().white_rate.value, fit.white_rate.value, 1e-9 * fit.white_rate.value);
   shot(panel, "allan-panel-white");
+}
+
+TEST(AllanPanel, SixtySecondsSaysRecordTooShortInsteadOfAnRrw) {
+  // 60 s at 100 Hz of the reference gyro (N = 0.008 deg/√h, K = 0.8 deg/h/√h): the curve never
+  // turns up, so no RRW can be read from it; the table and the warning line say so.
+  const double fs = 100.0;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 0.48 * std::sqrt(fs));  // 0.008 deg/√h = 0.48 (deg/h)·√s
+  std::vector<double> rate(6000);
+  for (double& v : rate) v = g(rng);
+  nf::ui::AllanPanel panel;
+  panel.setRateData("60 s", rate, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour);
+  ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
+  EXPECT_TRUE(panel.model().record_too_short);
+  EXPECT_TRUE(panel.warningText().contains("record too short")) << panel.warningText().toStdString();
+  const QStandardItemModel* t = panel.termsModel();
+  bool rrw = false, chi2 = false;
+  for (int r = 0; r < t->rowCount(); ++r) {
+    const QString name = t->item(r, 0)->text();
+    if (name.startsWith("rate random walk")) {
+      rrw = true;
+      EXPECT_EQ(t->item(r, 1)->text(), QStringLiteral("record too short"));
+    }
+    if (name.startsWith(QString::fromUtf8("reduced χ²"))) chi2 = true;
+  }
+  EXPECT_TRUE(rrw);
+  EXPECT_TRUE(chi2);
 }
 
 TEST(AllanPanel, BadFileNamesTheFileAndLine) {

@@ -62,7 +62,9 @@ struct AllanPanel::Impl {
   std::vector<est::allan::Point> fitted;  // the one that is fitted (the last)
   est::allan::FitOptions options;
   est::allan::NoiseFit fit;
+  est::allan::ModelFit model;  // range, selection, misfit (fitNoiseModel, as nfbench allan --fit)
   bool fit_valid = false;
+  QLabel* warnings = nullptr;
   QString last_error;
   QLabel* source = nullptr;
   PlotWidget* plot = nullptr;
@@ -74,6 +76,9 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->options.quantization = false;
   impl_->options.rate_ramp = false;
   impl_->source = new QLabel(tr("No data loaded"));
+  impl_->warnings = new QLabel;
+  impl_->warnings->setWordWrap(true);
+  impl_->warnings->setStyleSheet(QStringLiteral("color: #b00000"));
   impl_->plot = new PlotWidget;
   impl_->terms = new QStandardItemModel(this);
   auto* view = new QTableView;
@@ -84,6 +89,7 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   auto* split = new QSplitter(Qt::Vertical);
   split->addWidget(impl_->plot);
   split->addWidget(view);
+  split->addWidget(impl_->warnings);
   split->setStretchFactor(0, 3);
   // File input: the sample rate, unit and column of a rate record are not in the file itself.
   auto* bar = new QHBoxLayout;
@@ -259,6 +265,12 @@ const est::allan::FitOptions& AllanPanel::fitOptions() const {
 const std::vector<est::allan::Point>& AllanPanel::fittedCurve() const {
   return impl_->fitted;
 }
+const est::allan::ModelFit& AllanPanel::model() const {
+  return impl_->model;
+}
+QString AllanPanel::warningText() const {
+  return impl_->warnings->text();
+}
 const est::allan::NoiseFit& AllanPanel::fit() const {
   return impl_->fit;
 }
@@ -281,7 +293,10 @@ void AllanPanel::refit() {
   std::vector<AllanFitLine> lines;
   if (!impl_->fitted.empty()) {
     try {
-      impl_->fit = est::allan::fitNoiseTerms(impl_->fitted, impl_->options);
+      est::allan::ModelFitOptions mo;
+      mo.terms = impl_->options;
+      impl_->model = est::allan::fitNoiseModel(impl_->fitted, mo);
+      impl_->fit = impl_->model.fit;
       impl_->fit_valid = true;
       lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit});
     } catch (const std::exception& e) {
@@ -293,7 +308,11 @@ void AllanPanel::refit() {
   // Terms in datasheet units; the curve is in deg/h with τ in s (allan_fit.h: N in (deg/h)·√s).
   impl_->terms->clear();
   impl_->terms->setHorizontalHeaderLabels({tr("term"), tr("value"), tr("low"), tr("high"), tr("unit")});
+  impl_->warnings->clear();
   if (!impl_->fit_valid) return;
+  QStringList warn;
+  for (const std::string& w : impl_->model.warnings) warn << QString::fromStdString(w);
+  impl_->warnings->setText(warn.join(QLatin1Char('\n')));
   struct Row {
     QString name;
     const est::allan::Term* term;
@@ -310,17 +329,33 @@ void AllanPanel::refit() {
       {tr("Gauss-Markov σ"), &f.markov_sigma, 1.0, QStringLiteral("deg/h")},
       {tr("Gauss-Markov τ"), &f.markov_tau, 1.0, QStringLiteral("s")},
   };
+  auto cell = [](double v) {
+    auto* i = new QStandardItem(QString::number(v, 'g', 4));
+    i->setData(v, Qt::UserRole);
+    i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+    return i;
+  };
   for (const Row& r : rows) {
     if (!r.term->fitted) continue;
-    auto cell = [](double v) {
-      auto* i = new QStandardItem(QString::number(v, 'g', 4));
-      i->setData(v, Qt::UserRole);
-      i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
-      return i;
-    };
+    if (r.term == &f.rate_random_walk && impl_->model.record_too_short) {
+      impl_->terms->appendRow({new QStandardItem(r.name), new QStandardItem(tr("record too short")),
+                               new QStandardItem(), cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
+      continue;
+    }
+    if (!r.term->resolved) {
+      impl_->terms->appendRow({new QStandardItem(r.name), new QStandardItem(tr("not resolved")), new QStandardItem(),
+                               cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
+      continue;
+    }
     impl_->terms->appendRow({new QStandardItem(r.name), cell(r.term->value * r.factor), cell(r.term->lo * r.factor),
                              cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
   }
+  // The misfit is always shown; the threshold sits in the "high" column.
+  impl_->terms->appendRow({new QStandardItem(tr("reduced χ²")), cell(impl_->model.reduced_chi_square),
+                           new QStandardItem(), cell(impl_->model.misfit_threshold),
+                           new QStandardItem(impl_->model.misfit ? tr("misfit") : QStringLiteral("1"))});
+  impl_->terms->appendRow({new QStandardItem(tr("fitted τ range")), cell(impl_->model.tau_lo), new QStandardItem(),
+                           cell(impl_->model.tau_hi), new QStandardItem(QStringLiteral("s"))});
 }
 
 bool AllanPanel::exportPlot(const QString& path) {
@@ -342,7 +377,7 @@ bool AllanPanel::exportTerms(const QString& path) {
     for (int c = 0; c < impl_->terms->columnCount(); ++c) {
       const QStandardItem* i = impl_->terms->item(r, c);
       const QVariant v = i->data(Qt::UserRole);
-      cells << (v.isValid() ? QString::number(v.toDouble(), 'g', 9) : i->text());
+      cells << (v.isValid() ? QString::number(v.toDouble(), 'g', 17) : (i ? i->text() : QString()));
     }
     text += cells.join(QLatin1Char(',')) + QLatin1Char('\n');
   }

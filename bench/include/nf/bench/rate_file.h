@@ -23,6 +23,10 @@ struct TextColumnOptions {
 /// column and a finite number in it.
 std::vector<double> readTextColumn(const std::string& path, const TextColumnOptions& options = {});
 
+/// The header field of the selected column (the first non-comment line when that field is not a
+/// number), or "" when the file has no header.
+std::string readTextColumnHeader(const std::string& path, int column);
+
 /// Raw little-endian IEEE-754 float64, no header. The size must be a multiple of 8 bytes and every
 /// value finite.
 std::vector<double> readBinaryFloat64(const std::string& path);

@@ -4,7 +4,9 @@
 // point's EDF, iterated with the current model; an optional first-order Gauss–Markov term with τ_m
 // fixed or searched on a grid. Also the IEEE-952 graphical readings. Units follow the input
 // (rad/s → N in rad/√s, B in rad/s, K in rad/s^1.5, R in rad/s², Q in rad, σ_GM in rad/s).
+#include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "nf/estimation/allan.h"
@@ -24,10 +26,19 @@ struct FitOptions {
   /// mapped through the conversions; see allan_fit.cpp.
   double confidence = 0.683;
   int iterations = 4;  ///< re-solves with model weights after the first, data-weighted solve
+  /// Floor on the relative σ of each point's σ² (sqrt(2/edf)): edf is capped at 2/floor², so a few
+  /// short-τ points with huge EDF cannot decide the fit alone. 0: the EDF as given.
+  double relative_sigma_floor = 0.0;
+  /// Multiplies every coefficient's standard deviation before the intervals are formed (the
+  /// Birge ratio sqrt(χ²/dof) when the model misfits; fitNoiseModel sets it).
+  double interval_scale = 1.0;
 };
 
 struct Term {
   bool fitted = false;  ///< term was part of the model (may still be 0 if the data reject it)
+  /// false: the data do not support the term (fitNoiseModel's selection left it out); value and lo
+  /// are 0 and hi is the upper bound at the confidence.
+  bool resolved = true;
   double value = 0.0;
   double lo = 0.0;
   double hi = 0.0;
@@ -54,6 +65,42 @@ struct Readings {
 };
 
 NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& options = {});
+
+/// The fit a user gets (nfbench allan --fit, the GUI): fitted τ range chosen from the data,
+/// term subset chosen by an information criterion, misfit measured and acted on. docs/allan.md.
+struct ModelFitOptions {
+  FitOptions terms;  ///< the terms that may enter, Gauss–Markov, confidence
+  double relative_sigma_floor = 0.05;
+  /// Long-τ points with fewer clusters (samples / m) than this are left out.
+  double min_clusters = 16.0;
+  /// Misfit flag when χ² exceeds its (1 − misfit_p) quantile for the fit's dof.
+  double misfit_p = 0.001;
+  std::int64_t num_samples = 0;  ///< record length; 0: inferred from the points (OADEV counts)
+};
+
+struct ModelFit {
+  NoiseFit fit;                       ///< terms of the chosen model resolved; other enabled terms not resolved
+  std::size_t first = 0, last = 0;    ///< fitted points [first, last] of the curve
+  double tau_lo = 0.0, tau_hi = 0.0;  ///< their τ [s]
+  double reduced_chi_square = 0.0;    ///< χ²/dof of the chosen model (NaN when dof = 0)
+  double misfit_threshold = 0.0;      ///< reduced χ² above which `misfit`
+  bool misfit = false;
+  double interval_scale = 1.0;        ///< sqrt(max(1, reduced χ²)) applied to the intervals
+  bool record_too_short = false;      ///< no minimum inside the fitted range: RRW, ramp not resolved
+  std::string short_tau_reason;       ///< why points were left out at short τ (empty: none)
+  std::vector<std::string> warnings;  ///< one line each, for stderr and the GUI
+};
+
+ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& options = {});
+
+/// Samples beyond k robust σ of their block median (blocks of 64 samples; σ = 1.4826 MAD of the
+/// residuals). With replace, those samples become their block's median.
+struct SpikeReport {
+  std::int64_t count = 0;
+  double robust_sigma = 0.0;  ///< input units
+  double threshold = 0.0;     ///< k × robust_sigma
+};
+SpikeReport findSpikes(std::vector<double>& rate, double k_sigma, bool replace);
 Readings graphicalReadings(const std::vector<Point>& curve);
 /// σ(τ) of a fitted model, for plotting the fit over the data.
 double modelDeviation(const NoiseFit& fit, double tau);

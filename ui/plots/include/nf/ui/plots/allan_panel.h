@@ -45,6 +45,9 @@ class AllanPanel : public QWidget {
   /// The fitted curve (deg/h) and its fit; fitValid() is false when the fit threw (lastError()).
   const std::vector<est::allan::Point>& fittedCurve() const;
   const est::allan::NoiseFit& fit() const;
+  /// The whole fit: range, selected terms, reduced χ², warnings (shown under the table).
+  const est::allan::ModelFit& model() const;
+  QString warningText() const;
   bool fitValid() const;
   /// term, value, lo, hi, unit (datasheet units: deg/sqrt(h), deg/h, deg/h/sqrt(h)).
   QStandardItemModel* termsModel() const;

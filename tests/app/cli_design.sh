@@ -1,0 +1,87 @@
+#!/bin/sh
+# nfbench design: on the reference model it reproduces `nfbench covariance` (the same analysis,
+# reported at many times in one run); with 10x the rate random walk it picks a shorter fine time
+# or a higher rotation rate (docs/theory.md §3.4: the rotated RRW grows as K²T/ω0²); the written
+# plan loads; bad models are refused in one line. Needs NFBENCH (set by CTest).
+set -u
+. "$(dirname "$0")/lib.sh"
+PYTHON=/usr/bin/python3
+examples="$(dirname "$0")/../../examples"
+
+"$NFBENCH" design --model "$examples/reference-params.json" --latitude 28.22 --target 0.1 --rates 5,10 \
+  --max-fine 600 --step 150 --format csv >"$tmp/grid.csv" 2>"$tmp/err" || fail "design: $(cat "$tmp/err")"
+[ "$(sed -n 1p "$tmp/grid.csv")" = "algorithm,rotation_rate_deg_s,fine_s,predicted_sigma_deg,limiting_source" ] \
+  || fail "header: $(sed -n 1p "$tmp/grid.csv")"
+"$NFBENCH" covariance --params "$examples/reference-params.json" --algorithm all --times 150,300,600 --format json \
+  >"$tmp/cov.json" 2>/dev/null || fail "covariance failed"
+$PYTHON - "$tmp/grid.csv" "$tmp/cov.json" <<'PY' || fail "design differs from covariance"
+import csv, json, sys
+grid = {(r["algorithm"], float(r["rotation_rate_deg_s"]), float(r["fine_s"])): float(r["predicted_sigma_deg"])
+        for r in csv.DictReader(open(sys.argv[1]))}
+cov = json.load(open(sys.argv[2]))
+checked = 0
+for row in cov:
+    a, t = row["algorithm"], row["time_s"]
+    # The reference schedule rotates at 10 deg/s; the two-position flip is at 300 s, i.e. T/2 only at 600 s.
+    if a == "two-position" and t != 600:
+        continue
+    rate = 10.0 if a.startswith("continuous") else 0.0
+    got = grid[(a, rate, t)]
+    assert abs(got - row["true_sigma_deg"]) <= 1e-5 * row["true_sigma_deg"], (a, t, got, row["true_sigma_deg"])
+    checked += 1
+assert checked == 10, checked
+PY
+
+# 10x RRW (8 deg/h/sqrt(h)): the sigma-minimising fine time shortens or the best rate rises.
+$PYTHON - "$examples/reference-params.json" "$tmp/rrw10.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+p["gyro"]["rrw_deg_h_rt_h"] *= 10
+json.dump(p, open(sys.argv[2], "w"))
+PY
+for m in reference-params rrw10; do
+  model="$examples/reference-params.json"; [ $m = rrw10 ] && model="$tmp/rrw10.json"
+  "$NFBENCH" design --model "$model" --latitude 28.22 --target 0.2 --format json --rates 2,5,10,20,45 \
+    --max-fine 900 --step 60 >"$tmp/$m.out" 2>"$tmp/err" || fail "design $m: $(cat "$tmp/err")"
+done
+$PYTHON - "$tmp/reference-params.out" "$tmp/rrw10.out" <<'PY' || fail "10x RRW did not move the design"
+import json, sys
+ref, big = (json.load(open(f)) for f in sys.argv[1:3])
+for a in ("continuous", "continuous-ext"):
+    r = next(x for x in ref["recommendation"] if x["algorithm"] == a)
+    b = next(x for x in big["recommendation"] if x["algorithm"] == a)
+    print(a, "ref", r["best_fine_s"], r["best_rotation_rate_deg_s"], r["best_sigma_deg"],
+          "10x", b["best_fine_s"], b["best_rotation_rate_deg_s"], b["best_sigma_deg"], b["best_limiting_source"])
+    assert b["best_sigma_deg"] > r["best_sigma_deg"], (r, b)
+    assert b["best_fine_s"] < r["best_fine_s"] or b["best_rotation_rate_deg_s"] > r["best_rotation_rate_deg_s"], (r, b)
+PY
+
+# The plan loads (design validates it with loadCampaignPlan; `run` refuses a bad one before any trial).
+"$NFBENCH" design --model "$examples/reference-params.json" --latitude 45 --target 0.3 --rates 10 --max-fine 600 \
+  --step 300 --write-plan "$tmp/plan.json" >/dev/null 2>"$tmp/err" || fail "--write-plan: $(cat "$tmp/err")"
+$PYTHON - "$tmp/plan.json" <<'PY' || fail "plan content: $(head -c 300 "$tmp/plan.json")"
+import json, sys
+p = json.load(open(sys.argv[1]))
+assert p["bench"]["latitude_deg"] == 45
+assert p["durations"]["fine_s"] in (300, 600)
+assert "continuous-ext" in p["algorithms"]
+PY
+
+# An allan fit as the model: a resolved ARW is required, units are checked.
+printf '{"fit": {"arw": {"value": 0.008, "unit": "deg/h"}}}\n' >"$tmp/badunit.json"
+printf '{"fit": {"arw": {"upper_bound": 0.01, "unit": "deg/sqrt(h)", "resolved": false}}}\n' >"$tmp/noarw.json"
+printf '{"fit": {"arw": {"value": 0.008, "unit": "deg/sqrt(h)", "resolved": true}, "rrw": {"value": 0.8, "unit": "deg/h/sqrt(h)", "resolved": true}}}\n' >"$tmp/fit.json"
+expect_error() {
+  word=$1; shift
+  if "$NFBENCH" design "$@" >/dev/null 2>"$tmp/err"; then fail "'$*' exited 0"; return; fi
+  [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "'$*': expected one stderr line, got: $(cat "$tmp/err")"
+  grep -q -- "$word" "$tmp/err" || fail "'$*': message lacks '$word': $(cat "$tmp/err")"
+}
+expect_error "badunit.json: fit.arw.unit" --model "$tmp/badunit.json" --latitude 30 --target 0.1
+expect_error "noarw.json: fit.arw" --model "$tmp/noarw.json" --latitude 30 --target 0.1
+expect_error "--latitude" --model "$tmp/fit.json" --target 0.1
+expect_error "--latitude" --model "$tmp/fit.json" --latitude 95 --target 0.1
+"$NFBENCH" design --model "$tmp/fit.json" --latitude 30 --target 0.1 --rates 10 --max-fine 300 --step 300 >/dev/null 2>"$tmp/err" \
+  || fail "design from an allan fit: $(cat "$tmp/err")"
+
+finish cli_design

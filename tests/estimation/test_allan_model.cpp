@@ -1,0 +1,242 @@
+// fitNoiseModel on simulated records with the features of real gyros (issue 14): band-limited
+// output, a spectral line, spikes, quantization, flicker, a bump the model cannot follow, a record
+// too short for RRW. Every figure is checked against an independent result: the generating
+// parameters, or the IEEE graphical reading computed here from its own curve (σ at exactly
+// τ = 1 s for ARW, the minimum of a dense curve / 0.664 for B).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "nf/estimation/allan.h"
+#include "nf/estimation/allan_fit.h"
+#include "nf/estimation/gyro_record.h"
+#include "nf/estimation/units.h"
+
+namespace nf::est::allan {
+namespace {
+
+constexpr double kRateHz = 100.0;
+constexpr double kDegH = units::kDegPerHour;
+// An ADIS16405-like axis (deg/h units): N = 2 deg/√h, B = 30 deg/h, K = 60 deg/h/√h.
+constexpr double kN = 2.0 * units::kDegPerRootHour;
+constexpr double kB = 30.0 * kDegH;
+constexpr double kK = 60.0 * units::kDegPerHourPerRootHour;
+
+GyroRecordConfig adisLike(double duration_s = 7200.0) {
+  GyroRecordConfig c;
+  c.sample_rate_hz = kRateHz;
+  c.duration_s = duration_s;
+  c.arw = kN;
+  c.bias_instability = kB;
+  c.rrw = kK;
+  return c;
+}
+
+struct Case {
+  std::vector<double> deg_h;  ///< rate [deg/h]
+  std::vector<Point> curve;   ///< octave OADEV [deg/h]
+  ModelFit fit;
+  double arw_1s = 0.0;    ///< σ(1 s) [deg/h] = N [deg/h·√s] where ARW dominates at 1 s
+  double slope_1s = 0.0;  ///< local log-log slope over 0.5 … 2 s
+  double graphical_b = std::numeric_limits<double>::quiet_NaN();  ///< [deg/h]; NaN: no minimum
+};
+
+Case analyse(std::vector<double> rate_rad_s, const FitOptions& terms = {}) {
+  Case c;
+  c.deg_h = std::move(rate_rad_s);
+  for (double& v : c.deg_h) v /= kDegH;
+  const auto n = static_cast<std::int64_t>(c.deg_h.size());
+  c.curve = deviation(c.deg_h, kRateHz, octaveClusterSizes(n));
+  ModelFitOptions o;
+  o.terms = terms;
+  c.fit = fitNoiseModel(c.curve, o);
+  const std::vector<Point> around =
+      deviation(c.deg_h, kRateHz,
+                {static_cast<std::int64_t>(kRateHz / 2), static_cast<std::int64_t>(kRateHz),
+                 static_cast<std::int64_t>(2 * kRateHz)});
+  c.arw_1s = around[1].deviation;
+  c.slope_1s = std::log(around[2].deviation / around[0].deviation) / std::log(4.0);
+  const std::vector<Point> dense = deviation(c.deg_h, kRateHz, perDecadeClusterSizes(n, 10));
+  const auto it = std::min_element(dense.begin(), dense.end(),
+                                   [](const Point& a, const Point& b) { return a.deviation < b.deviation; });
+  if (it != dense.begin() && it + 1 != dense.end()) c.graphical_b = it->deviation / 0.664;
+  return c;
+}
+
+/// N in deg/h·√s from the fit in deg/h input units (N·√s has the input unit).
+void report(const char* name, const Case& c) {
+  const NoiseFit& f = c.fit.fit;
+  std::printf(
+      "%-14s tau %.3g..%.4g s  N %.4g [%.4g, %.4g] (1-s %.4g)  B %s%.4g [%.4g, %.4g] (graphical %.4g)"
+      "  K %s%.4g [%.4g, %.4g]  Q %s%.4g  chi2/dof %.3g (thr %.3g)%s%s\n",
+      name, c.fit.tau_lo, c.fit.tau_hi, f.white_rate.value, f.white_rate.lo, f.white_rate.hi, c.arw_1s,
+      f.bias_instability.resolved ? "" : "nr<",
+      f.bias_instability.resolved ? f.bias_instability.value : f.bias_instability.hi, f.bias_instability.lo,
+      f.bias_instability.hi, c.graphical_b, f.rate_random_walk.resolved ? "" : "nr<",
+      f.rate_random_walk.resolved ? f.rate_random_walk.value : f.rate_random_walk.hi, f.rate_random_walk.lo,
+      f.rate_random_walk.hi, f.quantization.resolved ? "" : "nr<",
+      f.quantization.resolved ? f.quantization.value : f.quantization.hi, c.fit.reduced_chi_square,
+      c.fit.misfit_threshold, c.fit.misfit ? " MISFIT" : "", c.fit.record_too_short ? " SHORT" : "");
+  for (const std::string& w : c.fit.warnings) std::printf("    warning: %s\n", w.c_str());
+}
+
+/// The issue's acceptance: B within ±30 % of the graphical reading, and N within ±10 % of the 1-s
+/// reading where that reading exists (IEEE 952 reads the −½ line at 1 s: the local slope there
+/// must be −½ ± 0.1; with a strong floor the curve at 1 s is not the ARW line).
+void expectAcceptance(const Case& c, const char* name) {
+  const NoiseFit& f = c.fit.fit;
+  ASSERT_TRUE(f.white_rate.resolved) << name;
+  if (c.slope_1s > -0.6 && c.slope_1s < -0.4) {
+    EXPECT_NEAR(f.white_rate.value, c.arw_1s, 0.10 * c.arw_1s) << name;
+  }
+  ASSERT_TRUE(std::isfinite(c.graphical_b)) << name;
+  ASSERT_TRUE(f.bias_instability.resolved) << name;
+  EXPECT_NEAR(f.bias_instability.value, c.graphical_b, 0.30 * c.graphical_b) << name;
+}
+
+TEST(AllanModel, CleanRecordMeetsTheAcceptanceWithoutAFlag) {
+  // 95 %: a single record's 68 % interval misses the truth one time in three by construction.
+  FitOptions terms;
+  terms.confidence = 0.95;
+  const Case c = analyse(simulateGyroRecord(adisLike(), 11).rate, terms);
+  report("clean", c);
+  expectAcceptance(c, "clean");
+  EXPECT_FALSE(c.fit.misfit);
+  EXPECT_EQ(c.fit.first, 0u);
+  // The generating parameters inside the intervals (deg/h·√s, deg/h, deg/h/√s).
+  const NoiseFit& f = c.fit.fit;
+  EXPECT_LE(f.white_rate.lo, kN / kDegH);
+  EXPECT_GE(f.white_rate.hi, kN / kDegH);
+  EXPECT_LE(f.bias_instability.lo, kB / kDegH);
+  EXPECT_GE(f.bias_instability.hi, kB / kDegH);
+  EXPECT_FALSE(f.quantization.resolved);  // none was generated
+}
+
+TEST(AllanModel, BandLimitedShortTauRegionIsLeftOut) {
+  GyroRecordConfig g = adisLike();
+  g.lowpass_hz = 8.0;
+  const Case c = analyse(simulateGyroRecord(g, 12).rate);
+  report("band-limited", c);
+  // The first-order filter's time constant is 1/(2π·8 Hz) = 20 ms: the curve below ~0.1 s is not
+  // the ARW line.
+  EXPECT_GT(c.fit.first, 0u);
+  EXPECT_GE(c.fit.tau_lo, 0.04);
+  EXPECT_FALSE(c.fit.short_tau_reason.empty());
+  expectAcceptance(c, "band-limited");
+}
+
+TEST(AllanModel, SpectralLineRegionIsLeftOut) {
+  GyroRecordConfig g = adisLike();
+  g.line_hz = 20.0;
+  g.line_amplitude = 3000.0 * kDegH;  // dominates the ARW (1200 deg/h per sample) at short τ
+  const Case c = analyse(simulateGyroRecord(g, 13).rate);
+  report("20 Hz line", c);
+  EXPECT_GT(c.fit.first, 0u);
+  expectAcceptance(c, "20 Hz line");
+}
+
+TEST(AllanModel, SpikesAreCountedAndDespikingRestoresTheArw) {
+  GyroRecordConfig g = adisLike();
+  g.spike_probability = 1e-4;
+  g.spike_amplitude = 60000.0 * kDegH;  // 50σ of a 100-Hz sample
+  const GyroRecord rec = simulateGyroRecord(g, 14);
+  std::vector<double> rate = rec.rate;
+  const SpikeReport seen = findSpikes(rate, 10.0, false);
+  EXPECT_EQ(seen.count, rec.spikes);  // every 50-100σ spike, and no Gaussian sample, beyond 10σ
+  const Case raw = analyse(rate);
+  report("spikes", raw);
+  const SpikeReport replaced = findSpikes(rate, 10.0, true);
+  EXPECT_EQ(replaced.count, rec.spikes);
+  EXPECT_EQ(findSpikes(rate, 10.0, false).count, 0);
+  const Case clean = analyse(rate);
+  report("despiked", clean);
+  // Spikes are white: N² grows by their variance × dt, p·E[a²]·dt with |a| uniform in [1, 2]·A.
+  const double spike_var = g.spike_probability * g.spike_amplitude * g.spike_amplitude * 7.0 / 3.0;
+  const double inflated = std::sqrt(kN * kN + spike_var / kRateHz) / kDegH;
+  EXPECT_NEAR(raw.fit.fit.white_rate.value, inflated, 0.03 * inflated);
+  EXPECT_NEAR(clean.fit.fit.white_rate.value, kN / kDegH, 0.03 * kN / kDegH);
+  expectAcceptance(clean, "despiked");
+}
+
+TEST(AllanModel, QuantizationIsResolved) {
+  GyroRecordConfig g = adisLike();
+  // An LSB of 1.5× the per-sample angle noise (12 deg/h·s = 0.0033°): the noise dithers the
+  // quantizer, so its error is white phase (Q = q/√12). A coarser LSB is not (findings in allan.md).
+  g.angle_lsb = 0.005 * units::kRadPerDeg;
+  const Case c = analyse(simulateGyroRecord(g, 15).rate);
+  report("quantized", c);
+  const double q_deg_h_s = g.angle_lsb / std::sqrt(12.0) / kDegH;  // Q [rad] in deg/h·s
+  ASSERT_TRUE(c.fit.fit.quantization.resolved);
+  EXPECT_NEAR(c.fit.fit.quantization.value, q_deg_h_s, 0.10 * q_deg_h_s);
+  expectAcceptance(c, "quantized");
+}
+
+TEST(AllanModel, FlickerDominatedAxis) {
+  GyroRecordConfig g = adisLike();
+  g.arw = 0.3 * units::kDegPerRootHour;
+  g.rrw = 0.0;
+  const Case c = analyse(simulateGyroRecord(g, 16).rate);
+  report("flicker", c);
+  expectAcceptance(c, "flicker");
+  EXPECT_NEAR(c.fit.fit.bias_instability.value, kB / kDegH, 0.15 * kB / kDegH);
+  EXPECT_NEAR(c.fit.fit.white_rate.value, g.arw / kDegH, 0.05 * g.arw / kDegH);
+  EXPECT_FALSE(c.fit.fit.rate_random_walk.resolved && c.fit.fit.rate_random_walk.lo > 0.0);
+}
+
+TEST(AllanModel, ABumpTheModelCannotFollowIsFlagged) {
+  GyroRecordConfig g = adisLike();
+  g.line_hz = 0.02;
+  g.line_amplitude = 40.0 * kDegH;  // a 50-s oscillation (a thermal cycle): a bump at τ ~ 25 s
+  const Case c = analyse(simulateGyroRecord(g, 17).rate);
+  report("50-s cycle", c);
+  EXPECT_TRUE(c.fit.misfit);
+  EXPECT_GT(c.fit.interval_scale, 1.0);
+  EXPECT_FALSE(c.fit.warnings.empty());
+}
+
+TEST(AllanModel, SixtySecondsIsTooShortForRrw) {
+  const Case c = analyse(simulateGyroRecord(adisLike(60.0), 18).rate);
+  report("60 s", c);
+  EXPECT_TRUE(c.fit.record_too_short);
+  EXPECT_FALSE(c.fit.fit.rate_random_walk.resolved);
+  EXPECT_NEAR(c.fit.fit.white_rate.value, c.arw_1s, 0.10 * c.arw_1s);
+}
+
+TEST(AllanModel, LongTauPointsWithFewClustersAreLeftOut) {
+  const Case c = analyse(simulateGyroRecord(adisLike(3600.0), 19).rate);
+  const double samples = 3600.0 * kRateHz;
+  ASSERT_LT(c.fit.last + 1, c.curve.size());
+  EXPECT_GE(samples / static_cast<double>(c.curve[c.fit.last].m), 16.0);
+  EXPECT_LT(samples / static_cast<double>(c.curve[c.fit.last + 1].m), 16.0);
+}
+
+// A point with an enormous EDF that is 3 % off the model must not drag N (the floor caps its
+// weight at that of a 5 % point); without the floor it does.
+TEST(AllanModel, HugeEdfPointCannotDecideTheFit) {
+  std::vector<Point> curve;
+  for (int j = 0; j < 16; ++j) {
+    Point p;
+    p.m = std::int64_t{1} << j;
+    p.tau = static_cast<double>(p.m) / kRateHz;
+    p.deviation = std::sqrt(4.0 / p.tau + 1.0);
+    p.edf = j == 0 ? 1e8 : 1e6 / static_cast<double>(p.m);
+    p.terms = 1000000 - 2 * p.m + 1;
+    curve.push_back(p);
+  }
+  curve[0].deviation *= 1.03;
+  FitOptions o;
+  o.quantization = o.rate_random_walk = o.rate_ramp = false;
+  o.relative_sigma_floor = 0.05;
+  const double with_floor = fitNoiseTerms(curve, o).white_rate.value;
+  o.relative_sigma_floor = 0.0;
+  const double without = fitNoiseTerms(curve, o).white_rate.value;
+  EXPECT_NEAR(with_floor, 2.0, 0.005 * 2.0);
+  EXPECT_GT(std::abs(without - 2.0), 0.01 * 2.0);
+}
+
+}  // namespace
+}  // namespace nf::est::allan
