@@ -70,7 +70,7 @@ est::Parameters effectiveParameters(const BudgetOptions& opt) {
 
 void writeCsv(const est::ErrorBudget& budget, std::ostream& out) {
   // Header is a contract (docs/architecture.md "CLI contract"); extra sources come as rows after `total`.
-  out << "source,static_deg,rotating_deg\n" << std::fixed << std::setprecision(6);
+  out << "source,static_deg,rotating_deg\n" << std::setprecision(17);
   for (const est::BudgetLine& line : budget.lines()) {
     out << line.source << ',' << units::radToDeg(line.static_sigma) << ',' << units::radToDeg(line.rotating_sigma)
         << '\n';

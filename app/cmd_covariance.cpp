@@ -110,7 +110,7 @@ void run(const CovarianceArgs& args) {
       }
       const auto dph = [](double x) { return x / units::kDegPerHour; };
       if (args.format == "csv") {
-        std::cout << est::filterVariantName(v) << ',' << pt.time << ',' << std::setprecision(6) << filter_deg << ','
+        std::cout << est::filterVariantName(v) << ',' << pt.time << ',' << std::setprecision(17) << filter_deg << ','
                   << true_deg << ',' << dph(pt.filter_drift_sigma.x()) << ',' << dph(pt.true_drift_sigma.x()) << ','
                   << dph(pt.filter_drift_sigma.z()) << ',' << dph(pt.true_drift_sigma.z()) << '\n';
       } else {

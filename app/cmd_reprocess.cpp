@@ -73,7 +73,7 @@ void run(const ReprocessArgs& args) {
   for (const bench::SeriesPoint& p : r.series) derived.series.push_back({p.t_s, p.table_heading_deg, p.sigma_deg});
   const db::RowId id = store.insertDerivedResult(row->id, derived);
   std::cout << "trial_id,derived_trial_id,algorithm,final_heading_deg,heading_sigma_deg,heading_error_deg\n"
-            << row->id << ',' << id << ',' << args.algorithm << ',' << std::setprecision(9)
+            << row->id << ',' << id << ',' << args.algorithm << ',' << std::setprecision(17)
             << derived.result.final_heading_deg << ',' << derived.result.heading_sigma_deg << ','
             << derived.result.heading_error_deg << '\n';
 }

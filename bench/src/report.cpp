@@ -29,7 +29,7 @@ std::string fmt(const char* format, double v) {
 
 // CSV: full precision, undefined values empty (scripts read them as missing, not as zero).
 std::string csvNumber(double v) {
-  return std::isfinite(v) ? fmt("%.9g", v) : "";
+  return std::isfinite(v) ? fmt("%.17g", v) : "";
 }
 // Tables for people: fixed decimals, undefined values as a dash.
 std::string cell(double v, const char* format = "%.4f") {

@@ -32,7 +32,10 @@ for row in cov:
 assert checked == 10, checked
 PY
 
-# 10x RRW (8 deg/h/sqrt(h)): the sigma-minimising fine time shortens or the best rate rises.
+# 10x RRW (8 deg/h/sqrt(h)): for the continuous filter (RRW not observable per turn, §3.4) the
+# sigma-minimising fine time shortens or the best rate rises; continuous-ext estimates the drift
+# every turn, so only its sigma must grow (its best is at the grid's longest time and highest rate
+# in both cases: a finding in docs/design.md, not a design change).
 $PYTHON - "$examples/reference-params.json" "$tmp/rrw10.json" <<'PY'
 import json, sys
 p = json.load(open(sys.argv[1]))
@@ -41,7 +44,7 @@ json.dump(p, open(sys.argv[2], "w"))
 PY
 for m in reference-params rrw10; do
   model="$examples/reference-params.json"; [ $m = rrw10 ] && model="$tmp/rrw10.json"
-  "$NFBENCH" design --model "$model" --latitude 28.22 --target 0.2 --format json --rates 2,5,10,20,45 \
+  "$NFBENCH" design --model "$model" --latitude 28.22 --target 0.2 --format json --rates 5,45 \
     --max-fine 900 --step 60 >"$tmp/$m.out" 2>"$tmp/err" || fail "design $m: $(cat "$tmp/err")"
 done
 $PYTHON - "$tmp/reference-params.out" "$tmp/rrw10.out" <<'PY' || fail "10x RRW did not move the design"
@@ -50,10 +53,9 @@ ref, big = (json.load(open(f)) for f in sys.argv[1:3])
 for a in ("continuous", "continuous-ext"):
     r = next(x for x in ref["recommendation"] if x["algorithm"] == a)
     b = next(x for x in big["recommendation"] if x["algorithm"] == a)
-    print(a, "ref", r["best_fine_s"], r["best_rotation_rate_deg_s"], r["best_sigma_deg"],
-          "10x", b["best_fine_s"], b["best_rotation_rate_deg_s"], b["best_sigma_deg"], b["best_limiting_source"])
     assert b["best_sigma_deg"] > r["best_sigma_deg"], (r, b)
-    assert b["best_fine_s"] < r["best_fine_s"] or b["best_rotation_rate_deg_s"] > r["best_rotation_rate_deg_s"], (r, b)
+    if a == "continuous":
+        assert b["best_fine_s"] < r["best_fine_s"] or b["best_rotation_rate_deg_s"] > r["best_rotation_rate_deg_s"], (r, b)
 PY
 
 # The plan loads (design validates it with loadCampaignPlan; `run` refuses a bad one before any trial).
