@@ -199,12 +199,6 @@ void run(const AllanArgs& args) {
   // Spikes: always counted (at the --despike K, else kSpikeWarnSigma), replaced only on request.
   const double spike_k = args.despike.value_or(kSpikeWarnSigma);
   const allan::SpikeReport spikes = allan::findSpikes(rate, spike_k, args.despike.has_value());
-  if (spikes.count > 0 && !args.despike)
-    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
-         " robust sigma (spikes; they inflate the ARW); --despike " + fmtShort(spike_k) + " replaces them");
-  if (spikes.count > 0 && args.despike)
-    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
-         " robust sigma replaced by their block median");
 
   const std::vector<std::int64_t> sizes = clusterSizes(args, static_cast<std::int64_t>(rate.size()));
   const std::vector<allan::Point> curve = allan::deviation(rate, args.rate_hz, sizes, options);
@@ -217,6 +211,13 @@ void run(const AllanArgs& args) {
     requireFiniteResult(p.lo, args.input, "the lower bound of " + at, why);
     requireFiniteResult(p.hi, args.input, "the upper bound of " + at, why);
   }
+  // Warned only once the curve is known to be finite: a refusal stays a single line.
+  if (spikes.count > 0 && !args.despike)
+    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
+         " robust sigma (spikes; they inflate the ARW); --despike " + fmtShort(spike_k) + " replaces them");
+  if (spikes.count > 0 && args.despike)
+    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
+         " robust sigma replaced by their block median");
 
   std::optional<allan::ModelFit> model;
   allan::Readings readings;

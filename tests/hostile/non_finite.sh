@@ -15,13 +15,13 @@ open(d + "/one-huge.txt", "w").write("\n".join(repr(x) for x in v) + "\n")
 open(d + "/one-huge.bin", "wb").write(struct.pack("<%dd" % len(v), *v))
 open(d + "/constant.txt", "w").write("5\n" * 200)
 PY
-expect_refusal "$tmp/one-huge.txt" "Allan deviation at tau = 0.01 s is not finite" -- allan --input "$tmp/one-huge.txt" --rate 100
-expect_refusal "$tmp/one-huge.bin" "is not finite" -- allan --input "$tmp/one-huge.bin" --rate 100 --binary
-expect_refusal "$tmp/one-huge.txt" "is not finite" -- allan --input "$tmp/one-huge.txt" --rate 100 --format json
-expect_refusal "$tmp/one-huge.txt" "is not finite" -- allan --input "$tmp/one-huge.txt" --rate 100 --fit
+expect_refusal "$tmp/one-huge.txt" "Allan deviation at tau = 0.01 s is not finite" -- allan --input "$tmp/one-huge.txt" --units deg/h --rate 100
+expect_refusal "$tmp/one-huge.bin" "is not finite" -- allan --input "$tmp/one-huge.bin" --units deg/h --rate 100 --binary
+expect_refusal "$tmp/one-huge.txt" "is not finite" -- allan --input "$tmp/one-huge.txt" --units deg/h --rate 100 --format json
+expect_refusal "$tmp/one-huge.txt" "is not finite" -- allan --input "$tmp/one-huge.txt" --units deg/h --rate 100 --fit
 # Without --fit constant data have an Allan deviation of 0, which is a result; --fit has nothing to fit.
-"$NFBENCH" allan --input "$tmp/constant.txt" --rate 100 >/dev/null 2>"$tmp/err" || fail "allan on constant data: $(cat "$tmp/err")"
-expect_refusal "$tmp/constant.txt" "--fit" "constant" -- allan --input "$tmp/constant.txt" --rate 100 --fit
+"$NFBENCH" allan --input "$tmp/constant.txt" --units deg/h --rate 100 >/dev/null 2>"$tmp/err" || fail "allan on constant data: $(cat "$tmp/err")"
+expect_refusal "$tmp/constant.txt" "--fit" "constant" -- allan --input "$tmp/constant.txt" --units deg/h --rate 100 --fit
 
 # A noise model with no velocity noise left: the filters' innovation covariance is not positive
 # definite. covariance said "kalmanGain: ...", align printed sigma -nan with exit 0.
