@@ -44,8 +44,8 @@ est::TableProfile profileNeeded(est::Algorithm a) {
 
 void printRow(const est::AlignmentFilter& f, const std::optional<double>& truth_rad) {
   const double heading_deg = units::radToDeg(est::wrapTwoPi(f.tableHeading()));
-  std::cout << est::algorithmName(f.algorithm()) << ',' << std::setprecision(17) << f.time() << ',' << heading_deg << ','
-            << units::radToDeg(f.headingSigma()) << ',';
+  std::cout << est::algorithmName(f.algorithm()) << ',' << std::setprecision(17) << f.time() << ',' << heading_deg
+            << ',' << units::radToDeg(f.headingSigma()) << ',';
   if (truth_rad) std::cout << units::radToDeg(est::wrapPi(f.tableHeading() - *truth_rad));
   std::cout << '\n';
 }

@@ -46,9 +46,8 @@ std::unique_ptr<hal::modbus::ModbusTurntable> open(const TurntableArgs& args) {
 
 void printStatus(const hal::TurntableStatus& s) {
   std::cout << "position_deg,rate_deg_s,status,fault_code,encoder_counts,command_ack\n"
-            << std::setprecision(17) << s.position * kDegPerRad << "," << s.rate * kDegPerRad << ","
-            << s.flags << "," << static_cast<unsigned>(s.fault) << "," << s.encoder_counts << "," << s.command_ack
-            << "\n";
+            << std::setprecision(17) << s.position * kDegPerRad << "," << s.rate * kDegPerRad << "," << s.flags << ","
+            << static_cast<unsigned>(s.fault) << "," << s.encoder_counts << "," << s.command_ack << "\n";
 }
 
 void waitInPosition(hal::modbus::ModbusTurntable& table, double timeout_s) {
