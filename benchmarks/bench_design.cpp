@@ -51,7 +51,7 @@ BENCHMARK(BM_TwoPositionPerDuration)->Unit(benchmark::kMillisecond);
 
 void BM_BudgetLine(benchmark::State& state) {
   const Parameters p = Parameters::reference();
-  for (auto _ : state) benchmark::DoNotOptimize(azimuthErrorBudget(p.imu, p.site, 600.0, 10.0 * units::kRadPerDeg));
+  for (auto _ : state) benchmark::DoNotOptimize(azimuthErrorBudget(p.imu, p.site, 600.0, 10.0 * nf::units::kRadPerDeg));
 }
 BENCHMARK(BM_BudgetLine);
 
