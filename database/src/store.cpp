@@ -1,3 +1,8 @@
+// The SQLite store: every table's writer and reader, the migrations, the locks and the integrity
+// checks behind db::Store. Over 800 lines, and not split yet: the statement helpers, the
+// transaction guard and the row readers are file-local and shared by every table, so a split by
+// record type first needs them in an internal header; that split (one row reader per record type)
+// is open work of the "one way to do each thing" issue, not done in this change.
 #include "nf/database/store.h"
 
 #include <signal.h>
