@@ -1,6 +1,7 @@
 #include "nf/bench/report.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -27,9 +28,14 @@ std::string fmt(const char* format, double v) {
   return buf;
 }
 
-// CSV: full precision, undefined values empty (scripts read them as missing, not as zero).
+// CSV: the shortest text that reads back as the same double (0.3, not 0.29999999999999999), so
+// nothing is lost and a person can still read it; undefined values empty (scripts read them as
+// missing, not as zero).
 std::string csvNumber(double v) {
-  return std::isfinite(v) ? fmt("%.17g", v) : "";
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 // Tables for people: fixed decimals, undefined values as a dash.
 std::string cell(double v, const char* format = "%.4f") {

@@ -1,6 +1,7 @@
 #include "nf/bench/report.h"
 
 #include <gtest/gtest.h>
+#include <cstdlib>
 
 #include <cmath>
 #include <regex>
@@ -244,6 +245,18 @@ TEST(Report, TrialsCsvQuotesIdsAndLeavesUnfinishedValuesEmpty) {
   ASSERT_EQ(csv.size(), 10u);
   EXPECT_EQ(csv[1], "0,\"run \"\"a\"\", 1\",fixed,0,0,completed,100.3,100,0.3,0.1,0.2,100,marginal");
   EXPECT_EQ(csv[8], "7,t7,fixed,60,0,failed,,,,,,,");
+}
+
+TEST(Report, TrialsCsvNumbersReadBackAsTheSameDouble) {
+  std::vector<TrialOutcome> o = sample();
+  // Neither has a short decimal form: a 10- or 15-digit writer would lose their last bits.
+  o[1].heading_error_deg = 1.0 / 3.0;  // o[1] is index 0, the CSV's first row
+  o[1].heading_sigma_deg = 0.1 + 0.2;
+  const auto csv = lines(formatTrialsCsv(computeReport(o, kLimits)));
+  const auto row = split(csv[1], ',');
+  EXPECT_EQ(std::strtod(row[8].c_str(), nullptr), 1.0 / 3.0) << row[8];
+  EXPECT_EQ(std::strtod(row[9].c_str(), nullptr), 0.1 + 0.2) << row[9];
+  EXPECT_EQ(row[9], "0.30000000000000004");
 }
 
 // Counts the cell separators of a Markdown table row (escaped pipes are part of a cell).

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_error.h"
 
@@ -179,8 +180,17 @@ SimTurntableServer::~SimTurntableServer() {
 }
 
 std::string SimTurntableServer::url() const {
-  if (transport_ == Transport::kTcp) return "tcp://" + host_ + ":" + std::to_string(port_);
-  return "rtu:" + pty_path_ + "?baud=" + std::to_string(kRtuBaud) + "&parity=N";
+  // In the canonical form, so a driver's identity() names the same address the server gives out.
+  ModbusUrl url;
+  if (transport_ == Transport::kTcp) {
+    url.host = host_;
+    url.port = port_;
+  } else {
+    url.transport = ModbusUrl::Transport::kRtu;
+    url.device = pty_path_;
+    url.baud = kRtuBaud;
+  }
+  return url.toString();
 }
 
 void SimTurntableServer::wake() {
