@@ -9,3 +9,8 @@ nf_add_library(hal_can_sim
   SOURCES src/sim_imu.cpp
   DEPS nf::hal_can nf::hal_sim
   PRIVATE_DEPS Threads::Threads)
+# The DBC reader (docs/dbc.md): stands alone so that a DBC-driven IMU profile, a test tool or a
+# fuzz target links only it; nf::input gives it the file guard every operator file goes through.
+nf_add_library(can_dbc
+  SOURCES src/dbc.cpp
+  PRIVATE_DEPS nf::input)

@@ -1,0 +1,879 @@
+#include "nf/hal/can/dbc.h"
+
+#include <algorithm>
+#include <bitset>
+#include <cfloat>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <unordered_set>
+
+#include "nf/input/input_file.h"
+
+namespace nf::hal::can::dbc {
+
+// ---------------------------------------------------------------------------------------------
+// Signal: layout and scaling
+
+void Signal::prepare() {
+  mask_ = length >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << length) - 1;
+  sign_bit_ = is_signed ? std::uint64_t{1} << (length - 1) : 0;
+  if (byte_order == ByteOrder::kIntel) {
+    // Bit b of the frame is bit b % 8 of byte b / 8; the signal runs upward from its LSB.
+    const unsigned last_bit = start_bit + length - 1;
+    lsb_byte_ = start_bit / 8;
+    shift_ = start_bit % 8;
+    byte_step_ = 1;
+    byte_count_ = last_bit / 8 - lsb_byte_ + 1;
+    end_byte_ = last_bit / 8 + 1;
+  } else {
+    // Motorola: numbered as the bytes are sent, most significant bit first (position 0 = bit 7 of
+    // byte 0, position 8 = bit 7 of byte 1), the signal's bits are consecutive, MSB first. The DBC
+    // start bit names the MSB in the Intel numbering, hence the "sawtooth" 7, 6, .., 0, 15, 14, ..
+    const unsigned msb_position = (start_bit / 8) * 8 + 7 - start_bit % 8;
+    const unsigned lsb_position = msb_position + length - 1;
+    lsb_byte_ = lsb_position / 8;
+    shift_ = 7 - lsb_position % 8;
+    byte_step_ = -1;
+    byte_count_ = lsb_byte_ - start_bit / 8 + 1;
+    end_byte_ = lsb_byte_ + 1;
+  }
+  switch (value_type) {
+    case ValueType::kInteger:
+      raw_min_ = is_signed ? -std::ldexp(1.0, int(length) - 1) : 0.0;
+      raw_max_ = is_signed ? std::ldexp(1.0, int(length) - 1) - 1.0 : std::ldexp(1.0, int(length)) - 1.0;
+      break;
+    case ValueType::kFloat32:
+      raw_min_ = -double(FLT_MAX);
+      raw_max_ = double(FLT_MAX);
+      break;
+    case ValueType::kFloat64:
+      raw_min_ = -DBL_MAX;
+      raw_max_ = DBL_MAX;
+      break;
+  }
+}
+
+std::uint64_t Signal::extractRaw(const std::uint8_t* data, std::size_t len) const {
+  if (len >= end_byte_) {
+    // The fast path: every byte is there. `have` stays below 64: 9 bytes are only touched when
+    // the LSB sits at shift >= 1.
+    const std::uint8_t* p = data + lsb_byte_;
+    std::uint64_t raw = *p >> shift_;
+    unsigned have = 8 - shift_;
+    for (unsigned i = 1; i < byte_count_; ++i) {
+      p += byte_step_;
+      raw |= std::uint64_t{*p} << have;
+      have += 8;
+    }
+    return raw & mask_;
+  }
+  std::uint64_t raw = 0;
+  long index = long(lsb_byte_);
+  int have = -int(shift_);  // bit position of the current byte's bit 0 within raw
+  for (unsigned i = 0; i < byte_count_; ++i, index += byte_step_, have += 8) {
+    if (index < 0 || std::size_t(index) >= len) continue;
+    const std::uint64_t byte = data[index];
+    raw |= have < 0 ? byte >> -have : byte << have;
+  }
+  return raw & mask_;
+}
+
+void Signal::insertRaw(std::uint64_t raw, std::uint8_t* data, std::size_t len) const {
+  if (len < end_byte_) {
+    throw std::invalid_argument("a frame of " + std::to_string(len) + " bytes is too short for signal " + name +
+                                " (needs " + std::to_string(end_byte_) + ")");
+  }
+  std::uint64_t value = raw & mask_;
+  unsigned remaining = length;
+  long index = long(lsb_byte_);
+  unsigned shift = shift_;
+  for (unsigned i = 0; i < byte_count_; ++i, index += byte_step_) {
+    const unsigned bits = std::min(8 - shift, remaining);
+    const auto byte_mask = static_cast<std::uint8_t>(((1u << bits) - 1) << shift);
+    std::uint8_t& byte = data[index];
+    byte = static_cast<std::uint8_t>((byte & ~byte_mask) | (static_cast<std::uint8_t>(value << shift) & byte_mask));
+    value >>= bits;
+    remaining -= bits;
+    shift = 0;
+  }
+}
+
+double Signal::rawToPhysical(std::uint64_t raw) const {
+  switch (value_type) {
+    case ValueType::kInteger:
+      if (sign_bit_ != 0) {
+        // Two's complement sign extension without shifting a negative number.
+        const auto value = static_cast<std::int64_t>((raw ^ sign_bit_) - sign_bit_);
+        return double(value) * factor + offset;
+      }
+      return double(raw) * factor + offset;
+    case ValueType::kFloat32: {
+      const auto bits = static_cast<std::uint32_t>(raw);
+      float value;
+      std::memcpy(&value, &bits, sizeof value);
+      return double(value) * factor + offset;
+    }
+    case ValueType::kFloat64: {
+      double value;
+      std::memcpy(&value, &raw, sizeof value);
+      return value * factor + offset;
+    }
+  }
+  return kNaN;
+}
+
+std::uint64_t Signal::encodeRaw(double physical) const {
+  const double raw = (physical - offset) / factor;
+  if (value_type == ValueType::kFloat32) {
+    const auto value = static_cast<float>(std::isnan(raw) ? 0.0 : std::clamp(raw, raw_min_, raw_max_));
+    std::uint32_t bits;
+    std::memcpy(&bits, &value, sizeof bits);
+    return bits;
+  }
+  if (value_type == ValueType::kFloat64) {
+    const double value = std::isnan(raw) ? 0.0 : raw;
+    std::uint64_t bits;
+    std::memcpy(&bits, &value, sizeof bits);
+    return bits;
+  }
+  if (std::isnan(raw)) return 0;
+  // raw_min_ and raw_max_ are exact up to 53 bits; above, they round to the next power of two,
+  // which is still a safe bound: a double below 2^63 (2^64) converts to int64 (uint64).
+  if (raw <= raw_min_) return is_signed ? sign_bit_ : 0;
+  if (raw >= raw_max_) return is_signed ? sign_bit_ - 1 : mask_;
+  const double rounded = std::round(raw);
+  if (is_signed) return static_cast<std::uint64_t>(static_cast<std::int64_t>(rounded)) & mask_;
+  return static_cast<std::uint64_t>(rounded) & mask_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Message and Database lookups
+
+const Signal* Message::findSignal(const std::string& signal_name) const {
+  for (const Signal& s : signals) {
+    if (s.name == signal_name) return &s;
+  }
+  return nullptr;
+}
+
+bool Message::isPresent(const Signal& signal, const std::uint8_t* data, std::size_t len) const {
+  if (signal.mux_role != MuxRole::kMultiplexed) return true;
+  const Signal* mux = multiplexor();
+  return mux != nullptr && len >= mux->bytesNeeded() && mux->extractRaw(data, len) == signal.mux_value;
+}
+
+std::size_t Message::decodeAll(const std::uint8_t* data, std::size_t len, double* physical) const {
+  const Signal* mux = multiplexor();
+  const bool mux_readable = mux != nullptr && len >= mux->bytesNeeded();
+  const std::uint64_t mux_raw = mux_readable ? mux->extractRaw(data, len) : 0;
+  std::size_t decoded = 0;
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    const Signal& s = signals[i];
+    if (s.mux_role == MuxRole::kMultiplexed && (!mux_readable || mux_raw != s.mux_value)) {
+      physical[i] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    physical[i] = s.decode(data, len);
+    if (len >= s.bytesNeeded()) ++decoded;
+  }
+  return decoded;
+}
+
+const Message* Database::find(std::uint32_t id, bool extended) const {
+  if (!extended) {
+    if (id >= standard_index_.size() || standard_index_[id] < 0) return nullptr;
+    return &messages_[std::size_t(standard_index_[id])];
+  }
+  const auto it = extended_index_.find(id);
+  return it == extended_index_.end() ? nullptr : &messages_[it->second];
+}
+
+const Message* Database::findByName(const std::string& message_name) const {
+  const auto it = name_index_.find(message_name);
+  return it == name_index_.end() ? nullptr : &messages_[it->second];
+}
+
+// ---------------------------------------------------------------------------------------------
+// The parser: a cursor over the text that reads one statement at a time, so every error knows
+// its line. Statements that end in ';' may span lines; BO_, SG_, BU_, BS_ and VERSION are one
+// line each, as every DBC writer emits them, which lets a malformed SG_ be reported on its own
+// line rather than on the next one.
+
+namespace {
+
+constexpr std::size_t kMaxNameChars = 256;
+constexpr std::uint32_t kMaxStandardId = 0x7FF;
+constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFF;
+// Vector's CANdb++ parks signals that belong to no message in this pseudo-message.
+constexpr std::uint32_t kIndependentSignalsId = 0xC0000000u;
+
+// Statements read past without interpretation (all end in ';').
+const std::unordered_set<std::string>& skippedKeywords() {
+  static const std::unordered_set<std::string> keywords = {
+      "BA_DEF_",        "BA_DEF_DEF_", "BA_",         "BA_DEF_REL_",      "BA_REL_",     "BA_DEF_DEF_REL_",
+      "BA_DEF_SGTYPE_", "BA_SGTYPE_",  "VAL_TABLE_",  "BO_TX_BU_",        "SIG_GROUP_",  "EV_",
+      "ENVVAR_DATA_",   "SGTYPE_",     "SGTYPE_VAL_", "SIG_TYPE_REF_",    "SG_MUL_VAL_", "CAT_DEF_",
+      "CAT_",           "FILTER",      "EV_DATA_",    "SIGTYPE_VALTYPE_", "BU_SG_REL_",  "BU_EV_REL_",
+      "BU_BO_REL_",     "NS_DESC_",
+  };
+  return keywords;
+}
+
+bool isKeyword(const std::string& word) {
+  static const std::unordered_set<std::string> own = {"VERSION", "NS_", "BS_",  "BU_",         "BO_",
+                                                      "SG_",     "CM_", "VAL_", "SIG_VALTYPE_"};
+  return own.count(word) != 0 || skippedKeywords().count(word) != 0;
+}
+
+bool isIdentStart(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_';
+}
+bool isIdentChar(char c) {
+  return isIdentStart(c) || (c >= '0' && c <= '9');
+}
+bool isDigit(char c) {
+  return c >= '0' && c <= '9';
+}
+
+std::string describeChar(char c) {
+  if (c >= 0x21 && c <= 0x7E) return std::string("'") + c + "'";
+  static const char* hex = "0123456789abcdef";
+  const auto u = static_cast<unsigned char>(c);
+  return std::string("byte 0x") + hex[u >> 4] + hex[u & 15];
+}
+
+std::string hexId(std::uint32_t id) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string digits;
+  do {
+    digits.insert(digits.begin(), hex[id & 15]);
+    id >>= 4;
+  } while (id != 0);
+  return "0x" + digits;
+}
+
+const char* orderName(ByteOrder order) {
+  return order == ByteOrder::kIntel ? "Intel" : "Motorola";
+}
+
+// The frame bits a signal occupies, in the DBC's numbering (bit b = bit b % 8 of byte b / 8).
+std::bitset<kMaxPayloadBytes * 8> occupiedBits(const Signal& s) {
+  std::bitset<kMaxPayloadBytes * 8> bits;
+  if (s.byte_order == ByteOrder::kIntel) {
+    for (unsigned i = 0; i < s.length; ++i) bits.set(s.start_bit + i);
+  } else {
+    const unsigned msb_position = (s.start_bit / 8) * 8 + 7 - s.start_bit % 8;
+    for (unsigned i = 0; i < s.length; ++i) {
+      const unsigned position = msb_position + i;
+      bits.set((position / 8) * 8 + 7 - position % 8);
+    }
+  }
+  return bits;
+}
+
+}  // namespace
+
+class Parser {
+ public:
+  Parser(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+
+  Database run() {
+    if (text_.size() > kMaxDbcBytes) {
+      throw DbcError(source_ + ": size " + std::to_string(text_.size()) + " bytes exceeds the limit of " +
+                     std::to_string(kMaxDbcBytes >> 20) + " MiB for a DBC file");
+    }
+    if (text_.compare(0, 3, "\xEF\xBB\xBF") == 0) pos_ = 3;  // a UTF-8 byte-order mark
+    db_.standard_index_.assign(kMaxStandardId + 1, -1);
+    for (;;) {
+      skipSpace(true);
+      if (atEnd()) break;
+      statement_line_ = line_;
+      if (!isIdentStart(peek())) fail("expected a keyword, found " + describeChar(peek()));
+      const std::string keyword = word();
+      statement(keyword);
+    }
+    finish();
+    return std::move(db_);
+  }
+
+ private:
+  // --- errors
+
+  [[noreturn]] void failAt(int line, const std::string& what) const {
+    throw DbcError(source_ + ":" + std::to_string(line) + ": " + what);
+  }
+  [[noreturn]] void fail(const std::string& what) const { failAt(line_, what); }
+
+  // --- the cursor
+
+  bool atEnd() const { return pos_ >= text_.size(); }
+  char peek() const { return atEnd() ? '\0' : text_[pos_]; }
+  char peekAt(std::size_t ahead) const { return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0'; }
+  void advance() {
+    if (text_[pos_] == '\n') ++line_;
+    ++pos_;
+  }
+  bool atComment() const { return peek() == '/' && peekAt(1) == '/'; }
+  void skipToLineEnd() {
+    while (!atEnd() && peek() != '\n') ++pos_;
+  }
+
+  // Spaces and `//` comments; newlines too when `newlines` (between statements, and inside the
+  // ';'-terminated ones).
+  void skipSpace(bool newlines) {
+    while (!atEnd()) {
+      const char c = peek();
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
+        ++pos_;
+      } else if (c == '\n' && newlines) {
+        advance();
+      } else if (atComment()) {
+        skipToLineEnd();
+      } else {
+        break;
+      }
+    }
+  }
+  void skipSpace() { skipSpace(multiline_); }
+  bool atLineEnd() {
+    skipSpace(false);
+    return atEnd() || peek() == '\n';
+  }
+
+  // --- tokens
+
+  std::string found() {
+    if (atEnd()) return "the end of the file";
+    if (peek() == '\n') return "the end of the line";
+    return describeChar(peek());
+  }
+
+  // An identifier at the cursor (no space skipped).
+  std::string word() {
+    const std::size_t start = pos_;
+    while (!atEnd() && isIdentChar(peek())) ++pos_;
+    if (pos_ - start > kMaxNameChars) {
+      fail("a name of " + std::to_string(pos_ - start) + " characters (at most " + std::to_string(kMaxNameChars) + ")");
+    }
+    return text_.substr(start, pos_ - start);
+  }
+
+  std::string identifier(const char* what) {
+    skipSpace();
+    if (!isIdentStart(peek())) fail(std::string("expected ") + what + ", found " + found());
+    return word();
+  }
+
+  void expect(char c, const char* context) {
+    skipSpace();
+    if (peek() != c) fail(std::string("expected '") + c + "' " + context + ", found " + found());
+    advance();
+  }
+
+  bool accept(char c) {
+    skipSpace();
+    if (peek() != c) return false;
+    advance();
+    return true;
+  }
+
+  std::uint64_t unsignedInteger(const char* what) {
+    skipSpace();
+    const std::size_t start = pos_;
+    while (!atEnd() && isDigit(peek())) ++pos_;
+    if (start == pos_) fail(std::string("expected ") + what + " (an unsigned integer), found " + found());
+    if (!atEnd() && (isIdentChar(peek()) || peek() == '.')) {
+      fail(std::string("expected ") + what + " (an unsigned integer), found '" +
+           input::excerpt(text_.substr(start, pos_ + 1 - start)) + "...'");
+    }
+    std::uint64_t value = 0;
+    const auto [end, ec] = std::from_chars(text_.data() + start, text_.data() + pos_, value);
+    if (ec != std::errc() || end != text_.data() + pos_) {
+      fail(std::string(what) + " " + input::excerpt(text_.substr(start, pos_ - start)) + " is out of range");
+    }
+    return value;
+  }
+
+  std::int64_t signedInteger(const char* what) {
+    skipSpace();
+    const bool negative = peek() == '-';
+    if (negative || peek() == '+') ++pos_;
+    if (!isDigit(peek())) fail(std::string("expected ") + what + " (an integer), found " + found());
+    const std::uint64_t magnitude = unsignedInteger(what);
+    const std::uint64_t limit = negative ? std::uint64_t{1} << 63 : (std::uint64_t{1} << 63) - 1;
+    if (magnitude > limit) fail(std::string(what) + " is out of the 64-bit range");
+    return negative ? static_cast<std::int64_t>(0 - magnitude) : static_cast<std::int64_t>(magnitude);
+  }
+
+  double number(const char* what) {
+    skipSpace();
+    const std::size_t start = pos_;
+    while (!atEnd()) {
+      const char c = peek();
+      const bool exponent_sign = (c == '+' || c == '-') && pos_ > start && (text_[pos_ - 1] | 0x20) == 'e';
+      if (isDigit(c) || c == '.' || c == 'e' || c == 'E' || exponent_sign ||
+          ((c == '+' || c == '-') && pos_ == start)) {
+        ++pos_;
+      } else {
+        break;
+      }
+    }
+    const char* first = text_.data() + start;
+    const char* last = text_.data() + pos_;
+    if (first != last && *first == '+') ++first;  // from_chars takes no '+'
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(first, last, value);
+    if (start == pos_ || ec != std::errc() || end != last || !std::isfinite(value)) {
+      if (start == pos_) fail(std::string("expected ") + what + " (a number), found " + found());
+      fail(std::string("expected ") + what + " (a finite number), found '" +
+           input::excerpt(text_.substr(start, pos_ - start)) + "'");
+    }
+    return value;
+  }
+
+  // A "..." string; may span lines. A backslash takes the next character as it is (CANdb++ and
+  // cantools write \" for a quote inside a comment).
+  std::string quoted(const char* what) {
+    skipSpace();
+    if (peek() != '"') fail(std::string("expected ") + what + " (a quoted string), found " + found());
+    const int open_line = line_;
+    advance();
+    std::string value;
+    while (!atEnd() && peek() != '"') {
+      if (peek() == '\\' && pos_ + 1 < text_.size()) advance();
+      value += peek();
+      advance();
+    }
+    if (atEnd()) failAt(open_line, std::string("unterminated string (") + what + ")");
+    advance();
+    return value;
+  }
+
+  // --- statements
+
+  void statement(const std::string& keyword) {
+    multiline_ = false;
+    if (keyword != "SG_") in_message_ = false;
+    if (keyword == "VERSION") {
+      db_.version_ = quoted("version");
+      endOfLine("VERSION");
+    } else if (keyword == "NS_") {
+      namespaceBlock();
+    } else if (keyword == "BS_") {
+      expect(':', "after BS_");
+      skipToLineEnd();  // the obsolete baud rate and BTR values
+    } else if (keyword == "BU_") {
+      expect(':', "after BU_");
+      while (!atLineEnd()) {
+        db_.nodes_.push_back(identifier("a node name"));
+        accept(',');
+      }
+    } else if (keyword == "BO_") {
+      message();
+    } else if (keyword == "SG_") {
+      signal();
+    } else if (keyword == "CM_") {
+      multiline_ = true;
+      comment();
+    } else if (keyword == "VAL_") {
+      multiline_ = true;
+      valueDescriptions();
+    } else if (keyword == "SIG_VALTYPE_") {
+      multiline_ = true;
+      signalValueType();
+    } else if (skippedKeywords().count(keyword) != 0) {
+      skipStatement(keyword);
+    } else {
+      failAt(statement_line_, "unknown keyword '" + input::excerpt(keyword) + "'");
+    }
+  }
+
+  void endOfLine(const char* statement) {
+    if (!atLineEnd()) fail(std::string("unexpected ") + found() + " after " + statement);
+  }
+
+  // NS_ : lists the keywords the file may use, one per indented line. Its entries are keywords
+  // themselves (CM_, BA_DEF_, ...), so the block ends at the first line that does not start with
+  // a space or holds more than names.
+  void namespaceBlock() {
+    expect(':', "after NS_");
+    while (!atLineEnd()) identifier("a keyword name");
+    for (;;) {
+      const std::size_t line_start = pos_;
+      const int line_number = line_;
+      if (atEnd()) return;
+      advance();  // the '\n'
+      const char first = peek();
+      bool names_only = first == ' ' || first == '\t' || first == '\n' || first == '\r';
+      while (names_only && !atLineEnd()) {
+        if (isIdentStart(peek())) {
+          word();
+        } else {
+          names_only = false;
+        }
+      }
+      if (!names_only) {
+        pos_ = line_start;
+        line_ = line_number;
+        return;
+      }
+    }
+  }
+
+  // Reads to the ';' that ends the statement. A line that starts with a keyword before it means
+  // the ';' was forgotten: without this check the next statements would vanish silently.
+  void skipStatement(const std::string& keyword) {
+    while (!atEnd()) {
+      const char c = peek();
+      if (c == ';') {
+        advance();
+        return;
+      }
+      if (c == '"') {
+        quoted("string");
+      } else if (atComment()) {
+        skipToLineEnd();
+      } else if (c == '\n') {
+        advance();
+        std::size_t p = pos_;
+        while (p < text_.size() && (text_[p] == ' ' || text_[p] == '\t' || text_[p] == '\r')) ++p;
+        std::size_t q = p;
+        while (q < text_.size() && isIdentChar(text_[q])) ++q;
+        if (q > p && isKeyword(text_.substr(p, q - p))) {
+          failAt(statement_line_,
+                 keyword + " has no ';' before the " + text_.substr(p, q - p) + " on line " + std::to_string(line_));
+        }
+      } else {
+        advance();
+      }
+    }
+    failAt(statement_line_, keyword + " has no ';' before the end of the file");
+  }
+
+  void message() {
+    const std::uint64_t dbc_id = unsignedInteger("a message id");
+    if (dbc_id > 0xFFFFFFFFu) fail("message id " + std::to_string(dbc_id) + " exceeds 32 bits");
+    Message m;
+    m.line = statement_line_;
+    m.name = identifier("a message name");
+    expect(':', "after the message name");
+    const std::uint64_t dlc = unsignedInteger("the message length (DLC)");
+    if (!atLineEnd()) m.transmitter = identifier("the transmitting node");
+    endOfLine("BO_");
+    in_message_ = true;
+    const auto id32 = static_cast<std::uint32_t>(dbc_id);
+    if (id32 == kIndependentSignalsId) {
+      independent_signals_ = true;  // its signals are read and dropped: no frame carries them
+      return;
+    }
+    independent_signals_ = false;
+    // CAN FD payloads come in these sizes only; DBC writers give the byte count.
+    static const std::size_t kFdSizes[] = {12, 16, 20, 24, 32, 48, 64};
+    if (dlc > 8 && std::find(std::begin(kFdSizes), std::end(kFdSizes), dlc) == std::end(kFdSizes)) {
+      fail("message " + m.name + " has length " + std::to_string(dlc) +
+           " bytes: CAN carries 0-8, CAN FD 12, 16, 20, 24, 32, 48 or 64");
+    }
+    m.dlc = std::size_t(dlc);
+    m.extended = (id32 & kDbcExtendedFlag) != 0;
+    m.id = id32 & ~kDbcExtendedFlag;
+    if (m.extended && m.id > kMaxExtendedId) {
+      fail("message id " + std::to_string(dbc_id) + " (" + hexId(m.id) + " with bit 31) exceeds 29 bits");
+    }
+    if (!m.extended && m.id > kMaxStandardId) {
+      fail("message id " + std::to_string(dbc_id) + " (" + hexId(m.id) +
+           ") exceeds 11 bits and lacks bit 31, DBC's mark of a 29-bit id");
+    }
+    const std::uint32_t key = m.id | (m.extended ? kDbcExtendedFlag : 0);
+    if (const auto it = id_index_.find(key); it != id_index_.end()) {
+      const Message& other = db_.messages_[it->second];
+      fail("message id " + hexId(m.id) + (m.extended ? " (extended)" : "") + " of " + m.name + " is already used by " +
+           other.name + " (line " + std::to_string(other.line) + ")");
+    }
+    if (const auto it = db_.name_index_.find(m.name); it != db_.name_index_.end()) {
+      fail("message name " + m.name + " is already used on line " + std::to_string(db_.messages_[it->second].line));
+    }
+    id_index_.emplace(key, db_.messages_.size());
+    db_.name_index_.emplace(m.name, db_.messages_.size());
+    db_.messages_.push_back(std::move(m));
+    signal_index_.emplace_back();
+  }
+
+  void signal() {
+    if (!in_message_) failAt(statement_line_, "SG_ outside a message: it must follow its BO_ line");
+    Signal s;
+    s.line = statement_line_;
+    s.name = identifier("a signal name");
+    skipSpace();
+    if (peek() != ':') {
+      const std::string indicator = identifier("a multiplexer indicator (M or mN) or ':'");
+      if (indicator == "M") {
+        s.mux_role = MuxRole::kMultiplexor;
+      } else if (indicator.size() >= 2 && indicator[0] == 'm' && isDigit(indicator[1])) {
+        std::size_t digits = 1;
+        while (digits < indicator.size() && isDigit(indicator[digits])) ++digits;
+        if (digits < indicator.size()) {
+          fail("multiplexer indicator " + indicator +
+               ": multiplexors inside multiplexed signals (extended multiplexing) are not supported");
+        }
+        const auto [end, ec] = std::from_chars(indicator.data() + 1, indicator.data() + digits, s.mux_value);
+        if (ec != std::errc()) fail("multiplexer value in " + indicator + " is out of range");
+        (void)end;
+        s.mux_role = MuxRole::kMultiplexed;
+      } else {
+        fail("'" + indicator + "' is not a multiplexer indicator (M or mN)");
+      }
+    }
+    expect(':', "after the signal name");
+    const std::uint64_t start = unsignedInteger("the start bit");
+    expect('|', "after the start bit");
+    const std::uint64_t length = unsignedInteger("the signal length");
+    expect('@', "after the signal length");
+    const char order = peek();
+    if (order != '0' && order != '1') fail("expected byte order 0 (Motorola) or 1 (Intel) after '@', found " + found());
+    advance();
+    const char sign = peek();
+    if (sign != '+' && sign != '-')
+      fail("expected '+' (unsigned) or '-' (signed) after the byte order, found " + found());
+    advance();
+    expect('(', "before the factor");
+    s.factor = number("the factor");
+    expect(',', "after the factor");
+    s.offset = number("the offset");
+    expect(')', "after the offset");
+    expect('[', "before the minimum");
+    s.minimum = number("the minimum");
+    expect('|', "after the minimum");
+    s.maximum = number("the maximum");
+    expect(']', "after the maximum");
+    s.unit = quoted("the unit");
+    while (!atLineEnd()) {
+      s.receivers.push_back(identifier("a receiving node"));
+      accept(',');
+    }
+    if (length < 1 || length > 64)
+      fail("signal " + s.name + " has length " + std::to_string(length) + " (1 to 64 bits)");
+    if (start >= kMaxPayloadBytes * 8) {
+      fail("signal " + s.name + " starts at bit " + std::to_string(start) + ", beyond any frame (at most 511)");
+    }
+    if (s.factor == 0.0) fail("signal " + s.name + " has factor 0: no physical value could be encoded");
+    s.start_bit = unsigned(start);
+    s.length = unsigned(length);
+    s.byte_order = order == '1' ? ByteOrder::kIntel : ByteOrder::kMotorola;
+    s.is_signed = sign == '-';
+    s.prepare();
+    if (independent_signals_) return;
+    Message& m = db_.messages_.back();
+    if (s.bytesNeeded() > m.dlc) {
+      fail("signal " + s.name + " (start bit " + std::to_string(s.start_bit) + ", " + std::to_string(s.length) +
+           " bits, " + orderName(s.byte_order) + ") needs " + std::to_string(s.bytesNeeded()) + " bytes, beyond the " +
+           std::to_string(m.dlc) + "-byte message " + m.name);
+    }
+    auto& names = signal_index_.back();
+    if (const auto it = names.find(s.name); it != names.end()) {
+      fail("signal " + s.name + " is already defined in message " + m.name + " (line " +
+           std::to_string(m.signals[it->second].line) + ")");
+    }
+    if (s.mux_role == MuxRole::kMultiplexor && m.mux_index_ >= 0) {
+      fail("signal " + s.name + " is a second multiplexor in message " + m.name + " (the first is " +
+           m.signals[std::size_t(m.mux_index_)].name + ")");
+    }
+    if (s.mux_role == MuxRole::kMultiplexor) m.mux_index_ = int(m.signals.size());
+    names.emplace(s.name, m.signals.size());
+    m.signals.push_back(std::move(s));
+  }
+
+  // The message a statement names by its DBC id (bit 31 for extended), or nullptr.
+  Message* messageByDbcId(std::uint64_t dbc_id) {
+    if (dbc_id > 0xFFFFFFFFu) return nullptr;
+    const auto it = id_index_.find(static_cast<std::uint32_t>(dbc_id));
+    return it == id_index_.end() ? nullptr : &db_.messages_[it->second];
+  }
+  Signal* signalOf(Message* m, const std::string& name) {
+    if (m == nullptr) return nullptr;
+    const auto& names = signal_index_[std::size_t(m - db_.messages_.data())];
+    const auto it = names.find(name);
+    return it == names.end() ? nullptr : &m->signals[it->second];
+  }
+
+  // CM_ [BU_ node | BO_ id | SG_ id signal | EV_ variable] "text" ; Comments on objects the file
+  // does not define are dropped: stale comments are common in hand-edited files and harmless.
+  void comment() {
+    skipSpace();
+    if (peek() == '"') {
+      quoted("the comment");
+    } else {
+      const std::string object = identifier("an object type (BU_, BO_, SG_ or EV_) or a string");
+      if (object == "BU_" || object == "EV_") {
+        identifier("a name");
+        quoted("the comment");
+      } else if (object == "BO_") {
+        Message* m = messageByDbcId(unsignedInteger("a message id"));
+        std::string text = quoted("the comment");
+        if (m != nullptr) m->comment = std::move(text);
+      } else if (object == "SG_") {
+        Message* m = messageByDbcId(unsignedInteger("a message id"));
+        Signal* s = signalOf(m, identifier("a signal name"));
+        std::string text = quoted("the comment");
+        if (s != nullptr) s->comment = std::move(text);
+      } else {
+        fail("CM_ for '" + input::excerpt(object) + "': expected BU_, BO_, SG_, EV_ or a string");
+      }
+    }
+    expect(';', "at the end of CM_");
+  }
+
+  // VAL_ id signal (value "text")* ;  or the same for an environment variable (no id), skipped.
+  void valueDescriptions() {
+    skipSpace();
+    if (!isDigit(peek())) {
+      skipStatement("VAL_");
+      return;
+    }
+    Message* m = messageByDbcId(unsignedInteger("a message id"));
+    Signal* s = signalOf(m, identifier("a signal name"));
+    std::vector<std::pair<std::int64_t, std::string>> values;
+    while (!accept(';')) {
+      if (atEnd()) failAt(statement_line_, "VAL_ has no ';' before the end of the file");
+      const std::int64_t value = signedInteger("a value");
+      values.emplace_back(value, quoted("the value's description"));
+    }
+    if (s != nullptr) s->value_descriptions = std::move(values);
+  }
+
+  // SIG_VALTYPE_ id signal : 0|1|2 ;  1 = IEEE float (32 bits), 2 = IEEE double (64 bits).
+  void signalValueType() {
+    const std::uint64_t dbc_id = unsignedInteger("a message id");
+    const std::string name = identifier("a signal name");
+    expect(':', "after the signal name");
+    const std::uint64_t type = unsignedInteger("the value type");
+    expect(';', "at the end of SIG_VALTYPE_");
+    if (static_cast<std::uint32_t>(dbc_id) == kIndependentSignalsId) return;
+    Message* m = messageByDbcId(dbc_id);
+    if (m == nullptr)
+      failAt(statement_line_, "SIG_VALTYPE_ names message id " + std::to_string(dbc_id) + ", which no BO_ defines");
+    Signal* s = signalOf(m, name);
+    if (s == nullptr)
+      failAt(statement_line_, "SIG_VALTYPE_ names signal " + name + ", which message " + m->name + " has not");
+    if (type > 2)
+      failAt(statement_line_,
+             "SIG_VALTYPE_ of " + name + " is " + std::to_string(type) + " (0 integer, 1 float, 2 double)");
+    const unsigned needed = type == 1 ? 32 : 64;
+    if (type != 0 && s->length != needed) {
+      failAt(statement_line_, "SIG_VALTYPE_ " + std::to_string(type) + " makes " + name + " an IEEE " +
+                                  (type == 1 ? "float" : "double") + ", which needs " + std::to_string(needed) +
+                                  " bits, not " + std::to_string(s->length));
+    }
+    if (type != 0 && s->mux_role == MuxRole::kMultiplexor) {
+      failAt(statement_line_, "SIG_VALTYPE_ makes the multiplexor " + name + " a float; it must be an integer");
+    }
+    s->value_type = type == 0 ? ValueType::kInteger : type == 1 ? ValueType::kFloat32 : ValueType::kFloat64;
+    s->prepare();
+  }
+
+  // --- after the last statement: what needs the whole file
+
+  void finish() {
+    for (Message& m : db_.messages_) {
+      checkMultiplexing(m);
+      checkOverlaps(m);
+    }
+    for (std::size_t i = 0; i < db_.messages_.size(); ++i) {
+      const Message& m = db_.messages_[i];
+      if (m.extended) {
+        db_.extended_index_.emplace(m.id, i);
+      } else {
+        db_.standard_index_[m.id] = std::int32_t(i);
+      }
+    }
+  }
+
+  void checkMultiplexing(const Message& m) {
+    const Signal* mux = m.multiplexor();
+    for (const Signal& s : m.signals) {
+      if (s.mux_role != MuxRole::kMultiplexed) continue;
+      if (mux == nullptr) {
+        failAt(s.line, "signal " + s.name + " is multiplexed (m" + std::to_string(s.mux_value) + ") but message " +
+                           m.name + " has no multiplexor (M)");
+      }
+      if (mux->length < 64 && s.mux_value >> mux->length != 0) {
+        failAt(s.line, "signal " + s.name + " is selected by multiplexor value " + std::to_string(s.mux_value) +
+                           ", which the " + std::to_string(mux->length) + "-bit multiplexor " + mux->name +
+                           " cannot hold");
+      }
+    }
+  }
+
+  // Signals that are always present must not share bits with any other; multiplexed signals
+  // only with those of the same multiplexor value (different values are different frames).
+  void checkOverlaps(const Message& m) {
+    using Bits = std::bitset<kMaxPayloadBytes * 8>;
+    std::vector<Bits> bits;
+    bits.reserve(m.signals.size());
+    for (const Signal& s : m.signals) bits.push_back(occupiedBits(s));
+    Bits always;
+    std::map<std::uint64_t, Bits> by_mux_value;
+    // First the signals that are always present, then each multiplexed one against those and
+    // its own value's.
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t i = 0; i < m.signals.size(); ++i) {
+        const Signal& s = m.signals[i];
+        const bool multiplexed = s.mux_role == MuxRole::kMultiplexed;
+        if (multiplexed != (pass == 1)) continue;
+        Bits* group = multiplexed ? &by_mux_value[s.mux_value] : nullptr;
+        if ((bits[i] & always).any() || (group != nullptr && (bits[i] & *group).any())) reportOverlap(m, bits, i);
+        (group != nullptr ? *group : always) |= bits[i];
+      }
+    }
+  }
+
+  [[noreturn]] void reportOverlap(const Message& m, const std::vector<std::bitset<kMaxPayloadBytes * 8>>& bits,
+                                  std::size_t i) {
+    const Signal& s = m.signals[i];
+    for (std::size_t j = 0; j < m.signals.size(); ++j) {
+      const Signal& t = m.signals[j];
+      if (j == i || !(bits[i] & bits[j]).any()) continue;
+      if (s.mux_role == MuxRole::kMultiplexed && t.mux_role == MuxRole::kMultiplexed && s.mux_value != t.mux_value) {
+        continue;
+      }
+      const Signal& later = s.line >= t.line ? s : t;
+      const Signal& earlier = s.line >= t.line ? t : s;
+      std::size_t first_shared = 0;
+      const auto shared = bits[i] & bits[j];
+      while (!shared.test(first_shared)) ++first_shared;
+      failAt(later.line, "signal " + later.name + " overlaps signal " + earlier.name + " (line " +
+                             std::to_string(earlier.line) + ") in message " + m.name + " at bit " +
+                             std::to_string(first_shared));
+    }
+    failAt(s.line, "signal " + s.name + " overlaps another signal in message " + m.name);
+  }
+
+  const std::string& text_;
+  const std::string& source_;
+  std::size_t pos_ = 0;
+  int line_ = 1;
+  int statement_line_ = 1;
+  bool multiline_ = false;
+  bool in_message_ = false;           // an SG_ may come: the last statement was BO_ or SG_
+  bool independent_signals_ = false;  // the current BO_ is Vector's pseudo-message
+  Database db_;
+  std::unordered_map<std::uint32_t, std::size_t> id_index_;                 // by DBC id (bit 31 kept)
+  std::vector<std::unordered_map<std::string, std::size_t>> signal_index_;  // per message, by name
+};
+
+Database parseDbc(const std::string& text, const std::string& source_name) {
+  return Parser(text, source_name).run();
+}
+
+Database loadDbcFile(const std::string& path) {
+  std::string text;
+  try {
+    text = input::readInputFile(path, "DBC file", kMaxDbcBytes);
+  } catch (const input::InputError& e) {
+    throw DbcError(e.what());
+  }
+  return parseDbc(text, path);
+}
+
+}  // namespace nf::hal::can::dbc
