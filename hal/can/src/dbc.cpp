@@ -127,15 +127,15 @@ double Signal::rawToPhysical(std::uint64_t raw) const {
 std::uint64_t Signal::encodeRaw(double physical) const {
   const double raw = (physical - offset) / factor;
   if (value_type == ValueType::kFloat32) {
-    const auto value = static_cast<float>(std::isnan(raw) ? 0.0 : std::clamp(raw, raw_min_, raw_max_));
+    // A finite double beyond binary32's range has no defined conversion: it saturates.
+    const auto value = static_cast<float>(std::isfinite(raw) ? std::clamp(raw, raw_min_, raw_max_) : raw);
     std::uint32_t bits;
     std::memcpy(&bits, &value, sizeof bits);
     return bits;
   }
   if (value_type == ValueType::kFloat64) {
-    const double value = std::isnan(raw) ? 0.0 : raw;
     std::uint64_t bits;
-    std::memcpy(&bits, &value, sizeof bits);
+    std::memcpy(&bits, &raw, sizeof bits);
     return bits;
   }
   if (std::isnan(raw)) return 0;

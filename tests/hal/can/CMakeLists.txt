@@ -34,3 +34,9 @@ if(NF_BUILD_FUZZ)
   target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   nf_setup_target(fuzz_can_frames)
 endif()
+
+# The DBC reader; test_can_dbc checks docs/nfbench-imu.dbc against the codec above and replays
+# the fuzz corpus of fuzz_dbc.
+nf_add_test(test_can_dbc.cpp LABELS unit DEPS nf::can_dbc nf::hal_can)
+target_compile_definitions(test_can_dbc PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                NF_DBC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/dbc")

@@ -85,8 +85,9 @@ class Signal {
     return rawToPhysical(extractRaw(data, len));
   }
   /// Physical value to raw bits: (physical - offset) / factor, rounded to nearest (halves away
-  /// from zero) and saturated to the raw range; NaN gives raw 0. Float signals round to the
-  /// nearest binary32 / binary64.
+  /// from zero) and saturated to the raw range; NaN gives raw 0. Float signals take the nearest
+  /// binary32 / binary64 (finite values beyond binary32's range its largest finite; infinities
+  /// and NaN as they are).
   std::uint64_t encodeRaw(double physical) const;
   void encode(double physical, std::uint8_t* data, std::size_t len) const { insertRaw(encodeRaw(physical), data, len); }
   /// The raw range as a number: the integer range for integer signals, the finite range of the
