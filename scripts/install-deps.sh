@@ -16,7 +16,7 @@ libbenchmark-dev
 libmodbus-dev
 libsqlite3-dev libsqlitecpp-dev zlib1g-dev
 python3
-mbpoll socat can-utils python3-can
+mbpoll socat can-utils python3-can python3-canmatrix
 qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
 "
 if [ "${1:-}" = "--ci" ]; then

@@ -33,6 +33,13 @@ if(NF_BUILD_FUZZ)
   target_compile_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   nf_setup_target(fuzz_can_frames)
+
+  # The DBC reader needs only its own source and nf::input's file guard.
+  add_executable(fuzz_dbc fuzz_dbc.cpp ${can_src}/dbc.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp)
+  target_include_directories(fuzz_dbc PRIVATE ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/input/include)
+  target_compile_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined)
+  nf_setup_target(fuzz_dbc)
 endif()
 
 # The DBC reader; test_can_dbc checks docs/nfbench-imu.dbc against the codec above and replays
@@ -40,3 +47,11 @@ endif()
 nf_add_test(test_can_dbc.cpp LABELS unit DEPS nf::can_dbc nf::hal_can)
 target_compile_definitions(test_can_dbc PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                 NF_DBC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/dbc")
+
+# Peer of the DBC reader: canmatrix encodes and decodes the same frames (python3-canmatrix).
+add_executable(dbc_peer_tool dbc_peer_tool.cpp)
+target_link_libraries(dbc_peer_tool PRIVATE nf::can_dbc)
+nf_setup_target(dbc_peer_tool)
+add_test(NAME can_peer_dbc_canmatrix COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_dbc_canmatrix.py)
+set_tests_properties(can_peer_dbc_canmatrix PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "DBC_PEER_TOOL=$<TARGET_FILE:dbc_peer_tool>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
