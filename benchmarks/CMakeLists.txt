@@ -33,3 +33,8 @@ nf_setup_target(bench_prediction)
 add_executable(bench_design bench_design.cpp)
 target_link_libraries(bench_design PRIVATE nf::estimation benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_design)
+
+add_executable(bench_dbc bench_dbc.cpp)
+target_link_libraries(bench_dbc PRIVATE nf::can_dbc benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(bench_dbc PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+nf_setup_target(bench_dbc)

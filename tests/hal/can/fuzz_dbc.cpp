@@ -2,6 +2,7 @@
 // them with its own one-line "fuzz.dbc:LINE: ..." error; an accepted database must decode and
 // encode a frame with every message without touching memory outside the frame, and every
 // signal's raw bits must read back as written.
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
