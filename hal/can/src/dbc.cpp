@@ -208,6 +208,8 @@ constexpr std::uint32_t kMaxStandardId = 0x7FF;
 constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFF;
 // Vector's CANdb++ parks signals that belong to no message in this pseudo-message.
 constexpr std::uint32_t kIndependentSignalsId = 0xC0000000u;
+// Payloads above 8 bytes come in these CAN FD sizes only; DBC writers give the byte count.
+constexpr std::size_t kCanFdSizes[] = {12, 16, 20, 24, 32, 48, 64};
 
 // Statements read past without interpretation (all end in ';').
 const std::unordered_set<std::string>& skippedKeywords() {
@@ -569,9 +571,7 @@ class Parser {
       return;
     }
     independent_signals_ = false;
-    // CAN FD payloads come in these sizes only; DBC writers give the byte count.
-    static const std::size_t kFdSizes[] = {12, 16, 20, 24, 32, 48, 64};
-    if (dlc > 8 && std::find(std::begin(kFdSizes), std::end(kFdSizes), dlc) == std::end(kFdSizes)) {
+    if (dlc > 8 && std::find(std::begin(kCanFdSizes), std::end(kCanFdSizes), dlc) == std::end(kCanFdSizes)) {
       fail("message " + m.name + " has length " + std::to_string(dlc) +
            " bytes: CAN carries 0-8, CAN FD 12, 16, 20, 24, 32, 48 or 64");
     }
