@@ -1,6 +1,7 @@
 // nfbench report: the RMS heading table and per-trial results of a stored campaign.
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
@@ -24,6 +25,7 @@ struct ReportArgs {
   std::string out;
   std::string plots;
   bool trials = false;
+  bool events = false;
 };
 
 void run(const ReportArgs& args) {
@@ -44,6 +46,8 @@ void run(const ReportArgs& args) {
   std::optional<db::RowId> id;
   if (args.campaign) id = *args.campaign;
   const bench::StoredReport stored = bench::loadStoredReport(store, id);
+  if (args.events && args.format == "html") throw std::runtime_error("--events writes csv or md, not html");
+  if (args.events && args.trials) throw std::runtime_error("--events and --trials are two tables: pick one");
 #ifdef NF_WITH_GUI
   if (!args.plots.empty()) {
     // Qwt plots are widgets: a QApplication on the offscreen platform, so no display is needed.
@@ -61,7 +65,13 @@ void run(const ReportArgs& args) {
   }
 #endif
   std::string text;
-  if (args.format == "csv") {
+  if (args.events) {
+    std::map<db::RowId, int> trial_index;
+    for (const db::TrialRow& t : store.trials(stored.campaign_id)) trial_index[t.id] = t.index;
+    const std::vector<db::StoredEvent> events = store.events(stored.campaign_id);
+    text = args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
+                                : bench::formatEventsMarkdown(events, trial_index);
+  } else if (args.format == "csv") {
     text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
   } else if (args.format == "md") {
     text = bench::formatMarkdown(stored.report);
@@ -88,6 +98,9 @@ void addReportCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "Write to this file instead of stdout");
   cmd->add_option("--plots", args->plots, "Render the Allan and convergence plots into this directory (GUI build)");
   cmd->add_flag("--trials", args->trials, "With --format csv: the per-trial table instead of the statistics");
+  cmd->add_flag("--events", args->events,
+                "The campaign's event history (trial start/finish with verdict, retries, faults, pauses, e-stops) "
+                "instead of the statistics; csv or md");
   cmd->callback([args] { run(*args); });
 }
 

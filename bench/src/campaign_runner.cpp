@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -293,9 +294,32 @@ class Runner {
   }
   void event(std::optional<db::RowId> trial, const std::string& kind, const std::string& message) {
     db::EventRecord e;
+    e.time_utc = db::nowUtc();
     e.kind = kind;
     e.message = message;
     store_.addEvent(summary_.campaign_id, trial, e);
+    if (options_.event) options_.event(e);
+  }
+  static std::string trialName(const TrialSpec& spec, int attempt) {
+    char az[32];
+    std::snprintf(az, sizeof az, "%g", spec.azimuth_deg);
+    return "trial " + std::to_string(spec.index + 1) + " (" + std::string(est::algorithmName(spec.algorithm)) + " at " +
+           az + " deg, attempt " + std::to_string(attempt) + ")";
+  }
+  /// "heading error 0.0123 deg, sigma 0.0100 deg, verdict pass", judged as the report judges it.
+  std::string trialOutcome(const TrialSpec& spec, const TrialResult& r) const {
+    char text[160];
+    if (!r.heading_error) {
+      std::snprintf(text, sizeof text, "heading %.4f deg, sigma %.4f deg (scored against the mean when reported)",
+                    r.final_heading / kDeg, r.heading_sigma / kDeg);
+      return text;
+    }
+    const auto it = plan_.limits.find(spec.algorithm);
+    const AcceptanceLimits limits = it != plan_.limits.end() ? it->second : defaultLimits(spec.algorithm);
+    const double error_deg = *r.heading_error / kDeg;
+    std::snprintf(text, sizeof text, "heading error %.4f deg, sigma %.4f deg, verdict %s", error_deg,
+                  r.heading_sigma / kDeg, std::string(verdictName(judge(limits, error_deg))).c_str());
+    return text;
   }
 
   /// The trial's own prediction (its motion as driven, its random walk's age). Trials that drove the
@@ -414,6 +438,7 @@ class Runner {
       ++attempt;
       if (attempt > row.attempts + 1) ++summary_.retries;
       store_.markRunning(row.id, attempt);
+      event(row.id, "trial", trialName(spec, attempt) + " started");
       try {
         devices_.beginTrial(spec, attempt);
       } catch (const std::exception& e) {
@@ -446,12 +471,14 @@ class Runner {
         e.kind = kind == "fault" ? "fault" : "info";
         e.message = kind + ": " + message;
         events.push_back(e);
+        if (options_.event) options_.event(e);
       };
       const std::string started = db::nowUtc();
       TrialResult result = runTrial(settings, devices_.turntable(), devices_.imu(), control);
       scope.end();
       if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
       if (result.status == RunStatus::kFinished && commit(row, spec, settings, started, result, events)) {
+        event(row.id, "trial", trialName(spec, attempt) + " finished: " + trialOutcome(spec, result));
         if (options_.trial_done) options_.trial_done(row.id, result);
         ++summary_.finished_now;
         ++summary_.finished_total;
@@ -473,6 +500,7 @@ class Runner {
       store_.markFailed(row.id, result.reason);
       log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) +
           " failed: " + result.reason);
+      event(row.id, "trial", trialName(spec, attempt) + " failed: " + result.reason);
       const bool device_trouble = result.failure == FailureKind::kImuSilent || result.failure == FailureKind::kImu ||
                                   result.failure == FailureKind::kImuEnded ||
                                   result.failure == FailureKind::kTurntable ||

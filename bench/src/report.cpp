@@ -661,4 +661,33 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
   return out.str();
 }
 
+namespace {
+std::string eventIndex(const db::StoredEvent& e, const std::map<db::RowId, int>& trial_index) {
+  if (!e.trial_id) return "";
+  const auto it = trial_index.find(*e.trial_id);
+  return it == trial_index.end() ? "" : std::to_string(it->second + 1);
+}
+}  // namespace
+
+std::string formatEventsCsv(const std::vector<db::StoredEvent>& events, const std::map<db::RowId, int>& trial_index) {
+  std::ostringstream out;
+  out << "time_utc,trial,kind,message\n";
+  for (const db::StoredEvent& e : events) {
+    out << csvField(e.event.time_utc) << "," << eventIndex(e, trial_index) << "," << csvField(e.event.kind) << ","
+        << csvField(e.event.message) << "\n";
+  }
+  return out.str();
+}
+
+std::string formatEventsMarkdown(const std::vector<db::StoredEvent>& events,
+                                 const std::map<db::RowId, int>& trial_index) {
+  std::ostringstream out;
+  out << "| time (UTC) | trial | kind | message |\n|---|---:|---|---|\n";
+  for (const db::StoredEvent& e : events) {
+    out << "| " << markdownText(e.event.time_utc) << " | " << eventIndex(e, trial_index) << " | "
+        << markdownText(e.event.kind) << " | " << markdownText(e.event.message) << " |\n";
+  }
+  return out.str();
+}
+
 }  // namespace nf::bench

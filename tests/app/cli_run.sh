@@ -26,6 +26,27 @@ grep -q '^|' "$tmp/report.md" || fail "markdown report has no table"
 "$NFBENCH" report --db "$tmp/bench.db" --format html --out "$tmp/report.html" || fail "report html exited $?"
 grep -q '<svg' "$tmp/report.html" || fail "html report has no svg"
 
+# --events: the stored history, read beside the events table itself (python's sqlite3): every row,
+# in id order, each trial's start and its finish with the verdict the per-trial table gives it.
+"$NFBENCH" report --db "$tmp/bench.db" --events >"$tmp/events.csv" || fail "report --events exited $?"
+$py - "$tmp/bench.db" "$tmp/events.csv" "$tmp/trials.csv" >"$tmp/ev.txt" 2>&1 <<'PY' || fail "events: $(cat "$tmp/ev.txt")"
+import csv, sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+rows = list(csv.DictReader(open(sys.argv[2])))
+stored = db.execute("SELECT e.time_utc, t.trial_index, e.kind, e.message FROM events e "
+                    "LEFT JOIN trials t ON t.id = e.trial_id ORDER BY e.id").fetchall()
+assert len(rows) == len(stored), (len(rows), len(stored))
+for r, (time, idx, kind, message) in zip(rows, stored):
+    assert (r["time_utc"], r["trial"], r["kind"], r["message"]) == (time, "" if idx is None else str(idx + 1), kind, message), (r, time, idx, kind, message)
+for t in csv.DictReader(open(sys.argv[3])):
+    mine = [r["message"] for r in rows if r["trial"] == str(int(t["index"]) + 1) and r["kind"] == "trial"]
+    name = "trial %d (" % (int(t["index"]) + 1)
+    assert any(m.startswith(name) and m.endswith(" started") for m in mine), (t["index"], mine)
+    assert any(m.startswith(name) and m.endswith("verdict " + t["verdict"]) for m in mine), (t["index"], t["verdict"], mine)
+PY
+if "$NFBENCH" report --db "$tmp/bench.db" --events --format html 2>"$tmp/err"; then fail "--events --format html accepted"; fi
+grep -q -- "--events writes csv or md" "$tmp/err" || fail "--events html message: $(cat "$tmp/err")"
+
 # The database: integrity, one result per planned trial, raw recordings for every trial.
 $py - "$tmp/bench.db" >"$tmp/db.txt" 2>&1 <<'PY' || fail "database check: $(cat "$tmp/db.txt")"
 import sqlite3, sys

@@ -5,9 +5,14 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QComboBox>
 #include <QDir>
+#include <QGroupBox>
 #include <QLabel>
 #include <QLineEdit>
+#include <QMenu>
+#include <QMenuBar>
+#include <QMessageBox>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QSpinBox>
@@ -15,8 +20,10 @@
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTest>
+#include <QTimer>
 
 #include <cmath>
 #include <cstdlib>
@@ -28,6 +35,7 @@
 #include "nf/database/store.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
+#include "nf/ui/event_log_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
@@ -40,6 +48,26 @@ using nf::ui::MainWindowOptions;
 using nf::ui::TrialQueueModel;
 
 const QString kTinyCampaign = QString(NF_TEST_DATA_DIR) + "/tiny-campaign.json";
+
+// Clicks `button` of the next QMessageBox that opens (within 10 s), from the event loop, so a test
+// can drive a dialog that exec() blocks on.
+void answerNextMessageBox(QMessageBox::StandardButton button) {
+  auto* timer = new QTimer;
+  auto* waited = new int(0);
+  QObject::connect(timer, &QTimer::timeout, [timer, waited, button] {
+    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+    if (box == nullptr && ++*waited < 500) return;
+    timer->stop();
+    timer->deleteLater();
+    delete waited;
+    if (box != nullptr) box->button(button)->click();
+  });
+  timer->start(20);
+}
+
+bool tableIsEstopped(const nf::ui::HardwarePanel* hw) {
+  return (hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 && hw->lastStatus().rate_deg_s == 0.0;
+}
 
 class GuiTest : public ::testing::Test {
  protected:
@@ -60,8 +88,10 @@ TEST_F(GuiTest, WindowHasEveryTabAndTheEstopInTheToolbar) {
   QStringList tabs;
   for (int i = 0; i < window.tabs()->count(); ++i) tabs << window.tabs()->tabText(i);
   EXPECT_EQ(tabs, (QStringList{"Hardware", "Campaign", "Live", "Results", "Allan", "Analysis"}));
-  EXPECT_TRUE(window.estopAction()->shortcuts().contains(QKeySequence(Qt::Key_Escape)));
-  EXPECT_TRUE(window.estopAction()->shortcuts().contains(QKeySequence(Qt::Key_F12)));
+  // F12 is caught by an application-wide filter, not a shortcut (which popups and dialogs block);
+  // Esc is nobody's e-stop.
+  EXPECT_TRUE(window.estopAction()->shortcuts().isEmpty());
+  EXPECT_TRUE(window.estopAction()->text().contains("F12"));
   EXPECT_EQ(window.startAction()->shortcut(), QKeySequence("Ctrl+R"));
   EXPECT_EQ(window.databasePath(), QFileInfo(options_.db_path).absoluteFilePath());
   ASSERT_TRUE(window.campaignPanel()->plan().has_value()) << window.campaignPanel()->validationMessage().toStdString();
@@ -260,6 +290,218 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   window.livePanel()->drain();
   EXPECT_GT(window.livePanel()->samplesSeen(), 0u);
   EXPECT_EQ(window.livePanel()->samplesShown(), window.livePanel()->samplesSeen());
+}
+
+// The table turning under the hardware panel's jog, for the e-stop key tests.
+void startSpinning(MainWindow& window) {
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  hw->rateField()->setValue(10.0);
+  hw->runButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(std::abs(hw->lastStatus().rate_deg_s) > 5.0, 10000);
+}
+
+TEST_F(GuiTest, EscapeClosesADropDownAndNeverStopsTheTable) {
+  MainWindow window(options_);
+  window.show();
+  QApplication::setActiveWindow(&window);
+  ASSERT_TRUE(QTest::qWaitForWindowActive(&window));
+  startSpinning(window);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  QComboBox* combo = nullptr;
+  for (QComboBox* c : hw->findChildren<QComboBox*>()) {
+    if (combo == nullptr && c->isEnabled() && c->isVisible()) combo = c;
+  }
+  ASSERT_NE(combo, nullptr);
+  combo->showPopup();
+  QTRY_VERIFY_WITH_TIMEOUT(QApplication::activePopupWidget() != nullptr, 5000);
+  QTest::keyClick(QApplication::activePopupWidget(), Qt::Key_Escape);
+  QTRY_VERIFY_WITH_TIMEOUT(QApplication::activePopupWidget() == nullptr, 5000);
+  QTest::keyClick(window.tabs(), Qt::Key_Escape);
+  // Several polls later the table still turns and no e-stop bit is set.
+  QTest::qWait(600);
+  EXPECT_GT(std::abs(hw->lastStatus().rate_deg_s), 5.0);
+  EXPECT_FALSE(hw->lastStatus().flags & nf::hal::status_bit::kEstop);
+}
+
+TEST_F(GuiTest, F12StopsTheTableWhileAMenuIsOpen) {
+  MainWindow window(options_);
+  window.show();
+  QApplication::setActiveWindow(&window);
+  ASSERT_TRUE(QTest::qWaitForWindowActive(&window));
+  startSpinning(window);
+  QMenu* file = window.menuBar()->findChild<QMenu*>();
+  ASSERT_NE(file, nullptr);
+  file->popup(window.mapToGlobal(QPoint(10, 10)));
+  QTRY_VERIFY_WITH_TIMEOUT(QApplication::activePopupWidget() == file, 5000);
+  QTest::keyClick(file, Qt::Key_F12);  // the popup holds the keyboard: a QAction shortcut would not fire
+  QTRY_VERIFY_WITH_TIMEOUT(tableIsEstopped(window.hardwarePanel()), 10000);
+  file->close();
+}
+
+TEST_F(GuiTest, F12StopsTheTableWhileAModalDialogIsOpen) {
+  MainWindow window(options_);
+  window.show();
+  QApplication::setActiveWindow(&window);
+  ASSERT_TRUE(QTest::qWaitForWindowActive(&window));
+  startSpinning(window);
+  QMessageBox box(QMessageBox::Information, "a dialog", "The operator reads this while the table turns.",
+                  QMessageBox::Ok, &window);
+  box.setWindowModality(Qt::ApplicationModal);
+  box.show();
+  QTRY_VERIFY_WITH_TIMEOUT(QApplication::activeModalWidget() == &box, 5000);
+  QTest::keyClick(&box, Qt::Key_F12);
+  QTRY_VERIFY_WITH_TIMEOUT(tableIsEstopped(window.hardwarePanel()), 10000);
+  EXPECT_TRUE(box.isVisible());  // F12 stops the table; it does not answer the dialog
+  const auto& lines = window.eventLog()->lines();
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const auto& l) { return l.kind == "estop"; }));
+}
+
+TEST_F(GuiTest, JogIsEnabledOnlyWhenItCanActAndTheEstopMessageClearsWithTheFault) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  EXPECT_FALSE(hw->runButton()->isEnabled());  // nothing connected
+  EXPECT_FALSE(hw->stopButton()->isEnabled());
+  startSpinning(window);
+  EXPECT_TRUE(hw->moveButton()->isEnabled());
+  EXPECT_FALSE(hw->clearFaultButton()->isEnabled());  // nothing to clear
+  window.emergencyStop();
+  QTRY_VERIFY_WITH_TIMEOUT(tableIsEstopped(hw), 10000);
+  EXPECT_FALSE(hw->runButton()->isEnabled());
+  EXPECT_FALSE(hw->moveButton()->isEnabled());
+  EXPECT_TRUE(hw->stopButton()->isEnabled());
+  EXPECT_TRUE(hw->clearFaultButton()->isEnabled());
+  EXPECT_FALSE(hw->errorLabel()->text().isEmpty());
+  hw->clearFaultButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT((hw->lastStatus().flags & nf::hal::status_bit::kEstop) == 0, 10000);
+  EXPECT_TRUE(hw->runButton()->isEnabled());
+  EXPECT_FALSE(hw->clearFaultButton()->isEnabled());
+  EXPECT_TRUE(hw->errorLabel()->text().isEmpty()) << hw->errorLabel()->text().toStdString();
+}
+
+// A paced copy of the tiny plan: a trial lasts about two wall seconds.
+void startPacedCampaign(MainWindow& window) {
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->plan().has_value());
+  nf::bench::CampaignPlan paced = *panel->plan();
+  paced.devices.simulation.speed = 20.0;
+  panel->setPlan(paced);
+  panel->startButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(panel->queue()->rows()[0].status.startsWith("running"), 20000);
+}
+
+TEST_F(GuiTest, WhileACampaignRunsThePlanIsReadOnlyAndTheControlsFollowTheRun) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  EXPECT_TRUE(window.startAction()->isEnabled());
+  EXPECT_FALSE(window.pauseAction()->isEnabled());
+  EXPECT_FALSE(window.abortAction()->isEnabled());
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  EXPECT_TRUE(hw->runButton()->isEnabled());
+
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  EXPECT_FALSE(panel->planEditor()->isEnabled());
+  EXPECT_FALSE(panel->limitsEditor()->isEnabled());
+  EXPECT_FALSE(panel->repeatsField()->isEnabled());
+  EXPECT_FALSE(window.startAction()->isEnabled());
+  EXPECT_TRUE(window.pauseAction()->isEnabled());
+  EXPECT_TRUE(window.abortAction()->isEnabled());
+  EXPECT_FALSE(hw->runButton()->isEnabled());  // the campaign owns the table
+  EXPECT_FALSE(hw->moveButton()->isEnabled());
+  EXPECT_TRUE(hw->stopButton()->isEnabled());
+
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  EXPECT_TRUE(panel->planEditor()->isEnabled());
+  EXPECT_TRUE(window.startAction()->isEnabled());
+  EXPECT_FALSE(window.abortAction()->isEnabled());
+  EXPECT_TRUE(hw->runButton()->isEnabled());
+}
+
+TEST_F(GuiTest, QuittingDuringARunAsksAndWhenConfirmedLeavesTheCampaignResumable) {
+  {
+    MainWindow window(options_);
+    window.show();
+    startPacedCampaign(window);
+    answerNextMessageBox(QMessageBox::Cancel);
+    EXPECT_FALSE(window.close());  // the operator changed their mind: the run goes on
+    EXPECT_TRUE(window.isVisible());
+    EXPECT_TRUE(window.campaignPanel()->isRunning());
+    answerNextMessageBox(QMessageBox::Yes);
+    EXPECT_TRUE(window.close());
+  }  // the window's destructor waits for the worker to stop the table and mark the trial
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const auto id = store.latestCampaignId();
+  ASSERT_TRUE(id.has_value());
+  const auto trials = store.trials(*id);
+  ASSERT_FALSE(trials.empty());
+  EXPECT_EQ(trials[0].status, nf::db::TrialStatus::Aborted);
+  EXPECT_NE(store.campaign(*id)->status, nf::db::CampaignStatus::Completed);
+  EXPECT_EQ(store.pendingTrials(*id).size(), trials.size());  // all of it is still to run: resumable
+}
+
+TEST_F(GuiTest, UnsavedPlanEditsAskBeforeQuitting) {
+  MainWindow window(options_);
+  window.show();
+  EXPECT_FALSE(window.campaignPanel()->isModified());
+  window.campaignPanel()->repeatsField()->setValue(3);
+  EXPECT_TRUE(window.campaignPanel()->isModified());
+  answerNextMessageBox(QMessageBox::Cancel);
+  EXPECT_FALSE(window.close());
+  answerNextMessageBox(QMessageBox::Discard);
+  EXPECT_TRUE(window.close());
+}
+
+TEST_F(GuiTest, TheEventLogTellsTheRunsStoryAsTheDatabaseKeepsIt) {
+  MainWindow window(options_);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+  ASSERT_TRUE(ended.at(0).at(0).toBool());
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
+  const std::vector<nf::db::StoredEvent> events = store.events(stored.campaign_id);
+  // Every trial's start and finish, the finish with the verdict the report gives it.
+  for (const nf::bench::TrialOutcome& t : stored.report.trials) {
+    const std::string name = "trial " + std::to_string(t.index + 1) + " (";
+    const std::string verdict = "verdict " + std::string(nf::bench::verdictName(stored.report.verdicts.at(t.index)));
+    auto has = [&](const std::string& what) {
+      return std::any_of(events.begin(), events.end(), [&](const nf::db::StoredEvent& e) {
+        return e.event.message.rfind(name, 0) == 0 && e.event.message.find(what) != std::string::npos;
+      });
+    };
+    EXPECT_TRUE(has(" started")) << name;
+    EXPECT_TRUE(has(" finished: ") && has(verdict)) << name << " " << verdict;
+  }
+  // The window's log shows each stored event, in the stored order, with its stored time.
+  std::vector<nf::ui::EventLogPanel::Line> shown;
+  for (const auto& l : window.eventLog()->lines()) {
+    if (l.kind == "trial") shown.push_back(l);
+  }
+  std::vector<nf::db::StoredEvent> kept;
+  for (const auto& e : events) {
+    if (e.event.kind == "trial") kept.push_back(e);
+  }
+  ASSERT_EQ(shown.size(), kept.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    EXPECT_EQ(shown[i].message.toStdString(), kept[i].event.message);
+    EXPECT_EQ(shown[i].time_utc.toString("yyyy-MM-ddTHH:mm:ss").toStdString(), kept[i].event.time_utc.substr(0, 19));
+  }
+  // A new window on the same database shows the same history.
+  MainWindow again(options_);
+  ASSERT_EQ(again.eventLog()->lines().size(), events.size());
+  EXPECT_EQ(again.eventLog()->lines().back().message.toStdString(), events.back().event.message);
 }
 
 }  // namespace

@@ -175,7 +175,8 @@ CampaignPanel::CampaignPanel(QWidget* parent) : QWidget(parent) {
 }
 
 void CampaignPanel::buildEditor() {
-  auto* plan_box = new QGroupBox("Plan");
+  plan_box_ = new QGroupBox("Plan");
+  auto* plan_box = plan_box_;
   auto* form = new QFormLayout(plan_box);
   name_ = new QLineEdit;
   form->addRow("Name", name_);
@@ -225,7 +226,8 @@ void CampaignPanel::buildEditor() {
   max_attempts_->setSuffix(" attempts");
   form->addRow("Max attempts per trial", max_attempts_);
 
-  auto* limits_box = new QGroupBox("Acceptance limits |heading error|");
+  limits_box_ = new QGroupBox("Acceptance limits |heading error|");
+  auto* limits_box = limits_box_;
   auto* limits = new QGridLayout(limits_box);
   limits->addWidget(new QLabel("pass ≤"), 0, 1);
   limits->addWidget(new QLabel("marginal ≤"), 0, 2);
@@ -319,7 +321,9 @@ void CampaignPanel::buildEditor() {
   top->addLayout(right, 1);
 
   auto revalidate = [this] {
-    if (!filling_) validate();
+    if (filling_) return;
+    modified_ = true;
+    validate();
   };
   connect(name_, &QLineEdit::textEdited, this, revalidate);
   connect(azimuths_, &QLineEdit::textEdited, this, revalidate);
@@ -395,6 +399,7 @@ void CampaignPanel::setPlan(const bench::CampaignPlan& plan, const QString& path
   base_ = bench::campaignPlanToJson(plan);
   plan_path_ = path;
   fillFields(plan);
+  modified_ = false;
   validate();
   if (!path.isEmpty()) emit planPathChanged(path);
 }
@@ -421,6 +426,7 @@ bool CampaignPanel::savePlanFile(const QString& path, QString* error) {
     return false;
   }
   plan_path_ = path;
+  modified_ = false;
   emit planPathChanged(path);
   return true;
 }
@@ -522,6 +528,12 @@ void CampaignPanel::updateButtons() {
   pause_button_->setText(paused_ ? "Resume" : "Pause");
   abort_button_->setEnabled(running_);
   load_button_->setEnabled(!running_);
+  // The running campaign is the plan as it was at Start: editing it mid-run would show a plan that
+  // is not the one running.
+  plan_box_->setEnabled(!running_);
+  limits_box_->setEnabled(!running_);
+  plan_box_->setTitle(running_ ? "Plan (read-only while the campaign runs)" : "Plan");
+  emit runControlsChanged();
 }
 
 void CampaignPanel::onStarted() {

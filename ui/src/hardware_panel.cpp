@@ -504,9 +504,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   top->addLayout(left, 1);
   top->addLayout(right, 1);
 
-  for (QWidget* w : std::initializer_list<QWidget*>{move_button_, run_button_, stop_button_, clear_button_}) {
-    w->setEnabled(false);
-  }
+  updateJogButtons();
 
   connect(connect_button_, &QPushButton::clicked, this, &HardwarePanel::onConnectClicked);
   connect(move_button_, &QPushButton::clicked, this, [this] {
@@ -526,7 +524,11 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(estop_button_, &QPushButton::clicked, this, &HardwarePanel::emergencyStop);
   connect(controller_, &TurntableController::connectionChanged, this, &HardwarePanel::onConnectionChanged);
   connect(controller_, &TurntableController::status, this, &HardwarePanel::onStatus);
-  connect(controller_, &TurntableController::error, this, [this](const QString& m) { error_label_->setText(m); });
+  connect(controller_, &TurntableController::error, this, [this](const QString& m) {
+    error_label_->setText(m);
+    alarm_message_ = false;
+    emit eventLogged("error", "turntable: " + m);
+  });
 }
 
 void HardwarePanel::onImuConnectClicked() {
@@ -618,9 +620,10 @@ void HardwarePanel::onConnectionChanged(bool connected, const QString& identity)
   connect_button_->setEnabled(true);
   connect_button_->setText(connected ? "Disconnect" : "Connect");
   connection_label_->setText(connected ? identity : QStringLiteral("not connected"));
-  for (QWidget* w : std::initializer_list<QWidget*>{move_button_, run_button_, stop_button_, clear_button_}) {
-    w->setEnabled(connected);
-  }
+  if (!connected) alarm_ = false;
+  updateJogButtons();
+  emit eventLogged(connected ? "connect" : "disconnect",
+                   connected ? "turntable connected: " + identity : QStringLiteral("turntable disconnected"));
   table_kind_->setEnabled(!connected);
   table_pages_->setEnabled(!connected);
   profile_->setEnabled(!connected);
@@ -637,7 +640,36 @@ void HardwarePanel::onStatus(const TableStatusInfo& info) {
   const bool alarm = (info.flags & (hal::status_bit::kEstop | hal::status_bit::kFault)) != 0;
   flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;" : "");
   fault_label_->setText(info.fault);
+  if (alarm != alarm_) {
+    if (alarm)
+      emit eventLogged("fault", "turntable: " + info.flag_names + (info.fault.isEmpty() ? "" : ", " + info.fault));
+    if (!alarm && alarm_message_) {
+      // The e-stop message is stale once the table reports the alarm cleared.
+      error_label_->clear();
+      alarm_message_ = false;
+    }
+    alarm_ = alarm;
+    updateJogButtons();
+  }
   emit statusUpdated(info);
+}
+
+void HardwarePanel::setCampaignRunning(bool running) {
+  campaign_running_ = running;
+  updateJogButtons();
+}
+
+void HardwarePanel::updateJogButtons() {
+  const bool jog = connected_ && !campaign_running_;
+  move_button_->setEnabled(jog && !alarm_);
+  run_button_->setEnabled(jog && !alarm_);
+  clear_button_->setEnabled(jog && alarm_);
+  stop_button_->setEnabled(connected_);  // stopping is always allowed
+  const QString why = !connected_         ? QStringLiteral("connect the turntable first")
+                      : campaign_running_ ? QStringLiteral("a campaign owns the table while it runs")
+                      : alarm_            ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
+                                          : QString();
+  for (QPushButton* b : {move_button_, run_button_}) b->setToolTip(why);
 }
 
 QString HardwarePanel::statusText() const {
@@ -651,6 +683,7 @@ void HardwarePanel::emergencyStop() {
   TurntableController* c = controller_;
   QtConcurrent::run([c] { c->emergencyStop(); });
   error_label_->setText("EMERGENCY STOP sent; clear the fault to move again");
+  alarm_message_ = true;
 }
 
 void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {

@@ -2,10 +2,13 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QCloseEvent>
 #include <QDir>
+#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QKeyEvent>
 #include <QLabel>
 #include <QMenuBar>
 #include <QMessageBox>
@@ -18,8 +21,10 @@
 #include <QToolButton>
 #include <QtConcurrent/QtConcurrent>
 
+#include "nf/database/store.h"
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/campaign_panel.h"
+#include "nf/ui/event_log_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
 #include "nf/ui/plots/allan_panel.h"
@@ -35,6 +40,30 @@ constexpr int kScreenshotWaitMs = 60000;
 const char* kLastPlanKey = "campaign/last_plan";
 const char* kLastDbKey = "database/last";
 const char* kRecentDbKey = "database/recent";
+
+// Installed on the QApplication, so it sees every key press before any widget, menu, popup or
+// modal dialog does: a QAction shortcut does not fire while a popup holds the keyboard or a modal
+// dialog blocks the window, and the e-stop must.
+class EmergencyStopKeyFilter : public QObject {
+ public:
+  explicit EmergencyStopKeyFilter(MainWindow* window) : QObject(window), window_(window) {}
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override {
+    if (event->type() == QEvent::KeyPress) {
+      auto* key = static_cast<QKeyEvent*>(event);
+      if (key->key() == MainWindow::kEmergencyStopKey) {
+        // Auto-repeat of a held key is eaten without a second stop.
+        if (!key->isAutoRepeat()) window_->emergencyStop();
+        return true;
+      }
+    }
+    return QObject::eventFilter(watched, event);
+  }
+
+ private:
+  MainWindow* window_;
+};
 }  // namespace
 
 MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
@@ -65,6 +94,17 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   tabs_->addTab(analysis_, "Analysis");
   setCentralWidget(tabs_);
 
+  event_log_ = new EventLogPanel;
+  event_dock_ = new QDockWidget("Event log", this);
+  event_dock_->setObjectName("event_log_dock");
+  event_dock_->setWidget(event_log_);
+  event_dock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  addDockWidget(Qt::BottomDockWidgetArea, event_dock_);
+  resizeDocks({event_dock_}, {140}, Qt::Vertical);
+
+  estop_key_filter_ = new EmergencyStopKeyFilter(this);
+  qApp->installEventFilter(estop_key_filter_);
+
   db_label_ = new QLabel;
   statusBar()->addPermanentWidget(db_label_);
   buildActions();
@@ -76,7 +116,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   if (plan_path.isEmpty()) plan_path = settings.value(kLastPlanKey).toString();
   if (!plan_path.isEmpty()) {
     QString error;
-    if (!campaign_->loadPlanFile(plan_path, &error)) statusBar()->showMessage("Cannot load plan: " + error, 10000);
+    if (!campaign_->loadPlanFile(plan_path, &error)) notify("error", "Cannot load plan: " + error);
   }
 
   connect(campaign_, &CampaignPanel::startRequested, this, [this] { startCampaign(); });
@@ -85,8 +125,17 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
     worker_->setPaused(paused);
     campaign_->setPausedState(paused);
     pause_action_->setText(paused ? "Resume" : "Pause");
+    event_log_->append(paused ? "pause" : "resume",
+                       paused ? "pause requested: the campaign holds before the next trial" : "resume requested");
   });
-  connect(campaign_, &CampaignPanel::abortRequested, this, [this] { worker_->requestAbort(); });
+  connect(campaign_, &CampaignPanel::abortRequested, this, [this] {
+    event_log_->append("abort", "abort requested: the table stops and the running trial is marked aborted");
+    worker_->requestAbort();
+  });
+  connect(campaign_, &CampaignPanel::runControlsChanged, this, &MainWindow::syncRunActions);
+  connect(hardware_, &HardwarePanel::eventLogged, this,
+          [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
+  connect(worker_, &BenchWorker::event, event_log_, &EventLogPanel::appendStored);
   connect(campaign_, &CampaignPanel::planPathChanged, this,
           [](const QString& path) { QSettings().setValue(kLastPlanKey, QFileInfo(path).absoluteFilePath()); });
 
@@ -101,12 +150,15 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(worker_, &BenchWorker::finished, this, &MainWindow::onFinished);
   connect(worker_, &BenchWorker::failed, this, [this](const QString& message) {
     campaign_->onFailed(message);
-    statusBar()->showMessage("Run refused: " + message, 15000);
+    hardware_->setCampaignRunning(false);
+    notify("error", "Run refused: " + message, 15000);
     emit campaignEnded(false);
   });
+  syncRunActions();
 }
 
 MainWindow::~MainWindow() {
+  qApp->removeEventFilter(estop_key_filter_);
   // A campaign still running is aborted (its table stopped, the trial marked aborted) before the
   // thread ends, so the database is left resumable.
   worker_->requestAbort();
@@ -120,13 +172,18 @@ void MainWindow::buildActions() {
   connect(open_plan, &QAction::triggered, this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Open campaign plan", {}, "Campaign plans (*.json)");
     QString error;
-    if (!path.isEmpty() && !campaign_->loadPlanFile(path, &error)) statusBar()->showMessage(error, 10000);
+    if (!path.isEmpty() && !campaign_->loadPlanFile(path, &error)) notify("error", "Cannot load plan: " + error);
   });
   QAction* save_plan = file->addAction("Save plan as...");
   connect(save_plan, &QAction::triggered, this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
     QString error;
-    if (!path.isEmpty() && !campaign_->savePlanFile(path, &error)) statusBar()->showMessage(error, 10000);
+    if (path.isEmpty()) return;
+    if (campaign_->savePlanFile(path, &error)) {
+      notify("info", "Plan saved to " + QFileInfo(path).absoluteFilePath());
+    } else {
+      notify("error", "Cannot save the plan: " + error);
+    }
   });
   file->addSeparator();
   QAction* open_db = file->addAction("Open database...");
@@ -155,10 +212,10 @@ void MainWindow::buildActions() {
   QToolBar* bar = addToolBar("Emergency stop");
   bar->setMovable(false);
   bar->setObjectName("estop_toolbar");
-  estop_action_ = new QAction("EMERGENCY STOP  (Esc / F12)", this);
-  estop_action_->setShortcuts({QKeySequence(Qt::Key_Escape), QKeySequence(Qt::Key_F12)});
-  estop_action_->setShortcutContext(Qt::ApplicationShortcut);
-  estop_action_->setToolTip("Stop the turntable now (hardware panel and running campaign); Esc or F12");
+  // No QAction shortcut: F12 is caught by EmergencyStopKeyFilter, which also works while a popup
+  // or a modal dialog is open; a shortcut as well would fire the stop twice.
+  estop_action_ = new QAction("EMERGENCY STOP  (F12)", this);
+  estop_action_->setToolTip("Stop the turntable now (hardware panel and running campaign); F12 from anywhere");
   connect(estop_action_, &QAction::triggered, this, &MainWindow::emergencyStop);
   bar->addAction(estop_action_);
   if (auto* button = qobject_cast<QToolButton*>(bar->widgetForAction(estop_action_))) {
@@ -171,13 +228,76 @@ void MainWindow::buildActions() {
   bar->addAction(start_action_);
   bar->addAction(pause_action_);
   bar->addAction(abort_action_);
-  addAction(estop_action_);  // the shortcut works whichever tab has focus
+  syncRunActions();
+}
+
+void MainWindow::syncRunActions() {
+  start_action_->setEnabled(campaign_->startButton()->isEnabled());
+  pause_action_->setEnabled(campaign_->pauseButton()->isEnabled());
+  abort_action_->setEnabled(campaign_->abortButton()->isEnabled());
+}
+
+void MainWindow::notify(const QString& kind, const QString& message, int timeout_ms) {
+  statusBar()->showMessage(message, timeout_ms);
+  event_log_->append(kind, message);
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  if (campaign_->isRunning()) {
+    const auto answer =
+        QMessageBox::question(this, "Quit during a campaign?",
+                              "A campaign is running. Quit now?\n\nThe running trial is aborted and the table stopped; "
+                              "the campaign stays in the database and Start (or nfbench run --resume) continues it.",
+                              QMessageBox::Yes | QMessageBox::Cancel, QMessageBox::Cancel);
+    if (answer != QMessageBox::Yes) {
+      event->ignore();
+      return;
+    }
+    event_log_->append("abort", "quit during the run: aborting the running trial");
+    statusBar()->showMessage("Stopping the campaign before quitting...");
+    // The destructor waits for the worker, which stops the table and marks the trial aborted.
+    worker_->requestAbort();
+  } else if (campaign_->isModified()) {
+    const auto answer = QMessageBox::question(
+        this, "Unsaved plan edits", "The campaign plan has edits that are not saved. Save them first?",
+        QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+    if (answer == QMessageBox::Cancel) {
+      event->ignore();
+      return;
+    }
+    if (answer == QMessageBox::Save) {
+      QString path = campaign_->planPath();
+      if (path.isEmpty()) {
+        path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
+      }
+      QString error;
+      if (path.isEmpty() || !campaign_->savePlanFile(path, &error)) {
+        if (!path.isEmpty()) notify("error", "Cannot save the plan: " + error);
+        event->ignore();
+        return;
+      }
+    }
+  }
+  event->accept();
 }
 
 void MainWindow::showStoredCampaign(long long campaign_id) {
   if (!QFileInfo::exists(db_path_)) return;
   if (results_->setDatabase(db_path_)) results_->showCampaign(campaign_id);
   allan_->loadStoredCurves(db_path_, campaign_id);
+}
+
+void MainWindow::showStoredEvents() {
+  if (!QFileInfo::exists(db_path_)) return;
+  try {
+    db::OpenMode mode;
+    mode.read_only = true;
+    mode.create_if_missing = false;
+    const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+    if (const auto id = store.latestCampaignId()) event_log_->showStored(store.events(*id));
+  } catch (const std::exception& e) {
+    notify("error", QString("Cannot read the event history of %1: %2").arg(db_path_, e.what()));
+  }
 }
 
 void MainWindow::setDatabasePath(const QString& path) {
@@ -192,6 +312,7 @@ void MainWindow::setDatabasePath(const QString& path) {
   settings.setValue(kRecentDbKey, recent);
   updateRecentMenu();
   showStoredCampaign(0);
+  showStoredEvents();
 }
 
 void MainWindow::updateRecentMenu() {
@@ -205,7 +326,7 @@ void MainWindow::updateRecentMenu() {
 void MainWindow::startCampaign() {
   if (campaign_->isRunning()) return;
   if (!campaign_->plan()) {
-    statusBar()->showMessage("Cannot start: " + campaign_->validationMessage(), 10000);
+    notify("error", "Cannot start: " + campaign_->validationMessage());
     tabs_->setCurrentWidget(campaign_);
     return;
   }
@@ -225,6 +346,7 @@ void MainWindow::startCampaign() {
   pause_action_->setText("Pause");
   live_->clearTrial();
   campaign_->onStarted();
+  hardware_->setCampaignRunning(true);
   tabs_->setCurrentWidget(live_);
   statusBar()->showMessage(job.resume ? "Resuming the campaign..." : "Campaign started", 5000);
   QMetaObject::invokeMethod(
@@ -236,13 +358,14 @@ void MainWindow::emergencyStop() {
   // Off the GUI thread: the worker's e-stop takes a lock the worker holds while it swaps tables.
   BenchWorker* w = worker_;
   QtConcurrent::run([w] { w->emergencyStop(); });
-  statusBar()->showMessage("EMERGENCY STOP sent", 15000);
+  notify("estop", "EMERGENCY STOP sent", 15000);
 }
 
 void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
                             std::shared_ptr<const bench::StoredReport> report) {
   last_report_ = report;
   campaign_->onFinished(completed, stop_reason, report);
+  hardware_->setCampaignRunning(false);
   live_->drain();
   showStoredCampaign(campaign_id);
   if (report) {
@@ -254,12 +377,13 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
                                                   : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
       analysis_->recompute();
     } catch (const std::exception& e) {
-      statusBar()->showMessage(QString("Analysis: %1").arg(e.what()), 10000);
+      notify("error", QString("Analysis: %1").arg(e.what()));
     }
   }
-  statusBar()->showMessage(completed ? QString("Campaign %1 completed").arg(campaign_id)
-                                     : QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason),
-                           15000);
+  notify(completed ? "info" : "pause",
+         completed ? QString("Campaign %1 completed").arg(campaign_id)
+                   : QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason),
+         15000);
   emit campaignEnded(completed);
 }
 

@@ -81,6 +81,9 @@ struct RunOptions {
   std::function<void(const std::string&)> log;  ///< one-line notices: suspend, resume, retry
   /// Every processed sample of the running trial (live plots); on the runner's thread.
   std::function<void(const RunProgress&, const LiveSample&)> live;
+  /// Every event as the runner stores it in the campaign's events table (time filled in), so a
+  /// display shows the same history `nfbench report --events` reads later; on the runner's thread.
+  std::function<void(const db::EventRecord&)> event;
   /// Called after each trial ends (finished, failed or aborted), with its trial row id.
   std::function<void(db::RowId trial_id, const TrialResult& result)> trial_done;
   double suspend_poll_s = 0.5;     ///< wall time between recovery attempts

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/database/records.h"
 #include "nf/estimation/algorithm.h"
 
 namespace nf::bench {
@@ -121,5 +122,13 @@ std::string formatMarkdown(const Report& report);
 /// is not empty, the Allan deviation curves (log-log SVG, one polyline per dataset, bounds dashed)
 /// with a table.
 std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& allan = {});
+
+/// A campaign's event history (docs/reports.md "Events"): `time_utc,trial,kind,message`, one line per
+/// event in stored order; `trial` is the trial's number as the queue and the messages give it (plan
+/// index + 1; empty for campaign-wide events), from `trial_index` (trial row id -> plan index).
+std::string formatEventsCsv(const std::vector<db::StoredEvent>& events, const std::map<db::RowId, int>& trial_index);
+/// The same history as a Markdown table.
+std::string formatEventsMarkdown(const std::vector<db::StoredEvent>& events,
+                                 const std::map<db::RowId, int>& trial_index);
 
 }  // namespace nf::bench

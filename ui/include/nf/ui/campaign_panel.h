@@ -21,6 +21,7 @@
 class QCheckBox;
 class QComboBox;
 class QDoubleSpinBox;
+class QGroupBox;
 class QLabel;
 class QLineEdit;
 class QProgressBar;
@@ -79,6 +80,8 @@ class CampaignPanel : public QWidget {
   QString planPath() const { return plan_path_; }
   QString validationMessage() const;
   bool isRunning() const { return running_; }
+  /// The operator edited a field since the plan was loaded or saved.
+  bool isModified() const { return modified_; }
   TrialQueueModel* queue() const { return queue_; }
 
   // Run state, driven by the main window from the worker's signals.
@@ -97,12 +100,16 @@ class CampaignPanel : public QWidget {
   QSpinBox* repeatsField() const { return repeats_; }
   QLineEdit* azimuthsField() const { return azimuths_; }
   QLabel* validationLabel() const { return validation_label_; }
+  QGroupBox* planEditor() const { return plan_box_; }
+  QGroupBox* limitsEditor() const { return limits_box_; }
 
  signals:
   void startRequested(const nf::bench::CampaignPlan& plan, const QString& plan_dir);
   void pauseRequested(bool paused);
   void abortRequested();
   void planPathChanged(const QString& path);
+  /// Start, Pause or Abort changed whether it can act (the window's menu and toolbar follow).
+  void runControlsChanged();
 
  private:
   void buildEditor();
@@ -118,7 +125,10 @@ class CampaignPanel : public QWidget {
   bool filling_ = false;
   bool running_ = false;
   bool paused_ = false;
+  bool modified_ = false;
   QWidget* bad_field_ = nullptr;
+  QGroupBox* plan_box_ = nullptr;
+  QGroupBox* limits_box_ = nullptr;
 
   QLineEdit* name_ = nullptr;
   QLineEdit* azimuths_ = nullptr;

@@ -154,6 +154,9 @@ class HardwarePanel : public QWidget {
   /// The running campaign's IMU counters (the campaign owns the IMU while it runs).
   void showImuIntegrity(const hal::ImuIntegrity& integrity, const QString& source);
   bool isConnected() const { return connected_; }
+  /// While a campaign runs it owns the table: the jog controls are disabled (the e-stop and Stop
+  /// stay), so the operator cannot move a table a trial is using.
+  void setCampaignRunning(bool running);
   const TableStatusInfo& lastStatus() const { return last_status_; }
   QString statusText() const;
 
@@ -161,6 +164,10 @@ class HardwarePanel : public QWidget {
   QPushButton* connectButton() const { return connect_button_; }
   QPushButton* estopButton() const { return estop_button_; }
   QPushButton* runButton() const { return run_button_; }
+  QPushButton* moveButton() const { return move_button_; }
+  QPushButton* stopButton() const { return stop_button_; }
+  QPushButton* clearFaultButton() const { return clear_button_; }
+  QLabel* errorLabel() const { return error_label_; }
   QDoubleSpinBox* rateField() const { return rate_field_; }
   QPushButton* imuConnectButton() const { return imu_connect_button_; }
   /// The panel's IMU monitor state (nothing open: open == false).
@@ -168,6 +175,8 @@ class HardwarePanel : public QWidget {
 
  signals:
   void statusUpdated(const nf::ui::TableStatusInfo& info);
+  /// A line for the event log (kind: connect, disconnect, estop, fault, error, info).
+  void eventLogged(const QString& kind, const QString& message);
 
  private:
   TurntableEndpoint endpoint() const;
@@ -176,11 +185,17 @@ class HardwarePanel : public QWidget {
   void onStatus(const TableStatusInfo& info);
   void onImuConnectClicked();
   void refreshImu();
+  /// Jog and clear-fault enabled only when they can act: connected, no campaign owning the table,
+  /// moves not while the table is faulted or e-stopped, clear-fault only then.
+  void updateJogButtons();
 
   QThread* thread_ = nullptr;
   TurntableController* controller_ = nullptr;
   bool connected_ = false;
   TableStatusInfo last_status_;
+  bool campaign_running_ = false;
+  bool alarm_ = false;          // the last status had the e-stop or fault bit
+  bool alarm_message_ = false;  // error_label_ shows an alarm message that clears with the alarm
 
   QComboBox* table_kind_ = nullptr;
   QStackedWidget* table_pages_ = nullptr;

@@ -1,7 +1,10 @@
 #pragma once
 // The desktop app's window: composes the panels as tabs and wires them to the campaign worker and
-// to each other; it holds no bench logic of its own. The emergency stop sits in the toolbar (red,
-// Esc / F12) and reaches both the hardware panel's table and a running campaign's table.
+// to each other; it holds no bench logic of its own. The emergency stop sits in the toolbar (red)
+// and on F12, caught by an application-wide event filter so it works from every tab, menu, popup
+// and dialog; Esc is not used (docs/desktop-app.md "Emergency stop": Esc is the key people press
+// to close a drop-down or cancel a dialog). It reaches both the hardware panel's table and a
+// running campaign's table.
 #include <QMainWindow>
 #include <QString>
 #include <QStringList>
@@ -12,6 +15,8 @@
 #include "nf/bench/campaign_report.h"
 
 class QAction;
+class QCloseEvent;
+class QDockWidget;
 class QLabel;
 class QMenu;
 class QTabWidget;
@@ -23,6 +28,7 @@ class AllanPanel;
 class AnalysisPanel;
 class BenchWorker;
 class CampaignPanel;
+class EventLogPanel;
 class ResultsPanel;
 class HardwarePanel;
 class LivePanel;
@@ -46,9 +52,14 @@ class MainWindow : public QMainWindow {
   ResultsPanel* resultsPanel() const { return results_; }
   AllanPanel* allanPanel() const { return allan_; }
   AnalysisPanel* analysisPanel() const { return analysis_; }
+  EventLogPanel* eventLog() const { return event_log_; }
   QTabWidget* tabs() const { return tabs_; }
   QAction* estopAction() const { return estop_action_; }
   QAction* startAction() const { return start_action_; }
+  QAction* pauseAction() const { return pause_action_; }
+  QAction* abortAction() const { return abort_action_; }
+  /// The key that fires the emergency stop from anywhere in the application.
+  static constexpr int kEmergencyStopKey = Qt::Key_F12;
   QString databasePath() const { return db_path_; }
   void setDatabasePath(const QString& path);
   /// The last campaign report (after a run ends), or nullptr.
@@ -64,11 +75,21 @@ class MainWindow : public QMainWindow {
   /// A campaign run ended (completed, stopped, or refused).
   void campaignEnded(bool completed);
 
+ protected:
+  /// Asks before quitting during a run (the trial is then aborted and the table stopped; the
+  /// campaign stays resumable) and before dropping unsaved plan edits.
+  void closeEvent(QCloseEvent* event) override;
+
  private:
+  /// A message for the operator: the status bar and a line in the event log.
+  void notify(const QString& kind, const QString& message, int timeout_ms = 10000);
+  void syncRunActions();
   void buildActions();
   void updateRecentMenu();
   /// Shows the database's campaign (<= 0: the latest) in the results and Allan tabs.
   void showStoredCampaign(long long campaign_id);
+  /// The event history of the database's latest campaign into the event log.
+  void showStoredEvents();
   void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
                   std::shared_ptr<const bench::StoredReport> report);
 
@@ -83,6 +104,9 @@ class MainWindow : public QMainWindow {
   ResultsPanel* results_ = nullptr;
   AllanPanel* allan_ = nullptr;
   AnalysisPanel* analysis_ = nullptr;
+  EventLogPanel* event_log_ = nullptr;
+  QDockWidget* event_dock_ = nullptr;
+  QObject* estop_key_filter_ = nullptr;
   QLabel* db_label_ = nullptr;
   QMenu* recent_menu_ = nullptr;
   QAction* estop_action_ = nullptr;

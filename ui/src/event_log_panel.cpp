@@ -1,0 +1,64 @@
+#include "nf/ui/event_log_panel.h"
+
+#include <QHeaderView>
+#include <QTableWidget>
+#include <QVBoxLayout>
+
+namespace nf::ui {
+
+EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
+  table_ = new QTableWidget(0, 3);
+  table_->setObjectName("event_log");
+  table_->setHorizontalHeaderLabels({"Time", "Kind", "Message"});
+  table_->verticalHeader()->hide();
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  table_->setWordWrap(true);
+  table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  table_->horizontalHeader()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
+  table_->horizontalHeader()->setStretchLastSection(true);
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->addWidget(table_);
+}
+
+void EventLogPanel::append(const QString& kind, const QString& message, const QDateTime& time_utc) {
+  const QDateTime t = time_utc.isValid() ? time_utc : QDateTime::currentDateTimeUtc();
+  if (static_cast<int>(lines_.size()) >= kMaxLines) {
+    lines_.erase(lines_.begin());
+    table_->removeRow(0);
+  }
+  lines_.push_back({t, kind, message});
+  const int row = table_->rowCount();
+  table_->insertRow(row);
+  // Local time for the operator (the clock on the lab's wall); the tooltip and the database keep UTC.
+  auto* when = new QTableWidgetItem(t.toLocalTime().toString("yyyy-MM-dd HH:mm:ss"));
+  when->setToolTip(t.toString(Qt::ISODate));
+  table_->setItem(row, 0, when);
+  table_->setItem(row, 1, new QTableWidgetItem(kind));
+  table_->setItem(row, 2, new QTableWidgetItem(message));
+  const bool alarm = kind == "fault" || kind == "estop" || kind == "error" || message.contains("verdict fail") ||
+                     message.contains(" failed: ");
+  if (alarm) {
+    for (int c = 0; c < 3; ++c) table_->item(row, c)->setForeground(QColor(0xb0, 0, 0));
+  }
+  table_->scrollToBottom();
+}
+
+void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message) {
+  QDateTime t = QDateTime::fromString(time_utc, Qt::ISODateWithMs);
+  if (!t.isValid()) t = QDateTime::fromString(time_utc, Qt::ISODate);
+  t.setTimeSpec(Qt::UTC);
+  append(kind, message, t);
+}
+
+void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
+  lines_.clear();
+  table_->setRowCount(0);
+  for (const db::StoredEvent& e : events) {
+    appendStored(QString::fromStdString(e.event.time_utc), QString::fromStdString(e.event.kind),
+                 QString::fromStdString(e.event.message));
+  }
+}
+
+}  // namespace nf::ui
