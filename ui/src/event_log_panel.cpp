@@ -17,6 +17,9 @@ EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setStretchLastSection(true);
+  // About five lines: enough to read the last trial's story without scrolling.
+  setMinimumHeight(table_->verticalHeader()->defaultSectionSize() * 5 +
+                   table_->horizontalHeader()->sizeHint().height());
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   layout->addWidget(table_);

@@ -244,16 +244,22 @@ void MainWindow::notify(const QString& kind, const QString& message, int timeout
 
 void MainWindow::closeEvent(QCloseEvent* event) {
   if (campaign_->isRunning()) {
-    const auto answer =
-        QMessageBox::question(this, "Quit during a campaign?",
-                              "A campaign is running. Quit now?\n\nThe running trial is aborted and the table stopped; "
-                              "the campaign stays in the database and Start (or nfbench run --resume) continues it.",
-                              QMessageBox::Yes | QMessageBox::Cancel, QMessageBox::Cancel);
+    QMessageBox box(QMessageBox::Question, "Quit during a campaign?",
+                    "A campaign is running. Quit now?\n\nThe running trial is aborted and the table stopped; "
+                    "the campaign stays in the database and Start (or nfbench run --resume) continues it.",
+                    QMessageBox::Yes | QMessageBox::Cancel, this);
+    box.setDefaultButton(QMessageBox::Cancel);
+    // The run may end while the operator reads: the question must not go on saying it runs.
+    const QMetaObject::Connection ended = connect(this, &MainWindow::campaignEnded, &box, [&box] {
+      box.setText("The campaign has ended meanwhile (see the event log). Quit now?");
+    });
+    const int answer = box.exec();
+    disconnect(ended);
     if (answer != QMessageBox::Yes) {
       event->ignore();
       return;
     }
-    event_log_->append("abort", "quit during the run: aborting the running trial");
+    if (campaign_->isRunning()) event_log_->append("abort", "quit during the run: aborting the running trial");
     statusBar()->showMessage("Stopping the campaign before quitting...");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
     worker_->requestAbort();
