@@ -4,6 +4,12 @@ function(nf_setup_target target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
   if(NF_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+    if((NF_SANITIZE OR NF_SANITIZE_THREAD) AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # GCC's -Wmaybe-uninitialized misfires on sanitizer-instrumented code (GCC 12 reports
+      # libstdc++'s own <regex> std::function state at -O1 with ASan); it stays a warning there and
+      # an error in the plain build, where it is reliable.
+      target_compile_options(${target} PRIVATE -Wno-error=maybe-uninitialized)
+    endif()
   endif()
   if(NF_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
