@@ -53,6 +53,9 @@ struct RunArgs {
   bool bus_log = false;
   bool no_raw = false;
   std::vector<std::string> sim_faults;
+  std::optional<std::string> uut_model;
+  std::optional<std::string> uut_serial;
+  std::optional<std::string> operator_name;
 };
 
 std::string clock(double s) {
@@ -65,6 +68,15 @@ std::string clock(double s) {
 
 void run(const RunArgs& args) {
   bench::CampaignPlan plan = bench::loadCampaignPlan(args.campaign);
+  if (args.uut_model || args.uut_serial || args.operator_name) {
+    // Who and what is tested belongs to the campaign (stored with the plan, so --resume with
+    // another unit is refused as another plan); the plan's own validator checks the values.
+    nlohmann::json doc = bench::campaignPlanToJson(plan);
+    if (args.uut_model) doc["unit_under_test"]["model"] = *args.uut_model;
+    if (args.uut_serial) doc["unit_under_test"]["serial"] = *args.uut_serial;
+    if (args.operator_name) doc["operator"] = *args.operator_name;
+    plan = bench::campaignPlanFromJson(doc, "--uut-model/--uut-serial/--operator");
+  }
   // The plan as validated, before --speed (a faster run is still the same campaign): canonical
   // JSON, so --resume finds it whatever the file's formatting.
   const std::string plan_json = bench::campaignPlanToJson(plan).dump(2);
@@ -196,6 +208,10 @@ void addRunCommand(CLI::App& app) {
       "the campaign or the bench's devices. 4 and 5: --resume continues.");
   cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume")->needs(resume);
   cmd->add_flag("--quiet", args->quiet, "No progress line");
+  cmd->add_option("--uut-model", args->uut_model,
+                  "Model of the unit under test (overrides the plan's unit_under_test)");
+  cmd->add_option("--uut-serial", args->uut_serial, "Serial number of the unit under test (overrides the plan's)");
+  cmd->add_option("--operator", args->operator_name, "Who runs the campaign (overrides the plan's operator)");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
   cmd->add_option("--sim-fault", args->sim_faults,

@@ -24,12 +24,15 @@ int main(int argc, char** argv) {
   bool autostart = false;
   bool quit_when_done = false;
   std::string screenshot_dir;
+  bool ask_unit = false;
   cli.add_flag("--sim", sim, "Simulated turntable and IMU (campaigns and the hardware panel)");
   cli.add_option("--campaign", campaign, "Campaign plan to load (JSON, docs/campaign-plan.md)");
   cli.add_option("--db", db, "SQLite database (default: nfbench.db in the working directory)");
   cli.add_flag("--autostart", autostart, "Start the campaign as soon as the window is up");
   cli.add_flag("--quit-when-done", quit_when_done, "Quit when the campaign ends (exit 1 unless it completed)");
   cli.add_option("--screenshot", screenshot_dir, "After the campaign: save a PNG of every tab to this directory");
+  cli.add_flag("--ask-unit", ask_unit,
+               "Ask for the unit under test before simulated runs too (real runs always ask; for training)");
   // Qt takes its own options (-platform, -style) first; CLI11 sees the rest.
   QApplication app(argc, argv);
   QApplication::setOrganizationName("nfbench");
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
 
   nf::ui::MainWindowOptions options;
   options.simulated = sim;
+  if (ask_unit) options.unit_prompt = nf::ui::MainWindowOptions::UnitPrompt::kAlways;
   options.db_path = QString::fromStdString(db);
   options.campaign_path = QString::fromStdString(campaign);
   nf::ui::MainWindow window(options);

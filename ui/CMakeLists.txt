@@ -13,6 +13,8 @@ nf_add_library(ui
     src/live_panel.cpp
     include/nf/ui/event_log_panel.h
     src/event_log_panel.cpp
+    include/nf/ui/unit_dialog.h
+    src/unit_dialog.cpp
     include/nf/ui/main_window.h
     src/main_window.cpp
   DEPS nf::ui_plots nf::bench nf::bench_devices nf::database Qt5::Widgets Qt5::Concurrent Qwt::Qwt)

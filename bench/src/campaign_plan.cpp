@@ -147,7 +147,8 @@ bool AcceptanceLimits::operator==(const AcceptanceLimits& o) const {
   return pass_deg == o.pass_deg && marginal_deg == o.marginal_deg;
 }
 bool CampaignPlan::operator==(const CampaignPlan& o) const {
-  return version == o.version && name == o.name && description == o.description && bench == o.bench &&
+  return version == o.version && name == o.name && description == o.description &&
+         unit_under_test == o.unit_under_test && operator_name == o.operator_name && bench == o.bench &&
          devices == o.devices && azimuths_deg == o.azimuths_deg && repeats == o.repeats && algorithms == o.algorithms &&
          durations == o.durations && two_position == o.two_position && rotation_rate_deg_s == o.rotation_rate_deg_s &&
          order == o.order && max_attempts == o.max_attempts && gates == o.gates && limits == o.limits &&
@@ -307,6 +308,30 @@ const std::vector<est::Algorithm> kAlgorithmList(est::kAllAlgorithms.begin(), es
 
 std::string algorithmNames() {
   return est::algorithmNameList();
+}
+
+// A label a report prints and a database indexes: bounded, and without control characters that
+// would break a CSV line or a terminal.
+std::string provenanceText(const ObjectReader& r, const std::string& key) {
+  const std::string text = r.string(key, "");
+  if (text.size() > 200) {
+    r.context().fail(r.at(key), "length " + std::to_string(text.size()) + " is outside [0, 200]");
+  }
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      r.context().fail(r.at(key), "control character at position " + std::to_string(i) + " (printable text only)");
+    }
+  }
+  return text;
+}
+
+void readUnitUnderTest(const ObjectReader& root, CampaignPlan& plan) {
+  plan.operator_name = provenanceText(root, "operator");
+  if (!root.has("unit_under_test")) return;
+  const ObjectReader u = root.object("unit_under_test", {"model", "serial"});
+  plan.unit_under_test.model = provenanceText(u, "model");
+  plan.unit_under_test.serial = provenanceText(u, "serial");
 }
 
 void readBench(const ObjectReader& root, CampaignPlan& plan) {
@@ -554,10 +579,10 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
 
 CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
   const Context ctx(source);
-  const ObjectReader root(
-      ctx, doc, "campaign",
-      {"version", "name", "description", "bench", "devices", "azimuths_deg", "repeats", "algorithms", "durations",
-       "two_position", "rotation_rate_deg_s", "order", "max_attempts", "gates", "limits", "converge_threshold_deg"});
+  const ObjectReader root(ctx, doc, "campaign",
+                          {"version", "name", "description", "unit_under_test", "operator", "bench", "devices",
+                           "azimuths_deg", "repeats", "algorithms", "durations", "two_position", "rotation_rate_deg_s",
+                           "order", "max_attempts", "gates", "limits", "converge_threshold_deg"});
   CampaignPlan plan;
   plan.version = root.integer("version", 1, 1, 1);
   if (!root.has("name")) ctx.fail(root.at("name"), "required: a name of 1..200 characters");
@@ -566,6 +591,7 @@ CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
     ctx.fail(root.at("name"), "length " + std::to_string(plan.name.size()) + " is outside [1, 200]");
   }
   plan.description = root.string("description", "");
+  readUnitUnderTest(root, plan);
   readBench(root, plan);
   readDevices(root, plan);
   readTrials(root, plan);
@@ -598,6 +624,10 @@ json campaignPlanToJson(const CampaignPlan& plan) {
   doc["version"] = plan.version;
   doc["name"] = plan.name;
   doc["description"] = plan.description;
+  if (!plan.unit_under_test.model.empty() || !plan.unit_under_test.serial.empty()) {
+    doc["unit_under_test"] = {{"model", plan.unit_under_test.model}, {"serial", plan.unit_under_test.serial}};
+  }
+  if (!plan.operator_name.empty()) doc["operator"] = plan.operator_name;
 
   json bench = json::object();
   bench["latitude_deg"] = plan.bench.latitude_deg;

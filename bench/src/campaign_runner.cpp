@@ -229,6 +229,9 @@ class Runner {
       c.provenance.nfbench_version = options_.nfbench_version;
       c.provenance.host = db::hostName();
       c.provenance.devices = devices_.identities();
+      c.provenance.uut_model = plan_.unit_under_test.model;
+      c.provenance.uut_serial = plan_.unit_under_test.serial;
+      c.provenance.operator_name = plan_.operator_name;
       summary_.campaign_id = store_.createCampaign(c);
       lock("campaign:" + std::to_string(summary_.campaign_id), summary_.campaign_id,
            "campaign " + std::to_string(summary_.campaign_id));

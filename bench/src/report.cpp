@@ -196,6 +196,22 @@ std::string referenceNote(const ReportInfo& info) {
   return "Reference heading: unknown.";
 }
 
+}  // namespace
+
+std::string unitUnderTestNote(const ReportInfo& info) {
+  const UnitUnderTest& u = info.unit_under_test;
+  std::string note;
+  if (!u.model.empty() || !u.serial.empty()) {
+    note = "Unit under test: " + (u.model.empty() ? std::string("model not given") : u.model) + ", serial " +
+           (u.serial.empty() ? std::string("not given") : u.serial) + ".";
+  }
+  if (!info.operator_name.empty())
+    note += (note.empty() ? "" : " ") + std::string("Operator: ") + info.operator_name + ".";
+  return note;
+}
+
+namespace {
+
 std::string statusOf(const Report& report, const TrialOutcome& t) {
   const auto v = report.verdicts.find(t.index);
   return v == report.verdicts.end() ? "" : std::string(verdictName(v->second));
@@ -511,6 +527,8 @@ ReportInfo reportInfoFromPlan(const CampaignPlan& plan) {
   info.reference = plan.bench.reference;
   info.surveyed_heading_deg = plan.bench.surveyed_heading_deg;
   info.converge_threshold_deg = plan.converge_threshold_deg;
+  info.unit_under_test = plan.unit_under_test;
+  info.operator_name = plan.operator_name;
   return info;
 }
 
@@ -576,14 +594,16 @@ std::string formatCsv(const Report& report) {
   std::ostringstream out;
   out << "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
          "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,"
-         "rms_over_predicted\n";
+         "rms_over_predicted,uut_model,uut_serial,operator\n";
+  const std::string unit = csvField(report.info.unit_under_test.model) + "," +
+                           csvField(report.info.unit_under_test.serial) + "," + csvField(report.info.operator_name);
   for (const ReportRow& r : report.rows) {
     out << name(r.algorithm) << "," << (r.azimuth_deg ? csvNumber(*r.azimuth_deg) : std::string("all")) << "," << r.n
         << "," << csvNumber(r.rms_deg) << "," << csvNumber(r.rms_lo_deg) << "," << csvNumber(r.rms_hi_deg) << ","
         << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
         << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << "," << csvNumber(r.consistency)
         << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << "," << r.n_not_completed << "," << r.n_converged
-        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "\n";
+        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "," << unit << "\n";
   }
   return out.str();
 }
@@ -608,6 +628,7 @@ std::string formatMarkdown(const Report& report) {
   std::ostringstream out;
   out << "# Campaign report"
       << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name)) << "\n\n";
+  if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) out << markdownText(unit) << "\n\n";
   out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
       << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
       << "error stays within " << fmt("%g", report.info.converge_threshold_deg) << " deg.\n\n";
@@ -630,6 +651,9 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
       << "svg{font-size:12px;font-family:sans-serif}\n"
       << "</style>\n</head>\n<body>\n";
   out << "<h1>" << htmlText(title) << "</h1>\n";
+  if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) {
+    out << "<p class=\"unit\">" << htmlText(unit) << "</p>\n";
+  }
   out << "<p class=\"note\">" << htmlText(referenceNote(report.info))
       << " Errors are final heading minus reference, in degrees; RMS intervals are 95 % χ² intervals (n degrees of "
          "freedom); σ is the sample standard deviation (n − 1).</p>\n";

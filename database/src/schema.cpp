@@ -171,6 +171,15 @@ CREATE TABLE locks (
 ALTER TABLE trials ADD COLUMN bad_lines INTEGER;
 PRAGMA user_version = 3;
 )sql",
+    // 3 -> 4: who and what was tested, part of a campaign's provenance; the serial is indexed so
+    // a unit's campaigns are found without a scan.
+    R"sql(
+ALTER TABLE campaigns ADD COLUMN uut_model TEXT NOT NULL DEFAULT '';
+ALTER TABLE campaigns ADD COLUMN uut_serial TEXT NOT NULL DEFAULT '';
+ALTER TABLE campaigns ADD COLUMN operator_name TEXT NOT NULL DEFAULT '';
+CREATE INDEX campaigns_uut_serial ON campaigns(uut_serial);
+PRAGMA user_version = 4;
+)sql",
 };
 
 }  // namespace nf::db::detail

@@ -437,7 +437,7 @@ namespace {
 
 constexpr const char* kCampaignColumns =
     "SELECT id, name, plan_json, parameters_json, nfbench_version, host, started_utc, created_utc, "
-    "status FROM campaigns";
+    "status, uut_model, uut_serial, operator_name FROM campaigns";
 
 CampaignRecord readCampaign(SQLite::Statement& st) {
   CampaignRecord c;
@@ -450,6 +450,9 @@ CampaignRecord readCampaign(SQLite::Statement& st) {
   c.provenance.started_utc = text(st.getColumn(6));
   c.created_utc = text(st.getColumn(7));
   c.status = campaignStatusFromString(text(st.getColumn(8)));
+  c.provenance.uut_model = text(st.getColumn(9));
+  c.provenance.uut_serial = text(st.getColumn(10));
+  c.provenance.operator_name = text(st.getColumn(11));
   return c;
 }
 
@@ -476,8 +479,9 @@ RowId Store::createCampaign(const NewCampaign& c) {
   return impl_->guarded("create campaign", [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement st(impl_->db,
-                         "INSERT INTO campaigns (name, plan_json, parameters_json, nfbench_version, "
-                         "host, started_utc, created_utc, status) VALUES (?, ?, ?, ?, ?, ?, ?, 'planned')");
+                         "INSERT INTO campaigns (name, plan_json, parameters_json, nfbench_version, host, "
+                         "started_utc, created_utc, status, uut_model, uut_serial, operator_name) "
+                         "VALUES (?, ?, ?, ?, ?, ?, ?, 'planned', ?, ?, ?)");
     const std::string now = nowUtc();
     st.bind(1, c.name);
     st.bind(2, c.plan_json);
@@ -486,6 +490,9 @@ RowId Store::createCampaign(const NewCampaign& c) {
     st.bind(5, c.provenance.host);
     st.bind(6, c.provenance.started_utc.empty() ? now : c.provenance.started_utc);
     st.bind(7, now);
+    st.bind(8, c.provenance.uut_model);
+    st.bind(9, c.provenance.uut_serial);
+    st.bind(10, c.provenance.operator_name);
     st.exec();
     const RowId id = impl_->db.getLastInsertRowid();
     for (const auto& d : c.provenance.devices) insertDevice(impl_->db, id, d);

@@ -47,6 +47,27 @@ PY
 if "$NFBENCH" report --db "$tmp/bench.db" --events --format html 2>"$tmp/err"; then fail "--events --format html accepted"; fi
 grep -q -- "--events writes csv or md" "$tmp/err" || fail "--events html message: $(cat "$tmp/err")"
 
+# The unit under test and the operator from the command line: stored with the campaign, on every
+# CSV row, under the Markdown title; an unprintable serial refused in one line naming the field.
+"$NFBENCH" run --campaign "$plan" --db "$tmp/uut.db" --quiet --uut-model "FOG-3000, rev B" --uut-serial SN-0042 \
+  --operator "A. Lab" >/dev/null 2>"$tmp/err" || fail "run with --uut-*: $(cat "$tmp/err")"
+$py - "$tmp/uut.db" >"$tmp/uut.txt" 2>&1 <<'PY' || fail "uut columns: $(cat "$tmp/uut.txt")"
+import sqlite3, sys
+row = sqlite3.connect(sys.argv[1]).execute("SELECT uut_model, uut_serial, operator_name FROM campaigns").fetchall()
+assert row == [("FOG-3000, rev B", "SN-0042", "A. Lab")], row
+PY
+"$NFBENCH" report --db "$tmp/uut.db" --format csv | tail -n +2 >"$tmp/uut.csv"
+[ "$(grep -c ',"FOG-3000, rev B",SN-0042,A. Lab$' "$tmp/uut.csv")" -eq "$(wc -l <"$tmp/uut.csv")" ] ||
+  fail "every CSV row names the unit: $(cat "$tmp/uut.csv")"
+"$NFBENCH" report --db "$tmp/uut.db" --format md | grep -qx 'Unit under test: FOG-3000, rev B, serial SN-0042. Operator: A. Lab.' ||
+  fail "markdown names the unit: $("$NFBENCH" report --db "$tmp/uut.db" --format md | head -4)"
+if "$NFBENCH" run --campaign "$plan" --db "$tmp/uut2.db" --uut-serial "$(printf 'SN\t1')" 2>"$tmp/err"; then
+  fail "a tab in the serial was accepted"
+fi
+[ "$(wc -l <"$tmp/err")" -eq 1 ] && grep -q "campaign.unit_under_test.serial: control character at position 2" "$tmp/err" ||
+  fail "unprintable serial message: $(cat "$tmp/err")"
+[ ! -e "$tmp/uut2.db" ] || fail "a refused run created its database"
+
 # The database: integrity, one result per planned trial, raw recordings for every trial.
 $py - "$tmp/bench.db" >"$tmp/db.txt" 2>&1 <<'PY' || fail "database check: $(cat "$tmp/db.txt")"
 import sqlite3, sys

@@ -186,6 +186,36 @@ TEST(CampaignPlan, ChangedFieldMakesPlansUnequal) {
   EXPECT_NE(a, b);
 }
 
+TEST(CampaignPlan, TheUnitUnderTestAndTheOperatorRoundTripAndAreRefusedWhenUnprintable) {
+  json doc = minimal();
+  doc["unit_under_test"] = {{"model", "FOG \"3000\", rev B"}, {"serial", "SN-0042"}};
+  doc["operator"] = "A. Lab";
+  const CampaignPlan plan = campaignPlanFromJson(doc);
+  EXPECT_EQ(plan.unit_under_test.model, "FOG \"3000\", rev B");
+  EXPECT_EQ(plan.unit_under_test.serial, "SN-0042");
+  EXPECT_EQ(plan.operator_name, "A. Lab");
+  EXPECT_EQ(campaignPlanFromJson(campaignPlanToJson(plan)), plan);
+  CampaignPlan other = plan;
+  other.unit_under_test.serial = "SN-0043";  // another unit is another campaign (resume refuses it)
+  EXPECT_NE(plan, other);
+  // Not given: nothing written, so older plans keep their canonical JSON.
+  EXPECT_FALSE(campaignPlanToJson(campaignPlanFromJson(minimal())).contains("unit_under_test"));
+  EXPECT_FALSE(campaignPlanToJson(campaignPlanFromJson(minimal())).contains("operator"));
+
+  json bad = doc;
+  bad["unit_under_test"]["serial"] = "SN\n42";
+  EXPECT_EQ(errorOf(bad), "campaign.unit_under_test.serial: control character at position 2 (printable text only)");
+  bad = doc;
+  bad["operator"] = std::string(201, 'x');
+  EXPECT_EQ(errorOf(bad), "campaign.operator: length 201 is outside [0, 200]");
+  bad = doc;
+  bad["unit_under_test"]["sn"] = "1";
+  EXPECT_EQ(errorOf(bad), "campaign.unit_under_test.sn: unknown field (known: model, serial)");
+  bad = doc;
+  bad["operator"] = 7;
+  EXPECT_EQ(errorOf(bad), "campaign.operator: must be a string, got 7");
+}
+
 // --- refusals: one line, the JSON path, the allowed range -----------------------------------
 
 struct Refusal {
@@ -279,7 +309,8 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "campaign.devices.simulation.parameters.schedule: not allowed here: set the schedule in campaign.durations, "
        "two_position and rotation_rate_deg_s"},
       {"/azimuth", 0,
-       "campaign.azimuth: unknown field (known: version, name, description, bench, devices, azimuths_deg, repeats, "
+       "campaign.azimuth: unknown field (known: version, name, description, unit_under_test, operator, bench, devices, "
+       "azimuths_deg, repeats, "
        "algorithms, durations, two_position, rotation_rate_deg_s, order, max_attempts, gates, limits, "
        "converge_threshold_deg)"},
   };

@@ -209,7 +209,8 @@ TEST(Report, CsvHasTheArchitectureHeaderThenRowsWithAllForOverall) {
   EXPECT_EQ(csv[0].substr(0, contract.size() + 1), contract + ",");
   EXPECT_EQ(csv[0], contract +
                         ",reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,"
-                        "mean_converge_time_s,rms_over_predicted");  // the documented extras, in order
+                        "mean_converge_time_s,rms_over_predicted,uut_model,uut_serial,operator");  // the documented
+                                                                                                   // extras, in order
   EXPECT_EQ(csv.size(), r.rows.size() + 1);
   const std::size_t columns = split(csv[0], ',').size();
   for (const std::string& line : csv) EXPECT_EQ(split(line, ',').size(), columns) << line;
@@ -257,6 +258,31 @@ TEST(Report, TrialsCsvNumbersReadBackAsTheSameDouble) {
   EXPECT_EQ(std::strtod(row[8].c_str(), nullptr), 1.0 / 3.0) << row[8];
   EXPECT_EQ(std::strtod(row[9].c_str(), nullptr), 0.1 + 0.2) << row[9];
   EXPECT_EQ(row[9], "0.30000000000000004");
+}
+
+TEST(Report, EveryFormatNamesTheUnitUnderTestAndTheOperator) {
+  ReportInfo info;
+  info.campaign_name = "lab";
+  info.unit_under_test = {"FOG \"3000\", rev B", "SN-0042"};
+  info.operator_name = "A. <Lab>";
+  const Report r = computeReport(sample(), kLimits, info);
+  const auto csv = lines(formatCsv(r));
+  for (std::size_t i = 1; i < csv.size(); ++i) {
+    // RFC 4180: the model's comma and quotes are quoted, so the row still ends in the three fields.
+    const std::string tail = ",\"FOG \"\"3000\"\", rev B\",SN-0042,A. <Lab>";
+    ASSERT_GE(csv[i].size(), tail.size());
+    EXPECT_EQ(csv[i].substr(csv[i].size() - tail.size()), tail) << csv[i];
+  }
+  EXPECT_NE(formatMarkdown(r).find("Unit under test: FOG \"3000\", rev B, serial SN-0042. Operator: A. &lt;Lab&gt;."),
+            std::string::npos);
+  EXPECT_NE(
+      formatHtml(r).find("Unit under test: FOG &quot;3000&quot;, rev B, serial SN-0042. Operator: A. &lt;Lab&gt;."),
+      std::string::npos)
+      << formatHtml(r).substr(0, 800);
+  // Nothing given: no line, and empty CSV fields rather than placeholders.
+  const Report bare = computeReport(sample(), kLimits);
+  EXPECT_EQ(formatMarkdown(bare).find("Unit under test"), std::string::npos);
+  EXPECT_EQ(lines(formatCsv(bare))[1].substr(lines(formatCsv(bare))[1].size() - 3), ",,,");
 }
 
 // Counts the cell separators of a Markdown table row (escaped pipes are part of a cell).

@@ -6,6 +6,7 @@
 #include <QAction>
 #include <QApplication>
 #include <QComboBox>
+#include <QDialogButtonBox>
 #include <QDir>
 #include <QGroupBox>
 #include <QLabel>
@@ -40,6 +41,7 @@
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
 #include "nf/ui/plots/results_panel.h"
+#include "nf/ui/unit_dialog.h"
 
 namespace {
 
@@ -61,6 +63,22 @@ void answerNextMessageBox(QMessageBox::StandardButton button) {
     timer->deleteLater();
     delete waited;
     if (box != nullptr) box->button(button)->click();
+  });
+  timer->start(20);
+}
+
+// Runs `act` on the next modal dialog of type T that opens (within 10 s), from the event loop.
+template <typename T, typename F>
+void onNextModal(F act) {
+  auto* timer = new QTimer;
+  auto* waited = new int(0);
+  QObject::connect(timer, &QTimer::timeout, [timer, waited, act] {
+    auto* dialog = qobject_cast<T*>(QApplication::activeModalWidget());
+    if (dialog == nullptr && ++*waited < 500) return;
+    timer->stop();
+    timer->deleteLater();
+    delete waited;
+    if (dialog != nullptr) act(dialog);
   });
   timer->start(20);
 }
@@ -502,6 +520,66 @@ TEST_F(GuiTest, TheEventLogTellsTheRunsStoryAsTheDatabaseKeepsIt) {
   MainWindow again(options_);
   ASSERT_EQ(again.eventLog()->lines().size(), events.size());
   EXPECT_EQ(again.eventLog()->lines().back().message.toStdString(), events.back().event.message);
+}
+
+TEST_F(GuiTest, TheUnitUnderTestDialogRequiresTheSerialAndTheOperator) {
+  nf::ui::UnitUnderTestDialog dialog({"FOG-3000", "", ""});
+  QPushButton* ok = dialog.buttons()->button(QDialogButtonBox::Ok);
+  EXPECT_FALSE(ok->isEnabled());
+  dialog.serialField()->setText("SN-0042");
+  EXPECT_FALSE(ok->isEnabled());
+  dialog.operatorField()->setText("  ");  // blanks are no name
+  EXPECT_FALSE(ok->isEnabled());
+  dialog.operatorField()->setText(" A. Lab ");
+  EXPECT_TRUE(ok->isEnabled());
+  EXPECT_EQ(dialog.info().operator_name, "A. Lab");
+  EXPECT_EQ(dialog.info().model, "FOG-3000");
+  // The plan's values first, then what this bench entered last.
+  nf::ui::UnitUnderTestDialog::remember({"old model", "SN-0001", "B. Bench"});
+  const nf::ui::UnitUnderTestInfo initial = nf::ui::UnitUnderTestDialog::initialValues({"plan model", "", ""});
+  EXPECT_EQ(initial.model, "plan model");
+  EXPECT_EQ(initial.serial, "SN-0001");
+  EXPECT_EQ(initial.operator_name, "B. Bench");
+}
+
+TEST_F(GuiTest, TheUnitEnteredAtStartIsStoredWithTheCampaignAndShownInItsResults) {
+  nf::ui::UnitUnderTestDialog::remember({"", "", ""});
+  options_.unit_prompt = MainWindowOptions::UnitPrompt::kAlways;
+  MainWindow window(options_);
+  window.show();
+  // Cancelled: nothing starts.
+  onNextModal<nf::ui::UnitUnderTestDialog>([](nf::ui::UnitUnderTestDialog* d) { d->reject(); });
+  window.campaignPanel()->startButton()->click();
+  EXPECT_FALSE(window.campaignPanel()->isRunning());
+  // Entered: the run goes on with it.
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  onNextModal<nf::ui::UnitUnderTestDialog>([](nf::ui::UnitUnderTestDialog* d) {
+    d->modelField()->setText("FOG-3000");
+    QTest::keyClicks(d->serialField(), "SN-0042");
+    QTest::keyClick(d->serialField(), Qt::Key_Return);  // a scanner's Enter moves on to the operator
+    EXPECT_TRUE(d->operatorField()->hasFocus());
+    QTest::keyClicks(d->operatorField(), "A. Lab");
+    d->buttons()->button(QDialogButtonBox::Ok)->click();
+  });
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const auto campaign = store.campaign(*store.latestCampaignId());
+  ASSERT_TRUE(campaign.has_value());
+  EXPECT_EQ(campaign->provenance.uut_model, "FOG-3000");
+  EXPECT_EQ(campaign->provenance.uut_serial, "SN-0042");
+  EXPECT_EQ(campaign->provenance.operator_name, "A. Lab");
+  const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
+  EXPECT_NE(
+      nf::bench::formatMarkdown(stored.report).find("Unit under test: FOG-3000, serial SN-0042. Operator: A. Lab."),
+      std::string::npos);
+  // The next run on this bench starts from what was entered.
+  const nf::ui::UnitUnderTestInfo next = nf::ui::UnitUnderTestDialog::initialValues({});
+  EXPECT_EQ(next.serial, "SN-0042");
+  EXPECT_EQ(next.operator_name, "A. Lab");
 }
 
 }  // namespace

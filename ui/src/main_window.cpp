@@ -31,6 +31,7 @@
 #include "nf/ui/plots/analysis_panel.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/results_panel.h"
+#include "nf/ui/unit_dialog.h"
 
 namespace nf::ui {
 
@@ -338,6 +339,27 @@ void MainWindow::startCampaign() {
   }
   CampaignJob job;
   job.plan = *campaign_->plan();
+  const bool simulated_run =
+      options_.simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
+                             job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
+  using Prompt = MainWindowOptions::UnitPrompt;
+  if (options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run)) {
+    const UnitUnderTestInfo from_plan{QString::fromStdString(job.plan.unit_under_test.model),
+                                      QString::fromStdString(job.plan.unit_under_test.serial),
+                                      QString::fromStdString(job.plan.operator_name)};
+    UnitUnderTestDialog dialog(UnitUnderTestDialog::initialValues(from_plan), this);
+    if (dialog.exec() != QDialog::Accepted) {
+      notify("info", "Start cancelled: the unit under test was not entered");
+      return;
+    }
+    const UnitUnderTestInfo unit = dialog.info();
+    UnitUnderTestDialog::remember(unit);
+    job.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
+    job.plan.operator_name = unit.operator_name.toStdString();
+    event_log_->append("info", QString("unit under test: %1, serial %2; operator %3")
+                                   .arg(unit.model.isEmpty() ? QStringLiteral("model not given") : unit.model,
+                                        unit.serial, unit.operator_name));
+  }
   job.plan_dir = campaign_->planPath().isEmpty() ? QStringLiteral(".").toStdString()
                                                  : QFileInfo(campaign_->planPath()).absolutePath().toStdString();
   job.db_path = db_path_.toStdString();

@@ -242,21 +242,30 @@ TEST_F(PlotsCampaign, RendererWritesFilesAndStoresPlotRows) {
   EXPECT_EQ(allan_png, 1);
 }
 
-// DISABLED (known regression, see the stop's note): with the data-chosen τ range of fitNoiseModel
-// the stored after-compensation curve of this short campaign leaves 1 point to fit, so the panel
-// refuses the load. The panel must load the curves and say the fit is not possible; until then
-// this test would only fail.
-TEST_F(PlotsCampaign, DISABLED_AllanPanelFitsTheStoredCurveLikeTheFitItself) {
+// The panel against fitNoiseModel on the same stored curve: the same fit when one can be made, else
+// the curves shown with the fit's reason and no terms.
+TEST_F(PlotsCampaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
   nf::ui::AllanPanel panel;
   ASSERT_TRUE(panel.loadStoredCurves(QString::fromStdString(db_path_), 0)) << panel.lastError().toStdString();
   const nf::db::Store store = readOnly();
   const auto series = nf::ui::allanSeriesFromRows(nf::bench::loadStoredReport(store).allan);
   ASSERT_EQ(series.size(), 2u);
+  // The curves are shown whether or not the fit can be made.
+  EXPECT_EQ(panel.fittedCurve().size(), nf::ui::allanPointsFromSeries(series.back()).size());
   nf::est::allan::ModelFitOptions mo;
   mo.terms = panel.fitOptions();
-  const auto fit = nf::est::allan::fitNoiseModel(nf::ui::allanPointsFromSeries(series.back()), mo).fit;
-  EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
-  EXPECT_GT(panel.termsModel()->rowCount(), 0);
+  try {
+    const auto fit = nf::est::allan::fitNoiseModel(nf::ui::allanPointsFromSeries(series.back()), mo).fit;
+    ASSERT_TRUE(panel.fitValid()) << panel.warningText().toStdString();
+    EXPECT_DOUBLE_EQ(panel.fit().white_rate.value, fit.white_rate.value);
+    EXPECT_GT(panel.termsModel()->rowCount(), 0);
+  } catch (const std::exception& e) {
+    // This short campaign's compensated curve leaves too few points in the fitted range: the
+    // panel says so with the fit's own reason and shows no terms.
+    EXPECT_FALSE(panel.fitValid());
+    EXPECT_EQ(panel.warningText(), "No noise-term fit: " + QString::fromStdString(e.what()));
+    EXPECT_EQ(panel.termsModel()->rowCount(), 0);
+  }
   shot(panel, "allan-panel-stored");
 }
 

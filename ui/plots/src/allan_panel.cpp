@@ -65,6 +65,7 @@ struct AllanPanel::Impl {
   est::allan::ModelFit model;  // range, selection, misfit (fitNoiseModel, as nfbench allan --fit)
   bool fit_valid = false;
   QLabel* warnings = nullptr;
+  QString fit_error;  // why the shown curve has no fit ("" when it has one)
   QString last_error;
   QLabel* source = nullptr;
   PlotWidget* plot = nullptr;
@@ -224,7 +225,7 @@ bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, c
     fail(QString::fromStdString(e.what()));
     return false;
   }
-  return impl_->fit_valid;
+  return true;  // the curve is shown; whether it could be fitted is fitValid() and the warning line
 }
 
 bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id) {
@@ -252,7 +253,7 @@ bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id)
   }
   impl_->last_error.clear();
   refit();
-  return impl_->fit_valid;
+  return true;  // the curves are shown; whether they could be fitted is fitValid() and the warning line
 }
 
 void AllanPanel::setFitOptions(const est::allan::FitOptions& options) {
@@ -289,6 +290,7 @@ QString AllanPanel::lastError() const {
 
 void AllanPanel::refit() {
   impl_->fit_valid = false;
+  impl_->fit_error.clear();
   impl_->fit = {};
   std::vector<AllanFitLine> lines;
   if (!impl_->fitted.empty()) {
@@ -300,7 +302,10 @@ void AllanPanel::refit() {
       impl_->fit_valid = true;
       lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit});
     } catch (const std::exception& e) {
-      fail(tr("fit: %1").arg(QString::fromStdString(e.what())));
+      // Not a load error: the curve is still worth seeing (a short record has too few clusters
+      // for a fit, not a wrong curve). Said on the panel and to whoever listens for errors.
+      impl_->fit_error = tr("No noise-term fit: %1").arg(QString::fromStdString(e.what()));
+      emit errorOccurred(impl_->fit_error);
     }
   }
   buildAllanPlot(*impl_->plot, impl_->shown, lines);
@@ -309,7 +314,10 @@ void AllanPanel::refit() {
   impl_->terms->clear();
   impl_->terms->setHorizontalHeaderLabels({tr("term"), tr("value"), tr("low"), tr("high"), tr("unit")});
   impl_->warnings->clear();
-  if (!impl_->fit_valid) return;
+  if (!impl_->fit_valid) {
+    impl_->warnings->setText(impl_->fit_error);
+    return;
+  }
   QStringList warn;
   for (const std::string& w : impl_->model.warnings) warn << QString::fromStdString(w);
   impl_->warnings->setText(warn.join(QLatin1Char('\n')));

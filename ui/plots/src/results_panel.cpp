@@ -215,15 +215,23 @@ bool ResultsPanel::showCampaign(long long id) {
     const QSignalBlocker block(impl_->campaigns);
     impl_->campaigns->clear();
     for (const db::CampaignRecord& c : impl_->store->campaigns()) {
-      impl_->campaigns->addItem(QStringLiteral("#%1 %2").arg(c.id).arg(QString::fromStdString(c.name)),
-                                static_cast<qlonglong>(c.id));
+      // Date, status and unit tell campaigns of the same plan apart.
+      QString label = QStringLiteral("#%1 %2 — %3 %4")
+                          .arg(c.id)
+                          .arg(QString::fromStdString(c.name), QString::fromStdString(c.created_utc.substr(0, 10)),
+                               QString::fromLatin1(db::toString(c.status)));
+      if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
+      impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
       if (c.id == sr.campaign_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
     }
   }
   impl_->title->setText(tr("%1 — %2 trials, reference: %3")
                             .arg(QString::fromStdString(r.info.campaign_name))
                             .arg(r.trials.size())
-                            .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))));
+                            .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))) +
+                        (bench::unitUnderTestNote(r.info).empty()
+                             ? QString()
+                             : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))));
 
   // RMS table: the same cells as formatRmsTable (nfbench report).
   impl_->rms->clear();

@@ -146,10 +146,20 @@ Verdict judge(const AcceptanceLimits& limits, double heading_error_deg);
 /// (docs/error-budget.md): fixed 2/3, two-position 1/1.5, continuous and continuous-ext 0.2/0.3 deg.
 AcceptanceLimits defaultLimits(est::Algorithm algorithm);
 
+/// Who and what is tested (docs/campaign-plan.md "unit_under_test"): stored with the campaign's
+/// provenance and shown in every report. Each 0..200 printable characters; empty = not given.
+struct UnitUnderTest {
+  std::string model;   ///< e.g. "FOG-IMU 3000"
+  std::string serial;  ///< the unit's serial number
+  bool operator==(const UnitUnderTest& o) const { return model == o.model && serial == o.serial; }
+};
+
 struct CampaignPlan {
   int version = 1;          ///< format version, only 1
   std::string name;         ///< required, 1..200 characters
   std::string description;  ///< free text
+  UnitUnderTest unit_under_test;
+  std::string operator_name;  ///< "operator": who ran it, 0..200 printable characters
   BenchConfig bench;
   DevicesConfig devices;
   std::vector<double> azimuths_deg;  ///< required, 1..360 values in [0, 360), no two within 1e-6

@@ -83,8 +83,13 @@ struct ReportInfo {
   ReferenceSource reference = ReferenceSource::kTruth;
   std::optional<double> surveyed_heading_deg;
   double converge_threshold_deg = 0.1;
+  UnitUnderTest unit_under_test;  ///< who and what was tested (empty: not given)
+  std::string operator_name;
 };
 ReportInfo reportInfoFromPlan(const CampaignPlan& plan);
+/// "Unit under test: MODEL, serial SERIAL. Operator: NAME." ("" when none is given): the line every
+/// report and the desktop app's Results tab show.
+std::string unitUnderTestNote(const ReportInfo& info);
 
 struct Report {
   ReportInfo info;
@@ -107,8 +112,9 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
 
 /// Header `algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,
 /// predicted_sigma_deg` (docs/reports.md, exactly) then `reported_sigma_deg,consistency,n_pass,
-/// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,rms_over_predicted`; one line per row of
-/// report.rows, `all` as the azimuth of overall rows; numbers with 9 significant digits.
+/// n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,rms_over_predicted,uut_model,uut_serial,
+/// operator`; one line per row of report.rows, `all` as the azimuth of overall rows; every row names the unit under
+/// test, so tables of several campaigns concatenate; numbers read back as the same double.
 std::string formatCsv(const Report& report);
 /// The per-trial table as CSV: `index,trial_id,algorithm,azimuth_deg,repeat,status,
 /// final_heading_deg,reference_heading_deg,heading_error_deg,heading_sigma_deg,

@@ -27,6 +27,9 @@ struct Provenance {
   std::string host;             ///< host name of the bench PC (hostName() gives this host's)
   std::string started_utc;      ///< ISO-8601 UTC; empty = now
   std::vector<DeviceIdentity> devices;
+  std::string uut_model;      ///< the unit under test's model ("" = not given)
+  std::string uut_serial;     ///< its serial number (indexed: a unit's history across campaigns)
+  std::string operator_name;  ///< who ran the campaign
 };
 
 struct NewCampaign {
@@ -148,7 +151,7 @@ struct BusLog {
 
 struct EventRecord {
   std::string time_utc;  ///< ISO-8601 UTC; empty = now
-  std::string kind;      ///< connect | disconnect | fault | retry | pause | resume | abort | info
+  std::string kind;      ///< connect | disconnect | fault | retry | pause | resume | abort | info | trial
   std::string message;
 };
 

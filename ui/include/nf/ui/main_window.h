@@ -37,6 +37,10 @@ struct MainWindowOptions {
   bool simulated = false;  ///< --sim: simulated devices for campaigns and the hardware panel
   QString db_path;         ///< empty: nfbench.db in the working directory (File > Recent databases has the others)
   QString campaign_path;   ///< empty: the last plan (QSettings), if any
+  /// When Start asks for the unit under test: before runs on real devices (the lab), always
+  /// (--ask-unit, training), or never (tests of other things).
+  enum class UnitPrompt { kRealRuns, kAlways, kNever };
+  UnitPrompt unit_prompt = UnitPrompt::kRealRuns;
 };
 
 class MainWindow : public QMainWindow {

@@ -37,12 +37,15 @@ class AllanPanel : public QWidget {
   /// (about the trial's filter time); no device is involved.
   bool loadTrialEastGyro(const QString& db_path, long long trial_id, const QString& plan_dir = QStringLiteral("."));
   /// The campaign's stored east-gyro curves (deg/h); the last dataset is fitted. id <= 0: latest.
+  /// The load* functions return whether the data could be read and shown; a curve too short to
+  /// fit is still shown, with fitValid() false and the reason in warningText().
   bool loadStoredCurves(const QString& db_path, long long campaign_id);
 
   void setFitOptions(const est::allan::FitOptions& options);
   const est::allan::FitOptions& fitOptions() const;
 
-  /// The fitted curve (deg/h) and its fit; fitValid() is false when the fit threw (lastError()).
+  /// The fitted curve (deg/h) and its fit; fitValid() is false when the fit threw (the reason is
+  /// warningText(), "No noise-term fit: ...").
   const std::vector<est::allan::Point>& fittedCurve() const;
   const est::allan::NoiseFit& fit() const;
   /// The whole fit: range, selected terms, reduced χ², warnings (shown under the table).
