@@ -9,7 +9,8 @@ namespace nf::ui {
 EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   table_ = new QTableWidget(0, 3);
   table_->setObjectName("event_log");
-  table_->setHorizontalHeaderLabels({"Time", "Kind", "Message"});
+  // The header names the log: the dock has no title bar of its own (its height is the tabs').
+  table_->setHorizontalHeaderLabels({"Time", "Kind", "Event log"});
   table_->verticalHeader()->hide();
   table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   table_->setSelectionBehavior(QAbstractItemView::SelectRows);
@@ -17,9 +18,13 @@ EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setStretchLastSection(true);
-  // About five lines: enough to read the last trial's story without scrolling.
-  setMinimumHeight(table_->verticalHeader()->defaultSectionSize() * 5 +
-                   table_->horizontalHeader()->sizeHint().height());
+  // Compact rows and a short dock, so the tabs keep their room at 1280 x 800; the dock's splitter
+  // enlarges it.
+  table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 6);
+  // A scroll area's own minimum is several rows; one line is enough for the dock to give way on a
+  // small screen (the tabs' minimum decides the window's).
+  table_->setMinimumHeight(table_->horizontalHeader()->sizeHint().height() +
+                           table_->verticalHeader()->defaultSectionSize());
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   layout->addWidget(table_);

@@ -99,9 +99,10 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   event_dock_ = new QDockWidget("Event log", this);
   event_dock_->setObjectName("event_log_dock");
   event_dock_->setWidget(event_log_);
-  event_dock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  event_dock_->setFeatures(QDockWidget::NoDockWidgetFeatures);
+  event_dock_->setTitleBarWidget(new QWidget);  // the table's header says what it is
   addDockWidget(Qt::BottomDockWidgetArea, event_dock_);
-  resizeDocks({event_dock_}, {140}, Qt::Vertical);
+  resizeDocks({event_dock_}, {110}, Qt::Vertical);
 
   estop_key_filter_ = new EmergencyStopKeyFilter(this);
   qApp->installEventFilter(estop_key_filter_);

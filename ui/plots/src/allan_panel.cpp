@@ -80,6 +80,9 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->warnings = new QLabel;
   impl_->warnings->setWordWrap(true);
   impl_->warnings->setStyleSheet(QStringLiteral("color: #b00000"));
+  // A long wrapped warning must not set the window's minimum height (the splitter gives it room;
+  // its full text is also the tooltip).
+  impl_->warnings->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
   impl_->plot = new PlotWidget;
   impl_->terms = new QStandardItemModel(this);
   auto* view = new QTableView;
@@ -316,11 +319,13 @@ void AllanPanel::refit() {
   impl_->warnings->clear();
   if (!impl_->fit_valid) {
     impl_->warnings->setText(impl_->fit_error);
+    impl_->warnings->setToolTip(impl_->fit_error);
     return;
   }
   QStringList warn;
   for (const std::string& w : impl_->model.warnings) warn << QString::fromStdString(w);
   impl_->warnings->setText(warn.join(QLatin1Char('\n')));
+  impl_->warnings->setToolTip(impl_->warnings->text());
   struct Row {
     QString name;
     const est::allan::Term* term;

@@ -15,6 +15,7 @@
 #include <QTableView>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -37,6 +38,8 @@ QString algName(est::Algorithm a) {
 }  // namespace
 
 struct ResultsPanel::Impl {
+  QTableView* rms_view = nullptr;
+  QSplitter* rms_split = nullptr;
   std::optional<db::Store> store;
   QString db_path;
   std::optional<bench::StoredReport> report;
@@ -57,6 +60,9 @@ struct ResultsPanel::Impl {
 ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
   auto* top = new QHBoxLayout;
   impl_->title = new QLabel(tr("No database open"));
+  // One line that gives way: a long campaign name or unit line must neither widen the window past
+  // the screen nor make it taller (the whole text is the tooltip).
+  impl_->title->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
   impl_->campaigns = new QComboBox;
   impl_->campaigns->setMinimumContentsLength(24);
   auto* reload = new QPushButton(tr("Reload"));
@@ -69,8 +75,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   top->addWidget(new QLabel(tr("Campaign:")));
   top->addWidget(impl_->campaigns);
   top->addWidget(reload);
-  top->addStretch(1);
-  top->addWidget(impl_->title);
+  top->addWidget(impl_->title, 1);
 
   impl_->rms = new QStandardItemModel(this);
   impl_->trials = new QStandardItemModel(this);
@@ -83,7 +88,11 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   rms_view->setModel(impl_->rms);
   rms_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   rms_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  impl_->rms_view = rms_view;
+  // Qwt's own minimum (axes, title, legend at their hints) would leave the table one row.
+  impl_->bars->setMinimumHeight(220);
   auto* rms_tab = new QSplitter(Qt::Vertical);
+  impl_->rms_split = rms_tab;
   rms_tab->addWidget(rms_view);
   rms_tab->addWidget(impl_->bars);
   rms_tab->setStretchFactor(1, 3);
@@ -232,6 +241,7 @@ bool ResultsPanel::showCampaign(long long id) {
                         (bench::unitUnderTestNote(r.info).empty()
                              ? QString()
                              : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))));
+  impl_->title->setToolTip(impl_->title->text());
 
   // RMS table: the same cells as formatRmsTable (nfbench report).
   impl_->rms->clear();
@@ -267,6 +277,14 @@ bool ResultsPanel::showCampaign(long long id) {
     rows << algName(a);
   }
   impl_->rms->setVerticalHeaderLabels(rows);
+  {
+    // Every algorithm's row visible (at most the four of them): the bar chart takes the rest.
+    QTableView* v = impl_->rms_view;
+    const int table_h = v->horizontalHeader()->sizeHint().height() +
+                        v->verticalHeader()->defaultSectionSize() * impl_->rms->rowCount() + 2 * v->frameWidth() + 2;
+    const int total = std::max(impl_->rms_split->height(), table_h * 3);
+    impl_->rms_split->setSizes({table_h, total - table_h});
+  }
 
   // Per-trial list.
   impl_->trials->clear();
