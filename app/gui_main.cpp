@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   options.simulated = sim;
   if (ask_unit) options.unit_prompt = nf::ui::MainWindowOptions::UnitPrompt::kAlways;
   options.db_path = QString::fromStdString(db);
+  options.version = QStringLiteral(NF_GIT_DESCRIBE);
   options.campaign_path = QString::fromStdString(campaign);
   nf::ui::MainWindow window(options);
   window.resize(1280, 800);

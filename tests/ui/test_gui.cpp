@@ -8,6 +8,7 @@
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDir>
+#include <QFile>
 #include <QGroupBox>
 #include <QLabel>
 #include <QLineEdit>
@@ -580,6 +581,50 @@ TEST_F(GuiTest, TheUnitEnteredAtStartIsStoredWithTheCampaignAndShownInItsResults
   const nf::ui::UnitUnderTestInfo next = nf::ui::UnitUnderTestDialog::initialValues({});
   EXPECT_EQ(next.serial, "SN-0042");
   EXPECT_EQ(next.operator_name, "A. Lab");
+}
+
+TEST_F(GuiTest, OpenDatabaseRefusesAFileThatIsNotOneAndLeavesItUntouched) {
+  MainWindow window(options_);
+  const QString notes = dir_.filePath("notes.db");
+  {
+    QFile f(notes);
+    ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+    f.write("lab notes, not a database\n");
+  }
+  EXPECT_FALSE(window.openDatabase(notes));
+  EXPECT_EQ(window.databasePath(), QFileInfo(options_.db_path).absoluteFilePath());  // still the old one
+  EXPECT_TRUE(window.statusBar()->currentMessage().startsWith("Cannot open " + notes))
+      << window.statusBar()->currentMessage().toStdString();
+  EXPECT_EQ(window.eventLog()->lines().back().kind, "error");
+  QFile f(notes);
+  ASSERT_TRUE(f.open(QIODevice::ReadOnly));
+  EXPECT_EQ(f.readAll(), QByteArray("lab notes, not a database\n"));
+  EXPECT_FALSE(window.openDatabase(dir_.filePath("missing.db")));  // Open never creates
+  EXPECT_FALSE(QFileInfo::exists(dir_.filePath("missing.db")));
+}
+
+TEST_F(GuiTest, CtrlSSavesThePlanToItsFileAndTheLastDatabaseComesBack) {
+  const QString plan_copy = dir_.filePath("plan.json");
+  ASSERT_TRUE(QFile::copy(kTinyCampaign, plan_copy));
+  options_.campaign_path = plan_copy;
+  {
+    MainWindow window(options_);
+    window.show();
+    QApplication::setActiveWindow(&window);
+    ASSERT_TRUE(QTest::qWaitForWindowActive(&window));
+    window.campaignPanel()->repeatsField()->setValue(2);
+    ASSERT_TRUE(window.campaignPanel()->isModified());
+    QTest::keyClick(window.campaignPanel()->repeatsField(), Qt::Key_S, Qt::ControlModifier);
+    EXPECT_FALSE(window.campaignPanel()->isModified());
+    EXPECT_EQ(nf::bench::loadCampaignPlan(plan_copy.toStdString()).repeats, 2);
+    EXPECT_TRUE(MainWindow::shortcutsText().contains("F12"));
+  }
+  // Relaunched without --db: the database of the last session, when it still exists.
+  nf::db::Store::open(options_.db_path.toStdString());  // make it exist
+  MainWindowOptions relaunch = options_;
+  relaunch.db_path.clear();
+  MainWindow again(relaunch);
+  EXPECT_EQ(again.databasePath(), QFileInfo(options_.db_path).absoluteFilePath());
 }
 
 }  // namespace

@@ -112,7 +112,11 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   buildActions();
 
   QString db = options.db_path;
-  if (db.isEmpty()) db = QDir::current().absoluteFilePath("nfbench.db");
+  if (db.isEmpty()) {
+    // The operator's database survives a relaunch; a file gone since falls back to the default.
+    const QString last = settings.value(kLastDbKey).toString();
+    db = !last.isEmpty() && QFileInfo(last).isFile() ? last : QDir::current().absoluteFilePath("nfbench.db");
+  }
   setDatabasePath(db);
   QString plan_path = options.campaign_path;
   if (plan_path.isEmpty()) plan_path = settings.value(kLastPlanKey).toString();
@@ -171,12 +175,17 @@ MainWindow::~MainWindow() {
 void MainWindow::buildActions() {
   QMenu* file = menuBar()->addMenu("&File");
   QAction* open_plan = file->addAction("Open plan...");
+  open_plan->setShortcut(QKeySequence::Open);
   connect(open_plan, &QAction::triggered, this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Open campaign plan", {}, "Campaign plans (*.json)");
     QString error;
     if (!path.isEmpty() && !campaign_->loadPlanFile(path, &error)) notify("error", "Cannot load plan: " + error);
   });
+  QAction* save = file->addAction("Save plan");
+  save->setShortcut(QKeySequence::Save);
+  connect(save, &QAction::triggered, this, [this] { savePlan(); });
   QAction* save_plan = file->addAction("Save plan as...");
+  save_plan->setShortcut(QKeySequence::SaveAs);
   connect(save_plan, &QAction::triggered, this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
     QString error;
@@ -190,15 +199,39 @@ void MainWindow::buildActions() {
   file->addSeparator();
   QAction* open_db = file->addAction("Open database...");
   connect(open_db, &QAction::triggered, this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Open or create database", db_path_, "SQLite (*.db)",
-                                                      nullptr, QFileDialog::DontConfirmOverwrite);
-    if (!path.isEmpty()) setDatabasePath(path);
+    const QString path = QFileDialog::getOpenFileName(this, "Open an nfbench database", QFileInfo(db_path_).path(),
+                                                      "nfbench databases (*.db);;All files (*)");
+    if (!path.isEmpty()) openDatabase(path);
+  });
+  QAction* new_db = file->addAction("New database...");
+  connect(new_db, &QAction::triggered, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "New database (created by the next campaign)",
+                                                      QFileInfo(db_path_).path(), "nfbench databases (*.db)");
+    if (path.isEmpty()) return;
+    if (QFileInfo::exists(path)) {
+      notify("error", path + ": exists already; File > Open database opens it");
+      return;
+    }
+    setDatabasePath(path);
+    notify("info", "New database " + db_path_ + ": the next campaign creates it");
   });
   recent_menu_ = file->addMenu("Recent databases");
   file->addSeparator();
   QAction* quit = file->addAction("Quit");
   quit->setShortcut(QKeySequence::Quit);
   connect(quit, &QAction::triggered, this, &QWidget::close);
+
+  QMenu* help = menuBar()->addMenu("&Help");
+  connect(help->addAction("Keyboard shortcuts"), &QAction::triggered, this,
+          [this] { QMessageBox::information(this, "Keyboard shortcuts", shortcutsText()); });
+  connect(help->addAction("About nfbench"), &QAction::triggered, this, [this] {
+    QMessageBox::about(this, "About nfbench",
+                       QString("<b>nfbench</b> %1<br>North-finding test bench: campaigns of north-finding trials on a "
+                               "turntable, stored in SQLite, reported as RMS heading error per algorithm and "
+                               "azimuth.<br><br>The manual is the docs/ directory of the nfbench source tree "
+                               "(desktop-app.md for this window, campaign-plan.md for the plan's fields).")
+                           .arg(options_.version.isEmpty() ? QStringLiteral("(version unknown)") : options_.version));
+  });
 
   QMenu* run = menuBar()->addMenu("&Campaign");
   start_action_ = run->addAction("Start");
@@ -231,6 +264,45 @@ void MainWindow::buildActions() {
   bar->addAction(pause_action_);
   bar->addAction(abort_action_);
   syncRunActions();
+}
+
+QString MainWindow::shortcutsText() {
+  return "F12\tEMERGENCY STOP, from every tab, menu and dialog (Esc is not a stop key)\n"
+         "Ctrl+R\tStart (or resume) the campaign\n"
+         "Ctrl+P\tPause / resume before the next trial\n"
+         "Ctrl+.\tAbort the campaign (the table stops, the trial is marked aborted)\n"
+         "Ctrl+O\tOpen a plan\n"
+         "Ctrl+S\tSave the plan (Ctrl+Shift+S: save as)\n"
+         "Ctrl+Q\tQuit (asks during a run and with unsaved plan edits)";
+}
+
+bool MainWindow::openDatabase(const QString& path) {
+  try {
+    // Read-only and never created: a file that is not an nfbench database is refused untouched.
+    db::OpenMode mode;
+    mode.read_only = true;
+    mode.create_if_missing = false;
+    db::Store::open(path.toStdString(), mode);
+  } catch (const std::exception& e) {
+    notify("error", QString("Cannot open %1: %2").arg(path, e.what()));
+    return false;
+  }
+  setDatabasePath(path);
+  notify("info", "Database " + db_path_);
+  return true;
+}
+
+bool MainWindow::savePlan() {
+  QString path = campaign_->planPath();
+  if (path.isEmpty()) path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
+  if (path.isEmpty()) return false;
+  QString error;
+  if (!campaign_->savePlanFile(path, &error)) {
+    notify("error", "Cannot save the plan: " + error);
+    return false;
+  }
+  notify("info", "Plan saved to " + QFileInfo(path).absoluteFilePath());
+  return true;
 }
 
 void MainWindow::syncRunActions() {
@@ -273,17 +345,9 @@ void MainWindow::closeEvent(QCloseEvent* event) {
       event->ignore();
       return;
     }
-    if (answer == QMessageBox::Save) {
-      QString path = campaign_->planPath();
-      if (path.isEmpty()) {
-        path = QFileDialog::getSaveFileName(this, "Save campaign plan", {}, "Campaign plans (*.json)");
-      }
-      QString error;
-      if (path.isEmpty() || !campaign_->savePlanFile(path, &error)) {
-        if (!path.isEmpty()) notify("error", "Cannot save the plan: " + error);
-        event->ignore();
-        return;
-      }
+    if (answer == QMessageBox::Save && !savePlan()) {
+      event->ignore();
+      return;
     }
   }
   event->accept();

@@ -35,8 +35,11 @@ class LivePanel;
 
 struct MainWindowOptions {
   bool simulated = false;  ///< --sim: simulated devices for campaigns and the hardware panel
-  QString db_path;         ///< empty: nfbench.db in the working directory (File > Recent databases has the others)
-  QString campaign_path;   ///< empty: the last plan (QSettings), if any
+  /// empty: the last database this bench used, if it still exists, else nfbench.db in the
+  /// working directory (File > Recent databases has the others)
+  QString db_path;
+  QString version;        ///< shown by Help > About (the build's git describe)
+  QString campaign_path;  ///< empty: the last plan (QSettings), if any
   /// When Start asks for the unit under test: before runs on real devices (the lab), always
   /// (--ask-unit, training), or never (tests of other things).
   enum class UnitPrompt { kRealRuns, kAlways, kNever };
@@ -66,6 +69,13 @@ class MainWindow : public QMainWindow {
   static constexpr int kEmergencyStopKey = Qt::Key_F12;
   QString databasePath() const { return db_path_; }
   void setDatabasePath(const QString& path);
+  /// File > Open database: an existing nfbench database only; false with the reason in the
+  /// status bar and the event log (a file that is not one is never written to).
+  bool openDatabase(const QString& path);
+  /// File > Save plan (Ctrl+S): to the plan's file, or asks for one; false when not saved.
+  bool savePlan();
+  /// Help > Keyboard shortcuts: the text the dialog shows.
+  static QString shortcutsText();
   /// The last campaign report (after a run ends), or nullptr.
   std::shared_ptr<const bench::StoredReport> lastReport() const { return last_report_; }
   /// Saves a PNG of every tab to `dir` as <n>-<tab>.png; returns the files written.
