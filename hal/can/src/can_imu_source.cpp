@@ -17,13 +17,21 @@ double checkedRate(double rate) {
 }  // namespace
 
 CanImuSource::CanImuSource(FrameIo& io, double sample_rate, unsigned reorder_depth)
-    : io_(&io), rate_(checkedRate(sample_rate)), assembler_(sample_rate, reorder_depth) {}
+    : io_(&io),
+      rate_(checkedRate(sample_rate)),
+      decoder_(std::make_unique<SampleAssembler>(sample_rate, reorder_depth)) {}
 
 CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, double sample_rate, unsigned reorder_depth)
     : owned_(std::move(io)),
       io_(owned_.get()),
       rate_(checkedRate(sample_rate)),
-      assembler_(sample_rate, reorder_depth) {}
+      decoder_(std::make_unique<SampleAssembler>(sample_rate, reorder_depth)) {}
+
+CanImuSource::CanImuSource(FrameIo& io, std::unique_ptr<FrameDecoder> decoder, double sample_rate)
+    : io_(&io), rate_(checkedRate(sample_rate)), decoder_(std::move(decoder)) {}
+
+CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, std::unique_ptr<FrameDecoder> decoder, double sample_rate)
+    : owned_(std::move(io)), io_(owned_.get()), rate_(checkedRate(sample_rate)), decoder_(std::move(decoder)) {}
 
 ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
   using Clock = std::chrono::steady_clock;
@@ -37,7 +45,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
   for (;;) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (auto s = assembler_.pop()) {
+      if (auto s = decoder_->pop()) {
         sample = *s;
         return ReadStatus::kSample;
       }
@@ -56,9 +64,9 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
     const IoStatus st = io_->readFrame(frame, rx, left);
     std::lock_guard<std::mutex> lock(mutex_);
     if (st == IoStatus::kFrame) {
-      assembler_.push(frame, rx);
+      decoder_->push(frame, rx);
     } else if (st == IoStatus::kEndOfStream) {
-      assembler_.flush();
+      decoder_->flush();
       ended_ = true;
     } else if (!forever) {
       return ReadStatus::kTimeout;
@@ -68,14 +76,14 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
 
 ImuIntegrity CanImuSource::integrity() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  ImuIntegrity i = assembler_.integrity();
+  ImuIntegrity i = decoder_->integrity();
   i.bad_lines = io_->badInput();
   return i;
 }
 
 std::optional<ImuStatusReport> CanImuSource::lastStatus() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return assembler_.lastStatus();
+  return decoder_->lastStatus();
 }
 
 }  // namespace nf::hal::can

@@ -18,8 +18,23 @@ struct Held {
 SimImu::SimImu(FrameIo& out, SampleFn next, SimImuConfig config)
     : out_(out), next_(std::move(next)), config_(std::move(config)) {
   if (!(config_.sample_rate > 0.0)) throw HalError(HalErrorKind::kConfig, "SimImu sample_rate must be > 0 Hz");
+  if (config_.profile) {
+    profile_encoder_ = std::make_unique<ProfileEncoder>(*config_.profile);
+    for (const Fault& f : config_.faults) {
+      const bool applies = f.kind == FaultKind::kDropFrame || f.kind == FaultKind::kDuplicate ||
+                           f.kind == FaultKind::kStallVirtual || f.kind == FaultKind::kStallWall;
+      if (!applies) {
+        throw HalError(HalErrorKind::kConfig,
+                       "SimImu fault at sample " + std::to_string(f.seq) + ": not available with an IMU profile");
+      }
+      if (f.frame >= config_.profile->messages.size()) {
+        throw HalError(HalErrorKind::kConfig, "SimImu fault at sample " + std::to_string(f.seq) + ": frame " +
+                                                  std::to_string(f.frame) + " is not a message of the profile");
+      }
+    }
+  }
   for (const Fault& f : config_.faults) {
-    if (f.frame >= kFramesPerSample) {
+    if (!config_.profile && f.frame >= kFramesPerSample) {
       throw HalError(HalErrorKind::kConfig, "SimImu fault at sample " + std::to_string(f.seq) + ": frame " +
                                                 std::to_string(f.frame) + " is not 0-5");
     }
@@ -90,7 +105,65 @@ void SimImu::stallWall(double seconds) {
   }
 }
 
+void SimImu::loopProfile() {
+  const auto status_every =
+      static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
+  const std::size_t per_sample = config_.profile->messages.size();
+  const std::size_t batch = per_sample * std::max<std::size_t>(1, config_.samples_per_write);
+  std::array<struct canfd_frame, kMaxProfileMessages> encoded;
+  ImuStatusReport status;
+  status.temperature_c = config_.temperature_c;
+  status.bit_flags = config_.bit_flags;
+  std::uint64_t stall_until = 0;
+  bool stalling = false;
+  try {
+    while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
+      if (config_.source_would_wait && !pending_.empty() && config_.source_would_wait()) flush();
+      const est::ImuSample s = next_();
+      ++produced_;
+      std::uint64_t drop = 0;
+      bool duplicate = false;
+      for (const Fault& f : config_.faults) {
+        if (f.seq != s.seq) continue;
+        if (f.kind == FaultKind::kDropFrame) drop |= 1u << f.frame;
+        if (f.kind == FaultKind::kDuplicate) duplicate = true;
+        if (f.kind == FaultKind::kStallVirtual) {
+          stalling = true;
+          stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
+        }
+        if (f.kind == FaultKind::kStallWall) {
+          flush();
+          stallWall(f.duration_s);
+        }
+      }
+      if (stalling && s.seq < stall_until) continue;
+      stalling = false;
+      profile_encoder_->encode(s, status, encoded.data());
+      for (int copy = 0; copy < (duplicate ? 2 : 1); ++copy) {
+        for (std::size_t k = 0; k < per_sample; ++k) {
+          if (!(drop & (1u << k))) pending_.push_back(ProfileEncoder::toClassic(encoded[k]));
+        }
+      }
+      if ((s.seq + 1) % status_every == 0) {
+        status.sample_counter = static_cast<std::uint32_t>(s.seq);
+        if (auto f = profile_encoder_->encodeStatus(status)) pending_.push_back(ProfileEncoder::toClassic(*f));
+      }
+      if (config_.samples_per_write <= 1 || pending_.size() >= batch) flush();
+    }
+    flush();
+  } catch (const HalError& e) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (!stop_) error_ = e.what();
+    return;
+  }
+  if (!stop_ && config_.end_stream_when_done) out_.interrupt();
+}
+
 void SimImu::loop() {
+  if (profile_encoder_) {
+    loopProfile();
+    return;
+  }
   const auto status_every =
       static_cast<std::uint64_t>(std::max(1.0, std::round(config_.status_period_s * config_.sample_rate)));
   std::uint16_t flags = config_.bit_flags;

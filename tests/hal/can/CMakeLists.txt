@@ -5,6 +5,8 @@ nf_add_test(test_can_fd_io.cpp LABELS unit threaded DEPS nf::hal_can)
 nf_add_test(test_can_slcan.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
+nf_add_test(test_can_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim nlohmann_json::nlohmann_json TIMEOUT 60)
+target_compile_definitions(test_can_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Peers (programs we did not write): python-can, can-utils, the kernel's vcan where available.
 add_executable(can_peer_tool can_peer_tool.cpp)

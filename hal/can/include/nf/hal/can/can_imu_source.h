@@ -19,6 +19,10 @@ class CanImuSource : public ImuSource {
   CanImuSource(FrameIo& io, double sample_rate, unsigned reorder_depth = 3);
   /// Owning variant.
   CanImuSource(std::unique_ptr<FrameIo> io, double sample_rate, unsigned reorder_depth = 3);
+  /// Frames decoded by `decoder` (a ProfileDecoder for a vendor protocol) instead of the native
+  /// protocol's SampleAssembler. `io` must outlive the source.
+  CanImuSource(FrameIo& io, std::unique_ptr<FrameDecoder> decoder, double sample_rate);
+  CanImuSource(std::unique_ptr<FrameIo> io, std::unique_ptr<FrameDecoder> decoder, double sample_rate);
 
   /// kSample, kTimeout when no complete sample arrived within timeout_s (< 0: wait forever), or
   /// kEndOfStream once the transport ended and every complete sample was delivered.
@@ -34,8 +38,8 @@ class CanImuSource : public ImuSource {
   std::unique_ptr<FrameIo> owned_;
   FrameIo* io_;
   double rate_;
-  mutable std::mutex mutex_;  // guards assembler_ for integrity()/lastStatus() from other threads
-  SampleAssembler assembler_;
+  mutable std::mutex mutex_;  // guards decoder_ for integrity()/lastStatus() from other threads
+  std::unique_ptr<FrameDecoder> decoder_;
   bool ended_ = false;
 };
 

@@ -67,6 +67,21 @@ class SampleEncoder {
   std::array<std::uint8_t, kFramesPerSample + 1> rolling_{};
 };
 
+/// What CanImuSource reads frames through: the native protocol's SampleAssembler, or a
+/// ProfileDecoder for any IMU a profile describes (profile_codec.h).
+class FrameDecoder {
+ public:
+  virtual ~FrameDecoder() = default;
+  /// Feed one received frame with its receive time [s].
+  virtual void push(const struct can_frame& frame, double rx_time_s) = 0;
+  /// The next complete sample.
+  virtual std::optional<est::ImuSample> pop() = 0;
+  /// End of stream: deliver what is complete, count the rest.
+  virtual void flush() = 0;
+  virtual const ImuIntegrity& integrity() const = 0;
+  virtual std::optional<ImuStatusReport> lastStatus() const = 0;
+};
+
 /// Receive side: turns decoded frames into complete samples in sample-counter order.
 ///
 /// Counting rules (docs/can-imu-protocol.md §7): the 16-bit counter is unwrapped to 64 bits
@@ -80,19 +95,19 @@ class SampleEncoder {
 /// counts in rolling_counter_errors. 48 consecutive frames (8 samples) more than 64 samples behind
 /// the delivery point are an IMU restart: those 8 count as out of order, and the receiver
 /// resynchronises on the new counter (delivered seq then starts again from it).
-class SampleAssembler {
+class SampleAssembler : public FrameDecoder {
  public:
   explicit SampleAssembler(double sample_rate, unsigned reorder_depth = 3);
 
   /// Feed one received frame with its receive time [s].
-  void push(const struct can_frame& frame, double rx_time_s);
+  void push(const struct can_frame& frame, double rx_time_s) override;
   /// The next complete sample (t = (seq+1)/rate, dt = 1/rate, as ImuSimulator stamps them).
-  std::optional<est::ImuSample> pop();
+  std::optional<est::ImuSample> pop() override;
   /// End of stream: deliver what is complete, count the rest as incomplete / dropped.
-  void flush();
+  void flush() override;
 
-  const ImuIntegrity& integrity() const { return integrity_; }
-  std::optional<ImuStatusReport> lastStatus() const { return last_status_; }
+  const ImuIntegrity& integrity() const override { return integrity_; }
+  std::optional<ImuStatusReport> lastStatus() const override { return last_status_; }
   double sampleRate() const { return rate_; }
 
  private:

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -14,6 +15,8 @@
 #include "nf/estimation/imu_sample.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/frame_io.h"
+#include "nf/hal/can/imu_profile.h"
+#include "nf/hal/can/profile_codec.h"
 #include "nf/hal/sim/sim_world.h"
 
 namespace nf::hal::can {
@@ -51,6 +54,10 @@ struct SimImuConfig {
   /// When set and true before a sample is asked for, the source is about to wait for the consumer
   /// (the world's lockstep): the batch so far is written first, or both sides would wait forever.
   std::function<bool()> source_would_wait;
+  /// Speak this profile's protocol (docs/imu-profiles.md) instead of the native one. Its frames
+  /// must fit the transport's classic CAN frames. Of the faults, kDropFrame (`frame` indexes the
+  /// profile's messages), kDuplicate, kStallVirtual and kStallWall apply.
+  std::shared_ptr<const ImuProfile> profile;
 };
 
 class SimImu {
@@ -83,6 +90,7 @@ class SimImu {
 
  private:
   void loop();
+  void loopProfile();
   void send(const struct can_frame& f);
   void flush();
   void stallWall(double seconds);
@@ -93,6 +101,7 @@ class SimImu {
   SampleFn next_;
   SimImuConfig config_;
   SampleEncoder encoder_;
+  std::unique_ptr<ProfileEncoder> profile_encoder_;
   std::vector<struct can_frame> pending_;
   std::thread thread_;
   std::atomic<bool> stop_{false};

@@ -1,0 +1,107 @@
+#pragma once
+// The profile-driven codec (docs/imu-profiles.md): ProfileDecoder turns the frames of any IMU an
+// ImuProfile describes into est::ImuSample with the integrity counters of nf::hal::ImuIntegrity;
+// ProfileEncoder is the IMU side, for the simulated IMU speaking that profile.
+#include <linux/can.h>
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <optional>
+
+#include "nf/estimation/imu_sample.h"
+#include "nf/hal/can/codec.h"
+#include "nf/hal/can/imu_profile.h"
+#include "nf/hal/imu_source.h"
+
+namespace nf::hal::can {
+
+/// Receive side. A sample is the profile's messages in turn; the closing message completes it.
+///
+/// Counting: frames of the sample's messages (and its status message) count in `frames`; any
+/// other id in unknown_frames. A frame shorter than its message's DLC counts in bad_dlc, and with
+/// "integrity": "nfbench" a CRC mismatch in crc_errors (both dropped) and a rolling counter that is
+/// neither last+1 nor a repeat in rolling_counter_errors. With a sample counter (unwrapped against
+/// the newest one seen, a step of -2^(bits-1)..2^(bits-1)-1): a sample whose counter skips ahead
+/// of the next expected one counts the gap as dropped; a sample begun but not completed (a message
+/// of it repeated or missing when the closing one arrives, or a counter change in mid-sample)
+/// counts as incomplete; a completed sample at or behind the last delivered one counts as
+/// duplicated (the same counter) or out of order (an earlier one), and is not delivered; 8
+/// complete samples in a row more than 64 behind mean the IMU restarted, and the decoder
+/// resynchronises on the new counter. Samples are not reordered. Without a counter the samples
+/// are numbered as they complete and only incomplete ones can be told apart.
+class ProfileDecoder : public FrameDecoder {
+ public:
+  /// `profile` must outlive the decoder.
+  explicit ProfileDecoder(const ImuProfile& profile);
+
+  void push(const struct can_frame& frame, double rx_time_s) override;
+  /// CAN FD frames (payloads up to 64 bytes) the same way.
+  void push(const struct canfd_frame& frame, double rx_time_s);
+  std::optional<est::ImuSample> pop() override;
+  void flush() override;
+  const ImuIntegrity& integrity() const override { return integrity_; }
+  std::optional<ImuStatusReport> lastStatus() const override { return last_status_; }
+
+ private:
+  void pushPayload(canid_t id, const std::uint8_t* data, std::size_t len, double rx_time_s);
+  void decodeStatus(const std::uint8_t* data, std::size_t len);
+  void abandonPending();
+  void closePending(double rx_time_s);
+  std::uint64_t unwrap(std::uint64_t counter);
+  void passTo(std::uint64_t seq);  // count the gap before seq as dropped, expect seq + 1 next
+  void deliver(std::uint64_t seq, double rx_time_s);
+
+  const ImuProfile& profile_;
+  std::uint32_t complete_mask_ = 0;
+  std::uint64_t counter_mask_ = 0;
+  double dt_ = 0.0;
+  // The sample being received.
+  std::uint32_t pending_mask_ = 0;
+  std::optional<std::uint64_t> pending_counter_;
+  std::array<double, kProfileChannels> pending_value_{};
+  // Delivery.
+  bool started_ = false;
+  std::uint64_t newest_ = 0;  // newest unwrapped counter seen
+  std::uint64_t next_ = 0;    // the next sample number expected
+  std::optional<std::uint64_t> last_delivered_;
+  std::optional<std::uint64_t> last_duplicate_;
+  unsigned stale_run_ = 0;
+  std::uint64_t unnumbered_abandoned_ = 0;  // incomplete samples whose counter never arrived
+  std::optional<double> first_rx_;
+  std::array<int, kMaxProfileMessages + 1> last_rolling_;
+  std::deque<est::ImuSample> ready_;
+  ImuIntegrity integrity_;
+  std::optional<ImuStatusReport> last_status_;
+  std::optional<double> last_rx_;
+  double jitter_sum_sq_ = 0.0;
+  std::uint64_t jitter_n_ = 0;
+};
+
+/// The IMU side: a sample's frames in the profile's message order, through the DBC. Like an
+/// accumulating IMU (and SampleEncoder), each channel carries its quantisation residual into the
+/// next sample, so the decoded increments sum to within one quantum of the true integral even
+/// when the quantum is larger than the signal (a J1939 gyro's 1/128 deg/s against Earth rate).
+class ProfileEncoder {
+ public:
+  explicit ProfileEncoder(const ImuProfile& profile);
+
+  /// Frames of `sample` (count = profile.messages.size()); the status signals that ride in the
+  /// sample's messages carry `status`.
+  std::size_t encode(const est::ImuSample& sample, const ImuStatusReport& status, struct canfd_frame* out);
+  /// The status message when it is a message of its own (nullopt otherwise).
+  std::optional<struct canfd_frame> encodeStatus(const ImuStatusReport& status);
+  /// Classic CAN copy of an encoded frame; HalError kConfig if its payload exceeds 8 bytes.
+  static struct can_frame toClassic(const struct canfd_frame& frame);
+
+ private:
+  void begin(const dbc::Message& m, struct canfd_frame& f) const;
+  void putStatus(const ImuStatusReport& status, struct canfd_frame& f) const;
+  void seal(std::size_t rolling_index, struct canfd_frame& f);
+
+  const ImuProfile& profile_;
+  std::array<double, kProfileChannels> residual_{};
+  std::array<std::uint8_t, kMaxProfileMessages + 1> rolling_{};
+};
+
+}  // namespace nf::hal::can

@@ -1,0 +1,341 @@
+#include "nf/hal/can/profile_codec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "nf/hal/can/protocol.h"
+#include "nf/hal/hal_error.h"
+
+namespace nf::hal::can {
+
+namespace {
+// A complete sample this far behind the delivery point, repeatedly, is an IMU that restarted
+// (as SampleAssembler's rule, docs/can-imu-protocol.md §7).
+constexpr std::uint64_t kStaleSamples = 64;
+constexpr unsigned kResyncSamples = 8;
+constexpr std::size_t kStatusRolling = kMaxProfileMessages;  // rolling-counter slot of a status message
+}  // namespace
+
+ProfileDecoder::ProfileDecoder(const ImuProfile& profile)
+    : profile_(profile),
+      complete_mask_((1u << profile.messages.size()) - 1u),
+      counter_mask_(profile.hasCounter() ? (profile.counter_bits >= 64 ? ~0ull : (1ull << profile.counter_bits) - 1)
+                                         : 0),
+      dt_(1.0 / profile.sample_rate_hz) {
+  last_rolling_.fill(-1);
+}
+
+void ProfileDecoder::push(const struct can_frame& frame, double rx_time_s) {
+  pushPayload(frame.can_id, frame.data, std::min<std::size_t>(frame.len, CAN_MAX_DLEN), rx_time_s);
+}
+
+void ProfileDecoder::push(const struct canfd_frame& frame, double rx_time_s) {
+  pushPayload(frame.can_id, frame.data, std::min<std::size_t>(frame.len, CANFD_MAX_DLEN), rx_time_s);
+}
+
+void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size_t len, double rx_time_s) {
+  if (id & CAN_ERR_FLAG) {
+    ++integrity_.error_frames;
+    return;
+  }
+  if (id & CAN_RTR_FLAG) {
+    ++integrity_.unknown_frames;
+    return;
+  }
+  const bool extended = (id & CAN_EFF_FLAG) != 0;
+  const std::uint32_t raw_id = extended ? (id & CAN_EFF_MASK) : (id & CAN_SFF_MASK);
+  const int k = profile_.messageIndex(raw_id, extended);
+  const ProfileStatus* status = profile_.status ? &*profile_.status : nullptr;
+  const bool own_status =
+      status && status->sample_message < 0 && status->message->id == raw_id && status->message->extended == extended;
+  if (k < 0 && !own_status) {
+    ++integrity_.unknown_frames;
+    return;
+  }
+  ++integrity_.frames;
+  const dbc::Message& m = k >= 0 ? *profile_.messages[static_cast<std::size_t>(k)].message : *status->message;
+  if (len != m.dlc) {
+    ++integrity_.bad_dlc;
+    return;
+  }
+  if (profile_.integrity == ProfileIntegrity::kNfbench) {
+    if (frameCrc(raw_id, data) != data[kCrcByte]) {
+      ++integrity_.crc_errors;
+      return;
+    }
+    const int rolling = data[kRollingByte] >> kRollingShift;
+    int& last = last_rolling_[k >= 0 ? static_cast<std::size_t>(k) : kStatusRolling];
+    if (last >= 0 && rolling != last && rolling != (last + 1) % kRollingModulo) ++integrity_.rolling_counter_errors;
+    last = rolling;
+  }
+  if (own_status) {
+    decodeStatus(data, len);
+    return;
+  }
+
+  const ProfileMessage& pm = profile_.messages[static_cast<std::size_t>(k)];
+  const std::uint32_t bit = 1u << k;
+  std::optional<std::uint64_t> counter;
+  if (pm.counter) counter = pm.counter->extractRaw(data, len) & counter_mask_;
+  // A message seen twice, or a new counter, before the sample closed: the pending one is over.
+  if ((pending_mask_ & bit) || (counter && pending_counter_ && *counter != *pending_counter_)) abandonPending();
+  if (counter) pending_counter_ = counter;
+  for (std::size_t c = 0; c < kProfileChannels; ++c) {
+    const ProfileChannel& ch = profile_.channels[c];
+    if (ch.message == static_cast<std::size_t>(k)) pending_value_[c] = ch.signal->decode(data, len) * ch.to_si;
+  }
+  pending_mask_ |= bit;
+  if (status && status->sample_message == k) decodeStatus(data, len);
+  if (static_cast<std::size_t>(k) + 1 == profile_.messages.size()) closePending(rx_time_s);
+}
+
+void ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
+  const ProfileStatus& s = *profile_.status;
+  ImuStatusReport st;
+  if (s.temperature) st.temperature_c = s.temperature->decode(data, len);
+  if (s.sample_counter) {
+    st.sample_counter = static_cast<std::uint32_t>(s.sample_counter->extractRaw(data, len));
+  } else if (pending_counter_) {
+    st.sample_counter = static_cast<std::uint32_t>(*pending_counter_);
+  }
+  for (const auto& [signal, flag] : s.flags) {
+    if (signal->extractRaw(data, len) != 0) st.bit_flags = static_cast<std::uint16_t>(st.bit_flags | flag);
+  }
+  last_status_ = st;
+}
+
+std::uint64_t ProfileDecoder::unwrap(std::uint64_t counter) {
+  if (!started_) {
+    newest_ = counter;
+    return counter;
+  }
+  const std::uint64_t modulus = counter_mask_ + 1;
+  const std::uint64_t forward = (counter - newest_) & counter_mask_;
+  std::int64_t seq = static_cast<std::int64_t>(newest_);
+  if (forward < modulus / 2) {
+    seq += static_cast<std::int64_t>(forward);
+  } else {
+    seq -= static_cast<std::int64_t>(modulus - forward);
+    if (seq < 0) seq += static_cast<std::int64_t>(modulus);  // a restart near 0 from a low count
+  }
+  const auto result = static_cast<std::uint64_t>(seq);
+  if (result > newest_) newest_ = result;
+  return result;
+}
+
+void ProfileDecoder::passTo(std::uint64_t seq) {
+  if (seq > next_) {
+    std::uint64_t gap = seq - next_;
+    // Samples abandoned before their counter was seen are in the gap, already counted incomplete.
+    const std::uint64_t known = std::min<std::uint64_t>(gap, unnumbered_abandoned_);
+    integrity_.dropped_samples += gap - known;
+  }
+  unnumbered_abandoned_ = 0;
+  next_ = seq + 1;
+}
+
+void ProfileDecoder::abandonPending() {
+  if (pending_mask_ == 0) return;
+  if (!profile_.hasCounter()) {
+    ++integrity_.incomplete_samples;
+    ++next_;
+  } else if (!pending_counter_) {
+    ++integrity_.incomplete_samples;
+    ++unnumbered_abandoned_;
+  } else {
+    const bool was_started = started_;
+    const std::uint64_t seq = unwrap(*pending_counter_);
+    if (!was_started) {
+      started_ = true;
+      next_ = seq;
+    }
+    if (seq < next_) {
+      if (last_delivered_ && *last_delivered_ == seq) {
+        if (!last_duplicate_ || *last_duplicate_ != seq) ++integrity_.duplicated_samples;
+        last_duplicate_ = seq;
+      } else {
+        ++integrity_.out_of_order_samples;
+      }
+    } else {
+      ++integrity_.incomplete_samples;
+      passTo(seq);
+    }
+  }
+  pending_mask_ = 0;
+  pending_counter_.reset();
+}
+
+void ProfileDecoder::closePending(double rx_time_s) {
+  if (pending_mask_ != complete_mask_) {
+    abandonPending();
+    return;
+  }
+  if (!profile_.hasCounter()) {
+    pending_mask_ = 0;
+    deliver(next_++, rx_time_s);
+    return;
+  }
+  const bool was_started = started_;
+  const std::uint64_t seq = unwrap(*pending_counter_);
+  pending_mask_ = 0;
+  pending_counter_.reset();
+  if (!was_started) {
+    started_ = true;
+    next_ = seq;
+  }
+  if (seq < next_) {
+    if (next_ - seq > kStaleSamples) {
+      ++integrity_.out_of_order_samples;
+      if (++stale_run_ >= kResyncSamples) {
+        // The IMU restarted: its counter began again; deliver from the next one on.
+        stale_run_ = 0;
+        newest_ = seq;
+        next_ = seq + 1;
+        last_delivered_ = seq;
+      }
+    } else if (last_delivered_ && *last_delivered_ == seq) {
+      stale_run_ = 0;
+      if (!last_duplicate_ || *last_duplicate_ != seq) ++integrity_.duplicated_samples;
+      last_duplicate_ = seq;
+    } else {
+      stale_run_ = 0;
+      ++integrity_.out_of_order_samples;
+    }
+    return;
+  }
+  stale_run_ = 0;
+  passTo(seq);
+  deliver(seq, rx_time_s);
+}
+
+void ProfileDecoder::deliver(std::uint64_t seq, double rx_time_s) {
+  est::ImuSample out;
+  out.seq = seq;
+  out.dt = dt_;
+  if (profile_.timestamp == ProfileTimestamp::kCounter) {
+    out.t = static_cast<double>(seq + 1) / profile_.sample_rate_hz;
+  } else {
+    if (!first_rx_) first_rx_ = rx_time_s;
+    out.t = rx_time_s - *first_rx_ + dt_;
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::size_t from = profile_.axis_index[i];
+    const double sign = profile_.axis_sign[i];
+    const double gyro = pending_value_[from];
+    const double accel = pending_value_[from + 3];
+    out.dtheta[static_cast<int>(i)] =
+        sign * (profile_.channels[from].quantity == ProfileQuantity::kRate ? gyro * dt_ : gyro);
+    out.dv[static_cast<int>(i)] =
+        sign * (profile_.channels[from + 3].quantity == ProfileQuantity::kRate ? accel * dt_ : accel);
+  }
+  last_delivered_ = seq;
+  ++integrity_.samples;
+  if (last_rx_) {
+    const double gap = rx_time_s - *last_rx_;
+    integrity_.max_gap_s = std::max(integrity_.max_gap_s, gap);
+    const double e = gap - dt_;
+    jitter_sum_sq_ += e * e;
+    ++jitter_n_;
+    integrity_.jitter_rms_s = std::sqrt(jitter_sum_sq_ / static_cast<double>(jitter_n_));
+  }
+  last_rx_ = rx_time_s;
+  ready_.push_back(out);
+}
+
+std::optional<est::ImuSample> ProfileDecoder::pop() {
+  if (ready_.empty()) return std::nullopt;
+  est::ImuSample s = ready_.front();
+  ready_.pop_front();
+  return s;
+}
+
+void ProfileDecoder::flush() {
+  abandonPending();
+}
+
+// ---------------------------------------------------------------------------------------------
+
+ProfileEncoder::ProfileEncoder(const ImuProfile& profile) : profile_(profile) {}
+
+void ProfileEncoder::begin(const dbc::Message& m, struct canfd_frame& f) const {
+  std::memset(&f, 0, sizeof f);
+  f.can_id = m.extended ? (m.id | CAN_EFF_FLAG) : m.id;
+  f.len = static_cast<std::uint8_t>(m.dlc);
+}
+
+void ProfileEncoder::putStatus(const ImuStatusReport& status, struct canfd_frame& f) const {
+  const ProfileStatus& s = *profile_.status;
+  if (s.temperature) s.temperature->encode(status.temperature_c, f.data, f.len);
+  if (s.sample_counter) s.sample_counter->insertRaw(status.sample_counter, f.data, f.len);
+  for (const auto& [signal, flag] : s.flags) signal->insertRaw((status.bit_flags & flag) ? 1 : 0, f.data, f.len);
+}
+
+void ProfileEncoder::seal(std::size_t rolling_index, struct canfd_frame& f) {
+  if (profile_.integrity != ProfileIntegrity::kNfbench) return;
+  std::uint8_t& rolling = rolling_[rolling_index];
+  f.data[kRollingByte] = static_cast<std::uint8_t>((f.data[kRollingByte] & 0x0F) | (rolling << kRollingShift));
+  rolling = static_cast<std::uint8_t>((rolling + 1) % kRollingModulo);
+  f.data[kCrcByte] = frameCrc(f.can_id & CAN_SFF_MASK, f.data);
+}
+
+std::size_t ProfileEncoder::encode(const est::ImuSample& sample, const ImuStatusReport& status,
+                                   struct canfd_frame* out) {
+  const std::size_t n = profile_.messages.size();
+  for (std::size_t k = 0; k < n; ++k) begin(*profile_.messages[k].message, out[k]);
+  // Body to case: the inverse of the decoder's body[i] = sign[i] * case[index[i]].
+  std::array<double, kProfileChannels> case_si{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    case_si[profile_.axis_index[i]] = profile_.axis_sign[i] * sample.dtheta[static_cast<int>(i)];
+    case_si[profile_.axis_index[i] + 3] = profile_.axis_sign[i] * sample.dv[static_cast<int>(i)];
+  }
+  const double dt = sample.dt > 0.0 ? sample.dt : 1.0 / profile_.sample_rate_hz;
+  for (std::size_t c = 0; c < kProfileChannels; ++c) {
+    const ProfileChannel& ch = profile_.channels[c];
+    const double si = ch.quantity == ProfileQuantity::kRate ? case_si[c] / dt : case_si[c];
+    const double target = si / ch.to_si + residual_[c];
+    const std::uint64_t raw = ch.signal->encodeRaw(target);
+    const double residual = target - ch.signal->rawToPhysical(raw);
+    // A clipped value carries nothing forward: the residual would grow without bound.
+    residual_[c] = std::abs(residual) <= std::abs(ch.signal->factor) ? residual : 0.0;
+    canfd_frame& f = out[ch.message];
+    ch.signal->insertRaw(raw, f.data, f.len);
+  }
+  const std::uint64_t counter_mask = profile_.counter_bits >= 64 ? ~0ull : (1ull << profile_.counter_bits) - 1;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (profile_.messages[k].counter)
+      profile_.messages[k].counter->insertRaw(sample.seq & counter_mask, out[k].data, out[k].len);
+  }
+  if (profile_.status && profile_.status->sample_message >= 0) {
+    ImuStatusReport st = status;
+    st.sample_counter = static_cast<std::uint32_t>(sample.seq);
+    putStatus(st, out[static_cast<std::size_t>(profile_.status->sample_message)]);
+  }
+  for (std::size_t k = 0; k < n; ++k) seal(k, out[k]);
+  return n;
+}
+
+std::optional<struct canfd_frame> ProfileEncoder::encodeStatus(const ImuStatusReport& status) {
+  if (!profile_.status || profile_.status->sample_message >= 0) return std::nullopt;
+  struct canfd_frame f;
+  begin(*profile_.status->message, f);
+  putStatus(status, f);
+  seal(kStatusRolling, f);
+  return f;
+}
+
+struct can_frame ProfileEncoder::toClassic(const struct canfd_frame& frame) {
+  if (frame.len > CAN_MAX_DLEN) {
+    throw HalError(HalErrorKind::kConfig,
+                   "a " + std::to_string(frame.len) + "-byte CAN FD frame cannot travel on a classic CAN transport");
+  }
+  struct can_frame f;
+  std::memset(&f, 0, sizeof f);
+  f.can_id = frame.can_id;
+  f.len = frame.len;
+  std::memcpy(f.data, frame.data, frame.len);
+  return f;
+}
+
+}  // namespace nf::hal::can

@@ -1,0 +1,374 @@
+// IMU profiles: the native profile against the native codec (bit for bit), every shipped profile
+// against the simulated world's truth within each signal's quantum, counter wrap, lost frames,
+// the simulated IMU speaking a profile over a socketpair, and each class of bad profile.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "nf/hal/can/can_imu_source.h"
+#include "nf/hal/can/codec.h"
+#include "nf/hal/can/imu_profile.h"
+#include "nf/hal/can/profile_codec.h"
+#include "nf/hal/can/sim_imu.h"
+#include "nf/hal/sim/sim_world.h"
+
+namespace nf::hal::can {
+namespace {
+
+const std::string source_dir = NF_SOURCE_DIR;
+const std::string profile_dir = source_dir + "/examples/imu-profiles/";
+constexpr double kDeg = 0.017453292519943295;
+
+sim::SimWorldConfig rotatingWorld(double rate_hz) {
+  sim::SimWorldConfig c = sim::SimWorldConfig::reference(7);
+  c.sample_rate = rate_hz;
+  c.table_heading = 23.0 * kDeg;
+  return c;
+}
+
+void spinUp(sim::SimWorld& w) {
+  w.withTable([](sim::TableModel& t) { return t.commandRate(15.0 * kDeg); });
+}
+
+// The quantum of a channel in SI increments: an integer signal's factor, a float32's unit in the
+// last place at the value's magnitude (twice: the carried residual adds up to one more).
+double quantum(const ImuProfile& p, std::size_t channel, double value_si, double dt) {
+  const ProfileChannel& ch = p.channels[channel];
+  const double per = ch.quantity == ProfileQuantity::kRate ? dt : 1.0;
+  if (ch.signal->value_type == dbc::ValueType::kInteger) return std::abs(ch.signal->factor * ch.to_si) * per;
+  const double physical = std::abs(value_si / per / ch.to_si);
+  return 2.0 * std::ldexp(std::max(physical, 1e-30), -23) * std::abs(ch.to_si) * per;
+}
+
+std::vector<struct canfd_frame> encodeWorld(const ImuProfile& p, sim::SimWorld& world, std::size_t samples,
+                                            std::vector<est::ImuSample>* truth) {
+  ProfileEncoder enc(p);
+  std::vector<struct canfd_frame> frames;
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  ImuStatusReport status;
+  status.temperature_c = 31.0;
+  for (std::size_t i = 0; i < samples; ++i) {
+    const est::ImuSample s = world.nextSample();
+    if (truth) truth->push_back(s);
+    const std::size_t n = enc.encode(s, status, buf.data());
+    frames.insert(frames.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+  }
+  return frames;
+}
+
+std::vector<est::ImuSample> drain(ProfileDecoder& d) {
+  std::vector<est::ImuSample> out;
+  while (auto s = d.pop()) out.push_back(*s);
+  return out;
+}
+
+class ShippedProfile : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedProfile, DecodesTheSimulatedImuWithinEachSignalsQuantum) {
+  const ImuProfile p = loadImuProfile(profile_dir + GetParam());
+  sim::SimWorld world(rotatingWorld(p.sample_rate_hz));
+  spinUp(world);
+  std::vector<est::ImuSample> truth;
+  const std::size_t n = 3000;
+  const auto frames = encodeWorld(p, world, n, &truth);
+  ProfileDecoder dec(p);
+  for (const auto& f : frames) dec.push(f, 0.0);
+  dec.flush();
+  const auto got = drain(dec);
+  ASSERT_EQ(got.size(), n);
+  const double dt = 1.0 / p.sample_rate_hz;
+  std::array<double, 6> sum_err{}, max_quantum{};
+  for (std::size_t k = 0; k < n; ++k) {
+    ASSERT_EQ(got[k].seq, truth[k].seq);
+    ASSERT_DOUBLE_EQ(got[k].t, truth[k].t);
+    for (int i = 0; i < 3; ++i) {
+      // Body axis i comes from case channel axis_index[i]: that channel's quantum bounds it.
+      const std::size_t g = p.axis_index[static_cast<std::size_t>(i)];
+      // A float's residual is at most half a unit in the last place of the value it came from:
+      // this sample's or the one before.
+      const std::size_t before = k > 0 ? k - 1 : 0;
+      const double qa = quantum(p, g, std::max(std::abs(truth[k].dtheta[i]), std::abs(truth[before].dtheta[i])), dt);
+      const double qv = quantum(p, g + 3, std::max(std::abs(truth[k].dv[i]), std::abs(truth[before].dv[i])), dt);
+      ASSERT_LE(std::abs(got[k].dtheta[i] - truth[k].dtheta[i]), qa * (1 + 1e-9) + 1e-15) << GetParam() << " " << k;
+      ASSERT_LE(std::abs(got[k].dv[i] - truth[k].dv[i]), qv * (1 + 1e-9) + 1e-15) << GetParam() << " " << k;
+      sum_err[static_cast<std::size_t>(i)] += got[k].dtheta[i] - truth[k].dtheta[i];
+      sum_err[static_cast<std::size_t>(i) + 3] += got[k].dv[i] - truth[k].dv[i];
+      max_quantum[static_cast<std::size_t>(i)] = std::max(max_quantum[static_cast<std::size_t>(i)], qa);
+      max_quantum[static_cast<std::size_t>(i) + 3] = std::max(max_quantum[static_cast<std::size_t>(i) + 3], qv);
+    }
+  }
+  // The carried residual keeps the integral: no drift however coarse the quantum.
+  for (std::size_t c = 0; c < 6; ++c) EXPECT_LE(std::abs(sum_err[c]), max_quantum[c] + 1e-12) << GetParam() << " " << c;
+  const ImuIntegrity i = dec.integrity();
+  EXPECT_EQ(i.samples, n);
+  EXPECT_EQ(i.frames, frames.size());
+  EXPECT_EQ(i.dropped_samples + i.incomplete_samples + i.duplicated_samples + i.out_of_order_samples + i.crc_errors +
+                i.bad_dlc + i.rolling_counter_errors + i.unknown_frames,
+            0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, ShippedProfile,
+                         ::testing::Values("nfbench-native.json", "j1939-imu.json", "float-imu.json"));
+
+struct can_frame classic(const struct canfd_frame& f) {
+  return ProfileEncoder::toClassic(f);
+}
+
+TEST(NativeProfile, DecodesTheNativeStreamToBitIdenticalSamplesAndCounters) {
+  const ImuProfile p = loadImuProfile(profile_dir + "nfbench-native.json");
+  sim::SimWorld world(rotatingWorld(100.0));
+  spinUp(world);
+  SampleEncoder enc;
+  SampleAssembler native(100.0);
+  ProfileDecoder profiled(p);
+  std::vector<struct can_frame> frames;
+  for (std::uint64_t k = 0; k < 2500; ++k) {
+    const est::ImuSample s = world.nextSample();
+    auto f = enc.encode(s);
+    if (k == 300) f[2].data[kCrcByte] ^= 0x5A;  // corrupt: counted, sample incomplete
+    for (unsigned j = 0; j < kFramesPerSample; ++j) {
+      if (k == 700 && j == 4) continue;  // one frame lost
+      if (k == 900) continue;            // a whole sample lost
+      frames.push_back(f[j]);
+    }
+    if (k == 1200) frames.insert(frames.end(), f.begin(), f.end());  // sent twice
+    if ((k + 1) % 100 == 0) {
+      ImuStatusReport st;
+      st.temperature_c = 40.5;
+      st.bit_flags = kBitStartup | kBitGyroSaturated;
+      st.sample_counter = static_cast<std::uint32_t>(k);
+      frames.push_back(enc.encodeStatus(st));
+    }
+  }
+  for (const auto& f : frames) {
+    native.push(f, 0.0);
+    profiled.push(f, 0.0);
+  }
+  native.flush();
+  profiled.flush();
+  std::size_t n = 0;
+  while (auto a = native.pop()) {
+    const auto b = profiled.pop();
+    ASSERT_TRUE(b);
+    ASSERT_EQ(a->seq, b->seq);
+    ASSERT_EQ(a->t, b->t);
+    ASSERT_EQ(a->dt, b->dt);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(a->dtheta[i], b->dtheta[i]) << n;
+      ASSERT_EQ(a->dv[i], b->dv[i]) << n;
+    }
+    ++n;
+  }
+  EXPECT_FALSE(profiled.pop());
+  EXPECT_EQ(n, 2500u - 3);
+  const ImuIntegrity a = native.integrity(), b = profiled.integrity();
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.samples, b.samples);
+  EXPECT_EQ(a.crc_errors, b.crc_errors);
+  EXPECT_EQ(a.incomplete_samples, b.incomplete_samples);
+  EXPECT_EQ(a.dropped_samples, b.dropped_samples);
+  EXPECT_EQ(a.duplicated_samples, b.duplicated_samples);
+  EXPECT_EQ(a.rolling_counter_errors, b.rolling_counter_errors);
+  EXPECT_EQ(b.crc_errors, 1u);
+  EXPECT_EQ(b.dropped_samples, 1u);
+  ASSERT_TRUE(a.crc_errors == 1 && native.lastStatus() && profiled.lastStatus());
+  EXPECT_EQ(native.lastStatus()->temperature_c, profiled.lastStatus()->temperature_c);
+  EXPECT_EQ(native.lastStatus()->bit_flags, profiled.lastStatus()->bit_flags);
+  EXPECT_EQ(native.lastStatus()->sample_counter, profiled.lastStatus()->sample_counter);
+}
+
+TEST(ProfileDecoder, UnwrapsTheSampleCounterAcrossItsWidth) {
+  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  ASSERT_EQ(p.counter_bits, 16u);
+  ProfileEncoder enc(p);
+  ProfileDecoder dec(p);
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  const std::uint64_t first = 65536 - 50;
+  for (std::uint64_t k = 0; k < 200; ++k) {
+    est::ImuSample s;
+    s.seq = first + k;
+    s.dt = 0.01;
+    const std::size_t n = enc.encode(s, {}, buf.data());
+    for (std::size_t j = 0; j < n; ++j) dec.push(classic(buf[j]), 0.0);
+  }
+  const auto got = drain(dec);
+  ASSERT_EQ(got.size(), 200u);
+  for (std::size_t k = 0; k < got.size(); ++k) EXPECT_EQ(got[k].seq, first + k);
+  EXPECT_EQ(dec.integrity().dropped_samples + dec.integrity().out_of_order_samples, 0u);
+}
+
+TEST(ProfileDecoder, CountsALostFrameAsIncompleteAndALostSampleAsDropped) {
+  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  ProfileDecoder clean(p);
+  ProfileEncoder enc2(p);
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    est::ImuSample s;
+    s.seq = k;
+    s.dt = 0.01;
+    const std::size_t n = enc2.encode(s, {}, buf.data());
+    for (std::size_t j = 0; j < n; ++j) {
+      if (k == 10 && j == 0) continue;
+      if (k == 20 && j == n - 1) continue;
+      if (k == 30) continue;
+      clean.push(classic(buf[j]), 0.0);
+    }
+  }
+  clean.flush();
+  const auto got = drain(clean);
+  EXPECT_EQ(got.size(), 97u);
+  const ImuIntegrity i = clean.integrity();
+  EXPECT_EQ(i.incomplete_samples, 2u);
+  EXPECT_EQ(i.dropped_samples, 1u);
+  EXPECT_EQ(i.samples, 97u);
+  for (const auto& s : got) EXPECT_TRUE(s.seq != 10 && s.seq != 20 && s.seq != 30);
+}
+
+TEST(ProfileDecoder, CountsForeignAndShortFrames) {
+  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  ProfileDecoder dec(p);
+  struct can_frame foreign {};
+  foreign.can_id = 0x123;
+  foreign.len = 8;
+  dec.push(foreign, 0.0);
+  ProfileEncoder enc(p);
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  enc.encode(est::ImuSample{}, {}, buf.data());
+  struct can_frame shortened = classic(buf[0]);
+  shortened.len = 7;
+  dec.push(shortened, 0.0);
+  EXPECT_EQ(dec.integrity().unknown_frames, 1u);
+  EXPECT_EQ(dec.integrity().bad_dlc, 1u);
+  EXPECT_EQ(dec.integrity().frames, 1u);
+}
+
+TEST(SimImuWithProfile, SpeaksTheProfileOverASocketpair) {
+  auto p = std::make_shared<const ImuProfile>(loadImuProfile(profile_dir + "j1939-imu.json"));
+  sim::SimWorld world(rotatingWorld(100.0));
+  sim::SimWorld truth(rotatingWorld(100.0));
+  spinUp(world);
+  spinUp(truth);
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+  FdFrameIo imu_end(fds[0], "sim IMU end"), bench_end(fds[1], "bench end");
+  SimImuConfig cfg;
+  cfg.max_samples = 2000;
+  cfg.profile = p;
+  cfg.temperature_c = 45.0;
+  cfg.faults.push_back({FaultKind::kDropFrame, 500, 1, 0.0, 0});
+  SimImu imu(imu_end, SimImu::fromWorld(world), cfg);
+  CanImuSource source(bench_end, std::make_unique<ProfileDecoder>(*p), p->sample_rate_hz);
+  imu.start();
+  est::ImuSample s;
+  std::size_t n = 0;
+  while (source.read(s, 10.0) == ReadStatus::kSample) {
+    est::ImuSample t = truth.nextSample();
+    if (t.seq == 500) t = truth.nextSample();  // lost with its ACCS frame
+    ASSERT_EQ(s.seq, t.seq);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_LE(std::abs(s.dtheta[i] - t.dtheta[i]), 0.0078125 * kDeg * 0.01 * (1 + 1e-9));
+      ASSERT_LE(std::abs(s.dv[i] - t.dv[i]), 0.01 * 0.01 * (1 + 1e-9));
+    }
+    ++n;
+  }
+  imu.join();
+  EXPECT_EQ(imu.error(), "");
+  EXPECT_EQ(n, 1999u);
+  EXPECT_EQ(source.integrity().incomplete_samples, 1u);
+  ASSERT_TRUE(source.lastStatus());
+  EXPECT_DOUBLE_EQ(source.lastStatus()->temperature_c, 45.0);
+  EXPECT_EQ(source.lastStatus()->sample_counter, 1999u % 65536u);
+}
+
+// Bad profiles: each error class names the file and the JSON path.
+class BadProfile : public ::testing::Test {
+ protected:
+  std::string write(const std::function<void(nlohmann::json&)>& edit) {
+    std::ifstream in(profile_dir + "j1939-imu.json");
+    nlohmann::json doc = nlohmann::json::parse(in);
+    doc["dbc"] = profile_dir + "j1939-imu.dbc";
+    edit(doc);
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("nf_profile_" + std::to_string(::getpid()) + "_" + std::to_string(count_++) + ".json"))
+                                 .string();
+    std::ofstream(path) << doc.dump(2);
+    paths_.push_back(path);
+    return path;
+  }
+  std::string error(const std::function<void(nlohmann::json&)>& edit) {
+    const std::string path = write(edit);
+    try {
+      loadImuProfile(path);
+    } catch (const ProfileError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+      return what.substr(path.size() + 2);
+    }
+    ADD_FAILURE() << "accepted";
+    return "";
+  }
+  void TearDown() override {
+    for (const auto& p : paths_) std::remove(p.c_str());
+  }
+  std::vector<std::string> paths_;
+  int count_ = 0;
+};
+
+TEST_F(BadProfile, TheShippedOneReads) {
+  EXPECT_NO_THROW(loadImuProfile(write([](nlohmann::json&) {})));
+}
+
+TEST_F(BadProfile, UnknownSignal) {
+  EXPECT_EQ(error([](nlohmann::json& d) { d["channels"]["gyro_x"]["signal"] = "RateX"; }),
+            "channels.gyro_x.signal: 'RateX' is not a signal of message 'ARI' in j1939-imu.dbc");
+}
+
+TEST_F(BadProfile, UnknownMessage) {
+  EXPECT_EQ(error([](nlohmann::json& d) { d["channels"]["accel_z"]["message"] = "ACC"; }),
+            "channels.accel_z.message: 'ACC' is not a message in j1939-imu.dbc");
+}
+
+TEST_F(BadProfile, UnknownUnit) {
+  const std::string e = error([](nlohmann::json& d) { d["channels"]["gyro_y"]["unit"] = "rpm"; });
+  EXPECT_EQ(e.rfind("channels.gyro_y.unit: 'rpm' is not a unit of a gyro rate", 0), 0u) << e;
+  const std::string a = error([](nlohmann::json& d) { d["channels"]["accel_x"]["unit"] = "deg/s"; });
+  EXPECT_EQ(a.rfind("channels.accel_x.unit: 'deg/s' is not a unit of an accelerometer", 0), 0u) << a;
+}
+
+TEST_F(BadProfile, CounterNotInTheClosingMessage) {
+  const std::string e = error([](nlohmann::json& d) { d["counter"]["signal"] = "PitchRate"; });
+  EXPECT_EQ(e, "counter.signal: 'PitchRate' is not a signal of the closing message 'IMU_STATUS' in j1939-imu.dbc");
+}
+
+TEST_F(BadProfile, BadAxisMap) {
+  EXPECT_EQ(error([](nlohmann::json& d) {
+              d["axes"] = {"x", "-x", "z"};
+            }),
+            "axes[1]: case axis 'x' is used twice: the map must be a permutation");
+  EXPECT_EQ(error([](nlohmann::json& d) {
+              d["axes"] = {"w", "y", "z"};
+            }),
+            "axes[0]: must be one of x, y, z, -x, -y, -z, got \"w\"");
+  EXPECT_EQ(error([](nlohmann::json& d) { d["axes"] = {"x", "y"}; }).rfind("axes: must be a list of three", 0), 0u);
+}
+
+TEST_F(BadProfile, UnknownFieldAndQuantity) {
+  EXPECT_EQ(error([](nlohmann::json& d) { d["channels"]["gyro_z"]["quantity"] = "angle"; }),
+            "channels.gyro_z.quantity: 'angle' is not 'rate' or 'increment'");
+  EXPECT_EQ(error([](nlohmann::json& d) { d["sample_rte_hz"] = 100; }).rfind("sample_rte_hz: unknown field", 0), 0u);
+}
+
+}  // namespace
+}  // namespace nf::hal::can
