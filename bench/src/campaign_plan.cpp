@@ -122,7 +122,8 @@ bool TurntableConfig::operator==(const TurntableConfig& o) const {
 }
 bool ImuConfig::operator==(const ImuConfig& o) const {
   return kind == o.kind && interface == o.interface && port == o.port && bitrate == o.bitrate && file == o.file &&
-         sample_rate_hz == o.sample_rate_hz && read_timeout_s == o.read_timeout_s && warmup_s == o.warmup_s;
+         sample_rate_hz == o.sample_rate_hz && read_timeout_s == o.read_timeout_s && warmup_s == o.warmup_s &&
+         profile == o.profile;
 }
 bool SimulationConfig::operator==(const SimulationConfig& o) const {
   return seed == o.seed && speed == o.speed && parameters_file == o.parameters_file && parameters == o.parameters;
@@ -377,8 +378,8 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   tt.watchdog_timeout_ms = t.integer("watchdog_timeout_ms", tt.watchdog_timeout_ms, 0, 65535);
   tt.move_timeout_s = t.number("move_timeout_s", tt.move_timeout_s, {0.0, 3600.0, true, false});
 
-  const ObjectReader i =
-      d.object("imu", {"kind", "interface", "port", "bitrate", "file", "sample_rate_hz", "read_timeout_s", "warmup_s"});
+  const ObjectReader i = d.object("imu", {"kind", "interface", "port", "bitrate", "file", "sample_rate_hz",
+                                          "read_timeout_s", "warmup_s", "profile"});
   ImuConfig& imu = plan.devices.imu;
   imu.kind = i.choice("kind", imu.kind, {ImuKind::kSimulated, ImuKind::kSocketCan, ImuKind::kSlcan, ImuKind::kCandump},
                       imuKindName);
@@ -407,6 +408,8 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   imu.sample_rate_hz = i.number("sample_rate_hz", imu.sample_rate_hz, {1.0, 10000.0});
   imu.read_timeout_s = i.number("read_timeout_s", imu.read_timeout_s, {0.0, 60.0, true, false});
   imu.warmup_s = i.number("warmup_s", imu.warmup_s, {0.0, 1e7});
+  imu.profile = i.string("profile", "");
+  if (i.has("profile") && imu.profile.empty()) i.context().fail(i.at("profile"), "must not be empty");
 
   const ObjectReader s = d.object("simulation", {"seed", "speed", "parameters_file", "parameters"});
   SimulationConfig& sim = plan.devices.simulation;
@@ -664,6 +667,7 @@ json campaignPlanToJson(const CampaignPlan& plan) {
   imu["sample_rate_hz"] = im.sample_rate_hz;
   imu["read_timeout_s"] = im.read_timeout_s;
   if (im.warmup_s != 0.0) imu["warmup_s"] = im.warmup_s;
+  if (!im.profile.empty()) imu["profile"] = im.profile;
   const SimulationConfig& sm = plan.devices.simulation;
   json sim = {{"seed", sm.seed}};
   if (sm.speed == 0.0) {

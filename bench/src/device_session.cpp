@@ -1,5 +1,6 @@
 #include "nf/bench/device_session.h"
 
+#include <linux/can/raw.h>
 #include <sys/socket.h>
 
 #include <cerrno>
@@ -11,6 +12,8 @@
 #include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/frame_io.h"
+#include "nf/hal/can/imu_profile.h"
+#include "nf/hal/can/profile_codec.h"
 #include "nf/hal/can/sim_imu.h"
 #include "nf/hal/can/slcan.h"
 #include "nf/hal/device_url.h"
@@ -27,6 +30,37 @@ constexpr double kDeg = 3.141592653589793 / 180.0;
 std::string resolve(const std::string& path, const std::string& dir) {
   if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
   return (std::filesystem::path(dir) / path).string();
+}
+
+// The plan's IMU profile, or nullptr for the native protocol.
+std::shared_ptr<const hal::can::ImuProfile> imuProfileOf(const ImuConfig& c, const std::string& plan_dir) {
+  if (c.profile.empty()) return nullptr;
+  std::shared_ptr<const hal::can::ImuProfile> p;
+  try {
+    p = std::make_shared<const hal::can::ImuProfile>(hal::can::loadImuProfile(resolve(c.profile, plan_dir)));
+  } catch (const hal::can::ProfileError& e) {
+    throw ConfigError(std::string("campaign.devices.imu.profile: ") + e.what());
+  }
+  if (p->sample_rate_hz != c.sample_rate_hz) {
+    // The plan's rate drives the simulated world and the trial's schedule; the profile's is the
+    // IMU's own. Two different numbers can only be a mistake.
+    auto hz = [](double v) {
+      std::ostringstream o;
+      o << v;
+      return o.str();
+    };
+    throw ConfigError("campaign.devices.imu.sample_rate_hz: " + hz(c.sample_rate_hz) + " Hz, but the IMU profile " +
+                      c.profile + " says " + hz(p->sample_rate_hz) + " Hz");
+  }
+  return p;
+}
+
+std::unique_ptr<hal::can::CanImuSource> makeImuSource(hal::can::FrameIo& io,
+                                                      const std::shared_ptr<const hal::can::ImuProfile>& profile,
+                                                      double sample_rate_hz) {
+  if (!profile) return std::make_unique<hal::can::CanImuSource>(io, sample_rate_hz);
+  return std::make_unique<hal::can::CanImuSource>(io, std::make_unique<hal::can::ProfileDecoder>(*profile),
+                                                  sample_rate_hz);
 }
 
 hal::modbus::RegisterProfile profileOf(const TurntableConfig& t, const std::string& plan_dir) {
@@ -116,7 +150,11 @@ class SimulatedSession : public DeviceSession {
  public:
   SimulatedSession(const CampaignPlan& plan, const est::Parameters& params, const std::string& plan_dir,
                    const SessionOptions& options)
-      : plan_(plan), params_(params), options_(options), profile_(profileOf(plan.devices.turntable, plan_dir)) {}
+      : plan_(plan),
+        params_(params),
+        options_(options),
+        profile_(profileOf(plan.devices.turntable, plan_dir)),
+        imu_profile_(imuProfileOf(plan.devices.imu, plan_dir)) {}
   ~SimulatedSession() override { teardown(); }
 
   void beginTrial(const TrialSpec& spec, int attempt) override {
@@ -159,6 +197,7 @@ class SimulatedSession : public DeviceSession {
     }
     hal::can::SimImuConfig imu_config;
     imu_config.sample_rate = c.sample_rate;
+    imu_config.profile = imu_profile_;
     // At speed max nobody watches the wall clock: 16 samples per write; paced, every sample at once.
     imu_config.samples_per_write = c.speed == 0.0 ? 16 : 1;
     if (c.speed == 0.0) {
@@ -198,7 +237,7 @@ class SimulatedSession : public DeviceSession {
       }
     }
     sim_imu_ = std::make_unique<hal::can::SimImu>(*tx_, next, imu_config);
-    imu_ = std::make_unique<hal::can::CanImuSource>(*rx, c.sample_rate);
+    imu_ = makeImuSource(*rx, imu_profile_, c.sample_rate);
     if (c.speed == 0.0) {
       lockstep_imu_ = std::make_unique<LockstepImuSource>(*imu_, *world_);
       // On only now: the driver's connect() above must not wait for an IMU that is not running.
@@ -237,8 +276,9 @@ class SimulatedSession : public DeviceSession {
   std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
   std::vector<db::DeviceIdentity> identities() const override {
     return {{"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_.name + ")"},
-            {"imu", "simulated CAN IMU (docs/can-imu-protocol.md frames over a socketpair, " +
-                        std::to_string(plan_.devices.imu.sample_rate_hz) + " Hz)"}};
+            {"imu", "simulated CAN IMU (" +
+                        (imu_profile_ ? "profile " + imu_profile_->name : std::string("docs/can-imu-protocol.md")) +
+                        " frames over a socketpair, " + std::to_string(plan_.devices.imu.sample_rate_hz) + " Hz)"}};
   }
   std::optional<db::BusLog> takeBusLog() override {
     if (bus_log_.empty()) return std::nullopt;
@@ -271,6 +311,7 @@ class SimulatedSession : public DeviceSession {
   est::Parameters params_;
   SessionOptions options_;
   hal::modbus::RegisterProfile profile_;
+  std::shared_ptr<const hal::can::ImuProfile> imu_profile_;
   std::unique_ptr<hal::sim::SimWorld> world_;
   std::unique_ptr<hal::modbus::SimTurntableServer> server_;
   std::unique_ptr<hal::modbus::ModbusTurntable> table_;
@@ -286,7 +327,7 @@ class SimulatedSession : public DeviceSession {
 class HardwareSession : public DeviceSession {
  public:
   HardwareSession(const CampaignPlan& plan, const std::string& plan_dir, const SessionOptions& options)
-      : plan_(plan), plan_dir_(plan_dir), options_(options) {
+      : plan_(plan), plan_dir_(plan_dir), options_(options), imu_profile_(imuProfileOf(plan.devices.imu, plan_dir)) {
     if (plan.devices.turntable.kind != TurntableKind::kModbus) {
       throw ConfigError("campaign.devices.turntable.kind: 'simulated' needs the simulated IMU too (or run with --sim)");
     }
@@ -365,9 +406,19 @@ class HardwareSession : public DeviceSession {
   void openImu() {
     const ImuConfig& c = plan_.devices.imu;
     switch (c.kind) {
-      case ImuKind::kSocketCan:
-        io_ = hal::can::openSocketCan(c.interface);
+      case ImuKind::kSocketCan: {
+        auto socket = hal::can::openSocketCan(c.interface);
+        if (imu_profile_) {
+          // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
+          const struct can_filter all { 0, 0 };
+          if (::setsockopt(socket->fd(), SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) != 0) {
+            throw hal::HalError(hal::HalErrorKind::kSystem,
+                                "setsockopt(CAN_RAW_FILTER) on " + c.interface + ": " + std::strerror(errno));
+          }
+        }
+        io_ = std::move(socket);
         break;
+      }
       case ImuKind::kSlcan: {
         hal::can::SlcanOptions o;
         o.bitrate = c.bitrate;
@@ -380,12 +431,13 @@ class HardwareSession : public DeviceSession {
       case ImuKind::kSimulated:
         throw ConfigError("campaign.devices.imu.kind: a simulated IMU needs the simulated turntable (run with --sim)");
     }
-    imu_ = std::make_unique<hal::can::CanImuSource>(*io_, c.sample_rate_hz);
+    imu_ = makeImuSource(*io_, imu_profile_, c.sample_rate_hz);
   }
 
   const CampaignPlan& plan_;
   std::string plan_dir_;
   SessionOptions options_;
+  std::shared_ptr<const hal::can::ImuProfile> imu_profile_;
   std::unique_ptr<hal::modbus::ModbusTurntable> table_;
   std::unique_ptr<hal::can::FrameIo> io_;
   std::unique_ptr<hal::can::CanImuSource> imu_;

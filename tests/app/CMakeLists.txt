@@ -6,6 +6,10 @@ foreach(script cli_covariance cli_budget cli_simulate_align cli_errors cli_allan
   add_test(NAME ${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(${script} PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 300)
 endforeach()
+# The campaign through each shipped IMU profile (docs/imu-profiles.md).
+add_test(NAME cli_run_profiles COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run_profiles.sh)
+set_tests_properties(cli_run_profiles PROPERTIES LABELS integration TIMEOUT 300
+                     ENVIRONMENT "${cli_test_env};NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # A grid of covariance analyses: minutes on a loaded 2-core machine (docs/design.md "Speed").
 add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)
 set_tests_properties(cli_design PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 1200)

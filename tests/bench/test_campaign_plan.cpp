@@ -143,7 +143,8 @@ TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
         {"port", "tcp://10.0.0.2:2000"},
         {"bitrate", 500000},
         {"sample_rate_hz", 200.0},
-        {"read_timeout_s", 0.5}}},
+        {"read_timeout_s", 0.5},
+        {"profile", "imu-profiles/float-imu.json"}}},
       {"simulation",
        {{"seed", 18446744073709551615ull}, {"speed", 10.0}, {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}}}}};
   doc["repeats"] = 3;
@@ -236,6 +237,7 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
       {"/azimuths_deg", {"north"}, "campaign.azimuths_deg[0]: must be a number, got \"north\""},
       {"/repeats", 0, "campaign.repeats: 0 is outside [1, 1000]"},
+      {"/devices/imu/profile", "", "campaign.devices.imu.profile: must not be empty"},
       {"/repeats", 2.5, "campaign.repeats: must be an integer, got 2.5"},
       {"/repeats", "5", "campaign.repeats: must be an integer in [1, 1000], got \"5\""},
       {"/version", 2, "campaign.version: 2 is outside [1, 1]"},

@@ -112,6 +112,47 @@ TEST(DeviceSession, BusLogHoldsTheTrialsFramesOnceAndIsTakenOnce) {
   EXPECT_FALSE(session->takeBusLog().has_value());
 }
 
+TEST(DeviceSession, SimulatedImuSpeaksThePlansProfile) {
+  CampaignPlan plan = simulatedPlan();
+  plan.devices.imu.profile = "imu-profiles/j1939-imu.json";  // relative to the plan's directory
+  const std::unique_ptr<DeviceSession> session =
+      openDeviceSession(plan, est::Parameters::reference(), NF_EXAMPLES_DIR, false);
+  session->beginTrial(spec(0), 1);
+  const std::vector<est::ImuSample> got = read(session->imu(), 200);
+  ASSERT_EQ(got.size(), 200u);
+  for (std::size_t i = 1; i < got.size(); ++i) ASSERT_EQ(got[i].seq, got[i - 1].seq + 1);
+  // J1939's accelerations are 0.01 m/s^2 per bit: gravity over 2 s is far finer than that.
+  Eigen::Vector3d dv = Eigen::Vector3d::Zero();
+  for (const auto& s : got) dv += s.dv;
+  EXPECT_NEAR(dv.norm() / 2.0, 9.79, 0.01);
+  EXPECT_EQ(session->imu().integrity().incomplete_samples + session->imu().integrity().unknown_frames, 0u);
+  const auto ids = session->identities();
+  EXPECT_TRUE(std::any_of(ids.begin(), ids.end(), [](const db::DeviceIdentity& d) {
+    return d.identity.find("profile J1939") != std::string::npos;
+  }));
+  session->endTrial();
+}
+
+TEST(DeviceSession, AnImuProfileThatDoesNotReadOrDisagreesWithThePlanIsRefused) {
+  CampaignPlan plan = simulatedPlan();
+  plan.devices.imu.profile = "imu-profiles/none.json";
+  try {
+    openDeviceSession(plan, est::Parameters::reference(), NF_EXAMPLES_DIR, false);
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("campaign.devices.imu.profile: ", 0), 0u) << e.what();
+  }
+  plan.devices.imu.profile = "imu-profiles/float-imu.json";  // 200 Hz, the plan 100 Hz
+  try {
+    openDeviceSession(plan, est::Parameters::reference(), NF_EXAMPLES_DIR, false);
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "campaign.devices.imu.sample_rate_hz: 100 Hz, but the IMU profile "
+              "imu-profiles/float-imu.json says 200 Hz");
+  }
+}
+
 TEST(DeviceSession, RealDevicesAreRefusedWhenOnlyOneSideIsSimulated) {
   CampaignPlan plan = simulatedPlan();
   plan.devices.imu.kind = ImuKind::kSocketCan;

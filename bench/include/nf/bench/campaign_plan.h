@@ -81,6 +81,9 @@ struct ImuConfig {
   /// since power-on is this plus its counter time (the rate random walk's age, which the filter's
   /// prior and the trial's prediction use). 0 for an IMU whose counter starts at power-on.
   double warmup_s = 0.0;
+  /// IMU profile JSON (docs/imu-profiles.md), relative to the plan's directory: the IMU's
+  /// protocol, decoded (and, simulated, encoded) through its DBC. Empty: the native protocol.
+  std::string profile;
   bool operator==(const ImuConfig& o) const;
 };
 
