@@ -130,8 +130,22 @@ class LoggingFrameIo : public hal::can::FrameIo {
     if (s == hal::can::IoStatus::kFrame) log_ << hal::can::formatCandumpLine(f, t, "can0") << '\n';
     return s;
   }
+  // The candump format has no CAN FD lines (docs/can-imu-protocol.md §9): an FD frame is passed on
+  // but not logged; one of at most 8 bytes is.
+  hal::can::IoStatus readFdFrame(struct canfd_frame& f, double& t, double timeout_s) override {
+    const hal::can::IoStatus s = inner_.readFdFrame(f, t, timeout_s);
+    if (s == hal::can::IoStatus::kFrame && f.len <= CAN_MAX_DLEN) {
+      struct can_frame classic {};
+      classic.can_id = f.can_id;
+      classic.len = f.len;
+      std::memcpy(classic.data, f.data, f.len);
+      log_ << hal::can::formatCandumpLine(classic, t, "can0") << '\n';
+    }
+    return s;
+  }
   void writeFrame(const struct can_frame& f) override { inner_.writeFrame(f); }
   void writeFrames(const struct can_frame* f, std::size_t n) override { inner_.writeFrames(f, n); }
+  void writeFdFrames(const struct canfd_frame* f, std::size_t n) override { inner_.writeFdFrames(f, n); }
   void interrupt() override { inner_.interrupt(); }
   std::string describe() const override { return inner_.describe(); }
   std::uint64_t badInput() const override { return inner_.badInput(); }
@@ -190,6 +204,10 @@ class SimulatedSession : public DeviceSession {
     ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
     tx_ = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
     rx_ = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
+    if (imu_profile_ && imu_profile_->needsCanFd()) {
+      tx_->enableCanFd();
+      rx_->enableCanFd();
+    }
     hal::can::FrameIo* rx = rx_.get();
     if (options_.record_bus_log) {
       logging_ = std::make_unique<LoggingFrameIo>(*rx_);
@@ -416,6 +434,7 @@ class HardwareSession : public DeviceSession {
                                 "setsockopt(CAN_RAW_FILTER) on " + c.interface + ": " + std::strerror(errno));
           }
         }
+        if (imu_profile_ && imu_profile_->needsCanFd()) socket->enableCanFd();
         io_ = std::move(socket);
         break;
       }

@@ -9,7 +9,7 @@ set -u
 profiles="$NF_SOURCE_DIR/examples/imu-profiles"
 py=/usr/bin/python3
 
-for name in ${NF_PROFILES:-nfbench-native j1939-imu}; do
+for name in ${NF_PROFILES:-nfbench-native j1939-imu float-imu}; do
   rate=$($py -c 'import json,sys; print(json.load(open(sys.argv[1]))["sample_rate_hz"])' "$profiles/$name.json")
   cat >"$tmp/$name-plan.json" <<PLAN
 {

@@ -28,10 +28,14 @@ CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, double sample_rate, unsi
       decoder_(std::make_unique<SampleAssembler>(sample_rate, reorder_depth)) {}
 
 CanImuSource::CanImuSource(FrameIo& io, std::unique_ptr<FrameDecoder> decoder, double sample_rate)
-    : io_(&io), rate_(checkedRate(sample_rate)), decoder_(std::move(decoder)) {}
+    : io_(&io), rate_(checkedRate(sample_rate)), decoder_(std::move(decoder)), fd_(decoder_->needsCanFd()) {}
 
 CanImuSource::CanImuSource(std::unique_ptr<FrameIo> io, std::unique_ptr<FrameDecoder> decoder, double sample_rate)
-    : owned_(std::move(io)), io_(owned_.get()), rate_(checkedRate(sample_rate)), decoder_(std::move(decoder)) {}
+    : owned_(std::move(io)),
+      io_(owned_.get()),
+      rate_(checkedRate(sample_rate)),
+      decoder_(std::move(decoder)),
+      fd_(decoder_->needsCanFd()) {}
 
 ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
   using Clock = std::chrono::steady_clock;
@@ -59,13 +63,27 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
         if (++past_deadline > kFramesPastDeadline) return ReadStatus::kTimeout;
       }
     }
-    struct can_frame frame;
     double rx = 0.0;
-    const IoStatus st = io_->readFrame(frame, rx, left);
+    IoStatus st;
+    if (fd_) {
+      struct canfd_frame frame;
+      st = io_->readFdFrame(frame, rx, left);
+      if (st == IoStatus::kFrame) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        decoder_->pushFd(frame, rx);
+        continue;
+      }
+    } else {
+      struct can_frame frame;
+      st = io_->readFrame(frame, rx, left);
+      if (st == IoStatus::kFrame) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        decoder_->push(frame, rx);
+        continue;
+      }
+    }
     std::lock_guard<std::mutex> lock(mutex_);
-    if (st == IoStatus::kFrame) {
-      decoder_->push(frame, rx);
-    } else if (st == IoStatus::kEndOfStream) {
+    if (st == IoStatus::kEndOfStream) {
       decoder_->flush();
       ended_ = true;
     } else if (!forever) {

@@ -6,6 +6,16 @@
 #include <limits>
 
 namespace nf::hal::can {
+
+void FrameDecoder::pushFd(const struct canfd_frame& frame, double rx_time_s) {
+  if (frame.len > CAN_MAX_DLEN) return;
+  struct can_frame classic;
+  std::memset(&classic, 0, sizeof classic);
+  classic.can_id = frame.can_id;
+  classic.len = frame.len;
+  std::memcpy(classic.data, frame.data, frame.len);
+  push(classic, rx_time_s);
+}
 namespace {
 
 void putLe32(std::uint8_t* p, std::uint32_t v) {

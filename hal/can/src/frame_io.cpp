@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <vector>
 
 #include "nf/hal/can/protocol.h"
 #include "nf/hal/device_url.h"
@@ -164,15 +165,15 @@ void FdFrameIo::interrupt() {
   if (is_socket_) api_.shutdown(fd_, SHUT_RDWR);
 }
 
-IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
+IoStatus FdFrameIo::readStreamRecord(unsigned char* out, std::size_t size, double& rx_time_s, double timeout_s) {
   const bool forever = timeout_s < 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(forever ? 0.0 : timeout_s));
   bool wait_first = false;  // try a non-blocking read before any poll (see readFrame)
   for (;;) {
-    if (ahead_end_ - ahead_begin_ >= CAN_MTU) {
-      std::memcpy(&frame, ahead_ + ahead_begin_, CAN_MTU);
-      ahead_begin_ += CAN_MTU;
+    if (ahead_end_ - ahead_begin_ >= size) {
+      std::memcpy(out, ahead_ + ahead_begin_, size);
+      ahead_begin_ += size;
       rx_time_s = ahead_time_;
       return IoStatus::kFrame;
     }
@@ -204,7 +205,7 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
     if (n == 0) {
       if (ahead_end_ > 0) {
         throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
-                                                    std::to_string(ahead_end_) + " of " + std::to_string(CAN_MTU) +
+                                                    std::to_string(ahead_end_) + " of " + std::to_string(size) +
                                                     " bytes)");
       }
       return IoStatus::kEndOfStream;
@@ -216,7 +217,43 @@ IoStatus FdFrameIo::readStreamFrame(struct can_frame& frame, double& rx_time_s, 
 }
 
 IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
-  if (is_socket_ && !record_oriented_) return readStreamFrame(frame, rx_time_s, timeout_s);
+  if (fd_mode_) {
+    for (;;) {
+      struct canfd_frame fd_frame;
+      const IoStatus st = readFdFrame(fd_frame, rx_time_s, timeout_s);
+      if (st != IoStatus::kFrame) return st;
+      if (fd_frame.len > CAN_MAX_DLEN) {
+        ++bad_records_;  // a classic reader cannot take it
+        continue;
+      }
+      std::memset(&frame, 0, sizeof frame);
+      frame.can_id = fd_frame.can_id;
+      frame.len = fd_frame.len;
+      std::memcpy(frame.data, fd_frame.data, fd_frame.len);
+      return st;
+    }
+  }
+  if (is_socket_ && !record_oriented_) {
+    return readStreamRecord(reinterpret_cast<unsigned char*>(&frame), CAN_MTU, rx_time_s, timeout_s);
+  }
+  std::size_t size = CAN_MTU;
+  return readRecord(reinterpret_cast<unsigned char*>(&frame), size, rx_time_s, timeout_s);
+}
+
+IoStatus FdFrameIo::readFdFrame(struct canfd_frame& frame, double& rx_time_s, double timeout_s) {
+  if (!fd_mode_) return FrameIo::readFdFrame(frame, rx_time_s, timeout_s);
+  if (is_socket_ && !record_oriented_) {
+    return readStreamRecord(reinterpret_cast<unsigned char*>(&frame), CANFD_MTU, rx_time_s, timeout_s);
+  }
+  std::size_t size = CANFD_MTU;
+  std::memset(&frame, 0, sizeof frame);
+  const IoStatus st = readRecord(reinterpret_cast<unsigned char*>(&frame), size, rx_time_s, timeout_s);
+  if (st == IoStatus::kFrame && size == CAN_MTU) frame.flags = 0;  // a classic record: no FD flags byte
+  return st;
+}
+
+IoStatus FdFrameIo::readRecord(unsigned char* out, std::size_t& size, double& rx_time_s, double timeout_s) {
+  const std::size_t want = size;
   const bool forever = timeout_s < 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(forever ? 0.0 : timeout_s));
@@ -237,13 +274,13 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
     bool stamped = false;
     int msg_flags = 0;
     if (is_socket_) {
-      const Received got = receiveStamped(api_, fd_, partial_ + have_, CAN_MTU - have_);
+      const Received got = receiveStamped(api_, fd_, partial_ + have_, want - have_);
       n = got.n;
       msg_flags = got.flags;
       stamp = got.stamp;
       stamped = got.stamped;
     } else {
-      n = api_.read(fd_, partial_ + have_, CAN_MTU - have_);
+      n = api_.read(fd_, partial_ + have_, want - have_);
     }
     if (n < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK) {
@@ -257,19 +294,28 @@ IoStatus FdFrameIo::readFrame(struct can_frame& frame, double& rx_time_s, double
     if (n == 0) {
       if (have_ > 0) {
         throw HalError(HalErrorKind::kProtocol, description_ + ": end of stream inside a CAN record (" +
-                                                    std::to_string(have_) + " of " + std::to_string(CAN_MTU) +
-                                                    " bytes)");
+                                                    std::to_string(have_) + " of " + std::to_string(want) + " bytes)");
       }
       return IoStatus::kEndOfStream;
     }
     if (have_ == 0) partial_time_ = stamped ? stamp : wallTimeNow();
-    if (record_oriented_ && (static_cast<std::size_t>(n) != CAN_MTU || (msg_flags & MSG_TRUNC))) {
-      ++bad_records_;  // a datagram is a whole record: its tail will not follow
-      continue;
+    if (record_oriented_) {
+      // A datagram is a whole record: its tail will not follow. In FD mode classic records come too.
+      const auto got = static_cast<std::size_t>(n);
+      const bool whole = got == want || (fd_mode_ && got == CAN_MTU);
+      if (!whole || (msg_flags & MSG_TRUNC)) {
+        ++bad_records_;
+        continue;
+      }
+      std::memcpy(out, partial_, got);
+      size = got;
+      rx_time_s = partial_time_;
+      return IoStatus::kFrame;
     }
     have_ += static_cast<std::size_t>(n);
-    if (have_ < CAN_MTU) continue;  // stream fd: the rest of the record follows
-    std::memcpy(&frame, partial_, CAN_MTU);
+    if (have_ < want) continue;  // stream fd: the rest of the record follows
+    std::memcpy(out, partial_, want);
+    size = want;
     have_ = 0;
     rx_time_s = partial_time_;
     return IoStatus::kFrame;
@@ -313,11 +359,84 @@ void FdFrameIo::writeBytes(const unsigned char* bytes, std::size_t size) {
   }
 }
 
+namespace {
+struct canfd_frame toFd(const struct can_frame& f) {
+  struct canfd_frame out;
+  std::memset(&out, 0, sizeof out);
+  out.can_id = f.can_id;
+  out.len = std::min<std::uint8_t>(f.len, CAN_MAX_DLEN);
+  std::memcpy(out.data, f.data, out.len);
+  return out;
+}
+}  // namespace
+
+IoStatus FrameIo::readFdFrame(struct canfd_frame& frame, double& rx_time_s, double timeout_s) {
+  struct can_frame classic;
+  const IoStatus st = readFrame(classic, rx_time_s, timeout_s);
+  if (st == IoStatus::kFrame) frame = toFd(classic);
+  return st;
+}
+
+void FrameIo::writeFdFrames(const struct canfd_frame* frames, std::size_t count) {
+  std::vector<struct can_frame> classic(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (frames[i].len > CAN_MAX_DLEN) {
+      throw HalError(HalErrorKind::kConfig, describe() + ": a " + std::to_string(frames[i].len) +
+                                                "-byte CAN FD frame cannot travel on this classic CAN transport");
+    }
+    std::memset(&classic[i], 0, sizeof classic[i]);
+    classic[i].can_id = frames[i].can_id;
+    classic[i].len = frames[i].len;
+    std::memcpy(classic[i].data, frames[i].data, frames[i].len);
+  }
+  writeFrames(classic.data(), count);
+}
+
+void FdFrameIo::enableCanFd() {
+  if (is_socket_ && record_oriented_) {
+    int domain = 0;
+    socklen_t len = sizeof domain;
+    if (api_.getsockopt(fd_, SOL_SOCKET, SO_DOMAIN, &domain, &len) == 0 && domain == AF_CAN) {
+      const int on = 1;
+      if (api_.setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0) {
+        throwErrno(HalErrorKind::kSystem, "setsockopt(CAN_RAW_FD_FRAMES)", description_, errno);
+      }
+    }
+  }
+  fd_mode_ = true;
+}
+
+void FdFrameIo::writeFdFrames(const struct canfd_frame* frames, std::size_t count) {
+  if (!fd_mode_) {
+    FrameIo::writeFdFrames(frames, count);
+    return;
+  }
+  if (!record_oriented_) {
+    writeBytes(reinterpret_cast<const unsigned char*>(frames), count * CANFD_MTU);
+    return;
+  }
+  // One datagram per frame; classic-sized ones as classic records, as CAN_RAW expects them.
+  for (std::size_t i = 0; i < count; ++i) {
+    writeBytes(reinterpret_cast<const unsigned char*>(&frames[i]), frames[i].len > CAN_MAX_DLEN ? CANFD_MTU : CAN_MTU);
+  }
+}
+
 void FdFrameIo::writeFrame(const struct can_frame& frame) {
+  if (fd_mode_) {
+    const struct canfd_frame f = toFd(frame);
+    writeFdFrames(&f, 1);
+    return;
+  }
   writeBytes(reinterpret_cast<const unsigned char*>(&frame), CAN_MTU);
 }
 
 void FdFrameIo::writeFrames(const struct can_frame* frames, std::size_t count) {
+  if (fd_mode_) {
+    std::vector<struct canfd_frame> fd_frames(count);
+    for (std::size_t i = 0; i < count; ++i) fd_frames[i] = toFd(frames[i]);
+    writeFdFrames(fd_frames.data(), count);
+    return;
+  }
   if (!record_oriented_) {
     writeBytes(reinterpret_cast<const unsigned char*>(frames), count * CAN_MTU);
     return;

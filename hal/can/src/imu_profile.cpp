@@ -1,5 +1,7 @@
 #include "nf/hal/can/imu_profile.h"
 
+#include <linux/can.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -110,6 +112,13 @@ std::optional<double> profileUnitToSi(const std::string& unit, bool gyro, Profil
     if (unit == "m/s") return 1.0;
   }
   return std::nullopt;
+}
+
+bool ImuProfile::needsCanFd() const {
+  for (const ProfileMessage& m : messages) {
+    if (m.message->dlc > CAN_MAX_DLEN) return true;
+  }
+  return status && status->message->dlc > CAN_MAX_DLEN;
 }
 
 int ImuProfile::messageIndex(std::uint32_t id, bool extended) const {

@@ -31,7 +31,7 @@ void ProfileDecoder::push(const struct can_frame& frame, double rx_time_s) {
   pushPayload(frame.can_id, frame.data, std::min<std::size_t>(frame.len, CAN_MAX_DLEN), rx_time_s);
 }
 
-void ProfileDecoder::push(const struct canfd_frame& frame, double rx_time_s) {
+void ProfileDecoder::pushFd(const struct canfd_frame& frame, double rx_time_s) {
   pushPayload(frame.can_id, frame.data, std::min<std::size_t>(frame.len, CANFD_MAX_DLEN), rx_time_s);
 }
 

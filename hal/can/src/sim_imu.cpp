@@ -111,6 +111,24 @@ void SimImu::loopProfile() {
   const std::size_t per_sample = config_.profile->messages.size();
   const std::size_t batch = per_sample * std::max<std::size_t>(1, config_.samples_per_write);
   std::array<struct canfd_frame, kMaxProfileMessages> encoded;
+  // A CAN FD profile goes out as FD frames (the transport must be in FD mode); a classic one as
+  // classic frames, so that it runs on every transport.
+  const bool fd = config_.profile->needsCanFd();
+  std::vector<struct canfd_frame> pending_fd;
+  auto flushAll = [&] {
+    flush();
+    if (pending_fd.empty()) return;
+    out_.writeFdFrames(pending_fd.data(), pending_fd.size());
+    frames_sent_ += pending_fd.size();
+    pending_fd.clear();
+  };
+  auto queue = [&](const struct canfd_frame& f) {
+    if (fd) {
+      pending_fd.push_back(f);
+    } else {
+      pending_.push_back(ProfileEncoder::toClassic(f));
+    }
+  };
   ImuStatusReport status;
   status.temperature_c = config_.temperature_c;
   status.bit_flags = config_.bit_flags;
@@ -118,7 +136,9 @@ void SimImu::loopProfile() {
   bool stalling = false;
   try {
     while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
-      if (config_.source_would_wait && !pending_.empty() && config_.source_would_wait()) flush();
+      if (config_.source_would_wait && (!pending_.empty() || !pending_fd.empty()) && config_.source_would_wait()) {
+        flushAll();
+      }
       const est::ImuSample s = next_();
       ++produced_;
       std::uint64_t drop = 0;
@@ -132,7 +152,7 @@ void SimImu::loopProfile() {
           stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
         }
         if (f.kind == FaultKind::kStallWall) {
-          flush();
+          flushAll();
           stallWall(f.duration_s);
         }
       }
@@ -141,16 +161,16 @@ void SimImu::loopProfile() {
       profile_encoder_->encode(s, status, encoded.data());
       for (int copy = 0; copy < (duplicate ? 2 : 1); ++copy) {
         for (std::size_t k = 0; k < per_sample; ++k) {
-          if (!(drop & (1u << k))) pending_.push_back(ProfileEncoder::toClassic(encoded[k]));
+          if (!(drop & (1u << k))) queue(encoded[k]);
         }
       }
       if ((s.seq + 1) % status_every == 0) {
         status.sample_counter = static_cast<std::uint32_t>(s.seq);
-        if (auto f = profile_encoder_->encodeStatus(status)) pending_.push_back(ProfileEncoder::toClassic(*f));
+        if (auto f = profile_encoder_->encodeStatus(status)) queue(*f);
       }
-      if (config_.samples_per_write <= 1 || pending_.size() >= batch) flush();
+      if (config_.samples_per_write <= 1 || pending_.size() + pending_fd.size() >= batch) flushAll();
     }
-    flush();
+    flushAll();
   } catch (const HalError& e) {
     std::lock_guard<std::mutex> lock(error_mutex_);
     if (!stop_) error_ = e.what();

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -21,6 +22,7 @@
 #include "nf/hal/can/imu_profile.h"
 #include "nf/hal/can/profile_codec.h"
 #include "nf/hal/can/sim_imu.h"
+#include "nf/hal/hal_error.h"
 #include "nf/hal/sim/sim_world.h"
 
 namespace nf::hal::can {
@@ -83,7 +85,7 @@ TEST_P(ShippedProfile, DecodesTheSimulatedImuWithinEachSignalsQuantum) {
   const std::size_t n = 3000;
   const auto frames = encodeWorld(p, world, n, &truth);
   ProfileDecoder dec(p);
-  for (const auto& f : frames) dec.push(f, 0.0);
+  for (const auto& f : frames) dec.pushFd(f, 0.0);
   dec.flush();
   const auto got = drain(dec);
   ASSERT_EQ(got.size(), n);
@@ -289,6 +291,97 @@ TEST(SimImuWithProfile, SpeaksTheProfileOverASocketpair) {
   ASSERT_TRUE(source.lastStatus());
   EXPECT_DOUBLE_EQ(source.lastStatus()->temperature_c, 45.0);
   EXPECT_EQ(source.lastStatus()->sample_counter, 1999u % 65536u);
+}
+
+TEST(FdFrameIoCanFd, CarriesFdAndClassicFramesOverAStreamAndASeqpacketPair) {
+  for (const int type : {SOCK_STREAM, SOCK_SEQPACKET}) {
+    int fds[2];
+    ASSERT_EQ(socketpair(AF_UNIX, type, 0, fds), 0);
+    FdFrameIo a(fds[0], "a"), b(fds[1], "b");
+    a.enableCanFd();
+    b.enableCanFd();
+    std::vector<struct canfd_frame> sent(3);
+    for (std::size_t i = 0; i < sent.size(); ++i) {
+      std::memset(&sent[i], 0, sizeof sent[i]);
+      sent[i].can_id = 0x200 + static_cast<canid_t>(i);
+      sent[i].len = i == 1 ? 8 : 12 + 52 * static_cast<std::uint8_t>(i / 2);  // 12, 8, 64 bytes
+      for (std::size_t k = 0; k < sent[i].len; ++k) sent[i].data[k] = static_cast<std::uint8_t>(7 * i + k);
+    }
+    a.writeFdFrames(sent.data(), sent.size());
+    struct can_frame classic {};
+    classic.can_id = 0x321;
+    classic.len = 3;
+    classic.data[2] = 0xAB;
+    a.writeFrame(classic);
+    for (const auto& want : sent) {
+      struct canfd_frame got;
+      double t = 0;
+      ASSERT_EQ(b.readFdFrame(got, t, 1.0), IoStatus::kFrame);
+      EXPECT_EQ(got.can_id, want.can_id);
+      ASSERT_EQ(got.len, want.len);
+      EXPECT_EQ(std::memcmp(got.data, want.data, want.len), 0);
+    }
+    // A classic reader of an FD link gets the classic frame and skips longer ones.
+    a.writeFdFrames(sent.data(), 1);
+    a.writeFrame(classic);
+    struct can_frame got;
+    double t = 0;
+    ASSERT_EQ(b.readFrame(got, t, 1.0), IoStatus::kFrame);  // the 0x321 of the first batch
+    EXPECT_EQ(got.can_id, 0x321u);
+    ASSERT_EQ(b.readFrame(got, t, 1.0), IoStatus::kFrame);
+    EXPECT_EQ(got.can_id, 0x321u);
+    EXPECT_EQ(got.len, 3);
+    EXPECT_EQ(got.data[2], 0xAB);
+    EXPECT_EQ(b.badRecords(), 1u);
+  }
+}
+
+TEST(FdFrameIoCanFd, AClassicTransportRefusesALongFrame) {
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+  FdFrameIo a(fds[0], "classic a"), b(fds[1], "classic b");
+  struct canfd_frame f {};
+  f.can_id = 0x200;
+  f.len = 12;
+  EXPECT_THROW(a.writeFdFrames(&f, 1), HalError);
+}
+
+TEST(SimImuWithProfile, SpeaksTheFloatProfileInCanFdFrames) {
+  auto p = std::make_shared<const ImuProfile>(loadImuProfile(profile_dir + "float-imu.json"));
+  ASSERT_TRUE(p->needsCanFd());
+  sim::SimWorld world(rotatingWorld(p->sample_rate_hz));
+  sim::SimWorld truth(rotatingWorld(p->sample_rate_hz));
+  spinUp(world);
+  spinUp(truth);
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+  FdFrameIo imu_end(fds[0], "sim IMU end"), bench_end(fds[1], "bench end");
+  imu_end.enableCanFd();
+  bench_end.enableCanFd();
+  SimImuConfig cfg;
+  cfg.max_samples = 2000;
+  cfg.sample_rate = p->sample_rate_hz;
+  cfg.profile = p;
+  cfg.samples_per_write = 16;
+  SimImu imu(imu_end, SimImu::fromWorld(world), cfg);
+  CanImuSource source(bench_end, std::make_unique<ProfileDecoder>(*p), p->sample_rate_hz);
+  imu.start();
+  est::ImuSample s;
+  std::size_t n = 0;
+  while (source.read(s, 10.0) == ReadStatus::kSample) {
+    const est::ImuSample t = truth.nextSample();
+    ASSERT_EQ(s.seq, t.seq);
+    // float32: a few units in the last place of rates of at most ~1 rad/s and ~10 m/s^2.
+    ASSERT_LE((s.dtheta - t.dtheta).cwiseAbs().maxCoeff(), 4.0 * std::ldexp(1.0, -23) * 0.005);
+    ASSERT_LE((s.dv - t.dv).cwiseAbs().maxCoeff(), 4.0 * std::ldexp(16.0, -23) * 0.005);
+    ++n;
+  }
+  imu.join();
+  EXPECT_EQ(imu.error(), "");
+  EXPECT_EQ(n, 2000u);
+  const ImuIntegrity i = source.integrity();
+  EXPECT_EQ(i.frames, 2000u * 3);
+  EXPECT_EQ(i.dropped_samples + i.incomplete_samples + i.bad_dlc + i.unknown_frames, 0u);
 }
 
 // Bad profiles: each error class names the file and the JSON path.

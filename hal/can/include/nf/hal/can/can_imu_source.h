@@ -40,6 +40,7 @@ class CanImuSource : public ImuSource {
   double rate_;
   mutable std::mutex mutex_;  // guards decoder_ for integrity()/lastStatus() from other threads
   std::unique_ptr<FrameDecoder> decoder_;
+  bool fd_ = false;  // the decoder's protocol has CAN FD frames
   bool ended_ = false;
 };
 

@@ -80,6 +80,11 @@ class FrameDecoder {
   virtual void flush() = 0;
   virtual const ImuIntegrity& integrity() const = 0;
   virtual std::optional<ImuStatusReport> lastStatus() const = 0;
+  /// Whether the protocol has CAN FD frames: the source then reads them with readFdFrame.
+  virtual bool needsCanFd() const { return false; }
+  /// A CAN FD frame; the default passes one of at most 8 bytes on as a classic frame and ignores
+  /// longer ones (a classic protocol has no such frame).
+  virtual void pushFd(const struct canfd_frame& frame, double rx_time_s);
 };
 
 /// Receive side: turns decoded frames into complete samples in sample-counter order.

@@ -35,6 +35,11 @@ class FrameIo {
   virtual void writeFrames(const struct can_frame* frames, std::size_t count) {
     for (std::size_t i = 0; i < count; ++i) writeFrame(frames[i]);
   }
+  /// CAN FD frames (payloads up to 64 bytes). The defaults serve transports without FD: a classic
+  /// frame read is returned as an FD frame; an FD frame of more than 8 bytes cannot be written
+  /// (HalError kConfig), shorter ones go out as classic frames.
+  virtual IoStatus readFdFrame(struct canfd_frame& frame, double& rx_time_s, double timeout_s);
+  virtual void writeFdFrames(const struct canfd_frame* frames, std::size_t count);
   /// Makes blocked and later readFrame/writeFrame calls return (EOF / throw) from another thread.
   virtual void interrupt() {}
   virtual std::string describe() const = 0;
@@ -79,6 +84,15 @@ class FdFrameIo : public FrameIo {
   void writeFrame(const struct can_frame& frame) override;
   /// Record sockets: sendmmsg, one record per frame; streams: one contiguous write.
   void writeFrames(const struct can_frame* frames, std::size_t count) override;
+  /// CAN FD mode (both ends of a stream or pipe must be in it): every record on a stream or pipe
+  /// is a struct canfd_frame (CANFD_MTU bytes), classic frames included; a record socket takes
+  /// records of either size, and a SocketCAN socket gets CAN_RAW_FD_FRAMES. In this mode readFrame
+  /// skips (and counts in badRecords) frames of more than 8 bytes. Throws HalError if the socket
+  /// refuses FD.
+  void enableCanFd();
+  bool canFd() const { return fd_mode_; }
+  IoStatus readFdFrame(struct canfd_frame& frame, double& rx_time_s, double timeout_s) override;
+  void writeFdFrames(const struct canfd_frame* frames, std::size_t count) override;
   void interrupt() override;
   std::string describe() const override { return description_; }
   int fd() const { return fd_; }
@@ -96,13 +110,16 @@ class FdFrameIo : public FrameIo {
   bool record_oriented_ = false;  // SOCK_SEQPACKET / SOCK_RAW / SOCK_DGRAM keep record boundaries
   std::atomic<std::uint64_t> bad_records_{0};
   std::atomic<bool> interrupted_{false};
-  unsigned char partial_[CAN_MTU];
+  bool fd_mode_ = false;
+  unsigned char partial_[CANFD_MTU];
   std::size_t have_ = 0;  // bytes of partial_ filled
   double partial_time_ = 0.0;
   // Stream sockets are read ahead in blocks: one system call then
   // serves up to kReadAheadBytes / CAN_MTU records, where reading record by record cost one each.
   static constexpr std::size_t kReadAheadBytes = 4096;
-  IoStatus readStreamFrame(struct can_frame& frame, double& rx_time_s, double timeout_s);
+  IoStatus readStreamRecord(unsigned char* out, std::size_t size, double& rx_time_s, double timeout_s);
+  // A whole record from a record socket or a non-socket fd: `size` in, the record's size out.
+  IoStatus readRecord(unsigned char* out, std::size_t& size, double& rx_time_s, double timeout_s);
   unsigned char ahead_[kReadAheadBytes];
   std::size_t ahead_begin_ = 0;
   std::size_t ahead_end_ = 0;

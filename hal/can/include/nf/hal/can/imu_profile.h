@@ -77,6 +77,8 @@ struct ImuProfile {
   ProfileIntegrity integrity = ProfileIntegrity::kNone;
 
   bool hasCounter() const { return counter_bits != 0; }
+  /// Whether a message of the profile is longer than a classic frame's 8 bytes.
+  bool needsCanFd() const;
   /// The index in `messages` of the frame's message, or -1.
   int messageIndex(std::uint32_t id, bool extended) const;
 };

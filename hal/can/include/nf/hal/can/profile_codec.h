@@ -37,7 +37,8 @@ class ProfileDecoder : public FrameDecoder {
 
   void push(const struct can_frame& frame, double rx_time_s) override;
   /// CAN FD frames (payloads up to 64 bytes) the same way.
-  void push(const struct canfd_frame& frame, double rx_time_s);
+  void pushFd(const struct canfd_frame& frame, double rx_time_s) override;
+  bool needsCanFd() const override { return profile_.needsCanFd(); }
   std::optional<est::ImuSample> pop() override;
   void flush() override;
   const ImuIntegrity& integrity() const override { return integrity_; }
