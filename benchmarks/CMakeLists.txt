@@ -38,3 +38,8 @@ add_executable(bench_dbc bench_dbc.cpp)
 target_link_libraries(bench_dbc PRIVATE nf::can_dbc benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_dbc PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 nf_setup_target(bench_dbc)
+
+add_executable(bench_profile bench_profile.cpp)
+target_link_libraries(bench_profile PRIVATE nf::hal_can benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(bench_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+nf_setup_target(bench_profile)
