@@ -8,6 +8,7 @@ add_executable(nfbench
   cmd_design.cpp
   cmd_sim_turntable.cpp
   cmd_turntable.cpp
+  cmd_imu.cpp
   cmd_run.cpp
   cmd_report.cpp
   cmd_reprocess.cpp)

@@ -26,6 +26,7 @@ void addAllanCommand(CLI::App& app);
 void addDesignCommand(CLI::App& app);
 void addSimTurntableCommand(CLI::App& app);
 void addTurntableCommand(CLI::App& app);
+void addImuCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addReprocessCommand(CLI::App& app);

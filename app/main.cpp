@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   nf::app::addDesignCommand(app);
   nf::app::addSimTurntableCommand(app);
   nf::app::addTurntableCommand(app);
+  nf::app::addImuCommand(app);
   std::string names;
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) {

@@ -8,7 +8,8 @@ foreach(script cli_covariance cli_budget cli_simulate_align cli_errors cli_allan
 endforeach()
 # The campaign through each shipped IMU profile (docs/imu-profiles.md).
 add_test(NAME cli_run_profiles COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run_profiles.sh)
-set_tests_properties(cli_run_profiles PROPERTIES LABELS integration TIMEOUT 300
+add_test(NAME cli_imu COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_imu.sh)
+set_tests_properties(cli_run_profiles cli_imu PROPERTIES LABELS integration TIMEOUT 300
                      ENVIRONMENT "${cli_test_env};NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # A grid of covariance analyses: minutes on a loaded 2-core machine (docs/design.md "Speed").
 add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)

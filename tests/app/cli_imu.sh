@@ -1,0 +1,61 @@
+#!/bin/sh
+# nfbench imu monitor / record through an IMU profile: a candump log of J1939 frames written here
+# by hand from the DBC's scaling (not by the bench's encoder), one sample's frames left out.
+set -u
+. "$(dirname "$0")/lib.sh"
+: "${NF_SOURCE_DIR:?NF_SOURCE_DIR must point to the source tree}"
+profile="$NF_SOURCE_DIR/examples/imu-profiles/j1939-imu.json"
+py=/usr/bin/python3
+
+# 300 samples at 100 Hz: yaw rate 10 deg/s, roll rate -2.5 deg/s, vertical acceleration 9.81 m/s^2;
+# raw = (physical - offset) / factor per the DBC. Sample 150 is lost whole.
+$py - "$tmp/j1939.log" <<'PY'
+import struct, sys
+def rate(deg_s): return round((deg_s + 250.0) * 128.0)
+def acc(m_s2): return round((m_s2 + 320.0) / 0.01)
+with open(sys.argv[1], "w") as log:
+    t = 1700000000.0
+    for k in range(300):
+        t += 0.01
+        if k == 150:
+            continue
+        ari = struct.pack("<HHHBB", rate(0.0), rate(-2.5), rate(10.0), 0, 0)   # pitch, roll, yaw
+        accs = struct.pack("<HHHBB", acc(0.0), acc(0.0), acc(9.81), 0, 0)      # lateral, longitudinal, vertical
+        status = struct.pack("<HBBxxxB", k & 0xFFFF, 25 + 40, 0, k % 16)       # counter, 25 degC
+        for ident, data in ((0x0CF02A80, ari), (0x0CF02D80, accs), (0x18FF1080, status)):
+            log.write("(%.6f) can0 %08X#%s\n" % (t, ident, data.hex().upper()))
+PY
+
+"$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$profile" monitor --every 100 >"$tmp/mon.csv" 2>"$tmp/err" ||
+  fail "monitor exited $?: $(cat "$tmp/err")"
+head -1 "$tmp/mon.csv" | grep -q '^seq,t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,accel_x_m_s2' ||
+  fail "monitor header: $(head -1 "$tmp/mon.csv")"
+$py - "$tmp/mon.csv" >"$tmp/check" 2>&1 <<'PY' || fail "monitor rows: $(cat "$tmp/check")"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) >= 3, rows
+for r in rows:
+    assert abs(float(r["gyro_x_deg_s"]) + 2.5) < 1e-9, r
+    assert abs(float(r["gyro_y_deg_s"])) < 1e-9, r
+    assert abs(float(r["gyro_z_deg_s"]) - 10.0) < 1e-9, r
+    assert abs(float(r["accel_z_m_s2"]) - 9.81) < 1e-9, r
+    assert float(r["temperature_c"]) == 25.0, r
+last = rows[-1]
+assert last["seq"] == "299" and last["samples"] == "299" and last["dropped"] == "1", last
+assert last["incomplete"] == "0" and last["unknown_frames"] == "0", last
+PY
+
+"$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$profile" record "$tmp/rec.csv" 2>"$tmp/err" ||
+  fail "record exited $?: $(cat "$tmp/err")"
+grep -q "recorded 299 samples" "$tmp/err" || fail "record summary: $(cat "$tmp/err")"
+[ "$(grep -vc '^#' "$tmp/rec.csv")" -eq 300 ] || fail "record rows (header + 299): $(grep -vc '^#' "$tmp/rec.csv")"
+
+# Errors: one line naming the option.
+if "$NFBENCH" imu --connect "can0" monitor 2>"$tmp/err"; then fail "bad --connect accepted"; fi
+grep -q -- "--connect 'can0'" "$tmp/err" || fail "bad --connect message: $(cat "$tmp/err")"
+if "$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$tmp/none.json" monitor 2>"$tmp/err"; then
+  fail "missing profile accepted"
+fi
+grep -q -- "--profile: " "$tmp/err" || fail "missing profile message: $(cat "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
+finish cli_imu
