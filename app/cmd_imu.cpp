@@ -90,7 +90,7 @@ OpenImu open(const ImuArgs& args) {
   return imu;
 }
 
-const char* kMonitorHeader =
+constexpr const char* kMonitorHeader =
     "seq,t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,frames,samples,dropped,"
     "incomplete,duplicated,out_of_order,crc_errors,bad_dlc,rolling_counter_errors,unknown_frames,temperature_c,"
     "bit_flags";

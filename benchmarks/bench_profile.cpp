@@ -49,17 +49,17 @@ void decodeProfile(benchmark::State& state, const char* name) {
   state.SetItemsProcessed(std::int64_t(state.iterations()));
 }
 
-void BM_ProfileNfbenchNative(benchmark::State& state) {
+void profileNfbenchNative(benchmark::State& state) {
   decodeProfile(state, "nfbench-native.json");
 }
-void BM_ProfileJ1939(benchmark::State& state) {
+void profileJ1939(benchmark::State& state) {
   decodeProfile(state, "j1939-imu.json");
 }
-void BM_ProfileFloat(benchmark::State& state) {
+void profileFloat(benchmark::State& state) {
   decodeProfile(state, "float-imu.json");
 }
 
-void BM_NativeAssembler(benchmark::State& state) {
+void nativeAssembler(benchmark::State& state) {
   SampleEncoder enc;
   std::vector<struct can_frame> frames;
   for (std::uint64_t k = 0; k < 4096; ++k) {
@@ -81,9 +81,9 @@ void BM_NativeAssembler(benchmark::State& state) {
   state.SetItemsProcessed(std::int64_t(state.iterations()));
 }
 
-BENCHMARK(BM_ProfileNfbenchNative);
-BENCHMARK(BM_ProfileJ1939);
-BENCHMARK(BM_ProfileFloat);
-BENCHMARK(BM_NativeAssembler);
+BENCHMARK(profileNfbenchNative);
+BENCHMARK(profileJ1939);
+BENCHMARK(profileFloat);
+BENCHMARK(nativeAssembler);
 
 }  // namespace

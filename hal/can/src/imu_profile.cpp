@@ -77,7 +77,7 @@ class Reader {
   std::string source_;
 };
 
-const std::pair<const char*, std::uint16_t> kFlagNames[] = {
+constexpr std::pair<const char*, std::uint16_t> kFlagNames[] = {
     {"gyro_fault", kBitGyroFault},
     {"accel_fault", kBitAccelFault},
     {"temperature_range", kBitTemperatureRange},
@@ -152,12 +152,12 @@ ImuProfile loadImuProfile(const std::string& path) {
   }
   const dbc::Database& db = *p.dbc;
   const std::string dbc_file = std::filesystem::path(dbc_name).filename().string();
-  auto findMessage = [&](const std::string& json_path, const std::string& name) -> const dbc::Message& {
+  auto find_message = [&](const std::string& json_path, const std::string& name) -> const dbc::Message& {
     const dbc::Message* m = db.findByName(name);
     if (!m) r.fail(json_path, "'" + name + "' is not a message in " + dbc_file);
     return *m;
   };
-  auto findSignal = [&](const std::string& json_path, const dbc::Message& m, const std::string& name) {
+  auto find_signal = [&](const std::string& json_path, const dbc::Message& m, const std::string& name) {
     const dbc::Signal* s = m.findSignal(name);
     if (!s) r.fail(json_path, "'" + name + "' is not a signal of message '" + m.name + "' in " + dbc_file);
     if (s->mux_role == dbc::MuxRole::kMultiplexed) {
@@ -180,9 +180,9 @@ ImuProfile loadImuProfile(const std::string& path) {
     if (!channels.contains(kChannelNames[c])) r.fail(cp, "required");
     const json& ch =
         r.object(channels.at(kChannelNames[c]), cp, {"message", "signal", "quantity", "unit", "scale", "sign"});
-    const dbc::Message& m = findMessage(cp + ".message", r.string(ch, cp, "message", true));
+    const dbc::Message& m = find_message(cp + ".message", r.string(ch, cp, "message", true));
     ProfileChannel& out = p.channels[c];
-    out.signal = findSignal(cp + ".signal", m, r.string(ch, cp, "signal", true));
+    out.signal = find_signal(cp + ".signal", m, r.string(ch, cp, "signal", true));
     const std::string quantity = r.string(ch, cp, "quantity", true);
     if (quantity == "rate") {
       out.quantity = ProfileQuantity::kRate;
@@ -195,8 +195,10 @@ ImuProfile loadImuProfile(const std::string& path) {
     const std::string unit = r.string(ch, cp, "unit", true);
     const std::optional<double> si = profileUnitToSi(unit, gyro, out.quantity);
     if (!si) {
-      r.fail(cp + ".unit", "'" + unit + "' is not a unit of " + (gyro ? "a gyro " : "an accelerometer ") + quantity +
-                               " (allowed: " + unitList(gyro, out.quantity) + ")");
+      std::string what = "'" + unit + "' is not a unit of ";
+      what += gyro ? "a gyro " : "an accelerometer ";
+      what += quantity + " (allowed: " + unitList(gyro, out.quantity) + ")";
+      r.fail(cp + ".unit", what);
     }
     const double scale = r.number(ch, cp, "scale", 1.0, -1e12, 1e12);
     if (scale == 0.0 || !std::isfinite(scale)) r.fail(cp + ".scale", "must not be 0");
@@ -242,7 +244,7 @@ ImuProfile loadImuProfile(const std::string& path) {
   }
 
   // The closing message: when it arrives the sample is complete.
-  const dbc::Message& closing = findMessage("closing_message", r.string(root, "", "closing_message", true));
+  const dbc::Message& closing = find_message("closing_message", r.string(root, "", "closing_message", true));
 
   // Sample counter: in the closing message (it numbers the sample that closes), and read from
   // every other message of the sample that has a signal of the same name.
@@ -313,7 +315,7 @@ ImuProfile loadImuProfile(const std::string& path) {
   if (root.contains("status")) {
     const json& s = r.object(root.at("status"), "status", {"message", "temperature", "sample_counter", "flags"});
     ProfileStatus st;
-    st.message = &findMessage("status.message", r.string(s, "status", "message", true));
+    st.message = &find_message("status.message", r.string(s, "status", "message", true));
     for (std::size_t k = 0; k < p.messages.size(); ++k) {
       if (p.messages[k].message == st.message) st.sample_message = static_cast<int>(k);
     }
@@ -322,11 +324,11 @@ ImuProfile loadImuProfile(const std::string& path) {
       r.fail("status.message", "'nfbench' needs 11-bit messages of 8 bytes; '" + st.message->name + "' is not one");
     }
     if (s.contains("temperature")) {
-      st.temperature = findSignal("status.temperature", *st.message, r.string(s, "status", "temperature", true));
+      st.temperature = find_signal("status.temperature", *st.message, r.string(s, "status", "temperature", true));
     }
     if (s.contains("sample_counter")) {
       st.sample_counter =
-          findSignal("status.sample_counter", *st.message, r.string(s, "status", "sample_counter", true));
+          find_signal("status.sample_counter", *st.message, r.string(s, "status", "sample_counter", true));
     }
     if (s.contains("flags")) {
       const json& f = r.object(s.at("flags"), "status.flags",
@@ -337,7 +339,7 @@ ImuProfile loadImuProfile(const std::string& path) {
         const std::string fp = std::string("status.flags.") + flag_name;
         const json& v = f.at(flag_name);
         if (!v.is_string()) r.fail(fp, "must be a signal name, got " + input::jsonExcerpt(v));
-        st.flags.emplace_back(findSignal(fp, *st.message, v.get<std::string>()), bit);
+        st.flags.emplace_back(find_signal(fp, *st.message, v.get<std::string>()), bit);
       }
     }
     p.status = st;

@@ -115,7 +115,7 @@ void SimImu::loopProfile() {
   // classic frames, so that it runs on every transport.
   const bool fd = config_.profile->needsCanFd();
   std::vector<struct canfd_frame> pending_fd;
-  auto flushAll = [&] {
+  auto flush_all = [&] {
     flush();
     if (pending_fd.empty()) return;
     out_.writeFdFrames(pending_fd.data(), pending_fd.size());
@@ -137,7 +137,7 @@ void SimImu::loopProfile() {
   try {
     while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
       if (config_.source_would_wait && (!pending_.empty() || !pending_fd.empty()) && config_.source_would_wait()) {
-        flushAll();
+        flush_all();
       }
       const est::ImuSample s = next_();
       ++produced_;
@@ -152,7 +152,7 @@ void SimImu::loopProfile() {
           stall_until = s.seq + static_cast<std::uint64_t>(std::llround(f.duration_s * config_.sample_rate));
         }
         if (f.kind == FaultKind::kStallWall) {
-          flushAll();
+          flush_all();
           stallWall(f.duration_s);
         }
       }
@@ -168,9 +168,9 @@ void SimImu::loopProfile() {
         status.sample_counter = static_cast<std::uint32_t>(s.seq);
         if (auto f = profile_encoder_->encodeStatus(status)) queue(*f);
       }
-      if (config_.samples_per_write <= 1 || pending_.size() + pending_fd.size() >= batch) flushAll();
+      if (config_.samples_per_write <= 1 || pending_.size() + pending_fd.size() >= batch) flush_all();
     }
-    flushAll();
+    flush_all();
   } catch (const HalError& e) {
     std::lock_guard<std::mutex> lock(error_mutex_);
     if (!stop_) error_ = e.what();
