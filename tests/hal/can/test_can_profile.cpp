@@ -423,6 +423,48 @@ TEST_F(BadProfile, TheShippedOneReads) {
   EXPECT_NO_THROW(loadImuProfile(write([](nlohmann::json&) {})));
 }
 
+TEST_F(BadProfile, WithoutACounterSamplesAreNumberedAsTheyCompleteAndStampedOnReceipt) {
+  const ImuProfile p = loadImuProfile(write([](nlohmann::json& d) {
+    d.erase("counter");
+    d["timestamp"] = "receive";
+  }));
+  ASSERT_FALSE(p.hasCounter());
+  ProfileEncoder enc(p);
+  ProfileDecoder dec(p);
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  const double rx0 = 1.7e9;
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    est::ImuSample s;
+    s.seq = k;
+    s.dt = 0.01;
+    const std::size_t n = enc.encode(s, {}, buf.data());
+    for (std::size_t j = 0; j < n; ++j) {
+      if (k == 20 && j == n - 1) continue;  // the closing frame lost
+      dec.pushFd(buf[j], rx0 + 0.01 * static_cast<double>(k) + 0.001 * static_cast<double>(j));
+    }
+  }
+  const auto got = drain(dec);
+  ASSERT_EQ(got.size(), 49u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    // Sample 20 is given up when 21's first message repeats its slot: it keeps its number.
+    const std::uint64_t k = i < 20 ? i : i + 1;
+    EXPECT_EQ(got[i].seq, k);
+    const double closing_rx = rx0 + 0.01 * static_cast<double>(k) + 0.001 * static_cast<double>(p.messages.size() - 1);
+    const double first_rx = rx0 + 0.001 * static_cast<double>(p.messages.size() - 1);
+    EXPECT_NEAR(got[i].t, closing_rx - first_rx + 0.01, 1e-6);
+  }
+  EXPECT_EQ(dec.integrity().incomplete_samples, 1u);
+  EXPECT_EQ(dec.integrity().dropped_samples, 0u);
+}
+
+TEST_F(BadProfile, CounterTimestampWithoutACounter) {
+  EXPECT_EQ(error([](nlohmann::json& d) {
+              d.erase("counter");
+              d["timestamp"] = "counter";
+            }),
+            "timestamp: 'counter' needs a counter signal (counter.signal)");
+}
+
 TEST_F(BadProfile, UnknownSignal) {
   EXPECT_EQ(error([](nlohmann::json& d) { d["channels"]["gyro_x"]["signal"] = "RateX"; }),
             "channels.gyro_x.signal: 'RateX' is not a signal of message 'ARI' in j1939-imu.dbc");
