@@ -22,6 +22,7 @@ role_check() {
   expect_refusal "$f" "parameter file" "$@" -- covariance --params "$f"
   expect_refusal "$f" "parameter file" "$@" -- simulate-imu --params "$f" --duration 1 --rate 10 --out "$tmp/x.csv"
   expect_refusal "$f" "register profile" "$@" -- turntable --connect tcp://127.0.0.1:9 --profile "$f" status
+  expect_refusal "$f" "IMU profile" "$@" -- imu --connect candump:/dev/null --profile "$f" monitor
   expect_refusal "$f" "IMU file" "$@" -- align --input "$f" --algorithm fixed
   expect_refusal "$f" "rate file" "$@" -- allan --input "$f" --rate 100
   expect_refusal "$f" "rate file" "$@" -- allan --input "$f" --rate 100 --binary
@@ -45,6 +46,16 @@ sed 's|"seed": 3,|"seed": 3, "parameters_file": "/dev/zero",|' "$NF_SOURCE_DIR/t
 expect_refusal "$tmp/plan-zero.json" "campaign.devices.simulation.parameters_file" "/dev/zero" \
   "a character device" -- run --campaign "$tmp/plan-zero.json" --db "$tmp/run.db"
 [ ! -e "$tmp/run.db" ] || fail "run created a database for a plan with /dev/zero parameters"
+
+# A plan naming a special file as its IMU profile: the plan's field and the file both named.
+sed 's|"kind": "simulated", "sample_rate_hz"|"kind": "simulated", "profile": "/dev/zero", "sample_rate_hz"|' \
+  "$NF_SOURCE_DIR/tests/hostile/data/tiny-campaign.json" >"$tmp/plan-imu-zero.json"
+if grep -q '"profile": "/dev/zero"' "$tmp/plan-imu-zero.json"; then
+  expect_refusal /dev/zero "campaign.devices.imu.profile" "a character device" -- \
+    run --campaign "$tmp/plan-imu-zero.json" --db "$tmp/run-imu.db"
+else
+  fail "tiny-campaign.json has no simulated imu with a sample rate to give a profile"
+fi
 
 # A symlink to a regular file is a regular file.
 ln -s "$NF_SOURCE_DIR/examples/reference-params.json" "$tmp/link.json"
