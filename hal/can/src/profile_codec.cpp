@@ -18,8 +18,9 @@ constexpr unsigned kResyncSamples = 8;
 constexpr std::size_t kStatusRolling = kMaxProfileMessages;  // rolling-counter slot of a status message
 }  // namespace
 
-ProfileDecoder::ProfileDecoder(const ImuProfile& profile)
+ProfileDecoder::ProfileDecoder(const ImuProfile& profile, unsigned reorder_depth)
     : profile_(profile),
+      reorder_depth_(reorder_depth),
       complete_mask_((1u << profile.messages.size()) - 1u),
       counter_mask_(profile.hasCounter() ? (profile.counter_bits >= 64 ? ~0ull : (1ull << profile.counter_bits) - 1)
                                          : 0),
@@ -125,15 +126,77 @@ std::uint64_t ProfileDecoder::unwrap(std::uint64_t counter) {
   return result;
 }
 
-void ProfileDecoder::passTo(std::uint64_t seq) {
+void ProfileDecoder::skipTo(std::uint64_t seq) {
   if (seq > next_) {
-    std::uint64_t gap = seq - next_;
+    const std::uint64_t gap = seq - next_;
     // Samples abandoned before their counter was seen are in the gap, already counted incomplete.
     const std::uint64_t known = std::min<std::uint64_t>(gap, unnumbered_abandoned_);
     integrity_.dropped_samples += gap - known;
+    next_ = seq;
   }
   unnumbered_abandoned_ = 0;
-  next_ = seq + 1;
+}
+
+void ProfileDecoder::drainHeld() {
+  while (!held_.empty() && held_.front().seq == next_) {
+    const Held& h = held_.front();
+    if (h.complete) deliver(h.seq, h.value, h.rx);
+    ++next_;
+    held_.erase(held_.begin());
+  }
+}
+
+void ProfileDecoder::releaseAllHeld() {
+  while (!held_.empty()) {
+    skipTo(held_.front().seq);
+    drainHeld();
+  }
+}
+
+bool ProfileDecoder::wasDelivered(std::uint64_t seq) const {
+  return delivered_[seq % kRecent] == seq + 1;
+}
+
+void ProfileDecoder::countBehind(std::uint64_t seq) {
+  if (wasDelivered(seq)) {
+    if (dup_counted_[seq % kRecent] != seq + 1) ++integrity_.duplicated_samples;
+    dup_counted_[seq % kRecent] = seq + 1;
+  } else {
+    ++integrity_.out_of_order_samples;
+  }
+}
+
+void ProfileDecoder::place(std::uint64_t seq, bool complete, double rx_time_s) {
+  auto it = std::lower_bound(held_.begin(), held_.end(), seq, [](const Held& h, std::uint64_t s) { return h.seq < s; });
+  if (it != held_.end() && it->seq == seq) {
+    ++integrity_.duplicated_samples;  // held already, waiting for the gap before it
+    return;
+  }
+  if (seq == next_ && complete) {
+    // Later samples completed before this one: it is out of order, delivered in order.
+    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.complete; })) {
+      ++integrity_.out_of_order_samples;
+    }
+    unnumbered_abandoned_ = 0;
+    deliver(seq, pending_value_, rx_time_s);
+    ++next_;
+    drainHeld();
+    return;
+  }
+  if (seq == next_) {  // given up incomplete
+    unnumbered_abandoned_ = 0;
+    ++next_;
+    drainHeld();
+    return;
+  }
+  held_.insert(it, Held{seq, complete, pending_value_, rx_time_s});
+  // The gap is given up once more complete samples wait behind it than the reorder depth.
+  for (;;) {
+    const auto waiting = std::count_if(held_.begin(), held_.end(), [](const Held& h) { return h.complete; });
+    if (static_cast<unsigned>(waiting) <= reorder_depth_ || held_.empty()) break;
+    skipTo(held_.front().seq);
+    drainHeld();
+  }
 }
 
 void ProfileDecoder::abandonPending() {
@@ -152,15 +215,10 @@ void ProfileDecoder::abandonPending() {
       next_ = seq;
     }
     if (seq < next_) {
-      if (last_delivered_ && *last_delivered_ == seq) {
-        if (!last_duplicate_ || *last_duplicate_ != seq) ++integrity_.duplicated_samples;
-        last_duplicate_ = seq;
-      } else {
-        ++integrity_.out_of_order_samples;
-      }
+      countBehind(seq);
     } else {
       ++integrity_.incomplete_samples;
-      passTo(seq);
+      place(seq, false, 0.0);
     }
   }
   pending_mask_ = 0;
@@ -174,7 +232,7 @@ void ProfileDecoder::closePending(double rx_time_s) {
   }
   if (!profile_.hasCounter()) {
     pending_mask_ = 0;
-    deliver(next_++, rx_time_s);
+    deliver(next_++, pending_value_, rx_time_s);
     return;
   }
   const bool was_started = started_;
@@ -191,26 +249,21 @@ void ProfileDecoder::closePending(double rx_time_s) {
       if (++stale_run_ >= kResyncSamples) {
         // The IMU restarted: its counter began again; deliver from the next one on.
         stale_run_ = 0;
+        releaseAllHeld();
         newest_ = seq;
         next_ = seq + 1;
-        last_delivered_ = seq;
       }
-    } else if (last_delivered_ && *last_delivered_ == seq) {
-      stale_run_ = 0;
-      if (!last_duplicate_ || *last_duplicate_ != seq) ++integrity_.duplicated_samples;
-      last_duplicate_ = seq;
     } else {
       stale_run_ = 0;
-      ++integrity_.out_of_order_samples;
+      countBehind(seq);
     }
     return;
   }
   stale_run_ = 0;
-  passTo(seq);
-  deliver(seq, rx_time_s);
+  place(seq, true, rx_time_s);
 }
 
-void ProfileDecoder::deliver(std::uint64_t seq, double rx_time_s) {
+void ProfileDecoder::deliver(std::uint64_t seq, const std::array<double, kProfileChannels>& value, double rx_time_s) {
   est::ImuSample out;
   out.seq = seq;
   out.dt = dt_;
@@ -223,14 +276,14 @@ void ProfileDecoder::deliver(std::uint64_t seq, double rx_time_s) {
   for (std::size_t i = 0; i < 3; ++i) {
     const std::size_t from = profile_.axis_index[i];
     const double sign = profile_.axis_sign[i];
-    const double gyro = pending_value_[from];
-    const double accel = pending_value_[from + 3];
+    const double gyro = value[from];
+    const double accel = value[from + 3];
     out.dtheta[static_cast<int>(i)] =
         sign * (profile_.channels[from].quantity == ProfileQuantity::kRate ? gyro * dt_ : gyro);
     out.dv[static_cast<int>(i)] =
         sign * (profile_.channels[from + 3].quantity == ProfileQuantity::kRate ? accel * dt_ : accel);
   }
-  last_delivered_ = seq;
+  delivered_[seq % kRecent] = seq + 1;
   ++integrity_.samples;
   if (last_rx_) {
     const double gap = rx_time_s - *last_rx_;
@@ -253,6 +306,7 @@ std::optional<est::ImuSample> ProfileDecoder::pop() {
 
 void ProfileDecoder::flush() {
   abandonPending();
+  releaseAllHeld();
 }
 
 // ---------------------------------------------------------------------------------------------

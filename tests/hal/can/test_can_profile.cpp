@@ -135,9 +135,15 @@ TEST(NativeProfile, DecodesTheNativeStreamToBitIdenticalSamplesAndCounters) {
   SampleAssembler native(100.0);
   ProfileDecoder profiled(p);
   std::vector<struct can_frame> frames;
+  std::array<struct can_frame, kFramesPerSample> held{};
   for (std::uint64_t k = 0; k < 2500; ++k) {
     const est::ImuSample s = world.nextSample();
     auto f = enc.encode(s);
+    if (k == 1500) {  // sent after sample 1501
+      held = f;
+      continue;
+    }
+    if (k == 1502) frames.insert(frames.end(), held.begin(), held.end());
     if (k == 300) f[2].data[kCrcByte] ^= 0x5A;  // corrupt: counted, sample incomplete
     for (unsigned j = 0; j < kFramesPerSample; ++j) {
       if (k == 700 && j == 4) continue;  // one frame lost
@@ -181,7 +187,9 @@ TEST(NativeProfile, DecodesTheNativeStreamToBitIdenticalSamplesAndCounters) {
   EXPECT_EQ(a.incomplete_samples, b.incomplete_samples);
   EXPECT_EQ(a.dropped_samples, b.dropped_samples);
   EXPECT_EQ(a.duplicated_samples, b.duplicated_samples);
+  EXPECT_EQ(a.out_of_order_samples, b.out_of_order_samples);
   EXPECT_EQ(a.rolling_counter_errors, b.rolling_counter_errors);
+  EXPECT_EQ(b.out_of_order_samples, 1u);
   EXPECT_EQ(b.crc_errors, 1u);
   EXPECT_EQ(b.dropped_samples, 1u);
   ASSERT_TRUE(a.crc_errors == 1 && native.lastStatus() && profiled.lastStatus());
@@ -235,6 +243,44 @@ TEST(ProfileDecoder, CountsALostFrameAsIncompleteAndALostSampleAsDropped) {
   EXPECT_EQ(i.dropped_samples, 1u);
   EXPECT_EQ(i.samples, 97u);
   for (const auto& s : got) EXPECT_TRUE(s.seq != 10 && s.seq != 20 && s.seq != 30);
+  for (std::size_t k = 1; k < got.size(); ++k) EXPECT_LT(got[k - 1].seq, got[k].seq);
+}
+
+TEST(ProfileDecoder, DeliversASampleThatArrivesLateWithinTheReorderDepthInOrder) {
+  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  ProfileEncoder enc(p);
+  std::vector<std::vector<struct canfd_frame>> by_sample;
+  std::array<struct canfd_frame, kMaxProfileMessages> buf;
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    est::ImuSample s;
+    s.seq = k;
+    s.dt = 0.01;
+    s.dtheta.z() = 1e-4 * static_cast<double>(k);
+    const std::size_t n = enc.encode(s, {}, buf.data());
+    by_sample.emplace_back(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+  }
+  // Sample 10 arrives after 12 (within the depth of 3), sample 25 after 30 (beyond it: too late).
+  std::vector<std::uint64_t> order;
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    if (k == 10 || k == 25) continue;
+    order.push_back(k);
+    if (k == 12) order.push_back(10);
+    if (k == 30) order.push_back(25);
+  }
+  ProfileDecoder dec(p);
+  for (const std::uint64_t k : order) {
+    for (const auto& f : by_sample[k]) dec.pushFd(f, 0.0);
+  }
+  dec.flush();
+  const auto got = drain(dec);
+  ASSERT_EQ(got.size(), 39u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::uint64_t k = i < 25 ? i : i + 1;
+    EXPECT_EQ(got[i].seq, k);
+    EXPECT_NEAR(got[i].dtheta.z(), 1e-4 * static_cast<double>(k), 0.0078125 * kDeg * 0.01);
+  }
+  EXPECT_EQ(dec.integrity().out_of_order_samples, 2u);  // 10 held and delivered, 25 too late
+  EXPECT_EQ(dec.integrity().dropped_samples, 1u);       // 25, given up when 29 completed
 }
 
 TEST(ProfileDecoder, CountsForeignAndShortFrames) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <vector>
 
 #include "nf/estimation/imu_sample.h"
 #include "nf/hal/can/codec.h"
@@ -25,15 +26,17 @@ namespace nf::hal::can {
 /// the newest one seen, a step of -2^(bits-1)..2^(bits-1)-1): a sample whose counter skips ahead
 /// of the next expected one counts the gap as dropped; a sample begun but not completed (a message
 /// of it repeated or missing when the closing one arrives, or a counter change in mid-sample)
-/// counts as incomplete; a completed sample at or behind the last delivered one counts as
-/// duplicated (the same counter) or out of order (an earlier one), and is not delivered; 8
-/// complete samples in a row more than 64 behind mean the IMU restarted, and the decoder
-/// resynchronises on the new counter. Samples are not reordered. Without a counter the samples
-/// are numbered as they complete and only incomplete ones can be told apart.
+/// counts as incomplete; a sample that completes after a later one is held and delivered in order
+/// (out of order) while at most reorder_depth complete samples wait behind it; one behind the
+/// delivery point counts as duplicated (delivered already) or out of order (given up), and is not
+/// delivered; 8 complete samples in a row more than 64 behind mean the IMU restarted, and the
+/// decoder resynchronises on the new counter. Without a counter the samples are numbered as they
+/// complete and only incomplete ones can be told apart.
 class ProfileDecoder : public FrameDecoder {
  public:
-  /// `profile` must outlive the decoder.
-  explicit ProfileDecoder(const ImuProfile& profile);
+  /// `profile` must outlive the decoder. Samples that complete out of counter order are held
+  /// while at most `reorder_depth` complete samples wait behind a gap (as SampleAssembler).
+  explicit ProfileDecoder(const ImuProfile& profile, unsigned reorder_depth = 3);
 
   void push(const struct can_frame& frame, double rx_time_s) override;
   /// CAN FD frames (payloads up to 64 bytes) the same way.
@@ -50,10 +53,25 @@ class ProfileDecoder : public FrameDecoder {
   void abandonPending();
   void closePending(double rx_time_s);
   std::uint64_t unwrap(std::uint64_t counter);
-  void passTo(std::uint64_t seq);  // count the gap before seq as dropped, expect seq + 1 next
-  void deliver(std::uint64_t seq, double rx_time_s);
+  void skipTo(std::uint64_t seq);  // count the gap before seq as dropped, expect seq next
+  // A numbered sample at or after next_: delivered now, or held behind a gap.
+  void place(std::uint64_t seq, bool complete, double rx_time_s);
+  void drainHeld();                     // deliver the held samples that follow next_ without a gap
+  void releaseAllHeld();                // give up every gap: end of stream, IMU restart
+  void countBehind(std::uint64_t seq);  // a sample behind next_: duplicated or out of order
+  bool wasDelivered(std::uint64_t seq) const;
+  void deliver(std::uint64_t seq, const std::array<double, kProfileChannels>& value, double rx_time_s);
+
+  struct Held {
+    std::uint64_t seq = 0;
+    bool complete = false;  // false: given up incomplete, holds its place
+    std::array<double, kProfileChannels> value{};
+    double rx = 0.0;
+  };
+  static constexpr std::size_t kRecent = 64;  // delivered samples remembered for duplicates
 
   const ImuProfile& profile_;
+  unsigned reorder_depth_;
   std::uint32_t complete_mask_ = 0;
   std::uint64_t counter_mask_ = 0;
   double dt_ = 0.0;
@@ -63,10 +81,11 @@ class ProfileDecoder : public FrameDecoder {
   std::array<double, kProfileChannels> pending_value_{};
   // Delivery.
   bool started_ = false;
-  std::uint64_t newest_ = 0;  // newest unwrapped counter seen
-  std::uint64_t next_ = 0;    // the next sample number expected
-  std::optional<std::uint64_t> last_delivered_;
-  std::optional<std::uint64_t> last_duplicate_;
+  std::uint64_t newest_ = 0;                        // newest unwrapped counter seen
+  std::uint64_t next_ = 0;                          // the next sample number expected
+  std::vector<Held> held_;                          // by seq, all after next_
+  std::array<std::uint64_t, kRecent> delivered_{};  // seq + 1 of the delivered sample in each slot
+  std::array<std::uint64_t, kRecent> dup_counted_{};
   unsigned stale_run_ = 0;
   std::uint64_t unnumbered_abandoned_ = 0;  // incomplete samples whose counter never arrived
   std::optional<double> first_rx_;
