@@ -80,6 +80,12 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
   const std::uint32_t bit = 1u << k;
   std::optional<std::uint64_t> counter;
   if (pm.counter) counter = pm.counter->extractRaw(data, len) & counter_mask_;
+  if ((pending_mask_ & bit) && counter && pending_counter_ && *counter == *pending_counter_) {
+    // The same frame again (its counter says so): a retransmission, counted once per sample.
+    if (!pending_duplicate_) ++integrity_.duplicated_samples;
+    pending_duplicate_ = true;
+    return;
+  }
   // A message seen twice, or a new counter, before the sample closed: the pending one is over.
   if ((pending_mask_ & bit) || (counter && pending_counter_ && *counter != *pending_counter_)) abandonPending();
   if (counter) pending_counter_ = counter;
@@ -210,6 +216,7 @@ void ProfileDecoder::abandonPending() {
   } else {
     const bool was_started = started_;
     const std::uint64_t seq = unwrap(*pending_counter_);
+    if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
     if (!was_started) {
       started_ = true;
       next_ = seq;
@@ -223,6 +230,7 @@ void ProfileDecoder::abandonPending() {
   }
   pending_mask_ = 0;
   pending_counter_.reset();
+  pending_duplicate_ = false;
 }
 
 void ProfileDecoder::closePending(double rx_time_s) {
@@ -239,6 +247,8 @@ void ProfileDecoder::closePending(double rx_time_s) {
   const std::uint64_t seq = unwrap(*pending_counter_);
   pending_mask_ = 0;
   pending_counter_.reset();
+  if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
+  pending_duplicate_ = false;
   if (!was_started) {
     started_ = true;
     next_ = seq;

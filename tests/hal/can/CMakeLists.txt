@@ -7,6 +7,12 @@ nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
 nf_add_test(test_can_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim nlohmann_json::nlohmann_json TIMEOUT 60)
 target_compile_definitions(test_can_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The native receiver's suites once more, through the native IMU profile's ProfileDecoder.
+nf_add_test(test_can_assembler_profile.cpp LABELS unit DEPS nf::hal_can)
+nf_add_test(test_can_sim_imu_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
+foreach(t test_can_assembler_profile test_can_sim_imu_profile)
+  target_compile_definitions(${t} PRIVATE NF_NATIVE_PROFILE="${PROJECT_SOURCE_DIR}/examples/imu-profiles/nfbench-native.json")
+endforeach()
 
 # Peers (programs we did not write): python-can, can-utils, the kernel's vcan where available.
 add_executable(can_peer_tool can_peer_tool.cpp)

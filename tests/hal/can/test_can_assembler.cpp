@@ -6,6 +6,9 @@
 #include <vector>
 
 #include "nf/hal/can/codec.h"
+#ifdef NF_NATIVE_PROFILE
+#include "nf/hal/can/profile_codec.h"
+#endif
 
 namespace nf::hal::can {
 namespace {
@@ -34,7 +37,16 @@ class AssemblerTest : public ::testing::Test {
     return seqs;
   }
   SampleEncoder enc_;
+#ifdef NF_NATIVE_PROFILE
+  // test_can_assembler_profile: the native IMU profile's ProfileDecoder passes the same suite.
+  static const ImuProfile& profile() {
+    static const ImuProfile p = loadImuProfile(NF_NATIVE_PROFILE);
+    return p;
+  }
+  ProfileDecoder a_{profile()};
+#else
   SampleAssembler a_{100.0};
+#endif
   double t_ = 0.0;
 };
 

@@ -12,6 +12,9 @@
 #include <vector>
 
 #include "nf/hal/can/can_imu_source.h"
+#ifdef NF_NATIVE_PROFILE
+#include "nf/hal/can/profile_codec.h"
+#endif
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/sim_imu.h"
 #include "nf/hal/can/slcan.h"
@@ -21,6 +24,17 @@ namespace nf::hal::can {
 namespace {
 
 constexpr double kDeg = 0.017453292519943295;
+
+// The decoder the source reads through: the native receiver, or (test_can_sim_imu_profile) the
+// native IMU profile's ProfileDecoder, which must pass the same suite.
+std::unique_ptr<FrameDecoder> decoderUnderTest() {
+#ifdef NF_NATIVE_PROFILE
+  static const ImuProfile profile = loadImuProfile(NF_NATIVE_PROFILE);
+  return std::make_unique<ProfileDecoder>(profile);
+#else
+  return std::make_unique<SampleAssembler>(100.0);
+#endif
+}
 
 struct Link {
   std::unique_ptr<FdFrameIo> imu_end, bench_end;
@@ -55,7 +69,7 @@ TEST(SimImuOverSocketpair, SixtySecondsOfWorldSamplesArriveUnchangedWithinTheRes
   cfg.max_samples = 6000;
   cfg.temperature_c = 41.25;
   SimImu imu(*link.imu_end, SimImu::fromWorld(world), cfg);
-  CanImuSource source(*link.bench_end, 100.0);
+  CanImuSource source(*link.bench_end, decoderUnderTest(), 100.0);
   imu.start();
   Eigen::Vector3d sum_err_a = Eigen::Vector3d::Zero(), sum_err_v = Eigen::Vector3d::Zero();
   std::uint64_t n = 0;
@@ -118,7 +132,7 @@ FaultRun runWith(std::vector<Fault> faults, std::uint64_t samples = 300) {
   cfg.max_samples = samples;
   cfg.faults = std::move(faults);
   SimImu imu(*link.imu_end, ramp(), cfg);
-  CanImuSource source(*link.bench_end, 100.0);
+  CanImuSource source(*link.bench_end, decoderUnderTest(), 100.0);
   imu.start();
   FaultRun r;
   est::ImuSample s;
@@ -188,7 +202,7 @@ TEST(SimImuFaults, WallStallMakesTheReaderTimeOutThenResume) {
   cfg.max_samples = 20;
   cfg.faults = {{FaultKind::kStallWall, 10, 0, 0.5}};
   SimImu imu(*link.imu_end, ramp(), cfg);
-  CanImuSource source(*link.bench_end, 100.0);
+  CanImuSource source(*link.bench_end, decoderUnderTest(), 100.0);
   imu.start();
   est::ImuSample s;
   for (int k = 0; k < 10; ++k) ASSERT_EQ(source.read(s, 5.0), ReadStatus::kSample);
@@ -198,11 +212,12 @@ TEST(SimImuFaults, WallStallMakesTheReaderTimeOutThenResume) {
   imu.join();
 }
 
+#ifndef NF_NATIVE_PROFILE  // the emulator alone: no decoder involved
 TEST(SimImu, StopReturnsWhileTheConsumerIsNotReading) {
   Link link;
   SimImu imu(*link.imu_end, ramp(), SimImuConfig{});
   imu.start();
-  CanImuSource source(*link.bench_end, 100.0);
+  CanImuSource source(*link.bench_end, decoderUnderTest(), 100.0);
   est::ImuSample s;
   ASSERT_EQ(source.read(s, 5.0), ReadStatus::kSample);
   // Let the emulator run ahead until the socket queue fills and its write blocks (it cannot get
@@ -241,6 +256,8 @@ TEST(SimImu, RejectsAFaultOnAFrameThatDoesNotExist) {
   }
 }
 
+#endif
+
 TEST(CanImuSourceReplay, ARecordedCandumpLogReplaysAsTheSameSamples) {
   const std::string path = testing::TempDir() + "replay" + std::to_string(::getpid()) + ".log";
   std::vector<est::ImuSample> sent;
@@ -260,7 +277,7 @@ TEST(CanImuSourceReplay, ARecordedCandumpLogReplaysAsTheSameSamples) {
         cfg);
     imu.run();
   }
-  CanImuSource source(std::make_unique<CandumpReplayIo>(path), 100.0);
+  CanImuSource source(std::make_unique<CandumpReplayIo>(path), decoderUnderTest(), 100.0);
   EXPECT_EQ(source.identity(), "CAN IMU on candump log " + path);
   est::ImuSample s;
   std::size_t k = 0;
@@ -291,7 +308,7 @@ TEST(CanImuSourceSlcan, SimulatedImuBehindAnSlcanAdapterOverTcp) {
     imu = std::make_unique<SimImu>(*adapter, ramp(), cfg);
     imu->run();
   });
-  CanImuSource source(openSlcan("tcp://127.0.0.1:" + std::to_string(listener.port())), 100.0);
+  CanImuSource source(openSlcan("tcp://127.0.0.1:" + std::to_string(listener.port())), decoderUnderTest(), 100.0);
   est::ImuSample s;
   std::uint64_t n = 0;
   while (source.read(s, 10.0) == ReadStatus::kSample) {

@@ -19,19 +19,20 @@ namespace nf::hal::can {
 
 /// Receive side. A sample is the profile's messages in turn; the closing message completes it.
 ///
-/// Counting: frames of the sample's messages (and its status message) count in `frames`; any
-/// other id in unknown_frames. A frame shorter than its message's DLC counts in bad_dlc, and with
+/// Counting: frames of the sample's messages (and its status message) count in `frames`; any other
+/// id in unknown_frames. A frame shorter than its message's DLC counts in bad_dlc, and with
 /// "integrity": "nfbench" a CRC mismatch in crc_errors (both dropped) and a rolling counter that is
 /// neither last+1 nor a repeat in rolling_counter_errors. With a sample counter (unwrapped against
-/// the newest one seen, a step of -2^(bits-1)..2^(bits-1)-1): a sample whose counter skips ahead
-/// of the next expected one counts the gap as dropped; a sample begun but not completed (a message
-/// of it repeated or missing when the closing one arrives, or a counter change in mid-sample)
-/// counts as incomplete; a sample that completes after a later one is held and delivered in order
-/// (out of order) while at most reorder_depth complete samples wait behind it; one behind the
-/// delivery point counts as duplicated (delivered already) or out of order (given up), and is not
-/// delivered; 8 complete samples in a row more than 64 behind mean the IMU restarted, and the
-/// decoder resynchronises on the new counter. Without a counter the samples are numbered as they
-/// complete and only incomplete ones can be told apart.
+/// the newest one seen, a step of -2^(bits-1)..2^(bits-1)-1): a sample whose counter skips ahead of
+/// the next expected one counts the gap as dropped; a sample begun but not completed (a message of
+/// it repeated without a counter to show it is the same frame, or missing when the closing one
+/// arrives, or a counter change in mid-sample) counts as incomplete; a frame repeated with the same
+/// counter is a retransmission and marks its sample duplicated (once); a sample that completes
+/// after a later one is held and delivered in order (out of order) while at most reorder_depth
+/// complete samples wait behind it; one behind the delivery point counts as duplicated (delivered
+/// already) or out of order (given up), and is not delivered; 8 complete samples in a row more than
+/// 64 behind mean the IMU restarted, and the decoder resynchronises on the new counter. Without a
+/// counter the samples are numbered as they complete and only incomplete ones can be told apart.
 class ProfileDecoder : public FrameDecoder {
  public:
   /// `profile` must outlive the decoder. Samples that complete out of counter order are held
@@ -78,6 +79,7 @@ class ProfileDecoder : public FrameDecoder {
   // The sample being received.
   std::uint32_t pending_mask_ = 0;
   std::optional<std::uint64_t> pending_counter_;
+  bool pending_duplicate_ = false;  // a frame of it came twice
   std::array<double, kProfileChannels> pending_value_{};
   // Delivery.
   bool started_ = false;
