@@ -4,8 +4,10 @@
 #include <linux/can/raw.h>
 #include <sys/socket.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -68,7 +70,9 @@ OpenImu open(const ImuArgs& args) {
     if (imu.profile) {
       // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
       const struct can_filter all { 0, 0 };
-      ::setsockopt(socket->fd(), SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all);
+      if (::setsockopt(socket->fd(), SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) != 0) {
+        throw std::runtime_error("--connect '" + url + "': setsockopt(CAN_RAW_FILTER): " + std::strerror(errno));
+      }
       if (fd) socket->enableCanFd();
     }
     imu.io = std::move(socket);
