@@ -68,7 +68,7 @@ void BM_EncodeNfbenchImuDataFrame(benchmark::State& state) {
   double value = 0.0;
   for (auto _ : state) {
     value += 1e-9;
-    for (const Signal& s : m.signals) s.encode(value, data, sizeof data);
+    for (const Signal& s : m.signal_list) s.encode(value, data, sizeof data);
     benchmark::DoNotOptimize(data);
   }
   state.SetItemsProcessed(std::int64_t(state.iterations()));

@@ -152,7 +152,7 @@ std::uint64_t Signal::encodeRaw(double physical) const {
 // Message and Database lookups
 
 const Signal* Message::findSignal(const std::string& signal_name) const {
-  for (const Signal& s : signals) {
+  for (const Signal& s : signal_list) {
     if (s.name == signal_name) return &s;
   }
   return nullptr;
@@ -169,8 +169,8 @@ std::size_t Message::decodeAll(const std::uint8_t* data, std::size_t len, double
   const bool mux_readable = mux != nullptr && len >= mux->bytesNeeded();
   const std::uint64_t mux_raw = mux_readable ? mux->extractRaw(data, len) : 0;
   std::size_t decoded = 0;
-  for (std::size_t i = 0; i < signals.size(); ++i) {
-    const Signal& s = signals[i];
+  for (std::size_t i = 0; i < signal_list.size(); ++i) {
+    const Signal& s = signal_list[i];
     if (s.mux_role == MuxRole::kMultiplexed && (!mux_readable || mux_raw != s.mux_value)) {
       physical[i] = std::numeric_limits<double>::quiet_NaN();
       continue;
@@ -673,15 +673,15 @@ class Parser {
     auto& names = signal_index_.back();
     if (const auto it = names.find(s.name); it != names.end()) {
       fail("signal " + s.name + " is already defined in message " + m.name + " (line " +
-           std::to_string(m.signals[it->second].line) + ")");
+           std::to_string(m.signal_list[it->second].line) + ")");
     }
     if (s.mux_role == MuxRole::kMultiplexor && m.mux_index_ >= 0) {
       fail("signal " + s.name + " is a second multiplexor in message " + m.name + " (the first is " +
-           m.signals[std::size_t(m.mux_index_)].name + ")");
+           m.signal_list[std::size_t(m.mux_index_)].name + ")");
     }
-    if (s.mux_role == MuxRole::kMultiplexor) m.mux_index_ = int(m.signals.size());
-    names.emplace(s.name, m.signals.size());
-    m.signals.push_back(std::move(s));
+    if (s.mux_role == MuxRole::kMultiplexor) m.mux_index_ = int(m.signal_list.size());
+    names.emplace(s.name, m.signal_list.size());
+    m.signal_list.push_back(std::move(s));
   }
 
   // The message a statement names by its DBC id (bit 31 for extended), or nullptr.
@@ -694,7 +694,7 @@ class Parser {
     if (m == nullptr) return nullptr;
     const auto& names = signal_index_[std::size_t(m - db_.messages_.data())];
     const auto it = names.find(name);
-    return it == names.end() ? nullptr : &m->signals[it->second];
+    return it == names.end() ? nullptr : &m->signal_list[it->second];
   }
 
   // CM_ [BU_ node | BO_ id | SG_ id signal | EV_ variable] "text" ; Comments on objects the file
@@ -791,7 +791,7 @@ class Parser {
 
   void checkMultiplexing(const Message& m) {
     const Signal* mux = m.multiplexor();
-    for (const Signal& s : m.signals) {
+    for (const Signal& s : m.signal_list) {
       if (s.mux_role != MuxRole::kMultiplexed) continue;
       if (mux == nullptr) {
         failAt(s.line, "signal " + s.name + " is multiplexed (m" + std::to_string(s.mux_value) + ") but message " +
@@ -810,15 +810,15 @@ class Parser {
   void checkOverlaps(const Message& m) {
     using Bits = std::bitset<kMaxPayloadBytes * 8>;
     std::vector<Bits> bits;
-    bits.reserve(m.signals.size());
-    for (const Signal& s : m.signals) bits.push_back(occupiedBits(s));
+    bits.reserve(m.signal_list.size());
+    for (const Signal& s : m.signal_list) bits.push_back(occupiedBits(s));
     Bits always;
     std::map<std::uint64_t, Bits> by_mux_value;
     // First the signals that are always present, then each multiplexed one against those and
     // its own value's.
     for (int pass = 0; pass < 2; ++pass) {
-      for (std::size_t i = 0; i < m.signals.size(); ++i) {
-        const Signal& s = m.signals[i];
+      for (std::size_t i = 0; i < m.signal_list.size(); ++i) {
+        const Signal& s = m.signal_list[i];
         const bool multiplexed = s.mux_role == MuxRole::kMultiplexed;
         if (multiplexed != (pass == 1)) continue;
         Bits* group = multiplexed ? &by_mux_value[s.mux_value] : nullptr;
@@ -830,9 +830,9 @@ class Parser {
 
   [[noreturn]] void reportOverlap(const Message& m, const std::vector<std::bitset<kMaxPayloadBytes * 8>>& bits,
                                   std::size_t i) {
-    const Signal& s = m.signals[i];
-    for (std::size_t j = 0; j < m.signals.size(); ++j) {
-      const Signal& t = m.signals[j];
+    const Signal& s = m.signal_list[i];
+    for (std::size_t j = 0; j < m.signal_list.size(); ++j) {
+      const Signal& t = m.signal_list[j];
       if (j == i || !(bits[i] & bits[j]).any()) continue;
       if (s.mux_role == MuxRole::kMultiplexed && t.mux_role == MuxRole::kMultiplexed && s.mux_value != t.mux_value) {
         continue;

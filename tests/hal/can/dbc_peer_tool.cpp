@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
       for (const Message& m : db.messages()) {
         std::ostringstream out;
         out << "M " << std::hex << m.id << std::dec << " " << int(m.extended) << " " << m.dlc << " " << m.name;
-        for (const Signal& s : m.signals) {
+        for (const Signal& s : m.signal_list) {
           out << " " << s.name;
           if (s.mux_role == MuxRole::kMultiplexor) out << "/M";
           if (s.mux_role == MuxRole::kMultiplexed) out << "/m" << s.mux_value;
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
         data.push_back(static_cast<std::uint8_t>(std::stoul(data_hex.substr(i, 2), nullptr, 16)));
       }
       std::string out;
-      for (const Signal& s : m.signals) {
+      for (const Signal& s : m.signal_list) {
         if (!m.isPresent(s, data.data(), data.size())) continue;
         out += (out.empty() ? "" : " ") + s.name + "=" + number(s.decode(data.data(), data.size()));
       }

@@ -29,10 +29,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Exactly dlc bytes on the heap, so that ASan sees any read or write past the frame.
     std::vector<std::uint8_t> frame(data, data + std::min<std::size_t>(size, m.dlc));
     frame.resize(m.dlc, 0xA5);
-    physical.resize(m.signals.size());
+    physical.resize(m.signal_list.size());
     m.decodeAll(frame.data(), frame.size(), physical.data());
-    for (std::size_t i = 0; i < m.signals.size(); ++i) {
-      const Signal& s = m.signals[i];
+    for (std::size_t i = 0; i < m.signal_list.size(); ++i) {
+      const Signal& s = m.signal_list[i];
       if (s.bytesNeeded() > m.dlc) std::abort();
       const std::uint64_t raw = s.extractRaw(frame.data(), frame.size());
       std::vector<std::uint8_t> copy = frame;

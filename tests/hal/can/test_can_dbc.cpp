@@ -191,7 +191,7 @@ const LayoutCase layout_cases[] = {
 TEST(DbcLayout, InsertWritesTheHandComputedBytes) {
   for (const LayoutCase& c : layout_cases) {
     const Database db = oneSignal(c.layout, c.dlc);
-    const Signal& s = db.messages()[0].signals[0];
+    const Signal& s = db.messages()[0].signal_list[0];
     Bytes frame(c.dlc, 0);
     s.insertRaw(c.raw, frame.data(), frame.size());
     EXPECT_EQ(frame, c.bytes) << c.layout;
@@ -201,7 +201,7 @@ TEST(DbcLayout, InsertWritesTheHandComputedBytes) {
 TEST(DbcLayout, ExtractReadsTheHandComputedBytes) {
   for (const LayoutCase& c : layout_cases) {
     const Database db = oneSignal(c.layout, c.dlc);
-    const Signal& s = db.messages()[0].signals[0];
+    const Signal& s = db.messages()[0].signal_list[0];
     EXPECT_EQ(s.extractRaw(c.bytes.data(), c.bytes.size()), c.raw) << c.layout;
     EXPECT_EQ(s.decode(c.bytes.data(), c.bytes.size()), double(c.raw)) << c.layout;
   }
@@ -210,7 +210,7 @@ TEST(DbcLayout, ExtractReadsTheHandComputedBytes) {
 TEST(DbcLayout, InsertLeavesEveryOtherBitAsItWas) {
   for (const LayoutCase& c : layout_cases) {
     const Database db = oneSignal(c.layout, c.dlc);
-    const Signal& s = db.messages()[0].signals[0];
+    const Signal& s = db.messages()[0].signal_list[0];
     Bytes cleared(c.dlc, 0xFF);
     s.insertRaw(0, cleared.data(), cleared.size());
     unsigned cleared_bits = 0;
@@ -226,7 +226,7 @@ TEST(DbcLayout, InsertLeavesEveryOtherBitAsItWas) {
 
 TEST(DbcLayout, ShortFramesReadMissingBytesAsZeroAndDecodeToNaN) {
   const Database db = oneSignal("7|16@0+", 8);
-  const Signal& s = db.messages()[0].signals[0];
+  const Signal& s = db.messages()[0].signal_list[0];
   EXPECT_EQ(s.bytesNeeded(), 2u);
   const std::uint8_t one_byte[1] = {0x12};
   EXPECT_EQ(s.extractRaw(one_byte, 1), 0x1200u);
@@ -252,7 +252,7 @@ TEST(DbcLayout, DlcAndLayoutLimitsAreChecked) {
 
 TEST(DbcValues, SignedIntegersAreTwosComplement) {
   const Database db = oneSignal("0|12@1-", 8);
-  const Signal& s = db.messages()[0].signals[0];
+  const Signal& s = db.messages()[0].signal_list[0];
   EXPECT_EQ(s.rawToPhysical(0x800), -2048.0);
   EXPECT_EQ(s.rawToPhysical(0xFFF), -1.0);
   EXPECT_EQ(s.rawToPhysical(0x7FF), 2047.0);
@@ -260,17 +260,17 @@ TEST(DbcValues, SignedIntegersAreTwosComplement) {
   EXPECT_EQ(s.encodeRaw(-2048.0), 0x800u);
 
   const Database wide = oneSignal("0|64@1-", 8);
-  EXPECT_EQ(wide.messages()[0].signals[0].rawToPhysical(0x8000000000000000), -9223372036854775808.0);
+  EXPECT_EQ(wide.messages()[0].signal_list[0].rawToPhysical(0x8000000000000000), -9223372036854775808.0);
   const Database one_bit = oneSignal("0|1@1-", 8);
-  EXPECT_EQ(one_bit.messages()[0].signals[0].rawToPhysical(1), -1.0);
+  EXPECT_EQ(one_bit.messages()[0].signal_list[0].rawToPhysical(1), -1.0);
 }
 
 TEST(DbcValues, ScalingRoundsHalvesAwayFromZeroAndSaturates) {
   const Database db =
       parseDbc(lines({"BO_ 1 M: 8 A", " SG_ U : 0|8@1+ (0.5,10) [0|0] \"\" B", " SG_ S : 8|8@1- (0.5,0) [0|0] \"\" B"}),
                "t.dbc");
-  const Signal& u = db.messages()[0].signals[0];
-  const Signal& s = db.messages()[0].signals[1];
+  const Signal& u = db.messages()[0].signal_list[0];
+  const Signal& s = db.messages()[0].signal_list[1];
   EXPECT_EQ(u.rawToPhysical(3), 11.5);  // 3 * 0.5 + 10
   EXPECT_EQ(u.encodeRaw(11.26), 3u);    // raw 2.52
   EXPECT_EQ(u.encodeRaw(11.24), 2u);    // raw 2.48
@@ -291,18 +291,18 @@ TEST(DbcValues, ScalingRoundsHalvesAwayFromZeroAndSaturates) {
 TEST(DbcValues, SixtyFourBitIntegersSaturateAtTheirLimits) {
   const Database u = oneSignal("0|64@1+", 8);
   const Database s = oneSignal("0|64@1-", 8);
-  EXPECT_EQ(u.messages()[0].signals[0].encodeRaw(1e30), ~std::uint64_t{0});
-  EXPECT_EQ(u.messages()[0].signals[0].encodeRaw(-1.0), 0u);
-  EXPECT_EQ(s.messages()[0].signals[0].encodeRaw(1e30), 0x7FFFFFFFFFFFFFFFu);
-  EXPECT_EQ(s.messages()[0].signals[0].encodeRaw(-1e30), 0x8000000000000000u);
-  EXPECT_EQ(s.messages()[0].signals[0].encodeRaw(-2.0), 0xFFFFFFFFFFFFFFFEu);
+  EXPECT_EQ(u.messages()[0].signal_list[0].encodeRaw(1e30), ~std::uint64_t{0});
+  EXPECT_EQ(u.messages()[0].signal_list[0].encodeRaw(-1.0), 0u);
+  EXPECT_EQ(s.messages()[0].signal_list[0].encodeRaw(1e30), 0x7FFFFFFFFFFFFFFFu);
+  EXPECT_EQ(s.messages()[0].signal_list[0].encodeRaw(-1e30), 0x8000000000000000u);
+  EXPECT_EQ(s.messages()[0].signal_list[0].encodeRaw(-2.0), 0xFFFFFFFFFFFFFFFEu);
 }
 
 TEST(DbcValues, FloatSignalsAreIeee754) {
   // IEEE 754: 1.5 is binary32 0x3FC00000 (exponent 127, fraction .1b), binary64
   // 0x3FF8000000000000 (exponent 1023); -2.0 is 0xC0000000 / 0xC000000000000000.
   const Database f32 = oneSignal("0|32@1-", 8, "1");
-  const Signal& f = f32.messages()[0].signals[0];
+  const Signal& f = f32.messages()[0].signal_list[0];
   EXPECT_EQ(f.value_type, ValueType::kFloat32);
   const Bytes le_1_5 = {0x00, 0x00, 0xC0, 0x3F, 0, 0, 0, 0};
   EXPECT_EQ(f.decode(le_1_5.data(), 8), 1.5);
@@ -314,10 +314,10 @@ TEST(DbcValues, FloatSignalsAreIeee754) {
 
   const Database be32 = oneSignal("7|32@0-", 8, "1");
   const Bytes be_1_5 = {0x3F, 0xC0, 0x00, 0x00, 0, 0, 0, 0};
-  EXPECT_EQ(be32.messages()[0].signals[0].decode(be_1_5.data(), 8), 1.5);
+  EXPECT_EQ(be32.messages()[0].signal_list[0].decode(be_1_5.data(), 8), 1.5);
 
   const Database f64 = oneSignal("0|64@1-", 8, "2");
-  const Signal& d = f64.messages()[0].signals[0];
+  const Signal& d = f64.messages()[0].signal_list[0];
   EXPECT_EQ(d.value_type, ValueType::kFloat64);
   const Bytes le64_1_5 = {0, 0, 0, 0, 0, 0, 0xF8, 0x3F};
   EXPECT_EQ(d.decode(le64_1_5.data(), 8), 1.5);
@@ -326,8 +326,8 @@ TEST(DbcValues, FloatSignalsAreIeee754) {
   // Factor and offset apply to float signals too: 1.5 * 0.5 + 10.
   const Database scaled =
       parseDbc(lines({"BO_ 1 M: 8 A", " SG_ S : 0|32@1- (0.5,10) [0|0] \"\" B", "SIG_VALTYPE_ 1 S : 1;"}), "t.dbc");
-  EXPECT_EQ(scaled.messages()[0].signals[0].decode(le_1_5.data(), 8), 10.75);
-  EXPECT_EQ(scaled.messages()[0].signals[0].encodeRaw(10.75), 0x3FC00000u);
+  EXPECT_EQ(scaled.messages()[0].signal_list[0].decode(le_1_5.data(), 8), 10.75);
+  EXPECT_EQ(scaled.messages()[0].signal_list[0].encodeRaw(10.75), 0x3FC00000u);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -410,7 +410,7 @@ TEST(DbcRoundTrip, EverySignalOfEveryShippedDbc) {
     ASSERT_FALSE(db.messages().empty()) << path;
     for (const Message& m : db.messages()) {
       std::set<std::uint64_t> mux_values;
-      for (const Signal& s : m.signals) {
+      for (const Signal& s : m.signal_list) {
         if (s.mux_role == MuxRole::kMultiplexed) mux_values.insert(s.mux_value);
       }
       for (int trial = 0; trial < 300; ++trial) {
@@ -419,10 +419,10 @@ TEST(DbcRoundTrip, EverySignalOfEveryShippedDbc) {
         Bytes frame(m.dlc);
         for (auto& b : frame) b = static_cast<std::uint8_t>(rng());
         const Bytes before = frame;
-        std::vector<std::uint64_t> expected_raw(m.signals.size());
-        std::vector<double> expected(m.signals.size());
-        for (std::size_t i = 0; i < m.signals.size(); ++i) {
-          const Signal& s = m.signals[i];
+        std::vector<std::uint64_t> expected_raw(m.signal_list.size());
+        std::vector<double> expected(m.signal_list.size());
+        for (std::size_t i = 0; i < m.signal_list.size(); ++i) {
+          const Signal& s = m.signal_list[i];
           if (s.mux_role == MuxRole::kMultiplexed && s.mux_value != mux_value) continue;
           double physical;
           if (s.value_type == ValueType::kFloat32) {
@@ -450,11 +450,11 @@ TEST(DbcRoundTrip, EverySignalOfEveryShippedDbc) {
           s.encode(physical, frame.data(), frame.size());
         }
         double decoded[256];
-        ASSERT_LE(m.signals.size(), 256u);
+        ASSERT_LE(m.signal_list.size(), 256u);
         m.decodeAll(frame.data(), frame.size(), decoded);
         std::vector<bool> touched(m.dlc * 8, false);
-        for (std::size_t i = 0; i < m.signals.size(); ++i) {
-          const Signal& s = m.signals[i];
+        for (std::size_t i = 0; i < m.signal_list.size(); ++i) {
+          const Signal& s = m.signal_list[i];
           const bool present = s.mux_role != MuxRole::kMultiplexed || s.mux_value == mux_value;
           EXPECT_EQ(m.isPresent(s, frame.data(), frame.size()), present) << s.name;
           if (!present) {
@@ -521,17 +521,17 @@ TEST(DbcSyntax, ReadsPastEverythingElseADbcHolds) {
   ASSERT_EQ(db.messages().size(), 1u);  // the pseudo-message of orphan signals is not a frame
   const Message& m = db.messages()[0];
   EXPECT_EQ(m.comment, "message \"quoted\"");
-  EXPECT_EQ(m.signals.size(), 2u);
-  EXPECT_EQ(m.signals[0].comment, "signal\ncomment");
-  EXPECT_EQ(m.signals[0].receivers, (std::vector<std::string>{"B", "A"}));
+  EXPECT_EQ(m.signal_list.size(), 2u);
+  EXPECT_EQ(m.signal_list[0].comment, "signal\ncomment");
+  EXPECT_EQ(m.signal_list[0].receivers, (std::vector<std::string>{"B", "A"}));
   using Values = std::vector<std::pair<std::int64_t, std::string>>;
-  EXPECT_EQ(m.signals[0].value_descriptions, (Values{{1, "One"}, {-1, "Minus one"}}));
+  EXPECT_EQ(m.signal_list[0].value_descriptions, (Values{{1, "One"}, {-1, "Minus one"}}));
 }
 
 TEST(DbcSyntax, CrLfLineEndsAndAByteOrderMarkAreRead) {
   const Database db =
       parseDbc("\xEF\xBB\xBFVERSION \"\"\r\nBO_ 1 M: 8 A\r\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" B\r\n", "t.dbc");
-  EXPECT_EQ(db.messages()[0].signals[0].receivers, (std::vector<std::string>{"B"}));
+  EXPECT_EQ(db.messages()[0].signal_list[0].receivers, (std::vector<std::string>{"B"}));
 }
 
 TEST(DbcErrors, UnknownKeywordAtLineStart) {
@@ -700,13 +700,13 @@ TEST(DbcExamples, FloatProfileHasIeeeSignalsAndAMultiplexedInfoPage) {
     const Message* m = db.findByName(name);
     ASSERT_NE(m, nullptr);
     EXPECT_EQ(m->dlc, 12u);
-    for (const Signal& s : m->signals) EXPECT_EQ(s.value_type, ValueType::kFloat32) << s.name;
+    for (const Signal& s : m->signal_list) EXPECT_EQ(s.value_type, ValueType::kFloat32) << s.name;
   }
-  EXPECT_EQ(db.findByName("IMU_ACCEL")->signals[2].byte_order, ByteOrder::kMotorola);
+  EXPECT_EQ(db.findByName("IMU_ACCEL")->signal_list[2].byte_order, ByteOrder::kMotorola);
   // Big-endian float32 9.80665 (0x411CE80A) in bytes 8..11 of IMU_ACCEL.
   const Bytes accel = {0, 0, 0, 0, 0, 0, 0, 0, 0x41, 0x1C, 0xE8, 0x0A};
   EXPECT_EQ(db.findByName("IMU_ACCEL")->findSignal("AccelZ")->decode(accel.data(), 12), double(9.80665f));
-  EXPECT_EQ(db.findByName("IMU_TIME")->signals[0].value_type, ValueType::kFloat64);
+  EXPECT_EQ(db.findByName("IMU_TIME")->signal_list[0].value_type, ValueType::kFloat64);
   ASSERT_NE(db.findByName("IMU_INFO")->multiplexor(), nullptr);
 }
 
@@ -723,7 +723,7 @@ TEST(DbcFuzzCorpus, EveryFileIsReadOrRefusedWithOneLineNamingIt) {
       const std::uint8_t frame[kMaxPayloadBytes] = {0x5A, 0xA5, 0xFF, 0x00, 0x12, 0x34, 0x56, 0x78};
       std::vector<double> physical;
       for (const Message& m : db.messages()) {
-        physical.resize(m.signals.size());
+        physical.resize(m.signal_list.size());
         m.decodeAll(frame, m.dlc, physical.data());
       }
     } catch (const DbcError& e) {

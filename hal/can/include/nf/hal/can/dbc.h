@@ -119,12 +119,12 @@ class Message {
   std::size_t dlc = 0;  ///< payload bytes, 0..64
   std::string transmitter;
   std::string comment;
-  std::vector<Signal> signals;
-  int line = 0;  ///< of its BO_
+  std::vector<Signal> signal_list;  ///< not "signals": Qt defines that word as a macro
+  int line = 0;                     ///< of its BO_
 
   const Signal* findSignal(const std::string& signal_name) const;
   /// The M signal, or nullptr when the message is not multiplexed.
-  const Signal* multiplexor() const { return mux_index_ < 0 ? nullptr : &signals[std::size_t(mux_index_)]; }
+  const Signal* multiplexor() const { return mux_index_ < 0 ? nullptr : &signal_list[std::size_t(mux_index_)]; }
   /// Whether `signal` (one of this message's) is carried by this frame: always for a signal that
   /// is not multiplexed, else when the multiplexor's raw value equals its mux_value.
   bool isPresent(const Signal& signal, const std::uint8_t* data, std::size_t len) const;
