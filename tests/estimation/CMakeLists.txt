@@ -1,16 +1,19 @@
 set(deps nf::estimation)
+# "arithmetic": fixed-size Eigen numerics run for minutes (covariance propagation, filter Monte
+# Carlo, coarse-alignment statistics). They run in the plain build; .ci/run's ASan step leaves them
+# out, where at -O1 they took 20 of its 24 CPU-minutes and hold no buffers or threads of their own.
 nf_add_test(test_rotation_earth.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_imu_simulator.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_strapdown.cpp LABELS unit DEPS ${deps})
-nf_add_test(test_coarse_alignment.cpp LABELS unit DEPS ${deps})
+nf_add_test(test_coarse_alignment.cpp LABELS unit arithmetic DEPS ${deps})
 nf_add_test(test_error_budget.cpp LABELS unit DEPS ${deps})
-nf_add_test(test_covariance_analysis.cpp LABELS unit DEPS ${deps})
+nf_add_test(test_covariance_analysis.cpp LABELS unit arithmetic DEPS ${deps})
 nf_add_test(test_statistics.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan_fit.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan_model.cpp LABELS unit DEPS ${deps})
-nf_add_test(test_east_gyro.cpp LABELS unit DEPS ${deps})
-nf_add_test(test_alignment_filter.cpp LABELS unit DEPS ${deps})
+nf_add_test(test_east_gyro.cpp LABELS unit arithmetic DEPS ${deps})
+nf_add_test(test_alignment_filter.cpp LABELS unit arithmetic DEPS ${deps})
 nf_add_test(test_kalman.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_table_motion.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_monte_carlo_slow.cpp LABELS slow DEPS ${deps} TIMEOUT 1800)
