@@ -1,7 +1,8 @@
 set(deps nf::estimation)
 # "arithmetic": fixed-size Eigen numerics run for minutes (covariance propagation, filter Monte
 # Carlo, coarse-alignment statistics). They run in the plain build; .ci/run's ASan step leaves them
-# out, where at -O1 they took 20 of its 24 CPU-minutes and hold no buffers or threads of their own.
+# out (by suite name), where at -O1 they took 20 of its 24 CPU-minutes and hold no buffers or
+# threads of their own.
 nf_add_test(test_rotation_earth.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_imu_simulator.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_strapdown.cpp LABELS unit DEPS ${deps})
