@@ -43,7 +43,7 @@ if(NF_BUILD_FUZZ)
   nf_setup_target(fuzz_can_frames)
 
   # The DBC reader needs only its own source and nf::input's file guard.
-  add_executable(fuzz_dbc fuzz_dbc.cpp ${can_src}/dbc.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp)
+  add_executable(fuzz_dbc fuzz_dbc.cpp ${can_src}/dbc.cpp ${can_src}/dbc_signal.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp)
   target_include_directories(fuzz_dbc PRIVATE ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/input/include)
   target_compile_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined)
