@@ -248,18 +248,21 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   EXPECT_EQ(s.recordingInfo(ids[1]).samples, 1500u);
 }
 
+// A database file at `path` holding one campaign with one finished trial; returns the trial's id.
+RowId fileWithOneFinishedTrial(const std::string& path) {
+  Store s = Store::open(path);
+  const RowId c = s.createCampaign(testing::sampleCampaign());
+  const RowId trial = s.insertPlannedTrials(c, samplePlan(1)).front();
+  s.markRunning(trial, 1);
+  s.finishTrial(sampleRecord(trial, 1));
+  return trial;
+}
+
 TEST(Store, NullResultNumbersReadAsNaNNotZero) {
   // A damaged or hand-edited file: SQLite would give 0.0 for NULL, a perfect heading error.
   testing::ScratchDir dir;
   const std::string path = dir.file("null.db");
-  RowId trial = 0;
-  {
-    Store s = Store::open(path);
-    const RowId c = s.createCampaign(testing::sampleCampaign());
-    trial = s.insertPlannedTrials(c, samplePlan(1)).front();
-    s.markRunning(trial, 1);
-    s.finishTrial(sampleRecord(trial, 1));
-  }
+  const RowId trial = fileWithOneFinishedTrial(path);
   {
     SQLite::Database db(path, SQLite::OPEN_READWRITE);
     db.exec("UPDATE trials SET heading_error_deg = NULL, final_heading_deg = NULL, heading_sigma_deg = NULL");
@@ -276,15 +279,8 @@ TEST(Store, NullResultNumbersReadAsNaNNotZero) {
 TEST(Store, UnknownRecordingEncodingIsRefused) {
   testing::ScratchDir dir;
   const std::string path = dir.file("enc.db");
-  RowId trial = 0;
-  {
-    Store s = Store::open(path);
-    const RowId c = s.createCampaign(testing::sampleCampaign());
-    trial = s.insertPlannedTrials(c, samplePlan(1)).front();
-    s.markRunning(trial, 1);
-    s.finishTrial(sampleRecord(trial, 1));
-    ASSERT_FALSE(s.readRecording(trial).empty());
-  }
+  const RowId trial = fileWithOneFinishedTrial(path);
+  ASSERT_FALSE(Store::open(path, {false, true, 100}).readRecording(trial).empty());
   {
     SQLite::Database db(path, SQLite::OPEN_READWRITE);
     db.exec("UPDATE imu_recordings SET encoding = 2 WHERE chunk_index = 0");
