@@ -15,6 +15,10 @@ add_executable(nfbench
 target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database nf::hal_modbus nf::hal_modbus_sim nf::hal_can nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)
+# Each command's file spends about 15 of its 20 compile seconds on CLI11 (header-only in Debian
+# 12, without its precompiled mode) and nlohmann-json; compiled in batches of four, the tool
+# builds in a third of the CPU time, which CI's 45-minute budget needs twice (plain and ASan).
+set_target_properties(nfbench PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 
 # `git describe` of the build, for each campaign's provenance (docs/database.md).
 execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}

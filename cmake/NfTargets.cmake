@@ -55,6 +55,14 @@ function(nf_add_test source)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
-                       PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_LIST ${target}_TESTS
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  # The labels are set by a script of our own that CTest reads after the discovered tests: passed
+  # through gtest_discover_tests' PROPERTIES, a list value loses all but its first element (CMake
+  # 3.25 splits it on the way into the generated script), and `ctest -L threaded` then selects
+  # nothing. The discovery script defines <target>_TESTS, the names it registered.
+  set(labels_script "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+  file(WRITE "${labels_script}"
+       "if(DEFINED ${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_script}")
 endfunction()
