@@ -165,12 +165,18 @@ inline __attribute__((always_inline)) double blockSum(const double* const* h, co
 // j + kOrder·m lies in the block [p0, p1): all τ share the cached trailing windows. The phase
 // lives in a ring of `ring` slots (index i at slot i mod ring) followed by a mirror of slots
 // [0, kBlock), so every window of ≤ kBlock points is contiguous.
+// Under ThreadSanitizer the clones' ifunc resolver runs while the dynamic loader relocates the
+// executable, before the TSan runtime exists, and its instrumented code crashes every program that
+// links this file; that build gets the portable code only.
+#if defined(__SANITIZE_THREAD__)
+#define NF_SWEEP_CLONES
+#else
+#define NF_SWEEP_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+
 template <int kOrder>
-__attribute__((target_clones("avx512f", "avx2", "default"))) void sweepBlock(const double* hi, const double* lo,
-                                                                             std::int64_t ring, std::int64_t p0,
-                                                                             std::int64_t p1, const std::int64_t* ms,
-                                                                             std::size_t count, double* sums,
-                                                                             double* compensation) {
+NF_SWEEP_CLONES void sweepBlock(const double* hi, const double* lo, std::int64_t ring, std::int64_t p0, std::int64_t p1,
+                                const std::int64_t* ms, std::size_t count, double* sums, double* compensation) {
   for (std::size_t i = 0; i < count; ++i) {
     const std::int64_t lead = kOrder * ms[i];
     const std::int64_t j0 = std::max<std::int64_t>(0, p0 - lead);
