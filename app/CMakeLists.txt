@@ -12,7 +12,7 @@ add_executable(nfbench
   cmd_run.cpp
   cmd_report.cpp
   cmd_reprocess.cpp)
-target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database nf::hal_modbus nf::hal_modbus_sim nf::hal_can nf::estimation CLI11::CLI11)
+target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database nf::hal_can nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)
 # Each command's file spends about 15 of its 20 compile seconds on CLI11 (header-only in Debian

@@ -1,13 +1,8 @@
 // nfbench imu: read a CAN IMU from the shell, in its native protocol or through an IMU profile
 // (docs/imu-profiles.md): `monitor` prints decoded samples and the integrity counters, `record`
 // writes the samples to an IMU file (docs/imu-file-format.md) for `align` and `allan`.
-#include <linux/can/raw.h>
-#include <sys/socket.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -16,13 +11,10 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/device_factory.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/units.h"
-#include "nf/hal/can/can_imu_source.h"
-#include "nf/hal/can/candump.h"
 #include "nf/hal/can/imu_profile.h"
-#include "nf/hal/can/profile_codec.h"
-#include "nf/hal/can/slcan.h"
 
 namespace nf::app {
 namespace {
@@ -38,25 +30,21 @@ struct ImuArgs {
   std::string out;
 };
 
-struct OpenImu {
-  std::shared_ptr<const hal::can::ImuProfile> profile;
-  std::unique_ptr<hal::can::FrameIo> io;
-  std::unique_ptr<hal::can::CanImuSource> source;
-};
-
-OpenImu open(const ImuArgs& args) {
-  OpenImu imu;
-  if (!args.profile.empty()) {
-    try {
-      imu.profile = std::make_shared<const hal::can::ImuProfile>(hal::can::loadImuProfile(args.profile));
-    } catch (const hal::can::ProfileError& e) {
-      throw std::runtime_error(std::string("--profile: ") + e.what());
-    }
-  }
-  double rate = args.rate_hz;
-  if (rate == 0.0) rate = imu.profile ? imu.profile->sample_rate_hz : 100.0;
-  requireRange("--rate", rate, 1.0, 10000.0);
+// The --connect URL as the plan's IMU config; the factory opens it (device_factory.h).
+std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
+  bench::ImuConfig config;
+  config.profile = args.profile;
+  config.sample_rate_hz = args.rate_hz;  // 0: the profile's, else 100
+  config.bitrate = args.bitrate;
   const std::string& url = args.connect;
+  bench::ImuNames names;
+  names.profile = "--profile";
+  names.rate = "--rate";
+  names.source = "--connect '" + url + "'";
+  names.rate_overrides_profile = true;
+  const std::shared_ptr<const hal::can::ImuProfile> profile = bench::loadImuProfile(config, "", names);
+  if (config.sample_rate_hz == 0.0) config.sample_rate_hz = profile ? profile->sample_rate_hz : 100.0;
+  requireRange("--rate", config.sample_rate_hz, 1.0, 10000.0);
   const auto colon = url.find(':');
   const std::string scheme = colon == std::string::npos ? "" : url.substr(0, colon);
   const std::string where = colon == std::string::npos ? "" : url.substr(colon + 1);
@@ -64,34 +52,17 @@ OpenImu open(const ImuArgs& args) {
     throw std::runtime_error("--connect '" + url +
                              "': must be socketcan:INTERFACE, slcan:tcp://HOST:PORT, slcan:DEVICE or candump:FILE");
   }
-  const bool fd = imu.profile && imu.profile->needsCanFd();
   if (scheme == "socketcan") {
-    auto socket = hal::can::openSocketCan(where);
-    if (imu.profile) {
-      // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
-      const struct can_filter all { 0, 0 };
-      if (::setsockopt(socket->fd(), SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) != 0) {
-        throw std::runtime_error("--connect '" + url + "': setsockopt(CAN_RAW_FILTER): " + std::strerror(errno));
-      }
-      if (fd) socket->enableCanFd();
-    }
-    imu.io = std::move(socket);
-  } else if (fd) {
-    throw std::runtime_error("--connect '" + url + "': the profile needs CAN FD, which only socketcan carries");
+    config.kind = bench::ImuKind::kSocketCan;
+    config.interface = where;
   } else if (scheme == "slcan") {
-    hal::can::SlcanOptions o;
-    o.bitrate = args.bitrate;
-    imu.io = hal::can::openSlcan(where, o);
+    config.kind = bench::ImuKind::kSlcan;
+    config.port = where;
   } else {
-    imu.io = std::make_unique<hal::can::CandumpReplayIo>(where);
+    config.kind = bench::ImuKind::kCandump;
+    config.file = where;
   }
-  if (imu.profile) {
-    imu.source = std::make_unique<hal::can::CanImuSource>(
-        *imu.io, std::make_unique<hal::can::ProfileDecoder>(*imu.profile), rate);
-  } else {
-    imu.source = std::make_unique<hal::can::CanImuSource>(*imu.io, rate);
-  }
-  return imu;
+  return bench::openImu(config, "", names, profile);
 }
 
 constexpr const char* kMonitorHeader =
@@ -116,32 +87,31 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
 }
 
 void monitor(const ImuArgs& args) {
-  OpenImu imu = open(args);
+  const std::unique_ptr<bench::ImuLink> imu = open(args);
   const std::uint64_t every =
-      args.every > 0 ? args.every : static_cast<std::uint64_t>(std::max(1.0, std::round(imu.source->sampleRate())));
+      args.every > 0 ? args.every : static_cast<std::uint64_t>(std::max(1.0, std::round(imu->sampleRate())));
   std::cout << kMonitorHeader << "\n";
   est::ImuSample s, last;
   std::uint64_t n = 0;
   bool printed_last = true;
   while (args.count == 0 || n < args.count) {
-    const hal::ReadStatus st = imu.source->read(s, args.timeout_s);
+    const hal::ReadStatus st = imu->read(s, args.timeout_s);
     if (st == hal::ReadStatus::kEndOfStream) break;
     if (st == hal::ReadStatus::kTimeout) {
-      throw std::runtime_error("no sample for " + numberText(args.timeout_s) + " s (--timeout) on " +
-                               imu.source->identity());
+      throw std::runtime_error("no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu->identity());
     }
     ++n;
     last = s;
     printed_last = n % every == 0;
-    if (printed_last) printRow(s, *imu.source);
+    if (printed_last) printRow(s, *imu);
   }
-  if (n > 0 && !printed_last) printRow(last, *imu.source);  // the counters at the end
+  if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
 }
 
 void record(const ImuArgs& args) {
-  OpenImu imu = open(args);
+  const std::unique_ptr<bench::ImuLink> imu = open(args);
   bench::ImuFileMetadata meta;
-  meta.rate_hz = imu.source->sampleRate();
+  meta.rate_hz = imu->sampleRate();
   meta.profile = est::TableProfile::kStatic;
   std::ofstream file(args.out, std::ios::binary);
   if (!file) throw std::runtime_error("FILE " + args.out + ": cannot open for writing");
@@ -150,11 +120,11 @@ void record(const ImuArgs& args) {
     bench::ImuFileWriter writer(file, meta, args.out);
     est::ImuSample s;
     while (args.count == 0 || n < args.count) {
-      const hal::ReadStatus st = imu.source->read(s, args.timeout_s);
+      const hal::ReadStatus st = imu->read(s, args.timeout_s);
       if (st == hal::ReadStatus::kEndOfStream) break;
       if (st == hal::ReadStatus::kTimeout) {
         throw std::runtime_error("no sample for " + numberText(args.timeout_s) + " s (--timeout) on " +
-                                 imu.source->identity());
+                                 imu->identity());
       }
       writer.write(s);
       ++n;
@@ -166,7 +136,7 @@ void record(const ImuArgs& args) {
     std::remove(args.out.c_str());
     throw;
   }
-  const hal::ImuIntegrity i = imu.source->integrity();
+  const hal::ImuIntegrity i = imu->integrity();
   std::cerr << "nfbench imu: recorded " << n << " samples to " << args.out << " (dropped " << i.dropped_samples
             << ", incomplete " << i.incomplete_samples << ", crc errors " << i.crc_errors << ")\n";
 }

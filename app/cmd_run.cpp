@@ -97,8 +97,7 @@ void run(const RunArgs& args) {
 
   bench::SessionOptions session_options;
   session_options.record_bus_log = args.bus_log;
-  const bool simulated = args.sim || (plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
-                                      plan.devices.imu.kind == bench::ImuKind::kSimulated);
+  const bool simulated = bench::runsSimulated(plan, args.sim);
   const std::size_t plan_trials = bench::planTrials(plan).size();
   for (const std::string& text : args.sim_faults) {
     const bench::SimFault f = bench::parseSimFault(text);

@@ -4,17 +4,12 @@
 #include <pthread.h>
 #include <signal.h>
 
-#include <atomic>
 #include <iostream>
-#include <optional>
-#include <thread>
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/device_factory.h"
 #include "nf/hal/device_url.h"
-#include "nf/hal/modbus/register_profile.h"
-#include "nf/hal/modbus/sim_turntable_server.h"
-#include "nf/hal/sim/sim_world.h"
 
 namespace nf::app {
 namespace {
@@ -29,11 +24,9 @@ struct SimTurntableArgs {
 
 void run(const SimTurntableArgs& args) {
   requireRange("--speed", args.speed, 1e-3, 1e4);
-  const hal::modbus::RegisterProfile profile = args.profile.empty() ? hal::modbus::RegisterProfile::defaults()
-                                                                    : hal::modbus::RegisterProfile::load(args.profile);
+  bench::TurntableConfig table;
+  table.profile = args.profile;
   const hal::HostPort listen = hal::parseHostPort(args.listen, hal::UrlUse::kListen);
-  const std::string& host = listen.host;
-  const int port = listen.port;
 
   // Block the stop signals in every thread (the server and pacer inherit the mask) and take them
   // synchronously below, so shutdown runs in ordinary code, not in a handler.
@@ -43,26 +36,24 @@ void run(const SimTurntableArgs& args) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  hal::sim::SimWorld world(hal::sim::SimWorldConfig::reference(args.seed));
-  std::optional<hal::modbus::SimTurntableServer> server;
+  // The turntable alone: the rig's pacer thread stands in for the IMU emulator and advances the
+  // world's clock at --speed.
+  bench::SimulatedRigConfig rig;
+  rig.seed = args.seed;
+  rig.speed = args.speed;
+  rig.listen_host = listen.host;
+  rig.listen_port = listen.port;
+  rig.rtu = args.rtu;
+  rig.register_profile = bench::loadRegisterProfile(table, bench::TurntableUse::kPanel);
+  rig.imu = false;
+  bench::SimulatedRig simulated(rig);
   if (args.rtu) {
-    server.emplace(hal::modbus::SimTurntableServer::RtuTag{}, world, profile);
-    std::cout << "listening on " << server->url() << std::endl;
+    std::cout << "listening on " << simulated.serverUrl() << std::endl;
   } else {
-    server.emplace(world, profile, host, port);
-    std::cout << "listening on " << server->host() << ":" << server->port() << std::endl;
+    std::cout << "listening on " << simulated.serverHost() << ":" << simulated.serverPort() << std::endl;
   }
-
-  std::atomic<bool> running{true};
-  world.setSpeed(args.speed);
-  std::thread pacer([&] {
-    while (running) world.nextSample();
-  });
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
-  running = false;
-  pacer.join();
-  server.reset();
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// nfbench turntable: jog a turntable from the shell over Modbus (the libmodbus driver).
+// nfbench turntable: jog a turntable from the shell over Modbus (the libmodbus driver, opened by
+// the device factory for the jog use).
 // It is a jog tool: it leaves the table doing what it was told when it exits (no stop on close,
 // watchdog left as the device has it); `nfbench turntable ... stop` stops it.
 #include <chrono>
@@ -11,8 +12,8 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/device_factory.h"
 #include "nf/estimation/units.h"
-#include "nf/hal/modbus/modbus_turntable.h"
 
 namespace nf::app {
 namespace {
@@ -29,17 +30,15 @@ struct TurntableArgs {
 constexpr double kDegPerRad = units::kDegPerRad;
 constexpr auto kWaitPoll = std::chrono::milliseconds(50);
 
-std::unique_ptr<hal::modbus::ModbusTurntable> open(const TurntableArgs& args) {
+std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {
   if (args.connect.empty()) throw std::runtime_error("--connect URL is required");
   requireRange("--timeout-ms", args.timeout_ms, 1, 60000);
-  hal::modbus::ModbusTurntableOptions options;
-  options.response_timeout = std::chrono::milliseconds(args.timeout_ms);
-  options.connect_timeout = std::chrono::milliseconds(args.timeout_ms);
-  options.stop_on_close = false;
-  options.reconnect_attempts = 1;
-  const hal::modbus::RegisterProfile profile = args.profile.empty() ? hal::modbus::RegisterProfile::defaults()
-                                                                    : hal::modbus::RegisterProfile::load(args.profile);
-  auto table = std::make_unique<hal::modbus::ModbusTurntable>(args.connect, profile, options);
+  bench::TurntableConfig config;
+  config.kind = bench::TurntableKind::kModbus;
+  config.url = args.connect;
+  config.profile = args.profile;
+  config.response_timeout_ms = args.timeout_ms;
+  auto table = bench::openTurntable(config, bench::TurntableUse::kJog);
   table->connect();
   return table;
 }
@@ -50,7 +49,7 @@ void printStatus(const hal::TurntableStatus& s) {
             << static_cast<unsigned>(s.fault) << "," << s.encoder_counts << "," << s.command_ack << "\n";
 }
 
-void waitInPosition(hal::modbus::ModbusTurntable& table, double timeout_s) {
+void waitInPosition(hal::Turntable& table, double timeout_s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   // The first status may still show the previous in_position: wait for an ack-ed, settled move.
   while (true) {

@@ -12,8 +12,9 @@ nf_add_library(bench
     src/campaign_report.cpp
   DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
 
-# The device sessions (simulated pair through the real protocol stacks, or the lab's devices): a
-# separate target so the rest of bench/ builds and tests without the device drivers.
+# The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
+# campaign's device sessions on it: a separate target so the rest of bench/ builds and tests
+# without the device drivers.
 nf_add_library(bench_devices
-  SOURCES src/device_session.cpp
+  SOURCES src/device_factory.cpp src/device_session.cpp
   DEPS nf::bench nf::hal_modbus_sim nf::hal_can_sim)

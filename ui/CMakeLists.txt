@@ -5,6 +5,10 @@ nf_add_library(ui
   SOURCES
     include/nf/ui/bench_worker.h
     src/bench_worker.cpp
+    include/nf/ui/turntable_controller.h
+    src/turntable_controller.cpp
+    include/nf/ui/imu_monitor.h
+    src/imu_monitor.cpp
     include/nf/ui/hardware_panel.h
     src/hardware_panel.cpp
     include/nf/ui/campaign_panel.h

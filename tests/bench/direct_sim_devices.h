@@ -38,6 +38,10 @@ class DirectSimTurntable : public hal::Turntable {
   void clearFault() override {
     world_.withTable([](hal::sim::TableModel& t) { t.clearFault(); });
   }
+  void home() override {
+    ++commands;
+    if (!world_.withTable([](hal::sim::TableModel& t) { return t.home(); })) refuse("home");
+  }
   void setAccelLimit(double a) override {
     world_.withTable([&](hal::sim::TableModel& t) { return t.setAccelLimit(a); });
   }

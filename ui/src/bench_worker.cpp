@@ -186,9 +186,7 @@ void BenchWorker::run(const CampaignJob& job) {
     db::Store store = db::Store::open(job.db_path);
     GuardedSession session(*this, bench::openDeviceSession(job.plan, params, job.plan_dir, job.force_simulated));
     // Real devices run at wall speed (100 Hz): every sample is displayed; so is a paced simulation.
-    const bool simulated =
-        job.force_simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
-                                job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
+    const bool simulated = bench::runsSimulated(job.plan, job.force_simulated);
     const bool keep_all = !simulated || job.plan.devices.simulation.speed > 0.0;
     bench::RunOptions options;
     options.resume = job.resume;

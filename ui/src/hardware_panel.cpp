@@ -8,7 +8,6 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
-#include <QMetaType>
 #include <QPushButton>
 #include <QSpinBox>
 #include <QStackedWidget>
@@ -17,322 +16,16 @@
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrent>
 
-#include <cmath>
 #include <exception>
 
-#include <sys/socket.h>
-
-#include <cerrno>
-#include <cstring>
-
-#include "nf/hal/can/can_imu_source.h"
-#include "nf/hal/can/candump.h"
-#include "nf/hal/can/frame_io.h"
-#include "nf/hal/can/sim_imu.h"
-#include "nf/hal/can/slcan.h"
 #include "nf/hal/device_url.h"
-#include "nf/hal/hal_error.h"
-#include "nf/hal/ignored_errors.h"
-#include "nf/hal/modbus/modbus_turntable.h"
-#include "nf/hal/modbus/register_profile.h"
-#include "nf/hal/modbus/sim_turntable_server.h"
-#include "nf/hal/sim/sim_world.h"
 
 namespace nf::ui {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegPerRad = 180.0 / kPi;
-/// Status poll period: fast enough to watch a move, slow enough to leave the bus to a campaign.
-constexpr int kPollPeriodMs = 200;
-/// The simulated table's world runs at wall time, so the jog controls behave like the lab's table.
-constexpr double kSimulatedSpeed = 1.0;
-constexpr std::uint64_t kSimulatedSeed = 1;
-
-QString flagNames(quint16 flags) {
-  namespace b = hal::status_bit;
-  QStringList names;
-  const std::pair<std::uint16_t, const char*> bits[] = {
-      {b::kReady, "ready"},    {b::kMoving, "moving"}, {b::kInPosition, "in-position"},
-      {b::kAtRate, "at-rate"}, {b::kFault, "fault"},   {b::kEstop, "estop"},
-      {b::kHomed, "homed"}};
-  for (const auto& [bit, name] : bits) {
-    if ((flags & bit) != 0) names << name;
-  }
-  return names.isEmpty() ? QStringLiteral("-") : names.join(' ');
-}
-
-int registerTypes() {
-  qRegisterMetaType<TurntableEndpoint>("nf::ui::TurntableEndpoint");
-  qRegisterMetaType<TableStatusInfo>("nf::ui::TableStatusInfo");
-  return 0;
-}
+/// How often the IMU snapshot is shown.
+constexpr int kImuRefreshMs = 200;
 }  // namespace
-
-QString TurntableEndpoint::url() const {
-  hal::ModbusUrl u;
-  if (kind == Kind::kRtu) {
-    u.transport = hal::ModbusUrl::Transport::kRtu;
-    u.device = device.toStdString();
-    u.baud = baud;
-    u.parity = parity.toLatin1();
-  } else {
-    u.host = host.toStdString();
-    u.port = port;
-  }
-  u.unit = unit;
-  return QString::fromStdString(u.toString());
-}
-
-// ---------------------------------------------------------------------------------------------
-
-TurntableController::TurntableController(QObject* parent) : QObject(parent) {
-  static const int registered = registerTypes();
-  (void)registered;
-}
-
-TurntableController::~TurntableController() {
-  teardown();
-}
-
-bool TurntableController::emergencyStop() {
-  std::shared_ptr<hal::Turntable> table;
-  {
-    std::lock_guard<std::mutex> lock(table_mutex_);
-    table = table_;
-  }
-  if (!table) return false;
-  try {
-    table->emergencyStop();
-  } catch (const std::exception& e) {
-    emit error(QString("emergency stop: %1").arg(e.what()));
-  }
-  return true;
-}
-
-void TurntableController::teardown() {
-  if (poll_timer_ != nullptr) poll_timer_->stop();
-  std::shared_ptr<hal::Turntable> table;
-  {
-    std::lock_guard<std::mutex> lock(table_mutex_);
-    table.swap(table_);
-  }
-  if (table) {
-    try {
-      table->disconnect();  // sends stop first: a table left spinning is a hazard
-    } catch (const std::exception& e) {
-      // The panel is closing the table; its watchdog stops it if the stop could not be sent.
-      hal::noteIgnoredError("hardware panel: turntable disconnect", e.what());
-    }
-  }
-  table.reset();
-  server_.reset();
-  pacing_.store(false);
-  if (pacer_.joinable()) pacer_.join();
-  world_.reset();
-}
-
-void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
-  teardown();
-  try {
-    const hal::modbus::RegisterProfile profile =
-        endpoint.profile_file.isEmpty() ? hal::modbus::RegisterProfile::defaults()
-                                        : hal::modbus::RegisterProfile::load(endpoint.profile_file.toStdString());
-    std::string url = endpoint.url().toStdString();
-    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) {
-      // As `nfbench sim-turntable` does: the world's clock paced to wall time by a thread standing
-      // in for the IMU, served over Modbus TCP on loopback, so the panel holds a real conversation.
-      world_ = std::make_unique<hal::sim::SimWorld>(hal::sim::SimWorldConfig::reference(kSimulatedSeed));
-      world_->setSpeed(kSimulatedSpeed);
-      server_ = std::make_unique<hal::modbus::SimTurntableServer>(*world_, profile, "127.0.0.1", 0);
-      pacing_.store(true);
-      pacer_ = std::thread([this] {
-        while (pacing_.load()) world_->nextSample();
-      });
-      url = "tcp://127.0.0.1:" + std::to_string(server_->port());
-    }
-    auto table = std::make_shared<hal::modbus::ModbusTurntable>(url, profile);
-    table->connect();
-    {
-      std::lock_guard<std::mutex> lock(table_mutex_);
-      table_ = table;
-    }
-    if (poll_timer_ == nullptr) {
-      poll_timer_ = new QTimer(this);
-      connect(poll_timer_, &QTimer::timeout, this, &TurntableController::poll);
-    }
-    poll_timer_->start(kPollPeriodMs);
-    QString identity = QString::fromStdString(table->identity());
-    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) identity = "simulated table, " + identity;
-    emit connectionChanged(true, identity);
-    poll();
-  } catch (const std::exception& e) {
-    teardown();
-    emit connectionChanged(false, QString());
-    emit error(QString("connect: %1").arg(e.what()));
-  }
-}
-
-void TurntableController::disconnectTable() {
-  teardown();
-  emit connectionChanged(false, QString());
-}
-
-template <typename F>
-void TurntableController::command(const char* what, F&& f) {
-  std::shared_ptr<hal::Turntable> table;
-  {
-    std::lock_guard<std::mutex> lock(table_mutex_);
-    table = table_;
-  }
-  if (!table) {
-    emit error(QString("%1: not connected").arg(what));
-    return;
-  }
-  try {
-    f(*table);
-  } catch (const std::exception& e) {
-    emit error(QString("%1: %2").arg(what, e.what()));
-  }
-}
-
-void TurntableController::moveTo(double angle_deg) {
-  command("move",
-          [&](hal::Turntable& t) { t.moveTo(std::fmod(std::fmod(angle_deg, 360.0) + 360.0, 360.0) / kDegPerRad); });
-  poll();
-}
-void TurntableController::runAtRate(double rate_deg_s) {
-  command("run", [&](hal::Turntable& t) { t.runAtRate(rate_deg_s / kDegPerRad); });
-  poll();
-}
-void TurntableController::stop() {
-  command("stop", [](hal::Turntable& t) { t.stop(); });
-  poll();
-}
-void TurntableController::clearFault() {
-  command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
-  poll();
-}
-
-void TurntableController::poll() {
-  command("status", [&](hal::Turntable& t) {
-    const hal::TurntableStatus s = t.status();
-    TableStatusInfo info;
-    info.angle_deg = s.position * kDegPerRad;
-    info.rate_deg_s = s.rate * kDegPerRad;
-    info.flags = s.flags;
-    info.fault = QString::fromLatin1(hal::toString(s.fault));
-    info.flag_names = flagNames(s.flags);
-    emit status(info);
-  });
-}
-
-// ---------------------------------------------------------------------------------------------
-
-struct ImuMonitor::Devices {
-  // The simulated IMU: its own world at wall speed, real CAN frames over a socketpair.
-  std::unique_ptr<hal::sim::SimWorld> world;
-  std::unique_ptr<hal::can::FdFrameIo> tx;
-  std::unique_ptr<hal::can::SimImu> sim_imu;
-  std::unique_ptr<hal::can::FrameIo> io;
-  std::unique_ptr<hal::can::CanImuSource> imu;
-};
-
-ImuMonitor::ImuMonitor() = default;
-ImuMonitor::~ImuMonitor() {
-  close();
-}
-
-void ImuMonitor::open(const ImuEndpoint& e) {
-  close();
-  auto d = std::make_unique<Devices>();
-  QString identity;
-  switch (e.kind) {
-    case ImuEndpoint::Kind::kSimulated: {
-      int fds[2];
-      if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
-        throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
-      }
-      hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(kSimulatedSeed);
-      c.speed = kSimulatedSpeed;
-      d->world = std::make_unique<hal::sim::SimWorld>(c);
-      d->tx = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
-      d->io = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
-      hal::can::SimImuConfig imu_config;
-      imu_config.sample_rate = c.sample_rate;
-      d->sim_imu = std::make_unique<hal::can::SimImu>(*d->tx, hal::can::SimImu::fromWorld(*d->world), imu_config);
-      identity = "simulated IMU (CAN frames over a socketpair)";
-      break;
-    }
-    case ImuEndpoint::Kind::kSocketCan:
-      d->io = hal::can::openSocketCan(e.interface);
-      identity = QString::fromStdString("SocketCAN " + e.interface);
-      break;
-    case ImuEndpoint::Kind::kSlcan:
-      d->io = hal::can::openSlcan(e.port);
-      identity = QString::fromStdString("SLCAN " + e.port);
-      break;
-    case ImuEndpoint::Kind::kCandump:
-      d->io = std::make_unique<hal::can::CandumpReplayIo>(e.file);
-      identity = QString::fromStdString("candump replay " + e.file);
-      break;
-  }
-  d->imu = std::make_unique<hal::can::CanImuSource>(*d->io, e.sample_rate_hz);
-  if (d->sim_imu) d->sim_imu->start();
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    snapshot_ = ImuSnapshot{};
-    snapshot_.open = true;
-    snapshot_.identity = identity;
-  }
-  devices_ = std::move(d);
-  running_.store(true);
-  hal::ImuSource* imu = devices_->imu.get();
-  reader_ = std::thread([this, imu] {
-    constexpr double kReadTimeoutS = 0.2;  // lets close() end the loop promptly
-    constexpr double kDegPerRadLocal = 180.0 / 3.14159265358979323846;
-    while (running_.load()) {
-      est::ImuSample sample;
-      try {
-        const hal::ReadStatus status = imu->read(sample, kReadTimeoutS);
-        std::lock_guard<std::mutex> lock(mutex_);
-        snapshot_.integrity = imu->integrity();
-        if (status == hal::ReadStatus::kEndOfStream) {
-          snapshot_.ended = true;
-          break;
-        }
-        if (status == hal::ReadStatus::kSample && sample.dt > 0) {
-          snapshot_.t_s = sample.t;
-          for (int i = 0; i < 3; ++i) {
-            snapshot_.gyro_deg_s[i] = sample.dtheta[i] / sample.dt * kDegPerRadLocal;
-            snapshot_.acc_m_s2[i] = sample.dv[i] / sample.dt;
-          }
-        }
-      } catch (const std::exception& ex) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        snapshot_.error = QString::fromStdString(ex.what());
-        break;
-      }
-    }
-  });
-}
-
-void ImuMonitor::close() {
-  running_.store(false);
-  if (devices_ && devices_->sim_imu) devices_->sim_imu->stop();
-  if (devices_ && devices_->io) devices_->io->interrupt();
-  if (reader_.joinable()) reader_.join();
-  devices_.reset();
-  std::lock_guard<std::mutex> lock(mutex_);
-  snapshot_.open = false;
-}
-
-ImuSnapshot ImuMonitor::snapshot() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return snapshot_;
-}
-
-// ---------------------------------------------------------------------------------------------
 
 HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(parent) {
   thread_ = new QThread(this);
@@ -427,7 +120,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_label_->setWordWrap(true);
   imu_form->addRow("Integrity", imu_label_);
   imu_timer_ = new QTimer(this);
-  imu_timer_->setInterval(kPollPeriodMs);
+  imu_timer_->setInterval(kImuRefreshMs);
+  imu_ = new ImuMonitor(this);
+  connect(imu_, &ImuMonitor::openFailed, this, &HardwarePanel::onImuOpenFailed);
   connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
   connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
   auto update_imu_fields = [this] {
@@ -532,12 +227,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
 }
 
 void HardwarePanel::onImuConnectClicked() {
-  if (imu_ && imu_->snapshot().open) {
-    imu_timer_->stop();
+  if (imu_->isActive()) {
     imu_->close();
-    imu_connect_button_->setText("Connect IMU");
-    imu_live_label_->setText("not connected");
-    imu_kind_->setEnabled(true);
+    showImuIdle("not connected");
     return;
   }
   ImuEndpoint e;
@@ -545,23 +237,30 @@ void HardwarePanel::onImuConnectClicked() {
   e.interface = imu_interface_->text().trimmed().toStdString();
   e.port = imu_port_->text().trimmed().toStdString();
   e.file = imu_file_->text().trimmed().toStdString();
-  if (!imu_) imu_ = std::make_unique<ImuMonitor>();
-  try {
-    // Opening is quick (a socket, a serial port or a file); the reads run on the monitor's thread.
-    imu_->open(e);
-  } catch (const std::exception& ex) {
-    imu_live_label_->setText(QString("cannot open: %1").arg(ex.what()));
-    return;
-  }
+  // Opened on the monitor's thread (a serial port or a TCP adapter may take a while); a failure
+  // comes back as openFailed.
+  imu_->open(e);
+  imu_live_label_->setText("connecting...");
   imu_connect_button_->setText("Disconnect IMU");
   imu_kind_->setEnabled(false);
   imu_timer_->start();
-  refreshImu();
+}
+
+void HardwarePanel::onImuOpenFailed(const QString& message) {
+  imu_->close();
+  showImuIdle(QString("cannot open: %1").arg(message));
+}
+
+void HardwarePanel::showImuIdle(const QString& text) {
+  imu_timer_->stop();
+  imu_connect_button_->setText("Connect IMU");
+  imu_live_label_->setText(text);
+  imu_kind_->setEnabled(true);
 }
 
 void HardwarePanel::refreshImu() {
-  if (!imu_) return;
   const ImuSnapshot s = imu_->snapshot();
+  if (!s.open) return;  // still opening
   QString live = s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
                                   .arg(s.t_s, 0, 'f', 2)
                                   .arg(s.gyro_deg_s[0], 0, 'f', 4)
@@ -577,11 +276,11 @@ void HardwarePanel::refreshImu() {
 }
 
 ImuSnapshot HardwarePanel::imuSnapshot() const {
-  return imu_ ? imu_->snapshot() : ImuSnapshot{};
+  return imu_->snapshot();
 }
 
 HardwarePanel::~HardwarePanel() {
-  if (imu_) imu_->close();
+  imu_->close();
   // Disconnect on the controller's thread (it stops the table), then end the thread.
   QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::BlockingQueuedConnection);
   thread_->quit();

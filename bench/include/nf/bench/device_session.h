@@ -1,30 +1,18 @@
 #pragma once
 // Device sessions for the campaign runner, chosen by the plan's `devices` (simulated or real; no
-// #ifdef): the simulated pair runs through the real protocol stacks (a libmodbus server on
-// loopback, CAN frames over a socketpair), the real one talks to the lab's turntable and IMU.
+// #ifdef): the simulated pair is a fresh SimulatedRig per trial attempt, through the real protocol
+// stacks (a libmodbus server on loopback, CAN frames over a socketpair); the real one talks to the
+// lab's turntable and IMU. Both build their devices with the factory (device_factory.h).
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_factory.h"
 #include "nf/estimation/parameters.h"
 
 namespace nf::bench {
-
-/// Faults to inject into the simulated devices (integration tests of the runner, demos). Each
-/// applies to the first attempt of plan trial `trial_index`, at `at_s` seconds of IMU time after the
-/// trial's start.
-struct SimFault {
-  enum class Kind { kImuStall, kTurntableDrop, kEmergencyStop, kDriveFault };
-  Kind kind = Kind::kImuStall;
-  int trial_index = 0;
-  double at_s = 0.0;
-  double duration_s = 0.0;  ///< kImuStall: wall seconds without frames
-};
-/// Parses "imu-stall:TRIAL:AT_S:WALL_S", "turntable-drop:TRIAL:AT_S", "estop:TRIAL:AT_S",
-/// "drive-fault:TRIAL:AT_S"; throws ConfigError naming the part.
-SimFault parseSimFault(const std::string& text);
 
 struct SessionOptions {
   std::vector<SimFault> sim_faults;

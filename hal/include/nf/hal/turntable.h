@@ -87,6 +87,8 @@ class Turntable {
   /// Latches in the device until clearFault(). Safe to call from any thread.
   virtual void emergencyStop() = 0;
   virtual void clearFault() = 0;
+  /// Move to 0 and set the homed flag on arrival.
+  virtual void home() = 0;
   virtual void setAccelLimit(double accel_rad_s2) = 0;
 
   virtual TurntableStatus status() = 0;

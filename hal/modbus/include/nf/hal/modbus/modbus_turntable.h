@@ -76,7 +76,7 @@ class ModbusTurntable final : public Turntable {
   std::string identity() const override;
   std::uint64_t linkLosses() const override { return link_losses_.load(); }
 
-  void home();
+  void home() override;
   const RegisterProfile& profile() const { return profile_; }
   int unitId() const { return unit_id_; }
   /// Heartbeat writes that failed since construction, and the last failure's message.

@@ -1,0 +1,80 @@
+#pragma once
+// The hardware panel's IMU monitor: opens an IMU through the bench's device factory (the
+// simulated rig's IMU at wall speed, SocketCAN, SLCAN or a candump replay) and reads it on a
+// thread of its own; the GUI reads a snapshot. No device call, not even the open, is made on the
+// GUI thread.
+#include <QObject>
+#include <QString>
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "nf/hal/imu_source.h"
+
+namespace nf::bench {
+class ImuLink;
+class SimulatedRig;
+}  // namespace nf::bench
+
+namespace nf::ui {
+
+/// How to reach the IMU for the panel's own monitor (the campaign opens its IMU from the plan).
+struct ImuEndpoint {
+  enum class Kind { kSimulated, kSocketCan, kSlcan, kCandump };
+  Kind kind = Kind::kSimulated;
+  std::string interface = "can0";
+  std::string port;
+  std::string file;
+  double sample_rate_hz = 100.0;
+};
+
+/// What the IMU monitor saw so far (copied under its lock by the GUI's timer).
+struct ImuSnapshot {
+  bool open = false;
+  bool ended = false;  ///< end of stream (a replayed log is done)
+  QString error;       ///< last transport error, one line
+  QString identity;
+  hal::ImuIntegrity integrity;
+  double t_s = 0.0;
+  double gyro_deg_s[3] = {0, 0, 0};
+  double acc_m_s2[3] = {0, 0, 0};
+};
+
+/// Opens and reads the IMU on its own thread (every ImuSource call happens there) and keeps a
+/// snapshot; reports the open's outcome by signal.
+class ImuMonitor : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit ImuMonitor(QObject* parent = nullptr);
+  ~ImuMonitor() override;
+  /// Starts the reader thread, which opens the transport and reads; returns at once. The outcome
+  /// comes as opened() or openFailed() (one line).
+  void open(const ImuEndpoint& endpoint);
+  /// Stops the reader (waking a blocked read) and closes the devices; waits for at most the read
+  /// in flight, 0.2 s.
+  void close();
+  /// True between open() and close(), also after a failed open (close() clears it).
+  bool isActive() const { return reader_.joinable(); }
+  ImuSnapshot snapshot() const;
+
+ signals:
+  void opened(const QString& identity);
+  void openFailed(const QString& message);
+
+ private:
+  void readLoop(ImuEndpoint endpoint);
+
+  std::atomic<bool> running_{false};
+  std::thread reader_;
+  mutable std::mutex mutex_;  // guards snapshot_ and the pointers below
+  ImuSnapshot snapshot_;
+  std::unique_ptr<bench::SimulatedRig> rig_;
+  std::unique_ptr<bench::ImuLink> link_;
+  bench::ImuLink* reading_ = nullptr;  // what close() interrupts
+};
+
+}  // namespace nf::ui

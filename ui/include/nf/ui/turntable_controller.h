@@ -1,0 +1,85 @@
+#pragma once
+// The hardware panel's turntable: a QObject on its own QThread that opens the table through the
+// bench's device factory (a Modbus driver, or the simulated rig's table paced at wall time) and
+// makes every device call there, never on the GUI thread.
+#include <QObject>
+#include <QString>
+
+#include <memory>
+#include <mutex>
+
+#include "nf/hal/turntable.h"
+
+class QTimer;
+
+namespace nf::ui {
+
+/// How to reach the turntable.
+struct TurntableEndpoint {
+  enum class Kind { kSimulated, kTcp, kRtu };
+  Kind kind = Kind::kSimulated;
+  QString host = "127.0.0.1";
+  int port = 502;
+  QString device = "/dev/ttyUSB0";
+  int baud = 115200;
+  QChar parity = 'N';
+  int unit = 1;
+  QString profile_file;  ///< empty: the default register map
+  /// The Modbus URL for kTcp / kRtu (ModbusUrl syntax).
+  QString url() const;
+};
+
+/// A status poll, in the panel's units.
+struct TableStatusInfo {
+  double angle_deg = 0.0;
+  double rate_deg_s = 0.0;
+  quint16 flags = 0;
+  QString fault;
+  QString flag_names;  ///< "ready moving estop"
+};
+
+/// Owns the turntable (in simulation, the whole rig behind it) on its own QThread: every device
+/// call happens there, never on the GUI thread.
+class TurntableController : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit TurntableController(QObject* parent = nullptr);
+  ~TurntableController() override;
+  /// Any thread, never waits for a blocked poll (the driver's e-stop has its own channel).
+  /// Returns false when nothing is connected.
+  bool emergencyStop();
+
+ public slots:
+  void connectTable(const nf::ui::TurntableEndpoint& endpoint);
+  void disconnectTable();
+  void moveTo(double angle_deg);
+  void runAtRate(double rate_deg_s);
+  void stop();
+  void clearFault();
+  void poll();
+
+ signals:
+  void connectionChanged(bool connected, const QString& identity);
+  void status(const nf::ui::TableStatusInfo& info);
+  void error(const QString& message);
+
+ private:
+  template <typename F>
+  void command(const char* what, F&& f);
+  void teardown();
+
+  std::mutex table_mutex_;  // guards the pointer for emergencyStop from other threads
+  // A simulated table keeps its rig alive through this pointer (aliasing), so an e-stop still in
+  // flight on another thread never outlives the server it talks to.
+  std::shared_ptr<hal::Turntable> table_;
+  QTimer* poll_timer_ = nullptr;
+};
+
+/// "ready moving estop" for the status bits, "-" for none.
+QString flagNames(quint16 flags);
+
+}  // namespace nf::ui
+
+Q_DECLARE_METATYPE(nf::ui::TurntableEndpoint)
+Q_DECLARE_METATYPE(nf::ui::TableStatusInfo)

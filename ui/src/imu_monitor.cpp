@@ -1,0 +1,145 @@
+#include "nf/ui/imu_monitor.h"
+
+#include <exception>
+
+#include "nf/bench/device_factory.h"
+
+namespace nf::ui {
+
+namespace {
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+/// Lets close() end the loop promptly even where the transport cannot be interrupted.
+constexpr double kReadTimeoutS = 0.2;
+/// The simulated IMU's world runs at wall time, like the lab's IMU.
+constexpr double kSimulatedSpeed = 1.0;
+constexpr std::uint64_t kSimulatedSeed = 1;
+/// The panel has no bit-rate field; it opens an SLCAN adapter at the driver's default rate.
+constexpr int kSlcanBitrate = 500000;
+}  // namespace
+
+ImuMonitor::ImuMonitor(QObject* parent) : QObject(parent) {}
+
+ImuMonitor::~ImuMonitor() {
+  close();
+}
+
+void ImuMonitor::open(const ImuEndpoint& endpoint) {
+  close();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    snapshot_ = ImuSnapshot{};
+  }
+  running_.store(true);
+  reader_ = std::thread([this, endpoint] { readLoop(endpoint); });
+}
+
+void ImuMonitor::readLoop(ImuEndpoint e) {
+  QString identity;
+  std::unique_ptr<bench::SimulatedRig> rig;
+  std::unique_ptr<bench::ImuLink> link;
+  bench::ImuLink* imu = nullptr;
+  try {
+    if (e.kind == ImuEndpoint::Kind::kSimulated) {
+      // Its own world at wall speed, real CAN frames over a socketpair; no table to serve.
+      bench::SimulatedRigConfig c;
+      c.seed = kSimulatedSeed;
+      c.speed = kSimulatedSpeed;
+      c.sample_rate_hz = e.sample_rate_hz;
+      c.serve_turntable = false;
+      rig = std::make_unique<bench::SimulatedRig>(c);
+      imu = &rig->imu();
+      identity = "simulated IMU (CAN frames over a socketpair)";
+    } else {
+      bench::ImuConfig c;
+      c.sample_rate_hz = e.sample_rate_hz;
+      switch (e.kind) {
+        case ImuEndpoint::Kind::kSocketCan:
+          c.kind = bench::ImuKind::kSocketCan;
+          c.interface = e.interface;
+          identity = QString::fromStdString("SocketCAN " + e.interface);
+          break;
+        case ImuEndpoint::Kind::kSlcan:
+          c.kind = bench::ImuKind::kSlcan;
+          c.port = e.port;
+          c.bitrate = kSlcanBitrate;
+          identity = QString::fromStdString("SLCAN " + e.port);
+          break;
+        case ImuEndpoint::Kind::kCandump:
+          c.kind = bench::ImuKind::kCandump;
+          c.file = e.file;
+          identity = QString::fromStdString("candump replay " + e.file);
+          break;
+        case ImuEndpoint::Kind::kSimulated:
+          break;  // the rig above
+      }
+      link = bench::openImu(c);
+      imu = link.get();
+    }
+  } catch (const std::exception& ex) {
+    const QString message = QString::fromStdString(ex.what());
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      snapshot_.error = message;
+    }
+    emit openFailed(message);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    snapshot_.open = true;
+    snapshot_.identity = identity;
+    rig_ = std::move(rig);
+    link_ = std::move(link);
+    reading_ = imu;
+  }
+  emit opened(identity);
+  while (running_.load()) {
+    est::ImuSample sample;
+    try {
+      const hal::ReadStatus status = imu->read(sample, kReadTimeoutS);
+      std::lock_guard<std::mutex> lock(mutex_);
+      snapshot_.integrity = imu->integrity();
+      if (status == hal::ReadStatus::kEndOfStream) {
+        snapshot_.ended = true;
+        break;
+      }
+      if (status == hal::ReadStatus::kSample && sample.dt > 0) {
+        snapshot_.t_s = sample.t;
+        for (int i = 0; i < 3; ++i) {
+          snapshot_.gyro_deg_s[i] = sample.dtheta[i] / sample.dt * kDegPerRad;
+          snapshot_.acc_m_s2[i] = sample.dv[i] / sample.dt;
+        }
+      }
+    } catch (const std::exception& ex) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      snapshot_.error = QString::fromStdString(ex.what());
+      break;
+    }
+  }
+}
+
+void ImuMonitor::close() {
+  running_.store(false);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (reading_ != nullptr) reading_->interrupt();
+  }
+  if (reader_.joinable()) reader_.join();
+  std::unique_ptr<bench::SimulatedRig> rig;
+  std::unique_ptr<bench::ImuLink> link;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reading_ = nullptr;
+    rig = std::move(rig_);
+    link = std::move(link_);
+    snapshot_.open = false;
+  }
+  // Destroyed outside the lock: the rig joins its emulator thread.
+}
+
+ImuSnapshot ImuMonitor::snapshot() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return snapshot_;
+}
+
+}  // namespace nf::ui

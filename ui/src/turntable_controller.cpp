@@ -1,0 +1,206 @@
+#include "nf/ui/turntable_controller.h"
+
+#include <QMetaType>
+#include <QStringList>
+#include <QTimer>
+
+#include <cmath>
+#include <exception>
+#include <utility>
+
+#include "nf/bench/device_factory.h"
+#include "nf/hal/device_url.h"
+#include "nf/hal/ignored_errors.h"
+
+namespace nf::ui {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegPerRad = 180.0 / kPi;
+/// Status poll period: fast enough to watch a move, slow enough to leave the bus to a campaign.
+constexpr int kPollPeriodMs = 200;
+/// The simulated table's world runs at wall time, so the jog controls behave like the lab's table.
+constexpr double kSimulatedSpeed = 1.0;
+constexpr std::uint64_t kSimulatedSeed = 1;
+
+int registerTypes() {
+  qRegisterMetaType<TurntableEndpoint>("nf::ui::TurntableEndpoint");
+  qRegisterMetaType<TableStatusInfo>("nf::ui::TableStatusInfo");
+  return 0;
+}
+}  // namespace
+
+QString flagNames(quint16 flags) {
+  namespace b = hal::status_bit;
+  QStringList names;
+  const std::pair<std::uint16_t, const char*> bits[] = {
+      {b::kReady, "ready"},    {b::kMoving, "moving"}, {b::kInPosition, "in-position"},
+      {b::kAtRate, "at-rate"}, {b::kFault, "fault"},   {b::kEstop, "estop"},
+      {b::kHomed, "homed"}};
+  for (const auto& [bit, name] : bits) {
+    if ((flags & bit) != 0) names << name;
+  }
+  return names.isEmpty() ? QStringLiteral("-") : names.join(' ');
+}
+
+QString TurntableEndpoint::url() const {
+  hal::ModbusUrl u;
+  if (kind == Kind::kRtu) {
+    u.transport = hal::ModbusUrl::Transport::kRtu;
+    u.device = device.toStdString();
+    u.baud = baud;
+    u.parity = parity.toLatin1();
+  } else {
+    u.host = host.toStdString();
+    u.port = port;
+  }
+  u.unit = unit;
+  return QString::fromStdString(u.toString());
+}
+
+TurntableController::TurntableController(QObject* parent) : QObject(parent) {
+  static const int registered = registerTypes();
+  (void)registered;
+}
+
+TurntableController::~TurntableController() {
+  teardown();
+}
+
+bool TurntableController::emergencyStop() {
+  std::shared_ptr<hal::Turntable> table;
+  {
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    table = table_;
+  }
+  if (!table) return false;
+  try {
+    table->emergencyStop();
+  } catch (const std::exception& e) {
+    emit error(QString("emergency stop: %1").arg(e.what()));
+  }
+  return true;
+}
+
+void TurntableController::teardown() {
+  if (poll_timer_ != nullptr) poll_timer_->stop();
+  std::shared_ptr<hal::Turntable> table;
+  {
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    table.swap(table_);
+  }
+  if (table) {
+    try {
+      table->disconnect();  // sends stop first: a table left spinning is a hazard
+    } catch (const std::exception& e) {
+      // The panel is closing the table; its watchdog stops it if the stop could not be sent.
+      hal::noteIgnoredError("hardware panel: turntable disconnect", e.what());
+    }
+  }
+  // The last owner tears down the driver (and a simulated rig: server, pacer, world, in order).
+  table.reset();
+}
+
+void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
+  teardown();
+  try {
+    bench::TurntableConfig config;
+    config.kind = bench::TurntableKind::kModbus;
+    config.url = endpoint.url().toStdString();
+    config.profile = endpoint.profile_file.toStdString();
+    std::shared_ptr<hal::Turntable> table;
+    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) {
+      // As `nfbench sim-turntable` does: the world's clock paced to wall time by the rig's pacer,
+      // served over Modbus TCP on loopback, so the panel holds a real conversation.
+      bench::SimulatedRigConfig rig;
+      rig.seed = kSimulatedSeed;
+      rig.speed = kSimulatedSpeed;
+      rig.register_profile = bench::loadRegisterProfile(config, bench::TurntableUse::kPanel);
+      rig.driver = bench::TurntableUse::kPanel;
+      rig.imu = false;
+      auto simulated = std::make_shared<bench::SimulatedRig>(rig);  // connects the driver
+      table = std::shared_ptr<hal::Turntable>(simulated, &simulated->turntable());
+    } else {
+      table = bench::openTurntable(config, bench::TurntableUse::kPanel);
+      table->connect();
+    }
+    {
+      std::lock_guard<std::mutex> lock(table_mutex_);
+      table_ = table;
+    }
+    if (poll_timer_ == nullptr) {
+      poll_timer_ = new QTimer(this);
+      connect(poll_timer_, &QTimer::timeout, this, &TurntableController::poll);
+    }
+    poll_timer_->start(kPollPeriodMs);
+    QString identity = QString::fromStdString(table->identity());
+    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) identity = "simulated table, " + identity;
+    emit connectionChanged(true, identity);
+    poll();
+  } catch (const std::exception& e) {
+    teardown();
+    emit connectionChanged(false, QString());
+    emit error(QString("connect: %1").arg(e.what()));
+  }
+}
+
+void TurntableController::disconnectTable() {
+  teardown();
+  emit connectionChanged(false, QString());
+}
+
+template <typename F>
+void TurntableController::command(const char* what, F&& f) {
+  std::shared_ptr<hal::Turntable> table;
+  {
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    table = table_;
+  }
+  if (!table) {
+    emit error(QString("%1: not connected").arg(what));
+    return;
+  }
+  try {
+    f(*table);
+  } catch (const std::exception& e) {
+    emit error(QString("%1: %2").arg(what, e.what()));
+  }
+}
+
+void TurntableController::moveTo(double angle_deg) {
+  command("move",
+          [&](hal::Turntable& t) { t.moveTo(std::fmod(std::fmod(angle_deg, 360.0) + 360.0, 360.0) / kDegPerRad); });
+  poll();
+}
+void TurntableController::runAtRate(double rate_deg_s) {
+  command("run", [&](hal::Turntable& t) { t.runAtRate(rate_deg_s / kDegPerRad); });
+  poll();
+}
+void TurntableController::stop() {
+  command("stop", [](hal::Turntable& t) { t.stop(); });
+  poll();
+}
+void TurntableController::clearFault() {
+  command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
+  poll();
+}
+
+void TurntableController::clearFault() {
+  command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
+  poll();
+}
+
+void TurntableController::poll() {
+  command("status", [&](hal::Turntable& t) {
+    const hal::TurntableStatus s = t.status();
+    TableStatusInfo info;
+    info.angle_deg = s.position * kDegPerRad;
+    info.rate_deg_s = s.rate * kDegPerRad;
+    info.flags = s.flags;
+    info.fault = QString::fromLatin1(hal::toString(s.fault));
+    info.flag_names = flagNames(s.flags);
+    emit status(info);
+  });
+}
+
+}  // namespace nf::ui
