@@ -14,7 +14,9 @@ nf_add_library(bench
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
 # campaign's device sessions on it: a separate target so the rest of bench/ builds and tests
-# without the device drivers.
+# without the device drivers. The drivers and simulators are private: a user of the factory (the
+# GUI) does not even get their include paths, so including a driver header there fails to build.
 nf_add_library(bench_devices
   SOURCES src/device_factory.cpp src/device_session.cpp
-  DEPS nf::bench nf::hal_modbus_sim nf::hal_can_sim)
+  DEPS nf::bench
+  PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)

@@ -185,11 +185,6 @@ void TurntableController::clearFault() {
   poll();
 }
 
-void TurntableController::clearFault() {
-  command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
-  poll();
-}
-
 void TurntableController::poll() {
   command("status", [&](hal::Turntable& t) {
     const hal::TurntableStatus s = t.status();
