@@ -277,6 +277,30 @@ TEST_F(GuiTest, SimulatedImuMonitorCountsFramesAndSamples) {
   EXPECT_FALSE(hw->imuSnapshot().open);
 }
 
+TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  const QString missing = dir_.filePath("missing.log");
+  hw->imuSourceField()->setCurrentText("candump");
+  hw->imuFileField()->setText(missing);
+  hw->imuConnectButton()->click();
+  // The open runs on the monitor's thread; its failure comes back as a queued signal.
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuLiveLabel()->text().startsWith("cannot open: "), 10000);
+  EXPECT_EQ(hw->imuLiveLabel()->text(),
+            "cannot open: cannot open candump log " + missing + ": No such file or directory");
+  EXPECT_EQ(hw->imuConnectButton()->text(), "Connect IMU");
+  EXPECT_TRUE(hw->imuSourceField()->isEnabled());
+  EXPECT_FALSE(hw->imuSnapshot().open);
+
+  hw->imuSourceField()->setCurrentText("simulated");
+  hw->imuConnectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 5, 10000);
+  EXPECT_TRUE(hw->imuSnapshot().error.isEmpty()) << hw->imuSnapshot().error.toStdString();
+  EXPECT_EQ(hw->imuConnectButton()->text(), "Disconnect IMU");
+  hw->imuConnectButton()->click();
+  EXPECT_FALSE(hw->imuSnapshot().open);
+}
+
 TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();

@@ -246,7 +246,8 @@ void HardwarePanel::onImuConnectClicked() {
   imu_timer_->start();
 }
 
-void HardwarePanel::onImuOpenFailed(const QString& message) {
+void HardwarePanel::onImuOpenFailed(int session, const QString& message) {
+  if (session != imu_->session()) return;  // an earlier open, already closed and replaced
   imu_->close();
   showImuIdle(QString("cannot open: %1").arg(message));
 }

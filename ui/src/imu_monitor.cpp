@@ -23,17 +23,19 @@ ImuMonitor::~ImuMonitor() {
   close();
 }
 
-void ImuMonitor::open(const ImuEndpoint& endpoint) {
+int ImuMonitor::open(const ImuEndpoint& endpoint) {
   close();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     snapshot_ = ImuSnapshot{};
   }
   running_.store(true);
-  reader_ = std::thread([this, endpoint] { readLoop(endpoint); });
+  const int session = ++session_;
+  reader_ = std::thread([this, endpoint, session] { readLoop(endpoint, session); });
+  return session;
 }
 
-void ImuMonitor::readLoop(ImuEndpoint e) {
+void ImuMonitor::readLoop(ImuEndpoint e, int session) {
   QString identity;
   std::unique_ptr<bench::SimulatedRig> rig;
   std::unique_ptr<bench::ImuLink> link;
@@ -81,7 +83,7 @@ void ImuMonitor::readLoop(ImuEndpoint e) {
       std::lock_guard<std::mutex> lock(mutex_);
       snapshot_.error = message;
     }
-    emit openFailed(message);
+    emit openFailed(session, message);
     return;
   }
   {
@@ -92,7 +94,7 @@ void ImuMonitor::readLoop(ImuEndpoint e) {
     link_ = std::move(link);
     reading_ = imu;
   }
-  emit opened(identity);
+  emit opened(session, identity);
   while (running_.load()) {
     est::ImuSample sample;
     try {

@@ -54,6 +54,9 @@ class HardwarePanel : public QWidget {
   QLabel* errorLabel() const { return error_label_; }
   QDoubleSpinBox* rateField() const { return rate_field_; }
   QPushButton* imuConnectButton() const { return imu_connect_button_; }
+  QComboBox* imuSourceField() const { return imu_kind_; }
+  QLineEdit* imuFileField() const { return imu_file_; }
+  QLabel* imuLiveLabel() const { return imu_live_label_; }
   /// The panel's IMU monitor state (nothing open: open == false).
   ImuSnapshot imuSnapshot() const;
 
@@ -68,7 +71,7 @@ class HardwarePanel : public QWidget {
   void onConnectionChanged(bool connected, const QString& identity);
   void onStatus(const TableStatusInfo& info);
   void onImuConnectClicked();
-  void onImuOpenFailed(const QString& message);
+  void onImuOpenFailed(int session, const QString& message);
   void showImuIdle(const QString& text);
   void refreshImu();
   /// Jog and clear-fault enabled only when they can act: connected, no campaign owning the table,

@@ -52,8 +52,10 @@ class ImuMonitor : public QObject {
   explicit ImuMonitor(QObject* parent = nullptr);
   ~ImuMonitor() override;
   /// Starts the reader thread, which opens the transport and reads; returns at once. The outcome
-  /// comes as opened() or openFailed() (one line).
-  void open(const ImuEndpoint& endpoint);
+  /// comes as opened() or openFailed() (one line), with the number open() returned.
+  int open(const ImuEndpoint& endpoint);
+  /// The number of the latest open(): a queued outcome of an earlier one is stale.
+  int session() const { return session_; }
   /// Stops the reader (waking a blocked read) and closes the devices; waits for at most the read
   /// in flight, 0.2 s.
   void close();
@@ -62,12 +64,13 @@ class ImuMonitor : public QObject {
   ImuSnapshot snapshot() const;
 
  signals:
-  void opened(const QString& identity);
-  void openFailed(const QString& message);
+  void opened(int session, const QString& identity);
+  void openFailed(int session, const QString& message);
 
  private:
-  void readLoop(ImuEndpoint endpoint);
+  void readLoop(ImuEndpoint endpoint, int session);
 
+  int session_ = 0;  // GUI thread only
   std::atomic<bool> running_{false};
   std::thread reader_;
   mutable std::mutex mutex_;  // guards snapshot_ and the pointers below
