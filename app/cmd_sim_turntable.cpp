@@ -26,6 +26,8 @@ void run(const SimTurntableArgs& args) {
   requireRange("--speed", args.speed, 1e-3, 1e4);
   bench::TurntableConfig table;
   table.profile = args.profile;
+  // The profile's own watchdog: only a campaign's trial writes the plan's.
+  const auto profile = bench::loadRegisterProfile(table, bench::TurntableUse::kJog);
   const hal::HostPort listen = hal::parseHostPort(args.listen, hal::UrlUse::kListen);
 
   // Block the stop signals in every thread (the server and pacer inherit the mask) and take them
@@ -44,7 +46,7 @@ void run(const SimTurntableArgs& args) {
   rig.listen_host = listen.host;
   rig.listen_port = listen.port;
   rig.rtu = args.rtu;
-  rig.register_profile = bench::loadRegisterProfile(table, bench::TurntableUse::kPanel);
+  rig.register_profile = profile;
   rig.imu = false;
   bench::SimulatedRig simulated(rig);
   if (args.rtu) {
