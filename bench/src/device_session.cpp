@@ -27,6 +27,28 @@ std::uint64_t trialSeed(std::uint64_t campaign_seed, int index, int attempt) {
   return z ^ (z >> 31);
 }
 
+}  // namespace
+
+SimulatedRigConfig simulatedRigConfig(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec,
+                                      int attempt) {
+  SimulatedRigConfig c;
+  c.site = params.site;
+  c.errors = params.imu;
+  c.sample_rate_hz = plan.devices.imu.sample_rate_hz;
+  c.table_heading_deg = plan.bench.table_heading_deg;
+  c.tilt_pitch_deg = plan.bench.tilt_pitch_deg;
+  c.tilt_roll_deg = plan.bench.tilt_roll_deg;
+  c.seed = trialSeed(plan.devices.simulation.seed, spec.index, attempt);
+  c.speed = plan.devices.simulation.speed;
+  const hal::ModbusUrl listen = hal::ModbusUrl::parse(plan.devices.turntable.url, hal::UrlUse::kListen);
+  c.listen_host = listen.host;
+  c.listen_port = listen.port;
+  c.turntable = plan.devices.turntable;
+  return c;
+}
+
+namespace {
+
 /// A fresh SimulatedRig per trial attempt, on the plan's bench, error model and devices.
 class SimulatedSession : public DeviceSession {
  public:
@@ -40,21 +62,9 @@ class SimulatedSession : public DeviceSession {
 
   void beginTrial(const TrialSpec& spec, int attempt) override {
     rig_.reset();
-    SimulatedRigConfig c;
-    c.site = params_.site;
-    c.errors = params_.imu;
-    c.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
-    c.table_heading_deg = plan_.bench.table_heading_deg;
-    c.tilt_pitch_deg = plan_.bench.tilt_pitch_deg;
-    c.tilt_roll_deg = plan_.bench.tilt_roll_deg;
-    c.seed = trialSeed(plan_.devices.simulation.seed, spec.index, attempt);
-    c.speed = plan_.devices.simulation.speed;
-    const hal::ModbusUrl listen = hal::ModbusUrl::parse(plan_.devices.turntable.url, hal::UrlUse::kListen);
-    c.listen_host = listen.host;
-    c.listen_port = listen.port;
+    SimulatedRigConfig c = simulatedRigConfig(plan_, params_, spec, attempt);
     c.register_profile = profile_;
     c.driver = TurntableUse::kTrial;
-    c.turntable = plan_.devices.turntable;
     c.imu_profile = imu_profile_;
     c.record_bus_log = options_.record_bus_log;
     for (const SimFault& f : options_.sim_faults) {

@@ -3,9 +3,10 @@
 // the operator believes it was applied. The test walks every leaf of the plan as the writer emits
 // it, so a field added later is covered without anyone remembering this file: it changes the leaf
 // to another valid value and requires that what a trial runs with changes — the trial list, the
-// trial's settings and filter parameters, or the verdict limits. Fields that act elsewhere (on the
-// simulated world, the devices, the retry loop, the campaign's provenance) are listed with the test
-// that shows their effect; a leaf in neither class fails.
+// trial's settings and filter parameters, the simulated rig it runs on, the turntable's register
+// map, or the verdict limits. Fields that act elsewhere (the devices' kinds, the retry loop, the
+// campaign's provenance) are listed with the test that shows their effect; a leaf in neither
+// class fails.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -16,8 +17,10 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_session.h"
 #include "nf/bench/parameter_file.h"
 #include "nf/bench/trial_procedure.h"
+#include "nf/hal/modbus/register_profile.h"
 
 namespace nf::bench {
 namespace {
@@ -76,31 +79,25 @@ const std::map<std::string, Elsewhere>& actsElsewhere() {
       {"/operator",
        {"provenance: campaigns.operator_name, in every report's header",
         "tests/bench/test_report.cpp: Report.EveryFormatNamesTheUnitUnderTestAndTheOperator"}},
-      {"/bench/table_heading_deg", {"the simulated world's true heading of the table's zero mark", ""}},
-      {"/bench/tilt/", {"the simulated table base's tilt, which the tilt gate measures", ""}},
       {"/bench/reference",
        {"what a trial is scored against: truth, surveyed, or the mean of trials",
         "tests/bench/test_campaign_runner.cpp: "
         "ScoreTrials.MeanOfTrialsIsTheInverseVarianceWeightedMeanOfTheTableZeroEstimates"}},
-      {"/devices/simulation/seed",
-       {"the simulated IMU's noise draws",
-        "tests/bench/test_device_session.cpp: DeviceSession.EachTrialAttemptIsItsOwnDrawAndTheSameAttemptRepeatsIt"}},
-      {"/devices/simulation/speed", {"pacing of the simulated devices in wall time", ""}},
       {"/devices/turntable/kind",
        {"which turntable is opened",
         "tests/bench/test_device_session.cpp: DeviceSession.RealDevicesAreRefusedWhenOnlyOneSideIsSimulated"}},
       {"/devices/imu/kind",
        {"which IMU is opened",
         "tests/bench/test_device_session.cpp: DeviceSession.RealDevicesAreRefusedWhenOnlyOneSideIsSimulated"}},
-      {"/devices/imu/sample_rate_hz", {"the simulated IMU's output rate", ""}},
       {"/max_attempts",
        {"retries of a failed trial",
         "tests/bench/test_campaign_runner.cpp: CampaignRunner.AFailedGateIsRetriedAndCounted"}},
       // The turntable driver's options: what the device factory opens the table with.
-      {"/devices/turntable/url", {"where the table is reached, or where the simulated server listens", ""}},
-      {"/devices/turntable/profile", {"the table's register map", ""}},
-      {"/devices/turntable/response_timeout_ms", {"the Modbus reply timeout", ""}},
-      {"/devices/turntable/watchdog_timeout_ms", {"the watchdog the driver arms on the table", ""}},
+      {"/devices/turntable/profile",
+       {"the table's register map (a file; the audit has no second one to switch to)",
+        "tests/bench/test_device_factory.cpp: "
+        "DeviceFactory.TheTrialUseWritesThePlansWatchdogAndTheOthersKeepTheProfiles"}},
+      {"/devices/turntable/response_timeout_ms", {"the Modbus reply timeout the factory gives the driver", ""}},
   };
   return table;
 }
@@ -118,7 +115,21 @@ json fingerprint(const CampaignPlan& plan) {
   json trials = json::array();
   for (const TrialSpec& spec : planTrials(plan)) {
     const TrialSettings s = trialSettings(plan, params, spec);
-    trials.push_back({{"index", spec.index},
+    // The world of the trial's first two attempts (a retry is its own draw).
+    json rigs = json::array();
+    for (int attempt = 1; attempt <= 2; ++attempt) {
+      const SimulatedRigConfig r = simulatedRigConfig(plan, params, spec, attempt);
+      rigs.push_back({{"sample_rate_hz", r.sample_rate_hz},
+                      {"table_heading_deg", r.table_heading_deg},
+                      {"tilt_pitch_deg", r.tilt_pitch_deg},
+                      {"tilt_roll_deg", r.tilt_roll_deg},
+                      {"seed", r.seed},
+                      {"speed", r.speed},
+                      {"listen", r.listen_host + ":" + std::to_string(r.listen_port)},
+                      {"site", {r.site.latitude, r.site.height}}});
+    }
+    trials.push_back({{"rigs", rigs},
+                      {"index", spec.index},
                       {"azimuth_deg", spec.azimuth_deg},
                       {"algorithm", std::string(est::algorithmName(spec.algorithm))},
                       {"repeat", spec.repeat},
@@ -145,7 +156,12 @@ json fingerprint(const CampaignPlan& plan) {
     for (int i = 0; i <= 2000; ++i) v += std::string(verdictName(judge(limits, i * 0.005)))[0];
     verdicts[std::string(est::algorithmName(algorithm))] = v;
   }
-  return {{"trials", trials}, {"verdicts", verdicts}};
+  const auto profile = loadRegisterProfile(plan.devices.turntable, TurntableUse::kTrial);
+  return {
+      {"trials", trials},
+      {"verdicts", verdicts},
+      {"register_profile",
+       {{"watchdog_timeout_ms", profile->watchdog_timeout_ms}, {"heartbeat_period_ms", profile->heartbeat_period_ms}}}};
 }
 
 void collectLeaves(const json& node, const std::string& pointer, std::vector<std::string>& out) {
@@ -162,6 +178,7 @@ void collectLeaves(const json& node, const std::string& pointer, std::vector<std
 std::vector<json> alternatives(const std::string& pointer, const json& value) {
   static const std::map<std::string, std::vector<json>> strings{
       {"/order/mode", {"interleaved", "sequential"}},
+      {"/devices/turntable/url", {"tcp://127.0.0.1:15020"}},
       {"/bench/reference", {"mean-of-trials"}},
       // The plan refuses a repeated algorithm: swap in the one it leaves out.
       {"/algorithms/0", {"continuous-ext"}},
@@ -202,8 +219,14 @@ TEST(PlanFieldEffects, EveryFieldChangesWhatTheTrialRunsWithOrIsListedWithItsEff
       } catch (const ConfigError&) {
         continue;  // out of range or inconsistent: try the next value
       }
+      json print;
+      try {
+        print = fingerprint(plan);
+      } catch (const std::exception&) {
+        continue;  // the plan takes it, the devices do not (a profile file that does not exist)
+      }
       accepted = true;
-      if (fingerprint(plan) != base_print) {
+      if (print != base_print) {
         changed = true;
         break;
       }

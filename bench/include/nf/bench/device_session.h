@@ -19,6 +19,13 @@ struct SessionOptions {
   bool record_bus_log = false;  ///< keep each trial's CAN traffic as a candump log (bus_log)
 };
 
+/// The simulated rig of one attempt of a trial, as the plan's bench, devices and simulation fields
+/// set it (the world's site, error model, rate, table heading and tilt, the attempt's seed, the
+/// speed, where the server listens, the turntable's link settings). The register and IMU profiles,
+/// the driver, the faults and the bus log are the session's to add.
+SimulatedRigConfig simulatedRigConfig(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec,
+                                      int attempt);
+
 /// Opens the session the plan asks for. `force_simulated` (nfbench run --sim) replaces both
 /// devices by the simulated pair. Throws ConfigError / hal::HalError with one line.
 std::unique_ptr<DeviceSession> openDeviceSession(const CampaignPlan& plan, const est::Parameters& params,
