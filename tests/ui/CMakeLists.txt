@@ -5,7 +5,8 @@ add_subdirectory(plots)
 # defaults QT_QPA_PLATFORM=offscreen, so test discovery cannot fail on a headless machine).
 add_executable(test_gui test_gui.cpp)
 target_link_libraries(test_gui PRIVATE nf::ui Qt5::Test GTest::gtest)
-target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                            NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
 nf_setup_target(test_gui)
 nf_label_test(test_gui gui)
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST

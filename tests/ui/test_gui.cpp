@@ -5,42 +5,52 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDir>
+#include <QDoubleSpinBox>
 #include <QFile>
 #include <QGroupBox>
+#include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QScrollBar>
 #include <QSignalSpy>
 #include <QSpinBox>
 #include <QStandardItemModel>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <QTableView>
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTest>
 #include <QTimer>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
 #include "nf/database/store.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/event_log_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
+#include "nf/ui/plots/analysis_panel.h"
+#include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/results_panel.h"
 #include "nf/ui/unit_dialog.h"
 
@@ -649,6 +659,264 @@ TEST_F(GuiTest, CtrlSSavesThePlanToItsFileAndTheLastDatabaseComesBack) {
   relaunch.db_path.clear();
   MainWindow again(relaunch);
   EXPECT_EQ(again.databasePath(), QFileInfo(options_.db_path).absoluteFilePath());
+}
+
+// The numbers of one run agree everywhere: the queue's "#", the Results tab's trial column and
+// the convergence legends are the same trial number; each trial's verdict is in the queue when it
+// finishes and is the one the stored report gives; the banner counts them; the Results tab has no
+// database of its own and lists each campaign with its date and status.
+TEST_F(GuiTest, OneRunTellsOneStoryInTheQueueResultsAndBanner) {
+  MainWindow window(options_);
+  window.show();
+  const TrialQueueModel* queue = window.campaignPanel()->queue();
+  std::map<int, QString> verdict_when_done;
+  QObject::connect(queue, &QAbstractItemModel::dataChanged, [&](const QModelIndex& from, const QModelIndex&) {
+    const TrialQueueModel::Row& r = queue->rows()[static_cast<std::size_t>(from.row())];
+    if (r.status == "finished") verdict_when_done[from.row()] = r.verdict;
+  });
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+  ASSERT_TRUE(ended.at(0).at(0).toBool());
+
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
+  ASSERT_EQ(verdict_when_done.size(), stored.report.trials.size());
+  int pass = 0, marginal = 0, fail = 0;
+  for (const nf::bench::TrialOutcome& t : stored.report.trials) {
+    const nf::bench::Verdict v = stored.report.verdicts.at(t.index);
+    EXPECT_EQ(verdict_when_done[t.index].toStdString(), std::string(nf::bench::verdictName(v))) << t.index;
+    pass += v == nf::bench::Verdict::kPass;
+    marginal += v == nf::bench::Verdict::kMarginal;
+    fail += v == nf::bench::Verdict::kFail;
+  }
+  const QLabel* banner = window.campaignPanel()->bannerLabel();
+  EXPECT_FALSE(banner->isHidden());
+  EXPECT_TRUE(banner->text().contains(QString("%1 pass, %2 marginal, %3 fail").arg(pass).arg(marginal).arg(fail)))
+      << banner->text().toStdString();
+
+  nf::ui::ResultsPanel* results = window.resultsPanel();
+  const QStandardItemModel* trials = results->trialsModel();
+  ASSERT_EQ(trials->rowCount(), queue->rowCount());
+  for (int row = 0; row < trials->rowCount(); ++row) {
+    const int number = trials->item(row, 0)->data(nf::ui::ResultsPanel::kValueRole).toInt();
+    EXPECT_EQ(queue->data(queue->index(number - 1, TrialQueueModel::kIndex), Qt::DisplayRole).toInt(), number);
+    EXPECT_EQ(number, stored.report.trials[static_cast<std::size_t>(row)].index + 1);
+  }
+  for (const QString& name : results->convergencePlot()->curveNames()) {
+    const int number = name.section(',', 0, 0).section(' ', 1, 1).toInt();
+    const auto it = std::find_if(stored.report.trials.begin(), stored.report.trials.end(),
+                                 [&](const nf::bench::TrialOutcome& t) { return t.index + 1 == number; });
+    ASSERT_NE(it, stored.report.trials.end()) << name.toStdString();
+    EXPECT_TRUE(name.contains(QString("az %1°").arg(it->azimuth_deg))) << name.toStdString();
+  }
+
+  for (const QPushButton* b : results->findChildren<QPushButton*>())
+    EXPECT_FALSE(b->text().startsWith("Open")) << b->text().toStdString();
+  const nf::db::CampaignRecord campaign = store.campaigns().back();
+  const QString item = results->campaignList()->currentText();
+  EXPECT_TRUE(item.contains(QString::fromStdString(campaign.created_utc.substr(0, 10)))) << item.toStdString();
+  EXPECT_TRUE(item.contains("completed")) << item.toStdString();
+}
+
+TEST_F(GuiTest, PauseIsShownInTheQueueTheLiveTabAndTheEtaAndResumeKeepsEarlierTrials) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  panel->pauseButton()->click();
+  EXPECT_TRUE(window.livePanel()->pauseText().startsWith("Pausing")) << window.livePanel()->pauseText().toStdString();
+  QTRY_VERIFY_WITH_TIMEOUT(panel->isHeld(), 20000);
+  const TrialQueueModel* queue = panel->queue();
+  EXPECT_EQ(queue->rows()[0].status, "finished");
+  EXPECT_EQ(queue->rows()[0].attempt, 1);
+  EXPECT_FALSE(queue->rows()[0].verdict.isEmpty());
+  EXPECT_EQ(queue->rows()[1].status, "paused (next)");
+  EXPECT_EQ(queue->rows()[1].attempt, 0);  // not started: no attempt yet
+  EXPECT_TRUE(window.livePanel()->pauseText().startsWith("PAUSED")) << window.livePanel()->pauseText().toStdString();
+  const QString held = panel->progressLabel()->text();
+  EXPECT_TRUE(held.contains("PAUSED") && held.contains("frozen while paused")) << held.toStdString();
+  EXPECT_EQ(window.pauseAction()->text(), "Resume");
+  QTest::qWait(1500);
+  EXPECT_EQ(panel->progressLabel()->text(), held);  // the ETA does not count on while held
+
+  panel->pauseButton()->click();  // resume
+  EXPECT_FALSE(panel->isHeld());
+  EXPECT_FALSE(queue->rows()[1].status.startsWith("paused"));
+  EXPECT_TRUE(window.livePanel()->pauseText().isEmpty());
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.wait(20000));
+
+  // Start resumes the stopped campaign: the trial done before keeps its row, values and attempt.
+  ASSERT_EQ(queue->rows()[0].status, "completed");
+  const double error = *queue->rows()[0].heading_error_deg;
+  panel->startButton()->click();
+  ASSERT_TRUE(panel->isRunning());
+  EXPECT_EQ(queue->rows()[0].status, "completed");
+  ASSERT_TRUE(queue->rows()[0].heading_error_deg.has_value());
+  EXPECT_EQ(*queue->rows()[0].heading_error_deg, error);
+  EXPECT_EQ(queue->rows()[0].attempt, 1);
+  EXPECT_EQ(queue->rows()[1].status, "pending");
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.wait(20000));
+}
+
+TEST_F(GuiTest, TheAnalysisTabKeepsTheOperatorsParametersWhenARunEnds) {
+  MainWindow window(options_);
+  QDoubleSpinBox* arw = nullptr;
+  for (QDoubleSpinBox* s : window.analysisPanel()->findChildren<QDoubleSpinBox*>())
+    if (s->suffix().contains(QString::fromUtf8("deg/√h"))) arw = s;
+  ASSERT_NE(arw, nullptr);
+  const double plan_arw =
+      nf::bench::planParameters(nf::bench::loadCampaignPlan(kTinyCampaign.toStdString()), NF_TEST_DATA_DIR)
+          .imu.gyro.arw /
+      nf::units::kDegPerRootHour;
+  ASSERT_GT(std::abs(plan_arw - 0.0123), 1e-4);
+  arw->setValue(0.0123);  // the operator's what-if
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+  EXPECT_TRUE(window.analysisPanel()->isEdited());
+  EXPECT_NEAR(arw->value(), 0.0123, 1e-9);
+  EXPECT_NEAR(window.analysisPanel()->parameters().imu.gyro.arw / nf::units::kDegPerRootHour, 0.0123, 1e-9);
+
+  // Without edits the end of a run brings the plan's parameters (its 30 s fine alignment).
+  MainWindow fresh(options_);
+  QSignalSpy fresh_ended(&fresh, &MainWindow::campaignEnded);
+  fresh.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(fresh_ended.wait(60000));
+  EXPECT_DOUBLE_EQ(fresh.analysisPanel()->parameters().schedule.duration, 30.0);
+  EXPECT_FALSE(fresh.analysisPanel()->isEdited());
+}
+
+// Every field of the plan editor explains itself, and the ranges its tooltip gives are those of the
+// plan's documentation (so the two cannot drift apart unnoticed).
+TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
+  nf::ui::CampaignPanel panel;
+  int fields = 0;
+  for (QGroupBox* box : {panel.planEditor(), panel.limitsEditor()}) {
+    for (QWidget* w : box->findChildren<QWidget*>()) {
+      const bool input = qobject_cast<QAbstractSpinBox*>(w) || qobject_cast<QComboBox*>(w) ||
+                         qobject_cast<QCheckBox*>(w) ||
+                         (qobject_cast<QLineEdit*>(w) && !qobject_cast<QAbstractSpinBox*>(w->parentWidget()) &&
+                          !qobject_cast<QComboBox*>(w->parentWidget()));
+      if (!input) continue;
+      ++fields;
+      EXPECT_TRUE(w->toolTip().startsWith("campaign."))
+          << w->metaObject()->className() << " " << w->toolTip().toStdString();
+    }
+  }
+  EXPECT_EQ(fields, 2 + 1 + 4 + 3 + 1 + 2 + 2 + 1 + 4 * 2);  // name, azimuths, repeats, 4 algorithms, ...
+
+  QFile doc(QString(NF_DOCS_DIR) + "/campaign-plan.md");
+  ASSERT_TRUE(doc.open(QIODevice::ReadOnly));
+  const QStringList lines = QString::fromUtf8(doc.readAll()).split('\n');
+  struct Field {
+    const char* path;
+    const char* doc_field;
+    const char* allowed;
+  };
+  const Field checked[] = {
+      {"campaign.name", "name", "1..200 characters"},
+      {"campaign.azimuths_deg", "azimuths_deg", "in [0, 360)"},
+      {"campaign.repeats", "repeats", "[1, 1000]"},
+      {"campaign.durations.settle_s", "settle_s", "[0, 3600]"},
+      {"campaign.durations.coarse_s", "coarse_s", "[1, 3600]"},
+      {"campaign.durations.fine_s", "fine_s", "[1, 86400]"},
+      {"campaign.rotation_rate_deg_s", "rotation_rate_deg_s", "[0.1, 360]"},
+      {"campaign.two_position.flip_time_s", "flip_time_s", "[0, 86400]"},
+      {"campaign.two_position.flip_duration_s", "flip_duration_s", "[0.1, 600]"},
+      {"campaign.order.seed", "seed", "[0, 2^64 − 1]"},
+      {"campaign.max_attempts", "max_attempts", "[1, 100]"},
+  };
+  for (const Field& f : checked) {
+    SCOPED_TRACE(f.path);
+    const QString help = nf::ui::CampaignPanel::planFieldHelp(f.path);
+    EXPECT_TRUE(help.contains(QString::fromUtf8(f.allowed))) << help.toStdString();
+    QWidget* w = panel.fieldForPath(f.path);
+    ASSERT_NE(w, nullptr);
+    EXPECT_EQ(w->toolTip(), help);
+    const QString row_start = QString("| `%1` |").arg(f.doc_field);
+    EXPECT_TRUE(std::any_of(
+        lines.begin(), lines.end(),
+        [&](const QString& l) { return l.startsWith(row_start) && l.contains(QString::fromUtf8(f.allowed)); }))
+        << "docs/campaign-plan.md has no row " << row_start.toStdString() << " allowing " << f.allowed;
+  }
+  EXPECT_TRUE(nf::ui::CampaignPanel::planFieldHelp("campaign.limits.fixed.pass_deg").contains("(0, 180]"));
+}
+
+// At 1280x800 every table shows all its columns and rows without a horizontal scroll or a cut
+// header, and a long stop message wraps instead of widening the window.
+TEST_F(GuiTest, NothingIsClippedAt1280x800) {
+  MainWindow window(options_);
+  window.resize(1280, 800);
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(60000));
+  QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
+
+  auto fits = [](QTableView* view, int stretch_column) {
+    QApplication::processEvents();
+    SCOPED_TRACE(view->objectName().toStdString());
+    EXPECT_EQ(view->horizontalScrollBar()->maximum(), 0) << "columns wider than the view";
+    for (int c = 0; c < view->model()->columnCount(); ++c) {
+      if (c == stretch_column) continue;
+      EXPECT_GE(view->columnWidth(c), view->horizontalHeader()->sectionSizeHint(c)) << "header " << c << " cut";
+      EXPECT_GE(view->columnWidth(c), view->sizeHintForColumn(c)) << "cells of column " << c << " cut";
+    }
+    const int last = view->model()->rowCount() - 1;
+    if (last >= 0 && stretch_column < 0) {
+      const QRect r = view->visualRect(view->model()->index(last, 0));
+      EXPECT_LE(r.bottom(), view->viewport()->height()) << "last row cut";
+    }
+  };
+  window.tabs()->setCurrentWidget(window.campaignPanel());
+  fits(window.campaignPanel()->queueView(), TrialQueueModel::kDetail);
+  window.tabs()->setCurrentWidget(window.resultsPanel());
+  for (QTableView* v : window.resultsPanel()->findChildren<QTableView*>())
+    if (v->isVisible()) fits(v, -1);
+  window.tabs()->setCurrentWidget(window.analysisPanel());
+  fits(window.analysisPanel()->budgetView(), -1);
+
+  window.tabs()->setCurrentWidget(window.campaignPanel());
+  QString reason;
+  for (int i = 0; i < 40; ++i) reason += "the turntable reported a device error and stopped ";
+  window.campaignPanel()->onFinished(false, reason, nullptr);
+  QApplication::processEvents();
+  EXPECT_LE(window.minimumSizeHint().width(), 1280);
+  EXPECT_EQ(window.width(), 1280);
+  EXPECT_EQ(window.height(), 800);
+}
+
+TEST(LivePanel, WaitsForDataLinksItsTimeAxesAndDrawsGyroZUnderXAndY) {
+  nf::ui::LivePanel live;
+  live.resize(1200, 700);
+  const QList<nf::ui::PlotWidget*> plots = {live.headingPlot(), live.gyroPlot(), live.accPlot(), live.tablePlot()};
+  for (nf::ui::PlotWidget* p : plots) {
+    p->replotNow();
+    EXPECT_TRUE(p->placeholderShown());
+  }
+  for (int i = 0; i <= 100; ++i) {
+    for (nf::ui::PlotWidget* p : {live.gyroPlot(), live.accPlot(), live.tablePlot()})
+      p->append(p->curveNames().first(), i, i * 0.5);
+  }
+  for (nf::ui::PlotWidget* p : plots) p->replotNow();
+  EXPECT_FALSE(live.gyroPlot()->placeholderShown());
+  live.gyroPlot()->zoomTo({10.0, 20.0}, {0.0, 5.0});
+  for (nf::ui::PlotWidget* p : plots) {
+    EXPECT_DOUBLE_EQ(p->xInterval().min, 10.0);
+    EXPECT_DOUBLE_EQ(p->xInterval().max, 20.0);
+  }
+  live.tablePlot()->resetView();
+  for (nf::ui::PlotWidget* p : plots) EXPECT_FALSE(p->isZoomed());
+  const QStringList order = live.gyroPlot()->drawOrder();
+  EXPECT_EQ(order.indexOf("gyro z"), 0) << order.join(", ").toStdString();
+  EXPECT_GT(order.indexOf("gyro x"), order.indexOf("gyro y"));
 }
 
 }  // namespace

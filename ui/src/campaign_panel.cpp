@@ -21,6 +21,7 @@
 #include <QTableView>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -28,6 +29,9 @@
 namespace nf::ui {
 
 namespace {
+// The editor's column: wide enough for its labels and values, narrow enough that the queue beside
+// it shows all its columns at 1280 px.
+constexpr int kEditorMaxWidth = 470;
 constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #c00000;";
 
 QString algorithmText(est::Algorithm a) {
@@ -42,6 +46,48 @@ QString clock(double s) {
       .arg((t / 60) % 60, 2, 10, QChar('0'))
       .arg(t % 60, 2, 10, QChar('0'));
 }
+
+// The help of every field the editor shows: the JSON path, what it means, what is allowed and the
+// default, in the words of docs/campaign-plan.md "Fields" (keep the two together). The one place
+// these texts live; the editor's tooltips and its labels' come from here.
+struct PlanFieldHelp {
+  const char* path;
+  const char* text;
+};
+const PlanFieldHelp kPlanFieldHelp[] = {
+    {"campaign.name", "Campaign name, shown in reports. 1..200 characters; required."},
+    {"campaign.azimuths_deg",
+     "Table azimuths [deg], in plan order, comma-separated. 1..360 values in [0, 360), no two within 1e-6; required."},
+    {"campaign.repeats", "Repeats of every azimuth × algorithm. Integer in [1, 1000]; default 1."},
+    {"campaign.algorithms",
+     "The algorithms to compare, in plan order: distinct names from fixed, two-position, continuous, continuous-ext; "
+     "default all four."},
+    {"campaign.durations.settle_s", "Wait after each move, before coarse alignment [s]. [0, 3600]; default 10."},
+    {"campaign.durations.coarse_s", "Coarse (analytic) alignment [s]. [1, 3600]; default 60."},
+    {"campaign.durations.fine_s", "Fine alignment, the Kalman filter [s]. [1, 86400]; default 600."},
+    {"campaign.rotation_rate_deg_s",
+     "Table rate for continuous and continuous-ext [deg/s]. [0.1, 360]; default 10. With continuous-ext the table "
+     "must make a full turn within the fine alignment: 360 / rotation_rate_deg_s ≤ durations.fine_s."},
+    {"campaign.two_position.flip_time_s",
+     "Start of the 180° turn, counted from the start of fine alignment [s]. [0, 86400]; default 300. With "
+     "two-position: flip_time_s + flip_duration_s < durations.fine_s."},
+    {"campaign.two_position.flip_duration_s",
+     "Time the turn may take from its command [s]. [0.1, 600]; default 18. A turn still under way after it fails "
+     "the trial with a turntable failure."},
+    {"campaign.order.mode",
+     "Trial order: interleaved (default; at each azimuth every algorithm once, in rotated order, so drift is "
+     "spread over all), shuffled (the same blocks in random order from the seed), sequential (algorithm-major; "
+     "for debugging, not for comparisons)."},
+    {"campaign.order.seed", "Seed of the shuffled order. Integer in [0, 2^64 − 1]; default 1; used by shuffled only."},
+    {"campaign.max_attempts",
+     "Attempts per trial before it is marked failed (1 = no retry). Integer in [1, 100]; default 3."},
+    {"campaign.limits.pass_deg",
+     "Verdict pass if |heading error| ≤ pass_deg [deg]. (0, 180], with pass_deg ≤ marginal_deg; default fixed 2.0, "
+     "two-position 1.0, continuous 0.2, continuous-ext 0.2."},
+    {"campaign.limits.marginal_deg",
+     "Verdict marginal if |heading error| ≤ marginal_deg [deg], fail above. (0, 180]; default fixed 3.0, "
+     "two-position 1.5, continuous 0.3, continuous-ext 0.3."},
+};
 
 QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& unit) {
   // The spin box's own range is wider than the plan allows, so an out-of-range value reaches the
@@ -60,6 +106,7 @@ QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& u
 void TrialQueueModel::setPlan(const bench::CampaignPlan& plan) {
   beginResetModel();
   rows_.clear();
+  limits_ = plan.limits;
   for (const bench::TrialSpec& s : bench::planTrials(plan)) {
     Row r;
     r.spec = s;
@@ -68,15 +115,47 @@ void TrialQueueModel::setPlan(const bench::CampaignPlan& plan) {
   endResetModel();
 }
 
+void TrialQueueModel::resumePlan(const bench::CampaignPlan& plan) {
+  const std::vector<bench::TrialSpec> specs = bench::planTrials(plan);
+  bool same = specs.size() == rows_.size();
+  for (std::size_t i = 0; same && i < specs.size(); ++i) same = specs[i] == rows_[i].spec;
+  if (!same) {
+    setPlan(plan);
+    return;
+  }
+  beginResetModel();
+  limits_ = plan.limits;
+  for (Row& r : rows_) {
+    if (r.status == "completed") continue;
+    Row fresh;
+    fresh.spec = r.spec;
+    r = fresh;
+  }
+  endResetModel();
+}
+
 void TrialQueueModel::changed(int row) {
   emit dataChanged(index(row, 0), index(row, kColumns - 1));
+}
+
+void TrialQueueModel::clearPaused() {
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    if (!rows_[i].status.startsWith("paused")) continue;
+    rows_[i].status = "pending";
+    changed(static_cast<int>(i));
+  }
 }
 
 void TrialQueueModel::onProgress(const ProgressInfo& info) {
   if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
   Row& r = rows_[static_cast<std::size_t>(info.index)];
-  r.status = QString("running: %1 %2%").arg(info.phase).arg(100.0 * info.trial_fraction, 0, 'f', 0);
-  r.attempt = info.attempt;
+  if (info.phase == "paused") {
+    // The runner holds before this trial: it has not started, so it keeps its attempt count.
+    r.status = "paused (next)";
+  } else {
+    r.status = QString("running: %1 %2%").arg(info.phase).arg(100.0 * info.trial_fraction, 0, 'f', 0);
+    r.attempt = info.attempt;
+  }
   changed(info.index);
 }
 
@@ -87,6 +166,12 @@ void TrialQueueModel::onTrialDone(const TrialDoneInfo& info) {
   if (info.has_error) r.heading_error_deg = info.heading_error_deg;
   r.sigma_deg = info.heading_sigma_deg;
   r.detail = info.reason;
+  r.verdict.clear();
+  if (info.has_error && (info.status == "finished" || info.status == "completed")) {
+    const auto l = limits_.find(r.spec.algorithm);
+    const bench::AcceptanceLimits limits = l != limits_.end() ? l->second : bench::defaultLimits(r.spec.algorithm);
+    r.verdict = QString::fromStdString(std::string(bench::verdictName(bench::judge(limits, info.heading_error_deg))));
+  }
   changed(info.index);
 }
 
@@ -146,6 +231,11 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
         return {};
     }
   }
+  if (role == Qt::ToolTipRole && (index.column() == kDetail || index.column() == kStatus)) {
+    // The column shows the start of a long reason; the whole of it is here.
+    const QString text = index.column() == kDetail ? r.detail : r.status;
+    return text.isEmpty() ? QVariant() : QVariant(text);
+  }
   if (role == Qt::TextAlignmentRole && index.column() != kDetail && index.column() != kStatus) {
     return int(Qt::AlignRight | Qt::AlignVCenter);
   }
@@ -153,6 +243,7 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
     if (r.verdict == "fail" || r.status == "failed" || r.status == "aborted") return QColor(0xb0, 0, 0);
     if (r.verdict == "marginal") return QColor(0xa0, 0x60, 0);
     if (r.verdict == "pass") return QColor(0, 0x80, 0);
+    if (r.status.startsWith("paused")) return QColor(0xa0, 0x60, 0);
   }
   return {};
 }
@@ -165,6 +256,40 @@ QVariant TrialQueueModel::headerData(int section, Qt::Orientation orientation, i
 }
 
 // --- CampaignPanel -----------------------------------------------------------------------------
+
+QString CampaignPanel::planFieldHelp(const std::string& path) {
+  std::string key = path;
+  // campaign.limits.<algorithm>.pass_deg: one text for every algorithm.
+  const std::string limits = "campaign.limits.";
+  if (key.rfind(limits, 0) == 0) {
+    const auto dot = key.rfind('.');
+    key = limits + key.substr(dot + 1);
+  }
+  for (const PlanFieldHelp& h : kPlanFieldHelp) {
+    if (key == h.path) return QString::fromUtf8(h.path) + ": " + QString::fromUtf8(h.text);
+  }
+  return {};
+}
+
+void CampaignPanel::applyFieldHelp(QFormLayout* form) {
+  for (const PlanFieldHelp& h : kPlanFieldHelp) {
+    const std::string path = h.path;
+    if (path == "campaign.algorithms") {
+      for (auto& [a, box] : algorithm_boxes_) box->setToolTip(planFieldHelp(path));
+      continue;
+    }
+    if (path.rfind("campaign.limits.", 0) == 0) continue;
+    QWidget* w = fieldForPath(path);
+    if (w == nullptr) continue;
+    w->setToolTip(planFieldHelp(path));
+    if (QWidget* label = form->labelForField(w)) label->setToolTip(planFieldHelp(path));
+  }
+  for (auto& [a, fields] : limit_fields_) {
+    const std::string prefix = "campaign.limits." + std::string(est::algorithmName(a));
+    fields.first->setToolTip(planFieldHelp(prefix + ".pass_deg"));
+    fields.second->setToolTip(planFieldHelp(prefix + ".marginal_deg"));
+  }
+}
 
 CampaignPanel::CampaignPanel(QWidget* parent) : QWidget(parent) {
   buildEditor();
@@ -266,8 +391,16 @@ void CampaignPanel::buildEditor() {
   progress_->setValue(0);
   progress_->setTextVisible(false);
   progress_label_ = new QLabel("idle");
+  // A stop reason can be a paragraph (a device's error text): it wraps, never widens the window.
+  progress_label_->setWordWrap(true);
+  progress_label_->setTextFormat(Qt::RichText);
+  progress_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  banner_label_ = new QLabel;
+  banner_label_->setWordWrap(true);
+  banner_label_->hide();
   log_label_ = new QLabel;
   log_label_->setWordWrap(true);
+  log_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
 
   queue_ = new TrialQueueModel(this);
   queue_view_ = new QTableView;
@@ -278,24 +411,27 @@ void CampaignPanel::buildEditor() {
   queue_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   queue_view_->verticalHeader()->setDefaultSectionSize(22);
   {
-    // Widths from the font (header text or the widest expected value), so nothing is elided.
+    // Widths from the font: the header's own size hint or the widest value the column shows after
+    // a run, whichever is wider, so nothing is elided; Detail takes the rest (its tooltip has all of
+    // a long reason) and the columns fit the view at 1280x800 without a horizontal scroll.
     const QFontMetrics fm(queue_view_->font());
     const std::pair<int, const char*> widest[] = {{TrialQueueModel::kIndex, "9999"},
-                                                  {TrialQueueModel::kAzimuth, "Az [deg]"},
+                                                  {TrialQueueModel::kAzimuth, "359.9"},
                                                   {TrialQueueModel::kAlgorithm, "continuous-ext"},
-                                                  {TrialQueueModel::kRepeat, "Rep"},
-                                                  {TrialQueueModel::kStatus, "completed  "},
-                                                  {TrialQueueModel::kAttempt, "Attempt"},
-                                                  {TrialQueueModel::kError, "Error [deg]"},
-                                                  {TrialQueueModel::kSigma, "σ [deg]  "},
+                                                  {TrialQueueModel::kRepeat, "99"},
+                                                  {TrialQueueModel::kStatus, "completed"},
+                                                  {TrialQueueModel::kAttempt, "9"},
+                                                  {TrialQueueModel::kError, "-179.9999"},
+                                                  {TrialQueueModel::kSigma, "99.9999"},
                                                   {TrialQueueModel::kVerdict, "marginal"}};
     for (const auto& [column, text] : widest) {
-      queue_view_->setColumnWidth(column, fm.horizontalAdvance(QString::fromUtf8(text)) + 24);
+      const int cell = fm.horizontalAdvance(QString::fromUtf8(text)) + 2 * fm.horizontalAdvance('0');
+      queue_view_->setColumnWidth(column, std::max(cell, queue_view_->horizontalHeader()->sectionSizeHint(column)));
     }
   }
 
   auto* left_widget = new QWidget;
-  left_widget->setMaximumWidth(560);
+  left_widget->setMaximumWidth(kEditorMaxWidth);
   auto* left = new QVBoxLayout(left_widget);
   left->setContentsMargins(0, 0, 0, 0);
   left->addWidget(plan_box);
@@ -306,6 +442,7 @@ void CampaignPanel::buildEditor() {
   right->addWidget(validation_label_);  // next to Start, outside the scrolling editor
   right->addWidget(progress_);
   right->addWidget(progress_label_);
+  right->addWidget(banner_label_);
   right->addWidget(queue_view_, 1);
   right->addWidget(log_label_);
   auto* top = new QHBoxLayout(this);
@@ -315,10 +452,12 @@ void CampaignPanel::buildEditor() {
   left_scroll->setWidgetResizable(true);
   left_scroll->setFrameShape(QFrame::NoFrame);
   left_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  left_scroll->setMinimumWidth(left_widget->sizeHint().width() + 20);
-  left_scroll->setMaximumWidth(560);
+  left_scroll->setMinimumWidth(std::min(left_widget->sizeHint().width(), kEditorMaxWidth) + 20);
+  left_scroll->setMaximumWidth(kEditorMaxWidth + 20);
   top->addWidget(left_scroll, 0);
   top->addLayout(right, 1);
+
+  applyFieldHelp(form);
 
   auto revalidate = [this] {
     if (filling_) return;
@@ -536,29 +675,72 @@ void CampaignPanel::updateButtons() {
   emit runControlsChanged();
 }
 
-void CampaignPanel::onStarted() {
+void CampaignPanel::onStarted(bool resume) {
+  // The worker's "started" arrives after the window's own call: the queue is set up once.
+  if (running_) return;
   running_ = true;
   paused_ = false;
-  if (plan_) queue_->setPlan(*plan_);
+  held_ = false;
+  held_total_s_ = 0.0;
+  frozen_eta_s_ = last_eta_s_ = -1.0;
+  run_clock_.start();
+  if (plan_) {
+    if (resume) {
+      queue_->resumePlan(*plan_);
+    } else {
+      queue_->setPlan(*plan_);
+    }
+  }
   progress_->setValue(0);
-  progress_label_->setText("starting...");
+  progress_label_->setText(resume ? "resuming..." : "starting...");
+  banner_label_->hide();
   log_label_->clear();
   updateButtons();
+  emit pauseStateChanged(false, false);
+}
+
+QString CampaignPanel::progressText(const ProgressInfo& info, double eta_s) const {
+  return QString("trial %1 of %2: %3 at %4 deg, %5 %6%   finished %7   ETA %8")
+      .arg(info.position)
+      .arg(info.total)
+      .arg(info.algorithm)
+      .arg(info.azimuth_deg, 0, 'f', 1)
+      .arg(info.phase)
+      .arg(100.0 * info.trial_fraction, 0, 'f', 0)
+      .arg(info.finished)
+      .arg(clock(eta_s));
 }
 
 void CampaignPanel::onProgress(const ProgressInfo& info) {
   queue_->onProgress(info);
   const double done = info.total > 0 ? (info.finished + info.trial_fraction) / info.total : 0.0;
+  if (info.phase == "paused") {
+    if (!held_) {
+      held_ = true;
+      held_clock_.start();
+      frozen_eta_s_ = last_eta_s_;
+    }
+    progress_label_->setText(QString("<b>PAUSED</b> before trial %1 of %2 (%3 at %4 deg)   finished %5   "
+                                     "ETA %6 (frozen while paused)   Resume (Ctrl+P) continues")
+                                 .arg(info.position)
+                                 .arg(info.total)
+                                 .arg(info.algorithm)
+                                 .arg(info.azimuth_deg, 0, 'f', 1)
+                                 .arg(info.finished)
+                                 .arg(clock(frozen_eta_s_)));
+    emit pauseStateChanged(true, true);
+    return;
+  }
   progress_->setValue(static_cast<int>(std::lround(1000.0 * std::min(1.0, done))));
-  progress_label_->setText(QString("trial %1 of %2: %3 at %4 deg, %5 %6%   finished %7   ETA %8")
-                               .arg(info.position)
-                               .arg(info.total)
-                               .arg(info.algorithm)
-                               .arg(info.azimuth_deg, 0, 'f', 1)
-                               .arg(info.phase)
-                               .arg(100.0 * info.trial_fraction, 0, 'f', 0)
-                               .arg(info.finished)
-                               .arg(clock(info.eta_s)));
+  // The runner's ETA is its run time per trial done × trials left, and its run time includes the
+  // time held: take the held share out, or every pause would lengthen the estimate.
+  double eta = info.eta_s;
+  const double elapsed_s = run_clock_.isValid() ? run_clock_.elapsed() / 1000.0 : 0.0;
+  if (eta > 0 && held_total_s_ > 0 && elapsed_s > held_total_s_) eta *= (elapsed_s - held_total_s_) / elapsed_s;
+  last_eta_s_ = eta;
+  QString text = progressText(info, eta);
+  if (paused_) text += "   (pausing before the next trial)";
+  progress_label_->setText(text);
 }
 
 void CampaignPanel::onTrialDone(const TrialDoneInfo& info) {
@@ -569,11 +751,38 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
                                const std::shared_ptr<const bench::StoredReport>& report) {
   running_ = false;
   paused_ = false;
+  held_ = false;
   if (report) queue_->setReport(*report);
   if (completed) progress_->setValue(1000);
   progress_label_->setText(completed ? QString("campaign %1 completed").arg(report ? report->campaign_id : 0)
-                                     : "stopped: " + stop_reason + " (Start resumes it)");
+                                     : "stopped: " + stop_reason.toHtmlEscaped() + " (Start resumes it)");
+  if (report) {
+    int pass = 0, marginal = 0, fail = 0;
+    for (const auto& [index, verdict] : report->report.verdicts) {
+      if (verdict == bench::Verdict::kPass) ++pass;
+      if (verdict == bench::Verdict::kMarginal) ++marginal;
+      if (verdict == bench::Verdict::kFail) ++fail;
+    }
+    const int not_done = static_cast<int>(report->report.trials.size()) - pass - marginal - fail;
+    // The campaign's verdict is its worst trial's; trials without a result keep it open.
+    const bool all_pass = completed && marginal == 0 && fail == 0 && not_done == 0;
+    const QString colour = fail > 0 || !completed ? "#b00000" : marginal > 0 ? "#a06000" : "#008000";
+    const QString word = !completed ? "STOPPED" : fail > 0 ? "FAIL" : marginal > 0 ? "MARGINAL" : "PASS";
+    banner_label_->setText(QString("<span style='color:%1'><b>Campaign %2: %3</b></span> — %4 pass, %5 marginal, "
+                                   "%6 fail%7")
+                               .arg(colour)
+                               .arg(report->campaign_id)
+                               .arg(word)
+                               .arg(pass)
+                               .arg(marginal)
+                               .arg(fail)
+                               .arg(not_done > 0 ? QString(", %1 without a result").arg(not_done) : QString()));
+    banner_label_->setStyleSheet(QString("QLabel { border: 2px solid %1; padding: 4px; }").arg(colour));
+    banner_label_->setToolTip(all_pass ? "every trial within its pass limit" : "see the queue's Verdict column");
+    banner_label_->show();
+  }
   updateButtons();
+  emit pauseStateChanged(false, false);
 }
 
 void CampaignPanel::onFailed(const QString& message) {
@@ -589,8 +798,16 @@ void CampaignPanel::onLog(const QString& line) {
 
 void CampaignPanel::setPausedState(bool paused) {
   paused_ = paused;
-  if (paused) progress_label_->setText(progress_label_->text() + "   (pausing before the next trial)");
+  if (paused) {
+    if (!held_) progress_label_->setText(progress_label_->text() + "   (pausing before the next trial)");
+  } else if (held_) {
+    held_ = false;
+    held_total_s_ += held_clock_.elapsed() / 1000.0;
+    progress_label_->setText("resuming...");
+    queue_->clearPaused();
+  }
   updateButtons();
+  emit pauseStateChanged(paused_, held_);
 }
 
 }  // namespace nf::ui

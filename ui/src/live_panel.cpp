@@ -23,16 +23,22 @@ PlotWidget* makePlot(const QString& title, const QString& y_title) {
   p->setGridVisible(true);
   p->setLegendVisible(true);
   p->setMinimumSize(300, 200);
+  p->setPlaceholderText("Waiting for data: the running trial's samples appear here");
   return p;
 }
 
 void addAxes(PlotWidget* p, const QString& prefix) {
   const char* axes[3] = {"x", "y", "z"};
+  // z carries the table's rotation and the vertical earth rate, so it spans far more than x and y:
+  // drawn last it covered them. It goes underneath, and the lines are translucent where they cross.
+  const int z_order[3] = {2, 1, 0};
   for (int i = 0; i < 3; ++i) {
     CurveOptions o;
     o.color = kAxisColors[i];
+    o.color.setAlpha(200);
     o.width_px = 1.0;
     o.max_points = LivePanel::kRollingPoints;
+    o.z = z_order[i];
     p->addCurve(prefix + axes[i], o);
   }
 }
@@ -47,11 +53,17 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   phase_label_ = new QLabel("phase: -");
   phase_label_->setFont(f);
   counts_label_ = new QLabel;
+  pause_label_ = new QLabel;
+  pause_label_->setStyleSheet("QLabel { color: #a06000; font-weight: bold; }");
+  pause_label_->setWordWrap(true);
+  pause_label_->hide();
+  // A long trial label gives way instead of widening the window.
+  trial_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
   auto* header = new QHBoxLayout;
-  header->addWidget(trial_label_);
+  header->addWidget(trial_label_, 1);
   header->addSpacing(30);
   header->addWidget(phase_label_);
-  header->addStretch(1);
+  header->addStretch(0);
   header->addWidget(counts_label_);
 
   heading_plot_ = makePlot("Heading estimate (fine alignment)", "heading [deg]");
@@ -67,7 +79,13 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   grid->addWidget(acc_plot_, 1, 1);
   auto* top = new QVBoxLayout(this);
   top->addLayout(header);
+  top->addWidget(pause_label_);
   top->addLayout(grid, 1);
+  // One trial time on all four: zoom or pan one and the others show the same seconds.
+  for (PlotWidget* p : {gyro_plot_, acc_plot_, table_plot_}) heading_plot_->linkXAxis(p);
+  gyro_plot_->linkXAxis(acc_plot_);
+  gyro_plot_->linkXAxis(table_plot_);
+  acc_plot_->linkXAxis(table_plot_);
 
   timer_ = new QTimer(this);
   timer_->setInterval(kDrainIntervalMs);
@@ -106,6 +124,22 @@ void LivePanel::clearTrial() {
 
 QString LivePanel::trialLabel() const {
   return trial_label_->text();
+}
+
+QString LivePanel::pauseText() const {
+  return pause_label_->text();
+}
+
+void LivePanel::showPauseState(bool requested, bool held) {
+  if (held) {
+    pause_label_->setText("PAUSED: the campaign holds before the next trial; Resume (Ctrl+P) continues it");
+    phase_label_->setText("phase: paused");
+  } else if (requested) {
+    pause_label_->setText("Pausing: the campaign holds when this trial ends");
+  } else {
+    pause_label_->clear();
+  }
+  pause_label_->setHidden(pause_label_->text().isEmpty());
 }
 
 void LivePanel::drain() {

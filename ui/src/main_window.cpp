@@ -90,6 +90,9 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   results_ = new ResultsPanel;
   allan_ = new AllanPanel;
   analysis_ = new AnalysisPanel;
+  // One database for the window: the campaign chosen on the Results tab is the Allan tab's too.
+  connect(results_, &ResultsPanel::campaignShown, this,
+          [this](long long id) { allan_->loadStoredCurves(db_path_, id); });
   tabs_->addTab(results_, "Results");
   tabs_->addTab(allan_, "Allan");
   tabs_->addTab(analysis_, "Analysis");
@@ -139,6 +142,8 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
     worker_->requestAbort();
   });
   connect(campaign_, &CampaignPanel::runControlsChanged, this, &MainWindow::syncRunActions);
+  connect(campaign_, &CampaignPanel::pauseStateChanged, live_, &LivePanel::showPauseState);
+
   connect(hardware_, &HardwarePanel::eventLogged, this,
           [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
   connect(worker_, &BenchWorker::event, event_log_, &EventLogPanel::appendStored);
@@ -355,8 +360,8 @@ void MainWindow::closeEvent(QCloseEvent* event) {
 
 void MainWindow::showStoredCampaign(long long campaign_id) {
   if (!QFileInfo::exists(db_path_)) return;
-  if (results_->setDatabase(db_path_)) results_->showCampaign(campaign_id);
-  allan_->loadStoredCurves(db_path_, campaign_id);
+  // The Allan tab follows through ResultsPanel::campaignShown.
+  if (results_->setDatabase(db_path_) && campaign_id > 0) results_->showCampaign(campaign_id);
 }
 
 void MainWindow::showStoredEvents() {
@@ -438,7 +443,7 @@ void MainWindow::startCampaign() {
   worker_->setPaused(false);
   pause_action_->setText("Pause");
   live_->clearTrial();
-  campaign_->onStarted();
+  campaign_->onStarted(job.resume);
   hardware_->setCampaignRunning(true);
   tabs_->setCurrentWidget(live_);
   statusBar()->showMessage(job.resume ? "Resuming the campaign..." : "Campaign started", 5000);
@@ -462,13 +467,14 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
   live_->drain();
   showStoredCampaign(campaign_id);
   if (report) {
-    // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI).
+    // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI),
+    // unless the operator is working on parameters of their own there.
     try {
-      analysis_->setParameters(
-          bench::planParameters(report->plan, campaign_->planPath().isEmpty()
-                                                  ? std::string(".")
-                                                  : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
-      analysis_->recompute();
+      if (analysis_->offerPlanParameters(
+              bench::planParameters(report->plan, campaign_->planPath().isEmpty()
+                                                      ? std::string(".")
+                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString())))
+        analysis_->recompute();
     } catch (const std::exception& e) {
       notify("error", QString("Analysis: %1").arg(e.what()));
     }

@@ -6,12 +6,15 @@
 #include <QDir>
 #include <QFile>
 #include <QImage>
+#include <QMouseEvent>
 #include <QSignalSpy>
 #include <QStandardItemModel>
 #include <QTabWidget>
 #include <QTemporaryDir>
 #include <QTest>
+#include <QWheelEvent>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <random>
@@ -121,6 +124,197 @@ TEST(PlotWidget, UnknownFormatIsRefusedNamingTheFile) {
   EXPECT_EQ(error.toStdString(), "/tmp/x.bmpx: unknown plot format 'bmpx' (expected png, svg or pdf)");
 }
 
+// Points 0..100 s of a sine, autoscaled.
+void fillSine(PlotWidget& p) {
+  for (int i = 0; i <= 100; ++i) p.append("a", i, std::sin(i * 0.1));
+  p.replotNow();
+}
+
+QWidget* canvasOf(PlotWidget& p) {
+  return p.findChild<QWidget*>("plot_canvas");
+}
+
+TEST(PlotWidget, ZoomSetsTheIntervalAndResetReturnsToAutoscale) {
+  PlotWidget p;
+  p.resize(600, 400);
+  fillSine(p);
+  const nf::ui::AxisRange x0 = p.xInterval();
+  EXPECT_LE(x0.min, 0.0);
+  EXPECT_GE(x0.max, 100.0);
+  EXPECT_FALSE(p.isZoomed());
+  p.zoomTo({20.0, 40.0}, {-0.5, 0.5});
+  EXPECT_TRUE(p.isZoomed());
+  EXPECT_DOUBLE_EQ(p.xInterval().min, 20.0);
+  EXPECT_DOUBLE_EQ(p.xInterval().max, 40.0);
+  EXPECT_DOUBLE_EQ(p.yInterval().max, 0.5);
+  // Zoomed, new data does not move the view (the operator is reading it)...
+  p.append("a", 200, 0.0);
+  p.replotNow();
+  EXPECT_DOUBLE_EQ(p.xInterval().max, 40.0);
+  // ...and reset is autoscale again, not the interval autoscale had before the zoom.
+  p.resetView();
+  EXPECT_FALSE(p.isZoomed());
+  EXPECT_GE(p.xInterval().max, 200.0);
+  EXPECT_LE(p.xInterval().min, 0.0);
+}
+
+TEST(PlotWidget, ResetReturnsToTheBuildersFixedRange) {
+  PlotWidget p;
+  p.resize(600, 400);
+  fillSine(p);
+  p.setXRange(10.0, 60.0);
+  p.setYRange(-2.0, 2.0);
+  p.replotNow();
+  p.zoomTo({20.0, 30.0}, {0.0, 1.0});
+  EXPECT_DOUBLE_EQ(p.xInterval().max, 30.0);
+  p.resetView();
+  EXPECT_DOUBLE_EQ(p.xInterval().min, 10.0);
+  EXPECT_DOUBLE_EQ(p.xInterval().max, 60.0);
+  EXPECT_DOUBLE_EQ(p.yInterval().min, -2.0);
+  EXPECT_DOUBLE_EQ(p.yInterval().max, 2.0);
+}
+
+// The mouse paths: a left drag zooms to the dragged rectangle, a right click resets, the wheel magnifies.
+TEST(PlotWidget, MouseDragZoomsRightClickResetsWheelMagnifies) {
+  PlotWidget p;
+  p.resize(600, 400);
+  p.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&p));
+  fillSine(p);
+  QWidget* canvas = canvasOf(p);
+  ASSERT_NE(canvas, nullptr);
+  const nf::ui::AxisRange x0 = p.xInterval();
+  const QPoint a(canvas->width() / 4, canvas->height() / 4);
+  const QPoint b(canvas->width() / 2, canvas->height() / 2);
+  // QTest::mouseMove on a widget only moves the cursor (no event offscreen): the drag's moves are sent.
+  QTest::mousePress(canvas, Qt::LeftButton, Qt::NoModifier, a);
+  for (const QPoint& at : {(a + b) / 2, b}) {
+    QMouseEvent move(QEvent::MouseMove, at, canvas->mapToGlobal(at), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+    QApplication::sendEvent(canvas, &move);
+  }
+  QTest::mouseRelease(canvas, Qt::LeftButton, Qt::NoModifier, b);
+  ASSERT_TRUE(p.isZoomed());
+  // A quarter to a half of the canvas width: a quarter of the x interval, starting a quarter in.
+  const double w = x0.max - x0.min;
+  EXPECT_NEAR(p.xInterval().min, x0.min + 0.25 * w, 0.02 * w);
+  EXPECT_NEAR(p.xInterval().max, x0.min + 0.5 * w, 0.02 * w);
+  QTest::mouseClick(canvas, Qt::RightButton, Qt::NoModifier, b);
+  EXPECT_FALSE(p.isZoomed());
+  EXPECT_DOUBLE_EQ(p.xInterval().min, x0.min);
+  EXPECT_DOUBLE_EQ(p.xInterval().max, x0.max);
+  QWheelEvent wheel(QPointF(b), QPointF(canvas->mapToGlobal(b)), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
+                    Qt::NoScrollPhase, false);
+  QApplication::sendEvent(canvas, &wheel);
+  EXPECT_TRUE(p.isZoomed());
+  EXPECT_LT(p.xInterval().max - p.xInterval().min, w);
+}
+
+TEST(PlotWidget, LinkedPlotsShareTheOperatorsTimeInterval) {
+  PlotWidget a, b, c;
+  for (PlotWidget* p : {&a, &b, &c}) {
+    p->resize(500, 300);
+    fillSine(*p);
+  }
+  c.append("a", 300, 0.0);  // c autoscales further out
+  c.replotNow();
+  a.linkXAxis(&b);
+  QSignalSpy b_changed(&b, &PlotWidget::viewChanged);
+  a.zoomTo({30.0, 50.0}, {-1.0, 1.0});
+  EXPECT_DOUBLE_EQ(b.xInterval().min, 30.0);
+  EXPECT_DOUBLE_EQ(b.xInterval().max, 50.0);
+  EXPECT_TRUE(b.isZoomed());
+  EXPECT_EQ(b_changed.count(), 1);
+  EXPECT_FALSE(c.isZoomed());  // not linked
+  b.resetView();               // either end resets both
+  EXPECT_FALSE(a.isZoomed());
+  EXPECT_GE(a.xInterval().max, 100.0);
+}
+
+TEST(PlotWidget, WaitingForDataUntilTheFirstSample) {
+  PlotWidget p;
+  p.setPlaceholderText("waiting for data");
+  p.addCurve("live");
+  p.replotNow();
+  EXPECT_TRUE(p.placeholderShown());
+  p.append("live", 0.0, 1.0);
+  p.replotNow();
+  EXPECT_FALSE(p.placeholderShown());
+  p.clear();
+  EXPECT_TRUE(p.placeholderShown());
+}
+
+// A report of 2 azimuths x 3 repeats x 4 algorithms whose trials all have the same error: drawn at
+// their azimuth they would be 3 x 4 points on one spot.
+nf::bench::Report sameErrorReport() {
+  std::vector<nf::bench::TrialOutcome> outcomes;
+  int index = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    for (double az : {0.0, 90.0}) {
+      for (nf::est::Algorithm a : nf::est::kAllAlgorithms) {
+        nf::bench::TrialOutcome t;
+        t.trial_id = std::to_string(index + 1);
+        t.index = index++;
+        t.algorithm = a;
+        t.azimuth_deg = az;
+        t.repeat = rep;
+        t.heading_error_deg = 0.25;
+        t.heading_sigma_deg = 0.2;
+        t.predicted_sigma_deg = 0.3;
+        outcomes.push_back(t);
+      }
+    }
+  }
+  return nf::bench::computeReport(outcomes, {});
+}
+
+TEST(ReportPlots, AzimuthPlotSpreadsRepeatsAndAlgorithmsTheSameWayEveryTime) {
+  const nf::bench::Report r = sameErrorReport();
+  PlotWidget p;
+  nf::ui::buildHeadingErrorVsAzimuth(p, r);
+  std::vector<double> xs;
+  for (nf::est::Algorithm a : r.algorithms) {
+    const auto pts = p.points(QString::fromStdString(std::string(nf::est::algorithmName(a))));
+    ASSERT_EQ(pts.size(), 6u);
+    for (const QPointF& pt : pts) {
+      // Near its own azimuth: within the group of half the 90° gap at most (16° wide).
+      const double az = pt.x() < 45.0 ? 0.0 : 90.0;
+      EXPECT_LE(std::abs(pt.x() - az), 8.0);
+      xs.push_back(pt.x());
+    }
+  }
+  std::sort(xs.begin(), xs.end());
+  // 24 points at one height: no two on one spot; half a degree is 4 px on the 1000 px export of
+  // this 120° axis, where a marker is about 7 px wide, so neighbours may touch but none hides another.
+  for (size_t i = 1; i < xs.size(); ++i) EXPECT_GT(xs[i] - xs[i - 1], 0.5) << "x " << xs[i];
+  PlotWidget again;
+  nf::ui::buildHeadingErrorVsAzimuth(again, r);
+  for (nf::est::Algorithm a : r.algorithms) {
+    const QString name = QString::fromStdString(std::string(nf::est::algorithmName(a)));
+    EXPECT_EQ(again.points(name), p.points(name));
+  }
+  // The points are painted over every ±RMS line.
+  const QStringList order = p.drawOrder();
+  EXPECT_GT(order.indexOf("continuous-ext"), order.indexOf(QString::fromUtf8("continuous ±RMS (0.25°)")));
+  EXPECT_GT(order.indexOf("continuous"), order.indexOf(QString::fromUtf8("continuous-ext ±RMS (0.25°)")));
+}
+
+TEST(ReportPlots, AllanTermLinesAreDrawnOverTheFittedModel) {
+  nf::ui::AllanSeries s{"after", {1, 10, 100}, {1.0, 0.32, 0.1}, {0.9, 0.28, 0.08}, {1.1, 0.36, 0.12}};
+  nf::est::allan::NoiseFit fit;
+  fit.white_rate.fitted = true;
+  fit.white_rate.value = 1.0;
+  PlotWidget p;
+  nf::ui::buildAllanPlot(p, {s}, {{"after", fit}});
+  const QStringList order = p.drawOrder();
+  const int model = order.indexOf("after: fitted model");
+  int arw = -1;
+  for (int i = 0; i < order.size(); ++i)
+    if (order[i].startsWith("after: ARW")) arw = i;
+  ASSERT_GE(model, 0);
+  ASSERT_GE(arw, 0);
+  EXPECT_GT(arw, model);
+}
+
 // A short simulated campaign through the real runner, once for the whole file.
 class PlotsCampaign : public ::testing::Test {
  protected:
@@ -187,6 +381,45 @@ TEST_F(PlotsCampaign, ResultsPanelRmsTableIsTheStoredReport) {
       tabs->setCurrentIndex(i);
       shot(panel, QString("results-panel-tab%1").arg(i));
     }
+  }
+}
+
+// The bar chart's error bars are the report's 95 % χ² interval and its ticks the predicted σ,
+// one per bar, at the bar's centre; on the log axis every bar and interval end is inside the axis.
+TEST_F(PlotsCampaign, RmsBarsCarryTheIntervalAndThePredictedSigma) {
+  const nf::db::Store store = readOnly();
+  const nf::bench::Report r = nf::bench::loadStoredReport(store).report;
+  for (bool log_y : {false, true}) {
+    SCOPED_TRACE(log_y);
+    PlotWidget p;
+    nf::ui::buildRmsBars(p, r, log_y);
+    const auto intervals = p.intervals(QString::fromUtf8(nf::ui::kRmsIntervalCurve));
+    const auto ticks = p.points(QString::fromUtf8(nf::ui::kPredictedSigmaCurve));
+    ASSERT_EQ(intervals.size(), r.rows.size());
+    ASSERT_EQ(ticks.size(), r.rows.size());
+    size_t k = 0;
+    for (size_t c = 0; c <= r.azimuths_deg.size(); ++c) {
+      const std::optional<double> az =
+          c < r.azimuths_deg.size() ? std::optional<double>(r.azimuths_deg[c]) : std::nullopt;
+      for (size_t a = 0; a < r.algorithms.size(); ++a, ++k) {
+        const nf::bench::ReportRow* row = nf::bench::findRow(r, r.algorithms[a], az);
+        ASSERT_NE(row, nullptr);
+        // Group c spans [c - 0.4, c + 0.4], four bars of 0.2: centres c - 0.3, c - 0.1, ...
+        const double centre = static_cast<double>(c) - 0.4 + 0.2 * (static_cast<double>(a) + 0.5);
+        EXPECT_NEAR(intervals[k].x, centre, 1e-12);
+        EXPECT_DOUBLE_EQ(intervals[k].lower, row->rms_lo_deg);
+        EXPECT_DOUBLE_EQ(intervals[k].upper, row->rms_hi_deg);
+        EXPECT_LT(intervals[k].lower, row->rms_deg);
+        EXPECT_GT(intervals[k].upper, row->rms_deg);
+        EXPECT_NEAR(ticks[k].x(), centre, 1e-12);
+        EXPECT_DOUBLE_EQ(ticks[k].y(), row->predicted_sigma_deg);
+        if (log_y) {
+          EXPECT_LE(p.yInterval().min, row->rms_lo_deg);
+          EXPECT_GE(p.yInterval().max, row->rms_hi_deg);
+        }
+      }
+    }
+    EXPECT_EQ(p.yInterval().min > 0, log_y);
   }
 }
 

@@ -84,6 +84,7 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   // its full text is also the tooltip).
   impl_->warnings->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
   impl_->plot = new PlotWidget;
+  impl_->plot->setPlaceholderText(tr("No Allan curve yet: open a rate file, or run a campaign with east-gyro curves"));
   impl_->terms = new QStandardItemModel(this);
   auto* view = new QTableView;
   view->setModel(impl_->terms);

@@ -14,6 +14,8 @@
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
 
+#include <algorithm>
+#include <optional>
 #include <vector>
 
 #include "nf/estimation/covariance_analysis.h"
@@ -105,6 +107,12 @@ struct AnalysisPanel::Impl {
   QLabel* status = nullptr;
   QFutureWatcher<Outcome> watcher;
   bool rerun = false;  // parameters changed while a run was in flight
+  bool edited = false;
+  bool filling = false;
+  std::optional<est::Parameters> plan;  // the last plan's parameters, for "Plan's values"
+  QPushButton* plan_button = nullptr;
+  QTableView* view = nullptr;
+  QSplitter* split = nullptr;
   QString last_error;
 };
 
@@ -120,17 +128,26 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
     spin->setKeyboardTracking(false);
     form->addRow(tr(kFields[i].label) + QLatin1Char(':'), spin);
     impl_->spins[i] = spin;
+    connect(spin, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this, [this] {
+      if (!impl_->filling) impl_->edited = true;
+    });
   }
   auto* run = new QPushButton(tr("Recompute"));
   auto* reset = new QPushButton(tr("Reference set"));
+  impl_->plan_button = new QPushButton(tr("Plan's values"));
+  impl_->plan_button->setToolTip(tr("The parameters of the last campaign's plan (replaces your edits)"));
+  impl_->plan_button->setEnabled(false);
   auto* buttons = new QHBoxLayout;
   buttons->addWidget(reset);
+  buttons->addWidget(impl_->plan_button);
   buttons->addWidget(run);
   form->addRow(buttons);
   impl_->status = new QLabel;
+  impl_->status->setWordWrap(true);
   form->addRow(impl_->status);
 
   impl_->plot = new PlotWidget;
+  impl_->plot->setPlaceholderText(tr("Recompute runs the covariance analysis of these parameters"));
   impl_->budget = new QStandardItemModel(this);
   auto* view = new QTableView;
   view->setModel(impl_->budget);
@@ -141,6 +158,8 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   right->addWidget(impl_->plot);
   right->addWidget(view);
   right->setStretchFactor(0, 3);
+  impl_->view = view;
+  impl_->split = right;
   auto* layout = new QHBoxLayout(this);
   layout->addWidget(form_box);
   layout->addWidget(right, 1);
@@ -148,6 +167,11 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   connect(run, &QPushButton::clicked, this, &AnalysisPanel::recompute);
   connect(reset, &QPushButton::clicked, this, [this] {
     setParameters(est::Parameters::reference());
+    recompute();
+  });
+  connect(impl_->plan_button, &QPushButton::clicked, this, [this] {
+    if (!impl_->plan) return;
+    setParameters(*impl_->plan);
     recompute();
   });
   connect(&impl_->watcher, &QFutureWatcher<Outcome>::finished, this, [this] {
@@ -187,11 +211,32 @@ est::Parameters AnalysisPanel::parameters() const {
 void AnalysisPanel::setParameters(const est::Parameters& params) {
   impl_->base = params;
   est::Parameters p = params;
+  impl_->filling = true;
   for (int i = 0; i < kCount; ++i) impl_->spins[i]->setValue(*siOf(p, i) / kFields[i].si_per_unit);
+  impl_->filling = false;
+  impl_->edited = false;
+}
+
+bool AnalysisPanel::offerPlanParameters(const est::Parameters& params) {
+  impl_->plan = params;
+  impl_->plan_button->setEnabled(true);
+  if (impl_->edited) {
+    impl_->status->setText(tr("your edited parameters are kept; \"Plan's values\" loads the campaign's"));
+    return false;
+  }
+  setParameters(params);
+  return true;
+}
+
+bool AnalysisPanel::isEdited() const {
+  return impl_->edited;
 }
 
 QStandardItemModel* AnalysisPanel::budgetModel() const {
   return impl_->budget;
+}
+QTableView* AnalysisPanel::budgetView() const {
+  return impl_->view;
 }
 PlotWidget* AnalysisPanel::plot() const {
   return impl_->plot;
@@ -224,6 +269,14 @@ void AnalysisPanel::recompute() {
     impl_->last_error = QString::fromStdString(e.what());
     impl_->status->setText(tr("error budget: %1").arg(impl_->last_error));
     emit errorOccurred(impl_->last_error);
+  }
+  {
+    // Every budget line visible, the last one included: the plot takes the rest of the height.
+    QTableView* v = impl_->view;
+    const int table_h = v->horizontalHeader()->sizeHint().height() +
+                        v->verticalHeader()->defaultSectionSize() * impl_->budget->rowCount() + 2 * v->frameWidth() + 4;
+    const int total = std::max(impl_->split->height(), table_h * 3);
+    impl_->split->setSizes({total - table_h, table_h});
   }
   if (impl_->watcher.isRunning()) {
     impl_->rerun = true;

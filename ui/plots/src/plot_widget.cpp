@@ -9,9 +9,13 @@
 #include <qwt_plot_grid.h>
 #include <qwt_plot_intervalcurve.h>
 #include <qwt_plot_layout.h>
+#include <qwt_plot_magnifier.h>
 #include <qwt_plot_marker.h>
 #include <qwt_plot_multi_barchart.h>
+#include <qwt_plot_panner.h>
 #include <qwt_plot_renderer.h>
+#include <qwt_plot_textlabel.h>
+#include <qwt_plot_zoomer.h>
 #include <qwt_scale_draw.h>
 #include <qwt_scale_engine.h>
 #include <qwt_symbol.h>
@@ -24,11 +28,16 @@
 #include <QTimer>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 
 namespace nf::ui {
 namespace {
+
+// Qwt's default z of curves; CurveOptions::z is added to it (markers sit at 30, the grid at 10).
+constexpr double kCurveZ = 20.0;
 
 // Tableau-10: distinguishable on white and for the common colour-vision deficiencies.
 const QColor kPalette[] = {QColor(31, 119, 180),  QColor(255, 127, 14), QColor(44, 160, 44),   QColor(214, 39, 40),
@@ -52,6 +61,86 @@ class CategoryScaleDraw : public QwtScaleDraw {
   QStringList names_;
 };
 
+QwtSymbol::Style symbolStyle(MarkerShape shape) {
+  switch (shape) {
+    case MarkerShape::Circle:
+      return QwtSymbol::Ellipse;
+    case MarkerShape::Square:
+      return QwtSymbol::Rect;
+    case MarkerShape::Triangle:
+      return QwtSymbol::Triangle;
+    case MarkerShape::Diamond:
+      return QwtSymbol::Diamond;
+    case MarkerShape::HLine:
+      return QwtSymbol::HLine;
+  }
+  return QwtSymbol::Ellipse;
+}
+
+QwtSymbol* makeSymbol(const CurveOptions& o, const QColor& color) {
+  const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
+  if (o.marker == MarkerShape::HLine) {
+    // A tick across the bar: wide and thick enough to read against the bar's fill.
+    return new QwtSymbol(QwtSymbol::HLine, QBrush(color), QPen(color, 2.5), QSize(3 * s, 3));
+  }
+  return new QwtSymbol(symbolStyle(o.marker), QBrush(color), QPen(color.darker(130)), QSize(s, s));
+}
+
+// Qwt's zoomer with the plot's own view as its base: the base is taken when a drag starts from an
+// unzoomed view (the live plots autoscale, so the view at construction means nothing, and a
+// rebuilt plot has new data), and "back to the base"
+// (right click) is the owner's reset, which returns autoscaled axes to autoscale instead of
+// freezing them at the last autoscaled interval as QwtPlotZoomer::zoom(0) would.
+class Zoomer : public QwtPlotZoomer {
+ public:
+  Zoomer(QWidget* canvas, std::function<bool()> zoomed, std::function<void()> reset, std::function<void()> changed)
+      : QwtPlotZoomer(canvas, false),
+        zoomed_(std::move(zoomed)),
+        reset_(std::move(reset)),
+        changed_(std::move(changed)) {}
+  void takeBaseIfUnzoomed() {
+    if (!zoomed_()) setZoomBase(false);
+  }
+  void zoom(const QRectF& rect) override {
+    QwtPlotZoomer::zoom(rect);
+    changed_();
+  }
+  void zoom(int offset) override {
+    const int target = offset == 0 ? 0 : static_cast<int>(zoomRectIndex()) + offset;
+    if (target <= 0 || !zoomed_()) {
+      reset_();
+      return;
+    }
+    QwtPlotZoomer::zoom(offset);
+    changed_();
+  }
+
+ protected:
+  void begin() override {
+    takeBaseIfUnzoomed();
+    QwtPlotZoomer::begin();
+  }
+
+ private:
+  std::function<bool()> zoomed_;
+  std::function<void()> reset_;
+  std::function<void()> changed_;
+};
+
+class Magnifier : public QwtPlotMagnifier {
+ public:
+  Magnifier(QWidget* canvas, std::function<void()> changed) : QwtPlotMagnifier(canvas), changed_(std::move(changed)) {}
+
+ protected:
+  void rescale(double factor) override {
+    QwtPlotMagnifier::rescale(factor);
+    changed_();
+  }
+
+ private:
+  std::function<void()> changed_;
+};
+
 struct Curve {
   CurveOptions options;
   QColor color;
@@ -65,7 +154,18 @@ struct Curve {
 }  // namespace
 
 struct PlotWidget::Impl {
+  PlotWidget* owner = nullptr;
   QwtPlot* plot = nullptr;
+  Zoomer* zoomer = nullptr;
+  QwtPlotPanner* panner = nullptr;
+  Magnifier* magnifier = nullptr;
+  QwtPlotTextLabel* placeholder = nullptr;
+  std::vector<PlotWidget*> linked;
+  bool zoomed = false;
+  bool propagating = false;  // a linked plot is being updated: do not bounce the change back
+  double x_min = 0, x_max = 0, x_step = 0, y_min = 0, y_max = 0;
+  int bar_categories = 0;
+  int bar_series = 0;
   QwtPlotGrid* grid = nullptr;
   QwtLegend* legend = nullptr;
   QwtPlotMultiBarChart* bars = nullptr;
@@ -99,7 +199,7 @@ struct PlotWidget::Impl {
     detach(c);
     const CurveOptions& o = c.options;
     QPen pen(c.color, o.width_px);
-    if (o.dashed) pen.setStyle(Qt::DashLine);
+    if (o.dashed) pen.setStyle(o.dash);
     switch (o.style) {
       case CurveStyle::Line:
       case CurveStyle::Points: {
@@ -108,9 +208,7 @@ struct PlotWidget::Impl {
         c.curve->setPen(pen);
         if (o.style == CurveStyle::Points) {
           c.curve->setStyle(QwtPlotCurve::NoCurve);
-          const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
-          c.curve->setSymbol(
-              new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)), QSize(s, s)));
+          c.curve->setSymbol(makeSymbol(o, c.color));
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowLine, false);
         } else {
@@ -119,6 +217,7 @@ struct PlotWidget::Impl {
           c.curve->setLegendIconSize(QSize(28, 10));
         }
         c.curve->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
+        c.curve->setZ(kCurveZ + o.z);
         c.curve->attach(plot);
         break;
       }
@@ -129,11 +228,12 @@ struct PlotWidget::Impl {
         fill.setAlpha(60);
         c.interval->setBrush(fill);
         QPen edge(c.color, 1.0);
-        if (o.dashed) edge.setStyle(Qt::DashLine);
+        if (o.dashed) edge.setStyle(o.dash);
         c.interval->setPen(edge);
         c.interval->setRenderHint(QwtPlotItem::RenderAntialiased, true);
         c.interval->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
         c.interval->setLegendIconSize(QSize(20, 10));
+        c.interval->setZ(kCurveZ + o.z);
         c.interval->attach(plot);
         break;
       }
@@ -145,14 +245,14 @@ struct PlotWidget::Impl {
         sym->setPen(QPen(c.color, 1.2));
         c.interval->setSymbol(sym);
         c.interval->setItemAttribute(QwtPlotItem::Legend, false);
+        c.interval->setZ(kCurveZ + o.z);
         c.interval->attach(plot);
         c.centres = new QwtPlotCurve(name);
         c.centres->setStyle(QwtPlotCurve::NoCurve);
-        const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
-        c.centres->setSymbol(
-            new QwtSymbol(QwtSymbol::Ellipse, QBrush(c.color), QPen(c.color.darker(130)), QSize(s, s)));
+        c.centres->setSymbol(makeSymbol(o, c.color));
         c.centres->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
         c.centres->setItemAttribute(QwtPlotItem::Legend, o.in_legend);
+        c.centres->setZ(kCurveZ + o.z);
         c.centres->attach(plot);
         break;
       }
@@ -175,6 +275,64 @@ struct PlotWidget::Impl {
   // Log axes cannot show values <= 0; Qwt would map them to -inf and draw garbage.
   bool drawable(const QPointF& p) const { return (!log_x || p.x() > 0) && (!log_y || p.y() > 0); }
 
+  bool hasData() const {
+    if (bars && bars->dataSize() > 0) return true;
+    for (const auto& [name, c] : curves) {
+      if (!c.points.isEmpty()) return true;
+      if (c.interval && c.interval->dataSize() > 0) return true;
+    }
+    return false;
+  }
+
+  void restoreBaseAxes() {
+    if (x_fixed) {
+      plot->setAxisScale(QwtPlot::xBottom, x_min, x_max, x_step);
+    } else {
+      plot->setAxisAutoScale(QwtPlot::xBottom, true);
+    }
+    if (y_fixed) {
+      plot->setAxisScale(QwtPlot::yLeft, y_min, y_max);
+    } else {
+      plot->setAxisAutoScale(QwtPlot::yLeft, true);
+    }
+  }
+
+  // The operator's change of view reaches the linked plots (x only) and the panel.
+  void viewChangedByOperator() {
+    zoomed = true;
+    if (!propagating) {
+      const QwtInterval x = plot->axisInterval(QwtPlot::xBottom);
+      for (PlotWidget* other : linked) {
+        Impl& o = *other->impl_;
+        o.propagating = true;
+        o.plot->setAxisScale(QwtPlot::xBottom, x.minValue(), x.maxValue());
+        o.zoomed = true;
+        o.flush();
+        emit other->viewChanged();
+        o.propagating = false;
+      }
+    }
+    emit owner->viewChanged();
+  }
+
+  void reset() {
+    zoomed = false;
+    restoreBaseAxes();
+    flush();
+    // The zoomer's stack restarts from the view now shown (already equal to it: nothing is fixed).
+    zoomer->setZoomBase(false);
+    if (!propagating) {
+      for (PlotWidget* other : linked) {
+        Impl& o = *other->impl_;
+        o.propagating = true;
+        o.reset();
+        emit other->viewChanged();
+        o.propagating = false;
+      }
+    }
+    emit owner->viewChanged();
+  }
+
   void flush() {
     for (auto& [name, c] : curves) {
       if (!c.dirty) continue;
@@ -193,6 +351,7 @@ struct PlotWidget::Impl {
         }
       }
     }
+    if (placeholder) placeholder->setVisible(!placeholder->text().isEmpty() && !hasData());
     plot->replot();
     ++replots;
   }
@@ -203,6 +362,7 @@ struct PlotWidget::Impl {
 };
 
 PlotWidget::PlotWidget(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+  impl_->owner = this;
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   impl_->plot = new QwtPlot(this);
@@ -218,10 +378,46 @@ PlotWidget::PlotWidget(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->timer.setSingleShot(true);
   impl_->timer.setInterval(kReplotIntervalMs);
   connect(&impl_->timer, &QTimer::timeout, this, [this] { impl_->flush(); });
+
+  QWidget* canvas = impl_->plot->canvas();
+  canvas->setObjectName(QStringLiteral("plot_canvas"));
+  impl_->zoomer = new Zoomer(
+      canvas, [this] { return impl_->zoomed; }, [this] { impl_->reset(); }, [this] { impl_->viewChangedByOperator(); });
+  impl_->zoomer->setRubberBandPen(QPen(QColor(60, 60, 60), 1.0, Qt::DashLine));
+  impl_->zoomer->setTrackerMode(QwtPicker::ActiveOnly);
+  impl_->zoomer->setTrackerPen(QPen(QColor(60, 60, 60)));
+  // Left drag zooms, right click resets; middle click is one zoom level back.
+  impl_->zoomer->setMousePattern(QwtEventPattern::MouseSelect2, Qt::RightButton);
+  impl_->zoomer->setMousePattern(QwtEventPattern::MouseSelect3, Qt::MiddleButton, Qt::ShiftModifier);
+  impl_->panner = new QwtPlotPanner(canvas);
+  // Ctrl+left drag pans (a laptop has no middle button); the middle button pans as well.
+  impl_->panner->setMouseButton(Qt::LeftButton, Qt::ControlModifier);
+  connect(impl_->panner, &QwtPanner::panned, this, [this](int, int) { impl_->viewChangedByOperator(); });
+  auto* middle_panner = new QwtPlotPanner(canvas);
+  middle_panner->setMouseButton(Qt::MiddleButton);
+  connect(middle_panner, &QwtPanner::panned, this, [this](int, int) { impl_->viewChangedByOperator(); });
+  impl_->magnifier = new Magnifier(canvas, [this] { impl_->viewChangedByOperator(); });
+  impl_->magnifier->setMouseButton(Qt::NoButton);  // the right button is the zoomer's reset
+  // Wheel away from the operator zooms in (Qwt's default factor zooms out on it).
+  impl_->magnifier->setWheelFactor(1.0 / 0.9);
+  // +/- are the zoomer's redo/undo; the magnifier taking them too would do both at once.
+  impl_->magnifier->setZoomInKey(Qt::Key_unknown, Qt::NoModifier);
+  impl_->magnifier->setZoomOutKey(Qt::Key_unknown, Qt::NoModifier);
+  canvas->setToolTip(tr("Drag: zoom · Ctrl+drag or middle drag: pan · wheel: zoom in/out · right click: reset"));
+
+  impl_->placeholder = new QwtPlotTextLabel;
+  impl_->placeholder->setZ(100);
+  impl_->placeholder->attach(impl_->plot);
+  impl_->placeholder->setVisible(false);
   setLegendVisible(true);
 }
 
-PlotWidget::~PlotWidget() = default;
+PlotWidget::~PlotWidget() {
+  for (PlotWidget* other : impl_->linked) {
+    auto& v = other->impl_->linked;
+    v.erase(std::remove(v.begin(), v.end(), this), v.end());
+  }
+}
 
 void PlotWidget::setTitle(const QString& title) {
   QwtText t(title);
@@ -273,13 +469,21 @@ void PlotWidget::setGridVisible(bool on) {
 
 void PlotWidget::setXRange(double min, double max) {
   impl_->x_fixed = true;
+  impl_->x_min = min;
+  impl_->x_max = max;
+  impl_->x_step = 0;
   impl_->plot->setAxisScale(QwtPlot::xBottom, min, max);
+  impl_->zoomed = false;
   impl_->schedule();
 }
 
 void PlotWidget::setYRange(double min, double max) {
   impl_->y_fixed = true;
+  impl_->y_min = min;
+  impl_->y_max = max;
   impl_->plot->setAxisScale(QwtPlot::yLeft, min, max);
+  if (impl_->bars && impl_->log_y) impl_->bars->setBaseline(min);
+  impl_->zoomed = false;
   impl_->schedule();
 }
 
@@ -287,7 +491,102 @@ void PlotWidget::clearRanges() {
   impl_->x_fixed = impl_->y_fixed = false;
   impl_->plot->setAxisAutoScale(QwtPlot::xBottom, true);
   impl_->plot->setAxisAutoScale(QwtPlot::yLeft, true);
+  impl_->zoomed = false;
   impl_->schedule();
+}
+
+AxisRange PlotWidget::xInterval() const {
+  const QwtInterval i = impl_->plot->axisInterval(QwtPlot::xBottom);
+  return {i.minValue(), i.maxValue()};
+}
+
+AxisRange PlotWidget::yInterval() const {
+  const QwtInterval i = impl_->plot->axisInterval(QwtPlot::yLeft);
+  return {i.minValue(), i.maxValue()};
+}
+
+void PlotWidget::zoomTo(const AxisRange& x, const AxisRange& y) {
+  // Through the zoomer, so its stack (middle click: one level back) knows the step.
+  replotNow();
+  impl_->zoomer->takeBaseIfUnzoomed();
+  impl_->zoomer->zoom(QRectF(QPointF(x.min, y.min), QPointF(x.max, y.max)).normalized());
+}
+
+void PlotWidget::resetView() {
+  impl_->timer.stop();
+  impl_->reset();
+}
+
+bool PlotWidget::isZoomed() const {
+  return impl_->zoomed;
+}
+
+void PlotWidget::linkXAxis(PlotWidget* other) {
+  if (other == nullptr || other == this) return;
+  auto add = [](std::vector<PlotWidget*>& v, PlotWidget* p) {
+    if (std::find(v.begin(), v.end(), p) == v.end()) v.push_back(p);
+  };
+  add(impl_->linked, other);
+  add(other->impl_->linked, this);
+}
+
+void PlotWidget::setPlaceholderText(const QString& text) {
+  QwtText t(text);
+  QFont f = t.font();
+  f.setPointSizeF(13);
+  t.setFont(f);
+  t.setColor(QColor(120, 120, 120));
+  t.setRenderFlags(Qt::AlignCenter | Qt::TextWordWrap);
+  impl_->placeholder->setText(t);
+  impl_->schedule();
+}
+
+bool PlotWidget::placeholderShown() const {
+  return !impl_->placeholder->text().isEmpty() && !impl_->hasData();
+}
+
+std::vector<QPointF> PlotWidget::points(const QString& name) const {
+  auto it = impl_->curves.find(name);
+  if (it == impl_->curves.end()) return {};
+  const Curve& c = it->second;
+  std::vector<QPointF> out;
+  if (c.centres) {
+    for (size_t i = 0; i < c.centres->dataSize(); ++i) out.push_back(c.centres->sample(static_cast<int>(i)));
+    return out;
+  }
+  const int first = c.options.max_points > 0 ? std::max(0, c.points.size() - c.options.max_points) : 0;
+  for (int i = first; i < c.points.size(); ++i) out.push_back(c.points[i]);
+  return out;
+}
+
+std::vector<IntervalSample> PlotWidget::intervals(const QString& name) const {
+  auto it = impl_->curves.find(name);
+  if (it == impl_->curves.end() || !it->second.interval) return {};
+  std::vector<IntervalSample> out;
+  const QwtPlotIntervalCurve* c = it->second.interval;
+  for (size_t i = 0; i < c->dataSize(); ++i) {
+    const QwtIntervalSample s = c->sample(static_cast<int>(i));
+    out.push_back({s.value, s.interval.minValue(), s.interval.maxValue()});
+  }
+  return out;
+}
+
+QStringList PlotWidget::drawOrder() const {
+  // QwtPlotDict keeps its items sorted by z, equal z in attach order: the order they are painted.
+  std::map<const QwtPlotItem*, QString> owner;
+  for (const auto& [name, c] : impl_->curves) {
+    for (const QwtPlotItem* item :
+         {static_cast<const QwtPlotItem*>(c.curve), static_cast<const QwtPlotItem*>(c.interval),
+          static_cast<const QwtPlotItem*>(c.centres)}) {
+      if (item) owner[item] = name;
+    }
+  }
+  QStringList out;
+  for (const QwtPlotItem* item : impl_->plot->itemList()) {
+    const auto it = owner.find(item);
+    if (it != owner.end() && !out.contains(it->second)) out << it->second;
+  }
+  return out;
 }
 
 void PlotWidget::addCurve(const QString& name, const CurveOptions& options) {
@@ -329,6 +628,7 @@ void PlotWidget::clear() {
     impl_->bars->detach();
     delete impl_->bars;
     impl_->bars = nullptr;
+    impl_->bar_categories = impl_->bar_series = 0;
     impl_->plot->setAxisScaleDraw(QwtPlot::xBottom, new QwtScaleDraw);
     impl_->plot->setAxisMaxMinor(QwtPlot::xBottom, 5);
   }
@@ -424,9 +724,14 @@ void PlotWidget::setBars(const QStringList& categories, const QStringList& serie
   auto* bars = new QwtPlotMultiBarChart;
   impl_->bars = bars;
   bars->setStyle(QwtPlotMultiBarChart::Grouped);
-  bars->setLayoutPolicy(QwtPlotMultiBarChart::AutoAdjustSamples);
-  bars->setSpacing(12);
-  bars->setMargin(4);
+  // Groups kBarGroupWidth wide in plot units: the bars stay under their intervals and markers
+  // (placed in plot units) at every widget size and zoom.
+  bars->setLayoutPolicy(QwtPlotMultiBarChart::ScaleSamplesToAxes);
+  bars->setLayoutHint(kBarGroupWidth);
+  bars->setSpacing(0);
+  bars->setMargin(0);
+  // On a log axis a bar starts at the bottom of the axis, not at 0 (which is -infinity there).
+  bars->setBaseline(impl_->log_y ? 1e-300 : 0.0);
   QList<QwtText> titles;
   for (const QString& s : series) titles.append(QwtText(s));
   bars->setBarTitles(titles);
@@ -442,11 +747,63 @@ void PlotWidget::setBars(const QStringList& categories, const QStringList& serie
   for (const auto& row : values) samples.append(QVector<double>(row.begin(), row.end()));
   bars->setSamples(samples);
   bars->attach(impl_->plot);
+  impl_->bar_categories = categories.size();
+  impl_->bar_series = series.size();
   impl_->plot->setAxisScaleDraw(QwtPlot::xBottom, new CategoryScaleDraw(categories));
   impl_->plot->setAxisScale(QwtPlot::xBottom, -0.5, categories.size() - 0.5, 1.0);
   impl_->plot->setAxisMaxMinor(QwtPlot::xBottom, 0);
   impl_->x_fixed = true;
+  impl_->x_min = -0.5;
+  impl_->x_max = categories.size() - 0.5;
+  impl_->x_step = 1.0;
   impl_->schedule();
+}
+
+double PlotWidget::barCentre(int category, int series) const {
+  // QwtPlotMultiBarChart (Grouped) splits a group of width w centred on the category evenly.
+  const int n = std::max(1, impl_->bar_series);
+  return category - 0.5 * kBarGroupWidth + (series + 0.5) * kBarGroupWidth / n;
+}
+
+void PlotWidget::setBarIntervals(const QString& name, const std::vector<std::vector<double>>& lower,
+                                 const std::vector<std::vector<double>>& upper, const QColor& color) {
+  CurveOptions o;
+  o.style = CurveStyle::ErrorBars;
+  o.color = color;
+  o.in_legend = false;
+  o.z = 1;  // over the bars (whose z is 19)
+  addCurve(name, o);
+  Curve& c = impl_->curves.at(name);
+  QVector<QwtIntervalSample> s;
+  for (size_t i = 0; i < lower.size() && i < upper.size(); ++i) {
+    for (size_t j = 0; j < lower[i].size() && j < upper[i].size(); ++j) {
+      const double lo = lower[i][j], hi = upper[i][j];
+      if (!std::isfinite(lo) || !std::isfinite(hi) || (impl_->log_y && lo <= 0)) continue;
+      s.append(QwtIntervalSample(barCentre(static_cast<int>(i), static_cast<int>(j)), lo, hi));
+    }
+  }
+  c.interval->setSamples(s);
+  c.centres->setSamples(QVector<QPointF>());
+  impl_->schedule();
+}
+
+void PlotWidget::setBarMarkers(const QString& name, const std::vector<std::vector<double>>& values, const QColor& color,
+                               MarkerShape shape) {
+  CurveOptions o;
+  o.style = CurveStyle::Points;
+  o.color = color;
+  o.marker = shape;
+  o.z = 2;
+  addCurve(name, o);
+  std::vector<double> x, y;
+  for (size_t i = 0; i < values.size(); ++i) {
+    for (size_t j = 0; j < values[i].size(); ++j) {
+      if (!std::isfinite(values[i][j])) continue;
+      x.push_back(barCentre(static_cast<int>(i), static_cast<int>(j)));
+      y.push_back(values[i][j]);
+    }
+  }
+  setData(name, x, y);
 }
 
 static QwtPlotMarker* makeMarker(const QString& label, const QColor& color, QwtPlotMarker::LineStyle style) {

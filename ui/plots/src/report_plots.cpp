@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -55,7 +56,60 @@ QString fmtValue(double v) {
   return QString::number(v, 'g', 3);
 }
 
+// A shape per algorithm as well as a colour, for overlaps and grey print.
+MarkerShape algorithmMarker(est::Algorithm a) {
+  switch (a) {
+    case est::Algorithm::kFixed:
+      return MarkerShape::Circle;
+    case est::Algorithm::kTwoPosition:
+      return MarkerShape::Square;
+    case est::Algorithm::kContinuous:
+      return MarkerShape::Triangle;
+    case est::Algorithm::kContinuousExt:
+      return MarkerShape::Diamond;
+  }
+  return MarkerShape::Circle;
+}
+
+// Dash pattern per algorithm: two ±RMS lines at nearly the same height (continuous and
+// continuous-ext often agree) stay two lines.
+Qt::PenStyle algorithmDash(est::Algorithm a) {
+  switch (a) {
+    case est::Algorithm::kFixed:
+      return Qt::DashLine;
+    case est::Algorithm::kTwoPosition:
+      return Qt::DashDotLine;
+    case est::Algorithm::kContinuous:
+      return Qt::DotLine;
+    case est::Algorithm::kContinuousExt:
+      return Qt::DashDotDotLine;
+  }
+  return Qt::DashLine;
+}
+
 }  // namespace
+
+int trialNumber(int index) {
+  return index + 1;
+}
+
+double azimuthPlotX(const bench::Report& report, est::Algorithm algorithm, int repeat, double azimuth_deg) {
+  // The group around an azimuth takes at most half the gap to its neighbour (and 16° at most), so
+  // groups never overlap; each algorithm has a slot in it and the repeats share the slot's middle 70 %.
+  double gap = 360.0;
+  for (size_t i = 1; i < report.azimuths_deg.size(); ++i)
+    gap = std::min(gap, report.azimuths_deg[i] - report.azimuths_deg[i - 1]);
+  const double group = std::min(16.0, 0.5 * gap);
+  const int n_alg = std::max<int>(1, static_cast<int>(report.algorithms.size()));
+  const auto pos = std::find(report.algorithms.begin(), report.algorithms.end(), algorithm);
+  const int slot = pos == report.algorithms.end() ? 0 : static_cast<int>(pos - report.algorithms.begin());
+  const double slot_width = group / n_alg;
+  int repeats = 1;
+  for (const bench::TrialOutcome& t : report.trials) repeats = std::max(repeats, t.repeat + 1);
+  const double spread = 0.7 * slot_width;
+  const double within = repeats > 1 ? spread * (static_cast<double>(repeat) / (repeats - 1) - 0.5) : 0.0;
+  return azimuth_deg - 0.5 * group + (slot + 0.5) * slot_width + within;
+}
 
 std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report,
                                          est::Algorithm algorithm) {
@@ -85,7 +139,8 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
   // Many trials make a legend useless; the azimuth is what distinguishes them.
   plot.setLegendVisible(trials.size() <= 12);
   for (const TrialSeries& t : trials) {
-    const QString name = QStringLiteral("trial %1, az %2°, rep %3").arg(t.index).arg(t.azimuth_deg).arg(t.repeat);
+    const QString name =
+        QStringLiteral("trial %1, az %2°, rep %3").arg(trialNumber(t.index)).arg(t.azimuth_deg).arg(t.repeat + 1);
     std::vector<double> x, y;
     x.reserve(t.series.size());
     y.reserve(t.series.size());
@@ -130,7 +185,7 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
     std::vector<double> x, y;
     for (const bench::TrialOutcome& t : report.trials) {
       if (t.algorithm != a || t.status != bench::TrialStatus::kCompleted) continue;
-      x.push_back(t.azimuth_deg);
+      x.push_back(azimuthPlotX(report, a, t.repeat, t.azimuth_deg));
       y.push_back(t.heading_error_deg);
       amax = std::max(amax, std::abs(t.heading_error_deg));
     }
@@ -138,6 +193,8 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
     o.style = CurveStyle::Points;
     o.color = algorithmColour(a);
     o.width_px = 2.2;
+    o.marker = algorithmMarker(a);
+    o.z = 1;  // the points over every ±RMS line
     plot.addCurve(algName(a), o);
     plot.setData(algName(a), x, y);
     if (const bench::ReportRow* all = bench::findRow(report, a, std::nullopt); all && std::isfinite(all->rms_deg)) {
@@ -147,6 +204,7 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
       CurveOptions ol;
       ol.color = algorithmColour(a);
       ol.dashed = true;
+      ol.dash = algorithmDash(a);
       ol.width_px = 1.2;
       const QString upper = QStringLiteral("%1 ±RMS (%2°)").arg(algName(a), fmtValue(all->rms_deg));
       plot.addCurve(upper, ol);
@@ -168,32 +226,64 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
   plot.replotNow();
 }
 
-void buildRmsBars(PlotWidget& plot, const bench::Report& report) {
+void buildRmsBars(PlotWidget& plot, const bench::Report& report, bool log_y) {
   plot.clear();
-  plot.setTitle(QStringLiteral("RMS heading error per algorithm and azimuth"));
+  plot.setTitle(QStringLiteral("RMS heading error per algorithm and azimuth, 95 % interval, predicted σ"));
   plot.setAxisTitles(QStringLiteral("table azimuth [deg]"), QStringLiteral("RMS heading error [deg]"));
   plot.setLegendVisible(true);
+  plot.setLogX(false);
+  plot.setLogY(log_y);
   QStringList categories;
   for (double az : report.azimuths_deg) categories << QStringLiteral("%1°").arg(az);
   categories << QStringLiteral("all");
   QStringList series;
   for (est::Algorithm a : report.algorithms) series << algName(a);
-  std::vector<std::vector<double>> values;
+  const double nan = std::nan("");
+  std::vector<std::vector<double>> values, lower, upper, predicted;
   double vmax = 0;
+  double value_max = 0;  // of the bars and predictions alone
+  double vmin = std::numeric_limits<double>::infinity();
   for (int c = 0; c < categories.size(); ++c) {
-    std::vector<double> row;
+    std::vector<double> row, lo, hi, pred;
     const std::optional<double> az =
         c < static_cast<int>(report.azimuths_deg.size()) ? std::optional<double>(report.azimuths_deg[c]) : std::nullopt;
     for (est::Algorithm a : report.algorithms) {
       const bench::ReportRow* r = bench::findRow(report, a, az);
-      const double v = r && std::isfinite(r->rms_deg) ? r->rms_deg : 0.0;
-      row.push_back(v);
-      vmax = std::max(vmax, v);
+      const bool has = r && std::isfinite(r->rms_deg);
+      row.push_back(has ? r->rms_deg : 0.0);
+      lo.push_back(has ? r->rms_lo_deg : nan);
+      hi.push_back(has ? r->rms_hi_deg : nan);
+      pred.push_back(r ? r->predicted_sigma_deg : nan);
+      for (double v : {row.back(), pred.back()})
+        if (std::isfinite(v)) value_max = std::max(value_max, v);
+      for (double v : {row.back(), lo.back(), hi.back(), pred.back()}) {
+        if (!std::isfinite(v) || v <= 0) continue;
+        vmax = std::max(vmax, v);
+        vmin = std::min(vmin, v);
+      }
     }
     values.push_back(std::move(row));
+    lower.push_back(std::move(lo));
+    upper.push_back(std::move(hi));
+    predicted.push_back(std::move(pred));
+  }
+  // Linear: the interval of two trials reaches 30 × its RMS, which would flatten every bar; the
+  // axis ends at 2.5 × the tallest bar or prediction and longer intervals run off the top.
+  double y_lo = 0.0;
+  double y_hi = std::max(std::min(vmax, 2.5 * value_max) * 1.05, 0.01);
+  if (log_y && std::isfinite(vmin)) {
+    // Whole decades around every bar, interval end and prediction.
+    y_lo = std::pow(10.0, std::floor(std::log10(vmin)));
+    y_hi = std::pow(10.0, std::ceil(std::log10(vmax * 1.05)));
+    // A group without trials has no bar: zero height at the bottom of the axis (log 0 is -inf).
+    for (auto& row : values)
+      for (double& v : row)
+        if (v <= 0) v = y_lo;
   }
   plot.setBars(categories, series, values);
-  plot.setYRange(0, std::max(vmax * 1.15, 0.01));
+  plot.setBarIntervals(QString::fromUtf8(kRmsIntervalCurve), lower, upper);
+  plot.setBarMarkers(QString::fromUtf8(kPredictedSigmaCurve), predicted);
+  plot.setYRange(y_lo, y_hi);
   plot.replotNow();
 }
 
@@ -260,8 +350,12 @@ void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series, co
   for (const AllanFitLine& f : fits) {
     std::vector<double> model(kN);
     for (int i = 0; i < kN; ++i) model[i] = est::allan::modelDeviation(f.fit, taus[i]);
+    // The model is wide and translucent under its terms (z below them): where one term dominates,
+    // its dashed line lies on the model and must stay visible on it.
     CurveOptions o;
-    o.width_px = 2.0;
+    o.width_px = 4.0;
+    o.color = QColor(40, 40, 40, 90);
+    o.z = -1;
     const QString total = QStringLiteral("%1: fitted model").arg(q(f.name));
     plot.addCurve(total, o);
     plot.setData(total, taus, model);
@@ -290,7 +384,8 @@ void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series, co
       for (int i = 0; i < kN; ++i) y[i] = l.sigma(l.value, taus[i]);
       CurveOptions lo;
       lo.dashed = true;
-      lo.width_px = 1.0;
+      lo.width_px = 1.4;
+      lo.z = 1;
       const QString name = QStringLiteral("%1: %2").arg(q(f.name), l.label);
       plot.addCurve(name, lo);
       plot.setData(name, taus, y);
@@ -369,7 +464,7 @@ std::vector<std::string> renderReportPlots(const db::Store& read, db::Store* wri
   }
   buildHeadingErrorVsAzimuth(plot, stored.report);
   output("heading-error-vs-azimuth", "");
-  buildRmsBars(plot, stored.report);
+  buildRmsBars(plot, stored.report, /*log_y=*/true);
   output("rms-bars", "");
   if (!stored.allan.empty()) {
     const std::vector<AllanSeries> series = allanSeriesFromRows(stored.allan);

@@ -1,5 +1,6 @@
 #include "nf/ui/plots/results_panel.h"
 
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDir>
 #include <QFile>
@@ -50,6 +51,7 @@ struct ResultsPanel::Impl {
   QComboBox* campaigns = nullptr;
   QComboBox* convergence_algorithm = nullptr;
   QComboBox* convergence_quantity = nullptr;
+  QCheckBox* log_scale = nullptr;
   QStandardItemModel* rms = nullptr;
   QStandardItemModel* trials = nullptr;
   PlotWidget* bars = nullptr;
@@ -66,12 +68,11 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->campaigns = new QComboBox;
   impl_->campaigns->setMinimumContentsLength(24);
   auto* reload = new QPushButton(tr("Reload"));
-  auto* open_db = new QPushButton(tr("Open database…"));
+  reload->setToolTip(tr("Read the window's database again (File > Open database chooses it)"));
   auto* export_report = new QPushButton(tr("Export report…"));
   export_report->setToolTip(tr("CSV, Markdown or HTML, chosen by the file suffix"));
   auto* export_plots = new QPushButton(tr("Export plots…"));
   export_plots->setToolTip(tr("All plots of this campaign as PNG, SVG and PDF into a directory"));
-  top->addWidget(open_db);
   top->addWidget(new QLabel(tr("Campaign:")));
   top->addWidget(impl_->campaigns);
   top->addWidget(reload);
@@ -91,10 +92,21 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->rms_view = rms_view;
   // Qwt's own minimum (axes, title, legend at their hints) would leave the table one row.
   impl_->bars->setMinimumHeight(220);
+  impl_->bars->setPlaceholderText(tr("No campaign in this database yet"));
+  impl_->convergence->setPlaceholderText(tr("No completed trial to show"));
+  impl_->azimuth->setPlaceholderText(tr("No completed trial to show"));
+  impl_->log_scale = new QCheckBox(tr("log RMS axis"));
+  impl_->log_scale->setChecked(true);
+  impl_->log_scale->setToolTip(tr("The 95 % interval of a few trials spans decades; a linear axis cuts it at the top"));
+  auto* bars_box = new QWidget;
+  auto* bars_layout = new QVBoxLayout(bars_box);
+  bars_layout->setContentsMargins(0, 0, 0, 0);
+  bars_layout->addWidget(impl_->log_scale, 0, Qt::AlignRight);
+  bars_layout->addWidget(impl_->bars, 1);
   auto* rms_tab = new QSplitter(Qt::Vertical);
   impl_->rms_split = rms_tab;
   rms_tab->addWidget(rms_view);
-  rms_tab->addWidget(impl_->bars);
+  rms_tab->addWidget(bars_box);
   rms_tab->setStretchFactor(1, 3);
 
   auto* trials_view = new QTableView;
@@ -135,10 +147,8 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
           [this](int i) { showConvergenceFor(i); });
   connect(impl_->convergence_quantity, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
           [this](int) { showConvergenceFor(impl_->convergence_algorithm->currentIndex()); });
-  connect(open_db, &QPushButton::clicked, this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, tr("Open campaign database"), impl_->db_path,
-                                                      tr("SQLite databases (*.db *.sqlite);;All files (*)"));
-    if (!path.isEmpty()) setDatabase(path);
+  connect(impl_->log_scale, &QCheckBox::toggled, this, [this](bool on) {
+    if (impl_->report) buildRmsBars(*impl_->bars, impl_->report->report, on);
   });
   connect(export_report, &QPushButton::clicked, this, [this] {
     if (!impl_->report) return;
@@ -177,6 +187,12 @@ PlotWidget* ResultsPanel::convergencePlot() const {
 }
 PlotWidget* ResultsPanel::azimuthPlot() const {
   return impl_->azimuth;
+}
+QComboBox* ResultsPanel::campaignList() const {
+  return impl_->campaigns;
+}
+QCheckBox* ResultsPanel::logScaleBox() const {
+  return impl_->log_scale;
 }
 QString ResultsPanel::lastError() const {
   return impl_->last_error;
@@ -224,11 +240,12 @@ bool ResultsPanel::showCampaign(long long id) {
     const QSignalBlocker block(impl_->campaigns);
     impl_->campaigns->clear();
     for (const db::CampaignRecord& c : impl_->store->campaigns()) {
-      // Date, status and unit tell campaigns of the same plan apart.
-      QString label = QStringLiteral("#%1 %2 — %3 %4")
+      // Date, time, status and unit tell campaigns of the same plan apart.
+      QString created = QString::fromStdString(c.created_utc.substr(0, 16));
+      created.replace(QLatin1Char('T'), QLatin1Char(' '));
+      QString label = QStringLiteral("#%1 %2 — %3 UTC — %4")
                           .arg(c.id)
-                          .arg(QString::fromStdString(c.name), QString::fromStdString(c.created_utc.substr(0, 10)),
-                               QString::fromLatin1(db::toString(c.status)));
+                          .arg(QString::fromStdString(c.name), created, QString::fromLatin1(db::toString(c.status)));
       if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
       impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
       if (c.id == sr.campaign_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
@@ -288,7 +305,7 @@ bool ResultsPanel::showCampaign(long long id) {
 
   // Per-trial list.
   impl_->trials->clear();
-  impl_->trials->setHorizontalHeaderLabels({tr("index"), tr("trial id"), tr("algorithm"), tr("azimuth [deg]"),
+  impl_->trials->setHorizontalHeaderLabels({tr("trial"), tr("database id"), tr("algorithm"), tr("azimuth [deg]"),
                                             tr("repeat"), tr("status"), tr("heading error [deg]"),
                                             tr("reported σ [deg]"), tr("predicted σ [deg]"), tr("converge time [s]"),
                                             tr("verdict")});
@@ -302,10 +319,10 @@ bool ResultsPanel::showCampaign(long long id) {
     };
     const auto verdict = r.verdicts.find(t.index);
     impl_->trials->appendRow(
-        {cell(QString::number(t.index), t.index),
+        {cell(QString::number(trialNumber(t.index)), trialNumber(t.index)),
          cell(QString::fromStdString(t.trial_id), QString::fromStdString(t.trial_id).toLongLong()),
          cell(algName(t.algorithm)), cell(QString::number(t.azimuth_deg), t.azimuth_deg),
-         cell(QString::number(t.repeat), t.repeat),
+         cell(QString::number(t.repeat + 1), t.repeat + 1),
          cell(QString::fromStdString(std::string(bench::trialStatusName(t.status)))),
          cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"),
               done ? QVariant(t.heading_error_deg) : QVariant()),
@@ -317,7 +334,7 @@ bool ResultsPanel::showCampaign(long long id) {
                                           : QStringLiteral("—"))});
   }
 
-  buildRmsBars(*impl_->bars, r);
+  buildRmsBars(*impl_->bars, r, impl_->log_scale->isChecked());
   buildHeadingErrorVsAzimuth(*impl_->azimuth, r);
   {
     const QSignalBlocker block(impl_->convergence_algorithm);

@@ -4,6 +4,7 @@
 // disabled while the plan is invalid), load/save JSON, Start/Pause/Resume/Abort, progress with ETA
 // and the trial queue with each trial's status updated live.
 #include <QAbstractTableModel>
+#include <QElapsedTimer>
 #include <QString>
 #include <QWidget>
 
@@ -21,6 +22,7 @@
 class QCheckBox;
 class QComboBox;
 class QDoubleSpinBox;
+class QFormLayout;
 class QGroupBox;
 class QLabel;
 class QLineEdit;
@@ -49,7 +51,13 @@ class TrialQueueModel : public QAbstractTableModel {
 
   using QAbstractTableModel::QAbstractTableModel;
   void setPlan(const bench::CampaignPlan& plan);
+  /// A resumed run: the completed trials keep their status, values, verdict and attempt count;
+  /// the others go back to pending.
+  void resumePlan(const bench::CampaignPlan& plan);
   void onProgress(const ProgressInfo& info);
+  /// Resume: the row held as "paused (next)" is pending again.
+  void clearPaused();
+  /// Also judges the trial against the plan's limits at once (the verdict the report will give).
   void onTrialDone(const TrialDoneInfo& info);
   /// The stored campaign's outcomes replace the live ones (the same numbers `nfbench report` gives).
   void setReport(const bench::StoredReport& report);
@@ -63,6 +71,7 @@ class TrialQueueModel : public QAbstractTableModel {
  private:
   void changed(int row);
   std::vector<Row> rows_;
+  std::map<est::Algorithm, bench::AcceptanceLimits> limits_;
 };
 
 class CampaignPanel : public QWidget {
@@ -80,12 +89,18 @@ class CampaignPanel : public QWidget {
   QString planPath() const { return plan_path_; }
   QString validationMessage() const;
   bool isRunning() const { return running_; }
+  /// The tooltip of the editor's field for a plan path ("campaign.repeats", "campaign.limits.fixed.pass_deg"),
+  /// from the one table of field help (docs/campaign-plan.md "Fields"); empty for a field not in it.
+  static QString planFieldHelp(const std::string& path);
+  /// The editor's widget for a JSON path of the plan (the one an error message names), or nullptr.
+  QWidget* fieldForPath(const std::string& path) const;
   /// The operator edited a field since the plan was loaded or saved.
   bool isModified() const { return modified_; }
   TrialQueueModel* queue() const { return queue_; }
 
-  // Run state, driven by the main window from the worker's signals.
-  void onStarted();
+  // Run state, driven by the main window from the worker's signals. `resume`: the run continues a
+  // stopped campaign, whose completed trials keep their rows.
+  void onStarted(bool resume = false);
   void onProgress(const ProgressInfo& info);
   void onTrialDone(const TrialDoneInfo& info);
   void onFinished(bool completed, const QString& stop_reason, const std::shared_ptr<const bench::StoredReport>& report);
@@ -100,6 +115,12 @@ class CampaignPanel : public QWidget {
   QSpinBox* repeatsField() const { return repeats_; }
   QLineEdit* azimuthsField() const { return azimuths_; }
   QLabel* validationLabel() const { return validation_label_; }
+  QLabel* progressLabel() const { return progress_label_; }
+  /// The end-of-campaign banner: counts of pass / marginal / fail (hidden during a run).
+  QLabel* bannerLabel() const { return banner_label_; }
+  QTableView* queueView() const { return queue_view_; }
+  /// Held between trials by Pause (the runner reported "paused"), not only asked to pause.
+  bool isHeld() const { return held_; }
   QGroupBox* planEditor() const { return plan_box_; }
   QGroupBox* limitsEditor() const { return limits_box_; }
 
@@ -110,13 +131,16 @@ class CampaignPanel : public QWidget {
   void planPathChanged(const QString& path);
   /// Start, Pause or Abort changed whether it can act (the window's menu and toolbar follow).
   void runControlsChanged();
+  /// Pause asked for (`requested`) and whether the runner now holds before the next trial (`held`);
+  /// the Live tab shows the same state.
+  void pauseStateChanged(bool requested, bool held);
 
  private:
   void buildEditor();
   void fillFields(const bench::CampaignPlan& plan);
   void validate();
   void updateButtons();
-  QWidget* fieldForPath(const std::string& path) const;
+  void applyFieldHelp(QFormLayout* form);
 
   nlohmann::json base_;  // the loaded plan's document: fields the editor does not show are kept
   std::optional<bench::CampaignPlan> plan_;
@@ -125,7 +149,14 @@ class CampaignPanel : public QWidget {
   bool filling_ = false;
   bool running_ = false;
   bool paused_ = false;
+  bool held_ = false;
   bool modified_ = false;
+  double frozen_eta_s_ = -1.0;  // the ETA when the run was held; shown unchanged while held
+  double last_eta_s_ = -1.0;    // the last ETA of a running trial
+  double held_total_s_ = 0.0;   // time held so far in this run (the runner's ETA counts it)
+  QElapsedTimer run_clock_;     // since Start
+  QElapsedTimer held_clock_;    // since the hold began
+  QString progressText(const ProgressInfo& info, double eta_s) const;
   QWidget* bad_field_ = nullptr;
   QGroupBox* plan_box_ = nullptr;
   QGroupBox* limits_box_ = nullptr;
@@ -152,6 +183,7 @@ class CampaignPanel : public QWidget {
   QPushButton* abort_button_ = nullptr;
   QProgressBar* progress_ = nullptr;
   QLabel* progress_label_ = nullptr;
+  QLabel* banner_label_ = nullptr;
   QLabel* log_label_ = nullptr;
   QTableView* queue_view_ = nullptr;
   TrialQueueModel* queue_ = nullptr;

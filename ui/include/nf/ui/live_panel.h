@@ -35,7 +35,16 @@ class LivePanel : public QWidget {
   std::uint64_t samplesSeen() const { return samples_seen_; }
   std::uint64_t samplesShown() const { return samples_shown_; }
   QString trialLabel() const;
+  /// The run-state line: "PAUSED ..." while the campaign holds, "pausing ..." once asked.
+  QString pauseText() const;
   PlotWidget* headingPlot() const { return heading_plot_; }
+  PlotWidget* gyroPlot() const { return gyro_plot_; }
+  PlotWidget* accPlot() const { return acc_plot_; }
+  PlotWidget* tablePlot() const { return table_plot_; }
+
+ public slots:
+  /// Pause asked for / the runner holding before the next trial (CampaignPanel::pauseStateChanged).
+  void showPauseState(bool requested, bool held);
 
  private:
   void addBatch(const LiveBatch& batch);
@@ -45,6 +54,7 @@ class LivePanel : public QWidget {
   QLabel* trial_label_ = nullptr;
   QLabel* phase_label_ = nullptr;
   QLabel* counts_label_ = nullptr;
+  QLabel* pause_label_ = nullptr;
   PlotWidget* heading_plot_ = nullptr;
   PlotWidget* gyro_plot_ = nullptr;
   PlotWidget* acc_plot_ = nullptr;

@@ -10,6 +10,7 @@
 #include "nf/estimation/parameters.h"
 
 class QStandardItemModel;
+class QTableView;
 
 namespace nf::ui {
 
@@ -24,9 +25,16 @@ class AnalysisPanel : public QWidget {
   /// The parameters the form shows, in SI (nf::est units).
   est::Parameters parameters() const;
   void setParameters(const est::Parameters& params);
+  /// The plan's parameters, offered when a campaign ends: taken (true; the caller recomputes) unless
+  /// the operator has edited the form since it was last filled, whose values are then kept (false) and
+  /// the "Plan's values" button takes the offer. An analysis someone is working on is never overwritten.
+  bool offerPlanParameters(const est::Parameters& params);
+  /// The operator changed a field since setParameters() (or "Reference set" / "Plan's values").
+  bool isEdited() const;
 
   /// source, static, rotating, two-position σ [deg] (Table 2).
   QStandardItemModel* budgetModel() const;
+  QTableView* budgetView() const;
   PlotWidget* plot() const;
   bool busy() const;
   QString lastError() const;

@@ -17,6 +17,10 @@ namespace nf::ui {
 
 class PlotWidget;
 
+/// "trial N": the one number a trial has everywhere in the app (queue, Live, Results, legends,
+/// event log): its 0-based run-order index + 1.
+int trialNumber(int index);
+
 /// One trial's stored 1 Hz series with its reference, for the convergence overlay.
 struct TrialSeries {
   long long trial_id = 0;
@@ -40,12 +44,21 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
                           double converge_threshold_deg = 0.0);
 
 /// Final heading error of every completed trial against its azimuth, one point series per
-/// algorithm (all algorithms when `only` is empty), with the ±RMS of each algorithm dashed.
+/// algorithm (all algorithms when `only` is empty, each its own marker shape), with the ±RMS of
+/// each algorithm dashed. So that no point hides another, the algorithms sit side by side around
+/// each azimuth and their repeats are spread within that slot: the drawn x is
+/// azimuthPlotX(report, algorithm, repeat, azimuth), the same at every repaint and for every build.
 void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report,
                                 std::optional<est::Algorithm> only = std::nullopt);
+double azimuthPlotX(const bench::Report& report, est::Algorithm algorithm, int repeat, double azimuth_deg);
 
-/// Grouped bars: RMS heading error per azimuth (groups, then "all") and algorithm (bars) (Fig. 7).
-void buildRmsBars(PlotWidget& plot, const bench::Report& report);
+/// Grouped bars: RMS heading error per azimuth (groups, then "all") and algorithm (bars) (Fig. 7),
+/// each with its 95 % χ² interval (rms_lo_deg, rms_hi_deg of the report rows) as an error bar
+/// (curve kRmsIntervalCurve) and the predicted σ as a black tick (curve kPredictedSigmaCurve).
+/// `log_y`: logarithmic RMS axis (the interval of a few trials spans a decade or more).
+inline constexpr const char* kRmsIntervalCurve = "95 % interval";
+inline constexpr const char* kPredictedSigmaCurve = "predicted σ";
+void buildRmsBars(PlotWidget& plot, const bench::Report& report, bool log_y = false);
 
 /// One Allan curve (already in display units) with its confidence bounds.
 struct AllanSeries {

@@ -2,12 +2,16 @@
 // Results of a stored campaign: the RMS table per algorithm x azimuth (the numbers of `nfbench
 // report`, from loadStoredReport), its bar chart, the per-trial list, the convergence overlay per
 // algorithm and the heading error against azimuth; exports the report (CSV/Markdown/HTML) and the
-// plots (PNG/SVG/PDF). Reads the database read-only, on the GUI thread (no device is touched).
+// plots (PNG/SVG/PDF). Reads the database read-only, on the GUI thread (no device is touched). The
+// database is the window's (File > Open database); the panel has no Open of its own, so the tabs
+// never show two databases.
 #include <QString>
 #include <QWidget>
 
 #include <memory>
 
+class QCheckBox;
+class QComboBox;
 class QStandardItemModel;
 
 namespace nf::bench {
@@ -34,6 +38,8 @@ class ResultsPanel : public QWidget {
   PlotWidget* barsPlot() const;
   PlotWidget* convergencePlot() const;
   PlotWidget* azimuthPlot() const;
+  QComboBox* campaignList() const;  ///< "#id name — date time UTC — status — serial", newest last
+  QCheckBox* logScaleBox() const;   ///< the bar chart's log RMS axis (on by default)
   QString lastError() const;
 
   /// Report by suffix: .csv (statistics), .md, .html. False with lastError() set on failure.
@@ -42,7 +48,8 @@ class ResultsPanel : public QWidget {
   bool exportPlots(const QString& dir, const QString& format);
 
  public slots:
-  /// Opens `path` read-only and shows its latest campaign. False with lastError() on failure.
+  /// Opens `path` read-only and shows its latest campaign (the window calls this when its database
+  /// changes). False with lastError() on failure.
   bool setDatabase(const QString& path);
   /// Shows campaign `id` (<= 0: the latest) of the open database; call after a campaign run.
   bool showCampaign(long long id);
