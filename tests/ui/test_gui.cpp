@@ -860,14 +860,16 @@ TEST_F(GuiTest, NothingIsClippedAt1280x800) {
   ASSERT_TRUE(ended.wait(60000));
   QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
 
-  auto fits = [](QTableView* view, int stretch_column) {
+  auto fits = [](const char* what, QTableView* view, int stretch_column) {
     QApplication::processEvents();
-    SCOPED_TRACE(view->objectName().toStdString());
+    SCOPED_TRACE(what);
     EXPECT_EQ(view->horizontalScrollBar()->maximum(), 0) << "columns wider than the view";
     for (int c = 0; c < view->model()->columnCount(); ++c) {
       if (c == stretch_column) continue;
       EXPECT_GE(view->columnWidth(c), view->horizontalHeader()->sectionSizeHint(c)) << "header " << c << " cut";
-      EXPECT_GE(view->columnWidth(c), view->sizeHintForColumn(c)) << "cells of column " << c << " cut";
+      // QAbstractItemView makes it public; QTableView re-declares it protected.
+      const int cells = static_cast<QAbstractItemView*>(view)->sizeHintForColumn(c);
+      EXPECT_GE(view->columnWidth(c), cells) << "cells of column " << c << " cut";
     }
     const int last = view->model()->rowCount() - 1;
     if (last >= 0 && stretch_column < 0) {
@@ -876,12 +878,12 @@ TEST_F(GuiTest, NothingIsClippedAt1280x800) {
     }
   };
   window.tabs()->setCurrentWidget(window.campaignPanel());
-  fits(window.campaignPanel()->queueView(), TrialQueueModel::kDetail);
+  fits("trial queue", window.campaignPanel()->queueView(), TrialQueueModel::kDetail);
   window.tabs()->setCurrentWidget(window.resultsPanel());
   for (QTableView* v : window.resultsPanel()->findChildren<QTableView*>())
-    if (v->isVisible()) fits(v, -1);
+    if (v->isVisible()) fits("results table", v, -1);
   window.tabs()->setCurrentWidget(window.analysisPanel());
-  fits(window.analysisPanel()->budgetView(), -1);
+  fits("error budget", window.analysisPanel()->budgetView(), -1);
 
   window.tabs()->setCurrentWidget(window.campaignPanel());
   QString reason;

@@ -31,7 +31,7 @@ namespace nf::ui {
 namespace {
 // The editor's column: wide enough for its labels and values, narrow enough that the queue beside
 // it shows all its columns at 1280 px.
-constexpr int kEditorMaxWidth = 470;
+constexpr int kEditorMaxWidth = 420;
 constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #c00000;";
 
 QString algorithmText(est::Algorithm a) {
@@ -250,8 +250,9 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
 
 QVariant TrialQueueModel::headerData(int section, Qt::Orientation orientation, int role) const {
   if (orientation != Qt::Horizontal || role != Qt::DisplayRole) return {};
-  static const char* names[kColumns] = {"#",           "Az [deg]", "Algorithm", "Rep",     "Status",
-                                        "Error [deg]", "σ [deg]",  "Verdict",   "Attempt", "Detail"};
+  // Degrees as ° in the headers: with [deg] the columns did not fit beside the editor at 1280 px.
+  static const char* names[kColumns] = {"#",         "Az [°]", "Algorithm", "Rep",     "Status",
+                                        "Error [°]", "σ [°]",  "Verdict",   "Attempt", "Detail"};
   return section >= 0 && section < kColumns ? QVariant(QString::fromUtf8(names[section])) : QVariant();
 }
 
@@ -303,6 +304,7 @@ void CampaignPanel::buildEditor() {
   plan_box_ = new QGroupBox("Plan");
   auto* plan_box = plan_box_;
   auto* form = new QFormLayout(plan_box);
+  form->setVerticalSpacing(3);  // every row in a 1280x800 window, no scrolling
   name_ = new QLineEdit;
   form->addRow("Name", name_);
   azimuths_ = new QLineEdit;
@@ -313,58 +315,64 @@ void CampaignPanel::buildEditor() {
   repeats_->setSuffix(" ×");
   form->addRow("Repeats", repeats_);
   auto* algorithms = new QGridLayout;
-  int slot = 0;
+  int box_slot = 0;
   for (est::Algorithm a : est::kAllAlgorithms) {
     auto* box = new QCheckBox(algorithmText(a));
     algorithm_boxes_[a] = box;
-    algorithms->addWidget(box, slot / 2, slot % 2);
-    ++slot;
+    // One a row: two a row made the editor too wide for the queue beside it at 1280 px.
+    algorithms->addWidget(box, box_slot, 0);
+    ++box_slot;
   }
   form->addRow("Algorithms", algorithms);
   settle_ = numberField(-1e6, 1e7, 1, "s");
   coarse_ = numberField(-1e6, 1e7, 1, "s");
   fine_ = numberField(-1e6, 1e7, 1, "s");
-  form->addRow("Settle after each move", settle_);
+  form->addRow("Settle after move", settle_);
   form->addRow("Coarse alignment", coarse_);
   form->addRow("Fine alignment", fine_);
   rotation_rate_ = numberField(-1e4, 1e4, 2, "deg/s");
   form->addRow("Rotation rate", rotation_rate_);
   flip_time_ = numberField(-1e6, 1e7, 1, "s");
   flip_duration_ = numberField(-1e6, 1e7, 1, "s");
-  auto* flip = new QHBoxLayout;
-  flip->addWidget(new QLabel("at"));
-  flip->addWidget(flip_time_);
-  flip->addWidget(new QLabel("lasting"));
-  flip->addWidget(flip_duration_);
-  form->addRow("Two-position flip", flip);
+  // One field a row: side by side they were cut at the editor's width.
+  form->addRow("Two-position flip at", flip_time_);
+  form->addRow("Flip may take", flip_duration_);
   order_ = new QComboBox;
   order_->addItems({"interleaved", "shuffled", "sequential"});
   order_seed_ = new QSpinBox;
   order_seed_->setRange(0, 2147483647);
-  order_seed_->setPrefix("seed ");
-  auto* order = new QHBoxLayout;
-  order->addWidget(order_);
-  order->addWidget(order_seed_);
-  form->addRow("Order", order);
+  form->addRow("Order", order_);
+  form->addRow("Shuffle seed", order_seed_);
   max_attempts_ = new QSpinBox;
   max_attempts_->setRange(0, 100000);
   max_attempts_->setSuffix(" attempts");
-  form->addRow("Max attempts per trial", max_attempts_);
+  form->addRow("Attempts per trial", max_attempts_);
 
   limits_box_ = new QGroupBox("Acceptance limits |heading error|");
   auto* limits_box = limits_box_;
   auto* limits = new QGridLayout(limits_box);
-  limits->addWidget(new QLabel("pass ≤"), 0, 1);
-  limits->addWidget(new QLabel("marginal ≤"), 0, 2);
-  int row = 1;
+  // Two algorithms a row, beside the queue: in the editor's column the limits made the form taller
+  // than a 1280x800 window shows.
+  limits->setContentsMargins(6, 2, 6, 2);
+  limits->setVerticalSpacing(2);
+  for (int half = 0; half < 2; ++half) {
+    limits->addWidget(new QLabel("pass ≤"), 0, 3 * half + 1);
+    limits->addWidget(new QLabel("marginal ≤"), 0, 3 * half + 2);
+  }
+  int slot = 0;
   for (est::Algorithm a : est::kAllAlgorithms) {
     auto* pass = numberField(-1e3, 1e3, 3, "deg");
     auto* marginal = numberField(-1e3, 1e3, 3, "deg");
+    // The range's "-1000.000 deg" would set their width; a limit reads "0.300 deg".
+    for (QDoubleSpinBox* f : {pass, marginal})
+      f->setMinimumWidth(QFontMetrics(f->font()).horizontalAdvance("00.000 deg") + 30);
     limit_fields_[a] = {pass, marginal};
-    limits->addWidget(new QLabel(algorithmText(a)), row, 0);
-    limits->addWidget(pass, row, 1);
-    limits->addWidget(marginal, row, 2);
-    ++row;
+    const int row = 1 + slot / 2;
+    const int column = 3 * (slot % 2);
+    limits->addWidget(new QLabel(algorithmText(a)), row, column);
+    limits->addWidget(pass, row, column + 1);
+    limits->addWidget(marginal, row, column + 2);
+    ++slot;
   }
 
   validation_label_ = new QLabel;
@@ -425,7 +433,7 @@ void CampaignPanel::buildEditor() {
                                                   {TrialQueueModel::kSigma, "99.9999"},
                                                   {TrialQueueModel::kVerdict, "marginal"}};
     for (const auto& [column, text] : widest) {
-      const int cell = fm.horizontalAdvance(QString::fromUtf8(text)) + 2 * fm.horizontalAdvance('0');
+      const int cell = fm.horizontalAdvance(QString::fromUtf8(text)) + 12;
       queue_view_->setColumnWidth(column, std::max(cell, queue_view_->horizontalHeader()->sectionSizeHint(column)));
     }
   }
@@ -435,11 +443,11 @@ void CampaignPanel::buildEditor() {
   auto* left = new QVBoxLayout(left_widget);
   left->setContentsMargins(0, 0, 0, 0);
   left->addWidget(plan_box);
-  left->addWidget(limits_box);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
   right->addLayout(buttons);
   right->addWidget(validation_label_);  // next to Start, outside the scrolling editor
+  right->addWidget(limits_box);
   right->addWidget(progress_);
   right->addWidget(progress_label_);
   right->addWidget(banner_label_);

@@ -83,7 +83,11 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   // A long wrapped warning must not set the window's minimum height (the splitter gives it room;
   // its full text is also the tooltip).
   impl_->warnings->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
+  // ...but its first line always shows: with no height at all the splitter hid why the terms table
+  // is empty (the plot gives way for it).
+  impl_->warnings->setMinimumHeight(impl_->warnings->fontMetrics().lineSpacing() + 4);
   impl_->plot = new PlotWidget;
+  impl_->plot->setMinimumPlotHeight(300);
   impl_->plot->setPlaceholderText(tr("No Allan curve yet: open a rate file, or run a campaign with east-gyro curves"));
   impl_->terms = new QStandardItemModel(this);
   auto* view = new QTableView;

@@ -148,12 +148,16 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
 
   impl_->plot = new PlotWidget;
   impl_->plot->setPlaceholderText(tr("Recompute runs the covariance analysis of these parameters"));
+  // Plot and budget table share the tab's height at 1280x800: the legend goes beside the curves.
+  impl_->plot->setLegendAtRight(true);
+  impl_->plot->setMinimumPlotHeight(260);
   impl_->budget = new QStandardItemModel(this);
   auto* view = new QTableView;
   view->setModel(impl_->budget);
   view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   view->verticalHeader()->hide();
+  view->verticalHeader()->setDefaultSectionSize(view->fontMetrics().height() + 8);
   auto* right = new QSplitter(Qt::Vertical);
   right->addWidget(impl_->plot);
   right->addWidget(view);
@@ -275,6 +279,8 @@ void AnalysisPanel::recompute() {
     QTableView* v = impl_->view;
     const int table_h = v->horizontalHeader()->sizeHint().height() +
                         v->verticalHeader()->defaultSectionSize() * impl_->budget->rowCount() + 2 * v->frameWidth() + 4;
+    // A minimum, not only a size: the splitter rescales sizes set while the tab was hidden.
+    v->setMinimumHeight(table_h);
     const int total = std::max(impl_->split->height(), table_h * 3);
     impl_->split->setSizes({total - table_h, table_h});
   }

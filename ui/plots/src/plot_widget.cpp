@@ -162,6 +162,7 @@ struct PlotWidget::Impl {
   QwtPlotTextLabel* placeholder = nullptr;
   std::vector<PlotWidget*> linked;
   bool zoomed = false;
+  bool legend_right = false;
   bool propagating = false;  // a linked plot is being updated: do not bounce the change back
   double x_min = 0, x_max = 0, x_step = 0, y_min = 0, y_max = 0;
   int bar_categories = 0;
@@ -451,10 +452,23 @@ void PlotWidget::setLogY(bool on) {
   impl_->schedule();
 }
 
+void PlotWidget::setLegendAtRight(bool on) {
+  if (impl_->legend_right == on) return;
+  impl_->legend_right = on;
+  if (impl_->legend) {
+    setLegendVisible(false);
+    setLegendVisible(true);
+  }
+}
+
+void PlotWidget::setMinimumPlotHeight(int px) {
+  impl_->plot->setMinimumHeight(px);
+}
+
 void PlotWidget::setLegendVisible(bool on) {
   if (on && !impl_->legend) {
     impl_->legend = new QwtLegend;
-    impl_->plot->insertLegend(impl_->legend, QwtPlot::BottomLegend);
+    impl_->plot->insertLegend(impl_->legend, impl_->legend_right ? QwtPlot::RightLegend : QwtPlot::BottomLegend);
   } else if (!on && impl_->legend) {
     impl_->plot->insertLegend(nullptr);
     impl_->legend = nullptr;

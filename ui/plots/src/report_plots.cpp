@@ -396,7 +396,8 @@ void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series, co
 
 void buildCovariancePlot(PlotWidget& plot, const std::vector<CovarianceCurve>& curves, bool log_y) {
   plot.clear();
-  plot.setTitle(QStringLiteral("Covariance analysis: heading σ, reported (solid) and true (dashed)"));
+  // Short: the legend beside the curves leaves the title the canvas width (solid / dashed are in it).
+  plot.setTitle(QStringLiteral("Covariance analysis: heading σ"));
   plot.setAxisTitles(QStringLiteral("time [s]"), QStringLiteral("heading error 1σ [deg]"));
   plot.setLogX(false);
   plot.setLogY(log_y);

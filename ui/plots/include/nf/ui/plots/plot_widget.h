@@ -74,6 +74,10 @@ class PlotWidget : public QWidget {
     setLogY(on);
   }
   void setLegendVisible(bool on);
+  // The legend beside the canvas (a plot over a table: eight entries below it cost three rows).
+  void setLegendAtRight(bool on);
+  // Below Qwt's own minimum (title, axes, legend at their hints): the canvas gets smaller.
+  void setMinimumPlotHeight(int px);
   void setGridVisible(bool on);
   // Fixed axis ranges; an unset axis autoscales. clearRanges() returns both to autoscale.
   void setXRange(double min, double max);
