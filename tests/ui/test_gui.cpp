@@ -734,7 +734,7 @@ TEST_F(GuiTest, PauseIsShownInTheQueueTheLiveTabAndTheEtaAndResumeKeepsEarlierTr
   EXPECT_EQ(queue->rows()[0].status, "finished");
   EXPECT_EQ(queue->rows()[0].attempt, 1);
   EXPECT_FALSE(queue->rows()[0].verdict.isEmpty());
-  EXPECT_EQ(queue->rows()[1].status, "paused (next)");
+  EXPECT_EQ(queue->rows()[1].status, "paused");
   EXPECT_EQ(queue->rows()[1].attempt, 0);  // not started: no attempt yet
   EXPECT_TRUE(window.livePanel()->pauseText().startsWith("PAUSED")) << window.livePanel()->pauseText().toStdString();
   const QString held = panel->progressLabel()->text();

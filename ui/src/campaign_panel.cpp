@@ -151,7 +151,7 @@ void TrialQueueModel::onProgress(const ProgressInfo& info) {
   Row& r = rows_[static_cast<std::size_t>(info.index)];
   if (info.phase == "paused") {
     // The runner holds before this trial: it has not started, so it keeps its attempt count.
-    r.status = "paused (next)";
+    r.status = "paused";
   } else {
     r.status = QString("running: %1 %2%").arg(info.phase).arg(100.0 * info.trial_fraction, 0, 'f', 0);
     r.attempt = info.attempt;
@@ -708,7 +708,8 @@ void CampaignPanel::onStarted(bool resume) {
 }
 
 QString CampaignPanel::progressText(const ProgressInfo& info, double eta_s) const {
-  return QString("trial %1 of %2: %3 at %4 deg, %5 %6%   finished %7   ETA %8")
+  // The label is rich text (PAUSED is bold), where runs of spaces collapse: "·" separates.
+  return QString("trial %1 of %2: %3 at %4 deg, %5 %6% · finished %7 · ETA %8")
       .arg(info.position)
       .arg(info.total)
       .arg(info.algorithm)
@@ -728,8 +729,8 @@ void CampaignPanel::onProgress(const ProgressInfo& info) {
       held_clock_.start();
       frozen_eta_s_ = last_eta_s_;
     }
-    progress_label_->setText(QString("<b>PAUSED</b> before trial %1 of %2 (%3 at %4 deg)   finished %5   "
-                                     "ETA %6 (frozen while paused)   Resume (Ctrl+P) continues")
+    progress_label_->setText(QString("<b>PAUSED</b> before trial %1 of %2 (%3 at %4 deg) · finished %5 · "
+                                     "ETA %6 (frozen while paused) · Resume (Ctrl+P) continues")
                                  .arg(info.position)
                                  .arg(info.total)
                                  .arg(info.algorithm)
@@ -747,7 +748,7 @@ void CampaignPanel::onProgress(const ProgressInfo& info) {
   if (eta > 0 && held_total_s_ > 0 && elapsed_s > held_total_s_) eta *= (elapsed_s - held_total_s_) / elapsed_s;
   last_eta_s_ = eta;
   QString text = progressText(info, eta);
-  if (paused_) text += "   (pausing before the next trial)";
+  if (paused_) text += " · (pausing before the next trial)";
   progress_label_->setText(text);
 }
 
@@ -807,7 +808,7 @@ void CampaignPanel::onLog(const QString& line) {
 void CampaignPanel::setPausedState(bool paused) {
   paused_ = paused;
   if (paused) {
-    if (!held_) progress_label_->setText(progress_label_->text() + "   (pausing before the next trial)");
+    if (!held_) progress_label_->setText(progress_label_->text() + " · (pausing before the next trial)");
   } else if (held_) {
     held_ = false;
     held_total_s_ += held_clock_.elapsed() / 1000.0;

@@ -131,6 +131,7 @@ QString LivePanel::pauseText() const {
 }
 
 void LivePanel::showPauseState(bool requested, bool held) {
+  held_ = held;
   if (held) {
     pause_label_->setText("PAUSED: the campaign holds before the next trial; Resume (Ctrl+P) continues it");
     phase_label_->setText("phase: paused");
@@ -153,7 +154,8 @@ void LivePanel::addBatch(const LiveBatch& b) {
     clearTrial();
   }
   if (!b.trial_label.isEmpty()) trial_label_->setText(b.trial_label);
-  if (!b.phase.isEmpty()) phase_label_->setText("phase: " + b.phase);
+  // While held the last samples of the finished trial still drain; the phase stays "paused".
+  if (!b.phase.isEmpty() && !held_) phase_label_->setText("phase: " + b.phase);
   samples_seen_ = b.samples_seen;
   samples_shown_ = b.samples_kept;
   counts_label_->setText(QString("samples: %1 received, %2 plotted").arg(samples_seen_).arg(samples_shown_));

@@ -198,9 +198,11 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
     plot.addCurve(algName(a), o);
     plot.setData(algName(a), x, y);
     if (const bench::ReportRow* all = bench::findRow(report, a, std::nullopt); all && std::isfinite(all->rms_deg)) {
-      // Dashed ±RMS lines (filled bands of four algorithms would stack into mud).
-      const double lo_az = report.azimuths_deg.empty() ? 0 : report.azimuths_deg.front();
-      const double hi_az = report.azimuths_deg.empty() ? 360 : report.azimuths_deg.back();
+      // Dashed ±RMS lines (filled bands of four algorithms would stack into mud), across the whole
+      // x range: the points sit up to 8° either side of their azimuth.
+      const double pad_az = report.azimuths_deg.size() > 1 ? 15.0 : 30.0;
+      const double lo_az = (report.azimuths_deg.empty() ? 0 : report.azimuths_deg.front()) - pad_az;
+      const double hi_az = (report.azimuths_deg.empty() ? 360 : report.azimuths_deg.back()) + pad_az;
       CurveOptions ol;
       ol.color = algorithmColour(a);
       ol.dashed = true;

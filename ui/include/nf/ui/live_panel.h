@@ -60,6 +60,7 @@ class LivePanel : public QWidget {
   PlotWidget* acc_plot_ = nullptr;
   PlotWidget* table_plot_ = nullptr;
   int trial_index_ = -1;
+  bool held_ = false;
   std::vector<double> est_t_, est_heading_, est_lo_, est_hi_;
   std::uint64_t samples_seen_ = 0;
   std::uint64_t samples_shown_ = 0;
