@@ -619,6 +619,10 @@ TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
   ASSERT_TRUE(done.wait(60000));
   EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
   EXPECT_EQ(panel.plot()->curveNames().size(), 8);  // reported + true for the 4 algorithms
+  // continuous and continuous-ext nearly coincide: continuous is drawn over the other.
+  const QStringList order = panel.plot()->drawOrder();
+  EXPECT_GT(order.indexOf("continuous reported"), order.indexOf("continuous-ext reported"));
+  EXPECT_GT(order.indexOf("continuous true"), order.indexOf("continuous-ext true"));
   shot(panel, "analysis-panel");
 }
 

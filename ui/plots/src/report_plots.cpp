@@ -414,6 +414,13 @@ void buildCovariancePlot(PlotWidget& plot, const std::vector<CovarianceCurve>& c
     CurveOptions o;
     o.color = algorithmColour(c.algorithm);
     o.width_px = 1.8;
+    if (c.algorithm == est::Algorithm::kContinuousExt) {
+      // continuous and continuous-ext predict nearly the same σ: drawn last at the same width the
+      // red line hid the green one. It goes underneath, wide and translucent.
+      o.color.setAlpha(140);
+      o.width_px = 4.0;
+      o.z = -1;
+    }
     const QString reported = QStringLiteral("%1 reported").arg(algName(c.algorithm));
     plot.addCurve(reported, o);
     plot.setData(reported, t, rep);
