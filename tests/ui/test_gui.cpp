@@ -551,6 +551,10 @@ TEST_F(GuiTest, TheEventLogTellsTheRunsStoryAsTheDatabaseKeepsIt) {
     EXPECT_EQ(shown[i].message.toStdString(), kept[i].event.message);
     EXPECT_EQ(shown[i].time_utc.toString("yyyy-MM-ddTHH:mm:ss").toStdString(), kept[i].event.time_utc.substr(0, 19));
   }
+  // The campaign's end is one line, the runner's, not a second one from the window.
+  EXPECT_EQ(std::count_if(window.eventLog()->lines().begin(), window.eventLog()->lines().end(),
+                          [](const nf::ui::EventLogPanel::Line& l) { return l.message.contains("ompleted"); }),
+            1);
   // A new window on the same database shows the same history.
   MainWindow again(options_);
   ASSERT_EQ(again.eventLog()->lines().size(), events.size());
@@ -893,6 +897,39 @@ TEST_F(GuiTest, NothingIsClippedAt1280x800) {
   EXPECT_LE(window.minimumSizeHint().width(), 1280);
   EXPECT_EQ(window.width(), 1280);
   EXPECT_EQ(window.height(), 800);
+}
+
+// The Hardware tab at 1280x800 with both devices connected and streaming: every label shows its
+// whole text (a wrapped label is as tall as its text needs) inside its group box. The IMU box was
+// cut off at the bottom with three address rows and a two-line note.
+TEST_F(GuiTest, HardwareTabShowsEveryLabelWholeAt1280x800) {
+  MainWindow window(options_);
+  window.resize(1280, 800);
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  window.tabs()->setCurrentWidget(hw);
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  hw->imuConnectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 20, 10000);
+  QTest::qWait(500);  // a few refreshes of the live and integrity lines
+  for (QLabel* label : hw->findChildren<QLabel*>()) {
+    if (!label->isVisible() || label->text().isEmpty()) continue;
+    SCOPED_TRACE(label->text().left(60).toStdString());
+    if (label->wordWrap()) {
+      EXPECT_GE(label->height(), label->heightForWidth(label->width())) << "wrapped text cut at the bottom";
+    } else {
+      EXPECT_GE(label->width(), label->sizeHint().width()) << "text cut at the right";
+    }
+    const QWidget* box = label->parentWidget();
+    while (box != nullptr && qobject_cast<const QGroupBox*>(box) == nullptr && box != hw) box = box->parentWidget();
+    ASSERT_NE(box, nullptr);
+    const QRect in_box(label->mapTo(box, QPoint(0, 0)), label->size());
+    EXPECT_TRUE(box->rect().contains(in_box)) << "label outside its box";
+  }
+  hw->imuConnectButton()->click();
+  hw->connectButton()->click();
 }
 
 TEST(LivePanel, WaitsForDataLinksItsTimeAxesAndDrawsGyroZUnderXAndY) {

@@ -479,10 +479,12 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
       notify("error", QString("Analysis: %1").arg(e.what()));
     }
   }
-  notify(completed ? "info" : "pause",
-         completed ? QString("Campaign %1 completed").arg(campaign_id)
-                   : QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason),
-         15000);
+  if (completed) {
+    // The runner's own "campaign completed: n of m trials finished" is already in the event log.
+    statusBar()->showMessage(QString("Campaign %1 completed").arg(campaign_id), 15000);
+  } else {
+    notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason), 15000);
+  }
   emit campaignEnded(completed);
 }
 
