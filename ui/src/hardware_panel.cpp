@@ -25,10 +25,9 @@ namespace nf::ui {
 namespace {
 /// How often the IMU snapshot is shown.
 constexpr int kImuRefreshMs = 200;
-} // namespace
+}  // namespace
 
-HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
-    : QWidget(parent) {
+HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(parent) {
   thread_ = new QThread(this);
   thread_->setObjectName("turntable");
   controller_ = new TurntableController;
@@ -37,19 +36,17 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   thread_->start();
 
   // --- turntable connection
-  auto *table_box = new QGroupBox("Turntable connection");
-  auto *table_form = new QFormLayout(table_box);
+  auto* table_box = new QGroupBox("Turntable connection");
+  auto* table_form = new QFormLayout(table_box);
   table_kind_ = new QComboBox;
-  table_kind_->addItems({"Simulated (in-process, Modbus TCP on loopback)",
-                         "Modbus TCP", "Modbus RTU"});
+  table_kind_->addItems({"Simulated (in-process, Modbus TCP on loopback)", "Modbus TCP", "Modbus RTU"});
   table_kind_->setCurrentIndex(simulated_default ? 0 : 1);
   table_form->addRow("Transport", table_kind_);
   table_pages_ = new QStackedWidget;
-  table_pages_->addWidget(new QLabel(
-      "A simulated table at wall speed; the panel talks Modbus to it."));
+  table_pages_->addWidget(new QLabel("A simulated table at wall speed; the panel talks Modbus to it."));
   {
-    auto *page = new QWidget;
-    auto *f = new QFormLayout(page);
+    auto* page = new QWidget;
+    auto* f = new QFormLayout(page);
     f->setContentsMargins(0, 0, 0, 0);
     host_ = new QLineEdit("127.0.0.1");
     port_ = new QSpinBox;
@@ -60,8 +57,8 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
     table_pages_->addWidget(page);
   }
   {
-    auto *page = new QWidget;
-    auto *f = new QFormLayout(page);
+    auto* page = new QWidget;
+    auto* f = new QFormLayout(page);
     f->setContentsMargins(0, 0, 0, 0);
     device_ = new QLineEdit("/dev/ttyUSB0");
     baud_ = new QComboBox;
@@ -79,14 +76,12 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
     table_pages_->addWidget(page);
   }
   table_pages_->setCurrentIndex(table_kind_->currentIndex());
-  connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged),
-          table_pages_, &QStackedWidget::setCurrentIndex);
+  connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged), table_pages_, &QStackedWidget::setCurrentIndex);
   table_form->addRow(table_pages_);
   profile_ = new QLineEdit;
-  profile_->setPlaceholderText(
-      "default register map (docs/turntable-modbus.md)");
+  profile_->setPlaceholderText("default register map (docs/turntable-modbus.md)");
   table_form->addRow("Profile file", profile_);
-  auto *connect_row = new QHBoxLayout;
+  auto* connect_row = new QHBoxLayout;
   connect_button_ = new QPushButton("Connect");
   connection_label_ = new QLabel("not connected");
   connection_label_->setWordWrap(true);
@@ -96,13 +91,14 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
 
   // --- IMU connection (the campaign opens the IMU itself; these settings
   // describe it)
-  auto *imu_box = new QGroupBox("IMU connection");
-  auto *imu_form = new QFormLayout(imu_box);
+  auto* imu_box = new QGroupBox("IMU connection");
+  auto* imu_form = new QFormLayout(imu_box);
   // One line, and only the address field of the chosen source: at 1280x800 the
   // three fields, a two-line note and a wrapped status did not fit beside the
   // jog box and were cut off.
-  auto *imu_note = new QLabel("Monitors an IMU on its own; a campaign opens "
-                              "its plan's IMU (disconnect first).");
+  auto* imu_note = new QLabel(
+      "Monitors an IMU on its own; a campaign opens "
+      "its plan's IMU (disconnect first).");
   imu_note->setWordWrap(true);
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
@@ -116,9 +112,8 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   imu_file_ = new QLineEdit;
   imu_file_->setPlaceholderText("candump -l log to replay");
   // Same order as imu_kind_'s items.
-  auto *imu_address = new QStackedWidget;
-  imu_address->addWidget(
-      new QLabel("in-process, CAN frames over a socketpair"));
+  auto* imu_address = new QStackedWidget;
+  imu_address->addWidget(new QLabel("in-process, CAN frames over a socketpair"));
   imu_address->addWidget(imu_interface_);
   imu_address->addWidget(imu_port_);
   imu_address->addWidget(imu_file_);
@@ -137,8 +132,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   imu_ = new ImuMonitor(this);
   connect(imu_, &ImuMonitor::openFailed, this, &HardwarePanel::onImuOpenFailed);
   connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
-  connect(imu_connect_button_, &QPushButton::clicked, this,
-          &HardwarePanel::onImuConnectClicked);
+  connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
   auto update_imu_fields = [this, imu_address] {
     imu_address->setCurrentIndex(imu_kind_->currentIndex());
     const QString k = imu_kind_->currentText();
@@ -150,13 +144,13 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   update_imu_fields();
 
   // --- live status
-  auto *status_box = new QGroupBox("Turntable status");
-  auto *status_form = new QFormLayout(status_box);
+  auto* status_box = new QGroupBox("Turntable status");
+  auto* status_form = new QFormLayout(status_box);
   angle_label_ = new QLabel("-");
   rate_label_ = new QLabel("-");
   flags_label_ = new QLabel("-");
   fault_label_ = new QLabel("-");
-  for (QLabel *l : {angle_label_, rate_label_, flags_label_, fault_label_}) {
+  for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) {
     l->setTextInteractionFlags(Qt::TextSelectableByMouse);
     QFont f = l->font();
     f.setPointSize(f.pointSize() + 2);
@@ -168,8 +162,8 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   status_form->addRow("Fault", fault_label_);
 
   // --- jog
-  auto *jog_box = new QGroupBox("Jog");
-  auto *jog = new QGridLayout(jog_box);
+  auto* jog_box = new QGroupBox("Jog");
+  auto* jog = new QGridLayout(jog_box);
   angle_field_ = new QDoubleSpinBox;
   angle_field_->setRange(0.0, 359.999);
   angle_field_->setDecimals(3);
@@ -192,64 +186,54 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget *parent)
   jog->addWidget(stop_button_, 2, 1);
   jog->addWidget(clear_button_, 2, 2);
   estop_button_ = new QPushButton("EMERGENCY STOP");
-  estop_button_->setStyleSheet("QPushButton { background: #c00000; color: "
-                               "white; font-weight: bold; padding: 10px; }"
-                               "QPushButton:pressed { background: #800000; }");
+  estop_button_->setStyleSheet(
+      "QPushButton { background: #c00000; color: "
+      "white; font-weight: bold; padding: 10px; }"
+      "QPushButton:pressed { background: #800000; }");
   jog->addWidget(estop_button_, 3, 0, 1, 3);
 
   error_label_ = new QLabel;
   error_label_->setStyleSheet("color: #b00000;");
   error_label_->setWordWrap(true);
 
-  auto *left = new QVBoxLayout;
+  auto* left = new QVBoxLayout;
   left->addWidget(table_box);
   left->addWidget(status_box);
   left->addWidget(error_label_);
   left->addStretch(1);
-  auto *right = new QVBoxLayout;
+  auto* right = new QVBoxLayout;
   right->addWidget(jog_box);
   right->addWidget(imu_box);
   right->addStretch(1);
-  auto *top = new QHBoxLayout(this);
+  auto* top = new QHBoxLayout(this);
   top->addLayout(left, 1);
   top->addLayout(right, 1);
 
   updateJogButtons();
 
-  connect(connect_button_, &QPushButton::clicked, this,
-          &HardwarePanel::onConnectClicked);
+  connect(connect_button_, &QPushButton::clicked, this, &HardwarePanel::onConnectClicked);
   connect(move_button_, &QPushButton::clicked, this, [this] {
     const double a = angle_field_->value();
     QMetaObject::invokeMethod(
-        controller_, [c = controller_, a] { c->moveTo(a); },
-        Qt::QueuedConnection);
+        controller_, [c = controller_, a] { c->moveTo(a); }, Qt::QueuedConnection);
   });
   connect(run_button_, &QPushButton::clicked, this, [this] {
     const double r = rate_field_->value();
     QMetaObject::invokeMethod(
-        controller_, [c = controller_, r] { c->runAtRate(r); },
-        Qt::QueuedConnection);
+        controller_, [c = controller_, r] { c->runAtRate(r); }, Qt::QueuedConnection);
   });
-  connect(stop_button_, &QPushButton::clicked, this, [this] {
-    QMetaObject::invokeMethod(controller_, &TurntableController::stop,
-                              Qt::QueuedConnection);
+  connect(stop_button_, &QPushButton::clicked, this,
+          [this] { QMetaObject::invokeMethod(controller_, &TurntableController::stop, Qt::QueuedConnection); });
+  connect(clear_button_, &QPushButton::clicked, this,
+          [this] { QMetaObject::invokeMethod(controller_, &TurntableController::clearFault, Qt::QueuedConnection); });
+  connect(estop_button_, &QPushButton::clicked, this, &HardwarePanel::emergencyStop);
+  connect(controller_, &TurntableController::connectionChanged, this, &HardwarePanel::onConnectionChanged);
+  connect(controller_, &TurntableController::status, this, &HardwarePanel::onStatus);
+  connect(controller_, &TurntableController::error, this, [this](const QString& m) {
+    error_label_->setText(m);
+    alarm_message_ = false;
+    emit eventLogged("error", "turntable: " + m);
   });
-  connect(clear_button_, &QPushButton::clicked, this, [this] {
-    QMetaObject::invokeMethod(controller_, &TurntableController::clearFault,
-                              Qt::QueuedConnection);
-  });
-  connect(estop_button_, &QPushButton::clicked, this,
-          &HardwarePanel::emergencyStop);
-  connect(controller_, &TurntableController::connectionChanged, this,
-          &HardwarePanel::onConnectionChanged);
-  connect(controller_, &TurntableController::status, this,
-          &HardwarePanel::onStatus);
-  connect(controller_, &TurntableController::error, this,
-          [this](const QString &m) {
-            error_label_->setText(m);
-            alarm_message_ = false;
-            emit eventLogged("error", "turntable: " + m);
-          });
 }
 
 void HardwarePanel::onImuConnectClicked() {
@@ -272,14 +256,13 @@ void HardwarePanel::onImuConnectClicked() {
   imu_timer_->start();
 }
 
-void HardwarePanel::onImuOpenFailed(int session, const QString &message) {
-  if (session != imu_->session())
-    return; // an earlier open, already closed and replaced
+void HardwarePanel::onImuOpenFailed(int session, const QString& message) {
+  if (session != imu_->session()) return;  // an earlier open, already closed and replaced
   imu_->close();
   showImuIdle(QString("cannot open: %1").arg(message));
 }
 
-void HardwarePanel::showImuIdle(const QString &text) {
+void HardwarePanel::showImuIdle(const QString& text) {
   imu_timer_->stop();
   imu_connect_button_->setText("Connect IMU");
   imu_live_label_->setText(text);
@@ -288,33 +271,30 @@ void HardwarePanel::showImuIdle(const QString &text) {
 
 void HardwarePanel::refreshImu() {
   const ImuSnapshot s = imu_->snapshot();
-  if (!s.open)
-    return; // still opening
-  QString live =
-      s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
-                       .arg(s.t_s, 0, 'f', 2)
-                       .arg(s.gyro_deg_s[0], 0, 'f', 4)
-                       .arg(s.gyro_deg_s[1], 0, 'f', 4)
-                       .arg(s.gyro_deg_s[2], 0, 'f', 4)
-                       .arg(s.acc_m_s2[0], 0, 'f', 3)
-                       .arg(s.acc_m_s2[1], 0, 'f', 3)
-                       .arg(s.acc_m_s2[2], 0, 'f', 3);
-  if (s.ended)
-    live += " (end of stream)";
-  if (!s.error.isEmpty())
-    live += " — error: " + s.error;
+  if (!s.open) return;  // still opening
+  QString live = s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
+                                  .arg(s.t_s, 0, 'f', 2)
+                                  .arg(s.gyro_deg_s[0], 0, 'f', 4)
+                                  .arg(s.gyro_deg_s[1], 0, 'f', 4)
+                                  .arg(s.gyro_deg_s[2], 0, 'f', 4)
+                                  .arg(s.acc_m_s2[0], 0, 'f', 3)
+                                  .arg(s.acc_m_s2[1], 0, 'f', 3)
+                                  .arg(s.acc_m_s2[2], 0, 'f', 3);
+  if (s.ended) live += " (end of stream)";
+  if (!s.error.isEmpty()) live += " — error: " + s.error;
   imu_live_label_->setText(live);
   showImuIntegrity(s.integrity, "this panel's IMU");
 }
 
-ImuSnapshot HardwarePanel::imuSnapshot() const { return imu_->snapshot(); }
+ImuSnapshot HardwarePanel::imuSnapshot() const {
+  return imu_->snapshot();
+}
 
 HardwarePanel::~HardwarePanel() {
   imu_->close();
   // Disconnect on the controller's thread (it stops the table), then end the
   // thread.
-  QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable,
-                            Qt::BlockingQueuedConnection);
+  QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::BlockingQueuedConnection);
   thread_->quit();
   thread_->wait();
 }
@@ -337,55 +317,43 @@ void HardwarePanel::onConnectClicked() {
   connect_button_->setEnabled(false);
   if (connected_) {
     connection_label_->setText("disconnecting (stopping the table first)...");
-    QMetaObject::invokeMethod(controller_,
-                              &TurntableController::disconnectTable,
-                              Qt::QueuedConnection);
+    QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::QueuedConnection);
   } else {
     connection_label_->setText("connecting...");
     const TurntableEndpoint e = endpoint();
     QMetaObject::invokeMethod(
-        controller_, [c = controller_, e] { c->connectTable(e); },
-        Qt::QueuedConnection);
+        controller_, [c = controller_, e] { c->connectTable(e); }, Qt::QueuedConnection);
   }
 }
 
-void HardwarePanel::onConnectionChanged(bool connected,
-                                        const QString &identity) {
+void HardwarePanel::onConnectionChanged(bool connected, const QString& identity) {
   connected_ = connected;
   connect_button_->setEnabled(true);
   connect_button_->setText(connected ? "Disconnect" : "Connect");
-  connection_label_->setText(connected ? identity
-                                       : QStringLiteral("not connected"));
-  if (!connected)
-    alarm_ = false;
+  connection_label_->setText(connected ? identity : QStringLiteral("not connected"));
+  if (!connected) alarm_ = false;
   updateJogButtons();
   emit eventLogged(connected ? "connect" : "disconnect",
-                   connected ? "turntable connected: " + identity
-                             : QStringLiteral("turntable disconnected"));
+                   connected ? "turntable connected: " + identity : QStringLiteral("turntable disconnected"));
   table_kind_->setEnabled(!connected);
   table_pages_->setEnabled(!connected);
   profile_->setEnabled(!connected);
   if (!connected) {
-    for (QLabel *l : {angle_label_, rate_label_, flags_label_, fault_label_})
-      l->setText("-");
+    for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
   }
 }
 
-void HardwarePanel::onStatus(const TableStatusInfo &info) {
+void HardwarePanel::onStatus(const TableStatusInfo& info) {
   last_status_ = info;
   angle_label_->setText(QString("%1 deg").arg(info.angle_deg, 0, 'f', 3));
   rate_label_->setText(QString("%1 deg/s").arg(info.rate_deg_s, 0, 'f', 3));
   flags_label_->setText(info.flag_names);
-  const bool alarm =
-      (info.flags & (hal::status_bit::kEstop | hal::status_bit::kFault)) != 0;
-  flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;"
-                                    : "");
+  const bool alarm = (info.flags & (hal::status_bit::kEstop | hal::status_bit::kFault)) != 0;
+  flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;" : "");
   fault_label_->setText(info.fault);
   if (alarm != alarm_) {
     if (alarm)
-      emit eventLogged("fault",
-                       "turntable: " + info.flag_names +
-                           (info.fault.isEmpty() ? "" : ", " + info.fault));
+      emit eventLogged("fault", "turntable: " + info.flag_names + (info.fault.isEmpty() ? "" : ", " + info.fault));
     if (!alarm && alarm_message_) {
       // The e-stop message is stale once the table reports the alarm cleared.
       error_label_->clear();
@@ -407,36 +375,30 @@ void HardwarePanel::updateJogButtons() {
   move_button_->setEnabled(jog && !alarm_);
   run_button_->setEnabled(jog && !alarm_);
   clear_button_->setEnabled(jog && alarm_);
-  stop_button_->setEnabled(connected_); // stopping is always allowed
-  const QString why =
-      !connected_ ? QStringLiteral("connect the turntable first")
-      : campaign_running_
-          ? QStringLiteral("a campaign owns the table while it runs")
-      : alarm_ ? QStringLiteral(
-                     "the table is faulted or e-stopped: clear the fault first")
-               : QString();
-  for (QPushButton *b : {move_button_, run_button_})
-    b->setToolTip(why);
+  stop_button_->setEnabled(connected_);  // stopping is always allowed
+  const QString why = !connected_         ? QStringLiteral("connect the turntable first")
+                      : campaign_running_ ? QStringLiteral("a campaign owns the table while it runs")
+                      : alarm_            ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
+                                          : QString();
+  for (QPushButton* b : {move_button_, run_button_}) b->setToolTip(why);
 }
 
 QString HardwarePanel::statusText() const {
   return QString("%1 | %2 | %3 | %4")
-      .arg(angle_label_->text(), rate_label_->text(), flags_label_->text(),
-           fault_label_->text());
+      .arg(angle_label_->text(), rate_label_->text(), flags_label_->text(), fault_label_->text());
 }
 
 void HardwarePanel::emergencyStop() {
   // Off the GUI thread and not queued behind a poll on the controller's thread:
   // the driver's emergencyStop has its own channel and may run concurrently
   // with a blocked call.
-  TurntableController *c = controller_;
+  TurntableController* c = controller_;
   QtConcurrent::run([c] { c->emergencyStop(); });
   error_label_->setText("EMERGENCY STOP sent; clear the fault to move again");
   alarm_message_ = true;
 }
 
-void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity &i,
-                                     const QString &source) {
+void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {
   imu_label_->setText(QString("%1: %2 samples, %3 frames, dropped %4, "
                               "duplicated %5, out of order %6, incomplete %7, "
                               "CRC errors %8, bad DLC %9, rolling counter %10, "
@@ -455,4 +417,4 @@ void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity &i,
                           .arg(i.max_gap_s, 0, 'f', 3));
 }
 
-} // namespace nf::ui
+}  // namespace nf::ui
