@@ -2,7 +2,10 @@
 // of fine alignment at 100 Hz) through the whole stack at speed max: simulated turntable over
 // Modbus TCP, simulated IMU over CAN frames on a socketpair, raw recordings into a new SQLite
 // file. Prints a table: wall and CPU time, simulated seconds per wall second, database size per
-// trial. Usage: bench_campaign [PLAN] [--trials N] (N: stop after N trials, for a quick look).
+// trial, and the voluntary context switches (a thread blocked and gave up its CPU) per simulated
+// second: unlike the wall time, that count hardly depends on what else the machine runs, and it
+// shows what the world's lockstep costs (docs/bench.md "Speed").
+// Usage: bench_campaign [PLAN] [--trials N] (N: stop after N trials, for a quick look).
 #include <sys/resource.h>
 
 #include <atomic>
@@ -23,6 +26,12 @@ double cpuSeconds() {
   getrusage(RUSAGE_SELF, &u);
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+// Of all the process's threads (RUSAGE_SELF), voluntary: blocking waits, not preemption.
+long voluntarySwitches() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_nvcsw;
 }
 }  // namespace
 
@@ -55,9 +64,11 @@ int main(int argc, char** argv) {
     };
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = cpuSeconds();
+    const long switches0 = voluntarySwitches();
     const nf::bench::RunSummary s = nf::bench::runCampaign(plan, store, *session, options);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpuSeconds() - cpu0;
+    const auto switches = static_cast<double>(voluntarySwitches() - switches0);
     double simulated = 0.0;
     std::size_t samples = 0;
     for (const nf::db::FinishedTrial& t : store.finishedTrials(s.campaign_id)) {
@@ -75,6 +86,8 @@ int main(int argc, char** argv) {
     std::printf("| CPU time (all threads) | %.1f s |\n", cpu);
     std::printf("| simulated s per wall s | %.0f |\n", simulated / wall);
     std::printf("| samples per wall s | %.0f |\n", static_cast<double>(samples) / wall);
+    std::printf("| voluntary context switches | %.0f (%.1f per simulated s) |\n", switches,
+                simulated > 0.0 ? switches / simulated : 0.0);
     std::printf("| database size | %.1f MB, %.2f MB per trial |\n", bytes * 1e-6, n > 0 ? bytes * 1e-6 / n : 0.0);
     std::filesystem::remove(db_path);
     (void)started;

@@ -48,26 +48,32 @@ SimWorld::SimWorld(const SimWorldConfig& config)
   knots_.reserve(64);
 }
 
-bool SimWorld::mayProduceLocked() {
-  if (lead_window_ == 0) return true;
+bool SimWorld::producerMustWaitLocked() const {
+  if (lead_window_ == 0) return false;
   const std::uint64_t ahead = produced_ - std::min(produced_, consumed_);
-  if (ahead >= lead_window_) {
-    refilling_ = true;
-    return false;
-  }
   // Hysteresis: after a full window, wait until half of it is consumed, so producer and consumer
   // hand over every lead_window/2 samples instead of every sample. A server waiting for the
   // lockstep point needs the window full, so it overrides the pause.
-  if (refilling_ && lockstep_awaiters_ == 0 && ahead > lead_window_ / 2) return false;
+  return ahead >= lead_window_ || (refilling_ && lockstep_awaiters_ == 0 && ahead > lead_window_ / 2);
+}
+
+bool SimWorld::atLockstepPointLocked() const {
+  return lead_window_ == 0 || produced_ >= consumed_ + lead_window_;
+}
+
+bool SimWorld::mayProduceLocked() {
+  if (lead_window_ == 0) return true;
+  if (producerMustWaitLocked()) {
+    if (produced_ - std::min(produced_, consumed_) >= lead_window_) refilling_ = true;
+    return false;
+  }
   refilling_ = false;
   return true;
 }
 
 bool SimWorld::producerWouldWait() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (lead_window_ == 0) return false;
-  const std::uint64_t ahead = produced_ - std::min(produced_, consumed_);
-  return ahead >= lead_window_ || (refilling_ && lockstep_awaiters_ == 0 && ahead > lead_window_ / 2);
+  return producerMustWaitLocked();
 }
 
 void SimWorld::setLockstep(std::uint64_t lead_window) {
@@ -77,7 +83,8 @@ void SimWorld::setLockstep(std::uint64_t lead_window) {
     lead_window_ = lead_window;
     refilling_ = false;
   }
-  lockstep_cv_.notify_all();
+  producer_cv_.notify_all();
+  point_cv_.notify_all();
 }
 
 std::uint64_t SimWorld::lockstepWindow() const {
@@ -91,18 +98,27 @@ void SimWorld::noteConsumed(std::uint64_t count) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (count <= consumed_) return;
     consumed_ = count;
-    wake = producer_waiting_;
+    // Only the sample that lets the producer go on wakes it (once per hand-over, not once per
+    // sample: a woken producer that must sleep again costs both threads a context switch, and on
+    // a loaded machine a wait for the CPU).
+    wake = producer_waiting_ && !producerMustWaitLocked();
+    if (wake) ++counters_.producer_wakeups;
   }
-  if (wake) lockstep_cv_.notify_all();
+  if (wake) producer_cv_.notify_one();
 }
 
 bool SimWorld::awaitLockstepPoint(std::chrono::milliseconds timeout) {
   std::unique_lock<std::mutex> lock(mutex_);
   if (lead_window_ == 0) return true;
+  if (atLockstepPointLocked()) return true;
   ++lockstep_awaiters_;
-  lockstep_cv_.notify_all();  // a producer pausing on the hysteresis must fill the window now
-  const bool at_point = lockstep_cv_.wait_for(
-      lock, timeout, [this] { return lead_window_ == 0 || produced_ >= consumed_ + lead_window_; });
+  ++counters_.point_waits;
+  // A producer pausing on the hysteresis must fill the window now.
+  if (producer_waiting_ && !producerMustWaitLocked()) {
+    ++counters_.producer_wakeups;
+    producer_cv_.notify_one();
+  }
+  const bool at_point = point_cv_.wait_for(lock, timeout, [this] { return atLockstepPointLocked(); });
   --lockstep_awaiters_;
   return at_point;
 }
@@ -115,7 +131,8 @@ est::ImuSample SimWorld::nextSample() {
     std::unique_lock<std::mutex> lock(mutex_);
     if (!mayProduceLocked()) {
       producer_waiting_ = true;
-      lockstep_cv_.wait(lock, [this] { return mayProduceLocked(); });
+      ++counters_.producer_waits;
+      producer_cv_.wait(lock, [this] { return mayProduceLocked(); });
       producer_waiting_ = false;
     }
     // The same end time the simulator computes from its counter, (seq + 1) / rate, bit for bit.
@@ -127,7 +144,8 @@ est::ImuSample SimWorld::nextSample() {
     latch_.position = table_.state().position;
     latch_.sync_counter = static_cast<std::uint32_t>(sample.seq);
     ++produced_;
-    if (lockstep_awaiters_ > 0) lockstep_cv_.notify_all();
+    // The server is woken at the lockstep point only, not at every sample on the way to it.
+    if (lockstep_awaiters_ > 0 && atLockstepPointLocked()) point_cv_.notify_all();
     speed = speed_;
     if (speed > 0.0) {
       due = pace_origin_wall_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -142,6 +160,11 @@ est::ImuSample SimWorld::nextSample() {
 TableState SimWorld::tableState() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return table_.state();
+}
+
+LockstepCounters SimWorld::lockstepCounters() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counters_;
 }
 
 SyncLatch SimWorld::syncLatch() const {

@@ -2,7 +2,10 @@
 // analytic-profile simulator of estimation/.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "nf/estimation/earth.h"
 #include "nf/estimation/imu_simulator.h"
@@ -108,6 +111,72 @@ TEST(SimWorld, SyncLatchCarriesTheLastSampleCounterAndItsEncoderAngle) {
   EXPECT_NEAR(latch.position, std::fmod(last.table_angle, 2 * M_PI), 2 * M_PI / (1 << 24));
   EXPECT_EQ(world.samplesProduced(), 321u);
   EXPECT_DOUBLE_EQ(world.time(), 3.21);
+}
+
+// Waits (bounded) for a state another thread reaches; the tests below assert counts, not times.
+template <typename Pred>
+bool eventually(Pred pred) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+/// A producer thread standing in for the IMU emulator, stopped by switching the lockstep off.
+class Producer {
+ public:
+  explicit Producer(SimWorld& world)
+      : world_(world), thread_([this] {
+          while (run_.load()) world_.nextSample();
+        }) {}
+  ~Producer() {
+    run_.store(false);
+    world_.setLockstep(0);
+    thread_.join();
+  }
+
+ private:
+  SimWorld& world_;
+  std::atomic<bool> run_{true};
+  std::thread thread_;
+};
+
+TEST(SimWorld, LockstepWakesTheProducerOnceWhenHalfTheWindowIsConsumedNotAtEverySample) {
+  SimWorld world(errorFree());
+  world.setLockstep(64);
+  Producer producer(world);
+  ASSERT_TRUE(eventually([&] { return world.lockstepCounters().producer_waits == 1; }));
+  EXPECT_EQ(world.samplesProduced(), 64u);
+  // 31 samples read: the producer still may not go on (hysteresis), so it must not be woken.
+  for (std::uint64_t k = 1; k <= 31; ++k) world.noteConsumed(k);
+  EXPECT_EQ(world.lockstepCounters().producer_wakeups, 0u);
+  EXPECT_EQ(world.samplesProduced(), 64u);
+  world.noteConsumed(32);
+  EXPECT_EQ(world.lockstepCounters().producer_wakeups, 1u);
+  // Woken once, it refills the window and stops again a full window ahead of the reader.
+  ASSERT_TRUE(eventually([&] { return world.lockstepCounters().producer_waits == 2; }));
+  EXPECT_EQ(world.samplesProduced(), 32u + 64u);
+  EXPECT_EQ(world.lockstepCounters().producer_wakeups, 1u);
+  EXPECT_EQ(world.lockstepCounters().point_waits, 0u);
+}
+
+TEST(SimWorld, ARequestIsServedExactlyAWindowAheadOfTheReaderEvenWhileTheProducerPauses) {
+  SimWorld world(errorFree());
+  world.setLockstep(64);
+  Producer producer(world);
+  ASSERT_TRUE(eventually([&] { return world.lockstepCounters().producer_waits == 1; }));
+  world.noteConsumed(20);  // 44 ahead: the producer pauses on the hysteresis
+  EXPECT_EQ(world.samplesProduced(), 64u);
+  EXPECT_TRUE(world.awaitLockstepPoint(std::chrono::seconds(20)));
+  EXPECT_EQ(world.samplesProduced(), 20u + 64u);
+  const LockstepCounters c = world.lockstepCounters();
+  EXPECT_EQ(c.point_waits, 1u);
+  EXPECT_EQ(c.producer_wakeups, 1u);  // the request's own, to end the pause
+  // At the point already: served without waiting.
+  EXPECT_TRUE(world.awaitLockstepPoint(std::chrono::seconds(20)));
+  EXPECT_EQ(world.lockstepCounters().point_waits, 1u);
 }
 
 TEST(SimWorld, RefusesBadConfiguration) {

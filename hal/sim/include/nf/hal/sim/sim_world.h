@@ -30,6 +30,14 @@
 
 namespace nf::hal::sim {
 
+/// How often the lockstep made a thread wait (docs/bench.md "What the lockstep costs"). The
+/// producer should stop about once per lead_window/2 samples and be woken once per stop.
+struct LockstepCounters {
+  std::uint64_t producer_waits = 0;    ///< times nextSample() stopped for the consumer
+  std::uint64_t producer_wakeups = 0;  ///< notifications sent to a waiting producer
+  std::uint64_t point_waits = 0;       ///< awaitLockstepPoint() calls that had to wait
+};
+
 struct SimWorldConfig {
   est::Site site;              ///< bench latitude and height
   est::ImuErrorModel errors;   ///< the IMU's true errors (zero => error-free)
@@ -75,6 +83,7 @@ class SimWorld {
   bool awaitLockstepPoint(std::chrono::milliseconds timeout);
   /// Position latched at the last IMU sample (SyncLatch semantics: counter = that sample's seq).
   SyncLatch syncLatch() const;
+  LockstepCounters lockstepCounters() const;
 
   double time() const;
   std::uint64_t samplesProduced() const;
@@ -92,13 +101,19 @@ class SimWorld {
   est::ImuSimulator imu_;
   std::vector<AngleKnot> knots_;
   bool mayProduceLocked();
-  std::condition_variable lockstep_cv_;
+  bool producerMustWaitLocked() const;
+  bool atLockstepPointLocked() const;
+  // Two condition variables: the consumer wakes only the producer, the producer only a server
+  // waiting for the lockstep point.
+  std::condition_variable producer_cv_;
+  std::condition_variable point_cv_;
   std::uint64_t lead_window_ = 0;  ///< 0: no lockstep
   std::uint64_t consumed_ = 0;
   std::uint64_t produced_ = 0;
   bool refilling_ = false;  ///< the window was full: wait until half of it is consumed
   bool producer_waiting_ = false;
   int lockstep_awaiters_ = 0;
+  LockstepCounters counters_;
   SyncLatch latch_;
   double speed_;
   std::chrono::steady_clock::time_point pace_origin_wall_;
