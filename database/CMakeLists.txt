@@ -1,5 +1,6 @@
 # SQLite store (docs/database.md): schema, migrations, repositories. No Qt.
 nf_add_library(database
-  SOURCES src/store.cpp src/schema.cpp src/imu_recording.cpp
+  SOURCES src/store.cpp src/store_campaigns.cpp src/store_trials.cpp src/store_results.cpp src/store_events.cpp
+          src/store_locks.cpp src/schema.cpp src/imu_recording.cpp
   DEPS nf::estimation
   PRIVATE_DEPS SQLiteCpp nlohmann_json::nlohmann_json)

@@ -180,6 +180,26 @@ ALTER TABLE campaigns ADD COLUMN operator_name TEXT NOT NULL DEFAULT '';
 CREATE INDEX campaigns_uut_serial ON campaigns(uut_serial);
 PRAGMA user_version = 4;
 )sql",
+    // 4 -> 5: a lab of benches (docs/lab-store.md). Every campaign and trial gets a global id
+    // (UUID v4; existing rows get one here from SQLite's randomblob, which the OS's random source
+    // seeds) and the campaign its bench id (existing ones: their host), so a row published to the
+    // lab store twice, from any bench, is recognised as the same row.
+    R"sql(
+ALTER TABLE campaigns ADD COLUMN uuid TEXT;
+ALTER TABLE campaigns ADD COLUMN bench_id TEXT NOT NULL DEFAULT '';
+ALTER TABLE trials ADD COLUMN uuid TEXT;
+UPDATE campaigns SET bench_id = host, uuid =
+  lower(hex(randomblob(4))) || '-' || lower(hex(randomblob(2))) || '-4' ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1) ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || lower(hex(randomblob(6)));
+UPDATE trials SET uuid =
+  lower(hex(randomblob(4))) || '-' || lower(hex(randomblob(2))) || '-4' ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1) ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || lower(hex(randomblob(6)));
+CREATE UNIQUE INDEX campaigns_uuid ON campaigns(uuid);
+CREATE UNIQUE INDEX trials_uuid ON trials(uuid);
+PRAGMA user_version = 5;
+)sql",
 };
 
 }  // namespace nf::db::detail

@@ -5,6 +5,8 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 
+#include <set>
+
 #include "nf/database/imu_recording.h"
 #include "nf/database/store.h"
 #include "store_test_util.h"
@@ -205,6 +207,115 @@ std::string writeVersion1(const ScratchDir& dir) {
   ins.bind(2, c.data.data(), static_cast<int>(c.data.size()));
   ins.exec();
   return path;
+}
+
+// Steps 1 -> 2, 2 -> 3 and 3 -> 4 as released (frozen copies, like version 1's schema): with them
+// a test writes a version-4 file, the last before the lab store's global ids.
+constexpr const char* kSteps2To4 = R"sql(
+ALTER TABLE trials ADD COLUMN derived_from_trial_id INTEGER REFERENCES trials(id) ON DELETE CASCADE;
+ALTER TABLE trials ADD COLUMN tuning_json TEXT NOT NULL DEFAULT '';
+DROP INDEX trials_plan_order;
+CREATE UNIQUE INDEX trials_plan_order ON trials(campaign_id, trial_index)
+  WHERE derived_from_trial_id IS NULL;
+CREATE INDEX trials_derived ON trials(derived_from_trial_id)
+  WHERE derived_from_trial_id IS NOT NULL;
+CREATE TABLE trial_bus_logs (
+  trial_id INTEGER PRIMARY KEY REFERENCES trials(id) ON DELETE CASCADE,
+  format   TEXT NOT NULL,
+  data     BLOB NOT NULL
+);
+CREATE TABLE locks (
+  resource      TEXT PRIMARY KEY,
+  campaign_id   INTEGER REFERENCES campaigns(id) ON DELETE CASCADE,
+  pid           INTEGER NOT NULL,
+  host          TEXT NOT NULL,
+  process_start TEXT NOT NULL,
+  acquired_utc  TEXT NOT NULL
+);
+ALTER TABLE trials ADD COLUMN bad_lines INTEGER;
+ALTER TABLE campaigns ADD COLUMN uut_model TEXT NOT NULL DEFAULT '';
+ALTER TABLE campaigns ADD COLUMN uut_serial TEXT NOT NULL DEFAULT '';
+ALTER TABLE campaigns ADD COLUMN operator_name TEXT NOT NULL DEFAULT '';
+CREATE INDEX campaigns_uut_serial ON campaigns(uut_serial);
+PRAGMA user_version = 4;
+)sql";
+
+std::string writeVersion4(const ScratchDir& dir) {
+  const std::string path = writeVersion1(dir);
+  SQLite::Database db(path, SQLite::OPEN_READWRITE);
+  db.exec(kSteps2To4);
+  db.exec(
+      "INSERT INTO campaigns (id, name, plan_json, parameters_json, nfbench_version, host, started_utc, "
+      "created_utc, status, uut_serial) VALUES (2, 'v4', '{}', '{}', 'v4', 'bench-pc-2', "
+      "'2026-02-01T00:00:00.000Z', '2026-02-01T00:00:00.000Z', 'completed', 'SN7')");
+  db.exec(
+      "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status) "
+      "VALUES (2, 0, 0.0, 'fixed', 0, 'planned'), (2, 1, 90.0, 'fixed', 0, 'planned')");
+  return path;
+}
+
+bool isUuidV4(const std::string& s) {
+  if (s.size() != 36) return false;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const bool dash = i == 8 || i == 13 || i == 18 || i == 23;
+    if (dash != (s[i] == '-')) return false;
+    if (!dash && std::string("0123456789abcdef").find(s[i]) == std::string::npos) return false;
+  }
+  return s[14] == '4' && std::string("89ab").find(s[19]) != std::string::npos;
+}
+
+TEST(StoreMigration, Version4GetsAGlobalIdForEveryRowAndItsHostAsBenchId) {
+  ScratchDir dir;
+  const std::string path = writeVersion4(dir);
+  {
+    SQLite::Database db(path, SQLite::OPEN_READONLY);
+    ASSERT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 4);
+  }
+  Store s = Store::open(path);
+  EXPECT_EQ(s.schemaVersion(), 5);
+  const std::vector<CampaignRecord> campaigns = s.campaigns();
+  ASSERT_EQ(campaigns.size(), 2u);
+  EXPECT_EQ(campaigns[0].provenance.bench_id, campaigns[0].provenance.host);
+  EXPECT_EQ(campaigns[1].provenance.bench_id, "bench-pc-2");
+  EXPECT_EQ(campaigns[1].provenance.uut_serial, "SN7");
+  std::set<std::string> ids;
+  for (const CampaignRecord& c : campaigns) {
+    EXPECT_TRUE(isUuidV4(c.uuid)) << c.uuid;
+    ids.insert(c.uuid);
+    for (const TrialRow& t : s.trials(c.id)) {
+      EXPECT_TRUE(isUuidV4(t.uuid)) << t.uuid;
+      ids.insert(t.uuid);
+    }
+  }
+  EXPECT_EQ(ids.size(), 2u + 4u) << "two rows were given the same id";
+  // The data is intact, and new rows get their ids at insert, a derived row its own.
+  EXPECT_EQ(s.finishedTrials(1).at(0).result.final_heading_deg, 12.5);
+  DerivedResult d;
+  d.algorithm = "two-position";
+  d.result = s.finishedTrials(1)[0].result;
+  const RowId derived = s.insertDerivedResult(1, d);
+  EXPECT_TRUE(isUuidV4(s.trial(derived)->uuid));
+  EXPECT_EQ(ids.count(s.trial(derived)->uuid), 0u);
+  NewCampaign nc = testing::sampleCampaign();
+  const RowId fresh = s.createCampaign(nc);
+  EXPECT_EQ(s.campaign(fresh)->provenance.bench_id, hostName());
+  nc.provenance.bench_id = "bench-7";
+  EXPECT_EQ(s.campaign(s.createCampaign(nc))->provenance.bench_id, "bench-7");
+  // A second file migrated from the same content draws other ids.
+  ScratchDir other;
+  Store t = Store::open(writeVersion4(other));
+  EXPECT_NE(t.campaign(1)->uuid, s.campaign(1)->uuid);
+  EXPECT_EQ(campaigns[0].provenance.bench_id, "lab-pc");
+}
+
+TEST(StoreMigration, UuidsAreVersion4AndDistinct) {
+  std::set<std::string> seen;
+  for (int i = 0; i < 1000; ++i) {
+    const std::string u = newUuid();
+    ASSERT_TRUE(isUuidV4(u)) << u;
+    seen.insert(u);
+  }
+  EXPECT_EQ(seen.size(), 1000u);
 }
 
 TEST(StoreMigration, Version1OpensAsCurrentWithDataIntact) {

@@ -30,6 +30,7 @@ struct Provenance {
   std::string uut_model;      ///< the unit under test's model ("" = not given)
   std::string uut_serial;     ///< its serial number (indexed: a unit's history across campaigns)
   std::string operator_name;  ///< who ran the campaign
+  std::string bench_id;       ///< (v5) the bench in a lab of benches; "" = the host name
 };
 
 struct NewCampaign {
@@ -41,6 +42,7 @@ struct NewCampaign {
 
 struct CampaignRecord {
   RowId id = 0;
+  std::string uuid;  ///< (v5) global id (UUID v4), the same in every store the campaign is published to
   std::string name;
   std::string plan_json;
   std::string parameters_json;
@@ -76,6 +78,7 @@ struct TrialRow {
   std::string last_error;                      ///< reason of the last markFailed / markAborted
   std::optional<RowId> derived_from_trial_id;  ///< set for reprocessed results
   std::string tuning_json;                     ///< reprocess tuning ("" for plan trials)
+  std::string uuid;                            ///< (v5) global id (UUID v4), also for derived rows
 };
 
 enum class ReferenceSource { Truth, Surveyed, MeanOfTrials };
@@ -186,6 +189,19 @@ struct FinishedTrial {
   TrialResult result;
 };
 
+/// One stored chunk of a raw recording as it is in the file (docs/database.md "BLOB layout"), for
+/// copying it elsewhere without decoding.
+struct RecordingChunk {
+  std::int64_t chunk_index = 0;
+  std::int64_t first_seq = 0;
+  std::int64_t sample_count = 0;
+  double t0_s = 0.0;
+  RecordingFormat format;  ///< chunk_samples is not stored: left at its default
+  std::int64_t encoding = 0;
+  std::uint32_t crc32 = 0;
+  std::vector<std::uint8_t> data;
+};
+
 struct RecordingInfo {
   std::size_t chunks = 0;
   std::size_t samples = 0;
@@ -207,6 +223,7 @@ struct AllanCurveRecord {
   std::optional<RowId> trial_id;
   std::string unit;  ///< unit of adev, e.g. "deg/h"
   std::vector<AllanPoint> points;
+  RowId id = 0;  ///< set by the store when read (storeAllanCurve ignores it)
 };
 
 struct NoiseTermRecord {
@@ -222,6 +239,7 @@ struct NoiseFitRecord {
   std::optional<RowId> campaign_id;
   std::optional<RowId> trial_id;
   std::vector<NoiseTermRecord> terms;
+  RowId id = 0;  ///< set by the store when read (storeNoiseFit ignores it)
 };
 
 struct PlotRecord {

@@ -20,13 +20,14 @@
 #include <vector>
 
 #include "nf/database/records.h"
+#include "nf/database/result_source.h"
 
 namespace nf::db {
 
 /// `PRAGMA application_id` of an nfbench database: "NFB1" in ASCII.
 inline constexpr std::int32_t kApplicationId = 0x4E464231;
 /// `PRAGMA user_version` this build writes; older files are migrated up to it.
-inline constexpr int kSchemaVersion = 4;
+inline constexpr int kSchemaVersion = 5;
 
 enum class StoreErrorKind {
   NotFound,         ///< file missing and create_if_missing is false (or read-only)
@@ -61,7 +62,7 @@ struct OpenMode {
   int busy_timeout_ms = 5000;
 };
 
-class Store {
+class Store : public ResultSource {
  public:
   /// Opens (or creates) the database at `path`; ":memory:" gives a private in-memory database.
   static Store open(const std::string& path, OpenMode mode = {});
@@ -70,18 +71,19 @@ class Store {
   Store& operator=(Store&&) noexcept;
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
-  ~Store();
+  ~Store() override;
 
   const std::string& path() const;
+  std::string label() const override { return path(); }
   bool readOnly() const;
   int schemaVersion() const;  ///< user_version of the open file (== kSchemaVersion when writable)
 
   // ---- campaigns ----
   RowId createCampaign(const NewCampaign& campaign);  ///< status 'planned'; devices stored
   void setCampaignStatus(RowId campaign_id, CampaignStatus status);
-  std::optional<CampaignRecord> campaign(RowId campaign_id) const;
-  std::vector<CampaignRecord> campaigns() const;  ///< oldest first
-  std::optional<RowId> latestCampaignId() const;
+  std::optional<CampaignRecord> campaign(RowId campaign_id) const override;
+  std::vector<CampaignRecord> campaigns() const override;  ///< oldest first
+  std::optional<RowId> latestCampaignId() const override;
   void addDevice(RowId campaign_id, const DeviceIdentity& device);
 
   // ---- trials ----
@@ -98,19 +100,22 @@ class Store {
   /// Not-finished plan trials in plan order: planned, running (interrupted), aborted, and failed
   /// with attempts < max_attempts. Derived (reprocessed) rows never appear.
   std::vector<TrialRow> pendingTrials(RowId campaign_id, int max_attempts = 1 << 30) const;
-  std::vector<TrialRow> trials(RowId campaign_id) const;  ///< all plan trials, plan order
+  std::vector<TrialRow> trials(RowId campaign_id) const override;  ///< all plan trials, plan order
   std::optional<TrialRow> trial(RowId trial_id) const;
 
   // ---- results and raw data ----
   /// Finished trials with their result columns, plan order (derived rows after their original
   /// when include_derived).
-  std::vector<FinishedTrial> finishedTrials(RowId campaign_id, bool include_derived = false) const;
+  std::vector<FinishedTrial> finishedTrials(RowId campaign_id, bool include_derived = false) const override;
   std::optional<TrialResult> trialResult(RowId trial_id) const;
   std::vector<SeriesPoint> trialSeries(RowId trial_id) const;
   /// Raw samples of a trial (of its original for a derived row); Corrupt naming trial and chunk
   /// if a chunk fails its check.
   std::vector<nf::est::ImuSample> readRecording(RowId trial_id) const;
   RecordingInfo recordingInfo(RowId trial_id) const;
+  /// The stored chunks of a trial's own recording (none for a derived row), chunk order, as
+  /// stored: for copying to the lab store without decoding.
+  std::vector<RecordingChunk> recordingChunks(RowId trial_id) const;
   std::optional<BusLog> busLog(RowId trial_id) const;
 
   /// Stores a reprocessed result as a new finished trial row linked to `original_trial_id`
@@ -120,11 +125,11 @@ class Store {
 
   // ---- events, Allan, noise fits, plots ----
   RowId addEvent(RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& event);
-  std::vector<StoredEvent> events(RowId campaign_id) const;
+  std::vector<StoredEvent> events(RowId campaign_id) const override;
   RowId storeAllanCurve(const AllanCurveRecord& curve);  ///< returns the curve id
-  std::vector<AllanCurveRecord> allanCurves(std::optional<RowId> campaign_id) const;
+  std::vector<AllanCurveRecord> allanCurves(std::optional<RowId> campaign_id) const override;
   RowId storeNoiseFit(const NoiseFitRecord& fit);
-  std::vector<NoiseFitRecord> noiseFits(std::optional<RowId> campaign_id) const;
+  std::vector<NoiseFitRecord> noiseFits(std::optional<RowId> campaign_id) const override;
   RowId storePlot(const PlotRecord& plot);
   std::vector<PlotRecord> plots(std::optional<RowId> campaign_id) const;
 
@@ -161,6 +166,9 @@ bool holderIsGone(const LockHolder& holder);
 
 /// This host's name (gethostname), for Provenance::host.
 std::string hostName();
+/// A random UUID (version 4, RFC 4122) from the kernel's random source (getrandom), lower-case
+/// "xxxxxxxx-xxxx-4xxx-[89ab]xxx-xxxxxxxxxxxx": the global id of a campaign or trial.
+std::string newUuid();
 /// Current UTC time as ISO-8601 with milliseconds, e.g. "2026-12-13T23:29:00.123Z".
 std::string nowUtc();
 
