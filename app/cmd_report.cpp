@@ -1,10 +1,14 @@
-// nfbench report: the RMS heading table and per-trial results of a stored campaign.
+// nfbench report: the RMS heading table and per-trial results of a stored campaign, or of every
+// campaign of a selection across the lab store's benches and units (docs/lab-store.md).
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/lab_report.h"
+#include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
 
 #ifdef NF_WITH_GUI
@@ -26,7 +30,43 @@ struct ReportArgs {
   std::string plots;
   bool trials = false;
   bool events = false;
+  std::string bench;
+  std::string unit;
+  std::string since;
+  bool history = false;
 };
+
+void writeOut(const ReportArgs& args, const std::string& text) {
+  if (args.out.empty()) {
+    std::cout << text;
+    return;
+  }
+  std::ofstream f(args.out, std::ios::binary);
+  f << text;
+  if (!f) throw std::runtime_error("--out " + args.out + ": cannot write");
+}
+
+// Every selected campaign (or the unit history) from either store; refuses what only a single
+// campaign's report has.
+void runSelection(const ReportArgs& args, const db::ResultSource& source) {
+  if (args.format == "html")
+    throw std::runtime_error("--format html shows one campaign: use csv or md over a selection");
+  if (args.trials || args.events || !args.plots.empty()) {
+    throw std::runtime_error("--trials, --events and --plots show one campaign: give --campaign ID");
+  }
+  bench::CampaignSelection selection;
+  selection.bench_id = args.bench;
+  selection.uut_serial = args.unit;
+  if (!args.since.empty()) bench::checkSince(args.since, "--since");
+  selection.since = args.since;
+  const std::vector<bench::CampaignReport> reports = bench::loadLabReport(source, selection);
+  if (reports.empty()) throw std::runtime_error(source.label() + ": no campaign matches the selection");
+  if (args.history) {
+    writeOut(args, args.format == "csv" ? bench::formatHistoryCsv(reports) : bench::formatHistoryMarkdown(reports));
+  } else {
+    writeOut(args, args.format == "csv" ? bench::formatLabCsv(reports) : bench::formatLabMarkdown(reports));
+  }
+}
 
 void run(const ReportArgs& args) {
   if (args.format != "csv" && args.format != "md" && args.format != "html") {
@@ -38,11 +78,40 @@ void run(const ReportArgs& args) {
         "--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
   }
 #endif
+  const bool lab = db::pg::isLabUri(args.db);
+  const bool selection =
+      !args.campaign && (lab || args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty());
+  if (args.campaign && (args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty())) {
+    throw std::runtime_error("--campaign names one campaign: --bench, --unit, --since and --history select several");
+  }
+  if (selection && !args.plots.empty()) throw std::runtime_error("--plots shows one campaign: give --campaign ID");
+  if (lab) {
+    if (!args.plots.empty()) throw std::runtime_error("--plots renders from a bench's file, not from the lab store");
+    const std::unique_ptr<db::pg::LabReader> reader = db::pg::LabReader::open(args.db);
+    if (selection) return runSelection(args, *reader);
+    const bench::StoredReport stored = bench::loadStoredReport(*reader, static_cast<db::RowId>(*args.campaign));
+    std::string text;
+    if (args.events) {
+      std::map<db::RowId, int> trial_index;
+      for (const db::TrialRow& t : reader->trials(stored.campaign_id)) trial_index[t.id] = t.index;
+      const std::vector<db::StoredEvent> events = reader->events(stored.campaign_id);
+      text = args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
+                                  : bench::formatEventsMarkdown(events, trial_index);
+    } else if (args.format == "csv") {
+      text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
+    } else if (args.format == "md") {
+      text = bench::formatMarkdown(stored.report);
+    } else {
+      text = bench::formatHtml(stored.report, stored.allan);
+    }
+    return writeOut(args, text);
+  }
   db::OpenMode mode;
   mode.create_if_missing = false;
   // --plots stores the rendered Allan and convergence plots in the database's plots table.
   mode.read_only = args.plots.empty();
   db::Store store = db::Store::open(args.db, mode);
+  if (selection) return runSelection(args, store);
   std::optional<db::RowId> id;
   if (args.campaign) id = *args.campaign;
   const bench::StoredReport stored = bench::loadStoredReport(store, id);
@@ -78,13 +147,7 @@ void run(const ReportArgs& args) {
   } else {
     text = bench::formatHtml(stored.report, stored.allan);
   }
-  if (args.out.empty()) {
-    std::cout << text;
-    return;
-  }
-  std::ofstream f(args.out, std::ios::binary);
-  f << text;
-  if (!f) throw std::runtime_error("--out " + args.out + ": cannot write");
+  writeOut(args, text);
 }
 
 }  // namespace
@@ -92,8 +155,16 @@ void run(const ReportArgs& args) {
 void addReportCommand(CLI::App& app) {
   auto args = std::make_shared<ReportArgs>();
   CLI::App* cmd = app.add_subcommand("report", "RMS heading error per algorithm x azimuth and per-trial results");
-  cmd->add_option("--db", args->db, "SQLite database file")->required();
-  cmd->add_option("--campaign", args->campaign, "Campaign id (default: the latest)");
+  cmd->add_option("--db", args->db,
+                  "SQLite database file, or the lab store: postgresql://[USER@]HOST[:PORT]/DBNAME (no password in it)")
+      ->required();
+  cmd->add_option("--campaign", args->campaign,
+                  "Campaign id (default: the latest; with the lab store, every campaign of the selection)");
+  cmd->add_option("--bench", args->bench, "Only this bench's campaigns (a selection: one table per campaign)");
+  cmd->add_option("--unit", args->unit, "Only campaigns of the unit under test with this serial number");
+  cmd->add_option("--since", args->since, "Only campaigns started at or after this date (YYYY-MM-DD[THH:MM[:SS]])");
+  cmd->add_flag("--history", args->history,
+                "Per unit: RMS per algorithm per campaign in time order with its 95 % interval (csv or md)");
   cmd->add_option("--format", args->format, "csv, md or html")->capture_default_str();
   cmd->add_option("--out", args->out, "Write to this file instead of stdout");
   cmd->add_option("--plots", args->plots, "Render the Allan and convergence plots into this directory (GUI build)");

@@ -56,6 +56,7 @@ struct RunArgs {
   std::optional<std::string> uut_model;
   std::optional<std::string> uut_serial;
   std::optional<std::string> operator_name;
+  std::string bench_id;
 };
 
 std::string clock(double s) {
@@ -67,6 +68,16 @@ std::string clock(double s) {
 }
 
 void run(const RunArgs& args) {
+  // The bench id names the bench's role in the lab store (docs/lab-store.md "Roles"): a PostgreSQL
+  // role name, without quoting surprises.
+  if (!args.bench_id.empty()) {
+    const bool ok = args.bench_id.size() <= 63 &&
+                    args.bench_id.find_first_not_of(
+                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") == std::string::npos;
+    if (!ok) {
+      throw std::runtime_error("--bench-id '" + args.bench_id + "': use at most 63 letters, digits, '-', '_' or '.'");
+    }
+  }
   bench::CampaignPlan plan = bench::loadCampaignPlan(args.campaign);
   if (args.uut_model || args.uut_serial || args.operator_name) {
     // Who and what is tested belongs to the campaign (stored with the plan, so --resume with
@@ -131,6 +142,7 @@ void run(const RunArgs& args) {
   options.plan_dir = plan_dir.empty() ? "." : plan_dir;
   options.plan_json = plan_json;
   options.nfbench_version = NF_GIT_DESCRIBE;
+  options.bench_id = args.bench_id;
   options.abort = &g_abort;
   options.pause = &g_pause;
   options.record_raw = !args.no_raw;
@@ -211,6 +223,9 @@ void addRunCommand(CLI::App& app) {
                   "Model of the unit under test (overrides the plan's unit_under_test)");
   cmd->add_option("--uut-serial", args->uut_serial, "Serial number of the unit under test (overrides the plan's)");
   cmd->add_option("--operator", args->operator_name, "Who runs the campaign (overrides the plan's operator)");
+  cmd->add_option("--bench-id", args->bench_id,
+                  "This bench's id in the lab store (docs/lab-store.md; default: the host name); a new campaign keeps "
+                  "it");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
   cmd->add_option("--sim-fault", args->sim_faults,

@@ -29,6 +29,7 @@ void addTurntableCommand(CLI::App& app);
 void addImuCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
+void addPublishCommand(CLI::App& app);
 void addReprocessCommand(CLI::App& app);
 
 }  // namespace nf::app

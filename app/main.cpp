@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(NF_VERSION));
   nf::app::addRunCommand(app);
   nf::app::addReportCommand(app);
+  nf::app::addPublishCommand(app);
   nf::app::addReprocessCommand(app);
   nf::app::addCovarianceCommand(app);
   nf::app::addBudgetCommand(app);

@@ -4,3 +4,6 @@ nf_add_library(database
           src/store_locks.cpp src/schema.cpp src/imu_recording.cpp
   DEPS nf::estimation
   PRIVATE_DEPS SQLiteCpp nlohmann_json::nlohmann_json)
+
+# The lab store (docs/lab-store.md): PostgreSQL through Debian's libpqxx and libpq. No Qt.
+add_subdirectory(pg)

@@ -6,6 +6,7 @@
 set -eu
 
 # Why each is here (see README "Dependencies"):
+# (libpq-dev libpqxx-dev: the lab store's PostgreSQL client; postgresql: the real server its tests start)
 PACKAGES="
 g++ cmake ninja-build make pkg-config
 libeigen3-dev
@@ -15,6 +16,7 @@ libgtest-dev libgmock-dev
 libbenchmark-dev
 libmodbus-dev
 libsqlite3-dev libsqlitecpp-dev zlib1g-dev
+libpq-dev libpqxx-dev postgresql
 python3
 mbpoll socat can-utils python3-can python3-canmatrix
 qtbase5-dev libqwt-qt5-dev libqt5svg5-dev

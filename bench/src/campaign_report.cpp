@@ -11,14 +11,14 @@
 
 namespace nf::bench {
 
-StoredReport loadStoredReport(const db::Store& store, std::optional<db::RowId> campaign_id) {
+StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id) {
   StoredReport out;
   if (!campaign_id) campaign_id = store.latestCampaignId();
-  if (!campaign_id) throw std::runtime_error(store.path() + ": the database holds no campaign yet");
+  if (!campaign_id) throw std::runtime_error(store.label() + ": the database holds no campaign yet");
   const std::optional<db::CampaignRecord> campaign = store.campaign(*campaign_id);
-  if (!campaign) throw std::runtime_error(store.path() + ": no campaign " + std::to_string(*campaign_id));
+  if (!campaign) throw std::runtime_error(store.label() + ": no campaign " + std::to_string(*campaign_id));
   out.campaign_id = *campaign_id;
-  const std::string source = store.path() + ": campaign " + std::to_string(*campaign_id) + " plan";
+  const std::string source = store.label() + ": campaign " + std::to_string(*campaign_id) + " plan";
   try {
     out.plan = campaignPlanFromJson(input::parseJson(campaign->plan_json, source), source);
   } catch (const input::InputError& e) {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "nf/bench/report.h"
-#include "nf/database/store.h"
+#include "nf/database/store.h"  // db::ResultSource; its users also read a db::Store
 
 namespace nf::bench {
 
@@ -19,7 +19,8 @@ struct StoredReport {
 };
 
 /// Throws std::runtime_error naming the campaign when it does not exist or its plan does not parse.
-StoredReport loadStoredReport(const db::Store& store, std::optional<db::RowId> campaign_id = std::nullopt);
+/// `store` is the bench's SQLite file (db::Store) or the lab store (db::pg::LabReader).
+StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id = std::nullopt);
 
 /// The RMS table alone (rows algorithm, columns azimuth then all; RMS [95 % interval] in degrees),
 /// as fixed-width text for a terminal.

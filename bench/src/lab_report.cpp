@@ -1,0 +1,179 @@
+#include "nf/bench/lab_report.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace nf::bench {
+namespace {
+
+std::string csvNumber(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string cell(double v) {
+  if (!std::isfinite(v)) return "\u2014";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+
+std::string campaignPrefix(const db::CampaignRecord& c) {
+  return csvField(c.provenance.bench_id) + "," + csvField(c.uuid) + "," + csvField(c.provenance.started_utc) + ",";
+}
+
+bool digits(const std::string& s, std::size_t from, std::size_t n) {
+  if (s.size() < from + n) return false;
+  for (std::size_t i = from; i < from + n; ++i) {
+    if (s[i] < '0' || s[i] > '9') return false;
+  }
+  return true;
+}
+
+// Units by serial, each unit's reports in time order (the selection's order is kept).
+std::map<std::string, std::vector<const CampaignReport*>> byUnit(const std::vector<CampaignReport>& reports) {
+  std::map<std::string, std::vector<const CampaignReport*>> out;
+  for (const CampaignReport& r : reports) out[r.campaign.provenance.uut_serial].push_back(&r);
+  return out;
+}
+
+}  // namespace
+
+void checkSince(const std::string& since, const std::string& option) {
+  // Started times are stored as ISO-8601 UTC text, so "at or after" is a text comparison once the
+  // value has that shape.
+  bool ok = digits(since, 0, 4) && since.size() >= 10 && since[4] == '-' && digits(since, 5, 2) && since[7] == '-' &&
+            digits(since, 8, 2);
+  if (ok && since.size() > 10) {
+    ok = since[10] == 'T' && digits(since, 11, 2) && since.size() >= 16 && since[13] == ':' && digits(since, 14, 2);
+    if (ok) {
+      const std::string rest = since.substr(16);
+      ok = rest.empty() || rest == "Z" || (rest.size() >= 3 && rest[0] == ':' && digits(rest, 1, 2));
+    }
+  }
+  if (!ok) {
+    throw std::runtime_error(option + " '" + since + "' is not a date YYYY-MM-DD or a UTC time YYYY-MM-DDTHH:MM[:SS]");
+  }
+}
+
+std::vector<db::CampaignRecord> selectCampaigns(const db::ResultSource& source, const CampaignSelection& selection) {
+  std::vector<db::CampaignRecord> out;
+  for (db::CampaignRecord& c : source.campaigns()) {
+    if (!selection.bench_id.empty() && c.provenance.bench_id != selection.bench_id) continue;
+    if (!selection.uut_serial.empty() && c.provenance.uut_serial != selection.uut_serial) continue;
+    if (!selection.since.empty() && c.provenance.started_utc < selection.since) continue;
+    out.push_back(std::move(c));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const db::CampaignRecord& a, const db::CampaignRecord& b) {
+    if (a.provenance.started_utc != b.provenance.started_utc)
+      return a.provenance.started_utc < b.provenance.started_utc;
+    return a.uuid < b.uuid;
+  });
+  return out;
+}
+
+std::vector<CampaignReport> loadLabReport(const db::ResultSource& source, const CampaignSelection& selection) {
+  std::vector<CampaignReport> out;
+  for (db::CampaignRecord& c : selectCampaigns(source, selection)) {
+    StoredReport stored = loadStoredReport(source, c.id);
+    // Row ids are each store's own: a trial is named by its global id, the same in every store.
+    std::map<std::string, std::string> uuid_of;
+    for (const db::TrialRow& t : source.trials(c.id)) uuid_of[std::to_string(t.id)] = t.uuid;
+    for (TrialOutcome& o : stored.report.trials) {
+      const auto it = uuid_of.find(o.trial_id);
+      if (it != uuid_of.end() && !it->second.empty()) o.trial_id = it->second;
+    }
+    out.push_back({std::move(c), std::move(stored)});
+  }
+  return out;
+}
+
+std::string formatLabCsv(const std::vector<CampaignReport>& reports) {
+  std::string out;
+  bool header = false;
+  for (const CampaignReport& r : reports) {
+    std::istringstream lines(formatCsv(r.stored.report));
+    std::string line;
+    bool first = true;
+    while (std::getline(lines, line)) {
+      if (first) {
+        first = false;
+        if (header) continue;
+        header = true;
+        out += "bench_id,campaign,started_utc," + line + "\n";
+        continue;
+      }
+      out += campaignPrefix(r.campaign) + line + "\n";
+    }
+  }
+  return out;
+}
+
+std::string formatLabMarkdown(const std::vector<CampaignReport>& reports) {
+  std::string out;
+  for (const CampaignReport& r : reports) {
+    out += "## Bench " + r.campaign.provenance.bench_id + ", campaign " + r.campaign.uuid + " (started " +
+           r.campaign.provenance.started_utc + ")\n\n";
+    out += formatMarkdown(r.stored.report) + "\n";
+  }
+  return out;
+}
+
+std::string formatHistoryCsv(const std::vector<CampaignReport>& reports) {
+  std::string out =
+      "uut_serial,uut_model,bench_id,campaign,started_utc,algorithm,n,rms_deg,rms_lo_deg,rms_hi_deg,"
+      "predicted_sigma_deg\n";
+  for (const auto& [serial, list] : byUnit(reports)) {
+    for (const CampaignReport* r : list) {
+      for (est::Algorithm a : r->stored.report.algorithms) {
+        const ReportRow* row = findRow(r->stored.report, a, std::nullopt);
+        if (!row) continue;
+        out += csvField(serial) + "," + csvField(r->campaign.provenance.uut_model) + "," + campaignPrefix(r->campaign) +
+               std::string(est::algorithmName(a)) + "," + std::to_string(row->n) + "," + csvNumber(row->rms_deg) + "," +
+               csvNumber(row->rms_lo_deg) + "," + csvNumber(row->rms_hi_deg) + "," +
+               csvNumber(row->predicted_sigma_deg) + "\n";
+      }
+    }
+  }
+  return out;
+}
+
+std::string formatHistoryMarkdown(const std::vector<CampaignReport>& reports) {
+  std::string out;
+  for (const auto& [serial, list] : byUnit(reports)) {
+    const std::string model = list.front()->campaign.provenance.uut_model;
+    out += "## Unit " + (serial.empty() ? std::string("(no serial given)") : serial) +
+           (model.empty() ? std::string() : " (" + model + ")") + "\n\n";
+    out +=
+        "| started (UTC) | bench | campaign | algorithm | n | RMS [deg] | 95 % interval [deg] | predicted σ [deg] |\n";
+    out += "|---|---|---|---|---:|---:|---|---:|\n";
+    for (const CampaignReport* r : list) {
+      for (est::Algorithm a : r->stored.report.algorithms) {
+        const ReportRow* row = findRow(r->stored.report, a, std::nullopt);
+        if (!row) continue;
+        out += "| " + r->campaign.provenance.started_utc + " | " + r->campaign.provenance.bench_id + " | " +
+               r->campaign.uuid.substr(0, 8) + " | " + std::string(est::algorithmName(a)) + " | " +
+               std::to_string(row->n) + " | " + cell(row->rms_deg) + " | [" + cell(row->rms_lo_deg) + ", " +
+               cell(row->rms_hi_deg) + "] | " + cell(row->predicted_sigma_deg) + " |\n";
+      }
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace nf::bench

@@ -1,0 +1,131 @@
+#include "lab_common.h"
+
+#include <libpq-fe.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace nf::db::pg {
+
+bool isLabUri(const std::string& db) {
+  return db.rfind("postgresql://", 0) == 0 || db.rfind("postgres://", 0) == 0;
+}
+
+void requireNoPassword(const std::string& conninfo, const std::string& option) {
+  char* err = nullptr;
+  PQconninfoOption* opts = PQconninfoParse(conninfo.c_str(), &err);
+  if (!opts) {
+    std::string why = err ? err : "out of memory";
+    if (err) PQfreemem(err);
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    // libpq's message may quote the string; a password in it must not reach the terminal.
+    throw LabError(option + ": not a libpq connection string or URI (" +
+                   (why.find("password") != std::string::npos ? std::string("unparsable") : why) + ")");
+  }
+  bool has_password = false;
+  for (const PQconninfoOption* o = opts; o->keyword; ++o) {
+    if (std::string(o->keyword) == "password" && o->val && *o->val) has_password = true;
+  }
+  PQconninfoFree(opts);
+  if (has_password) {
+    throw LabError(option +
+                   ": the connection string holds a password; give it in PGPASSFILE (~/.pgpass), a service "
+                   "file (PGSERVICEFILE) or PGPASSWORD instead, so it is never stored or shown");
+  }
+}
+
+namespace detail {
+
+LabError labError(const std::string& conninfo, const std::string& what, const std::exception& e) {
+  std::string msg = e.what();
+  const auto nl = msg.find('\n');
+  if (nl != std::string::npos) msg.resize(nl);
+  while (!msg.empty() && (msg.back() == ' ' || msg.back() == '\r')) msg.pop_back();
+  if (msg.rfind("ERROR:  ", 0) == 0) msg = msg.substr(8);
+  return LabError("lab store '" + conninfo + "': " + what + ": " + msg);
+}
+
+std::unique_ptr<pqxx::connection> connect(const std::string& conninfo) {
+  requireNoPassword(conninfo, "lab store '" + conninfo + "'");
+  try {
+    return std::make_unique<pqxx::connection>(conninfo);
+  } catch (const std::exception& e) {
+    throw labError(conninfo, "cannot connect", e);
+  }
+}
+
+int schemaVersionOf(pqxx::connection& c) {
+  pqxx::work w(c);
+  const pqxx::row exists = w.exec_params1("SELECT to_regclass('schema_version') IS NOT NULL");
+  if (!exists[0].as<bool>()) return 0;
+  const pqxx::row v = w.exec_params1("SELECT coalesce(max(version), 0) FROM schema_version");
+  return v[0].as<int>();
+}
+
+std::string num(double v) {
+  if (std::isnan(v)) return "NaN";
+  if (std::isinf(v)) return v > 0 ? "Infinity" : "-Infinity";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::optional<std::string> num(const std::optional<double>& v) {
+  if (!v) return std::nullopt;
+  return num(*v);
+}
+
+double toDouble(const pqxx::field& f) {
+  if (f.is_null()) return std::nan("");
+  return std::strtod(f.c_str(), nullptr);
+}
+
+std::optional<double> toOptDouble(const pqxx::field& f) {
+  if (f.is_null()) return std::nullopt;
+  return std::strtod(f.c_str(), nullptr);
+}
+
+std::string toText(const pqxx::field& f) {
+  return f.is_null() ? std::string() : std::string(f.c_str());
+}
+
+std::string arrayOf(const std::vector<double>& values) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ',';
+    out += num(values[i]);
+  }
+  return out + "}";
+}
+
+std::string arrayOf(const std::vector<std::int64_t>& values) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ',';
+    out += std::to_string(values[i]);
+  }
+  return out + "}";
+}
+
+std::string arrayOf(const std::vector<std::optional<std::string>>& values) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ',';
+    if (!values[i]) {
+      out += "NULL";
+      continue;
+    }
+    // Quoted elements take everything literally but the quote and the backslash.
+    out += '"';
+    for (const char ch : *values[i]) {
+      if (ch == '"' || ch == '\\') out += '\\';
+      out += ch;
+    }
+    out += '"';
+  }
+  return out + "}";
+}
+
+}  // namespace detail
+}  // namespace nf::db::pg
