@@ -43,3 +43,10 @@ add_executable(bench_profile bench_profile.cpp)
 target_link_libraries(bench_profile PRIVATE nf::hal_can benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 nf_setup_target(bench_profile)
+
+# Not Google Benchmark: publishing to the lab store (trials/s, MB/s, with and without raw) and the
+# lab report over 10,000 trials, against a real PostgreSQL server (docs/lab-store.md).
+add_executable(bench_lab_store bench_lab_store.cpp)
+target_link_libraries(bench_lab_store PRIVATE nf::db_pg nf::bench nf::database PkgConfig::PQXX)
+target_compile_definitions(bench_lab_store PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_setup_target(bench_lab_store)
