@@ -7,6 +7,8 @@ target_compile_definitions(test_campaign_plan PRIVATE NF_EXAMPLES_DIR="${PROJECT
 nf_add_test(test_plan_field_effects.cpp LABELS unit DEPS nf::bench_devices nf::hal_modbus)
 target_compile_definitions(test_plan_field_effects PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 nf_add_test(test_report.cpp LABELS unit DEPS nf::bench)
+nf_add_test(test_lab_report.cpp LABELS unit DEPS nf::bench)
+target_compile_definitions(test_lab_report PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_add_test(test_table_angle_tracker.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_trial_procedure.cpp LABELS unit DEPS nf::bench nf::hal_sim)
 nf_add_test(test_campaign_runner.cpp LABELS unit threaded DEPS nf::bench nf::hal_sim SQLiteCpp)
