@@ -236,6 +236,46 @@ TEST_F(LabStore, PublishingTwiceGivesEveryRowOnce) {
   }
 }
 
+TEST_F(LabStore, AReprocessAfterPublishingIsANewRowAndTheOriginalStays) {
+  const BenchFile f = makeBenchFile(dir_.file("a.db"), "bench-a", "SN1", 1, 8, 0, 11);
+  RowId original = 0;
+  std::string original_uuid;
+  {
+    Store s = Store::open(f.path);
+    s.setCampaignStatus(1, CampaignStatus::Running);  // published while it runs
+    original = s.finishedTrials(1).at(5).row.id;
+    original_uuid = s.trial(original)->uuid;
+  }
+  pg::publish(Store::open(f.path, {false, true, 5000}), uri());
+  EXPECT_EQ(count("campaigns", "status = 'running'"), 1);
+  const long long before = count("trials");
+  double original_error = 0;
+  {
+    Store s = Store::open(f.path);
+    DerivedResult d;
+    d.algorithm = "continuous";
+    d.result = s.trialResult(original).value();
+    original_error = d.result.heading_error_deg;
+    d.result.heading_error_deg = 0.125;
+    d.series = {{1.0, 2.0, 0.5}};
+    s.insertDerivedResult(original, d);
+    s.setCampaignStatus(1, CampaignStatus::Completed);
+  }
+  const pg::PublishSummary again = pg::publish(Store::open(f.path, {false, true, 5000}), uri());
+  EXPECT_EQ(again.trials_new, 1);
+  EXPECT_EQ(again.trials_present, before);
+  EXPECT_EQ(count("trials"), before + 1);
+  EXPECT_EQ(count("campaigns", "status = 'completed'"), 1);
+  pqxx::connection c(uri());
+  pqxx::work w(c);
+  const pqxx::row derived = w.exec_params1(
+      "SELECT d.heading_error_deg, o.uuid::text, o.heading_error_deg FROM trials d JOIN trials o "
+      "ON o.id = d.derived_from_trial_id WHERE d.algorithm = 'continuous' AND d.heading_error_deg = $1",
+      0.125);
+  EXPECT_EQ(derived[1].as<std::string>(), original_uuid);
+  EXPECT_EQ(derived[2].as<double>(), original_error) << "the original was overwritten";
+}
+
 TEST_F(LabStore, RawRecordingsFollowOnALaterPublishWithRaw) {
   const BenchFile f = makeBenchFile(dir_.file("a.db"), "bench-a", "SN1", 1, 8, 700, 2);
   Store local = Store::open(f.path, {false, true, 5000});
