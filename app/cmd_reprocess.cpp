@@ -9,6 +9,7 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/database/store.h"
 #include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 
 namespace nf::app {
@@ -50,9 +51,9 @@ void run(const ReprocessArgs& args) {
   }
   bench::TrialSpec spec{row->index, 0, row->azimuth_deg, *algorithm, row->repeat};
   bench::TrialSettings settings = bench::trialSettings(plan, params, spec);
-  constexpr double kDeg = 3.141592653589793 / 180.0;
   if (original->reference_source != db::ReferenceSource::MeanOfTrials) {
-    settings.reference_table_heading = est::wrapPi((original->reference_heading_deg - row->azimuth_deg) * kDeg);
+    settings.reference_table_heading =
+        est::wrapPi((original->reference_heading_deg - row->azimuth_deg) * units::kRadPerDeg);
   }
   const std::vector<est::ImuSample> raw = store.readRecording(row->id);
   if (raw.empty())
@@ -65,11 +66,11 @@ void run(const ReprocessArgs& args) {
   derived.algorithm = args.algorithm;
   derived.tuning_json = tuning_json;
   derived.result = *original;
-  derived.result.final_heading_deg = r.final_heading / kDeg;
-  derived.result.heading_sigma_deg = r.heading_sigma / kDeg;
-  derived.result.heading_error_deg = r.heading_error ? *r.heading_error / kDeg : 0.0;
+  derived.result.final_heading_deg = r.final_heading / units::kRadPerDeg;
+  derived.result.heading_sigma_deg = r.heading_sigma / units::kRadPerDeg;
+  derived.result.heading_error_deg = r.heading_error ? *r.heading_error / units::kRadPerDeg : 0.0;
   derived.result.converge_time_s = r.converge_time_s;
-  derived.result.predicted_sigma_deg = bench::predictedHeadingSigma(settings) / kDeg;
+  derived.result.predicted_sigma_deg = bench::predictedHeadingSigma(settings) / units::kRadPerDeg;
   for (const bench::SeriesPoint& p : r.series) derived.series.push_back({p.t_s, p.table_heading_deg, p.sigma_deg});
   const db::RowId id = store.insertDerivedResult(row->id, derived);
   std::cout << "trial_id,derived_trial_id,algorithm,final_heading_deg,heading_sigma_deg,heading_error_deg\n"

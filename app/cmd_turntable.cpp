@@ -27,7 +27,7 @@ struct TurntableArgs {
   double wait_timeout_s = 60.0;
 };
 
-constexpr double kDegPerRad = units::kDegPerRad;
+using units::kDegPerRad;
 constexpr auto kWaitPoll = std::chrono::milliseconds(50);
 
 std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {

@@ -18,8 +18,6 @@
 namespace nf::bench {
 namespace {
 
-constexpr double kPi = 3.141592653589793;
-constexpr double kDeg = kPi / 180.0;
 using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::duration d) {
@@ -76,19 +74,20 @@ std::vector<db::SeriesPoint> dbSeries(const std::vector<SeriesPoint>& series) {
 db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double predicted_sigma,
                          const std::string& started_utc) {
   db::TrialResult out;
-  out.final_heading_deg = r.final_heading / kDeg;
-  out.heading_sigma_deg = r.heading_sigma / kDeg;
+  out.final_heading_deg = r.final_heading / units::kRadPerDeg;
+  out.heading_sigma_deg = r.heading_sigma / units::kRadPerDeg;
   out.reference_source = dbReference(plan.bench.reference);
   if (r.reference_table_heading && r.heading_error) {
-    out.reference_heading_deg = est::wrapTwoPi(*r.reference_table_heading + (r.final_heading - r.table_heading)) / kDeg;
-    out.heading_error_deg = *r.heading_error / kDeg;
+    out.reference_heading_deg =
+        est::wrapTwoPi(*r.reference_table_heading + (r.final_heading - r.table_heading)) / units::kRadPerDeg;
+    out.heading_error_deg = *r.heading_error / units::kRadPerDeg;
   } else {
     // Mean of trials: scored when the report is made (scoreTrials); stored as the estimate itself.
     out.reference_heading_deg = out.final_heading_deg;
     out.heading_error_deg = 0.0;
   }
   out.converge_time_s = r.converge_time_s;
-  out.predicted_sigma_deg = predicted_sigma / kDeg;
+  out.predicted_sigma_deg = predicted_sigma / units::kRadPerDeg;
   out.integrity = counters(r.integrity);
   out.started_utc = started_utc;
   out.duration_s = r.imu_end_t - r.imu_start_t;
@@ -315,14 +314,14 @@ class Runner {
     char text[160];
     if (!r.heading_error) {
       std::snprintf(text, sizeof text, "heading %.4f deg, sigma %.4f deg (scored against the mean when reported)",
-                    r.final_heading / kDeg, r.heading_sigma / kDeg);
+                    r.final_heading / units::kRadPerDeg, r.heading_sigma / units::kRadPerDeg);
       return text;
     }
     const auto it = plan_.limits.find(spec.algorithm);
     const AcceptanceLimits limits = it != plan_.limits.end() ? it->second : defaultLimits(spec.algorithm);
-    const double error_deg = *r.heading_error / kDeg;
+    const double error_deg = *r.heading_error / units::kRadPerDeg;
     std::snprintf(text, sizeof text, "heading error %.4f deg, sigma %.4f deg, verdict %s", error_deg,
-                  r.heading_sigma / kDeg, std::string(verdictName(judge(limits, error_deg))).c_str());
+                  r.heading_sigma / units::kRadPerDeg, std::string(verdictName(judge(limits, error_deg))).c_str());
     return text;
   }
 
@@ -572,7 +571,7 @@ class Runner {
       case ReferenceSource::kTruth:
         return devices_.truthTableHeading();
       case ReferenceSource::kSurveyed:
-        return plan_.bench.surveyed_heading_deg.value_or(0.0) * kDeg;
+        return plan_.bench.surveyed_heading_deg.value_or(0.0) * units::kRadPerDeg;
       case ReferenceSource::kMeanOfTrials:
         return std::nullopt;
     }
@@ -630,18 +629,18 @@ class Runner {
 TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec) {
   TrialSettings s;
   s.algorithm = spec.algorithm;
-  s.azimuth = est::wrapTwoPi(spec.azimuth_deg * kDeg);
+  s.azimuth = est::wrapTwoPi(spec.azimuth_deg * units::kRadPerDeg);
   s.settle_s = plan.durations.settle_s;
   s.coarse_s = plan.durations.coarse_s;
   s.fine_s = plan.durations.fine_s;
   s.flip_time_s = plan.two_position.flip_time_s;
   s.flip_duration_s = plan.two_position.flip_duration_s;
-  s.rotation_rate = plan.rotation_rate_deg_s * kDeg;
+  s.rotation_rate = plan.rotation_rate_deg_s * units::kRadPerDeg;
   s.params = params;
-  s.max_tilt = plan.gates.max_tilt_deg * kDeg;
+  s.max_tilt = plan.gates.max_tilt_deg * units::kRadPerDeg;
   s.noise_ratio_max = plan.gates.noise_ratio_max;
   s.max_missing_samples = static_cast<std::uint64_t>(plan.gates.max_missing_samples);
-  s.converge_threshold = plan.converge_threshold_deg * kDeg;
+  s.converge_threshold = plan.converge_threshold_deg * units::kRadPerDeg;
   s.motion_timeout_s = plan.devices.turntable.move_timeout_s;
   s.imu_timeout_s = plan.devices.imu.read_timeout_s;
   s.imu_warmup_s = plan.devices.imu.warmup_s;
@@ -672,8 +671,8 @@ std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trial
   for (const db::FinishedTrial& t : trials) {
     if (t.result.reference_source != db::ReferenceSource::MeanOfTrials) continue;
     need_mean = true;
-    const double zero = (t.result.final_heading_deg - t.row.azimuth_deg) * kDeg;
-    const double sigma = t.result.predicted_sigma_deg.value_or(t.result.heading_sigma_deg) * kDeg;
+    const double zero = (t.result.final_heading_deg - t.row.azimuth_deg) * units::kRadPerDeg;
+    const double sigma = t.result.predicted_sigma_deg.value_or(t.result.heading_sigma_deg) * units::kRadPerDeg;
     const double w = sigma > 0.0 ? 1.0 / (sigma * sigma) : 1.0;
     sx += w * std::cos(zero);
     sy += w * std::sin(zero);
@@ -682,8 +681,9 @@ std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trial
   for (const db::FinishedTrial& t : trials) {
     ScoredTrial s{t, t.result.reference_heading_deg, t.result.heading_error_deg};
     if (t.result.reference_source == db::ReferenceSource::MeanOfTrials) {
-      s.reference_heading_deg = est::wrapTwoPi(mean_zero + t.row.azimuth_deg * kDeg) / kDeg;
-      s.heading_error_deg = est::wrapPi((t.result.final_heading_deg - s.reference_heading_deg) * kDeg) / kDeg;
+      s.reference_heading_deg = est::wrapTwoPi(mean_zero + t.row.azimuth_deg * units::kRadPerDeg) / units::kRadPerDeg;
+      s.heading_error_deg =
+          est::wrapPi((t.result.final_heading_deg - s.reference_heading_deg) * units::kRadPerDeg) / units::kRadPerDeg;
     }
     out.push_back(s);
   }

@@ -15,13 +15,12 @@
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/east_gyro.h"
 #include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/hal_error.h"
 
 namespace nf::bench {
 namespace {
 
-constexpr double kPi = 3.141592653589793;
-constexpr double kRadToDeg = 180.0 / kPi;
 // Seconds of fine alignment skipped before the compensated east gyro is recorded: the filter's
 // drift estimate has not converged before (docs/theory.md §11).
 constexpr double kEastGyroSkipS = 60.0;
@@ -58,7 +57,7 @@ bool rotates(est::Algorithm a) {
 // 60, 144 s). Below three turns the rotating algorithms align coarsely at rest and spin up after.
 constexpr double kMinCoarseTurns = 3.0;
 bool coarseWhileRotating(const TrialSettings& s) {
-  return rotates(s.algorithm) && s.coarse_s * std::abs(s.rotation_rate) >= kMinCoarseTurns * 2.0 * kPi;
+  return rotates(s.algorithm) && s.coarse_s * std::abs(s.rotation_rate) >= kMinCoarseTurns * 2.0 * units::kPi;
 }
 
 void validate(const TrialSettings& s) {
@@ -72,7 +71,7 @@ void validate(const TrialSettings& s) {
   positive(s.poll_interval_s, "poll_interval_s");
   positive(s.motion_timeout_s, "motion_timeout_s");
   if (!(s.settle_s >= 0.0)) throw std::invalid_argument("trial settings: settle_s must be >= 0");
-  if (!(s.azimuth >= 0.0 && s.azimuth < 2 * kPi))
+  if (!(s.azimuth >= 0.0 && s.azimuth < units::kTwoPi))
     throw std::invalid_argument("trial settings: azimuth must be in [0, 2pi)");
   if (rotates(s.algorithm)) positive(std::abs(s.rotation_rate), "rotation_rate");
   if (s.algorithm == est::Algorithm::kTwoPosition && !(s.flip_duration_s > 0.0)) {
@@ -132,7 +131,8 @@ class AlignmentPipeline {
     previous_angle_ = sample.table_angle;
     const double elapsed = fineElapsed();
     if (elapsed >= next_series_t_ - 1e-9) {
-      series_.push_back({elapsed, filter_->tableHeading() * kRadToDeg, filter_->headingSigma() * kRadToDeg});
+      series_.push_back(
+          {elapsed, filter_->tableHeading() * units::kDegPerRad, filter_->headingSigma() * units::kDegPerRad});
       next_series_t_ += 1.0;
     }
   }
@@ -166,7 +166,7 @@ class AlignmentPipeline {
       // First fine time after which the error stays within the threshold for good.
       std::optional<double> converged;
       for (const SeriesPoint& p : series_) {
-        const double e = std::abs(est::wrapPi(p.table_heading_deg / kRadToDeg - ref));
+        const double e = std::abs(est::wrapPi(p.table_heading_deg / units::kDegPerRad - ref));
         if (e > settings_.converge_threshold) {
           converged.reset();
         } else if (!converged) {
@@ -285,10 +285,10 @@ class LiveTrial {
         const bool there = st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
                            std::abs(est::wrapPi(st.position - s_.azimuth)) < 1e-5;
         if (s_.move_only_when_needed && there) {
-          event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * kRadToDeg));
+          event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * units::kDegPerRad));
         } else {
           table_.moveTo(s_.azimuth);
-          event("command", fmt("move to %.3f deg", s_.azimuth * kRadToDeg));
+          event("command", fmt("move to %.3f deg", s_.azimuth * units::kDegPerRad));
         }
         loop();
         checkMissingSamples(true);
@@ -431,7 +431,8 @@ class LiveTrial {
       const std::optional<std::uint64_t> covered = tracker_.latestLatchSeq();
       const bool uncovered = !covered || *covered < sample.seq;
       // Latches a quarter turn apart at most, so unwrapping between them stays unambiguous.
-      const double quarter_turn_s = rotates(s_.algorithm) ? 0.5 * kPi / std::abs(s_.rotation_rate) : kAlignPollGapS;
+      const double quarter_turn_s =
+          rotates(s_.algorithm) ? 0.5 * units::kPi / std::abs(s_.rotation_rate) : kAlignPollGapS;
       const bool steady = phase_ == Phase::kAlign && !motion_pending_;
       const double gap = steady ? std::min(kAlignPollGapS, quarter_turn_s) : kWaitPollGapS;
       // 1e-9: sample times are multiples of 1/rate, and 0.1 s must mean 10 samples, not 11.
@@ -469,12 +470,14 @@ class LiveTrial {
           condition_seq_.reset();
           phase_ = Phase::kSettle;
           phase_start_t_ = s.t - s.dt;
-          event("phase", fmt("in position at %.3f deg after %.1f s", s.table_angle * kRadToDeg, s.t - first_t_));
+          event("phase",
+                fmt("in position at %.3f deg after %.1f s", s.table_angle * units::kDegPerRad, s.t - first_t_));
           settle(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
-          throw TrialFailure{FailureKind::kTurntable,
-                             fmt("turntable did not reach %.3f deg within %.0f s (at %.3f deg)", s_.azimuth * kRadToDeg,
-                                 s_.motion_timeout_s, est::wrapTwoPi(s.table_angle) * kRadToDeg)};
+          throw TrialFailure{
+              FailureKind::kTurntable,
+              fmt("turntable did not reach %.3f deg within %.0f s (at %.3f deg)", s_.azimuth * units::kDegPerRad,
+                  s_.motion_timeout_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
         }
         break;
       case Phase::kSettle:
@@ -484,11 +487,11 @@ class LiveTrial {
         if (condition_seq_ && s.seq > *condition_seq_) {
           condition_seq_.reset();
           phase_ = Phase::kAlign;
-          event("phase", fmt("at rate %.3f deg/s", s_.rotation_rate * kRadToDeg));
+          event("phase", fmt("at rate %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
           align(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
           throw TrialFailure{FailureKind::kTurntable, fmt("turntable did not reach %.3f deg/s within %.0f s",
-                                                          s_.rotation_rate * kRadToDeg, s_.motion_timeout_s)};
+                                                          s_.rotation_rate * units::kDegPerRad, s_.motion_timeout_s)};
         }
         break;
       case Phase::kAlign:
@@ -542,7 +545,7 @@ class LiveTrial {
     if (coarseWhileRotating(s_)) {
       table_.runAtRate(s_.rotation_rate);
       spinning_ = true;
-      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * kRadToDeg));
+      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
       phase_ = Phase::kSpinUp;
       phase_start_t_ = s.t;
     } else {
@@ -556,8 +559,9 @@ class LiveTrial {
     gates_.push_back(settle);
     const Eigen::Vector3d f = settle_dv_sum_ / (n * settle_dt_);
     const double tilt = std::atan2(std::hypot(f.x(), f.y()), -f.z());
-    GateResult tilt_gate{"tilt", tilt <= s_.max_tilt, tilt * kRadToDeg, s_.max_tilt * kRadToDeg,
-                         fmt("tilt %.3f deg (limit %.3f deg)", tilt * kRadToDeg, s_.max_tilt * kRadToDeg)};
+    GateResult tilt_gate{
+        "tilt", tilt <= s_.max_tilt, tilt * units::kDegPerRad, s_.max_tilt * units::kDegPerRad,
+        fmt("tilt %.3f deg (limit %.3f deg)", tilt * units::kDegPerRad, s_.max_tilt * units::kDegPerRad)};
     gates_.push_back(tilt_gate);
     const double expected = s_.params.imu.gyro.arw * std::sqrt(settle_dt_);
     const Eigen::Vector3d mean = settle_dtheta_sum_ / n;
@@ -586,22 +590,22 @@ class LiveTrial {
       spinning_ = true;
       table_.runAtRate(s_.rotation_rate);
       motion_pending_ = true;
-      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * kRadToDeg));
+      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
     }
     if (s_.algorithm == est::Algorithm::kTwoPosition && !flipped_ && pipeline_.inFine() &&
         pipeline_.fineElapsed() >= s_.flip_time_s - 1e-9) {
       flipped_ = true;
       flip_command_fine_t_ = pipeline_.fineElapsed();
-      const double target = est::wrapTwoPi(s_.azimuth + kPi);
+      const double target = est::wrapTwoPi(s_.azimuth + units::kPi);
       table_.moveTo(target);
       motion_pending_ = true;
-      event("command", fmt("flip: move to %.3f deg", target * kRadToDeg));
+      event("command", fmt("flip: move to %.3f deg", target * units::kDegPerRad));
     }
     if (flipped_ && motion_pending_ && pipeline_.fineElapsed() - flip_command_fine_t_ > s_.flip_duration_s + 1e-9) {
       throw TrialFailure{FailureKind::kTurntable,
                          fmt("the flip did not end within %.1f s of its command (two_position.flip_duration_s; at "
                              "%.3f deg)",
-                             s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * kRadToDeg)};
+                             s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
     }
     if (control_.progress && s.t >= next_progress_t_) {
       next_progress_t_ = s.t + 1.0;
@@ -695,7 +699,7 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
   bool rotated = false;
   for (const est::ImuSample& s : raw) {
     if (s.seq < coarse_start_seq) continue;
-    if (pipeline.inFine() && std::abs(s.table_angle - raw.front().table_angle) > 0.5 * kPi) rotated = true;
+    if (pipeline.inFine() && std::abs(s.table_angle - raw.front().table_angle) > 0.5 * units::kPi) rotated = true;
     pipeline.add(s);
     if (pipeline.fineDone()) break;
   }

@@ -16,7 +16,6 @@ namespace {
 using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 constexpr int kNav = state::kNav;
-constexpr double kTwoPi = 2.0 * units::kPi;
 
 // Error-state filter with N states (5 or 16). The first five states are the nav block [φ, δV];
 // the rest are sensor states whose own dynamics are diagonal (random constants and first-order
@@ -218,7 +217,7 @@ struct AlignmentFilter::Impl {
   // splitting a sample at the boundary in proportion to the encoder angle.
   void accumulateTurn(const ImuSample& s, const Mat3& c_mid) {
     const double d_alpha = s.table_angle - table_angle;
-    const double boundary = turn_start_angle + kTwoPi * (turn_count + 1);
+    const double boundary = turn_start_angle + units::kTwoPi * (turn_count + 1);
     double fraction = 1.0;
     const bool crosses = d_alpha != 0.0 && s.table_angle >= boundary;
     if (crosses) fraction = std::clamp((boundary - table_angle) / d_alpha, 0.0, 1.0);

@@ -11,15 +11,15 @@
 #include <sstream>
 #include <vector>
 
+#include "nf/estimation/units.h"
 #include "nf/hal/ignored_errors.h"
 #include "nf/hal/modbus/modbus_error.h"
 
 namespace nf::hal::modbus {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegPerRad = 180.0 / kPi;
-constexpr double kTwoPi = 2.0 * kPi;
+using nf::units::kDegPerRad;
+using nf::units::kTwoPi;
 
 double wrapTwoPi(double a) {
   double w = std::fmod(a, kTwoPi);

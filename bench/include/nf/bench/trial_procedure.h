@@ -15,6 +15,7 @@
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
 #include "nf/estimation/table_motion.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
 
@@ -31,14 +32,14 @@ struct TrialSettings {
   /// limits, and a flip that has not ended by then fails the trial (and the ideal prediction,
   /// before any trial, assumes a flip of this length)
   double flip_duration_s = 18.0;
-  double rotation_rate = 0.17453292519943295;  ///< continuous [rad/s]
+  double rotation_rate = 10.0 * units::kDegPerSecond;  ///< continuous [rad/s]
   /// The filters' model: error model, site, tuning; schedule is filled from the fields above.
   est::Parameters params = est::Parameters::reference();
-  double max_tilt = 0.0174532925199433;  ///< gate [rad]
-  double noise_ratio_max = 2.0;          ///< gate: measured per-sample gyro noise / model ARW
+  double max_tilt = 1.0 * units::kRadPerDeg;  ///< gate [rad]
+  double noise_ratio_max = 2.0;               ///< gate: measured per-sample gyro noise / model ARW
   /// gate: samples the IMU stream may lose (gaps in its counter) over the trial; one more fails it
   std::uint64_t max_missing_samples = 0;
-  double converge_threshold = 0.0017453292519943296;  ///< [rad] for the time-to-converge figure
+  double converge_threshold = 0.1 * units::kRadPerDeg;  ///< [rad] for the time-to-converge figure
   /// Heading of the table's zero mark to score against (truth or surveyed); none: the runner
   /// scores later against the mean of trials.
   std::optional<double> reference_table_heading;

@@ -6,6 +6,7 @@
 namespace nf::units {
 
 inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kTwoPi = 2.0 * kPi;  // one turn [rad]
 inline constexpr double kRadPerDeg = kPi / 180.0;
 inline constexpr double kDegPerRad = 180.0 / kPi;
 inline constexpr double kSecondsPerHour = 3600.0;
