@@ -15,6 +15,7 @@
 #include "nf/bench/rate_file.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 
 namespace nf::app {
@@ -59,39 +60,31 @@ double rateUnitInRadPerSecond(const std::string& units) {
   throw std::runtime_error("--units '" + units + "' is not one of: deg/h, deg/s, rad/s");
 }
 
+constexpr EnumNames<allan::NoiseType, 5> kNoiseNames = {{{allan::NoiseType::kWhitePhase, "white-phase"},
+                                                         {allan::NoiseType::kFlickerPhase, "flicker-phase"},
+                                                         {allan::NoiseType::kWhiteRate, "white-rate"},
+                                                         {allan::NoiseType::kFlickerRate, "flicker-rate"},
+                                                         {allan::NoiseType::kRandomWalkRate, "random-walk-rate"}}};
+static_assert(namesAreUnique(kNoiseNames));
+constexpr EnumNames<allan::Estimator, 3> kEstimatorNames = {{{allan::Estimator::kOverlappingAllan, "oadev"},
+                                                             {allan::Estimator::kAllan, "adev"},
+                                                             {allan::Estimator::kOverlappingHadamard, "ohdev"}}};
+static_assert(namesAreUnique(kEstimatorNames));
+
+// "auto": no noise type given, the fit decides.
 std::optional<allan::NoiseType> noiseFromName(const std::string& name) {
   if (name == "auto") return std::nullopt;
-  if (name == "white-phase") return allan::NoiseType::kWhitePhase;
-  if (name == "flicker-phase") return allan::NoiseType::kFlickerPhase;
-  if (name == "white-rate") return allan::NoiseType::kWhiteRate;
-  if (name == "flicker-rate") return allan::NoiseType::kFlickerRate;
-  if (name == "random-walk-rate") return allan::NoiseType::kRandomWalkRate;
-  throw std::runtime_error(
-      "--noise '" + name +
-      "' is not one of: auto, white-phase, flicker-phase, white-rate, flicker-rate, random-walk-rate");
+  if (const auto noise = fromName(kNoiseNames, name)) return noise;
+  throw std::runtime_error("--noise '" + name + "' is not one of: auto, " + nameList(kNoiseNames));
 }
 
 const char* noiseName(allan::NoiseType n) {
-  switch (n) {
-    case allan::NoiseType::kWhitePhase:
-      return "white-phase";
-    case allan::NoiseType::kFlickerPhase:
-      return "flicker-phase";
-    case allan::NoiseType::kWhiteRate:
-      return "white-rate";
-    case allan::NoiseType::kFlickerRate:
-      return "flicker-rate";
-    case allan::NoiseType::kRandomWalkRate:
-      return "random-walk-rate";
-  }
-  return "unknown";
+  return nameOf(kNoiseNames, n).data();
 }
 
 allan::Estimator estimatorFromName(const std::string& name) {
-  if (name == "oadev") return allan::Estimator::kOverlappingAllan;
-  if (name == "adev") return allan::Estimator::kAllan;
-  if (name == "ohdev") return allan::Estimator::kOverlappingHadamard;
-  throw std::runtime_error("--estimator '" + name + "' is not one of: oadev, adev, ohdev");
+  if (const auto estimator = fromName(kEstimatorNames, name)) return *estimator;
+  throw std::runtime_error("--estimator '" + name + "' is not one of: " + nameList(kEstimatorNames));
 }
 
 std::vector<std::int64_t> clusterSizes(const AllanArgs& args, std::int64_t n) {

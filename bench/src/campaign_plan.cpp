@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
@@ -20,71 +21,44 @@ using nlohmann::json;
 // ---------------------------------------------------------------------------------------------
 // Names.
 
+namespace {
+
+constexpr EnumNames<ReferenceSource, 3> kReferenceNames = {{{ReferenceSource::kTruth, "truth"},
+                                                            {ReferenceSource::kSurveyed, "surveyed"},
+                                                            {ReferenceSource::kMeanOfTrials, "mean-of-trials"}}};
+constexpr EnumNames<TurntableKind, 2> kTurntableKindNames = {
+    {{TurntableKind::kSimulated, "simulated"}, {TurntableKind::kModbus, "modbus"}}};
+constexpr EnumNames<ImuKind, 4> kImuKindNames = {{{ImuKind::kSimulated, "simulated"},
+                                                  {ImuKind::kSocketCan, "socketcan"},
+                                                  {ImuKind::kSlcan, "slcan"},
+                                                  {ImuKind::kCandump, "candump"}}};
+constexpr EnumNames<OrderMode, 3> kOrderModeNames = {{{OrderMode::kInterleaved, "interleaved"},
+                                                      {OrderMode::kShuffled, "shuffled"},
+                                                      {OrderMode::kSequential, "sequential"}}};
+constexpr EnumNames<Verdict, 3> kVerdictNames = {
+    {{Verdict::kPass, "pass"}, {Verdict::kMarginal, "marginal"}, {Verdict::kFail, "fail"}}};
+static_assert(namesAreUnique(kReferenceNames) && namesAreUnique(kTurntableKindNames) && namesAreUnique(kImuKindNames) &&
+              namesAreUnique(kOrderModeNames) && namesAreUnique(kVerdictNames));
+
+}  // namespace
+
 std::string_view referenceSourceName(ReferenceSource source) {
-  switch (source) {
-    case ReferenceSource::kTruth:
-      return "truth";
-    case ReferenceSource::kSurveyed:
-      return "surveyed";
-    case ReferenceSource::kMeanOfTrials:
-      return "mean-of-trials";
-  }
-  return "unknown";
+  return nameOf(kReferenceNames, source);
 }
-
 std::optional<ReferenceSource> referenceSourceFromName(std::string_view name) {
-  for (ReferenceSource s : {ReferenceSource::kTruth, ReferenceSource::kSurveyed, ReferenceSource::kMeanOfTrials}) {
-    if (referenceSourceName(s) == name) return s;
-  }
-  return std::nullopt;
+  return fromName(kReferenceNames, name);
 }
-
 std::string_view turntableKindName(TurntableKind kind) {
-  switch (kind) {
-    case TurntableKind::kSimulated:
-      return "simulated";
-    case TurntableKind::kModbus:
-      return "modbus";
-  }
-  return "unknown";
+  return nameOf(kTurntableKindNames, kind);
 }
-
 std::string_view imuKindName(ImuKind kind) {
-  switch (kind) {
-    case ImuKind::kSimulated:
-      return "simulated";
-    case ImuKind::kSocketCan:
-      return "socketcan";
-    case ImuKind::kSlcan:
-      return "slcan";
-    case ImuKind::kCandump:
-      return "candump";
-  }
-  return "unknown";
+  return nameOf(kImuKindNames, kind);
 }
-
 std::string_view orderModeName(OrderMode mode) {
-  switch (mode) {
-    case OrderMode::kInterleaved:
-      return "interleaved";
-    case OrderMode::kShuffled:
-      return "shuffled";
-    case OrderMode::kSequential:
-      return "sequential";
-  }
-  return "unknown";
+  return nameOf(kOrderModeNames, mode);
 }
-
 std::string_view verdictName(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kPass:
-      return "pass";
-    case Verdict::kMarginal:
-      return "marginal";
-    case Verdict::kFail:
-      return "fail";
-  }
-  return "unknown";
+  return nameOf(kVerdictNames, verdict);
 }
 
 Verdict judge(const AcceptanceLimits& limits, double heading_error_deg) {
@@ -267,16 +241,12 @@ class ObjectReader {
     return v.get<std::string>();
   }
 
-  template <typename Enum, typename NameFn>
-  Enum choice(const std::string& key, Enum fallback, const std::vector<Enum>& values, NameFn name) const {
+  template <typename Enum, std::size_t N>
+  Enum choice(const std::string& key, Enum fallback, const EnumNames<Enum, N>& names) const {
     if (!has(key)) return fallback;
     const std::string s = string(key, "");
-    std::vector<std::string> names;
-    for (Enum e : values) {
-      if (name(e) == s) return e;
-      names.emplace_back(name(e));
-    }
-    ctx_.fail(at(key), "'" + input::excerpt(s) + "' is not one of " + join(names));
+    if (const auto value = fromName(names, s)) return *value;
+    ctx_.fail(at(key), "'" + input::excerpt(s) + "' is not one of " + nameList(names));
   }
 
   ObjectReader object(const std::string& key, std::vector<std::string> known) const {
@@ -341,9 +311,7 @@ void readBench(const ObjectReader& root, CampaignPlan& plan) {
   BenchConfig& out = plan.bench;
   out.latitude_deg = b.number("latitude_deg", out.latitude_deg, {-89.0, 89.0});
   out.height_m = b.number("height_m", out.height_m, {-500.0, 10000.0});
-  out.reference = b.choice("reference", out.reference,
-                           {ReferenceSource::kTruth, ReferenceSource::kSurveyed, ReferenceSource::kMeanOfTrials},
-                           referenceSourceName);
+  out.reference = b.choice("reference", out.reference, kReferenceNames);
   if (b.has("surveyed_heading_deg")) {
     if (out.reference != ReferenceSource::kSurveyed) {
       b.context().fail(b.at("surveyed_heading_deg"), "only allowed with reference 'surveyed'");
@@ -364,7 +332,7 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   const ObjectReader t =
       d.object("turntable", {"kind", "url", "profile", "response_timeout_ms", "watchdog_timeout_ms", "move_timeout_s"});
   TurntableConfig& tt = plan.devices.turntable;
-  tt.kind = t.choice("kind", tt.kind, {TurntableKind::kSimulated, TurntableKind::kModbus}, turntableKindName);
+  tt.kind = t.choice("kind", tt.kind, kTurntableKindNames);
   if (tt.kind == TurntableKind::kModbus && !t.has("url")) {
     t.context().fail(t.at("url"), "required for kind 'modbus' (tcp://HOST[:PORT] or rtu:DEVICE[?baud=N&...])");
   }
@@ -381,8 +349,7 @@ void readDevices(const ObjectReader& root, CampaignPlan& plan) {
   const ObjectReader i = d.object("imu", {"kind", "interface", "port", "bitrate", "file", "sample_rate_hz",
                                           "read_timeout_s", "warmup_s", "profile"});
   ImuConfig& imu = plan.devices.imu;
-  imu.kind = i.choice("kind", imu.kind, {ImuKind::kSimulated, ImuKind::kSocketCan, ImuKind::kSlcan, ImuKind::kCandump},
-                      imuKindName);
+  imu.kind = i.choice("kind", imu.kind, kImuKindNames);
   // Each connection field belongs to one kind; elsewhere it would be silently ignored.
   const auto kindField = [&](const char* key, ImuKind owner, std::string& target) {
     const std::string owner_name(imuKindName(owner));
@@ -531,8 +498,7 @@ void readSchedule(const ObjectReader& root, CampaignPlan& plan) {
   }
 
   const ObjectReader o = root.object("order", {"mode", "seed"});
-  plan.order.mode = o.choice("mode", plan.order.mode,
-                             {OrderMode::kInterleaved, OrderMode::kShuffled, OrderMode::kSequential}, orderModeName);
+  plan.order.mode = o.choice("mode", plan.order.mode, kOrderModeNames);
   plan.order.seed = o.seed("seed", plan.order.seed);
 
   plan.max_attempts = root.integer("max_attempts", plan.max_attempts, 1, 100);

@@ -13,6 +13,7 @@
 #include <system_error>
 #include <utility>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 #include "nf/input/input_file.h"
 
@@ -111,26 +112,21 @@ std::string expectedHeader() {
 
 }  // namespace
 
+// kSampled is a trial's recorded motion: it has a name for messages, but no IMU file declares it.
+constexpr EnumNames<est::TableProfile, 4> kTableProfileNames = {{{est::TableProfile::kStatic, "static"},
+                                                                 {est::TableProfile::kTwoPosition, "two-position"},
+                                                                 {est::TableProfile::kContinuous, "continuous"},
+                                                                 {est::TableProfile::kSampled, "sampled"}}};
+static_assert(namesAreUnique(kTableProfileNames));
+
 std::string_view tableProfileName(est::TableProfile profile) {
-  switch (profile) {
-    case est::TableProfile::kStatic:
-      return "static";
-    case est::TableProfile::kTwoPosition:
-      return "two-position";
-    case est::TableProfile::kContinuous:
-      return "continuous";
-    case est::TableProfile::kSampled:
-      return "sampled";  // a trial's recorded motion; no IMU file declares it
-  }
-  return "static";
+  return nameOf(kTableProfileNames, profile, "static");
 }
 
 std::optional<est::TableProfile> tableProfileFromName(std::string_view name) {
-  for (est::TableProfile p :
-       {est::TableProfile::kStatic, est::TableProfile::kTwoPosition, est::TableProfile::kContinuous}) {
-    if (name == tableProfileName(p)) return p;
-  }
-  return std::nullopt;
+  const std::optional<est::TableProfile> profile = fromName(kTableProfileNames, name);
+  if (profile == est::TableProfile::kSampled) return std::nullopt;
+  return profile;
 }
 
 est::TableMotion ImuFileMetadata::tableMotion() const {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/statistics.h"
 
 namespace nf::bench {
@@ -500,25 +501,18 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
 
 }  // namespace
 
+constexpr EnumNames<TrialStatus, 4> kTrialStatusNames = {{{TrialStatus::kCompleted, "completed"},
+                                                          {TrialStatus::kFailed, "failed"},
+                                                          {TrialStatus::kAborted, "aborted"},
+                                                          {TrialStatus::kPending, "pending"}}};
+static_assert(namesAreUnique(kTrialStatusNames));
+
 std::string_view trialStatusName(TrialStatus status) {
-  switch (status) {
-    case TrialStatus::kCompleted:
-      return "completed";
-    case TrialStatus::kFailed:
-      return "failed";
-    case TrialStatus::kAborted:
-      return "aborted";
-    case TrialStatus::kPending:
-      return "pending";
-  }
-  return "unknown";
+  return nameOf(kTrialStatusNames, status);
 }
 
 std::optional<TrialStatus> trialStatusFromName(std::string_view name) {
-  for (TrialStatus s : kStatuses) {
-    if (trialStatusName(s) == name) return s;
-  }
-  return std::nullopt;
+  return fromName(kTrialStatusNames, name);
 }
 
 ReportInfo reportInfoFromPlan(const CampaignPlan& plan) {

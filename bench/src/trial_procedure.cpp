@@ -14,6 +14,7 @@
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/east_gyro.h"
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/hal_error.h"
@@ -647,41 +648,25 @@ class LiveTrial {
 }  // namespace
 
 const char* toString(RunStatus status) {
-  switch (status) {
-    case RunStatus::kFinished:
-      return "finished";
-    case RunStatus::kFailed:
-      return "failed";
-    case RunStatus::kAborted:
-      return "aborted";
-  }
-  return "unknown";
+  static constexpr EnumNames<RunStatus, 3> kNames = {
+      {{RunStatus::kFinished, "finished"}, {RunStatus::kFailed, "failed"}, {RunStatus::kAborted, "aborted"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, status).data();
 }
 
 const char* toString(FailureKind kind) {
-  switch (kind) {
-    case FailureKind::kNone:
-      return "none";
-    case FailureKind::kGate:
-      return "gate";
-    case FailureKind::kTurntable:
-      return "turntable";
-    case FailureKind::kTurntableFault:
-      return "turntable-fault";
-    case FailureKind::kEmergencyStop:
-      return "emergency-stop";
-    case FailureKind::kImuSilent:
-      return "imu-silent";
-    case FailureKind::kImu:
-      return "imu";
-    case FailureKind::kImuEnded:
-      return "imu-ended";
-    case FailureKind::kAborted:
-      return "aborted";
-    case FailureKind::kInternal:
-      return "internal";
-  }
-  return "unknown";
+  static constexpr EnumNames<FailureKind, 10> kNames = {{{FailureKind::kNone, "none"},
+                                                         {FailureKind::kGate, "gate"},
+                                                         {FailureKind::kTurntable, "turntable"},
+                                                         {FailureKind::kTurntableFault, "turntable-fault"},
+                                                         {FailureKind::kEmergencyStop, "emergency-stop"},
+                                                         {FailureKind::kImuSilent, "imu-silent"},
+                                                         {FailureKind::kImu, "imu"},
+                                                         {FailureKind::kImuEnded, "imu-ended"},
+                                                         {FailureKind::kAborted, "aborted"},
+                                                         {FailureKind::kInternal, "internal"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, kind).data();
 }
 
 TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,

@@ -1,35 +1,29 @@
 #include "nf/estimation/algorithm.h"
 
+#include "nf/estimation/enum_names.h"
+
 namespace nf::est {
 
+namespace {
+
+constexpr EnumNames<Algorithm, 4> kAlgorithmNames = {{{Algorithm::kFixed, "fixed"},
+                                                      {Algorithm::kTwoPosition, "two-position"},
+                                                      {Algorithm::kContinuous, "continuous"},
+                                                      {Algorithm::kContinuousExt, "continuous-ext"}}};
+static_assert(namesAreUnique(kAlgorithmNames));
+
+}  // namespace
+
 std::string_view algorithmName(Algorithm algorithm) {
-  switch (algorithm) {
-    case Algorithm::kFixed:
-      return "fixed";
-    case Algorithm::kTwoPosition:
-      return "two-position";
-    case Algorithm::kContinuous:
-      return "continuous";
-    case Algorithm::kContinuousExt:
-      return "continuous-ext";
-  }
-  return "unknown";
+  return nameOf(kAlgorithmNames, algorithm);
 }
 
 std::optional<Algorithm> algorithmFromName(std::string_view name) {
-  for (Algorithm a : kAllAlgorithms) {
-    if (algorithmName(a) == name) return a;
-  }
-  return std::nullopt;
+  return fromName(kAlgorithmNames, name);
 }
 
 std::string algorithmNameList() {
-  std::string out;
-  for (Algorithm a : kAllAlgorithms) {
-    if (!out.empty()) out += ", ";
-    out += algorithmName(a);
-  }
-  return out;
+  return nameList(kAlgorithmNames);
 }
 
 }  // namespace nf::est

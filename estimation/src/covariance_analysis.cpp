@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "nf/estimation/earth.h"
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/kalman.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/table_motion.h"
@@ -27,21 +28,15 @@ FilterVariant filterVariantOf(Algorithm algorithm) {
 }
 
 std::string_view filterVariantName(FilterVariant variant) {
-  switch (variant) {
-    case FilterVariant::kFixed5:
-      return "fixed";
-    case FilterVariant::kFixed16:
-      return "fixed-16";
-    case FilterVariant::kTwoPosition:
-      return "two-position";
-    case FilterVariant::kContinuous:
-      return "continuous";
-    case FilterVariant::kContinuousExtPaper:
-      return "continuous-ext";
-    case FilterVariant::kContinuousExtExact:
-      return "continuous-ext-exact";
-  }
-  return "unknown";
+  static constexpr EnumNames<FilterVariant, 6> kNames = {
+      {{FilterVariant::kFixed5, "fixed"},
+       {FilterVariant::kFixed16, "fixed-16"},
+       {FilterVariant::kTwoPosition, "two-position"},
+       {FilterVariant::kContinuous, "continuous"},
+       {FilterVariant::kContinuousExtPaper, "continuous-ext"},
+       {FilterVariant::kContinuousExtExact, "continuous-ext-exact"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, variant);
 }
 
 ErrorModel filterErrorModel(FilterVariant variant) {

@@ -1,44 +1,31 @@
 #include "nf/hal/hal_error.h"
+
+#include "nf/estimation/enum_names.h"
 #include "nf/hal/turntable.h"
 
 namespace nf::hal {
 
 const char* toString(HalErrorKind kind) {
-  switch (kind) {
-    case HalErrorKind::kConfig:
-      return "config";
-    case HalErrorKind::kConnection:
-      return "connection";
-    case HalErrorKind::kTimeout:
-      return "timeout";
-    case HalErrorKind::kDeviceException:
-      return "device exception";
-    case HalErrorKind::kProtocol:
-      return "protocol";
-    case HalErrorKind::kDeviceFault:
-      return "device fault";
-    case HalErrorKind::kSystem:
-      return "system";
-  }
-  return "unknown";
+  static constexpr EnumNames<HalErrorKind, 7> kNames = {{{HalErrorKind::kConfig, "config"},
+                                                         {HalErrorKind::kConnection, "connection"},
+                                                         {HalErrorKind::kTimeout, "timeout"},
+                                                         {HalErrorKind::kDeviceException, "device exception"},
+                                                         {HalErrorKind::kProtocol, "protocol"},
+                                                         {HalErrorKind::kDeviceFault, "device fault"},
+                                                         {HalErrorKind::kSystem, "system"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, kind).data();
 }
 
 const char* toString(TurntableFault fault) {
-  switch (fault) {
-    case TurntableFault::kNone:
-      return "none";
-    case TurntableFault::kWatchdog:
-      return "watchdog";
-    case TurntableFault::kFollowingError:
-      return "following error";
-    case TurntableFault::kEmergencyStop:
-      return "emergency stop";
-    case TurntableFault::kDriveFault:
-      return "drive fault";
-    case TurntableFault::kLimit:
-      return "limit";
-  }
-  return "unknown";
+  static constexpr EnumNames<TurntableFault, 6> kNames = {{{TurntableFault::kNone, "none"},
+                                                           {TurntableFault::kWatchdog, "watchdog"},
+                                                           {TurntableFault::kFollowingError, "following error"},
+                                                           {TurntableFault::kEmergencyStop, "emergency stop"},
+                                                           {TurntableFault::kDriveFault, "drive fault"},
+                                                           {TurntableFault::kLimit, "limit"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, fault).data();
 }
 
 }  // namespace nf::hal

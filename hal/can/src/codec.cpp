@@ -5,6 +5,8 @@
 #include <cstring>
 #include <limits>
 
+#include "nf/estimation/enum_names.h"
+
 namespace nf::hal::can {
 
 void FrameDecoder::pushFd(const struct canfd_frame& frame, double rx_time_s) {
@@ -79,19 +81,13 @@ std::uint8_t frameCrc(std::uint32_t id, const std::uint8_t* payload) {
 }
 
 const char* toString(DecodeError error) {
-  switch (error) {
-    case DecodeError::kNone:
-      return "ok";
-    case DecodeError::kErrorFrame:
-      return "CAN error frame";
-    case DecodeError::kUnknownId:
-      return "unknown CAN ID";
-    case DecodeError::kBadDlc:
-      return "bad DLC (expected 8)";
-    case DecodeError::kBadCrc:
-      return "CRC-8 mismatch";
-  }
-  return "?";
+  static constexpr EnumNames<DecodeError, 5> kNames = {{{DecodeError::kNone, "ok"},
+                                                        {DecodeError::kErrorFrame, "CAN error frame"},
+                                                        {DecodeError::kUnknownId, "unknown CAN ID"},
+                                                        {DecodeError::kBadDlc, "bad DLC (expected 8)"},
+                                                        {DecodeError::kBadCrc, "CRC-8 mismatch"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, error, "?").data();
 }
 
 DecodeError decodeFrame(const struct can_frame& frame, DecodedFrame& out) {

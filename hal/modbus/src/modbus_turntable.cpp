@@ -11,6 +11,7 @@
 #include <sstream>
 #include <vector>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/ignored_errors.h"
 #include "nf/hal/modbus/modbus_error.h"
@@ -43,40 +44,30 @@ std::string describe(const char* fn, const std::string& what, std::uint16_t addr
 }  // namespace
 
 const char* exceptionName(std::uint8_t code) {
-  switch (code) {
-    case exception_code::kIllegalFunction:
-      return "illegal function";
-    case exception_code::kIllegalDataAddress:
-      return "illegal data address";
-    case exception_code::kIllegalDataValue:
-      return "illegal data value";
-    case exception_code::kServerDeviceFailure:
-      return "server device failure";
-    case exception_code::kAcknowledge:
-      return "acknowledge";
-    case exception_code::kServerDeviceBusy:
-      return "server device busy";
-    case exception_code::kMemoryParityError:
-      return "memory parity error";
-    case exception_code::kGatewayPathUnavailable:
-      return "gateway path unavailable";
-    case exception_code::kGatewayTargetFailed:
-      return "gateway target device failed to respond";
-  }
-  return "unknown exception";
+  namespace ec = exception_code;
+  static constexpr EnumNames<std::uint8_t, 9> kNames = {
+      {{ec::kIllegalFunction, "illegal function"},
+       {ec::kIllegalDataAddress, "illegal data address"},
+       {ec::kIllegalDataValue, "illegal data value"},
+       {ec::kServerDeviceFailure, "server device failure"},
+       {ec::kAcknowledge, "acknowledge"},
+       {ec::kServerDeviceBusy, "server device busy"},
+       {ec::kMemoryParityError, "memory parity error"},
+       {ec::kGatewayPathUnavailable, "gateway path unavailable"},
+       {ec::kGatewayTargetFailed, "gateway target device failed to respond"}}};
+  static_assert(namesAreUnique(kNames));
+  return nameOf(kNames, code, "unknown exception").data();
 }
 
 std::string functionName(std::uint8_t function) {
-  switch (function) {
-    case function_code::kReadHoldingRegisters:
-      return "read holding registers";
-    case function_code::kReadInputRegisters:
-      return "read input registers";
-    case function_code::kWriteSingleRegister:
-      return "write single register";
-    case function_code::kWriteMultipleRegisters:
-      return "write multiple registers";
-  }
+  namespace fc = function_code;
+  static constexpr EnumNames<std::uint8_t, 4> kNames = {{{fc::kReadHoldingRegisters, "read holding registers"},
+                                                         {fc::kReadInputRegisters, "read input registers"},
+                                                         {fc::kWriteSingleRegister, "write single register"},
+                                                         {fc::kWriteMultipleRegisters, "write multiple registers"}}};
+  static_assert(namesAreUnique(kNames));
+  const std::string_view name = nameOf(kNames, function, "");
+  if (!name.empty()) return std::string(name);
   char buf[16];
   std::snprintf(buf, sizeof buf, "function 0x%02x", function);
   return buf;

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
 
@@ -58,21 +59,24 @@ void split32(WordOrder order, std::uint32_t v, std::uint16_t* w) {
   }
 }
 
+constexpr EnumNames<RegisterType, 5> kTypeNames = {{{RegisterType::kUint16, "uint16"},
+                                                    {RegisterType::kInt16, "int16"},
+                                                    {RegisterType::kUint32, "uint32"},
+                                                    {RegisterType::kInt32, "int32"},
+                                                    {RegisterType::kFloat32, "float32"}}};
+static_assert(namesAreUnique(kTypeNames));
+constexpr EnumNames<WordOrder, 4> kOrderNames = {
+    {{WordOrder::kABCD, "ABCD"}, {WordOrder::kCDAB, "CDAB"}, {WordOrder::kBADC, "BADC"}, {WordOrder::kDCBA, "DCBA"}}};
+static_assert(namesAreUnique(kOrderNames));
+
 RegisterType typeFromName(const std::string& name, const std::string& field) {
-  if (name == "uint16") return RegisterType::kUint16;
-  if (name == "int16") return RegisterType::kInt16;
-  if (name == "uint32") return RegisterType::kUint32;
-  if (name == "int32") return RegisterType::kInt32;
-  if (name == "float32") return RegisterType::kFloat32;
-  configError(field + ": '" + input::excerpt(name) + "' is not one of: uint16, int16, uint32, int32, float32");
+  if (const auto type = fromName(kTypeNames, name)) return *type;
+  configError(field + ": '" + input::excerpt(name) + "' is not one of: " + nameList(kTypeNames));
 }
 
 WordOrder orderFromName(const std::string& name, const std::string& field) {
-  if (name == "ABCD") return WordOrder::kABCD;
-  if (name == "CDAB") return WordOrder::kCDAB;
-  if (name == "BADC") return WordOrder::kBADC;
-  if (name == "DCBA") return WordOrder::kDCBA;
-  configError(field + ": '" + input::excerpt(name) + "' is not one of: ABCD, CDAB, BADC, DCBA");
+  if (const auto order = fromName(kOrderNames, name)) return *order;
+  configError(field + ": '" + input::excerpt(name) + "' is not one of: " + nameList(kOrderNames));
 }
 
 // One register slot of the map: its JSON key, where it lives, and what it may be.
@@ -162,33 +166,11 @@ std::uint16_t parseU16(const json& root, const char* key, std::uint16_t fallback
 }  // namespace
 
 const char* toString(RegisterType type) {
-  switch (type) {
-    case RegisterType::kUint16:
-      return "uint16";
-    case RegisterType::kInt16:
-      return "int16";
-    case RegisterType::kUint32:
-      return "uint32";
-    case RegisterType::kInt32:
-      return "int32";
-    case RegisterType::kFloat32:
-      return "float32";
-  }
-  return "unknown";
+  return nameOf(kTypeNames, type).data();
 }
 
 const char* toString(WordOrder order) {
-  switch (order) {
-    case WordOrder::kABCD:
-      return "ABCD";
-    case WordOrder::kCDAB:
-      return "CDAB";
-    case WordOrder::kBADC:
-      return "BADC";
-    case WordOrder::kDCBA:
-      return "DCBA";
-  }
-  return "unknown";
+  return nameOf(kOrderNames, order).data();
 }
 
 const char* toString(RegisterTable table) {
