@@ -5,6 +5,7 @@ nf_add_library(bench
     src/imu_file.cpp
     src/rate_file.cpp
     src/campaign_plan.cpp
+    src/plan_trials.cpp
     src/report.cpp
     src/table_angle_tracker.cpp
     src/trial_procedure.cpp

@@ -187,6 +187,83 @@ TEST(CampaignPlan, ChangedFieldMakesPlansUnequal) {
   EXPECT_NE(a, b);
 }
 
+// Equality walks the plan's field table: a member the table missed would compare equal when it
+// differs. Each member of each part, changed alone, must make the part and the plan unequal.
+TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
+  const CampaignPlan base = campaignPlanFromJson(minimal());
+  const std::vector<std::pair<const char*, void (*)(CampaignPlan&)>> changes = {
+      {"version", [](CampaignPlan& p) { p.version = 2; }},
+      {"name", [](CampaignPlan& p) { p.name = "u"; }},
+      {"description", [](CampaignPlan& p) { p.description = "d"; }},
+      {"unit_under_test.model", [](CampaignPlan& p) { p.unit_under_test.model = "m"; }},
+      {"unit_under_test.serial", [](CampaignPlan& p) { p.unit_under_test.serial = "s"; }},
+      {"operator", [](CampaignPlan& p) { p.operator_name = "o"; }},
+      {"bench.latitude_deg", [](CampaignPlan& p) { p.bench.latitude_deg = 1.0; }},
+      {"bench.height_m", [](CampaignPlan& p) { p.bench.height_m = 1.0; }},
+      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::kSurveyed; }},
+      {"bench.surveyed_heading_deg", [](CampaignPlan& p) { p.bench.surveyed_heading_deg = 0.0; }},
+      {"bench.table_heading_deg", [](CampaignPlan& p) { p.bench.table_heading_deg = 1.0; }},
+      {"bench.tilt.pitch_deg", [](CampaignPlan& p) { p.bench.tilt_pitch_deg = 1.0; }},
+      {"bench.tilt.roll_deg", [](CampaignPlan& p) { p.bench.tilt_roll_deg = 1.0; }},
+      {"turntable.kind", [](CampaignPlan& p) { p.devices.turntable.kind = TurntableKind::kModbus; }},
+      {"turntable.url", [](CampaignPlan& p) { p.devices.turntable.url = "tcp://h:1"; }},
+      {"turntable.profile", [](CampaignPlan& p) { p.devices.turntable.profile = "x.json"; }},
+      {"turntable.response_timeout_ms", [](CampaignPlan& p) { p.devices.turntable.response_timeout_ms = 1; }},
+      {"turntable.watchdog_timeout_ms", [](CampaignPlan& p) { p.devices.turntable.watchdog_timeout_ms = 1; }},
+      {"turntable.move_timeout_s", [](CampaignPlan& p) { p.devices.turntable.move_timeout_s = 1.0; }},
+      {"imu.kind", [](CampaignPlan& p) { p.devices.imu.kind = ImuKind::kCandump; }},
+      {"imu.interface", [](CampaignPlan& p) { p.devices.imu.interface = "can1"; }},
+      {"imu.port", [](CampaignPlan& p) { p.devices.imu.port = "/dev/ttyACM0"; }},
+      {"imu.bitrate", [](CampaignPlan& p) { p.devices.imu.bitrate = 500000; }},
+      {"imu.file", [](CampaignPlan& p) { p.devices.imu.file = "f.log"; }},
+      {"imu.sample_rate_hz", [](CampaignPlan& p) { p.devices.imu.sample_rate_hz = 1.0; }},
+      {"imu.read_timeout_s", [](CampaignPlan& p) { p.devices.imu.read_timeout_s = 2.0; }},
+      {"imu.warmup_s", [](CampaignPlan& p) { p.devices.imu.warmup_s = 1.0; }},
+      {"imu.profile", [](CampaignPlan& p) { p.devices.imu.profile = "p.json"; }},
+      {"simulation.seed", [](CampaignPlan& p) { p.devices.simulation.seed = 2; }},
+      {"simulation.speed", [](CampaignPlan& p) { p.devices.simulation.speed = 1.0; }},
+      {"simulation.parameters_file", [](CampaignPlan& p) { p.devices.simulation.parameters_file = "a.json"; }},
+      {"simulation.parameters", [](CampaignPlan& p) { p.devices.simulation.parameters = json::object(); }},
+      {"azimuths_deg", [](CampaignPlan& p) { p.azimuths_deg.push_back(180.0); }},
+      {"repeats", [](CampaignPlan& p) { p.repeats = 2; }},
+      {"algorithms", [](CampaignPlan& p) { p.algorithms.pop_back(); }},
+      {"durations.settle_s", [](CampaignPlan& p) { p.durations.settle_s = 1.0; }},
+      {"durations.coarse_s", [](CampaignPlan& p) { p.durations.coarse_s = 1.0; }},
+      {"durations.fine_s", [](CampaignPlan& p) { p.durations.fine_s = 1.0; }},
+      {"two_position.flip_time_s", [](CampaignPlan& p) { p.two_position.flip_time_s = 1.0; }},
+      {"two_position.flip_duration_s", [](CampaignPlan& p) { p.two_position.flip_duration_s = 1.0; }},
+      {"rotation_rate_deg_s", [](CampaignPlan& p) { p.rotation_rate_deg_s = 1.0; }},
+      {"order.mode", [](CampaignPlan& p) { p.order.mode = OrderMode::kSequential; }},
+      {"order.seed", [](CampaignPlan& p) { p.order.seed = 2; }},
+      {"max_attempts", [](CampaignPlan& p) { p.max_attempts = 1; }},
+      {"gates.max_tilt_deg", [](CampaignPlan& p) { p.gates.max_tilt_deg = 2.0; }},
+      {"gates.noise_ratio_max", [](CampaignPlan& p) { p.gates.noise_ratio_max = 2.0; }},
+      {"gates.max_missing_samples", [](CampaignPlan& p) { p.gates.max_missing_samples = 1; }},
+      {"limits", [](CampaignPlan& p) { p.limits[Algorithm::kFixed].pass_deg = 0.5; }},
+      {"converge_threshold_deg", [](CampaignPlan& p) { p.converge_threshold_deg = 1.0; }},
+  };
+  for (const auto& [what, change] : changes) {
+    CampaignPlan other = base;
+    change(other);
+    EXPECT_FALSE(other == base) << what;
+    EXPECT_FALSE(other.bench == base.bench && other.devices == base.devices &&
+                 other.devices.turntable == base.devices.turntable && other.devices.imu == base.devices.imu &&
+                 other.devices.simulation == base.devices.simulation && other.durations == base.durations &&
+                 other.two_position == base.two_position && other.order == base.order && other.gates == base.gates &&
+                 other.version == base.version && other.name == base.name && other.description == base.description &&
+                 other.unit_under_test == base.unit_under_test && other.operator_name == base.operator_name &&
+                 other.azimuths_deg == base.azimuths_deg && other.repeats == base.repeats &&
+                 other.algorithms == base.algorithms && other.rotation_rate_deg_s == base.rotation_rate_deg_s &&
+                 other.max_attempts == base.max_attempts && other.limits == base.limits &&
+                 other.converge_threshold_deg == base.converge_threshold_deg)
+        << what << ": no part sees the change";
+  }
+  // Parts compare only their own members: a change elsewhere leaves them equal.
+  CampaignPlan other = base;
+  other.gates.noise_ratio_max = 2.0;
+  EXPECT_TRUE(other.bench == base.bench && other.devices == base.devices && other.durations == base.durations);
+}
+
 TEST(CampaignPlan, TheUnitUnderTestAndTheOperatorRoundTripAndAreRefusedWhenUnprintable) {
   json doc = minimal();
   doc["unit_under_test"] = {{"model", "FOG \"3000\", rev B"}, {"serial", "SN-0042"}};
