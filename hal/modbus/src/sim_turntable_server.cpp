@@ -107,6 +107,17 @@ bool needsLockstepPoint(const RegisterProfile& p, std::uint8_t function, std::ui
 
 SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile profile, const std::string& host, int port)
     : world_(world), profile_(std::move(profile)), transport_(Transport::kTcp), host_(resolveListenAddress(host)) {
+  // A constructor that throws runs no destructor: what was made so far is released here (a port
+  // already taken left the libmodbus context behind).
+  try {
+    startTcp(port);
+  } catch (...) {
+    shutdown();
+    throw;
+  }
+}
+
+void SimTurntableServer::startTcp(int port) {
   profile_.validate(profile_.name);
   if (port < 0 || port > 65535) {
     throw HalError(HalErrorKind::kConfig, "sim turntable: port " + std::to_string(port) + " is not in [0, 65535]");
@@ -134,6 +145,15 @@ SimTurntableServer::SimTurntableServer(sim::SimWorld& world, RegisterProfile pro
 
 SimTurntableServer::SimTurntableServer(RtuTag, sim::SimWorld& world, RegisterProfile profile)
     : world_(world), profile_(std::move(profile)), transport_(Transport::kRtu) {
+  try {
+    startRtu();
+  } catch (...) {
+    shutdown();
+    throw;
+  }
+}
+
+void SimTurntableServer::startRtu() {
   profile_.validate(profile_.name);
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) systemError("pipe");
   char name[256] = {0};
@@ -160,6 +180,10 @@ SimTurntableServer::SimTurntableServer(RtuTag, sim::SimWorld& world, RegisterPro
 }
 
 SimTurntableServer::~SimTurntableServer() {
+  shutdown();
+}
+
+void SimTurntableServer::shutdown() noexcept {
   {
     std::lock_guard<std::mutex> lock(watchdog_mutex_);
     running_ = false;
@@ -177,6 +201,10 @@ SimTurntableServer::~SimTurntableServer() {
   for (int fd : {listen_fd_, pty_master_, pty_slave_, wake_pipe_[0], wake_pipe_[1]}) {
     if (fd >= 0) close(fd);
   }
+  ctx_ = nullptr;
+  mapping_ = nullptr;
+  clients_.clear();
+  listen_fd_ = pty_master_ = pty_slave_ = wake_pipe_[0] = wake_pipe_[1] = -1;
 }
 
 std::string SimTurntableServer::url() const {

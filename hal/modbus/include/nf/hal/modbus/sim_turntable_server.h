@@ -134,6 +134,12 @@ class SimTurntableServer {
   std::string host_;
   int port_ = 0;
   std::string pty_path_;
+  void startTcp(int port);
+  void startRtu();
+  /// Stops the threads and releases every descriptor and libmodbus object made so far; the
+  /// destructor, and a constructor that throws.
+  void shutdown() noexcept;
+
   int pty_master_ = -1;
   int pty_slave_ = -1;
   void* ctx_ = nullptr;      // modbus_t*, kept opaque so users need no libmodbus headers
