@@ -68,6 +68,27 @@ void runSelection(const ReportArgs& args, const db::ResultSource& source) {
   }
 }
 
+void checkOneCampaignTable(const ReportArgs& args) {
+  if (args.events && args.format == "html") throw std::runtime_error("--events writes csv or md, not html");
+  if (args.events && args.trials) throw std::runtime_error("--events and --trials are two tables: pick one");
+}
+
+// One campaign's table in the chosen format, from the bench's file or the lab store alike.
+std::string formatOneCampaign(const ReportArgs& args, const bench::StoredReport& stored,
+                              const db::ResultSource& source) {
+  if (args.events) {
+    std::map<db::RowId, int> trial_index;
+    for (const db::TrialRow& t : source.trials(stored.campaign_id)) trial_index[t.id] = t.index;
+    const std::vector<db::StoredEvent> events = source.events(stored.campaign_id);
+    return args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
+                                : bench::formatEventsMarkdown(events, trial_index);
+  }
+  if (args.format == "csv")
+    return args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
+  if (args.format == "md") return bench::formatMarkdown(stored.report);
+  return bench::formatHtml(stored.report, stored.allan);
+}
+
 void run(const ReportArgs& args) {
   if (args.format != "csv" && args.format != "md" && args.format != "html") {
     throw std::runtime_error("--format '" + args.format + "' is not one of csv, md, html");
@@ -90,21 +111,8 @@ void run(const ReportArgs& args) {
     const std::unique_ptr<db::pg::LabReader> reader = db::pg::LabReader::open(args.db);
     if (selection) return runSelection(args, *reader);
     const bench::StoredReport stored = bench::loadStoredReport(*reader, static_cast<db::RowId>(*args.campaign));
-    std::string text;
-    if (args.events) {
-      std::map<db::RowId, int> trial_index;
-      for (const db::TrialRow& t : reader->trials(stored.campaign_id)) trial_index[t.id] = t.index;
-      const std::vector<db::StoredEvent> events = reader->events(stored.campaign_id);
-      text = args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
-                                  : bench::formatEventsMarkdown(events, trial_index);
-    } else if (args.format == "csv") {
-      text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
-    } else if (args.format == "md") {
-      text = bench::formatMarkdown(stored.report);
-    } else {
-      text = bench::formatHtml(stored.report, stored.allan);
-    }
-    return writeOut(args, text);
+    checkOneCampaignTable(args);
+    return writeOut(args, formatOneCampaign(args, stored, *reader));
   }
   db::OpenMode mode;
   mode.create_if_missing = false;
@@ -115,8 +123,7 @@ void run(const ReportArgs& args) {
   std::optional<db::RowId> id;
   if (args.campaign) id = *args.campaign;
   const bench::StoredReport stored = bench::loadStoredReport(store, id);
-  if (args.events && args.format == "html") throw std::runtime_error("--events writes csv or md, not html");
-  if (args.events && args.trials) throw std::runtime_error("--events and --trials are two tables: pick one");
+  checkOneCampaignTable(args);
 #ifdef NF_WITH_GUI
   if (!args.plots.empty()) {
     // Qwt plots are widgets: a QApplication on the offscreen platform, so no display is needed.
@@ -133,21 +140,7 @@ void run(const ReportArgs& args) {
     std::cerr << "wrote " << written.size() << " plot files to " << args.plots << "\n";
   }
 #endif
-  std::string text;
-  if (args.events) {
-    std::map<db::RowId, int> trial_index;
-    for (const db::TrialRow& t : store.trials(stored.campaign_id)) trial_index[t.id] = t.index;
-    const std::vector<db::StoredEvent> events = store.events(stored.campaign_id);
-    text = args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
-                                : bench::formatEventsMarkdown(events, trial_index);
-  } else if (args.format == "csv") {
-    text = args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
-  } else if (args.format == "md") {
-    text = bench::formatMarkdown(stored.report);
-  } else {
-    text = bench::formatHtml(stored.report, stored.allan);
-  }
-  writeOut(args, text);
+  writeOut(args, formatOneCampaign(args, stored, store));
 }
 
 }  // namespace

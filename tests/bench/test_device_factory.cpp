@@ -17,19 +17,12 @@
 #include "nf/estimation/units.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/register_profile.h"
+#include "read_samples.h"
 
 namespace nf::bench {
 namespace {
 
-std::vector<est::ImuSample> read(hal::ImuSource& imu, int n) {
-  std::vector<est::ImuSample> out;
-  est::ImuSample s;
-  for (int i = 0; i < n; ++i) {
-    if (imu.read(s, 5.0) != hal::ReadStatus::kSample) break;
-    out.push_back(s);
-  }
-  return out;
-}
+using test_support::readSamples;
 
 SimulatedRigConfig rigWithDriver() {
   SimulatedRigConfig c;
@@ -64,14 +57,14 @@ TEST(SimulatedRig, ServesItsTableToAnyModbusClientAndStreamsTheImuOverCan) {
   EXPECT_GT(rig.serverPort(), 0);
   EXPECT_TRUE(rig.turntable().isConnected());
 
-  const std::vector<est::ImuSample> first = read(rig.imu(), 100);
+  const std::vector<est::ImuSample> first = readSamples(rig.imu(), 100);
   ASSERT_EQ(first.size(), 100u);
   for (std::size_t i = 1; i < first.size(); ++i) ASSERT_EQ(first[i].seq, first[i - 1].seq + 1);
   // At rest the accelerometers see gravity: |f| = g to the sensor's noise over one sample.
   EXPECT_NEAR((first.back().dv / first.back().dt).norm(), 9.79, 0.05);
 
   rig.turntable().runAtRate(10.0 * units::kRadPerDeg);
-  ASSERT_EQ(read(rig.imu(), 300).size(), 300u);  // 3 s of IMU time: the table is at rate
+  ASSERT_EQ(readSamples(rig.imu(), 300).size(), 300u);  // 3 s of IMU time: the table is at rate
   // The server's table is the world's: a second client sees the rate the rig's driver commanded.
   const hal::TurntableStatus seen = otherClient(rig.serverUrl())->status();
   EXPECT_NEAR(seen.rate, 10.0 * units::kRadPerDeg, 1e-6);
@@ -88,9 +81,9 @@ TEST(SimulatedRig, FiresTheFaultsItIsGivenOnTheWorldsClock) {
   SimulatedRig rig(c);
   // At speed max the server answers where the world stands 64 samples (0.64 s) ahead of the
   // reader (the lockstep point), whatever the thread timing.
-  ASSERT_EQ(read(rig.imu(), 20).size(), 20u);
+  ASSERT_EQ(readSamples(rig.imu(), 20).size(), 20u);
   EXPECT_FALSE(rig.turntable().status().has(hal::status_bit::kEstop));  // the world at 0.84 s: not yet
-  ASSERT_EQ(read(rig.imu(), 20).size(), 20u);
+  ASSERT_EQ(readSamples(rig.imu(), 20).size(), 20u);
   const hal::TurntableStatus st = rig.turntable().status();  // at 1.04 s: latched
   EXPECT_TRUE(st.has(hal::status_bit::kEstop));
   EXPECT_EQ(st.fault, hal::TurntableFault::kEmergencyStop);
@@ -104,7 +97,7 @@ TEST(SimulatedRig, TearsDownWhenItsScopeIsLeftByAnExceptionMidRead) {
     rig.turntable().runAtRate(5.0 * units::kRadPerDeg);
     // Stop reading with the producer ahead of the reader (at speed max it then waits in the
     // world's lockstep): a teardown that joined it before switching the lockstep off would hang.
-    ASSERT_EQ(read(rig.imu(), 10).size(), 10u);
+    ASSERT_EQ(readSamples(rig.imu(), 10).size(), 10u);
     throw std::runtime_error("test fails mid-way");
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "test fails mid-way");
@@ -124,7 +117,7 @@ TEST(SimulatedRig, ARigThatCannotStartThrowsAndLeavesTheOtherRunning) {
   SimulatedRigConfig c = rigWithDriver();
   c.listen_port = first.serverPort();  // taken
   EXPECT_THROW(SimulatedRig second(c), hal::HalError);
-  ASSERT_EQ(read(first.imu(), 20).size(), 20u);
+  ASSERT_EQ(readSamples(first.imu(), 20).size(), 20u);
   EXPECT_TRUE(first.turntable().status().has(hal::status_bit::kReady));
 }
 
@@ -136,7 +129,7 @@ TEST(SimulatedRig, ItsBusLogReplaysThroughOpenImuAsTheSameSamples) {
   std::string log;
   {
     SimulatedRig rig(c);
-    live = read(rig.imu(), 120);
+    live = readSamples(rig.imu(), 120);
     log = rig.takeBusLog();
   }
   ASSERT_EQ(live.size(), 120u);
@@ -149,7 +142,7 @@ TEST(SimulatedRig, ItsBusLogReplaysThroughOpenImuAsTheSameSamples) {
   replay.kind = ImuKind::kCandump;
   replay.file = path;
   const std::unique_ptr<ImuLink> imu = openImu(replay);
-  const std::vector<est::ImuSample> again = read(*imu, 200);
+  const std::vector<est::ImuSample> again = readSamples(*imu, 200);
   std::remove(path.c_str());
   // Every sample the reader decoded was on the bus; the last may still have been in flight.
   ASSERT_GE(again.size(), live.size());

@@ -12,6 +12,7 @@
 
 #include "nf/bench/device_session.h"
 #include "nf/estimation/units.h"
+#include "read_samples.h"
 
 namespace nf::bench {
 namespace {
@@ -30,15 +31,7 @@ TrialSpec spec(int index) {
   return s;
 }
 
-std::vector<est::ImuSample> read(hal::ImuSource& imu, int n) {
-  std::vector<est::ImuSample> out;
-  est::ImuSample s;
-  for (int i = 0; i < n; ++i) {
-    if (imu.read(s, 5.0) != hal::ReadStatus::kSample) break;
-    out.push_back(s);
-  }
-  return out;
-}
+using test_support::readSamples;
 
 TEST(DeviceSession, SimulatedPairDrivesTheTableOverModbusAndStreamsTheImuOverCan) {
   const CampaignPlan plan = simulatedPlan();
@@ -49,7 +42,7 @@ TEST(DeviceSession, SimulatedPairDrivesTheTableOverModbusAndStreamsTheImuOverCan
   EXPECT_DOUBLE_EQ(*session->truthTableHeading(), 25.0 * units::kRadPerDeg);
   EXPECT_EQ(session->imu().sampleRate(), 100.0);
 
-  const std::vector<est::ImuSample> first = read(session->imu(), 200);
+  const std::vector<est::ImuSample> first = readSamples(session->imu(), 200);
   ASSERT_EQ(first.size(), 200u);
   for (std::size_t i = 1; i < first.size(); ++i) ASSERT_EQ(first[i].seq, first[i - 1].seq + 1);
   // At rest the accelerometers see gravity, so |f| ≈ g over a sample.
@@ -58,7 +51,7 @@ TEST(DeviceSession, SimulatedPairDrivesTheTableOverModbusAndStreamsTheImuOverCan
 
   // A commanded rate shows in the table's status once the simulated time has moved on.
   session->turntable().runAtRate(10.0 * units::kRadPerDeg);
-  read(session->imu(), 300);
+  readSamples(session->imu(), 300);
   const hal::TurntableStatus st = session->turntable().status();
   EXPECT_NEAR(st.rate, 10.0 * units::kRadPerDeg, 1e-6);
   session->turntable().stop();
@@ -75,7 +68,7 @@ TEST(DeviceSession, EachTrialAttemptIsItsOwnDrawAndTheSameAttemptRepeatsIt) {
   auto firstSamples = [&](int index, int attempt) {
     const std::unique_ptr<DeviceSession> s = openDeviceSession(plan, est::Parameters::reference(), ".", true);
     s->beginTrial(spec(index), attempt);
-    std::vector<est::ImuSample> samples = read(s->imu(), 50);
+    std::vector<est::ImuSample> samples = readSamples(s->imu(), 50);
     s->endTrial();
     return samples;
   };
@@ -101,7 +94,7 @@ TEST(DeviceSession, BusLogHoldsTheTrialsFramesOnceAndIsTakenOnce) {
   const std::unique_ptr<DeviceSession> session =
       openDeviceSession(plan, est::Parameters::reference(), ".", true, options);
   session->beginTrial(spec(0), 1);
-  ASSERT_EQ(read(session->imu(), 100).size(), 100u);
+  ASSERT_EQ(readSamples(session->imu(), 100).size(), 100u);
   session->endTrial();
   const std::optional<db::BusLog> log = session->takeBusLog();
   ASSERT_TRUE(log.has_value());
@@ -118,7 +111,7 @@ TEST(DeviceSession, SimulatedImuSpeaksThePlansProfile) {
   const std::unique_ptr<DeviceSession> session =
       openDeviceSession(plan, est::Parameters::reference(), NF_EXAMPLES_DIR, false);
   session->beginTrial(spec(0), 1);
-  const std::vector<est::ImuSample> got = read(session->imu(), 200);
+  const std::vector<est::ImuSample> got = readSamples(session->imu(), 200);
   ASSERT_EQ(got.size(), 200u);
   for (std::size_t i = 1; i < got.size(); ++i) ASSERT_EQ(got[i].seq, got[i - 1].seq + 1);
   // J1939's accelerations are 0.01 m/s^2 per bit: gravity over 2 s is far finer than that.
