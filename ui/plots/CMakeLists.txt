@@ -4,6 +4,7 @@ nf_add_library(ui_plots
   SOURCES
     include/nf/ui/plots/plot_widget.h
     src/plot_widget.cpp
+    src/plot_widget_series.cpp
     include/nf/ui/plots/report_plots.h
     src/report_plots.cpp
     include/nf/ui/plots/results_panel.h
