@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "nf/bench/parameter_file.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/frame_io.h"
@@ -30,7 +31,7 @@
 namespace nf::bench {
 namespace {
 
-constexpr double kDeg = 3.141592653589793 / 180.0;
+using nf::units::kRadPerDeg;
 
 // How far the simulated world may run ahead of the trial at speed max (samples). It is also the
 // simulated table's command latency in IMU time: 0.32 s at 200 Hz, 0.64 s at 100 Hz, like a real
@@ -317,9 +318,9 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   c.site = config.site;
   c.errors = config.errors;
   c.sample_rate = config.sample_rate_hz;
-  c.table_heading = config.table_heading_deg * kDeg;
-  c.table_pitch = config.tilt_pitch_deg * kDeg;
-  c.table_roll = config.tilt_roll_deg * kDeg;
+  c.table_heading = config.table_heading_deg * kRadPerDeg;
+  c.table_pitch = config.tilt_pitch_deg * kRadPerDeg;
+  c.table_roll = config.tilt_roll_deg * kRadPerDeg;
   c.seed = config.seed;
   c.speed = config.speed;
   p.world = std::make_unique<hal::sim::SimWorld>(c);

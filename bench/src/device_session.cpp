@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "nf/bench/device_factory.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/can/imu_profile.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/modbus/register_profile.h"
@@ -10,7 +11,7 @@
 namespace nf::bench {
 namespace {
 
-constexpr double kDeg = 3.141592653589793 / 180.0;
+using nf::units::kRadPerDeg;
 
 std::string resolve(const std::string& path, const std::string& dir) {
   if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
@@ -97,7 +98,7 @@ class SimulatedSession : public DeviceSession {
 
   hal::Turntable& turntable() override { return rig_->turntable(); }
   hal::ImuSource& imu() override { return rig_->imu(); }
-  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
+  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kRadPerDeg; }
   std::vector<db::DeviceIdentity> identities() const override {
     return {{"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_->name + ")"},
             {"imu", "simulated CAN IMU (" +

@@ -8,11 +8,12 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
 #include "nf/database/store.h"
+#include "nf/estimation/units.h"
 
 namespace nf::ui {
 
 namespace {
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+using nf::units::kDegPerRad;
 
 int registerTypes() {
   qRegisterMetaType<CampaignJob>("nf::ui::CampaignJob");

@@ -3,11 +3,12 @@
 #include <exception>
 
 #include "nf/bench/device_factory.h"
+#include "nf/estimation/units.h"
 
 namespace nf::ui {
 
 namespace {
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+using nf::units::kDegPerRad;
 /// Lets close() end the loop promptly even where the transport cannot be interrupted.
 constexpr double kReadTimeoutS = 0.2;
 /// The simulated IMU's world runs at wall time, like the lab's IMU.

@@ -9,13 +9,14 @@
 #include <utility>
 
 #include "nf/bench/device_factory.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/ignored_errors.h"
 
 namespace nf::ui {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using nf::units::kPi;
 constexpr double kDegPerRad = 180.0 / kPi;
 /// Status poll period: fast enough to watch a move, slow enough to leave the bus to a campaign.
 constexpr int kPollPeriodMs = 200;

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_error.h"
@@ -24,7 +25,7 @@
 namespace nf::hal::modbus {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using nf::units::kPi;
 constexpr double kDegPerRad = 180.0 / kPi;
 constexpr double kFullTurnDeg = 360.0;
 constexpr int kListenBacklog = 128;  // a burst of connects waits here, not in SYN retries

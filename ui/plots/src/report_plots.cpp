@@ -10,12 +10,13 @@
 #include <map>
 #include <stdexcept>
 
+#include "nf/estimation/units.h"
 #include "nf/ui/plots/plot_widget.h"
 
 namespace nf::ui {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using nf::units::kPi;
 constexpr double kRadToDeg = 180.0 / kPi;
 
 double wrapDeg(double a) {
