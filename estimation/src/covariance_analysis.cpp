@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <stdexcept>
+#include <type_traits>
 
 #include "nf/estimation/earth.h"
 #include "nf/estimation/enum_names.h"
@@ -68,197 +70,247 @@ bool usesExtendedObservation(FilterVariant v) {
   return v == FilterVariant::kContinuousExtPaper || v == FilterVariant::kContinuousExtExact;
 }
 
-void zeroRowsCols(Eigen::MatrixXd& p, Eigen::Index first, Eigen::Index count) {
+template <typename Mat>
+void zeroRowsCols(Mat& p, Eigen::Index first, Eigen::Index count) {
   p.middleRows(first, count).setZero();
   p.middleCols(first, count).setZero();
 }
 
-// Discretised truth and filter models at one table angle. The table angle repeats (every turn,
-// or is constant at rest), so caching by angle makes the Van Loan cost one turn's worth.
-struct StepModels {
-  DiscreteModel truth;
-  DiscreteModel filter;
+constexpr int kTruthStates = state::kExact;
+
+// The analysis runs once per trial (its own motion and random-walk age) and hundreds of times per
+// design grid, so its matrices are fixed-size: with the filter's state count known at compile time
+// Eigen neither allocates nor blocks the small products, which made the dynamic version about
+// twice as slow (docs/theory.md, "Covariance analysis").
+template <int NF>
+struct Analysis {
+  static constexpr int NT = kTruthStates;
+  static constexpr int NZ = NT + NF;
+  using TruthMatrix = Eigen::Matrix<double, NT, NT>;
+  using FilterMatrix = Eigen::Matrix<double, NF, NF>;
+  using JointMatrix = Eigen::Matrix<double, NZ, NZ>;
+
+  // Discretised truth and filter models at one table angle. The table angle repeats (every turn,
+  // or is constant at rest), so caching by angle makes the Van Loan cost one turn's worth.
+  struct StepModels {
+    TruthMatrix truth_phi;
+    TruthMatrix truth_q;
+    FilterMatrix filter_phi;
+    FilterMatrix filter_q;
+  };
+
+  static std::vector<CovariancePoint> run(FilterVariant variant, const Parameters& params,
+                                          const CovarianceOptions& options) {
+    using namespace state;
+    const AlignmentSchedule& sched = params.schedule;
+    const double dt = sched.filter_dt;
+    const auto steps = static_cast<long>(std::llround(sched.duration / dt));
+
+    const ErrorModel truth_model = ErrorModel::kExact19;
+    const ErrorModel filter_model = filterErrorModel(variant);
+    const TableMotion motion = options.motion ? *options.motion : motionOf(variant, sched);
+    const bool with_ext = usesExtendedObservation(variant);
+    const Eigen::Matrix3d c_r_n = dcmFromEuler(options.table_heading, options.table_pitch, options.table_roll);
+    const Eigen::Vector3d omega_ie = earthRateNed(params.site.latitude);
+    const Eigen::Matrix3d omega_skew = skew(omega_ie);
+    const Eigen::RowVector3d heading_row = headingErrorRow(options.table_heading, options.table_pitch);
+
+    // P_z = cov([x_truth; x_hat]); the filter starts from x_hat = 0, so only the truth block is set.
+    // Heap-held: the joint matrix of the exact variant is 11 kB, too big to copy around the stack.
+    auto p_z_storage = std::make_unique<JointMatrix>(JointMatrix::Zero());
+    JointMatrix& p_z = *p_z_storage;
+    p_z.template topLeftCorner<NT, NT>() = initialCovariance(truth_model, params, options.truth_sources);
+    FilterMatrix p_f = initialCovariance(filter_model, params);
+
+    const double r_vel = std::pow(params.tuning.velocity_meas_sigma, 2);
+    const double r_vel_true = options.truth_sources.measurement_noise ? r_vel : 0.0;
+    const Eigen::Matrix2d r_vel_f = r_vel * Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d r_vel_t = r_vel_true * Eigen::Matrix2d::Identity();
+    Eigen::Matrix<double, 2, NT> h_vel_t = Eigen::Matrix<double, 2, NT>::Zero();
+    h_vel_t.template block<2, 2>(0, kVelocity).setIdentity();
+    Eigen::Matrix<double, 2, NF> h_vel_f = Eigen::Matrix<double, 2, NF>::Zero();
+    h_vel_f.template block<2, 2>(0, kVelocity).setIdentity();
+
+    // Augmented update: x_hat ← (I − K H_f) x_hat + K (H_t x_t + v), i.e. z ← U z with
+    // U = I + E M, E = [0; K] (NZ × M), M = [H_t, −H_f] (M × NZ). With M = 2 or 3 measurements
+    // U P Uᵀ = P + E (M P) + (M P)ᵀ Eᵀ + E (M P Mᵀ) Eᵀ costs O(M NZ²) instead of the O(NZ³) of
+    // the dense product.
+    auto augmentedUpdate = [&](const auto& k, const auto& h_t, const auto& h_f, const auto& r_true) {
+      constexpr int M = std::decay_t<decltype(h_t)>::RowsAtCompileTime;
+      const Eigen::Matrix<double, M, NZ> mp =
+          h_t * p_z.template topRows<NT>() - h_f * p_z.template bottomRows<NF>();  // M P
+      const Eigen::Matrix<double, M, M> mpm =
+          mp.template leftCols<NT>() * h_t.transpose() - mp.template rightCols<NF>() * h_f.transpose();
+      const Eigen::Matrix<double, NF, NZ> kmp = k * mp;  // the non-zero rows of E M P
+      p_z.template bottomRows<NF>() += kmp;
+      p_z.template rightCols<NF>() += kmp.transpose();
+      p_z.template bottomRightCorner<NF, NF>() += k * (mpm + r_true) * k.transpose();
+      symmetrize(p_z);
+    };
+
+    std::map<long long, StepModels> cache;
+    auto modelsAt = [&](double alpha) -> const StepModels& {
+      // 10 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's and
+      // the latch interpolation's resolution (about 0.1 µrad), and 10 µrad of attitude changes F and
+      // Q far below anything the analysis reports, while a turn at constant rate keeps its cache.
+      const long long key = std::llround(wrapTwoPi(alpha) * 1e5);
+      auto it = cache.find(key);
+      if (it != cache.end()) return it->second;
+      const Eigen::Matrix3d c_b_n = c_r_n * rotZ(alpha);
+      const DiscreteModel truth =
+          discretizeVanLoan(continuousModel(truth_model, params, c_b_n, options.truth_sources), dt);
+      const DiscreteModel filter = discretizeVanLoan(continuousModel(filter_model, params, c_b_n), dt);
+      return cache.emplace(key, StepModels{truth.phi, truth.q_d, filter.phi, filter.q_d}).first->second;
+    };
+
+    auto recordPoint = [&](double t) {
+      CovariancePoint pt;
+      pt.time = t;
+      pt.filter_heading_sigma =
+          std::sqrt(heading_row * p_f.template block<3, 3>(kAttitude, kAttitude) * heading_row.transpose());
+      // The filter's heading error minus the truth's, selected out of P_z.
+      Eigen::Matrix<double, 1, NZ> vh = Eigen::Matrix<double, 1, NZ>::Zero();
+      vh.template segment<3>(kAttitude) -= heading_row;
+      vh.template segment<3>(NT + kAttitude) += heading_row;
+      pt.true_heading_sigma = std::sqrt(vh * p_z * vh.transpose());
+      if constexpr (NF > kNav) {
+        for (int axis = 0; axis < 3; ++axis) {
+          Eigen::Matrix<double, 1, NF> sel_f = Eigen::Matrix<double, 1, NF>::Zero();
+          Eigen::Matrix<double, 1, NZ> v = Eigen::Matrix<double, 1, NZ>::Zero();
+          for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) {
+            sel_f(block + axis) = 1.0;
+            v(block + axis) -= 1.0;
+            v(NT + block + axis) += 1.0;
+          }
+          pt.filter_drift_sigma(axis) = std::sqrt(sel_f * p_f * sel_f.transpose());
+          pt.true_drift_sigma(axis) = std::sqrt(v * p_z * v.transpose());
+        }
+      }
+      return pt;
+    };
+
+    std::vector<CovariancePoint> out;
+    out.reserve(options.report_times.size());
+    auto reportIfDue = [&](long k) {
+      for (double t : options.report_times) {
+        if (std::llround(t / dt) == k) out.push_back(recordPoint(k * dt));
+      }
+    };
+    reportIfDue(0);
+
+    // Extended observation bookkeeping for the turn in progress.
+    Eigen::Matrix3d h_phi_acc = Eigen::Matrix3d::Zero();
+    double turn_time = 0.0;
+    const double arw_psd = std::pow(params.imu.gyro.arw, 2);
+    const double exact_frac_sq = std::pow(params.tuning.ext_exact_noise_fraction, 2);
+
+    for (long k = 0; k < steps; ++k) {
+      const double t0 = k * dt;
+      const double t1 = (k + 1) * dt;
+      const double alpha_mid = motion.angle(t0 + 0.5 * dt);
+      const StepModels& m = modelsAt(alpha_mid);
+
+      // Predict.
+      kalmanPredict(p_f, m.filter_phi, m.filter_q);
+      p_z.template topLeftCorner<NT, NT>() =
+          m.truth_phi * p_z.template topLeftCorner<NT, NT>() * m.truth_phi.transpose() + m.truth_q;
+      p_z.template topRightCorner<NT, NF>() =
+          m.truth_phi * p_z.template topRightCorner<NT, NF>() * m.filter_phi.transpose();
+      p_z.template bottomLeftCorner<NF, NT>() = p_z.template topRightCorner<NT, NF>().transpose();
+      p_z.template bottomRightCorner<NF, NF>() =
+          m.filter_phi * p_z.template bottomRightCorner<NF, NF>() * m.filter_phi.transpose();
+
+      // Zero-velocity update every step.
+      const Eigen::Matrix<double, NF, 2> k_vel = kalmanGain(p_f, h_vel_f, r_vel_f);
+      josephUpdate(p_f, k_vel, h_vel_f, r_vel_f);
+      augmentedUpdate(k_vel, h_vel_t, h_vel_f, r_vel_t);
+
+      if (with_ext) {
+        const Eigen::Matrix3d c_b_n_mid = c_r_n * rotZ(alpha_mid);
+        h_phi_acc += c_b_n_mid.transpose() * omega_skew * dt;
+        turn_time += dt;
+        const bool turn_done =
+            std::floor(motion.angle(t1) / units::kTwoPi + 1e-9) > std::floor(motion.angle(t0) / units::kTwoPi + 1e-9);
+        if (turn_done) {
+          const Eigen::Matrix3d h_phi = h_phi_acc / turn_time;
+          Eigen::Matrix<double, 3, NT> h_t = Eigen::Matrix<double, 3, NT>::Zero();
+          h_t.template block<3, 3>(0, kAttitude) = h_phi;
+          h_t.template block<3, 3>(0, kGyroIntegral) = Eigen::Matrix3d::Identity() / turn_time;
+          const Eigen::Matrix3d r_true =
+              (options.truth_sources.measurement_noise ? exact_frac_sq * arw_psd / turn_time : 0.0) *
+              Eigen::Matrix3d::Identity();
+          Eigen::Matrix<double, 3, NF> h_f = Eigen::Matrix<double, 3, NF>::Zero();
+          Eigen::Matrix3d r_f;
+          if constexpr (NF == NT) {
+            if (variant == FilterVariant::kContinuousExtExact) {
+              h_f = h_t;
+              r_f = exact_frac_sq * arw_psd / turn_time * Eigen::Matrix3d::Identity();
+            }
+          }
+          if (variant != FilterVariant::kContinuousExtExact) {
+            if constexpr (NF >= kFull) {
+              // Paper form: the cycle-mean drift is taken as the drift states at the turn's end, and
+              // the cycle-mean ARW as independent measurement noise (assumptions A1, A2 of §6.3).
+              h_f.template block<3, 3>(0, kAttitude) = h_phi;
+              for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) h_f.template block<3, 3>(0, block).setIdentity();
+              r_f = arw_psd / turn_time * Eigen::Matrix3d::Identity();
+            } else {
+              throw std::logic_error("analyzeCovariance: the extended observation needs the drift states");
+            }
+          }
+          const Eigen::Matrix<double, NF, 3> k_ext = kalmanGain(p_f, h_f, r_f);
+          josephUpdate(p_f, k_ext, h_f, r_f);
+          augmentedUpdate(k_ext, h_t, h_f, r_true);
+          // A new turn starts: the true integral restarts from zero, and so does the exact filter's.
+          zeroRowsCols(p_z, kGyroIntegral, 3);
+          if constexpr (NF == NT) {
+            zeroRowsCols(p_z, NT + kGyroIntegral, 3);
+            zeroRowsCols(p_f, kGyroIntegral, 3);
+          }
+          h_phi_acc.setZero();
+          turn_time = 0.0;
+        }
+      } else {
+        // Without ext the truth S is irrelevant; keep it bounded by restarting it every step.
+        zeroRowsCols(p_z, kGyroIntegral, 3);
+      }
+      reportIfDue(k + 1);
+    }
+    return out;
+  }
+
+  static void symmetrize(JointMatrix& p) {
+    // In place: the transpose of p aliases p, so the average is taken over the strict upper triangle.
+    for (int c = 0; c < NZ; ++c) {
+      for (int r = 0; r < c; ++r) {
+        const double mean = 0.5 * (p(r, c) + p(c, r));
+        p(r, c) = mean;
+        p(c, r) = mean;
+      }
+    }
+  }
 };
 
 }  // namespace
 
 std::vector<CovariancePoint> analyzeCovariance(FilterVariant variant, const Parameters& params,
                                                const CovarianceOptions& options) {
-  using namespace state;
   const AlignmentSchedule& sched = params.schedule;
-  const double dt = sched.filter_dt;
-  const auto steps = static_cast<long>(std::llround(sched.duration / dt));
   for (double t : options.report_times) {
-    if (t < 0.0 || t > sched.duration + 0.5 * dt) {
+    if (t < 0.0 || t > sched.duration + 0.5 * sched.filter_dt) {
       throw std::invalid_argument("analyzeCovariance: report time outside [0, duration]");
     }
   }
-
-  const ErrorModel truth_model = ErrorModel::kExact19;
-  const ErrorModel filter_model = filterErrorModel(variant);
-  const int nt = stateCount(truth_model);
-  const int nf = stateCount(filter_model);
-  const int nz = nt + nf;
-  const TableMotion motion = options.motion ? *options.motion : motionOf(variant, sched);
-  const bool with_ext = usesExtendedObservation(variant);
-  const Eigen::Matrix3d c_r_n = dcmFromEuler(options.table_heading, options.table_pitch, options.table_roll);
-  const Eigen::Vector3d omega_ie = earthRateNed(params.site.latitude);
-  const Eigen::Matrix3d omega_skew = skew(omega_ie);
-  const Eigen::RowVector3d heading_row = headingErrorRow(options.table_heading, options.table_pitch);
-
-  // P_z = cov([x_truth; x_hat]); the filter starts from x_hat = 0, so only the truth block is set.
-  Eigen::MatrixXd p_z = Eigen::MatrixXd::Zero(nz, nz);
-  p_z.topLeftCorner(nt, nt) = initialCovariance(truth_model, params, options.truth_sources);
-  Eigen::MatrixXd p_f = initialCovariance(filter_model, params);
-
-  const double r_vel = std::pow(params.tuning.velocity_meas_sigma, 2);
-  const double r_vel_true = options.truth_sources.measurement_noise ? r_vel : 0.0;
-  const Eigen::Matrix2d r_vel_f = r_vel * Eigen::Matrix2d::Identity();
-  const Eigen::Matrix2d r_vel_t = r_vel_true * Eigen::Matrix2d::Identity();
-  Eigen::MatrixXd h_vel_t = Eigen::MatrixXd::Zero(2, nt);
-  h_vel_t.block<2, 2>(0, kVelocity).setIdentity();
-  Eigen::MatrixXd h_vel_f = Eigen::MatrixXd::Zero(2, nf);
-  h_vel_f.block<2, 2>(0, kVelocity).setIdentity();
-
-  // Augmented update: x_hat ← (I − K H_f) x_hat + K (H_t x_t + v), i.e. z ← U z with
-  // U = I + E M, E = [0; K] (nz × m), M = [H_t, −H_f] (m × nz). With m = 2 or 3 measurements
-  // U P Uᵀ = P + E (M P) + (M P)ᵀ Eᵀ + E (M P Mᵀ) Eᵀ costs O(m nz²) instead of the O(nz³) of the
-  // dense product, which dominated the analysis (a trial's prediction runs one per trial).
-  auto augmentedUpdate = [&](const Eigen::MatrixXd& k, const Eigen::MatrixXd& h_t, const Eigen::MatrixXd& h_f,
-                             const Eigen::MatrixXd& r_true) {
-    const Eigen::MatrixXd mp = h_t * p_z.topRows(nt) - h_f * p_z.bottomRows(nf);  // M P (m × nz)
-    const Eigen::MatrixXd mpm = mp.leftCols(nt) * h_t.transpose() - mp.rightCols(nf) * h_f.transpose();
-    const Eigen::MatrixXd kmp = k * mp;  // the non-zero rows of E M P (nf × nz)
-    p_z.bottomRows(nf) += kmp;
-    p_z.rightCols(nf) += kmp.transpose();
-    p_z.bottomRightCorner(nf, nf) += k * (mpm + r_true) * k.transpose();
-    p_z = 0.5 * (p_z + p_z.transpose()).eval();
-  };
-
-  std::map<long long, StepModels> cache;
-  auto modelsAt = [&](double alpha) -> const StepModels& {
-    // 10 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's and
-    // the latch interpolation's resolution (about 0.1 µrad), and 10 µrad of attitude changes F and
-    // Q far below anything the analysis reports, while a turn at constant rate keeps its cache.
-    const long long key = std::llround(wrapTwoPi(alpha) * 1e5);
-    auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
-    const Eigen::Matrix3d c_b_n = c_r_n * rotZ(alpha);
-    StepModels m;
-    m.truth = discretizeVanLoan(continuousModel(truth_model, params, c_b_n, options.truth_sources), dt);
-    m.filter = discretizeVanLoan(continuousModel(filter_model, params, c_b_n), dt);
-    return cache.emplace(key, std::move(m)).first->second;
-  };
-
-  // Vectors selecting heading and total drift errors of the filter out of P_z.
-  auto errorRow = [&](int truth_col, int filter_col, const Eigen::RowVectorXd& row_block) {
-    Eigen::RowVectorXd v = Eigen::RowVectorXd::Zero(nz);
-    v.segment(truth_col, row_block.size()) -= row_block;
-    v.segment(nt + filter_col, row_block.size()) += row_block;
-    return v;
-  };
-  auto recordPoint = [&](double t) {
-    CovariancePoint pt;
-    pt.time = t;
-    pt.filter_heading_sigma = std::sqrt(heading_row * p_f.block<3, 3>(kAttitude, kAttitude) * heading_row.transpose());
-    const Eigen::RowVectorXd vh = errorRow(kAttitude, kAttitude, heading_row);
-    pt.true_heading_sigma = std::sqrt(vh * p_z * vh.transpose());
-    if (nf > kNav) {
-      for (int axis = 0; axis < 3; ++axis) {
-        Eigen::RowVectorXd sel_f = Eigen::RowVectorXd::Zero(nf);
-        Eigen::RowVectorXd v = Eigen::RowVectorXd::Zero(nz);
-        for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) {
-          sel_f(block + axis) = 1.0;
-          v(block + axis) -= 1.0;
-          v(nt + block + axis) += 1.0;
-        }
-        pt.filter_drift_sigma(axis) = std::sqrt(sel_f * p_f * sel_f.transpose());
-        pt.true_drift_sigma(axis) = std::sqrt(v * p_z * v.transpose());
-      }
-    }
-    return pt;
-  };
-
-  std::vector<CovariancePoint> out;
-  out.reserve(options.report_times.size());
-  auto reportIfDue = [&](long k) {
-    for (double t : options.report_times) {
-      if (std::llround(t / dt) == k) out.push_back(recordPoint(k * dt));
-    }
-  };
-  reportIfDue(0);
-
-  // Extended observation bookkeeping for the turn in progress.
-  Eigen::Matrix3d h_phi_acc = Eigen::Matrix3d::Zero();
-  double turn_time = 0.0;
-  const double two_pi = 2.0 * units::kPi;
-  const double arw_psd = std::pow(params.imu.gyro.arw, 2);
-  const double exact_frac_sq = std::pow(params.tuning.ext_exact_noise_fraction, 2);
-
-  for (long k = 0; k < steps; ++k) {
-    const double t0 = k * dt;
-    const double t1 = (k + 1) * dt;
-    const double alpha_mid = motion.angle(t0 + 0.5 * dt);
-    const StepModels& m = modelsAt(alpha_mid);
-
-    // Predict.
-    kalmanPredict(p_f, m.filter.phi, m.filter.q_d);
-    p_z.topLeftCorner(nt, nt) = m.truth.phi * p_z.topLeftCorner(nt, nt) * m.truth.phi.transpose() + m.truth.q_d;
-    p_z.topRightCorner(nt, nf) = m.truth.phi * p_z.topRightCorner(nt, nf) * m.filter.phi.transpose();
-    p_z.bottomLeftCorner(nf, nt) = p_z.topRightCorner(nt, nf).transpose();
-    p_z.bottomRightCorner(nf, nf) = m.filter.phi * p_z.bottomRightCorner(nf, nf) * m.filter.phi.transpose();
-
-    // Zero-velocity update every step.
-    const Eigen::MatrixXd k_vel = kalmanGain(p_f, h_vel_f, r_vel_f);
-    josephUpdate(p_f, k_vel, h_vel_f, r_vel_f);
-    augmentedUpdate(k_vel, h_vel_t, h_vel_f, r_vel_t);
-
-    if (with_ext) {
-      const Eigen::Matrix3d c_b_n_mid = c_r_n * rotZ(alpha_mid);
-      h_phi_acc += c_b_n_mid.transpose() * omega_skew * dt;
-      turn_time += dt;
-      const bool turn_done =
-          std::floor(motion.angle(t1) / two_pi + 1e-9) > std::floor(motion.angle(t0) / two_pi + 1e-9);
-      if (turn_done) {
-        const Eigen::Matrix3d h_phi = h_phi_acc / turn_time;
-        Eigen::MatrixXd h_t = Eigen::MatrixXd::Zero(3, nt);
-        h_t.block<3, 3>(0, kAttitude) = h_phi;
-        h_t.block<3, 3>(0, kGyroIntegral) = Eigen::Matrix3d::Identity() / turn_time;
-        const Eigen::Matrix3d r_true =
-            (options.truth_sources.measurement_noise ? exact_frac_sq * arw_psd / turn_time : 0.0) *
-            Eigen::Matrix3d::Identity();
-        Eigen::MatrixXd h_f;
-        Eigen::Matrix3d r_f;
-        if (variant == FilterVariant::kContinuousExtExact) {
-          h_f = h_t;
-          r_f = exact_frac_sq * arw_psd / turn_time * Eigen::Matrix3d::Identity();
-        } else {
-          // Paper form: the cycle-mean drift is taken as the drift states at the turn's end, and
-          // the cycle-mean ARW as independent measurement noise (assumptions A1, A2 of §6.3).
-          h_f = Eigen::MatrixXd::Zero(3, nf);
-          h_f.block<3, 3>(0, kAttitude) = h_phi;
-          for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) h_f.block<3, 3>(0, block).setIdentity();
-          r_f = arw_psd / turn_time * Eigen::Matrix3d::Identity();
-        }
-        const Eigen::MatrixXd k_ext = kalmanGain(p_f, h_f, r_f);
-        josephUpdate(p_f, k_ext, h_f, r_f);
-        augmentedUpdate(k_ext, h_t, h_f, r_true);
-        // A new turn starts: the true integral restarts from zero, and so does the exact filter's.
-        zeroRowsCols(p_z, kGyroIntegral, 3);
-        if (filter_model == ErrorModel::kExact19) {
-          zeroRowsCols(p_z, nt + kGyroIntegral, 3);
-          zeroRowsCols(p_f, kGyroIntegral, 3);
-        }
-        h_phi_acc.setZero();
-        turn_time = 0.0;
-      }
-    } else {
-      // Without ext the truth S is irrelevant; keep it bounded by restarting it every step.
-      zeroRowsCols(p_z, kGyroIntegral, 3);
-    }
-    reportIfDue(k + 1);
+  switch (stateCount(filterErrorModel(variant))) {
+    case state::kNav:
+      return Analysis<state::kNav>::run(variant, params, options);
+    case state::kFull:
+      return Analysis<state::kFull>::run(variant, params, options);
+    case state::kExact:
+      return Analysis<state::kExact>::run(variant, params, options);
+    default:
+      throw std::logic_error("analyzeCovariance: unexpected filter state count");
   }
-  return out;
 }
 
 }  // namespace nf::est

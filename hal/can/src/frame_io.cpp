@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <optional>
 #include <vector>
 
 #include "nf/hal/can/protocol.h"
@@ -167,8 +168,8 @@ void FdFrameIo::interrupt() {
 
 IoStatus FdFrameIo::readStreamRecord(unsigned char* out, std::size_t size, double& rx_time_s, double timeout_s) {
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  // Set when the read first has to wait: a record already queued needs no clock (see CanImuSource::read).
+  std::optional<Clock::time_point> deadline;
   bool wait_first = false;  // try a non-blocking read before any poll (see readFrame)
   for (;;) {
     if (ahead_end_ - ahead_begin_ >= size) {
@@ -184,7 +185,11 @@ IoStatus FdFrameIo::readStreamRecord(unsigned char* out, std::size_t size, doubl
       ahead_begin_ = 0;
     }
     if (wait_first) {
-      const Readable r = waitReadable(api_, fd_, description_, forever, deadline);
+      if (!deadline) {
+        deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+      }
+      const Readable r = waitReadable(api_, fd_, description_, forever, *deadline);
       if (r == Readable::kTimeout) return IoStatus::kTimeout;
       if (r == Readable::kNotYet) continue;
     }
@@ -255,15 +260,19 @@ IoStatus FdFrameIo::readFdFrame(struct canfd_frame& frame, double& rx_time_s, do
 IoStatus FdFrameIo::readRecord(unsigned char* out, std::size_t& size, double& rx_time_s, double timeout_s) {
   const std::size_t want = size;
   const bool forever = timeout_s < 0;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+  // Set when the read first has to wait: a record already queued needs no clock (see CanImuSource::read).
+  std::optional<Clock::time_point> deadline;
   // Sockets are read with MSG_DONTWAIT before any poll: when frames are queued (the simulated
   // IMU running ahead) that is one system call per frame instead of two.
   bool wait_first = !is_socket_;
   for (;;) {
     if (interrupted_) return IoStatus::kEndOfStream;
     if (wait_first) {
-      const Readable r = waitReadable(api_, fd_, description_, forever, deadline);
+      if (!deadline) {
+        deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(forever ? 0.0 : timeout_s));
+      }
+      const Readable r = waitReadable(api_, fd_, description_, forever, *deadline);
       if (r == Readable::kTimeout) return IoStatus::kTimeout;
       if (r == Readable::kNotYet) continue;
     }
