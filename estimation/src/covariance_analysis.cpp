@@ -1,7 +1,8 @@
 #include "nf/estimation/covariance_analysis.h"
 
+#include <array>
 #include <cmath>
-#include <map>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <type_traits>
@@ -78,6 +79,84 @@ void zeroRowsCols(Mat& p, Eigen::Index first, Eigen::Index count) {
 
 constexpr int kTruthStates = state::kExact;
 
+// A transition matrix stored by rows, exact zeros left out. Φ = expm(F dt) keeps F's block
+// structure (constant biases, random walks and Markov states are identity or diagonal rows, only
+// the attitude, velocity and integral rows are dense), so about a quarter of its entries are
+// non-zero: Φ P Φᵀ through this form costs about a quarter of the dense product, which is what
+// the analysis spends its time on (docs/theory.md, "Covariance analysis").
+template <int N>
+struct RowSparse {
+  std::array<int, N + 1> start{};
+  std::array<int, N * N> col{};
+  std::array<double, N * N> val{};
+
+  template <typename Dense>
+  static RowSparse from(const Dense& m) {
+    RowSparse s;
+    int n = 0;
+    for (int r = 0; r < N; ++r) {
+      s.start[r] = n;
+      for (int c = 0; c < N; ++c) {
+        if (m(r, c) != 0.0) {
+          s.col[n] = c;
+          s.val[n] = m(r, c);
+          ++n;
+        }
+      }
+    }
+    s.start[N] = n;
+    return s;
+  }
+
+  /// out = this · b (b has N rows).
+  template <typename In, typename Out>
+  void leftMultiply(const In& b, Out& out) const {
+    for (int r = 0; r < N; ++r) {
+      out.row(r).setZero();
+      for (int k = start[r]; k < start[r + 1]; ++k) out.row(r) += val[k] * b.row(col[k]);
+    }
+  }
+
+  /// out = a · thisᵀ (a has N columns).
+  template <typename In, typename Out>
+  void rightMultiplyTransposed(const In& a, Out& out) const {
+    for (int r = 0; r < N; ++r) {
+      out.col(r).setZero();
+      for (int k = start[r]; k < start[r + 1]; ++k) out.col(r) += val[k] * a.col(col[k]);
+    }
+  }
+};
+
+/// Tᵀ m T for T = diag(I₅, R₂, R, …): the body-vector blocks of an N-state model (see the
+/// analysis below). R₂ is R's x-y block, which is what a z rotation does to the x-y accelerometer pair.
+template <int N>
+Eigen::Matrix<double, N, N> rotatedToBody(const Eigen::Matrix<double, N, N>& m, const Eigen::Matrix3d& r) {
+  using namespace state;
+  Eigen::Matrix<double, N, N> out = m;
+  if constexpr (N > kNav) {
+    const Eigen::Matrix2d r2 = r.topLeftCorner<2, 2>();
+    const auto rotate = [&out](int first, const auto& rot) {
+      constexpr int k = std::decay_t<decltype(rot)>::RowsAtCompileTime;
+      out.template middleRows<k>(first) = (rot.transpose() * out.template middleRows<k>(first)).eval();
+      out.template middleCols<k>(first) = (out.template middleCols<k>(first) * rot).eval();
+    };
+    rotate(kAccelBias, r2);
+    for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) rotate(block, r);
+    if constexpr (N == kExact) rotate(kGyroIntegral, r);
+  }
+  return out;
+}
+
+/// left · p · rightᵀ for row-sparse left (L rows) and right (R rows).
+template <int L, int R, typename Block>
+Eigen::Matrix<double, L, R> sandwich(const RowSparse<L>& left, const Block& p, const RowSparse<R>& right) {
+  Eigen::Matrix<double, L, R> a;
+  left.leftMultiply(p, a);
+  Eigen::Matrix<double, L, R> out;
+  right.rightMultiplyTransposed(a, out);
+  return out;
+}
+
 // The analysis runs once per trial (its own motion and random-walk age) and hundreds of times per
 // design grid, so its matrices are fixed-size: with the filter's state count known at compile time
 // Eigen neither allocates nor blocks the small products, which made the dynamic version about
@@ -90,12 +169,11 @@ struct Analysis {
   using FilterMatrix = Eigen::Matrix<double, NF, NF>;
   using JointMatrix = Eigen::Matrix<double, NZ, NZ>;
 
-  // Discretised truth and filter models at one table angle. The table angle repeats (every turn,
-  // or is constant at rest), so caching by angle makes the Van Loan cost one turn's worth.
+  // Discretised truth and filter models at one table angle.
   struct StepModels {
-    TruthMatrix truth_phi;
+    RowSparse<NT> truth_phi;
     TruthMatrix truth_q;
-    FilterMatrix filter_phi;
+    RowSparse<NF> filter_phi;
     FilterMatrix filter_q;
   };
 
@@ -148,19 +226,30 @@ struct Analysis {
       symmetrize(p_z);
     };
 
-    std::map<long long, StepModels> cache;
+    // One Van Loan discretisation per model, at table angle 0. The table angle α enters F and
+    // G Q Gᵀ only through C_b^n = C_r^n R_z(α), and every sensor state (the accelerometer bias's x-y
+    // pair, the gyro's 3-vectors) is a body vector whose process noise is the same on each axis.
+    // So with T(α) = diag(I, R₂, R, R, R, R) acting on the body vectors, F(α) = Tᵀ F(0) T and
+    // G Q Gᵀ(α) = Tᵀ G Q Gᵀ(0) T, hence Φ(α) = Tᵀ Φ(0) T and Q_d(α) = Tᵀ Q_d(0) T exactly: a
+    // rotating table costs two small rotations per step instead of a 2n×2n matrix exponential.
+    const DiscreteModel truth0 =
+        discretizeVanLoan(continuousModel(truth_model, params, c_r_n, options.truth_sources), dt);
+    const DiscreteModel filter0 = discretizeVanLoan(continuousModel(filter_model, params, c_r_n), dt);
+    const TruthMatrix truth_phi0 = truth0.phi;
+    const TruthMatrix truth_q0 = truth0.q_d;
+    const FilterMatrix filter_phi0 = filter0.phi;
+    const FilterMatrix filter_q0 = filter0.q_d;
+    StepModels models;
+    double models_alpha = std::numeric_limits<double>::quiet_NaN();
     auto modelsAt = [&](double alpha) -> const StepModels& {
-      // 10 µrad buckets: a recorded (sampled) motion repeats its angles only to the encoder's and
-      // the latch interpolation's resolution (about 0.1 µrad), and 10 µrad of attitude changes F and
-      // Q far below anything the analysis reports, while a turn at constant rate keeps its cache.
-      const long long key = std::llround(wrapTwoPi(alpha) * 1e5);
-      auto it = cache.find(key);
-      if (it != cache.end()) return it->second;
-      const Eigen::Matrix3d c_b_n = c_r_n * rotZ(alpha);
-      const DiscreteModel truth =
-          discretizeVanLoan(continuousModel(truth_model, params, c_b_n, options.truth_sources), dt);
-      const DiscreteModel filter = discretizeVanLoan(continuousModel(filter_model, params, c_b_n), dt);
-      return cache.emplace(key, StepModels{truth.phi, truth.q_d, filter.phi, filter.q_d}).first->second;
+      if (alpha == models_alpha) return models;  // at rest, or between the two positions' flip
+      const Eigen::Matrix3d r = rotZ(alpha);
+      models.truth_phi = RowSparse<NT>::from(rotatedToBody<NT>(truth_phi0, r));
+      models.truth_q = rotatedToBody<NT>(truth_q0, r);
+      models.filter_phi = RowSparse<NF>::from(rotatedToBody<NF>(filter_phi0, r));
+      models.filter_q = rotatedToBody<NF>(filter_q0, r);
+      models_alpha = alpha;
+      return models;
     };
 
     auto recordPoint = [&](double t) {
@@ -211,18 +300,25 @@ struct Analysis {
       const StepModels& m = modelsAt(alpha_mid);
 
       // Predict.
-      kalmanPredict(p_f, m.filter_phi, m.filter_q);
+      const FilterMatrix p_f_next = sandwich(m.filter_phi, p_f, m.filter_phi) + m.filter_q;
+      p_f = 0.5 * (p_f_next + p_f_next.transpose());
       p_z.template topLeftCorner<NT, NT>() =
-          m.truth_phi * p_z.template topLeftCorner<NT, NT>() * m.truth_phi.transpose() + m.truth_q;
+          sandwich(m.truth_phi, p_z.template topLeftCorner<NT, NT>(), m.truth_phi) + m.truth_q;
       p_z.template topRightCorner<NT, NF>() =
-          m.truth_phi * p_z.template topRightCorner<NT, NF>() * m.filter_phi.transpose();
+          sandwich(m.truth_phi, p_z.template topRightCorner<NT, NF>(), m.filter_phi);
       p_z.template bottomLeftCorner<NF, NT>() = p_z.template topRightCorner<NT, NF>().transpose();
       p_z.template bottomRightCorner<NF, NF>() =
-          m.filter_phi * p_z.template bottomRightCorner<NF, NF>() * m.filter_phi.transpose();
+          sandwich(m.filter_phi, p_z.template bottomRightCorner<NF, NF>(), m.filter_phi);
 
       // Zero-velocity update every step.
       const Eigen::Matrix<double, NF, 2> k_vel = kalmanGain(p_f, h_vel_f, r_vel_f);
-      josephUpdate(p_f, k_vel, h_vel_f, r_vel_f);
+      {
+        // Joseph form as josephUpdate, with I − K H row-sparse: H picks the two velocity states.
+        const FilterMatrix i_kh = FilterMatrix::Identity() - k_vel * h_vel_f;
+        const RowSparse<NF> s = RowSparse<NF>::from(i_kh);
+        const FilterMatrix next = sandwich(s, p_f, s) + k_vel * r_vel_f * k_vel.transpose();
+        p_f = 0.5 * (next + next.transpose());
+      }
       augmentedUpdate(k_vel, h_vel_t, h_vel_f, r_vel_t);
 
       if (with_ext) {
