@@ -127,26 +127,6 @@ struct RowSparse {
   }
 };
 
-/// Tᵀ m T for T = diag(I₅, R₂, R, …): the body-vector blocks of an N-state model (see the
-/// analysis below). R₂ is R's x-y block, which is what a z rotation does to the x-y accelerometer pair.
-template <int N>
-Eigen::Matrix<double, N, N> rotatedToBody(const Eigen::Matrix<double, N, N>& m, const Eigen::Matrix3d& r) {
-  using namespace state;
-  Eigen::Matrix<double, N, N> out = m;
-  if constexpr (N > kNav) {
-    const Eigen::Matrix2d r2 = r.topLeftCorner<2, 2>();
-    const auto rotate = [&out](int first, const auto& rot) {
-      constexpr int k = std::decay_t<decltype(rot)>::RowsAtCompileTime;
-      out.template middleRows<k>(first) = (rot.transpose() * out.template middleRows<k>(first)).eval();
-      out.template middleCols<k>(first) = (out.template middleCols<k>(first) * rot).eval();
-    };
-    rotate(kAccelBias, r2);
-    for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) rotate(block, r);
-    if constexpr (N == kExact) rotate(kGyroIntegral, r);
-  }
-  return out;
-}
-
 /// left · p · rightᵀ for row-sparse left (L rows) and right (R rows).
 template <int L, int R, typename Block>
 Eigen::Matrix<double, L, R> sandwich(const RowSparse<L>& left, const Block& p, const RowSparse<R>& right) {
@@ -226,12 +206,9 @@ struct Analysis {
       symmetrize(p_z);
     };
 
-    // One Van Loan discretisation per model, at table angle 0. The table angle α enters F and
-    // G Q Gᵀ only through C_b^n = C_r^n R_z(α), and every sensor state (the accelerometer bias's x-y
-    // pair, the gyro's 3-vectors) is a body vector whose process noise is the same on each axis.
-    // So with T(α) = diag(I, R₂, R, R, R, R) acting on the body vectors, F(α) = Tᵀ F(0) T and
-    // G Q Gᵀ(α) = Tᵀ G Q Gᵀ(0) T, hence Φ(α) = Tᵀ Φ(0) T and Q_d(α) = Tᵀ Q_d(0) T exactly: a
-    // rotating table costs two small rotations per step instead of a 2n×2n matrix exponential.
+    // One Van Loan discretisation per model, at table angle 0, rotated to each step's angle
+    // (rotatedToTableAngle, docs/theory.md §7.1): a rotating table costs two small rotations per
+    // step instead of a 2n×2n matrix exponential.
     const DiscreteModel truth0 =
         discretizeVanLoan(continuousModel(truth_model, params, c_r_n, options.truth_sources), dt);
     const DiscreteModel filter0 = discretizeVanLoan(continuousModel(filter_model, params, c_r_n), dt);
@@ -243,11 +220,10 @@ struct Analysis {
     double models_alpha = std::numeric_limits<double>::quiet_NaN();
     auto modelsAt = [&](double alpha) -> const StepModels& {
       if (alpha == models_alpha) return models;  // at rest, or between the two positions' flip
-      const Eigen::Matrix3d r = rotZ(alpha);
-      models.truth_phi = RowSparse<NT>::from(rotatedToBody<NT>(truth_phi0, r));
-      models.truth_q = rotatedToBody<NT>(truth_q0, r);
-      models.filter_phi = RowSparse<NF>::from(rotatedToBody<NF>(filter_phi0, r));
-      models.filter_q = rotatedToBody<NF>(filter_q0, r);
+      models.truth_phi = RowSparse<NT>::from(rotatedToTableAngle(truth_phi0, alpha));
+      models.truth_q = rotatedToTableAngle(truth_q0, alpha);
+      models.filter_phi = RowSparse<NF>::from(rotatedToTableAngle(filter_phi0, alpha));
+      models.filter_q = rotatedToTableAngle(filter_q0, alpha);
       models_alpha = alpha;
       return models;
     };

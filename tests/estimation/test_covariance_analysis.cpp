@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "nf/estimation/covariance_analysis.h"
+#include "nf/estimation/error_state_model.h"
+#include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 
 using namespace nf::est;
@@ -262,4 +264,30 @@ TEST(TableMotion, SampledMotionInterpolatesAndHoldsItsEnds) {
   EXPECT_THROW(TableMotion::sampled({0.0, 0.0}, {0.0, 1.0}), std::invalid_argument);
   EXPECT_THROW(TableMotion::sampled({0.0, 1.0}, {0.0}), std::invalid_argument);
   EXPECT_THROW(TableMotion::sampled({}, {}), std::invalid_argument);
+}
+
+// The analysis discretises once at table angle 0 and rotates (docs/theory.md §7.1). The identity
+// is exact, so the rotated Φ and Q_d must equal an independent Van Loan discretisation at each
+// angle, for every model, on a tilted table, to rounding.
+TEST(CovarianceAnalysis, RotatedDiscretisationEqualsVanLoanAtEveryTableAngle) {
+  const Parameters p = Parameters::reference();
+  const double deg = nf::units::kRadPerDeg;
+  const Eigen::Matrix3d c_r_n = dcmFromEuler(30.0 * deg, 1.0 * deg, -0.5 * deg);
+  for (ErrorModel model : {ErrorModel::kNav5, ErrorModel::kFull16, ErrorModel::kExact19}) {
+    const DiscreteModel at_zero = discretizeVanLoan(continuousModel(model, p, c_r_n), 0.04);
+    for (double alpha_deg : {0.0, 17.0, 90.0, 181.5, -123.0}) {
+      const double alpha = alpha_deg * deg;
+      const DiscreteModel direct = discretizeVanLoan(continuousModel(model, p, c_r_n * rotZ(alpha)), 0.04);
+      const Eigen::MatrixXd phi = rotatedToTableAngle(at_zero.phi, alpha);
+      const Eigen::MatrixXd q_d = rotatedToTableAngle(at_zero.q_d, alpha);
+      EXPECT_LT((phi - direct.phi).cwiseAbs().maxCoeff(), 1e-12 * direct.phi.cwiseAbs().maxCoeff())
+          << "model with " << stateCount(model) << " states at " << alpha_deg << " deg";
+      EXPECT_LT((q_d - direct.q_d).cwiseAbs().maxCoeff(), 1e-12 * direct.q_d.cwiseAbs().maxCoeff())
+          << "model with " << stateCount(model) << " states at " << alpha_deg << " deg";
+      if (alpha_deg != 0.0 && model != ErrorModel::kNav5) {
+        // Not vacuous: the angle does change the sensor blocks of Φ.
+        EXPECT_GT((direct.phi - at_zero.phi).cwiseAbs().maxCoeff(), 1e-6 * direct.phi.cwiseAbs().maxCoeff());
+      }
+    }
+  }
 }

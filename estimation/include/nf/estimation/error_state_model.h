@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "nf/estimation/parameters.h"
+#include "nf/estimation/rotation.h"
 
 namespace nf::est {
 
@@ -83,5 +84,28 @@ DiscreteModel discretizeVanLoan(const ContinuousModel& model, double dt);
 /// Row vector mapping φ to the heading error of a frame with yaw ψ and pitch θ (§1.4):
 /// δψ = −φ_D − tanθ (φ_N cosψ + φ_E sinψ).
 Eigen::RowVector3d headingErrorRow(double yaw, double pitch);
+
+/// Φ or Q_d discretised at table angle 0 (C_b^n = C_r^n), turned to table angle alpha
+/// (C_b^n = C_r^n R_z(alpha)): Tᵀ m T with T = diag(I₅, R₂, R, R, R[, R]) on the body-vector
+/// states, R = R_z(alpha), R₂ its x-y block. Exact, not an approximation: alpha enters F and G Q Gᵀ
+/// only through C_b^n, and each sensor block's noise is the same on every axis, so F(alpha) =
+/// Tᵀ F(0) T and G Q Gᵀ(alpha) = Tᵀ G Q Gᵀ(0) T (docs/theory.md §7.1). Works for any of the three
+/// models (by m's size) and for fixed-size or dynamic matrices.
+template <typename Mat>
+Mat rotatedToTableAngle(const Mat& m, double alpha) {
+  using namespace state;
+  Mat out = m;
+  if (m.rows() <= kNav) return out;  // the navigation states are in the nav frame already
+  const Eigen::Matrix3d r = rotZ(alpha);
+  const Eigen::Matrix2d r2 = r.topLeftCorner<2, 2>();
+  out.template middleRows<2>(kAccelBias) = (r2.transpose() * out.template middleRows<2>(kAccelBias)).eval();
+  out.template middleCols<2>(kAccelBias) = (out.template middleCols<2>(kAccelBias) * r2).eval();
+  for (int block : {kGyroBias, kGyroRrw, kGyroMarkov, kGyroIntegral}) {
+    if (block + 3 > m.rows()) break;
+    out.template middleRows<3>(block) = (r.transpose() * out.template middleRows<3>(block)).eval();
+    out.template middleCols<3>(block) = (out.template middleCols<3>(block) * r).eval();
+  }
+  return out;
+}
 
 }  // namespace nf::est
