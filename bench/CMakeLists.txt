@@ -19,6 +19,6 @@ nf_add_library(bench
 # without the device drivers. The drivers and simulators are private: a user of the factory (the
 # GUI) does not even get their include paths, so including a driver header there fails to build.
 nf_add_library(bench_devices
-  SOURCES src/device_factory.cpp src/device_session.cpp
+  SOURCES src/device_factory.cpp src/device_session.cpp src/operator_message.cpp
   DEPS nf::bench
   PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)

@@ -263,7 +263,7 @@ void ModbusTurntable::command(Channel& ch, TurntableCommand cmd) {
         throw ModbusError(
             HalErrorKind::kDeviceFault,
             std::string(e.what()) + ": refused while fault '" + toString(fault) + "' is latched (clear it first)",
-            e.function(), e.registerName(), e.address(), e.unitId(), e.exceptionCode());
+            e.function(), e.registerName(), e.address(), e.unitId(), e.exceptionCode(), fault);
       }
     } catch (const ModbusError& inner) {
       if (inner.kind() == HalErrorKind::kDeviceFault) throw;

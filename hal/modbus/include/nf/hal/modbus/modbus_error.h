@@ -6,6 +6,7 @@
 #include <string>
 
 #include "nf/hal/hal_error.h"
+#include "nf/hal/turntable.h"
 
 namespace nf::hal::modbus {
 
@@ -38,13 +39,15 @@ std::string functionName(std::uint8_t function);
 class ModbusError : public HalError {
  public:
   ModbusError(HalErrorKind kind, const std::string& what, std::uint8_t function, std::string register_name,
-              std::uint16_t address, int unit_id, std::uint8_t exception_code = 0)
+              std::uint16_t address, int unit_id, std::uint8_t exception_code = 0,
+              TurntableFault latched_fault = TurntableFault::kNone)
       : HalError(kind, what),
         function_(function),
         register_name_(std::move(register_name)),
         address_(address),
         unit_id_(unit_id),
-        exception_code_(exception_code) {}
+        exception_code_(exception_code),
+        latched_fault_(latched_fault) {}
 
   std::uint8_t function() const { return function_; }
   const std::string& registerName() const { return register_name_; }
@@ -52,6 +55,9 @@ class ModbusError : public HalError {
   int unitId() const { return unit_id_; }
   /// The Modbus exception code when kind() == kDeviceException, else 0.
   std::uint8_t exceptionCode() const { return exception_code_; }
+  /// The fault the table reported when it refused a command (kind() == kDeviceFault), else kNone;
+  /// the operator's message says which fault to clear (nf::bench::explainDeviceError).
+  TurntableFault latchedFault() const { return latched_fault_; }
 
  private:
   std::uint8_t function_;
@@ -59,6 +65,7 @@ class ModbusError : public HalError {
   std::uint16_t address_;
   int unit_id_;
   std::uint8_t exception_code_;
+  TurntableFault latched_fault_;
 };
 
 }  // namespace nf::hal::modbus
