@@ -5,14 +5,33 @@
 #include <stdexcept>
 #include <string>
 
+#include "nf/bench/operator_message.h"
 #include "nf/bench/parameter_file.h"
 #include "nf/estimation/parameters.h"
+#include "nf/hal/hal_error.h"
 
 namespace nf::app {
 
 /// The reference set, or the file's values when a path is given.
 inline est::Parameters loadParamsOrReference(const std::string& path) {
   return path.empty() ? est::Parameters::reference() : bench::loadParameterFile(path);
+}
+
+/// An error that is already one line in operator words: inOperatorWords passes it on unchanged.
+class OperatorError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Runs `f`; a device's HalError leaves as OperatorError, one line: the operator's sentence, then
+/// the driver's text in parentheses (docs/desktop-app.md "Hardware messages").
+template <typename F>
+void inOperatorWords(bench::DeviceRole device, const char* action, F&& f) {
+  try {
+    f();
+  } catch (const hal::HalError& e) {
+    throw OperatorError(bench::explainDeviceError(e, {device, action}).oneLine());
+  }
 }
 
 /// A number for a message, six significant digits ("0.04", "1e+308").

@@ -62,7 +62,16 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
     config.kind = bench::ImuKind::kCandump;
     config.file = where;
   }
-  return bench::openImu(config, "", names, profile);
+  std::unique_ptr<bench::ImuLink> link;
+  inOperatorWords(bench::DeviceRole::kImu, "connect", [&] { link = bench::openImu(config, "", names, profile); });
+  return link;
+}
+
+// No sample within --timeout: the IMU's timeout in operator words, the count of seconds after it.
+[[noreturn]] void throwSilent(const ImuArgs& args, const hal::ImuSource& imu) {
+  const std::string detail = "no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu.identity();
+  throw OperatorError(
+      bench::explainDeviceError(hal::HalErrorKind::kTimeout, detail, {bench::DeviceRole::kImu, "read"}).oneLine());
 }
 
 constexpr const char* kMonitorHeader =
@@ -97,9 +106,7 @@ void monitor(const ImuArgs& args) {
   while (args.count == 0 || n < args.count) {
     const hal::ReadStatus st = imu->read(s, args.timeout_s);
     if (st == hal::ReadStatus::kEndOfStream) break;
-    if (st == hal::ReadStatus::kTimeout) {
-      throw std::runtime_error("no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu->identity());
-    }
+    if (st == hal::ReadStatus::kTimeout) throwSilent(args, *imu);
     ++n;
     last = s;
     printed_last = n % every == 0;
@@ -122,10 +129,7 @@ void record(const ImuArgs& args) {
     while (args.count == 0 || n < args.count) {
       const hal::ReadStatus st = imu->read(s, args.timeout_s);
       if (st == hal::ReadStatus::kEndOfStream) break;
-      if (st == hal::ReadStatus::kTimeout) {
-        throw std::runtime_error("no sample for " + numberText(args.timeout_s) + " s (--timeout) on " +
-                                 imu->identity());
-      }
+      if (st == hal::ReadStatus::kTimeout) throwSilent(args, *imu);
       writer.write(s);
       ++n;
     }
@@ -163,13 +167,13 @@ void addImuCommand(CLI::App& app) {
   mon->add_option("--every", args->every, "print every Nth sample (default: once per second of samples)");
   mon->callback([args] {
     requireRange("--timeout", args->timeout_s, 0.001, 3600.0);
-    monitor(*args);
+    inOperatorWords(bench::DeviceRole::kImu, "read", [&] { monitor(*args); });
   });
   CLI::App* rec = cmd->add_subcommand("record", "write the samples to an IMU file (nfbench-imu-1)");
   rec->add_option("FILE", args->out, "output file")->required();
   rec->callback([args] {
     requireRange("--timeout", args->timeout_s, 0.001, 3600.0);
-    record(*args);
+    inOperatorWords(bench::DeviceRole::kImu, "read", [&] { record(*args); });
   });
 }
 

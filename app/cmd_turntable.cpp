@@ -4,6 +4,7 @@
 // watchdog left as the device has it); `nfbench turntable ... stop` stops it.
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -38,9 +39,18 @@ std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {
   config.url = args.connect;
   config.profile = args.profile;
   config.response_timeout_ms = args.timeout_ms;
-  auto table = bench::openTurntable(config, bench::TurntableUse::kJog);
-  table->connect();
+  std::unique_ptr<hal::Turntable> table;
+  inOperatorWords(bench::DeviceRole::kTurntable, "connect", [&] {
+    table = bench::openTurntable(config, bench::TurntableUse::kJog);
+    table->connect();
+  });
   return table;
+}
+
+// The subcommand's device errors in operator words ("the turntable refused the move: ...").
+template <typename F>
+std::function<void()> command(const char* action, F f) {
+  return [action, f] { inOperatorWords(bench::DeviceRole::kTurntable, action, f); };
 }
 
 void printStatus(const hal::TurntableStatus& s) {
@@ -55,7 +65,7 @@ void waitInPosition(hal::Turntable& table, double timeout_s) {
   while (true) {
     const hal::TurntableStatus s = table.status();
     if (s.has(hal::status_bit::kFault)) {
-      throw std::runtime_error(std::string("turntable fault '") + hal::toString(s.fault) + "' while moving");
+      throw OperatorError(bench::alarmSentence(s) + " (turntable fault '" + hal::toString(s.fault) + "' while moving)");
     }
     if (s.has(hal::status_bit::kInPosition) && !s.has(hal::status_bit::kMoving)) {
       printStatus(s);
@@ -86,14 +96,13 @@ void addTurntableCommand(CLI::App& app) {
   cmd->fallthrough();
   addConnectionOptions(cmd, *args);
 
-  cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")->callback([args] {
-    printStatus(open(*args)->status());
-  });
+  cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
+      ->callback(command("status read", [args] { printStatus(open(*args)->status()); }));
   CLI::App* move = cmd->add_subcommand("move", "move to an absolute angle [deg], the shorter way round");
   move->add_option("DEG", args->value, "target angle [deg], [0, 360)")->required();
   move->add_flag("--wait", args->wait, "wait until in position, then print the status");
   move->add_option("--wait-timeout", args->wait_timeout_s, "seconds to wait with --wait")->capture_default_str();
-  move->callback([args] {
+  move->callback(command("move", [args] {
     if (!(args->value >= 0.0 && args->value < 360.0)) {
       std::ostringstream m;
       m << "DEG = " << args->value << " is outside [0, 360)";
@@ -102,18 +111,19 @@ void addTurntableCommand(CLI::App& app) {
     auto table = open(*args);
     table->moveTo(args->value * units::kRadPerDeg);
     if (args->wait) waitInPosition(*table, args->wait_timeout_s);
-  });
+  }));
   CLI::App* rate = cmd->add_subcommand("rate", "run at a signed rate [deg/s] until stopped");
   rate->add_option("DEG_S", args->value, "rate [deg/s]")->required();
-  rate->callback([args] { open(*args)->runAtRate(args->value * units::kRadPerDeg); });
-  cmd->add_subcommand("stop", "decelerate to rest")->callback([args] { open(*args)->stop(); });
-  cmd->add_subcommand("estop", "emergency stop (latches until clear)")->callback([args] {
+  rate->callback(command("run", [args] { open(*args)->runAtRate(args->value * units::kRadPerDeg); }));
+  cmd->add_subcommand("stop", "decelerate to rest")->callback(command("stop", [args] { open(*args)->stop(); }));
+  cmd->add_subcommand("estop", "emergency stop (latches until clear)")->callback(command("emergency stop", [args] {
     open(*args)->emergencyStop();
-  });
-  cmd->add_subcommand("home", "move to 0 and set the homed flag")->callback([args] { open(*args)->home(); });
-  cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")->callback([args] {
-    open(*args)->clearFault();
-  });
+  }));
+  cmd->add_subcommand("home", "move to 0 and set the homed flag")->callback(command("home", [args] {
+    open(*args)->home();
+  }));
+  cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")
+      ->callback(command("clear fault", [args] { open(*args)->clearFault(); }));
 }
 
 }  // namespace nf::app

@@ -22,13 +22,18 @@ near "$(field position_deg "$tmp/s1.csv")" 5 0.0001 || fail "after move: positio
 [ $(( $(field status "$tmp/s2.csv") & 48 )) -eq 48 ] || fail "estop bits in $(field status "$tmp/s2.csv")"
 "$NFBENCH" turntable --connect "$url" move 1 2>"$tmp/err" && fail "move while e-stopped succeeded"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "refusal is not one line"
-grep -q "refused while fault 'emergency stop' is latched" "$tmp/err" || fail "refusal text: $(cat "$tmp/err")"
+# The operator's sentence first, the driver's text after it in parentheses, on the one line.
+grep -q "^nfbench turntable: error: the turntable refused the move: the emergency stop is latched; clear the fault first (modbus: write single register 'command' (addr 0, unit 1): exception 4 server device failure: refused while fault 'emergency stop' is latched (clear it first))$" "$tmp/err" ||
+  fail "refusal text: $(cat "$tmp/err")"
 stop_sim
 
 "$NFBENCH" turntable --connect "ftp://x" status 2>"$tmp/err" && fail "bad URL accepted"
-grep -q "^nfbench turntable: error: url 'ftp://x': unknown scheme" "$tmp/err" || fail "bad URL: $(cat "$tmp/err")"
+grep -q "^nfbench turntable: error: the turntable settings cannot be used: fix the address or the register-map profile (url 'ftp://x': unknown scheme" "$tmp/err" ||
+  fail "bad URL: $(cat "$tmp/err")"
 "$NFBENCH" turntable --connect tcp://127.0.0.1:1 --timeout-ms 200 status 2>"$tmp/err" && fail "closed port accepted"
-grep -q "connect tcp://127.0.0.1:1 failed" "$tmp/err" || fail "closed port: $(cat "$tmp/err")"
+grep -q "^nfbench turntable: error: cannot reach the turntable controller: check that it is on, the cable and the address (modbus: connect tcp://127.0.0.1:1 failed" "$tmp/err" ||
+  fail "closed port: $(cat "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "closed port: not one line"
 "$NFBENCH" sim-turntable --listen nonsense 2>"$tmp/err" && fail "bad --listen accepted"
 grep -q "expected HOST:PORT" "$tmp/err" || fail "bad --listen: $(cat "$tmp/err")"
 
