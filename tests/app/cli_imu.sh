@@ -58,4 +58,10 @@ if "$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$tmp/none.json" 
 fi
 grep -q -- "--profile: " "$tmp/err" || fail "missing profile message: $(cat "$tmp/err")"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
+# A device error: the operator's sentence, then the driver's text (file and line) in parentheses.
+printf '(0.0) can0 123#0011\n' >"$tmp/bad.log"
+if "$NFBENCH" imu --connect "candump:$tmp/bad.log" monitor >/dev/null 2>"$tmp/err"; then fail "malformed log accepted"; fi
+grep -q "^nfbench imu: error: the IMU's data could not be read: malformed frames or log lines ($tmp/bad.log:1: " \
+  "$tmp/err" || fail "malformed log message: $(cat "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
 finish cli_imu
