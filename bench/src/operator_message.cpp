@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstdlib>
+#include <utility>
 
 #include "nf/hal/modbus/modbus_error.h"
 
@@ -130,6 +131,13 @@ constexpr std::array<TextForm, 12> kTextForms = {{
     {"poll on ", HalErrorKind::kSystem, nullptr},
 }};
 
+OperatorMessage said(std::string sentence, std::string detail) {
+  OperatorMessage m;
+  m.sentence = std::move(sentence);
+  m.detail = std::move(detail);
+  return m;
+}
+
 TurntableFault faultNamed(const std::string& name) {
   for (int f = 0; f <= static_cast<int>(TurntableFault::kLimit); ++f) {
     if (name == hal::toString(static_cast<TurntableFault>(f))) return static_cast<TurntableFault>(f);
@@ -160,7 +168,7 @@ OperatorMessage explainHalText(const std::string& text, DeviceRole device) {
         form.kind == HalErrorKind::kDeviceFault ? faultNamed(quotedAfter(text, "fault '")) : TurntableFault::kNone;
     return explainDeviceError(form.kind, text, where, code, fault);
   }
-  return {genericSentence(device), text};
+  return said(genericSentence(device), text);
 }
 
 std::string count(std::uint64_t n, const char* what) {
@@ -208,6 +216,7 @@ OperatorMessage explainDeviceError(HalErrorKind kind, const std::string& detail,
                    ? turntableSentence(kind, where, modbus_exception_code, latched_fault)
                    : imuSentence(kind, where);
   m.detail = detail;
+  m.kind = kind;
   return m;
 }
 
@@ -218,7 +227,7 @@ OperatorMessage explainDeviceError(const std::exception& error, const DeviceActi
   if (const auto* hal_error = dynamic_cast<const hal::HalError*>(&error)) {
     return explainDeviceError(hal_error->kind(), hal_error->what(), where);
   }
-  return {genericSentence(where.device), error.what()};
+  return said(genericSentence(where.device), error.what());
 }
 
 std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now) {
@@ -249,7 +258,7 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
   for (const Counter& c : kCounters) {
     const std::uint64_t was = before.*(c.field);
     const std::uint64_t is = now.*(c.field);
-    if (is > was) out.push_back({c.sentence, count(is - was, c.unit) + " (" + std::to_string(is) + " in all)"});
+    if (is > was) out.push_back(said(c.sentence, count(is - was, c.unit) + " (" + std::to_string(is) + " in all)"));
   }
   return out;
 }
@@ -260,50 +269,51 @@ OperatorMessage explainRunReason(const std::string& reason) {
   if (startsWith(reason, kNoRecover.c_str())) {
     const auto colon = reason.find(": ", kNoRecover.size());
     const std::string why = colon == std::string::npos ? std::string() : reason.substr(colon + 2);
-    return {"the devices did not recover: " + explainRunReason(why).sentence, reason};
+    return said("the devices did not recover: " + explainRunReason(why).sentence, reason);
   }
-  if (startsWith(reason, "devices: ")) return {explainRunReason(reason.substr(9)).sentence, reason};
+  if (startsWith(reason, "devices: ")) return said(explainRunReason(reason.substr(9)).sentence, reason);
   if (startsWith(reason, "emergency stop: ") || contains(reason, "turntable emergency stop is latched")) {
-    return {
+    return said(
         "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
         "resumes the campaign",
-        reason};
+        reason);
   }
   if (startsWith(reason, "turntable fault: ")) {
     const std::string rest = reason.substr(17);
-    return {"the turntable stopped the trial: " + faultSentence(faultNamed(rest.substr(0, rest.find(" (")))) +
-                "; clear the fault, then the campaign goes on",
-            reason};
+    return said("the turntable stopped the trial: " + faultSentence(faultNamed(rest.substr(0, rest.find(" (")))) +
+                    "; clear the fault, then the campaign goes on",
+                reason);
   }
   if (startsWith(reason, "IMU silent for ")) {
-    return {imuSentence(HalErrorKind::kTimeout, {DeviceRole::kImu, "read"}), reason};
+    return said(imuSentence(HalErrorKind::kTimeout, {DeviceRole::kImu, "read"}), reason);
   }
   if (startsWith(reason, "IMU stream ended") || (contains(reason, "the replayed log") && contains(reason, "ended"))) {
-    return {"the IMU data ended: the replayed log ran out or the bus closed", reason};
+    return said("the IMU data ended: the replayed log ran out or the bus closed", reason);
   }
-  if (startsWith(reason, "IMU: ")) return {explainHalText(reason.substr(5), DeviceRole::kImu).sentence, reason};
+  if (startsWith(reason, "IMU: ")) return said(explainHalText(reason.substr(5), DeviceRole::kImu).sentence, reason);
   if (contains(reason, "samples lost from the IMU stream")) {
-    return {"the IMU lost more samples than the plan allows (gaps in its sample counter): check the CAN cable", reason};
+    return said("the IMU lost more samples than the plan allows (gaps in its sample counter): check the CAN cable",
+                reason);
   }
   if (startsWith(reason, "gate ")) {
     const std::string name = reason.substr(5, reason.find(' ', 5) - 5);
-    return {"the trial failed its check '" + name + "'", reason};
+    return said("the trial failed its check '" + name + "'", reason);
   }
   if (contains(reason, "turntable link lost and re-established")) {
-    return {"the link to the turntable dropped during the trial, so its motion cannot be vouched for", reason};
+    return said("the link to the turntable dropped during the trial, so its motion cannot be vouched for", reason);
   }
   if (startsWith(reason, "turntable did not reach") || contains(reason, "did not end within") ||
       contains(reason, "not in position")) {
-    return {"the turntable did not finish its motion in time", reason};
+    return said("the turntable did not finish its motion in time", reason);
   }
-  if (startsWith(reason, "internal error")) return {"the bench hit an internal error", reason};
+  if (startsWith(reason, "internal error")) return said("the bench hit an internal error", reason);
   if (startsWith(reason, "modbus") || contains(reason, "(addr ")) {
-    return {explainHalText(reason, DeviceRole::kTurntable).sentence, reason};
+    return said(explainHalText(reason, DeviceRole::kTurntable).sentence, reason);
   }
   for (const TextForm& form : kTextForms) {
-    if (contains(reason, form.marker)) return {explainHalText(reason, DeviceRole::kTurntable).sentence, reason};
+    if (contains(reason, form.marker)) return said(explainHalText(reason, DeviceRole::kTurntable).sentence, reason);
   }
-  return {reason, {}};
+  return said(reason, {});
 }
 
 }  // namespace nf::bench

@@ -59,6 +59,7 @@ TEST(OperatorMessage, EveryHalErrorKindHasItsOwnSentenceForBothDevices) {
       for (const char* action : {"", "move", "connect"}) {
         const OperatorMessage m = explainDeviceError(hal::HalError(kind, detail), {device, action});
         expectOperatorWords(m, detail);
+        EXPECT_EQ(m.kind, kind);
         seen.insert(m.sentence);
       }
     }

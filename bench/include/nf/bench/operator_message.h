@@ -5,6 +5,7 @@
 // a sentence an operator acts on, with the driver's own text kept as the detail. The Hardware tab,
 // the Campaign tab's stop message and `nfbench turntable` / `nfbench imu` all use it.
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ struct OperatorMessage {
   std::string sentence;
   /// The original message (the driver's text), empty when the sentence is all there is.
   std::string detail;
+  /// The HAL's kind of the error it translates, when it came from one: a display decides from it
+  /// when the message is stale (a refusal for a latched fault clears with the fault).
+  std::optional<hal::HalErrorKind> kind;
   /// "sentence (detail)", or the sentence alone: the CLI's and the event log's one line.
   std::string oneLine() const;
 };
