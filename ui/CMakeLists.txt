@@ -5,6 +5,8 @@ nf_add_library(ui
   SOURCES
     include/nf/ui/bench_worker.h
     src/bench_worker.cpp
+    include/nf/ui/detail_message.h
+    src/detail_message.cpp
     include/nf/ui/turntable_controller.h
     src/turntable_controller.cpp
     include/nf/ui/imu_monitor.h

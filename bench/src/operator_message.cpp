@@ -100,7 +100,7 @@ std::string imuSentence(HalErrorKind kind, const DeviceAction& where) {
     case HalErrorKind::kDeviceFault:
       return "the IMU reports a fault";
     case HalErrorKind::kSystem:
-      return "the computer could not read the CAN interface: an operating-system call failed (is it up?)";
+      return "the computer could not use the IMU's CAN interface or log file: an operating-system call failed";
   }
   return "the IMU reported an error";
 }

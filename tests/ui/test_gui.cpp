@@ -18,6 +18,7 @@
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QScrollBar>
 #include <QSettings>
@@ -46,6 +47,7 @@
 #include "nf/estimation/units.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
+#include "nf/ui/detail_message.h"
 #include "nf/ui/event_log_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
@@ -54,6 +56,13 @@
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/results_panel.h"
 #include "nf/ui/unit_dialog.h"
+
+// QTest's own QTRY_VERIFY_WITH_TIMEOUT reports a timeout to QTest's result log, which gtest never
+// reads, and returns: a wait that timed out ended its test early, and the test passed. This one
+// fails the gtest test, naming the condition.
+#undef QTRY_VERIFY_WITH_TIMEOUT
+#define QTRY_VERIFY_WITH_TIMEOUT(expr, timeout_ms) \
+  ASSERT_TRUE(QTest::qWaitFor([&]() -> bool { return static_cast<bool>(expr); }, timeout_ms)) << "timed out: " #expr
 
 namespace {
 
@@ -296,9 +305,16 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   hw->imuFileField()->setText(missing);
   hw->imuConnectButton()->click();
   // The open runs on the monitor's thread; its failure comes back as a queued signal.
-  QTRY_VERIFY_WITH_TIMEOUT(hw->imuLiveLabel()->text().startsWith("cannot open: "), 10000);
-  EXPECT_EQ(hw->imuLiveLabel()->text(),
-            "cannot open: cannot open candump log " + missing + ": No such file or directory");
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->imuMessage()->isEmpty(), 10000);
+  // The operator's words, and the driver's (the file and errno) one click away.
+  EXPECT_EQ(hw->imuMessage()->sentence(),
+            "cannot open the IMU: the computer could not use the IMU's CAN interface or log file: an operating-system "
+            "call failed");
+  EXPECT_EQ(hw->imuMessage()->detail(), "cannot open candump log " + missing + ": No such file or directory");
+  EXPECT_FALSE(hw->imuMessage()->detailLabel()->isVisibleTo(hw));
+  hw->imuMessage()->detailsButton()->click();
+  EXPECT_TRUE(hw->imuMessage()->detailLabel()->isVisibleTo(hw));
+  EXPECT_EQ(hw->imuLiveLabel()->text(), "not connected");
   EXPECT_EQ(hw->imuConnectButton()->text(), "Connect IMU");
   EXPECT_TRUE(hw->imuSourceField()->isEnabled());
   EXPECT_FALSE(hw->imuSnapshot().open);
@@ -307,6 +323,7 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   hw->imuConnectButton()->click();
   QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 5, 10000);
   EXPECT_TRUE(hw->imuSnapshot().error.isEmpty()) << hw->imuSnapshot().error.toStdString();
+  EXPECT_TRUE(hw->imuMessage()->isEmpty()) << "the failed open's message is stale once an IMU opens";
   EXPECT_EQ(hw->imuConnectButton()->text(), "Disconnect IMU");
   hw->imuConnectButton()->click();
   EXPECT_FALSE(hw->imuSnapshot().open);

@@ -42,19 +42,32 @@ ProgressInfo toInfo(const bench::RunProgress& p) {
 // Forwards to the real session and publishes the trial's turntable to emergencyStop() for exactly
 // the time the session guarantees it exists (beginTrial .. endTrial): the simulated session makes a
 // fresh world and table per attempt, so a pointer kept longer would dangle.
+//
+// It also keeps what the trial read from its devices (the table's status at each of the trial's
+// polls) for the Hardware tab, so the tab shows the campaign's table without a second Modbus master
+// polling it: all on the worker thread, where the trial and the progress callback run.
 class BenchWorker::GuardedSession final : public bench::DeviceSession {
  public:
   GuardedSession(BenchWorker& owner, std::unique_ptr<bench::DeviceSession> inner)
-      : owner_(owner), inner_(std::move(inner)) {}
+      : owner_(owner), inner_(std::move(inner)), recorder_(*this) {}
   ~GuardedSession() override { owner_.setCurrentTurntable(nullptr); }
 
   void beginTrial(const bench::TrialSpec& spec, int attempt) override {
     owner_.setCurrentTurntable(nullptr);
+    in_trial_ = false;
     inner_->beginTrial(spec, attempt);
     owner_.setCurrentTurntable(&inner_->turntable());
+    in_trial_ = true;
+    devices_.known = true;
+    devices_.has_table_status = false;
+    devices_.table_identity = QString::fromStdString(inner_->turntable().identity());
+    devices_.imu_identity = QString::fromStdString(inner_->imu().identity());
+    devices_.imu_rate_hz = inner_->imu().sampleRate();
   }
   void endTrial() override {
     owner_.setCurrentTurntable(nullptr);
+    devices_.imu_integrity = inner_->imu().integrity();
+    in_trial_ = false;
     inner_->endTrial();
   }
   bool recover(std::string& why) override {
@@ -63,7 +76,7 @@ class BenchWorker::GuardedSession final : public bench::DeviceSession {
     if (ok) owner_.setCurrentTurntable(&inner_->turntable());
     return ok;
   }
-  hal::Turntable& turntable() override { return inner_->turntable(); }
+  hal::Turntable& turntable() override { return recorder_; }
   hal::ImuSource& imu() override { return inner_->imu(); }
   std::optional<double> truthTableHeading() const override { return inner_->truthTableHeading(); }
   std::vector<db::DeviceIdentity> identities() const override { return inner_->identities(); }
@@ -71,9 +84,54 @@ class BenchWorker::GuardedSession final : public bench::DeviceSession {
   std::vector<std::string> exclusiveResources() const override { return inner_->exclusiveResources(); }
   std::optional<std::string> replayedLog() const override { return inner_->replayedLog(); }
 
+  /// Worker thread (the progress callback): the devices as the trial last saw them.
+  CampaignDevices devices() {
+    CampaignDevices d = devices_;
+    d.in_trial = in_trial_;
+    // The counters are the source's own copy (ImuSource::integrity: any thread), not a device request.
+    if (in_trial_) d.imu_integrity = inner_->imu().integrity();
+    return d;
+  }
+  void setRun(bool simulated, double speed) {
+    devices_.simulated = simulated;
+    devices_.speed = speed;
+  }
+
  private:
+  // The trial's turntable: every call goes to the session's, and each status the trial reads is kept.
+  class RecordingTurntable final : public hal::Turntable {
+   public:
+    explicit RecordingTurntable(GuardedSession& s) : s_(s) {}
+    void connect() override { t().connect(); }
+    void disconnect() override { t().disconnect(); }
+    bool isConnected() const override { return s_.inner_->turntable().isConnected(); }
+    void moveTo(double angle_rad) override { t().moveTo(angle_rad); }
+    void runAtRate(double rate_rad_s) override { t().runAtRate(rate_rad_s); }
+    void stop() override { t().stop(); }
+    void emergencyStop() override { t().emergencyStop(); }
+    void clearFault() override { t().clearFault(); }
+    void home() override { t().home(); }
+    void setAccelLimit(double accel_rad_s2) override { t().setAccelLimit(accel_rad_s2); }
+    hal::TurntableStatus status() override {
+      const hal::TurntableStatus st = t().status();
+      s_.devices_.table = st;
+      s_.devices_.has_table_status = true;
+      return st;
+    }
+    void setHeartbeat(bool enabled) override { t().setHeartbeat(enabled); }
+    std::uint64_t linkLosses() const override { return s_.inner_->turntable().linkLosses(); }
+    std::string identity() const override { return s_.inner_->turntable().identity(); }
+
+   private:
+    hal::Turntable& t() { return s_.inner_->turntable(); }
+    GuardedSession& s_;
+  };
+
   BenchWorker& owner_;
   std::unique_ptr<bench::DeviceSession> inner_;
+  RecordingTurntable recorder_;
+  bool in_trial_ = false;
+  CampaignDevices devices_;
 };
 
 BenchWorker::BenchWorker(QObject* parent) : QObject(parent) {
@@ -189,6 +247,7 @@ void BenchWorker::run(const CampaignJob& job) {
     // Real devices run at wall speed (100 Hz): every sample is displayed; so is a paced simulation.
     const bool simulated = bench::runsSimulated(job.plan, job.force_simulated);
     const bool keep_all = !simulated || job.plan.devices.simulation.speed > 0.0;
+    session.setRun(simulated, job.plan.devices.simulation.speed);
     bench::RunOptions options;
     options.resume = job.resume;
     options.plan_dir = job.plan_dir;
@@ -203,7 +262,9 @@ void BenchWorker::run(const CampaignJob& job) {
     bench::RunProgress last;
     options.progress = [&](const bench::RunProgress& p) {
       last = p;
-      emit progress(toInfo(p));
+      ProgressInfo info = toInfo(p);
+      info.devices = session.devices();
+      emit progress(info);
     };
     options.log = [&](const std::string& line) { emit logLine(QString::fromStdString(line)); };
     options.event = [&](const db::EventRecord& e) {

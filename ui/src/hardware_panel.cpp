@@ -8,9 +8,11 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QSpinBox>
 #include <QStackedWidget>
+#include <QStringList>
 #include <QThread>
 #include <QTimer>
 #include <QVBoxLayout>
@@ -18,13 +20,26 @@
 
 #include <exception>
 
+#include "nf/bench/operator_message.h"
+#include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
+#include "nf/ui/detail_message.h"
 
 namespace nf::ui {
 
 namespace {
+using nf::units::kDegPerRad;
 /// How often the IMU snapshot is shown.
 constexpr int kImuRefreshMs = 200;
+/// An IMU link warning stays this long after its counter last grew: long enough to be read, and
+/// then it is stale (the condition cleared).
+constexpr qint64 kImuTroubleHoldMs = 3000;
+
+QString joined(const std::vector<bench::OperatorMessage>& messages, bool details) {
+  QStringList parts;
+  for (const bench::OperatorMessage& m : messages) parts << QString::fromStdString(details ? m.detail : m.sentence);
+  return parts.join("; ");
+}
 }  // namespace
 
 HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(parent) {
@@ -85,7 +100,16 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect_button_ = new QPushButton("Connect");
   connection_label_ = new QLabel("not connected");
   connection_label_->setWordWrap(true);
+  // Connecting runs on the controller's thread and may take seconds (the driver's retries): the
+  // bar says it is under way while the window stays usable.
+  busy_ = new QProgressBar;
+  busy_->setRange(0, 0);
+  busy_->setTextVisible(false);
+  busy_->setMaximumWidth(80);
+  busy_->setMaximumHeight(12);
+  busy_->hide();
   connect_row->addWidget(connect_button_);
+  connect_row->addWidget(busy_);
   connect_row->addWidget(connection_label_, 1);
   table_form->addRow(connect_row);
 
@@ -127,6 +151,8 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_label_ = new QLabel("no IMU data yet");
   imu_label_->setWordWrap(true);
   imu_form->addRow(imu_label_);
+  imu_message_ = new DetailMessage;
+  imu_form->addRow(imu_message_);
   imu_timer_ = new QTimer(this);
   imu_timer_->setInterval(kImuRefreshMs);
   imu_ = new ImuMonitor(this);
@@ -144,8 +170,12 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   update_imu_fields();
 
   // --- live status
-  auto* status_box = new QGroupBox("Turntable status");
-  auto* status_form = new QFormLayout(status_box);
+  status_box_ = new QGroupBox("Turntable status");
+  auto* status_form = new QFormLayout(status_box_);
+  status_source_label_ = new QLabel("this panel's connection");
+  status_source_label_->setWordWrap(true);
+  status_source_label_->setStyleSheet("color: #555555;");
+  status_form->addRow(status_source_label_);
   angle_label_ = new QLabel("-");
   rate_label_ = new QLabel("-");
   flags_label_ = new QLabel("-");
@@ -191,15 +221,17 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
       "white; font-weight: bold; padding: 10px; }"
       "QPushButton:pressed { background: #800000; }");
   jog->addWidget(estop_button_, 3, 0, 1, 3);
+  jog_reason_label_ = new QLabel;
+  jog_reason_label_->setWordWrap(true);
+  jog_reason_label_->setStyleSheet("color: #555555;");
+  jog->addWidget(jog_reason_label_, 4, 0, 1, 3);
 
-  error_label_ = new QLabel;
-  error_label_->setStyleSheet("color: #b00000;");
-  error_label_->setWordWrap(true);
+  message_ = new DetailMessage;
 
   auto* left = new QVBoxLayout;
   left->addWidget(table_box);
-  left->addWidget(status_box);
-  left->addWidget(error_label_);
+  left->addWidget(status_box_);
+  left->addWidget(message_);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
   right->addWidget(jog_box);
@@ -212,28 +244,44 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   updateJogButtons();
 
   connect(connect_button_, &QPushButton::clicked, this, &HardwarePanel::onConnectClicked);
-  connect(move_button_, &QPushButton::clicked, this, [this] {
+  // A refused command's message stays until the operator's next command.
+  auto commanded = [this] {
+    if (message_clears_ == DeviceMessage::Clears::kOnOperatorAction) message_->clear();
+  };
+  connect(move_button_, &QPushButton::clicked, this, [this, commanded] {
+    commanded();
     const double a = angle_field_->value();
     QMetaObject::invokeMethod(
         controller_, [c = controller_, a] { c->moveTo(a); }, Qt::QueuedConnection);
   });
-  connect(run_button_, &QPushButton::clicked, this, [this] {
+  connect(run_button_, &QPushButton::clicked, this, [this, commanded] {
+    commanded();
     const double r = rate_field_->value();
     QMetaObject::invokeMethod(
         controller_, [c = controller_, r] { c->runAtRate(r); }, Qt::QueuedConnection);
   });
-  connect(stop_button_, &QPushButton::clicked, this,
-          [this] { QMetaObject::invokeMethod(controller_, &TurntableController::stop, Qt::QueuedConnection); });
-  connect(clear_button_, &QPushButton::clicked, this,
-          [this] { QMetaObject::invokeMethod(controller_, &TurntableController::clearFault, Qt::QueuedConnection); });
+  connect(stop_button_, &QPushButton::clicked, this, [this, commanded] {
+    commanded();
+    QMetaObject::invokeMethod(controller_, &TurntableController::stop, Qt::QueuedConnection);
+  });
+  connect(clear_button_, &QPushButton::clicked, this, [this, commanded] {
+    commanded();
+    QMetaObject::invokeMethod(controller_, &TurntableController::clearFault, Qt::QueuedConnection);
+  });
   connect(estop_button_, &QPushButton::clicked, this, &HardwarePanel::emergencyStop);
   connect(controller_, &TurntableController::connectionChanged, this, &HardwarePanel::onConnectionChanged);
   connect(controller_, &TurntableController::status, this, &HardwarePanel::onStatus);
-  connect(controller_, &TurntableController::error, this, [this](const QString& m) {
-    error_label_->setText(m);
-    alarm_message_ = false;
-    emit eventLogged("error", "turntable: " + m);
-  });
+  connect(controller_, &TurntableController::error, this, &HardwarePanel::showMessage);
+}
+
+void HardwarePanel::showMessage(const DeviceMessage& m) {
+  message_->setMessage(m.sentence, m.detail);
+  message_clears_ = m.clears;
+  emit eventLogged("error", "turntable: " + m.sentence + (m.detail.isEmpty() ? QString() : " (" + m.detail + ")"));
+}
+
+QLabel* HardwarePanel::errorLabel() const {
+  return message_->sentenceLabel();
 }
 
 void HardwarePanel::onImuConnectClicked() {
@@ -250,16 +298,20 @@ void HardwarePanel::onImuConnectClicked() {
   // Opened on the monitor's thread (a serial port or a TCP adapter may take a
   // while); a failure comes back as openFailed.
   imu_->open(e);
+  imu_message_->clear();
+  imu_previous_ = hal::ImuIntegrity{};
   imu_live_label_->setText("connecting...");
   imu_connect_button_->setText("Disconnect IMU");
   imu_kind_->setEnabled(false);
   imu_timer_->start();
 }
 
-void HardwarePanel::onImuOpenFailed(int session, const QString& message) {
+void HardwarePanel::onImuOpenFailed(int session, const QString& sentence, const QString& detail) {
   if (session != imu_->session()) return;  // an earlier open, already closed and replaced
   imu_->close();
-  showImuIdle(QString("cannot open: %1").arg(message));
+  showImuIdle("not connected");
+  imu_message_->setMessage("cannot open the IMU: " + sentence, detail);
+  emit eventLogged("error", "IMU: cannot open: " + sentence + (detail.isEmpty() ? QString() : " (" + detail + ")"));
 }
 
 void HardwarePanel::showImuIdle(const QString& text) {
@@ -272,6 +324,14 @@ void HardwarePanel::showImuIdle(const QString& text) {
 void HardwarePanel::refreshImu() {
   const ImuSnapshot s = imu_->snapshot();
   if (!s.open) return;  // still opening
+  // While a campaign runs the box shows the campaign's IMU; this monitor goes on reading.
+  if (campaign_running_) return;
+  if (!s.error.isEmpty()) {
+    if (imu_message_->sentence() != s.error) imu_message_->setMessage(s.error, s.error_detail);
+  } else {
+    showImuTrouble(imu_previous_, s.integrity);
+  }
+  imu_previous_ = s.integrity;
   QString live = s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
                                   .arg(s.t_s, 0, 'f', 2)
                                   .arg(s.gyro_deg_s[0], 0, 'f', 4)
@@ -281,7 +341,6 @@ void HardwarePanel::refreshImu() {
                                   .arg(s.acc_m_s2[1], 0, 'f', 3)
                                   .arg(s.acc_m_s2[2], 0, 'f', 3);
   if (s.ended) live += " (end of stream)";
-  if (!s.error.isEmpty()) live += " — error: " + s.error;
   imu_live_label_->setText(live);
   showImuIntegrity(s.integrity, "this panel's IMU");
 }
@@ -313,14 +372,16 @@ TurntableEndpoint HardwarePanel::endpoint() const {
 }
 
 void HardwarePanel::onConnectClicked() {
-  error_label_->clear();
+  message_->clear();
   connect_button_->setEnabled(false);
+  busy_->show();
   if (connected_) {
     connection_label_->setText("disconnecting (stopping the table first)...");
     QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::QueuedConnection);
   } else {
-    connection_label_->setText("connecting...");
     const TurntableEndpoint e = endpoint();
+    connection_label_->setText(e.kind == TurntableEndpoint::Kind::kSimulated ? QString("connecting...")
+                                                                             : "connecting to " + e.url() + "...");
     QMetaObject::invokeMethod(
         controller_, [c = controller_, e] { c->connectTable(e); }, Qt::QueuedConnection);
   }
@@ -329,8 +390,10 @@ void HardwarePanel::onConnectClicked() {
 void HardwarePanel::onConnectionChanged(bool connected, const QString& identity) {
   connected_ = connected;
   connect_button_->setEnabled(true);
+  busy_->hide();
   connect_button_->setText(connected ? "Disconnect" : "Connect");
   connection_label_->setText(connected ? identity : QStringLiteral("not connected"));
+  identity_ = connected ? identity : QString();
   if (!connected) alarm_ = false;
   updateJogButtons();
   emit eventLogged(connected ? "connect" : "disconnect",
@@ -338,26 +401,51 @@ void HardwarePanel::onConnectionChanged(bool connected, const QString& identity)
   table_kind_->setEnabled(!connected);
   table_pages_->setEnabled(!connected);
   profile_->setEnabled(!connected);
-  if (!connected) {
+  if (!connected && !campaign_running_) {
     for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
   }
+  if (!campaign_running_) showOwnSource();
+}
+
+void HardwarePanel::showOwnSource() {
+  status_box_->setTitle("Turntable status");
+  status_source_label_->setText(connected_ ? "this panel's connection" : "this panel's connection: not connected");
+}
+
+void HardwarePanel::showStatus(const hal::TurntableStatus& s) {
+  angle_label_->setText(QString("%1 deg").arg(s.position * kDegPerRad, 0, 'f', 3));
+  rate_label_->setText(QString("%1 deg/s").arg(s.rate * kDegPerRad, 0, 'f', 3));
+  flags_label_->setText(flagNames(s.flags));
+  const bool alarm = s.has(hal::status_bit::kEstop) || s.has(hal::status_bit::kFault);
+  flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;" : "");
+  fault_label_->setText(QString::fromLatin1(hal::toString(s.fault)));
 }
 
 void HardwarePanel::onStatus(const TableStatusInfo& info) {
   last_status_ = info;
-  angle_label_->setText(QString("%1 deg").arg(info.angle_deg, 0, 'f', 3));
-  rate_label_->setText(QString("%1 deg/s").arg(info.rate_deg_s, 0, 'f', 3));
-  flags_label_->setText(info.flag_names);
   const bool alarm = (info.flags & (hal::status_bit::kEstop | hal::status_bit::kFault)) != 0;
-  flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;" : "");
-  fault_label_->setText(info.fault);
+  if (!campaign_running_) {
+    angle_label_->setText(QString("%1 deg").arg(info.angle_deg, 0, 'f', 3));
+    rate_label_->setText(QString("%1 deg/s").arg(info.rate_deg_s, 0, 'f', 3));
+    flags_label_->setText(info.flag_names);
+    flags_label_->setStyleSheet(alarm ? "color: #c00000; font-weight: bold;" : "");
+    fault_label_->setText(info.fault);
+  }
+  // A message is stale once its condition is gone: the link's trouble when a poll answers, a
+  // refusal for a latched fault when the table reports it cleared.
+  if (!message_->isEmpty() && (message_clears_ == DeviceMessage::Clears::kWhenPollSucceeds ||
+                               (!alarm && message_clears_ == DeviceMessage::Clears::kWhenAlarmClears))) {
+    message_->clear();
+  }
   if (alarm != alarm_) {
-    if (alarm)
-      emit eventLogged("fault", "turntable: " + info.flag_names + (info.fault.isEmpty() ? "" : ", " + info.fault));
-    if (!alarm && alarm_message_) {
-      // The e-stop message is stale once the table reports the alarm cleared.
-      error_label_->clear();
-      alarm_message_ = false;
+    if (alarm) {
+      emit eventLogged("fault", "turntable: " + info.alarm + " (" + info.flag_names +
+                                    (info.fault.isEmpty() ? "" : ", " + info.fault) + ")");
+      // The table's own alarm, unless a message already says more (the e-stop just sent, a refusal).
+      if (message_->isEmpty()) {
+        message_->setMessage(info.alarm);
+        message_clears_ = DeviceMessage::Clears::kWhenAlarmClears;
+      }
     }
     alarm_ = alarm;
     updateJogButtons();
@@ -365,8 +453,60 @@ void HardwarePanel::onStatus(const TableStatusInfo& info) {
   emit statusUpdated(info);
 }
 
+void HardwarePanel::showCampaignDevices(const ProgressInfo& info) {
+  if (!campaign_running_ || !info.devices.known) return;
+  const CampaignDevices& d = info.devices;
+  QString source = "the campaign's turntable (read-only): " + d.table_identity;
+  if (d.simulated) {
+    source +=
+        d.speed > 0.0 ? QString(", simulated at %1× wall time").arg(d.speed) : QString(", simulated at speed max");
+  }
+  if (!d.in_trial) source += " — between trials, as the last trial left it";
+  status_source_label_->setText(source);
+  if (d.has_table_status) showStatus(d.table);
+  imu_live_label_->setText(QString("the campaign's IMU: %1 at %2 Hz").arg(d.imu_identity).arg(d.imu_rate_hz));
+  showImuIntegrity(d.imu_integrity, QString("campaign trial %1").arg(info.index + 1));
+  if (info.index != campaign_trial_) {
+    // A new trial opens its own stream (its counters start at 0).
+    campaign_trial_ = info.index;
+    imu_previous_ = hal::ImuIntegrity{};
+  }
+  showImuTrouble(imu_previous_, d.imu_integrity);
+  imu_previous_ = d.imu_integrity;
+}
+
+void HardwarePanel::showImuTrouble(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now) {
+  const std::vector<bench::OperatorMessage> trouble = bench::explainImuIntegrity(before, now);
+  if (!trouble.empty()) {
+    imu_message_->setMessage(joined(trouble, false), joined(trouble, true));
+    imu_trouble_clock_.start();
+  } else if (!imu_message_->isEmpty() && imu_trouble_clock_.isValid() &&
+             imu_trouble_clock_.elapsed() > kImuTroubleHoldMs) {
+    imu_message_->clear();
+    imu_trouble_clock_.invalidate();
+  }
+}
+
 void HardwarePanel::setCampaignRunning(bool running) {
+  if (running == campaign_running_) return;
   campaign_running_ = running;
+  campaign_trial_ = -1;
+  imu_previous_ = hal::ImuIntegrity{};
+  if (running) {
+    status_box_->setTitle("Turntable status: the campaign's");
+    status_source_label_->setText("the campaign's turntable (read-only): waiting for its first trial");
+    for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
+    imu_live_label_->setText("the campaign's IMU: waiting for its first trial");
+  } else {
+    // Back to the panel's own connection (the campaign's devices are closed now).
+    showOwnSource();
+    if (connected_) {
+      onStatus(last_status_);
+    } else {
+      for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
+    }
+    imu_live_label_->setText(imu_->isActive() ? QString("reading this panel's IMU...") : QString("not connected"));
+  }
   updateJogButtons();
 }
 
@@ -381,6 +521,11 @@ void HardwarePanel::updateJogButtons() {
                       : alarm_            ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
                                           : QString();
   for (QPushButton* b : {move_button_, run_button_}) b->setToolTip(why);
+  jog_reason_label_->setText(why.isEmpty() ? QString()
+                             : campaign_running_ && connected_
+                                 ? "Jog is off: " + why + " (Stop and the e-stop still act)."
+                                 : "Jog is off: " + why + ".");
+  jog_reason_label_->setVisible(!why.isEmpty());
 }
 
 QString HardwarePanel::statusText() const {
@@ -394,8 +539,8 @@ void HardwarePanel::emergencyStop() {
   // with a blocked call.
   TurntableController* c = controller_;
   QtConcurrent::run([c] { c->emergencyStop(); });
-  error_label_->setText("EMERGENCY STOP sent; clear the fault to move again");
-  alarm_message_ = true;
+  message_->setMessage("EMERGENCY STOP sent: clear the fault to move again");
+  message_clears_ = DeviceMessage::Clears::kWhenAlarmClears;
 }
 
 void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {

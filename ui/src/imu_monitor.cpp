@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "nf/bench/device_factory.h"
+#include "nf/bench/operator_message.h"
 #include "nf/estimation/units.h"
 
 namespace nf::ui {
@@ -79,12 +80,15 @@ void ImuMonitor::readLoop(ImuEndpoint e, int session) {
       imu = link.get();
     }
   } catch (const std::exception& ex) {
-    const QString message = QString::fromStdString(ex.what());
+    const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "connect"});
+    const QString sentence = QString::fromStdString(m.sentence);
+    const QString detail = QString::fromStdString(m.detail);
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      snapshot_.error = message;
+      snapshot_.error = sentence;
+      snapshot_.error_detail = detail;
     }
-    emit openFailed(session, message);
+    emit openFailed(session, sentence, detail);
     return;
   }
   {
@@ -114,8 +118,10 @@ void ImuMonitor::readLoop(ImuEndpoint e, int session) {
         }
       }
     } catch (const std::exception& ex) {
+      const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "read"});
       std::lock_guard<std::mutex> lock(mutex_);
-      snapshot_.error = QString::fromStdString(ex.what());
+      snapshot_.error = QString::fromStdString(m.sentence);
+      snapshot_.error_detail = QString::fromStdString(m.detail);
       break;
     }
   }

@@ -152,6 +152,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   connect(worker_, &BenchWorker::started, campaign_, [this](qint64) { campaign_->onStarted(); });
   connect(worker_, &BenchWorker::progress, campaign_, &CampaignPanel::onProgress);
+  connect(worker_, &BenchWorker::progress, hardware_, &HardwarePanel::showCampaignDevices);
   connect(worker_, &BenchWorker::trialDone, campaign_, &CampaignPanel::onTrialDone);
   connect(worker_, &BenchWorker::trialDone, hardware_, [this](const TrialDoneInfo& info) {
     hardware_->showImuIntegrity(info.integrity, QString("campaign trial %1").arg(info.index + 1));

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "nf/bench/device_factory.h"
+#include "nf/bench/operator_message.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/ignored_errors.h"
@@ -24,9 +25,23 @@ constexpr int kPollPeriodMs = 200;
 constexpr double kSimulatedSpeed = 1.0;
 constexpr std::uint64_t kSimulatedSeed = 1;
 
+DeviceMessage toMessage(const std::exception& e, const std::string& action) {
+  const bench::OperatorMessage m = bench::explainDeviceError(e, {bench::DeviceRole::kTurntable, action});
+  DeviceMessage out;
+  out.sentence = QString::fromStdString(m.sentence);
+  out.detail = QString::fromStdString(m.detail);
+  if (m.kind == hal::HalErrorKind::kDeviceFault) {
+    out.clears = DeviceMessage::Clears::kWhenAlarmClears;
+  } else if (action == "status read") {
+    out.clears = DeviceMessage::Clears::kWhenPollSucceeds;
+  }
+  return out;
+}
+
 int registerTypes() {
   qRegisterMetaType<TurntableEndpoint>("nf::ui::TurntableEndpoint");
   qRegisterMetaType<TableStatusInfo>("nf::ui::TableStatusInfo");
+  qRegisterMetaType<DeviceMessage>("nf::ui::DeviceMessage");
   return 0;
 }
 }  // namespace
@@ -78,7 +93,7 @@ bool TurntableController::emergencyStop() {
   try {
     table->emergencyStop();
   } catch (const std::exception& e) {
-    emit error(QString("emergency stop: %1").arg(e.what()));
+    emit error(toMessage(e, "emergency stop"));
   }
   return true;
 }
@@ -141,7 +156,7 @@ void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
   } catch (const std::exception& e) {
     teardown();
     emit connectionChanged(false, QString());
-    emit error(QString("connect: %1").arg(e.what()));
+    emit error(toMessage(e, "connect"));
   }
 }
 
@@ -158,13 +173,15 @@ void TurntableController::command(const char* what, F&& f) {
     table = table_;
   }
   if (!table) {
-    emit error(QString("%1: not connected").arg(what));
+    DeviceMessage m;
+    m.sentence = QString("the turntable is not connected: connect it before the %1").arg(what);
+    emit error(m);
     return;
   }
   try {
     f(*table);
   } catch (const std::exception& e) {
-    emit error(QString("%1: %2").arg(what, e.what()));
+    emit error(toMessage(e, what));
   }
 }
 
@@ -187,7 +204,7 @@ void TurntableController::clearFault() {
 }
 
 void TurntableController::poll() {
-  command("status", [&](hal::Turntable& t) {
+  command("status read", [&](hal::Turntable& t) {
     const hal::TurntableStatus s = t.status();
     TableStatusInfo info;
     info.angle_deg = s.position * kDegPerRad;
@@ -195,6 +212,7 @@ void TurntableController::poll() {
     info.flags = s.flags;
     info.fault = QString::fromLatin1(hal::toString(s.fault));
     info.flag_names = flagNames(s.flags);
+    info.alarm = QString::fromStdString(bench::alarmSentence(s));
     emit status(info);
   });
 }

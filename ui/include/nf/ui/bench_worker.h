@@ -31,6 +31,22 @@ struct CampaignJob {
   bool resume = false;
 };
 
+/// The campaign's devices as its running trial last saw them, for the Hardware tab: what the trial
+/// itself read (the table's status at its polls, the IMU's counters), never a request of its own
+/// to a device the campaign drives (docs/desktop-app.md "The campaign's devices").
+struct CampaignDevices {
+  bool known = false;     ///< a trial has had its devices at least once
+  bool in_trial = false;  ///< false between trials (paused, suspended): the last trial's values
+  bool simulated = false;
+  double speed = 0.0;  ///< the simulated world's speed (0: max); real devices run at wall time
+  QString table_identity;
+  bool has_table_status = false;
+  hal::TurntableStatus table;
+  QString imu_identity;
+  double imu_rate_hz = 0.0;
+  hal::ImuIntegrity imu_integrity;  ///< the trial's IMU stream since it was opened
+};
+
 /// RunProgress in Qt-friendly form (queued signals copy it).
 struct ProgressInfo {
   int position = 0;
@@ -43,6 +59,7 @@ struct ProgressInfo {
   QString phase;
   double trial_fraction = 0.0;
   double eta_s = -1.0;
+  CampaignDevices devices;
 };
 
 /// One finished (or failed/aborted) trial attempt as the queue shows it.

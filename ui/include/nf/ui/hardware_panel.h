@@ -4,18 +4,22 @@
 // status, jog controls and the emergency stop. The devices are the TurntableController's (on its
 // own QThread) and the ImuMonitor's (on its reader thread); the panel only posts to them and shows
 // what they report.
+#include <QElapsedTimer>
 #include <QObject>
 #include <QString>
 #include <QWidget>
 
 #include "nf/hal/imu_source.h"
+#include "nf/ui/bench_worker.h"
 #include "nf/ui/imu_monitor.h"
 #include "nf/ui/turntable_controller.h"
 
 class QComboBox;
+class QGroupBox;
 class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
+class QProgressBar;
 class QPushButton;
 class QSpinBox;
 class QStackedWidget;
@@ -23,6 +27,8 @@ class QThread;
 class QTimer;
 
 namespace nf::ui {
+
+class DetailMessage;
 
 class HardwarePanel : public QWidget {
   Q_OBJECT
@@ -41,6 +47,9 @@ class HardwarePanel : public QWidget {
   /// While a campaign runs it owns the table: the jog controls are disabled (the e-stop and Stop
   /// stay), so the operator cannot move a table a trial is using.
   void setCampaignRunning(bool running);
+  /// During a campaign the status and IMU boxes show the campaign's devices from its progress (what
+  /// its trial read; the panel asks them nothing); after it, the panel's own connection again.
+  void showCampaignDevices(const nf::ui::ProgressInfo& info);
   const TableStatusInfo& lastStatus() const { return last_status_; }
   QString statusText() const;
 
@@ -51,7 +60,15 @@ class HardwarePanel : public QWidget {
   QPushButton* moveButton() const { return move_button_; }
   QPushButton* stopButton() const { return stop_button_; }
   QPushButton* clearFaultButton() const { return clear_button_; }
-  QLabel* errorLabel() const { return error_label_; }
+  /// The turntable message's sentence (empty when there is none); errorMessage() has its detail.
+  QLabel* errorLabel() const;
+  DetailMessage* errorMessage() const { return message_; }
+  DetailMessage* imuMessage() const { return imu_message_; }
+  QProgressBar* connectBusy() const { return busy_; }
+  QLabel* statusSourceLabel() const { return status_source_label_; }
+  QLabel* jogReasonLabel() const { return jog_reason_label_; }
+  QLabel* angleLabel() const { return angle_label_; }
+  QLabel* imuIntegrityLabel() const { return imu_label_; }
   QDoubleSpinBox* rateField() const { return rate_field_; }
   QPushButton* imuConnectButton() const { return imu_connect_button_; }
   QComboBox* imuSourceField() const { return imu_kind_; }
@@ -71,7 +88,13 @@ class HardwarePanel : public QWidget {
   void onConnectionChanged(bool connected, const QString& identity);
   void onStatus(const TableStatusInfo& info);
   void onImuConnectClicked();
-  void onImuOpenFailed(int session, const QString& message);
+  void onImuOpenFailed(int session, const QString& sentence, const QString& detail);
+  void showMessage(const DeviceMessage& message);
+  void showOwnSource();
+  void showStatus(const hal::TurntableStatus& status);
+  /// The IMU link's trouble between two snapshots in the IMU box; a warning clears once its counter
+  /// has not grown for a while.
+  void showImuTrouble(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now);
   void showImuIdle(const QString& text);
   void refreshImu();
   /// Jog and clear-fault enabled only when they can act: connected, no campaign owning the table,
@@ -83,8 +106,12 @@ class HardwarePanel : public QWidget {
   bool connected_ = false;
   TableStatusInfo last_status_;
   bool campaign_running_ = false;
-  bool alarm_ = false;          // the last status had the e-stop or fault bit
-  bool alarm_message_ = false;  // error_label_ shows an alarm message that clears with the alarm
+  bool alarm_ = false;  // the last status had the e-stop or fault bit
+  DeviceMessage::Clears message_clears_ = DeviceMessage::Clears::kOnOperatorAction;  // of message_
+  QString identity_;
+  int campaign_trial_ = -1;
+  hal::ImuIntegrity imu_previous_;   // the counters at the last refresh (this monitor's or the campaign's)
+  QElapsedTimer imu_trouble_clock_;  // since an IMU counter last grew
 
   QComboBox* table_kind_ = nullptr;
   QStackedWidget* table_pages_ = nullptr;
@@ -110,7 +137,12 @@ class HardwarePanel : public QWidget {
   QPushButton* imu_connect_button_ = nullptr;
   QTimer* imu_timer_ = nullptr;
   ImuMonitor* imu_ = nullptr;
-  QLabel* error_label_ = nullptr;
+  DetailMessage* message_ = nullptr;
+  DetailMessage* imu_message_ = nullptr;
+  QProgressBar* busy_ = nullptr;
+  QGroupBox* status_box_ = nullptr;
+  QLabel* status_source_label_ = nullptr;
+  QLabel* jog_reason_label_ = nullptr;
   QDoubleSpinBox* angle_field_ = nullptr;
   QDoubleSpinBox* rate_field_ = nullptr;
   QPushButton* move_button_ = nullptr;

@@ -34,8 +34,9 @@ struct ImuEndpoint {
 /// What the IMU monitor saw so far (copied under its lock by the GUI's timer).
 struct ImuSnapshot {
   bool open = false;
-  bool ended = false;  ///< end of stream (a replayed log is done)
-  QString error;       ///< last transport error, one line
+  bool ended = false;    ///< end of stream (a replayed log is done)
+  QString error;         ///< last transport error in operator words, one line
+  QString error_detail;  ///< the driver's text of it
   QString identity;
   hal::ImuIntegrity integrity;
   double t_s = 0.0;
@@ -52,7 +53,7 @@ class ImuMonitor : public QObject {
   explicit ImuMonitor(QObject* parent = nullptr);
   ~ImuMonitor() override;
   /// Starts the reader thread, which opens the transport and reads; returns at once. The outcome
-  /// comes as opened() or openFailed() (one line), with the number open() returned.
+  /// comes as opened() or openFailed(), with the number open() returned.
   int open(const ImuEndpoint& endpoint);
   /// The number of the latest open(): a queued outcome of an earlier one is stale.
   int session() const { return session_; }
@@ -65,7 +66,8 @@ class ImuMonitor : public QObject {
 
  signals:
   void opened(int session, const QString& identity);
-  void openFailed(int session, const QString& message);
+  /// `sentence` in operator words, `detail` the driver's text.
+  void openFailed(int session, const QString& sentence, const QString& detail);
 
  private:
   void readLoop(ImuEndpoint endpoint, int session);

@@ -36,6 +36,20 @@ struct TableStatusInfo {
   quint16 flags = 0;
   QString fault;
   QString flag_names;  ///< "ready moving estop"
+  QString alarm;       ///< the latched e-stop or fault in operator words, empty when none
+};
+
+/// A device error for the panel: the operator's sentence, the driver's text, and what makes it
+/// stale (docs/desktop-app.md "Hardware messages").
+struct DeviceMessage {
+  enum class Clears {
+    kOnOperatorAction,  ///< a refused command: stays until the operator connects or commands again
+    kWhenPollSucceeds,  ///< the link's trouble: gone once a status poll answers again
+    kWhenAlarmClears,   ///< a refusal for a latched fault or e-stop: gone once the table reports it cleared
+  };
+  QString sentence;
+  QString detail;
+  Clears clears = Clears::kOnOperatorAction;
 };
 
 /// Owns the turntable (in simulation, the whole rig behind it) on its own QThread: every device
@@ -62,7 +76,7 @@ class TurntableController : public QObject {
  signals:
   void connectionChanged(bool connected, const QString& identity);
   void status(const nf::ui::TableStatusInfo& info);
-  void error(const QString& message);
+  void error(const nf::ui::DeviceMessage& message);
 
  private:
   template <typename F>
@@ -83,3 +97,4 @@ QString flagNames(quint16 flags);
 
 Q_DECLARE_METATYPE(nf::ui::TurntableEndpoint)
 Q_DECLARE_METATYPE(nf::ui::TableStatusInfo)
+Q_DECLARE_METATYPE(nf::ui::DeviceMessage)
