@@ -26,6 +26,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "nf/bench/device_factory.h"
+#include "nf/bench/operator_message.h"
+#include "nf/ui/detail_message.h"
+
 namespace nf::ui {
 
 namespace {
@@ -222,6 +226,15 @@ void CampaignPanel::buildEditor() {
 
   validation_label_ = new QLabel;
   validation_label_->setWordWrap(true);
+  // The devices the run will use, before Start: a plan's devices are not in the editor, and --sim
+  // replaces them.
+  devices_label_ = new QLabel;
+  devices_label_->setWordWrap(true);
+  devices_label_->setTextFormat(Qt::PlainText);
+  devices_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  devices_label_->setToolTip(
+      "The devices the run will use: the plan's campaign.devices (docs/campaign-plan.md); --sim runs the simulated "
+      "pair. Speed max: as fast as the computer computes the simulation.");
 
   load_button_ = new QPushButton("Load plan...");
   save_button_ = new QPushButton("Save plan...");
@@ -251,6 +264,7 @@ void CampaignPanel::buildEditor() {
   banner_label_ = new QLabel;
   banner_label_->setWordWrap(true);
   banner_label_->hide();
+  stop_message_ = new DetailMessage;
   log_label_ = new QLabel;
   log_label_->setWordWrap(true);
   log_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
@@ -291,10 +305,15 @@ void CampaignPanel::buildEditor() {
   left->addStretch(1);
   auto* right = new QVBoxLayout;
   right->addLayout(buttons);
-  right->addWidget(validation_label_);  // next to Start, outside the scrolling editor
+  // Next to Start, outside the scrolling editor; side by side, so the queue keeps its rows at 800 px.
+  auto* plan_state = new QHBoxLayout;
+  plan_state->addWidget(validation_label_, 1);
+  plan_state->addWidget(devices_label_, 2);
+  right->addLayout(plan_state);
   right->addWidget(limits_box);
   right->addWidget(progress_);
   right->addWidget(progress_label_);
+  right->addWidget(stop_message_);
   right->addWidget(banner_label_);
   right->addWidget(queue_view_, 1);
   right->addWidget(log_label_);
@@ -506,7 +525,54 @@ void CampaignPanel::validate() {
     validation_label_->setText(QString("<span style='color:#006000'>Plan valid: %1 trials.</span>").arg(n));
     if (!running_) queue_->setPlan(*plan_);
   }
+  showDevices();
   updateButtons();
+}
+
+void CampaignPanel::setForceSimulated(bool force) {
+  force_simulated_ = force;
+  showDevices();
+}
+
+QString CampaignPanel::devicesText() const {
+  if (!plan_) return {};
+  const bench::DevicesConfig& d = plan_->devices;
+  const QString speed = d.simulation.speed > 0.0 ? QString("%1× wall time").arg(d.simulation.speed) : QString("max");
+  if (bench::runsSimulated(*plan_, force_simulated_)) {
+    const bool replaced = force_simulated_ && (d.turntable.kind != bench::TurntableKind::kSimulated ||
+                                               d.imu.kind != bench::ImuKind::kSimulated);
+    return QString("Devices: simulated table and IMU%1, speed %2, seed %3, %4 Hz")
+        .arg(replaced ? " (--sim, not the plan's)" : "")
+        .arg(speed)
+        .arg(d.simulation.seed)
+        .arg(d.imu.sample_rate_hz);
+  }
+  QString table = d.turntable.kind == bench::TurntableKind::kSimulated
+                      ? QString("simulated turntable")
+                      : "turntable Modbus " + QString::fromStdString(d.turntable.url);
+  if (!d.turntable.profile.empty()) table += ", profile " + QString::fromStdString(d.turntable.profile);
+  QString imu;
+  switch (d.imu.kind) {
+    case bench::ImuKind::kSimulated:
+      imu = "simulated IMU";
+      break;
+    case bench::ImuKind::kSocketCan:
+      imu = "IMU on SocketCAN " + QString::fromStdString(d.imu.interface);
+      break;
+    case bench::ImuKind::kSlcan:
+      imu = QString("IMU on SLCAN %1 at %2 bit/s").arg(QString::fromStdString(d.imu.port)).arg(d.imu.bitrate);
+      break;
+    case bench::ImuKind::kCandump:
+      imu = "IMU replayed from " + QString::fromStdString(d.imu.file);
+      break;
+  }
+  if (!d.imu.profile.empty()) imu += ", profile " + QString::fromStdString(d.imu.profile);
+  return QString("Devices: real, wall time: %1; %2 at %3 Hz").arg(table, imu).arg(d.imu.sample_rate_hz);
+}
+
+void CampaignPanel::showDevices() {
+  devices_label_->setText(devicesText());
+  devices_label_->setVisible(plan_.has_value());
 }
 
 QString CampaignPanel::validationMessage() const {
@@ -546,6 +612,7 @@ void CampaignPanel::onStarted(bool resume) {
   }
   progress_->setValue(0);
   progress_label_->setText(resume ? "resuming..." : "starting...");
+  stop_message_->clear();
   banner_label_->hide();
   log_label_->clear();
   updateButtons();
@@ -608,8 +675,15 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
   held_ = false;
   if (report) queue_->setReport(*report);
   if (completed) progress_->setValue(1000);
-  progress_label_->setText(completed ? QString("campaign %1 completed").arg(report ? report->campaign_id : 0)
-                                     : "stopped: " + stop_reason.toHtmlEscaped() + " (Start resumes it)");
+  if (completed) {
+    progress_label_->setText(QString("campaign %1 completed").arg(report ? report->campaign_id : 0));
+    stop_message_->clear();
+  } else {
+    // Why, in the operator's words; the runner's own reason (the driver's text) behind Details….
+    const bench::OperatorMessage why = bench::explainRunReason(stop_reason.toStdString());
+    progress_label_->setText("<b>stopped</b> (Start resumes it):");
+    stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
+  }
   if (report) {
     int pass = 0, marginal = 0, fail = 0;
     for (const auto& [index, verdict] : report->report.verdicts) {
@@ -642,7 +716,9 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
 void CampaignPanel::onFailed(const QString& message) {
   running_ = false;
   paused_ = false;
-  progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b> " + message.toHtmlEscaped() + "</span>");
+  progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b></span>");
+  const bench::OperatorMessage why = bench::explainRunReason(message.toStdString());
+  stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   updateButtons();
 }
 

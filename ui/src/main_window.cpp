@@ -80,6 +80,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   hardware_ = new HardwarePanel(options.simulated);
   campaign_ = new CampaignPanel;
+  campaign_->setForceSimulated(options.simulated);
   live_ = new LivePanel;
   live_->setWorker(worker_);
 

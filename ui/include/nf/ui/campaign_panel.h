@@ -33,6 +33,8 @@ class QTableView;
 
 namespace nf::ui {
 
+class DetailMessage;
+
 /// The plan's trials in run order and what became of each.
 class TrialQueueModel : public QAbstractTableModel {
   Q_OBJECT
@@ -89,6 +91,10 @@ class CampaignPanel : public QWidget {
   QString planPath() const { return plan_path_; }
   QString validationMessage() const;
   bool isRunning() const { return running_; }
+  /// --sim: the run uses the simulated pair whatever the plan's devices (the devices line says so).
+  void setForceSimulated(bool force);
+  /// The devices the run will use, one line ("Devices: simulated turntable and IMU, speed 20× ...").
+  QString devicesText() const;
   /// The tooltip of the editor's field for a plan path ("campaign.repeats", "campaign.limits.fixed.pass_deg"),
   /// from the one table of field help (docs/campaign-plan.md "Fields"); empty for a field not in it.
   static QString planFieldHelp(const std::string& path);
@@ -116,6 +122,9 @@ class CampaignPanel : public QWidget {
   QLineEdit* azimuthsField() const { return azimuths_; }
   QLabel* validationLabel() const { return validation_label_; }
   QLabel* progressLabel() const { return progress_label_; }
+  QLabel* devicesLabel() const { return devices_label_; }
+  /// Why the run stopped or was refused, in operator words, the runner's reason behind Details….
+  DetailMessage* stopMessage() const { return stop_message_; }
   /// The end-of-campaign banner: counts of pass / marginal / fail (hidden during a run).
   QLabel* bannerLabel() const { return banner_label_; }
   QTableView* queueView() const { return queue_view_; }
@@ -141,6 +150,7 @@ class CampaignPanel : public QWidget {
   void validate();
   void updateButtons();
   void applyFieldHelp(QFormLayout* form);
+  void showDevices();
 
   nlohmann::json base_;  // the loaded plan's document: fields the editor does not show are kept
   std::optional<bench::CampaignPlan> plan_;
@@ -151,6 +161,7 @@ class CampaignPanel : public QWidget {
   bool paused_ = false;
   bool held_ = false;
   bool modified_ = false;
+  bool force_simulated_ = false;
   double frozen_eta_s_ = -1.0;  // the ETA when the run was held; shown unchanged while held
   double last_eta_s_ = -1.0;    // the last ETA of a running trial
   double held_total_s_ = 0.0;   // time held so far in this run (the runner's ETA counts it)
@@ -176,6 +187,8 @@ class CampaignPanel : public QWidget {
   QSpinBox* max_attempts_ = nullptr;
   std::map<est::Algorithm, std::pair<QDoubleSpinBox*, QDoubleSpinBox*>> limit_fields_;
   QLabel* validation_label_ = nullptr;
+  QLabel* devices_label_ = nullptr;
+  DetailMessage* stop_message_ = nullptr;
   QPushButton* load_button_ = nullptr;
   QPushButton* save_button_ = nullptr;
   QPushButton* start_button_ = nullptr;
