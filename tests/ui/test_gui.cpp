@@ -10,6 +10,7 @@
 #include <QDialogButtonBox>
 #include <QDir>
 #include <QDoubleSpinBox>
+#include <QElapsedTimer>
 #include <QFile>
 #include <QGroupBox>
 #include <QHeaderView>
@@ -20,6 +21,7 @@
 #include <QMessageBox>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QRegularExpression>
 #include <QScrollBar>
 #include <QSettings>
 #include <QSignalSpy>
@@ -33,6 +35,12 @@
 #include <QTemporaryDir>
 #include <QTest>
 #include <QTimer>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -948,6 +956,280 @@ TEST_F(GuiTest, HardwareTabShowsEveryLabelWholeAt1280x800) {
   }
   hw->imuConnectButton()->click();
   hw->connectButton()->click();
+}
+
+// A TCP port whose connects hang: a listener with a full accept queue (backlog 0 and connections
+// nobody accepts), so the kernel drops further SYNs and a client waits for its connect timeout.
+class BlackholePort {
+ public:
+  BlackholePort() {
+    listener_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    bind(listener_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    listen(listener_, 0);
+    socklen_t len = sizeof addr;
+    getsockname(listener_, reinterpret_cast<sockaddr*>(&addr), &len);
+    port_ = ntohs(addr.sin_port);
+    for (int& fd : fillers_) {
+      fd = socket(AF_INET, SOCK_STREAM, 0);
+      fcntl(fd, F_SETFL, O_NONBLOCK);
+      connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    }
+  }
+  ~BlackholePort() {
+    for (int fd : fillers_) close(fd);
+    close(listener_);
+  }
+  int port() const { return port_; }
+
+ private:
+  int listener_ = -1;
+  int port_ = 0;
+  int fillers_[3] = {-1, -1, -1};
+};
+
+// Connecting takes the driver's retries (4 attempts of 1 s here): the panel shows it is busy, the
+// window goes on handling events meanwhile, and the failure is told in operator words with the
+// driver's text one click away and in the event log's line.
+TEST_F(GuiTest, ConnectingShowsItIsBusyNeverBlocksTheWindowAndAnUnreachableTableIsToldInOperatorWords) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  const BlackholePort blackhole;
+  hw->transportField()->setCurrentIndex(1);  // Modbus TCP
+  hw->hostField()->setText("127.0.0.1");
+  hw->portField()->setValue(blackhole.port());
+  int live_ticks = 0;  // timer events handled while the connect was under way
+  QTimer ticker;
+  QObject::connect(&ticker, &QTimer::timeout, [&] {
+    if (hw->connectBusy()->isVisibleTo(hw) && hw->errorMessage()->isEmpty()) ++live_ticks;
+  });
+  ticker.start(20);
+  hw->connectButton()->click();
+  EXPECT_TRUE(hw->connectBusy()->isVisibleTo(hw));
+  EXPECT_FALSE(hw->connectButton()->isEnabled());
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->errorMessage()->isEmpty(), 30000);
+  ticker.stop();
+  // At 20 ms a tick, 25 ticks is half a second of a connect that took seconds.
+  EXPECT_GE(live_ticks, 25);
+  EXPECT_FALSE(hw->connectBusy()->isVisibleTo(hw));
+  EXPECT_FALSE(hw->isConnected());
+  EXPECT_EQ(hw->errorMessage()->sentence(),
+            "cannot reach the turntable controller: check that it is on, the cable and the address");
+  const QString url = QString("tcp://127.0.0.1:%1").arg(blackhole.port());
+  EXPECT_TRUE(hw->errorMessage()->detail().startsWith("modbus: connect " + url + "?unit=1 failed after 4 attempt(s)"))
+      << hw->errorMessage()->detail().toStdString();
+  EXPECT_FALSE(hw->errorMessage()->detailLabel()->isVisibleTo(hw));
+  hw->errorMessage()->detailsButton()->click();
+  EXPECT_TRUE(hw->errorMessage()->detailLabel()->isVisibleTo(hw));
+  EXPECT_EQ(hw->errorMessage()->detailLabel()->text(), hw->errorMessage()->detail());
+  const auto& lines = window.eventLog()->lines();
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines.back().kind, "error");
+  EXPECT_EQ(lines.back().message,
+            "turntable: " + hw->errorMessage()->sentence() + " (" + hw->errorMessage()->detail() + ")");
+}
+
+// A command the table refuses for its latched e-stop: the operator's sentence, the Modbus exception
+// behind Details…, and the message goes once the fault is cleared (a stale red line misleads).
+TEST_F(GuiTest, ARefusedMoveSaysWhyInOperatorWordsAndItsMessageClearsWhenTheFaultDoes) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  startSpinning(window);
+  window.emergencyStop();
+  QTRY_VERIFY_WITH_TIMEOUT(tableIsEstopped(hw), 10000);
+  // Move is disabled now; a command that raced the e-stop reaches the table all the same.
+  nf::ui::TurntableController* c = hw->controller();
+  QMetaObject::invokeMethod(
+      c, [c] { c->moveTo(45.0); }, Qt::QueuedConnection);
+  QTRY_VERIFY_WITH_TIMEOUT(hw->errorMessage()->sentence().contains("refused the move"), 10000);
+  EXPECT_EQ(hw->errorMessage()->sentence(),
+            "the turntable refused the move: the emergency stop is latched; clear the fault first");
+  const QString detail = hw->errorMessage()->detail();
+  EXPECT_TRUE(detail.contains("exception 4 server device failure")) << detail.toStdString();
+  EXPECT_TRUE(detail.contains("refused while fault 'emergency stop' is latched")) << detail.toStdString();
+  EXPECT_TRUE(hw->errorMessage()->detailsButton()->isVisibleTo(hw));
+  const auto& lines = window.eventLog()->lines();
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [&](const auto& l) {
+    return l.kind == "error" && l.message.contains("refused the move") && l.message.contains(detail);
+  }));
+
+  hw->clearFaultButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT((hw->lastStatus().flags & nf::hal::status_bit::kEstop) == 0, 10000);
+  EXPECT_TRUE(hw->errorMessage()->isEmpty()) << hw->errorMessage()->sentence().toStdString();
+  EXPECT_TRUE(hw->errorLabel()->text().isEmpty());
+}
+
+// The Hardware tab during a campaign shows the campaign's table and IMU from the run's progress
+// (the panel itself connects to nothing: no second Modbus master on the campaign's table), with
+// jog off and the reason shown; after the run, the panel's own (here: no) connection again.
+TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItThePanelsOwn) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  EXPECT_EQ(hw->angleLabel()->text(), "-");
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  const TrialQueueModel* queue = panel->queue();
+  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].status.startsWith("running: coarse") && hw->angleLabel()->text() != "-",
+                           20000);
+  EXPECT_TRUE(
+      hw->statusSourceLabel()->text().startsWith("the campaign's turntable (read-only): modbus tcp://127.0.0.1:"))
+      << hw->statusSourceLabel()->text().toStdString();
+  EXPECT_TRUE(hw->statusSourceLabel()->text().contains("simulated at 20× wall time"))
+      << hw->statusSourceLabel()->text().toStdString();
+  // After the move and the settle the table stands at the trial's azimuth.
+  const double angle_deg = hw->angleLabel()->text().section(' ', 0, 0).toDouble();
+  const double azimuth_deg = queue->rows()[0].spec.azimuth_deg;
+  EXPECT_LT(std::abs(std::remainder(angle_deg - azimuth_deg, 360.0)), 0.01) << angle_deg << " vs " << azimuth_deg;
+  EXPECT_TRUE(hw->imuLiveLabel()->text().startsWith("the campaign's IMU: "))
+      << hw->imuLiveLabel()->text().toStdString();
+  EXPECT_TRUE(hw->imuLiveLabel()->text().endsWith(" at 100 Hz")) << hw->imuLiveLabel()->text().toStdString();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuIntegrityLabel()->text().startsWith("campaign trial 1: ") &&
+                               !hw->imuIntegrityLabel()->text().startsWith("campaign trial 1: 0 samples"),
+                           10000);
+  EXPECT_FALSE(hw->isConnected());  // the panel opened no connection of its own
+  EXPECT_FALSE(hw->moveButton()->isEnabled());
+  EXPECT_TRUE(hw->jogReasonLabel()->isVisibleTo(hw));
+  EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: connect the turntable first.");
+
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  EXPECT_EQ(hw->statusSourceLabel()->text(), "this panel's connection: not connected");
+  EXPECT_EQ(hw->angleLabel()->text(), "-");
+  EXPECT_EQ(hw->imuLiveLabel()->text(), "not connected");
+}
+
+// With the panel's own table connected, the reason jog is off during a campaign is the campaign.
+TEST_F(GuiTest, JogIsOffDuringACampaignWithTheReasonShown) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  EXPECT_FALSE(hw->jogReasonLabel()->isVisibleTo(hw));
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  EXPECT_EQ(hw->jogReasonLabel()->text(),
+            "Jog is off: a campaign owns the table while it runs (Stop and the e-stop still act).");
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  EXPECT_FALSE(hw->jogReasonLabel()->isVisibleTo(hw));
+  EXPECT_EQ(hw->statusSourceLabel()->text(), "this panel's connection");
+  EXPECT_TRUE(hw->runButton()->isEnabled());
+}
+
+TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
+  {
+    MainWindow window(options_);  // --sim
+    nf::ui::CampaignPanel* panel = window.campaignPanel();
+    window.show();
+    EXPECT_TRUE(panel->devicesLabel()->isVisibleTo(panel));
+    EXPECT_EQ(panel->devicesLabel()->text(), "Devices: simulated table and IMU, speed max, seed 5, 100 Hz");
+    nf::bench::CampaignPlan plan = *panel->plan();
+    plan.devices.simulation.speed = 20.0;
+    panel->setPlan(plan);
+    EXPECT_EQ(panel->devicesLabel()->text(), "Devices: simulated table and IMU, speed 20× wall time, seed 5, 100 Hz");
+    plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;  // 'truth' needs the simulated pair
+    plan.bench.surveyed_heading_deg = 30.0;
+    plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
+    plan.devices.turntable.url = "tcp://10.1.2.3:502";
+    plan.devices.imu.kind = nf::bench::ImuKind::kSocketCan;
+    plan.devices.imu.interface = "can1";
+    plan.devices.imu.sample_rate_hz = 200.0;
+    panel->setPlan(plan);
+    ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
+    EXPECT_EQ(panel->devicesLabel()->text(),
+              "Devices: simulated table and IMU (--sim, not the plan's), speed 20× wall time, seed 5, 200 Hz");
+  }
+  options_.simulated = false;
+  MainWindow window(options_);
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  nf::bench::CampaignPlan plan = *panel->plan();
+  plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;
+  plan.bench.surveyed_heading_deg = 30.0;
+  plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
+  plan.devices.turntable.url = "tcp://10.1.2.3:502";
+  plan.devices.imu.kind = nf::bench::ImuKind::kSlcan;
+  plan.devices.imu.port = "/dev/ttyACM1";
+  plan.devices.imu.bitrate = 500000;
+  panel->setPlan(plan);
+  ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
+  EXPECT_EQ(panel->devicesLabel()->text(),
+            "Devices: real, wall time: turntable Modbus tcp://10.1.2.3:502; IMU on SLCAN /dev/ttyACM1 at 500000 bit/s "
+            "at 100 Hz");
+}
+
+// The stop reason in operator words, the runner's text behind Details….
+TEST_F(GuiTest, AStoppedRunSaysWhyInOperatorWordsWithTheRunnersReasonBehindDetails) {
+  MainWindow window(options_);
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  const QString reason = "devices did not recover within 600 s: IMU silent for 1.0 s (last sample at t = 0.00 s)";
+  panel->onFinished(false, reason, nullptr);
+  EXPECT_EQ(panel->stopMessage()->sentence(),
+            "the devices did not recover: the IMU stopped sending data: check its power and the CAN cable");
+  EXPECT_EQ(panel->stopMessage()->detail(), reason);
+  EXPECT_EQ(panel->progressLabel()->text(), "<b>stopped</b> (Start resumes it):");
+  panel->onFailed("campaign.devices.imu.kind: 'simulated' needs the simulated turntable (or run with --sim)");
+  // The bench's own words need no translation: no Details….
+  EXPECT_EQ(panel->stopMessage()->sentence(),
+            "campaign.devices.imu.kind: 'simulated' needs the simulated turntable (or run with --sim)");
+  EXPECT_FALSE(panel->stopMessage()->detailsButton()->isVisibleTo(panel));
+}
+
+// The ETA after a pause: frozen while held, and after Resume computed without the time held. The
+// runner's estimate counts wall time since Start, so a panel passing it on would show the held
+// time times the trials left: with 999 trials left, 1.5 s held is 25 minutes more.
+TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
+  nf::ui::CampaignPanel panel;
+  panel.setPlan(nf::bench::loadCampaignPlan(kTinyCampaign.toStdString()));
+  const auto shownEta = [&] {
+    const QRegularExpressionMatch m =
+        QRegularExpression("ETA (\\d+):(\\d\\d):(\\d\\d)").match(panel.progressLabel()->text());
+    EXPECT_TRUE(m.hasMatch()) << panel.progressLabel()->text().toStdString();
+    return m.captured(1).toDouble() * 3600 + m.captured(2).toDouble() * 60 + m.captured(3).toDouble();
+  };
+  constexpr int kLeft = 999;
+  nf::ui::ProgressInfo p;
+  p.position = 2;
+  p.total = kLeft + 1;
+  p.finished = 1;
+  p.index = 1;
+  p.algorithm = "fixed";
+  p.phase = "coarse";
+  QElapsedTimer since_start;
+  panel.onStarted(false);
+  since_start.start();
+  QTest::qWait(500);
+  // The runner's estimate: its run time per trial done × trials left.
+  p.eta_s = since_start.elapsed() / 1000.0 * kLeft;
+  panel.onProgress(p);
+  const double before_pause = shownEta();
+  EXPECT_NEAR(before_pause, p.eta_s, 1.0);
+
+  panel.setPausedState(true);
+  nf::ui::ProgressInfo held = p;
+  held.phase = "paused";
+  QElapsedTimer held_clock;
+  panel.onProgress(held);
+  held_clock.start();
+  QTest::qWait(1500);
+  panel.onProgress(held);
+  EXPECT_EQ(shownEta(), before_pause);  // frozen while paused
+  panel.setPausedState(false);
+  const double held_s = held_clock.elapsed() / 1000.0;
+
+  const double run_s = since_start.elapsed() / 1000.0;
+  p.eta_s = run_s * kLeft;  // the runner's, the held time in it
+  panel.onProgress(p);
+  const double expected = (run_s - held_s) * kLeft;
+  // The clocks of the test and the panel differ by the few milliseconds between their reads: ×999
+  // that is seconds; 5 % is loose for those and tight against the held time (+300 %).
+  EXPECT_NEAR(shownEta(), expected, 0.05 * expected);
+  EXPECT_LT(shownEta(), 0.5 * p.eta_s) << "the ETA counts the time held";
 }
 
 TEST(LivePanel, WaitsForDataLinksItsTimeAxesAndDrawsGyroZUnderXAndY) {

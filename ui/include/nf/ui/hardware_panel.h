@@ -54,6 +54,9 @@ class HardwarePanel : public QWidget {
   QString statusText() const;
 
   // For tests and the main window: the widgets an operator uses.
+  QComboBox* transportField() const { return table_kind_; }
+  QLineEdit* hostField() const { return host_; }
+  QSpinBox* portField() const { return port_; }
   QPushButton* connectButton() const { return connect_button_; }
   QPushButton* estopButton() const { return estop_button_; }
   QPushButton* runButton() const { return run_button_; }
