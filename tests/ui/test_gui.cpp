@@ -1094,13 +1094,16 @@ TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItT
   EXPECT_FALSE(hw->isConnected());  // the panel opened no connection of its own
   EXPECT_FALSE(hw->moveButton()->isEnabled());
   EXPECT_TRUE(hw->jogReasonLabel()->isVisibleTo(hw));
-  EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: connect the turntable first.");
+  EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: a campaign owns the table while it runs.");
+  EXPECT_FALSE(hw->connectButton()->isEnabled());  // the campaign owns the devices
 
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_EQ(hw->statusSourceLabel()->text(), "this panel's connection: not connected");
   EXPECT_EQ(hw->angleLabel()->text(), "-");
   EXPECT_EQ(hw->imuLiveLabel()->text(), "not connected");
+  EXPECT_TRUE(hw->connectButton()->isEnabled());
+  EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: connect the turntable first.");
 }
 
 // With the panel's own table connected, the reason jog is off during a campaign is the campaign.
@@ -1115,8 +1118,14 @@ TEST_F(GuiTest, JogIsOffDuringACampaignWithTheReasonShown) {
   startPacedCampaign(window);
   EXPECT_EQ(hw->jogReasonLabel()->text(),
             "Jog is off: a campaign owns the table while it runs (Stop and the e-stop still act).");
+  // Its table may be the campaign's: the panel stops polling it (at 5 Hz it would answer 5 a second).
+  QTest::qWait(300);  // a poll already under way may still answer
+  QSignalSpy polls(hw, &nf::ui::HardwarePanel::statusUpdated);
+  QTest::qWait(1000);
+  EXPECT_EQ(polls.count(), 0);
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  QTRY_VERIFY_WITH_TIMEOUT(polls.count() >= 2, 5000);  // polling again
   EXPECT_FALSE(hw->jogReasonLabel()->isVisibleTo(hw));
   EXPECT_EQ(hw->statusSourceLabel()->text(), "this panel's connection");
   EXPECT_TRUE(hw->runButton()->isEnabled());

@@ -374,6 +374,7 @@ TurntableEndpoint HardwarePanel::endpoint() const {
 void HardwarePanel::onConnectClicked() {
   message_->clear();
   connect_button_->setEnabled(false);
+  connect_pending_ = true;
   busy_->show();
   if (connected_) {
     connection_label_->setText("disconnecting (stopping the table first)...");
@@ -389,7 +390,7 @@ void HardwarePanel::onConnectClicked() {
 
 void HardwarePanel::onConnectionChanged(bool connected, const QString& identity) {
   connected_ = connected;
-  connect_button_->setEnabled(true);
+  connect_pending_ = false;
   busy_->hide();
   connect_button_->setText(connected ? "Disconnect" : "Connect");
   connection_label_->setText(connected ? identity : QStringLiteral("not connected"));
@@ -491,9 +492,11 @@ void HardwarePanel::setCampaignRunning(bool running) {
   if (running == campaign_running_) return;
   campaign_running_ = running;
   campaign_trial_ = -1;
+  QMetaObject::invokeMethod(
+      controller_, [c = controller_, running] { c->setPolling(!running); }, Qt::QueuedConnection);
   imu_previous_ = hal::ImuIntegrity{};
   if (running) {
-    status_box_->setTitle("Turntable status: the campaign's");
+    status_box_->setTitle("Turntable status: the campaign's table");
     status_source_label_->setText("the campaign's turntable (read-only): waiting for its first trial");
     for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
     imu_live_label_->setText("the campaign's IMU: waiting for its first trial");
@@ -516,16 +519,21 @@ void HardwarePanel::updateJogButtons() {
   run_button_->setEnabled(jog && !alarm_);
   clear_button_->setEnabled(jog && alarm_);
   stop_button_->setEnabled(connected_);  // stopping is always allowed
-  const QString why = !connected_         ? QStringLiteral("connect the turntable first")
-                      : campaign_running_ ? QStringLiteral("a campaign owns the table while it runs")
-                      : alarm_            ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
-                                          : QString();
+  const QString why = campaign_running_ ? QStringLiteral("a campaign owns the table while it runs")
+                      : !connected_     ? QStringLiteral("connect the turntable first")
+                      : alarm_          ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
+                                        : QString();
   for (QPushButton* b : {move_button_, run_button_}) b->setToolTip(why);
   jog_reason_label_->setText(why.isEmpty() ? QString()
                              : campaign_running_ && connected_
                                  ? "Jog is off: " + why + " (Stop and the e-stop still act)."
                                  : "Jog is off: " + why + ".");
   jog_reason_label_->setVisible(!why.isEmpty());
+  // The panel's own connection is made outside a campaign: during one, its table may be the
+  // campaign's, and the tab shows the campaign's devices anyway.
+  if (!connect_pending_) connect_button_->setEnabled(connected_ || !campaign_running_);
+  connect_button_->setToolTip(campaign_running_ && !connected_ ? "connect after the campaign: it owns the devices"
+                                                               : QString());
 }
 
 QString HardwarePanel::statusText() const {

@@ -148,7 +148,7 @@ void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
       poll_timer_ = new QTimer(this);
       connect(poll_timer_, &QTimer::timeout, this, &TurntableController::poll);
     }
-    poll_timer_->start(kPollPeriodMs);
+    if (polling_) poll_timer_->start(kPollPeriodMs);
     QString identity = QString::fromStdString(table->identity());
     if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) identity = "simulated table, " + identity;
     emit connectionChanged(true, identity);
@@ -201,6 +201,21 @@ void TurntableController::stop() {
 void TurntableController::clearFault() {
   command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
   poll();
+}
+
+void TurntableController::setPolling(bool enabled) {
+  polling_ = enabled;
+  if (poll_timer_ == nullptr) return;
+  const bool connected = [this] {
+    std::lock_guard<std::mutex> lock(table_mutex_);
+    return table_ != nullptr;
+  }();
+  if (enabled && connected) {
+    poll_timer_->start(kPollPeriodMs);
+    poll();
+  } else {
+    poll_timer_->stop();
+  }
 }
 
 void TurntableController::poll() {

@@ -109,7 +109,8 @@ class HardwarePanel : public QWidget {
   bool connected_ = false;
   TableStatusInfo last_status_;
   bool campaign_running_ = false;
-  bool alarm_ = false;  // the last status had the e-stop or fault bit
+  bool connect_pending_ = false;  // a connect or disconnect is under way on the controller's thread
+  bool alarm_ = false;            // the last status had the e-stop or fault bit
   DeviceMessage::Clears message_clears_ = DeviceMessage::Clears::kOnOperatorAction;  // of message_
   QString identity_;
   int campaign_trial_ = -1;

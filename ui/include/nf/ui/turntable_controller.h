@@ -72,6 +72,9 @@ class TurntableController : public QObject {
   void stop();
   void clearFault();
   void poll();
+  /// Off while a campaign runs: its table may be this one, and a second Modbus master polling it
+  /// would interleave with the trial's requests; commands (Stop) still poll once after.
+  void setPolling(bool enabled);
 
  signals:
   void connectionChanged(bool connected, const QString& identity);
@@ -88,6 +91,7 @@ class TurntableController : public QObject {
   // flight on another thread never outlives the server it talks to.
   std::shared_ptr<hal::Turntable> table_;
   QTimer* poll_timer_ = nullptr;
+  bool polling_ = true;
 };
 
 /// "ready moving estop" for the status bits, "-" for none.
