@@ -1030,6 +1030,8 @@ TEST_F(GuiTest, ConnectingShowsItIsBusyNeverBlocksTheWindowAndAnUnreachableTable
   EXPECT_EQ(lines.back().kind, "error");
   EXPECT_EQ(lines.back().message,
             "turntable: " + hw->errorMessage()->sentence() + " (" + hw->errorMessage()->detail() + ")");
+  // It was never connected: no "disconnected" line before the error.
+  EXPECT_TRUE(std::none_of(lines.begin(), lines.end(), [](const auto& l) { return l.kind == "disconnect"; }));
 }
 
 // A command the table refuses for its latched e-stop: the operator's sentence, the Modbus exception

@@ -389,6 +389,7 @@ void HardwarePanel::onConnectClicked() {
 }
 
 void HardwarePanel::onConnectionChanged(bool connected, const QString& identity) {
+  const bool was_connected = connected_;
   connected_ = connected;
   connect_pending_ = false;
   busy_->hide();
@@ -397,8 +398,11 @@ void HardwarePanel::onConnectionChanged(bool connected, const QString& identity)
   identity_ = connected ? identity : QString();
   if (!connected) alarm_ = false;
   updateJogButtons();
-  emit eventLogged(connected ? "connect" : "disconnect",
-                   connected ? "turntable connected: " + identity : QStringLiteral("turntable disconnected"));
+  // A connect that failed was never a connection: its error line says why, no "disconnected" before it.
+  if (connected || was_connected) {
+    emit eventLogged(connected ? "connect" : "disconnect",
+                     connected ? "turntable connected: " + identity : QStringLiteral("turntable disconnected"));
+  }
   table_kind_->setEnabled(!connected);
   table_pages_->setEnabled(!connected);
   profile_->setEnabled(!connected);
