@@ -1174,6 +1174,35 @@ TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
             "at 100 Hz");
 }
 
+// The IMU link's trouble (here: frames whose CRC fails, replayed from a candump log) is one sentence
+// with the counts behind Details…, and the warning goes once the counter has stopped growing.
+TEST_F(GuiTest, TheImuLinksTroubleIsToldInOperatorWordsAndClearsWhenItStops) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  const QString log = dir_.filePath("bad-crc.log");
+  {
+    QFile f(log);
+    ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+    // Angle-increment frames (id 0x101) of zeros: their CRC byte 0 is not the CRC-8 of the rest.
+    for (int i = 0; i < 3; ++i)
+      f.write(QString("(1700000000.%1) can0 101#0000000000000000\n").arg(i * 10000, 6, 10, QChar('0')).toLatin1());
+  }
+  hw->imuSourceField()->setCurrentText("candump");
+  hw->imuFileField()->setText(log);
+  hw->imuConnectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->imuMessage()->isEmpty(), 5000);
+  QElapsedTimer shown;
+  shown.start();
+  EXPECT_EQ(hw->imuSnapshot().integrity.crc_errors, 3u);
+  EXPECT_EQ(hw->imuMessage()->sentence(),
+            "the IMU's frames fail their CRC check: check the CAN cable and its termination");
+  EXPECT_EQ(hw->imuMessage()->detail(), "3 CRC error(s) (3 in all)");
+  // The log has ended: no more errors, so the warning is stale after its hold (3 s).
+  QTRY_VERIFY_WITH_TIMEOUT(hw->imuMessage()->isEmpty(), 10000);
+  EXPECT_GE(shown.elapsed(), 2500);
+  hw->imuConnectButton()->click();
+}
+
 // The stop reason in operator words, the runner's text behind Details….
 TEST_F(GuiTest, AStoppedRunSaysWhyInOperatorWordsWithTheRunnersReasonBehindDetails) {
   MainWindow window(options_);
