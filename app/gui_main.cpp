@@ -72,12 +72,13 @@ int main(int argc, char** argv) {
         if (quit_when_done) QApplication::exit(2);
         return;
       }
-      window.startCampaign();
-      // The hardware panel's own simulated table and IMU, so their status is live (and in the screenshots).
+      // The hardware panel's own simulated table and IMU, so their status is live (and in the
+      // screenshots); before the campaign, which owns the devices once it runs (Connect waits then).
       if (sim) {
         window.hardwarePanel()->connectButton()->click();
         window.hardwarePanel()->imuConnectButton()->click();
       }
+      window.startCampaign();
     });
   }
   const int rc = QApplication::exec();
