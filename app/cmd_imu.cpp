@@ -152,6 +152,9 @@ void addImuCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("imu", "Read a CAN IMU (native protocol or an IMU profile): monitor, record");
   cmd->require_subcommand(1);
   cmd->fallthrough();
+  cmd->footer(
+      "A device error is one line: what happened in operator words, then the driver's own message in parentheses "
+      "(docs/desktop-app.md \"Hardware messages\").");
   cmd->add_option("--connect", args->connect,
                   "socketcan:INTERFACE, slcan:tcp://HOST:PORT, slcan:DEVICE or candump:FILE")
       ->required();

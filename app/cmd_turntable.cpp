@@ -95,6 +95,9 @@ void addTurntableCommand(CLI::App& app) {
   cmd->require_subcommand(1);
   cmd->fallthrough();
   addConnectionOptions(cmd, *args);
+  cmd->footer(
+      "A device error is one line: what happened in operator words, then the driver's own message in parentheses "
+      "(docs/desktop-app.md \"Hardware messages\").");
 
   cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
       ->callback(command("status read", [args] { printStatus(open(*args)->status()); }));
