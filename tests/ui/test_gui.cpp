@@ -356,6 +356,14 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_FALSE(ended.at(0).at(0).toBool());
   EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop"))
       << window.statusBar()->currentMessage().toStdString();
+  // The runner's reason in operator words on the Campaign tab, its own text behind Details….
+  EXPECT_EQ(panel->stopMessage()->sentence(),
+            "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
+            "resumes the campaign");
+  EXPECT_TRUE(panel->stopMessage()->detail().startsWith("emergency stop: turntable emergency stop is latched"))
+      << panel->stopMessage()->detail().toStdString();
+  EXPECT_TRUE(window.statusBar()->currentMessage().contains(panel->stopMessage()->sentence()))
+      << window.statusBar()->currentMessage().toStdString();
 
   nf::db::OpenMode mode;
   mode.read_only = true;

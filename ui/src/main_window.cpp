@@ -21,6 +21,7 @@
 #include <QToolButton>
 #include <QtConcurrent/QtConcurrent>
 
+#include "nf/bench/operator_message.h"
 #include "nf/database/store.h"
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/campaign_panel.h"
@@ -485,7 +486,9 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
     // The runner's own "campaign completed: n of m trials finished" is already in the event log.
     statusBar()->showMessage(QString("Campaign %1 completed").arg(campaign_id), 15000);
   } else {
-    notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(stop_reason), 15000);
+    // In operator words, the runner's reason after it (the event log keeps both).
+    const std::string why = bench::explainRunReason(stop_reason.toStdString()).oneLine();
+    notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(QString::fromStdString(why)), 15000);
   }
   emit campaignEnded(completed);
 }
