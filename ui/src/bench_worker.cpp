@@ -66,7 +66,7 @@ class BenchWorker::GuardedSession final : public bench::DeviceSession {
   }
   void endTrial() override {
     owner_.setCurrentTurntable(nullptr);
-    devices_.imu_integrity = inner_->imu().integrity();
+    if (in_trial_) devices_.imu_integrity = inner_->imu().integrity();  // the trial's devices still exist
     in_trial_ = false;
     inner_->endTrial();
   }
