@@ -312,6 +312,7 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   hw->imuSourceField()->setCurrentText("candump");
   hw->imuFileField()->setText(missing);
   hw->imuConnectButton()->click();
+  EXPECT_TRUE(hw->imuConnectBusy()->isVisibleTo(hw));  // until the monitor's thread reports
   // The open runs on the monitor's thread; its failure comes back as a queued signal.
   QTRY_VERIFY_WITH_TIMEOUT(!hw->imuMessage()->isEmpty(), 10000);
   // The operator's words, and the driver's (the file and errno) one click away.
@@ -323,6 +324,7 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   hw->imuMessage()->detailsButton()->click();
   EXPECT_TRUE(hw->imuMessage()->detailLabel()->isVisibleTo(hw));
   EXPECT_EQ(hw->imuLiveLabel()->text(), "not connected");
+  EXPECT_FALSE(hw->imuConnectBusy()->isVisibleTo(hw));
   EXPECT_EQ(hw->imuConnectButton()->text(), "Connect IMU");
   EXPECT_TRUE(hw->imuSourceField()->isEnabled());
   EXPECT_FALSE(hw->imuSnapshot().open);
@@ -330,6 +332,7 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   hw->imuSourceField()->setCurrentText("simulated");
   hw->imuConnectButton()->click();
   QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 5, 10000);
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->imuConnectBusy()->isVisibleTo(hw), 5000);  // opened
   EXPECT_TRUE(hw->imuSnapshot().error.isEmpty()) << hw->imuSnapshot().error.toStdString();
   EXPECT_TRUE(hw->imuMessage()->isEmpty()) << "the failed open's message is stale once an IMU opens";
   EXPECT_EQ(hw->imuConnectButton()->text(), "Disconnect IMU");

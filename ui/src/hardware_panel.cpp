@@ -144,7 +144,17 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_form->addRow("Source", imu_kind_);
   imu_form->addRow("Address", imu_address);
   imu_connect_button_ = new QPushButton("Connect IMU");
-  imu_form->addRow(imu_connect_button_);
+  // Opening a serial port or a TCP adapter may take a while (on the monitor's thread).
+  imu_busy_ = new QProgressBar;
+  imu_busy_->setRange(0, 0);
+  imu_busy_->setTextVisible(false);
+  imu_busy_->setMaximumWidth(80);
+  imu_busy_->setMaximumHeight(12);
+  imu_busy_->hide();
+  auto* imu_connect_row = new QHBoxLayout;
+  imu_connect_row->addWidget(imu_connect_button_, 1);
+  imu_connect_row->addWidget(imu_busy_);
+  imu_form->addRow(imu_connect_row);
   imu_live_label_ = new QLabel("not connected");
   imu_live_label_->setWordWrap(true);
   imu_form->addRow(imu_live_label_);
@@ -157,6 +167,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_timer_->setInterval(kImuRefreshMs);
   imu_ = new ImuMonitor(this);
   connect(imu_, &ImuMonitor::openFailed, this, &HardwarePanel::onImuOpenFailed);
+  connect(imu_, &ImuMonitor::opened, this, [this](int session, const QString&) {
+    if (session == imu_->session()) imu_busy_->hide();
+  });
   connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
   connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
   auto update_imu_fields = [this, imu_address] {
@@ -301,6 +314,7 @@ void HardwarePanel::onImuConnectClicked() {
   imu_message_->clear();
   imu_previous_ = hal::ImuIntegrity{};
   imu_live_label_->setText("connecting...");
+  imu_busy_->show();
   imu_connect_button_->setText("Disconnect IMU");
   imu_kind_->setEnabled(false);
   imu_timer_->start();
@@ -315,6 +329,7 @@ void HardwarePanel::onImuOpenFailed(int session, const QString& sentence, const 
 }
 
 void HardwarePanel::showImuIdle(const QString& text) {
+  imu_busy_->hide();
   imu_timer_->stop();
   imu_connect_button_->setText("Connect IMU");
   imu_live_label_->setText(text);

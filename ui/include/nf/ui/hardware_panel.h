@@ -68,6 +68,7 @@ class HardwarePanel : public QWidget {
   DetailMessage* errorMessage() const { return message_; }
   DetailMessage* imuMessage() const { return imu_message_; }
   QProgressBar* connectBusy() const { return busy_; }
+  QProgressBar* imuConnectBusy() const { return imu_busy_; }
   QLabel* statusSourceLabel() const { return status_source_label_; }
   QLabel* jogReasonLabel() const { return jog_reason_label_; }
   QLabel* angleLabel() const { return angle_label_; }
@@ -144,6 +145,7 @@ class HardwarePanel : public QWidget {
   DetailMessage* message_ = nullptr;
   DetailMessage* imu_message_ = nullptr;
   QProgressBar* busy_ = nullptr;
+  QProgressBar* imu_busy_ = nullptr;
   QGroupBox* status_box_ = nullptr;
   QLabel* status_source_label_ = nullptr;
   QLabel* jog_reason_label_ = nullptr;
