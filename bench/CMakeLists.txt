@@ -12,6 +12,7 @@ nf_add_library(bench
     src/campaign_runner.cpp
     src/campaign_report.cpp
     src/lab_report.cpp
+    src/campaign_design.cpp
   DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the

@@ -1,0 +1,73 @@
+#pragma once
+// Campaign design from a noise model (docs/design.md): for each algorithm over a grid of rotation
+// rates and fine-alignment durations, the true heading σ of the covariance analysis
+// (docs/theory.md §7), the shortest duration meeting a target, the best rate, and the noise source
+// that limits it (the closed-form budget, §3). `nfbench design` and the desktop app's Analysis tab
+// both call designCampaign, so the two cannot disagree.
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nf/estimation/algorithm.h"
+#include "nf/estimation/parameters.h"
+
+namespace nf::bench {
+
+struct DesignGridOptions {
+  std::vector<double> rates_deg_s{1, 2, 3, 5, 7.5, 10, 15, 20, 30, 45};
+  double max_fine_s = 900.0;
+  double step_s = 60.0;
+  int threads = 2;
+  /// Called from the worker threads after each analysis (done of total).
+  std::function<void(int done, int total)> progress;
+  /// Set by another thread to stop between analyses; designCampaign then returns what it has,
+  /// with `cancelled` set.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+struct DesignCell {
+  est::Algorithm algorithm = est::Algorithm::kFixed;
+  double rate_deg_s = 0.0;  ///< 0 for the algorithms that do not rotate continuously
+  double fine_s = 0.0;
+  double sigma_deg = 0.0;  ///< predicted true heading σ
+  std::string limiting;    ///< bias, arw, rrw or markov: the largest line of the closed-form budget
+};
+
+struct DesignRecommendation {
+  est::Algorithm algorithm = est::Algorithm::kFixed;
+  std::optional<DesignCell> meets;  ///< shortest duration meeting the target (at the best rate there)
+  DesignCell best;                  ///< smallest σ over the grid
+};
+
+struct CampaignDesign {
+  std::vector<DesignCell> grid;                       ///< in a fixed order: algorithm, rate, duration
+  std::vector<DesignRecommendation> recommendations;  ///< one per algorithm, est::kAllAlgorithms order
+  bool cancelled = false;
+};
+
+/// The grid for `model` (its site latitude and schedule.filter_dt are used; the schedule's duration,
+/// rate and flip are set per cell). Throws std::invalid_argument on an empty rate list or a
+/// non-positive step, duration, target or thread count.
+CampaignDesign designCampaign(const est::Parameters& model, double target_deg, const DesignGridOptions& options);
+
+/// A measured gyro's noise terms in datasheet units, 0 where the fit did not resolve the term.
+struct MeasuredGyroTerms {
+  double arw_deg_rt_h = 0.0;
+  double rrw_deg_h_rt_h = 0.0;
+  double markov_sigma_deg_h = 0.0;
+  double markov_tau_s = 0.0;
+  double bias_instability_deg_h = 0.0;
+  double curve_minimum_tau_s = 0.0;  ///< τ of the Allan curve's minimum, where B is read
+};
+
+/// The gyro model the filters and the simulator use, from measured terms: ARW and RRW as measured;
+/// a fitted Gauss–Markov term as is, otherwise the bias instability as the Gauss–Markov process
+/// with the same Allan-deviation peak at the curve's minimum (IEEE 952's flicker floor 0.664 B
+/// against the first-order Gauss–Markov peak 0.6185 σ at τ = 1.89 τ_m). The turn-on bias is
+/// `base`'s. Throws std::invalid_argument naming the term when ARW is not resolved, or when the
+/// bias instability is given without the curve minimum's τ, or σ_GM without τ_m.
+est::GyroErrorModel gyroModelFromMeasuredTerms(const MeasuredGyroTerms& terms, const est::GyroErrorModel& base);
+
+}  // namespace nf::bench
