@@ -3,6 +3,7 @@ target_compile_definitions(test_parameter_file PRIVATE NF_EXAMPLES_DIR="${PROJEC
 nf_add_test(test_imu_file.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_rate_file.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_campaign_plan.cpp LABELS unit DEPS nf::bench)
+nf_add_test(test_campaign_design.cpp LABELS unit threaded DEPS nf::bench)
 target_compile_definitions(test_campaign_plan PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_add_test(test_plan_field_effects.cpp LABELS unit DEPS nf::bench_devices nf::hal_modbus)
 target_compile_definitions(test_plan_field_effects PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -98,6 +98,21 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   tabs_->addTab(results_, "Results");
   tabs_->addTab(allan_, "Allan");
   tabs_->addTab(analysis_, "Analysis");
+  // A panel's failure is shown where the action was taken, and logged here.
+  connect(allan_, &AllanPanel::errorOccurred, this,
+          [this](const QString& m) { event_log_->append("error", "Allan: " + m); });
+  connect(analysis_, &AnalysisPanel::errorOccurred, this,
+          [this](const QString& m) { event_log_->append("error", "Analysis: " + m); });
+  connect(results_, &ResultsPanel::errorOccurred, this,
+          [this](const QString& m) { event_log_->append("error", "Results: " + m); });
+  analysis_->setMeasuredGyroProvider([this](bench::MeasuredGyroTerms& terms, QString& source, QString& why) {
+    if (!allan_->measuredGyroTerms(terms, why)) {
+      why = tr("Allan tab: %1").arg(why);
+      return false;
+    }
+    source = tr("the Allan tab's fit of %1").arg(allan_->sourceText());
+    return true;
+  });
   setCentralWidget(tabs_);
 
   event_log_ = new EventLogPanel;

@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "nf/bench/campaign_design.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
@@ -26,6 +27,7 @@
 #include "nf/database/store.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
+#include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
 #include "nf/estimation/units.h"
 #include "nf/ui/plots/allan_panel.h"
@@ -624,6 +626,87 @@ TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
   EXPECT_GT(order.indexOf("continuous reported"), order.indexOf("continuous-ext reported"));
   EXPECT_GT(order.indexOf("continuous true"), order.indexOf("continuous-ext true"));
   shot(panel, "analysis-panel");
+}
+
+TEST(AnalysisPanel, DesignShowsEachAlgorithmsBestSigmaAndTheShortestDurationMeetingTheTarget) {
+  nf::ui::AnalysisPanel panel;
+  nf::bench::DesignGridOptions grid;
+  grid.rates_deg_s = {10.0};
+  grid.max_fine_s = 120.0;
+  grid.step_s = 60.0;
+  panel.setDesignGrid(grid);
+  panel.setDesignTarget(0.5);
+  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::designFinished);
+  panel.runDesign();
+  EXPECT_TRUE(panel.designBusy());  // off the GUI thread
+  ASSERT_TRUE(done.wait(120000));
+  EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
+  const nf::bench::CampaignDesign& d = panel.lastDesign();
+  ASSERT_EQ(d.grid.size(), 8u);  // 4 algorithms x 2 durations, one rate
+  // A cell against an independent covariance run of exactly its schedule.
+  nf::est::Parameters p = panel.parameters();
+  p.schedule.duration = 120.0;
+  p.schedule.rotation_rate = 10.0 * nf::units::kRadPerDeg;
+  nf::est::CovarianceOptions o;
+  o.report_times = {120.0};
+  const double direct_deg = nf::units::radToDeg(
+      nf::est::analyzeCovariance(nf::est::FilterVariant::kContinuous, p, o).back().true_heading_sigma);
+  bool seen = false;
+  for (const nf::bench::DesignCell& c : d.grid) {
+    if (c.algorithm == nf::est::Algorithm::kContinuous && c.fine_s == 120.0) {
+      EXPECT_NEAR(c.sigma_deg, direct_deg, 1e-9 * direct_deg);
+      seen = true;
+    }
+  }
+  EXPECT_TRUE(seen);
+  // The table: one row per algorithm, the shortest duration meeting 0.5 deg where there is one.
+  QStandardItemModel* t = panel.designModel();
+  ASSERT_EQ(t->rowCount(), 4);
+  for (int r = 0; r < 4; ++r) {
+    const nf::bench::DesignRecommendation& rec = d.recommendations[static_cast<size_t>(r)];
+    EXPECT_EQ(t->item(r, 0)->text().toStdString(), std::string(nf::est::algorithmName(rec.algorithm)));
+    if (rec.meets) {
+      EXPECT_DOUBLE_EQ(t->item(r, 1)->data(Qt::UserRole).toDouble(), rec.meets->fine_s);
+      EXPECT_LE(rec.meets->sigma_deg, 0.5);
+    } else {
+      EXPECT_EQ(t->item(r, 1)->text(), "not met");
+    }
+  }
+  // The plot: one curve per algorithm over the two durations.
+  ASSERT_EQ(panel.designPlot()->curveNames().size(), 4);
+  for (const QString& name : panel.designPlot()->curveNames()) EXPECT_EQ(panel.designPlot()->sampleCount(name), 2);
+  shot(panel, "analysis-design");
+}
+
+TEST(AnalysisPanel, AMeasuredGyroGoesOnTheFormAndAMissingFitSaysWhy) {
+  nf::ui::AnalysisPanel panel;
+  nf::bench::MeasuredGyroTerms terms;
+  terms.arw_deg_rt_h = 0.02;
+  terms.rrw_deg_h_rt_h = 0.4;
+  terms.bias_instability_deg_h = 0.05;
+  terms.curve_minimum_tau_s = 189.0;
+  ASSERT_TRUE(panel.applyMeasuredGyro(terms, "test data"));
+  EXPECT_TRUE(panel.isEdited());
+  const nf::est::GyroErrorModel g = panel.parameters().imu.gyro;
+  // The form rounds to its decimals (5 for ARW and RRW, 4 for sigma, 1 for tau).
+  EXPECT_NEAR(g.arw, 0.02 * nf::units::kDegPerRootHour, 1e-5 * nf::units::kDegPerRootHour);
+  EXPECT_NEAR(g.rrw, 0.4 * nf::units::kDegPerHourPerRootHour, 1e-5 * nf::units::kDegPerHourPerRootHour);
+  EXPECT_NEAR(g.markov_sigma, 0.664 / 0.6185 * 0.05 * nf::units::kDegPerHour, 1e-4 * nf::units::kDegPerHour);
+  EXPECT_NEAR(g.markov_tau, 100.0, 0.05);
+
+  QSignalSpy errors(&panel, &nf::ui::AnalysisPanel::errorOccurred);
+  panel.setMeasuredGyroProvider([](nf::bench::MeasuredGyroTerms&, QString&, QString& why) {
+    why = "Allan tab: no data loaded";
+    return false;
+  });
+  EXPECT_FALSE(panel.loadMeasuredGyro());
+  EXPECT_EQ(panel.lastError(), "Allan tab: no data loaded");
+  ASSERT_EQ(errors.count(), 1);
+
+  nf::bench::MeasuredGyroTerms no_arw = terms;
+  no_arw.arw_deg_rt_h = 0.0;
+  EXPECT_FALSE(panel.applyMeasuredGyro(no_arw, "bad data"));
+  EXPECT_TRUE(panel.lastError().contains("ARW")) << panel.lastError().toStdString();
 }
 
 }  // namespace

@@ -283,6 +283,32 @@ QString AllanPanel::warningText() const {
 const est::allan::NoiseFit& AllanPanel::fit() const {
   return impl_->fit;
 }
+bool AllanPanel::measuredGyroTerms(bench::MeasuredGyroTerms& terms, QString& why) const {
+  if (!impl_->fit_valid) {
+    why = impl_->fit_error.isEmpty() ? tr("the Allan tab has no fitted curve") : impl_->fit_error;
+    return false;
+  }
+  // The curve is in deg/h with τ in s: N in (deg/h)·√s = 1/60 deg/√h, K in (deg/h)/√s = 60 deg/h/√h.
+  const est::allan::NoiseFit& f = impl_->fit;
+  auto value = [](const est::allan::Term& t, double factor) { return t.fitted && t.resolved ? t.value * factor : 0.0; };
+  terms = {};
+  terms.arw_deg_rt_h = value(f.white_rate, 1.0 / 60.0);
+  terms.rrw_deg_h_rt_h = impl_->model.record_too_short ? 0.0 : value(f.rate_random_walk, 60.0);
+  terms.markov_sigma_deg_h = value(f.markov_sigma, 1.0);
+  terms.markov_tau_s = value(f.markov_tau, 1.0);
+  terms.bias_instability_deg_h = value(f.bias_instability, 1.0);
+  terms.curve_minimum_tau_s = est::allan::graphicalReadings(impl_->fitted).tau_min;
+  if (!(terms.arw_deg_rt_h > 0.0)) {
+    why = tr("the Allan fit has no resolved angle random walk, which a design needs");
+    return false;
+  }
+  return true;
+}
+
+QString AllanPanel::sourceText() const {
+  return impl_->source->text();
+}
+
 bool AllanPanel::fitValid() const {
   return impl_->fit_valid;
 }

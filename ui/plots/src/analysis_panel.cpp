@@ -7,14 +7,18 @@
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
+#include <QPointer>
 #include <QPushButton>
 #include <QSplitter>
 #include <QStandardItemModel>
+#include <QTabWidget>
 #include <QTableView>
+#include <QThread>
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
 
 #include <algorithm>
+#include <atomic>
 #include <optional>
 #include <vector>
 
@@ -97,6 +101,11 @@ Outcome analyse(est::Parameters params) {
   return out;
 }
 
+struct DesignOutcome {
+  bench::CampaignDesign design;
+  QString error;
+};
+
 }  // namespace
 
 struct AnalysisPanel::Impl {
@@ -114,6 +123,21 @@ struct AnalysisPanel::Impl {
   QTableView* view = nullptr;
   QSplitter* split = nullptr;
   QString last_error;
+
+  // Design page.
+  QDoubleSpinBox* design_target = nullptr;
+  QPushButton* design_button = nullptr;
+  QPushButton* allan_button = nullptr;
+  AnalysisPanel::MeasuredGyroProvider provider;
+  QLabel* design_status = nullptr;
+  QTabWidget* pages = nullptr;
+  PlotWidget* design_plot = nullptr;
+  QStandardItemModel* design_table = nullptr;
+  QFutureWatcher<DesignOutcome> design_watcher;
+  std::atomic<bool> design_cancel{false};
+  bench::CampaignDesign design;
+  bench::DesignGridOptions design_grid;
+  double design_target_deg = 0.1;  // the target of the design shown
 };
 
 AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
@@ -146,6 +170,35 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   impl_->status->setWordWrap(true);
   form->addRow(impl_->status);
 
+  auto* design_box = new QGroupBox(tr("Campaign design"));
+  auto* design_form = new QFormLayout(design_box);
+  impl_->design_target = new QDoubleSpinBox;
+  impl_->design_target->setDecimals(4);
+  impl_->design_target->setRange(0.0001, 10.0);
+  impl_->design_target->setValue(0.1);
+  impl_->design_target->setSuffix(QStringLiteral(" deg"));
+  impl_->design_target->setToolTip(tr("The true heading error (1σ) the campaign should reach"));
+  design_form->addRow(tr("target heading σ:"), impl_->design_target);
+  auto* allan_button = new QPushButton(tr("Allan tab's fit"));
+  allan_button->setToolTip(
+      tr("Put the gyro terms fitted on the Allan tab (ARW, RRW, bias instability or "
+         "Gauss-Markov) into the parameters above"));
+  impl_->design_button = new QPushButton(tr("Design"));
+  impl_->design_button->setToolTip(
+      tr("Predicted σ for every algorithm over rotation rates 1-45 deg/s and fine "
+         "alignment up to 900 s, and the shortest duration meeting the target"));
+  auto* design_buttons = new QHBoxLayout;
+  design_buttons->addWidget(allan_button);
+  design_buttons->addWidget(impl_->design_button);
+  design_form->addRow(design_buttons);
+  impl_->design_status = new QLabel;
+  impl_->design_status->setWordWrap(true);
+  design_form->addRow(impl_->design_status);
+  auto* left = new QVBoxLayout;
+  left->addWidget(form_box);
+  left->addWidget(design_box);
+  left->addStretch(1);
+
   impl_->plot = new PlotWidget;
   impl_->plot->setPlaceholderText(tr("Recompute runs the covariance analysis of these parameters"));
   // Plot and budget table share the tab's height at 1280x800: the legend goes beside the curves.
@@ -164,9 +217,47 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   right->setStretchFactor(0, 3);
   impl_->view = view;
   impl_->split = right;
+  impl_->design_plot = new PlotWidget;
+  impl_->design_plot->setPlaceholderText(tr("Design runs the covariance analysis over a grid of rates and durations"));
+  impl_->design_plot->setLegendAtRight(true);
+  impl_->design_plot->setMinimumPlotHeight(260);
+  impl_->design_table = new QStandardItemModel(this);
+  auto* design_view = new QTableView;
+  design_view->setModel(impl_->design_table);
+  design_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  design_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  design_view->verticalHeader()->hide();
+  design_view->horizontalHeader()->setStretchLastSection(true);
+  auto* design_split = new QSplitter(Qt::Vertical);
+  design_split->addWidget(impl_->design_plot);
+  design_split->addWidget(design_view);
+  design_split->setStretchFactor(0, 3);
+  impl_->pages = new QTabWidget;
+  impl_->pages->addTab(right, tr("Covariance and budget"));
+  impl_->pages->addTab(design_split, tr("Design"));
   auto* layout = new QHBoxLayout(this);
-  layout->addWidget(form_box);
-  layout->addWidget(right, 1);
+  layout->addLayout(left);
+  layout->addWidget(impl_->pages, 1);
+
+  connect(impl_->design_button, &QPushButton::clicked, this, &AnalysisPanel::runDesign);
+  impl_->allan_button = allan_button;
+  allan_button->setEnabled(false);
+  connect(allan_button, &QPushButton::clicked, this, [this] { loadMeasuredGyro(); });
+  connect(&impl_->design_watcher, &QFutureWatcher<DesignOutcome>::finished, this, [this] {
+    const DesignOutcome out = impl_->design_watcher.result();
+    impl_->design_button->setEnabled(true);
+    if (!out.error.isEmpty()) {
+      impl_->last_error = out.error;
+      impl_->design_status->setText(tr("design failed: %1").arg(out.error));
+      emit errorOccurred(tr("design failed: %1").arg(out.error));
+      emit designFinished();
+      return;
+    }
+    if (out.design.cancelled) return;
+    impl_->design = out.design;
+    showDesign();
+    emit designFinished();
+  });
 
   connect(run, &QPushButton::clicked, this, &AnalysisPanel::recompute);
   connect(reset, &QPushButton::clicked, this, [this] {
@@ -200,6 +291,8 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
 }
 
 AnalysisPanel::~AnalysisPanel() {
+  impl_->design_cancel = true;
+  impl_->design_watcher.waitForFinished();
   impl_->watcher.waitForFinished();
 }
 
@@ -290,6 +383,144 @@ void AnalysisPanel::recompute() {
   }
   impl_->status->setText(tr("computing the covariance analysis…"));
   impl_->watcher.setFuture(QtConcurrent::run(analyse, p));
+}
+
+bool AnalysisPanel::applyMeasuredGyro(const bench::MeasuredGyroTerms& terms, const QString& source) {
+  est::GyroErrorModel g;
+  try {
+    g = bench::gyroModelFromMeasuredTerms(terms, parameters().imu.gyro);
+  } catch (const std::exception& e) {
+    impl_->last_error = tr("%1: %2").arg(source, QString::fromStdString(e.what()));
+    impl_->design_status->setText(impl_->last_error);
+    emit errorOccurred(impl_->last_error);
+    return false;
+  }
+  const std::pair<int, double> values[] = {
+      {kArw, g.arw}, {kRrw, g.rrw}, {kMarkovSigma, g.markov_sigma}, {kMarkovTau, g.markov_tau}};
+  for (const auto& [id, si] : values) impl_->spins[id]->setValue(si / kFields[id].si_per_unit);
+  impl_->edited = true;
+  impl_->last_error.clear();
+  impl_->design_status->setText(tr("gyro terms from %1; Design or Recompute to use them").arg(source));
+  return true;
+}
+
+void AnalysisPanel::setMeasuredGyroProvider(MeasuredGyroProvider provider) {
+  impl_->provider = std::move(provider);
+  impl_->allan_button->setEnabled(static_cast<bool>(impl_->provider));
+}
+
+bool AnalysisPanel::loadMeasuredGyro() {
+  if (!impl_->provider) return false;
+  bench::MeasuredGyroTerms terms;
+  QString source, why;
+  if (!impl_->provider(terms, source, why)) {
+    impl_->last_error = why;
+    impl_->design_status->setText(why);
+    emit errorOccurred(why);
+    return false;
+  }
+  return applyMeasuredGyro(terms, source);
+}
+
+void AnalysisPanel::setDesignGrid(const bench::DesignGridOptions& grid) {
+  impl_->design_grid = grid;
+}
+
+void AnalysisPanel::setDesignTarget(double sigma_deg) {
+  impl_->design_target->setValue(sigma_deg);
+}
+PlotWidget* AnalysisPanel::designPlot() const {
+  return impl_->design_plot;
+}
+QStandardItemModel* AnalysisPanel::designModel() const {
+  return impl_->design_table;
+}
+const bench::CampaignDesign& AnalysisPanel::lastDesign() const {
+  return impl_->design;
+}
+bool AnalysisPanel::designBusy() const {
+  return impl_->design_watcher.isRunning();
+}
+
+void AnalysisPanel::runDesign() {
+  if (impl_->design_watcher.isRunning()) return;
+  const est::Parameters p = parameters();
+  const double target = impl_->design_target->value();
+  impl_->design_target_deg = target;
+  impl_->design_cancel = false;
+  impl_->design_button->setEnabled(false);
+  impl_->design_status->setText(tr("designing…"));
+  impl_->pages->setCurrentIndex(1);
+  QPointer<QLabel> status = impl_->design_status;
+  bench::DesignGridOptions options = impl_->design_grid;
+  options.threads = std::max(1, QThread::idealThreadCount());
+  options.cancel = &impl_->design_cancel;
+  // From the workers: the label is updated on the GUI thread, and not at all once it is gone.
+  options.progress = [status](int done, int total) {
+    QMetaObject::invokeMethod(
+        status,
+        [status, done, total] {
+          if (status) status->setText(QObject::tr("designing… %1 of %2 analyses").arg(done).arg(total));
+        },
+        Qt::QueuedConnection);
+  };
+  impl_->design_watcher.setFuture(QtConcurrent::run([p, target, options] {
+    DesignOutcome out;
+    try {
+      out.design = bench::designCampaign(p, target, options);
+    } catch (const std::exception& e) {
+      out.error = QString::fromStdString(e.what());
+    }
+    return out;
+  }));
+}
+
+void AnalysisPanel::showDesign() {
+  const double target = impl_->design_target_deg;
+  buildDesignPlot(*impl_->design_plot, impl_->design, target);
+  QStandardItemModel* t = impl_->design_table;
+  t->clear();
+  // Short headers: the seven numbers of a row fit the 1280-px window; the tooltips say the rest.
+  t->setHorizontalHeaderLabels(
+      {tr("algorithm"), tr("meets at [s]"), tr("rate [°/s]"), tr("σ [deg]"), tr("limit"), tr("best σ [deg] at")});
+  const char* tips[] = {"",
+                        "the shortest fine-alignment duration whose predicted true sigma meets the target",
+                        "the rotation rate at that duration (continuous algorithms)",
+                        "the predicted true heading sigma there",
+                        "the largest line of the closed-form error budget there",
+                        "the smallest sigma over the whole grid, with its duration and rate"};
+  for (int c = 1; c < 6; ++c) t->horizontalHeaderItem(c)->setToolTip(tr(tips[c]));
+  auto number = [](double v) {
+    auto* i = new QStandardItem(QString::number(v, 'g', 4));
+    i->setData(v, Qt::UserRole);
+    i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+    return i;
+  };
+  QStringList met;
+  for (const bench::DesignRecommendation& r : impl_->design.recommendations) {
+    const QString name = QString::fromUtf8(est::algorithmName(r.algorithm).data(),
+                                           static_cast<int>(est::algorithmName(r.algorithm).size()));
+    QList<QStandardItem*> row{new QStandardItem(name)};
+    if (r.meets) {
+      // The fixed and two-position schedules do not turn continuously: no rate to choose.
+      row << number(r.meets->fine_s)
+          << (r.meets->rate_deg_s > 0.0 ? number(r.meets->rate_deg_s) : new QStandardItem("-"))
+          << number(r.meets->sigma_deg) << new QStandardItem(QString::fromStdString(r.meets->limiting));
+      met << tr("%1 in %2 s").arg(name).arg(r.meets->fine_s);
+    } else {
+      row << new QStandardItem(tr("not met")) << new QStandardItem() << new QStandardItem() << new QStandardItem();
+    }
+    QStandardItem* best = number(r.best.sigma_deg);
+    best->setTextAlignment(Qt::AlignLeft | Qt::AlignVCenter);
+    const QString sigma = QString::number(r.best.sigma_deg, 'g', 4);
+    best->setText(r.best.rate_deg_s > 0.0 ? tr("%1 (%2 s, %3 °/s)").arg(sigma).arg(r.best.fine_s).arg(r.best.rate_deg_s)
+                                          : tr("%1 (%2 s)").arg(sigma).arg(r.best.fine_s));
+    row << best;
+    t->appendRow(row);
+  }
+  impl_->design_status->setText(
+      met.isEmpty() ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
+                    : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; "))));
 }
 
 bool AnalysisPanel::exportPlot(const QString& path) {

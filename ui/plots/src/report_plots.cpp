@@ -433,6 +433,42 @@ void buildCovariancePlot(PlotWidget& plot, const std::vector<CovarianceCurve>& c
   plot.replotNow();
 }
 
+void buildDesignPlot(PlotWidget& plot, const bench::CampaignDesign& design, double target_deg) {
+  plot.clear();
+  plot.setTitle(QStringLiteral("Design: true heading σ at the best rate"));
+  plot.setAxisTitles(QStringLiteral("fine alignment [s]"), QStringLiteral("heading error 1σ [deg]"));
+  plot.setLogX(false);
+  plot.setLogY(true);
+  plot.setLegendVisible(true);
+  for (est::Algorithm a : est::kAllAlgorithms) {
+    std::map<double, double> best;  // fine_s -> smallest σ over the rates
+    for (const bench::DesignCell& c : design.grid) {
+      if (c.algorithm != a) continue;
+      auto it = best.find(c.fine_s);
+      if (it == best.end() || c.sigma_deg < it->second) best[c.fine_s] = c.sigma_deg;
+    }
+    if (best.empty()) continue;
+    std::vector<double> t, sigma;
+    for (const auto& [fine, s] : best) {
+      t.push_back(fine);
+      sigma.push_back(s);
+    }
+    CurveOptions o;
+    o.color = algorithmColour(a);
+    o.width_px = 1.8;
+    if (a == est::Algorithm::kContinuousExt) {
+      // As on the covariance plot: continuous and continuous-ext nearly coincide.
+      o.color.setAlpha(140);
+      o.width_px = 4.0;
+      o.z = -1;
+    }
+    plot.addCurve(algName(a), o);
+    plot.setData(algName(a), t, sigma);
+  }
+  plot.addHorizontalMarker(target_deg, QStringLiteral("target %1°").arg(target_deg, 0, 'g', 3), Qt::darkRed);
+  plot.replotNow();
+}
+
 std::vector<std::string> renderReportPlots(const db::Store& read, db::Store* write, db::RowId campaign_id,
                                            const std::string& dir, const std::vector<std::string>& formats) {
   for (const std::string& f : formats) {

@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "nf/bench/campaign_design.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
 
@@ -52,6 +53,11 @@ class AllanPanel : public QWidget {
   const est::allan::ModelFit& model() const;
   QString warningText() const;
   bool fitValid() const;
+  /// The fitted gyro terms in datasheet units, for a campaign design (the Analysis tab's "Allan
+  /// tab's fit"); an error text instead when there is no fit or it has no resolved ARW.
+  bool measuredGyroTerms(bench::MeasuredGyroTerms& terms, QString& why) const;
+  /// What the shown curve is (file name, trial), for saying where a model came from.
+  QString sourceText() const;
   /// term, value, lo, hi, unit (datasheet units: deg/sqrt(h), deg/h, deg/h/sqrt(h)).
   QStandardItemModel* termsModel() const;
   PlotWidget* plot() const;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "nf/bench/campaign_design.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/database/store.h"
 #include "nf/estimation/algorithm.h"
@@ -88,6 +89,10 @@ struct CovarianceCurve {
   std::vector<est::CovariancePoint> points;
 };
 void buildCovariancePlot(PlotWidget& plot, const std::vector<CovarianceCurve>& curves, bool log_y = true);
+
+/// A campaign design (bench::designCampaign): per algorithm the predicted true σ against the
+/// fine-alignment duration at the best rate for each duration, and the target as a line.
+void buildDesignPlot(PlotWidget& plot, const bench::CampaignDesign& design, double target_deg);
 
 /// Writes, for the campaign, `convergence-<algorithm>.<fmt>`, `heading-error-vs-azimuth.<fmt>`,
 /// `rms-bars.<fmt>` and (when the campaign has stored Allan curves) `allan-east-gyro.<fmt>` into
