@@ -170,35 +170,6 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   impl_->status->setWordWrap(true);
   form->addRow(impl_->status);
 
-  auto* design_box = new QGroupBox(tr("Campaign design"));
-  auto* design_form = new QFormLayout(design_box);
-  impl_->design_target = new QDoubleSpinBox;
-  impl_->design_target->setDecimals(4);
-  impl_->design_target->setRange(0.0001, 10.0);
-  impl_->design_target->setValue(0.1);
-  impl_->design_target->setSuffix(QStringLiteral(" deg"));
-  impl_->design_target->setToolTip(tr("The true heading error (1σ) the campaign should reach"));
-  design_form->addRow(tr("target heading σ:"), impl_->design_target);
-  auto* allan_button = new QPushButton(tr("Allan tab's fit"));
-  allan_button->setToolTip(
-      tr("Put the gyro terms fitted on the Allan tab (ARW, RRW, bias instability or "
-         "Gauss-Markov) into the parameters above"));
-  impl_->design_button = new QPushButton(tr("Design"));
-  impl_->design_button->setToolTip(
-      tr("Predicted σ for every algorithm over rotation rates 1-45 deg/s and fine "
-         "alignment up to 900 s, and the shortest duration meeting the target"));
-  auto* design_buttons = new QHBoxLayout;
-  design_buttons->addWidget(allan_button);
-  design_buttons->addWidget(impl_->design_button);
-  design_form->addRow(design_buttons);
-  impl_->design_status = new QLabel;
-  impl_->design_status->setWordWrap(true);
-  design_form->addRow(impl_->design_status);
-  auto* left = new QVBoxLayout;
-  left->addWidget(form_box);
-  left->addWidget(design_box);
-  left->addStretch(1);
-
   impl_->plot = new PlotWidget;
   impl_->plot->setPlaceholderText(tr("Recompute runs the covariance analysis of these parameters"));
   // Plot and budget table share the tab's height at 1280x800: the legend goes beside the curves.
@@ -217,6 +188,35 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   right->setStretchFactor(0, 3);
   impl_->view = view;
   impl_->split = right;
+  // The design's controls head its page: the form on the left already fills 800 px of height.
+  impl_->design_target = new QDoubleSpinBox;
+  impl_->design_target->setDecimals(4);
+  impl_->design_target->setRange(0.0001, 10.0);
+  impl_->design_target->setValue(0.1);
+  impl_->design_target->setSuffix(QStringLiteral(" deg"));
+  impl_->design_target->setToolTip(tr("The true heading error (1σ) the campaign should reach"));
+  auto* allan_button = new QPushButton(tr("Allan tab's fit"));
+  allan_button->setToolTip(
+      tr("Put the gyro terms fitted on the Allan tab (ARW, RRW, bias instability or "
+         "Gauss-Markov) into the parameters on the left"));
+  impl_->design_button = new QPushButton(tr("Design"));
+  impl_->design_button->setToolTip(
+      tr("Predicted σ for every algorithm over rotation rates 1-45 deg/s and fine "
+         "alignment up to 900 s, and the shortest duration meeting the target"));
+  impl_->design_status =
+      new QLabel(tr("Design turns the parameters on the left into a campaign: the shortest "
+                    "fine alignment meeting the target, per algorithm"));
+  impl_->design_status->setWordWrap(true);
+  auto* design_bar = new QHBoxLayout;
+  design_bar->addWidget(new QLabel(tr("target heading σ:")));
+  design_bar->addWidget(impl_->design_target);
+  design_bar->addWidget(allan_button);
+  design_bar->addWidget(impl_->design_button);
+  auto* design_page = new QWidget;
+  auto* design_layout = new QVBoxLayout(design_page);
+  design_layout->setContentsMargins(0, 0, 0, 0);
+  design_layout->addLayout(design_bar);
+  design_layout->addWidget(impl_->design_status);
   impl_->design_plot = new PlotWidget;
   impl_->design_plot->setPlaceholderText(tr("Design runs the covariance analysis over a grid of rates and durations"));
   impl_->design_plot->setLegendAtRight(true);
@@ -234,9 +234,10 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   design_split->setStretchFactor(0, 3);
   impl_->pages = new QTabWidget;
   impl_->pages->addTab(right, tr("Covariance and budget"));
-  impl_->pages->addTab(design_split, tr("Design"));
+  design_layout->addWidget(design_split, 1);
+  impl_->pages->addTab(design_page, tr("Design"));
   auto* layout = new QHBoxLayout(this);
-  layout->addLayout(left);
+  layout->addWidget(form_box);
   layout->addWidget(impl_->pages, 1);
 
   connect(impl_->design_button, &QPushButton::clicked, this, &AnalysisPanel::runDesign);
