@@ -337,9 +337,10 @@ void AllanPanel::refit() {
       lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit});
     } catch (const std::exception& e) {
       // Not a load error: the curve is still worth seeing (a short record has too few clusters
-      // for a fit, not a wrong curve). Said on the panel and to whoever listens for errors.
+      // for a fit, not a wrong curve). Said on the panel's warning line, not as an error: every
+      // short demo campaign would otherwise end with an error in the event log. A design asking
+      // for the fit gets this text as its reason (measuredGyroTerms).
       impl_->fit_error = tr("No noise-term fit: %1").arg(QString::fromStdString(e.what()));
-      emit errorOccurred(impl_->fit_error);
     }
   }
   buildAllanPlot(*impl_->plot, impl_->shown, lines);
