@@ -60,6 +60,7 @@
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
+#include "nf/ui/plots/allan_panel.h"
 #include "nf/ui/plots/analysis_panel.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/results_panel.h"
@@ -656,6 +657,21 @@ TEST_F(GuiTest, TheUnitEnteredAtStartIsStoredWithTheCampaignAndShownInItsResults
   const nf::ui::UnitUnderTestInfo next = nf::ui::UnitUnderTestDialog::initialValues({});
   EXPECT_EQ(next.serial, "SN-0042");
   EXPECT_EQ(next.operator_name, "A. Lab");
+}
+
+TEST_F(GuiTest, APanelsExportAndItsFailureReachTheEventLog) {
+  MainWindow window(options_);
+  std::vector<double> rate(20000);
+  for (size_t i = 0; i < rate.size(); ++i) rate[i] = std::sin(0.37 * static_cast<double>(i)) * 10.0;
+  window.allanPanel()->setRateData("test", rate, 100.0, nf::ui::AllanPanel::RateUnit::kDegPerHour);
+  const QString plot = dir_.filePath("allan.png");
+  ASSERT_TRUE(window.allanPanel()->exportPlot(plot));
+  EXPECT_EQ(window.eventLog()->lines().back().kind, "export");
+  EXPECT_EQ(window.eventLog()->lines().back().message, "Allan plot exported to " + QFileInfo(plot).absoluteFilePath());
+  EXPECT_FALSE(window.allanPanel()->exportTerms(dir_.filePath("missing/terms.csv")));
+  EXPECT_EQ(window.eventLog()->lines().back().kind, "error");
+  EXPECT_TRUE(window.eventLog()->lines().back().message.startsWith("Allan: " + dir_.filePath("missing/terms.csv")))
+      << window.eventLog()->lines().back().message.toStdString();
 }
 
 TEST_F(GuiTest, OpenDatabaseRefusesAFileThatIsNotOneAndLeavesItUntouched) {

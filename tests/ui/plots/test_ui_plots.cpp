@@ -5,6 +5,7 @@
 #include <QApplication>
 #include <QDir>
 #include <QFile>
+#include <QFileInfo>
 #include <QImage>
 #include <QMouseEvent>
 #include <QSignalSpy>
@@ -598,6 +599,41 @@ TEST(AllanPanel, BadFileNamesTheFileAndLine) {
   nf::ui::AllanPanel panel;
   EXPECT_FALSE(panel.loadRateFile(path, 1, 100.0, nf::ui::AllanPanel::RateUnit::kDegPerHour));
   EXPECT_TRUE(panel.lastError().startsWith(path + ":3")) << panel.lastError().toStdString();
+}
+
+TEST(AllanPanel, ExportsSayWhereTheFileWentFailuresSayWhyAndTheFitFeedsADesign) {
+  const double fs = 100.0;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 0.6 * std::sqrt(fs));  // N = 0.01 deg/sqrt(h)
+  std::vector<double> rate(100000);
+  for (double& v : rate) v = g(rng);
+  nf::ui::AllanPanel panel;
+  EXPECT_TRUE(panel.actionText().isEmpty());
+  panel.setRateData("white", rate, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour);
+  ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
+  QSignalSpy notices(&panel, &nf::ui::AllanPanel::noticeOccurred);
+  QSignalSpy errors(&panel, &nf::ui::AllanPanel::errorOccurred);
+  QTemporaryDir dir;
+  const QString terms = dir.filePath("terms.csv");
+  ASSERT_TRUE(panel.exportTerms(terms));
+  EXPECT_TRUE(QFile::exists(terms));
+  ASSERT_EQ(notices.count(), 1);
+  EXPECT_EQ(panel.actionText(), "Noise terms exported to " + QFileInfo(terms).absoluteFilePath());
+  const QString nowhere = dir.filePath("no/such/dir/terms.csv");
+  EXPECT_FALSE(panel.exportTerms(nowhere));
+  ASSERT_EQ(errors.count(), 1);
+  EXPECT_TRUE(panel.actionText().startsWith(nowhere + ": cannot write")) << panel.actionText().toStdString();
+  EXPECT_EQ(notices.count(), 1);
+
+  // The design's "Allan tab's fit": ARW in deg/sqrt(h) is the fit's (deg/h)·sqrt(s) over 60.
+  nf::bench::MeasuredGyroTerms measured;
+  QString why;
+  ASSERT_TRUE(panel.measuredGyroTerms(measured, why)) << why.toStdString();
+  EXPECT_DOUBLE_EQ(measured.arw_deg_rt_h, panel.fit().white_rate.value / 60.0);
+  EXPECT_NEAR(measured.arw_deg_rt_h, 0.01, 0.001);
+  nf::ui::AllanPanel empty;
+  EXPECT_FALSE(empty.measuredGyroTerms(measured, why));
+  EXPECT_FALSE(why.isEmpty());
 }
 
 TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {

@@ -68,6 +68,7 @@ struct AllanPanel::Impl {
   QString fit_error;  // why the shown curve has no fit ("" when it has one)
   QString last_error;
   QLabel* source = nullptr;
+  QLabel* action = nullptr;  // what the last export or load did, where the operator pressed it
   PlotWidget* plot = nullptr;
   QStandardItemModel* terms = nullptr;
 };
@@ -140,8 +141,12 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
                                                       tr("CSV (*.csv)"));
     if (!path.isEmpty()) exportTerms(path);
   });
+  impl_->action = new QLabel;
+  impl_->action->setWordWrap(true);
+  impl_->action->hide();  // shown once there is something to say
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(bar);
+  layout->addWidget(impl_->action);
   layout->addWidget(impl_->source);
   layout->addWidget(split, 1);
   buildAllanPlot(*impl_->plot, {}, {});
@@ -151,7 +156,21 @@ AllanPanel::~AllanPanel() = default;
 
 void AllanPanel::fail(const QString& message) {
   impl_->last_error = message;
+  impl_->action->setStyleSheet(QStringLiteral("color: #b00000"));
+  impl_->action->setText(message);
+  impl_->action->show();
   emit errorOccurred(message);
+}
+
+void AllanPanel::succeed(const QString& message) {
+  impl_->action->setStyleSheet(QString());
+  impl_->action->setText(message);
+  impl_->action->show();
+  emit noticeOccurred(message);
+}
+
+QString AllanPanel::actionText() const {
+  return impl_->action->isHidden() ? QString() : impl_->action->text();
 }
 
 void AllanPanel::setRateData(const QString& name, const std::vector<double>& rate, double sample_rate_hz,
@@ -405,7 +424,10 @@ void AllanPanel::refit() {
 
 bool AllanPanel::exportPlot(const QString& path) {
   QString error;
-  if (impl_->plot->renderTo(path, QSize(1000, 620), &error)) return true;
+  if (impl_->plot->renderTo(path, QSize(1000, 620), &error)) {
+    succeed(tr("Allan plot exported to %1").arg(QFileInfo(path).absoluteFilePath()));
+    return true;
+  }
   fail(error);
   return false;
 }
@@ -426,7 +448,11 @@ bool AllanPanel::exportTerms(const QString& path) {
     }
     text += cells.join(QLatin1Char(',')) + QLatin1Char('\n');
   }
-  f.write(text.toUtf8());
+  if (f.write(text.toUtf8()) < 0 || !f.flush()) {
+    fail(tr("%1: cannot write: %2").arg(path, f.errorString()));
+    return false;
+  }
+  succeed(tr("Noise terms exported to %1").arg(QFileInfo(path).absoluteFilePath()));
   return true;
 }
 

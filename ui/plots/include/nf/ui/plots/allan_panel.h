@@ -62,15 +62,20 @@ class AllanPanel : public QWidget {
   QStandardItemModel* termsModel() const;
   PlotWidget* plot() const;
   QString lastError() const;
+  /// The line under the tool bar: what the last export or load did (empty before any).
+  QString actionText() const;
   bool exportPlot(const QString& path);   ///< .png | .svg | .pdf
   bool exportTerms(const QString& path);  ///< CSV of the terms table
 
  signals:
   void errorOccurred(const QString& message);
+  /// An action succeeded (an export: where the file went), for the event log.
+  void noticeOccurred(const QString& message);
 
  private:
   void refit();
   void fail(const QString& message);
+  void succeed(const QString& message);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
