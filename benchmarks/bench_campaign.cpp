@@ -7,7 +7,9 @@
 // shows what the world's lockstep costs (docs/bench.md "Speed").
 // Usage: bench_campaign [PLAN] [--trials N] (N: stop after N trials, for a quick look).
 #include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -26,6 +28,20 @@ double cpuSeconds() {
   getrusage(RUSAGE_SELF, &u);
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+// The calling thread's time on a CPU and waiting in the run queue for one (/proc schedstat, ns),
+// so the wall time splits into running, waiting for a CPU (other load) and blocked (the campaign's
+// own waits). Running + blocked is what an idle machine would take, whatever else runs now.
+bool threadSchedstat(double& running_s, double& runqueue_s) {
+  const std::string path = "/proc/self/task/" + std::to_string(static_cast<long>(::gettid())) + "/schedstat";
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return false;
+  unsigned long long run_ns = 0, wait_ns = 0;
+  const bool ok = std::fscanf(f, "%llu %llu", &run_ns, &wait_ns) == 2;
+  std::fclose(f);
+  running_s = 1e-9 * static_cast<double>(run_ns);
+  runqueue_s = 1e-9 * static_cast<double>(wait_ns);
+  return ok;
 }
 // Of all the process's threads (RUSAGE_SELF), voluntary: blocking waits, not preemption.
 long voluntarySwitches() {
@@ -65,10 +81,14 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = cpuSeconds();
     const long switches0 = voluntarySwitches();
+    double run0 = 0.0, queue0 = 0.0;
+    const bool have_sched = threadSchedstat(run0, queue0);
     const nf::bench::RunSummary s = nf::bench::runCampaign(plan, store, *session, options);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpuSeconds() - cpu0;
     const auto switches = static_cast<double>(voluntarySwitches() - switches0);
+    double run1 = 0.0, queue1 = 0.0;
+    const bool sched_ok = have_sched && threadSchedstat(run1, queue1);
     double simulated = 0.0;
     std::size_t samples = 0;
     for (const nf::db::FinishedTrial& t : store.finishedTrials(s.campaign_id)) {
@@ -88,6 +108,14 @@ int main(int argc, char** argv) {
     std::printf("| samples per wall s | %.0f |\n", static_cast<double>(samples) / wall);
     std::printf("| voluntary context switches | %.0f (%.1f per simulated s) |\n", switches,
                 simulated > 0.0 ? switches / simulated : 0.0);
+    if (sched_ok) {
+      const double running = run1 - run0, queued = queue1 - queue0;
+      const double blocked = std::max(0.0, wall - running - queued);
+      std::printf(
+          "| campaign thread (filters, decoding, store) | running %.1f s, waiting for a CPU %.1f s, blocked %.1f s |\n",
+          running, queued, blocked);
+      std::printf("| idle-machine estimate (running + blocked) | %.1f s |\n", running + blocked);
+    }
     std::printf("| database size | %.1f MB, %.2f MB per trial |\n", bytes * 1e-6, n > 0 ? bytes * 1e-6 / n : 0.0);
     std::filesystem::remove(db_path);
     (void)started;

@@ -50,7 +50,8 @@ SimWorld::SimWorld(const SimWorldConfig& config)
 
 bool SimWorld::producerMustWaitLocked() const {
   if (lead_window_ == 0) return false;
-  const std::uint64_t ahead = produced_ - std::min(produced_, consumed_);
+  const std::uint64_t consumed = consumed_.load();
+  const std::uint64_t ahead = produced_ - std::min(produced_, consumed);
   // Hysteresis: after a full window, wait until half of it is consumed, so producer and consumer
   // hand over every lead_window/2 samples instead of every sample. A server waiting for the
   // lockstep point needs the window full, so it overrides the pause.
@@ -58,13 +59,13 @@ bool SimWorld::producerMustWaitLocked() const {
 }
 
 bool SimWorld::atLockstepPointLocked() const {
-  return lead_window_ == 0 || produced_ >= consumed_ + lead_window_;
+  return lead_window_ == 0 || produced_ >= consumed_.load() + lead_window_;
 }
 
 bool SimWorld::mayProduceLocked() {
   if (lead_window_ == 0) return true;
   if (producerMustWaitLocked()) {
-    if (produced_ - std::min(produced_, consumed_) >= lead_window_) refilling_ = true;
+    if (produced_ - std::min(produced_, consumed_.load()) >= lead_window_) refilling_ = true;
     return false;
   }
   refilling_ = false;
@@ -93,15 +94,18 @@ std::uint64_t SimWorld::lockstepWindow() const {
 }
 
 void SimWorld::noteConsumed(std::uint64_t count) {
+  std::uint64_t seen = consumed_.load();
+  do {
+    if (count <= seen) return;
+  } while (!consumed_.compare_exchange_weak(seen, count));
+  // A larger count only moves the lockstep point away, so only a waiting producer may need waking,
+  // and only the sample that lets it go on wakes it (once per hand-over, not once per sample: a
+  // woken producer that must sleep again costs both threads a context switch).
+  if (!producer_waiting_.load()) return;
   bool wake = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (count <= consumed_) return;
-    consumed_ = count;
-    // Only the sample that lets the producer go on wakes it (once per hand-over, not once per
-    // sample: a woken producer that must sleep again costs both threads a context switch, and on
-    // a loaded machine a wait for the CPU).
-    wake = producer_waiting_ && !producerMustWaitLocked();
+    wake = producer_waiting_.load() && !producerMustWaitLocked();
     if (wake) ++counters_.producer_wakeups;
   }
   if (wake) producer_cv_.notify_one();

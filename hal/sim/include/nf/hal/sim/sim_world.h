@@ -14,6 +14,7 @@
 // `lead_window` samples ahead of the consumer (awaitLockstepPoint). A command issued after
 // consuming sample k therefore acts at the end of sample k + lead_window, whatever the thread
 // timing: the same seed gives the same trial, bit for bit. Paced runs keep wall-time behaviour.
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -108,10 +109,16 @@ class SimWorld {
   std::condition_variable producer_cv_;
   std::condition_variable point_cv_;
   std::uint64_t lead_window_ = 0;  ///< 0: no lockstep
-  std::uint64_t consumed_ = 0;
+  // Written by the consumer without the mutex (noteConsumed, once per sample), read under it: the
+  // producer holds the mutex while it makes each sample, so a locked noteConsumed contended with it
+  // at almost every sample (a futex wait and wake each time). The two atomics are a Dekker pair:
+  // the consumer stores consumed_ then loads producer_waiting_, the producer stores
+  // producer_waiting_ then loads consumed_ (all sequentially consistent), so one of them always
+  // sees the other and no wake-up is lost.
+  std::atomic<std::uint64_t> consumed_{0};
   std::uint64_t produced_ = 0;
   bool refilling_ = false;  ///< the window was full: wait until half of it is consumed
-  bool producer_waiting_ = false;
+  std::atomic<bool> producer_waiting_{false};
   int lockstep_awaiters_ = 0;
   LockstepCounters counters_;
   SyncLatch latch_;
