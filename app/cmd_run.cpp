@@ -185,6 +185,11 @@ void run(const RunArgs& args) {
   if (summary.failed > 0) std::cout << ", " << summary.failed << " failed after all attempts";
   if (summary.retries > 0) std::cout << ", " << summary.retries << " retries";
   std::cout << "\n" << bench::formatRmsTable(report.report);
+  // The lab store never decides the exit code: the bench's file has every trial either way.
+  if (!summary.publish_line.empty()) {
+    (summary.published_all ? std::cout : std::cerr)
+        << (summary.published_all ? "" : "nfbench run: ") << summary.publish_line << "\n";
+  }
   const std::string campaign = "campaign " + std::to_string(summary.campaign_id);
   switch (summary.outcome) {
     case bench::RunOutcome::kAllFinished:

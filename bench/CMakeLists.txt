@@ -13,7 +13,7 @@ nf_add_library(bench
     src/campaign_report.cpp
     src/lab_report.cpp
     src/campaign_design.cpp
-  DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
+  DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json)
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
 # campaign's device sessions on it: a separate target so the rest of bench/ builds and tests

@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "nf/database/pg/lab_store.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
@@ -284,6 +285,24 @@ void checkWholeTurnInFine(const ObjectReader& in, const CampaignPlan& plan) {
   }
 }
 
+// The lab store to publish to while the campaign runs: the same checks as `nfbench publish --to`,
+// so a password never reaches the plan, the database or a log.
+void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  plan.publish_to = in.string(key, "");
+  if (!in.has(key)) return;
+  if (!db::pg::isLabUri(plan.publish_to)) {
+    // Not echoed: a malformed URI may still hold a password.
+    in.context().fail(in.at(key), "must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+  }
+  try {
+    db::pg::requireNoPassword(plan.publish_to, "publish_to");
+  } catch (const db::pg::LabError& e) {
+    // The message after the option's name: it never quotes the URI, which holds the password.
+    const std::string what = e.what();
+    in.context().fail(in.at(key), what.substr(what.find(": ") + 2));
+  }
+}
+
 // The devices' kinds against each other and the reference: only known once all are read.
 void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
   const bool sim_table = plan.devices.turntable.kind == TurntableKind::kSimulated;
@@ -404,6 +423,9 @@ const std::vector<Field>& fields() {
       o[key] = limits;
     }));
     f.push_back(number("converge_threshold_deg", NF_AT(converge_threshold_deg), R{0.0, 180.0, true, false}));
+    f.push_back(custom("publish_to", NF_AT(publish_to), readPublishTo).when([](const CampaignPlan& p) {
+      return !p.publish_to.empty();
+    }));
     return f;
   }();
   return kFields;

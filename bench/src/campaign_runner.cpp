@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -244,19 +245,61 @@ class Runner {
     summary_.planned = static_cast<int>(specs_.size());
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
+    if (!plan_.publish_to.empty()) {
+      // Its own thread and its own read-only connection: the trials never wait for the lab.
+      publisher_ = std::make_unique<db::pg::BackgroundPublisher>(
+          store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
+      publisher_->trialStored();  // the campaign row, and a resumed campaign's earlier trials
+    }
 
     const std::vector<db::TrialRow> pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts);
     summary_.finished_total = static_cast<int>(store_.finishedTrials(summary_.campaign_id).size());
     to_run_ = static_cast<int>(pending.size());
     run_started_ = Clock::now();
     for (const db::TrialRow& row : pending) {
-      if (!runOne(row)) break;
+      const bool go_on = runOne(row);
+      publishNotices();
+      if (!go_on) break;
     }
     finish();
+    finishPublishing();
     return summary_;
   }
 
  private:
+  /// The background publisher's failure (and recovery) lines: one event and one log line each.
+  void publishNotices() {
+    if (!publisher_) return;
+    for (const std::string& line : publisher_->takeNotices()) {
+      event(std::nullopt, "publish", line);
+      log(line);
+    }
+  }
+
+  /// The last publish round (the campaign's final status, events and Allan curves) and the line
+  /// saying what reached the lab store.
+  void finishPublishing() {
+    if (!publisher_) return;
+    const db::pg::BackgroundPublisher::Result r = publisher_->finish(options_.publish_wait_s);
+    publishNotices();
+    publisher_.reset();
+    const db::pg::PublishSummary& p = r.published;
+    summary_.published_all = r.last_ok;
+    if (r.last_ok) {
+      summary_.publish_line = "published to lab store '" + plan_.publish_to + "': trials " +
+                              std::to_string(p.trials_new) + " new, " + std::to_string(r.trials_in_store) + " of " +
+                              std::to_string(summary_.finished_total) + " finished there; events " +
+                              std::to_string(p.events_new) + " new; Allan curves " +
+                              std::to_string(p.allan_curves_new) + " new (" + std::to_string(r.rounds) + " rounds, " +
+                              std::to_string(r.failed_rounds) + " failed)";
+    } else {
+      summary_.publish_line = "not all published: " + r.last_error + "; " + std::to_string(p.trials_new) +
+                              " trial(s) reached it. The bench's file has everything: nfbench publish --db " +
+                              store_.path() + " --to " + plan_.publish_to;
+    }
+    event(std::nullopt, "publish", summary_.publish_line);
+  }
+
   /// Takes the lock on `resource` or throws OwnedElsewhere naming its live holder.
   void lock(const std::string& resource, std::optional<db::RowId> campaign, const std::string& what) {
     std::optional<db::LockHolder> before;
@@ -482,6 +525,7 @@ class Runner {
       if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
       if (result.status == RunStatus::kFinished && commit(row, spec, settings, started, result, events)) {
         event(row.id, "trial", trialName(spec, attempt) + " finished: " + trialOutcome(spec, result));
+        if (publisher_) publisher_->trialStored();
         if (options_.trial_done) options_.trial_done(row.id, result);
         ++summary_.finished_now;
         ++summary_.finished_total;
@@ -618,7 +662,8 @@ class Runner {
   };
   std::map<PredictionKey, std::vector<CachedPrediction>> predicted_;
   RunSummary summary_;
-  std::vector<std::string> held_;  // locks to release
+  std::vector<std::string> held_;                           // locks to release
+  std::unique_ptr<db::pg::BackgroundPublisher> publisher_;  // with the plan's publish_to
   int to_run_ = 0;
   int done_in_run_ = 0;
   Clock::time_point run_started_;

@@ -241,6 +241,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"gates.max_missing_samples", [](CampaignPlan& p) { p.gates.max_missing_samples = 1; }},
       {"limits", [](CampaignPlan& p) { p.limits[Algorithm::kFixed].pass_deg = 0.5; }},
       {"converge_threshold_deg", [](CampaignPlan& p) { p.converge_threshold_deg = 1.0; }},
+      {"publish_to", [](CampaignPlan& p) { p.publish_to = "postgresql://b@h/lab"; }},
   };
   for (const auto& [what, change] : changes) {
     CampaignPlan other = base;
@@ -255,7 +256,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
                  other.azimuths_deg == base.azimuths_deg && other.repeats == base.repeats &&
                  other.algorithms == base.algorithms && other.rotation_rate_deg_s == base.rotation_rate_deg_s &&
                  other.max_attempts == base.max_attempts && other.limits == base.limits &&
-                 other.converge_threshold_deg == base.converge_threshold_deg)
+                 other.converge_threshold_deg == base.converge_threshold_deg && other.publish_to == base.publish_to)
         << what << ": no part sees the change";
   }
   // Parts compare only their own members: a change elsewhere leaves them equal.
@@ -292,6 +293,35 @@ TEST(CampaignPlan, TheUnitUnderTestAndTheOperatorRoundTripAndAreRefusedWhenUnpri
   bad = doc;
   bad["operator"] = 7;
   EXPECT_EQ(errorOf(bad), "campaign.operator: must be a string, got 7");
+}
+
+TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
+  json doc = minimal();
+  doc["publish_to"] = "postgresql://bench-3@labserver:5433/nfbench_lab?sslmode=require";
+  const CampaignPlan plan = campaignPlanFromJson(doc);
+  EXPECT_EQ(plan.publish_to, "postgresql://bench-3@labserver:5433/nfbench_lab?sslmode=require");
+  EXPECT_EQ(campaignPlanFromJson(campaignPlanToJson(plan)), plan);
+  EXPECT_EQ(campaignPlanToJson(plan).at("publish_to"), doc["publish_to"]);
+  // Not given: not written, so the plans stored before it keep their canonical JSON.
+  EXPECT_FALSE(campaignPlanToJson(campaignPlanFromJson(minimal())).contains("publish_to"));
+
+  json bad = doc;
+  bad["publish_to"] = "postgresql://bench-3:hunter2@labserver/nfbench_lab";
+  const std::string pw = errorOf(bad);
+  EXPECT_EQ(pw,
+            "campaign.publish_to: the connection string holds a password; give it in PGPASSFILE (~/.pgpass), a "
+            "service file (PGSERVICEFILE) or PGPASSWORD instead, so it is never stored or shown");
+  bad["publish_to"] = "postgresql://bench-3@labserver/nfbench_lab?password=hunter2";
+  EXPECT_EQ(errorOf(bad), pw);
+  // Not a URI: refused without echoing it, since it may still hold a password.
+  bad["publish_to"] = "host=labserver password=hunter2";
+  EXPECT_EQ(errorOf(bad),
+            "campaign.publish_to: must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+  bad["publish_to"] = "";
+  EXPECT_EQ(errorOf(bad),
+            "campaign.publish_to: must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+  bad["publish_to"] = 5;
+  EXPECT_EQ(errorOf(bad), "campaign.publish_to: must be a string, got 5");
 }
 
 // --- refusals: one line, the JSON path, the allowed range -----------------------------------

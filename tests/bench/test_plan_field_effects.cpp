@@ -55,7 +55,8 @@ json fullPlan() {
                "two-position": {"pass_deg": 3.0, "marginal_deg": 5.0},
                "continuous": {"pass_deg": 1.0, "marginal_deg": 2.0},
                "continuous-ext": {"pass_deg": 1.0, "marginal_deg": 2.0}},
-    "converge_threshold_deg": 0.5
+    "converge_threshold_deg": 0.5,
+    "publish_to": "postgresql://bench-3@labserver/nfbench_lab"
   })");
 }
 
@@ -98,6 +99,10 @@ const std::map<std::string, Elsewhere>& actsElsewhere() {
         "tests/bench/test_device_factory.cpp: "
         "DeviceFactory.TheTrialUseWritesThePlansWatchdogAndTheOthersKeepTheProfiles"}},
       {"/devices/turntable/response_timeout_ms", {"the Modbus reply timeout the factory gives the driver", ""}},
+      {"/publish_to",
+       {"where the runner's background publisher copies each stored trial (the lab store)",
+        "tests/database/pg/test_lab_publish_to.cpp: "
+        "LabPublishTo.ASimulatedCampaignLandsEveryTrialOnceAndTheLabReportEqualsTheBenchs"}},
   };
   return table;
 }

@@ -2,6 +2,7 @@
 
 #include <libpq-fe.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -46,10 +47,51 @@ LabError labError(const std::string& conninfo, const std::string& what, const st
   return LabError("lab store '" + conninfo + "': " + what + ": " + msg);
 }
 
-std::unique_ptr<pqxx::connection> connect(const std::string& conninfo) {
+std::string withNetworkTimeouts(const std::string& conninfo, double timeout_s) {
+  if (!(timeout_s > 0.0)) return conninfo;
+  char* err = nullptr;
+  PQconninfoOption* opts = PQconninfoParse(conninfo.c_str(), &err);
+  if (!opts) {
+    if (err) PQfreemem(err);
+    return conninfo;  // connect() reports it, with requireNoPassword's words
+  }
+  const long s = std::max(1L, std::lround(timeout_s));
+  // Without these a lab server that vanishes (a cable pulled, a VPN dropped) keeps a connect or a
+  // query waiting for the kernel's TCP timeouts, which are many minutes; the caller's explicit
+  // settings win.
+  const std::pair<const char*, std::string> defaults[] = {{"connect_timeout", std::to_string(s)},
+                                                          {"tcp_user_timeout", std::to_string(s * 1000)},
+                                                          {"keepalives", "1"},
+                                                          {"keepalives_idle", std::to_string(s)},
+                                                          {"keepalives_interval", std::to_string(std::max(1L, s / 3))},
+                                                          {"keepalives_count", "3"}};
+  std::string out;
+  auto add = [&out](const std::string& key, const std::string& value) {
+    std::string quoted;
+    for (const char ch : value) {
+      if (ch == '\\' || ch == '\'') quoted += '\\';
+      quoted += ch;
+    }
+    out += (out.empty() ? "" : " ") + key + "='" + quoted + "'";
+  };
+  for (const PQconninfoOption* o = opts; o->keyword; ++o) {
+    const std::string key = o->keyword;
+    if (o->val && *o->val) {
+      add(key, o->val);
+      continue;
+    }
+    for (const auto& [name, value] : defaults) {
+      if (key == name) add(key, value);
+    }
+  }
+  PQconninfoFree(opts);
+  return out;
+}
+
+std::unique_ptr<pqxx::connection> connect(const std::string& conninfo, double network_timeout_s) {
   requireNoPassword(conninfo, "lab store '" + conninfo + "'");
   try {
-    return std::make_unique<pqxx::connection>(conninfo);
+    return std::make_unique<pqxx::connection>(withNetworkTimeouts(conninfo, network_timeout_s));
   } catch (const std::exception& e) {
     throw labError(conninfo, "cannot connect", e);
   }

@@ -16,8 +16,13 @@ namespace nf::db::pg::detail {
 /// "lab store 'URI': WHAT: <first line of the server's or libpq's message>".
 LabError labError(const std::string& conninfo, const std::string& what, const std::exception& e);
 
-/// Connects (after requireNoPassword); LabError "cannot connect" otherwise.
-std::unique_ptr<pqxx::connection> connect(const std::string& conninfo);
+/// `conninfo` as a key=value string with libpq's connect, TCP user and keepalive timeouts set to
+/// about `timeout_s` where it sets none (unchanged when timeout_s <= 0).
+std::string withNetworkTimeouts(const std::string& conninfo, double timeout_s);
+
+/// Connects (after requireNoPassword), with withNetworkTimeouts(network_timeout_s); LabError
+/// "cannot connect" otherwise. Messages name `conninfo` as given.
+std::unique_ptr<pqxx::connection> connect(const std::string& conninfo, double network_timeout_s = 0.0);
 
 /// The schema version in the store, 0 when it has none yet.
 int schemaVersionOf(pqxx::connection& c);

@@ -198,13 +198,19 @@ void publishCampaignData(pqxx::connection& c, const Store& local, const Campaign
 }  // namespace
 
 PublishSummary publish(const Store& local, const std::string& conninfo, const PublishOptions& options) {
-  migrate(conninfo);
-  auto conn = detail::connect(conninfo);
+  migrate(conninfo, options.network_timeout_s);
+  auto conn = detail::connect(conninfo, options.network_timeout_s);
   PublishSummary summary;
+  auto stop = [&] {
+    if (options.cancelled && options.cancelled()) summary.cancelled = true;
+    return summary.cancelled;
+  };
   std::string step = "prepare the statements";
   try {
     prepareStatements(*conn);
     for (const CampaignRecord& rec : local.campaigns()) {
+      if (!options.campaign_uuid.empty() && rec.uuid != options.campaign_uuid) continue;
+      if (stop()) return summary;
       const std::string& bench = rec.provenance.bench_id;
       step = "publish campaign " + rec.uuid;
       const auto [lab_campaign, fresh] = publishCampaign(*conn, rec);
@@ -230,6 +236,8 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
       for (const FinishedTrial& ft : finished) uuids.emplace(ft.row.id, ft.row.uuid);
       std::size_t done = 0;
       for (const FinishedTrial& ft : finished) {
+        // The campaign's events and curves are left for the next publish, which finds these trials.
+        if (stop()) return summary;
         ++done;
         const TrialRow& row = ft.row;
         step = "publish trial " + row.uuid + " of campaign " + rec.uuid;
@@ -287,8 +295,10 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
       step = "publish the events, Allan curves and noise fits of campaign " + rec.uuid;
       publishCampaignData(*conn, local, rec, lab_campaign, uuids, summary);
     }
-    for (const AllanCurveRecord& c : local.allanCurves(std::nullopt)) summary.skipped_unowned += !c.campaign_id;
-    for (const NoiseFitRecord& f : local.noiseFits(std::nullopt)) summary.skipped_unowned += !f.campaign_id;
+    if (options.campaign_uuid.empty()) {
+      for (const AllanCurveRecord& c : local.allanCurves(std::nullopt)) summary.skipped_unowned += !c.campaign_id;
+      for (const NoiseFitRecord& f : local.noiseFits(std::nullopt)) summary.skipped_unowned += !f.campaign_id;
+    }
   } catch (const LabError&) {
     throw;
   } catch (const StoreError& e) {

@@ -133,10 +133,10 @@ FinishedTrial readTrial(const pqxx::row& r) {
 
 }  // namespace
 
-std::unique_ptr<LabReader> LabReader::open(const std::string& conninfo) {
+std::unique_ptr<LabReader> LabReader::open(const std::string& conninfo, double network_timeout_s) {
   auto impl = std::make_unique<Impl>();
   impl->conninfo = conninfo;
-  impl->conn = detail::connect(conninfo);
+  impl->conn = detail::connect(conninfo, network_timeout_s);
   int version = 0;
   try {
     version = detail::schemaVersionOf(*impl->conn);

@@ -204,8 +204,8 @@ constexpr std::int64_t kMigrationLock = 0x4E464231;  // "NFB1"
 
 }  // namespace
 
-int migrate(const std::string& conninfo) {
-  auto c = detail::connect(conninfo);
+int migrate(const std::string& conninfo, double network_timeout_s) {
+  auto c = detail::connect(conninfo, network_timeout_s);
   int before = 0;
   try {
     before = detail::schemaVersionOf(*c);

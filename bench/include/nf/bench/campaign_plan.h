@@ -178,6 +178,9 @@ struct CampaignPlan {
   /// filled in), and any extra entries the file gave.
   std::map<est::Algorithm, AcceptanceLimits> limits;
   double converge_threshold_deg = 0.1;  ///< time to converge: |error| stays ≤ this, (0, 180]
+  /// The lab store to publish to after each trial, in the background (docs/lab-store.md); a
+  /// postgresql:// URI without a password. Empty: no publishing while the campaign runs.
+  std::string publish_to;
 
   bool operator==(const CampaignPlan& o) const;
   bool operator!=(const CampaignPlan& o) const { return !(*this == o); }

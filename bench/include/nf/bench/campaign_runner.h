@@ -13,6 +13,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/trial_procedure.h"
+#include "nf/database/pg/background_publisher.h"
 #include "nf/database/store.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
@@ -91,6 +92,9 @@ struct RunOptions {
   double suspend_limit_s = 600.0;  ///< give up (campaign paused) after this long suspended
   bool record_raw = true;
   bool store_allan = true;  ///< east-gyro Allan curves when the campaign completes
+  /// With the plan's publish_to: how long the run's end waits for the last background publish
+  /// (then it stops it between two trials, which the publisher's 10 s network timeout bounds).
+  double publish_wait_s = 30.0;
 };
 
 /// How a run ended, for nfbench run's exit code (docs/bench.md "Exit codes").
@@ -112,6 +116,9 @@ struct RunSummary {
   bool completed = false;  ///< every trial finished or failed after all its attempts
   RunOutcome outcome = RunOutcome::kPaused;
   std::string stop_reason;  ///< why the run stopped early (empty when completed)
+  /// With the plan's publish_to: one line, what reached the lab store or why not (also an event).
+  std::string publish_line;
+  bool published_all = false;  ///< the last publish round ended with everything in the lab store
 };
 
 /// The settings of one trial of the plan (SI) with the filters' parameters.

@@ -45,13 +45,23 @@ void requireNoPassword(const std::string& conninfo, const std::string& option);
 
 /// Creates the schema or migrates it to kLabSchemaVersion; returns the version found before.
 /// The first migration creates the group roles nfbench_bench and nfbench_report, so it needs a
-/// role with CREATEROLE (the lab's administrator).
-int migrate(const std::string& conninfo);
+/// role with CREATEROLE (the lab's administrator). network_timeout_s > 0 bounds the connect and
+/// every wait on the network to about that long (libpq's connect_timeout, tcp_user_timeout and
+/// keepalives, where the connection string sets none).
+int migrate(const std::string& conninfo, double network_timeout_s = 0.0);
 
 struct PublishOptions {
   bool raw = false;  ///< also copy the raw IMU recordings and bus logs
   /// Called after each trial with a line of progress (nothing when empty).
   std::function<void(const std::string&)> progress;
+  /// Asked before each campaign and each trial; true stops the publish there (what committed
+  /// stays, the summary says `cancelled`). Each trial is one transaction, so stopping between two
+  /// leaves nothing half-published.
+  std::function<bool()> cancelled;
+  /// Only this campaign of the file (its uuid); empty: every campaign.
+  std::string campaign_uuid;
+  /// As migrate()'s: > 0 bounds every wait on the network (the background publisher's 10 s).
+  double network_timeout_s = 0.0;
 };
 
 struct PublishSummary {
@@ -65,6 +75,7 @@ struct PublishSummary {
   int raw_chunks_new = 0;
   std::size_t bytes_sent = 0;  ///< raw chunk and bus-log bytes of the new trials
   int skipped_unowned = 0;     ///< Allan curves / noise fits of no campaign: not published
+  bool cancelled = false;      ///< PublishOptions::cancelled stopped it before the end
 };
 
 /// Copies `local` to the lab store at `conninfo` (migrating its schema first when allowed).
@@ -74,7 +85,8 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
 class LabReader : public ResultSource {
  public:
   /// Connects and checks the schema version (LabError when absent or newer than this build's).
-  static std::unique_ptr<LabReader> open(const std::string& conninfo);
+  /// network_timeout_s as migrate()'s (the desktop app waits 10 s at most, not the TCP default).
+  static std::unique_ptr<LabReader> open(const std::string& conninfo, double network_timeout_s = 0.0);
   ~LabReader() override;
   LabReader(const LabReader&) = delete;
   LabReader& operator=(const LabReader&) = delete;

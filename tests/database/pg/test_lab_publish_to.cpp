@@ -1,0 +1,198 @@
+// The plan's publish_to against a real PostgreSQL server (docs/lab-store.md "Publishing while the
+// campaign runs"): a simulated campaign lands every trial once in the lab store and the lab report
+// is the bench's own; with the server down the campaign completes all the same, the events say
+// why once, and `nfbench publish` completes the lab store when the server is back.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <pqxx/pqxx>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "../store_test_util.h"
+#include "lab_test_util.h"
+#include "nf/database/store.h"
+#include "pg_server.h"
+
+namespace nf::db {
+namespace {
+
+using testing::lines;
+using testing::nfbench;
+using testing::Outcome;
+using testing::PgServer;
+using testing::readText;
+using testing::ScratchDir;
+
+class LabPublishTo : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    std::string why;
+    const std::string bin = PgServer::binDir(&why);
+    if (bin.empty()) {
+      skip_reason_ = new std::string(why);
+      return;
+    }
+    server_ = new PgServer(bin);
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+  void SetUp() override {
+    if (!server_) GTEST_SKIP() << *skip_reason_;
+    static int n = 0;
+    db_ = "p" + std::to_string(++n);
+    pqxx::connection c(server_->uri("lab"));
+    pqxx::nontransaction w(c);
+    w.exec("CREATE DATABASE " + db_);
+  }
+  std::string uri() const { return server_->uri(db_); }
+  long long count(const std::string& sql) const {
+    pqxx::connection c(uri());
+    pqxx::work w(c);
+    return w.exec1(sql)[0].as<long long>();
+  }
+  // The demo plan (8 trials) publishing to `to`.
+  std::string plan(const std::string& to) const {
+    nlohmann::json doc = nlohmann::json::parse(readText(std::string(NF_SOURCE_DIR) + "/examples/demo-campaign.json"));
+    doc["publish_to"] = to;
+    const std::string path = dir_.file("plan.json");
+    std::ofstream(path) << doc.dump(2);
+    return path;
+  }
+  static std::vector<StoredEvent> publishEvents(const Store& s, RowId campaign) {
+    std::vector<StoredEvent> out;
+    for (const StoredEvent& e : s.events(campaign)) {
+      if (e.event.kind == "publish") out.push_back(e);
+    }
+    return out;
+  }
+
+  static PgServer* server_;
+  static std::string* skip_reason_;
+  std::string db_;
+  ScratchDir dir_;
+};
+
+PgServer* LabPublishTo::server_ = nullptr;
+std::string* LabPublishTo::skip_reason_ = nullptr;
+
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST_F(LabPublishTo, ASimulatedCampaignLandsEveryTrialOnceAndTheLabReportEqualsTheBenchs) {
+  const std::string db = dir_.file("bench.db");
+  const Outcome run =
+      nfbench(dir_, {"run", "--campaign", plan(uri()), "--db", db, "--sim", "--quiet", "--bench-id", "bench-7"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  // The one line of the run's end, on stdout: the eight trials, none there before, no failure.
+  EXPECT_NE(run.out.find("published to lab store '" + uri() + "': trials 8 new, 8 of 8 finished there; events "),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find(" 0 failed)\n"), std::string::npos) << run.out;
+  EXPECT_EQ(run.err.find("publish"), std::string::npos) << run.err;
+
+  OpenMode ro;
+  ro.create_if_missing = false;
+  ro.read_only = true;
+  const Store local = Store::open(db, ro);
+  const CampaignRecord campaign = local.campaigns().at(0);
+  const std::vector<FinishedTrial> finished = local.finishedTrials(campaign.id);
+  ASSERT_EQ(finished.size(), 8u);
+  // Every trial exactly once, under its own uuid, with every series point of the bench's file.
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(DISTINCT uuid) FROM trials"), 8);
+  std::size_t series = 0;
+  for (const FinishedTrial& t : finished) {
+    series += local.trialSeries(t.row.id).size();
+    EXPECT_EQ(count("SELECT count(*) FROM trials WHERE uuid = '" + t.row.uuid + "'"), 1) << t.row.uuid;
+  }
+  EXPECT_EQ(count("SELECT count(*) FROM trial_series"), static_cast<long long>(series));
+  EXPECT_EQ(count("SELECT count(*) FROM campaigns WHERE status = 'completed' AND bench_id = 'bench-7' AND uuid = '" +
+                  campaign.uuid + "'"),
+            1);
+  // The last round ran after the campaign completed: its Allan curves are there too.
+  EXPECT_EQ(count("SELECT count(*) FROM allan_curves"), static_cast<long long>(local.allanCurves(campaign.id).size()));
+  EXPECT_GT(local.allanCurves(campaign.id).size(), 0u);
+  // The run's end line is an event of the campaign too.
+  const std::vector<StoredEvent> events = publishEvents(local, campaign.id);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].event.message.rfind("published to lab store '" + uri() + "': trials 8 new", 0), 0u);
+
+  for (const char* format : {"csv", "md"}) {
+    const Outcome mine = nfbench(dir_, {"report", "--db", db, "--since", "2000-01-01", "--format", format});
+    const Outcome lab = nfbench(dir_, {"report", "--db", uri(), "--bench", "bench-7", "--format", format});
+    ASSERT_EQ(mine.code, 0) << mine.err;
+    ASSERT_EQ(lab.code, 0) << lab.err;
+    EXPECT_EQ(lab.out, mine.out) << format;
+  }
+  // Nothing left to publish but the events written after the last round (the end line).
+  const Outcome again = nfbench(dir_, {"publish", "--db", db, "--to", uri(), "--quiet"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.out.find("campaigns 0 new, 1 already there; trials 0 new, 8 already there; events 1 new;"),
+            std::string::npos)
+      << again.out;
+}
+
+TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompletesItLater) {
+  const std::string db = dir_.file("bench.db");
+  const std::string to = uri();
+  const std::string plan_path = plan(to);
+  server_->stopImmediate();
+  const Outcome run =
+      nfbench(dir_, {"run", "--campaign", plan_path, "--db", db, "--sim", "--quiet", "--bench-id", "bench-8"});
+  server_->start();
+  // The bench does not stop for the lab: every trial ran and is in the bench's file.
+  ASSERT_EQ(run.code, 0) << run.err;
+  OpenMode ro;
+  ro.create_if_missing = false;
+  ro.read_only = true;
+  {
+    const Store local = Store::open(db, ro);
+    const CampaignRecord campaign = local.campaigns().at(0);
+    EXPECT_EQ(campaign.status, CampaignStatus::Completed);
+    EXPECT_EQ(local.finishedTrials(campaign.id).size(), 8u);
+    // Nine rounds failed for the same cause (the start and eight trials; the last round too):
+    // one failure line, then the run's end line.
+    const std::vector<StoredEvent> events = publishEvents(local, campaign.id);
+    ASSERT_EQ(events.size(), 2u);
+    EXPECT_EQ(events[0].event.message.rfind("publish failed: lab store '" + to + "': cannot connect: ", 0), 0u)
+        << events[0].event.message;
+    EXPECT_NE(events[0].event.message.find("Connection refused"), std::string::npos) << events[0].event.message;
+    EXPECT_EQ(events[1].event.message.rfind("not all published: lab store '" + to + "': cannot connect: ", 0), 0u)
+        << events[1].event.message;
+    EXPECT_NE(events[1].event.message.find("; 0 trial(s) reached it. The bench's file has everything: nfbench "
+                                           "publish --db " +
+                                           db + " --to " + to),
+              std::string::npos)
+        << events[1].event.message;
+  }
+  // On stderr once each as well, never per trial.
+  EXPECT_EQ(occurrences(run.err, "publish failed: "), 1u) << run.err;
+  EXPECT_EQ(occurrences(run.err, "nfbench run: not all published: "), 1u) << run.err;
+  EXPECT_EQ(run.out.find("published to lab store"), std::string::npos) << run.out;
+
+  const Outcome publish = nfbench(dir_, {"publish", "--db", db, "--to", to, "--quiet"});
+  ASSERT_EQ(publish.code, 0) << publish.err;
+  EXPECT_NE(publish.out.find("campaigns 1 new, 0 already there; trials 8 new, 0 already there;"), std::string::npos)
+      << publish.out;
+  EXPECT_EQ(count("SELECT count(DISTINCT uuid) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
+  const Outcome mine = nfbench(dir_, {"report", "--db", db, "--since", "2000-01-01"});
+  const Outcome lab = nfbench(dir_, {"report", "--db", to, "--bench", "bench-8"});
+  ASSERT_EQ(lab.code, 0) << lab.err;
+  EXPECT_EQ(lab.out, mine.out);
+}
+
+}  // namespace
+}  // namespace nf::db
