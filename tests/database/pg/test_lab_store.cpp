@@ -2,12 +2,16 @@
 // idempotent and resumable publishing (a killed publisher, a killed server), the lab report equal
 // to the bench's own, refusals that leave the bench's file untouched, and the roles.
 #include <gtest/gtest.h>
+#include <pwd.h>
 #include <signal.h>
+#include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <pqxx/pqxx>
@@ -484,6 +488,83 @@ TEST_F(LabStore, ARefusedConnectionIsOneLineAndLeavesTheFileUntouched) {
       nfbench(dir_, {"report", "--db", "postgresql://nfadmin@127.0.0.1:" + std::to_string(ntohs(a.sin_port)) + "/lab"});
   EXPECT_EQ(rep.code, 1);
   EXPECT_EQ(lines(rep.err), 1u) << rep.err;
+  EXPECT_TRUE(testing::snapshot(f.path) == before);
+}
+
+// A full disk on the lab server: the raw recordings' tables in a tablespace on a 1 MiB tmpfs, so
+// the server's own writes fail with ENOSPC as on a full data directory. Needs root (mount); the
+// server user owns the mount.
+class TinyDisk {
+ public:
+  explicit TinyDisk(std::string* why) {
+    if (::geteuid() != 0) {
+      *why = "mounting a 1 MiB tmpfs for the lab server's full disk needs root";
+      return;
+    }
+    std::string tmpl = "/tmp/nftiny-XXXXXX";
+    if (::mkdtemp(tmpl.data()) == nullptr) {
+      *why = "mkdtemp failed";
+      return;
+    }
+    dir_ = tmpl;
+    const passwd* nobody = ::getpwnam("nobody");
+    const std::string opts = "size=1m,mode=0700,uid=" + std::to_string(nobody ? nobody->pw_uid : 65534);
+    if (::mount("tmpfs", dir_.c_str(), "tmpfs", 0, opts.c_str()) != 0) {
+      *why = "mount -t tmpfs failed (" + std::string(std::strerror(errno)) + "): no way to fill a disk here";
+      return;
+    }
+    mounted_ = true;
+  }
+  ~TinyDisk() {
+    // The server may still hold files there: detach now, freed when it closes them.
+    if (mounted_) ::umount2(dir_.c_str(), MNT_DETACH);
+    if (!dir_.empty()) ::rmdir(dir_.c_str());
+  }
+  TinyDisk(const TinyDisk&) = delete;
+  TinyDisk& operator=(const TinyDisk&) = delete;
+  bool mounted() const { return mounted_; }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  bool mounted_ = false;
+};
+
+TEST_F(LabStore, AFullDiskIsOneLineLeavesTheFileUntouchedAndTheNextPublishCompletes) {
+  std::string why;
+  TinyDisk disk(&why);
+  if (!disk.mounted()) GTEST_SKIP() << why;
+  // 8 trials of 20000 raw samples: several MiB of chunks, far more than the disk holds.
+  const BenchFile f = makeBenchFile(dir_.file("a.db"), "bench-a", "SN1", 1, 8, 20000, 21);
+  const testing::FileSnapshot before = testing::snapshot(f.path);
+  ASSERT_EQ(nfbench(dir_, {"publish", "--to", uri(), "--schema-only"}).code, 0);
+  {
+    pqxx::connection c(uri());
+    pqxx::nontransaction w(c);
+    w.exec("CREATE TABLESPACE tiny_" + db_ + " LOCATION '" + disk.dir() + "'");
+    w.exec("ALTER TABLE imu_recordings SET TABLESPACE tiny_" + db_);
+  }
+  const Outcome full = nfbench(dir_, {"publish", "--db", f.path, "--to", uri(), "--raw", "--quiet"});
+  EXPECT_EQ(full.code, 1);
+  EXPECT_EQ(lines(full.err), 1u) << full.err;
+  EXPECT_EQ(full.err.rfind("nfbench publish: error: lab store '" + uri() + "': publish trial ", 0), 0u) << full.err;
+  EXPECT_NE(full.err.find("No space left on device"), std::string::npos) << full.err;
+  EXPECT_TRUE(testing::snapshot(f.path) == before);
+  // What committed is whole: every trial there has all its chunks, and some did not make it.
+  const long long there = count("trials");
+  EXPECT_LT(there, f.trials);
+  EXPECT_EQ(count("imu_recordings"), there * ((20000 + 599) / 600)) << there << " trials there";
+
+  // Space again (the table back on the server's own disk): the same command completes it.
+  {
+    pqxx::connection c(uri());
+    pqxx::nontransaction w(c);
+    w.exec("ALTER TABLE imu_recordings SET TABLESPACE pg_default");
+  }
+  const Outcome again = nfbench(dir_, {"publish", "--db", f.path, "--to", uri(), "--raw", "--quiet"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(count("trials"), f.trials);
+  EXPECT_EQ(count("imu_recordings"), f.chunks);
   EXPECT_TRUE(testing::snapshot(f.path) == before);
 }
 
