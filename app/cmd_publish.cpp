@@ -52,13 +52,7 @@ void run(const PublishArgs& args) {
   options.raw = args.raw;
   if (!args.quiet) options.progress = [](const std::string& line) { std::cerr << "nfbench publish: " << line << "\n"; };
   const db::pg::PublishSummary s = db::pg::publish(local, args.to, options);
-  std::cout << "published " << args.db << " to " << args.to << ": campaigns " << s.campaigns_new << " new, "
-            << s.campaigns_present << " already there; trials " << s.trials_new << " new, " << s.trials_present
-            << " already there; events " << s.events_new << " new; Allan curves " << s.allan_curves_new
-            << " new; noise fits " << s.noise_fits_new << " new";
-  if (args.raw) std::cout << "; raw chunks " << s.raw_chunks_new << " new (" << s.bytes_sent << " bytes)";
-  if (s.skipped_unowned > 0) std::cout << "; " << s.skipped_unowned << " curves/fits of no campaign not published";
-  std::cout << "\n";
+  std::cout << "published " << args.db << " to " << args.to << ": " << db::pg::describe(s, args.raw) << "\n";
 }
 
 }  // namespace

@@ -21,6 +21,8 @@ nf_add_library(ui
     src/event_log_panel.cpp
     include/nf/ui/unit_dialog.h
     src/unit_dialog.cpp
+    include/nf/ui/publish_dialog.h
+    src/publish_dialog.cpp
     include/nf/ui/main_window.h
     src/main_window.cpp
-  DEPS nf::ui_plots nf::bench nf::bench_devices nf::database Qt5::Widgets Qt5::Concurrent Qwt::Qwt)
+  DEPS nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt)

@@ -32,6 +32,7 @@
 #include "nf/ui/plots/analysis_panel.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/results_panel.h"
+#include "nf/ui/publish_dialog.h"
 #include "nf/ui/unit_dialog.h"
 
 namespace nf::ui {
@@ -240,6 +241,16 @@ void MainWindow::buildActions() {
     notify("info", "New database " + db_path_ + ": the next campaign creates it");
   });
   recent_menu_ = file->addMenu("Recent databases");
+  QAction* publish = file->addAction("Publish to lab store...");
+  publish->setObjectName("publish_action");
+  connect(publish, &QAction::triggered, this, [this] {
+    auto* dialog = new PublishDialog(db_path_, this);
+    dialog->setAttribute(Qt::WA_DeleteOnClose);
+    // Not stored in the database: a publish belongs to no campaign (docs/desktop-app.md "Event log").
+    connect(dialog, &PublishDialog::publishEnded, this,
+            [this](bool ok, const QString& line) { event_log_->append(ok ? "publish" : "error", line); });
+    dialog->show();
+  });
   file->addSeparator();
   QAction* quit = file->addAction("Quit");
   quit->setShortcut(QKeySequence::Quit);

@@ -197,6 +197,19 @@ void publishCampaignData(pqxx::connection& c, const Store& local, const Campaign
 
 }  // namespace
 
+std::string describe(const PublishSummary& s, bool raw) {
+  std::string out = "campaigns " + std::to_string(s.campaigns_new) + " new, " + std::to_string(s.campaigns_present) +
+                    " already there; trials " + std::to_string(s.trials_new) + " new, " +
+                    std::to_string(s.trials_present) + " already there; events " + std::to_string(s.events_new) +
+                    " new; Allan curves " + std::to_string(s.allan_curves_new) + " new; noise fits " +
+                    std::to_string(s.noise_fits_new) + " new";
+  if (raw)
+    out += "; raw chunks " + std::to_string(s.raw_chunks_new) + " new (" + std::to_string(s.bytes_sent) + " bytes)";
+  if (s.skipped_unowned > 0)
+    out += "; " + std::to_string(s.skipped_unowned) + " curves/fits of no campaign not published";
+  return out;
+}
+
 PublishSummary publish(const Store& local, const std::string& conninfo, const PublishOptions& options) {
   migrate(conninfo, options.network_timeout_s);
   auto conn = detail::connect(conninfo, options.network_timeout_s);
@@ -208,8 +221,13 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
   std::string step = "prepare the statements";
   try {
     prepareStatements(*conn);
-    for (const CampaignRecord& rec : local.campaigns()) {
-      if (!options.campaign_uuid.empty() && rec.uuid != options.campaign_uuid) continue;
+    std::vector<CampaignRecord> selected;
+    for (CampaignRecord& rec : local.campaigns()) {
+      if (options.campaign_uuid.empty() || rec.uuid == options.campaign_uuid) selected.push_back(std::move(rec));
+    }
+    int campaign_index = -1;
+    for (const CampaignRecord& rec : selected) {
+      ++campaign_index;
       if (stop()) return summary;
       const std::string& bench = rec.provenance.bench_id;
       step = "publish campaign " + rec.uuid;
@@ -241,6 +259,7 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
         ++done;
         const TrialRow& row = ft.row;
         step = "publish trial " + row.uuid + " of campaign " + rec.uuid;
+        if (options.step) options.step(campaign_index, static_cast<int>(selected.size()), done, finished.size());
         const auto known = present.find(row.uuid);
         const bool is_original = !row.derived_from_trial_id;
         if (known != present.end()) {

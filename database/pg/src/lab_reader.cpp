@@ -65,6 +65,7 @@ void prepareStatements(pqxx::connection& c) {
             "SELECT f.id, f.dataset, f.campaign_id, t.id FROM noise_fits f "
             "LEFT JOIN trials t ON t.uuid = f.trial_uuid WHERE $1::bigint IS NULL OR f.campaign_id = $1 "
             "ORDER BY f.campaign_id, f.source_id");
+  c.prepare("series", "SELECT t_s, heading_deg, sigma_deg FROM trial_series WHERE trial_id = $1 ORDER BY t_s");
   c.prepare("terms", "SELECT term, value, lo, hi, unit FROM noise_terms WHERE fit_id = $1 ORDER BY position");
 }
 
@@ -210,6 +211,16 @@ std::vector<FinishedTrial> LabReader::finishedTrials(RowId campaign_id, bool inc
   return impl_->guarded("list the trials of campaign " + std::to_string(campaign_id), [&](pqxx::work& w) {
     std::vector<FinishedTrial> out;
     for (const pqxx::row& r : w.exec_prepared("trials", campaign_id, include_derived)) out.push_back(readTrial(r));
+    return out;
+  });
+}
+
+std::vector<SeriesPoint> LabReader::trialSeries(RowId trial_id) const {
+  return impl_->guarded("read the series of trial " + std::to_string(trial_id), [&](pqxx::work& w) {
+    std::vector<SeriesPoint> out;
+    for (const pqxx::row& r : w.exec_prepared("series", trial_id)) {
+      out.push_back({toDouble(r[0]), toDouble(r[1]), toDouble(r[2])});
+    }
     return out;
   });
 }

@@ -13,7 +13,7 @@ target_compile_definitions(test_lab_store_load PRIVATE NF_NFBENCH="$<TARGET_FILE
                                                        NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The plan's publish_to: nfbench run publishing in the background, with the server up and down.
-nf_add_test(test_lab_publish_to.cpp LABELS integration DEPS nf::database PkgConfig::PQXX nlohmann_json::nlohmann_json
+nf_add_test(test_lab_publish_to.cpp LABELS integration DEPS nf::database nf::db_pg PkgConfig::PQXX nlohmann_json::nlohmann_json
             TIMEOUT 600)
 add_dependencies(test_lab_publish_to nfbench)
 target_compile_definitions(test_lab_publish_to PRIVATE NF_NFBENCH="$<TARGET_FILE:nfbench>"

@@ -17,6 +17,7 @@
 
 #include "../store_test_util.h"
 #include "lab_test_util.h"
+#include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
 #include "pg_server.h"
 
@@ -192,6 +193,47 @@ TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompl
   const Outcome lab = nfbench(dir_, {"report", "--db", to, "--bench", "bench-8"});
   ASSERT_EQ(lab.code, 0) << lab.err;
   EXPECT_EQ(lab.out, mine.out);
+}
+
+// The desktop app's Cancel: publish() asked to stop between two trials leaves those before it whole
+// (row, series) and nothing of the rest, and the next publish completes the store.
+TEST_F(LabPublishTo, ACancelledPublishStopsBetweenTwoTrialsAndTheNextOneCompletesIt) {
+  const std::string db = dir_.file("bench.db");
+  const Outcome run = nfbench(dir_, {"run", "--campaign", std::string(NF_SOURCE_DIR) + "/examples/demo-campaign.json",
+                                     "--db", db, "--sim", "--quiet", "--bench-id", "bench-9"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  OpenMode ro;
+  ro.create_if_missing = false;
+  ro.read_only = true;
+  const Store local = Store::open(db, ro);
+  pg::PublishOptions options;
+  int asked = 0;
+  // Asked before the campaign and before each trial: the fifth question comes before trial 4.
+  options.cancelled = [&asked] { return ++asked > 4; };
+  std::vector<std::size_t> steps;
+  options.step = [&steps](int campaign, int campaigns, std::size_t trial, std::size_t trials) {
+    EXPECT_EQ(campaign, 0);
+    EXPECT_EQ(campaigns, 1);
+    EXPECT_EQ(trials, 8u);
+    steps.push_back(trial);
+  };
+  const pg::PublishSummary first = pg::publish(local, uri(), options);
+  EXPECT_TRUE(first.cancelled);
+  EXPECT_EQ(first.trials_new, 3);
+  EXPECT_EQ(first.events_new, 0);  // a campaign's events go after its trials
+  EXPECT_EQ(steps, (std::vector<std::size_t>{1, 2, 3}));
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 3);
+  const std::vector<FinishedTrial> finished = local.finishedTrials(local.campaigns().at(0).id);
+  std::size_t series = 0;
+  for (std::size_t i = 0; i < 3; ++i) series += local.trialSeries(finished.at(i).row.id).size();
+  EXPECT_EQ(count("SELECT count(*) FROM trial_series"), static_cast<long long>(series));
+
+  const pg::PublishSummary second = pg::publish(local, uri());
+  EXPECT_FALSE(second.cancelled);
+  EXPECT_EQ(second.trials_new, 5);
+  EXPECT_EQ(second.trials_present, 3);
+  EXPECT_EQ(count("SELECT count(DISTINCT uuid) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
 }
 
 }  // namespace

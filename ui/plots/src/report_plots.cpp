@@ -114,6 +114,11 @@ double azimuthPlotX(const bench::Report& report, est::Algorithm algorithm, int r
 
 std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report,
                                          est::Algorithm algorithm) {
+  return loadTrialSeries([&store](db::RowId id) { return store.trialSeries(id); }, report, algorithm);
+}
+
+std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesPoint>(db::RowId)>& series_of,
+                                         const bench::Report& report, est::Algorithm algorithm) {
   std::vector<TrialSeries> out;
   for (const bench::TrialOutcome& t : report.trials) {
     if (t.algorithm != algorithm || t.status != bench::TrialStatus::kCompleted) continue;
@@ -123,7 +128,7 @@ std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Re
     s.azimuth_deg = t.azimuth_deg;
     s.repeat = t.repeat;
     s.reference_heading_deg = t.reference_heading_deg;
-    s.series = store.trialSeries(s.trial_id);
+    s.series = series_of(s.trial_id);
     out.push_back(std::move(s));
   }
   return out;

@@ -8,8 +8,11 @@
 #include <QFileInfo>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QInputDialog>
 #include <QLabel>
+#include <QLineEdit>
 #include <QPushButton>
+#include <QSettings>
 #include <QSplitter>
 #include <QStandardItemModel>
 #include <QTabWidget>
@@ -19,8 +22,11 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <set>
 
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/lab_report.h"
+#include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
@@ -36,6 +42,17 @@ QString algName(est::Algorithm a) {
   return QString::fromStdString(std::string(est::algorithmName(a)));
 }
 
+// The lab store's URI, shared with File > Publish to lab store.
+constexpr const char* kLabUriKey = "lab/uri";
+// A lab server that does not answer holds the window this long at most.
+constexpr double kLabTimeoutS = 10.0;
+
+QString dateOf(const std::string& utc) {
+  QString d = QString::fromStdString(utc.substr(0, 16));
+  d.replace(QLatin1Char('T'), QLatin1Char(' '));
+  return d;
+}
+
 }  // namespace
 
 struct ResultsPanel::Impl {
@@ -43,6 +60,27 @@ struct ResultsPanel::Impl {
   QSplitter* rms_split = nullptr;
   std::optional<db::Store> store;
   QString db_path;
+  std::unique_ptr<db::pg::LabReader> lab;  // set while the lab store is shown
+  QString lab_uri;
+  QComboBox* source = nullptr;
+  QComboBox* bench_filter = nullptr;
+  QComboBox* unit_filter = nullptr;
+  QWidget* lab_bar = nullptr;
+
+  const db::ResultSource* shown() const {
+    if (lab) return lab.get();
+    return store ? &*store : nullptr;
+  }
+  std::function<std::vector<db::SeriesPoint>(db::RowId)> seriesOf() const {
+    if (lab) return [r = lab.get()](db::RowId id) { return r->trialSeries(id); };
+    return [s = &*store](db::RowId id) { return s->trialSeries(id); };
+  }
+  bench::CampaignSelection selection() const {
+    bench::CampaignSelection sel;
+    sel.bench_id = bench_filter->currentData().toString().toStdString();
+    sel.uut_serial = unit_filter->currentData().toString().toStdString();
+    return sel;
+  }
   std::optional<bench::StoredReport> report;
   long long shown_id = 0;
   QString last_error;
@@ -73,6 +111,26 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   export_report->setToolTip(tr("CSV, Markdown or HTML, chosen by the file suffix"));
   auto* export_plots = new QPushButton(tr("Export plots…"));
   export_plots->setToolTip(tr("All plots of this campaign as PNG, SVG and PDF into a directory"));
+  impl_->source = new QComboBox;
+  impl_->source->addItems({tr("This bench's database"), tr("Lab store…")});
+  impl_->source->setToolTip(
+      tr("This bench's database is the window's (File > Open database). The lab store is the lab's PostgreSQL "
+         "database every bench publishes to (File > Publish to lab store), read-only here; its raw recordings "
+         "stay on each bench's file"));
+  impl_->bench_filter = new QComboBox;
+  impl_->unit_filter = new QComboBox;
+  impl_->bench_filter->setToolTip(tr("Only this bench's campaigns"));
+  impl_->unit_filter->setToolTip(tr("Only the campaigns of this unit under test (its serial)"));
+  impl_->lab_bar = new QWidget;
+  auto* lab_layout = new QHBoxLayout(impl_->lab_bar);
+  lab_layout->setContentsMargins(0, 0, 0, 0);
+  lab_layout->addWidget(new QLabel(tr("Bench:")));
+  lab_layout->addWidget(impl_->bench_filter);
+  lab_layout->addWidget(new QLabel(tr("Unit:")));
+  lab_layout->addWidget(impl_->unit_filter);
+  impl_->lab_bar->hide();
+  top->addWidget(impl_->source);
+  top->addWidget(impl_->lab_bar);
   top->addWidget(new QLabel(tr("Campaign:")));
   top->addWidget(impl_->campaigns);
   top->addWidget(reload);
@@ -141,6 +199,25 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   layout->addWidget(tabs, 1);
 
   connect(reload, &QPushButton::clicked, this, &ResultsPanel::reload);
+  connect(impl_->source, QOverload<int>::of(&QComboBox::activated), this, [this](int i) {
+    if (i == 0) {
+      if (impl_->lab && !impl_->db_path.isEmpty()) setDatabase(impl_->db_path);
+      return;
+    }
+    bool ok = false;
+    const QString uri = QInputDialog::getText(
+        this, tr("Open the lab store"),
+        tr("Lab store (postgresql://USER@HOST[:PORT]/DBNAME; the password comes from ~/.pgpass, a service file or "
+           "PGPASSWORD):"),
+        QLineEdit::Normal, QSettings().value(kLabUriKey).toString(), &ok);
+    if (!ok || uri.trimmed().isEmpty() || !openLabStore(uri.trimmed())) {
+      const QSignalBlocker block(impl_->source);
+      impl_->source->setCurrentIndex(impl_->lab ? 1 : 0);
+    }
+  });
+  for (QComboBox* filter : {impl_->bench_filter, impl_->unit_filter}) {
+    connect(filter, QOverload<int>::of(&QComboBox::activated), this, [this](int) { showCampaign(0); });
+  }
   connect(impl_->campaigns, QOverload<int>::of(&QComboBox::activated), this,
           [this](int i) { showCampaign(impl_->campaigns->itemData(i).toLongLong()); });
   connect(impl_->convergence_algorithm, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
@@ -194,6 +271,18 @@ QComboBox* ResultsPanel::campaignList() const {
 QCheckBox* ResultsPanel::logScaleBox() const {
   return impl_->log_scale;
 }
+QComboBox* ResultsPanel::sourceList() const {
+  return impl_->source;
+}
+QComboBox* ResultsPanel::benchFilter() const {
+  return impl_->bench_filter;
+}
+QComboBox* ResultsPanel::unitFilter() const {
+  return impl_->unit_filter;
+}
+bool ResultsPanel::showsLabStore() const {
+  return impl_->lab != nullptr;
+}
 QString ResultsPanel::lastError() const {
   return impl_->last_error;
 }
@@ -215,18 +304,101 @@ bool ResultsPanel::setDatabase(const QString& path) {
     return false;
   }
   impl_->db_path = path;
+  impl_->lab.reset();
+  impl_->lab_bar->hide();
+  {
+    const QSignalBlocker block(impl_->source);
+    impl_->source->setCurrentIndex(0);
+  }
   return showCampaign(0);
 }
 
+bool ResultsPanel::openLabStore(const QString& uri) {
+  std::unique_ptr<db::pg::LabReader> lab;
+  std::vector<db::CampaignRecord> all;
+  try {
+    const std::string text = uri.toStdString();
+    if (!db::pg::isLabUri(text)) throw std::runtime_error("'" + text + "' is not a postgresql:// URI");
+    db::pg::requireNoPassword(text, "lab store");
+    lab = db::pg::LabReader::open(text, kLabTimeoutS);
+    all = lab->campaigns();
+  } catch (const std::exception& e) {
+    fail(QString::fromStdString(e.what()));
+    return false;
+  }
+  impl_->lab = std::move(lab);
+  impl_->lab_uri = uri;
+  QSettings().setValue(kLabUriKey, uri);
+  std::set<std::string> benches, units;
+  for (const db::CampaignRecord& c : all) {
+    benches.insert(c.provenance.bench_id);
+    if (!c.provenance.uut_serial.empty()) units.insert(c.provenance.uut_serial);
+  }
+  {
+    const QSignalBlocker b1(impl_->bench_filter), b2(impl_->unit_filter), b3(impl_->source);
+    impl_->bench_filter->clear();
+    impl_->bench_filter->addItem(tr("all benches"), QString());
+    for (const std::string& b : benches)
+      impl_->bench_filter->addItem(QString::fromStdString(b), QString::fromStdString(b));
+    impl_->unit_filter->clear();
+    impl_->unit_filter->addItem(tr("all units"), QString());
+    for (const std::string& u : units)
+      impl_->unit_filter->addItem(QString::fromStdString(u), QString::fromStdString(u));
+    impl_->source->setCurrentIndex(1);
+  }
+  impl_->lab_bar->show();
+  return showCampaign(0);
+}
+
+void ResultsPanel::fillCampaignList(long long shown_id) {
+  const QSignalBlocker block(impl_->campaigns);
+  impl_->campaigns->clear();
+  if (impl_->lab) {
+    // The lab's campaigns in time order, each with its bench: ids are the lab store's own.
+    for (const db::CampaignRecord& c : bench::selectCampaigns(*impl_->lab, impl_->selection())) {
+      QString label =
+          QStringLiteral("%1 — %2 UTC — %3 — bench %4")
+              .arg(QString::fromStdString(c.name), dateOf(c.provenance.started_utc),
+                   QString::fromLatin1(db::toString(c.status)), QString::fromStdString(c.provenance.bench_id));
+      if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
+      impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
+      if (c.id == shown_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
+    }
+    return;
+  }
+  for (const db::CampaignRecord& c : impl_->store->campaigns()) {
+    // Date, time, status and unit tell campaigns of the same plan apart.
+    QString label =
+        QStringLiteral("#%1 %2 — %3 UTC — %4")
+            .arg(c.id)
+            .arg(QString::fromStdString(c.name), dateOf(c.created_utc), QString::fromLatin1(db::toString(c.status)));
+    if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
+    impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
+    if (c.id == shown_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
+  }
+}
+
 bool ResultsPanel::showCampaign(long long id) {
-  if (!impl_->store) {
+  if (!impl_->shown()) {
     fail(tr("no database open"));
     return false;
   }
   try {
     std::optional<db::RowId> wanted;
     if (id > 0) wanted = id;
-    impl_->report.emplace(bench::loadStoredReport(*impl_->store, wanted));
+    if (impl_->lab && !wanted) {
+      // The latest of the filters' selection, not of the whole lab.
+      const std::vector<db::CampaignRecord> selected = bench::selectCampaigns(*impl_->lab, impl_->selection());
+      if (selected.empty()) {
+        impl_->report.reset();
+        fillCampaignList(0);
+        impl_->title->setText(tr("No campaign of this bench and unit in the lab store"));
+        fail(tr("lab store '%1': no campaign matches the selection").arg(impl_->lab_uri));
+        return false;
+      }
+      wanted = selected.back().id;
+    }
+    impl_->report.emplace(bench::loadStoredReport(*impl_->shown(), wanted));
   } catch (const std::exception& e) {
     impl_->report.reset();
     fail(QString::fromStdString(e.what()));
@@ -236,22 +408,11 @@ bool ResultsPanel::showCampaign(long long id) {
   const bench::Report& r = sr.report;
   impl_->shown_id = sr.campaign_id;
 
-  {
-    const QSignalBlocker block(impl_->campaigns);
-    impl_->campaigns->clear();
-    for (const db::CampaignRecord& c : impl_->store->campaigns()) {
-      // Date, time, status and unit tell campaigns of the same plan apart.
-      QString created = QString::fromStdString(c.created_utc.substr(0, 16));
-      created.replace(QLatin1Char('T'), QLatin1Char(' '));
-      QString label = QStringLiteral("#%1 %2 — %3 UTC — %4")
-                          .arg(c.id)
-                          .arg(QString::fromStdString(c.name), created, QString::fromLatin1(db::toString(c.status)));
-      if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
-      impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
-      if (c.id == sr.campaign_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
-    }
-  }
-  impl_->title->setText(tr("%1 — %2 trials, reference: %3")
+  fillCampaignList(sr.campaign_id);
+  impl_->title->setText((impl_->lab ? tr("Lab store, read-only (raw recordings and the Allan tab: on the bench's "
+                                         "file) — ")
+                                    : QString()) +
+                        tr("%1 — %2 trials, reference: %3")
                             .arg(QString::fromStdString(r.info.campaign_name))
                             .arg(r.trials.size())
                             .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))) +
@@ -343,12 +504,12 @@ bool ResultsPanel::showCampaign(long long id) {
   }
   showConvergenceFor(0);
   impl_->last_error.clear();
-  emit campaignShown(sr.campaign_id);
+  if (!impl_->lab) emit campaignShown(sr.campaign_id);
   return true;
 }
 
 void ResultsPanel::showConvergenceFor(int algorithm_row) {
-  if (!impl_->report || !impl_->store) return;
+  if (!impl_->report || !impl_->shown()) return;
   const bench::Report& r = impl_->report->report;
   if (algorithm_row < 0 || algorithm_row >= static_cast<int>(r.algorithms.size())) {
     impl_->convergence->clear();
@@ -357,12 +518,12 @@ void ResultsPanel::showConvergenceFor(int algorithm_row) {
   const est::Algorithm a = r.algorithms[algorithm_row];
   const auto quantity = impl_->convergence_quantity->currentIndex() == 1 ? ConvergenceQuantity::kHeading
                                                                          : ConvergenceQuantity::kHeadingError;
-  buildConvergencePlot(*impl_->convergence, a, loadTrialSeries(*impl_->store, r, a), quantity,
+  buildConvergencePlot(*impl_->convergence, a, loadTrialSeries(impl_->seriesOf(), r, a), quantity,
                        r.info.converge_threshold_deg);
 }
 
 void ResultsPanel::reload() {
-  if (impl_->store) showCampaign(impl_->shown_id);
+  if (impl_->shown()) showCampaign(impl_->shown_id);
 }
 
 bool ResultsPanel::exportReport(const QString& path) {
@@ -413,7 +574,7 @@ bool ResultsPanel::exportPlots(const QString& dir, const QString& format) {
   const bench::Report& r = impl_->report->report;
   PlotWidget conv;
   for (est::Algorithm a : r.algorithms) {
-    buildConvergencePlot(conv, a, loadTrialSeries(*impl_->store, r, a), ConvergenceQuantity::kHeadingError,
+    buildConvergencePlot(conv, a, loadTrialSeries(impl_->seriesOf(), r, a), ConvergenceQuantity::kHeadingError,
                          r.info.converge_threshold_deg);
     if (!put(conv, QStringLiteral("convergence-") + algName(a))) return false;
   }

@@ -54,6 +54,10 @@ struct PublishOptions {
   bool raw = false;  ///< also copy the raw IMU recordings and bus logs
   /// Called after each trial with a line of progress (nothing when empty).
   std::function<void(const std::string&)> progress;
+  /// Called as each finished trial is taken up (published, or found there): the campaign's
+  /// position among the selected ones (0-based) and their count, the trial's position (1-based)
+  /// and the campaign's finished trials. For a progress bar.
+  std::function<void(int campaign, int campaigns, std::size_t trial, std::size_t trials)> step;
   /// Asked before each campaign and each trial; true stops the publish there (what committed
   /// stays, the summary says `cancelled`). Each trial is one transaction, so stopping between two
   /// leaves nothing half-published.
@@ -78,6 +82,10 @@ struct PublishSummary {
   bool cancelled = false;      ///< PublishOptions::cancelled stopped it before the end
 };
 
+/// "campaigns 1 new, 2 already there; trials 120 new, …; noise fits 0 new[; raw chunks N new (B
+/// bytes)]": what `nfbench publish` and the desktop app's Publish say.
+std::string describe(const PublishSummary& summary, bool raw);
+
 /// Copies `local` to the lab store at `conninfo` (migrating its schema first when allowed).
 PublishSummary publish(const Store& local, const std::string& conninfo, const PublishOptions& options = {});
 
@@ -101,6 +109,8 @@ class LabReader : public ResultSource {
   std::vector<StoredEvent> events(RowId campaign_id) const override;
   std::vector<AllanCurveRecord> allanCurves(std::optional<RowId> campaign_id) const override;
   std::vector<NoiseFitRecord> noiseFits(std::optional<RowId> campaign_id) const override;
+  /// A finished trial's 1 Hz series (as Store::trialSeries), by its lab id.
+  std::vector<SeriesPoint> trialSeries(RowId trial_id) const;
 
   struct Impl;
 

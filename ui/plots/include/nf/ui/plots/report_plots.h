@@ -2,6 +2,7 @@
 // Plot builders: pure functions from stored or computed data to a configured PlotWidget (the
 // paper's Fig. 3, 6, 7 and the Allan plot), shared by the desktop panels and `nfbench report
 // --plots`, so the app and the CLI draw the same pictures from the same numbers.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,6 +36,9 @@ struct TrialSeries {
 /// The completed trials of `algorithm` in `report` with their series read from `store`
 /// (trial ids are the report's, i.e. database row ids).
 std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report, est::Algorithm algorithm);
+/// The same from any store that reads a trial's series by its id (the lab store's LabReader).
+std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesPoint>(db::RowId)>& series_of,
+                                         const bench::Report& report, est::Algorithm algorithm);
 
 enum class ConvergenceQuantity { kHeadingError, kHeading };
 

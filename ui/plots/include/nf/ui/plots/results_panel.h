@@ -4,7 +4,8 @@
 // algorithm and the heading error against azimuth; exports the report (CSV/Markdown/HTML) and the
 // plots (PNG/SVG/PDF). Reads the database read-only, on the GUI thread (no device is touched). The
 // database is the window's (File > Open database); the panel has no Open of its own, so the tabs
-// never show two databases.
+// never show two databases. Beside it, "Lab store…" opens the lab's PostgreSQL store read-only
+// (docs/lab-store.md) with bench and unit filters; the raw recordings stay on each bench's file.
 #include <QString>
 #include <QWidget>
 
@@ -40,6 +41,10 @@ class ResultsPanel : public QWidget {
   PlotWidget* azimuthPlot() const;
   QComboBox* campaignList() const;  ///< "#id name — date time UTC — status — serial", newest last
   QCheckBox* logScaleBox() const;   ///< the bar chart's log RMS axis (on by default)
+  QComboBox* sourceList() const;    ///< "This bench's database" | "Lab store…"
+  QComboBox* benchFilter() const;   ///< lab store only: "all benches", then each bench id
+  QComboBox* unitFilter() const;    ///< lab store only: "all units", then each serial
+  bool showsLabStore() const;
   QString lastError() const;
 
   /// Report by suffix: .csv (statistics), .md, .html. False with lastError() set on failure.
@@ -51,18 +56,25 @@ class ResultsPanel : public QWidget {
   /// Opens `path` read-only and shows its latest campaign (the window calls this when its database
   /// changes). False with lastError() on failure.
   bool setDatabase(const QString& path);
-  /// Shows campaign `id` (<= 0: the latest) of the open database; call after a campaign run.
+  /// Opens the lab store at `uri` read-only (a postgresql:// URI without a password; 10 s network
+  /// timeout) and shows its latest campaign; setDatabase() returns to the bench's file. False with
+  /// lastError() on failure (the panel keeps what it showed).
+  bool openLabStore(const QString& uri);
+  /// Shows campaign `id` (<= 0: the latest, of the filters' selection in the lab store) of the open
+  /// database or lab store; call after a campaign run.
   bool showCampaign(long long id);
   /// Re-reads the shown campaign (e.g. while or after it runs).
   void reload();
 
  signals:
   void errorOccurred(const QString& message);
+  /// A campaign of the bench's file is shown (not sent for the lab store, whose ids are its own).
   void campaignShown(long long id);
 
  private:
   void fail(const QString& message);
   void showConvergenceFor(int algorithm_row);
+  void fillCampaignList(long long shown_id);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
