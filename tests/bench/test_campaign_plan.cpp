@@ -421,7 +421,7 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "campaign.azimuth: unknown field (known: version, name, description, unit_under_test, operator, bench, devices, "
        "azimuths_deg, repeats, "
        "algorithms, durations, two_position, rotation_rate_deg_s, order, max_attempts, gates, limits, "
-       "converge_threshold_deg)"},
+       "converge_threshold_deg, publish_to)"},
   };
   for (const Refusal& c : cases) {
     json doc = minimal();

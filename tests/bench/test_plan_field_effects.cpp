@@ -264,10 +264,11 @@ TEST(PlanFieldEffects, EveryEntryOfTheElsewhereTableIsAFieldOfThePlanAndItsTestE
     std::ifstream in(std::string(NF_SOURCE_DIR) + "/" + shown_by.substr(0, colon));
     ASSERT_TRUE(in) << key << ": " << shown_by.substr(0, colon) << " does not exist";
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::string declaration =
-        "TEST(" + shown_by.substr(colon + 2, dot - colon - 2) + ", " + shown_by.substr(dot + 1) + ")";
-    EXPECT_NE(text.find(declaration), std::string::npos)
-        << key << ": " << declaration << " is not in " << shown_by.substr(0, colon);
+    // A plain test or one of a fixture (the lab store's tests share a server).
+    const std::string declaration = shown_by.substr(colon + 2, dot - colon - 2) + ", " + shown_by.substr(dot + 1) + ")";
+    EXPECT_TRUE(text.find("TEST(" + declaration) != std::string::npos ||
+                text.find("TEST_F(" + declaration) != std::string::npos)
+        << key << ": TEST(" << declaration << " is not in " << shown_by.substr(0, colon);
   }
 }
 

@@ -15,7 +15,8 @@ gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST
 # The lab store from the desktop app (Publish, the Results tab's lab store) against a real
 # PostgreSQL server; skipped with the reason without one.
 add_executable(test_gui_lab test_gui_lab.cpp)
-target_link_libraries(test_gui_lab PRIVATE nf::ui nf::db_pg PkgConfig::PQXX Qt5::Test GTest::gtest)
+target_link_libraries(test_gui_lab PRIVATE nf::ui nf::db_pg PkgConfig::PQXX nlohmann_json::nlohmann_json Qt5::Test
+                                           GTest::gtest)
 target_compile_definitions(test_gui_lab PRIVATE NF_NFBENCH="$<TARGET_FILE:nfbench>"
                                                 NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json")
 add_dependencies(test_gui_lab nfbench)

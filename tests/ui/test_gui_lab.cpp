@@ -23,6 +23,8 @@
 #include <QTest>
 
 #include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -30,6 +32,7 @@
 #include "nf/bench/campaign_report.h"
 #include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
+#include "nf/ui/campaign_panel.h"
 #include "nf/ui/event_log_panel.h"
 #include "nf/ui/main_window.h"
 #include "nf/ui/plots/plot_widget.h"
@@ -155,6 +158,40 @@ TEST_F(GuiLab, ThePublishActionShowsWhatItPublishedAndTheLabHoldsEveryTrialOnce)
   ASSERT_TRUE(ended.wait(60000));
   EXPECT_NE(dialog->resultText().toStdString().find("trials 0 new, 8 already there;"), std::string::npos)
       << dialog->resultText().toStdString();
+}
+
+// The plan's publish_to acts from the window as from `nfbench run`: the runner publishes, not the
+// command line.
+TEST_F(GuiLab, ACampaignStartedFromTheWindowPublishesToThePlansLabStore) {
+  nlohmann::json plan;
+  {
+    std::ifstream in(NF_DEMO_PLAN);
+    in >> plan;
+  }
+  plan["publish_to"] = uri();
+  const std::string plan_path = file("plan.json");
+  std::ofstream(plan_path) << plan.dump(2);
+  nf::ui::MainWindowOptions options;
+  options.simulated = true;
+  options.db_path = QString::fromStdString(file("gui.db"));
+  options.campaign_path = QString::fromStdString(plan_path);
+  nf::ui::MainWindow window(options);
+  window.show();
+  QSignalSpy ended(&window, &nf::ui::MainWindow::campaignEnded);
+  window.campaignPanel()->startButton()->click();
+  ASSERT_TRUE(ended.wait(120000));
+  ASSERT_TRUE(ended.at(0).at(0).toBool());
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(DISTINCT uuid) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(*) FROM campaigns WHERE status = 'completed'"), 1);
+  // The end line is the campaign's last publish event, in the window's event log as stored.
+  bool found = false;
+  for (const nf::ui::EventLogPanel::Line& l : window.eventLog()->lines()) {
+    if (l.kind == "publish" &&
+        l.message.startsWith(QString::fromStdString("published to lab store '" + uri() + "': trials 8 new, 8 of 8")))
+      found = true;
+  }
+  EXPECT_TRUE(found);
 }
 
 TEST_F(GuiLab, ACancelledPublishLeavesWholeTrialsAndThePublishAfterCompletesIt) {
