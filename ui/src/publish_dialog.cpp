@@ -72,6 +72,10 @@ PublishDialog::PublishDialog(const QString& db_path, QWidget* parent)
                                 "read.")
                                  .arg(db_path));
   impl_->result->setWordWrap(true);
+  // Room for the longest summary (with raw chunks) from the start: a dialog does not grow with a
+  // word-wrapped label, which would squeeze the URI field instead.
+  impl_->result->setMinimumHeight(6 * impl_->result->fontMetrics().lineSpacing());
+  impl_->result->setAlignment(Qt::AlignLeft | Qt::AlignTop);
   impl_->result->setTextInteractionFlags(Qt::TextSelectableByMouse);
   auto* buttons = new QDialogButtonBox;
   impl_->publish = buttons->addButton(tr("Publish"), QDialogButtonBox::AcceptRole);

@@ -134,7 +134,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   top->addWidget(new QLabel(tr("Campaign:")));
   top->addWidget(impl_->campaigns);
   top->addWidget(reload);
-  top->addWidget(impl_->title, 1);
+  top->addStretch(1);
 
   impl_->rms = new QStandardItemModel(this);
   impl_->trials = new QStandardItemModel(this);
@@ -196,6 +196,9 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
 
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(top);
+  // The title on a line of its own: beside the source, the filters and the campaign list it
+  // would be cut to a few characters.
+  layout->addWidget(impl_->title);
   layout->addWidget(tabs, 1);
 
   connect(reload, &QPushButton::clicked, this, &ResultsPanel::reload);
@@ -409,16 +412,16 @@ bool ResultsPanel::showCampaign(long long id) {
   impl_->shown_id = sr.campaign_id;
 
   fillCampaignList(sr.campaign_id);
-  impl_->title->setText((impl_->lab ? tr("Lab store, read-only (raw recordings and the Allan tab: on the bench's "
-                                         "file) — ")
-                                    : QString()) +
-                        tr("%1 — %2 trials, reference: %3")
-                            .arg(QString::fromStdString(r.info.campaign_name))
-                            .arg(r.trials.size())
-                            .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))) +
-                        (bench::unitUnderTestNote(r.info).empty()
-                             ? QString()
-                             : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))));
+  impl_->title->setText(
+      tr("%1 — %2 trials, reference: %3")
+          .arg(QString::fromStdString(r.info.campaign_name))
+          .arg(r.trials.size())
+          .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))) +
+      (bench::unitUnderTestNote(r.info).empty() ? QString()
+                                                : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))) +
+      (impl_->lab ? tr("   Lab store %1 (read-only; raw recordings and the Allan tab: on the bench's file)")
+                        .arg(impl_->lab_uri)
+                  : QString()));
   impl_->title->setToolTip(impl_->title->text());
 
   // RMS table: the same cells as formatRmsTable (nfbench report).
