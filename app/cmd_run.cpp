@@ -221,7 +221,11 @@ void addRunCommand(CLI::App& app) {
       "Exit codes: 0 every trial finished; 1 error (nothing run, or the database refused); 2 usage;\n"
       "3 completed, some trials failed after all attempts; 4 aborted (SIGINT/SIGTERM); 5 paused on a\n"
       "device condition (e-stop, devices not recovered, replayed log ended); 6 another process owns\n"
-      "the campaign or the bench's devices. 4 and 5: --resume continues.");
+      "the campaign or the bench's devices. 4 and 5: --resume continues.\n"
+      "With the plan's publish_to (docs/lab-store.md), each stored trial is published to the lab store\n"
+      "in the background; a lab that cannot be reached never stops a trial (one event and one stderr\n"
+      "line per cause, a retry after the next trial). The end waits up to 30 s for a last round, then\n"
+      "one line says what reached the lab store, or why not and the nfbench publish that completes it.");
   cmd->add_option("--campaign-id", args->campaign_id, "With --resume: the campaign to resume")->needs(resume);
   cmd->add_flag("--quiet", args->quiet, "No progress line");
   cmd->add_option("--uut-model", args->uut_model,
