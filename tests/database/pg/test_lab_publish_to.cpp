@@ -236,5 +236,39 @@ TEST_F(LabPublishTo, ACancelledPublishStopsBetweenTwoTrialsAndTheNextOneComplete
   EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
 }
 
+// A lab server that accepts the connection and then never answers (a hung host, a half-open VPN):
+// with a network timeout the publish fails with libpq's own "timeout expired" instead of waiting
+// for the kernel's TCP timeouts; without one this test would hang until ctest kills it.
+TEST_F(LabPublishTo, AServerThatNeverAnswersFailsThePublishAfterTheNetworkTimeout) {
+  const int sock = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::bind(sock, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::getsockname(sock, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  ASSERT_EQ(::listen(sock, 8), 0);  // the kernel completes the handshake; nothing ever replies
+  const std::string mute = "postgresql://nfadmin@127.0.0.1:" + std::to_string(ntohs(a.sin_port)) + "/lab";
+  const std::string db = dir_.file("bench.db");
+  const Outcome run = nfbench(dir_, {"run", "--campaign", std::string(NF_SOURCE_DIR) + "/examples/demo-campaign.json",
+                                     "--db", db, "--sim", "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  OpenMode ro;
+  ro.create_if_missing = false;
+  ro.read_only = true;
+  const Store local = Store::open(db, ro);
+  pg::PublishOptions options;
+  options.network_timeout_s = 1.0;
+  std::string error;
+  try {
+    pg::publish(local, mute, options);
+  } catch (const pg::LabError& e) {
+    error = e.what();
+  }
+  ::close(sock);
+  EXPECT_EQ(error.rfind("lab store '" + mute + "': cannot connect: ", 0), 0u) << error;
+  EXPECT_NE(error.find("timeout expired"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace nf::db
