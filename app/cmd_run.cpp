@@ -71,10 +71,7 @@ void run(const RunArgs& args) {
   // The bench id names the bench's role in the lab store (docs/lab-store.md "Roles"): a PostgreSQL
   // role name, without quoting surprises.
   if (!args.bench_id.empty()) {
-    const bool ok = args.bench_id.size() <= 63 &&
-                    args.bench_id.find_first_not_of(
-                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") == std::string::npos;
-    if (!ok) {
+    if (!bench::isBenchId(args.bench_id)) {
       throw std::runtime_error("--bench-id '" + args.bench_id + "': use at most 63 letters, digits, '-', '_' or '.'");
     }
   }
@@ -233,8 +230,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--uut-serial", args->uut_serial, "Serial number of the unit under test (overrides the plan's)");
   cmd->add_option("--operator", args->operator_name, "Who runs the campaign (overrides the plan's operator)");
   cmd->add_option("--bench-id", args->bench_id,
-                  "This bench's id in the lab store (docs/lab-store.md; default: the host name); a new campaign keeps "
-                  "it");
+                  "This bench's id in the lab store (docs/lab-store.md; default: the plan's bench_id, else the host "
+                  "name); a new campaign keeps it");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
   cmd->add_option("--sim-fault", args->sim_faults,

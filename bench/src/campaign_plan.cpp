@@ -70,6 +70,11 @@ Verdict judge(const AcceptanceLimits& limits, double heading_error_deg) {
   return Verdict::kFail;  // also NaN: a result that is not a number does not pass
 }
 
+bool isBenchId(const std::string& id) {
+  return !id.empty() && id.size() <= 63 &&
+         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") == std::string::npos;
+}
+
 AcceptanceLimits defaultLimits(est::Algorithm algorithm) {
   switch (algorithm) {
     case est::Algorithm::kFixed:
@@ -285,6 +290,13 @@ void checkWholeTurnInFine(const ObjectReader& in, const CampaignPlan& plan) {
   }
 }
 
+void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  plan.bench_id = in.string(key, "");
+  if (in.has(key) && !isBenchId(plan.bench_id)) {
+    in.context().fail(in.at(key), "use 1..63 letters, digits, '-', '_' or '.' (a role name in the lab store)");
+  }
+}
+
 // The lab store to publish to while the campaign runs: the same checks as `nfbench publish --to`,
 // so a password never reaches the plan, the database or a log.
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
@@ -337,6 +349,9 @@ const std::vector<Field>& fields() {
     f.push_back(label("unit_under_test.serial", NF_AT(unit_under_test.serial)).when(has_unit));
     f.push_back(
         label("operator", NF_AT(operator_name)).when([](const CampaignPlan& p) { return !p.operator_name.empty(); }));
+    f.push_back(custom("bench_id", NF_AT(bench_id), readBenchId).when([](const CampaignPlan& p) {
+      return !p.bench_id.empty();
+    }));
 
     f.push_back(number("bench.latitude_deg", NF_AT(bench.latitude_deg), R{-89.0, 89.0}));
     f.push_back(number("bench.height_m", NF_AT(bench.height_m), R{-500.0, 10000.0}));

@@ -228,7 +228,7 @@ class Runner {
       c.parameters_json = parametersToJson(params_).dump();
       c.provenance.nfbench_version = options_.nfbench_version;
       c.provenance.host = db::hostName();
-      c.provenance.bench_id = options_.bench_id;
+      c.provenance.bench_id = options_.bench_id.empty() ? plan_.bench_id : options_.bench_id;
       c.provenance.devices = devices_.identities();
       c.provenance.uut_model = plan_.unit_under_test.model;
       c.provenance.uut_serial = plan_.unit_under_test.serial;

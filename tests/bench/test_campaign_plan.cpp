@@ -198,6 +198,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"unit_under_test.model", [](CampaignPlan& p) { p.unit_under_test.model = "m"; }},
       {"unit_under_test.serial", [](CampaignPlan& p) { p.unit_under_test.serial = "s"; }},
       {"operator", [](CampaignPlan& p) { p.operator_name = "o"; }},
+      {"bench_id", [](CampaignPlan& p) { p.bench_id = "bench-3"; }},
       {"bench.latitude_deg", [](CampaignPlan& p) { p.bench.latitude_deg = 1.0; }},
       {"bench.height_m", [](CampaignPlan& p) { p.bench.height_m = 1.0; }},
       {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::kSurveyed; }},
@@ -253,10 +254,11 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
                  other.two_position == base.two_position && other.order == base.order && other.gates == base.gates &&
                  other.version == base.version && other.name == base.name && other.description == base.description &&
                  other.unit_under_test == base.unit_under_test && other.operator_name == base.operator_name &&
-                 other.azimuths_deg == base.azimuths_deg && other.repeats == base.repeats &&
-                 other.algorithms == base.algorithms && other.rotation_rate_deg_s == base.rotation_rate_deg_s &&
-                 other.max_attempts == base.max_attempts && other.limits == base.limits &&
-                 other.converge_threshold_deg == base.converge_threshold_deg && other.publish_to == base.publish_to)
+                 other.bench_id == base.bench_id && other.azimuths_deg == base.azimuths_deg &&
+                 other.repeats == base.repeats && other.algorithms == base.algorithms &&
+                 other.rotation_rate_deg_s == base.rotation_rate_deg_s && other.max_attempts == base.max_attempts &&
+                 other.limits == base.limits && other.converge_threshold_deg == base.converge_threshold_deg &&
+                 other.publish_to == base.publish_to)
         << what << ": no part sees the change";
   }
   // Parts compare only their own members: a change elsewhere leaves them equal.
@@ -322,6 +324,25 @@ TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
             "campaign.publish_to: must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
   bad["publish_to"] = 5;
   EXPECT_EQ(errorOf(bad), "campaign.publish_to: must be a string, got 5");
+}
+
+TEST(CampaignPlan, BenchIdIsARoleNameAndRoundTrips) {
+  json doc = minimal();
+  doc["bench_id"] = "bench-3.lab_A";
+  const CampaignPlan plan = campaignPlanFromJson(doc);
+  EXPECT_EQ(plan.bench_id, "bench-3.lab_A");
+  EXPECT_EQ(campaignPlanFromJson(campaignPlanToJson(plan)), plan);
+  EXPECT_FALSE(campaignPlanToJson(campaignPlanFromJson(minimal())).contains("bench_id"));
+  const std::string refused =
+      "campaign.bench_id: use 1..63 letters, digits, '-', '_' or '.' (a role name in the lab store)";
+  for (const std::string& bad : {std::string(""), std::string("bench 3"), std::string("b\"3"), std::string(64, 'b')}) {
+    json d = doc;
+    d["bench_id"] = bad;
+    EXPECT_EQ(errorOf(d), refused) << bad;
+  }
+  doc["bench_id"] = std::string(63, 'b');
+  EXPECT_EQ(campaignPlanFromJson(doc).bench_id.size(), 63u);
+  EXPECT_TRUE(isBenchId("a") && !isBenchId("a/b"));
 }
 
 // --- refusals: one line, the JSON path, the allowed range -----------------------------------
@@ -418,7 +439,9 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "campaign.devices.simulation.parameters.schedule: not allowed here: set the schedule in campaign.durations, "
        "two_position and rotation_rate_deg_s"},
       {"/azimuth", 0,
-       "campaign.azimuth: unknown field (known: version, name, description, unit_under_test, operator, bench, devices, "
+       "campaign.azimuth: unknown field (known: version, name, description, unit_under_test, operator, bench_id, "
+       "bench, "
+       "devices, "
        "azimuths_deg, repeats, "
        "algorithms, durations, two_position, rotation_rate_deg_s, order, max_attempts, gates, limits, "
        "converge_threshold_deg, publish_to)"},

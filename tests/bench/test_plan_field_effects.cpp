@@ -35,6 +35,7 @@ json fullPlan() {
     "description": "every field present",
     "unit_under_test": {"model": "FOG-IMU 3000", "serial": "SN-17"},
     "operator": "A. Operator",
+    "bench_id": "bench-3",
     "bench": {"latitude_deg": 40.0, "height_m": 120.0, "reference": "truth", "table_heading_deg": 30.0,
               "tilt": {"pitch_deg": 0.2, "roll_deg": -0.1}},
     "devices": {
@@ -99,6 +100,10 @@ const std::map<std::string, Elsewhere>& actsElsewhere() {
         "tests/bench/test_device_factory.cpp: "
         "DeviceFactory.TheTrialUseWritesThePlansWatchdogAndTheOthersKeepTheProfiles"}},
       {"/devices/turntable/response_timeout_ms", {"the Modbus reply timeout the factory gives the driver", ""}},
+      {"/bench_id",
+       {"provenance: campaigns.bench_id, the lab store's row-level-security key",
+        "tests/database/pg/test_lab_publish_to.cpp: "
+        "LabPublishTo.WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompletesItLater"}},
       {"/publish_to",
        {"where the runner's background publisher copies each stored trial (the lab store)",
         "tests/database/pg/test_lab_publish_to.cpp: "

@@ -60,10 +60,11 @@ class LabPublishTo : public ::testing::Test {
     pqxx::work w(c);
     return w.exec1(sql)[0].as<long long>();
   }
-  // The demo plan (8 trials) publishing to `to`.
-  std::string plan(const std::string& to) const {
+  // The demo plan (8 trials) publishing to `to`, as bench `bench_id` when given.
+  std::string plan(const std::string& to, const std::string& bench_id = "") const {
     nlohmann::json doc = nlohmann::json::parse(readText(std::string(NF_SOURCE_DIR) + "/examples/demo-campaign.json"));
     doc["publish_to"] = to;
+    if (!bench_id.empty()) doc["bench_id"] = bench_id;
     const std::string path = dir_.file("plan.json");
     std::ofstream(path) << doc.dump(2);
     return path;
@@ -94,7 +95,9 @@ std::size_t occurrences(const std::string& text, const std::string& what) {
 TEST_F(LabPublishTo, ASimulatedCampaignLandsEveryTrialOnceAndTheLabReportEqualsTheBenchs) {
   const std::string db = dir_.file("bench.db");
   const Outcome run =
-      nfbench(dir_, {"run", "--campaign", plan(uri()), "--db", db, "--sim", "--quiet", "--bench-id", "bench-7"});
+      // --bench-id wins over the plan's bench_id.
+      nfbench(dir_, {"run", "--campaign", plan(uri(), "bench-of-the-plan"), "--db", db, "--sim", "--quiet",
+                     "--bench-id", "bench-7"});
   ASSERT_EQ(run.code, 0) << run.err;
   // The one line of the run's end, on stdout: the eight trials, none there before, no failure.
   EXPECT_NE(run.out.find("published to lab store '" + uri() + "': trials 8 new, 8 of 8 finished there; events "),
@@ -148,10 +151,9 @@ TEST_F(LabPublishTo, ASimulatedCampaignLandsEveryTrialOnceAndTheLabReportEqualsT
 TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompletesItLater) {
   const std::string db = dir_.file("bench.db");
   const std::string to = uri();
-  const std::string plan_path = plan(to);
+  const std::string plan_path = plan(to, "bench-8");  // the bench id from the plan this time
   server_->stopImmediate();
-  const Outcome run =
-      nfbench(dir_, {"run", "--campaign", plan_path, "--db", db, "--sim", "--quiet", "--bench-id", "bench-8"});
+  const Outcome run = nfbench(dir_, {"run", "--campaign", plan_path, "--db", db, "--sim", "--quiet"});
   server_->start();
   // The bench does not stop for the lab: every trial ran and is in the bench's file.
   ASSERT_EQ(run.code, 0) << run.err;
@@ -162,6 +164,7 @@ TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompl
     const Store local = Store::open(db, ro);
     const CampaignRecord campaign = local.campaigns().at(0);
     EXPECT_EQ(campaign.status, CampaignStatus::Completed);
+    EXPECT_EQ(campaign.provenance.bench_id, "bench-8");
     EXPECT_EQ(local.finishedTrials(campaign.id).size(), 8u);
     // Nine rounds failed for the same cause (the start and eight trials; the last round too):
     // one failure line, then the run's end line.

@@ -149,6 +149,10 @@ Verdict judge(const AcceptanceLimits& limits, double heading_error_deg);
 /// (docs/error-budget.md): fixed 2/3, two-position 1/1.5, continuous and continuous-ext 0.2/0.3 deg.
 AcceptanceLimits defaultLimits(est::Algorithm algorithm);
 
+/// A bench id the lab store takes as a role name without quoting surprises: 1..63 letters, digits,
+/// '-', '_' or '.' (the plan's bench_id and `nfbench run --bench-id` alike).
+bool isBenchId(const std::string& id);
+
 /// Who and what is tested (docs/campaign-plan.md "unit_under_test"): stored with the campaign's
 /// provenance and shown in every report. Each 0..200 printable characters; empty = not given.
 struct UnitUnderTest {
@@ -163,6 +167,9 @@ struct CampaignPlan {
   std::string description;  ///< free text
   UnitUnderTest unit_under_test;
   std::string operator_name;  ///< "operator": who ran it, 0..200 printable characters
+  /// The bench in a lab of benches (docs/lab-store.md), its role name in the lab store; empty: the
+  /// host name. `nfbench run --bench-id` wins over it.
+  std::string bench_id;
   BenchConfig bench;
   DevicesConfig devices;
   std::vector<double> azimuths_deg;  ///< required, 1..360 values in [0, 360), no two within 1e-6

@@ -76,7 +76,8 @@ struct RunOptions {
   std::string plan_dir = ".";  ///< resolves the plan's relative parameter file
   std::string plan_json;       ///< the plan text to store (default: campaignPlanToJson)
   std::string nfbench_version = "unknown";
-  std::string bench_id;                      ///< the bench in a lab of benches (docs/lab-store.md); "" = the host name
+  std::string
+      bench_id;  ///< the bench in a lab of benches (docs/lab-store.md); "" = the plan's bench_id, else the host name
   const std::atomic<bool>* abort = nullptr;  ///< SIGINT: stop the table, mark the trial aborted, return
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
   std::function<void(const RunProgress&)> progress;
