@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nf/database/pg/background_publisher.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"

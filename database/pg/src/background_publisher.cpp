@@ -50,6 +50,11 @@ std::vector<std::string> BackgroundPublisher::takeNotices() {
   return std::exchange(notices_, {});
 }
 
+int BackgroundPublisher::roundsDone() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return result_.rounds;
+}
+
 BackgroundPublisher::Result BackgroundPublisher::finish(double wait_s) {
   std::unique_lock<std::mutex> lock(mutex_);
   pending_ = true;

@@ -8,15 +8,18 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <pqxx/pqxx>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../store_test_util.h"
 #include "lab_test_util.h"
+#include "nf/database/pg/background_publisher.h"
 #include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
 #include "pg_server.h"
@@ -236,6 +239,49 @@ TEST_F(LabPublishTo, ACancelledPublishStopsBetweenTwoTrialsAndTheNextOneComplete
   EXPECT_EQ(second.trials_new, 5);
   EXPECT_EQ(second.trials_present, 3);
   EXPECT_EQ(count("SELECT count(DISTINCT uuid) FROM trials"), 8);
+  EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
+}
+
+// The publisher itself: rounds that fail for one cause give one notice, the first good round after
+// them says the store is reachable again, and finish() reports every round.
+TEST_F(LabPublishTo, TheBackgroundPublisherReportsACauseOnceAndTheRecovery) {
+  const std::string db = dir_.file("bench.db");
+  const Outcome run = nfbench(dir_, {"run", "--campaign", std::string(NF_SOURCE_DIR) + "/examples/demo-campaign.json",
+                                     "--db", db, "--sim", "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  OpenMode ro;
+  ro.create_if_missing = false;
+  ro.read_only = true;
+  const std::string uuid = Store::open(db, ro).campaigns().at(0).uuid;
+  // Waits (60 s at most) for `n` rounds to have ended.
+  auto roundsReach = [](pg::BackgroundPublisher& p, int n) {
+    for (int i = 0; i < 6000 && p.roundsDone() < n; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return p.roundsDone() >= n;
+  };
+  server_->stopImmediate();
+  pg::BackgroundPublisher publisher(db, uuid, uri(), 5.0);
+  publisher.trialStored();
+  ASSERT_TRUE(roundsReach(publisher, 1));
+  publisher.trialStored();
+  ASSERT_TRUE(roundsReach(publisher, 2));
+  const std::vector<std::string> down = publisher.takeNotices();
+  ASSERT_EQ(down.size(), 1u);
+  EXPECT_EQ(down[0].rfind("publish failed: lab store '" + uri() + "': cannot connect: ", 0), 0u) << down[0];
+  EXPECT_TRUE(publisher.takeNotices().empty());  // handed out once
+
+  server_->start();
+  publisher.trialStored();
+  ASSERT_TRUE(roundsReach(publisher, 3));
+  EXPECT_EQ(publisher.takeNotices(),
+            std::vector<std::string>{"publish: lab store '" + uri() + "' reachable again; 8 trial(s) published"});
+  const pg::BackgroundPublisher::Result r = publisher.finish(30.0);
+  EXPECT_TRUE(r.last_ok) << r.last_error;
+  EXPECT_FALSE(r.timed_out);
+  EXPECT_EQ(r.rounds, 4);
+  EXPECT_EQ(r.failed_rounds, 2);
+  EXPECT_EQ(r.published.trials_new, 8);
+  EXPECT_EQ(r.trials_in_store, 8);
+  EXPECT_EQ(r.published.campaigns_new, 1);
   EXPECT_EQ(count("SELECT count(*) FROM trials"), 8);
 }
 

@@ -13,7 +13,6 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/trial_procedure.h"
-#include "nf/database/pg/background_publisher.h"
 #include "nf/database/store.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"

@@ -43,6 +43,8 @@ class BackgroundPublisher {
   /// Failure lines not handed out before, each distinct cause once (a server down for a hundred
   /// trials is one line), and "lab store reachable again" lines; for the runner's events table.
   std::vector<std::string> takeNotices();
+  /// Rounds ended so far (a round is one publish, failed or not).
+  int roundsDone();
   /// Runs a last round (the campaign's final status, events and Allan curves) and waits at most
   /// `wait_s` for it; then cancels what is still running between two trials and joins, which the
   /// network timeout bounds. Returns what all rounds did. Call once.
