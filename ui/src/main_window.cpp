@@ -103,6 +103,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(allan_, &AllanPanel::errorOccurred, this,
           [this](const QString& m) { event_log_->append("error", "Allan: " + m); });
   connect(allan_, &AllanPanel::noticeOccurred, this, [this](const QString& m) { event_log_->append("export", m); });
+  connect(results_, &ResultsPanel::noticeOccurred, this, [this](const QString& m) { event_log_->append("export", m); });
   connect(analysis_, &AnalysisPanel::errorOccurred, this,
           [this](const QString& m) { event_log_->append("error", "Analysis: " + m); });
   connect(results_, &ResultsPanel::errorOccurred, this,

@@ -430,7 +430,12 @@ TEST_F(PlotsCampaign, ResultsPanelExportsTheReportFormatters) {
   nf::ui::ResultsPanel panel;
   ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_)));
   QTemporaryDir out;
+  QSignalSpy notices(&panel, &nf::ui::ResultsPanel::noticeOccurred);
+  EXPECT_TRUE(panel.actionText().isEmpty());
   ASSERT_TRUE(panel.exportReport(out.filePath("r.csv")));
+  // Where the file went: on the panel, and as a notice for the event log.
+  ASSERT_EQ(notices.count(), 1);
+  EXPECT_EQ(panel.actionText(), "Report exported to " + QFileInfo(out.filePath("r.csv")).absoluteFilePath());
   QFile f(out.filePath("r.csv"));
   ASSERT_TRUE(f.open(QIODevice::ReadOnly));
   const nf::db::Store store = readOnly();
@@ -438,7 +443,10 @@ TEST_F(PlotsCampaign, ResultsPanelExportsTheReportFormatters) {
   EXPECT_FALSE(panel.exportReport(out.filePath("r.doc")));
   EXPECT_EQ(panel.lastError().toStdString(),
             out.filePath("r.doc").toStdString() + ": unknown report format 'doc' (expected csv, md or html)");
+  EXPECT_EQ(panel.actionText(), panel.lastError());  // the failure is shown where it was asked for
+  EXPECT_EQ(notices.count(), 1);
   ASSERT_TRUE(panel.exportPlots(out.path(), "png"));
+  EXPECT_EQ(panel.actionText(), "Plots exported to " + QFileInfo(out.path()).absoluteFilePath() + " (PNG)");
   EXPECT_EQ(QImage(out.filePath("rms-bars.png")).size(), QSize(1000, 620));
 }
 

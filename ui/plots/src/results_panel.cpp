@@ -86,6 +86,7 @@ struct ResultsPanel::Impl {
   QString last_error;
 
   QLabel* title = nullptr;
+  QLabel* action = nullptr;  // what the last export or open did, where the operator pressed it
   QComboBox* campaigns = nullptr;
   QComboBox* convergence_algorithm = nullptr;
   QComboBox* convergence_quantity = nullptr;
@@ -199,6 +200,10 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   // The title on a line of its own: beside the source, the filters and the campaign list it
   // would be cut to a few characters.
   layout->addWidget(impl_->title);
+  impl_->action = new QLabel;
+  impl_->action->setWordWrap(true);
+  impl_->action->hide();  // shown once there is something to say
+  layout->addWidget(impl_->action);
   layout->addWidget(tabs, 1);
 
   connect(reload, &QPushButton::clicked, this, &ResultsPanel::reload);
@@ -242,7 +247,8 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
     const QString dir = QFileDialog::getExistingDirectory(this, tr("Export plots into"));
     if (dir.isEmpty()) return;
     for (const QString& f : {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")})
-      if (!exportPlots(dir, f)) return;
+      if (!exportPlots(dir, f, false)) return;
+    succeed(tr("Plots exported to %1 (PNG, SVG and PDF)").arg(QFileInfo(dir).absoluteFilePath()));
   });
   top->addWidget(export_report);
   top->addWidget(export_plots);
@@ -292,7 +298,21 @@ QString ResultsPanel::lastError() const {
 
 void ResultsPanel::fail(const QString& message) {
   impl_->last_error = message;
+  impl_->action->setStyleSheet(QStringLiteral("color: #b00000"));
+  impl_->action->setText(message);
+  impl_->action->show();
   emit errorOccurred(message);
+}
+
+void ResultsPanel::succeed(const QString& message) {
+  impl_->action->setStyleSheet(QString());
+  impl_->action->setText(message);
+  impl_->action->show();
+  emit noticeOccurred(message);
+}
+
+QString ResultsPanel::actionText() const {
+  return impl_->action->isHidden() ? QString() : impl_->action->text();
 }
 
 bool ResultsPanel::setDatabase(const QString& path) {
@@ -552,10 +572,11 @@ bool ResultsPanel::exportReport(const QString& path) {
     fail(tr("%1: cannot write").arg(path));
     return false;
   }
+  succeed(tr("Report exported to %1").arg(QFileInfo(path).absoluteFilePath()));
   return true;
 }
 
-bool ResultsPanel::exportPlots(const QString& dir, const QString& format) {
+bool ResultsPanel::exportPlots(const QString& dir, const QString& format, bool say) {
   if (!impl_->report) {
     fail(tr("no campaign shown"));
     return false;
@@ -581,6 +602,7 @@ bool ResultsPanel::exportPlots(const QString& dir, const QString& format) {
                          r.info.converge_threshold_deg);
     if (!put(conv, QStringLiteral("convergence-") + algName(a))) return false;
   }
+  if (say) succeed(tr("Plots exported to %1 (%2)").arg(QFileInfo(dir).absoluteFilePath(), format.toUpper()));
   return true;
 }
 

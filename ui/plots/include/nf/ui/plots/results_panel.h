@@ -46,11 +46,14 @@ class ResultsPanel : public QWidget {
   QComboBox* unitFilter() const;    ///< lab store only: "all units", then each serial
   bool showsLabStore() const;
   QString lastError() const;
+  /// The line under the title: what the last export did, or the last error (empty before any).
+  QString actionText() const;
 
   /// Report by suffix: .csv (statistics), .md, .html. False with lastError() set on failure.
   bool exportReport(const QString& path);
   /// The three plots plus one convergence plot per algorithm into `dir`, format png | svg | pdf.
-  bool exportPlots(const QString& dir, const QString& format);
+  /// say: the success is reported (shown and noticeOccurred); the Export button says it once for all formats.
+  bool exportPlots(const QString& dir, const QString& format, bool say = true);
 
  public slots:
   /// Opens `path` read-only and shows its latest campaign (the window calls this when its database
@@ -68,11 +71,14 @@ class ResultsPanel : public QWidget {
 
  signals:
   void errorOccurred(const QString& message);
+  /// An action succeeded (an export: where the files went), for the event log.
+  void noticeOccurred(const QString& message);
   /// A campaign of the bench's file is shown (not sent for the lab store, whose ids are its own).
   void campaignShown(long long id);
 
  private:
   void fail(const QString& message);
+  void succeed(const QString& message);
   void showConvergenceFor(int algorithm_row);
   void fillCampaignList(long long shown_id);
   struct Impl;
