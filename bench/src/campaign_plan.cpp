@@ -253,6 +253,30 @@ void readLimits(const ObjectReader& in, const std::string& key, CampaignPlan& pl
   }
 }
 
+// A vector of the IMU's mounting: exactly three numbers (body x, y, z), each in `range`; written
+// only where it is not zero (zero is the default: no lever arm, no misalignment).
+template <typename At>
+Field vector3(std::string path, At at, Range range) {
+  return row(
+             std::move(path), at,
+             [at, range](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+               if (!in.has(key)) return;
+               const json& v = in.raw(key);
+               if (!v.is_array() || v.size() != 3) {
+                 in.context().fail(in.at(key),
+                                   "must be a list of 3 numbers (body x, y, z), got " + input::jsonExcerpt(v));
+               }
+               for (std::size_t i = 0; i < 3; ++i) {
+                 at(p)[i] = in.checkedNumber(v[i], in.at(key) + "[" + std::to_string(i) + "]", range);
+               }
+             },
+             plainWrite(at))
+      .when([at](const CampaignPlan& p) {
+        const auto& v = at(p);
+        return v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0;
+      });
+}
+
 // --- Cross-field rules, each run after the last field it reads. ---
 
 void checkModbusUrlGiven(const ObjectReader& in, const CampaignPlan& plan) {
@@ -409,6 +433,12 @@ const std::vector<Field>& fields() {
     f.push_back(custom("devices.simulation.parameters", NF_AT(devices.simulation.parameters), readInlineParameters)
                     .when([](const CampaignPlan& p) { return !p.devices.simulation.parameters.is_null(); }));
 
+    f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), R{-1.0, 1.0}));
+    f.push_back(
+        vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), R{-5.0, 5.0}));
+    f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), R{-1.0, 1.0}));
+    f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), R{-5.0, 5.0}));
+
     f.push_back(custom("azimuths_deg", NF_AT(azimuths_deg), readAzimuths));
     f.push_back(integer("repeats", NF_AT(repeats), 1, 1000));
     f.push_back(custom("algorithms", NF_AT(algorithms), readAlgorithms,
@@ -498,6 +528,12 @@ bool DevicesConfig::operator==(const DevicesConfig& o) const {
   return equalPart("devices.", [&](CampaignPlan& a, CampaignPlan& b) {
     a.devices = *this;
     b.devices = o;
+  });
+}
+bool MountingConfig::operator==(const MountingConfig& o) const {
+  return equalPart("mounting.", [&](CampaignPlan& a, CampaignPlan& b) {
+    a.mounting = *this;
+    b.mounting = o;
   });
 }
 bool Durations::operator==(const Durations& o) const {
@@ -602,6 +638,8 @@ est::Parameters planParameters(const CampaignPlan& plan, const std::string& plan
   p.schedule.rotation_rate = plan.rotation_rate_deg_s * kRadPerDeg;
   p.schedule.flip_time = plan.two_position.flip_time_s;
   p.schedule.flip_duration = plan.two_position.flip_duration_s;
+  p.mounting.lever_arm = Eigen::Vector3d(plan.mounting.lever_arm_m.data());
+  p.mounting.misalignment = Eigen::Vector3d(plan.mounting.misalignment_deg.data()) * kRadPerDeg;
   return p;
 }
 

@@ -321,6 +321,8 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   c.table_heading = config.table_heading_deg * kRadPerDeg;
   c.table_pitch = config.tilt_pitch_deg * kRadPerDeg;
   c.table_roll = config.tilt_roll_deg * kRadPerDeg;
+  c.lever_arm = Eigen::Vector3d(config.lever_arm_m.data());
+  c.mounting_misalignment = Eigen::Vector3d(config.misalignment_deg.data()) * kRadPerDeg;
   c.seed = config.seed;
   c.speed = config.speed;
   p.world = std::make_unique<hal::sim::SimWorld>(c);

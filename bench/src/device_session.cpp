@@ -39,6 +39,8 @@ SimulatedRigConfig simulatedRigConfig(const CampaignPlan& plan, const est::Param
   c.table_heading_deg = plan.bench.table_heading_deg;
   c.tilt_pitch_deg = plan.bench.tilt_pitch_deg;
   c.tilt_roll_deg = plan.bench.tilt_roll_deg;
+  c.lever_arm_m = plan.devices.simulation.lever_arm_m;
+  c.misalignment_deg = plan.devices.simulation.misalignment_deg;
   c.seed = trialSeed(plan.devices.simulation.seed, spec.index, attempt);
   c.speed = plan.devices.simulation.speed;
   const hal::ModbusUrl listen = hal::ModbusUrl::parse(plan.devices.turntable.url, hal::UrlUse::kListen);

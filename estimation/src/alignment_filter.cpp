@@ -6,6 +6,7 @@
 #include "nf/estimation/earth.h"
 #include "nf/estimation/error_state_model.h"
 #include "nf/estimation/kalman.h"
+#include "nf/estimation/lever_arm.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/strapdown.h"
 #include "nf/estimation/units.h"
@@ -188,6 +189,8 @@ struct AlignmentFilter::Impl {
         omega_skew(skew(omega_ie)),
         t(start_time),
         table_angle(start_angle),
+        c_b_table(dcmFromRotationVector(params_in.mounting.misalignment)),
+        table_axis_b(c_b_table.transpose().col(2)),
         turn_start_angle(start_angle) {
     if (algorithm == Algorithm::kFixed) {
       fixed = std::make_unique<ErrorStateFilter<5>>(params, ErrorModel::kNav5);
@@ -203,7 +206,7 @@ struct AlignmentFilter::Impl {
     Vec3 accel_bias = Vec3::Zero();
     if (full) accel_bias.head<2>() = full->accelBiasEstimate();
     const Mat3 c_before = c_current;
-    strapdown.update(s.dtheta - drift * s.dt, s.dv - accel_bias * s.dt, s.dt);
+    strapdown.update(s.dtheta - drift * s.dt, s.dv - leverArmIncrement(s) - accel_bias * s.dt, s.dt);
     c_current = strapdown.bodyToNav();
     const Mat3& c_after = c_current;
     if (algorithm == Algorithm::kContinuousExt) accumulateTurn(s, 0.5 * (c_before + c_after));
@@ -211,6 +214,19 @@ struct AlignmentFilter::Impl {
     table_angle = s.table_angle;
     step_time += s.dt;
     if (step_time >= params.schedule.filter_dt * (1.0 - 1e-6)) filterStep(c_after);
+  }
+
+  // §6.6: the predicted lever-arm velocity increment, from the encoder rate of the sample (its
+  // mean over the sample; the tangential term is the change of that mean from the last sample, so
+  // over a flip or a spin-up the kicks sum to the true rate change). The first sample only sets
+  // the rate: the strapdown starts at rest with the axis point, whatever the table is doing.
+  Vec3 leverArmIncrement(const ImuSample& s) {
+    if (params.mounting.lever_arm.isZero() || !(s.dt > 0.0)) return Vec3::Zero();
+    const double rate = (s.table_angle - table_angle) / s.dt;
+    const double rate_change = have_rate ? rate - last_rate : 0.0;
+    last_rate = rate;
+    have_rate = true;
+    return leverArmVelocityIncrement(table_axis_b, params.mounting.lever_arm, rate_change, rate * rate * s.dt);
   }
 
   // §6.4: integrate raw gyro minus table rate minus predicted Earth rate over each full turn,
@@ -238,7 +254,8 @@ struct AlignmentFilter::Impl {
   void addToTurn(const ImuSample& s, const Mat3& c_mid, double fraction, double d_alpha) {
     if (fraction <= 0.0) return;
     const double dt = fraction * s.dt;
-    turn_z += fraction * s.dtheta - fraction * d_alpha * Vec3::UnitZ() - c_mid.transpose() * omega_ie * dt;
+    // The table turns the body about the known axis u (e_z unless a misalignment is known, §6.5).
+    turn_z += fraction * s.dtheta - fraction * d_alpha * table_axis_b - c_mid.transpose() * omega_ie * dt;
     turn_h_phi_acc += c_mid.transpose() * omega_skew * dt;
     turn_time += dt;
   }
@@ -286,6 +303,8 @@ struct AlignmentFilter::Impl {
     }
   }
 
+  Mat3 tableToNav() const;
+
   Algorithm algorithm;
   Parameters params;
   AlignmentFilterOptions options;
@@ -296,6 +315,10 @@ struct AlignmentFilter::Impl {
   Mat3 omega_skew;
   double t;
   double table_angle;
+  Mat3 c_b_table;     // the known mounting C_b^table (identity: none known)
+  Vec3 table_axis_b;  // u = C_table^b e_z, the table axis in body coordinates
+  double last_rate = 0.0;
+  bool have_rate = false;
   double step_time = 0.0;
   Mat3 c_current;     // Ĉ_b^n after the last sample or correction (saves a quaternion-to-DCM per sample)
   Mat3 c_step_start;  // Ĉ_b^n at the start of the current Kalman step
@@ -331,8 +354,13 @@ Eigen::Matrix3d AlignmentFilter::bodyToNav() const {
   return impl_->strapdown.bodyToNav();
 }
 
+// C_b^n = C_r^n Rz(α) C_b^table, so the table zero's attitude is C_b^n C_table^b Rz(α)^T.
+Eigen::Matrix3d AlignmentFilter::Impl::tableToNav() const {
+  return strapdown.bodyToNav() * c_b_table.transpose() * rotZ(table_angle).transpose();
+}
+
 double AlignmentFilter::tableHeading() const {
-  return wrapPi(yawOf(impl_->strapdown.bodyToNav() * rotZ(impl_->table_angle).transpose()));
+  return wrapPi(yawOf(impl_->tableToNav()));
 }
 
 Eigen::Vector3d AlignmentFilter::attitudeSigma() const {
@@ -342,7 +370,7 @@ Eigen::Vector3d AlignmentFilter::attitudeSigma() const {
 }
 
 double AlignmentFilter::headingSigma() const {
-  const Eigen::Matrix3d c_r_n = impl_->strapdown.bodyToNav() * rotZ(impl_->table_angle).transpose();
+  const Eigen::Matrix3d c_r_n = impl_->tableToNav();
   const Eigen::RowVector3d h = headingErrorRow(yawOf(c_r_n), pitchOf(c_r_n));
   const auto p = impl_->fixed ? Eigen::Matrix3d(impl_->fixed->covariance().topLeftCorner<3, 3>())
                               : Eigen::Matrix3d(impl_->full->covariance().topLeftCorner<3, 3>());

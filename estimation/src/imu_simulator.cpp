@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "nf/estimation/earth.h"
+#include "nf/estimation/lever_arm.h"
 #include "nf/estimation/rotation.h"
 
 namespace nf::est {
@@ -129,6 +130,9 @@ ImuSimulator::ImuSimulator(const SimulationConfig& config, std::uint64_t seed) :
   for (int i = 0; i < 3; ++i) errors_.accel_bias[i] = accel.bias_sigma * rng_.normal();
   errors_.gyro_rrw.setZero();
   last_alpha_ = config.motion.angle(0.0);
+  // A profile that starts turning (continuous) turns from before t = 0: no tangential kick at the
+  // first sample. A driven table starts from the static motion, at rest.
+  last_rate_ = config.motion.rate(0.0);
 }
 
 Eigen::Matrix3d ImuSimulator::tableToNav() const {
@@ -154,12 +158,19 @@ ImuSample ImuSimulator::next() {
   // and continuous into the α̇ = 0 case.
   double int_cos = 0.0;
   double int_sin = 0.0;
+  // The rate is constant on each piece: ∫α̇² dt is Σ δ²/h, and the last piece's rate is the end rate.
+  double int_rate_sq = 0.0;
+  double end_rate = last_rate_;
   auto addPiece = [&](double ta, double tb, double aa, double ab) {
     const double h = tb - ta;
     const double mid = 0.5 * (aa + ab);
     const double k = h * sinc(0.5 * (ab - aa));
     int_cos += k * std::cos(mid);
     int_sin += k * std::sin(mid);
+    if (h > 0.0) {
+      end_rate = (ab - aa) / h;
+      int_rate_sq += (ab - aa) * end_rate;
+    }
   };
   if (motion.profile == TableProfile::kTwoPosition) {
     // Empty in all but the (at most two) samples that straddle a flip edge: no allocation then.
@@ -176,7 +187,7 @@ ImuSample ImuSimulator::next() {
   } else {
     addPiece(t0, t1, alpha0, alpha1);
   }
-  return finishSample(t1, dt, int_cos, int_sin, alpha1 - alpha0, alpha1);
+  return finishSample(t1, dt, int_cos, int_sin, alpha1 - alpha0, alpha1, int_rate_sq, end_rate);
 }
 
 ImuSample ImuSimulator::nextDriven(const AnglePoint* knots, std::size_t count) {
@@ -188,6 +199,8 @@ ImuSample ImuSimulator::nextDriven(const AnglePoint* knots, std::size_t count) {
   }
   double int_cos = 0.0;
   double int_sin = 0.0;
+  double int_rate_sq = 0.0;
+  double end_rate = last_rate_;
   for (std::size_t i = 1; i < count; ++i) {
     // Clip the first piece at t0 (a knot may sit before the interval's start).
     double ta = knots[i - 1].t;
@@ -204,12 +217,15 @@ ImuSample ImuSimulator::nextDriven(const AnglePoint* knots, std::size_t count) {
     const double k = h * sinc(0.5 * (ab - aa));
     int_cos += k * std::cos(0.5 * (aa + ab));
     int_sin += k * std::sin(0.5 * (aa + ab));
+    end_rate = (ab - aa) / h;
+    int_rate_sq += (ab - aa) * end_rate;
   }
-  return finishSample(t1, t1 - t0, int_cos, int_sin, knots[count - 1].alpha - last_alpha_, knots[count - 1].alpha);
+  return finishSample(t1, t1 - t0, int_cos, int_sin, knots[count - 1].alpha - last_alpha_, knots[count - 1].alpha,
+                      int_rate_sq, end_rate);
 }
 
 ImuSample ImuSimulator::finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha,
-                                     double alpha1) {
+                                     double alpha1, double int_rate_sq, double end_rate) {
   ImuSample sample;
   sample.t = t1;
   sample.dt = dt;
@@ -218,6 +234,11 @@ ImuSample ImuSimulator::finishSample(double t1, double dt, double int_cos, doubl
   // M_k v = Ic v_perp − Is (u × v) + Δt v_par (§2.4, general axis u); table term Δα u.
   sample.dtheta = int_cos * omega_perp_b_ - int_sin * omega_cross_b_ + dt * omega_par_b_ + delta_alpha * table_axis_b_;
   sample.dv = int_cos * f_perp_b_ - int_sin * f_cross_b_ + dt * f_par_b_;
+  // Earth rate's share of ω (Ω² r ≈ 5e-10 m/s², 2 α̇ Ω r ≈ 0.25 µg at 10 deg/s and 0.1 m) is left
+  // out: the table rate is all that moves the accelerometers measurably.
+  if (!config_.lever_arm.isZero()) {
+    sample.dv += leverArmVelocityIncrement(table_axis_b_, config_.lever_arm, end_rate - last_rate_, int_rate_sq);
+  }
 
   for (int i = 0; i < 3; ++i) {
     const double m0 = errors_.gyro_markov[i];
@@ -237,6 +258,7 @@ ImuSample ImuSimulator::finishSample(double t1, double dt, double int_cos, doubl
   t_ = t1;
   ++seq_;
   last_alpha_ = alpha1;
+  last_rate_ = end_rate;
   return sample;
 }
 

@@ -1,6 +1,7 @@
 // Closed-loop alignment filter: behaviour on error-free data, agreement of its fast propagation
 // with the covariance analysis's dense Van Loan model, and a small fixed-seed Monte-Carlo (the
 // ≥ 50-run version is in test_monte_carlo_slow.cpp).
+#include <algorithm>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -138,4 +139,79 @@ TEST(AlignmentFilter, SameSeedGivesBitIdenticalResults) {
   EXPECT_EQ(a.heading_sigma, b.heading_sigma);
   EXPECT_EQ(a.drift_error, b.drift_error);
   EXPECT_NE(a.heading_error, c.heading_error);
+}
+
+namespace {
+
+struct MountedRun {
+  double heading_error = 0.0;  ///< [rad]
+  double max_speed = 0.0;      ///< largest |V̂_NE| after any step [m/s]
+};
+
+// Error-free data from an IMU mounted with `lever_arm` and `misalignment` (the truth), aligned by a
+// filter that knows `params.mounting`; started at the true attitude.
+MountedRun runMounted(Algorithm a, const Parameters& params, const Eigen::Vector3d& lever_arm,
+                      const Eigen::Vector3d& misalignment, double duration) {
+  SimulationConfig cfg;
+  cfg.site = params.site;
+  cfg.motion = alignmentMotion(a, params.schedule);
+  cfg.table_heading = degToRad(35.0);
+  cfg.lever_arm = lever_arm;
+  cfg.mounting_misalignment = misalignment;
+  ImuSimulator sim(cfg, 1);
+  AlignmentFilter f(a, params, sim.bodyToNav(), 0.0, cfg.motion.angle(0.0));
+  MountedRun out;
+  const long n = std::lround(duration * cfg.sample_rate);
+  for (long k = 0; k < n; ++k) {
+    f.addSample(sim.next());
+    out.max_speed = std::max(out.max_speed, f.velocity().norm());
+  }
+  out.heading_error = wrapPi(f.tableHeading() - sim.trueTableHeading());
+  return out;
+}
+
+}  // namespace
+
+// docs/theory.md §6.6: the known lever arm is removed before the zero-velocity update. Uncompensated,
+// the accelerometers' circle (ω r = 1.7 cm/s at 10 deg/s and 0.1 m) reaches the strapdown velocity;
+// compensated the velocity stays near the rounding level.
+TEST(AlignmentFilterMounting, KnownLeverArmIsCompensatedWhileRotating) {
+  const Eigen::Vector3d r(0.1, 0.0, 0.05);
+  for (Algorithm a : {Algorithm::kContinuous, Algorithm::kContinuousExt, Algorithm::kTwoPosition}) {
+    Parameters p = Parameters::reference();
+    p.schedule.flip_time = 20.0;  // two-position: the flip inside the 60 s run
+    const MountedRun raw = runMounted(a, p, r, Eigen::Vector3d::Zero(), 60.0);
+    p.mounting.lever_arm = r;
+    const MountedRun comp = runMounted(a, p, r, Eigen::Vector3d::Zero(), 60.0);
+    // Uncompensated: the IMU's own speed ω r (1.7 cm/s) less what the 25 Hz velocity updates pull
+    // back, over 1 mm/s — ten times the bound below.
+    EXPECT_GT(raw.max_speed, 1e-3) << algorithmName(a);
+    // Compensated: the encoder's per-sample mean rate leaves a residual only at rate steps (the
+    // flip's two edge samples, a part of one sample's centripetal term): far below 1e-4 m/s.
+    EXPECT_LT(comp.max_speed, 1e-4) << algorithmName(a);
+    EXPECT_LT(std::abs(comp.heading_error), std::abs(raw.heading_error)) << algorithmName(a);
+    EXPECT_LT(std::abs(comp.heading_error), degToRad(1e-3)) << algorithmName(a);
+  }
+}
+
+// A known misalignment is the table axis the filter uses: the table zero's heading is taken through
+// C_b^table, and the extended observation removes the table rate about u, not about body z.
+TEST(AlignmentFilterMounting, KnownMisalignmentIsTakenOutOfTheTableHeading) {
+  const Eigen::Vector3d mu(0.0, 0.0, degToRad(0.5));  // 0.5° of the IMU's yaw on the table
+  Parameters p = Parameters::reference();
+  const MountedRun unknown = runMounted(Algorithm::kFixed, p, Eigen::Vector3d::Zero(), mu, 20.0);
+  EXPECT_NEAR(unknown.heading_error, degToRad(0.5), degToRad(1e-3));
+  p.mounting.misalignment = mu;
+  const MountedRun known = runMounted(Algorithm::kFixed, p, Eigen::Vector3d::Zero(), mu, 20.0);
+  EXPECT_NEAR(known.heading_error, 0.0, degToRad(1e-3));
+
+  // Tilted axis (60″ about x), continuous-ext: unknown, ω0 μ = 10 deg/h of fake x drift enters
+  // the per-turn observation (§6.5); known, the observation sees no drift on error-free data.
+  const Eigen::Vector3d tilt(degToRad(60.0 / 3600.0), 0.0, 0.0);
+  Parameters q = Parameters::reference();
+  const MountedRun tilt_unknown = runMounted(Algorithm::kContinuousExt, q, Eigen::Vector3d::Zero(), tilt, 180.0);
+  q.mounting.misalignment = tilt;
+  const MountedRun tilt_known = runMounted(Algorithm::kContinuousExt, q, Eigen::Vector3d::Zero(), tilt, 180.0);
+  EXPECT_LT(std::abs(tilt_known.heading_error), degToRad(2e-3));
+  EXPECT_LT(std::abs(tilt_known.heading_error), std::abs(tilt_unknown.heading_error));
 }

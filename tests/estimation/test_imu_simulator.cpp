@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "nf/estimation/earth.h"
+#include "nf/estimation/lever_arm.h"
 #include "nf/estimation/parameters.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
@@ -276,6 +277,106 @@ std::vector<Eigen::Vector3d> gyroErrors(const SimulationConfig& noisy, std::uint
 // bound fails by chance with probability ~6e-7, yet catches any wrong scale factor (√Δt vs Δt).
 double chiSquareBound(std::size_t n) {
   return 5.0 * std::sqrt(2.0 / static_cast<double>(n));
+}
+
+// Lever arm (docs/theory.md §6.6) against the closed forms: the same world with and without r, so
+// everything else cancels exactly and the difference is the lever-arm term alone.
+TEST(ImuSimulatorLeverArm, ContinuousRotationAddsTheCentripetalOmegaSquaredR) {
+  const double omega = units::degToRad(10.0);
+  SimulationConfig c = errorFreeConfig(100.0);
+  c.motion = TableMotion::continuous(omega, 0.3);
+  c.table_pitch = units::degToRad(0.4);
+  const std::vector<ImuSample> base = simulate(c, 1, 500);
+  c.lever_arm = Eigen::Vector3d(0.1, -0.05, 0.2);
+  const std::vector<ImuSample> arm = simulate(c, 1, 500);
+  // −ω² r⊥ (r's component along the axis z feels nothing); 0.1 m at 10 deg/s is 3.05 mm/s² in x.
+  const Eigen::Vector3d expected = -omega * omega * Eigen::Vector3d(0.1, -0.05, 0.0);
+  EXPECT_NEAR(expected.x(), -3.0462e-3, 1e-7);
+  for (std::size_t k = 0; k < base.size(); ++k) {
+    const Eigen::Vector3d f = (arm[k].dv - base[k].dv) / arm[k].dt;
+    // Rounding of the sums only: ~1e-16 m/s per increment against 3e-5 m/s.
+    EXPECT_NEAR((f - expected).norm(), 0.0, 1e-9) << "sample " << k;
+    EXPECT_EQ(arm[k].dtheta, base[k].dtheta);  // a lever arm does not turn the gyros
+  }
+}
+
+TEST(ImuSimulatorLeverArm, FlipStartAndEndKickTheVelocityByTheRateStepTimesR) {
+  // Flip of 180° in 18 s starting at 1.005 s (inside a sample): rate steps 0 → π/18 → 0.
+  const double flip_time = 1.005;
+  const double flip_duration = 18.0;
+  const double rate = kPi / flip_duration;
+  SimulationConfig c = errorFreeConfig(100.0);
+  c.motion = TableMotion::twoPosition(flip_time, flip_duration);
+  const int n = 2100;
+  const std::vector<ImuSample> base = simulate(c, 1, n);
+  const Eigen::Vector3d r(0.1, 0.0, 0.0);
+  c.lever_arm = r;
+  const std::vector<ImuSample> arm = simulate(c, 1, n);
+  // Tangential ω̇ u × r: the step up gives +rate·r along y (u = z), the step down the opposite;
+  // centripetal −ω² r while turning, ∫ = ω² · flip_duration.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d d = arm[static_cast<std::size_t>(k)].dv - base[static_cast<std::size_t>(k)].dv;
+    if (k <= 100) up += d;  // through t = 1.01 s: the start edge and 5 ms of turning
+    total += d;
+  }
+  EXPECT_NEAR(up.y(), rate * r.x(), 1e-12);
+  EXPECT_NEAR(up.x(), -rate * rate * r.x() * 0.005, 1e-12);
+  EXPECT_NEAR(total.y(), 0.0, 1e-12);
+  EXPECT_NEAR(total.x(), -rate * rate * r.x() * flip_duration, 1e-10);
+}
+
+TEST(ImuSimulatorLeverArm, DrivenTableSeesTheSameTermsFromItsKnots) {
+  // Spin-up at constant ω̇ sampled by knots: the sum of the tangential kicks is the final rate
+  // times u × r, the centripetal ∫ω² dt of a linear ramp is ω_end² T / 3.
+  SimulationConfig c = errorFreeConfig(100.0);
+  const Eigen::Vector3d r(0.0, 0.2, 0.0);
+  auto run = [&](const Eigen::Vector3d& lever) {
+    c.lever_arm = lever;
+    ImuSimulator sim(c, 1);
+    const double acc = units::degToRad(5.0);  // rad/s²
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double alpha = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      // Ten knots per sample: α of the ramp at each (linear between them, as the simulator takes).
+      std::vector<AnglePoint> knots;
+      for (int j = 0; j <= 10; ++j) {
+        const double t = (k + j / 10.0) / 100.0;
+        knots.push_back({t, 0.5 * acc * t * t});
+      }
+      sum += sim.nextDriven(knots.data(), knots.size()).dv;
+      alpha = knots.back().alpha;
+    }
+    return std::make_pair(sum, alpha);
+  };
+  const auto [base, a0] = run(Eigen::Vector3d::Zero());
+  const auto [arm, a1] = run(r);
+  // The knots make ω a staircase of 1 ms steps at the steps' mid times: the last step's rate is
+  // ω̇ (T − h/2), and Σ ω² h is the midpoint rule of ∫ω̇² t² dt = ω̇² (T³/3 − h² T/12).
+  const double acc = units::degToRad(5.0);
+  const double t_end = 2.0;
+  const double h = 0.001;
+  const double rate_end = acc * (t_end - 0.5 * h);
+  const double int_rate_sq = acc * acc * (t_end * t_end * t_end / 3.0 - h * h * t_end / 12.0);
+  const Eigen::Vector3d d = arm - base;
+  EXPECT_EQ(a0, a1);
+  // u × r = z × 0.2 y = −0.2 x; u × (u × r) = −r.
+  EXPECT_NEAR(d.x(), -rate_end * 0.2, 1e-12);
+  EXPECT_NEAR(d.y(), -0.2 * int_rate_sq, 1e-12);
+  EXPECT_NEAR(d.z(), 0.0, 1e-15);
+}
+
+TEST(ImuSimulatorLeverArm, TheTermFunctionsAreTheClosedForms) {
+  const Eigen::Vector3d u = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d r(0.1, 0.0, 0.3);
+  const Eigen::Vector3d f = leverArmSpecificForce(u, r, 0.2, 0.5);
+  EXPECT_NEAR(f.x(), -0.2 * 0.2 * 0.1, 1e-15);  // centripetal ω² r toward the axis
+  EXPECT_NEAR(f.y(), 0.5 * 0.1, 1e-15);         // tangential ω̇ r
+  EXPECT_NEAR(f.z(), 0.0, 1e-15);
+  const Eigen::Vector3d dv = leverArmVelocityIncrement(u, r, 0.5, 0.04 * 2.0);
+  EXPECT_NEAR(dv.x(), -0.08 * 0.1, 1e-15);
+  EXPECT_NEAR(dv.y(), 0.05, 1e-15);
 }
 
 TEST(ImuSimulatorStatistics, ArwIncrementsHaveStdNRootDt) {

@@ -24,6 +24,7 @@ est::SimulationConfig imuConfig(const SimWorldConfig& c) {
   s.table_pitch = c.table_pitch;
   s.table_roll = c.table_roll;
   s.mounting_misalignment = c.mounting_misalignment;
+  s.lever_arm = c.lever_arm;
   return s;
 }
 

@@ -11,6 +11,7 @@
 // unknown fields are refused with the list of known ones. A valid plan round-trips unchanged:
 // campaignPlanFromJson(campaignPlanToJson(p)) == p, and a document that states every field gives
 // back exactly itself from campaignPlanToJson.
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -95,6 +96,12 @@ struct SimulationConfig {
   /// in the inline document they are refused (there they could only be a mistake).
   std::string parameters_file;  ///< relative paths are relative to the plan file's directory
   nlohmann::json parameters;    ///< inline parameter document (docs/parameters.md), or null
+  /// The simulated IMU's true mounting (docs/campaign-plan.md "Mounting"): the accelerometers'
+  /// origin from the table axis point, body frame [m], each in [-1, 1]; and the misalignment of
+  /// the IMU from the table, a small rotation vector [deg], each in [-5, 5]. Not the filters' —
+  /// they use `mounting`, what the lab knows.
+  std::array<double, 3> lever_arm_m{};
+  std::array<double, 3> misalignment_deg{};
   bool operator==(const SimulationConfig& o) const;
 };
 
@@ -103,6 +110,15 @@ struct DevicesConfig {
   ImuConfig imu;
   SimulationConfig simulation;
   bool operator==(const DevicesConfig& o) const;
+};
+
+/// The IMU's mounting as the lab measured it: the filters compensate the lever arm and use the
+/// misalignment for the table axis (docs/theory.md §6.6). Independent of the simulated truth
+/// (devices.simulation), which a real IMU does not have; zero: no compensation.
+struct MountingConfig {
+  std::array<double, 3> lever_arm_m{};       ///< body frame [m], each in [-1, 1]
+  std::array<double, 3> misalignment_deg{};  ///< small rotation vector [deg], each in [-5, 5]
+  bool operator==(const MountingConfig& o) const;
 };
 
 struct Durations {
@@ -172,6 +188,7 @@ struct CampaignPlan {
   std::string bench_id;
   BenchConfig bench;
   DevicesConfig devices;
+  MountingConfig mounting;
   std::vector<double> azimuths_deg;  ///< required, 1..360 values in [0, 360), no two within 1e-6
   int repeats = 1;                   ///< [1, 1000]
   std::vector<est::Algorithm> algorithms{est::kAllAlgorithms.begin(), est::kAllAlgorithms.end()};  ///< unique

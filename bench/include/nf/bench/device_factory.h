@@ -6,6 +6,7 @@
 // simulated rig's wiring exist once. Callers see only the abstract hal::Turntable and
 // hal::ImuSource; the driver and simulator headers stay behind this file (the register map and
 // the IMU profile are forward-declared, passed around already loaded).
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -112,6 +113,10 @@ struct SimulatedRigConfig {
   double table_heading_deg = 0.0;  ///< the true heading of the table's zero mark (the answer)
   double tilt_pitch_deg = 0.0;
   double tilt_roll_deg = 0.0;
+  /// The IMU's true mounting on the table: lever arm from the axis point, body frame [m], and
+  /// misalignment as a small rotation vector of the body from the table [deg].
+  std::array<double, 3> lever_arm_m{};
+  std::array<double, 3> misalignment_deg{};
   std::uint64_t seed = 1;
   /// 0: as fast as the IMU is read, held in lockstep to the reader (hal/sim/sim_world.h); N > 0:
   /// N × wall time. Without the IMU only N > 0 makes sense (the pacer would spin the clock).

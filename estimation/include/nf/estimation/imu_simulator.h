@@ -41,6 +41,9 @@ struct SimulationConfig {
   /// Small rotation vector of the IMU body from the table frame (C_b^table = exp([μ×])); zero
   /// means the IMU z axis is the table axis (docs/theory.md §6.5 misalignment hazard).
   Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
+  /// r: the accelerometers' origin from the table axis point, body frame [m]. While the table
+  /// turns they sense ω̇ × r + ω × (ω × r) on top of f (docs/theory.md §6.6).
+  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();
 };
 
 /// The true sensor error components at the current time (body frame, SI), for tests and
@@ -87,6 +90,7 @@ class ImuSimulator {
   double t_ = 0.0;
   std::uint64_t seq_ = 0;
   double last_alpha_ = 0.0;
+  double last_rate_ = 0.0;  ///< α̇ at the end of the last sample (the lever arm's tangential term)
   TrueSensorErrors errors_;
   // Implementation state (precomputed constants) is private to the .cpp.
   Eigen::Matrix3d c_r_n_;
@@ -94,7 +98,9 @@ class ImuSimulator {
   Eigen::Vector3d omega_ie_n_;
   Eigen::Vector3d f_n_;
   /// Truth + errors for one sample, given ∫cos α dt and ∫sin α dt over it.
-  ImuSample finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha, double alpha1);
+  /// `int_rate_sq` = ∫α̇² dt over the sample and `end_rate` = α̇ at its end, for the lever arm.
+  ImuSample finishSample(double t1, double dt, double int_cos, double int_sin, double delta_alpha, double alpha1,
+                         double int_rate_sq, double end_rate);
   // The truth increments need only these: the table axis u in body coordinates and the body
   // vectors at α = 0 split along u (parallel part, perpendicular part, u × v), docs/theory.md §2.4.
   Eigen::Vector3d table_axis_b_;

@@ -1,5 +1,7 @@
 #pragma once
 #include <string>
+
+#include <Eigen/Core>
 // Sensor, site, filter and schedule parameters, all SI. The defaults are the reconstructed
 // reference set of docs/theory.md (Table 1R, §7.3); parsing from files lives outside estimation/.
 
@@ -63,11 +65,22 @@ struct AlignmentSchedule {
   double gyro_rrw_age = 0.0;
 };
 
+/// The IMU's mounting on the table as the lab knows it (measured, not simulated): the filters
+/// compensate these (docs/theory.md §6.6). The simulator's truth is separate (SimulationConfig),
+/// so a mounting measured wrongly can be studied.
+struct Mounting {
+  /// r: the accelerometers' origin from the table axis point, body frame [m]
+  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();
+  /// μ: small rotation vector of the body from the table frame, C_b^table = exp([μ×]) [rad]
+  Eigen::Vector3d misalignment = Eigen::Vector3d::Zero();
+};
+
 struct Parameters {
   ImuErrorModel imu;
   Site site;
   FilterTuning tuning;
   AlignmentSchedule schedule;
+  Mounting mounting;  ///< zero: the IMU sits on the axis, aligned (no compensation)
 
   /// docs/theory.md Table 1R and §7.3: the reconstructed reference set.
   static Parameters reference();

@@ -46,7 +46,9 @@ struct SimWorldConfig {
   double table_heading = 0.0;  ///< true heading of the table's zero mark [rad] (the answer)
   double table_pitch = 0.0;    ///< tilt of the table base [rad]
   double table_roll = 0.0;
+  /// The IMU's true mounting (est::SimulationConfig): misalignment μ [rad] and lever arm r [m].
   Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
+  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();
   TableDynamics table;
   double initial_table_angle = 0.0;  ///< [rad]
   std::uint64_t seed = 1;
