@@ -130,23 +130,27 @@ TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
   doc["bench"] = {{"latitude_deg", -33.5},     {"height_m", 512.25},
                   {"reference", "surveyed"},   {"surveyed_heading_deg", 359.75},
                   {"table_heading_deg", 12.5}, {"tilt", {{"pitch_deg", 0.25}, {"roll_deg", -0.5}}}};
-  doc["devices"] = {
-      {"turntable",
-       {{"kind", "modbus"},
-        {"url", "rtu:/dev/ttyUSB0?baud=19200&parity=E&unit=7"},
-        {"profile", "profiles/acme.json"},
-        {"response_timeout_ms", 250},
-        {"watchdog_timeout_ms", 0},
-        {"move_timeout_s", 30.5}}},
-      {"imu",
-       {{"kind", "slcan"},
-        {"port", "tcp://10.0.0.2:2000"},
-        {"bitrate", 500000},
-        {"sample_rate_hz", 200.0},
-        {"read_timeout_s", 0.5},
-        {"profile", "imu-profiles/float-imu.json"}}},
-      {"simulation",
-       {{"seed", 18446744073709551615ull}, {"speed", 10.0}, {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}}}}};
+  doc["devices"] = {{"turntable",
+                     {{"kind", "modbus"},
+                      {"url", "rtu:/dev/ttyUSB0?baud=19200&parity=E&unit=7"},
+                      {"profile", "profiles/acme.json"},
+                      {"response_timeout_ms", 250},
+                      {"watchdog_timeout_ms", 0},
+                      {"move_timeout_s", 30.5}}},
+                    {"imu",
+                     {{"kind", "slcan"},
+                      {"port", "tcp://10.0.0.2:2000"},
+                      {"bitrate", 500000},
+                      {"sample_rate_hz", 200.0},
+                      {"read_timeout_s", 0.5},
+                      {"profile", "imu-profiles/float-imu.json"}}},
+                    {"simulation",
+                     {{"seed", 18446744073709551615ull},
+                      {"speed", 10.0},
+                      {"parameters", {{"gyro", {{"arw_deg_rt_h", 0.02}}}}},
+                      {"lever_arm_m", {0.1, -0.025, 0.0}},
+                      {"misalignment_deg", {0.0, 0.0, 0.5}}}}};
+  doc["mounting"] = {{"lever_arm_m", {0.1, 0.0, 0.0}}, {"misalignment_deg", {0.005, 0.0, -1.0}}};
   doc["repeats"] = 3;
   doc["algorithms"] = {"continuous-ext", "fixed"};
   doc["durations"] = {{"settle_s", 0.0}, {"coarse_s", 30.0}, {"fine_s", 120.0}};
@@ -225,6 +229,10 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"simulation.speed", [](CampaignPlan& p) { p.devices.simulation.speed = 1.0; }},
       {"simulation.parameters_file", [](CampaignPlan& p) { p.devices.simulation.parameters_file = "a.json"; }},
       {"simulation.parameters", [](CampaignPlan& p) { p.devices.simulation.parameters = json::object(); }},
+      {"simulation.lever_arm_m", [](CampaignPlan& p) { p.devices.simulation.lever_arm_m[2] = 0.1; }},
+      {"simulation.misalignment_deg", [](CampaignPlan& p) { p.devices.simulation.misalignment_deg[0] = 0.1; }},
+      {"mounting.lever_arm_m", [](CampaignPlan& p) { p.mounting.lever_arm_m[1] = 0.1; }},
+      {"mounting.misalignment_deg", [](CampaignPlan& p) { p.mounting.misalignment_deg[2] = 0.1; }},
       {"azimuths_deg", [](CampaignPlan& p) { p.azimuths_deg.push_back(180.0); }},
       {"repeats", [](CampaignPlan& p) { p.repeats = 2; }},
       {"algorithms", [](CampaignPlan& p) { p.algorithms.pop_back(); }},
@@ -252,13 +260,13 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
                  other.devices.turntable == base.devices.turntable && other.devices.imu == base.devices.imu &&
                  other.devices.simulation == base.devices.simulation && other.durations == base.durations &&
                  other.two_position == base.two_position && other.order == base.order && other.gates == base.gates &&
-                 other.version == base.version && other.name == base.name && other.description == base.description &&
-                 other.unit_under_test == base.unit_under_test && other.operator_name == base.operator_name &&
-                 other.bench_id == base.bench_id && other.azimuths_deg == base.azimuths_deg &&
-                 other.repeats == base.repeats && other.algorithms == base.algorithms &&
-                 other.rotation_rate_deg_s == base.rotation_rate_deg_s && other.max_attempts == base.max_attempts &&
-                 other.limits == base.limits && other.converge_threshold_deg == base.converge_threshold_deg &&
-                 other.publish_to == base.publish_to)
+                 other.mounting == base.mounting && other.version == base.version && other.name == base.name &&
+                 other.description == base.description && other.unit_under_test == base.unit_under_test &&
+                 other.operator_name == base.operator_name && other.bench_id == base.bench_id &&
+                 other.azimuths_deg == base.azimuths_deg && other.repeats == base.repeats &&
+                 other.algorithms == base.algorithms && other.rotation_rate_deg_s == base.rotation_rate_deg_s &&
+                 other.max_attempts == base.max_attempts && other.limits == base.limits &&
+                 other.converge_threshold_deg == base.converge_threshold_deg && other.publish_to == base.publish_to)
         << what << ": no part sees the change";
   }
   // Parts compare only their own members: a change elsewhere leaves them equal.
@@ -365,6 +373,15 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "campaign.azimuths_deg: must be a non-empty list of numbers in [0, 360), got []"},
       {"/azimuths_deg", {"north"}, "campaign.azimuths_deg[0]: must be a number, got \"north\""},
       {"/repeats", 0, "campaign.repeats: 0 is outside [1, 1000]"},
+      {"/mounting/lever_arm_m",
+       {0.1, 0.0},
+       "campaign.mounting.lever_arm_m: must be a list of 3 numbers (body x, y, z), got [0.1,0.0]"},
+      {"/mounting/lever_arm_m", {0.1, 0.0, 1.5}, "campaign.mounting.lever_arm_m[2]: 1.5 is outside [-1, 1]"},
+      {"/devices/simulation/misalignment_deg",
+       {0.0, "x", 0.0},
+       "campaign.devices.simulation.misalignment_deg[1]: must be a number, got \"x\""},
+      {"/devices/simulation/lever_arm_m", 0.1,
+       "campaign.devices.simulation.lever_arm_m: must be a list of 3 numbers (body x, y, z), got 0.1"},
       {"/devices/imu/profile", "", "campaign.devices.imu.profile: must not be empty"},
       {"/repeats", 2.5, "campaign.repeats: must be an integer, got 2.5"},
       {"/repeats", "5", "campaign.repeats: must be an integer in [1, 1000], got \"5\""},

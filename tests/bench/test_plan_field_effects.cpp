@@ -41,8 +41,9 @@ json fullPlan() {
     "devices": {
       "turntable": {"kind": "simulated", "move_timeout_s": 90.0},
       "imu": {"kind": "simulated", "sample_rate_hz": 100.0, "read_timeout_s": 3.0, "warmup_s": 20.0},
-      "simulation": {"seed": 7, "speed": 4.0}
+      "simulation": {"seed": 7, "speed": 4.0, "lever_arm_m": [0.1, -0.02, 0.05], "misalignment_deg": [0.01, -0.02, 0.03]}
     },
+    "mounting": {"lever_arm_m": [0.09, -0.01, 0.04], "misalignment_deg": [0.02, 0.01, -0.01]},
     "azimuths_deg": [0.0, 90.0],
     "repeats": 2,
     "algorithms": ["fixed", "two-position", "continuous"],
@@ -136,28 +137,35 @@ json fingerprint(const CampaignPlan& plan) {
                       {"seed", r.seed},
                       {"speed", r.speed},
                       {"listen", r.listen_host + ":" + std::to_string(r.listen_port)},
+                      {"lever_arm_m", r.lever_arm_m},
+                      {"misalignment_deg", r.misalignment_deg},
                       {"site", {r.site.latitude, r.site.height}}});
     }
-    trials.push_back({{"rigs", rigs},
-                      {"index", spec.index},
-                      {"azimuth_deg", spec.azimuth_deg},
-                      {"algorithm", std::string(est::algorithmName(spec.algorithm))},
-                      {"repeat", spec.repeat},
-                      {"azimuth", s.azimuth},
-                      {"settle_s", s.settle_s},
-                      {"coarse_s", s.coarse_s},
-                      {"fine_s", s.fine_s},
-                      {"flip_time_s", s.flip_time_s},
-                      {"flip_duration_s", s.flip_duration_s},
-                      {"rotation_rate", s.rotation_rate},
-                      {"params", parametersToJson(s.params)},
-                      {"max_tilt", s.max_tilt},
-                      {"noise_ratio_max", s.noise_ratio_max},
-                      {"max_missing_samples", s.max_missing_samples},
-                      {"converge_threshold", s.converge_threshold},
-                      {"motion_timeout_s", s.motion_timeout_s},
-                      {"imu_timeout_s", s.imu_timeout_s},
-                      {"imu_warmup_s", s.imu_warmup_s}});
+    trials.push_back(
+        {{"rigs", rigs},
+         {"index", spec.index},
+         {"azimuth_deg", spec.azimuth_deg},
+         {"algorithm", std::string(est::algorithmName(spec.algorithm))},
+         {"repeat", spec.repeat},
+         {"azimuth", s.azimuth},
+         {"settle_s", s.settle_s},
+         {"coarse_s", s.coarse_s},
+         {"fine_s", s.fine_s},
+         {"flip_time_s", s.flip_time_s},
+         {"flip_duration_s", s.flip_duration_s},
+         {"rotation_rate", s.rotation_rate},
+         {"params", parametersToJson(s.params)},
+         // The parameter file has no mounting; the filter gets it from the plan.
+         {"mounting",
+          {std::vector<double>(s.params.mounting.lever_arm.data(), s.params.mounting.lever_arm.data() + 3),
+           std::vector<double>(s.params.mounting.misalignment.data(), s.params.mounting.misalignment.data() + 3)}},
+         {"max_tilt", s.max_tilt},
+         {"noise_ratio_max", s.noise_ratio_max},
+         {"max_missing_samples", s.max_missing_samples},
+         {"converge_threshold", s.converge_threshold},
+         {"motion_timeout_s", s.motion_timeout_s},
+         {"imu_timeout_s", s.imu_timeout_s},
+         {"imu_warmup_s", s.imu_warmup_s}});
   }
   // The verdict of every error on a fine grid, per algorithm: a limit that moves changes one.
   json verdicts = json::object();

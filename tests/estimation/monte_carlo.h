@@ -15,13 +15,18 @@
 namespace nf::est::testing {
 
 struct TrialOutcome {
-  double heading_error = 0.0;                             ///< wrap(ψ̂0 − ψ0) [rad]
-  double heading_sigma = 0.0;                             ///< filter-reported [rad]
-  Eigen::Vector3d drift_error = Eigen::Vector3d::Zero();  ///< estimated − true total drift [rad/s]
+  double heading_error = 0.0;                                  ///< wrap(ψ̂0 − ψ0) [rad]
+  double heading_sigma = 0.0;                                  ///< filter-reported [rad]
+  Eigen::Vector3d drift_error = Eigen::Vector3d::Zero();       ///< estimated − true total drift [rad/s]
+  Eigen::Vector2d accel_bias_error = Eigen::Vector2d::Zero();  ///< estimated − true x, y accel bias [m/s²]
 };
 
+/// `true_lever_arm`: where the simulated accelerometers sit off the table axis (body frame, m);
+/// what the filter compensates is params.mounting. The draws do not depend on it, so runs of one
+/// seed with different lever arms share every random number (a paired comparison).
 inline TrialOutcome runTrial(Algorithm algorithm, const Parameters& params, std::uint64_t seed,
-                             const AlignmentFilterOptions& options = {}) {
+                             const AlignmentFilterOptions& options = {},
+                             const Eigen::Vector3d& true_lever_arm = Eigen::Vector3d::Zero()) {
   NormalRng rng(seed ^ 0x9E3779B97F4A7C15ull);
   SimulationConfig cfg;
   cfg.site = params.site;
@@ -31,6 +36,7 @@ inline TrialOutcome runTrial(Algorithm algorithm, const Parameters& params, std:
   cfg.table_heading = 2.0 * units::kPi * rng.uniform() - units::kPi;
   cfg.table_pitch = units::degToRad(0.5) * rng.normal();
   cfg.table_roll = units::degToRad(0.5) * rng.normal();
+  cfg.lever_arm = true_lever_arm;
   ImuSimulator sim(cfg, seed);
 
   const auto& tuning = params.tuning;
@@ -47,6 +53,7 @@ inline TrialOutcome runTrial(Algorithm algorithm, const Parameters& params, std:
   out.heading_sigma = filter.headingSigma();
   const TrueSensorErrors& e = sim.sensorErrors();
   out.drift_error = filter.gyroDriftEstimate() - (e.gyro_bias + e.gyro_rrw + e.gyro_markov);
+  out.accel_bias_error = filter.accelBiasEstimate() - e.accel_bias.head<2>();
   return out;
 }
 
@@ -56,21 +63,27 @@ struct MonteCarloSummary {
   double mean_sigma = 0.0;                              ///< mean reported σ [rad]
   Interval band;                                        ///< χ² interval of the RMS [rad] at the requested confidence
   Eigen::Vector3d drift_rms = Eigen::Vector3d::Zero();  ///< RMS total-drift error per axis [rad/s]
+  Eigen::Vector2d accel_bias_rms = Eigen::Vector2d::Zero();  ///< RMS x, y accel-bias error [m/s²]
 };
 
 inline MonteCarloSummary runMonteCarlo(Algorithm algorithm, const Parameters& params, int runs,
                                        std::uint64_t first_seed, double confidence = 0.95,
-                                       const AlignmentFilterOptions& options = {}) {
+                                       const AlignmentFilterOptions& options = {},
+                                       const Eigen::Vector3d& true_lever_arm = Eigen::Vector3d::Zero()) {
   MonteCarloSummary s;
   s.runs = runs;
   double sum_sq = 0.0, sum_sigma = 0.0;
   Eigen::Vector3d drift_sq = Eigen::Vector3d::Zero();
+  Eigen::Vector2d accel_sq = Eigen::Vector2d::Zero();
   for (int i = 0; i < runs; ++i) {
-    const TrialOutcome o = runTrial(algorithm, params, first_seed + static_cast<std::uint64_t>(i), options);
+    const TrialOutcome o =
+        runTrial(algorithm, params, first_seed + static_cast<std::uint64_t>(i), options, true_lever_arm);
     sum_sq += o.heading_error * o.heading_error;
     sum_sigma += o.heading_sigma;
     drift_sq += o.drift_error.cwiseAbs2();
+    accel_sq += o.accel_bias_error.cwiseAbs2();
   }
+  s.accel_bias_rms = (accel_sq / runs).cwiseSqrt();
   s.drift_rms = (drift_sq / runs).cwiseSqrt();
   s.rms = std::sqrt(sum_sq / runs);
   s.mean_sigma = sum_sigma / runs;

@@ -87,6 +87,30 @@ TEST(SimWorld, AFlipReversesTheHorizontalEarthRateSeenByTheGyros) {
   EXPECT_NEAR(after.z(), before.z(), 1e-12);
 }
 
+// docs/theory.md §6.6: a world with the IMU 0.1 m off the axis against the same world on the axis.
+// The spin-up's kicks sum to the final rate times u × r; at rate, each sample carries −ω² r Δt.
+TEST(SimWorld, ALeverArmAddsTheSpinUpKicksAndTheCentripetalForce) {
+  SimWorldConfig c = errorFree();
+  SimWorld on_axis(c);
+  c.lever_arm = Eigen::Vector3d(0.1, 0.0, 0.0);
+  SimWorld off_axis(c);
+  const double rate = 10.0 * kDeg;
+  on_axis.withTable([&](TableModel& t) { return t.commandRate(rate); });
+  off_axis.withTable([&](TableModel& t) { return t.commandRate(rate); });
+  Eigen::Vector3d kicks = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 300; ++k) {  // 3 s: the 0.5 s spin-up at 20 deg/s² and 2.5 s at rate
+    const est::ImuSample a = on_axis.nextSample();
+    const est::ImuSample b = off_axis.nextSample();
+    const Eigen::Vector3d d = b.dv - a.dv;
+    kicks += d;
+    EXPECT_EQ(a.dtheta, b.dtheta);
+    if (k >= 100) EXPECT_NEAR(d.x(), -rate * rate * 0.1 / c.sample_rate, 1e-15) << "sample " << k;
+  }
+  ASSERT_NEAR(off_axis.tableState().rate, rate, 1e-12);
+  // u × r = e_z × 0.1 e_x = 0.1 e_y: the tangential term integrates to Δα̇ · 0.1 along y.
+  EXPECT_NEAR(kicks.y(), rate * 0.1, 1e-12);
+}
+
 TEST(SimWorld, AccelerometersFeelGravityThroughTheMotion) {
   SimWorldConfig c = errorFree();
   c.table_pitch = 0.5 * kDeg;
