@@ -104,7 +104,9 @@ TEST(SimWorld, ALeverArmAddsTheSpinUpKicksAndTheCentripetalForce) {
     const Eigen::Vector3d d = b.dv - a.dv;
     kicks += d;
     EXPECT_EQ(a.dtheta, b.dtheta);
-    if (k >= 100) EXPECT_NEAR(d.x(), -rate * rate * 0.1 / c.sample_rate, 1e-15) << "sample " << k;
+    if (k >= 100) {
+      EXPECT_NEAR(d.x(), -rate * rate * 0.1 / c.sample_rate, 1e-15) << "sample " << k;
+    }
   }
   ASSERT_NEAR(off_axis.tableState().rate, rate, 1e-12);
   // u × r = e_z × 0.1 e_x = 0.1 e_y: the tangential term integrates to Δα̇ · 0.1 along y.
