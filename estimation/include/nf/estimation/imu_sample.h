@@ -13,6 +13,9 @@ struct ImuSample {
   Eigen::Vector3d dv = Eigen::Vector3d::Zero();      ///< velocity increment [m/s]
   std::uint64_t seq = 0;                             ///< sample counter
   double table_angle = 0.0;                          ///< encoder angle α at t [rad], unwrapped
+  /// seq (and t, derived from it) is the receiver's guess, not yet confirmed by the IMU's full-width
+  /// status counter (docs/can-imu-protocol.md §7 "Absolute sample numbers").
+  bool seq_provisional = false;
 };
 
 }  // namespace nf::est

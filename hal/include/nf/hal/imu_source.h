@@ -28,6 +28,12 @@ struct ImuIntegrity {
   /// Transport input that did not parse and was dropped: malformed or overlong SLCAN lines,
   /// wrong-size records on a record socket. Like crc_errors, a frame may have been lost with it.
   std::uint64_t bad_lines = 0;
+  /// Samples handed out with a provisional number (before a status frame's full-width counter
+  /// fixed the numbering: a receiver that joined mid-stream, or after a resynchronisation).
+  std::uint64_t provisional_samples = 0;
+  /// Times the receiver resynchronised its numbering: an IMU restart (stale counters, or the status
+  /// counter going backwards), a bus-off, a status counter that disagreed with the data frames'.
+  std::uint64_t resyncs = 0;
   double max_gap_s = 0.0;     ///< largest receive-time gap between samples
   double jitter_rms_s = 0.0;  ///< RMS of receive-time interval minus the nominal period
 };

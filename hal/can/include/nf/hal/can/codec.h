@@ -100,6 +100,13 @@ class FrameDecoder {
 /// counts in rolling_counter_errors. 48 consecutive frames (8 samples) more than 64 samples behind
 /// the delivery point are an IMU restart: those 8 count as out of order, and the receiver
 /// resynchronises on the new counter (delivered seq then starts again from it).
+///
+/// Absolute numbers (§7 "Absolute sample numbers"): the status frame's 32-bit counter fixes which
+/// 65536-block the 16-bit counter is in. Until the first status frame of an epoch, samples are
+/// delivered at once with a provisional number (seq_provisional, counted in provisional_samples);
+/// the status frame then shifts the numbering by a multiple of 65536, from the samples not yet
+/// popped on. A bus-off (error frame with CAN_ERR_BUSOFF or CAN_ERR_RESTARTED), an IMU restart or a
+/// status counter that disagrees with the numbering starts a new epoch (counted in resyncs).
 class SampleAssembler : public FrameDecoder {
  public:
   explicit SampleAssembler(double sample_rate, unsigned reorder_depth = 3);
@@ -137,6 +144,9 @@ class SampleAssembler : public FrameDecoder {
   void giveUpNext();   // count the sample at next_ as dropped / incomplete and pass it
   void noteDuplicate(Slot& s);
   void resynchronise();
+  void busOff();
+  void onStatus(std::uint32_t counter32);
+  void renumber(std::uint64_t shift);  // add `shift` (mod 2^64, a multiple of 65536) to every number
   void recordTiming(double rx_time);
 
   double rate_;
@@ -148,8 +158,19 @@ class SampleAssembler : public FrameDecoder {
   std::uint64_t complete_ahead_ = 0;  // complete samples waiting behind a gap
   std::optional<std::uint64_t> max_complete_;
   unsigned stale_run_ = 0;
+  // Absolute numbering (§7): whether a status frame confirmed this epoch's numbers; a status that
+  // came before the epoch's first data frame; after a bus-off, the number delivery had reached.
+  bool numbered_ = false;
+  std::optional<std::uint32_t> early_status_;
+  std::optional<std::uint64_t> rejoin_from_;
+  bool rejoined_ = false;  // this epoch began after a bus-off and is not numbered yet
+  std::uint64_t epoch_ = 0;
+  struct Ready {
+    est::ImuSample sample;
+    std::uint64_t epoch = 0;
+  };
   std::array<int, kFramesPerSample + 1> last_rolling_;
-  std::deque<est::ImuSample> ready_;
+  std::deque<Ready> ready_;
   ImuIntegrity integrity_;
   std::optional<ImuStatusReport> last_status_;
   std::optional<double> last_rx_;
