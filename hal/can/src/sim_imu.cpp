@@ -139,7 +139,7 @@ void SimImu::loopProfile() {
       if (config_.source_would_wait && (!pending_.empty() || !pending_fd.empty()) && config_.source_would_wait()) {
         flush_all();
       }
-      const est::ImuSample s = next_();
+      const est::ImuSample s = counted(next_());
       ++produced_;
       std::uint64_t drop = 0;
       bool duplicate = false;
@@ -195,7 +195,7 @@ void SimImu::loop() {
   try {
     while (!stop_ && (config_.max_samples == 0 || produced_ < config_.max_samples)) {
       if (config_.source_would_wait && !pending_.empty() && config_.source_would_wait()) flush();
-      const est::ImuSample s = next_();
+      const est::ImuSample s = counted(next_());
       ++produced_;
       std::uint64_t drop = 0;
       bool duplicate = false, reorder = false;

@@ -6,9 +6,14 @@
 #include <linux/can/error.h>
 
 #include <cstring>
+#include <fstream>
+#include <string>
 #include <vector>
 
+#include "nf/hal/can/can_imu_source.h"
+#include "nf/hal/can/candump.h"
 #include "nf/hal/can/codec.h"
+#include "nf/hal/can/sim_imu.h"
 
 namespace nf::hal::can {
 namespace {
@@ -230,6 +235,72 @@ TEST_F(ResyncTest, NumbersRunOnAcrossTheSixteenAndThirtyTwoBitWraps) {
   EXPECT_DOUBLE_EQ(got_.back().t, static_cast<double>(wrap32 + 250) / 100.0);
   EXPECT_EQ(a_.integrity().resyncs, 0u);
   EXPECT_EQ(a_.integrity().dropped_samples, 0u);
+}
+
+}  // namespace
+}  // namespace nf::hal::can
+
+namespace nf::hal::can {
+namespace {
+
+// The simulated IMU started at counter 1e6 writes a candump log; a receiver that missed its first
+// frames replays the rest through CanImuSource and gets the IMU's absolute numbers and times.
+TEST(ResyncThroughALog, ASimulatedImuAtCounterOneMillionJoinedLate) {
+  const std::string path = ::testing::TempDir() + "resync_join.log";
+  constexpr std::uint64_t kSamples = 400;
+  {
+    CandumpSinkIo sink(path);
+    SimImuConfig cfg;
+    cfg.max_samples = kSamples;
+    cfg.first_counter = kJoin;
+    std::uint64_t k = 0;
+    SimImu imu(
+        sink,
+        [&] {
+          est::ImuSample s;
+          s.seq = k++;
+          s.t = static_cast<double>(s.seq + 1) / 100.0;
+          s.dt = 0.01;
+          s.dtheta.setConstant(2e-7);
+          sink.setFrameTime(1700000000.0 + s.t);
+          return s;
+        },
+        cfg);
+    imu.run();
+    sink.writer().flush();
+  }
+  // Drop the first 250 frames (41 samples and 4 frames of the next: no status among them).
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  in.close();
+  ASSERT_GT(lines.size(), kSamples * kFramesPerSample);
+  const std::string late = path + ".late";
+  {
+    std::ofstream out(late);
+    for (std::size_t i = 250; i < lines.size(); ++i) out << lines[i] << '\n';
+  }
+  CanImuSource source(std::make_unique<CandumpReplayIo>(late), 100.0);
+  est::ImuSample s;
+  std::vector<est::ImuSample> got;
+  while (source.read(s, 0.0) == ReadStatus::kSample) got.push_back(s);
+  ASSERT_EQ(got.size(), kSamples - 42);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::uint64_t truth = kJoin + 42 + i;
+    if (got[i].seq_provisional) {
+      EXPECT_LT(truth, kJoin + 100);
+      continue;
+    }
+    EXPECT_EQ(got[i].seq, truth);
+    EXPECT_DOUBLE_EQ(got[i].t, static_cast<double>(truth + 1) / 100.0);
+  }
+  EXPECT_EQ(got.back().seq, kJoin + kSamples - 1);
+  const ImuIntegrity in_ = source.integrity();
+  EXPECT_EQ(in_.incomplete_samples, 1u);  // the sample the log begins in the middle of
+  EXPECT_EQ(in_.dropped_samples, 0u);
+  EXPECT_LE(in_.provisional_samples, 58u);  // at most kJoin + 42 .. kJoin + 99
+  ASSERT_TRUE(source.lastStatus());
+  EXPECT_EQ(source.lastStatus()->sample_counter, kJoin + 399);
 }
 
 }  // namespace

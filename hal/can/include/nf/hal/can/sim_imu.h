@@ -58,6 +58,10 @@ struct SimImuConfig {
   /// must fit the transport's classic CAN frames. Of the faults, kDropFrame (`frame` indexes the
   /// profile's messages), kDuplicate, kStallVirtual and kStallWall apply.
   std::shared_ptr<const ImuProfile> profile;
+  /// The IMU's sample counter at its first sample, added to the world's: an IMU that has been
+  /// running a while, for a receiver joining mid-stream (docs/can-imu-protocol.md §7). Faults'
+  /// `seq` count in this numbering. A test and tool option: the world's lockstep counts from 0.
+  std::uint64_t first_counter = 0;
 };
 
 class SimImu {
@@ -91,6 +95,10 @@ class SimImu {
  private:
   void loop();
   void loopProfile();
+  est::ImuSample counted(est::ImuSample s) const {
+    s.seq += config_.first_counter;
+    return s;
+  }
   void send(const struct can_frame& f);
   void flush();
   void stallWall(double seconds);
