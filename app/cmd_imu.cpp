@@ -77,7 +77,7 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
 constexpr const char* kMonitorHeader =
     "seq,t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,frames,samples,dropped,"
     "incomplete,duplicated,out_of_order,crc_errors,bad_dlc,rolling_counter_errors,unknown_frames,temperature_c,"
-    "bit_flags";
+    "bit_flags,error_frames,bad_lines,resyncs,provisional_samples,seq_provisional";
 
 void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
   const hal::ImuIntegrity i = source.integrity();
@@ -92,6 +92,8 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
   if (status) row << status->temperature_c;
   row << ",";
   if (status) row << status->bit_flags;
+  row << "," << i.error_frames << "," << i.bad_lines << "," << i.resyncs << "," << i.provisional_samples << ","
+      << (s.seq_provisional ? 1 : 0);
   std::cout << row.str() << "\n" << std::flush;
 }
 

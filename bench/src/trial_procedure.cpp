@@ -214,6 +214,8 @@ hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegri
   d.error_frames -= start.error_frames;
   d.unknown_frames -= start.unknown_frames;
   d.bad_lines -= start.bad_lines;
+  d.provisional_samples -= start.provisional_samples;
+  d.resyncs -= start.resyncs;
   return d;
 }
 

@@ -50,6 +50,43 @@ PY
 grep -q "recorded 299 samples" "$tmp/err" || fail "record summary: $(cat "$tmp/err")"
 [ "$(grep -vc '^#' "$tmp/rec.csv")" -eq 300 ] || fail "record rows (header + 299): $(grep -vc '^#' "$tmp/rec.csv")"
 
+# The native protocol joined mid-stream: an IMU at counter 1e6 (15 * 65536 + 16960), the log begins
+# at sample 1000037. Rows before the first status frame (after sample 1000099) are provisional, then
+# seq and t_s are the IMU's absolute ones (docs/can-imu-protocol.md §7.1).
+PYTHONPATH="$NF_SOURCE_DIR/tests/hal/can" $py - "$tmp/native.log" <<'PY'
+import struct, sys
+from can_protocol import encode_data, frame_crc, STATUS_ID
+rolling = [0] * 7
+with open(sys.argv[1], "w") as log:
+    for k in range(1000037, 1000300):
+        t = 1700000000.0 + (k - 1000000) * 0.01
+        for i, ident in enumerate(range(0x101, 0x107)):
+            log.write("(%.6f) can0 %03X#%s\n" % (t, ident, encode_data(ident, 1000 * (i + 1), k, rolling[i]).hex().upper()))
+            rolling[i] = (rolling[i] + 1) % 16
+        if (k + 1) % 100 == 0:
+            body = struct.pack("<IHB", k & 0xFFFFFFFF, 400, rolling[6] << 4)  # 25 degC, no flags
+            rolling[6] = (rolling[6] + 1) % 16
+            log.write("(%.6f) can0 %03X#%s\n" % (t, STATUS_ID, (body + bytes([frame_crc(STATUS_ID, body)])).hex().upper()))
+PY
+"$NFBENCH" imu --connect "candump:$tmp/native.log" monitor --every 1 >"$tmp/native.csv" 2>"$tmp/err" ||
+  fail "native monitor exited $?: $(cat "$tmp/err")"
+$py - "$tmp/native.csv" >"$tmp/check" 2>&1 <<'PY' || fail "native join rows: $(cat "$tmp/check")"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) == 263, len(rows)
+for i, r in enumerate(rows):
+    truth = 1000037 + i
+    if r["seq_provisional"] == "1":
+        assert truth <= 1000099 and int(r["seq"]) == truth - 15 * 65536, (i, r)
+    else:
+        assert int(r["seq"]) == truth, (i, r)
+        assert abs(float(r["t_s"]) - (truth + 1) / 100.0) < 1e-6, (i, r)
+last = rows[-1]
+assert last["seq_provisional"] == "0" and last["resyncs"] == "0" and last["dropped"] == "0", last
+assert int(last["provisional_samples"]) <= 63, last
+assert last["error_frames"] == "0" and last["bad_lines"] == "0", last
+PY
+
 # Errors: one line naming the option.
 if "$NFBENCH" imu --connect "can0" monitor 2>"$tmp/err"; then fail "bad --connect accepted"; fi
 grep -q -- "--connect 'can0'" "$tmp/err" || fail "bad --connect message: $(cat "$tmp/err")"

@@ -6,7 +6,8 @@ add_subdirectory(plots)
 add_executable(test_gui test_gui.cpp)
 target_link_libraries(test_gui PRIVATE nf::ui Qt5::Test GTest::gtest)
 target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                                            NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
+                                            NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs"
+                                            NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_setup_target(test_gui)
 nf_label_test(test_gui gui)
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST

@@ -306,6 +306,61 @@ TEST_F(GuiTest, SimulatedImuMonitorCountsFramesAndSamples) {
   EXPECT_FALSE(hw->imuSnapshot().open);
 }
 
+TEST_F(GuiTest, TheImuMonitorDecodesASimulatedStreamThroughAShippedProfile) {
+  const QString profile = QString(NF_EXAMPLES_DIR) + "/imu-profiles/j1939-imu.json";
+  {
+    MainWindow window(options_);
+    nf::ui::HardwarePanel* hw = window.hardwarePanel();
+    hw->imuProfileField()->setText(profile);
+    hw->imuConnectButton()->click();  // the simulated IMU speaks the profile's J1939 frames
+    QTRY_VERIFY_WITH_TIMEOUT(hw->imuSnapshot().integrity.samples >= 20, 10000);
+    const nf::ui::ImuSnapshot s = hw->imuSnapshot();
+    EXPECT_TRUE(s.error.isEmpty()) << s.error.toStdString();
+    EXPECT_TRUE(s.identity.contains("profile \"J1939")) << s.identity.toStdString();
+    EXPECT_EQ(s.integrity.dropped_samples, 0u);
+    EXPECT_EQ(s.integrity.unknown_frames, 0u);
+    // The J1939 accelerometer's 0.01 m/s^2 still shows g on z at rest.
+    EXPECT_NEAR(std::abs(s.acc_m_s2[2]), 9.79, 0.05);
+    EXPECT_FALSE(hw->imuProfileField()->isEnabled());  // not while it is in use
+    hw->imuConnectButton()->click();
+    EXPECT_TRUE(hw->imuProfileField()->isEnabled());
+  }
+  MainWindow again(options_);  // remembered
+  EXPECT_EQ(again.hardwarePanel()->imuProfileField()->text(), profile);
+  again.hardwarePanel()->imuProfileField()->clear();
+  again.hardwarePanel()->imuConnectButton()->click();  // empty: the native protocol, and forgotten
+  QTRY_VERIFY_WITH_TIMEOUT(again.hardwarePanel()->imuSnapshot().integrity.samples >= 5, 10000);
+  again.hardwarePanel()->imuConnectButton()->click();
+  EXPECT_TRUE(QSettings().value("hardware/imu_profile").toString().isEmpty());
+}
+
+TEST_F(GuiTest, ABadImuProfileIsOneLineBesideTheFieldAndInTheEventLogAndNothingOpens) {
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  const QString bad = dir_.filePath("bad-profile.json");
+  {
+    QFile f(bad);
+    ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+    f.write(R"({"name": "x", "dbc": "none.dbc", "sample_rate_hz": -5})");
+  }
+  hw->imuProfileField()->setText(bad);
+  hw->imuConnectButton()->click();
+  const QString line = hw->imuProfileError()->text();
+  EXPECT_TRUE(hw->imuProfileError()->isVisibleTo(hw));
+  EXPECT_TRUE(line.startsWith("IMU profile: " + bad + ": ")) << line.toStdString();
+  EXPECT_FALSE(line.contains('\n')) << line.toStdString();
+  EXPECT_FALSE(hw->imuSnapshot().open);
+  EXPECT_EQ(hw->imuConnectButton()->text(), "Connect IMU");
+  const auto& lines = window.eventLog()->lines();
+  EXPECT_EQ(std::count_if(lines.begin(), lines.end(),
+                          [&](const nf::ui::EventLogPanel::Line& l) { return l.message.contains(line); }),
+            1);
+  hw->imuConnectButton()->click();  // the same error again is not logged twice
+  EXPECT_EQ(std::count_if(lines.begin(), lines.end(),
+                          [&](const nf::ui::EventLogPanel::Line& l) { return l.message.contains(line); }),
+            1);
+}
+
 TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain) {
   MainWindow window(options_);
   nf::ui::HardwarePanel* hw = window.hardwarePanel();

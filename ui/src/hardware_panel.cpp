@@ -2,6 +2,8 @@
 
 #include <QComboBox>
 #include <QDoubleSpinBox>
+#include <QFileDialog>
+#include <QFileInfo>
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
@@ -10,6 +12,7 @@
 #include <QLineEdit>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QSettings>
 #include <QSpinBox>
 #include <QStackedWidget>
 #include <QStringList>
@@ -20,6 +23,7 @@
 
 #include <exception>
 
+#include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
@@ -34,6 +38,8 @@ constexpr int kImuRefreshMs = 200;
 /// An IMU link warning stays this long after its counter last grew: long enough to be read, and
 /// then it is stale (the condition cleared).
 constexpr qint64 kImuTroubleHoldMs = 3000;
+/// Where the IMU profile chosen last is remembered.
+constexpr const char* kImuProfileKey = "hardware/imu_profile";
 
 QString joined(const std::vector<bench::OperatorMessage>& messages, bool details) {
   QStringList parts;
@@ -143,6 +149,28 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_address->addWidget(imu_file_);
   imu_form->addRow("Source", imu_kind_);
   imu_form->addRow("Address", imu_address);
+  imu_profile_ = new QLineEdit(QSettings().value(kImuProfileKey).toString());
+  imu_profile_->setPlaceholderText("native protocol (docs/can-imu-protocol.md)");
+  imu_profile_->setToolTip("An IMU profile (docs/imu-profiles.md): the IMU's CAN protocol through a DBC file");
+  imu_profile_button_ = new QPushButton("Choose...");
+  auto* imu_profile_row = new QHBoxLayout;
+  imu_profile_row->addWidget(imu_profile_, 1);
+  imu_profile_row->addWidget(imu_profile_button_);
+  imu_form->addRow("Profile", imu_profile_row);
+  imu_profile_error_ = new QLabel;
+  imu_profile_error_->setWordWrap(true);
+  imu_profile_error_->setStyleSheet("color: #b00020;");
+  imu_profile_error_->hide();
+  imu_form->addRow(imu_profile_error_);
+  connect(imu_profile_, &QLineEdit::editingFinished, this, [this] { checkImuProfile(true); });
+  connect(imu_profile_button_, &QPushButton::clicked, this, [this] {
+    const QString start = imu_profile_->text().trimmed();
+    const QString path = QFileDialog::getOpenFileName(this, "IMU profile", QFileInfo(start).path(),
+                                                      "IMU profiles (*.json);;All files (*)");
+    if (path.isEmpty()) return;
+    imu_profile_->setText(path);
+    checkImuProfile(true);
+  });
   imu_connect_button_ = new QPushButton("Connect IMU");
   // Opening a serial port or a TCP adapter may take a while (on the monitor's thread).
   imu_busy_ = new QProgressBar;
@@ -181,6 +209,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   };
   connect(imu_kind_, &QComboBox::currentTextChanged, this, update_imu_fields);
   update_imu_fields();
+  if (!imu_profile_->text().isEmpty()) checkImuProfile(false);  // a remembered file gone bad says so
 
   // --- live status
   status_box_ = new QGroupBox("Turntable status");
@@ -297,6 +326,36 @@ QLabel* HardwarePanel::errorLabel() const {
   return message_->sentenceLabel();
 }
 
+bool HardwarePanel::checkImuProfile(bool log) {
+  const QString path = imu_profile_->text().trimmed();
+  if (path.isEmpty()) {
+    imu_profile_loaded_.reset();
+    imu_profile_error_->hide();
+    QSettings().setValue(kImuProfileKey, QString());
+    return true;
+  }
+  // A file edited since it was loaded is read again at every connect.
+  bench::ImuConfig c;
+  c.profile = path.toStdString();
+  bench::ImuNames names;
+  names.profile = "IMU profile";
+  try {
+    imu_profile_loaded_ = bench::loadImuProfile(c, "", names);
+  } catch (const std::exception& e) {
+    // Once per error: leaving the field and then connecting would say it twice.
+    const QString line = QString::fromStdString(e.what());
+    const bool repeated = imu_profile_error_->isVisibleTo(this) && imu_profile_error_->text() == line;
+    imu_profile_loaded_.reset();
+    imu_profile_error_->setText(line);
+    imu_profile_error_->show();
+    if (log && !repeated) emit eventLogged("error", line);
+    return false;
+  }
+  imu_profile_error_->hide();
+  QSettings().setValue(kImuProfileKey, path);
+  return true;
+}
+
 void HardwarePanel::onImuConnectClicked() {
   if (imu_->isActive()) {
     imu_->close();
@@ -308,6 +367,8 @@ void HardwarePanel::onImuConnectClicked() {
   e.interface = imu_interface_->text().trimmed().toStdString();
   e.port = imu_port_->text().trimmed().toStdString();
   e.file = imu_file_->text().trimmed().toStdString();
+  if (!checkImuProfile(true)) return;
+  e.profile = imu_profile_loaded_;
   // Opened on the monitor's thread (a serial port or a TCP adapter may take a
   // while); a failure comes back as openFailed.
   imu_->open(e);
@@ -317,6 +378,8 @@ void HardwarePanel::onImuConnectClicked() {
   imu_busy_->show();
   imu_connect_button_->setText("Disconnect IMU");
   imu_kind_->setEnabled(false);
+  imu_profile_->setEnabled(false);
+  imu_profile_button_->setEnabled(false);
   imu_timer_->start();
 }
 
@@ -334,6 +397,8 @@ void HardwarePanel::showImuIdle(const QString& text) {
   imu_connect_button_->setText("Connect IMU");
   imu_live_label_->setText(text);
   imu_kind_->setEnabled(true);
+  imu_profile_->setEnabled(true);
+  imu_profile_button_->setEnabled(true);
 }
 
 void HardwarePanel::refreshImu() {

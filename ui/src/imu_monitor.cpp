@@ -17,6 +17,20 @@ constexpr double kSimulatedSpeed = 1.0;
 constexpr std::uint64_t kSimulatedSeed = 1;
 /// The panel has no bit-rate field; it opens an SLCAN adapter at the driver's default rate.
 constexpr int kSlcanBitrate = 500000;
+
+std::string imuKindName(ImuEndpoint::Kind kind) {
+  switch (kind) {
+    case ImuEndpoint::Kind::kSimulated:
+      return "simulated";
+    case ImuEndpoint::Kind::kSocketCan:
+      return "socketcan";
+    case ImuEndpoint::Kind::kSlcan:
+      return "slcan";
+    case ImuEndpoint::Kind::kCandump:
+      return "candump";
+  }
+  return "?";
+}
 }  // namespace
 
 ImuMonitor::ImuMonitor(QObject* parent) : QObject(parent) {}
@@ -50,12 +64,14 @@ void ImuMonitor::readLoop(ImuEndpoint e, int session) {
       c.speed = kSimulatedSpeed;
       c.sample_rate_hz = e.sample_rate_hz;
       c.serve_turntable = false;
+      c.imu_profile = e.profile;
+      if (e.profile) c.sample_rate_hz = e.profile->sample_rate_hz;
       rig = std::make_unique<bench::SimulatedRig>(c);
       imu = &rig->imu();
       identity = "simulated IMU (CAN frames over a socketpair)";
     } else {
       bench::ImuConfig c;
-      c.sample_rate_hz = e.sample_rate_hz;
+      c.sample_rate_hz = e.profile ? e.profile->sample_rate_hz : e.sample_rate_hz;
       switch (e.kind) {
         case ImuEndpoint::Kind::kSocketCan:
           c.kind = bench::ImuKind::kSocketCan;
@@ -76,9 +92,13 @@ void ImuMonitor::readLoop(ImuEndpoint e, int session) {
         case ImuEndpoint::Kind::kSimulated:
           break;  // the rig above
       }
-      link = bench::openImu(c);
+      bench::ImuNames names;
+      names.profile = "IMU profile";
+      names.source = "IMU source " + imuKindName(e.kind);
+      link = bench::openImu(c, "", names, e.profile);
       imu = link.get();
     }
+    if (e.profile) identity += QString::fromStdString(", profile \"" + e.profile->name + "\"");
   } catch (const std::exception& ex) {
     const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "connect"});
     const QString sentence = QString::fromStdString(m.sentence);

@@ -77,6 +77,10 @@ class HardwarePanel : public QWidget {
   QPushButton* imuConnectButton() const { return imu_connect_button_; }
   QComboBox* imuSourceField() const { return imu_kind_; }
   QLineEdit* imuFileField() const { return imu_file_; }
+  /// The IMU profile file (empty: the native protocol) and its chooser; a bad profile's one line.
+  QLineEdit* imuProfileField() const { return imu_profile_; }
+  QPushButton* imuProfileButton() const { return imu_profile_button_; }
+  QLabel* imuProfileError() const { return imu_profile_error_; }
   QLabel* imuLiveLabel() const { return imu_live_label_; }
   /// The panel's IMU monitor state (nothing open: open == false).
   ImuSnapshot imuSnapshot() const;
@@ -93,6 +97,9 @@ class HardwarePanel : public QWidget {
   void onStatus(const TableStatusInfo& info);
   void onImuConnectClicked();
   void onImuOpenFailed(int session, const QString& sentence, const QString& detail);
+  /// Loads the profile field's file: true when it is empty or valid (kept, and remembered in
+  /// QSettings); else its one-line error beside the field and, with `log`, in the event log.
+  bool checkImuProfile(bool log);
   void showMessage(const DeviceMessage& message);
   void showOwnSource();
   void showStatus(const hal::TurntableStatus& status);
@@ -131,6 +138,10 @@ class HardwarePanel : public QWidget {
   QLineEdit* imu_interface_ = nullptr;
   QLineEdit* imu_port_ = nullptr;
   QLineEdit* imu_file_ = nullptr;
+  QLineEdit* imu_profile_ = nullptr;
+  QPushButton* imu_profile_button_ = nullptr;
+  QLabel* imu_profile_error_ = nullptr;
+  std::shared_ptr<const hal::can::ImuProfile> imu_profile_loaded_;
   QPushButton* connect_button_ = nullptr;
   QLabel* connection_label_ = nullptr;
   QLabel* angle_label_ = nullptr;

@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "nf/hal/can/imu_profile.h"
 #include "nf/hal/imu_source.h"
 
 namespace nf::bench {
@@ -29,6 +30,9 @@ struct ImuEndpoint {
   std::string port;
   std::string file;
   double sample_rate_hz = 100.0;
+  /// The IMU's protocol as an IMU profile (docs/imu-profiles.md), loaded and checked by the panel;
+  /// null: the native protocol. Its rate replaces sample_rate_hz; the simulated IMU speaks it too.
+  std::shared_ptr<const hal::can::ImuProfile> profile;
 };
 
 /// What the IMU monitor saw so far (copied under its lock by the GUI's timer).
