@@ -12,8 +12,11 @@
 #include <string>
 #include <thread>
 
-#include "nf/hal/can/imu_profile.h"
 #include "nf/hal/imu_source.h"
+
+namespace nf::hal::can {
+struct ImuProfile;
+}  // namespace nf::hal::can
 
 namespace nf::bench {
 class ImuLink;
