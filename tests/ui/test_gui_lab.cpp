@@ -42,6 +42,7 @@
 namespace {
 
 using nf::db::testing::PgServer;
+using nf::db::testing::PgSuite;
 
 // Runs `nfbench run --sim` of the demo plan (8 trials) into `db` as bench `bench`, unit `serial`.
 void runDemo(const std::string& db, const std::string& bench, const std::string& serial) {
@@ -64,29 +65,13 @@ nf::db::Store openReadOnly(const std::string& path) {
   return nf::db::Store::open(path, mode);
 }
 
-class GuiLab : public ::testing::Test {
+class GuiLab : public PgSuite<GuiLab> {
  protected:
-  static void SetUpTestSuite() {
-    std::string why;
-    const std::string bin = PgServer::binDir(&why);
-    if (bin.empty()) {
-      skip_reason_ = new std::string(why);
-      return;
-    }
-    server_ = new PgServer(bin);
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
+  GuiLab() : PgSuite("g") {}
   void SetUp() override {
-    if (!server_) GTEST_SKIP() << *skip_reason_;
+    PgSuite::SetUp();
+    if (IsSkipped()) return;
     ASSERT_TRUE(dir_.isValid());
-    static int n = 0;
-    db_ = "g" + std::to_string(++n);
-    pqxx::connection c(server_->uri("lab"));
-    pqxx::nontransaction w(c);
-    w.exec("CREATE DATABASE " + db_);
   }
   std::string uri() const { return server_->uri(db_); }
   std::string file(const char* name) const { return dir_.filePath(name).toStdString(); }
@@ -96,14 +81,8 @@ class GuiLab : public ::testing::Test {
     return w.exec1(sql)[0].as<long long>();
   }
 
-  static PgServer* server_;
-  static std::string* skip_reason_;
-  std::string db_;
   QTemporaryDir dir_;
 };
-
-PgServer* GuiLab::server_ = nullptr;
-std::string* GuiLab::skip_reason_ = nullptr;
 
 TEST_F(GuiLab, ThePublishActionShowsWhatItPublishedAndTheLabHoldsEveryTrialOnce) {
   const std::string db = file("bench.db");

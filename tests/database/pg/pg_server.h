@@ -17,6 +17,9 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+
+#include <gtest/gtest.h>
 
 namespace nf::db::testing {
 
@@ -111,6 +114,43 @@ class PgServer {
   std::string dir_;
   std::string as_;
   int port_ = 0;
+};
+
+/// A test suite on one server (started once per suite; every test skipped with the reason where
+/// PostgreSQL is missing) and a database of its own per test, named prefix + a counter; the roles
+/// are the cluster's, shared. Derive as `class X : public PgSuite<X>`, so each suite has its server.
+template <class Suite>
+class PgSuite : public ::testing::Test {
+ protected:
+  explicit PgSuite(std::string prefix) : prefix_(std::move(prefix)) {}
+  static void SetUpTestSuite() {
+    std::string why;
+    const std::string bin = PgServer::binDir(&why);
+    if (bin.empty()) {
+      skip_reason_ = why;
+      return;
+    }
+    server_ = new PgServer(bin);
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+  void SetUp() override {
+    if (!server_) GTEST_SKIP() << skip_reason_;
+    static int n = 0;
+    db_ = prefix_ + std::to_string(++n);
+    pqxx::connection c(server_->uri("lab"));
+    pqxx::nontransaction w(c);
+    w.exec("CREATE DATABASE " + db_);
+  }
+
+  inline static PgServer* server_ = nullptr;
+  inline static std::string skip_reason_;
+  std::string db_;
+
+ private:
+  std::string prefix_;
 };
 
 }  // namespace nf::db::testing

@@ -31,32 +31,13 @@ using testing::lines;
 using testing::nfbench;
 using testing::Outcome;
 using testing::PgServer;
+using testing::PgSuite;
 using testing::readText;
 using testing::ScratchDir;
 
-class LabPublishTo : public ::testing::Test {
+class LabPublishTo : public PgSuite<LabPublishTo> {
  protected:
-  static void SetUpTestSuite() {
-    std::string why;
-    const std::string bin = PgServer::binDir(&why);
-    if (bin.empty()) {
-      skip_reason_ = new std::string(why);
-      return;
-    }
-    server_ = new PgServer(bin);
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  void SetUp() override {
-    if (!server_) GTEST_SKIP() << *skip_reason_;
-    static int n = 0;
-    db_ = "p" + std::to_string(++n);
-    pqxx::connection c(server_->uri("lab"));
-    pqxx::nontransaction w(c);
-    w.exec("CREATE DATABASE " + db_);
-  }
+  LabPublishTo() : PgSuite("p") {}
   std::string uri() const { return server_->uri(db_); }
   long long count(const std::string& sql) const {
     pqxx::connection c(uri());
@@ -80,14 +61,8 @@ class LabPublishTo : public ::testing::Test {
     return out;
   }
 
-  static PgServer* server_;
-  static std::string* skip_reason_;
-  std::string db_;
   ScratchDir dir_;
 };
-
-PgServer* LabPublishTo::server_ = nullptr;
-std::string* LabPublishTo::skip_reason_ = nullptr;
 
 std::size_t occurrences(const std::string& text, const std::string& what) {
   std::size_t n = 0;

@@ -35,6 +35,7 @@ using testing::lines;
 using testing::nfbench;
 using testing::Outcome;
 using testing::PgServer;
+using testing::PgSuite;
 using testing::readText;
 using testing::ScratchDir;
 
@@ -105,30 +106,9 @@ BenchFile makeBenchFile(const std::string& path, const std::string& bench, const
   return f;
 }
 
-class LabStore : public ::testing::Test {
+class LabStore : public PgSuite<LabStore> {
  protected:
-  static void SetUpTestSuite() {
-    std::string why;
-    const std::string bin = PgServer::binDir(&why);
-    if (bin.empty()) {
-      skip_reason_ = new std::string(why);
-      return;
-    }
-    server_ = new PgServer(bin);
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  void SetUp() override {
-    if (!server_) GTEST_SKIP() << *skip_reason_;
-    // A database of its own per test; the roles are the cluster's, shared.
-    static int n = 0;
-    db_ = "t" + std::to_string(++n);
-    pqxx::connection c(server_->uri("lab"));
-    pqxx::nontransaction w(c);
-    w.exec("CREATE DATABASE " + db_);
-  }
+  LabStore() : PgSuite("t") {}
   std::string uri(const std::string& user = "nfadmin") const { return server_->uri(db_, user); }
   long long count(const std::string& table, const std::string& where = "") const {
     pqxx::connection c(uri());
@@ -136,14 +116,8 @@ class LabStore : public ::testing::Test {
     return w.exec1("SELECT count(*) FROM " + table + (where.empty() ? "" : " WHERE " + where))[0].as<long long>();
   }
 
-  static PgServer* server_;
-  static std::string* skip_reason_;
-  std::string db_;
   ScratchDir dir_;
 };
-
-PgServer* LabStore::server_ = nullptr;
-std::string* LabStore::skip_reason_ = nullptr;
 
 TEST_F(LabStore, SchemaIsCreatedOnceAndVersioned) {
   EXPECT_EQ(pg::migrate(uri()), 0);
