@@ -87,7 +87,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
       if (st == IoStatus::kFrame) {
         std::lock_guard<std::mutex> lock(mutex_);
         decoder_->pushFd(frame, rx);
-        take_queued = true;
+        take_queued = past_deadline == 0;  // once past the deadline, every frame counts against it
         continue;
       }
     } else {
@@ -96,7 +96,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
       if (st == IoStatus::kFrame) {
         std::lock_guard<std::mutex> lock(mutex_);
         decoder_->push(frame, rx);
-        take_queued = true;
+        take_queued = past_deadline == 0;
         continue;
       }
     }

@@ -8,11 +8,13 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <deque>
 #include <functional>
 #include <thread>
 
+#include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/frame_io.h"
 #include "nf/hal/hal_error.h"
@@ -397,6 +399,41 @@ TEST(SocketCan, OpenerSetsOurFilterErrorFramesAndTimestampsThenBinds) {
   struct can_frame f;
   double t;
   EXPECT_EQ(io->readFrame(f, t, 1.0), IoStatus::kFrame);
+}
+
+// A bus that never runs dry but carries no sample of ours (a flood of foreign frames): the
+// reader takes queued frames without the clock, yet must still time out, and only a bounded
+// number of frames after the deadline (it looks at the clock at least every 64 queued frames,
+// then counts every frame past the deadline).
+class FloodIo : public FrameIo {
+ public:
+  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double) override {
+    std::memset(&frame, 0, sizeof frame);
+    frame.can_id = 0x7ff;
+    frame.can_dlc = 8;
+    rx_time_s = 0.0;
+    ++reads;
+    return IoStatus::kFrame;
+  }
+  void writeFrame(const struct can_frame&) override {}
+  std::string describe() const override { return "flood"; }
+  long reads = 0;
+};
+
+TEST(CanImuSource, AFloodOfForeignFramesStillTimesOutSoonAfterTheDeadline) {
+  FloodIo io;
+  CanImuSource source(io, 100.0);
+  est::ImuSample sample;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(source.read(sample, 0.05), ReadStatus::kTimeout);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(took, 0.05);
+  EXPECT_GT(source.integrity().unknown_frames, 0u);
+  // From a deadline already passed (timeout 0), at most one clock-free run of 64 queued frames
+  // plus 64 frames counted past the deadline are read before the timeout.
+  io.reads = 0;
+  EXPECT_EQ(source.read(sample, 0.0), ReadStatus::kTimeout);
+  EXPECT_LE(io.reads, 64 + 64 + 2);
 }
 
 }  // namespace
