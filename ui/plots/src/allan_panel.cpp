@@ -24,6 +24,7 @@
 #include "nf/bench/trial_procedure.h"
 #include "nf/database/store.h"
 #include "nf/estimation/units.h"
+#include "nf/ui/plots/action_line.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
 
@@ -68,7 +69,7 @@ struct AllanPanel::Impl {
   QString fit_error;  // why the shown curve has no fit ("" when it has one)
   QString last_error;
   QLabel* source = nullptr;
-  QLabel* action = nullptr;  // what the last export or load did, where the operator pressed it
+  ActionLine* action = nullptr;  // what the last export or load did, where the operator pressed it
   PlotWidget* plot = nullptr;
   QStandardItemModel* terms = nullptr;
 };
@@ -141,9 +142,7 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
                                                       tr("CSV (*.csv)"));
     if (!path.isEmpty()) exportTerms(path);
   });
-  impl_->action = new QLabel;
-  impl_->action->setWordWrap(true);
-  impl_->action->hide();  // shown once there is something to say
+  impl_->action = new ActionLine;
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(bar);
   layout->addWidget(impl_->action);
@@ -156,21 +155,17 @@ AllanPanel::~AllanPanel() = default;
 
 void AllanPanel::fail(const QString& message) {
   impl_->last_error = message;
-  impl_->action->setStyleSheet(QStringLiteral("color: #b00000"));
-  impl_->action->setText(message);
-  impl_->action->show();
+  impl_->action->showError(message);
   emit errorOccurred(message);
 }
 
 void AllanPanel::succeed(const QString& message) {
-  impl_->action->setStyleSheet(QString());
-  impl_->action->setText(message);
-  impl_->action->show();
+  impl_->action->showDone(message);
   emit noticeOccurred(message);
 }
 
 QString AllanPanel::actionText() const {
-  return impl_->action->isHidden() ? QString() : impl_->action->text();
+  return impl_->action->shownText();
 }
 
 void AllanPanel::setRateData(const QString& name, const std::vector<double>& rate, double sample_rate_hz,

@@ -28,6 +28,7 @@
 #include "nf/bench/lab_report.h"
 #include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
+#include "nf/ui/plots/action_line.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
 
@@ -86,7 +87,7 @@ struct ResultsPanel::Impl {
   QString last_error;
 
   QLabel* title = nullptr;
-  QLabel* action = nullptr;  // what the last export or open did, where the operator pressed it
+  ActionLine* action = nullptr;  // what the last export or open did, where the operator pressed it
   QComboBox* campaigns = nullptr;
   QComboBox* convergence_algorithm = nullptr;
   QComboBox* convergence_quantity = nullptr;
@@ -200,9 +201,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   // The title on a line of its own: beside the source, the filters and the campaign list it
   // would be cut to a few characters.
   layout->addWidget(impl_->title);
-  impl_->action = new QLabel;
-  impl_->action->setWordWrap(true);
-  impl_->action->hide();  // shown once there is something to say
+  impl_->action = new ActionLine;
   layout->addWidget(impl_->action);
   layout->addWidget(tabs, 1);
 
@@ -298,21 +297,17 @@ QString ResultsPanel::lastError() const {
 
 void ResultsPanel::fail(const QString& message) {
   impl_->last_error = message;
-  impl_->action->setStyleSheet(QStringLiteral("color: #b00000"));
-  impl_->action->setText(message);
-  impl_->action->show();
+  impl_->action->showError(message);
   emit errorOccurred(message);
 }
 
 void ResultsPanel::succeed(const QString& message) {
-  impl_->action->setStyleSheet(QString());
-  impl_->action->setText(message);
-  impl_->action->show();
+  impl_->action->showDone(message);
   emit noticeOccurred(message);
 }
 
 QString ResultsPanel::actionText() const {
-  return impl_->action->isHidden() ? QString() : impl_->action->text();
+  return impl_->action->shownText();
 }
 
 bool ResultsPanel::setDatabase(const QString& path) {
