@@ -35,7 +35,7 @@ void run(const ReprocessArgs& args) {
     throw std::runtime_error("--trial " + std::to_string(args.trial) + " is " + db::toString(row->status) +
                              ", not finished");
   }
-  const std::optional<db::TrialResult> original = store.trialResult(row->id);
+  const std::optional<db::StoredResult> original = store.trialResult(row->id);
   const std::optional<db::CampaignRecord> campaign = store.campaign(row->campaign_id);
   const std::string plan_source = args.db + ": campaign " + std::to_string(row->campaign_id) + " plan";
   const bench::CampaignPlan plan =

@@ -4,10 +4,11 @@
 
 #include <atomic>
 #include <csignal>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+
+#include <fmt/format.h>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
@@ -62,9 +63,7 @@ struct RunArgs {
 std::string clock(double s) {
   if (s < 0) return "--:--:--";
   const long t = static_cast<long>(s + 0.5);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-  return buf;
+  return fmt::format("{:02}:{:02}:{:02}", t / 3600, (t / 60) % 60, t % 60);
 }
 
 void run(const RunArgs& args) {
@@ -147,10 +146,9 @@ void run(const RunArgs& args) {
   int last_position = -1;
   options.progress = [&](const bench::RunProgress& p) {
     if (args.quiet) return;
-    char line[256];
-    std::snprintf(line, sizeof line, "trial %d of %d  %-14s az %6.1f  %-8s %3.0f%%  done %d  ETA %s", p.position,
-                  p.total, std::string(est::algorithmName(p.spec.algorithm)).c_str(), p.spec.azimuth_deg,
-                  p.phase.c_str(), 100.0 * p.trial_fraction, p.finished, clock(p.eta_s).c_str());
+    const std::string line = fmt::format("trial {} of {}  {:<14} az {:6.1f}  {:<8} {:3.0f}%  done {}  ETA {}",
+                                         p.position, p.total, est::algorithmName(p.spec.algorithm), p.spec.azimuth_deg,
+                                         p.phase, 100.0 * p.trial_fraction, p.finished, clock(p.eta_s));
     if (tty) {
       std::cerr << "\r\033[K" << line << std::flush;
     } else if (p.position != last_position) {

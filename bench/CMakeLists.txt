@@ -7,13 +7,17 @@ nf_add_library(bench
     src/campaign_plan.cpp
     src/plan_trials.cpp
     src/report.cpp
+    src/report_svg.cpp
     src/table_angle_tracker.cpp
     src/trial_procedure.cpp
+    src/alignment_pipeline.cpp
     src/campaign_runner.cpp
+    src/trial_record.cpp
+    src/campaign_results.cpp
     src/campaign_report.cpp
     src/lab_report.cpp
     src/campaign_design.cpp
-  DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json)
+  DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json fmt::fmt)
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
 # campaign's device sessions on it: a separate target so the rest of bench/ builds and tests

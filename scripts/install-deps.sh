@@ -12,6 +12,7 @@ g++ cmake ninja-build make pkg-config
 libeigen3-dev
 nlohmann-json3-dev
 libcli11-dev
+libfmt-dev
 libgtest-dev libgmock-dev
 libbenchmark-dev
 libmodbus-dev

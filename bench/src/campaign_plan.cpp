@@ -25,9 +25,6 @@ using namespace plan_detail;
 
 namespace {
 
-constexpr EnumNames<ReferenceSource, 3> kReferenceNames = {{{ReferenceSource::kTruth, "truth"},
-                                                            {ReferenceSource::kSurveyed, "surveyed"},
-                                                            {ReferenceSource::kMeanOfTrials, "mean-of-trials"}}};
 constexpr EnumNames<TurntableKind, 2> kTurntableKindNames = {
     {{TurntableKind::kSimulated, "simulated"}, {TurntableKind::kModbus, "modbus"}}};
 constexpr EnumNames<ImuKind, 4> kImuKindNames = {{{ImuKind::kSimulated, "simulated"},
@@ -39,17 +36,11 @@ constexpr EnumNames<OrderMode, 3> kOrderModeNames = {{{OrderMode::kInterleaved, 
                                                       {OrderMode::kSequential, "sequential"}}};
 constexpr EnumNames<Verdict, 3> kVerdictNames = {
     {{Verdict::kPass, "pass"}, {Verdict::kMarginal, "marginal"}, {Verdict::kFail, "fail"}}};
-static_assert(namesAreUnique(kReferenceNames) && namesAreUnique(kTurntableKindNames) && namesAreUnique(kImuKindNames) &&
-              namesAreUnique(kOrderModeNames) && namesAreUnique(kVerdictNames));
+static_assert(namesAreUnique(kTurntableKindNames) && namesAreUnique(kImuKindNames) && namesAreUnique(kOrderModeNames) &&
+              namesAreUnique(kVerdictNames));
 
 }  // namespace
 
-std::string_view referenceSourceName(ReferenceSource source) {
-  return nameOf(kReferenceNames, source);
-}
-std::optional<ReferenceSource> referenceSourceFromName(std::string_view name) {
-  return fromName(kReferenceNames, name);
-}
 std::string_view turntableKindName(TurntableKind kind) {
   return nameOf(kTurntableKindNames, kind);
 }
@@ -138,10 +129,10 @@ void readName(const ObjectReader& in, const std::string& key, CampaignPlan& plan
 void readSurveyedHeading(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   BenchConfig& b = plan.bench;
   if (in.has(key)) {
-    if (b.reference != ReferenceSource::kSurveyed)
+    if (b.reference != ReferenceSource::Surveyed)
       in.context().fail(in.at(key), "only allowed with reference 'surveyed'");
     b.surveyed_heading_deg = in.number(key, 0.0, {0.0, 360.0, false, true});
-  } else if (b.reference == ReferenceSource::kSurveyed) {
+  } else if (b.reference == ReferenceSource::Surveyed) {
     in.context().fail(in.at(key), "required with reference 'surveyed', in [0, 360)");
   }
 }
@@ -188,7 +179,8 @@ void readInlineParameters(const ObjectReader& in, const std::string& key, Campai
     parametersFromJson(p, path);
   } catch (const ConfigError& e) {
     // parametersFromJson names its field under the path we gave it; add only the file prefix.
-    in.context().fail(path, std::string(e.what()).substr(path.size() + 2));
+    in.context().fail(path, std::string(e.what()).substr(path.size() + 2),
+                      e.field().empty() ? path : path + "." + e.field());
   }
   plan.devices.simulation.parameters = p;
 }
@@ -347,7 +339,7 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
     // The simulated IMU feels the simulated world's table; a real table would move unseen.
     root.context().fail(root.at("devices.imu.kind"), "'simulated' needs a simulated turntable too");
   }
-  if (plan.bench.reference == ReferenceSource::kTruth && !(sim_table && sim_imu)) {
+  if (plan.bench.reference == ReferenceSource::Truth && !(sim_table && sim_imu)) {
     root.context().fail(root.at("bench.reference"),
                         "'truth' needs simulated turntable and imu; use 'surveyed' or 'mean-of-trials'");
   }
@@ -379,7 +371,7 @@ const std::vector<Field>& fields() {
 
     f.push_back(number("bench.latitude_deg", NF_AT(bench.latitude_deg), R{-89.0, 89.0}));
     f.push_back(number("bench.height_m", NF_AT(bench.height_m), R{-500.0, 10000.0}));
-    f.push_back(choice("bench.reference", NF_AT(bench.reference), kReferenceNames));
+    f.push_back(choice("bench.reference", NF_AT(bench.reference), db::kReferenceSourceNames));
     f.push_back(custom("bench.surveyed_heading_deg", NF_AT(bench.surveyed_heading_deg), readSurveyedHeading,
                        [](const CampaignPlan& p, json& o, const std::string& key) {
                          if (p.bench.surveyed_heading_deg) o[key] = *p.bench.surveyed_heading_deg;
@@ -600,7 +592,8 @@ CampaignPlan loadCampaignPlan(const std::string& path) {
     try {
       planParameters(plan, dir.empty() ? "." : dir);
     } catch (const ConfigError& e) {
-      throw ConfigError(path + ": campaign.devices.simulation.parameters_file: " + e.what());
+      throw ConfigError(path + ": campaign.devices.simulation.parameters_file: " + e.what(),
+                        "campaign.devices.simulation.parameters_file");
     }
   }
   return plan;

@@ -1,10 +1,11 @@
 #include "nf/bench/campaign_report.h"
 
 #include <cmath>
-#include <cstdio>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "nf/bench/campaign_runner.h"
 #include "nf/input/json_input.h"
@@ -33,7 +34,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.algorithm = est::algorithmFromName(s.trial.row.algorithm).value_or(est::Algorithm::kFixed);
     o.azimuth_deg = s.trial.row.azimuth_deg;
     o.repeat = s.trial.row.repeat;
-    o.status = TrialStatus::kCompleted;
+    o.status = OutcomeStatus::kCompleted;
     o.heading_error_deg = s.heading_error_deg;
     o.heading_sigma_deg = s.trial.result.heading_sigma_deg;
     o.predicted_sigma_deg = s.trial.result.predicted_sigma_deg.value_or(std::nan(""));
@@ -50,9 +51,9 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.algorithm = est::algorithmFromName(row.algorithm).value_or(est::Algorithm::kFixed);
     o.azimuth_deg = row.azimuth_deg;
     o.repeat = row.repeat;
-    o.status = row.status == db::TrialStatus::Failed    ? TrialStatus::kFailed
-               : row.status == db::TrialStatus::Aborted ? TrialStatus::kAborted
-                                                        : TrialStatus::kPending;
+    o.status = row.status == db::TrialStatus::Failed    ? OutcomeStatus::kFailed
+               : row.status == db::TrialStatus::Aborted ? OutcomeStatus::kAborted
+                                                        : OutcomeStatus::kPending;
     outcomes.push_back(o);
   }
   ReportInfo info = reportInfoFromPlan(out.plan);
@@ -67,18 +68,14 @@ std::string formatRmsTable(const Report& report) {
   std::ostringstream os;
   auto cell = [](const ReportRow* row) {
     if (!row || row->n == 0) return std::string("-");
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.3f [%.3f,%.3f]", row->rms_deg, row->rms_lo_deg, row->rms_hi_deg);
-    return std::string(buf);
+    return fmt::format("{:.3f} [{:.3f},{:.3f}]", row->rms_deg, row->rms_lo_deg, row->rms_hi_deg);
   };
   constexpr int kAlgWidth = 16;
   constexpr int kCellWidth = 22;
   os << "RMS heading error [deg] with 95 % chi-square interval, " << report.info.campaign_name << "\n";
   os << std::left << std::setw(kAlgWidth) << "algorithm";
   for (double az : report.azimuths_deg) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "az %g", az);
-    os << std::setw(kCellWidth) << buf;
+    os << std::setw(kCellWidth) << fmt::format("az {:g}", az);
   }
   os << std::setw(kCellWidth) << "all" << std::setw(6) << "n"
      << "predicted sigma\n";
@@ -88,9 +85,7 @@ std::string formatRmsTable(const Report& report) {
     const ReportRow* all = findRow(report, a, std::nullopt);
     os << std::setw(kCellWidth) << cell(all) << std::setw(6) << (all ? all->n : 0);
     if (all && all->n > 0 && std::isfinite(all->predicted_sigma_deg)) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%.3f", all->predicted_sigma_deg);
-      os << buf;
+      os << fmt::format("{:.3f}", all->predicted_sigma_deg);
     }
     os << "\n";
   }

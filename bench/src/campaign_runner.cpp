@@ -3,19 +3,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "nf/database/pg/background_publisher.h"
-#include "nf/estimation/allan.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
+#include "trial_record.h"
 
 namespace nf::bench {
 namespace {
@@ -28,76 +28,6 @@ double seconds(Clock::duration d) {
 
 bool set(const std::atomic<bool>* flag) {
   return flag && flag->load();
-}
-
-db::ReferenceSource dbReference(ReferenceSource r) {
-  switch (r) {
-    case ReferenceSource::kTruth:
-      return db::ReferenceSource::Truth;
-    case ReferenceSource::kSurveyed:
-      return db::ReferenceSource::Surveyed;
-    case ReferenceSource::kMeanOfTrials:
-      return db::ReferenceSource::MeanOfTrials;
-  }
-  return db::ReferenceSource::Truth;
-}
-
-std::string gatesJson(const std::vector<GateResult>& gates) {
-  nlohmann::json j = nlohmann::json::array();
-  for (const GateResult& g : gates) {
-    j.push_back({{"name", g.name}, {"passed", g.passed}, {"value", g.value}, {"limit", g.limit}, {"detail", g.detail}});
-  }
-  return j.dump();
-}
-
-db::IntegrityCounters counters(const hal::ImuIntegrity& i) {
-  db::IntegrityCounters c;
-  c.frames = static_cast<std::int64_t>(i.frames);
-  c.samples = static_cast<std::int64_t>(i.samples);
-  c.dropped = static_cast<std::int64_t>(i.dropped_samples);
-  c.duplicated = static_cast<std::int64_t>(i.duplicated_samples);
-  c.out_of_order = static_cast<std::int64_t>(i.out_of_order_samples);
-  c.crc_errors = static_cast<std::int64_t>(i.crc_errors);
-  c.bad_dlc = static_cast<std::int64_t>(i.bad_dlc);
-  c.gaps = static_cast<std::int64_t>(i.dropped_samples + i.incomplete_samples);
-  c.bad_lines = static_cast<std::int64_t>(i.bad_lines);
-  c.max_gap_s = i.max_gap_s;
-  c.jitter_rms_s = i.jitter_rms_s;
-  return c;
-}
-
-std::vector<db::SeriesPoint> dbSeries(const std::vector<SeriesPoint>& series) {
-  std::vector<db::SeriesPoint> out;
-  out.reserve(series.size());
-  for (const SeriesPoint& p : series) out.push_back({p.t_s, p.table_heading_deg, p.sigma_deg});
-  return out;
-}
-
-db::TrialResult dbResult(const CampaignPlan& plan, const TrialResult& r, double predicted_sigma,
-                         const std::string& started_utc) {
-  db::TrialResult out;
-  out.final_heading_deg = r.final_heading / units::kRadPerDeg;
-  out.heading_sigma_deg = r.heading_sigma / units::kRadPerDeg;
-  out.reference_source = dbReference(plan.bench.reference);
-  if (r.reference_table_heading && r.heading_error) {
-    out.reference_heading_deg =
-        est::wrapTwoPi(*r.reference_table_heading + (r.final_heading - r.table_heading)) / units::kRadPerDeg;
-    out.heading_error_deg = *r.heading_error / units::kRadPerDeg;
-  } else {
-    // Mean of trials: scored when the report is made (scoreTrials); stored as the estimate itself.
-    out.reference_heading_deg = out.final_heading_deg;
-    out.heading_error_deg = 0.0;
-  }
-  out.converge_time_s = r.converge_time_s;
-  out.predicted_sigma_deg = predicted_sigma / units::kRadPerDeg;
-  out.integrity = counters(r.integrity);
-  out.started_utc = started_utc;
-  out.duration_s = r.imu_end_t - r.imu_start_t;
-  out.gates_json = gatesJson(r.gates);
-  // Where coarse and fine alignment started in the raw record, so reprocessing and the Allan
-  // curves cut the record the same way the live trial did.
-  out.notes = nlohmann::json{{"coarse_start_seq", r.coarse_start_seq}, {"fine_start_seq", r.fine_start_seq}}.dump();
-  return out;
 }
 
 // What a trial's prediction depends on beyond the plan: the algorithm, the random walk's age at
@@ -348,25 +278,20 @@ class Runner {
     if (options_.event) options_.event(e);
   }
   static std::string trialName(const TrialSpec& spec, int attempt) {
-    char az[32];
-    std::snprintf(az, sizeof az, "%g", spec.azimuth_deg);
-    return "trial " + std::to_string(spec.index + 1) + " (" + std::string(est::algorithmName(spec.algorithm)) + " at " +
-           az + " deg, attempt " + std::to_string(attempt) + ")";
+    return fmt::format("trial {} ({} at {:g} deg, attempt {})", spec.index + 1, est::algorithmName(spec.algorithm),
+                       spec.azimuth_deg, attempt);
   }
   /// "heading error 0.0123 deg, sigma 0.0100 deg, verdict pass", judged as the report judges it.
   std::string trialOutcome(const TrialSpec& spec, const TrialResult& r) const {
-    char text[160];
     if (!r.heading_error) {
-      std::snprintf(text, sizeof text, "heading %.4f deg, sigma %.4f deg (scored against the mean when reported)",
-                    r.final_heading / units::kRadPerDeg, r.heading_sigma / units::kRadPerDeg);
-      return text;
+      return fmt::format("heading {:.4f} deg, sigma {:.4f} deg (scored against the mean when reported)",
+                         r.final_heading / units::kRadPerDeg, r.heading_sigma / units::kRadPerDeg);
     }
     const auto it = plan_.limits.find(spec.algorithm);
     const AcceptanceLimits limits = it != plan_.limits.end() ? it->second : defaultLimits(spec.algorithm);
     const double error_deg = *r.heading_error / units::kRadPerDeg;
-    std::snprintf(text, sizeof text, "heading error %.4f deg, sigma %.4f deg, verdict %s", error_deg,
-                  r.heading_sigma / units::kRadPerDeg, std::string(verdictName(judge(limits, error_deg))).c_str());
-    return text;
+    return fmt::format("heading error {:.4f} deg, sigma {:.4f} deg, verdict {}", error_deg,
+                       r.heading_sigma / units::kRadPerDeg, verdictName(judge(limits, error_deg)));
   }
 
   /// The trial's own prediction (its motion as driven, its random walk's age). Trials that drove the
@@ -567,8 +492,8 @@ class Runner {
     db::TrialResultRecord record;
     try {
       record.trial_id = row.id;
-      record.result = dbResult(plan_, result, predicted(settings, result), started);
-      record.series = dbSeries(result.series);
+      record.result = record_detail::storedResult(plan_, result, predicted(settings, result), started);
+      record.series = record_detail::seriesRows(result.series);
       record.raw_samples = std::move(result.raw);
       record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
       record.bus_log = devices_.takeBusLog();
@@ -613,11 +538,11 @@ class Runner {
 
   std::optional<double> reference() const {
     switch (plan_.bench.reference) {
-      case ReferenceSource::kTruth:
+      case ReferenceSource::Truth:
         return devices_.truthTableHeading();
-      case ReferenceSource::kSurveyed:
+      case ReferenceSource::Surveyed:
         return plan_.bench.surveyed_heading_deg.value_or(0.0) * units::kRadPerDeg;
-      case ReferenceSource::kMeanOfTrials:
+      case ReferenceSource::MeanOfTrials:
         return std::nullopt;
     }
     return std::nullopt;
@@ -696,88 +621,6 @@ TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& par
 RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options) {
   Runner runner(plan, store, devices, options);
   return runner.run();
-}
-
-std::uint64_t coarseStartSeq(const db::TrialResult& result) {
-  try {
-    const nlohmann::json j = input::parseJson(result.notes, "trial notes");
-    return j.at("coarse_start_seq").get<std::uint64_t>();
-  } catch (const std::exception&) {
-    throw std::runtime_error("trial result has no coarse_start_seq in its notes (not recorded by nfbench run)");
-  }
-}
-
-std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trials) {
-  std::vector<ScoredTrial> out;
-  // Inverse-variance weighted circular mean of the table-zero estimates, weights from the
-  // predicted true σ: the reported σ of an over-confident filter would over-weight it.
-  double sx = 0.0;
-  double sy = 0.0;
-  bool need_mean = false;
-  for (const db::FinishedTrial& t : trials) {
-    if (t.result.reference_source != db::ReferenceSource::MeanOfTrials) continue;
-    need_mean = true;
-    const double zero = (t.result.final_heading_deg - t.row.azimuth_deg) * units::kRadPerDeg;
-    const double sigma = t.result.predicted_sigma_deg.value_or(t.result.heading_sigma_deg) * units::kRadPerDeg;
-    const double w = sigma > 0.0 ? 1.0 / (sigma * sigma) : 1.0;
-    sx += w * std::cos(zero);
-    sy += w * std::sin(zero);
-  }
-  const double mean_zero = need_mean ? std::atan2(sy, sx) : 0.0;
-  for (const db::FinishedTrial& t : trials) {
-    ScoredTrial s{t, t.result.reference_heading_deg, t.result.heading_error_deg};
-    if (t.result.reference_source == db::ReferenceSource::MeanOfTrials) {
-      s.reference_heading_deg = est::wrapTwoPi(mean_zero + t.row.azimuth_deg * units::kRadPerDeg) / units::kRadPerDeg;
-      s.heading_error_deg =
-          est::wrapPi((t.result.final_heading_deg - s.reference_heading_deg) * units::kRadPerDeg) / units::kRadPerDeg;
-    }
-    out.push_back(s);
-  }
-  return out;
-}
-
-int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, db::Store& store,
-                       db::RowId campaign_id) {
-  for (const db::AllanCurveRecord& c : store.allanCurves(campaign_id)) {
-    if (c.dataset.rfind("east-gyro", 0) == 0) return 0;
-  }
-  const std::vector<db::FinishedTrial> trials = store.finishedTrials(campaign_id);
-  auto first = [&](const char* algorithm) -> const db::FinishedTrial* {
-    for (const db::FinishedTrial& t : trials) {
-      if (t.row.algorithm == algorithm && store.recordingInfo(t.row.id).samples > 0) return &t;
-    }
-    return nullptr;
-  };
-  int stored = 0;
-  const double rate_hz = plan.devices.imu.sample_rate_hz;
-  auto storeCurve = [&](const std::vector<double>& east_rad_s, const db::FinishedTrial& t, const std::string& name) {
-    if (east_rad_s.size() < 100) return;
-    std::vector<double> east_deg_h(east_rad_s.size());
-    for (std::size_t i = 0; i < east_rad_s.size(); ++i) east_deg_h[i] = east_rad_s[i] / units::kDegPerHour;
-    const auto m = est::allan::octaveClusterSizes(static_cast<std::int64_t>(east_deg_h.size()));
-    db::AllanCurveRecord curve;
-    curve.dataset = name;
-    curve.campaign_id = campaign_id;
-    curve.trial_id = t.row.id;
-    curve.unit = "deg/h";
-    for (const est::allan::Point& p : est::allan::deviation(east_deg_h, rate_hz, m)) {
-      curve.points.push_back({p.tau, p.deviation, p.lo, p.hi, p.terms});
-    }
-    store.storeAllanCurve(curve);
-    ++stored;
-  };
-  auto reprocess = [&](const db::FinishedTrial& t) {
-    const std::optional<est::Algorithm> a = est::algorithmFromName(t.row.algorithm);
-    TrialSpec spec{t.row.index, 0, t.row.azimuth_deg, *a, t.row.repeat};
-    return reprocessTrial(trialSettings(plan, params, spec), store.readRecording(t.row.id), coarseStartSeq(t.result));
-  };
-  if (const db::FinishedTrial* t = first("fixed")) {
-    storeCurve(reprocess(*t).east_rate_static, *t, "east-gyro before compensation");
-  }
-  if (const db::FinishedTrial* t = first("continuous-ext")) {
-    storeCurve(reprocess(*t).east_rate_compensated, *t, "east-gyro after compensation");
-  }
-  return stored;
 }
 
 }  // namespace nf::bench

@@ -165,18 +165,19 @@ SimFault parseSimFault(const std::string& text) {
   std::stringstream ss(text);
   for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
   auto number = [&](std::size_t i, const char* what) {
-    if (i >= parts.size()) throw ConfigError("--sim-fault '" + text + "': missing " + what);
+    if (i >= parts.size()) throw ConfigError("--sim-fault '" + text + "': missing " + what, "--sim-fault");
     try {
       std::size_t used = 0;
       const double v = std::stod(parts[i], &used);
       if (used != parts[i].size() || !std::isfinite(v) || v < 0) throw std::invalid_argument("");
       return v;
     } catch (const std::exception&) {
-      throw ConfigError("--sim-fault '" + text + "': " + what + " '" + parts[i] + "' is not a number >= 0");
+      throw ConfigError("--sim-fault '" + text + "': " + what + " '" + parts[i] + "' is not a number >= 0",
+                        "--sim-fault");
     }
   };
   SimFault f;
-  if (parts.empty()) throw ConfigError("--sim-fault: empty");
+  if (parts.empty()) throw ConfigError("--sim-fault: empty", "--sim-fault");
   const std::string& kind = parts[0];
   std::size_t expected = 3;
   if (kind == "imu-stall") {
@@ -189,14 +190,15 @@ SimFault parseSimFault(const std::string& text) {
   } else if (kind == "drive-fault") {
     f.kind = SimFault::Kind::kDriveFault;
   } else {
-    throw ConfigError("--sim-fault '" + text + "': kind '" + kind +
-                      "' is not one of imu-stall, turntable-drop, estop, drive-fault");
+    throw ConfigError(
+        "--sim-fault '" + text + "': kind '" + kind + "' is not one of imu-stall, turntable-drop, estop, drive-fault",
+        "--sim-fault");
   }
   f.trial_index = static_cast<int>(number(1, "trial index"));
   f.at_s = number(2, "time [s]");
   if (expected == 4) f.duration_s = number(3, "stall [s]");
   if (parts.size() != expected)
-    throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields");
+    throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields", "--sim-fault");
   return f;
 }
 
@@ -227,11 +229,12 @@ std::shared_ptr<const hal::can::ImuProfile> loadImuProfile(const ImuConfig& c, c
   try {
     p = std::make_shared<const hal::can::ImuProfile>(hal::can::loadImuProfile(resolve(c.profile, plan_dir)));
   } catch (const hal::can::ProfileError& e) {
-    throw ConfigError(names.profile + ": " + e.what());
+    throw ConfigError(names.profile + ": " + e.what(), names.profile);
   }
   if (c.sample_rate_hz != 0.0 && p->sample_rate_hz != c.sample_rate_hz && !names.rate_overrides_profile) {
     throw ConfigError(names.rate + ": " + hz(c.sample_rate_hz) + " Hz, but the IMU profile " + c.profile + " says " +
-                      hz(p->sample_rate_hz) + " Hz");
+                          hz(p->sample_rate_hz) + " Hz",
+                      names.rate);
   }
   return p;
 }
@@ -243,7 +246,7 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
   if (rate == 0.0) rate = profile ? profile->sample_rate_hz : 100.0;
   const bool fd = profile && profile->needsCanFd();
   if (fd && c.kind != ImuKind::kSocketCan) {
-    throw ConfigError(names.source + ": the profile needs CAN FD, which only socketcan carries");
+    throw ConfigError(names.source + ": the profile needs CAN FD, which only socketcan carries", names.source);
   }
   std::unique_ptr<hal::can::FrameIo> io;
   switch (c.kind) {
@@ -271,7 +274,8 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
       io = std::make_unique<hal::can::CandumpReplayIo>(resolve(c.file, plan_dir));
       break;
     case ImuKind::kSimulated:
-      throw ConfigError(names.source + ": a simulated IMU needs the simulated turntable (run with --sim)");
+      throw ConfigError(names.source + ": a simulated IMU needs the simulated turntable (run with --sim)",
+                        names.source);
   }
   return std::make_unique<OwnedImuLink>(std::move(io), std::move(profile), rate);
 }

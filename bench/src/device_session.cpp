@@ -131,7 +131,8 @@ class HardwareSession : public DeviceSession {
   HardwareSession(const CampaignPlan& plan, const std::string& plan_dir)
       : plan_(plan), plan_dir_(plan_dir), imu_profile_(loadImuProfile(plan.devices.imu, plan_dir)) {
     if (plan.devices.turntable.kind != TurntableKind::kModbus) {
-      throw ConfigError("campaign.devices.turntable.kind: 'simulated' needs the simulated IMU too (or run with --sim)");
+      throw ConfigError("campaign.devices.turntable.kind: 'simulated' needs the simulated IMU too (or run with --sim)",
+                        "campaign.devices.turntable.kind");
     }
     table_ = openTurntable(plan.devices.turntable, TurntableUse::kTrial, plan_dir);
   }

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <istream>
 #include <iterator>
@@ -12,6 +11,8 @@
 #include <stdexcept>
 #include <system_error>
 #include <utility>
+
+#include <fmt/format.h>
 
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
@@ -45,9 +46,7 @@ std::string numberText(double v) {
 
 // Six significant digits: a step of 0.12 − 0.04 reads "0.08", not "0.07999999999999999".
 std::string roundedText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return fmt::format("{:.6g}", v);
 }
 
 // Parses the whole token as a finite double; on failure returns the reason.

@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <sstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 namespace nf::bench {
 namespace {
@@ -27,9 +28,7 @@ std::string csvField(const std::string& s) {
 
 std::string cell(double v) {
   if (!std::isfinite(v)) return "\u2014";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", v);
-  return buf;
+  return fmt::format("{:.3f}", v);
 }
 
 std::string campaignPrefix(const db::CampaignRecord& c) {

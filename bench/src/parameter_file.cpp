@@ -77,11 +77,13 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
     for (const Field& f : fields) known_section |= (section.key() == f.section);
     if (!known_section) {
       throw ConfigError(source + ": unknown section '" + input::excerpt(section.key()) +
-                        "' (allowed: site, gyro, accel, filter, schedule)");
+                            "' (allowed: site, gyro, accel, filter, schedule)",
+                        input::excerpt(section.key()));
     }
     if (!section.value().is_object()) {
-      throw ConfigError(source + ": '" + section.key() + "' must be an object, got " +
-                        input::jsonExcerpt(section.value()));
+      throw ConfigError(
+          source + ": '" + section.key() + "' must be an object, got " + input::jsonExcerpt(section.value()),
+          section.key());
     }
     for (auto item = section.value().begin(); item != section.value().end(); ++item) {
       const std::string path = section.key() + "." + input::excerpt(item.key());
@@ -93,24 +95,26 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
         if (item.key() == f.name) field = &f;
       }
       if (field == nullptr) {
-        throw ConfigError(source + ": unknown field '" + path + "' (allowed in " + section.key() + ": " + allowed +
-                          ")");
+        throw ConfigError(source + ": unknown field '" + path + "' (allowed in " + section.key() + ": " + allowed + ")",
+                          path);
       }
       if (!item.value().is_number()) {
-        throw ConfigError(source + ": " + path + " must be a number, got " + input::jsonExcerpt(item.value()));
+        throw ConfigError(source + ": " + path + " must be a number, got " + input::jsonExcerpt(item.value()), path);
       }
       const double v = item.value().get<double>();
       const bool below = field->min_exclusive ? v <= field->min_lab : v < field->min_lab;
       if (!std::isfinite(v) || below || v > field->max_lab) {
         throw ConfigError(source + ": " + path + " = " + formatNumber(v) + " is out of range " +
-                          (field->min_exclusive ? "(" : "[") + formatNumber(field->min_lab) + ", " +
-                          formatNumber(field->max_lab) + "]");
+                              (field->min_exclusive ? "(" : "[") + formatNumber(field->min_lab) + ", " +
+                              formatNumber(field->max_lab) + "]",
+                          path);
       }
       field->target(params) = v * field->si_per_lab;
     }
   }
   if (params.schedule.flip_time + params.schedule.flip_duration >= params.schedule.duration) {
-    throw ConfigError(source + ": schedule.flip_time_s + schedule.flip_duration_s must end before schedule.duration_s");
+    throw ConfigError(source + ": schedule.flip_time_s + schedule.flip_duration_s must end before schedule.duration_s",
+                      "schedule.flip_time_s");
   }
   return params;
 }

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <functional>
 #include <map>
 #include <string>
@@ -13,6 +12,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include <fmt/format.h>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/estimation/enum_names.h"
@@ -24,9 +25,7 @@ namespace nf::bench::plan_detail {
 using nlohmann::json;
 
 inline std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+  return fmt::format("{:.10g}", v);
 }
 
 struct Range {
@@ -53,7 +52,11 @@ class Context {
  public:
   explicit Context(const std::string& source) : prefix_(source.empty() ? "" : source + ": ") {}
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    throw ConfigError(prefix_ + path + ": " + what);
+    throw ConfigError(prefix_ + path + ": " + what, path);
+  }
+  /// The message names `path`, the field marks a deeper one (a field of an embedded document).
+  [[noreturn]] void fail(const std::string& path, const std::string& what, const std::string& field) const {
+    throw ConfigError(prefix_ + path + ": " + what, field);
   }
 
  private:

@@ -1,74 +1,27 @@
 #include "nf/bench/report.h"
 
+#include "report_svg.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <sstream>
+
+#include <fmt/format.h>
 
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/statistics.h"
 
 namespace nf::bench {
 
-namespace {
+using report_detail::allanSvg;
+using report_detail::scatterSvg;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// Azimuths come from the plan, so equal ones are bit-equal; the tolerance only absorbs a round
-// trip through a text column of the database.
-constexpr double kAzimuthToleranceDeg = 1e-6;
-constexpr double kConfidence = 0.95;
+namespace report_detail {
 
-const std::vector<TrialStatus> kStatuses = {TrialStatus::kCompleted, TrialStatus::kFailed, TrialStatus::kAborted,
-                                            TrialStatus::kPending};
-
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
-
-// CSV: the shortest text that reads back as the same double (0.3, not 0.29999999999999999), so
-// nothing is lost and a person can still read it; undefined values empty (scripts read them as
-// missing, not as zero).
-std::string csvNumber(double v) {
-  if (!std::isfinite(v)) return "";
-  char buf[32];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-// Tables for people: fixed decimals, undefined values as a dash.
-std::string cell(double v, const char* format = "%.4f") {
-  return std::isfinite(v) ? fmt(format, v) : "\u2014";
-}
 std::string azimuthLabel(double az) {
-  return fmt("%g", az);
-}
-
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
-std::string markdownText(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') {
-      out += "\\|";
-    } else if (c == '<') {
-      out += "&lt;";
-    } else if (c == '>') {
-      out += "&gt;";
-    } else if (c == '\n' || c == '\r') {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out;
+  return fmt::format("{:g}", az);
 }
 
 std::string htmlText(const std::string& s) {
@@ -102,6 +55,62 @@ std::string name(est::Algorithm a) {
   return std::string(est::algorithmName(a));
 }
 
+}  // namespace report_detail
+
+using report_detail::azimuthLabel;
+using report_detail::htmlText;
+using report_detail::name;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Azimuths come from the plan, so equal ones are bit-equal; the tolerance only absorbs a round
+// trip through a text column of the database.
+constexpr double kAzimuthToleranceDeg = 1e-6;
+constexpr double kConfidence = 0.95;
+
+const std::vector<OutcomeStatus> kStatuses = {OutcomeStatus::kCompleted, OutcomeStatus::kFailed,
+                                              OutcomeStatus::kAborted, OutcomeStatus::kPending};
+
+// CSV: the shortest text that reads back as the same double (0.3, not 0.29999999999999999), so
+// nothing is lost and a person can still read it; undefined values empty (scripts read them as
+// missing, not as zero).
+std::string csvNumber(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+// Tables for people: fixed decimals, undefined values as a dash.
+std::string cell(double v, int decimals = 4) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "\u2014";
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string markdownText(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') {
+      out += "\\|";
+    } else if (c == '<') {
+      out += "&lt;";
+    } else if (c == '>') {
+      out += "&gt;";
+    } else if (c == '\n' || c == '\r') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
                     const std::vector<const TrialOutcome*>& group, const AcceptanceLimits& limits) {
   ReportRow row;
@@ -112,7 +121,7 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
   // over the trials that have one, so one gap does not blank the whole row.
   int n_reported = 0, n_predicted = 0;
   for (const TrialOutcome* t : group) {
-    if (t->status != TrialStatus::kCompleted) {
+    if (t->status != OutcomeStatus::kCompleted) {
       ++row.n_not_completed;
       continue;
     }
@@ -165,7 +174,7 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
       // Two-pass from the mean: the one-pass Σe² − n·mean² cancels badly when |mean| ≫ σ.
       double ss = 0.0;
       for (const TrialOutcome* t : group) {
-        if (t->status == TrialStatus::kCompleted && std::isfinite(t->heading_error_deg))
+        if (t->status == OutcomeStatus::kCompleted && std::isfinite(t->heading_error_deg))
           ss += (t->heading_error_deg - row.mean_deg) * (t->heading_error_deg - row.mean_deg);
       }
       row.std_deg = std::sqrt(ss / (n - 1.0));
@@ -184,13 +193,14 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
 
 std::string referenceNote(const ReportInfo& info) {
   switch (info.reference) {
-    case ReferenceSource::kTruth:
+    case ReferenceSource::Truth:
       return "Reference heading: truth (the simulated world's table heading).";
-    case ReferenceSource::kSurveyed:
+    case ReferenceSource::Surveyed:
       return "Reference heading: surveyed" +
-             (info.surveyed_heading_deg ? " (" + fmt("%.4f", *info.surveyed_heading_deg) + " deg)" : std::string()) +
+             (info.surveyed_heading_deg ? " (" + fmt::format("{:.4f}", *info.surveyed_heading_deg) + " deg)"
+                                        : std::string()) +
              ".";
-    case ReferenceSource::kMeanOfTrials:
+    case ReferenceSource::MeanOfTrials:
       return "Reference heading: the mean of the campaign's trials (as in the paper): errors show scatter, not "
              "absolute accuracy.";
   }
@@ -276,9 +286,9 @@ Table statsTable(const Report& report) {
     t.rows.push_back({name(r.algorithm), r.azimuth_deg ? azimuthLabel(*r.azimuth_deg) + "\u00b0" : "all",
                       std::to_string(r.n), cell(r.rms_deg), cell(r.rms_lo_deg), cell(r.rms_hi_deg), cell(r.mean_deg),
                       cell(r.std_deg), cell(r.max_abs_deg), cell(r.reported_sigma_deg), cell(r.predicted_sigma_deg),
-                      cell(r.consistency, "%.2f"), cell(r.rms_over_predicted, "%.2f"), std::to_string(r.n_pass),
+                      cell(r.consistency, 2), cell(r.rms_over_predicted, 2), std::to_string(r.n_pass),
                       std::to_string(r.n_marginal), std::to_string(r.n_fail), std::to_string(r.n_not_completed),
-                      std::to_string(r.n_converged), cell(r.mean_converge_time_s, "%.1f")});
+                      std::to_string(r.n_converged), cell(r.mean_converge_time_s, 1)});
   }
   return t;
 }
@@ -289,13 +299,13 @@ Table trialsTable(const Report& report) {
               "reference", "error", "reported σ", "predicted σ", "converge [s]", "verdict"};
   t.numeric = {true, false, false, true, true, false, true, true, true, true, true, true, false};
   for (const TrialOutcome& o : report.trials) {
-    const bool done = o.status == TrialStatus::kCompleted;
+    const bool done = o.status == OutcomeStatus::kCompleted;
     const auto num = [&](double v) { return done ? cell(v) : std::string("\u2014"); };
     t.rows.push_back({std::to_string(o.index), o.trial_id, name(o.algorithm), azimuthLabel(o.azimuth_deg) + "\u00b0",
-                      std::to_string(o.repeat), std::string(trialStatusName(o.status)), num(o.final_heading_deg),
+                      std::to_string(o.repeat), std::string(outcomeStatusName(o.status)), num(o.final_heading_deg),
                       num(o.reference_heading_deg), num(o.heading_error_deg), num(o.heading_sigma_deg),
                       num(o.predicted_sigma_deg),
-                      done && o.converge_time_s ? cell(*o.converge_time_s, "%.1f") : std::string("\u2014"),
+                      done && o.converge_time_s ? cell(*o.converge_time_s, 1) : std::string("\u2014"),
                       done ? statusOf(report, o) : std::string("\u2014")});
   }
   return t;
@@ -332,187 +342,20 @@ std::string htmlTable(const Table& t) {
   return out.str();
 }
 
-// One colour per algorithm, fixed by the algorithm (not by position) so reports compare.
-const char* colourOf(est::Algorithm a) {
-  switch (a) {
-    case est::Algorithm::kFixed:
-      return "#1f77b4";
-    case est::Algorithm::kTwoPosition:
-      return "#ff7f0e";
-    case est::Algorithm::kContinuous:
-      return "#2ca02c";
-    case est::Algorithm::kContinuousExt:
-      return "#d62728";
-  }
-  return "#7f7f7f";
-}
-
-// A "nice" axis limit: 1, 2 or 5 × 10^k at or above v.
-double niceCeil(double v) {
-  if (!(v > 0.0) || !std::isfinite(v)) return 1.0;
-  const double p = std::pow(10.0, std::floor(std::log10(v)));
-  for (double m : {1.0, 2.0, 5.0, 10.0}) {
-    if (m * p >= v) return m * p;
-  }
-  return 10.0 * p;
-}
-
-std::string svgNumber(double v) {
-  return fmt("%.2f", v);
-}
-
-// One panel per algorithm, each with its own symmetric axis: on a shared axis the fixed-position
-// errors would flatten the rotating algorithms' (ten times smaller) to a line.
-std::string scatterSvg(const Report& report, est::Algorithm algorithm) {
-  const double width = 640, height = 220, left = 70, right = 20, top = 24, bottom = 40;
-  const double plot_w = width - left - right, plot_h = height - top - bottom;
-  double max_abs = 0.0;
-  for (const TrialOutcome& t : report.trials) {
-    if (t.algorithm == algorithm && t.status == TrialStatus::kCompleted && std::isfinite(t.heading_error_deg)) {
-      max_abs = std::max(max_abs, std::abs(t.heading_error_deg));
-    }
-  }
-  const ReportRow* all = findRow(report, algorithm, std::nullopt);
-  const double rms = all && std::isfinite(all->rms_deg) ? all->rms_deg : 0.0;
-  const double y_max = niceCeil(std::max(max_abs, rms));
-  const auto x_of = [&](double az) { return left + plot_w * az / 360.0; };
-  const auto y_of = [&](double e) { return top + plot_h * (0.5 - 0.5 * e / y_max); };
-  const char* colour = colourOf(algorithm);
-
-  std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 "
-    << width << " " << height << "\" role=\"img\" aria-label=\""
-    << htmlText("heading error against azimuth, " + name(algorithm)) << "\">\n";
-  s << "<text x=\"" << left << "\" y=\"16\" font-weight=\"bold\">" << htmlText(name(algorithm)) << "</text>\n";
-  s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
-    << "\" fill=\"none\" stroke=\"#444\"/>\n";
-  for (int k = 0; k <= 6; ++k) {
-    const double az = 60.0 * k;
-    s << "<line x1=\"" << svgNumber(x_of(az)) << "\" y1=\"" << top << "\" x2=\"" << svgNumber(x_of(az)) << "\" y2=\""
-      << top + plot_h << "\" stroke=\"#ddd\"/>";
-    s << "<text x=\"" << svgNumber(x_of(az)) << "\" y=\"" << top + plot_h + 16 << "\" text-anchor=\"middle\">" << az
-      << "</text>\n";
-  }
-  for (int k = -2; k <= 2; ++k) {
-    const double e = y_max * k / 2.0;
-    s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y_of(e)) << "\" x2=\"" << left + plot_w << "\" y2=\""
-      << svgNumber(y_of(e)) << "\" stroke=\"" << (k == 0 ? "#888" : "#ddd") << "\"/>";
-    s << "<text x=\"" << left - 6 << "\" y=\"" << svgNumber(y_of(e) + 4) << "\" text-anchor=\"end\">" << fmt("%g", e)
-      << "</text>\n";
-  }
-  if (rms > 0.0) {
-    for (double e : {rms, -rms}) {
-      s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y_of(e)) << "\" x2=\"" << left + plot_w << "\" y2=\""
-        << svgNumber(y_of(e)) << "\" stroke=\"" << colour << "\" stroke-dasharray=\"5 4\"/>\n";
-    }
-    s << "<text x=\"" << left + plot_w << "\" y=\"16\" text-anchor=\"end\">dashed: \u00b1RMS " << fmt("%.4f", rms)
-      << " deg</text>\n";
-  }
-  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << height - 6
-    << "\" text-anchor=\"middle\">azimuth [deg]</text>\n";
-  s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
-    << top + plot_h / 2 << ")\">error [deg]</text>\n";
-  for (const TrialOutcome& t : report.trials) {
-    if (t.algorithm != algorithm || t.status != TrialStatus::kCompleted || !std::isfinite(t.heading_error_deg))
-      continue;
-    // The tooltip wraps the point (not inside it): some SVG renderers skip shapes with children.
-    s << "<g><title>"
-      << htmlText(name(algorithm) + " at " + azimuthLabel(t.azimuth_deg) + " deg, repeat " + std::to_string(t.repeat) +
-                  ": " + fmt("%.4f", t.heading_error_deg) + " deg")
-      << "</title><circle cx=\"" << svgNumber(x_of(t.azimuth_deg)) << "\" cy=\"" << svgNumber(y_of(t.heading_error_deg))
-      << "\" r=\"3\" fill=\"" << colour << "\"/></g>\n";
-  }
-  s << "</svg>\n";
-  return s.str();
-}
-
-std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<std::string>& datasets) {
-  // The legend goes under the plot, one line per dataset: names like "east-gyro before
-  // compensation" do not fit beside it.
-  const double width = 640, left = 70, right = 20, top = 20, bottom = 45, plot_h = 335;
-  const double height = top + plot_h + bottom + 18.0 * static_cast<double>(datasets.size()) + 6.0;
-  const double plot_w = width - left - right;
-  double lt_min = 1e300, lt_max = -1e300, ly_min = 1e300, ly_max = -1e300;
-  for (const AllanCurveRow& r : rows) {
-    if (!(r.tau_s > 0.0) || !(r.adev > 0.0)) continue;
-    lt_min = std::min(lt_min, std::log10(r.tau_s));
-    lt_max = std::max(lt_max, std::log10(r.tau_s));
-    for (double v : {r.adev, r.lo, r.hi}) {
-      if (v > 0.0) {
-        ly_min = std::min(ly_min, std::log10(v));
-        ly_max = std::max(ly_max, std::log10(v));
-      }
-    }
-  }
-  if (lt_min > lt_max) return "<p>No positive Allan deviation values to plot.</p>\n";
-  lt_min = std::floor(lt_min);
-  lt_max = std::max(std::ceil(lt_max), lt_min + 1.0);
-  ly_min = std::floor(ly_min);
-  ly_max = std::max(std::ceil(ly_max), ly_min + 1.0);
-  const auto x_of = [&](double tau) { return left + plot_w * (std::log10(tau) - lt_min) / (lt_max - lt_min); };
-  const auto y_of = [&](double v) { return top + plot_h * (1.0 - (std::log10(v) - ly_min) / (ly_max - ly_min)); };
-
-  std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 "
-    << width << " " << height << "\" role=\"img\" aria-label=\"Allan deviation\">\n";
-  s << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << plot_w << "\" height=\"" << plot_h
-    << "\" fill=\"none\" stroke=\"#444\"/>\n";
-  for (double d = lt_min; d <= lt_max + 0.5; d += 1.0) {
-    const double x = left + plot_w * (d - lt_min) / (lt_max - lt_min);
-    s << "<line x1=\"" << svgNumber(x) << "\" y1=\"" << top << "\" x2=\"" << svgNumber(x) << "\" y2=\"" << top + plot_h
-      << "\" stroke=\"#ddd\"/><text x=\"" << svgNumber(x) << "\" y=\"" << top + plot_h + 16
-      << "\" text-anchor=\"middle\">1e" << fmt("%g", d) << "</text>\n";
-  }
-  for (double d = ly_min; d <= ly_max + 0.5; d += 1.0) {
-    const double y = top + plot_h * (1.0 - (d - ly_min) / (ly_max - ly_min));
-    s << "<line x1=\"" << left << "\" y1=\"" << svgNumber(y) << "\" x2=\"" << left + plot_w << "\" y2=\""
-      << svgNumber(y) << "\" stroke=\"#ddd\"/><text x=\"" << left - 6 << "\" y=\"" << svgNumber(y + 4)
-      << "\" text-anchor=\"end\">1e" << fmt("%g", d) << "</text>\n";
-  }
-  s << "<text x=\"" << left + plot_w / 2 << "\" y=\"" << top + plot_h + bottom - 8
-    << "\" text-anchor=\"middle\">τ [s]</text>\n";
-  s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
-    << top + plot_h / 2 << ")\">Allan deviation [deg/h]</text>\n";
-  static const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"};
-  for (std::size_t i = 0; i < datasets.size(); ++i) {
-    const char* colour = kPalette[i % (sizeof kPalette / sizeof kPalette[0])];
-    std::string line, lo, hi;
-    for (const AllanCurveRow& r : rows) {
-      if (r.dataset != datasets[i] || !(r.tau_s > 0.0) || !(r.adev > 0.0)) continue;
-      line += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.adev)) + " ";
-      if (r.lo > 0.0) lo += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.lo)) + " ";
-      if (r.hi > 0.0) hi += svgNumber(x_of(r.tau_s)) + "," + svgNumber(y_of(r.hi)) + " ";
-    }
-    s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"2\" points=\"" << line << "\"/>\n";
-    for (const std::string* bound : {&lo, &hi}) {
-      if (!bound->empty()) {
-        s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-dasharray=\"4 3\" points=\"" << *bound
-          << "\"/>\n";
-      }
-    }
-    const double ly = top + plot_h + bottom + 14 + 18 * static_cast<double>(i);
-    s << "<line x1=\"" << left << "\" y1=\"" << ly - 4 << "\" x2=\"" << left + 18 << "\" y2=\"" << ly - 4
-      << "\" stroke=\"" << colour << "\" stroke-width=\"2\"/><text x=\"" << left + 24 << "\" y=\"" << ly << "\">"
-      << htmlText(datasets[i]) << " (dashed: confidence bounds)</text>\n";
-  }
-  s << "</svg>\n";
-  return s.str();
-}
-
 }  // namespace
 
-constexpr EnumNames<TrialStatus, 4> kTrialStatusNames = {{{TrialStatus::kCompleted, "completed"},
-                                                          {TrialStatus::kFailed, "failed"},
-                                                          {TrialStatus::kAborted, "aborted"},
-                                                          {TrialStatus::kPending, "pending"}}};
-static_assert(namesAreUnique(kTrialStatusNames));
+constexpr EnumNames<OutcomeStatus, 4> kOutcomeStatusNames = {{{OutcomeStatus::kCompleted, "completed"},
+                                                              {OutcomeStatus::kFailed, "failed"},
+                                                              {OutcomeStatus::kAborted, "aborted"},
+                                                              {OutcomeStatus::kPending, "pending"}}};
+static_assert(namesAreUnique(kOutcomeStatusNames));
 
-std::string_view trialStatusName(TrialStatus status) {
-  return nameOf(kTrialStatusNames, status);
+std::string_view outcomeStatusName(OutcomeStatus status) {
+  return nameOf(kOutcomeStatusNames, status);
 }
 
-std::optional<TrialStatus> trialStatusFromName(std::string_view name) {
-  return fromName(kTrialStatusNames, name);
+std::optional<OutcomeStatus> outcomeStatusFromName(std::string_view name) {
+  return fromName(kOutcomeStatusNames, name);
 }
 
 ReportInfo reportInfoFromPlan(const CampaignPlan& plan) {
@@ -556,7 +399,7 @@ Report computeReport(const std::vector<TrialOutcome>& outcomes,
 
   for (std::size_t i = 0; i < report.trials.size(); ++i) {
     const TrialOutcome& t = report.trials[i];
-    if (t.status == TrialStatus::kCompleted)
+    if (t.status == OutcomeStatus::kCompleted)
       report.verdicts[t.index] = judge(report.limits.at(t.algorithm), t.heading_error_deg);
   }
 
@@ -607,10 +450,10 @@ std::string formatTrialsCsv(const Report& report) {
   out << "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
          "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict\n";
   for (const TrialOutcome& t : report.trials) {
-    const bool done = t.status == TrialStatus::kCompleted;
+    const bool done = t.status == OutcomeStatus::kCompleted;
     const auto num = [&](double v) { return done ? csvNumber(v) : std::string(); };
     out << t.index << "," << csvField(t.trial_id) << "," << name(t.algorithm) << "," << csvNumber(t.azimuth_deg) << ","
-        << t.repeat << "," << trialStatusName(t.status) << "," << num(t.final_heading_deg) << ","
+        << t.repeat << "," << outcomeStatusName(t.status) << "," << num(t.final_heading_deg) << ","
         << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << "," << num(t.heading_sigma_deg) << ","
         << num(t.predicted_sigma_deg) << "," << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << ","
         << (done ? statusOf(report, t) : "") << "\n";
@@ -625,7 +468,7 @@ std::string formatMarkdown(const Report& report) {
   if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) out << markdownText(unit) << "\n\n";
   out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
       << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
-      << "error stays within " << fmt("%g", report.info.converge_threshold_deg) << " deg.\n\n";
+      << "error stays within " << fmt::format("{:g}", report.info.converge_threshold_deg) << " deg.\n\n";
   out << "## RMS heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::rms_deg)) << "\n";
   out << "## Mean heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::mean_deg)) << "\n";
   out << "## Statistics [deg]\n\n" << markdownTable(statsTable(report)) << "\n";
@@ -669,7 +512,8 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
     for (const std::string& d : datasets) {
       for (const AllanCurveRow& r : allan) {
         if (r.dataset == d) {
-          t.rows.push_back({d, fmt("%g", r.tau_s), fmt("%.4g", r.adev), fmt("%.4g", r.lo), fmt("%.4g", r.hi)});
+          t.rows.push_back({d, fmt::format("{:g}", r.tau_s), fmt::format("{:.4g}", r.adev), fmt::format("{:.4g}", r.lo),
+                            fmt::format("{:.4g}", r.hi)});
         }
       }
     }

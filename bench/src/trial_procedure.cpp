@@ -2,18 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "alignment_pipeline.h"
 #include "nf/bench/table_angle_tracker.h"
-#include "nf/estimation/alignment_filter.h"
-#include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/east_gyro.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
@@ -22,9 +21,6 @@
 namespace nf::bench {
 namespace {
 
-// Seconds of fine alignment skipped before the compensated east gyro is recorded: the filter's
-// drift estimate has not converged before (docs/theory.md §11).
-constexpr double kEastGyroSkipS = 60.0;
 // Minimum IMU time between two status polls made only to cover new samples with a latch: short
 // while the procedure waits for the table (a move, a spin-up), long during the alignment, where
 // the table is at rest or at constant rate and the interpolation between latches is exact (the
@@ -32,34 +28,10 @@ constexpr double kEastGyroSkipS = 60.0;
 constexpr double kWaitPollGapS = 0.1;
 constexpr double kAlignPollGapS = 2.0;
 
-std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, format, a, b, c);
-  return buf;
-}
-
-est::Parameters filterParameters(const TrialSettings& s) {
-  est::Parameters p = s.params;
-  p.schedule.duration = s.fine_s;
-  p.schedule.rotation_rate = s.rotation_rate;
-  p.schedule.flip_time = s.flip_time_s;
-  p.schedule.flip_duration = s.flip_duration_s;
-  return p;
-}
-
-bool rotates(est::Algorithm a) {
-  return a == est::Algorithm::kContinuous || a == est::Algorithm::kContinuousExt;
-}
-
-// The inertial-frame coarse alignment gains from rotation only over several turns: the
-// horizontal accelerometer biases average out at whole turns, and with its 12 Wahba epochs a
-// third of a turn apart one or two turns alias badly (seed-averaged RMS at 10 deg/s: 5.8 deg over
-// 36 s, 0.88 over 72 s, 0.34 over 108 s, 0.22 over 144 s; at rest 0.71, 0.63, 0.64 deg over 36,
-// 60, 144 s). Below three turns the rotating algorithms align coarsely at rest and spin up after.
-constexpr double kMinCoarseTurns = 3.0;
-bool coarseWhileRotating(const TrialSettings& s) {
-  return rotates(s.algorithm) && s.coarse_s * std::abs(s.rotation_rate) >= kMinCoarseTurns * 2.0 * units::kPi;
-}
+using trial_detail::AlignmentPipeline;
+using trial_detail::coarseWhileRotating;
+using trial_detail::filterParameters;
+using trial_detail::rotates;
 
 void validate(const TrialSettings& s) {
   auto positive = [](double v, const char* name) {
@@ -82,123 +54,6 @@ void validate(const TrialSettings& s) {
     throw std::invalid_argument("trial settings: flip_time_s must be in (0, fine_s)");
   }
 }
-
-/// Coarse then fine alignment over a stream of samples that carry table angles; shared by the
-/// live trial and by reprocessing.
-class AlignmentPipeline {
- public:
-  explicit AlignmentPipeline(const TrialSettings& s)
-      : settings_(s), params_(filterParameters(s)), coarse_(s.params.site, s.coarse_s), east_(kEastGyroSkipS) {}
-
-  void add(const est::ImuSample& sample) {
-    if (!filter_) {
-      if (!coarse_started_) {
-        coarse_started_ = true;
-        coarse_start_seq_ = sample.seq;
-      }
-      coarse_.addSample(sample);
-      if (coarse_.complete()) {
-        c_coarse_ = coarse_.bodyToNav();
-        // The filter's random-walk prior is the walk's real age: the IMU's time since power-on.
-        params_.schedule.gyro_rrw_age = sample.t + settings_.imu_warmup_s;
-        filter_ = std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t,
-                                                         sample.table_angle);
-        fine_start_t_ = sample.t;
-        fine_start_seq_ = sample.seq + 1;
-        fine_start_angle_ = sample.table_angle;
-        previous_angle_ = sample.table_angle;
-        next_series_t_ = 1.0;
-        motion_t_ = {0.0};
-        motion_angle_ = {0.0};
-      }
-      return;
-    }
-    if (fineDone()) return;
-    const Eigen::Matrix3d c_before = filter_->bodyToNav();
-    filter_->addSample(sample);
-    // Only forward in time: a sample stamped like the one before (a replayed or glitching stream)
-    // would make the recorded motion ill-formed and adds nothing to it.
-    if (sample.t - fine_start_t_ > motion_t_.back()) {
-      motion_t_.push_back(sample.t - fine_start_t_);
-      motion_angle_.push_back(sample.table_angle - fine_start_angle_);
-    }
-    if (settings_.record_east_gyro) {
-      if (rotates(settings_.algorithm)) {
-        east_.add(sample, previous_angle_, c_before, filter_->bodyToNav(), filter_->gyroDriftEstimate());
-      } else if (settings_.algorithm == est::Algorithm::kFixed) {
-        static_fine_.push_back(sample);
-      }
-    }
-    previous_angle_ = sample.table_angle;
-    const double elapsed = fineElapsed();
-    if (elapsed >= next_series_t_ - 1e-9) {
-      series_.push_back(
-          {elapsed, filter_->tableHeading() * units::kDegPerRad, filter_->headingSigma() * units::kDegPerRad});
-      next_series_t_ += 1.0;
-    }
-  }
-
-  bool inFine() const { return filter_ != nullptr; }
-  double tableHeading() const { return filter_ ? filter_->tableHeading() : 0.0; }
-  double headingSigma() const { return filter_ ? filter_->headingSigma() : 0.0; }
-  double fineElapsed() const { return filter_ ? filter_->time() - fine_start_t_ : 0.0; }
-  bool fineDone() const { return filter_ && fineElapsed() >= settings_.fine_s - 1e-9; }
-  double coarseElapsed() const { return coarse_.elapsed(); }
-
-  void finish(TrialResult& r) const {
-    r.table_heading = filter_->tableHeading();
-    r.final_heading = est::wrapTwoPi(r.table_heading + settings_.azimuth);
-    r.heading_sigma = filter_->headingSigma();
-    r.series = series_;
-    r.coarse_start_seq = coarse_start_seq_;
-    r.fine_start_seq = fine_start_seq_;
-    r.coarse_c_b_n = c_coarse_;
-    r.fine_start_table_angle = fine_start_angle_;
-    r.fine_motion = est::TableMotion::sampled(motion_t_, motion_angle_);
-    r.fine_start_rrw_age_s = params_.schedule.gyro_rrw_age;
-    if (settings_.record_east_gyro) {
-      r.east_rate_compensated = east_.eastRate();
-      if (!static_fine_.empty()) r.east_rate_static = est::uncompensatedEastRate(static_fine_, filter_->bodyToNav());
-    }
-    r.reference_table_heading = settings_.reference_table_heading;
-    if (settings_.reference_table_heading) {
-      const double ref = *settings_.reference_table_heading;
-      r.heading_error = est::wrapPi(r.table_heading - ref);
-      // First fine time after which the error stays within the threshold for good.
-      std::optional<double> converged;
-      for (const SeriesPoint& p : series_) {
-        const double e = std::abs(est::wrapPi(p.table_heading_deg / units::kDegPerRad - ref));
-        if (e > settings_.converge_threshold) {
-          converged.reset();
-        } else if (!converged) {
-          converged = p.t_s;
-        }
-      }
-      r.converge_time_s = converged;
-    }
-    r.status = RunStatus::kFinished;
-    r.failure = FailureKind::kNone;
-  }
-
- private:
-  const TrialSettings& settings_;
-  est::Parameters params_;
-  est::InertialCoarseAlignment coarse_;
-  bool coarse_started_ = false;
-  std::uint64_t coarse_start_seq_ = 0;
-  Eigen::Matrix3d c_coarse_ = Eigen::Matrix3d::Identity();
-  std::unique_ptr<est::AlignmentFilter> filter_;
-  double fine_start_t_ = 0.0;
-  std::uint64_t fine_start_seq_ = 0;
-  double fine_start_angle_ = 0.0;
-  double previous_angle_ = 0.0;
-  double next_series_t_ = 1.0;
-  std::vector<SeriesPoint> series_;
-  std::vector<double> motion_t_;
-  std::vector<double> motion_angle_;
-  est::CompensatedEastGyro east_;
-  std::vector<est::ImuSample> static_fine_;
-};
 
 hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegrity& start) {
   hal::ImuIntegrity d = end;  // max gap and jitter are kept as measured since the source opened
@@ -288,10 +143,10 @@ class LiveTrial {
         const bool there = st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
                            std::abs(est::wrapPi(st.position - s_.azimuth)) < 1e-5;
         if (s_.move_only_when_needed && there) {
-          event("command", fmt("already in position at %.3f deg: no move", s_.azimuth * units::kDegPerRad));
+          event("command", fmt::format("already in position at {:.3f} deg: no move", s_.azimuth * units::kDegPerRad));
         } else {
           table_.moveTo(s_.azimuth);
-          event("command", fmt("move to %.3f deg", s_.azimuth * units::kDegPerRad));
+          event("command", fmt::format("move to {:.3f} deg", s_.azimuth * units::kDegPerRad));
         }
         loop();
         checkMissingSamples(true);
@@ -317,9 +172,8 @@ class LiveTrial {
     r.integrity = difference(imu_.integrity(), integrity_start);
     if (r.integrity.bad_lines + r.integrity.crc_errors + r.integrity.bad_dlc > 0) {
       // Dropped input may have been frames: say so with the result, not only in the counters.
-      event("integrity", fmt("IMU input dropped: %.0f malformed transport line(s), %.0f CRC error(s), %.0f bad DLC",
-                             static_cast<double>(r.integrity.bad_lines), static_cast<double>(r.integrity.crc_errors),
-                             static_cast<double>(r.integrity.bad_dlc)));
+      event("integrity", fmt::format("IMU input dropped: {} malformed transport line(s), {} CRC error(s), {} bad DLC",
+                                     r.integrity.bad_lines, r.integrity.crc_errors, r.integrity.bad_dlc));
     }
     r.imu_start_t = first_t_;
     r.imu_end_t = last_t_;
@@ -378,8 +232,9 @@ class LiveTrial {
     checkMissingSamples(false);
     const hal::TurntableStatus st = table_.status();
     if (table_.linkLosses() != link_losses_start_) {
-      throw TrialFailure{FailureKind::kTurntable,
-                         fmt("turntable link lost and re-established during the trial (at t = %.2f s)", last_t_)};
+      throw TrialFailure{
+          FailureKind::kTurntable,
+          fmt::format("turntable link lost and re-established during the trial (at t = {:.2f} s)", last_t_)};
     }
     last_poll_t_ = last_t_;
     std::uint64_t at = last_read_seq;
@@ -415,13 +270,14 @@ class LiveTrial {
       }
       const hal::ReadStatus rs = readSample(sample);
       if (rs == hal::ReadStatus::kTimeout) {
-        throw TrialFailure{FailureKind::kImuSilent,
-                           fmt("IMU silent for %.1f s (last sample at t = %.2f s)", s_.imu_timeout_s, last_t_)};
+        throw TrialFailure{FailureKind::kImuSilent, fmt::format("IMU silent for {:.1f} s (last sample at t = {:.2f} s)",
+                                                                s_.imu_timeout_s, last_t_)};
       }
       if (rs == hal::ReadStatus::kEndOfStream) {
-        throw TrialFailure{FailureKind::kImuEnded,
-                           fmt("IMU stream ended after %.2f s of samples (the trial needs %.0f s after the move)",
-                               first ? 0.0 : last_t_ - first_t_, s_.settle_s + s_.coarse_s + s_.fine_s)};
+        throw TrialFailure{
+            FailureKind::kImuEnded,
+            fmt::format("IMU stream ended after {:.2f} s of samples (the trial needs {:.0f} s after the move)",
+                        first ? 0.0 : last_t_ - first_t_, s_.settle_s + s_.coarse_s + s_.fine_s)};
       }
       if (first) {
         first = false;
@@ -473,14 +329,14 @@ class LiveTrial {
           condition_seq_.reset();
           phase_ = Phase::kSettle;
           phase_start_t_ = s.t - s.dt;
-          event("phase",
-                fmt("in position at %.3f deg after %.1f s", s.table_angle * units::kDegPerRad, s.t - first_t_));
+          event("phase", fmt::format("in position at {:.3f} deg after {:.1f} s", s.table_angle * units::kDegPerRad,
+                                     s.t - first_t_));
           settle(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
-          throw TrialFailure{
-              FailureKind::kTurntable,
-              fmt("turntable did not reach %.3f deg within %.0f s (at %.3f deg)", s_.azimuth * units::kDegPerRad,
-                  s_.motion_timeout_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
+          throw TrialFailure{FailureKind::kTurntable,
+                             fmt::format("turntable did not reach {:.3f} deg within {:.0f} s (at {:.3f} deg)",
+                                         s_.azimuth * units::kDegPerRad, s_.motion_timeout_s,
+                                         est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
         }
         break;
       case Phase::kSettle:
@@ -490,11 +346,12 @@ class LiveTrial {
         if (condition_seq_ && s.seq > *condition_seq_) {
           condition_seq_.reset();
           phase_ = Phase::kAlign;
-          event("phase", fmt("at rate %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
+          event("phase", fmt::format("at rate {:.3f} deg/s", s_.rotation_rate * units::kDegPerRad));
           align(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
-          throw TrialFailure{FailureKind::kTurntable, fmt("turntable did not reach %.3f deg/s within %.0f s",
-                                                          s_.rotation_rate * units::kDegPerRad, s_.motion_timeout_s)};
+          throw TrialFailure{FailureKind::kTurntable,
+                             fmt::format("turntable did not reach {:.3f} deg/s within {:.0f} s",
+                                         s_.rotation_rate * units::kDegPerRad, s_.motion_timeout_s)};
         }
         break;
       case Phase::kAlign:
@@ -548,7 +405,7 @@ class LiveTrial {
     if (coarseWhileRotating(s_)) {
       table_.runAtRate(s_.rotation_rate);
       spinning_ = true;
-      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
+      event("command", fmt::format("run at {:.3f} deg/s", s_.rotation_rate * units::kDegPerRad));
       phase_ = Phase::kSpinUp;
       phase_start_t_ = s.t;
     } else {
@@ -558,13 +415,14 @@ class LiveTrial {
 
   void runGates() {
     const double n = static_cast<double>(settle_n_);
-    GateResult settle{"settle", true, s_.settle_s, s_.settle_s, fmt("%.1f s at rest in position", s_.settle_s)};
+    GateResult settle{"settle", true, s_.settle_s, s_.settle_s,
+                      fmt::format("{:.1f} s at rest in position", s_.settle_s)};
     gates_.push_back(settle);
     const Eigen::Vector3d f = settle_dv_sum_ / (n * settle_dt_);
     const double tilt = std::atan2(std::hypot(f.x(), f.y()), -f.z());
     GateResult tilt_gate{
         "tilt", tilt <= s_.max_tilt, tilt * units::kDegPerRad, s_.max_tilt * units::kDegPerRad,
-        fmt("tilt %.3f deg (limit %.3f deg)", tilt * units::kDegPerRad, s_.max_tilt * units::kDegPerRad)};
+        fmt::format("tilt {:.3f} deg (limit {:.3f} deg)", tilt * units::kDegPerRad, s_.max_tilt * units::kDegPerRad)};
     gates_.push_back(tilt_gate);
     const double expected = s_.params.imu.gyro.arw * std::sqrt(settle_dt_);
     const Eigen::Vector3d mean = settle_dtheta_sum_ / n;
@@ -574,8 +432,8 @@ class LiveTrial {
     if (expected > 0.0) {
       noise.value = measured / expected;
       noise.passed = noise.value <= s_.noise_ratio_max;
-      noise.detail = fmt("gyro noise %.3g rad per sample is %.2f x the model ARW (limit %.2f)", measured, noise.value,
-                         s_.noise_ratio_max);
+      noise.detail = fmt::format("gyro noise {:.3g} rad per sample is {:.2f} x the model ARW (limit {:.2f})", measured,
+                                 noise.value, s_.noise_ratio_max);
     } else {
       noise.detail = "model ARW is zero: gate not applicable";
     }
@@ -593,7 +451,7 @@ class LiveTrial {
       spinning_ = true;
       table_.runAtRate(s_.rotation_rate);
       motion_pending_ = true;
-      event("command", fmt("run at %.3f deg/s", s_.rotation_rate * units::kDegPerRad));
+      event("command", fmt::format("run at {:.3f} deg/s", s_.rotation_rate * units::kDegPerRad));
     }
     if (s_.algorithm == est::Algorithm::kTwoPosition && !flipped_ && pipeline_.inFine() &&
         pipeline_.fineElapsed() >= s_.flip_time_s - 1e-9) {
@@ -602,13 +460,14 @@ class LiveTrial {
       const double target = est::wrapTwoPi(s_.azimuth + units::kPi);
       table_.moveTo(target);
       motion_pending_ = true;
-      event("command", fmt("flip: move to %.3f deg", target * units::kDegPerRad));
+      event("command", fmt::format("flip: move to {:.3f} deg", target * units::kDegPerRad));
     }
     if (flipped_ && motion_pending_ && pipeline_.fineElapsed() - flip_command_fine_t_ > s_.flip_duration_s + 1e-9) {
-      throw TrialFailure{FailureKind::kTurntable,
-                         fmt("the flip did not end within %.1f s of its command (two_position.flip_duration_s; at "
-                             "%.3f deg)",
-                             s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
+      throw TrialFailure{
+          FailureKind::kTurntable,
+          fmt::format("the flip did not end within {:.1f} s of its command (two_position.flip_duration_s; at "
+                      "{:.3f} deg)",
+                      s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
     }
     if (control_.progress && s.t >= next_progress_t_) {
       next_progress_t_ = s.t + 1.0;
@@ -693,8 +552,8 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
   if (!pipeline.fineDone()) {
     r.status = RunStatus::kFailed;
     r.failure = FailureKind::kImu;
-    r.reason = fmt("raw record too short: coarse %.0f s + fine %.0f s needed after the coarse start", settings.coarse_s,
-                   settings.fine_s);
+    r.reason = fmt::format("raw record too short: coarse {:.0f} s + fine {:.0f} s needed after the coarse start",
+                           settings.coarse_s, settings.fine_s);
     return r;
   }
   if (rotates(settings.algorithm) && !rotated) {

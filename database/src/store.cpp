@@ -36,7 +36,6 @@ Enum fromString(const std::array<const char*, N>& names, const std::string& text
 
 constexpr std::array<const char*, 5> kCampaignStatus = {"planned", "running", "paused", "completed", "aborted"};
 constexpr std::array<const char*, 5> kTrialStatus = {"planned", "running", "finished", "failed", "aborted"};
-constexpr std::array<const char*, 3> kReferenceSource = {"truth", "surveyed", "mean-of-trials"};
 
 }  // namespace
 
@@ -53,10 +52,12 @@ TrialStatus trialStatusFromString(const std::string& t) {
   return fromString<TrialStatus>(kTrialStatus, t, "trial status");
 }
 const char* toString(ReferenceSource s) {
-  return kReferenceSource[static_cast<std::size_t>(s)];
+  return nameOf(kReferenceSourceNames, s).data();
 }
 ReferenceSource referenceSourceFromString(const std::string& t) {
-  return fromString<ReferenceSource>(kReferenceSource, t, "reference_source");
+  if (const std::optional<ReferenceSource> s = fromName(kReferenceSourceNames, t)) return *s;
+  throw StoreError(StoreErrorKind::InvalidArgument,
+                   "reference_source '" + t + "' is not one of " + nameList(kReferenceSourceNames));
 }
 
 const char* toString(StoreErrorKind kind) {

@@ -145,11 +145,11 @@ inline constexpr const char* kResultAssignments =
 inline constexpr int kResultBindCount = 23;
 
 TrialRow readTrial(SQLite::Statement& st);
-void validateResult(const TrialResult& r);
-void validateSeries(const std::vector<SeriesPoint>& series);
+void validateResult(const StoredResult& r);
+void validateSeries(const std::vector<SeriesRow>& series);
 /// Binds the result columns of kResultAssignments at indices first..first+kResultBindCount-1.
-void bindResult(SQLite::Statement& st, int first, const TrialResult& r);
-void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<SeriesPoint>& series);
+void bindResult(SQLite::Statement& st, int first, const StoredResult& r);
+void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<SeriesRow>& series);
 void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& e);
 
 }  // namespace detail

@@ -17,8 +17,8 @@ constexpr const char* kResultColumns =
     "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, "
     "gaps, bad_lines, max_gap_s, jitter_rms_s, gates_json, notes";
 
-TrialResult readResult(SQLite::Statement& st, int first) {
-  TrialResult r;
+StoredResult readResult(SQLite::Statement& st, int first) {
+  StoredResult r;
   int i = first;
   r.started_utc = text(st.getColumn(i++));
   r.finished_utc = text(st.getColumn(i++));
@@ -75,8 +75,8 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
   });
 }
 
-std::optional<TrialResult> Store::trialResult(RowId trial_id) const {
-  return impl_->guarded("read trial result", [&]() -> std::optional<TrialResult> {
+std::optional<StoredResult> Store::trialResult(RowId trial_id) const {
+  return impl_->guarded("read trial result", [&]() -> std::optional<StoredResult> {
     SQLite::Statement st(impl_->db,
                          std::string("SELECT ") + kResultColumns + " FROM trials WHERE id = ? AND status = 'finished'");
     st.bind(1, static_cast<std::int64_t>(trial_id));
@@ -85,12 +85,12 @@ std::optional<TrialResult> Store::trialResult(RowId trial_id) const {
   });
 }
 
-std::vector<SeriesPoint> Store::trialSeries(RowId trial_id) const {
+std::vector<SeriesRow> Store::trialSeries(RowId trial_id) const {
   return impl_->guarded("read trial series", [&] {
     SQLite::Statement st(impl_->db,
                          "SELECT t_s, heading_deg, sigma_deg FROM trial_series WHERE trial_id = ? ORDER BY t_s, rowid");
     st.bind(1, static_cast<std::int64_t>(trial_id));
-    std::vector<SeriesPoint> out;
+    std::vector<SeriesRow> out;
     while (st.executeStep()) {
       out.push_back({st.getColumn(0).getDouble(), st.getColumn(1).getDouble(), st.getColumn(2).getDouble()});
     }

@@ -49,7 +49,7 @@ void requireNotFinished(Store::Impl& impl, RowId trial_id, const char* what) {
   }
 }
 
-void validateResult(const TrialResult& r) {
+void validateResult(const StoredResult& r) {
   requireFinite(r.final_heading_deg, "final_heading_deg");
   requireFinite(r.heading_sigma_deg, "heading_sigma_deg");
   requireFinite(r.reference_heading_deg, "reference_heading_deg");
@@ -60,7 +60,7 @@ void validateResult(const TrialResult& r) {
   requireJson(r.gates_json, "gates_json", true);
 }
 
-void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
+void bindResult(SQLite::Statement& st, int first, const StoredResult& r) {
   int i = first;
   // An empty start time keeps the one markRunning() recorded.
   if (r.started_utc.empty()) {
@@ -88,9 +88,9 @@ void bindResult(SQLite::Statement& st, int first, const TrialResult& r) {
   st.bind(i++, r.notes);
 }
 
-void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<SeriesPoint>& series) {
+void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<SeriesRow>& series) {
   SQLite::Statement st(db, "INSERT INTO trial_series (trial_id, t_s, heading_deg, sigma_deg) VALUES (?, ?, ?, ?)");
-  for (const SeriesPoint& p : series) {
+  for (const SeriesRow& p : series) {
     st.bind(1, static_cast<std::int64_t>(trial_id));
     st.bind(2, p.t_s);
     st.bind(3, p.heading_deg);
@@ -111,9 +111,9 @@ void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> t
   st.exec();
 }
 
-void validateSeries(const std::vector<SeriesPoint>& series) {
+void validateSeries(const std::vector<SeriesRow>& series) {
   for (std::size_t i = 0; i < series.size(); ++i) {
-    const SeriesPoint& p = series[i];
+    const SeriesRow& p = series[i];
     if (!std::isfinite(p.t_s) || !std::isfinite(p.heading_deg) || !std::isfinite(p.sigma_deg)) {
       throw StoreError(StoreErrorKind::InvalidArgument, "series point " + std::to_string(i) + " is not finite");
     }

@@ -36,7 +36,23 @@ std::string errorOf(const json& doc, const std::string& source = "") {
   try {
     campaignPlanFromJson(doc, source);
   } catch (const ConfigError& e) {
-    return e.what();
+    // Every refusal carries its field beside the message (an editor marks it from there): the
+    // path the message names first, or a field inside it (an embedded parameter document's).
+    const std::string what = e.what();
+    const std::string after_source = source.empty() ? what : what.substr(source.size() + 2);
+    const std::string named = after_source.substr(0, after_source.find(": "));
+    EXPECT_FALSE(e.field().empty()) << what;
+    EXPECT_EQ(e.field().rfind(named, 0), 0U) << what << " | field: " << e.field();
+    return what;
+  }
+  return "(accepted)";
+}
+
+std::string fieldOf(const json& doc) {
+  try {
+    campaignPlanFromJson(doc);
+  } catch (const ConfigError& e) {
+    return e.field();
   }
   return "(accepted)";
 }
@@ -98,7 +114,7 @@ TEST(CampaignPlan, DemoCampaignIsShortAndRoundTrips) {
 TEST(CampaignPlan, MinimalPlanGetsTheDocumentedDefaults) {
   const CampaignPlan plan = campaignPlanFromJson(minimal());
   EXPECT_EQ(plan.bench.latitude_deg, 28.22);
-  EXPECT_EQ(plan.bench.reference, ReferenceSource::kTruth);
+  EXPECT_EQ(plan.bench.reference, ReferenceSource::Truth);
   EXPECT_EQ(plan.devices.turntable.url, "tcp://127.0.0.1:0");
   EXPECT_EQ(plan.devices.imu.sample_rate_hz, 100.0);
   EXPECT_EQ(plan.devices.simulation.seed, 1u);
@@ -205,7 +221,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"bench_id", [](CampaignPlan& p) { p.bench_id = "bench-3"; }},
       {"bench.latitude_deg", [](CampaignPlan& p) { p.bench.latitude_deg = 1.0; }},
       {"bench.height_m", [](CampaignPlan& p) { p.bench.height_m = 1.0; }},
-      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::kSurveyed; }},
+      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::Surveyed; }},
       {"bench.surveyed_heading_deg", [](CampaignPlan& p) { p.bench.surveyed_heading_deg = 0.0; }},
       {"bench.table_heading_deg", [](CampaignPlan& p) { p.bench.table_heading_deg = 1.0; }},
       {"bench.tilt.pitch_deg", [](CampaignPlan& p) { p.bench.tilt_pitch_deg = 1.0; }},
@@ -561,6 +577,30 @@ TEST(CampaignPlan, ParametersFileIsRelativeToThePlanAndCheckedOnLoad) {
     const std::string msg = e.what();
     EXPECT_EQ(msg.rfind(plan_path + ": campaign.devices.simulation.parameters_file: ", 0), 0u) << msg;
     EXPECT_NE(msg.find("gyro.arw_deg_rt_h = -1 is out of range [0, 10]"), std::string::npos) << msg;
+  }
+}
+
+TEST(CampaignPlan, TheRefusedFieldRidesBesideTheMessage) {
+  json doc = minimal();
+  doc["azimuths_deg"] = {0, 60, 400};
+  EXPECT_EQ(fieldOf(doc), "campaign.azimuths_deg[2]");
+  doc = minimal();
+  doc["durations"]["fine_s"] = -1.0;
+  EXPECT_EQ(fieldOf(doc), "campaign.durations.fine_s");
+  // A field of the embedded parameter document: the message names the document, the field is the
+  // one inside it.
+  doc = minimal();
+  doc["devices"]["simulation"]["parameters"] = {{"gyro", {{"arw_deg_rt_h", -1.0}}}};
+  EXPECT_EQ(fieldOf(doc), "campaign.devices.simulation.parameters.gyro.arw_deg_rt_h");
+  EXPECT_EQ(errorOf(doc).rfind("campaign.devices.simulation.parameters: gyro.arw_deg_rt_h = -1 is out of range", 0), 0U)
+      << errorOf(doc);
+  // Not about one field: a file that does not parse.
+  TempDir dir;
+  try {
+    loadCampaignPlan(dir.write("bad.json", "{ \"name\": "));
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "") << e.what();
   }
 }
 

@@ -20,6 +20,14 @@ std::string errorOf(const json& doc) {
   }
   return "";
 }
+std::string fieldOf(const json& doc) {
+  try {
+    parametersFromJson(doc, "p.json");
+  } catch (const ConfigError& e) {
+    return e.field();
+  }
+  return "(accepted)";
+}
 }  // namespace
 
 TEST(ParameterFile, EmptyDocumentIsTheReferenceSet) {
@@ -59,6 +67,16 @@ TEST(ParameterFile, BadFieldsAreNamedWithTheirRange) {
   EXPECT_EQ(errorOf(json::parse(R"({"site": {"latitude_deg": "north"}})")),
             "p.json: site.latitude_deg must be a number, got \"north\"");
   EXPECT_NE(errorOf(json::parse(R"({"schedule": {"flip_time_s": 590}})")).find("flip_time_s"), std::string::npos);
+}
+
+TEST(ParameterFile, TheRefusedFieldRidesBesideTheMessage) {
+  EXPECT_EQ(fieldOf(json::parse(R"({"gyro": {"arw_deg_rt_h": -1}})")), "gyro.arw_deg_rt_h");
+  EXPECT_EQ(fieldOf(json::parse(R"({"gyro": {"arw": 1}})")), "gyro.arw");
+  EXPECT_EQ(fieldOf(json::parse(R"({"gyros": {}})")), "gyros");
+  EXPECT_EQ(fieldOf(json::parse(R"({"site": 3})")), "site");
+  EXPECT_EQ(fieldOf(json::parse(R"({"site": {"latitude_deg": "north"}})")), "site.latitude_deg");
+  EXPECT_EQ(fieldOf(json::parse(R"({"schedule": {"flip_time_s": 590}})")), "schedule.flip_time_s");
+  EXPECT_EQ(fieldOf(json::array()), "");
 }
 
 TEST(ParameterFile, InvalidJsonNamesTheLine) {

@@ -41,7 +41,7 @@ TrialOutcome completed(int index, Algorithm a, double az, int repeat, double err
   t.algorithm = a;
   t.azimuth_deg = az;
   t.repeat = repeat;
-  t.status = TrialStatus::kCompleted;
+  t.status = OutcomeStatus::kCompleted;
   t.heading_error_deg = error;
   t.heading_sigma_deg = reported;
   t.predicted_sigma_deg = predicted;
@@ -51,7 +51,7 @@ TrialOutcome completed(int index, Algorithm a, double az, int repeat, double err
   return t;
 }
 
-TrialOutcome notCompleted(int index, Algorithm a, double az, TrialStatus status) {
+TrialOutcome notCompleted(int index, Algorithm a, double az, OutcomeStatus status) {
   TrialOutcome t;
   t.trial_id = "t" + std::to_string(index);
   t.index = index;
@@ -72,9 +72,9 @@ std::vector<TrialOutcome> sample() {
       completed(4, Algorithm::kFixed, 60.0, 1, 0.4, 0.1, std::nan("")),
       completed(5, Algorithm::kFixed, 60.0, 2, -0.3, 0.1, 0.4, 200.0),
       completed(6, Algorithm::kFixed, 60.0 + 1e-9, 3, 0.1, 0.1, 0.2),  // same azimuth after a text round trip
-      notCompleted(7, Algorithm::kFixed, 60.0, TrialStatus::kFailed),
+      notCompleted(7, Algorithm::kFixed, 60.0, OutcomeStatus::kFailed),
       completed(2, Algorithm::kContinuous, 0.0, 0, 0.05, 0.02, 0.03, 50.0),
-      notCompleted(8, Algorithm::kContinuousExt, 60.0, TrialStatus::kAborted),
+      notCompleted(8, Algorithm::kContinuousExt, 60.0, OutcomeStatus::kAborted),
   };
 }
 
@@ -83,7 +83,7 @@ const std::map<Algorithm, AcceptanceLimits> kLimits = {{Algorithm::kFixed, {0.25
 Report sampleReport() {
   ReportInfo info;
   info.campaign_name = "bench <A> & \"B\"";
-  info.reference = ReferenceSource::kSurveyed;
+  info.reference = ReferenceSource::Surveyed;
   info.surveyed_heading_deg = 123.45;
   return computeReport(sample(), kLimits, info);
 }
@@ -299,7 +299,7 @@ TEST(Report, MarkdownHasTheRmsMatrixStatisticsAndTrialTables) {
   o[1].trial_id = "a|<b>";
   ReportInfo info;
   info.campaign_name = "lab";
-  info.reference = ReferenceSource::kSurveyed;
+  info.reference = ReferenceSource::Surveyed;
   info.surveyed_heading_deg = 123.45;
   const std::string md = formatMarkdown(computeReport(o, kLimits, info));
   const auto ls = lines(md);
@@ -339,9 +339,9 @@ TEST(Report, MarkdownHasTheRmsMatrixStatisticsAndTrialTables) {
 
 TEST(Report, ReferenceNoteSaysTheSource) {
   ReportInfo info;
-  info.reference = ReferenceSource::kTruth;
+  info.reference = ReferenceSource::Truth;
   EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info)).find("Reference heading: truth"), std::string::npos);
-  info.reference = ReferenceSource::kMeanOfTrials;
+  info.reference = ReferenceSource::MeanOfTrials;
   EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info))
                 .find("Reference heading: the mean of the campaign's trials"),
             std::string::npos);
@@ -433,10 +433,10 @@ TEST(Report, EmptyInputGivesHeaderOnly) {
 }
 
 TEST(Report, StatusNamesRoundTrip) {
-  for (TrialStatus s : {TrialStatus::kCompleted, TrialStatus::kFailed, TrialStatus::kAborted, TrialStatus::kPending}) {
-    EXPECT_EQ(trialStatusFromName(trialStatusName(s)), s);
+  for (OutcomeStatus s : {OutcomeStatus::kCompleted, OutcomeStatus::kFailed, OutcomeStatus::kAborted, OutcomeStatus::kPending}) {
+    EXPECT_EQ(outcomeStatusFromName(outcomeStatusName(s)), s);
   }
-  EXPECT_FALSE(trialStatusFromName("done").has_value());
+  EXPECT_FALSE(outcomeStatusFromName("done").has_value());
 }
 
 TEST(Report, InfoFromPlan) {
@@ -449,7 +449,7 @@ TEST(Report, InfoFromPlan) {
                                                           {"converge_threshold_deg", 0.3}});
   const ReportInfo info = reportInfoFromPlan(plan);
   EXPECT_EQ(info.campaign_name, "p");
-  EXPECT_EQ(info.reference, ReferenceSource::kMeanOfTrials);
+  EXPECT_EQ(info.reference, ReferenceSource::MeanOfTrials);
   EXPECT_EQ(info.converge_threshold_deg, 0.3);
 }
 

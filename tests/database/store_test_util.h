@@ -111,7 +111,7 @@ inline std::vector<PlannedTrial> samplePlan(int n) {
 inline TrialResultRecord sampleRecord(RowId trial_id, int k, std::size_t samples = 1500, std::size_t series = 60) {
   TrialResultRecord r;
   r.trial_id = trial_id;
-  TrialResult& res = r.result;
+  StoredResult& res = r.result;
   res.final_heading_deg = 40.0 + 0.01 * k;
   res.heading_sigma_deg = 0.05 + 0.001 * k;
   res.reference_heading_deg = 40.0;

@@ -207,7 +207,7 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   const auto rows = s.finishedTrials(c);
   ASSERT_EQ(rows.size(), 3u);
   const TrialResultRecord want = sampleRecord(ids[1], 2);
-  const TrialResult& r = rows[1].result;
+  const StoredResult& r = rows[1].result;
   EXPECT_EQ(rows[1].row.id, ids[1]);
   EXPECT_EQ(r.final_heading_deg, want.result.final_heading_deg);
   EXPECT_EQ(r.heading_sigma_deg, want.result.heading_sigma_deg);
@@ -268,7 +268,7 @@ TEST(Store, NullResultNumbersReadAsNaNNotZero) {
     db.exec("UPDATE trials SET heading_error_deg = NULL, final_heading_deg = NULL, heading_sigma_deg = NULL");
   }
   const Store s = Store::open(path, {false, true, 100});
-  const std::optional<TrialResult> r = s.trialResult(trial);
+  const std::optional<StoredResult> r = s.trialResult(trial);
   ASSERT_TRUE(r);
   EXPECT_TRUE(std::isnan(r->heading_error_deg));
   EXPECT_TRUE(std::isnan(r->final_heading_deg));

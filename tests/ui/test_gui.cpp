@@ -429,9 +429,9 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
   const nf::bench::StoredReport stored = nf::bench::loadStoredReport(store);
   ASSERT_FALSE(stored.report.trials.empty());
-  EXPECT_EQ(stored.report.trials[0].status, nf::bench::TrialStatus::kAborted);
+  EXPECT_EQ(stored.report.trials[0].status, nf::bench::OutcomeStatus::kAborted);
   EXPECT_EQ(queue->rows()[0].status, "aborted");
-  for (const auto& t : stored.report.trials) EXPECT_NE(t.status, nf::bench::TrialStatus::kCompleted);
+  for (const auto& t : stored.report.trials) EXPECT_NE(t.status, nf::bench::OutcomeStatus::kCompleted);
   // A paced simulation keeps every live sample for display.
   window.livePanel()->drain();
   EXPECT_GT(window.livePanel()->samplesSeen(), 0u);
@@ -1226,7 +1226,7 @@ TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
     plan.devices.simulation.speed = 20.0;
     panel->setPlan(plan);
     EXPECT_EQ(panel->devicesLabel()->text(), "Devices: simulated table and IMU, speed 20× wall time, seed 5, 100 Hz");
-    plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;  // 'truth' needs the simulated pair
+    plan.bench.reference = nf::bench::ReferenceSource::Surveyed;  // 'truth' needs the simulated pair
     plan.bench.surveyed_heading_deg = 30.0;
     plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
     plan.devices.turntable.url = "tcp://10.1.2.3:502";
@@ -1242,7 +1242,7 @@ TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   nf::bench::CampaignPlan plan = *panel->plan();
-  plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;
+  plan.bench.reference = nf::bench::ReferenceSource::Surveyed;
   plan.bench.surveyed_heading_deg = 30.0;
   plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
   plan.devices.turntable.url = "tcp://10.1.2.3:502";

@@ -505,10 +505,14 @@ void CampaignPanel::validate() {
   if (bad_field_ != nullptr) bad_field_->setStyleSheet({});
   bad_field_ = nullptr;
   std::string message = field_error;
+  std::string bad_path = field_error.empty() ? std::string() : "campaign.azimuths_deg";
   if (message.empty()) {
     try {
       plan_ = bench::campaignPlanFromJson(doc);
       error_.clear();
+    } catch (const bench::ConfigError& e) {
+      message = e.what();
+      bad_path = e.field();
     } catch (const std::exception& e) {
       message = e.what();
     }
@@ -516,7 +520,7 @@ void CampaignPanel::validate() {
   if (!message.empty()) {
     plan_.reset();
     error_ = QString::fromStdString(message);
-    bad_field_ = fieldForPath(message.substr(0, message.find(": ")));
+    bad_field_ = fieldForPath(bad_path);
     if (bad_field_ != nullptr) bad_field_->setStyleSheet(kBadFieldStyle);
     validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() +
                                "</span>");

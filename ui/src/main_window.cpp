@@ -469,7 +469,7 @@ void MainWindow::startCampaign() {
   job.resume = last_report_ && last_report_->plan == job.plan &&
                static_cast<int>(last_report_->report.trials.size()) > 0 &&
                std::any_of(last_report_->report.trials.begin(), last_report_->report.trials.end(),
-                           [](const bench::TrialOutcome& t) { return t.status != bench::TrialStatus::kCompleted; });
+                           [](const bench::TrialOutcome& t) { return t.status != bench::OutcomeStatus::kCompleted; });
   paused_ = false;
   worker_->setPaused(false);
   pause_action_->setText("Pause");

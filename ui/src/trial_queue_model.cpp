@@ -85,8 +85,8 @@ void TrialQueueModel::setReport(const bench::StoredReport& report) {
   for (const bench::TrialOutcome& t : report.report.trials) {
     if (t.index < 0 || t.index >= static_cast<int>(rows_.size())) continue;
     Row& r = rows_[static_cast<std::size_t>(t.index)];
-    r.status = QString::fromStdString(std::string(bench::trialStatusName(t.status)));
-    if (t.status == bench::TrialStatus::kCompleted) {
+    r.status = QString::fromStdString(std::string(bench::outcomeStatusName(t.status)));
+    if (t.status == bench::OutcomeStatus::kCompleted) {
       r.heading_error_deg = t.heading_error_deg;
       r.sigma_deg = t.heading_sigma_deg;
     }

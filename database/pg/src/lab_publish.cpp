@@ -123,12 +123,12 @@ std::size_t publishRaw(pqxx::work& w, const Store& local, RowId local_id, RowId 
 }
 
 void publishSeries(pqxx::work& w, const Store& local, const FinishedTrial& t, RowId lab_id, const std::string& bench) {
-  const std::vector<SeriesPoint> series = local.trialSeries(t.row.id);
+  const std::vector<SeriesRow> series = local.trialSeries(t.row.id);
   std::vector<double> ts, heading, sigma;
   ts.reserve(series.size());
   heading.reserve(series.size());
   sigma.reserve(series.size());
-  for (const SeriesPoint& p : series) {
+  for (const SeriesRow& p : series) {
     ts.push_back(p.t_s);
     heading.push_back(p.heading_deg);
     sigma.push_back(p.sigma_deg);
@@ -280,7 +280,7 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
             }
             derived_from = orig->second;
           }
-          const TrialResult& r = ft.result;
+          const StoredResult& r = ft.result;
           const IntegrityCounters& ic = r.integrity;
           pqxx::work w(*conn);
           const pqxx::result ins =

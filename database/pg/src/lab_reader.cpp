@@ -107,7 +107,7 @@ FinishedTrial readTrial(const pqxx::row& r) {
   t.derived_from_trial_id = optId(r[7]);
   t.tuning_json = toText(r[8]);
   t.uuid = toText(r[9]);
-  TrialResult& res = out.result;
+  StoredResult& res = out.result;
   int i = 10;
   res.started_utc = toText(r[i++]);
   res.finished_utc = toText(r[i++]);
@@ -215,9 +215,9 @@ std::vector<FinishedTrial> LabReader::finishedTrials(RowId campaign_id, bool inc
   });
 }
 
-std::vector<SeriesPoint> LabReader::trialSeries(RowId trial_id) const {
+std::vector<SeriesRow> LabReader::trialSeries(RowId trial_id) const {
   return impl_->guarded("read the series of trial " + std::to_string(trial_id), [&](pqxx::work& w) {
-    std::vector<SeriesPoint> out;
+    std::vector<SeriesRow> out;
     for (const pqxx::row& r : w.exec_prepared("series", trial_id)) {
       out.push_back({toDouble(r[0]), toDouble(r[1]), toDouble(r[2])});
     }

@@ -213,7 +213,7 @@ bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, c
     mode.read_only = true;
     const db::Store store = db::Store::open(db_path.toStdString(), mode);
     const std::optional<db::TrialRow> row = store.trial(trial_id);
-    const std::optional<db::TrialResult> result = store.trialResult(trial_id);
+    const std::optional<db::StoredResult> result = store.trialResult(trial_id);
     if (!row || !result) {
       fail(tr("%1: trial %2 does not exist or has no result").arg(db_path).arg(trial_id));
       return false;

@@ -49,7 +49,7 @@ QColor algorithmColour(est::Algorithm a) {
 
 // The stored series is the heading of the table's zero mark (the filter's estimate), while the
 // reference is the IMU's heading at the trial azimuth: the error adds the azimuth back.
-double seriesError(const TrialSeries& t, const db::SeriesPoint& p) {
+double seriesError(const TrialSeries& t, const db::SeriesRow& p) {
   return wrapDeg(p.heading_deg + t.azimuth_deg - t.reference_heading_deg);
 }
 
@@ -117,11 +117,11 @@ std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Re
   return loadTrialSeries([&store](db::RowId id) { return store.trialSeries(id); }, report, algorithm);
 }
 
-std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesPoint>(db::RowId)>& series_of,
+std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesRow>(db::RowId)>& series_of,
                                          const bench::Report& report, est::Algorithm algorithm) {
   std::vector<TrialSeries> out;
   for (const bench::TrialOutcome& t : report.trials) {
-    if (t.algorithm != algorithm || t.status != bench::TrialStatus::kCompleted) continue;
+    if (t.algorithm != algorithm || t.status != bench::OutcomeStatus::kCompleted) continue;
     TrialSeries s;
     s.trial_id = std::stoll(t.trial_id);
     s.index = t.index;
@@ -150,7 +150,7 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
     std::vector<double> x, y;
     x.reserve(t.series.size());
     y.reserve(t.series.size());
-    for (const db::SeriesPoint& p : t.series) {
+    for (const db::SeriesRow& p : t.series) {
       x.push_back(p.t_s);
       y.push_back(error ? seriesError(t, p) : p.heading_deg);
     }
@@ -168,7 +168,7 @@ void buildConvergencePlot(PlotWidget& plot, est::Algorithm algorithm, const std:
   if (error) {
     double late_max = 0;
     for (const TrialSeries& t : trials) {
-      for (const db::SeriesPoint& p : t.series) {
+      for (const db::SeriesRow& p : t.series) {
         const double tail_start = t.series.empty() ? 0 : t.series.back().t_s * 0.3;
         if (p.t_s >= tail_start) late_max = std::max(late_max, std::abs(seriesError(t, p)));
       }
@@ -190,7 +190,7 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
     if (only && a != *only) continue;
     std::vector<double> x, y;
     for (const bench::TrialOutcome& t : report.trials) {
-      if (t.algorithm != a || t.status != bench::TrialStatus::kCompleted) continue;
+      if (t.algorithm != a || t.status != bench::OutcomeStatus::kCompleted) continue;
       x.push_back(azimuthPlotX(report, a, t.repeat, t.azimuth_deg));
       y.push_back(t.heading_error_deg);
       amax = std::max(amax, std::abs(t.heading_error_deg));

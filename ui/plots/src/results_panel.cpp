@@ -72,7 +72,7 @@ struct ResultsPanel::Impl {
     if (lab) return lab.get();
     return store ? &*store : nullptr;
   }
-  std::function<std::vector<db::SeriesPoint>(db::RowId)> seriesOf() const {
+  std::function<std::vector<db::SeriesRow>(db::RowId)> seriesOf() const {
     if (lab) return [r = lab.get()](db::RowId id) { return r->trialSeries(id); };
     return [s = &*store](db::RowId id) { return s->trialSeries(id); };
   }
@@ -431,7 +431,7 @@ bool ResultsPanel::showCampaign(long long id) {
       tr("%1 — %2 trials, reference: %3")
           .arg(QString::fromStdString(r.info.campaign_name))
           .arg(r.trials.size())
-          .arg(QString::fromStdString(std::string(bench::referenceSourceName(r.info.reference)))) +
+          .arg(QString::fromUtf8(db::toString(r.info.reference))) +
       (bench::unitUnderTestNote(r.info).empty() ? QString()
                                                 : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))) +
       (impl_->lab ? tr("   Lab store %1 (read-only; raw recordings and the Allan tab: on the bench's file)")
@@ -489,7 +489,7 @@ bool ResultsPanel::showCampaign(long long id) {
                                             tr("reported σ [deg]"), tr("predicted σ [deg]"), tr("converge time [s]"),
                                             tr("verdict")});
   for (const bench::TrialOutcome& t : r.trials) {
-    const bool done = t.status == bench::TrialStatus::kCompleted;
+    const bool done = t.status == bench::OutcomeStatus::kCompleted;
     // Every cell carries a sort key (numbers as numbers, so trial 10 sorts after trial 9).
     auto cell = [](const QString& s, const QVariant& v = {}) {
       auto* i = new QStandardItem(s);
@@ -502,7 +502,7 @@ bool ResultsPanel::showCampaign(long long id) {
          cell(QString::fromStdString(t.trial_id), QString::fromStdString(t.trial_id).toLongLong()),
          cell(algName(t.algorithm)), cell(QString::number(t.azimuth_deg), t.azimuth_deg),
          cell(QString::number(t.repeat + 1), t.repeat + 1),
-         cell(QString::fromStdString(std::string(bench::trialStatusName(t.status)))),
+         cell(QString::fromStdString(std::string(bench::outcomeStatusName(t.status)))),
          cell(done ? num(t.heading_error_deg, 4) : QStringLiteral("—"),
               done ? QVariant(t.heading_error_deg) : QVariant()),
          cell(done ? num(t.heading_sigma_deg, 4) : QStringLiteral("—")),

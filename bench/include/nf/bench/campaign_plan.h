@@ -22,24 +22,22 @@
 #include <nlohmann/json.hpp>
 
 #include "nf/bench/parameter_file.h"  // ConfigError
+#include "nf/database/records.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/parameters.h"
 
 namespace nf::bench {
 
-/// Where the reference heading of each trial comes from (docs/bench.md "Reference heading").
-enum class ReferenceSource {
-  kTruth,         ///< "truth": the simulated world's table heading (simulated devices only)
-  kSurveyed,      ///< "surveyed": an operator-entered surveyed heading of the table's zero mark
-  kMeanOfTrials,  ///< "mean-of-trials": the mean of the campaign's own trials (as the paper did)
-};
-std::string_view referenceSourceName(ReferenceSource source);
-std::optional<ReferenceSource> referenceSourceFromName(std::string_view name);
+/// Where the reference heading of each trial comes from (docs/bench.md "Reference heading"):
+/// "truth", the simulated world's table heading (simulated devices only); "surveyed", an
+/// operator-entered surveyed heading of the table's zero mark; "mean-of-trials", the mean of the
+/// campaign's own trials (as the paper did). The stored column's type, so nothing maps between them.
+using ReferenceSource = db::ReferenceSource;
 
 struct BenchConfig {
   double latitude_deg = 28.22;  ///< [-89, 89]; default: the reference set's site
   double height_m = 0.0;        ///< [-500, 10000]
-  ReferenceSource reference = ReferenceSource::kTruth;
+  ReferenceSource reference = ReferenceSource::Truth;
   /// Surveyed heading of the table's zero mark [deg, [0, 360)]; present iff reference is kSurveyed.
   std::optional<double> surveyed_heading_deg;
   /// Simulation only: true heading of the table's zero mark in the simulated world [0, 360).

@@ -145,6 +145,6 @@ struct ScoredTrial {
 std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trials);
 
 /// The raw-record sample where the live trial's coarse alignment started (stored in the notes).
-std::uint64_t coarseStartSeq(const db::TrialResult& result);
+std::uint64_t coarseStartSeq(const db::StoredResult& result);
 
 }  // namespace nf::bench

@@ -4,6 +4,7 @@
 // with a message naming the field and its allowed range. See docs/parameters.md.
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -14,7 +15,16 @@ namespace nf::bench {
 /// A bad configuration value; what() is one line naming the field (and file, when known).
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ConfigError(const std::string& message, std::string field = {})
+      : std::runtime_error(message), field_(std::move(field)) {}
+  /// The bad field as the document names it, from its root: a plan's "campaign.durations.fine_s"
+  /// or "campaign.azimuths_deg[2]", a parameter file's "gyro.arw_deg_rt_h"; or the command-line
+  /// option. Empty when the error is not about one field (a file that cannot be read, bad JSON).
+  /// An editor marks the field from it without reading the message.
+  const std::string& field() const noexcept { return field_; }
+
+ private:
+  std::string field_;
 };
 
 /// Parse a parameter document. `source` prefixes error messages (a file name, or "parameters").

@@ -15,14 +15,14 @@
 
 namespace nf::bench {
 
-enum class TrialStatus {
+enum class OutcomeStatus {
   kCompleted,  ///< "completed": has a result; the only status that enters the statistics
   kFailed,     ///< "failed": gates or device errors after all attempts
   kAborted,    ///< "aborted": stopped by the operator
   kPending,    ///< "pending": not run (yet)
 };
-std::string_view trialStatusName(TrialStatus status);
-std::optional<TrialStatus> trialStatusFromName(std::string_view name);
+std::string_view outcomeStatusName(OutcomeStatus status);
+std::optional<OutcomeStatus> outcomeStatusFromName(std::string_view name);
 
 /// One trial as the report sees it (lab units, as stored in the database).
 struct TrialOutcome {
@@ -31,7 +31,7 @@ struct TrialOutcome {
   est::Algorithm algorithm = est::Algorithm::kFixed;
   double azimuth_deg = 0.0;
   int repeat = 0;
-  TrialStatus status = TrialStatus::kCompleted;
+  OutcomeStatus status = OutcomeStatus::kCompleted;
   double heading_error_deg = 0.0;         ///< final heading − reference, wrapped to (−180, 180]
   double heading_sigma_deg = 0.0;         ///< σ the filter reported for its heading
   double predicted_sigma_deg = 0.0;       ///< σ of the true error predicted by covariance analysis
@@ -80,7 +80,7 @@ struct ReportRow {
 /// What the report says about itself (title, the reference note).
 struct ReportInfo {
   std::string campaign_name;
-  ReferenceSource reference = ReferenceSource::kTruth;
+  ReferenceSource reference = ReferenceSource::Truth;
   std::optional<double> surveyed_heading_deg;
   double converge_threshold_deg = 0.1;
   UnitUnderTest unit_under_test;  ///< who and what was tested (empty: not given)

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "nf/estimation/enum_names.h"
 #include "nf/estimation/imu_sample.h"
 
 namespace nf::db {
@@ -81,7 +82,14 @@ struct TrialRow {
   std::string uuid;                            ///< (v5) global id (UUID v4), also for derived rows
 };
 
+/// Where a trial's reference heading came from: one type from the plan (bench.reference) to the
+/// stored column, so the plan's names and the stored ones are the same table.
 enum class ReferenceSource { Truth, Surveyed, MeanOfTrials };
+inline constexpr EnumNames<ReferenceSource, 3> kReferenceSourceNames = {
+    {{ReferenceSource::Truth, "truth"},
+     {ReferenceSource::Surveyed, "surveyed"},
+     {ReferenceSource::MeanOfTrials, "mean-of-trials"}}};
+static_assert(namesAreUnique(kReferenceSourceNames));
 const char* toString(ReferenceSource source);  ///< "truth" | "surveyed" | "mean-of-trials"
 ReferenceSource referenceSourceFromString(const std::string& text);
 
@@ -111,7 +119,7 @@ struct LockHolder {
 };
 
 /// The result columns of a trial row.
-struct TrialResult {
+struct StoredResult {
   double final_heading_deg = 0.0;
   double heading_sigma_deg = 0.0;  ///< σ the filter reports
   double reference_heading_deg = 0.0;
@@ -128,7 +136,7 @@ struct TrialResult {
 };
 
 /// One point of the 1 Hz series (stored one row per point, table trial_series).
-struct SeriesPoint {
+struct SeriesRow {
   double t_s = 0.0;
   double heading_deg = 0.0;
   double sigma_deg = 0.0;
@@ -168,8 +176,8 @@ struct StoredEvent {
 /// Everything finishTrial() writes, in one transaction.
 struct TrialResultRecord {
   RowId trial_id = 0;
-  TrialResult result;
-  std::vector<SeriesPoint> series;
+  StoredResult result;
+  std::vector<SeriesRow> series;
   std::vector<nf::est::ImuSample> raw_samples;  ///< move it in; empty = no recording stored
   RecordingFormat recording_format;
   std::optional<BusLog> bus_log;
@@ -180,13 +188,13 @@ struct TrialResultRecord {
 struct DerivedResult {
   std::string algorithm;
   std::string tuning_json;  ///< valid JSON or empty
-  TrialResult result;
-  std::vector<SeriesPoint> series;
+  StoredResult result;
+  std::vector<SeriesRow> series;
 };
 
 struct FinishedTrial {
   TrialRow row;
-  TrialResult result;
+  StoredResult result;
 };
 
 /// One stored chunk of a raw recording as it is in the file (docs/database.md "BLOB layout"), for

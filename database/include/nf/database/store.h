@@ -107,8 +107,8 @@ class Store : public ResultSource {
   /// Finished trials with their result columns, plan order (derived rows after their original
   /// when include_derived).
   std::vector<FinishedTrial> finishedTrials(RowId campaign_id, bool include_derived = false) const override;
-  std::optional<TrialResult> trialResult(RowId trial_id) const;
-  std::vector<SeriesPoint> trialSeries(RowId trial_id) const;
+  std::optional<StoredResult> trialResult(RowId trial_id) const;
+  std::vector<SeriesRow> trialSeries(RowId trial_id) const;
   /// Raw samples of a trial (of its original for a derived row); Corrupt naming trial and chunk
   /// if a chunk fails its check.
   std::vector<nf::est::ImuSample> readRecording(RowId trial_id) const;

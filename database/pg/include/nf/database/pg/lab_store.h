@@ -110,7 +110,7 @@ class LabReader : public ResultSource {
   std::vector<AllanCurveRecord> allanCurves(std::optional<RowId> campaign_id) const override;
   std::vector<NoiseFitRecord> noiseFits(std::optional<RowId> campaign_id) const override;
   /// A finished trial's 1 Hz series (as Store::trialSeries), by its lab id.
-  std::vector<SeriesPoint> trialSeries(RowId trial_id) const;
+  std::vector<SeriesRow> trialSeries(RowId trial_id) const;
 
   struct Impl;
 

@@ -30,14 +30,14 @@ struct TrialSeries {
   double azimuth_deg = 0.0;
   int repeat = 0;
   double reference_heading_deg = 0.0;
-  std::vector<db::SeriesPoint> series;
+  std::vector<db::SeriesRow> series;
 };
 
 /// The completed trials of `algorithm` in `report` with their series read from `store`
 /// (trial ids are the report's, i.e. database row ids).
 std::vector<TrialSeries> loadTrialSeries(const db::Store& store, const bench::Report& report, est::Algorithm algorithm);
 /// The same from any store that reads a trial's series by its id (the lab store's LabReader).
-std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesPoint>(db::RowId)>& series_of,
+std::vector<TrialSeries> loadTrialSeries(const std::function<std::vector<db::SeriesRow>(db::RowId)>& series_of,
                                          const bench::Report& report, est::Algorithm algorithm);
 
 enum class ConvergenceQuantity { kHeadingError, kHeading };
