@@ -9,7 +9,7 @@ nf_add_library(can_dbc
 # driver links no simulator.
 nf_add_library(hal_can
   SOURCES src/codec.cpp src/frame_io.cpp src/slcan.cpp src/candump.cpp src/can_imu_source.cpp
-    src/imu_profile.cpp src/profile_codec.cpp
+    src/imu_profile.cpp src/profile_codec.cpp src/sample_numbering.cpp
   DEPS nf::hal nf::can_dbc
   PRIVATE_DEPS Threads::Threads nf::input nlohmann_json::nlohmann_json)
 nf_add_library(hal_can_sim

@@ -87,6 +87,14 @@ assert int(last["provisional_samples"]) <= 63, last
 assert last["error_frames"] == "0" and last["bad_lines"] == "0", last
 PY
 
+# The same log through the native profile's decoder numbers and counts every row as the native
+# receiver did (docs/imu-profiles.md "Decoding and counting").
+"$NFBENCH" imu --connect "candump:$tmp/native.log" --profile "$NF_SOURCE_DIR/examples/imu-profiles/nfbench-native.json" \
+  monitor --every 1 >"$tmp/native_profile.csv" 2>"$tmp/err" || fail "native-profile monitor exited $?: $(cat "$tmp/err")"
+cmp -s "$tmp/native.csv" "$tmp/native_profile.csv" ||
+  fail "native profile differs from the native receiver: $(diff "$tmp/native.csv" "$tmp/native_profile.csv" | head -5)"
+tail -1 "$tmp/native_profile.csv" | grep -q '^1000299,' || fail "native profile last row: $(tail -1 "$tmp/native_profile.csv")"
+
 # Errors: one line naming the option.
 if "$NFBENCH" imu --connect "can0" monitor 2>"$tmp/err"; then fail "bad --connect accepted"; fi
 grep -q -- "--connect 'can0'" "$tmp/err" || fail "bad --connect message: $(cat "$tmp/err")"

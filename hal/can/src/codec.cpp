@@ -45,15 +45,6 @@ double lsbOf(unsigned index) {
   return index < 3 ? kDthetaLsb : kDvLsb;
 }
 
-// The number with low 32 bits `low` nearest `ref`: the status counter unwrapped past 2^32.
-std::uint64_t nearestWithLow32(std::uint64_t ref, std::uint32_t low) {
-  constexpr std::uint64_t kSpan = 1ull << 32;
-  std::uint64_t n = (ref & ~(kSpan - 1)) | low;
-  if (n > ref && n - ref > kSpan / 2 && n >= kSpan) n -= kSpan;
-  if (n < ref && ref - n > kSpan / 2) n += kSpan;
-  return n;
-}
-
 }  // namespace
 
 namespace {
@@ -193,7 +184,9 @@ struct can_frame SampleEncoder::encodeStatus(const ImuStatusReport& status) {
 }
 
 SampleAssembler::SampleAssembler(double sample_rate, unsigned reorder_depth)
-    : rate_(sample_rate), reorder_depth_(reorder_depth) {
+    : rate_(sample_rate),
+      reorder_depth_(reorder_depth),
+      numbering_(kDataCounterBits, kStatusCounterBits, sample_rate, true) {
   last_rolling_.fill(-1);
 }
 
@@ -236,25 +229,10 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
   std::uint64_t seq;
   if (!started_) {
     started_ = true;
-    if (early_status_) {
-      // The status came first: this sample follows the one it names.
-      const std::uint64_t named = nearestWithLow32(rejoin_from_.value_or(0), *early_status_);
-      const auto step =
-          static_cast<std::int16_t>(static_cast<std::uint16_t>(d.counter16 - static_cast<std::uint16_t>(named)));
-      seq = named + static_cast<std::uint64_t>(static_cast<std::int64_t>(step));
-      numbered_ = true;
-    } else if (rejoin_from_) {
-      // After a bus-off: the first number at or after the delivery point with this counter, right
-      // for an outage shorter than 65536 samples; the next status frame says.
-      seq = *rejoin_from_ + static_cast<std::uint16_t>(d.counter16 - static_cast<std::uint16_t>(*rejoin_from_));
-    } else {
-      seq = d.counter16;
-    }
-    early_status_.reset();
-    rejoined_ = rejoin_from_.has_value() && !numbered_;
+    const SampleNumbering::First first = numbering_.begin(d.counter16);
+    seq = first.seq;
     newest_ = seq;
-    next_ = rejoin_from_ && *rejoin_from_ <= seq ? *rejoin_from_ : seq;
-    rejoin_from_.reset();
+    next_ = first.next;
   } else {
     const auto delta =
         static_cast<std::int16_t>(static_cast<std::uint16_t>(d.counter16 - static_cast<std::uint16_t>(newest_)));
@@ -271,7 +249,10 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
     // restarted (counter back near 0): resynchronise on it rather than discard its data until the
     // counter catches up. Until then they count as out of order (once per sample).
     if (d.index == 0) ++integrity_.out_of_order_samples;
-    if (++stale_run_ >= kResyncFrames) resynchronise();
+    if (++stale_run_ >= kResyncFrames) {
+      resynchronise();
+      numbering_.restart(integrity_);
+    }
     return;
   }
   stale_run_ = 0;
@@ -323,50 +304,18 @@ void SampleAssembler::resynchronise() {
   max_complete_.reset();
   last_rolling_.fill(-1);
   stale_run_ = 0;
-  numbered_ = false;
-  rejoined_ = false;
-  early_status_.reset();
-  ++epoch_;
-  ++integrity_.resyncs;
 }
 
 void SampleAssembler::busOff() {
   // What is complete is delivered; the rest was lost with the bus and counts as such.
   if (started_) deliverUpTo(newest_ + 1);
-  const bool was_started = started_;
-  const std::uint64_t from = next_;
+  const auto from = started_ ? std::optional<std::uint64_t>(next_) : std::nullopt;
   resynchronise();
-  if (was_started) rejoin_from_ = from;
+  numbering_.busOff(from, integrity_);
 }
 
 void SampleAssembler::onStatus(std::uint32_t counter32) {
-  if (!started_) {
-    early_status_ = counter32;
-    return;
-  }
-  // The sample the status follows, in our numbering: its 16-bit counter is the status's low bits.
-  const auto delta = static_cast<std::int16_t>(
-      static_cast<std::uint16_t>(static_cast<std::uint16_t>(counter32) - static_cast<std::uint16_t>(newest_)));
-  if (delta < 0 && newest_ < static_cast<std::uint64_t>(-static_cast<int>(delta))) return;  // before our first
-  const std::uint64_t ours = newest_ + static_cast<std::uint64_t>(static_cast<std::int64_t>(delta));
-  const std::uint64_t theirs = nearestWithLow32(ours, counter32);
-  if (theirs == ours) {
-    numbered_ = true;
-    rejoined_ = false;
-    return;
-  }
-  if (numbered_) {
-    // A confirmed numbering that the IMU now contradicts: it restarted (its counter went back) or
-    // was renumbered. The status is the new truth, a new epoch from here.
-    ++epoch_;
-    ++integrity_.resyncs;
-  }
-  // After a bus-off the guess took the shortest outage; the status shows whole 65536-blocks more
-  // were lost with the bus.
-  if (rejoined_ && theirs > ours) integrity_.dropped_samples += theirs - ours;
-  renumber(theirs - ours);
-  numbered_ = true;
-  rejoined_ = false;
+  if (const auto shift = numbering_.status(started_, newest_, counter32, integrity_)) renumber(*shift);
 }
 
 void SampleAssembler::renumber(std::uint64_t shift) {
@@ -377,12 +326,6 @@ void SampleAssembler::renumber(std::uint64_t shift) {
   newest_ += shift;
   next_ += shift;
   if (max_complete_) *max_complete_ += shift;
-  for (Ready& r : ready_) {
-    if (r.epoch != epoch_ || !r.sample.seq_provisional) continue;
-    r.sample.seq += shift;
-    r.sample.t = static_cast<double>(r.sample.seq + 1) / rate_;
-    r.sample.seq_provisional = false;
-  }
 }
 
 void SampleAssembler::noteDuplicate(Slot& s) {
@@ -418,7 +361,6 @@ bool SampleAssembler::deliverNext() {
   out.seq = s.seq;
   out.dt = 1.0 / rate_;
   out.t = static_cast<double>(s.seq + 1) / rate_;
-  out.seq_provisional = !numbered_;
   for (int i = 0; i < 3; ++i) {
     out.dtheta[i] = s.raw[static_cast<std::size_t>(i)] * kDthetaLsb;
     out.dv[i] = s.raw[static_cast<std::size_t>(i + 3)] * kDvLsb;
@@ -427,7 +369,7 @@ bool SampleAssembler::deliverNext() {
   --complete_ahead_;
   ++integrity_.samples;
   recordTiming(s.rx_time);
-  ready_.push_back({out, epoch_});
+  numbering_.push(out);
   ++next_;
   return true;
 }
@@ -462,11 +404,7 @@ void SampleAssembler::flush() {
 }
 
 std::optional<est::ImuSample> SampleAssembler::pop() {
-  if (ready_.empty()) return std::nullopt;
-  est::ImuSample s = ready_.front().sample;
-  ready_.pop_front();
-  if (s.seq_provisional) ++integrity_.provisional_samples;
-  return s;
+  return numbering_.pop(integrity_);
 }
 
 }  // namespace nf::hal::can

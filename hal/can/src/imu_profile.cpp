@@ -327,8 +327,18 @@ ImuProfile loadImuProfile(const std::string& path) {
       st.temperature = find_signal("status.temperature", *st.message, r.string(s, "status", "temperature", true));
     }
     if (s.contains("sample_counter")) {
-      st.sample_counter =
+      const dbc::Signal* c =
           find_signal("status.sample_counter", *st.message, r.string(s, "status", "sample_counter", true));
+      if (c->value_type != dbc::ValueType::kInteger || c->is_signed) {
+        r.fail("status.sample_counter", "'" + c->name + "' must be an unsigned integer signal");
+      }
+      // The status names a sample by this counter, so it must tell at least as many apart.
+      if (p.hasCounter() && c->length < p.counter_bits) {
+        r.fail("status.sample_counter", "'" + c->name + "' has " + std::to_string(c->length) +
+                                            " bits, fewer than counter.bits (" + std::to_string(p.counter_bits) + ")");
+      }
+      st.sample_counter = c;
+      p.status_counter_bits = std::min(32u, c->length);
     }
     if (s.contains("flags")) {
       const json& f = r.object(s.at("flags"), "status.flags",

@@ -1,5 +1,7 @@
 #include "nf/hal/can/profile_codec.h"
 
+#include <linux/can/error.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -24,7 +26,9 @@ ProfileDecoder::ProfileDecoder(const ImuProfile& profile, unsigned reorder_depth
       complete_mask_((1u << profile.messages.size()) - 1u),
       counter_mask_(profile.hasCounter() ? (profile.counter_bits >= 64 ? ~0ull : (1ull << profile.counter_bits) - 1)
                                          : 0),
-      dt_(1.0 / profile.sample_rate_hz) {
+      dt_(1.0 / profile.sample_rate_hz),
+      numbering_(profile.counter_bits, profile.hasCounter() ? profile.status_counter_bits : 0, profile.sample_rate_hz,
+                 profile.timestamp == ProfileTimestamp::kCounter) {
   last_rolling_.fill(-1);
 }
 
@@ -39,6 +43,9 @@ void ProfileDecoder::pushFd(const struct canfd_frame& frame, double rx_time_s) {
 void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size_t len, double rx_time_s) {
   if (id & CAN_ERR_FLAG) {
     ++integrity_.error_frames;
+    // Off the bus, the controller lost an unknown number of frames, possibly more than the
+    // sample counter can bridge (docs/can-imu-protocol.md §7.1).
+    if (id & (CAN_ERR_BUSOFF | CAN_ERR_RESTARTED)) busOff();
     return;
   }
   if (id & CAN_RTR_FLAG) {
@@ -72,7 +79,8 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
     last = rolling;
   }
   if (own_status) {
-    decodeStatus(data, len);
+    const std::uint32_t counter = decodeStatus(data, len);
+    if (status->sample_counter) applyStatus(counter);
     return;
   }
 
@@ -94,11 +102,19 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
     if (ch.message == static_cast<std::size_t>(k)) pending_value_[c] = ch.signal->decode(data, len) * ch.to_si;
   }
   pending_mask_ |= bit;
-  if (status && status->sample_message == k) decodeStatus(data, len);
-  if (static_cast<std::size_t>(k) + 1 == profile_.messages.size()) closePending(rx_time_s);
+  if (status && status->sample_message == k) {
+    const std::uint32_t counter = decodeStatus(data, len);
+    // It names the sample it rides in, which is numbered when it closes.
+    if (status->sample_counter) pending_status_ = counter;
+  }
+  if (static_cast<std::size_t>(k) + 1 == profile_.messages.size()) {
+    closePending(rx_time_s);
+    if (pending_status_) applyStatus(*pending_status_);
+    pending_status_.reset();
+  }
 }
 
-void ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
+std::uint32_t ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
   const ProfileStatus& s = *profile_.status;
   ImuStatusReport st;
   if (s.temperature) st.temperature_c = s.temperature->decode(data, len);
@@ -111,12 +127,59 @@ void ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
     if (signal->extractRaw(data, len) != 0) st.bit_flags = static_cast<std::uint16_t>(st.bit_flags | flag);
   }
   last_status_ = st;
+  return st.sample_counter;
+}
+
+void ProfileDecoder::applyStatus(std::uint32_t counter) {
+  if (const auto shift = numbering_.status(started_, newest_, counter, integrity_)) renumber(*shift);
+}
+
+void ProfileDecoder::renumber(std::uint64_t shift) {
+  newest_ += shift;
+  next_ += shift;
+  for (Held& h : held_) h.seq += shift;
+  // The memory of delivered samples is keyed by number modulo kRecent, which a shift by a period
+  // shorter than kRecent would move: rebuild it.
+  auto rekey = [shift](std::array<std::uint64_t, kRecent>& ring) {
+    std::array<std::uint64_t, kRecent> moved{};
+    for (const std::uint64_t v : ring) {
+      if (v == 0) continue;
+      const std::uint64_t seq = v - 1 + shift;
+      moved[seq % kRecent] = seq + 1;
+    }
+    ring = moved;
+  };
+  rekey(delivered_);
+  rekey(dup_counted_);
+}
+
+void ProfileDecoder::forgetEpoch() {
+  held_.clear();
+  delivered_ = {};
+  dup_counted_ = {};
+  last_rolling_.fill(-1);
+  stale_run_ = 0;
+  unnumbered_abandoned_ = 0;
+  started_ = false;
+}
+
+void ProfileDecoder::busOff() {
+  // What is complete is delivered; the rest was lost with the bus and counts as such.
+  abandonPending();
+  releaseAllHeld();
+  const bool rejoin = started_ && profile_.hasCounter();
+  const std::uint64_t from = next_;
+  forgetEpoch();
+  numbering_.busOff(rejoin ? std::optional<std::uint64_t>(from) : std::nullopt, integrity_);
 }
 
 std::uint64_t ProfileDecoder::unwrap(std::uint64_t counter) {
   if (!started_) {
-    newest_ = counter;
-    return counter;
+    const SampleNumbering::First first = numbering_.begin(counter);
+    started_ = true;
+    newest_ = first.seq;
+    next_ = first.next;
+    return first.seq;
   }
   const std::uint64_t modulus = counter_mask_ + 1;
   const std::uint64_t forward = (counter - newest_) & counter_mask_;
@@ -214,13 +277,8 @@ void ProfileDecoder::abandonPending() {
     ++integrity_.incomplete_samples;
     ++unnumbered_abandoned_;
   } else {
-    const bool was_started = started_;
     const std::uint64_t seq = unwrap(*pending_counter_);
     if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
-    if (!was_started) {
-      started_ = true;
-      next_ = seq;
-    }
     if (seq < next_) {
       countBehind(seq);
     } else {
@@ -231,6 +289,7 @@ void ProfileDecoder::abandonPending() {
   pending_mask_ = 0;
   pending_counter_.reset();
   pending_duplicate_ = false;
+  pending_status_.reset();
 }
 
 void ProfileDecoder::closePending(double rx_time_s) {
@@ -243,25 +302,20 @@ void ProfileDecoder::closePending(double rx_time_s) {
     deliver(next_++, pending_value_, rx_time_s);
     return;
   }
-  const bool was_started = started_;
   const std::uint64_t seq = unwrap(*pending_counter_);
   pending_mask_ = 0;
   pending_counter_.reset();
   if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
   pending_duplicate_ = false;
-  if (!was_started) {
-    started_ = true;
-    next_ = seq;
-  }
   if (seq < next_) {
     if (next_ - seq > kStaleSamples) {
       ++integrity_.out_of_order_samples;
       if (++stale_run_ >= kResyncSamples) {
-        // The IMU restarted: its counter began again; deliver from the next one on.
-        stale_run_ = 0;
+        // The IMU restarted: its counter began again; a new epoch numbers the next sample from
+        // its counter (docs/can-imu-protocol.md §7.1).
         releaseAllHeld();
-        newest_ = seq;
-        next_ = seq + 1;
+        forgetEpoch();
+        numbering_.restart(integrity_);
       }
     } else {
       stale_run_ = 0;
@@ -304,14 +358,11 @@ void ProfileDecoder::deliver(std::uint64_t seq, const std::array<double, kProfil
     integrity_.jitter_rms_s = std::sqrt(jitter_sum_sq_ / static_cast<double>(jitter_n_));
   }
   last_rx_ = rx_time_s;
-  ready_.push_back(out);
+  numbering_.push(out);
 }
 
 std::optional<est::ImuSample> ProfileDecoder::pop() {
-  if (ready_.empty()) return std::nullopt;
-  est::ImuSample s = ready_.front();
-  ready_.pop_front();
-  return s;
+  return numbering_.pop(integrity_);
 }
 
 void ProfileDecoder::flush() {

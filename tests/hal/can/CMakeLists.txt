@@ -11,7 +11,8 @@ target_compile_definitions(test_can_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOU
 # The native receiver's suites once more, through the native IMU profile's ProfileDecoder.
 nf_add_test(test_can_assembler_profile.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
-foreach(t test_can_assembler_profile test_can_sim_imu_profile)
+nf_add_test(test_can_resync_profile.cpp LABELS unit DEPS nf::hal_can_sim)
+foreach(t test_can_assembler_profile test_can_sim_imu_profile test_can_resync_profile)
   target_compile_definitions(${t} PRIVATE NF_NATIVE_PROFILE="${PROJECT_SOURCE_DIR}/examples/imu-profiles/nfbench-native.json")
 endforeach()
 

@@ -2,6 +2,7 @@
 // against the simulated world's truth within each signal's quantum, counter wrap, lost frames,
 // the simulated IMU speaking a profile over a socketpair, and each class of bad profile.
 #include <gtest/gtest.h>
+#include <linux/can/error.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -216,6 +217,85 @@ TEST(ProfileDecoder, UnwrapsTheSampleCounterAcrossItsWidth) {
   ASSERT_EQ(got.size(), 200u);
   for (std::size_t k = 0; k < got.size(); ++k) EXPECT_EQ(got[k].seq, first + k);
   EXPECT_EQ(dec.integrity().dropped_samples + dec.integrity().out_of_order_samples, 0u);
+}
+
+// The native profile with its sample counter cut to 8 bits (a period of 2.56 s at 100 Hz) and the
+// status message's 32-bit counter: joining at sample 1e6, the numbers come from the status, and a
+// bus-off of 1000 samples (nearly four periods) counts exactly 1000 dropped.
+TEST(ProfileDecoder, NumbersAnEightBitCounterFromTheWiderStatusCounter) {
+  std::ifstream in(profile_dir + "nfbench-native.json");
+  nlohmann::json doc = nlohmann::json::parse(in);
+  doc["dbc"] = source_dir + "/docs/nfbench-imu.dbc";
+  doc["counter"]["bits"] = 8;
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("nf_profile_8bit_" + std::to_string(::getpid()) + ".json")).string();
+  std::ofstream(path) << doc.dump(2);
+  const ImuProfile p = loadImuProfile(path);
+  std::remove(path.c_str());
+  ASSERT_EQ(p.counter_bits, 8u);
+  ASSERT_EQ(p.status_counter_bits, 32u);
+
+  SampleEncoder imu;
+  // Samples [first, last) with the status after every 100th (the native IMU's 1 Hz).
+  auto stream = [&imu](std::uint64_t first, std::uint64_t last) {
+    std::vector<struct can_frame> frames;
+    for (std::uint64_t k = first; k < last; ++k) {
+      est::ImuSample s;
+      s.seq = k;
+      for (const auto& f : imu.encode(s)) frames.push_back(f);
+      if ((k + 1) % 100 == 0) {
+        ImuStatusReport st;
+        st.sample_counter = static_cast<std::uint32_t>(k);
+        frames.push_back(imu.encodeStatus(st));
+      }
+    }
+    return frames;
+  };
+  ProfileDecoder dec(p);
+  std::vector<est::ImuSample> got;
+  auto feed = [&](const std::vector<struct can_frame>& frames) {
+    for (const auto& f : frames) {
+      dec.push(f, 0.0);
+      while (auto s = dec.pop()) got.push_back(*s);
+    }
+  };
+  constexpr std::uint64_t kJoin = 1000000;  // 3906 * 256 + 64: the 8-bit counter says 64
+  feed(stream(kJoin, kJoin + 300));
+  ASSERT_EQ(got.size(), 300u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::uint64_t truth = kJoin + i;
+    if (got[i].seq_provisional) {
+      // Before the status after kJoin + 99: numbered from the 8-bit counter (64 for kJoin).
+      EXPECT_LT(truth, kJoin + 100) << i;
+      EXPECT_EQ(got[i].seq, truth - 3906 * 256) << i;
+    } else {
+      EXPECT_EQ(got[i].seq, truth) << i;
+      EXPECT_DOUBLE_EQ(got[i].t, static_cast<double>(truth + 1) / 100.0) << i;
+    }
+  }
+  EXPECT_EQ(dec.integrity().provisional_samples, 100u);
+
+  struct can_frame bus_off {};
+  bus_off.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
+  bus_off.len = CAN_ERR_DLC;
+  dec.push(bus_off, 0.0);
+  const std::uint64_t lost = 1000;
+  (void)stream(kJoin + 300, kJoin + 300 + lost);  // sent while the controller was off the bus
+  feed(stream(kJoin + 300 + lost, kJoin + 300 + lost + 200));
+  dec.flush();
+  while (auto s = dec.pop()) got.push_back(*s);
+  ASSERT_EQ(got.size(), 500u);
+  // Until the status after kJoin + 1399 the guess is the shortest outage: 1000 mod 256 = 232.
+  EXPECT_TRUE(got[300].seq_provisional);
+  EXPECT_EQ(got[300].seq, kJoin + 300 + 232);
+  EXPECT_EQ(got.back().seq, kJoin + 300 + lost + 199);
+  EXPECT_FALSE(got.back().seq_provisional);
+  const ImuIntegrity i = dec.integrity();
+  EXPECT_EQ(i.dropped_samples, lost);
+  EXPECT_EQ(i.resyncs, 1u);
+  EXPECT_EQ(i.error_frames, 1u);
+  EXPECT_EQ(i.rolling_counter_errors, 0u);
+  EXPECT_EQ(i.provisional_samples, 100u + 100u);
 }
 
 TEST(ProfileDecoder, CountsALostFrameAsIncompleteAndALostSampleAsDropped) {
@@ -531,6 +611,15 @@ TEST_F(BadProfile, UnknownUnit) {
 TEST_F(BadProfile, CounterNotInTheClosingMessage) {
   const std::string e = error([](nlohmann::json& d) { d["counter"]["signal"] = "PitchRate"; });
   EXPECT_EQ(e, "counter.signal: 'PitchRate' is not a signal of the closing message 'IMU_STATUS' in j1939-imu.dbc");
+}
+
+TEST_F(BadProfile, StatusCounterNarrowerThanTheSampleCounter) {
+  // SensorTemperature is an unsigned 8-bit signal of IMU_STATUS; the sample counter has 16 bits.
+  EXPECT_EQ(error([](nlohmann::json& d) { d["status"]["sample_counter"] = "SensorTemperature"; }),
+            "status.sample_counter: 'SensorTemperature' has 8 bits, fewer than counter.bits (16)");
+  const ImuProfile p =
+      loadImuProfile(write([](nlohmann::json& d) { d["status"]["sample_counter"] = "SampleCounter"; }));
+  EXPECT_EQ(p.status_counter_bits, 16u);  // as wide as the sample counter: it numbers nothing more
 }
 
 TEST_F(BadProfile, BadAxisMap) {

@@ -14,9 +14,21 @@
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/sim_imu.h"
+#ifdef NF_NATIVE_PROFILE
+#include "nf/hal/can/profile_codec.h"
+#endif
 
 namespace nf::hal::can {
 namespace {
+
+#ifdef NF_NATIVE_PROFILE
+// test_can_resync_profile: the native IMU profile's ProfileDecoder, whose 16-bit sample counter is
+// narrower than its status message's 32-bit one, must number as the native receiver does.
+const ImuProfile& nativeProfile() {
+  static const ImuProfile p = loadImuProfile(NF_NATIVE_PROFILE);
+  return p;
+}
+#endif
 
 struct Delivered {
   std::uint64_t seq;
@@ -62,7 +74,11 @@ class ResyncTest : public ::testing::Test {
   void drain() {
     while (auto s = a_.pop()) got_.push_back({s->seq, s->t, s->seq_provisional});
   }
+#ifdef NF_NATIVE_PROFILE
+  ProfileDecoder a_{nativeProfile()};
+#else
   SampleAssembler a_{100.0};
+#endif
   std::vector<Delivered> got_;
   double t_ = 0.0;
 };
@@ -280,7 +296,12 @@ TEST(ResyncThroughALog, ASimulatedImuAtCounterOneMillionJoinedLate) {
     std::ofstream out(late);
     for (std::size_t i = 250; i < lines.size(); ++i) out << lines[i] << '\n';
   }
+#ifdef NF_NATIVE_PROFILE
+  CanImuSource source(std::make_unique<CandumpReplayIo>(late), std::make_unique<ProfileDecoder>(nativeProfile()),
+                      100.0);
+#else
   CanImuSource source(std::make_unique<CandumpReplayIo>(late), 100.0);
+#endif
   est::ImuSample s;
   std::vector<est::ImuSample> got;
   while (source.read(s, 0.0) == ReadStatus::kSample) got.push_back(s);

@@ -6,12 +6,12 @@
 
 #include <array>
 #include <cstdint>
-#include <deque>
 #include <optional>
 #include <string>
 
 #include "nf/estimation/imu_sample.h"
 #include "nf/hal/can/protocol.h"
+#include "nf/hal/can/sample_numbering.h"
 #include "nf/hal/imu_source.h"
 
 namespace nf::hal::can {
@@ -146,7 +146,7 @@ class SampleAssembler : public FrameDecoder {
   void resynchronise();
   void busOff();
   void onStatus(std::uint32_t counter32);
-  void renumber(std::uint64_t shift);  // add `shift` (mod 2^64, a multiple of 65536) to every number
+  void renumber(std::uint64_t shift);  // add `shift` (mod 2^64, a multiple of 65536) to every number held
   void recordTiming(double rx_time);
 
   double rate_;
@@ -158,19 +158,8 @@ class SampleAssembler : public FrameDecoder {
   std::uint64_t complete_ahead_ = 0;  // complete samples waiting behind a gap
   std::optional<std::uint64_t> max_complete_;
   unsigned stale_run_ = 0;
-  // Absolute numbering (§7): whether a status frame confirmed this epoch's numbers; a status that
-  // came before the epoch's first data frame; after a bus-off, the number delivery had reached.
-  bool numbered_ = false;
-  std::optional<std::uint32_t> early_status_;
-  std::optional<std::uint64_t> rejoin_from_;
-  bool rejoined_ = false;  // this epoch began after a bus-off and is not numbered yet
-  std::uint64_t epoch_ = 0;
-  struct Ready {
-    est::ImuSample sample;
-    std::uint64_t epoch = 0;
-  };
+  SampleNumbering numbering_;  // absolute numbers and the delivered samples (§7.1)
   std::array<int, kFramesPerSample + 1> last_rolling_;
-  std::deque<Ready> ready_;
   ImuIntegrity integrity_;
   std::optional<ImuStatusReport> last_status_;
   std::optional<double> last_rx_;

@@ -71,6 +71,9 @@ struct ImuProfile {
   /// The sample's messages in the order the IMU sends them; the last closes the sample.
   std::vector<ProfileMessage> messages;
   unsigned counter_bits = 0;  ///< 0: no sample counter
+  /// The width of status.sample_counter (at most 32; 0: none). Wider than counter_bits, it numbers
+  /// the samples absolutely (docs/can-imu-protocol.md §7.1).
+  unsigned status_counter_bits = 0;
   std::optional<ProfileStatus> status;
   double sample_rate_hz = 100.0;
   ProfileTimestamp timestamp = ProfileTimestamp::kCounter;

@@ -6,13 +6,13 @@
 
 #include <array>
 #include <cstdint>
-#include <deque>
 #include <optional>
 #include <vector>
 
 #include "nf/estimation/imu_sample.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/imu_profile.h"
+#include "nf/hal/can/sample_numbering.h"
 #include "nf/hal/imu_source.h"
 
 namespace nf::hal::can {
@@ -33,6 +33,12 @@ namespace nf::hal::can {
 /// already) or out of order (given up), and is not delivered; 8 complete samples in a row more than
 /// 64 behind mean the IMU restarted, and the decoder resynchronises on the new counter. Without a
 /// counter the samples are numbered as they complete and only incomplete ones can be told apart.
+///
+/// A status.sample_counter wider than the sample counter numbers the samples absolutely, as the
+/// native SampleAssembler does and through the same SampleNumbering (docs/can-imu-protocol.md
+/// §7.1): provisional numbers until the epoch's first status, then a shift by whole counter
+/// periods; a bus-off (CAN_ERR_BUSOFF / CAN_ERR_RESTARTED), an IMU restart or a contradicting
+/// status begins a new epoch (resyncs), and the outage of a bus-off is counted in whole.
 class ProfileDecoder : public FrameDecoder {
  public:
   /// `profile` must outlive the decoder. Samples that complete out of counter order are held
@@ -50,7 +56,11 @@ class ProfileDecoder : public FrameDecoder {
 
  private:
   void pushPayload(canid_t id, const std::uint8_t* data, std::size_t len, double rx_time_s);
-  void decodeStatus(const std::uint8_t* data, std::size_t len);
+  std::uint32_t decodeStatus(const std::uint8_t* data, std::size_t len);  // returns its sample counter
+  void applyStatus(std::uint32_t counter);
+  void renumber(std::uint64_t shift);
+  void forgetEpoch();  // an IMU restart or a bus-off: nothing of the old numbering is kept
+  void busOff();
   void abandonPending();
   void closePending(double rx_time_s);
   std::uint64_t unwrap(std::uint64_t counter);
@@ -92,7 +102,8 @@ class ProfileDecoder : public FrameDecoder {
   std::uint64_t unnumbered_abandoned_ = 0;  // incomplete samples whose counter never arrived
   std::optional<double> first_rx_;
   std::array<int, kMaxProfileMessages + 1> last_rolling_;
-  std::deque<est::ImuSample> ready_;
+  std::optional<std::uint32_t> pending_status_;  // a status counter in the sample being received
+  SampleNumbering numbering_;                    // absolute numbers and the delivered samples
   ImuIntegrity integrity_;
   std::optional<ImuStatusReport> last_status_;
   std::optional<double> last_rx_;

@@ -30,6 +30,7 @@ inline constexpr std::size_t kRollingByte = 6;  ///< rolling counter in the high
 inline constexpr unsigned kRollingShift = 4;
 inline constexpr std::uint8_t kRollingModulo = 16;
 inline constexpr std::size_t kCrcByte = 7;
+inline constexpr unsigned kDataCounterBits = 16;
 
 // §4 Scale factors. Angle LSB 1e-10 rad is 4.3e-4 of the reference gyro's per-sample ARW at
 // 100 Hz (2.33e-7 rad); velocity LSB 1e-9 m/s is 5.1e-5 of the reference VRW's (1.96e-5 m/s).
@@ -42,6 +43,7 @@ inline constexpr double kDvLsb = 1e-9;       ///< [m/s]
 inline constexpr double kTemperatureLsbC = 0.0625;
 inline constexpr unsigned kTemperatureBits = 12;
 inline constexpr double kStatusPeriodS = 1.0;
+inline constexpr unsigned kStatusCounterBits = 32;
 /// §5.1 built-in-test flags.
 enum BitFlag : std::uint16_t {
   kBitGyroFault = 1u << 0,
