@@ -36,7 +36,7 @@ set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter
 # (target_clones on a template).
 if(NF_BUILD_FUZZ)
   set(can_src ${PROJECT_SOURCE_DIR}/hal/can/src)
-  add_executable(fuzz_can_frames fuzz_can_frames.cpp ${can_src}/codec.cpp ${can_src}/slcan.cpp
+  add_executable(fuzz_can_frames fuzz_can_frames.cpp ${can_src}/codec.cpp ${can_src}/sample_numbering.cpp ${can_src}/slcan.cpp
                                  ${can_src}/candump.cpp ${can_src}/frame_io.cpp)
   target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen)
