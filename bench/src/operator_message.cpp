@@ -260,6 +260,19 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
     const std::uint64_t is = now.*(c.field);
     if (is > was) out.push_back(said(c.sentence, count(is - was, c.unit) + " (" + std::to_string(is) + " in all)"));
   }
+  if (now.resyncs > before.resyncs) {
+    // The receiver started its numbering over (docs/can-imu-protocol.md §7.1): the samples across
+    // that moment are gone, and the missing ones the receiver could count are said with it.
+    std::string detail =
+        count(now.resyncs - before.resyncs, "resynchronisation(s)") + " (" + std::to_string(now.resyncs) + " in all)";
+    if (now.dropped_samples > before.dropped_samples) {
+      detail += ", " + count(now.dropped_samples - before.dropped_samples, "sample(s) missing") + " meanwhile";
+    }
+    out.push_back(
+        said("the IMU's sample numbering had to be re-established: the IMU restarted or the CAN bus was off, "
+             "so samples are missing at that moment; check the IMU's power and the CAN cable",
+             detail));
+  }
   return out;
 }
 

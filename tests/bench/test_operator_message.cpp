@@ -138,6 +138,31 @@ TEST(OperatorMessage, TheImuLinksTroubleIsOneMessagePerCounterThatGrew) {
   EXPECT_TRUE(explainImuIntegrity(now, now).empty());
 }
 
+TEST(OperatorMessage, AResynchronisedNumberingSaysTheImuRestartedOrTheBusWasOff) {
+  hal::ImuIntegrity before;
+  before.resyncs = 1;
+  before.dropped_samples = 4;
+  hal::ImuIntegrity now = before;
+  now.resyncs = 2;
+  // A bus-off: the error frame, the resync and the outage's samples (200000) in one snapshot.
+  now.error_frames = 1;
+  now.dropped_samples = 200004;
+  const auto m = explainImuIntegrity(before, now);
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_EQ(m[1].sentence, "the IMU's samples have gaps in their counter: samples are being lost");
+  EXPECT_EQ(m[2].sentence,
+            "the IMU's sample numbering had to be re-established: the IMU restarted or the CAN bus was off, so samples "
+            "are missing at that moment; check the IMU's power and the CAN cable");
+  EXPECT_EQ(m[2].detail, "1 resynchronisation(s) (2 in all), 200000 sample(s) missing meanwhile");
+  // An IMU restart: no samples counted missing, the detail says only the resync.
+  hal::ImuIntegrity restarted = now;
+  restarted.resyncs = 3;
+  const auto r = explainImuIntegrity(now, restarted);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].detail, "1 resynchronisation(s) (3 in all)");
+  EXPECT_TRUE(explainImuIntegrity(restarted, restarted).empty());
+}
+
 // --- the real driver's errors
 
 SimulatedRigConfig pacedTable() {

@@ -56,8 +56,9 @@ std::string faultSentence(hal::TurntableFault fault);
 std::string alarmSentence(const hal::TurntableStatus& status);
 
 /// The IMU link's trouble between two integrity snapshots of one stream (CRC failures, gaps in the
-/// sample counter, CAN error frames such as bus-off, rolling-counter errors, malformed input): one
-/// message per counter that grew, its counts as the detail; empty when none grew.
+/// sample counter, CAN error frames such as bus-off, rolling-counter errors, malformed input, a
+/// resynchronised numbering after an IMU restart or a bus-off): one message per counter that grew,
+/// its counts as the detail; empty when none grew.
 std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now);
 
 /// A trial's failure reason or a campaign's stop reason, the text the bench wrote (which embeds the
