@@ -1,6 +1,8 @@
 #pragma once
 // Helpers shared by the nfbench subcommands: parameter loading and one-line option errors.
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -68,6 +70,30 @@ inline void requireRange(const std::string& option, double value, double lo, dou
     s << option << " = " << value << " is out of range [" << lo << ", " << hi << "]";
     throw std::runtime_error(s.str());
   }
+}
+
+/// Three comma-separated numbers "X,Y,Z" of option `option` (`what` says their meaning for the
+/// message), each within [-limit, limit]; throws a one-line error naming the option otherwise.
+inline std::array<double, 3> parseVector3Option(const std::string& option, const std::string& text,
+                                                const std::string& what, double limit) {
+  std::array<double, 3> v{};
+  std::size_t from = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::size_t comma = text.find(',', from);
+    const bool last = i == 2;
+    if (last != (comma == std::string::npos)) {
+      throw std::runtime_error(option + " '" + text + "' must be three numbers X,Y,Z (" + what + ")");
+    }
+    const std::string part = text.substr(from, last ? std::string::npos : comma - from);
+    char* end = nullptr;
+    v[i] = std::strtod(part.c_str(), &end);
+    if (part.empty() || end != part.c_str() + part.size() || !std::isfinite(v[i])) {
+      throw std::runtime_error(option + " '" + text + "': '" + part + "' is not a number (" + what + ")");
+    }
+    requireRange(option + " " + std::string(1, static_cast<char>('x' + i)), v[i], -limit, limit);
+    from = comma + 1;
+  }
+  return v;
 }
 
 }  // namespace nf::app

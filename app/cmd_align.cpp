@@ -11,6 +11,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/coarse_alignment.h"
@@ -29,6 +30,8 @@ struct AlignArgs {
   double every_s = 0.0;
   bool ext_z_only = false;
   bool allow_gaps = false;
+  std::string lever_arm_m;       // "X,Y,Z", as the plan's mounting.lever_arm_m
+  std::string misalignment_deg;  // "X,Y,Z", as the plan's mounting.misalignment_deg
 };
 
 est::TableProfile profileNeeded(est::Algorithm a) {
@@ -56,6 +59,17 @@ void run(const AlignArgs& args) {
     throw std::runtime_error("--algorithm '" + args.algorithm + "' is not one of: " + est::algorithmNameList());
   }
   est::Parameters params = loadParamsOrReference(args.params_path);
+  // The known mounting, as a plan's `mounting` gives it to the filters (docs/theory.md §6.6).
+  bench::MountingConfig mounting;
+  if (!args.lever_arm_m.empty()) {
+    mounting.lever_arm_m =
+        parseVector3Option("--lever-arm-m", args.lever_arm_m, "body frame [m]", bench::kLeverArmLimitM);
+  }
+  if (!args.misalignment_deg.empty()) {
+    mounting.misalignment_deg = parseVector3Option("--misalignment-deg", args.misalignment_deg, "rotation vector [deg]",
+                                                   bench::kMisalignmentLimitDeg);
+  }
+  params.mounting = bench::knownMounting(mounting);
   bench::ImuReadOptions read_options;
   read_options.allow_gaps = args.allow_gaps;
   const bench::ImuFileData data = bench::readImuFile(args.input, read_options);
@@ -152,6 +166,12 @@ void addAlignCommand(CLI::App& app) {
   cmd->add_flag("--allow-gaps", args->allow_gaps,
                 "accept time gaps in the file (rows missing against rate_hz): counted and reported on stderr "
                 "instead of refused");
+  cmd->add_option("--lever-arm-m", args->lever_arm_m,
+                  "known lever arm X,Y,Z [m]: the accelerometers' origin from the table axis point, body frame, each "
+                  "in [-1, 1], as a plan's mounting.lever_arm_m; the filters remove its increments (default 0,0,0)");
+  cmd->add_option("--misalignment-deg", args->misalignment_deg,
+                  "known misalignment X,Y,Z [deg]: small rotation vector of the IMU from the table, each in [-5, 5], "
+                  "as a plan's mounting.misalignment_deg; gives the table axis and the table zero (default 0,0,0)");
   cmd->add_flag("--ext-z-only", args->ext_z_only,
                 "continuous-ext: use only the z row of the per-turn observation (robust to axis misalignment)");
   cmd->callback([args] { run(*args); });

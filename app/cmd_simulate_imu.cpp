@@ -13,6 +13,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/units.h"
@@ -34,6 +35,8 @@ struct SimulateArgs {
   double heading_deg = 0.0;
   double tilt_pitch_deg = 0.0;
   double tilt_roll_deg = 0.0;
+  std::string lever_arm_m;       // "X,Y,Z", the simulated truth (a plan's devices.simulation)
+  std::string misalignment_deg;  // "X,Y,Z"
 };
 
 void run(const SimulateArgs& args) {
@@ -73,6 +76,15 @@ void run(const SimulateArgs& args) {
   config.table_heading = units::degToRad(args.heading_deg);
   config.table_pitch = units::degToRad(args.tilt_pitch_deg);
   config.table_roll = units::degToRad(args.tilt_roll_deg);
+  if (!args.lever_arm_m.empty()) {
+    const auto r = parseVector3Option("--lever-arm-m", args.lever_arm_m, "body frame [m]", bench::kLeverArmLimitM);
+    config.lever_arm = Eigen::Vector3d(r.data());
+  }
+  if (!args.misalignment_deg.empty()) {
+    const auto mu = parseVector3Option("--misalignment-deg", args.misalignment_deg, "rotation vector [deg]",
+                                       bench::kMisalignmentLimitDeg);
+    config.mounting_misalignment = Eigen::Vector3d(mu.data()) * units::kRadPerDeg;
+  }
 
   bench::ImuFileMetadata meta;
   meta.rate_hz = args.rate_hz;
@@ -180,6 +192,12 @@ void addSimulateImuCommand(CLI::App& app) {
   cmd->add_option("--heading", args->heading_deg, "true heading of the table zero [deg], [-360, 360]; default 0");
   cmd->add_option("--tilt-pitch", args->tilt_pitch_deg, "table base pitch [deg], [-30, 30]; default 0");
   cmd->add_option("--tilt-roll", args->tilt_roll_deg, "table base roll [deg], [-30, 30]; default 0");
+  cmd->add_option("--lever-arm-m", args->lever_arm_m,
+                  "true lever arm X,Y,Z [m] of the accelerometers from the table axis point, body frame, each in "
+                  "[-1, 1], as a plan's devices.simulation.lever_arm_m; default 0,0,0");
+  cmd->add_option("--misalignment-deg", args->misalignment_deg,
+                  "true misalignment X,Y,Z [deg] of the IMU from the table (small rotation vector), each in [-5, 5], "
+                  "as a plan's devices.simulation.misalignment_deg; default 0,0,0");
   cmd->callback([args] { run(*args); });
 }
 

@@ -425,11 +425,13 @@ const std::vector<Field>& fields() {
     f.push_back(custom("devices.simulation.parameters", NF_AT(devices.simulation.parameters), readInlineParameters)
                     .when([](const CampaignPlan& p) { return !p.devices.simulation.parameters.is_null(); }));
 
-    f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), R{-1.0, 1.0}));
+    const R kLever{-kLeverArmLimitM, kLeverArmLimitM};
+    const R kMisalignment{-kMisalignmentLimitDeg, kMisalignmentLimitDeg};
+    f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), kLever));
     f.push_back(
-        vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), R{-5.0, 5.0}));
-    f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), R{-1.0, 1.0}));
-    f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), R{-5.0, 5.0}));
+        vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), kMisalignment));
+    f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), kLever));
+    f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), kMisalignment));
 
     f.push_back(custom("azimuths_deg", NF_AT(azimuths_deg), readAzimuths));
     f.push_back(integer("repeats", NF_AT(repeats), 1, 1000));
@@ -631,9 +633,15 @@ est::Parameters planParameters(const CampaignPlan& plan, const std::string& plan
   p.schedule.rotation_rate = plan.rotation_rate_deg_s * kRadPerDeg;
   p.schedule.flip_time = plan.two_position.flip_time_s;
   p.schedule.flip_duration = plan.two_position.flip_duration_s;
-  p.mounting.lever_arm = Eigen::Vector3d(plan.mounting.lever_arm_m.data());
-  p.mounting.misalignment = Eigen::Vector3d(plan.mounting.misalignment_deg.data()) * kRadPerDeg;
+  p.mounting = knownMounting(plan.mounting);
   return p;
+}
+
+est::Mounting knownMounting(const MountingConfig& mounting) {
+  est::Mounting m;
+  m.lever_arm = Eigen::Vector3d(mounting.lever_arm_m.data());
+  m.misalignment = Eigen::Vector3d(mounting.misalignment_deg.data()) * units::kRadPerDeg;
+  return m;
 }
 
 }  // namespace nf::bench

@@ -110,6 +110,11 @@ struct DevicesConfig {
   bool operator==(const DevicesConfig& o) const;
 };
 
+/// The range of each component of a mounting's lever arm [m] and misalignment [deg], in a plan
+/// (mounting.*, devices.simulation.*) and in the CLI's options alike.
+inline constexpr double kLeverArmLimitM = 1.0;
+inline constexpr double kMisalignmentLimitDeg = 5.0;
+
 /// The IMU's mounting as the lab measured it: the filters compensate the lever arm and use the
 /// misalignment for the table axis (docs/theory.md §6.6). Independent of the simulated truth
 /// (devices.simulation), which a real IMU does not have; zero: no compensation.
@@ -118,6 +123,9 @@ struct MountingConfig {
   std::array<double, 3> misalignment_deg{};  ///< small rotation vector [deg], each in [-5, 5]
   bool operator==(const MountingConfig& o) const;
 };
+
+/// The mounting in SI, as the filters take it (est::Parameters::mounting).
+est::Mounting knownMounting(const MountingConfig& mounting);
 
 struct Durations {
   double settle_s = 10.0;  ///< after each move, before coarse alignment, [0, 3600]
