@@ -1,6 +1,5 @@
 #include "nf/bench/device_factory.h"
 
-#include <linux/can/raw.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -251,15 +250,10 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
   std::unique_ptr<hal::can::FrameIo> io;
   switch (c.kind) {
     case ImuKind::kSocketCan: {
-      auto socket = hal::can::openSocketCan(c.interface);
-      if (profile) {
-        // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
-        const struct can_filter all { 0, 0 };
-        if (::setsockopt(socket->fd(), SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) != 0) {
-          throw hal::HalError(hal::HalErrorKind::kSystem,
-                              "setsockopt(CAN_RAW_FILTER) on " + c.interface + ": " + std::strerror(errno));
-        }
-      }
+      // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
+      auto socket =
+          hal::can::openSocketCan(c.interface, hal::can::SocketApi::system(),
+                                  profile ? hal::can::profileCanFilters(*profile) : hal::can::nativeCanFilters());
       if (fd) socket->enableCanFd();
       io = std::move(socket);
       break;

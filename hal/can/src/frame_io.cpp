@@ -478,7 +478,13 @@ void FdFrameIo::writeFrames(const struct can_frame* frames, std::size_t count) {
   }
 }
 
-std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api) {
+std::vector<struct can_filter> nativeCanFilters() {
+  // Only standard-ID data frames 0x100..0x107 pass (EFF and RTR bits are part of the match).
+  return {{kFilterId, kFilterMask | CAN_EFF_FLAG | CAN_RTR_FLAG}};
+}
+
+std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api,
+                                         const std::vector<struct can_filter>& filters) {
   const std::string what = "CAN interface '" + interface + "'";
   checkCanInterface(interface);
   const int fd = api.socket(PF_CAN, SOCK_RAW, CAN_RAW);
@@ -497,11 +503,14 @@ std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi
   std::memset(&ifr, 0, sizeof ifr);
   std::memcpy(ifr.ifr_name, interface.c_str(), interface.size());
   if (api.ioctl(fd, SIOCGIFINDEX, &ifr) < 0) fail("ioctl(SIOCGIFINDEX)");
-  // Only standard-ID data frames 0x100..0x107 pass (EFF and RTR bits are part of the match).
-  struct can_filter filter {
-    kFilterId, kFilterMask | CAN_EFF_FLAG | CAN_RTR_FLAG
-  };
-  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter) < 0) fail("setsockopt(CAN_RAW_FILTER)");
+  if (filters.empty() || filters.size() > CAN_RAW_FILTER_MAX) {
+    api.close(fd);
+    throw HalError(HalErrorKind::kConfig, std::to_string(filters.size()) + " receive filters for " + what +
+                                              ", allowed 1 to " + std::to_string(CAN_RAW_FILTER_MAX));
+  }
+  if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
+                     static_cast<socklen_t>(filters.size() * sizeof(struct can_filter))) < 0)
+    fail("setsockopt(CAN_RAW_FILTER)");
   const can_err_mask_t err_mask = CAN_ERR_MASK;
   if (api.setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0)
     fail("setsockopt(CAN_RAW_ERR_FILTER)");

@@ -128,6 +128,20 @@ int ImuProfile::messageIndex(std::uint32_t id, bool extended) const {
   return -1;
 }
 
+std::vector<struct can_filter> profileCanFilters(const ImuProfile& profile) {
+  std::vector<struct can_filter> filters;
+  auto add = [&filters](const dbc::Message& m) {
+    const canid_t id = m.extended ? (m.id | CAN_EFF_FLAG) : m.id;
+    const canid_t mask = (m.extended ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    const bool known =
+        std::any_of(filters.begin(), filters.end(), [id](const can_filter& f) { return f.can_id == id; });
+    if (!known) filters.push_back({id, mask});
+  };
+  for (const ProfileMessage& pm : profile.messages) add(*pm.message);
+  if (profile.status) add(*profile.status->message);
+  return filters;
+}
+
 ImuProfile loadImuProfile(const std::string& path) {
   json doc;
   try {

@@ -3,9 +3,12 @@
 // the simulated IMU speaking a profile over a socketpair, and each class of bad profile.
 #include <gtest/gtest.h>
 #include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -417,6 +420,98 @@ TEST(SimImuWithProfile, SpeaksTheProfileOverASocketpair) {
   ASSERT_TRUE(source.lastStatus());
   EXPECT_DOUBLE_EQ(source.lastStatus()->temperature_c, 45.0);
   EXPECT_EQ(source.lastStatus()->sample_counter, 1999u % 65536u);
+}
+
+// The kernel's CAN_RAW_FILTER rule (net/can/af_can.c): a frame passes a filter when
+// (frame id & mask) == (filter id & mask), the id carrying its EFF and RTR flags; any filter will do.
+bool passes(const std::vector<struct can_filter>& filters, canid_t id) {
+  return std::any_of(filters.begin(), filters.end(),
+                     [id](const can_filter& f) { return (id & f.can_mask) == (f.can_id & f.can_mask); });
+}
+
+TEST(ProfileCanFilters, PassExactlyTheProfilesFramesAndNoForeignOrRemoteOnes) {
+  for (const char* name : {"nfbench-native.json", "j1939-imu.json", "float-imu.json"}) {
+    const ImuProfile p = loadImuProfile(profile_dir + name);
+    const auto filters = profileCanFilters(p);
+    ProfileEncoder enc(p);
+    std::array<struct canfd_frame, kMaxProfileMessages> buf;
+    const std::size_t n = enc.encode(est::ImuSample{}, {}, buf.data());
+    std::vector<canid_t> ours;
+    for (std::size_t k = 0; k < n; ++k) ours.push_back(buf[k].can_id);
+    if (const auto st = enc.encodeStatus({})) ours.push_back(st->can_id);
+    EXPECT_EQ(filters.size(), ours.size()) << name;  // one per message, none twice
+    for (const canid_t id : ours) {
+      EXPECT_TRUE(passes(filters, id)) << name << " " << std::hex << id;
+      EXPECT_FALSE(passes(filters, id | CAN_RTR_FLAG)) << name << " remote " << std::hex << id;
+      const bool extended = (id & CAN_EFF_FLAG) != 0;
+      // The other frame format with the same number, and the neighbouring ids.
+      const canid_t bare = id & (extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+      const canid_t other = extended ? (bare & CAN_SFF_MASK) : (bare | CAN_EFF_FLAG);
+      if (std::find(ours.begin(), ours.end(), other) == ours.end()) {
+        EXPECT_FALSE(passes(filters, other)) << name;
+      }
+      for (const canid_t near : {id + 1, id - 1}) {
+        if (std::find(ours.begin(), ours.end(), near) == ours.end()) {
+          EXPECT_FALSE(passes(filters, near)) << name;
+        }
+      }
+    }
+    // Every standard id: only the profile's pass.
+    for (canid_t id = 0; id <= CAN_SFF_MASK; ++id) {
+      EXPECT_EQ(passes(filters, id), std::find(ours.begin(), ours.end(), id) != ours.end()) << name << " " << id;
+    }
+  }
+}
+
+// openSocketCan hands the profile's filters to setsockopt whole (no kernel CAN here: a socketpair
+// stands in for the socket, and the CAN socket options are only recorded).
+class FilterRecordingApi : public SocketApi {
+ public:
+  int fd = -1;
+  std::vector<struct can_filter> filters;
+  int socket(int, int, int) override { return fd; }
+  int ioctl(int, unsigned long, void* arg) override {
+    static_cast<struct ifreq*>(arg)->ifr_ifindex = 3;
+    return 0;
+  }
+  int setsockopt(int f, int level, int name, const void* v, socklen_t len) override {
+    if (level == SOL_CAN_RAW && name == CAN_RAW_FILTER) {
+      const auto* first = static_cast<const struct can_filter*>(v);
+      filters.assign(first, first + len / sizeof(struct can_filter));
+    }
+    if (level == SOL_CAN_RAW) return 0;
+    return SocketApi::setsockopt(f, level, name, v, len);
+  }
+  int bind(int, const struct sockaddr*, socklen_t) override { return 0; }
+};
+
+TEST(ProfileCanFilters, OpenSocketCanSetsThemAndRefusesAnEmptyList) {
+  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+  FilterRecordingApi api;
+  api.fd = fds[0];
+  const auto want = profileCanFilters(p);
+  auto io = openSocketCan("can0", api, want);
+  ASSERT_EQ(api.filters.size(), 3u);
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(api.filters[i].can_id, want[i].can_id);
+    EXPECT_EQ(api.filters[i].can_mask, want[i].can_mask);
+  }
+  EXPECT_EQ(api.filters[0].can_id, 0x0CF02A80u | CAN_EFF_FLAG);  // ARI, 29-bit
+  EXPECT_EQ(api.filters[0].can_mask, CAN_EFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG);
+  io.reset();
+  ::close(fds[1]);
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+  api.fd = fds[0];
+  try {
+    openSocketCan("can0", api, {});
+    ADD_FAILURE() << "an empty filter list was accepted";
+  } catch (const HalError& e) {
+    EXPECT_EQ(e.kind(), HalErrorKind::kConfig);
+    EXPECT_STREQ(e.what(), "0 receive filters for CAN interface 'can0', allowed 1 to 512");
+  }
+  ::close(fds[1]);
 }
 
 TEST(FdFrameIoCanFd, CarriesFdAndClassicFramesOverAStreamAndASeqpacketPair) {

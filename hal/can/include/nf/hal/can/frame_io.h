@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace nf::hal::can {
 
@@ -129,11 +130,17 @@ class FdFrameIo : public FrameIo {
   void waitWritable(int err);
 };
 
-/// Opens a SocketCAN raw socket on `interface` (e.g. "can0", "vcan0"): CAN_RAW_FILTER passing our
-/// IDs (protocol.h kFilterId/kFilterMask), error frames enabled (CAN_ERR_MASK), SO_TIMESTAMP, bound
-/// to the interface. Throws HalError naming the system call and the interface; on a kernel without
-/// CAN (EAFNOSUPPORT) the message says so and points to slcan / candump replay.
-std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api = SocketApi::system());
+/// The native protocol's acceptance filter: standard-ID data frames 0x100..0x107 (protocol.h
+/// kFilterId/kFilterMask; the EFF and RTR bits are part of the match).
+std::vector<struct can_filter> nativeCanFilters();
+
+/// Opens a SocketCAN raw socket on `interface` (e.g. "can0", "vcan0"): CAN_RAW_FILTER with
+/// `filters` (at most CAN_RAW_FILTER_MAX; an IMU profile's from profileCanFilters), error frames
+/// enabled (CAN_ERR_MASK), SO_TIMESTAMP, bound to the interface. Throws HalError naming the system
+/// call and the interface; on a kernel without CAN (EAFNOSUPPORT) the message says so and points
+/// to slcan / candump replay.
+std::unique_ptr<FdFrameIo> openSocketCan(const std::string& interface, SocketApi& api = SocketApi::system(),
+                                         const std::vector<struct can_filter>& filters = nativeCanFilters());
 
 /// Wall clock (CLOCK_REALTIME) in seconds, the time base of SO_TIMESTAMP and candump logs.
 double wallTimeNow();

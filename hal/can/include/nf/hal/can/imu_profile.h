@@ -3,6 +3,8 @@
 // channels, so that any IMU on the bus decodes through one path (ProfileDecoder) and the
 // simulated IMU speaks it (ProfileEncoder). Everything the decoder needs per frame is resolved
 // here once: the DBC signals, each channel's factor to SI, the axis map, the counter.
+#include <linux/can.h>
+
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -85,6 +87,12 @@ struct ImuProfile {
   /// The index in `messages` of the frame's message, or -1.
   int messageIndex(std::uint32_t id, bool extended) const;
 };
+
+/// SocketCAN receive filters (CAN_RAW_FILTER) passing exactly the profile's data frames: one per
+/// message of a sample and the status message, its id with the EFF and RTR bits in the match, so
+/// that foreign traffic and remote frames of a busy bus never wake the reader. Error frames are
+/// not subject to these (CAN_RAW_ERR_FILTER).
+std::vector<struct can_filter> profileCanFilters(const ImuProfile& profile);
 
 /// Reads and validates a profile and the DBC it names (relative to the profile's directory).
 /// Throws ProfileError.
