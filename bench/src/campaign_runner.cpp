@@ -1,3 +1,8 @@
+// The campaign runner: one state machine over the plan's trials (attempts, suspensions while the
+// devices recover, pause, resume and abort, the lock, the background publisher). It is one class
+// of about 500 lines because its states share the summary, the store and the devices; what it
+// hands a trial to and what it stores are elsewhere (trial_procedure.cpp, trial_record.cpp,
+// campaign_results.cpp).
 #include "nf/bench/campaign_runner.h"
 
 #include <algorithm>

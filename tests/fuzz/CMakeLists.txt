@@ -20,7 +20,7 @@ if(NF_BUILD_FUZZ)
   target_include_directories(nf_fuzz_readers PUBLIC ${src}/input/include ${src}/bench/include ${src}/estimation/include
                                                     ${src}/hal/include ${src}/hal/modbus/include ${src}/hal/sim/include
                                                     ${src}/database/include)
-  target_link_libraries(nf_fuzz_readers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+  target_link_libraries(nf_fuzz_readers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt)
   target_compile_options(nf_fuzz_readers PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
   nf_setup_target(nf_fuzz_readers)
   foreach(target plan parameters register_profile imu_file rate_file)

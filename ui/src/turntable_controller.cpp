@@ -17,8 +17,7 @@
 namespace nf::ui {
 
 namespace {
-using nf::units::kPi;
-constexpr double kDegPerRad = 180.0 / kPi;
+using nf::units::kDegPerRad;
 /// Status poll period: fast enough to watch a move, slow enough to leave the bus to a campaign.
 constexpr int kPollPeriodMs = 200;
 /// The simulated table's world runs at wall time, so the jog controls behave like the lab's table.

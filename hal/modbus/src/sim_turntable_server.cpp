@@ -26,7 +26,7 @@ namespace nf::hal::modbus {
 namespace {
 
 using nf::units::kPi;
-constexpr double kDegPerRad = 180.0 / kPi;
+using nf::units::kDegPerRad;
 constexpr double kFullTurnDeg = 360.0;
 constexpr int kListenBacklog = 128;  // a burst of connects waits here, not in SYN retries
 // Connections served at once; more are accepted and closed at once. Far above any bench (the

@@ -17,7 +17,7 @@ namespace nf::ui {
 namespace {
 
 using nf::units::kPi;
-constexpr double kRadToDeg = 180.0 / kPi;
+using nf::units::kDegPerRad;
 
 double wrapDeg(double a) {
   double w = std::fmod(a + 180.0, 360.0);
@@ -414,8 +414,8 @@ void buildCovariancePlot(PlotWidget& plot, const std::vector<CovarianceCurve>& c
     std::vector<double> t, rep, tru;
     for (const est::CovariancePoint& p : c.points) {
       t.push_back(p.time);
-      rep.push_back(p.filter_heading_sigma * kRadToDeg);
-      tru.push_back(p.true_heading_sigma * kRadToDeg);
+      rep.push_back(p.filter_heading_sigma * kDegPerRad);
+      tru.push_back(p.true_heading_sigma * kDegPerRad);
     }
     CurveOptions o;
     o.color = algorithmColour(c.algorithm);
