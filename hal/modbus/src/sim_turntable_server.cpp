@@ -25,8 +25,8 @@
 namespace nf::hal::modbus {
 namespace {
 
-using nf::units::kPi;
 using nf::units::kDegPerRad;
+using nf::units::kPi;
 constexpr double kFullTurnDeg = 360.0;
 constexpr int kListenBacklog = 128;  // a burst of connects waits here, not in SYN retries
 // Connections served at once; more are accepted and closed at once. Far above any bench (the

@@ -16,8 +16,8 @@
 namespace nf::ui {
 namespace {
 
-using nf::units::kPi;
 using nf::units::kDegPerRad;
+using nf::units::kPi;
 
 double wrapDeg(double a) {
   double w = std::fmod(a + 180.0, 360.0);
