@@ -433,7 +433,8 @@ TEST(Report, EmptyInputGivesHeaderOnly) {
 }
 
 TEST(Report, StatusNamesRoundTrip) {
-  for (OutcomeStatus s : {OutcomeStatus::kCompleted, OutcomeStatus::kFailed, OutcomeStatus::kAborted, OutcomeStatus::kPending}) {
+  for (OutcomeStatus s :
+       {OutcomeStatus::kCompleted, OutcomeStatus::kFailed, OutcomeStatus::kAborted, OutcomeStatus::kPending}) {
     EXPECT_EQ(outcomeStatusFromName(outcomeStatusName(s)), s);
   }
   EXPECT_FALSE(outcomeStatusFromName("done").has_value());
