@@ -147,6 +147,51 @@ TEST_F(GuiTest, WindowHasEveryTabAndTheEstopInTheToolbar) {
   EXPECT_EQ(window.campaignPanel()->queue()->rowCount(), 4);
 }
 
+// The lab fields: empty is "not given", a bad value turns its own field red (from the refusal's
+// field, not its message), and a good one reaches the plan Start would run.
+TEST_F(GuiTest, TheLabFieldsReachThePlanAndABadOneIsMarked) {
+  MainWindow window(options_);
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->plan().has_value());
+  EXPECT_EQ(panel->plan()->bench_id, "");
+  EXPECT_EQ(panel->plan()->publish_to, "");
+
+  QTest::keyClicks(panel->benchIdField(), "bench 3");
+  EXPECT_FALSE(panel->startButton()->isEnabled());
+  EXPECT_TRUE(panel->validationMessage().startsWith("campaign.bench_id:")) << panel->validationMessage().toStdString();
+  EXPECT_FALSE(panel->benchIdField()->styleSheet().isEmpty());
+  EXPECT_TRUE(panel->publishToField()->styleSheet().isEmpty());
+  panel->benchIdField()->clear();
+  QTest::keyClicks(panel->benchIdField(), "bench-3");
+  ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
+  EXPECT_EQ(panel->plan()->bench_id, "bench-3");
+  EXPECT_TRUE(panel->benchIdField()->styleSheet().isEmpty());
+
+  // A password is refused and never echoed.
+  QTest::keyClicks(panel->publishToField(), "postgresql://lab:s3cret@labhost/lab");
+  EXPECT_FALSE(panel->plan().has_value());
+  EXPECT_TRUE(panel->validationMessage().startsWith("campaign.publish_to:"))
+      << panel->validationMessage().toStdString();
+  EXPECT_FALSE(panel->validationMessage().contains("s3cret"));
+  EXPECT_FALSE(panel->publishToField()->styleSheet().isEmpty());
+  panel->publishToField()->clear();
+  QTest::keyClicks(panel->publishToField(), "postgresql://labhost/lab");
+  ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
+  EXPECT_EQ(panel->plan()->publish_to, "postgresql://labhost/lab");
+  EXPECT_EQ(nf::bench::campaignPlanToJson(*panel->plan()).at("publish_to"), "postgresql://labhost/lab");
+
+  // Emptied again: not given, so neither is written back.
+  for (QLineEdit* field : {panel->benchIdField(), panel->publishToField()}) {
+    field->selectAll();
+    QTest::keyClick(field, Qt::Key_Delete);  // as an operator empties it: textEdited, so it revalidates
+  }
+  EXPECT_EQ(panel->benchIdField()->text(), "");
+  ASSERT_TRUE(panel->plan().has_value());
+  const nlohmann::json back = nf::bench::campaignPlanToJson(*panel->plan());
+  EXPECT_FALSE(back.contains("bench_id"));
+  EXPECT_FALSE(back.contains("publish_to"));
+}
+
 TEST_F(GuiTest, BadFieldBlocksStartAndTheMessageNamesIt) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();
@@ -909,7 +954,7 @@ TEST_F(GuiTest, TheAnalysisTabKeepsTheOperatorsParametersWhenARunEnds) {
 TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
   nf::ui::CampaignPanel panel;
   int fields = 0;
-  for (QGroupBox* box : {panel.planEditor(), panel.limitsEditor()}) {
+  for (QGroupBox* box : {panel.planEditor(), panel.limitsEditor(), panel.labEditor()}) {
     for (QWidget* w : box->findChildren<QWidget*>()) {
       const bool input = qobject_cast<QAbstractSpinBox*>(w) || qobject_cast<QComboBox*>(w) ||
                          qobject_cast<QCheckBox*>(w) ||
@@ -921,7 +966,7 @@ TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
           << w->metaObject()->className() << " " << w->toolTip().toStdString();
     }
   }
-  EXPECT_EQ(fields, 2 + 1 + 4 + 3 + 1 + 2 + 2 + 1 + 4 * 2);  // name, azimuths, repeats, 4 algorithms, ...
+  EXPECT_EQ(fields, 2 + 1 + 4 + 3 + 1 + 2 + 2 + 1 + 4 * 2 + 2);  // name, azimuths, repeats, 4 algorithms, ..., lab
 
   QFile doc(QString(NF_DOCS_DIR) + "/campaign-plan.md");
   ASSERT_TRUE(doc.open(QIODevice::ReadOnly));
@@ -943,6 +988,8 @@ TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
       {"campaign.two_position.flip_duration_s", "flip_duration_s", "[0.1, 600]"},
       {"campaign.order.seed", "seed", "[0, 2^64 − 1]"},
       {"campaign.max_attempts", "max_attempts", "[1, 100]"},
+      {"campaign.bench_id", "bench_id", "1..63 letters, digits"},
+      {"campaign.publish_to", "publish_to", "URI without a password"},
   };
   for (const Field& f : checked) {
     SCOPED_TRACE(f.path);

@@ -85,6 +85,12 @@ const PlanFieldHelp kPlanFieldHelp[] = {
     {"campaign.order.seed", "Seed of the shuffled order. Integer in [0, 2^64 − 1]; default 1; used by shuffled only."},
     {"campaign.max_attempts",
      "Attempts per trial before it is marked failed (1 = no retry). Integer in [1, 100]; default 3."},
+    {"campaign.bench_id",
+     "This bench's id in the lab store (a role name): 1..63 letters, digits, '-', '_' or '.'; empty: the host "
+     "name."},
+    {"campaign.publish_to",
+     "The lab store the runner publishes each stored trial to, in the background: a postgresql:// or postgres:// "
+     "URI without a password (the password comes from ~/.pgpass or PGPASSWORD); empty: no publishing."},
     {"campaign.limits.pass_deg",
      "Verdict pass if |heading error| ≤ pass_deg [deg]. (0, 180], with pass_deg ≤ marginal_deg; default fixed 2.0, "
      "two-position 1.0, continuous 0.2, continuous-ext 0.2."},
@@ -224,6 +230,27 @@ void CampaignPanel::buildEditor() {
     ++slot;
   }
 
+  // One untitled row beside the queue: in the editor's column two more rows would not fit a
+  // 1280x800 window, and a titled box took the queue two of its rows.
+  lab_box_ = new QGroupBox;
+  lab_box_->setFlat(true);
+  auto* lab = new QHBoxLayout(lab_box_);
+  lab->setContentsMargins(0, 0, 0, 0);
+  bench_id_ = new QLineEdit;
+  bench_id_->setPlaceholderText("the host name");
+  publish_to_ = new QLineEdit;
+  publish_to_->setPlaceholderText("postgresql://host/lab (no publishing when empty)");
+  auto* bench_id_label = new QLabel("Lab: bench id");
+  auto* publish_to_label = new QLabel("Publish to");
+  bench_id_label->setBuddy(bench_id_);
+  publish_to_label->setBuddy(publish_to_);
+  bench_id_label->setToolTip(planFieldHelp("campaign.bench_id"));
+  publish_to_label->setToolTip(planFieldHelp("campaign.publish_to"));
+  lab->addWidget(bench_id_label);
+  lab->addWidget(bench_id_, 1);
+  lab->addWidget(publish_to_label);
+  lab->addWidget(publish_to_, 3);
+
   validation_label_ = new QLabel;
   validation_label_->setWordWrap(true);
   // The devices the run will use, before Start: a plan's devices are not in the editor, and --sim
@@ -274,6 +301,10 @@ void CampaignPanel::buildEditor() {
   queue_view_->setModel(queue_);
   queue_view_->verticalHeader()->setVisible(false);
   queue_view_->horizontalHeader()->setStretchLastSection(true);
+  // Detail, the last column, takes what is left (its tooltip has the whole reason): with the
+  // vertical scroll bar of a long queue, its header's width pushed the view into a horizontal
+  // scroll for a dozen pixels of an empty column.
+  queue_view_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
   queue_view_->setSelectionBehavior(QAbstractItemView::SelectRows);
   queue_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   queue_view_->verticalHeader()->setDefaultSectionSize(22);
@@ -311,6 +342,7 @@ void CampaignPanel::buildEditor() {
   plan_state->addWidget(devices_label_, 2);
   right->addLayout(plan_state);
   right->addWidget(limits_box);
+  right->addWidget(lab_box_);
   right->addWidget(progress_);
   right->addWidget(progress_label_);
   right->addWidget(stop_message_);
@@ -338,6 +370,8 @@ void CampaignPanel::buildEditor() {
   };
   connect(name_, &QLineEdit::textEdited, this, revalidate);
   connect(azimuths_, &QLineEdit::textEdited, this, revalidate);
+  connect(bench_id_, &QLineEdit::textEdited, this, revalidate);
+  connect(publish_to_, &QLineEdit::textEdited, this, revalidate);
   connect(repeats_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
   connect(order_seed_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
   connect(max_attempts_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
@@ -397,6 +431,8 @@ void CampaignPanel::fillFields(const bench::CampaignPlan& plan) {
   order_->setCurrentText(QString::fromStdString(std::string(bench::orderModeName(plan.order.mode))));
   order_seed_->setValue(static_cast<int>(plan.order.seed));
   max_attempts_->setValue(plan.max_attempts);
+  bench_id_->setText(QString::fromStdString(plan.bench_id));
+  publish_to_->setText(QString::fromStdString(plan.publish_to));
   for (auto& [a, fields] : limit_fields_) {
     const auto it = plan.limits.find(a);
     const bench::AcceptanceLimits l = it != plan.limits.end() ? it->second : bench::defaultLimits(a);
@@ -457,6 +493,8 @@ QWidget* CampaignPanel::fieldForPath(const std::string& path) const {
   if (starts("campaign.order.seed")) return order_seed_;
   if (starts("campaign.order")) return order_;
   if (starts("campaign.max_attempts")) return max_attempts_;
+  if (starts("campaign.bench_id")) return bench_id_;
+  if (starts("campaign.publish_to")) return publish_to_;
   for (const auto& [a, fields] : limit_fields_) {
     const std::string prefix = "campaign.limits." + std::string(est::algorithmName(a));
     if (starts(prefix.c_str())) return path.find("marginal") != std::string::npos ? fields.second : fields.first;
@@ -501,6 +539,15 @@ void CampaignPanel::validate() {
                                                   {"marginal_deg", fields.second->value()}};
   }
   doc["limits"] = limits;
+  // Empty is "not given": the plan then writes neither back, as it would for a file without them.
+  for (const auto& [key, field] : {std::pair{"bench_id", bench_id_}, std::pair{"publish_to", publish_to_}}) {
+    const std::string text = field->text().trimmed().toStdString();
+    if (text.empty()) {
+      doc.erase(key);
+    } else {
+      doc[key] = text;
+    }
+  }
 
   if (bad_field_ != nullptr) bad_field_->setStyleSheet({});
   bad_field_ = nullptr;
@@ -594,6 +641,7 @@ void CampaignPanel::updateButtons() {
   // is not the one running.
   plan_box_->setEnabled(!running_);
   limits_box_->setEnabled(!running_);
+  lab_box_->setEnabled(!running_);
   plan_box_->setTitle(running_ ? "Plan (read-only while the campaign runs)" : "Plan");
   emit runControlsChanged();
 }

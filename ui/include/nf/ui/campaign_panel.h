@@ -120,6 +120,8 @@ class CampaignPanel : public QWidget {
   QPushButton* abortButton() const { return abort_button_; }
   QSpinBox* repeatsField() const { return repeats_; }
   QLineEdit* azimuthsField() const { return azimuths_; }
+  QLineEdit* benchIdField() const { return bench_id_; }
+  QLineEdit* publishToField() const { return publish_to_; }
   QLabel* validationLabel() const { return validation_label_; }
   QLabel* progressLabel() const { return progress_label_; }
   QLabel* devicesLabel() const { return devices_label_; }
@@ -132,6 +134,7 @@ class CampaignPanel : public QWidget {
   bool isHeld() const { return held_; }
   QGroupBox* planEditor() const { return plan_box_; }
   QGroupBox* limitsEditor() const { return limits_box_; }
+  QGroupBox* labEditor() const { return lab_box_; }
 
  signals:
   void startRequested(const nf::bench::CampaignPlan& plan, const QString& plan_dir);
@@ -171,6 +174,9 @@ class CampaignPanel : public QWidget {
   QWidget* bad_field_ = nullptr;
   QGroupBox* plan_box_ = nullptr;
   QGroupBox* limits_box_ = nullptr;
+  QGroupBox* lab_box_ = nullptr;
+  QLineEdit* bench_id_ = nullptr;
+  QLineEdit* publish_to_ = nullptr;
 
   QLineEdit* name_ = nullptr;
   QLineEdit* azimuths_ = nullptr;
