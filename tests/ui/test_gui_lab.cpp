@@ -3,7 +3,10 @@
 // Publish to lab store shows what it published and the lab then holds exactly the bench's trials,
 // a cancelled publish leaves nothing half-done, and the Results tab over the lab store lists the
 // benches' campaigns, filters them by bench and unit and shows the bench's own numbers.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +14,7 @@
 #include <QApplication>
 #include <QCheckBox>
 #include <QComboBox>
+#include <QElapsedTimer>
 #include <QLabel>
 #include <QLineEdit>
 #include <QProgressBar>
@@ -21,6 +25,7 @@
 #include <QStandardPaths>
 #include <QTemporaryDir>
 #include <QTest>
+#include <QTimer>
 
 #include <cstdlib>
 #include <fstream>
@@ -284,6 +289,48 @@ TEST_F(GuiLab, TheResultsTabOverTheLabStoreListsTheCampaignsAndFiltersByBenchAnd
   EXPECT_FALSE(panel.benchFilter()->isVisible());
   EXPECT_EQ(shown.count(), 2);
   EXPECT_TRUE(list->itemText(0).startsWith("#1 demo"));
+}
+
+// A lab server that accepts the connection and never answers (a socket that listens and never
+// accepts: the kernel completes the handshake) holds only the source list, for the 10-s timeout;
+// the window goes on handling events meanwhile. Needs no PostgreSQL.
+TEST(GuiLabStoreOpen, AServerThatNeverAnswersHoldsOnlyTheSourceList) {
+  const int listener = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(listener, 4), 0);
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  const QString uri = QString("postgresql://nobody@127.0.0.1:%1/lab").arg(ntohs(addr.sin_port));
+
+  nf::ui::ResultsPanel panel;
+  panel.show();
+  QSignalSpy opened(&panel, &nf::ui::ResultsPanel::labStoreOpened);
+  QElapsedTimer clock;
+  clock.start();
+  panel.openLabStoreInBackground(uri);
+  EXPECT_LT(clock.elapsed(), 2000);  // returned at once, not after the timeout
+  EXPECT_TRUE(panel.isOpeningLabStore());
+  EXPECT_FALSE(panel.sourceList()->isEnabled());
+  EXPECT_TRUE(panel.actionText().startsWith("opening the lab store")) << panel.actionText().toStdString();
+  bool timer_ran = false;
+  QTimer::singleShot(100, [&] { timer_ran = true; });
+  QTest::qWait(500);
+  EXPECT_TRUE(timer_ran);  // the event loop runs while the worker waits for the server
+  EXPECT_TRUE(panel.isOpeningLabStore());
+
+  ASSERT_TRUE(opened.wait(30000));
+  EXPECT_FALSE(opened.first().at(0).toBool());
+  EXPECT_GE(clock.elapsed(), 9000) << "refused at once, not a server that never answers";
+  EXPECT_FALSE(panel.isOpeningLabStore());
+  EXPECT_TRUE(panel.sourceList()->isEnabled());
+  EXPECT_EQ(panel.sourceList()->currentIndex(), 0);
+  EXPECT_FALSE(panel.showsLabStore());
+  EXPECT_FALSE(panel.lastError().isEmpty());
+  ::close(listener);
 }
 
 }  // namespace

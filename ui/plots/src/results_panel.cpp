@@ -6,6 +6,7 @@
 #include <QFile>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QFutureWatcher>
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QInputDialog>
@@ -18,6 +19,7 @@
 #include <QTabWidget>
 #include <QTableView>
 #include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
 
 #include <algorithm>
 #include <cmath>
@@ -56,12 +58,21 @@ QString dateOf(const std::string& utc) {
 
 }  // namespace
 
+// What opening the lab store gives, made on a worker thread: shared, as a QFuture's result is
+// copied.
+struct ResultsPanel::LabOpening {
+  std::shared_ptr<db::pg::LabReader> lab;
+  std::vector<db::CampaignRecord> campaigns;
+  QString error;
+};
+
 struct ResultsPanel::Impl {
   QTableView* rms_view = nullptr;
   QSplitter* rms_split = nullptr;
   std::optional<db::Store> store;
   QString db_path;
-  std::unique_ptr<db::pg::LabReader> lab;  // set while the lab store is shown
+  std::shared_ptr<db::pg::LabReader> lab;             // set while the lab store is shown
+  QFutureWatcher<LabOpening>* lab_opening = nullptr;  // set while a background open runs
   QString lab_uri;
   QComboBox* source = nullptr;
   QComboBox* bench_filter = nullptr;
@@ -217,10 +228,12 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
         tr("Lab store (postgresql://USER@HOST[:PORT]/DBNAME; the password comes from ~/.pgpass, a service file or "
            "PGPASSWORD):"),
         QLineEdit::Normal, QSettings().value(kLabUriKey).toString(), &ok);
-    if (!ok || uri.trimmed().isEmpty() || !openLabStore(uri.trimmed())) {
+    if (!ok || uri.trimmed().isEmpty()) {
       const QSignalBlocker block(impl_->source);
       impl_->source->setCurrentIndex(impl_->lab ? 1 : 0);
+      return;
     }
+    openLabStoreInBackground(uri.trimmed());
   });
   for (QComboBox* filter : {impl_->bench_filter, impl_->unit_filter}) {
     connect(filter, QOverload<int>::of(&QComboBox::activated), this, [this](int) { showCampaign(0); });
@@ -331,19 +344,57 @@ bool ResultsPanel::setDatabase(const QString& path) {
   return showCampaign(0);
 }
 
-bool ResultsPanel::openLabStore(const QString& uri) {
-  std::unique_ptr<db::pg::LabReader> lab;
-  std::vector<db::CampaignRecord> all;
+ResultsPanel::LabOpening ResultsPanel::openLab(const QString& uri) {
+  LabOpening out;
   try {
     const std::string text = uri.toStdString();
     if (!db::pg::isLabUri(text)) throw std::runtime_error("'" + text + "' is not a postgresql:// URI");
     db::pg::requireNoPassword(text, "lab store");
-    lab = db::pg::LabReader::open(text, kLabTimeoutS);
-    all = lab->campaigns();
+    out.lab = db::pg::LabReader::open(text, kLabTimeoutS);
+    out.campaigns = out.lab->campaigns();
   } catch (const std::exception& e) {
-    fail(QString::fromStdString(e.what()));
+    out.lab.reset();
+    out.error = QString::fromStdString(e.what());
+  }
+  return out;
+}
+
+bool ResultsPanel::openLabStore(const QString& uri) {
+  return showLab(uri, openLab(uri));
+}
+
+bool ResultsPanel::isOpeningLabStore() const {
+  return impl_->lab_opening != nullptr;
+}
+
+void ResultsPanel::openLabStoreInBackground(const QString& uri) {
+  if (impl_->lab_opening != nullptr) return;
+  impl_->lab_opening = new QFutureWatcher<LabOpening>(this);
+  impl_->source->setEnabled(false);
+  impl_->action->showDone(tr("opening the lab store %1… (up to %2 s)").arg(uri).arg(kLabTimeoutS));
+  connect(impl_->lab_opening, &QFutureWatcher<LabOpening>::finished, this, [this, uri] {
+    LabOpening opened = impl_->lab_opening->result();
+    impl_->lab_opening->deleteLater();
+    impl_->lab_opening = nullptr;
+    impl_->source->setEnabled(true);
+    const bool ok = showLab(uri, std::move(opened));
+    if (ok) impl_->action->showDone(tr("lab store %1 open").arg(uri));
+    if (!ok) {
+      const QSignalBlocker block(impl_->source);
+      impl_->source->setCurrentIndex(impl_->lab ? 1 : 0);
+    }
+    emit labStoreOpened(ok);
+  });
+  impl_->lab_opening->setFuture(QtConcurrent::run([uri] { return openLab(uri); }));
+}
+
+bool ResultsPanel::showLab(const QString& uri, LabOpening opened) {
+  if (!opened.lab) {
+    fail(opened.error);
     return false;
   }
+  std::shared_ptr<db::pg::LabReader> lab = std::move(opened.lab);
+  const std::vector<db::CampaignRecord>& all = opened.campaigns;
   impl_->lab = std::move(lab);
   impl_->lab_uri = uri;
   QSettings().setValue(kLabUriKey, uri);

@@ -63,6 +63,11 @@ class ResultsPanel : public QWidget {
   /// timeout) and shows its latest campaign; setDatabase() returns to the bench's file. False with
   /// lastError() on failure (the panel keeps what it showed).
   bool openLabStore(const QString& uri);
+  /// The same on a worker thread, as the source list does: a lab server that does not answer holds
+  /// the panel's source list (disabled, "opening…" under the title) for up to the 10 s timeout, not
+  /// the window. labStoreOpened(ok) when done.
+  void openLabStoreInBackground(const QString& uri);
+  bool isOpeningLabStore() const;
   /// Shows campaign `id` (<= 0: the latest, of the filters' selection in the lab store) of the open
   /// database or lab store; call after a campaign run.
   bool showCampaign(long long id);
@@ -75,12 +80,17 @@ class ResultsPanel : public QWidget {
   void noticeOccurred(const QString& message);
   /// A campaign of the bench's file is shown (not sent for the lab store, whose ids are its own).
   void campaignShown(long long id);
+  /// openLabStoreInBackground() finished: the lab store is shown (true) or lastError() says why not.
+  void labStoreOpened(bool ok);
 
  private:
   void fail(const QString& message);
   void succeed(const QString& message);
   void showConvergenceFor(int algorithm_row);
   void fillCampaignList(long long shown_id);
+  struct LabOpening;
+  static LabOpening openLab(const QString& uri);
+  bool showLab(const QString& uri, LabOpening opened);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
