@@ -16,11 +16,12 @@ if(NF_BUILD_FUZZ)
               ${src}/estimation/src/algorithm.cpp ${src}/estimation/src/parameters.cpp
               ${src}/estimation/src/table_motion.cpp ${src}/estimation/src/imu_simulator.cpp
               ${src}/estimation/src/earth.cpp ${src}/estimation/src/rotation.cpp
-              ${src}/hal/src/hal_error.cpp ${src}/hal/modbus/src/register_profile.cpp)
+              ${src}/hal/src/hal_error.cpp ${src}/hal/src/device_url.cpp ${src}/hal/modbus/src/register_profile.cpp
+              ${src}/database/pg/src/lab_common.cpp)
   target_include_directories(nf_fuzz_readers PUBLIC ${src}/input/include ${src}/bench/include ${src}/estimation/include
                                                     ${src}/hal/include ${src}/hal/modbus/include ${src}/hal/sim/include
-                                                    ${src}/database/include)
-  target_link_libraries(nf_fuzz_readers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt)
+                                                    ${src}/database/include ${src}/database/pg/include)
+  target_link_libraries(nf_fuzz_readers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt PkgConfig::PQXX)
   target_compile_options(nf_fuzz_readers PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
   nf_setup_target(nf_fuzz_readers)
   foreach(target plan parameters register_profile imu_file rate_file)
