@@ -50,7 +50,18 @@ inline std::optional<std::string> readPlan(const std::string& path) {
     // What the runner does next with an accepted plan: its canonical JSON.
     (void)bench::campaignPlanToJson(plan).dump();
   } catch (const bench::ConfigError& e) {
-    return e.what();
+    // The field an editor marks must be the one the message names, or one inside it (a field of
+    // the inline parameter document); one that disagrees would mark the wrong widget.
+    const std::string what = e.what();
+    const std::string prefix = path + ": ";
+    if (!e.field().empty() && what.rfind(prefix, 0) == 0) {
+      const std::string rest = what.substr(prefix.size());
+      const std::string named = rest.substr(0, rest.find(": "));
+      if (e.field().rfind(named, 0) != 0) {
+        throw std::logic_error("refusal field '" + e.field() + "' is not the named '" + named + "': " + what);
+      }
+    }
+    return what;
   }
   return std::nullopt;
 }

@@ -1237,6 +1237,34 @@ TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItT
   EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: connect the turntable first.");
 }
 
+// At speed max the runner reports progress hundreds of times a second: the campaign's devices are
+// drawn at most at 10 Hz, the first report of a trial at once, and the last report of a burst when
+// the burst ends, so the display never stays behind.
+TEST_F(GuiTest, ABurstOfCampaignProgressIsDrawnAtTenHertzAndEndsOnItsLastReport) {
+  nf::ui::HardwarePanel hw(true);
+  hw.setCampaignRunning(true);
+  nf::ui::ProgressInfo info;
+  info.devices.known = true;
+  info.devices.in_trial = true;
+  info.devices.has_table_status = true;
+  info.devices.table_identity = "simulated";
+  info.devices.imu_identity = "simulated";
+  info.devices.imu_rate_hz = 100.0;
+  const auto shown = [](double rad) { return QString("%1 deg").arg(rad * nf::units::kDegPerRad, 0, 'f', 3); };
+  for (int i = 0; i < 50; ++i) {
+    info.devices.table.position = 0.01 * i;
+    hw.showCampaignDevices(info);
+  }
+  EXPECT_EQ(hw.angleLabel()->text(), shown(0.0));  // the trial's first report; the rest are held
+  QTRY_VERIFY_WITH_TIMEOUT(hw.angleLabel()->text() == shown(0.49), 2000);
+  info.index = 1;
+  info.devices.table.position = 1.0;
+  hw.showCampaignDevices(info);
+  EXPECT_EQ(hw.angleLabel()->text(), shown(1.0));  // a new trial at once
+  EXPECT_TRUE(hw.imuIntegrityLabel()->text().startsWith("campaign trial 2"))
+      << hw.imuIntegrityLabel()->text().toStdString();
+}
+
 // With the panel's own table connected, the reason jog is off during a campaign is the campaign.
 TEST_F(GuiTest, JogIsOffDuringACampaignWithTheReasonShown) {
   MainWindow window(options_);

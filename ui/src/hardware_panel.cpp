@@ -39,6 +39,8 @@ constexpr int kImuRefreshMs = 200;
 /// An IMU link warning stays this long after its counter last grew: long enough to be read, and
 /// then it is stale (the condition cleared).
 constexpr qint64 kImuTroubleHoldMs = 3000;
+// 10 Hz: as fast as a person reads a changing number.
+constexpr qint64 kCampaignRedrawMs = 100;
 /// Where the IMU profile chosen last is remembered.
 constexpr const char* kImuProfileKey = "hardware/imu_profile";
 
@@ -192,6 +194,11 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_form->addRow(imu_label_);
   imu_message_ = new DetailMessage;
   imu_form->addRow(imu_message_);
+  campaign_flush_ = new QTimer(this);
+  campaign_flush_->setSingleShot(true);
+  connect(campaign_flush_, &QTimer::timeout, this, [this] {
+    if (campaign_running_ && campaign_pending_) drawCampaignDevices(*campaign_pending_);
+  });
   imu_timer_ = new QTimer(this);
   imu_timer_->setInterval(kImuRefreshMs);
   imu_ = new ImuMonitor(this);
@@ -541,6 +548,21 @@ void HardwarePanel::onStatus(const TableStatusInfo& info) {
 
 void HardwarePanel::showCampaignDevices(const ProgressInfo& info) {
   if (!campaign_running_ || !info.devices.known) return;
+  // A new trial is drawn at once: its counters restart, and the change is the news.
+  if (info.index == campaign_trial_ && campaign_drawn_clock_.isValid() &&
+      campaign_drawn_clock_.elapsed() < kCampaignRedrawMs) {
+    campaign_pending_ = info;
+    if (!campaign_flush_->isActive()) {
+      campaign_flush_->start(static_cast<int>(kCampaignRedrawMs - campaign_drawn_clock_.elapsed()));
+    }
+    return;
+  }
+  drawCampaignDevices(info);
+}
+
+void HardwarePanel::drawCampaignDevices(const ProgressInfo& info) {
+  campaign_drawn_clock_.start();
+  campaign_pending_.reset();
   const CampaignDevices& d = info.devices;
   QString source = "the campaign's turntable (read-only): " + d.table_identity;
   if (d.simulated) {
@@ -577,6 +599,9 @@ void HardwarePanel::setCampaignRunning(bool running) {
   if (running == campaign_running_) return;
   campaign_running_ = running;
   campaign_trial_ = -1;
+  campaign_flush_->stop();
+  campaign_pending_.reset();
+  campaign_drawn_clock_.invalidate();
   QMetaObject::invokeMethod(
       controller_, [c = controller_, running] { c->setPolling(!running); }, Qt::QueuedConnection);
   imu_previous_ = hal::ImuIntegrity{};

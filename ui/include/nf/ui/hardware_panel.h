@@ -9,6 +9,8 @@
 #include <QString>
 #include <QWidget>
 
+#include <optional>
+
 #include "nf/hal/imu_source.h"
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/imu_monitor.h"
@@ -124,6 +126,13 @@ class HardwarePanel : public QWidget {
   int campaign_trial_ = -1;
   hal::ImuIntegrity imu_previous_;   // the counters at the last refresh (this monitor's or the campaign's)
   QElapsedTimer imu_trouble_clock_;  // since an IMU counter last grew
+  // At speed max the runner reports progress hundreds of times a second; the campaign's devices
+  // are redrawn at most every kCampaignRedrawMs, and the last report of a burst is drawn when it
+  // ends (the flush timer), so the display never stays behind.
+  QElapsedTimer campaign_drawn_clock_;
+  QTimer* campaign_flush_ = nullptr;
+  std::optional<ProgressInfo> campaign_pending_;
+  void drawCampaignDevices(const ProgressInfo& info);
 
   QComboBox* table_kind_ = nullptr;
   QStackedWidget* table_pages_ = nullptr;
