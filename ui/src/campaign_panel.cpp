@@ -1,3 +1,7 @@
+// The campaign editor: the plan's fields with their help, validated on every edit, the devices
+// line and Load/Save. Its run display (progress, queue, banner, stop reasons) is in
+// campaign_panel_run.cpp, the other half of the same class. About 640 lines, most of them the
+// form (a row and a help text per plan field), which reads best in one place.
 #include "nf/ui/campaign_panel.h"
 
 #include <QCheckBox>
@@ -40,15 +44,6 @@ constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #
 
 QString algorithmText(est::Algorithm a) {
   return QString::fromStdString(std::string(est::algorithmName(a)));
-}
-
-QString clock(double s) {
-  if (s < 0) return "--:--:--";
-  const long t = static_cast<long>(s + 0.5);
-  return QString("%1:%2:%3")
-      .arg(t / 3600, 2, 10, QChar('0'))
-      .arg((t / 60) % 60, 2, 10, QChar('0'))
-      .arg(t % 60, 2, 10, QChar('0'));
 }
 
 // The help of every field the editor shows: the JSON path, what it means, what is allowed and the
@@ -644,152 +639,6 @@ void CampaignPanel::updateButtons() {
   lab_box_->setEnabled(!running_);
   plan_box_->setTitle(running_ ? "Plan (read-only while the campaign runs)" : "Plan");
   emit runControlsChanged();
-}
-
-void CampaignPanel::onStarted(bool resume) {
-  // The worker's "started" arrives after the window's own call: the queue is set up once.
-  if (running_) return;
-  running_ = true;
-  paused_ = false;
-  held_ = false;
-  held_total_s_ = 0.0;
-  frozen_eta_s_ = last_eta_s_ = -1.0;
-  run_clock_.start();
-  if (plan_) {
-    if (resume) {
-      queue_->resumePlan(*plan_);
-    } else {
-      queue_->setPlan(*plan_);
-    }
-  }
-  progress_->setValue(0);
-  progress_label_->setText(resume ? "resuming..." : "starting...");
-  stop_message_->clear();
-  banner_label_->hide();
-  log_label_->clear();
-  updateButtons();
-  emit pauseStateChanged(false, false);
-}
-
-QString CampaignPanel::progressText(const ProgressInfo& info, double eta_s) const {
-  // The label is rich text (PAUSED is bold), where runs of spaces collapse: "·" separates.
-  return QString("trial %1 of %2: %3 at %4 deg, %5 %6% · finished %7 · ETA %8")
-      .arg(info.position)
-      .arg(info.total)
-      .arg(info.algorithm)
-      .arg(info.azimuth_deg, 0, 'f', 1)
-      .arg(info.phase)
-      .arg(100.0 * info.trial_fraction, 0, 'f', 0)
-      .arg(info.finished)
-      .arg(clock(eta_s));
-}
-
-void CampaignPanel::onProgress(const ProgressInfo& info) {
-  queue_->onProgress(info);
-  const double done = info.total > 0 ? (info.finished + info.trial_fraction) / info.total : 0.0;
-  if (info.phase == "paused") {
-    if (!held_) {
-      held_ = true;
-      held_clock_.start();
-      frozen_eta_s_ = last_eta_s_;
-    }
-    progress_label_->setText(QString("<b>PAUSED</b> before trial %1 of %2 (%3 at %4 deg) · finished %5 · "
-                                     "ETA %6 (frozen while paused) · Resume (Ctrl+P) continues")
-                                 .arg(info.position)
-                                 .arg(info.total)
-                                 .arg(info.algorithm)
-                                 .arg(info.azimuth_deg, 0, 'f', 1)
-                                 .arg(info.finished)
-                                 .arg(clock(frozen_eta_s_)));
-    emit pauseStateChanged(true, true);
-    return;
-  }
-  progress_->setValue(static_cast<int>(std::lround(1000.0 * std::min(1.0, done))));
-  // The runner's ETA is its run time per trial done × trials left, and its run time includes the
-  // time held: take the held share out, or every pause would lengthen the estimate.
-  double eta = info.eta_s;
-  const double elapsed_s = run_clock_.isValid() ? run_clock_.elapsed() / 1000.0 : 0.0;
-  if (eta > 0 && held_total_s_ > 0 && elapsed_s > held_total_s_) eta *= (elapsed_s - held_total_s_) / elapsed_s;
-  last_eta_s_ = eta;
-  QString text = progressText(info, eta);
-  if (paused_) text += " · (pausing before the next trial)";
-  progress_label_->setText(text);
-}
-
-void CampaignPanel::onTrialDone(const TrialDoneInfo& info) {
-  queue_->onTrialDone(info);
-}
-
-void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
-                               const std::shared_ptr<const bench::StoredReport>& report) {
-  running_ = false;
-  paused_ = false;
-  held_ = false;
-  if (report) queue_->setReport(*report);
-  if (completed) progress_->setValue(1000);
-  if (completed) {
-    progress_label_->setText(QString("campaign %1 completed").arg(report ? report->campaign_id : 0));
-    stop_message_->clear();
-  } else {
-    // Why, in the operator's words; the runner's own reason (the driver's text) behind Details….
-    const bench::OperatorMessage why = bench::explainRunReason(stop_reason.toStdString());
-    progress_label_->setText("<b>stopped</b> (Start resumes it):");
-    stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
-  }
-  if (report) {
-    int pass = 0, marginal = 0, fail = 0;
-    for (const auto& [index, verdict] : report->report.verdicts) {
-      if (verdict == bench::Verdict::kPass) ++pass;
-      if (verdict == bench::Verdict::kMarginal) ++marginal;
-      if (verdict == bench::Verdict::kFail) ++fail;
-    }
-    const int not_done = static_cast<int>(report->report.trials.size()) - pass - marginal - fail;
-    // The campaign's verdict is its worst trial's; trials without a result keep it open.
-    const bool all_pass = completed && marginal == 0 && fail == 0 && not_done == 0;
-    const QString colour = fail > 0 || !completed ? "#b00000" : marginal > 0 ? "#a06000" : "#008000";
-    const QString word = !completed ? "STOPPED" : fail > 0 ? "FAIL" : marginal > 0 ? "MARGINAL" : "PASS";
-    banner_label_->setText(QString("<span style='color:%1'><b>Campaign %2: %3</b></span> — %4 pass, %5 marginal, "
-                                   "%6 fail%7")
-                               .arg(colour)
-                               .arg(report->campaign_id)
-                               .arg(word)
-                               .arg(pass)
-                               .arg(marginal)
-                               .arg(fail)
-                               .arg(not_done > 0 ? QString(", %1 without a result").arg(not_done) : QString()));
-    banner_label_->setStyleSheet(QString("QLabel { border: 2px solid %1; padding: 4px; }").arg(colour));
-    banner_label_->setToolTip(all_pass ? "every trial within its pass limit" : "see the queue's Verdict column");
-    banner_label_->show();
-  }
-  updateButtons();
-  emit pauseStateChanged(false, false);
-}
-
-void CampaignPanel::onFailed(const QString& message) {
-  running_ = false;
-  paused_ = false;
-  progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b></span>");
-  const bench::OperatorMessage why = bench::explainRunReason(message.toStdString());
-  stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
-  updateButtons();
-}
-
-void CampaignPanel::onLog(const QString& line) {
-  log_label_->setText(line);
-}
-
-void CampaignPanel::setPausedState(bool paused) {
-  paused_ = paused;
-  if (paused) {
-    if (!held_) progress_label_->setText(progress_label_->text() + " · (pausing before the next trial)");
-  } else if (held_) {
-    held_ = false;
-    held_total_s_ += held_clock_.elapsed() / 1000.0;
-    progress_label_->setText("resuming...");
-    queue_->clearPaused();
-  }
-  updateButtons();
-  emit pauseStateChanged(paused_, held_);
 }
 
 }  // namespace nf::ui
