@@ -1,3 +1,7 @@
+// Overlapping Allan deviation with confidence intervals: the phase sums in compensated
+// arithmetic, the noise identification (lag-1 autocorrelation of the averages) and Greenhall's
+// equivalent degrees of freedom. About 650 lines, one computation: the EDF algorithm alone is a
+// third of it and is only correct whole.
 #include "nf/estimation/allan.h"
 
 #include <algorithm>

@@ -1,6 +1,8 @@
 #include "nf/estimation/allan_fit.h"
 
-// Noise-term fit of an Allan-variance curve, docs/theory.md §12.3.
+// Noise-term fit of an Allan-variance curve, docs/theory.md §12.3. About 760 lines, one fit: the
+// model, its reweighted non-negative least squares, the τ_m search and the intervals below share
+// the weighted normal matrix, and split apart each would need it passed around.
 //
 // Model (σ² in input units², τ in s):
 //   σ²(τ) = c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² + c_GM g(τ; τ_m)

@@ -1,3 +1,7 @@
+// The Hardware tab's widgets: the turntable's connection form, status and jog, the IMU monitor's
+// form and counters, and the campaign's devices while a run owns them. The device work is in
+// TurntableController and ImuMonitor (their own threads and files); about 680 lines of form and
+// display for two devices, each a few lines a field.
 #include "nf/ui/hardware_panel.h"
 
 #include <QComboBox>

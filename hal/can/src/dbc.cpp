@@ -1,5 +1,7 @@
 // The DBC parser (text -> Database): one statement at a time, every error naming its file and
-// line. The signals' bit layout and the look-ups are in dbc_signal.cpp.
+// line. The signals' bit layout and the look-ups are in dbc_signal.cpp. About 700 lines: one short
+// reader per statement of the DBC grammar it accepts (BO_, SG_ with multiplexing, SIG_VALTYPE_,
+// VAL_, CM_, the attributes it reads or skips), which read best side by side.
 #include "nf/hal/can/dbc.h"
 
 #include <algorithm>

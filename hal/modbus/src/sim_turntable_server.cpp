@@ -1,3 +1,8 @@
+// The simulated turntable's Modbus server (TCP and RTU over a pty): a real libmodbus server whose
+// registers drive the simulated world's table, with the faults the tests inject (exceptions,
+// delays, dropped links, a stuck encoder, a drive fault). About 680 lines because the request
+// handler must answer every register of the map as a real drive does; the motion itself is the
+// simulated world's.
 #include "nf/hal/modbus/sim_turntable_server.h"
 
 #include <arpa/inet.h>

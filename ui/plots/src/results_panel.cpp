@@ -1,3 +1,6 @@
+// The Results tab: a campaign of the bench's file or of the lab store, its RMS table and bars, the
+// trials, convergence and error-against-azimuth views, and the exports. About 650 lines: five
+// views over one report, each short; the plots themselves are built in report_plots.cpp.
 #include "nf/ui/plots/results_panel.h"
 
 #include <QCheckBox>
