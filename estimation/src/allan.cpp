@@ -1,7 +1,8 @@
 // Overlapping Allan deviation with confidence intervals: the phase sums in compensated
 // arithmetic, the noise identification (lag-1 autocorrelation of the averages) and Greenhall's
-// equivalent degrees of freedom. About 650 lines, one computation: the EDF algorithm alone is a
-// third of it and is only correct whole.
+// equivalent degrees of freedom. About 650 lines, one computation over one split-phase layout:
+// the noise identification and the EDF algorithm are a quarter of it, and each is only correct
+// whole.
 #include "nf/estimation/allan.h"
 
 #include <algorithm>
