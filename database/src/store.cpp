@@ -24,70 +24,64 @@ using namespace detail;  // the shared helpers of store_internal.h
 // ---- names --------------------------------------------------------------------------------------
 namespace {
 
-template <class Enum, std::size_t N>
-Enum fromString(const std::array<const char*, N>& names, const std::string& text, const char* what) {
-  for (std::size_t i = 0; i < N; ++i) {
-    if (text == names[i]) return static_cast<Enum>(i);
-  }
-  std::string allowed;
-  for (const char* n : names) allowed += (allowed.empty() ? "" : ", ") + std::string(n);
-  throw StoreError(StoreErrorKind::InvalidArgument, std::string(what) + " '" + text + "' is not one of " + allowed);
-}
+// One name table per enum (enum_names.h), read both ways: the stored text and its parse cannot
+// drift apart.
+constexpr EnumNames<CampaignStatus, 5> kCampaignStatusNames = {{{CampaignStatus::Planned, "planned"},
+                                                                {CampaignStatus::Running, "running"},
+                                                                {CampaignStatus::Paused, "paused"},
+                                                                {CampaignStatus::Completed, "completed"},
+                                                                {CampaignStatus::Aborted, "aborted"}}};
+constexpr EnumNames<TrialStatus, 5> kTrialStatusNames = {{{TrialStatus::Planned, "planned"},
+                                                          {TrialStatus::Running, "running"},
+                                                          {TrialStatus::Finished, "finished"},
+                                                          {TrialStatus::Failed, "failed"},
+                                                          {TrialStatus::Aborted, "aborted"}}};
+constexpr EnumNames<StoreErrorKind, 12> kStoreErrorKindNames = {{{StoreErrorKind::NotFound, "not-found"},
+                                                                 {StoreErrorKind::NotSqlite, "not-sqlite"},
+                                                                 {StoreErrorKind::NotNfbench, "not-nfbench"},
+                                                                 {StoreErrorKind::SchemaTooNew, "schema-too-new"},
+                                                                 {StoreErrorKind::NeedsMigration, "needs-migration"},
+                                                                 {StoreErrorKind::ReadOnly, "read-only"},
+                                                                 {StoreErrorKind::Busy, "busy"},
+                                                                 {StoreErrorKind::Corrupt, "corrupt"},
+                                                                 {StoreErrorKind::InvalidArgument, "invalid-argument"},
+                                                                 {StoreErrorKind::NoSuchRow, "no-such-row"},
+                                                                 {StoreErrorKind::Conflict, "conflict"},
+                                                                 {StoreErrorKind::Sql, "sql"}}};
+static_assert(namesAreUnique(kCampaignStatusNames) && namesAreUnique(kTrialStatusNames) &&
+              namesAreUnique(kStoreErrorKindNames));
 
-constexpr std::array<const char*, 5> kCampaignStatus = {"planned", "running", "paused", "completed", "aborted"};
-constexpr std::array<const char*, 5> kTrialStatus = {"planned", "running", "finished", "failed", "aborted"};
+// A stored name that is not in the table: the file was written by something else.
+template <class Enum, std::size_t N>
+Enum fromStored(const EnumNames<Enum, N>& names, const std::string& text, const char* what) {
+  if (const std::optional<Enum> e = fromName(names, text)) return *e;
+  throw StoreError(StoreErrorKind::InvalidArgument,
+                   std::string(what) + " '" + text + "' is not one of " + nameList(names));
+}
 
 }  // namespace
 
 const char* toString(CampaignStatus s) {
-  return kCampaignStatus[static_cast<std::size_t>(s)];
+  return nameOf(kCampaignStatusNames, s).data();
 }
 CampaignStatus campaignStatusFromString(const std::string& t) {
-  return fromString<CampaignStatus>(kCampaignStatus, t, "campaign status");
+  return fromStored(kCampaignStatusNames, t, "campaign status");
 }
 const char* toString(TrialStatus s) {
-  return kTrialStatus[static_cast<std::size_t>(s)];
+  return nameOf(kTrialStatusNames, s).data();
 }
 TrialStatus trialStatusFromString(const std::string& t) {
-  return fromString<TrialStatus>(kTrialStatus, t, "trial status");
+  return fromStored(kTrialStatusNames, t, "trial status");
 }
 const char* toString(ReferenceSource s) {
   return nameOf(kReferenceSourceNames, s).data();
 }
 ReferenceSource referenceSourceFromString(const std::string& t) {
-  if (const std::optional<ReferenceSource> s = fromName(kReferenceSourceNames, t)) return *s;
-  throw StoreError(StoreErrorKind::InvalidArgument,
-                   "reference_source '" + t + "' is not one of " + nameList(kReferenceSourceNames));
+  return fromStored(kReferenceSourceNames, t, "reference_source");
 }
 
 const char* toString(StoreErrorKind kind) {
-  switch (kind) {
-    case StoreErrorKind::NotFound:
-      return "not-found";
-    case StoreErrorKind::NotSqlite:
-      return "not-sqlite";
-    case StoreErrorKind::NotNfbench:
-      return "not-nfbench";
-    case StoreErrorKind::SchemaTooNew:
-      return "schema-too-new";
-    case StoreErrorKind::NeedsMigration:
-      return "needs-migration";
-    case StoreErrorKind::ReadOnly:
-      return "read-only";
-    case StoreErrorKind::Busy:
-      return "busy";
-    case StoreErrorKind::Corrupt:
-      return "corrupt";
-    case StoreErrorKind::InvalidArgument:
-      return "invalid-argument";
-    case StoreErrorKind::NoSuchRow:
-      return "no-such-row";
-    case StoreErrorKind::Conflict:
-      return "conflict";
-    case StoreErrorKind::Sql:
-      return "sql";
-  }
-  return "unknown";
+  return nameOf(kStoreErrorKindNames, kind).data();
 }
 
 std::string hostName() {
