@@ -18,4 +18,4 @@ nf_add_library(estimation
     src/allan_fit.cpp
     src/gyro_record.cpp
     src/east_gyro.cpp
-  DEPS Eigen3::Eigen)
+  DEPS Eigen3::Eigen fmt::fmt)

@@ -2,8 +2,9 @@
 
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "nf/database/store.h"
 
@@ -233,9 +234,8 @@ void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::
                  const RecordingFormat& format, const std::string& context, std::vector<nf::est::ImuSample>& out) {
   const std::uint32_t actual = crc32(data.data(), data.size());
   if (actual != crc) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, ": CRC-32 mismatch (stored 0x%08X, computed 0x%08X)", crc, actual);
-    throw StoreError(StoreErrorKind::Corrupt, context + buf);
+    throw StoreError(StoreErrorKind::Corrupt,
+                     context + fmt::format(": CRC-32 mismatch (stored 0x{:08X}, computed 0x{:08X})", crc, actual));
   }
   checkFormat(format);
   Reader in(data, context);

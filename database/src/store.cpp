@@ -9,10 +9,11 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
-#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
+
+#include <fmt/format.h>
 
 #include "schema.h"
 #include "store_internal.h"
@@ -103,10 +104,9 @@ std::string newUuid() {
   }
   b[6] = static_cast<unsigned char>((b[6] & 0x0F) | 0x40);  // version 4
   b[8] = static_cast<unsigned char>((b[8] & 0x3F) | 0x80);  // RFC 4122 variant
-  char out[37];
-  std::snprintf(out, sizeof out, "%02x%02x%02x%02x-%02x%02x-%02x%02x-%02x%02x-%02x%02x%02x%02x%02x%02x", b[0], b[1],
-                b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13], b[14], b[15]);
-  return out;
+  return fmt::format(
+      "{:02x}{:02x}{:02x}{:02x}-{:02x}{:02x}-{:02x}{:02x}-{:02x}{:02x}-{:02x}{:02x}{:02x}{:02x}{:02x}{:02x}", b[0],
+      b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8], b[9], b[10], b[11], b[12], b[13], b[14], b[15]);
 }
 
 std::string nowUtc() {
@@ -117,9 +117,7 @@ std::string nowUtc() {
   gmtime_r(&secs, &tm);
   char buf[40];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
-  char out[48];
-  std::snprintf(out, sizeof out, "%s.%03dZ", buf, static_cast<int>(ms));
-  return out;
+  return fmt::format("{}.{:03}Z", buf, static_cast<int>(ms));
 }
 
 // ---- opening ------------------------------------------------------------------------------------
@@ -142,9 +140,7 @@ std::string uriOf(const std::string& path) {
   std::string uri = "file:";
   for (const char c : path) {
     if (c == '%' || c == '?' || c == '#') {
-      char buf[4];
-      std::snprintf(buf, sizeof buf, "%%%02X", static_cast<unsigned char>(c));
-      uri += buf;
+      uri += fmt::format("%{:02X}", static_cast<unsigned char>(c));
     } else {
       uri += c;
     }
@@ -265,12 +261,10 @@ Store Store::open(const std::string& path, OpenMode mode) {
       }
       fresh = true;
     } else if (app_id != kApplicationId) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf,
-                    " is an SQLite database of another application (application_id 0x%08X, "
-                    "nfbench's is 0x%08X)",
-                    static_cast<unsigned>(app_id), static_cast<unsigned>(kApplicationId));
-      throw StoreError(StoreErrorKind::NotNfbench, quoted + buf);
+      throw StoreError(StoreErrorKind::NotNfbench,
+                       quoted + fmt::format(" is an SQLite database of another application (application_id 0x{:08X}, "
+                                            "nfbench's is 0x{:08X})",
+                                            static_cast<unsigned>(app_id), static_cast<unsigned>(kApplicationId)));
     } else if (version > kSchemaVersion) {
       throw StoreError(StoreErrorKind::SchemaTooNew, quoted + " has schema version " + std::to_string(version) +
                                                          ", newer than this nfbench's " +

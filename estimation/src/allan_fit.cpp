@@ -31,10 +31,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "nf/estimation/statistics.h"
 #include "nf/estimation/units.h"
@@ -543,9 +544,7 @@ constexpr double kSlopeModelSlack = 0.02;
 constexpr double kSlopeBelowQuantization = 0.15;
 
 std::string formatNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
+  return fmt::format("{:.3g}", v);
 }
 
 bool whiteLike(NoiseType n) {

@@ -4,8 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
+
+#include <fmt/format.h>
 
 namespace nf::db::pg {
 
@@ -108,9 +109,7 @@ int schemaVersionOf(pqxx::connection& c) {
 std::string num(double v) {
   if (std::isnan(v)) return "NaN";
   if (std::isinf(v)) return v > 0 ? "Infinity" : "-Infinity";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  return fmt::format("{:.17g}", v);
 }
 
 std::optional<std::string> num(const std::optional<double>& v) {

@@ -1,8 +1,9 @@
 #include "nf/hal/can/candump.h"
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
+
+#include <fmt/format.h>
 
 #include "nf/hal/hal_error.h"
 
@@ -36,9 +37,7 @@ std::string formatCandumpLine(const struct can_frame& frame, double time_s, cons
     usec -= 1000000;
     sec += 1.0;
   }
-  char stamp[40];
-  std::snprintf(stamp, sizeof stamp, "(%010lld.%06lld) ", static_cast<long long>(sec), usec);
-  std::string s = stamp;
+  std::string s = fmt::format("({:010}.{:06}) ", static_cast<long long>(sec), usec);
   s += interface;
   s += ' ';
   const canid_t id = frame.can_id;

@@ -6,10 +6,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <sstream>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
@@ -68,9 +69,7 @@ std::string functionName(std::uint8_t function) {
   static_assert(namesAreUnique(kNames));
   const std::string_view name = nameOf(kNames, function, "");
   if (!name.empty()) return std::string(name);
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "function 0x%02x", function);
-  return buf;
+  return fmt::format("function 0x{:02x}", function);
 }
 
 struct ModbusTurntable::Channel {

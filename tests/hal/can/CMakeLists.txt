@@ -40,7 +40,7 @@ if(NF_BUILD_FUZZ)
                                  ${can_src}/candump.cpp ${can_src}/frame_io.cpp
                                  ${PROJECT_SOURCE_DIR}/hal/src/device_url.cpp ${PROJECT_SOURCE_DIR}/hal/src/ignored_errors.cpp)
   target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
-  target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen)
+  target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen fmt::fmt)
   target_compile_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   nf_setup_target(fuzz_can_frames)
