@@ -172,8 +172,9 @@ inline __attribute__((always_inline)) double blockSum(const double* const* h, co
 // [0, kBlock), so every window of ≤ kBlock points is contiguous.
 // Under ThreadSanitizer the clones' ifunc resolver runs while the dynamic loader relocates the
 // executable, before the TSan runtime exists, and its instrumented code crashes every program that
-// links this file; that build gets the portable code only.
-#if defined(__SANITIZE_THREAD__)
+// links this file; that build gets the portable code only. Clang (14) refuses target_clones on a
+// function template, so clang builds (the fuzzers, clang-tidy) get the portable code as well.
+#if defined(__SANITIZE_THREAD__) || defined(__clang__)
 #define NF_SWEEP_CLONES
 #else
 #define NF_SWEEP_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))

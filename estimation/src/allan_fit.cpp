@@ -156,7 +156,7 @@ NnlsResult nnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
   // coefficient is 0 in exact data stays exactly 0.
   const double tol = 10.0 * std::numeric_limits<double>::epsilon() * static_cast<double>(a.rows() + n) *
                      std::max(1.0, a.norm()) * b.norm();
-  auto solveFree = [&](Eigen::VectorXd& z) {
+  auto solve_free = [&](Eigen::VectorXd& z) {
     std::vector<Eigen::Index> idx;
     for (Eigen::Index j = 0; j < n; ++j)
       if (out.free[static_cast<std::size_t>(j)]) idx.push_back(j);
@@ -180,7 +180,7 @@ NnlsResult nnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
     out.free[static_cast<std::size_t>(t)] = true;
     for (int inner = 0; inner <= static_cast<int>(n); ++inner) {
       Eigen::VectorXd z;
-      solveFree(z);
+      solve_free(z);
       Eigen::Index blocking = -1;
       double alpha = 1.0;
       for (Eigen::Index j = 0; j < n; ++j) {
@@ -280,7 +280,7 @@ Eigen::VectorXd parameterVariances(const Eigen::MatrixXd& jac) {
     if (!(scale(k) > 0.0)) return var;
   const Eigen::MatrixXd js = jac * scale.cwiseInverse().asDiagonal();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(js.transpose() * js);
-  const Eigen::VectorXd lambda = eig.eigenvalues();
+  const Eigen::VectorXd& lambda = eig.eigenvalues();
   const double cutoff = 1e-13 * lambda.maxCoeff();
   var.setZero();
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -325,13 +325,13 @@ GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& t
   std::vector<double> grid_log(static_cast<std::size_t>(cells) + 1);
   for (int j = 0; j <= cells; ++j)
     grid_log[static_cast<std::size_t>(j)] = std::log(tau_lo) + (std::log(tau_hi) - std::log(tau_lo)) * j / cells;
-  auto chi2At = [&](double log_tau) {
+  auto chi2_at = [&](double log_tau) {
     return fitLinear(curve, terms, std::exp(log_tau), iterations, edf_cap).chi_square;
   };
   std::size_t best = 0;
   double best_chi2 = kInfinity;
   for (std::size_t j = 0; j < grid_log.size(); ++j) {
-    const double c2 = chi2At(grid_log[j]);
+    const double c2 = chi2_at(grid_log[j]);
     if (c2 < best_chi2) {
       best_chi2 = c2;
       best = j;
@@ -340,22 +340,22 @@ GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& t
   // Golden section on the two cells around the best node (χ² is smooth in ln τ_m).
   double lo = grid_log[best == 0 ? 0 : best - 1];
   double hi = grid_log[std::min(best + 1, grid_log.size() - 1)];
-  const double kInvPhi = 0.5 * (std::sqrt(5.0) - 1.0);
-  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-  double f1 = chi2At(x1), f2 = chi2At(x2);
+  const double inv_phi = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - inv_phi * (hi - lo), x2 = lo + inv_phi * (hi - lo);
+  double f1 = chi2_at(x1), f2 = chi2_at(x2);
   for (int it = 0; it < 200 && hi - lo > 1e-12; ++it) {
     if (f1 <= f2) {
       hi = x2;
       x2 = x1;
       f2 = f1;
-      x1 = hi - kInvPhi * (hi - lo);
-      f1 = chi2At(x1);
+      x1 = hi - inv_phi * (hi - lo);
+      f1 = chi2_at(x1);
     } else {
       lo = x1;
       x1 = x2;
       f1 = f2;
-      x2 = lo + kInvPhi * (hi - lo);
-      f2 = chi2At(x2);
+      x2 = lo + inv_phi * (hi - lo);
+      f2 = chi2_at(x2);
     }
   }
   double log_tau = grid_log[best];
@@ -484,7 +484,7 @@ Readings graphicalReadings(const std::vector<Point>& curve) {
   // is within kSlopeWindow of it: ln A = mean(ln σ − target ln τ), read at τ_read. The −½ line is
   // read in the first (shortest-τ) run: a Gauss–Markov term also shows −½ beyond its peak, but
   // that is not the ARW. The +½ line in the last run: Markov shows +½ below τ_m, RRW at long τ.
-  auto lineReading = [&](double target, bool first_run, double tau_read) -> std::optional<double> {
+  auto line_reading = [&](double target, bool first_run, double tau_read) -> std::optional<double> {
     std::optional<std::pair<std::size_t, std::size_t>> run;  // segments [begin, end)
     for (std::size_t i = 0; i < slope.size();) {
       if (std::abs(slope[i] - target) > kSlopeWindow) {
@@ -506,8 +506,8 @@ Readings graphicalReadings(const std::vector<Point>& curve) {
   };
 
   Readings r;
-  r.arw_at_1s = lineReading(-0.5, true, 1.0);
-  r.rrw_at_3s = lineReading(0.5, false, 3.0);
+  r.arw_at_1s = line_reading(-0.5, true, 1.0);
+  r.rrw_at_3s = line_reading(0.5, false, 3.0);
   std::size_t k_min = 0;
   for (std::size_t i = 1; i < n; ++i)
     if (curve[i].deviation < curve[k_min].deviation) k_min = i;
@@ -627,7 +627,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   if (allowed.empty()) throw std::invalid_argument("fitNoiseModel: no term enabled");
   const bool search_tau = base.gauss_markov && !base.markov_tau_s;
 
-  auto optionsFor = [&](unsigned mask, double scale) {
+  auto options_for = [&](unsigned mask, double scale) {
     FitOptions o = base;
     o.quantization = o.white_rate = o.bias_instability = o.rate_random_walk = o.rate_ramp = o.gauss_markov = false;
     bool* flags[kNumTerms] = {&o.quantization,     &o.white_rate, &o.bias_instability,
@@ -638,7 +638,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     o.interval_scale = scale;
     return o;
   };
-  auto paramsOf = [&](unsigned mask) {
+  auto params_of = [&](unsigned mask) {
     int k = 0;
     for (std::size_t j = 0; j < allowed.size(); ++j)
       if (mask & (1u << j)) k += (allowed[j] == kGM && search_tau) ? 2 : 1;
@@ -653,18 +653,18 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // QAICc (Burnham & Anderson 2002): χ² divided by the overdispersion ĉ of the largest model that
   // the points can carry, so that a misfit does not make every extra term look significant.
   unsigned largest = full;
-  while (paramsOf(largest) >= np && largest != 0) largest &= largest - 1u;  // drop the lowest terms first
+  while (params_of(largest) >= np && largest != 0) largest &= largest - 1u;  // drop the lowest terms first
   double c_hat = 1.0;
   if (largest != 0) {
-    const NoiseFit f = fitNoiseTerms(range, optionsFor(largest, 1.0));
+    const NoiseFit f = fitNoiseTerms(range, options_for(largest, 1.0));
     if (f.dof > 0) c_hat = std::max(1.0, f.chi_square / f.dof);
   }
   unsigned best = 0;
   double best_score = kInfinity;
   for (unsigned mask = 1; mask <= full; ++mask) {
-    const int k = paramsOf(mask);
+    const int k = params_of(mask);
     if (np - k - 1 <= 0) continue;
-    const NoiseFit f = fitNoiseTerms(range, optionsFor(mask, 1.0));
+    const NoiseFit f = fitNoiseTerms(range, options_for(mask, 1.0));
     bool all_free = true;
     for (std::size_t j = 0; j < allowed.size(); ++j)
       if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
@@ -679,13 +679,13 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
                                 " points in the fitted range cannot determine any term subset");
 
-  const NoiseFit chosen = fitNoiseTerms(range, optionsFor(best, 1.0));
+  const NoiseFit chosen = fitNoiseTerms(range, options_for(best, 1.0));
   out.reduced_chi_square = chosen.dof > 0 ? chosen.chi_square / chosen.dof : std::numeric_limits<double>::quiet_NaN();
   out.misfit_threshold =
       chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
   out.misfit = chosen.dof > 0 && out.reduced_chi_square > out.misfit_threshold;
   out.interval_scale = chosen.dof > 0 ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
-  out.fit = fitNoiseTerms(range, optionsFor(best, out.interval_scale));
+  out.fit = fitNoiseTerms(range, options_for(best, out.interval_scale));
   if (out.misfit)
     out.warnings.push_back("misfit: reduced chi-square " + formatNumber(out.reduced_chi_square) + " > " +
                            formatNumber(out.misfit_threshold) + " (p < " + formatNumber(options.misfit_p) + ", " +
@@ -702,8 +702,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     Term bound{};
     bound.fitted = true;
     bound.resolved = false;
-    if (paramsOf(best | (1u << j)) < np) {
-      const NoiseFit with = fitNoiseTerms(range, optionsFor(best | (1u << j), out.interval_scale));
+    if (params_of(best | (1u << j)) < np) {
+      const NoiseFit with = fitNoiseTerms(range, options_for(best | (1u << j), out.interval_scale));
       bound.hi = (with.*members[allowed[j]]).hi;
     } else {
       bound.hi = kInfinity;

@@ -143,15 +143,15 @@ Eigen::Matrix<double, L, R> sandwich(const RowSparse<L>& left, const Block& p, c
 // twice as slow (docs/theory.md, "Covariance analysis").
 template <int NF>
 struct Analysis {
-  static constexpr int NT = kTruthStates;
-  static constexpr int NZ = NT + NF;
-  using TruthMatrix = Eigen::Matrix<double, NT, NT>;
+  static constexpr int kNt = kTruthStates;
+  static constexpr int kNz = kNt + NF;
+  using TruthMatrix = Eigen::Matrix<double, kNt, kNt>;
   using FilterMatrix = Eigen::Matrix<double, NF, NF>;
-  using JointMatrix = Eigen::Matrix<double, NZ, NZ>;
+  using JointMatrix = Eigen::Matrix<double, kNz, kNz>;
 
   // Discretised truth and filter models at one table angle.
   struct StepModels {
-    RowSparse<NT> truth_phi;
+    RowSparse<kNt> truth_phi;
     TruthMatrix truth_q;
     RowSparse<NF> filter_phi;
     FilterMatrix filter_q;
@@ -177,14 +177,14 @@ struct Analysis {
     // Heap-held: the joint matrix of the exact variant is 11 kB, too big to copy around the stack.
     auto p_z_storage = std::make_unique<JointMatrix>(JointMatrix::Zero());
     JointMatrix& p_z = *p_z_storage;
-    p_z.template topLeftCorner<NT, NT>() = initialCovariance(truth_model, params, options.truth_sources);
+    p_z.template topLeftCorner<kNt, kNt>() = initialCovariance(truth_model, params, options.truth_sources);
     FilterMatrix p_f = initialCovariance(filter_model, params);
 
     const double r_vel = std::pow(params.tuning.velocity_meas_sigma, 2);
     const double r_vel_true = options.truth_sources.measurement_noise ? r_vel : 0.0;
     const Eigen::Matrix2d r_vel_f = r_vel * Eigen::Matrix2d::Identity();
     const Eigen::Matrix2d r_vel_t = r_vel_true * Eigen::Matrix2d::Identity();
-    Eigen::Matrix<double, 2, NT> h_vel_t = Eigen::Matrix<double, 2, NT>::Zero();
+    Eigen::Matrix<double, 2, kNt> h_vel_t = Eigen::Matrix<double, 2, kNt>::Zero();
     h_vel_t.template block<2, 2>(0, kVelocity).setIdentity();
     Eigen::Matrix<double, 2, NF> h_vel_f = Eigen::Matrix<double, 2, NF>::Zero();
     h_vel_f.template block<2, 2>(0, kVelocity).setIdentity();
@@ -193,13 +193,13 @@ struct Analysis {
     // U = I + E M, E = [0; K] (NZ × M), M = [H_t, −H_f] (M × NZ). With M = 2 or 3 measurements
     // U P Uᵀ = P + E (M P) + (M P)ᵀ Eᵀ + E (M P Mᵀ) Eᵀ costs O(M NZ²) instead of the O(NZ³) of
     // the dense product.
-    auto augmentedUpdate = [&](const auto& k, const auto& h_t, const auto& h_f, const auto& r_true) {
-      constexpr int M = std::decay_t<decltype(h_t)>::RowsAtCompileTime;
-      const Eigen::Matrix<double, M, NZ> mp =
-          h_t * p_z.template topRows<NT>() - h_f * p_z.template bottomRows<NF>();  // M P
-      const Eigen::Matrix<double, M, M> mpm =
-          mp.template leftCols<NT>() * h_t.transpose() - mp.template rightCols<NF>() * h_f.transpose();
-      const Eigen::Matrix<double, NF, NZ> kmp = k * mp;  // the non-zero rows of E M P
+    auto augmented_update = [&](const auto& k, const auto& h_t, const auto& h_f, const auto& r_true) {
+      constexpr int kM = std::decay_t<decltype(h_t)>::RowsAtCompileTime;
+      const Eigen::Matrix<double, kM, kNz> mp =
+          h_t * p_z.template topRows<kNt>() - h_f * p_z.template bottomRows<NF>();  // M P
+      const Eigen::Matrix<double, kM, kM> mpm =
+          mp.template leftCols<kNt>() * h_t.transpose() - mp.template rightCols<NF>() * h_f.transpose();
+      const Eigen::Matrix<double, NF, kNz> kmp = k * mp;  // the non-zero rows of E M P
       p_z.template bottomRows<NF>() += kmp;
       p_z.template rightCols<NF>() += kmp.transpose();
       p_z.template bottomRightCorner<NF, NF>() += k * (mpm + r_true) * k.transpose();
@@ -218,9 +218,9 @@ struct Analysis {
     const FilterMatrix filter_q0 = filter0.q_d;
     StepModels models;
     double models_alpha = std::numeric_limits<double>::quiet_NaN();
-    auto modelsAt = [&](double alpha) -> const StepModels& {
+    auto models_at = [&](double alpha) -> const StepModels& {
       if (alpha == models_alpha) return models;  // at rest, or between the two positions' flip
-      models.truth_phi = RowSparse<NT>::from(rotatedToTableAngle(truth_phi0, alpha));
+      models.truth_phi = RowSparse<kNt>::from(rotatedToTableAngle(truth_phi0, alpha));
       models.truth_q = rotatedToTableAngle(truth_q0, alpha);
       models.filter_phi = RowSparse<NF>::from(rotatedToTableAngle(filter_phi0, alpha));
       models.filter_q = rotatedToTableAngle(filter_q0, alpha);
@@ -228,24 +228,24 @@ struct Analysis {
       return models;
     };
 
-    auto recordPoint = [&](double t) {
+    auto record_point = [&](double t) {
       CovariancePoint pt;
       pt.time = t;
       pt.filter_heading_sigma =
           std::sqrt(heading_row * p_f.template block<3, 3>(kAttitude, kAttitude) * heading_row.transpose());
       // The filter's heading error minus the truth's, selected out of P_z.
-      Eigen::Matrix<double, 1, NZ> vh = Eigen::Matrix<double, 1, NZ>::Zero();
+      Eigen::Matrix<double, 1, kNz> vh = Eigen::Matrix<double, 1, kNz>::Zero();
       vh.template segment<3>(kAttitude) -= heading_row;
-      vh.template segment<3>(NT + kAttitude) += heading_row;
+      vh.template segment<3>(kNt + kAttitude) += heading_row;
       pt.true_heading_sigma = std::sqrt(vh * p_z * vh.transpose());
       if constexpr (NF > kNav) {
         for (int axis = 0; axis < 3; ++axis) {
           Eigen::Matrix<double, 1, NF> sel_f = Eigen::Matrix<double, 1, NF>::Zero();
-          Eigen::Matrix<double, 1, NZ> v = Eigen::Matrix<double, 1, NZ>::Zero();
+          Eigen::Matrix<double, 1, kNz> v = Eigen::Matrix<double, 1, kNz>::Zero();
           for (int block : {kGyroBias, kGyroRrw, kGyroMarkov}) {
             sel_f(block + axis) = 1.0;
             v(block + axis) -= 1.0;
-            v(NT + block + axis) += 1.0;
+            v(kNt + block + axis) += 1.0;
           }
           pt.filter_drift_sigma(axis) = std::sqrt(sel_f * p_f * sel_f.transpose());
           pt.true_drift_sigma(axis) = std::sqrt(v * p_z * v.transpose());
@@ -256,12 +256,12 @@ struct Analysis {
 
     std::vector<CovariancePoint> out;
     out.reserve(options.report_times.size());
-    auto reportIfDue = [&](long k) {
+    auto report_if_due = [&](long k) {
       for (double t : options.report_times) {
-        if (std::llround(t / dt) == k) out.push_back(recordPoint(k * dt));
+        if (std::llround(t / dt) == k) out.push_back(record_point(k * dt));
       }
     };
-    reportIfDue(0);
+    report_if_due(0);
 
     // Extended observation bookkeeping for the turn in progress.
     Eigen::Matrix3d h_phi_acc = Eigen::Matrix3d::Zero();
@@ -273,16 +273,16 @@ struct Analysis {
       const double t0 = k * dt;
       const double t1 = (k + 1) * dt;
       const double alpha_mid = motion.angle(t0 + 0.5 * dt);
-      const StepModels& m = modelsAt(alpha_mid);
+      const StepModels& m = models_at(alpha_mid);
 
       // Predict.
       const FilterMatrix p_f_next = sandwich(m.filter_phi, p_f, m.filter_phi) + m.filter_q;
       p_f = 0.5 * (p_f_next + p_f_next.transpose());
-      p_z.template topLeftCorner<NT, NT>() =
-          sandwich(m.truth_phi, p_z.template topLeftCorner<NT, NT>(), m.truth_phi) + m.truth_q;
-      p_z.template topRightCorner<NT, NF>() =
-          sandwich(m.truth_phi, p_z.template topRightCorner<NT, NF>(), m.filter_phi);
-      p_z.template bottomLeftCorner<NF, NT>() = p_z.template topRightCorner<NT, NF>().transpose();
+      p_z.template topLeftCorner<kNt, kNt>() =
+          sandwich(m.truth_phi, p_z.template topLeftCorner<kNt, kNt>(), m.truth_phi) + m.truth_q;
+      p_z.template topRightCorner<kNt, NF>() =
+          sandwich(m.truth_phi, p_z.template topRightCorner<kNt, NF>(), m.filter_phi);
+      p_z.template bottomLeftCorner<NF, kNt>() = p_z.template topRightCorner<kNt, NF>().transpose();
       p_z.template bottomRightCorner<NF, NF>() =
           sandwich(m.filter_phi, p_z.template bottomRightCorner<NF, NF>(), m.filter_phi);
 
@@ -295,7 +295,7 @@ struct Analysis {
         const FilterMatrix next = sandwich(s, p_f, s) + k_vel * r_vel_f * k_vel.transpose();
         p_f = 0.5 * (next + next.transpose());
       }
-      augmentedUpdate(k_vel, h_vel_t, h_vel_f, r_vel_t);
+      augmented_update(k_vel, h_vel_t, h_vel_f, r_vel_t);
 
       if (with_ext) {
         const Eigen::Matrix3d c_b_n_mid = c_r_n * rotZ(alpha_mid);
@@ -305,7 +305,7 @@ struct Analysis {
             std::floor(motion.angle(t1) / units::kTwoPi + 1e-9) > std::floor(motion.angle(t0) / units::kTwoPi + 1e-9);
         if (turn_done) {
           const Eigen::Matrix3d h_phi = h_phi_acc / turn_time;
-          Eigen::Matrix<double, 3, NT> h_t = Eigen::Matrix<double, 3, NT>::Zero();
+          Eigen::Matrix<double, 3, kNt> h_t = Eigen::Matrix<double, 3, kNt>::Zero();
           h_t.template block<3, 3>(0, kAttitude) = h_phi;
           h_t.template block<3, 3>(0, kGyroIntegral) = Eigen::Matrix3d::Identity() / turn_time;
           const Eigen::Matrix3d r_true =
@@ -313,7 +313,7 @@ struct Analysis {
               Eigen::Matrix3d::Identity();
           Eigen::Matrix<double, 3, NF> h_f = Eigen::Matrix<double, 3, NF>::Zero();
           Eigen::Matrix3d r_f;
-          if constexpr (NF == NT) {
+          if constexpr (NF == kNt) {
             if (variant == FilterVariant::kContinuousExtExact) {
               h_f = h_t;
               r_f = exact_frac_sq * arw_psd / turn_time * Eigen::Matrix3d::Identity();
@@ -332,11 +332,11 @@ struct Analysis {
           }
           const Eigen::Matrix<double, NF, 3> k_ext = kalmanGain(p_f, h_f, r_f);
           josephUpdate(p_f, k_ext, h_f, r_f);
-          augmentedUpdate(k_ext, h_t, h_f, r_true);
+          augmented_update(k_ext, h_t, h_f, r_true);
           // A new turn starts: the true integral restarts from zero, and so does the exact filter's.
           zeroRowsCols(p_z, kGyroIntegral, 3);
-          if constexpr (NF == NT) {
-            zeroRowsCols(p_z, NT + kGyroIntegral, 3);
+          if constexpr (NF == kNt) {
+            zeroRowsCols(p_z, kNt + kGyroIntegral, 3);
             zeroRowsCols(p_f, kGyroIntegral, 3);
           }
           h_phi_acc.setZero();
@@ -346,14 +346,14 @@ struct Analysis {
         // Without ext the truth S is irrelevant; keep it bounded by restarting it every step.
         zeroRowsCols(p_z, kGyroIntegral, 3);
       }
-      reportIfDue(k + 1);
+      report_if_due(k + 1);
     }
     return out;
   }
 
   static void symmetrize(JointMatrix& p) {
     // In place: the transpose of p aliases p, so the average is taken over the strict upper triangle.
-    for (int c = 0; c < NZ; ++c) {
+    for (int c = 0; c < kNz; ++c) {
       for (int r = 0; r < c; ++r) {
         const double mean = 0.5 * (p(r, c) + p(c, r));
         p(r, c) = mean;

@@ -161,7 +161,7 @@ ImuSample ImuSimulator::next() {
   // The rate is constant on each piece: ∫α̇² dt is Σ δ²/h, and the last piece's rate is the end rate.
   double int_rate_sq = 0.0;
   double end_rate = last_rate_;
-  auto addPiece = [&](double ta, double tb, double aa, double ab) {
+  auto add_piece = [&](double ta, double tb, double aa, double ab) {
     const double h = tb - ta;
     const double mid = 0.5 * (aa + ab);
     const double k = h * sinc(0.5 * (ab - aa));
@@ -179,13 +179,13 @@ ImuSample ImuSimulator::next() {
     double aa = alpha0;
     for (double tb : breaks) {
       const double ab = motion.angle(tb);
-      addPiece(ta, tb, aa, ab);
+      add_piece(ta, tb, aa, ab);
       ta = tb;
       aa = ab;
     }
-    addPiece(ta, t1, aa, alpha1);
+    add_piece(ta, t1, aa, alpha1);
   } else {
-    addPiece(t0, t1, alpha0, alpha1);
+    add_piece(t0, t1, alpha0, alpha1);
   }
   return finishSample(t1, dt, int_cos, int_sin, alpha1 - alpha0, alpha1, int_rate_sq, end_rate);
 }
