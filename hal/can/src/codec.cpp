@@ -363,7 +363,7 @@ bool SampleAssembler::deliverNext() {
   out.t = static_cast<double>(s.seq + 1) / rate_;
   for (int i = 0; i < 3; ++i) {
     out.dtheta[i] = s.raw[static_cast<std::size_t>(i)] * kDthetaLsb;
-    out.dv[i] = s.raw[static_cast<std::size_t>(i + 3)] * kDvLsb;
+    out.dv[i] = s.raw[static_cast<std::size_t>(i) + 3] * kDvLsb;
   }
   s.delivered = true;
   --complete_ahead_;

@@ -304,10 +304,9 @@ bool SlcanFrameIo::pump(double timeout_s, bool forever) {
         continue;
       }
       handleLine(line, ch);
-    } else if (ch == '\n') {
-      // some adapters and terminals send CR LF: the LF carries nothing
-    } else if (discarding_) {
-      // the rest of an overlong line
+    } else if (ch == '\n' || discarding_) {
+      // The LF of a CR LF (some adapters and terminals send it) carries nothing, and the rest of an
+      // overlong line is dropped.
     } else if (buffer_.size() >= kSlcanMaxLine) {
       ++bad_lines_;
       last_bad_line_ =

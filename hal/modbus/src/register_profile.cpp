@@ -249,23 +249,23 @@ double decode(const RegisterSpec& spec, WordOrder order, const std::uint16_t* wo
 
 RegisterProfile RegisterProfile::defaults() {
   using T = RegisterType;
-  constexpr auto H = RegisterTable::kHolding;
-  constexpr auto I = RegisterTable::kInput;
+  constexpr auto kH = RegisterTable::kHolding;
+  constexpr auto kI = RegisterTable::kInput;
   RegisterProfile p;
-  p.command = makeSpec("command", H, 0, T::kUint16);
-  p.target_position_deg = makeSpec("target_position_deg", H, 1, T::kFloat32);
-  p.target_rate_deg_s = makeSpec("target_rate_deg_s", H, 3, T::kFloat32);
-  p.accel_limit_deg_s2 = makeSpec("accel_limit_deg_s2", H, 5, T::kFloat32);
-  p.watchdog_counter = makeSpec("watchdog_counter", H, 7, T::kUint16);
-  p.watchdog_timeout = makeSpec("watchdog_timeout_ms", H, 8, T::kUint16);
-  p.position_deg = makeSpec("position_deg", I, 0, T::kFloat32);
-  p.rate_deg_s = makeSpec("rate_deg_s", I, 2, T::kFloat32);
-  p.status = makeSpec("status", I, 4, T::kUint16);
-  p.fault_code = makeSpec("fault_code", I, 5, T::kUint16);
-  p.encoder_counts = makeSpec("encoder_counts", I, 6, T::kUint32);
-  p.command_ack = makeSpec("command_ack", I, 8, T::kUint16);
-  p.latched_position_deg = makeSpec("latched_position_deg", I, 9, T::kFloat32);
-  p.latched_sync_counter = makeSpec("latched_sync_counter", I, 11, T::kUint32);
+  p.command = makeSpec("command", kH, 0, T::kUint16);
+  p.target_position_deg = makeSpec("target_position_deg", kH, 1, T::kFloat32);
+  p.target_rate_deg_s = makeSpec("target_rate_deg_s", kH, 3, T::kFloat32);
+  p.accel_limit_deg_s2 = makeSpec("accel_limit_deg_s2", kH, 5, T::kFloat32);
+  p.watchdog_counter = makeSpec("watchdog_counter", kH, 7, T::kUint16);
+  p.watchdog_timeout = makeSpec("watchdog_timeout_ms", kH, 8, T::kUint16);
+  p.position_deg = makeSpec("position_deg", kI, 0, T::kFloat32);
+  p.rate_deg_s = makeSpec("rate_deg_s", kI, 2, T::kFloat32);
+  p.status = makeSpec("status", kI, 4, T::kUint16);
+  p.fault_code = makeSpec("fault_code", kI, 5, T::kUint16);
+  p.encoder_counts = makeSpec("encoder_counts", kI, 6, T::kUint32);
+  p.command_ack = makeSpec("command_ack", kI, 8, T::kUint16);
+  p.latched_position_deg = makeSpec("latched_position_deg", kI, 9, T::kFloat32);
+  p.latched_sync_counter = makeSpec("latched_sync_counter", kI, 11, T::kUint32);
   return p;
 }
 
