@@ -2,7 +2,7 @@
 // devices at a time; a holder is told from a stale lock by its pid, host and process start time.
 #include "store_internal.h"
 
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): kill() is POSIX, declared by <signal.h> only
 #include <unistd.h>
 
 #include <cerrno>

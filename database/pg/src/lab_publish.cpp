@@ -147,9 +147,9 @@ void publishCampaignData(pqxx::connection& c, const Store& local, const Campaign
     for (const StoredEvent& e : events) {
       ids.push_back(e.id);
       trial_uuids.push_back(uuidOf(uuids, e.trial_id));
-      times.push_back(e.event.time_utc);
-      kinds.push_back(e.event.kind);
-      messages.push_back(e.event.message);
+      times.emplace_back(e.event.time_utc);
+      kinds.emplace_back(e.event.kind);
+      messages.emplace_back(e.event.message);
     }
     const pqxx::result r = w.exec_prepared("events_insert", lab_campaign, bench, arrayOf(ids), arrayOf(trial_uuids),
                                            arrayOf(times), arrayOf(kinds), arrayOf(messages));
@@ -183,11 +183,11 @@ void publishCampaignData(pqxx::connection& c, const Store& local, const Campaign
     std::vector<double> value, lo, hi;
     for (const NoiseTermRecord& t : fit.terms) {
       position.push_back(static_cast<std::int64_t>(position.size()));
-      term.push_back(t.term);
+      term.emplace_back(t.term);
       value.push_back(t.value);
       lo.push_back(t.lo);
       hi.push_back(t.hi);
-      unit.push_back(t.unit);
+      unit.emplace_back(t.unit);
     }
     w.exec_prepared("terms_insert", r[0][0].as<RowId>(), bench, arrayOf(position), arrayOf(term), arrayOf(value),
                     arrayOf(lo), arrayOf(hi), arrayOf(unit));
