@@ -268,7 +268,8 @@ void BenchWorker::run(const CampaignJob& job) {
     };
     options.log = [&](const std::string& line) { emit logLine(QString::fromStdString(line)); };
     options.event = [&](const db::EventRecord& e) {
-      emit event(QString::fromStdString(e.time_utc), QString::fromStdString(e.kind), QString::fromStdString(e.message));
+      emit eventStored(QString::fromStdString(e.time_utc), QString::fromStdString(e.kind),
+                       QString::fromStdString(e.message));
     };
     options.live = [&](const bench::RunProgress& p, const bench::LiveSample& s) { addLive(p, s, keep_all); };
     options.trial_done = [&](db::RowId trial_id, const bench::TrialResult& r) {

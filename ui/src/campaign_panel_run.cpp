@@ -5,6 +5,8 @@
 #include <QProgressBar>
 #include <QPushButton>
 
+#include <cmath>
+
 #include "nf/bench/operator_message.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/detail_message.h"
@@ -15,7 +17,7 @@ namespace {
 
 QString clock(double s) {
   if (s < 0) return "--:--:--";
-  const long t = static_cast<long>(s + 0.5);
+  const long t = std::lround(s);
   return QString("%1:%2:%3")
       .arg(t / 3600, 2, 10, QChar('0'))
       .arg((t / 60) % 60, 2, 10, QChar('0'))

@@ -52,7 +52,7 @@ int ImuMonitor::open(const ImuEndpoint& endpoint) {
   return session;
 }
 
-void ImuMonitor::readLoop(ImuEndpoint e, int session) {
+void ImuMonitor::readLoop(const ImuEndpoint& e, int session) {
   QString identity;
   std::unique_ptr<bench::SimulatedRig> rig;
   std::unique_ptr<bench::ImuLink> link;

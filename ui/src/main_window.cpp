@@ -166,7 +166,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   connect(hardware_, &HardwarePanel::eventLogged, this,
           [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
-  connect(worker_, &BenchWorker::event, event_log_, &EventLogPanel::appendStored);
+  connect(worker_, &BenchWorker::eventStored, event_log_, &EventLogPanel::appendStored);
   connect(campaign_, &CampaignPanel::planPathChanged, this,
           [](const QString& path) { QSettings().setValue(kLastPlanKey, QFileInfo(path).absoluteFilePath()); });
 
@@ -491,7 +491,7 @@ void MainWindow::emergencyStop() {
 }
 
 void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
-                            std::shared_ptr<const bench::StoredReport> report) {
+                            const std::shared_ptr<const bench::StoredReport>& report) {
   last_report_ = report;
   campaign_->onFinished(completed, stop_reason, report);
   hardware_->setCampaignRunning(false);

@@ -12,6 +12,7 @@
 #include <QVBoxLayout>
 
 #include <atomic>
+#include <cmath>
 #include <mutex>
 #include <thread>
 
@@ -213,7 +214,7 @@ void PublishDialog::poll() {
     line = impl_->shared->line;
     fraction = impl_->shared->fraction;
   }
-  impl_->bar->setValue(static_cast<int>(fraction * kBarSteps + 0.5));
+  impl_->bar->setValue(static_cast<int>(std::lround(fraction * kBarSteps)));
   if (!ended) return;
   impl_->join();
   impl_->poll->stop();

@@ -87,7 +87,7 @@ struct Outcome {
   QString error;
 };
 
-Outcome analyse(est::Parameters params) {
+Outcome analyse(const est::Parameters& params) {
   Outcome out;
   try {
     est::CovarianceOptions options;

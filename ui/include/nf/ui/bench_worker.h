@@ -119,7 +119,7 @@ class BenchWorker : public QObject {
   void progress(const nf::ui::ProgressInfo& info);
   void logLine(const QString& line);
   /// An event the runner stored in the campaign's events table (ISO-8601 UTC time).
-  void event(const QString& time_utc, const QString& kind, const QString& message);
+  void eventStored(const QString& time_utc, const QString& kind, const QString& message);
   void trialDone(const nf::ui::TrialDoneInfo& info);
   /// The run ended (completed or stopped); `report` is loadStoredReport of the campaign.
   void finished(qint64 campaign_id, bool completed, const QString& stop_reason,

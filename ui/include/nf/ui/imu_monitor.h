@@ -77,7 +77,7 @@ class ImuMonitor : public QObject {
   void openFailed(int session, const QString& sentence, const QString& detail);
 
  private:
-  void readLoop(ImuEndpoint endpoint, int session);
+  void readLoop(const ImuEndpoint& endpoint, int session);
 
   int session_ = 0;  // GUI thread only
   std::atomic<bool> running_{false};

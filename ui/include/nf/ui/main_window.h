@@ -105,7 +105,7 @@ class MainWindow : public QMainWindow {
   /// The event history of the database's latest campaign into the event log.
   void showStoredEvents();
   void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
-                  std::shared_ptr<const bench::StoredReport> report);
+                  const std::shared_ptr<const bench::StoredReport>& report);
 
   MainWindowOptions options_;
   QString db_path_;
