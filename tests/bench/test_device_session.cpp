@@ -65,17 +65,17 @@ TEST(DeviceSession, SimulatedPairDrivesTheTableOverModbusAndStreamsTheImuOverCan
 
 TEST(DeviceSession, EachTrialAttemptIsItsOwnDrawAndTheSameAttemptRepeatsIt) {
   const CampaignPlan plan = simulatedPlan();
-  auto firstSamples = [&](int index, int attempt) {
+  auto first_samples = [&](int index, int attempt) {
     const std::unique_ptr<DeviceSession> s = openDeviceSession(plan, est::Parameters::reference(), ".", true);
     s->beginTrial(spec(index), attempt);
     std::vector<est::ImuSample> samples = readSamples(s->imu(), 50);
     s->endTrial();
     return samples;
   };
-  const std::vector<est::ImuSample> a = firstSamples(3, 1);
-  const std::vector<est::ImuSample> again = firstSamples(3, 1);
-  const std::vector<est::ImuSample> retry = firstSamples(3, 2);
-  const std::vector<est::ImuSample> other = firstSamples(4, 1);
+  const std::vector<est::ImuSample> a = first_samples(3, 1);
+  const std::vector<est::ImuSample> again = first_samples(3, 1);
+  const std::vector<est::ImuSample> retry = first_samples(3, 2);
+  const std::vector<est::ImuSample> other = first_samples(4, 1);
   ASSERT_EQ(a.size(), 50u);
   ASSERT_EQ(again.size(), 50u);
   ASSERT_EQ(retry.size(), 50u);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -18,8 +19,13 @@
 namespace nf::bench {
 namespace {
 
+// The bits, not the values: the round trip must be exact, and == would also pass -0 for +0.
 bool sameBits(double a, double b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
+  static_assert(sizeof(double) == sizeof(std::uint64_t));
+  std::uint64_t x = 0, y = 0;
+  std::memcpy(&x, &a, sizeof a);
+  std::memcpy(&y, &b, sizeof b);
+  return x == y;
 }
 
 ImuFileMetadata simulatedMetadata() {
@@ -162,13 +168,13 @@ TEST(ImuFile, FileRoundTripAndLayout) {
 
 // --- refusals ---------------------------------------------------------------------------------
 
-const char* kGoodHead =
+constexpr const char* kGoodHead =
     "# format=nfbench-imu-1\n"
     "# rate_hz=25\n"
     "# profile=static\n"
     "t_s,dtheta_x_rad,dtheta_y_rad,dtheta_z_rad,dv_x_m_s,dv_y_m_s,dv_z_m_s,table_angle_deg\n";
-const char* kRow1 = "0.04,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n";
-const char* kRow2 = "0.08,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n";
+constexpr const char* kRow1 = "0.04,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n";
+constexpr const char* kRow2 = "0.08,1e-6,2e-6,3e-6,0.001,0.002,-0.39,0\n";
 
 std::string errorOf(const std::string& text, const std::string& name = "imu.csv") {
   std::istringstream in(text);

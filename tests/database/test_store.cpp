@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include <SQLiteCpp/SQLiteCpp.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): kill() is POSIX, declared by <signal.h> only
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -154,14 +154,14 @@ TEST(Store, PendingTrialsSemantics) {
   s.markAborted(ids[3], "operator abort");
   s.markRunning(ids[4], 2);  // the process died here: still 'running'
 
-  auto idsOf = [](const std::vector<TrialRow>& rows) {
+  auto ids_of = [](const std::vector<TrialRow>& rows) {
     std::vector<RowId> out;
     for (const auto& r : rows) out.push_back(r.id);
     return out;
   };
-  EXPECT_EQ(idsOf(s.pendingTrials(c, 3)), (std::vector<RowId>{ids[1], ids[3], ids[4], ids[5]}));
-  EXPECT_EQ(idsOf(s.pendingTrials(c)), (std::vector<RowId>{ids[1], ids[2], ids[3], ids[4], ids[5]}));
-  EXPECT_EQ(idsOf(s.pendingTrials(c, 1)), (std::vector<RowId>{ids[3], ids[4], ids[5]}));
+  EXPECT_EQ(ids_of(s.pendingTrials(c, 3)), (std::vector<RowId>{ids[1], ids[3], ids[4], ids[5]}));
+  EXPECT_EQ(ids_of(s.pendingTrials(c)), (std::vector<RowId>{ids[1], ids[2], ids[3], ids[4], ids[5]}));
+  EXPECT_EQ(ids_of(s.pendingTrials(c, 1)), (std::vector<RowId>{ids[3], ids[4], ids[5]}));
   const auto pending = s.pendingTrials(c, 3);
   EXPECT_EQ(pending[0].status, TrialStatus::Failed);
   EXPECT_EQ(pending[0].attempts, 1);
@@ -473,7 +473,7 @@ TEST(Store, ReadOnlyStoreRefusesEveryWriteAndLeavesTheFile) {
   const auto before = testing::snapshot(path);
   Store s = Store::open(path, {false, true, 1000});
   EXPECT_EQ(s.campaigns().size(), 1u);
-  const auto expectReadOnly = [&](auto&& write) {
+  const auto expect_read_only = [&](auto&& write) {
     try {
       write();
       FAIL() << "a write went through a read-only store";
@@ -482,14 +482,14 @@ TEST(Store, ReadOnlyStoreRefusesEveryWriteAndLeavesTheFile) {
       EXPECT_NE(std::string(e.what()).find("is open read-only"), std::string::npos) << e.what();
     }
   };
-  expectReadOnly([&] { s.createCampaign(testing::sampleCampaign()); });
-  expectReadOnly([&] { s.setCampaignStatus(c, CampaignStatus::Aborted); });
-  expectReadOnly([&] { s.insertPlannedTrials(c, samplePlan(1)); });
-  expectReadOnly([&] { s.markRunning(t, 1); });
-  expectReadOnly([&] { s.finishTrial(sampleRecord(t, 1, 10, 2)); });
-  expectReadOnly([&] { s.markFailed(t, "x"); });
-  expectReadOnly([&] { s.addEvent(c, std::nullopt, {"", "info", "x"}); });
-  expectReadOnly([&] { s.storePlot({0, c, std::nullopt, "allan", "png", {1}}); });
+  expect_read_only([&] { s.createCampaign(testing::sampleCampaign()); });
+  expect_read_only([&] { s.setCampaignStatus(c, CampaignStatus::Aborted); });
+  expect_read_only([&] { s.insertPlannedTrials(c, samplePlan(1)); });
+  expect_read_only([&] { s.markRunning(t, 1); });
+  expect_read_only([&] { s.finishTrial(sampleRecord(t, 1, 10, 2)); });
+  expect_read_only([&] { s.markFailed(t, "x"); });
+  expect_read_only([&] { s.addEvent(c, std::nullopt, {"", "info", "x"}); });
+  expect_read_only([&] { s.storePlot({0, c, std::nullopt, "allan", "png", {1}}); });
   EXPECT_TRUE(testing::snapshot(path) == before);
 }
 

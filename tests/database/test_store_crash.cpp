@@ -2,7 +2,7 @@
 // time, the file passes PRAGMA integrity_check, each finished trial has all of its data, no other
 // trial has any, and resuming finishes every planned trial exactly once.
 #include <gtest/gtest.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): kill() is POSIX, declared by <signal.h> only
 #include <sys/wait.h>
 #include <unistd.h>
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -29,7 +30,7 @@ SimulationConfig config(const Parameters& p, TableMotion motion) {
   SimulationConfig c;
   c.site = p.site;
   c.errors = p.imu;
-  c.motion = motion;
+  c.motion = std::move(motion);
   c.sample_rate = kRateHz;
   c.table_heading = degToRad(40.0);
   c.table_pitch = degToRad(0.2);

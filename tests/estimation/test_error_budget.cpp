@@ -108,7 +108,8 @@ LinearSde rotatingSde(double w, double inv_tau, double driving_psd, double initi
 }
 
 // One east gyro whose projection is s(t) (1 static, ±1 two-position): θ̇ = s ε, ε̇ = −ε/τ + w. [A5, A11]
-LinearSde singleAxisSde(std::function<double(double)> s, double inv_tau, double driving_psd, double initial_variance) {
+LinearSde singleAxisSde(const std::function<double(double)>& s, double inv_tau, double driving_psd,
+                        double initial_variance) {
   LinearSde sde;
   sde.a = [s, inv_tau](double t) {
     Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2, 2);

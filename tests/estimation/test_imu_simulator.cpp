@@ -267,7 +267,7 @@ std::vector<Eigen::Vector3d> gyroErrors(const SimulationConfig& noisy, std::uint
   for (int k = 0; k < n; ++k) {
     const ImuSample s = a.next();
     const ImuSample t = b.next();
-    out.push_back(s.dtheta - t.dtheta);
+    out.emplace_back(s.dtheta - t.dtheta);
     if (dv_errors) dv_errors->push_back(s.dv - t.dv);
   }
   return out;
@@ -574,7 +574,13 @@ TEST(ImuSimulatorStatistics, UniformIsXoshiro256StarStarSeededBySplitmix64) {
 // (d) Determinism.
 
 bool bitIdentical(const ImuSample& a, const ImuSample& b) {
-  auto same = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  static_assert(sizeof(double) == sizeof(std::uint64_t));
+  auto same = [](double x, double y) {
+    std::uint64_t bx = 0, by = 0;
+    std::memcpy(&bx, &x, sizeof x);
+    std::memcpy(&by, &y, sizeof y);
+    return bx == by;
+  };
   for (int i = 0; i < 3; ++i) {
     if (!same(a.dtheta[i], b.dtheta[i]) || !same(a.dv[i], b.dv[i])) return false;
   }

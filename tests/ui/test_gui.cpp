@@ -43,9 +43,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <system_error>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
@@ -1096,8 +1098,10 @@ class BlackholePort {
     sockaddr_in addr{};
     addr.sin_family = AF_INET;
     addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(listener_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-    listen(listener_, 0);
+    // Without the listener the test would measure a refused connect, not a hanging one.
+    if (bind(listener_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || listen(listener_, 0) != 0) {
+      throw std::system_error(errno, std::generic_category(), "BlackholePort: bind/listen on 127.0.0.1");
+    }
     socklen_t len = sizeof addr;
     getsockname(listener_, reinterpret_cast<sockaddr*>(&addr), &len);
     port_ = ntohs(addr.sin_port);
@@ -1383,7 +1387,7 @@ TEST_F(GuiTest, AStoppedRunSaysWhyInOperatorWordsWithTheRunnersReasonBehindDetai
 TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
   nf::ui::CampaignPanel panel;
   panel.setPlan(nf::bench::loadCampaignPlan(kTinyCampaign.toStdString()));
-  const auto shownEta = [&] {
+  const auto shown_eta = [&] {
     const QRegularExpressionMatch m =
         QRegularExpression("ETA (\\d+):(\\d\\d):(\\d\\d)").match(panel.progressLabel()->text());
     EXPECT_TRUE(m.hasMatch()) << panel.progressLabel()->text().toStdString();
@@ -1404,7 +1408,7 @@ TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
   // The runner's estimate: its run time per trial done × trials left.
   p.eta_s = since_start.elapsed() / 1000.0 * kLeft;
   panel.onProgress(p);
-  const double before_pause = shownEta();
+  const double before_pause = shown_eta();
   EXPECT_NEAR(before_pause, p.eta_s, 1.0);
 
   panel.setPausedState(true);
@@ -1415,7 +1419,7 @@ TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
   held_clock.start();
   QTest::qWait(1500);
   panel.onProgress(held);
-  EXPECT_EQ(shownEta(), before_pause);  // frozen while paused
+  EXPECT_EQ(shown_eta(), before_pause);  // frozen while paused
   panel.setPausedState(false);
   const double held_s = held_clock.elapsed() / 1000.0;
 
@@ -1425,8 +1429,8 @@ TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
   const double expected = (run_s - held_s) * kLeft;
   // The clocks of the test and the panel differ by the few milliseconds between their reads: ×999
   // that is seconds; 5 % is loose for those and tight against the held time (+300 %).
-  EXPECT_NEAR(shownEta(), expected, 0.05 * expected);
-  EXPECT_LT(shownEta(), 0.5 * p.eta_s) << "the ETA counts the time held";
+  EXPECT_NEAR(shown_eta(), expected, 0.05 * expected);
+  EXPECT_LT(shown_eta(), 0.5 * p.eta_s) << "the ETA counts the time held";
 }
 
 TEST(LivePanel, WaitsForDataLinksItsTimeAxesAndDrawsGyroZUnderXAndY) {

@@ -229,16 +229,16 @@ TEST_F(LabPublishTo, TheBackgroundPublisherReportsACauseOnceAndTheRecovery) {
   ro.read_only = true;
   const std::string uuid = Store::open(db, ro).campaigns().at(0).uuid;
   // Waits (60 s at most) for `n` rounds to have ended.
-  auto roundsReach = [](pg::BackgroundPublisher& p, int n) {
+  auto rounds_reach = [](pg::BackgroundPublisher& p, int n) {
     for (int i = 0; i < 6000 && p.roundsDone() < n; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     return p.roundsDone() >= n;
   };
   server_->stopImmediate();
   pg::BackgroundPublisher publisher(db, uuid, uri(), 5.0);
   publisher.trialStored();
-  ASSERT_TRUE(roundsReach(publisher, 1));
+  ASSERT_TRUE(rounds_reach(publisher, 1));
   publisher.trialStored();
-  ASSERT_TRUE(roundsReach(publisher, 2));
+  ASSERT_TRUE(rounds_reach(publisher, 2));
   const std::vector<std::string> down = publisher.takeNotices();
   ASSERT_EQ(down.size(), 1u);
   EXPECT_EQ(down[0].rfind("publish failed: lab store '" + uri() + "': cannot connect: ", 0), 0u) << down[0];
@@ -246,7 +246,7 @@ TEST_F(LabPublishTo, TheBackgroundPublisherReportsACauseOnceAndTheRecovery) {
 
   server_->start();
   publisher.trialStored();
-  ASSERT_TRUE(roundsReach(publisher, 3));
+  ASSERT_TRUE(rounds_reach(publisher, 3));
   EXPECT_EQ(publisher.takeNotices(),
             std::vector<std::string>{"publish: lab store '" + uri() + "' reachable again; 8 trial(s) published"});
   const pg::BackgroundPublisher::Result r = publisher.finish(30.0);

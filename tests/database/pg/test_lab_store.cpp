@@ -3,7 +3,7 @@
 // to the bench's own, refusals that leave the bench's file untouched, and the roles.
 #include <gtest/gtest.h>
 #include <pwd.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): kill() is POSIX, declared by <signal.h> only
 #include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>

@@ -316,10 +316,10 @@ TEST(ResyncThroughALog, ASimulatedImuAtCounterOneMillionJoinedLate) {
     EXPECT_DOUBLE_EQ(got[i].t, static_cast<double>(truth + 1) / 100.0);
   }
   EXPECT_EQ(got.back().seq, kJoin + kSamples - 1);
-  const ImuIntegrity in_ = source.integrity();
-  EXPECT_EQ(in_.incomplete_samples, 1u);  // the sample the log begins in the middle of
-  EXPECT_EQ(in_.dropped_samples, 0u);
-  EXPECT_LE(in_.provisional_samples, 58u);  // at most kJoin + 42 .. kJoin + 99
+  const ImuIntegrity integrity = source.integrity();
+  EXPECT_EQ(integrity.incomplete_samples, 1u);  // the sample the log begins in the middle of
+  EXPECT_EQ(integrity.dropped_samples, 0u);
+  EXPECT_LE(integrity.provisional_samples, 58u);  // at most kJoin + 42 .. kJoin + 99
   ASSERT_TRUE(source.lastStatus());
   EXPECT_EQ(source.lastStatus()->sample_counter, kJoin + 399);
 }

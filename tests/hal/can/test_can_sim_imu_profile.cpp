@@ -4,4 +4,4 @@
 #define SimImuFaults NativeProfileFaults
 #define CanImuSourceReplay NativeProfileReplay
 #define CanImuSourceSlcan NativeProfileSlcan
-#include "test_can_sim_imu.cpp"
+#include "test_can_sim_imu.cpp"  // NOLINT(bugprone-suspicious-include): the same suites, renamed above

@@ -44,7 +44,7 @@ inline std::string profilePath(const std::string& name) {
 }
 
 struct SimBench {
-  explicit SimBench(RegisterProfile p = RegisterProfile::defaults())
+  explicit SimBench(const RegisterProfile& p = RegisterProfile::defaults())
       : profile(p), world(worldConfig()), server(world, p) {}
   std::unique_ptr<ModbusTurntable> driver(ModbusTurntableOptions o = fastOptions()) {
     auto d = std::make_unique<ModbusTurntable>(server.url(), profile, o);

@@ -13,7 +13,7 @@ namespace {
 using namespace testing;
 
 struct RtuBench {
-  explicit RtuBench(RegisterProfile p = RegisterProfile::defaults())
+  explicit RtuBench(const RegisterProfile& p = RegisterProfile::defaults())
       : profile(p), world(worldConfig()), server(SimTurntableServer::RtuTag{}, world, p) {}
   void advance(double seconds) {
     for (long i = 0; i < std::lround(seconds * world.config().sample_rate); ++i) world.nextSample();

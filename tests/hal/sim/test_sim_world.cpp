@@ -70,16 +70,16 @@ TEST(SimWorld, GyroZSumsTableAngleMinusEarthRateDownComponent) {
 TEST(SimWorld, AFlipReversesTheHorizontalEarthRateSeenByTheGyros) {
   SimWorldConfig c = errorFree();
   SimWorld world(c);
-  auto meanRate = [&](int n) {
+  auto mean_rate = [&](int n) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (int k = 0; k < n; ++k) sum += world.nextSample().dtheta;
     return Eigen::Vector3d(sum * c.sample_rate / n);
   };
-  const Eigen::Vector3d before = meanRate(500);
+  const Eigen::Vector3d before = mean_rate(500);
   world.withTable([](TableModel& t) { return t.commandMove(180.0 * kDeg); });
   for (int k = 0; k < 1500; ++k) world.nextSample();
   ASSERT_TRUE(world.tableState().has(status_bit::kInPosition));
-  const Eigen::Vector3d after = meanRate(500);
+  const Eigen::Vector3d after = mean_rate(500);
   const double horizontal = std::hypot(before.x(), before.y());
   EXPECT_GT(horizontal, 1e-5);
   EXPECT_NEAR(after.x(), -before.x(), 1e-12);
