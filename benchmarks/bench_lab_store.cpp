@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <pqxx/pqxx>
 #include <sstream>
@@ -81,9 +82,7 @@ std::string freshDatabase(PgServer& server, const std::string& name) {
   return server.uri(name);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   int trials = 200;
   std::size_t samples = 60000;
   int report_trials = 10000;
@@ -145,4 +144,16 @@ int main(int argc, char** argv) {
   const std::string local_csv = nf::bench::formatLabCsv(nf::bench::loadLabReport(big_local, {}));
   std::printf("the same over the bench's SQLite file: %.3f s (%zu bytes of CSV)\n", seconds(t0), local_csv.size());
   return 0;
+}
+
+}  // namespace
+
+// A server or store that fails ends the run with its one-line reason rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_lab_store: %s\n", e.what());
+    return 1;
+  }
 }
