@@ -1108,7 +1108,10 @@ class BlackholePort {
     for (int& fd : fillers_) {
       fd = socket(AF_INET, SOCK_STREAM, 0);
       fcntl(fd, F_SETFL, O_NONBLOCK);
-      connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+      // Non-blocking: EINPROGRESS is the queue filling, anything else a port that would not hang.
+      if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 && errno != EINPROGRESS) {
+        throw std::system_error(errno, std::generic_category(), "BlackholePort: filling the accept queue");
+      }
     }
   }
   ~BlackholePort() {

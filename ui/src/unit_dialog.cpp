@@ -11,9 +11,9 @@
 namespace nf::ui {
 
 namespace {
-const char* kModelKey = "unit_under_test/model";
-const char* kSerialKey = "unit_under_test/serial";
-const char* kOperatorKey = "unit_under_test/operator";
+constexpr const char* kModelKey = "unit_under_test/model";
+constexpr const char* kSerialKey = "unit_under_test/serial";
+constexpr const char* kOperatorKey = "unit_under_test/operator";
 constexpr int kMaxLength = 200;  // the plan's limit (docs/campaign-plan.md)
 }  // namespace
 

@@ -25,11 +25,11 @@ namespace {
 namespace fs = std::filesystem;
 using Bytes = std::vector<std::uint8_t>;
 
-const std::string source_dir = NF_SOURCE_DIR;
-const std::vector<std::string> shipped_dbcs = {
-    source_dir + "/docs/nfbench-imu.dbc",
-    source_dir + "/examples/imu-profiles/j1939-imu.dbc",
-    source_dir + "/examples/imu-profiles/float-imu.dbc",
+const std::string kSourceDir = NF_SOURCE_DIR;
+const std::vector<std::string> kShippedDbcs = {
+    kSourceDir + "/docs/nfbench-imu.dbc",
+    kSourceDir + "/examples/imu-profiles/j1939-imu.dbc",
+    kSourceDir + "/examples/imu-profiles/float-imu.dbc",
 };
 
 // Joins lines with '\n', so that the i-th string (from 0) is on line i + 1 of the text.
@@ -68,7 +68,7 @@ Database oneSignal(const std::string& layout, std::size_t dlc, const char* valty
 // docs/nfbench-imu.dbc against the native codec
 
 TEST(DbcNfbenchImu, DataFramesDecodeToTheCodecsValues) {
-  const Database db = loadDbcFile(shipped_dbcs[0]);
+  const Database db = loadDbcFile(kShippedDbcs[0]);
   std::mt19937 rng(20240611);
   std::uniform_int_distribution<std::int32_t> raw_dist(std::numeric_limits<std::int32_t>::min(),
                                                        std::numeric_limits<std::int32_t>::max());
@@ -97,7 +97,7 @@ TEST(DbcNfbenchImu, DataFramesDecodeToTheCodecsValues) {
 }
 
 TEST(DbcNfbenchImu, StatusFramesDecodeToTheCodecsValues) {
-  const Database db = loadDbcFile(shipped_dbcs[0]);
+  const Database db = loadDbcFile(kShippedDbcs[0]);
   const Message* m = db.find(kIdStatus, false);
   ASSERT_NE(m, nullptr);
   const char* flag_names[] = {"BitGyroFault",      "BitAccelFault",    "BitTemperatureRange", "BitGyroSaturated",
@@ -121,7 +121,7 @@ TEST(DbcNfbenchImu, StatusFramesDecodeToTheCodecsValues) {
 }
 
 TEST(DbcNfbenchImu, CommentsAndValueDescriptionsAreRead) {
-  const Database db = loadDbcFile(shipped_dbcs[0]);
+  const Database db = loadDbcFile(kShippedDbcs[0]);
   EXPECT_EQ(db.version(), "nfbench-imu 1 (docs/can-imu-protocol.md)");
   EXPECT_EQ(db.nodes(), (std::vector<std::string>{"NFIMU", "BENCH"}));
   ASSERT_EQ(db.messages().size(), 7u);
@@ -152,7 +152,7 @@ struct LayoutCase {
   Bytes bytes;
 };
 
-const LayoutCase layout_cases[] = {
+const LayoutCase kLayoutCases[] = {
     // 12-bit Motorola from bit 7: byte 0 holds value bits 11..4, bits 7..4 of byte 1 bits 3..0.
     {"7|12@0+", 8, 0xABC, {0xAB, 0xC0, 0, 0, 0, 0, 0, 0}},
     // From bit 3: bits 3..0 of byte 0 are value bits 11..8, byte 1 bits 7..0.
@@ -189,7 +189,7 @@ const LayoutCase layout_cases[] = {
 };
 
 TEST(DbcLayout, InsertWritesTheHandComputedBytes) {
-  for (const LayoutCase& c : layout_cases) {
+  for (const LayoutCase& c : kLayoutCases) {
     const Database db = oneSignal(c.layout, c.dlc);
     const Signal& s = db.messages()[0].signal_list[0];
     Bytes frame(c.dlc, 0);
@@ -199,7 +199,7 @@ TEST(DbcLayout, InsertWritesTheHandComputedBytes) {
 }
 
 TEST(DbcLayout, ExtractReadsTheHandComputedBytes) {
-  for (const LayoutCase& c : layout_cases) {
+  for (const LayoutCase& c : kLayoutCases) {
     const Database db = oneSignal(c.layout, c.dlc);
     const Signal& s = db.messages()[0].signal_list[0];
     EXPECT_EQ(s.extractRaw(c.bytes.data(), c.bytes.size()), c.raw) << c.layout;
@@ -208,7 +208,7 @@ TEST(DbcLayout, ExtractReadsTheHandComputedBytes) {
 }
 
 TEST(DbcLayout, InsertLeavesEveryOtherBitAsItWas) {
-  for (const LayoutCase& c : layout_cases) {
+  for (const LayoutCase& c : kLayoutCases) {
     const Database db = oneSignal(c.layout, c.dlc);
     const Signal& s = db.messages()[0].signal_list[0];
     Bytes cleared(c.dlc, 0xFF);
@@ -405,7 +405,7 @@ std::uint64_t randomRaw(const Signal& s, std::mt19937_64& rng) {
 TEST(DbcRoundTrip, EverySignalOfEveryShippedDbc) {
   std::mt19937_64 rng(99);
   std::size_t checked = 0;
-  for (const std::string& path : shipped_dbcs) {
+  for (const std::string& path : kShippedDbcs) {
     const Database db = loadDbcFile(path);
     ASSERT_FALSE(db.messages().empty()) << path;
     for (const Message& m : db.messages()) {
@@ -678,7 +678,7 @@ TEST(DbcErrors, OversizedTextAndBadFiles) {
 // The shipped example profiles, and the fuzz corpus
 
 TEST(DbcExamples, J1939ProfileHasExtendedIdsAndFixedPointRates) {
-  const Database db = loadDbcFile(shipped_dbcs[1]);
+  const Database db = loadDbcFile(kShippedDbcs[1]);
   const Message* ari = db.find(0x0CF02A80, true);  // priority 3, PGN 0xF02A, source 0x80
   ASSERT_NE(ari, nullptr);
   EXPECT_EQ((ari->id >> 26) & 7, 3u);
@@ -695,7 +695,7 @@ TEST(DbcExamples, J1939ProfileHasExtendedIdsAndFixedPointRates) {
 }
 
 TEST(DbcExamples, FloatProfileHasIeeeSignalsAndAMultiplexedInfoPage) {
-  const Database db = loadDbcFile(shipped_dbcs[2]);
+  const Database db = loadDbcFile(kShippedDbcs[2]);
   for (const char* name : {"IMU_GYRO", "IMU_ACCEL"}) {
     const Message* m = db.findByName(name);
     ASSERT_NE(m, nullptr);
