@@ -398,7 +398,7 @@ double gSx(double t, double f, int alpha) {  // f = +inf: the F → ∞ limit
 }
 
 double gSz(double t, double f, int alpha, int d) {
-  static const double kBinom[4][4] = {{1, 0, 0, 0}, {2, -1, 0, 0}, {6, -4, 1, 0}, {20, -15, 6, -1}};
+  static constexpr double kBinom[4][4] = {{1, 0, 0, 0}, {2, -1, 0, 0}, {6, -4, 1, 0}, {20, -15, 6, -1}};
   double s = kBinom[d][0] * gSx(t, f, alpha);
   for (int k = 1; k <= d; ++k) s += kBinom[d][k] * (gSx(t - k, f, alpha) + gSx(t + k, f, alpha));
   return s;
@@ -422,12 +422,12 @@ double greenhallEdf(int alpha, int d, std::int64_t m_int, std::int64_t num_phase
   constexpr double kJMax = 100.0;
   const double r = big_m / s;
   // Table 2 of Greenhall (unmodified variances), rows α = +2 … −2, columns d = 1 … 3.
-  static const double kTable2[5][3][2] = {{{1.5, 0.5}, {35.0 / 18.0, 1.0}, {2.31, 1.5}},
-                                          {{78.6, 25.2}, {790.0, 410.0}, {9950.0, 6520.0}},
-                                          {{2.0 / 3.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 3.0}, {7.0 / 9.0, 0.5}},
-                                          {{-1, -1}, {0.852, 0.375}, {0.997, 0.617}},
-                                          {{-1, -1}, {1.079, 0.368}, {1.033, 0.607}}};
-  static const double kTable3[3][2] = {{6.0, 4.0}, {15.23, 12.0}, {47.8, 40.0}};
+  static constexpr double kTable2[5][3][2] = {{{1.5, 0.5}, {35.0 / 18.0, 1.0}, {2.31, 1.5}},
+                                              {{78.6, 25.2}, {790.0, 410.0}, {9950.0, 6520.0}},
+                                              {{2.0 / 3.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 3.0}, {7.0 / 9.0, 0.5}},
+                                              {{-1, -1}, {0.852, 0.375}, {0.997, 0.617}},
+                                              {{-1, -1}, {1.079, 0.368}, {1.033, 0.607}}};
+  static constexpr double kTable3[3][2] = {{6.0, 4.0}, {15.23, 12.0}, {47.8, 40.0}};
   const auto& t2 = kTable2[2 - alpha][d - 1];
   double inv_edf = 0.0;
   if (alpha <= 0) {

@@ -40,9 +40,9 @@ namespace nf::ui {
 namespace {
 constexpr int kMaxRecentDatabases = 8;
 constexpr int kScreenshotWaitMs = 60000;
-const char* kLastPlanKey = "campaign/last_plan";
-const char* kLastDbKey = "database/last";
-const char* kRecentDbKey = "database/recent";
+constexpr const char* kLastPlanKey = "campaign/last_plan";
+constexpr const char* kLastDbKey = "database/last";
+constexpr const char* kRecentDbKey = "database/recent";
 
 // Installed on the QApplication, so it sees every key press before any widget, menu, popup or
 // modal dialog does: a QAction shortcut does not fire while a popup holds the keyboard or a modal

@@ -34,20 +34,20 @@ constexpr std::size_t kCanFdSizes[] = {12, 16, 20, 24, 32, 48, 64};
 
 // Statements read past without interpretation (all end in ';').
 const std::unordered_set<std::string>& skippedKeywords() {
-  static const std::unordered_set<std::string> kKeywords = {
+  static const std::unordered_set<std::string> keywords = {
       "BA_DEF_",        "BA_DEF_DEF_", "BA_",         "BA_DEF_REL_",      "BA_REL_",     "BA_DEF_DEF_REL_",
       "BA_DEF_SGTYPE_", "BA_SGTYPE_",  "VAL_TABLE_",  "BO_TX_BU_",        "SIG_GROUP_",  "EV_",
       "ENVVAR_DATA_",   "SGTYPE_",     "SGTYPE_VAL_", "SIG_TYPE_REF_",    "SG_MUL_VAL_", "CAT_DEF_",
       "CAT_",           "FILTER",      "EV_DATA_",    "SIGTYPE_VALTYPE_", "BU_SG_REL_",  "BU_EV_REL_",
       "BU_BO_REL_",     "NS_DESC_",
   };
-  return kKeywords;
+  return keywords;
 }
 
 bool isKeyword(const std::string& word) {
-  static const std::unordered_set<std::string> kOwn = {"VERSION", "NS_", "BS_",  "BU_",         "BO_",
-                                                       "SG_",     "CM_", "VAL_", "SIG_VALTYPE_"};
-  return kOwn.count(word) != 0 || skippedKeywords().count(word) != 0;
+  static const std::unordered_set<std::string> own = {"VERSION", "NS_", "BS_",  "BU_",         "BO_",
+                                                      "SG_",     "CM_", "VAL_", "SIG_VALTYPE_"};
+  return own.count(word) != 0 || skippedKeywords().count(word) != 0;
 }
 
 bool isIdentStart(char c) {

@@ -277,10 +277,10 @@ RegisterProfile RegisterProfile::fromJson(const std::string& text, const std::st
     configError(e.what());
   }
   if (!root.is_object()) configError(source + ": expected a JSON object");
-  static const std::set<std::string> kTop = {
+  static const std::set<std::string> top_fields = {
       "name", "unit_id", "word_order", "watchdog_timeout_ms", "heartbeat_period_ms", "holding", "input"};
   for (const auto& item : root.items()) {
-    if (kTop.count(item.key()) == 0) {
+    if (top_fields.count(item.key()) == 0) {
       configError(source + ": " + input::excerpt(item.key()) +
                   ": unknown field (allowed: name, unit_id, word_order, watchdog_timeout_ms, heartbeat_period_ms, "
                   "holding, input)");

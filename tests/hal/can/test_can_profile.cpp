@@ -32,8 +32,8 @@
 namespace nf::hal::can {
 namespace {
 
-const std::string source_dir = NF_SOURCE_DIR;
-const std::string profile_dir = source_dir + "/examples/imu-profiles/";
+const std::string kSourceDir = NF_SOURCE_DIR;
+const std::string kProfileDir = kSourceDir + "/examples/imu-profiles/";
 constexpr double kDeg = 0.017453292519943295;
 
 sim::SimWorldConfig rotatingWorld(double rate_hz) {
@@ -82,7 +82,7 @@ std::vector<est::ImuSample> drain(ProfileDecoder& d) {
 class ShippedProfile : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedProfile, DecodesTheSimulatedImuWithinEachSignalsQuantum) {
-  const ImuProfile p = loadImuProfile(profile_dir + GetParam());
+  const ImuProfile p = loadImuProfile(kProfileDir + GetParam());
   sim::SimWorld world(rotatingWorld(p.sample_rate_hz));
   spinUp(world);
   std::vector<est::ImuSample> truth;
@@ -132,7 +132,7 @@ struct can_frame classic(const struct canfd_frame& f) {
 }
 
 TEST(NativeProfile, DecodesTheNativeStreamToBitIdenticalSamplesAndCounters) {
-  const ImuProfile p = loadImuProfile(profile_dir + "nfbench-native.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "nfbench-native.json");
   sim::SimWorld world(rotatingWorld(100.0));
   spinUp(world);
   SampleEncoder enc;
@@ -203,7 +203,7 @@ TEST(NativeProfile, DecodesTheNativeStreamToBitIdenticalSamplesAndCounters) {
 }
 
 TEST(ProfileDecoder, UnwrapsTheSampleCounterAcrossItsWidth) {
-  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "j1939-imu.json");
   ASSERT_EQ(p.counter_bits, 16u);
   ProfileEncoder enc(p);
   ProfileDecoder dec(p);
@@ -226,9 +226,9 @@ TEST(ProfileDecoder, UnwrapsTheSampleCounterAcrossItsWidth) {
 // status message's 32-bit counter: joining at sample 1e6, the numbers come from the status, and a
 // bus-off of 1000 samples (nearly four periods) counts exactly 1000 dropped.
 TEST(ProfileDecoder, NumbersAnEightBitCounterFromTheWiderStatusCounter) {
-  std::ifstream in(profile_dir + "nfbench-native.json");
+  std::ifstream in(kProfileDir + "nfbench-native.json");
   nlohmann::json doc = nlohmann::json::parse(in);
-  doc["dbc"] = source_dir + "/docs/nfbench-imu.dbc";
+  doc["dbc"] = kSourceDir + "/docs/nfbench-imu.dbc";
   doc["counter"]["bits"] = 8;
   const std::string path =
       (std::filesystem::temp_directory_path() / ("nf_profile_8bit_" + std::to_string(::getpid()) + ".json")).string();
@@ -302,7 +302,7 @@ TEST(ProfileDecoder, NumbersAnEightBitCounterFromTheWiderStatusCounter) {
 }
 
 TEST(ProfileDecoder, CountsALostFrameAsIncompleteAndALostSampleAsDropped) {
-  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "j1939-imu.json");
   std::array<struct canfd_frame, kMaxProfileMessages> buf;
   ProfileDecoder clean(p);
   ProfileEncoder enc2(p);
@@ -330,7 +330,7 @@ TEST(ProfileDecoder, CountsALostFrameAsIncompleteAndALostSampleAsDropped) {
 }
 
 TEST(ProfileDecoder, DeliversASampleThatArrivesLateWithinTheReorderDepthInOrder) {
-  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "j1939-imu.json");
   ProfileEncoder enc(p);
   std::vector<std::vector<struct canfd_frame>> by_sample;
   std::array<struct canfd_frame, kMaxProfileMessages> buf;
@@ -367,7 +367,7 @@ TEST(ProfileDecoder, DeliversASampleThatArrivesLateWithinTheReorderDepthInOrder)
 }
 
 TEST(ProfileDecoder, CountsForeignAndShortFrames) {
-  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "j1939-imu.json");
   ProfileDecoder dec(p);
   struct can_frame foreign {};
   foreign.can_id = 0x123;
@@ -385,7 +385,7 @@ TEST(ProfileDecoder, CountsForeignAndShortFrames) {
 }
 
 TEST(SimImuWithProfile, SpeaksTheProfileOverASocketpair) {
-  auto p = std::make_shared<const ImuProfile>(loadImuProfile(profile_dir + "j1939-imu.json"));
+  auto p = std::make_shared<const ImuProfile>(loadImuProfile(kProfileDir + "j1939-imu.json"));
   sim::SimWorld world(rotatingWorld(100.0));
   sim::SimWorld truth(rotatingWorld(100.0));
   spinUp(world);
@@ -431,7 +431,7 @@ bool passes(const std::vector<struct can_filter>& filters, canid_t id) {
 
 TEST(ProfileCanFilters, PassExactlyTheProfilesFramesAndNoForeignOrRemoteOnes) {
   for (const char* name : {"nfbench-native.json", "j1939-imu.json", "float-imu.json"}) {
-    const ImuProfile p = loadImuProfile(profile_dir + name);
+    const ImuProfile p = loadImuProfile(kProfileDir + name);
     const auto filters = profileCanFilters(p);
     ProfileEncoder enc(p);
     std::array<struct canfd_frame, kMaxProfileMessages> buf;
@@ -486,7 +486,7 @@ class FilterRecordingApi : public SocketApi {
 };
 
 TEST(ProfileCanFilters, OpenSocketCanSetsThemAndRefusesAnEmptyList) {
-  const ImuProfile p = loadImuProfile(profile_dir + "j1939-imu.json");
+  const ImuProfile p = loadImuProfile(kProfileDir + "j1939-imu.json");
   int fds[2];
   ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
   FilterRecordingApi api;
@@ -568,7 +568,7 @@ TEST(FdFrameIoCanFd, AClassicTransportRefusesALongFrame) {
 }
 
 TEST(SimImuWithProfile, SpeaksTheFloatProfileInCanFdFrames) {
-  auto p = std::make_shared<const ImuProfile>(loadImuProfile(profile_dir + "float-imu.json"));
+  auto p = std::make_shared<const ImuProfile>(loadImuProfile(kProfileDir + "float-imu.json"));
   ASSERT_TRUE(p->needsCanFd());
   sim::SimWorld world(rotatingWorld(p->sample_rate_hz));
   sim::SimWorld truth(rotatingWorld(p->sample_rate_hz));
@@ -609,9 +609,9 @@ TEST(SimImuWithProfile, SpeaksTheFloatProfileInCanFdFrames) {
 class BadProfile : public ::testing::Test {
  protected:
   std::string write(const std::function<void(nlohmann::json&)>& edit) {
-    std::ifstream in(profile_dir + "j1939-imu.json");
+    std::ifstream in(kProfileDir + "j1939-imu.json");
     nlohmann::json doc = nlohmann::json::parse(in);
-    doc["dbc"] = profile_dir + "j1939-imu.dbc";
+    doc["dbc"] = kProfileDir + "j1939-imu.dbc";
     edit(doc);
     const std::string path = (std::filesystem::temp_directory_path() /
                               ("nf_profile_" + std::to_string(::getpid()) + "_" + std::to_string(count_++) + ".json"))
