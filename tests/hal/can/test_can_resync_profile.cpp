@@ -3,4 +3,4 @@
 // number and count as the native receiver does.
 #define ResyncTest NativeProfileResyncTest
 #define ResyncThroughALog NativeProfileResyncThroughALog
-#include "test_can_resync.cpp"
+#include "test_can_resync.cpp"  // NOLINT(bugprone-suspicious-include): the same suites, renamed above
