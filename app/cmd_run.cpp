@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -62,7 +63,7 @@ struct RunArgs {
 
 std::string clock(double s) {
   if (s < 0) return "--:--:--";
-  const long t = static_cast<long>(s + 0.5);
+  const long t = std::lround(s);
   return fmt::format("{:02}:{:02}:{:02}", t / 3600, (t / 60) % 60, t % 60);
 }
 

@@ -2,7 +2,7 @@
 // GUI, mbpoll and other tools. The world's clock is paced to wall time (--speed N: N x wall time)
 // by a pacer thread standing in for the IMU emulator, so the table moves in real time.
 #include <pthread.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): sigaction and pthread_sigmask are POSIX <signal.h>
 
 #include <iostream>
 

@@ -16,7 +16,9 @@
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
 
-int main(int argc, char** argv) {
+// What can throw outside the parse (Qt's and the window's set-up) is a programming or
+// installation error; std::terminate names it.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App cli{"nfbench-gui: the north-finding test bench's desktop app"};
   bool sim = false;
   std::string campaign;

@@ -4,7 +4,9 @@
 
 #include "commands.h"
 
-int main(int argc, char** argv) {
+// Only the commands' set-up can throw outside the try below: a duplicate option is a programming
+// error, and std::terminate names it.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(NF_VERSION));

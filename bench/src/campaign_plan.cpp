@@ -77,7 +77,6 @@ AcceptanceLimits defaultLimits(est::Algorithm algorithm) {
     case est::Algorithm::kTwoPosition:
       return {1.0, 1.5};
     case est::Algorithm::kContinuous:
-      return {0.2, 0.3};
     case est::Algorithm::kContinuousExt:
       return {0.2, 0.3};
   }
@@ -351,13 +350,14 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
 
 // The accessor of a row: one generic lambda per member, spelled once.
 // clang-format off
+// NOLINTNEXTLINE(bugprone-macro-parentheses): `member` is a member path, which cannot be parenthesised
 #define NF_AT(member) [](auto& p) -> auto& { return p.member; }
 // clang-format on
 
 const std::vector<Field>& fields() {
-  static const std::vector<Field> kFields = [] {
+  static const std::vector<Field> table = [] {
     using R = Range;
-    const auto isImu = [](ImuKind k) { return [k](const CampaignPlan& p) { return p.devices.imu.kind == k; }; };
+    const auto is_imu = [](ImuKind k) { return [k](const CampaignPlan& p) { return p.devices.imu.kind == k; }; };
     std::vector<Field> f;
     f.push_back(integer("version", NF_AT(version), 1, 1));
     f.push_back(custom("name", NF_AT(name), readName));
@@ -406,7 +406,7 @@ const std::vector<Field>& fields() {
                       if (p.devices.imu.kind == ImuKind::kSlcan)
                         checkAddress(in, "port", [&] { hal::SlcanPort::parse(p.devices.imu.port); });
                     }));
-    f.push_back(custom("devices.imu.bitrate", NF_AT(devices.imu.bitrate), readBitrate).when(isImu(ImuKind::kSlcan)));
+    f.push_back(custom("devices.imu.bitrate", NF_AT(devices.imu.bitrate), readBitrate).when(is_imu(ImuKind::kSlcan)));
     f.push_back(connection("devices.imu.file", NF_AT(devices.imu.file), ImuKind::kCandump));
     f.push_back(number("devices.imu.sample_rate_hz", NF_AT(devices.imu.sample_rate_hz), R{1.0, 10000.0}));
     f.push_back(number("devices.imu.read_timeout_s", NF_AT(devices.imu.read_timeout_s), R{0.0, 60.0, true, false}));
@@ -429,13 +429,13 @@ const std::vector<Field>& fields() {
     f.push_back(custom("devices.simulation.parameters", NF_AT(devices.simulation.parameters), readInlineParameters)
                     .when([](const CampaignPlan& p) { return !p.devices.simulation.parameters.is_null(); }));
 
-    const R kLever{-kLeverArmLimitM, kLeverArmLimitM};
-    const R kMisalignment{-kMisalignmentLimitDeg, kMisalignmentLimitDeg};
-    f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), kLever));
+    const R lever{-kLeverArmLimitM, kLeverArmLimitM};
+    const R misalignment{-kMisalignmentLimitDeg, kMisalignmentLimitDeg};
+    f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), lever));
     f.push_back(
-        vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), kMisalignment));
-    f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), kLever));
-    f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), kMisalignment));
+        vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), misalignment));
+    f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), lever));
+    f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), misalignment));
 
     f.push_back(custom("azimuths_deg", NF_AT(azimuths_deg), readAzimuths));
     f.push_back(integer("repeats", NF_AT(repeats), 1, 1000));
@@ -471,7 +471,7 @@ const std::vector<Field>& fields() {
     }));
     return f;
   }();
-  return kFields;
+  return table;
 }
 
 #undef NF_AT

@@ -225,7 +225,7 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source, const ImuR
   std::vector<std::string_view> fields;
   fields.reserve(kColumnCount + 4);
 
-  auto metaNumber = [&](std::string_view key, std::string_view value) {
+  auto meta_number = [&](std::string_view key, std::string_view value) {
     double v = 0.0;
     if (auto err = parseFinite(value, v)) {
       throw ImuFileError(located(source, line_no, "metadata " + std::string(key) + ": " + *err));
@@ -259,7 +259,7 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source, const ImuR
                                          input::excerpt(std::string(value)) + "'"));
         }
       } else if (key == "rate_hz") {
-        m.rate_hz = metaNumber(key, value);
+        m.rate_hz = meta_number(key, value);
       } else if (key == "profile") {
         const auto p = tableProfileFromName(value);
         if (!p) {
@@ -270,21 +270,21 @@ ImuFileData parseImuFile(std::istream& in, const std::string& source, const ImuR
         }
         m.profile = *p;
       } else if (key == "rotation_rate_deg_s") {
-        m.rotation_rate_deg_s = metaNumber(key, value);
+        m.rotation_rate_deg_s = meta_number(key, value);
       } else if (key == "flip_time_s") {
-        m.flip_time_s = metaNumber(key, value);
+        m.flip_time_s = meta_number(key, value);
       } else if (key == "flip_duration_s") {
-        m.flip_duration_s = metaNumber(key, value);
+        m.flip_duration_s = meta_number(key, value);
       } else if (key == "latitude_deg") {
-        m.latitude_deg = metaNumber(key, value);
+        m.latitude_deg = meta_number(key, value);
       } else if (key == "height_m") {
-        m.height_m = metaNumber(key, value);
+        m.height_m = meta_number(key, value);
       } else if (key == "true_heading_deg") {
-        m.true_heading_deg = metaNumber(key, value);
+        m.true_heading_deg = meta_number(key, value);
       } else if (key == "true_pitch_deg") {
-        m.true_pitch_deg = metaNumber(key, value);
+        m.true_pitch_deg = meta_number(key, value);
       } else if (key == "true_roll_deg") {
-        m.true_roll_deg = metaNumber(key, value);
+        m.true_roll_deg = meta_number(key, value);
       } else if (key == "seed") {
         std::uint64_t seed = 0;
         const auto res = std::from_chars(value.data(), value.data() + value.size(), seed);

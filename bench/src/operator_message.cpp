@@ -278,8 +278,8 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
 
 OperatorMessage explainRunReason(const std::string& reason) {
   // The runner's and the trial's reasons (bench/src/campaign_runner.cpp, trial_procedure.cpp).
-  static const std::string kNoRecover = "devices did not recover within ";
-  if (startsWith(reason, kNoRecover.c_str())) {
+  static constexpr std::string_view kNoRecover = "devices did not recover within ";
+  if (startsWith(reason, kNoRecover.data())) {
     const auto colon = reason.find(": ", kNoRecover.size());
     const std::string why = colon == std::string::npos ? std::string() : reason.substr(colon + 2);
     return said("the devices did not recover: " + explainRunReason(why).sentence, reason);

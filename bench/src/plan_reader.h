@@ -64,8 +64,8 @@ class Context {
 };
 
 inline const json& emptyObject() {
-  static const json kEmpty = json::object();
-  return kEmpty;
+  static const json empty = json::object();
+  return empty;
 }
 
 // One JSON object being read: unknown keys are refused on construction, so every later read only

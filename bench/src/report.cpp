@@ -238,13 +238,13 @@ struct Table {
 
 Table matrixTable(const Report& report, double ReportRow::*field) {
   Table t;
-  t.header.push_back("algorithm");
+  t.header.emplace_back("algorithm");
   t.numeric.push_back(false);
   for (double az : report.azimuths_deg) {
-    t.header.push_back(azimuthLabel(az) + "\u00b0");
+    t.header.emplace_back(azimuthLabel(az) + "\u00b0");
     t.numeric.push_back(true);
   }
-  t.header.push_back("all");
+  t.header.emplace_back("all");
   t.numeric.push_back(true);
   for (est::Algorithm a : report.algorithms) {
     std::vector<std::string> row{name(a)};
@@ -377,7 +377,7 @@ Report computeReport(const std::vector<TrialOutcome>& outcomes,
   std::stable_sort(report.trials.begin(), report.trials.end(),
                    [](const TrialOutcome& a, const TrialOutcome& b) { return a.index < b.index; });
 
-  const auto azimuthKey = [&](double az) -> double {
+  const auto azimuth_key = [&](double az) -> double {
     for (double known : report.azimuths_deg) {
       if (std::abs(known - az) <= kAzimuthToleranceDeg) return known;
     }
@@ -385,7 +385,7 @@ Report computeReport(const std::vector<TrialOutcome>& outcomes,
     return az;
   };
   std::vector<double> key_of(report.trials.size());
-  for (std::size_t i = 0; i < report.trials.size(); ++i) key_of[i] = azimuthKey(report.trials[i].azimuth_deg);
+  for (std::size_t i = 0; i < report.trials.size(); ++i) key_of[i] = azimuth_key(report.trials[i].azimuth_deg);
   std::sort(report.azimuths_deg.begin(), report.azimuths_deg.end());
 
   for (est::Algorithm a : est::kAllAlgorithms) {

@@ -157,7 +157,7 @@ std::string allanSvg(const std::vector<AllanCurveRow>& rows, const std::vector<s
     << "\" text-anchor=\"middle\">τ [s]</text>\n";
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
     << top + plot_h / 2 << ")\">Allan deviation [deg/h]</text>\n";
-  static const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"};
+  static constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"};
   for (std::size_t i = 0; i < datasets.size(); ++i) {
     const char* colour = kPalette[i % (sizeof kPalette / sizeof kPalette[0])];
     std::string line, lo, hi;
