@@ -86,9 +86,9 @@ struct ImuConfig {
   bool operator==(const ImuConfig& o) const;
 };
 
-// NOLINTNEXTLINE(bugprone-exception-escape): the implicit move of the json member is noexcept; the
-// check does not see through its invariant assertion.
-struct SimulationConfig {
+// The implicit move of the json member is noexcept; bugprone-exception-escape does not see through
+// its invariant assertion.
+struct SimulationConfig {  // NOLINT(bugprone-exception-escape)
   std::uint64_t seed = 1;  ///< seed of the simulated world's noise
   double speed = 0.0;      ///< 0 = "max" (as fast as read); N > 0 = N × wall time, (0, 1e6]
   /// IMU error model and filter tuning, at most one of the two (neither: the reference set).
