@@ -13,6 +13,7 @@
 #include <tuple>
 #include <vector>
 
+#include "config_error_check.h"
 #include "nf/estimation/units.h"
 
 namespace nf::bench {
@@ -38,12 +39,9 @@ std::string errorOf(const json& doc, const std::string& source = "") {
   } catch (const ConfigError& e) {
     // Every refusal carries its field beside the message (an editor marks it from there): the
     // path the message names first, or a field inside it (an embedded parameter document's).
-    const std::string what = e.what();
-    const std::string after_source = source.empty() ? what : what.substr(source.size() + 2);
-    const std::string named = after_source.substr(0, after_source.find(": "));
-    EXPECT_FALSE(e.field().empty()) << what;
-    EXPECT_EQ(e.field().rfind(named, 0), 0U) << what << " | field: " << e.field();
-    return what;
+    EXPECT_FALSE(e.field().empty()) << e.what();
+    EXPECT_EQ(nf::bench::testing::fieldDisagreement(e, source), "");
+    return e.what();
   }
   return "(accepted)";
 }

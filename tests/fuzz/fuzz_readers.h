@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "../bench/config_error_check.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
 #include "nf/bench/parameter_file.h"
@@ -52,16 +53,9 @@ inline std::optional<std::string> readPlan(const std::string& path) {
   } catch (const bench::ConfigError& e) {
     // The field an editor marks must be the one the message names, or one inside it (a field of
     // the inline parameter document); one that disagrees would mark the wrong widget.
-    const std::string what = e.what();
-    const std::string prefix = path + ": ";
-    if (!e.field().empty() && what.rfind(prefix, 0) == 0) {
-      const std::string rest = what.substr(prefix.size());
-      const std::string named = rest.substr(0, rest.find(": "));
-      if (e.field().rfind(named, 0) != 0) {
-        throw std::logic_error("refusal field '" + e.field() + "' is not the named '" + named + "': " + what);
-      }
-    }
-    return what;
+    const std::string disagreement = bench::testing::fieldDisagreement(e, path);
+    if (!disagreement.empty()) throw std::logic_error(disagreement);
+    return e.what();
   }
   return std::nullopt;
 }

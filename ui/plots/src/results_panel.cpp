@@ -381,8 +381,9 @@ void ResultsPanel::openLabStoreInBackground(const QString& uri) {
     impl_->lab_opening = nullptr;
     impl_->source->setEnabled(true);
     const bool ok = showLab(uri, std::move(opened));
-    if (ok) impl_->action->showDone(tr("lab store %1 open").arg(uri));
-    if (!ok) {
+    if (ok) {
+      impl_->action->showDone(tr("lab store %1 open").arg(uri));
+    } else {
       const QSignalBlocker block(impl_->source);
       impl_->source->setCurrentIndex(impl_->lab ? 1 : 0);
     }
