@@ -3,18 +3,48 @@
 // a PNG of every tab and quits: the screenshots of docs/ and a smoke test of the whole app.
 #include <QApplication>
 #include <QDir>
+#include <QSocketNotifier>
 #include <QTimer>
 
 #include <CLI/CLI.hpp>
 
+#include <array>
+#include <csignal>
 #include <iostream>
 #include <string>
+
+#include <unistd.h>
 
 #include <QPushButton>
 
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
+
+namespace {
+// SIGTERM, SIGHUP and SIGINT reach the event loop through a pipe (the one thing a handler may do
+// safely), where the window stops the campaign as the CLI does before the app quits.
+std::array<int, 2> signal_pipe{-1, -1};
+
+void onSignal(int signal_number) {
+  const char c = static_cast<char>(signal_number);
+  // Nothing to do on failure inside a handler: the pipe is full only if a signal is pending anyway.
+  [[maybe_unused]] const ssize_t n = ::write(signal_pipe[1], &c, 1);
+}
+
+const char* signalName(int signal_number) {
+  switch (signal_number) {
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    case SIGINT:
+      return "SIGINT";
+    default:
+      return "a signal";
+  }
+}
+}  // namespace
 
 // What can throw outside the parse (Qt's and the window's set-up) is a programming or
 // installation error; std::terminate names it.
@@ -52,8 +82,21 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   options.version = QStringLiteral(NF_GIT_DESCRIBE);
   options.campaign_path = QString::fromStdString(campaign);
   nf::ui::MainWindow window(options);
-  window.resize(1280, 800);
+  window.fitToScreen();
   window.show();
+
+  if (::pipe(signal_pipe.data()) == 0) {
+    auto* notifier = new QSocketNotifier(signal_pipe[0], QSocketNotifier::Read, &window);
+    QObject::connect(notifier, &QSocketNotifier::activated, &window, [&window] {
+      char c = 0;
+      if (::read(signal_pipe[0], &c, 1) == 1) window.shutDownForSignal(QString::fromLatin1(signalName(c)));
+    });
+    struct sigaction action {};
+    action.sa_handler = onSignal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;
+    for (const int s : {SIGTERM, SIGHUP, SIGINT}) sigaction(s, &action, nullptr);
+  }
 
   int exit_code = 0;
   QObject::connect(&window, &nf::ui::MainWindow::campaignEnded, &app, [&](bool completed) {

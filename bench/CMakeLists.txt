@@ -12,6 +12,7 @@ nf_add_library(bench
     src/trial_procedure.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp
+    src/resumable_campaigns.cpp
     src/trial_record.cpp
     src/campaign_results.cpp
     src/campaign_report.cpp

@@ -18,3 +18,10 @@ add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)
 set_tests_properties(cli_design PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 1200)
 add_test(NAME cli_paper_campaign_slow COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_paper_campaign_slow.sh)
 set_tests_properties(cli_paper_campaign_slow PROPERTIES LABELS slow ENVIRONMENT "${cli_test_env}" TIMEOUT 2400)
+# The desktop app's process: SIGTERM / SIGHUP mid-run leave a resumable campaign in a .db that is
+# whole on its own, and the headless relaunch resumes it.
+if(TARGET nfbench-gui)
+  add_test(NAME gui_signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gui_signals.sh)
+  set_tests_properties(gui_signals PROPERTIES LABELS "integration;gui" TIMEOUT 300
+                       ENVIRONMENT "${cli_test_env};NFBENCH_GUI=$<TARGET_FILE:nfbench-gui>;NF_TEST_DATA_DIR=${PROJECT_SOURCE_DIR}/tests/ui/data")
+endif()

@@ -13,6 +13,16 @@ nf_label_test(test_gui gui)
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
 
+# The desktop app over a lab's day: relaunch and resume, nothing swapped under a run, the e-stop
+# key, the stored operator trail, the first size.
+add_executable(test_gui_day test_gui_day.cpp)
+target_link_libraries(test_gui_day PRIVATE nf::ui Qt5::Test GTest::gtest)
+target_compile_definitions(test_gui_day PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+nf_setup_target(test_gui_day)
+nf_label_test(test_gui_day gui)
+gtest_discover_tests(test_gui_day DISCOVERY_MODE PRE_TEST
+                     PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+
 # The lab store from the desktop app (Publish, the Results tab's lab store) against a real
 # PostgreSQL server; skipped with the reason without one.
 add_executable(test_gui_lab test_gui_lab.cpp)

@@ -68,68 +68,11 @@
 #include "nf/ui/plots/results_panel.h"
 #include "nf/ui/unit_dialog.h"
 
-// QTest's own QTRY_VERIFY_WITH_TIMEOUT reports a timeout to QTest's result log, which gtest never
-// reads, and returns: a wait that timed out ended its test early, and the test passed. This one
-// fails the gtest test, naming the condition.
-#undef QTRY_VERIFY_WITH_TIMEOUT
-#define QTRY_VERIFY_WITH_TIMEOUT(expr, timeout_ms) \
-  ASSERT_TRUE(QTest::qWaitFor([&]() -> bool { return static_cast<bool>(expr); }, timeout_ms)) << "timed out: " #expr
+#include "gui_test_support.h"
 
 namespace {
 
-using nf::ui::MainWindow;
-using nf::ui::MainWindowOptions;
-using nf::ui::TrialQueueModel;
-
-const QString kTinyCampaign = QString(NF_TEST_DATA_DIR) + "/tiny-campaign.json";
-
-// Clicks `button` of the next QMessageBox that opens (within 10 s), from the event loop, so a test
-// can drive a dialog that exec() blocks on.
-void answerNextMessageBox(QMessageBox::StandardButton button) {
-  auto* timer = new QTimer;
-  auto* waited = new int(0);
-  QObject::connect(timer, &QTimer::timeout, [timer, waited, button] {
-    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
-    if (box == nullptr && ++*waited < 500) return;
-    timer->stop();
-    timer->deleteLater();
-    delete waited;
-    if (box != nullptr) box->button(button)->click();
-  });
-  timer->start(20);
-}
-
-// Runs `act` on the next modal dialog of type T that opens (within 10 s), from the event loop.
-template <typename T, typename F>
-void onNextModal(F act) {
-  auto* timer = new QTimer;
-  auto* waited = new int(0);
-  QObject::connect(timer, &QTimer::timeout, [timer, waited, act] {
-    auto* dialog = qobject_cast<T*>(QApplication::activeModalWidget());
-    if (dialog == nullptr && ++*waited < 500) return;
-    timer->stop();
-    timer->deleteLater();
-    delete waited;
-    if (dialog != nullptr) act(dialog);
-  });
-  timer->start(20);
-}
-
-bool tableIsEstopped(const nf::ui::HardwarePanel* hw) {
-  return (hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 && hw->lastStatus().rate_deg_s == 0.0;
-}
-
-class GuiTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    ASSERT_TRUE(dir_.isValid());
-    options_.simulated = true;
-    options_.db_path = dir_.filePath("gui.db");
-    options_.campaign_path = kTinyCampaign;
-  }
-  QTemporaryDir dir_;
-  MainWindowOptions options_;
-};
+using namespace nf_gui_test;  // NOLINT(google-build-using-namespace): the suite's shared helpers
 
 TEST_F(GuiTest, WindowHasEveryTabAndTheEstopInTheToolbar) {
   MainWindow window(options_);
@@ -485,16 +428,6 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_EQ(window.livePanel()->samplesShown(), window.livePanel()->samplesSeen());
 }
 
-// The table turning under the hardware panel's jog, for the e-stop key tests.
-void startSpinning(MainWindow& window) {
-  nf::ui::HardwarePanel* hw = window.hardwarePanel();
-  hw->connectButton()->click();
-  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
-  hw->rateField()->setValue(10.0);
-  hw->runButton()->click();
-  QTRY_VERIFY_WITH_TIMEOUT(std::abs(hw->lastStatus().rate_deg_s) > 5.0, 10000);
-}
-
 TEST_F(GuiTest, EscapeClosesADropDownAndNeverStopsTheTable) {
   MainWindow window(options_);
   window.show();
@@ -571,17 +504,6 @@ TEST_F(GuiTest, JogIsEnabledOnlyWhenItCanActAndTheEstopMessageClearsWithTheFault
   EXPECT_TRUE(hw->runButton()->isEnabled());
   EXPECT_FALSE(hw->clearFaultButton()->isEnabled());
   EXPECT_TRUE(hw->errorLabel()->text().isEmpty()) << hw->errorLabel()->text().toStdString();
-}
-
-// A paced copy of the tiny plan: a trial lasts about two wall seconds.
-void startPacedCampaign(MainWindow& window) {
-  nf::ui::CampaignPanel* panel = window.campaignPanel();
-  ASSERT_TRUE(panel->plan().has_value());
-  nf::bench::CampaignPlan paced = *panel->plan();
-  paced.devices.simulation.speed = 20.0;
-  panel->setPlan(paced);
-  panel->startButton()->click();
-  QTRY_VERIFY_WITH_TIMEOUT(panel->queue()->rows()[0].status.startsWith("running"), 20000);
 }
 
 TEST_F(GuiTest, WhileACampaignRunsThePlanIsReadOnlyAndTheControlsFollowTheRun) {
@@ -1465,16 +1387,5 @@ TEST(LivePanel, WaitsForDataLinksItsTimeAxesAndDrawsGyroZUnderXAndY) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (std::getenv("QT_QPA_PLATFORM") == nullptr) setenv("QT_QPA_PLATFORM", "offscreen", 1);
-  QTemporaryDir runtime_dir;  // silences Qt's XDG_RUNTIME_DIR warning
-  if (std::getenv("XDG_RUNTIME_DIR") == nullptr) setenv("XDG_RUNTIME_DIR", runtime_dir.path().toUtf8().constData(), 1);
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("nfbench-test");
-  QStandardPaths::setTestModeEnabled(true);  // QSettings off the user's real configuration
-  // And off every other test's: ctest runs the tests in parallel processes, and one that saves its
-  // "last database" while another relaunches would hand that one the wrong file.
-  QTemporaryDir settings_dir;
-  QSettings::setPath(QSettings::NativeFormat, QSettings::UserScope, settings_dir.path());
-  ::testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
+  return runGuiTests(argc, argv);
 }

@@ -250,8 +250,9 @@ void BenchWorker::run(const CampaignJob& job) {
     session.setRun(simulated, job.plan.devices.simulation.speed);
     bench::RunOptions options;
     options.resume = job.resume;
+    options.campaign_id = job.campaign_id;
     options.plan_dir = job.plan_dir;
-    options.plan_json = bench::campaignPlanToJson(job.plan).dump(2);
+    options.plan_json = job.plan_json.empty() ? bench::campaignPlanToJson(job.plan).dump(2) : job.plan_json;
 #ifdef NF_GIT_DESCRIBE
     options.nfbench_version = NF_GIT_DESCRIBE;
 #else

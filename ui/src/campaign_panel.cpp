@@ -274,10 +274,30 @@ void CampaignPanel::buildEditor() {
   buttons->addWidget(pause_button_);
   buttons->addWidget(abort_button_);
 
+  // After a restart the stopped campaign is in the database only: it is offered here, with how far
+  // it got and its unit, so Start continues it rather than silently starting trial 1 again.
+  resume_combo_ = new QComboBox;
+  resume_combo_->setObjectName("resume_choice");
+  resume_combo_->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+  resume_combo_->setMinimumContentsLength(40);
+  resume_combo_->setToolTip(
+      "The database holds unfinished campaigns of this plan: Start continues the one chosen "
+      "(its finished trials are kept), or starts a new campaign from trial 1");
+  resume_row_ = new QWidget;
+  auto* resume_layout = new QHBoxLayout(resume_row_);
+  resume_layout->setContentsMargins(0, 0, 0, 0);
+  auto* resume_caption = new QLabel("<b>Start continues:</b>");
+  resume_caption->setBuddy(resume_combo_);
+  resume_layout->addWidget(resume_caption);
+  resume_layout->addWidget(resume_combo_, 1);
+  resume_row_->hide();
+
   progress_ = new QProgressBar;
   progress_->setRange(0, 1000);
   progress_->setValue(0);
-  progress_->setTextVisible(false);
+  // The share done, as a number too: a bar alone is hard to read across the room.
+  progress_->setTextVisible(true);
+  progress_->setFormat("%p %");
   progress_label_ = new QLabel("idle");
   // A stop reason can be a paragraph (a device's error text): it wraps, never widens the window.
   progress_label_->setWordWrap(true);
@@ -331,6 +351,7 @@ void CampaignPanel::buildEditor() {
   left->addStretch(1);
   auto* right = new QVBoxLayout;
   right->addLayout(buttons);
+  right->addWidget(resume_row_);
   // Next to Start, outside the scrolling editor; side by side, so the queue keeps its rows at 800 px.
   auto* plan_state = new QHBoxLayout;
   plan_state->addWidget(validation_label_, 1);
@@ -573,6 +594,35 @@ void CampaignPanel::validate() {
   }
   showDevices();
   updateButtons();
+  emit planChanged();
+}
+
+void CampaignPanel::setResumable(const std::vector<bench::ResumableCampaign>& campaigns) {
+  resumable_ = campaigns;
+  resume_combo_->clear();
+  for (const bench::ResumableCampaign& c : resumable_) {
+    QString text = QString::fromStdString(bench::describeResumable(c));
+    if (!c.same_unit) text += " · another unit than the plan's";
+    resume_combo_->addItem(text, QVariant::fromValue<qlonglong>(c.id));
+  }
+  resume_combo_->addItem("a new campaign, from trial 1", QVariant::fromValue<qlonglong>(0));
+  resume_row_->setVisible(!resumable_.empty());
+  if (!running_) {
+    progress_label_->setText(
+        resumable_.empty()
+            ? QString("idle")
+            : QString("idle · %1 stopped unfinished: Start resumes it")
+                  .arg(QString::fromStdString(bench::describeResumable(resumable_.front())).toHtmlEscaped()));
+  }
+}
+
+std::optional<bench::ResumableCampaign> CampaignPanel::chosenResume() const {
+  if (resume_row_->isHidden()) return std::nullopt;
+  const qlonglong id = resume_combo_->currentData().toLongLong();
+  for (const bench::ResumableCampaign& c : resumable_) {
+    if (c.id == id) return c;
+  }
+  return std::nullopt;
 }
 
 void CampaignPanel::setForceSimulated(bool force) {
@@ -632,6 +682,10 @@ void CampaignPanel::updateButtons() {
   pause_button_->setText(paused_ ? "Resume" : "Pause");
   abort_button_->setEnabled(running_);
   load_button_->setEnabled(!running_);
+  resume_combo_->setEnabled(!running_);
+  // An invalid plan has no trials: the last valid plan's queue would show values not being typed.
+  queue_view_->setEnabled(running_ || plan_.has_value());
+  queue_view_->setToolTip(running_ || plan_ ? QString() : "The plan is invalid: its trials are shown once it is valid");
   // The running campaign is the plan as it was at Start: editing it mid-run would show a plan that
   // is not the one running.
   plan_box_->setEnabled(!running_);

@@ -1,6 +1,7 @@
 #include "nf/ui/event_log_panel.h"
 
 #include <QHeaderView>
+#include <QScrollBar>
 #include <QTableWidget>
 #include <QVBoxLayout>
 
@@ -36,6 +37,9 @@ void EventLogPanel::append(const QString& kind, const QString& message, const QD
     lines_.erase(lines_.begin());
     table_->removeRow(0);
   }
+  // The log follows its newest line unless the operator scrolled up to read an older one.
+  const QScrollBar* bar = table_->verticalScrollBar();
+  const bool follow = bar->value() >= bar->maximum() - 2;
   lines_.push_back({t, kind, message});
   const int row = table_->rowCount();
   table_->insertRow(row);
@@ -50,7 +54,7 @@ void EventLogPanel::append(const QString& kind, const QString& message, const QD
   if (alarm) {
     for (int c = 0; c < 3; ++c) table_->item(row, c)->setForeground(QColor(0xb0, 0, 0));
   }
-  table_->scrollToBottom();
+  if (follow) table_->scrollToBottom();
 }
 
 void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message) {
@@ -67,6 +71,7 @@ void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
     appendStored(QString::fromStdString(e.event.time_utc), QString::fromStdString(e.event.kind),
                  QString::fromStdString(e.event.message));
   }
+  table_->scrollToBottom();  // a database's history opens at its newest line
 }
 
 }  // namespace nf::ui

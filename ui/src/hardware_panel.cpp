@@ -305,21 +305,25 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(move_button_, &QPushButton::clicked, this, [this, commanded] {
     commanded();
     const double a = angle_field_->value();
+    emit operatorAction(QString("turntable: move to %1 deg").arg(a));
     QMetaObject::invokeMethod(
         controller_, [c = controller_, a] { c->moveTo(a); }, Qt::QueuedConnection);
   });
   connect(run_button_, &QPushButton::clicked, this, [this, commanded] {
     commanded();
     const double r = rate_field_->value();
+    emit operatorAction(QString("turntable: run at %1 deg/s").arg(r));
     QMetaObject::invokeMethod(
         controller_, [c = controller_, r] { c->runAtRate(r); }, Qt::QueuedConnection);
   });
   connect(stop_button_, &QPushButton::clicked, this, [this, commanded] {
     commanded();
+    emit operatorAction("turntable: stop");
     QMetaObject::invokeMethod(controller_, &TurntableController::stop, Qt::QueuedConnection);
   });
   connect(clear_button_, &QPushButton::clicked, this, [this, commanded] {
     commanded();
+    emit operatorAction("turntable: clear fault");
     QMetaObject::invokeMethod(controller_, &TurntableController::clearFault, Qt::QueuedConnection);
   });
   connect(estop_button_, &QPushButton::clicked, this, &HardwarePanel::emergencyStop);
@@ -661,8 +665,16 @@ void HardwarePanel::emergencyStop() {
   // with a blocked call.
   TurntableController* c = controller_;
   QtConcurrent::run([c] { c->emergencyStop(); });
-  message_->setMessage("EMERGENCY STOP sent: clear the fault to move again");
-  message_clears_ = DeviceMessage::Clears::kWhenAlarmClears;
+  if (connected_) {
+    message_->setMessage("EMERGENCY STOP sent: clear the fault to move again");
+    message_clears_ = DeviceMessage::Clears::kWhenAlarmClears;
+  } else {
+    // This panel drives no table: the stop went to the campaign's, and there is no fault to clear here.
+    message_->setMessage(campaign_running_ ? "EMERGENCY STOP sent to the campaign's table (this panel is not "
+                                             "connected)"
+                                           : "EMERGENCY STOP sent (this panel is not connected to a table)");
+    message_clears_ = DeviceMessage::Clears::kOnOperatorAction;
+  }
 }
 
 void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {

@@ -13,6 +13,7 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QScreen>
 #include <QSettings>
 #include <QStatusBar>
 #include <QTabWidget>
@@ -22,6 +23,7 @@
 #include <QtConcurrent/QtConcurrent>
 
 #include "nf/bench/operator_message.h"
+#include "nf/bench/resumable_campaigns.h"
 #include "nf/database/store.h"
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/campaign_panel.h"
@@ -53,11 +55,18 @@ class EmergencyStopKeyFilter : public QObject {
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override {
-    if (event->type() == QEvent::KeyPress) {
+    if (event->type() == QEvent::KeyPress || event->type() == QEvent::KeyRelease) {
       auto* key = static_cast<QKeyEvent*>(event);
       if (key->key() == MainWindow::kEmergencyStopKey) {
-        // Auto-repeat of a held key is eaten without a second stop.
-        if (!key->isAutoRepeat()) window_->emergencyStop();
+        if (event->type() == QEvent::KeyRelease) {
+          if (!key->isAutoRepeat()) last_release_ms_ = key->timestamp();
+          return true;
+        }
+        // One press, one stop. Qt flags an auto-repeat only when the X server's repeated release
+        // and press reach it together; under CPU load they arrive apart and each looks like a
+        // new press. A repeat's press carries its release's timestamp, a finger's never does.
+        const bool repeat = key->isAutoRepeat() || (last_release_ms_ != 0 && key->timestamp() == last_release_ms_);
+        if (!repeat) window_->emergencyStop();
         return true;
       }
     }
@@ -66,6 +75,7 @@ class EmergencyStopKeyFilter : public QObject {
 
  private:
   MainWindow* window_;
+  unsigned long last_release_ms_ = 0;
 };
 }  // namespace
 
@@ -122,10 +132,19 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   event_dock_ = new QDockWidget("Event log", this);
   event_dock_->setObjectName("event_log_dock");
   event_dock_->setWidget(event_log_);
-  event_dock_->setFeatures(QDockWidget::NoDockWidgetFeatures);
-  event_dock_->setTitleBarWidget(new QWidget);  // the table's header says what it is
+  // A day's trail is read here: the dock floats (onto a second screen, View > Float the event log)
+  // and is resized by its splitter; closing it is not offered, the log must stay in reach. Docked
+  // it has no title bar (the table's header names it), so the window's minimum height fits a
+  // 1024 x 768 screen; floating, it has the ordinary one, to be moved and docked back.
+  event_dock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  event_dock_->setTitleBarWidget(new QWidget);
+  connect(event_dock_, &QDockWidget::topLevelChanged, this, [this](bool floating) {
+    QWidget* old = event_dock_->titleBarWidget();
+    event_dock_->setTitleBarWidget(floating ? nullptr : new QWidget);
+    if (old != nullptr) old->deleteLater();
+  });
   addDockWidget(Qt::BottomDockWidgetArea, event_dock_);
-  resizeDocks({event_dock_}, {110}, Qt::Vertical);
+  resizeDocks({event_dock_}, {160}, Qt::Vertical);
 
   estop_key_filter_ = new EmergencyStopKeyFilter(this);
   qApp->installEventFilter(estop_key_filter_);
@@ -164,6 +183,9 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(campaign_, &CampaignPanel::runControlsChanged, this, &MainWindow::syncRunActions);
   connect(campaign_, &CampaignPanel::pauseStateChanged, live_, &LivePanel::showPauseState);
 
+  connect(hardware_, &HardwarePanel::operatorAction, this, &MainWindow::logOperatorAction);
+  connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
+  connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,
           [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
   connect(worker_, &BenchWorker::eventStored, event_log_, &EventLogPanel::appendStored);
@@ -182,11 +204,15 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(worker_, &BenchWorker::finished, this, &MainWindow::onFinished);
   connect(worker_, &BenchWorker::failed, this, [this](const QString& message) {
     campaign_->onFailed(message);
+    syncRunActions();
+    refreshResumable();
     hardware_->setCampaignRunning(false);
     notify("error", "Run refused: " + message, 15000);
     emit campaignEnded(false);
   });
   syncRunActions();
+  // The plan and the database are both known now: what Start would continue is shown at once.
+  refreshResumable();
 }
 
 MainWindow::~MainWindow() {
@@ -200,6 +226,8 @@ MainWindow::~MainWindow() {
 
 void MainWindow::buildActions() {
   QMenu* file = menuBar()->addMenu("&File");
+  // The reason a disabled action is disabled is its tooltip (a campaign runs).
+  file->setToolTipsVisible(true);
   QAction* open_plan = file->addAction("Open plan...");
   open_plan->setShortcut(QKeySequence::Open);
   connect(open_plan, &QAction::triggered, this, [this] {
@@ -256,6 +284,30 @@ void MainWindow::buildActions() {
   QAction* quit = file->addAction("Quit");
   quit->setShortcut(QKeySequence::Quit);
   connect(quit, &QAction::triggered, this, &QWidget::close);
+  campaign_bound_actions_ = {open_plan, open_db, new_db, recent_menu_->menuAction()};
+  open_plan->setObjectName("open_plan_action");
+  open_db->setObjectName("open_db_action");
+  new_db->setObjectName("new_db_action");
+  recent_menu_->menuAction()->setObjectName("recent_db_menu");
+
+  QMenu* run = menuBar()->addMenu("&Campaign");
+  start_action_ = run->addAction("Start");
+  start_action_->setShortcut(QKeySequence("Ctrl+R"));
+  connect(start_action_, &QAction::triggered, this, &MainWindow::startCampaign);
+  pause_action_ = run->addAction("Pause");
+  pause_action_->setShortcut(QKeySequence("Ctrl+P"));
+  connect(pause_action_, &QAction::triggered, campaign_->pauseButton(), &QPushButton::click);
+  abort_action_ = run->addAction("Abort");
+  abort_action_->setShortcut(QKeySequence("Ctrl+."));
+  connect(abort_action_, &QAction::triggered, campaign_->abortButton(), &QPushButton::click);
+
+  QMenu* view = menuBar()->addMenu("&View");
+  QAction* float_log = view->addAction("Float the event log");
+  float_log->setObjectName("float_log_action");
+  float_log->setCheckable(true);
+  float_log->setShortcut(QKeySequence("Ctrl+Shift+L"));
+  connect(float_log, &QAction::toggled, event_dock_, &QDockWidget::setFloating);
+  connect(event_dock_, &QDockWidget::topLevelChanged, float_log, &QAction::setChecked);
 
   QMenu* help = menuBar()->addMenu("&Help");
   connect(help->addAction("Keyboard shortcuts"), &QAction::triggered, this,
@@ -268,17 +320,6 @@ void MainWindow::buildActions() {
                                "(desktop-app.md for this window, campaign-plan.md for the plan's fields).")
                            .arg(options_.version.isEmpty() ? QStringLiteral("(version unknown)") : options_.version));
   });
-
-  QMenu* run = menuBar()->addMenu("&Campaign");
-  start_action_ = run->addAction("Start");
-  start_action_->setShortcut(QKeySequence("Ctrl+R"));
-  connect(start_action_, &QAction::triggered, this, &MainWindow::startCampaign);
-  pause_action_ = run->addAction("Pause");
-  pause_action_->setShortcut(QKeySequence("Ctrl+P"));
-  connect(pause_action_, &QAction::triggered, campaign_->pauseButton(), &QPushButton::click);
-  abort_action_ = run->addAction("Abort");
-  abort_action_->setShortcut(QKeySequence("Ctrl+."));
-  connect(abort_action_, &QAction::triggered, campaign_->abortButton(), &QPushButton::click);
 
   QToolBar* bar = addToolBar("Emergency stop");
   bar->setMovable(false);
@@ -309,6 +350,7 @@ QString MainWindow::shortcutsText() {
          "Ctrl+.\tAbort the campaign (the table stops, the trial is marked aborted)\n"
          "Ctrl+O\tOpen a plan\n"
          "Ctrl+S\tSave the plan (Ctrl+Shift+S: save as)\n"
+         "Ctrl+Shift+L\tFloat the event log (again: dock it back)\n"
          "Ctrl+Q\tQuit (asks during a run and with unsaved plan edits)";
 }
 
@@ -345,6 +387,15 @@ void MainWindow::syncRunActions() {
   start_action_->setEnabled(campaign_->startButton()->isEnabled());
   pause_action_->setEnabled(campaign_->pauseButton()->isEnabled());
   abort_action_->setEnabled(campaign_->abortButton()->isEnabled());
+  // What the window shows is the running campaign's plan and database: swapping either mid-run
+  // would show another plan, or another database's history mixed with this run's lines.
+  const bool running = campaign_->isRunning();
+  for (QAction* a : campaign_bound_actions_) {
+    a->setEnabled(!running);
+    a->setToolTip(running ? QString("Not while a campaign runs: it would change what the window shows about the "
+                                    "running campaign (abort or let it finish first)")
+                          : QString());
+  }
 }
 
 void MainWindow::notify(const QString& kind, const QString& message, int timeout_ms) {
@@ -373,6 +424,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
     statusBar()->showMessage("Stopping the campaign before quitting...");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
     worker_->requestAbort();
+    saveGeometryForScreen();
   } else if (campaign_->isModified()) {
     const auto answer = QMessageBox::question(
         this, "Unsaved plan edits", "The campaign plan has edits that are not saved. Save them first?",
@@ -386,6 +438,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
       return;
     }
   }
+  saveGeometryForScreen();
   event->accept();
 }
 
@@ -421,6 +474,7 @@ void MainWindow::setDatabasePath(const QString& path) {
   updateRecentMenu();
   showStoredCampaign(0);
   showStoredEvents();
+  refreshResumable();
 }
 
 void MainWindow::updateRecentMenu() {
@@ -440,60 +494,200 @@ void MainWindow::startCampaign() {
   }
   CampaignJob job;
   job.plan = *campaign_->plan();
+  // The database's own record decides what Start continues (a restart loses nothing): the campaign
+  // chosen on the Campaign tab, run with its stored plan, as `nfbench run --resume --campaign-id`
+  // would run it.
+  std::optional<bench::ResumableCampaign> resume = campaign_->chosenResume();
   const bool simulated_run =
       options_.simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
                              job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
   using Prompt = MainWindowOptions::UnitPrompt;
+  QString session_operator;
   if (options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run)) {
-    const UnitUnderTestInfo from_plan{QString::fromStdString(job.plan.unit_under_test.model),
-                                      QString::fromStdString(job.plan.unit_under_test.serial),
-                                      QString::fromStdString(job.plan.operator_name)};
-    UnitUnderTestDialog dialog(UnitUnderTestDialog::initialValues(from_plan), this);
+    const bench::CampaignPlan& shown = resume ? resume->plan : job.plan;
+    const UnitUnderTestInfo from_plan{QString::fromStdString(shown.unit_under_test.model),
+                                      QString::fromStdString(shown.unit_under_test.serial),
+                                      QString::fromStdString(shown.operator_name)};
+    UnitUnderTestInfo initial = UnitUnderTestDialog::initialValues(from_plan);
+    if (resume) {
+      // The unit is the campaign's; the operator is whoever is at the bench now.
+      initial.model = from_plan.model;
+      initial.serial = from_plan.serial;
+      initial.operator_name = UnitUnderTestDialog::initialValues({}).operator_name;
+      if (initial.operator_name.isEmpty()) initial.operator_name = from_plan.operator_name;
+    }
+    UnitUnderTestDialog dialog(initial, this);
+    if (resume) dialog.setResuming(QString::fromStdString(bench::describeResumable(*resume)));
     if (dialog.exec() != QDialog::Accepted) {
       notify("info", "Start cancelled: the unit under test was not entered");
       return;
     }
     const UnitUnderTestInfo unit = dialog.info();
     UnitUnderTestDialog::remember(unit);
-    job.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
-    job.plan.operator_name = unit.operator_name.toStdString();
-    event_log_->append("info", QString("unit under test: %1, serial %2; operator %3")
-                                   .arg(unit.model.isEmpty() ? QStringLiteral("model not given") : unit.model,
-                                        unit.serial, unit.operator_name));
+    session_operator = unit.operator_name;
+    if (resume && dialog.newCampaignChosen()) {
+      event_log_->append("info", QString("new campaign for another unit: %1 stays unfinished")
+                                     .arg(QString::fromStdString(bench::describeResumable(*resume))));
+      resume.reset();
+    }
+    if (!resume) {
+      job.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
+      job.plan.operator_name = unit.operator_name.toStdString();
+    }
+    event_log_->append("info",
+                       QString("unit under test: %1, serial %2; operator %3")
+                           .arg(unit.model.isEmpty() ? QStringLiteral("model not given") : unit.model,
+                                resume ? QString::fromStdString(resume->uut_serial) : unit.serial, unit.operator_name));
   }
+  if (resume) {
+    const double speed = job.plan.devices.simulation.speed;
+    job.plan_json = bench::campaignPlanToJson(resume->plan).dump(2);
+    job.plan = resume->plan;
+    job.plan.devices.simulation.speed = speed;
+    job.resume = true;
+    job.campaign_id = resume->id;
+    // After a restart the queue knows nothing of the finished trials: the database's record
+    // gives them back, so the resumed run's queue starts where the campaign stopped.
+    try {
+      db::OpenMode mode;
+      mode.read_only = true;
+      mode.create_if_missing = false;
+      const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+      campaign_->queue()->setReport(bench::loadStoredReport(store, resume->id));
+    } catch (const std::exception& e) {
+      notify("error", QString("Cannot resume %1: %2")
+                          .arg(QString::fromStdString(bench::describeResumable(*resume)), QString::fromUtf8(e.what())));
+      return;
+    }
+    event_log_->append("resume", QString("resuming %1").arg(QString::fromStdString(bench::describeResumable(*resume))));
+  }
+  if (session_operator.isEmpty()) session_operator = QString::fromStdString(job.plan.operator_name);
+  operator_name_ = session_operator;
   job.plan_dir = campaign_->planPath().isEmpty() ? QStringLiteral(".").toStdString()
                                                  : QFileInfo(campaign_->planPath()).absolutePath().toStdString();
   job.db_path = db_path_.toStdString();
   job.force_simulated = options_.simulated;
-  // Start after a stopped run of this plan continues it, as `nfbench run --resume` would.
-  job.resume = last_report_ && last_report_->plan == job.plan &&
-               static_cast<int>(last_report_->report.trials.size()) > 0 &&
-               std::any_of(last_report_->report.trials.begin(), last_report_->report.trials.end(),
-                           [](const bench::TrialOutcome& t) { return t.status != bench::OutcomeStatus::kCompleted; });
   paused_ = false;
   worker_->setPaused(false);
   pause_action_->setText("Pause");
   live_->clearTrial();
   campaign_->onStarted(job.resume);
   hardware_->setCampaignRunning(true);
+  syncRunActions();
   tabs_->setCurrentWidget(live_);
-  statusBar()->showMessage(job.resume ? "Resuming the campaign..." : "Campaign started", 5000);
+  statusBar()->showMessage(
+      job.resume ? QString("Resuming campaign %1...").arg(*job.campaign_id) : QString("Campaign started"), 5000);
   QMetaObject::invokeMethod(
       worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
 }
 
+void MainWindow::refreshResumable() {
+  if (campaign_->isRunning()) return;
+  std::vector<bench::ResumableCampaign> found;
+  if (campaign_->plan() && QFileInfo(db_path_).isFile()) {
+    try {
+      db::OpenMode mode;
+      mode.read_only = true;
+      mode.create_if_missing = false;
+      const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+      found = bench::resumableCampaigns(store, *campaign_->plan());
+    } catch (const std::exception& e) {
+      // Not an operator's action: the database's own refusal is shown when it is opened.
+      event_log_->append("info", QString("Cannot look for unfinished campaigns in %1: %2").arg(db_path_, e.what()));
+    }
+  }
+  campaign_->setResumable(found);
+}
+
 void MainWindow::emergencyStop() {
+  logOperatorAction("EMERGENCY STOP");
   hardware_->emergencyStop();
   // Off the GUI thread: the worker's e-stop takes a lock the worker holds while it swaps tables.
   BenchWorker* w = worker_;
   QtConcurrent::run([w] { w->emergencyStop(); });
-  notify("estop", "EMERGENCY STOP sent", 15000);
+  statusBar()->showMessage("EMERGENCY STOP sent", 15000);
+}
+
+void MainWindow::logOperatorAction(const QString& action) {
+  QString who = operator_name_;
+  if (who.isEmpty()) who = UnitUnderTestDialog::initialValues({}).operator_name;
+  if (who.isEmpty()) who = "operator not entered";
+  const QString line = QString("%1 (by %2)").arg(action, who);
+  const bool alarm = action.startsWith("EMERGENCY");
+  event_log_->append(alarm ? "estop" : "operator", line);
+  if (!QFileInfo(db_path_).isFile()) return;
+  try {
+    // Stored with the campaign the table serves (the running one, else the latest): the events
+    // table belongs to campaigns, and an auditor reads a campaign's trail.
+    db::OpenMode mode;
+    mode.create_if_missing = false;
+    db::Store store = db::Store::open(db_path_.toStdString(), mode);
+    std::optional<db::RowId> id;
+    if (campaign_->isRunning() && running_campaign_id_ > 0) id = running_campaign_id_;
+    if (!id) id = store.latestCampaignId();
+    if (!id) return;
+    db::EventRecord e;
+    e.time_utc = db::nowUtc();
+    e.kind = alarm ? "estop" : "operator";
+    e.message = line.toStdString();
+    store.addEvent(*id, std::nullopt, e);
+  } catch (const std::exception& e) {
+    event_log_->append("error", QString("The operator's action is not in %1: %2").arg(db_path_, e.what()));
+  }
+}
+
+namespace {
+QString geometryKey(const QScreen* screen) {
+  const QRect a = screen != nullptr ? screen->availableGeometry() : QRect();
+  return QString("window/geometry/%1-%2x%3")
+      .arg(screen != nullptr ? screen->name() : QString())
+      .arg(a.width())
+      .arg(a.height());
+}
+}  // namespace
+
+QSize MainWindow::firstSize(const QSize& available, const QSize& minimum) {
+  // The frame and the desktop's panels take their share of the available area; below the window's
+  // minimum nothing helps, and the minimum wins.
+  const QSize room(available.width() - 16, available.height() - 40);
+  return QSize(1280, 800).boundedTo(room).expandedTo(minimum);
+}
+
+void MainWindow::fitToScreen() {
+  const QScreen* screen = this->screen() != nullptr ? this->screen() : QGuiApplication::primaryScreen();
+  const QByteArray saved = QSettings().value(geometryKey(screen)).toByteArray();
+  if (!saved.isEmpty() && restoreGeometry(saved)) return;
+  if (screen == nullptr) {
+    resize(1280, 800);
+    return;
+  }
+  const QRect area = screen->availableGeometry();
+  resize(firstSize(area.size(), minimumSizeHint()));
+  move(area.center() - QPoint(width() / 2, height() / 2));
+}
+
+void MainWindow::saveGeometryForScreen() {
+  QSettings().setValue(geometryKey(screen()), saveGeometry());
+}
+
+void MainWindow::shutDownForSignal(const QString& signal_name) {
+  if (campaign_->isRunning()) {
+    event_log_->append("abort", signal_name +
+                                    " received: stopping the table and aborting the running trial; the "
+                                    "campaign stays resumable");
+    // The destructor waits for the worker, which stops the table and marks the trial aborted.
+    worker_->requestAbort();
+  }
+  saveGeometryForScreen();
+  QApplication::exit(campaign_->isRunning() ? 1 : 0);
 }
 
 void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
                             const std::shared_ptr<const bench::StoredReport>& report) {
   last_report_ = report;
   campaign_->onFinished(completed, stop_reason, report);
+  syncRunActions();
+  refreshResumable();
   hardware_->setCampaignRunning(false);
   live_->drain();
   showStoredCampaign(campaign_id);

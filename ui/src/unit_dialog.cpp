@@ -4,6 +4,7 @@
 #include <QFormLayout>
 #include <QLabel>
 #include <QLineEdit>
+#include <QMessageBox>
 #include <QPushButton>
 #include <QSettings>
 #include <QVBoxLayout>
@@ -43,8 +44,33 @@ UnitUnderTestDialog::UnitUnderTestDialog(const UnitUnderTestInfo& initial, QWidg
       new QLabel("The campaign's results are stored and reported with the unit they were measured on and who ran it.");
   intro->setWordWrap(true);
   layout->addWidget(intro);
+  resume_label_ = new QLabel;
+  resume_label_->setObjectName("resume_label");
+  resume_label_->setWordWrap(true);
+  resume_label_->hide();
+  layout->addWidget(resume_label_);
   layout->addLayout(form);
   layout->addWidget(hint_);
+  new_campaign_button_ = buttons_->addButton("New campaign for another unit...", QDialogButtonBox::ActionRole);
+  new_campaign_button_->setObjectName("new_campaign_button");
+  new_campaign_button_->setAutoDefault(false);
+  new_campaign_button_->hide();
+  connect(new_campaign_button_, &QPushButton::clicked, this, [this] {
+    const auto answer = QMessageBox::question(
+        this, "New campaign for another unit?",
+        "The stopped campaign stays unfinished in the database, and a new campaign starts from trial 1 for the "
+        "unit you enter. Start a new campaign?",
+        QMessageBox::Yes | QMessageBox::Cancel, QMessageBox::Cancel);
+    if (answer != QMessageBox::Yes) return;
+    new_campaign_ = true;
+    model_->setReadOnly(false);
+    serial_->setReadOnly(false);
+    new_campaign_button_->hide();
+    resume_label_->setText("<b>A new campaign</b> starts from trial 1 for the unit entered here.");
+    buttons_->button(QDialogButtonBox::Ok)->setText("Start the new campaign");
+    serial_->selectAll();
+    serial_->setFocus();
+  });
   layout->addWidget(buttons_);
   connect(buttons_, &QDialogButtonBox::accepted, this, &QDialog::accept);
   connect(buttons_, &QDialogButtonBox::rejected, this, &QDialog::reject);
@@ -55,6 +81,19 @@ UnitUnderTestDialog::UnitUnderTestDialog(const UnitUnderTestInfo& initial, QWidg
   });
   (initial.serial.isEmpty() ? serial_ : operator_)->setFocus();
   validate();
+}
+
+void UnitUnderTestDialog::setResuming(const QString& description) {
+  new_campaign_ = false;
+  resume_label_->setText("<b>Resumes " + description.toHtmlEscaped() +
+                         "</b>: its finished trials are kept. The unit is the campaign's own; a new campaign "
+                         "for another unit is a separate choice.");
+  resume_label_->show();
+  model_->setReadOnly(true);
+  serial_->setReadOnly(true);
+  new_campaign_button_->show();
+  buttons_->button(QDialogButtonBox::Ok)->setText("Resume the campaign");
+  operator_->setFocus();
 }
 
 void UnitUnderTestDialog::validate() {

@@ -505,9 +505,13 @@ TEST_F(PlotsCampaign, AllanPanelFitsTheStoredCurveLikeTheFitItself) {
     EXPECT_GT(panel.termsModel()->rowCount(), 0);
   } catch (const std::exception& e) {
     // This short campaign's compensated curve leaves too few points in the fitted range: the
-    // panel says so with the fit's own reason and shows no terms.
+    // panel says so in operator words (no developer text on the line), with the fit's own reason
+    // behind it, and shows no terms.
     EXPECT_FALSE(panel.fitValid());
-    EXPECT_EQ(panel.warningText(), "No noise-term fit: " + QString::fromStdString(e.what()));
+    EXPECT_TRUE(panel.warningText().startsWith("No noise terms can be read from this curve"))
+        << panel.warningText().toStdString();
+    EXPECT_FALSE(panel.warningText().contains("fitNoiseModel")) << panel.warningText().toStdString();
+    EXPECT_EQ(panel.warningDetail(), QString::fromStdString(e.what()));
     EXPECT_EQ(panel.termsModel()->rowCount(), 0);
   }
   shot(panel, "allan-panel-stored");

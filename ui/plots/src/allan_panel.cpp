@@ -66,7 +66,8 @@ struct AllanPanel::Impl {
   est::allan::ModelFit model;  // range, selection, misfit (fitNoiseModel, as nfbench allan --fit)
   bool fit_valid = false;
   QLabel* warnings = nullptr;
-  QString fit_error;  // why the shown curve has no fit ("" when it has one)
+  QString fit_error;   // why the shown curve has no fit ("" when it has one)
+  QString fit_detail;  // the fit's own reason behind fit_error (the warning line's tooltip)
   QString last_error;
   QLabel* source = nullptr;
   ActionLine* action = nullptr;  // what the last export or load did, where the operator pressed it
@@ -260,7 +261,13 @@ bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id)
     if (campaign_id > 0) id = campaign_id;
     const bench::StoredReport sr = bench::loadStoredReport(store, id);
     if (sr.allan.empty()) {
-      fail(tr("%1: campaign %2 has no stored Allan curves").arg(db_path).arg(sr.campaign_id));
+      // Not an error: a campaign stores its east-gyro curves when it completes, so a stopped or
+      // running one has none yet. Said on the panel, not in the event log.
+      impl_->last_error.clear();
+      impl_->source->setText(tr("%1, campaign %2: no Allan curves stored yet (a campaign stores them when it "
+                                "completes)")
+                                 .arg(db_path)
+                                 .arg(sr.campaign_id));
       return false;
     }
     impl_->shown = allanSeriesFromRows(sr.allan);
@@ -293,6 +300,9 @@ const est::allan::ModelFit& AllanPanel::model() const {
 }
 QString AllanPanel::warningText() const {
   return impl_->warnings->text();
+}
+QString AllanPanel::warningDetail() const {
+  return impl_->warnings->toolTip();
 }
 const est::allan::NoiseFit& AllanPanel::fit() const {
   return impl_->fit;
@@ -339,6 +349,7 @@ QString AllanPanel::lastError() const {
 void AllanPanel::refit() {
   impl_->fit_valid = false;
   impl_->fit_error.clear();
+  impl_->fit_detail.clear();
   impl_->fit = {};
   std::vector<AllanFitLine> lines;
   if (!impl_->fitted.empty()) {
@@ -354,7 +365,12 @@ void AllanPanel::refit() {
       // for a fit, not a wrong curve). Said on the panel's warning line, not as an error: every
       // short demo campaign would otherwise end with an error in the event log. A design asking
       // for the fit gets this text as its reason (measuredGyroTerms).
-      impl_->fit_error = tr("No noise-term fit: %1").arg(QString::fromStdString(e.what()));
+      // Operator words on the line, the fit's own reason behind it (tooltip, and a design asking
+      // for the fit).
+      impl_->fit_error = tr("No noise terms can be read from this curve: it has too few averaging times "
+                            "(%1 points). A longer record gives a fit.")
+                             .arg(impl_->fitted.size());
+      impl_->fit_detail = QString::fromStdString(e.what());
     }
   }
   buildAllanPlot(*impl_->plot, impl_->shown, lines);
@@ -365,7 +381,7 @@ void AllanPanel::refit() {
   impl_->warnings->clear();
   if (!impl_->fit_valid) {
     impl_->warnings->setText(impl_->fit_error);
-    impl_->warnings->setToolTip(impl_->fit_error);
+    impl_->warnings->setToolTip(impl_->fit_detail.isEmpty() ? impl_->fit_error : impl_->fit_detail);
     return;
   }
   QStringList warn;

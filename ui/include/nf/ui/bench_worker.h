@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,12 @@ struct CampaignJob {
   std::string db_path;
   bool force_simulated = false;  ///< --sim: the simulated pair whatever the plan's devices say
   bool resume = false;
+  /// With resume: this campaign (the one the operator picked), else the latest unfinished one of
+  /// the plan, as `nfbench run --resume` chooses.
+  std::optional<db::RowId> campaign_id;
+  /// The plan as the campaign stores it (empty: `plan`'s): a resumed campaign keeps its stored plan
+  /// when the run's speed differs, as `nfbench run --speed` does.
+  std::string plan_json;
 };
 
 /// The campaign's devices as its running trial last saw them, for the Hardware tab: what the trial

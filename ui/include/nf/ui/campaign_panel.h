@@ -17,6 +17,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/resumable_campaigns.h"
 #include "nf/ui/bench_worker.h"
 
 class QCheckBox;
@@ -114,6 +115,14 @@ class CampaignPanel : public QWidget {
   void onLog(const QString& line);
   void setPausedState(bool paused);
 
+  /// The database's unfinished campaigns of this plan (the main window looks them up whenever the
+  /// plan or the database changes): Start resumes the one chosen, or starts a new campaign when
+  /// the operator chose that. Newest first; the first is preselected.
+  void setResumable(const std::vector<bench::ResumableCampaign>& campaigns);
+  /// The campaign Start continues, or none: a new campaign.
+  std::optional<bench::ResumableCampaign> chosenResume() const;
+  QComboBox* resumeChoice() const { return resume_combo_; }
+
   // Widgets (tests drive them like an operator).
   QPushButton* startButton() const { return start_button_; }
   QPushButton* pauseButton() const { return pause_button_; }
@@ -141,6 +150,8 @@ class CampaignPanel : public QWidget {
   void pauseRequested(bool paused);
   void abortRequested();
   void planPathChanged(const QString& path);
+  /// The editor's plan changed (an edit, a load); the unfinished campaigns may be others now.
+  void planChanged();
   /// Start, Pause or Abort changed whether it can act (the window's menu and toolbar follow).
   void runControlsChanged();
   /// Pause asked for (`requested`) and whether the runner now holds before the next trial (`held`);
@@ -198,6 +209,9 @@ class CampaignPanel : public QWidget {
   QPushButton* load_button_ = nullptr;
   QPushButton* save_button_ = nullptr;
   QPushButton* start_button_ = nullptr;
+  QWidget* resume_row_ = nullptr;
+  QComboBox* resume_combo_ = nullptr;
+  std::vector<bench::ResumableCampaign> resumable_;
   QPushButton* pause_button_ = nullptr;
   QPushButton* abort_button_ = nullptr;
   QProgressBar* progress_ = nullptr;

@@ -91,6 +91,9 @@ class HardwarePanel : public QWidget {
   void statusUpdated(const nf::ui::TableStatusInfo& info);
   /// A line for the event log (kind: connect, disconnect, estop, fault, error, info).
   void eventLogged(const QString& kind, const QString& message);
+  /// The operator commanded the table by hand ("move to 90 deg", "clear fault"): the window logs
+  /// it with the operator's name, in the database too, so an auditor can tell who did what.
+  void operatorAction(const QString& action);
 
  private:
   TurntableEndpoint endpoint() const;

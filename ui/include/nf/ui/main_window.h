@@ -80,6 +80,21 @@ class MainWindow : public QMainWindow {
   std::shared_ptr<const bench::StoredReport> lastReport() const { return last_report_; }
   /// Saves a PNG of every tab to `dir` as <n>-<tab>.png; returns the files written.
   QStringList saveScreenshots(const QString& dir);
+  /// The actions that would change what the window shows about a running campaign (open a plan,
+  /// open or create a database, the recent databases): disabled while it runs.
+  QList<QAction*> campaignBoundActions() const { return campaign_bound_actions_; }
+  QDockWidget* eventDock() const { return event_dock_; }
+  /// The first size: the last one used on this screen, else 1280 x 800 shrunk to fit the screen's
+  /// available area (a 1024 x 768 screen keeps every control on screen).
+  void fitToScreen();
+  /// The first size on a screen of `available` size for a window of `minimum` size.
+  static QSize firstSize(const QSize& available, const QSize& minimum);
+  /// SIGTERM, SIGHUP or SIGINT to the app (a logout, a shutdown): as the CLI does, the table is
+  /// stopped, the running trial marked aborted and the campaign left resumable; then the app quits
+  /// without asking.
+  void shutDownForSignal(const QString& signal_name);
+  /// Looks up the database's unfinished campaigns of the editor's plan for the Campaign tab.
+  void refreshResumable();
 
  public slots:
   void startCampaign();
@@ -104,6 +119,10 @@ class MainWindow : public QMainWindow {
   void showStoredCampaign(long long campaign_id);
   /// The event history of the database's latest campaign into the event log.
   void showStoredEvents();
+  /// An operator's action on the devices: the event log and the database (the running campaign's
+  /// events, else the latest campaign's), with the operator's name.
+  void logOperatorAction(const QString& action);
+  void saveGeometryForScreen();
   void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
                   const std::shared_ptr<const bench::StoredReport>& report);
 
@@ -128,6 +147,9 @@ class MainWindow : public QMainWindow {
   QAction* pause_action_ = nullptr;
   QAction* abort_action_ = nullptr;
   bool paused_ = false;
+  qint64 running_campaign_id_ = 0;
+  QString operator_name_;  // who started the running or last campaign
+  QList<QAction*> campaign_bound_actions_;
   std::shared_ptr<const bench::StoredReport> last_report_;
 };
 

@@ -9,6 +9,7 @@
 class QDialogButtonBox;
 class QLabel;
 class QLineEdit;
+class QPushButton;
 
 namespace nf::ui {
 
@@ -35,6 +36,15 @@ class UnitUnderTestDialog : public QDialog {
   QLineEdit* operatorField() const { return operator_; }
   QDialogButtonBox* buttons() const { return buttons_; }
 
+  /// Start continues a stopped campaign (`description`: which one and how far it got): its unit is
+  /// fixed, because a campaign's results belong to one unit. "New campaign for another unit..."
+  /// unlocks model and serial after a confirmation, and the run then starts a new campaign.
+  void setResuming(const QString& description);
+  /// The operator chose a new campaign for another unit instead of resuming.
+  bool newCampaignChosen() const { return new_campaign_; }
+  QPushButton* newCampaignButton() const { return new_campaign_button_; }
+  QLabel* resumeLabel() const { return resume_label_; }
+
  private:
   void validate();
 
@@ -43,6 +53,9 @@ class UnitUnderTestDialog : public QDialog {
   QLineEdit* operator_ = nullptr;
   QLabel* hint_ = nullptr;
   QDialogButtonBox* buttons_ = nullptr;
+  QLabel* resume_label_ = nullptr;
+  QPushButton* new_campaign_button_ = nullptr;
+  bool new_campaign_ = false;
 };
 
 }  // namespace nf::ui

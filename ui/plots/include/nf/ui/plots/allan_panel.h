@@ -52,6 +52,8 @@ class AllanPanel : public QWidget {
   /// The whole fit: range, selected terms, reduced χ², warnings (shown under the table).
   const est::allan::ModelFit& model() const;
   QString warningText() const;
+  /// The warning line's tooltip: the fit's own reason behind the operator words, when there is no fit.
+  QString warningDetail() const;
   bool fitValid() const;
   /// The fitted gyro terms in datasheet units, for a campaign design (the Analysis tab's "Allan
   /// tab's fit"); an error text instead when there is no fit or it has no resolved ARW.

@@ -1,0 +1,52 @@
+#!/bin/sh
+# nfbench-gui stopped by SIGTERM or SIGHUP mid-campaign (a logout, a shutdown) acts as the CLI does:
+# the table stops, the running trial is aborted, the campaign stays resumable and the .db file on
+# its own (no -wal beside it) holds everything; the headless --autostart relaunch on the same
+# database and plan resumes that campaign instead of starting another.
+. "$(dirname "$0")/lib.sh"
+: "${NFBENCH_GUI:?NFBENCH_GUI must point to the nfbench-gui binary}"
+export QT_QPA_PLATFORM=offscreen
+export XDG_CONFIG_HOME="$tmp/config" XDG_RUNTIME_DIR="$tmp/runtime"
+mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+# The tiny plan at 20x wall time: each trial lasts about two seconds, long enough to be hit.
+sed 's/"speed": "max"/"speed": 20/' "$NF_TEST_DATA_DIR/tiny-campaign.json" >"$tmp/paced.json"
+
+for sig in TERM HUP; do
+  db="$tmp/$sig.db"
+  "$NFBENCH_GUI" --sim --campaign "$tmp/paced.json" --db "$db" --autostart --quit-when-done \
+    >"$tmp/$sig.out" 2>&1 &
+  pid=$!
+  sleep 4
+  kill -"$sig" "$pid"
+  # The window waits for the worker to stop the table and mark the trial; bounded, never for ever.
+  i=0
+  while kill -0 "$pid" 2>/dev/null && [ $i -lt 300 ]; do
+    sleep 0.1
+    i=$((i + 1))
+  done
+  if kill -0 "$pid" 2>/dev/null; then
+    fail "SIG$sig: nfbench-gui still running 30 s after the signal"
+    kill -9 "$pid"
+  fi
+  wait "$pid"
+  rc=$?
+  [ "$rc" -eq 1 ] || fail "SIG$sig: exit $rc, want 1 (stopped, resumable): $(cat "$tmp/$sig.out")"
+  # The .db alone, as a lab copies it for a backup or mails it.
+  cp "$db" "$tmp/$sig-copy.db"
+  [ -e "$db-wal" ] && [ -s "$db-wal" ] && fail "SIG$sig: a non-empty -wal file is left beside the database"
+  "$NFBENCH" report --db "$tmp/$sig-copy.db" --trials >"$tmp/$sig-trials.csv" 2>"$tmp/$sig-err.txt" ||
+    fail "SIG$sig: the copied .db does not report: $(cat "$tmp/$sig-err.txt")"
+  grep -q aborted "$tmp/$sig-trials.csv" || fail "SIG$sig: no trial marked aborted: $(cat "$tmp/$sig-trials.csv")"
+  grep -q running "$tmp/$sig-trials.csv" && fail "SIG$sig: a trial left 'running': $(cat "$tmp/$sig-trials.csv")"
+  "$NFBENCH" report --db "$db" --events --campaign 1 >"$tmp/$sig-events.csv" || fail "SIG$sig: events"
+  grep -q "abort" "$tmp/$sig-events.csv" || fail "SIG$sig: no abort in the stored events: $(cat "$tmp/$sig-events.csv")"
+
+  # The relaunch resumes campaign 1: the same database ends with one campaign, completed.
+  "$NFBENCH_GUI" --sim --campaign "$tmp/paced.json" --db "$db" --autostart --quit-when-done \
+    >"$tmp/$sig-again.out" 2>&1 || fail "SIG$sig: the relaunch did not complete: $(cat "$tmp/$sig-again.out")"
+  "$NFBENCH" report --db "$db" --campaign 2 >/dev/null 2>&1 && fail "SIG$sig: the relaunch started a second campaign"
+  "$NFBENCH" report --db "$db" --campaign 1 --trials >"$tmp/$sig-after.csv" || fail "SIG$sig: report after resume"
+  n_finished=$(grep -c ",completed," "$tmp/$sig-after.csv")
+  [ "$n_finished" -eq 4 ] || fail "SIG$sig: $n_finished of 4 trials finished after the resume: $(cat "$tmp/$sig-after.csv")"
+done
+finish gui_signals

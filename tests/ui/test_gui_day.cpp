@@ -1,0 +1,223 @@
+// The desktop app over a lab's day, offscreen: a campaign stopped in one session and resumed after
+// a relaunch from the database alone, a resume that never silently changes the unit, nothing that
+// swaps the plan or the database under a running campaign, one e-stop per press of F12 whatever
+// the auto-repeat, the operator's jog actions in the stored trail, and a first size that fits.
+#include <gtest/gtest.h>
+
+#include <QAction>
+#include <QComboBox>
+#include <QDialogButtonBox>
+#include <QDockWidget>
+#include <QKeyEvent>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QSignalSpy>
+
+#include <algorithm>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/database/store.h"
+#include "nf/ui/event_log_panel.h"
+#include "nf/ui/unit_dialog.h"
+
+#include "gui_test_support.h"
+
+namespace {
+
+using namespace nf_gui_test;  // NOLINT(google-build-using-namespace): the suite's shared helpers
+
+nf::db::Store readStore(const QString& path) {
+  nf::db::OpenMode mode;
+  mode.read_only = true;
+  mode.create_if_missing = false;
+  return nf::db::Store::open(path.toStdString(), mode);
+}
+
+// The first window's session: a paced run held after its first trial, then aborted, then closed.
+void runOneTrialAndStop(const MainWindowOptions& options) {
+  MainWindow window(options);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  panel->pauseButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(panel->isHeld(), 30000);
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+}
+
+int countEstops(const nf::ui::EventLogPanel* log) {
+  return static_cast<int>(
+      std::count_if(log->lines().begin(), log->lines().end(), [](const auto& line) { return line.kind == "estop"; }));
+}
+
+TEST_F(GuiTest, AfterARelaunchStartResumesTheStoppedCampaignFromTheDatabase) {
+  runOneTrialAndStop(options_);
+  {
+    const nf::db::Store store = readStore(options_.db_path);
+    ASSERT_EQ(store.campaigns().size(), 1u);
+    ASSERT_EQ(store.finishedTrials(1).size(), 1u);
+  }
+  // A new window knows nothing of the first one's run but what the database holds.
+  MainWindow window(options_);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->resumeChoice()->isVisibleTo(panel));
+  const QString offered = panel->resumeChoice()->currentText();
+  EXPECT_TRUE(offered.startsWith("campaign 1 (")) << offered.toStdString();
+  EXPECT_TRUE(offered.contains("1 of 4 trials finished")) << offered.toStdString();
+  EXPECT_TRUE(panel->progressLabel()->text().contains("Start resumes it"))
+      << panel->progressLabel()->text().toStdString();
+  // The finished trial's row comes back as soon as the run starts, not from trial 1 again.
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  panel->startButton()->click();
+  EXPECT_EQ(panel->queue()->rows()[0].status, "completed");
+  ASSERT_TRUE(ended.wait(60000));
+  EXPECT_TRUE(ended.at(0).at(0).toBool());
+  const nf::db::Store store = readStore(options_.db_path);
+  ASSERT_EQ(store.campaigns().size(), 1u) << "Start after a relaunch created a new campaign";
+  EXPECT_EQ(store.campaign(1)->status, nf::db::CampaignStatus::Completed);
+  const auto trials = store.trials(1);
+  ASSERT_EQ(trials.size(), 4u);
+  EXPECT_EQ(trials[0].attempts, 1) << "the finished trial was run again";
+  EXPECT_FALSE(panel->resumeChoice()->isVisibleTo(panel)) << "a completed campaign is still offered";
+}
+
+TEST_F(GuiTest, ResumingAnotherUnitsCampaignIsAnExplicitNewCampaign) {
+  options_.unit_prompt = MainWindowOptions::UnitPrompt::kAlways;
+  onNextModal<nf::ui::UnitUnderTestDialog>([](nf::ui::UnitUnderTestDialog* d) {
+    d->serialField()->setText("SN-A");
+    d->operatorField()->setText("Ada");
+    d->buttons()->button(QDialogButtonBox::Ok)->click();
+  });
+  runOneTrialAndStop(options_);
+
+  MainWindow window(options_);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->resumeChoice()->currentText().contains("serial SN-A"))
+      << panel->resumeChoice()->currentText().toStdString();
+  bool serial_was_locked = false;
+  QString said;
+  onNextModal<nf::ui::UnitUnderTestDialog>([&](nf::ui::UnitUnderTestDialog* d) {
+    serial_was_locked = d->serialField()->isReadOnly() && d->serialField()->text() == "SN-A";
+    said = d->resumeLabel()->text();
+    answerNextMessageBox(QMessageBox::Yes);  // "Start a new campaign?"
+    d->newCampaignButton()->click();
+    d->serialField()->setText("SN-B");
+    d->buttons()->button(QDialogButtonBox::Ok)->click();
+  });
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  panel->startButton()->click();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(60000));
+  EXPECT_TRUE(serial_was_locked) << "the resumed campaign's unit could be edited";
+  EXPECT_TRUE(said.contains("campaign 1")) << said.toStdString();
+  const nf::db::Store store = readStore(options_.db_path);
+  ASSERT_EQ(store.campaigns().size(), 2u);
+  EXPECT_EQ(store.campaign(1)->provenance.uut_serial, "SN-A");
+  EXPECT_NE(store.campaign(1)->status, nf::db::CampaignStatus::Completed) << "campaign 1 is left unfinished";
+  EXPECT_EQ(store.campaign(2)->provenance.uut_serial, "SN-B");
+  EXPECT_EQ(store.finishedTrials(1).size(), 1u);
+}
+
+TEST_F(GuiTest, WhileACampaignRunsNeitherThePlanNorTheDatabaseCanBeSwapped) {
+  MainWindow window(options_);
+  window.show();
+  for (QAction* a : window.campaignBoundActions()) EXPECT_TRUE(a->isEnabled()) << a->text().toStdString();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  ASSERT_EQ(window.campaignBoundActions().size(), 4);
+  for (QAction* a : window.campaignBoundActions()) {
+    EXPECT_FALSE(a->isEnabled()) << a->text().toStdString();
+    EXPECT_TRUE(a->toolTip().contains("campaign runs")) << a->text().toStdString();
+  }
+  // Ctrl+O is the operator's path to Open plan: it must open nothing now.
+  QApplication::setActiveWindow(&window);
+  QTest::keyClick(&window, Qt::Key_O, Qt::ControlModifier);
+  QTest::qWait(300);
+  EXPECT_EQ(QApplication::activeModalWidget(), nullptr) << "a dialog opened during the run";
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  for (QAction* a : window.campaignBoundActions()) EXPECT_TRUE(a->isEnabled()) << a->text().toStdString();
+}
+
+TEST_F(GuiTest, HoldingF12SendsOneStopEvenWhenTheRepeatsArriveApart) {
+  MainWindow window(options_);
+  window.show();
+  // X11's auto-repeat is a release and a press with one timestamp; under load they reach Qt apart
+  // and neither is flagged as a repeat.
+  auto send = [&](QEvent::Type type, unsigned long ms) {
+    QKeyEvent e(type, Qt::Key_F12, Qt::NoModifier);
+    e.setTimestamp(ms);
+    QApplication::sendEvent(window.tabs(), &e);
+  };
+  send(QEvent::KeyPress, 1000);
+  for (unsigned long t = 1500; t < 2500; t += 33) {
+    send(QEvent::KeyRelease, t);
+    send(QEvent::KeyPress, t);
+  }
+  send(QEvent::KeyRelease, 2600);
+  EXPECT_EQ(countEstops(window.eventLog()), 1);
+  send(QEvent::KeyPress, 3000);  // a second, real press
+  EXPECT_EQ(countEstops(window.eventLog()), 2);
+}
+
+TEST_F(GuiTest, TheOperatorsJogActionsAreStoredWithTheirName) {
+  {
+    // A campaign first: the stored trail belongs to the database's campaigns.
+    MainWindow window(options_);
+    window.show();
+    QSignalSpy ended(&window, &MainWindow::campaignEnded);
+    window.campaignPanel()->startButton()->click();
+    ASSERT_TRUE(ended.wait(60000));
+  }
+  nf::ui::UnitUnderTestDialog::remember({"", "", "Grace"});
+  MainWindow window(options_);
+  window.show();
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  hw->stopButton()->click();
+  window.estopAction()->trigger();
+  const nf::db::Store store = readStore(options_.db_path);
+  const auto events = store.events(*store.latestCampaignId());
+  auto stored = [&](const std::string& text) {
+    return std::any_of(events.begin(), events.end(),
+                       [&](const nf::db::StoredEvent& e) { return e.event.message == text; });
+  };
+  EXPECT_TRUE(stored("turntable: stop (by Grace)"));
+  EXPECT_TRUE(stored("EMERGENCY STOP (by Grace)"));
+}
+
+TEST(MainWindowSize, TheFirstSizeFitsTheScreensAvailableArea) {
+  // The window's minimum under Xvfb at 1024 x 768 was 976 x 751 (docs/desktop-app.md).
+  const QSize minimum(976, 720);
+  const QSize small = MainWindow::firstSize({1024, 768}, minimum);
+  EXPECT_LE(small.width(), 1024);
+  EXPECT_LE(small.height(), 768);
+  EXPECT_GE(small.width(), minimum.width());
+  EXPECT_EQ(MainWindow::firstSize({1920, 1080}, minimum), QSize(1280, 800));
+  EXPECT_EQ(MainWindow::firstSize({1280, 800}, minimum), QSize(1264, 760));
+}
+
+TEST_F(GuiTest, TheEventLogFloatsAndDocksBackFromTheViewMenu) {
+  MainWindow window(options_);
+  window.show();
+  EXPECT_TRUE(window.eventDock()->features().testFlag(QDockWidget::DockWidgetFloatable));
+  auto* float_log = window.findChild<QAction*>("float_log_action");
+  ASSERT_NE(float_log, nullptr);
+  float_log->trigger();
+  EXPECT_TRUE(window.eventDock()->isFloating());
+  // Floating, it has a title bar to be moved by (docked, the table's header names it).
+  EXPECT_EQ(window.eventDock()->titleBarWidget(), nullptr);
+  float_log->trigger();
+  EXPECT_FALSE(window.eventDock()->isFloating());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return runGuiTests(argc, argv);
+}
