@@ -530,6 +530,8 @@ TEST_F(GuiTest, WhileACampaignRunsThePlanIsReadOnlyAndTheControlsFollowTheRun) {
   EXPECT_FALSE(hw->moveButton()->isEnabled());
   EXPECT_TRUE(hw->stopButton()->isEnabled());
 
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
+
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_TRUE(panel->planEditor()->isEnabled());
@@ -828,6 +830,7 @@ TEST_F(GuiTest, PauseIsShownInTheQueueTheLiveTabAndTheEtaAndResumeKeepsEarlierTr
   EXPECT_FALSE(panel->isHeld());
   EXPECT_FALSE(queue->rows()[1].status.startsWith("paused"));
   EXPECT_TRUE(window.livePanel()->pauseText().isEmpty());
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.wait(20000));
 
@@ -841,6 +844,7 @@ TEST_F(GuiTest, PauseIsShownInTheQueueTheLiveTabAndTheEtaAndResumeKeepsEarlierTr
   EXPECT_EQ(*queue->rows()[0].heading_error_deg, error);
   EXPECT_EQ(queue->rows()[0].attempt, 1);
   EXPECT_EQ(queue->rows()[1].status, "pending");
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.wait(20000));
 }
@@ -1157,6 +1161,8 @@ TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItT
   EXPECT_EQ(hw->jogReasonLabel()->text(), "Jog is off: a campaign owns the table while it runs.");
   EXPECT_FALSE(hw->connectButton()->isEnabled());  // the campaign owns the devices
 
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
+
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_EQ(hw->statusSourceLabel()->text(), "this panel's connection: not connected");
@@ -1211,6 +1217,7 @@ TEST_F(GuiTest, JogIsOffDuringACampaignWithTheReasonShown) {
   QSignalSpy polls(hw, &nf::ui::HardwarePanel::statusUpdated);
   QTest::qWait(1000);
   EXPECT_EQ(polls.count(), 0);
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   QTRY_VERIFY_WITH_TIMEOUT(polls.count() >= 2, 5000);  // polling again

@@ -44,6 +44,7 @@ void runOneTrialAndStop(const MainWindowOptions& options) {
   startPacedCampaign(window);
   panel->pauseButton()->click();
   QTRY_VERIFY_WITH_TIMEOUT(panel->isHeld(), 30000);
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
 }
@@ -138,9 +139,26 @@ TEST_F(GuiTest, WhileACampaignRunsNeitherThePlanNorTheDatabaseCanBeSwapped) {
   QTest::keyClick(&window, Qt::Key_O, Qt::ControlModifier);
   QTest::qWait(300);
   EXPECT_EQ(QApplication::activeModalWidget(), nullptr) << "a dialog opened during the run";
+  answerNextMessageBox(QMessageBox::Yes);  // "Abort the campaign?"
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   for (QAction* a : window.campaignBoundActions()) EXPECT_TRUE(a->isEnabled()) << a->text().toStdString();
+}
+
+TEST_F(GuiTest, AbortAsksFirstAndCancelKeepsTheRunGoing) {
+  MainWindow window(options_);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  answerNextMessageBox(QMessageBox::Cancel);
+  window.abortAction()->trigger();
+  QTest::qWait(300);
+  EXPECT_TRUE(window.campaignPanel()->isRunning()) << "Cancel aborted the campaign";
+  EXPECT_EQ(ended.count(), 0);
+  answerNextMessageBox(QMessageBox::Yes);
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+  EXPECT_FALSE(ended.at(0).at(0).toBool());
 }
 
 TEST_F(GuiTest, HoldingF12SendsOneStopEvenWhenTheRepeatsArriveApart) {

@@ -3,6 +3,7 @@
 #include <QHeaderView>
 #include <QScrollBar>
 #include <QTableWidget>
+#include <QTimer>
 #include <QVBoxLayout>
 
 namespace nf::ui {
@@ -71,7 +72,10 @@ void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
     appendStored(QString::fromStdString(e.event.time_utc), QString::fromStdString(e.event.kind),
                  QString::fromStdString(e.event.message));
   }
-  table_->scrollToBottom();  // a database's history opens at its newest line
+  // A database's history opens at its newest line; after the layout, which a scroll before the
+  // first show would not survive.
+  table_->scrollToBottom();
+  QTimer::singleShot(0, table_, [t = table_] { t->scrollToBottom(); });
 }
 
 }  // namespace nf::ui

@@ -3,6 +3,7 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QComboBox>
 #include <QDir>
 #include <QDockWidget>
 #include <QElapsedTimer>
@@ -177,7 +178,15 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
                        paused ? "pause requested: the campaign holds before the next trial" : "resume requested");
   });
   connect(campaign_, &CampaignPanel::abortRequested, this, [this] {
-    event_log_->append("abort", "abort requested: the table stops and the running trial is marked aborted");
+    // A misclick must not cost a 12-minute trial: Abort asks, and Cancel is the default.
+    QMessageBox box(QMessageBox::Question, "Abort the campaign?",
+                    "Abort now? The table stops and the running trial is marked aborted; the campaign stays in "
+                    "the database and Start continues it later.",
+                    QMessageBox::Yes | QMessageBox::Cancel, this);
+    box.setDefaultButton(QMessageBox::Cancel);
+    box.button(QMessageBox::Yes)->setText("Abort");
+    if (box.exec() != QMessageBox::Yes || !campaign_->isRunning()) return;
+    logOperatorAction("abort requested: the table stops and the running trial is marked aborted");
     worker_->requestAbort();
   });
   connect(campaign_, &CampaignPanel::runControlsChanged, this, &MainWindow::syncRunActions);
@@ -185,6 +194,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   connect(hardware_, &HardwarePanel::operatorAction, this, &MainWindow::logOperatorAction);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
+  connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
   connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,
           [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
@@ -597,6 +607,30 @@ void MainWindow::refreshResumable() {
     }
   }
   campaign_->setResumable(found);
+  showResumeQueue();
+}
+
+void MainWindow::showResumeQueue() {
+  if (campaign_->isRunning()) return;
+  const std::optional<bench::ResumableCampaign> chosen = campaign_->chosenResume();
+  if (!chosen) {
+    // A new campaign: the plan's trials, all pending; but the queue of a run that just ended keeps
+    // its outcomes until the operator chooses.
+    if (campaign_->plan() && campaign_->resumeChoice()->isVisibleTo(campaign_))
+      campaign_->queue()->setPlan(*campaign_->plan());
+    return;
+  }
+  // The queue shows what Start would continue: the chosen campaign's finished trials with their
+  // values, the rest pending.
+  try {
+    db::OpenMode mode;
+    mode.read_only = true;
+    mode.create_if_missing = false;
+    const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+    campaign_->queue()->setReport(bench::loadStoredReport(store, chosen->id));
+  } catch (const std::exception& e) {
+    event_log_->append("info", QString("Cannot show the trials of campaign %1: %2").arg(chosen->id).arg(e.what()));
+  }
 }
 
 void MainWindow::emergencyStop() {

@@ -252,9 +252,12 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   });
   connect(export_report, &QPushButton::clicked, this, [this] {
     if (!impl_->report) return;
-    const QString path =
-        QFileDialog::getSaveFileName(this, tr("Export report"), impl_->db_path + QStringLiteral(".html"),
-                                     tr("HTML (*.html);;Markdown (*.md);;CSV (*.csv)"));
+    // "nfbench-campaign-3-report.html" beside the database: named for what it holds.
+    const QFileInfo db(impl_->db_path);
+    const QString suggested = db.dir().filePath(
+        QString("%1-campaign-%2-report.html").arg(db.completeBaseName()).arg(impl_->report->campaign_id));
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export report"), suggested,
+                                                      tr("HTML (*.html);;Markdown (*.md);;CSV (*.csv)"));
     if (!path.isEmpty()) exportReport(path);
   });
   connect(export_plots, &QPushButton::clicked, this, [this] {

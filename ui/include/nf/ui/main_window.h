@@ -95,6 +95,8 @@ class MainWindow : public QMainWindow {
   void shutDownForSignal(const QString& signal_name);
   /// Looks up the database's unfinished campaigns of the editor's plan for the Campaign tab.
   void refreshResumable();
+  /// The queue shows the trials of the campaign Start would continue (or the plan's, for a new one).
+  void showResumeQueue();
 
  public slots:
   void startCampaign();
