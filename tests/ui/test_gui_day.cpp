@@ -20,6 +20,8 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/database/store.h"
 #include "nf/ui/event_log_panel.h"
+#include "nf/ui/live_panel.h"
+#include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/unit_dialog.h"
 
 #include "gui_test_support.h"
@@ -232,6 +234,32 @@ TEST_F(GuiTest, TheEventLogFloatsAndDocksBackFromTheViewMenu) {
   EXPECT_EQ(window.eventDock()->titleBarWidget(), nullptr);
   float_log->trigger();
   EXPECT_FALSE(window.eventDock()->isFloating());
+}
+
+TEST_F(GuiTest, AZoomedLivePlotSaysSoAndFollowResumesAndTheHeadingPlotShowsItsReference) {
+  MainWindow window(options_);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  nf::ui::LivePanel* live = window.livePanel();
+  QTRY_VERIFY_WITH_TIMEOUT(live->samplesSeen() > 0, 20000);
+  live->drain();
+  // The tiny plan's truth is 30 deg; its first trial is fixed, whose default pass limit is 2 deg.
+  const auto markers = live->headingPlot()->markers();
+  ASSERT_EQ(markers.size(), 3u);
+  EXPECT_DOUBLE_EQ(markers[0].second, 30.0);
+  EXPECT_DOUBLE_EQ(markers[1].second - markers[0].second,
+                   nf::bench::defaultLimits(nf::est::Algorithm::kFixed).pass_deg);
+  EXPECT_FALSE(live->zoomBar()->isVisibleTo(live));
+  live->gyroPlot()->zoomTo({0.0, 1.0}, {-1.0, 1.0});
+  EXPECT_TRUE(live->zoomBar()->isVisibleTo(live)) << "a zoomed plot freezes without a word";
+  live->followButton()->click();
+  EXPECT_FALSE(live->zoomBar()->isVisibleTo(live));
+  for (const nf::ui::PlotWidget* p : {live->headingPlot(), live->gyroPlot(), live->accPlot(), live->tablePlot()})
+    EXPECT_FALSE(p->isZoomed());
+  answerNextMessageBox(QMessageBox::Yes);
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
 }
 
 }  // namespace

@@ -170,6 +170,7 @@ LiveBatch BenchWorker::takeLive() {
   out.trial_label = live_.trial_label;
   out.phase = live_.phase;
   out.trial_index = live_.trial_index;
+  out.algorithm = live_.algorithm;
   out.samples_seen = live_.samples_seen;
   out.samples_kept = live_.samples_kept;
   std::swap(out.t_s, live_.t_s);
@@ -193,6 +194,7 @@ void BenchWorker::addLive(const bench::RunProgress& p, const bench::LiveSample& 
     // A new trial: the display starts over, so points of the old one still buffered go.
     LiveBatch fresh;
     fresh.trial_index = p.spec.index;
+    fresh.algorithm = p.spec.algorithm;
     fresh.samples_seen = live_.samples_seen;
     fresh.samples_kept = live_.samples_kept;
     live_ = std::move(fresh);

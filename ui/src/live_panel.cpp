@@ -3,6 +3,7 @@
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QPushButton>
 #include <QTimer>
 #include <QVBoxLayout>
 
@@ -77,9 +78,32 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   grid->addWidget(table_plot_, 0, 1);
   grid->addWidget(gyro_plot_, 1, 0);
   grid->addWidget(acc_plot_, 1, 1);
+  // A zoomed plot holds its view while data arrive beyond it; without a word it looks frozen.
+  zoom_bar_ = new QWidget;
+  auto* zoom_layout = new QHBoxLayout(zoom_bar_);
+  zoom_layout->setContentsMargins(0, 0, 0, 0);
+  auto* zoom_label = new QLabel("<b>Zoomed:</b> the plots hold this view while new data arrive");
+  follow_button_ = new QPushButton("Follow the data");
+  follow_button_->setObjectName("follow_button");
+  follow_button_->setToolTip(
+      "Back to the full view that follows the running trial (a right click on a plot does it too)");
+  zoom_layout->addWidget(zoom_label);
+  zoom_layout->addWidget(follow_button_);
+  zoom_layout->addStretch(1);
+  zoom_bar_->hide();
+  connect(follow_button_, &QPushButton::clicked, this, [this] {
+    // The plots are linked: resetting one resets the others' time axis; each resets its own y.
+    for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->resetView();
+    updateZoomBar();
+  });
+  for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) {
+    connect(p, &PlotWidget::viewChanged, this, &LivePanel::updateZoomBar);
+  }
+
   auto* top = new QVBoxLayout(this);
   top->addLayout(header);
   top->addWidget(pause_label_);
+  top->addWidget(zoom_bar_);
   top->addLayout(grid, 1);
   // One trial time on all four: zoom or pan one and the others show the same seconds.
   for (PlotWidget* p : {gyro_plot_, acc_plot_, table_plot_}) heading_plot_->linkXAxis(p);
@@ -152,6 +176,7 @@ void LivePanel::addBatch(const LiveBatch& b) {
   if (b.trial_index != trial_index_ && b.trial_index >= 0) {
     trial_index_ = b.trial_index;
     clearTrial();
+    drawReference(b.algorithm);
   }
   if (!b.trial_label.isEmpty()) trial_label_->setText(b.trial_label);
   // While held the last samples of the finished trial still drain; the phase stays "paused".
@@ -179,6 +204,31 @@ void LivePanel::addBatch(const LiveBatch& b) {
     heading_plot_->setBand(kBand, est_t_, est_lo_, est_hi_);
     heading_plot_->setData(kHeading, est_t_, est_heading_);
   }
+}
+
+void LivePanel::setReference(std::optional<double> heading_deg, const std::map<est::Algorithm, double>& pass_deg) {
+  reference_deg_ = heading_deg;
+  pass_deg_ = pass_deg;
+}
+
+void LivePanel::drawReference(std::optional<est::Algorithm> algorithm) {
+  if (!reference_deg_) return;
+  const QColor reference(0x2c, 0xa0, 0x2c);
+  heading_plot_->addHorizontalMarker(*reference_deg_, QString("reference %1 deg").arg(*reference_deg_, 0, 'f', 3),
+                                     reference);
+  if (!algorithm) return;
+  const auto it = pass_deg_.find(*algorithm);
+  if (it == pass_deg_.end()) return;
+  const QColor limit(0xd6, 0x27, 0x28, 160);
+  heading_plot_->addHorizontalMarker(*reference_deg_ + it->second, QString("pass +%1 deg").arg(it->second), limit);
+  heading_plot_->addHorizontalMarker(*reference_deg_ - it->second, QString("pass -%1 deg").arg(it->second), limit,
+                                     Qt::AlignBottom);
+}
+
+void LivePanel::updateZoomBar() {
+  bool zoomed = false;
+  for (const PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) zoomed = zoomed || p->isZoomed();
+  zoom_bar_->setVisible(zoomed);
 }
 
 }  // namespace nf::ui

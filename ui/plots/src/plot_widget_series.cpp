@@ -166,6 +166,14 @@ void PlotWidget::addHorizontalMarker(double y, const QString& label, const QColo
   impl_->schedule();
 }
 
+std::vector<std::pair<QString, double>> PlotWidget::markers() const {
+  std::vector<std::pair<QString, double>> out;
+  for (const QwtPlotMarker* m : impl_->markers) {
+    out.emplace_back(m->label().text(), m->lineStyle() == QwtPlotMarker::VLine ? m->xValue() : m->yValue());
+  }
+  return out;
+}
+
 void PlotWidget::replotNow() {
   impl_->timer.stop();
   impl_->flush();

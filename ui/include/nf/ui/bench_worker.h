@@ -86,6 +86,7 @@ struct LiveBatch {
   QString trial_label;  ///< "trial 3 of 8: fixed at 90.0 deg"; changes when a new trial starts
   QString phase;
   int trial_index = -1;
+  std::optional<est::Algorithm> algorithm;                                          ///< the running trial's
   std::vector<double> t_s, gyro_x, gyro_y, gyro_z, acc_x, acc_y, acc_z, table_deg;  ///< rates in deg/s, m/s²
   std::vector<double> est_t_s, est_heading_deg, est_sigma_deg;  ///< fine alignment (t since the trial's start)
   std::uint64_t samples_seen = 0;  ///< every sample delivered by the runner since the run started

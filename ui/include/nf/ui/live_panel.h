@@ -5,9 +5,14 @@
 #include <QWidget>
 
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <vector>
 
+#include "nf/estimation/algorithm.h"
+
 class QLabel;
+class QPushButton;
 class QTimer;
 
 namespace nf::ui {
@@ -45,6 +50,14 @@ class LivePanel : public QWidget {
  public slots:
   /// Pause asked for / the runner holding before the next trial (CampaignPanel::pauseStateChanged).
   void showPauseState(bool requested, bool held);
+  /// The heading the trials should find (the plan's truth or surveyed table heading; none for a
+  /// mean-of-trials reference) and each algorithm's pass limit: drawn on the heading plot as the
+  /// reference line and the pass band of the running trial's algorithm.
+  void setReference(std::optional<double> heading_deg, const std::map<est::Algorithm, double>& pass_deg);
+  /// Shown while the operator's zoom holds the plots' view: new data arrive outside it, so the
+  /// plots do not follow until Follow (or a right click) resets the view.
+  QWidget* zoomBar() const { return zoom_bar_; }
+  QPushButton* followButton() const { return follow_button_; }
 
  private:
   void addBatch(const LiveBatch& batch);
@@ -55,6 +68,12 @@ class LivePanel : public QWidget {
   QLabel* phase_label_ = nullptr;
   QLabel* counts_label_ = nullptr;
   QLabel* pause_label_ = nullptr;
+  QWidget* zoom_bar_ = nullptr;
+  QPushButton* follow_button_ = nullptr;
+  std::optional<double> reference_deg_;
+  std::map<est::Algorithm, double> pass_deg_;
+  void drawReference(std::optional<est::Algorithm> algorithm);
+  void updateZoomBar();
   PlotWidget* heading_plot_ = nullptr;
   PlotWidget* gyro_plot_ = nullptr;
   PlotWidget* acc_plot_ = nullptr;

@@ -146,6 +146,8 @@ class PlotWidget : public QWidget {
   void addVerticalMarker(double x, const QString& label, const QColor& color = Qt::darkGray);
   void addHorizontalMarker(double y, const QString& label, const QColor& color = Qt::darkGray,
                            Qt::Alignment side = Qt::AlignTop);
+  // The reference lines drawn, as (label, value) in the order they were added.
+  std::vector<std::pair<QString, double>> markers() const;
 
   // Repaint now instead of at the next tick (before grab() or renderTo()).
   void replotNow();
