@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <iomanip>
+#include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -41,6 +43,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.converge_time_s = s.trial.result.converge_time_s;
     o.final_heading_deg = s.trial.result.final_heading_deg;
     o.reference_heading_deg = s.reference_heading_deg;
+    o.attempts = s.trial.row.attempts;
     outcomes.push_back(o);
   }
   for (const db::TrialRow& row : store.trials(*campaign_id)) {
@@ -54,9 +57,28 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.status = row.status == db::TrialStatus::Failed    ? OutcomeStatus::kFailed
                : row.status == db::TrialStatus::Aborted ? OutcomeStatus::kAborted
                                                         : OutcomeStatus::kPending;
+    o.attempts = row.attempts;
     outcomes.push_back(o);
   }
   ReportInfo info = reportInfoFromPlan(out.plan);
+  info.campaign_id = *campaign_id;
+  info.completed = campaign->status == db::CampaignStatus::Completed;
+  std::map<db::RowId, int> number_of;
+  for (const db::TrialRow& row : store.trials(*campaign_id)) number_of[row.id] = row.index + 1;
+  // The kinds an auditor follows; routine trial starts, finishes and gates are in --events.
+  static const std::set<std::string> trail_kinds = {"estop", "abort", "pause", "resume", "fault", "retry", "operator"};
+  for (const db::StoredEvent& e : store.events(*campaign_id)) {
+    if (trail_kinds.count(e.event.kind) == 0) continue;
+    ReportInfo::TrailEvent t;
+    t.time_utc = e.event.time_utc;
+    if (e.trial_id) {
+      const auto it = number_of.find(*e.trial_id);
+      if (it != number_of.end()) t.trial_number = it->second;
+    }
+    t.kind = e.event.kind;
+    t.message = e.event.message;
+    info.trail.push_back(std::move(t));
+  }
   out.report = computeReport(outcomes, out.plan.limits, info);
   for (const db::AllanCurveRecord& c : store.allanCurves(*campaign_id)) {
     for (const db::AllanPoint& p : c.points) out.allan.push_back({c.dataset, p.tau_s, p.adev, p.adev_lo, p.adev_hi});

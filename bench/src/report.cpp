@@ -293,22 +293,43 @@ Table statsTable(const Report& report) {
   return t;
 }
 
+// Numbered from 1 in run order, as the desktop app's queue numbers them; the database's own trial
+// id is the last column, for a query.
 Table trialsTable(const Report& report) {
   Table t;
-  t.header = {"#",         "trial", "algorithm",  "azimuth",     "repeat",       "status", "final heading",
-              "reference", "error", "reported σ", "predicted σ", "converge [s]", "verdict"};
-  t.numeric = {true, false, false, true, true, false, true, true, true, true, true, true, false};
+  t.header = {"#",         "algorithm", "azimuth",    "repeat",      "status",       "attempts", "final heading",
+              "reference", "error",     "reported σ", "predicted σ", "converge [s]", "verdict",  "trial id"};
+  t.numeric = {true, false, true, true, false, true, true, true, true, true, true, true, false, false};
   for (const TrialOutcome& o : report.trials) {
     const bool done = o.status == OutcomeStatus::kCompleted;
     const auto num = [&](double v) { return done ? cell(v) : std::string("\u2014"); };
-    t.rows.push_back({std::to_string(o.index), o.trial_id, name(o.algorithm), azimuthLabel(o.azimuth_deg) + "\u00b0",
-                      std::to_string(o.repeat), std::string(outcomeStatusName(o.status)), num(o.final_heading_deg),
+    t.rows.push_back({std::to_string(o.index + 1), name(o.algorithm), azimuthLabel(o.azimuth_deg) + "\u00b0",
+                      std::to_string(o.repeat + 1), std::string(outcomeStatusName(o.status)),
+                      o.attempts > 0 ? std::to_string(o.attempts) : std::string("\u2014"), num(o.final_heading_deg),
                       num(o.reference_heading_deg), num(o.heading_error_deg), num(o.heading_sigma_deg),
                       num(o.predicted_sigma_deg),
                       done && o.converge_time_s ? cell(*o.converge_time_s, 1) : std::string("\u2014"),
-                      done ? statusOf(report, o) : std::string("\u2014")});
+                      done ? statusOf(report, o) : std::string("\u2014"), o.trial_id});
   }
   return t;
+}
+
+Table trailTable(const Report& report) {
+  Table t;
+  t.header = {"time (UTC)", "trial", "kind", "event"};
+  t.numeric = {false, true, false, false};
+  for (const ReportInfo::TrailEvent& e : report.info.trail) {
+    t.rows.push_back(
+        {e.time_utc, e.trial_number > 0 ? std::to_string(e.trial_number) : std::string("\u2014"), e.kind, e.message});
+  }
+  return t;
+}
+
+// The verdict banner, in a stored campaign's reports only: outcomes without a store have no
+// campaign whose completion it could state.
+std::optional<std::string> verdictBanner(const Report& report) {
+  if (!report.info.campaign_id || !report.info.completed) return std::nullopt;
+  return campaignVerdictLine(campaignVerdict(report, *report.info.completed), *report.info.campaign_id);
 }
 
 std::string markdownTable(const Table& t) {
@@ -461,10 +482,28 @@ std::string formatTrialsCsv(const Report& report) {
   return out.str();
 }
 
+CampaignVerdict campaignVerdict(const Report& report, bool completed) {
+  CampaignVerdict v;
+  for (const auto& [index, verdict] : report.verdicts) {
+    if (verdict == Verdict::kPass) ++v.pass;
+    if (verdict == Verdict::kMarginal) ++v.marginal;
+    if (verdict == Verdict::kFail) ++v.fail;
+  }
+  v.without_result = static_cast<int>(report.trials.size()) - v.pass - v.marginal - v.fail;
+  v.word = !completed ? "STOPPED" : v.fail > 0 ? "FAIL" : v.marginal > 0 ? "MARGINAL" : "PASS";
+  return v;
+}
+
+std::string campaignVerdictLine(const CampaignVerdict& v, long long campaign_id) {
+  return fmt::format("Campaign {}: {} \u2014 {} pass, {} marginal, {} fail{}", campaign_id, v.word, v.pass, v.marginal,
+                     v.fail, v.without_result > 0 ? fmt::format(", {} without a result", v.without_result) : "");
+}
+
 std::string formatMarkdown(const Report& report) {
   std::ostringstream out;
   out << "# Campaign report"
       << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name)) << "\n\n";
+  if (const auto banner = verdictBanner(report)) out << "**" << markdownText(*banner) << "**\n\n";
   if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) out << markdownText(unit) << "\n\n";
   out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
       << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
@@ -473,6 +512,7 @@ std::string formatMarkdown(const Report& report) {
   out << "## Mean heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::mean_deg)) << "\n";
   out << "## Statistics [deg]\n\n" << markdownTable(statsTable(report)) << "\n";
   out << "## Trials\n\n" << markdownTable(trialsTable(report));
+  if (!report.info.trail.empty()) out << "\n## Event trail\n\n" << markdownTable(trailTable(report));
   return out.str();
 }
 
@@ -488,6 +528,7 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
       << "svg{font-size:12px;font-family:sans-serif}\n"
       << "</style>\n</head>\n<body>\n";
   out << "<h1>" << htmlText(title) << "</h1>\n";
+  if (const auto banner = verdictBanner(report)) out << "<p class=\"verdict\"><b>" << htmlText(*banner) << "</b></p>\n";
   if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) {
     out << "<p class=\"unit\">" << htmlText(unit) << "</p>\n";
   }
@@ -500,6 +541,7 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
   for (est::Algorithm a : report.algorithms) out << scatterSvg(report, a);
   out << "<h2>Statistics [deg]</h2>\n" << htmlTable(statsTable(report));
   out << "<h2>Trials</h2>\n" << htmlTable(trialsTable(report));
+  if (!report.info.trail.empty()) out << "<h2>Event trail</h2>\n" << htmlTable(trailTable(report));
   if (!allan.empty()) {
     std::vector<std::string> datasets;
     for (const AllanCurveRow& r : allan) {

@@ -18,6 +18,10 @@ add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)
 set_tests_properties(cli_design PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 1200)
 add_test(NAME cli_paper_campaign_slow COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_paper_campaign_slow.sh)
 set_tests_properties(cli_paper_campaign_slow PROPERTIES LABELS slow ENVIRONMENT "${cli_test_env}" TIMEOUT 2400)
+# The exported report against the screen: numbering, attempts, verdict banner, event trail.
+add_test(NAME cli_report_trail COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_report_trail.sh)
+set_tests_properties(cli_report_trail PROPERTIES LABELS integration TIMEOUT 300
+                     ENVIRONMENT "${cli_test_env};NF_TEST_DATA_DIR=${PROJECT_SOURCE_DIR}/tests/ui/data")
 # The desktop app's process: SIGTERM / SIGHUP mid-run leave a resumable campaign in a .db that is
 # whole on its own, and the headless relaunch resumes it.
 if(TARGET nfbench-gui)

@@ -24,8 +24,9 @@ all=$(grep '^fixed,all,' "$tmp/report.csv")
 [ "$(echo "$all" | cut -d, -f4)" = "" ] || fail "an RMS from no heading error: $all"
 [ "$(echo "$all" | cut -d, -f15)" = "1" ] || fail "n_fail is not 1: $all"
 "$NFBENCH" report --db "$tmp/null.db" --format md --trials >"$tmp/report.md" 2>"$tmp/err" || fail "report md: $(cat "$tmp/err")"
-grep -q '^| 0 | 1 | fixed | .* | completed | .* | — | .* | fail |$' "$tmp/report.md" ||
-  fail "markdown trial row does not show a missing error that fails: $(grep '^| 0 |' "$tmp/report.md")"
+# Numbered from 1 as the screen numbers trials; the database's trial id is the last column.
+grep -q '^| 1 | fixed | .* | completed | .* | — | .* | fail | 1 |$' "$tmp/report.md" ||
+  fail "markdown trial row does not show a missing error that fails: $(grep '^| 1 |' "$tmp/report.md")"
 
 trials_before=$(python3 -c "import sqlite3, sys; print(sqlite3.connect(sys.argv[1]).execute('SELECT count(*) FROM trials').fetchone()[0])" "$tmp/bench.db")
 sql "UPDATE imu_recordings SET encoding = 7 WHERE chunk_index = 0"

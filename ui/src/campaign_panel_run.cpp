@@ -117,27 +117,15 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
     stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   }
   if (report) {
-    int pass = 0, marginal = 0, fail = 0;
-    for (const auto& [index, verdict] : report->report.verdicts) {
-      if (verdict == bench::Verdict::kPass) ++pass;
-      if (verdict == bench::Verdict::kMarginal) ++marginal;
-      if (verdict == bench::Verdict::kFail) ++fail;
-    }
-    const int not_done = static_cast<int>(report->report.trials.size()) - pass - marginal - fail;
-    // The campaign's verdict is its worst trial's; trials without a result keep it open.
-    const bool all_pass = completed && marginal == 0 && fail == 0 && not_done == 0;
-    const QString colour = fail > 0 || !completed ? "#b00000" : marginal > 0 ? "#a06000" : "#008000";
-    const QString word = !completed ? "STOPPED" : fail > 0 ? "FAIL" : marginal > 0 ? "MARGINAL" : "PASS";
-    banner_label_->setText(QString("<span style='color:%1'><b>Campaign %2: %3</b></span> — %4 pass, %5 marginal, "
-                                   "%6 fail%7")
-                               .arg(colour)
-                               .arg(report->campaign_id)
-                               .arg(word)
-                               .arg(pass)
-                               .arg(marginal)
-                               .arg(fail)
-                               .arg(not_done > 0 ? QString(", %1 without a result").arg(not_done) : QString()));
+    const bench::CampaignVerdict v = bench::campaignVerdict(report->report, completed);
+    const QString colour = v.fail > 0 || !completed ? "#b00000" : v.marginal > 0 ? "#a06000" : "#008000";
+    const QString line = QString::fromStdString(bench::campaignVerdictLine(v, report->campaign_id));
+    // "Campaign 3: PASS" in bold, the counts after it: the same line every report carries.
+    const int dash = line.indexOf(QString::fromUtf8(" \u2014 "));
+    banner_label_->setText(QString("<span style='color:%1'><b>%2</b></span>%3")
+                               .arg(colour, line.left(dash).toHtmlEscaped(), line.mid(dash).toHtmlEscaped()));
     banner_label_->setStyleSheet(QString("QLabel { border: 2px solid %1; padding: 4px; }").arg(colour));
+    const bool all_pass = completed && v.marginal == 0 && v.fail == 0 && v.without_result == 0;
     banner_label_->setToolTip(all_pass ? "every trial within its pass limit" : "see the queue's Verdict column");
     banner_label_->show();
   }

@@ -41,6 +41,7 @@ struct TrialOutcome {
   /// Verdict as judged when the trial ran. The report re-judges every completed trial with the
   /// limits it is given (so a report with new limits is consistent); this one is not used there.
   std::optional<Verdict> verdict;
+  int attempts = 0;  ///< attempts made (0: never started)
 };
 
 /// One row of `allan_curves` (docs/database.md): dataset is e.g. "before" / "after"
@@ -85,6 +86,18 @@ struct ReportInfo {
   double converge_threshold_deg = 0.1;
   UnitUnderTest unit_under_test;  ///< who and what was tested (empty: not given)
   std::string operator_name;
+  /// A stored campaign's own: its id and whether it completed (absent: outcomes not from a store).
+  std::optional<long long> campaign_id;
+  std::optional<bool> completed;
+  /// What an auditor looks for in a stored campaign's events: e-stops, aborts, pauses, resumes,
+  /// faults, retries and the operator's actions, oldest first.
+  struct TrailEvent {
+    std::string time_utc;
+    int trial_number = 0;  ///< 1-based as the screen numbers trials; 0: the campaign's
+    std::string kind;
+    std::string message;
+  };
+  std::vector<TrailEvent> trail;
 };
 ReportInfo reportInfoFromPlan(const CampaignPlan& plan);
 /// "Unit under test: MODEL, serial SERIAL. Operator: NAME." ("" when none is given): the line every
@@ -101,6 +114,19 @@ struct Report {
   std::map<est::Algorithm, AcceptanceLimits> limits;  ///< as used for the verdict counts
   std::map<int, Verdict> verdicts;                    ///< trial index -> verdict of each completed trial
 };
+
+/// The campaign's verdict as the desktop app's banner shows it: its worst trial's, and "STOPPED"
+/// while it is not completed; trials without a result keep it open.
+struct CampaignVerdict {
+  std::string word;  ///< PASS | MARGINAL | FAIL | STOPPED
+  int pass = 0;
+  int marginal = 0;
+  int fail = 0;
+  int without_result = 0;
+};
+CampaignVerdict campaignVerdict(const Report& report, bool completed);
+/// "Campaign 3: PASS — 4 pass, 0 marginal, 0 fail" (", 2 without a result" when some are open).
+std::string campaignVerdictLine(const CampaignVerdict& verdict, long long campaign_id);
 
 /// Group and summarise. Azimuths are grouped when they agree within 1e-6 deg. An algorithm with
 /// no entry in `limits` uses defaultLimits().
