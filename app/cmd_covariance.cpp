@@ -10,6 +10,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/heading_prior.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/units.h"
 
@@ -20,6 +21,7 @@ struct CovarianceArgs {
   std::string params_path;
   double duration_s = std::nan("");
   double dt_s = std::nan("");
+  double coarse_s = 60.0;
   std::string algorithm = "all";
   std::string format = "csv";
   std::vector<double> times_s;
@@ -56,6 +58,7 @@ void run(const CovarianceArgs& args) {
     requireRange("--dt", args.dt_s, 1e-3, 1.0);
     params.schedule.filter_dt = args.dt_s;
   }
+  requireRange("--coarse", args.coarse_s, 1.0, 3600.0);
   if (args.format != "csv" && args.format != "json") {
     throw std::runtime_error("--format '" + args.format + "' is not one of: csv, json");
   }
@@ -82,15 +85,22 @@ void run(const CovarianceArgs& args) {
   nlohmann::json json_out = nlohmann::json::array();
   if (args.format == "csv") {
     std::cout << "algorithm,time_s,heading_sigma_deg,true_sigma_deg,drift_sigma_x_deg_h,drift_true_x_deg_h,"
-                 "drift_sigma_z_deg_h,drift_true_z_deg_h\n";
+                 "drift_sigma_z_deg_h,drift_true_z_deg_h,prior_heading_sigma_deg,north_findable\n";
   }
   // What the operator can change when a result is not finite: the parameter file or the options.
   const std::string input = args.params_path.empty() ? std::string("the reference parameters") : args.params_path;
   for (est::FilterVariant v : variants) {
     const std::string variant(est::filterVariantName(v));
+    // The fine filter starts from what its coarse alignment predicts (docs/theory.md §8.1).
+    const bool rotates = v == est::FilterVariant::kContinuous || v == est::FilterVariant::kContinuousExtPaper ||
+                         v == est::FilterVariant::kContinuousExtExact;
+    const bench::HeadingPrior prior =
+        bench::fineHeadingPrior(params, rotates, args.coarse_s, params.schedule.rotation_rate);
+    est::Parameters p = params;
+    p.tuning.init_heading_sigma = prior.sigma;
     std::vector<est::CovariancePoint> points;
     try {
-      points = est::analyzeCovariance(v, params, options);
+      points = est::analyzeCovariance(v, p, options);
     } catch (const std::runtime_error&) {
       throw std::runtime_error(
           input + ": covariance analysis of " + variant +
@@ -109,15 +119,24 @@ void run(const CovarianceArgs& args) {
                             why);
       }
       const auto dph = [](double x) { return x / units::kDegPerHour; };
+      const bench::NorthVerdict verdict = bench::northVerdict(pt.true_heading_sigma, prior, pt.time);
+      if (!verdict.findable && &pt == &points.back())
+        std::cerr << "nfbench covariance: " << variant << ": " << verdict.reason << '\n';
+      const double prior_deg = units::radToDeg(prior.sigma);
       if (args.format == "csv") {
         std::cout << est::filterVariantName(v) << ',' << pt.time << ',' << std::setprecision(17) << filter_deg << ','
                   << true_deg << ',' << dph(pt.filter_drift_sigma.x()) << ',' << dph(pt.true_drift_sigma.x()) << ','
-                  << dph(pt.filter_drift_sigma.z()) << ',' << dph(pt.true_drift_sigma.z()) << '\n';
+                  << dph(pt.filter_drift_sigma.z()) << ',' << dph(pt.true_drift_sigma.z()) << ',' << prior_deg << ','
+                  << (verdict.findable ? "yes" : "no") << '\n';
       } else {
         nlohmann::json row = {{"algorithm", est::filterVariantName(v)},
                               {"time_s", pt.time},
                               {"heading_sigma_deg", filter_deg},
-                              {"true_sigma_deg", true_deg}};
+                              {"true_sigma_deg", true_deg},
+                              {"prior_heading_sigma_deg", prior_deg},
+                              {"coarse_sigma_deg", units::radToDeg(prior.coarse_sigma)},
+                              {"north_findable", verdict.findable}};
+        if (!verdict.findable) row["reason"] = verdict.reason;
         if (!std::isnan(pt.filter_drift_sigma.x())) {
           row["drift_sigma_deg_h"] = {dph(pt.filter_drift_sigma.x()), dph(pt.filter_drift_sigma.y()),
                                       dph(pt.filter_drift_sigma.z())};
@@ -146,6 +165,9 @@ void addCovarianceCommand(CLI::App& app) {
   cmd->add_option("--times", args->times_s, "report times [s] (default 60 120 300 600 and the duration)")
       ->delimiter(',');
   cmd->add_option("--format", args->format, "csv|json");
+  cmd->add_option("--coarse", args->coarse_s,
+                  "coarse alignment before fine alignment [s] (default 60); its predicted sigma is the fine filter's "
+                  "heading prior");
   cmd->callback([args] { run(*args); });
 }
 

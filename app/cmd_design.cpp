@@ -36,6 +36,8 @@ struct DesignArgs {
   double max_fine_s = 900.0;
   double step_s = 60.0;
   double dt_s = 0.04;
+  double coarse_s = 60.0;
+  double turn_on_bias_deg_h = std::nan("");
   int threads = 2;
   std::string format = "table";
   std::string write_plan;
@@ -54,7 +56,9 @@ double fitTerm(const nlohmann::json& fit, const std::string& name, const std::st
 }
 
 /// The noise model: an allan fit (gyro terms; the rest from the reference set) or a parameter file.
-est::Parameters loadModel(const std::string& path, std::string& description) {
+/// `from_fit` says which: an Allan curve cannot show the turn-on bias, so a fit's is assumed.
+est::Parameters loadModel(const std::string& path, std::string& description, bool& from_fit) {
+  from_fit = false;
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open file");
   nlohmann::json doc;
@@ -86,6 +90,7 @@ est::Parameters loadModel(const std::string& path, std::string& description) {
     throw std::runtime_error(path + (what.rfind("tau_min_s", 0) == 0 ? ": ieee." : ": fit.") + what);
   }
   description = "allan fit " + path;
+  from_fit = true;
   return p;
 }
 
@@ -100,46 +105,77 @@ void run(const DesignArgs& args) {
   requireRange("--step", args.step_s, 1.0, args.max_fine_s);
   requireRange("--dt", args.dt_s, 1e-3, 1.0);
   requireRange("--threads", args.threads, 1, 64);
+  requireRange("--coarse", args.coarse_s, 1.0, 3600.0);
+  if (!std::isnan(args.turn_on_bias_deg_h)) requireRange("--turn-on-bias-deg-h", args.turn_on_bias_deg_h, 0.0, 1000.0);
   if (args.rates_deg_s.empty()) throw std::runtime_error("--rates: at least one rate");
   for (double r : args.rates_deg_s) requireRange("--rates", r, 0.1, 360.0);
   if (args.format != "table" && args.format != "csv" && args.format != "json")
     throw std::runtime_error("--format '" + args.format + "' is not one of: table, csv, json");
 
   std::string description;
-  est::Parameters base = loadModel(args.model_path, description);
+  bool from_fit = false;
+  est::Parameters base = loadModel(args.model_path, description, from_fit);
+  // Where the turn-on bias comes from, said in every output: a fit has none of its own.
+  std::string bias_source = from_fit ? "assumed: the reference set's (an Allan curve cannot show it; "
+                                       "--turn-on-bias-deg-h sets it)"
+                                     : "the parameter file's gyro.bias_sigma_deg_h";
+  if (!std::isnan(args.turn_on_bias_deg_h)) {
+    base.imu.gyro.bias_sigma = args.turn_on_bias_deg_h * units::kDegPerHour;
+    bias_source = "--turn-on-bias-deg-h";
+  }
+  const double bias_deg_h = base.imu.gyro.bias_sigma / units::kDegPerHour;
   base.site.latitude = args.latitude_deg * units::kRadPerDeg;
   base.schedule.filter_dt = args.dt_s;
   bench::DesignGridOptions grid;
   grid.rates_deg_s = args.rates_deg_s;
   grid.max_fine_s = args.max_fine_s;
   grid.step_s = args.step_s;
+  grid.coarse_s = args.coarse_s;
   grid.threads = args.threads;
   const bench::CampaignDesign design = bench::designCampaign(base, args.target_deg, grid);
   using Cell = bench::DesignCell;
   const std::vector<bench::DesignRecommendation>& recs = design.recommendations;
+  const bool any_findable =
+      std::any_of(recs.begin(), recs.end(), [](const bench::DesignRecommendation& r) { return r.north_findable; });
 
   if (args.format == "csv") {
-    std::cout << "algorithm,rotation_rate_deg_s,fine_s,predicted_sigma_deg,limiting_source\n" << std::setprecision(17);
+    std::cout << "algorithm,rotation_rate_deg_s,fine_s,predicted_sigma_deg,limiting_source,prior_sigma_deg,"
+                 "north_findable\n"
+              << std::setprecision(17);
     for (const Cell& c : design.grid)
       std::cout << est::algorithmName(c.algorithm) << ',' << c.rate_deg_s << ',' << c.fine_s << ',' << c.sigma_deg
-                << ',' << c.limiting << '\n';
+                << ',' << c.limiting << ',' << units::radToDeg(c.prior.sigma) << ',' << (c.north_findable ? "yes" : "no")
+                << '\n';
+    for (const bench::DesignRecommendation& r : recs) {
+      if (!r.north_findable) std::cerr << "nfbench design: " << est::algorithmName(r.algorithm) << ": " << r.reason << '\n';
+    }
   } else if (args.format == "json") {
     nlohmann::json doc;
     doc["model"] = description;
     doc["latitude_deg"] = args.latitude_deg;
     doc["target_deg"] = args.target_deg;
+    doc["coarse_s"] = args.coarse_s;
+    doc["turn_on_bias_deg_h"] = bias_deg_h;
+    doc["turn_on_bias_source"] = bias_source;
+    doc["north_findable"] = any_findable;
     for (const Cell& c : design.grid)
       doc["grid"].push_back({{"algorithm", est::algorithmName(c.algorithm)},
                              {"rotation_rate_deg_s", c.rate_deg_s},
                              {"fine_s", c.fine_s},
                              {"predicted_sigma_deg", c.sigma_deg},
-                             {"limiting_source", c.limiting}});
+                             {"limiting_source", c.limiting},
+                             {"prior_sigma_deg", units::radToDeg(c.prior.sigma)},
+                             {"north_findable", c.north_findable}});
     for (const bench::DesignRecommendation& r : recs) {
       nlohmann::json j = {{"algorithm", est::algorithmName(r.algorithm)},
                           {"best_sigma_deg", r.best.sigma_deg},
                           {"best_fine_s", r.best.fine_s},
                           {"best_rotation_rate_deg_s", r.best.rate_deg_s},
-                          {"best_limiting_source", r.best.limiting}};
+                          {"best_limiting_source", r.best.limiting},
+                          {"coarse_sigma_deg", units::radToDeg(r.best.prior.coarse_sigma)},
+                          {"prior_sigma_deg", units::radToDeg(r.best.prior.sigma)},
+                          {"north_findable", r.north_findable}};
+      if (!r.north_findable) j["reason"] = r.reason;
       if (r.meets) {
         j["shortest_fine_s"] = r.meets->fine_s;
         j["rotation_rate_deg_s"] = r.meets->rate_deg_s;
@@ -155,7 +191,10 @@ void run(const DesignArgs& args) {
     std::cout
         << "model: " << description << "; latitude " << args.latitude_deg << " deg; target " << args.target_deg
         << " deg (1 sigma, true heading error)\n"
-        << "algorithm        shortest fine_s  rate deg/s  sigma deg   limited by   | best sigma deg at fine_s, rate\n"
+        << "turn-on bias " << bias_deg_h << " deg/h (" << bias_source << "); coarse alignment " << args.coarse_s
+        << " s, whose predicted sigma is the fine filter's heading prior\n"
+        << "algorithm        shortest fine_s  rate deg/s  sigma deg   limited by   | best sigma deg at fine_s, rate"
+           " | prior deg\n"
         << std::setprecision(4);
     for (const bench::DesignRecommendation& r : recs) {
       std::cout << std::left << std::setw(17) << est::algorithmName(r.algorithm);
@@ -166,8 +205,12 @@ void run(const DesignArgs& args) {
         std::cout << std::setw(17) << "not met" << std::setw(12) << "-" << std::setw(12) << "-" << std::setw(13) << "-";
       }
       std::cout << "| " << r.best.sigma_deg << " at " << r.best.fine_s << " s, " << r.best.rate_deg_s << " deg/s ("
-                << r.best.limiting << ")\n";
+                << r.best.limiting << ") | " << units::radToDeg(r.best.prior.sigma) << '\n';
     }
+    for (const bench::DesignRecommendation& r : recs) {
+      if (!r.north_findable) std::cout << est::algorithmName(r.algorithm) << ": " << r.reason << '\n';
+    }
+    if (!any_findable) std::cout << "north cannot be found with this gyro in <= " << args.max_fine_s << " s\n";
   }
 
   if (!args.write_plan.empty()) {
@@ -189,6 +232,7 @@ void run(const DesignArgs& args) {
       throw std::runtime_error("--write-plan: no algorithm meets the target " + std::to_string(args.target_deg) +
                                " deg within " + std::to_string(args.max_fine_s) + " s");
     plan.durations.fine_s = fine;
+    plan.durations.coarse_s = args.coarse_s;  // the coarse alignment the design assumed
     if (rate > 0.0) plan.rotation_rate_deg_s = rate;
     plan.two_position.flip_time_s = 0.5 * fine;
     nlohmann::json params = bench::parametersToJson(base);
@@ -220,6 +264,12 @@ void addDesignCommand(CLI::App& app) {
   cmd->add_option("--max-fine", args->max_fine_s, "longest fine alignment [s] (default 900)");
   cmd->add_option("--step", args->step_s, "fine-alignment duration step [s] (default 60)");
   cmd->add_option("--dt", args->dt_s, "filter step [s] (default 0.04)");
+  cmd->add_option("--coarse", args->coarse_s,
+                  "coarse alignment before each fine alignment [s] (default 60); its predicted sigma is the fine "
+                  "filter's heading prior");
+  cmd->add_option("--turn-on-bias-deg-h", args->turn_on_bias_deg_h,
+                  "gyro turn-on bias sigma [deg/h] (an Allan fit cannot show it; default: the reference set's, or the "
+                  "parameter file's)");
   cmd->add_option("--threads", args->threads, "worker threads (default 2)");
   cmd->add_option("--format", args->format, "table (default), csv, json");
   cmd->add_option("--write-plan", args->write_plan, "write a campaign plan with the recommended settings");

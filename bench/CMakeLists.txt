@@ -17,6 +17,7 @@ nf_add_library(bench
     src/campaign_report.cpp
     src/lab_report.cpp
     src/campaign_design.cpp
+    src/heading_prior.cpp
   DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json fmt::fmt)
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the

@@ -3,17 +3,22 @@
 #include <cmath>
 #include <optional>
 
+#include "nf/bench/heading_prior.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 
 namespace nf::bench::trial_detail {
 
-est::Parameters filterParameters(const TrialSettings& s) {
+est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s) {
   est::Parameters p = s.params;
   p.schedule.duration = s.fine_s;
   p.schedule.rotation_rate = s.rotation_rate;
   p.schedule.flip_time = s.flip_time_s;
   p.schedule.flip_duration = s.flip_duration_s;
+  // The fine filter starts from what this trial's own coarse alignment can know (§8.1), never
+  // from an assumed heading σ.
+  p.tuning.init_heading_sigma =
+      fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate, coarse_rrw_age_s).sigma;
   return p;
 }
 
@@ -25,10 +30,10 @@ bool rotates(est::Algorithm a) {
 // horizontal accelerometer biases average out at whole turns, and with its 12 Wahba epochs a
 // third of a turn apart one or two turns alias badly (seed-averaged RMS at 10 deg/s: 5.8 deg over
 // 36 s, 0.88 over 72 s, 0.34 over 108 s, 0.22 over 144 s; at rest 0.71, 0.63, 0.64 deg over 36,
-// 60, 144 s). Below three turns the rotating algorithms align coarsely at rest and spin up after.
-constexpr double kMinCoarseTurns = 3.0;
+// 60, 144 s). Below three turns the rotating algorithms align coarsely at rest and spin up after
+// (the rule is bench::coarseWhileRotating, which the prior's prediction uses too).
 bool coarseWhileRotating(const TrialSettings& s) {
-  return rotates(s.algorithm) && s.coarse_s * std::abs(s.rotation_rate) >= kMinCoarseTurns * 2.0 * units::kPi;
+  return bench::coarseWhileRotating(rotates(s.algorithm), s.coarse_s, s.rotation_rate);
 }
 
 void AlignmentPipeline::add(const est::ImuSample& sample) {
@@ -40,8 +45,11 @@ void AlignmentPipeline::add(const est::ImuSample& sample) {
     coarse_.addSample(sample);
     if (coarse_.complete()) {
       c_coarse_ = coarse_.bodyToNav();
-      // The filter's random-walk prior is the walk's real age: the IMU's time since power-on.
-      params_.schedule.gyro_rrw_age = sample.t + settings_.imu_warmup_s;
+      // The filter's random-walk prior is the walk's real age: the IMU's time since power-on; its
+      // heading prior is what this coarse alignment predicts with the walk as old as it was then.
+      const double age = sample.t + settings_.imu_warmup_s;
+      params_ = filterParameters(settings_, age - settings_.coarse_s);
+      params_.schedule.gyro_rrw_age = age;
       filter_ =
           std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t, sample.table_angle);
       fine_start_t_ = sample.t;
@@ -90,6 +98,7 @@ void AlignmentPipeline::finish(TrialResult& r) const {
   r.fine_start_table_angle = fine_start_angle_;
   r.fine_motion = est::TableMotion::sampled(motion_t_, motion_angle_);
   r.fine_start_rrw_age_s = params_.schedule.gyro_rrw_age;
+  r.fine_heading_prior = params_.tuning.init_heading_sigma;
   if (settings_.record_east_gyro) {
     r.east_rate_compensated = east_.eastRate();
     if (!static_fine_.empty()) r.east_rate_static = est::uncompensatedEastRate(static_fine_, filter_->bodyToNav());

@@ -20,8 +20,10 @@ namespace nf::bench::trial_detail {
 // drift estimate has not converged before (docs/theory.md §11).
 constexpr double kEastGyroSkipS = 60.0;
 
-/// The filter's parameters with the trial's schedule (duration, rate, flip) written in.
-est::Parameters filterParameters(const TrialSettings& s);
+/// The filter's parameters with the trial's schedule (duration, rate, flip) written in, and the
+/// heading prior of its coarse alignment with the rate random walk `coarse_rrw_age_s` old at the
+/// coarse start (0: the walk starts with coarse alignment, as the ideal prediction assumes).
+est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s = 0.0);
 bool rotates(est::Algorithm a);
 /// Whether a rotating trial's coarse alignment runs while rotating (enough turns) or at rest.
 bool coarseWhileRotating(const TrialSettings& s);

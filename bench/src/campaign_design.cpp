@@ -1,6 +1,7 @@
 #include "nf/bench/campaign_design.h"
 
 #include <algorithm>
+#include <cmath>
 #include <future>
 #include <limits>
 #include <stdexcept>
@@ -44,11 +45,15 @@ std::string limitingSource(const est::Parameters& p, est::Algorithm a, double fi
 /// One covariance run, reported at every duration of the grid (a run to T reports at t ≤ T exactly
 /// as a run of length t would: the filters are causal and the schedule does not depend on T, except
 /// the two-position flip, which is at T/2 and so needs a run per duration).
-std::vector<DesignCell> analyse(const est::Parameters& base, est::Algorithm a, double rate_deg_s,
+std::vector<DesignCell> analyse(const est::Parameters& base, est::Algorithm a, double rate_deg_s, double coarse_s,
                                 const std::vector<double>& fines, const std::atomic<bool>* cancel) {
   std::vector<DesignCell> out;
+  // The coarse alignment before fine alignment is at rest, or turning at this rate when the bench
+  // would turn it (three turns or more in the window).
+  const HeadingPrior prior = fineHeadingPrior(base, a, coarse_s, rate_deg_s * units::kRadPerDeg);
   auto run = [&](double length, const std::vector<double>& times) {
     est::Parameters p = base;
+    p.tuning.init_heading_sigma = prior.sigma;
     p.schedule.duration = length;
     p.schedule.rotation_rate = rate_deg_s * units::kRadPerDeg;
     if (a == est::Algorithm::kTwoPosition) p.schedule.flip_time = 0.5 * length;
@@ -56,8 +61,9 @@ std::vector<DesignCell> analyse(const est::Parameters& base, est::Algorithm a, d
     o.report_times = times;
     const double rate = rotatesContinuously(a) ? rate_deg_s * units::kRadPerDeg : 0.0;
     for (const est::CovariancePoint& pt : est::analyzeCovariance(est::filterVariantOf(a), p, o)) {
-      out.push_back(
-          {a, rate_deg_s, pt.time, units::radToDeg(pt.true_heading_sigma), limitingSource(base, a, pt.time, rate)});
+      const NorthVerdict verdict = northVerdict(pt.true_heading_sigma, prior, pt.time);
+      out.push_back({a, rate_deg_s, pt.time, units::radToDeg(pt.true_heading_sigma),
+                     limitingSource(base, a, pt.time, rate), prior, verdict.findable, verdict.reason});
     }
   };
   if (a == est::Algorithm::kTwoPosition) {
@@ -79,6 +85,7 @@ CampaignDesign designCampaign(const est::Parameters& model, double target_deg, c
     throw std::invalid_argument("design: the duration step must be > 0 and at most the longest duration");
   if (!(target_deg > 0.0)) throw std::invalid_argument("design: the target sigma must be > 0");
   if (options.threads < 1) throw std::invalid_argument("design: at least one worker thread");
+  if (!(options.coarse_s > 0.0)) throw std::invalid_argument("design: the coarse duration must be > 0");
 
   std::vector<double> fines;
   for (double t = options.step_s; t <= options.max_fine_s + 1e-9; t += options.step_s) fines.push_back(t);
@@ -108,7 +115,7 @@ CampaignDesign designCampaign(const est::Parameters& model, double target_deg, c
       std::vector<double> f = fines;
       if (jobs[j].a == est::Algorithm::kTwoPosition)
         f.erase(std::remove_if(f.begin(), f.end(), [&](double t) { return t < min_fine; }), f.end());
-      if (!f.empty()) results[j] = analyse(model, jobs[j].a, jobs[j].rate, f, options.cancel);
+      if (!f.empty()) results[j] = analyse(model, jobs[j].a, jobs[j].rate, options.coarse_s, f, options.cancel);
       const int d = ++done;
       if (options.progress) options.progress(d, total);
     }
@@ -140,12 +147,23 @@ CampaignDesign designCampaign(const est::Parameters& model, double target_deg, c
     r.algorithm = a;
     r.best.algorithm = a;
     r.best.sigma_deg = std::numeric_limits<double>::infinity();
+    // An algorithm without cells (a cancelled design) has no verdict either way.
+    const bool has_cells =
+        std::any_of(design.grid.begin(), design.grid.end(), [a](const DesignCell& c) { return c.algorithm == a; });
+    r.north_findable = !has_cells || std::any_of(design.grid.begin(), design.grid.end(), [a](const DesignCell& c) {
+      return c.algorithm == a && c.north_findable;
+    });
     for (const DesignCell& c : design.grid) {
       if (c.algorithm != a) continue;
-      if (c.sigma_deg < r.best.sigma_deg) r.best = c;
-      if (c.sigma_deg <= target_deg &&
+      // A cell that finds no north is never a recommendation, and the best of a grid that has
+      // findable cells is one of them.
+      if ((c.north_findable || !r.north_findable) && c.sigma_deg < r.best.sigma_deg) r.best = c;
+      if (c.north_findable && c.sigma_deg <= target_deg &&
           (!r.meets || c.fine_s < r.meets->fine_s || (c.fine_s == r.meets->fine_s && c.sigma_deg < r.meets->sigma_deg)))
         r.meets = c;
+    }
+    if (!r.north_findable && std::isfinite(r.best.sigma_deg)) {
+      r.reason = northVerdict(r.best.sigma_deg * units::kRadPerDeg, r.best.prior, options.max_fine_s).reason;
     }
     design.recommendations.push_back(r);
   }

@@ -22,6 +22,10 @@ struct Field {
   double min_lab;
   double max_lab;
   bool min_exclusive;
+  /// A field that counts only when given: `mark` records that it was read, `written` whether to
+  /// write it back. Both empty for the ordinary fields, which always hold a value.
+  std::function<void(est::Parameters&)> mark = nullptr;
+  std::function<bool(const est::Parameters&)> written = nullptr;
 };
 
 std::vector<Field> fieldTable() {
@@ -42,8 +46,11 @@ std::vector<Field> fieldTable() {
       {"accel", "vrw_ug_rt_hz", [](P& p) -> double& { return p.imu.accel.vrw; }, kMicroGPerRootHz, 0.0, 1e5, false},
       {"filter", "init_level_sigma_deg", [](P& p) -> double& { return p.tuning.init_level_sigma; }, kRadPerDeg, 0.0,
        10.0, true},
+      // The fine filter's heading prior is the coarse alignment's prediction (docs/theory.md §8.1);
+      // a file that names one overrides it, and only such parameters write it back.
       {"filter", "init_heading_sigma_deg", [](P& p) -> double& { return p.tuning.init_heading_sigma; }, kRadPerDeg, 0.0,
-       180.0, true},
+       180.0, true, [](P& p) { p.tuning.heading_prior_from_coarse = false; },
+       [](const P& p) { return !p.tuning.heading_prior_from_coarse; }},
       {"filter", "init_velocity_sigma_m_s", [](P& p) -> double& { return p.tuning.init_velocity_sigma; }, 1.0, 0.0,
        10.0, true},
       {"filter", "velocity_meas_sigma_m_s", [](P& p) -> double& { return p.tuning.velocity_meas_sigma; }, 1.0, 0.0,
@@ -110,6 +117,7 @@ est::Parameters parametersFromJson(const nlohmann::json& doc, const std::string&
                           path);
       }
       field->target(params) = v * field->si_per_lab;
+      if (field->mark) field->mark(params);
     }
   }
   if (params.schedule.flip_time + params.schedule.flip_duration >= params.schedule.duration) {
@@ -133,6 +141,7 @@ nlohmann::json parametersToJson(const est::Parameters& params) {
   nlohmann::json doc = nlohmann::json::object();
   est::Parameters copy = params;
   for (const Field& f : fieldTable()) {
+    if (f.written && !f.written(params)) continue;
     doc[f.section][f.name] = f.target(copy) / f.si_per_lab;
   }
   return doc;

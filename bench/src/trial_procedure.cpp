@@ -579,7 +579,8 @@ double predictedHeadingSigma(const TrialSettings& settings) {
 }
 
 double predictedHeadingSigma(const TrialSettings& settings, const TrialResult& trial) {
-  est::Parameters params = filterParameters(settings);
+  // The prior the trial's filter started from: its coarse alignment began coarse_s before fine.
+  est::Parameters params = filterParameters(settings, trial.fine_start_rrw_age_s - settings.coarse_s);
   params.schedule.gyro_rrw_age = trial.fine_start_rrw_age_s;
   est::CovarianceOptions options;
   options.report_times = {settings.fine_s};

@@ -107,3 +107,19 @@ TEST(ParameterFile, ShippedReferenceExampleEqualsTheBuiltInDefaults) {
     }
   }
 }
+
+// The fine filter's heading prior is the coarse alignment's prediction unless a file names one:
+// then it is that value, marked as given, and only then written back.
+TEST(ParameterFile, AHeadingPriorCountsOnlyWhenGiven) {
+  const auto none = parametersFromJson(json::object());
+  EXPECT_TRUE(none.tuning.heading_prior_from_coarse);
+  EXPECT_FALSE(nf::bench::parametersToJson(none)["filter"].contains("init_heading_sigma_deg"));
+  const auto given = parametersFromJson(json::parse(R"({"filter": {"init_heading_sigma_deg": 5}})"));
+  EXPECT_FALSE(given.tuning.heading_prior_from_coarse);
+  EXPECT_NEAR(given.tuning.init_heading_sigma, 5.0 * nf::units::kRadPerDeg, 1e-15);
+  const json doc = nf::bench::parametersToJson(given);
+  EXPECT_EQ(doc["filter"]["init_heading_sigma_deg"].get<double>(), 5.0);
+  EXPECT_FALSE(parametersFromJson(doc).tuning.heading_prior_from_coarse);
+  EXPECT_EQ(errorOf(json::parse(R"({"filter": {"init_heading_sigma_deg": 0}})")),
+            "p.json: filter.init_heading_sigma_deg = 0 is out of range (0, 180]");
+}

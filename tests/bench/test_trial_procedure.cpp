@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "direct_sim_devices.h"
+#include "nf/bench/heading_prior.h"
 #include "nf/bench/trial_procedure.h"
+#include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
@@ -182,7 +184,18 @@ TEST(TrialProcedure, TheTrialRecordsItsDrivenMotionAndTheRandomWalksAge) {
   const double ideal = predictedHeadingSigma(s);
   const double own = predictedHeadingSigma(s, r);
   EXPECT_GT(std::abs(own - ideal), 1e-4 * ideal);
+  // The fine filter started from its own coarse alignment's prediction (walk as old as at the
+  // coarse start), not from the parameters' 1°; the prediction uses the same prior.
+  const bench::HeadingPrior prior = bench::fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate,
+                                                            r.fine_start_rrw_age_s - s.coarse_s);
+  EXPECT_EQ(r.fine_heading_prior, prior.sigma);
+  EXPECT_NE(r.fine_heading_prior, s.params.tuning.init_heading_sigma);
+  est::CoarseSchedule coarse;
+  coarse.duration = s.coarse_s;
+  coarse.gyro_rrw_age = r.fine_start_rrw_age_s - s.coarse_s;
+  EXPECT_EQ(r.fine_heading_prior, est::coarseHeadingBudget(s.params.imu, s.params.site, coarse).total);
   est::Parameters p = s.params;
+  p.tuning.init_heading_sigma = r.fine_heading_prior;
   p.schedule.duration = s.fine_s;
   p.schedule.flip_time = s.flip_time_s;
   p.schedule.gyro_rrw_age = r.fine_start_rrw_age_s;

@@ -1,10 +1,15 @@
 // Inertial-frame coarse alignment (docs/theory.md §8) against the simulator's truth.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
+
+#include <Eigen/LU>
 
 #include <gtest/gtest.h>
 
 #include "nf/estimation/coarse_alignment.h"
+#include "nf/estimation/earth.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/statistics.h"
@@ -193,6 +198,14 @@ TEST(CoarseAlignment, RotatingTableHeadingAndTiltMatchTheErrorBudget) {
   RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
   EXPECT_TRUE(band.contains(kExpectedRotatingDeg))
       << "RMS " << radToDeg(mc.heading_rms) << "°, band [" << band.lo << ", " << band.hi << "]";
+  // The fine filter's prior (§8.1) is this prediction: the estimator's own RMS must agree with it.
+  const Parameters p = Parameters::reference();
+  CoarseSchedule sch;
+  sch.duration = kDuration;
+  sch.rotation_rate = p.schedule.rotation_rate;
+  const double predicted = radToDeg(coarseHeadingBudget(p.imu, p.site, sch).total);
+  RecordProperty("predicted_deg", std::to_string(predicted));
+  EXPECT_TRUE(band.contains(predicted)) << predicted << "°, band [" << band.lo << ", " << band.hi << "]";
   // Not asserted: docs/theory.md §8's 0.25° lies outside the 95 % band of this and of larger
   // samples (1000 runs: 0.280° [0.269°, 0.293°]); the derivation above puts the gap in the
   // accel-bias term.
@@ -213,10 +226,181 @@ TEST(CoarseAlignment, StaticTableHeadingAndTiltMatchTheErrorBudget) {
   RecordProperty("tilt_rms_deg", std::to_string(radToDeg(mc.tilt_rms)));
   EXPECT_TRUE(band.contains(kExpectedStaticDeg))
       << "RMS " << radToDeg(mc.heading_rms) << "°, band [" << band.lo << ", " << band.hi << "]";
+  const Parameters p = Parameters::reference();
+  CoarseSchedule sch;
+  sch.duration = kDuration;
+  const double predicted = radToDeg(coarseHeadingBudget(p.imu, p.site, sch).total);
+  RecordProperty("predicted_deg", std::to_string(predicted));
+  EXPECT_TRUE(band.contains(predicted)) << predicted << "°, band [" << band.lo << ", " << band.hi << "]";
   // "Near 0.74°" (§8): the derived 0.710° is 4 % below it; ±15 % leaves ≥ 3 standard errors
   // (3.5 %) on either side of the derived value.
   EXPECT_NEAR(radToDeg(mc.heading_rms), kDocStaticDeg, 0.15 * kDocStaticDeg);
   // Static tilt is the accel bias seen as a level error, ∇/g = 0.00574° per axis, plus the gyro
   // terms (≈ 0.003°): ≈ 0.0066° (§8: 0.007°). ±25 % is 10 standard errors of 2·kRuns components.
   EXPECT_NEAR(radToDeg(mc.tilt_rms), 0.0066, 0.25 * 0.0066);
+}
+
+// ---- The predicted σ of coarseHeadingBudget (docs/theory.md §8.1) against closed forms. ----
+namespace {
+
+// The heading is the t² coefficient b of a least-squares fit [t, t²] to the north residual at the
+// epochs t_j = jT/n, scaled by 2/(g Ω cos L): the weights of b.
+std::vector<double> fitWeights(double duration, int n) {
+  Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+  for (int j = 1; j <= n; ++j) {
+    const double t = duration * j / n;
+    normal += Eigen::Vector2d(t, t * t) * Eigen::RowVector2d(t, t * t);
+  }
+  std::vector<double> w;
+  for (int j = 1; j <= n; ++j) {
+    const double t = duration * j / n;
+    w.push_back(normal.inverse().row(1).dot(Eigen::Vector2d(t, t * t)));
+  }
+  return w;
+}
+
+// σ of δψ when the epochs' residuals have covariance cov(s, t) (s ≤ t), for a unit source.
+template <class Cov>
+double throughTheFit(double duration, int n, double latitude, Cov cov) {
+  const std::vector<double> w = fitWeights(duration, n);
+  double var = 0.0;
+  for (int i = 1; i <= n; ++i) {
+    for (int j = 1; j <= n; ++j) {
+      const double s = duration * std::min(i, j) / n;
+      const double t = duration * std::max(i, j) / n;
+      var += w[static_cast<std::size_t>(i - 1)] * w[static_cast<std::size_t>(j - 1)] * cov(s, t);
+    }
+  }
+  const double g = normalGravity(latitude, 0.0);
+  return std::sqrt(var) / (0.5 * g * kEarthRate * std::cos(latitude));
+}
+
+Site siteAt(double latitude_deg) {
+  Site s;
+  s.latitude = degToRad(latitude_deg);
+  return s;
+}
+
+}  // namespace
+
+// White rate noise N on the horizontal gyros tilts the b0 frame by N·B(u), which integrates into
+// δV_N(t) = g N ∫_0^t (t − u) dB(u): Cov(s, t) = g² N² (s² t/2 − s³/6) for s ≤ t. Propagated through
+// the 12-epoch fit by hand (not through the code's kernel), it must be the code's ARW line; the z
+// gyro adds N√T. The information bound N/(Ω cos L √T) (the best a gyrocompass can do with white
+// noise over T) lies below it: the equal-weight fit spends some of the data on the tilt.
+TEST(CoarseAlignmentPrediction, WhiteNoiseGyroIsIntegratedBrownianMotionThroughTheFit) {
+  for (double lat : {0.0, 28.22, 48.1, 70.0}) {
+    for (double duration : {36.0, 60.0, 144.0, 600.0}) {
+      SCOPED_TRACE(testing::Message() << "lat " << lat << " T " << duration);
+      ImuErrorModel m;
+      m.gyro.arw = 0.008 * nf::units::kDegPerRootHour;
+      const Site site = siteAt(lat);
+      const double g = normalGravity(site.latitude, 0.0);
+      const double n = m.gyro.arw;
+      const double by_hand = throughTheFit(duration, 12, site.latitude, [&](double s, double t) {
+        return g * g * n * n * (s * s * t / 2.0 - s * s * s / 6.0);
+      });
+      CoarseSchedule sch;
+      sch.duration = duration;
+      const CoarseHeadingBudget b = coarseHeadingBudget(m, site, sch);
+      // The kernel is integrated by the midpoint rule over ≥ 4096 cells: O(1e-7) relative.
+      EXPECT_NEAR(b.gyro_arw, by_hand, 1e-6 * by_hand);
+      EXPECT_NEAR(b.vertical_gyro, n * std::sqrt(duration), 1e-12);
+      EXPECT_NEAR(b.total, std::hypot(by_hand, n * std::sqrt(duration)), 1e-6 * b.total);
+      const double bound = n / (std::sqrt(duration) * kEarthRate * std::cos(site.latitude));
+      EXPECT_GT(b.gyro_arw, bound);
+      EXPECT_LT(b.gyro_arw, 1.5 * bound);
+    }
+  }
+}
+
+// A constant east drift σ_b reads as σ_b/(Ω cos L) of heading (§3.1) whatever the fit; with white
+// noise beside it the two add in quadrature (independent sources). Turning through whole turns
+// modulates the bias away.
+TEST(CoarseAlignmentPrediction, TurnOnBiasIsTheGyrocompassFormulaAtRestAndCancelsTurning) {
+  const Site site = siteAt(48.1);
+  ImuErrorModel m;
+  m.gyro.bias_sigma = 25.0 * nf::units::kDegPerHour;
+  m.gyro.arw = 2.4 * nf::units::kDegPerRootHour;
+  CoarseSchedule sch;
+  sch.duration = 60.0;
+  const CoarseHeadingBudget b = coarseHeadingBudget(m, site, sch);
+  const double omega_h = kEarthRate * std::cos(site.latitude);
+  EXPECT_NEAR(b.gyro_bias, m.gyro.bias_sigma / omega_h, 1e-9 * b.gyro_bias);
+  EXPECT_NEAR(b.vertical_gyro, std::hypot(m.gyro.bias_sigma * 60.0, m.gyro.arw * std::sqrt(60.0)), 1e-12);
+  const double g = normalGravity(site.latitude, 0.0);
+  const double arw = throughTheFit(60.0, 12, site.latitude, [&](double s, double t) {
+    return g * g * m.gyro.arw * m.gyro.arw * (s * s * t / 2.0 - s * s * s / 6.0);
+  });
+  EXPECT_NEAR(b.total, std::sqrt(arw * arw + std::pow(m.gyro.bias_sigma / omega_h, 2) + std::pow(b.vertical_gyro, 2)),
+              1e-6 * b.total);
+  // Such a gyro (an ADIS16405's figures) knows nothing of north after 60 s: far above π/√3.
+  EXPECT_GT(b.total, noHeadingInformationSigma());
+
+  sch.duration = 144.0;
+  sch.rotation_rate = degToRad(10.0);  // four whole turns
+  const CoarseHeadingBudget turning = coarseHeadingBudget(m, site, sch);
+  sch.rotation_rate = 0.0;
+  const CoarseHeadingBudget resting = coarseHeadingBudget(m, site, sch);
+  EXPECT_LT(turning.gyro_bias, 0.05 * resting.gyro_bias);
+  // White noise does not care how the table turns.
+  EXPECT_NEAR(turning.gyro_arw, resting.gyro_arw, 1e-6 * resting.gyro_arw);
+}
+
+// Rate random walk: δV_N(t) = g K ∫_0^t (t−v)²/2 dB(v), so Cov(s, t) = g² K²/4 ∫_0^s a² (a + t − s)² da
+// = g² K²/4 [s⁵/5 + (t − s) s⁴/2 + (t − s)² s³/3]. The walk's age at the coarse start is a constant
+// of variance K²·age: it adds to the turn-on bias.
+TEST(CoarseAlignmentPrediction, RateRandomWalkIsTheTripleIntegralThroughTheFit) {
+  const Site site = siteAt(28.22);
+  ImuErrorModel m;
+  m.gyro.rrw = 0.8 * nf::units::kDegPerHourPerRootHour;
+  const double g = normalGravity(site.latitude, 0.0);
+  const double k = m.gyro.rrw;
+  for (double duration : {60.0, 144.0}) {
+    const double by_hand = throughTheFit(duration, 12, site.latitude, [&](double s, double t) {
+      const double d = t - s;
+      return g * g * k * k / 4.0 * (std::pow(s, 5) / 5.0 + d * std::pow(s, 4) / 2.0 + d * d * std::pow(s, 3) / 3.0);
+    });
+    CoarseSchedule sch;
+    sch.duration = duration;
+    sch.gyro_rrw_age = 80.0;
+    const CoarseHeadingBudget b = coarseHeadingBudget(m, site, sch);
+    EXPECT_NEAR(b.gyro_rrw, by_hand, 1e-5 * by_hand) << duration;
+    EXPECT_NEAR(b.gyro_bias, k * std::sqrt(80.0) / (kEarthRate * std::cos(site.latitude)), 1e-9 * b.gyro_bias);
+  }
+}
+
+// The Gauss–Markov line in its two limits: τ ≫ T is a turn-on bias of σ_GM, τ ≪ a cell is white noise
+// of PSD 2σ²τ (the cell-exact kernel keeps it right even when τ is far below the cell width).
+TEST(CoarseAlignmentPrediction, GaussMarkovTendsToBiasAndToWhiteNoise) {
+  const Site site = siteAt(28.22);
+  CoarseSchedule sch;
+  sch.duration = 144.0;
+  ImuErrorModel slow;
+  slow.gyro.markov_sigma = 0.1 * nf::units::kDegPerHour;
+  slow.gyro.markov_tau = 1e9;
+  ImuErrorModel bias;
+  bias.gyro.bias_sigma = slow.gyro.markov_sigma;
+  EXPECT_NEAR(coarseHeadingBudget(slow, site, sch).gyro_markov, coarseHeadingBudget(bias, site, sch).gyro_bias,
+              1e-5 * coarseHeadingBudget(bias, site, sch).gyro_bias);
+  ImuErrorModel fast;
+  fast.gyro.markov_tau = 1e-4;
+  fast.gyro.markov_sigma = 0.008 * nf::units::kDegPerRootHour / std::sqrt(2.0 * fast.gyro.markov_tau);
+  ImuErrorModel white;
+  white.gyro.arw = 0.008 * nf::units::kDegPerRootHour;
+  EXPECT_NEAR(coarseHeadingBudget(fast, site, sch).gyro_markov, coarseHeadingBudget(white, site, sch).gyro_arw,
+              1e-3 * coarseHeadingBudget(white, site, sch).gyro_arw);
+}
+
+TEST(CoarseAlignmentPrediction, RefusesWhatHasNoAnswer) {
+  const Parameters p = Parameters::reference();
+  CoarseSchedule sch;
+  sch.duration = 0.0;
+  EXPECT_THROW(coarseHeadingBudget(p.imu, p.site, sch), std::invalid_argument);
+  sch.duration = 60.0;
+  sch.epochs = 1;
+  EXPECT_THROW(coarseHeadingBudget(p.imu, p.site, sch), std::invalid_argument);
+  sch.epochs = 12;
+  EXPECT_THROW(coarseHeadingBudget(p.imu, siteAt(90.0), sch), std::invalid_argument);
+  EXPECT_NEAR(noHeadingInformationSigma(), degToRad(103.923), degToRad(0.001));  // π/√3 = 103.923°
 }

@@ -7,6 +7,7 @@
 #include <QFile>
 #include <QFileInfo>
 #include <QImage>
+#include <QLabel>
 #include <QMouseEvent>
 #include <QSignalSpy>
 #include <QStandardItemModel>
@@ -693,11 +694,15 @@ TEST(AnalysisPanel, DesignShowsEachAlgorithmsBestSigmaAndTheShortestDurationMeet
   p.schedule.rotation_rate = 10.0 * nf::units::kRadPerDeg;
   nf::est::CovarianceOptions o;
   o.report_times = {120.0};
-  const double direct_deg = nf::units::radToDeg(
-      nf::est::analyzeCovariance(nf::est::FilterVariant::kContinuous, p, o).back().true_heading_sigma);
   bool seen = false;
   for (const nf::bench::DesignCell& c : d.grid) {
     if (c.algorithm == nf::est::Algorithm::kContinuous && c.fine_s == 120.0) {
+      // The filter starts from the 60-s coarse alignment's predicted σ, as in a trial.
+      p.tuning.init_heading_sigma =
+          nf::bench::fineHeadingPrior(p, c.algorithm, grid.coarse_s, p.schedule.rotation_rate).sigma;
+      EXPECT_EQ(c.prior.sigma, p.tuning.init_heading_sigma);
+      const double direct_deg = nf::units::radToDeg(
+          nf::est::analyzeCovariance(nf::est::FilterVariant::kContinuous, p, o).back().true_heading_sigma);
       EXPECT_NEAR(c.sigma_deg, direct_deg, 1e-9 * direct_deg);
       seen = true;
     }
@@ -720,6 +725,36 @@ TEST(AnalysisPanel, DesignShowsEachAlgorithmsBestSigmaAndTheShortestDurationMeet
   ASSERT_EQ(panel.designPlot()->curveNames().size(), 4);
   for (const QString& name : panel.designPlot()->curveNames()) EXPECT_EQ(panel.designPlot()->sampleCount(name), 2);
   shot(panel, "analysis-design");
+}
+
+// A MEMS gyro (an ADIS16405's ARW 2.4 deg/sqrt(h) and B 25 deg/h) at 48.1°: the Design page says in
+// words that north cannot be found, for every algorithm.
+TEST(AnalysisPanel, DesignSaysWhenNorthCannotBeFound) {
+  nf::ui::AnalysisPanel panel;
+  nf::est::Parameters p = panel.parameters();
+  nf::bench::MeasuredGyroTerms terms;
+  terms.arw_deg_rt_h = 2.4;
+  terms.bias_instability_deg_h = 25.0;
+  terms.curve_minimum_tau_s = 100.0;
+  ASSERT_TRUE(panel.applyMeasuredGyro(terms, "ADIS16405 fit"));
+  p = panel.parameters();
+  p.site.latitude = 48.1 * nf::units::kRadPerDeg;
+  panel.setParameters(p);
+  nf::bench::DesignGridOptions grid;
+  grid.rates_deg_s = {10.0};
+  grid.max_fine_s = 120.0;
+  grid.step_s = 60.0;
+  panel.setDesignGrid(grid);
+  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::designFinished);
+  panel.runDesign();
+  ASSERT_TRUE(done.wait(120000));
+  for (const nf::bench::DesignRecommendation& r : panel.lastDesign().recommendations) EXPECT_FALSE(r.north_findable);
+  int saying = 0;
+  for (const QLabel* l : panel.findChildren<QLabel*>()) {
+    saying += l->text().count(QStringLiteral("north cannot be found with this gyro in <= 120 s"));
+  }
+  EXPECT_EQ(saying, 4) << "one sentence per algorithm";
+  shot(panel, "analysis-design-no-north");
 }
 
 TEST(AnalysisPanel, AMeasuredGyroGoesOnTheFormAndAMissingFitSaysWhy) {

@@ -87,14 +87,18 @@ struct Outcome {
   QString error;
 };
 
-Outcome analyse(const est::Parameters& params) {
+Outcome analyse(const est::Parameters& params, double coarse_s) {
   Outcome out;
   try {
     est::CovarianceOptions options;
     constexpr int kPoints = 150;
     for (int i = 1; i <= kPoints; ++i) options.report_times.push_back(params.schedule.duration * i / kPoints);
-    for (est::Algorithm a : est::kAllAlgorithms)
-      out.curves.push_back({a, est::analyzeCovariance(est::filterVariantOf(a), params, options)});
+    for (est::Algorithm a : est::kAllAlgorithms) {
+      // Each filter starts from what its coarse alignment predicts (docs/theory.md §8.1), as in a trial.
+      est::Parameters p = params;
+      p.tuning.init_heading_sigma = bench::fineHeadingPrior(params, a, coarse_s, params.schedule.rotation_rate).sigma;
+      out.curves.push_back({a, est::analyzeCovariance(est::filterVariantOf(a), p, options)});
+    }
   } catch (const std::exception& e) {
     out.error = QString::fromStdString(e.what());
   }
@@ -383,7 +387,7 @@ void AnalysisPanel::recompute() {
     return;
   }
   impl_->status->setText(tr("computing the covariance analysis…"));
-  impl_->watcher.setFuture(QtConcurrent::run(analyse, p));
+  impl_->watcher.setFuture(QtConcurrent::run(analyse, p, impl_->design_grid.coarse_s));
 }
 
 bool AnalysisPanel::applyMeasuredGyro(const bench::MeasuredGyroTerms& terms, const QString& source) {
@@ -519,9 +523,17 @@ void AnalysisPanel::showDesign() {
     row << best;
     t->appendRow(row);
   }
-  impl_->design_status->setText(
+  QString status =
       met.isEmpty() ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
-                    : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; "))));
+                    : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; ")));
+  // The σ of an algorithm that finds no north is its prior coming back, not a result: say so.
+  for (const bench::DesignRecommendation& r : impl_->design.recommendations) {
+    if (r.north_findable) continue;
+    status += QStringLiteral("\n") + QString::fromUtf8(est::algorithmName(r.algorithm).data(),
+                                                       static_cast<int>(est::algorithmName(r.algorithm).size())) +
+              QStringLiteral(": ") + QString::fromStdString(r.reason);
+  }
+  impl_->design_status->setText(status);
 }
 
 bool AnalysisPanel::exportPlot(const QString& path) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "nf/bench/heading_prior.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/parameters.h"
 
@@ -19,6 +20,9 @@ struct DesignGridOptions {
   std::vector<double> rates_deg_s{1, 2, 3, 5, 7.5, 10, 15, 20, 30, 45};
   double max_fine_s = 900.0;
   double step_s = 60.0;
+  /// Coarse alignment before each fine alignment [s] (the plan's durations.coarse_s default): its
+  /// predicted σ is the fine filter's heading prior (bench::fineHeadingPrior).
+  double coarse_s = 60.0;
   int threads = 2;
   /// Called from the worker threads after each analysis (done of total).
   std::function<void(int done, int total)> progress;
@@ -33,12 +37,19 @@ struct DesignCell {
   double fine_s = 0.0;
   double sigma_deg = 0.0;  ///< predicted true heading σ
   std::string limiting;    ///< bias, arw, rrw or markov: the largest line of the closed-form budget
+  HeadingPrior prior;      ///< the fine filter's heading prior for this algorithm and rate
+  /// False when the σ adds nothing to the prior, exceeds kMaxFoundHeadingSigmaDeg, or starts from
+  /// a coarse alignment without heading information; `reason` says which, in words.
+  bool north_findable = true;
+  std::string reason;
 };
 
 struct DesignRecommendation {
   est::Algorithm algorithm = est::Algorithm::kFixed;
-  std::optional<DesignCell> meets;  ///< shortest duration meeting the target (at the best rate there)
-  DesignCell best;                  ///< smallest σ over the grid
+  std::optional<DesignCell> meets;  ///< shortest duration meeting the target (at the best rate there), findable
+  DesignCell best;                  ///< smallest σ over the findable cells, or over all when none is
+  bool north_findable = true;       ///< some cell of the grid finds north
+  std::string reason;               ///< when none does: why, for the grid's longest duration
 };
 
 struct CampaignDesign {

@@ -128,6 +128,9 @@ struct TrialResult {
   /// gyros' rate-random-walk age at that start: what the trial's prediction is computed for.
   est::TableMotion fine_motion;
   double fine_start_rrw_age_s = 0.0;
+  /// The fine filter's initial heading σ [rad]: the coarse alignment's predicted σ for this trial
+  /// (bench::fineHeadingPrior, at the random walk's age at the coarse start).
+  double fine_heading_prior = 0.0;
 };
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).

@@ -45,6 +45,10 @@ struct Site {
 struct FilterTuning {
   double init_level_sigma = 0.0;     ///< φ_N, φ_E prior σ [rad]
   double init_heading_sigma = 0.0;   ///< φ_D prior σ [rad]
+  /// Whoever runs the coarse alignment before the filter (the bench's trial, design and covariance
+  /// commands) replaces init_heading_sigma with the coarse alignment's predicted σ (§8.1) unless
+  /// this is false: a parameter file that gives the prior explicitly.
+  bool heading_prior_from_coarse = true;
   double init_velocity_sigma = 0.0;  ///< δV prior σ [m/s]
   double velocity_meas_sigma = 0.0;  ///< zero-velocity measurement σ per filter step [m/s]
   /// Exact (19-state) extended observation: encoder/numerical noise as a fraction of N (§6.3).
