@@ -2,6 +2,7 @@
 // inertial-frame coarse alignment on the first seconds (docs/theory.md §8), then the chosen fine-alignment
 // filter on the rest (§9). Prints the table-zero heading, the filter's σ, and the error when the
 // file carries the simulated truth.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iomanip>
@@ -118,6 +119,16 @@ void run(const AlignArgs& args) {
   if (!coarse.bodyToNav().allFinite()) {
     throw std::runtime_error(args.input + ": coarse alignment over the first " + numberText(coarse_s) +
                              " s gave no attitude: the dv_*_m_s columns sum to zero or beyond the range of a double");
+  }
+  // The fine filter starts from what this coarse alignment predicts (docs/theory.md §8.1): turning
+  // with the record's rate when it rotates, at rest otherwise (a two-position record flips later).
+  if (params.tuning.heading_prior_from_coarse) {
+    est::CoarseSchedule schedule;
+    schedule.duration = coarse_s;
+    if (meta.profile == est::TableProfile::kContinuous)
+      schedule.rotation_rate = meta.rotation_rate_deg_s * units::kRadPerDeg;
+    params.tuning.init_heading_sigma =
+        std::min(est::coarseHeadingBudget(params.imu, params.site, schedule).total, est::noHeadingInformationSigma());
   }
   est::AlignmentFilterOptions options;
   options.extended_z_row_only = args.ext_z_only;

@@ -129,13 +129,11 @@ void run(const CovarianceArgs& args) {
                   << dph(pt.filter_drift_sigma.z()) << ',' << dph(pt.true_drift_sigma.z()) << ',' << prior_deg << ','
                   << (verdict.findable ? "yes" : "no") << '\n';
       } else {
-        nlohmann::json row = {{"algorithm", est::filterVariantName(v)},
-                              {"time_s", pt.time},
-                              {"heading_sigma_deg", filter_deg},
-                              {"true_sigma_deg", true_deg},
-                              {"prior_heading_sigma_deg", prior_deg},
-                              {"coarse_sigma_deg", units::radToDeg(prior.coarse_sigma)},
-                              {"north_findable", verdict.findable}};
+        nlohmann::json row = {
+            {"algorithm", est::filterVariantName(v)}, {"time_s", pt.time},
+            {"heading_sigma_deg", filter_deg},        {"true_sigma_deg", true_deg},
+            {"prior_heading_sigma_deg", prior_deg},   {"coarse_sigma_deg", units::radToDeg(prior.coarse_sigma)},
+            {"north_findable", verdict.findable}};
         if (!verdict.findable) row["reason"] = verdict.reason;
         if (!std::isnan(pt.filter_drift_sigma.x())) {
           row["drift_sigma_deg_h"] = {dph(pt.filter_drift_sigma.x()), dph(pt.filter_drift_sigma.y()),

@@ -144,10 +144,11 @@ void run(const DesignArgs& args) {
               << std::setprecision(17);
     for (const Cell& c : design.grid)
       std::cout << est::algorithmName(c.algorithm) << ',' << c.rate_deg_s << ',' << c.fine_s << ',' << c.sigma_deg
-                << ',' << c.limiting << ',' << units::radToDeg(c.prior.sigma) << ',' << (c.north_findable ? "yes" : "no")
-                << '\n';
+                << ',' << c.limiting << ',' << units::radToDeg(c.prior.sigma) << ','
+                << (c.north_findable ? "yes" : "no") << '\n';
     for (const bench::DesignRecommendation& r : recs) {
-      if (!r.north_findable) std::cerr << "nfbench design: " << est::algorithmName(r.algorithm) << ": " << r.reason << '\n';
+      if (!r.north_findable)
+        std::cerr << "nfbench design: " << est::algorithmName(r.algorithm) << ": " << r.reason << '\n';
     }
   } else if (args.format == "json") {
     nlohmann::json doc;

@@ -63,13 +63,14 @@ NorthVerdict northVerdict(double sigma, const HeadingPrior& prior, double fine_s
         fine_s, prior.coarse_s, units::radToDeg(prior.coarse_sigma), units::radToDeg(est::noHeadingInformationSigma()));
   } else if (sigma_deg > kMaxFoundHeadingSigmaDeg) {
     v.findable = false;
-    v.reason = fmt::format("north cannot be found with this gyro in <= {:g} s: predicted {:.3g} deg is worse than {:g} deg",
-                           fine_s, sigma_deg, kMaxFoundHeadingSigmaDeg);
+    v.reason =
+        fmt::format("north cannot be found with this gyro in <= {:g} s: predicted {:.3g} deg is worse than {:g} deg",
+                    fine_s, sigma_deg, kMaxFoundHeadingSigmaDeg);
   } else if (sigma >= kPriorGainRatio * prior.sigma) {
     v.findable = false;
     v.reason = fmt::format(
-        "north cannot be found with this gyro in <= {:g} s: predicted {:.3g} deg is not {:g} % better than the "
-        "fine filter's prior {:.3g} deg ({}), so fine alignment adds nothing",
+        "north cannot be found with this gyro in <= {:g} s by fine alignment: predicted {:.3g} deg is not {:g} % "
+        "better than its prior {:.3g} deg ({}); the figure is the prior coming back, fine alignment adds nothing",
         fine_s, sigma_deg, 100.0 * (1.0 - kPriorGainRatio), prior_deg,
         prior.from_coarse ? fmt::format("the {:g}-s coarse alignment's", prior.coarse_s) : std::string("given"));
   }

@@ -203,8 +203,9 @@ CoarseHeadingBudget coarseHeadingBudget(const ImuErrorModel& model, const Site& 
   const double tau = gy.markov_tau;
   const double z_var =
       bias_var * t_total * t_total + gy.arw * gy.arw * t_total + gy.rrw * gy.rrw * t_total * t_total * t_total / 3.0 +
-      (gy.markov_sigma > 0.0 ? gy.markov_sigma * gy.markov_sigma * 2.0 * tau * (t_total + tau * std::expm1(-t_total / tau))
-                             : 0.0);
+      (gy.markov_sigma > 0.0
+           ? gy.markov_sigma * gy.markov_sigma * 2.0 * tau * (t_total + tau * std::expm1(-t_total / tau))
+           : 0.0);
   b.vertical_gyro = std::sqrt(z_var);
   // At rest a constant ∇ is a tilt (the t regressor takes it), except that b0 turns with the Earth:
   // the east bias then grows a t² term, the gyrocompass's tan L ∇_E/g (§3.1). Turning, the x/y
@@ -213,8 +214,8 @@ CoarseHeadingBudget coarseHeadingBudget(const ImuErrorModel& model, const Site& 
                                                : model.accel.bias_sigma * std::abs(sum_ka);
   b.accel_vrw = model.accel.vrw * std::sqrt(sum_ka2);
   b.total = std::sqrt(b.gyro_bias * b.gyro_bias + b.gyro_arw * b.gyro_arw + b.gyro_rrw * b.gyro_rrw +
-                      b.gyro_markov * b.gyro_markov + b.vertical_gyro * b.vertical_gyro +
-                      b.accel_bias * b.accel_bias + b.accel_vrw * b.accel_vrw);
+                      b.gyro_markov * b.gyro_markov + b.vertical_gyro * b.vertical_gyro + b.accel_bias * b.accel_bias +
+                      b.accel_vrw * b.accel_vrw);
   return b;
 }
 

@@ -29,17 +29,31 @@ continuous 0.092 0.092
 continuous-ext 0.090 0.090
 TABLE
 
+# The appended columns: each filter's heading prior (its 60-s coarse alignment's predicted sigma,
+# docs/theory.md §8.1: 0.72 deg at rest for the reference gyro, not an assumed 1 deg) and whether
+# the result finds north. The 5-state fixed filter's true 0.95 deg is worse than that prior: it
+# adds nothing, and says so on stderr.
+case $(sed -n 1p "$tmp/out.csv") in
+  *,prior_heading_sigma_deg,north_findable) ;;
+  *) fail "header lacks the prior and verdict columns: $(sed -n 1p "$tmp/out.csv")" ;;
+esac
+awk -F, -v p="$(cell fixed 600 9)" 'BEGIN { exit !(p > 0.6 && p < 0.85) }' || fail "fixed prior $(cell fixed 600 9)"
+[ "$(cell fixed 600 10)" = no ] || fail "fixed at 600 s should find no north beyond its prior"
+[ "$(cell continuous-ext 600 10)" = yes ] || fail "continuous-ext at 600 s should find north"
+grep -q "fixed: north cannot be found with this gyro in <= 600 s by fine alignment" "$tmp/err" ||
+  fail "no verdict on stderr: $(cat "$tmp/err")"
+
 # One algorithm, short duration: default report times stop at the duration.
 "$NFBENCH" covariance --algorithm continuous --duration 100 >"$tmp/short.csv" 2>/dev/null || fail "short run failed"
 [ "$(cut -d, -f2 "$tmp/short.csv" | tail -n +2 | tr '\n' ' ')" = "60 100 " ] || fail "short run times: $(cut -d, -f2 "$tmp/short.csv" | tr '\n' ' ')"
 
 # JSON parses and carries the same numbers.
 "$NFBENCH" covariance --algorithm fixed --format json >"$tmp/out.json" 2>/dev/null || fail "json run failed"
-/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d[-1]["algorithm"]=="fixed" and abs(d[-1]["true_sigma_deg"]-0.948)<0.05' "$tmp/out.json" \
+/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d[-1]["algorithm"]=="fixed" and abs(d[-1]["true_sigma_deg"]-0.948)<0.05; assert d[-1]["north_findable"] is False and "north cannot be found" in d[-1]["reason"]; assert d[0]["north_findable"] is True and "reason" not in d[0]' "$tmp/out.json" \
   || fail "json output"
 
 # Bad options: non-zero exit, one line naming the option.
-for bad in "--algorithm nope" "--duration 0" "--format xml" "--times 900"; do
+for bad in "--algorithm nope" "--duration 0" "--format xml" "--times 900" "--coarse 0"; do
   # shellcheck disable=SC2086
   if "$NFBENCH" covariance $bad >/dev/null 2>"$tmp/err"; then fail "'$bad' exited 0"; fi
   [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "'$bad': expected one line on stderr, got: $(cat "$tmp/err")"

@@ -10,7 +10,7 @@ examples="$(dirname "$0")/../../examples"
 
 "$NFBENCH" design --model "$examples/reference-params.json" --latitude 28.22 --target 0.1 --rates 5,10 \
   --max-fine 600 --step 150 --format csv >"$tmp/grid.csv" 2>"$tmp/err" || fail "design: $(cat "$tmp/err")"
-[ "$(sed -n 1p "$tmp/grid.csv")" = "algorithm,rotation_rate_deg_s,fine_s,predicted_sigma_deg,limiting_source" ] \
+[ "$(sed -n 1p "$tmp/grid.csv")" = "algorithm,rotation_rate_deg_s,fine_s,predicted_sigma_deg,limiting_source,prior_sigma_deg,north_findable" ] \
   || fail "header: $(sed -n 1p "$tmp/grid.csv")"
 "$NFBENCH" covariance --params "$examples/reference-params.json" --algorithm all --times 150,300,600 --format json \
   >"$tmp/cov.json" 2>/dev/null || fail "covariance failed"
@@ -85,5 +85,38 @@ expect_error "--latitude" --model "$tmp/fit.json" --target 0.1
 expect_error "--latitude" --model "$tmp/fit.json" --latitude 95 --target 0.1
 "$NFBENCH" design --model "$tmp/fit.json" --latitude 30 --target 0.1 --rates 10 --max-fine 300 --step 300 >/dev/null 2>"$tmp/err" \
   || fail "design from an allan fit: $(cat "$tmp/err")"
+
+# An ADIS16405's Allan fit (ARW 2.4 deg/sqrt(h), B 25 deg/h) at 48.1 deg: two such gyros cannot
+# beat N/(Omega cos L sqrt(T)) = 47 deg in 300 s, and 60 s of coarse alignment leave no heading
+# information (docs/theory.md §8.1), so every output says north cannot be found; the turn-on bias
+# an Allan curve cannot show is named as assumed, or taken from --turn-on-bias-deg-h.
+printf '{"fit": {"arw": {"value": 2.4, "unit": "deg/sqrt(h)", "resolved": true}, "bias_instability": {"value": 25, "unit": "deg/h", "resolved": true}}, "ieee": {"tau_min_s": 100}}\n' >"$tmp/adis.json"
+"$NFBENCH" design --model "$tmp/adis.json" --latitude 48.1 --target 1 --rates 10 --max-fine 300 --step 300 \
+  >"$tmp/adis.txt" 2>"$tmp/err" || fail "design adis: $(cat "$tmp/err")"
+grep -q "^north cannot be found with this gyro in <= 300 s" "$tmp/adis.txt" || fail "table: $(cat "$tmp/adis.txt")"
+[ "$(grep -c "^[a-z-]*: north cannot be found with this gyro in <= 300 s" "$tmp/adis.txt")" -eq 4 ] ||
+  fail "table: one sentence per algorithm expected: $(cat "$tmp/adis.txt")"
+grep -q "turn-on bias 0.1 deg/h (assumed" "$tmp/adis.txt" || fail "table does not name the assumed turn-on bias"
+"$NFBENCH" design --model "$tmp/adis.json" --latitude 48.1 --target 1 --rates 10 --max-fine 300 --step 300 \
+  --turn-on-bias-deg-h 50 --format json >"$tmp/adis.out" 2>"$tmp/err" || fail "design adis json: $(cat "$tmp/err")"
+$PYTHON - "$tmp/adis.out" <<'PY' || fail "adis json: $(head -c 600 "$tmp/adis.out")"
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+assert d["north_findable"] is False
+assert d["turn_on_bias_deg_h"] == 50 and d["turn_on_bias_source"] == "--turn-on-bias-deg-h", d
+omega_h = 7.292115e-5 * math.cos(math.radians(48.1))  # WGS-84 Earth rate, horizontal
+arw = math.radians(2.4 / 60)  # rad/sqrt(s)
+for r in d["recommendation"]:
+    assert r["north_findable"] is False and "north cannot be found with this gyro in <= 300 s" in r["reason"], r
+    assert r["shortest_fine_s"] is None
+for c in d["grid"]:
+    assert c["north_findable"] is False
+    # no sigma below the information bound: the gyros' (Omega cos L)^2 T / N^2 plus the prior's
+    info = omega_h**2 * c["fine_s"] / arw**2 + 1 / math.radians(c["prior_sigma_deg"])**2
+    assert c["predicted_sigma_deg"] >= math.degrees(1 / math.sqrt(info)), c
+PY
+"$NFBENCH" design --model "$tmp/adis.json" --latitude 48.1 --target 1 --turn-on-bias-deg-h -1 >/dev/null 2>"$tmp/err" &&
+  fail "--turn-on-bias-deg-h -1 accepted"
+grep -q -- "--turn-on-bias-deg-h" "$tmp/err" || fail "refusal does not name the option: $(cat "$tmp/err")"
 
 finish cli_design

@@ -160,8 +160,8 @@ TEST(CampaignDesign, AMemsGyroFindsNoNorthAndNoSigmaBeatsTheInformationBound) {
     SCOPED_TRACE(testing::Message() << est::algorithmName(c.algorithm) << " " << c.fine_s << " s " << c.rate_deg_s);
     EXPECT_TRUE(c.prior.no_information);
     EXPECT_NEAR(c.prior.sigma, units::kPi / std::sqrt(3.0), 1e-12);
-    const double info = omega_h * omega_h * c.fine_s / (p.imu.gyro.arw * p.imu.gyro.arw) +
-                        1.0 / (c.prior.sigma * c.prior.sigma);
+    const double info =
+        omega_h * omega_h * c.fine_s / (p.imu.gyro.arw * p.imu.gyro.arw) + 1.0 / (c.prior.sigma * c.prior.sigma);
     EXPECT_GE(c.sigma_deg, units::radToDeg(1.0 / std::sqrt(info)));
     EXPECT_FALSE(c.north_findable);
     EXPECT_NE(c.reason.find("north cannot be found with this gyro in <= "), std::string::npos) << c.reason;
@@ -228,12 +228,14 @@ TEST(HeadingPrior, IsTheCoarsePredictionCappedOrTheGivenValue) {
   est::CoarseSchedule sch;
   sch.duration = 60.0;
   sch.gyro_rrw_age = 30.0;
-  const bench::HeadingPrior rest = bench::fineHeadingPrior(p, est::Algorithm::kContinuous, 60.0, p.schedule.rotation_rate, 30.0);
+  const bench::HeadingPrior rest =
+      bench::fineHeadingPrior(p, est::Algorithm::kContinuous, 60.0, p.schedule.rotation_rate, 30.0);
   EXPECT_FALSE(rest.coarse_rotating);  // 600° in 60 s: fewer than three turns
   EXPECT_EQ(rest.sigma, est::coarseHeadingBudget(p.imu, p.site, sch).total);
   sch.duration = 144.0;
   sch.rotation_rate = p.schedule.rotation_rate;
-  const bench::HeadingPrior turning = bench::fineHeadingPrior(p, est::Algorithm::kContinuous, 144.0, p.schedule.rotation_rate, 30.0);
+  const bench::HeadingPrior turning =
+      bench::fineHeadingPrior(p, est::Algorithm::kContinuous, 144.0, p.schedule.rotation_rate, 30.0);
   EXPECT_TRUE(turning.coarse_rotating);
   EXPECT_EQ(turning.sigma, est::coarseHeadingBudget(p.imu, p.site, sch).total);
   p.imu.gyro.arw = 3.0 * units::kDegPerRootHour;

@@ -186,8 +186,8 @@ TEST(TrialProcedure, TheTrialRecordsItsDrivenMotionAndTheRandomWalksAge) {
   EXPECT_GT(std::abs(own - ideal), 1e-4 * ideal);
   // The fine filter started from its own coarse alignment's prediction (walk as old as at the
   // coarse start), not from the parameters' 1°; the prediction uses the same prior.
-  const bench::HeadingPrior prior = bench::fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate,
-                                                            r.fine_start_rrw_age_s - s.coarse_s);
+  const bench::HeadingPrior prior =
+      bench::fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate, r.fine_start_rrw_age_s - s.coarse_s);
   EXPECT_EQ(r.fine_heading_prior, prior.sigma);
   EXPECT_NE(r.fine_heading_prior, s.params.tuning.init_heading_sigma);
   est::CoarseSchedule coarse;

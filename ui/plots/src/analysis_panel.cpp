@@ -523,14 +523,15 @@ void AnalysisPanel::showDesign() {
     row << best;
     t->appendRow(row);
   }
-  QString status =
-      met.isEmpty() ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
-                    : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; ")));
+  QString status = met.isEmpty()
+                       ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
+                       : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; ")));
   // The σ of an algorithm that finds no north is its prior coming back, not a result: say so.
   for (const bench::DesignRecommendation& r : impl_->design.recommendations) {
     if (r.north_findable) continue;
-    status += QStringLiteral("\n") + QString::fromUtf8(est::algorithmName(r.algorithm).data(),
-                                                       static_cast<int>(est::algorithmName(r.algorithm).size())) +
+    status += QStringLiteral("\n") +
+              QString::fromUtf8(est::algorithmName(r.algorithm).data(),
+                                static_cast<int>(est::algorithmName(r.algorithm).size())) +
               QStringLiteral(": ") + QString::fromStdString(r.reason);
   }
   impl_->design_status->setText(status);

@@ -12,10 +12,10 @@
 namespace nf::bench {
 
 struct HeadingPrior {
-  double coarse_sigma = 0.0;     ///< the coarse alignment's predicted heading σ [rad]
-  double sigma = 0.0;            ///< the fine filter's initial heading σ [rad]
-  bool from_coarse = true;       ///< false: the parameters gave the σ explicitly (filter.init_heading_sigma_deg)
-  bool no_information = false;   ///< coarse_sigma ≥ π/√3: capped there; the linearised fine filter is not to be trusted
+  double coarse_sigma = 0.0;  ///< the coarse alignment's predicted heading σ [rad]
+  double sigma = 0.0;         ///< the fine filter's initial heading σ [rad]
+  bool from_coarse = true;    ///< false: the parameters gave the σ explicitly (filter.init_heading_sigma_deg)
+  bool no_information = false;  ///< coarse_sigma ≥ π/√3: capped there; the linearised fine filter is not to be trusted
   bool coarse_rotating = false;  ///< the coarse alignment runs while the table turns
   double coarse_s = 0.0;         ///< the coarse duration it was computed for [s]
 };

@@ -43,8 +43,8 @@ struct Site {
 
 /// Filter tuning: initial covariance and measurement noise (§7.3).
 struct FilterTuning {
-  double init_level_sigma = 0.0;     ///< φ_N, φ_E prior σ [rad]
-  double init_heading_sigma = 0.0;   ///< φ_D prior σ [rad]
+  double init_level_sigma = 0.0;    ///< φ_N, φ_E prior σ [rad]
+  double init_heading_sigma = 0.0;  ///< φ_D prior σ [rad]
   /// Whoever runs the coarse alignment before the filter (the bench's trial, design and covariance
   /// commands) replaces init_heading_sigma with the coarse alignment's predicted σ (§8.1) unless
   /// this is false: a parameter file that gives the prior explicitly.
