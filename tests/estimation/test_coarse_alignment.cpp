@@ -79,9 +79,9 @@ struct MonteCarlo {
 };
 
 // Random table heading U(−π, π], tilt N(0, 0.5°) per axis, reference error model; fixed seeds.
-MonteCarlo monteCarlo(bool rotating, int runs) {
+MonteCarlo monteCarlo(bool rotating, int runs, double duration = kDuration, std::uint64_t setup_seed = 0) {
   const Parameters p = Parameters::reference();
-  NormalRng setup(rotating ? 8101 : 8102);
+  NormalRng setup(setup_seed != 0 ? setup_seed : rotating ? 8101 : 8102);
   double sum_heading = 0.0;
   double sum_tilt = 0.0;
   for (int r = 0; r < runs; ++r) {
@@ -90,7 +90,7 @@ MonteCarlo monteCarlo(bool rotating, int runs) {
     const double roll = degToRad(0.5) * setup.normal();
     SimulationConfig c = benchConfig(p, rotating, heading, pitch, roll);
     c.errors = p.imu;
-    const AlignmentResult a = align(c, 5000 + static_cast<std::uint64_t>(r), kDuration);
+    const AlignmentResult a = align(c, 5000 + static_cast<std::uint64_t>(r), duration);
     sum_heading += a.heading_error * a.heading_error;
     sum_tilt += a.phi.x() * a.phi.x() + a.phi.y() * a.phi.y();
   }
@@ -403,4 +403,25 @@ TEST(CoarseAlignmentPrediction, RefusesWhatHasNoAnswer) {
   sch.epochs = 12;
   EXPECT_THROW(coarseHeadingBudget(p.imu, siteAt(90.0), sch), std::invalid_argument);
   EXPECT_NEAR(noHeadingInformationSigma(), degToRad(103.923), degToRad(0.001));  // π/√3 = 103.923°
+}
+
+// The paper campaign's coarse alignment: 60 s at rest (fewer than three turns at 10 deg/s, so the
+// bench does not turn during it). Its prediction, 0.72°, is what the campaign's fine filters now
+// start from instead of the reference set's 1°; the real estimator's RMS must agree (400 runs,
+// seeds fixed before the first run).
+TEST(CoarseAlignment, SixtySecondsAtRestMatchTheirPrediction) {
+  constexpr double kSixty = 60.0;
+  const MonteCarlo mc = monteCarlo(false, kRuns, kSixty, 8103);
+  const Band band = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence999);
+  const Band band95 = rmsBand(radToDeg(mc.heading_rms), kRuns, kConfidence95);
+  RecordProperty("heading_band95_deg", std::to_string(band95.lo) + " " + std::to_string(band95.hi));
+  RecordProperty("heading_rms_deg", std::to_string(radToDeg(mc.heading_rms)));
+  const Parameters p = Parameters::reference();
+  CoarseSchedule sch;
+  sch.duration = kSixty;
+  const double predicted = radToDeg(coarseHeadingBudget(p.imu, p.site, sch).total);
+  RecordProperty("predicted_deg", std::to_string(predicted));
+  EXPECT_TRUE(band.contains(predicted)) << predicted << "°, band [" << band.lo << ", " << band.hi << "]";
+  // Not the 1° the fine filter assumed before: the band excludes it.
+  EXPECT_FALSE(band.contains(1.0));
 }
