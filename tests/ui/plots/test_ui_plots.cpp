@@ -749,11 +749,13 @@ TEST(AnalysisPanel, DesignSaysWhenNorthCannotBeFound) {
   panel.runDesign();
   ASSERT_TRUE(done.wait(120000));
   for (const nf::bench::DesignRecommendation& r : panel.lastDesign().recommendations) EXPECT_FALSE(r.north_findable);
-  int saying = 0;
+  // One line per reason, naming the algorithms it holds for: here one reason for all four.
+  QString said;
   for (const QLabel* l : panel.findChildren<QLabel*>()) {
-    saying += l->text().count(QStringLiteral("north cannot be found with this gyro in <= 120 s"));
+    if (l->text().contains(QStringLiteral("north cannot be found with this gyro in <= 120 s"))) said = l->text();
   }
-  EXPECT_EQ(saying, 4) << "one sentence per algorithm";
+  EXPECT_TRUE(said.contains(QStringLiteral("fixed, two-position, continuous, continuous-ext: north cannot be found")))
+      << said.toStdString();
   shot(panel, "analysis-design-no-north");
 }
 

@@ -20,6 +20,8 @@
 #include <algorithm>
 #include <atomic>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "nf/estimation/covariance_analysis.h"
@@ -526,14 +528,23 @@ void AnalysisPanel::showDesign() {
   QString status = met.isEmpty()
                        ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
                        : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; ")));
-  // The σ of an algorithm that finds no north is its prior coming back, not a result: say so.
+  // The σ of an algorithm that finds no north is its prior coming back, not a result: say so, one
+  // line per reason with the algorithms it holds for.
+  std::vector<std::pair<std::string, QStringList>> no_north;
   for (const bench::DesignRecommendation& r : impl_->design.recommendations) {
     if (r.north_findable) continue;
-    status += QStringLiteral("\n") +
-              QString::fromUtf8(est::algorithmName(r.algorithm).data(),
-                                static_cast<int>(est::algorithmName(r.algorithm).size())) +
-              QStringLiteral(": ") + QString::fromStdString(r.reason);
+    const QString name = QString::fromUtf8(est::algorithmName(r.algorithm).data(),
+                                           static_cast<int>(est::algorithmName(r.algorithm).size()));
+    auto same = std::find_if(no_north.begin(), no_north.end(), [&](const auto& g) { return g.first == r.reason; });
+    if (same == no_north.end()) {
+      no_north.push_back({r.reason, {name}});
+    } else {
+      same->second << name;
+    }
   }
+  for (const auto& [reason, names] : no_north)
+    status +=
+        QStringLiteral("\n") + names.join(QStringLiteral(", ")) + QStringLiteral(": ") + QString::fromStdString(reason);
   impl_->design_status->setText(status);
 }
 
