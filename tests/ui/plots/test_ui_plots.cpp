@@ -737,6 +737,11 @@ TEST(AnalysisPanel, DesignSaysWhenNorthCannotBeFound) {
   terms.bias_instability_deg_h = 25.0;
   terms.curve_minimum_tau_s = 100.0;
   ASSERT_TRUE(panel.applyMeasuredGyro(terms, "ADIS16405 fit"));
+  // The fit has no turn-on bias: the page names the one it keeps.
+  bool named = false;
+  for (const QLabel* l : panel.findChildren<QLabel*>())
+    named |= l->text().contains("turn-on bias σ 0.1 deg/h is the form's");
+  EXPECT_TRUE(named);
   p = panel.parameters();
   p.site.latitude = 48.1 * nf::units::kRadPerDeg;
   panel.setParameters(p);

@@ -407,7 +407,11 @@ bool AnalysisPanel::applyMeasuredGyro(const bench::MeasuredGyroTerms& terms, con
   for (const auto& [id, si] : values) impl_->spins[id]->setValue(si / kFields[id].si_per_unit);
   impl_->edited = true;
   impl_->last_error.clear();
-  impl_->design_status->setText(tr("gyro terms from %1; Design or Recompute to use them").arg(source));
+  // An Allan curve cannot show a constant: the turn-on bias stays what the form had, and says so.
+  impl_->design_status->setText(tr("gyro terms from %1; the turn-on bias σ %2 deg/h is the form's (an Allan curve "
+                                   "cannot show it); Design or Recompute to use them")
+                                    .arg(source)
+                                    .arg(impl_->spins[kBias]->value()));
   return true;
 }
 
