@@ -309,7 +309,9 @@ TEST(CoarseAlignmentPrediction, WhiteNoiseGyroIsIntegratedBrownianMotionThroughT
       EXPECT_NEAR(b.total, std::hypot(by_hand, n * std::sqrt(duration)), 1e-6 * b.total);
       const double bound = n / (std::sqrt(duration) * kEarthRate * std::cos(site.latitude));
       EXPECT_GT(b.gyro_arw, bound);
-      EXPECT_LT(b.gyro_arw, 1.5 * bound);
+      // The excess is the fit's alone (12 equal-weight epochs, a tilt beside the heading), the
+      // same factor for every T and latitude: 1.137.
+      EXPECT_NEAR(b.gyro_arw / bound, 1.137, 0.001);
     }
   }
 }
