@@ -20,6 +20,8 @@
 #include <algorithm>
 #include <atomic>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "nf/estimation/covariance_analysis.h"
@@ -87,14 +89,18 @@ struct Outcome {
   QString error;
 };
 
-Outcome analyse(const est::Parameters& params) {
+Outcome analyse(const est::Parameters& params, double coarse_s) {
   Outcome out;
   try {
     est::CovarianceOptions options;
     constexpr int kPoints = 150;
     for (int i = 1; i <= kPoints; ++i) options.report_times.push_back(params.schedule.duration * i / kPoints);
-    for (est::Algorithm a : est::kAllAlgorithms)
-      out.curves.push_back({a, est::analyzeCovariance(est::filterVariantOf(a), params, options)});
+    for (est::Algorithm a : est::kAllAlgorithms) {
+      // Each filter starts from what its coarse alignment predicts (docs/theory.md §8.1), as in a trial.
+      est::Parameters p = params;
+      p.tuning.init_heading_sigma = bench::fineHeadingPrior(params, a, coarse_s, params.schedule.rotation_rate).sigma;
+      out.curves.push_back({a, est::analyzeCovariance(est::filterVariantOf(a), p, options)});
+    }
   } catch (const std::exception& e) {
     out.error = QString::fromStdString(e.what());
   }
@@ -383,7 +389,7 @@ void AnalysisPanel::recompute() {
     return;
   }
   impl_->status->setText(tr("computing the covariance analysis…"));
-  impl_->watcher.setFuture(QtConcurrent::run(analyse, p));
+  impl_->watcher.setFuture(QtConcurrent::run(analyse, p, impl_->design_grid.coarse_s));
 }
 
 bool AnalysisPanel::applyMeasuredGyro(const bench::MeasuredGyroTerms& terms, const QString& source) {
@@ -401,7 +407,11 @@ bool AnalysisPanel::applyMeasuredGyro(const bench::MeasuredGyroTerms& terms, con
   for (const auto& [id, si] : values) impl_->spins[id]->setValue(si / kFields[id].si_per_unit);
   impl_->edited = true;
   impl_->last_error.clear();
-  impl_->design_status->setText(tr("gyro terms from %1; Design or Recompute to use them").arg(source));
+  // An Allan curve cannot show a constant: the turn-on bias stays what the form had, and says so.
+  impl_->design_status->setText(tr("gyro terms from %1; the turn-on bias σ %2 deg/h is the form's (an Allan curve "
+                                   "cannot show it); Design or Recompute to use them")
+                                    .arg(source)
+                                    .arg(impl_->spins[kBias]->value()));
   return true;
 }
 
@@ -519,9 +529,27 @@ void AnalysisPanel::showDesign() {
     row << best;
     t->appendRow(row);
   }
-  impl_->design_status->setText(
-      met.isEmpty() ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
-                    : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; "))));
+  QString status = met.isEmpty()
+                       ? tr("no algorithm reaches %1° within %2 s").arg(target).arg(impl_->design_grid.max_fine_s)
+                       : tr("%1° is reached by: %2").arg(target).arg(met.join(QStringLiteral("; ")));
+  // The σ of an algorithm that finds no north is its prior coming back, not a result: say so, one
+  // line per reason with the algorithms it holds for.
+  std::vector<std::pair<std::string, QStringList>> no_north;
+  for (const bench::DesignRecommendation& r : impl_->design.recommendations) {
+    if (r.north_findable) continue;
+    const QString name = QString::fromUtf8(est::algorithmName(r.algorithm).data(),
+                                           static_cast<int>(est::algorithmName(r.algorithm).size()));
+    auto same = std::find_if(no_north.begin(), no_north.end(), [&](const auto& g) { return g.first == r.reason; });
+    if (same == no_north.end()) {
+      no_north.push_back({r.reason, {name}});
+    } else {
+      same->second << name;
+    }
+  }
+  for (const auto& [reason, names] : no_north)
+    status +=
+        QStringLiteral("\n") + names.join(QStringLiteral(", ")) + QStringLiteral(": ") + QString::fromStdString(reason);
+  impl_->design_status->setText(status);
 }
 
 bool AnalysisPanel::exportPlot(const QString& path) {
