@@ -24,6 +24,8 @@
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
 #include "nf/estimation/units.h"
+#include "nf/input/json_input.h"
+#include "nf/input/output_file.h"
 
 namespace nf::app {
 namespace {
@@ -101,6 +103,8 @@ void run(const DesignArgs& args) {
   requireRange("--dt", args.dt_s, 1e-3, 1.0);
   requireRange("--threads", args.threads, 1, 64);
   if (args.rates_deg_s.empty()) throw std::runtime_error("--rates: at least one rate");
+  // Before minutes of covariance analysis, not after them.
+  input::refuseOutputOverInput(args.write_plan, "--write-plan", {{args.model_path, "--model"}});
   for (double r : args.rates_deg_s) requireRange("--rates", r, 0.1, 360.0);
   if (args.format != "table" && args.format != "csv" && args.format != "json")
     throw std::runtime_error("--format '" + args.format + "' is not one of: table, csv, json");
@@ -195,12 +199,13 @@ void run(const DesignArgs& args) {
     params.erase("site");
     params.erase("schedule");
     plan.devices.simulation.parameters = params;
-    std::ofstream out(args.write_plan);
-    if (!out) throw std::runtime_error(args.write_plan + ": cannot write");
-    out << bench::campaignPlanToJson(plan).dump(2) << '\n';
-    out.close();
-    bench::loadCampaignPlan(args.write_plan);  // the plan must load as `nfbench run` will read it
-    std::cerr << "nfbench design: wrote " << args.write_plan << " (fine " << fine << " s, " << plan.algorithms.size()
+    const std::string text = bench::campaignPlanToJson(plan).dump(2) + "\n";
+    // The plan must load as `nfbench run` will read it: checked before it replaces anything.
+    bench::campaignPlanFromJson(input::parseJson(text, args.write_plan), args.write_plan);
+    input::OutputFile output(args.write_plan, "--write-plan", {{args.model_path, "--model"}});
+    output.stream() << text;
+    output.commit();
+    std::cerr << "nfbench design: wrote " << output.name() << " (fine " << fine << " s, " << plan.algorithms.size()
               << " algorithm(s))\n";
   }
 }

@@ -1,13 +1,15 @@
 // nfbench imu: read a CAN IMU from the shell, in its native protocol or through an IMU profile
 // (docs/imu-profiles.md): `monitor` prints decoded samples and the integrity counters, `record`
 // writes the samples to an IMU file (docs/imu-file-format.md) for `align` and `allan`.
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <vector>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -15,9 +17,13 @@
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/can/imu_profile.h"
+#include "nf/input/output_file.h"
 
 namespace nf::app {
 namespace {
+
+// A recording stopped by SIGINT, SIGTERM or SIGHUP: 128 + SIGINT, what a shell shows for Ctrl-C.
+constexpr int kExitInterrupted = 130;
 
 struct ImuArgs {
   std::string connect;
@@ -31,7 +37,8 @@ struct ImuArgs {
 };
 
 // The --connect URL as the plan's IMU config; the factory opens it (device_factory.h).
-std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
+// `dbc_path`, when given, receives the DBC file the profile reads (an input FILE must not replace).
+std::unique_ptr<bench::ImuLink> open(const ImuArgs& args, std::string* dbc_path = nullptr) {
   bench::ImuConfig config;
   config.profile = args.profile;
   config.sample_rate_hz = args.rate_hz;  // 0: the profile's, else 100
@@ -43,6 +50,7 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
   names.source = "--connect '" + url + "'";
   names.rate_overrides_profile = true;
   const std::shared_ptr<const hal::can::ImuProfile> profile = bench::loadImuProfile(config, "", names);
+  if (dbc_path && profile) *dbc_path = profile->dbc_path;
   if (config.sample_rate_hz == 0.0) config.sample_rate_hz = profile ? profile->sample_rate_hz : 100.0;
   requireRange("--rate", config.sample_rate_hz, 1.0, 10000.0);
   const auto colon = url.find(':');
@@ -117,34 +125,88 @@ void monitor(const ImuArgs& args) {
   if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
 }
 
+std::atomic<bool> g_stop_recording{false};
+
+extern "C" void onStopRecording(int) {
+  // First signal: end the recording at the next sample and keep it. A second one falls back to
+  // the default action (the temporary file is then left behind, named after FILE).
+  g_stop_recording.store(true);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGHUP, SIG_DFL);
+}
+
+// Restores the default signal actions however record() ends.
+struct StopSignals {
+  StopSignals() {
+    g_stop_recording.store(false);
+    std::signal(SIGINT, onStopRecording);
+    std::signal(SIGTERM, onStopRecording);
+    std::signal(SIGHUP, onStopRecording);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    std::signal(SIGHUP, SIG_DFL);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+};
+
+// FILE is written through input::OutputFile (docs/input-files.md "Output files"): the old file
+// stays until the recording is complete. A device error or a timeout ends the recording early;
+// what came before it is kept and the command says so, with a non-zero exit.
 void record(const ImuArgs& args) {
-  const std::unique_ptr<bench::ImuLink> imu = open(args);
+  std::string dbc_path;
+  const std::unique_ptr<bench::ImuLink> imu = open(args, &dbc_path);
+  std::vector<input::InputRef> inputs{{args.profile, "--profile"}, {dbc_path, "--profile's dbc"}};
+  if (args.connect.rfind("candump:", 0) == 0) inputs.push_back({args.connect.substr(8), "--connect candump:"});
+  if (args.connect.rfind("slcan:", 0) == 0) inputs.push_back({args.connect.substr(6), "--connect slcan:"});
+  input::OutputFile output(args.out, "FILE", inputs);
   bench::ImuFileMetadata meta;
   meta.rate_hz = imu->sampleRate();
   meta.profile = est::TableProfile::kStatic;
-  std::ofstream file(args.out, std::ios::binary);
-  if (!file) throw std::runtime_error("FILE " + args.out + ": cannot open for writing");
+  const StopSignals signals;
   std::uint64_t n = 0;
+  std::string dropout;  // the device's error that ended the recording early, in operator words
   try {
-    bench::ImuFileWriter writer(file, meta, args.out);
+    bench::ImuFileWriter writer(output.stream(), meta, output.name());
     est::ImuSample s;
-    while (args.count == 0 || n < args.count) {
-      const hal::ReadStatus st = imu->read(s, args.timeout_s);
-      if (st == hal::ReadStatus::kEndOfStream) break;
-      if (st == hal::ReadStatus::kTimeout) throwSilent(args, *imu);
+    while ((args.count == 0 || n < args.count) && !g_stop_recording.load()) {
+      hal::ReadStatus st = hal::ReadStatus::kEndOfStream;
+      try {
+        st = imu->read(s, args.timeout_s);
+        if (st == hal::ReadStatus::kTimeout && !g_stop_recording.load()) throwSilent(args, *imu);
+      } catch (const hal::HalError& e) {
+        dropout = bench::explainDeviceError(e, {bench::DeviceRole::kImu, "read"}).oneLine();
+        break;
+      } catch (const OperatorError& e) {
+        dropout = e.what();
+        break;
+      }
+      if (st != hal::ReadStatus::kSample) break;
       writer.write(s);
       ++n;
     }
-    file.flush();
-    if (!file) throw std::runtime_error(args.out + ": write failed");
-  } catch (...) {
-    file.close();
-    std::remove(args.out.c_str());
+  } catch (const bench::ImuFileError&) {
+    output.throwIfFailed();  // the errno of a failed write (a full disk) says more
     throw;
   }
+  if (!dropout.empty() && n == 0) throw OperatorError(dropout + "; nothing recorded, " + args.out + " not written");
+  output.commit();
   const hal::ImuIntegrity i = imu->integrity();
-  std::cerr << "nfbench imu: recorded " << n << " samples to " << args.out << " (dropped " << i.dropped_samples
-            << ", incomplete " << i.incomplete_samples << ", crc errors " << i.crc_errors << ")\n";
+  std::ostringstream counts;
+  counts << "dropped " << i.dropped_samples << ", incomplete " << i.incomplete_samples << ", crc errors "
+         << i.crc_errors;
+  if (!dropout.empty()) {
+    throw OperatorError(dropout + "; the recording is partial: " + output.name() + " holds the " + std::to_string(n) +
+                        " samples before it (" + counts.str() + ")");
+  }
+  if (g_stop_recording.load()) {
+    throw CommandExit(kExitInterrupted, "interrupted: the recording is partial: " + output.name() + " holds " +
+                                            std::to_string(n) + " samples (" + counts.str() + ")");
+  }
+  std::cerr << "nfbench imu: recorded " << n << " samples to " << output.name() << " (" << counts.str() << ")\n";
 }
 
 }  // namespace
@@ -175,7 +237,7 @@ void addImuCommand(CLI::App& app) {
     inOperatorWords(bench::DeviceRole::kImu, "read", [&] { monitor(*args); });
   });
   CLI::App* rec = cmd->add_subcommand("record", "write the samples to an IMU file (nfbench-imu-1)");
-  rec->add_option("FILE", args->out, "output file")->required();
+  rec->add_option("FILE", args->out, "output file, '-' for stdout (written whole or kept up to a dropout)")->required();
   rec->callback([args] {
     requireRange("--timeout", args->timeout_s, 0.001, 3600.0);
     inOperatorWords(bench::DeviceRole::kImu, "read", [&] { record(*args); });

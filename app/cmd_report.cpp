@@ -1,15 +1,16 @@
 // nfbench report: the RMS heading table and per-trial results of a stored campaign, or of every
 // campaign of a selection across the lab store's benches and units (docs/lab-store.md).
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/lab_report.h"
 #include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
+#include "nf/input/output_file.h"
 
 #ifdef NF_WITH_GUI
 #include <QApplication>
@@ -36,14 +37,18 @@ struct ReportArgs {
   bool history = false;
 };
 
+// The bench's database and the files SQLite keeps beside it: --out must not be one of them.
+std::vector<input::InputRef> reportInputs(const ReportArgs& args) {
+  if (db::pg::isLabUri(args.db)) return {};
+  return input::databaseInputs(args.db, "--db");
+}
+
+// Stdout too goes through OutputFile: a full disk or a closed pipe behind it is an error, not an
+// empty report with exit 0.
 void writeOut(const ReportArgs& args, const std::string& text) {
-  if (args.out.empty()) {
-    std::cout << text;
-    return;
-  }
-  std::ofstream f(args.out, std::ios::binary);
-  f << text;
-  if (!f) throw std::runtime_error("--out " + args.out + ": cannot write");
+  input::OutputFile output(args.out.empty() ? "-" : args.out, "--out", reportInputs(args));
+  output.stream() << text;
+  output.commit();
 }
 
 // Every selected campaign (or the unit history) from either store; refuses what only a single
@@ -99,6 +104,8 @@ void run(const ReportArgs& args) {
         "--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
   }
 #endif
+  // Before the database is opened: --plots writes into it, and a refusal leaves it untouched.
+  input::refuseOutputOverInput(args.out, "--out", reportInputs(args));
   const bool lab = db::pg::isLabUri(args.db);
   const bool selection =
       !args.campaign && (lab || args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty());
@@ -159,7 +166,7 @@ void addReportCommand(CLI::App& app) {
   cmd->add_flag("--history", args->history,
                 "Per unit: RMS per algorithm per campaign in time order with its 95 % interval (csv or md)");
   cmd->add_option("--format", args->format, "csv, md or html")->capture_default_str();
-  cmd->add_option("--out", args->out, "Write to this file instead of stdout");
+  cmd->add_option("--out", args->out, "Write to this file instead of stdout (replaced only when complete)");
   cmd->add_option("--plots", args->plots, "Render the Allan and convergence plots into this directory (GUI build)");
   cmd->add_flag("--trials", args->trials, "With --format csv: the per-trial table instead of the statistics");
   cmd->add_flag("--events", args->events,

@@ -2,8 +2,6 @@
 // docs/imu-file-format.md) from the truth model of docs/theory.md §2.4.
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -17,6 +15,7 @@
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/units.h"
+#include "nf/input/output_file.h"
 
 namespace nf::app {
 namespace {
@@ -139,31 +138,22 @@ void run(const SimulateArgs& args) {
   meta.true_pitch_deg = args.tilt_pitch_deg;
   meta.true_roll_deg = args.tilt_roll_deg;
 
+  // The old file stays until the record is complete (docs/input-files.md "Output files"): a
+  // truncated file would look like a short record to `align`.
+  input::OutputFile output(args.out_path, "--out", {{args.params_path, "--params"}});
   est::ImuSimulator sim(config, args.seed);
-  const bool to_stdout = args.out_path == "-";
-  std::ofstream file;
-  if (!to_stdout) {
-    file.open(args.out_path, std::ios::binary);
-    if (!file) throw std::runtime_error("--out " + args.out_path + ": cannot open for writing");
-  }
-  std::ostream& out = to_stdout ? std::cout : file;
   try {
-    bench::ImuFileWriter writer(out, meta, to_stdout ? "stdout" : args.out_path);
+    bench::ImuFileWriter writer(output.stream(), meta, output.name());
     for (std::uint64_t k = 0; k < samples; ++k) writer.write(sim.next());
-    out.flush();
-    if (!out) throw std::runtime_error((to_stdout ? std::string("stdout") : args.out_path) + ": write failed");
-  } catch (...) {
-    // A truncated file would look like a short record to `align`; remove it.
-    if (!to_stdout) {
-      file.close();
-      std::remove(args.out_path.c_str());
-    }
+  } catch (const bench::ImuFileError&) {
+    output.throwIfFailed();  // the errno of a failed write (a full disk) says more
     throw;
   }
+  output.commit();
 
   std::cerr << "nfbench simulate-imu: wrote " << samples << " samples (" << samples / args.rate_hz << " s at "
             << args.rate_hz << " Hz, " << motion_text.str() << ", heading " << args.heading_deg << " deg, seed "
-            << args.seed << ") to " << (to_stdout ? "stdout" : args.out_path) << "\n";
+            << args.seed << ") to " << output.name() << "\n";
 }
 
 }  // namespace

@@ -7,6 +7,7 @@ nf_add_library(bench
     src/campaign_plan.cpp
     src/plan_trials.cpp
     src/report.cpp
+    src/output_text.cpp
     src/report_svg.cpp
     src/table_angle_tracker.cpp
     src/trial_procedure.cpp

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/output_text.h"
 #include "nf/input/json_input.h"
 
 namespace nf::bench {
@@ -72,7 +73,7 @@ std::string formatRmsTable(const Report& report) {
   };
   constexpr int kAlgWidth = 16;
   constexpr int kCellWidth = 22;
-  os << "RMS heading error [deg] with 95 % chi-square interval, " << report.info.campaign_name << "\n";
+  os << "RMS heading error [deg] with 95 % chi-square interval, " << terminalText(report.info.campaign_name) << "\n";
   os << std::left << std::setw(kAlgWidth) << "algorithm";
   for (double az : report.azimuths_deg) {
     os << std::setw(kCellWidth) << fmt::format("az {:g}", az);

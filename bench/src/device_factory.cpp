@@ -38,7 +38,7 @@ using nf::units::kRadPerDeg;
 constexpr std::uint64_t kLockstepWindowSamples = 64;
 
 std::string resolve(const std::string& path, const std::string& dir) {
-  if (path.empty() || dir.empty() || std::filesystem::path(path).is_absolute()) return path;
+  if (path.empty() || path == "-" || dir.empty() || std::filesystem::path(path).is_absolute()) return path;
   return (std::filesystem::path(dir) / path).string();
 }
 

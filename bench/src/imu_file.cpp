@@ -17,6 +17,7 @@
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 #include "nf/input/input_file.h"
+#include "nf/input/output_file.h"
 
 namespace nf::bench {
 namespace {
@@ -203,12 +204,16 @@ void ImuFileWriter::write(const est::ImuSample& s) {
 
 void writeImuFile(const std::string& path, const ImuFileMetadata& metadata,
                   const std::vector<est::ImuSample>& samples) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw ImuFileError(path + ": cannot open for writing");
-  ImuFileWriter writer(out, metadata, path);
-  for (const est::ImuSample& s : samples) writer.write(s);
-  out.close();
-  if (!out) throw ImuFileError(path + ": write failed");
+  try {
+    input::OutputFile out(path, path);
+    {
+      ImuFileWriter writer(out.stream(), metadata, path);
+      for (const est::ImuSample& s : samples) writer.write(s);
+    }
+    out.commit();
+  } catch (const input::OutputError& e) {
+    throw ImuFileError(e.what());
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -9,22 +9,10 @@
 
 #include <fmt/format.h>
 
+#include "nf/bench/output_text.h"
+
 namespace nf::bench {
 namespace {
-
-std::string csvNumber(double v) {
-  if (!std::isfinite(v)) return "";
-  char buf[32];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
 
 std::string cell(double v) {
   if (!std::isfinite(v)) return "\u2014";
@@ -125,8 +113,8 @@ std::string formatLabCsv(const std::vector<CampaignReport>& reports) {
 std::string formatLabMarkdown(const std::vector<CampaignReport>& reports) {
   std::string out;
   for (const CampaignReport& r : reports) {
-    out += "## Bench " + r.campaign.provenance.bench_id + ", campaign " + r.campaign.uuid + " (started " +
-           r.campaign.provenance.started_utc + ")\n\n";
+    out += "## Bench " + markdownText(r.campaign.provenance.bench_id) + ", campaign " + markdownText(r.campaign.uuid) +
+           " (started " + markdownText(r.campaign.provenance.started_utc) + ")\n\n";
     out += formatMarkdown(r.stored.report) + "\n";
   }
   return out;
@@ -155,8 +143,8 @@ std::string formatHistoryMarkdown(const std::vector<CampaignReport>& reports) {
   std::string out;
   for (const auto& [serial, list] : byUnit(reports)) {
     const std::string model = list.front()->campaign.provenance.uut_model;
-    out += "## Unit " + (serial.empty() ? std::string("(no serial given)") : serial) +
-           (model.empty() ? std::string() : " (" + model + ")") + "\n\n";
+    out += "## Unit " + (serial.empty() ? std::string("(no serial given)") : markdownText(serial)) +
+           (model.empty() ? std::string() : " (" + markdownText(model) + ")") + "\n\n";
     out +=
         "| started (UTC) | bench | campaign | algorithm | n | RMS [deg] | 95 % interval [deg] | predicted σ [deg] |\n";
     out += "|---|---|---|---|---:|---:|---|---:|\n";
@@ -164,8 +152,8 @@ std::string formatHistoryMarkdown(const std::vector<CampaignReport>& reports) {
       for (est::Algorithm a : r->stored.report.algorithms) {
         const ReportRow* row = findRow(r->stored.report, a, std::nullopt);
         if (!row) continue;
-        out += "| " + r->campaign.provenance.started_utc + " | " + r->campaign.provenance.bench_id + " | " +
-               r->campaign.uuid.substr(0, 8) + " | " + std::string(est::algorithmName(a)) + " | " +
+        out += "| " + markdownText(r->campaign.provenance.started_utc) + " | " +
+               markdownText(r->campaign.provenance.bench_id) + " | " + markdownText(r->campaign.uuid.substr(0, 8)) + " | " + std::string(est::algorithmName(a)) + " | " +
                std::to_string(row->n) + " | " + cell(row->rms_deg) + " | [" + cell(row->rms_lo_deg) + ", " +
                cell(row->rms_hi_deg) + "] | " + cell(row->predicted_sigma_deg) + " |\n";
       }

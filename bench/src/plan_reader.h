@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/bench/output_text.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
@@ -125,7 +126,13 @@ class ObjectReader {
     if (!has(key)) return fallback;
     const json& v = raw(key);
     if (!v.is_string()) ctx_.fail(at(key), "must be a string, got " + input::jsonExcerpt(v));
-    return v.get<std::string>();
+    std::string text = v.get<std::string>();
+    // Every string of a plan is printed somewhere (a terminal, a report, a log): an ESC or BEL in
+    // it would reach the operator's terminal raw, a newline would split a one-line message.
+    if (const std::size_t i = findControlCharacter(text); i != std::string::npos) {
+      ctx_.fail(at(key), "control character at position " + std::to_string(i) + " (printable text only)");
+    }
+    return text;
   }
 
   template <typename Enum, std::size_t N>
@@ -247,8 +254,8 @@ Field text(std::string path, At at, Empty empty = Empty::kAllowed) {
       plainWrite(at));
 }
 
-// A label a report prints and a database indexes: bounded, and without control characters that
-// would break a CSV line or a terminal.
+// A label a report prints and a database indexes: bounded (ObjectReader::string refuses control
+// characters in every string).
 template <typename At>
 Field label(std::string path, At at) {
   return row(
@@ -257,13 +264,6 @@ Field label(std::string path, At at) {
         const std::string value = in.string(key, "");
         if (value.size() > 200) {
           in.context().fail(in.at(key), "length " + std::to_string(value.size()) + " is outside [0, 200]");
-        }
-        for (std::size_t i = 0; i < value.size(); ++i) {
-          const auto c = static_cast<unsigned char>(value[i]);
-          if (c < 0x20 || c == 0x7f) {
-            in.context().fail(in.at(key),
-                              "control character at position " + std::to_string(i) + " (printable text only)");
-          }
         }
         at(p) = value;
       },

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "nf/bench/output_text.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/statistics.h"
 
@@ -72,43 +73,9 @@ constexpr double kConfidence = 0.95;
 const std::vector<OutcomeStatus> kStatuses = {OutcomeStatus::kCompleted, OutcomeStatus::kFailed,
                                               OutcomeStatus::kAborted, OutcomeStatus::kPending};
 
-// CSV: the shortest text that reads back as the same double (0.3, not 0.29999999999999999), so
-// nothing is lost and a person can still read it; undefined values empty (scripts read them as
-// missing, not as zero).
-std::string csvNumber(double v) {
-  if (!std::isfinite(v)) return "";
-  char buf[32];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 // Tables for people: fixed decimals, undefined values as a dash.
 std::string cell(double v, int decimals = 4) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "\u2014";
-}
-
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
-std::string markdownText(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') {
-      out += "\\|";
-    } else if (c == '<') {
-      out += "&lt;";
-    } else if (c == '>') {
-      out += "&gt;";
-    } else if (c == '\n' || c == '\r') {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out;
 }
 
 ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,

@@ -47,6 +47,13 @@ std::uint64_t checkInputFile(const std::string& path, const std::string& what, s
   return size;
 }
 
+bool checkStreamInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
+  struct stat st {};
+  if (!path.empty() && ::stat(path.c_str(), &st) == 0 && S_ISFIFO(st.st_mode)) return true;
+  checkInputFile(path, what, max_bytes);
+  return false;
+}
+
 std::ifstream openInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
   checkInputFile(path, what, max_bytes);
   std::ifstream in(path, std::ios::binary);

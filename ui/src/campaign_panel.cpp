@@ -27,11 +27,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
+#include "nf/input/output_file.h"
 #include "nf/ui/detail_message.h"
 
 namespace nf::ui {
@@ -482,10 +482,13 @@ bool CampaignPanel::savePlanFile(const QString& path, QString* error) {
     if (error != nullptr) *error = "the plan is not valid: " + error_;
     return false;
   }
-  std::ofstream out(path.toStdString());
-  out << bench::campaignPlanToJson(*plan_).dump(2) << "\n";
-  if (!out) {
-    if (error != nullptr) *error = path + ": cannot write";
+  // The old plan stays until the new one is complete (docs/input-files.md "Output files").
+  try {
+    input::OutputFile out(path.toStdString(), "plan");
+    out.stream() << bench::campaignPlanToJson(*plan_).dump(2) << "\n";
+    out.commit();
+  } catch (const input::OutputError& e) {
+    if (error != nullptr) *error = QString::fromStdString(e.what());
     return false;
   }
   plan_path_ = path;

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <iostream>
 
 #include <fmt/format.h>
 
 #include "nf/hal/hal_error.h"
+#include "nf/input/input_file.h"
 
 namespace nf::hal::can {
 namespace {
@@ -201,13 +203,39 @@ void CandumpWriter::flush() {
   out_.flush();
 }
 
-CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path), in_(path) {
-  if (!in_) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
+CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path) {
+  if (path == "-") {
+    in_ = &std::cin;
+    return;
+  }
+  try {
+    input::checkStreamInputFile(path, "candump log", input::kMaxDataFileBytes);
+  } catch (const input::InputError& e) {
+    throw HalError(HalErrorKind::kConfig, e.what());
+  }
+  file_.open(path, std::ios::binary);
+  if (!file_) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
+  in_ = &file_;
+}
+
+bool CandumpReplayIo::readLine(std::string& line) {
+  line.clear();
+  std::streambuf* buf = in_->rdbuf();
+  for (;;) {
+    const int c = buf->sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line.empty();
+    if (c == '\n') return true;
+    if (line.size() == kMaxCandumpLineBytes) {
+      throw HalError(HalErrorKind::kProtocol, path_ + ":" + std::to_string(line_no_ + 1) + ": line longer than " +
+                                                  std::to_string(kMaxCandumpLineBytes) + " bytes (not a candump log)");
+    }
+    line += static_cast<char>(c);
+  }
 }
 
 IoStatus CandumpReplayIo::readFrame(struct can_frame& frame, double& rx_time_s, double /*timeout_s*/) {
   std::string line;
-  while (std::getline(in_, line)) {
+  while (readLine(line)) {
     ++line_no_;
     if (line.empty() || line[0] == '#') continue;  // blank lines and comments
     std::string iface, error;

@@ -37,9 +37,10 @@ set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter
 if(NF_BUILD_FUZZ)
   set(can_src ${PROJECT_SOURCE_DIR}/hal/can/src)
   add_executable(fuzz_can_frames fuzz_can_frames.cpp ${can_src}/codec.cpp ${can_src}/sample_numbering.cpp ${can_src}/slcan.cpp
-                                 ${can_src}/candump.cpp ${can_src}/frame_io.cpp
+                                 ${can_src}/candump.cpp ${can_src}/frame_io.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp
                                  ${PROJECT_SOURCE_DIR}/hal/src/device_url.cpp ${PROJECT_SOURCE_DIR}/hal/src/ignored_errors.cpp)
-  target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
+                                                   ${PROJECT_SOURCE_DIR}/input/include)
   target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen fmt::fmt)
   target_compile_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -1,10 +1,13 @@
 // candump log lines (can-utils `candump -l` format), the writer, replay and recording.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/codec.h"
@@ -144,6 +147,82 @@ TEST(Candump, ReplayErrorNamesFileAndLine) {
     EXPECT_EQ(e.kind(), HalErrorKind::kProtocol);
     EXPECT_EQ(std::string(e.what()), path + ":3: bad hex digit 'X' at position 27 (ID)");
   }
+  std::remove(path.c_str());
+}
+
+TEST(Candump, ReplayRefusesWhatIsNotALogBeforeReadingIt) {
+  // /dev/zero used to be read into memory whole (about 1 GB/s, no newline ever comes).
+  struct Case {
+    const char* path;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"/dev/zero", "/dev/zero: cannot read candump log: it is a character device, not a regular file"},
+      {"/", "/: cannot read candump log: it is a directory, not a regular file"},
+      {"/nonexistent-dir/x.log", "/nonexistent-dir/x.log: cannot read candump log: No such file or directory"}};
+  for (const Case& c : cases) {
+    try {
+      CandumpReplayIo replay(c.path);
+      ADD_FAILURE() << c.path << " accepted";
+    } catch (const HalError& e) {
+      EXPECT_EQ(e.kind(), HalErrorKind::kConfig);
+      EXPECT_EQ(std::string(e.what()), c.message);
+    }
+  }
+}
+
+TEST(Candump, ALineLongerThanTheBoundIsRefusedWithItsLine) {
+  const std::string path = tempPath("long");
+  {
+    std::ofstream o(path, std::ios::binary);
+    o << "(0000000001.000000) can0 101#00\n";
+    o << std::string(kMaxCandumpLineBytes, ' ') << "\n";  // at the bound: an ordinary parse error
+    o << std::string(1 << 20, '\0');                      // a megabyte of NULs, no newline
+  }
+  CandumpReplayIo replay(path);
+  struct can_frame f;
+  double t;
+  ASSERT_EQ(replay.readFrame(f, t, 0.0), IoStatus::kFrame);
+  try {
+    replay.readFrame(f, t, 0.0);
+    FAIL();
+  } catch (const HalError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":2: expected '(' at position 0 (timestamp)");
+  }
+  try {
+    replay.readFrame(f, t, 0.0);
+    FAIL();
+  } catch (const HalError& e) {
+    EXPECT_EQ(e.kind(), HalErrorKind::kProtocol);
+    EXPECT_EQ(std::string(e.what()), path + ":3: line longer than 4096 bytes (not a candump log)");
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Candump, AFifoIsReadAsAStream) {
+  // `candump -L can0 > fifo` beside `nfbench imu --connect candump:fifo`: the guard must let a
+  // pipe through, and the line bound holds there too.
+  const std::string path = tempPath("fifo");
+  ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+  // The reader stops at the bound and closes its end while the writer may still be writing.
+  std::signal(SIGPIPE, SIG_IGN);
+  std::thread writer([&] {
+    std::ofstream o(path, std::ios::binary);
+    for (int i = 0; i < 100; ++i)
+      o << formatCandumpLine(frame(0x101, {static_cast<std::uint8_t>(i)}), 1.0 + i, "can0") << "\n";
+    o << std::string(10000, 'z');
+  });
+  {
+    CandumpReplayIo replay(path);
+    struct can_frame f;
+    double t;
+    for (int i = 0; i < 100; ++i) {
+      ASSERT_EQ(replay.readFrame(f, t, 0.0), IoStatus::kFrame);
+      EXPECT_EQ(f.data[0], i);
+    }
+    EXPECT_THROW(replay.readFrame(f, t, 0.0), HalError);
+  }
+  writer.join();
   std::remove(path.c_str());
 }
 

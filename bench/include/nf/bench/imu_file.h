@@ -101,7 +101,8 @@ class ImuFileWriter {
   std::uint64_t rows_ = 0;
 };
 
-/// Write a whole file at `path` ("-" is not special here).
+/// Write a whole file at `path` through input::OutputFile: the old file stays until the new one is
+/// complete; `-` is stdout.
 void writeImuFile(const std::string& path, const ImuFileMetadata& metadata, const std::vector<est::ImuSample>& samples);
 
 /// Parse a file's contents; `source` is the name used in error messages (usually the path).

@@ -5,8 +5,10 @@
 // 8 extended; error frames 8 digits with CAN_ERR_FLAG), '#', data as hex pairs ("R" for a remote
 // frame, optionally followed by its DLC digit). Record a trial's bus traffic, replay it as an IMU
 // source. docs/can-imu-protocol.md §9.
+#include <cstddef>
 #include <cstdint>
 #include <fstream>
+#include <istream>
 #include <memory>
 #include <string>
 
@@ -36,19 +38,32 @@ class CandumpWriter {
   std::uint64_t frames_ = 0;
 };
 
+/// The longest candump line read: a classic frame's line is under 60 bytes, a line with a long
+/// interface name under 100; a file without newlines (/dev/zero behind a FIFO, a binary file)
+/// would otherwise be read into memory whole.
+inline constexpr std::size_t kMaxCandumpLineBytes = 4096;
+
 /// Replays a candump log as a frame source: readFrame returns the logged frames with their logged
-/// times (as fast as read; timeouts never expire), then kEndOfStream. A malformed line throws
-/// HalError kProtocol "<path>:<line>: <reason>". writeFrame is refused (kConfig).
+/// times (as fast as read; timeouts never expire), then kEndOfStream. A malformed line, or one
+/// longer than kMaxCandumpLineBytes, throws HalError kProtocol "<path>:<line>: <reason>".
+/// writeFrame is refused (kConfig).
+///
+/// `path` is a regular file within nf::input's data-file limit, a FIFO, or `-` for standard input
+/// (a pipe from `candump -L` or another program); a device node, a directory or a socket is
+/// refused with HalError kConfig before anything is read (docs/input-files.md).
 class CandumpReplayIo : public FrameIo {
  public:
   explicit CandumpReplayIo(const std::string& path);
   IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
   void writeFrame(const struct can_frame& frame) override;
-  std::string describe() const override { return "candump log " + path_; }
+  std::string describe() const override { return "candump log " + (path_ == "-" ? std::string("stdin") : path_); }
 
  private:
+  bool readLine(std::string& line);  // false at the end; bounded by kMaxCandumpLineBytes
+
   std::string path_;
-  std::ifstream in_;
+  std::ifstream file_;
+  std::istream* in_ = nullptr;  // file_, or std::cin for `-`
   std::uint64_t line_no_ = 0;
 };
 
