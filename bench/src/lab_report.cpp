@@ -153,9 +153,10 @@ std::string formatHistoryMarkdown(const std::vector<CampaignReport>& reports) {
         const ReportRow* row = findRow(r->stored.report, a, std::nullopt);
         if (!row) continue;
         out += "| " + markdownText(r->campaign.provenance.started_utc) + " | " +
-               markdownText(r->campaign.provenance.bench_id) + " | " + markdownText(r->campaign.uuid.substr(0, 8)) + " | " + std::string(est::algorithmName(a)) + " | " +
-               std::to_string(row->n) + " | " + cell(row->rms_deg) + " | [" + cell(row->rms_lo_deg) + ", " +
-               cell(row->rms_hi_deg) + "] | " + cell(row->predicted_sigma_deg) + " |\n";
+               markdownText(r->campaign.provenance.bench_id) + " | " + markdownText(r->campaign.uuid.substr(0, 8)) +
+               " | " + std::string(est::algorithmName(a)) + " | " + std::to_string(row->n) + " | " +
+               cell(row->rms_deg) + " | [" + cell(row->rms_lo_deg) + ", " + cell(row->rms_hi_deg) + "] | " +
+               cell(row->predicted_sigma_deg) + " |\n";
       }
     }
     out += "\n";

@@ -70,8 +70,8 @@ std::string csvField(std::string_view text) {
   // OWASP "CSV Injection": these first characters make Excel, LibreOffice and Sheets evaluate the
   // cell (=HYPERLINK(...), +cmd|..., @SUM(...)); a leading tab or CR is skipped by some of them
   // before they look.
-  const bool formula = !s.empty() && std::string_view("=+-@\t\r").find(s[0]) != std::string_view::npos &&
-                       !isPlainNumber(s);
+  const bool formula =
+      !s.empty() && std::string_view("=+-@\t\r").find(s[0]) != std::string_view::npos && !isPlainNumber(s);
   if (!formula && s.find_first_of(",\"\n\r") == std::string::npos) return s;
   std::string out = formula ? "\"'" : "\"";
   for (char c : s) out += (c == '"') ? std::string("\"\"") : std::string(1, c);

@@ -9,6 +9,7 @@ nf_add_test(test_plan_field_effects.cpp LABELS unit DEPS nf::bench_devices nf::h
 target_compile_definitions(test_plan_field_effects PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 nf_add_test(test_report.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_lab_report.cpp LABELS unit DEPS nf::bench)
+nf_add_test(test_output_text.cpp LABELS unit DEPS nf::bench)
 target_compile_definitions(test_lab_report PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_add_test(test_table_angle_tracker.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_trial_procedure.cpp LABELS unit DEPS nf::bench nf::hal_sim)

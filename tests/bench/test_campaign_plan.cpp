@@ -319,6 +319,31 @@ TEST(CampaignPlan, TheUnitUnderTestAndTheOperatorRoundTripAndAreRefusedWhenUnpri
   EXPECT_EQ(errorOf(bad), "campaign.operator: must be a string, got 7");
 }
 
+TEST(CampaignPlan, NoStringOfThePlanCarriesAControlCharacter) {
+  // `nfbench run` prints the name to the terminal: an ESC in it is an escape sequence there, a BEL
+  // rings. C0 (with DEL) and C1 (UTF-8 C2 80..C2 9F, CSI among them) are refused in every field;
+  // printable UTF-8 (é, σ, a no-break space C2 A0) is text.
+  json doc = minimal();
+  doc["name"] = "lab \u00e9 \u03c3\u00a0";
+  EXPECT_EQ(campaignPlanFromJson(doc).name, "lab \xc3\xa9 \xcf\x83\xc2\xa0");
+  const std::pair<const char*, std::string> cases[] = {{"name", "ab\x1b[2J"},
+                                                       {"name", "bell\a"},
+                                                       {"name",
+                                                        "csi\xc2\x9b"
+                                                        "31m"},
+                                                       {"description", "two\nlines"},
+                                                       {"description", "del\x7f"},
+                                                       {"bench_id", "\x1b]0;x\a"}};
+  for (const auto& [field, value] : cases) {
+    json bad = minimal();
+    bad[field] = value;
+    const std::size_t at = value.find_first_of("\x1b\a\n\x7f\xc2");
+    EXPECT_EQ(errorOf(bad), "campaign." + std::string(field) + ": control character at position " + std::to_string(at) +
+                                " (printable text only)")
+        << field;
+  }
+}
+
 TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
   json doc = minimal();
   doc["publish_to"] = "postgresql://bench-3@labserver:5433/nfbench_lab?sslmode=require";
