@@ -39,7 +39,7 @@ void run(const ReprocessArgs& args) {
   const std::optional<db::CampaignRecord> campaign = store.campaign(row->campaign_id);
   const std::string plan_source = args.db + ": campaign " + std::to_string(row->campaign_id) + " plan";
   const bench::CampaignPlan plan =
-      bench::campaignPlanFromJson(input::parseJson(campaign->plan_json, plan_source), plan_source);
+      bench::campaignPlanFromStoredJson(input::parseJson(campaign->plan_json, plan_source), plan_source);
   est::Parameters params = bench::planParameters(plan);
   std::string tuning_json;
   if (!args.params.empty()) {

@@ -572,8 +572,9 @@ bool TrialSpec::operator==(const TrialSpec& o) const {
 
 // ---------------------------------------------------------------------------------------------
 
-CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
-  const Context ctx(source);
+namespace {
+CampaignPlan readPlan(const json& doc, const std::string& source, bool stored) {
+  const Context ctx(source, stored);
   Objects objects(ctx, doc, fields());
   CampaignPlan plan;
   for (const Field& f : fields()) {
@@ -583,6 +584,15 @@ CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
   }
   checkDevices(objects.at(""), plan);
   return plan;
+}
+}  // namespace
+
+CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
+  return readPlan(doc, source, false);
+}
+
+CampaignPlan campaignPlanFromStoredJson(const json& doc, const std::string& source) {
+  return readPlan(doc, source, true);
 }
 
 CampaignPlan loadCampaignPlan(const std::string& path) {

@@ -22,7 +22,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
   out.campaign_id = *campaign_id;
   const std::string source = store.label() + ": campaign " + std::to_string(*campaign_id) + " plan";
   try {
-    out.plan = campaignPlanFromJson(input::parseJson(campaign->plan_json, source), source);
+    out.plan = campaignPlanFromStoredJson(input::parseJson(campaign->plan_json, source), source);
   } catch (const input::InputError& e) {
     throw std::runtime_error(e.what());
   }

@@ -51,7 +51,11 @@ inline std::string join(const std::vector<std::string>& items) {
 // Errors name the JSON path from the document root ("campaign"), prefixed by the source file.
 class Context {
  public:
-  explicit Context(const std::string& source) : prefix_(source.empty() ? "" : source + ": ") {}
+  /// `stored`: a plan an earlier nfbench stored, read for a report (control characters in its
+  /// text are replaced, not refused: the database is the record of what ran).
+  explicit Context(const std::string& source, bool stored = false)
+      : prefix_(source.empty() ? "" : source + ": "), stored_(stored) {}
+  bool stored() const { return stored_; }
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
     throw ConfigError(prefix_ + path + ": " + what, path);
   }
@@ -62,6 +66,7 @@ class Context {
 
  private:
   std::string prefix_;
+  bool stored_ = false;
 };
 
 inline const json& emptyObject() {
@@ -130,6 +135,7 @@ class ObjectReader {
     // Every string of a plan is printed somewhere (a terminal, a report, a log): an ESC or BEL in
     // it would reach the operator's terminal raw, a newline would split a one-line message.
     if (const std::size_t i = findControlCharacter(text); i != std::string::npos) {
+      if (ctx_.stored()) return terminalText(text);
       ctx_.fail(at(key), "control character at position " + std::to_string(i) + " (printable text only)");
     }
     return text;

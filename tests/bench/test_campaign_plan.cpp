@@ -342,6 +342,15 @@ TEST(CampaignPlan, NoStringOfThePlanCarriesAControlCharacter) {
                                 " (printable text only)")
         << field;
   }
+  // A database written before this rule keeps its campaigns readable; the text arrives inert.
+  json stored = minimal();
+  stored["name"] =
+      "ab\x1b[2J\xc2\x9b"
+      "1m";
+  stored["operator"] = "op\a";
+  const CampaignPlan old = campaignPlanFromStoredJson(stored, "b.db: campaign 1 plan");
+  EXPECT_EQ(old.name, "ab?[2J?1m");
+  EXPECT_EQ(old.operator_name, "op?");
 }
 
 TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {

@@ -4,13 +4,15 @@
 set(hostile_env "NFBENCH=$<TARGET_FILE:nfbench>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # Input files, JSON, numeric outputs, messages.
-set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite align_gaps messages stored_data)
+set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite align_gaps messages stored_data outputs
+                           report_text)
 
 # Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
 set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients)
 
 foreach(script ${hostile_scripts_inputs} ${hostile_scripts_devices})
   add_test(NAME hostile_${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
+  # 77: a third-party tool the script checks against is missing (reported skipped, not passed).
   set_tests_properties(hostile_${script} PROPERTIES LABELS integration ENVIRONMENT "${hostile_env}"
-                                                    TIMEOUT 300)
+                                                    TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()
