@@ -1,6 +1,8 @@
 // nfbench imu: read a CAN IMU from the shell, in its native protocol or through an IMU profile
 // (docs/imu-profiles.md): `monitor` prints decoded samples and the integrity counters, `record`
 // writes the samples to an IMU file (docs/imu-file-format.md) for `align` and `allan`.
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): sigaction is POSIX <signal.h>
+
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -128,26 +130,27 @@ void monitor(const ImuArgs& args) {
 std::atomic<bool> g_stop_recording{false};
 
 extern "C" void onStopRecording(int) {
-  // First signal: end the recording at the next sample and keep it. A second one falls back to
-  // the default action (the temporary file is then left behind, named after FILE).
+  // First signal: end the recording and keep it. A second one gets the default action (the
+  // temporary file is then left behind, named after FILE).
   g_stop_recording.store(true);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   std::signal(SIGHUP, SIG_DFL);
 }
 
-// Restores the default signal actions however record() ends.
+// The stop signals during a recording, restored to the default however record() ends. Without
+// SA_RESTART: a read blocked on a quiet pipe (candump:-, a FIFO) returns, so the stop is not
+// held up until the next line comes.
 struct StopSignals {
   StopSignals() {
     g_stop_recording.store(false);
-    std::signal(SIGINT, onStopRecording);
-    std::signal(SIGTERM, onStopRecording);
-    std::signal(SIGHUP, onStopRecording);
+    struct sigaction action {};
+    action.sa_handler = onStopRecording;
+    sigemptyset(&action.sa_mask);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &action, nullptr);
   }
   ~StopSignals() {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    std::signal(SIGHUP, SIG_DFL);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, SIG_DFL);
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
@@ -178,7 +181,9 @@ void record(const ImuArgs& args) {
         st = imu->read(s, args.timeout_s);
         if (st == hal::ReadStatus::kTimeout && !g_stop_recording.load()) throwSilent(args, *imu);
       } catch (const hal::HalError& e) {
-        dropout = bench::explainDeviceError(e, {bench::DeviceRole::kImu, "read"}).oneLine();
+        // A read the stop signal interrupted (EINTR, a line cut short) is the stop, not a dropout.
+        if (!g_stop_recording.load())
+          dropout = bench::explainDeviceError(e, {bench::DeviceRole::kImu, "read"}).oneLine();
         break;
       } catch (const OperatorError& e) {
         dropout = e.what();

@@ -15,6 +15,7 @@
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
+#include "nf/bench/output_text.h"
 #include "nf/database/store.h"
 
 namespace nf::app {
@@ -159,7 +160,8 @@ void run(const RunArgs& args) {
   };
   options.log = [&](const std::string& message) {
     if (tty && !args.quiet) std::cerr << "\r\033[K";
-    std::cerr << "nfbench run: " << message << "\n";
+    // Messages carry stored text (a lock holder's host name, a device's identity): inert here.
+    std::cerr << "nfbench run: " << bench::terminalText(message) << "\n";
   };
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);

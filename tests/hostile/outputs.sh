@@ -98,6 +98,30 @@ expect_refusal "$tmp/dropout.log:901" "partial" "holds the 300 samples" -- \
 [ "$(grep -vc '^#' "$tmp/o/partial.csv")" -eq 301 ] ||
   fail "the partial recording does not hold header + 300 rows: $(grep -vc '^#' "$tmp/o/partial.csv")"
 
+# --- A stop signal on an open-ended recording keeps it: a FIFO that delivers 300 samples and
+# then stays open, as `candump -L can0 >fifo` would between frames. ---
+timeout 30 sh -c "cat '$tmp/j1939.log'; sleep 25" >"$tmp/fifo" 2>/dev/null &
+writer=$!
+"$NFBENCH" imu --connect "candump:$tmp/fifo" --profile "$profile" record "$tmp/o/stopped.csv" 2>"$tmp/err" &
+recorder=$!
+# The temporary file appears just before the stop signals are taken over; then the 300 samples
+# take milliseconds.
+n=0
+while [ "$n" -lt 200 ] && ! ls "$tmp/o/".stopped.csv.nfbench-* >/dev/null 2>&1; do
+  sleep 0.1
+  n=$((n + 1))
+done
+sleep 1
+kill -TERM "$recorder"
+wait "$recorder"
+rc=$?
+kill "$writer" 2>/dev/null
+[ "$rc" -eq 130 ] || fail "a recording stopped by SIGTERM exited $rc, not 130: $(cat "$tmp/err")"
+grep -q "interrupted: the recording is partial: $tmp/o/stopped.csv holds 300 samples" "$tmp/err" ||
+  fail "a recording stopped by SIGTERM: $(cat "$tmp/err")"
+[ "$(grep -vc '^#' "$tmp/o/stopped.csv" 2>/dev/null)" = 301 ] || fail "the stopped recording does not hold its 300 rows"
+[ "$(ls -A "$tmp/o" | grep -c nfbench-)" -eq 0 ] || fail "temporary files left: $(ls -A "$tmp/o")"
+
 # --- A full disk: /dev/full behind stdout. ---
 if [ -w /dev/full ]; then
   # (expect_refusal sends stdout to a file: these run by hand.)
