@@ -198,6 +198,9 @@ void record(const ImuArgs& args) {
     throw;
   }
   if (!dropout.empty() && n == 0) throw OperatorError(dropout + "; nothing recorded, " + args.out + " not written");
+  if (g_stop_recording.load() && n == 0) {
+    throw CommandExit(kExitInterrupted, "interrupted: nothing recorded, " + args.out + " not written");
+  }
   output.commit();
   const hal::ImuIntegrity i = imu->integrity();
   std::ostringstream counts;
