@@ -80,6 +80,27 @@ TEST_F(Scratch, RefusesFilesBeyondTheLimit) {
   EXPECT_EQ(checkInputFile(p, "test file", 1000), 101u);
 }
 
+TEST_F(Scratch, AStreamingReaderMayTakeAFifoButNoDevice) {
+  // checkStreamInputFile (candump logs): a FIFO passes without being opened (a stat, so the test
+  // does not block with no writer), a regular file is size-checked, a device is refused.
+  const std::string fifo = (dir_ / "fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_TRUE(nf::input::checkStreamInputFile(fifo, "candump log", 10));
+  EXPECT_FALSE(nf::input::checkStreamInputFile(write("a.log", "x\n"), "candump log", 10));
+  try {
+    nf::input::checkStreamInputFile(write("b.log", std::string(11, 'x')), "candump log", 10);
+    ADD_FAILURE() << "a file beyond the limit accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("exceeds the limit of 10 bytes"), std::string::npos) << e.what();
+  }
+  try {
+    nf::input::checkStreamInputFile("/dev/zero", "candump log", 10);
+    ADD_FAILURE() << "/dev/zero accepted";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "/dev/zero: cannot read candump log: it is a character device, not a regular file");
+  }
+}
+
 TEST(Excerpt, CutsLongTextWithoutSplittingUtf8OrKeepingNewlines) {
   EXPECT_EQ(excerpt("short"), "short");
   EXPECT_EQ(excerpt(std::string(100, 'a'), 10), "aaaaaaaaaa...");
