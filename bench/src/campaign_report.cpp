@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/output_text.h"
 #include "nf/input/json_input.h"
 
 namespace nf::bench {
@@ -23,7 +24,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
   out.campaign_id = *campaign_id;
   const std::string source = store.label() + ": campaign " + std::to_string(*campaign_id) + " plan";
   try {
-    out.plan = campaignPlanFromJson(input::parseJson(campaign->plan_json, source), source);
+    out.plan = campaignPlanFromStoredJson(input::parseJson(campaign->plan_json, source), source);
   } catch (const input::InputError& e) {
     throw std::runtime_error(e.what());
   }
@@ -94,7 +95,7 @@ std::string formatRmsTable(const Report& report) {
   };
   constexpr int kAlgWidth = 16;
   constexpr int kCellWidth = 22;
-  os << "RMS heading error [deg] with 95 % chi-square interval, " << report.info.campaign_name << "\n";
+  os << "RMS heading error [deg] with 95 % chi-square interval, " << terminalText(report.info.campaign_name) << "\n";
   os << std::left << std::setw(kAlgWidth) << "algorithm";
   for (double az : report.azimuths_deg) {
     os << std::setw(kCellWidth) << fmt::format("az {:g}", az);

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/bench/output_text.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
@@ -50,7 +51,11 @@ inline std::string join(const std::vector<std::string>& items) {
 // Errors name the JSON path from the document root ("campaign"), prefixed by the source file.
 class Context {
  public:
-  explicit Context(const std::string& source) : prefix_(source.empty() ? "" : source + ": ") {}
+  /// `stored`: a plan an earlier nfbench stored, read for a report (control characters in its
+  /// text are replaced, not refused: the database is the record of what ran).
+  explicit Context(const std::string& source, bool stored = false)
+      : prefix_(source.empty() ? "" : source + ": "), stored_(stored) {}
+  bool stored() const { return stored_; }
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
     throw ConfigError(prefix_ + path + ": " + what, path);
   }
@@ -61,6 +66,7 @@ class Context {
 
  private:
   std::string prefix_;
+  bool stored_ = false;
 };
 
 inline const json& emptyObject() {
@@ -125,7 +131,14 @@ class ObjectReader {
     if (!has(key)) return fallback;
     const json& v = raw(key);
     if (!v.is_string()) ctx_.fail(at(key), "must be a string, got " + input::jsonExcerpt(v));
-    return v.get<std::string>();
+    std::string text = v.get<std::string>();
+    // Every string of a plan is printed somewhere (a terminal, a report, a log): an ESC or BEL in
+    // it would reach the operator's terminal raw, a newline would split a one-line message.
+    if (const std::size_t i = findControlCharacter(text); i != std::string::npos) {
+      if (ctx_.stored()) return terminalText(text);
+      ctx_.fail(at(key), "control character at position " + std::to_string(i) + " (printable text only)");
+    }
+    return text;
   }
 
   template <typename Enum, std::size_t N>
@@ -247,8 +260,8 @@ Field text(std::string path, At at, Empty empty = Empty::kAllowed) {
       plainWrite(at));
 }
 
-// A label a report prints and a database indexes: bounded, and without control characters that
-// would break a CSV line or a terminal.
+// A label a report prints and a database indexes: bounded (ObjectReader::string refuses control
+// characters in every string).
 template <typename At>
 Field label(std::string path, At at) {
   return row(
@@ -257,13 +270,6 @@ Field label(std::string path, At at) {
         const std::string value = in.string(key, "");
         if (value.size() > 200) {
           in.context().fail(in.at(key), "length " + std::to_string(value.size()) + " is outside [0, 200]");
-        }
-        for (std::size_t i = 0; i < value.size(); ++i) {
-          const auto c = static_cast<unsigned char>(value[i]);
-          if (c < 0x20 || c == 0x7f) {
-            in.context().fail(in.at(key),
-                              "control character at position " + std::to_string(i) + " (printable text only)");
-          }
         }
         at(p) = value;
       },
