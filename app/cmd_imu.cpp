@@ -14,6 +14,7 @@
 #include "nf/bench/device_factory.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/units.h"
+#include "nf/hal/can/codec.h"
 #include "nf/hal/can/imu_profile.h"
 
 namespace nf::app {
@@ -41,7 +42,6 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
   names.profile = "--profile";
   names.rate = "--rate";
   names.source = "--connect '" + url + "'";
-  names.rate_overrides_profile = true;
   const std::shared_ptr<const hal::can::ImuProfile> profile = bench::loadImuProfile(config, "", names);
   if (config.sample_rate_hz == 0.0) config.sample_rate_hz = profile ? profile->sample_rate_hz : 100.0;
   requireRange("--rate", config.sample_rate_hz, 1.0, 10000.0);
@@ -74,10 +74,30 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
       bench::explainDeviceError(hal::HalErrorKind::kTimeout, detail, {bench::DeviceRole::kImu, "read"}).oneLine());
 }
 
+// A stream that ended without one sample is a failure (most often the wrong --profile): the
+// frames it did carry are named, so the operator sees whose they were.
+void requireSamples(std::uint64_t samples, const ImuArgs& args, const hal::ImuSource& imu) {
+  const hal::ImuIntegrity i = imu.integrity();
+  const std::string unknown = hal::can::unknownFramesSummary(i);
+  if (samples > 0) {
+    if (!unknown.empty()) std::cerr << "nfbench imu: " << unknown << "\n";
+    return;
+  }
+  std::string what = "--connect '" + args.connect + "': no sample decoded";
+  what += args.profile.empty() ? " (native protocol)" : " through --profile " + args.profile;
+  what += " from " + std::to_string(i.frames + i.unknown_frames + i.error_frames) +
+          " frames: " + std::to_string(i.frames) + " of the IMU's messages (incomplete " +
+          std::to_string(i.incomplete_samples) + ", bad DLC " + std::to_string(i.bad_dlc) + ", CRC errors " +
+          std::to_string(i.crc_errors) + ")";
+  if (!unknown.empty()) what += ", " + unknown;
+  throw std::runtime_error(what);
+}
+
 constexpr const char* kMonitorHeader =
     "seq,t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,frames,samples,dropped,"
     "incomplete,duplicated,out_of_order,crc_errors,bad_dlc,rolling_counter_errors,unknown_frames,temperature_c,"
-    "bit_flags,error_frames,bad_lines,resyncs,provisional_samples,seq_provisional";
+    "bit_flags,error_frames,bad_lines,resyncs,provisional_samples,seq_provisional,bad_values,mixed_samples,"
+    "counter_wrap_suspects";
 
 void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
   const hal::ImuIntegrity i = source.integrity();
@@ -93,7 +113,7 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
   row << ",";
   if (status) row << status->bit_flags;
   row << "," << i.error_frames << "," << i.bad_lines << "," << i.resyncs << "," << i.provisional_samples << ","
-      << (s.seq_provisional ? 1 : 0);
+      << (s.seq_provisional ? 1 : 0) << "," << i.bad_values << "," << i.mixed_samples << "," << i.counter_wrap_suspects;
   std::cout << row.str() << "\n" << std::flush;
 }
 
@@ -115,6 +135,8 @@ void monitor(const ImuArgs& args) {
     if (printed_last) printRow(s, *imu);
   }
   if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
+  std::cout << std::flush;
+  requireSamples(n, args, *imu);
 }
 
 void record(const ImuArgs& args) {
@@ -135,6 +157,7 @@ void record(const ImuArgs& args) {
       writer.write(s);
       ++n;
     }
+    requireSamples(n, args, *imu);
     file.flush();
     if (!file) throw std::runtime_error(args.out + ": write failed");
   } catch (...) {
@@ -161,7 +184,8 @@ void addImuCommand(CLI::App& app) {
                   "socketcan:INTERFACE, slcan:tcp://HOST:PORT, slcan:DEVICE or candump:FILE")
       ->required();
   cmd->add_option("--profile", args->profile, "IMU profile JSON (docs/imu-profiles.md); default: the native protocol");
-  cmd->add_option("--rate", args->rate_hz, "sample rate [Hz] (default: the profile's, or 100)");
+  cmd->add_option("--rate", args->rate_hz,
+                  "sample rate [Hz] (default: the profile's, or 100; with --profile it must be the profile's)");
   cmd->add_option("--bitrate", args->bitrate, "SLCAN bit rate")->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "seconds without a sample that end the command with an error")
       ->capture_default_str();

@@ -230,7 +230,7 @@ std::shared_ptr<const hal::can::ImuProfile> loadImuProfile(const ImuConfig& c, c
   } catch (const hal::can::ProfileError& e) {
     throw ConfigError(names.profile + ": " + e.what(), names.profile);
   }
-  if (c.sample_rate_hz != 0.0 && p->sample_rate_hz != c.sample_rate_hz && !names.rate_overrides_profile) {
+  if (c.sample_rate_hz != 0.0 && p->sample_rate_hz != c.sample_rate_hz) {
     throw ConfigError(names.rate + ": " + hz(c.sample_rate_hz) + " Hz, but the IMU profile " + c.profile + " says " +
                           hz(p->sample_rate_hz) + " Hz",
                       names.rate);

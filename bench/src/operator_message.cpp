@@ -237,7 +237,7 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
     const char* sentence;
     const char* unit;
   };
-  static constexpr std::array<Counter, 6> kCounters = {{
+  static constexpr std::array<Counter, 9> kCounters = {{
       {&hal::ImuIntegrity::error_frames,
        "the CAN bus reports errors (error frames, such as bus-off): check the cable, its termination and the bit "
        "rate",
@@ -253,6 +253,18 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
        "incomplete sample(s)"},
       {&hal::ImuIntegrity::bad_lines, "the CAN adapter delivers malformed input: check the adapter and its port",
        "malformed line(s) or record(s)"},
+      {&hal::ImuIntegrity::bad_values,
+       "some IMU samples decoded to values that are not numbers (NaN or infinite) and were dropped: check the IMU "
+       "profile's scales against the IMU's data sheet",
+       "bad sample(s)"},
+      {&hal::ImuIntegrity::mixed_samples,
+       "the IMU's frames of one sample carried different sample counters: frames are being lost, and the samples "
+       "they would have mixed were dropped",
+       "mixed sample(s)"},
+      {&hal::ImuIntegrity::counter_wrap_suspects,
+       "the IMU's sample counter may have wrapped in a gap: more samples than counted may be missing, and the time "
+       "stamps after the gap may be early by whole counter periods",
+       "gap(s) the counter cannot measure"},
   }};
   std::vector<OperatorMessage> out;
   for (const Counter& c : kCounters) {

@@ -71,6 +71,9 @@ hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegri
   d.bad_lines -= start.bad_lines;
   d.provisional_samples -= start.provisional_samples;
   d.resyncs -= start.resyncs;
+  d.bad_values -= start.bad_values;
+  d.mixed_samples -= start.mixed_samples;
+  d.counter_wrap_suspects -= start.counter_wrap_suspects;
   return d;
 }
 
@@ -174,6 +177,13 @@ class LiveTrial {
       // Dropped input may have been frames: say so with the result, not only in the counters.
       event("integrity", fmt::format("IMU input dropped: {} malformed transport line(s), {} CRC error(s), {} bad DLC",
                                      r.integrity.bad_lines, r.integrity.crc_errors, r.integrity.bad_dlc));
+    }
+    if (r.integrity.counter_wrap_suspects + r.integrity.mixed_samples + r.integrity.bad_values > 0) {
+      // Samples the decoder could not vouch for (docs/imu-profiles.md "Decoding and counting").
+      event("integrity",
+            fmt::format("IMU samples in doubt: {} gap(s) in which the sample counter may have wrapped, {} mixed "
+                        "sample(s) and {} with values that are not finite dropped",
+                        r.integrity.counter_wrap_suspects, r.integrity.mixed_samples, r.integrity.bad_values));
     }
     r.imu_start_t = first_t_;
     r.imu_end_t = last_t_;

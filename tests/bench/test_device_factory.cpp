@@ -194,7 +194,6 @@ TEST(DeviceFactory, ImuConfigErrorsNameTheFieldOfThePlanOrTheOption) {
   cli.profile = "--profile";
   cli.rate = "--rate";
   cli.source = "--connect 'candump:never-opened.log'";
-  cli.rate_overrides_profile = true;
   const std::string option = messageOf([&] { openImu(imu, NF_EXAMPLES_DIR, cli); });
   EXPECT_EQ(option.rfind("--profile: ", 0), 0u) << option;
 
@@ -202,10 +201,13 @@ TEST(DeviceFactory, ImuConfigErrorsNameTheFieldOfThePlanOrTheOption) {
   imu.sample_rate_hz = 100.0;
   EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR); }),
             "campaign.devices.imu.sample_rate_hz: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz");
-  // The CLI's --rate may differ; the FD frames still cannot come from a candump log.
+  // Nor may the CLI's --rate differ: the decoder's dt and time stamps are the profile's, so another
+  // rate would be half applied (issue 22 item 20). Both values are named.
+  EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR, cli); }),
+            "--rate: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz");
+  imu.sample_rate_hz = 200.0;
   EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR, cli); }),
             "--connect 'candump:never-opened.log': the profile needs CAN FD, which only socketcan carries");
-  imu.sample_rate_hz = 200.0;
   EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR); }),
             "campaign.devices.imu.kind: the profile needs CAN FD, which only socketcan carries");
 

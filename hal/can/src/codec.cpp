@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 #include "nf/estimation/enum_names.h"
 
@@ -20,6 +22,46 @@ void FrameDecoder::pushFd(const struct canfd_frame& frame, double rx_time_s) {
   std::memcpy(classic.data, frame.data, frame.len);
   push(classic, rx_time_s);
 }
+void countUnknownFrame(ImuIntegrity& integrity, canid_t can_id) {
+  ++integrity.unknown_frames;
+  const bool extended = (can_id & CAN_EFF_FLAG) != 0;
+  const auto id =
+      static_cast<std::uint32_t>(extended ? ((can_id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (can_id & CAN_SFF_MASK));
+  for (ImuIntegrity::UnknownId& slot : integrity.unknown_ids) {
+    if (slot.count != 0 && slot.id == id) {
+      ++slot.count;
+      return;
+    }
+    if (slot.count == 0) {
+      slot = {id, 1};
+      return;
+    }
+  }
+}
+
+std::string unknownFramesSummary(const ImuIntegrity& integrity) {
+  if (integrity.unknown_frames == 0) return "";
+  std::vector<ImuIntegrity::UnknownId> ids;
+  for (const ImuIntegrity::UnknownId& slot : integrity.unknown_ids) {
+    if (slot.count != 0) ids.push_back(slot);
+  }
+  std::stable_sort(ids.begin(), ids.end(), [](const auto& a, const auto& b) { return a.count > b.count; });
+  std::string out =
+      std::to_string(integrity.unknown_frames) + " unknown frame" + (integrity.unknown_frames == 1 ? "" : "s") + ":";
+  std::uint64_t listed = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    char hex[16];
+    const bool extended = (ids[i].id & CAN_EFF_FLAG) != 0;
+    std::snprintf(hex, sizeof hex, extended ? "%08X" : "%03X", ids[i].id & (extended ? CAN_EFF_MASK : CAN_SFF_MASK));
+    out += std::string(i == 0 ? " 0x" : ", 0x") + hex + " (" + std::to_string(ids[i].count) + ")";
+    listed += ids[i].count;
+  }
+  if (listed < integrity.unknown_frames) {
+    out += ", " + std::to_string(integrity.unknown_frames - listed) + " more of other identifiers";
+  }
+  return out;
+}
+
 namespace {
 
 void putLe32(std::uint8_t* p, std::uint32_t v) {
@@ -200,7 +242,7 @@ void SampleAssembler::push(const struct can_frame& frame, double rx_time_s) {
       if (frame.can_id & (CAN_ERR_BUSOFF | CAN_ERR_RESTARTED)) busOff();
       return;
     case DecodeError::kUnknownId:
-      ++integrity_.unknown_frames;
+      countUnknownFrame(integrity_, frame.can_id);
       return;
     case DecodeError::kBadDlc:
       ++integrity_.frames;

@@ -68,9 +68,12 @@ class Reader {
   static std::string join(const std::string& path, const std::string& key) {
     return path.empty() ? key : path + "." + key;
   }
+  /// Integral bounds as integers ("[1, 16]", not "[1.0, 16.0]"), others as JSON writes them.
   static std::string num(double x) {
-    std::string s = json(x).dump();
-    return s;
+    if (std::isfinite(x) && x == std::floor(x) && std::abs(x) < 9.0e15) {
+      return std::to_string(static_cast<long long>(x));
+    }
+    return json(x).dump();
   }
 
  private:
@@ -89,7 +92,17 @@ constexpr std::pair<const char*, std::uint16_t> kFlagNames[] = {
 
 std::string unitList(bool gyro, ProfileQuantity q) {
   if (gyro) return q == ProfileQuantity::kRate ? "rad/s, deg/s, deg/h" : "rad, mrad, urad, µrad, deg";
-  return q == ProfileQuantity::kRate ? "m/s^2, m/s², g, mg" : "m/s";
+  return q == ProfileQuantity::kRate ? "m/s^2, m/s², m/s2, g, mg" : "m/s";
+}
+
+// The physical range an integer or float32 signal can carry (raw range through factor and offset).
+// A float64 signal's raw range is every double, so any scale could overflow it: its values are
+// checked as they are decoded instead.
+std::optional<std::pair<double, double>> physicalRange(const dbc::Signal& s) {
+  if (s.value_type == dbc::ValueType::kFloat64) return std::nullopt;
+  const double a = s.rawMin() * s.factor + s.offset;
+  const double b = s.rawMax() * s.factor + s.offset;
+  return std::make_pair(std::min(a, b), std::max(a, b));
 }
 
 }  // namespace
@@ -171,13 +184,28 @@ ImuProfile loadImuProfile(const std::string& path) {
     if (!m) r.fail(json_path, "'" + name + "' is not a message in " + dbc_file);
     return *m;
   };
-  auto find_signal = [&](const std::string& json_path, const dbc::Message& m, const std::string& name) {
+  auto where = [&](const dbc::Signal& s) { return dbc_file + ":" + std::to_string(s.line); };
+  auto find_signal = [&](const std::string& json_path, const dbc::Message& m, const std::string& name,
+                         bool multiplexed_allowed = false) {
     const dbc::Signal* s = m.findSignal(name);
     if (!s) r.fail(json_path, "'" + name + "' is not a signal of message '" + m.name + "' in " + dbc_file);
-    if (s->mux_role == dbc::MuxRole::kMultiplexed) {
-      r.fail(json_path, "'" + name + "' is multiplexed; a profile reads only signals every frame carries");
+    if (s->mux_role == dbc::MuxRole::kMultiplexed && !multiplexed_allowed) {
+      r.fail(json_path, "'" + name + "' (" + where(*s) +
+                            ") is multiplexed; only status signals may be (a sample's signals are in every frame)");
+    }
+    if (s->mux_role == dbc::MuxRole::kMultiplexor) {
+      // Its value says which page a frame holds, not a quantity of the IMU.
+      r.fail(json_path, "'" + name + "' (" + where(*s) + ") is the multiplexor of message '" + m.name + "'");
     }
     return s;
+  };
+  // A sample's message is sent once per sample; a multiplexed one sends a page per frame under
+  // one id, which the decoder would take for a repeated frame or a sample boundary.
+  auto sample_message = [&](const std::string& json_path, const dbc::Message& m) {
+    if (const dbc::Signal* mux = m.multiplexor()) {
+      r.fail(json_path, "'" + m.name + "' is multiplexed (by '" + mux->name + "', " + where(*mux) +
+                            "); only the status message may be");
+    }
   };
 
   p.sample_rate_hz = r.number(root, "", "sample_rate_hz", 0.0, 1.0, 10000.0);
@@ -195,6 +223,7 @@ ImuProfile loadImuProfile(const std::string& path) {
     const json& ch =
         r.object(channels.at(kChannelNames[c]), cp, {"message", "signal", "quantity", "unit", "scale", "sign"});
     const dbc::Message& m = find_message(cp + ".message", r.string(ch, cp, "message", true));
+    sample_message(cp + ".message", m);
     ProfileChannel& out = p.channels[c];
     out.signal = find_signal(cp + ".signal", m, r.string(ch, cp, "signal", true));
     const std::string quantity = r.string(ch, cp, "quantity", true);
@@ -225,6 +254,16 @@ ImuProfile loadImuProfile(const std::string& path) {
       sign = s.get<int>();
     }
     out.to_si = *si * scale * sign;
+    if (const auto range = physicalRange(*out.signal)) {
+      // A sample must never carry an infinity: refused here when the range already overflows.
+      const double lo = range->first * out.to_si, hi = range->second * out.to_si;
+      if (!std::isfinite(lo) || !std::isfinite(hi)) {
+        r.fail(ch.contains("scale") ? cp + ".scale" : cp + ".signal",
+               "'" + out.signal->name + "' (" + where(*out.signal) + ", factor " + Reader::num(out.signal->factor) +
+                   ", offset " + Reader::num(out.signal->offset) + ") times " + Reader::num(scale * sign) + " " + unit +
+                   " ranges over [" + Reader::num(lo) + ", " + Reader::num(hi) + "] in SI: not finite");
+      }
+    }
     channel_message[c] = &m;
     if (std::find(channel_messages.begin(), channel_messages.end(), &m) == channel_messages.end()) {
       channel_messages.push_back(&m);
@@ -259,20 +298,40 @@ ImuProfile loadImuProfile(const std::string& path) {
 
   // The closing message: when it arrives the sample is complete.
   const dbc::Message& closing = find_message("closing_message", r.string(root, "", "closing_message", true));
+  sample_message("closing_message", closing);
+  // The DBC's order of a sample's messages is taken as the order they are sent in: a closing
+  // message sent first would close every sample with the previous sample's other frames.
+  for (const dbc::Message* m : channel_messages) {
+    if (m != &closing && m->line > closing.line) {
+      r.fail("closing_message", "'" + closing.name + "' (" + dbc_file + ":" + std::to_string(closing.line) +
+                                    ") comes before '" + m->name + "' (" + dbc_file + ":" + std::to_string(m->line) +
+                                    "), but the closing message is sent last: the DBC must list the sample's " +
+                                    "messages in the order they are sent");
+    }
+  }
 
   // Sample counter: in the closing message (it numbers the sample that closes), and read from
   // every other message of the sample that has a signal of the same name.
   const dbc::Signal* closing_counter = nullptr;
+  const json* counter_signals = nullptr;
   if (root.contains("counter")) {
-    const json& c = r.object(root.at("counter"), "counter", {"signal", "bits"});
+    const json& c = r.object(root.at("counter"), "counter", {"signal", "bits", "signals"});
     const std::string name = r.string(c, "counter", "signal", true);
     closing_counter = closing.findSignal(name);
     if (!closing_counter) {
       r.fail("counter.signal",
              "'" + name + "' is not a signal of the closing message '" + closing.name + "' in " + dbc_file);
     }
+    (void)find_signal("counter.signal", closing, name);
     if (closing_counter->value_type != dbc::ValueType::kInteger || closing_counter->is_signed) {
       r.fail("counter.signal", "'" + name + "' must be an unsigned integer signal");
+    }
+    if (c.contains("signals")) {
+      counter_signals = &c.at("signals");
+      if (!counter_signals->is_object()) {
+        r.fail("counter.signals",
+               "must be an object of message: counter signal, got " + input::jsonExcerpt(*counter_signals));
+      }
     }
     const unsigned max_bits = std::min(32u, closing_counter->length);
     p.counter_bits = static_cast<unsigned>(r.number(c, "counter", "bits", max_bits, 1, max_bits));
@@ -294,8 +353,36 @@ ImuProfile loadImuProfile(const std::string& path) {
   if (closing_counter) {
     for (ProfileMessage& pm : p.messages) {
       const dbc::Signal* s = pm.message->findSignal(closing_counter->name);
-      if (s && s->value_type == dbc::ValueType::kInteger && !s->is_signed && s->length >= p.counter_bits)
+      if (s && s->value_type == dbc::ValueType::kInteger && !s->is_signed && s->length >= p.counter_bits &&
+          s->mux_role == dbc::MuxRole::kNone)
         pm.counter = s;
+    }
+  }
+  if (counter_signals) {
+    // Vendors name each message's copy of the counter differently (RateSeq, Seq2, ...).
+    for (auto it = counter_signals->begin(); it != counter_signals->end(); ++it) {
+      const std::string cp = "counter.signals." + it.key();
+      auto pm = std::find_if(p.messages.begin(), p.messages.end(),
+                             [&](const ProfileMessage& m) { return m.message->name == it.key(); });
+      if (pm == p.messages.end()) {
+        r.fail(cp,
+               "'" + it.key() + "' is not one of the sample's messages (those of the channels and the closing one)");
+      }
+      if (pm->message == &closing) {
+        r.fail(cp, "the closing message's counter is counter.signal");
+      }
+      if (!it.value().is_string() || it.value().get<std::string>().empty()) {
+        r.fail(cp, "must be a signal name, got " + input::jsonExcerpt(it.value()));
+      }
+      const dbc::Signal* s = find_signal(cp, *pm->message, it.value().get<std::string>());
+      if (s->value_type != dbc::ValueType::kInteger || s->is_signed) {
+        r.fail(cp, "'" + s->name + "' must be an unsigned integer signal");
+      }
+      if (s->length < p.counter_bits) {
+        r.fail(cp, "'" + s->name + "' has " + std::to_string(s->length) + " bits, fewer than counter.bits (" +
+                       std::to_string(p.counter_bits) + ")");
+      }
+      pm->counter = s;
     }
   }
   for (std::size_t c = 0; c < kProfileChannels; ++c) {
@@ -338,11 +425,18 @@ ImuProfile loadImuProfile(const std::string& path) {
       r.fail("status.message", "'nfbench' needs 11-bit messages of 8 bytes; '" + st.message->name + "' is not one");
     }
     if (s.contains("temperature")) {
-      st.temperature = find_signal("status.temperature", *st.message, r.string(s, "status", "temperature", true));
+      st.temperature = find_signal("status.temperature", *st.message, r.string(s, "status", "temperature", true), true);
+      if (const auto range = physicalRange(*st.temperature)) {
+        if (!std::isfinite(range->first) || !std::isfinite(range->second)) {
+          r.fail("status.temperature", "'" + st.temperature->name + "' (" + where(*st.temperature) + ") ranges over [" +
+                                           Reader::num(range->first) + ", " + Reader::num(range->second) +
+                                           "]: not finite");
+        }
+      }
     }
     if (s.contains("sample_counter")) {
       const dbc::Signal* c =
-          find_signal("status.sample_counter", *st.message, r.string(s, "status", "sample_counter", true));
+          find_signal("status.sample_counter", *st.message, r.string(s, "status", "sample_counter", true), true);
       if (c->value_type != dbc::ValueType::kInteger || c->is_signed) {
         r.fail("status.sample_counter", "'" + c->name + "' must be an unsigned integer signal");
       }
@@ -362,8 +456,39 @@ ImuProfile loadImuProfile(const std::string& path) {
         if (!f.contains(flag_name)) continue;
         const std::string fp = std::string("status.flags.") + flag_name;
         const json& v = f.at(flag_name);
-        if (!v.is_string()) r.fail(fp, "must be a signal name, got " + input::jsonExcerpt(v));
-        st.flags.emplace_back(find_signal(fp, *st.message, v.get<std::string>()), bit);
+        ProfileFlag flag;
+        flag.flag = bit;
+        if (v.is_string()) {
+          flag.signal = find_signal(fp, *st.message, v.get<std::string>(), true);
+        } else if (v.is_object()) {
+          // Flags packed as the bits of one signal: {"signal": "BIT", "bit": 3} or "mask": 12.
+          r.object(v, fp, {"signal", "bit", "mask"});
+          flag.signal = find_signal(fp + ".signal", *st.message, r.string(v, fp, "signal", true), true);
+          const unsigned length = flag.signal->length;
+          const std::uint64_t all = length >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << length) - 1;
+          if (v.contains("bit") == v.contains("mask")) r.fail(fp, "needs one of bit and mask");
+          if (v.contains("bit")) {
+            const json& b = v.at("bit");
+            if (!b.is_number_unsigned() || b.get<std::uint64_t>() >= length) {
+              r.fail(fp + ".bit", input::jsonExcerpt(b) + " is not a bit of the " + std::to_string(length) +
+                                      "-bit signal '" + flag.signal->name + "' (allowed: 0 to " +
+                                      std::to_string(length - 1) + ")");
+            }
+            flag.mask = std::uint64_t{1} << b.get<std::uint64_t>();
+          } else {
+            const json& m = v.at("mask");
+            if (!m.is_number_unsigned() || m.get<std::uint64_t>() == 0 || (m.get<std::uint64_t>() & ~all) != 0) {
+              r.fail(fp + ".mask", input::jsonExcerpt(m) + " is not a non-zero mask of the " + std::to_string(length) +
+                                       "-bit signal '" + flag.signal->name + "' (allowed: 1 to " + std::to_string(all) +
+                                       ")");
+            }
+            flag.mask = m.get<std::uint64_t>();
+          }
+        } else {
+          r.fail(fp,
+                 "must be a signal name or {\"signal\": ..., \"bit\" or \"mask\": ...}, got " + input::jsonExcerpt(v));
+        }
+        st.flags.push_back(flag);
       }
     }
     p.status = st;

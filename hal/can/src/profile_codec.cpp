@@ -49,7 +49,7 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
     return;
   }
   if (id & CAN_RTR_FLAG) {
-    ++integrity_.unknown_frames;
+    countUnknownFrame(integrity_, id);
     return;
   }
   const bool extended = (id & CAN_EFF_FLAG) != 0;
@@ -59,7 +59,7 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
   const bool own_status =
       status && status->sample_message < 0 && status->message->id == raw_id && status->message->extended == extended;
   if (k < 0 && !own_status) {
-    ++integrity_.unknown_frames;
+    countUnknownFrame(integrity_, id);
     return;
   }
   ++integrity_.frames;
@@ -79,8 +79,7 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
     last = rolling;
   }
   if (own_status) {
-    const std::uint32_t counter = decodeStatus(data, len);
-    if (status->sample_counter) applyStatus(counter);
+    if (const auto counter = decodeStatus(data, len); counter && status->sample_counter) applyStatus(*counter);
     return;
   }
 
@@ -88,24 +87,40 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
   const std::uint32_t bit = 1u << k;
   std::optional<std::uint64_t> counter;
   if (pm.counter) counter = pm.counter->extractRaw(data, len) & counter_mask_;
-  if ((pending_mask_ & bit) && counter && pending_counter_ && *counter == *pending_counter_) {
-    // The same frame again (its counter says so): a retransmission, counted once per sample.
+  const auto slot = static_cast<std::size_t>(k);
+  const bool repeated = (pending_mask_ & bit) != 0;
+  bool retransmitted = repeated && counter && pending_counter_ && *counter == *pending_counter_;
+  if (repeated && !counter) {
+    // No counter in this frame: the same bytes again within half a sample period are the same
+    // frame (a CAN retransmission comes at once); later, or other bytes, are the next sample's.
+    const bool soon = rx_time_s - pending_frame_rx_[slot] < 0.5 * dt_;
+    retransmitted = soon && std::memcmp(pending_bytes_[slot].data(), data, len) == 0;
+  }
+  if (retransmitted) {
     if (!pending_duplicate_) ++integrity_.duplicated_samples;
     pending_duplicate_ = true;
     return;
   }
+  const bool disagrees = counter && pending_counter_ && *counter != *pending_counter_;
+  // Frames of two samples the order alone would have assembled into one: refused, and said.
+  if (disagrees && !repeated) ++integrity_.mixed_samples;
   // A message seen twice, or a new counter, before the sample closed: the pending one is over.
-  if ((pending_mask_ & bit) || (counter && pending_counter_ && *counter != *pending_counter_)) abandonPending();
+  if (repeated || disagrees) abandonPending();
   if (counter) pending_counter_ = counter;
   for (std::size_t c = 0; c < kProfileChannels; ++c) {
     const ProfileChannel& ch = profile_.channels[c];
-    if (ch.message == static_cast<std::size_t>(k)) pending_value_[c] = ch.signal->decode(data, len) * ch.to_si;
+    if (ch.message == slot) {
+      pending_value_[c] = ch.signal->decode(data, len) * ch.to_si;
+      if (!std::isfinite(pending_value_[c])) pending_bad_ = true;
+    }
   }
+  std::memcpy(pending_bytes_[slot].data(), data, len);
+  pending_frame_rx_[slot] = rx_time_s;
+  pending_rx_ = rx_time_s;
   pending_mask_ |= bit;
   if (status && status->sample_message == k) {
-    const std::uint32_t counter = decodeStatus(data, len);
     // It names the sample it rides in, which is numbered when it closes.
-    if (status->sample_counter) pending_status_ = counter;
+    if (const auto c = decodeStatus(data, len); c && status->sample_counter) pending_status_ = *c;
   }
   if (static_cast<std::size_t>(k) + 1 == profile_.messages.size()) {
     closePending(rx_time_s);
@@ -114,20 +129,33 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
   }
 }
 
-std::uint32_t ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
+std::optional<std::uint32_t> ProfileDecoder::decodeStatus(const std::uint8_t* data, std::size_t len) {
   const ProfileStatus& s = *profile_.status;
-  ImuStatusReport st;
-  if (s.temperature) st.temperature_c = s.temperature->decode(data, len);
+  const dbc::Message& m = *s.message;
+  // A multiplexed status message carries some of its signals per frame: the others keep the value
+  // their last frame gave (cantools and canmatrix decode only the frame's page as well).
+  ImuStatusReport st = last_status_.value_or(ImuStatusReport{});
+  std::optional<std::uint32_t> counter;
+  if (s.temperature && m.isPresent(*s.temperature, data, len)) {
+    const double t = s.temperature->decode(data, len);
+    if (std::isfinite(t)) st.temperature_c = t;
+  }
   if (s.sample_counter) {
-    st.sample_counter = static_cast<std::uint32_t>(s.sample_counter->extractRaw(data, len));
+    if (m.isPresent(*s.sample_counter, data, len)) {
+      counter = static_cast<std::uint32_t>(s.sample_counter->extractRaw(data, len));
+      st.sample_counter = *counter;
+    }
   } else if (pending_counter_) {
     st.sample_counter = static_cast<std::uint32_t>(*pending_counter_);
+    counter = st.sample_counter;
   }
-  for (const auto& [signal, flag] : s.flags) {
-    if (signal->extractRaw(data, len) != 0) st.bit_flags = static_cast<std::uint16_t>(st.bit_flags | flag);
+  for (const ProfileFlag& f : s.flags) {
+    if (!m.isPresent(*f.signal, data, len)) continue;
+    const bool set = (f.signal->extractRaw(data, len) & f.mask) != 0;
+    st.bit_flags = static_cast<std::uint16_t>(set ? (st.bit_flags | f.flag) : (st.bit_flags & ~f.flag));
   }
   last_status_ = st;
-  return st.sample_counter;
+  return counter;
 }
 
 void ProfileDecoder::applyStatus(std::uint32_t counter) {
@@ -173,26 +201,71 @@ void ProfileDecoder::busOff() {
   numbering_.busOff(rejoin ? std::optional<std::uint64_t>(from) : std::nullopt, integrity_);
 }
 
-std::uint64_t ProfileDecoder::unwrap(std::uint64_t counter) {
+std::uint64_t ProfileDecoder::unwrap(std::uint64_t counter, double rx_time_s) {
   if (!started_) {
     const SampleNumbering::First first = numbering_.begin(counter);
     started_ = true;
     newest_ = first.seq;
+    newest_rx_ = rx_time_s;
     next_ = first.next;
     return first.seq;
   }
   const std::uint64_t modulus = counter_mask_ + 1;
   const std::uint64_t forward = (counter - newest_) & counter_mask_;
   std::int64_t seq = static_cast<std::int64_t>(newest_);
-  if (forward < modulus / 2) {
+  // A wider status counter corrects whole periods itself (SampleNumbering); else the receive
+  // times may tell how many the counter's step leaves out.
+  const std::optional<std::int64_t> timed =
+      numbering_.absolute() ? std::nullopt : stepByReceiveTime(forward, rx_time_s);
+  if (timed) {
+    seq += *timed;
+    if (seq < 0) seq += static_cast<std::int64_t>(modulus);
+  } else if (forward < modulus / 2) {
     seq += static_cast<std::int64_t>(forward);
+    // Samples were lost, and nothing can say that whole periods were not lost with them.
+    if (forward > 1 && !numbering_.absolute()) ++integrity_.counter_wrap_suspects;
   } else {
     seq -= static_cast<std::int64_t>(modulus - forward);
     if (seq < 0) seq += static_cast<std::int64_t>(modulus);  // a restart near 0 from a low count
   }
   const auto result = static_cast<std::uint64_t>(seq);
-  if (result > newest_) newest_ = result;
+  if (result > newest_) {
+    if (result == newest_ + 1 && newest_rx_) noteInterval(rx_time_s - *newest_rx_);
+    newest_ = result;
+    newest_rx_ = rx_time_s;
+  }
   return result;
+}
+
+std::optional<std::int64_t> ProfileDecoder::stepByReceiveTime(std::uint64_t forward, double rx_time_s) const {
+  if (!clock_tracks_ || !newest_rx_) return std::nullopt;
+  const double period = static_cast<double>(counter_mask_) + 1.0;
+  if (period > 0x1p52) return std::nullopt;  // wider than a double counts exactly: nothing to add
+  const double rate = profile_.sample_rate_hz;
+  const double elapsed = (rx_time_s - *newest_rx_) * rate;  // samples, by the receive clock
+  // Two time stamps' jitter, and the IMU's clock against the host's (1000 ppm is generous).
+  const double uncertainty = 2.0 * clock_jitter_s_ * rate + 1e-3 * std::abs(elapsed) + 0.5;
+  const double f = static_cast<double>(forward);
+  // A sample one period back is a late one (reordering); further back the time cannot mean.
+  const double periods = std::max(-1.0, std::round((elapsed - f) / period));
+  const double step = f + periods * period;
+  // Another candidate fits the time about as well: the time cannot tell.
+  if (std::abs(step - elapsed) + uncertainty >= period / 2) return std::nullopt;
+  return static_cast<std::int64_t>(step);
+}
+
+void ProfileDecoder::noteInterval(double interval_s) {
+  intervals_[interval_count_ % kClockWindow] = interval_s;
+  ++interval_count_;
+  if (interval_count_ < kClockWindow) return;
+  double sum = 0.0, worst = 0.0;
+  for (const double d : intervals_) {
+    sum += d;
+    worst = std::max(worst, std::abs(d - dt_));
+  }
+  const double mean = sum / static_cast<double>(kClockWindow);
+  clock_tracks_ = std::isfinite(mean) && std::abs(mean - dt_) <= 0.1 * dt_;
+  clock_jitter_s_ = worst;
 }
 
 void ProfileDecoder::skipTo(std::uint64_t seq) {
@@ -277,7 +350,7 @@ void ProfileDecoder::abandonPending() {
     ++integrity_.incomplete_samples;
     ++unnumbered_abandoned_;
   } else {
-    const std::uint64_t seq = unwrap(*pending_counter_);
+    const std::uint64_t seq = unwrap(*pending_counter_, pending_rx_);
     if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
     if (seq < next_) {
       countBehind(seq);
@@ -289,6 +362,7 @@ void ProfileDecoder::abandonPending() {
   pending_mask_ = 0;
   pending_counter_.reset();
   pending_duplicate_ = false;
+  pending_bad_ = false;
   pending_status_.reset();
 }
 
@@ -297,12 +371,20 @@ void ProfileDecoder::closePending(double rx_time_s) {
     abandonPending();
     return;
   }
+  const bool bad = pending_bad_;
+  pending_bad_ = false;
+  if (bad) ++integrity_.bad_values;
   if (!profile_.hasCounter()) {
     pending_mask_ = 0;
+    pending_duplicate_ = false;
+    if (bad) {
+      ++next_;  // its number is used, its values are not
+      return;
+    }
     deliver(next_++, pending_value_, rx_time_s);
     return;
   }
-  const std::uint64_t seq = unwrap(*pending_counter_);
+  const std::uint64_t seq = unwrap(*pending_counter_, rx_time_s);
   pending_mask_ = 0;
   pending_counter_.reset();
   if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already
@@ -324,7 +406,8 @@ void ProfileDecoder::closePending(double rx_time_s) {
     return;
   }
   stale_run_ = 0;
-  place(seq, true, rx_time_s);
+  // A bad sample keeps its place, as one given up incomplete does, so it is not counted dropped.
+  place(seq, !bad, rx_time_s);
 }
 
 void ProfileDecoder::deliver(std::uint64_t seq, const std::array<double, kProfileChannels>& value, double rx_time_s) {
@@ -372,7 +455,19 @@ void ProfileDecoder::flush() {
 
 // ---------------------------------------------------------------------------------------------
 
-ProfileEncoder::ProfileEncoder(const ImuProfile& profile) : profile_(profile) {}
+ProfileEncoder::ProfileEncoder(const ImuProfile& profile) : profile_(profile) {
+  if (!profile_.status) return;
+  const ProfileStatus& s = *profile_.status;
+  auto page = [this](const dbc::Signal* signal) {
+    if (!signal || signal->mux_role != dbc::MuxRole::kMultiplexed) return;
+    if (std::find(status_pages_.begin(), status_pages_.end(), signal->mux_value) == status_pages_.end())
+      status_pages_.push_back(signal->mux_value);
+  };
+  page(s.temperature);
+  page(s.sample_counter);
+  for (const ProfileFlag& f : s.flags) page(f.signal);
+  std::sort(status_pages_.begin(), status_pages_.end());
+}
 
 void ProfileEncoder::begin(const dbc::Message& m, struct canfd_frame& f) const {
   std::memset(&f, 0, sizeof f);
@@ -380,11 +475,23 @@ void ProfileEncoder::begin(const dbc::Message& m, struct canfd_frame& f) const {
   f.len = static_cast<std::uint8_t>(m.dlc);
 }
 
-void ProfileEncoder::putStatus(const ImuStatusReport& status, struct canfd_frame& f) const {
+void ProfileEncoder::putStatus(const ImuStatusReport& status, struct canfd_frame& f,
+                               std::optional<std::uint64_t> page) const {
   const ProfileStatus& s = *profile_.status;
-  if (s.temperature) s.temperature->encode(status.temperature_c, f.data, f.len);
-  if (s.sample_counter) s.sample_counter->insertRaw(status.sample_counter, f.data, f.len);
-  for (const auto& [signal, flag] : s.flags) signal->insertRaw((status.bit_flags & flag) ? 1 : 0, f.data, f.len);
+  auto on_page = [&page](const dbc::Signal& signal) {
+    return signal.mux_role != dbc::MuxRole::kMultiplexed || (page && signal.mux_value == *page);
+  };
+  if (page) s.message->multiplexor()->insertRaw(*page, f.data, f.len);
+  if (s.temperature && on_page(*s.temperature)) s.temperature->encode(status.temperature_c, f.data, f.len);
+  if (s.sample_counter && on_page(*s.sample_counter)) s.sample_counter->insertRaw(status.sample_counter, f.data, f.len);
+  for (const ProfileFlag& flag : s.flags) {
+    if (!on_page(*flag.signal)) continue;
+    // Flags packed into one signal share its raw value: each sets or clears its own bits.
+    std::uint64_t raw = flag.signal->extractRaw(f.data, f.len);
+    const std::uint64_t bits = flag.mask == ~std::uint64_t{0} ? 1 : flag.mask;
+    raw = (status.bit_flags & flag.flag) ? (raw | bits) : (raw & ~bits);
+    flag.signal->insertRaw(raw, f.data, f.len);
+  }
 }
 
 void ProfileEncoder::seal(std::size_t rolling_index, struct canfd_frame& f) {
@@ -425,7 +532,7 @@ std::size_t ProfileEncoder::encode(const est::ImuSample& sample, const ImuStatus
   if (profile_.status && profile_.status->sample_message >= 0) {
     ImuStatusReport st = status;
     st.sample_counter = static_cast<std::uint32_t>(sample.seq);
-    putStatus(st, out[static_cast<std::size_t>(profile_.status->sample_message)]);
+    putStatus(st, out[static_cast<std::size_t>(profile_.status->sample_message)], std::nullopt);
   }
   for (std::size_t k = 0; k < n; ++k) seal(k, out[k]);
   return n;
@@ -435,7 +542,12 @@ std::optional<struct canfd_frame> ProfileEncoder::encodeStatus(const ImuStatusRe
   if (!profile_.status || profile_.status->sample_message >= 0) return std::nullopt;
   struct canfd_frame f;
   begin(*profile_.status->message, f);
-  putStatus(status, f);
+  std::optional<std::uint64_t> page;
+  if (!status_pages_.empty()) {
+    page = status_pages_[next_page_];
+    next_page_ = (next_page_ + 1) % status_pages_.size();
+  }
+  putStatus(status, f, page);
   seal(kStatusRolling, f);
   return f;
 }

@@ -8,6 +8,9 @@ nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
 nf_add_test(test_can_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim nlohmann_json::nlohmann_json TIMEOUT 60)
 target_compile_definitions(test_can_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Counters that cannot be believed, non-finite values, per-message counters, multiplexed status.
+nf_add_test(test_can_profile_counter.cpp LABELS unit DEPS nf::hal_can nlohmann_json::nlohmann_json)
+target_compile_definitions(test_can_profile_counter PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The native receiver's suites once more, through the native IMU profile's ProfileDecoder.
 nf_add_test(test_can_assembler_profile.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)

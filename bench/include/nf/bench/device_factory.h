@@ -76,10 +76,9 @@ struct ImuNames {
   std::string profile = "campaign.devices.imu.profile";
   std::string rate = "campaign.devices.imu.sample_rate_hz";
   std::string source = "campaign.devices.imu.kind";  ///< names the transport in the CAN FD refusal
-  /// A plan's rate drives the simulated world and the trial's schedule, so one that differs from
-  /// the profile's can only be a mistake and is refused; `nfbench imu --rate` only sets dt and
-  /// may override the profile's. In both, a rate of 0 means the profile's (100 Hz without one).
-  bool rate_overrides_profile = false;
+  // A rate that differs from the profile's is refused in a plan and on the command line alike: the
+  // profile's rate is the IMU's (dt, the counter's time stamps), so a second one could only be
+  // half applied. A rate of 0 means the profile's (100 Hz without one).
 };
 
 /// The IMU profile of `config.profile` (relative to `plan_dir`), or nullptr for the native

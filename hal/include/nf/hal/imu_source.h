@@ -3,6 +3,7 @@
 //
 // Threading contract: read() blocks up to its timeout; call it from the bench's worker thread.
 // integrity() and lastStatus() may be called from any thread (they return copies).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -34,6 +35,23 @@ struct ImuIntegrity {
   /// Times the receiver resynchronised its numbering: an IMU restart (stale counters, or the status
   /// counter going backwards), a bus-off, a status counter that disagreed with the data frames'.
   std::uint64_t resyncs = 0;
+  /// Samples refused because a channel decoded to a value that is not finite (a float signal's
+  /// NaN or infinity, or a scale that overflows): never delivered.
+  std::uint64_t bad_values = 0;
+  /// Samples refused because their frames disagreed on the sample counter, or their frames' order
+  /// showed a sample boundary crossed: frames of two samples that would have been delivered as one.
+  std::uint64_t mixed_samples = 0;
+  /// Gaps in a narrow sample counter that may hide whole counter periods: neither the receive times
+  /// (missing, or too jittery to resolve a period) nor a wider status counter could tell.
+  std::uint64_t counter_wrap_suspects = 0;
+  /// The first identifiers of unknown_frames seen, with their counts (id with CAN_EFF_FLAG for a
+  /// 29-bit one; count 0: slot unused); further identifiers are counted in unknown_frames only.
+  struct UnknownId {
+    std::uint32_t id = 0;
+    std::uint64_t count = 0;
+  };
+  static constexpr std::size_t kUnknownIdSlots = 8;
+  std::array<UnknownId, kUnknownIdSlots> unknown_ids{};
   double max_gap_s = 0.0;     ///< largest receive-time gap between samples
   double jitter_rms_s = 0.0;  ///< RMS of receive-time interval minus the nominal period
 };

@@ -67,6 +67,14 @@ class SampleEncoder {
   std::array<std::uint8_t, kFramesPerSample + 1> rolling_{};
 };
 
+/// Counts a frame of an identifier the decoder does not know in unknown_frames, and the identifier
+/// in unknown_ids (id with CAN_EFF_FLAG for a 29-bit one; remote frames by their id too).
+void countUnknownFrame(ImuIntegrity& integrity, canid_t can_id);
+/// "48000 unknown frames: 0x0CF02A80 (16000), 0x0CF02D80 (16000), 0x18FF1080 (16000)": the
+/// identifiers as candump writes them (3 hex digits standard, 8 extended), most frequent first,
+/// and "N more of other identifiers" past the slots kept. Empty without unknown frames.
+std::string unknownFramesSummary(const ImuIntegrity& integrity);
+
 /// What CanImuSource reads frames through: the native protocol's SampleAssembler, or a
 /// ProfileDecoder for any IMU a profile describes (profile_codec.h).
 class FrameDecoder {

@@ -50,14 +50,24 @@ struct ProfileMessage {
   const dbc::Signal* counter = nullptr;
 };
 
+/// A built-in-test flag: set when (the signal's raw value & mask) != 0. A flag of its own is the
+/// whole signal (mask all ones); flags packed into one signal select their bit or bits.
+struct ProfileFlag {
+  const dbc::Signal* signal = nullptr;
+  std::uint64_t mask = ~std::uint64_t{0};
+  std::uint16_t flag = 0;  ///< the BitFlag of docs/can-imu-protocol.md §5.1
+};
+
 struct ProfileStatus {
   const dbc::Message* message = nullptr;
   /// Whether the status signals ride in one of the sample's messages (sent with every sample)
   /// rather than in a message of their own (sent once per status period).
   int sample_message = -1;
+  /// Each may be a multiplexed signal (mN) of a multiplexed status message: its value is then
+  /// taken only from the frames whose multiplexor is N, and kept from the last such frame.
   const dbc::Signal* temperature = nullptr;
   const dbc::Signal* sample_counter = nullptr;
-  std::vector<std::pair<const dbc::Signal*, std::uint16_t>> flags;  ///< signal != 0 sets the BitFlag
+  std::vector<ProfileFlag> flags;
 };
 
 struct ImuProfile {

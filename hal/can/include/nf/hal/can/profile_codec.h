@@ -34,6 +34,20 @@ namespace nf::hal::can {
 /// 64 behind mean the IMU restarted, and the decoder resynchronises on the new counter. Without a
 /// counter the samples are numbered as they complete and only incomplete ones can be told apart.
 ///
+/// A counter narrower than the outages it must bridge is reconciled with the receive times: the
+/// samples elapsed since the newest one, round((t_rx - t_rx_newest) * rate), choose among the
+/// candidates the counter allows (its step plus whole periods), once 32 consecutive receive
+/// intervals have shown the receive clock following the sample rate (their mean within 10 % of
+/// 1/rate) and the jitter they show leaves one candidate within half a period. Where the receive
+/// times cannot tell (no times, a clock that does not follow, too much jitter) and no wider status
+/// counter numbers the samples, a gap counts in counter_wrap_suspects.
+///
+/// A frame repeated within its sample without a counter is a retransmission when its bytes are the
+/// same and it came within half a sample period (or without receive times); a counter that differs
+/// between the frames of one sample where the frame order alone would not show a boundary counts in
+/// mixed_samples; a channel that decodes to a value that is not finite makes its sample bad
+/// (bad_values). Neither is delivered.
+///
 /// A status.sample_counter wider than the sample counter numbers the samples absolutely, as the
 /// native SampleAssembler does and through the same SampleNumbering (docs/can-imu-protocol.md
 /// §7.1): provisional numbers until the epoch's first status, then a shift by whole counter
@@ -56,15 +70,20 @@ class ProfileDecoder : public FrameDecoder {
 
  private:
   void pushPayload(canid_t id, const std::uint8_t* data, std::size_t len, double rx_time_s);
-  std::uint32_t decodeStatus(const std::uint8_t* data, std::size_t len);  // returns its sample counter
+  // Updates last_status_ from the signals this frame carries; returns the status's sample counter
+  // when the frame carries one.
+  std::optional<std::uint32_t> decodeStatus(const std::uint8_t* data, std::size_t len);
   void applyStatus(std::uint32_t counter);
   void renumber(std::uint64_t shift);
   void forgetEpoch();  // an IMU restart or a bus-off: nothing of the old numbering is kept
   void busOff();
   void abandonPending();
   void closePending(double rx_time_s);
-  std::uint64_t unwrap(std::uint64_t counter);
-  void skipTo(std::uint64_t seq);  // count the gap before seq as dropped, expect seq next
+  std::uint64_t unwrap(std::uint64_t counter, double rx_time_s);
+  // The step from newest_ the receive times call for, if they can tell (see the class comment).
+  std::optional<std::int64_t> stepByReceiveTime(std::uint64_t forward, double rx_time_s) const;
+  void noteInterval(double interval_s);  // a receive interval between consecutive counters
+  void skipTo(std::uint64_t seq);        // count the gap before seq as dropped, expect seq next
   // A numbered sample at or after next_: delivered now, or held behind a gap.
   void place(std::uint64_t seq, bool complete, double rx_time_s);
   void drainHeld();                     // deliver the held samples that follow next_ without a gap
@@ -90,7 +109,12 @@ class ProfileDecoder : public FrameDecoder {
   std::uint32_t pending_mask_ = 0;
   std::optional<std::uint64_t> pending_counter_;
   bool pending_duplicate_ = false;  // a frame of it came twice
+  bool pending_bad_ = false;        // a channel decoded to a value that is not finite
+  double pending_rx_ = 0.0;         // the receive time of its latest frame
   std::array<double, kProfileChannels> pending_value_{};
+  // Each message's bytes and receive time in the sample being received, to tell a retransmission.
+  std::array<std::array<std::uint8_t, CANFD_MAX_DLEN>, kMaxProfileMessages> pending_bytes_{};
+  std::array<double, kMaxProfileMessages> pending_frame_rx_{};
   // Delivery.
   bool started_ = false;
   std::uint64_t newest_ = 0;                        // newest unwrapped counter seen
@@ -101,6 +125,13 @@ class ProfileDecoder : public FrameDecoder {
   unsigned stale_run_ = 0;
   std::uint64_t unnumbered_abandoned_ = 0;  // incomplete samples whose counter never arrived
   std::optional<double> first_rx_;
+  // The receive clock, as the intervals between consecutive counters show it.
+  static constexpr std::size_t kClockWindow = 32;
+  std::optional<double> newest_rx_;  // receive time of the newest numbered sample
+  std::array<double, kClockWindow> intervals_{};
+  std::size_t interval_count_ = 0;
+  bool clock_tracks_ = false;    // the window's mean interval is within 10 % of 1/rate
+  double clock_jitter_s_ = 0.0;  // the window's largest |interval - 1/rate|
   std::array<int, kMaxProfileMessages + 1> last_rolling_;
   std::optional<std::uint32_t> pending_status_;  // a status counter in the sample being received
   SampleNumbering numbering_;                    // absolute numbers and the delivered samples
@@ -122,19 +153,24 @@ class ProfileEncoder {
   /// Frames of `sample` (count = profile.messages.size()); the status signals that ride in the
   /// sample's messages carry `status`.
   std::size_t encode(const est::ImuSample& sample, const ImuStatusReport& status, struct canfd_frame* out);
-  /// The status message when it is a message of its own (nullopt otherwise).
+  /// The status message when it is a message of its own (nullopt otherwise); a multiplexed one
+  /// sends its pages (those the profile's status signals are on) in turn, one per call.
   std::optional<struct canfd_frame> encodeStatus(const ImuStatusReport& status);
   /// Classic CAN copy of an encoded frame; HalError kConfig if its payload exceeds 8 bytes.
   static struct can_frame toClassic(const struct canfd_frame& frame);
 
  private:
   void begin(const dbc::Message& m, struct canfd_frame& f) const;
-  void putStatus(const ImuStatusReport& status, struct canfd_frame& f) const;
+  // `page`: the multiplexor value of a multiplexed status message's frame (its signals of other
+  // pages are left out).
+  void putStatus(const ImuStatusReport& status, struct canfd_frame& f, std::optional<std::uint64_t> page) const;
   void seal(std::size_t rolling_index, struct canfd_frame& f);
 
   const ImuProfile& profile_;
   std::array<double, kProfileChannels> residual_{};
   std::array<std::uint8_t, kMaxProfileMessages + 1> rolling_{};
+  std::vector<std::uint64_t> status_pages_;  // a multiplexed status message's pages, sent in turn
+  std::size_t next_page_ = 0;
 };
 
 }  // namespace nf::hal::can
