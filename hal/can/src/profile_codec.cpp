@@ -89,17 +89,22 @@ void ProfileDecoder::pushPayload(canid_t id, const std::uint8_t* data, std::size
   if (pm.counter) counter = pm.counter->extractRaw(data, len) & counter_mask_;
   const auto slot = static_cast<std::size_t>(k);
   const bool repeated = (pending_mask_ & bit) != 0;
-  bool retransmitted = repeated && counter && pending_counter_ && *counter == *pending_counter_;
-  if (repeated && !counter) {
-    // No counter in this frame: the same bytes again within half a sample period are the same
-    // frame (a CAN retransmission comes at once); later, or other bytes, are the next sample's.
-    const bool soon = rx_time_s - pending_frame_rx_[slot] < 0.5 * dt_;
-    retransmitted = soon && std::memcmp(pending_bytes_[slot].data(), data, len) == 0;
-  }
-  if (retransmitted) {
+  if (repeated && counter && pending_counter_ && *counter == *pending_counter_) {
+    // The same frame again (its counter says so): a retransmission, counted once per sample.
     if (!pending_duplicate_) ++integrity_.duplicated_samples;
     pending_duplicate_ = true;
     return;
+  }
+  if (repeated && !counter) {
+    // No counter in this frame: the same bytes again within half a sample period are the same
+    // frame (a CAN retransmission comes at once); later, or other bytes, are the next sample's.
+    // Without receive times the bytes alone decide, and the closing counter may still show that
+    // a sample was skipped (closePending).
+    const bool soon = rx_time_s - pending_frame_rx_[slot] < 0.5 * dt_;
+    if (soon && std::memcmp(pending_bytes_[slot].data(), data, len) == 0) {
+      pending_byte_repeat_ = true;
+      return;
+    }
   }
   const bool disagrees = counter && pending_counter_ && *counter != *pending_counter_;
   // Frames of two samples the order alone would have assembled into one: refused, and said.
@@ -362,6 +367,7 @@ void ProfileDecoder::abandonPending() {
   pending_mask_ = 0;
   pending_counter_.reset();
   pending_duplicate_ = false;
+  pending_byte_repeat_ = false;
   pending_bad_ = false;
   pending_status_.reset();
 }
@@ -374,7 +380,10 @@ void ProfileDecoder::closePending(double rx_time_s) {
   const bool bad = pending_bad_;
   pending_bad_ = false;
   if (bad) ++integrity_.bad_values;
+  const bool byte_repeat = pending_byte_repeat_;
+  pending_byte_repeat_ = false;
   if (!profile_.hasCounter()) {
+    if (byte_repeat) ++integrity_.duplicated_samples;
     pending_mask_ = 0;
     pending_duplicate_ = false;
     if (bad) {
@@ -385,6 +394,15 @@ void ProfileDecoder::closePending(double rx_time_s) {
     return;
   }
   const std::uint64_t seq = unwrap(*pending_counter_, rx_time_s);
+  if (byte_repeat && seq > next_ && unnumbered_abandoned_ == 0 && (held_.empty() || held_.front().seq > next_)) {
+    // The repeated bytes were the next sample's first frames, the sample before lost its closing
+    // frame: that one is incomplete (as when the bytes differ), and this one no duplicate.
+    ++integrity_.incomplete_samples;
+    ++unnumbered_abandoned_;
+  } else if (byte_repeat && !pending_duplicate_) {
+    ++integrity_.duplicated_samples;
+    pending_duplicate_ = true;
+  }
   pending_mask_ = 0;
   pending_counter_.reset();
   if (pending_duplicate_) dup_counted_[seq % kRecent] = seq + 1;  // counted already

@@ -10,7 +10,8 @@ nf_add_test(test_can_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim nlohm
 target_compile_definitions(test_can_profile PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Counters that cannot be believed, non-finite values, per-message counters, multiplexed status.
 nf_add_test(test_can_profile_counter.cpp LABELS unit DEPS nf::hal_can nlohmann_json::nlohmann_json)
-target_compile_definitions(test_can_profile_counter PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(test_can_profile_counter PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           NF_PROFILE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/profile_decoder")
 # The native receiver's suites once more, through the native IMU profile's ProfileDecoder.
 nf_add_test(test_can_assembler_profile.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_sim_imu_profile.cpp LABELS unit threaded DEPS nf::hal_can_sim TIMEOUT 60)
@@ -54,6 +55,22 @@ if(NF_BUILD_FUZZ)
   target_compile_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined)
   nf_setup_target(fuzz_dbc)
+
+  # The profile decoder through the shared SampleNumbering, on the shipped profiles (read at start
+  # from examples/imu-profiles/); its corpus (tests/fuzz/corpus/profile_decoder/) is replayed by
+  # test_can_profile_counter in every build.
+  add_executable(fuzz_profile_decoder fuzz_profile_decoder.cpp ${can_src}/profile_codec.cpp ${can_src}/imu_profile.cpp
+                                      ${can_src}/dbc.cpp ${can_src}/dbc_signal.cpp ${can_src}/sample_numbering.cpp
+                                      ${can_src}/codec.cpp ${PROJECT_SOURCE_DIR}/hal/src/hal_error.cpp
+                                      ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp
+                                      ${PROJECT_SOURCE_DIR}/input/src/json_input.cpp)
+  target_include_directories(fuzz_profile_decoder PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
+                                                          ${PROJECT_SOURCE_DIR}/input/include)
+  target_compile_definitions(fuzz_profile_decoder PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(fuzz_profile_decoder PRIVATE Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json)
+  target_compile_options(fuzz_profile_decoder PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(fuzz_profile_decoder PRIVATE -fsanitize=fuzzer,address,undefined)
+  nf_setup_target(fuzz_profile_decoder)
 endif()
 
 # The DBC reader; test_can_dbc checks docs/nfbench-imu.dbc against the codec above and replays

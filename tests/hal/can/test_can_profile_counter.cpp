@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fuzz_profile_decoder.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/imu_profile.h"
 #include "nf/hal/can/profile_codec.h"
@@ -648,6 +649,22 @@ TEST(ProfileRefusals, IntegerRangesAreWrittenAsIntegersAndTheAsciiAccelerationUn
   const ImuProfile ascii = loadImuProfile(files.writeJson("ascii.json", doc));
   const ImuProfile caret = loadImuProfile(kProfileDir + "j1939-imu.json");
   EXPECT_EQ(ascii.channels[3].to_si, caret.channels[3].to_si);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The corpus of fuzz_profile_decoder, replayed in every build through the fuzzer's own body.
+
+TEST(ProfileDecoderFuzzCorpus, EveryFileIsAccountedFor) {
+  std::size_t files = 0;
+  for (const fs::directory_entry& entry : fs::directory_iterator(NF_PROFILE_CORPUS_DIR)) {
+    if (!entry.is_regular_file()) continue;
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto wrong = fuzz::runProfileDecoder(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    EXPECT_FALSE(wrong) << entry.path() << ": " << wrong.value_or("");
+    ++files;
+  }
+  EXPECT_GE(files, 5u);
 }
 
 }  // namespace

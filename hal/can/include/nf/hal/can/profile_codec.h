@@ -108,9 +108,10 @@ class ProfileDecoder : public FrameDecoder {
   // The sample being received.
   std::uint32_t pending_mask_ = 0;
   std::optional<std::uint64_t> pending_counter_;
-  bool pending_duplicate_ = false;  // a frame of it came twice
-  bool pending_bad_ = false;        // a channel decoded to a value that is not finite
-  double pending_rx_ = 0.0;         // the receive time of its latest frame
+  bool pending_duplicate_ = false;    // a frame of it came twice
+  bool pending_byte_repeat_ = false;  // a frame without a counter came again with the same bytes
+  bool pending_bad_ = false;          // a channel decoded to a value that is not finite
+  double pending_rx_ = 0.0;           // the receive time of its latest frame
   std::array<double, kProfileChannels> pending_value_{};
   // Each message's bytes and receive time in the sample being received, to tell a retransmission.
   std::array<std::array<std::uint8_t, CANFD_MAX_DLEN>, kMaxProfileMessages> pending_bytes_{};
