@@ -109,4 +109,26 @@ if "$NFBENCH" imu --connect "candump:$tmp/bad.log" monitor >/dev/null 2>"$tmp/er
 grep -q "^nfbench imu: error: the IMU's data could not be read: malformed frames or log lines ($tmp/bad.log:1: " \
   "$tmp/err" || fail "malformed log message: $(cat "$tmp/err")"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
+
+# Nothing decodes (the native log read through the J1939 profile): a failure, with the frames that
+# came named by identifier (issue 22 item 20), instead of a header and exit 0.
+if "$NFBENCH" imu --connect "candump:$tmp/native.log" --profile "$profile" monitor >"$tmp/none.csv" 2>"$tmp/err"; then
+  fail "a log in which nothing decodes exited 0"
+fi
+grep -q "no sample decoded through --profile $profile from [0-9]* frames: 0 of the IMU's messages" "$tmp/err" ||
+  fail "nothing-decoded message: $(cat "$tmp/err")"
+grep -q "unknown frames: 0x101 ([0-9]*), 0x102 " "$tmp/err" || fail "unknown identifiers not named: $(cat "$tmp/err")"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
+if "$NFBENCH" imu --connect "candump:$tmp/native.log" --profile "$profile" record "$tmp/none.imu" 2>"$tmp/err"; then
+  fail "record of a log in which nothing decodes exited 0"
+fi
+grep -q "no sample decoded" "$tmp/err" || fail "record nothing-decoded message: $(cat "$tmp/err")"
+# A --rate other than the profile's is refused with both values (it would be half applied: the
+# decoder's dt and time stamps are the profile's).
+if "$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$profile" --rate 200 monitor >/dev/null 2>"$tmp/err"; then
+  fail "--rate 200 against a 100 Hz profile accepted"
+fi
+grep -q -- "--rate: 200 Hz, but the IMU profile $profile says 100 Hz" "$tmp/err" || fail "--rate message: $(cat "$tmp/err")"
+"$NFBENCH" imu --connect "candump:$tmp/j1939.log" --profile "$profile" --rate 100 monitor >/dev/null 2>"$tmp/err" ||
+  fail "--rate equal to the profile's refused: $(cat "$tmp/err")"
 finish cli_imu
