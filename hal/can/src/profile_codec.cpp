@@ -168,9 +168,23 @@ void ProfileDecoder::applyStatus(std::uint32_t counter) {
 }
 
 void ProfileDecoder::renumber(std::uint64_t shift) {
-  newest_ += shift;
-  next_ += shift;
+  // A shift back (mod 2^64) past sample 0: after a bus-off the guess numbers the new epoch from the
+  // delivery point on, and a status may put its first samples before it (found by
+  // fuzz_profile_decoder: the delivery point then wrapped to 2^64 - n and flush never ended).
+  const auto back = static_cast<std::int64_t>(shift) < 0 ? std::uint64_t{0} - shift : std::uint64_t{0};
+  while (!held_.empty() && held_.front().seq < back) {
+    if (held_.front().complete) ++integrity_.out_of_order_samples;  // numbered before sample 0: given up
+    held_.erase(held_.begin());
+  }
   for (Held& h : held_) h.seq += shift;
+  newest_ = newest_ < back ? 0 : newest_ + shift;
+  if (next_ < back) {
+    // What the status numbers here is behind the old delivery point: resume at the epoch's own
+    // samples, keeping every number below them as accounted for.
+    next_ = held_.empty() ? newest_ + 1 : held_.front().seq;
+  } else {
+    next_ += shift;
+  }
   // The memory of delivered samples is keyed by number modulo kRecent, which a shift by a period
   // shorter than kRecent would move: rebuild it.
   auto rekey = [shift](std::array<std::uint64_t, kRecent>& ring) {
@@ -285,6 +299,12 @@ void ProfileDecoder::skipTo(std::uint64_t seq) {
 }
 
 void ProfileDecoder::drainHeld() {
+  // A renumbering by whole periods (mod 2^64) can leave a held sample behind the delivery point;
+  // it cannot be delivered in order, and kept it would stall the loops that give up gaps.
+  while (!held_.empty() && held_.front().seq < next_) {
+    if (held_.front().complete) ++integrity_.out_of_order_samples;
+    held_.erase(held_.begin());
+  }
   while (!held_.empty() && held_.front().seq == next_) {
     const Held& h = held_.front();
     if (h.complete) deliver(h.seq, h.value, h.rx);
