@@ -268,7 +268,7 @@ TEST_F(NarrowCounter, WithoutReceiveTimesAGapIsCountedByTheCounterAndSuspected) 
 TEST_F(NarrowCounter, ReceiveTimesInBurstsStillResolveAPeriodTheirJitterLeavesApart) {
   // An adapter that hands over 16 samples at a time: every time stamp up to 0.16 s late, well
   // inside half the 2.56 s period.
-  const auto bursty = [](std::uint64_t k) { return 1.7e9 + 0.16 * static_cast<double>(k / 16); };
+  const auto bursty = [](std::uint64_t k) { return 1.7e9 + 0.16 * std::floor(static_cast<double>(k) / 16.0); };
   const auto got = run(2000, 1010, 300, bursty);
   expectNumbered(got, 2000, 1010, 300);
   EXPECT_EQ(decoder_->integrity().dropped_samples, 300u);
@@ -280,7 +280,7 @@ TEST_F(NarrowCounter, ReceiveTimesThatDoNotFollowTheSampleRateAreNotBelieved) {
   // fast as it reads (10 us per sample): neither resolves a period, so the counter's 44 stands
   // and the gap is suspected.
   const std::vector<std::function<double(std::uint64_t)>> clocks = {
-      [](std::uint64_t k) { return 1.7e9 + 2.0 * static_cast<double>(k / 200); },
+      [](std::uint64_t k) { return 1.7e9 + 2.0 * std::floor(static_cast<double>(k) / 200.0); },
       [](std::uint64_t k) { return 1e-5 * static_cast<double>(k); }};
   for (const auto& clock : clocks) {
     const auto got = run(2000, 1010, 300, clock);
