@@ -86,3 +86,11 @@ nf_setup_target(dbc_peer_tool)
 add_test(NAME can_peer_dbc_canmatrix COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_dbc_canmatrix.py)
 set_tests_properties(can_peer_dbc_canmatrix PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
                      ENVIRONMENT "DBC_PEER_TOOL=$<TARGET_FILE:dbc_peer_tool>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# Peer of the profile decoder's multiplexed status: canmatrix encodes and decodes the status pages.
+add_executable(profile_peer_tool profile_peer_tool.cpp)
+target_link_libraries(profile_peer_tool PRIVATE nf::hal_can)
+nf_setup_target(profile_peer_tool)
+add_test(NAME can_peer_profile_canmatrix COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/peer_profile_canmatrix.py)
+set_tests_properties(can_peer_profile_canmatrix PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "PROFILE_PEER_TOOL=$<TARGET_FILE:profile_peer_tool>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
