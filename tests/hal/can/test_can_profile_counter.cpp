@@ -472,6 +472,53 @@ TEST(VendorLayout, MultiplexedStatusPagesAndPackedFlagsAreReadFromTheirOwnPages)
   EXPECT_EQ(round.lastStatus()->bit_flags, kBitAccelFault | kBitStartup);
 }
 
+// The vendor's uptime page as the status counter: 32 bits on page 2 number the 8-bit counter's
+// samples absolutely, and the other pages, whose bytes overlap it, number nothing.
+TEST(VendorLayout, AMultiplexedStatusCounterNumbersTheSamplesFromItsOwnPage) {
+  Files files;
+  files.write("vendor.dbc", kVendorDbc);
+  nlohmann::json doc = vendorProfile();
+  doc["status"]["sample_counter"] = "Uptime";
+  const ImuProfile p = loadImuProfile(files.writeJson("vendor.json", doc));
+  ASSERT_EQ(p.counter_bits, 8u);
+  ASSERT_EQ(p.status_counter_bits, 32u);
+  ProfileDecoder dec(p);
+  auto page = [](std::uint8_t n, std::uint32_t value) {
+    struct can_frame f {};
+    f.can_id = 259;
+    f.len = 8;
+    f.data[0] = n;
+    std::memcpy(f.data + 1, &value, 4);
+    return f;
+  };
+  constexpr std::uint64_t kJoin = 1000000;  // 3906 * 256 + 64: the 8-bit counter says 64
+  std::vector<est::ImuSample> got;
+  for (std::uint64_t k = kJoin; k < kJoin + 300; ++k) {
+    for (const auto& f : vendorFrames(k)) dec.push(f, 0.0);
+    // Pages 0 and 1 carry bytes that would read as a counter of 0xFFFF7FFF: not their page.
+    if (k % 100 == 33) dec.push(page(0, 0xFFFF7FFFu), 0.0);
+    if (k % 100 == 66) dec.push(page(1, 0xFFFF7FFFu), 0.0);
+    if (k % 100 == 99) dec.push(page(2, static_cast<std::uint32_t>(k)), 0.0);
+    while (auto s = dec.pop()) got.push_back(*s);
+  }
+  ASSERT_EQ(got.size(), 300u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::uint64_t truth = kJoin + i;
+    if (got[i].seq_provisional) {
+      EXPECT_LT(truth, kJoin + 100) << i;
+      EXPECT_EQ(got[i].seq, truth - 3906 * 256) << i;
+    } else {
+      EXPECT_EQ(got[i].seq, truth) << i;
+      EXPECT_DOUBLE_EQ(got[i].t, static_cast<double>(truth + 1) / 100.0) << i;
+    }
+  }
+  // Read before the first uptime page: samples kJoin .. kJoin + 98 (kJoin + 99 is read after it).
+  EXPECT_EQ(dec.integrity().provisional_samples, 99u);
+  EXPECT_EQ(dec.integrity().resyncs, 0u);
+  ASSERT_TRUE(dec.lastStatus());
+  EXPECT_EQ(dec.lastStatus()->sample_counter, kJoin + 299);
+}
+
 TEST(VendorLayout, RefusesWhatTheFormatCannotMean) {
   Files files;
   files.write("vendor.dbc", kVendorDbc);
