@@ -70,7 +70,9 @@ class Reader {
   }
   /// Integral bounds as integers ("[1, 16]", not "[1.0, 16.0]"), others as JSON writes them.
   static std::string num(double x) {
-    if (std::isfinite(x) && x == std::floor(x) && std::abs(x) < 9.0e15) {
+    if (std::isnan(x)) return "nan";
+    if (std::isinf(x)) return x < 0 ? "-inf" : "inf";  // JSON would write null
+    if (x == std::floor(x) && std::abs(x) < 9.0e15) {
       return std::to_string(static_cast<long long>(x));
     }
     return json(x).dump();

@@ -147,8 +147,8 @@ TEST(ProfileNonFinite, ARangeThatOverflowsIsRefusedAtLoadWithTheDbcLine) {
   doc["channels"]["gyro_x"] = channel("RATE", "RateX", "deg/s");
   doc["channels"]["gyro_x"]["scale"] = 1e12;  // 2^31 * 1e290 * 1e12 overflows; without the scale it does not
   const std::string s = refusal(f.writeJson("scale.json", doc));
-  EXPECT_EQ(s.rfind("channels.gyro_x.scale: 'RateX' (h.dbc:" + std::to_string(lineOf(huge_dbc, " SG_ RateX")), 0), 0u)
-      << s;
+  EXPECT_EQ(s, "channels.gyro_x.scale: 'RateX' (h.dbc:" + std::to_string(lineOf(huge_dbc, " SG_ RateX")) +
+                   ", factor 1e+290, offset 0) times 1000000000000 deg/s ranges over [-inf, inf] in SI: not finite");
   doc["channels"]["gyro_x"].erase("scale");
   EXPECT_NO_THROW(loadImuProfile(f.writeJson("noscale.json", doc)));
 }
