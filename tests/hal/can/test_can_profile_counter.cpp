@@ -251,6 +251,37 @@ TEST_F(NarrowCounter, LosingMoreThanHalfAPeriodIsCountedWhole) {
     EXPECT_EQ(decoder_->integrity().counter_wrap_suspects, 0u) << lost;
     EXPECT_EQ(decoder_->integrity().out_of_order_samples, 0u) << lost;
   }
+  // A sample two late is still two late, not one a period ahead: the time says it is behind.
+  {
+    ProfileEncoder enc(profile_);
+    ProfileDecoder dec(profile_);
+    std::vector<std::vector<struct canfd_frame>> by_sample;
+    std::array<struct canfd_frame, kMaxProfileMessages> buf;
+    for (std::uint64_t k = 0; k < 200; ++k) {
+      est::ImuSample s;
+      s.seq = k;
+      s.dt = 0.01;
+      const std::size_t n = enc.encode(s, {}, buf.data());
+      by_sample.emplace_back(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+    }
+    std::vector<std::uint64_t> order;
+    for (std::uint64_t k = 0; k < 200; ++k) {
+      if (k == 100) continue;
+      order.push_back(k);
+      if (k == 102) order.push_back(100);  // two samples late, received now
+    }
+    double t = 1.7e9;
+    for (const std::uint64_t k : order) {
+      t += 0.01;
+      for (const auto& f : by_sample[k]) dec.pushFd(f, t);
+    }
+    dec.flush();
+    const auto got = drain(dec);
+    ASSERT_EQ(got.size(), 200u);
+    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].seq, i);
+    EXPECT_EQ(dec.integrity().out_of_order_samples, 1u);
+    EXPECT_EQ(dec.integrity().dropped_samples, 0u);
+  }
 }
 
 TEST_F(NarrowCounter, WithoutReceiveTimesAGapIsCountedByTheCounterAndSuspected) {
@@ -288,37 +319,6 @@ TEST_F(NarrowCounter, ReceiveTimesThatDoNotFollowTheSampleRateAreNotBelieved) {
     EXPECT_EQ(decoder_->integrity().dropped_samples, 44u);
     EXPECT_EQ(decoder_->integrity().counter_wrap_suspects, 1u);
   }
-}
-
-TEST_F(NarrowCounter, ALateSampleIsStillDeliveredInOrderWithReceiveTimes) {
-  ProfileEncoder enc(profile_);
-  ProfileDecoder dec(profile_);
-  std::vector<std::vector<struct canfd_frame>> by_sample;
-  std::array<struct canfd_frame, kMaxProfileMessages> buf;
-  for (std::uint64_t k = 0; k < 200; ++k) {
-    est::ImuSample s;
-    s.seq = k;
-    s.dt = 0.01;
-    const std::size_t n = enc.encode(s, {}, buf.data());
-    by_sample.emplace_back(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
-  }
-  std::vector<std::uint64_t> order;
-  for (std::uint64_t k = 0; k < 200; ++k) {
-    if (k == 100) continue;
-    order.push_back(k);
-    if (k == 102) order.push_back(100);  // two samples late, received now
-  }
-  double t = 1.7e9;
-  for (const std::uint64_t k : order) {
-    t += 0.01;
-    for (const auto& f : by_sample[k]) dec.pushFd(f, t);
-  }
-  dec.flush();
-  const auto got = drain(dec);
-  ASSERT_EQ(got.size(), 200u);
-  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].seq, i);
-  EXPECT_EQ(dec.integrity().out_of_order_samples, 1u);
-  EXPECT_EQ(dec.integrity().dropped_samples, 0u);
 }
 
 // ---------------------------------------------------------------------------------------------
