@@ -129,6 +129,9 @@ void run(const RunArgs& args) {
     session_options.sim_faults.push_back(f);
   }
   const est::Parameters params = bench::planParameters(plan, plan_dir.empty() ? "." : plan_dir);
+  // The store's progress handler stops a statement still running half a second after SIGINT or
+  // SIGTERM: a query that hangs (a crafted view) cannot swallow the operator's first signal.
+  db::setStopFlag(&g_abort);
   db::Store store = db::Store::open(args.db);
   std::unique_ptr<bench::DeviceSession> devices =
       bench::openDeviceSession(plan, params, plan_dir.empty() ? "." : plan_dir, args.sim, session_options);

@@ -2,19 +2,24 @@
 // the migrations, the names of the enums, the host/time/UUID helpers and the integrity check. The
 // tables' readers and writers are in store_campaigns.cpp, store_trials.cpp, store_results.cpp,
 // store_events.cpp and store_locks.cpp, sharing store_internal.h.
+#include <fcntl.h>
 #include <sys/random.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <limits>
 
 #include <fmt/format.h>
 
+#include "nf/input/input_file.h"
 #include "schema.h"
 #include "store_internal.h"
 
@@ -135,9 +140,19 @@ bool exists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0;
 }
 
-// SQLite URI filenames percent-decode the path: escape what would otherwise be read as syntax.
+// Debian's SQLite is built with SQLITE_USE_URI=1: a name starting "file:" is read as a URI
+// (`file:x.db?mode=memory` is a private in-memory database, `?vfs=`, `?immutable=1` change how the
+// file is read) whatever the open flags say. "./" in front names the same file and is no URI, so
+// what the checks below looked at is what SQLite opens.
+std::string plainName(const std::string& path) {
+  return path.rfind("file:", 0) == 0 ? "./" + path : path;
+}
+
+// A URI for the one case nfbench asks for one (immutable). URI filenames percent-decode the path:
+// escape what would otherwise be read as syntax; an absolute path gets the empty authority
+// ("file://" + "/…"), so a path starting "//" is not read as a host name.
 std::string uriOf(const std::string& path) {
-  std::string uri = "file:";
+  std::string uri = path.rfind('/', 0) == 0 ? "file://" : "file:";
   for (const char c : path) {
     if (c == '%' || c == '?' || c == '#') {
       uri += fmt::format("%{:02X}", static_cast<unsigned char>(c));
@@ -148,9 +163,125 @@ std::string uriOf(const std::string& path) {
   return uri;
 }
 
-}  // namespace
+// The input guard (docs/input-files.md) for the database and the two files SQLite opens beside it:
+// a FIFO would block the open (report, run and publish hung on one), a device never ends.
+void requireRegular(const std::string& path, const std::string& quoted, const char* role) {
+  try {
+    input::checkInputFile(path, role, std::numeric_limits<std::uint64_t>::max());
+  } catch (const input::InputError& e) {
+    throw StoreError(StoreErrorKind::NotSqlite, quoted + ": " + e.what());
+  }
+}
 
-namespace {
+std::atomic<const std::atomic<bool>*> g_stop_flag{nullptr};
+// How long a statement may go on once the stop flag is set: the few short writes that record a stop
+// (trial aborted, events) take milliseconds; only a hung statement is still running after this.
+constexpr auto kStopGrace = std::chrono::milliseconds(500);
+// The progress handler runs every this many virtual-machine instructions: well under a millisecond.
+constexpr int kProgressInstructions = 1000;
+
+extern "C" int onProgress(void* context) {
+  auto* impl = static_cast<Store::Impl*>(context);
+  const auto ran = std::chrono::steady_clock::now() - impl->statement_start;
+  const std::atomic<bool>* stop = g_stop_flag.load();
+  if (stop != nullptr && stop->load() && ran > kStopGrace) {
+    impl->stopped = Store::Impl::Stopped::Signal;
+    return 1;
+  }
+  if (ran > impl->budget) {
+    impl->stopped = Store::Impl::Stopped::Budget;
+    return 1;
+  }
+  return 0;
+}
+
+// SQLITE_TRACE_STMT marks the start of each statement's run (and of each trigger program, whose
+// text is an SQL comment: those do not restart the clock).
+extern "C" int onTrace(unsigned type, void* context, void* /*statement*/, void* sql) {
+  if (type != SQLITE_TRACE_STMT) return 0;
+  const char* text = static_cast<const char*>(sql);
+  if (text != nullptr && text[0] == '-' && text[1] == '-') return 0;
+  auto* impl = static_cast<Store::Impl*>(context);
+  impl->statement_start = std::chrono::steady_clock::now();
+  impl->stopped = Store::Impl::Stopped::No;
+  return 0;
+}
+
+// Before the first statement on a connection: defensive mode (no writable_schema, no direct
+// writes to shadow tables or the schema), trusted_schema off (a view or trigger may not call a
+// function or virtual table not marked harmless), no checkpoint on close until the file is
+// accepted (a refused file keeps its -wal as it was), and the query guard.
+void installGuards(Store::Impl& impl) {
+  sqlite3* h = impl.db.getHandle();
+  int on = 0;
+  const bool ok = sqlite3_db_config(h, SQLITE_DBCONFIG_DEFENSIVE, 1, &on) == SQLITE_OK && on == 1 &&
+                  sqlite3_db_config(h, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, &on) == SQLITE_OK && on == 0 &&
+                  sqlite3_db_config(h, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, &on) == SQLITE_OK && on == 1;
+  if (!ok) {
+    throw StoreError(StoreErrorKind::Sql,
+                     "database '" + impl.path + "': this SQLite cannot open a connection in defensive mode");
+  }
+  impl.statement_start = std::chrono::steady_clock::now();
+  sqlite3_progress_handler(h, kProgressInstructions, onProgress, &impl);
+  sqlite3_trace_v2(h, SQLITE_TRACE_STMT, onTrace, &impl);
+}
+
+// One schema object as sqlite_master lists it.
+struct SchemaObject {
+  std::string type, name, tbl_name, sql;
+};
+
+std::vector<SchemaObject> schemaObjects(SQLite::Database& db) {
+  SQLite::Statement st(db, "SELECT type, name, tbl_name, sql FROM sqlite_master ORDER BY rowid");
+  std::vector<SchemaObject> out;
+  while (st.executeStep()) {
+    out.push_back({text(st.getColumn(0)), text(st.getColumn(1)), text(st.getColumn(2)), text(st.getColumn(3))});
+  }
+  return out;
+}
+
+// Exactly what nfbench creates for each schema version: the migrations run into a private
+// in-memory database, so the list cannot drift from the migrations themselves.
+const std::vector<SchemaObject>& expectedSchema(int version) {
+  static const std::array<std::vector<SchemaObject>, kSchemaVersion + 1> kExpected = [] {
+    std::array<std::vector<SchemaObject>, kSchemaVersion + 1> all;
+    SQLite::Database db(":memory:", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    for (int v = 1; v <= kSchemaVersion; ++v) {
+      db.exec(kMigrations[static_cast<std::size_t>(v - 1)]);
+      all[static_cast<std::size_t>(v)] = schemaObjects(db);
+    }
+    return all;
+  }();
+  return kExpected[static_cast<std::size_t>(version)];
+}
+
+// A file from someone else may carry a trigger that fires on nfbench's own writes, a view that
+// never ends, a virtual table: refuse every object that is not exactly one nfbench creates for the
+// file's schema version, and every one missing, before anything else is read or written.
+void checkSchema(Store::Impl& impl, int version) {
+  const std::vector<SchemaObject>& expected = expectedSchema(version);
+  const std::vector<SchemaObject> found = schemaObjects(impl.db);
+  const std::string quoted = "database '" + impl.path + "': schema object ";
+  auto label = [](const SchemaObject& o) { return o.type + " \"" + input::excerpt(o.name) + "\""; };
+  for (const SchemaObject& o : found) {
+    const auto it =
+        std::find_if(expected.begin(), expected.end(), [&](const SchemaObject& e) { return e.name == o.name; });
+    if (it == expected.end()) {
+      throw StoreError(StoreErrorKind::NotNfbench, quoted + label(o) + " is not one nfbench creates");
+    }
+    if (it->type != o.type || it->tbl_name != o.tbl_name || it->sql != o.sql) {
+      throw StoreError(StoreErrorKind::NotNfbench, quoted + label(o) +
+                                                       " is not the one nfbench creates for schema version " +
+                                                       std::to_string(version) + " (altered)");
+    }
+  }
+  for (const SchemaObject& e : expected) {
+    if (std::none_of(found.begin(), found.end(), [&](const SchemaObject& o) { return o.name == e.name; })) {
+      throw StoreError(StoreErrorKind::NotNfbench,
+                       quoted + label(e) + " of schema version " + std::to_string(version) + " is missing");
+    }
+  }
+}
 
 void applyMigrations(Store::Impl& impl, int from) {
   // BEGIN IMMEDIATE takes the write lock first, so two processes opening the same old file
@@ -162,15 +293,47 @@ void applyMigrations(Store::Impl& impl, int from) {
                                                        std::to_string(v) + ", newer than this nfbench's " +
                                                        std::to_string(kSchemaVersion));
   }
+  // Another process may have migrated (or altered) the file while this one waited for the lock:
+  // what is migrated is checked under the lock.
+  if (v != from) checkSchema(impl, v);
   for (; v < kSchemaVersion; ++v) impl.db.exec(detail::kMigrations[static_cast<std::size_t>(v)]);
   tx.commit();
 }
 
 }  // namespace
 
+void setStopFlag(const std::atomic<bool>* flag) {
+  g_stop_flag.store(flag);
+}
+
+StoreError Store::Impl::translate(const SQLite::Exception& e, const std::string& what) const {
+  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::Budget) {
+    return StoreError(StoreErrorKind::Sql, fmt::format("database '{}': {}: a statement ran beyond its time budget of "
+                                                       "{:g} s and was stopped",
+                                                       path, what, static_cast<double>(budget.count()) / 1000.0));
+  }
+  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::Signal) {
+    return StoreError(StoreErrorKind::Sql, "database '" + path + "': " + what +
+                                               ": a statement still running at the stop signal was stopped");
+  }
+  return detail::translate(e, path, what);
+}
+
+Store::Impl::~Impl() {
+  if (read_only || memory || !accepted) return;
+  // A read-only connection cannot checkpoint, and SQLite checkpoints at close only from the last
+  // connection to the file: a writer closing while the desktop app or a report still reads left
+  // every commit in the -wal file, and a copy of the .db alone was empty. TRUNCATE copies the WAL
+  // into the main file and empties it; it waits (busy_timeout) for a reader in mid-read.
+  try {
+    db.exec("PRAGMA wal_checkpoint(TRUNCATE)");
+  } catch (const SQLite::Exception&) {
+    // A destructor cannot refuse: what was not copied stays committed in the -wal file.
+  }
+}
+
 Store Store::open(const std::string& path, OpenMode mode) {
   const bool memory = path == ":memory:";
-  const bool present = memory ? false : exists(path);
   const std::string dir = directoryOf(path);
   const std::string quoted = "database '" + path + "'";
   bool fresh = false;
@@ -182,6 +345,11 @@ Store Store::open(const std::string& path, OpenMode mode) {
     // SQLite would open a private temporary database, and the run's results would vanish.
     throw StoreError(StoreErrorKind::InvalidArgument, "database '': the file name is empty");
   }
+  if (mode.query_budget_ms <= 0) {
+    throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": the query time budget must be positive");
+  }
+  struct stat st {};
+  const bool present = !memory && ::stat(path.c_str(), &st) == 0;
   if (!memory && !present) {
     if (mode.read_only || !mode.create_if_missing) {
       throw StoreError(StoreErrorKind::NotFound, quoted + ": no such file");
@@ -192,10 +360,13 @@ Store Store::open(const std::string& path, OpenMode mode) {
     }
     fresh = true;
   } else if (!memory) {
-    struct stat st {};
-    ::stat(path.c_str(), &st);
     if (S_ISDIR(st.st_mode)) {
       throw StoreError(StoreErrorKind::NotSqlite, quoted + " is a directory, not an SQLite database");
+    }
+    requireRegular(path, quoted, "database");
+    for (const char* side : {"-wal", "-shm"}) {
+      if (exists(path + side))
+        requireRegular(path + side, quoted, side[1] == 'w' ? "its WAL file" : "its shared-memory file");
     }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
@@ -234,9 +405,10 @@ Store Store::open(const std::string& path, OpenMode mode) {
     throw StoreError(StoreErrorKind::NotNfbench, quoted + " is empty, not an nfbench database");
   }
 
+  // No SQLITE_OPEN_URI: only the immutable name below is a URI, and one nfbench wrote.
   int flags = mode.read_only ? SQLite::OPEN_READONLY : SQLite::OPEN_READWRITE;
   if (!mode.read_only && (fresh || memory)) flags |= SQLite::OPEN_CREATE;
-  std::string name = path;
+  std::string name = memory ? path : plainName(path);
   if (immutable) {
     flags |= SQLite::OPEN_URI;
     name = uriOf(path) + "?immutable=1";
@@ -244,10 +416,12 @@ Store Store::open(const std::string& path, OpenMode mode) {
 
   std::unique_ptr<Impl> impl;
   try {
-    impl = std::make_unique<Impl>(path, mode.read_only, SQLite::Database(name, flags, mode.busy_timeout_ms));
+    impl = std::make_unique<Impl>(path, mode.read_only, memory, SQLite::Database(name, flags, mode.busy_timeout_ms),
+                                  mode.query_budget_ms);
   } catch (const SQLite::Exception& e) {
-    throw translate(e, path, "cannot open it");
+    throw detail::translate(e, path, "cannot open it");
   }
+  installGuards(*impl);
 
   try {
     const auto app_id = impl->db.execAndGet("PRAGMA application_id").getInt();
@@ -272,8 +446,9 @@ Store Store::open(const std::string& path, OpenMode mode) {
     } else if (version < kSchemaVersion && mode.read_only) {
       throw StoreError(StoreErrorKind::NeedsMigration, quoted + " has schema version " + std::to_string(version) +
                                                            "; this nfbench would migrate it to " +
-                                                           std::to_string(kSchemaVersion) +
-                                                           " but it is opened read-only");
+                                                           std::to_string(kSchemaVersion) + " but it is opened read-only");
+    } else {
+      checkSchema(*impl, version);
     }
 
     impl->db.exec("PRAGMA foreign_keys = ON");
@@ -293,17 +468,20 @@ Store Store::open(const std::string& path, OpenMode mode) {
         try {
           applyMigrations(*impl, from);
         } catch (const SQLite::Exception& e) {
-          throw translate(e, path,
-                          (fresh ? std::string("cannot create the schema")
-                                 : "cannot migrate it from schema version " + std::to_string(from) + " to " +
-                                       std::to_string(kSchemaVersion) + " (left unchanged)"));
+          throw impl->translate(e, (fresh ? std::string("cannot create the schema")
+                                          : "cannot migrate it from schema version " + std::to_string(from) + " to " +
+                                                std::to_string(kSchemaVersion) + " (left unchanged)"));
         }
       }
     }
     impl->version = impl->db.execAndGet("PRAGMA user_version").getInt();
   } catch (const SQLite::Exception& e) {
-    throw translate(e, path, "cannot read its header");
+    throw impl->translate(e, "cannot read its header");
   }
+  // Accepted: from now on the writer's close checkpoints (Impl::~Impl), and SQLite's own
+  // checkpoint at the last close may run again.
+  impl->accepted = true;
+  if (!mode.read_only) sqlite3_db_config(impl->db.getHandle(), SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 0, nullptr);
   return Store(std::move(impl));
 }
 
@@ -329,6 +507,84 @@ std::string Store::integrityCheck() const {
     while (st.executeStep()) out += (out.empty() ? "" : "; ") + text(st.getColumn(0));
     return out;
   });
+}
+
+namespace {
+
+// The destination of a backup: an sqlite3 handle closed on every path.
+struct RawConnection {
+  sqlite3* db = nullptr;
+  RawConnection() = default;
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  ~RawConnection() { sqlite3_close_v2(db); }
+};
+
+}  // namespace
+
+void Store::backupTo(const std::string& out_path) const {
+  const std::string quoted = "backup of database '" + impl_->path + "' to '" + out_path + "'";
+  if (out_path.empty()) throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": the file name is empty");
+  if (impl_->memory) throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": an in-memory database has no file");
+  struct stat st {};
+  if (::lstat(out_path.c_str(), &st) == 0) {
+    throw StoreError(StoreErrorKind::Conflict,
+                     quoted + ": '" + out_path + "' exists; a backup never overwrites a file");
+  }
+  const std::string dir = directoryOf(out_path);
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+    throw StoreError(StoreErrorKind::ReadOnly,
+                     quoted + ": directory '" + dir + "' is not writable (" + std::strerror(errno) + ")");
+  }
+  // Written under a temporary name in the same directory and linked to its name once complete: a
+  // failed or interrupted backup leaves no half copy under the name, and link() refuses, where
+  // rename() would replace, a file that appeared meanwhile.
+  std::string tmp = out_path + ".tmp-XXXXXX";
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0)
+    throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot create a temporary file: " + std::strerror(errno));
+  ::close(fd);  // an empty file is an empty database to SQLite
+  struct Unlink {
+    const std::string& name;
+    ~Unlink() { ::unlink(name.c_str()); }
+  } remove_tmp{tmp};
+
+  auto fail = [&](sqlite3* db, const char* step) {
+    return StoreError(kindOf(sqlite3_errcode(db)), quoted + ": " + step + ": " + sqlite3_errmsg(db));
+  };
+  {
+    RawConnection dest;
+    if (sqlite3_open_v2(plainName(tmp).c_str(), &dest.db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
+      throw fail(dest.db, "cannot open the copy");
+    }
+    sqlite3_backup* backup = sqlite3_backup_init(dest.db, "main", impl_->db.getHandle(), "main");
+    if (backup == nullptr) throw fail(dest.db, "cannot start the copy");
+    // All pages in one step: one read transaction on the source, so the copy is one consistent
+    // state even while a campaign commits (a reader does not block the WAL writer).
+    const int rc = sqlite3_backup_step(backup, -1);
+    sqlite3_backup_finish(backup);
+    if (rc != SQLITE_DONE) throw fail(dest.db, "copy");
+    // One self-contained file to carry away: the copy's header says rollback journal, not WAL.
+    char* error = nullptr;
+    if (sqlite3_exec(dest.db, "PRAGMA journal_mode = DELETE", nullptr, nullptr, &error) != SQLITE_OK) {
+      const std::string message = error != nullptr ? error : "unknown error";
+      sqlite3_free(error);
+      throw StoreError(StoreErrorKind::Sql, quoted + ": cannot set the copy's journal mode: " + message);
+    }
+    if (sqlite3_close(dest.db) != SQLITE_OK) throw fail(dest.db, "close the copy");
+    dest.db = nullptr;
+  }
+  const int copy = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  const bool synced = copy >= 0 && ::fsync(copy) == 0;
+  if (copy >= 0) ::close(copy);
+  if (!synced) throw StoreError(StoreErrorKind::Sql, quoted + ": cannot sync the copy: " + std::strerror(errno));
+  if (::link(tmp.c_str(), out_path.c_str()) != 0) {
+    if (errno == EEXIST) {
+      throw StoreError(StoreErrorKind::Conflict,
+                       quoted + ": '" + out_path + "' appeared during the copy; a backup never overwrites a file");
+    }
+    throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot name the copy: " + std::strerror(errno));
+  }
 }
 
 }  // namespace nf::db

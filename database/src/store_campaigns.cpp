@@ -14,7 +14,7 @@ constexpr const char* kCampaignColumns =
 
 CampaignRecord readCampaign(SQLite::Statement& st) {
   CampaignRecord c;
-  c.id = st.getColumn(0).getInt64();
+  c.id = rowIdAt(st, 0);  // INTEGER PRIMARY KEY: always an integer
   c.name = text(st.getColumn(1));
   c.plan_json = text(st.getColumn(2));
   c.parameters_json = text(st.getColumn(3));

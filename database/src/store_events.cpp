@@ -23,9 +23,10 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<StoredEvent> out;
     while (st.executeStep()) {
-      out.push_back({st.getColumn(0).getInt64(),
-                     st.getColumn(1).getInt64(),
-                     optId(st.getColumn(2)),
+      const RowReader row(st, impl_->path, "events", rowIdAt(st, 0));
+      out.push_back({rowIdAt(st, 0),
+                     row.integer(1),
+                     row.optInteger(2),
                      {text(st.getColumn(3)), text(st.getColumn(4)), text(st.getColumn(5))}});
     }
     return out;
@@ -79,22 +80,24 @@ std::vector<AllanCurveRecord> Store::allanCurves(std::optional<RowId> campaign_i
     bindOpt(st, 2, campaign_id);
     std::vector<std::pair<RowId, AllanCurveRecord>> curves;
     while (st.executeStep()) {
+      const RowReader row(st, impl_->path, "allan_curves", rowIdAt(st, 0));
       AllanCurveRecord c;
       c.dataset = text(st.getColumn(1));
-      c.campaign_id = optId(st.getColumn(2));
-      c.trial_id = optId(st.getColumn(3));
+      c.campaign_id = row.optInteger(2);
+      c.trial_id = row.optInteger(3);
       c.unit = text(st.getColumn(4));
-      c.id = st.getColumn(0).getInt64();
-      curves.emplace_back(st.getColumn(0).getInt64(), std::move(c));
+      c.id = rowIdAt(st, 0);
+      curves.emplace_back(c.id, std::move(c));
     }
     SQLite::Statement pt(impl_->db,
-                         "SELECT tau_s, adev, adev_lo, adev_hi, n FROM allan_points WHERE curve_id = ? ORDER BY tau_s");
+                         "SELECT tau_s, adev, adev_lo, adev_hi, n, rowid FROM allan_points WHERE curve_id = ? "
+                         "ORDER BY tau_s");
     std::vector<AllanCurveRecord> out;
     for (auto& [id, c] : curves) {
       pt.bind(1, static_cast<std::int64_t>(id));
       while (pt.executeStep()) {
-        c.points.push_back({pt.getColumn(0).getDouble(), pt.getColumn(1).getDouble(), pt.getColumn(2).getDouble(),
-                            pt.getColumn(3).getDouble(), pt.getColumn(4).getInt64()});
+        const RowReader row(pt, impl_->path, "allan_points", rowIdAt(pt, 5));
+        c.points.push_back({row.real(0), row.real(1), row.real(2), row.real(3), row.integer(4)});
       }
       pt.reset();
       out.push_back(std::move(c));
@@ -147,21 +150,22 @@ std::vector<NoiseFitRecord> Store::noiseFits(std::optional<RowId> campaign_id) c
     bindOpt(st, 2, campaign_id);
     std::vector<std::pair<RowId, NoiseFitRecord>> fits;
     while (st.executeStep()) {
+      const RowReader row(st, impl_->path, "noise_fits", rowIdAt(st, 0));
       NoiseFitRecord f;
       f.dataset = text(st.getColumn(1));
-      f.campaign_id = optId(st.getColumn(2));
-      f.trial_id = optId(st.getColumn(3));
-      f.id = st.getColumn(0).getInt64();
-      fits.emplace_back(st.getColumn(0).getInt64(), std::move(f));
+      f.campaign_id = row.optInteger(2);
+      f.trial_id = row.optInteger(3);
+      f.id = rowIdAt(st, 0);
+      fits.emplace_back(f.id, std::move(f));
     }
     SQLite::Statement tt(impl_->db,
-                         "SELECT term, value, lo, hi, unit FROM noise_terms WHERE fit_id = ? ORDER BY rowid");
+                         "SELECT term, value, lo, hi, unit, rowid FROM noise_terms WHERE fit_id = ? ORDER BY rowid");
     std::vector<NoiseFitRecord> out;
     for (auto& [id, f] : fits) {
       tt.bind(1, static_cast<std::int64_t>(id));
       while (tt.executeStep()) {
-        f.terms.push_back({text(tt.getColumn(0)), tt.getColumn(1).getDouble(), tt.getColumn(2).getDouble(),
-                           tt.getColumn(3).getDouble(), text(tt.getColumn(4))});
+        const RowReader row(tt, impl_->path, "noise_terms", rowIdAt(tt, 5));
+        f.terms.push_back({text(tt.getColumn(0)), row.real(1), row.real(2), row.real(3), text(tt.getColumn(4))});
       }
       tt.reset();
       out.push_back(std::move(f));
@@ -200,9 +204,10 @@ std::vector<PlotRecord> Store::plots(std::optional<RowId> campaign_id) const {
     std::vector<PlotRecord> out;
     while (st.executeStep()) {
       PlotRecord p;
-      p.id = st.getColumn(0).getInt64();
-      p.campaign_id = optId(st.getColumn(1));
-      p.trial_id = optId(st.getColumn(2));
+      const RowReader row(st, impl_->path, "plots", rowIdAt(st, 0));
+      p.id = rowIdAt(st, 0);
+      p.campaign_id = row.optInteger(1);
+      p.trial_id = row.optInteger(2);
       p.kind = text(st.getColumn(3));
       p.format = text(st.getColumn(4));
       p.data = blob(st.getColumn(5));

@@ -8,6 +8,7 @@
 
 #include <SQLiteCpp/SQLiteCpp.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -65,14 +66,87 @@ inline std::optional<RowId> optId(const SQLite::Column& c) {
   if (c.isNull()) return std::nullopt;
   return c.getInt64();
 }
-inline std::optional<double> optDouble(const SQLite::Column& c) {
-  if (c.isNull()) return std::nullopt;
-  return c.getDouble();
-}
-// A result column that must hold a number: NULL (a damaged or hand-edited file) reads as NaN,
-// never as the 0.0 SQLite would give, so a missing heading error cannot pass as a perfect one.
-inline double numberOrNaN(const SQLite::Column& c) {
-  return c.isNull() ? std::numeric_limits<double>::quiet_NaN() : c.getDouble();
+
+/// The numeric columns of one row read back. SQLite converts silently (text 'NaN' or a BLOB reads
+/// as 0.0, a REAL 2.5 as the integer 2), so every read looks at the value's storage type first and
+/// refuses, naming the database, table, row id and column, what is not the number it should be
+/// (docs/database.md "Reading back what is stored").
+class RowReader {
+ public:
+  RowReader(SQLite::Statement& st, const std::string& path, const char* table, std::int64_t rowid)
+      : st_(st), path_(path), table_(table), rowid_(rowid) {}
+
+  /// A REAL column that must hold a finite number (an integer is one too).
+  double real(int i) const { return finite(i, realValue(i)); }
+  /// A result column that must hold a number: NULL (a damaged or hand-edited file) reads as NaN,
+  /// never as the 0.0 SQLite would give, so a missing heading error cannot pass as a perfect one.
+  double realOrNaN(int i) const { return isNull(i) ? std::numeric_limits<double>::quiet_NaN() : real(i); }
+  std::optional<double> optReal(int i) const {
+    if (isNull(i)) return std::nullopt;
+    return real(i);
+  }
+  /// A nullable REAL that older rows may lack (the integrity counters' times): NULL reads as 0.
+  double realOrZero(int i) const { return isNull(i) ? 0.0 : real(i); }
+  std::int64_t integer(int i) const {
+    const int type = st_.getColumn(i).getType();
+    if (type != SQLITE_INTEGER) refuse(i, "holds " + typeName(type) + ", not an integer");
+    return st_.getColumn(i).getInt64();
+  }
+  /// A counter that rows stored before its schema version lack (bad_lines): NULL reads as 0.
+  std::int64_t integerOrZero(int i) const { return isNull(i) ? 0 : integer(i); }
+  std::optional<std::int64_t> optInteger(int i) const {
+    if (isNull(i)) return std::nullopt;
+    return integer(i);
+  }
+  /// An INTEGER column that must fit an int (indices, repeats, attempts).
+  int smallInteger(int i) const {
+    const std::int64_t v = integer(i);
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
+      refuse(i, "holds " + std::to_string(v) + ", beyond the range of an index");
+    }
+    return static_cast<int>(v);
+  }
+
+ private:
+  bool isNull(int i) const { return st_.getColumn(i).getType() == SQLITE_NULL; }
+  double realValue(int i) const {
+    const int type = st_.getColumn(i).getType();
+    if (type != SQLITE_FLOAT && type != SQLITE_INTEGER) refuse(i, "holds " + typeName(type) + ", not a number");
+    return st_.getColumn(i).getDouble();
+  }
+  double finite(int i, double v) const {
+    if (!std::isfinite(v)) refuse(i, "holds " + std::to_string(v) + ", not a finite number");
+    return v;
+  }
+  static std::string typeName(int type) {
+    switch (type) {
+      case SQLITE_NULL:
+        return "NULL";
+      case SQLITE_TEXT:
+        return "text";
+      case SQLITE_BLOB:
+        return "a BLOB";
+      case SQLITE_FLOAT:
+        return "a real number";
+      default:
+        return "an integer";
+    }
+  }
+  [[noreturn]] void refuse(int i, const std::string& why) const {
+    throw StoreError(StoreErrorKind::Corrupt, "database '" + path_ + "': " + table_ + " row " + std::to_string(rowid_) +
+                                                  ": column " + st_.getColumn(i).getName() + " " + why);
+  }
+
+  SQLite::Statement& st_;
+  const std::string& path_;
+  const char* table_;
+  std::int64_t rowid_;
+};
+
+/// The row id a reader names in its refusals: column `i` of an INTEGER PRIMARY KEY (or rowid),
+/// which SQLite keeps an integer whatever the file says.
+inline std::int64_t rowIdAt(SQLite::Statement& st, int i) {
+  return st.getColumn(i).getInt64();
 }
 inline std::string text(const SQLite::Column& c) {
   return c.isNull() ? std::string() : c.getString();
@@ -101,11 +175,27 @@ inline std::vector<std::uint8_t> blob(const SQLite::Column& c) {
 }  // namespace detail
 
 struct Store::Impl {
-  Impl(std::string p, bool ro, SQLite::Database&& d) : path(std::move(p)), read_only(ro), db(std::move(d)) {}
+  Impl(std::string p, bool ro, bool mem, SQLite::Database&& d, int query_budget_ms)
+      : path(std::move(p)), read_only(ro), memory(mem), budget(query_budget_ms), db(std::move(d)) {}
+  /// A writer's clean close checkpoints the WAL into the main file and truncates it (see store.cpp).
+  ~Impl();
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+
   std::string path;
   bool read_only;
+  bool memory;
   int version = 0;
+  bool accepted = false;  ///< open() finished: the file passed every check
+  // The query guard (installGuards in store.cpp): when the running statement began, and why the
+  // progress handler stopped it, so the refusal can say so.
+  std::chrono::milliseconds budget;
+  std::chrono::steady_clock::time_point statement_start{};
+  enum class Stopped { No, Budget, Signal } stopped = Stopped::No;
   SQLite::Database db;
+
+  /// A failed statement as one line naming the file: a statement the guard stopped says why.
+  StoreError translate(const SQLite::Exception& e, const std::string& what) const;
 
   void requireWritable(const char* what) const {
     if (read_only) {
@@ -118,7 +208,7 @@ struct Store::Impl {
     try {
       return f();
     } catch (const SQLite::Exception& e) {
-      throw detail::translate(e, path, what);
+      throw translate(e, what);
     }
   }
 
@@ -144,7 +234,7 @@ inline constexpr const char* kResultAssignments =
     "jitter_rms_s = ?, gates_json = ?, notes = ?";
 inline constexpr int kResultBindCount = 23;
 
-TrialRow readTrial(SQLite::Statement& st);
+TrialRow readTrial(SQLite::Statement& st, const std::string& path);
 void validateResult(const StoredResult& r);
 void validateSeries(const std::vector<SeriesRow>& series);
 /// Binds the result columns of kResultAssignments at indices first..first+kResultBindCount-1.

@@ -44,18 +44,20 @@ std::string processStart(std::int64_t pid) {
   return readFirstLine("/proc/sys/kernel/random/boot_id") + ":" + ticks;
 }
 
-LockHolder readLock(SQLite::Statement& st) {
+LockHolder readLock(SQLite::Statement& st, const std::string& path) {
+  const RowReader row(st, path, "locks", rowIdAt(st, 6));
   LockHolder h;
   h.resource = text(st.getColumn(0));
-  h.campaign_id = optId(st.getColumn(1));
-  h.pid = st.getColumn(2).getInt64();
+  h.campaign_id = row.optInteger(1);
+  h.pid = row.integer(2);
   h.host = text(st.getColumn(3));
   h.process_start = text(st.getColumn(4));
   h.acquired_utc = text(st.getColumn(5));
   return h;
 }
 
-constexpr const char* kLockColumns = "SELECT resource, campaign_id, pid, host, process_start, acquired_utc FROM locks";
+constexpr const char* kLockColumns =
+    "SELECT resource, campaign_id, pid, host, process_start, acquired_utc, rowid FROM locks";
 
 }  // namespace
 
@@ -85,7 +87,7 @@ std::optional<LockHolder> Store::tryLock(const std::string& resource, std::optio
     SQLite::Statement get(impl_->db, std::string(kLockColumns) + " WHERE resource = ?");
     get.bind(1, resource);
     if (get.executeStep()) {
-      const LockHolder held = readLock(get);
+      const LockHolder held = readLock(get, impl_->path);
       const bool mine = held.host == me.host && held.pid == me.pid && held.process_start == me.process_start;
       if (!mine && !holderIsGone(held)) return held;
     }
@@ -130,7 +132,7 @@ std::vector<LockHolder> Store::locks() const {
   return impl_->guarded("list locks", [&] {
     std::vector<LockHolder> out;
     SQLite::Statement st(impl_->db, std::string(kLockColumns) + " ORDER BY resource");
-    while (st.executeStep()) out.push_back(readLock(st));
+    while (st.executeStep()) out.push_back(readLock(st, impl_->path));
     return out;
   });
 }

@@ -17,26 +17,27 @@ constexpr const char* kResultColumns =
     "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, "
     "gaps, bad_lines, max_gap_s, jitter_rms_s, gates_json, notes";
 
-StoredResult readResult(SQLite::Statement& st, int first) {
+StoredResult readResult(SQLite::Statement& st, int first, const std::string& path, RowId trial_id) {
+  const RowReader row(st, path, "trials", trial_id);
   StoredResult r;
   int i = first;
   r.started_utc = text(st.getColumn(i++));
   r.finished_utc = text(st.getColumn(i++));
-  r.duration_s = numberOrNaN(st.getColumn(i++));
-  r.final_heading_deg = numberOrNaN(st.getColumn(i++));
-  r.heading_sigma_deg = numberOrNaN(st.getColumn(i++));
-  r.reference_heading_deg = numberOrNaN(st.getColumn(i++));
+  r.duration_s = row.realOrNaN(i++);
+  r.final_heading_deg = row.realOrNaN(i++);
+  r.heading_sigma_deg = row.realOrNaN(i++);
+  r.reference_heading_deg = row.realOrNaN(i++);
   r.reference_source = referenceSourceFromString(text(st.getColumn(i++)));
-  r.heading_error_deg = numberOrNaN(st.getColumn(i++));
-  r.converge_time_s = optDouble(st.getColumn(i++));
-  r.predicted_sigma_deg = optDouble(st.getColumn(i++));
+  r.heading_error_deg = row.realOrNaN(i++);
+  r.converge_time_s = row.optReal(i++);
+  r.predicted_sigma_deg = row.optReal(i++);
   IntegrityCounters& c = r.integrity;
   for (std::int64_t* v : {&c.frames, &c.samples, &c.dropped, &c.duplicated, &c.out_of_order, &c.crc_errors, &c.bad_dlc,
                           &c.gaps, &c.bad_lines}) {
-    *v = st.getColumn(i++).getInt64();
+    *v = row.integerOrZero(i++);
   }
-  c.max_gap_s = st.getColumn(i++).getDouble();
-  c.jitter_rms_s = st.getColumn(i++).getDouble();
+  c.max_gap_s = row.realOrZero(i++);
+  c.jitter_rms_s = row.realOrZero(i++);
   r.gates_json = text(st.getColumn(i++));
   r.notes = text(st.getColumn(i++));
   return r;
@@ -52,7 +53,7 @@ RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
     throw StoreError(StoreErrorKind::NoSuchRow,
                      "database '" + impl.path + "': no trial with id " + std::to_string(trial_id));
   }
-  return st.getColumn(0).getInt64();
+  return RowReader(st, impl.path, "trials", trial_id).integer(0);
 }
 
 }  // namespace
@@ -70,7 +71,11 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, include_derived ? 1 : 0);
     std::vector<FinishedTrial> out;
-    while (st.executeStep()) out.push_back({readTrial(st), readResult(st, kTrialColumnCount)});
+    while (st.executeStep()) {
+      TrialRow t = readTrial(st, impl_->path);
+      StoredResult r = readResult(st, kTrialColumnCount, impl_->path, t.id);
+      out.push_back({std::move(t), std::move(r)});
+    }
     return out;
   });
 }
@@ -81,18 +86,20 @@ std::optional<StoredResult> Store::trialResult(RowId trial_id) const {
                          std::string("SELECT ") + kResultColumns + " FROM trials WHERE id = ? AND status = 'finished'");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     if (!st.executeStep()) return std::nullopt;
-    return readResult(st, 0);
+    return readResult(st, 0, impl_->path, trial_id);
   });
 }
 
 std::vector<SeriesRow> Store::trialSeries(RowId trial_id) const {
   return impl_->guarded("read trial series", [&] {
     SQLite::Statement st(impl_->db,
-                         "SELECT t_s, heading_deg, sigma_deg FROM trial_series WHERE trial_id = ? ORDER BY t_s, rowid");
+                         "SELECT t_s, heading_deg, sigma_deg, rowid FROM trial_series WHERE trial_id = ? "
+                         "ORDER BY t_s, rowid");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     std::vector<SeriesRow> out;
     while (st.executeStep()) {
-      out.push_back({st.getColumn(0).getDouble(), st.getColumn(1).getDouble(), st.getColumn(2).getDouble()});
+      const RowReader row(st, impl_->path, "trial_series", rowIdAt(st, 3));
+      out.push_back({row.real(0), row.real(1), row.real(2)});
     }
     return out;
   });
@@ -103,13 +110,14 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
     const RowId owner = recordingOwner(*impl_, trial_id);
     SQLite::Statement st(impl_->db,
                          "SELECT chunk_index, sample_count, sample_rate_hz, angle_lsb_rad, dv_lsb_m_s, "
-                         "table_angle_lsb_rad, time_lsb_s, encoding, crc32, data FROM imu_recordings "
+                         "table_angle_lsb_rad, time_lsb_s, encoding, crc32, data, id FROM imu_recordings "
                          "WHERE trial_id = ? ORDER BY chunk_index");
     st.bind(1, static_cast<std::int64_t>(owner));
     std::vector<nf::est::ImuSample> out;
     std::int64_t expected_chunk = 0;
     while (st.executeStep()) {
-      const std::int64_t chunk = st.getColumn(0).getInt64();
+      const RowReader row(st, impl_->path, "imu_recordings", rowIdAt(st, 10));
+      const std::int64_t chunk = row.integer(0);
       const std::string context = "database '" + impl_->path + "': trial " + std::to_string(owner) +
                                   " recording chunk " + std::to_string(chunk);
       if (chunk != expected_chunk) {
@@ -121,22 +129,24 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
       // The column says how to read the BLOB; a value this build does not know is refused here,
       // not left to whatever the BLOB's first byte happens to say.
       const SQLite::Column encoding = st.getColumn(7);
-      if (encoding.isNull() || encoding.getInt64() != kRecordingEncoding) {
+      if (!encoding.isInteger() || encoding.getInt64() != kRecordingEncoding) {
         throw StoreError(StoreErrorKind::Corrupt, context + ": encoding column " +
                                                       (encoding.isNull() ? std::string("NULL") : encoding.getString()) +
                                                       " is not one this nfbench reads (" +
                                                       std::to_string(kRecordingEncoding) + ")");
       }
       RecordingFormat fmt;
-      fmt.sample_rate_hz = st.getColumn(2).getDouble();
-      fmt.angle_lsb_rad = st.getColumn(3).getDouble();
-      fmt.dv_lsb_m_s = st.getColumn(4).getDouble();
-      fmt.table_angle_lsb_rad = st.getColumn(5).getDouble();
-      fmt.time_lsb_s = st.getColumn(6).getDouble();
-      const auto count = static_cast<std::size_t>(st.getColumn(1).getInt64());
-      out.reserve(out.size() + count);
-      decodeChunk(blob(st.getColumn(9)), count, static_cast<std::uint32_t>(st.getColumn(8).getInt64()), fmt, context,
-                  out);
+      fmt.sample_rate_hz = row.real(2);
+      fmt.angle_lsb_rad = row.real(3);
+      fmt.dv_lsb_m_s = row.real(4);
+      fmt.table_angle_lsb_rad = row.real(5);
+      fmt.time_lsb_s = row.real(6);
+      const std::int64_t count = row.integer(1);
+      if (count < 0)
+        throw StoreError(StoreErrorKind::Corrupt, context + ": sample_count " + std::to_string(count) + " is negative");
+      const auto crc = static_cast<std::uint32_t>(row.integer(8));
+      out.reserve(out.size() + static_cast<std::size_t>(count));
+      decodeChunk(blob(st.getColumn(9)), static_cast<std::size_t>(count), crc, fmt, context, out);
     }
     return out;
   });
@@ -150,10 +160,12 @@ RecordingInfo Store::recordingInfo(RowId trial_id) const {
                          "FROM imu_recordings WHERE trial_id = ?");
     st.bind(1, static_cast<std::int64_t>(owner));
     st.executeStep();
+    // Aggregates of the trial's chunks: a sum over text or a BLOB is not an integer.
+    const RowReader row(st, impl_->path, "imu_recordings of trial", owner);
     RecordingInfo info;
-    info.chunks = static_cast<std::size_t>(st.getColumn(0).getInt64());
-    info.samples = static_cast<std::size_t>(st.getColumn(1).getInt64());
-    info.blob_bytes = static_cast<std::size_t>(st.getColumn(2).getInt64());
+    info.chunks = static_cast<std::size_t>(row.integer(0));
+    info.samples = static_cast<std::size_t>(row.integer(1));
+    info.blob_bytes = static_cast<std::size_t>(row.integer(2));
     return info;
   });
 }
@@ -162,23 +174,24 @@ std::vector<RecordingChunk> Store::recordingChunks(RowId trial_id) const {
   return impl_->guarded("read recording chunks of trial " + std::to_string(trial_id), [&] {
     SQLite::Statement st(impl_->db,
                          "SELECT chunk_index, first_seq, sample_count, t0_s, sample_rate_hz, angle_lsb_rad, "
-                         "dv_lsb_m_s, table_angle_lsb_rad, time_lsb_s, encoding, crc32, data FROM imu_recordings "
+                         "dv_lsb_m_s, table_angle_lsb_rad, time_lsb_s, encoding, crc32, data, id FROM imu_recordings "
                          "WHERE trial_id = ? ORDER BY chunk_index");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     std::vector<RecordingChunk> out;
     while (st.executeStep()) {
+      const RowReader row(st, impl_->path, "imu_recordings", rowIdAt(st, 12));
       RecordingChunk c;
-      c.chunk_index = st.getColumn(0).getInt64();
-      c.first_seq = st.getColumn(1).getInt64();
-      c.sample_count = st.getColumn(2).getInt64();
-      c.t0_s = st.getColumn(3).getDouble();
-      c.format.sample_rate_hz = st.getColumn(4).getDouble();
-      c.format.angle_lsb_rad = st.getColumn(5).getDouble();
-      c.format.dv_lsb_m_s = st.getColumn(6).getDouble();
-      c.format.table_angle_lsb_rad = st.getColumn(7).getDouble();
-      c.format.time_lsb_s = st.getColumn(8).getDouble();
-      c.encoding = st.getColumn(9).getInt64();
-      c.crc32 = static_cast<std::uint32_t>(st.getColumn(10).getInt64());
+      c.chunk_index = row.integer(0);
+      c.first_seq = row.integer(1);
+      c.sample_count = row.integer(2);
+      c.t0_s = row.real(3);
+      c.format.sample_rate_hz = row.real(4);
+      c.format.angle_lsb_rad = row.real(5);
+      c.format.dv_lsb_m_s = row.real(6);
+      c.format.table_angle_lsb_rad = row.real(7);
+      c.format.time_lsb_s = row.real(8);
+      c.encoding = row.integer(9);
+      c.crc32 = static_cast<std::uint32_t>(row.integer(10));
       c.data = blob(st.getColumn(11));
       out.push_back(std::move(c));
     }
@@ -212,20 +225,21 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
       throw StoreError(StoreErrorKind::NoSuchRow,
                        "database '" + impl_->path + "': no trial with id " + std::to_string(original_trial_id));
     }
-    if (!find.getColumn(4).isNull()) {
+    const RowReader original(find, impl_->path, "trials", original_trial_id);
+    if (const std::optional<std::int64_t> derived_from = original.optInteger(4)) {
       throw StoreError(StoreErrorKind::InvalidArgument, "trial " + std::to_string(original_trial_id) +
                                                             " is itself derived: reprocess its original, trial " +
-                                                            std::to_string(find.getColumn(4).getInt64()));
+                                                            std::to_string(*derived_from));
     }
     SQLite::Statement ins(impl_->db,
                           "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, "
                           "attempts, derived_from_trial_id, tuning_json, started_utc, uuid) "
                           "VALUES (?, ?, ?, ?, ?, 'finished', 1, ?, ?, ?, ?)");
-    ins.bind(1, find.getColumn(0).getInt64());
-    ins.bind(2, find.getColumn(1).getInt());
-    ins.bind(3, find.getColumn(2).getDouble());
+    ins.bind(1, original.integer(0));
+    ins.bind(2, original.smallInteger(1));
+    ins.bind(3, original.real(2));
     ins.bind(4, d.algorithm);
-    ins.bind(5, find.getColumn(3).getInt());
+    ins.bind(5, original.smallInteger(3));
     ins.bind(6, static_cast<std::int64_t>(original_trial_id));
     ins.bind(7, d.tuning_json);
     ins.bind(8, nowUtc());
@@ -247,7 +261,7 @@ std::vector<TrialRow> Store::derivedTrials(RowId original_trial_id) const {
     SQLite::Statement st(impl_->db, std::string(kTrialColumns) + " WHERE derived_from_trial_id = ? ORDER BY id");
     st.bind(1, static_cast<std::int64_t>(original_trial_id));
     std::vector<TrialRow> out;
-    while (st.executeStep()) out.push_back(readTrial(st));
+    while (st.executeStep()) out.push_back(readTrial(st, impl_->path));
     return out;
   });
 }

@@ -14,18 +14,19 @@ using namespace detail;  // the shared helpers of store_internal.h
 // ---- trials -------------------------------------------------------------------------------------
 namespace detail {
 
-TrialRow readTrial(SQLite::Statement& st) {
+TrialRow readTrial(SQLite::Statement& st, const std::string& path) {
   TrialRow t;
-  t.id = st.getColumn(0).getInt64();
-  t.campaign_id = st.getColumn(1).getInt64();
-  t.index = st.getColumn(2).getInt();
-  t.azimuth_deg = st.getColumn(3).getDouble();
+  t.id = rowIdAt(st, 0);
+  const RowReader row(st, path, "trials", t.id);
+  t.campaign_id = row.integer(1);
+  t.index = row.smallInteger(2);
+  t.azimuth_deg = row.real(3);
   t.algorithm = text(st.getColumn(4));
-  t.repeat = st.getColumn(5).getInt();
+  t.repeat = row.smallInteger(5);
   t.status = trialStatusFromString(text(st.getColumn(6)));
-  t.attempts = st.getColumn(7).getInt();
+  t.attempts = row.smallInteger(7);
   t.last_error = text(st.getColumn(8));
-  t.derived_from_trial_id = optId(st.getColumn(9));
+  t.derived_from_trial_id = row.optInteger(9);
   t.tuning_json = text(st.getColumn(10));
   t.uuid = text(st.getColumn(11));
   return t;
@@ -213,7 +214,7 @@ void Store::finishTrial(const TrialResultRecord& record) {
       throw StoreError(StoreErrorKind::NoSuchRow,
                        "database '" + impl_->path + "': no trial with id " + std::to_string(record.trial_id));
     }
-    const RowId campaign_id = find.getColumn(0).getInt64();
+    const RowId campaign_id = RowReader(find, impl_->path, "trials", record.trial_id).integer(0);
     if (trialStatusFromString(text(find.getColumn(1))) == TrialStatus::Finished) {
       throw StoreError(StoreErrorKind::Conflict, "database '" + impl_->path + "': trial " +
                                                      std::to_string(record.trial_id) +
@@ -304,7 +305,7 @@ std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) 
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, max_attempts);
     std::vector<TrialRow> out;
-    while (st.executeStep()) out.push_back(readTrial(st));
+    while (st.executeStep()) out.push_back(readTrial(st, impl_->path));
     return out;
   });
 }
@@ -316,7 +317,7 @@ std::vector<TrialRow> Store::trials(RowId campaign_id) const {
                                         "ORDER BY trial_index");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<TrialRow> out;
-    while (st.executeStep()) out.push_back(readTrial(st));
+    while (st.executeStep()) out.push_back(readTrial(st, impl_->path));
     return out;
   });
 }
@@ -326,7 +327,7 @@ std::optional<TrialRow> Store::trial(RowId trial_id) const {
     SQLite::Statement st(impl_->db, std::string(kTrialColumns) + " WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(trial_id));
     if (!st.executeStep()) return std::nullopt;
-    return readTrial(st);
+    return readTrial(st, impl_->path);
   });
 }
 

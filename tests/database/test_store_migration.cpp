@@ -368,11 +368,13 @@ TEST(StoreMigration, MigratedSchemaEqualsFreshSchema) {
   EXPECT_EQ(db.execAndGet("PRAGMA application_id").getInt(), kApplicationId);
 }
 
-TEST(StoreMigration, AFailingStepLeavesTheFileAtItsVersion) {
+TEST(StoreMigration, AnObjectInTheWayOfAStepIsRefusedBeforeTheMigration) {
+  // A table in the way of the 1 -> 2 step's CREATE TABLE once made that step fail inside the
+  // migration's transaction. It is not one nfbench creates for version 1, so the schema check
+  // refuses the file before the migration begins, naming it, and leaves the file as it was.
   ScratchDir dir;
   const std::string path = writeVersion1(dir);
   {
-    // A table in the way of the 1 -> 2 step's CREATE TABLE, which runs after its ALTER TABLEs.
     SQLite::Database db(path, SQLite::OPEN_READWRITE);
     db.exec("CREATE TABLE trial_bus_logs (x)");
   }
@@ -381,14 +383,12 @@ TEST(StoreMigration, AFailingStepLeavesTheFileAtItsVersion) {
     Store::open(path);
     FAIL() << "migrated through a conflicting table";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Sql);
-    EXPECT_NE(std::string(e.what()).find("cannot migrate it from schema version 1 to " +
-                                         std::to_string(kSchemaVersion) + " (left unchanged)"),
+    EXPECT_EQ(e.kind(), StoreErrorKind::NotNfbench);
+    EXPECT_NE(std::string(e.what()).find("schema object table \"trial_bus_logs\" is not one nfbench creates"),
               std::string::npos)
         << e.what();
-    EXPECT_NE(std::string(e.what()).find("table trial_bus_logs already exists"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(schemaText(path), before) << "the ALTER TABLEs before the failure were not rolled back";
+  EXPECT_EQ(schemaText(path), before);
   SQLite::Database db(path, SQLite::OPEN_READONLY);
   EXPECT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 1);
 }

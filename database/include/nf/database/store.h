@@ -10,8 +10,15 @@
 //   writes the result row, the 1 Hz series, the raw IMU chunks, the bus log and the events together,
 //   so after a crash a trial is either finished with all its data or still not finished.
 // - All SQL is constant text with bound parameters.
+// - Before anything else is read, open() checks the file's schema objects (tables, indexes,
+//   triggers, views) against exactly those nfbench creates for its schema version, and refuses an
+//   extra or altered one by name: a file from someone else cannot run its own SQL. Every
+//   connection is opened in defensive mode with trusted_schema off, with URI filenames off (the
+//   path checked is the path opened), and with a progress handler that stops a statement beyond
+//   its time budget or after a stop signal (setStopFlag).
 // - A Store is one connection: use it from one thread at a time. Several processes may open the
 //   same file; a writer waits up to OpenMode::busy_timeout_ms for another, then throws Busy.
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -60,7 +67,16 @@ struct OpenMode {
   bool create_if_missing = true;
   bool read_only = false;  ///< open with SQLITE_OPEN_READONLY; every write throws ReadOnly
   int busy_timeout_ms = 5000;
+  /// The longest one statement may run before it is stopped (the progress handler; a crafted view
+  /// or trigger that never ends). Ordinary statements take milliseconds.
+  int query_budget_ms = 60000;
 };
+
+/// Registers the flag the process sets when it is asked to stop (nfbench run's SIGINT/SIGTERM);
+/// nullptr unregisters. Every connection's progress handler reads it: a statement still running
+/// half a second after it turned true is stopped, so a hung query cannot outlive the signal, while
+/// the short writes that record the stop (trial aborted, events) still go through.
+void setStopFlag(const std::atomic<bool>* flag);
 
 class Store : public ResultSource {
  public:
@@ -150,6 +166,11 @@ class Store : public ResultSource {
   /// Result of `PRAGMA integrity_check` ("ok" when sound; otherwise its messages joined by "; ").
   std::string integrityCheck() const;
   bool integrityOk() const { return integrityCheck() == "ok"; }
+  /// A consistent copy of the whole database into the new file `out_path` (SQLite's online backup
+  /// API, one read transaction: safe while a campaign writes). Refuses a path that exists (never
+  /// overwrites) or whose directory is not writable; the copy appears under its name only once
+  /// complete, as one self-contained file (rollback journal mode, no -wal to carry along).
+  void backupTo(const std::string& out_path) const;
 
   struct Impl;
 
