@@ -12,7 +12,8 @@ add_executable(nfbench
   cmd_run.cpp
   cmd_report.cpp
   cmd_publish.cpp
-  cmd_reprocess.cpp)
+  cmd_reprocess.cpp
+  cmd_db.cpp)
 target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::database nf::db_pg nf::hal_can nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)

@@ -31,5 +31,6 @@ void addRunCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addPublishCommand(CLI::App& app);
 void addReprocessCommand(CLI::App& app);
+void addDbCommand(CLI::App& app);
 
 }  // namespace nf::app

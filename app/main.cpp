@@ -14,6 +14,7 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   nf::app::addReportCommand(app);
   nf::app::addPublishCommand(app);
   nf::app::addReprocessCommand(app);
+  nf::app::addDbCommand(app);
   nf::app::addCovarianceCommand(app);
   nf::app::addBudgetCommand(app);
   nf::app::addSimulateImuCommand(app);

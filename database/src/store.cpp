@@ -165,11 +165,11 @@ std::string uriOf(const std::string& path) {
 
 // The input guard (docs/input-files.md) for the database and the two files SQLite opens beside it:
 // a FIFO would block the open (report, run and publish hung on one), a device never ends.
-void requireRegular(const std::string& path, const std::string& quoted, const char* role) {
+void requireRegular(const std::string& path, const char* role) {
   try {
     input::checkInputFile(path, role, std::numeric_limits<std::uint64_t>::max());
   } catch (const input::InputError& e) {
-    throw StoreError(StoreErrorKind::NotSqlite, quoted + ": " + e.what());
+    throw StoreError(StoreErrorKind::NotSqlite, e.what());
   }
 }
 
@@ -350,6 +350,11 @@ Store Store::open(const std::string& path, OpenMode mode) {
   }
   struct stat st {};
   const bool present = !memory && ::stat(path.c_str(), &st) == 0;
+  if (!memory) {
+    // SQLite opens these beside the database, and would block on a FIFO there just the same.
+    if (exists(path + "-wal")) requireRegular(path + "-wal", "the database's WAL file");
+    if (exists(path + "-shm")) requireRegular(path + "-shm", "the database's shared-memory file");
+  }
   if (!memory && !present) {
     if (mode.read_only || !mode.create_if_missing) {
       throw StoreError(StoreErrorKind::NotFound, quoted + ": no such file");
@@ -363,11 +368,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
     if (S_ISDIR(st.st_mode)) {
       throw StoreError(StoreErrorKind::NotSqlite, quoted + " is a directory, not an SQLite database");
     }
-    requireRegular(path, quoted, "database");
-    for (const char* side : {"-wal", "-shm"}) {
-      if (exists(path + side))
-        requireRegular(path + side, quoted, side[1] == 'w' ? "its WAL file" : "its shared-memory file");
-    }
+    requireRegular(path, "the database");
     std::ifstream in(path, std::ios::binary);
     if (!in) {
       throw StoreError(StoreErrorKind::NotFound,
@@ -446,7 +447,8 @@ Store Store::open(const std::string& path, OpenMode mode) {
     } else if (version < kSchemaVersion && mode.read_only) {
       throw StoreError(StoreErrorKind::NeedsMigration, quoted + " has schema version " + std::to_string(version) +
                                                            "; this nfbench would migrate it to " +
-                                                           std::to_string(kSchemaVersion) + " but it is opened read-only");
+                                                           std::to_string(kSchemaVersion) +
+                                                           " but it is opened read-only");
     } else {
       checkSchema(*impl, version);
     }

@@ -7,4 +7,6 @@ nf_add_test(test_imu_recording.cpp LABELS unit DEPS nf::database SQLiteCpp ZLIB:
 # the library: the database layer does not depend on hal.
 target_include_directories(test_imu_recording PRIVATE ${PROJECT_SOURCE_DIR}/hal/can/include)
 nf_add_test(test_store_crash.cpp LABELS unit DEPS nf::database SQLiteCpp)
+# Someone else's file: schema check, query guard, typed reads, special files, URI names, close.
+nf_add_test(test_store_trust.cpp LABELS unit DEPS nf::database SQLiteCpp)
 add_subdirectory(pg)
