@@ -9,7 +9,10 @@ set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite a
 # Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
 set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients)
 
-foreach(script ${hostile_scripts_inputs} ${hostile_scripts_devices})
+# Someone else's database, special and URI-looking paths, the .db whole after every exit.
+set(hostile_scripts_database db_trust db_copy)
+
+foreach(script ${hostile_scripts_inputs} ${hostile_scripts_devices} ${hostile_scripts_database})
   add_test(NAME hostile_${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(hostile_${script} PROPERTIES LABELS integration ENVIRONMENT "${hostile_env}"
                                                     TIMEOUT 300)
