@@ -374,15 +374,15 @@ TEST(CampaignRunner, AStoreThatThrowsMidCommitIsAnInternalFailureAndTheTableIsSt
   plan.algorithms = {est::Algorithm::kContinuousExt};
   const std::string path = ::testing::TempDir() + "runner-store-throws.db";
   std::remove(path.c_str());
-  { db::Store::open(path); }
+  db::Store store = db::Store::open(path);
   {
     // finishTrial's transaction writes the trial row and its series before the recording: the
-    // failure comes in the middle of the commit.
+    // failure comes in the middle of the commit. Added after the open: Store::open refuses a file
+    // with a trigger nfbench does not create.
     SQLite::Database raw(path, SQLite::OPEN_READWRITE);
     raw.exec(
         "CREATE TRIGGER fail_recording BEFORE INSERT ON imu_recordings BEGIN SELECT RAISE(ABORT, 'disk full'); END");
   }
-  db::Store store = db::Store::open(path);
   DirectSession session(plan);
   std::vector<FailureKind> kinds;
   RunOptions o = quickOptions(session);
