@@ -156,11 +156,17 @@ constexpr const char* kEndlessTrials =
 bool returnsWithin(std::chrono::seconds limit, std::function<void()> f) {
   auto done = std::make_shared<std::promise<void>>();
   std::future<void> ready = done->get_future();
-  std::thread([f = std::move(f), done] {
+  std::thread worker([f = std::move(f), done] {
     f();
     done->set_value();
-  }).detach();
-  return ready.wait_for(limit) == std::future_status::ready;
+  });
+  const bool returned = ready.wait_for(limit) == std::future_status::ready;
+  if (returned) {
+    worker.join();  // its copies of the shared pointers (a Store) are gone before the test's files
+  } else {
+    worker.detach();
+  }
+  return returned;
 }
 
 struct Outcome {
