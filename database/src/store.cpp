@@ -545,6 +545,9 @@ void Store::backupTo(const std::string& out_path) const {
   const int fd = ::mkstemp(tmp.data());
   if (fd < 0)
     throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot create a temporary file: " + std::strerror(errno));
+  // mkstemp makes it 0600: the copy gets the original's permissions instead, as cp would give.
+  struct stat source {};
+  if (::stat(impl_->path.c_str(), &source) == 0) ::fchmod(fd, source.st_mode & 0777);
   ::close(fd);  // an empty file is an empty database to SQLite
   struct Unlink {
     const std::string& name;
