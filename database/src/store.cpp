@@ -243,7 +243,7 @@ std::vector<SchemaObject> schemaObjects(SQLite::Database& db) {
 // Exactly what nfbench creates for each schema version: the migrations run into a private
 // in-memory database, so the list cannot drift from the migrations themselves.
 const std::vector<SchemaObject>& expectedSchema(int version) {
-  static const std::array<std::vector<SchemaObject>, kSchemaVersion + 1> kExpected = [] {
+  static const std::array<std::vector<SchemaObject>, kSchemaVersion + 1> expected_by_version = [] {
     std::array<std::vector<SchemaObject>, kSchemaVersion + 1> all;
     SQLite::Database db(":memory:", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
     for (int v = 1; v <= kSchemaVersion; ++v) {
@@ -252,7 +252,7 @@ const std::vector<SchemaObject>& expectedSchema(int version) {
     }
     return all;
   }();
-  return kExpected[static_cast<std::size_t>(version)];
+  return expected_by_version[static_cast<std::size_t>(version)];
 }
 
 // A file from someone else may carry a trigger that fires on nfbench's own writes, a view that
