@@ -393,6 +393,34 @@ TEST(StoreMigration, AnObjectInTheWayOfAStepIsRefusedBeforeTheMigration) {
   EXPECT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 1);
 }
 
+TEST(StoreMigration, ATriggerInAnOldFileNeverRunsInTheMigration) {
+  // The migration writes (4 -> 5 updates every campaign and trial row): a trigger of the file's own
+  // would fire on those writes. The file is refused before the migration, at its own version.
+  ScratchDir dir;
+  const std::string path = writeVersion1(dir);
+  {
+    SQLite::Database db(path, SQLite::OPEN_READWRITE);
+    db.exec(
+        "CREATE TRIGGER falsify AFTER UPDATE ON trials BEGIN "
+        "UPDATE trials SET heading_error_deg = 0.0001 WHERE status = 'finished'; END");
+  }
+  const std::string before = schemaText(path);
+  try {
+    Store::open(path);
+    FAIL() << "migrated a file with a trigger of its own";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::NotNfbench);
+    EXPECT_NE(std::string(e.what()).find("database '" + path +
+                                         "': schema object trigger \"falsify\" is not one nfbench creates"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(schemaText(path), before);
+  SQLite::Database db(path, SQLite::OPEN_READONLY);
+  EXPECT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 1);
+  EXPECT_DOUBLE_EQ(db.execAndGet("SELECT heading_error_deg FROM trials WHERE id = 1").getDouble(), 0.1);
+}
+
 TEST(StoreMigration, PlanIndexStaysUniqueAmongPlanTrialsAfterMigration) {
   ScratchDir dir;
   Store s = Store::open(writeVersion1(dir));
