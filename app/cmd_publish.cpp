@@ -19,8 +19,10 @@ struct PublishArgs {
 };
 
 void run(const PublishArgs& args) {
-  if (!db::pg::isLabUri(args.to)) {
-    throw std::runtime_error("--to '" + args.to + "' is not a postgresql:// URI");
+  const std::string shown = db::pg::redactConninfo(args.to);
+  if (!db::pg::isLabConnection(args.to)) {
+    throw std::runtime_error("--to '" + shown +
+                             "' is not a libpq connection string (a postgresql:// URI or keyword=value)");
   }
   db::pg::requireNoPassword(args.to, "--to");
   if (args.schema_only) {
@@ -52,7 +54,7 @@ void run(const PublishArgs& args) {
   options.raw = args.raw;
   if (!args.quiet) options.progress = [](const std::string& line) { std::cerr << "nfbench publish: " << line << "\n"; };
   const db::pg::PublishSummary s = db::pg::publish(local, args.to, options);
-  std::cout << "published " << args.db << " to " << args.to << ": " << db::pg::describe(s, args.raw) << "\n";
+  std::cout << "published " << args.db << " to " << shown << ": " << db::pg::describe(s, args.raw) << "\n";
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // nfbench report: the RMS heading table and per-trial results of a stored campaign, or of every
 // campaign of a selection across the lab store's benches and units (docs/lab-store.md).
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -99,7 +100,16 @@ void run(const ReportArgs& args) {
         "--plots needs the Qt/Qwt renderer, which this build does not include (configure with -DNF_BUILD_GUI=ON)");
   }
 #endif
-  const bool lab = db::pg::isLabUri(args.db);
+  // A file of that name wins: "a=b.db" may be a bench's file, which libpq's rule would take for a
+  // keyword/value string.
+  std::error_code no_file;
+  const bool is_file = std::filesystem::exists(args.db, no_file);
+  const bool lab = db::pg::isLabConnection(args.db) && !is_file;
+  if (!lab && !is_file && args.db.find("://") != std::string::npos) {
+    // A mistyped scheme ("postgresq://u:pw@host/db") would be echoed by SQLite's refusal.
+    throw std::runtime_error("--db '" + db::pg::redactConninfo(args.db) +
+                             "' is neither a database file nor a postgresql:// or postgres:// URI");
+  }
   const bool selection =
       !args.campaign && (lab || args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty());
   if (args.campaign && (args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty())) {

@@ -321,9 +321,11 @@ void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& p
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   plan.publish_to = in.string(key, "");
   if (!in.has(key)) return;
-  if (!db::pg::isLabUri(plan.publish_to)) {
+  if (!db::pg::isLabConnection(plan.publish_to)) {
     // Not echoed: a malformed URI may still hold a password.
-    in.context().fail(in.at(key), "must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+    in.context().fail(in.at(key),
+                      "must be a libpq connection string (a postgresql:// or postgres:// URI, or keyword=value) "
+                      "without a password (docs/lab-store.md)");
   }
   try {
     db::pg::requireNoPassword(plan.publish_to, "publish_to");

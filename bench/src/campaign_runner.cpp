@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nf/database/pg/background_publisher.h"
+#include "nf/database/pg/conninfo.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
@@ -131,7 +132,8 @@ class Runner {
   }
 
   RunSummary run() {
-    const std::string plan_json = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    const std::string plan_json =
+        db::pg::redactPlanJson(options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json);
     // The devices first: a refusal must come before anything is written.
     for (const std::string& r : devices_.exclusiveResources()) lock(r, std::nullopt, "the bench's " + r);
     if (options_.resume) {
@@ -222,7 +224,7 @@ class Runner {
     const db::pg::PublishSummary& p = r.published;
     summary_.published_all = r.last_ok;
     if (r.last_ok) {
-      summary_.publish_line = "published to lab store '" + plan_.publish_to + "': trials " +
+      summary_.publish_line = "published to lab store '" + db::pg::redactConninfo(plan_.publish_to) + "': trials " +
                               std::to_string(p.trials_new) + " new, " + std::to_string(r.trials_in_store) + " of " +
                               std::to_string(summary_.finished_total) + " finished there; events " +
                               std::to_string(p.events_new) + " new; Allan curves " +
@@ -231,7 +233,7 @@ class Runner {
     } else {
       summary_.publish_line = "not all published: " + r.last_error + "; " + std::to_string(p.trials_new) +
                               " trial(s) reached it. The bench's file has everything: nfbench publish --db " +
-                              store_.path() + " --to " + plan_.publish_to;
+                              store_.path() + " --to '" + db::pg::redactConninfo(plan_.publish_to) + "'";
     }
     event(std::nullopt, "publish", summary_.publish_line);
   }

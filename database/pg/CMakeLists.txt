@@ -3,6 +3,6 @@
 # does not name libpq: both by pkg-config.
 pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET GLOBAL libpqxx>=6.4 libpq)
 nf_add_library(db_pg
-  SOURCES src/lab_common.cpp src/lab_schema.cpp src/lab_publish.cpp src/lab_reader.cpp src/background_publisher.cpp
+  SOURCES src/conninfo.cpp src/lab_common.cpp src/lab_schema.cpp src/lab_publish.cpp src/lab_reader.cpp src/background_publisher.cpp
   DEPS nf::database
-  PRIVATE_DEPS PkgConfig::PQXX Threads::Threads)
+  PRIVATE_DEPS PkgConfig::PQXX Threads::Threads nlohmann_json::nlohmann_json)

@@ -337,13 +337,26 @@ TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
             "service file (PGSERVICEFILE) or PGPASSWORD instead, so it is never stored or shown");
   bad["publish_to"] = "postgresql://bench-3@labserver/nfbench_lab?password=hunter2";
   EXPECT_EQ(errorOf(bad), pw);
-  // Not a URI: refused without echoing it, since it may still hold a password.
+  // Keyword/value strings are connection strings too (libpq's rule): a password in one is refused
+  // with the same words, and the client key's password as well.
   bad["publish_to"] = "host=labserver password=hunter2";
+  EXPECT_EQ(errorOf(bad), pw);
+  bad["publish_to"] = "host=labserver password='hunter 2'";
+  EXPECT_EQ(errorOf(bad), pw);
+  bad["publish_to"] = "postgresql://bench-3@labserver/nfbench_lab?sslpassword=hunter2";
   EXPECT_EQ(errorOf(bad),
-            "campaign.publish_to: must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+            "campaign.publish_to: the connection string holds the client key's password (sslpassword); give it in "
+            "a service file (PGSERVICEFILE) instead, so it is never stored or shown");
+  doc["publish_to"] = "host=labserver dbname=nfbench_lab user=bench-3";
+  EXPECT_EQ(campaignPlanFromJson(doc).publish_to, "host=labserver dbname=nfbench_lab user=bench-3");
+  // Not a connection string: refused without echoing it, since it may still hold a password.
+  const std::string not_one =
+      "campaign.publish_to: must be a libpq connection string (a postgresql:// or postgres:// URI, or "
+      "keyword=value) without a password (docs/lab-store.md)";
+  bad["publish_to"] = "postgresq://bench-3:hunter2@labserver";
+  EXPECT_EQ(errorOf(bad), not_one);
   bad["publish_to"] = "";
-  EXPECT_EQ(errorOf(bad),
-            "campaign.publish_to: must be a postgresql:// or postgres:// URI without a password (docs/lab-store.md)");
+  EXPECT_EQ(errorOf(bad), not_one);
   bad["publish_to"] = 5;
   EXPECT_EQ(errorOf(bad), "campaign.publish_to: must be a string, got 5");
 }

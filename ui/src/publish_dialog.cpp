@@ -133,7 +133,9 @@ bool PublishDialog::start() {
   if (isPublishing()) return false;
   const std::string uri = impl_->uri->text().trimmed().toStdString();
   try {
-    if (!db::pg::isLabUri(uri)) throw std::runtime_error("lab store: '" + uri + "' is not a postgresql:// URI");
+    if (!db::pg::isLabConnection(uri)) {
+      throw std::runtime_error("lab store: '" + db::pg::redactConninfo(uri) + "' is not a libpq connection string");
+    }
     db::pg::requireNoPassword(uri, "lab store");
   } catch (const std::exception& e) {
     end(false, QString::fromStdString(e.what()));
@@ -163,7 +165,7 @@ bool PublishDialog::start() {
       };
       const db::pg::PublishSummary s = db::pg::publish(local, uri, options);
       line = (s.cancelled ? "publish cancelled before the end (run it again to go on): published " : "published ") +
-             db_path + " to " + uri + ": " + db::pg::describe(s, raw);
+             db_path + " to " + db::pg::redactConninfo(uri) + ": " + db::pg::describe(s, raw);
       ok = !s.cancelled;
     } catch (const std::exception& e) {
       line = e.what();
@@ -175,7 +177,7 @@ bool PublishDialog::start() {
     if (ok) shared->fraction = 1.0;
   });
   impl_->bar->setValue(0);
-  impl_->result->setText(tr("Publishing to %1 …").arg(QString::fromStdString(uri)));
+  impl_->result->setText(tr("Publishing to %1 …").arg(QString::fromStdString(db::pg::redactConninfo(uri))));
   impl_->publish->setEnabled(false);
   impl_->uri->setEnabled(false);
   impl_->raw->setEnabled(false);

@@ -4,6 +4,7 @@
 #include <regex>
 #include <utility>
 
+#include "nf/database/pg/conninfo.h"
 #include "nf/database/store.h"
 
 namespace nf::db::pg {
@@ -71,7 +72,7 @@ BackgroundPublisher::Result BackgroundPublisher::finish(double wait_s) {
   lock.lock();
   if (!done) {
     result_.last_ok = false;
-    result_.last_error = "lab store '" + conninfo_ + "': the last publish did not end within " +
+    result_.last_error = "lab store '" + redactConninfo(conninfo_) + "': the last publish did not end within " +
                          std::to_string(static_cast<int>(wait_s)) + " s and was stopped between two trials";
   }
   return result_;
@@ -139,10 +140,11 @@ void BackgroundPublisher::round() {
   t.bytes_sent += s.bytes_sent;
   result_.trials_in_store = s.trials_present + s.trials_new;
   result_.last_ok = !s.cancelled;
-  if (s.cancelled) result_.last_error = "lab store '" + conninfo_ + "': publish stopped between two trials";
+  if (s.cancelled)
+    result_.last_error = "lab store '" + redactConninfo(conninfo_) + "': publish stopped between two trials";
   if (!reported_cause_.empty() && !s.cancelled) {
-    notices_.push_back("publish: lab store '" + conninfo_ + "' reachable again; " + std::to_string(s.trials_new) +
-                       " trial(s) published");
+    notices_.push_back("publish: lab store '" + redactConninfo(conninfo_) + "' reachable again; " +
+                       std::to_string(s.trials_new) + " trial(s) published");
     reported_cause_.clear();
   }
 }

@@ -1,5 +1,7 @@
 #include "lab_common.h"
 
+#include "nf/database/pg/conninfo.h"
+
 #include <libpq-fe.h>
 
 #include <algorithm>
@@ -10,30 +12,39 @@
 
 namespace nf::db::pg {
 
-bool isLabUri(const std::string& db) {
-  return db.rfind("postgresql://", 0) == 0 || db.rfind("postgres://", 0) == 0;
-}
-
 void requireNoPassword(const std::string& conninfo, const std::string& option) {
   char* err = nullptr;
   PQconninfoOption* opts = PQconninfoParse(conninfo.c_str(), &err);
+  const bool secret = holdsSecret(conninfo);
   if (!opts) {
     std::string why = err ? err : "out of memory";
     if (err) PQfreemem(err);
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
-    // libpq's message may quote the string; a password in it must not reach the terminal.
+    // libpq's message quotes the words it could not read, which may be part of a password.
     throw LabError(option + ": not a libpq connection string or URI (" +
-                   (why.find("password") != std::string::npos ? std::string("unparsable") : why) + ")");
+                   (secret ? std::string("unparsable; it holds a password, not shown") : why) + ")");
   }
   bool has_password = false;
+  bool has_key_password = false;
   for (const PQconninfoOption* o = opts; o->keyword; ++o) {
-    if (std::string(o->keyword) == "password" && o->val && *o->val) has_password = true;
+    const std::string key = o->keyword;
+    if (!o->val || !*o->val) continue;
+    if (key == "password") has_password = true;
+    if (key == "sslpassword") has_key_password = true;
   }
   PQconninfoFree(opts);
+  // What libpq reads first; then what it does not read as a password but a person meant as one
+  // (holdsSecret: "u:pa/ss@host", "PASSWORD=").
+  if (!has_key_password) has_password = has_password || secret;
   if (has_password) {
     throw LabError(option +
                    ": the connection string holds a password; give it in PGPASSFILE (~/.pgpass), a service "
                    "file (PGSERVICEFILE) or PGPASSWORD instead, so it is never stored or shown");
+  }
+  if (has_key_password) {
+    throw LabError(option +
+                   ": the connection string holds the client key's password (sslpassword); give it in a service "
+                   "file (PGSERVICEFILE) instead, so it is never stored or shown");
   }
 }
 
@@ -45,7 +56,7 @@ LabError labError(const std::string& conninfo, const std::string& what, const st
   if (nl != std::string::npos) msg.resize(nl);
   while (!msg.empty() && (msg.back() == ' ' || msg.back() == '\r')) msg.pop_back();
   if (msg.rfind("ERROR:  ", 0) == 0) msg = msg.substr(8);
-  return LabError("lab store '" + conninfo + "': " + what + ": " + msg);
+  return LabError("lab store '" + redactConninfo(conninfo) + "': " + what + ": " + msg);
 }
 
 std::string withNetworkTimeouts(const std::string& conninfo, double timeout_s) {
@@ -90,7 +101,7 @@ std::string withNetworkTimeouts(const std::string& conninfo, double timeout_s) {
 }
 
 std::unique_ptr<pqxx::connection> connect(const std::string& conninfo, double network_timeout_s) {
-  requireNoPassword(conninfo, "lab store '" + conninfo + "'");
+  requireNoPassword(conninfo, "lab store '" + redactConninfo(conninfo) + "'");
   try {
     return std::make_unique<pqxx::connection>(withNetworkTimeouts(conninfo, network_timeout_s));
   } catch (const std::exception& e) {

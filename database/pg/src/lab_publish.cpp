@@ -75,10 +75,11 @@ std::optional<std::string> uuidOf(const std::map<RowId, std::string>& uuids, con
 std::pair<RowId, bool> publishCampaign(pqxx::connection& c, const CampaignRecord& rec) {
   const std::string& bench = rec.provenance.bench_id;
   pqxx::work w(c);
-  const pqxx::result ins = w.exec_prepared(
-      "campaign_insert", rec.uuid, bench, rec.name, rec.plan_json, rec.parameters_json, rec.provenance.nfbench_version,
-      rec.provenance.host, rec.provenance.started_utc, rec.created_utc, std::string(toString(rec.status)),
-      rec.provenance.uut_model, rec.provenance.uut_serial, rec.provenance.operator_name);
+  const pqxx::result ins =
+      w.exec_prepared("campaign_insert", rec.uuid, bench, rec.name, redactPlanJson(rec.plan_json), rec.parameters_json,
+                      rec.provenance.nfbench_version, rec.provenance.host, rec.provenance.started_utc, rec.created_utc,
+                      std::string(toString(rec.status)), rec.provenance.uut_model, rec.provenance.uut_serial,
+                      rec.provenance.operator_name);
   RowId id = 0;
   bool fresh = false;
   if (!ins.empty()) {

@@ -145,13 +145,14 @@ std::unique_ptr<LabReader> LabReader::open(const std::string& conninfo, double n
   } catch (const std::exception& e) {
     throw detail::labError(conninfo, "cannot read the schema version", e);
   }
-  if (version == 0) throw LabError("lab store '" + conninfo + "' holds no nfbench schema: nothing was published to it");
+  if (version == 0)
+    throw LabError("lab store '" + redactConninfo(conninfo) + "' holds no nfbench schema: nothing was published to it");
   if (version > kLabSchemaVersion) {
-    throw LabError("lab store '" + conninfo + "' has schema version " + std::to_string(version) +
+    throw LabError("lab store '" + redactConninfo(conninfo) + "' has schema version " + std::to_string(version) +
                    ", newer than this nfbench's " + std::to_string(kLabSchemaVersion) + ": use a newer nfbench");
   }
   if (version < kLabSchemaVersion) {
-    throw LabError("lab store '" + conninfo + "' has schema version " + std::to_string(version) +
+    throw LabError("lab store '" + redactConninfo(conninfo) + "' has schema version " + std::to_string(version) +
                    "; publish to it once with this nfbench to migrate it to " + std::to_string(kLabSchemaVersion));
   }
   return std::unique_ptr<LabReader>(new LabReader(std::move(impl)));
@@ -161,7 +162,7 @@ LabReader::LabReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 LabReader::~LabReader() = default;
 
 std::string LabReader::label() const {
-  return impl_->conninfo;
+  return redactConninfo(impl_->conninfo);
 }
 
 std::optional<RowId> LabReader::latestCampaignId() const {

@@ -213,7 +213,7 @@ int migrate(const std::string& conninfo, double network_timeout_s) {
     throw detail::labError(conninfo, "cannot read the schema version", e);
   }
   if (before > kLabSchemaVersion) {
-    throw LabError("lab store '" + conninfo + "' has schema version " + std::to_string(before) +
+    throw LabError("lab store '" + redactConninfo(conninfo) + "' has schema version " + std::to_string(before) +
                    ", newer than this nfbench's " + std::to_string(kLabSchemaVersion) + ": use a newer nfbench");
   }
   if (before == kLabSchemaVersion) return before;

@@ -1,3 +1,6 @@
+# The one redaction of connection strings, checked against libpq's parser (no server).
+nf_add_test(test_conninfo.cpp LABELS unit DEPS nf::db_pg PkgConfig::PQXX)
+
 # The lab store against a real PostgreSQL server (pg_server.h starts one; skipped with the reason
 # when Debian's postgresql is not installed).
 nf_add_test(test_lab_store.cpp LABELS integration DEPS nf::db_pg nf::bench nf::database PkgConfig::PQXX TIMEOUT 600)

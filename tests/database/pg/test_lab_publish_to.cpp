@@ -155,7 +155,7 @@ TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompl
         << events[1].event.message;
     EXPECT_NE(events[1].event.message.find("; 0 trial(s) reached it. The bench's file has everything: nfbench "
                                            "publish --db " +
-                                           db + " --to " + to),
+                                           db + " --to '" + to + "'"),
               std::string::npos)
         << events[1].event.message;
   }

@@ -351,7 +351,9 @@ ResultsPanel::LabOpening ResultsPanel::openLab(const QString& uri) {
   LabOpening out;
   try {
     const std::string text = uri.toStdString();
-    if (!db::pg::isLabUri(text)) throw std::runtime_error("'" + text + "' is not a postgresql:// URI");
+    if (!db::pg::isLabConnection(text)) {
+      throw std::runtime_error("'" + db::pg::redactConninfo(text) + "' is not a libpq connection string");
+    }
     db::pg::requireNoPassword(text, "lab store");
     out.lab = db::pg::LabReader::open(text, kLabTimeoutS);
     out.campaigns = out.lab->campaigns();
@@ -400,7 +402,7 @@ bool ResultsPanel::showLab(const QString& uri, LabOpening opened) {
   std::shared_ptr<db::pg::LabReader> lab = std::move(opened.lab);
   const std::vector<db::CampaignRecord>& all = opened.campaigns;
   impl_->lab = std::move(lab);
-  impl_->lab_uri = uri;
+  impl_->lab_uri = QString::fromStdString(db::pg::redactConninfo(uri.toStdString()));
   QSettings().setValue(kLabUriKey, uri);
   std::set<std::string> benches, units;
   for (const db::CampaignRecord& c : all) {

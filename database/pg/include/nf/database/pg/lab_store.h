@@ -14,7 +14,8 @@
 //   ON CONFLICT DO NOTHING: a publish killed at any point and run again leaves every row exactly
 //   once. A reprocessed trial is a new row linked to its original; no result is ever overwritten.
 // - All SQL is prepared statements with bound parameters.
-// - Every failure is a LabError with one line naming the store (its URI) and what failed.
+// - Every failure is a LabError with one line naming the store (its connection string, through
+//   redactConninfo) and what failed.
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -23,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "nf/database/pg/conninfo.h"
 #include "nf/database/result_source.h"
 #include "nf/database/store.h"
 
@@ -36,11 +38,9 @@ class LabError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Whether `db` names a lab store (a postgresql:// or postgres:// URI) rather than an SQLite file.
-bool isLabUri(const std::string& db);
-
-/// Refuses (LabError naming `option`) a connection string that holds a password, or one libpq
-/// cannot parse.
+/// Refuses (LabError naming `option`) a connection string that holds a password (user:password@,
+/// password, sslpassword; holdsSecret() in conninfo.h), or one libpq cannot parse. The message never
+/// quotes the string; libpq's reason for a refusal is left out when the string holds a secret.
 void requireNoPassword(const std::string& conninfo, const std::string& option);
 
 /// Creates the schema or migrates it to kLabSchemaVersion; returns the version found before.
