@@ -1,6 +1,7 @@
 // nfbench imu: read a CAN IMU from the shell, in its native protocol or through an IMU profile
 // (docs/imu-profiles.md): `monitor` prints decoded samples and the integrity counters, `record`
 // writes the samples to an IMU file (docs/imu-file-format.md) for `align` and `allan`.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -67,11 +68,40 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args) {
   return link;
 }
 
+// What the link delivered that did not make a sample, or "" when nothing came at all.
+std::string unusable(const hal::ImuIntegrity& i) {
+  if (i.frames == 0 && i.unknown_frames == 0 && i.bad_lines > 0)
+    return "all " + std::to_string(i.bad_lines) + " lines unparsable";
+  if (i.frames == 0 && i.unknown_frames > 0)
+    return std::to_string(i.unknown_frames) + " frames, none with the IMU's identifiers" +
+           (i.bad_lines > 0 ? ", " + std::to_string(i.bad_lines) + " lines unparsable" : "");
+  if (i.frames > 0)
+    return std::to_string(i.frames) + " of the IMU's frames, none made a sample (crc errors " +
+           std::to_string(i.crc_errors) + ", bad dlc " + std::to_string(i.bad_dlc) + ", incomplete " +
+           std::to_string(i.incomplete_samples) + ", lines unparsable " + std::to_string(i.bad_lines) + ")";
+  return "";
+}
+
 // No sample within --timeout: the IMU's timeout in operator words, the count of seconds after it.
 [[noreturn]] void throwSilent(const ImuArgs& args, const hal::ImuSource& imu) {
-  const std::string detail = "no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu.identity();
+  const std::string what = unusable(imu.integrity());
+  const std::string detail = "no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu.identity() +
+                             (what.empty() ? "" : ": " + what);
   throw OperatorError(
       bench::explainDeviceError(hal::HalErrorKind::kTimeout, detail, {bench::DeviceRole::kImu, "read"}).oneLine());
+}
+
+// A live link (SLCAN, SocketCAN) that ends before its first sample did not work: a device that
+// answered with nothing usable must not end "successfully" with no data. A replayed log may be
+// empty; that is the log's business.
+void requireSomeSample(const ImuArgs& args, const hal::ImuSource& imu, std::uint64_t samples,
+                       std::chrono::steady_clock::time_point opened) {
+  if (samples > 0 || args.connect.rfind("candump:", 0) == 0) return;
+  const double after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - opened).count();
+  const std::string what = unusable(imu.integrity());
+  throw OperatorError("--connect '" + args.connect + "': the link ended after " +
+                      numberText(std::round(after_s * 10) / 10) + " s with no frame decoded (" +
+                      (what.empty() ? "nothing received" : what) + ")");
 }
 
 constexpr const char* kMonitorHeader =
@@ -99,6 +129,7 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
 
 void monitor(const ImuArgs& args) {
   const std::unique_ptr<bench::ImuLink> imu = open(args);
+  const auto opened = std::chrono::steady_clock::now();
   const std::uint64_t every =
       args.every > 0 ? args.every : static_cast<std::uint64_t>(std::max(1.0, std::round(imu->sampleRate())));
   std::cout << kMonitorHeader << "\n";
@@ -115,10 +146,12 @@ void monitor(const ImuArgs& args) {
     if (printed_last) printRow(s, *imu);
   }
   if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
+  requireSomeSample(args, *imu, n, opened);
 }
 
 void record(const ImuArgs& args) {
   const std::unique_ptr<bench::ImuLink> imu = open(args);
+  const auto opened = std::chrono::steady_clock::now();
   bench::ImuFileMetadata meta;
   meta.rate_hz = imu->sampleRate();
   meta.profile = est::TableProfile::kStatic;
@@ -135,6 +168,7 @@ void record(const ImuArgs& args) {
       writer.write(s);
       ++n;
     }
+    requireSomeSample(args, *imu, n, opened);
     file.flush();
     if (!file) throw std::runtime_error(args.out + ": write failed");
   } catch (...) {

@@ -42,6 +42,7 @@ extern "C" void onInterrupt(int) {
   g_abort.store(true);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGHUP, SIG_DFL);
 }
 
 struct RunArgs {
@@ -146,7 +147,9 @@ void run(const RunArgs& args) {
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_position = -1;
   options.progress = [&](const bench::RunProgress& p) {
-    if (args.quiet) return;
+    // Once a write to stderr failed (EPIPE from a closed pipe, EIO from a hung-up terminal), the
+    // progress stops; the run goes on.
+    if (args.quiet || !std::cerr) return;
     const std::string line = fmt::format("trial {} of {}  {:<14} az {:6.1f}  {:<8} {:3.0f}%  done {}  ETA {}",
                                          p.position, p.total, est::algorithmName(p.spec.algorithm), p.spec.azimuth_deg,
                                          p.phase, 100.0 * p.trial_fraction, p.finished, clock(p.eta_s));
@@ -161,9 +164,18 @@ void run(const RunArgs& args) {
     if (tty && !args.quiet) std::cerr << "\r\033[K";
     std::cerr << "nfbench run: " << message << "\n";
   };
+  // SIGHUP (the terminal or the ssh session closed) and SIGTERM stop the run as Ctrl-C does: the
+  // table stopped, the trial aborted, the campaign resumable. Their default action would leave the
+  // table running and the rows "running".
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
+  std::signal(SIGHUP, onInterrupt);
   std::signal(SIGUSR1, onPauseToggle);
+  // A closed progress pipe (`nfbench run … 2>&1 | head -1`) must not kill the run mid-trial. With
+  // SIGPIPE ignored a write to it fails with EPIPE instead, the stream goes bad and prints nothing
+  // more, and the campaign runs on to its end; its exit code is the campaign's. Left ignored to the
+  // end of the command, so that the summary written to a closed pipe cannot kill it either.
+  std::signal(SIGPIPE, SIG_IGN);
   bench::RunSummary summary;
   try {
     summary = bench::runCampaign(plan, store, *devices, options);
@@ -172,6 +184,7 @@ void run(const RunArgs& args) {
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGHUP, SIG_DFL);
   std::signal(SIGUSR1, SIG_DFL);
   if (tty && !args.quiet) std::cerr << "\r\033[K";
 
@@ -212,10 +225,11 @@ void addRunCommand(CLI::App& app) {
   auto* resume =
       cmd->add_flag("--resume", args->resume, "Resume the latest unfinished campaign of this plan in the database");
   cmd->footer(
-      "Ctrl-C (SIGINT) stops the table, marks the running trial aborted and exits; --resume continues.\n"
+      "Ctrl-C (SIGINT), SIGTERM and SIGHUP stop the table, mark the running trial aborted and exit;\n"
+      "--resume continues. A closed progress pipe (SIGPIPE, EPIPE) stops the output, not the run.\n"
       "SIGUSR1 pauses before the next trial, and resumes at the next SIGUSR1.\n"
       "Exit codes: 0 every trial finished; 1 error (nothing run, or the database refused); 2 usage;\n"
-      "3 completed, some trials failed after all attempts; 4 aborted (SIGINT/SIGTERM); 5 paused on a\n"
+      "3 completed, some trials failed after all attempts; 4 aborted (SIGINT/SIGTERM/SIGHUP); 5 paused on a\n"
       "device condition (e-stop, devices not recovered, replayed log ended); 6 another process owns\n"
       "the campaign or the bench's devices. 4 and 5: --resume continues.\n"
       "With the plan's publish_to (docs/lab-store.md), each stored trial is published to the lab store\n"

@@ -244,6 +244,7 @@ class Runner {
     for (const db::LockHolder& h : store_.locks()) {
       if (h.resource == resource) before = h;
     }
+    const std::string stale_why = before ? db::staleReason(*before) : std::string();
     if (const std::optional<db::LockHolder> holder = store_.tryLock(resource, campaign)) {
       throw OwnedElsewhere(what + " is owned by another nfbench process (pid " + std::to_string(holder->pid) +
                            " on host '" + holder->host + "' since " + holder->acquired_utc +
@@ -251,9 +252,9 @@ class Runner {
     }
     held_.push_back(resource);
     const db::LockHolder me = db::thisProcess();
-    if (before && !(before->pid == me.pid && before->host == me.host)) {
+    if (before && !(before->pid == me.pid && before->process_start == me.process_start)) {
       log("took over the lock of " + what + " from pid " + std::to_string(before->pid) + " on host '" + before->host +
-          "' (no longer running)");
+          "' (no longer running: " + (stale_why.empty() ? "released meanwhile" : stale_why) + ")");
     }
   }
 

@@ -5,6 +5,7 @@
 #include "nf/bench/device_factory.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/can/imu_profile.h"
+#include "nf/hal/device_key.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/modbus/register_profile.h"
 
@@ -177,11 +178,18 @@ class HardwareSession : public DeviceSession {
     return {{"turntable", table_->identity()}, {"imu", imuDescription()}};
   }
   std::vector<std::string> exclusiveResources() const override {
-    std::vector<std::string> r{"turntable:" + plan_.devices.turntable.url};
+    // Keyed on the device the address reaches, not on its spelling (hal/device_key.h): a second
+    // campaign on "tcp://localhost:P" or "?unit=2" must not drive the table of "tcp://127.0.0.1:P".
+    std::vector<std::string> r;
+    for (const std::string& k : hal::modbusDeviceKeys(hal::ModbusUrl::parse(plan_.devices.turntable.url))) {
+      r.push_back("turntable:" + k);
+    }
     const ImuConfig& c = plan_.devices.imu;
     // A replayed log can be read by any number of processes; a bus interface or serial port not.
-    if (c.kind == ImuKind::kSocketCan) r.push_back("imu:socketcan:" + c.interface);
-    if (c.kind == ImuKind::kSlcan) r.push_back("imu:slcan:" + c.port);
+    if (c.kind == ImuKind::kSocketCan) r.push_back("imu:socketcan:" + hal::canInterfaceKey(c.interface));
+    if (c.kind == ImuKind::kSlcan) {
+      for (const std::string& k : hal::slcanDeviceKeys(hal::SlcanPort::parse(c.port))) r.push_back("imu:slcan:" + k);
+    }
     return r;
   }
 

@@ -1,5 +1,5 @@
 // Ownership locks (docs/database.md "Locks"): one process runs a campaign and drives a bench's
-// devices at a time; a holder is told from a stale lock by its pid, host and process start time.
+// devices at a time; a holder is told from a stale lock by its machine, boot, pid and process start.
 #include "store_internal.h"
 
 #include <signal.h>  // NOLINT(modernize-deprecated-headers): kill() is POSIX, declared by <signal.h> only
@@ -38,10 +38,44 @@ std::string startTicks(std::int64_t pid) {
   return "";
 }
 
+std::string bootId() {
+  return readFirstLine("/proc/sys/kernel/random/boot_id");
+}
+
+// The machine's id (machine-id(5): set at install, kept across boots and renames), or "" where
+// there is none. A lock records it, so that a lock of this machine is known as such after the
+// host name changed, and one of another machine sharing the file (its boot id differs too) is not
+// taken for a reboot of this one.
+std::string machineId() {
+  for (const char* path : {"/etc/machine-id", "/var/lib/dbus/machine-id"}) {
+    const std::string id = readFirstLine(path);
+    if (!id.empty()) return id;
+  }
+  return "";
+}
+
+// "BOOT_ID:START_TICKS:MACHINE_ID" (locks written before the machine id: "BOOT_ID:START_TICKS").
 std::string processStart(std::int64_t pid) {
   const std::string ticks = startTicks(pid);
   if (ticks.empty()) return "";
-  return readFirstLine("/proc/sys/kernel/random/boot_id") + ":" + ticks;
+  return bootId() + ":" + ticks + ":" + machineId();
+}
+
+struct StartParts {
+  std::string boot;
+  std::string ticks;
+  std::string machine;
+};
+
+StartParts splitStart(const std::string& text) {
+  StartParts p;
+  const auto a = text.find(':');
+  p.boot = text.substr(0, a);
+  if (a == std::string::npos) return p;
+  const auto b = text.find(':', a + 1);
+  p.ticks = text.substr(a + 1, b == std::string::npos ? std::string::npos : b - a - 1);
+  if (b != std::string::npos) p.machine = text.substr(b + 1);
+  return p;
 }
 
 LockHolder readLock(SQLite::Statement& st) {
@@ -67,14 +101,29 @@ LockHolder thisProcess() {
   return h;
 }
 
+std::string staleReason(const LockHolder& holder) {
+  const StartParts held = splitStart(holder.process_start);
+  const std::string boot = bootId();
+  const std::string machine = machineId();
+  // This machine's lock? By the machine id where both have one; else by the boot id (equal: this
+  // machine, this boot) or, for a lock of an earlier boot, the host name.
+  const bool this_machine = !held.machine.empty() && !machine.empty()
+                                ? held.machine == machine
+                                : (!held.boot.empty() && held.boot == boot) || holder.host == hostName();
+  if (!this_machine) return "";  // another machine's process cannot be checked from here
+  const std::string pid = std::to_string(holder.pid);
+  if (!held.boot.empty() && held.boot != boot) return "this host has restarted since (another boot id)";
+  if (holder.pid <= 0) return "no process recorded";
+  if (::kill(static_cast<pid_t>(holder.pid), 0) != 0 && errno == ESRCH) return "pid " + pid + " is not running";
+  // The pid is in use: by the holder, or by a later process that was given the same pid.
+  const std::string now = startTicks(holder.pid);
+  if (now.empty()) return "pid " + pid + " has ended";
+  if (!held.ticks.empty() && now != held.ticks) return "pid " + pid + " now belongs to a later process";
+  return "";
+}
+
 bool holderIsGone(const LockHolder& holder) {
-  if (holder.host != hostName()) return false;  // another host's process cannot be checked from here
-  if (holder.pid <= 0) return true;
-  if (::kill(static_cast<pid_t>(holder.pid), 0) != 0 && errno == ESRCH) return true;
-  // The pid is in use: by the holder, or by a later process that was given the same pid (after
-  // the holder died, or after a reboot).
-  const std::string now = processStart(holder.pid);
-  return now.empty() || (!holder.process_start.empty() && now != holder.process_start);
+  return !staleReason(holder).empty();
 }
 
 std::optional<LockHolder> Store::tryLock(const std::string& resource, std::optional<RowId> campaign_id) {
@@ -86,7 +135,8 @@ std::optional<LockHolder> Store::tryLock(const std::string& resource, std::optio
     get.bind(1, resource);
     if (get.executeStep()) {
       const LockHolder held = readLock(get);
-      const bool mine = held.host == me.host && held.pid == me.pid && held.process_start == me.process_start;
+      // Not by host name: the host may be renamed while a campaign runs.
+      const bool mine = held.pid == me.pid && held.process_start == me.process_start;
       if (!mine && !holderIsGone(held)) return held;
     }
     get.reset();
@@ -109,10 +159,10 @@ void Store::unlock(const std::string& resource) {
   impl_->requireWritable("release a lock");
   impl_->guarded("release lock '" + resource + "'", [&] {
     const LockHolder me = thisProcess();
-    SQLite::Statement st(impl_->db, "DELETE FROM locks WHERE resource = ? AND pid = ? AND host = ?");
+    SQLite::Statement st(impl_->db, "DELETE FROM locks WHERE resource = ? AND pid = ? AND process_start = ?");
     st.bind(1, resource);
     st.bind(2, me.pid);
-    st.bind(3, me.host);
+    st.bind(3, me.process_start);
     st.exec();
   });
 }

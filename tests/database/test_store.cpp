@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fstream>
 #include <stdexcept>
 
 #include "nf/database/store.h"
@@ -581,8 +582,73 @@ TEST(Store, AStaleLockOfThisHostIsTakenOver) {
   EXPECT_FALSE(holderIsGone(thisProcess()));
   LockHolder remote = thisProcess();
   remote.host = hostName() + "-elsewhere";
+  remote.process_start = "another-boot:1:another-machine";
   remote.pid = 999999999;
-  EXPECT_FALSE(holderIsGone(remote)) << "another host's process cannot be checked from here";
+  EXPECT_FALSE(holderIsGone(remote)) << "another machine's process cannot be checked from here";
+}
+
+std::string firstLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+// A pid that ran and is gone: a child that exits at once, reaped.
+std::int64_t deadPid() {
+  const pid_t pid = fork();
+  if (pid == 0) _exit(0);
+  waitpid(pid, nullptr, 0);
+  return pid;
+}
+
+// A lock row as a crashed nfbench of some machine, boot and host name left it.
+void insertLock(const std::string& path, const std::string& resource, std::int64_t pid, const std::string& host,
+                const std::string& process_start) {
+  SQLite::Database raw(path, SQLite::OPEN_READWRITE);
+  SQLite::Statement st(raw,
+                       "INSERT INTO locks (resource, campaign_id, pid, host, process_start, acquired_utc) "
+                       "VALUES (?, NULL, ?, ?, ?, '2026-12-16T10:00:00.000Z')");
+  st.bind(1, resource);
+  st.bind(2, pid);
+  st.bind(3, host);
+  st.bind(4, process_start);
+  st.exec();
+}
+
+// Issue 22 item 12: the holder is this machine's by its machine id and boot id, whatever the host
+// was called when it took the lock, so a crashed run's lock does not outlive a rename.
+TEST(Store, AStaleLockOfThisMachineIsTakenOverWhateverTheHostWasCalled) {
+  const std::string boot = firstLine("/proc/sys/kernel/random/boot_id");
+  const std::string machine = firstLine("/etc/machine-id");
+  if (boot.empty() || machine.empty()) GTEST_SKIP() << "no boot id or /etc/machine-id here";
+  ScratchDir dir;
+  const std::string path = dir.file("renamed.db");
+  { Store::open(path); }
+  // This boot, a dead pid, the host's old name.
+  const std::int64_t dead = deadPid();
+  insertLock(path, "turntable:tcp:local:502", dead, "bench-pc-old-name", boot + ":12345:" + machine);
+  // An earlier boot of this machine under its old name: the pid is alive now (this test), but it
+  // is not the process that took the lock.
+  insertLock(path, "campaign:1", getpid(), "bench-pc-old-name", "00000000-0000-0000-0000-000000000000:1:" + machine);
+  // Another machine that happens to share the host name, its process not checkable from here.
+  insertLock(path, "imu:slcan:char:166:0", dead, hostName(), "11111111-1111-1111-1111-111111111111:1:0123abcd");
+  Store s = Store::open(path);
+  const std::vector<LockHolder> held = s.locks();
+  ASSERT_EQ(held.size(), 3u);
+  EXPECT_EQ(staleReason(held[2]), "pid " + std::to_string(dead) + " is not running");  // turntable:…
+  EXPECT_EQ(staleReason(held[0]), "this host has restarted since (another boot id)");  // campaign:1
+  EXPECT_EQ(staleReason(held[1]), "");                                                 // imu:…
+  EXPECT_FALSE(s.tryLock("turntable:tcp:local:502")) << "the renamed host's dead lock held";
+  EXPECT_FALSE(s.tryLock("campaign:1")) << "the lock of an earlier boot held";
+  const std::optional<LockHolder> other = s.tryLock("imu:slcan:char:166:0");
+  ASSERT_TRUE(other) << "another machine's lock was broken";
+  EXPECT_EQ(other->pid, dead);
+  // Taken by this process under this host's name, released by it whatever the name is by then.
+  EXPECT_EQ(s.locks()[2].host, hostName());
+  s.unlock("turntable:tcp:local:502");
+  s.unlock("campaign:1");
+  EXPECT_EQ(s.locks().size(), 1u);
 }
 
 TEST(Store, AnotherHostsLockHoldsUntilBroken) {

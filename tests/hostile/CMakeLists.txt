@@ -7,7 +7,8 @@ set(hostile_env "NFBENCH=$<TARGET_FILE:nfbench>;NF_SOURCE_DIR=${PROJECT_SOURCE_D
 set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite align_gaps messages stored_data)
 
 # Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
-set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients)
+set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients
+                            secrets slcan_link)
 
 foreach(script ${hostile_scripts_inputs} ${hostile_scripts_devices})
   add_test(NAME hostile_${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)

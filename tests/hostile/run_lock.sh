@@ -73,4 +73,51 @@ assert sum(a > 1 for a in attempts) <= 1 and max(attempts) <= 2, attempts
 assert db.execute("select count(*) from locks").fetchone()[0] == 0, "a lock left behind"
 PY
 
+# Issue 22 item 6: the table's lock is the endpoint, not its spelling. While one campaign drives
+# the table at tcp://127.0.0.1:PORT (a real server, nfbench sim-turntable; its IMU a FIFO whose
+# writer sends nothing, so the trial waits inside a 30 s read timeout), a campaign on any other
+# spelling of that table is refused (exit 6) and names the owner.
+"$NFBENCH" sim-turntable --listen 127.0.0.1:0 --speed 20 >"$tmp/table.out" 2>"$tmp/table.err" &
+table=$!
+mkfifo "$tmp/imu.fifo"
+sleep 90 >"$tmp/imu.fifo" &
+writer=$!
+trap 'kill "$table" "$writer" 2>/dev/null; rm -rf "$tmp"' EXIT INT TERM
+wait_for "$tmp/table.out" "listening on" 20 || fail "sim-turntable: $(cat "$tmp/table.err")"
+port=$(sed -n 's/^listening on 127\.0\.0\.1:\([0-9]*\)$/\1/p' "$tmp/table.out")
+: >"$tmp/empty.log"
+hw_plan() {  # hw_plan FILE URL IMU_FILE
+  plan "$1" "{'devices': {'turntable': {'kind': 'modbus', 'url': '$2'},
+    'imu': {'kind': 'candump', 'file': '$3', 'read_timeout_s': 30.0}},
+    'bench': {'reference': 'surveyed', 'surveyed_heading_deg': 30.0}, 'azimuths_deg': [0.0], 'algorithms': ['fixed']}"
+}
+tdb="$tmp/table.db"
+hw_plan "$tmp/own.json" "tcp://127.0.0.1:$port" "$tmp/imu.fifo"
+"$NFBENCH" run --campaign "$tmp/own.json" --db "$tdb" --quiet >"$tmp/own.out" 2>"$tmp/own.err" &
+own=$!
+i=0
+until [ "$(q "$tdb" "select count(*) from trials where status = 'running'" 2>/dev/null)" = 1 ]; do
+  i=$((i + 1))
+  [ "$i" -gt 600 ] && break
+  sleep 0.05
+done
+[ "$(q "$tdb" "select count(*) from trials where status = 'running'")" = 1 ] ||
+  fail "the owner never ran a trial: $(cat "$tmp/own.err")"
+n=0
+for url in "tcp://127.0.0.1:$port?unit=1" "tcp://127.0.0.1:$port?unit=2" "tcp://localhost:$port" "tcp://127.1:$port" \
+  "tcp://0:$port" "tcp://0.0.0.0:$port" "tcp://::ffff:127.0.0.1:$port"; do
+  n=$((n + 1))
+  hw_plan "$tmp/other$n.json" "$url" "$tmp/empty.log"
+  timeout -s KILL 30 "$NFBENCH" run --campaign "$tmp/other$n.json" --db "$tdb" --quiet >"$tmp/other.out" 2>"$tmp/other.err"
+  rc=$?
+  [ "$rc" = 6 ] || fail "$url: exit $rc, expected 6 (the table is owned): $(cat "$tmp/other.err")"
+  one_line "$tmp/other.err" "$url"
+  grep -q "the bench's turntable:tcp:local:$port is owned by another nfbench process (pid $own " "$tmp/other.err" ||
+    fail "$url: message: $(cat "$tmp/other.err")"
+done
+[ "$(q "$tdb" "select count(*) from campaigns")" = 1 ] || fail "a refused campaign was stored"
+kill -INT "$own"
+wait "$own"
+[ "$(q "$tdb" "select count(*) from locks")" = 0 ] || fail "the owner left a lock behind"
+
 finish hostile_run_lock

@@ -3,6 +3,9 @@
 # IMU silent inside its read timeout, the runner suspended waiting for the devices — exits 4
 # (aborted) with one line, leaves the campaign aborted (never "completed" with trials unfinished),
 # and --resume then finishes every trial: nothing stored is lost.
+# Issue 22 item 7: SIGHUP and SIGTERM do the same as SIGINT mid-trial (the trial aborted, the
+# campaign resumable), and a progress pipe closed by its reader (`| head -1`) neither kills the
+# run nor stops it: it runs to its end and exits with the campaign's code.
 set -u
 . "$(dirname "$0")/lib_devices.sh"
 bound=1.5  # "within a second", plus the scheduling margin of a loaded 2-core machine
@@ -29,12 +32,12 @@ sigint_case() {
     sleep 0.05
   done
   t0=$(now)
-  kill -INT "$pid"
+  kill -"$sig" "$pid"
   wait "$pid"
   rc=$?
   t1=$(now)
   took=$(elapsed "$t0" "$t1")
-  echo "$name: SIGINT to exit in $took s"
+  echo "$name: SIG$sig to exit in $took s"
   lt "$took" "$bound" || fail "$name: SIGINT took $took s (bound $bound s)"
   [ "$rc" = 4 ] || fail "$name: exit $rc, expected 4 (aborted): $(cat "$tmp/$name.err")"
   grep -Ev '^nfbench run: (suspended|resumed after|trial .* failed)' "$tmp/$name.err" >"$tmp/$name.last"
@@ -44,6 +47,12 @@ sigint_case() {
     fail "$name: campaign $(q "$db" "select status from campaigns"), expected aborted"
   [ "$(q "$db" "select count(*) from trials where status = 'finished'")" -lt 8 ] ||
     fail "$name: all trials finished before the signal (the case tests nothing)"
+  if [ "$sig" != INT ]; then
+    # Mid-trial: that trial is aborted (the table told to stop), none is left "running".
+    [ "$(q "$db" "select count(*) from trials where status = 'aborted'")" = 1 ] ||
+      fail "$name: trials $(q "$db" "select group_concat(status) from trials"), expected one aborted"
+    [ "$(q "$db" "select count(*) from trials where status = 'running'")" = 0 ] || fail "$name: a trial left running"
+  fi
   "$NFBENCH" run --campaign "$plan_file" --db "$db" --quiet --resume >"$tmp/$name.out" 2>"$tmp/$name.err" ||
     fail "$name: --resume exited $?: $(cat "$tmp/$name.err")"
   grep -q "8 of 8 trials finished" "$tmp/$name.out" || fail "$name: resume: $(cat "$tmp/$name.out")"
@@ -52,8 +61,27 @@ sigint_case() {
 
 running() { [ "$(q "$db" "select count(*) from trials where status = 'running'" 2>/dev/null)" = 1 ]; }
 
+sig=INT
 # 1. A trial running (paced, so it is mid-trial when the signal comes).
 sigint_case running "$tmp/short.json" 'running && sleep 0.3' --speed 20
+
+# 1b. The same with SIGHUP (the terminal closed) and SIGTERM: treated as SIGINT.
+sig=HUP
+sigint_case hangup "$tmp/short.json" 'running && sleep 0.3' --speed 20
+sig=TERM
+sigint_case term "$tmp/short.json" 'running && sleep 0.3' --speed 20
+sig=INT
+
+# 1c. The progress piped into `head -1`: its reader gone after the first line, the run goes on to
+#     its end (SIGPIPE ignored, EPIPE stops the printing) and exits 0.
+db="$tmp/pipe.db"
+("$NFBENCH" run --campaign "$tmp/short.json" --db "$db" 2>&1 >"$tmp/pipe.out"
+  echo $? >"$tmp/pipe.rc") | head -1 >"$tmp/pipe.head"
+[ "$(cat "$tmp/pipe.rc")" = 0 ] || fail "progress into head -1: exit $(cat "$tmp/pipe.rc"), expected 0"
+grep -q "^trial 1 of 8" "$tmp/pipe.head" || fail "progress into head -1: first line $(cat "$tmp/pipe.head")"
+grep -q "8 of 8 trials finished" "$tmp/pipe.out" || fail "progress into head -1: $(cat "$tmp/pipe.out")"
+[ "$(q "$db" "select status from campaigns")" = completed ] ||
+  fail "progress into head -1: campaign $(q "$db" "select status from campaigns")"
 
 # 2. The IMU silent, inside a 30 s read timeout: the trial has not noticed yet.
 sigint_case silent "$tmp/patient.json" 'running && sleep 1' --sim-fault imu-stall:0:5:120

@@ -224,7 +224,16 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     frames_.emplace_back(f, wallTimeNow());
     return;
   }
-  if (options_.role == SlcanRole::kHost) return;  // z/Z transmit acks, version or status replies
+  if (options_.role == SlcanRole::kHost) {
+    // z/Z transmit acks and the V/v (version), N (serial) and F (status flags) replies carry
+    // nothing for us; any other line is garbage on the link, and counted, so that a link that
+    // delivers nothing usable says so instead of looking silent.
+    if (std::string("zZVvNF").find(c) == std::string::npos) {
+      ++bad_lines_;
+      last_bad_line_ = "SLCAN line from " + description_ + " is neither a frame nor a reply";
+    }
+    return;
+  }
   // Adapter role: answer the host's commands as a Lawicel CANUSB does.
   switch (c) {
     case 'O':

@@ -76,6 +76,7 @@ struct ModbusTurntable::Channel {
   modbus_t* ctx = nullptr;
   std::atomic<bool> connected{false};  // written under `mutex`, read by isConnected() without it
   bool opened_before = false;          // since connect(): a later open is a re-established link
+  std::uint16_t transaction_id = 0;    // TCP: the last request's (tcpTransaction)
   std::mutex mutex;
   ~Channel() {
     if (ctx != nullptr) {
@@ -146,8 +147,11 @@ void ModbusTurntable::openChannel(Channel& ch) {
     errno = err;
     throw HalError(HalErrorKind::kConnection, std::string(modbus_strerror(err)));
   }
-  const auto byte_ms = static_cast<std::uint32_t>(options_.response_timeout.count());
-  modbus_set_byte_timeout(ch.ctx, byte_ms / 1000, (byte_ms % 1000) * 1000);
+  // No byte timeout: then libmodbus's response timeout governs the whole reply, not only its first
+  // byte (modbus_set_byte_timeout(3): "the full confirmation response must be received before
+  // expiration of the response timeout"; Linux's select() counts the time down). With a byte
+  // timeout, a device sending a byte every 0.9 s held a 1 s status read for 30 s.
+  modbus_set_byte_timeout(ch.ctx, 0, 0);
   ch.connected = true;
   if (ch.opened_before && &ch == main_.get()) ++link_losses_;
   ch.opened_before = true;
@@ -218,15 +222,85 @@ void ModbusTurntable::throwTransactionError(Channel& ch, int err, std::uint8_t f
                     unit_id_);
 }
 
+std::vector<std::uint8_t> ModbusTurntable::tcpTransaction(Channel& ch, std::uint8_t function,
+                                                          const std::vector<std::uint8_t>& data,
+                                                          const std::string& what, const std::string& register_name,
+                                                          std::uint16_t address) {
+  // MBAP header (Modbus Messaging on TCP/IP Implementation Guide v1.0b §3.1.3): transaction id,
+  // protocol id 0, length of what follows (unit id, function code, data), unit id.
+  ch.transaction_id = static_cast<std::uint16_t>(ch.transaction_id + 1);
+  const std::uint16_t tid = ch.transaction_id;
+  const auto length = static_cast<std::uint16_t>(data.size() + 2);
+  std::vector<std::uint8_t> req = {static_cast<std::uint8_t>(tid >> 8),
+                                   static_cast<std::uint8_t>(tid & 0xFF),
+                                   0,
+                                   0,
+                                   static_cast<std::uint8_t>(length >> 8),
+                                   static_cast<std::uint8_t>(length & 0xFF),
+                                   static_cast<std::uint8_t>(unit_id_),
+                                   function};
+  req.insert(req.end(), data.begin(), data.end());
+  const int fd = modbus_get_socket(ch.ctx);
+  for (std::size_t off = 0; off < req.size();) {
+    const ssize_t n = ::send(fd, req.data() + off, req.size() - off, MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throwTransactionError(ch, errno, function, what, register_name, address);
+    }
+    off += static_cast<std::size_t>(n);
+  }
+  // libmodbus frames the reply (by its function code and byte count) within the response timeout;
+  // the checks are ours.
+  std::uint8_t rsp[MODBUS_TCP_MAX_ADU_LENGTH];
+  const int rc = modbus_receive_confirmation(ch.ctx, rsp);
+  if (rc == -1) throwTransactionError(ch, errno, function, what, register_name, address);
+  auto refuse = [&](const std::string& why) {
+    closeChannel(ch);  // a reply to something else: what follows on the link cannot be trusted
+    throw ModbusError(HalErrorKind::kProtocol, what + ": bad reply: " + why, function, register_name, address,
+                      unit_id_);
+  };
+  if (rc < 9) refuse(std::to_string(rc) + " bytes");
+  const auto word = [&rsp](int i) { return static_cast<std::uint16_t>((rsp[i] << 8) | rsp[i + 1]); };
+  if (word(0) != tid) refuse(fmt::format("transaction id {}, expected {}", word(0), tid));
+  if (word(2) != 0) refuse(fmt::format("protocol id {}, expected 0 (Modbus)", word(2)));
+  if (word(4) != rc - 6) refuse(fmt::format("length field {}, but {} bytes follow it", word(4), rc - 6));
+  if (rsp[6] != unit_id_) refuse(fmt::format("unit id {}, expected {}", rsp[6], unit_id_));
+  if (rsp[7] == (function | 0x80)) {
+    const std::uint8_t code = rsp[8];
+    if (code >= exception_code::kIllegalFunction && code <= exception_code::kGatewayTargetFailed) {
+      throwTransactionError(ch, MODBUS_ENOBASE + code, function, what, register_name, address);
+    }
+    refuse(fmt::format("exception code {} (not a Modbus exception)", code));
+  }
+  if (rsp[7] != function) refuse("function code " + functionName(rsp[7]) + ", expected " + functionName(function));
+  return std::vector<std::uint8_t>(rsp + 8, rsp + rc);
+}
+
 void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count, std::uint16_t* dst,
                                 const std::string& what) {
   const bool input = table == RegisterTable::kInput;
   const std::uint8_t function = input ? function_code::kReadInputRegisters : function_code::kReadHoldingRegisters;
   const std::string label = describe(functionName(function).c_str(), what, first, count, unit_id_);
-  const int rc =
-      input ? modbus_read_input_registers(ch.ctx, first, count, dst) : modbus_read_registers(ch.ctx, first, count, dst);
   const std::string bare =
       what.size() >= 2 && what.front() == '\'' && what.back() == '\'' ? what.substr(1, what.size() - 2) : what;
+  if (url_.transport == ModbusUrl::Transport::kTcp) {
+    const std::vector<std::uint8_t> reply =
+        tcpTransaction(ch, function,
+                       {static_cast<std::uint8_t>(first >> 8), static_cast<std::uint8_t>(first & 0xFF),
+                        static_cast<std::uint8_t>(count >> 8), static_cast<std::uint8_t>(count & 0xFF)},
+                       label, bare, first);
+    if (reply.size() != static_cast<std::size_t>(1 + 2 * count) || reply[0] != 2 * count) {
+      closeChannel(ch);
+      throw ModbusError(
+          HalErrorKind::kProtocol,
+          label + ": bad reply: " + std::to_string(reply.empty() ? 0 : reply[0] / 2) + " registers in the reply",
+          function, bare, first, unit_id_);
+    }
+    for (int i = 0; i < count; ++i) dst[i] = static_cast<std::uint16_t>((reply[1 + 2 * i] << 8) | reply[2 + 2 * i]);
+    return;
+  }
+  const int rc =
+      input ? modbus_read_input_registers(ch.ctx, first, count, dst) : modbus_read_registers(ch.ctx, first, count, dst);
   if (rc == -1) throwTransactionError(ch, errno, function, label, bare, first);
   if (rc != count) {
     throw ModbusError(HalErrorKind::kProtocol, label + ": " + std::to_string(rc) + " registers in the reply", function,
@@ -241,6 +315,31 @@ void ModbusTurntable::writeRegister(Channel& ch, const RegisterSpec& spec, doubl
   const std::uint8_t function = single ? function_code::kWriteSingleRegister : function_code::kWriteMultipleRegisters;
   const std::string label =
       describe(functionName(function).c_str(), "'" + spec.name + "'", spec.address, spec.count(), unit_id_);
+  if (url_.transport == ModbusUrl::Transport::kTcp) {
+    // The reply echoes the address and the value (function 6) or the count (function 16): MODBUS
+    // Application Protocol v1.1b3 §6.6 and §6.12.
+    std::vector<std::uint8_t> data = {static_cast<std::uint8_t>(spec.address >> 8),
+                                      static_cast<std::uint8_t>(spec.address & 0xFF)};
+    if (single) {
+      data.push_back(static_cast<std::uint8_t>(words[0] >> 8));
+      data.push_back(static_cast<std::uint8_t>(words[0] & 0xFF));
+    } else {
+      data.push_back(0);
+      data.push_back(static_cast<std::uint8_t>(spec.count()));
+      data.push_back(static_cast<std::uint8_t>(2 * spec.count()));
+      for (int i = 0; i < spec.count(); ++i) {
+        data.push_back(static_cast<std::uint8_t>(words[i] >> 8));
+        data.push_back(static_cast<std::uint8_t>(words[i] & 0xFF));
+      }
+    }
+    const std::vector<std::uint8_t> reply = tcpTransaction(ch, function, data, label, spec.name, spec.address);
+    if (reply.size() != 4 || !std::equal(reply.begin(), reply.end(), data.begin())) {
+      closeChannel(ch);
+      throw ModbusError(HalErrorKind::kProtocol, label + ": bad reply: the echo does not match the request", function,
+                        spec.name, spec.address, unit_id_);
+    }
+    return;
+  }
   const int rc = single ? modbus_write_register(ch.ctx, spec.address, words[0])
                         : modbus_write_registers(ch.ctx, spec.address, spec.count(), words);
   if (rc == -1) throwTransactionError(ch, errno, function, label, spec.name, spec.address);

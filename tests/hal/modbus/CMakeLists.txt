@@ -2,7 +2,7 @@
 # against the simulated server on loopback (ephemeral ports) and over a pty (RTU), and the
 # third-party peers (mbpoll, npm modbus-serial) as integration scripts.
 set(modbus_profile_dir "${PROJECT_SOURCE_DIR}/hal/modbus/profiles")
-foreach(test test_register_profile test_modbus_turntable test_modbus_rtu)
+foreach(test test_register_profile test_modbus_turntable test_modbus_rtu test_modbus_bad_replies)
   nf_add_test(${test}.cpp LABELS unit threaded DEPS nf::hal_modbus_sim TIMEOUT 60)
   target_compile_definitions(${test} PRIVATE NF_MODBUS_PROFILE_DIR="${modbus_profile_dir}")
 endforeach()

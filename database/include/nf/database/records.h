@@ -114,7 +114,9 @@ struct LockHolder {
   std::optional<RowId> campaign_id;
   std::int64_t pid = 0;
   std::string host;
-  std::string process_start;  ///< "BOOT_ID:START_TICKS" of the holder (/proc/PID/stat field 22)
+  /// "BOOT_ID:START_TICKS:MACHINE_ID" of the holder (/proc/PID/stat field 22, /etc/machine-id);
+  /// locks of older builds have no machine id.
+  std::string process_start;
   std::string acquired_utc;
 };
 

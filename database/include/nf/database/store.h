@@ -158,10 +158,16 @@ class Store : public ResultSource {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The identity of this process as lock holders record it: pid and boot id plus start time
-/// (/proc), so a recycled pid or a reboot is not taken for the holder.
+/// The identity of this process as lock holders record it: pid, and boot id, start time and
+/// machine id (/proc, /etc/machine-id), so a recycled pid, a reboot or a new host name is not
+/// taken for the holder.
 LockHolder thisProcess();
-/// Whether `holder` is this host's and no longer running (a stale lock).
+/// Why `holder`'s lock is stale, in a few words ("pid 4242 is not running", "this host has
+/// restarted since (another boot id)"), or "" while it may be live. A lock of this machine (its
+/// machine id; else its boot id or host name) is stale when it was taken in an earlier boot, or
+/// its pid is not running or now runs a later process; another machine's is never stale here.
+std::string staleReason(const LockHolder& holder);
+/// Whether staleReason() has a reason.
 bool holderIsGone(const LockHolder& holder);
 
 /// This host's name (gethostname), for Provenance::host.

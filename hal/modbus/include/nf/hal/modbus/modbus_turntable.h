@@ -17,6 +17,12 @@
 // no reply -> kTimeout; link down -> kConnection; bad reply -> kProtocol; bad value or URL ->
 // kConfig (nothing sent). Each names the function, the register, its address and the unit.
 //
+// The response timeout bounds the whole reply, not the wait for its first byte: a device that
+// trickles its answer one byte at a time times out like a silent one. A reply is believed only when
+// it answers the request: over TCP its transaction id, protocol id, unit id, function code, byte
+// count and (for a write) the echoed address and value or count must match, over RTU its unit id,
+// function code, CRC and length (libmodbus checks those); anything else is kProtocol.
+//
 // Retries: a command (any write) is never retried; when one fails the caller learns it and decides
 // (after a timeout the device may or may not have executed it). A failed link is closed; the next
 // call reconnects, up to `reconnect_attempts` times with exponential backoff. A read (status())
@@ -36,6 +42,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "nf/hal/device_url.h"
 #include "nf/hal/modbus/register_profile.h"
@@ -92,6 +99,12 @@ class ModbusTurntable final : public Turntable {
   Channel& auxChannel();
   void readBlock(Channel& ch, RegisterTable table, std::uint16_t first, int count, std::uint16_t* dst,
                  const std::string& what);
+  // One Modbus/TCP transaction framed here (libmodbus 3.1 checks neither the unit id nor, fully, the
+  // protocol id of a TCP reply): sends `data` after the function code, returns the reply's bytes
+  // after its function code once every field of the header answers the request.
+  std::vector<std::uint8_t> tcpTransaction(Channel& ch, std::uint8_t function, const std::vector<std::uint8_t>& data,
+                                           const std::string& what, const std::string& register_name,
+                                           std::uint16_t address);
   void writeRegister(Channel& ch, const RegisterSpec& spec, double value);
   void command(Channel& ch, TurntableCommand cmd);
   [[noreturn]] void throwTransactionError(Channel& ch, int err, std::uint8_t function, const std::string& what,
