@@ -116,7 +116,9 @@ for url in "tcp://127.0.0.1:$port?unit=1" "tcp://127.0.0.1:$port?unit=2" "tcp://
     fail "$url: message: $(cat "$tmp/other.err")"
 done
 [ "$(q "$tdb" "select count(*) from campaigns")" = 1 ] || fail "a refused campaign was stored"
+# The FIFO's writer goes too: a candump source blocks on a FIFO until its writer closes it.
 kill -INT "$own"
+kill "$writer"
 wait "$own"
 [ "$(q "$tdb" "select count(*) from locks")" = 0 ] || fail "the owner left a lock behind"
 
