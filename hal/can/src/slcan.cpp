@@ -225,10 +225,12 @@ void SlcanFrameIo::handleLine(const std::string& line, char terminator) {
     return;
   }
   if (options_.role == SlcanRole::kHost) {
-    // z/Z transmit acks and the V/v (version), N (serial) and F (status flags) replies carry
-    // nothing for us; any other line is garbage on the link, and counted, so that a link that
-    // delivers nothing usable says so instead of looking silent.
-    if (std::string("zZVvNF").find(c) == std::string::npos) {
+    // z/Z transmit acks, the V/v (version), N (serial) and F (status flags) replies and the
+    // commands a second host may send (the peer test's python-can: O, C, S…, the adapter role's
+    // list below) carry nothing for us; a line that starts with none of Lawicel's letters is
+    // garbage on the link, and counted, so that a link that delivers nothing usable says so
+    // instead of looking silent.
+    if (std::string("zZVvNFOCSsXWMmQ").find(c) == std::string::npos) {
       ++bad_lines_;
       last_bad_line_ = "SLCAN line from " + description_ + " is neither a frame nor a reply";
     }
