@@ -289,7 +289,8 @@ void ModbusTurntable::readBlock(Channel& ch, RegisterTable table, std::uint16_t 
                        {static_cast<std::uint8_t>(first >> 8), static_cast<std::uint8_t>(first & 0xFF),
                         static_cast<std::uint8_t>(count >> 8), static_cast<std::uint8_t>(count & 0xFF)},
                        label, bare, first);
-    if (reply.size() != static_cast<std::size_t>(1 + 2 * count) || reply[0] != 2 * count) {
+    const auto bytes = static_cast<std::size_t>(count) * 2;
+    if (reply.size() != 1 + bytes || reply[0] != bytes) {
       closeChannel(ch);
       throw ModbusError(
           HalErrorKind::kProtocol,

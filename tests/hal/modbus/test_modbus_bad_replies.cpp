@@ -34,7 +34,7 @@ Bytes correctReply(const Bytes& req) {
   if (function == function_code::kReadInputRegisters || function == function_code::kReadHoldingRegisters) {
     const int count = (req[10] << 8) | req[11];
     pdu.push_back(static_cast<std::uint8_t>(2 * count));
-    pdu.insert(pdu.end(), static_cast<std::size_t>(2 * count), 0);
+    pdu.insert(pdu.end(), static_cast<std::size_t>(count) * 2, 0);
   } else {
     pdu.insert(pdu.end(), req.begin() + 8, req.begin() + 12);
   }
