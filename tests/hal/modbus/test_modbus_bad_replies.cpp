@@ -6,7 +6,9 @@
 
 #include <netinet/in.h>
 #include <poll.h>
+#include <pty.h>
 #include <sys/socket.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -175,6 +177,75 @@ TEST(ModbusBadReplies, ATrickledReplyIsBoundedByTheResponseTimeout) {
   // below the 3.5 s the trickle takes.
   EXPECT_GE(took_s, 0.29);
   EXPECT_LT(took_s, 0.9);
+}
+
+// CRC-16/MODBUS (poly 0xA001 reflected, init 0xFFFF; MODBUS over Serial Line v1.02 §6.2.2),
+// written here from the specification, not taken from the driver or libmodbus.
+std::uint16_t crc16(const Bytes& b) {
+  std::uint16_t crc = 0xFFFF;
+  for (const std::uint8_t byte : b) {
+    crc ^= byte;
+    for (int i = 0; i < 8; ++i) crc = (crc & 1) ? static_cast<std::uint16_t>((crc >> 1) ^ 0xA001) : crc >> 1;
+  }
+  return crc;
+}
+
+TEST(ModbusBadReplies, ATrickledRtuReplyIsBoundedByTheResponseTimeout) {
+  // A serial device on a pseudo-terminal answering a read of N registers correctly (unit, function,
+  // byte count, zeros, CRC low byte first), one byte every 100 ms: 31 bytes for the status block.
+  int master = -1;
+  int slave = -1;
+  char name[256] = {};
+  ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
+  termios tio{};
+  tcgetattr(slave, &tio);
+  cfmakeraw(&tio);
+  tcsetattr(slave, TCSANOW, &tio);
+  std::atomic<bool> stop{false};
+  std::atomic<int> gap_ms{0};
+  std::thread device([&] {
+    while (!stop) {
+      Bytes req;
+      while (!stop && req.size() < 8) {
+        pollfd p{master, POLLIN, 0};
+        if (poll(&p, 1, 20) <= 0) continue;
+        std::uint8_t buf[64];
+        const ssize_t n = read(master, buf, sizeof buf);
+        if (n > 0) req.insert(req.end(), buf, buf + n);
+      }
+      if (req.size() < 8) return;
+      const int count = (req[4] << 8) | req[5];
+      Bytes reply = {req[0], req[1], static_cast<std::uint8_t>(count * 2)};
+      reply.insert(reply.end(), static_cast<std::size_t>(count) * 2, 0);
+      const std::uint16_t crc = crc16(reply);
+      reply.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+      reply.push_back(static_cast<std::uint8_t>(crc >> 8));
+      if (gap_ms == 0) {
+        if (write(master, reply.data(), reply.size()) != static_cast<ssize_t>(reply.size())) return;
+        continue;
+      }
+      for (const std::uint8_t b : reply) {
+        if (stop || write(master, &b, 1) != 1) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(gap_ms));
+      }
+    }
+  });
+  {
+    ModbusTurntable t(std::string("rtu:") + name, RegisterProfile::defaults(), options());
+    t.connect();
+    EXPECT_EQ(t.status().command_ack, 0);  // the fake device answers as written
+    gap_ms = 100;
+    const auto t0 = Clock::now();
+    const ModbusError e = modbusError([&] { t.status(); });
+    const double took_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    EXPECT_EQ(e.kind(), HalErrorKind::kTimeout) << e.what();
+    EXPECT_GE(took_s, 0.29);
+    EXPECT_LT(took_s, 0.9);  // the trickle takes 3.1 s
+  }
+  stop = true;
+  device.join();
+  close(slave);
+  close(master);
 }
 
 struct BadCase {
