@@ -58,7 +58,7 @@ case "$rc_c $rc_d" in
   *) fail "two --resume at once: exits $rc_c and $rc_d, expected one 0 and one 6: $(cat "$tmp/c.err" "$tmp/d.err")" ;;
 esac
 cat "$tmp/c.out" "$tmp/d.out" | grep -q "8 of 8 trials finished" || fail "resume: $(cat "$tmp/c.out" "$tmp/d.out")"
-cat "$tmp/c.err" "$tmp/d.err" | grep -q "took over the lock of campaign 1 from pid $owner" ||
+cat "$tmp/c.err" "$tmp/d.err" | grep -q "took over the lock of campaign 1 from pid $owner on host '$(hostname)' (no longer running: pid $owner is not running)" ||
   fail "the stale lock's takeover was not said: $(cat "$tmp/c.err" "$tmp/d.err")"
 $py - "$db" >"$tmp/db.txt" 2>&1 <<'PY' || fail "$(cat "$tmp/db.txt")"
 import sqlite3, sys
