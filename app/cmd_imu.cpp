@@ -4,6 +4,7 @@
 #include <signal.h>  // NOLINT(modernize-deprecated-headers): sigaction is POSIX <signal.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -77,9 +78,25 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args, std::string* dbc_path 
   return link;
 }
 
+// What the link delivered that did not make a sample, or "" when nothing came at all.
+std::string unusable(const hal::ImuIntegrity& i) {
+  if (i.frames == 0 && i.unknown_frames == 0 && i.bad_lines > 0)
+    return "all " + std::to_string(i.bad_lines) + " lines unparsable";
+  if (i.frames == 0 && i.unknown_frames > 0)
+    return std::to_string(i.unknown_frames) + " frames, none with the IMU's identifiers" +
+           (i.bad_lines > 0 ? ", " + std::to_string(i.bad_lines) + " lines unparsable" : "");
+  if (i.frames > 0)
+    return std::to_string(i.frames) + " of the IMU's frames, none made a sample (crc errors " +
+           std::to_string(i.crc_errors) + ", bad dlc " + std::to_string(i.bad_dlc) + ", incomplete " +
+           std::to_string(i.incomplete_samples) + ", lines unparsable " + std::to_string(i.bad_lines) + ")";
+  return "";
+}
+
 // No sample within --timeout: the IMU's timeout in operator words, the count of seconds after it.
 [[noreturn]] void throwSilent(const ImuArgs& args, const hal::ImuSource& imu) {
-  const std::string detail = "no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu.identity();
+  const std::string what = unusable(imu.integrity());
+  const std::string detail = "no sample for " + numberText(args.timeout_s) + " s (--timeout) on " + imu.identity() +
+                             (what.empty() ? "" : ": " + what);
   throw OperatorError(
       bench::explainDeviceError(hal::HalErrorKind::kTimeout, detail, {bench::DeviceRole::kImu, "read"}).oneLine());
 }
@@ -101,6 +118,19 @@ void requireSamples(std::uint64_t samples, const ImuArgs& args, const hal::ImuSo
           std::to_string(i.crc_errors) + ")";
   if (!unknown.empty()) what += ", " + unknown;
   throw std::runtime_error(what);
+}
+
+// A live link (SLCAN, SocketCAN) that ends before its first sample did not work: a device that
+// answered with nothing usable must not end "successfully" with no data. A replayed log may be
+// empty; that is the log's business.
+void requireSomeSample(const ImuArgs& args, const hal::ImuSource& imu, std::uint64_t samples,
+                       std::chrono::steady_clock::time_point opened) {
+  if (samples > 0 || args.connect.rfind("candump:", 0) == 0) return;
+  const double after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - opened).count();
+  const std::string what = unusable(imu.integrity());
+  throw OperatorError("--connect '" + args.connect + "': the link ended after " +
+                      numberText(std::round(after_s * 10) / 10) + " s with no frame decoded (" +
+                      (what.empty() ? "nothing received" : what) + ")");
 }
 
 constexpr const char* kMonitorHeader =
@@ -129,6 +159,7 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
 
 void monitor(const ImuArgs& args) {
   const std::unique_ptr<bench::ImuLink> imu = open(args);
+  const auto opened = std::chrono::steady_clock::now();
   const std::uint64_t every =
       args.every > 0 ? args.every : static_cast<std::uint64_t>(std::max(1.0, std::round(imu->sampleRate())));
   std::cout << kMonitorHeader << "\n";
@@ -146,6 +177,7 @@ void monitor(const ImuArgs& args) {
   }
   if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
   std::cout << std::flush;
+  requireSomeSample(args, *imu, n, opened);
   requireSamples(n, args, *imu);
 }
 
@@ -188,6 +220,7 @@ void record(const ImuArgs& args) {
   if (args.connect.rfind("candump:", 0) == 0) inputs.push_back({args.connect.substr(8), "--connect candump:"});
   if (args.connect.rfind("slcan:", 0) == 0) inputs.push_back({args.connect.substr(6), "--connect slcan:"});
   input::OutputFile output(args.out, "FILE", inputs);
+  const auto opened = std::chrono::steady_clock::now();
   bench::ImuFileMetadata meta;
   meta.rate_hz = imu->sampleRate();
   meta.profile = est::TableProfile::kStatic;

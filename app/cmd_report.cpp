@@ -1,5 +1,7 @@
 // nfbench report: the RMS heading table and per-trial results of a stored campaign, or of every
 // campaign of a selection across the lab store's benches and units (docs/lab-store.md).
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -39,7 +41,8 @@ struct ReportArgs {
 
 // The bench's database and the files SQLite keeps beside it: --out must not be one of them.
 std::vector<input::InputRef> reportInputs(const ReportArgs& args) {
-  if (db::pg::isLabUri(args.db)) return {};
+  std::error_code no_file;
+  if (db::pg::isLabConnection(args.db) && !std::filesystem::exists(args.db, no_file)) return {};
   return input::databaseInputs(args.db, "--db");
 }
 
@@ -106,7 +109,16 @@ void run(const ReportArgs& args) {
 #endif
   // Before the database is opened: --plots writes into it, and a refusal leaves it untouched.
   input::refuseOutputOverInput(args.out, "--out", reportInputs(args));
-  const bool lab = db::pg::isLabUri(args.db);
+  // A file of that name wins: "a=b.db" may be a bench's file, which libpq's rule would take for a
+  // keyword/value string.
+  std::error_code no_file;
+  const bool is_file = std::filesystem::exists(args.db, no_file);
+  const bool lab = db::pg::isLabConnection(args.db) && !is_file;
+  if (!lab && !is_file && args.db.find("://") != std::string::npos) {
+    // A mistyped scheme ("postgresq://u:pw@host/db") would be echoed by SQLite's refusal.
+    throw std::runtime_error("--db '" + db::pg::redactConninfo(args.db) +
+                             "' is neither a database file nor a postgresql:// or postgres:// URI");
+  }
   const bool selection =
       !args.campaign && (lab || args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty());
   if (args.campaign && (args.history || !args.bench.empty() || !args.unit.empty() || !args.since.empty())) {
