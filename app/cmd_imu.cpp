@@ -256,7 +256,8 @@ void record(const ImuArgs& args) {
   if (g_stop_recording.load() && n == 0) {
     throw CommandExit(kExitInterrupted, "interrupted: nothing recorded, " + args.out + " not written");
   }
-  requireSamples(n, args, *imu);  // a wrong profile: nothing decoded, the unknown frames summarised
+  requireSomeSample(args, *imu, n, opened);  // a live link that gave nothing usable
+  requireSamples(n, args, *imu);             // a wrong profile: nothing decoded, the unknown frames summarised
   output.commit();
   const hal::ImuIntegrity i = imu->integrity();
   std::ostringstream counts;
