@@ -6,6 +6,12 @@ add_executable(bench_allan bench_allan.cpp)
 target_link_libraries(bench_allan PRIVATE nf::estimation benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_allan)
 
+# Not Google Benchmark: coverage of the Allan fit's intervals over simulated noise classes, printed
+# as a table (docs/allan.md "Coverage"); its generator is the unit-tested tests/estimation one.
+add_executable(bench_allan_coverage bench_allan_coverage.cpp)
+target_link_libraries(bench_allan_coverage PRIVATE nf::estimation)
+nf_setup_target(bench_allan_coverage)
+
 add_executable(bench_modbus bench_modbus.cpp)
 target_link_libraries(bench_modbus PRIVATE nf::hal_modbus_sim benchmark::benchmark benchmark::benchmark_main)
 nf_setup_target(bench_modbus)

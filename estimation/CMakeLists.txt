@@ -16,6 +16,10 @@ nf_add_library(estimation
     src/statistics.cpp
     src/allan.cpp
     src/allan_fit.cpp
+    src/allan_covariance.cpp
+    src/allan_model.cpp
+    src/allan_readings.cpp
+    src/allan_despike.cpp
     src/gyro_record.cpp
     src/east_gyro.cpp
   DEPS Eigen3::Eigen fmt::fmt)

@@ -1,21 +1,28 @@
 #include "nf/estimation/allan_fit.h"
 
-// Noise-term fit of an Allan-variance curve, docs/theory.md §12.3. About 760 lines, one fit: the
-// model, its reweighted non-negative least squares, the τ_m search and the intervals below share
-// the weighted normal matrix, and split apart each would need it passed around.
+// Noise-term fit of an Allan-variance curve at a fixed term set, docs/theory.md §12.3: the model,
+// its non-negative least squares (independent points, or generalized least squares with the
+// covariance of the estimates), the τ_m search and the intervals, which share the weighted normal
+// matrix. Range, selection and misfit are in allan_model.cpp, the covariance in
+// allan_covariance.cpp.
 //
 // Model (σ² in input units², τ in s):
 //   σ²(τ) = c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² + c_GM g(τ; τ_m)
 // with g the first-order Gauss–Markov AVAR shape of §2.3 per unit variance (c_GM = σ_GM²).
 //
-// Fit: weighted non-negative least squares on σ² itself. Var of an AVAR estimate is 2σ⁴/edf, so
-// the residual of point i has weight w_i = sqrt(edf_i/2)/σ²_model(τ_i). The first solve uses the
-// measured σ² as the model (the only thing available), then `iterations` re-solves use the
-// current model: weighting by the data biases the fit low (low points get large weights).
-// For a searched τ_m the whole reweighted fit is repeated on a log grid of τ_m, and the best grid
-// cell is refined by golden-section search on ln τ_m (so an off-grid τ_m is recovered too).
+// Independent points: weighted NNLS on σ² itself. Var of an AVAR estimate is 2σ⁴/edf, so the
+// residual of point i has weight w_i = sqrt(edf_i/2)/σ²_model(τ_i). The first solve uses the
+// measured σ² as the model (the only thing available), then `iterations` re-solves use the current
+// model: weighting by the data biases the fit low (low points get large weights).
+// Correlated points (FitOptions::correlated, and always in fitNoiseModel): the covariance Σ of the
+// σ² estimates of the current model (allan_covariance.h), NNLS of L⁻¹(Dc − s²) with Σ = LLᵀ; Σ is
+// recomputed from the new model and the fit repeated. Overlapping estimates at neighbouring τ
+// correlate at ~0.9: treated as independent, 45 points carry the information of a handful, the
+// intervals came out 2–3× too narrow and χ²/dof 0.1–0.4 (issue 23).
+// For a searched τ_m the whole fit is repeated on a log grid of τ_m, and the best grid cell is
+// refined by golden-section search on ln τ_m (so an off-grid τ_m is recovered too).
 //
-// Intervals: linearised covariance of the coefficients = inverse of the weighted normal matrix
+// Intervals: linearised covariance of the coefficients = inverse of the (whitened) normal matrix
 // JᵀJ over the coefficients that are free at the solution (> 0; a coefficient clamped at 0 sits
 // on the constraint and has no symmetric error). When τ_m was searched, J also holds the column
 // ∂σ²/∂ln τ_m, so the coefficient intervals include the τ_m uncertainty (RRW and Markov are
@@ -23,8 +30,7 @@
 // normal quantile of `confidence`, the lower end clipped at 0, both ends mapped through the
 // monotone conversion (N = sqrt(c_N), ...). τ_m: ln τ_m ± z s. A clamped coefficient reports
 // value = lo = 0 and hi = conversion of z s_c, s_c from the normal matrix of the free set plus that
-// coefficient (how large it could be). The intervals treat the τ points as independent; the
-// overlapping estimates at neighbouring τ are correlated, so with dense τ sets they are optimistic.
+// coefficient (how large it could be).
 
 #include <Eigen/Dense>
 
@@ -35,26 +41,15 @@
 #include <stdexcept>
 #include <string>
 
-#include <fmt/format.h>
-
+#include "allan_fit_detail.h"
 #include "nf/estimation/statistics.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::allan {
+namespace detail {
 namespace {
 
-constexpr double kLn2 = 0.693147180559945309417;
-/// Allan variance of bias instability on its floor: σ² = (2 ln 2/π) B² (§2.3).
-constexpr double kFloorVarianceFactor = 2.0 * kLn2 / units::kPi;
-/// IEEE Std 952 graphical rule B = σ_min/0.664 (the rounded sqrt(2 ln 2/π) = 0.66428).
-constexpr double kIeeeFloorFactor = 0.664;
-/// A segment belongs to a ±½-slope region if its log–log slope is within this of ±½.
-constexpr double kSlopeWindow = 0.1;
 /// τ_m search grid density [points per decade] before the golden-section refinement.
 constexpr int kGridPerDecade = 10;
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
-enum TermIndex { kQ = 0, kN, kB, kK, kR, kGM, kNumTerms };
 
 /// h(x) = x − 3/2 + 2e^{−x} − e^{−2x}/2, so that g = 2 h(x)/x² with x = τ/τ_m. The closed form
 /// cancels to O(x³) for small x; the Taylor series Σ_{n≥3} (−1)ⁿ (2 − 2ⁿ⁻¹) xⁿ/n! is used there.
@@ -73,73 +68,6 @@ double markovH(double x) {
     return sum;
   }
   return x - 1.5 + 2.0 * std::exp(-x) - 0.5 * std::exp(-2.0 * x);
-}
-
-/// Gauss–Markov AVAR per unit stationary variance (§2.3):
-/// (2τ_m/τ)[1 − (τ_m/2τ)(3 − 4e^{−τ/τ_m} + e^{−2τ/τ_m})] = 2h(x)/x².
-double markovShape(double tau, double tau_m) {
-  const double x = tau / tau_m;
-  return 2.0 * markovH(x) / (x * x);
-}
-
-/// ∂g/∂ln τ_m = −x g'(x) = 2g − 2(1 − e^{−x})²/x (for the τ_m column of the Jacobian).
-double markovShapeDLogTau(double tau, double tau_m) {
-  const double x = tau / tau_m;
-  const double u = -std::expm1(-x);
-  return 2.0 * markovShape(tau, tau_m) - 2.0 * u * u / x;
-}
-
-double basis(int term, double tau, double tau_m) {
-  switch (term) {
-    case kQ:
-      return 1.0 / (tau * tau);
-    case kN:
-      return 1.0 / tau;
-    case kB:
-      return 1.0;
-    case kK:
-      return tau;
-    case kR:
-      return tau * tau;
-    default:
-      return markovShape(tau, tau_m);
-  }
-}
-
-/// Term value from its coefficient (§12.3 conversions); all monotone in c.
-double termFromCoefficient(int term, double c) {
-  switch (term) {
-    case kQ:
-      return std::sqrt(c / 3.0);
-    case kN:
-      return std::sqrt(c);
-    case kB:
-      return std::sqrt(c / kFloorVarianceFactor);
-    case kK:
-      return std::sqrt(3.0 * c);
-    case kR:
-      return std::sqrt(2.0 * c);
-    default:
-      return std::sqrt(c);
-  }
-}
-
-double coefficientFromTerm(int term, double value) {
-  const double v2 = value * value;
-  switch (term) {
-    case kQ:
-      return 3.0 * v2;
-    case kN:
-      return v2;
-    case kB:
-      return kFloorVarianceFactor * v2;
-    case kK:
-      return v2 / 3.0;
-    case kR:
-      return 0.5 * v2;
-    default:
-      return v2;
-  }
 }
 
 struct NnlsResult {
@@ -214,66 +142,12 @@ NnlsResult nnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
   return out;
 }
 
-/// The reweighted NNLS at one τ_m (τ_m is ignored when there is no GM term).
-struct LinearFit {
-  std::array<double, kNumTerms> c{};   ///< coefficients (0 for terms not in the model)
-  std::array<bool, kNumTerms> free{};  ///< coefficient > 0 and off the constraint
-  Eigen::VectorXd model;               ///< σ²_model(τ_i)
-  Eigen::VectorXd weight;              ///< w_i from the final model
-  double chi_square = 0.0;
-};
-
-LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m, int iterations,
-                    double edf_cap) {
-  const auto np = static_cast<Eigen::Index>(curve.size());
-  const auto nt = static_cast<Eigen::Index>(terms.size());
-  Eigen::MatrixXd design(np, nt);
-  Eigen::VectorXd s2(np), half_edf(np);
-  for (Eigen::Index i = 0; i < np; ++i) {
-    const Point& p = curve[static_cast<std::size_t>(i)];
-    for (Eigen::Index k = 0; k < nt; ++k) design(i, k) = basis(terms[static_cast<std::size_t>(k)], p.tau, tau_m);
-    s2(i) = p.deviation * p.deviation;
-    half_edf(i) = 0.5 * std::min(p.edf, edf_cap);
-  }
-  LinearFit fit;
-  fit.model = s2;  // first pass: the data are the best model there is
-  for (int pass = 0; pass <= iterations; ++pass) {
-    const Eigen::VectorXd w = half_edf.array().sqrt() / fit.model.array();
-    const Eigen::MatrixXd a = w.asDiagonal() * design;
-    const Eigen::VectorXd b = w.cwiseProduct(s2);
-    // Normalise columns: τ⁻² … τ² span ~16 decades over a curve, far beyond QR's comfort.
-    Eigen::VectorXd scale = a.colwise().norm().transpose();
-    for (Eigen::Index k = 0; k < nt; ++k)
-      if (!(scale(k) > 0.0)) scale(k) = 1.0;
-    const NnlsResult r = nnls(a * scale.cwiseInverse().asDiagonal(), b);
-    const Eigen::VectorXd c = r.x.cwiseQuotient(scale);
-    const Eigen::VectorXd model = design * c;
-    for (Eigen::Index k = 0; k < nt; ++k) {
-      fit.c[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] = c(k);
-      fit.free[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] =
-          r.free[static_cast<std::size_t>(k)] && c(k) > 0.0;
-    }
-    // A point the model cannot reach (all its terms 0) keeps its previous weight instead of an
-    // infinite one.
-    for (Eigen::Index i = 0; i < np; ++i)
-      if (model(i) > 0.0) fit.model(i) = model(i);
-  }
-  fit.weight = half_edf.array().sqrt() / fit.model.array();
-  // χ² against the final model with weights from that same model.
-  const Eigen::VectorXd final_model = design * [&] {
-    Eigen::VectorXd c(nt);
-    for (Eigen::Index k = 0; k < nt; ++k) c(k) = fit.c[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])];
-    return c;
-  }();
-  fit.chi_square = (fit.weight.cwiseProduct(s2 - final_model)).squaredNorm();
-  return fit;
-}
-
 /// Covariance of the parameters whose Jacobian columns (already weighted) are given: inverse of
 /// JᵀJ, by eigen-decomposition of the column-normalised matrix so that a (near-)degenerate
 /// direction yields an infinite variance instead of garbage.
 Eigen::VectorXd parameterVariances(const Eigen::MatrixXd& jac) {
   const Eigen::Index n = jac.cols();
+  if (n == 0) return Eigen::VectorXd();  // every coefficient clamped at 0
   Eigen::VectorXd scale = jac.colwise().norm().transpose();
   Eigen::VectorXd var = Eigen::VectorXd::Constant(n, kInfinity);
   for (Eigen::Index k = 0; k < n; ++k)
@@ -296,6 +170,127 @@ Eigen::VectorXd parameterVariances(const Eigen::MatrixXd& jac) {
   return var.cwiseQuotient(scale.cwiseProduct(scale));
 }
 
+}  // namespace
+
+/// Gauss–Markov AVAR per unit stationary variance (§2.3):
+/// (2τ_m/τ)[1 − (τ_m/2τ)(3 − 4e^{−τ/τ_m} + e^{−2τ/τ_m})] = 2h(x)/x².
+double markovShape(double tau, double tau_m) {
+  const double x = tau / tau_m;
+  return 2.0 * markovH(x) / (x * x);
+}
+
+/// ∂g/∂ln τ_m = −x g'(x) = 2g − 2(1 − e^{−x})²/x (for the τ_m column of the Jacobian).
+double markovShapeDLogTau(double tau, double tau_m) {
+  const double x = tau / tau_m;
+  const double u = -std::expm1(-x);
+  return 2.0 * markovShape(tau, tau_m) - 2.0 * u * u / x;
+}
+
+double basis(int term, double tau, double tau_m) {
+  switch (term) {
+    case kQ:
+      return 1.0 / (tau * tau);
+    case kN:
+      return 1.0 / tau;
+    case kB:
+      return 1.0;
+    case kK:
+      return tau;
+    case kR:
+      return tau * tau;
+    default:
+      return markovShape(tau, tau_m);
+  }
+}
+
+/// Term value from its coefficient (§12.3 conversions); all monotone in c.
+double termFromCoefficient(int term, double c) {
+  switch (term) {
+    case kQ:
+      return std::sqrt(c / 3.0);
+    case kN:
+      return std::sqrt(c);
+    case kB:
+      return std::sqrt(c / kFloorVarianceFactor);
+    case kK:
+      return std::sqrt(3.0 * c);
+    case kR:
+      return std::sqrt(2.0 * c);
+    default:
+      return std::sqrt(c);
+  }
+}
+
+double coefficientFromTerm(int term, double value) {
+  const double v2 = value * value;
+  switch (term) {
+    case kQ:
+      return 3.0 * v2;
+    case kN:
+      return v2;
+    case kB:
+      return kFloorVarianceFactor * v2;
+    case kK:
+      return v2 / 3.0;
+    case kR:
+      return 0.5 * v2;
+    default:
+      return v2;
+  }
+}
+
+LinearFit fitLinear(const std::vector<Point>& curve, const std::vector<int>& terms, double tau_m,
+                    const Weighting& weighting) {
+  const auto np = static_cast<Eigen::Index>(curve.size());
+  const auto nt = static_cast<Eigen::Index>(terms.size());
+  Eigen::MatrixXd design(np, nt);
+  Eigen::VectorXd s2(np), half_edf(np);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = curve[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nt; ++k) design(i, k) = basis(terms[static_cast<std::size_t>(k)], p.tau, tau_m);
+    s2(i) = p.deviation * p.deviation;
+    half_edf(i) = 0.5 * std::min(p.edf, weighting.edf_cap);
+  }
+  LinearFit fit;
+  auto solve = [&](const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
+    // Normalise columns: τ⁻² … τ² span ~16 decades over a curve, far beyond QR's comfort.
+    Eigen::VectorXd scale = a.colwise().norm().transpose();
+    for (Eigen::Index k = 0; k < nt; ++k)
+      if (!(scale(k) > 0.0)) scale(k) = 1.0;
+    const NnlsResult r = nnls(a * scale.cwiseInverse().asDiagonal(), b);
+    const Eigen::VectorXd c = r.x.cwiseQuotient(scale);
+    for (Eigen::Index k = 0; k < nt; ++k) {
+      fit.c[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] = c(k);
+      fit.free[static_cast<std::size_t>(terms[static_cast<std::size_t>(k)])] =
+          r.free[static_cast<std::size_t>(k)] && c(k) > 0.0;
+    }
+    return c;
+  };
+  if (weighting.chol_lower != nullptr) {
+    const auto l = weighting.chol_lower->triangularView<Eigen::Lower>();
+    const Eigen::MatrixXd a = l.solve(design);
+    const Eigen::VectorXd b = l.solve(s2);
+    const Eigen::VectorXd c = solve(a, b);
+    fit.chi_square = (b - a * c).squaredNorm();
+    return fit;
+  }
+  Eigen::VectorXd model = s2;  // first pass: the data are the best model there is
+  Eigen::VectorXd c;
+  for (int pass = 0; pass <= weighting.iterations; ++pass) {
+    const Eigen::VectorXd w = half_edf.array().sqrt() / model.array();
+    c = solve(w.asDiagonal() * design, w.cwiseProduct(s2));
+    const Eigen::VectorXd next = design * c;
+    // A point the model cannot reach (all its terms 0) keeps its previous weight instead of an
+    // infinite one.
+    for (Eigen::Index i = 0; i < np; ++i)
+      if (next(i) > 0.0) model(i) = next(i);
+  }
+  fit.weight = half_edf.array().sqrt() / model.array();
+  // χ² against the final model with weights from that same model.
+  fit.chi_square = (fit.weight.cwiseProduct(s2 - design * c)).squaredNorm();
+  return fit;
+}
+
 void validateCurve(const std::vector<Point>& curve, const char* who, bool need_edf) {
   if (curve.empty()) throw std::invalid_argument(std::string(who) + ": empty curve");
   for (std::size_t i = 0; i < curve.size(); ++i) {
@@ -308,26 +303,29 @@ void validateCurve(const std::vector<Point>& curve, const char* who, bool need_e
   }
 }
 
+namespace {
+
 struct GmFit {
   LinearFit linear;
   double tau_m = 0.0;
 };
 
-GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& terms, int iterations, double edf_cap) {
+GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& terms, const Weighting& weighting) {
   double tau_lo = kInfinity, tau_hi = 0.0;
   for (const Point& p : curve) {
     tau_lo = std::min(tau_lo, p.tau);
     tau_hi = std::max(tau_hi, p.tau);
   }
   // τ_m outside the observed τ span is indistinguishable from RRW (above) or ARW (below).
+  tau_lo *= weighting.markov_span;
+  tau_hi /= weighting.markov_span;
+  if (!(tau_hi > tau_lo)) tau_lo = tau_hi = std::sqrt(tau_lo * tau_hi);
   const double decades = std::log10(tau_hi / tau_lo);
-  const int cells = std::max(2, static_cast<int>(std::ceil(decades * kGridPerDecade)));
+  const int cells = tau_hi > tau_lo ? std::max(2, static_cast<int>(std::ceil(decades * kGridPerDecade))) : 1;
   std::vector<double> grid_log(static_cast<std::size_t>(cells) + 1);
   for (int j = 0; j <= cells; ++j)
     grid_log[static_cast<std::size_t>(j)] = std::log(tau_lo) + (std::log(tau_hi) - std::log(tau_lo)) * j / cells;
-  auto chi2_at = [&](double log_tau) {
-    return fitLinear(curve, terms, std::exp(log_tau), iterations, edf_cap).chi_square;
-  };
+  auto chi2_at = [&](double log_tau) { return fitLinear(curve, terms, std::exp(log_tau), weighting).chi_square; };
   std::size_t best = 0;
   double best_chi2 = kInfinity;
   for (std::size_t j = 0; j < grid_log.size(); ++j) {
@@ -363,21 +361,19 @@ GmFit searchMarkovTau(const std::vector<Point>& curve, const std::vector<int>& t
   if (std::min(f1, f2) <= best_chi2) log_tau = refined;
   GmFit out;
   out.tau_m = std::exp(log_tau);
-  out.linear = fitLinear(curve, terms, out.tau_m, iterations, edf_cap);
+  out.linear = fitLinear(curve, terms, out.tau_m, weighting);
   return out;
 }
 
 }  // namespace
 
-NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& options) {
-  validateCurve(curve, "fitNoiseTerms", true);
+NoiseFit fitWith(const std::vector<Point>& curve, const FitOptions& options, const Weighting& weighting) {
   if (!(options.confidence > 0.0 && options.confidence < 1.0))
     throw std::invalid_argument("fitNoiseTerms: confidence must be in (0, 1)");
   if (options.iterations < 0) throw std::invalid_argument("fitNoiseTerms: iterations must be >= 0");
   if (options.gauss_markov && options.markov_tau_s &&
       !(std::isfinite(*options.markov_tau_s) && *options.markov_tau_s > 0.0))
     throw std::invalid_argument("fitNoiseTerms: markov_tau_s must be finite and > 0");
-
   std::vector<int> terms;
   if (options.quantization) terms.push_back(kQ);
   if (options.white_rate) terms.push_back(kN);
@@ -391,20 +387,15 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
   if (static_cast<int>(curve.size()) < num_params)
     throw std::invalid_argument("fitNoiseTerms: " + std::to_string(curve.size()) + " points cannot determine " +
                                 std::to_string(num_params) + " parameters");
-
-  if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
-    throw std::invalid_argument("fitNoiseTerms: relative_sigma_floor must be in [0, 1)");
   if (!(options.interval_scale >= 1.0 && std::isfinite(options.interval_scale)))
     throw std::invalid_argument("fitNoiseTerms: interval_scale must be finite and >= 1");
-  const double edf_cap = options.relative_sigma_floor > 0.0
-                             ? 2.0 / (options.relative_sigma_floor * options.relative_sigma_floor)
-                             : kInfinity;
+
   GmFit gm;
   if (search_tau) {
-    gm = searchMarkovTau(curve, terms, options.iterations, edf_cap);
+    gm = searchMarkovTau(curve, terms, weighting);
   } else {
     gm.tau_m = options.gauss_markov ? *options.markov_tau_s : 1.0;  // 1.0: unused placeholder
-    gm.linear = fitLinear(curve, terms, gm.tau_m, options.iterations, edf_cap);
+    gm.linear = fitLinear(curve, terms, gm.tau_m, weighting);
   }
   const LinearFit& lf = gm.linear;
 
@@ -414,18 +405,21 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
   const double z = std::sqrt(chiSquareQuantile(options.confidence, 1.0)) * options.interval_scale;
   const bool tau_column = search_tau && lf.free[kGM];
 
-  // Weighted Jacobian of σ²_model over a parameter list (coefficients, then optionally ln τ_m).
+  // Weighted (or whitened) Jacobian of σ²_model over a parameter list (coefficients, then
+  // optionally ln τ_m).
   auto jacobian = [&](const std::vector<int>& params, bool with_tau) {
     Eigen::MatrixXd j(static_cast<Eigen::Index>(curve.size()),
                       static_cast<Eigen::Index>(params.size()) + (with_tau ? 1 : 0));
     for (std::size_t i = 0; i < curve.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
+      const double w = weighting.chol_lower != nullptr ? 1.0 : lf.weight(ii);
       for (std::size_t k = 0; k < params.size(); ++k)
-        j(ii, static_cast<Eigen::Index>(k)) = lf.weight(ii) * basis(params[k], curve[i].tau, gm.tau_m);
+        j(ii, static_cast<Eigen::Index>(k)) = w * basis(params[k], curve[i].tau, gm.tau_m);
       if (with_tau)
-        j(ii, static_cast<Eigen::Index>(params.size())) =
-            lf.weight(ii) * lf.c[kGM] * markovShapeDLogTau(curve[i].tau, gm.tau_m);
+        j(ii, static_cast<Eigen::Index>(params.size())) = w * lf.c[kGM] * markovShapeDLogTau(curve[i].tau, gm.tau_m);
     }
+    if (weighting.chol_lower != nullptr)
+      return Eigen::MatrixXd(weighting.chol_lower->triangularView<Eigen::Lower>().solve(j));
     return j;
   };
   std::vector<int> free_terms;
@@ -469,55 +463,78 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
   return fit;
 }
 
-Readings graphicalReadings(const std::vector<Point>& curve) {
-  validateCurve(curve, "graphicalReadings", false);
-  if (curve.size() < 2) throw std::invalid_argument("graphicalReadings: need at least 2 points");
-  for (std::size_t i = 1; i < curve.size(); ++i)
-    if (!(curve[i].tau > curve[i - 1].tau))
-      throw std::invalid_argument("graphicalReadings: τ must be strictly ascending (point " + std::to_string(i) + ")");
-  const std::size_t n = curve.size();
-  std::vector<double> slope(n - 1);
-  for (std::size_t i = 0; i + 1 < n; ++i)
-    slope[i] = std::log(curve[i + 1].deviation / curve[i].deviation) / std::log(curve[i + 1].tau / curve[i].tau);
+AvarModel avarModelOf(const NoiseFit& fit) {
+  auto c = [](int t, const Term& term) { return term.fitted ? coefficientFromTerm(t, term.value) : 0.0; };
+  AvarModel m;
+  m.c_q = c(kQ, fit.quantization);
+  m.c_n = c(kN, fit.white_rate);
+  m.c_b = c(kB, fit.bias_instability);
+  m.c_k = c(kK, fit.rate_random_walk);
+  m.c_gm = fit.markov_tau.value > 0.0 ? c(kGM, fit.markov_sigma) : 0.0;
+  m.tau_m = fit.markov_tau.value > 0.0 ? fit.markov_tau.value : 1.0;
+  return m;
+}
 
-  // The line of slope `target` through the points of one contiguous run of segments whose slope
-  // is within kSlopeWindow of it: ln A = mean(ln σ − target ln τ), read at τ_read. The −½ line is
-  // read in the first (shortest-τ) run: a Gauss–Markov term also shows −½ beyond its peak, but
-  // that is not the ARW. The +½ line in the last run: Markov shows +½ below τ_m, RRW at long τ.
-  auto line_reading = [&](double target, bool first_run, double tau_read) -> std::optional<double> {
-    std::optional<std::pair<std::size_t, std::size_t>> run;  // segments [begin, end)
-    for (std::size_t i = 0; i < slope.size();) {
-      if (std::abs(slope[i] - target) > kSlopeWindow) {
-        ++i;
-        continue;
-      }
-      std::size_t j = i;
-      while (j < slope.size() && std::abs(slope[j] - target) <= kSlopeWindow) ++j;
-      run = std::make_pair(i, j);
-      if (first_run) break;
-      i = j;
+Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t num_samples, const AvarModel& model,
+                                 const std::vector<double>& model_avar, double relative_sigma_floor) {
+  Eigen::MatrixXd cov = avarCovariance(curve, num_samples, model);
+  const auto n = cov.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double a = model_avar[static_cast<std::size_t>(i)];
+    // A point the stochastic model does not reach (a ramp alone) keeps its EDF variance.
+    const double edf_var = 2.0 * a * a / std::max(curve[static_cast<std::size_t>(i)].edf, 1.0);
+    if (!(cov(i, i) > 1e-6 * edf_var)) {
+      cov.row(i).setZero();
+      cov.col(i).setZero();
+      cov(i, i) = edf_var;
     }
-    if (!run) return std::nullopt;
-    double sum = 0.0;
-    for (std::size_t k = run->first; k <= run->second; ++k)
-      sum += std::log(curve[k].deviation) - target * std::log(curve[k].tau);
-    const double log_a = sum / static_cast<double>(run->second - run->first + 1);
-    return std::exp(log_a + target * std::log(tau_read));
-  };
+    cov(i, i) += relative_sigma_floor * relative_sigma_floor * a * a;
+  }
+  // Points a few samples apart correlate above 0.999; rounding can leave Σ a hair indefinite.
+  for (double load = 0.0;; load = load == 0.0 ? 1e-12 : load * 10.0) {
+    Eigen::MatrixXd c = cov;
+    c.diagonal() *= 1.0 + load;
+    Eigen::LLT<Eigen::MatrixXd> llt(c);
+    if (llt.info() == Eigen::Success) return llt.matrixL();
+    if (load > 1e-3) throw std::runtime_error("allan fit: the covariance of the estimates is not positive definite");
+  }
+}
 
-  Readings r;
-  r.arw_at_1s = line_reading(-0.5, true, 1.0);
-  r.rrw_at_3s = line_reading(0.5, false, 3.0);
-  std::size_t k_min = 0;
-  for (std::size_t i = 1; i < n; ++i)
-    if (curve[i].deviation < curve[k_min].deviation) k_min = i;
-  r.tau_min = curve[k_min].tau;
-  // A minimum at an end of the curve is a floor only if the curve is (nearly) flat there;
-  // otherwise the floor lies outside the τ range and σ_min would overstate it.
-  const bool falling_at_end = k_min == n - 1 && slope.back() < -kSlopeWindow;
-  const bool rising_at_start = k_min == 0 && slope.front() > kSlopeWindow;
-  if (!falling_at_end && !rising_at_start) r.bias_instability = curve[k_min].deviation / kIeeeFloorFactor;
-  return r;
+std::int64_t samplesOf(const std::vector<Point>& curve) {
+  std::int64_t samples = 0;
+  for (const Point& p : curve) samples = std::max(samples, p.terms + 2 * p.m - 1);
+  return samples;
+}
+
+}  // namespace detail
+
+using namespace detail;
+
+NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& options) {
+  validateCurve(curve, "fitNoiseTerms", true);
+  if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
+    throw std::invalid_argument("fitNoiseTerms: relative_sigma_floor must be in [0, 1)");
+  Weighting independent;
+  independent.iterations = options.iterations;
+  if (options.relative_sigma_floor > 0.0 && !options.correlated)
+    independent.edf_cap = 2.0 / (options.relative_sigma_floor * options.relative_sigma_floor);
+  NoiseFit fit = fitWith(curve, options, independent);
+  if (!options.correlated) return fit;
+  const std::int64_t samples = options.num_samples > 0 ? options.num_samples : samplesOf(curve);
+  // Σ depends on the model: from the independent fit, then once more from the first GLS fit (a
+  // third pass moved no interval by more than 1 % on the coverage benchmark's records).
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<double> avar(curve.size());
+    for (std::size_t i = 0; i < curve.size(); ++i) {
+      const double s = modelDeviation(fit, curve[i].tau);
+      avar[i] = s > 0.0 ? s * s : curve[i].deviation * curve[i].deviation;
+    }
+    const Eigen::MatrixXd l = covarianceFactor(curve, samples, avarModelOf(fit), avar, options.relative_sigma_floor);
+    Weighting correlated;
+    correlated.chol_lower = &l;
+    fit = fitWith(curve, options, correlated);
+  }
+  return fit;
 }
 
 double modelDeviation(const NoiseFit& fit, double tau) {
@@ -531,234 +548,6 @@ double modelDeviation(const NoiseFit& fit, double tau) {
     s2 += coefficientFromTerm(t, slots[t]->value) * basis(t, tau, fit.markov_tau.value);
   }
   return std::sqrt(s2);
-}
-
-namespace {
-
-/// A leading segment fits the short-τ end of the model when its slope is between quantization's
-/// −1 and ARW's −½: band-limiting flattens the slope above −½, a spectral line makes it oscillate
-/// outside [−1, −½]. Above −½ the allowance is 3 standard errors of the measured slope (from the
-/// two points' EDF) plus kSlopeModelSlack; no term of the model flattens the curve at short τ, so
-/// a significant excess is the filter. Below −1 the allowance is kSlopeBelowQuantization.
-constexpr double kSlopeModelSlack = 0.02;
-constexpr double kSlopeBelowQuantization = 0.15;
-
-std::string formatNumber(double v) {
-  return fmt::format("{:.3g}", v);
-}
-
-bool whiteLike(NoiseType n) {
-  return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
-}
-
-}  // namespace
-
-ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& options) {
-  validateCurve(curve, "fitNoiseModel", true);
-  for (std::size_t i = 1; i < curve.size(); ++i)
-    if (!(curve[i].tau > curve[i - 1].tau))
-      throw std::invalid_argument("fitNoiseModel: τ must be strictly ascending (point " + std::to_string(i) + ")");
-  if (!(options.min_clusters >= 2.0)) throw std::invalid_argument("fitNoiseModel: min_clusters must be >= 2");
-  if (!(options.misfit_p > 0.0 && options.misfit_p < 1.0))
-    throw std::invalid_argument("fitNoiseModel: misfit_p must be in (0, 1)");
-  const std::size_t n = curve.size();
-
-  // Long τ: clusters = samples / m. OADEV averages N + 1 − 2m squared differences.
-  std::int64_t samples = options.num_samples;
-  if (samples <= 0)
-    for (const Point& p : curve) samples = std::max(samples, p.terms + 2 * p.m - 1);
-  std::size_t last = n - 1;
-  while (last > 0 && static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
-                         options.min_clusters)
-    --last;
-
-  // Short τ: start at the first point from which two segments in a row look like Q/ARW and the
-  // noise identified there is white-like; search only well below the curve's minimum.
-  std::vector<double> slope(n > 1 ? n - 1 : 0);
-  for (std::size_t i = 0; i + 1 < n; ++i)
-    slope[i] = std::log(curve[i + 1].deviation / curve[i].deviation) / std::log(curve[i + 1].tau / curve[i].tau);
-  std::size_t k_min = 0;
-  for (std::size_t i = 1; i <= last; ++i)
-    if (curve[i].deviation < curve[k_min].deviation) k_min = i;
-  auto good = [&](std::size_t i) {
-    if (i + 2 > last) return false;
-    for (std::size_t j = i; j < i + 2; ++j) {
-      // σ of ln σ² is sqrt(2/edf), of ln σ half that.
-      const double se =
-          std::sqrt(0.5 / curve[j].edf + 0.5 / curve[j + 1].edf) / std::log(curve[j + 1].tau / curve[j].tau);
-      if (!(slope[j] >= -1.0 - kSlopeBelowQuantization && slope[j] <= -0.5 + kSlopeModelSlack + 3.0 * se)) return false;
-    }
-    return whiteLike(curve[i].noise);
-  };
-  std::size_t first = 0;
-  ModelFit out;
-  if (!good(0)) {
-    for (std::size_t i = 1; i <= last && i < n / 2 && curve[i].tau <= curve[k_min].tau / 8.0; ++i) {
-      if (good(i)) {
-        first = i;
-        break;
-      }
-    }
-    if (first > 0)
-      out.short_tau_reason = std::to_string(first) + " short-tau point(s) left out: local slope " +
-                             formatNumber(slope[0]) + " at " + formatNumber(curve[0].tau) +
-                             " s is not the -1 .. -1/2 of quantization/ARW (band-limited output or a spectral line)";
-  }
-  std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
-                           curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
-  out.first = first;
-  out.last = last;
-  out.tau_lo = range.front().tau;
-  out.tau_hi = range.back().tau;
-  if (!out.short_tau_reason.empty()) out.warnings.push_back(out.short_tau_reason);
-
-  std::size_t r_min = 0;
-  for (std::size_t i = 1; i < range.size(); ++i)
-    if (range[i].deviation < range[r_min].deviation) r_min = i;
-  const bool no_minimum = r_min + 1 >= range.size();
-  std::vector<int> allowed;
-  const FitOptions& base = options.terms;
-  if (base.quantization) allowed.push_back(kQ);
-  if (base.white_rate) allowed.push_back(kN);
-  if (base.bias_instability) allowed.push_back(kB);
-  if (base.rate_random_walk) allowed.push_back(kK);
-  if (base.rate_ramp) allowed.push_back(kR);
-  if (base.gauss_markov) allowed.push_back(kGM);
-  if (allowed.empty()) throw std::invalid_argument("fitNoiseModel: no term enabled");
-  const bool search_tau = base.gauss_markov && !base.markov_tau_s;
-
-  auto options_for = [&](unsigned mask, double scale) {
-    FitOptions o = base;
-    o.quantization = o.white_rate = o.bias_instability = o.rate_random_walk = o.rate_ramp = o.gauss_markov = false;
-    bool* flags[kNumTerms] = {&o.quantization,     &o.white_rate, &o.bias_instability,
-                              &o.rate_random_walk, &o.rate_ramp,  &o.gauss_markov};
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if (mask & (1u << j)) *flags[allowed[j]] = true;
-    o.relative_sigma_floor = options.relative_sigma_floor;
-    o.interval_scale = scale;
-    return o;
-  };
-  auto params_of = [&](unsigned mask) {
-    int k = 0;
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if (mask & (1u << j)) k += (allowed[j] == kGM && search_tau) ? 2 : 1;
-    return k;
-  };
-  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
-  const auto np = static_cast<int>(range.size());
-  const unsigned full = (1u << allowed.size()) - 1u;
-
-  // QAICc (Burnham & Anderson 2002): χ² divided by the overdispersion ĉ of the largest model that
-  // the points can carry, so that a misfit does not make every extra term look significant.
-  unsigned largest = full;
-  while (params_of(largest) >= np && largest != 0) largest &= largest - 1u;  // drop the lowest terms first
-  double c_hat = 1.0;
-  if (largest != 0) {
-    const NoiseFit f = fitNoiseTerms(range, options_for(largest, 1.0));
-    if (f.dof > 0) c_hat = std::max(1.0, f.chi_square / f.dof);
-  }
-  unsigned best = 0;
-  double best_score = kInfinity;
-  for (unsigned mask = 1; mask <= full; ++mask) {
-    const int k = params_of(mask);
-    if (np - k - 1 <= 0) continue;
-    const NoiseFit f = fitNoiseTerms(range, options_for(mask, 1.0));
-    bool all_free = true;
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
-    if (!all_free) continue;  // the same fit as a smaller subset
-    const double score = f.chi_square / c_hat + 2.0 * k + 2.0 * k * (k + 1.0) / (np - k - 1.0);
-    if (score < best_score) {
-      best_score = score;
-      best = mask;
-    }
-  }
-  if (best == 0)
-    throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
-                                " points in the fitted range cannot determine any term subset");
-
-  const NoiseFit chosen = fitNoiseTerms(range, options_for(best, 1.0));
-  out.reduced_chi_square = chosen.dof > 0 ? chosen.chi_square / chosen.dof : std::numeric_limits<double>::quiet_NaN();
-  out.misfit_threshold =
-      chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
-  out.misfit = chosen.dof > 0 && out.reduced_chi_square > out.misfit_threshold;
-  out.interval_scale = chosen.dof > 0 ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
-  out.fit = fitNoiseTerms(range, options_for(best, out.interval_scale));
-  if (out.misfit)
-    out.warnings.push_back("misfit: reduced chi-square " + formatNumber(out.reduced_chi_square) + " > " +
-                           formatNumber(out.misfit_threshold) + " (p < " + formatNumber(options.misfit_p) + ", " +
-                           std::to_string(chosen.dof) +
-                           " dof): the noise model does not represent the curve; "
-                           "intervals widened x" +
-                           formatNumber(out.interval_scale));
-
-  // Every allowed term left out: not resolved, with the bound of the chosen model plus that term.
-  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
-                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-  for (std::size_t j = 0; j < allowed.size(); ++j) {
-    if (best & (1u << j)) continue;
-    Term bound{};
-    bound.fitted = true;
-    bound.resolved = false;
-    if (params_of(best | (1u << j)) < np) {
-      const NoiseFit with = fitNoiseTerms(range, options_for(best | (1u << j), out.interval_scale));
-      bound.hi = (with.*members[allowed[j]]).hi;
-    } else {
-      bound.hi = kInfinity;
-    }
-    *slots[allowed[j]] = bound;
-  }
-  if (!out.fit.markov_sigma.resolved || !(out.fit.markov_sigma.value > 0.0)) out.fit.markov_tau = Term{};
-  // A curve that never turns up has not shown the long-τ terms; say so rather than leave a bound
-  // that reads like a measurement.
-  out.record_too_short = no_minimum && !out.fit.rate_random_walk.resolved;
-  if (out.record_too_short)
-    out.warnings.push_back("record too short: the curve still falls at tau = " + formatNumber(out.tau_hi) +
-                           " s, so rate random walk is not resolved (only an upper bound)");
-  return out;
-}
-
-SpikeReport findSpikes(std::vector<double>& rate, double k_sigma, bool replace) {
-  if (!(k_sigma > 0.0 && std::isfinite(k_sigma))) throw std::invalid_argument("findSpikes: k must be finite and > 0");
-  constexpr std::size_t kBlock = 64;
-  const std::size_t n = rate.size();
-  std::vector<double> centre(n), residual(n), scratch;
-  for (std::size_t b = 0; b < n; b += kBlock) {
-    const std::size_t e = std::min(n, b + kBlock);
-    scratch.assign(rate.begin() + static_cast<std::ptrdiff_t>(b), rate.begin() + static_cast<std::ptrdiff_t>(e));
-    auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
-    std::nth_element(scratch.begin(), mid, scratch.end());
-    for (std::size_t i = b; i < e; ++i) {
-      centre[i] = *mid;
-      residual[i] = rate[i] - *mid;
-    }
-  }
-  SpikeReport r;
-  if (n == 0) return r;
-  scratch = residual;
-  auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(scratch.begin(), mid, scratch.end());
-  const double med = *mid;
-  for (double& v : scratch) v = std::abs(v - med);
-  std::nth_element(scratch.begin(), mid, scratch.end());
-  r.robust_sigma = 1.4826 * *mid;
-  if (!(r.robust_sigma > 0.0)) {
-    // Coarse quantization can make most residuals equal: fall back to their RMS.
-    double ss = 0.0;
-    for (double v : residual) ss += (v - med) * (v - med);
-    r.robust_sigma = std::sqrt(ss / static_cast<double>(n));
-  }
-  r.threshold = k_sigma * r.robust_sigma;
-  if (!(r.threshold > 0.0)) return r;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::abs(residual[i] - med) > r.threshold) {
-      ++r.count;
-      if (replace) rate[i] = centre[i];
-    }
-  }
-  return r;
 }
 
 }  // namespace nf::est::allan

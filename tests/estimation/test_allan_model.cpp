@@ -81,6 +81,9 @@ void report(const char* name, const Case& c) {
       f.rate_random_walk.hi, f.quantization.resolved ? "" : "nr<",
       f.quantization.resolved ? f.quantization.value : f.quantization.hi, c.fit.reduced_chi_square,
       c.fit.misfit_threshold, c.fit.misfit ? " MISFIT" : "", c.fit.record_too_short ? " SHORT" : "");
+  std::printf("    GM %s%.4g tau_m %.4g  R %s%.4g\n", f.markov_sigma.resolved ? "" : "nr<",
+              f.markov_sigma.resolved ? f.markov_sigma.value : f.markov_sigma.hi, f.markov_tau.value,
+              f.rate_ramp.resolved ? "" : "nr<", f.rate_ramp.resolved ? f.rate_ramp.value : f.rate_ramp.hi);
   for (const std::string& w : c.fit.warnings) std::printf("    warning: %s\n", w.c_str());
 }
 

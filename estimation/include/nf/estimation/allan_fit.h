@@ -1,8 +1,9 @@
 #pragma once
-// Noise-term fit of an Allan-variance curve (docs/theory.md §12.3): weighted non-negative least
-// squares of σ²(τ) = c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² [+ c_GM g(τ; τ_m)], weights from each
-// point's EDF, iterated with the current model; an optional first-order Gauss–Markov term with τ_m
-// fixed or searched on a grid. Also the IEEE-952 graphical readings. Units follow the input
+// Noise-term fit of an Allan-variance curve (docs/theory.md §12.3, docs/allan.md): non-negative
+// least squares of σ²(τ) = c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² [+ c_GM g(τ; τ_m)], either with
+// independent points weighted by their EDF or by generalized least squares with the covariance of
+// the overlapping estimates (allan_covariance.h); an optional first-order Gauss–Markov term with
+// τ_m fixed or searched on a grid. Also the IEEE-952 graphical readings. Units follow the input
 // (rad/s → N in rad/√s, B in rad/s, K in rad/s^1.5, R in rad/s², Q in rad, σ_GM in rad/s).
 #include <cstdint>
 #include <optional>
@@ -21,13 +22,21 @@ struct FitOptions {
   bool rate_ramp = true;               ///< R
   bool gauss_markov = false;           ///< add σ_GM, τ_m
   std::optional<double> markov_tau_s;  ///< fixed τ_m; searched on a log grid when empty
-  /// Of the reported term intervals: linearised covariance of the coefficients (τ points taken as
-  /// independent, hence somewhat optimistic for overlapping estimates), c ± z·s clipped at 0,
-  /// mapped through the conversions; see allan_fit.cpp.
+  /// Of the reported term intervals: linearised covariance of the coefficients, c ± z·s clipped at
+  /// 0, mapped through the conversions; see allan_fit.cpp.
   double confidence = 0.683;
+  /// Generalized least squares with the covariance of the overlapping estimates of the fitted model
+  /// (recomputed from the model twice). false: the points are taken as independent, which for
+  /// overlapping estimates at 10 per decade makes the intervals 2–3× too narrow and χ² ~0.2·dof;
+  /// right only for non-overlapping or pooled independent points.
+  bool correlated = false;
+  /// Record length for the covariance (correlated); 0: inferred from the points (OADEV counts).
+  std::int64_t num_samples = 0;
   int iterations = 4;  ///< re-solves with model weights after the first, data-weighted solve
-  /// Floor on the relative σ of each point's σ² (sqrt(2/edf)): edf is capped at 2/floor², so a few
-  /// short-τ points with huge EDF cannot decide the fit alone. 0: the EDF as given.
+  /// Floor on the relative σ of each point's σ² (sqrt(2/edf)): independent points: edf is capped at
+  /// 2/floor², so a few short-τ points with huge EDF cannot decide the fit alone; correlated: an
+  /// independent (floor·σ²)² is added to each point's variance (model error of the short-τ end).
+  /// 0: none.
   double relative_sigma_floor = 0.0;
   /// Multiplies every coefficient's standard deviation before the intervals are formed (the
   /// Birge ratio sqrt(χ²/dof) when the model misfits; fitNoiseModel sets it).
@@ -66,11 +75,22 @@ struct Readings {
 
 NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& options = {});
 
-/// The fit a user gets (nfbench allan --fit, the GUI): fitted τ range chosen from the data,
-/// term subset chosen by an information criterion, misfit measured and acted on. docs/allan.md.
+/// The fit a user gets (nfbench allan --fit, the GUI): fitted τ range chosen from the data, GLS
+/// with the covariance of the estimates, term subset chosen by a likelihood-ratio penalty, misfit
+/// measured against χ² and the curve's band and acted on by demoting terms. docs/allan.md.
 struct ModelFitOptions {
-  FitOptions terms;  ///< the terms that may enter, Gauss–Markov, confidence
-  double relative_sigma_floor = 0.05;
+  /// The terms that may enter and the confidence. terms.gauss_markov = true requires the
+  /// Gauss–Markov term in every candidate (the user knows there is one: --markov, --markov-tau).
+  FitOptions terms;
+  /// The Gauss–Markov term (τ_m searched, or terms.markov_tau_s) is among the candidates even when
+  /// terms.gauss_markov is false, so that a bump is not reported as B or K.
+  bool markov_candidate = true;
+  /// Independent relative σ added to each point's σ² (FitOptions::relative_sigma_floor).
+  double relative_sigma_floor = 0.0;
+  /// A term enters only if it lowers the GLS χ² by more than this per parameter (a searched τ_m
+  /// counts as one). 0: chiSquareQuantile(0.95, 1) = 3.84, which for one term whose truth is 0
+  /// (a boundary: half its draws are clamped) claims it in ~2.5 % of records.
+  double term_penalty = 0.0;
   /// Long-τ points with fewer clusters (samples / m) than this are left out.
   double min_clusters = 16.0;
   /// Misfit flag when χ² exceeds its (1 − misfit_p) quantile for the fit's dof.
@@ -85,7 +105,16 @@ struct ModelFit {
   double reduced_chi_square = 0.0;    ///< χ²/dof of the chosen model (NaN when dof = 0)
   double misfit_threshold = 0.0;      ///< reduced χ² above which `misfit`
   bool misfit = false;
-  double interval_scale = 1.0;        ///< sqrt(max(1, reduced χ²)) applied to the intervals
+  /// sqrt(max(1, reduced χ²)) under a misfit, else 1: about the factor by which model_error widens
+  /// the intervals.
+  double interval_scale = 1.0;
+  /// Under a misfit: relative σ of each point's σ² added as model error (independent per point) so
+  /// that χ²/dof = 1; the intervals come from the covariance with it. 0 without a misfit.
+  double model_error = 0.0;
+  /// Points where the model leaves the curve's simultaneous band (each point's EDF interval at
+  /// 1 − misfit_p/n); any makes a misfit.
+  std::vector<std::size_t> outside_band;
+  std::vector<std::string> demoted;   ///< terms the misfit or the curve's band made not resolved
   bool record_too_short = false;      ///< no minimum inside the fitted range: RRW, ramp not resolved
   std::string short_tau_reason;       ///< why points were left out at short τ (empty: none)
   std::vector<std::string> warnings;  ///< one line each, for stderr and the GUI

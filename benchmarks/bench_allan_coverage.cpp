@@ -1,0 +1,207 @@
+// Coverage of the Allan noise-term fit (fitNoiseModel, docs/allan.md "Coverage"): records of known
+// noise from a generator independent of the fit (tests/estimation/independent_noise.h, checked
+// against the closed forms by test_independent_noise), OADEV at 10 points per decade, the fit at
+// 68.3 % and at 95 %. Per class and term: median estimate/truth, spread/half-width (the estimates'
+// (q84 − q16)/2 over the median reported 68.3 % half-width; 1 for honest intervals), coverage at
+// both confidences (an unresolved term counts as covered when its upper bound holds the truth),
+// how often a term is resolved (for a term whose truth is 0: the false-resolution rate), and the
+// reduced χ² distribution and misfit rate.
+//
+//   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose]
+// Defaults: 100 records of 1e6 samples at 100 Hz per class (the short class: M/10). A CI-sized run:
+// --records 10 --samples 100000.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "../tests/estimation/independent_noise.h"
+#include "nf/estimation/allan.h"
+#include "nf/estimation/allan_fit.h"
+
+namespace {
+
+using namespace nf::est::allan;
+using nf::testing::NoiseSpec;
+
+struct NoiseClass {
+  std::string name;
+  NoiseSpec spec;  ///< rate unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s], σ_GM [deg/h]
+  bool markov_required = false;
+  double samples_factor = 1.0;
+};
+
+std::vector<NoiseClass> classes() {
+  std::vector<NoiseClass> c;
+  NoiseClass fog{"tactical FOG", {}};
+  fog.spec.arw = 0.02 * 60.0;  // 0.02 deg/√h
+  fog.spec.flicker_b = 0.1;
+  fog.spec.rrw = 0.5 / 60.0;  // 0.5 deg/h/√h
+  c.push_back(fog);
+  NoiseClass mems{"MEMS short flat", {}};
+  mems.spec.arw = 0.3 * 60.0;
+  mems.spec.flicker_b = 5.0;
+  mems.spec.rrw = 20.0 / 60.0;
+  c.push_back(mems);
+  NoiseClass gm{"GM-dominated", {}};
+  gm.spec.arw = 0.1 * 60.0;
+  gm.spec.gm_sigma = 2.0;
+  gm.spec.gm_tau_s = 30.0;
+  c.push_back(gm);
+  NoiseClass gm_markov = gm;
+  gm_markov.name = "GM-dominated --markov";
+  gm_markov.markov_required = true;
+  c.push_back(gm_markov);
+  NoiseClass no_k{"no RRW", {}};
+  no_k.spec.arw = 0.3 * 60.0;
+  no_k.spec.flicker_b = 5.0;
+  c.push_back(no_k);
+  NoiseClass short_rec = mems;
+  short_rec.name = "short MEMS";
+  short_rec.samples_factor = 0.1;
+  c.push_back(short_rec);
+  return c;
+}
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double x = p * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(x);
+  const double f = x - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
+}
+
+struct TermStats {
+  std::vector<double> ratio, half_width;  ///< resolved records only
+  int resolved = 0, covered68 = 0, covered95 = 0;
+};
+
+void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
+  if (!t68.fitted) {
+    // A term not among the fit's candidates (the τ_m of an unresolved Markov term): an absent
+    // term whose truth is 0 is covered, one with a truth is not.
+    s.covered68 += truth == 0.0;
+    s.covered95 += truth == 0.0;
+    return;
+  }
+  if (t68.resolved) {
+    ++s.resolved;
+    if (truth > 0.0) s.ratio.push_back(t68.value / truth);
+    s.half_width.push_back(0.5 * (t68.hi - t68.lo));
+    s.covered68 += t68.lo <= truth && truth <= t68.hi;
+  } else {
+    s.covered68 += truth <= t68.hi;
+  }
+  if (t95.resolved) {
+    s.covered95 += t95.lo <= truth && truth <= t95.hi;
+  } else {
+    s.covered95 += truth <= t95.hi;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int records = 100;
+  std::int64_t samples = 1000000;
+  std::uint64_t seed = 20261224;
+  std::vector<std::string> only;
+  double penalty = 0.0;  // ModelFitOptions::term_penalty (0: its default)
+  bool verbose = false;  // the fit's warnings per record on stderr
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--records" && has_value) {
+      records = std::atoi(argv[++i]);
+    } else if (a == "--samples" && has_value) {
+      samples = std::atoll(argv[++i]);
+    } else if (a == "--seed" && has_value) {
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--verbose") {
+      verbose = true;
+    } else if (a == "--penalty" && has_value) {
+      penalty = std::atof(argv[++i]);
+    } else if (a == "--class" && has_value) {
+      only.emplace_back(argv[++i]);
+    } else {
+      std::fprintf(stderr,
+                   "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose]\n",
+                   argv[0]);
+      return 2;
+    }
+  }
+  if (records < 2 || samples < 10000) {
+    std::fprintf(stderr, "bench_allan_coverage: --records must be >= 2 and --samples >= 10000\n");
+    return 2;
+  }
+  std::printf("| class | term | truth | median est/truth | spread/half-width | cov 68.3 %% | cov 95 %% | resolved |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::vector<std::string> chi_lines;
+  for (const NoiseClass& nc : classes()) {
+    if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
+    const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
+    const std::vector<std::int64_t> ms = perDecadeClusterSizes(n, 10);
+    const char* names[] = {"N", "B", "K", "R", "sigma_GM", "tau_m", "Q"};
+    const double truth[] = {nc.spec.arw, nc.spec.flicker_b, nc.spec.rrw,
+                            0.0,         nc.spec.gm_sigma,  nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
+                            0.0};
+    std::vector<TermStats> stats(7);
+    std::vector<double> chi2;
+    int misfits = 0;
+    double fit_seconds = 0.0;
+    for (int r = 0; r < records; ++r) {
+      const std::vector<double> y =
+          nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
+      const std::vector<Point> curve = deviation(y, nc.spec.rate_hz, ms);
+      ModelFitOptions o;
+      o.terms.gauss_markov = nc.markov_required;
+      o.num_samples = n;
+      o.term_penalty = penalty;
+      const auto t0 = std::chrono::steady_clock::now();
+      const ModelFit f68 = fitNoiseModel(curve, o);
+      fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      o.terms.confidence = 0.95;
+      const ModelFit f95 = fitNoiseModel(curve, o);
+      const Term* t68[] = {&f68.fit.white_rate,  &f68.fit.bias_instability, &f68.fit.rate_random_walk,
+                           &f68.fit.rate_ramp,   &f68.fit.markov_sigma,     &f68.fit.markov_tau,
+                           &f68.fit.quantization};
+      const Term* t95[] = {&f95.fit.white_rate,  &f95.fit.bias_instability, &f95.fit.rate_random_walk,
+                           &f95.fit.rate_ramp,   &f95.fit.markov_sigma,     &f95.fit.markov_tau,
+                           &f95.fit.quantization};
+      for (int k = 0; k < 7; ++k) tally(stats[static_cast<std::size_t>(k)], *t68[k], *t95[k], truth[k]);
+      if (verbose)
+        for (const std::string& w : f68.warnings)
+          std::fprintf(stderr, "%s record %d: %s\n", nc.name.c_str(), r, w.c_str());
+      chi2.push_back(f68.reduced_chi_square);
+      misfits += f68.misfit;
+    }
+    for (int k = 0; k < 7; ++k) {
+      const TermStats& s = stats[static_cast<std::size_t>(k)];
+      const double spread = truth[k] > 0.0 && s.ratio.size() >= 5
+                                ? 0.5 * (quantile(s.ratio, 0.8413) - quantile(s.ratio, 0.1587)) * truth[k]
+                                : std::nan("");
+      const double hw = quantile(s.half_width, 0.5);
+      std::printf(
+          "| %s | %s | %.4g | %s | %s | %.1f %% | %.1f %% | %.1f %% |\n", nc.name.c_str(), names[k], truth[k],
+          truth[k] > 0.0 && !s.ratio.empty() ? std::to_string(quantile(s.ratio, 0.5)).substr(0, 5).c_str() : "—",
+          std::isfinite(spread) && hw > 0.0 ? std::to_string(spread / hw).substr(0, 4).c_str() : "—",
+          100.0 * s.covered68 / records, 100.0 * s.covered95 / records, 100.0 * s.resolved / records);
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.3g | %.3g | %.3g | %.1f %% | %.3f |", nc.name.c_str(),
+                  static_cast<long long>(n), records, quantile(chi2, 0.5), quantile(chi2, 0.05), quantile(chi2, 0.95),
+                  100.0 * misfits / records, fit_seconds / records);
+    chi_lines.emplace_back(line);
+    std::fflush(stdout);
+  }
+  std::printf("\n| class | samples | records | reduced chi2 median | 5 %% | 95 %% | misfit | fit [s] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const std::string& l : chi_lines) std::printf("%s\n", l.c_str());
+  return 0;
+}

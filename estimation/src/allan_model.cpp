@@ -1,0 +1,420 @@
+#include "nf/estimation/allan_fit.h"
+
+// The fit a user gets (docs/allan.md "Noise-term fit"): the fitted τ range from the data, the
+// covariance of the estimates, the term subset, the misfit verdict and what it demotes. The
+// fixed-model least squares it calls is allan_fit.cpp.
+//
+// Selection. All candidate subsets are compared under one covariance Σ, that of the largest model
+// (fitted by GLS, Σ recomputed from it twice), so that their χ² differ only by the model: a term
+// enters if it lowers the GLS χ² by more than term_penalty per parameter (a searched τ_m counts as
+// one). With Σ right, χ² of a true model is χ²(dof) and the drop from a term whose truth is 0 is
+// ½χ²(0) + ½χ²(1) (a boundary): the default 6.63 (χ²₁'s 99 %) would claim it in 0.5 % of records;
+// the long-τ estimates are skewed (few EDF) and there are many candidates, so the coverage
+// benchmark measures the real rate (docs/allan.md). The QAICc used before (2 per parameter, and χ²
+// 3–10× too small from the correlation) claimed K in 20–28 % of records without one.
+//
+// Misfit: χ² above its (1 − p) quantile, or the model outside the curve's simultaneous band at
+// some fitted point (1 − p/n per point, χ² with the point's effective dof 2σ⁴/Σ_ii). The selection
+// prefers the best candidate that stays inside the band, so a term the band needs (a rise at the
+// last points that the χ² penalty alone would not take) enters rather than a misfit being declared. Acted on:
+// a term whose contribution alone exceeds what the curve allows at some τ is not resolved (its
+// bound is what the curve allows), and under a misfit a model-error floor brings χ²/dof to 1 and
+// each term whose χ² drop under it is below the penalty is not resolved either; the rest is
+// refitted under the floor, which widens its intervals by about sqrt(χ²/dof).
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "allan_fit_detail.h"
+#include "nf/estimation/statistics.h"
+
+namespace nf::est::allan {
+
+using namespace detail;
+
+namespace {
+
+/// A leading segment fits the short-τ end of the model when its slope is between quantization's
+/// −1 and ARW's −½: band-limiting flattens the slope above −½, a spectral line makes it oscillate
+/// outside [−1, −½]. Above −½ the allowance is 3 standard errors of the measured slope (from the
+/// two points' EDF) plus kSlopeModelSlack; no term of the model flattens the curve at short τ, so
+/// a significant excess is the filter. Below −1 the allowance is kSlopeBelowQuantization.
+constexpr double kSlopeModelSlack = 0.02;
+constexpr double kSlopeBelowQuantization = 0.15;
+
+std::string formatNumber(double v) {
+  return fmt::format("{:.3g}", v);
+}
+
+/// A candidate Markov term peaks (at 1.89 τ_m) well inside the fitted range: τ_m within
+/// [3 τ_first, τ_last/3]. At the ends of the range it is an ARW (beyond its peak) or an RRW (below
+/// it) with a bend, and would take those terms' place (a 20-Hz line's tail fitted as N = 0 and a
+/// Markov term at τ_m = τ_first).
+constexpr double kMarkovSpan = 3.0;
+
+bool whiteLike(NoiseType n) {
+  return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
+}
+
+}  // namespace
+
+ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& options) {
+  validateCurve(curve, "fitNoiseModel", true);
+  for (std::size_t i = 1; i < curve.size(); ++i)
+    if (!(curve[i].tau > curve[i - 1].tau))
+      throw std::invalid_argument("fitNoiseModel: τ must be strictly ascending (point " + std::to_string(i) + ")");
+  if (!(options.min_clusters >= 2.0)) throw std::invalid_argument("fitNoiseModel: min_clusters must be >= 2");
+  if (!(options.misfit_p > 0.0 && options.misfit_p < 1.0))
+    throw std::invalid_argument("fitNoiseModel: misfit_p must be in (0, 1)");
+  const std::size_t n = curve.size();
+
+  // Long τ: clusters = samples / m. OADEV averages N + 1 − 2m squared differences.
+  const std::int64_t samples = options.num_samples > 0 ? options.num_samples : samplesOf(curve);
+  std::size_t last = n - 1;
+  while (last > 0 && static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
+                         options.min_clusters)
+    --last;
+
+  // Short τ: start at the first point from which two segments in a row look like Q/ARW and the
+  // noise identified there is white-like; search only well below the curve's minimum.
+  std::vector<double> slope(n > 1 ? n - 1 : 0);
+  for (std::size_t i = 0; i + 1 < n; ++i)
+    slope[i] = std::log(curve[i + 1].deviation / curve[i].deviation) / std::log(curve[i + 1].tau / curve[i].tau);
+  std::size_t k_min = 0;
+  for (std::size_t i = 1; i <= last; ++i)
+    if (curve[i].deviation < curve[k_min].deviation) k_min = i;
+  auto good = [&](std::size_t i) {
+    if (i + 2 > last) return false;
+    for (std::size_t j = i; j < i + 2; ++j) {
+      // σ of ln σ² is sqrt(2/edf), of ln σ half that.
+      const double se =
+          std::sqrt(0.5 / curve[j].edf + 0.5 / curve[j + 1].edf) / std::log(curve[j + 1].tau / curve[j].tau);
+      if (!(slope[j] >= -1.0 - kSlopeBelowQuantization && slope[j] <= -0.5 + kSlopeModelSlack + 3.0 * se)) return false;
+    }
+    return whiteLike(curve[i].noise);
+  };
+  std::size_t first = 0;
+  ModelFit out;
+  if (!good(0)) {
+    for (std::size_t i = 1; i <= last && i < n / 2 && curve[i].tau <= curve[k_min].tau / 8.0; ++i) {
+      if (good(i)) {
+        first = i;
+        break;
+      }
+    }
+    if (first > 0)
+      out.short_tau_reason = std::to_string(first) + " short-tau point(s) left out: local slope " +
+                             formatNumber(slope[0]) + " at " + formatNumber(curve[0].tau) +
+                             " s is not the -1 .. -1/2 of quantization/ARW (band-limited output or a spectral line)";
+  }
+  std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
+                           curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+  out.first = first;
+  out.last = last;
+  out.tau_lo = range.front().tau;
+  out.tau_hi = range.back().tau;
+  if (!out.short_tau_reason.empty()) out.warnings.push_back(out.short_tau_reason);
+
+  std::size_t r_min = 0;
+  for (std::size_t i = 1; i < range.size(); ++i)
+    if (range[i].deviation < range[r_min].deviation) r_min = i;
+  const bool no_minimum = r_min + 1 >= range.size();
+  std::vector<int> allowed;
+  const FitOptions& base = options.terms;
+  if (base.quantization) allowed.push_back(kQ);
+  if (base.white_rate) allowed.push_back(kN);
+  if (base.bias_instability) allowed.push_back(kB);
+  if (base.rate_random_walk) allowed.push_back(kK);
+  if (base.rate_ramp) allowed.push_back(kR);
+  if (base.gauss_markov || options.markov_candidate) allowed.push_back(kGM);
+  if (allowed.empty()) throw std::invalid_argument("fitNoiseModel: no term enabled");
+  const bool search_tau = std::find(allowed.begin(), allowed.end(), kGM) != allowed.end() && !base.markov_tau_s;
+  unsigned required = 0;
+  for (std::size_t j = 0; j < allowed.size(); ++j)
+    if (allowed[j] == kGM && base.gauss_markov) required |= 1u << j;
+  if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
+    throw std::invalid_argument("fitNoiseModel: relative_sigma_floor must be in [0, 1)");
+  if (!(options.term_penalty >= 0.0 && std::isfinite(options.term_penalty)))
+    throw std::invalid_argument("fitNoiseModel: term_penalty must be finite and >= 0");
+  const double penalty = options.term_penalty > 0.0 ? options.term_penalty : chiSquareQuantile(0.99, 1.0);
+
+  auto options_for = [&](unsigned mask, double scale) {
+    FitOptions o = base;
+    o.quantization = o.white_rate = o.bias_instability = o.rate_random_walk = o.rate_ramp = o.gauss_markov = false;
+    bool* flags[kNumTerms] = {&o.quantization,     &o.white_rate, &o.bias_instability,
+                              &o.rate_random_walk, &o.rate_ramp,  &o.gauss_markov};
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (mask & (1u << j)) *flags[allowed[j]] = true;
+    o.interval_scale = scale;
+    return o;
+  };
+  auto params_of = [&](unsigned mask) {
+    int k = 0;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (mask & (1u << j)) k += (allowed[j] == kGM && search_tau) ? 2 : 1;
+    return k;
+  };
+  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  const char* names[kNumTerms] = {"quantization", "arw", "bias_instability", "rrw", "rate_ramp", "markov_sigma"};
+  const auto np = static_cast<int>(range.size());
+  const unsigned full = (1u << allowed.size()) - 1u;
+  auto fits_points = [&](unsigned mask) { return np - params_of(mask) - 1 > 0; };
+
+  // Σ from a model: the stochastic terms of `f`, its σ² for the floor.
+  auto factor_of = [&](const NoiseFit& f) {
+    std::vector<double> avar(range.size());
+    for (std::size_t i = 0; i < range.size(); ++i) {
+      const double s = modelDeviation(f, range[i].tau);
+      avar[i] = s > 0.0 ? s * s : range[i].deviation * range[i].deviation;
+    }
+    return covarianceFactor(range, samples, avarModelOf(f), avar, options.relative_sigma_floor);
+  };
+  auto weighting_of = [](const Eigen::MatrixXd& l) {
+    Weighting w;
+    w.chol_lower = &l;
+    w.markov_span = kMarkovSpan;
+    return w;
+  };
+
+  // Reference model: independent points (EDF capped at a 5 % point, as the fit was before), the
+  // largest term set the points carry.
+  unsigned largest = full;
+  while (!fits_points(largest) && largest != 0) largest &= largest - 1u;  // drop the lowest terms first
+  if (largest == 0)
+    throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
+                                " points in the fitted range cannot determine any term subset");
+  Weighting start;
+  start.edf_cap = 2.0 / (0.05 * 0.05);
+  start.markov_span = kMarkovSpan;
+  // Σ from the largest model, fitted by GLS under its own Σ twice: a candidate's own Σ would judge
+  // it by itself (a model without B or K predicts small variances at long τ and then calls the
+  // data there a misfit, or the other way round), while the largest model follows the curve, and
+  // the variance of an estimate is set by the curve's level and shape.
+  NoiseFit reference = fitWith(range, options_for(largest, 1.0), start);
+  Eigen::MatrixXd chol;
+  for (int pass = 0; pass < 2; ++pass) {
+    chol = factor_of(reference);
+    reference = fitWith(range, options_for(largest, 1.0), weighting_of(chol));
+  }
+  chol = factor_of(reference);
+  std::vector<double> reference_avar(range.size());
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double s = modelDeviation(reference, range[i].tau);
+    reference_avar[i] = s > 0.0 ? s * s : range[i].deviation * range[i].deviation;
+  }
+
+  // The curve's band: the interval of the true σ² that each σ̂²_i allows at 1 − p/n (Bonferroni over
+  // the fitted points), χ² with the point's effective dof 2σ⁴/Σ_ii.
+  const double beta = options.misfit_p / np;
+  std::vector<double> band_lo(range.size()), allowed_avar(range.size());
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double sigma_ii = chol.row(static_cast<Eigen::Index>(i)).squaredNorm();
+    const double nu = std::max(1.0, 2.0 * reference_avar[i] * reference_avar[i] / sigma_ii);
+    const double data = range[i].deviation * range[i].deviation;
+    band_lo[i] = data * nu / chiSquareQuantile(1.0 - 0.5 * beta, nu);
+    allowed_avar[i] = data * nu / chiSquareQuantile(0.5 * beta, nu);
+  }
+  auto band_check = [&](const NoiseFit& f) {
+    std::vector<std::size_t> outside;
+    for (std::size_t i = 0; i < range.size(); ++i) {
+      const double model = std::pow(modelDeviation(f, range[i].tau), 2);
+      if (model < band_lo[i] || model > allowed_avar[i]) outside.push_back(i);
+    }
+    return outside;
+  };
+  auto select = [&](const Eigen::MatrixXd& l) {
+    // The best score among the candidates that stay inside the curve's band; if none does, the
+    // best score (and a misfit verdict below).
+    unsigned best = 0, best_inside = 0;
+    double best_score = kInfinity, best_inside_score = kInfinity;
+    for (unsigned mask = 1; mask <= full; ++mask) {
+      if ((mask & required) != required || !fits_points(mask)) continue;
+      const NoiseFit f = fitWith(range, options_for(mask, 1.0), weighting_of(l));
+      bool all_free = true;
+      for (std::size_t j = 0; j < allowed.size(); ++j)
+        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+      if (!all_free) continue;  // the same fit as a smaller subset
+      const double score = f.chi_square + penalty * params_of(mask);
+      if (score < best_score) {
+        best_score = score;
+        best = mask;
+      }
+      if (score < best_inside_score && band_check(f).empty()) {
+        best_inside_score = score;
+        best_inside = mask;
+      }
+    }
+    if (best_inside != 0) best = best_inside;
+    if (best == 0)
+      throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
+                                  " points in the fitted range cannot determine any term subset");
+    return best;
+  };
+
+  unsigned best = select(chol);
+  NoiseFit chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
+
+  auto misfit_of = [&](const NoiseFit& f, const std::vector<std::size_t>& outside) {
+    const double thr = f.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, f.dof) : kInfinity;
+    return (f.dof > 0 && f.chi_square > thr) || !outside.empty();
+  };
+  out.outside_band = band_check(chosen);
+  bool misfit = misfit_of(chosen, out.outside_band);
+
+  // Under a misfit the model does not represent the curve, and the estimates' covariance alone
+  // understates what the points can tell: a model-error floor, an independent (f·σ²_i)² on each
+  // point's variance, is added with f such that χ²/dof = 1 (the excess-variance form of the Birge
+  // ratio). It keeps hyper-precise short-τ points from deciding a model that cannot follow them
+  // (a spectral line's tail), widens the intervals by about sqrt(χ²/dof), and is the covariance
+  // under which the doubtful terms are tested.
+  const Eigen::MatrixXd sigma_ref = chol * chol.transpose();
+  auto floored = [&](double f) {
+    Eigen::MatrixXd sigma = sigma_ref;
+    for (Eigen::Index i = 0; i < sigma.rows(); ++i)
+      sigma(i, i) += f * f * reference_avar[static_cast<std::size_t>(i)] * reference_avar[static_cast<std::size_t>(i)];
+    return Eigen::MatrixXd(Eigen::LLT<Eigen::MatrixXd>(sigma).matrixL());
+  };
+  auto model_error_for = [&](unsigned mask) {
+    const double dof = np - params_of(mask);
+    auto reduced = [&](double f) {
+      const Eigen::MatrixXd l = floored(f);
+      return fitWith(range, options_for(mask, 1.0), weighting_of(l)).chi_square / dof;
+    };
+    if (!(dof > 0.0) || reduced(0.0) <= 1.0) return 0.0;
+    double lo = 0.0, hi = 0.01;
+    while (reduced(hi) > 1.0 && hi < 10.0) {
+      lo = hi;
+      hi *= 4.0;
+    }
+    for (int it = 0; it < 14; ++it) {  // to ~0.5 % of f: the intervals move far less than that
+      const double mid = lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi;
+      (reduced(mid) > 1.0 ? lo : hi) = mid;
+    }
+    return hi;
+  };
+
+  // Demotions: a term the curve does not allow; under a misfit, a term the misfit makes doubtful.
+  std::array<double, kNumTerms> curve_bound{};
+  curve_bound.fill(kInfinity);
+  bool misfit_tested = false;
+  unsigned doubtful = 0;
+  for (;;) {
+    int drop = -1;
+    for (std::size_t j = 0; j < allowed.size(); ++j) {
+      if (!(best & (1u << j)) || (required & (1u << j))) continue;
+      const int t = allowed[j];
+      const Term& term = chosen.*members[t];
+      const double c = coefficientFromTerm(t, term.value);
+      const double tau_m = chosen.markov_tau.value > 0.0 ? chosen.markov_tau.value : 1.0;
+      double bound_c = kInfinity;
+      for (std::size_t i = 0; i < range.size(); ++i)
+        bound_c = std::min(bound_c, allowed_avar[i] / basis(t, range[i].tau, tau_m));
+      if (c > bound_c) {
+        curve_bound[static_cast<std::size_t>(t)] = termFromCoefficient(t, bound_c);
+        drop = static_cast<int>(j);
+        break;
+      }
+    }
+    if (drop < 0 && misfit && !misfit_tested) {
+      // One pass under the floor of the chosen model (recomputing the floor after each demotion
+      // would let a model that cannot follow the curve shed its terms one after another). A term
+      // that dominates the model somewhere in the fitted range is what the curve shows there, not
+      // doubtful.
+      misfit_tested = true;
+      const Eigen::MatrixXd l = floored(model_error_for(best));
+      const double with = fitWith(range, options_for(best, 1.0), weighting_of(l)).chi_square;
+      const double tau_m = chosen.markov_tau.value > 0.0 ? chosen.markov_tau.value : 1.0;
+      for (std::size_t j = 0; j < allowed.size(); ++j) {
+        const unsigned without = best & ~(1u << j);
+        if (!(best & (1u << j)) || (required & (1u << j)) || without == 0) continue;
+        const int t = allowed[j];
+        bool dominant = false;
+        for (const Point& p : range) {
+          const double mine = coefficientFromTerm(t, (chosen.*members[t]).value) * basis(t, p.tau, tau_m);
+          dominant = dominant || mine > 0.5 * std::pow(modelDeviation(chosen, p.tau), 2);
+        }
+        if (dominant) continue;
+        const double k = params_of(best) - params_of(without);
+        const double gain = fitWith(range, options_for(without, 1.0), weighting_of(l)).chi_square - with;
+        if (gain < penalty * k) doubtful |= 1u << j;
+      }
+    }
+    if (drop < 0 && doubtful != 0) {
+      for (std::size_t j = 0; j < allowed.size() && drop < 0; ++j)
+        if (doubtful & (1u << j)) drop = static_cast<int>(j);
+      doubtful &= ~(1u << drop);
+    }
+    if (drop < 0 || (best & ~(1u << drop)) == 0) break;
+    best &= ~(1u << drop);
+    out.demoted.emplace_back(names[allowed[static_cast<std::size_t>(drop)]]);
+    chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
+    const std::vector<std::size_t> outside = band_check(chosen);
+    misfit = misfit || misfit_of(chosen, outside);
+    out.outside_band = outside;
+  }
+
+  out.reduced_chi_square = chosen.dof > 0 ? chosen.chi_square / chosen.dof : std::numeric_limits<double>::quiet_NaN();
+  out.misfit_threshold =
+      chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
+  out.misfit = misfit;
+  out.interval_scale = chosen.dof > 0 && misfit ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
+  out.model_error = misfit ? model_error_for(best) : 0.0;
+  const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : chol;
+  out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
+  out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
+  out.fit.dof = chosen.dof;
+  if (misfit) {
+    std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +
+                      formatNumber(out.misfit_threshold) + ", p = " + formatNumber(options.misfit_p) + ", " +
+                      std::to_string(chosen.dof) + " dof)";
+    if (!out.outside_band.empty())
+      why += ", model outside the curve's band at " + std::to_string(out.outside_band.size()) + " point(s) from " +
+             formatNumber(range[out.outside_band.front()].tau) + " s";
+    out.warnings.push_back("misfit: " + why + ": the noise model does not represent the curve; a model error of " +
+                           formatNumber(100.0 * out.model_error) + " % per point widens the intervals (about x" +
+                           formatNumber(out.interval_scale) + ")");
+  }
+  for (const std::string& d : out.demoted)
+    out.warnings.push_back(d + " not resolved: the curve does not support it (" +
+                           (misfit ? std::string("misfit") : std::string("above the curve's band")) +
+                           "); only an upper bound is given");
+
+  // Every allowed term left out: not resolved, with the bound of the chosen model plus that term.
+  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
+                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
+  for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (best & (1u << j)) continue;
+    const int t = allowed[j];
+    Term bound{};
+    bound.fitted = true;
+    bound.resolved = false;
+    if (params_of(best | (1u << j)) < np) {
+      const NoiseFit with = fitWith(range, options_for(best | (1u << j), out.interval_scale), weighting_of(chol));
+      bound.hi = (with.*members[t]).hi;
+    } else {
+      bound.hi = kInfinity;
+    }
+    bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
+    *slots[t] = bound;
+  }
+  if (!out.fit.markov_sigma.resolved || !(out.fit.markov_sigma.value > 0.0)) out.fit.markov_tau = Term{};
+  // A curve that never turns up has not shown the long-τ terms; say so rather than leave a bound
+  // that reads like a measurement.
+  out.record_too_short = no_minimum && !out.fit.rate_random_walk.resolved;
+  if (out.record_too_short)
+    out.warnings.push_back("record too short: the curve still falls at tau = " + formatNumber(out.tau_hi) +
+                           " s, so rate random walk is not resolved (only an upper bound)");
+  return out;
+}
+
+}  // namespace nf::est::allan
