@@ -290,6 +290,7 @@ void run(const AllanArgs& args) {
       std::cout << "reduced_chi_square," << model->reduced_chi_square << ",,," << model->misfit_threshold << ",1,"
                 << (model->misfit ? "misfit" : "ok") << '\n';
       std::cout << "interval_scale," << model->interval_scale << ",,,1,birge\n";
+      std::cout << "model_error," << model->model_error << ",,,1,relative\n";
       std::cout << "spikes," << spikes.count << ",,," << spikes.threshold << ',' << unit_name << ','
                 << (args.despike ? "replaced" : "counted") << '\n';
     }
@@ -336,6 +337,8 @@ void run(const AllanArgs& args) {
         std::isfinite(model->misfit_threshold) ? nlohmann::json(model->misfit_threshold) : nlohmann::json(nullptr);
     doc["fit_misfit"] = model->misfit;
     doc["fit_interval_scale"] = model->interval_scale;
+    doc["fit_model_error"] = model->model_error;
+    doc["fit_demoted"] = model->demoted;
     doc["fit_tau_range_s"] = {model->tau_lo, model->tau_hi};
     doc["fit_record_too_short"] = model->record_too_short;
     doc["warnings"] = model->warnings;
@@ -372,10 +375,14 @@ void addAllanCommand(CLI::App& app) {
   cmd->add_option("--confidence", args->confidence,
                   "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %)");
   cmd->add_flag("--fit", args->fit,
-                "fit quantization, ARW, bias instability, RRW and rate ramp: the terms the data support (QAICc), "
-                "on a tau range chosen from the data, with the reduced chi-square (docs/allan.md)");
-  cmd->add_flag("--markov", args->markov, "with --fit: add a first-order Gauss-Markov term (tau searched)");
-  cmd->add_option("--markov-tau", args->markov_tau_s, "with --fit: Gauss-Markov term with this correlation time [s]");
+                "fit quantization, ARW, bias instability, RRW, rate ramp and a Gauss-Markov term: the terms the data "
+                "support, by generalized least squares with the covariance of the estimates, on a tau range chosen "
+                "from the data, with the reduced chi-square and a misfit verdict (docs/allan.md)");
+  cmd->add_flag("--markov", args->markov,
+                "with --fit: require a first-order Gauss-Markov term (tau searched) in every candidate model; "
+                "without it the term is still a candidate");
+  cmd->add_option("--markov-tau", args->markov_tau_s,
+                  "with --fit: require a Gauss-Markov term with this correlation time [s]");
   cmd->add_option("--units", args->units,
                   "rate unit of the input: deg/h, deg/s, rad/s; required unless the column header names it "
                   "(rate_deg_h, gyro [deg/s], dtheta_x_rad with --increments)");

@@ -232,13 +232,13 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     return outside;
   };
-  auto select = [&](const Eigen::MatrixXd& l) {
+  auto select = [&](const Eigen::MatrixXd& l, unsigned excluded) {
     // The best score among the candidates that stay inside the curve's band; if none does, the
     // best score (and a misfit verdict below).
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
     for (unsigned mask = 1; mask <= full; ++mask) {
-      if ((mask & required) != required || !fits_points(mask)) continue;
+      if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
       const NoiseFit f = fitWith(range, options_for(mask, 1.0), weighting_of(l));
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
@@ -261,7 +261,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     return best;
   };
 
-  unsigned best = select(chol);
+  unsigned best = select(chol, 0);
   NoiseFit chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
 
   auto misfit_of = [&](const NoiseFit& f, const std::vector<std::size_t>& outside) {
@@ -303,37 +303,37 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     return hi;
   };
 
-  // Demotions: a term the curve does not allow; under a misfit, a term the misfit makes doubtful.
+  // Demotions: the terms of the chosen model that the curve does not allow, and under a misfit the
+  // terms it makes doubtful, leave the candidates, and the selection is repeated over the rest (a
+  // plain refit without them would inflate the remaining terms to make up for them).
   std::array<double, kNumTerms> curve_bound{};
   curve_bound.fill(kInfinity);
   bool misfit_tested = false;
-  unsigned doubtful = 0;
-  for (;;) {
-    int drop = -1;
+  unsigned excluded = 0;
+  for (std::size_t round = 0; round < allowed.size(); ++round) {
+    unsigned drop = 0;
+    const double tau_m = chosen.markov_tau.value > 0.0 ? chosen.markov_tau.value : 1.0;
     for (std::size_t j = 0; j < allowed.size(); ++j) {
-      if (!(best & (1u << j)) || (required & (1u << j))) continue;
+      // The long-τ terms claim a floor or a rise; Q and N are held by the shortest, most precise
+      // points, and one that has grown to stand in for a missing term is the misfit's symptom.
       const int t = allowed[j];
-      const Term& term = chosen.*members[t];
-      const double c = coefficientFromTerm(t, term.value);
-      const double tau_m = chosen.markov_tau.value > 0.0 ? chosen.markov_tau.value : 1.0;
+      if (!(best & (1u << j)) || (required & (1u << j)) || t == kQ || t == kN) continue;
+      const double c = coefficientFromTerm(t, (chosen.*members[t]).value);
       double bound_c = kInfinity;
       for (std::size_t i = 0; i < range.size(); ++i)
         bound_c = std::min(bound_c, allowed_avar[i] / basis(t, range[i].tau, tau_m));
       if (c > bound_c) {
         curve_bound[static_cast<std::size_t>(t)] = termFromCoefficient(t, bound_c);
-        drop = static_cast<int>(j);
-        break;
+        drop |= 1u << j;
       }
     }
-    if (drop < 0 && misfit && !misfit_tested) {
-      // One pass under the floor of the chosen model (recomputing the floor after each demotion
-      // would let a model that cannot follow the curve shed its terms one after another). A term
-      // that dominates the model somewhere in the fitted range is what the curve shows there, not
-      // doubtful.
+    if (misfit && !misfit_tested) {
+      // Once, under the floor of the first chosen model: recomputing it after each demotion would
+      // let a model that cannot follow the curve shed its terms one after another. A term that
+      // dominates the model somewhere in the fitted range is what the curve shows there.
       misfit_tested = true;
       const Eigen::MatrixXd l = floored(model_error_for(best));
       const double with = fitWith(range, options_for(best, 1.0), weighting_of(l)).chi_square;
-      const double tau_m = chosen.markov_tau.value > 0.0 ? chosen.markov_tau.value : 1.0;
       for (std::size_t j = 0; j < allowed.size(); ++j) {
         const unsigned without = best & ~(1u << j);
         if (!(best & (1u << j)) || (required & (1u << j)) || without == 0) continue;
@@ -346,21 +346,17 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         if (dominant) continue;
         const double k = params_of(best) - params_of(without);
         const double gain = fitWith(range, options_for(without, 1.0), weighting_of(l)).chi_square - with;
-        if (gain < penalty * k) doubtful |= 1u << j;
+        if (gain < penalty * k) drop |= 1u << j;
       }
     }
-    if (drop < 0 && doubtful != 0) {
-      for (std::size_t j = 0; j < allowed.size() && drop < 0; ++j)
-        if (doubtful & (1u << j)) drop = static_cast<int>(j);
-      doubtful &= ~(1u << drop);
-    }
-    if (drop < 0 || (best & ~(1u << drop)) == 0) break;
-    best &= ~(1u << drop);
-    out.demoted.emplace_back(names[allowed[static_cast<std::size_t>(drop)]]);
+    if (drop == 0 || (best & ~drop) == 0) break;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (drop & (1u << j)) out.demoted.emplace_back(names[allowed[j]]);
+    excluded |= drop;
+    misfit = true;  // the model the curve chose left its band or could not be trusted
+    best = select(chol, excluded);
     chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
-    const std::vector<std::size_t> outside = band_check(chosen);
-    misfit = misfit || misfit_of(chosen, outside);
-    out.outside_band = outside;
+    out.outside_band = band_check(chosen);
   }
 
   out.reduced_chi_square = chosen.dof > 0 ? chosen.chi_square / chosen.dof : std::numeric_limits<double>::quiet_NaN();
@@ -373,6 +369,32 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
+  {
+    // A resolved term's interval also spans its interval in the largest model (every candidate
+    // term free): the selection picks the subset where the term came out high (K taking B's place
+    // in a FOG record whose floor is barely visible), and the chosen model's interval alone then
+    // covered the truth in 23 % of such records instead of 68 %.
+    // A Markov term not chosen stays out of it: with its τ_m free it can take any bend's place,
+    // and B's interval would reach 0 in every record with a visible floor.
+    unsigned wide_mask = largest & ~excluded;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (allowed[j] == kGM && !(best & (1u << j))) wide_mask &= ~(1u << j);
+    const NoiseFit wide = fitWith(range, options_for(wide_mask, 1.0), weighting_of(final_chol));
+    Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
+                             &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
+    for (std::size_t j = 0; j < allowed.size(); ++j) {
+      if (!(best & (1u << j))) continue;
+      const int t = allowed[j];
+      const Term& w = wide.*members[t];
+      if (!w.fitted) continue;
+      mine[t]->lo = std::min(mine[t]->lo, w.lo);
+      mine[t]->hi = std::max(mine[t]->hi, w.hi);
+    }
+    if (out.fit.markov_tau.fitted && wide.markov_tau.fitted && wide.markov_sigma.value > 0.0) {
+      out.fit.markov_tau.lo = std::min(out.fit.markov_tau.lo, wide.markov_tau.lo);
+      out.fit.markov_tau.hi = std::max(out.fit.markov_tau.hi, wide.markov_tau.hi);
+    }
+  }
   if (misfit) {
     std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +
                       formatNumber(out.misfit_threshold) + ", p = " + formatNumber(options.misfit_p) + ", " +

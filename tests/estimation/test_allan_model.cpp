@@ -11,9 +11,11 @@
 #include <limits>
 #include <vector>
 
+#include "independent_noise.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
 #include "nf/estimation/gyro_record.h"
+#include "nf/estimation/statistics.h"
 #include "nf/estimation/units.h"
 
 namespace nf::est::allan {
@@ -239,6 +241,126 @@ TEST(AllanModel, HugeEdfPointCannotDecideTheFit) {
   const double without = fitNoiseTerms(curve, o).white_rate.value;
   EXPECT_NEAR(with_floor, 2.0, 0.005 * 2.0);
   EXPECT_GT(std::abs(without - 2.0), 0.01 * 2.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 23: statements that hold only with the covariance of the estimates. Records from the
+// independent generator (independent_noise.h, checked against the closed forms by
+// test_independent_noise), OADEV at 10 points per decade as the issue measured, 2e5 samples at
+// 100 Hz (2000 s). Rate unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s].
+
+using nf::testing::NoiseSpec;
+
+struct Record {
+  std::vector<Point> curve;
+  ModelFit fit;
+};
+
+Record fitRecord(const NoiseSpec& spec, std::int64_t samples, std::uint64_t seed, const ModelFitOptions& o = {}) {
+  Record r;
+  r.curve =
+      deviation(nf::testing::generateNoise(spec, samples, seed), spec.rate_hz, perDecadeClusterSizes(samples, 10));
+  ModelFitOptions options = o;
+  options.num_samples = samples;
+  r.fit = fitNoiseModel(r.curve, options);
+  return r;
+}
+
+NoiseSpec memsLike() {  // N 0.3 deg/√h, B 5 deg/h, K 20 deg/h/√h
+  NoiseSpec s;
+  s.arw = 18.0;
+  s.flicker_b = 5.0;
+  s.rrw = 20.0 / 60.0;
+  return s;
+}
+
+// With the correlation of the 10-per-decade points in the fit, the reduced χ² of records whose
+// noise the model holds follows χ²(dof)/dof: each record inside its two-sided 99.9 % band (the six
+// together miss it 0.6 % of the time). Treated as independent, the points gave 0.1–0.4, below the
+// band's lower end (≈ 0.4 at 33 dof).
+TEST(AllanModelHonesty, ReducedChiSquareFollowsItsDistribution) {
+  for (std::uint64_t seed = 0; seed < 6; ++seed) {
+    const Record r = fitRecord(memsLike(), 200000, 2300 + seed);
+    const int dof = r.fit.fit.dof;
+    ASSERT_GT(dof, 20);
+    const double lo = chiSquareQuantile(0.0005, dof) / dof, hi = chiSquareQuantile(0.9995, dof) / dof;
+    EXPECT_GT(r.fit.reduced_chi_square, lo) << "seed " << seed << " dof " << dof;
+    EXPECT_LT(r.fit.reduced_chi_square, hi) << "seed " << seed << " dof " << dof;
+    EXPECT_FALSE(r.fit.misfit) << "seed " << seed;
+  }
+}
+
+// No rate random walk and no ramp generated: neither may be claimed. The requirement is ≤ 5 % of
+// records; over 16 records, 3 or more claims of one term happen with probability 4 % at a 5 % rate
+// (and 0.1 % at the coverage benchmark's measured rate of < 1 %). The fit before claimed K in
+// 20–28 % and a ramp in up to 17 % of such records.
+TEST(AllanModelHonesty, TermsWithoutTruthAreNotClaimed) {
+  NoiseSpec s = memsLike();
+  s.rrw = 0.0;
+  int k_claimed = 0, r_claimed = 0, q_claimed = 0;
+  for (std::uint64_t seed = 0; seed < 16; ++seed) {
+    const Record r = fitRecord(s, 200000, 2400 + seed);
+    k_claimed += r.fit.fit.rate_random_walk.resolved;
+    r_claimed += r.fit.fit.rate_ramp.resolved;
+    q_claimed += r.fit.fit.quantization.resolved;
+    // An unresolved term still has a finite bound, and the truth (0) is inside it.
+    EXPECT_TRUE(std::isfinite(r.fit.fit.rate_random_walk.hi)) << "seed " << seed;
+  }
+  EXPECT_LE(k_claimed, 2);
+  EXPECT_LE(r_claimed, 2);
+  EXPECT_LE(q_claimed, 2);
+}
+
+// A Gauss–Markov bump (σ 2 deg/h, τ_m 30 s, beside an ARW of 0.1 deg/√h) without --markov: the
+// default candidates include the term, so the bump is fitted as what it is and not as B (which the
+// fit before reported at ±4 % in every such record) or K. σ and τ_m within 30 % and a factor 2
+// (their spread in 1e6-sample records is ~6 % and ~15 %, bench_allan_coverage).
+TEST(AllanModelHonesty, GaussMarkovBumpIsFittedAsGaussMarkov) {
+  NoiseSpec s;
+  s.arw = 6.0;
+  s.gm_sigma = 2.0;
+  s.gm_tau_s = 30.0;
+  for (std::uint64_t seed = 0; seed < 3; ++seed) {
+    const Record r = fitRecord(s, 1000000, 2500 + seed);
+    const NoiseFit& f = r.fit.fit;
+    ASSERT_TRUE(f.markov_sigma.resolved) << "seed " << seed;
+    EXPECT_NEAR(f.markov_sigma.value, 2.0, 0.6) << "seed " << seed;
+    EXPECT_GT(f.markov_tau.value, 15.0) << "seed " << seed;
+    EXPECT_LT(f.markov_tau.value, 60.0) << "seed " << seed;
+    EXPECT_FALSE(f.bias_instability.resolved) << "seed " << seed;
+    EXPECT_FALSE(f.rate_random_walk.resolved) << "seed " << seed;
+  }
+}
+
+// A curve that dips far below a flat floor over a few points (the issue's Xsens record: the model
+// 2.5–4× above the data at 200–500 s): B's floor alone, 0.664 B in ADEV, would lie above what
+// those points allow, so B is not resolved, its upper bound is what the dip allows, and the fit
+// says misfit. Analytic N + B curve of a 1e6-sample record at 100 Hz, EDF of white rate.
+TEST(AllanModelHonesty, FlickerFloorAboveTheCurveIsNotResolved) {
+  constexpr std::int64_t kSamples = 1000000;
+  std::vector<Point> curve;
+  for (std::int64_t m : perDecadeClusterSizes(kSamples, 10)) {
+    Point p;
+    p.m = m;
+    p.tau = static_cast<double>(m) / 100.0;
+    p.deviation = std::sqrt(400.0 / p.tau + 0.4413 * 900.0);  // N 20 deg/h·√s, B 30 deg/h
+    if (p.tau > 150.0 && p.tau < 450.0) p.deviation /= 3.0;
+    p.terms = kSamples + 1 - 2 * m;
+    p.edf = overlappingAllanEdf(NoiseType::kWhiteRate, kSamples + 1, m);
+    curve.push_back(p);
+  }
+  ModelFitOptions o;
+  o.num_samples = kSamples;
+  const ModelFit fit = fitNoiseModel(curve, o);
+  EXPECT_TRUE(fit.misfit);
+  EXPECT_FALSE(fit.fit.bias_instability.resolved);
+  // What the dip allows: its σ is 0.664 B_true / 3 ≈ 6.6 deg/h, a few-percent band on top.
+  EXPECT_LT(fit.fit.bias_instability.hi, 0.5 * 30.0);
+  // No resolved term may lie above the dip on its own.
+  for (const Point& p : curve) {
+    if (!(p.tau > 150.0 && p.tau < 450.0)) continue;
+    EXPECT_LT(modelDeviation(fit.fit, p.tau), 1.5 * p.deviation) << p.tau;
+  }
 }
 
 }  // namespace
