@@ -477,8 +477,12 @@ AvarModel avarModelOf(const NoiseFit& fit) {
 
 Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t num_samples, const AvarModel& model,
                                  const std::vector<double>& model_avar, double relative_sigma_floor) {
-  Eigen::MatrixXd cov = avarCovariance(curve, num_samples, model);
-  const auto n = cov.rows();
+  bool known = num_samples > 0;
+  for (const Point& p : curve) known = known && p.m >= 1 && num_samples >= 2 * p.m;
+  // A curve read back without its cluster sizes (a stored report's τ, σ, lo, hi) has no record
+  // behind it to correlate: its points stay independent, with their EDF variance.
+  const auto n = static_cast<Eigen::Index>(curve.size());
+  Eigen::MatrixXd cov = known ? avarCovariance(curve, num_samples, model) : Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const double a = model_avar[static_cast<std::size_t>(i)];
     // A point the stochastic model does not reach (a ramp alone) keeps its EDF variance.

@@ -56,7 +56,8 @@ NoiseFit fitWith(const std::vector<Point>& curve, const FitOptions& options, con
 /// The stochastic model of a fit (its resolved terms), for the covariance of the estimates.
 AvarModel avarModelOf(const NoiseFit& fit);
 
-/// Σ of the points from `model`, plus the independent floor (relative_sigma_floor · σ²_model)² on
+/// Σ of the points from `model` (diagonal EDF variances 2σ⁴/edf for a curve without cluster sizes
+/// or record length), plus the independent floor (relative_sigma_floor · σ²_model)² on
 /// the diagonal; returns its lower Cholesky factor (a tiny diagonal load if rounding makes Σ
 /// indefinite).
 Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t num_samples, const AvarModel& model,

@@ -79,8 +79,10 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // Long τ: clusters = samples / m. OADEV averages N + 1 − 2m squared differences.
   const std::int64_t samples = options.num_samples > 0 ? options.num_samples : samplesOf(curve);
   std::size_t last = n - 1;
-  while (last > 0 && static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
-                         options.min_clusters)
+  // A curve without cluster sizes (read back from a stored report) has no record length to cut by.
+  while (samples > 0 && last > 0 &&
+         static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
+             options.min_clusters)
     --last;
 
   // Short τ: start at the first point from which two segments in a row look like Q/ARW and the

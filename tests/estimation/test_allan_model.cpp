@@ -141,7 +141,20 @@ TEST(AllanModel, SpectralLineRegionIsLeftOut) {
   const Case c = analyse(simulateGyroRecord(g, 13).rate);
   report("20 Hz line", c);
   EXPECT_GT(c.fit.first, 0u);
-  expectAcceptance(c, "20 Hz line");
+  // The line's tail beyond the points left out oscillates as sin⁴(π f τ)/(π f τ)², which no term
+  // follows: with the covariance of the estimates that is a misfit (χ²/dof ≈ 60; the fit that
+  // took the points as independent saw 1.06 and said nothing). N still reads the ARW; B, which
+  // competes with the tail and a Markov term, is either near the graphical reading or not
+  // resolved with a bound that holds the generating 30 deg/h.
+  EXPECT_TRUE(c.fit.misfit);
+  const NoiseFit& f = c.fit.fit;
+  ASSERT_TRUE(f.white_rate.resolved);
+  EXPECT_NEAR(f.white_rate.value, c.arw_1s, 0.10 * c.arw_1s);
+  if (f.bias_instability.resolved) {
+    EXPECT_NEAR(f.bias_instability.value, c.graphical_b, 0.30 * c.graphical_b);
+  } else {
+    EXPECT_GE(f.bias_instability.hi, kB / kDegH);
+  }
 }
 
 TEST(AllanModel, SpikesAreCountedAndDespikingRestoresTheArw) {
@@ -361,6 +374,26 @@ TEST(AllanModelHonesty, FlickerFloorAboveTheCurveIsNotResolved) {
     if (!(p.tau > 150.0 && p.tau < 450.0)) continue;
     EXPECT_LT(modelDeviation(fit.fit, p.tau), 1.5 * p.deviation) << p.tau;
   }
+}
+
+// A curve read back from a stored report has τ, σ and its interval but no cluster sizes: nothing
+// to correlate, so its points are fitted as independent with their EDF (the GUI's stored curves).
+// Analytic N + B curve: both recovered to rounding-level misfit.
+TEST(AllanModelHonesty, CurveWithoutClusterSizesIsFittedAsIndependentPoints) {
+  std::vector<Point> curve;
+  for (int j = 0; j < 18; ++j) {
+    Point p;
+    p.tau = 0.01 * std::pow(2.0, j);
+    p.deviation = std::sqrt(400.0 / p.tau + 0.4413 * 900.0);
+    p.edf = 1e6 / std::pow(2.0, j);
+    curve.push_back(p);  // m = 0, terms = 0
+  }
+  const ModelFit fit = fitNoiseModel(curve);
+  ASSERT_TRUE(fit.fit.white_rate.resolved);
+  EXPECT_NEAR(fit.fit.white_rate.value, 20.0, 1e-6 * 20.0);
+  ASSERT_TRUE(fit.fit.bias_instability.resolved);
+  EXPECT_NEAR(fit.fit.bias_instability.value, 30.0, 1e-3 * 30.0);  // 0.4413 = 2 ln 2/π to 4 digits
+  EXPECT_FALSE(fit.misfit);
 }
 
 }  // namespace

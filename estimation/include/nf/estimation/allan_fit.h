@@ -38,8 +38,8 @@ struct FitOptions {
   /// independent (floor·σ²)² is added to each point's variance (model error of the short-τ end).
   /// 0: none.
   double relative_sigma_floor = 0.0;
-  /// Multiplies every coefficient's standard deviation before the intervals are formed (the
-  /// Birge ratio sqrt(χ²/dof) when the model misfits; fitNoiseModel sets it).
+  /// Multiplies every coefficient's standard deviation before the intervals are formed (a Birge
+  /// ratio sqrt(χ²/dof) chosen by the caller; fitNoiseModel widens by a model-error floor instead).
   double interval_scale = 1.0;
 };
 
