@@ -171,6 +171,15 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   const auto np = static_cast<int>(range.size());
   const unsigned full = (1u << allowed.size()) - 1u;
   auto fits_points = [&](unsigned mask) { return np - params_of(mask) - 1 > 0; };
+  // The selection's price of a subset: the penalty per parameter, twice for a rate ramp. A ramp
+  // and an RRW both explain a rise over the last few points; at one price the ramp took the RRW's
+  // place in 19 % of MEMS records (K 20 deg/h/√h, no ramp), so it must do clearly better.
+  auto cost_of = [&](unsigned mask) {
+    double c = penalty * params_of(mask);
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if ((mask & (1u << j)) && allowed[j] == kR) c += penalty;
+    return c;
+  };
 
   // Σ from a model: the stochastic terms of `f`, its σ² for the floor.
   auto factor_of = [&](const NoiseFit& f) {
@@ -246,7 +255,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
-      const double score = f.chi_square + penalty * params_of(mask);
+      const double score = f.chi_square + cost_of(mask);
       if (score < best_score) {
         best_score = score;
         best = mask;
@@ -346,9 +355,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           dominant = dominant || mine > 0.5 * std::pow(modelDeviation(chosen, p.tau), 2);
         }
         if (dominant) continue;
-        const double k = params_of(best) - params_of(without);
         const double gain = fitWith(range, options_for(without, 1.0), weighting_of(l)).chi_square - with;
-        if (gain < penalty * k) drop |= 1u << j;
+        if (gain < cost_of(best) - cost_of(without)) drop |= 1u << j;
       }
     }
     if (drop == 0 || (best & ~drop) == 0) break;
