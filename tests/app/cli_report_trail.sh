@@ -17,7 +17,7 @@ rc=$?
 "$NFBENCH" report --db "$db" --format md >"$tmp/r.md" 2>"$tmp/err" || fail "report md: $(cat "$tmp/err")"
 grep -Eq '^\*\*Campaign 1: (PASS|MARGINAL|FAIL) — [0-9]+ pass, [0-9]+ marginal, [0-9]+ fail\*\*$' "$tmp/r.md" ||
   fail "no verdict banner: $(head -5 "$tmp/r.md")"
-grep -q '^| # | algorithm | azimuth | repeat | status | attempts |' "$tmp/r.md" || fail "trials header: $(grep '^| #' "$tmp/r.md")"
+grep -q '^| \\# | algorithm | azimuth | repeat | status | attempts |' "$tmp/r.md" || fail "trials header: $(grep '^| #' "$tmp/r.md")"
 grep -q '^| 1 | ' "$tmp/r.md" || fail "trials are not numbered from 1"
 grep -q '^| 0 | ' "$tmp/r.md" && fail "a trial numbered 0"
 # The aborted trial ran again: two attempts.

@@ -362,10 +362,10 @@ TEST_F(GuiTest, AnImuThatCannotOpenSaysWhyOffTheGuiThreadAndTheMonitorOpensAgain
   // The open runs on the monitor's thread; its failure comes back as a queued signal.
   QTRY_VERIFY_WITH_TIMEOUT(!hw->imuMessage()->isEmpty(), 10000);
   // The operator's words, and the driver's (the file and errno) one click away.
+  // A log that is not there is the settings' fault (the input guard refuses it before opening).
   EXPECT_EQ(hw->imuMessage()->sentence(),
-            "cannot open the IMU: the computer could not use the IMU's CAN interface or log file: an operating-system "
-            "call failed");
-  EXPECT_EQ(hw->imuMessage()->detail(), "cannot open candump log " + missing + ": No such file or directory");
+            "cannot open the IMU: the IMU settings cannot be used: fix the source, the address or the profile");
+  EXPECT_EQ(hw->imuMessage()->detail(), missing + ": cannot read candump log: No such file or directory");
   EXPECT_FALSE(hw->imuMessage()->detailLabel()->isVisibleTo(hw));
   hw->imuMessage()->detailsButton()->click();
   EXPECT_TRUE(hw->imuMessage()->detailLabel()->isVisibleTo(hw));
@@ -917,7 +917,7 @@ TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
       {"campaign.order.seed", "seed", "[0, 2^64 − 1]"},
       {"campaign.max_attempts", "max_attempts", "[1, 100]"},
       {"campaign.bench_id", "bench_id", "1..63 letters, digits"},
-      {"campaign.publish_to", "publish_to", "URI without a password"},
+      {"campaign.publish_to", "publish_to", "connection string without a password"},
   };
   for (const Field& f : checked) {
     SCOPED_TRACE(f.path);

@@ -84,8 +84,9 @@ const PlanFieldHelp kPlanFieldHelp[] = {
      "This bench's id in the lab store (a role name): 1..63 letters, digits, '-', '_' or '.'; empty: the host "
      "name."},
     {"campaign.publish_to",
-     "The lab store the runner publishes each stored trial to, in the background: a postgresql:// or postgres:// "
-     "URI without a password (the password comes from ~/.pgpass or PGPASSWORD); empty: no publishing."},
+     "The lab store the runner publishes each stored trial to, in the background: a libpq connection string "
+     "without a password, a postgresql:// or postgres:// URI or keyword/value pairs (the password comes from "
+     "~/.pgpass or PGPASSWORD); empty: no publishing."},
     {"campaign.limits.pass_deg",
      "Verdict pass if |heading error| ≤ pass_deg [deg]. (0, 180], with pass_deg ≤ marginal_deg; default fixed 2.0, "
      "two-position 1.0, continuous 0.2, continuous-ext 0.2."},
