@@ -8,6 +8,7 @@
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDockWidget>
+#include <QFileInfo>
 #include <QKeyEvent>
 #include <QLabel>
 #include <QLineEdit>
@@ -79,6 +80,8 @@ TEST_F(GuiTest, AfterARelaunchStartResumesTheStoppedCampaignFromTheDatabase) {
   EXPECT_EQ(panel->queue()->rows()[0].status, "completed");
   ASSERT_TRUE(ended.wait(60000));
   EXPECT_TRUE(ended.at(0).at(0).toBool());
+  // What the screen says once it is over: nothing of the run's last phase or notice.
+  EXPECT_EQ(window.livePanel()->phaseText(), "phase: campaign completed");
   const nf::db::Store store = readStore(options_.db_path);
   ASSERT_EQ(store.campaigns().size(), 1u) << "Start after a relaunch created a new campaign";
   EXPECT_EQ(store.campaign(1)->status, nf::db::CampaignStatus::Completed);
@@ -161,6 +164,14 @@ TEST_F(GuiTest, AbortAsksFirstAndCancelKeepsTheRunGoing) {
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_FALSE(ended.at(0).at(0).toBool());
+  // The aborted trial has no estimate: no σ of 0.0000 in its row.
+  const auto& rows = window.campaignPanel()->queue()->rows();
+  for (const auto& r : rows) {
+    if (r.status == "aborted") {
+      EXPECT_FALSE(r.sigma_deg.has_value()) << "an aborted trial shows a sigma";
+    }
+  }
+  EXPECT_TRUE(std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.status == "aborted"; }));
 }
 
 TEST_F(GuiTest, HoldingF12SendsOneStopEvenWhenTheRepeatsArriveApart) {
@@ -209,6 +220,30 @@ TEST_F(GuiTest, TheOperatorsJogActionsAreStoredWithTheirName) {
   };
   EXPECT_TRUE(stored("turntable: stop (by Grace)"));
   EXPECT_TRUE(stored("EMERGENCY STOP (by Grace)"));
+}
+
+TEST_F(GuiTest, SaveACopyGivesOneWholeFileWhileACampaignRunsAndNeverOverwrites) {
+  MainWindow window(options_);
+  window.show();
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  QSignalSpy copied(&window, &MainWindow::copyEnded);
+  startPacedCampaign(window);
+  const QString copy = dir_.filePath("copy.db");
+  window.saveDatabaseCopy(copy);  // mid-run
+  ASSERT_TRUE(copied.wait(20000));
+  EXPECT_TRUE(copied.at(0).at(0).toBool()) << copied.at(0).at(1).toString().toStdString();
+  EXPECT_FALSE(QFileInfo::exists(copy + "-wal")) << "the copy needs a -wal beside it";
+  {
+    const nf::db::Store store = readStore(copy);
+    ASSERT_EQ(store.campaigns().size(), 1u);
+    EXPECT_EQ(store.trials(1).size(), 4u);
+  }
+  window.saveDatabaseCopy(copy);  // again: refused, the first copy kept
+  ASSERT_TRUE(copied.wait(20000));
+  EXPECT_FALSE(copied.at(1).at(0).toBool());
+  answerNextMessageBox(QMessageBox::Yes);
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
 }
 
 TEST(MainWindowSize, TheFirstSizeFitsTheScreensAvailableArea) {

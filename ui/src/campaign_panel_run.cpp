@@ -106,6 +106,8 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
   paused_ = false;
   held_ = false;
   if (report) queue_->setReport(*report);
+  // The runner's last notice ("resuming campaign 2") belonged to the run; it is over.
+  log_label_->clear();
   if (completed) progress_->setValue(1000);
   if (completed) {
     progress_label_->setText(QString("campaign %1 completed").arg(report ? report->campaign_id : 0));

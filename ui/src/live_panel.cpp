@@ -206,6 +206,14 @@ void LivePanel::addBatch(const LiveBatch& b) {
   }
 }
 
+void LivePanel::showRunEnded(const QString& how) {
+  phase_label_->setText("phase: " + how);
+}
+
+QString LivePanel::phaseText() const {
+  return phase_label_->text();
+}
+
 void LivePanel::setReference(std::optional<double> heading_deg, const std::map<est::Algorithm, double>& pass_deg) {
   reference_deg_ = heading_deg;
   pass_deg_ = pass_deg;

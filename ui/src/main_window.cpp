@@ -9,6 +9,7 @@
 #include <QElapsedTimer>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QFutureWatcher>
 #include <QKeyEvent>
 #include <QLabel>
 #include <QMenuBar>
@@ -280,6 +281,16 @@ void MainWindow::buildActions() {
     notify("info", "New database " + db_path_ + ": the next campaign creates it");
   });
   recent_menu_ = file->addMenu("Recent databases");
+  QAction* save_copy = file->addAction("Save a copy of the database...");
+  save_copy->setObjectName("save_copy_action");
+  save_copy->setToolTip("One self-contained file to back up or send (safe while a campaign runs)");
+  connect(save_copy, &QAction::triggered, this, [this] {
+    const QFileInfo db(db_path_);
+    const QString path = QFileDialog::getSaveFileName(
+        this, "Save a copy of the database", db.dir().filePath(db.completeBaseName() + "-copy.db"),
+        "nfbench databases (*.db)", nullptr, QFileDialog::DontConfirmOverwrite);
+    if (!path.isEmpty()) saveDatabaseCopy(path);
+  });
   QAction* publish = file->addAction("Publish to lab store...");
   publish->setObjectName("publish_action");
   connect(publish, &QAction::triggered, this, [this] {
@@ -604,6 +615,32 @@ void MainWindow::startCampaign() {
       worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
 }
 
+void MainWindow::saveDatabaseCopy(const QString& path) {
+  const std::string from = db_path_.toStdString();
+  const std::string to = path.toStdString();
+  auto* watcher = new QFutureWatcher<QString>(this);
+  connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, path] {
+    const QString error = watcher->result();
+    watcher->deleteLater();
+    const bool ok = error.isEmpty();
+    const QString line = ok ? QString("Database copied to %1 (one file, complete as of the copy)").arg(path)
+                            : QString("Cannot copy the database: %1").arg(error);
+    notify(ok ? "info" : "error", line);
+    emit copyEnded(ok, line);
+  });
+  watcher->setFuture(QtConcurrent::run([from, to]() -> QString {
+    try {
+      db::OpenMode mode;
+      mode.read_only = true;
+      mode.create_if_missing = false;
+      db::Store::open(from, mode).backupTo(to);
+      return {};
+    } catch (const std::exception& e) {
+      return QString::fromUtf8(e.what());
+    }
+  }));
+}
+
 void MainWindow::refreshResumable() {
   if (campaign_->isRunning()) return;
   std::vector<bench::ResumableCampaign> found;
@@ -737,6 +774,7 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
   refreshResumable();
   hardware_->setCampaignRunning(false);
   live_->drain();
+  live_->showRunEnded(completed ? QStringLiteral("campaign completed") : QStringLiteral("campaign stopped"));
   showStoredCampaign(campaign_id);
   if (report) {
     // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI),

@@ -68,8 +68,10 @@ void TrialQueueModel::onTrialDone(const TrialDoneInfo& info) {
   if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
   Row& r = rows_[static_cast<std::size_t>(info.index)];
   r.status = info.status;
-  if (info.has_error) r.heading_error_deg = info.heading_error_deg;
-  r.sigma_deg = info.heading_sigma_deg;
+  // An aborted or failed trial has no estimate: its σ would read 0.0000, a value it never had.
+  const bool finished = info.status == "finished" || info.status == "completed";
+  r.heading_error_deg = info.has_error ? std::optional<double>(info.heading_error_deg) : std::nullopt;
+  r.sigma_deg = finished ? std::optional<double>(info.heading_sigma_deg) : std::nullopt;
   r.detail = info.reason;
   r.verdict.clear();
   if (info.has_error && (info.status == "finished" || info.status == "completed")) {
@@ -89,7 +91,11 @@ void TrialQueueModel::setReport(const bench::StoredReport& report) {
     if (t.status == bench::OutcomeStatus::kCompleted) {
       r.heading_error_deg = t.heading_error_deg;
       r.sigma_deg = t.heading_sigma_deg;
+    } else {
+      r.heading_error_deg.reset();
+      r.sigma_deg.reset();
     }
+    r.attempt = t.attempts;
     const auto v = report.report.verdicts.find(t.index);
     r.verdict = v == report.report.verdicts.end() ? QString()
                                                   : QString::fromStdString(std::string(bench::verdictName(v->second)));

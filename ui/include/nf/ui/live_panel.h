@@ -53,6 +53,9 @@ class LivePanel : public QWidget {
   /// The heading the trials should find (the plan's truth or surveyed table heading; none for a
   /// mean-of-trials reference) and each algorithm's pass limit: drawn on the heading plot as the
   /// reference line and the pass band of the running trial's algorithm.
+  /// The run ended: the phase no longer says "fine" over the last trial's plots.
+  void showRunEnded(const QString& how);
+  QString phaseText() const;
   void setReference(std::optional<double> heading_deg, const std::map<est::Algorithm, double>& pass_deg);
   /// Shown while the operator's zoom holds the plots' view: new data arrive outside it, so the
   /// plots do not follow until Follow (or a right click) resets the view.

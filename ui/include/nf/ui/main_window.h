@@ -93,6 +93,10 @@ class MainWindow : public QMainWindow {
   /// stopped, the running trial marked aborted and the campaign left resumable; then the app quits
   /// without asking.
   void shutDownForSignal(const QString& signal_name);
+  /// File > Save a copy of the database: one self-contained file (no -wal beside it) through
+  /// SQLite's backup API, safe while a campaign writes; never over an existing file. Runs off the
+  /// GUI thread; copyEnded says how it went (also in the event log).
+  void saveDatabaseCopy(const QString& path);
   /// Looks up the database's unfinished campaigns of the editor's plan for the Campaign tab.
   void refreshResumable();
   /// The queue shows the trials of the campaign Start would continue (or the plan's, for a new one).
@@ -105,6 +109,7 @@ class MainWindow : public QMainWindow {
  signals:
   /// A campaign run ended (completed, stopped, or refused).
   void campaignEnded(bool completed);
+  void copyEnded(bool ok, const QString& message);
 
  protected:
   /// Asks before quitting during a run (the trial is then aborted and the table stopped; the
