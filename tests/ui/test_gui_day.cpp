@@ -13,6 +13,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
+#include <QSettings>
 #include <QSignalSpy>
 
 #include <algorithm>
@@ -244,6 +245,29 @@ TEST_F(GuiTest, SaveACopyGivesOneWholeFileWhileACampaignRunsAndNeverOverwrites) 
   answerNextMessageBox(QMessageBox::Yes);
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+}
+
+TEST_F(GuiTest, TheTablesTransportComesBackAndWithoutSimTheScreenSaysSimulationExists) {
+  {
+    MainWindow window(options_);  // --sim: the simulated table
+    nf::ui::HardwarePanel* hw = window.hardwarePanel();
+    EXPECT_EQ(hw->findChild<QLabel*>("simulation_hint"), nullptr);
+    hw->connectButton()->click();
+    QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  }
+  QSettings().setValue("hardware/table_transport", 1);  // as a Modbus TCP connect leaves it
+  QSettings().setValue("hardware/table_host", "10.1.2.3");
+  options_.simulated = false;
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  ASSERT_NE(hw->findChild<QLabel*>("simulation_hint"), nullptr);
+  EXPECT_TRUE(hw->findChild<QLabel*>("simulation_hint")->text().contains("--sim"));
+  auto* transport = hw->findChild<QComboBox*>();
+  ASSERT_NE(transport, nullptr);
+  EXPECT_EQ(transport->currentText(), "Modbus TCP");
+  bool host_restored = false;
+  for (const QLineEdit* e : hw->findChildren<QLineEdit*>()) host_restored = host_restored || e->text() == "10.1.2.3";
+  EXPECT_TRUE(host_restored);
 }
 
 TEST(MainWindowSize, TheFirstSizeFitsTheScreensAvailableArea) {

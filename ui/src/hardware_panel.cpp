@@ -47,6 +47,11 @@ constexpr qint64 kImuTroubleHoldMs = 3000;
 constexpr qint64 kCampaignRedrawMs = 100;
 /// Where the IMU profile chosen last is remembered.
 constexpr const char* kImuProfileKey = "hardware/imu_profile";
+// The table this bench connected to last: its transport and address come back at the next launch.
+constexpr const char* kTableTransportKey = "hardware/table_transport";
+constexpr const char* kTableHostKey = "hardware/table_host";
+constexpr const char* kTablePortKey = "hardware/table_port";
+constexpr const char* kTableDeviceKey = "hardware/table_device";
 
 QString joined(const std::vector<bench::OperatorMessage>& messages, bool details) {
   QStringList parts;
@@ -102,6 +107,22 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
     f->addRow("Parity", parity_);
     f->addRow("Unit id", unit_);
     table_pages_->addWidget(page);
+  }
+  if (!simulated_default) {
+    // --sim means the simulated table whatever was used last; otherwise the last one comes back.
+    const QSettings settings;
+    const int last = settings.value(kTableTransportKey, -1).toInt();
+    if (last >= 0 && last < table_kind_->count()) table_kind_->setCurrentIndex(last);
+    if (settings.contains(kTableHostKey)) host_->setText(settings.value(kTableHostKey).toString());
+    if (settings.contains(kTablePortKey)) port_->setValue(settings.value(kTablePortKey).toInt());
+    if (settings.contains(kTableDeviceKey)) device_->setText(settings.value(kTableDeviceKey).toString());
+    // A first launch without --sim and without a table: say that simulation exists.
+    auto* hint = new QLabel(
+        "No turntable here? Choose <i>Simulated</i> above, or run<br><tt>nfbench-gui --sim</tt> "
+        "for a simulated table and IMU throughout, campaigns included.");
+    hint->setObjectName("simulation_hint");
+    hint->setWordWrap(true);
+    table_form->addRow(hint);
   }
   table_pages_->setCurrentIndex(table_kind_->currentIndex());
   connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged), table_pages_, &QStackedWidget::setCurrentIndex);
@@ -486,6 +507,13 @@ void HardwarePanel::onConnectClicked() {
 
 void HardwarePanel::onConnectionChanged(bool connected, const QString& identity) {
   const bool was_connected = connected_;
+  if (connected) {
+    QSettings settings;
+    settings.setValue(kTableTransportKey, table_kind_->currentIndex());
+    settings.setValue(kTableHostKey, host_->text().trimmed());
+    settings.setValue(kTablePortKey, port_->value());
+    settings.setValue(kTableDeviceKey, device_->text().trimmed());
+  }
   connected_ = connected;
   connect_pending_ = false;
   busy_->hide();
