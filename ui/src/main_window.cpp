@@ -44,6 +44,16 @@ namespace nf::ui {
 namespace {
 constexpr int kMaxRecentDatabases = 8;
 constexpr int kScreenshotWaitMs = 60000;
+
+// Every look the window takes at its database: read-only, and never creating a file that is not
+// there (a file that is not an nfbench database is refused untouched).
+db::Store openForReading(const QString& path) {
+  db::OpenMode mode;
+  mode.read_only = true;
+  mode.create_if_missing = false;
+  return db::Store::open(path.toStdString(), mode);
+}
+
 constexpr const char* kLastPlanKey = "campaign/last_plan";
 constexpr const char* kLastDbKey = "database/last";
 constexpr const char* kRecentDbKey = "database/recent";
@@ -377,11 +387,7 @@ QString MainWindow::shortcutsText() {
 
 bool MainWindow::openDatabase(const QString& path) {
   try {
-    // Read-only and never created: a file that is not an nfbench database is refused untouched.
-    db::OpenMode mode;
-    mode.read_only = true;
-    mode.create_if_missing = false;
-    db::Store::open(path.toStdString(), mode);
+    openForReading(path);
   } catch (const std::exception& e) {
     notify("error", QString("Cannot open %1: %2").arg(path, e.what()));
     return false;
@@ -472,10 +478,7 @@ void MainWindow::showStoredCampaign(long long campaign_id) {
 void MainWindow::showStoredEvents() {
   if (!QFileInfo::exists(db_path_)) return;
   try {
-    db::OpenMode mode;
-    mode.read_only = true;
-    mode.create_if_missing = false;
-    const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+    const db::Store store = openForReading(db_path_);
     if (const auto id = store.latestCampaignId()) event_log_->showStored(store.events(*id));
   } catch (const std::exception& e) {
     notify("error", QString("Cannot read the event history of %1: %2").arg(db_path_, e.what()));
@@ -570,10 +573,7 @@ void MainWindow::startCampaign() {
     // After a restart the queue knows nothing of the finished trials: the database's record
     // gives them back, so the resumed run's queue starts where the campaign stopped.
     try {
-      db::OpenMode mode;
-      mode.read_only = true;
-      mode.create_if_missing = false;
-      const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+      const db::Store store = openForReading(db_path_);
       campaign_->queue()->setReport(bench::loadStoredReport(store, resume->id));
     } catch (const std::exception& e) {
       notify("error", QString("Cannot resume %1: %2")
@@ -616,7 +616,7 @@ void MainWindow::startCampaign() {
 }
 
 void MainWindow::saveDatabaseCopy(const QString& path) {
-  const std::string from = db_path_.toStdString();
+  const QString from = db_path_;
   const std::string to = path.toStdString();
   auto* watcher = new QFutureWatcher<QString>(this);
   connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, path] {
@@ -630,10 +630,7 @@ void MainWindow::saveDatabaseCopy(const QString& path) {
   });
   watcher->setFuture(QtConcurrent::run([from, to]() -> QString {
     try {
-      db::OpenMode mode;
-      mode.read_only = true;
-      mode.create_if_missing = false;
-      db::Store::open(from, mode).backupTo(to);
+      openForReading(from).backupTo(to);
       return {};
     } catch (const std::exception& e) {
       return QString::fromUtf8(e.what());
@@ -646,10 +643,7 @@ void MainWindow::refreshResumable() {
   std::vector<bench::ResumableCampaign> found;
   if (campaign_->plan() && QFileInfo(db_path_).isFile()) {
     try {
-      db::OpenMode mode;
-      mode.read_only = true;
-      mode.create_if_missing = false;
-      const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+      const db::Store store = openForReading(db_path_);
       found = bench::resumableCampaigns(store, *campaign_->plan());
     } catch (const std::exception& e) {
       // Not an operator's action: the database's own refusal is shown when it is opened.
@@ -673,10 +667,7 @@ void MainWindow::showResumeQueue() {
   // The queue shows what Start would continue: the chosen campaign's finished trials with their
   // values, the rest pending.
   try {
-    db::OpenMode mode;
-    mode.read_only = true;
-    mode.create_if_missing = false;
-    const db::Store store = db::Store::open(db_path_.toStdString(), mode);
+    const db::Store store = openForReading(db_path_);
     campaign_->queue()->setReport(bench::loadStoredReport(store, chosen->id));
   } catch (const std::exception& e) {
     event_log_->append("info", QString("Cannot show the trials of campaign %1: %2").arg(chosen->id).arg(e.what()));
