@@ -552,9 +552,13 @@ TEST_F(GuiTest, QuittingDuringARunAsksAndWhenConfirmedLeavesTheCampaignResumable
     answerNextMessageBox(QMessageBox::Yes);
     EXPECT_TRUE(window.close());
   }  // the window's destructor waits for the worker to stop the table and mark the trial
+  // The .db on its own, as a lab copies it for a backup: everything is in it after the quit.
+  const QString copy = dir_.filePath("copied.db");
+  ASSERT_TRUE(QFile::copy(options_.db_path, copy));
   nf::db::OpenMode mode;
   mode.read_only = true;
-  const nf::db::Store store = nf::db::Store::open(options_.db_path.toStdString(), mode);
+  mode.create_if_missing = false;
+  const nf::db::Store store = nf::db::Store::open(copy.toStdString(), mode);
   const auto id = store.latestCampaignId();
   ASSERT_TRUE(id.has_value());
   const auto trials = store.trials(*id);

@@ -539,6 +539,23 @@ TEST_F(PlotsCampaign, AllanPanelTrialEastGyroIsTheStoredBeforeCurve) {
   }
 }
 
+TEST(PlotWidget, AnEmptyLogAxisShowsOneDecadeNotQwtsFloorAndDataBringAutoscaleBack) {
+  nf::ui::PlotWidget plot;
+  plot.resize(400, 300);
+  plot.setLogX(true);
+  plot.setLogY(true);
+  plot.addCurve("adev", {});
+  plot.replotNow();
+  EXPECT_DOUBLE_EQ(plot.yInterval().min, 1.0);
+  EXPECT_DOUBLE_EQ(plot.yInterval().max, 10.0);
+  EXPECT_GE(plot.xInterval().min, 1.0);
+  for (double tau : {0.01, 0.1, 1.0, 10.0, 100.0}) plot.append("adev", tau, 1e-3 / std::sqrt(tau));
+  plot.replotNow();
+  EXPECT_LE(plot.xInterval().min, 0.01 * 1.0001);
+  EXPECT_GE(plot.xInterval().max, 100.0 * 0.9999);
+  EXPECT_LE(plot.yInterval().min, 1e-4 * 1.0001);
+}
+
 TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   // White rate noise of known N: σ_rate = N·sqrt(fs). N = 0.01 deg/√h = 0.6 (deg/h)·√s.
   const double fs = 100.0;
@@ -663,7 +680,14 @@ TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
   const auto lines = budget.lines();
   ASSERT_EQ(panel.budgetModel()->rowCount(), static_cast<int>(lines.size()));
   for (size_t i = 0; i < lines.size(); ++i) {
-    EXPECT_EQ(panel.budgetModel()->item(static_cast<int>(i), 0)->text().toStdString(), lines[i].source);
+    // Operator words on the row, never the budget's internal name; the name behind it.
+    const QStandardItem* source = panel.budgetModel()->item(static_cast<int>(i), 0);
+    EXPECT_EQ(source->data(Qt::UserRole).toString().toStdString(), lines[i].source);
+    EXPECT_EQ(source->text(), nf::ui::AnalysisPanel::budgetSourceLabel(lines[i].source));
+    EXPECT_FALSE(source->text().contains('_')) << source->text().toStdString();
+    if (lines[i].source == "arw") {
+      EXPECT_EQ(source->text(), "angle random walk");
+    }
     EXPECT_DOUBLE_EQ(panel.budgetModel()->item(static_cast<int>(i), 1)->data(Qt::UserRole).toDouble(),
                      nf::units::radToDeg(lines[i].static_sigma));
   }

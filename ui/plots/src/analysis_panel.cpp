@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -352,6 +353,19 @@ QString AnalysisPanel::lastError() const {
   return impl_->last_error;
 }
 
+QString AnalysisPanel::budgetSourceLabel(const std::string& source) {
+  static const std::map<std::string, const char*> labels = {{"bias", "gyro turn-on bias"},
+                                                            {"arw", "angle random walk"},
+                                                            {"rrw", "rate random walk"},
+                                                            {"markov", "Gauss-Markov bias (both parts)"},
+                                                            {"markov_drive", "Gauss-Markov driving noise"},
+                                                            {"markov_init", "Gauss-Markov initial value"},
+                                                            {"total", "total (root sum of squares)"},
+                                                            {"accel", "accelerometer bias"}};
+  const auto it = labels.find(source);
+  return it == labels.end() ? QString::fromStdString(source) : tr(it->second);
+}
+
 void AnalysisPanel::recompute() {
   const est::Parameters p = parameters();
   impl_->last_error.clear();
@@ -366,8 +380,11 @@ void AnalysisPanel::recompute() {
         i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
         return i;
       };
-      impl_->budget->appendRow({new QStandardItem(QString::fromStdString(l.source)), cell(l.static_sigma),
-                                cell(l.rotating_sigma), cell(l.two_position_sigma)});
+      // Operator words on the row; the budget's own name (nfbench budget's `source`) behind it.
+      auto* source = new QStandardItem(budgetSourceLabel(l.source));
+      source->setData(QString::fromStdString(l.source), Qt::UserRole);
+      source->setToolTip(QString("nfbench budget: %1").arg(QString::fromStdString(l.source)));
+      impl_->budget->appendRow({source, cell(l.static_sigma), cell(l.rotating_sigma), cell(l.two_position_sigma)});
     }
   } catch (const std::exception& e) {
     impl_->last_error = QString::fromStdString(e.what());

@@ -24,6 +24,7 @@
 #include <qwt_scale_engine.h>
 #include <qwt_symbol.h>
 #include <qwt_text.h>
+#include <tuple>
 
 #include <QFileInfo>
 #include <QImage>
@@ -358,7 +359,21 @@ struct PlotWidget::Impl {
         }
       }
     }
-    if (placeholder) placeholder->setVisible(!placeholder->text().isEmpty() && !hasData());
+    const bool empty = !hasData();
+    if (!zoomed) {
+      // An empty log axis autoscales to Qwt's floor (1e-100 and worse): one nominal decade says
+      // "no data" instead, and autoscale comes back with the first point.
+      for (const auto& [axis, log, fixed] :
+           {std::tuple{QwtPlot::xBottom, log_x, x_fixed}, {QwtPlot::yLeft, log_y, y_fixed}}) {
+        if (!log || fixed) continue;
+        if (empty) {
+          plot->setAxisScale(axis, 1.0, 10.0);
+        } else if (!plot->axisAutoScale(axis)) {
+          plot->setAxisAutoScale(axis, true);
+        }
+      }
+    }
+    if (placeholder) placeholder->setVisible(!placeholder->text().isEmpty() && empty);
     plot->replot();
     ++replots;
   }

@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "nf/bench/campaign_design.h"
 #include "nf/estimation/parameters.h"
@@ -38,6 +39,8 @@ class AnalysisPanel : public QWidget {
   bool isEdited() const;
 
   /// source, static, rotating, two-position σ [deg] (Table 2).
+  /// The budget line's name in operator words ("arw" is "angle random walk").
+  static QString budgetSourceLabel(const std::string& source);
   QStandardItemModel* budgetModel() const;
   QTableView* budgetView() const;
   PlotWidget* plot() const;
