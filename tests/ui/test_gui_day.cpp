@@ -23,6 +23,7 @@
 #include "nf/database/store.h"
 #include "nf/ui/event_log_panel.h"
 #include "nf/ui/live_panel.h"
+#include "nf/ui/plots/analysis_panel.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/unit_dialog.h"
 
@@ -268,6 +269,16 @@ TEST_F(GuiTest, TheTablesTransportComesBackAndWithoutSimTheScreenSaysSimulationE
   bool host_restored = false;
   for (const QLineEdit* e : hw->findChildren<QLineEdit*>()) host_restored = host_restored || e->text() == "10.1.2.3";
   EXPECT_TRUE(host_restored);
+}
+
+TEST_F(GuiTest, TheAnalysisFormStartsFromTheLoadedPlan) {
+  MainWindow window(options_);
+  const nf::est::Parameters expected = nf::bench::planParameters(*window.campaignPanel()->plan(), NF_TEST_DATA_DIR);
+  const nf::est::Parameters shown = window.analysisPanel()->parameters();
+  // The tiny plan's site is 28.22 deg and its fine alignment 30 s: not the reference set's 600 s.
+  EXPECT_DOUBLE_EQ(shown.schedule.duration, expected.schedule.duration);
+  EXPECT_DOUBLE_EQ(shown.schedule.duration, 30.0);
+  EXPECT_NEAR(shown.site.latitude, expected.site.latitude, 1e-9);
 }
 
 TEST(MainWindowSize, TheFirstSizeFitsTheScreensAvailableArea) {

@@ -205,6 +205,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   connect(hardware_, &HardwarePanel::operatorAction, this, &MainWindow::logOperatorAction);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
+  connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::offerPlanToAnalysis);
   connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
   connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,
@@ -232,8 +233,10 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
     emit campaignEnded(false);
   });
   syncRunActions();
-  // The plan and the database are both known now: what Start would continue is shown at once.
+  // The plan and the database are both known now: what Start would continue is shown at once,
+  // and the Analysis tab starts from the loaded plan's parameters.
   refreshResumable();
+  offerPlanToAnalysis();
 }
 
 MainWindow::~MainWindow() {
@@ -636,6 +639,19 @@ void MainWindow::saveDatabaseCopy(const QString& path) {
       return QString::fromUtf8(e.what());
     }
   }));
+}
+
+void MainWindow::offerPlanToAnalysis() {
+  if (!campaign_->plan()) return;
+  try {
+    // Offered, not forced: a form the operator has edited keeps its values ("Plan's values" takes
+    // the offer). The plan's parameters file may be unreadable; the Campaign tab says so on Start.
+    analysis_->offerPlanParameters(
+        bench::planParameters(*campaign_->plan(), campaign_->planPath().isEmpty()
+                                                      ? std::string(".")
+                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
+  } catch (const std::exception&) {
+  }
 }
 
 void MainWindow::refreshResumable() {

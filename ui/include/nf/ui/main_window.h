@@ -99,6 +99,8 @@ class MainWindow : public QMainWindow {
   void saveDatabaseCopy(const QString& path);
   /// Looks up the database's unfinished campaigns of the editor's plan for the Campaign tab.
   void refreshResumable();
+  /// The Analysis tab's form starts from the loaded plan's parameters (unless the operator edited it).
+  void offerPlanToAnalysis();
   /// The queue shows the trials of the campaign Start would continue (or the plan's, for a new one).
   void showResumeQueue();
 
