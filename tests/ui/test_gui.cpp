@@ -104,13 +104,13 @@ TEST_F(GuiTest, TheLabFieldsReachThePlanAndABadOneIsMarked) {
   QTest::keyClicks(panel->benchIdField(), "bench 3");
   EXPECT_FALSE(panel->startButton()->isEnabled());
   EXPECT_TRUE(panel->validationMessage().startsWith("campaign.bench_id:")) << panel->validationMessage().toStdString();
-  EXPECT_FALSE(panel->benchIdField()->styleSheet().isEmpty());
-  EXPECT_TRUE(panel->publishToField()->styleSheet().isEmpty());
+  EXPECT_TRUE(nf::ui::CampaignPanel::isMarkedInvalid(panel->benchIdField()));
+  EXPECT_FALSE(nf::ui::CampaignPanel::isMarkedInvalid(panel->publishToField()));
   panel->benchIdField()->clear();
   QTest::keyClicks(panel->benchIdField(), "bench-3");
   ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
   EXPECT_EQ(panel->plan()->bench_id, "bench-3");
-  EXPECT_TRUE(panel->benchIdField()->styleSheet().isEmpty());
+  EXPECT_FALSE(nf::ui::CampaignPanel::isMarkedInvalid(panel->benchIdField()));
 
   // A password is refused and never echoed.
   QTest::keyClicks(panel->publishToField(), "postgresql://lab:s3cret@labhost/lab");
@@ -118,7 +118,7 @@ TEST_F(GuiTest, TheLabFieldsReachThePlanAndABadOneIsMarked) {
   EXPECT_TRUE(panel->validationMessage().startsWith("campaign.publish_to:"))
       << panel->validationMessage().toStdString();
   EXPECT_FALSE(panel->validationMessage().contains("s3cret"));
-  EXPECT_FALSE(panel->publishToField()->styleSheet().isEmpty());
+  EXPECT_TRUE(nf::ui::CampaignPanel::isMarkedInvalid(panel->publishToField()));
   panel->publishToField()->clear();
   QTest::keyClicks(panel->publishToField(), "postgresql://labhost/lab");
   ASSERT_TRUE(panel->plan().has_value()) << panel->validationMessage().toStdString();
@@ -141,13 +141,17 @@ TEST_F(GuiTest, BadFieldBlocksStartAndTheMessageNamesIt) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   ASSERT_TRUE(panel->startButton()->isEnabled());
+  const QSize unmarked = panel->repeatsField()->sizeHint();
 
   panel->repeatsField()->setValue(0);
   EXPECT_FALSE(panel->startButton()->isEnabled());
   EXPECT_FALSE(panel->plan().has_value());
   EXPECT_TRUE(panel->validationMessage().startsWith("campaign.repeats:")) << panel->validationMessage().toStdString();
   EXPECT_TRUE(panel->validationLabel()->text().contains("campaign.repeats"));
-  EXPECT_FALSE(panel->repeatsField()->styleSheet().isEmpty());  // highlighted
+  EXPECT_TRUE(nf::ui::CampaignPanel::isMarkedInvalid(panel->repeatsField()));  // highlighted
+  // Tinted, not restyled: a style sheet's border hid the spin box's arrows and moved the rows.
+  EXPECT_EQ(panel->repeatsField()->sizeHint(), unmarked);
+  EXPECT_TRUE(panel->repeatsField()->styleSheet().isEmpty());
   QSignalSpy ended(&window, &MainWindow::campaignEnded);
   panel->startButton()->click();
   window.startAction()->trigger();
@@ -155,13 +159,13 @@ TEST_F(GuiTest, BadFieldBlocksStartAndTheMessageNamesIt) {
 
   panel->repeatsField()->setValue(1);
   EXPECT_TRUE(panel->startButton()->isEnabled());
-  EXPECT_TRUE(panel->repeatsField()->styleSheet().isEmpty());
+  EXPECT_FALSE(nf::ui::CampaignPanel::isMarkedInvalid(panel->repeatsField()));
 
   QTest::keyClicks(panel->azimuthsField(), ", 400");  // "0, 90, 400"
   EXPECT_FALSE(panel->startButton()->isEnabled());
   EXPECT_EQ(panel->validationMessage(), "campaign.azimuths_deg[2]: 400 is outside [0, 360)");
-  EXPECT_FALSE(panel->azimuthsField()->styleSheet().isEmpty());
-  EXPECT_TRUE(panel->repeatsField()->styleSheet().isEmpty());  // only the bad field is red
+  EXPECT_TRUE(nf::ui::CampaignPanel::isMarkedInvalid(panel->azimuthsField()));
+  EXPECT_FALSE(nf::ui::CampaignPanel::isMarkedInvalid(panel->repeatsField()));  // only the bad field is red
 
   panel->azimuthsField()->clear();
   QTest::keyClicks(panel->azimuthsField(), "0, ninety");

@@ -18,10 +18,12 @@
 #include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
+#include <QPalette>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QScrollArea>
 #include <QSpinBox>
+#include <QStyle>
 #include <QTableView>
 #include <QVBoxLayout>
 
@@ -40,7 +42,17 @@ namespace {
 // The editor's column: wide enough for its labels and values, narrow enough that the queue beside
 // it shows all its columns at 1280 px.
 constexpr int kEditorMaxWidth = 420;
-constexpr const char* kBadFieldStyle = "background: #ffd6d6; border: 1px solid #c00000;";
+// The bad field is tinted through its palette, not a style sheet: a style sheet's border switches a
+// spin box to style-sheet drawing, which hid its arrows and changed its height (the rows moved).
+void markInvalid(QWidget* field, bool invalid) {
+  field->setProperty("invalid", invalid);
+  QPalette palette = field->style()->standardPalette();
+  if (invalid) {
+    palette.setColor(QPalette::Base, QColor(0xff, 0xd6, 0xd6));
+    palette.setColor(QPalette::Button, QColor(0xff, 0xd6, 0xd6));
+  }
+  field->setPalette(invalid ? palette : QPalette());
+}
 
 QString algorithmText(est::Algorithm a) {
   return QString::fromStdString(std::string(est::algorithmName(a)));
@@ -569,7 +581,7 @@ void CampaignPanel::validate() {
     }
   }
 
-  if (bad_field_ != nullptr) bad_field_->setStyleSheet({});
+  if (bad_field_ != nullptr) markInvalid(bad_field_, false);
   bad_field_ = nullptr;
   std::string message = field_error;
   std::string bad_path = field_error.empty() ? std::string() : "campaign.azimuths_deg";
@@ -588,7 +600,7 @@ void CampaignPanel::validate() {
     plan_.reset();
     error_ = QString::fromStdString(message);
     bad_field_ = fieldForPath(bad_path);
-    if (bad_field_ != nullptr) bad_field_->setStyleSheet(kBadFieldStyle);
+    if (bad_field_ != nullptr) markInvalid(bad_field_, true);
     validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() +
                                "</span>");
   } else {
@@ -627,6 +639,10 @@ std::optional<bench::ResumableCampaign> CampaignPanel::chosenResume() const {
     if (c.id == id) return c;
   }
   return std::nullopt;
+}
+
+bool CampaignPanel::isMarkedInvalid(const QWidget* field) {
+  return field != nullptr && field->property("invalid").toBool();
 }
 
 void CampaignPanel::setForceSimulated(bool force) {

@@ -101,6 +101,8 @@ class CampaignPanel : public QWidget {
   static QString planFieldHelp(const std::string& path);
   /// The editor's widget for a JSON path of the plan (the one an error message names), or nullptr.
   QWidget* fieldForPath(const std::string& path) const;
+  /// The field is tinted as the one the refusal names.
+  static bool isMarkedInvalid(const QWidget* field);
   /// The operator edited a field since the plan was loaded or saved.
   bool isModified() const { return modified_; }
   TrialQueueModel* queue() const { return queue_; }
