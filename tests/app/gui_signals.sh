@@ -16,7 +16,13 @@ for sig in TERM HUP; do
   "$NFBENCH_GUI" --sim --campaign "$tmp/paced.json" --db "$db" --autostart --quit-when-done \
     >"$tmp/$sig.out" 2>&1 &
   pid=$!
-  sleep 4
+  # Mid-run whatever the machine's load: the signal goes once a trial has started.
+  i=0
+  until "$NFBENCH" report --db "$db" --trials 2>/dev/null | grep -q ',running,\|,completed,'; do
+    i=$((i + 1))
+    [ $i -lt 600 ] || break
+    sleep 0.1
+  done
   kill -"$sig" "$pid"
   # The window waits for the worker to stop the table and mark the trial; bounded, never for ever.
   i=0
