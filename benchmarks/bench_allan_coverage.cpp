@@ -80,6 +80,9 @@ double quantile(std::vector<double> v, double p) {
 struct TermStats {
   std::vector<double> ratio, half_width;  ///< resolved records only
   int resolved = 0, covered68 = 0, covered95 = 0;
+  /// At 95 %: records resolved, and how many of them (and of the rest, by the upper bound) held the
+  /// truth; a shortfall of the resolved ones is a selection effect, of the rest a bound too low.
+  int resolved95 = 0, resolved95_covered = 0, bound95_covered = 0;
 };
 
 void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
@@ -99,9 +102,13 @@ void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
     s.covered68 += truth <= t68.hi;
   }
   if (t95.resolved) {
-    s.covered95 += t95.lo <= truth && truth <= t95.hi;
+    const bool in = t95.lo <= truth && truth <= t95.hi;
+    s.covered95 += in;
+    ++s.resolved95;
+    s.resolved95_covered += in;
   } else {
     s.covered95 += truth <= t95.hi;
+    s.bound95_covered += truth <= t95.hi;
   }
 }
 
@@ -142,7 +149,7 @@ int main(int argc, char** argv) {
   }
   std::printf("| class | term | truth | median est/truth | spread/half-width | cov 68.3 %% | cov 95 %% | resolved |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::vector<std::string> chi_lines;
+  std::vector<std::string> chi_lines, split_lines;
   for (const NoiseClass& nc : classes()) {
     if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
     const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
@@ -193,6 +200,14 @@ int main(int argc, char** argv) {
           std::isfinite(spread) && hw > 0.0 ? std::to_string(spread / hw).substr(0, 4).c_str() : "—",
           100.0 * s.covered68 / records, 100.0 * s.covered95 / records, 100.0 * s.resolved / records);
     }
+    for (int k = 0; k < 7; ++k) {
+      const TermStats& s = stats[static_cast<std::size_t>(k)];
+      if (!(truth[k] > 0.0)) continue;
+      char split[256];
+      std::snprintf(split, sizeof split, "| %s | %s | %d | %d | %d | %d |", nc.name.c_str(), names[k], s.resolved95,
+                    s.resolved95_covered, records - s.resolved95, s.bound95_covered);
+      split_lines.emplace_back(split);
+    }
     char line[256];
     std::snprintf(line, sizeof line, "| %s | %lld | %d | %.3g | %.3g | %.3g | %.1f %% | %.3f |", nc.name.c_str(),
                   static_cast<long long>(n), records, quantile(chi2, 0.5), quantile(chi2, 0.05), quantile(chi2, 0.95),
@@ -203,5 +218,8 @@ int main(int argc, char** argv) {
   std::printf("\n| class | samples | records | reduced chi2 median | 5 %% | 95 %% | misfit | fit [s] |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const std::string& l : chi_lines) std::printf("%s\n", l.c_str());
+  std::printf("\n| class | term | resolved at 95 %% | of them covered | not resolved | bound holds truth |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  for (const std::string& l : split_lines) std::printf("%s\n", l.c_str());
   return 0;
 }

@@ -167,19 +167,24 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
                                               &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
                                               &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  Term NoiseFit::*writable[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                         &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                         &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
   const char* names[kNumTerms] = {"quantization", "arw", "bias_instability", "rrw", "rate_ramp", "markov_sigma"};
   const auto np = static_cast<int>(range.size());
   const unsigned full = (1u << allowed.size()) - 1u;
   auto fits_points = [&](unsigned mask) { return np - params_of(mask) - 1 > 0; };
-  // The selection's price of a subset: the penalty per parameter, twice for a rate ramp. A ramp
-  // and an RRW both explain a rise over the last few points; at one price the ramp took the RRW's
-  // place in 19 % of MEMS records (K 20 deg/h/√h, no ramp), so it must do clearly better.
-  auto cost_of = [&](unsigned mask) {
-    double c = penalty * params_of(mask);
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if ((mask & (1u << j)) && allowed[j] == kR) c += penalty;
-    return c;
-  };
+  // The selection's price of a subset: the penalty per parameter. Every coefficient is one-sided
+  // (c ≥ 0), so the χ² drop of a term whose truth is 0 is ½χ²(0) + ½χ²(1) and the penalty
+  // χ²₁(1 − 2α) is a test at level α (6.63: α = 0.5 %); a ramp is no exception. What let a ramp be
+  // claimed in 6 % of MEMS records was not its price but a comparison of non-nested models (a ramp
+  // in the RRW's place): that is the nested test in `select`.
+  auto cost_of = [&](unsigned mask) { return penalty * params_of(mask); };
+  std::size_t bit_k = allowed.size(), bit_r = allowed.size();
+  for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (allowed[j] == kK) bit_k = j;
+    if (allowed[j] == kR) bit_r = j;
+  }
 
   // Σ from a model: the stochastic terms of `f`, its σ² for the floor.
   auto factor_of = [&](const NoiseFit& f) {
@@ -248,13 +253,32 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     // best score (and a misfit verdict below).
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
+    std::vector<double> chi2_memo(static_cast<std::size_t>(full) + 1, -1.0);
+    auto chi2_of = [&](unsigned mask) {
+      double& c = chi2_memo[mask];
+      if (c < 0.0) c = fitWith(range, options_for(mask, 1.0), weighting_of(l)).chi_square;
+      return c;
+    };
+    // A ramp is claimed only against a null that has the RRW free: its χ² drop when added to the
+    // candidate with K must pass the penalty. Compared only with K's candidate, the ramp won on
+    // the few skewed long-τ points that an RRW's rise leaves (non-nested models: the boundary
+    // distribution of the drop does not apply).
+    auto ramp_tested = [&](unsigned mask) {
+      if (bit_r >= allowed.size() || bit_k >= allowed.size() || !(mask & (1u << bit_r)) || (excluded & (1u << bit_k)))
+        return true;
+      const unsigned with_k = mask | (1u << bit_k);
+      if (!fits_points(with_k)) return true;
+      return chi2_of(with_k & ~(1u << bit_r)) - chi2_of(with_k) > penalty;
+    };
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
       const NoiseFit f = fitWith(range, options_for(mask, 1.0), weighting_of(l));
+      chi2_memo[mask] = f.chi_square;
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
+      if (!ramp_tested(mask)) continue;
       const double score = f.chi_square + cost_of(mask);
       if (score < best_score) {
         best_score = score;
@@ -288,11 +312,12 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // ratio). It keeps hyper-precise short-τ points from deciding a model that cannot follow them
   // (a spectral line's tail), widens the intervals by about sqrt(χ²/dof), and is the covariance
   // under which the doubtful terms are tested.
-  const Eigen::MatrixXd sigma_ref = chol * chol.transpose();
+  const Eigen::MatrixXd sigma_base = chol * chol.transpose();
+  const std::vector<double>& base_avar = reference_avar;
   auto floored = [&](double f) {
-    Eigen::MatrixXd sigma = sigma_ref;
+    Eigen::MatrixXd sigma = sigma_base;
     for (Eigen::Index i = 0; i < sigma.rows(); ++i)
-      sigma(i, i) += f * f * reference_avar[static_cast<std::size_t>(i)] * reference_avar[static_cast<std::size_t>(i)];
+      sigma(i, i) += f * f * base_avar[static_cast<std::size_t>(i)] * base_avar[static_cast<std::size_t>(i)];
     return Eigen::MatrixXd(Eigen::LLT<Eigen::MatrixXd>(sigma).matrixL());
   };
   auto model_error_for = [&](unsigned mask) {
@@ -374,8 +399,20 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
   out.misfit = misfit;
   out.interval_scale = chosen.dof > 0 && misfit ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
+  // The chosen model's numbers come from its own Σ (recomputed from its fit twice, as
+  // fitNoiseTerms does). The shared Σ of the largest model serves the comparison only: its free K,
+  // R and Markov terms follow the long-τ fluctuations, so Σ is large where the points came out
+  // high, those points weigh less, and B came out low by 0.3 of its σ in the "no RRW" records
+  // (true Σ: −0.04 σ), which with the plug-in σ held the truth in 61 % / 90 % at 68.3 % / 95 %.
+  // Under a misfit the chosen model does not follow the curve and its own Σ would judge it by
+  // itself: the reference Σ and its model-error floor stay.
+  Eigen::MatrixXd own_chol = chol;
+  if (!misfit) {
+    for (int pass = 0; pass < 2; ++pass)
+      own_chol = factor_of(fitWith(range, options_for(best, 1.0), weighting_of(own_chol)));
+  }
   out.model_error = misfit ? model_error_for(best) : 0.0;
-  const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : chol;
+  const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : own_chol;
   out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
@@ -431,8 +468,27 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bound.fitted = true;
     bound.resolved = false;
     if (params_of(best | (1u << j)) < np) {
-      const NoiseFit with = fitWith(range, options_for(best | (1u << j), out.interval_scale), weighting_of(chol));
+      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
       bound.hi = (with.*members[t]).hi;
+      // The bound is where the data would reject the term's value, and a noise term's value sets
+      // the variance of the estimates it dominates: Σ is taken at the model with the term at its
+      // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
+      // which lacks it. With Σ from a model without K, the bound of an RRW that the selection did
+      // not take held its truth in 24 of 41 MEMS records at 95 %. A fixed point, a few passes (the
+      // bound grows with its own Σ, less than in proportion). The other terms keep their fit at
+      // the chosen model's Σ (with them re-fitted under the bound, Σ would be a little smaller).
+      if (!misfit && (t == kB || t == kK)) {
+        for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
+          NoiseFit at = with;
+          (at.*writable[t]).value = bound.hi;
+          const Eigen::MatrixXd l = factor_of(at);
+          const double next = (fitWith(range, with_t, weighting_of(l)).*members[t]).hi;
+          const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
+          bound.hi = std::max(bound.hi, next);
+          if (settled) break;
+        }
+      }
     } else {
       bound.hi = kInfinity;
     }
