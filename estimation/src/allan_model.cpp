@@ -253,32 +253,13 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     // best score (and a misfit verdict below).
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
-    std::vector<double> chi2_memo(static_cast<std::size_t>(full) + 1, -1.0);
-    auto chi2_of = [&](unsigned mask) {
-      double& c = chi2_memo[mask];
-      if (c < 0.0) c = fitWith(range, options_for(mask, 1.0), weighting_of(l)).chi_square;
-      return c;
-    };
-    // A ramp is claimed only against a null that has the RRW free: its χ² drop when added to the
-    // candidate with K must pass the penalty. Compared only with K's candidate, the ramp won on
-    // the few skewed long-τ points that an RRW's rise leaves (non-nested models: the boundary
-    // distribution of the drop does not apply).
-    auto ramp_tested = [&](unsigned mask) {
-      if (bit_r >= allowed.size() || bit_k >= allowed.size() || !(mask & (1u << bit_r)) || (excluded & (1u << bit_k)))
-        return true;
-      const unsigned with_k = mask | (1u << bit_k);
-      if (!fits_points(with_k)) return true;
-      return chi2_of(with_k & ~(1u << bit_r)) - chi2_of(with_k) > penalty;
-    };
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
       const NoiseFit f = fitWith(range, options_for(mask, 1.0), weighting_of(l));
-      chi2_memo[mask] = f.chi_square;
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
-      if (!ramp_tested(mask)) continue;
       const double score = f.chi_square + cost_of(mask);
       if (score < best_score) {
         best_score = score;
@@ -296,7 +277,30 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     return best;
   };
 
-  unsigned best = select(chol, 0);
+  // A ramp is claimed only by a test of R = 0 against the chosen model with the RRW free, under the
+  // covariance of that null model. A ramp is deterministic and adds no variance, so Σ of a model
+  // in which it took the long-τ rise has no RRW variance exactly where its evidence lies: the
+  // points there look precise, the rise significant, and the ramp stood in for the RRW in 6 % of
+  // MEMS records (at twice a parameter's price, and with the drop tested nested under the shared
+  // Σ, 5 %). Under the null's own Σ the drop is ½χ²(0) + ½χ²(1), so the penalty is a level-α test.
+  auto ramp_supported = [&](unsigned mask, unsigned excluded) {
+    if (bit_r >= allowed.size() || !(mask & (1u << bit_r))) return true;
+    unsigned with_k = mask;
+    if (bit_k < allowed.size() && !(excluded & (1u << bit_k))) with_k |= 1u << bit_k;
+    const unsigned null = with_k & ~(1u << bit_r);
+    if (null == 0 || !fits_points(with_k)) return true;
+    Eigen::MatrixXd l0 = chol;
+    for (int pass = 0; pass < 2; ++pass) l0 = factor_of(fitWith(range, options_for(null, 1.0), weighting_of(l0)));
+    const double drop = fitWith(range, options_for(null, 1.0), weighting_of(l0)).chi_square -
+                        fitWith(range, options_for(with_k, 1.0), weighting_of(l0)).chi_square;
+    return drop > penalty;
+  };
+  auto select_tested = [&](unsigned excluded) {
+    const unsigned b = select(chol, excluded);
+    if (ramp_supported(b, excluded)) return b;
+    return select(chol, excluded | (1u << bit_r));
+  };
+  unsigned best = select_tested(0);
   NoiseFit chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
 
   auto misfit_of = [&](const NoiseFit& f, const std::vector<std::size_t>& outside) {
@@ -389,7 +393,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       if (drop & (1u << j)) out.demoted.emplace_back(names[allowed[j]]);
     excluded |= drop;
     misfit = true;  // the model the curve chose left its band or could not be trusted
-    best = select(chol, excluded);
+    best = select_tested(excluded);
     chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
     out.outside_band = band_check(chosen);
   }
