@@ -324,6 +324,82 @@ TEST(AllanModelHonesty, TermsWithoutTruthAreNotClaimed) {
   EXPECT_LE(q_claimed, 2);
 }
 
+// The chosen model's numbers come from its own covariance: B of a "no RRW" record (N 0.3 deg/√h,
+// B 5 deg/h, 1e6 samples) equals the fixed-model GLS of the same terms on the same range
+// (fitNoiseTerms with the correlation, which recomputes Σ from its own fit). Under the largest
+// model's Σ, B came out 0.02–0.57 of its σ lower in each of these records (its free K, R and Markov
+// terms follow the long-τ points up, and Σ then weighs those points less), which held the truth in
+// 61 % / 90 % of the coverage benchmark's records at 68.3 % / 95 %.
+TEST(AllanModelHonesty, ChosenModelIsFittedUnderItsOwnCovariance) {
+  NoiseSpec s = memsLike();
+  s.rrw = 0.0;
+  for (std::uint64_t seed = 2600; seed < 2604; ++seed) {
+    ModelFitOptions o;
+    o.terms.confidence = 0.95;
+    const Record r = fitRecord(s, 1000000, seed, o);
+    ASSERT_FALSE(r.fit.misfit) << "seed " << seed;
+    const NoiseFit& f = r.fit.fit;
+    ASSERT_TRUE(f.bias_instability.resolved) << "seed " << seed;
+    std::vector<Point> range(r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.first),
+                             r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.last) + 1);
+    FitOptions t;
+    t.quantization = f.quantization.resolved;
+    t.rate_random_walk = f.rate_random_walk.resolved;
+    t.rate_ramp = f.rate_ramp.resolved;
+    t.gauss_markov = f.markov_sigma.resolved;
+    t.correlated = true;
+    t.num_samples = 1000000;
+    t.confidence = 0.95;
+    const NoiseFit own = fitNoiseTerms(range, t);
+    const double sd = 0.5 * (own.bias_instability.hi - own.bias_instability.lo) / 1.96;
+    EXPECT_NEAR(f.bias_instability.value, own.bias_instability.value, 0.05 * sd) << "seed " << seed;
+  }
+}
+
+// An RRW that the selection does not take (MEMS-like, K 20 deg/h/√h, 1e6 samples, 95 %): its
+// upper bound holds the truth. The bound comes from Σ at the model with K at its bound; from the
+// chosen model's Σ, which has no RRW variance, it was below the truth in 3 of the 7 unresolved
+// records here (and in 17 of 41 of the coverage benchmark's). At a 5 % miss rate, 2 or more
+// misses among 7 happen with probability 4 %.
+TEST(AllanModelHonesty, UnresolvedRrwBoundHoldsItsTruth) {
+  const double truth = memsLike().rrw;
+  int unresolved = 0, missed = 0;
+  for (std::uint64_t seed = 2600; seed < 2610; ++seed) {
+    ModelFitOptions o;
+    o.terms.confidence = 0.95;
+    const Record r = fitRecord(memsLike(), 1000000, seed, o);
+    const Term& k = r.fit.fit.rate_random_walk;
+    if (k.resolved) continue;
+    ++unresolved;
+    missed += k.hi < truth;
+    EXPECT_TRUE(std::isfinite(k.hi)) << "seed " << seed;
+  }
+  EXPECT_GE(unresolved, 4);
+  EXPECT_LE(missed, 1) << "of " << unresolved;
+}
+
+// The rise of an RRW (MEMS-like, no ramp) is not claimed as a ramp: R = 0 is tested against the
+// model with K free under that null's own Σ. Two records (the coverage benchmark's MEMS records
+// 31 and 43) in which the fit before claimed R ≈ 0.012 deg/h/s with K not resolved. And a real
+// ramp (0.0314 deg/h/s, its AVAR R²τ²/2 four times the RRW's at 300 s) is still resolved.
+TEST(AllanModelHonesty, RrwRiseIsNotClaimedAsARamp) {
+  for (std::uint64_t seed : {20261224u + 7919u * 31u, 20261224u + 7919u * 43u}) {
+    const Record r = fitRecord(memsLike(), 1000000, seed);
+    EXPECT_FALSE(r.fit.fit.rate_ramp.resolved) << "seed " << seed;
+    EXPECT_TRUE(r.fit.fit.rate_random_walk.resolved) << "seed " << seed;
+  }
+  constexpr double kRampDegHPerS = 0.0314;
+  for (std::uint64_t seed = 2600; seed < 2602; ++seed) {
+    std::vector<double> y = nf::testing::generateNoise(memsLike(), 1000000, seed);
+    for (std::size_t i = 0; i < y.size(); ++i) y[i] += kRampDegHPerS * static_cast<double>(i) / kRateHz;
+    ModelFitOptions o;
+    o.num_samples = 1000000;
+    const ModelFit f = fitNoiseModel(deviation(y, kRateHz, perDecadeClusterSizes(1000000, 10)), o);
+    ASSERT_TRUE(f.fit.rate_ramp.resolved) << "seed " << seed;
+    EXPECT_NEAR(f.fit.rate_ramp.value, kRampDegHPerS, 0.2 * kRampDegHPerS) << "seed " << seed;
+  }
+}
+
 // A Gauss–Markov bump (σ 2 deg/h, τ_m 30 s, beside an ARW of 0.1 deg/√h) without --markov: the
 // default candidates include the term, so the bump is fitted as what it is and not as B (which the
 // fit before reported at ±4 % in every such record) or K. σ and τ_m within 30 % and a factor 2
