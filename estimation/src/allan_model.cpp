@@ -11,7 +11,10 @@
 // ½χ²(0) + ½χ²(1) (a boundary): the default 6.63 (χ²₁'s 99 %) would claim it in 0.5 % of records;
 // the long-τ estimates are skewed (few EDF) and there are many candidates, so the coverage
 // benchmark measures the real rate (docs/allan.md). The QAICc used before (2 per parameter, and χ²
-// 3–10× too small from the correlation) claimed K in 20–28 % of records without one.
+// 3–10× too small from the correlation) claimed K in 20–28 % of records without one. A ramp is
+// claimed only by a nested test against R = 0 with K free, under the null model's own Σ. The shared
+// Σ serves the comparison only: the chosen model's numbers come from its own Σ, and an unresolved
+// B's or K's bound from Σ at the model with that term at its bound.
 //
 // Misfit: χ² above its (1 − p) quantile, or the model outside the curve's simultaneous band at
 // some fitted point (1 − p/n per point, χ² with the point's effective dof 2σ⁴/Σ_ii). The selection

@@ -88,8 +88,9 @@ struct ModelFitOptions {
   /// Independent relative σ added to each point's σ² (FitOptions::relative_sigma_floor).
   double relative_sigma_floor = 0.0;
   /// A term enters only if it lowers the GLS χ² by more than this per parameter (a searched τ_m
-  /// counts as one). 0: chiSquareQuantile(0.95, 1) = 3.84, which for one term whose truth is 0
-  /// (a boundary: half its draws are clamped) claims it in ~2.5 % of records.
+  /// counts as one). 0: chiSquareQuantile(0.99, 1) = 6.63. Coefficients are one-sided, so for one
+  /// term whose truth is 0 (half its draws clamped) the penalty χ²₁(1 − 2α) is a test at level α:
+  /// 6.63 claims it in 0.5 % of records. A ramp is also tested against R = 0 with K free.
   double term_penalty = 0.0;
   /// Long-τ points with fewer clusters (samples / m) than this are left out.
   double min_clusters = 16.0;
