@@ -11,7 +11,10 @@
 // ½χ²(0) + ½χ²(1) (a boundary): the default 6.63 (χ²₁'s 99 %) would claim it in 0.5 % of records;
 // the long-τ estimates are skewed (few EDF) and there are many candidates, so the coverage
 // benchmark measures the real rate (docs/allan.md). The QAICc used before (2 per parameter, and χ²
-// 3–10× too small from the correlation) claimed K in 20–28 % of records without one.
+// 3–10× too small from the correlation) claimed K in 20–28 % of records without one. A ramp is
+// claimed only by a nested test against R = 0 with K free, under the null model's own Σ. The shared
+// Σ serves the comparison only: the chosen model's numbers come from its own Σ, and an unresolved
+// B's or K's bound from Σ at the model with that term at its bound.
 //
 // Misfit: χ² above its (1 − p) quantile, or the model outside the curve's simultaneous band at
 // some fitted point (1 − p/n per point, χ² with the point's effective dof 2σ⁴/Σ_ii). The selection
@@ -167,19 +170,24 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
                                               &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
                                               &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  Term NoiseFit::*writable[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                         &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                         &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
   const char* names[kNumTerms] = {"quantization", "arw", "bias_instability", "rrw", "rate_ramp", "markov_sigma"};
   const auto np = static_cast<int>(range.size());
   const unsigned full = (1u << allowed.size()) - 1u;
   auto fits_points = [&](unsigned mask) { return np - params_of(mask) - 1 > 0; };
-  // The selection's price of a subset: the penalty per parameter, twice for a rate ramp. A ramp
-  // and an RRW both explain a rise over the last few points; at one price the ramp took the RRW's
-  // place in 19 % of MEMS records (K 20 deg/h/√h, no ramp), so it must do clearly better.
-  auto cost_of = [&](unsigned mask) {
-    double c = penalty * params_of(mask);
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if ((mask & (1u << j)) && allowed[j] == kR) c += penalty;
-    return c;
-  };
+  // The selection's price of a subset: the penalty per parameter. Every coefficient is one-sided
+  // (c ≥ 0), so the χ² drop of a term whose truth is 0 is ½χ²(0) + ½χ²(1) and the penalty
+  // χ²₁(1 − 2α) is a test at level α (6.63: α = 0.5 %); a ramp is no exception. What let a ramp be
+  // claimed in 6 % of MEMS records was not its price but a comparison of non-nested models (a ramp
+  // in the RRW's place): that is the nested test in `select`.
+  auto cost_of = [&](unsigned mask) { return penalty * params_of(mask); };
+  std::size_t bit_k = allowed.size(), bit_r = allowed.size();
+  for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (allowed[j] == kK) bit_k = j;
+    if (allowed[j] == kR) bit_r = j;
+  }
 
   // Σ from a model: the stochastic terms of `f`, its σ² for the floor.
   auto factor_of = [&](const NoiseFit& f) {
@@ -272,7 +280,30 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     return best;
   };
 
-  unsigned best = select(chol, 0);
+  // A ramp is claimed only by a test of R = 0 against the chosen model with the RRW free, under the
+  // covariance of that null model. A ramp is deterministic and adds no variance, so Σ of a model
+  // in which it took the long-τ rise has no RRW variance exactly where its evidence lies: the
+  // points there look precise, the rise significant, and the ramp stood in for the RRW in 6 % of
+  // MEMS records (at twice a parameter's price, and with the drop tested nested under the shared
+  // Σ, 5 %). Under the null's own Σ the drop is ½χ²(0) + ½χ²(1), so the penalty is a level-α test.
+  auto ramp_supported = [&](unsigned mask, unsigned excluded) {
+    if (bit_r >= allowed.size() || !(mask & (1u << bit_r))) return true;
+    unsigned with_k = mask;
+    if (bit_k < allowed.size() && !(excluded & (1u << bit_k))) with_k |= 1u << bit_k;
+    const unsigned null = with_k & ~(1u << bit_r);
+    if (null == 0 || !fits_points(with_k)) return true;
+    Eigen::MatrixXd l0 = chol;
+    for (int pass = 0; pass < 2; ++pass) l0 = factor_of(fitWith(range, options_for(null, 1.0), weighting_of(l0)));
+    const double drop = fitWith(range, options_for(null, 1.0), weighting_of(l0)).chi_square -
+                        fitWith(range, options_for(with_k, 1.0), weighting_of(l0)).chi_square;
+    return drop > penalty;
+  };
+  auto select_tested = [&](unsigned excluded) {
+    const unsigned b = select(chol, excluded);
+    if (ramp_supported(b, excluded)) return b;
+    return select(chol, excluded | (1u << bit_r));
+  };
+  unsigned best = select_tested(0);
   NoiseFit chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
 
   auto misfit_of = [&](const NoiseFit& f, const std::vector<std::size_t>& outside) {
@@ -288,11 +319,12 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // ratio). It keeps hyper-precise short-τ points from deciding a model that cannot follow them
   // (a spectral line's tail), widens the intervals by about sqrt(χ²/dof), and is the covariance
   // under which the doubtful terms are tested.
-  const Eigen::MatrixXd sigma_ref = chol * chol.transpose();
+  const Eigen::MatrixXd sigma_base = chol * chol.transpose();
+  const std::vector<double>& base_avar = reference_avar;
   auto floored = [&](double f) {
-    Eigen::MatrixXd sigma = sigma_ref;
+    Eigen::MatrixXd sigma = sigma_base;
     for (Eigen::Index i = 0; i < sigma.rows(); ++i)
-      sigma(i, i) += f * f * reference_avar[static_cast<std::size_t>(i)] * reference_avar[static_cast<std::size_t>(i)];
+      sigma(i, i) += f * f * base_avar[static_cast<std::size_t>(i)] * base_avar[static_cast<std::size_t>(i)];
     return Eigen::MatrixXd(Eigen::LLT<Eigen::MatrixXd>(sigma).matrixL());
   };
   auto model_error_for = [&](unsigned mask) {
@@ -364,7 +396,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       if (drop & (1u << j)) out.demoted.emplace_back(names[allowed[j]]);
     excluded |= drop;
     misfit = true;  // the model the curve chose left its band or could not be trusted
-    best = select(chol, excluded);
+    best = select_tested(excluded);
     chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
     out.outside_band = band_check(chosen);
   }
@@ -374,8 +406,20 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
   out.misfit = misfit;
   out.interval_scale = chosen.dof > 0 && misfit ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
+  // The chosen model's numbers come from its own Σ (recomputed from its fit twice, as
+  // fitNoiseTerms does). The shared Σ of the largest model serves the comparison only: its free K,
+  // R and Markov terms follow the long-τ fluctuations, so Σ is large where the points came out
+  // high, those points weigh less, and B came out low by 0.3 of its σ in the "no RRW" records
+  // (true Σ: −0.04 σ), which with the plug-in σ held the truth in 61 % / 90 % at 68.3 % / 95 %.
+  // Under a misfit the chosen model does not follow the curve and its own Σ would judge it by
+  // itself: the reference Σ and its model-error floor stay.
+  Eigen::MatrixXd own_chol = chol;
+  if (!misfit) {
+    for (int pass = 0; pass < 2; ++pass)
+      own_chol = factor_of(fitWith(range, options_for(best, 1.0), weighting_of(own_chol)));
+  }
   out.model_error = misfit ? model_error_for(best) : 0.0;
-  const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : chol;
+  const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : own_chol;
   out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
@@ -431,8 +475,27 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bound.fitted = true;
     bound.resolved = false;
     if (params_of(best | (1u << j)) < np) {
-      const NoiseFit with = fitWith(range, options_for(best | (1u << j), out.interval_scale), weighting_of(chol));
+      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
       bound.hi = (with.*members[t]).hi;
+      // The bound is where the data would reject the term's value, and a noise term's value sets
+      // the variance of the estimates it dominates: Σ is taken at the model with the term at its
+      // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
+      // which lacks it. With Σ from a model without K, the bound of an RRW that the selection did
+      // not take held its truth in 24 of 41 MEMS records at 95 %. A fixed point, a few passes (the
+      // bound grows with its own Σ, less than in proportion). The other terms keep their fit at
+      // the chosen model's Σ (with them re-fitted under the bound, Σ would be a little smaller).
+      if (!misfit && (t == kB || t == kK)) {
+        for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
+          NoiseFit at = with;
+          (at.*writable[t]).value = bound.hi;
+          const Eigen::MatrixXd l = factor_of(at);
+          const double next = (fitWith(range, with_t, weighting_of(l)).*members[t]).hi;
+          const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
+          bound.hi = std::max(bound.hi, next);
+          if (settled) break;
+        }
+      }
     } else {
       bound.hi = kInfinity;
     }
