@@ -212,8 +212,10 @@ TEST_F(GuiTest, TheOperatorsJogActionsAreStoredWithTheirName) {
   nf::ui::HardwarePanel* hw = window.hardwarePanel();
   hw->connectButton()->click();
   QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 10000);
+  QSignalSpy stored_signal(&window, &MainWindow::operatorActionStored);
   hw->stopButton()->click();
   window.estopAction()->trigger();
+  QTRY_VERIFY_WITH_TIMEOUT(stored_signal.count() >= 2, 10000);
   const nf::db::Store store = readStore(options_.db_path);
   const auto events = store.events(*store.latestCampaignId());
   auto stored = [&](const std::string& text) {

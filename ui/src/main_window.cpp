@@ -691,12 +691,13 @@ void MainWindow::showResumeQueue() {
 }
 
 void MainWindow::emergencyStop() {
-  logOperatorAction("EMERGENCY STOP");
+  // The stops first: nothing, not even writing down who pressed it, goes before them.
   hardware_->emergencyStop();
   // Off the GUI thread: the worker's e-stop takes a lock the worker holds while it swaps tables.
   BenchWorker* w = worker_;
   QtConcurrent::run([w] { w->emergencyStop(); });
   statusBar()->showMessage("EMERGENCY STOP sent", 15000);
+  logOperatorAction("EMERGENCY STOP");
 }
 
 void MainWindow::logOperatorAction(const QString& action) {
@@ -707,24 +708,36 @@ void MainWindow::logOperatorAction(const QString& action) {
   const bool alarm = action.startsWith("EMERGENCY");
   event_log_->append(alarm ? "estop" : "operator", line);
   if (!QFileInfo(db_path_).isFile()) return;
-  try {
-    // Stored with the campaign the table serves (the running one, else the latest): the events
-    // table belongs to campaigns, and an auditor reads a campaign's trail.
-    db::OpenMode mode;
-    mode.create_if_missing = false;
-    db::Store store = db::Store::open(db_path_.toStdString(), mode);
-    std::optional<db::RowId> id;
-    if (campaign_->isRunning() && running_campaign_id_ > 0) id = running_campaign_id_;
-    if (!id) id = store.latestCampaignId();
-    if (!id) return;
-    db::EventRecord e;
-    e.time_utc = db::nowUtc();
-    e.kind = alarm ? "estop" : "operator";
-    e.message = line.toStdString();
-    store.addEvent(*id, std::nullopt, e);
-  } catch (const std::exception& e) {
-    event_log_->append("error", QString("The operator's action is not in %1: %2").arg(db_path_, e.what()));
-  }
+  // Stored off the GUI thread: the running campaign's writer may hold the database for a moment,
+  // and the window (its F12 above all) must not wait on it. Stored with the campaign the table
+  // serves (the running one, else the latest): the events table belongs to campaigns, and an
+  // auditor reads a campaign's trail.
+  std::optional<db::RowId> running;
+  if (campaign_->isRunning() && running_campaign_id_ > 0) running = running_campaign_id_;
+  db::EventRecord e;
+  e.time_utc = db::nowUtc();
+  e.kind = alarm ? "estop" : "operator";
+  e.message = line.toStdString();
+  const std::string path = db_path_.toStdString();
+  auto* watcher = new QFutureWatcher<QString>(this);
+  connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher] {
+    const QString error = watcher->result();
+    watcher->deleteLater();
+    if (!error.isEmpty()) event_log_->append("error", "The operator's action is not stored: " + error);
+    emit operatorActionStored(error.isEmpty());
+  });
+  watcher->setFuture(QtConcurrent::run([path, running, e]() -> QString {
+    try {
+      db::OpenMode mode;
+      mode.create_if_missing = false;
+      db::Store store = db::Store::open(path, mode);
+      const std::optional<db::RowId> id = running ? running : store.latestCampaignId();
+      if (id) store.addEvent(*id, std::nullopt, e);
+      return {};
+    } catch (const std::exception& ex) {
+      return QString::fromStdString(path) + ": " + QString::fromUtf8(ex.what());
+    }
+  }));
 }
 
 namespace {

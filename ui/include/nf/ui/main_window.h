@@ -112,6 +112,8 @@ class MainWindow : public QMainWindow {
   /// A campaign run ended (completed, stopped, or refused).
   void campaignEnded(bool completed);
   void copyEnded(bool ok, const QString& message);
+  /// An operator's action reached the database (false: the event log says why not).
+  void operatorActionStored(bool ok);
 
  protected:
   /// Asks before quitting during a run (the trial is then aborted and the table stopped; the
