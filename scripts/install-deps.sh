@@ -19,7 +19,7 @@ libmodbus-dev
 libsqlite3-dev libsqlitecpp-dev zlib1g-dev
 libpq-dev libpqxx-dev postgresql
 python3
-mbpoll socat can-utils python3-can python3-canmatrix cmark-gfm
+mbpoll socat can-utils python3-can python3-canmatrix cmark-gfm sqlite3
 qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
 "
 if [ "${1:-}" = "--ci" ]; then

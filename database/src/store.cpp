@@ -549,6 +549,7 @@ void Store::backupTo(const std::string& out_path) const {
   struct stat source {};
   if (::stat(impl_->path.c_str(), &source) == 0) ::fchmod(fd, source.st_mode & 0777);
   ::close(fd);  // an empty file is an empty database to SQLite
+  // Removes only the mkstemp name made just above (after link() the copy also has its own name).
   struct Unlink {
     const std::string& name;
     ~Unlink() { ::unlink(name.c_str()); }
