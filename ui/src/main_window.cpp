@@ -38,21 +38,13 @@
 #include "nf/ui/plots/results_panel.h"
 #include "nf/ui/publish_dialog.h"
 #include "nf/ui/unit_dialog.h"
+#include "open_for_reading.h"
 
 namespace nf::ui {
 
 namespace {
 constexpr int kMaxRecentDatabases = 8;
 constexpr int kScreenshotWaitMs = 60000;
-
-// Every look the window takes at its database: read-only, and never creating a file that is not
-// there (a file that is not an nfbench database is refused untouched).
-db::Store openForReading(const QString& path) {
-  db::OpenMode mode;
-  mode.read_only = true;
-  mode.create_if_missing = false;
-  return db::Store::open(path.toStdString(), mode);
-}
 
 constexpr const char* kLastPlanKey = "campaign/last_plan";
 constexpr const char* kLastDbKey = "database/last";
@@ -512,112 +504,6 @@ void MainWindow::updateRecentMenu() {
   }
 }
 
-void MainWindow::startCampaign() {
-  if (campaign_->isRunning()) return;
-  if (!campaign_->plan()) {
-    notify("error", "Cannot start: " + campaign_->validationMessage());
-    tabs_->setCurrentWidget(campaign_);
-    return;
-  }
-  CampaignJob job;
-  job.plan = *campaign_->plan();
-  // The database's own record decides what Start continues (a restart loses nothing): the campaign
-  // chosen on the Campaign tab, run with its stored plan, as `nfbench run --resume --campaign-id`
-  // would run it.
-  std::optional<bench::ResumableCampaign> resume = campaign_->chosenResume();
-  const bool simulated_run =
-      options_.simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
-                             job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
-  using Prompt = MainWindowOptions::UnitPrompt;
-  QString session_operator;
-  if (options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run)) {
-    const bench::CampaignPlan& shown = resume ? resume->plan : job.plan;
-    const UnitUnderTestInfo from_plan{QString::fromStdString(shown.unit_under_test.model),
-                                      QString::fromStdString(shown.unit_under_test.serial),
-                                      QString::fromStdString(shown.operator_name)};
-    UnitUnderTestInfo initial = UnitUnderTestDialog::initialValues(from_plan);
-    if (resume) {
-      // The unit is the campaign's; the operator is whoever is at the bench now.
-      initial.model = from_plan.model;
-      initial.serial = from_plan.serial;
-      initial.operator_name = UnitUnderTestDialog::initialValues({}).operator_name;
-      if (initial.operator_name.isEmpty()) initial.operator_name = from_plan.operator_name;
-    }
-    UnitUnderTestDialog dialog(initial, this);
-    if (resume) dialog.setResuming(QString::fromStdString(bench::describeResumable(*resume)));
-    if (dialog.exec() != QDialog::Accepted) {
-      notify("info", "Start cancelled: the unit under test was not entered");
-      return;
-    }
-    const UnitUnderTestInfo unit = dialog.info();
-    UnitUnderTestDialog::remember(unit);
-    session_operator = unit.operator_name;
-    if (resume && dialog.newCampaignChosen()) {
-      event_log_->append("info", QString("new campaign for another unit: %1 stays unfinished")
-                                     .arg(QString::fromStdString(bench::describeResumable(*resume))));
-      resume.reset();
-    }
-    if (!resume) {
-      job.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
-      job.plan.operator_name = unit.operator_name.toStdString();
-    }
-    event_log_->append("info",
-                       QString("unit under test: %1, serial %2; operator %3")
-                           .arg(unit.model.isEmpty() ? QStringLiteral("model not given") : unit.model,
-                                resume ? QString::fromStdString(resume->uut_serial) : unit.serial, unit.operator_name));
-  }
-  if (resume) {
-    const double speed = job.plan.devices.simulation.speed;
-    job.plan_json = bench::campaignPlanToJson(resume->plan).dump(2);
-    job.plan = resume->plan;
-    job.plan.devices.simulation.speed = speed;
-    job.resume = true;
-    job.campaign_id = resume->id;
-    // After a restart the queue knows nothing of the finished trials: the database's record
-    // gives them back, so the resumed run's queue starts where the campaign stopped.
-    try {
-      const db::Store store = openForReading(db_path_);
-      campaign_->queue()->setReport(bench::loadStoredReport(store, resume->id));
-    } catch (const std::exception& e) {
-      notify("error", QString("Cannot resume %1: %2")
-                          .arg(QString::fromStdString(bench::describeResumable(*resume)), QString::fromUtf8(e.what())));
-      return;
-    }
-    event_log_->append("resume", QString("resuming %1").arg(QString::fromStdString(bench::describeResumable(*resume))));
-  }
-  if (session_operator.isEmpty()) session_operator = QString::fromStdString(job.plan.operator_name);
-  operator_name_ = session_operator;
-  job.plan_dir = campaign_->planPath().isEmpty() ? QStringLiteral(".").toStdString()
-                                                 : QFileInfo(campaign_->planPath()).absolutePath().toStdString();
-  job.db_path = db_path_.toStdString();
-  job.force_simulated = options_.simulated;
-  paused_ = false;
-  worker_->setPaused(false);
-  pause_action_->setText("Pause");
-  {
-    // The heading plot's reference line and pass band: known for a truth or surveyed reference;
-    // a mean-of-trials reference exists only once the campaign ends.
-    std::optional<double> reference;
-    if (job.plan.bench.reference == bench::ReferenceSource::Truth) reference = job.plan.bench.table_heading_deg;
-    if (job.plan.bench.reference == bench::ReferenceSource::Surveyed) reference = job.plan.bench.surveyed_heading_deg;
-    std::map<est::Algorithm, double> pass;
-    for (const est::Algorithm a : job.plan.algorithms) {
-      const auto it = job.plan.limits.find(a);
-      pass[a] = (it != job.plan.limits.end() ? it->second : bench::defaultLimits(a)).pass_deg;
-    }
-    live_->setReference(reference, pass);
-  }
-  live_->clearTrial();
-  campaign_->onStarted(job.resume);
-  hardware_->setCampaignRunning(true);
-  syncRunActions();
-  tabs_->setCurrentWidget(live_);
-  statusBar()->showMessage(
-      job.resume ? QString("Resuming campaign %1...").arg(*job.campaign_id) : QString("Campaign started"), 5000);
-  QMetaObject::invokeMethod(
-      worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
-}
-
 void MainWindow::saveDatabaseCopy(const QString& path) {
   const QString from = db_path_;
   const std::string to = path.toStdString();
@@ -639,55 +525,6 @@ void MainWindow::saveDatabaseCopy(const QString& path) {
       return QString::fromUtf8(e.what());
     }
   }));
-}
-
-void MainWindow::offerPlanToAnalysis() {
-  if (!campaign_->plan()) return;
-  try {
-    // Offered, not forced: a form the operator has edited keeps its values ("Plan's values" takes
-    // the offer). The plan's parameters file may be unreadable; the Campaign tab says so on Start.
-    analysis_->offerPlanParameters(
-        bench::planParameters(*campaign_->plan(), campaign_->planPath().isEmpty()
-                                                      ? std::string(".")
-                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
-  } catch (const std::exception&) {
-  }
-}
-
-void MainWindow::refreshResumable() {
-  if (campaign_->isRunning()) return;
-  std::vector<bench::ResumableCampaign> found;
-  if (campaign_->plan() && QFileInfo(db_path_).isFile()) {
-    try {
-      const db::Store store = openForReading(db_path_);
-      found = bench::resumableCampaigns(store, *campaign_->plan());
-    } catch (const std::exception& e) {
-      // Not an operator's action: the database's own refusal is shown when it is opened.
-      event_log_->append("info", QString("Cannot look for unfinished campaigns in %1: %2").arg(db_path_, e.what()));
-    }
-  }
-  campaign_->setResumable(found);
-  showResumeQueue();
-}
-
-void MainWindow::showResumeQueue() {
-  if (campaign_->isRunning()) return;
-  const std::optional<bench::ResumableCampaign> chosen = campaign_->chosenResume();
-  if (!chosen) {
-    // A new campaign: the plan's trials, all pending; but the queue of a run that just ended keeps
-    // its outcomes until the operator chooses.
-    if (campaign_->plan() && campaign_->resumeChoice()->isVisibleTo(campaign_))
-      campaign_->queue()->setPlan(*campaign_->plan());
-    return;
-  }
-  // The queue shows what Start would continue: the chosen campaign's finished trials with their
-  // values, the rest pending.
-  try {
-    const db::Store store = openForReading(db_path_);
-    campaign_->queue()->setReport(bench::loadStoredReport(store, chosen->id));
-  } catch (const std::exception& e) {
-    event_log_->append("info", QString("Cannot show the trials of campaign %1: %2").arg(chosen->id).arg(e.what()));
-  }
 }
 
 void MainWindow::emergencyStop() {
@@ -772,52 +609,6 @@ void MainWindow::fitToScreen() {
 
 void MainWindow::saveGeometryForScreen() {
   QSettings().setValue(geometryKey(screen()), saveGeometry());
-}
-
-void MainWindow::shutDownForSignal(const QString& signal_name) {
-  if (campaign_->isRunning()) {
-    event_log_->append("abort", signal_name +
-                                    " received: stopping the table and aborting the running trial; the "
-                                    "campaign stays resumable");
-    // The destructor waits for the worker, which stops the table and marks the trial aborted.
-    worker_->requestAbort();
-  }
-  saveGeometryForScreen();
-  QApplication::exit(campaign_->isRunning() ? 1 : 0);
-}
-
-void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
-                            const std::shared_ptr<const bench::StoredReport>& report) {
-  last_report_ = report;
-  campaign_->onFinished(completed, stop_reason, report);
-  syncRunActions();
-  refreshResumable();
-  hardware_->setCampaignRunning(false);
-  live_->drain();
-  live_->showRunEnded(completed ? QStringLiteral("campaign completed") : QStringLiteral("campaign stopped"));
-  showStoredCampaign(campaign_id);
-  if (report) {
-    // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI),
-    // unless the operator is working on parameters of their own there.
-    try {
-      if (analysis_->offerPlanParameters(
-              bench::planParameters(report->plan, campaign_->planPath().isEmpty()
-                                                      ? std::string(".")
-                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString())))
-        analysis_->recompute();
-    } catch (const std::exception& e) {
-      notify("error", QString("Analysis: %1").arg(e.what()));
-    }
-  }
-  if (completed) {
-    // The runner's own "campaign completed: n of m trials finished" is already in the event log.
-    statusBar()->showMessage(QString("Campaign %1 completed").arg(campaign_id), 15000);
-  } else {
-    // In operator words, the runner's reason after it (the event log keeps both).
-    const std::string why = bench::explainRunReason(stop_reason.toStdString()).oneLine();
-    notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(QString::fromStdString(why)), 15000);
-  }
-  emit campaignEnded(completed);
 }
 
 QStringList MainWindow::saveScreenshots(const QString& dir) {
