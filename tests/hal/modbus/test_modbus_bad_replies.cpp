@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "modbus_error_of.h"
 #include "nf/hal/modbus/modbus_error.h"
 #include "nf/hal/modbus/modbus_turntable.h"
 
@@ -141,16 +142,7 @@ ModbusTurntableOptions options() {
   return o;
 }
 
-template <typename Fn>
-ModbusError modbusError(Fn&& fn) {
-  try {
-    fn();
-  } catch (const ModbusError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no ModbusError";
-  return ModbusError(HalErrorKind::kSystem, "none", 0, "", 0, 0);
-}
+using testing::modbusError;
 
 TEST(ModbusBadReplies, TheServerAsWrittenIsBelieved) {
   // The fake's correct replies are taken: the refusals below are of the changes alone.

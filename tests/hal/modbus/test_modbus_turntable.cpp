@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "modbus_error_of.h"
 #include "nf/hal/modbus/modbus_error.h"
 #include "sim_bench.h"
 
@@ -24,17 +25,6 @@ namespace {
 using namespace testing;
 constexpr double kFloatTolDeg = 1e-4;             // float32 near 360 deg: 2^-15 deg
 constexpr double kCountDeg = 360.0 / (1u << 24);  // one encoder count of the default table
-
-template <typename Fn>
-ModbusError modbusError(Fn&& fn) {
-  try {
-    fn();
-  } catch (const ModbusError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no ModbusError";
-  return ModbusError(HalErrorKind::kSystem, "none", 0, "", 0, 0);
-}
 
 TEST(ModbusTurntable, MoveFollowsTheTrapezoidAndSettlesInPosition) {
   SimBench b;
