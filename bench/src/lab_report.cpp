@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -90,22 +89,10 @@ std::vector<CampaignReport> loadLabReport(const db::ResultSource& source, const 
 }
 
 std::string formatLabCsv(const std::vector<CampaignReport>& reports) {
-  std::string out;
-  bool header = false;
+  if (reports.empty()) return "";
+  std::string out = "bench_id,campaign,started_utc," + csvSummaryHeader() + "\n";
   for (const CampaignReport& r : reports) {
-    std::istringstream lines(formatCsv(r.stored.report));
-    std::string line;
-    bool first = true;
-    while (std::getline(lines, line)) {
-      if (first) {
-        first = false;
-        if (header) continue;
-        header = true;
-        out += "bench_id,campaign,started_utc," + line + "\n";
-        continue;
-      }
-      out += campaignPrefix(r.campaign) + line + "\n";
-    }
+    for (const std::string& row : csvSummaryRows(r.stored.report)) out += campaignPrefix(r.campaign) + row + "\n";
   }
   return out;
 }

@@ -415,22 +415,33 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
   return nullptr;
 }
 
-std::string formatCsv(const Report& report) {
-  std::ostringstream out;
-  out << "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
+std::string csvSummaryHeader() {
+  return "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
          "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,"
-         "rms_over_predicted,uut_model,uut_serial,operator\n";
+         "rms_over_predicted,uut_model,uut_serial,operator";
+}
+
+std::vector<std::string> csvSummaryRows(const Report& report) {
   const std::string unit = csvField(report.info.unit_under_test.model) + "," +
                            csvField(report.info.unit_under_test.serial) + "," + csvField(report.info.operator_name);
+  std::vector<std::string> rows;
   for (const ReportRow& r : report.rows) {
+    std::ostringstream out;
     out << name(r.algorithm) << "," << (r.azimuth_deg ? csvNumber(*r.azimuth_deg) : std::string("all")) << "," << r.n
         << "," << csvNumber(r.rms_deg) << "," << csvNumber(r.rms_lo_deg) << "," << csvNumber(r.rms_hi_deg) << ","
         << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
         << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << "," << csvNumber(r.consistency)
         << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << "," << r.n_not_completed << "," << r.n_converged
-        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "," << unit << "\n";
+        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "," << unit;
+    rows.push_back(out.str());
   }
-  return out.str();
+  return rows;
+}
+
+std::string formatCsv(const Report& report) {
+  std::string out = csvSummaryHeader() + "\n";
+  for (const std::string& row : csvSummaryRows(report)) out += row + "\n";
+  return out;
 }
 
 std::string formatTrialsCsv(const Report& report) {

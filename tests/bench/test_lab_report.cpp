@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "nf/database/store.h"
 
@@ -129,4 +131,62 @@ TEST(LabReport, HistoryGivesEachCampaignsRmsWithItsChiSquareInterval) {
 }
 
 }  // namespace
+// RFC 4180 records: a quoted field may hold a line break, which is not the end of a record.
+std::vector<std::vector<std::string>> csvRecords(const std::string& text) {
+  std::vector<std::vector<std::string>> records;
+  std::vector<std::string> fields;
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(field);
+      field.clear();
+    } else if (c == '\n') {
+      fields.push_back(field);
+      field.clear();
+      records.push_back(fields);
+      fields.clear();
+    } else {
+      field += c;
+    }
+  }
+  return records;
+}
+
+TEST(LabReport, CsvKeepsAQuotedLineBreakInsideItsRow) {
+  db::Store s = db::Store::open(":memory:");
+  addCampaign(s, "bench-a", "SN1", "2026-03-01T08:00:00.000Z", {0.1, -0.2});
+  addCampaign(s, "bench-b", "SN1", "2026-04-01T08:00:00.000Z", {0.3});
+  std::vector<CampaignReport> reports = loadLabReport(s, {});
+  ASSERT_EQ(reports.size(), 2u);
+  reports[0].stored.report.info.operator_name = "night\nshift";
+  const std::vector<std::vector<std::string>> records = csvRecords(formatLabCsv(reports));
+  const std::size_t rows = reports[0].stored.report.rows.size() + reports[1].stored.report.rows.size();
+  ASSERT_EQ(records.size(), 1 + rows);
+  const std::vector<std::string>& header = records[0];
+  ASSERT_EQ(header.size(), 25u);
+  EXPECT_EQ(header[0], "bench_id");
+  EXPECT_EQ(header.back(), "operator");
+  for (std::size_t i = 1; i < records.size(); ++i) {
+    const std::vector<std::string>& r = records[i];
+    ASSERT_EQ(r.size(), header.size()) << i;
+    const bool first = i <= reports[0].stored.report.rows.size();
+    EXPECT_EQ(r[0], first ? "bench-a" : "bench-b") << i;
+    EXPECT_EQ(r[1], reports[first ? 0 : 1].campaign.uuid) << i;
+    EXPECT_EQ(r.back(), first ? "night\nshift" : "") << i;
+  }
+}
+
 }  // namespace nf::bench

@@ -142,6 +142,11 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
 /// operator`; one line per row of report.rows, `all` as the azimuth of overall rows; every row names the unit under
 /// test, so tables of several campaigns concatenate; numbers read back as the same double.
 std::string formatCsv(const Report& report);
+/// formatCsv's header and its rows, each without its line end. A field may hold a quoted line
+/// break (an operator's name), so a table that prefixes each row (formatLabCsv) takes the rows from
+/// here rather than splitting the text at newlines.
+std::string csvSummaryHeader();
+std::vector<std::string> csvSummaryRows(const Report& report);
 /// The per-trial table as CSV: `index,trial_id,algorithm,azimuth_deg,repeat,status,
 /// final_heading_deg,reference_heading_deg,heading_error_deg,heading_sigma_deg,
 /// predicted_sigma_deg,converge_time_s,verdict`.
