@@ -6,20 +6,12 @@
 
 #include <fmt/format.h>
 
+#include "hex.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/input_file.h"
 
 namespace nf::hal::can {
 namespace {
-
-constexpr char kHex[] = "0123456789ABCDEF";
-
-int hexValue(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
 
 bool isDigits(const std::string& s, std::size_t from, std::size_t to) {
   if (from >= to) return false;
@@ -55,7 +47,7 @@ std::string formatCandumpLine(const struct can_frame& frame, double time_s, cons
     digits = 3;
     value = id & CAN_SFF_MASK;
   }
-  for (int nib = digits - 1; nib >= 0; --nib) s += kHex[(value >> (4 * nib)) & 0xF];
+  detail::appendHex(s, value, digits);
   s += '#';
   const unsigned len = frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : frame.len;
   if ((id & CAN_RTR_FLAG) && !(id & CAN_ERR_FLAG)) {
@@ -63,10 +55,7 @@ std::string formatCandumpLine(const struct can_frame& frame, double time_s, cons
     if (len > 0) s += static_cast<char>('0' + len);
     return s;
   }
-  for (unsigned i = 0; i < len; ++i) {
-    s += kHex[frame.data[i] >> 4];
-    s += kHex[frame.data[i] & 0xF];
-  }
+  detail::appendHexBytes(s, frame.data, len);
   return s;
 }
 
@@ -108,14 +97,7 @@ bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& 
     return false;
   }
   std::uint32_t id = 0;
-  for (std::size_t i = id_pos; i < hash; ++i) {
-    const int v = hexValue(line[i]);
-    if (v < 0) {
-      error = std::string("bad hex digit '") + line[i] + "' at position " + std::to_string(i) + " (ID)";
-      return false;
-    }
-    id = id << 4 | static_cast<std::uint32_t>(v);
-  }
+  if (!detail::parseHex(line, id_pos, id_len, "ID", id, error)) return false;
   if (id_len == 3) {
     if (id > CAN_SFF_MASK) {
       error = "standard ID exceeds 7FF";
@@ -171,8 +153,8 @@ bool parseCandumpLine(const std::string& line, struct can_frame& frame, double& 
       error = "odd number of data digits at position " + std::to_string(p);
       return false;
     }
-    const int hi = hexValue(line[p]);
-    const int lo = hexValue(line[p + 1]);
+    const int hi = detail::hexValue(line[p]);
+    const int lo = detail::hexValue(line[p + 1]);
     if (hi < 0 || lo < 0) {
       error = "bad hex digit at position " + std::to_string(hi < 0 ? p : p + 1) + " (data)";
       return false;

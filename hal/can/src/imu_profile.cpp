@@ -111,9 +111,7 @@ std::optional<std::pair<double, double>> physicalRange(const dbc::Signal& s) {
 
 std::optional<double> profileUnitToSi(const std::string& unit, bool gyro, ProfileQuantity quantity) {
   if (gyro && quantity == ProfileQuantity::kRate) {
-    if (unit == "rad/s") return 1.0;
-    if (unit == "deg/s") return units::kDegPerSecond;
-    if (unit == "deg/h") return units::kDegPerHour;
+    return units::rateUnitToSi(unit);
   } else if (gyro) {
     if (unit == "rad") return 1.0;
     if (unit == "mrad") return 1e-3;

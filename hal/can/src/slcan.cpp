@@ -13,34 +13,14 @@
 #include <cstring>
 #include <optional>
 
+#include "hex.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/ignored_errors.h"
 
 namespace nf::hal::can {
+using detail::parseHex;
+
 namespace {
-
-constexpr char kHex[] = "0123456789ABCDEF";
-
-int hexValue(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
-
-bool parseHex(const std::string& line, std::size_t pos, std::size_t digits, const char* field, std::uint32_t& out,
-              std::string& error) {
-  out = 0;
-  for (std::size_t i = pos; i < pos + digits; ++i) {
-    const int v = hexValue(line[i]);
-    if (v < 0) {
-      error = std::string("bad hex digit '") + line[i] + "' at position " + std::to_string(i) + " (" + field + ")";
-      return false;
-    }
-    out = out << 4 | static_cast<std::uint32_t>(v);
-  }
-  return true;
-}
 
 using Clock = std::chrono::steady_clock;
 
@@ -53,14 +33,9 @@ std::string formatSlcanFrame(const struct can_frame& frame) {
   const unsigned len = frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : frame.len;
   std::string s(1, ext ? (rtr ? 'R' : 'T') : (rtr ? 'r' : 't'));
   const std::uint32_t id = frame.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
-  for (int nib = ext ? 7 : 2; nib >= 0; --nib) s += kHex[(id >> (4 * nib)) & 0xF];
+  detail::appendHex(s, id, ext ? 8 : 3);
   s += static_cast<char>('0' + len);
-  if (!rtr) {
-    for (unsigned i = 0; i < len; ++i) {
-      s += kHex[frame.data[i] >> 4];
-      s += kHex[frame.data[i] & 0xF];
-    }
-  }
+  if (!rtr) detail::appendHexBytes(s, frame.data, len);
   return s;
 }
 
