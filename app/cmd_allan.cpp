@@ -54,10 +54,8 @@ std::string fmtShort(double v) {
 }
 
 double rateUnitInRadPerSecond(const std::string& units) {
-  if (units == "deg/h") return units::kDegPerHour;
-  if (units == "deg/s") return units::kDegPerSecond;
-  if (units == "rad/s") return 1.0;
-  throw std::runtime_error("--units '" + units + "' is not one of: deg/h, deg/s, rad/s");
+  if (const std::optional<double> rad_s = units::rateUnitToSi(units)) return *rad_s;
+  throw std::runtime_error("--units '" + units + "' is not one of: " + units::rateUnitNames());
 }
 
 constexpr EnumNames<allan::NoiseType, 5> kNoiseNames = {{{allan::NoiseType::kWhitePhase, "white-phase"},

@@ -16,6 +16,7 @@
 #include <QVBoxLayout>
 
 #include <cmath>
+#include <cstddef>
 #include <optional>
 
 #include "nf/bench/campaign_report.h"
@@ -32,16 +33,9 @@ namespace nf::ui {
 namespace {
 
 // Factor from the input unit to deg/h, the unit of every curve this panel shows.
+// RateUnit's values are the positions of units::kRateUnits, which also fill the unit box.
 double toDegPerHour(AllanPanel::RateUnit unit) {
-  switch (unit) {
-    case AllanPanel::RateUnit::kDegPerHour:
-      return 1.0;
-    case AllanPanel::RateUnit::kDegPerSecond:
-      return units::kSecondsPerHour;
-    case AllanPanel::RateUnit::kRadPerSecond:
-      return units::kDegPerRad * units::kSecondsPerHour;
-  }
-  return 1.0;
+  return units::kRateUnits[static_cast<std::size_t>(unit)].rad_s / units::kDegPerHour;
 }
 
 AllanSeries seriesOf(const QString& name, const std::vector<est::allan::Point>& pts) {
@@ -111,7 +105,8 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   rate->setValue(100.0);
   rate->setSuffix(QStringLiteral(" Hz"));
   auto* unit = new QComboBox;
-  unit->addItems({QStringLiteral("deg/h"), QStringLiteral("deg/s"), QStringLiteral("rad/s")});
+  for (const units::RateUnit& u : units::kRateUnits)
+    unit->addItem(QString::fromUtf8(u.name.data(), static_cast<int>(u.name.size())));
   auto* column = new QSpinBox;
   column->setRange(1, 1000);
   column->setPrefix(tr("column "));

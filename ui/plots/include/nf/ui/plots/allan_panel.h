@@ -22,6 +22,7 @@ class PlotWidget;
 class AllanPanel : public QWidget {
   Q_OBJECT
  public:
+  /// In the order of units::kRateUnits, whose names fill the unit box.
   enum class RateUnit { kDegPerHour, kDegPerSecond, kRadPerSecond };
 
   explicit AllanPanel(QWidget* parent = nullptr);
