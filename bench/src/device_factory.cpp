@@ -207,9 +207,10 @@ std::shared_ptr<const hal::modbus::RegisterProfile> loadRegisterProfile(const Tu
                                                      : hal::modbus::RegisterProfile::load(resolve(t.profile, plan_dir));
   if (use == TurntableUse::kTrial) {
     p.watchdog_timeout_ms = static_cast<std::uint16_t>(t.watchdog_timeout_ms);
-    if (p.watchdog_timeout_ms != 0 && p.heartbeat_period_ms > p.watchdog_timeout_ms / 2) {
-      p.heartbeat_period_ms = static_cast<std::uint16_t>(std::max(1, p.watchdog_timeout_ms / 4));
-    }
+    // The profile's own rule (heartbeat at most half the timeout, docs/turntable-modbus.md) on the
+    // plan's timeout: refused with both fields named, never a heartbeat changed behind the plan.
+    p.validate("devices.turntable.watchdog_timeout_ms = " + std::to_string(t.watchdog_timeout_ms) +
+               " with register profile '" + p.name + "'");
   }
   return std::make_shared<const hal::modbus::RegisterProfile>(std::move(p));
 }

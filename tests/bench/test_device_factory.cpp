@@ -155,17 +155,33 @@ TEST(SimulatedRig, ItsBusLogReplaysThroughOpenImuAsTheSameSamples) {
 
 TEST(DeviceFactory, TheTrialUseWritesThePlansWatchdogAndTheOthersKeepTheProfiles) {
   TurntableConfig t;
-  t.watchdog_timeout_ms = 400;
+  t.watchdog_timeout_ms = 600;
   const auto trial = loadRegisterProfile(t, TurntableUse::kTrial);
-  EXPECT_EQ(trial->watchdog_timeout_ms, 400);
-  // The heartbeat must beat at least twice per watchdog period: the default 250 ms is too slow.
-  EXPECT_EQ(trial->heartbeat_period_ms, 100);
+  EXPECT_EQ(trial->watchdog_timeout_ms, 600);
+  EXPECT_EQ(trial->heartbeat_period_ms, 250);  // the default profile's, at most 600 / 2
   const hal::modbus::RegisterProfile defaults = hal::modbus::RegisterProfile::defaults();
   for (TurntableUse use : {TurntableUse::kJog, TurntableUse::kPanel}) {
     const auto p = loadRegisterProfile(t, use);
     EXPECT_EQ(p->watchdog_timeout_ms, defaults.watchdog_timeout_ms);
     EXPECT_EQ(p->heartbeat_period_ms, defaults.heartbeat_period_ms);
   }
+}
+
+// The heartbeat must beat at least twice per watchdog period (docs/turntable-modbus.md): a plan's
+// timeout that the profile's heartbeat cannot keep is refused by the same rule as a profile's own,
+// naming both fields, not met by a heartbeat the plan never asked for.
+TEST(DeviceFactory, APlansWatchdogTooShortForTheProfilesHeartbeatIsRefused) {
+  TurntableConfig t;
+  t.watchdog_timeout_ms = 400;  // the default heartbeat is 250 ms > 400 / 2
+  EXPECT_EQ(messageOf([&] { loadRegisterProfile(t, TurntableUse::kTrial); }),
+            "devices.turntable.watchdog_timeout_ms = 400 with register profile 'default': heartbeat_period_ms: 250 "
+            "must be in [1, watchdog_timeout_ms / 2 = 200]");
+  t.watchdog_timeout_ms = 500;  // exactly twice the heartbeat: accepted
+  EXPECT_EQ(loadRegisterProfile(t, TurntableUse::kTrial)->heartbeat_period_ms, 250);
+  t.watchdog_timeout_ms = 0;  // watchdog off: any heartbeat
+  EXPECT_EQ(loadRegisterProfile(t, TurntableUse::kTrial)->watchdog_timeout_ms, 0);
+  t.watchdog_timeout_ms = 400;
+  EXPECT_NO_THROW(loadRegisterProfile(t, TurntableUse::kJog));  // the jog tool keeps the profile's own
 }
 
 TEST(DeviceFactory, BadAddressesAreOneLineNamingTheUrlAndThePart) {
