@@ -17,6 +17,7 @@
 
 #include <QPushButton>
 
+#include "nf/bench/lab_link_pg.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
@@ -49,6 +50,8 @@ const char* signalName(int signal_number) {
 // What can throw outside the parse (Qt's and the window's set-up) is a programming or
 // installation error; std::terminate names it.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
+  // Before any plan is read: the plan's publish_to is checked, and published to, through it.
+  nf::bench::setLabLink(nf::bench::postgresLabLink());
   CLI::App cli{"nfbench-gui: the north-finding test bench's desktop app"};
   bool sim = false;
   std::string campaign;

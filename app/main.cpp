@@ -3,10 +3,13 @@
 #include <iostream>
 
 #include "commands.h"
+#include "nf/bench/lab_link_pg.h"
 
 // Only the commands' set-up can throw outside the try below: a duplicate option is a programming
 // error, and std::terminate names it.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
+  // Before any plan is read: the plan's publish_to is checked, and published to, through it.
+  nf::bench::setLabLink(nf::bench::postgresLabLink());
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(NF_VERSION));

@@ -20,7 +20,16 @@ nf_add_library(bench
     src/lab_report.cpp
     src/campaign_design.cpp
     src/heading_prior.cpp
-  DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json fmt::fmt)
+    src/lab_link.cpp
+  DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json fmt::fmt)
+
+# The PostgreSQL lab store behind bench's LabLink (nf/bench/lab_link.h): its own target so that
+# nf::bench, and everything that only reads plans, links no libpqxx or libpq. The programs link it
+# and call setLabLink(postgresLabLink()).
+nf_add_library(bench_lab
+  SOURCES src/lab_link_pg.cpp
+  DEPS nf::bench
+  PRIVATE_DEPS nf::db_pg)
 
 # The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
 # campaign's device sessions on it: a separate target so the rest of bench/ builds and tests

@@ -9,9 +9,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
-#include "nf/database/pg/lab_store.h"
+#include "nf/bench/lab_link.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
@@ -321,15 +322,21 @@ void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& p
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   plan.publish_to = in.string(key, "");
   if (!in.has(key)) return;
-  if (!db::pg::isLabConnection(plan.publish_to)) {
+  const LabLink* lab = labLink();
+  if (lab == nullptr) {
+    // Not echoed, as below. Reading plans needs no database client (docs/architecture.md), so a
+    // program without the lab link (a test, the fuzzer) cannot check the string and refuses it.
+    in.context().fail(in.at(key), "this program has no lab store client, so it cannot publish");
+  }
+  if (!lab->isConnection(plan.publish_to)) {
     // Not echoed: a malformed URI may still hold a password.
     in.context().fail(in.at(key),
                       "must be a libpq connection string (a postgresql:// or postgres:// URI, or keyword=value) "
                       "without a password (docs/lab-store.md)");
   }
   try {
-    db::pg::requireNoPassword(plan.publish_to, "publish_to");
-  } catch (const db::pg::LabError& e) {
+    lab->requireNoPassword(plan.publish_to, "publish_to");
+  } catch (const std::runtime_error& e) {
     // The message after the option's name: it never quotes the URI, which holds the password.
     const std::string what = e.what();
     in.context().fail(in.at(key), what.substr(what.find(": ") + 2));

@@ -16,8 +16,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "nf/database/pg/background_publisher.h"
-#include "nf/database/pg/conninfo.h"
+#include "nf/bench/lab_link.h"
+#include "nf/bench/parameter_file.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
@@ -132,8 +132,14 @@ class Runner {
   }
 
   RunSummary run() {
-    const std::string plan_json =
-        db::pg::redactPlanJson(options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json);
+    const LabLink* lab = labLink();
+    if (!plan_.publish_to.empty() && lab == nullptr) {
+      throw ConfigError("campaign.publish_to: this program has no lab store client, so it cannot publish",
+                        "campaign.publish_to");
+    }
+    const std::string given = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    // Without a link there is no publish_to (refused above), so nothing to hide.
+    const std::string plan_json = lab ? lab->redactPlanJson(given) : given;
     // The devices first: a refusal must come before anything is written.
     for (const std::string& r : devices_.exclusiveResources()) lock(r, std::nullopt, "the bench's " + r);
     if (options_.resume) {
@@ -185,8 +191,7 @@ class Runner {
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
     if (!plan_.publish_to.empty()) {
       // Its own thread and its own read-only connection: the trials never wait for the lab.
-      publisher_ = std::make_unique<db::pg::BackgroundPublisher>(
-          store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
+      publisher_ = lab->publisher(store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
       publisher_->trialStored();  // the campaign row, and a resumed campaign's earlier trials
     }
 
@@ -218,23 +223,11 @@ class Runner {
   /// saying what reached the lab store.
   void finishPublishing() {
     if (!publisher_) return;
-    const db::pg::BackgroundPublisher::Result r = publisher_->finish(options_.publish_wait_s);
+    const CampaignPublisher::Outcome r = publisher_->finish(options_.publish_wait_s, summary_.finished_total);
     publishNotices();
     publisher_.reset();
-    const db::pg::PublishSummary& p = r.published;
-    summary_.published_all = r.last_ok;
-    if (r.last_ok) {
-      summary_.publish_line = "published to lab store '" + db::pg::redactConninfo(plan_.publish_to) + "': trials " +
-                              std::to_string(p.trials_new) + " new, " + std::to_string(r.trials_in_store) + " of " +
-                              std::to_string(summary_.finished_total) + " finished there; events " +
-                              std::to_string(p.events_new) + " new; Allan curves " +
-                              std::to_string(p.allan_curves_new) + " new (" + std::to_string(r.rounds) + " rounds, " +
-                              std::to_string(r.failed_rounds) + " failed)";
-    } else {
-      summary_.publish_line = "not all published: " + r.last_error + "; " + std::to_string(p.trials_new) +
-                              " trial(s) reached it. The bench's file has everything: nfbench publish --db " +
-                              store_.path() + " --to '" + db::pg::redactConninfo(plan_.publish_to) + "'";
-    }
+    summary_.published_all = r.all_published;
+    summary_.publish_line = r.line;
     event(std::nullopt, "publish", summary_.publish_line);
   }
 
@@ -596,8 +589,8 @@ class Runner {
   };
   std::map<PredictionKey, std::vector<CachedPrediction>> predicted_;
   RunSummary summary_;
-  std::vector<std::string> held_;                           // locks to release
-  std::unique_ptr<db::pg::BackgroundPublisher> publisher_;  // with the plan's publish_to
+  std::vector<std::string> held_;                 // locks to release
+  std::unique_ptr<CampaignPublisher> publisher_;  // with the plan's publish_to
   int to_run_ = 0;
   int done_in_run_ = 0;
   Clock::time_point run_started_;

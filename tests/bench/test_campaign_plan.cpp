@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "config_error_check.h"
+#include "nf/bench/lab_link_pg.h"
 #include "nf/estimation/units.h"
 
 namespace nf::bench {
@@ -353,7 +354,16 @@ TEST(CampaignPlan, NoStringOfThePlanCarriesAControlCharacter) {
   EXPECT_EQ(old.operator_name, "op?");
 }
 
+// The program's lab link for one test, and none again after it.
+struct WithLabLink {
+  WithLabLink() { setLabLink(postgresLabLink()); }
+  ~WithLabLink() { setLabLink(nullptr); }
+  WithLabLink(const WithLabLink&) = delete;
+  WithLabLink& operator=(const WithLabLink&) = delete;
+};
+
 TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
+  const WithLabLink lab;
   json doc = minimal();
   doc["publish_to"] = "postgresql://bench-3@labserver:5433/nfbench_lab?sslmode=require";
   const CampaignPlan plan = campaignPlanFromJson(doc);
@@ -393,6 +403,19 @@ TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
   EXPECT_EQ(errorOf(bad), not_one);
   bad["publish_to"] = 5;
   EXPECT_EQ(errorOf(bad), "campaign.publish_to: must be a string, got 5");
+}
+
+// nf::bench links no database client: a program that has not wired in the lab link cannot check a
+// connection string, and refuses one without echoing it rather than store it unchecked.
+TEST(CampaignPlan, PublishToIsRefusedWithoutALabLink) {
+  ASSERT_EQ(labLink(), nullptr);
+  json doc = minimal();
+  doc["publish_to"] = "postgresql://bench-3:hunter2@labserver/nfbench_lab";
+  const std::string e = errorOf(doc);
+  EXPECT_EQ(e, "campaign.publish_to: this program has no lab store client, so it cannot publish");
+  EXPECT_EQ(e.find("hunter2"), std::string::npos);
+  // Without publish_to the plan reads as before.
+  EXPECT_EQ(campaignPlanFromJson(minimal()).publish_to, "");
 }
 
 TEST(CampaignPlan, BenchIdIsARoleNameAndRoundTrips) {

@@ -18,6 +18,7 @@
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
+#include "nf/bench/lab_link_pg.h"
 #include "nf/bench/parameter_file.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/hal/modbus/register_profile.h"
@@ -28,8 +29,10 @@ namespace {
 using nlohmann::json;
 
 // Every optional field present with a value other than its default, so that no leaf is hidden by
-// the writer's "omit when default" rule.
+// the writer's "omit when default" rule. publish_to is checked through the programs' lab link
+// (nf/bench/lab_link.h).
 json fullPlan() {
+  setLabLink(postgresLabLink());
   return json::parse(R"({
     "name": "audit",
     "description": "every field present",

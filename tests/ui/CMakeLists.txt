@@ -4,7 +4,7 @@ add_subdirectory(plots)
 # The desktop app through its widgets, offscreen: its own main() makes the QApplication (and
 # defaults QT_QPA_PLATFORM=offscreen, so test discovery cannot fail on a headless machine).
 add_executable(test_gui test_gui.cpp)
-target_link_libraries(test_gui PRIVATE nf::ui Qt5::Test GTest::gtest)
+target_link_libraries(test_gui PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
 target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                             NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs"
                                             NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
@@ -16,7 +16,7 @@ gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST
 # The desktop app over a lab's day: relaunch and resume, nothing swapped under a run, the e-stop
 # key, the stored operator trail, the first size.
 add_executable(test_gui_day test_gui_day.cpp)
-target_link_libraries(test_gui_day PRIVATE nf::ui Qt5::Test GTest::gtest)
+target_link_libraries(test_gui_day PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
 target_compile_definitions(test_gui_day PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 nf_setup_target(test_gui_day)
 nf_label_test(test_gui_day gui)
@@ -26,7 +26,7 @@ gtest_discover_tests(test_gui_day DISCOVERY_MODE PRE_TEST
 # The lab store from the desktop app (Publish, the Results tab's lab store) against a real
 # PostgreSQL server; skipped with the reason without one.
 add_executable(test_gui_lab test_gui_lab.cpp)
-target_link_libraries(test_gui_lab PRIVATE nf::ui nf::db_pg PkgConfig::PQXX nlohmann_json::nlohmann_json Qt5::Test
+target_link_libraries(test_gui_lab PRIVATE nf::ui nf::bench_lab nf::db_pg PkgConfig::PQXX nlohmann_json::nlohmann_json Qt5::Test
                                            GTest::gtest)
 target_compile_definitions(test_gui_lab PRIVATE NF_NFBENCH="$<TARGET_FILE:nfbench>"
                                                 NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json")

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "nf/bench/lab_link_pg.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/hardware_panel.h"
@@ -108,6 +109,7 @@ inline void startSpinning(MainWindow& window) {
 }  // namespace nf_gui_test
 
 inline int runGuiTests(int argc, char** argv) {
+  nf::bench::setLabLink(nf::bench::postgresLabLink());  // as nfbench-gui's main() does
   if (std::getenv("QT_QPA_PLATFORM") == nullptr) setenv("QT_QPA_PLATFORM", "offscreen", 1);
   QTemporaryDir runtime_dir;  // silences Qt's XDG_RUNTIME_DIR warning
   if (std::getenv("XDG_RUNTIME_DIR") == nullptr) setenv("XDG_RUNTIME_DIR", runtime_dir.path().toUtf8().constData(), 1);

@@ -35,6 +35,7 @@
 
 #include "../database/pg/pg_server.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/lab_link_pg.h"
 #include "nf/database/pg/lab_store.h"
 #include "nf/database/store.h"
 #include "nf/ui/campaign_panel.h"
@@ -336,6 +337,7 @@ TEST(GuiLabStoreOpen, AServerThatNeverAnswersHoldsOnlyTheSourceList) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  nf::bench::setLabLink(nf::bench::postgresLabLink());  // as nfbench-gui's main() does
   if (std::getenv("QT_QPA_PLATFORM") == nullptr) setenv("QT_QPA_PLATFORM", "offscreen", 1);
   QTemporaryDir runtime_dir;  // silences Qt's XDG_RUNTIME_DIR warning
   if (std::getenv("XDG_RUNTIME_DIR") == nullptr) setenv("XDG_RUNTIME_DIR", runtime_dir.path().toUtf8().constData(), 1);
