@@ -14,7 +14,7 @@ add_executable(nfbench
   cmd_publish.cpp
   cmd_reprocess.cpp
   cmd_db.cpp)
-target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::bench_lab nf::database nf::db_pg nf::hal_can nf::estimation CLI11::CLI11)
+target_link_libraries(nfbench PRIVATE nf::bench nf::bench_devices nf::bench_lab nf::database nf::db_pg nf::estimation CLI11::CLI11)
 target_compile_definitions(nfbench PRIVATE NF_VERSION="${PROJECT_VERSION}")
 nf_setup_target(nfbench)
 # Each command's file spends about 15 of its 20 compile seconds on CLI11 (header-only in Debian

@@ -19,8 +19,6 @@
 #include "nf/bench/device_factory.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/units.h"
-#include "nf/hal/can/codec.h"
-#include "nf/hal/can/imu_profile.h"
 #include "nf/input/output_file.h"
 
 namespace nf::app {
@@ -53,8 +51,9 @@ std::unique_ptr<bench::ImuLink> open(const ImuArgs& args, std::string* dbc_path 
   names.rate = "--rate";
   names.source = "--connect '" + url + "'";
   const std::shared_ptr<const hal::can::ImuProfile> profile = bench::loadImuProfile(config, "", names);
-  if (dbc_path && profile) *dbc_path = profile->dbc_path;
-  if (config.sample_rate_hz == 0.0) config.sample_rate_hz = profile ? profile->sample_rate_hz : 100.0;
+  if (dbc_path && profile) *dbc_path = bench::describeImuProfile(*profile).dbc_path;
+  if (config.sample_rate_hz == 0.0)
+    config.sample_rate_hz = profile ? bench::describeImuProfile(*profile).sample_rate_hz : 100.0;
   requireRange("--rate", config.sample_rate_hz, 1.0, 10000.0);
   const auto colon = url.find(':');
   const std::string scheme = colon == std::string::npos ? "" : url.substr(0, colon);
@@ -105,7 +104,7 @@ std::string unusable(const hal::ImuIntegrity& i) {
 // frames it did carry are named, so the operator sees whose they were.
 void requireSamples(std::uint64_t samples, const ImuArgs& args, const hal::ImuSource& imu) {
   const hal::ImuIntegrity i = imu.integrity();
-  const std::string unknown = hal::can::unknownFramesSummary(i);
+  const std::string unknown = bench::unknownFramesSummary(i);
   if (samples > 0) {
     if (!unknown.empty()) std::cerr << "nfbench imu: " << unknown << "\n";
     return;

@@ -26,6 +26,6 @@ nf_add_library(ui
     include/nf/ui/main_window.h
     src/main_window.cpp
     src/main_window_run.cpp
-  DEPS nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt
-  # The IMU monitor reads a loaded profile's rate and name.
-  PRIVATE_DEPS nf::hal_can)
+  # No hal/can: a profile's name and rate come from the device factory (bench/device_factory.h),
+  # so including a CAN header here fails to build.
+  DEPS nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt)

@@ -222,6 +222,14 @@ std::unique_ptr<hal::Turntable> openTurntable(const TurntableConfig& config, Tur
   return std::make_unique<hal::modbus::ModbusTurntable>(config.url, *profile, driverOptions(config, use));
 }
 
+ImuProfileSummary describeImuProfile(const hal::can::ImuProfile& profile) {
+  return {profile.name, profile.sample_rate_hz, profile.dbc_path};
+}
+
+std::string unknownFramesSummary(const hal::ImuIntegrity& integrity) {
+  return hal::can::unknownFramesSummary(integrity);
+}
+
 std::shared_ptr<const hal::can::ImuProfile> loadImuProfile(const ImuConfig& c, const std::string& plan_dir,
                                                            const ImuNames& names) {
   if (c.profile.empty()) return nullptr;

@@ -5,7 +5,6 @@
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
 #include "nf/estimation/units.h"
-#include "nf/hal/can/imu_profile.h"
 
 namespace nf::ui {
 
@@ -66,13 +65,13 @@ void ImuMonitor::readLoop(const ImuEndpoint& e, int session) {
       c.sample_rate_hz = e.sample_rate_hz;
       c.serve_turntable = false;
       c.imu_profile = e.profile;
-      if (e.profile) c.sample_rate_hz = e.profile->sample_rate_hz;
+      if (e.profile) c.sample_rate_hz = bench::describeImuProfile(*e.profile).sample_rate_hz;
       rig = std::make_unique<bench::SimulatedRig>(c);
       imu = &rig->imu();
       identity = "simulated IMU (CAN frames over a socketpair)";
     } else {
       bench::ImuConfig c;
-      c.sample_rate_hz = e.profile ? e.profile->sample_rate_hz : e.sample_rate_hz;
+      c.sample_rate_hz = e.profile ? bench::describeImuProfile(*e.profile).sample_rate_hz : e.sample_rate_hz;
       switch (e.kind) {
         case ImuEndpoint::Kind::kSocketCan:
           c.kind = bench::ImuKind::kSocketCan;
@@ -99,7 +98,8 @@ void ImuMonitor::readLoop(const ImuEndpoint& e, int session) {
       link = bench::openImu(c, "", names, e.profile);
       imu = link.get();
     }
-    if (e.profile) identity += QString::fromStdString(", profile \"" + e.profile->name + "\"");
+    if (e.profile)
+      identity += QString::fromStdString(", profile \"" + bench::describeImuProfile(*e.profile).name + "\"");
   } catch (const std::exception& ex) {
     const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "connect"});
     const QString sentence = QString::fromStdString(m.sentence);

@@ -87,6 +87,18 @@ struct ImuNames {
 std::shared_ptr<const hal::can::ImuProfile> loadImuProfile(const ImuConfig& config, const std::string& plan_dir = "",
                                                            const ImuNames& names = {});
 
+/// What the screens show of a loaded IMU profile, so that ui/ and app/ need no hal/can header
+/// (docs/architecture.md "Layers").
+struct ImuProfileSummary {
+  std::string name;
+  double sample_rate_hz = 0.0;  ///< the IMU's rate, which replaces the config's
+  std::string dbc_path;         ///< the DBC file the profile reads (an input of the command)
+};
+ImuProfileSummary describeImuProfile(const hal::can::ImuProfile& profile);
+
+/// "48000 unknown frames: 0x0CF02A80 (16000), …" of a CAN IMU's counters (empty without any).
+std::string unknownFramesSummary(const hal::ImuIntegrity& integrity);
+
 /// An IMU opened by the factory: the ImuSource together with the transport it reads, owned as one.
 class ImuLink : public hal::ImuSource {
  public:
