@@ -20,6 +20,24 @@ function(nf_setup_target target)
     target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=thread)
   endif()
+  if(NF_BUILD_FUZZ)
+    # The fuzz build (clang, a build dir of its own) instruments every target, so the fuzzers link
+    # the real libraries (nf_add_fuzzer) rather than compiling a list of their sources again.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# nf_add_fuzzer(<name> <source.cpp> DEPS <targets...>): a libFuzzer executable on the real nf::
+# libraries, instrumented by nf_setup_target in a build with NF_BUILD_FUZZ (clang only).
+function(nf_add_fuzzer name source)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  nf_setup_target(${name})
 endfunction()
 
 # Test executables by label, so a sanitizer build can build only what it runs (tests_unit,

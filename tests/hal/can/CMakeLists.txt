@@ -34,44 +34,17 @@ set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter
                      PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
                      ENVIRONMENT "${can_peer_env};NF_IMU_DBC=${PROJECT_SOURCE_DIR}/docs/nfbench-imu.dbc")
 
-# libFuzzer target (needs clang: configure a separate build dir with CMAKE_CXX_COMPILER=clang++).
-# It compiles the codec, SLCAN and candump sources itself, instrumented, and does not link
-# nf::hal_can: that would pull in nf::estimation, whose allan.cpp clang 14 rejects
-# (target_clones on a template).
+# libFuzzer targets (needs clang: configure a separate build dir with CMAKE_CXX_COMPILER=clang++
+# and NF_BUILD_FUZZ=ON), on the real libraries, which that build instruments.
 if(NF_BUILD_FUZZ)
-  set(can_src ${PROJECT_SOURCE_DIR}/hal/can/src)
-  add_executable(fuzz_can_frames fuzz_can_frames.cpp ${can_src}/codec.cpp ${can_src}/sample_numbering.cpp ${can_src}/slcan.cpp
-                                 ${can_src}/candump.cpp ${can_src}/frame_io.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp
-                                 ${PROJECT_SOURCE_DIR}/hal/src/device_url.cpp ${PROJECT_SOURCE_DIR}/hal/src/ignored_errors.cpp)
-  target_include_directories(fuzz_can_frames PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
-                                                   ${PROJECT_SOURCE_DIR}/input/include)
-  target_link_libraries(fuzz_can_frames PRIVATE Eigen3::Eigen fmt::fmt)
-  target_compile_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_can_frames PRIVATE -fsanitize=fuzzer,address,undefined)
-  nf_setup_target(fuzz_can_frames)
-
-  # The DBC reader needs only its own source and nf::input's file guard.
-  add_executable(fuzz_dbc fuzz_dbc.cpp ${can_src}/dbc.cpp ${can_src}/dbc_signal.cpp ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp)
-  target_include_directories(fuzz_dbc PRIVATE ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/input/include)
-  target_compile_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
-  target_link_options(fuzz_dbc PRIVATE -fsanitize=fuzzer,address,undefined)
-  nf_setup_target(fuzz_dbc)
-
+  nf_add_fuzzer(fuzz_can_frames fuzz_can_frames.cpp DEPS nf::hal_can)
+  # The DBC reader alone: nf::can_dbc and nf::input's file guard.
+  nf_add_fuzzer(fuzz_dbc fuzz_dbc.cpp DEPS nf::can_dbc nf::input)
   # The profile decoder through the shared SampleNumbering, on the shipped profiles (read at start
   # from examples/imu-profiles/); its corpus (tests/fuzz/corpus/profile_decoder/) is replayed by
   # test_can_profile_counter in every build.
-  add_executable(fuzz_profile_decoder fuzz_profile_decoder.cpp ${can_src}/profile_codec.cpp ${can_src}/imu_profile.cpp
-                                      ${can_src}/dbc.cpp ${can_src}/dbc_signal.cpp ${can_src}/sample_numbering.cpp
-                                      ${can_src}/codec.cpp ${PROJECT_SOURCE_DIR}/hal/src/hal_error.cpp
-                                      ${PROJECT_SOURCE_DIR}/input/src/input_file.cpp
-                                      ${PROJECT_SOURCE_DIR}/input/src/json_input.cpp)
-  target_include_directories(fuzz_profile_decoder PRIVATE $<TARGET_PROPERTY:nf_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
-                                                          ${PROJECT_SOURCE_DIR}/input/include)
+  nf_add_fuzzer(fuzz_profile_decoder fuzz_profile_decoder.cpp DEPS nf::hal_can nf::input nlohmann_json::nlohmann_json)
   target_compile_definitions(fuzz_profile_decoder PRIVATE NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(fuzz_profile_decoder PRIVATE Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json)
-  target_compile_options(fuzz_profile_decoder PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
-  target_link_options(fuzz_profile_decoder PRIVATE -fsanitize=fuzzer,address,undefined)
-  nf_setup_target(fuzz_profile_decoder)
 endif()
 
 # The DBC reader; test_can_dbc checks docs/nfbench-imu.dbc against the codec above and replays
