@@ -3,12 +3,14 @@
 # compile_commands.json of a configured and built tree (./build or $1; the GUI's moc files must
 # exist): every source under app/ ui/ estimation/ input/ hal/ database/ bench/ tests/ benchmarks/,
 # app/'s unity-built sources one by one with their batch's flags (scripts/tidy_units.py), generated
-# moc and autogen files left out. Exits non-zero on any finding; .ci/run treats that as advisory
-# until the tree is clean (NF_CI_STRICT=1 makes it fatal there).
+# moc and autogen files left out. Exits non-zero on any finding; .ci/run fails on a finding in the
+# units a change touches, and reports the full pass (every unit) as advisory.
 #
 #   NF_TIDY_BASE=REV  only the units whose source, or a header they include (ninja's record of the
 #                     last build), differs from the merge base of REV and HEAD, uncommitted changes
 #                     included; a change to .clang-tidy or to this script means every unit
+#   NF_TIDY_TOUCHED_ONLY=1  with NF_TIDY_BASE: the touched units even when the tidy setup changed
+#                     (CI's fatal step; its full pass, advisory, covers the rest)
 #   NF_TIDY_JOBS=N    clang-tidy processes at a time (default: the number of cores)
 #
 # A full run is about 30 CPU-minutes (docs/contributing.md §7); one unit takes 1 to 70 s.
@@ -35,7 +37,8 @@ if [ -n "${NF_TIDY_BASE:-}" ]; then
     exit 1
   fi
   changed=$( (git diff --name-only "$base" && git ls-files --others --exclude-standard) | sort -u)
-  if printf '%s\n' "$changed" | grep -qxE '\.clang-tidy|scripts/tidy\.sh|scripts/tidy_units\.py'; then
+  if [ "${NF_TIDY_TOUCHED_ONLY:-0}" != 1 ] &&
+    printf '%s\n' "$changed" | grep -qxE '\.clang-tidy|scripts/tidy\.sh|scripts/tidy_units\.py'; then
     scope="every unit (the tidy setup changed since $(git rev-parse --short "$base"))"
   else
     sources=$(printf '%s\n' "$changed" | grep -E '\.(h|hpp|cpp|cxx|cc)$' || true)
