@@ -18,6 +18,8 @@
 
 #include "direct_sim_devices.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/lab_link.h"
+#include "nf/bench/parameter_file.h"
 #include "nf/database/store.h"
 
 namespace nf::bench {
@@ -138,6 +140,66 @@ TEST(CampaignRunner, RunsEveryPlannedTrialAndStoresItOnce) {
   EXPECT_EQ(curves[0].dataset, "east-gyro before compensation");
   EXPECT_EQ(curves[0].unit, "deg/h");
   EXPECT_GE(curves[0].points.size(), 5u);
+}
+
+// A lab link that records what the runner hands it, so the seam is tested without a server.
+struct RecordingLab : LabLink {
+  struct Publisher : CampaignPublisher {
+    explicit Publisher(const RecordingLab& lab) : lab(lab) {}
+    void trialStored() override { ++lab.stored; }
+    std::vector<std::string> takeNotices() override { return {}; }
+    Outcome finish(double, int finished_trials) override {
+      lab.finished_trials = finished_trials;
+      return {true, "recorded " + std::to_string(lab.stored) + " rounds"};
+    }
+    const RecordingLab& lab;
+  };
+  bool isConnection(const std::string&) const override { return true; }
+  void requireNoPassword(const std::string&, const std::string&) const override {}
+  std::string redactPlanJson(const std::string&) const override { return "{\"redacted\": true}"; }
+  std::unique_ptr<CampaignPublisher> publisher(const std::string& db_path, const std::string& uuid,
+                                               const std::string& conninfo) const override {
+    publisher_args = db_path + " " + uuid + " " + conninfo;
+    return std::make_unique<Publisher>(*this);
+  }
+  // Written through the const interface: what the runner did is the test's record.
+  mutable int stored = 0;
+  mutable int finished_trials = -1;
+  mutable std::string publisher_args;
+};
+
+TEST(CampaignRunner, APlanWithPublishToGoesThroughTheProgramsLabLink) {
+  CampaignPlan plan = smallPlan();
+  plan.publish_to = "postgresql://lab/db";
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  auto lab = std::make_shared<RecordingLab>();
+  setLabLink(lab);
+  const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+  setLabLink(nullptr);
+  EXPECT_TRUE(s.completed) << s.stop_reason;
+  // One round for the campaign row, then one per stored trial; the line is the publisher's own.
+  EXPECT_EQ(lab->stored, 1 + 4);
+  EXPECT_EQ(lab->finished_trials, 4);
+  EXPECT_EQ(s.publish_line, "recorded 5 rounds");
+  EXPECT_TRUE(s.published_all);
+  EXPECT_EQ(lab->publisher_args, ":memory: " + store.campaign(s.campaign_id)->uuid + " postgresql://lab/db");
+  EXPECT_EQ(store.campaign(s.campaign_id)->plan_json, "{\"redacted\": true}");
+}
+
+TEST(CampaignRunner, APlanWithPublishToIsRefusedBeforeAnythingIsStoredWithoutALabLink) {
+  ASSERT_EQ(labLink(), nullptr);
+  CampaignPlan plan = smallPlan();
+  plan.publish_to = "postgresql://lab/db";
+  db::Store store = db::Store::open(":memory:");
+  DirectSession session(plan);
+  try {
+    runCampaign(plan, store, session, quickOptions(session));
+    ADD_FAILURE() << "ran without a lab link";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "campaign.publish_to: this program has no lab store client, so it cannot publish");
+  }
+  EXPECT_TRUE(store.campaigns().empty());
 }
 
 TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {
