@@ -33,6 +33,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus>=3.1)
 find_package(SQLiteCpp 3 REQUIRED)
 find_package(Threads REQUIRED)
 
+add_subdirectory(core)
 add_subdirectory(estimation)
 add_subdirectory(input)
 add_subdirectory(hal)

@@ -7,9 +7,9 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 
 namespace nf::app {

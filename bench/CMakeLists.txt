@@ -21,7 +21,7 @@ nf_add_library(bench
     src/campaign_design.cpp
     src/heading_prior.cpp
     src/lab_link.cpp
-  DEPS nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json fmt::fmt)
+  DEPS nf::core nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
 
 # The PostgreSQL lab store behind bench's LabLink (nf/bench/lab_link.h): its own target so that
 # nf::bench, and everything that only reads plans, links no libpqxx or libpq. The programs link it

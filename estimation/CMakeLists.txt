@@ -22,4 +22,4 @@ nf_add_library(estimation
     src/allan_despike.cpp
     src/gyro_record.cpp
     src/east_gyro.cpp
-  DEPS Eigen3::Eigen fmt::fmt)
+  DEPS nf::core Eigen3::Eigen)

@@ -4,7 +4,7 @@
 # parse them without linking a driver (or libmodbus).
 # device_key.cpp: which device an address reaches (resolved), for the ownership locks.
 nf_add_library(hal SOURCES src/hal_error.cpp src/device_url.cpp src/device_key.cpp src/ignored_errors.cpp
-               DEPS nf::estimation)
+               DEPS nf::core nf::estimation)
 add_subdirectory(sim)
 add_subdirectory(modbus)
 add_subdirectory(can)

@@ -22,7 +22,7 @@ import shlex
 import subprocess
 import sys
 
-TIDY_DIRS = ("app", "ui", "estimation", "input", "hal", "database", "bench", "tests", "benchmarks")
+TIDY_DIRS = ("app", "ui", "core", "estimation", "input", "hal", "database", "bench", "tests", "benchmarks")
 
 
 def object_of(entry):

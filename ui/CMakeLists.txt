@@ -28,4 +28,4 @@ nf_add_library(ui
     src/main_window_run.cpp
   # No hal/can: a profile's name and rate come from the device factory (bench/device_factory.h),
   # so including a CAN header here fails to build.
-  DEPS nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt)
+  DEPS nf::core nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt)

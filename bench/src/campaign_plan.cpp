@@ -13,8 +13,8 @@
 #include <utility>
 
 #include "nf/bench/lab_link.h"
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"

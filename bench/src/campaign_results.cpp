@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 

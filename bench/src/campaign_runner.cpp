@@ -18,8 +18,8 @@
 
 #include "nf/bench/lab_link.h"
 #include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 #include "trial_record.h"
 

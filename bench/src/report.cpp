@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/output_text.h"
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/estimation/statistics.h"
 
 namespace nf::bench {

@@ -15,7 +15,7 @@
 
 #include "config_error_check.h"
 #include "nf/bench/lab_link_pg.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::bench {
 namespace {

@@ -1,11 +1,11 @@
-// The one table of rate units (nf/estimation/units.h): each factor against the unit's definition
+// The one table of rate units (nf/core/units.h): each factor against the unit's definition
 // computed here from π and the hour, and only the listed spellings accepted.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <optional>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace {
 

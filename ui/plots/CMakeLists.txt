@@ -14,4 +14,4 @@ nf_add_library(ui_plots
     src/allan_panel.cpp
     include/nf/ui/plots/analysis_panel.h
     src/analysis_panel.cpp
-  DEPS nf::bench nf::database nf::db_pg nf::estimation Qt5::Widgets Qt5::Concurrent Qt5::Svg Qt5::PrintSupport Qwt::Qwt)
+  DEPS nf::core nf::bench nf::database nf::db_pg nf::estimation Qt5::Widgets Qt5::Concurrent Qt5::Svg Qt5::PrintSupport Qwt::Qwt)

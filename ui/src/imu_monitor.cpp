@@ -4,7 +4,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::ui {
 

@@ -10,7 +10,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/ui/plots/plot_widget.h"
 
 namespace nf::ui {

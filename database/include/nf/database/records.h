@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/estimation/imu_sample.h"
 
 namespace nf::db {
