@@ -1,6 +1,6 @@
 // nfbench allan: overlapping Allan deviation of rate data with confidence bounds (docs/theory.md
-// §12), and optionally the noise-term fit with the IEEE-952 graphical readings.
-#include <cctype>
+// §12), and optionally the noise-term fit with the IEEE-952 graphical readings. The analysis is
+// bench/allan_analysis.h, shared with the Allan tab; this file is the options and the output.
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -12,6 +12,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/allan_analysis.h"
 #include "nf/bench/rate_file.h"
 #include "nf/core/enum_names.h"
 #include "nf/core/units.h"
@@ -42,19 +43,8 @@ struct AllanArgs {
   std::string format = "csv";
 };
 
-constexpr int kMinClusters = 9;
-/// Spikes are counted beyond this many robust σ without --despike: a Gaussian sample lies beyond
-/// 10σ with probability 1.5e-23, so a count is never noise.
-constexpr double kSpikeWarnSigma = 10.0;
-
-std::string fmtShort(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-double rateUnitInRadPerSecond(const std::string& units) {
-  if (const std::optional<double> rad_s = units::rateUnitToSi(units)) return *rad_s;
+bench::RateUnit rateUnitFromName(const std::string& units) {
+  if (const auto unit = bench::rateUnitFromName(units)) return *unit;
   throw std::runtime_error("--units '" + units + "' is not one of: " + units::rateUnitNames());
 }
 
@@ -85,11 +75,14 @@ allan::Estimator estimatorFromName(const std::string& name) {
   throw std::runtime_error("--estimator '" + name + "' is not one of: " + nameList(kEstimatorNames));
 }
 
-std::vector<std::int64_t> clusterSizes(const AllanArgs& args, std::int64_t n) {
-  if (args.taus == "octave") return allan::octaveClusterSizes(n, kMinClusters);
-  if (args.taus == "decade") return allan::perDecadeClusterSizes(n, args.per_decade, kMinClusters);
-  if (args.taus == "all") return allan::allClusterSizes(n, kMinClusters);
-  std::vector<double> taus;
+bench::TauGrid tauGrid(const AllanArgs& args) {
+  bench::TauGrid grid;
+  grid.per_decade = args.per_decade;
+  if (args.taus == "octave") grid.spacing = bench::TauSpacing::kOctave;
+  if (args.taus == "decade") grid.spacing = bench::TauSpacing::kDecade;
+  if (args.taus == "all") grid.spacing = bench::TauSpacing::kAll;
+  if (args.taus == "octave" || args.taus == "decade" || args.taus == "all") return grid;
+  grid.spacing = bench::TauSpacing::kList;
   std::stringstream list(args.taus);
   std::string item;
   while (std::getline(list, item, ',')) {
@@ -104,52 +97,17 @@ std::vector<std::int64_t> clusterSizes(const AllanArgs& args, std::int64_t n) {
       throw std::runtime_error("--taus '" + args.taus + "': '" + item +
                                "' is not a number (use octave, decade, all, or a comma-separated list of seconds)");
     }
-    taus.push_back(tau);
+    grid.list_s.push_back(tau);
   }
-  try {
-    return allan::clusterSizesForTaus(taus, args.rate_hz, n, kMinClusters);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("--taus: ") + e.what());
-  }
-}
-
-// One fitted term in lab units: name, the SI factor of one lab unit, and the lab unit.
-struct LabTerm {
-  const char* name;
-  const allan::Term* term;
-  double si_per_lab;
-  const char* unit;
-};
-
-/// A rate unit named in a column header: "rate_deg_h", "gyro_x [deg/s]", "wz_rad_s"; with
-/// --increments an angle per sample: "dtheta_x_rad", "dangle_deg" (the rate is then per second).
-std::string unitFromHeader(std::string h, bool increments) {
-  for (char& c : h) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (char& c : h)
-    if (c == '/' || c == '[' || c == ']' || c == '(' || c == ')' || c == ' ' || c == '-') c = '_';
-  while (!h.empty() && h.back() == '_') h.pop_back();
-  auto ends = [&](const std::string& suffix) {
-    return h.size() >= suffix.size() && h.compare(h.size() - suffix.size(), suffix.size(), suffix) == 0 &&
-           (h.size() == suffix.size() || h[h.size() - suffix.size() - 1] == '_');
-  };
-  if (increments) {
-    if (ends("rad")) return "rad/s";
-    if (ends("deg")) return "deg/s";
-    return "";
-  }
-  if (ends("deg_h") || ends("dph")) return "deg/h";
-  if (ends("deg_s") || ends("dps")) return "deg/s";
-  if (ends("rad_s")) return "rad/s";
-  return "";
+  return grid;
 }
 
 /// The rate unit: --units, else the column header; never a default (a deg/s file read as deg/h
 /// gives a fit 3600x wrong without a word).
-std::string resolveUnits(const AllanArgs& args) {
-  if (!args.units.empty()) return args.units;
+bench::RateUnit resolveUnits(const AllanArgs& args) {
+  if (!args.units.empty()) return rateUnitFromName(args.units);
   const std::string header = args.binary ? "" : bench::readTextColumnHeader(args.input, args.column);
-  const std::string unit = unitFromHeader(header, args.increments);
-  if (!unit.empty()) return unit;
+  if (const auto unit = bench::rateUnitFromHeader(header, args.increments)) return *unit;
   throw std::runtime_error(args.input + ": no rate unit: " +
                            (header.empty()
                                 ? std::string("the file has no header")
@@ -168,50 +126,35 @@ void run(const AllanArgs& args) {
   if (args.format != "csv" && args.format != "json") {
     throw std::runtime_error("--format '" + args.format + "' is not one of: csv, json");
   }
-  if (!args.units.empty()) rateUnitInRadPerSecond(args.units);
+  if (!args.units.empty()) rateUnitFromName(args.units);
   if (args.despike) requireRange("--despike", *args.despike, 3.0, 1e6);
-  allan::Options options;
-  options.estimator = estimatorFromName(args.estimator);
-  options.confidence = args.confidence;
-  options.noise = noiseFromName(args.noise);
+  bench::AllanCurveOptions options;
+  options.estimator.estimator = estimatorFromName(args.estimator);
+  options.estimator.confidence = args.confidence;
+  options.estimator.noise = noiseFromName(args.noise);
+  options.despike_k_sigma = args.despike;
   if (args.markov_tau_s) requireRange("--markov-tau", *args.markov_tau_s, 1e-6, 1e9);
 
   std::vector<double> rate =
-      args.binary ? bench::readBinaryFloat64(args.input) : bench::readTextColumn(args.input, {args.column});
-  if (args.increments) {
-    for (double& v : rate) v *= args.rate_hz;  // angle per sample -> mean rate over the sample
+      bench::readRateRecord({args.input, args.binary, args.column, args.increments}, args.rate_hz);
+  const bench::RateUnit unit = resolveUnits(args);
+  const std::string unit_name(bench::rateUnitName(unit));
+  options.taus = tauGrid(args);
+
+  bench::AllanCurve analysed;
+  try {
+    analysed = bench::allanCurve(rate, args.rate_hz, options);
+  } catch (const std::invalid_argument& e) {
+    if (options.taus.spacing != bench::TauSpacing::kList) throw;
+    throw std::runtime_error(std::string("--taus: ") + e.what());
   }
-  // The smallest τ needs kMinClusters clusters of one sample (plus the second difference).
-  bench::requireSamples(args.input, rate.size(), 2 * kMinClusters,
-                        "an Allan deviation with " + std::to_string(kMinClusters) + " clusters at the smallest tau");
-  const std::string unit_name = resolveUnits(args);
-  const double unit_si = rateUnitInRadPerSecond(unit_name);
+  const std::vector<allan::Point>& curve = analysed.points;
+  // A NaN must not reach the output with exit 0; warned only once the curve is known to be
+  // finite, so that a refusal stays a single line.
+  bench::requireFiniteCurve(analysed, args.input);
+  if (const std::string w = bench::spikeWarning(analysed, args.input); !w.empty()) warn(w);
 
-  // Spikes: always counted (at the --despike K, else kSpikeWarnSigma), replaced only on request.
-  const double spike_k = args.despike.value_or(kSpikeWarnSigma);
-  const allan::SpikeReport spikes = allan::findSpikes(rate, spike_k, args.despike.has_value());
-
-  const std::vector<std::int64_t> sizes = clusterSizes(args, static_cast<std::int64_t>(rate.size()));
-  const std::vector<allan::Point> curve = allan::deviation(rate, args.rate_hz, sizes, options);
-  for (const allan::Point& p : curve) {
-    // Values near the double's limit overflow the cluster sums (1e308 gives NaN); a NaN must not
-    // reach the output with exit 0.
-    const std::string at = "the Allan deviation at tau = " + numberText(p.tau) + " s";
-    const std::string why = "the values are too large for its sums; give them in smaller units";
-    requireFiniteResult(p.deviation, args.input, at, why);
-    requireFiniteResult(p.lo, args.input, "the lower bound of " + at, why);
-    requireFiniteResult(p.hi, args.input, "the upper bound of " + at, why);
-  }
-  // Warned only once the curve is known to be finite: a refusal stays a single line.
-  if (spikes.count > 0 && !args.despike)
-    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
-         " robust sigma (spikes; they inflate the ARW); --despike " + fmtShort(spike_k) + " replaces them");
-  if (spikes.count > 0 && args.despike)
-    warn(args.input + ": " + std::to_string(spikes.count) + " samples beyond " + fmtShort(spike_k) +
-         " robust sigma replaced by their block median");
-
-  std::optional<allan::ModelFit> model;
-  allan::Readings readings;
+  std::optional<bench::AllanFit> fit;
   if (args.fit) {
     for (const allan::Point& p : curve) {
       if (!(p.deviation > 0.0)) {
@@ -219,44 +162,27 @@ void run(const AllanArgs& args) {
                                  " s (the rate values are constant): there is no noise to fit");
       }
     }
-    allan::ModelFitOptions fit_options;
-    fit_options.terms.gauss_markov = args.markov || args.markov_tau_s.has_value();
-    fit_options.terms.markov_tau_s = args.markov_tau_s;
-    fit_options.terms.confidence = args.confidence;
-    fit_options.num_samples = static_cast<std::int64_t>(rate.size());
-    if (options.estimator != allan::Estimator::kOverlappingAllan)
+    allan::FitOptions terms;
+    terms.gauss_markov = args.markov || args.markov_tau_s.has_value();
+    terms.markov_tau_s = args.markov_tau_s;
+    terms.confidence = args.confidence;
+    if (options.estimator.estimator != allan::Estimator::kOverlappingAllan)
       throw std::runtime_error("--fit needs --estimator oadev (the fit's model is the Allan variance)");
     try {
-      model = allan::fitNoiseModel(curve, fit_options);
-      readings = allan::graphicalReadings(curve);
+      fit = bench::fitAllanCurve(curve, terms, analysed.num_samples);
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(args.input + ": --fit: " + e.what());
     }
-    for (const std::string& w : model->warnings) warn(w);
+    for (const std::string& w : fit->model.warnings) warn(w);
   }
-  // Terms carry the input's rate unit u: N in u·√s, B in u, K in u/√s, R in u/s, Q in u·s.
-  const double u = unit_si;
-  std::vector<LabTerm> terms;
-  if (model) {
-    const allan::NoiseFit& f = model->fit;
-    terms = {{"quantization", &f.quantization, units::kRadPerDeg / u, "deg"},
-             {"arw", &f.white_rate, units::kDegPerRootHour / u, "deg/sqrt(h)"},
-             {"bias_instability", &f.bias_instability, units::kDegPerHour / u, "deg/h"},
-             {"rrw", &f.rate_random_walk, units::kDegPerHourPerRootHour / u, "deg/h/sqrt(h)"},
-             {"rate_ramp", &f.rate_ramp, units::kDegPerHour / units::kSecondsPerHour / u, "deg/h/h"},
-             {"markov_sigma", &f.markov_sigma, units::kDegPerHour / u, "deg/h"},
-             {"markov_tau", &f.markov_tau, 1.0, "s"}};
-    for (const LabTerm& t : terms) {
-      if (!t.term->fitted) continue;
-      // hi is +inf by design for a term the data do not bound from above; value and lo never are.
-      const std::string why = "the Allan curve is beyond the fit's numerical range";
-      requireFiniteResult(t.term->value, args.input, std::string("--fit: ") + t.name, why);
-      requireFiniteResult(t.term->lo, args.input, std::string("--fit: the lower bound of ") + t.name, why);
-      if (std::isnan(t.term->hi)) {
-        requireFiniteResult(t.term->hi, args.input, std::string("--fit: the upper bound of ") + t.name, why);
-      }
-    }
+  std::vector<bench::DatasheetTerm> terms;
+  if (fit) {
+    terms = bench::datasheetTerms(fit->model, unit);
+    bench::requireFiniteTerms(terms, args.input);
   }
+  const allan::SpikeReport& spikes = analysed.spikes;
+  // The readings' SI factor of one input unit, as the terms (datasheetTerms).
+  const double u = bench::radPerSecondPer(unit);
 
   if (args.format == "csv") {
     std::cout << "tau_s,adev,adev_lo,adev_hi,n,edf,noise,unit\n" << std::setprecision(17);
@@ -264,33 +190,33 @@ void run(const AllanArgs& args) {
       std::cout << p.tau << ',' << p.deviation << ',' << p.lo << ',' << p.hi << ',' << p.terms << ',' << p.edf << ','
                 << noiseName(p.noise) << ',' << unit_name << '\n';
     }
-    if (model) {
+    if (fit) {
+      const allan::ModelFit& model = fit->model;
       // A second table after a blank line: scripts that want the curve stop at the blank line.
       // A term the data do not resolve has no value, only an upper bound in `hi`.
       std::cout << "\nterm,value,lo,hi,unit,status\n";
-      for (const LabTerm& t : terms) {
-        if (!t.term->fitted) continue;
-        if (t.term->resolved) {
-          std::cout << t.name << ',' << t.term->value / t.si_per_lab << ',' << t.term->lo / t.si_per_lab << ','
-                    << t.term->hi / t.si_per_lab << ',' << t.unit << ",resolved\n";
+      for (const bench::DatasheetTerm& t : terms) {
+        if (t.resolved) {
+          std::cout << t.key << ',' << t.value << ',' << t.lo << ',' << t.hi << ',' << t.unit << ",resolved\n";
         } else {
-          std::cout << t.name << ",,," << t.term->hi / t.si_per_lab << ',' << t.unit << ",not-resolved\n";
+          std::cout << t.key << ",,," << t.hi << ',' << t.unit << ",not-resolved\n";
         }
       }
-      const auto reading = [&](const char* name, const std::optional<double>& v, double si_per_lab, const char* unit) {
-        if (v) std::cout << name << ',' << *v / si_per_lab << ",,," << unit << ",graphical\n";
+      const auto reading = [&](const char* name, const std::optional<double>& v, double si_per_lab, const char* lab) {
+        if (v) std::cout << name << ',' << *v / si_per_lab << ",,," << lab << ",graphical\n";
       };
+      const allan::Readings& readings = fit->readings;
       reading("ieee_arw_at_1s", readings.arw_at_1s, units::kDegPerRootHour / u, "deg/sqrt(h)");
       reading("ieee_rrw_at_3s", readings.rrw_at_3s, units::kDegPerHourPerRootHour / u, "deg/h/sqrt(h)");
       reading("ieee_bias_instability", readings.bias_instability, units::kDegPerHour / u, "deg/h");
-      std::cout << "fit_tau_min," << model->tau_lo << ",,,s,range\n";
-      std::cout << "fit_tau_max," << model->tau_hi << ",,,s,range\n";
-      std::cout << "reduced_chi_square," << model->reduced_chi_square << ",,," << model->misfit_threshold << ",1,"
-                << (model->misfit ? "misfit" : "ok") << '\n';
-      std::cout << "interval_scale," << model->interval_scale << ",,,1,birge\n";
-      std::cout << "model_error," << model->model_error << ",,,1,relative\n";
+      std::cout << "fit_tau_min," << model.tau_lo << ",,,s,range\n";
+      std::cout << "fit_tau_max," << model.tau_hi << ",,,s,range\n";
+      std::cout << "reduced_chi_square," << model.reduced_chi_square << ",,," << model.misfit_threshold << ",1,"
+                << (model.misfit ? bench::kMisfitText : "ok") << '\n';
+      std::cout << "interval_scale," << model.interval_scale << ",,,1,birge\n";
+      std::cout << "model_error," << model.model_error << ",,,1,relative\n";
       std::cout << "spikes," << spikes.count << ",,," << spikes.threshold << ',' << unit_name << ','
-                << (args.despike ? "replaced" : "counted") << '\n';
+                << (analysed.spikes_replaced ? "replaced" : "counted") << '\n';
     }
     return;
   }
@@ -300,8 +226,8 @@ void run(const AllanArgs& args) {
   doc["confidence"] = args.confidence;
   doc["spikes"] = {{"count", spikes.count},
                    {"threshold", spikes.threshold},
-                   {"k_sigma", spike_k},
-                   {"replaced", args.despike.has_value()},
+                   {"k_sigma", analysed.spike_k_sigma},
+                   {"replaced", analysed.spikes_replaced},
                    {"unit", unit_name}};
   for (const allan::Point& p : curve) {
     doc["curve"].push_back({{"tau_s", p.tau},
@@ -312,34 +238,31 @@ void run(const AllanArgs& args) {
                             {"edf", p.edf},
                             {"noise", noiseName(p.noise)}});
   }
-  if (model) {
-    for (const LabTerm& t : terms) {
-      if (!t.term->fitted) continue;
-      if (t.term->resolved) {
-        doc["fit"][t.name] = {{"value", t.term->value / t.si_per_lab},
-                              {"lo", t.term->lo / t.si_per_lab},
-                              {"hi", t.term->hi / t.si_per_lab},
-                              {"unit", t.unit},
-                              {"resolved", true}};
+  if (fit) {
+    const allan::ModelFit& model = fit->model;
+    for (const bench::DatasheetTerm& t : terms) {
+      if (t.resolved) {
+        doc["fit"][t.key] = {{"value", t.value}, {"lo", t.lo}, {"hi", t.hi}, {"unit", t.unit}, {"resolved", true}};
       } else {
         nlohmann::json bound = nullptr;
-        if (std::isfinite(t.term->hi)) bound = t.term->hi / t.si_per_lab;
-        doc["fit"][t.name] = {{"upper_bound", bound}, {"unit", t.unit}, {"resolved", false}};
+        if (std::isfinite(t.hi)) bound = t.hi;
+        doc["fit"][t.key] = {{"upper_bound", bound}, {"unit", t.unit}, {"resolved", false}};
       }
     }
-    doc["fit_chi_square"] = model->fit.chi_square;
-    doc["fit_dof"] = model->fit.dof;
+    doc["fit_chi_square"] = model.fit.chi_square;
+    doc["fit_dof"] = model.fit.dof;
     doc["fit_reduced_chi_square"] =
-        std::isfinite(model->reduced_chi_square) ? nlohmann::json(model->reduced_chi_square) : nlohmann::json(nullptr);
+        std::isfinite(model.reduced_chi_square) ? nlohmann::json(model.reduced_chi_square) : nlohmann::json(nullptr);
     doc["fit_misfit_threshold"] =
-        std::isfinite(model->misfit_threshold) ? nlohmann::json(model->misfit_threshold) : nlohmann::json(nullptr);
-    doc["fit_misfit"] = model->misfit;
-    doc["fit_interval_scale"] = model->interval_scale;
-    doc["fit_model_error"] = model->model_error;
-    doc["fit_demoted"] = model->demoted;
-    doc["fit_tau_range_s"] = {model->tau_lo, model->tau_hi};
-    doc["fit_record_too_short"] = model->record_too_short;
-    doc["warnings"] = model->warnings;
+        std::isfinite(model.misfit_threshold) ? nlohmann::json(model.misfit_threshold) : nlohmann::json(nullptr);
+    doc["fit_misfit"] = model.misfit;
+    doc["fit_interval_scale"] = model.interval_scale;
+    doc["fit_model_error"] = model.model_error;
+    doc["fit_demoted"] = model.demoted;
+    doc["fit_tau_range_s"] = {model.tau_lo, model.tau_hi};
+    doc["fit_record_too_short"] = model.record_too_short;
+    doc["warnings"] = model.warnings;
+    const allan::Readings& readings = fit->readings;
     if (readings.arw_at_1s) doc["ieee"]["arw_at_1s_deg_rt_h"] = *readings.arw_at_1s * u / units::kDegPerRootHour;
     if (readings.rrw_at_3s)
       doc["ieee"]["rrw_at_3s_deg_h_rt_h"] = *readings.rrw_at_3s * u / units::kDegPerHourPerRootHour;

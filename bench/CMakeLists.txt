@@ -4,6 +4,7 @@ nf_add_library(bench
     src/parameter_file.cpp
     src/imu_file.cpp
     src/rate_file.cpp
+    src/allan_analysis.cpp
     src/campaign_plan.cpp
     src/plan_trials.cpp
     src/report.cpp

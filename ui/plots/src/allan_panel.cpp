@@ -16,12 +16,11 @@
 #include <QVBoxLayout>
 
 #include <cmath>
-#include <cstddef>
 #include <optional>
 
+#include "nf/bench/allan_analysis.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
-#include "nf/bench/rate_file.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/core/units.h"
 #include "nf/database/store.h"
@@ -31,12 +30,6 @@
 
 namespace nf::ui {
 namespace {
-
-// Factor from the input unit to deg/h, the unit of every curve this panel shows.
-// RateUnit's values are the positions of units::kRateUnits, which also fill the unit box.
-double toDegPerHour(AllanPanel::RateUnit unit) {
-  return units::kRateUnits[static_cast<std::size_t>(unit)].rad_s / units::kDegPerHour;
-}
 
 AllanSeries seriesOf(const QString& name, const std::vector<est::allan::Point>& pts) {
   AllanSeries s;
@@ -54,10 +47,9 @@ AllanSeries seriesOf(const QString& name, const std::vector<est::allan::Point>& 
 
 struct AllanPanel::Impl {
   std::vector<AllanSeries> shown;         // every curve on the plot
-  std::vector<est::allan::Point> fitted;  // the one that is fitted (the last)
+  std::vector<est::allan::Point> fitted;  // the one that is fitted (the last), in deg/h
   est::allan::FitOptions options;
-  est::allan::NoiseFit fit;
-  est::allan::ModelFit model;  // range, selection, misfit (fitNoiseModel, as nfbench allan --fit)
+  bench::AllanFit fit;  // range, selection, misfit, readings: bench::fitAllanCurve, as nfbench allan --fit
   bool fit_valid = false;
   QLabel* warnings = nullptr;
   QString fit_error;   // why the shown curve has no fit ("" when it has one)
@@ -105,6 +97,7 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   rate->setValue(100.0);
   rate->setSuffix(QStringLiteral(" Hz"));
   auto* unit = new QComboBox;
+  // RateUnit's values are the positions of units::kRateUnits (bench/allan_analysis.h).
   for (const units::RateUnit& u : units::kRateUnits)
     unit->addItem(QString::fromUtf8(u.name.data(), static_cast<int>(u.name.size())));
   auto* column = new QSpinBox;
@@ -169,11 +162,13 @@ void AllanPanel::setRateData(const QString& name, const std::vector<double>& rat
   impl_->shown.clear();
   impl_->fitted.clear();
   try {
-    const double k = toDegPerHour(unit);
+    const double k = bench::degPerHourPer(unit);
     std::vector<double> deg_h(rate.size());
     for (size_t i = 0; i < rate.size(); ++i) deg_h[i] = rate[i] * k;
-    impl_->fitted = est::allan::deviation(deg_h, sample_rate_hz,
-                                          est::allan::octaveClusterSizes(static_cast<std::int64_t>(deg_h.size())));
+    // Octave τ, the estimator's defaults, spikes left in: the curve the campaign stores.
+    bench::AllanCurveOptions options;
+    options.taus.spacing = bench::TauSpacing::kOctave;
+    impl_->fitted = bench::allanCurve(deg_h, sample_rate_hz, options).points;
   } catch (const std::exception& e) {
     fail(QString::fromStdString(e.what()));
   }
@@ -185,15 +180,11 @@ void AllanPanel::setRateData(const QString& name, const std::vector<double>& rat
 bool AllanPanel::loadRateFile(const QString& path, int column, double sample_rate_hz, RateUnit unit) {
   try {
     const QString suffix = QFileInfo(path).suffix().toLower();
-    std::vector<double> rate;
-    if (suffix == QLatin1String("bin") || suffix == QLatin1String("f64")) {
-      rate = bench::readBinaryFloat64(path.toStdString());
-    } else {
-      bench::TextColumnOptions o;
-      o.column = column;
-      rate = bench::readTextColumn(path.toStdString(), o);
-    }
-    bench::requireSamples(path.toStdString(), rate.size(), 18, "an Allan curve");
+    bench::RateRecordSource source;
+    source.path = path.toStdString();
+    source.binary = suffix == QLatin1String("bin") || suffix == QLatin1String("f64");
+    source.column = column;
+    const std::vector<double> rate = bench::readRateRecord(source, sample_rate_hz);
     setRateData(QFileInfo(path).fileName(), rate, sample_rate_hz, unit);
   } catch (const std::exception& e) {
     fail(QString::fromStdString(e.what()));
@@ -229,7 +220,7 @@ bool AllanPanel::loadTrialEastGyro(const QString& db_path, long long trial_id, c
                                                        store.readRecording(trial_id), bench::coarseStartSeq(*result));
     const bool at_rest = !r.east_rate_static.empty();
     const std::vector<double>& east = at_rest ? r.east_rate_static : r.east_rate_compensated;
-    if (east.size() < 18) {
+    if (east.size() < bench::kAllanMinSamples) {
       fail(tr("%1: trial %2 gives only %3 east-gyro samples").arg(db_path).arg(trial_id).arg(east.size()));
       return false;
     }
@@ -291,7 +282,7 @@ const std::vector<est::allan::Point>& AllanPanel::fittedCurve() const {
   return impl_->fitted;
 }
 const est::allan::ModelFit& AllanPanel::model() const {
-  return impl_->model;
+  return impl_->fit.model;
 }
 QString AllanPanel::warningText() const {
   return impl_->warnings->text();
@@ -300,28 +291,17 @@ QString AllanPanel::warningDetail() const {
   return impl_->warnings->toolTip();
 }
 const est::allan::NoiseFit& AllanPanel::fit() const {
-  return impl_->fit;
+  return impl_->fit.model.fit;
 }
 bool AllanPanel::measuredGyroTerms(bench::MeasuredGyroTerms& terms, QString& why) const {
   if (!impl_->fit_valid) {
     why = impl_->fit_error.isEmpty() ? tr("the Allan tab has no fitted curve") : impl_->fit_error;
     return false;
   }
-  // The curve is in deg/h with τ in s: N in (deg/h)·√s = 1/60 deg/√h, K in (deg/h)/√s = 60 deg/h/√h.
-  const est::allan::NoiseFit& f = impl_->fit;
-  auto value = [](const est::allan::Term& t, double factor) { return t.fitted && t.resolved ? t.value * factor : 0.0; };
-  terms = {};
-  terms.arw_deg_rt_h = value(f.white_rate, 1.0 / 60.0);
-  terms.rrw_deg_h_rt_h = impl_->model.record_too_short ? 0.0 : value(f.rate_random_walk, 60.0);
-  terms.markov_sigma_deg_h = value(f.markov_sigma, 1.0);
-  terms.markov_tau_s = value(f.markov_tau, 1.0);
-  terms.bias_instability_deg_h = value(f.bias_instability, 1.0);
-  terms.curve_minimum_tau_s = est::allan::graphicalReadings(impl_->fitted).tau_min;
-  if (!(terms.arw_deg_rt_h > 0.0)) {
-    why = tr("the Allan fit has no resolved angle random walk, which a design needs");
-    return false;
-  }
-  return true;
+  std::string reason;
+  if (bench::measuredGyroTerms(impl_->fit, bench::RateUnit::kDegPerHour, terms, reason)) return true;
+  why = QString::fromStdString(reason);
+  return false;
 }
 
 QString AllanPanel::sourceText() const {
@@ -349,28 +329,21 @@ void AllanPanel::refit() {
   std::vector<AllanFitLine> lines;
   if (!impl_->fitted.empty()) {
     try {
-      est::allan::ModelFitOptions mo;
-      mo.terms = impl_->options;
-      impl_->model = est::allan::fitNoiseModel(impl_->fitted, mo);
-      impl_->fit = impl_->model.fit;
+      impl_->fit = bench::fitAllanCurve(impl_->fitted, impl_->options);
       impl_->fit_valid = true;
-      lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit});
+      lines.push_back({impl_->shown.empty() ? std::string("fit") : impl_->shown.back().name, impl_->fit.model.fit});
     } catch (const std::exception& e) {
       // Not a load error: the curve is still worth seeing (a short record has too few clusters
       // for a fit, not a wrong curve). Said on the panel's warning line, not as an error: every
-      // short demo campaign would otherwise end with an error in the event log. A design asking
-      // for the fit gets this text as its reason (measuredGyroTerms).
-      // Operator words on the line, the fit's own reason behind it (tooltip, and a design asking
-      // for the fit).
-      impl_->fit_error = tr("No noise terms can be read from this curve: it has too few averaging times "
-                            "(%1 points). A longer record gives a fit.")
-                             .arg(impl_->fitted.size());
+      // short demo campaign would otherwise end with an error in the event log. Operator words on
+      // the line, the fit's own reason behind it (tooltip, and a design asking for the fit:
+      // measuredGyroTerms).
+      impl_->fit_error = QString::fromStdString(bench::unfittableCurveText(impl_->fitted.size()));
       impl_->fit_detail = QString::fromStdString(e.what());
     }
   }
   buildAllanPlot(*impl_->plot, impl_->shown, lines);
 
-  // Terms in datasheet units; the curve is in deg/h with τ in s (allan_fit.h: N in (deg/h)·√s).
   impl_->terms->clear();
   impl_->terms->setHorizontalHeaderLabels({tr("term"), tr("value"), tr("low"), tr("high"), tr("unit")});
   impl_->warnings->clear();
@@ -379,53 +352,36 @@ void AllanPanel::refit() {
     impl_->warnings->setToolTip(impl_->fit_detail.isEmpty() ? impl_->fit_error : impl_->fit_detail);
     return;
   }
+  const est::allan::ModelFit& model = impl_->fit.model;
   QStringList warn;
-  for (const std::string& w : impl_->model.warnings) warn << QString::fromStdString(w);
+  for (const std::string& w : model.warnings) warn << QString::fromStdString(w);
   impl_->warnings->setText(warn.join(QLatin1Char('\n')));
   impl_->warnings->setToolTip(impl_->warnings->text());
-  struct Row {
-    QString name;
-    const est::allan::Term* term;
-    double factor;
-    QString unit;
-  };
-  const est::allan::NoiseFit& f = impl_->fit;
-  const Row rows[] = {
-      {tr("quantization Q"), &f.quantization, 1.0, QStringLiteral("arcsec")},  // (deg/h)·s = 1″
-      {tr("angle random walk N"), &f.white_rate, 1.0 / 60.0, QStringLiteral("deg/√h")},
-      {tr("bias instability B"), &f.bias_instability, 1.0, QStringLiteral("deg/h")},
-      {tr("rate random walk K"), &f.rate_random_walk, 60.0, QStringLiteral("deg/h/√h")},
-      {tr("rate ramp R"), &f.rate_ramp, 3600.0, QStringLiteral("deg/h²")},
-      {tr("Gauss-Markov σ"), &f.markov_sigma, 1.0, QStringLiteral("deg/h")},
-      {tr("Gauss-Markov τ"), &f.markov_tau, 1.0, QStringLiteral("s")},
-  };
   auto cell = [](double v) {
     auto* i = new QStandardItem(QString::number(v, 'g', 4));
     i->setData(v, Qt::UserRole);
     i->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
     return i;
   };
-  for (const Row& r : rows) {
-    if (!r.term->fitted) continue;
-    if (r.term == &f.rate_random_walk && impl_->model.record_too_short) {
-      impl_->terms->appendRow({new QStandardItem(r.name), new QStandardItem(tr("record too short")),
-                               new QStandardItem(), cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
-      continue;
+  // The curve is in deg/h with τ in s; the terms in the datasheet units the bench names.
+  for (const bench::DatasheetTerm& t : bench::datasheetTerms(model, bench::RateUnit::kDegPerHour)) {
+    auto* name = new QStandardItem(QString::fromUtf8(t.label));
+    auto* unit = new QStandardItem(QString::fromUtf8(t.shown_unit));
+    const double k = t.shown_per_unit;
+    if (t.resolved && !t.record_too_short) {
+      impl_->terms->appendRow({name, cell(t.value * k), cell(t.lo * k), cell(t.hi * k), unit});
+    } else {
+      impl_->terms->appendRow({name, new QStandardItem(QString::fromUtf8(bench::termStatusText(t))),
+                               new QStandardItem(), cell(t.hi * k), unit});
     }
-    if (!r.term->resolved) {
-      impl_->terms->appendRow({new QStandardItem(r.name), new QStandardItem(tr("not resolved")), new QStandardItem(),
-                               cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
-      continue;
-    }
-    impl_->terms->appendRow({new QStandardItem(r.name), cell(r.term->value * r.factor), cell(r.term->lo * r.factor),
-                             cell(r.term->hi * r.factor), new QStandardItem(r.unit)});
   }
   // The misfit is always shown; the threshold sits in the "high" column.
-  impl_->terms->appendRow({new QStandardItem(tr("reduced χ²")), cell(impl_->model.reduced_chi_square),
-                           new QStandardItem(), cell(impl_->model.misfit_threshold),
-                           new QStandardItem(impl_->model.misfit ? tr("misfit") : QStringLiteral("1"))});
-  impl_->terms->appendRow({new QStandardItem(tr("fitted τ range")), cell(impl_->model.tau_lo), new QStandardItem(),
-                           cell(impl_->model.tau_hi), new QStandardItem(QStringLiteral("s"))});
+  impl_->terms->appendRow(
+      {new QStandardItem(tr("reduced χ²")), cell(model.reduced_chi_square), new QStandardItem(),
+       cell(model.misfit_threshold),
+       new QStandardItem(model.misfit ? QString::fromUtf8(bench::kMisfitText) : QStringLiteral("1"))});
+  impl_->terms->appendRow({new QStandardItem(tr("fitted τ range")), cell(model.tau_lo), new QStandardItem(),
+                           cell(model.tau_hi), new QStandardItem(QStringLiteral("s"))});
 }
 
 bool AllanPanel::exportPlot(const QString& path) {

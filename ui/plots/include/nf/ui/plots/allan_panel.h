@@ -1,14 +1,15 @@
 #pragma once
 // Allan deviation of a rate record (a data file, or a campaign's stored east-gyro curves before
 // and after compensation): the log-log plot with confidence bars, the fitted noise model and its
-// terms, and the terms with their intervals in a table (nf::est::allan, the same fit as
-// `nfbench allan`).
+// terms, and the terms with their intervals in a table. The analysis is bench/allan_analysis.h,
+// the one `nfbench allan` runs; this panel reads the file it is given and shows the result.
 #include <QString>
 #include <QWidget>
 
 #include <memory>
 #include <vector>
 
+#include "nf/bench/allan_analysis.h"
 #include "nf/bench/campaign_design.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
@@ -22,8 +23,7 @@ class PlotWidget;
 class AllanPanel : public QWidget {
   Q_OBJECT
  public:
-  /// In the order of units::kRateUnits, whose names fill the unit box.
-  enum class RateUnit { kDegPerHour, kDegPerSecond, kRadPerSecond };
+  using RateUnit = bench::RateUnit;
 
   explicit AllanPanel(QWidget* parent = nullptr);
   ~AllanPanel() override;
