@@ -2,9 +2,13 @@
 set(ui_plots_env "QT_QPA_PLATFORM=offscreen;XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/xdg")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/xdg)
 add_executable(test_ui_plots test_ui_plots.cpp)
-target_link_libraries(test_ui_plots PRIVATE nf::ui_plots nf::bench_devices Qt5::Test GTest::gtest)
+target_link_libraries(test_ui_plots PRIVATE nf::ui_plots nf::bench_devices nlohmann_json::nlohmann_json Qt5::Test
+                                            GTest::gtest)
 target_compile_definitions(test_ui_plots PRIVATE NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json"
-                                                 NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+                                                 NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+                                                 NF_NFBENCH="$<TARGET_FILE:nfbench>")
+# The Allan tab against `nfbench allan` on the same record.
+add_dependencies(test_ui_plots nfbench)
 nf_setup_target(test_ui_plots)
 nf_label_test(test_ui_plots gui)
 gtest_discover_tests(test_ui_plots DISCOVERY_MODE PRE_TEST

@@ -9,6 +9,7 @@
 #include <QImage>
 #include <QLabel>
 #include <QMouseEvent>
+#include <QProcess>
 #include <QSignalSpy>
 #include <QStandardItemModel>
 #include <QTabWidget>
@@ -19,7 +20,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <random>
+
+#include <nlohmann/json.hpp>
 
 #include "nf/bench/campaign_design.h"
 #include "nf/bench/campaign_plan.h"
@@ -664,6 +668,78 @@ TEST(AllanPanel, ExportsSayWhereTheFileWentFailuresSayWhyAndTheFitFeedsADesign) 
   nf::ui::AllanPanel empty;
   EXPECT_FALSE(empty.measuredGyroTerms(measured, why));
   EXPECT_FALSE(why.isEmpty());
+}
+
+// The CLI and the Allan tab run one analysis (bench/allan_analysis.h): the same record gives the
+// same terms, to the last bit, in `nfbench allan --fit --format json` and in the tab's table (its
+// quantization in arcsec, the CLI's in deg). A second fit or unit table in either would differ.
+TEST(AllanPanel, SameTermsAsTheCliFromTheSameRecord) {
+  const double fs = 100.0;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  QTemporaryDir dir;
+  const QString path = dir.filePath("gyro.csv");
+  {
+    QFile f(path);
+    ASSERT_TRUE(f.open(QIODevice::WriteOnly));
+    QByteArray text = "t_s,rate_deg_h\n";
+    // N = 0.01 deg/sqrt(h) = 0.6 (deg/h)·sqrt(s) and a rate random walk of K = 20 deg/h/sqrt(h)
+    // (the curve's minimum near 3N/K = 5 s, well inside the record).
+    double walk = 0.0;
+    for (int i = 0; i < 100000; ++i) {
+      walk += (20.0 / 60.0) * g(rng) / std::sqrt(fs);
+      text += QByteArray::number(i / fs, 'g', 17) + ',' +
+              QByteArray::number(0.6 * std::sqrt(fs) * g(rng) + walk, 'g', 17) + '\n';
+    }
+    f.write(text);
+  }
+  QProcess cli;
+  cli.start(NF_NFBENCH, {"allan", "--input", path, "--column", "2", "--rate", "100", "--taus", "octave", "--fit",
+                         "--format", "json"});
+  ASSERT_TRUE(cli.waitForFinished(60000));
+  ASSERT_EQ(cli.exitCode(), 0) << cli.readAllStandardError().toStdString();
+  const nlohmann::json doc = nlohmann::json::parse(cli.readAllStandardOutput().toStdString());
+  ASSERT_EQ(doc.at("units"), "deg/h");
+
+  nf::ui::AllanPanel panel;
+  panel.setFitOptions(nf::est::allan::FitOptions{});  // the CLI's terms: all but Gauss-Markov
+  ASSERT_TRUE(panel.loadRateFile(path, 2, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour))
+      << panel.lastError().toStdString();
+  ASSERT_TRUE(panel.fitValid()) << panel.warningText().toStdString();
+  const std::map<QString, std::pair<std::string, double>> cli_name = {
+      {"quantization Q", {"quantization", 3600.0}},  // arcsec in the tab
+      {"angle random walk N", {"arw", 1.0}},        {"bias instability B", {"bias_instability", 1.0}},
+      {"rate random walk K", {"rrw", 1.0}},         {"rate ramp R", {"rate_ramp", 1.0}},
+      {"Gauss-Markov σ", {"markov_sigma", 1.0}},  // a candidate of the selection in both
+      {"Gauss-Markov τ", {"markov_tau", 1.0}},
+  };
+  const QStandardItemModel* t = panel.termsModel();
+  int compared = 0, resolved = 0;
+  for (int r = 0; r < t->rowCount(); ++r) {
+    const QString label = t->item(r, 0)->text();
+    if (!cli_name.count(label)) continue;
+    const auto& [key, k] = cli_name.at(label);
+    ASSERT_TRUE(doc.at("fit").contains(key)) << key;
+    const nlohmann::json& term = doc.at("fit").at(key);
+    const double hi = t->item(r, 3)->data(Qt::UserRole).toDouble();
+    ++compared;
+    if (term.at("resolved").get<bool>()) {
+      ++resolved;
+      EXPECT_EQ(t->item(r, 1)->data(Qt::UserRole).toDouble(), term.at("value").get<double>() * k) << key;
+      EXPECT_EQ(t->item(r, 2)->data(Qt::UserRole).toDouble(), term.at("lo").get<double>() * k) << key;
+      EXPECT_EQ(hi, term.at("hi").get<double>() * k) << key;
+    } else {
+      EXPECT_TRUE(t->item(r, 1)->text() == "not resolved" || t->item(r, 1)->text() == "record too short") << key;
+      if (!term.at("upper_bound").is_null()) {
+        EXPECT_EQ(hi, term.at("upper_bound").get<double>() * k) << key;
+      }
+    }
+  }
+  EXPECT_GE(compared, 5);
+  EXPECT_EQ(static_cast<std::size_t>(compared), doc.at("fit").size());
+  EXPECT_GE(resolved, 2);  // at least N and K, which the record has
+  EXPECT_NEAR(panel.fit().white_rate.value, 0.6, 0.05 * 0.6);
+  EXPECT_TRUE(panel.fit().rate_random_walk.resolved);
 }
 
 TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
