@@ -15,6 +15,9 @@ nf_add_library(estimation
     src/alignment_filter.cpp
     src/statistics.cpp
     src/allan.cpp
+    src/allan_taus.cpp
+    src/allan_noise_id.cpp
+    src/allan_edf.cpp
     src/allan_fit.cpp
     src/allan_covariance.cpp
     src/allan_model.cpp

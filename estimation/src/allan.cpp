@@ -1,8 +1,7 @@
-// Overlapping Allan deviation with confidence intervals: the phase sums in compensated
-// arithmetic, the noise identification (lag-1 autocorrelation of the averages) and Greenhall's
-// equivalent degrees of freedom. About 650 lines, one computation over one split-phase layout:
-// the noise identification and the EDF algorithm are a quarter of it, and each is only correct
-// whole.
+// Overlapping Allan deviation with confidence intervals: the phase sums in compensated arithmetic
+// over one split-phase layout, and the curve's points. The noise identification is
+// allan_noise_id.cpp, the equivalent degrees of freedom allan_edf.cpp, the cluster sizes
+// allan_taus.cpp.
 #include "nf/estimation/allan.h"
 
 #include <algorithm>
@@ -15,6 +14,7 @@
 
 #include <sys/mman.h>
 
+#include "allan_detail.h"
 #include "nf/estimation/statistics.h"
 
 // Numerics (why it is done this way):
@@ -39,14 +39,9 @@
 namespace nf::est::allan {
 namespace {
 
-constexpr std::int64_t kBlock = 4096;           // leading-index block of the sweep (L2-sized)
-constexpr std::int64_t kMaxIdPoints = 1 << 16;  // averages used by the lag-1 ACF identification
-// Riley & Greenhall call the lag-1 ACF usable from N ≈ 30, but at 32 points r1's standard error
-// (≈ 1/√N = 0.18) misnames white rate noise as flicker phase often enough to matter: on a white
-// record (200 000 samples, octave τ) the last two points got EDF 1294 and 490 instead of ≈ 35 and
-// 17, so bounds far too narrow. 128 points (σ(r1) ≈ 0.09) keep that below one in a thousand;
-// longer τ inherit the type found there.
-constexpr std::int64_t kMinIdPoints = 128;
+using namespace detail;
+
+constexpr std::int64_t kBlock = 4096;  // leading-index block of the sweep (L2-sized)
 
 // First touch of fresh pages dominates on VMs (measured ~0.45 s for the 160 MB of a 1e7-sample
 // phase with 4 KiB pages, ~0.3 s with transparent huge pages): ask for huge pages.
@@ -77,14 +72,6 @@ inline void twoSum(double a, double b, double& s, double& e) {
   s = a + b;
   const double bb = s - a;
   e = (a - (s - bb)) + (b - bb);
-}
-
-void checkFinite(const std::vector<double>& rate) {
-  for (std::size_t i = 0; i < rate.size(); ++i) {
-    if (!std::isfinite(rate[i])) {
-      throw std::invalid_argument("allan: non-finite rate value at sample index " + std::to_string(i));
-    }
-  }
 }
 
 // Phase in units of Σ(y − y_0) (τ0 cancels in every deviation), N_θ = M + 1 points, θ_0 = 0.
@@ -305,57 +292,6 @@ double nonOverlappingSum(const SplitPhase& p, std::int64_t m, std::int64_t terms
   return sum + comp;
 }
 
-NoiseType clampNoise(long alpha) {
-  alpha = std::clamp(alpha, -2L, 2L);
-  return static_cast<NoiseType>(alpha);
-}
-
-// Riley & Greenhall lag-1 ACF method on frequency-type data z (already m-averaged): remove a
-// linear drift, then difference until δ = r1/(1+r1) < 0.25; α = −round(2δ) − 2d (d = number of
-// differences; for frequency data p = α, no +2 as for phase data).
-NoiseType identifyFromAverages(std::vector<double> z, int dmax) {
-  const std::size_t n = z.size();
-  {  // least-squares line removal (t centred, so the two normal equations decouple)
-    const double t_mid = 0.5 * static_cast<double>(n - 1);
-    double mean = 0.0, stt = 0.0, sty = 0.0;
-    for (double v : z) mean += v;
-    mean /= static_cast<double>(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double t = static_cast<double>(i) - t_mid;
-      stt += t * t;
-      sty += t * (z[i] - mean);
-    }
-    const double slope = stt > 0.0 ? sty / stt : 0.0;
-    for (std::size_t i = 0; i < n; ++i) z[i] -= mean + slope * (static_cast<double>(i) - t_mid);
-  }
-  for (int d = 0;; ++d) {
-    double mu = 0.0;
-    for (double v : z) mu += v;
-    mu /= static_cast<double>(z.size());
-    double num = 0.0, den = 0.0;
-    for (std::size_t i = 0; i < z.size(); ++i) {
-      const double a = z[i] - mu;
-      den += a * a;
-      if (i + 1 < z.size()) num += a * (z[i + 1] - mu);
-    }
-    if (!(den > 0.0)) return NoiseType::kWhiteRate;  // constant after detrending: no noise to name
-    const double r1 = num / den;
-    const double delta = r1 <= -1.0 ? -std::numeric_limits<double>::infinity() : r1 / (1.0 + r1);
-    if (delta < 0.25 || d >= dmax || z.size() < 3) {
-      if (!std::isfinite(delta)) return NoiseType::kWhitePhase;
-      return clampNoise(-std::lround(2.0 * delta) - 2L * d);
-    }
-    for (std::size_t i = 0; i + 1 < z.size(); ++i) z[i] = z[i + 1] - z[i];
-    z.pop_back();
-  }
-}
-
-// Averaging factor actually used for identification: at most M/kMinIdPoints (see there; larger
-// τ inherit the type found at that factor).
-std::int64_t identificationFactor(std::int64_t num_samples, std::int64_t m) {
-  return std::max<std::int64_t>(1, std::min(m, num_samples / kMinIdPoints));
-}
-
 NoiseType identifyFromPhase(const SplitPhase& p, std::int64_t num_samples, std::int64_t m) {
   const std::int64_t f = identificationFactor(num_samples, m);
   const std::int64_t count = std::min(num_samples / f, kMaxIdPoints);
@@ -368,203 +304,7 @@ NoiseType identifyFromPhase(const SplitPhase& p, std::int64_t num_samples, std::
   return identifyFromAverages(std::move(z), 2);
 }
 
-// ---- Greenhall & Riley EDF (Greenhall, "Uncertainty of stability variances based on finite
-// differences", 2004; the algorithm Stable32 uses) for the non-overlapping Allan and the
-// overlapping Hadamard variances. d = difference order (2 Allan, 3 Hadamard), F = m (unmodified),
-// S = m (overlapping) or 1.
-double gSw(double t, int alpha) {
-  const double at = std::abs(t);
-  switch (alpha) {
-    case 2:
-      return -at;
-    case 1:
-      return at == 0.0 ? 0.0 : t * t * std::log(at);
-    case 0:
-      return at * at * at;
-    case -1:
-      return at == 0.0 ? 0.0 : t * t * t * t * std::log(at);
-    case -2:
-      return at * at * at * at * at;
-    case -3:
-      return at == 0.0 ? 0.0 : std::pow(t, 6) * std::log(at);
-    default:
-      return std::pow(at, 7);  // α = −4
-  }
-}
-
-double gSx(double t, double f, int alpha) {  // f = +inf: the F → ∞ limit
-  if (std::isinf(f)) return gSw(t, alpha + 2);
-  return f * f * (2.0 * gSw(t, alpha) - gSw(t - 1.0 / f, alpha) - gSw(t + 1.0 / f, alpha));
-}
-
-double gSz(double t, double f, int alpha, int d) {
-  static constexpr double kBinom[4][4] = {{1, 0, 0, 0}, {2, -1, 0, 0}, {6, -4, 1, 0}, {20, -15, 6, -1}};
-  double s = kBinom[d][0] * gSx(t, f, alpha);
-  for (int k = 1; k <= d; ++k) s += kBinom[d][k] * (gSx(t - k, f, alpha) + gSx(t + k, f, alpha));
-  return s;
-}
-
-double gBasicSum(double j_max, double big_m, double s, double f, int alpha, int d) {
-  double sum = std::pow(gSz(0.0, f, alpha, d), 2);
-  sum += (1.0 - j_max / big_m) * std::pow(gSz(j_max / s, f, alpha, d), 2);
-  for (int j = 1; j < static_cast<int>(j_max); ++j) {
-    sum += 2.0 * (1.0 - j / big_m) * std::pow(gSz(j / s, f, alpha, d), 2);
-  }
-  return sum;
-}
-
-double greenhallEdf(int alpha, int d, std::int64_t m_int, std::int64_t num_phase, bool overlapping) {
-  const double m = static_cast<double>(m_int);
-  const double n = static_cast<double>(num_phase);
-  const double s = overlapping ? m : 1.0;
-  const double big_m = 1.0 + std::floor(s * (n - m * d - 1.0) / m);  // L = m/F + m d = 1 + m d
-  const double j = std::min(big_m, (d + 1) * s);
-  constexpr double kJMax = 100.0;
-  const double r = big_m / s;
-  // Table 2 of Greenhall (unmodified variances), rows α = +2 … −2, columns d = 1 … 3.
-  static constexpr double kTable2[5][3][2] = {{{1.5, 0.5}, {35.0 / 18.0, 1.0}, {2.31, 1.5}},
-                                              {{78.6, 25.2}, {790.0, 410.0}, {9950.0, 6520.0}},
-                                              {{2.0 / 3.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 3.0}, {7.0 / 9.0, 0.5}},
-                                              {{-1, -1}, {0.852, 0.375}, {0.997, 0.617}},
-                                              {{-1, -1}, {1.079, 0.368}, {1.033, 0.607}}};
-  static constexpr double kTable3[3][2] = {{6.0, 4.0}, {15.23, 12.0}, {47.8, 40.0}};
-  const auto& t2 = kTable2[2 - alpha][d - 1];
-  double inv_edf = 0.0;
-  if (alpha <= 0) {
-    if (j <= kJMax) {
-      const double f = m * (d + 1) <= kJMax ? m : std::numeric_limits<double>::infinity();
-      inv_edf = gBasicSum(j, big_m, s, f, alpha, d) / (std::pow(gSz(0.0, f, alpha, d), 2) * big_m);
-    } else if (r > d + 1) {
-      inv_edf = (t2[0] - t2[1] / r) / r;
-    } else {
-      const double inf = std::numeric_limits<double>::infinity();
-      inv_edf = gBasicSum(kJMax, kJMax, kJMax / r, inf, alpha, d) / (std::pow(gSz(0.0, inf, alpha, d), 2) * kJMax);
-    }
-  } else if (alpha == 1) {
-    const auto& t3 = kTable3[d - 1];
-    if (j <= kJMax) {
-      inv_edf = gBasicSum(j, big_m, s, m, 1, d) / (std::pow(gSz(0.0, m, 1, d), 2) * big_m);
-    } else if (r > d + 1) {
-      inv_edf = (t2[0] - t2[1] / r) / (std::pow(t3[0] + t3[1] * std::log(m), 2) * r);
-    } else {
-      const double mp = kJMax / r;
-      inv_edf = gBasicSum(kJMax, kJMax, mp, mp, 1, d) / (std::pow(t3[0] + t3[1] * std::log(m), 2) * kJMax);
-    }
-  } else {  // α = 2
-    const double k = std::ceil(r);
-    if (k <= d) return std::max(1.0, big_m / (d + 1));  // too few terms for the formula; conservative
-    double binom_4d = 1.0, binom_2d = 1.0;              // C(4d, 2d) and C(2d, d)
-    for (int i = 1; i <= 2 * d; ++i) binom_4d = binom_4d * (2 * d + i) / i;
-    for (int i = 1; i <= d; ++i) binom_2d = binom_2d * (d + i) / i;
-    inv_edf = (binom_4d / (binom_2d * binom_2d) - 0.5 * d / r) / big_m;
-  }
-  return 1.0 / inv_edf;
-}
-
-std::string fitMessage(std::int64_t m, std::int64_t need, std::int64_t have) {
-  return "allan: cluster size m=" + std::to_string(m) + " needs at least " + std::to_string(need) + " samples, have " +
-         std::to_string(have);
-}
-
-std::vector<std::int64_t> uniqueSorted(std::vector<std::int64_t> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
-
-std::int64_t maxClusterSize(std::int64_t num_samples, int min_clusters) {
-  if (min_clusters < 1) throw std::invalid_argument("allan: min_clusters must be >= 1");
-  return num_samples / min_clusters;
-}
-
 }  // namespace
-
-std::vector<std::int64_t> octaveClusterSizes(std::int64_t num_samples, int min_clusters) {
-  const std::int64_t m_max = maxClusterSize(num_samples, min_clusters);
-  std::vector<std::int64_t> out;
-  for (std::int64_t m = 1; m <= m_max; m *= 2) out.push_back(m);
-  return out;
-}
-
-std::vector<std::int64_t> perDecadeClusterSizes(std::int64_t num_samples, int per_decade, int min_clusters) {
-  if (per_decade < 1) throw std::invalid_argument("allan: per_decade must be >= 1");
-  const std::int64_t m_max = maxClusterSize(num_samples, min_clusters);
-  std::vector<std::int64_t> out;
-  for (int k = 0;; ++k) {
-    const auto m = static_cast<std::int64_t>(std::llround(std::pow(10.0, static_cast<double>(k) / per_decade)));
-    if (m > m_max) break;
-    out.push_back(m);
-  }
-  return uniqueSorted(std::move(out));
-}
-
-std::vector<std::int64_t> allClusterSizes(std::int64_t num_samples, int min_clusters) {
-  const std::int64_t m_max = maxClusterSize(num_samples, min_clusters);
-  std::vector<std::int64_t> out;
-  for (std::int64_t m = 1; m <= m_max; ++m) out.push_back(m);
-  return out;
-}
-
-std::vector<std::int64_t> clusterSizesForTaus(const std::vector<double>& taus_s, double sample_rate_hz,
-                                              std::int64_t num_samples, int min_clusters) {
-  if (!(sample_rate_hz > 0.0) || !std::isfinite(sample_rate_hz)) {
-    throw std::invalid_argument("allan: sample rate must be positive and finite");
-  }
-  const std::int64_t m_max = maxClusterSize(num_samples, min_clusters);
-  std::vector<std::int64_t> out;
-  for (double tau : taus_s) {
-    const double ratio = tau * sample_rate_hz;
-    if (!std::isfinite(ratio) || ratio < 1.0 - 1e-9) {
-      throw std::invalid_argument("allan: tau=" + std::to_string(tau) + " s is below the sample interval " +
-                                  std::to_string(1.0 / sample_rate_hz) + " s");
-    }
-    const auto m = static_cast<std::int64_t>(std::llround(ratio));
-    if (m > m_max) {
-      throw std::invalid_argument("allan: tau=" + std::to_string(tau) + " s (m=" + std::to_string(m) +
-                                  ") leaves fewer than " + std::to_string(min_clusters) + " clusters; needs " +
-                                  std::to_string(m * min_clusters) + " samples, have " + std::to_string(num_samples));
-    }
-    out.push_back(m);
-  }
-  return uniqueSorted(std::move(out));
-}
-
-double overlappingAllanEdf(NoiseType noise, std::int64_t num_phase_points, std::int64_t m_int) {
-  const double n = static_cast<double>(num_phase_points);
-  const double m = static_cast<double>(m_int);
-  switch (noise) {
-    case NoiseType::kWhitePhase:
-      return (n + 1.0) * (n - 2.0 * m) / (2.0 * (n - m));
-    case NoiseType::kFlickerPhase:
-      return std::exp(std::sqrt(std::log((n - 1.0) / (2.0 * m)) * std::log((2.0 * m + 1.0) * (n - 1.0) / 4.0)));
-    case NoiseType::kWhiteRate:
-      return (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n) * 4.0 * m * m / (4.0 * m * m + 5.0);
-    case NoiseType::kFlickerRate:
-      // Stein / SP 1065 Table 5: 2(N−2)²/(2.3N−4.9) at m = 1. (docs/theory.md §12.2 and allantools
-      // drop the square, which gives edf < 1 for any N — a transcription slip.)
-      if (m_int == 1) return 2.0 * (n - 2.0) * (n - 2.0) / (2.3 * n - 4.9);
-      return 5.0 * n * n / (4.0 * m * (n + 3.0 * m));
-    case NoiseType::kRandomWalkRate:
-      return (n - 2.0) / (m * (n - 3.0) * (n - 3.0)) * ((n - 1.0) * (n - 1.0) - 3.0 * m * (n - 1.0) + 4.0 * m * m);
-  }
-  throw std::invalid_argument("allan: unknown noise type");
-}
-
-NoiseType identifyNoise(const std::vector<double>& rate, std::int64_t m) {
-  checkFinite(rate);
-  const auto num_samples = static_cast<std::int64_t>(rate.size());
-  if (m < 1 || num_samples < 4 * m)
-    throw std::invalid_argument(fitMessage(m, 4 * std::max<std::int64_t>(m, 1), num_samples));
-  const std::int64_t f = identificationFactor(num_samples, m);
-  const std::int64_t count = std::min(num_samples / f, kMaxIdPoints);
-  std::vector<double> z(static_cast<std::size_t>(count));
-  for (std::int64_t k = 0; k < count; ++k) {
-    double s = 0.0;
-    for (std::int64_t i = k * f; i < (k + 1) * f; ++i) s += rate[static_cast<std::size_t>(i)] - rate[0];
-    z[static_cast<std::size_t>(k)] = s / static_cast<double>(f);
-  }
-  return identifyFromAverages(std::move(z), 2);
-}
 
 std::vector<Point> deviation(const std::vector<double>& rate, double sample_rate_hz,
                              const std::vector<std::int64_t>& cluster_sizes, const Options& options) {
