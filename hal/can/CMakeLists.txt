@@ -1,7 +1,7 @@
 # The DBC reader (docs/dbc.md): stands alone so that a DBC-driven IMU profile, a test tool or a
 # fuzz target links only it; nf::input gives it the file guard every operator file goes through.
 nf_add_library(can_dbc
-  SOURCES src/dbc.cpp src/dbc_signal.cpp
+  SOURCES src/dbc.cpp src/dbc_checks.cpp src/dbc_signal.cpp
   PRIVATE_DEPS nf::input)
 # CAN IMU: protocol constants, codec, frame I/O over SocketCAN / any fd / SLCAN / candump logs and
 # the ImuSource over them (docs/can-imu-protocol.md), and the profile-driven codec for any other

@@ -1,7 +1,7 @@
-// The DBC parser (text -> Database): one statement at a time, every error naming its file and
-// line. The signals' bit layout and the look-ups are in dbc_signal.cpp. About 700 lines: one short
-// reader per statement of the DBC grammar it accepts (BO_, SG_ with multiplexing, SIG_VALTYPE_,
-// VAL_, CM_, the attributes it reads or skips), which read best side by side.
+// The DBC parser (text -> Database): one short reader per statement of the DBC grammar it accepts
+// (BO_, SG_ with multiplexing, SIG_VALTYPE_, VAL_, CM_, the attributes it reads or skips), every
+// error naming its file and line. The cursor and the tokens are dbc_lexer.h, the checks that need
+// a whole message dbc_checks.cpp, the signals' bit layout and the look-ups dbc_signal.cpp.
 #include "nf/hal/can/dbc.h"
 
 #include <algorithm>
@@ -12,6 +12,7 @@
 #include <map>
 #include <unordered_set>
 
+#include "dbc_lexer.h"
 #include "nf/input/input_file.h"
 
 namespace nf::hal::can::dbc {
@@ -24,7 +25,6 @@ namespace nf::hal::can::dbc {
 
 namespace {
 
-constexpr std::size_t kMaxNameChars = 256;
 constexpr std::uint32_t kMaxStandardId = 0x7FF;
 constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFF;
 // Vector's CANdb++ parks signals that belong to no message in this pseudo-message.
@@ -50,23 +50,6 @@ bool isKeyword(const std::string& word) {
   return own.count(word) != 0 || skippedKeywords().count(word) != 0;
 }
 
-bool isIdentStart(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_';
-}
-bool isIdentChar(char c) {
-  return isIdentStart(c) || (c >= '0' && c <= '9');
-}
-bool isDigit(char c) {
-  return c >= '0' && c <= '9';
-}
-
-std::string describeChar(char c) {
-  if (c >= 0x21 && c <= 0x7E) return std::string("'") + c + "'";
-  static const char* hex = "0123456789abcdef";
-  const auto u = static_cast<unsigned char>(c);
-  return std::string("byte 0x") + hex[u >> 4] + hex[u & 15];
-}
-
 std::string hexId(std::uint32_t id) {
   static const char* hex = "0123456789ABCDEF";
   std::string digits;
@@ -81,26 +64,13 @@ const char* orderName(ByteOrder order) {
   return order == ByteOrder::kIntel ? "Intel" : "Motorola";
 }
 
-// The frame bits a signal occupies, in the DBC's numbering (bit b = bit b % 8 of byte b / 8).
-std::bitset<kMaxPayloadBytes * 8> occupiedBits(const Signal& s) {
-  std::bitset<kMaxPayloadBytes * 8> bits;
-  if (s.byte_order == ByteOrder::kIntel) {
-    for (unsigned i = 0; i < s.length; ++i) bits.set(s.start_bit + i);
-  } else {
-    const unsigned msb_position = (s.start_bit / 8) * 8 + 7 - s.start_bit % 8;
-    for (unsigned i = 0; i < s.length; ++i) {
-      const unsigned position = msb_position + i;
-      bits.set((position / 8) * 8 + 7 - position % 8);
-    }
-  }
-  return bits;
-}
-
 }  // namespace
 
-class Parser {
+using namespace detail;
+
+class Parser : detail::Lexer {
  public:
-  Parser(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+  Parser(const std::string& text, const std::string& source) : Lexer(text, source) {}
 
   Database run() {
     if (text_.size() > kMaxDbcBytes) {
@@ -122,158 +92,6 @@ class Parser {
   }
 
  private:
-  // --- errors
-
-  [[noreturn]] void failAt(int line, const std::string& what) const {
-    throw DbcError(source_ + ":" + std::to_string(line) + ": " + what);
-  }
-  [[noreturn]] void fail(const std::string& what) const { failAt(line_, what); }
-
-  // --- the cursor
-
-  bool atEnd() const { return pos_ >= text_.size(); }
-  char peek() const { return atEnd() ? '\0' : text_[pos_]; }
-  char peekAt(std::size_t ahead) const { return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0'; }
-  void advance() {
-    if (text_[pos_] == '\n') ++line_;
-    ++pos_;
-  }
-  bool atComment() const { return peek() == '/' && peekAt(1) == '/'; }
-  void skipToLineEnd() {
-    while (!atEnd() && peek() != '\n') ++pos_;
-  }
-
-  // Spaces and `//` comments; newlines too when `newlines` (between statements, and inside the
-  // ';'-terminated ones).
-  void skipSpace(bool newlines) {
-    while (!atEnd()) {
-      const char c = peek();
-      if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
-        ++pos_;
-      } else if (c == '\n' && newlines) {
-        advance();
-      } else if (atComment()) {
-        skipToLineEnd();
-      } else {
-        break;
-      }
-    }
-  }
-  void skipSpace() { skipSpace(multiline_); }
-  bool atLineEnd() {
-    skipSpace(false);
-    return atEnd() || peek() == '\n';
-  }
-
-  // --- tokens
-
-  std::string found() {
-    if (atEnd()) return "the end of the file";
-    if (peek() == '\n') return "the end of the line";
-    return describeChar(peek());
-  }
-
-  // An identifier at the cursor (no space skipped).
-  std::string word() {
-    const std::size_t start = pos_;
-    while (!atEnd() && isIdentChar(peek())) ++pos_;
-    if (pos_ - start > kMaxNameChars) {
-      fail("a name of " + std::to_string(pos_ - start) + " characters (at most " + std::to_string(kMaxNameChars) + ")");
-    }
-    return text_.substr(start, pos_ - start);
-  }
-
-  std::string identifier(const char* what) {
-    skipSpace();
-    if (!isIdentStart(peek())) fail(std::string("expected ") + what + ", found " + found());
-    return word();
-  }
-
-  void expect(char c, const char* context) {
-    skipSpace();
-    if (peek() != c) fail(std::string("expected '") + c + "' " + context + ", found " + found());
-    advance();
-  }
-
-  bool accept(char c) {
-    skipSpace();
-    if (peek() != c) return false;
-    advance();
-    return true;
-  }
-
-  std::uint64_t unsignedInteger(const char* what) {
-    skipSpace();
-    const std::size_t start = pos_;
-    while (!atEnd() && isDigit(peek())) ++pos_;
-    if (start == pos_) fail(std::string("expected ") + what + " (an unsigned integer), found " + found());
-    if (!atEnd() && (isIdentChar(peek()) || peek() == '.')) {
-      fail(std::string("expected ") + what + " (an unsigned integer), found '" +
-           input::excerpt(text_.substr(start, pos_ + 1 - start)) + "...'");
-    }
-    std::uint64_t value = 0;
-    const auto [end, ec] = std::from_chars(text_.data() + start, text_.data() + pos_, value);
-    if (ec != std::errc() || end != text_.data() + pos_) {
-      fail(std::string(what) + " " + input::excerpt(text_.substr(start, pos_ - start)) + " is out of range");
-    }
-    return value;
-  }
-
-  std::int64_t signedInteger(const char* what) {
-    skipSpace();
-    const bool negative = peek() == '-';
-    if (negative || peek() == '+') ++pos_;
-    if (!isDigit(peek())) fail(std::string("expected ") + what + " (an integer), found " + found());
-    const std::uint64_t magnitude = unsignedInteger(what);
-    const std::uint64_t limit = negative ? std::uint64_t{1} << 63 : (std::uint64_t{1} << 63) - 1;
-    if (magnitude > limit) fail(std::string(what) + " is out of the 64-bit range");
-    return negative ? static_cast<std::int64_t>(0 - magnitude) : static_cast<std::int64_t>(magnitude);
-  }
-
-  double number(const char* what) {
-    skipSpace();
-    const std::size_t start = pos_;
-    while (!atEnd()) {
-      const char c = peek();
-      const bool exponent_sign = (c == '+' || c == '-') && pos_ > start && (text_[pos_ - 1] | 0x20) == 'e';
-      if (isDigit(c) || c == '.' || c == 'e' || c == 'E' || exponent_sign ||
-          ((c == '+' || c == '-') && pos_ == start)) {
-        ++pos_;
-      } else {
-        break;
-      }
-    }
-    const char* first = text_.data() + start;
-    const char* last = text_.data() + pos_;
-    if (first != last && *first == '+') ++first;  // from_chars takes no '+'
-    double value = 0.0;
-    const auto [end, ec] = std::from_chars(first, last, value);
-    if (start == pos_ || ec != std::errc() || end != last || !std::isfinite(value)) {
-      if (start == pos_) fail(std::string("expected ") + what + " (a number), found " + found());
-      fail(std::string("expected ") + what + " (a finite number), found '" +
-           input::excerpt(text_.substr(start, pos_ - start)) + "'");
-    }
-    return value;
-  }
-
-  // A "..." string; may span lines. A backslash takes the next character as it is (CANdb++ and
-  // cantools write \" for a quote inside a comment).
-  std::string quoted(const char* what) {
-    skipSpace();
-    if (peek() != '"') fail(std::string("expected ") + what + " (a quoted string), found " + found());
-    const int open_line = line_;
-    advance();
-    std::string value;
-    while (!atEnd() && peek() != '"') {
-      if (peek() == '\\' && pos_ + 1 < text_.size()) advance();
-      value += peek();
-      advance();
-    }
-    if (atEnd()) failAt(open_line, std::string("unterminated string (") + what + ")");
-    advance();
-    return value;
-  }
-
   // --- statements
 
   void statement(const std::string& keyword) {
@@ -597,8 +415,8 @@ class Parser {
 
   void finish() {
     for (Message& m : db_.messages_) {
-      checkMultiplexing(m);
-      checkOverlaps(m);
+      detail::checkMultiplexing(m, source_);
+      detail::checkOverlaps(m, source_);
     }
     for (std::size_t i = 0; i < db_.messages_.size(); ++i) {
       const Message& m = db_.messages_[i];
@@ -610,72 +428,7 @@ class Parser {
     }
   }
 
-  void checkMultiplexing(const Message& m) {
-    const Signal* mux = m.multiplexor();
-    for (const Signal& s : m.signal_list) {
-      if (s.mux_role != MuxRole::kMultiplexed) continue;
-      if (mux == nullptr) {
-        failAt(s.line, "signal " + s.name + " is multiplexed (m" + std::to_string(s.mux_value) + ") but message " +
-                           m.name + " has no multiplexor (M)");
-      }
-      if (mux->length < 64 && s.mux_value >> mux->length != 0) {
-        failAt(s.line, "signal " + s.name + " is selected by multiplexor value " + std::to_string(s.mux_value) +
-                           ", which the " + std::to_string(mux->length) + "-bit multiplexor " + mux->name +
-                           " cannot hold");
-      }
-    }
-  }
-
-  // Signals that are always present must not share bits with any other; multiplexed signals
-  // only with those of the same multiplexor value (different values are different frames).
-  void checkOverlaps(const Message& m) {
-    using Bits = std::bitset<kMaxPayloadBytes * 8>;
-    std::vector<Bits> bits;
-    bits.reserve(m.signal_list.size());
-    for (const Signal& s : m.signal_list) bits.push_back(occupiedBits(s));
-    Bits always;
-    std::map<std::uint64_t, Bits> by_mux_value;
-    // First the signals that are always present, then each multiplexed one against those and
-    // its own value's.
-    for (int pass = 0; pass < 2; ++pass) {
-      for (std::size_t i = 0; i < m.signal_list.size(); ++i) {
-        const Signal& s = m.signal_list[i];
-        const bool multiplexed = s.mux_role == MuxRole::kMultiplexed;
-        if (multiplexed != (pass == 1)) continue;
-        Bits* group = multiplexed ? &by_mux_value[s.mux_value] : nullptr;
-        if ((bits[i] & always).any() || (group != nullptr && (bits[i] & *group).any())) reportOverlap(m, bits, i);
-        (group != nullptr ? *group : always) |= bits[i];
-      }
-    }
-  }
-
-  [[noreturn]] void reportOverlap(const Message& m, const std::vector<std::bitset<kMaxPayloadBytes * 8>>& bits,
-                                  std::size_t i) {
-    const Signal& s = m.signal_list[i];
-    for (std::size_t j = 0; j < m.signal_list.size(); ++j) {
-      const Signal& t = m.signal_list[j];
-      if (j == i || !(bits[i] & bits[j]).any()) continue;
-      if (s.mux_role == MuxRole::kMultiplexed && t.mux_role == MuxRole::kMultiplexed && s.mux_value != t.mux_value) {
-        continue;
-      }
-      const Signal& later = s.line >= t.line ? s : t;
-      const Signal& earlier = s.line >= t.line ? t : s;
-      std::size_t first_shared = 0;
-      const auto shared = bits[i] & bits[j];
-      while (!shared.test(first_shared)) ++first_shared;
-      failAt(later.line, "signal " + later.name + " overlaps signal " + earlier.name + " (line " +
-                             std::to_string(earlier.line) + ") in message " + m.name + " at bit " +
-                             std::to_string(first_shared));
-    }
-    failAt(s.line, "signal " + s.name + " overlaps another signal in message " + m.name);
-  }
-
-  const std::string& text_;
-  const std::string& source_;
-  std::size_t pos_ = 0;
-  int line_ = 1;
   int statement_line_ = 1;
-  bool multiline_ = false;
   bool in_message_ = false;           // an SG_ may come: the last statement was BO_ or SG_
   bool independent_signals_ = false;  // the current BO_ is Vector's pseudo-message
   Database db_;
