@@ -9,6 +9,8 @@ nf_add_library(ui_plots
     src/report_plots.cpp
     include/nf/ui/plots/results_panel.h
     src/results_panel.cpp
+    src/results_panel_lab.cpp
+    src/results_panel_export.cpp
     include/nf/ui/plots/action_line.h
     include/nf/ui/plots/allan_panel.h
     src/allan_panel.cpp

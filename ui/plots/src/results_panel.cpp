@@ -1,6 +1,7 @@
 // The Results tab: a campaign of the bench's file or of the lab store, its RMS table and bars, the
-// trials, convergence and error-against-azimuth views, and the exports. About 650 lines: five
-// views over one report, each short; the plots themselves are built in report_plots.cpp.
+// trials, convergence and error-against-azimuth views. Opening the lab store is
+// results_panel_lab.cpp, the exports results_panel_export.cpp; the plots themselves are built in
+// report_plots.cpp.
 #include "nf/ui/plots/results_panel.h"
 
 #include <QCheckBox>
@@ -36,82 +37,11 @@
 #include "nf/ui/plots/action_line.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
+#include "results_panel_impl.h"
 
 namespace nf::ui {
-namespace {
 
-QString num(double v, int decimals = 3) {
-  return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("—");
-}
-
-QString algName(est::Algorithm a) {
-  return QString::fromStdString(std::string(est::algorithmName(a)));
-}
-
-// The lab store's URI, shared with File > Publish to lab store.
-constexpr const char* kLabUriKey = "lab/uri";
-// A lab server that does not answer holds the window this long at most.
-constexpr double kLabTimeoutS = 10.0;
-
-QString dateOf(const std::string& utc) {
-  QString d = QString::fromStdString(utc.substr(0, 16));
-  d.replace(QLatin1Char('T'), QLatin1Char(' '));
-  return d;
-}
-
-}  // namespace
-
-// What opening the lab store gives, made on a worker thread: shared, as a QFuture's result is
-// copied.
-struct ResultsPanel::LabOpening {
-  std::shared_ptr<db::pg::LabReader> lab;
-  std::vector<db::CampaignRecord> campaigns;
-  QString error;
-};
-
-struct ResultsPanel::Impl {
-  QTableView* rms_view = nullptr;
-  QSplitter* rms_split = nullptr;
-  std::optional<db::Store> store;
-  QString db_path;
-  std::shared_ptr<db::pg::LabReader> lab;             // set while the lab store is shown
-  QFutureWatcher<LabOpening>* lab_opening = nullptr;  // set while a background open runs
-  QString lab_uri;
-  QComboBox* source = nullptr;
-  QComboBox* bench_filter = nullptr;
-  QComboBox* unit_filter = nullptr;
-  QWidget* lab_bar = nullptr;
-
-  const db::ResultSource* shown() const {
-    if (lab) return lab.get();
-    return store ? &*store : nullptr;
-  }
-  std::function<std::vector<db::SeriesRow>(db::RowId)> seriesOf() const {
-    if (lab) return [r = lab.get()](db::RowId id) { return r->trialSeries(id); };
-    return [s = &*store](db::RowId id) { return s->trialSeries(id); };
-  }
-  bench::CampaignSelection selection() const {
-    bench::CampaignSelection sel;
-    sel.bench_id = bench_filter->currentData().toString().toStdString();
-    sel.uut_serial = unit_filter->currentData().toString().toStdString();
-    return sel;
-  }
-  std::optional<bench::StoredReport> report;
-  long long shown_id = 0;
-  QString last_error;
-
-  QLabel* title = nullptr;
-  ActionLine* action = nullptr;  // what the last export or open did, where the operator pressed it
-  QComboBox* campaigns = nullptr;
-  QComboBox* convergence_algorithm = nullptr;
-  QComboBox* convergence_quantity = nullptr;
-  QCheckBox* log_scale = nullptr;
-  QStandardItemModel* rms = nullptr;
-  QStandardItemModel* trials = nullptr;
-  PlotWidget* bars = nullptr;
-  PlotWidget* convergence = nullptr;
-  PlotWidget* azimuth = nullptr;
-};
+using namespace results_detail;
 
 ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
   auto* top = new QHBoxLayout;
@@ -350,84 +280,6 @@ bool ResultsPanel::setDatabase(const QString& path) {
   return showCampaign(0);
 }
 
-ResultsPanel::LabOpening ResultsPanel::openLab(const QString& uri) {
-  LabOpening out;
-  try {
-    const std::string text = uri.toStdString();
-    if (!db::pg::isLabConnection(text)) {
-      throw std::runtime_error("'" + db::pg::redactConninfo(text) + "' is not a libpq connection string");
-    }
-    db::pg::requireNoPassword(text, "lab store");
-    out.lab = db::pg::LabReader::open(text, kLabTimeoutS);
-    out.campaigns = out.lab->campaigns();
-  } catch (const std::exception& e) {
-    out.lab.reset();
-    out.error = QString::fromStdString(e.what());
-  }
-  return out;
-}
-
-bool ResultsPanel::openLabStore(const QString& uri) {
-  return showLab(uri, openLab(uri));
-}
-
-bool ResultsPanel::isOpeningLabStore() const {
-  return impl_->lab_opening != nullptr;
-}
-
-void ResultsPanel::openLabStoreInBackground(const QString& uri) {
-  if (impl_->lab_opening != nullptr) return;
-  impl_->lab_opening = new QFutureWatcher<LabOpening>(this);
-  impl_->source->setEnabled(false);
-  impl_->action->showDone(tr("opening the lab store %1… (up to %2 s)").arg(uri).arg(kLabTimeoutS));
-  connect(impl_->lab_opening, &QFutureWatcher<LabOpening>::finished, this, [this, uri] {
-    LabOpening opened = impl_->lab_opening->result();
-    impl_->lab_opening->deleteLater();
-    impl_->lab_opening = nullptr;
-    impl_->source->setEnabled(true);
-    const bool ok = showLab(uri, std::move(opened));
-    if (ok) {
-      impl_->action->showDone(tr("lab store %1 open").arg(uri));
-    } else {
-      const QSignalBlocker block(impl_->source);
-      impl_->source->setCurrentIndex(impl_->lab ? 1 : 0);
-    }
-    emit labStoreOpened(ok);
-  });
-  impl_->lab_opening->setFuture(QtConcurrent::run([uri] { return openLab(uri); }));
-}
-
-bool ResultsPanel::showLab(const QString& uri, LabOpening opened) {
-  if (!opened.lab) {
-    fail(opened.error);
-    return false;
-  }
-  std::shared_ptr<db::pg::LabReader> lab = std::move(opened.lab);
-  const std::vector<db::CampaignRecord>& all = opened.campaigns;
-  impl_->lab = std::move(lab);
-  impl_->lab_uri = QString::fromStdString(db::pg::redactConninfo(uri.toStdString()));
-  QSettings().setValue(kLabUriKey, uri);
-  std::set<std::string> benches, units;
-  for (const db::CampaignRecord& c : all) {
-    benches.insert(c.provenance.bench_id);
-    if (!c.provenance.uut_serial.empty()) units.insert(c.provenance.uut_serial);
-  }
-  {
-    const QSignalBlocker b1(impl_->bench_filter), b2(impl_->unit_filter), b3(impl_->source);
-    impl_->bench_filter->clear();
-    impl_->bench_filter->addItem(tr("all benches"), QString());
-    for (const std::string& b : benches)
-      impl_->bench_filter->addItem(QString::fromStdString(b), QString::fromStdString(b));
-    impl_->unit_filter->clear();
-    impl_->unit_filter->addItem(tr("all units"), QString());
-    for (const std::string& u : units)
-      impl_->unit_filter->addItem(QString::fromStdString(u), QString::fromStdString(u));
-    impl_->source->setCurrentIndex(1);
-  }
-  impl_->lab_bar->show();
-  return showCampaign(0);
-}
-
 void ResultsPanel::fillCampaignList(long long shown_id) {
   const QSignalBlocker block(impl_->campaigns);
   impl_->campaigns->clear();
@@ -602,63 +454,6 @@ void ResultsPanel::showConvergenceFor(int algorithm_row) {
 
 void ResultsPanel::reload() {
   if (impl_->shown()) showCampaign(impl_->shown_id);
-}
-
-bool ResultsPanel::exportReport(const QString& path) {
-  if (!impl_->report) {
-    fail(tr("no campaign shown"));
-    return false;
-  }
-  const QString suffix = QFileInfo(path).suffix().toLower();
-  std::string text;
-  if (suffix == QLatin1String("csv")) {
-    text = bench::formatCsv(impl_->report->report);
-  } else if (suffix == QLatin1String("md")) {
-    text = bench::formatMarkdown(impl_->report->report);
-  } else if (suffix == QLatin1String("html") || suffix == QLatin1String("htm")) {
-    text = bench::formatHtml(impl_->report->report, impl_->report->allan);
-  } else {
-    fail(tr("%1: unknown report format '%2' (expected csv, md or html)").arg(path, suffix));
-    return false;
-  }
-  QFile f(path);
-  if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate) ||
-      f.write(text.data(), static_cast<qint64>(text.size())) != static_cast<qint64>(text.size())) {
-    fail(tr("%1: cannot write").arg(path));
-    return false;
-  }
-  succeed(tr("Report exported to %1").arg(QFileInfo(path).absoluteFilePath()));
-  return true;
-}
-
-bool ResultsPanel::exportPlots(const QString& dir, const QString& format, bool say) {
-  if (!impl_->report) {
-    fail(tr("no campaign shown"));
-    return false;
-  }
-  if (!QDir().mkpath(dir)) {
-    fail(tr("%1: cannot create the directory").arg(dir));
-    return false;
-  }
-  const QSize size(1000, 620);
-  QString error;
-  auto put = [&](PlotWidget& p, const QString& stem) {
-    if (p.renderTo(QDir(dir).filePath(stem + QLatin1Char('.') + format), size, &error)) return true;
-    fail(error);
-    return false;
-  };
-  if (!put(*impl_->bars, QStringLiteral("rms-bars")) ||
-      !put(*impl_->azimuth, QStringLiteral("heading-error-vs-azimuth")))
-    return false;
-  const bench::Report& r = impl_->report->report;
-  PlotWidget conv;
-  for (est::Algorithm a : r.algorithms) {
-    buildConvergencePlot(conv, a, loadTrialSeries(impl_->seriesOf(), r, a), ConvergenceQuantity::kHeadingError,
-                         r.info.converge_threshold_deg);
-    if (!put(conv, QStringLiteral("convergence-") + algName(a))) return false;
-  }
-  if (say) succeed(tr("Plots exported to %1 (%2)").arg(QFileInfo(dir).absoluteFilePath(), format.toUpper()));
-  return true;
 }
 
 }  // namespace nf::ui
