@@ -3,7 +3,8 @@
 # else. Fails (exit 1, one `file:line: reason` per finding) on
 #   * a reference to the design notes the project started from, or to a folder beside the checkout;
 #   * `docs/NAME.md` (anywhere) or `NAME.md` (inside docs/) naming a file that does not exist;
-#   * `… NAME.md §N[.M]` naming a section that file has no numbered heading for.
+#   * `… NAME.md §N[.M]` naming a section that file has no numbered heading for;
+#   * a file or folder in docs/ that the index docs/README.md does not link, as `](NAME)`.
 # Runs as the CTest test `doc_refs` (label unit). Usage: scripts/check-doc-refs.sh [REPO_ROOT]
 set -u
 export LC_ALL=C
@@ -71,6 +72,21 @@ if ((${#doc_files[@]})); then
     check_ref "$file:$line" "$ref" docs .
   done < <(grep -noHE '(^|[^A-Za-z0-9_/.-])[A-Za-z0-9_-]+\.md( ?§ ?[0-9]+(\.[0-9]+)*)?' "${doc_files[@]}" |
     sed -E 's/ ?§ ?/ §/')
+fi
+
+# 4. The index: every file and folder directly in docs/ has its line in docs/README.md.
+if [[ -f docs/README.md ]]; then
+  declare -A listed=()
+  for f in "${files[@]}"; do
+    [[ $f == docs/* && $f != docs/README.md && -e $f ]] || continue
+    entry=${f#docs/}
+    [[ $entry == */* ]] && entry=${entry%%/*}/
+    [[ -n ${listed[$entry]:-} ]] && continue
+    listed[$entry]=1
+    grep -qF "]($entry)" docs/README.md || fail "docs/README.md" "the index has no line for docs/$entry"
+  done
+elif ((${#doc_files[@]})); then
+  fail "docs/README.md" "missing: docs/ needs its index"
 fi
 
 if ((status)); then
