@@ -60,7 +60,7 @@ void run(const ReprocessArgs& args) {
     throw std::runtime_error("trial " + std::to_string(row->id) + " has no raw recording (run without --no-raw)");
   const bench::TrialResult r = bench::reprocessTrial(settings, raw, bench::coarseStartSeq(*original));
   if (r.status != bench::RunStatus::kFinished)
-    throw std::runtime_error("trial " + std::to_string(row->id) + ": " + r.reason);
+    throw std::runtime_error("trial " + std::to_string(row->id) + ": " + r.cause.detail);
 
   db::DerivedResult derived;
   derived.algorithm = args.algorithm;

@@ -212,9 +212,9 @@ void run(const RunArgs& args) {
       throw CommandExit(kExitSomeFailed, campaign + " completed with " + std::to_string(summary.failed_total) +
                                              " trial(s) failed after all attempts");
     case bench::RunOutcome::kAborted:
-      throw CommandExit(kExitAborted, campaign + " aborted: " + summary.stop_reason + " (continue with --resume)");
+      throw CommandExit(kExitAborted, campaign + " aborted: " + summary.stop.detail + " (continue with --resume)");
     case bench::RunOutcome::kPaused:
-      throw CommandExit(kExitPaused, campaign + " paused: " + summary.stop_reason + " (continue with --resume)");
+      throw CommandExit(kExitPaused, campaign + " paused: " + summary.stop.detail + " (continue with --resume)");
   }
 }
 

@@ -11,6 +11,7 @@ nf_add_library(bench
     src/report_svg.cpp
     src/table_angle_tracker.cpp
     src/trial_procedure.cpp
+    src/stop_cause.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp
     src/resumable_campaigns.cpp

@@ -120,7 +120,7 @@ void AlignmentPipeline::finish(TrialResult& r) const {
     r.converge_time_s = converged;
   }
   r.status = RunStatus::kFinished;
-  r.failure = FailureKind::kNone;
+  r.cause = {};
 }
 
 }  // namespace nf::bench::trial_detail

@@ -277,11 +277,14 @@ class Runner {
   void log(const std::string& line) {
     if (options_.log) options_.log(line);
   }
-  void event(std::optional<db::RowId> trial, const std::string& kind, const std::string& message) {
+  void event(std::optional<db::RowId> trial, const std::string& kind, const std::string& message,
+             db::EventSeverity severity = db::EventSeverity::kInfo, const StopCause* cause = nullptr) {
     db::EventRecord e;
     e.time_utc = db::nowUtc();
     e.kind = kind;
     e.message = message;
+    e.severity = severity;
+    if (cause != nullptr) e.cause = toStored(*cause);
     store_.addEvent(summary_.campaign_id, trial, e);
     if (options_.event) options_.event(e);
   }
@@ -289,8 +292,10 @@ class Runner {
     return fmt::format("trial {} ({} at {:g} deg, attempt {})", spec.index + 1, est::algorithmName(spec.algorithm),
                        spec.azimuth_deg, attempt);
   }
-  /// "heading error 0.0123 deg, sigma 0.0100 deg, verdict pass", judged as the report judges it.
-  std::string trialOutcome(const TrialSpec& spec, const TrialResult& r) const {
+  /// "heading error 0.0123 deg, sigma 0.0100 deg, verdict pass", judged as the report judges it;
+  /// `failing` tells whether that verdict is a fail.
+  std::string trialOutcome(const TrialSpec& spec, const TrialResult& r, bool& failing) const {
+    failing = false;
     if (!r.heading_error) {
       return fmt::format("heading {:.4f} deg, sigma {:.4f} deg (scored against the mean when reported)",
                          r.final_heading / units::kRadPerDeg, r.heading_sigma / units::kRadPerDeg);
@@ -298,8 +303,10 @@ class Runner {
     const auto it = plan_.limits.find(spec.algorithm);
     const AcceptanceLimits limits = it != plan_.limits.end() ? it->second : defaultLimits(spec.algorithm);
     const double error_deg = *r.heading_error / units::kRadPerDeg;
+    const Verdict verdict = judge(limits, error_deg);
+    failing = verdict == Verdict::kFail;
     return fmt::format("heading error {:.4f} deg, sigma {:.4f} deg, verdict {}", error_deg,
-                       r.heading_sigma / units::kRadPerDeg, verdictName(judge(limits, error_deg)));
+                       r.heading_sigma / units::kRadPerDeg, verdictName(verdict));
   }
 
   /// The trial's own prediction (its motion as driven, its random walk's age). Trials that drove the
@@ -316,9 +323,11 @@ class Runner {
     return cached.back().sigma;
   }
 
-  void progress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase) {
+  void progress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase,
+                RunProgress::State state = RunProgress::State::kTrial) {
     if (!options_.progress) return;
     RunProgress p;
+    p.state = state;
     p.position = spec.index + 1;
     p.total = summary_.planned;
     p.finished = summary_.finished_total;
@@ -343,7 +352,7 @@ class Runner {
         announced = true;
         store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
         event(std::nullopt, "pause", "paused by the operator");
-        progress(spec, 1, 0.0, "paused");
+        progress(spec, 1, 0.0, "paused", RunProgress::State::kPaused);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
@@ -357,22 +366,24 @@ class Runner {
   enum class Suspend { kRecovered, kAborted, kGaveUp };
 
   /// Suspends until the devices recover, the operator aborts, or the limit passes.
-  Suspend suspend(const TrialSpec& spec, int attempt, const std::string& reason) {
-    log("suspended: " + reason);
-    event(std::nullopt, "fault", "suspended: " + reason);
+  Suspend suspend(const TrialSpec& spec, int attempt, const StopCause& cause) {
+    log("suspended: " + cause.detail);
+    event(std::nullopt, "fault", "suspended: " + cause.detail, db::EventSeverity::kAlarm, &cause);
     const Clock::time_point start = Clock::now();
-    std::string why = reason;
+    StopCause why = cause;
     while (true) {
       if (set(options_.abort)) return Suspend::kAborted;
-      progress(spec, attempt, 0.0, "suspended: " + why);
+      progress(spec, attempt, 0.0, "suspended: " + why.detail, RunProgress::State::kSuspended);
       if (devices_.recover(why)) {
         log("resumed after " + std::to_string(static_cast<int>(seconds(Clock::now() - start))) + " s");
         event(std::nullopt, "resume", "devices healthy again");
         return Suspend::kRecovered;
       }
       if (seconds(Clock::now() - start) > options_.suspend_limit_s) {
-        summary_.stop_reason = "devices did not recover within " +
-                               std::to_string(static_cast<int>(options_.suspend_limit_s)) + " s: " + why;
+        summary_.stop = why;
+        summary_.stop.unrecovered = true;
+        summary_.stop.detail = "devices did not recover within " +
+                               std::to_string(static_cast<int>(options_.suspend_limit_s)) + " s: " + why.detail;
         return Suspend::kGaveUp;
       }
       // Short sleeps: a signal must end the suspension within a fraction of a second, whatever
@@ -393,9 +404,9 @@ class Runner {
       case Suspend::kRecovered:
         return true;
       case Suspend::kAborted:
-        return stopAborted(trial, "aborted by the operator");
+        return stopAborted(trial, byOperator());
       case Suspend::kGaveUp:
-        return stopPaused(trial, summary_.stop_reason);
+        return stopPaused(trial, summary_.stop);
     }
     return false;
   }
@@ -413,8 +424,8 @@ class Runner {
     const TrialSpec& spec = specOf(row);
     int attempt = row.attempts;
     while (true) {
-      if (!holdWhilePaused(spec)) return stopAborted(row.id, "aborted by the operator");
-      if (set(options_.abort)) return stopAborted(row.id, "aborted by the operator");
+      if (!holdWhilePaused(spec)) return stopAborted(row.id, byOperator());
+      if (set(options_.abort)) return stopAborted(row.id, byOperator());
       ++attempt;
       if (attempt > row.attempts + 1) ++summary_.retries;
       store_.markRunning(row.id, attempt);
@@ -422,8 +433,10 @@ class Runner {
       try {
         devices_.beginTrial(spec, attempt);
       } catch (const std::exception& e) {
-        store_.markFailed(row.id, std::string("devices: ") + e.what());
-        if (!afterSuspend(suspend(spec, attempt, e.what()), row.id)) return false;
+        store_.markFailed(row.id, toStored(stopCause(FailureKind::kDevicesUnavailable, DeviceRole::kNone, e,
+                                                     std::string("devices: ") + e.what())));
+        const StopCause why = stopCause(FailureKind::kDevicesUnavailable, DeviceRole::kNone, e, e.what());
+        if (!afterSuspend(suspend(spec, attempt, why), row.id)) return false;
         if (attempt >= plan_.max_attempts) return giveUp(row.id);
         continue;
       }
@@ -450,6 +463,7 @@ class Runner {
         e.time_utc = db::nowUtc();
         e.kind = kind == "fault" ? "fault" : "info";
         e.message = kind + ": " + message;
+        e.severity = kind == "fault" ? db::EventSeverity::kAlarm : db::EventSeverity::kInfo;
         events.push_back(e);
         if (options_.event) options_.event(e);
       };
@@ -458,7 +472,10 @@ class Runner {
       scope.end();
       if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
       if (result.status == RunStatus::kFinished && commit(row, spec, settings, started, result, events)) {
-        event(row.id, "trial", trialName(spec, attempt) + " finished: " + trialOutcome(spec, result));
+        bool failing = false;
+        const std::string outcome = trialOutcome(spec, result, failing);
+        event(row.id, "trial", trialName(spec, attempt) + " finished: " + outcome,
+              failing ? db::EventSeverity::kAlarm : db::EventSeverity::kInfo);
         if (publisher_) publisher_->trialStored();
         if (options_.trial_done) options_.trial_done(row.id, result);
         ++summary_.finished_now;
@@ -468,25 +485,26 @@ class Runner {
       }
       if (options_.trial_done) options_.trial_done(row.id, result);
       for (const db::EventRecord& e : events) store_.addEvent(summary_.campaign_id, row.id, e);
-      if (result.status == RunStatus::kAborted) return stopAborted(row.id, result.reason);
-      if (result.failure == FailureKind::kEmergencyStop) {
-        return stopPaused(row.id, "emergency stop: " + result.reason +
-                                      "; the table is stopped. Clear the e-stop, then resume the campaign");
+      const StopCause& cause = result.cause;
+      if (result.status == RunStatus::kAborted) return stopAborted(row.id, cause);
+      if (cause.kind == FailureKind::kEmergencyStop) {
+        StopCause paused = cause;
+        paused.detail =
+            "emergency stop: " + cause.detail + "; the table is stopped. Clear the e-stop, then resume the campaign";
+        return stopPaused(row.id, paused);
       }
-      if (result.failure == FailureKind::kImuEnded && devices_.replayedLog()) {
+      if (cause.kind == FailureKind::kImuEnded && devices_.replayedLog()) {
         // Every trial replays the log from its start: the next one would end at the same place.
-        return stopPaused(row.id, "trial " + std::to_string(spec.index + 1) + ": the replayed log '" +
-                                      *devices_.replayedLog() + "' ended: " + result.reason);
+        StopCause ended = cause;
+        ended.detail = "trial " + std::to_string(spec.index + 1) + ": the replayed log '" + *devices_.replayedLog() +
+                       "' ended: " + cause.detail;
+        return stopPaused(row.id, ended);
       }
-      store_.markFailed(row.id, result.reason);
+      store_.markFailed(row.id, toStored(cause));
       log("trial " + std::to_string(spec.index + 1) + " attempt " + std::to_string(attempt) +
-          " failed: " + result.reason);
-      event(row.id, "trial", trialName(spec, attempt) + " failed: " + result.reason);
-      const bool device_trouble = result.failure == FailureKind::kImuSilent || result.failure == FailureKind::kImu ||
-                                  result.failure == FailureKind::kImuEnded ||
-                                  result.failure == FailureKind::kTurntable ||
-                                  result.failure == FailureKind::kTurntableFault;
-      if (device_trouble && !afterSuspend(suspend(spec, attempt, result.reason), row.id)) return false;
+          " failed: " + cause.detail);
+      event(row.id, "trial", trialName(spec, attempt) + " failed: " + cause.detail, db::EventSeverity::kAlarm, &cause);
+      if (isDeviceTrouble(cause.kind) && !afterSuspend(suspend(spec, attempt, cause), row.id)) return false;
       if (attempt >= plan_.max_attempts) return giveUp(row.id);
       event(row.id, "retry",
             "retrying (attempt " + std::to_string(attempt + 1) + " of " + std::to_string(plan_.max_attempts) + ")");
@@ -512,8 +530,8 @@ class Runner {
     } catch (const std::exception& e) {
       result.raw = std::move(record.raw_samples);
       result.status = RunStatus::kFailed;
-      result.failure = FailureKind::kInternal;
-      result.reason = std::string("internal error: the trial could not be stored: ") + e.what();
+      result.cause = stopCause(FailureKind::kInternal, DeviceRole::kStore,
+                               std::string("internal error: the trial could not be stored: ") + e.what());
       return false;
     }
   }
@@ -524,23 +542,43 @@ class Runner {
     return true;  // the campaign goes on
   }
 
-  bool stopAborted(std::optional<db::RowId> trial, const std::string& reason) {
-    if (trial) store_.markAborted(*trial, reason);
-    if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
+  static StopCause byOperator() {
+    return stopCause(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator");
+  }
+
+  /// Whether the devices are suspect after this failure: the runner waits for them to recover.
+  static bool isDeviceTrouble(FailureKind kind) {
+    switch (kind) {
+      case FailureKind::kImuSilent:
+      case FailureKind::kImu:
+      case FailureKind::kImuEnded:
+      case FailureKind::kTurntable:
+      case FailureKind::kTurntableLinkLost:
+      case FailureKind::kMotionTimeout:
+      case FailureKind::kTurntableFault:
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  bool stopAborted(std::optional<db::RowId> trial, const StopCause& cause) {
+    if (trial) store_.markAborted(*trial, toStored(cause));
+    if (summary_.stop.kind == FailureKind::kNone) summary_.stop = cause;
     summary_.outcome = RunOutcome::kAborted;
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
-    event(trial, "abort", reason);
+    event(trial, "abort", cause.detail, db::EventSeverity::kInfo, &cause);
     return false;
   }
 
   /// The devices cannot go on by themselves (gave up waiting, e-stop, end of a replayed log):
   /// the campaign is paused, the trial aborted so --resume runs it again.
-  bool stopPaused(std::optional<db::RowId> trial, const std::string& reason) {
-    if (trial) store_.markAborted(*trial, reason);
-    if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
+  bool stopPaused(std::optional<db::RowId> trial, const StopCause& cause) {
+    if (trial) store_.markAborted(*trial, toStored(cause));
+    if (summary_.stop.kind == FailureKind::kNone) summary_.stop = cause;
     summary_.outcome = RunOutcome::kPaused;
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
-    event(trial, "pause", reason);
+    event(trial, "pause", cause.detail, db::EventSeverity::kInfo, &cause);
     return false;
   }
 
@@ -557,11 +595,12 @@ class Runner {
   }
 
   void finish() {
-    if (!summary_.stop_reason.empty()) return;
+    if (summary_.stop.kind != FailureKind::kNone) return;
     // Completed means every trial is done: finished, or failed with all its attempts used.
     const std::size_t pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts).size();
     if (pending > 0) {
-      stopPaused(std::nullopt, std::to_string(pending) + " trial(s) not finished");
+      stopPaused(std::nullopt, stopCause(FailureKind::kTrialsPending, DeviceRole::kNone,
+                                         std::to_string(pending) + " trial(s) not finished"));
       return;
     }
     summary_.completed = true;

@@ -82,19 +82,24 @@ class SimulatedSession : public DeviceSession {
     rig_.reset();
   }
 
-  bool recover(std::string& why) override {
+  bool recover(StopCause& why) override {
     if (!rig_) return true;  // the next beginTrial builds a fresh simulation
     try {
       est::ImuSample s;
       if (imu().read(s, 0.2) != hal::ReadStatus::kSample) {
-        why = "simulated IMU still silent";
+        why = stopCause(FailureKind::kImuSilent, DeviceRole::kImu, "simulated IMU still silent", "read");
         return false;
       }
+    } catch (const std::exception& e) {
+      why = stopCause(FailureKind::kImu, DeviceRole::kImu, e, e.what());
+      return false;
+    }
+    try {
       if (!turntable().isConnected()) turntable().connect();
       turntable().status();
       return true;
     } catch (const std::exception& e) {
-      why = e.what();
+      why = stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what());
       return false;
     }
   }
@@ -150,23 +155,33 @@ class HardwareSession : public DeviceSession {
     return resolve(plan_.devices.imu.file, plan_dir_);
   }
 
-  bool recover(std::string& why) override {
+  bool recover(StopCause& why) override {
     try {
       if (!table_->isConnected()) table_->connect();
       const hal::TurntableStatus st = table_->status();
       if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
-        why = std::string("turntable fault latched: ") + hal::toString(st.fault) + " (clear it on the controller)";
+        const bool estop = st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop;
+        why = stopCause(
+            estop ? FailureKind::kEmergencyStop : FailureKind::kTurntableFault, DeviceRole::kTurntable,
+            std::string("turntable fault latched: ") + hal::toString(st.fault) + " (clear it on the controller)");
+        why.fault = st.fault;
         return false;
       }
+    } catch (const std::exception& e) {
+      why = stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what());
+      imu_.reset();
+      return false;
+    }
+    try {
       if (!imu_) imu_ = openImu(plan_.devices.imu, plan_dir_, {}, imu_profile_);
       est::ImuSample s;
       if (imu_->read(s, 0.3) != hal::ReadStatus::kSample) {
-        why = "IMU silent";
+        why = stopCause(FailureKind::kImuSilent, DeviceRole::kImu, "IMU silent", "read");
         return false;
       }
       return true;
     } catch (const std::exception& e) {
-      why = e.what();
+      why = stopCause(FailureKind::kImu, DeviceRole::kImu, e, e.what());
       imu_.reset();
       return false;
     }

@@ -14,14 +14,6 @@ namespace ec = hal::modbus::exception_code;
 using hal::HalErrorKind;
 using hal::TurntableFault;
 
-bool contains(const std::string& text, const char* part) {
-  return text.find(part) != std::string::npos;
-}
-
-bool startsWith(const std::string& text, const char* prefix) {
-  return text.rfind(prefix, 0) == 0;
-}
-
 std::string what(const DeviceAction& where) {
   return where.action.empty() ? std::string("the command") : "the " + where.action;
 }
@@ -106,69 +98,25 @@ std::string imuSentence(HalErrorKind kind, const DeviceAction& where) {
 }
 
 const char* genericSentence(DeviceRole device) {
-  return device == DeviceRole::kTurntable ? "the turntable reported an error" : "the IMU reported an error";
+  switch (device) {
+    case DeviceRole::kTurntable:
+      return "the turntable reported an error";
+    case DeviceRole::kImu:
+      return "the IMU reported an error";
+    case DeviceRole::kStore:
+      return "the database reported an error";
+    case DeviceRole::kNone:
+    case DeviceRole::kOperator:
+      break;
+  }
+  return "the bench reported an error";
 }
-
-// The HAL's message forms (hal/modbus/src/modbus_turntable.cpp, hal/can/src/*.cpp), for an error
-// that reaches us only as text (a trial's reason): the kind its thrower gave it.
-struct TextForm {
-  const char* marker;
-  HalErrorKind kind;
-  const char* action;  // nullptr: the caller's
-};
-constexpr std::array<TextForm, 12> kTextForms = {{
-    {"refused while fault '", HalErrorKind::kDeviceFault, nullptr},
-    {"): exception ", HalErrorKind::kDeviceException, nullptr},
-    {"no reply within", HalErrorKind::kTimeout, nullptr},
-    {": bad reply", HalErrorKind::kProtocol, nullptr},
-    {"registers in the reply", HalErrorKind::kProtocol, nullptr},
-    {"end of stream inside a CAN record", HalErrorKind::kProtocol, nullptr},
-    {"refused command '", HalErrorKind::kDeviceException, nullptr},
-    {"not connected (call connect())", HalErrorKind::kConnection, "connect"},
-    {" failed after ", HalErrorKind::kConnection, "connect"},
-    {"peer closed", HalErrorKind::kConnection, nullptr},
-    {": interrupted", HalErrorKind::kConnection, nullptr},
-    {"poll on ", HalErrorKind::kSystem, nullptr},
-}};
 
 OperatorMessage said(std::string sentence, std::string detail) {
   OperatorMessage m;
   m.sentence = std::move(sentence);
   m.detail = std::move(detail);
   return m;
-}
-
-TurntableFault faultNamed(const std::string& name) {
-  for (int f = 0; f <= static_cast<int>(TurntableFault::kLimit); ++f) {
-    if (name == hal::toString(static_cast<TurntableFault>(f))) return static_cast<TurntableFault>(f);
-  }
-  return TurntableFault::kNone;
-}
-
-// The quoted name after `marker` ("... fault 'drive fault' is latched").
-std::string quotedAfter(const std::string& text, const char* marker) {
-  const auto at = text.find(marker);
-  if (at == std::string::npos) return {};
-  const auto begin = at + std::string(marker).size();
-  const auto end = text.find('\'', begin);
-  return end == std::string::npos ? std::string() : text.substr(begin, end - begin);
-}
-
-/// A HAL message known only as text, in operator words.
-OperatorMessage explainHalText(const std::string& text, DeviceRole device) {
-  for (const TextForm& form : kTextForms) {
-    if (!contains(text, form.marker)) continue;
-    DeviceAction where{device, form.action != nullptr ? form.action : ""};
-    unsigned code = 0;
-    if (form.kind == HalErrorKind::kDeviceException) {
-      const auto at = text.find(form.marker);
-      code = static_cast<unsigned>(std::strtoul(text.c_str() + at + std::string(form.marker).size(), nullptr, 10));
-    }
-    const TurntableFault fault =
-        form.kind == HalErrorKind::kDeviceFault ? faultNamed(quotedAfter(text, "fault '")) : TurntableFault::kNone;
-    return explainDeviceError(form.kind, text, where, code, fault);
-  }
-  return said(genericSentence(device), text);
 }
 
 std::string count(std::uint64_t n, const char* what) {
@@ -212,20 +160,28 @@ std::string alarmSentence(const hal::TurntableStatus& s) {
 OperatorMessage explainDeviceError(HalErrorKind kind, const std::string& detail, const DeviceAction& where,
                                    unsigned modbus_exception_code, TurntableFault latched_fault) {
   OperatorMessage m;
-  m.sentence = where.device == DeviceRole::kTurntable
-                   ? turntableSentence(kind, where, modbus_exception_code, latched_fault)
-                   : imuSentence(kind, where);
+  switch (where.device) {
+    case DeviceRole::kTurntable:
+      m.sentence = turntableSentence(kind, where, modbus_exception_code, latched_fault);
+      break;
+    case DeviceRole::kImu:
+      m.sentence = imuSentence(kind, where);
+      break;
+    case DeviceRole::kNone:
+    case DeviceRole::kStore:
+    case DeviceRole::kOperator:
+      m.sentence = genericSentence(where.device);
+      break;
+  }
   m.detail = detail;
   m.kind = kind;
   return m;
 }
 
 OperatorMessage explainDeviceError(const std::exception& error, const DeviceAction& where) {
-  if (const auto* modbus = dynamic_cast<const hal::modbus::ModbusError*>(&error)) {
-    return explainDeviceError(modbus->kind(), modbus->what(), where, modbus->exceptionCode(), modbus->latchedFault());
-  }
   if (const auto* hal_error = dynamic_cast<const hal::HalError*>(&error)) {
-    return explainDeviceError(hal_error->kind(), hal_error->what(), where);
+    return explainDeviceError(hal_error->kind(), hal_error->what(), where, hal_error->exceptionCode(),
+                              static_cast<TurntableFault>(hal_error->faultCode()));
   }
   return said(genericSentence(where.device), error.what());
 }
@@ -288,57 +244,75 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
   return out;
 }
 
-OperatorMessage explainRunReason(const std::string& reason) {
-  // The runner's and the trial's reasons (bench/src/campaign_runner.cpp, trial_procedure.cpp).
-  static constexpr std::string_view kNoRecover = "devices did not recover within ";
-  if (startsWith(reason, kNoRecover.data())) {
-    const auto colon = reason.find(": ", kNoRecover.size());
-    const std::string why = colon == std::string::npos ? std::string() : reason.substr(colon + 2);
-    return said("the devices did not recover: " + explainRunReason(why).sentence, reason);
+namespace {
+
+// The sentence of the device condition a cause names, without the detail.
+std::string causeSentence(const StopCause& c) {
+  // A device error: the HAL's kind decides, as on the Hardware tab.
+  const auto device_error = [&c](DeviceRole device) {
+    if (!c.hal_error) return std::string(genericSentence(device));
+    return explainDeviceError(*c.hal_error, c.detail, {device, c.action}, c.modbus_exception, c.fault).sentence;
+  };
+  switch (c.kind) {
+    case FailureKind::kNone:
+    case FailureKind::kTrialsPending:
+    case FailureKind::kRefused:
+      // The bench's own words already.
+      return c.detail;
+    case FailureKind::kGate:
+      return "the trial failed its check '" + c.action + "'";
+    case FailureKind::kSamplesLost:
+      return "the IMU lost more samples than the plan allows (gaps in its sample counter): check the CAN cable";
+    case FailureKind::kTurntable:
+      return device_error(DeviceRole::kTurntable);
+    case FailureKind::kTurntableLinkLost:
+      return "the link to the turntable dropped during the trial, so its motion cannot be vouched for";
+    case FailureKind::kMotionTimeout:
+      return "the turntable did not finish its motion in time";
+    case FailureKind::kTurntableFault:
+      return "the turntable stopped the trial: " + faultSentence(c.fault) +
+             "; clear the fault, then the campaign goes on";
+    case FailureKind::kEmergencyStop:
+      return "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
+             "resumes the campaign";
+    case FailureKind::kImuSilent:
+      return imuSentence(HalErrorKind::kTimeout, {DeviceRole::kImu, "read"});
+    case FailureKind::kImu:
+      return device_error(DeviceRole::kImu);
+    case FailureKind::kImuEnded:
+      return "the IMU data ended: the replayed log ran out or the bus closed";
+    case FailureKind::kAborted:
+      return "aborted by the operator";
+    case FailureKind::kInternal:
+      return "the bench hit an internal error";
+    case FailureKind::kRecordUnusable:
+      return "the stored raw record cannot be reprocessed this way";
+    case FailureKind::kDevicesUnavailable:
+      return c.hal_error ? device_error(c.device) : "the devices could not be made ready for the trial";
   }
-  if (startsWith(reason, "devices: ")) return said(explainRunReason(reason.substr(9)).sentence, reason);
-  if (startsWith(reason, "emergency stop: ") || contains(reason, "turntable emergency stop is latched")) {
-    return said(
-        "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
-        "resumes the campaign",
-        reason);
+  return c.detail;
+}
+
+// The kinds whose detail is the bench's own sentence already: shown alone.
+bool isOwnWords(FailureKind kind) {
+  switch (kind) {
+    case FailureKind::kNone:
+    case FailureKind::kTrialsPending:
+    case FailureKind::kRefused:
+    case FailureKind::kAborted:
+      return true;
+    default:
+      return false;
   }
-  if (startsWith(reason, "turntable fault: ")) {
-    const std::string rest = reason.substr(17);
-    return said("the turntable stopped the trial: " + faultSentence(faultNamed(rest.substr(0, rest.find(" (")))) +
-                    "; clear the fault, then the campaign goes on",
-                reason);
-  }
-  if (startsWith(reason, "IMU silent for ")) {
-    return said(imuSentence(HalErrorKind::kTimeout, {DeviceRole::kImu, "read"}), reason);
-  }
-  if (startsWith(reason, "IMU stream ended") || (contains(reason, "the replayed log") && contains(reason, "ended"))) {
-    return said("the IMU data ended: the replayed log ran out or the bus closed", reason);
-  }
-  if (startsWith(reason, "IMU: ")) return said(explainHalText(reason.substr(5), DeviceRole::kImu).sentence, reason);
-  if (contains(reason, "samples lost from the IMU stream")) {
-    return said("the IMU lost more samples than the plan allows (gaps in its sample counter): check the CAN cable",
-                reason);
-  }
-  if (startsWith(reason, "gate ")) {
-    const std::string name = reason.substr(5, reason.find(' ', 5) - 5);
-    return said("the trial failed its check '" + name + "'", reason);
-  }
-  if (contains(reason, "turntable link lost and re-established")) {
-    return said("the link to the turntable dropped during the trial, so its motion cannot be vouched for", reason);
-  }
-  if (startsWith(reason, "turntable did not reach") || contains(reason, "did not end within") ||
-      contains(reason, "not in position")) {
-    return said("the turntable did not finish its motion in time", reason);
-  }
-  if (startsWith(reason, "internal error")) return said("the bench hit an internal error", reason);
-  if (startsWith(reason, "modbus") || contains(reason, "(addr ")) {
-    return said(explainHalText(reason, DeviceRole::kTurntable).sentence, reason);
-  }
-  for (const TextForm& form : kTextForms) {
-    if (contains(reason, form.marker)) return said(explainHalText(reason, DeviceRole::kTurntable).sentence, reason);
-  }
-  return said(reason, {});
+}
+
+}  // namespace
+
+OperatorMessage explainStopCause(const StopCause& cause) {
+  if (isOwnWords(cause.kind) && !cause.unrecovered) return said(causeSentence(cause), {});
+  std::string sentence = causeSentence(cause);
+  if (cause.unrecovered) sentence = "the devices did not recover: " + sentence;
+  return said(std::move(sentence), cause.detail);
 }
 
 }  // namespace nf::bench

@@ -77,9 +77,9 @@ hal::ImuIntegrity difference(const hal::ImuIntegrity& end, const hal::ImuIntegri
   return d;
 }
 
+// How the procedure leaves a trial early: the cause, caught once in LiveTrial::run.
 struct TrialFailure {
-  FailureKind kind;
-  std::string reason;
+  StopCause cause;
 };
 
 // Ends the table's part of a trial on every way out of it, an exception included: stop (unless the
@@ -159,14 +159,14 @@ class LiveTrial {
         teardown.stopped();
         pipeline_.finish(r);
       } catch (const TrialFailure& f) {
-        fail(r, f.kind, f.reason);
+        fail(r, f.cause);
       } catch (const hal::HalError& e) {
         // The IMU's errors were named at the read (readImu), so a HalError here is the table's.
-        fail(r, FailureKind::kTurntable, e.what());
+        fail(r, stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what()));
       } catch (const std::exception& e) {
-        fail(r, FailureKind::kInternal, std::string("internal error: ") + e.what());
+        fail(r, stopCause(FailureKind::kInternal, DeviceRole::kNone, std::string("internal error: ") + e.what()));
       } catch (...) {
-        fail(r, FailureKind::kInternal, "internal error: unknown exception");
+        fail(r, stopCause(FailureKind::kInternal, DeviceRole::kNone, "internal error: unknown exception"));
       }
     }
     r.teardown_failures = static_cast<int>(teardown_errors.size());
@@ -198,10 +198,16 @@ class LiveTrial {
     if (control_.event) control_.event(kind, message);
   }
 
-  static void fail(TrialResult& r, FailureKind kind, const std::string& reason) {
-    r.status = kind == FailureKind::kAborted ? RunStatus::kAborted : RunStatus::kFailed;
-    r.failure = kind;
-    r.reason = reason;
+  static void fail(TrialResult& r, StopCause cause) {
+    r.status = cause.kind == FailureKind::kAborted ? RunStatus::kAborted : RunStatus::kFailed;
+    r.cause = std::move(cause);
+  }
+
+  static TrialFailure failure(FailureKind kind, DeviceRole device, std::string detail, std::string action = {}) {
+    return TrialFailure{stopCause(kind, device, std::move(detail), std::move(action))};
+  }
+  static TrialFailure aborted() {
+    return failure(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator");
   }
 
   /// An IMU read whose device errors are named as the IMU's.
@@ -209,18 +215,20 @@ class LiveTrial {
     try {
       return imu_.read(sample, timeout_s);
     } catch (const hal::HalError& e) {
-      throw TrialFailure{FailureKind::kImu, std::string("IMU: ") + e.what()};
+      throw TrialFailure{stopCause(FailureKind::kImu, DeviceRole::kImu, e, std::string("IMU: ") + e.what())};
     }
   }
 
   void checkFault(const hal::TurntableStatus& st) {
     if (st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop) {
-      throw TrialFailure{FailureKind::kEmergencyStop, "turntable emergency stop is latched"};
+      throw failure(FailureKind::kEmergencyStop, DeviceRole::kTurntable, "turntable emergency stop is latched");
     }
     if (st.has(hal::status_bit::kFault) || st.fault != hal::TurntableFault::kNone) {
-      throw TrialFailure{FailureKind::kTurntableFault, std::string("turntable fault: ") + hal::toString(st.fault) +
-                                                           " (code " + std::to_string(static_cast<int>(st.fault)) +
-                                                           ")"};
+      TrialFailure f = failure(FailureKind::kTurntableFault, DeviceRole::kTurntable,
+                               std::string("turntable fault: ") + hal::toString(st.fault) + " (code " +
+                                   std::to_string(static_cast<int>(st.fault)) + ")");
+      f.cause.fault = st.fault;
+      throw f;
     }
   }
 
@@ -235,16 +243,16 @@ class LiveTrial {
                      std::to_string(s_.max_missing_samples) + ", gates.max_missing_samples)"};
     gates_.push_back(g);
     event("gate", g.name + (g.passed ? " passed: " : " FAILED: ") + g.detail);
-    if (!g.passed) throw TrialFailure{FailureKind::kGate, "gate " + g.name + " failed: " + g.detail};
+    if (!g.passed)
+      throw failure(FailureKind::kSamplesLost, DeviceRole::kImu, "gate " + g.name + " failed: " + g.detail, g.name);
   }
 
   void poll(std::uint64_t last_read_seq) {
     checkMissingSamples(false);
     const hal::TurntableStatus st = table_.status();
     if (table_.linkLosses() != link_losses_start_) {
-      throw TrialFailure{
-          FailureKind::kTurntable,
-          fmt::format("turntable link lost and re-established during the trial (at t = {:.2f} s)", last_t_)};
+      throw failure(FailureKind::kTurntableLinkLost, DeviceRole::kTurntable,
+                    fmt::format("turntable link lost and re-established during the trial (at t = {:.2f} s)", last_t_));
     }
     last_poll_t_ = last_t_;
     std::uint64_t at = last_read_seq;
@@ -276,18 +284,19 @@ class LiveTrial {
     poll(0);
     while (phase_ != Phase::kDone) {
       if (control_.abort && control_.abort->load(std::memory_order_relaxed)) {
-        throw TrialFailure{FailureKind::kAborted, "aborted by the operator"};
+        throw aborted();
       }
       const hal::ReadStatus rs = readSample(sample);
       if (rs == hal::ReadStatus::kTimeout) {
-        throw TrialFailure{FailureKind::kImuSilent, fmt::format("IMU silent for {:.1f} s (last sample at t = {:.2f} s)",
-                                                                s_.imu_timeout_s, last_t_)};
+        throw failure(FailureKind::kImuSilent, DeviceRole::kImu,
+                      fmt::format("IMU silent for {:.1f} s (last sample at t = {:.2f} s)", s_.imu_timeout_s, last_t_),
+                      "read");
       }
       if (rs == hal::ReadStatus::kEndOfStream) {
-        throw TrialFailure{
-            FailureKind::kImuEnded,
+        throw failure(
+            FailureKind::kImuEnded, DeviceRole::kImu,
             fmt::format("IMU stream ended after {:.2f} s of samples (the trial needs {:.0f} s after the move)",
-                        first ? 0.0 : last_t_ - first_t_, s_.settle_s + s_.coarse_s + s_.fine_s)};
+                        first ? 0.0 : last_t_ - first_t_, s_.settle_s + s_.coarse_s + s_.fine_s));
       }
       if (first) {
         first = false;
@@ -313,7 +322,7 @@ class LiveTrial {
     }
   }
 
-  bool aborted() const { return control_.abort && control_.abort->load(std::memory_order_relaxed); }
+  bool abortRequested() const { return control_.abort && control_.abort->load(std::memory_order_relaxed); }
 
   /// imu_.read with the trial's silence timeout, in slices so an abort is seen within one slice
   /// while the IMU is silent (a timeout of many seconds must not delay Ctrl-C).
@@ -326,7 +335,7 @@ class LiveTrial {
       if (rs != hal::ReadStatus::kTimeout) return rs;
       waited += slice;
       if (waited >= s_.imu_timeout_s - 1e-9) return rs;
-      if (aborted()) throw TrialFailure{FailureKind::kAborted, "aborted by the operator"};
+      if (abortRequested()) throw aborted();
     }
   }
 
@@ -343,10 +352,11 @@ class LiveTrial {
                                      s.t - first_t_));
           settle(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
-          throw TrialFailure{FailureKind::kTurntable,
-                             fmt::format("turntable did not reach {:.3f} deg within {:.0f} s (at {:.3f} deg)",
-                                         s_.azimuth * units::kDegPerRad, s_.motion_timeout_s,
-                                         est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
+          throw failure(FailureKind::kMotionTimeout, DeviceRole::kTurntable,
+                        fmt::format("turntable did not reach {:.3f} deg within {:.0f} s (at {:.3f} deg)",
+                                    s_.azimuth * units::kDegPerRad, s_.motion_timeout_s,
+                                    est::wrapTwoPi(s.table_angle) * units::kDegPerRad),
+                        "move");
         }
         break;
       case Phase::kSettle:
@@ -359,9 +369,10 @@ class LiveTrial {
           event("phase", fmt::format("at rate {:.3f} deg/s", s_.rotation_rate * units::kDegPerRad));
           align(s);
         } else if (s.t - phase_start_t_ > s_.motion_timeout_s) {
-          throw TrialFailure{FailureKind::kTurntable,
-                             fmt::format("turntable did not reach {:.3f} deg/s within {:.0f} s",
-                                         s_.rotation_rate * units::kDegPerRad, s_.motion_timeout_s)};
+          throw failure(FailureKind::kMotionTimeout, DeviceRole::kTurntable,
+                        fmt::format("turntable did not reach {:.3f} deg/s within {:.0f} s",
+                                    s_.rotation_rate * units::kDegPerRad, s_.motion_timeout_s),
+                        "run");
         }
         break;
       case Phase::kAlign:
@@ -450,7 +461,8 @@ class LiveTrial {
     gates_.push_back(noise);
     for (const GateResult& g : gates_) {
       event("gate", g.name + (g.passed ? " passed: " : " FAILED: ") + g.detail);
-      if (!g.passed) throw TrialFailure{FailureKind::kGate, "gate " + g.name + " failed: " + g.detail};
+      if (!g.passed)
+        throw failure(FailureKind::kGate, DeviceRole::kNone, "gate " + g.name + " failed: " + g.detail, g.name);
     }
   }
 
@@ -473,11 +485,11 @@ class LiveTrial {
       event("command", fmt::format("flip: move to {:.3f} deg", target * units::kDegPerRad));
     }
     if (flipped_ && motion_pending_ && pipeline_.fineElapsed() - flip_command_fine_t_ > s_.flip_duration_s + 1e-9) {
-      throw TrialFailure{
-          FailureKind::kTurntable,
-          fmt::format("the flip did not end within {:.1f} s of its command (two_position.flip_duration_s; at "
-                      "{:.3f} deg)",
-                      s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad)};
+      throw failure(FailureKind::kMotionTimeout, DeviceRole::kTurntable,
+                    fmt::format("the flip did not end within {:.1f} s of its command (two_position.flip_duration_s; at "
+                                "{:.3f} deg)",
+                                s_.flip_duration_s, est::wrapTwoPi(s.table_angle) * units::kDegPerRad),
+                    "flip");
     }
     if (control_.progress && s.t >= next_progress_t_) {
       next_progress_t_ = s.t + 1.0;
@@ -525,21 +537,6 @@ const char* toString(RunStatus status) {
   return nameOf(kNames, status).data();
 }
 
-const char* toString(FailureKind kind) {
-  static constexpr EnumNames<FailureKind, 10> kNames = {{{FailureKind::kNone, "none"},
-                                                         {FailureKind::kGate, "gate"},
-                                                         {FailureKind::kTurntable, "turntable"},
-                                                         {FailureKind::kTurntableFault, "turntable-fault"},
-                                                         {FailureKind::kEmergencyStop, "emergency-stop"},
-                                                         {FailureKind::kImuSilent, "imu-silent"},
-                                                         {FailureKind::kImu, "imu"},
-                                                         {FailureKind::kImuEnded, "imu-ended"},
-                                                         {FailureKind::kAborted, "aborted"},
-                                                         {FailureKind::kInternal, "internal"}}};
-  static_assert(namesAreUnique(kNames));
-  return nameOf(kNames, kind).data();
-}
-
 TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,
                      const TrialControl& control) {
   validate(settings);
@@ -561,15 +558,16 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
   }
   if (!pipeline.fineDone()) {
     r.status = RunStatus::kFailed;
-    r.failure = FailureKind::kImu;
-    r.reason = fmt::format("raw record too short: coarse {:.0f} s + fine {:.0f} s needed after the coarse start",
-                           settings.coarse_s, settings.fine_s);
+    r.cause =
+        stopCause(FailureKind::kRecordUnusable, DeviceRole::kStore,
+                  fmt::format("raw record too short: coarse {:.0f} s + fine {:.0f} s needed after the coarse start",
+                              settings.coarse_s, settings.fine_s));
     return r;
   }
   if (rotates(settings.algorithm) && !rotated) {
     r.status = RunStatus::kFailed;
-    r.failure = FailureKind::kImu;
-    r.reason = "the record was taken at rest; this algorithm needs a rotating record";
+    r.cause = stopCause(FailureKind::kRecordUnusable, DeviceRole::kStore,
+                        "the record was taken at rest; this algorithm needs a rotating record");
     return r;
   }
   pipeline.finish(r);

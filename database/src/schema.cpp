@@ -200,6 +200,32 @@ CREATE UNIQUE INDEX campaigns_uuid ON campaigns(uuid);
 CREATE UNIQUE INDEX trials_uuid ON trials(uuid);
 PRAGMA user_version = 5;
 )sql",
+    // 5 -> 6: why a trial or a run stopped, as columns (docs/database.md "Stop causes"), on the
+    // trial (its last failure; last_error stays its one line) and on the event that reported it,
+    // and each event's severity. Rows written before have no cause; their severity is recovered
+    // here, once, from what the desktop app used to look for in their text, so an old file's log
+    // is coloured as it was.
+    R"sql(
+ALTER TABLE trials ADD COLUMN stop_kind TEXT;
+ALTER TABLE trials ADD COLUMN stop_device TEXT;
+ALTER TABLE trials ADD COLUMN stop_hal_error TEXT;
+ALTER TABLE trials ADD COLUMN stop_modbus_exception INTEGER;
+ALTER TABLE trials ADD COLUMN stop_fault_code INTEGER;
+ALTER TABLE trials ADD COLUMN stop_action TEXT;
+ALTER TABLE trials ADD COLUMN stop_unrecovered INTEGER;
+ALTER TABLE events ADD COLUMN severity TEXT NOT NULL DEFAULT 'info' CHECK (severity IN ('info', 'alarm'));
+ALTER TABLE events ADD COLUMN stop_kind TEXT;
+ALTER TABLE events ADD COLUMN stop_device TEXT;
+ALTER TABLE events ADD COLUMN stop_hal_error TEXT;
+ALTER TABLE events ADD COLUMN stop_modbus_exception INTEGER;
+ALTER TABLE events ADD COLUMN stop_fault_code INTEGER;
+ALTER TABLE events ADD COLUMN stop_action TEXT;
+ALTER TABLE events ADD COLUMN stop_unrecovered INTEGER;
+ALTER TABLE events ADD COLUMN stop_detail TEXT;
+UPDATE events SET severity = 'alarm'
+  WHERE kind IN ('fault', 'estop', 'error') OR instr(message, 'verdict fail') > 0 OR instr(message, ' failed: ') > 0;
+PRAGMA user_version = 6;
+)sql",
 };
 
 }  // namespace nf::db::detail

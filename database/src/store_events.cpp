@@ -17,17 +17,28 @@ RowId Store::addEvent(RowId campaign_id, std::optional<RowId> trial_id, const Ev
 
 std::vector<StoredEvent> Store::events(RowId campaign_id) const {
   return impl_->guarded("list events", [&] {
-    SQLite::Statement st(impl_->db,
-                         "SELECT id, campaign_id, trial_id, time_utc, kind, message FROM events "
-                         "WHERE campaign_id = ? ORDER BY id");
+    SQLite::Statement st(impl_->db, std::string("SELECT id, campaign_id, trial_id, time_utc, kind, message, severity, "
+                                                "stop_detail, ") +
+                                        kStopCauseColumns + " FROM events WHERE campaign_id = ? ORDER BY id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<StoredEvent> out;
     while (st.executeStep()) {
       const RowReader row(st, impl_->path, "events", rowIdAt(st, 0));
-      out.push_back({rowIdAt(st, 0),
-                     row.integer(1),
-                     row.optInteger(2),
-                     {text(st.getColumn(3)), text(st.getColumn(4)), text(st.getColumn(5))}});
+      EventRecord e;
+      e.time_utc = text(st.getColumn(3));
+      e.kind = text(st.getColumn(4));
+      e.message = text(st.getColumn(5));
+      const std::string severity = text(st.getColumn(6));
+      const std::optional<EventSeverity> known = fromName(kEventSeverityNames, severity);
+      if (!known) {
+        throw StoreError(StoreErrorKind::Corrupt, "database '" + impl_->path + "': events row " +
+                                                      std::to_string(rowIdAt(st, 0)) + ": severity '" + severity +
+                                                      "' is not one of: " + nameList(kEventSeverityNames));
+      }
+      e.severity = *known;
+      e.cause = readStopCause(st, 8, impl_->path, "events", rowIdAt(st, 0));
+      if (e.cause) e.cause->detail = text(st.getColumn(7));
+      out.push_back({rowIdAt(st, 0), row.integer(1), row.optInteger(2), std::move(e)});
     }
     return out;
   });

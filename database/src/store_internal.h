@@ -224,7 +224,12 @@ namespace detail {
 
 inline constexpr const char* kTrialColumns =
     "SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, attempts, "
-    "last_error, derived_from_trial_id, tuning_json, uuid FROM trials";
+    "last_error, derived_from_trial_id, tuning_json, uuid, stop_kind, stop_device, stop_hal_error, "
+    "stop_modbus_exception, stop_fault_code, stop_action, stop_unrecovered FROM trials";
+/// The stop-cause columns (v6) of trials and events, in the order bindStopCause and readStopCause use.
+inline constexpr const char* kStopCauseColumns =
+    "stop_kind, stop_device, stop_hal_error, stop_modbus_exception, stop_fault_code, stop_action, stop_unrecovered";
+inline constexpr int kStopCauseColumnCount = 7;
 // Binds the result columns at indices first..first+24 of the UPDATE/INSERT below.
 inline constexpr const char* kResultAssignments =
     "started_utc = coalesce(?, started_utc), finished_utc = ?, duration_s = ?, final_heading_deg = ?, "
@@ -235,6 +240,12 @@ inline constexpr const char* kResultAssignments =
 inline constexpr int kResultBindCount = 23;
 
 TrialRow readTrial(SQLite::Statement& st, const std::string& path);
+/// Binds kStopCauseColumns at first..first+6 (NULLs for none).
+void bindStopCause(SQLite::Statement& st, int first, const std::optional<StoredStopCause>& cause);
+/// Reads kStopCauseColumns from column `first`; none when stop_kind is NULL (a row before v6).
+/// The detail is the caller's to fill.
+std::optional<StoredStopCause> readStopCause(SQLite::Statement& st, int first, const std::string& path,
+                                             const char* table, RowId id);
 void validateResult(const StoredResult& r);
 void validateSeries(const std::vector<SeriesRow>& series);
 /// Binds the result columns of kResultAssignments at indices first..first+kResultBindCount-1.

@@ -43,7 +43,7 @@ StoredResult readResult(SQLite::Statement& st, int first, const std::string& pat
   return r;
 }
 
-constexpr int kTrialColumnCount = 12;
+constexpr int kTrialColumnCount = 12 + kStopCauseColumnCount;
 
 // The trial whose raw data serves `trial_id`: itself, or the original of a derived row.
 RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
@@ -64,7 +64,7 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
     SQLite::Statement st(impl_->db,
                          std::string("SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, "
                                      "status, attempts, last_error, derived_from_trial_id, tuning_json, uuid, ") +
-                             kResultColumns +
+                             kStopCauseColumns + ", " + kResultColumns +
                              " FROM trials WHERE campaign_id = ? AND status = 'finished' AND "
                              "(? OR derived_from_trial_id IS NULL) "
                              "ORDER BY trial_index, derived_from_trial_id IS NOT NULL, id");

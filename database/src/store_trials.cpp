@@ -29,7 +29,38 @@ TrialRow readTrial(SQLite::Statement& st, const std::string& path) {
   t.derived_from_trial_id = row.optInteger(9);
   t.tuning_json = text(st.getColumn(10));
   t.uuid = text(st.getColumn(11));
+  t.stop_cause = readStopCause(st, 12, path, "trials", t.id);
+  if (t.stop_cause) t.stop_cause->detail = t.last_error;
   return t;
+}
+
+void bindStopCause(SQLite::Statement& st, int first, const std::optional<StoredStopCause>& cause) {
+  if (!cause) {
+    for (int i = 0; i < kStopCauseColumnCount; ++i) st.bind(first + i);
+    return;
+  }
+  st.bind(first, cause->kind);
+  st.bind(first + 1, cause->device);
+  st.bind(first + 2, cause->hal_error);
+  st.bind(first + 3, cause->modbus_exception);
+  st.bind(first + 4, cause->fault_code);
+  st.bind(first + 5, cause->action);
+  st.bind(first + 6, cause->unrecovered ? 1 : 0);
+}
+
+std::optional<StoredStopCause> readStopCause(SQLite::Statement& st, int first, const std::string& path,
+                                             const char* table, RowId id) {
+  if (st.getColumn(first).isNull()) return std::nullopt;
+  const RowReader row(st, path, table, id);
+  StoredStopCause c;
+  c.kind = text(st.getColumn(first));
+  c.device = text(st.getColumn(first + 1));
+  c.hal_error = text(st.getColumn(first + 2));
+  c.modbus_exception = row.smallInteger(first + 3);
+  c.fault_code = row.smallInteger(first + 4);
+  c.action = text(st.getColumn(first + 5));
+  c.unrecovered = row.integer(first + 6) != 0;
+  return c;
 }
 
 // The current status of a trial, or NoSuchRow.
@@ -102,13 +133,21 @@ void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<Series
 }
 
 void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& e) {
-  SQLite::Statement st(db,
-                       "INSERT INTO events (campaign_id, trial_id, time_utc, kind, message) VALUES (?, ?, ?, ?, ?)");
+  SQLite::Statement st(db, std::string("INSERT INTO events (campaign_id, trial_id, time_utc, kind, message, "
+                                       "severity, stop_detail, ") +
+                               kStopCauseColumns + ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   st.bind(1, static_cast<std::int64_t>(campaign_id));
   bindOpt(st, 2, trial_id);
   st.bind(3, orNow(e.time_utc));
   st.bind(4, e.kind);
   st.bind(5, e.message);
+  st.bind(6, std::string(nameOf(kEventSeverityNames, e.severity)));
+  if (e.cause) {
+    st.bind(7, e.cause->detail);
+  } else {
+    st.bind(7);
+  }
+  bindStopCause(st, 8, e.cause);
   st.exec();
 }
 
@@ -271,14 +310,19 @@ void Store::finishTrial(const TrialResultRecord& record) {
 
 namespace {
 
-void markEnded(Store::Impl& impl, RowId trial_id, const char* status, const std::string& reason) {
+void markEnded(Store::Impl& impl, RowId trial_id, const char* status, const std::string& reason,
+               const std::optional<StoredStopCause>& cause) {
   impl.guarded(std::string("mark trial ") + status, [&] {
     SQLite::Transaction tx(impl.db, SQLite::TransactionBehavior::IMMEDIATE);
     requireNotFinished(impl, trial_id, (std::string("mark it ") + status).c_str());
-    SQLite::Statement st(impl.db, "UPDATE trials SET status = ?, last_error = ? WHERE id = ?");
+    SQLite::Statement st(impl.db,
+                         "UPDATE trials SET status = ?, last_error = ?, stop_kind = ?, stop_device = ?, "
+                         "stop_hal_error = ?, stop_modbus_exception = ?, stop_fault_code = ?, stop_action = ?, "
+                         "stop_unrecovered = ? WHERE id = ?");
     st.bind(1, status);
     st.bind(2, reason);
-    st.bind(3, static_cast<std::int64_t>(trial_id));
+    bindStopCause(st, 3, cause);
+    st.bind(3 + kStopCauseColumnCount, static_cast<std::int64_t>(trial_id));
     st.exec();
     tx.commit();
   });
@@ -288,12 +332,22 @@ void markEnded(Store::Impl& impl, RowId trial_id, const char* status, const std:
 
 void Store::markFailed(RowId trial_id, const std::string& reason) {
   impl_->requireWritable("mark a trial failed");
-  markEnded(*impl_, trial_id, "failed", reason);
+  markEnded(*impl_, trial_id, "failed", reason, std::nullopt);
+}
+
+void Store::markFailed(RowId trial_id, const StoredStopCause& cause) {
+  impl_->requireWritable("mark a trial failed");
+  markEnded(*impl_, trial_id, "failed", cause.detail, cause);
+}
+
+void Store::markAborted(RowId trial_id, const StoredStopCause& cause) {
+  impl_->requireWritable("mark a trial aborted");
+  markEnded(*impl_, trial_id, "aborted", cause.detail, cause);
 }
 
 void Store::markAborted(RowId trial_id, const std::string& reason) {
   impl_->requireWritable("mark a trial aborted");
-  markEnded(*impl_, trial_id, "aborted", reason);
+  markEnded(*impl_, trial_id, "aborted", reason, std::nullopt);
 }
 
 std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) const {

@@ -6,15 +6,7 @@
 namespace nf::hal {
 
 const char* toString(HalErrorKind kind) {
-  static constexpr EnumNames<HalErrorKind, 7> kNames = {{{HalErrorKind::kConfig, "config"},
-                                                         {HalErrorKind::kConnection, "connection"},
-                                                         {HalErrorKind::kTimeout, "timeout"},
-                                                         {HalErrorKind::kDeviceException, "device exception"},
-                                                         {HalErrorKind::kProtocol, "protocol"},
-                                                         {HalErrorKind::kDeviceFault, "device fault"},
-                                                         {HalErrorKind::kSystem, "system"}}};
-  static_assert(namesAreUnique(kNames));
-  return nameOf(kNames, kind).data();
+  return nameOf(kHalErrorKindNames, kind).data();
 }
 
 const char* toString(TurntableFault fault) {

@@ -230,7 +230,12 @@ std::vector<StoredEvent> LabReader::events(RowId campaign_id) const {
   return impl_->guarded("list the events of campaign " + std::to_string(campaign_id), [&](pqxx::work& w) {
     std::vector<StoredEvent> out;
     for (const pqxx::row& r : w.exec_prepared("events", campaign_id)) {
-      out.push_back({r[0].as<RowId>(), r[1].as<RowId>(), optId(r[2]), {toText(r[3]), toText(r[4]), toText(r[5])}});
+      // The lab store keeps an event's text, not its severity or stop cause (docs/lab-store.md).
+      EventRecord e;
+      e.time_utc = toText(r[3]);
+      e.kind = toText(r[4]);
+      e.message = toText(r[5]);
+      out.push_back({r[0].as<RowId>(), r[1].as<RowId>(), optId(r[2]), std::move(e)});
     }
     return out;
   });

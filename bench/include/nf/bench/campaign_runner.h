@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/bench/stop_cause.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/database/store.h"
 #include "nf/hal/imu_source.h"
@@ -33,8 +34,9 @@ class DeviceSession {
   virtual void beginTrial(const TrialSpec& spec, int attempt) = 0;
   virtual void endTrial() {}
   /// After a device failure: try once to bring the devices back (reconnect, wait for the IMU).
-  /// Returns true when healthy, else false with `why` (one line); the runner keeps asking.
-  virtual bool recover(std::string& why) = 0;
+  /// Returns true when healthy, else false with `why` (the device, its error, one line as its
+  /// detail); the runner keeps asking.
+  virtual bool recover(StopCause& why) = 0;
   virtual hal::Turntable& turntable() = 0;
   virtual hal::ImuSource& imu() = 0;
   /// The true heading of the table's zero mark, where the session knows it (simulation).
@@ -64,6 +66,9 @@ struct RunProgress {
   TrialSpec spec;
   int attempt = 1;
   double trial_fraction = 0.0;
+  /// Where the run is: in a trial (its phase in `phase`), suspended (`phase` says why), paused.
+  enum class State { kTrial, kSuspended, kPaused };
+  State state = State::kTrial;
   std::string phase;    ///< "coarse", "fine", "suspended: <why>", "paused"
   double eta_s = -1.0;  ///< wall seconds to the end of the campaign; < 0: not known yet
 };
@@ -115,7 +120,9 @@ struct RunSummary {
   int retries = 0;
   bool completed = false;  ///< every trial finished or failed after all its attempts
   RunOutcome outcome = RunOutcome::kPaused;
-  std::string stop_reason;  ///< why the run stopped early (empty when completed)
+  /// Why the run stopped early (kind kNone when completed); its detail is the one line the CLI
+  /// prints and the stop event stores.
+  StopCause stop;
   /// With the plan's publish_to: one line, what reached the lab store or why not (also an event).
   std::string publish_line;
   bool published_all = false;  ///< the last publish round ended with everything in the lab store

@@ -9,13 +9,12 @@
 #include <string>
 #include <vector>
 
+#include "nf/bench/stop_cause.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
 
 namespace nf::bench {
-
-enum class DeviceRole { kTurntable, kImu };
 
 struct OperatorMessage {
   /// What happened and, where the operator can act, what to do; no register address, exception
@@ -35,7 +34,7 @@ struct OperatorMessage {
 /// (the open: a connection error then says the device cannot be reached, not that it was lost),
 /// "read"; empty: "the command".
 struct DeviceAction {
-  DeviceRole device = DeviceRole::kTurntable;
+  DeviceRole device = DeviceRole::kTurntable;  ///< kTurntable or kImu; another role: a generic sentence
   std::string action;
 };
 
@@ -61,10 +60,10 @@ std::string alarmSentence(const hal::TurntableStatus& status);
 /// its counts as the detail; empty when none grew.
 std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now);
 
-/// A trial's failure reason or a campaign's stop reason, the text the bench wrote (which embeds the
-/// driver's message, e.g. "IMU: write to ...: peer closed"), in operator words with the reason as
-/// the detail. A reason that is already the bench's own words ("aborted by the operator") is the
+/// A trial's failure or a campaign's stop in operator words, one switch on the cause's kind (and,
+/// for a device error, on the HAL's kind, exception code and fault), with the bench's one line as
+/// the detail. A cause that is already the bench's own words ("aborted by the operator") is the
 /// sentence, with no detail.
-OperatorMessage explainRunReason(const std::string& reason);
+OperatorMessage explainStopCause(const StopCause& cause);
 
 }  // namespace nf::bench

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "nf/bench/stop_cause.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
@@ -80,29 +81,10 @@ struct SeriesPoint {
 enum class RunStatus { kFinished, kFailed, kAborted };
 const char* toString(RunStatus status);
 
-/// Why a trial did not finish, so the runner can decide: retry, suspend until the device is back,
-/// or pause for the operator (e-stop). A device error is named for the device it came from
-/// (kTurntable: a turntable command or poll failed; kImu: the IMU source failed; kImuEnded: its
-/// stream ended); kInternal is anything else that escaped the procedure (a filter, a callback, the
-/// store), with its message.
-enum class FailureKind {
-  kNone,
-  kGate,
-  kTurntable,
-  kTurntableFault,
-  kEmergencyStop,
-  kImuSilent,
-  kImu,
-  kImuEnded,  ///< the IMU stream ended (a replayed log ran out; a closed bus)
-  kAborted,
-  kInternal
-};
-const char* toString(FailureKind kind);
-
 struct TrialResult {
   RunStatus status = RunStatus::kFailed;
-  FailureKind failure = FailureKind::kNone;
-  std::string reason;                             ///< one line
+  /// Why it did not finish (kind kNone when it did); its detail is the one-line reason.
+  StopCause cause;
   double table_heading = 0.0;                     ///< estimated heading of the table's zero mark [rad], (-π, π]
   double final_heading = 0.0;                     ///< estimated heading of the IMU at the trial azimuth [rad], [0, 2π)
   double heading_sigma = 0.0;                     ///< filter-reported 1σ [rad]

@@ -60,6 +60,24 @@ enum class TrialStatus { Planned, Running, Finished, Failed, Aborted };
 const char* toString(TrialStatus status);
 TrialStatus trialStatusFromString(const std::string& text);
 
+/// (v6) Why a trial or a run stopped, as the store keeps it (docs/database.md "Stop causes"): the
+/// names of bench::StopCause's values, which this layer stores without knowing them. A row written
+/// before v6 has none.
+struct StoredStopCause {
+  std::string kind;       ///< "gate", "turntable", "imu-silent", ... (bench::FailureKind's names)
+  std::string device;     ///< "turntable", "imu", "store", "operator" or ""
+  std::string hal_error;  ///< the HAL error's kind ("timeout", "connection", ...) or "" for none
+  int modbus_exception = 0;
+  int fault_code = 0;  ///< the turntable's fault code (hal::TurntableFault), 0 = none
+  std::string action;
+  bool unrecovered = false;  ///< the runner gave up waiting for the devices to recover
+  std::string detail;        ///< the one line (a trial row's last_error)
+  bool operator==(const StoredStopCause& o) const {
+    return kind == o.kind && device == o.device && hal_error == o.hal_error && modbus_exception == o.modbus_exception &&
+           fault_code == o.fault_code && action == o.action && unrecovered == o.unrecovered && detail == o.detail;
+  }
+};
+
 struct PlannedTrial {
   int index = 0;  ///< position in the plan's run order (unique per campaign)
   double azimuth_deg = 0.0;
@@ -80,6 +98,9 @@ struct TrialRow {
   std::optional<RowId> derived_from_trial_id;  ///< set for reprocessed results
   std::string tuning_json;                     ///< reprocess tuning ("" for plan trials)
   std::string uuid;                            ///< (v5) global id (UUID v4), also for derived rows
+  /// (v6) the cause of the last markFailed / markAborted, detail = last_error; none before v6 or
+  /// when the caller gave only a reason
+  std::optional<StoredStopCause> stop_cause;
 };
 
 /// Where a trial's reference heading came from: one type from the plan (bench.reference) to the
@@ -162,10 +183,19 @@ struct BusLog {
   std::vector<std::uint8_t> data;  ///< the log bytes as the transport wrote them
 };
 
+/// (v6) How loudly a display shows an event: an alarm is something that failed (a device fault, a
+/// failed trial, a failing verdict), shown red.
+enum class EventSeverity { kInfo, kAlarm };
+inline constexpr EnumNames<EventSeverity, 2> kEventSeverityNames = {
+    {{EventSeverity::kInfo, "info"}, {EventSeverity::kAlarm, "alarm"}}};
+static_assert(namesAreUnique(kEventSeverityNames));
+
 struct EventRecord {
   std::string time_utc;  ///< ISO-8601 UTC; empty = now
   std::string kind;      ///< connect | disconnect | fault | retry | pause | resume | abort | info | trial
   std::string message;
+  EventSeverity severity = EventSeverity::kInfo;  ///< (v6)
+  std::optional<StoredStopCause> cause;           ///< (v6) a trial's failure, a run's stop
 };
 
 struct StoredEvent {

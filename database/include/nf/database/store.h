@@ -34,7 +34,7 @@ namespace nf::db {
 /// `PRAGMA application_id` of an nfbench database: "NFB1" in ASCII.
 inline constexpr std::int32_t kApplicationId = 0x4E464231;
 /// `PRAGMA user_version` this build writes; older files are migrated up to it.
-inline constexpr int kSchemaVersion = 5;
+inline constexpr int kSchemaVersion = 6;
 
 enum class StoreErrorKind {
   NotFound,         ///< file missing and create_if_missing is false (or read-only)
@@ -113,6 +113,9 @@ class Store : public ResultSource {
   void finishTrial(const TrialResultRecord& record);
   void markFailed(RowId trial_id, const std::string& reason);   ///< Conflict if finished
   void markAborted(RowId trial_id, const std::string& reason);  ///< Conflict if finished
+  /// The same with the cause's columns (v6); its detail is the reason.
+  void markFailed(RowId trial_id, const StoredStopCause& cause);
+  void markAborted(RowId trial_id, const StoredStopCause& cause);
   /// Not-finished plan trials in plan order: planned, running (interrupted), aborted, and failed
   /// with attempts < max_attempts. Derived (reprocessed) rows never appear.
   std::vector<TrialRow> pendingTrials(RowId campaign_id, int max_attempts = 1 << 30) const;

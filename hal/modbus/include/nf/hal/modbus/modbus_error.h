@@ -54,10 +54,13 @@ class ModbusError : public HalError {
   std::uint16_t address() const { return address_; }
   int unitId() const { return unit_id_; }
   /// The Modbus exception code when kind() == kDeviceException, else 0.
-  std::uint8_t exceptionCode() const { return exception_code_; }
+  std::uint8_t exceptionCode() const override { return exception_code_; }
   /// The fault the table reported when it refused a command (kind() == kDeviceFault), else kNone;
   /// the operator's message says which fault to clear (nf::bench::explainDeviceError).
   TurntableFault latchedFault() const { return latched_fault_; }
+  std::uint16_t faultCode() const override { return static_cast<std::uint16_t>(latched_fault_); }
+  /// The driver's connect and reconnect failures are the ones with no function code.
+  bool whileConnecting() const override { return function_ == 0 && kind() == HalErrorKind::kConnection; }
 
  private:
   std::uint8_t function_;
