@@ -66,11 +66,11 @@ class DirectSession : public DeviceSession {
     };
   }
   void endTrial() override { ++ended; }
-  bool recover(std::string& why) override {
+  bool recover(StopCause& why) override {
     ++recover_calls;
     if (recover_calls == abort_at_recover) abort.store(true);
     if (recover_calls < 3 || never_recover) {
-      why = "still silent";
+      why = stopCause(FailureKind::kImuSilent, DeviceRole::kImu, "still silent");
       return false;
     }
     return true;
@@ -117,7 +117,7 @@ TEST(CampaignRunner, RunsEveryPlannedTrialAndStoresItOnce) {
   db::Store store = db::Store::open(":memory:");
   DirectSession session(plan);
   const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
-  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_TRUE(s.completed) << s.stop.detail;
   EXPECT_EQ(s.planned, 4);
   EXPECT_EQ(s.finished_now, 4);
   const std::vector<db::FinishedTrial> finished = store.finishedTrials(s.campaign_id);
@@ -148,7 +148,7 @@ TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {
   const RunSummary a = runCampaign(plan, store, first, quickOptions(first));
   EXPECT_FALSE(a.completed);
   EXPECT_EQ(a.finished_now, 2);
-  EXPECT_NE(a.stop_reason.find("aborted"), std::string::npos);
+  EXPECT_NE(a.stop.detail.find("aborted"), std::string::npos);
   EXPECT_EQ(store.campaign(a.campaign_id)->status, db::CampaignStatus::Aborted);
   EXPECT_EQ(store.pendingTrials(a.campaign_id).size(), 2u);
 
@@ -156,7 +156,7 @@ TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {
   RunOptions o = quickOptions(second);
   o.resume = true;
   const RunSummary b = runCampaign(plan, store, second, o);
-  EXPECT_TRUE(b.completed) << b.stop_reason;
+  EXPECT_TRUE(b.completed) << b.stop.detail;
   EXPECT_EQ(b.campaign_id, a.campaign_id);
   EXPECT_EQ(b.finished_now, 2);
   EXPECT_EQ(second.begun, 2);
@@ -203,7 +203,7 @@ TEST(CampaignRunner, ASilentImuSuspendsUntilTheDevicesRecoverThenRetries) {
   RunOptions o = quickOptions(session);
   o.log = [&](const std::string& line) { log.push_back(line); };
   const RunSummary s = runCampaign(plan, store, session, o);
-  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_TRUE(s.completed) << s.stop.detail;
   EXPECT_EQ(session.recover_calls, 3);
   EXPECT_EQ(store.finishedTrials(s.campaign_id).size(), 4u);
   bool suspended = false;
@@ -218,7 +218,7 @@ TEST(CampaignRunner, AnEmergencyStopPausesTheCampaignAndLeavesTheTrialToResume) 
   session.estop_trial = 1;
   const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
   EXPECT_FALSE(s.completed);
-  EXPECT_NE(s.stop_reason.find("emergency stop"), std::string::npos) << s.stop_reason;
+  EXPECT_NE(s.stop.detail.find("emergency stop"), std::string::npos) << s.stop.detail;
   EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);
   EXPECT_EQ(store.trials(s.campaign_id).at(1).status, db::TrialStatus::Aborted);
   EXPECT_EQ(store.pendingTrials(s.campaign_id).size(), 3u);
@@ -236,7 +236,7 @@ TEST(CampaignRunner, AnAbortWhileSuspendedAbortsTheCampaignInsteadOfCompletingIt
   const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
   EXPECT_FALSE(s.completed);
   EXPECT_EQ(s.outcome, RunOutcome::kAborted);
-  EXPECT_NE(s.stop_reason.find("aborted by the operator"), std::string::npos) << s.stop_reason;
+  EXPECT_NE(s.stop.detail.find("aborted by the operator"), std::string::npos) << s.stop.detail;
   EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Aborted);
   EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
   EXPECT_EQ(store.pendingTrials(s.campaign_id, plan.max_attempts).size(), 4u);
@@ -254,7 +254,7 @@ TEST(CampaignRunner, DevicesThatNeverRecoverPauseTheCampaign) {
   const RunSummary s = runCampaign(plan, store, session, o);
   EXPECT_FALSE(s.completed);
   EXPECT_EQ(s.outcome, RunOutcome::kPaused);
-  EXPECT_NE(s.stop_reason.find("did not recover"), std::string::npos) << s.stop_reason;
+  EXPECT_NE(s.stop.detail.find("did not recover"), std::string::npos) << s.stop.detail;
   EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);  // docs/bench.md "Suspend"
   EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
 }
@@ -345,6 +345,73 @@ double rateAfter(hal::sim::SimWorld& w, double seconds) {
   return w.tableState().rate;
 }
 
+// The stop cause from the HAL to the store: the IMU's HalError is the trial's cause (its kind, the
+// device, the HAL's kind, the line), the failed-trial event carries it; giving up on the devices is
+// the run's cause (the session's last one, marked unrecovered), the paused trial's row and the
+// pause event carry that; a file reopened later reads back the same values and severities.
+TEST(CampaignRunner, AHalErrorTravelsAsAStopCauseToTheSummaryTheStoreAndTheEvents) {
+  CampaignPlan plan = smallPlan();
+  plan.azimuths_deg = {0.0};
+  plan.algorithms = {est::Algorithm::kContinuousExt};
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("nf-stopcause-" + std::to_string(getpid()) + ".db")).string();
+  std::filesystem::remove(path);
+  StopCause trial_cause;
+  RunSummary s;
+  {
+    db::Store store = db::Store::open(path);
+    DirectSession session(plan);
+    session.throwing_imu_trial = 0;
+    session.never_recover = true;
+    RunOptions o = quickOptions(session);
+    o.suspend_limit_s = 0.05;
+    o.trial_done = [&](db::RowId, const TrialResult& r) { trial_cause = r.cause; };
+    s = runCampaign(plan, store, session, o);
+  }
+  EXPECT_EQ(trial_cause.kind, FailureKind::kImu);
+  EXPECT_EQ(trial_cause.device, DeviceRole::kImu);
+  EXPECT_EQ(trial_cause.hal_error, hal::HalErrorKind::kSystem);
+  EXPECT_EQ(trial_cause.detail, "IMU: recvmsg: EIO");
+  EXPECT_EQ(s.outcome, RunOutcome::kPaused);
+  EXPECT_TRUE(s.stop.unrecovered);
+  EXPECT_EQ(s.stop.kind, FailureKind::kImuSilent);  // the fake session's last word
+  EXPECT_EQ(s.stop.device, DeviceRole::kImu);
+  EXPECT_EQ(s.stop.detail, "devices did not recover within 0 s: still silent");
+
+  db::OpenMode read;
+  read.read_only = true;
+  read.create_if_missing = false;
+  const db::Store reopened = db::Store::open(path, read);
+  const db::TrialRow row = reopened.trials(s.campaign_id).at(0);
+  ASSERT_TRUE(row.stop_cause);
+  EXPECT_EQ(fromStored(*row.stop_cause), s.stop);
+  EXPECT_EQ(row.last_error, s.stop.detail);
+  std::optional<StopCause> failed_event, pause_event;
+  for (const db::StoredEvent& e : reopened.events(s.campaign_id)) {
+    const bool alarm = e.event.severity == db::EventSeverity::kAlarm;
+    if (e.event.kind == "trial" && e.event.cause) {
+      failed_event = fromStored(*e.event.cause);
+      EXPECT_TRUE(alarm) << e.event.message;
+    }
+    if (e.event.kind == "fault") {
+      EXPECT_TRUE(alarm) << e.event.message;
+    }
+    if (e.event.kind == "pause") {
+      ASSERT_TRUE(e.event.cause) << e.event.message;
+      pause_event = fromStored(*e.event.cause);
+      EXPECT_FALSE(alarm);
+    }
+    if (e.event.kind == "info") {
+      EXPECT_FALSE(alarm) << e.event.message;
+    }
+  }
+  ASSERT_TRUE(failed_event);
+  EXPECT_EQ(*failed_event, trial_cause);
+  ASSERT_TRUE(pause_event);
+  EXPECT_EQ(*pause_event, s.stop);
+  std::filesystem::remove(path);
+}
+
 TEST(CampaignRunner, AnImuThatThrowsFailsTheTrialAsAnImuFailureSuspendsAndRetries) {
   CampaignPlan plan = smallPlan();
   plan.azimuths_deg = {0.0};
@@ -354,9 +421,9 @@ TEST(CampaignRunner, AnImuThatThrowsFailsTheTrialAsAnImuFailureSuspendsAndRetrie
   session.throwing_imu_trial = 0;
   std::vector<FailureKind> kinds;
   RunOptions o = quickOptions(session);
-  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.failure); };
+  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.cause.kind); };
   const RunSummary s = runCampaign(plan, store, session, o);
-  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_TRUE(s.completed) << s.stop.detail;
   ASSERT_EQ(kinds.size(), 2u);
   EXPECT_EQ(kinds[0], FailureKind::kImu);
   EXPECT_EQ(kinds[1], FailureKind::kNone);
@@ -386,7 +453,7 @@ TEST(CampaignRunner, AStoreThatThrowsMidCommitIsAnInternalFailureAndTheTableIsSt
   DirectSession session(plan);
   std::vector<FailureKind> kinds;
   RunOptions o = quickOptions(session);
-  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.failure); };
+  o.trial_done = [&](db::RowId, const TrialResult& r) { kinds.push_back(r.cause.kind); };
   const RunSummary s = runCampaign(plan, store, session, o);
   EXPECT_EQ(s.failed, 1);
   ASSERT_EQ(kinds.size(), 2u);  // both attempts

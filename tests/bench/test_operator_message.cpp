@@ -1,8 +1,8 @@
 // Hardware messages in operator words: every HAL error kind, Modbus exception code and turntable
 // fault has a sentence of its own that is not the driver's text and names no register or code; the
 // real driver's errors (against the simulated table, a closed port, a server that never answers)
-// get the sentence their kind calls for, with what() as the detail; the same text reaching the
-// translation as a trial's reason gets the same sentence.
+// get the sentence their kind calls for, with what() as the detail; the same error reaching the
+// translation as a trial's stop cause gets the same sentence; every stop-cause kind has its words.
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -175,17 +175,20 @@ SimulatedRigConfig pacedTable() {
 }
 
 // The HalError `f` throws, explained where it was caught (a copy would slice off the ModbusError).
+// `cause` is the trial's stop cause of the same error, as the procedure builds it.
 struct Caught {
   HalErrorKind kind;
   std::string what;
   OperatorMessage message;
+  StopCause cause;
 };
 template <typename F>
 Caught caught(F&& f, const DeviceAction& where) {
   try {
     f();
   } catch (const hal::HalError& e) {
-    return {e.kind(), e.what(), explainDeviceError(e, where)};
+    return {e.kind(), e.what(), explainDeviceError(e, where),
+            stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what())};
   }
   throw std::runtime_error("no HalError was thrown");
 }
@@ -202,8 +205,13 @@ TEST(OperatorMessage, TheDriversRefusalOfAMoveWhileEstoppedSaysSoAndKeepsTheModb
     EXPECT_EQ(m.sentence, "the turntable refused the move: the emergency stop is latched; clear the fault first");
     EXPECT_EQ(m.detail, e.what());
     EXPECT_NE(m.detail.find("exception 4"), std::string::npos) << m.detail;
-    // The same text as a trial's reason (which does not say what was asked): the same words.
-    EXPECT_EQ(explainRunReason(e.what()).sentence, explainDeviceError(e, {DeviceRole::kTurntable, ""}).sentence);
+    // The same error as a trial's stop cause (which does not say what was asked): the same words,
+    // from the exception code and the latched fault the cause carries.
+    const StopCause cause = stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what());
+    EXPECT_EQ(cause.hal_error, HalErrorKind::kDeviceFault);
+    EXPECT_EQ(cause.fault, TurntableFault::kEmergencyStop);
+    EXPECT_EQ(explainStopCause(cause).sentence, explainDeviceError(e, {DeviceRole::kTurntable, ""}).sentence);
+    EXPECT_EQ(explainStopCause(cause).detail, e.what());
   }
 }
 
@@ -221,7 +229,8 @@ TEST(OperatorMessage, TheDriversDriveFaultNamesTheDrive) {
   EXPECT_EQ(e.kind, HalErrorKind::kDeviceFault);
   EXPECT_EQ(e.message.sentence, "the turntable refused the run: the drive is faulted; clear the fault first");
   EXPECT_EQ(e.message.detail, e.what);
-  EXPECT_EQ(explainRunReason(e.what).sentence,
+  EXPECT_EQ(e.cause.fault, TurntableFault::kDriveFault);
+  EXPECT_EQ(explainStopCause(e.cause).sentence,
             "the turntable refused the command: the drive is faulted; clear the fault first");
   EXPECT_EQ(alarmSentence(t.status()), "the turntable is faulted: the drive is faulted; clear the fault to move again");
 }
@@ -236,7 +245,9 @@ TEST(OperatorMessage, AClosedPortIsUnreachableAndASilentServerTimesOut) {
   EXPECT_EQ(refused.kind, HalErrorKind::kConnection);
   EXPECT_EQ(refused.message.sentence,
             "cannot reach the turntable controller: check that it is on, the cable and the address");
-  EXPECT_EQ(explainRunReason(refused.what).sentence, refused.message.sentence);
+  // The driver says the error ended a connect: the trial's cause says so too.
+  EXPECT_EQ(refused.cause.action, "connect");
+  EXPECT_EQ(explainStopCause(refused.cause).sentence, refused.message.sentence);
 
   // A listener that never accepts: the connection is made (the kernel's backlog), no answer comes.
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -261,29 +272,92 @@ TEST(OperatorMessage, AClosedPortIsUnreachableAndASilentServerTimesOut) {
   EXPECT_EQ(m.detail, timeout.what);
 }
 
-TEST(OperatorMessage, TheRunnersReasonsInOperatorWords) {
-  const auto sentence = [](const std::string& reason) { return explainRunReason(reason).sentence; };
-  EXPECT_EQ(sentence("emergency stop: turntable emergency stop is latched; the table is stopped. Clear the e-stop, "
-                     "then resume the campaign"),
+TEST(OperatorMessage, TheRunnersCausesInOperatorWords) {
+  const auto sentence = [](const StopCause& c) { return explainStopCause(c).sentence; };
+  StopCause estop = stopCause(FailureKind::kEmergencyStop, DeviceRole::kTurntable, "emergency stop: latched");
+  EXPECT_EQ(sentence(estop),
             "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
             "resumes the campaign");
-  EXPECT_EQ(sentence("turntable fault: following error (code 2)"),
+  StopCause fault = stopCause(FailureKind::kTurntableFault, DeviceRole::kTurntable, "turntable fault: x");
+  fault.fault = TurntableFault::kFollowingError;
+  EXPECT_EQ(sentence(fault),
             "the turntable stopped the trial: the drive could not follow the commanded motion; clear the fault, then "
             "the campaign goes on");
-  EXPECT_EQ(sentence("IMU silent for 1.0 s (last sample at t = 3.00 s)"),
+  EXPECT_EQ(sentence(stopCause(FailureKind::kImuSilent, DeviceRole::kImu, "IMU silent for 1.0 s")),
             "the IMU stopped sending data: check its power and the CAN cable");
-  EXPECT_EQ(sentence("IMU: write to socketpair: peer closed (Broken pipe)"),
-            "the IMU link closed: the CAN adapter or the other end went away");
-  EXPECT_EQ(sentence("gate missing-samples failed: 7 samples lost from the IMU stream (limit 0, "
-                     "gates.max_missing_samples)"),
+  StopCause closed = stopCause(FailureKind::kImu, DeviceRole::kImu, "IMU: write to socketpair: peer closed");
+  closed.hal_error = HalErrorKind::kConnection;
+  EXPECT_EQ(sentence(closed), "the IMU link closed: the CAN adapter or the other end went away");
+  EXPECT_EQ(sentence(stopCause(FailureKind::kSamplesLost, DeviceRole::kImu, "gate missing-samples failed")),
             "the IMU lost more samples than the plan allows (gaps in its sample counter): check the CAN cable");
-  EXPECT_EQ(sentence("devices did not recover within 600 s: IMU silent for 1.0 s (last sample at t = 0.00 s)"),
-            "the devices did not recover: the IMU stopped sending data: check its power and the CAN cable");
+  EXPECT_EQ(sentence(stopCause(FailureKind::kGate, DeviceRole::kNone, "gate tilt failed: 2 deg", "tilt")),
+            "the trial failed its check 'tilt'");
+  // Given up waiting: the devices' last condition, said as such, the runner's line as the detail.
+  StopCause gave_up = stopCause(FailureKind::kImuSilent, DeviceRole::kImu, "devices did not recover within 600 s: x");
+  gave_up.unrecovered = true;
+  const OperatorMessage m = explainStopCause(gave_up);
+  EXPECT_EQ(m.sentence, "the devices did not recover: the IMU stopped sending data: check its power and the CAN cable");
+  EXPECT_EQ(m.detail, gave_up.detail);
   // The bench's own words stay as they are, with nothing to add.
-  const OperatorMessage aborted = explainRunReason("aborted by the operator");
+  const OperatorMessage aborted =
+      explainStopCause(stopCause(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator"));
   EXPECT_EQ(aborted.sentence, "aborted by the operator");
   EXPECT_EQ(aborted.detail, "");
   EXPECT_EQ(aborted.oneLine(), "aborted by the operator");
+  const std::string refusal = "campaign.devices.imu.kind: 'simulated' needs the simulated turntable";
+  EXPECT_EQ(explainStopCause(stopCause(FailureKind::kRefused, DeviceRole::kNone, refusal)).oneLine(), refusal);
+}
+
+// The switch covers every kind: each one's sentence is its own (the bench's own-words kinds are
+// their detail), the detail stays the bench's line, and its stored names read back to the same
+// cause. A kind added without words would give the fallback, which is the detail, and fail here.
+TEST(OperatorMessage, EveryStopCauseKindHasItsOwnWordsAndItsStoredNames) {
+  const std::set<FailureKind> own_words = {FailureKind::kNone, FailureKind::kTrialsPending, FailureKind::kRefused};
+  std::set<std::string> seen;
+  for (const auto& [kind, name] : kFailureKindNames) {
+    StopCause c = stopCause(kind, DeviceRole::kTurntable, "the bench's line about " + std::string(name), "move");
+    const OperatorMessage m = explainStopCause(c);
+    EXPECT_FALSE(m.sentence.empty()) << name;
+    if (own_words.count(kind) > 0) {
+      EXPECT_EQ(m.sentence, c.detail) << name;
+      EXPECT_EQ(m.detail, "") << name;
+    } else {
+      EXPECT_NE(m.sentence, c.detail) << name;
+      EXPECT_EQ(kind == FailureKind::kAborted ? std::string() : c.detail, m.detail) << name;
+      EXPECT_TRUE(seen.insert(m.sentence).second) << name << ": the same words as another kind: " << m.sentence;
+    }
+    EXPECT_EQ(toString(kind), name);
+    for (const DeviceRole role :
+         {DeviceRole::kNone, DeviceRole::kTurntable, DeviceRole::kImu, DeviceRole::kStore, DeviceRole::kOperator}) {
+      for (const bool with_hal : {false, true}) {
+        c.device = role;
+        c.hal_error = with_hal ? std::optional<HalErrorKind>(HalErrorKind::kDeviceException) : std::nullopt;
+        c.modbus_exception = with_hal ? 6 : 0;
+        c.fault = with_hal ? TurntableFault::kLimit : TurntableFault::kNone;
+        c.unrecovered = with_hal;
+        const db::StoredStopCause stored = toStored(c);
+        EXPECT_EQ(stored.kind, name);
+        EXPECT_EQ(fromStored(stored), c) << name;
+      }
+    }
+  }
+  EXPECT_EQ(kFailureKindNames.size(), static_cast<std::size_t>(FailureKind::kRefused) + 1)
+      << "a FailureKind without a name";
+}
+
+TEST(OperatorMessage, AStoredCauseWithAnUnknownNameIsRefusedNamingTheColumn) {
+  db::StoredStopCause s = toStored(stopCause(FailureKind::kGate, DeviceRole::kNone, "x", "tilt"));
+  s.kind = "gremlins";
+  try {
+    fromStored(s);
+    FAIL() << "an unknown kind was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("stop_kind 'gremlins' is not one of: none, gate"), std::string::npos)
+        << e.what();
+  }
+  s = toStored(stopCause(FailureKind::kGate, DeviceRole::kNone, "x"));
+  s.hal_error = "sunspots";
+  EXPECT_THROW(fromStored(s), std::runtime_error);
 }
 
 }  // namespace

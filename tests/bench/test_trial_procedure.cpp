@@ -50,7 +50,7 @@ TEST(TrialProcedure, FixedTrialOnErrorFreeDataFindsTheTableHeading) {
   TrialSettings s = settings(est::Algorithm::kFixed, 60.0);
   s.params.imu = est::ImuErrorModel{};  // the gate's ARW is zero too
   const TrialResult r = runTrial(s, table, imu);
-  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
   ASSERT_TRUE(r.heading_error.has_value());
   EXPECT_LT(std::abs(*r.heading_error), 0.01 * kDeg);
   EXPECT_NEAR(r.final_heading, 90.0 * kDeg, 0.01 * kDeg);
@@ -69,7 +69,7 @@ TEST(TrialProcedure, TableAnglesFromTheLatchMatchTheTruthWhileRotating) {
   std::vector<double> truth;
   imu.on_sample = [&](std::uint64_t) { truth.push_back(w.tableState().alpha); };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
-  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
   ASSERT_LE(r.raw.size(), truth.size());
   // One turn of coarse alignment is too short to gain from rotation, so the table spins up when
   // fine alignment starts (0.5 s at 20 deg/s^2). At constant rate the latch interpolation is exact
@@ -95,7 +95,7 @@ TEST(TrialProcedure, ContinuousExtErrorIsWithinFiveSigmaOfItsPrediction) {
   DirectSimImu imu(w);
   const TrialSettings s = settings(est::Algorithm::kContinuousExt, 120.0);
   const TrialResult r = runTrial(s, table, imu);
-  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
   const double predicted = predictedHeadingSigma(s);
   EXPECT_GT(predicted, 0.0);
   EXPECT_LT(std::abs(*r.heading_error), 5.0 * predicted);
@@ -109,7 +109,7 @@ TEST(TrialProcedure, TwoPositionFlipsHalfATurnAtTheFlipTime) {
   DirectSimTurntable table(w);
   DirectSimImu imu(w);
   const TrialResult r = runTrial(settings(est::Algorithm::kTwoPosition, 60.0), table, imu);
-  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
   EXPECT_NEAR(est::wrapTwoPi(r.raw.back().table_angle), 240.0 * kDeg, 1e-5);
   const std::uint64_t flip_seq = r.fine_start_seq + 3000;  // 30 s at 100 Hz
   EXPECT_NEAR(est::wrapTwoPi(r.raw.at(flip_seq - r.raw.front().seq - 10).table_angle), 60.0 * kDeg, 1e-5);
@@ -127,11 +127,12 @@ TEST(TrialProcedure, AFlipSlowerThanFlipDurationFailsTheTrial) {
     const TrialResult r = runTrial(s, table, imu);
     if (allowed_s < 6.0) {
       EXPECT_EQ(r.status, RunStatus::kFailed);
-      EXPECT_EQ(r.failure, FailureKind::kTurntable);
-      EXPECT_NE(r.reason.find("flip did not end within 2.0 s"), std::string::npos) << r.reason;
-      EXPECT_NE(r.reason.find("two_position.flip_duration_s"), std::string::npos) << r.reason;
+      EXPECT_EQ(r.cause.kind, FailureKind::kMotionTimeout);
+      EXPECT_EQ(r.cause.action, "flip");
+      EXPECT_NE(r.cause.detail.find("flip did not end within 2.0 s"), std::string::npos) << r.cause.detail;
+      EXPECT_NE(r.cause.detail.find("two_position.flip_duration_s"), std::string::npos) << r.cause.detail;
     } else {
-      EXPECT_EQ(r.status, RunStatus::kFinished) << r.reason;
+      EXPECT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
     }
   }
 }
@@ -152,11 +153,12 @@ TEST(TrialProcedure, LostSamplesBeyondTheGateFailTheTrialWithTheCount) {
     EXPECT_EQ(gate->limit, static_cast<double>(limit));
     if (limit < 3) {
       EXPECT_EQ(r.status, RunStatus::kFailed);
-      EXPECT_EQ(r.failure, FailureKind::kGate);
-      EXPECT_NE(r.reason.find("3 samples lost"), std::string::npos) << r.reason;
-      EXPECT_NE(r.reason.find("gates.max_missing_samples"), std::string::npos) << r.reason;
+      EXPECT_EQ(r.cause.kind, FailureKind::kSamplesLost);
+      EXPECT_EQ(r.cause.action, "missing-samples");
+      EXPECT_NE(r.cause.detail.find("3 samples lost"), std::string::npos) << r.cause.detail;
+      EXPECT_NE(r.cause.detail.find("gates.max_missing_samples"), std::string::npos) << r.cause.detail;
     } else {
-      EXPECT_EQ(r.status, RunStatus::kFinished) << r.reason;
+      EXPECT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
       EXPECT_TRUE(gate->passed);
     }
   }
@@ -169,7 +171,7 @@ TEST(TrialProcedure, TheTrialRecordsItsDrivenMotionAndTheRandomWalksAge) {
   TrialSettings s = settings(est::Algorithm::kTwoPosition, 90.0);
   s.imu_warmup_s = 100.0;
   const TrialResult r = runTrial(s, table, imu);
-  ASSERT_EQ(r.status, RunStatus::kFinished) << r.reason;
+  ASSERT_EQ(r.status, RunStatus::kFinished) << r.cause.detail;
   // The world's clock starts at power-on; fine alignment starts after the move, settle and coarse.
   const double fine_start_t = r.raw.at(r.fine_start_seq - r.raw.front().seq).t - 0.01;
   EXPECT_NEAR(r.fine_start_rrw_age_s, 100.0 + fine_start_t, 1e-9);
@@ -213,9 +215,9 @@ TEST(TrialProcedure, TiltGateFailsAndSaysWhy) {
   DirectSimImu imu(w);
   const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
   EXPECT_EQ(r.status, RunStatus::kFailed);
-  EXPECT_EQ(r.failure, FailureKind::kGate);
-  EXPECT_NE(r.reason.find("tilt 2.0"), std::string::npos) << r.reason;
-  EXPECT_NE(r.reason.find("limit 1.000 deg"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kGate);
+  EXPECT_NE(r.cause.detail.find("tilt 2.0"), std::string::npos) << r.cause.detail;
+  EXPECT_NE(r.cause.detail.find("limit 1.000 deg"), std::string::npos) << r.cause.detail;
 }
 
 TEST(TrialProcedure, NoiseGateFailsWhenTheGyroIsNoisierThanItsModel) {
@@ -225,8 +227,8 @@ TEST(TrialProcedure, NoiseGateFailsWhenTheGyroIsNoisierThanItsModel) {
   DirectSimTurntable table(w);
   DirectSimImu imu(w);
   const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
-  EXPECT_EQ(r.failure, FailureKind::kGate);
-  EXPECT_NE(r.reason.find("gyro-noise"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kGate);
+  EXPECT_NE(r.cause.detail.find("gyro-noise"), std::string::npos) << r.cause.detail;
 }
 
 TEST(TrialProcedure, AbortStopsTheTableAndMarksTheTrialAborted) {
@@ -253,7 +255,7 @@ TEST(TrialProcedure, EmergencyStopMidTrialFailsWithItsOwnKind) {
     if (n == 4000) w.withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
   };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
-  EXPECT_EQ(r.failure, FailureKind::kEmergencyStop) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kEmergencyStop) << r.cause.detail;
 }
 
 TEST(TrialProcedure, SilentImuFailsTheTrialWithTheLastSampleTime) {
@@ -262,8 +264,8 @@ TEST(TrialProcedure, SilentImuFailsTheTrialWithTheLastSampleTime) {
   DirectSimImu imu(w);
   imu.silent_after = 2500;
   const TrialResult r = runTrial(settings(est::Algorithm::kFixed, 0.0), table, imu);
-  EXPECT_EQ(r.failure, FailureKind::kImuSilent);
-  EXPECT_NE(r.reason.find("t = 25.00 s"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kImuSilent);
+  EXPECT_NE(r.cause.detail.find("t = 25.00 s"), std::string::npos) << r.cause.detail;
 }
 
 TEST(TrialProcedure, ReprocessingWithTheSameAlgorithmReproducesTheLiveResultExactly) {
@@ -272,15 +274,15 @@ TEST(TrialProcedure, ReprocessingWithTheSameAlgorithmReproducesTheLiveResultExac
   DirectSimImu imu(w);
   const TrialSettings s = settings(est::Algorithm::kContinuous, 300.0);
   const TrialResult live = runTrial(s, table, imu);
-  ASSERT_EQ(live.status, RunStatus::kFinished) << live.reason;
+  ASSERT_EQ(live.status, RunStatus::kFinished) << live.cause.detail;
   const TrialResult again = reprocessTrial(s, live.raw, live.coarse_start_seq);
-  ASSERT_EQ(again.status, RunStatus::kFinished) << again.reason;
+  ASSERT_EQ(again.status, RunStatus::kFinished) << again.cause.detail;
   EXPECT_EQ(again.table_heading, live.table_heading);
   EXPECT_EQ(again.heading_sigma, live.heading_sigma);
   TrialSettings ext = s;
   ext.algorithm = est::Algorithm::kContinuousExt;
   const TrialResult other = reprocessTrial(ext, live.raw, live.coarse_start_seq);
-  ASSERT_EQ(other.status, RunStatus::kFinished) << other.reason;
+  ASSERT_EQ(other.status, RunStatus::kFinished) << other.cause.detail;
   EXPECT_NE(other.table_heading, live.table_heading);
 }
 
@@ -290,11 +292,11 @@ TEST(TrialProcedure, ReprocessRefusesARotatingAlgorithmOnARecordTakenAtRest) {
   DirectSimImu imu(w);
   TrialSettings s = settings(est::Algorithm::kFixed, 0.0);
   const TrialResult live = runTrial(s, table, imu);
-  ASSERT_EQ(live.status, RunStatus::kFinished) << live.reason;
+  ASSERT_EQ(live.status, RunStatus::kFinished) << live.cause.detail;
   s.algorithm = est::Algorithm::kContinuousExt;
   const TrialResult r = reprocessTrial(s, live.raw, live.coarse_start_seq);
   EXPECT_EQ(r.status, RunStatus::kFailed);
-  EXPECT_NE(r.reason.find("at rest"), std::string::npos);
+  EXPECT_NE(r.cause.detail.find("at rest"), std::string::npos);
 }
 
 // After a trial, let simulated time run on: a table that was sent stop comes to rest; one that
@@ -335,8 +337,8 @@ TEST(TrialProcedure, AnImuThatThrowsFailsAsAnImuFailureAndTheTableIsStopped) {
   };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu);
   EXPECT_EQ(r.status, RunStatus::kFailed);
-  EXPECT_EQ(r.failure, FailureKind::kImu) << r.reason;
-  EXPECT_NE(r.reason.find("recvmsg: Network is down"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kImu) << r.cause.detail;
+  EXPECT_NE(r.cause.detail.find("recvmsg: Network is down"), std::string::npos) << r.cause.detail;
   EXPECT_EQ(r.teardown_failures, 0);
   EXPECT_FALSE(table.heartbeat);
   EXPECT_NE(w.tableState().rate, 0.0);  // it was turning when the IMU failed
@@ -353,9 +355,9 @@ TEST(TrialProcedure, AFilterThatThrowsIsAnInternalFailureAndTheTableIsStopped) {
   s.params.tuning.velocity_meas_sigma = std::nan("");
   const TrialResult r = runTrial(s, table, imu);
   EXPECT_EQ(r.status, RunStatus::kFailed);
-  EXPECT_EQ(r.failure, FailureKind::kInternal) << r.reason;
-  EXPECT_EQ(r.reason.rfind("internal error: ", 0), 0u) << r.reason;
-  EXPECT_NE(r.reason.find("not positive definite"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kInternal) << r.cause.detail;
+  EXPECT_EQ(r.cause.detail.rfind("internal error: ", 0), 0u) << r.cause.detail;
+  EXPECT_NE(r.cause.detail.find("not positive definite"), std::string::npos) << r.cause.detail;
   EXPECT_GE(table.stops, 1);
   EXPECT_FALSE(table.heartbeat);
   EXPECT_EQ(rateAfter(w, 5.0), 0.0);
@@ -370,8 +372,8 @@ TEST(TrialProcedure, AnyOtherExceptionIsAnInternalFailureWithItsMessage) {
     if (std::string(l.phase) == "fine") throw std::logic_error("live plot: series full");
   };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
-  EXPECT_EQ(r.failure, FailureKind::kInternal) << r.reason;
-  EXPECT_EQ(r.reason, "internal error: live plot: series full");
+  EXPECT_EQ(r.cause.kind, FailureKind::kInternal) << r.cause.detail;
+  EXPECT_EQ(r.cause.detail, "internal error: live plot: series full");
   EXPECT_FALSE(table.heartbeat);
   EXPECT_EQ(rateAfter(w, 5.0), 0.0);
 }
@@ -386,8 +388,8 @@ TEST(TrialProcedure, ATurntableErrorIsATurntableFailureAndAFailedTeardownIsCount
     if (kind == "fault") faults.push_back(message);
   };
   const TrialResult r = runTrial(settings(est::Algorithm::kContinuous, 0.0), table, imu, control);
-  EXPECT_EQ(r.failure, FailureKind::kTurntable) << r.reason;
-  EXPECT_NE(r.reason.find("read holding registers"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.cause.kind, FailureKind::kTurntable) << r.cause.detail;
+  EXPECT_NE(r.cause.detail.find("read holding registers"), std::string::npos) << r.cause.detail;
   // The stop could not be sent over the broken link; the heartbeat-off could (this table's
   // setHeartbeat does not break), so one failure.
   EXPECT_EQ(r.teardown_failures, 1);

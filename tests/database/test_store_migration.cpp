@@ -254,6 +254,95 @@ std::string writeVersion4(const ScratchDir& dir) {
   return path;
 }
 
+// Step 4 -> 5 as released (a frozen copy): with it a test writes a version-5 file, the last before
+// the stop-cause columns and the events' severity.
+constexpr const char* kStep5 = R"sql(
+ALTER TABLE campaigns ADD COLUMN uuid TEXT;
+ALTER TABLE campaigns ADD COLUMN bench_id TEXT NOT NULL DEFAULT '';
+ALTER TABLE trials ADD COLUMN uuid TEXT;
+UPDATE campaigns SET bench_id = host, uuid =
+  lower(hex(randomblob(4))) || '-' || lower(hex(randomblob(2))) || '-4' ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1) ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || lower(hex(randomblob(6)));
+UPDATE trials SET uuid =
+  lower(hex(randomblob(4))) || '-' || lower(hex(randomblob(2))) || '-4' ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1) ||
+  substr(lower(hex(randomblob(2))), 2) || '-' || lower(hex(randomblob(6)));
+CREATE UNIQUE INDEX campaigns_uuid ON campaigns(uuid);
+CREATE UNIQUE INDEX trials_uuid ON trials(uuid);
+PRAGMA user_version = 5;
+)sql";
+
+// A version-5 file as a campaign with trouble left it: a trial failed with its reason, and the
+// events an older nfbench wrote for it (the desktop app coloured them by kind and by their words).
+std::string writeVersion5(const ScratchDir& dir) {
+  const std::string path = writeVersion4(dir);
+  SQLite::Database db(path, SQLite::OPEN_READWRITE);
+  db.exec(kStep5);
+  db.exec("UPDATE trials SET status = 'failed', attempts = 3, last_error = 'IMU silent for 1.0 s' WHERE id = 3");
+  db.exec(
+      "INSERT INTO events (campaign_id, trial_id, time_utc, kind, message) VALUES "
+      "(2, NULL, '2026-02-01T00:00:01.000Z', 'info', 'campaign started'), "
+      "(2, 3, '2026-02-01T00:00:02.000Z', 'trial', 'trial 1 (fixed at 0 deg, attempt 1) failed: IMU silent'), "
+      "(2, NULL, '2026-02-01T00:00:03.000Z', 'fault', 'suspended: IMU silent for 1.0 s'), "
+      "(2, 4, '2026-02-01T00:00:04.000Z', 'trial', 'trial 2 (fixed at 90 deg, attempt 1) finished: heading error "
+      "9.0000 deg, sigma 1.0000 deg, verdict fail'), "
+      "(2, 4, '2026-02-01T00:00:05.000Z', 'info', 'gate: tilt FAILED: tilt 2.000 deg (limit 1.000 deg)'), "
+      "(2, NULL, '2026-02-01T00:00:06.000Z', 'pause', 'paused by the operator')");
+  return path;
+}
+
+// An old file opens (migrated) and reads as it did: its rows have no stop cause (they were written
+// without one), its last_error is kept, and each event's severity is what the desktop app showed
+// for it before (red: a fault, a failed trial, a failing verdict; not the upper-case gate line).
+TEST(StoreMigration, Version5OpensWithoutStopCausesAndItsEventsKeepTheirColour) {
+  ScratchDir dir;
+  const std::string path = writeVersion5(dir);
+  Store s = Store::open(path);
+  EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
+  const std::optional<TrialRow> failed = s.trial(3);
+  ASSERT_TRUE(failed);
+  EXPECT_EQ(failed->status, TrialStatus::Failed);
+  EXPECT_EQ(failed->last_error, "IMU silent for 1.0 s");
+  EXPECT_EQ(failed->stop_cause, std::nullopt);
+  const std::vector<StoredEvent> events = s.events(2);
+  ASSERT_EQ(events.size(), 6u);
+  const std::vector<EventSeverity> expected = {EventSeverity::kInfo,  EventSeverity::kAlarm, EventSeverity::kAlarm,
+                                               EventSeverity::kAlarm, EventSeverity::kInfo,  EventSeverity::kInfo};
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].event.severity, expected[i]) << events[i].event.message;
+    EXPECT_EQ(events[i].event.cause, std::nullopt);
+  }
+  EXPECT_EQ(events[1].event.message, "trial 1 (fixed at 0 deg, attempt 1) failed: IMU silent");
+
+  // The migrated file takes the new columns: a cause and a severity go in and come back.
+  StoredStopCause cause{"imu", "imu", "connection", 0, 0, "", false, "IMU: peer closed"};
+  s.markRunning(4, 1);
+  s.markFailed(4, cause);
+  EXPECT_EQ(s.trial(4)->stop_cause, cause);
+  EXPECT_EQ(s.trial(4)->last_error, "IMU: peer closed");
+  EventRecord e;
+  e.kind = "pause";
+  e.message = "devices did not recover";
+  e.cause = cause;
+  e.cause->unrecovered = true;
+  e.cause->modbus_exception = 11;
+  e.cause->fault_code = 4;
+  s.addEvent(2, std::nullopt, e);
+  const StoredEvent back = s.events(2).back();
+  EXPECT_EQ(back.event.severity, EventSeverity::kInfo);
+  EXPECT_EQ(back.event.cause, e.cause);
+  e.severity = EventSeverity::kAlarm;
+  e.cause.reset();
+  s.addEvent(2, std::nullopt, e);
+  EXPECT_EQ(s.events(2).back().event.severity, EventSeverity::kAlarm);
+  EXPECT_EQ(s.events(2).back().event.cause, std::nullopt);
+  // A reason without a cause leaves the columns empty, as an older nfbench did.
+  s.markRunning(4, 2);
+  s.markFailed(4, "no cause given");
+  EXPECT_EQ(s.trial(4)->stop_cause, std::nullopt);
+}
+
 bool isUuidV4(const std::string& s) {
   if (s.size() != 36) return false;
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -272,7 +361,7 @@ TEST(StoreMigration, Version4GetsAGlobalIdForEveryRowAndItsHostAsBenchId) {
     ASSERT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 4);
   }
   Store s = Store::open(path);
-  EXPECT_EQ(s.schemaVersion(), 5);
+  EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
   const std::vector<CampaignRecord> campaigns = s.campaigns();
   ASSERT_EQ(campaigns.size(), 2u);
   EXPECT_EQ(campaigns[0].provenance.bench_id, campaigns[0].provenance.host);

@@ -80,8 +80,8 @@ TEST(StoreTrust, EveryObjectNfbenchDoesNotCreateIsRefusedByName) {
        "schema object index \"trials_status\" is not one nfbench creates"},
       // Altered: a generated column computes what a reader sees.
       {"DROP TABLE trial_bus_logs; CREATE TABLE trial_bus_logs (trial_id INTEGER PRIMARY KEY, format TEXT, data BLOB)",
-       "schema object table \"trial_bus_logs\" is not the one nfbench creates for schema version 5 (altered)"},
-      {"DROP INDEX events_campaign", "schema object index \"events_campaign\" of schema version 5 is missing"},
+       "schema object table \"trial_bus_logs\" is not the one nfbench creates for schema version 6 (altered)"},
+      {"DROP INDEX events_campaign", "schema object index \"events_campaign\" of schema version 6 is missing"},
   };
   for (const Case& c : cases) {
     ScratchDir dir;
@@ -149,7 +149,8 @@ constexpr const char* kEndlessTrials =
     "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
     "SELECT x AS id, 1 AS campaign_id, x AS trial_index, 0.0 AS azimuth_deg, 'fixed' AS algorithm, 0 AS repeat, "
     "'planned' AS status, 0 AS attempts, '' AS last_error, NULL AS derived_from_trial_id, '' AS tuning_json, "
-    "'' AS uuid FROM c WHERE length(x) < 0";
+    "'' AS uuid, NULL AS stop_kind, NULL AS stop_device, NULL AS stop_hal_error, NULL AS stop_modbus_exception, "
+    "NULL AS stop_fault_code, NULL AS stop_action, NULL AS stop_unrecovered FROM c WHERE length(x) < 0";
 
 // Runs f on another thread; false if it has not returned within `limit`. It is then left running,
 // so f holds what it uses by value (shared pointers), and the test has failed.

@@ -633,6 +633,36 @@ TEST_F(GuiTest, TheEventLogTellsTheRunsStoryAsTheDatabaseKeepsIt) {
   EXPECT_EQ(again.eventLog()->lines().back().message.toStdString(), events.back().event.message);
 }
 
+// The log's red comes from the event's severity (stored or live) and, for the window's own lines,
+// from their kind, never from the words: a failure's wording in an info line stays black, an alarm
+// in plain words is red.
+TEST(EventLogPanel, AlarmsAreRedByTheirSeverityNotByTheirWords) {
+  nf::ui::EventLogPanel log;
+  const auto red = [&log](int row) { return log.table()->item(row, 2)->foreground().color() == QColor(0xb0, 0, 0); };
+  log.appendStored("2026-12-24T10:00:00.000Z", "trial", "trial 1 (fixed at 0 deg, attempt 1) ended", true);
+  log.appendStored("2026-12-24T10:00:01.000Z", "info", "gate: x failed: wording of a failure, verdict fail", false);
+  log.append("fault", "teardown: stop did not go out");
+  log.append("estop", "emergency stop sent");
+  log.append("error", "Allan: cannot read");
+  log.append("info", "the words ' failed: ' and 'verdict fail' alone");
+  const std::vector<bool> expected = {true, false, true, true, true, false};
+  ASSERT_EQ(log.lines().size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(red(static_cast<int>(i)), expected[i]) << log.lines()[i].message.toStdString();
+    EXPECT_EQ(log.lines()[i].alarm, expected[i]) << log.lines()[i].message.toStdString();
+  }
+  // A stored history: the same rule from the rows' severity.
+  nf::db::StoredEvent alarm;
+  alarm.event = nf::db::EventRecord("2026-12-24T10:00:02.000Z", "trial", "trial 2 finished: verdict pass",
+                                    nf::db::EventSeverity::kAlarm);
+  nf::db::StoredEvent info;
+  info.event = nf::db::EventRecord("2026-12-24T10:00:03.000Z", "trial", "trial 3 failed: x");
+  log.showStored({alarm, info});
+  ASSERT_EQ(log.lines().size(), 2u);
+  EXPECT_TRUE(red(0));
+  EXPECT_FALSE(red(1));
+}
+
 TEST_F(GuiTest, TheUnitUnderTestDialogRequiresTheSerialAndTheOperator) {
   nf::ui::UnitUnderTestDialog dialog({"FOG-3000", "", ""});
   QPushButton* ok = dialog.buttons()->button(QDialogButtonBox::Ok);
@@ -983,7 +1013,10 @@ TEST_F(GuiTest, NothingIsClippedAt1280x800) {
   window.tabs()->setCurrentWidget(window.campaignPanel());
   QString reason;
   for (int i = 0; i < 40; ++i) reason += "the turntable reported a device error and stopped ";
-  window.campaignPanel()->onFinished(false, reason, nullptr);
+  window.campaignPanel()->onFinished(
+      false,
+      nf::bench::stopCause(nf::bench::FailureKind::kTurntable, nf::bench::DeviceRole::kTurntable, reason.toStdString()),
+      nullptr);
   QApplication::processEvents();
   EXPECT_LE(window.minimumSizeHint().width(), 1280);
   EXPECT_EQ(window.width(), 1280);
@@ -1304,17 +1337,22 @@ TEST_F(GuiTest, TheImuLinksTroubleIsToldInOperatorWordsAndClearsWhenItStops) {
   hw->imuConnectButton()->click();
 }
 
-// The stop reason in operator words, the runner's text behind Details….
+// The stop cause in operator words, the runner's text behind Details….
 TEST_F(GuiTest, AStoppedRunSaysWhyInOperatorWordsWithTheRunnersReasonBehindDetails) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   const QString reason = "devices did not recover within 600 s: IMU silent for 1.0 s (last sample at t = 0.00 s)";
-  panel->onFinished(false, reason, nullptr);
+  nf::bench::StopCause stop =
+      nf::bench::stopCause(nf::bench::FailureKind::kImuSilent, nf::bench::DeviceRole::kImu, reason.toStdString());
+  stop.unrecovered = true;
+  panel->onFinished(false, stop, nullptr);
   EXPECT_EQ(panel->stopMessage()->sentence(),
             "the devices did not recover: the IMU stopped sending data: check its power and the CAN cable");
   EXPECT_EQ(panel->stopMessage()->detail(), reason);
   EXPECT_EQ(panel->progressLabel()->text(), "<b>stopped</b> (Start resumes it):");
-  panel->onFailed("campaign.devices.imu.kind: 'simulated' needs the simulated turntable (or run with --sim)");
+  panel->onFailed(
+      nf::bench::stopCause(nf::bench::FailureKind::kRefused, nf::bench::DeviceRole::kNone,
+                           "campaign.devices.imu.kind: 'simulated' needs the simulated turntable (or run with --sim)"));
   // The bench's own words need no translation: no Details….
   EXPECT_EQ(panel->stopMessage()->sentence(),
             "campaign.devices.imu.kind: 'simulated' needs the simulated turntable (or run with --sim)");
@@ -1353,6 +1391,7 @@ TEST(CampaignPanelEta, AfterResumeTheEtaLeavesOutTheTimeHeld) {
 
   panel.setPausedState(true);
   nf::ui::ProgressInfo held = p;
+  held.state = nf::bench::RunProgress::State::kPaused;
   held.phase = "paused";
   QElapsedTimer held_clock;
   panel.onProgress(held);

@@ -19,6 +19,7 @@ int registerTypes() {
   qRegisterMetaType<CampaignJob>("nf::ui::CampaignJob");
   qRegisterMetaType<ProgressInfo>("nf::ui::ProgressInfo");
   qRegisterMetaType<TrialDoneInfo>("nf::ui::TrialDoneInfo");
+  qRegisterMetaType<bench::StopCause>("nf::bench::StopCause");
   qRegisterMetaType<std::shared_ptr<const bench::StoredReport>>("std::shared_ptr<const nf::bench::StoredReport>");
   return 0;
 }
@@ -32,6 +33,7 @@ ProgressInfo toInfo(const bench::RunProgress& p) {
   info.attempt = p.attempt;
   info.azimuth_deg = p.spec.azimuth_deg;
   info.algorithm = QString::fromStdString(std::string(est::algorithmName(p.spec.algorithm)));
+  info.state = p.state;
   info.phase = QString::fromStdString(p.phase);
   info.trial_fraction = p.trial_fraction;
   info.eta_s = p.eta_s;
@@ -70,7 +72,7 @@ class BenchWorker::GuardedSession final : public bench::DeviceSession {
     in_trial_ = false;
     inner_->endTrial();
   }
-  bool recover(std::string& why) override {
+  bool recover(bench::StopCause& why) override {
     owner_.setCurrentTurntable(nullptr);
     const bool ok = inner_->recover(why);
     if (ok) owner_.setCurrentTurntable(&inner_->turntable());
@@ -272,7 +274,7 @@ void BenchWorker::run(const CampaignJob& job) {
     options.log = [&](const std::string& line) { emit logLine(QString::fromStdString(line)); };
     options.event = [&](const db::EventRecord& e) {
       emit eventStored(QString::fromStdString(e.time_utc), QString::fromStdString(e.kind),
-                       QString::fromStdString(e.message));
+                       QString::fromStdString(e.message), e.severity == db::EventSeverity::kAlarm);
     };
     options.live = [&](const bench::RunProgress& p, const bench::LiveSample& s) { addLive(p, s, keep_all); };
     options.trial_done = [&](db::RowId trial_id, const bench::TrialResult& r) {
@@ -283,7 +285,8 @@ void BenchWorker::run(const CampaignJob& job) {
       info.has_error = r.heading_error.has_value();
       if (r.heading_error) info.heading_error_deg = *r.heading_error * kDegPerRad;
       info.heading_sigma_deg = r.heading_sigma * kDegPerRad;
-      info.reason = QString::fromStdString(r.reason);
+      info.reason = QString::fromStdString(r.cause.detail);
+      info.cause = r.cause;
       info.integrity = r.integrity;
       emit trialDone(info);
     };
@@ -291,10 +294,10 @@ void BenchWorker::run(const CampaignJob& job) {
     const bench::RunSummary summary = bench::runCampaign(job.plan, store, session, options);
     auto report = std::make_shared<const bench::StoredReport>(bench::loadStoredReport(store, summary.campaign_id));
     running_.store(false);
-    emit finished(summary.campaign_id, summary.completed, QString::fromStdString(summary.stop_reason), report);
+    emit finished(summary.campaign_id, summary.completed, summary.stop, report);
   } catch (const std::exception& e) {
     running_.store(false);
-    emit failed(QString::fromStdString(e.what()));
+    emit failed(bench::stopCause(bench::FailureKind::kRefused, bench::DeviceRole::kNone, e, e.what()));
   }
 }
 

@@ -67,7 +67,7 @@ QString CampaignPanel::progressText(const ProgressInfo& info, double eta_s) cons
 void CampaignPanel::onProgress(const ProgressInfo& info) {
   queue_->onProgress(info);
   const double done = info.total > 0 ? (info.finished + info.trial_fraction) / info.total : 0.0;
-  if (info.phase == "paused") {
+  if (info.state == bench::RunProgress::State::kPaused) {
     if (!held_) {
       held_ = true;
       held_clock_.start();
@@ -100,7 +100,7 @@ void CampaignPanel::onTrialDone(const TrialDoneInfo& info) {
   queue_->onTrialDone(info);
 }
 
-void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
+void CampaignPanel::onFinished(bool completed, const bench::StopCause& stop,
                                const std::shared_ptr<const bench::StoredReport>& report) {
   running_ = false;
   paused_ = false;
@@ -114,7 +114,7 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
     stop_message_->clear();
   } else {
     // Why, in the operator's words; the runner's own reason (the driver's text) behind Details….
-    const bench::OperatorMessage why = bench::explainRunReason(stop_reason.toStdString());
+    const bench::OperatorMessage why = bench::explainStopCause(stop);
     progress_label_->setText("<b>stopped</b> (Start resumes it):");
     stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   }
@@ -135,11 +135,11 @@ void CampaignPanel::onFinished(bool completed, const QString& stop_reason,
   emit pauseStateChanged(false, false);
 }
 
-void CampaignPanel::onFailed(const QString& message) {
+void CampaignPanel::onFailed(const bench::StopCause& cause) {
   running_ = false;
   paused_ = false;
   progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b></span>");
-  const bench::OperatorMessage why = bench::explainRunReason(message.toStdString());
+  const bench::OperatorMessage why = bench::explainStopCause(cause);
   stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   updateButtons();
 }

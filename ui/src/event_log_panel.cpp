@@ -32,7 +32,15 @@ EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   layout->addWidget(table_);
 }
 
+bool EventLogPanel::isAlarmKind(const QString& kind) {
+  return kind == "fault" || kind == "estop" || kind == "error";
+}
+
 void EventLogPanel::append(const QString& kind, const QString& message, const QDateTime& time_utc) {
+  add(kind, message, time_utc, isAlarmKind(kind));
+}
+
+void EventLogPanel::add(const QString& kind, const QString& message, const QDateTime& time_utc, bool alarm) {
   const QDateTime t = time_utc.isValid() ? time_utc : QDateTime::currentDateTimeUtc();
   if (static_cast<int>(lines_.size()) >= kMaxLines) {
     lines_.erase(lines_.begin());
@@ -41,7 +49,7 @@ void EventLogPanel::append(const QString& kind, const QString& message, const QD
   // The log follows its newest line unless the operator scrolled up to read an older one.
   const QScrollBar* bar = table_->verticalScrollBar();
   const bool follow = bar->value() >= bar->maximum() - 2;
-  lines_.push_back({t, kind, message});
+  lines_.push_back({t, kind, message, alarm});
   const int row = table_->rowCount();
   table_->insertRow(row);
   // Local time for the operator (the clock on the lab's wall); the tooltip and the database keep UTC.
@@ -50,19 +58,17 @@ void EventLogPanel::append(const QString& kind, const QString& message, const QD
   table_->setItem(row, 0, when);
   table_->setItem(row, 1, new QTableWidgetItem(kind));
   table_->setItem(row, 2, new QTableWidgetItem(message));
-  const bool alarm = kind == "fault" || kind == "estop" || kind == "error" || message.contains("verdict fail") ||
-                     message.contains(" failed: ");
   if (alarm) {
     for (int c = 0; c < 3; ++c) table_->item(row, c)->setForeground(QColor(0xb0, 0, 0));
   }
   if (follow) table_->scrollToBottom();
 }
 
-void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message) {
+void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm) {
   QDateTime t = QDateTime::fromString(time_utc, Qt::ISODateWithMs);
   if (!t.isValid()) t = QDateTime::fromString(time_utc, Qt::ISODate);
   t.setTimeSpec(Qt::UTC);
-  append(kind, message, t);
+  add(kind, message, t, alarm);
 }
 
 void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
@@ -70,7 +76,7 @@ void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
   table_->setRowCount(0);
   for (const db::StoredEvent& e : events) {
     appendStored(QString::fromStdString(e.event.time_utc), QString::fromStdString(e.event.kind),
-                 QString::fromStdString(e.event.message));
+                 QString::fromStdString(e.event.message), e.event.severity == db::EventSeverity::kAlarm);
   }
   // A database's history opens at its newest line; after the layout, which a scroll before the
   // first show would not survive.

@@ -216,8 +216,9 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(worker_, &BenchWorker::logLine, campaign_, &CampaignPanel::onLog);
   connect(worker_, &BenchWorker::logLine, this, [this](const QString& line) { statusBar()->showMessage(line, 10000); });
   connect(worker_, &BenchWorker::finished, this, &MainWindow::onFinished);
-  connect(worker_, &BenchWorker::failed, this, [this](const QString& message) {
-    campaign_->onFailed(message);
+  connect(worker_, &BenchWorker::failed, this, [this](const bench::StopCause& cause) {
+    const QString message = QString::fromStdString(cause.detail);
+    campaign_->onFailed(cause);
     syncRunActions();
     refreshResumable();
     hardware_->setCampaignRunning(false);

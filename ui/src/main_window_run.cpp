@@ -191,10 +191,10 @@ void MainWindow::shutDownForSignal(const QString& signal_name) {
   QApplication::exit(campaign_->isRunning() ? 1 : 0);
 }
 
-void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
+void MainWindow::onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                             const std::shared_ptr<const bench::StoredReport>& report) {
   last_report_ = report;
-  campaign_->onFinished(completed, stop_reason, report);
+  campaign_->onFinished(completed, stop, report);
   syncRunActions();
   refreshResumable();
   hardware_->setCampaignRunning(false);
@@ -219,7 +219,7 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
     statusBar()->showMessage(QString("Campaign %1 completed").arg(campaign_id), 15000);
   } else {
     // In operator words, the runner's reason after it (the event log keeps both).
-    const std::string why = bench::explainRunReason(stop_reason.toStdString()).oneLine();
+    const std::string why = bench::explainStopCause(stop).oneLine();
     notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(QString::fromStdString(why)), 15000);
   }
   emit campaignEnded(completed);

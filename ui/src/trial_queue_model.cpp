@@ -45,7 +45,8 @@ void TrialQueueModel::changed(int row) {
 
 void TrialQueueModel::clearPaused() {
   for (std::size_t i = 0; i < rows_.size(); ++i) {
-    if (!rows_[i].status.startsWith("paused")) continue;
+    if (!rows_[i].paused) continue;
+    rows_[i].paused = false;
     rows_[i].status = "pending";
     changed(static_cast<int>(i));
   }
@@ -54,7 +55,8 @@ void TrialQueueModel::clearPaused() {
 void TrialQueueModel::onProgress(const ProgressInfo& info) {
   if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
   Row& r = rows_[static_cast<std::size_t>(info.index)];
-  if (info.phase == "paused") {
+  r.paused = info.state == bench::RunProgress::State::kPaused;
+  if (r.paused) {
     // The runner holds before this trial: it has not started, so it keeps its attempt count.
     r.status = "paused";
   } else {
@@ -68,6 +70,7 @@ void TrialQueueModel::onTrialDone(const TrialDoneInfo& info) {
   if (info.index < 0 || info.index >= static_cast<int>(rows_.size())) return;
   Row& r = rows_[static_cast<std::size_t>(info.index)];
   r.status = info.status;
+  r.paused = false;
   // An aborted or failed trial has no estimate: its σ would read 0.0000, a value it never had.
   const bool finished = info.status == "finished" || info.status == "completed";
   r.heading_error_deg = info.has_error ? std::optional<double>(info.heading_error_deg) : std::nullopt;
@@ -154,7 +157,7 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
     if (r.verdict == "fail" || r.status == "failed" || r.status == "aborted") return QColor(0xb0, 0, 0);
     if (r.verdict == "marginal") return QColor(0xa0, 0x60, 0);
     if (r.verdict == "pass") return QColor(0, 0x80, 0);
-    if (r.status.startsWith("paused")) return QColor(0xa0, 0x60, 0);
+    if (r.paused) return QColor(0xa0, 0x60, 0);
   }
   return {};
 }

@@ -352,7 +352,7 @@ std::string PlotsCampaign::db_path_;
 nf::bench::RunSummary PlotsCampaign::summary_;
 
 TEST_F(PlotsCampaign, ResultsPanelRmsTableIsTheStoredReport) {
-  ASSERT_TRUE(summary_.completed) << summary_.stop_reason;
+  ASSERT_TRUE(summary_.completed) << summary_.stop.detail;
   nf::ui::ResultsPanel panel;
   ASSERT_TRUE(panel.setDatabase(QString::fromStdString(db_path_))) << panel.lastError().toStdString();
   const nf::db::Store store = readOnly();

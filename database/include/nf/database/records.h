@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nf/estimation/enum_names.h"
@@ -191,6 +192,15 @@ inline constexpr EnumNames<EventSeverity, 2> kEventSeverityNames = {
 static_assert(namesAreUnique(kEventSeverityNames));
 
 struct EventRecord {
+  // A constructor, not an aggregate: `{time, kind, message}` stays the short form, the v6 fields
+  // defaulted (an aggregate would warn on every brace list that leaves them out).
+  EventRecord(std::string when_utc = {}, std::string event_kind = {}, std::string text = {},
+              EventSeverity level = EventSeverity::kInfo, std::optional<StoredStopCause> stop = std::nullopt)
+      : time_utc(std::move(when_utc)),
+        kind(std::move(event_kind)),
+        message(std::move(text)),
+        severity(level),
+        cause(std::move(stop)) {}
   std::string time_utc;  ///< ISO-8601 UTC; empty = now
   std::string kind;      ///< connect | disconnect | fault | retry | pause | resume | abort | info | trial
   std::string message;

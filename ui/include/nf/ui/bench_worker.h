@@ -63,6 +63,7 @@ struct ProgressInfo {
   int attempt = 1;
   double azimuth_deg = 0.0;
   QString algorithm;
+  bench::RunProgress::State state = bench::RunProgress::State::kTrial;
   QString phase;
   double trial_fraction = 0.0;
   double eta_s = -1.0;
@@ -77,7 +78,8 @@ struct TrialDoneInfo {
   bool has_error = false;
   double heading_error_deg = 0.0;
   double heading_sigma_deg = 0.0;
-  QString reason;
+  QString reason;          ///< the cause's detail, as the queue shows it
+  bench::StopCause cause;  ///< why it did not finish (kind kNone when it did)
   hal::ImuIntegrity integrity;
 };
 
@@ -126,14 +128,16 @@ class BenchWorker : public QObject {
   void started(qint64 planned_trials);
   void progress(const nf::ui::ProgressInfo& info);
   void logLine(const QString& line);
-  /// An event the runner stored in the campaign's events table (ISO-8601 UTC time).
-  void eventStored(const QString& time_utc, const QString& kind, const QString& message);
+  /// An event the runner stored in the campaign's events table (ISO-8601 UTC time); `alarm`: its
+  /// severity is db::EventSeverity::kAlarm.
+  void eventStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm);
   void trialDone(const nf::ui::TrialDoneInfo& info);
-  /// The run ended (completed or stopped); `report` is loadStoredReport of the campaign.
-  void finished(qint64 campaign_id, bool completed, const QString& stop_reason,
+  /// The run ended (completed or stopped: why in `stop`); `report` is loadStoredReport of the campaign.
+  void finished(qint64 campaign_id, bool completed, const nf::bench::StopCause& stop,
                 std::shared_ptr<const nf::bench::StoredReport> report);
-  /// The run was refused or threw (bad plan, device unreachable, database error): one line.
-  void failed(const QString& message);
+  /// The run was refused or threw (bad plan, device unreachable, database error): kind kRefused,
+  /// the one line as its detail.
+  void failed(const nf::bench::StopCause& cause);
 
  private:
   class GuardedSession;
@@ -160,4 +164,5 @@ class BenchWorker : public QObject {
 Q_DECLARE_METATYPE(nf::ui::CampaignJob)
 Q_DECLARE_METATYPE(nf::ui::ProgressInfo)
 Q_DECLARE_METATYPE(nf::ui::TrialDoneInfo)
+Q_DECLARE_METATYPE(nf::bench::StopCause)
 Q_DECLARE_METATYPE(std::shared_ptr<const nf::bench::StoredReport>)

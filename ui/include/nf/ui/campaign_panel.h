@@ -17,6 +17,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/stop_cause.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/ui/bench_worker.h"
 
@@ -50,6 +51,7 @@ class TrialQueueModel : public QAbstractTableModel {
     std::optional<double> sigma_deg;
     QString verdict;
     QString detail;
+    bool paused = false;  ///< the runner holds before this trial
   };
 
   using QAbstractTableModel::QAbstractTableModel;
@@ -112,8 +114,9 @@ class CampaignPanel : public QWidget {
   void onStarted(bool resume = false);
   void onProgress(const ProgressInfo& info);
   void onTrialDone(const TrialDoneInfo& info);
-  void onFinished(bool completed, const QString& stop_reason, const std::shared_ptr<const bench::StoredReport>& report);
-  void onFailed(const QString& message);
+  void onFinished(bool completed, const bench::StopCause& stop,
+                  const std::shared_ptr<const bench::StoredReport>& report);
+  void onFailed(const bench::StopCause& cause);
   void onLog(const QString& line);
   void setPausedState(bool paused);
 

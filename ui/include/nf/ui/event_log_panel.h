@@ -26,11 +26,16 @@ class EventLogPanel : public QWidget {
     QDateTime time_utc;
     QString kind;
     QString message;
+    bool alarm = false;  ///< shown red
   };
-  /// Appends a line; an invalid time is now. Kinds `fault`, `estop` and `error` are shown red.
+  /// Appends one of the window's own lines; an invalid time is now. Its kind says whether it is an
+  /// alarm (isAlarmKind).
   void append(const QString& kind, const QString& message, const QDateTime& time_utc = {});
-  /// `time_utc` as the database stores it (ISO 8601).
-  void appendStored(const QString& time_utc, const QString& kind, const QString& message);
+  /// A line the runner stored: `time_utc` as the database stores it (ISO 8601); `alarm` its
+  /// severity (db::EventSeverity::kAlarm).
+  void appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm);
+  /// The window's own kinds that are alarms: `fault`, `estop`, `error`.
+  static bool isAlarmKind(const QString& kind);
   /// Replaces the log with a stored campaign's history.
   void showStored(const std::vector<db::StoredEvent>& events);
   const std::vector<Line>& lines() const { return lines_; }
@@ -40,6 +45,8 @@ class EventLogPanel : public QWidget {
   static constexpr int kMaxLines = 20000;
 
  private:
+  void add(const QString& kind, const QString& message, const QDateTime& time_utc, bool alarm);
+
   QTableWidget* table_ = nullptr;
   std::vector<Line> lines_;
 };

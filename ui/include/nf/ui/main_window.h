@@ -13,6 +13,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/stop_cause.h"
 
 class QAction;
 class QCloseEvent;
@@ -134,7 +135,7 @@ class MainWindow : public QMainWindow {
   /// events, else the latest campaign's), with the operator's name.
   void logOperatorAction(const QString& action);
   void saveGeometryForScreen();
-  void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
+  void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
 
   MainWindowOptions options_;
