@@ -86,10 +86,9 @@ est::Parameters loadModel(const std::string& path, std::string& description, boo
     terms.curve_minimum_tau_s = doc.at("ieee").value("tau_min_s", 0.0);
   try {
     p.imu.gyro = bench::gyroModelFromMeasuredTerms(terms, p.imu.gyro);
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
+  } catch (const bench::MissingTermError& e) {
     // The curve minimum's τ is the "ieee" section's; every other term is the fit's.
-    throw std::runtime_error(path + (what.rfind("tau_min_s", 0) == 0 ? ": ieee." : ": fit.") + what);
+    throw std::runtime_error(path + (e.term() == "tau_min_s" ? ": ieee." : ": fit.") + e.what());
   }
   description = "allan fit " + path;
   from_fit = true;

@@ -174,15 +174,14 @@ est::GyroErrorModel gyroModelFromMeasuredTerms(const MeasuredGyroTerms& terms, c
   est::GyroErrorModel g = base;
   g.arw = terms.arw_deg_rt_h * units::kDegPerRootHour;
   g.rrw = terms.rrw_deg_h_rt_h * units::kDegPerHourPerRootHour;
-  if (!(g.arw > 0.0)) throw std::invalid_argument("arw: the model needs a resolved ARW");
+  if (!(g.arw > 0.0)) throw MissingTermError("arw", "the model needs a resolved ARW");
   g.markov_sigma = 0.0;
   if (terms.markov_sigma_deg_h > 0.0) {
-    if (!(terms.markov_tau_s > 0.0)) throw std::invalid_argument("markov_tau: needed with markov_sigma");
+    if (!(terms.markov_tau_s > 0.0)) throw MissingTermError("markov_tau", "needed with markov_sigma");
     g.markov_sigma = terms.markov_sigma_deg_h * units::kDegPerHour;
     g.markov_tau = terms.markov_tau_s;
   } else if (terms.bias_instability_deg_h > 0.0) {
-    if (!(terms.curve_minimum_tau_s > 0.0))
-      throw std::invalid_argument("tau_min_s: needed to place the bias instability");
+    if (!(terms.curve_minimum_tau_s > 0.0)) throw MissingTermError("tau_min_s", "needed to place the bias instability");
     g.markov_sigma = kFlickerToMarkovSigma * terms.bias_instability_deg_h * units::kDegPerHour;
     g.markov_tau = terms.curve_minimum_tau_s / kMarkovPeakTauRatio;
   }

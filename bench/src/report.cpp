@@ -461,9 +461,17 @@ CampaignVerdict campaignVerdict(const Report& report, bool completed) {
   return v;
 }
 
+std::string campaignVerdictHead(const CampaignVerdict& v, long long campaign_id) {
+  return fmt::format("Campaign {}: {}", campaign_id, v.word);
+}
+
+std::string campaignVerdictCounts(const CampaignVerdict& v) {
+  return fmt::format("{} pass, {} marginal, {} fail{}", v.pass, v.marginal, v.fail,
+                     v.without_result > 0 ? fmt::format(", {} without a result", v.without_result) : "");
+}
+
 std::string campaignVerdictLine(const CampaignVerdict& v, long long campaign_id) {
-  return fmt::format("Campaign {}: {} \u2014 {} pass, {} marginal, {} fail{}", campaign_id, v.word, v.pass, v.marginal,
-                     v.fail, v.without_result > 0 ? fmt::format(", {} without a result", v.without_result) : "");
+  return campaignVerdictHead(v, campaign_id) + " \u2014 " + campaignVerdictCounts(v);
 }
 
 std::string formatMarkdown(const Report& report) {

@@ -123,7 +123,14 @@ TEST(CampaignDesign, MeasuredTermsBecomeTheFiltersGyroModel) {
   bench::MeasuredGyroTerms no_tau;
   no_tau.arw_deg_rt_h = 0.02;
   no_tau.bias_instability_deg_h = 0.05;
-  EXPECT_THROW(bench::gyroModelFromMeasuredTerms(no_tau, base), std::invalid_argument);
+  try {
+    bench::gyroModelFromMeasuredTerms(no_tau, base);
+    FAIL() << "a bias instability without its tau accepted";
+  } catch (const bench::MissingTermError& e) {
+    // The term by name, for `nfbench design` to say which section of the fit file lacks it.
+    EXPECT_EQ(e.term(), "tau_min_s");
+    EXPECT_EQ(std::string(e.what()), "tau_min_s: needed to place the bias instability");
+  }
 }
 
 namespace {

@@ -121,11 +121,11 @@ void CampaignPanel::onFinished(bool completed, const bench::StopCause& stop,
   if (report) {
     const bench::CampaignVerdict v = bench::campaignVerdict(report->report, completed);
     const QString colour = v.fail > 0 || !completed ? "#b00000" : v.marginal > 0 ? "#a06000" : "#008000";
-    const QString line = QString::fromStdString(bench::campaignVerdictLine(v, report->campaign_id));
     // "Campaign 3: PASS" in bold, the counts after it: the same line every report carries.
-    const int dash = line.indexOf(QString::fromUtf8(" \u2014 "));
-    banner_label_->setText(QString("<span style='color:%1'><b>%2</b></span>%3")
-                               .arg(colour, line.left(dash).toHtmlEscaped(), line.mid(dash).toHtmlEscaped()));
+    const QString head = QString::fromStdString(bench::campaignVerdictHead(v, report->campaign_id));
+    const QString rest = QString::fromUtf8(" \u2014 ") + QString::fromStdString(bench::campaignVerdictCounts(v));
+    banner_label_->setText(
+        QString("<span style='color:%1'><b>%2</b></span>%3").arg(colour, head.toHtmlEscaped(), rest.toHtmlEscaped()));
     banner_label_->setStyleSheet(QString("QLabel { border: 2px solid %1; padding: 4px; }").arg(colour));
     const bool all_pass = completed && v.marginal == 0 && v.fail == 0 && v.without_result == 0;
     banner_label_->setToolTip(all_pass ? "every trial within its pass limit" : "see the queue's Verdict column");

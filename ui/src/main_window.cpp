@@ -195,7 +195,8 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(campaign_, &CampaignPanel::runControlsChanged, this, &MainWindow::syncRunActions);
   connect(campaign_, &CampaignPanel::pauseStateChanged, live_, &LivePanel::showPauseState);
 
-  connect(hardware_, &HardwarePanel::operatorAction, this, &MainWindow::logOperatorAction);
+  connect(hardware_, &HardwarePanel::operatorAction, this,
+          [this](const QString& action) { logOperatorAction(action); });
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::offerPlanToAnalysis);
   connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
@@ -535,15 +536,14 @@ void MainWindow::emergencyStop() {
   BenchWorker* w = worker_;
   QtConcurrent::run([w] { w->emergencyStop(); });
   statusBar()->showMessage("EMERGENCY STOP sent", 15000);
-  logOperatorAction("EMERGENCY STOP");
+  logOperatorAction("EMERGENCY STOP", true);
 }
 
-void MainWindow::logOperatorAction(const QString& action) {
+void MainWindow::logOperatorAction(const QString& action, bool alarm) {
   QString who = operator_name_;
   if (who.isEmpty()) who = UnitUnderTestDialog::initialValues({}).operator_name;
   if (who.isEmpty()) who = "operator not entered";
   const QString line = QString("%1 (by %2)").arg(action, who);
-  const bool alarm = action.startsWith("EMERGENCY");
   event_log_->append(alarm ? "estop" : "operator", line);
   if (!QFileInfo(db_path_).isFile()) return;
   // Stored off the GUI thread: the running campaign's writer may hold the database for a moment,

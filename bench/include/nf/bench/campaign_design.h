@@ -7,7 +7,9 @@
 #include <atomic>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nf/bench/heading_prior.h"
@@ -64,6 +66,18 @@ struct CampaignDesign {
 CampaignDesign designCampaign(const est::Parameters& model, double target_deg, const DesignGridOptions& options);
 
 /// A measured gyro's noise terms in datasheet units, 0 where the fit did not resolve the term.
+/// A measured term the gyro model cannot do without, named as the fit file names it ("arw",
+/// "markov_tau", "tau_min_s"), so a caller says where it belongs without reading the message.
+class MissingTermError : public std::invalid_argument {
+ public:
+  MissingTermError(std::string term, const std::string& why)
+      : std::invalid_argument(term + ": " + why), term_(std::move(term)) {}
+  const std::string& term() const noexcept { return term_; }
+
+ private:
+  std::string term_;
+};
+
 struct MeasuredGyroTerms {
   double arw_deg_rt_h = 0.0;
   double rrw_deg_h_rt_h = 0.0;
@@ -77,7 +91,7 @@ struct MeasuredGyroTerms {
 /// a fitted Gauss–Markov term as is, otherwise the bias instability as the Gauss–Markov process
 /// with the same Allan-deviation peak at the curve's minimum (IEEE 952's flicker floor 0.664 B
 /// against the first-order Gauss–Markov peak 0.6185 σ at τ = 1.89 τ_m). The turn-on bias is
-/// `base`'s. Throws std::invalid_argument naming the term when ARW is not resolved, or when the
+/// `base`'s. Throws MissingTermError naming the term when ARW is not resolved, or when the
 /// bias instability is given without the curve minimum's τ, or σ_GM without τ_m.
 est::GyroErrorModel gyroModelFromMeasuredTerms(const MeasuredGyroTerms& terms, const est::GyroErrorModel& base);
 

@@ -127,6 +127,10 @@ struct CampaignVerdict {
 CampaignVerdict campaignVerdict(const Report& report, bool completed);
 /// "Campaign 3: PASS — 4 pass, 0 marginal, 0 fail" (", 2 without a result" when some are open).
 std::string campaignVerdictLine(const CampaignVerdict& verdict, long long campaign_id);
+/// The line's two parts, for a display that sets them apart: "Campaign 3: PASS" and "4 pass, ...";
+/// the line is head + " — " + counts.
+std::string campaignVerdictHead(const CampaignVerdict& verdict, long long campaign_id);
+std::string campaignVerdictCounts(const CampaignVerdict& verdict);
 
 /// Group and summarise. Azimuths are grouped when they agree within 1e-6 deg. An algorithm with
 /// no entry in `limits` uses defaultLimits().

@@ -17,8 +17,8 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
-#include "nf/bench/stop_cause.h"
 #include "nf/bench/resumable_campaigns.h"
+#include "nf/bench/stop_cause.h"
 #include "nf/ui/bench_worker.h"
 
 class QCheckBox;

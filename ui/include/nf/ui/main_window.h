@@ -133,7 +133,8 @@ class MainWindow : public QMainWindow {
   void showStoredEvents();
   /// An operator's action on the devices: the event log and the database (the running campaign's
   /// events, else the latest campaign's), with the operator's name.
-  void logOperatorAction(const QString& action);
+  /// `alarm`: an e-stop, logged as kind `estop` (red); otherwise kind `operator`.
+  void logOperatorAction(const QString& action, bool alarm = false);
   void saveGeometryForScreen();
   void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
