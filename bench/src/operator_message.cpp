@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <utility>
 
+#include <fmt/format.h>
+
 #include "nf/hal/modbus/modbus_error.h"
 
 namespace nf::bench {
@@ -23,29 +25,27 @@ bool isConnect(const DeviceAction& where) {
 }
 
 // The operator's words for each Modbus exception code (MODBUS Application Protocol Specification
-// V1.1b3, §7, says what each means for the server); {code, sentence with %s for the action}.
+// V1.1b3, §7, says what each means for the server); {code, sentence with {} for the action}.
 struct ExceptionText {
   std::uint8_t code;
   const char* text;
 };
 constexpr std::array<ExceptionText, 9> kExceptionTexts = {{
-    {ec::kIllegalFunction, "the turntable controller does not support %s: check the register-map profile"},
-    {ec::kIllegalDataAddress, "the turntable controller has no register for %s: check the register-map profile"},
-    {ec::kIllegalDataValue, "the turntable refused %s: the value is outside what the controller accepts"},
-    {ec::kServerDeviceFailure, "the drive refused %s: the controller reports a device failure"},
-    {ec::kAcknowledge, "the turntable is still working on an earlier command: try %s again shortly"},
-    {ec::kServerDeviceBusy, "the turntable is busy and refused %s: try again shortly"},
+    {ec::kIllegalFunction, "the turntable controller does not support {}: check the register-map profile"},
+    {ec::kIllegalDataAddress, "the turntable controller has no register for {}: check the register-map profile"},
+    {ec::kIllegalDataValue, "the turntable refused {}: the value is outside what the controller accepts"},
+    {ec::kServerDeviceFailure, "the drive refused {}: the controller reports a device failure"},
+    {ec::kAcknowledge, "the turntable is still working on an earlier command: try {} again shortly"},
+    {ec::kServerDeviceBusy, "the turntable is busy and refused {}: try again shortly"},
     {ec::kMemoryParityError, "the turntable controller reports a memory error: it needs servicing"},
     {ec::kGatewayPathUnavailable, "the Modbus gateway has no path to the turntable controller: check the gateway"},
     {ec::kGatewayTargetFailed,
      "the turntable controller did not answer through the Modbus gateway: check that it is on and its unit id"},
 }};
 
+// fmt leaves a pattern without {} as it is: those sentences do not name the action.
 std::string format(const char* pattern, const std::string& action) {
-  std::string out(pattern);
-  const auto at = out.find("%s");
-  if (at != std::string::npos) out.replace(at, 2, action);
-  return out;
+  return fmt::format(fmt::runtime(pattern), action);
 }
 
 std::string turntableSentence(HalErrorKind kind, const DeviceAction& where, unsigned code, TurntableFault fault) {
