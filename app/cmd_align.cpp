@@ -14,10 +14,10 @@
 #include "commands.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::app {
 namespace {

@@ -13,10 +13,10 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/rate_file.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
 
 namespace nf::app {
 namespace {

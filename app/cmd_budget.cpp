@@ -13,9 +13,9 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/error_budget.h"
 #include "nf/estimation/parameters.h"
-#include "nf/estimation/units.h"
 
 namespace nf::app {
 namespace {

@@ -11,8 +11,8 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/heading_prior.h"
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/units.h"
 
 namespace nf::app {
 namespace {

@@ -20,10 +20,10 @@
 #include "nf/bench/campaign_design.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 #include "nf/input/output_file.h"
 

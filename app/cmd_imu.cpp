@@ -18,7 +18,7 @@
 #include "commands.h"
 #include "nf/bench/device_factory.h"
 #include "nf/bench/imu_file.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/imu_profile.h"
 #include "nf/input/output_file.h"

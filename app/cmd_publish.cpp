@@ -46,7 +46,7 @@ void run(const PublishArgs& args) {
     try {
       return db::Store::open(args.db, mode);
     } catch (const db::StoreError& e) {
-      if (e.kind() != db::StoreErrorKind::NeedsMigration) throw;
+      if (e.kind() != db::StoreErrorKind::kNeedsMigration) throw;
       throw std::runtime_error(std::string(e.what()) + " (add --migrate-local to migrate it first)");
     }
   }();

@@ -7,9 +7,9 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 
 namespace nf::app {
@@ -31,7 +31,7 @@ void run(const ReprocessArgs& args) {
   db::Store store = db::Store::open(args.db, mode);
   const std::optional<db::TrialRow> row = store.trial(args.trial);
   if (!row) throw std::runtime_error("--trial " + std::to_string(args.trial) + ": no such trial in " + args.db);
-  if (row->status != db::TrialStatus::Finished) {
+  if (row->status != db::TrialStatus::kFinished) {
     throw std::runtime_error("--trial " + std::to_string(args.trial) + " is " + db::toString(row->status) +
                              ", not finished");
   }
@@ -51,7 +51,7 @@ void run(const ReprocessArgs& args) {
   }
   bench::TrialSpec spec{row->index, 0, row->azimuth_deg, *algorithm, row->repeat};
   bench::TrialSettings settings = bench::trialSettings(plan, params, spec);
-  if (original->reference_source != db::ReferenceSource::MeanOfTrials) {
+  if (original->reference_source != db::ReferenceSource::kMeanOfTrials) {
     settings.reference_table_heading =
         est::wrapPi((original->reference_heading_deg - row->azimuth_deg) * units::kRadPerDeg);
   }

@@ -13,8 +13,8 @@
 #include "commands.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/imu_simulator.h"
-#include "nf/estimation/units.h"
 #include "nf/input/output_file.h"
 
 namespace nf::app {

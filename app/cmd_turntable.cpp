@@ -14,7 +14,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/device_factory.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::app {
 namespace {

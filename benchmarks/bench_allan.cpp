@@ -7,11 +7,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
 #include "nf/estimation/gyro_record.h"
 #include "nf/estimation/imu_simulator.h"
-#include "nf/estimation/units.h"
 
 namespace {
 

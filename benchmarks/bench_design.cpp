@@ -7,9 +7,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 

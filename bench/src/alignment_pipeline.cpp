@@ -4,8 +4,8 @@
 #include <optional>
 
 #include "nf/bench/heading_prior.h"
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench::trial_detail {
 

@@ -6,9 +6,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 namespace {

@@ -11,9 +11,9 @@
 #include <limits>
 #include <utility>
 
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/database/pg/lab_store.h"
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
@@ -132,10 +132,10 @@ void readName(const ObjectReader& in, const std::string& key, CampaignPlan& plan
 void readSurveyedHeading(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   BenchConfig& b = plan.bench;
   if (in.has(key)) {
-    if (b.reference != ReferenceSource::Surveyed)
+    if (b.reference != ReferenceSource::kSurveyed)
       in.context().fail(in.at(key), "only allowed with reference 'surveyed'");
     b.surveyed_heading_deg = in.number(key, 0.0, {0.0, 360.0, false, true});
-  } else if (b.reference == ReferenceSource::Surveyed) {
+  } else if (b.reference == ReferenceSource::kSurveyed) {
     in.context().fail(in.at(key), "required with reference 'surveyed', in [0, 360)");
   }
 }
@@ -344,7 +344,7 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
     // The simulated IMU feels the simulated world's table; a real table would move unseen.
     root.context().fail(root.at("devices.imu.kind"), "'simulated' needs a simulated turntable too");
   }
-  if (plan.bench.reference == ReferenceSource::Truth && !(sim_table && sim_imu)) {
+  if (plan.bench.reference == ReferenceSource::kTruth && !(sim_table && sim_imu)) {
     root.context().fail(root.at("bench.reference"),
                         "'truth' needs simulated turntable and imu; use 'surveyed' or 'mean-of-trials'");
   }

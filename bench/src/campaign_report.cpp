@@ -48,22 +48,22 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     outcomes.push_back(o);
   }
   for (const db::TrialRow& row : store.trials(*campaign_id)) {
-    if (row.status == db::TrialStatus::Finished) continue;
+    if (row.status == db::TrialStatus::kFinished) continue;
     TrialOutcome o;
     o.trial_id = std::to_string(row.id);
     o.index = row.index;
     o.algorithm = est::algorithmFromName(row.algorithm).value_or(est::Algorithm::kFixed);
     o.azimuth_deg = row.azimuth_deg;
     o.repeat = row.repeat;
-    o.status = row.status == db::TrialStatus::Failed    ? OutcomeStatus::kFailed
-               : row.status == db::TrialStatus::Aborted ? OutcomeStatus::kAborted
-                                                        : OutcomeStatus::kPending;
+    o.status = row.status == db::TrialStatus::kFailed    ? OutcomeStatus::kFailed
+               : row.status == db::TrialStatus::kAborted ? OutcomeStatus::kAborted
+                                                         : OutcomeStatus::kPending;
     o.attempts = row.attempts;
     outcomes.push_back(o);
   }
   ReportInfo info = reportInfoFromPlan(out.plan);
   info.campaign_id = *campaign_id;
-  info.completed = campaign->status == db::CampaignStatus::Completed;
+  info.completed = campaign->status == db::CampaignStatus::kCompleted;
   std::map<db::RowId, int> number_of;
   for (const db::TrialRow& row : store.trials(*campaign_id)) number_of[row.id] = row.index + 1;
   // The kinds an auditor follows; routine trial starts, finishes and gates are in --events.

@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 
@@ -21,7 +21,7 @@ std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trial
   double sy = 0.0;
   bool need_mean = false;
   for (const db::FinishedTrial& t : trials) {
-    if (t.result.reference_source != db::ReferenceSource::MeanOfTrials) continue;
+    if (t.result.reference_source != db::ReferenceSource::kMeanOfTrials) continue;
     need_mean = true;
     const double zero = (t.result.final_heading_deg - t.row.azimuth_deg) * units::kRadPerDeg;
     const double sigma = t.result.predicted_sigma_deg.value_or(t.result.heading_sigma_deg) * units::kRadPerDeg;
@@ -32,7 +32,7 @@ std::vector<ScoredTrial> scoreTrials(const std::vector<db::FinishedTrial>& trial
   const double mean_zero = need_mean ? std::atan2(sy, sx) : 0.0;
   for (const db::FinishedTrial& t : trials) {
     ScoredTrial s{t, t.result.reference_heading_deg, t.result.heading_error_deg};
-    if (t.result.reference_source == db::ReferenceSource::MeanOfTrials) {
+    if (t.result.reference_source == db::ReferenceSource::kMeanOfTrials) {
       s.reference_heading_deg = est::wrapTwoPi(mean_zero + t.row.azimuth_deg * units::kRadPerDeg) / units::kRadPerDeg;
       s.heading_error_deg =
           est::wrapPi((t.result.final_heading_deg - s.reference_heading_deg) * units::kRadPerDeg) / units::kRadPerDeg;

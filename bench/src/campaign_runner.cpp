@@ -16,10 +16,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "nf/core/units.h"
 #include "nf/database/pg/background_publisher.h"
 #include "nf/database/pg/conninfo.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 #include "trial_record.h"
 
@@ -67,7 +67,7 @@ std::optional<db::RowId> findResumable(const db::Store& store, const std::string
   const nlohmann::json wanted = input::parseJson(plan_json, "the campaign plan");
   std::optional<db::RowId> found;
   for (const db::CampaignRecord& c : store.campaigns()) {
-    if (c.status == db::CampaignStatus::Completed) continue;
+    if (c.status == db::CampaignStatus::kCompleted) continue;
     nlohmann::json stored;
     try {
       stored = input::parseJson(c.plan_json, "campaign " + std::to_string(c.id) + " plan");
@@ -144,7 +144,7 @@ class Runner {
       }
       lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
       // Another process may have completed it while we looked for it.
-      if (store_.campaign(*id)->status == db::CampaignStatus::Completed) {
+      if (store_.campaign(*id)->status == db::CampaignStatus::kCompleted) {
         throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
       }
       summary_.campaign_id = *id;
@@ -181,7 +181,7 @@ class Runner {
       store_.insertPlannedTrials(summary_.campaign_id, planned);
     }
     summary_.planned = static_cast<int>(specs_.size());
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
     if (!plan_.publish_to.empty()) {
       // Its own thread and its own read-only connection: the trials never wait for the lab.
@@ -264,7 +264,7 @@ class Runner {
     const std::optional<db::CampaignRecord> c = store_.campaign(id);
     const std::string which = "--campaign-id " + std::to_string(id);
     if (!c) throw std::runtime_error(which + ": the database has no such campaign");
-    if (c->status == db::CampaignStatus::Completed) throw std::runtime_error(which + ": the campaign is completed");
+    if (c->status == db::CampaignStatus::kCompleted) throw std::runtime_error(which + ": the campaign is completed");
     bool same = false;
     try {
       same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
@@ -350,14 +350,14 @@ class Runner {
       if (set(options_.abort)) return false;
       if (!announced) {
         announced = true;
-        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
         event(std::nullopt, "pause", "paused by the operator");
         progress(spec, 1, 0.0, "paused", RunProgress::State::kPaused);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (announced) {
-      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
       event(std::nullopt, "resume", "resumed by the operator");
     }
     return true;
@@ -566,7 +566,7 @@ class Runner {
     if (trial) store_.markAborted(*trial, toStored(cause));
     if (summary_.stop.kind == FailureKind::kNone) summary_.stop = cause;
     summary_.outcome = RunOutcome::kAborted;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kAborted);
     event(trial, "abort", cause.detail, db::EventSeverity::kInfo, &cause);
     return false;
   }
@@ -577,18 +577,18 @@ class Runner {
     if (trial) store_.markAborted(*trial, toStored(cause));
     if (summary_.stop.kind == FailureKind::kNone) summary_.stop = cause;
     summary_.outcome = RunOutcome::kPaused;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
     event(trial, "pause", cause.detail, db::EventSeverity::kInfo, &cause);
     return false;
   }
 
   std::optional<double> reference() const {
     switch (plan_.bench.reference) {
-      case ReferenceSource::Truth:
+      case ReferenceSource::kTruth:
         return devices_.truthTableHeading();
-      case ReferenceSource::Surveyed:
+      case ReferenceSource::kSurveyed:
         return plan_.bench.surveyed_heading_deg.value_or(0.0) * units::kRadPerDeg;
-      case ReferenceSource::MeanOfTrials:
+      case ReferenceSource::kMeanOfTrials:
         return std::nullopt;
     }
     return std::nullopt;
@@ -607,10 +607,10 @@ class Runner {
     // Failed trials of earlier runs count too: the outcome is the campaign's, not this run's.
     summary_.failed_total = 0;
     for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
-      if (r.status == db::TrialStatus::Failed) ++summary_.failed_total;
+      if (r.status == db::TrialStatus::kFailed) ++summary_.failed_total;
     }
     summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Completed);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kCompleted);
     event(std::nullopt, "info",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
               " trials finished");

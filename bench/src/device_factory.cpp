@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "nf/bench/parameter_file.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/frame_io.h"

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "nf/bench/device_factory.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/imu_profile.h"
 #include "nf/hal/device_key.h"
 #include "nf/hal/device_url.h"

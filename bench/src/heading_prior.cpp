@@ -5,8 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/coarse_alignment.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 namespace {

@@ -14,8 +14,8 @@
 
 #include <fmt/format.h>
 
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/input/input_file.h"
 #include "nf/input/output_file.h"
 

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <vector>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/input/json_input.h"
 
 namespace nf::bench {

@@ -17,7 +17,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/output_text.h"
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
 

@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 
 #include "nf/bench/output_text.h"
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/estimation/statistics.h"
 
 namespace nf::bench {
@@ -160,14 +160,14 @@ ReportRow summarise(est::Algorithm algorithm, std::optional<double> azimuth,
 
 std::string referenceNote(const ReportInfo& info) {
   switch (info.reference) {
-    case ReferenceSource::Truth:
+    case ReferenceSource::kTruth:
       return "Reference heading: truth (the simulated world's table heading).";
-    case ReferenceSource::Surveyed:
+    case ReferenceSource::kSurveyed:
       return "Reference heading: surveyed" +
              (info.surveyed_heading_deg ? " (" + fmt::format("{:.4f}", *info.surveyed_heading_deg) + " deg)"
                                         : std::string()) +
              ".";
-    case ReferenceSource::MeanOfTrials:
+    case ReferenceSource::kMeanOfTrials:
       return "Reference heading: the mean of the campaign's trials (as in the paper): errors show scatter, not "
              "absolute accuracy.";
   }

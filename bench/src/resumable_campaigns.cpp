@@ -27,7 +27,7 @@ std::vector<ResumableCampaign> resumableCampaigns(const db::Store& store, const 
   const nlohmann::json wanted = withoutUnit(wanted_full);
   std::vector<ResumableCampaign> found;
   for (const db::CampaignRecord& c : store.campaigns()) {
-    if (c.status == db::CampaignStatus::Completed) continue;
+    if (c.status == db::CampaignStatus::kCompleted) continue;
     ResumableCampaign r;
     try {
       // Through the plan reader: a stored plan is compared in its canonical form, and one the

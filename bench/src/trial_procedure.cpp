@@ -12,10 +12,10 @@
 
 #include "alignment_pipeline.h"
 #include "nf/bench/table_angle_tracker.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/enum_names.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/hal/hal_error.h"
 
 namespace nf::bench {

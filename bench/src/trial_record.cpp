@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "nf/bench/campaign_runner.h"
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 
 namespace nf::bench {

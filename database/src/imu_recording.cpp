@@ -118,7 +118,7 @@ std::int64_t unzigzag(std::uint64_t z) {
 void checkFormat(const RecordingFormat& f) {
   const auto positive = [](double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
+      throw StoreError(StoreErrorKind::kInvalidArgument,
                        std::string("recording format: ") + name + " must be positive and finite");
     }
   };
@@ -130,9 +130,9 @@ void checkFormat(const RecordingFormat& f) {
   // At most 10 varints of <= 10 bytes a sample: this keeps a chunk far below SQLite's default
   // 1e9-byte BLOB limit (SQLITE_MAX_LENGTH) and the int size of sqlite3_bind_blob.
   if (f.chunk_samples == 0 || f.chunk_samples > kMaxChunkSamples) {
-    throw StoreError(StoreErrorKind::InvalidArgument, "recording format: chunk_samples must be in [1, " +
-                                                          std::to_string(kMaxChunkSamples) + "], got " +
-                                                          std::to_string(f.chunk_samples));
+    throw StoreError(StoreErrorKind::kInvalidArgument, "recording format: chunk_samples must be in [1, " +
+                                                           std::to_string(kMaxChunkSamples) + "], got " +
+                                                           std::to_string(f.chunk_samples));
   }
 }
 
@@ -156,7 +156,7 @@ class Reader {
   }
   bool atEnd() const { return pos_ == data_.size(); }
   [[noreturn]] void fail(const std::string& what) const {
-    throw StoreError(StoreErrorKind::Corrupt, context_ + ": " + what + " at byte " + std::to_string(pos_));
+    throw StoreError(StoreErrorKind::kCorrupt, context_ + ": " + what + " at byte " + std::to_string(pos_));
   }
 
  private:
@@ -199,7 +199,7 @@ EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count, c
     if (c == 0) {
       for (std::size_t i = 0; i < count; ++i) {
         if (static_cast<double>(samples[i].seq) >= kMaxQuantum) {
-          throw StoreError(StoreErrorKind::InvalidArgument,
+          throw StoreError(StoreErrorKind::kInvalidArgument,
                            "recording sample " + std::to_string(i) + ": seq beyond 2^60");
         }
         q[i] = static_cast<std::int64_t>(samples[i].seq);
@@ -209,7 +209,7 @@ EncodedChunk encodeChunk(const nf::est::ImuSample* samples, std::size_t count, c
       for (std::size_t i = 0; i < count; ++i) {
         const double scaled = valueOf(c, samples[i]) * inv;
         if (!(std::fabs(scaled) < kMaxQuantum)) {  // also rejects NaN
-          throw StoreError(StoreErrorKind::InvalidArgument,
+          throw StoreError(StoreErrorKind::kInvalidArgument,
                            "recording sample " + std::to_string(i) + " (seq " + std::to_string(samples[i].seq) +
                                "): " + kChannelName[c] + " is not finite or beyond 2^60 LSB");
         }
@@ -234,7 +234,7 @@ void decodeChunk(const std::vector<std::uint8_t>& data, std::size_t count, std::
                  const RecordingFormat& format, const std::string& context, std::vector<nf::est::ImuSample>& out) {
   const std::uint32_t actual = crc32(data.data(), data.size());
   if (actual != crc) {
-    throw StoreError(StoreErrorKind::Corrupt,
+    throw StoreError(StoreErrorKind::kCorrupt,
                      context + fmt::format(": CRC-32 mismatch (stored 0x{:08X}, computed 0x{:08X})", crc, actual));
   }
   checkFormat(format);

@@ -32,28 +32,28 @@ namespace {
 
 // One name table per enum (enum_names.h), read both ways: the stored text and its parse cannot
 // drift apart.
-constexpr EnumNames<CampaignStatus, 5> kCampaignStatusNames = {{{CampaignStatus::Planned, "planned"},
-                                                                {CampaignStatus::Running, "running"},
-                                                                {CampaignStatus::Paused, "paused"},
-                                                                {CampaignStatus::Completed, "completed"},
-                                                                {CampaignStatus::Aborted, "aborted"}}};
-constexpr EnumNames<TrialStatus, 5> kTrialStatusNames = {{{TrialStatus::Planned, "planned"},
-                                                          {TrialStatus::Running, "running"},
-                                                          {TrialStatus::Finished, "finished"},
-                                                          {TrialStatus::Failed, "failed"},
-                                                          {TrialStatus::Aborted, "aborted"}}};
-constexpr EnumNames<StoreErrorKind, 12> kStoreErrorKindNames = {{{StoreErrorKind::NotFound, "not-found"},
-                                                                 {StoreErrorKind::NotSqlite, "not-sqlite"},
-                                                                 {StoreErrorKind::NotNfbench, "not-nfbench"},
-                                                                 {StoreErrorKind::SchemaTooNew, "schema-too-new"},
-                                                                 {StoreErrorKind::NeedsMigration, "needs-migration"},
-                                                                 {StoreErrorKind::ReadOnly, "read-only"},
-                                                                 {StoreErrorKind::Busy, "busy"},
-                                                                 {StoreErrorKind::Corrupt, "corrupt"},
-                                                                 {StoreErrorKind::InvalidArgument, "invalid-argument"},
-                                                                 {StoreErrorKind::NoSuchRow, "no-such-row"},
-                                                                 {StoreErrorKind::Conflict, "conflict"},
-                                                                 {StoreErrorKind::Sql, "sql"}}};
+constexpr EnumNames<CampaignStatus, 5> kCampaignStatusNames = {{{CampaignStatus::kPlanned, "planned"},
+                                                                {CampaignStatus::kRunning, "running"},
+                                                                {CampaignStatus::kPaused, "paused"},
+                                                                {CampaignStatus::kCompleted, "completed"},
+                                                                {CampaignStatus::kAborted, "aborted"}}};
+constexpr EnumNames<TrialStatus, 5> kTrialStatusNames = {{{TrialStatus::kPlanned, "planned"},
+                                                          {TrialStatus::kRunning, "running"},
+                                                          {TrialStatus::kFinished, "finished"},
+                                                          {TrialStatus::kFailed, "failed"},
+                                                          {TrialStatus::kAborted, "aborted"}}};
+constexpr EnumNames<StoreErrorKind, 12> kStoreErrorKindNames = {{{StoreErrorKind::kNotFound, "not-found"},
+                                                                 {StoreErrorKind::kNotSqlite, "not-sqlite"},
+                                                                 {StoreErrorKind::kNotNfbench, "not-nfbench"},
+                                                                 {StoreErrorKind::kSchemaTooNew, "schema-too-new"},
+                                                                 {StoreErrorKind::kNeedsMigration, "needs-migration"},
+                                                                 {StoreErrorKind::kReadOnly, "read-only"},
+                                                                 {StoreErrorKind::kBusy, "busy"},
+                                                                 {StoreErrorKind::kCorrupt, "corrupt"},
+                                                                 {StoreErrorKind::kInvalidArgument, "invalid-argument"},
+                                                                 {StoreErrorKind::kNoSuchRow, "no-such-row"},
+                                                                 {StoreErrorKind::kConflict, "conflict"},
+                                                                 {StoreErrorKind::kSql, "sql"}}};
 static_assert(namesAreUnique(kCampaignStatusNames) && namesAreUnique(kTrialStatusNames) &&
               namesAreUnique(kStoreErrorKindNames));
 
@@ -61,7 +61,7 @@ static_assert(namesAreUnique(kCampaignStatusNames) && namesAreUnique(kTrialStatu
 template <class Enum, std::size_t N>
 Enum fromStored(const EnumNames<Enum, N>& names, const std::string& text, const char* what) {
   if (const std::optional<Enum> e = fromName(names, text)) return *e;
-  throw StoreError(StoreErrorKind::InvalidArgument,
+  throw StoreError(StoreErrorKind::kInvalidArgument,
                    std::string(what) + " '" + text + "' is not one of " + nameList(names));
 }
 
@@ -103,7 +103,7 @@ std::string newUuid() {
     const ssize_t n = ::getrandom(b.data() + got, b.size() - got, 0);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw StoreError(StoreErrorKind::Sql, std::string("cannot draw a UUID: getrandom: ") + std::strerror(errno));
+      throw StoreError(StoreErrorKind::kSql, std::string("cannot draw a UUID: getrandom: ") + std::strerror(errno));
     }
     got += static_cast<std::size_t>(n);
   }
@@ -169,7 +169,7 @@ void requireRegular(const std::string& path, const char* role) {
   try {
     input::checkInputFile(path, role, std::numeric_limits<std::uint64_t>::max());
   } catch (const input::InputError& e) {
-    throw StoreError(StoreErrorKind::NotSqlite, e.what());
+    throw StoreError(StoreErrorKind::kNotSqlite, e.what());
   }
 }
 
@@ -185,11 +185,11 @@ extern "C" int onProgress(void* context) {
   const auto ran = std::chrono::steady_clock::now() - impl->statement_start;
   const std::atomic<bool>* stop = g_stop_flag.load();
   if (stop != nullptr && stop->load() && ran > kStopGrace) {
-    impl->stopped = Store::Impl::Stopped::Signal;
+    impl->stopped = Store::Impl::Stopped::kSignal;
     return 1;
   }
   if (ran > impl->budget) {
-    impl->stopped = Store::Impl::Stopped::Budget;
+    impl->stopped = Store::Impl::Stopped::kBudget;
     return 1;
   }
   return 0;
@@ -203,7 +203,7 @@ extern "C" int onTrace(unsigned type, void* context, void* /*statement*/, void* 
   if (text != nullptr && text[0] == '-' && text[1] == '-') return 0;
   auto* impl = static_cast<Store::Impl*>(context);
   impl->statement_start = std::chrono::steady_clock::now();
-  impl->stopped = Store::Impl::Stopped::No;
+  impl->stopped = Store::Impl::Stopped::kNo;
   return 0;
 }
 
@@ -218,7 +218,7 @@ void installGuards(Store::Impl& impl) {
                   sqlite3_db_config(h, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, &on) == SQLITE_OK && on == 0 &&
                   sqlite3_db_config(h, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, &on) == SQLITE_OK && on == 1;
   if (!ok) {
-    throw StoreError(StoreErrorKind::Sql,
+    throw StoreError(StoreErrorKind::kSql,
                      "database '" + impl.path + "': this SQLite cannot open a connection in defensive mode");
   }
   impl.statement_start = std::chrono::steady_clock::now();
@@ -267,17 +267,17 @@ void checkSchema(Store::Impl& impl, int version) {
     const auto it =
         std::find_if(expected.begin(), expected.end(), [&](const SchemaObject& e) { return e.name == o.name; });
     if (it == expected.end()) {
-      throw StoreError(StoreErrorKind::NotNfbench, quoted + label(o) + " is not one nfbench creates");
+      throw StoreError(StoreErrorKind::kNotNfbench, quoted + label(o) + " is not one nfbench creates");
     }
     if (it->type != o.type || it->tbl_name != o.tbl_name || it->sql != o.sql) {
-      throw StoreError(StoreErrorKind::NotNfbench, quoted + label(o) +
-                                                       " is not the one nfbench creates for schema version " +
-                                                       std::to_string(version) + " (altered)");
+      throw StoreError(StoreErrorKind::kNotNfbench, quoted + label(o) +
+                                                        " is not the one nfbench creates for schema version " +
+                                                        std::to_string(version) + " (altered)");
     }
   }
   for (const SchemaObject& e : expected) {
     if (std::none_of(found.begin(), found.end(), [&](const SchemaObject& o) { return o.name == e.name; })) {
-      throw StoreError(StoreErrorKind::NotNfbench,
+      throw StoreError(StoreErrorKind::kNotNfbench,
                        quoted + label(e) + " of schema version " + std::to_string(version) + " is missing");
     }
   }
@@ -289,9 +289,9 @@ void applyMigrations(Store::Impl& impl, int from) {
   SQLite::Transaction tx(impl.db, SQLite::TransactionBehavior::IMMEDIATE);
   int v = impl.db.execAndGet("PRAGMA user_version").getInt();
   if (v != from && v > kSchemaVersion) {
-    throw StoreError(StoreErrorKind::SchemaTooNew, "database '" + impl.path + "' has schema version " +
-                                                       std::to_string(v) + ", newer than this nfbench's " +
-                                                       std::to_string(kSchemaVersion));
+    throw StoreError(StoreErrorKind::kSchemaTooNew, "database '" + impl.path + "' has schema version " +
+                                                        std::to_string(v) + ", newer than this nfbench's " +
+                                                        std::to_string(kSchemaVersion));
   }
   // Another process may have migrated (or altered) the file while this one waited for the lock:
   // what is migrated is checked under the lock.
@@ -307,14 +307,14 @@ void setStopFlag(const std::atomic<bool>* flag) {
 }
 
 StoreError Store::Impl::translate(const SQLite::Exception& e, const std::string& what) const {
-  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::Budget) {
-    return StoreError(StoreErrorKind::Sql, fmt::format("database '{}': {}: a statement ran beyond its time budget of "
-                                                       "{:g} s and was stopped",
-                                                       path, what, static_cast<double>(budget.count()) / 1000.0));
+  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::kBudget) {
+    return StoreError(StoreErrorKind::kSql, fmt::format("database '{}': {}: a statement ran beyond its time budget of "
+                                                        "{:g} s and was stopped",
+                                                        path, what, static_cast<double>(budget.count()) / 1000.0));
   }
-  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::Signal) {
-    return StoreError(StoreErrorKind::Sql, "database '" + path + "': " + what +
-                                               ": a statement still running at the stop signal was stopped");
+  if ((e.getErrorCode() & 0xFF) == SQLITE_INTERRUPT && stopped == Stopped::kSignal) {
+    return StoreError(StoreErrorKind::kSql, "database '" + path + "': " + what +
+                                                ": a statement still running at the stop signal was stopped");
   }
   return detail::translate(e, path, what);
 }
@@ -343,10 +343,10 @@ Store Store::open(const std::string& path, OpenMode mode) {
   // is left byte-for-byte as it was.
   if (path.empty()) {
     // SQLite would open a private temporary database, and the run's results would vanish.
-    throw StoreError(StoreErrorKind::InvalidArgument, "database '': the file name is empty");
+    throw StoreError(StoreErrorKind::kInvalidArgument, "database '': the file name is empty");
   }
   if (mode.query_budget_ms <= 0) {
-    throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": the query time budget must be positive");
+    throw StoreError(StoreErrorKind::kInvalidArgument, quoted + ": the query time budget must be positive");
   }
   struct stat st {};
   const bool present = !memory && ::stat(path.c_str(), &st) == 0;
@@ -357,21 +357,21 @@ Store Store::open(const std::string& path, OpenMode mode) {
   }
   if (!memory && !present) {
     if (mode.read_only || !mode.create_if_missing) {
-      throw StoreError(StoreErrorKind::NotFound, quoted + ": no such file");
+      throw StoreError(StoreErrorKind::kNotFound, quoted + ": no such file");
     }
     if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-      throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot create it: directory '" + dir +
-                                                     "' is not writable (" + std::strerror(errno) + ")");
+      throw StoreError(StoreErrorKind::kReadOnly, quoted + ": cannot create it: directory '" + dir +
+                                                      "' is not writable (" + std::strerror(errno) + ")");
     }
     fresh = true;
   } else if (!memory) {
     if (S_ISDIR(st.st_mode)) {
-      throw StoreError(StoreErrorKind::NotSqlite, quoted + " is a directory, not an SQLite database");
+      throw StoreError(StoreErrorKind::kNotSqlite, quoted + " is a directory, not an SQLite database");
     }
     requireRegular(path, "the database");
     std::ifstream in(path, std::ios::binary);
     if (!in) {
-      throw StoreError(StoreErrorKind::NotFound,
+      throw StoreError(StoreErrorKind::kNotFound,
                        quoted + ": cannot read it (" + std::string(std::strerror(errno)) + ")");
     }
     // The SQLite file format begins with this 16-byte string (sqlite.org/fileformat.html §1.3).
@@ -383,17 +383,17 @@ Store Store::open(const std::string& path, OpenMode mode) {
     if (got == 0) {
       fresh = true;  // an empty file is an empty database to SQLite too
     } else if (got < static_cast<std::streamsize>(sizeof header) || std::memcmp(header, kMagic, sizeof kMagic) != 0) {
-      throw StoreError(StoreErrorKind::NotSqlite, quoted + " is not an SQLite database (no SQLite header)");
+      throw StoreError(StoreErrorKind::kNotSqlite, quoted + " is not an SQLite database (no SQLite header)");
     }
     if (!mode.read_only) {
       if (::access(path.c_str(), W_OK) != 0) {
-        throw StoreError(StoreErrorKind::ReadOnly, quoted + " is not writable (" + std::string(std::strerror(errno)) +
-                                                       "); open it read-only to read it");
+        throw StoreError(StoreErrorKind::kReadOnly, quoted + " is not writable (" + std::string(std::strerror(errno)) +
+                                                        "); open it read-only to read it");
       }
       if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-        throw StoreError(StoreErrorKind::ReadOnly, quoted + ": directory '" + dir + "' is not writable (" +
-                                                       std::strerror(errno) +
-                                                       "), and SQLite needs it for the WAL and journal files");
+        throw StoreError(StoreErrorKind::kReadOnly, quoted + ": directory '" + dir + "' is not writable (" +
+                                                        std::strerror(errno) +
+                                                        "), and SQLite needs it for the WAL and journal files");
       }
     } else if (::access(dir.c_str(), W_OK) != 0 && !exists(path + "-wal")) {
       // Reading a WAL database needs its -shm file, which cannot be created here; with no -wal
@@ -403,7 +403,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
   }
   if (fresh && (mode.read_only || !mode.create_if_missing)) {
     // A reader (report, reprocess) never turns an empty file into a database.
-    throw StoreError(StoreErrorKind::NotNfbench, quoted + " is empty, not an nfbench database");
+    throw StoreError(StoreErrorKind::kNotNfbench, quoted + " is empty, not an nfbench database");
   }
 
   // No SQLITE_OPEN_URI: only the immutable name below is a URI, and one nfbench wrote.
@@ -432,23 +432,23 @@ Store Store::open(const std::string& path, OpenMode mode) {
       // No schema at all: an empty file, or one whose creation was interrupted before its first
       // commit. Either way there is nothing to lose by creating the schema in it.
       if (mode.read_only || !mode.create_if_missing) {
-        throw StoreError(StoreErrorKind::NotNfbench, quoted + " is empty, not an nfbench database");
+        throw StoreError(StoreErrorKind::kNotNfbench, quoted + " is empty, not an nfbench database");
       }
       fresh = true;
     } else if (app_id != kApplicationId) {
-      throw StoreError(StoreErrorKind::NotNfbench,
+      throw StoreError(StoreErrorKind::kNotNfbench,
                        quoted + fmt::format(" is an SQLite database of another application (application_id 0x{:08X}, "
                                             "nfbench's is 0x{:08X})",
                                             static_cast<unsigned>(app_id), static_cast<unsigned>(kApplicationId)));
     } else if (version > kSchemaVersion) {
-      throw StoreError(StoreErrorKind::SchemaTooNew, quoted + " has schema version " + std::to_string(version) +
-                                                         ", newer than this nfbench's " +
-                                                         std::to_string(kSchemaVersion) + ": use a newer nfbench");
+      throw StoreError(StoreErrorKind::kSchemaTooNew, quoted + " has schema version " + std::to_string(version) +
+                                                          ", newer than this nfbench's " +
+                                                          std::to_string(kSchemaVersion) + ": use a newer nfbench");
     } else if (version < kSchemaVersion && mode.read_only) {
-      throw StoreError(StoreErrorKind::NeedsMigration, quoted + " has schema version " + std::to_string(version) +
-                                                           "; this nfbench would migrate it to " +
-                                                           std::to_string(kSchemaVersion) +
-                                                           " but it is opened read-only");
+      throw StoreError(StoreErrorKind::kNeedsMigration, quoted + " has schema version " + std::to_string(version) +
+                                                            "; this nfbench would migrate it to " +
+                                                            std::to_string(kSchemaVersion) +
+                                                            " but it is opened read-only");
     } else {
       checkSchema(*impl, version);
     }
@@ -462,7 +462,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
       // transaction, so the worst case is re-running the last trial or two after a power loss.
       const std::string journal = impl->db.execAndGet("PRAGMA journal_mode = WAL").getString();
       if (journal != "wal" && !memory) {
-        throw StoreError(StoreErrorKind::Sql, quoted + ": cannot switch to WAL mode (got '" + journal + "')");
+        throw StoreError(StoreErrorKind::kSql, quoted + ": cannot switch to WAL mode (got '" + journal + "')");
       }
       impl->db.exec("PRAGMA synchronous = NORMAL");
       if (fresh || version < kSchemaVersion) {
@@ -526,16 +526,16 @@ struct RawConnection {
 
 void Store::backupTo(const std::string& out_path) const {
   const std::string quoted = "backup of database '" + impl_->path + "' to '" + out_path + "'";
-  if (out_path.empty()) throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": the file name is empty");
-  if (impl_->memory) throw StoreError(StoreErrorKind::InvalidArgument, quoted + ": an in-memory database has no file");
+  if (out_path.empty()) throw StoreError(StoreErrorKind::kInvalidArgument, quoted + ": the file name is empty");
+  if (impl_->memory) throw StoreError(StoreErrorKind::kInvalidArgument, quoted + ": an in-memory database has no file");
   struct stat st {};
   if (::lstat(out_path.c_str(), &st) == 0) {
-    throw StoreError(StoreErrorKind::Conflict,
+    throw StoreError(StoreErrorKind::kConflict,
                      quoted + ": '" + out_path + "' exists; a backup never overwrites a file");
   }
   const std::string dir = directoryOf(out_path);
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-    throw StoreError(StoreErrorKind::ReadOnly,
+    throw StoreError(StoreErrorKind::kReadOnly,
                      quoted + ": directory '" + dir + "' is not writable (" + std::strerror(errno) + ")");
   }
   // Written under a temporary name in the same directory and linked to its name once complete: a
@@ -544,7 +544,7 @@ void Store::backupTo(const std::string& out_path) const {
   std::string tmp = out_path + ".tmp-XXXXXX";
   const int fd = ::mkstemp(tmp.data());
   if (fd < 0)
-    throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot create a temporary file: " + std::strerror(errno));
+    throw StoreError(StoreErrorKind::kReadOnly, quoted + ": cannot create a temporary file: " + std::strerror(errno));
   // mkstemp makes it 0600: the copy gets the original's permissions instead, as cp would give.
   struct stat source {};
   if (::stat(impl_->path.c_str(), &source) == 0) ::fchmod(fd, source.st_mode & 0777);
@@ -575,7 +575,7 @@ void Store::backupTo(const std::string& out_path) const {
     if (sqlite3_exec(dest.db, "PRAGMA journal_mode = DELETE", nullptr, nullptr, &error) != SQLITE_OK) {
       const std::string message = error != nullptr ? error : "unknown error";
       sqlite3_free(error);
-      throw StoreError(StoreErrorKind::Sql, quoted + ": cannot set the copy's journal mode: " + message);
+      throw StoreError(StoreErrorKind::kSql, quoted + ": cannot set the copy's journal mode: " + message);
     }
     if (sqlite3_close(dest.db) != SQLITE_OK) throw fail(dest.db, "close the copy");
     dest.db = nullptr;
@@ -583,13 +583,13 @@ void Store::backupTo(const std::string& out_path) const {
   const int copy = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
   const bool synced = copy >= 0 && ::fsync(copy) == 0;
   if (copy >= 0) ::close(copy);
-  if (!synced) throw StoreError(StoreErrorKind::Sql, quoted + ": cannot sync the copy: " + std::strerror(errno));
+  if (!synced) throw StoreError(StoreErrorKind::kSql, quoted + ": cannot sync the copy: " + std::strerror(errno));
   if (::link(tmp.c_str(), out_path.c_str()) != 0) {
     if (errno == EEXIST) {
-      throw StoreError(StoreErrorKind::Conflict,
+      throw StoreError(StoreErrorKind::kConflict,
                        quoted + ": '" + out_path + "' appeared during the copy; a backup never overwrites a file");
     }
-    throw StoreError(StoreErrorKind::ReadOnly, quoted + ": cannot name the copy: " + std::strerror(errno));
+    throw StoreError(StoreErrorKind::kReadOnly, quoted + ": cannot name the copy: " + std::strerror(errno));
   }
 }
 

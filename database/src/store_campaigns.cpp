@@ -85,7 +85,7 @@ void Store::setCampaignStatus(RowId id, CampaignStatus status) {
     st.bind(1, toString(status));
     st.bind(2, static_cast<std::int64_t>(id));
     if (st.exec() != 1) {
-      throw StoreError(StoreErrorKind::NoSuchRow,
+      throw StoreError(StoreErrorKind::kNoSuchRow,
                        "database '" + impl_->path + "': no campaign with id " + std::to_string(id));
     }
   });

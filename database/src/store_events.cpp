@@ -31,9 +31,9 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
       const std::string severity = text(st.getColumn(6));
       const std::optional<EventSeverity> known = fromName(kEventSeverityNames, severity);
       if (!known) {
-        throw StoreError(StoreErrorKind::Corrupt, "database '" + impl_->path + "': events row " +
-                                                      std::to_string(rowIdAt(st, 0)) + ": severity '" + severity +
-                                                      "' is not one of: " + nameList(kEventSeverityNames));
+        throw StoreError(StoreErrorKind::kCorrupt, "database '" + impl_->path + "': events row " +
+                                                       std::to_string(rowIdAt(st, 0)) + ": severity '" + severity +
+                                                       "' is not one of: " + nameList(kEventSeverityNames));
       }
       e.severity = *known;
       e.cause = readStopCause(st, 8, impl_->path, "events", rowIdAt(st, 0));
@@ -49,7 +49,7 @@ RowId Store::storeAllanCurve(const AllanCurveRecord& curve) {
   for (std::size_t i = 0; i < curve.points.size(); ++i) {
     const AllanPoint& p = curve.points[i];
     if (!std::isfinite(p.tau_s) || !std::isfinite(p.adev) || !std::isfinite(p.adev_lo) || !std::isfinite(p.adev_hi)) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
+      throw StoreError(StoreErrorKind::kInvalidArgument,
                        "Allan curve '" + curve.dataset + "' point " + std::to_string(i) + " is not finite");
     }
   }
@@ -121,7 +121,7 @@ RowId Store::storeNoiseFit(const NoiseFitRecord& fit) {
   impl_->requireWritable("store a noise fit");
   for (const auto& t : fit.terms) {
     if (!std::isfinite(t.value) || !std::isfinite(t.lo) || !std::isfinite(t.hi)) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
+      throw StoreError(StoreErrorKind::kInvalidArgument,
                        "noise fit '" + fit.dataset + "' term '" + t.term + "' is not finite");
     }
   }
@@ -188,7 +188,7 @@ std::vector<NoiseFitRecord> Store::noiseFits(std::optional<RowId> campaign_id) c
 RowId Store::storePlot(const PlotRecord& plot) {
   impl_->requireWritable("store a plot");
   if (plot.format != "png" && plot.format != "svg" && plot.format != "pdf") {
-    throw StoreError(StoreErrorKind::InvalidArgument, "plot format '" + plot.format + "' is not one of png, svg, pdf");
+    throw StoreError(StoreErrorKind::kInvalidArgument, "plot format '" + plot.format + "' is not one of png, svg, pdf");
   }
   return impl_->guarded("store plot", [&] {
     SQLite::Statement st(

@@ -25,19 +25,19 @@ inline StoreErrorKind kindOf(int sqlite_code) {
   switch (sqlite_code & 0xFF) {
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
-      return StoreErrorKind::Busy;
+      return StoreErrorKind::kBusy;
     case SQLITE_READONLY:
-      return StoreErrorKind::ReadOnly;
+      return StoreErrorKind::kReadOnly;
     case SQLITE_NOTADB:
-      return StoreErrorKind::NotSqlite;
+      return StoreErrorKind::kNotSqlite;
     case SQLITE_CORRUPT:
-      return StoreErrorKind::Corrupt;
+      return StoreErrorKind::kCorrupt;
     case SQLITE_CONSTRAINT:
-      return StoreErrorKind::Conflict;
+      return StoreErrorKind::kConflict;
     case SQLITE_CANTOPEN:
-      return StoreErrorKind::NotFound;
+      return StoreErrorKind::kNotFound;
     default:
-      return StoreErrorKind::Sql;
+      return StoreErrorKind::kSql;
   }
 }
 
@@ -48,13 +48,13 @@ inline StoreError translate(const SQLite::Exception& e, const std::string& path,
 inline void requireJson(const std::string& text, const char* field, bool allow_empty) {
   if (allow_empty && text.empty()) return;
   if (!nlohmann::json::accept(text)) {
-    throw StoreError(StoreErrorKind::InvalidArgument, std::string(field) + " is not valid JSON");
+    throw StoreError(StoreErrorKind::kInvalidArgument, std::string(field) + " is not valid JSON");
   }
 }
 
 inline void requireFinite(double v, const char* field) {
   if (!std::isfinite(v)) {
-    throw StoreError(StoreErrorKind::InvalidArgument, std::string(field) + " is not finite");
+    throw StoreError(StoreErrorKind::kInvalidArgument, std::string(field) + " is not finite");
   }
 }
 
@@ -133,8 +133,9 @@ class RowReader {
     }
   }
   [[noreturn]] void refuse(int i, const std::string& why) const {
-    throw StoreError(StoreErrorKind::Corrupt, "database '" + path_ + "': " + table_ + " row " + std::to_string(rowid_) +
-                                                  ": column " + st_.getColumn(i).getName() + " " + why);
+    throw StoreError(StoreErrorKind::kCorrupt, "database '" + path_ + "': " + table_ + " row " +
+                                                   std::to_string(rowid_) + ": column " + st_.getColumn(i).getName() +
+                                                   " " + why);
   }
 
   SQLite::Statement& st_;
@@ -191,7 +192,7 @@ struct Store::Impl {
   // progress handler stopped it, so the refusal can say so.
   std::chrono::milliseconds budget;
   std::chrono::steady_clock::time_point statement_start{};
-  enum class Stopped { No, Budget, Signal } stopped = Stopped::No;
+  enum class Stopped { kNo, kBudget, kSignal } stopped = Stopped::kNo;
   SQLite::Database db;
 
   /// A failed statement as one line naming the file: a statement the guard stopped says why.
@@ -199,7 +200,7 @@ struct Store::Impl {
 
   void requireWritable(const char* what) const {
     if (read_only) {
-      throw StoreError(StoreErrorKind::ReadOnly, "database '" + path + "' is open read-only: cannot " + what);
+      throw StoreError(StoreErrorKind::kReadOnly, "database '" + path + "' is open read-only: cannot " + what);
     }
   }
 
@@ -216,7 +217,8 @@ struct Store::Impl {
     SQLite::Statement st(db, "SELECT 1 FROM campaigns WHERE id = ?");
     st.bind(1, static_cast<std::int64_t>(id));
     if (!st.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow, "database '" + path + "': no campaign with id " + std::to_string(id));
+      throw StoreError(StoreErrorKind::kNoSuchRow,
+                       "database '" + path + "': no campaign with id " + std::to_string(id));
     }
   }
 };

@@ -50,7 +50,7 @@ RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
   SQLite::Statement st(impl.db, "SELECT coalesce(derived_from_trial_id, id) FROM trials WHERE id = ?");
   st.bind(1, static_cast<std::int64_t>(trial_id));
   if (!st.executeStep()) {
-    throw StoreError(StoreErrorKind::NoSuchRow,
+    throw StoreError(StoreErrorKind::kNoSuchRow,
                      "database '" + impl.path + "': no trial with id " + std::to_string(trial_id));
   }
   return RowReader(st, impl.path, "trials", trial_id).integer(0);
@@ -121,19 +121,19 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
       const std::string context = "database '" + impl_->path + "': trial " + std::to_string(owner) +
                                   " recording chunk " + std::to_string(chunk);
       if (chunk != expected_chunk) {
-        throw StoreError(StoreErrorKind::Corrupt, "database '" + impl_->path + "': trial " + std::to_string(owner) +
-                                                      " recording: chunk " + std::to_string(expected_chunk) +
-                                                      " is missing");
+        throw StoreError(StoreErrorKind::kCorrupt, "database '" + impl_->path + "': trial " + std::to_string(owner) +
+                                                       " recording: chunk " + std::to_string(expected_chunk) +
+                                                       " is missing");
       }
       ++expected_chunk;
       // The column says how to read the BLOB; a value this build does not know is refused here,
       // not left to whatever the BLOB's first byte happens to say.
       const SQLite::Column encoding = st.getColumn(7);
       if (!encoding.isInteger() || encoding.getInt64() != kRecordingEncoding) {
-        throw StoreError(StoreErrorKind::Corrupt, context + ": encoding column " +
-                                                      (encoding.isNull() ? std::string("NULL") : encoding.getString()) +
-                                                      " is not one this nfbench reads (" +
-                                                      std::to_string(kRecordingEncoding) + ")");
+        throw StoreError(StoreErrorKind::kCorrupt,
+                         context + ": encoding column " +
+                             (encoding.isNull() ? std::string("NULL") : encoding.getString()) +
+                             " is not one this nfbench reads (" + std::to_string(kRecordingEncoding) + ")");
       }
       RecordingFormat fmt;
       fmt.sample_rate_hz = row.real(2);
@@ -143,7 +143,8 @@ std::vector<nf::est::ImuSample> Store::readRecording(RowId trial_id) const {
       fmt.time_lsb_s = row.real(6);
       const std::int64_t count = row.integer(1);
       if (count < 0)
-        throw StoreError(StoreErrorKind::Corrupt, context + ": sample_count " + std::to_string(count) + " is negative");
+        throw StoreError(StoreErrorKind::kCorrupt,
+                         context + ": sample_count " + std::to_string(count) + " is negative");
       const auto crc = static_cast<std::uint32_t>(row.integer(8));
       out.reserve(out.size() + static_cast<std::size_t>(count));
       decodeChunk(blob(st.getColumn(9)), static_cast<std::size_t>(count), crc, fmt, context, out);
@@ -214,7 +215,7 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
   validateResult(d.result);
   validateSeries(d.series);
   requireJson(d.tuning_json, "tuning_json", true);
-  if (d.algorithm.empty()) throw StoreError(StoreErrorKind::InvalidArgument, "derived result: algorithm is empty");
+  if (d.algorithm.empty()) throw StoreError(StoreErrorKind::kInvalidArgument, "derived result: algorithm is empty");
   return impl_->guarded("store derived result of trial " + std::to_string(original_trial_id), [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement find(impl_->db,
@@ -222,14 +223,14 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
                            "FROM trials WHERE id = ?");
     find.bind(1, static_cast<std::int64_t>(original_trial_id));
     if (!find.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow,
+      throw StoreError(StoreErrorKind::kNoSuchRow,
                        "database '" + impl_->path + "': no trial with id " + std::to_string(original_trial_id));
     }
     const RowReader original(find, impl_->path, "trials", original_trial_id);
     if (const std::optional<std::int64_t> derived_from = original.optInteger(4)) {
-      throw StoreError(StoreErrorKind::InvalidArgument, "trial " + std::to_string(original_trial_id) +
-                                                            " is itself derived: reprocess its original, trial " +
-                                                            std::to_string(*derived_from));
+      throw StoreError(StoreErrorKind::kInvalidArgument, "trial " + std::to_string(original_trial_id) +
+                                                             " is itself derived: reprocess its original, trial " +
+                                                             std::to_string(*derived_from));
     }
     SQLite::Statement ins(impl_->db,
                           "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, "

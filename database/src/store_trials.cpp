@@ -68,16 +68,16 @@ TrialStatus statusOf(Store::Impl& impl, RowId trial_id) {
   SQLite::Statement st(impl.db, "SELECT status FROM trials WHERE id = ?");
   st.bind(1, static_cast<std::int64_t>(trial_id));
   if (!st.executeStep()) {
-    throw StoreError(StoreErrorKind::NoSuchRow,
+    throw StoreError(StoreErrorKind::kNoSuchRow,
                      "database '" + impl.path + "': no trial with id " + std::to_string(trial_id));
   }
   return trialStatusFromString(text(st.getColumn(0)));
 }
 
 void requireNotFinished(Store::Impl& impl, RowId trial_id, const char* what) {
-  if (statusOf(impl, trial_id) == TrialStatus::Finished) {
-    throw StoreError(StoreErrorKind::Conflict, "database '" + impl.path + "': trial " + std::to_string(trial_id) +
-                                                   " is already finished: cannot " + what);
+  if (statusOf(impl, trial_id) == TrialStatus::kFinished) {
+    throw StoreError(StoreErrorKind::kConflict, "database '" + impl.path + "': trial " + std::to_string(trial_id) +
+                                                    " is already finished: cannot " + what);
   }
 }
 
@@ -155,7 +155,7 @@ void validateSeries(const std::vector<SeriesRow>& series) {
   for (std::size_t i = 0; i < series.size(); ++i) {
     const SeriesRow& p = series[i];
     if (!std::isfinite(p.t_s) || !std::isfinite(p.heading_deg) || !std::isfinite(p.sigma_deg)) {
-      throw StoreError(StoreErrorKind::InvalidArgument, "series point " + std::to_string(i) + " is not finite");
+      throw StoreError(StoreErrorKind::kInvalidArgument, "series point " + std::to_string(i) + " is not finite");
     }
   }
 }
@@ -167,7 +167,7 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
   for (const auto& t : trials) {
     requireFinite(t.azimuth_deg, "azimuth_deg");
     if (t.algorithm.empty()) {
-      throw StoreError(StoreErrorKind::InvalidArgument,
+      throw StoreError(StoreErrorKind::kInvalidArgument,
                        "trial index " + std::to_string(t.index) + ": algorithm is empty");
     }
   }
@@ -190,9 +190,9 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
         st.exec();
       } catch (const SQLite::Exception& e) {
         if ((e.getErrorCode() & 0xFF) == SQLITE_CONSTRAINT) {
-          throw StoreError(StoreErrorKind::InvalidArgument, "campaign " + std::to_string(campaign_id) +
-                                                                ": trial index " + std::to_string(t.index) +
-                                                                " is already planned");
+          throw StoreError(StoreErrorKind::kInvalidArgument, "campaign " + std::to_string(campaign_id) +
+                                                                 ": trial index " + std::to_string(t.index) +
+                                                                 " is already planned");
         }
         throw;
       }
@@ -207,7 +207,7 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
 void Store::markRunning(RowId trial_id, int attempt) {
   impl_->requireWritable("mark a trial running");
   if (attempt < 1) {
-    throw StoreError(StoreErrorKind::InvalidArgument, "attempt must be >= 1, got " + std::to_string(attempt));
+    throw StoreError(StoreErrorKind::kInvalidArgument, "attempt must be >= 1, got " + std::to_string(attempt));
   }
   impl_->guarded("mark trial running", [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
@@ -241,26 +241,26 @@ void Store::finishTrial(const TrialResultRecord& record) {
   // SQLite's default SQLITE_MAX_LENGTH: a longer BLOB would fail inside the transaction.
   constexpr std::size_t kMaxBlobBytes = 1000000000;
   if (record.bus_log && record.bus_log->data.size() > kMaxBlobBytes) {
-    throw StoreError(StoreErrorKind::InvalidArgument, "trial " + std::to_string(record.trial_id) + ": bus log is " +
-                                                          std::to_string(record.bus_log->data.size()) +
-                                                          " bytes, over SQLite's 1e9-byte BLOB limit");
+    throw StoreError(StoreErrorKind::kInvalidArgument, "trial " + std::to_string(record.trial_id) + ": bus log is " +
+                                                           std::to_string(record.bus_log->data.size()) +
+                                                           " bytes, over SQLite's 1e9-byte BLOB limit");
   }
   impl_->guarded("finish trial " + std::to_string(record.trial_id), [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement find(impl_->db, "SELECT campaign_id, status, derived_from_trial_id FROM trials WHERE id = ?");
     find.bind(1, static_cast<std::int64_t>(record.trial_id));
     if (!find.executeStep()) {
-      throw StoreError(StoreErrorKind::NoSuchRow,
+      throw StoreError(StoreErrorKind::kNoSuchRow,
                        "database '" + impl_->path + "': no trial with id " + std::to_string(record.trial_id));
     }
     const RowId campaign_id = RowReader(find, impl_->path, "trials", record.trial_id).integer(0);
-    if (trialStatusFromString(text(find.getColumn(1))) == TrialStatus::Finished) {
-      throw StoreError(StoreErrorKind::Conflict, "database '" + impl_->path + "': trial " +
-                                                     std::to_string(record.trial_id) +
-                                                     " is already finished: it is stored once");
+    if (trialStatusFromString(text(find.getColumn(1))) == TrialStatus::kFinished) {
+      throw StoreError(StoreErrorKind::kConflict, "database '" + impl_->path + "': trial " +
+                                                      std::to_string(record.trial_id) +
+                                                      " is already finished: it is stored once");
     }
     if (!find.getColumn(2).isNull()) {
-      throw StoreError(StoreErrorKind::Conflict,
+      throw StoreError(StoreErrorKind::kConflict,
                        "trial " + std::to_string(record.trial_id) + " is a derived result: use insertDerivedResult");
     }
     find.reset();

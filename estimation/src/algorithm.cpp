@@ -1,6 +1,6 @@
 #include "nf/estimation/algorithm.h"
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 
 namespace nf::est {
 

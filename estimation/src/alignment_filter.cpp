@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "nf/core/units.h"
 #include "nf/estimation/earth.h"
 #include "nf/estimation/error_state_model.h"
 #include "nf/estimation/kalman.h"
 #include "nf/estimation/lever_arm.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/strapdown.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 namespace {

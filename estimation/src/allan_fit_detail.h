@@ -7,9 +7,9 @@
 #include <limits>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/allan_covariance.h"
 #include "nf/estimation/allan_fit.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::allan::detail {
 

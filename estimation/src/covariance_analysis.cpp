@@ -7,12 +7,12 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/estimation/earth.h"
-#include "nf/estimation/enum_names.h"
 #include "nf/estimation/kalman.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/table_motion.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "nf/core/units.h"
 #include "nf/estimation/imu_simulator.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::est {
 

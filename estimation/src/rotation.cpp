@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::est {
 

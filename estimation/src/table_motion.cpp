@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::est {
 

@@ -1,6 +1,6 @@
 #include "nf/hal/hal_error.h"
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/hal/turntable.h"
 
 namespace nf::hal {

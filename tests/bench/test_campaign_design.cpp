@@ -8,9 +8,9 @@
 #include <gtest/gtest.h>
 
 #include "nf/bench/campaign_design.h"
+#include "nf/core/units.h"
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/units.h"
 
 using namespace nf;
 

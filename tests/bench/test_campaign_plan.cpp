@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "config_error_check.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::bench {
 namespace {
@@ -112,7 +112,7 @@ TEST(CampaignPlan, DemoCampaignIsShortAndRoundTrips) {
 TEST(CampaignPlan, MinimalPlanGetsTheDocumentedDefaults) {
   const CampaignPlan plan = campaignPlanFromJson(minimal());
   EXPECT_EQ(plan.bench.latitude_deg, 28.22);
-  EXPECT_EQ(plan.bench.reference, ReferenceSource::Truth);
+  EXPECT_EQ(plan.bench.reference, ReferenceSource::kTruth);
   EXPECT_EQ(plan.devices.turntable.url, "tcp://127.0.0.1:0");
   EXPECT_EQ(plan.devices.imu.sample_rate_hz, 100.0);
   EXPECT_EQ(plan.devices.simulation.seed, 1u);
@@ -219,7 +219,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"bench_id", [](CampaignPlan& p) { p.bench_id = "bench-3"; }},
       {"bench.latitude_deg", [](CampaignPlan& p) { p.bench.latitude_deg = 1.0; }},
       {"bench.height_m", [](CampaignPlan& p) { p.bench.height_m = 1.0; }},
-      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::Surveyed; }},
+      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::kSurveyed; }},
       {"bench.surveyed_heading_deg", [](CampaignPlan& p) { p.bench.surveyed_heading_deg = 0.0; }},
       {"bench.table_heading_deg", [](CampaignPlan& p) { p.bench.table_heading_deg = 1.0; }},
       {"bench.tilt.pitch_deg", [](CampaignPlan& p) { p.bench.tilt_pitch_deg = 1.0; }},

@@ -125,12 +125,12 @@ TEST(CampaignRunner, RunsEveryPlannedTrialAndStoresItOnce) {
   for (const db::FinishedTrial& t : finished) {
     EXPECT_EQ(store.trialSeries(t.row.id).size(), 20u);
     EXPECT_GT(store.recordingInfo(t.row.id).samples, 3900u);  // settle + coarse + fine at 100 Hz
-    EXPECT_EQ(t.result.reference_source, db::ReferenceSource::Truth);
+    EXPECT_EQ(t.result.reference_source, db::ReferenceSource::kTruth);
     EXPECT_NEAR(std::remainder(t.result.reference_heading_deg - (30.0 + t.row.azimuth_deg), 360.0), 0.0, 1e-9);
     ASSERT_TRUE(t.result.predicted_sigma_deg.has_value());
     EXPECT_GT(*t.result.predicted_sigma_deg, 0.0);
   }
-  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Completed);
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::kCompleted);
   // The east gyro before compensation, from the fixed trial; the compensated one needs more than
   // the filter's 60 s convergence skip of fine alignment, which this short plan does not have.
   const std::vector<db::AllanCurveRecord> curves = store.allanCurves(s.campaign_id);
@@ -149,7 +149,7 @@ TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {
   EXPECT_FALSE(a.completed);
   EXPECT_EQ(a.finished_now, 2);
   EXPECT_NE(a.stop.detail.find("aborted"), std::string::npos);
-  EXPECT_EQ(store.campaign(a.campaign_id)->status, db::CampaignStatus::Aborted);
+  EXPECT_EQ(store.campaign(a.campaign_id)->status, db::CampaignStatus::kAborted);
   EXPECT_EQ(store.pendingTrials(a.campaign_id).size(), 2u);
 
   DirectSession second(plan);
@@ -190,7 +190,7 @@ TEST(CampaignRunner, ATrialThatFailsEveryAttemptIsGivenUpAndTheCampaignGoesOn) {
   EXPECT_TRUE(s.completed);
   EXPECT_EQ(s.failed, 1);
   EXPECT_EQ(store.finishedTrials(s.campaign_id).size(), 3u);
-  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Failed);
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::kFailed);
   EXPECT_NE(store.trials(s.campaign_id).at(0).last_error.find("tilt"), std::string::npos);
 }
 
@@ -219,8 +219,8 @@ TEST(CampaignRunner, AnEmergencyStopPausesTheCampaignAndLeavesTheTrialToResume) 
   const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
   EXPECT_FALSE(s.completed);
   EXPECT_NE(s.stop.detail.find("emergency stop"), std::string::npos) << s.stop.detail;
-  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);
-  EXPECT_EQ(store.trials(s.campaign_id).at(1).status, db::TrialStatus::Aborted);
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::kPaused);
+  EXPECT_EQ(store.trials(s.campaign_id).at(1).status, db::TrialStatus::kAborted);
   EXPECT_EQ(store.pendingTrials(s.campaign_id).size(), 3u);
 }
 
@@ -237,8 +237,8 @@ TEST(CampaignRunner, AnAbortWhileSuspendedAbortsTheCampaignInsteadOfCompletingIt
   EXPECT_FALSE(s.completed);
   EXPECT_EQ(s.outcome, RunOutcome::kAborted);
   EXPECT_NE(s.stop.detail.find("aborted by the operator"), std::string::npos) << s.stop.detail;
-  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Aborted);
-  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::kAborted);
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::kAborted);
   EXPECT_EQ(store.pendingTrials(s.campaign_id, plan.max_attempts).size(), 4u);
   EXPECT_EQ(session.begun, 1);
 }
@@ -255,8 +255,8 @@ TEST(CampaignRunner, DevicesThatNeverRecoverPauseTheCampaign) {
   EXPECT_FALSE(s.completed);
   EXPECT_EQ(s.outcome, RunOutcome::kPaused);
   EXPECT_NE(s.stop.detail.find("did not recover"), std::string::npos) << s.stop.detail;
-  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::Paused);  // docs/bench.md "Suspend"
-  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::Aborted);
+  EXPECT_EQ(store.campaign(s.campaign_id)->status, db::CampaignStatus::kPaused);  // docs/bench.md "Suspend"
+  EXPECT_EQ(store.trials(s.campaign_id).at(0).status, db::TrialStatus::kAborted);
 }
 
 TEST(CampaignRunner, OutcomesTellAllFinishedFromSomeFailed) {
@@ -462,7 +462,7 @@ TEST(CampaignRunner, AStoreThatThrowsMidCommitIsAnInternalFailureAndTheTableIsSt
   EXPECT_EQ(session.recover_calls, 0);  // not the devices' fault: no suspend
   EXPECT_EQ(session.ended, session.begun);
   const db::TrialRow row = store.trials(s.campaign_id).at(0);
-  EXPECT_EQ(row.status, db::TrialStatus::Failed);
+  EXPECT_EQ(row.status, db::TrialStatus::kFailed);
   EXPECT_EQ(row.last_error.rfind("internal error: the trial could not be stored: ", 0), 0u) << row.last_error;
   EXPECT_NE(row.last_error.find("disk full"), std::string::npos) << row.last_error;
   EXPECT_TRUE(store.finishedTrials(s.campaign_id).empty());
@@ -498,7 +498,7 @@ TEST(ScoreTrials, MeanOfTrialsIsTheInverseVarianceWeightedMeanOfTheTableZeroEsti
   const double azimuth[] = {0.0, 60.0, 120.0};
   for (int i = 0; i < 3; ++i) {
     trials[i].row.azimuth_deg = azimuth[i];
-    trials[i].result.reference_source = db::ReferenceSource::MeanOfTrials;
+    trials[i].result.reference_source = db::ReferenceSource::kMeanOfTrials;
     trials[i].result.final_heading_deg = zero[i] + azimuth[i];
     trials[i].result.predicted_sigma_deg = sigma[i];
   }

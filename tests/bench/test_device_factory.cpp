@@ -14,7 +14,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/parameter_file.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/register_profile.h"
 #include "read_samples.h"

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "nf/bench/device_session.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "read_samples.h"
 
 namespace nf::bench {

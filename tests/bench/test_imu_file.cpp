@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/parameters.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 namespace {

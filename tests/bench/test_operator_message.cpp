@@ -20,7 +20,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_error.h"
 

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "nf/bench/parameter_file.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 using nf::bench::ConfigError;
 using nf::bench::parametersFromJson;

@@ -83,7 +83,7 @@ const std::map<Algorithm, AcceptanceLimits> kLimits = {{Algorithm::kFixed, {0.25
 Report sampleReport() {
   ReportInfo info;
   info.campaign_name = "bench <A> & \"B\"";
-  info.reference = ReferenceSource::Surveyed;
+  info.reference = ReferenceSource::kSurveyed;
   info.surveyed_heading_deg = 123.45;
   return computeReport(sample(), kLimits, info);
 }
@@ -299,7 +299,7 @@ TEST(Report, MarkdownHasTheRmsMatrixStatisticsAndTrialTables) {
   o[1].trial_id = "a|<b>";
   ReportInfo info;
   info.campaign_name = "lab";
-  info.reference = ReferenceSource::Surveyed;
+  info.reference = ReferenceSource::kSurveyed;
   info.surveyed_heading_deg = 123.45;
   const std::string md = formatMarkdown(computeReport(o, kLimits, info));
   const auto ls = lines(md);
@@ -339,9 +339,9 @@ TEST(Report, MarkdownHasTheRmsMatrixStatisticsAndTrialTables) {
 
 TEST(Report, ReferenceNoteSaysTheSource) {
   ReportInfo info;
-  info.reference = ReferenceSource::Truth;
+  info.reference = ReferenceSource::kTruth;
   EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info)).find("Reference heading: truth"), std::string::npos);
-  info.reference = ReferenceSource::MeanOfTrials;
+  info.reference = ReferenceSource::kMeanOfTrials;
   EXPECT_NE(formatMarkdown(computeReport(sample(), kLimits, info))
                 .find("Reference heading: the mean of the campaign's trials"),
             std::string::npos);
@@ -450,7 +450,7 @@ TEST(Report, InfoFromPlan) {
                                                           {"converge_threshold_deg", 0.3}});
   const ReportInfo info = reportInfoFromPlan(plan);
   EXPECT_EQ(info.campaign_name, "p");
-  EXPECT_EQ(info.reference, ReferenceSource::MeanOfTrials);
+  EXPECT_EQ(info.reference, ReferenceSource::kMeanOfTrials);
   EXPECT_EQ(info.converge_threshold_deg, 0.3);
 }
 

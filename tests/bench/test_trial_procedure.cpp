@@ -12,10 +12,10 @@
 #include "direct_sim_devices.h"
 #include "nf/bench/heading_prior.h"
 #include "nf/bench/trial_procedure.h"
+#include "nf/core/units.h"
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::bench {
 namespace {

@@ -115,7 +115,7 @@ inline TrialResultRecord sampleRecord(RowId trial_id, int k, std::size_t samples
   res.final_heading_deg = 40.0 + 0.01 * k;
   res.heading_sigma_deg = 0.05 + 0.001 * k;
   res.reference_heading_deg = 40.0;
-  res.reference_source = ReferenceSource::Truth;
+  res.reference_source = ReferenceSource::kTruth;
   res.heading_error_deg = 0.01 * k;
   if (k % 3 != 0) res.converge_time_s = 100.0 + k;
   res.predicted_sigma_deg = 0.07;

@@ -118,7 +118,7 @@ TEST(ImuRecording, RefusesNonFiniteAndOutOfRangeNamingSampleAndField) {
     encodeChunk(in.data(), in.size(), f);
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kInvalidArgument);
     EXPECT_STREQ(e.what(), "recording sample 3 (seq 3): dv.z is not finite or beyond 2^60 LSB");
   }
   in[3].dv.z() = 0.0;
@@ -156,7 +156,7 @@ TEST(ImuRecording, DecodeRefusesDamagedBlobs) {
     decodeChunk(flipped, c.count, c.crc32, f, "trial 4 recording chunk 2", out);
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kCorrupt);
     EXPECT_NE(std::string(e.what()).find("trial 4 recording chunk 2: CRC-32 mismatch (stored 0x"), std::string::npos)
         << e.what();
   }
@@ -209,7 +209,7 @@ TEST(ImuRecording, StoreNamesTrialAndChunkOfACorruptBlob) {
     s.readRecording(t);
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kCorrupt);
     EXPECT_NE(std::string(e.what()).find("trial " + std::to_string(t) + " recording chunk 2: CRC-32 mismatch"),
               std::string::npos)
         << e.what();

@@ -54,7 +54,7 @@ TEST(Store, ReopenKeepsCampaignProvenanceAndDevices) {
   {
     Store s = Store::open(path);
     id = s.createCampaign(testing::sampleCampaign());
-    s.setCampaignStatus(id, CampaignStatus::Running);
+    s.setCampaignStatus(id, CampaignStatus::kRunning);
   }
   Store s = Store::open(path, {false, true, 1000});
   EXPECT_TRUE(s.readOnly());
@@ -69,7 +69,7 @@ TEST(Store, ReopenKeepsCampaignProvenanceAndDevices) {
   ASSERT_EQ(c->provenance.devices.size(), 2u);
   EXPECT_EQ(c->provenance.devices[1].role, "imu");
   EXPECT_EQ(c->provenance.devices[1].identity, "sim CAN IMU serial 7");
-  EXPECT_EQ(c->status, CampaignStatus::Running);
+  EXPECT_EQ(c->status, CampaignStatus::kRunning);
   EXPECT_EQ(c->created_utc.size(), std::string("2026-12-13T10:00:00.000Z").size());
   EXPECT_EQ(s.latestCampaignId(), id);
   EXPECT_FALSE(s.campaign(id + 1));
@@ -85,7 +85,7 @@ TEST(Store, CampaignListAndLatest) {
   EXPECT_EQ(all[0].id, a);
   EXPECT_EQ(all[1].name, "b");
   EXPECT_EQ(s.latestCampaignId(), b);
-  EXPECT_THROW(s.setCampaignStatus(b + 7, CampaignStatus::Paused), StoreError);
+  EXPECT_THROW(s.setCampaignStatus(b + 7, CampaignStatus::kPaused), StoreError);
 }
 
 TEST(Store, BadJsonNamesTheField) {
@@ -96,18 +96,18 @@ TEST(Store, BadJsonNamesTheField) {
     s.createCampaign(c);
     FAIL() << "accepted bad JSON";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kInvalidArgument);
     EXPECT_STREQ(e.what(), "plan_json is not valid JSON");
   }
   EXPECT_TRUE(s.campaigns().empty());
 }
 
 TEST(Store, StatusNamesRoundTripAndRefuseUnknown) {
-  for (auto st : {CampaignStatus::Planned, CampaignStatus::Running, CampaignStatus::Paused, CampaignStatus::Completed,
-                  CampaignStatus::Aborted}) {
+  for (auto st : {CampaignStatus::kPlanned, CampaignStatus::kRunning, CampaignStatus::kPaused,
+                  CampaignStatus::kCompleted, CampaignStatus::kAborted}) {
     EXPECT_EQ(campaignStatusFromString(toString(st)), st);
   }
-  EXPECT_STREQ(toString(ReferenceSource::MeanOfTrials), "mean-of-trials");
+  EXPECT_STREQ(toString(ReferenceSource::kMeanOfTrials), "mean-of-trials");
   try {
     trialStatusFromString("done");
     FAIL();
@@ -125,7 +125,7 @@ TEST(Store, PlannedTrialsInOneTransactionRefuseDuplicateIndex) {
     s.insertPlannedTrials(c, plan);
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kInvalidArgument);
     EXPECT_NE(std::string(e.what()).find("trial index 1 is already planned"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(s.trials(c).empty()) << "the first four rows must have been rolled back";
@@ -136,7 +136,7 @@ TEST(Store, PlannedTrialsInOneTransactionRefuseDuplicateIndex) {
   EXPECT_EQ(rows[3].id, ids[3]);
   EXPECT_EQ(rows[3].algorithm, "continuous");
   EXPECT_DOUBLE_EQ(rows[3].azimuth_deg, 270.0);
-  EXPECT_EQ(rows[3].status, TrialStatus::Planned);
+  EXPECT_EQ(rows[3].status, TrialStatus::kPlanned);
   EXPECT_EQ(rows[3].attempts, 0);
   EXPECT_THROW(s.insertPlannedTrials(c + 1, samplePlan(1)), StoreError);
 }
@@ -164,10 +164,10 @@ TEST(Store, PendingTrialsSemantics) {
   EXPECT_EQ(ids_of(s.pendingTrials(c)), (std::vector<RowId>{ids[1], ids[2], ids[3], ids[4], ids[5]}));
   EXPECT_EQ(ids_of(s.pendingTrials(c, 1)), (std::vector<RowId>{ids[3], ids[4], ids[5]}));
   const auto pending = s.pendingTrials(c, 3);
-  EXPECT_EQ(pending[0].status, TrialStatus::Failed);
+  EXPECT_EQ(pending[0].status, TrialStatus::kFailed);
   EXPECT_EQ(pending[0].attempts, 1);
   EXPECT_EQ(pending[0].last_error, "CAN timeout");
-  EXPECT_EQ(pending[2].status, TrialStatus::Running);
+  EXPECT_EQ(pending[2].status, TrialStatus::kRunning);
   EXPECT_EQ(pending[2].attempts, 2);
   EXPECT_EQ(s.trial(ids[2])->attempts, 3);
 }
@@ -186,7 +186,7 @@ TEST(Store, FinishedTrialIsStoredOnceAndCannotBeReopened) {
       if (attempt == 1) s.markRunning(t, 2);
       FAIL();
     } catch (const StoreError& e) {
-      EXPECT_EQ(e.kind(), StoreErrorKind::Conflict);
+      EXPECT_EQ(e.kind(), StoreErrorKind::kConflict);
       EXPECT_NE(std::string(e.what()).find("trial " + std::to_string(t) + " is already finished"), std::string::npos);
     }
   }
@@ -194,7 +194,7 @@ TEST(Store, FinishedTrialIsStoredOnceAndCannotBeReopened) {
   EXPECT_EQ(s.trialResult(t)->started_utc, "2026-12-13T10:00:00.000Z");
   EXPECT_EQ(count(path, "SELECT count(*) FROM trial_series WHERE trial_id = ?", t), 60);
   EXPECT_EQ(count(path, "SELECT count(*) FROM imu_recordings WHERE trial_id = ?", t), 3);
-  EXPECT_EQ(s.trial(t)->status, TrialStatus::Finished);
+  EXPECT_EQ(s.trial(t)->status, TrialStatus::kFinished);
 }
 
 TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
@@ -213,7 +213,7 @@ TEST(Store, ResultColumnsSeriesBusLogAndEventsRoundTrip) {
   EXPECT_EQ(r.final_heading_deg, want.result.final_heading_deg);
   EXPECT_EQ(r.heading_sigma_deg, want.result.heading_sigma_deg);
   EXPECT_EQ(r.reference_heading_deg, 40.0);
-  EXPECT_EQ(r.reference_source, ReferenceSource::Truth);
+  EXPECT_EQ(r.reference_source, ReferenceSource::kTruth);
   EXPECT_EQ(r.heading_error_deg, want.result.heading_error_deg);
   EXPECT_EQ(r.converge_time_s, std::optional<double>(102.0));
   EXPECT_EQ(rows[2].result.converge_time_s, std::nullopt);
@@ -291,7 +291,7 @@ TEST(Store, UnknownRecordingEncodingIsRefused) {
     (void)s.readRecording(trial);
     FAIL() << "read a chunk of encoding 2";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kCorrupt);
     EXPECT_EQ(std::string(e.what()), "database '" + path + "': trial " + std::to_string(trial) +
                                          " recording chunk 0: encoding column 2 is not one this nfbench reads (1)");
   }
@@ -330,7 +330,7 @@ TEST(Store, FinishTrialIsAllOrNothing) {
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("injected"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(s.trial(t)->status, TrialStatus::Running);
+  EXPECT_EQ(s.trial(t)->status, TrialStatus::kRunning);
   EXPECT_FALSE(s.trialResult(t));
   EXPECT_EQ(count(path, "SELECT count(*) FROM trial_series WHERE trial_id = ?", t), 0);
   EXPECT_EQ(count(path, "SELECT count(*) FROM imu_recordings WHERE trial_id = ?", t), 0);
@@ -344,7 +344,7 @@ TEST(Store, FinishTrialIsAllOrNothing) {
     s.finishTrial(bad);
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kInvalidArgument);
     EXPECT_NE(std::string(e.what()).find("dtheta.y is not finite"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("chunk 2"), std::string::npos) << e.what();
   }
@@ -366,7 +366,7 @@ TEST(Store, ForeignKeysAreEnforced) {
     s.addEvent(c, RowId{999}, {"", "fault", "no such trial"});
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Conflict);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kConflict);
     EXPECT_NE(std::string(e.what()).find("FOREIGN KEY"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(s.events(c).empty());
@@ -374,7 +374,7 @@ TEST(Store, ForeignKeysAreEnforced) {
     s.addEvent(c + 1, std::nullopt, {"", "fault", "x"});
     FAIL();
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::NoSuchRow);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kNoSuchRow);
   }
 }
 
@@ -398,7 +398,7 @@ TEST(Store, DerivedResultLinksToOriginalAndSharesItsRawData) {
   EXPECT_EQ(row->index, 0);
   EXPECT_EQ(row->algorithm, "continuous-ext");
   EXPECT_EQ(row->tuning_json, d.tuning_json);
-  EXPECT_EQ(row->status, TrialStatus::Finished);
+  EXPECT_EQ(row->status, TrialStatus::kFinished);
   EXPECT_EQ(s.trialSeries(derived).size(), 2u);
 
   const auto a = s.readRecording(ids[0]);
@@ -479,12 +479,12 @@ TEST(Store, ReadOnlyStoreRefusesEveryWriteAndLeavesTheFile) {
       write();
       FAIL() << "a write went through a read-only store";
     } catch (const StoreError& e) {
-      EXPECT_EQ(e.kind(), StoreErrorKind::ReadOnly);
+      EXPECT_EQ(e.kind(), StoreErrorKind::kReadOnly);
       EXPECT_NE(std::string(e.what()).find("is open read-only"), std::string::npos) << e.what();
     }
   };
   expect_read_only([&] { s.createCampaign(testing::sampleCampaign()); });
-  expect_read_only([&] { s.setCampaignStatus(c, CampaignStatus::Aborted); });
+  expect_read_only([&] { s.setCampaignStatus(c, CampaignStatus::kAborted); });
   expect_read_only([&] { s.insertPlannedTrials(c, samplePlan(1)); });
   expect_read_only([&] { s.markRunning(t, 1); });
   expect_read_only([&] { s.finishTrial(sampleRecord(t, 1, 10, 2)); });

@@ -53,7 +53,7 @@ void checkConsistent(const std::string& path, RowId campaign, int* finished_out)
     const auto chunks = countRows(raw, "SELECT count(*) FROM imu_recordings WHERE trial_id = ?", t.id);
     const auto logs = countRows(raw, "SELECT count(*) FROM trial_bus_logs WHERE trial_id = ?", t.id);
     const auto events = countRows(raw, "SELECT count(*) FROM events WHERE trial_id = ?", t.id);
-    if (t.status == TrialStatus::Finished) {
+    if (t.status == TrialStatus::kFinished) {
       ++finished;
       ASSERT_EQ(series, static_cast<std::int64_t>(kSeries)) << "trial " << t.index;
       ASSERT_EQ(chunks, 5) << "trial " << t.index;
@@ -65,7 +65,7 @@ void checkConsistent(const std::string& path, RowId campaign, int* finished_out)
       EXPECT_NEAR(got.back().dv.x(), want.raw_samples.back().dv.x(), 0.5e-9 + 1e-18);
       EXPECT_EQ(s.trialResult(t.id)->notes, want.result.notes);
     } else {
-      ASSERT_NE(t.status, TrialStatus::Failed);
+      ASSERT_NE(t.status, TrialStatus::kFailed);
       ASSERT_EQ(series + chunks + logs + events, 0) << "trial " << t.index << " has partial data";
       ASSERT_FALSE(s.trialResult(t.id));
     }

@@ -302,7 +302,7 @@ TEST(StoreMigration, Version5OpensWithoutStopCausesAndItsEventsKeepTheirColour) 
   EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
   const std::optional<TrialRow> failed = s.trial(3);
   ASSERT_TRUE(failed);
-  EXPECT_EQ(failed->status, TrialStatus::Failed);
+  EXPECT_EQ(failed->status, TrialStatus::kFailed);
   EXPECT_EQ(failed->last_error, "IMU silent for 1.0 s");
   EXPECT_EQ(failed->stop_cause, std::nullopt);
   const std::vector<StoredEvent> events = s.events(2);
@@ -414,11 +414,11 @@ TEST(StoreMigration, Version1OpensAsCurrentWithDataIntact) {
   EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
   const auto c = s.campaign(1);
   ASSERT_TRUE(c);
-  EXPECT_EQ(c->status, CampaignStatus::Completed);
+  EXPECT_EQ(c->status, CampaignStatus::kCompleted);
   EXPECT_EQ(c->provenance.devices.at(0).identity, "serial 3");
   const auto done = s.finishedTrials(1);
   ASSERT_EQ(done.size(), 1u);
-  EXPECT_EQ(done[0].result.reference_source, ReferenceSource::Surveyed);
+  EXPECT_EQ(done[0].result.reference_source, ReferenceSource::kSurveyed);
   EXPECT_EQ(done[0].result.final_heading_deg, 12.5);
   EXPECT_EQ(done[0].result.converge_time_s, std::nullopt);
   EXPECT_EQ(done[0].row.derived_from_trial_id, std::nullopt);
@@ -472,7 +472,7 @@ TEST(StoreMigration, AnObjectInTheWayOfAStepIsRefusedBeforeTheMigration) {
     Store::open(path);
     FAIL() << "migrated through a conflicting table";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::NotNfbench);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kNotNfbench);
     EXPECT_NE(std::string(e.what()).find("schema object table \"trial_bus_logs\" is not one nfbench creates"),
               std::string::npos)
         << e.what();
@@ -498,7 +498,7 @@ TEST(StoreMigration, ATriggerInAnOldFileNeverRunsInTheMigration) {
     Store::open(path);
     FAIL() << "migrated a file with a trigger of its own";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::NotNfbench);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kNotNfbench);
     EXPECT_NE(std::string(e.what()).find("database '" + path +
                                          "': schema object trigger \"falsify\" is not one nfbench creates"),
               std::string::npos)

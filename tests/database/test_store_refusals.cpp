@@ -22,7 +22,7 @@ using testing::snapshot;
 
 struct Outcome {
   bool threw = false;
-  StoreErrorKind kind = StoreErrorKind::Sql;
+  StoreErrorKind kind = StoreErrorKind::kSql;
   std::string message;
 };
 
@@ -61,7 +61,7 @@ TEST(StoreRefusal, RandomBytes) {
   testing::writeBytes(path, bytes);
   const auto before = snapshot(path);
   for (bool ro : {false, true}) {
-    expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::NotSqlite, path, {"is not an SQLite database"});
+    expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::kNotSqlite, path, {"is not an SQLite database"});
   }
   EXPECT_TRUE(snapshot(path) == before);
   EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
@@ -72,9 +72,9 @@ TEST(StoreRefusal, ShortTextFileAndDirectory) {
   const std::string path = dir.file("notes.txt");
   testing::writeBytes(path, {'h', 'e', 'l', 'l', 'o', '\n'});
   const auto before = snapshot(path);
-  expectRefusal(tryOpen(path), StoreErrorKind::NotSqlite, path, {"not an SQLite database"});
+  expectRefusal(tryOpen(path), StoreErrorKind::kNotSqlite, path, {"not an SQLite database"});
   EXPECT_TRUE(snapshot(path) == before);
-  expectRefusal(tryOpen(dir.path()), StoreErrorKind::NotSqlite, dir.path(), {"is a directory"});
+  expectRefusal(tryOpen(dir.path()), StoreErrorKind::kNotSqlite, dir.path(), {"is a directory"});
 }
 
 TEST(StoreRefusal, SqliteHeaderButGarbageAfterIt) {
@@ -87,7 +87,7 @@ TEST(StoreRefusal, SqliteHeaderButGarbageAfterIt) {
   const auto before = snapshot(path);
   const Outcome o = tryOpen(path);
   ASSERT_TRUE(o.threw);
-  EXPECT_TRUE(o.kind == StoreErrorKind::NotSqlite || o.kind == StoreErrorKind::Corrupt) << o.message;
+  EXPECT_TRUE(o.kind == StoreErrorKind::kNotSqlite || o.kind == StoreErrorKind::kCorrupt) << o.message;
   EXPECT_NE(o.message.find(path), std::string::npos) << o.message;
   EXPECT_TRUE(snapshot(path) == before);
 }
@@ -107,7 +107,7 @@ TEST(StoreRefusal, SqliteFileOfAnotherApplication) {
   for (const auto& [path, id] : {std::pair<std::string, std::string>{plain, "0x00000000"}, {fossil, "0x0F055112"}}) {
     const auto before = snapshot(path);
     for (bool ro : {false, true}) {
-      expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::NotNfbench, path,
+      expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::kNotNfbench, path,
                     {"SQLite database of another application", "application_id " + id, "0x4E464231"});
     }
     EXPECT_TRUE(snapshot(path) == before) << path;
@@ -123,7 +123,7 @@ TEST(StoreRefusal, NewerSchemaNamesBothVersions) {
   }
   const auto before = snapshot(path);
   for (bool ro : {false, true}) {
-    expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::SchemaTooNew, path,
+    expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::kSchemaTooNew, path,
                   {"schema version 7", "newer than this nfbench's " + std::to_string(kSchemaVersion)});
   }
   EXPECT_TRUE(snapshot(path) == before);
@@ -132,8 +132,8 @@ TEST(StoreRefusal, NewerSchemaNamesBothVersions) {
 TEST(StoreRefusal, MissingFileWithoutCreateCreatesNothing) {
   ScratchDir dir;
   const std::string path = dir.file("absent.db");
-  expectRefusal(tryOpen(path, {false, false, 100}), StoreErrorKind::NotFound, path, {"no such file"});
-  expectRefusal(tryOpen(path, {true, true, 100}), StoreErrorKind::NotFound, path, {"no such file"});
+  expectRefusal(tryOpen(path, {false, false, 100}), StoreErrorKind::kNotFound, path, {"no such file"});
+  expectRefusal(tryOpen(path, {true, true, 100}), StoreErrorKind::kNotFound, path, {"no such file"});
   EXPECT_FALSE(std::filesystem::exists(path));
 }
 
@@ -141,7 +141,7 @@ TEST(StoreRefusal, EmptyFileOpenedReadOnly) {
   ScratchDir dir;
   const std::string path = dir.file("empty.db");
   testing::writeBytes(path, {});
-  expectRefusal(tryOpen(path, {true, true, 100}), StoreErrorKind::NotNfbench, path, {"is empty"});
+  expectRefusal(tryOpen(path, {true, true, 100}), StoreErrorKind::kNotNfbench, path, {"is empty"});
   EXPECT_EQ(std::filesystem::file_size(path), 0u);
   // Writable, an empty file is a new database (as SQLite itself treats it).
   EXPECT_FALSE(tryOpen(path).threw);
@@ -154,7 +154,7 @@ TEST(StoreRefusal, ReaderNeverInitialisesAnEmptyOrSchemalessFile) {
   ScratchDir dir;
   const std::string empty = dir.file("empty.db");
   testing::writeBytes(empty, {});
-  expectRefusal(tryOpen(empty, {false, false, 100}), StoreErrorKind::NotNfbench, empty, {"is empty"});
+  expectRefusal(tryOpen(empty, {false, false, 100}), StoreErrorKind::kNotNfbench, empty, {"is empty"});
   EXPECT_EQ(std::filesystem::file_size(empty), 0u);
   EXPECT_FALSE(std::filesystem::exists(empty + "-wal"));
 
@@ -164,7 +164,7 @@ TEST(StoreRefusal, ReaderNeverInitialisesAnEmptyOrSchemalessFile) {
     db.exec("CREATE TABLE t (x); DROP TABLE t");
   }
   const auto before = snapshot(bare);
-  expectRefusal(tryOpen(bare, {false, false, 100}), StoreErrorKind::NotNfbench, bare, {"is empty"});
+  expectRefusal(tryOpen(bare, {false, false, 100}), StoreErrorKind::kNotNfbench, bare, {"is empty"});
   EXPECT_EQ(snapshot(bare).bytes, before.bytes);
 }
 
@@ -173,7 +173,7 @@ TEST(StoreRefusal, EmptyFileName) {
   for (const OpenMode mode : {OpenMode{}, OpenMode{false, false, 100}, OpenMode{false, true, 100}}) {
     const Outcome o = tryOpen("", mode);
     ASSERT_TRUE(o.threw);
-    EXPECT_EQ(o.kind, StoreErrorKind::InvalidArgument);
+    EXPECT_EQ(o.kind, StoreErrorKind::kInvalidArgument);
     EXPECT_EQ(o.message, "database '': the file name is empty");
   }
 }
@@ -189,7 +189,7 @@ TEST(StoreRefusal, LockedByAnotherWriterIsBusy) {
     s.createCampaign(testing::sampleCampaign());
     FAIL() << "wrote through another writer's lock";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Busy) << e.what();
+    EXPECT_EQ(e.kind(), StoreErrorKind::kBusy) << e.what();
     EXPECT_NE(std::string(e.what()).find("database is locked"), std::string::npos) << e.what();
   }
   other.exec("ROLLBACK");
@@ -247,7 +247,7 @@ TEST(StoreRefusal, ReadOnlyFileWhenWritingIsNeeded) {
   ::chmod(path.c_str(), 0444);
   const auto before = snapshot(path);
   const Outcome o = asUnprivileged([&] { return tryOpen(path); });
-  expectRefusal(o, StoreErrorKind::ReadOnly, path, {"is not writable", "Permission denied", "open it read-only"});
+  expectRefusal(o, StoreErrorKind::kReadOnly, path, {"is not writable", "Permission denied", "open it read-only"});
   EXPECT_TRUE(snapshot(path) == before);
   EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
   // Read-only, the same file opens and reads.
@@ -270,9 +270,9 @@ TEST(StoreRefusal, ReadOnlyDirectoryWhenWritingIsNeeded) {
   chownForChild(path);  // the file itself stays writable for the child: only its directory is not
   ::chmod(sub.c_str(), 0555);
   const auto before = snapshot(path);
-  expectRefusal(asUnprivileged([&] { return tryOpen(path); }), StoreErrorKind::ReadOnly, path,
+  expectRefusal(asUnprivileged([&] { return tryOpen(path); }), StoreErrorKind::kReadOnly, path,
                 {"directory '" + sub + "' is not writable", "WAL"});
-  expectRefusal(asUnprivileged([&] { return tryOpen(sub + "/new.db"); }), StoreErrorKind::ReadOnly, sub + "/new.db",
+  expectRefusal(asUnprivileged([&] { return tryOpen(sub + "/new.db"); }), StoreErrorKind::kReadOnly, sub + "/new.db",
                 {"cannot create it", "not writable"});
   EXPECT_TRUE(snapshot(path) == before);
   EXPECT_FALSE(std::filesystem::exists(sub + "/new.db"));
@@ -291,7 +291,7 @@ TEST(StoreRefusal, OlderSchemaReadOnlyNeedsMigration) {
         "PRAGMA application_id = 1313227313; CREATE TABLE campaigns (id INTEGER PRIMARY KEY); PRAGMA user_version = 1");
   }
   const auto before = snapshot(path);
-  expectRefusal(tryOpen(path, {false, true, 100}), StoreErrorKind::NeedsMigration, path,
+  expectRefusal(tryOpen(path, {false, true, 100}), StoreErrorKind::kNeedsMigration, path,
                 {"schema version 1", "opened read-only"});
   EXPECT_TRUE(snapshot(path) == before);
 }

@@ -51,7 +51,7 @@ std::string refusalOf(const std::string& path, OpenMode mode = {}) {
   try {
     Store::open(path, mode);
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::NotNfbench) << e.what();
+    EXPECT_EQ(e.kind(), StoreErrorKind::kNotNfbench) << e.what();
     return e.what();
   }
   return "";
@@ -273,7 +273,7 @@ TEST(StoreTrust, ADamagedValueIsNotReadAsANumber) {
       c.read(s);
       ADD_FAILURE() << c.sql << ": read as a number";
     } catch (const StoreError& e) {
-      EXPECT_EQ(e.kind(), StoreErrorKind::Corrupt) << e.what();
+      EXPECT_EQ(e.kind(), StoreErrorKind::kCorrupt) << e.what();
       EXPECT_NE(std::string(e.what()).find("database '" + path + "': " + c.expected), std::string::npos)
           << c.sql << ": " << e.what();
     }
@@ -428,7 +428,7 @@ TEST(StoreTrust, BackupIsAWholeSelfContainedCopyAndNeverOverwrites) {
     reader.backupTo(out);
     FAIL() << "overwrote " << out;
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::Conflict);
+    EXPECT_EQ(e.kind(), StoreErrorKind::kConflict);
     EXPECT_NE(std::string(e.what()).find("'" + out + "' exists; a backup never overwrites a file"), std::string::npos)
         << e.what();
   }

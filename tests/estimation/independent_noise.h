@@ -20,7 +20,7 @@
 #include <random>
 #include <vector>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::testing {
 

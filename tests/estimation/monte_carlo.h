@@ -6,11 +6,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/statistics.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::testing {
 

@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/parameters.h"
 #include "nf/estimation/statistics.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::allan {
 namespace {

@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "independent_noise.h"
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
 #include "nf/estimation/gyro_record.h"
 #include "nf/estimation/statistics.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::allan {
 namespace {

@@ -8,12 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/coarse_alignment.h"
 #include "nf/estimation/earth.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/statistics.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 using nf::units::degToRad;

@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_state_model.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 using nf::units::kDegPerRad;

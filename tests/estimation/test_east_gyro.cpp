@@ -10,12 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/east_gyro.h"
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 using nf::units::degToRad;

@@ -1,4 +1,4 @@
-// The enum-name table helper (nf/estimation/enum_names.h) and the tables built on it: a name read
+// The enum-name table helper (nf/core/enum_names.h) and the tables built on it: a name read
 // back gives the value it was written from, and a name no table lists is refused.
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <string>
 #include <string_view>
 
+#include "nf/core/enum_names.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/enum_names.h"
 
 namespace {
 

@@ -17,10 +17,10 @@
 #include <Eigen/Core>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "nf/core/units.h"
 #include "nf/estimation/earth.h"
 #include "nf/estimation/error_budget.h"
 #include "nf/estimation/parameters.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 using namespace nf::est::budget;

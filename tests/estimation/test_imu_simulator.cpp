@@ -12,11 +12,11 @@
 #include <limits>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/earth.h"
 #include "nf/estimation/lever_arm.h"
 #include "nf/estimation/parameters.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 namespace {

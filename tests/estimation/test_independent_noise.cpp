@@ -12,9 +12,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_covariance.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est::allan {
 namespace {

@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include "nf/core/units.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/earth.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 using namespace nf::est;
 using nf::units::degToRad;

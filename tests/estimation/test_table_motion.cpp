@@ -5,9 +5,9 @@
 #include <cmath>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/table_motion.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 namespace {

@@ -53,8 +53,8 @@
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
-#include "nf/estimation/units.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/detail_message.h"
@@ -567,8 +567,8 @@ TEST_F(GuiTest, QuittingDuringARunAsksAndWhenConfirmedLeavesTheCampaignResumable
   ASSERT_TRUE(id.has_value());
   const auto trials = store.trials(*id);
   ASSERT_FALSE(trials.empty());
-  EXPECT_EQ(trials[0].status, nf::db::TrialStatus::Aborted);
-  EXPECT_NE(store.campaign(*id)->status, nf::db::CampaignStatus::Completed);
+  EXPECT_EQ(trials[0].status, nf::db::TrialStatus::kAborted);
+  EXPECT_NE(store.campaign(*id)->status, nf::db::CampaignStatus::kCompleted);
   EXPECT_EQ(store.pendingTrials(*id).size(), trials.size());  // all of it is still to run: resumable
 }
 
@@ -1278,7 +1278,7 @@ TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
     plan.devices.simulation.speed = 20.0;
     panel->setPlan(plan);
     EXPECT_EQ(panel->devicesLabel()->text(), "Devices: simulated table and IMU, speed 20× wall time, seed 5, 100 Hz");
-    plan.bench.reference = nf::bench::ReferenceSource::Surveyed;  // 'truth' needs the simulated pair
+    plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;  // 'truth' needs the simulated pair
     plan.bench.surveyed_heading_deg = 30.0;
     plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
     plan.devices.turntable.url = "tcp://10.1.2.3:502";
@@ -1294,7 +1294,7 @@ TEST_F(GuiTest, BeforeStartTheCampaignTabShowsTheDevicesTheRunWillUse) {
   MainWindow window(options_);
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   nf::bench::CampaignPlan plan = *panel->plan();
-  plan.bench.reference = nf::bench::ReferenceSource::Surveyed;
+  plan.bench.reference = nf::bench::ReferenceSource::kSurveyed;
   plan.bench.surveyed_heading_deg = 30.0;
   plan.devices.turntable.kind = nf::bench::TurntableKind::kModbus;
   plan.devices.turntable.url = "tcp://10.1.2.3:502";

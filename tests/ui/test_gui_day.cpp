@@ -86,7 +86,7 @@ TEST_F(GuiTest, AfterARelaunchStartResumesTheStoppedCampaignFromTheDatabase) {
   EXPECT_EQ(window.livePanel()->phaseText(), "phase: campaign completed");
   const nf::db::Store store = readStore(options_.db_path);
   ASSERT_EQ(store.campaigns().size(), 1u) << "Start after a relaunch created a new campaign";
-  EXPECT_EQ(store.campaign(1)->status, nf::db::CampaignStatus::Completed);
+  EXPECT_EQ(store.campaign(1)->status, nf::db::CampaignStatus::kCompleted);
   const auto trials = store.trials(1);
   ASSERT_EQ(trials.size(), 4u);
   EXPECT_EQ(trials[0].attempts, 1) << "the finished trial was run again";
@@ -125,7 +125,7 @@ TEST_F(GuiTest, ResumingAnotherUnitsCampaignIsAnExplicitNewCampaign) {
   const nf::db::Store store = readStore(options_.db_path);
   ASSERT_EQ(store.campaigns().size(), 2u);
   EXPECT_EQ(store.campaign(1)->provenance.uut_serial, "SN-A");
-  EXPECT_NE(store.campaign(1)->status, nf::db::CampaignStatus::Completed) << "campaign 1 is left unfinished";
+  EXPECT_NE(store.campaign(1)->status, nf::db::CampaignStatus::kCompleted) << "campaign 1 is left unfinished";
   EXPECT_EQ(store.campaign(2)->provenance.uut_serial, "SN-B");
   EXPECT_EQ(store.finishedTrials(1).size(), 1u);
 }

@@ -7,8 +7,8 @@
 
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
-#include "nf/estimation/units.h"
 
 namespace nf::ui {
 

@@ -29,7 +29,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/imu_profile.h"
 #include "nf/hal/device_url.h"
 #include "nf/ui/detail_message.h"

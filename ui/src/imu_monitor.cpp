@@ -4,7 +4,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/imu_profile.h"
 
 namespace nf::ui {

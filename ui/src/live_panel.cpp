@@ -128,7 +128,7 @@ void LivePanel::setWorker(BenchWorker* worker) {
 void LivePanel::clearTrial() {
   for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->clear();
   CurveOptions band;
-  band.style = CurveStyle::Band;
+  band.style = CurveStyle::kBand;
   band.color = QColor(0x1f, 0x77, 0xb4, 70);
   heading_plot_->addCurve(kBand, band);
   CurveOptions line;

@@ -110,8 +110,8 @@ void MainWindow::startCampaign() {
     // The heading plot's reference line and pass band: known for a truth or surveyed reference;
     // a mean-of-trials reference exists only once the campaign ends.
     std::optional<double> reference;
-    if (job.plan.bench.reference == bench::ReferenceSource::Truth) reference = job.plan.bench.table_heading_deg;
-    if (job.plan.bench.reference == bench::ReferenceSource::Surveyed) reference = job.plan.bench.surveyed_heading_deg;
+    if (job.plan.bench.reference == bench::ReferenceSource::kTruth) reference = job.plan.bench.table_heading_deg;
+    if (job.plan.bench.reference == bench::ReferenceSource::kSurveyed) reference = job.plan.bench.surveyed_heading_deg;
     std::map<est::Algorithm, double> pass;
     for (const est::Algorithm a : job.plan.algorithms) {
       const auto it = job.plan.limits.find(a);

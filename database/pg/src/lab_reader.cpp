@@ -102,7 +102,7 @@ FinishedTrial readTrial(const pqxx::row& r) {
   t.azimuth_deg = toDouble(r[3]);
   t.algorithm = toText(r[4]);
   t.repeat = r[5].as<int>();
-  t.status = TrialStatus::Finished;
+  t.status = TrialStatus::kFinished;
   t.attempts = r[6].as<int>();
   t.derived_from_trial_id = optId(r[7]);
   t.tuning_json = toText(r[8]);

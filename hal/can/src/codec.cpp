@@ -9,7 +9,7 @@
 #include <limits>
 #include <vector>
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 
 namespace nf::hal::can {
 

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/can/protocol.h"
 #include "nf/input/json_input.h"
 

@@ -12,8 +12,8 @@
 
 #include <fmt/format.h>
 
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/hal/ignored_errors.h"
 #include "nf/hal/modbus/modbus_error.h"
 

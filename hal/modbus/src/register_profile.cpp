@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
 

@@ -22,7 +22,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/modbus/modbus_error.h"

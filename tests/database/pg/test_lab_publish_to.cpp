@@ -141,7 +141,7 @@ TEST_F(LabPublishTo, WithTheServerDownTheCampaignCompletesAndNfbenchPublishCompl
   {
     const Store local = Store::open(db, ro);
     const CampaignRecord campaign = local.campaigns().at(0);
-    EXPECT_EQ(campaign.status, CampaignStatus::Completed);
+    EXPECT_EQ(campaign.status, CampaignStatus::kCompleted);
     EXPECT_EQ(campaign.provenance.bench_id, "bench-8");
     EXPECT_EQ(local.finishedTrials(campaign.id).size(), 8u);
     // Nine rounds failed for the same cause (the start and eight trials; the last round too):

@@ -100,7 +100,7 @@ BenchFile makeBenchFile(const std::string& path, const std::string& bench, const
     s.storeAllanCurve(
         {"east-gyro before compensation", id, ids[0], "deg/h", {{1.0, 0.5, 0.4, 0.6, 100}, {2.0, 0.3, 0.2, 0.4, 50}}});
     s.storeNoiseFit({"east-gyro", id, std::nullopt, {{"arw", 0.005, 0.004, 0.006, "deg/sqrt(h)"}}});
-    s.setCampaignStatus(id, CampaignStatus::Completed);
+    s.setCampaignStatus(id, CampaignStatus::kCompleted);
     f.trials += trials + 1;
   }
   return f;
@@ -220,7 +220,7 @@ TEST_F(LabStore, AReprocessAfterPublishingIsANewRowAndTheOriginalStays) {
   std::string original_uuid;
   {
     Store s = Store::open(f.path);
-    s.setCampaignStatus(1, CampaignStatus::Running);  // published while it runs
+    s.setCampaignStatus(1, CampaignStatus::kRunning);  // published while it runs
     original = s.finishedTrials(1).at(5).row.id;
     original_uuid = s.trial(original)->uuid;
   }
@@ -237,7 +237,7 @@ TEST_F(LabStore, AReprocessAfterPublishingIsANewRowAndTheOriginalStays) {
     d.result.heading_error_deg = 0.125;
     d.series = {{1.0, 2.0, 0.5}};
     s.insertDerivedResult(original, d);
-    s.setCampaignStatus(1, CampaignStatus::Completed);
+    s.setCampaignStatus(1, CampaignStatus::kCompleted);
   }
   const pg::PublishSummary again = pg::publish(Store::open(f.path, {false, true, 5000}), uri());
   EXPECT_EQ(again.trials_new, 1);

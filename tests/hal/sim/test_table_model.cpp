@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/sim/table_model.h"
 
 namespace nf::hal::sim {

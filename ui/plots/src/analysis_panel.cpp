@@ -25,9 +25,9 @@
 #include <utility>
 #include <vector>
 
+#include "nf/core/units.h"
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/error_budget.h"
-#include "nf/estimation/units.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
 

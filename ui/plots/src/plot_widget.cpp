@@ -255,7 +255,8 @@ void PlotWidget::addCurve(const QString& name, const CurveOptions& options) {
   c->options = options;
   if (options.color.isValid()) c->color = options.color;
   impl_->build(name, *c);
-  if (style_changed && (options.style == CurveStyle::Band || options.style == CurveStyle::ErrorBars)) c->points.clear();
+  if (style_changed && (options.style == CurveStyle::kBand || options.style == CurveStyle::kErrorBars))
+    c->points.clear();
   c->dirty = true;
   impl_->schedule();
 }
@@ -309,7 +310,7 @@ int PlotWidget::sampleCount(const QString& name) const {
 }
 
 void PlotWidget::append(const QString& name, double x, double y) {
-  Curve& c = impl_->ensure(name, CurveStyle::Line);
+  Curve& c = impl_->ensure(name, CurveStyle::kLine);
   if (!c.curve) return;  // a Band / ErrorBars curve takes whole series only
   c.points.append(QPointF(x, y));
   c.dirty = true;
@@ -317,7 +318,7 @@ void PlotWidget::append(const QString& name, double x, double y) {
 }
 
 void PlotWidget::setData(const QString& name, const std::vector<double>& x, const std::vector<double>& y) {
-  Curve& c = impl_->ensure(name, CurveStyle::Line);
+  Curve& c = impl_->ensure(name, CurveStyle::kLine);
   if (!c.curve) return;
   const size_t n = std::min(x.size(), y.size());
   c.points.clear();

@@ -68,15 +68,15 @@ class CategoryScaleDraw : public QwtScaleDraw {
 
 inline QwtSymbol::Style symbolStyle(MarkerShape shape) {
   switch (shape) {
-    case MarkerShape::Circle:
+    case MarkerShape::kCircle:
       return QwtSymbol::Ellipse;
-    case MarkerShape::Square:
+    case MarkerShape::kSquare:
       return QwtSymbol::Rect;
-    case MarkerShape::Triangle:
+    case MarkerShape::kTriangle:
       return QwtSymbol::Triangle;
-    case MarkerShape::Diamond:
+    case MarkerShape::kDiamond:
       return QwtSymbol::Diamond;
-    case MarkerShape::HLine:
+    case MarkerShape::kHLine:
       return QwtSymbol::HLine;
   }
   return QwtSymbol::Ellipse;
@@ -84,7 +84,7 @@ inline QwtSymbol::Style symbolStyle(MarkerShape shape) {
 
 inline QwtSymbol* makeSymbol(const CurveOptions& o, const QColor& color) {
   const int s = std::max(5, static_cast<int>(std::lround(o.width_px * 3)));
-  if (o.marker == MarkerShape::HLine) {
+  if (o.marker == MarkerShape::kHLine) {
     // A tick across the bar: wide and thick enough to read against the bar's fill.
     return new QwtSymbol(QwtSymbol::HLine, QBrush(color), QPen(color, 2.5), QSize(3 * s, 3));
   }
@@ -209,12 +209,12 @@ struct PlotWidget::Impl {
     QPen pen(c.color, o.width_px);
     if (o.dashed) pen.setStyle(o.dash);
     switch (o.style) {
-      case CurveStyle::Line:
-      case CurveStyle::Points: {
+      case CurveStyle::kLine:
+      case CurveStyle::kPoints: {
         c.curve = new QwtPlotCurve(name);
         c.curve->setRenderHint(QwtPlotItem::RenderAntialiased, true);
         c.curve->setPen(pen);
-        if (o.style == CurveStyle::Points) {
+        if (o.style == CurveStyle::kPoints) {
           c.curve->setStyle(QwtPlotCurve::NoCurve);
           c.curve->setSymbol(makeSymbol(o, c.color));
           c.curve->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
@@ -229,7 +229,7 @@ struct PlotWidget::Impl {
         c.curve->attach(plot);
         break;
       }
-      case CurveStyle::Band: {
+      case CurveStyle::kBand: {
         c.interval = new QwtPlotIntervalCurve(name);
         c.interval->setStyle(QwtPlotIntervalCurve::Tube);
         QColor fill = c.color;
@@ -245,7 +245,7 @@ struct PlotWidget::Impl {
         c.interval->attach(plot);
         break;
       }
-      case CurveStyle::ErrorBars: {
+      case CurveStyle::kErrorBars: {
         c.interval = new QwtPlotIntervalCurve(name);
         c.interval->setStyle(QwtPlotIntervalCurve::NoCurve);
         auto* sym = new QwtIntervalSymbol(QwtIntervalSymbol::Bar);

@@ -4,10 +4,10 @@ namespace nf::ui {
 
 void PlotWidget::setBand(const QString& name, const std::vector<double>& x, const std::vector<double>& lower,
                          const std::vector<double>& upper) {
-  Curve& c = impl_->ensure(name, CurveStyle::Band);
-  if (c.options.style != CurveStyle::Band) {
+  Curve& c = impl_->ensure(name, CurveStyle::kBand);
+  if (c.options.style != CurveStyle::kBand) {
     CurveOptions o = c.options;
-    o.style = CurveStyle::Band;
+    o.style = CurveStyle::kBand;
     addCurve(name, o);
   }
   const size_t n = std::min({x.size(), lower.size(), upper.size()});
@@ -24,10 +24,10 @@ void PlotWidget::setBand(const QString& name, const std::vector<double>& x, cons
 
 void PlotWidget::setErrorBars(const QString& name, const std::vector<double>& x, const std::vector<double>& y,
                               const std::vector<double>& lower, const std::vector<double>& upper) {
-  Curve& c = impl_->ensure(name, CurveStyle::ErrorBars);
-  if (c.options.style != CurveStyle::ErrorBars) {
+  Curve& c = impl_->ensure(name, CurveStyle::kErrorBars);
+  if (c.options.style != CurveStyle::kErrorBars) {
     CurveOptions o = c.options;
-    o.style = CurveStyle::ErrorBars;
+    o.style = CurveStyle::kErrorBars;
     addCurve(name, o);
   }
   const size_t n = std::min({x.size(), y.size(), lower.size(), upper.size()});
@@ -97,7 +97,7 @@ double PlotWidget::barCentre(int category, int series) const {
 void PlotWidget::setBarIntervals(const QString& name, const std::vector<std::vector<double>>& lower,
                                  const std::vector<std::vector<double>>& upper, const QColor& color) {
   CurveOptions o;
-  o.style = CurveStyle::ErrorBars;
+  o.style = CurveStyle::kErrorBars;
   o.color = color;
   o.in_legend = false;
   o.z = 1;  // over the bars (whose z is 19)
@@ -119,7 +119,7 @@ void PlotWidget::setBarIntervals(const QString& name, const std::vector<std::vec
 void PlotWidget::setBarMarkers(const QString& name, const std::vector<std::vector<double>>& values, const QColor& color,
                                MarkerShape shape) {
   CurveOptions o;
-  o.style = CurveStyle::Points;
+  o.style = CurveStyle::kPoints;
   o.color = color;
   o.marker = shape;
   o.z = 2;

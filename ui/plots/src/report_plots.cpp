@@ -10,7 +10,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/ui/plots/plot_widget.h"
 
 namespace nf::ui {
@@ -61,15 +61,15 @@ QString fmtValue(double v) {
 MarkerShape algorithmMarker(est::Algorithm a) {
   switch (a) {
     case est::Algorithm::kFixed:
-      return MarkerShape::Circle;
+      return MarkerShape::kCircle;
     case est::Algorithm::kTwoPosition:
-      return MarkerShape::Square;
+      return MarkerShape::kSquare;
     case est::Algorithm::kContinuous:
-      return MarkerShape::Triangle;
+      return MarkerShape::kTriangle;
     case est::Algorithm::kContinuousExt:
-      return MarkerShape::Diamond;
+      return MarkerShape::kDiamond;
   }
-  return MarkerShape::Circle;
+  return MarkerShape::kCircle;
 }
 
 // Dash pattern per algorithm: two ±RMS lines at nearly the same height (continuous and
@@ -196,7 +196,7 @@ void buildHeadingErrorVsAzimuth(PlotWidget& plot, const bench::Report& report, s
       amax = std::max(amax, std::abs(t.heading_error_deg));
     }
     CurveOptions o;
-    o.style = CurveStyle::Points;
+    o.style = CurveStyle::kPoints;
     o.color = algorithmColour(a);
     o.width_px = 2.2;
     o.marker = algorithmMarker(a);
@@ -338,7 +338,7 @@ void buildAllanPlot(PlotWidget& plot, const std::vector<AllanSeries>& series, co
   double tmin = 0, tmax = 0;
   for (const AllanSeries& s : series) {
     CurveOptions o;
-    o.style = CurveStyle::ErrorBars;
+    o.style = CurveStyle::kErrorBars;
     o.width_px = 1.6;
     plot.addCurve(q(s.name), o);
     plot.setErrorBars(q(s.name), s.tau_s, s.adev, s.lo, s.hi);

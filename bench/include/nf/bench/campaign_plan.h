@@ -37,7 +37,7 @@ using ReferenceSource = db::ReferenceSource;
 struct BenchConfig {
   double latitude_deg = 28.22;  ///< [-89, 89]; default: the reference set's site
   double height_m = 0.0;        ///< [-500, 10000]
-  ReferenceSource reference = ReferenceSource::Truth;
+  ReferenceSource reference = ReferenceSource::kTruth;
   /// Surveyed heading of the table's zero mark [deg, [0, 360)]; present iff reference is kSurveyed.
   std::optional<double> surveyed_heading_deg;
   /// Simulation only: true heading of the table's zero mark in the simulated world [0, 360).

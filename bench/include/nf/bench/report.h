@@ -81,7 +81,7 @@ struct ReportRow {
 /// What the report says about itself (title, the reference note).
 struct ReportInfo {
   std::string campaign_name;
-  ReferenceSource reference = ReferenceSource::Truth;
+  ReferenceSource reference = ReferenceSource::kTruth;
   std::optional<double> surveyed_heading_deg;
   double converge_threshold_deg = 0.1;
   UnitUnderTest unit_under_test;  ///< who and what was tested (empty: not given)

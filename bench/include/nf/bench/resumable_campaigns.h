@@ -12,7 +12,7 @@ namespace nf::bench {
 struct ResumableCampaign {
   db::RowId id = 0;
   std::string name;
-  db::CampaignStatus status = db::CampaignStatus::Planned;
+  db::CampaignStatus status = db::CampaignStatus::kPlanned;
   int finished = 0;  ///< trials finished so far
   int planned = 0;   ///< trials of the plan
   std::string uut_model;

@@ -10,8 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "nf/core/enum_names.h"
 #include "nf/database/records.h"
-#include "nf/estimation/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/hal/turntable.h"
 

@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "nf/bench/stop_cause.h"
+#include "nf/core/units.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
 #include "nf/estimation/table_motion.h"
-#include "nf/estimation/units.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
 

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "nf/estimation/imu_sample.h"
 
 namespace nf::db {
@@ -15,7 +15,7 @@ namespace nf::db {
 using RowId = std::int64_t;
 
 // ---- campaigns --------------------------------------------------------------------------------
-enum class CampaignStatus { Planned, Running, Paused, Completed, Aborted };
+enum class CampaignStatus { kPlanned, kRunning, kPaused, kCompleted, kAborted };
 const char* toString(CampaignStatus status);                       ///< "planned", "running", ...
 CampaignStatus campaignStatusFromString(const std::string& text);  ///< throws StoreError
 
@@ -50,14 +50,14 @@ struct CampaignRecord {
   std::string parameters_json;
   Provenance provenance;  ///< devices filled from the devices table
   std::string created_utc;
-  CampaignStatus status = CampaignStatus::Planned;
+  CampaignStatus status = CampaignStatus::kPlanned;
 };
 
 // ---- trials -------------------------------------------------------------------------------------
 /// planned: not started; running: markRunning() was called and nothing else since (after a crash
 /// the trial stays 'running', i.e. not finished); finished: finishTrial() committed; failed /
 /// aborted: markFailed() / markAborted().
-enum class TrialStatus { Planned, Running, Finished, Failed, Aborted };
+enum class TrialStatus { kPlanned, kRunning, kFinished, kFailed, kAborted };
 const char* toString(TrialStatus status);
 TrialStatus trialStatusFromString(const std::string& text);
 
@@ -93,7 +93,7 @@ struct TrialRow {
   double azimuth_deg = 0.0;
   std::string algorithm;
   int repeat = 0;
-  TrialStatus status = TrialStatus::Planned;
+  TrialStatus status = TrialStatus::kPlanned;
   int attempts = 0;                            ///< last attempt number given to markRunning (0 = never run)
   std::string last_error;                      ///< reason of the last markFailed / markAborted
   std::optional<RowId> derived_from_trial_id;  ///< set for reprocessed results
@@ -106,11 +106,11 @@ struct TrialRow {
 
 /// Where a trial's reference heading came from: one type from the plan (bench.reference) to the
 /// stored column, so the plan's names and the stored ones are the same table.
-enum class ReferenceSource { Truth, Surveyed, MeanOfTrials };
+enum class ReferenceSource { kTruth, kSurveyed, kMeanOfTrials };
 inline constexpr EnumNames<ReferenceSource, 3> kReferenceSourceNames = {
-    {{ReferenceSource::Truth, "truth"},
-     {ReferenceSource::Surveyed, "surveyed"},
-     {ReferenceSource::MeanOfTrials, "mean-of-trials"}}};
+    {{ReferenceSource::kTruth, "truth"},
+     {ReferenceSource::kSurveyed, "surveyed"},
+     {ReferenceSource::kMeanOfTrials, "mean-of-trials"}}};
 static_assert(namesAreUnique(kReferenceSourceNames));
 const char* toString(ReferenceSource source);  ///< "truth" | "surveyed" | "mean-of-trials"
 ReferenceSource referenceSourceFromString(const std::string& text);
@@ -147,7 +147,7 @@ struct StoredResult {
   double final_heading_deg = 0.0;
   double heading_sigma_deg = 0.0;  ///< σ the filter reports
   double reference_heading_deg = 0.0;
-  ReferenceSource reference_source = ReferenceSource::Truth;
+  ReferenceSource reference_source = ReferenceSource::kTruth;
   double heading_error_deg = 0.0;             ///< final - reference, wrapped to (-180, 180]
   std::optional<double> converge_time_s;      ///< none if the gate was never met
   std::optional<double> predicted_sigma_deg;  ///< predicted true-error σ (covariance analysis)

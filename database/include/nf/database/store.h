@@ -37,18 +37,18 @@ inline constexpr std::int32_t kApplicationId = 0x4E464231;
 inline constexpr int kSchemaVersion = 6;
 
 enum class StoreErrorKind {
-  NotFound,         ///< file missing and create_if_missing is false (or read-only)
-  NotSqlite,        ///< not an SQLite database file (bad header / SQLITE_NOTADB)
-  NotNfbench,       ///< an SQLite database of another application
-  SchemaTooNew,     ///< user_version newer than kSchemaVersion
-  NeedsMigration,   ///< older schema opened read-only
-  ReadOnly,         ///< writing needed but the file, its directory or the Store is read-only
-  Busy,             ///< locked by another connection beyond the busy timeout
-  Corrupt,          ///< integrity or chunk-check failure, SQLITE_CORRUPT
-  InvalidArgument,  ///< bad input: names the field
-  NoSuchRow,        ///< unknown campaign / trial id
-  Conflict,         ///< state does not allow the operation (e.g. trial already finished)
-  Sql,              ///< any other SQLite error
+  kNotFound,         ///< file missing and create_if_missing is false (or read-only)
+  kNotSqlite,        ///< not an SQLite database file (bad header / SQLITE_NOTADB)
+  kNotNfbench,       ///< an SQLite database of another application
+  kSchemaTooNew,     ///< user_version newer than kSchemaVersion
+  kNeedsMigration,   ///< older schema opened read-only
+  kReadOnly,         ///< writing needed but the file, its directory or the Store is read-only
+  kBusy,             ///< locked by another connection beyond the busy timeout
+  kCorrupt,          ///< integrity or chunk-check failure, SQLITE_CORRUPT
+  kInvalidArgument,  ///< bad input: names the field
+  kNoSuchRow,        ///< unknown campaign / trial id
+  kConflict,         ///< state does not allow the operation (e.g. trial already finished)
+  kSql,              ///< any other SQLite error
 };
 const char* toString(StoreErrorKind kind);
 

@@ -8,9 +8,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "nf/core/units.h"
 #include "nf/estimation/imu_sample.h"
 #include "nf/estimation/parameters.h"
-#include "nf/estimation/units.h"
 
 namespace nf::est {
 

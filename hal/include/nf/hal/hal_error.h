@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 
 namespace nf::hal {
 

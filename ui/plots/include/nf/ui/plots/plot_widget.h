@@ -20,25 +20,25 @@ class QImage;
 namespace nf::ui {
 
 enum class CurveStyle {
-  Line,       // polyline through the samples
-  Points,     // markers only
-  Band,       // filled area between a lower and an upper curve (e.g. +/- 1 sigma)
-  ErrorBars,  // markers with vertical intervals (Allan deviation confidence intervals)
+  kLine,       // polyline through the samples
+  kPoints,     // markers only
+  kBand,       // filled area between a lower and an upper curve (e.g. +/- 1 sigma)
+  kErrorBars,  // markers with vertical intervals (Allan deviation confidence intervals)
 };
 
 // Marker of a Points / ErrorBars curve: four algorithms on one plot need four shapes, not only four
 // colours, to be told apart where they overlap and in grey print.
-enum class MarkerShape { Circle, Square, Triangle, Diamond, HLine };
+enum class MarkerShape { kCircle, kSquare, kTriangle, kDiamond, kHLine };
 
 struct CurveOptions {
-  CurveStyle style = CurveStyle::Line;
+  CurveStyle style = CurveStyle::kLine;
   QColor color;           // invalid = next colour of the palette (its alpha is kept: translucent lines)
   double width_px = 1.5;  // line width or marker size
   bool dashed = false;
   Qt::PenStyle dash = Qt::DashLine;  // the pattern of a dashed line (two dashed lines on one plot differ)
   bool in_legend = true;
   int max_points = 0;  // > 0: append() keeps only the newest max_points (live rolling window)
-  MarkerShape marker = MarkerShape::Circle;
+  MarkerShape marker = MarkerShape::kCircle;
   int z = 0;  // draw order: a higher z is painted over a lower one; equal z in the order added
 };
 
@@ -140,7 +140,7 @@ class PlotWidget : public QWidget {
                        const std::vector<std::vector<double>>& upper, const QColor& color = Qt::black);
   // One marker per bar at values[category][series] (e.g. the predicted σ); NaN: none. Points curve `name`.
   void setBarMarkers(const QString& name, const std::vector<std::vector<double>>& values,
-                     const QColor& color = Qt::black, MarkerShape shape = MarkerShape::HLine);
+                     const QColor& color = Qt::black, MarkerShape shape = MarkerShape::kHLine);
   // A vertical or horizontal reference line with a label (e.g. the true heading); the label sits
   // above (AlignTop) or below (AlignBottom) a horizontal line, right of a vertical one.
   void addVerticalMarker(double x, const QString& label, const QColor& color = Qt::darkGray);
