@@ -13,6 +13,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/stop_cause.h"
 
 class QAction;
 class QCloseEvent;
@@ -132,9 +133,10 @@ class MainWindow : public QMainWindow {
   void showStoredEvents();
   /// An operator's action on the devices: the event log and the database (the running campaign's
   /// events, else the latest campaign's), with the operator's name.
-  void logOperatorAction(const QString& action);
+  /// `alarm`: an e-stop, logged as kind `estop` (red); otherwise kind `operator`.
+  void logOperatorAction(const QString& action, bool alarm = false);
   void saveGeometryForScreen();
-  void onFinished(qint64 campaign_id, bool completed, const QString& stop_reason,
+  void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
 
   MainWindowOptions options_;
