@@ -6,15 +6,13 @@
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
-#include <filesystem>
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "commands.h"
 #include "nf/bench/campaign_report.h"
-#include "nf/bench/campaign_runner.h"
-#include "nf/bench/device_session.h"
+#include "nf/bench/campaign_session.h"
 #include "nf/bench/output_text.h"
 #include "nf/database/store.h"
 
@@ -28,19 +26,27 @@ constexpr int kExitAborted = 4;
 constexpr int kExitPaused = 5;
 constexpr int kExitOwnedElsewhere = 6;
 
-std::atomic<bool> g_abort{false};
-std::atomic<bool> g_pause{false};
+// The running session, for the signal handlers: set while they are installed. Its controls are
+// lock-free atomic stores, which a handler may make.
+std::atomic<bench::CampaignSession*> g_session{nullptr};
+static_assert(std::atomic<bench::CampaignSession*>::is_always_lock_free);
 
 // SIGUSR1 toggles pause: the campaign holds before its next trial (the table at rest, nothing
 // running), and goes on at the next SIGUSR1. `kill -USR1 PID` from another terminal.
 extern "C" void onPauseToggle(int) {
-  g_pause.store(!g_pause.load());
+  bench::CampaignSession* session = g_session.load();
+  if (session == nullptr) return;
+  if (session->paused()) {
+    session->resume();
+  } else {
+    session->pause();
+  }
 }
 
 extern "C" void onInterrupt(int) {
   // First signal: stop the table and mark the trial aborted (the campaign can be resumed). A
   // second one falls back to the default action, for an operator who must kill it now.
-  g_abort.store(true);
+  if (bench::CampaignSession* session = g_session.load()) session->abort();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   std::signal(SIGHUP, SIG_DFL);
@@ -63,6 +69,27 @@ struct RunArgs {
   std::string bench_id;
 };
 
+// --speed: "max" (0, the simulated world's as fast as it goes) or N times wall time.
+double parseSpeed(const std::string& text) {
+  if (text == "max") return 0.0;
+  // strtod, not stod: a malformed number is an ordinary outcome here, not an exception.
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !(v > 0.0 && v <= 1e6)) {
+    throw std::runtime_error("--speed '" + text + "' is not 'max' or a number in (0, 1e6]");
+  }
+  return v;
+}
+
+// The store's stop flag is the session's abort for the command's time, and nothing after it.
+class StopFlagScope {
+ public:
+  explicit StopFlagScope(const std::atomic<bool>& flag) { db::setStopFlag(&flag); }
+  StopFlagScope(const StopFlagScope&) = delete;
+  StopFlagScope& operator=(const StopFlagScope&) = delete;
+  ~StopFlagScope() { db::setStopFlag(nullptr); }
+};
+
 std::string clock(double s) {
   if (s < 0) return "--:--:--";
   const long t = std::lround(s);
@@ -77,76 +104,24 @@ void run(const RunArgs& args) {
       throw std::runtime_error("--bench-id '" + args.bench_id + "': use at most 63 letters, digits, '-', '_' or '.'");
     }
   }
-  bench::CampaignPlan plan = bench::loadCampaignPlan(args.campaign);
+  bench::CampaignSession session(bench::readPlanFile(args.campaign));
   if (args.uut_model || args.uut_serial || args.operator_name) {
-    // Who and what is tested belongs to the campaign (stored with the plan, so --resume with
-    // another unit is refused as another plan); the plan's own validator checks the values.
-    nlohmann::json doc = bench::campaignPlanToJson(plan);
-    if (args.uut_model) doc["unit_under_test"]["model"] = *args.uut_model;
-    if (args.uut_serial) doc["unit_under_test"]["serial"] = *args.uut_serial;
-    if (args.operator_name) doc["operator"] = *args.operator_name;
-    plan = bench::campaignPlanFromJson(doc, "--uut-model/--uut-serial/--operator");
+    session.setUnitUnderTest(args.uut_model, args.uut_serial, args.operator_name);
   }
-  // The plan as validated, before --speed (a faster run is still the same campaign): canonical
-  // JSON, so --resume finds it whatever the file's formatting.
-  const std::string plan_json = bench::campaignPlanToJson(plan).dump(2);
-  if (!args.speed.empty()) {
-    if (args.speed == "max") {
-      plan.devices.simulation.speed = 0.0;
-    } else {
-      // strtod, not stod: a malformed number is an ordinary outcome here, not an exception.
-      char* end = nullptr;
-      const double v = std::strtod(args.speed.c_str(), &end);
-      if (args.speed.empty() || end != args.speed.c_str() + args.speed.size() || !(v > 0.0 && v <= 1e6)) {
-        throw std::runtime_error("--speed '" + args.speed + "' is not 'max' or a number in (0, 1e6]");
-      }
-      plan.devices.simulation.speed = v;
-    }
-  }
-  const std::string plan_dir = std::filesystem::path(args.campaign).parent_path().string();
-
-  bench::SessionOptions session_options;
-  session_options.record_bus_log = args.bus_log;
-  const bool simulated = bench::runsSimulated(plan, args.sim);
-  const std::size_t plan_trials = bench::planTrials(plan).size();
-  for (const std::string& text : args.sim_faults) {
-    const bench::SimFault f = bench::parseSimFault(text);
-    // A fault that cannot fire would make a test pass for the wrong reason.
-    if (!simulated) {
-      throw std::runtime_error("--sim-fault '" + text +
-                               "': the plan's devices are real; faults go into simulated "
-                               "devices only (add --sim)");
-    }
-    if (static_cast<std::size_t>(f.trial_index) >= plan_trials) {
-      throw std::runtime_error("--sim-fault '" + text + "': trial " + std::to_string(f.trial_index) +
-                               " is beyond the plan's " + std::to_string(plan_trials) + " trials (0.." +
-                               std::to_string(plan_trials - 1) + ")");
-    }
-    const double longest_s = plan.devices.turntable.move_timeout_s * 2 + plan.durations.settle_s +
-                             plan.durations.coarse_s + plan.durations.fine_s;
-    if (f.at_s > longest_s) {
-      throw std::runtime_error("--sim-fault '" + text + "': time " + std::to_string(f.at_s) +
-                               " s is beyond the longest trial of the plan (" + std::to_string(longest_s) + " s)");
-    }
-    session_options.sim_faults.push_back(f);
-  }
-  const est::Parameters params = bench::planParameters(plan, plan_dir.empty() ? "." : plan_dir);
+  if (!args.speed.empty()) session.setSimulationSpeed(parseSpeed(args.speed));
+  session.setForceSimulated(args.sim);
+  session.setRecordBusLog(args.bus_log);
+  for (const std::string& text : args.sim_faults) session.addSimFault(text);
   // The store's progress handler stops a statement still running half a second after SIGINT or
   // SIGTERM: a query that hangs (a crafted view) cannot swallow the operator's first signal.
-  db::setStopFlag(&g_abort);
-  db::Store store = db::Store::open(args.db);
-  std::unique_ptr<bench::DeviceSession> devices =
-      bench::openDeviceSession(plan, params, plan_dir.empty() ? "." : plan_dir, args.sim, session_options);
+  const StopFlagScope stop_flag(session.abortFlag());
+  session.open(args.db);
 
   bench::RunOptions options;
   options.resume = args.resume;
   if (args.campaign_id) options.campaign_id = *args.campaign_id;
-  options.plan_dir = plan_dir.empty() ? "." : plan_dir;
-  options.plan_json = plan_json;
   options.nfbench_version = NF_GIT_DESCRIBE;
   options.bench_id = args.bench_id;
-  options.abort = &g_abort;
-  options.pause = &g_pause;
   options.record_raw = !args.no_raw;
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_position = -1;
@@ -172,6 +147,7 @@ void run(const RunArgs& args) {
   // SIGHUP (the terminal or the ssh session closed) and SIGTERM stop the run as Ctrl-C does: the
   // table stopped, the trial aborted, the campaign resumable. Their default action would leave the
   // table running and the rows "running".
+  g_session.store(&session);
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
   std::signal(SIGHUP, onInterrupt);
@@ -183,7 +159,7 @@ void run(const RunArgs& args) {
   std::signal(SIGPIPE, SIG_IGN);
   bench::RunSummary summary;
   try {
-    summary = bench::runCampaign(plan, store, *devices, options);
+    summary = session.run(options);
   } catch (const bench::OwnedElsewhere& e) {
     throw CommandExit(kExitOwnedElsewhere, std::string("error: ") + e.what());
   }
@@ -191,9 +167,10 @@ void run(const RunArgs& args) {
   std::signal(SIGTERM, SIG_DFL);
   std::signal(SIGHUP, SIG_DFL);
   std::signal(SIGUSR1, SIG_DFL);
+  g_session.store(nullptr);
   if (tty && !args.quiet) std::cerr << "\r\033[K";
 
-  const bench::StoredReport report = bench::loadStoredReport(store, summary.campaign_id);
+  const bench::StoredReport report = session.report(summary);
   std::cout << "campaign " << summary.campaign_id << " (" << args.db << "): " << summary.finished_total << " of "
             << summary.planned << " trials finished";
   if (summary.failed > 0) std::cout << ", " << summary.failed << " failed after all attempts";

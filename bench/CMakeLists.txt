@@ -5,6 +5,7 @@ nf_add_library(bench
     src/imu_file.cpp
     src/rate_file.cpp
     src/campaign_plan.cpp
+    src/plan_file.cpp
     src/plan_trials.cpp
     src/report.cpp
     src/output_text.cpp
@@ -13,6 +14,9 @@ nf_add_library(bench
     src/trial_procedure.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp
+    src/campaign_start.cpp
+    src/trial_prediction.cpp
+    src/run_publishing.cpp
     src/resumable_campaigns.cpp
     src/trial_record.cpp
     src/campaign_results.cpp
@@ -22,11 +26,12 @@ nf_add_library(bench
     src/heading_prior.cpp
   DEPS nf::estimation nf::input nf::hal nf::database nf::db_pg nlohmann_json::nlohmann_json fmt::fmt)
 
-# The device factory (every turntable, IMU and simulated rig of the bench is built there) and the
-# campaign's device sessions on it: a separate target so the rest of bench/ builds and tests
-# without the device drivers. The drivers and simulators are private: a user of the factory (the
-# GUI) does not even get their include paths, so including a driver header there fails to build.
+# The device factory (every turntable, IMU and simulated rig of the bench is built there), the
+# campaign's device sessions on it and the campaign session that opens them: a separate target so
+# the rest of bench/ builds and tests without the device drivers. The drivers and simulators are
+# private: a user of the factory (the GUI) does not even get their include paths, so including a
+# driver header there fails to build.
 nf_add_library(bench_devices
-  SOURCES src/device_factory.cpp src/device_session.cpp src/operator_message.cpp
+  SOURCES src/device_factory.cpp src/device_session.cpp src/campaign_session.cpp src/operator_message.cpp
   DEPS nf::bench
   PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     const long switches0 = voluntarySwitches();
     double run0 = 0.0, queue0 = 0.0;
     const bool have_sched = threadSchedstat(run0, queue0);
-    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, store, *session, options);
+    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, params, store, *session, options);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpuSeconds() - cpu0;
     const auto switches = static_cast<double>(voluntarySwitches() - switches0);

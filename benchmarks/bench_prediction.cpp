@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
       }
     };
     const auto t0 = std::chrono::steady_clock::now();
-    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, store, *session, options);
+    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, params, store, *session, options);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     struct Sums {

@@ -597,26 +597,6 @@ CampaignPlan campaignPlanFromStoredJson(const json& doc, const std::string& sour
   return readPlan(doc, source, true);
 }
 
-CampaignPlan loadCampaignPlan(const std::string& path) {
-  json doc;
-  try {
-    doc = input::readJsonFile(path, "campaign plan");
-  } catch (const input::InputError& e) {
-    throw ConfigError(e.what());
-  }
-  CampaignPlan plan = campaignPlanFromJson(doc, path);
-  if (!plan.devices.simulation.parameters_file.empty()) {
-    std::string dir = std::filesystem::path(path).parent_path().string();
-    try {
-      planParameters(plan, dir.empty() ? "." : dir);
-    } catch (const ConfigError& e) {
-      throw ConfigError(path + ": campaign.devices.simulation.parameters_file: " + e.what(),
-                        "campaign.devices.simulation.parameters_file");
-    }
-  }
-  return plan;
-}
-
 json campaignPlanToJson(const CampaignPlan& plan) {
   json doc = json::object();
   for (const Field& f : fields()) {

@@ -1,26 +1,24 @@
 // The campaign runner: one state machine over the plan's trials (attempts, suspensions while the
-// devices recover, pause, resume and abort, the lock, the background publisher). It is one class
-// of about 500 lines because its states share the summary, the store and the devices; what it
-// hands a trial to and what it stores are elsewhere (trial_procedure.cpp, trial_record.cpp,
-// campaign_results.cpp).
+// devices recover, pause, resume and abort). What it starts from and what it hands work to are
+// elsewhere: the locks and the campaign row (campaign_start.cpp), the trial (trial_procedure.cpp),
+// its row (trial_record.cpp), its prediction (trial_prediction.cpp), the lab store
+// (run_publishing.cpp) and the campaign's results (campaign_results.cpp).
 #include "nf/bench/campaign_runner.h"
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
-#include <tuple>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
-#include "nf/database/pg/background_publisher.h"
+#include "campaign_start.h"
 #include "nf/database/pg/conninfo.h"
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
-#include "nf/input/json_input.h"
+#include "run_publishing.h"
+#include "trial_prediction.h"
 #include "trial_record.h"
 
 namespace nf::bench {
@@ -34,49 +32,6 @@ double seconds(Clock::duration d) {
 
 bool set(const std::atomic<bool>* flag) {
   return flag && flag->load();
-}
-
-// What a trial's prediction depends on beyond the plan: the algorithm, the random walk's age at
-// fine start (to 0.1 s: K² × 0.1 s is far below what a report shows) and the motion as driven.
-// Two motions count as the same when their angles agree within 0.1 mrad every 0.1 s: the encoder
-// and the latch interpolation make repeated spin-ups and flips differ by about 0.1 µrad, and a
-// tenth of a milliradian of table angle changes the model's matrices far below a report's digits.
-struct PredictionKey {
-  est::Algorithm algorithm;
-  long long age_ds;  ///< age at fine start [0.1 s]
-  bool operator<(const PredictionKey& o) const { return std::tie(algorithm, age_ds) < std::tie(o.algorithm, o.age_ds); }
-};
-constexpr double kMotionStepS = 0.1;
-constexpr double kMotionToleranceRad = 1e-4;
-
-std::vector<double> motionProfile(const TrialSettings& settings, const TrialResult& result) {
-  std::vector<double> angles;
-  for (double t = 0.0; t <= settings.fine_s + 1e-9; t += kMotionStepS) angles.push_back(result.fine_motion.angle(t));
-  return angles;
-}
-
-bool sameMotion(const std::vector<double>& a, const std::vector<double>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (std::abs(a[i] - b[i]) > kMotionToleranceRad) return false;
-  }
-  return true;
-}
-
-std::optional<db::RowId> findResumable(const db::Store& store, const std::string& plan_json) {
-  const nlohmann::json wanted = input::parseJson(plan_json, "the campaign plan");
-  std::optional<db::RowId> found;
-  for (const db::CampaignRecord& c : store.campaigns()) {
-    if (c.status == db::CampaignStatus::Completed) continue;
-    nlohmann::json stored;
-    try {
-      stored = input::parseJson(c.plan_json, "campaign " + std::to_string(c.id) + " plan");
-    } catch (const std::exception&) {
-      continue;
-    }
-    if (stored == wanted) found = c.id;  // the latest one wins
-  }
-  return found;
 }
 
 // Ends the device session of a trial on every way out of the attempt, an exception included. An
@@ -113,82 +68,28 @@ class TrialScope {
 
 class Runner {
  public:
-  Runner(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options)
+  Runner(const CampaignPlan& plan, const est::Parameters& params, db::Store& store, DeviceSession& devices,
+         const RunOptions& options)
       : plan_(plan),
         store_(store),
         devices_(devices),
         options_(options),
-        params_(planParameters(plan, options.plan_dir)),
-        specs_(planTrials(plan)) {}
-
-  ~Runner() {
-    for (const std::string& r : held_) {
-      try {
-        store_.unlock(r);
-      } catch (const std::exception&) {
-        // A stale lock of this pid is taken over by the next run on this host.
-      }
-    }
-  }
+        params_(params),
+        specs_(planTrials(plan)),
+        locks_(store, [this](const std::string& line) { log(line); }) {}
 
   RunSummary run() {
     const std::string plan_json =
         db::pg::redactPlanJson(options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json);
-    // The devices first: a refusal must come before anything is written.
-    for (const std::string& r : devices_.exclusiveResources()) lock(r, std::nullopt, "the bench's " + r);
-    if (options_.resume) {
-      std::optional<db::RowId> id = options_.campaign_id ? options_.campaign_id : findResumable(store_, plan_json);
-      if (options_.campaign_id) checkResumable(*options_.campaign_id, plan_json);
-      if (!id || !store_.campaign(*id)) {
-        throw std::runtime_error("--resume: the database holds no unfinished campaign of this plan");
-      }
-      lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
-      // Another process may have completed it while we looked for it.
-      if (store_.campaign(*id)->status == db::CampaignStatus::Completed) {
-        throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
-      }
-      summary_.campaign_id = *id;
-      log("resuming campaign " + std::to_string(*id));
-      // A crash between creating the campaign and inserting its plan leaves trials missing:
-      // add them now, so resuming still runs the whole plan.
-      std::vector<db::PlannedTrial> missing;
-      const std::vector<db::TrialRow> existing = store_.trials(*id);
-      for (const TrialSpec& s : specs_) {
-        bool found = false;
-        for (const db::TrialRow& r : existing) found |= r.index == s.index;
-        if (!found) missing.push_back({s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat});
-      }
-      if (!missing.empty()) store_.insertPlannedTrials(*id, missing);
-    } else {
-      db::NewCampaign c;
-      c.name = plan_.name;
-      c.plan_json = plan_json;
-      c.parameters_json = parametersToJson(params_).dump();
-      c.provenance.nfbench_version = options_.nfbench_version;
-      c.provenance.host = db::hostName();
-      c.provenance.bench_id = options_.bench_id.empty() ? plan_.bench_id : options_.bench_id;
-      c.provenance.devices = devices_.identities();
-      c.provenance.uut_model = plan_.unit_under_test.model;
-      c.provenance.uut_serial = plan_.unit_under_test.serial;
-      c.provenance.operator_name = plan_.operator_name;
-      summary_.campaign_id = store_.createCampaign(c);
-      lock("campaign:" + std::to_string(summary_.campaign_id), summary_.campaign_id,
-           "campaign " + std::to_string(summary_.campaign_id));
-      std::vector<db::PlannedTrial> planned;
-      for (const TrialSpec& s : specs_) {
-        planned.push_back({s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat});
-      }
-      store_.insertPlannedTrials(summary_.campaign_id, planned);
-    }
+    summary_.campaign_id = run_detail::openCampaign(plan_, params_, specs_, plan_json, store_, devices_, options_,
+                                                    locks_, [this](const std::string& line) { log(line); });
     summary_.planned = static_cast<int>(specs_.size());
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
-    if (!plan_.publish_to.empty()) {
-      // Its own thread and its own read-only connection: the trials never wait for the lab.
-      publisher_ = std::make_unique<db::pg::BackgroundPublisher>(
-          store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
-      publisher_->trialStored();  // the campaign row, and a resumed campaign's earlier trials
-    }
+    publishing_.emplace(
+        plan_, store_, summary_.campaign_id,
+        [this](const std::string& kind, const std::string& message) { event(std::nullopt, kind, message); },
+        [this](const std::string& line) { log(line); });
 
     const std::vector<db::TrialRow> pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts);
     summary_.finished_total = static_cast<int>(store_.finishedTrials(summary_.campaign_id).size());
@@ -196,84 +97,15 @@ class Runner {
     run_started_ = Clock::now();
     for (const db::TrialRow& row : pending) {
       const bool go_on = runOne(row);
-      publishNotices();
+      publishing_->notices();
       if (!go_on) break;
     }
     finish();
-    finishPublishing();
+    publishing_->finish(options_.publish_wait_s, summary_);
     return summary_;
   }
 
  private:
-  /// The background publisher's failure (and recovery) lines: one event and one log line each.
-  void publishNotices() {
-    if (!publisher_) return;
-    for (const std::string& line : publisher_->takeNotices()) {
-      event(std::nullopt, "publish", line);
-      log(line);
-    }
-  }
-
-  /// The last publish round (the campaign's final status, events and Allan curves) and the line
-  /// saying what reached the lab store.
-  void finishPublishing() {
-    if (!publisher_) return;
-    const db::pg::BackgroundPublisher::Result r = publisher_->finish(options_.publish_wait_s);
-    publishNotices();
-    publisher_.reset();
-    const db::pg::PublishSummary& p = r.published;
-    summary_.published_all = r.last_ok;
-    if (r.last_ok) {
-      summary_.publish_line = "published to lab store '" + db::pg::redactConninfo(plan_.publish_to) + "': trials " +
-                              std::to_string(p.trials_new) + " new, " + std::to_string(r.trials_in_store) + " of " +
-                              std::to_string(summary_.finished_total) + " finished there; events " +
-                              std::to_string(p.events_new) + " new; Allan curves " +
-                              std::to_string(p.allan_curves_new) + " new (" + std::to_string(r.rounds) + " rounds, " +
-                              std::to_string(r.failed_rounds) + " failed)";
-    } else {
-      summary_.publish_line = "not all published: " + r.last_error + "; " + std::to_string(p.trials_new) +
-                              " trial(s) reached it. The bench's file has everything: nfbench publish --db " +
-                              store_.path() + " --to '" + db::pg::redactConninfo(plan_.publish_to) + "'";
-    }
-    event(std::nullopt, "publish", summary_.publish_line);
-  }
-
-  /// Takes the lock on `resource` or throws OwnedElsewhere naming its live holder.
-  void lock(const std::string& resource, std::optional<db::RowId> campaign, const std::string& what) {
-    std::optional<db::LockHolder> before;
-    for (const db::LockHolder& h : store_.locks()) {
-      if (h.resource == resource) before = h;
-    }
-    const std::string stale_why = before ? db::staleReason(*before) : std::string();
-    if (const std::optional<db::LockHolder> holder = store_.tryLock(resource, campaign)) {
-      throw OwnedElsewhere(what + " is owned by another nfbench process (pid " + std::to_string(holder->pid) +
-                           " on host '" + holder->host + "' since " + holder->acquired_utc +
-                           "): wait for it to end or stop it");
-    }
-    held_.push_back(resource);
-    const db::LockHolder me = db::thisProcess();
-    if (before && !(before->pid == me.pid && before->process_start == me.process_start)) {
-      log("took over the lock of " + what + " from pid " + std::to_string(before->pid) + " on host '" + before->host +
-          "' (no longer running: " + (stale_why.empty() ? "released meanwhile" : stale_why) + ")");
-    }
-  }
-
-  /// --campaign-id: the campaign must exist, be unfinished and have been run with this plan (its
-  /// trial rows are this plan's trials).
-  void checkResumable(db::RowId id, const std::string& plan_json) const {
-    const std::optional<db::CampaignRecord> c = store_.campaign(id);
-    const std::string which = "--campaign-id " + std::to_string(id);
-    if (!c) throw std::runtime_error(which + ": the database has no such campaign");
-    if (c->status == db::CampaignStatus::Completed) throw std::runtime_error(which + ": the campaign is completed");
-    bool same = false;
-    try {
-      same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
-    } catch (const std::exception&) {
-      // A stored plan that does not parse is not this plan: `same` stays false and says so below.
-    }
-    if (!same) throw std::runtime_error(which + ": the campaign was run with another plan than --campaign");
-  }
-
   void log(const std::string& line) {
     if (options_.log) options_.log(line);
   }
@@ -300,20 +132,6 @@ class Runner {
     const double error_deg = *r.heading_error / units::kRadPerDeg;
     return fmt::format("heading error {:.4f} deg, sigma {:.4f} deg, verdict {}", error_deg,
                        r.heading_sigma / units::kRadPerDeg, verdictName(judge(limits, error_deg)));
-  }
-
-  /// The trial's own prediction (its motion as driven, its random walk's age). Trials that drove the
-  /// same motion at the same age share one covariance analysis: in a simulated campaign that is
-  /// one per algorithm and move length; on real hardware each trial gets its own.
-  double predicted(const TrialSettings& settings, const TrialResult& result) {
-    const PredictionKey key{settings.algorithm, std::llround(result.fine_start_rrw_age_s * 10.0)};
-    std::vector<double> profile = motionProfile(settings, result);
-    std::vector<CachedPrediction>& cached = predicted_[key];
-    for (const CachedPrediction& c : cached) {
-      if (sameMotion(c.profile, profile)) return c.sigma;
-    }
-    cached.push_back({std::move(profile), predictedHeadingSigma(settings, result)});
-    return cached.back().sigma;
   }
 
   void progress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase) {
@@ -459,7 +277,7 @@ class Runner {
       if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
       if (result.status == RunStatus::kFinished && commit(row, spec, settings, started, result, events)) {
         event(row.id, "trial", trialName(spec, attempt) + " finished: " + trialOutcome(spec, result));
-        if (publisher_) publisher_->trialStored();
+        publishing_->trialStored();
         if (options_.trial_done) options_.trial_done(row.id, result);
         ++summary_.finished_now;
         ++summary_.finished_total;
@@ -500,7 +318,7 @@ class Runner {
     db::TrialResultRecord record;
     try {
       record.trial_id = row.id;
-      record.result = record_detail::storedResult(plan_, result, predicted(settings, result), started);
+      record.result = record_detail::storedResult(plan_, result, predictions_.predicted(settings, result), started);
       record.series = record_detail::seriesRows(result.series);
       record.raw_samples = std::move(result.raw);
       record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
@@ -588,16 +406,12 @@ class Runner {
   db::Store& store_;
   DeviceSession& devices_;
   const RunOptions& options_;
-  est::Parameters params_;
+  const est::Parameters& params_;
   std::vector<TrialSpec> specs_;
-  struct CachedPrediction {
-    std::vector<double> profile;  ///< fine-alignment table angle every kMotionStepS
-    double sigma = 0.0;
-  };
-  std::map<PredictionKey, std::vector<CachedPrediction>> predicted_;
+  run_detail::PredictionCache predictions_;
   RunSummary summary_;
-  std::vector<std::string> held_;                           // locks to release
-  std::unique_ptr<db::pg::BackgroundPublisher> publisher_;  // with the plan's publish_to
+  std::optional<run_detail::RunPublishing> publishing_;
+  run_detail::RunLocks locks_;  // released first when the runner goes (declared last)
   int to_run_ = 0;
   int done_in_run_ = 0;
   Clock::time_point run_started_;
@@ -626,9 +440,14 @@ TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& par
   return s;
 }
 
-RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options) {
-  Runner runner(plan, store, devices, options);
+RunSummary runCampaign(const CampaignPlan& plan, const est::Parameters& params, db::Store& store,
+                       DeviceSession& devices, const RunOptions& options) {
+  Runner runner(plan, params, store, devices, options);
   return runner.run();
+}
+
+RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options) {
+  return runCampaign(plan, planParameters(plan), store, devices, options);
 }
 
 }  // namespace nf::bench

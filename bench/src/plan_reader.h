@@ -56,6 +56,15 @@ class Context {
   explicit Context(const std::string& source, bool stored = false)
       : prefix_(source.empty() ? "" : source + ": "), stored_(stored) {}
   bool stored() const { return stored_; }
+  /// Every string of a plan is printed somewhere (a terminal, a report, a log): an ESC or BEL in
+  /// it would reach the operator's terminal raw, a newline would split a one-line message.
+  std::string printable(const std::string& path, std::string text) const {
+    if (const std::size_t i = findControlCharacter(text); i != std::string::npos) {
+      if (stored_) return terminalText(text);
+      fail(path, "control character at position " + std::to_string(i) + " (printable text only)");
+    }
+    return text;
+  }
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
     throw ConfigError(prefix_ + path + ": " + what, path);
   }
@@ -131,14 +140,7 @@ class ObjectReader {
     if (!has(key)) return fallback;
     const json& v = raw(key);
     if (!v.is_string()) ctx_.fail(at(key), "must be a string, got " + input::jsonExcerpt(v));
-    std::string text = v.get<std::string>();
-    // Every string of a plan is printed somewhere (a terminal, a report, a log): an ESC or BEL in
-    // it would reach the operator's terminal raw, a newline would split a one-line message.
-    if (const std::size_t i = findControlCharacter(text); i != std::string::npos) {
-      if (ctx_.stored()) return terminalText(text);
-      ctx_.fail(at(key), "control character at position " + std::to_string(i) + " (printable text only)");
-    }
-    return text;
+    return ctx_.printable(at(key), v.get<std::string>());
   }
 
   template <typename Enum, std::size_t N>
@@ -261,16 +263,18 @@ Field text(std::string path, At at, Empty empty = Empty::kAllowed) {
 }
 
 // A label a report prints and a database indexes: bounded (ObjectReader::string refuses control
-// characters in every string).
+// characters in every string). Also for a label given outside the document (nfbench run --uut-model).
+inline void checkLabelLength(const Context& ctx, const std::string& path, const std::string& value) {
+  if (value.size() > 200) ctx.fail(path, "length " + std::to_string(value.size()) + " is outside [0, 200]");
+}
+
 template <typename At>
 Field label(std::string path, At at) {
   return row(
       std::move(path), at,
       [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
         const std::string value = in.string(key, "");
-        if (value.size() > 200) {
-          in.context().fail(in.at(key), "length " + std::to_string(value.size()) + " is outside [0, 200]");
-        }
+        checkLabelLength(in.context(), in.at(key), value);
         at(p) = value;
       },
       plainWrite(at));

@@ -6,7 +6,7 @@
 #include <exception>
 
 #include "nf/bench/campaign_runner.h"
-#include "nf/bench/device_session.h"
+#include "nf/bench/campaign_session.h"
 #include "nf/database/store.h"
 #include "nf/estimation/units.h"
 
@@ -37,101 +37,67 @@ ProgressInfo toInfo(const bench::RunProgress& p) {
   info.eta_s = p.eta_s;
   return info;
 }
-}  // namespace
 
-// Forwards to the real session and publishes the trial's turntable to emergencyStop() for exactly
-// the time the session guarantees it exists (beginTrial .. endTrial): the simulated session makes a
-// fresh world and table per attempt, so a pointer kept longer would dangle.
-//
-// It also keeps what the trial read from its devices (the table's status at each of the trial's
-// polls) for the Hardware tab, so the tab shows the campaign's table without a second Modbus master
-// polling it: all on the worker thread, where the trial and the progress callback run.
-class BenchWorker::GuardedSession final : public bench::DeviceSession {
+// The campaign's devices as its running trial last saw them, for the Hardware tab: kept from the
+// trial's own calls (the table's status at each of its polls), so the tab shows the campaign's
+// table without a second Modbus master polling it. All on the worker thread, where the trial and
+// the progress callback run.
+class CampaignDeviceView final : public bench::DeviceObserver {
  public:
-  GuardedSession(BenchWorker& owner, std::unique_ptr<bench::DeviceSession> inner)
-      : owner_(owner), inner_(std::move(inner)), recorder_(*this) {}
-  ~GuardedSession() override { owner_.setCurrentTurntable(nullptr); }
-
-  void beginTrial(const bench::TrialSpec& spec, int attempt) override {
-    owner_.setCurrentTurntable(nullptr);
-    in_trial_ = false;
-    inner_->beginTrial(spec, attempt);
-    owner_.setCurrentTurntable(&inner_->turntable());
-    in_trial_ = true;
-    devices_.known = true;
-    devices_.has_table_status = false;
-    devices_.table_identity = QString::fromStdString(inner_->turntable().identity());
-    devices_.imu_identity = QString::fromStdString(inner_->imu().identity());
-    devices_.imu_rate_hz = inner_->imu().sampleRate();
-  }
-  void endTrial() override {
-    owner_.setCurrentTurntable(nullptr);
-    if (in_trial_) devices_.imu_integrity = inner_->imu().integrity();  // the trial's devices still exist
-    in_trial_ = false;
-    inner_->endTrial();
-  }
-  bool recover(std::string& why) override {
-    owner_.setCurrentTurntable(nullptr);
-    const bool ok = inner_->recover(why);
-    if (ok) owner_.setCurrentTurntable(&inner_->turntable());
-    return ok;
-  }
-  hal::Turntable& turntable() override { return recorder_; }
-  hal::ImuSource& imu() override { return inner_->imu(); }
-  std::optional<double> truthTableHeading() const override { return inner_->truthTableHeading(); }
-  std::vector<db::DeviceIdentity> identities() const override { return inner_->identities(); }
-  std::optional<db::BusLog> takeBusLog() override { return inner_->takeBusLog(); }
-  std::vector<std::string> exclusiveResources() const override { return inner_->exclusiveResources(); }
-  std::optional<std::string> replayedLog() const override { return inner_->replayedLog(); }
-
-  /// Worker thread (the progress callback): the devices as the trial last saw them.
-  CampaignDevices devices() {
-    CampaignDevices d = devices_;
-    d.in_trial = in_trial_;
-    // The counters are the source's own copy (ImuSource::integrity: any thread), not a device request.
-    if (in_trial_) d.imu_integrity = inner_->imu().integrity();
-    return d;
-  }
-  void setRun(bool simulated, double speed) {
+  CampaignDeviceView(bool simulated, double speed) {
     devices_.simulated = simulated;
     devices_.speed = speed;
   }
+  void trialStarted(const hal::Turntable& table, const hal::ImuSource& imu) override {
+    imu_ = &imu;
+    devices_.known = true;
+    devices_.has_table_status = false;
+    devices_.table_identity = QString::fromStdString(table.identity());
+    devices_.imu_identity = QString::fromStdString(imu.identity());
+    devices_.imu_rate_hz = imu.sampleRate();
+  }
+  void tableRead(const hal::TurntableStatus& status) override {
+    devices_.table = status;
+    devices_.has_table_status = true;
+  }
+  void trialEnding(const hal::ImuSource& imu) override {
+    devices_.imu_integrity = imu.integrity();
+    imu_ = nullptr;
+  }
+  CampaignDevices devices() const {
+    CampaignDevices d = devices_;
+    d.in_trial = imu_ != nullptr;
+    // The counters are the source's own copy (ImuSource::integrity: any thread), not a device request.
+    if (imu_) d.imu_integrity = imu_->integrity();
+    return d;
+  }
 
  private:
-  // The trial's turntable: every call goes to the session's, and each status the trial reads is kept.
-  class RecordingTurntable final : public hal::Turntable {
-   public:
-    explicit RecordingTurntable(GuardedSession& s) : s_(s) {}
-    void connect() override { t().connect(); }
-    void disconnect() override { t().disconnect(); }
-    bool isConnected() const override { return s_.inner_->turntable().isConnected(); }
-    void moveTo(double angle_rad) override { t().moveTo(angle_rad); }
-    void runAtRate(double rate_rad_s) override { t().runAtRate(rate_rad_s); }
-    void stop() override { t().stop(); }
-    void emergencyStop() override { t().emergencyStop(); }
-    void clearFault() override { t().clearFault(); }
-    void home() override { t().home(); }
-    void setAccelLimit(double accel_rad_s2) override { t().setAccelLimit(accel_rad_s2); }
-    hal::TurntableStatus status() override {
-      const hal::TurntableStatus st = t().status();
-      s_.devices_.table = st;
-      s_.devices_.has_table_status = true;
-      return st;
-    }
-    void setHeartbeat(bool enabled) override { t().setHeartbeat(enabled); }
-    std::uint64_t linkLosses() const override { return s_.inner_->turntable().linkLosses(); }
-    std::string identity() const override { return s_.inner_->turntable().identity(); }
-
-   private:
-    hal::Turntable& t() { return s_.inner_->turntable(); }
-    GuardedSession& s_;
-  };
-
-  BenchWorker& owner_;
-  std::unique_ptr<bench::DeviceSession> inner_;
-  RecordingTurntable recorder_;
-  bool in_trial_ = false;
+  const hal::ImuSource* imu_ = nullptr;  ///< the running trial's, between trialStarted and trialEnding
   CampaignDevices devices_;
+};
+}  // namespace
+
+// Makes the session reachable by the controls (pause, abort, e-stop) for the time run() uses it,
+// with what they asked before it existed.
+class BenchWorker::Running {
+ public:
+  Running(BenchWorker& worker, bench::CampaignSession& session) : worker_(worker) {
+    std::lock_guard<std::mutex> lock(worker_.session_mutex_);
+    if (worker_.pause_) session.pause();
+    if (worker_.abort_) session.abort();
+    worker_.session_ = &session;
+  }
+  Running(const Running&) = delete;
+  Running& operator=(const Running&) = delete;
+  ~Running() { end(); }
+  void end() {
+    std::lock_guard<std::mutex> lock(worker_.session_mutex_);
+    worker_.session_ = nullptr;
+  }
+
+ private:
+  BenchWorker& worker_;
 };
 
 BenchWorker::BenchWorker(QObject* parent) : QObject(parent) {
@@ -141,27 +107,29 @@ BenchWorker::BenchWorker(QObject* parent) : QObject(parent) {
 
 BenchWorker::~BenchWorker() = default;
 
-void BenchWorker::setCurrentTurntable(hal::Turntable* table) {
-  std::lock_guard<std::mutex> lock(table_mutex_);
-  current_table_ = table;
+void BenchWorker::setPaused(bool paused) {
+  std::lock_guard<std::mutex> lock(session_mutex_);
+  pause_ = paused;
+  if (session_ == nullptr) return;
+  if (paused) {
+    session_->pause();
+  } else {
+    session_->resume();
+  }
+}
+
+void BenchWorker::requestAbort() {
+  std::lock_guard<std::mutex> lock(session_mutex_);
+  abort_ = true;
+  if (session_) session_->abort();
 }
 
 bool BenchWorker::emergencyStop() {
-  std::lock_guard<std::mutex> lock(table_mutex_);
-  if (current_table_ == nullptr) {
-    // Between trials (or in recovery): no table to stop, so make sure no further trial starts one.
-    if (running_.load()) abort_.store(true);
-    return false;
-  }
-  // The trial sees the latched e-stop and the runner pauses the campaign with "emergency stop"
-  // (resumable once cleared); an abort here would hide that reason behind "aborted".
-
-  try {
-    current_table_->emergencyStop();
-  } catch (const std::exception&) {
-    // The runner sees the broken link on its next call and fails the trial; nothing to add here.
-  }
-  return true;
+  std::lock_guard<std::mutex> lock(session_mutex_);
+  if (session_) return session_->emergencyStop();
+  // Starting (no session yet): make sure no trial starts.
+  if (running_.load()) abort_ = true;
+  return false;
 }
 
 LiveBatch BenchWorker::takeLive() {
@@ -236,37 +204,39 @@ void BenchWorker::addLive(const bench::RunProgress& p, const bench::LiveSample& 
 }
 
 void BenchWorker::run(const CampaignJob& job) {
-  abort_.store(false);
+  {
+    std::lock_guard<std::mutex> lock(session_mutex_);
+    abort_ = false;
+  }
   running_.store(true);
   {
     std::lock_guard<std::mutex> lock(live_mutex_);
     live_ = LiveBatch{};
   }
   try {
-    const est::Parameters params = bench::planParameters(job.plan, job.plan_dir);
-    db::Store store = db::Store::open(job.db_path);
-    GuardedSession session(*this, bench::openDeviceSession(job.plan, params, job.plan_dir, job.force_simulated));
+    bench::CampaignSession session(job.plan);
+    Running running(*this, session);
+    if (job.speed) session.setSimulationSpeed(*job.speed);
+    session.setForceSimulated(job.force_simulated);
+    session.open(job.db_path);
     // Real devices run at wall speed (100 Hz): every sample is displayed; so is a paced simulation.
-    const bool simulated = bench::runsSimulated(job.plan, job.force_simulated);
-    const bool keep_all = !simulated || job.plan.devices.simulation.speed > 0.0;
-    session.setRun(simulated, job.plan.devices.simulation.speed);
+    const double speed = session.plan().devices.simulation.speed;
+    const bool keep_all = !session.simulated() || speed > 0.0;
+    CampaignDeviceView view(session.simulated(), speed);
+    session.setDeviceObserver(&view);
     bench::RunOptions options;
     options.resume = job.resume;
     options.campaign_id = job.campaign_id;
-    options.plan_dir = job.plan_dir;
-    options.plan_json = job.plan_json.empty() ? bench::campaignPlanToJson(job.plan).dump(2) : job.plan_json;
 #ifdef NF_GIT_DESCRIBE
     options.nfbench_version = NF_GIT_DESCRIBE;
 #else
     options.nfbench_version = "nfbench-gui";
 #endif
-    options.abort = &abort_;
-    options.pause = &pause_;
     bench::RunProgress last;
     options.progress = [&](const bench::RunProgress& p) {
       last = p;
       ProgressInfo info = toInfo(p);
-      info.devices = session.devices();
+      info.devices = view.devices();
       emit progress(info);
     };
     options.log = [&](const std::string& line) { emit logLine(QString::fromStdString(line)); };
@@ -287,9 +257,10 @@ void BenchWorker::run(const CampaignJob& job) {
       info.integrity = r.integrity;
       emit trialDone(info);
     };
-    emit started(static_cast<qint64>(bench::planTrials(job.plan).size()));
-    const bench::RunSummary summary = bench::runCampaign(job.plan, store, session, options);
-    auto report = std::make_shared<const bench::StoredReport>(bench::loadStoredReport(store, summary.campaign_id));
+    emit started(static_cast<qint64>(bench::planTrials(session.plan()).size()));
+    const bench::RunSummary summary = session.run(options);
+    auto report = std::make_shared<const bench::StoredReport>(session.report(summary));
+    running.end();
     running_.store(false);
     emit finished(summary.campaign_id, summary.completed, QString::fromStdString(summary.stop_reason), report);
   } catch (const std::exception& e) {

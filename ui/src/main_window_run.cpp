@@ -11,6 +11,7 @@
 #include <map>
 
 #include "nf/bench/operator_message.h"
+#include "nf/bench/plan_file.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/campaign_panel.h"
@@ -24,6 +25,11 @@
 
 namespace nf::ui {
 
+std::string MainWindow::planDir() const {
+  const QString path = campaign_->planPath();
+  return bench::planDirOf(path.isEmpty() ? std::string() : QFileInfo(path).absoluteFilePath().toStdString());
+}
+
 void MainWindow::startCampaign() {
   if (campaign_->isRunning()) return;
   if (!campaign_->plan()) {
@@ -32,18 +38,18 @@ void MainWindow::startCampaign() {
     return;
   }
   CampaignJob job;
-  job.plan = *campaign_->plan();
+  job.plan.plan = *campaign_->plan();
   // The database's own record decides what Start continues (a restart loses nothing): the campaign
   // chosen on the Campaign tab, run with its stored plan, as `nfbench run --resume --campaign-id`
   // would run it.
   std::optional<bench::ResumableCampaign> resume = campaign_->chosenResume();
   const bool simulated_run =
-      options_.simulated || (job.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
-                             job.plan.devices.imu.kind == bench::ImuKind::kSimulated);
+      options_.simulated || (job.plan.plan.devices.turntable.kind == bench::TurntableKind::kSimulated &&
+                             job.plan.plan.devices.imu.kind == bench::ImuKind::kSimulated);
   using Prompt = MainWindowOptions::UnitPrompt;
   QString session_operator;
   if (options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run)) {
-    const bench::CampaignPlan& shown = resume ? resume->plan : job.plan;
+    const bench::CampaignPlan& shown = resume ? resume->plan : job.plan.plan;
     const UnitUnderTestInfo from_plan{QString::fromStdString(shown.unit_under_test.model),
                                       QString::fromStdString(shown.unit_under_test.serial),
                                       QString::fromStdString(shown.operator_name)};
@@ -70,8 +76,8 @@ void MainWindow::startCampaign() {
       resume.reset();
     }
     if (!resume) {
-      job.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
-      job.plan.operator_name = unit.operator_name.toStdString();
+      job.plan.plan.unit_under_test = {unit.model.toStdString(), unit.serial.toStdString()};
+      job.plan.plan.operator_name = unit.operator_name.toStdString();
     }
     event_log_->append("info",
                        QString("unit under test: %1, serial %2; operator %3")
@@ -79,10 +85,8 @@ void MainWindow::startCampaign() {
                                 resume ? QString::fromStdString(resume->uut_serial) : unit.serial, unit.operator_name));
   }
   if (resume) {
-    const double speed = job.plan.devices.simulation.speed;
-    job.plan_json = bench::campaignPlanToJson(resume->plan).dump(2);
-    job.plan = resume->plan;
-    job.plan.devices.simulation.speed = speed;
+    job.speed = job.plan.plan.devices.simulation.speed;
+    job.plan.plan = resume->plan;
     job.resume = true;
     job.campaign_id = resume->id;
     // After a restart the queue knows nothing of the finished trials: the database's record
@@ -97,10 +101,9 @@ void MainWindow::startCampaign() {
     }
     event_log_->append("resume", QString("resuming %1").arg(QString::fromStdString(bench::describeResumable(*resume))));
   }
-  if (session_operator.isEmpty()) session_operator = QString::fromStdString(job.plan.operator_name);
+  if (session_operator.isEmpty()) session_operator = QString::fromStdString(job.plan.plan.operator_name);
   operator_name_ = session_operator;
-  job.plan_dir = campaign_->planPath().isEmpty() ? QStringLiteral(".").toStdString()
-                                                 : QFileInfo(campaign_->planPath()).absolutePath().toStdString();
+  job.plan.dir = planDir();
   job.db_path = db_path_.toStdString();
   job.force_simulated = options_.simulated;
   paused_ = false;
@@ -110,12 +113,13 @@ void MainWindow::startCampaign() {
     // The heading plot's reference line and pass band: known for a truth or surveyed reference;
     // a mean-of-trials reference exists only once the campaign ends.
     std::optional<double> reference;
-    if (job.plan.bench.reference == bench::ReferenceSource::Truth) reference = job.plan.bench.table_heading_deg;
-    if (job.plan.bench.reference == bench::ReferenceSource::Surveyed) reference = job.plan.bench.surveyed_heading_deg;
+    const bench::CampaignPlan& plan = job.plan.plan;
+    if (plan.bench.reference == bench::ReferenceSource::Truth) reference = plan.bench.table_heading_deg;
+    if (plan.bench.reference == bench::ReferenceSource::Surveyed) reference = plan.bench.surveyed_heading_deg;
     std::map<est::Algorithm, double> pass;
-    for (const est::Algorithm a : job.plan.algorithms) {
-      const auto it = job.plan.limits.find(a);
-      pass[a] = (it != job.plan.limits.end() ? it->second : bench::defaultLimits(a)).pass_deg;
+    for (const est::Algorithm a : plan.algorithms) {
+      const auto it = plan.limits.find(a);
+      pass[a] = (it != plan.limits.end() ? it->second : bench::defaultLimits(a)).pass_deg;
     }
     live_->setReference(reference, pass);
   }
@@ -135,10 +139,7 @@ void MainWindow::offerPlanToAnalysis() {
   try {
     // Offered, not forced: a form the operator has edited keeps its values ("Plan's values" takes
     // the offer). The plan's parameters file may be unreadable; the Campaign tab says so on Start.
-    analysis_->offerPlanParameters(
-        bench::planParameters(*campaign_->plan(), campaign_->planPath().isEmpty()
-                                                      ? std::string(".")
-                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString()));
+    analysis_->offerPlanParameters(bench::planParameters(*campaign_->plan(), planDir()));
   } catch (const std::exception&) {
   }
 }
@@ -205,11 +206,7 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const QString& s
     // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI),
     // unless the operator is working on parameters of their own there.
     try {
-      if (analysis_->offerPlanParameters(
-              bench::planParameters(report->plan, campaign_->planPath().isEmpty()
-                                                      ? std::string(".")
-                                                      : QFileInfo(campaign_->planPath()).absolutePath().toStdString())))
-        analysis_->recompute();
+      if (analysis_->offerPlanParameters(bench::planParameters(report->plan, planDir()))) analysis_->recompute();
     } catch (const std::exception& e) {
       notify("error", QString("Analysis: %1").arg(e.what()));
     }

@@ -329,9 +329,7 @@ class PlotsCampaign : public ::testing::Test {
     const nf::est::Parameters params = nf::bench::planParameters(plan, NF_EXAMPLES_DIR);
     auto session = nf::bench::openDeviceSession(plan, params, NF_EXAMPLES_DIR, /*force_simulated=*/true);
     nf::db::Store store = nf::db::Store::open(db_path_);
-    nf::bench::RunOptions options;
-    options.plan_dir = NF_EXAMPLES_DIR;
-    summary_ = nf::bench::runCampaign(plan, store, *session, options);
+    summary_ = nf::bench::runCampaign(plan, params, store, *session, {});
   }
   static void TearDownTestSuite() {
     delete dir_;

@@ -71,9 +71,8 @@ struct RunProgress {
 struct RunOptions {
   bool resume = false;
   std::optional<db::RowId>
-      campaign_id;             ///< with resume: this campaign (default: the latest unfinished one of this plan)
-  std::string plan_dir = ".";  ///< resolves the plan's relative parameter file
-  std::string plan_json;       ///< the plan text to store (default: campaignPlanToJson)
+      campaign_id;        ///< with resume: this campaign (default: the latest unfinished one of this plan)
+  std::string plan_json;  ///< the plan text to store (default: campaignPlanToJson)
   std::string nfbench_version = "unknown";
   std::string
       bench_id;  ///< the bench in a lab of benches (docs/lab-store.md); "" = the plan's bench_id, else the host name
@@ -124,9 +123,13 @@ struct RunSummary {
 /// The settings of one trial of the plan (SI) with the filters' parameters.
 TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& params, const TrialSpec& spec);
 
-/// Runs (or resumes) the campaign. Throws std::runtime_error for a refusal before anything runs
+/// Runs (or resumes) the campaign with the plan's parameters (planParameters, computed once by the
+/// caller: CampaignSession). Throws std::runtime_error for a refusal before anything runs
 /// (e.g. --resume with no unfinished campaign of this plan), OwnedElsewhere when another process
 /// holds the campaign's or a device's lock. The locks are held for the run and released after.
+RunSummary runCampaign(const CampaignPlan& plan, const est::Parameters& params, db::Store& store,
+                       DeviceSession& devices, const RunOptions& options);
+/// The same with planParameters(plan): for a plan without a relative parameters_file (tests).
 RunSummary runCampaign(const CampaignPlan& plan, db::Store& store, DeviceSession& devices, const RunOptions& options);
 
 /// The equivalent east gyro's Allan deviation before (a fixed trial at rest, [P48]) and after

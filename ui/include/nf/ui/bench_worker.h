@@ -1,6 +1,6 @@
 #pragma once
 // The campaign's worker (docs/desktop-app.md): a QObject moved to its own QThread that
-// owns the Store and the DeviceSession of one run, runs nf::bench::runCampaign there and hands
+// runs one nf::bench::CampaignSession there (the same session `nfbench run` drives) and hands
 // everything back to the GUI by queued signals. Live samples arrive far faster than a display can
 // use at speed max (hundreds of thousands per second), so they are buffered here and drained by
 // the GUI's timer (takeLive) rather than signalled one by one.
@@ -18,24 +18,28 @@
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/plan_file.h"
 #include "nf/hal/imu_source.h"
 #include "nf/hal/turntable.h"
+
+namespace nf::bench {
+class CampaignSession;
+}
 
 namespace nf::ui {
 
 /// What to run: the validated plan and where its results go.
 struct CampaignJob {
-  bench::CampaignPlan plan;
-  std::string plan_dir = ".";  ///< resolves the plan's relative parameters file
+  bench::PlanFile plan;  ///< the plan (a resumed campaign's stored one) and the directory of its file
+  /// Run at this simulation speed without storing it: a resumed campaign keeps its stored plan when
+  /// the run's speed differs, as `nfbench run --speed` does.
+  std::optional<double> speed;
   std::string db_path;
   bool force_simulated = false;  ///< --sim: the simulated pair whatever the plan's devices say
   bool resume = false;
   /// With resume: this campaign (the one the operator picked), else the latest unfinished one of
   /// the plan, as `nfbench run --resume` chooses.
   std::optional<db::RowId> campaign_id;
-  /// The plan as the campaign stores it (empty: `plan`'s): a resumed campaign keeps its stored plan
-  /// when the run's speed differs, as `nfbench run --speed` does.
-  std::string plan_json;
 };
 
 /// The campaign's devices as its running trial last saw them, for the Hardware tab: what the trial
@@ -101,13 +105,14 @@ class BenchWorker : public QObject {
   explicit BenchWorker(QObject* parent = nullptr);
   ~BenchWorker() override;
 
-  /// Thread-safe: flags read by the runner between trials (pause) or at once (abort).
-  void setPaused(bool paused) { pause_.store(paused); }
-  void requestAbort() { abort_.store(true); }
+  /// Thread-safe: the running session's pause (held before the next trial; kept for the next run)
+  /// and abort (at once).
+  void setPaused(bool paused);
+  void requestAbort();
   bool running() const { return running_.load(); }
-  /// Any thread (never blocks on the worker): e-stops the running trial's turntable (the runner then
-  /// pauses the campaign), or between trials aborts the run so no further trial moves the table.
-  /// Returns false when no trial holds a turntable.
+  /// Any thread (never blocks on the worker): the running session's emergencyStop(): e-stops the
+  /// running trial's turntable (the runner then pauses the campaign), or between trials aborts the
+  /// run so no further trial moves the table. Returns false when no trial holds a turntable.
   bool emergencyStop();
   /// GUI thread, from its drain timer: everything buffered since the previous call.
   LiveBatch takeLive();
@@ -136,19 +141,18 @@ class BenchWorker : public QObject {
   void failed(const QString& message);
 
  private:
-  class GuardedSession;
-  void setCurrentTurntable(hal::Turntable* table);
+  class Running;
   void addLive(const bench::RunProgress& p, const bench::LiveSample& s, bool keep_all);
 
-  std::atomic<bool> abort_{false};
-  std::atomic<bool> pause_{false};
   std::atomic<bool> running_{false};
 
-  // The running trial's turntable: set by the session wrapper on the worker thread between
-  // beginTrial and endTrial, read by emergencyStop from any thread under the same lock, so the
-  // object cannot be destroyed while e-stop uses it.
-  std::mutex table_mutex_;
-  hal::Turntable* current_table_ = nullptr;
+  // The session of the running campaign: set on the worker thread for the time run() uses it,
+  // reached from any thread under this lock, so it cannot go while a control call uses it. The
+  // flags are what the controls asked before the session existed (pause also for the next run).
+  std::mutex session_mutex_;
+  bench::CampaignSession* session_ = nullptr;
+  bool pause_ = false;
+  bool abort_ = false;
 
   std::mutex live_mutex_;
   LiveBatch live_;

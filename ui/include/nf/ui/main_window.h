@@ -10,6 +10,7 @@
 #include <QStringList>
 
 #include <memory>
+#include <string>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
@@ -103,6 +104,9 @@ class MainWindow : public QMainWindow {
   void offerPlanToAnalysis();
   /// The queue shows the trials of the campaign Start would continue (or the plan's, for a new one).
   void showResumeQueue();
+  /// The directory resolving the plan's relative names: its file's (bench::planDirOf), "." for a
+  /// plan never saved.
+  std::string planDir() const;
 
  public slots:
   void startCampaign();
