@@ -31,11 +31,12 @@ class CampaignSession::WatchedDevices final : public DeviceSession {
     in_trial_ = false;
     inner_->endTrial();
   }
+  // Recovering, no trial holds the table: an e-stop aborts the run. The table is published again
+  // by the next beginTrial, not here: a simulated session has no devices between trials, and its
+  // turntable() must not be asked for one.
   bool recover(std::string& why) override {
     owner_.setTrialTurntable(nullptr);
-    const bool ok = inner_->recover(why);
-    if (ok) owner_.setTrialTurntable(&inner_->turntable());
-    return ok;
+    return inner_->recover(why);
   }
   hal::Turntable& turntable() override { return table_; }
   hal::ImuSource& imu() override { return inner_->imu(); }

@@ -169,6 +169,27 @@ TEST(CampaignSession, ReadsThePlanAndItsParameterFileOnce) {
   EXPECT_EQ(session.report(s).report.trials.size(), 2u);
 }
 
+// A trial that fails on a device suspends the run until the devices recover; the simulated
+// session has no devices between trials, and the session must not ask it for a turntable then.
+TEST(CampaignSession, RecoversFromADeviceFaultOfTheSimulatedDevices) {
+  TempDir dir;
+  CampaignPlan plan = smallPlan();
+  plan.max_attempts = 2;
+  CampaignSession session(PlanFile{plan, ".", ""});
+  session.addSimFault("turntable-drop:0:25");
+  session.open((dir / "c.db").string());
+  std::vector<std::string> log;
+  RunOptions o = quickOptions();
+  o.log = [&](const std::string& line) { log.push_back(line); };
+  const RunSummary s = session.run(o);
+  EXPECT_TRUE(s.completed) << s.stop_reason;
+  EXPECT_EQ(s.finished_now, 2);
+  EXPECT_EQ(s.retries, 1);
+  bool suspended = false;
+  for (const std::string& line : log) suspended |= line.rfind("suspended: ", 0) == 0;
+  EXPECT_TRUE(suspended);
+}
+
 TEST(CampaignSession, ABadParameterFileIsRefusedNamingThePlanAndTheField) {
   TempDir dir;
   const fs::path path = writePlanWithParameterFile(dir);
