@@ -8,7 +8,6 @@
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QFileDialog>
-#include <QFileInfo>
 #include <QFontMetrics>
 #include <QFormLayout>
 #include <QGridLayout>
@@ -367,8 +366,7 @@ void CampaignPanel::buildEditor() {
   });
   connect(start_button_, &QPushButton::clicked, this, [this] {
     if (!plan_ || running_) return;
-    const QString dir = plan_path_.isEmpty() ? QStringLiteral(".") : QFileInfo(plan_path_).absolutePath();
-    emit startRequested(*plan_, dir);
+    emit startRequested();
   });
   connect(pause_button_, &QPushButton::clicked, this, [this] {
     if (running_) emit pauseRequested(!paused_);

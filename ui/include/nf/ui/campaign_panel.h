@@ -148,7 +148,8 @@ class CampaignPanel : public QWidget {
   QGroupBox* labEditor() const { return lab_box_; }
 
  signals:
-  void startRequested(const nf::bench::CampaignPlan& plan, const QString& plan_dir);
+  /// Start with the valid plan (the main window runs plan() from the directory of planPath()).
+  void startRequested();
   void pauseRequested(bool paused);
   void abortRequested();
   void planPathChanged(const QString& path);
