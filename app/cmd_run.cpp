@@ -90,6 +90,34 @@ class StopFlagScope {
   ~StopFlagScope() { db::setStopFlag(nullptr); }
 };
 
+// The run's signal handlers, for the time the session runs: the default actions back, and the
+// session forgotten, when the run ends however it ends (a refusal throws past them).
+class RunSignals {
+ public:
+  explicit RunSignals(bench::CampaignSession& session) {
+    g_session.store(&session);
+    std::signal(SIGINT, onInterrupt);
+    std::signal(SIGTERM, onInterrupt);
+    std::signal(SIGHUP, onInterrupt);
+    std::signal(SIGUSR1, onPauseToggle);
+  }
+  RunSignals(const RunSignals&) = delete;
+  RunSignals& operator=(const RunSignals&) = delete;
+  ~RunSignals() { restore(); }
+  void restore() {
+    if (!installed_) return;
+    installed_ = false;
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    std::signal(SIGHUP, SIG_DFL);
+    std::signal(SIGUSR1, SIG_DFL);
+    g_session.store(nullptr);
+  }
+
+ private:
+  bool installed_ = true;
+};
+
 std::string clock(double s) {
   if (s < 0) return "--:--:--";
   const long t = std::lround(s);
@@ -147,11 +175,7 @@ void run(const RunArgs& args) {
   // SIGHUP (the terminal or the ssh session closed) and SIGTERM stop the run as Ctrl-C does: the
   // table stopped, the trial aborted, the campaign resumable. Their default action would leave the
   // table running and the rows "running".
-  g_session.store(&session);
-  std::signal(SIGINT, onInterrupt);
-  std::signal(SIGTERM, onInterrupt);
-  std::signal(SIGHUP, onInterrupt);
-  std::signal(SIGUSR1, onPauseToggle);
+  RunSignals run_signals(session);
   // A closed progress pipe (`nfbench run … 2>&1 | head -1`) must not kill the run mid-trial. With
   // SIGPIPE ignored a write to it fails with EPIPE instead, the stream goes bad and prints nothing
   // more, and the campaign runs on to its end; its exit code is the campaign's. Left ignored to the
@@ -163,11 +187,7 @@ void run(const RunArgs& args) {
   } catch (const bench::OwnedElsewhere& e) {
     throw CommandExit(kExitOwnedElsewhere, std::string("error: ") + e.what());
   }
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  std::signal(SIGHUP, SIG_DFL);
-  std::signal(SIGUSR1, SIG_DFL);
-  g_session.store(nullptr);
+  run_signals.restore();
   if (tty && !args.quiet) std::cerr << "\r\033[K";
 
   const bench::StoredReport report = session.report(summary);

@@ -1,7 +1,7 @@
 // The campaign plan's fields and rules: one table of its fields (path, reader, writer, equality),
-// the cross-field checks and the file's load and save. About 640 lines because the table is the
-// plan: every field is one row here, and splitting the rows across files would hide which fields
-// exist; the table machinery itself is in plan_reader.h.
+// the cross-field checks and the document's read and write (the file's: plan_file.cpp). About 620
+// lines because the table is the plan: every field is one row here, and splitting the rows across
+// files would hide which fields exist; the table machinery itself is in plan_reader.h.
 #include "nf/bench/campaign_plan.h"
 
 #include <algorithm>
