@@ -2,7 +2,7 @@
 # real nfbench binary through a shell script.
 set(cli_test_env "NFBENCH=$<TARGET_FILE:nfbench>")
 foreach(script cli_covariance cli_budget cli_simulate_align cli_errors cli_allan cli_simulate cli_run cli_run_crash cli_run_faults
-               cli_run_deterministic)
+               cli_run_deterministic cli_run_pause)
   add_test(NAME ${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(${script} PROPERTIES LABELS integration ENVIRONMENT "${cli_test_env}" TIMEOUT 300)
 endforeach()

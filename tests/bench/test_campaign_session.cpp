@@ -322,8 +322,8 @@ TEST(CampaignSession, PausesResumesAndAbortsThroughTheSession) {
 }
 
 // Records what the observer sees, and holds the run at the trial's kHoldAtRead-th table read (the
-// table at rest, settling: the trial's next poll finds the latch) until the test has pressed the
-// e-stop from its own thread.
+// move commanded: the trial's next poll finds the latch) until the test has pressed the e-stop from
+// its own thread.
 class HoldingObserver : public DeviceObserver {
  public:
   static constexpr int kHoldAtRead = 3;
@@ -334,20 +334,20 @@ class HoldingObserver : public DeviceObserver {
   }
   void tableRead(const hal::TurntableStatus&) override {
     if (++reads != kHoldAtRead) return;
-    std::unique_lock<std::mutex> lock(mutex);
-    reached = true;
-    changed.notify_all();
-    changed.wait_for(lock, 30s, [this] { return released; });
+    std::unique_lock<std::mutex> lock(mutex_);
+    reached_ = true;
+    changed_.notify_all();
+    changed_.wait_for(lock, 30s, [this] { return released_; });
   }
   void trialEnding(const hal::ImuSource&) override { ++ending; }
   void release() {
-    std::lock_guard<std::mutex> lock(mutex);
-    released = true;
-    changed.notify_all();
+    std::lock_guard<std::mutex> lock(mutex_);
+    released_ = true;
+    changed_.notify_all();
   }
   bool waitReached() {
-    std::unique_lock<std::mutex> lock(mutex);
-    return changed.wait_for(lock, 30s, [this] { return reached; });
+    std::unique_lock<std::mutex> lock(mutex_);
+    return changed_.wait_for(lock, 30s, [this] { return reached_; });
   }
 
   std::atomic<int> started{0};
@@ -357,10 +357,10 @@ class HoldingObserver : public DeviceObserver {
   double imu_rate_hz = 0.0;
 
  private:
-  std::mutex mutex;
-  std::condition_variable changed;
-  bool reached = false;
-  bool released = false;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool reached_ = false;
+  bool released_ = false;
 };
 
 TEST(CampaignSession, EmergencyStopReachesTheRunningTrialsTurntable) {
