@@ -14,9 +14,10 @@
 #include <fmt/format.h>
 
 #include "campaign_start.h"
-#include "nf/database/pg/conninfo.h"
+#include "nf/bench/lab_link.h"
+#include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "run_publishing.h"
 #include "trial_prediction.h"
 #include "trial_record.h"
@@ -79,15 +80,21 @@ class Runner {
         locks_(store, [this](const std::string& line) { log(line); }) {}
 
   RunSummary run() {
-    const std::string plan_json =
-        db::pg::redactPlanJson(options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json);
+    const LabLink* lab = labLink();
+    if (!plan_.publish_to.empty() && lab == nullptr) {
+      throw ConfigError("campaign.publish_to: this program has no lab store client, so it cannot publish",
+                        "campaign.publish_to");
+    }
+    const std::string given = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    // Without a link there is no publish_to (refused above), so nothing to hide.
+    const std::string plan_json = lab ? lab->redactPlanJson(given) : given;
     summary_.campaign_id = run_detail::openCampaign(plan_, params_, specs_, plan_json, store_, devices_, options_,
                                                     locks_, [this](const std::string& line) { log(line); });
     summary_.planned = static_cast<int>(specs_.size());
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
     publishing_.emplace(
-        plan_, store_, summary_.campaign_id,
+        plan_, lab, store_, summary_.campaign_id,
         [this](const std::string& kind, const std::string& message) { event(std::nullopt, kind, message); },
         [this](const std::string& line) { log(line); });
 
@@ -159,14 +166,14 @@ class Runner {
       if (set(options_.abort)) return false;
       if (!announced) {
         announced = true;
-        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
         event(std::nullopt, "pause", "paused by the operator");
         progress(spec, 1, 0.0, "paused");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (announced) {
-      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
       event(std::nullopt, "resume", "resumed by the operator");
     }
     return true;
@@ -346,7 +353,7 @@ class Runner {
     if (trial) store_.markAborted(*trial, reason);
     if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
     summary_.outcome = RunOutcome::kAborted;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kAborted);
     event(trial, "abort", reason);
     return false;
   }
@@ -357,18 +364,18 @@ class Runner {
     if (trial) store_.markAborted(*trial, reason);
     if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
     summary_.outcome = RunOutcome::kPaused;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
     event(trial, "pause", reason);
     return false;
   }
 
   std::optional<double> reference() const {
     switch (plan_.bench.reference) {
-      case ReferenceSource::Truth:
+      case ReferenceSource::kTruth:
         return devices_.truthTableHeading();
-      case ReferenceSource::Surveyed:
+      case ReferenceSource::kSurveyed:
         return plan_.bench.surveyed_heading_deg.value_or(0.0) * units::kRadPerDeg;
-      case ReferenceSource::MeanOfTrials:
+      case ReferenceSource::kMeanOfTrials:
         return std::nullopt;
     }
     return std::nullopt;
@@ -386,10 +393,10 @@ class Runner {
     // Failed trials of earlier runs count too: the outcome is the campaign's, not this run's.
     summary_.failed_total = 0;
     for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
-      if (r.status == db::TrialStatus::Failed) ++summary_.failed_total;
+      if (r.status == db::TrialStatus::kFailed) ++summary_.failed_total;
     }
     summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Completed);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kCompleted);
     event(std::nullopt, "info",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
               " trials finished");

@@ -16,7 +16,7 @@ std::optional<db::RowId> findResumable(const db::Store& store, const std::string
   const nlohmann::json wanted = input::parseJson(plan_json, "the campaign plan");
   std::optional<db::RowId> found;
   for (const db::CampaignRecord& c : store.campaigns()) {
-    if (c.status == db::CampaignStatus::Completed) continue;
+    if (c.status == db::CampaignStatus::kCompleted) continue;
     nlohmann::json stored;
     try {
       stored = input::parseJson(c.plan_json, "campaign " + std::to_string(c.id) + " plan");
@@ -34,7 +34,7 @@ void checkResumable(const db::Store& store, db::RowId id, const std::string& pla
   const std::optional<db::CampaignRecord> c = store.campaign(id);
   const std::string which = "--campaign-id " + std::to_string(id);
   if (!c) throw std::runtime_error(which + ": the database has no such campaign");
-  if (c->status == db::CampaignStatus::Completed) throw std::runtime_error(which + ": the campaign is completed");
+  if (c->status == db::CampaignStatus::kCompleted) throw std::runtime_error(which + ": the campaign is completed");
   bool same = false;
   try {
     same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
@@ -91,7 +91,7 @@ db::RowId openCampaign(const CampaignPlan& plan, const est::Parameters& params, 
     }
     locks.lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
     // Another process may have completed it while we looked for it.
-    if (store.campaign(*id)->status == db::CampaignStatus::Completed) {
+    if (store.campaign(*id)->status == db::CampaignStatus::kCompleted) {
       throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
     }
     if (log) log("resuming campaign " + std::to_string(*id));

@@ -114,8 +114,8 @@ void MainWindow::startCampaign() {
     // a mean-of-trials reference exists only once the campaign ends.
     std::optional<double> reference;
     const bench::CampaignPlan& plan = job.plan.plan;
-    if (plan.bench.reference == bench::ReferenceSource::Truth) reference = plan.bench.table_heading_deg;
-    if (plan.bench.reference == bench::ReferenceSource::Surveyed) reference = plan.bench.surveyed_heading_deg;
+    if (plan.bench.reference == bench::ReferenceSource::kTruth) reference = plan.bench.table_heading_deg;
+    if (plan.bench.reference == bench::ReferenceSource::kSurveyed) reference = plan.bench.surveyed_heading_deg;
     std::map<est::Algorithm, double> pass;
     for (const est::Algorithm a : plan.algorithms) {
       const auto it = plan.limits.find(a);
