@@ -233,6 +233,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
 MainWindow::~MainWindow() {
   qApp->removeEventFilter(estop_key_filter_);
+  worker_estops_.waitForFinished();
   // A campaign still running is aborted (its table stopped, the trial marked aborted) before the
   // thread ends, so the database is left resumable.
   worker_->requestAbort();
@@ -532,7 +533,7 @@ void MainWindow::emergencyStop() {
   hardware_->emergencyStop();
   // Off the GUI thread: the worker's e-stop takes a lock the worker holds while it swaps tables.
   BenchWorker* w = worker_;
-  QtConcurrent::run([w] { w->emergencyStop(); });
+  worker_estops_.addFuture(QtConcurrent::run([w] { w->emergencyStop(); }));
   statusBar()->showMessage("EMERGENCY STOP sent", 15000);
   logOperatorAction("EMERGENCY STOP");
 }

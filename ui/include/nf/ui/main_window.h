@@ -5,6 +5,7 @@
 // and dialog; Esc is not used (docs/desktop-app.md "Emergency stop": Esc is the key people press
 // to close a drop-down or cancel a dialog). It reaches both the hardware panel's table and a
 // running campaign's table.
+#include <QFutureSynchronizer>
 #include <QMainWindow>
 #include <QString>
 #include <QStringList>
@@ -145,6 +146,9 @@ class MainWindow : public QMainWindow {
   QString db_path_;
   QThread* worker_thread_ = nullptr;
   BenchWorker* worker_ = nullptr;
+  // The e-stops sent to the worker off the GUI thread: waited for before the worker goes, which
+  // they use.
+  QFutureSynchronizer<void> worker_estops_;
   QTabWidget* tabs_ = nullptr;
   HardwarePanel* hardware_ = nullptr;
   CampaignPanel* campaign_ = nullptr;
