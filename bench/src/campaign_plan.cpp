@@ -1,7 +1,7 @@
 // The campaign plan's fields and rules: one table of its fields (path, reader, writer, equality),
-// the cross-field checks and the file's load and save. About 640 lines because the table is the
-// plan: every field is one row here, and splitting the rows across files would hide which fields
-// exist; the table machinery itself is in plan_reader.h.
+// the cross-field checks and the document's read and write (the file's: plan_file.cpp). About 620
+// lines because the table is the plan: every field is one row here, and splitting the rows across
+// files would hide which fields exist; the table machinery itself is in plan_reader.h.
 #include "nf/bench/campaign_plan.h"
 
 #include <algorithm>
@@ -602,26 +602,6 @@ CampaignPlan campaignPlanFromJson(const json& doc, const std::string& source) {
 
 CampaignPlan campaignPlanFromStoredJson(const json& doc, const std::string& source) {
   return readPlan(doc, source, true);
-}
-
-CampaignPlan loadCampaignPlan(const std::string& path) {
-  json doc;
-  try {
-    doc = input::readJsonFile(path, "campaign plan");
-  } catch (const input::InputError& e) {
-    throw ConfigError(e.what());
-  }
-  CampaignPlan plan = campaignPlanFromJson(doc, path);
-  if (!plan.devices.simulation.parameters_file.empty()) {
-    std::string dir = std::filesystem::path(path).parent_path().string();
-    try {
-      planParameters(plan, dir.empty() ? "." : dir);
-    } catch (const ConfigError& e) {
-      throw ConfigError(path + ": campaign.devices.simulation.parameters_file: " + e.what(),
-                        "campaign.devices.simulation.parameters_file");
-    }
-  }
-  return plan;
 }
 
 json campaignPlanToJson(const CampaignPlan& plan) {

@@ -5,11 +5,13 @@
 // and dialog; Esc is not used (docs/desktop-app.md "Emergency stop": Esc is the key people press
 // to close a drop-down or cancel a dialog). It reaches both the hardware panel's table and a
 // running campaign's table.
+#include <QFutureSynchronizer>
 #include <QMainWindow>
 #include <QString>
 #include <QStringList>
 
 #include <memory>
+#include <string>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
@@ -104,6 +106,9 @@ class MainWindow : public QMainWindow {
   void offerPlanToAnalysis();
   /// The queue shows the trials of the campaign Start would continue (or the plan's, for a new one).
   void showResumeQueue();
+  /// The directory resolving the plan's relative names: its file's (bench::planDirOf), "." for a
+  /// plan never saved.
+  std::string planDir() const;
 
  public slots:
   void startCampaign();
@@ -143,6 +148,9 @@ class MainWindow : public QMainWindow {
   QString db_path_;
   QThread* worker_thread_ = nullptr;
   BenchWorker* worker_ = nullptr;
+  // The e-stops sent to the worker off the GUI thread: waited for before the worker goes, which
+  // they use.
+  QFutureSynchronizer<void> worker_estops_;
   QTabWidget* tabs_ = nullptr;
   HardwarePanel* hardware_ = nullptr;
   CampaignPanel* campaign_ = nullptr;
