@@ -23,6 +23,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(NfTargets)
+include(NfBuildInfo)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -52,6 +53,7 @@ if(NF_BUILD_GUI)
   add_subdirectory(ui)
 endif()
 add_subdirectory(app)
+include(NfPackage)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -12,6 +12,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/alignment_filter.h"
@@ -167,7 +168,9 @@ void run(const AlignArgs& args) {
 void addAlignCommand(CLI::App& app) {
   auto args = std::make_shared<AlignArgs>();
   CLI::App* cmd = app.add_subcommand("align", "Run one north-finding algorithm on a recorded IMU file");
-  cmd->add_option("--input", args->input, "IMU file (nfbench-imu-1, see docs/imu-file-format.md)")->required();
+  cmd->add_option("--input", args->input,
+                  "IMU file (nfbench-imu-1, see " + bench::docRef("docs/imu-file-format.md") + ")")
+      ->required();
   cmd->add_option("--algorithm", args->algorithm, "fixed|two-position|continuous|continuous-ext")->required();
   cmd->add_option("--params", args->params_path, "parameter file (JSON, lab units); default: reference set");
   cmd->add_option("--latitude", args->latitude_deg, "site latitude [deg] (default: the file's, else the parameters')");

@@ -12,6 +12,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/rate_file.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
@@ -377,7 +378,8 @@ void addAllanCommand(CLI::App& app) {
   cmd->add_flag("--fit", args->fit,
                 "fit quantization, ARW, bias instability, RRW, rate ramp and a Gauss-Markov term: the terms the data "
                 "support, by generalized least squares with the covariance of the estimates, on a tau range chosen "
-                "from the data, with the reduced chi-square and a misfit verdict (docs/allan.md)");
+                "from the data, with the reduced chi-square and a misfit verdict (" +
+                    bench::docRef("docs/allan.md") + ")");
   cmd->add_flag("--markov", args->markov,
                 "with --fit: require a first-order Gauss-Markov term (tau searched) in every candidate model; "
                 "without it the term is still a candidate");

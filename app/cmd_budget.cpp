@@ -12,6 +12,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/parameter_file.h"
 #include "nf/estimation/error_budget.h"
 #include "nf/estimation/parameters.h"
@@ -119,8 +120,9 @@ void runBudget(const BudgetOptions& opt) {
 
 void addBudgetCommand(CLI::App& app) {
   auto opt = std::make_shared<BudgetOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "budget", "Closed-form azimuth error budget per noise source, static and rotating (docs/theory.md §3)");
+  CLI::App* cmd =
+      app.add_subcommand("budget", "Closed-form azimuth error budget per noise source, static and rotating (" +
+                                       bench::docRef("docs/theory.md") + " §3)");
   cmd->add_option("--params", opt->params_path, "Parameter file (JSON, lab units); default: reference set");
   opt->duration_opt = cmd->add_option("--duration", opt->duration_s,
                                       "Alignment length T [s], (0, 86400]; default: schedule.duration_s");

@@ -16,6 +16,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
 #include "nf/bench/imu_file.h"
 #include "nf/estimation/units.h"
@@ -283,11 +284,13 @@ void addImuCommand(CLI::App& app) {
   cmd->fallthrough();
   cmd->footer(
       "A device error is one line: what happened in operator words, then the driver's own message in parentheses "
-      "(docs/desktop-app.md \"Hardware messages\").");
+      "(" +
+      bench::docRef("docs/desktop-app.md") + " \"Hardware messages\").");
   cmd->add_option("--connect", args->connect,
                   "socketcan:INTERFACE, slcan:tcp://HOST:PORT, slcan:DEVICE or candump:FILE")
       ->required();
-  cmd->add_option("--profile", args->profile, "IMU profile JSON (docs/imu-profiles.md); default: the native protocol");
+  cmd->add_option("--profile", args->profile,
+                  "IMU profile JSON (" + bench::docRef("docs/imu-profiles.md") + "); default: the native protocol");
   cmd->add_option("--rate", args->rate_hz,
                   "sample rate [Hz] (default: the profile's, or 100; with --profile it must be the profile's)");
   cmd->add_option("--bitrate", args->bitrate, "SLCAN bit rate")->capture_default_str();

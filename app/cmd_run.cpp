@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
@@ -143,7 +144,7 @@ void run(const RunArgs& args) {
   if (args.campaign_id) options.campaign_id = *args.campaign_id;
   options.plan_dir = plan_dir.empty() ? "." : plan_dir;
   options.plan_json = plan_json;
-  options.nfbench_version = NF_GIT_DESCRIBE;
+  options.nfbench_version = std::string(bench::version());
   options.bench_id = args.bench_id;
   options.abort = &g_abort;
   options.pause = &g_pause;
@@ -223,7 +224,11 @@ void run(const RunArgs& args) {
 void addRunCommand(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand("run", "Run a campaign (azimuths x repeats x algorithms) into the SQLite store");
-  cmd->add_option("--campaign", args->campaign, "Campaign plan (JSON, docs/campaign-plan.md)")->required();
+  cmd->add_option("--campaign", args->campaign,
+                  "Campaign plan (JSON, " + bench::docRef("docs/campaign-plan.md") +
+                      "): a file, or an example's name (demo, paper, ...) in " + std::string(bench::examplesDir()))
+      ->required()
+      ->transform([](const std::string& given) { return bench::findCampaignPlan(given); });
   cmd->add_option("--db", args->db, "SQLite database file (created if missing)")->required();
   cmd->add_flag("--sim", args->sim, "Use the simulated turntable and IMU whatever the plan's devices say");
   cmd->add_option("--speed", args->speed, "Simulation speed: max, or N x wall time (overrides the plan)");
@@ -237,7 +242,9 @@ void addRunCommand(CLI::App& app) {
       "3 completed, some trials failed after all attempts; 4 aborted (SIGINT/SIGTERM/SIGHUP); 5 paused on a\n"
       "device condition (e-stop, devices not recovered, replayed log ended); 6 another process owns\n"
       "the campaign or the bench's devices. 4 and 5: --resume continues.\n"
-      "With the plan's publish_to (docs/lab-store.md), each stored trial is published to the lab store\n"
+      "With the plan's publish_to (" +
+      bench::docRef("docs/lab-store.md") +
+      "), each stored trial is published to the lab store\n"
       "in the background; a lab that cannot be reached never stops a trial (one event and one stderr\n"
       "line per cause, a retry after the next trial). The end waits up to 30 s for a last round, then\n"
       "one line says what reached the lab store, or why not and the nfbench publish that completes it.");
@@ -248,8 +255,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--uut-serial", args->uut_serial, "Serial number of the unit under test (overrides the plan's)");
   cmd->add_option("--operator", args->operator_name, "Who runs the campaign (overrides the plan's operator)");
   cmd->add_option("--bench-id", args->bench_id,
-                  "This bench's id in the lab store (docs/lab-store.md; default: the plan's bench_id, else the host "
-                  "name); a new campaign keeps it");
+                  "This bench's id in the lab store (" + bench::docRef("docs/lab-store.md") +
+                      "; default: the plan's bench_id, else the host "
+                      "name); a new campaign keeps it");
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
   cmd->add_option("--sim-fault", args->sim_faults,

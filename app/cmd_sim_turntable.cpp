@@ -8,6 +8,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
 #include "nf/hal/device_url.h"
 
@@ -66,7 +67,9 @@ void addSimTurntableCommand(CLI::App& app) {
       "sim-turntable", "Serve the simulated turntable over Modbus TCP (or RTU on a pty) until SIGINT/SIGTERM");
   cmd->add_option("--listen", args->listen, "HOST:PORT to bind (port 0: a free port; the bound one is printed)")
       ->capture_default_str();
-  cmd->add_option("--profile", args->profile, "register-map profile JSON (default: docs/turntable-modbus.md's map)");
+  cmd->add_option("--profile", args->profile,
+                  "register-map profile JSON (default: " + bench::docRef("docs/turntable-modbus.md") +
+                      "'s map; others in " + std::string(bench::registerProfilesDir()) + ")");
   cmd->add_option("--speed", args->speed, "virtual time per wall time")->capture_default_str();
   cmd->add_flag("--rtu", args->rtu, "serve Modbus RTU on a new pseudo-terminal instead of TCP (its path is printed)");
   cmd->add_option("--seed", args->seed, "seed of the simulated IMU errors")->capture_default_str();

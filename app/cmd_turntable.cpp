@@ -13,6 +13,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
 #include "nf/estimation/units.h"
 
@@ -82,7 +83,9 @@ void waitInPosition(hal::Turntable& table, double timeout_s) {
 
 void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
   cmd->add_option("--connect", args.connect, "tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1");
-  cmd->add_option("--profile", args.profile, "register-map profile JSON (default: docs/turntable-modbus.md's map)");
+  cmd->add_option("--profile", args.profile,
+                  "register-map profile JSON (default: " + bench::docRef("docs/turntable-modbus.md") +
+                      "'s map; others in " + std::string(bench::registerProfilesDir()) + ")");
   cmd->add_option("--timeout-ms", args.timeout_ms, "connect and response timeout")->capture_default_str();
 }
 
@@ -97,7 +100,8 @@ void addTurntableCommand(CLI::App& app) {
   addConnectionOptions(cmd, *args);
   cmd->footer(
       "A device error is one line: what happened in operator words, then the driver's own message in parentheses "
-      "(docs/desktop-app.md \"Hardware messages\").");
+      "(" +
+      bench::docRef("docs/desktop-app.md") + " \"Hardware messages\").");
 
   cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
       ->callback(command("status read", [args] { printStatus(open(*args)->status()); }));

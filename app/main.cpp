@@ -2,14 +2,19 @@
 #include <exception>
 #include <iostream>
 
+#include "bash_completion.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 
 // Only the commands' set-up can throw outside the try below: a duplicate option is a programming
 // error, and std::terminate names it.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
+  // A fixed name, not argv[0]: the man pages generated from --help show "nfbench", not the build
+  // tree's path.
+  app.name("nfbench");
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(NF_VERSION));
+  app.set_version_flag("--version", std::string(nf::bench::version()));
   nf::app::addRunCommand(app);
   nf::app::addReportCommand(app);
   nf::app::addPublishCommand(app);
@@ -24,6 +29,11 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   nf::app::addSimTurntableCommand(app);
   nf::app::addTurntableCommand(app);
   nf::app::addImuCommand(app);
+  // Hidden: the build writes the shipped completion script with it (app/bash_completion.h).
+  if (argc == 2 && std::string(argv[1]) == "--bash-completion") {
+    std::cout << nf::app::bashCompletion(app);
+    return 0;
+  }
   std::string names;
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) {

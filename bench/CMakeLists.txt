@@ -30,3 +30,8 @@ nf_add_library(bench_devices
   SOURCES src/device_factory.cpp src/device_session.cpp src/operator_message.cpp
   DEPS nf::bench
   PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)
+
+# The build's version and file locations (cmake/NfBuildInfo.cmake): its own target, so a new commit
+# recompiles one file and relinks only the programs that show the version.
+nf_add_library(build_info SOURCES src/build_info.cpp)
+target_include_directories(nf_build_info PRIVATE ${NF_GENERATED_DIR})

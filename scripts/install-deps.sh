@@ -2,11 +2,14 @@
 # Installs the Debian 12 packages nfbench builds and tests with. Skips apt entirely (no update,
 # no install) when every package is already present, so a warm run takes about a second.
 # --ci adds the tools only CI needs: clang-format-14 and clang-tidy-14 (scripts/check-format.sh,
-# scripts/tidy.sh).
+# scripts/tidy.sh), and lintian, desktop-file-utils and man-db, which check the Debian package
+# (tests/package/smoke.sh).
 set -eu
 
 # Why each is here (see README "Dependencies"):
-# (libpq-dev libpqxx-dev: the lab store's PostgreSQL client; postgresql: the real server its tests start)
+# (libpq-dev libpqxx-dev: the lab store's PostgreSQL client; postgresql: the real server its tests start;
+# help2man dpkg-dev file: the man pages from --help, and CPack's Debian package with its computed
+# dependencies, scripts/package.sh)
 PACKAGES="
 g++ cmake ninja-build make pkg-config
 libeigen3-dev
@@ -21,9 +24,10 @@ libpq-dev libpqxx-dev postgresql
 python3
 mbpoll socat can-utils python3-can python3-canmatrix cmark-gfm sqlite3
 qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
+help2man dpkg-dev file
 "
 if [ "${1:-}" = "--ci" ]; then
-  PACKAGES="$PACKAGES clang-format-14 clang-tidy-14"
+  PACKAGES="$PACKAGES clang-format-14 clang-tidy-14 lintian desktop-file-utils man-db"
 fi
 
 missing=""

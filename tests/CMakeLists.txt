@@ -10,6 +10,7 @@ if(NF_BUILD_GUI)
 endif()
 add_subdirectory(fuzz)
 add_subdirectory(hostile)
+add_subdirectory(package)
 
 # Every document the tree cites is in the tree (docs/contributing.md §8).
 add_test(NAME doc_refs COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-doc-refs.sh ${PROJECT_SOURCE_DIR})

@@ -28,4 +28,4 @@ nf_add_library(ui
     src/main_window_run.cpp
   DEPS nf::ui_plots nf::bench nf::bench_devices nf::database nf::db_pg Qt5::Widgets Qt5::Concurrent Qwt::Qwt
   # The IMU monitor reads a loaded profile's rate and name.
-  PRIVATE_DEPS nf::hal_can)
+  PRIVATE_DEPS nf::hal_can nf::build_info)

@@ -63,6 +63,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
   }
   ReportInfo info = reportInfoFromPlan(out.plan);
   info.campaign_id = *campaign_id;
+  info.nfbench_version = campaign->provenance.nfbench_version;
   info.completed = campaign->status == db::CampaignStatus::Completed;
   std::map<db::RowId, int> number_of;
   for (const db::TrialRow& row : store.trials(*campaign_id)) number_of[row.id] = row.index + 1;

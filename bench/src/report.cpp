@@ -472,6 +472,9 @@ std::string formatMarkdown(const Report& report) {
       << (report.info.campaign_name.empty() ? "" : ": " + markdownText(report.info.campaign_name)) << "\n\n";
   if (const auto banner = verdictBanner(report)) out << "**" << markdownText(*banner) << "**\n\n";
   if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) out << markdownText(unit) << "\n\n";
+  if (!report.info.nfbench_version.empty()) {
+    out << markdownText("Recorded by nfbench " + report.info.nfbench_version + ".") << "\n\n";
+  }
   out << referenceNote(report.info) << " Errors are final heading minus reference, in degrees; RMS intervals are "
       << "95 % χ² intervals (n degrees of freedom); σ is the sample standard deviation (n − 1). Converged: the "
       << "error stays within " << fmt::format("{:g}", report.info.converge_threshold_deg) << " deg.\n\n";
@@ -498,6 +501,10 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
   if (const auto banner = verdictBanner(report)) out << "<p class=\"verdict\"><b>" << htmlText(*banner) << "</b></p>\n";
   if (const std::string unit = unitUnderTestNote(report.info); !unit.empty()) {
     out << "<p class=\"unit\">" << htmlText(unit) << "</p>\n";
+  }
+  if (!report.info.nfbench_version.empty()) {
+    out << "<p class=\"provenance\">" << htmlText("Recorded by nfbench " + report.info.nfbench_version + ".")
+        << "</p>\n";
   }
   out << "<p class=\"note\">" << htmlText(referenceNote(report.info))
       << " Errors are final heading minus reference, in degrees; RMS intervals are 95 % χ² intervals (n degrees of "

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 
+#include "nf/bench/build_info.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
 #include "nf/database/store.h"
@@ -255,11 +256,7 @@ void BenchWorker::run(const CampaignJob& job) {
     options.campaign_id = job.campaign_id;
     options.plan_dir = job.plan_dir;
     options.plan_json = job.plan_json.empty() ? bench::campaignPlanToJson(job.plan).dump(2) : job.plan_json;
-#ifdef NF_GIT_DESCRIBE
-    options.nfbench_version = NF_GIT_DESCRIBE;
-#else
-    options.nfbench_version = "nfbench-gui";
-#endif
+    options.nfbench_version = std::string(bench::version());
     options.abort = &abort_;
     options.pause = &pause_;
     bench::RunProgress last;

@@ -24,6 +24,7 @@
 #include <QToolButton>
 #include <QtConcurrent/QtConcurrent>
 
+#include "nf/bench/build_info.h"
 #include "nf/bench/operator_message.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/database/store.h"
@@ -158,12 +159,25 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   buildActions();
 
   QString db = options.db_path;
+  bool user_data_db = false;
   if (db.isEmpty()) {
     // The operator's database survives a relaunch; a file gone since falls back to the default.
     const QString last = settings.value(kLastDbKey).toString();
-    db = !last.isEmpty() && QFileInfo(last).isFile() ? last : QDir::current().absoluteFilePath("nfbench.db");
+    if (!last.isEmpty() && QFileInfo(last).isFile()) {
+      db = last;
+    } else if (!options.default_db_dir.isEmpty()) {
+      // Started from the desktop menu, the working directory is the home directory or /: the
+      // user's data directory keeps the database out of both, and the log says where it is.
+      QDir().mkpath(options.default_db_dir);
+      db = QDir(options.default_db_dir).absoluteFilePath("nfbench.db");
+      user_data_db = true;
+    } else {
+      db = QDir::current().absoluteFilePath("nfbench.db");
+    }
   }
   setDatabasePath(db);
+  if (user_data_db)
+    notify("info", "Database " + db_path_ + " (in your data directory; File > Open database for another)");
   QString plan_path = options.campaign_path;
   if (plan_path.isEmpty()) plan_path = settings.value(kLastPlanKey).toString();
   if (!plan_path.isEmpty()) {
@@ -339,12 +353,16 @@ void MainWindow::buildActions() {
   connect(help->addAction("Keyboard shortcuts"), &QAction::triggered, this,
           [this] { QMessageBox::information(this, "Keyboard shortcuts", shortcutsText()); });
   connect(help->addAction("About nfbench"), &QAction::triggered, this, [this] {
-    QMessageBox::about(this, "About nfbench",
-                       QString("<b>nfbench</b> %1<br>North-finding test bench: campaigns of north-finding trials on a "
-                               "turntable, stored in SQLite, reported as RMS heading error per algorithm and "
-                               "azimuth.<br><br>The manual is the docs/ directory of the nfbench source tree "
-                               "(desktop-app.md for this window, campaign-plan.md for the plan's fields).")
-                           .arg(options_.version.isEmpty() ? QStringLiteral("(version unknown)") : options_.version));
+    QMessageBox::about(
+        this, "About nfbench",
+        QString("<b>nfbench</b> %1<br>North-finding test bench: campaigns of north-finding trials on a "
+                "turntable, stored in SQLite, reported as RMS heading error per algorithm and "
+                "azimuth.<br><br>The manual is in %2: README.md, docs/desktop-app.md for this window, "
+                "docs/campaign-plan.md for the plan's fields; the example plans are in %3.")
+            .arg(options_.version.isEmpty() ? QString::fromUtf8(bench::version().data(), int(bench::version().size()))
+                                            : options_.version,
+                 QString::fromUtf8(bench::docRoot().data(), int(bench::docRoot().size())),
+                 QString::fromUtf8(bench::examplesDir().data(), int(bench::examplesDir().size()))));
   });
 
   QToolBar* bar = addToolBar("Emergency stop");

@@ -86,6 +86,8 @@ struct ReportInfo {
   double converge_threshold_deg = 0.1;
   UnitUnderTest unit_under_test;  ///< who and what was tested (empty: not given)
   std::string operator_name;
+  /// A stored campaign's provenance: the version of nfbench that ran it (empty: not from a store).
+  std::string nfbench_version;
   /// A stored campaign's own: its id and whether it completed (absent: outcomes not from a store).
   std::optional<long long> campaign_id;
   std::optional<bool> completed;

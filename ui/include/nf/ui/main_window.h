@@ -38,6 +38,9 @@ struct MainWindowOptions {
   /// empty: the last database this bench used, if it still exists, else nfbench.db in the
   /// working directory (File > Recent databases has the others)
   QString db_path;
+  /// where the default nfbench.db is when db_path is empty and no last database exists; empty:
+  /// the working directory (--user-data: the user's XDG data directory, created if missing)
+  QString default_db_dir;
   QString version;        ///< shown by Help > About (the build's git describe)
   QString campaign_path;  ///< empty: the last plan (QSettings), if any
   /// When Start asks for the unit under test: before runs on real devices (the lab), always
