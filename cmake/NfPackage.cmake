@@ -13,7 +13,7 @@ install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/nfbench/example
 install(FILES docs/nfbench-imu.dbc DESTINATION ${CMAKE_INSTALL_DATADIR}/nfbench/docs)
 install(DIRECTORY hal/modbus/profiles/ DESTINATION ${CMAKE_INSTALL_DATADIR}/nfbench/register-profiles)
 # README.md beside docs/, as in the checkout: the README's and the pages' links resolve, and every
-# help text's `docs/NAME.md` is ${CMAKE_INSTALL_DOCDIR}/docs/NAME.md (nf::bench::docRef).
+# help text's document reference resolves under ${CMAKE_INSTALL_DOCDIR} (nf::bench::docRef).
 install(FILES README.md packaging/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 install(FILES packaging/nfbench.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications)

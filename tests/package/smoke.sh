@@ -22,8 +22,12 @@ for test_only in libgtest libgmock libbenchmark postgresql mbpoll python3 -dev; 
 done
 
 # lintian: errors and warnings both fail (overridden ones are not reported as such).
-lintian_out=$(lintian --fail-on error,warning --display-info "$deb" 2>&1) || fail "lintian: $lintian_out"
-say "lintian: ${lintian_out:-clean}"
+# Its infos (I:) are printed and do not fail; docs/install.md "lintian" says why each is left.
+lintian_out=$(lintian --fail-on error,warning --display-info "$deb" 2>&1 | grep -v 'with root privileges') ||
+  true
+lintian --fail-on error,warning "$deb" >/dev/null 2>&1 || fail "lintian: $lintian_out"
+say "lintian: $(echo "$lintian_out" | grep -c '^E:') errors, $(echo "$lintian_out" | grep -c '^W:') warnings"
+[ -z "$lintian_out" ] || echo "$lintian_out"
 
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get install -y -qq "$deb" >/dev/null || { fail "apt-get install"; exit 1; }
