@@ -23,9 +23,10 @@ done
 
 # lintian: errors and warnings both fail (overridden ones are not reported as such).
 # Its infos (I:) are printed and do not fail; docs/install.md "lintian" says why each is left.
-lintian_out=$(lintian --fail-on error,warning --display-info "$deb" 2>&1 | grep -v 'with root privileges') ||
-  true
-lintian --fail-on error,warning "$deb" >/dev/null 2>&1 || fail "lintian: $lintian_out"
+lint_rc=0
+lintian_out=$(lintian --fail-on error,warning --display-info "$deb" 2>&1) || lint_rc=$?
+lintian_out=$(echo "$lintian_out" | grep -v 'with root privileges' || true)
+[ "$lint_rc" -eq 0 ] || fail "lintian exited $lint_rc"
 say "lintian: $(echo "$lintian_out" | grep -c '^E:') errors, $(echo "$lintian_out" | grep -c '^W:') warnings"
 [ -z "$lintian_out" ] || echo "$lintian_out"
 
