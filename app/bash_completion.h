@@ -43,7 +43,7 @@ inline void addCompletionTables(const CLI::App& app, const std::string& key, Com
 
 /// The bash completion script of `app`, whose name() is the program's name.
 inline std::string bashCompletion(const CLI::App& app) {
-  const std::string prog = app.get_name();
+  const std::string& prog = app.get_name();
   std::string id = prog;
   for (char& c : id) {
     if (c == '-') c = '_';
