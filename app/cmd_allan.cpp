@@ -14,10 +14,10 @@
 #include "commands.h"
 #include "nf/bench/build_info.h"
 #include "nf/bench/rate_file.h"
+#include "nf/core/enum_names.h"
+#include "nf/core/units.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
-#include "nf/estimation/enum_names.h"
-#include "nf/estimation/units.h"
 
 namespace nf::app {
 namespace {
@@ -55,10 +55,8 @@ std::string fmtShort(double v) {
 }
 
 double rateUnitInRadPerSecond(const std::string& units) {
-  if (units == "deg/h") return units::kDegPerHour;
-  if (units == "deg/s") return units::kDegPerSecond;
-  if (units == "rad/s") return 1.0;
-  throw std::runtime_error("--units '" + units + "' is not one of: deg/h, deg/s, rad/s");
+  if (const std::optional<double> rad_s = units::rateUnitToSi(units)) return *rad_s;
+  throw std::runtime_error("--units '" + units + "' is not one of: " + units::rateUnitNames());
 }
 
 constexpr EnumNames<allan::NoiseType, 5> kNoiseNames = {{{allan::NoiseType::kWhitePhase, "white-phase"},

@@ -15,7 +15,7 @@
 #include "commands.h"
 #include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::app {
 namespace {

@@ -19,6 +19,7 @@
 
 #include "bash_completion.h"
 #include "nf/bench/build_info.h"
+#include "nf/bench/lab_link_pg.h"
 #include "nf/ui/campaign_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
@@ -59,6 +60,8 @@ const char* signalName(int signal_number) {
 // What can throw outside the parse (Qt's and the window's set-up) is a programming or
 // installation error; std::terminate names it.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
+  // Before any plan is read: the plan's publish_to is checked, and published to, through it.
+  nf::bench::setLabLink(nf::bench::postgresLabLink());
   CLI::App cli{"nfbench-gui: the north-finding test bench's desktop app"};
   // A fixed name, not argv[0]: the man page generated from --help shows "nfbench-gui", not the
   // build tree's path.

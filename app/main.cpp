@@ -5,10 +5,13 @@
 #include "bash_completion.h"
 #include "commands.h"
 #include "nf/bench/build_info.h"
+#include "nf/bench/lab_link_pg.h"
 
 // Only the commands' set-up can throw outside the try below: a duplicate option is a programming
 // error, and std::terminate names it.
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
+  // Before any plan is read: the plan's publish_to is checked, and published to, through it.
+  nf::bench::setLabLink(nf::bench::postgresLabLink());
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
   // A fixed name, not argv[0]: the man pages generated from --help show "nfbench", not the build
   // tree's path.

@@ -16,10 +16,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "nf/database/pg/background_publisher.h"
-#include "nf/database/pg/conninfo.h"
+#include "nf/bench/lab_link.h"
+#include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 #include "nf/input/json_input.h"
 #include "trial_record.h"
 
@@ -67,7 +67,7 @@ std::optional<db::RowId> findResumable(const db::Store& store, const std::string
   const nlohmann::json wanted = input::parseJson(plan_json, "the campaign plan");
   std::optional<db::RowId> found;
   for (const db::CampaignRecord& c : store.campaigns()) {
-    if (c.status == db::CampaignStatus::Completed) continue;
+    if (c.status == db::CampaignStatus::kCompleted) continue;
     nlohmann::json stored;
     try {
       stored = input::parseJson(c.plan_json, "campaign " + std::to_string(c.id) + " plan");
@@ -132,8 +132,14 @@ class Runner {
   }
 
   RunSummary run() {
-    const std::string plan_json =
-        db::pg::redactPlanJson(options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json);
+    const LabLink* lab = labLink();
+    if (!plan_.publish_to.empty() && lab == nullptr) {
+      throw ConfigError("campaign.publish_to: this program has no lab store client, so it cannot publish",
+                        "campaign.publish_to");
+    }
+    const std::string given = options_.plan_json.empty() ? campaignPlanToJson(plan_).dump(2) : options_.plan_json;
+    // Without a link there is no publish_to (refused above), so nothing to hide.
+    const std::string plan_json = lab ? lab->redactPlanJson(given) : given;
     // The devices first: a refusal must come before anything is written.
     for (const std::string& r : devices_.exclusiveResources()) lock(r, std::nullopt, "the bench's " + r);
     if (options_.resume) {
@@ -144,7 +150,7 @@ class Runner {
       }
       lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
       // Another process may have completed it while we looked for it.
-      if (store_.campaign(*id)->status == db::CampaignStatus::Completed) {
+      if (store_.campaign(*id)->status == db::CampaignStatus::kCompleted) {
         throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
       }
       summary_.campaign_id = *id;
@@ -181,12 +187,11 @@ class Runner {
       store_.insertPlannedTrials(summary_.campaign_id, planned);
     }
     summary_.planned = static_cast<int>(specs_.size());
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
     if (!plan_.publish_to.empty()) {
       // Its own thread and its own read-only connection: the trials never wait for the lab.
-      publisher_ = std::make_unique<db::pg::BackgroundPublisher>(
-          store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
+      publisher_ = lab->publisher(store_.path(), store_.campaign(summary_.campaign_id)->uuid, plan_.publish_to);
       publisher_->trialStored();  // the campaign row, and a resumed campaign's earlier trials
     }
 
@@ -218,23 +223,11 @@ class Runner {
   /// saying what reached the lab store.
   void finishPublishing() {
     if (!publisher_) return;
-    const db::pg::BackgroundPublisher::Result r = publisher_->finish(options_.publish_wait_s);
+    const CampaignPublisher::Outcome r = publisher_->finish(options_.publish_wait_s, summary_.finished_total);
     publishNotices();
     publisher_.reset();
-    const db::pg::PublishSummary& p = r.published;
-    summary_.published_all = r.last_ok;
-    if (r.last_ok) {
-      summary_.publish_line = "published to lab store '" + db::pg::redactConninfo(plan_.publish_to) + "': trials " +
-                              std::to_string(p.trials_new) + " new, " + std::to_string(r.trials_in_store) + " of " +
-                              std::to_string(summary_.finished_total) + " finished there; events " +
-                              std::to_string(p.events_new) + " new; Allan curves " +
-                              std::to_string(p.allan_curves_new) + " new (" + std::to_string(r.rounds) + " rounds, " +
-                              std::to_string(r.failed_rounds) + " failed)";
-    } else {
-      summary_.publish_line = "not all published: " + r.last_error + "; " + std::to_string(p.trials_new) +
-                              " trial(s) reached it. The bench's file has everything: nfbench publish --db " +
-                              store_.path() + " --to '" + db::pg::redactConninfo(plan_.publish_to) + "'";
-    }
+    summary_.published_all = r.all_published;
+    summary_.publish_line = r.line;
     event(std::nullopt, "publish", summary_.publish_line);
   }
 
@@ -264,7 +257,7 @@ class Runner {
     const std::optional<db::CampaignRecord> c = store_.campaign(id);
     const std::string which = "--campaign-id " + std::to_string(id);
     if (!c) throw std::runtime_error(which + ": the database has no such campaign");
-    if (c->status == db::CampaignStatus::Completed) throw std::runtime_error(which + ": the campaign is completed");
+    if (c->status == db::CampaignStatus::kCompleted) throw std::runtime_error(which + ": the campaign is completed");
     bool same = false;
     try {
       same = nlohmann::json::parse(c->plan_json) == nlohmann::json::parse(plan_json);
@@ -341,14 +334,14 @@ class Runner {
       if (set(options_.abort)) return false;
       if (!announced) {
         announced = true;
-        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+        store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
         event(std::nullopt, "pause", "paused by the operator");
         progress(spec, 1, 0.0, "paused");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (announced) {
-      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Running);
+      store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
       event(std::nullopt, "resume", "resumed by the operator");
     }
     return true;
@@ -528,7 +521,7 @@ class Runner {
     if (trial) store_.markAborted(*trial, reason);
     if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
     summary_.outcome = RunOutcome::kAborted;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Aborted);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kAborted);
     event(trial, "abort", reason);
     return false;
   }
@@ -539,18 +532,18 @@ class Runner {
     if (trial) store_.markAborted(*trial, reason);
     if (summary_.stop_reason.empty()) summary_.stop_reason = reason;
     summary_.outcome = RunOutcome::kPaused;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Paused);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kPaused);
     event(trial, "pause", reason);
     return false;
   }
 
   std::optional<double> reference() const {
     switch (plan_.bench.reference) {
-      case ReferenceSource::Truth:
+      case ReferenceSource::kTruth:
         return devices_.truthTableHeading();
-      case ReferenceSource::Surveyed:
+      case ReferenceSource::kSurveyed:
         return plan_.bench.surveyed_heading_deg.value_or(0.0) * units::kRadPerDeg;
-      case ReferenceSource::MeanOfTrials:
+      case ReferenceSource::kMeanOfTrials:
         return std::nullopt;
     }
     return std::nullopt;
@@ -568,10 +561,10 @@ class Runner {
     // Failed trials of earlier runs count too: the outcome is the campaign's, not this run's.
     summary_.failed_total = 0;
     for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
-      if (r.status == db::TrialStatus::Failed) ++summary_.failed_total;
+      if (r.status == db::TrialStatus::kFailed) ++summary_.failed_total;
     }
     summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
-    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::Completed);
+    store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kCompleted);
     event(std::nullopt, "info",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
               " trials finished");
@@ -596,8 +589,8 @@ class Runner {
   };
   std::map<PredictionKey, std::vector<CachedPrediction>> predicted_;
   RunSummary summary_;
-  std::vector<std::string> held_;                           // locks to release
-  std::unique_ptr<db::pg::BackgroundPublisher> publisher_;  // with the plan's publish_to
+  std::vector<std::string> held_;                 // locks to release
+  std::unique_ptr<CampaignPublisher> publisher_;  // with the plan's publish_to
   int to_run_ = 0;
   int done_in_run_ = 0;
   Clock::time_point run_started_;
