@@ -2,7 +2,9 @@
 #include <exception>
 #include <iostream>
 
+#include "bash_completion.h"
 #include "commands.h"
+#include "nf/bench/build_info.h"
 #include "nf/bench/lab_link_pg.h"
 
 // Only the commands' set-up can throw outside the try below: a duplicate option is a programming
@@ -11,8 +13,11 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   // Before any plan is read: the plan's publish_to is checked, and published to, through it.
   nf::bench::setLabLink(nf::bench::postgresLabLink());
   CLI::App app{"nfbench: hardware-in-the-loop test bench for IMU north-finding"};
+  // A fixed name, not argv[0]: the man pages generated from --help show "nfbench", not the build
+  // tree's path.
+  app.name("nfbench");
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(NF_VERSION));
+  app.set_version_flag("--version", std::string(nf::bench::version()));
   nf::app::addRunCommand(app);
   nf::app::addReportCommand(app);
   nf::app::addPublishCommand(app);
@@ -27,6 +32,11 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   nf::app::addSimTurntableCommand(app);
   nf::app::addTurntableCommand(app);
   nf::app::addImuCommand(app);
+  // Hidden: the build writes the shipped completion script with it (app/bash_completion.h).
+  if (argc == 2 && std::string(argv[1]) == "--bash-completion") {
+    std::cout << nf::app::bashCompletion(app);
+    return 0;
+  }
   std::string names;
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) {

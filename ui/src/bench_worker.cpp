@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 
+#include "nf/bench/build_info.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/campaign_session.h"
 #include "nf/core/units.h"
@@ -229,11 +230,7 @@ void BenchWorker::run(const CampaignJob& job) {
     bench::RunOptions options;
     options.resume = job.resume;
     options.campaign_id = job.campaign_id;
-#ifdef NF_GIT_DESCRIBE
-    options.nfbench_version = NF_GIT_DESCRIBE;
-#else
-    options.nfbench_version = "nfbench-gui";
-#endif
+    options.nfbench_version = std::string(bench::version());
     bench::RunProgress last;
     options.progress = [&](const bench::RunProgress& p) {
       last = p;
