@@ -166,6 +166,9 @@ void warn(const std::string& line) {
 void run(const AllanArgs& args) {
   requireRange("--rate", args.rate_hz, 1e-6, 1e7);
   requireRange("--confidence", args.confidence, 0.01, 0.999);
+  // A term the fit does not resolve gets a one-sided upper bound at the confidence, Φ⁻¹(c) σ above
+  // its estimate; below 0.5 that lies under the estimate.
+  if (args.fit) requireRange("--confidence (with --fit)", args.confidence, 0.501, 0.999);
   requireRange("--per-decade", args.per_decade, 1, 100);
   if (args.format != "csv" && args.format != "json") {
     throw std::runtime_error("--format '" + args.format + "' is not one of: csv, json");
@@ -326,7 +329,8 @@ void run(const AllanArgs& args) {
       } else {
         nlohmann::json bound = nullptr;
         if (std::isfinite(t.term->hi)) bound = t.term->hi / t.si_per_lab;
-        doc["fit"][t.name] = {{"upper_bound", bound}, {"unit", t.unit}, {"resolved", false}};
+        doc["fit"][t.name] = {
+            {"upper_bound", bound}, {"upper_bound_confidence", args.confidence}, {"unit", t.unit}, {"resolved", false}};
       }
     }
     doc["fit_chi_square"] = model->fit.chi_square;
@@ -373,7 +377,8 @@ void addAllanCommand(CLI::App& app) {
                   "noise type for the confidence intervals: auto (identified per tau), white-phase, flicker-phase, "
                   "white-rate, flicker-rate, random-walk-rate");
   cmd->add_option("--confidence", args->confidence,
-                  "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %)");
+                  "two-sided confidence of the bounds (default 0.683; 0.95 for 95 %); with --fit a term not "
+                  "resolved gets a one-sided upper bound at this confidence");
   cmd->add_flag("--fit", args->fit,
                 "fit quantization, ARW, bias instability, RRW, rate ramp and a Gauss-Markov term: the terms the data "
                 "support, by generalized least squares with the covariance of the estimates, on a tau range chosen "

@@ -7,7 +7,14 @@
 // how often a term is resolved (for a term whose truth is 0: the false-resolution rate), and the
 // reduced χ² distribution and misfit rate.
 //
-//   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose]
+// A fourth table shows the selection effect: the median estimate/truth of each term with a truth in
+// the fit of the true term set (GLS under its own covariance, no selection) over all records, and
+// over the records where the default fit resolved the term.
+//
+//   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X]
+//                        [--verbose] [--dump FILE]
+// --dump writes one CSV line per record and term (value, lo, hi and resolved at both confidences,
+// and the true-term-set fit's value and 68.3 % interval) for analyses beyond the tables.
 // Defaults: 100 records of 1e6 samples at 100 Hz per class (the short class: M/10). A CI-sized run:
 // --records 10 --samples 100000.
 #include <algorithm>
@@ -121,6 +128,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   double penalty = 0.0;  // ModelFitOptions::term_penalty (0: its default)
   bool verbose = false;  // the fit's warnings per record on stderr
+  std::string dump_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -132,13 +140,16 @@ int main(int argc, char** argv) {
       seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--verbose") {
       verbose = true;
+    } else if (a == "--dump" && has_value) {
+      dump_path = argv[++i];
     } else if (a == "--penalty" && has_value) {
       penalty = std::atof(argv[++i]);
     } else if (a == "--class" && has_value) {
       only.emplace_back(argv[++i]);
     } else {
       std::fprintf(stderr,
-                   "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose]\n",
+                   "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose] "
+                   "[--dump FILE]\n",
                    argv[0]);
       return 2;
     }
@@ -147,9 +158,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_allan_coverage: --records must be >= 2 and --samples >= 10000\n");
     return 2;
   }
+  std::FILE* dump = nullptr;
+  if (!dump_path.empty()) {
+    dump = std::fopen(dump_path.c_str(), "w");
+    if (dump == nullptr) {
+      std::fprintf(stderr, "bench_allan_coverage: cannot write %s\n", dump_path.c_str());
+      return 2;
+    }
+    std::fprintf(dump,
+                 "class,record,term,truth,resolved68,value68,lo68,hi68,resolved95,value95,lo95,hi95,reduced_chi2,"
+                 "true_set_value,true_set_lo,true_set_hi\n");
+  }
   std::printf("| class | term | truth | median est/truth | spread/half-width | cov 68.3 %% | cov 95 %% | resolved |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::vector<std::string> chi_lines, split_lines;
+  std::vector<std::string> chi_lines, split_lines, selection_lines;
   for (const NoiseClass& nc : classes()) {
     if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
     const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
@@ -159,6 +181,8 @@ int main(int argc, char** argv) {
                             0.0,         nc.spec.gm_sigma,  nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
                             0.0};
     std::vector<TermStats> stats(7);
+    // Estimate/truth of the true term set's fit: all records, and those where the term was resolved.
+    std::vector<std::vector<double>> true_all(7), true_resolved(7), true_unresolved(7);
     std::vector<double> chi2;
     int misfits = 0;
     double fit_seconds = 0.0;
@@ -182,6 +206,32 @@ int main(int argc, char** argv) {
                            &f95.fit.rate_ramp,   &f95.fit.markov_sigma,     &f95.fit.markov_tau,
                            &f95.fit.quantization};
       for (int k = 0; k < 7; ++k) tally(stats[static_cast<std::size_t>(k)], *t68[k], *t95[k], truth[k]);
+      // The fit of the true term set over the same range, without any selection.
+      FitOptions truth_terms;
+      truth_terms.quantization = truth_terms.rate_ramp = false;
+      truth_terms.white_rate = nc.spec.arw > 0.0;
+      truth_terms.bias_instability = nc.spec.flicker_b > 0.0;
+      truth_terms.rate_random_walk = nc.spec.rrw > 0.0;
+      truth_terms.gauss_markov = nc.spec.gm_sigma > 0.0;
+      truth_terms.correlated = true;
+      truth_terms.num_samples = n;
+      const std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(f68.first),
+                                     curve.begin() + static_cast<std::ptrdiff_t>(f68.last) + 1);
+      const NoiseFit tf = fitNoiseTerms(range, truth_terms);
+      const Term* tt[] = {&tf.white_rate,   &tf.bias_instability, &tf.rate_random_walk, &tf.rate_ramp,
+                          &tf.markov_sigma, &tf.markov_tau,       &tf.quantization};
+      for (int k = 0; k < 7; ++k) {
+        if (!(truth[k] > 0.0) || !tt[k]->fitted) continue;
+        true_all[static_cast<std::size_t>(k)].push_back(tt[k]->value / truth[k]);
+        (t68[k]->resolved ? true_resolved : true_unresolved)[static_cast<std::size_t>(k)].push_back(tt[k]->value /
+                                                                                                    truth[k]);
+      }
+      if (dump != nullptr)
+        for (int k = 0; k < 7; ++k)
+          std::fprintf(dump, "%s,%d,%s,%.9g,%d,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g\n", nc.name.c_str(),
+                       r, names[k], truth[k], t68[k]->resolved ? 1 : 0, t68[k]->value, t68[k]->lo, t68[k]->hi,
+                       t95[k]->resolved ? 1 : 0, t95[k]->value, t95[k]->lo, t95[k]->hi, f68.reduced_chi_square,
+                       tt[k]->value, tt[k]->lo, tt[k]->hi);
       if (verbose)
         for (const std::string& w : f68.warnings)
           std::fprintf(stderr, "%s record %d: %s\n", nc.name.c_str(), r, w.c_str());
@@ -208,6 +258,17 @@ int main(int argc, char** argv) {
                     s.resolved95_covered, records - s.resolved95, s.bound95_covered);
       split_lines.emplace_back(split);
     }
+    for (int k = 0; k < 7; ++k) {
+      const auto& all = true_all[static_cast<std::size_t>(k)];
+      const auto& res = true_resolved[static_cast<std::size_t>(k)];
+      const auto& rest = true_unresolved[static_cast<std::size_t>(k)];
+      if (all.empty()) continue;
+      char sel[256];
+      std::snprintf(sel, sizeof sel, "| %s | %s | %.3f | %zu | %.3f | %zu | %.3f |", nc.name.c_str(), names[k],
+                    quantile(all, 0.5), res.size(), res.empty() ? std::nan("") : quantile(res, 0.5), rest.size(),
+                    rest.empty() ? std::nan("") : quantile(rest, 0.5));
+      selection_lines.emplace_back(sel);
+    }
     char line[256];
     std::snprintf(line, sizeof line, "| %s | %lld | %d | %.3g | %.3g | %.3g | %.1f %% | %.3f |", nc.name.c_str(),
                   static_cast<long long>(n), records, quantile(chi2, 0.5), quantile(chi2, 0.05), quantile(chi2, 0.95),
@@ -221,5 +282,11 @@ int main(int argc, char** argv) {
   std::printf("\n| class | term | resolved at 95 %% | of them covered | not resolved | bound holds truth |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (const std::string& l : split_lines) std::printf("%s\n", l.c_str());
+  std::printf(
+      "\n| class | term | true-set fit: median est/truth, all | resolved by the fit | median | not resolved | "
+      "median |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const std::string& l : selection_lines) std::printf("%s\n", l.c_str());
+  if (dump != nullptr) std::fclose(dump);
   return 0;
 }

@@ -147,6 +147,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     if (allowed[j] == kGM && base.gauss_markov) required |= 1u << j;
   if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
     throw std::invalid_argument("fitNoiseModel: relative_sigma_floor must be in [0, 1)");
+  if (!(base.confidence > 0.5 && base.confidence < 1.0))
+    throw std::invalid_argument(
+        "fitNoiseModel: confidence must be in (0.5, 1) (an unresolved term's one-sided upper bound needs it)");
   if (!(options.term_penalty >= 0.0 && std::isfinite(options.term_penalty)))
     throw std::invalid_argument("fitNoiseModel: term_penalty must be finite and >= 0");
   const double penalty = options.term_penalty > 0.0 ? options.term_penalty : chiSquareQuantile(0.99, 1.0);
@@ -475,7 +478,11 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bound.fitted = true;
     bound.resolved = false;
     if (params_of(best | (1u << j)) < np) {
-      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      // An upper bound is one-sided: at confidence c it is ĉ + Φ⁻¹(c)·s, which is the upper end of
+      // the two-sided interval at 2c − 1. With the two-sided z (1 at 68.3 %) it held the truth in
+      // 84 % of records by construction, and at 95 % in 97.5 %.
+      FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      with_t.confidence = 2.0 * base.confidence - 1.0;
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
       bound.hi = (with.*members[t]).hi;
       // The bound is where the data would reject the term's value, and a noise term's value sets

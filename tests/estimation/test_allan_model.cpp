@@ -378,6 +378,54 @@ TEST(AllanModelHonesty, UnresolvedRrwBoundHoldsItsTruth) {
   EXPECT_LE(missed, 1) << "of " << unresolved;
 }
 
+// An unresolved term's bound is one-sided: at confidence c it is ĉ + Φ⁻¹(c)·s in the chosen model
+// plus that term, which is the upper end of that model's two-sided interval at 2c − 1. A white
+// rate record (N 0.3 deg/√h, 1e5 samples) resolves N alone, so Q's and R's bounds (no fixed point
+// for them) can be recomputed by fitNoiseTerms with the correlation on the same range. The fit
+// before used the two-sided z (1 at 68.3 %, 1.96 at 95 %): its bounds were the 2c − 1 ones at
+// c' = (1 + c)/2, which for a clamped coefficient is 1.45× (68.3 %) and 1.09× (95 %) higher.
+TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
+  NoiseSpec s;
+  s.arw = 18.0;
+  int checked = 0;
+  for (std::uint64_t seed = 2700; seed < 2703; ++seed) {
+    for (double c : {0.683, 0.95}) {
+      ModelFitOptions o;
+      o.terms.confidence = c;
+      const Record r = fitRecord(s, 100000, seed, o);
+      const NoiseFit& f = r.fit.fit;
+      ASSERT_TRUE(f.white_rate.resolved) << "seed " << seed;
+      ASSERT_FALSE(r.fit.misfit) << "seed " << seed;
+      if (f.quantization.resolved || f.rate_ramp.resolved || f.bias_instability.resolved ||
+          f.rate_random_walk.resolved || f.markov_sigma.resolved)
+        continue;  // not the model {N}: the recomputation below would not be the same fit
+      ++checked;
+      const std::vector<Point> range(r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.first),
+                                     r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.last) + 1);
+      for (bool ramp : {false, true}) {
+        FitOptions t;
+        t.quantization = !ramp;
+        t.rate_ramp = ramp;
+        t.bias_instability = t.rate_random_walk = false;
+        t.correlated = true;
+        t.num_samples = 100000;
+        t.confidence = 2.0 * c - 1.0;
+        const NoiseFit one_sided = fitNoiseTerms(range, t);
+        t.confidence = c;
+        const NoiseFit two_sided = fitNoiseTerms(range, t);
+        const Term& got = ramp ? f.rate_ramp : f.quantization;
+        const Term& want = ramp ? one_sided.rate_ramp : one_sided.quantization;
+        const Term& old = ramp ? two_sided.rate_ramp : two_sided.quantization;
+        // Σ here is recomputed from fitNoiseTerms' own fit, the fit's from the chosen model {N}:
+        // the same model to the rounding of N, so the bounds agree to well under 1 %.
+        EXPECT_NEAR(got.hi, want.hi, 0.01 * want.hi) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
+        EXPECT_LT(got.hi, old.hi * (1.0 - 0.02)) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
+      }
+    }
+  }
+  EXPECT_GE(checked, 4);
+}
+
 // The rise of an RRW (MEMS-like, no ramp) is not claimed as a ramp: R = 0 is tested against the
 // model with K free under that null's own Σ. Two records (the coverage benchmark's MEMS records
 // 31 and 43) in which the fit before claimed R ≈ 0.012 deg/h/s with K not resolved. And a real

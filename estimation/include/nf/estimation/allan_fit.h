@@ -46,7 +46,8 @@ struct FitOptions {
 struct Term {
   bool fitted = false;  ///< term was part of the model (may still be 0 if the data reject it)
   /// false: the data do not support the term (fitNoiseModel's selection left it out); value and lo
-  /// are 0 and hi is the upper bound at the confidence.
+  /// are 0 and hi is the one-sided upper bound at the confidence (ĉ + Φ⁻¹(c)·s: at 0.683 it lies
+  /// below the two-sided interval's upper end, at 0.95 it uses 1.645, not 1.96).
   bool resolved = true;
   double value = 0.0;
   double lo = 0.0;
@@ -79,7 +80,8 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
 /// with the covariance of the estimates, term subset chosen by a likelihood-ratio penalty, misfit
 /// measured against χ² and the curve's band and acted on by demoting terms. docs/allan.md.
 struct ModelFitOptions {
-  /// The terms that may enter and the confidence. terms.gauss_markov = true requires the
+  /// The terms that may enter and the confidence, in (0.5, 1): two-sided for a resolved term's
+  /// interval, one-sided for an unresolved term's upper bound. terms.gauss_markov = true requires the
   /// Gauss–Markov term in every candidate (the user knows there is one: --markov, --markov-tau).
   FitOptions terms;
   /// The Gauss–Markov term (τ_m searched, or terms.markov_tau_s) is among the candidates even when
