@@ -427,30 +427,57 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
   {
-    // A resolved term's interval also spans its interval in the largest model (every candidate
-    // term free): the selection picks the subset where the term came out high (K taking B's place
-    // in a FOG record whose floor is barely visible), and the chosen model's interval alone then
-    // covered the truth in 23 % of such records instead of 68 %.
-    // A Markov term not chosen stays out of it: with its τ_m free it can take any bend's place,
-    // and B's interval would reach 0 in every record with a visible floor.
-    unsigned wide_mask = largest & ~excluded;
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if (allowed[j] == kGM && !(best & (1u << j))) wide_mask &= ~(1u << j);
-    const NoiseFit wide = fitWith(range, options_for(wide_mask, 1.0), weighting_of(final_chol));
+    // A resolved term's interval carries the uncertainty of the selection: its unconditional σ
+    // over the candidates, each weighted by exp(−Δscore/2) with the selection's own score
+    // (Buckland, Burnham & Augustin 1997; Burnham & Anderson 2002, §4.3.2):
+    //   s_u = Σ_k w_k sqrt(s_k² + (c_k − ĉ)²) / Σ_k w_k,
+    // with c_k = 0, s_k = 0 in a candidate without the term. The chosen model's σ alone held K in
+    // 19 of 27 FOG records at 95 % (K taking the place of a barely visible floor). The interval of
+    // the largest model spanned before instead widened every term by every allowed term it is
+    // collinear with, whatever the data said of it: N by 1.75× (Q's τ⁻² against N's τ⁻¹ over the
+    // first points), K by R's τ², so N covered 76–83 % at 68.3 % and K 85–87 %.
+    const double z = std::sqrt(chiSquareQuantile(base.confidence, 1.0)) * out.interval_scale;
+    struct Candidate {
+      double score;
+      NoiseFit fit;
+    };
+    std::vector<Candidate> candidates;
+    double best_score = kInfinity;
+    for (unsigned mask = 1; mask <= full; ++mask) {
+      if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
+      NoiseFit f = fitWith(range, options_for(mask, out.interval_scale), weighting_of(final_chol));
+      bool all_free = true;
+      for (std::size_t j = 0; j < allowed.size(); ++j)
+        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+      if (!all_free) continue;  // the same fit as a smaller subset
+      const double score = f.chi_square + cost_of(mask);
+      best_score = std::min(best_score, score);
+      candidates.push_back({score, std::move(f)});
+    }
     Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
                              &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-    for (std::size_t j = 0; j < allowed.size(); ++j) {
+    for (std::size_t j = 0; j < allowed.size() && !candidates.empty(); ++j) {
       if (!(best & (1u << j))) continue;
       const int t = allowed[j];
-      const Term& w = wide.*members[t];
-      if (!w.fitted) continue;
-      mine[t]->lo = std::min(mine[t]->lo, w.lo);
-      mine[t]->hi = std::max(mine[t]->hi, w.hi);
+      const double c_hat = coefficientFromTerm(t, mine[t]->value);
+      double weight_sum = 0.0, sd_sum = 0.0;
+      for (const Candidate& k : candidates) {
+        const double w = std::exp(-0.5 * (k.score - best_score));
+        const Term& term = k.fit.*members[t];
+        double c = 0.0, sd = 0.0;
+        if (term.fitted && term.value > 0.0) {
+          c = coefficientFromTerm(t, term.value);
+          sd = std::isfinite(term.hi) ? (coefficientFromTerm(t, term.hi) - c) / z : kInfinity;
+        }
+        weight_sum += w;
+        sd_sum += w * std::sqrt(sd * sd + (c - c_hat) * (c - c_hat));
+      }
+      const double sd_u = sd_sum / weight_sum;
+      mine[t]->lo = termFromCoefficient(t, std::max(0.0, c_hat - z * sd_u));
+      mine[t]->hi = std::isfinite(sd_u) ? termFromCoefficient(t, c_hat + z * sd_u) : kInfinity;
     }
-    if (out.fit.markov_tau.fitted && wide.markov_tau.fitted && wide.markov_sigma.value > 0.0) {
-      out.fit.markov_tau.lo = std::min(out.fit.markov_tau.lo, wide.markov_tau.lo);
-      out.fit.markov_tau.hi = std::max(out.fit.markov_tau.hi, wide.markov_tau.hi);
-    }
+    // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
+    // column is in the normal matrix).
   }
   if (misfit) {
     std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +

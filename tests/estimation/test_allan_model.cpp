@@ -426,6 +426,37 @@ TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
   EXPECT_GE(checked, 4);
 }
 
+// A resolved term's interval carries the selection's uncertainty in proportion to the evidence for
+// the other candidates (the weights exp(−Δscore/2)), not the interval of the largest model. There
+// Q's τ⁻², nearly collinear with N's τ⁻¹ over the first points, widened N whenever Q came out > 0
+// in the largest model (about half the records, by 1.4–2.5×), and N covered 76–83 % at 68.3 %.
+// Against the GLS fit of the true terms (N, B, K) on the same range, whose N has z-scores of rms
+// 1.0–1.1 over 100 records: mean width ratio < 1.2 over the coverage benchmark's first 16 short
+// MEMS records (1e5 samples; 1.08 now, 1.6 before).
+TEST(AllanModelHonesty, ArwIntervalIsNotWidenedByAnUnclaimedQuantization) {
+  double sum = 0.0;
+  int count = 0;
+  for (std::uint64_t record = 0; record < 16; ++record) {
+    const Record r = fitRecord(memsLike(), 100000, 20261224u + 7919u * record);
+    const NoiseFit& f = r.fit.fit;
+    ASSERT_TRUE(f.white_rate.resolved) << "record " << record;
+    if (f.quantization.resolved) continue;
+    const std::vector<Point> range(r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.first),
+                                   r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.last) + 1);
+    FitOptions t;
+    t.quantization = t.rate_ramp = false;
+    t.correlated = true;
+    t.num_samples = 100000;
+    const NoiseFit truth_terms = fitNoiseTerms(range, t);
+    const double ratio = (f.white_rate.hi - f.white_rate.lo) / (truth_terms.white_rate.hi - truth_terms.white_rate.lo);
+    EXPECT_GT(ratio, 0.95) << "record " << record;  // never narrower than the true model's
+    sum += ratio;
+    ++count;
+  }
+  ASSERT_GE(count, 12);
+  EXPECT_LT(sum / count, 1.2);
+}
+
 // The rise of an RRW (MEMS-like, no ramp) is not claimed as a ramp: R = 0 is tested against the
 // model with K free under that null's own Σ. Two records (the coverage benchmark's MEMS records
 // 31 and 43) in which the fit before claimed R ≈ 0.012 deg/h/s with K not resolved. And a real
