@@ -9,7 +9,7 @@
 
 namespace nf::bench::trial_detail {
 
-est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s) {
+est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s, HeadingPrior* prior) {
   est::Parameters p = s.params;
   p.schedule.duration = s.fine_s;
   p.schedule.rotation_rate = s.rotation_rate;
@@ -17,8 +17,9 @@ est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s
   p.schedule.flip_duration = s.flip_duration_s;
   // The fine filter starts from what this trial's own coarse alignment can know (§8.1), never
   // from an assumed heading σ.
-  p.tuning.init_heading_sigma =
-      fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate, coarse_rrw_age_s).sigma;
+  const HeadingPrior h = fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate, coarse_rrw_age_s);
+  p.tuning.init_heading_sigma = h.sigma;
+  if (prior != nullptr) *prior = h;
   return p;
 }
 
@@ -48,7 +49,7 @@ void AlignmentPipeline::add(const est::ImuSample& sample) {
       // The filter's random-walk prior is the walk's real age: the IMU's time since power-on; its
       // heading prior is what this coarse alignment predicts with the walk as old as it was then.
       const double age = sample.t + settings_.imu_warmup_s;
-      params_ = filterParameters(settings_, age - settings_.coarse_s);
+      params_ = filterParameters(settings_, age - settings_.coarse_s, &prior_);
       params_.schedule.gyro_rrw_age = age;
       filter_ =
           std::make_unique<est::AlignmentFilter>(settings_.algorithm, params_, c_coarse_, sample.t, sample.table_angle);

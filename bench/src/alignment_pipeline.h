@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "nf/bench/heading_prior.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/estimation/alignment_filter.h"
 #include "nf/estimation/coarse_alignment.h"
@@ -23,7 +24,8 @@ constexpr double kEastGyroSkipS = 60.0;
 /// The filter's parameters with the trial's schedule (duration, rate, flip) written in, and the
 /// heading prior of its coarse alignment with the rate random walk `coarse_rrw_age_s` old at the
 /// coarse start (0: the walk starts with coarse alignment, as the ideal prediction assumes).
-est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s = 0.0);
+/// `prior`, when given, receives that heading prior.
+est::Parameters filterParameters(const TrialSettings& s, double coarse_rrw_age_s = 0.0, HeadingPrior* prior = nullptr);
 bool rotates(est::Algorithm a);
 /// Whether a rotating trial's coarse alignment runs while rotating (enough turns) or at rest.
 bool coarseWhileRotating(const TrialSettings& s);
@@ -43,6 +45,8 @@ class AlignmentPipeline {
   double fineElapsed() const { return filter_ ? filter_->time() - fine_start_t_ : 0.0; }
   bool fineDone() const { return filter_ && fineElapsed() >= settings_.fine_s - 1e-9; }
   double coarseElapsed() const { return coarse_.elapsed(); }
+  /// The fine filter's heading prior (valid once inFine()).
+  const HeadingPrior& prior() const { return prior_; }
 
   void finish(TrialResult& r) const;
 
@@ -54,6 +58,7 @@ class AlignmentPipeline {
   std::uint64_t coarse_start_seq_ = 0;
   Eigen::Matrix3d c_coarse_ = Eigen::Matrix3d::Identity();
   std::unique_ptr<est::AlignmentFilter> filter_;
+  HeadingPrior prior_;
   double fine_start_t_ = 0.0;
   std::uint64_t fine_start_seq_ = 0;
   double fine_start_angle_ = 0.0;

@@ -455,7 +455,19 @@ class LiveTrial {
   }
 
   void align(const est::ImuSample& s) {
+    const bool was_fine = pipeline_.inFine();
     pipeline_.add(s);
+    if (!was_fine && pipeline_.inFine() && pipeline_.prior().no_information) {
+      // The fine filter then starts from a heading spread over the whole circle, where its
+      // linearisation does not hold: the trial's numbers are not to be read as north found.
+      const HeadingPrior& p = pipeline_.prior();
+      const std::string why =
+          p.from_coarse
+              ? fmt::format("capped at {:.1f} deg (pi/sqrt(3)): this {:.0f}-s coarse alignment predicts {:.0f} deg",
+                            p.sigma * units::kDegPerRad, p.coarse_s, p.coarse_sigma * units::kDegPerRad)
+              : fmt::format("given as {:.1f} deg, at or above pi/sqrt(3)", p.sigma * units::kDegPerRad);
+      event("prior", "heading prior " + why + ", so the fine filter starts knowing nothing of north");
+    }
     if (rotates(s_.algorithm) && !spinning_ && pipeline_.inFine()) {
       // Coarse alignment was at rest: the rotation starts with fine alignment.
       spinning_ = true;

@@ -18,6 +18,7 @@
 
 #include "direct_sim_devices.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/parameter_file.h"
 #include "nf/database/store.h"
 
 namespace nf::bench {
@@ -138,6 +139,29 @@ TEST(CampaignRunner, RunsEveryPlannedTrialAndStoresItOnce) {
   EXPECT_EQ(curves[0].dataset, "east-gyro before compensation");
   EXPECT_EQ(curves[0].unit, "deg/h");
   EXPECT_GE(curves[0].points.size(), 5u);
+}
+
+// A trial whose coarse alignment cannot see north (the plan's filter parameters with an
+// ADIS16405-grade ARW of 2.4 deg/√h: an 18-s coarse prediction far above π/√3) starts from the
+// capped prior: the runner stores the trial's "prior" event with its others, which is what the
+// event log shows. With the reference gyro there is none.
+TEST(CampaignRunner, ACappedHeadingPriorIsAStoredEvent) {
+  for (bool capped : {true, false}) {
+    CampaignPlan plan = smallPlan();
+    plan.azimuths_deg = {0.0};
+    plan.algorithms = {est::Algorithm::kFixed};
+    est::Parameters params = est::Parameters::reference();
+    if (capped) params.imu.gyro.arw = 2.4 * kDeg / 60.0;  // 2.4 deg/√h in rad/√s
+    plan.devices.simulation.parameters = parametersToJson(params);
+    db::Store store = db::Store::open(":memory:");
+    DirectSession session(plan);
+    const RunSummary s = runCampaign(plan, store, session, quickOptions(session));
+    ASSERT_TRUE(s.completed) << s.stop_reason;
+    int priors = 0;
+    for (const db::StoredEvent& e : store.events(s.campaign_id))
+      priors += e.event.message.rfind("prior: heading prior capped at 103.9 deg", 0) == 0;
+    EXPECT_EQ(priors, capped ? 1 : 0) << (capped ? "capped" : "reference gyro");
+  }
 }
 
 TEST(CampaignRunner, ResumeRunsExactlyTheTrialsNotFinished) {

@@ -396,6 +396,36 @@ TEST(TrialProcedure, ATurntableErrorIsATurntableFailureAndAFailedTeardownIsCount
   EXPECT_FALSE(table.heartbeat);
 }
 
+// A gyro whose coarse alignment cannot see north (ADIS16405-grade ARW, 2.4 deg/√h: the 36-s coarse
+// prediction is ARW/√T/(Ω cos φ) ≈ 140°, far above π/√3) starts its fine filter from the capped
+// prior, and the trial says so in a named event (stored and shown with the trial's other events by
+// the campaign runner's event hook). The reference gyro's trial sends none.
+TEST(TrialProcedure, ACappedHeadingPriorSendsAnEvent) {
+  for (bool capped : {true, false}) {
+    hal::sim::SimWorld w(world(15));
+    DirectSimTurntable table(w);
+    DirectSimImu imu(w);
+    std::vector<std::string> priors;
+    TrialControl control;
+    control.event = [&](const std::string& kind, const std::string& message) {
+      if (kind == "prior") priors.push_back(message);
+    };
+    TrialSettings s = settings(est::Algorithm::kFixed, 0.0);
+    s.fine_s = 20.0;
+    if (capped) s.params.imu.gyro.arw = 2.4 * units::kRadPerDeg / 60.0;  // 2.4 deg/√h in rad/√s
+    const HeadingPrior expected = fineHeadingPrior(s.params, s.algorithm, s.coarse_s, s.rotation_rate);
+    ASSERT_EQ(expected.no_information, capped);
+    const TrialResult r = runTrial(s, table, imu, control);
+    if (!capped) {
+      EXPECT_TRUE(priors.empty()) << priors.front();
+      continue;
+    }
+    ASSERT_EQ(priors.size(), 1u) << r.reason;
+    EXPECT_NE(priors[0].find("capped at 103.9 deg"), std::string::npos) << priors[0];
+    EXPECT_NE(priors[0].find("knowing nothing of north"), std::string::npos) << priors[0];
+  }
+}
+
 TEST(TrialProcedure, RefusesBadSettings) {
   hal::sim::SimWorld w(world(12));
   DirectSimTurntable table(w);
