@@ -63,6 +63,29 @@ std::string formatNumber(double v) {
 /// Markov term at τ_m = τ_first).
 constexpr double kMarkovSpan = 3.0;
 
+/// ln Φ(x), also far in the lower tail (Mills' ratio below −30, where erfc underflows).
+double logNormalCdf(double x) {
+  if (x > -30.0) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
+  return -0.5 * x * x - std::log(-x) - 0.5 * std::log(2.0 * 3.14159265358979323846);
+}
+
+/// The upper bound μ_U at confidence c of the mean of a unit normal observed at z and selected by
+/// z < a: Φ(z − μ_U)/Φ(a − μ_U) = 1 − c, the ratio falling monotonically in μ (bisection).
+double selectiveUpperBound(double z, double a, double confidence) {
+  // A term left out for another reason (the band, a misfit's demotion, the ramp's nested test)
+  // with z ≥ a was not selected by z < a: the plain one-sided bound.
+  if (!(z < a)) return std::max(0.0, z + std::sqrt(chiSquareQuantile(2.0 * confidence - 1.0, 1.0)));
+  const double target = std::log(1.0 - confidence);
+  auto excess = [&](double mu) { return logNormalCdf(z - mu) - logNormalCdf(a - mu) - target; };
+  double lo = z - 10.0, hi = std::max(z, a) + 10.0;
+  while (excess(hi) > 0.0) hi += 10.0;
+  for (int it = 0; it < 100 && hi - lo > 1e-10; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return std::max(0.0, 0.5 * (lo + hi));
+}
+
 bool whiteLike(NoiseType n) {
   return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
 }
@@ -505,13 +528,28 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bound.fitted = true;
     bound.resolved = false;
     if (params_of(best | (1u << j)) < np) {
-      // An upper bound is one-sided: at confidence c it is ĉ + Φ⁻¹(c)·s, which is the upper end of
-      // the two-sided interval at 2c − 1. With the two-sided z (1 at 68.3 %) it held the truth in
-      // 84 % of records by construction, and at 95 % in 97.5 %.
-      FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
-      with_t.confidence = 2.0 * base.confidence - 1.0;
+      // An upper bound is one-sided, and it is stated only where the selection left the term out,
+      // which it does when the term's z = ĉ/s in the chosen model plus the term is below
+      // a = sqrt(its price): the bound is conditional on that. Selective inference for a
+      // one-dimensional selection (Lee, Sun, Sun & Taylor 2016): the bound U is the mean at which
+      // the observed z is the (1 − c) quantile of the normal truncated to z < a,
+      //   Φ(z − U/s) / Φ(a − U/s) = 1 − c.
+      // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
+      // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
+      // coefficient takes z = 0 (its unconstrained z is below that, so the bound is conservative).
+      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
+      const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
+      auto selective_hi = [&](const NoiseFit& f) {
+        const Term& term = f.*members[t];
+        if (!std::isfinite(term.hi)) return kInfinity;
+        const double c_hat = coefficientFromTerm(t, term.value);
+        const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
+        if (!(sd > 0.0)) return term.hi;
+        return termFromCoefficient(t, sd * selectiveUpperBound(c_hat / sd, a, base.confidence));
+      };
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
-      bound.hi = (with.*members[t]).hi;
+      bound.hi = selective_hi(with);
       // The bound is where the data would reject the term's value, and a noise term's value sets
       // the variance of the estimates it dominates: Σ is taken at the model with the term at its
       // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
@@ -524,7 +562,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           NoiseFit at = with;
           (at.*writable[t]).value = bound.hi;
           const Eigen::MatrixXd l = factor_of(at);
-          const double next = (fitWith(range, with_t, weighting_of(l)).*members[t]).hi;
+          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)));
           const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
           bound.hi = std::max(bound.hi, next);
           if (settled) break;

@@ -378,12 +378,14 @@ TEST(AllanModelHonesty, UnresolvedRrwBoundHoldsItsTruth) {
   EXPECT_LE(missed, 1) << "of " << unresolved;
 }
 
-// An unresolved term's bound is one-sided: at confidence c it is ĉ + Φ⁻¹(c)·s in the chosen model
-// plus that term, which is the upper end of that model's two-sided interval at 2c − 1. A white
-// rate record (N 0.3 deg/√h, 1e5 samples) resolves N alone, so Q's and R's bounds (no fixed point
-// for them) can be recomputed by fitNoiseTerms with the correlation on the same range. The fit
-// before used the two-sided z (1 at 68.3 %, 1.96 at 95 %): its bounds were the 2c − 1 ones at
-// c' = (1 + c)/2, which for a clamped coefficient is 1.45× (68.3 %) and 1.09× (95 %) higher.
+// An unresolved term's bound is one-sided and conditional on the selection that left the term
+// out (z = ĉ/s in the chosen model plus the term below a = sqrt(6.63), the price of one term):
+// the bound U solves Φ(z − U/s)/Φ(a − U/s) = 1 − c, the truncated normal's (1 − c) quantile. A
+// white rate record (N 0.3 deg/√h, 1e5 samples) resolves N alone, so ĉ and s of Q and R (no fixed
+// point for them) can be recomputed by fitNoiseTerms with the correlation on the same range, and
+// the identity checked by evaluating Φ. The fit before used the two-sided z (1 at 68.3 %, 1.96 at
+// 95 %); the plain one-sided z (0.476, 1.645) held the truth in only 38–54 % of unresolved records
+// at 68.3 % (bench_allan_coverage: they are the records where the term came out low).
 TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
   NoiseSpec s;
   s.arw = 18.0;
@@ -409,17 +411,20 @@ TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
         t.bias_instability = t.rate_random_walk = false;
         t.correlated = true;
         t.num_samples = 100000;
-        t.confidence = 2.0 * c - 1.0;
-        const NoiseFit one_sided = fitNoiseTerms(range, t);
         t.confidence = c;
         const NoiseFit two_sided = fitNoiseTerms(range, t);
         const Term& got = ramp ? f.rate_ramp : f.quantization;
-        const Term& want = ramp ? one_sided.rate_ramp : one_sided.quantization;
-        const Term& old = ramp ? two_sided.rate_ramp : two_sided.quantization;
+        const Term& fit = ramp ? two_sided.rate_ramp : two_sided.quantization;
+        auto coefficient = [&](double v) { return ramp ? 0.5 * v * v : 3.0 * v * v; };
+        const double z_c = std::sqrt(chiSquareQuantile(c, 1.0));
+        const double c_hat = coefficient(fit.value);
+        const double sd = (coefficient(fit.hi) - c_hat) / z_c;
+        auto phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+        const double mu = coefficient(got.hi) / sd;
+        const double tail = phi(c_hat / sd - mu) / phi(std::sqrt(chiSquareQuantile(0.99, 1.0)) - mu);
         // Σ here is recomputed from fitNoiseTerms' own fit, the fit's from the chosen model {N}:
-        // the same model to the rounding of N, so the bounds agree to well under 1 %.
-        EXPECT_NEAR(got.hi, want.hi, 0.01 * want.hi) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
-        EXPECT_LT(got.hi, old.hi * (1.0 - 0.02)) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
+        // the same model to the rounding of N; 0.01 in the tail probability is ~1 % in U.
+        EXPECT_NEAR(tail, 1.0 - c, 0.01) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
       }
     }
   }
