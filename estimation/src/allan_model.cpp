@@ -63,6 +63,29 @@ std::string formatNumber(double v) {
 /// Markov term at τ_m = τ_first).
 constexpr double kMarkovSpan = 3.0;
 
+/// ln Φ(x), also far in the lower tail (Mills' ratio below −30, where erfc underflows).
+double logNormalCdf(double x) {
+  if (x > -30.0) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
+  return -0.5 * x * x - std::log(-x) - 0.5 * std::log(2.0 * 3.14159265358979323846);
+}
+
+/// The upper bound μ_U at confidence c of the mean of a unit normal observed at z and selected by
+/// z < a: Φ(z − μ_U)/Φ(a − μ_U) = 1 − c, the ratio falling monotonically in μ (bisection).
+double selectiveUpperBound(double z, double a, double confidence) {
+  // A term left out for another reason (the band, a misfit's demotion, the ramp's nested test)
+  // with z ≥ a was not selected by z < a: the plain one-sided bound.
+  if (!(z < a)) return std::max(0.0, z + std::sqrt(chiSquareQuantile(2.0 * confidence - 1.0, 1.0)));
+  const double target = std::log(1.0 - confidence);
+  auto excess = [&](double mu) { return logNormalCdf(z - mu) - logNormalCdf(a - mu) - target; };
+  double lo = z - 10.0, hi = std::max(z, a) + 10.0;
+  while (excess(hi) > 0.0) hi += 10.0;
+  for (int it = 0; it < 100 && hi - lo > 1e-10; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return std::max(0.0, 0.5 * (lo + hi));
+}
+
 bool whiteLike(NoiseType n) {
   return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
 }
@@ -147,6 +170,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     if (allowed[j] == kGM && base.gauss_markov) required |= 1u << j;
   if (!(options.relative_sigma_floor >= 0.0 && options.relative_sigma_floor < 1.0))
     throw std::invalid_argument("fitNoiseModel: relative_sigma_floor must be in [0, 1)");
+  if (!(base.confidence > 0.5 && base.confidence < 1.0))
+    throw std::invalid_argument(
+        "fitNoiseModel: confidence must be in (0.5, 1) (an unresolved term's one-sided upper bound needs it)");
   if (!(options.term_penalty >= 0.0 && std::isfinite(options.term_penalty)))
     throw std::invalid_argument("fitNoiseModel: term_penalty must be finite and >= 0");
   const double penalty = options.term_penalty > 0.0 ? options.term_penalty : chiSquareQuantile(0.99, 1.0);
@@ -424,30 +450,57 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
   {
-    // A resolved term's interval also spans its interval in the largest model (every candidate
-    // term free): the selection picks the subset where the term came out high (K taking B's place
-    // in a FOG record whose floor is barely visible), and the chosen model's interval alone then
-    // covered the truth in 23 % of such records instead of 68 %.
-    // A Markov term not chosen stays out of it: with its τ_m free it can take any bend's place,
-    // and B's interval would reach 0 in every record with a visible floor.
-    unsigned wide_mask = largest & ~excluded;
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if (allowed[j] == kGM && !(best & (1u << j))) wide_mask &= ~(1u << j);
-    const NoiseFit wide = fitWith(range, options_for(wide_mask, 1.0), weighting_of(final_chol));
+    // A resolved term's interval carries the uncertainty of the selection: its unconditional σ
+    // over the candidates, each weighted by exp(−Δscore/2) with the selection's own score
+    // (Buckland, Burnham & Augustin 1997; Burnham & Anderson 2002, §4.3.2):
+    //   s_u = Σ_k w_k sqrt(s_k² + (c_k − ĉ)²) / Σ_k w_k,
+    // with c_k = 0, s_k = 0 in a candidate without the term. The chosen model's σ alone held K in
+    // 19 of 27 FOG records at 95 % (K taking the place of a barely visible floor). The interval of
+    // the largest model spanned before instead widened every term by every allowed term it is
+    // collinear with, whatever the data said of it: N by 1.75× (Q's τ⁻² against N's τ⁻¹ over the
+    // first points), K by R's τ², so N covered 76–83 % at 68.3 % and K 85–87 %.
+    const double z = std::sqrt(chiSquareQuantile(base.confidence, 1.0)) * out.interval_scale;
+    struct Candidate {
+      double score;
+      NoiseFit fit;
+    };
+    std::vector<Candidate> candidates;
+    double best_score = kInfinity;
+    for (unsigned mask = 1; mask <= full; ++mask) {
+      if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
+      NoiseFit f = fitWith(range, options_for(mask, out.interval_scale), weighting_of(final_chol));
+      bool all_free = true;
+      for (std::size_t j = 0; j < allowed.size(); ++j)
+        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+      if (!all_free) continue;  // the same fit as a smaller subset
+      const double score = f.chi_square + cost_of(mask);
+      best_score = std::min(best_score, score);
+      candidates.push_back({score, std::move(f)});
+    }
     Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
                              &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-    for (std::size_t j = 0; j < allowed.size(); ++j) {
+    for (std::size_t j = 0; j < allowed.size() && !candidates.empty(); ++j) {
       if (!(best & (1u << j))) continue;
       const int t = allowed[j];
-      const Term& w = wide.*members[t];
-      if (!w.fitted) continue;
-      mine[t]->lo = std::min(mine[t]->lo, w.lo);
-      mine[t]->hi = std::max(mine[t]->hi, w.hi);
+      const double c_hat = coefficientFromTerm(t, mine[t]->value);
+      double weight_sum = 0.0, sd_sum = 0.0;
+      for (const Candidate& k : candidates) {
+        const double w = std::exp(-0.5 * (k.score - best_score));
+        const Term& term = k.fit.*members[t];
+        double c = 0.0, sd = 0.0;
+        if (term.fitted && term.value > 0.0) {
+          c = coefficientFromTerm(t, term.value);
+          sd = std::isfinite(term.hi) ? (coefficientFromTerm(t, term.hi) - c) / z : kInfinity;
+        }
+        weight_sum += w;
+        sd_sum += w * std::sqrt(sd * sd + (c - c_hat) * (c - c_hat));
+      }
+      const double sd_u = sd_sum / weight_sum;
+      mine[t]->lo = termFromCoefficient(t, std::max(0.0, c_hat - z * sd_u));
+      mine[t]->hi = std::isfinite(sd_u) ? termFromCoefficient(t, c_hat + z * sd_u) : kInfinity;
     }
-    if (out.fit.markov_tau.fitted && wide.markov_tau.fitted && wide.markov_sigma.value > 0.0) {
-      out.fit.markov_tau.lo = std::min(out.fit.markov_tau.lo, wide.markov_tau.lo);
-      out.fit.markov_tau.hi = std::max(out.fit.markov_tau.hi, wide.markov_tau.hi);
-    }
+    // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
+    // column is in the normal matrix).
   }
   if (misfit) {
     std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +
@@ -475,9 +528,28 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bound.fitted = true;
     bound.resolved = false;
     if (params_of(best | (1u << j)) < np) {
+      // An upper bound is one-sided, and it is stated only where the selection left the term out,
+      // which it does when the term's z = ĉ/s in the chosen model plus the term is below
+      // a = sqrt(its price): the bound is conditional on that. Selective inference for a
+      // one-dimensional selection (Lee, Sun, Sun & Taylor 2016): the bound U is the mean at which
+      // the observed z is the (1 − c) quantile of the normal truncated to z < a,
+      //   Φ(z − U/s) / Φ(a − U/s) = 1 − c.
+      // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
+      // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
+      // coefficient takes z = 0 (its unconstrained z is below that, so the bound is conservative).
       const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
+      const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
+      auto selective_hi = [&](const NoiseFit& f) {
+        const Term& term = f.*members[t];
+        if (!std::isfinite(term.hi)) return kInfinity;
+        const double c_hat = coefficientFromTerm(t, term.value);
+        const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
+        if (!(sd > 0.0)) return term.hi;
+        return termFromCoefficient(t, sd * selectiveUpperBound(c_hat / sd, a, base.confidence));
+      };
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
-      bound.hi = (with.*members[t]).hi;
+      bound.hi = selective_hi(with);
       // The bound is where the data would reject the term's value, and a noise term's value sets
       // the variance of the estimates it dominates: Σ is taken at the model with the term at its
       // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
@@ -490,7 +562,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           NoiseFit at = with;
           (at.*writable[t]).value = bound.hi;
           const Eigen::MatrixXd l = factor_of(at);
-          const double next = (fitWith(range, with_t, weighting_of(l)).*members[t]).hi;
+          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)));
           const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
           bound.hi = std::max(bound.hi, next);
           if (settled) break;

@@ -378,6 +378,90 @@ TEST(AllanModelHonesty, UnresolvedRrwBoundHoldsItsTruth) {
   EXPECT_LE(missed, 1) << "of " << unresolved;
 }
 
+// An unresolved term's bound is one-sided and conditional on the selection that left the term
+// out (z = ĉ/s in the chosen model plus the term below a = sqrt(6.63), the price of one term):
+// the bound U solves Φ(z − U/s)/Φ(a − U/s) = 1 − c, the truncated normal's (1 − c) quantile. A
+// white rate record (N 0.3 deg/√h, 1e5 samples) resolves N alone, so ĉ and s of Q and R (no fixed
+// point for them) can be recomputed by fitNoiseTerms with the correlation on the same range, and
+// the identity checked by evaluating Φ. The fit before used the two-sided z (1 at 68.3 %, 1.96 at
+// 95 %); the plain one-sided z (0.476, 1.645) held the truth in only 38–54 % of unresolved records
+// at 68.3 % (bench_allan_coverage: they are the records where the term came out low).
+TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
+  NoiseSpec s;
+  s.arw = 18.0;
+  int checked = 0;
+  for (std::uint64_t seed = 2700; seed < 2703; ++seed) {
+    for (double c : {0.683, 0.95}) {
+      ModelFitOptions o;
+      o.terms.confidence = c;
+      const Record r = fitRecord(s, 100000, seed, o);
+      const NoiseFit& f = r.fit.fit;
+      ASSERT_TRUE(f.white_rate.resolved) << "seed " << seed;
+      ASSERT_FALSE(r.fit.misfit) << "seed " << seed;
+      if (f.quantization.resolved || f.rate_ramp.resolved || f.bias_instability.resolved ||
+          f.rate_random_walk.resolved || f.markov_sigma.resolved)
+        continue;  // not the model {N}: the recomputation below would not be the same fit
+      ++checked;
+      const std::vector<Point> range(r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.first),
+                                     r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.last) + 1);
+      for (bool ramp : {false, true}) {
+        FitOptions t;
+        t.quantization = !ramp;
+        t.rate_ramp = ramp;
+        t.bias_instability = t.rate_random_walk = false;
+        t.correlated = true;
+        t.num_samples = 100000;
+        t.confidence = c;
+        const NoiseFit two_sided = fitNoiseTerms(range, t);
+        const Term& got = ramp ? f.rate_ramp : f.quantization;
+        const Term& fit = ramp ? two_sided.rate_ramp : two_sided.quantization;
+        auto coefficient = [&](double v) { return ramp ? 0.5 * v * v : 3.0 * v * v; };
+        const double z_c = std::sqrt(chiSquareQuantile(c, 1.0));
+        const double c_hat = coefficient(fit.value);
+        const double sd = (coefficient(fit.hi) - c_hat) / z_c;
+        auto phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+        const double mu = coefficient(got.hi) / sd;
+        const double tail = phi(c_hat / sd - mu) / phi(std::sqrt(chiSquareQuantile(0.99, 1.0)) - mu);
+        // Σ here is recomputed from fitNoiseTerms' own fit, the fit's from the chosen model {N}:
+        // the same model to the rounding of N; 0.01 in the tail probability is ~1 % in U.
+        EXPECT_NEAR(tail, 1.0 - c, 0.01) << "seed " << seed << " c " << c << (ramp ? " R" : " Q");
+      }
+    }
+  }
+  EXPECT_GE(checked, 4);
+}
+
+// A resolved term's interval carries the selection's uncertainty in proportion to the evidence for
+// the other candidates (the weights exp(−Δscore/2)), not the interval of the largest model. There
+// Q's τ⁻², nearly collinear with N's τ⁻¹ over the first points, widened N whenever Q came out > 0
+// in the largest model (about half the records, by 1.4–2.5×), and N covered 76–83 % at 68.3 %.
+// Against the GLS fit of the true terms (N, B, K) on the same range, whose N has z-scores of rms
+// 1.0–1.1 over 100 records: mean width ratio < 1.2 over the coverage benchmark's first 16 short
+// MEMS records (1e5 samples; 1.08 now, 1.6 before).
+TEST(AllanModelHonesty, ArwIntervalIsNotWidenedByAnUnclaimedQuantization) {
+  double sum = 0.0;
+  int count = 0;
+  for (std::uint64_t record = 0; record < 16; ++record) {
+    const Record r = fitRecord(memsLike(), 100000, 20261224u + 7919u * record);
+    const NoiseFit& f = r.fit.fit;
+    ASSERT_TRUE(f.white_rate.resolved) << "record " << record;
+    if (f.quantization.resolved) continue;
+    const std::vector<Point> range(r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.first),
+                                   r.curve.begin() + static_cast<std::ptrdiff_t>(r.fit.last) + 1);
+    FitOptions t;
+    t.quantization = t.rate_ramp = false;
+    t.correlated = true;
+    t.num_samples = 100000;
+    const NoiseFit truth_terms = fitNoiseTerms(range, t);
+    const double ratio = (f.white_rate.hi - f.white_rate.lo) / (truth_terms.white_rate.hi - truth_terms.white_rate.lo);
+    EXPECT_GT(ratio, 0.95) << "record " << record;  // never narrower than the true model's
+    sum += ratio;
+    ++count;
+  }
+  ASSERT_GE(count, 12);
+  EXPECT_LT(sum / count, 1.2);
+}
+
 // The rise of an RRW (MEMS-like, no ramp) is not claimed as a ramp: R = 0 is tested against the
 // model with K free under that null's own Σ. Two records (the coverage benchmark's MEMS records
 // 31 and 43) in which the fit before claimed R ≈ 0.012 deg/h/s with K not resolved. And a real
