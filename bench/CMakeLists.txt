@@ -5,6 +5,8 @@ nf_add_library(bench
     src/imu_file.cpp
     src/rate_file.cpp
     src/campaign_plan.cpp
+    src/plan_fields.cpp
+    src/plan_rules.cpp
     src/plan_trials.cpp
     src/report.cpp
     src/output_text.cpp

@@ -1,7 +1,6 @@
 #pragma once
-// Private to campaign_plan.cpp: reading a campaign plan document with located errors, and the
-// field-table machinery its read, write and equality walk. Kept apart so that campaign_plan.cpp
-// holds only the plan's own fields and rules (the table itself is there).
+// Private to bench/src/plan_*.cpp and campaign_plan.cpp: reading a campaign plan document with
+// located errors, and the field-table machinery its read, write, equality and metadata walk.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +16,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/output_text.h"
+#include "nf/bench/plan_fields.h"
 #include "nf/estimation/enum_names.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
@@ -29,18 +29,7 @@ inline std::string num(double v) {
   return fmt::format("{:.10g}", v);
 }
 
-struct Range {
-  double lo;
-  double hi;
-  bool lo_open = false;
-  bool hi_open = false;
-  bool contains(double v) const {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-  std::string text() const {
-    return std::string(lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
-  }
-};
+using Range = PlanRange;
 
 inline std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -193,15 +182,41 @@ struct Field {
   EqualFn equal;
   CheckFn check;   // none: no cross-field rule
   WhenFn written;  // none: always written; else written only where it means something
+  // What planFields() publishes: one entry, or (a map such as limits) one per member.
+  std::vector<PlanFieldInfo> info;
+  std::string help_after_default;  // set by describe(); plan_fields.cpp completes the help with it
   Field then(CheckFn c) && {
     check = std::move(c);
     return std::move(*this);
   }
   Field when(WhenFn w) && {
     written = std::move(w);
+    for (PlanFieldInfo& i : info) i.optional = true;
+    return std::move(*this);
+  }
+  /// An editor shows it: its group, caption, unit and help. `meaning` is the help's first
+  /// sentence; for a number the allowed range and the default follow it, then `after_default`.
+  Field describe(PlanFieldGroup group, std::string label, std::string unit, const std::string& meaning,
+                 const std::string& after_default = ".") &&;
+  /// An example or what empty means, for an empty editor field.
+  Field hint(std::string text) && {
+    info.front().hint = std::move(text);
+    return std::move(*this);
+  }
+  /// The published entries of a member-wise field (limits), replacing the row's own.
+  Field parts(std::vector<PlanFieldInfo> members) && {
+    info = std::move(members);
     return std::move(*this);
   }
 };
+
+inline PlanFieldInfo fieldInfo(std::string path, PlanFieldKind kind, std::optional<Range> range = std::nullopt) {
+  PlanFieldInfo i;
+  i.path = std::move(path);
+  i.kind = kind;
+  i.range = range;
+  return i;
+}
 
 // `at` is a generic accessor, `[](auto& p) -> auto& { return p.bench.height_m; }`, so one lambda
 // serves the reader (mutable plan) and the writer and equality (const plans).
@@ -212,80 +227,107 @@ WriteFn plainWrite(At at) {
 
 template <typename At>
 Field row(std::string path, At at, ReadFn read, WriteFn write) {
-  return {std::move(path),  std::move(read),
-          std::move(write), [at](const CampaignPlan& a, const CampaignPlan& b) { return at(a) == at(b); },
-          nullptr,          nullptr};
+  Field f;
+  f.path = path;
+  f.read = std::move(read);
+  f.write = std::move(write);
+  f.equal = [at](const CampaignPlan& a, const CampaignPlan& b) { return at(a) == at(b); };
+  f.info.push_back(fieldInfo(std::move(path), PlanFieldKind::kOther));
+  return f;
+}
+
+// The row's published kind (and range, choices), set by the typed builders below.
+inline Field typed(Field f, PlanFieldKind kind, std::optional<Range> range = std::nullopt,
+                   std::vector<std::string> choices = {}) {
+  f.info.front().kind = kind;
+  f.info.front().range = range;
+  f.info.front().choices = std::move(choices);
+  return f;
+}
+
+template <typename E, std::size_t N>
+std::vector<std::string> choiceNames(const EnumNames<E, N>& names) {
+  std::vector<std::string> out;
+  for (const EnumName<E>& e : names) out.emplace_back(e.name);
+  return out;
 }
 
 template <typename At>
 Field number(std::string path, At at, Range range) {
-  return row(
-      std::move(path), at,
-      [at, range](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
-        at(p) = in.number(key, at(p), range);
-      },
-      plainWrite(at));
+  return typed(row(
+                   std::move(path), at,
+                   [at, range](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     at(p) = in.number(key, at(p), range);
+                   },
+                   plainWrite(at)),
+               PlanFieldKind::kNumber, range);
 }
 
 template <typename At>
 Field integer(std::string path, At at, int lo, int hi) {
-  return row(
-      std::move(path), at,
-      [at, lo, hi](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
-        at(p) = in.integer(key, at(p), lo, hi);
-      },
-      plainWrite(at));
+  return typed(row(
+                   std::move(path), at,
+                   [at, lo, hi](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     at(p) = in.integer(key, at(p), lo, hi);
+                   },
+                   plainWrite(at)),
+               PlanFieldKind::kInteger, Range{double(lo), double(hi)});
 }
 
 template <typename At>
 Field seed(std::string path, At at) {
-  return row(
-      std::move(path), at,
-      [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) { at(p) = in.seed(key, at(p)); },
-      plainWrite(at));
+  return typed(
+      row(
+          std::move(path), at,
+          [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) { at(p) = in.seed(key, at(p)); },
+          plainWrite(at)),
+      PlanFieldKind::kSeed);
 }
 
 enum class Empty { kAllowed, kRefusedWhenGiven };
 
 template <typename At>
 Field text(std::string path, At at, Empty empty = Empty::kAllowed) {
-  return row(
-      std::move(path), at,
-      [at, empty](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
-        at(p) = in.string(key, at(p));
-        if (empty == Empty::kRefusedWhenGiven && in.has(key) && at(p).empty()) {
-          in.context().fail(in.at(key), "must not be empty");
-        }
-      },
-      plainWrite(at));
+  return typed(row(
+                   std::move(path), at,
+                   [at, empty](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     at(p) = in.string(key, at(p));
+                     if (empty == Empty::kRefusedWhenGiven && in.has(key) && at(p).empty()) {
+                       in.context().fail(in.at(key), "must not be empty");
+                     }
+                   },
+                   plainWrite(at)),
+               PlanFieldKind::kText);
 }
 
 // A label a report prints and a database indexes: bounded (ObjectReader::string refuses control
 // characters in every string).
 template <typename At>
 Field label(std::string path, At at) {
-  return row(
-      std::move(path), at,
-      [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
-        const std::string value = in.string(key, "");
-        if (value.size() > 200) {
-          in.context().fail(in.at(key), "length " + std::to_string(value.size()) + " is outside [0, 200]");
-        }
-        at(p) = value;
-      },
-      plainWrite(at));
+  return typed(row(
+                   std::move(path), at,
+                   [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     const std::string value = in.string(key, "");
+                     if (value.size() > 200) {
+                       in.context().fail(in.at(key), "length " + std::to_string(value.size()) + " is outside [0, 200]");
+                     }
+                     at(p) = value;
+                   },
+                   plainWrite(at)),
+               PlanFieldKind::kText);
 }
 
 template <typename At, typename Enum, std::size_t N>
 Field choice(std::string path, At at, const EnumNames<Enum, N>& names) {
-  return row(
-      std::move(path), at,
-      [at, &names](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
-        at(p) = in.choice(key, at(p), names);
-      },
-      [at, &names](const CampaignPlan& p, json& o, const std::string& key) {
-        o[key] = std::string(nameOf(names, at(p)));
-      });
+  return typed(row(
+                   std::move(path), at,
+                   [at, &names](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     at(p) = in.choice(key, at(p), names);
+                   },
+                   [at, &names](const CampaignPlan& p, json& o, const std::string& key) {
+                     o[key] = std::string(nameOf(names, at(p)));
+                   }),
+               PlanFieldKind::kChoice, std::nullopt, choiceNames(names));
 }
 
 template <typename At>

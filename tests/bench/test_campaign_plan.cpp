@@ -8,12 +8,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <set>
 #include <string>
 #include <tuple>
 #include <vector>
 
 #include "config_error_check.h"
+#include "nf/bench/plan_fields.h"
 #include "nf/estimation/units.h"
 
 namespace nf::bench {
@@ -814,6 +816,59 @@ TEST(Verdicts, JudgeUsesInclusiveLimitsOnTheAbsoluteError) {
   EXPECT_EQ(judge(lim, 0.2001), Verdict::kFail);
   EXPECT_EQ(judge(lim, std::nan("")), Verdict::kFail);
   EXPECT_EQ(verdictName(Verdict::kMarginal), "marginal");
+}
+
+// The published field list is the reader's own: each number's range is the one its refusal names
+// (a value just outside is refused with that range, the bounds themselves are read back as given
+// or refused as the open end says), and each default is what a plan without the field gets.
+TEST(PlanFields, RangesAndDefaultsAreThoseTheReaderApplies) {
+  const json defaults = campaignPlanToJson(campaignPlanFromJson(minimal()));
+  int ranged = 0;
+  for (const PlanFieldInfo& f : planFields()) {
+    SCOPED_TRACE(f.path);
+    const json::json_pointer at("/" + std::regex_replace(f.path, std::regex("\\."), "/"));
+    if (!f.default_value.is_null() && defaults.contains(at) && f.path != "name" && f.path != "azimuths_deg") {
+      EXPECT_EQ(defaults.at(at), f.default_value);
+    }
+    if (f.kind != PlanFieldKind::kNumber && f.kind != PlanFieldKind::kInteger) continue;
+    ASSERT_TRUE(f.range.has_value());
+    ++ranged;
+    const PlanRange& r = *f.range;
+    // A minimal plan with only this field changed; limits of the plan's algorithms, and the
+    // two-position flip inside a long fine alignment so the cross-field rules stay quiet.
+    auto with = [&](double v) {
+      json doc = minimal();
+      doc["durations"]["fine_s"] = 86400.0;
+      doc[at] = v;
+      if (f.path.rfind("limits.", 0) == 0 && f.path.find("pass_deg") != std::string::npos) {
+        doc[json::json_pointer(at.parent_pointer().to_string() + "/marginal_deg")] = 180.0;
+      }
+      if (f.path == "durations.fine_s") doc["algorithms"] = {"fixed"};
+      if (f.path == "two_position.flip_time_s" || f.path == "two_position.flip_duration_s")
+        doc["algorithms"] = {"fixed"};
+      if (f.path == "rotation_rate_deg_s") doc["algorithms"] = {"continuous"};
+      return doc;
+    };
+    const double step = f.kind == PlanFieldKind::kInteger ? 1.0 : std::max(1e-6, (r.hi - r.lo) * 1e-6);
+    for (const auto& [value, open] : {std::pair{r.lo, r.lo_open}, std::pair{r.hi, r.hi_open}}) {
+      const std::string bound = errorOf(with(value));
+      if (open) {
+        EXPECT_NE(bound.find("is outside " + r.text()), std::string::npos) << bound;
+      } else {
+        EXPECT_EQ(bound, "(accepted)");
+      }
+    }
+    for (double outside : {r.lo - step, r.hi + step}) {
+      const std::string refused = errorOf(with(outside));
+      EXPECT_NE(refused.find("campaign." + f.path + ": "), std::string::npos) << refused;
+      EXPECT_NE(refused.find("is outside " + r.text()), std::string::npos) << refused;
+    }
+  }
+  EXPECT_GE(ranged, 30);  // every number and integer of the plan, limits per algorithm included
+  EXPECT_EQ(findPlanField("campaign.durations.fine_s"), findPlanField("durations.fine_s"));
+  ASSERT_NE(findPlanField("campaign.limits.continuous-ext.marginal_deg"), nullptr);
+  EXPECT_EQ(findPlanField("campaign.limits.continuous-ext.marginal_deg")->default_value, 0.3);
+  EXPECT_EQ(findPlanField("campaign.nonesuch"), nullptr);
 }
 
 }  // namespace

@@ -11,7 +11,8 @@ if(NF_BUILD_FUZZ)
   set(src ${PROJECT_SOURCE_DIR})
   add_library(nf_fuzz_readers STATIC
               ${src}/input/src/input_file.cpp ${src}/input/src/json_input.cpp
-              ${src}/bench/src/campaign_plan.cpp ${src}/bench/src/parameter_file.cpp
+              ${src}/bench/src/campaign_plan.cpp ${src}/bench/src/plan_fields.cpp
+              ${src}/bench/src/plan_rules.cpp ${src}/bench/src/parameter_file.cpp
               ${src}/bench/src/imu_file.cpp ${src}/bench/src/rate_file.cpp
               ${src}/estimation/src/algorithm.cpp ${src}/estimation/src/parameters.cpp
               ${src}/estimation/src/table_motion.cpp ${src}/estimation/src/imu_simulator.cpp
