@@ -14,7 +14,7 @@ nf_add_library(ui
     include/nf/ui/hardware_panel.h
     src/hardware_panel.cpp
     include/nf/ui/campaign_panel.h
-    src/campaign_panel.cpp src/campaign_panel_run.cpp src/plan_field_help.cpp src/trial_queue_model.cpp
+    src/campaign_panel.cpp src/campaign_panel_run.cpp src/trial_queue_model.cpp
     include/nf/ui/live_panel.h
     src/live_panel.cpp
     include/nf/ui/event_log_panel.h

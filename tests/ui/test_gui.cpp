@@ -69,6 +69,7 @@
 #include "nf/ui/unit_dialog.h"
 
 #include "gui_test_support.h"
+#include "nf/bench/plan_fields.h"
 
 namespace {
 
@@ -941,6 +942,79 @@ TEST_F(GuiTest, EveryPlanFieldHasTheDocumentedTooltip) {
         << "docs/campaign-plan.md has no row " << row_start.toStdString() << " allowing " << f.allowed;
   }
   EXPECT_TRUE(nf::ui::CampaignPanel::planFieldHelp("campaign.limits.fixed.pass_deg").contains("(0, 180]"));
+}
+
+// The editor is the plan's table: every field the table offers an editor has a widget, whose
+// range lets the operator type beyond the plan's (so the plan's refusal, not the spin box, says
+// what is allowed), which shows the table's default for a plan that leaves it out and whose
+// tooltip is the table's help. A field added to the table is either in the form or among those
+// the editor keeps from the file (docs/desktop-app.md "Campaign"), never silently neither.
+TEST_F(GuiTest, EveryFieldOfThePlansTableIsInTheFormWithItsRangeDefaultAndHelp) {
+  nf::ui::CampaignPanel panel;
+  const nf::bench::CampaignPlan defaults = nf::bench::campaignPlanFromJson({{"name", "d"}, {"azimuths_deg", {0.0}}});
+  panel.setPlan(defaults);
+  const std::vector<std::string> kept_from_file = {"version",   "description", "unit_under_test.",
+                                                   "operator",  "bench.",      "devices.",
+                                                   "mounting.", "gates.",      "converge_threshold_deg"};
+  int shown = 0;
+  for (const nf::bench::PlanFieldInfo& f : nf::bench::planFields()) {
+    SCOPED_TRACE(f.path);
+    const std::string path = "campaign." + f.path;
+    if (f.group == nf::bench::PlanFieldGroup::kFileOnly) {
+      EXPECT_TRUE(std::any_of(kept_from_file.begin(), kept_from_file.end(), [&](const std::string& k) {
+        return f.path.rfind(k, 0) == 0;
+      })) << "a field neither in the editor nor kept from the file";
+      EXPECT_EQ(panel.fieldForPath(path), nullptr);
+      continue;
+    }
+    ++shown;
+    QWidget* w = panel.fieldForPath(path);
+    ASSERT_NE(w, nullptr) << "no widget";
+    EXPECT_FALSE(f.label.empty());
+    EXPECT_FALSE(f.help.empty());
+    const QString help = nf::ui::CampaignPanel::planFieldHelp(path);
+    EXPECT_TRUE(help.startsWith(QString::fromStdString(path + ": ")));
+    if (f.kind == nf::bench::PlanFieldKind::kChoiceList) {
+      const QList<QCheckBox*> boxes = w->findChildren<QCheckBox*>();
+      int found = 0;
+      for (const std::string& c : f.choices) {
+        for (QCheckBox* b : boxes) {
+          if (b->text().toStdString() != c) continue;
+          ++found;
+          EXPECT_EQ(b->toolTip(), help);
+          EXPECT_EQ(b->isChecked(),
+                    std::find(f.default_value.begin(), f.default_value.end(), c) != f.default_value.end());
+        }
+      }
+      EXPECT_EQ(found, static_cast<int>(f.choices.size()));
+      continue;
+    }
+    EXPECT_EQ(w->toolTip(), help);
+    if (auto* spin = qobject_cast<QDoubleSpinBox*>(w)) {
+      ASSERT_TRUE(f.range.has_value());
+      EXPECT_LT(spin->minimum(), f.range->lo);
+      EXPECT_GT(spin->maximum(), f.range->hi);
+      EXPECT_DOUBLE_EQ(spin->value(), f.default_value.get<double>());
+      EXPECT_TRUE(spin->suffix().endsWith(QString::fromStdString(f.unit)));
+    } else if (auto* ispin = qobject_cast<QSpinBox*>(w)) {
+      if (f.range) {
+        EXPECT_LT(ispin->minimum(), f.range->lo);
+        EXPECT_GT(ispin->maximum(), f.range->hi);
+      }
+      EXPECT_EQ(ispin->value(), f.default_value.get<int>());
+    } else if (auto* combo = qobject_cast<QComboBox*>(w)) {
+      ASSERT_EQ(combo->count(), static_cast<int>(f.choices.size()));
+      for (int i = 0; i < combo->count(); ++i) EXPECT_EQ(combo->itemText(i).toStdString(), f.choices[i]);
+      EXPECT_EQ(combo->currentText().toStdString(), f.default_value.get<std::string>());
+    } else if (auto* line = qobject_cast<QLineEdit*>(w)) {
+      if (f.kind == nf::bench::PlanFieldKind::kText && f.path != "name") {
+        EXPECT_EQ(line->text().toStdString(), "");
+      }
+    } else {
+      ADD_FAILURE() << "a widget of no known kind: " << w->metaObject()->className();
+    }
+  }
+  EXPECT_EQ(shown, 13 + 4 * 2 + 2);  // the Plan box's 13 rows, 4 algorithms × 2 limits, the lab line
 }
 
 // At 1280x800 every table shows all its columns and rows without a horizontal scroll or a cut

@@ -1,6 +1,7 @@
-// The campaign editor: the plan's fields, validated on every edit, the unfinished campaigns Start
+// The campaign editor: the plan's fields, built from the plan's own field table (bench/plan_fields.h:
+// labels, units, ranges, defaults, help) and validated on every edit, the unfinished campaigns Start
 // continues, the devices line and Load/Save. The run display (progress, queue, banner, stop
-// reasons) is in campaign_panel_run.cpp, the fields' help texts in plan_field_help.cpp.
+// reasons) is in campaign_panel_run.cpp.
 #include "nf/ui/campaign_panel.h"
 
 #include <QCheckBox>
@@ -27,14 +28,15 @@
 #include <QVBoxLayout>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
 #include "nf/input/output_file.h"
 #include "nf/ui/detail_message.h"
-#include "plan_field_help.h"
 
 namespace nf::ui {
 
@@ -42,6 +44,8 @@ namespace {
 // The editor's column: wide enough for its labels and values, narrow enough that the queue beside
 // it shows all its columns at 1280 px.
 constexpr int kEditorMaxWidth = 420;
+// Between the Plan form's rows: every row in a 1280x800 window, no scrolling.
+constexpr int kRowSpacing = 3;
 // The bad field is tinted through its palette, not a style sheet: a style sheet's border switches a
 // spin box to style-sheet drawing, which hid its arrows and changed its height (the rows moved).
 void markInvalid(QWidget* field, bool invalid) {
@@ -54,13 +58,7 @@ void markInvalid(QWidget* field, bool invalid) {
   field->setPalette(invalid ? palette : QPalette());
 }
 
-QString algorithmText(est::Algorithm a) {
-  return QString::fromStdString(std::string(est::algorithmName(a)));
-}
-
 QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& unit) {
-  // The spin box's own range is wider than the plan allows, so an out-of-range value reaches the
-  // plan's validator and its message (which names the allowed range) rather than being clamped.
   auto* f = new QDoubleSpinBox;
   f->setRange(lo, hi);
   f->setDecimals(decimals);
@@ -68,28 +66,183 @@ QDoubleSpinBox* numberField(double lo, double hi, int decimals, const QString& u
   f->setKeyboardTracking(true);
   return f;
 }
+
+// The spin box's own range is wider than the plan allows, so an out-of-range value reaches the
+// plan's validator and its message (which names the allowed range) rather than being clamped:
+// ten spans beyond each end.
+std::pair<double, double> widened(const bench::PlanRange& r) {
+  const double span = std::max(r.hi - r.lo, 1.0);
+  return {r.lo - 10.0 * span, r.hi + 10.0 * span};
+}
+
+int clampedInt(double v) {
+  return static_cast<int>(std::clamp(v, double(INT_MIN), double(INT_MAX)));
+}
+
+// As many decimals as the unit's values are read to: seconds to 0.1, rates to 0.01, angles to 0.001.
+int decimalsFor(const std::string& unit) {
+  if (unit == "s") return 1;
+  if (unit == "deg") return 3;
+  return 2;
+}
+
+nlohmann::json::json_pointer pointerTo(const std::string& path) {
+  std::string pointer = "/" + path;
+  std::replace(pointer.begin(), pointer.end(), '.', '/');
+  return nlohmann::json::json_pointer(pointer);
+}
+
+// "limits.fixed.pass_deg" -> "fixed".
+std::string limitAlgorithm(const std::string& path) {
+  const std::size_t first = path.find('.');
+  return path.substr(first + 1, path.rfind('.') - first - 1);
+}
 }  // namespace
 
 // --- CampaignPanel -----------------------------------------------------------------------------
 
-void CampaignPanel::applyFieldHelp(QFormLayout* form) {
-  for (const PlanFieldHelp& h : planFieldHelpTable()) {
-    const std::string path = h.path;
-    if (path == "campaign.algorithms") {
-      for (auto& [a, box] : algorithm_boxes_) box->setToolTip(planFieldHelp(path));
-      continue;
+struct CampaignPanel::EditorField {
+  const bench::PlanFieldInfo* info = nullptr;
+  QWidget* widget = nullptr;     // marked when a refusal names the field; check boxes: the box they are in
+  QLayout* layout = nullptr;     // check boxes: their layout, a row of the form
+  std::vector<QWidget*> inputs;  // what the operator edits (the widget, or each check box)
+  /// Shows the field's value in the plan's document (its default when the document omits it).
+  std::function<void(const nlohmann::json& value)> show;
+  /// Puts the edited value into the document; `error` gets the editor's own refusal (text that is
+  /// not even a number), the first one wins.
+  std::function<void(nlohmann::json& doc, std::string& error)> put;
+};
+
+QString CampaignPanel::planFieldHelp(const std::string& path) {
+  const bench::PlanFieldInfo* f = bench::findPlanField(path);
+  if (f == nullptr || f->help.empty()) return {};
+  return QString::fromStdString("campaign." + f->path + ": " + f->help);
+}
+
+std::shared_ptr<CampaignPanel::EditorField> CampaignPanel::makeField(const bench::PlanFieldInfo& f) {
+  auto e = std::make_shared<EditorField>();
+  e->info = &f;
+  const nlohmann::json::json_pointer at = pointerTo(f.path);
+  const QString unit = QString::fromStdString(f.unit);
+  auto revalidate = [this] {
+    if (filling_) return;
+    modified_ = true;
+    validate();
+  };
+  switch (f.kind) {
+    case bench::PlanFieldKind::kText: {
+      auto* w = new QLineEdit;
+      w->setPlaceholderText(QString::fromStdString(f.hint));
+      e->show = [w](const nlohmann::json& v) {
+        w->setText(QString::fromStdString(v.is_string() ? v.get<std::string>() : ""));
+      };
+      // An optional field left blank is "not given": the plan then writes it back neither, as it
+      // would for a file without it.
+      const bool optional = f.optional;
+      e->put = [w, at, optional](nlohmann::json& doc, std::string&) {
+        const std::string text = optional ? w->text().trimmed().toStdString() : w->text().toStdString();
+        if (optional && text.empty()) {
+          if (doc.contains(at)) doc[at.parent_pointer()].erase(at.back());
+        } else {
+          doc[at] = text;
+        }
+      };
+      connect(w, &QLineEdit::textEdited, this, revalidate);
+      e->widget = w;
+      break;
     }
-    if (path.rfind("campaign.limits.", 0) == 0) continue;
-    QWidget* w = fieldForPath(path);
-    if (w == nullptr) continue;
-    w->setToolTip(planFieldHelp(path));
-    if (QWidget* label = form->labelForField(w)) label->setToolTip(planFieldHelp(path));
+    case bench::PlanFieldKind::kNumberList: {
+      auto* w = new QLineEdit;
+      w->setPlaceholderText(QString::fromStdString(f.hint));
+      e->show = [w](const nlohmann::json& v) {
+        QStringList items;
+        for (const nlohmann::json& x : v) items << QString::number(x.get<double>(), 'g', 10);
+        w->setText(items.join(", "));
+      };
+      e->put = [w, at, path = f.path](nlohmann::json& doc, std::string& error) {
+        nlohmann::json list = nlohmann::json::array();
+        const QStringList parts = w->text().split(',', Qt::SkipEmptyParts);
+        for (int i = 0; i < parts.size(); ++i) {
+          bool ok = false;
+          const double v = parts[i].trimmed().toDouble(&ok);
+          if (!ok && error.empty()) {
+            error = "campaign." + path + "[" + std::to_string(i) + "]: '" + parts[i].trimmed().toStdString() +
+                    "' is not a number";
+          }
+          list.push_back(v);
+        }
+        doc[at] = list;
+      };
+      connect(w, &QLineEdit::textEdited, this, revalidate);
+      e->widget = w;
+      break;
+    }
+    case bench::PlanFieldKind::kInteger:
+    case bench::PlanFieldKind::kSeed: {
+      auto* w = new QSpinBox;
+      if (f.range) {
+        const auto [lo, hi] = widened(*f.range);
+        w->setRange(std::max(0, clampedInt(lo)), clampedInt(hi));
+      } else {
+        w->setRange(0, INT_MAX);  // a seed: the spin box's whole range
+      }
+      if (!unit.isEmpty()) w->setSuffix(" " + unit);
+      e->show = [w](const nlohmann::json& v) { w->setValue(static_cast<int>(v.get<double>())); };
+      e->put = [w, at](nlohmann::json& doc, std::string&) { doc[at] = w->value(); };
+      connect(w, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
+      e->widget = w;
+      break;
+    }
+    case bench::PlanFieldKind::kNumber: {
+      const auto [lo, hi] = widened(*f.range);
+      auto* w = numberField(lo, hi, decimalsFor(f.unit), unit);
+      e->show = [w](const nlohmann::json& v) { w->setValue(v.get<double>()); };
+      e->put = [w, at](nlohmann::json& doc, std::string&) { doc[at] = w->value(); };
+      connect(w, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
+      e->widget = w;
+      break;
+    }
+    case bench::PlanFieldKind::kChoice: {
+      auto* w = new QComboBox;
+      for (const std::string& c : f.choices) w->addItem(QString::fromStdString(c));
+      e->show = [w](const nlohmann::json& v) { w->setCurrentText(QString::fromStdString(v.get<std::string>())); };
+      e->put = [w, at](nlohmann::json& doc, std::string&) { doc[at] = w->currentText().toStdString(); };
+      connect(w, qOverload<int>(&QComboBox::currentIndexChanged), this, revalidate);
+      e->widget = w;
+      break;
+    }
+    case bench::PlanFieldKind::kChoiceList: {
+      // A layout in the form's row, not a widget of its own: it takes the form's spacing.
+      auto* grid = new QGridLayout;
+      e->layout = grid;
+      std::vector<std::pair<std::string, QCheckBox*>> boxes;
+      for (const std::string& c : f.choices) {
+        auto* box = new QCheckBox(QString::fromStdString(c));
+        // One a row: two a row made the editor too wide for the queue beside it at 1280 px.
+        grid->addWidget(box, static_cast<int>(boxes.size()), 0);
+        boxes.emplace_back(c, box);
+        e->inputs.push_back(box);
+        connect(box, &QCheckBox::toggled, this, revalidate);
+      }
+      e->show = [boxes](const nlohmann::json& v) {
+        for (const auto& [name, box] : boxes) box->setChecked(std::find(v.begin(), v.end(), name) != v.end());
+      };
+      e->put = [boxes, at](nlohmann::json& doc, std::string&) {
+        nlohmann::json list = nlohmann::json::array();
+        for (const auto& [name, box] : boxes) {
+          if (box->isChecked()) list.push_back(name);
+        }
+        doc[at] = list;
+      };
+      break;
+    }
+    case bench::PlanFieldKind::kOther:
+      return nullptr;
   }
-  for (auto& [a, fields] : limit_fields_) {
-    const std::string prefix = "campaign.limits." + std::string(est::algorithmName(a));
-    fields.first->setToolTip(planFieldHelp(prefix + ".pass_deg"));
-    fields.second->setToolTip(planFieldHelp(prefix + ".marginal_deg"));
-  }
+  if (e->inputs.empty()) e->inputs.push_back(e->widget);
+  const QString help = planFieldHelp(f.path);
+  for (QWidget* input : e->inputs) input->setToolTip(help);
+  return e;
 }
 
 CampaignPanel::CampaignPanel(QWidget* parent) : QWidget(parent) {
@@ -101,52 +254,11 @@ CampaignPanel::CampaignPanel(QWidget* parent) : QWidget(parent) {
 }
 
 void CampaignPanel::buildEditor() {
+  using bench::PlanFieldGroup;
   plan_box_ = new QGroupBox("Plan");
   auto* plan_box = plan_box_;
   auto* form = new QFormLayout(plan_box);
-  form->setVerticalSpacing(3);  // every row in a 1280x800 window, no scrolling
-  name_ = new QLineEdit;
-  form->addRow("Name", name_);
-  azimuths_ = new QLineEdit;
-  azimuths_->setPlaceholderText("comma-separated, e.g. 0, 90, 180, 270");
-  form->addRow("Azimuths [deg]", azimuths_);
-  repeats_ = new QSpinBox;
-  repeats_->setRange(0, 100000);
-  repeats_->setSuffix(" ×");
-  form->addRow("Repeats", repeats_);
-  auto* algorithms = new QGridLayout;
-  int box_slot = 0;
-  for (est::Algorithm a : est::kAllAlgorithms) {
-    auto* box = new QCheckBox(algorithmText(a));
-    algorithm_boxes_[a] = box;
-    // One a row: two a row made the editor too wide for the queue beside it at 1280 px.
-    algorithms->addWidget(box, box_slot, 0);
-    ++box_slot;
-  }
-  form->addRow("Algorithms", algorithms);
-  settle_ = numberField(-1e6, 1e7, 1, "s");
-  coarse_ = numberField(-1e6, 1e7, 1, "s");
-  fine_ = numberField(-1e6, 1e7, 1, "s");
-  form->addRow("Settle after move", settle_);
-  form->addRow("Coarse alignment", coarse_);
-  form->addRow("Fine alignment", fine_);
-  rotation_rate_ = numberField(-1e4, 1e4, 2, "deg/s");
-  form->addRow("Rotation rate", rotation_rate_);
-  flip_time_ = numberField(-1e6, 1e7, 1, "s");
-  flip_duration_ = numberField(-1e6, 1e7, 1, "s");
-  // One field a row: side by side they were cut at the editor's width.
-  form->addRow("Two-position flip at", flip_time_);
-  form->addRow("Flip may take", flip_duration_);
-  order_ = new QComboBox;
-  order_->addItems({"interleaved", "shuffled", "sequential"});
-  order_seed_ = new QSpinBox;
-  order_seed_->setRange(0, 2147483647);
-  form->addRow("Order", order_);
-  form->addRow("Shuffle seed", order_seed_);
-  max_attempts_ = new QSpinBox;
-  max_attempts_->setRange(0, 100000);
-  max_attempts_->setSuffix(" attempts");
-  form->addRow("Attempts per trial", max_attempts_);
+  form->setVerticalSpacing(kRowSpacing);
 
   limits_box_ = new QGroupBox("Acceptance limits |heading error|");
   auto* limits_box = limits_box_;
@@ -155,25 +267,7 @@ void CampaignPanel::buildEditor() {
   // than a 1280x800 window shows.
   limits->setContentsMargins(6, 2, 6, 2);
   limits->setVerticalSpacing(2);
-  for (int half = 0; half < 2; ++half) {
-    limits->addWidget(new QLabel("pass ≤"), 0, 3 * half + 1);
-    limits->addWidget(new QLabel("marginal ≤"), 0, 3 * half + 2);
-  }
-  int slot = 0;
-  for (est::Algorithm a : est::kAllAlgorithms) {
-    auto* pass = numberField(-1e3, 1e3, 3, "deg");
-    auto* marginal = numberField(-1e3, 1e3, 3, "deg");
-    // The range's "-1000.000 deg" would set their width; a limit reads "0.300 deg".
-    for (QDoubleSpinBox* f : {pass, marginal})
-      f->setMinimumWidth(QFontMetrics(f->font()).horizontalAdvance("00.000 deg") + 30);
-    limit_fields_[a] = {pass, marginal};
-    const int row = 1 + slot / 2;
-    const int column = 3 * (slot % 2);
-    limits->addWidget(new QLabel(algorithmText(a)), row, column);
-    limits->addWidget(pass, row, column + 1);
-    limits->addWidget(marginal, row, column + 2);
-    ++slot;
-  }
+  std::vector<std::string> limit_algorithms;  // in the table's order, each with its bounds' columns
 
   // One untitled row beside the queue: in the editor's column two more rows would not fit a
   // 1280x800 window, and a titled box took the queue two of its rows.
@@ -181,20 +275,60 @@ void CampaignPanel::buildEditor() {
   lab_box_->setFlat(true);
   auto* lab = new QHBoxLayout(lab_box_);
   lab->setContentsMargins(0, 0, 0, 0);
-  bench_id_ = new QLineEdit;
-  bench_id_->setPlaceholderText("the host name");
-  publish_to_ = new QLineEdit;
-  publish_to_->setPlaceholderText("postgresql://host/lab (no publishing when empty)");
-  auto* bench_id_label = new QLabel("Lab: bench id");
-  auto* publish_to_label = new QLabel("Publish to");
-  bench_id_label->setBuddy(bench_id_);
-  publish_to_label->setBuddy(publish_to_);
-  bench_id_label->setToolTip(planFieldHelp("campaign.bench_id"));
-  publish_to_label->setToolTip(planFieldHelp("campaign.publish_to"));
-  lab->addWidget(bench_id_label);
-  lab->addWidget(bench_id_, 1);
-  lab->addWidget(publish_to_label);
-  lab->addWidget(publish_to_, 3);
+
+  for (const bench::PlanFieldInfo& info : bench::planFields()) {
+    if (info.group == PlanFieldGroup::kFileOnly) continue;
+    std::shared_ptr<EditorField> field = makeField(info);
+    if (!field) continue;
+    fields_.push_back(field);
+    QWidget* w = field->widget;
+    const QString label = QString::fromStdString(info.label);
+    switch (info.group) {
+      case PlanFieldGroup::kTrials: {
+        // A spin box shows its unit as a suffix; a text field's unit goes into its caption.
+        const bool suffixed = qobject_cast<QAbstractSpinBox*>(w) != nullptr;
+        auto* caption =
+            new QLabel(suffixed || info.unit.empty() ? label : label + " [" + QString::fromStdString(info.unit) + "]");
+        caption->setToolTip(planFieldHelp(info.path));
+        if (field->layout != nullptr) {
+          form->addRow(caption, field->layout);
+          field->widget = field->inputs.front()->parentWidget();
+        } else {
+          form->addRow(caption, w);
+        }
+        break;
+      }
+      case PlanFieldGroup::kLimits: {
+        const std::string algorithm = limitAlgorithm(info.path);
+        const bool first_bound =
+            std::find(limit_algorithms.begin(), limit_algorithms.end(), algorithm) == limit_algorithms.end();
+        if (first_bound) limit_algorithms.push_back(algorithm);
+        const int slot = static_cast<int>(std::find(limit_algorithms.begin(), limit_algorithms.end(), algorithm) -
+                                          limit_algorithms.begin());
+        const int row = 1 + slot / 2;
+        const int base_column = 3 * (slot % 2);
+        int bound_column = base_column + 1;
+        while (limits->itemAtPosition(row, bound_column) != nullptr) ++bound_column;
+        if (first_bound) limits->addWidget(new QLabel(QString::fromStdString(algorithm)), row, base_column);
+        if (limits->itemAtPosition(0, bound_column) == nullptr) limits->addWidget(new QLabel(label), 0, bound_column);
+        // The range's "-1000.000 deg" would set their width; a limit reads "0.300 deg".
+        w->setMinimumWidth(QFontMetrics(w->font()).horizontalAdvance("00.000 deg") + 30);
+        limits->addWidget(w, row, bound_column);
+        break;
+      }
+      case PlanFieldGroup::kLab: {
+        auto* caption = new QLabel(label);
+        caption->setBuddy(w);
+        caption->setToolTip(planFieldHelp(info.path));
+        lab->addWidget(caption);
+        // Room for the placeholder: the lab store's connection string is the long one.
+        lab->addWidget(w, std::max(1, static_cast<int>(info.hint.size()) / 16));
+        break;
+      }
+      case PlanFieldGroup::kFileOnly:
+        break;
+    }
+  }
 
   validation_label_ = new QLabel;
   validation_label_->setWordWrap(true);
@@ -327,30 +461,6 @@ void CampaignPanel::buildEditor() {
   top->addWidget(left_scroll, 0);
   top->addLayout(right, 1);
 
-  applyFieldHelp(form);
-
-  auto revalidate = [this] {
-    if (filling_) return;
-    modified_ = true;
-    validate();
-  };
-  connect(name_, &QLineEdit::textEdited, this, revalidate);
-  connect(azimuths_, &QLineEdit::textEdited, this, revalidate);
-  connect(bench_id_, &QLineEdit::textEdited, this, revalidate);
-  connect(publish_to_, &QLineEdit::textEdited, this, revalidate);
-  connect(repeats_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
-  connect(order_seed_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
-  connect(max_attempts_, qOverload<int>(&QSpinBox::valueChanged), this, revalidate);
-  connect(order_, qOverload<int>(&QComboBox::currentIndexChanged), this, revalidate);
-  for (auto& [a, box] : algorithm_boxes_) connect(box, &QCheckBox::toggled, this, revalidate);
-  for (QDoubleSpinBox* f : {settle_, coarse_, fine_, rotation_rate_, flip_time_, flip_duration_}) {
-    connect(f, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
-  }
-  for (auto& [a, fields] : limit_fields_) {
-    connect(fields.first, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
-    connect(fields.second, qOverload<double>(&QDoubleSpinBox::valueChanged), this, revalidate);
-  }
-
   connect(load_button_, &QPushButton::clicked, this, [this] {
     const QString path =
         QFileDialog::getOpenFileName(this, "Load campaign plan", plan_path_, "Campaign plans (*.json)");
@@ -380,30 +490,10 @@ void CampaignPanel::buildEditor() {
 
 void CampaignPanel::fillFields(const bench::CampaignPlan& plan) {
   filling_ = true;
-  name_->setText(QString::fromStdString(plan.name));
-  QStringList az;
-  for (double a : plan.azimuths_deg) az << QString::number(a, 'g', 10);
-  azimuths_->setText(az.join(", "));
-  repeats_->setValue(plan.repeats);
-  for (auto& [a, box] : algorithm_boxes_) {
-    box->setChecked(std::find(plan.algorithms.begin(), plan.algorithms.end(), a) != plan.algorithms.end());
-  }
-  settle_->setValue(plan.durations.settle_s);
-  coarse_->setValue(plan.durations.coarse_s);
-  fine_->setValue(plan.durations.fine_s);
-  rotation_rate_->setValue(plan.rotation_rate_deg_s);
-  flip_time_->setValue(plan.two_position.flip_time_s);
-  flip_duration_->setValue(plan.two_position.flip_duration_s);
-  order_->setCurrentText(QString::fromStdString(std::string(bench::orderModeName(plan.order.mode))));
-  order_seed_->setValue(static_cast<int>(plan.order.seed));
-  max_attempts_->setValue(plan.max_attempts);
-  bench_id_->setText(QString::fromStdString(plan.bench_id));
-  publish_to_->setText(QString::fromStdString(plan.publish_to));
-  for (auto& [a, fields] : limit_fields_) {
-    const auto it = plan.limits.find(a);
-    const bench::AcceptanceLimits l = it != plan.limits.end() ? it->second : bench::defaultLimits(a);
-    fields.first->setValue(l.pass_deg);
-    fields.second->setValue(l.marginal_deg);
+  const nlohmann::json doc = bench::campaignPlanToJson(plan);
+  for (const auto& field : fields_) {
+    const nlohmann::json::json_pointer at = pointerTo(field->info->path);
+    field->show(doc.contains(at) ? doc.at(at) : field->info->default_value);
   }
   filling_ = false;
 }
@@ -448,80 +538,51 @@ bool CampaignPanel::savePlanFile(const QString& path, QString* error) {
 }
 
 QWidget* CampaignPanel::fieldForPath(const std::string& path) const {
-  auto starts = [&](const char* prefix) { return path.rfind(prefix, 0) == 0; };
-  if (starts("campaign.name")) return name_;
-  if (starts("campaign.azimuths_deg")) return azimuths_;
-  if (starts("campaign.repeats")) return repeats_;
-  if (starts("campaign.algorithms")) return algorithm_boxes_.begin()->second->parentWidget();
-  if (starts("campaign.durations.settle_s")) return settle_;
-  if (starts("campaign.durations.coarse_s")) return coarse_;
-  if (starts("campaign.durations.fine_s")) return fine_;
-  if (starts("campaign.rotation_rate_deg_s")) return rotation_rate_;
-  if (starts("campaign.two_position.flip_time_s")) return flip_time_;
-  if (starts("campaign.two_position.flip_duration_s")) return flip_duration_;
-  if (starts("campaign.order.seed")) return order_seed_;
-  if (starts("campaign.order")) return order_;
-  if (starts("campaign.max_attempts")) return max_attempts_;
-  if (starts("campaign.bench_id")) return bench_id_;
-  if (starts("campaign.publish_to")) return publish_to_;
-  for (const auto& [a, fields] : limit_fields_) {
-    const std::string prefix = "campaign.limits." + std::string(est::algorithmName(a));
-    if (starts(prefix.c_str())) return path.find("marginal") != std::string::npos ? fields.second : fields.first;
+  // A refusal names the field, an element of it ("campaign.azimuths_deg[2]") or, for an object,
+  // the object itself ("campaign.order"): that object's first field then.
+  const std::string root = "campaign.";
+  if (path.rfind(root, 0) != 0) return nullptr;
+  const std::string key = path.substr(root.size());
+  auto under = [](const std::string& p, const std::string& prefix) {
+    return p == prefix || (p.rfind(prefix, 0) == 0 && (p[prefix.size()] == '.' || p[prefix.size()] == '['));
+  };
+  for (const auto& field : fields_) {
+    if (under(key, field->info->path)) return field->widget;
+  }
+  for (std::string object = key;;) {
+    for (const auto& field : fields_) {
+      if (under(field->info->path, object)) return field->widget;
+    }
+    const std::size_t dot = object.rfind('.');
+    if (dot == std::string::npos) break;
+    object.resize(dot);
   }
   return nullptr;
+}
+
+QSpinBox* CampaignPanel::repeatsField() const {
+  return qobject_cast<QSpinBox*>(fieldForPath("campaign.repeats"));
+}
+QLineEdit* CampaignPanel::azimuthsField() const {
+  return qobject_cast<QLineEdit*>(fieldForPath("campaign.azimuths_deg"));
+}
+QLineEdit* CampaignPanel::benchIdField() const {
+  return qobject_cast<QLineEdit*>(fieldForPath("campaign.bench_id"));
+}
+QLineEdit* CampaignPanel::publishToField() const {
+  return qobject_cast<QLineEdit*>(fieldForPath("campaign.publish_to"));
 }
 
 void CampaignPanel::validate() {
   nlohmann::json doc = base_;
   std::string field_error;  // an azimuth that is not even a number: the editor's own message
-  doc["name"] = name_->text().toStdString();
-  nlohmann::json az = nlohmann::json::array();
-  const QStringList parts = azimuths_->text().split(',', Qt::SkipEmptyParts);
-  for (int i = 0; i < parts.size(); ++i) {
-    bool ok = false;
-    const double v = parts[i].trimmed().toDouble(&ok);
-    if (!ok && field_error.empty()) {
-      field_error = "campaign.azimuths_deg[" + std::to_string(i) + "]: '" + parts[i].trimmed().toStdString() +
-                    "' is not a number";
-    }
-    az.push_back(v);
-  }
-  doc["azimuths_deg"] = az;
-  doc["repeats"] = repeats_->value();
-  nlohmann::json algorithms = nlohmann::json::array();
-  for (est::Algorithm a : est::kAllAlgorithms) {
-    if (algorithm_boxes_.at(a)->isChecked()) algorithms.push_back(std::string(est::algorithmName(a)));
-  }
-  doc["algorithms"] = algorithms;
-  doc["durations"]["settle_s"] = settle_->value();
-  doc["durations"]["coarse_s"] = coarse_->value();
-  doc["durations"]["fine_s"] = fine_->value();
-  doc["rotation_rate_deg_s"] = rotation_rate_->value();
-  doc["two_position"]["flip_time_s"] = flip_time_->value();
-  doc["two_position"]["flip_duration_s"] = flip_duration_->value();
-  doc["order"]["mode"] = order_->currentText().toStdString();
-  doc["order"]["seed"] = order_seed_->value();
-  doc["max_attempts"] = max_attempts_->value();
-  nlohmann::json limits = nlohmann::json::object();
-  for (const auto& [a, fields] : limit_fields_) {
-    limits[std::string(est::algorithmName(a))] = {{"pass_deg", fields.first->value()},
-                                                  {"marginal_deg", fields.second->value()}};
-  }
-  doc["limits"] = limits;
-  // Empty is "not given": the plan then writes neither back, as it would for a file without them.
-  for (const auto& [key, field] : {std::pair{"bench_id", bench_id_}, std::pair{"publish_to", publish_to_}}) {
-    const std::string text = field->text().trimmed().toStdString();
-    if (text.empty()) {
-      doc.erase(key);
-    } else {
-      doc[key] = text;
-    }
-  }
+  for (const auto& field : fields_) field->put(doc, field_error);
 
   if (bad_field_ != nullptr) markInvalid(bad_field_, false);
   bad_field_ = nullptr;
   std::string message = field_error;
-  std::string bad_path = field_error.empty() ? std::string() : "campaign.azimuths_deg";
+  // The editor's own message names its field first, as the plan's do.
+  std::string bad_path = field_error.substr(0, field_error.find_first_of("[:"));
   if (message.empty()) {
     try {
       plan_ = bench::campaignPlanFromJson(doc);

@@ -17,6 +17,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/plan_fields.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/ui/bench_worker.h"
 
@@ -96,8 +97,8 @@ class CampaignPanel : public QWidget {
   void setForceSimulated(bool force);
   /// The devices the run will use, one line ("Devices: simulated turntable and IMU, speed 20× ...").
   QString devicesText() const;
-  /// The tooltip of the editor's field for a plan path ("campaign.repeats", "campaign.limits.fixed.pass_deg"),
-  /// from the one table of field help (docs/campaign-plan.md "Fields"); empty for a field not in it.
+  /// The tooltip of the editor's field for a plan path ("campaign.repeats", "campaign.limits.fixed.pass_deg"):
+  /// the path and the help of the plan's own field table (bench/plan_fields.h); empty for a path not in it.
   static QString planFieldHelp(const std::string& path);
   /// The editor's widget for a JSON path of the plan (the one an error message names), or nullptr.
   QWidget* fieldForPath(const std::string& path) const;
@@ -129,10 +130,10 @@ class CampaignPanel : public QWidget {
   QPushButton* startButton() const { return start_button_; }
   QPushButton* pauseButton() const { return pause_button_; }
   QPushButton* abortButton() const { return abort_button_; }
-  QSpinBox* repeatsField() const { return repeats_; }
-  QLineEdit* azimuthsField() const { return azimuths_; }
-  QLineEdit* benchIdField() const { return bench_id_; }
-  QLineEdit* publishToField() const { return publish_to_; }
+  QSpinBox* repeatsField() const;
+  QLineEdit* azimuthsField() const;
+  QLineEdit* benchIdField() const;
+  QLineEdit* publishToField() const;
   QLabel* validationLabel() const { return validation_label_; }
   QLabel* progressLabel() const { return progress_label_; }
   QLabel* devicesLabel() const { return devices_label_; }
@@ -161,11 +162,14 @@ class CampaignPanel : public QWidget {
   void pauseStateChanged(bool requested, bool held);
 
  private:
+  /// One widget of the editor for one row of the plan's field table (campaign_panel.cpp).
+  struct EditorField;
   void buildEditor();
+  /// The widget of `field`, connected to revalidate on every edit; null for a kind no editor shows.
+  std::shared_ptr<EditorField> makeField(const bench::PlanFieldInfo& field);
   void fillFields(const bench::CampaignPlan& plan);
   void validate();
   void updateButtons();
-  void applyFieldHelp(QFormLayout* form);
   void showDevices();
 
   nlohmann::json base_;  // the loaded plan's document: fields the editor does not show are kept
@@ -188,23 +192,8 @@ class CampaignPanel : public QWidget {
   QGroupBox* plan_box_ = nullptr;
   QGroupBox* limits_box_ = nullptr;
   QGroupBox* lab_box_ = nullptr;
-  QLineEdit* bench_id_ = nullptr;
-  QLineEdit* publish_to_ = nullptr;
-
-  QLineEdit* name_ = nullptr;
-  QLineEdit* azimuths_ = nullptr;
-  QSpinBox* repeats_ = nullptr;
-  std::map<est::Algorithm, QCheckBox*> algorithm_boxes_;
-  QDoubleSpinBox* settle_ = nullptr;
-  QDoubleSpinBox* coarse_ = nullptr;
-  QDoubleSpinBox* fine_ = nullptr;
-  QDoubleSpinBox* rotation_rate_ = nullptr;
-  QDoubleSpinBox* flip_time_ = nullptr;
-  QDoubleSpinBox* flip_duration_ = nullptr;
-  QComboBox* order_ = nullptr;
-  QSpinBox* order_seed_ = nullptr;
-  QSpinBox* max_attempts_ = nullptr;
-  std::map<est::Algorithm, std::pair<QDoubleSpinBox*, QDoubleSpinBox*>> limit_fields_;
+  // The editor's fields, in the table's order: every field of the plan's table an editor shows.
+  std::vector<std::shared_ptr<EditorField>> fields_;
   QLabel* validation_label_ = nullptr;
   QLabel* devices_label_ = nullptr;
   DetailMessage* stop_message_ = nullptr;
