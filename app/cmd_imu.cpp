@@ -21,6 +21,7 @@
 #include "nf/estimation/units.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/can/imu_profile.h"
+#include "nf/hal/device_url.h"
 #include "nf/input/output_file.h"
 
 namespace nf::app {
@@ -33,7 +34,7 @@ struct ImuArgs {
   std::string connect;
   std::string profile;
   double rate_hz = 0.0;  // 0: the profile's, else 100
-  int bitrate = 1000000;
+  int bitrate = hal::kDefaultSlcanBitrate;
   double timeout_s = 2.0;
   std::uint64_t count = 0;  // 0: until the stream ends
   std::uint64_t every = 0;  // 0: once per second of samples

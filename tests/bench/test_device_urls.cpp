@@ -92,6 +92,23 @@ TEST(DeviceUrls, ThePlanAcceptsExactlyTheSlcanBitratesTheDriverAccepts) {
   }
 }
 
+// One default SLCAN bit rate: a plan that gives none, the plan's config as the GUI's monitor and
+// `nfbench imu` build it, and the driver left to itself all open the bus at S6, the rate the
+// bench's IMU protocol is laid out for (docs/can-imu-protocol.md §8). The plan said 1 Mbit/s while
+// the driver and the GUI's monitor said 500 kbit/s.
+TEST(DeviceUrls, AnSlcanAdapterWithoutABitrateOpensAtTheProtocolsS6Everywhere) {
+  const CampaignPlan plan = campaignPlanFromJson({{"name", "t"},
+                                                  {"azimuths_deg", {0.0}},
+                                                  {"bench", {{"reference", "mean-of-trials"}}},
+                                                  {"devices",
+                                                   {{"turntable", {{"kind", "modbus"}, {"url", "tcp://127.0.0.1:502"}}},
+                                                    {"imu", {{"kind", "slcan"}, {"port", "/dev/ttyACM0"}}}}}});
+  EXPECT_EQ(plan.devices.imu.bitrate, 500000);
+  EXPECT_EQ(ImuConfig{}.bitrate, 500000);
+  EXPECT_EQ(hal::can::SlcanOptions{}.bitrate, 500000);
+  EXPECT_EQ(hal::slcanBitrateCode(500000), 6);
+}
+
 TEST(DeviceUrls, ThePlanAcceptsExactlyTheSlcanPortsAndCanInterfacesTheDriversParse) {
   for (const std::string port :
        {"/dev/ttyACM0", "tcp://127.0.0.1:5000", "ttyS0", "tcp://h", "tcp://h:0", "tcp://:5000", "udp://h:5000"}) {

@@ -1,7 +1,8 @@
 // The Hardware tab's widgets: the turntable's connection form, status and jog, the IMU monitor's
-// form and counters, and the campaign's devices while a run owns them. The device work is in
-// TurntableController and ImuMonitor (their own threads and files); about 680 lines of form and
-// display for two devices, each a few lines a field.
+// form and counters, and the campaign's devices while a run owns them, each box built by its own
+// builder. The device work is in TurntableController and ImuMonitor (their own threads and files);
+// what the panel asks them to open is the plan's own device config (bench::TurntableConfig,
+// bench::ImuConfig).
 #include "nf/ui/hardware_panel.h"
 
 #include <QComboBox>
@@ -52,6 +53,9 @@ constexpr const char* kTableTransportKey = "hardware/table_transport";
 constexpr const char* kTableHostKey = "hardware/table_host";
 constexpr const char* kTablePortKey = "hardware/table_port";
 constexpr const char* kTableDeviceKey = "hardware/table_device";
+// The rows of the transport choice (and the pages of its address form), in this order.
+constexpr int kSimulatedTransport = 0;
+constexpr int kRtuTransport = 2;
 
 QString joined(const std::vector<bench::OperatorMessage>& messages, bool details) {
   QStringList parts;
@@ -68,7 +72,31 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect(thread_, &QThread::finished, controller_, &QObject::deleteLater);
   thread_->start();
 
-  // --- turntable connection
+  QGroupBox* table_box = buildTableConnection(simulated_default);
+  QGroupBox* imu_box = buildImuConnection();
+  buildStatus();
+  QGroupBox* jog_box = buildJog();
+  message_ = new DetailMessage;
+
+  auto* left = new QVBoxLayout;
+  left->addWidget(table_box);
+  left->addWidget(status_box_);
+  left->addWidget(message_);
+  left->addStretch(1);
+  auto* right = new QVBoxLayout;
+  right->addWidget(jog_box);
+  right->addWidget(imu_box);
+  right->addStretch(1);
+  auto* top = new QHBoxLayout(this);
+  top->addLayout(left, 1);
+  top->addLayout(right, 1);
+
+  updateJogButtons();
+  connectTableControls();
+  connectImuMonitor();
+}
+
+QGroupBox* HardwarePanel::buildTableConnection(bool simulated_default) {
   auto* table_box = new QGroupBox("Turntable connection");
   auto* table_form = new QFormLayout(table_box);
   table_kind_ = new QComboBox;
@@ -147,8 +175,11 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   connect_row->addWidget(connection_label_, 1);
   table_form->addRow(connect_row);
 
-  // --- IMU connection (the campaign opens the IMU itself; these settings
-  // describe it)
+  return table_box;
+}
+
+// The panel's own IMU monitor; a campaign opens its plan's IMU itself.
+QGroupBox* HardwarePanel::buildImuConnection() {
   auto* imu_box = new QGroupBox("IMU connection");
   auto* imu_form = new QFormLayout(imu_box);
   // One line, and only the address field of the chosen source: at 1280x800 the
@@ -161,7 +192,11 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
   imu_kind_ = new QComboBox;
-  imu_kind_->addItems({"simulated", "socketcan", "slcan", "candump"});
+  // The plan's IMU kinds by their plan names; the address stack below is in the same order.
+  for (bench::ImuKind k :
+       {bench::ImuKind::kSimulated, bench::ImuKind::kSocketCan, bench::ImuKind::kSlcan, bench::ImuKind::kCandump}) {
+    imu_kind_->addItem(QString::fromStdString(std::string(bench::imuKindName(k))), static_cast<int>(k));
+  }
   imu_kind_->setCurrentIndex(0);
   imu_interface_ = new QLineEdit("can0");
   imu_interface_->setToolTip("SocketCAN interface, e.g. can0");
@@ -170,7 +205,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_file_ = new QLineEdit;
   imu_file_->setPlaceholderText("candump -l log to replay");
   // Same order as imu_kind_'s items.
-  auto* imu_address = new QStackedWidget;
+  auto* imu_address = imu_address_ = new QStackedWidget;
   imu_address->addWidget(new QLabel("in-process, CAN frames over a socketpair"));
   imu_address->addWidget(imu_interface_);
   imu_address->addWidget(imu_port_);
@@ -219,6 +254,21 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   imu_form->addRow(imu_label_);
   imu_message_ = new DetailMessage;
   imu_form->addRow(imu_message_);
+  auto update_imu_fields = [this] {
+    imu_address_->setCurrentIndex(imu_kind_->currentIndex());
+    const bench::ImuKind k = imuKind();
+    imu_interface_->setEnabled(k == bench::ImuKind::kSocketCan);
+    imu_port_->setEnabled(k == bench::ImuKind::kSlcan);
+    imu_file_->setEnabled(k == bench::ImuKind::kCandump);
+  };
+  connect(imu_kind_, &QComboBox::currentTextChanged, this, update_imu_fields);
+  update_imu_fields();
+  if (!imu_profile_->text().isEmpty()) checkImuProfile(false);  // a remembered file gone bad says so
+
+  return imu_box;
+}
+
+void HardwarePanel::connectImuMonitor() {
   campaign_flush_ = new QTimer(this);
   campaign_flush_->setSingleShot(true);
   connect(campaign_flush_, &QTimer::timeout, this, [this] {
@@ -233,18 +283,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   });
   connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
   connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
-  auto update_imu_fields = [this, imu_address] {
-    imu_address->setCurrentIndex(imu_kind_->currentIndex());
-    const QString k = imu_kind_->currentText();
-    imu_interface_->setEnabled(k == "socketcan");
-    imu_port_->setEnabled(k == "slcan");
-    imu_file_->setEnabled(k == "candump");
-  };
-  connect(imu_kind_, &QComboBox::currentTextChanged, this, update_imu_fields);
-  update_imu_fields();
-  if (!imu_profile_->text().isEmpty()) checkImuProfile(false);  // a remembered file gone bad says so
+}
 
-  // --- live status
+void HardwarePanel::buildStatus() {
   status_box_ = new QGroupBox("Turntable status");
   auto* status_form = new QFormLayout(status_box_);
   status_source_label_ = new QLabel("this panel's connection");
@@ -265,8 +306,9 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   status_form->addRow("Rate", rate_label_);
   status_form->addRow("Status flags", flags_label_);
   status_form->addRow("Fault", fault_label_);
+}
 
-  // --- jog
+QGroupBox* HardwarePanel::buildJog() {
   auto* jog_box = new QGroupBox("Jog");
   auto* jog = new QGridLayout(jog_box);
   angle_field_ = new QDoubleSpinBox;
@@ -301,23 +343,10 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   jog_reason_label_->setStyleSheet("color: #555555;");
   jog->addWidget(jog_reason_label_, 4, 0, 1, 3);
 
-  message_ = new DetailMessage;
+  return jog_box;
+}
 
-  auto* left = new QVBoxLayout;
-  left->addWidget(table_box);
-  left->addWidget(status_box_);
-  left->addWidget(message_);
-  left->addStretch(1);
-  auto* right = new QVBoxLayout;
-  right->addWidget(jog_box);
-  right->addWidget(imu_box);
-  right->addStretch(1);
-  auto* top = new QHBoxLayout(this);
-  top->addLayout(left, 1);
-  top->addLayout(right, 1);
-
-  updateJogButtons();
-
+void HardwarePanel::connectTableControls() {
   connect(connect_button_, &QPushButton::clicked, this, &HardwarePanel::onConnectClicked);
   // A refused command's message stays until the operator's next command.
   auto commanded = [this] {
@@ -399,16 +428,15 @@ void HardwarePanel::onImuConnectClicked() {
     showImuIdle("not connected");
     return;
   }
-  ImuEndpoint e;
-  e.kind = static_cast<ImuEndpoint::Kind>(imu_kind_->currentIndex());
-  e.interface = imu_interface_->text().trimmed().toStdString();
-  e.port = imu_port_->text().trimmed().toStdString();
-  e.file = imu_file_->text().trimmed().toStdString();
+  bench::ImuConfig c;  // the SLCAN bit rate is the plan's default: the panel has no field for it
+  c.kind = imuKind();
+  c.interface = imu_interface_->text().trimmed().toStdString();
+  c.port = imu_port_->text().trimmed().toStdString();
+  c.file = imu_file_->text().trimmed().toStdString();
   if (!checkImuProfile(true)) return;
-  e.profile = imu_profile_loaded_;
   // Opened on the monitor's thread (a serial port or a TCP adapter may take a
   // while); a failure comes back as openFailed.
-  imu_->open(e);
+  imu_->open(c, imu_profile_loaded_);
   imu_message_->clear();
   imu_previous_ = hal::ImuIntegrity{};
   imu_live_label_->setText("connecting...");
@@ -475,17 +503,31 @@ HardwarePanel::~HardwarePanel() {
   thread_->wait();
 }
 
-TurntableEndpoint HardwarePanel::endpoint() const {
-  TurntableEndpoint e;
-  e.kind = static_cast<TurntableEndpoint::Kind>(table_kind_->currentIndex());
-  e.host = host_->text().trimmed();
-  e.port = port_->value();
-  e.device = device_->text().trimmed();
-  e.baud = baud_->currentText().toInt();
-  e.parity = parity_->currentText().at(0);
-  e.unit = unit_->value();
-  e.profile_file = profile_->text().trimmed();
-  return e;
+bench::TurntableConfig HardwarePanel::tableConfig() const {
+  bench::TurntableConfig c;
+  c.profile = profile_->text().trimmed().toStdString();
+  if (table_kind_->currentIndex() == kSimulatedTransport) {
+    c.kind = bench::TurntableKind::kSimulated;  // in-process: its url is not used
+    return c;
+  }
+  c.kind = bench::TurntableKind::kModbus;
+  hal::ModbusUrl u;
+  if (table_kind_->currentIndex() == kRtuTransport) {
+    u.transport = hal::ModbusUrl::Transport::kRtu;
+    u.device = device_->text().trimmed().toStdString();
+    u.baud = baud_->currentText().toInt();
+    u.parity = parity_->currentText().at(0).toLatin1();
+  } else {
+    u.host = host_->text().trimmed().toStdString();
+    u.port = port_->value();
+  }
+  u.unit = unit_->value();
+  c.url = u.toString();
+  return c;
+}
+
+bench::ImuKind HardwarePanel::imuKind() const {
+  return static_cast<bench::ImuKind>(imu_kind_->currentData().toInt());
 }
 
 void HardwarePanel::onConnectClicked() {
@@ -497,11 +539,12 @@ void HardwarePanel::onConnectClicked() {
     connection_label_->setText("disconnecting (stopping the table first)...");
     QMetaObject::invokeMethod(controller_, &TurntableController::disconnectTable, Qt::QueuedConnection);
   } else {
-    const TurntableEndpoint e = endpoint();
-    connection_label_->setText(e.kind == TurntableEndpoint::Kind::kSimulated ? QString("connecting...")
-                                                                             : "connecting to " + e.url() + "...");
+    const bench::TurntableConfig config = tableConfig();
+    connection_label_->setText(config.kind == bench::TurntableKind::kSimulated
+                                   ? QString("connecting...")
+                                   : "connecting to " + QString::fromStdString(config.url) + "...");
     QMetaObject::invokeMethod(
-        controller_, [c = controller_, e] { c->connectTable(e); }, Qt::QueuedConnection);
+        controller_, [c = controller_, config] { c->connectTable(config); }, Qt::QueuedConnection);
   }
 }
 

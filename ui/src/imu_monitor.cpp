@@ -16,22 +16,6 @@ constexpr double kReadTimeoutS = 0.2;
 /// The simulated IMU's world runs at wall time, like the lab's IMU.
 constexpr double kSimulatedSpeed = 1.0;
 constexpr std::uint64_t kSimulatedSeed = 1;
-/// The panel has no bit-rate field; it opens an SLCAN adapter at the driver's default rate.
-constexpr int kSlcanBitrate = 500000;
-
-std::string imuKindName(ImuEndpoint::Kind kind) {
-  switch (kind) {
-    case ImuEndpoint::Kind::kSimulated:
-      return "simulated";
-    case ImuEndpoint::Kind::kSocketCan:
-      return "socketcan";
-    case ImuEndpoint::Kind::kSlcan:
-      return "slcan";
-    case ImuEndpoint::Kind::kCandump:
-      return "candump";
-  }
-  return "?";
-}
 }  // namespace
 
 ImuMonitor::ImuMonitor(QObject* parent) : QObject(parent) {}
@@ -40,7 +24,7 @@ ImuMonitor::~ImuMonitor() {
   close();
 }
 
-int ImuMonitor::open(const ImuEndpoint& endpoint) {
+int ImuMonitor::open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile) {
   close();
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -48,58 +32,52 @@ int ImuMonitor::open(const ImuEndpoint& endpoint) {
   }
   running_.store(true);
   const int session = ++session_;
-  reader_ = std::thread([this, endpoint, session] { readLoop(endpoint, session); });
+  reader_ = std::thread([this, config, profile, session] { readLoop(config, profile, session); });
   return session;
 }
 
-void ImuMonitor::readLoop(const ImuEndpoint& e, int session) {
+void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
+                          int session) {
   QString identity;
   std::unique_ptr<bench::SimulatedRig> rig;
   std::unique_ptr<bench::ImuLink> link;
   bench::ImuLink* imu = nullptr;
   try {
-    if (e.kind == ImuEndpoint::Kind::kSimulated) {
+    const double rate_hz = profile ? profile->sample_rate_hz : config.sample_rate_hz;
+    if (config.kind == bench::ImuKind::kSimulated) {
       // Its own world at wall speed, real CAN frames over a socketpair; no table to serve.
       bench::SimulatedRigConfig c;
       c.seed = kSimulatedSeed;
       c.speed = kSimulatedSpeed;
-      c.sample_rate_hz = e.sample_rate_hz;
+      c.sample_rate_hz = rate_hz;
       c.serve_turntable = false;
-      c.imu_profile = e.profile;
-      if (e.profile) c.sample_rate_hz = e.profile->sample_rate_hz;
+      c.imu_profile = profile;
       rig = std::make_unique<bench::SimulatedRig>(c);
       imu = &rig->imu();
       identity = "simulated IMU (CAN frames over a socketpair)";
     } else {
-      bench::ImuConfig c;
-      c.sample_rate_hz = e.profile ? e.profile->sample_rate_hz : e.sample_rate_hz;
-      switch (e.kind) {
-        case ImuEndpoint::Kind::kSocketCan:
-          c.kind = bench::ImuKind::kSocketCan;
-          c.interface = e.interface;
-          identity = QString::fromStdString("SocketCAN " + e.interface);
+      bench::ImuConfig c = config;
+      c.sample_rate_hz = rate_hz;
+      switch (c.kind) {
+        case bench::ImuKind::kSocketCan:
+          identity = QString::fromStdString("SocketCAN " + c.interface);
           break;
-        case ImuEndpoint::Kind::kSlcan:
-          c.kind = bench::ImuKind::kSlcan;
-          c.port = e.port;
-          c.bitrate = kSlcanBitrate;
-          identity = QString::fromStdString("SLCAN " + e.port);
+        case bench::ImuKind::kSlcan:
+          identity = QString::fromStdString("SLCAN " + c.port);
           break;
-        case ImuEndpoint::Kind::kCandump:
-          c.kind = bench::ImuKind::kCandump;
-          c.file = e.file;
-          identity = QString::fromStdString("candump replay " + e.file);
+        case bench::ImuKind::kCandump:
+          identity = QString::fromStdString("candump replay " + c.file);
           break;
-        case ImuEndpoint::Kind::kSimulated:
+        case bench::ImuKind::kSimulated:
           break;  // the rig above
       }
       bench::ImuNames names;
       names.profile = "IMU profile";
-      names.source = "IMU source " + imuKindName(e.kind);
-      link = bench::openImu(c, "", names, e.profile);
+      names.source = "IMU source " + std::string(bench::imuKindName(c.kind));
+      link = bench::openImu(c, "", names, profile);
       imu = link.get();
     }
-    if (e.profile) identity += QString::fromStdString(", profile \"" + e.profile->name + "\"");
+    if (profile) identity += QString::fromStdString(", profile \"" + profile->name + "\"");
   } catch (const std::exception& ex) {
     const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "connect"});
     const QString sentence = QString::fromStdString(m.sentence);

@@ -38,7 +38,6 @@ DeviceMessage toMessage(const std::exception& e, const std::string& action) {
 }
 
 int registerTypes() {
-  qRegisterMetaType<TurntableEndpoint>("nf::ui::TurntableEndpoint");
   qRegisterMetaType<TableStatusInfo>("nf::ui::TableStatusInfo");
   qRegisterMetaType<DeviceMessage>("nf::ui::DeviceMessage");
   return 0;
@@ -56,21 +55,6 @@ QString flagNames(quint16 flags) {
     if ((flags & bit) != 0) names << name;
   }
   return names.isEmpty() ? QStringLiteral("-") : names.join(' ');
-}
-
-QString TurntableEndpoint::url() const {
-  hal::ModbusUrl u;
-  if (kind == Kind::kRtu) {
-    u.transport = hal::ModbusUrl::Transport::kRtu;
-    u.device = device.toStdString();
-    u.baud = baud;
-    u.parity = parity.toLatin1();
-  } else {
-    u.host = host.toStdString();
-    u.port = port;
-  }
-  u.unit = unit;
-  return QString::fromStdString(u.toString());
 }
 
 TurntableController::TurntableController(QObject* parent) : QObject(parent) {
@@ -116,15 +100,11 @@ void TurntableController::teardown() {
   table.reset();
 }
 
-void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
+void TurntableController::connectTable(const bench::TurntableConfig& config) {
   teardown();
   try {
-    bench::TurntableConfig config;
-    config.kind = bench::TurntableKind::kModbus;
-    config.url = endpoint.url().toStdString();
-    config.profile = endpoint.profile_file.toStdString();
     std::shared_ptr<hal::Turntable> table;
-    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) {
+    if (config.kind == bench::TurntableKind::kSimulated) {
       // As `nfbench sim-turntable` does: the world's clock paced to wall time by the rig's pacer,
       // served over Modbus TCP on loopback, so the panel holds a real conversation.
       bench::SimulatedRigConfig rig;
@@ -149,7 +129,7 @@ void TurntableController::connectTable(const TurntableEndpoint& endpoint) {
     }
     if (polling_) poll_timer_->start(kPollPeriodMs);
     QString identity = QString::fromStdString(table->identity());
-    if (endpoint.kind == TurntableEndpoint::Kind::kSimulated) identity = "simulated table, " + identity;
+    if (config.kind == bench::TurntableKind::kSimulated) identity = "simulated table, " + identity;
     emit connectionChanged(true, identity);
     poll();
   } catch (const std::exception& e) {

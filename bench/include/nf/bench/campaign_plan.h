@@ -25,6 +25,7 @@
 #include "nf/database/records.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/estimation/parameters.h"
+#include "nf/hal/device_url.h"  // kDefaultSlcanBitrate
 
 namespace nf::bench {
 
@@ -70,12 +71,12 @@ std::string_view imuKindName(ImuKind kind);
 
 struct ImuConfig {
   ImuKind kind = ImuKind::kSimulated;
-  std::string interface;          ///< socketcan only (required): network interface, e.g. "can0"
-  std::string port;               ///< slcan only (required): serial device or tcp://HOST:PORT
-  int bitrate = 1000000;          ///< slcan only: CAN bit rate, one of Lawicel S0..S8 (10k..1M)
-  std::string file;               ///< candump only (required): `candump -l` log to replay
-  double sample_rate_hz = 100.0;  ///< IMU output rate, [1, 10000]
-  double read_timeout_s = 1.0;    ///< no sample for this long is a device error, (0, 60]
+  std::string interface;                    ///< socketcan only (required): network interface, e.g. "can0"
+  std::string port;                         ///< slcan only (required): serial device or tcp://HOST:PORT
+  int bitrate = hal::kDefaultSlcanBitrate;  ///< slcan only: CAN bit rate, one of Lawicel S0..S8 (10k..1M)
+  std::string file;                         ///< candump only (required): `candump -l` log to replay
+  double sample_rate_hz = 100.0;            ///< IMU output rate, [1, 10000]
+  double read_timeout_s = 1.0;              ///< no sample for this long is a device error, (0, 60]
   /// How long the IMU had run when its sample counter read zero [s], [0, 1e7]: a sample's time
   /// since power-on is this plus its counter time (the rate random walk's age, which the filter's
   /// prior and the trial's prediction use). 0 for an IMU whose counter starts at power-on.

@@ -60,6 +60,10 @@ struct SlcanPort {
 
 /// Lawicel SLCAN "Sn" bit rates in bit/s for n = 0..8 (CAN232/CANUSB manual, command S0..S8).
 inline constexpr int kSlcanBitrates[] = {10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000};
+/// The bit rate an SLCAN adapter is opened at unless told otherwise (a plan's devices.imu.bitrate,
+/// `nfbench imu --bitrate`): S6, the bus the bench's IMU protocol is laid out for
+/// (docs/can-imu-protocol.md §1, §8), where 100 Hz of samples take 16 % of the bus.
+inline constexpr int kDefaultSlcanBitrate = 500000;
 /// The "Sn" code of a bit rate, or nothing when it has none.
 std::optional<int> slcanBitrateCode(int bitrate);
 /// Throws HalError(kConfig) "SLCAN bitrate N is not one of ..." unless the rate has a code.

@@ -96,7 +96,16 @@ class HardwarePanel : public QWidget {
   void operatorAction(const QString& action);
 
  private:
-  TurntableEndpoint endpoint() const;
+  // The boxes of the tab, each built once by the constructor.
+  QGroupBox* buildTableConnection(bool simulated_default);
+  QGroupBox* buildImuConnection();
+  void buildStatus();
+  QGroupBox* buildJog();
+  void connectTableControls();
+  void connectImuMonitor();
+  /// The transport form as the plan's turntable config; the IMU source as the plan's IMU kind.
+  bench::TurntableConfig tableConfig() const;
+  bench::ImuKind imuKind() const;
   void onConnectClicked();
   void onConnectionChanged(bool connected, const QString& identity);
   void onStatus(const TableStatusInfo& info);
@@ -147,6 +156,7 @@ class HardwarePanel : public QWidget {
   QSpinBox* unit_ = nullptr;
   QLineEdit* profile_ = nullptr;
   QComboBox* imu_kind_ = nullptr;
+  QStackedWidget* imu_address_ = nullptr;
   QLineEdit* imu_interface_ = nullptr;
   QLineEdit* imu_port_ = nullptr;
   QLineEdit* imu_file_ = nullptr;

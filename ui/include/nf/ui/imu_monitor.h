@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "nf/bench/campaign_plan.h"
 #include "nf/hal/imu_source.h"
 
 namespace nf::hal::can {
@@ -24,19 +25,6 @@ class SimulatedRig;
 }  // namespace nf::bench
 
 namespace nf::ui {
-
-/// How to reach the IMU for the panel's own monitor (the campaign opens its IMU from the plan).
-struct ImuEndpoint {
-  enum class Kind { kSimulated, kSocketCan, kSlcan, kCandump };
-  Kind kind = Kind::kSimulated;
-  std::string interface = "can0";
-  std::string port;
-  std::string file;
-  double sample_rate_hz = 100.0;
-  /// The IMU's protocol as an IMU profile (docs/imu-profiles.md), loaded and checked by the panel;
-  /// null: the native protocol. Its rate replaces sample_rate_hz; the simulated IMU speaks it too.
-  std::shared_ptr<const hal::can::ImuProfile> profile;
-};
 
 /// What the IMU monitor saw so far (copied under its lock by the GUI's timer).
 struct ImuSnapshot {
@@ -61,7 +49,10 @@ class ImuMonitor : public QObject {
   ~ImuMonitor() override;
   /// Starts the reader thread, which opens the transport and reads; returns at once. The outcome
   /// comes as opened() or openFailed(), with the number open() returned.
-  int open(const ImuEndpoint& endpoint);
+  /// `config` as a plan gives the IMU (the campaign opens its own from the plan); `profile` is its
+  /// protocol as an IMU profile (docs/imu-profiles.md), loaded and checked by the panel, or null:
+  /// the native protocol. Its rate replaces config.sample_rate_hz; the simulated IMU speaks it too.
+  int open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile);
   /// The number of the latest open(): a queued outcome of an earlier one is stale.
   int session() const { return session_; }
   /// Stops the reader (waking a blocked read) and closes the devices; waits for at most the read
@@ -77,7 +68,8 @@ class ImuMonitor : public QObject {
   void openFailed(int session, const QString& sentence, const QString& detail);
 
  private:
-  void readLoop(const ImuEndpoint& endpoint, int session);
+  void readLoop(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
+                int session);
 
   int session_ = 0;  // GUI thread only
   std::atomic<bool> running_{false};

@@ -8,26 +8,12 @@
 #include <memory>
 #include <mutex>
 
+#include "nf/bench/campaign_plan.h"
 #include "nf/hal/turntable.h"
 
 class QTimer;
 
 namespace nf::ui {
-
-/// How to reach the turntable.
-struct TurntableEndpoint {
-  enum class Kind { kSimulated, kTcp, kRtu };
-  Kind kind = Kind::kSimulated;
-  QString host = "127.0.0.1";
-  int port = 502;
-  QString device = "/dev/ttyUSB0";
-  int baud = 115200;
-  QChar parity = 'N';
-  int unit = 1;
-  QString profile_file;  ///< empty: the default register map
-  /// The Modbus URL for kTcp / kRtu (ModbusUrl syntax).
-  QString url() const;
-};
 
 /// A status poll, in the panel's units.
 struct TableStatusInfo {
@@ -65,7 +51,9 @@ class TurntableController : public QObject {
   bool emergencyStop();
 
  public slots:
-  void connectTable(const nf::ui::TurntableEndpoint& endpoint);
+  /// The plan's turntable config: kSimulated is an in-process simulated table (its url unused),
+  /// kModbus the table at `url`; `profile` is the register map either way.
+  void connectTable(const nf::bench::TurntableConfig& config);
   void disconnectTable();
   void moveTo(double angle_deg);
   void runAtRate(double rate_deg_s);
@@ -99,6 +87,5 @@ QString flagNames(quint16 flags);
 
 }  // namespace nf::ui
 
-Q_DECLARE_METATYPE(nf::ui::TurntableEndpoint)
 Q_DECLARE_METATYPE(nf::ui::TableStatusInfo)
 Q_DECLARE_METATYPE(nf::ui::DeviceMessage)

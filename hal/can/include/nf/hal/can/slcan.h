@@ -12,7 +12,7 @@
 #include <utility>
 
 #include "nf/hal/can/frame_io.h"
-#include "nf/hal/device_url.h"  // kSlcanBitrates, SlcanPort
+#include "nf/hal/device_url.h"  // kSlcanBitrates, kDefaultSlcanBitrate, SlcanPort
 
 namespace nf::hal::can {
 
@@ -35,8 +35,8 @@ enum class SlcanRole {
 
 struct SlcanOptions {
   SlcanRole role = SlcanRole::kHost;
-  int bitrate = 500000;   ///< CAN bitrate (host role sends the matching "Sn")
-  int tty_baud = 115200;  ///< serial line speed (devices only)
+  int bitrate = kDefaultSlcanBitrate;  ///< CAN bitrate (host role sends the matching "Sn")
+  int tty_baud = 115200;               ///< serial line speed (devices only)
 };
 
 /// Threading: one thread at a time may call readFrame/writeFrame (in the adapter role writeFrame
