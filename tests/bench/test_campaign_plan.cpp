@@ -235,7 +235,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"imu.kind", [](CampaignPlan& p) { p.devices.imu.kind = ImuKind::kCandump; }},
       {"imu.interface", [](CampaignPlan& p) { p.devices.imu.interface = "can1"; }},
       {"imu.port", [](CampaignPlan& p) { p.devices.imu.port = "/dev/ttyACM0"; }},
-      {"imu.bitrate", [](CampaignPlan& p) { p.devices.imu.bitrate = 500000; }},
+      {"imu.bitrate", [](CampaignPlan& p) { p.devices.imu.bitrate = 250000; }},
       {"imu.file", [](CampaignPlan& p) { p.devices.imu.file = "f.log"; }},
       {"imu.sample_rate_hz", [](CampaignPlan& p) { p.devices.imu.sample_rate_hz = 1.0; }},
       {"imu.read_timeout_s", [](CampaignPlan& p) { p.devices.imu.read_timeout_s = 2.0; }},
