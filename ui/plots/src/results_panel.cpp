@@ -544,9 +544,11 @@ bool ResultsPanel::showCampaign(long long id) {
 
   // Per-trial list.
   impl_->trials->clear();
-  impl_->trials->setHorizontalHeaderLabels({tr("trial"), tr("database id"), tr("algorithm"), tr("azimuth [deg]"),
-                                            tr("repeat"), tr("status"), tr("heading error [deg]"),
-                                            tr("reported σ [deg]"), tr("predicted σ [deg]"), tr("converge time [s]"),
+  // Two-line headers: on one line the headers set the columns' widths, and at 1280 px the verdict
+  // was off the right edge behind a horizontal scroll (seen under Xvfb).
+  impl_->trials->setHorizontalHeaderLabels({tr("trial"), tr("database\nid"), tr("algorithm"), tr("azimuth\n[deg]"),
+                                            tr("repeat"), tr("status"), tr("heading\nerror [deg]"),
+                                            tr("reported\nσ [deg]"), tr("predicted\nσ [deg]"), tr("converge\ntime [s]"),
                                             tr("verdict")});
   for (const bench::TrialOutcome& t : r.trials) {
     const bool done = t.status == bench::OutcomeStatus::kCompleted;
