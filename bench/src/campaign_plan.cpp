@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <string>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/input/json_input.h"
 #include "plan_rules.h"
 

@@ -1,10 +1,11 @@
 // The rules of the plan's fields whose reading is more than a type and a range, and the checks
 // across fields; the table that names them is in plan_fields.cpp.
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "nf/database/pg/lab_store.h"
+#include "nf/bench/lab_link.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/hal_error.h"
 #include "nf/input/json_input.h"
@@ -43,10 +44,10 @@ void readName(const ObjectReader& in, const std::string& key, CampaignPlan& plan
 void readSurveyedHeading(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   BenchConfig& b = plan.bench;
   if (in.has(key)) {
-    if (b.reference != ReferenceSource::Surveyed)
+    if (b.reference != ReferenceSource::kSurveyed)
       in.context().fail(in.at(key), "only allowed with reference 'surveyed'");
     b.surveyed_heading_deg = in.number(key, 0.0, {0.0, 360.0, false, true});
-  } else if (b.reference == ReferenceSource::Surveyed) {
+  } else if (b.reference == ReferenceSource::kSurveyed) {
     in.context().fail(in.at(key), "required with reference 'surveyed', in [0, 360)");
   }
 }
@@ -206,15 +207,21 @@ void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& p
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
   plan.publish_to = in.string(key, "");
   if (!in.has(key)) return;
-  if (!db::pg::isLabConnection(plan.publish_to)) {
+  const LabLink* lab = labLink();
+  if (lab == nullptr) {
+    // Not echoed, as below. Reading plans needs no database client (docs/architecture.md), so a
+    // program without the lab link (a test, the fuzzer) cannot check the string and refuses it.
+    in.context().fail(in.at(key), "this program has no lab store client, so it cannot publish");
+  }
+  if (!lab->isConnection(plan.publish_to)) {
     // Not echoed: a malformed URI may still hold a password.
     in.context().fail(in.at(key),
                       "must be a libpq connection string (a postgresql:// or postgres:// URI, or keyword=value) "
                       "without a password (docs/lab-store.md)");
   }
   try {
-    db::pg::requireNoPassword(plan.publish_to, "publish_to");
-  } catch (const db::pg::LabError& e) {
+    lab->requireNoPassword(plan.publish_to, "publish_to");
+  } catch (const std::runtime_error& e) {
     // The message after the option's name: it never quotes the URI, which holds the password.
     const std::string what = e.what();
     in.context().fail(in.at(key), what.substr(what.find(": ") + 2));
@@ -228,7 +235,7 @@ void checkDevices(const ObjectReader& root, const CampaignPlan& plan) {
     // The simulated IMU feels the simulated world's table; a real table would move unseen.
     root.context().fail(root.at("devices.imu.kind"), "'simulated' needs a simulated turntable too");
   }
-  if (plan.bench.reference == ReferenceSource::Truth && !(sim_table && sim_imu)) {
+  if (plan.bench.reference == ReferenceSource::kTruth && !(sim_table && sim_imu)) {
     root.context().fail(root.at("bench.reference"),
                         "'truth' needs simulated turntable and imu; use 'surveyed' or 'mean-of-trials'");
   }

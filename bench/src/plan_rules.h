@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "nf/bench/campaign_plan.h"
-#include "nf/estimation/enum_names.h"
+#include "nf/core/enum_names.h"
 #include "plan_reader.h"
 
 namespace nf::bench::plan_detail {

@@ -15,8 +15,9 @@
 #include <vector>
 
 #include "config_error_check.h"
+#include "nf/bench/lab_link_pg.h"
 #include "nf/bench/plan_fields.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace nf::bench {
 namespace {
@@ -114,7 +115,7 @@ TEST(CampaignPlan, DemoCampaignIsShortAndRoundTrips) {
 TEST(CampaignPlan, MinimalPlanGetsTheDocumentedDefaults) {
   const CampaignPlan plan = campaignPlanFromJson(minimal());
   EXPECT_EQ(plan.bench.latitude_deg, 28.22);
-  EXPECT_EQ(plan.bench.reference, ReferenceSource::Truth);
+  EXPECT_EQ(plan.bench.reference, ReferenceSource::kTruth);
   EXPECT_EQ(plan.devices.turntable.url, "tcp://127.0.0.1:0");
   EXPECT_EQ(plan.devices.imu.sample_rate_hz, 100.0);
   EXPECT_EQ(plan.devices.simulation.seed, 1u);
@@ -221,7 +222,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"bench_id", [](CampaignPlan& p) { p.bench_id = "bench-3"; }},
       {"bench.latitude_deg", [](CampaignPlan& p) { p.bench.latitude_deg = 1.0; }},
       {"bench.height_m", [](CampaignPlan& p) { p.bench.height_m = 1.0; }},
-      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::Surveyed; }},
+      {"bench.reference", [](CampaignPlan& p) { p.bench.reference = ReferenceSource::kSurveyed; }},
       {"bench.surveyed_heading_deg", [](CampaignPlan& p) { p.bench.surveyed_heading_deg = 0.0; }},
       {"bench.table_heading_deg", [](CampaignPlan& p) { p.bench.table_heading_deg = 1.0; }},
       {"bench.tilt.pitch_deg", [](CampaignPlan& p) { p.bench.tilt_pitch_deg = 1.0; }},
@@ -355,7 +356,16 @@ TEST(CampaignPlan, NoStringOfThePlanCarriesAControlCharacter) {
   EXPECT_EQ(old.operator_name, "op?");
 }
 
+// The program's lab link for one test, and none again after it.
+struct WithLabLink {
+  WithLabLink() { setLabLink(postgresLabLink()); }
+  ~WithLabLink() { setLabLink(nullptr); }
+  WithLabLink(const WithLabLink&) = delete;
+  WithLabLink& operator=(const WithLabLink&) = delete;
+};
+
 TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
+  const WithLabLink lab;
   json doc = minimal();
   doc["publish_to"] = "postgresql://bench-3@labserver:5433/nfbench_lab?sslmode=require";
   const CampaignPlan plan = campaignPlanFromJson(doc);
@@ -395,6 +405,19 @@ TEST(CampaignPlan, PublishToIsALabUriWithoutAPasswordAndRoundTrips) {
   EXPECT_EQ(errorOf(bad), not_one);
   bad["publish_to"] = 5;
   EXPECT_EQ(errorOf(bad), "campaign.publish_to: must be a string, got 5");
+}
+
+// nf::bench links no database client: a program that has not wired in the lab link cannot check a
+// connection string, and refuses one without echoing it rather than store it unchecked.
+TEST(CampaignPlan, PublishToIsRefusedWithoutALabLink) {
+  ASSERT_EQ(labLink(), nullptr);
+  json doc = minimal();
+  doc["publish_to"] = "postgresql://bench-3:hunter2@labserver/nfbench_lab";
+  const std::string e = errorOf(doc);
+  EXPECT_EQ(e, "campaign.publish_to: this program has no lab store client, so it cannot publish");
+  EXPECT_EQ(e.find("hunter2"), std::string::npos);
+  // Without publish_to the plan reads as before.
+  EXPECT_EQ(campaignPlanFromJson(minimal()).publish_to, "");
 }
 
 TEST(CampaignPlan, BenchIdIsARoleNameAndRoundTrips) {

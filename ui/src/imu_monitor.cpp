@@ -4,8 +4,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
-#include "nf/estimation/units.h"
-#include "nf/hal/can/imu_profile.h"
+#include "nf/core/units.h"
 
 namespace nf::ui {
 
@@ -43,7 +42,7 @@ void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<
   std::unique_ptr<bench::ImuLink> link;
   bench::ImuLink* imu = nullptr;
   try {
-    const double rate_hz = profile ? profile->sample_rate_hz : config.sample_rate_hz;
+    const double rate_hz = profile ? bench::describeImuProfile(*profile).sample_rate_hz : config.sample_rate_hz;
     if (config.kind == bench::ImuKind::kSimulated) {
       // Its own world at wall speed, real CAN frames over a socketpair; no table to serve.
       bench::SimulatedRigConfig c;
@@ -77,7 +76,7 @@ void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<
       link = bench::openImu(c, "", names, profile);
       imu = link.get();
     }
-    if (profile) identity += QString::fromStdString(", profile \"" + profile->name + "\"");
+    if (profile) identity += QString::fromStdString(", profile \"" + bench::describeImuProfile(*profile).name + "\"");
   } catch (const std::exception& ex) {
     const bench::OperatorMessage m = bench::explainDeviceError(ex, {bench::DeviceRole::kImu, "connect"});
     const QString sentence = QString::fromStdString(m.sentence);
