@@ -7,6 +7,8 @@ nf_add_library(bench
     src/allan_analysis.cpp
     src/campaign_plan.cpp
     src/plan_file.cpp
+    src/plan_fields.cpp
+    src/plan_rules.cpp
     src/plan_trials.cpp
     src/report.cpp
     src/output_text.cpp
