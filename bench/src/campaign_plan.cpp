@@ -272,6 +272,57 @@ Field vector3(std::string path, At at, Range range) {
       });
 }
 
+// A field of devices.simulation.timing: written only where it is not the ideal lab's.
+template <typename At>
+Field timing(std::string path, At at, Range range) {
+  return number(std::move(path), at, range).when([at](const CampaignPlan& p) { return at(p) != 0.0; });
+}
+
+// A jitter must stay below the bench's shortest poll period (0.1 s), or polls would overtake each
+// other: not a lab that can occur.
+template <typename At>
+Field jitter(std::string path, At at) {
+  return row(
+             std::move(path), at,
+             [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+               const double v = in.number(key, at(p), Range{0.0, 1e9});
+               if (v >= 100.0) {
+                 in.context().fail(in.at(key), num(v) + " ms is not below the bench's shortest poll period, 100 ms");
+               }
+               at(p) = v;
+             },
+             plainWrite(at))
+      .when([at](const CampaignPlan& p) { return at(p) != 0.0; });
+}
+
+void readLatch(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  if (!in.has(key)) return;
+  const json& v = in.raw(key);
+  if (!v.is_boolean()) in.context().fail(in.at(key), "must be true or false, got " + input::jsonExcerpt(v));
+  plan.devices.simulation.timing.latch = v.get<bool>();
+}
+
+void readRtuBaud(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  int& baud = plan.devices.simulation.timing.rtu_baud;
+  baud = in.integer(key, baud, 0, 1000000);
+  if (baud != 0 && baud < 1200) in.context().fail(in.at(key), num(baud) + " is neither 0 (TCP) nor in [1200, 1000000]");
+}
+
+// A burst holds samples back from the reader: both its fields or neither, and shorter than its
+// period and than the world's lead (0.5 s; hal/sim_timing.h).
+void checkBursts(const ObjectReader& in, const CampaignPlan& plan) {
+  const SimTimingPlan& t = plan.devices.simulation.timing;
+  if ((t.burst_samples == 0) != (t.burst_period_s == 0.0)) {
+    in.context().fail(in.at("burst_samples"), "bursts need both burst_period_s > 0 and burst_samples > 0");
+  }
+  const double hold_s = t.burst_samples / plan.devices.imu.sample_rate_hz;
+  if (t.burst_samples > 0 && (hold_s > 0.5 || hold_s >= t.burst_period_s)) {
+    in.context().fail(in.at("burst_samples"), num(t.burst_samples) + " samples hold " + num(hold_s) +
+                                                  " s, more than 0.5 s or than burst_period_s " +
+                                                  num(t.burst_period_s));
+  }
+}
+
 // --- Cross-field rules, each run after the last field it reads. ---
 
 void checkModbusUrlGiven(const ObjectReader& in, const CampaignPlan& plan) {
@@ -436,6 +487,40 @@ const std::vector<Field>& fields() {
     f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), lever));
     f.push_back(
         vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), misalignment));
+    // The simulated lab's timing (docs/campaign-plan.md "Timing").
+    f.push_back(custom("devices.simulation.timing.latch", NF_AT(devices.simulation.timing.latch), readLatch)
+                    .when([](const CampaignPlan& p) { return !p.devices.simulation.timing.latch; }));
+    const R delay_ms{0.0, 250.0};
+    f.push_back(timing("devices.simulation.timing.modbus.request_mean_ms",
+                       NF_AT(devices.simulation.timing.request_mean_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.modbus.request_jitter_ms",
+                       NF_AT(devices.simulation.timing.request_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.modbus.response_mean_ms",
+                       NF_AT(devices.simulation.timing.response_mean_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.modbus.response_jitter_ms",
+                       NF_AT(devices.simulation.timing.response_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.modbus.spike_probability",
+                       NF_AT(devices.simulation.timing.spike_probability), R{0.0, 1.0}));
+    f.push_back(
+        timing("devices.simulation.timing.modbus.spike_ms", NF_AT(devices.simulation.timing.spike_ms), delay_ms));
+    f.push_back(
+        custom("devices.simulation.timing.modbus.rtu_baud", NF_AT(devices.simulation.timing.rtu_baud), readRtuBaud)
+            .when([](const CampaignPlan& p) { return p.devices.simulation.timing.rtu_baud != 0; }));
+    const R ppm{-1000.0, 1000.0};
+    f.push_back(timing("devices.simulation.timing.imu_clock.offset_ppm",
+                       NF_AT(devices.simulation.timing.imu_clock_offset_ppm), ppm));
+    f.push_back(timing("devices.simulation.timing.imu_clock.drift_ppm_h",
+                       NF_AT(devices.simulation.timing.imu_clock_drift_ppm_h), ppm));
+    f.push_back(
+        timing("devices.simulation.timing.can.latency_ms", NF_AT(devices.simulation.timing.can_latency_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.can.jitter_ms", NF_AT(devices.simulation.timing.can_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.can.burst_period_s", NF_AT(devices.simulation.timing.burst_period_s),
+                       R{0.0, 3600.0}));
+    f.push_back(
+        integer("devices.simulation.timing.can.burst_samples", NF_AT(devices.simulation.timing.burst_samples), 0, 1000)
+            .when([](const CampaignPlan& p) { return p.devices.simulation.timing.burst_samples != 0; })
+            .then(checkBursts));
+
     f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), lever));
     f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), misalignment));
 

@@ -36,6 +36,9 @@ using nf::units::kRadPerDeg;
 // simulated table's command latency in IMU time: 0.32 s at 200 Hz, 0.64 s at 100 Hz, like a real
 // drive's, and long enough that the producer writes whole batches between hand-overs.
 constexpr std::uint64_t kLockstepWindowSamples = 64;
+// The lead of a world with the lab's timing: above the longest request, receive delay and burst
+// that SimTimingConfig::validate allows together.
+constexpr double kTimedLeadS = 1.5;
 
 std::string resolve(const std::string& path, const std::string& dir) {
   if (path.empty() || path == "-" || dir.empty() || std::filesystem::path(path).is_absolute()) return path;
@@ -99,13 +102,18 @@ class OwnedImuLink final : public ImuLink {
 /// world's lockstep (speed max) holds it to a fixed lead (hal/sim/sim_world.h).
 class RigImuLink final : public ImuLink {
  public:
-  RigImuLink(hal::ImuSource& inner, hal::can::FrameIo& rx, hal::sim::SimWorld* lockstep_world)
-      : inner_(inner), rx_(rx), world_(lockstep_world) {}
+  /// `timed_world`: the world whose lab timing stamps the samples and is the host's clock.
+  RigImuLink(hal::ImuSource& inner, hal::can::FrameIo& rx, hal::sim::SimWorld* lockstep_world,
+             hal::sim::SimWorld* timed_world)
+      : inner_(inner), rx_(rx), world_(lockstep_world), timed_world_(timed_world) {}
   hal::ReadStatus read(est::ImuSample& sample, double timeout_s) override {
     const hal::ReadStatus s = inner_.read(sample, timeout_s);
+    if (s == hal::ReadStatus::kSample && timed_world_ != nullptr)
+      sample.host_t = timed_world_->noteReceived(sample.seq);
     if (world_ != nullptr && s == hal::ReadStatus::kSample) world_->noteConsumed(sample.seq + 1);
     return s;
   }
+  double hostNow() const override { return timed_world_ != nullptr ? timed_world_->hostNow() : inner_.hostNow(); }
   hal::ImuIntegrity integrity() const override { return inner_.integrity(); }
   std::optional<hal::ImuStatusReport> lastStatus() const override { return inner_.lastStatus(); }
   double sampleRate() const override { return inner_.sampleRate(); }
@@ -116,6 +124,7 @@ class RigImuLink final : public ImuLink {
   hal::ImuSource& inner_;
   hal::can::FrameIo& rx_;
   hal::sim::SimWorld* world_;
+  hal::sim::SimWorld* timed_world_;
 };
 
 /// Records what crosses a FrameIo into a candump log in memory.
@@ -323,10 +332,23 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   c.mounting_misalignment = Eigen::Vector3d(config.misalignment_deg.data()) * kRadPerDeg;
   c.seed = config.seed;
   c.speed = config.speed;
+  c.timing = config.timing;
   p.world = std::make_unique<hal::sim::SimWorld>(c);
+  const bool timed = c.timing.enabled();
+  // Timed, the world must run further ahead of its reader: a poll asks for the encoder up to the
+  // delays' sum after the newest sample read (hal/sim_timing.h).
+  const std::uint64_t lockstep_window =
+      timed ? std::max<std::uint64_t>(kLockstepWindowSamples,
+                                      static_cast<std::uint64_t>(std::ceil(kTimedLeadS * c.sample_rate)))
+            : kLockstepWindowSamples;
 
-  const hal::modbus::RegisterProfile register_profile =
+  hal::modbus::RegisterProfile register_profile =
       config.register_profile ? *config.register_profile : hal::modbus::RegisterProfile::defaults();
+  if (!c.timing.latch) {
+    // A controller without the latch input: neither the server nor the driver has the registers.
+    register_profile.latched_position_deg.reset();
+    register_profile.latched_sync_counter.reset();
+  }
   if (config.serve_turntable) {
     if (config.rtu) {
       p.server = std::make_unique<hal::modbus::SimTurntableServer>(hal::modbus::SimTurntableServer::RtuTag{}, *p.world,
@@ -368,7 +390,8 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
     throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
   }
-  const int buffer_bytes = 65536;
+  // Room for the whole window, twice over (six 16-byte records a sample, and the status frames).
+  const int buffer_bytes = static_cast<int>(std::max<std::uint64_t>(65536, 2 * 7 * 16 * lockstep_window));
   ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
   p.tx = std::make_unique<hal::can::FdFrameIo>(fds[0], "simulated IMU bus (socketpair)");
   p.rx = std::make_unique<hal::can::FdFrameIo>(fds[1], "simulated IMU bus (socketpair)");
@@ -430,8 +453,9 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   } else {
     p.source = std::make_unique<hal::can::CanImuSource>(*rx, c.sample_rate);
   }
-  p.link = std::make_unique<RigImuLink>(*p.source, *rx, c.speed == 0.0 ? p.world.get() : nullptr);
-  if (c.speed == 0.0) p.world->setLockstep(kLockstepWindowSamples);
+  p.link = std::make_unique<RigImuLink>(*p.source, *rx, c.speed == 0.0 ? p.world.get() : nullptr,
+                                        timed ? p.world.get() : nullptr);
+  if (c.speed == 0.0) p.world->setLockstep(lockstep_window);
   p.sim_imu->start();
 }
 
@@ -459,6 +483,24 @@ int SimulatedRig::serverPort() const {
 
 std::string SimulatedRig::takeBusLog() {
   return parts_->logging ? parts_->logging->take() : std::string();
+}
+
+hal::sim::SimTimingConfig simulatedTiming(const SimTimingPlan& plan) {
+  using nf::units::kMillisecond;
+  hal::sim::SimTimingConfig t;
+  t.latch = plan.latch;
+  t.request = {plan.request_mean_ms * kMillisecond, plan.request_jitter_ms * kMillisecond};
+  t.response = {plan.response_mean_ms * kMillisecond, plan.response_jitter_ms * kMillisecond};
+  t.spike_probability = plan.spike_probability;
+  t.spike_s = plan.spike_ms * kMillisecond;
+  t.rtu_baud = plan.rtu_baud;
+  t.imu_clock_offset_ppm = plan.imu_clock_offset_ppm;
+  t.imu_clock_drift_ppm_h = plan.imu_clock_drift_ppm_h;
+  t.can_latency_s = plan.can_latency_ms * kMillisecond;
+  t.can_jitter_s = plan.can_jitter_ms * kMillisecond;
+  t.burst_period_s = plan.burst_period_s;
+  t.burst_samples = static_cast<std::size_t>(plan.burst_samples);
+  return t;
 }
 
 bool runsSimulated(const CampaignPlan& plan, bool force_simulated) {

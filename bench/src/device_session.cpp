@@ -44,6 +44,7 @@ SimulatedRigConfig simulatedRigConfig(const CampaignPlan& plan, const est::Param
   c.misalignment_deg = plan.devices.simulation.misalignment_deg;
   c.seed = trialSeed(plan.devices.simulation.seed, spec.index, attempt);
   c.speed = plan.devices.simulation.speed;
+  c.timing = simulatedTiming(plan.devices.simulation.timing);
   const hal::ModbusUrl listen = hal::ModbusUrl::parse(plan.devices.turntable.url, hal::UrlUse::kListen);
   c.listen_host = listen.host;
   c.listen_port = listen.port;

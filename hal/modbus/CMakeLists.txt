@@ -5,6 +5,6 @@ nf_add_library(hal_modbus
   DEPS nf::hal nf::input nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::MODBUS Threads::Threads)
 nf_add_library(hal_modbus_sim
-  SOURCES src/sim_turntable_server.cpp
+  SOURCES src/sim_turntable_server.cpp src/sim_turntable_requests.cpp src/sim_turntable_faults.cpp
   DEPS nf::hal_modbus nf::hal_sim
   PRIVATE_DEPS PkgConfig::MODBUS Threads::Threads)

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "nf/hal/hal_error.h"
@@ -15,6 +16,16 @@ double checkedRate(double rate) {
   }
   return rate;
 }
+// A frame's receive time (the kernel's SO_TIMESTAMP, or the wall clock after the read: both
+// CLOCK_REALTIME) on the monotonic host clock, through its age now. A log's times are not the
+// host's: a frame "received" more than a minute ago is a replay, with no host time.
+double hostTimeOf(double rx_wall_s) {
+  constexpr double kLiveAgeLimitS = 60.0;
+  const double age = wallTimeNow() - rx_wall_s;
+  if (!(std::abs(age) < kLiveAgeLimitS)) return std::numeric_limits<double>::quiet_NaN();
+  return monotonicNow() - age;
+}
+
 }  // namespace
 
 CanImuSource::CanImuSource(FrameIo& io, double sample_rate, unsigned reorder_depth)
@@ -58,6 +69,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (auto s = decoder_->pop()) {
         sample = *s;
+        sample.host_t = hostTimeOf(last_rx_);
         return ReadStatus::kSample;
       }
     }
@@ -87,6 +99,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
       if (st == IoStatus::kFrame) {
         std::lock_guard<std::mutex> lock(mutex_);
         decoder_->pushFd(frame, rx);
+        last_rx_ = rx;
         take_queued = past_deadline == 0;  // once past the deadline, every frame counts against it
         continue;
       }
@@ -96,6 +109,7 @@ ReadStatus CanImuSource::read(est::ImuSample& sample, double timeout_s) {
       if (st == IoStatus::kFrame) {
         std::lock_guard<std::mutex> lock(mutex_);
         decoder_->push(frame, rx);
+        last_rx_ = rx;
         take_queued = past_deadline == 0;
         continue;
       }

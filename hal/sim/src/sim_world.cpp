@@ -2,13 +2,27 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
 #include "nf/estimation/rotation.h"
+#include "nf/estimation/units.h"
 
 namespace nf::hal::sim {
 namespace {
+
+using units::kPartsPerMillion;
+using units::kSecondsPerHour;
+// The bench's shortest gap between two status polls (bench/src/trial_procedure.cpp): a jitter
+// larger than this would reorder the polls.
+constexpr double kMinPollPeriodS = 0.1;
+// Independent draws of the timing model, one stream each (hashUniform's `stream`).
+constexpr std::uint64_t kStreamCanJitter = 1;
+constexpr std::uint64_t kStreamRequest = 2;
+constexpr std::uint64_t kStreamResponse = 3;
+constexpr std::uint64_t kStreamSpike = 4;
+constexpr std::uint64_t kStreamSpikeLeg = 5;
 
 est::SimulationConfig imuConfig(const SimWorldConfig& c) {
   if (!(c.sample_rate > 0.0) || !std::isfinite(c.sample_rate)) {
@@ -43,10 +57,43 @@ SimWorld::SimWorld(const SimWorldConfig& config)
     : config_(config),
       table_(config.table, config.initial_table_angle, 0.0),
       imu_(imuConfig(config), config.seed),
+      timed_(config.timing.enabled()),
       speed_(config.speed),
       pace_origin_wall_(std::chrono::steady_clock::now()) {
+  // The plan's reader names the fields in its own words first; this guards every other caller.
+  config_.timing.validate(kMinPollPeriodS);
   latch_.position = table_.state().position;
   knots_.reserve(64);
+  if (timed_) history_.resize(kHistorySamples);
+}
+
+double SimWorld::trueTimeOfCounter(double c) const {
+  const SimTimingConfig& t = config_.timing;
+  if (t.imu_clock_offset_ppm == 0.0 && t.imu_clock_drift_ppm_h == 0.0) return c;
+  // c(τ) = τ + ε0·τ + ε1·τ²/2: the counter integrates the oscillator's (1 + ε(τ)). Newton from
+  // τ = c: |ε| ≤ 1e-3, so two steps reach the last bit.
+  const double e0 = t.imu_clock_offset_ppm * kPartsPerMillion;
+  const double e1 = t.imu_clock_drift_ppm_h * kPartsPerMillion / kSecondsPerHour;
+  double tau = c / (1.0 + e0);
+  for (int i = 0; i < 3; ++i) {
+    const double f = tau + e0 * tau + 0.5 * e1 * tau * tau - c;
+    tau -= f / (1.0 + e0 + e1 * tau);
+  }
+  return tau;
+}
+
+double SimWorld::receiveTimeLocked(std::uint64_t seq, double true_end) const {
+  const SimTimingConfig& t = config_.timing;
+  double r = true_end + t.can_latency_s;
+  if (t.can_jitter_s > 0.0) r -= t.can_jitter_s * std::log(hashUniform(config_.seed, kStreamCanJitter, seq));
+  if (t.burst_samples > 0) {
+    // Inside a held window the frames wait for its end.
+    const double period = t.burst_period_s;
+    const double hold = static_cast<double>(t.burst_samples) / config_.sample_rate;
+    const double start = std::floor(true_end / period) * period;
+    if (true_end > start && true_end <= start + hold) r = std::max(r, start + hold + t.can_latency_s);
+  }
+  return std::max(r, last_receive_time_);  // one bus, one queue: frames arrive in order
 }
 
 bool SimWorld::producerMustWaitLocked() const {
@@ -143,9 +190,32 @@ est::ImuSample SimWorld::nextSample() {
     // The same end time the simulator computes from its counter, (seq + 1) / rate, bit for bit.
     const double t_end = (std::round(imu_.time() * config_.sample_rate) + 1.0) / config_.sample_rate;
     knots_.clear();
-    knots_.push_back({table_.time(), table_.alpha()});
-    table_.advance(t_end, &knots_);
+    if (!timed_) {
+      knots_.push_back({table_.time(), table_.alpha()});
+      table_.advance(t_end, &knots_);
+    } else {
+      // The table moves in true time; the IMU labels its interval in counter time.
+      const double t_start = t_end - 1.0 / config_.sample_rate;
+      const double tau_end = trueTimeOfCounter(t_end);
+      knots_.push_back({table_.time(), table_.alpha()});
+      table_.advance(tau_end, &knots_);
+      const double tau_start = knots_.front().t;
+      for (AngleKnot& k : knots_) {
+        k.t = t_start + (k.t - tau_start) * (t_end - t_start) / (tau_end - tau_start);
+      }
+      knots_.front().t = std::min(knots_.front().t, t_start);
+      knots_.back().t = t_end;
+    }
     sample = imu_.nextDriven(knots_.data(), knots_.size());
+    if (timed_) {
+      History& h = history_[sample.seq % kHistorySamples];
+      h.seq = sample.seq;
+      h.true_time = table_.time();
+      h.alpha = table_.alpha();
+      h.rate = table_.rate();
+      h.receive_time = receiveTimeLocked(sample.seq, h.true_time);
+      last_receive_time_ = h.receive_time;
+    }
     latch_.position = table_.state().position;
     latch_.sync_counter = static_cast<std::uint32_t>(sample.seq);
     ++produced_;
@@ -175,6 +245,67 @@ LockstepCounters SimWorld::lockstepCounters() const {
 SyncLatch SimWorld::syncLatch() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return latch_;
+}
+
+double SimWorld::noteReceived(std::uint64_t seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!timed_) return static_cast<double>(seq + 1) / config_.sample_rate;
+  const History& h = history_[seq % kHistorySamples];
+  if (h.seq != seq) return std::numeric_limits<double>::quiet_NaN();
+  host_now_ = std::max(host_now_, h.receive_time);
+  return h.receive_time;
+}
+
+double SimWorld::hostNow() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return host_now_;
+}
+
+double SimWorld::beginRequest(std::size_t request_bytes, std::size_t response_bytes) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const SimTimingConfig& t = config_.timing;
+  const std::uint64_t n = requests_++;
+  const auto leg = [&](const ModbusLegTiming& l, std::uint64_t stream, std::size_t bytes) {
+    double d = l.mean_s + l.jitter_s * hashNormal(config_.seed, stream, n);
+    // RTU: the frame's characters, then the silence of 3.5 characters that ends it.
+    if (t.rtu_baud > 0) d += (static_cast<double>(bytes) + 3.5) * rtuCharacterTime(t.rtu_baud);
+    return std::max(0.0, d);
+  };
+  double up = leg(t.request, kStreamRequest, request_bytes);
+  double down = leg(t.response, kStreamResponse, response_bytes);
+  if (t.spike_probability > 0.0 && hashUniform(config_.seed, kStreamSpike, n) < t.spike_probability) {
+    (hashUniform(config_.seed, kStreamSpikeLeg, n) < 0.5 ? up : down) += t.spike_s;
+  }
+  const double sampled = host_now_ + up;
+  host_now_ = sampled + down;
+  return sampled;
+}
+
+TableState SimWorld::tableStateAt(double time) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::uint64_t newest = produced_ == 0 ? 0 : produced_ - 1;
+  if (!timed_ || produced_ == 0 || time >= history_[newest % kHistorySamples].true_time) {
+    if (timed_ && produced_ > 0 && time > history_[newest % kHistorySamples].true_time + 1e-12) ++timing_clamps_;
+    return table_.state();
+  }
+  // The newest sample that ended at or before `time`, and the one after it.
+  const std::uint64_t oldest = produced_ > kHistorySamples ? produced_ - kHistorySamples : 0;
+  std::uint64_t k = newest;
+  while (k > oldest && history_[k % kHistorySamples].true_time > time) --k;
+  const History& a = history_[k % kHistorySamples];
+  if (a.true_time > time) {
+    ++timing_clamps_;
+    return table_.stateAt(a.true_time, a.alpha, a.rate);
+  }
+  const History& b = history_[(k + 1) % kHistorySamples];
+  // Linear between sample ends: exact at rest and at constant rate, a·h²/8 off while accelerating.
+  const double f = (time - a.true_time) / (b.true_time - a.true_time);
+  return table_.stateAt(time, a.alpha + f * (b.alpha - a.alpha), a.rate + f * (b.rate - a.rate));
+}
+
+std::uint64_t SimWorld::timingClamps() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return timing_clamps_;
 }
 
 double SimWorld::time() const {

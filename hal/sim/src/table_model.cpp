@@ -156,11 +156,15 @@ void TableModel::advance(double t1, std::vector<AngleKnot>* knots, double max_kn
 }
 
 TableState TableModel::state() const {
+  return stateAt(time_, alpha_, rate_);
+}
+
+TableState TableModel::stateAt(double time, double alpha, double rate) const {
   TableState s;
-  s.time = time_;
-  s.alpha = alpha_;
-  s.rate = rate_;
-  s.position = encoder_stuck_ ? stuck_position_ : quantise(alpha_);
+  s.time = time;
+  s.alpha = alpha;
+  s.rate = rate;
+  s.position = encoder_stuck_ ? stuck_position_ : quantise(alpha);
   s.encoder_counts = static_cast<std::uint32_t>(std::llround(s.position / kTwoPi * dynamics_.encoder_counts_per_rev)) %
                      dynamics_.encoder_counts_per_rev;
   s.fault = fault_;

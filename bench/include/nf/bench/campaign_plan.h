@@ -86,6 +86,25 @@ struct ImuConfig {
   bool operator==(const ImuConfig& o) const;
 };
 
+/// The simulated lab's timing (docs/campaign-plan.md "Timing"), in the plan's units; all zero and
+/// `latch` true is the ideal lab the simulation had before (and still has by default).
+struct SimTimingPlan {
+  bool latch = true;                   ///< the controller has latch registers (false: as most drives)
+  double request_mean_ms = 0.0;        ///< Modbus request leg, [0, 250]
+  double request_jitter_ms = 0.0;      ///< its standard deviation, [0, 100): below the shortest poll period
+  double response_mean_ms = 0.0;       ///< Modbus response leg, [0, 250]
+  double response_jitter_ms = 0.0;     ///< [0, 100)
+  double spike_probability = 0.0;      ///< per request, [0, 1]
+  double spike_ms = 0.0;               ///< added to one leg of a spiking request, [0, 250]
+  int rtu_baud = 0;                    ///< 0: TCP; else an RTU line at this rate, [1200, 1000000]
+  double imu_clock_offset_ppm = 0.0;   ///< the IMU oscillator's rate error, [-1000, 1000]
+  double imu_clock_drift_ppm_h = 0.0;  ///< its change per hour, [-1000, 1000]
+  double can_latency_ms = 0.0;         ///< fixed receive delay, [0, 250]
+  double can_jitter_ms = 0.0;          ///< mean extra receive delay (exponential), [0, 100)
+  double burst_period_s = 0.0;         ///< a burst every this long, [0, 3600]; 0: none
+  int burst_samples = 0;               ///< sample periods each burst holds back, [0, 1000]
+};
+
 // The implicit move of the json member is noexcept; bugprone-exception-escape does not see through
 // its invariant assertion.
 struct SimulationConfig {  // NOLINT(bugprone-exception-escape)
@@ -102,6 +121,7 @@ struct SimulationConfig {  // NOLINT(bugprone-exception-escape)
   /// they use `mounting`, what the lab knows.
   std::array<double, 3> lever_arm_m{};
   std::array<double, 3> misalignment_deg{};
+  SimTimingPlan timing;
   bool operator==(const SimulationConfig& o) const;
 };
 

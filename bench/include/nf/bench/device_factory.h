@@ -16,6 +16,7 @@
 #include "nf/bench/campaign_plan.h"
 #include "nf/estimation/parameters.h"
 #include "nf/hal/imu_source.h"
+#include "nf/hal/sim_timing.h"
 #include "nf/hal/turntable.h"
 
 namespace nf::hal::modbus {
@@ -120,6 +121,9 @@ struct SimulatedRigConfig {
   /// 0: as fast as the IMU is read, held in lockstep to the reader (hal/sim/sim_world.h); N > 0:
   /// N × wall time. Without the IMU only N > 0 makes sense (the pacer would spin the clock).
   double speed = 0.0;
+  /// The lab's timing: latency, clocks, receive jitter, whether the controller has latch
+  /// registers (hal/sim_timing.h). The default is the ideal lab.
+  hal::sim::SimTimingConfig timing;
 
   bool serve_turntable = true;
   std::string listen_host = "127.0.0.1";
@@ -165,6 +169,9 @@ class SimulatedRig {
   struct Parts;
   std::unique_ptr<Parts> parts_;
 };
+
+/// The plan's devices.simulation.timing in SI, for SimulatedRigConfig::timing.
+hal::sim::SimTimingConfig simulatedTiming(const SimTimingPlan& plan);
 
 /// True when the campaign runs on the simulated rig: --sim (`force_simulated`), or both devices
 /// of the plan simulated.

@@ -1,6 +1,7 @@
 #pragma once
 // One IMU sample: angle and velocity increments over (t - dt, t], body frame, SI.
 #include <cstdint>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -16,6 +17,9 @@ struct ImuSample {
   /// seq (and t, derived from it) is the receiver's guess, not yet confirmed by the IMU's full-width
   /// status counter (docs/can-imu-protocol.md §7 "Absolute sample numbers").
   bool seq_provisional = false;
+  /// When the sample reached the host, on the host's monotonic clock [s] (hal::ImuSource::hostNow);
+  /// NaN where unknown (a replayed log, a sample made in memory). Not stored with raw samples.
+  double host_t = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace nf::est

@@ -21,6 +21,8 @@ inline constexpr double kDegPerHourPerRootSecond = kDegPerHour;       // RRW -> 
 inline constexpr double kMicroG = 1e-6 * kStandardGravity;            // -> m/s^2
 inline constexpr double kMicroGPerRootHz = kMicroG;                   // VRW -> m/s/sqrt(s)
 inline constexpr double kDegPerSecond = kRadPerDeg;                   // -> rad/s
+inline constexpr double kMillisecond = 1e-3;                          // -> s
+inline constexpr double kPartsPerMillion = 1e-6;                      // ppm -> ratio
 
 constexpr double degToRad(double deg) {
   return deg * kRadPerDeg;

@@ -81,6 +81,13 @@ class ImuSource {
   virtual std::optional<ImuStatusReport> lastStatus() const = 0;
   virtual double sampleRate() const = 0;
   virtual std::string identity() const = 0;
+  /// The host's monotonic clock that read() stamps samples with (ImuSample::host_t) [s]; the bench
+  /// stamps its status polls with it too, so that frames and polls share one time base. The
+  /// default is CLOCK_MONOTONIC; the simulated rig's is the simulated lab's host clock.
+  virtual double hostNow() const;
 };
+
+/// CLOCK_MONOTONIC [s].
+double monotonicNow();
 
 }  // namespace nf::hal

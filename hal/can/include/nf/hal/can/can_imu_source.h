@@ -42,6 +42,7 @@ class CanImuSource : public ImuSource {
   std::unique_ptr<FrameDecoder> decoder_;
   bool fd_ = false;  // the decoder's protocol has CAN FD frames
   bool ended_ = false;
+  double last_rx_ = 0.0;  // receive time of the newest frame pushed (CLOCK_REALTIME)
 };
 
 }  // namespace nf::hal::can

@@ -20,6 +20,10 @@
 // delay it (a slow client, a delayed reply). TCP: at most 256 clients (more are closed at once),
 // each frame complete within 0.5 s of its first byte or the client is closed.
 //
+// Timing (SimWorldConfig::timing enabled): a request that needs the lockstep point also draws its
+// round trip from the world (SimWorld::beginRequest), and a status read reports the encoder as it
+// was when the request reached the controller.
+//
 // Time: the server never advances the world's clock; whoever owns the world calls nextSample()
 // (the IMU emulator, a test, or `nfbench sim-turntable`'s pacer).
 //
@@ -124,7 +128,9 @@ class SimTurntableServer {
   bool handle(int fd, const std::uint8_t* req, int length);
   bool applyWrite(std::uint8_t function, std::uint16_t address, const std::uint16_t* values, int n,
                   std::uint8_t* exception);
-  void refreshInputs();
+  /// The input registers from the table as it is now, or as it was at true time `sampled_at`
+  /// (the lab's timing: the encoder read when the request reached the controller).
+  void refreshInputs(std::optional<double> sampled_at = std::nullopt);
   void checkTimedFaults();
   std::optional<RequestFault> matchFault(std::uint8_t function, std::uint16_t first, int n);
 

@@ -28,6 +28,7 @@
 #include "nf/estimation/imu_simulator.h"
 #include "nf/estimation/parameters.h"
 #include "nf/hal/sim/table_model.h"
+#include "nf/hal/sim_timing.h"
 
 namespace nf::hal::sim {
 
@@ -53,6 +54,8 @@ struct SimWorldConfig {
   double initial_table_angle = 0.0;  ///< [rad]
   std::uint64_t seed = 1;
   double speed = 0.0;  ///< 0: as fast as read; N > 0: N × wall time
+  /// The lab's timing (latency, clocks, receive jitter); the default is the ideal lab.
+  SimTimingConfig timing;
 
   /// The reference parameters' error model and site (docs/theory.md Table 1R).
   static SimWorldConfig reference(std::uint64_t seed = 1);
@@ -90,6 +93,24 @@ class SimWorld {
 
   double time() const;
   std::uint64_t samplesProduced() const;
+
+  // --- Timing (config.timing.enabled()): the host's monotonic clock, which is true time. ---
+  /// True time at the end of sample `seq` (the IMU's counter runs on its own oscillator).
+  double trueTimeOfCounter(double counter_time) const;
+  /// The host receives sample `seq` (the consumer has read it): its receive time on the host's
+  /// clock, which moves the host's "now" there if it was earlier. NaN for a sample no longer held.
+  double noteReceived(std::uint64_t seq);
+  /// The host's clock now: the latest receive time read, or the end of the last round trip.
+  double hostNow() const;
+  /// A request reaches the controller: draws its two legs (n-th request of the run), moves the
+  /// host's clock to the end of the round trip and returns the true time at which the controller
+  /// samples its encoder. Bytes: the RTU frames' sizes (serialisation, config.timing.rtu_baud).
+  double beginRequest(std::size_t request_bytes, std::size_t response_bytes);
+  /// The table as the controller sees it at true time `time`: its angle then (from the samples'
+  /// history, interpolated), the flags of now. A time beyond what the world has made is clamped to
+  /// its newest state and counted (timingClamps).
+  TableState tableStateAt(double time);
+  std::uint64_t timingClamps() const;
   double trueTableHeading() const { return config_.table_heading; }
   const SimWorldConfig& config() const { return config_; }
   void setSpeed(double speed);
@@ -124,6 +145,23 @@ class SimWorld {
   int lockstep_awaiters_ = 0;
   LockstepCounters counters_;
   SyncLatch latch_;
+  // The recent samples' true end times, true angles and receive times, by seq modulo the ring's
+  // size: enough for the lockstep window and any delay validate() allows.
+  struct History {
+    std::uint64_t seq = 0;
+    double true_time = 0.0;
+    double alpha = 0.0;
+    double rate = 0.0;
+    double receive_time = 0.0;
+  };
+  static constexpr std::size_t kHistorySamples = 4096;
+  std::vector<History> history_;
+  bool timed_ = false;
+  double last_receive_time_ = 0.0;
+  double host_now_ = 0.0;
+  std::uint64_t requests_ = 0;
+  std::uint64_t timing_clamps_ = 0;
+  double receiveTimeLocked(std::uint64_t seq, double true_end) const;
   double speed_;
   std::chrono::steady_clock::time_point pace_origin_wall_;
   double pace_origin_virtual_ = 0.0;

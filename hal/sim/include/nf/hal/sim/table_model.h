@@ -65,6 +65,10 @@ class TableModel {
   double rate() const { return rate_; }
   double accelLimit() const { return accel_; }
   TableState state() const;
+  /// The state with the motion of an earlier moment (its true angle and rate; the encoder
+  /// quantises that angle) and the flags of now: what a controller that samples its encoder when
+  /// a request arrives reports (hal/sim_timing.h).
+  TableState stateAt(double time, double alpha, double rate) const;
   const TableDynamics& dynamics() const { return dynamics_; }
 
  private:
