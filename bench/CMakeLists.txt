@@ -10,6 +10,8 @@ nf_add_library(bench
     src/output_text.cpp
     src/report_svg.cpp
     src/table_angle_tracker.cpp
+    src/imu_clock.cpp
+    src/trial_timing.cpp
     src/trial_procedure.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp

@@ -56,3 +56,9 @@ add_executable(bench_lab_store bench_lab_store.cpp)
 target_link_libraries(bench_lab_store PRIVATE nf::db_pg nf::bench nf::database PkgConfig::PQXX)
 target_compile_definitions(bench_lab_store PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 nf_setup_target(bench_lab_store)
+
+# Not Google Benchmark: heading bias and RMS against the lab's timing without a latch, printed as
+# the table of docs/bench.md "Timing without a latch".
+add_executable(bench_timing bench_timing.cpp)
+target_link_libraries(bench_timing PRIVATE nf::bench_devices nf::bench)
+nf_setup_target(bench_timing)

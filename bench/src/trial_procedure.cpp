@@ -17,6 +17,7 @@
 #include "nf/estimation/rotation.h"
 #include "nf/estimation/units.h"
 #include "nf/hal/hal_error.h"
+#include "trial_timing.h"
 
 namespace nf::bench {
 namespace {
@@ -128,7 +129,7 @@ class TableTeardown {
 class LiveTrial {
  public:
   LiveTrial(const TrialSettings& s, hal::Turntable& table, hal::ImuSource& imu, const TrialControl& control)
-      : s_(s), table_(table), imu_(imu), control_(control), pipeline_(s) {}
+      : s_(s), table_(table), imu_(imu), control_(control), pipeline_(s), timing_(imu.sampleRate()) {}
 
   TrialResult run() {
     TrialResult r;
@@ -158,6 +159,7 @@ class LiveTrial {
         if (rotates(s_.algorithm)) table_.stop();
         teardown.stopped();
         pipeline_.finish(r);
+        timingGate(r);
       } catch (const TrialFailure& f) {
         fail(r, f.kind, f.reason);
       } catch (const hal::HalError& e) {
@@ -240,7 +242,9 @@ class LiveTrial {
 
   void poll(std::uint64_t last_read_seq) {
     checkMissingSamples(false);
+    const double request_t = imu_.hostNow();
     const hal::TurntableStatus st = table_.status();
+    const double response_t = imu_.hostNow();
     if (table_.linkLosses() != link_losses_start_) {
       throw TrialFailure{
           FailureKind::kTurntable,
@@ -248,12 +252,7 @@ class LiveTrial {
     }
     last_poll_t_ = last_t_;
     std::uint64_t at = last_read_seq;
-    if (st.latch && s_.use_sync_latch) {
-      tracker_.addLatch(st.latch->sync_counter, st.latch->position);
-      at = tracker_.latestLatchSeq().value_or(last_read_seq);
-    } else {
-      tracker_.addPoll(last_read_seq, st.position);
-    }
+    placePoll(st, request_t, response_t, last_read_seq, at);
     checkFault(st);
     // The first observation counts: the phase changes after the sample the condition was seen at.
     if (!condition_seq_ && phase_ == Phase::kMove && st.has(hal::status_bit::kInPosition) &&
@@ -268,6 +267,48 @@ class LiveTrial {
       motion_pending_ = false;
     }
     last_status_ = st;
+  }
+
+  // The latch where the table has one; else the poll at its round trip's middle on the IMU's
+  // clock (a live IMU's samples carry host times); else, for a replayed log, on the last sample.
+  void placePoll(const hal::TurntableStatus& st, double request_t, double response_t, std::uint64_t last_read_seq,
+                 std::uint64_t& at) {
+    std::string method;
+    if (st.latch && s_.use_sync_latch) {
+      tracker_.addLatch(st.latch->sync_counter, st.latch->position);
+      at = tracker_.latestLatchSeq().value_or(last_read_seq);
+      method = "latch";
+    } else if (s_.use_sync_latch && s_.place_polls_on_imu_clock && timing_.canPlace()) {
+      tracker_.addTimedPoll(timing_.placePoll(request_t, response_t), st.position);
+      at = tracker_.latestLatchSeq().value_or(last_read_seq);
+      method = "timed";
+    } else {
+      tracker_.addPoll(last_read_seq, st.position);
+      // A live IMU's first poll comes before its first sample, at rest: no method to speak of.
+      method = sampled_ ? "last-sample" : "";
+    }
+    const bool steady_rotation = phase_ == Phase::kAlign && spinning_ && !motion_pending_;
+    timing_.addPoll(request_t, response_t, method, tracker_.latestAngle(), steady_rotation, last_read_seq);
+  }
+
+  // The timing's heading cost against the trial's predicted σ (TrialSettings::max_timing_share).
+  void timingGate(TrialResult& r) {
+    r.timing = timing_.record(rotates(s_.algorithm) ? s_.rotation_rate : 0.0);
+    if (!(s_.max_timing_share > 0.0) || r.timing.method == "latch") return;
+    const double predicted = predictedHeadingSigma(s_);
+    const double limit = s_.max_timing_share * predicted;
+    GateResult g{"timing", r.timing.heading_cost_rad <= limit, r.timing.heading_cost_rad * units::kDegPerRad,
+                 limit * units::kDegPerRad,
+                 fmt::format("the table angle's timing ({}, poll round trip {:.1f} ms median, {:.1f} ms jitter) may "
+                             "cost {:.4f} deg of heading, {:.0f} % of the predicted sigma {:.4f} deg (limit {:.0f} %, "
+                             "gates.max_timing_share)",
+                             r.timing.method, r.timing.poll_rtt_median_s * 1e3, r.timing.poll_rtt_jitter_s * 1e3,
+                             r.timing.heading_cost_rad * units::kDegPerRad,
+                             predicted > 0.0 ? 100.0 * r.timing.heading_cost_rad / predicted : 0.0,
+                             predicted * units::kDegPerRad, 100.0 * s_.max_timing_share)};
+    gates_.push_back(g);
+    event("gate", g.name + (g.passed ? " passed: " : " FAILED: ") + g.detail);
+    if (!g.passed) throw TrialFailure{FailureKind::kGate, "gate " + g.name + " failed: " + g.detail};
   }
 
   void loop() {
@@ -296,6 +337,8 @@ class LiveTrial {
         last_poll_t_ = first_t_;
       }
       last_t_ = sample.t;
+      sampled_ = true;
+      if (const std::optional<std::string> resync = timing_.addSample(sample)) event("imu-clock", *resync);
       tracker_.push(sample);
       const std::optional<std::uint64_t> covered = tracker_.latestLatchSeq();
       const bool uncovered = !covered || *covered < sample.seq;
@@ -493,6 +536,8 @@ class LiveTrial {
   const TrialControl& control_;
   AlignmentPipeline pipeline_;
   TableAngleTracker tracker_;
+  trial_detail::TrialTiming timing_;
+  bool sampled_ = false;  // a sample has been read
   Phase phase_ = Phase::kMove;
   std::optional<std::uint64_t> condition_seq_;
   hal::TurntableStatus last_status_;
@@ -597,7 +642,8 @@ double predictedHeadingSigma(const TrialSettings& settings, const TrialResult& t
   options.motion = trial.fine_motion;
   const std::vector<est::CovariancePoint> points =
       est::analyzeCovariance(est::filterVariantOf(settings.algorithm), params, options);
-  return points.empty() ? 0.0 : points.back().true_heading_sigma;
+  const double sigma = points.empty() ? 0.0 : points.back().true_heading_sigma;
+  return std::hypot(sigma, trial.timing.heading_cost_rad);
 }
 
 }  // namespace nf::bench

@@ -214,6 +214,9 @@ est::ImuSample SimWorld::nextSample() {
       h.alpha = table_.alpha();
       h.rate = table_.rate();
       h.receive_time = receiveTimeLocked(sample.seq, h.true_time);
+      const TableState now = table_.state();
+      h.flags = now.flags;
+      h.fault = now.fault;
       last_receive_time_ = h.receive_time;
     }
     latch_.position = table_.state().position;
@@ -293,14 +296,21 @@ TableState SimWorld::tableStateAt(double time) {
   std::uint64_t k = newest;
   while (k > oldest && history_[k % kHistorySamples].true_time > time) --k;
   const History& a = history_[k % kHistorySamples];
+  // The status bits of that moment too: a bench that saw "in position" with the angle of an
+  // earlier moment would start its settling while the table still moves.
+  const auto then = [](TableState st, const History& h) {
+    st.flags = h.flags;
+    st.fault = h.fault;
+    return st;
+  };
   if (a.true_time > time) {
     ++timing_clamps_;
-    return table_.stateAt(a.true_time, a.alpha, a.rate);
+    return then(table_.stateAt(a.true_time, a.alpha, a.rate), a);
   }
   const History& b = history_[(k + 1) % kHistorySamples];
   // Linear between sample ends: exact at rest and at constant rate, a·h²/8 off while accelerating.
   const double f = (time - a.true_time) / (b.true_time - a.true_time);
-  return table_.stateAt(time, a.alpha + f * (b.alpha - a.alpha), a.rate + f * (b.rate - a.rate));
+  return then(table_.stateAt(time, a.alpha + f * (b.alpha - a.alpha), a.rate + f * (b.rate - a.rate)), a);
 }
 
 std::uint64_t SimWorld::timingClamps() const {

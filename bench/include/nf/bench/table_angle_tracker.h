@@ -8,8 +8,10 @@
 // only phases where the filters use the angle to more than telescoping sums (the final heading
 // and the turn boundaries of continuous-ext).
 //
-// Without latch registers (a profile that maps none) the poll's position is assigned to the last
-// sample read before the poll: usable at rest, biased by the poll latency while rotating.
+// Without latch registers (a profile that maps none) a poll is placed where the IMU's clock puts
+// the middle of its round trip (addTimedPoll, a fractional sample position: docs/bench.md "Timing
+// without a latch"); a replayed log, which has no host times, puts it on the last sample read
+// before the poll (addPoll): usable at rest, biased by the poll latency while rotating.
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -25,6 +27,8 @@ class TableAngleTracker {
   void addLatch(std::uint32_t sync_counter, double position);
   /// A poll without latch: position [rad] observed after sample `last_read_seq` was read.
   void addPoll(std::uint64_t last_read_seq, double position);
+  /// A poll placed on IMU time: position [rad] at sample position `at` (seq k ends at k; fractional).
+  void addTimedPoll(double at, double position);
 
   void push(const est::ImuSample& sample);
   /// The next sample whose angle is known (table_angle set, unwrapped), in order.
@@ -37,10 +41,10 @@ class TableAngleTracker {
 
  private:
   struct Point {
-    std::uint64_t seq = 0;
+    double at = 0.0;     // sample position: seq k ends at k
     double angle = 0.0;  // unwrapped
   };
-  void addPoint(std::uint64_t seq, double position);
+  void addPoint(double at, double position);
   std::uint64_t extendCounter(std::uint32_t counter) const;
 
   std::deque<est::ImuSample> pending_;

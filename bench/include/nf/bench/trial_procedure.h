@@ -39,6 +39,9 @@ struct TrialSettings {
   double noise_ratio_max = 2.0;               ///< gate: measured per-sample gyro noise / model ARW
   /// gate: samples the IMU stream may lose (gaps in its counter) over the trial; one more fails it
   std::uint64_t max_missing_samples = 0;
+  /// gate: the timing's heading cost (TimingRecord::heading_cost_rad) may be at most this share of
+  /// the trial's predicted σ; above it the trial is refused. 0 switches the gate off.
+  double max_timing_share = 0.5;
   double converge_threshold = 0.1 * units::kRadPerDeg;  ///< [rad] for the time-to-converge figure
   /// Heading of the table's zero mark to score against (truth or surveyed); none: the runner
   /// scores later against the mean of trials.
@@ -57,10 +60,37 @@ struct TrialSettings {
   /// replayed IMU log: the latch counts the pulses of a live IMU, not the log's samples, so the
   /// angle comes from the polls (exact at rest).
   bool use_sync_latch = true;
+  /// Without a latch, place each poll at its round trip's middle on the estimated IMU clock
+  /// (docs/bench.md "Timing without a latch"). Off: on the last sample read, as a replayed log
+  /// does (the benchmarks' uncompensated column).
+  bool place_polls_on_imu_clock = true;
   /// No move command when the table is already in position at the azimuth, so the trial starts
   /// with its first sample. For a replayed log: its data hold the recorded move already, and the
   /// live table's timing must not decide where the trial's phases begin (determinism).
   bool move_only_when_needed = false;
+};
+
+/// How the table angle was put on IMU time in a trial, and what that cost (docs/bench.md "Timing
+/// without a latch"). Host times are the IMU source's clock (hal::ImuSource::hostNow).
+struct TimingRecord {
+  /// "latch" (the controller's latch registers), "timed" (polls at their round trip's middle on
+  /// the estimated IMU clock) or "last-sample" (a poll put on the last sample read: a replayed log)
+  std::string method = "latch";
+  std::uint64_t polls = 0;
+  double poll_rtt_median_s = 0.0;  ///< status poll round trip, request to response
+  double poll_rtt_p99_s = 0.0;
+  double poll_rtt_jitter_s = 0.0;  ///< standard deviation of the round trip
+  std::uint64_t poll_spikes = 0;   ///< round trips above 3 × the median
+  /// The IMU's clock against the host's, (IMU rate / host rate) - 1; NaN without host times.
+  double imu_clock_rate_error = 0.0;
+  std::uint64_t imu_clock_resyncs = 0;
+  /// RMS residual of the table angle on time during steady rotation (a line through the polls'
+  /// angles against their time) [rad]; 0 at rest or with fewer than 3 such polls.
+  double angle_residual_rad = 0.0;
+  /// The heading error the timing may cost [rad], 1σ: a latch costs nothing; timed polls, the
+  /// rate times half the round trip's jitter; a poll on the last sample, the rate times the mean
+  /// delay from that sample to the position (a bias).
+  double heading_cost_rad = 0.0;
 };
 
 struct GateResult {
@@ -131,6 +161,7 @@ struct TrialResult {
   /// The fine filter's initial heading σ [rad]: the coarse alignment's predicted σ for this trial
   /// (bench::fineHeadingPrior, at the random walk's age at the coarse start).
   double fine_heading_prior = 0.0;
+  TimingRecord timing;
 };
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
@@ -174,7 +205,8 @@ TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est:
 /// plan's flip duration, the random walk starting at fine start. For planning, before any trial.
 double predictedHeadingSigma(const TrialSettings& settings);
 /// The same for the trial that ran: the table motion it drove (spin-up, flip, command latency) and
-/// the rate random walk's age at its fine start.
+/// the rate random walk's age at its fine start, with the timing's cost (trial.timing) added in
+/// quadrature.
 double predictedHeadingSigma(const TrialSettings& settings, const TrialResult& trial);
 
 }  // namespace nf::bench

@@ -107,8 +107,8 @@ class SimWorld {
   /// samples its encoder. Bytes: the RTU frames' sizes (serialisation, config.timing.rtu_baud).
   double beginRequest(std::size_t request_bytes, std::size_t response_bytes);
   /// The table as the controller sees it at true time `time`: its angle then (from the samples'
-  /// history, interpolated), the flags of now. A time beyond what the world has made is clamped to
-  /// its newest state and counted (timingClamps).
+  /// history, interpolated) and its flags and fault at the last sample end before it. A time beyond what the world has
+  /// made is clamped to its newest state and counted (timingClamps).
   TableState tableStateAt(double time);
   std::uint64_t timingClamps() const;
   double trueTableHeading() const { return config_.table_heading; }
@@ -153,6 +153,8 @@ class SimWorld {
     double alpha = 0.0;
     double rate = 0.0;
     double receive_time = 0.0;
+    std::uint16_t flags = 0;
+    TurntableFault fault = TurntableFault::kNone;
   };
   static constexpr std::size_t kHistorySamples = 4096;
   std::vector<History> history_;

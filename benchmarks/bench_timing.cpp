@@ -1,0 +1,152 @@
+// Heading bias and RMS per algorithm against the lab's timing without a latch (docs/bench.md
+// "Timing without a latch"): the simulated rig with a controller that has no latch registers,
+// Modbus latency and jitter, the IMU's clock off the host's, at several rotation rates; each
+// configuration with the polls placed on the IMU clock ("timed") and on the last sample read
+// ("uncompensated"), against the latched rig. Prints one table row per configuration.
+// Usage: bench_timing [--trials N] [--fine S] [--quick]   (run it under `nice -n 10`)
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_factory.h"
+#include "nf/bench/device_session.h"
+#include "nf/bench/trial_procedure.h"
+#include "nf/estimation/units.h"
+
+namespace {
+
+using namespace nf;
+
+struct Lab {
+  const char* name;
+  bool latch;
+  double latency_ms;  // each leg's mean: the encoder is read this long after the request
+  double jitter_ms;   // each leg's standard deviation
+  double ppm;
+  double rate_deg_s;
+};
+
+struct Stats {
+  double bias_deg = 0.0;
+  double rms_deg = 0.0;
+  double sd_deg = 0.0;
+  int n = 0;
+  int refused = 0;
+  double cost_deg = 0.0;
+  double clock_ppm = 0.0;
+};
+
+Stats run(const bench::CampaignPlan& base, const Lab& lab, bool place, int trials, nf::est::Algorithm algorithm) {
+  bench::CampaignPlan plan = base;
+  plan.rotation_rate_deg_s = lab.rate_deg_s;
+  plan.algorithms = {algorithm};
+  const est::Parameters params = bench::planParameters(plan, ".");
+  Stats st;
+  double sum = 0.0, sum_sq = 0.0;
+  for (int k = 0; k < trials; ++k) {
+    bench::TrialSpec spec;
+    spec.index = k;
+    spec.algorithm = algorithm;
+    spec.azimuth_deg = plan.azimuths_deg[static_cast<std::size_t>(k) % plan.azimuths_deg.size()];
+    bench::SimulatedRigConfig c = bench::simulatedRigConfig(plan, params, spec, 1);
+    c.driver = bench::TurntableUse::kTrial;
+    c.timing.latch = lab.latch;
+    c.timing.request = {lab.latency_ms * 1e-3, lab.jitter_ms * 1e-3};
+    c.timing.response = {lab.latency_ms * 1e-3, lab.jitter_ms * 1e-3};
+    c.timing.imu_clock_offset_ppm = lab.ppm;
+    c.timing.can_latency_s = 0.0002;
+    c.timing.can_jitter_s = 0.001;
+    bench::SimulatedRig rig(c);
+    bench::TrialSettings s = bench::trialSettings(plan, params, spec);
+    s.record_raw = false;
+    s.record_east_gyro = false;
+    s.reference_table_heading = plan.bench.table_heading_deg * units::kRadPerDeg;
+    s.place_polls_on_imu_clock = place;
+    s.max_timing_share = 0.0;  // measure every trial; the gate is counted apart
+    const bench::TrialResult r = bench::runTrial(s, rig.turntable(), rig.imu());
+    if (r.status != bench::RunStatus::kFinished || !r.heading_error) {
+      std::fprintf(stderr, "trial %d of %s failed: %s\n", k, lab.name, r.reason.c_str());
+      continue;
+    }
+    const double e = *r.heading_error * units::kDegPerRad;
+    sum += e;
+    sum_sq += e * e;
+    ++st.n;
+    const double predicted = bench::predictedHeadingSigma(s);
+    if (r.timing.heading_cost_rad > 0.5 * predicted) ++st.refused;
+    st.cost_deg += r.timing.heading_cost_rad * units::kDegPerRad;
+    st.clock_ppm += r.timing.imu_clock_rate_error * 1e6;
+  }
+  if (st.n > 0) {
+    st.bias_deg = sum / st.n;
+    st.rms_deg = std::sqrt(sum_sq / st.n);
+    st.sd_deg = st.n > 1 ? std::sqrt(std::max(0.0, (sum_sq - st.n * st.bias_deg * st.bias_deg) / (st.n - 1))) : 0.0;
+    st.cost_deg /= st.n;
+    st.clock_ppm /= st.n;
+  }
+  return st;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int trials = 12;
+  double fine_s = 600.0;
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--trials" && i + 1 < argc) trials = std::atoi(argv[++i]);
+    if (a == "--fine" && i + 1 < argc) fine_s = std::atof(argv[++i]);
+    if (a == "--quick") quick = true;
+  }
+  bench::CampaignPlan plan = bench::campaignPlanFromJson(
+      nlohmann::json{{"name", "timing"},
+                     {"azimuths_deg", {0.0, 60.0, 120.0, 180.0, 240.0, 300.0}},
+                     {"bench", {{"table_heading_deg", 37.0}}},
+                     {"durations", {{"settle_s", 2.0}, {"coarse_s", 60.0}, {"fine_s", fine_s}}},
+                     {"algorithms", {"continuous"}},
+                     {"devices", {{"simulation", {{"seed", 2026}}}}}});
+  std::vector<Lab> labs = {
+      {"latched, 10 deg/s", true, 20.0, 5.0, 50.0, 10.0},
+      {"no latch, 20 +- 5 ms, 50 ppm, 10 deg/s", false, 20.0, 5.0, 50.0, 10.0},
+  };
+  if (!quick) {
+    labs.push_back({"no latch, 0 ms, 0 ppm, 10 deg/s", false, 0.0, 0.0, 0.0, 10.0});
+    labs.push_back({"no latch, 50 +- 5 ms, 50 ppm, 10 deg/s", false, 50.0, 5.0, 50.0, 10.0});
+    labs.push_back({"no latch, 20 +- 15 ms, 50 ppm, 10 deg/s", false, 20.0, 15.0, 50.0, 10.0});
+    labs.push_back({"no latch, 20 +- 5 ms, 100 ppm, 10 deg/s", false, 20.0, 5.0, 100.0, 10.0});
+    labs.push_back({"latched, 45 deg/s", true, 20.0, 5.0, 50.0, 45.0});
+    labs.push_back({"no latch, 20 +- 5 ms, 50 ppm, 45 deg/s", false, 20.0, 5.0, 50.0, 45.0});
+    labs.push_back({"latched, 5 deg/s", true, 20.0, 5.0, 50.0, 5.0});
+    labs.push_back({"no latch, 20 +- 5 ms, 50 ppm, 5 deg/s", false, 20.0, 5.0, 50.0, 5.0});
+  }
+  std::printf("| lab | algorithm | polls | n | bias deg | RMS deg (90 %% band) | cost deg | clock ppm | gate |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  for (const Lab& lab : labs) {
+    for (est::Algorithm a : {est::Algorithm::kContinuous, est::Algorithm::kContinuousExt}) {
+      for (bool place : {true, false}) {
+        if (lab.latch && !place) continue;
+        const Stats st = run(plan, lab, place, trials, a);
+        // The RMS's 90 % band from chi-square with n degrees of freedom (Wilson-Hilferty).
+        const auto chi2 = [&](double z) {
+          const double n = st.n;
+          const double t = 1.0 - 2.0 / (9.0 * n) + z * std::sqrt(2.0 / (9.0 * n));
+          return n * t * t * t;
+        };
+        const double lo = st.rms_deg * std::sqrt(st.n / chi2(1.6449));
+        const double hi = st.rms_deg * std::sqrt(st.n / chi2(-1.6449));
+        std::printf("| %s | %s | %s | %d | %+.4f ± %.4f | %.4f [%.4f, %.4f] | %.4f | %.1f | %d/%d |\n", lab.name,
+                    std::string(est::algorithmName(a)).c_str(),
+                    lab.latch ? "latch" : (place ? "timed" : "uncompensated"), st.n, st.bias_deg,
+                    st.n > 0 ? st.sd_deg / std::sqrt(st.n) : 0.0, st.rms_deg, lo, hi, st.cost_deg, st.clock_ppm,
+                    st.refused, st.n);
+        std::fflush(stdout);
+      }
+    }
+  }
+  return 0;
+}
