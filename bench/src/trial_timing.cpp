@@ -42,7 +42,9 @@ void TrialTiming::addPoll(double t0, double t1, const std::string& method, doubl
     steady_t_.push_back(0.5 * (t0 + t1));
     steady_angle_.push_back(angle);
   }
-  if (method == "last-sample" && clock_.ready()) {
+  // The bias that matters is the steady rotation's (the alignment's); a spin-up's dense polls
+  // queue behind each other and would overstate it.
+  if (method == "last-sample" && clock_.ready() && steady_rotation) {
     last_sample_delay_sum_ += 0.5 * (t0 + t1) - clock_.hostTimeOf(static_cast<double>(last_read_seq));
     ++last_sample_polls_;
   }

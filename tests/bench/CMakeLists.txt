@@ -21,3 +21,5 @@ target_compile_definitions(test_device_factory PRIVATE NF_EXAMPLES_DIR="${PROJEC
 nf_add_test(test_operator_message.cpp LABELS unit DEPS nf::bench_devices nf::hal_modbus)
 nf_add_test(test_device_urls.cpp LABELS unit DEPS nf::bench nf::hal_modbus nf::hal_can)
 nf_add_test(test_sim_timing_plan.cpp LABELS unit DEPS nf::bench_devices)
+nf_add_test(test_imu_clock.cpp LABELS unit DEPS nf::bench)
+nf_add_test(test_timed_trials.cpp LABELS unit threaded DEPS nf::bench_devices)

@@ -17,6 +17,23 @@ est::ImuSample sampleAt(std::uint64_t seq) {
   return s;
 }
 
+TEST(TableAngleTracker, TimedPollsAtFractionalSamplePositionsInterpolateExactlyAtConstantRate) {
+  // 0.2 rad/s at 100 Hz: 0.002 rad a sample. Polls placed between samples (their round trip's
+  // middle on the IMU clock) at 10.5 and 30.25.
+  TableAngleTracker tracker;
+  const auto angle = [](double at) { return 1.0 + 0.002 * at; };
+  tracker.addTimedPoll(10.5, angle(10.5));
+  tracker.addTimedPoll(30.25, angle(30.25));
+  for (std::uint64_t k = 11; k <= 31; ++k) tracker.push(sampleAt(k));
+  est::ImuSample s;
+  for (std::uint64_t k = 11; k <= 30; ++k) {
+    ASSERT_TRUE(tracker.pop(s));
+    EXPECT_NEAR(s.table_angle, angle(static_cast<double>(k)), 1e-12) << k;
+  }
+  EXPECT_FALSE(tracker.pop(s));  // sample 31 waits for a poll after it
+  EXPECT_EQ(tracker.latestLatchSeq(), 30u);
+}
+
 TEST(TableAngleTracker, InterpolatesExactlyAtConstantRateAcrossTheZeroCrossing) {
   TableAngleTracker tracker;
   const double rate_per_sample = 0.0017;  // rad per sample, about 10 deg/s

@@ -1,0 +1,103 @@
+// Trials on the simulated rig without a latch, error-free sensors, against closed forms: a poll
+// put on the last sample read is late by the request leg L, so at rate ω the heading is biased
+// by −ω·L; placed at its round trip's middle on the estimated IMU clock, the bias is gone, and the
+// trial's timing record measures what the lab was told to be.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "nf/bench/campaign_plan.h"
+#include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_factory.h"
+#include "nf/bench/device_session.h"
+#include "nf/bench/trial_procedure.h"
+#include "nf/estimation/units.h"
+
+namespace nf::bench {
+namespace {
+
+struct Outcome {
+  TrialResult result;
+  double error_deg = 0.0;
+};
+
+Outcome runTimed(const hal::sim::SimTimingConfig& timing, bool place, est::Algorithm algorithm, double rate_deg_s,
+                 double share = 0.0) {
+  CampaignPlan plan =
+      campaignPlanFromJson(nlohmann::json{{"name", "t"},
+                                          {"azimuths_deg", {30.0}},
+                                          {"algorithms", {std::string(est::algorithmName(algorithm))}},
+                                          {"rotation_rate_deg_s", rate_deg_s},
+                                          {"bench", {{"table_heading_deg", 37.0}}},
+                                          {"durations", {{"settle_s", 1.0}, {"coarse_s", 20.0}, {"fine_s", 120.0}}}});
+  const est::Parameters params = planParameters(plan, ".");
+  const TrialSpec spec = planTrials(plan).front();
+  SimulatedRigConfig c = simulatedRigConfig(plan, params, spec, 1);
+  c.errors = est::ImuErrorModel{};  // error-free sensors: the heading error is the timing's alone
+  c.driver = TurntableUse::kTrial;
+  c.timing = timing;
+  SimulatedRig rig(c);
+  TrialSettings s = trialSettings(plan, params, spec);
+  s.record_raw = false;
+  s.reference_table_heading = plan.bench.table_heading_deg * units::kRadPerDeg;
+  s.place_polls_on_imu_clock = place;
+  s.max_timing_share = share;
+  Outcome o;
+  o.result = runTrial(s, rig.turntable(), rig.imu());
+  if (o.result.heading_error) o.error_deg = *o.result.heading_error * units::kDegPerRad;
+  return o;
+}
+
+hal::sim::SimTimingConfig noLatch(double leg_s, double ppm) {
+  hal::sim::SimTimingConfig t;
+  t.latch = false;
+  t.request = {leg_s, 0.0};
+  t.response = {leg_s, 0.0};
+  t.imu_clock_offset_ppm = ppm;
+  return t;
+}
+
+TEST(TimedTrials, APollOnTheLastSampleIsBiasedByRateTimesLatencyAndAPlacedOneIsNot) {
+  const hal::sim::SimTimingConfig t = noLatch(0.020, 50.0);
+  const Outcome late = runTimed(t, false, est::Algorithm::kContinuous, 10.0);
+  ASSERT_EQ(late.result.status, RunStatus::kFinished) << late.result.reason;
+  EXPECT_EQ(late.result.timing.method, "last-sample");
+  // −ω·L = −10 deg/s × 20 ms = −0.2 deg; the error-free filter's own error is below 0.005 deg
+  // (the placed trial's below), the encoder's quantum 2e-5 deg.
+  EXPECT_NEAR(late.error_deg, -0.2, 0.01);
+  EXPECT_NEAR(late.result.timing.heading_cost_rad * units::kDegPerRad, 0.2, 0.01);
+
+  const Outcome placed = runTimed(t, true, est::Algorithm::kContinuous, 10.0);
+  ASSERT_EQ(placed.result.status, RunStatus::kFinished) << placed.result.reason;
+  EXPECT_EQ(placed.result.timing.method, "timed");
+  EXPECT_NEAR(placed.error_deg, 0.0, 0.005);
+  // The record: a 40 ms round trip without jitter, and the IMU 50 ppm fast.
+  EXPECT_NEAR(placed.result.timing.poll_rtt_median_s, 0.040, 1e-9);
+  EXPECT_NEAR(placed.result.timing.poll_rtt_jitter_s, 0.0, 1e-9);
+  EXPECT_NEAR(placed.result.timing.imu_clock_rate_error * 1e6, 50.0, 0.1);
+  EXPECT_EQ(placed.result.timing.imu_clock_resyncs, 0u);
+}
+
+TEST(TimedTrials, TheLatchStaysPreferredWhereTheControllerHasIt) {
+  hal::sim::SimTimingConfig t = noLatch(0.020, 50.0);
+  t.latch = true;
+  const Outcome o = runTimed(t, true, est::Algorithm::kContinuous, 10.0);
+  ASSERT_EQ(o.result.status, RunStatus::kFinished) << o.result.reason;
+  EXPECT_EQ(o.result.timing.method, "latch");
+  EXPECT_NEAR(o.error_deg, 0.0, 0.005);
+  EXPECT_EQ(o.result.timing.heading_cost_rad, 0.0);
+}
+
+TEST(TimedTrials, TheTimingGateRefusesACostlyTrialWithItsShareInTheMessage) {
+  const Outcome o = runTimed(noLatch(0.020, 0.0), false, est::Algorithm::kContinuous, 10.0, 0.5);
+  EXPECT_EQ(o.result.status, RunStatus::kFailed);
+  EXPECT_EQ(o.result.failure, FailureKind::kGate);
+  EXPECT_NE(o.result.reason.find("gate timing failed"), std::string::npos) << o.result.reason;
+  EXPECT_NE(o.result.reason.find("(limit 50 %, gates.max_timing_share)"), std::string::npos) << o.result.reason;
+  // The same lab, compensated, passes the same gate.
+  const Outcome ok = runTimed(noLatch(0.020, 0.0), true, est::Algorithm::kContinuous, 10.0, 0.5);
+  EXPECT_EQ(ok.result.status, RunStatus::kFinished) << ok.result.reason;
+}
+
+}  // namespace
+}  // namespace nf::bench
