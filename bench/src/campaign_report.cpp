@@ -45,6 +45,7 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.final_heading_deg = s.trial.result.final_heading_deg;
     o.reference_heading_deg = s.reference_heading_deg;
     o.attempts = s.trial.row.attempts;
+    o.timing = s.trial.result.timing;
     outcomes.push_back(o);
   }
   for (const db::TrialRow& row : store.trials(*campaign_id)) {

@@ -281,6 +281,28 @@ Table trialsTable(const Report& report) {
   return t;
 }
 
+// The trials whose table angle did not come from the latch: how it was timed and what that may
+// cost (docs/bench.md "Timing without a latch"). Empty when every trial had the latch.
+Table timingTable(const Report& report) {
+  Table t;
+  t.header = {"#",      "algorithm",       "method",  "poll round trip [ms]", "jitter [ms]", "p99 [ms]",
+              "spikes", "IMU clock [ppm]", "resyncs", "angle residual",       "timing cost"};
+  t.numeric = {true, false, false, true, true, true, true, true, true, true, true};
+  const auto opt = [](const std::optional<double>& v, int digits) {
+    return v ? cell(*v, digits) : std::string("\u2014");
+  };
+  for (const TrialOutcome& o : report.trials) {
+    const db::TimingColumns& c = o.timing;
+    if (c.method.empty() || c.method == "latch") continue;
+    t.rows.push_back({std::to_string(o.index + 1), name(o.algorithm), c.method, opt(c.poll_rtt_median_ms, 1),
+                      opt(c.poll_rtt_jitter_ms, 1), opt(c.poll_rtt_p99_ms, 1),
+                      c.poll_spikes ? std::to_string(*c.poll_spikes) : std::string("\u2014"), opt(c.imu_clock_ppm, 1),
+                      c.imu_clock_resyncs ? std::to_string(*c.imu_clock_resyncs) : std::string("\u2014"),
+                      opt(c.angle_residual_deg, 4), opt(c.timing_cost_deg, 4)});
+  }
+  return t;
+}
+
 Table trailTable(const Report& report) {
   Table t;
   t.header = {"time (UTC)", "trial", "kind", "event"};
@@ -479,6 +501,9 @@ std::string formatMarkdown(const Report& report) {
   out << "## Mean heading error [deg]\n\n" << markdownTable(matrixTable(report, &ReportRow::mean_deg)) << "\n";
   out << "## Statistics [deg]\n\n" << markdownTable(statsTable(report)) << "\n";
   out << "## Trials\n\n" << markdownTable(trialsTable(report));
+  if (const Table timing = timingTable(report); !timing.rows.empty()) {
+    out << "\n## Timing without a latch\n\n" << markdownTable(timing);
+  }
   if (!report.info.trail.empty()) out << "\n## Event trail\n\n" << markdownTable(trailTable(report));
   return out.str();
 }
@@ -508,6 +533,9 @@ std::string formatHtml(const Report& report, const std::vector<AllanCurveRow>& a
   for (est::Algorithm a : report.algorithms) out << scatterSvg(report, a);
   out << "<h2>Statistics [deg]</h2>\n" << htmlTable(statsTable(report));
   out << "<h2>Trials</h2>\n" << htmlTable(trialsTable(report));
+  if (const Table timing = timingTable(report); !timing.rows.empty()) {
+    out << "<h2>Timing without a latch</h2>\n" << htmlTable(timing);
+  }
   if (!report.info.trail.empty()) out << "<h2>Event trail</h2>\n" << htmlTable(trailTable(report));
   if (!allan.empty()) {
     std::vector<std::string> datasets;

@@ -1,5 +1,6 @@
 #include "trial_record.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +12,25 @@
 
 namespace nf::bench {
 namespace record_detail {
+
+namespace {
+// The trial's timing record in the store's units; a figure that is not a number is not stored.
+db::TimingColumns timingColumns(const TimingRecord& t) {
+  constexpr double kMsPerS = 1.0 / units::kMillisecond;
+  const auto finite = [](double v) { return std::isfinite(v) ? std::optional<double>(v) : std::nullopt; };
+  db::TimingColumns c;
+  c.method = t.method;
+  c.poll_rtt_median_ms = finite(t.poll_rtt_median_s * kMsPerS);
+  c.poll_rtt_p99_ms = finite(t.poll_rtt_p99_s * kMsPerS);
+  c.poll_rtt_jitter_ms = finite(t.poll_rtt_jitter_s * kMsPerS);
+  c.poll_spikes = static_cast<std::int64_t>(t.poll_spikes);
+  c.imu_clock_ppm = finite(t.imu_clock_rate_error / units::kPartsPerMillion);
+  c.imu_clock_resyncs = static_cast<std::int64_t>(t.imu_clock_resyncs);
+  c.angle_residual_deg = finite(t.angle_residual_rad * units::kDegPerRad);
+  c.timing_cost_deg = finite(t.heading_cost_rad * units::kDegPerRad);
+  return c;
+}
+}  // namespace
 namespace {
 
 std::string gatesJson(const std::vector<GateResult>& gates) {
@@ -67,6 +87,7 @@ db::StoredResult storedResult(const CampaignPlan& plan, const TrialResult& r, do
   out.started_utc = started_utc;
   out.duration_s = r.imu_end_t - r.imu_start_t;
   out.gates_json = gatesJson(r.gates);
+  out.timing = timingColumns(r.timing);
   // Where coarse and fine alignment started in the raw record, so reprocessing and the Allan
   // curves cut the record the same way the live trial did.
   out.notes = nlohmann::json{{"coarse_start_seq", r.coarse_start_seq}, {"fine_start_seq", r.fine_start_seq}}.dump();

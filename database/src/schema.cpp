@@ -200,6 +200,21 @@ CREATE UNIQUE INDEX campaigns_uuid ON campaigns(uuid);
 CREATE UNIQUE INDEX trials_uuid ON trials(uuid);
 PRAGMA user_version = 5;
 )sql",
+    // 5 -> 6: a trial's timing without a latch (docs/bench.md "Timing without a latch"): how the
+    // table angle was put on IMU time, the status polls' round trips, the IMU clock's rate error
+    // and resyncs, the angle-on-time residual and the heading the timing may cost.
+    R"sql(
+ALTER TABLE trials ADD COLUMN timing_method TEXT NOT NULL DEFAULT '';
+ALTER TABLE trials ADD COLUMN poll_rtt_median_ms REAL;
+ALTER TABLE trials ADD COLUMN poll_rtt_p99_ms REAL;
+ALTER TABLE trials ADD COLUMN poll_rtt_jitter_ms REAL;
+ALTER TABLE trials ADD COLUMN poll_spikes INTEGER;
+ALTER TABLE trials ADD COLUMN imu_clock_ppm REAL;
+ALTER TABLE trials ADD COLUMN imu_clock_resyncs INTEGER;
+ALTER TABLE trials ADD COLUMN angle_residual_deg REAL;
+ALTER TABLE trials ADD COLUMN timing_cost_deg REAL;
+PRAGMA user_version = 6;
+)sql",
 };
 
 }  // namespace nf::db::detail

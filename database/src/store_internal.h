@@ -231,8 +231,10 @@ inline constexpr const char* kResultAssignments =
     "heading_sigma_deg = ?, reference_heading_deg = ?, reference_source = ?, heading_error_deg = ?, "
     "converge_time_s = ?, predicted_sigma_deg = ?, frames = ?, samples = ?, dropped = ?, "
     "duplicated = ?, out_of_order = ?, crc_errors = ?, bad_dlc = ?, gaps = ?, bad_lines = ?, max_gap_s = ?, "
-    "jitter_rms_s = ?, gates_json = ?, notes = ?";
-inline constexpr int kResultBindCount = 23;
+    "jitter_rms_s = ?, gates_json = ?, notes = ?, timing_method = ?, poll_rtt_median_ms = ?, "
+    "poll_rtt_p99_ms = ?, poll_rtt_jitter_ms = ?, poll_spikes = ?, imu_clock_ppm = ?, imu_clock_resyncs = ?, "
+    "angle_residual_deg = ?, timing_cost_deg = ?";
+inline constexpr int kResultBindCount = 32;
 
 TrialRow readTrial(SQLite::Statement& st, const std::string& path);
 void validateResult(const StoredResult& r);

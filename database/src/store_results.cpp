@@ -15,7 +15,9 @@ constexpr const char* kResultColumns =
     "started_utc, finished_utc, duration_s, final_heading_deg, heading_sigma_deg, "
     "reference_heading_deg, reference_source, heading_error_deg, converge_time_s, "
     "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, "
-    "gaps, bad_lines, max_gap_s, jitter_rms_s, gates_json, notes";
+    "gaps, bad_lines, max_gap_s, jitter_rms_s, gates_json, notes, timing_method, poll_rtt_median_ms, "
+    "poll_rtt_p99_ms, poll_rtt_jitter_ms, poll_spikes, imu_clock_ppm, imu_clock_resyncs, angle_residual_deg, "
+    "timing_cost_deg";
 
 StoredResult readResult(SQLite::Statement& st, int first, const std::string& path, RowId trial_id) {
   const RowReader row(st, path, "trials", trial_id);
@@ -40,6 +42,16 @@ StoredResult readResult(SQLite::Statement& st, int first, const std::string& pat
   c.jitter_rms_s = row.realOrZero(i++);
   r.gates_json = text(st.getColumn(i++));
   r.notes = text(st.getColumn(i++));
+  TimingColumns& t = r.timing;
+  t.method = text(st.getColumn(i++));
+  t.poll_rtt_median_ms = row.optReal(i++);
+  t.poll_rtt_p99_ms = row.optReal(i++);
+  t.poll_rtt_jitter_ms = row.optReal(i++);
+  t.poll_spikes = row.optInteger(i++);
+  t.imu_clock_ppm = row.optReal(i++);
+  t.imu_clock_resyncs = row.optInteger(i++);
+  t.angle_residual_deg = row.optReal(i++);
+  t.timing_cost_deg = row.optReal(i++);
   return r;
 }
 

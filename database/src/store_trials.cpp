@@ -87,6 +87,16 @@ void bindResult(SQLite::Statement& st, int first, const StoredResult& r) {
   st.bind(i++, c.jitter_rms_s);
   st.bind(i++, r.gates_json);
   st.bind(i++, r.notes);
+  const TimingColumns& t = r.timing;
+  st.bind(i++, t.method);
+  for (const std::optional<double>& v : {t.poll_rtt_median_ms, t.poll_rtt_p99_ms, t.poll_rtt_jitter_ms}) {
+    bindOpt(st, i++, v);
+  }
+  bindOpt(st, i++, t.poll_spikes);
+  bindOpt(st, i++, t.imu_clock_ppm);
+  bindOpt(st, i++, t.imu_clock_resyncs);
+  bindOpt(st, i++, t.angle_residual_deg);
+  bindOpt(st, i++, t.timing_cost_deg);
 }
 
 void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<SeriesRow>& series) {

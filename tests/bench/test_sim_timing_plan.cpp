@@ -6,6 +6,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/device_factory.h"
+#include "nf/bench/report.h"
 
 namespace nf::bench {
 namespace {
@@ -81,6 +82,34 @@ TEST(SimTimingPlan, ImpossibleModelsGetOneLineNamingTheField) {
   EXPECT_EQ(errorOf(withTiming({{"can", {{"burst_samples", 80}, {"burst_period_s", 5.0}}}})),
             at + "can.burst_samples: 80 samples hold 0.8 s, more than 0.5 s or than burst_period_s 5");
   EXPECT_EQ(errorOf(withTiming({{"modbus", {{"mean_ms", 1.0}}}})).rfind(at + "modbus.mean_ms: unknown field", 0), 0u);
+}
+
+}  // namespace
+}  // namespace nf::bench
+
+namespace nf::bench {
+namespace {
+
+TEST(TimingReport, TrialsWithoutTheLatchGetATimingTableAndLatchedOnesDoNot) {
+  TrialOutcome latched;
+  latched.index = 0;
+  latched.algorithm = est::Algorithm::kContinuous;
+  latched.timing.method = "latch";
+  TrialOutcome timed = latched;
+  timed.index = 1;
+  timed.timing.method = "timed";
+  timed.timing.poll_rtt_median_ms = 40.25;
+  timed.timing.poll_rtt_jitter_ms = 7.0;
+  timed.timing.imu_clock_ppm = 49.9;
+  timed.timing.timing_cost_deg = 0.0352;
+  const std::string without = formatMarkdown(computeReport({latched}, {}));
+  EXPECT_EQ(without.find("Timing without a latch"), std::string::npos);
+  const std::string with = formatMarkdown(computeReport({latched, timed}, {}));
+  ASSERT_NE(with.find("## Timing without a latch"), std::string::npos) << with;
+  EXPECT_NE(with.find("| 2 | continuous | timed | 40.2 | 7.0 |"), std::string::npos) << with;
+  EXPECT_NE(with.find("| 49.9 |"), std::string::npos);
+  EXPECT_NE(with.find("| 0.0352 |"), std::string::npos);
+  EXPECT_EQ(with.find("| 1 | continuous | latch"), std::string::npos);
 }
 
 }  // namespace

@@ -10,3 +10,4 @@ nf_add_test(test_store_crash.cpp LABELS unit DEPS nf::database SQLiteCpp)
 # Someone else's file: schema check, query guard, typed reads, special files, URI names, close.
 nf_add_test(test_store_trust.cpp LABELS unit DEPS nf::database SQLiteCpp)
 add_subdirectory(pg)
+nf_add_test(test_store_timing.cpp LABELS unit DEPS nf::database SQLiteCpp)

@@ -272,7 +272,7 @@ TEST(StoreMigration, Version4GetsAGlobalIdForEveryRowAndItsHostAsBenchId) {
     ASSERT_EQ(db.execAndGet("PRAGMA user_version").getInt(), 4);
   }
   Store s = Store::open(path);
-  EXPECT_EQ(s.schemaVersion(), 5);
+  EXPECT_EQ(s.schemaVersion(), kSchemaVersion);
   const std::vector<CampaignRecord> campaigns = s.campaigns();
   ASSERT_EQ(campaigns.size(), 2u);
   EXPECT_EQ(campaigns[0].provenance.bench_id, campaigns[0].provenance.host);

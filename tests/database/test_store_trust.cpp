@@ -67,7 +67,7 @@ OpenMode readOnly() {
 TEST(StoreTrust, EveryObjectNfbenchDoesNotCreateIsRefusedByName) {
   struct Case {
     const char* sql;
-    const char* expected;
+    std::string expected;
   };
   const Case cases[] = {
       {"CREATE TRIGGER x AFTER UPDATE ON trials BEGIN UPDATE trials SET heading_error_deg = 0.0001; END",
@@ -80,8 +80,10 @@ TEST(StoreTrust, EveryObjectNfbenchDoesNotCreateIsRefusedByName) {
        "schema object index \"trials_status\" is not one nfbench creates"},
       // Altered: a generated column computes what a reader sees.
       {"DROP TABLE trial_bus_logs; CREATE TABLE trial_bus_logs (trial_id INTEGER PRIMARY KEY, format TEXT, data BLOB)",
-       "schema object table \"trial_bus_logs\" is not the one nfbench creates for schema version 5 (altered)"},
-      {"DROP INDEX events_campaign", "schema object index \"events_campaign\" of schema version 5 is missing"},
+       "schema object table \"trial_bus_logs\" is not the one nfbench creates for schema version " +
+           std::to_string(kSchemaVersion) + " (altered)"},
+      {"DROP INDEX events_campaign",
+       "schema object index \"events_campaign\" of schema version " + std::to_string(kSchemaVersion) + " is missing"},
   };
   for (const Case& c : cases) {
     ScratchDir dir;

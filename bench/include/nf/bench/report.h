@@ -42,6 +42,9 @@ struct TrialOutcome {
   /// limits it is given (so a report with new limits is consistent); this one is not used there.
   std::optional<Verdict> verdict;
   int attempts = 0;  ///< attempts made (0: never started)
+  /// How the table angle was put on IMU time and what it cost (db::TimingColumns; docs/bench.md
+  /// "Timing without a latch"). The report lists the trials whose method is not the latch.
+  db::TimingColumns timing;
 };
 
 /// One row of `allan_curves` (docs/database.md): dataset is e.g. "before" / "after"

@@ -121,6 +121,20 @@ struct LockHolder {
 };
 
 /// The result columns of a trial row.
+/// How a trial put the table angle on IMU time, and what its timing cost (docs/bench.md "Timing
+/// without a latch"); absent in trials stored before schema 6.
+struct TimingColumns {
+  std::string method;  ///< "latch", "timed", "last-sample"; empty: not recorded
+  std::optional<double> poll_rtt_median_ms;
+  std::optional<double> poll_rtt_p99_ms;
+  std::optional<double> poll_rtt_jitter_ms;
+  std::optional<std::int64_t> poll_spikes;
+  std::optional<double> imu_clock_ppm;  ///< the IMU's clock against the host's
+  std::optional<std::int64_t> imu_clock_resyncs;
+  std::optional<double> angle_residual_deg;  ///< the angle-on-time model's RMS residual
+  std::optional<double> timing_cost_deg;     ///< heading the timing may cost, 1σ
+};
+
 struct StoredResult {
   double final_heading_deg = 0.0;
   double heading_sigma_deg = 0.0;  ///< σ the filter reports
@@ -135,6 +149,7 @@ struct StoredResult {
   double duration_s = 0.0;   ///< trial duration in IMU time
   std::string gates_json;    ///< pass/fail gates with values (valid JSON or empty)
   std::string notes;
+  TimingColumns timing;
 };
 
 /// One point of the 1 Hz series (stored one row per point, table trial_series).
