@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nf/bench/campaign_plan.h"
@@ -124,8 +126,13 @@ int main(int argc, char** argv) {
     labs.push_back({"latched, 5 deg/s", true, 20.0, 5.0, 50.0, 5.0});
     labs.push_back({"no latch, 20 +- 5 ms, 50 ppm, 5 deg/s", false, 20.0, 5.0, 50.0, 5.0});
   }
-  std::printf("| lab | algorithm | polls | n | bias deg | RMS deg (90 %% band) | cost deg | clock ppm | gate |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  // Latched RMS per (rate, algorithm), for the ratio column: the same trial seeds draw the same
+  // sensor noise, so the ratio compares like with like.
+  std::map<std::pair<double, int>, double> latched_rms;
+  std::printf(
+      "| lab | algorithm | polls | n | bias deg (± s.e.) | RMS deg [90 %% band] | RMS / latched | cost deg | "
+      "clock ppm | refused at 50 %% |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Lab& lab : labs) {
     for (est::Algorithm a : {est::Algorithm::kContinuous, est::Algorithm::kContinuousExt}) {
       for (bool place : {true, false}) {
@@ -139,10 +146,14 @@ int main(int argc, char** argv) {
         };
         const double lo = st.rms_deg * std::sqrt(st.n / chi2(1.6449));
         const double hi = st.rms_deg * std::sqrt(st.n / chi2(-1.6449));
-        std::printf("| %s | %s | %s | %d | %+.4f ± %.4f | %.4f [%.4f, %.4f] | %.4f | %.1f | %d/%d |\n", lab.name,
+        const std::pair<double, int> key{lab.rate_deg_s, static_cast<int>(a)};
+        if (lab.latch) latched_rms[key] = st.rms_deg;
+        const auto base_it = latched_rms.find(key);
+        const double ratio = base_it != latched_rms.end() ? st.rms_deg / base_it->second : std::nan("");
+        std::printf("| %s | %s | %s | %d | %+.4f ± %.4f | %.4f [%.4f, %.4f] | %.2f | %.4f | %.1f | %d/%d |\n", lab.name,
                     std::string(est::algorithmName(a)).c_str(),
                     lab.latch ? "latch" : (place ? "timed" : "uncompensated"), st.n, st.bias_deg,
-                    st.n > 0 ? st.sd_deg / std::sqrt(st.n) : 0.0, st.rms_deg, lo, hi, st.cost_deg, st.clock_ppm,
+                    st.n > 0 ? st.sd_deg / std::sqrt(st.n) : 0.0, st.rms_deg, lo, hi, ratio, st.cost_deg, st.clock_ppm,
                     st.refused, st.n);
         std::fflush(stdout);
       }
