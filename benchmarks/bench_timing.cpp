@@ -17,7 +17,7 @@
 #include "nf/bench/device_factory.h"
 #include "nf/bench/device_session.h"
 #include "nf/bench/trial_procedure.h"
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 
 namespace {
 

@@ -5,7 +5,7 @@
 # device_key.cpp: which device an address reaches (resolved), for the ownership locks.
 nf_add_library(hal SOURCES src/hal_error.cpp src/device_url.cpp src/device_key.cpp src/ignored_errors.cpp src/imu_source.cpp
                src/sim_timing.cpp
-               DEPS nf::estimation)
+               DEPS nf::core nf::estimation)
 add_subdirectory(sim)
 add_subdirectory(modbus)
 add_subdirectory(can)

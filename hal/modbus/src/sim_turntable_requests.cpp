@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "nf/estimation/units.h"
+#include "nf/core/units.h"
 #include "nf/hal/modbus/modbus_error.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
 #include "sim_server_detail.h"

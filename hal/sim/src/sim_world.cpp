@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "nf/core/units.h"
 #include "nf/estimation/rotation.h"
-#include "nf/estimation/units.h"
 
 namespace nf::hal::sim {
 namespace {
