@@ -73,6 +73,32 @@ Field vector3(std::string path, At at, Range range) {
       });
 }
 
+// A field of devices.simulation.timing: written only where it is not the ideal lab's.
+template <typename At>
+Field timing(std::string path, At at, Range range) {
+  return number(std::move(path), at, range).when([at](const CampaignPlan& p) { return at(p) != 0.0; });
+}
+
+// A jitter must stay below the bench's shortest poll period (0.1 s), or polls would overtake each
+// other: not a lab that can occur.
+template <typename At>
+Field jitter(std::string path, At at) {
+  return typed(row(
+                   std::move(path), at,
+                   [at](const ObjectReader& in, const std::string& key, CampaignPlan& p) {
+                     const double v = in.number(key, at(p), Range{-1e9, 1e9});
+                     if (!(v >= 0.0 && v < 100.0)) {
+                       in.context().fail(in.at(key), num(v) +
+                                                         " is outside [0, 100) ms: a jitter is never negative "
+                                                         "and stays below the bench's shortest poll period");
+                     }
+                     at(p) = v;
+                   },
+                   plainWrite(at)),
+               PlanFieldKind::kNumber, Range{0.0, 100.0, false, true})
+      .when([at](const CampaignPlan& p) { return at(p) != 0.0; });
+}
+
 // A limit's help names every algorithm's default: one text for all four rows of a bound.
 std::string limitDefaults(double AcceptanceLimits::*bound) {
   std::string out;
@@ -223,6 +249,40 @@ const std::vector<Field>& fields() {
     f.push_back(vector3("devices.simulation.lever_arm_m", NF_AT(devices.simulation.lever_arm_m), lever));
     f.push_back(
         vector3("devices.simulation.misalignment_deg", NF_AT(devices.simulation.misalignment_deg), misalignment));
+    // The simulated lab's timing (docs/campaign-plan.md "Timing").
+    f.push_back(custom("devices.simulation.timing.latch", NF_AT(devices.simulation.timing.latch), readLatch)
+                    .when([](const CampaignPlan& p) { return !p.devices.simulation.timing.latch; }));
+    const R delay_ms{0.0, 250.0};
+    f.push_back(timing("devices.simulation.timing.modbus.request_mean_ms",
+                       NF_AT(devices.simulation.timing.request_mean_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.modbus.request_jitter_ms",
+                       NF_AT(devices.simulation.timing.request_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.modbus.response_mean_ms",
+                       NF_AT(devices.simulation.timing.response_mean_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.modbus.response_jitter_ms",
+                       NF_AT(devices.simulation.timing.response_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.modbus.spike_probability",
+                       NF_AT(devices.simulation.timing.spike_probability), R{0.0, 1.0}));
+    f.push_back(
+        timing("devices.simulation.timing.modbus.spike_ms", NF_AT(devices.simulation.timing.spike_ms), delay_ms));
+    f.push_back(
+        custom("devices.simulation.timing.modbus.rtu_baud", NF_AT(devices.simulation.timing.rtu_baud), readRtuBaud)
+            .when([](const CampaignPlan& p) { return p.devices.simulation.timing.rtu_baud != 0; }));
+    const R ppm{-1000.0, 1000.0};
+    f.push_back(timing("devices.simulation.timing.imu_clock.offset_ppm",
+                       NF_AT(devices.simulation.timing.imu_clock_offset_ppm), ppm));
+    f.push_back(timing("devices.simulation.timing.imu_clock.drift_ppm_h",
+                       NF_AT(devices.simulation.timing.imu_clock_drift_ppm_h), ppm));
+    f.push_back(
+        timing("devices.simulation.timing.can.latency_ms", NF_AT(devices.simulation.timing.can_latency_ms), delay_ms));
+    f.push_back(jitter("devices.simulation.timing.can.jitter_ms", NF_AT(devices.simulation.timing.can_jitter_ms)));
+    f.push_back(timing("devices.simulation.timing.can.burst_period_s", NF_AT(devices.simulation.timing.burst_period_s),
+                       R{0.0, 3600.0}));
+    f.push_back(
+        integer("devices.simulation.timing.can.burst_samples", NF_AT(devices.simulation.timing.burst_samples), 0, 1000)
+            .when([](const CampaignPlan& p) { return p.devices.simulation.timing.burst_samples != 0; })
+            .then(checkBursts));
+
     f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), lever));
     f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), misalignment));
 

@@ -251,4 +251,32 @@ void checkImuPort(const ObjectReader& in, const CampaignPlan& plan) {
     checkAddress(in, "port", [&] { hal::SlcanPort::parse(plan.devices.imu.port); });
 }
 
+void readLatch(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  if (!in.has(key)) return;
+  const json& v = in.raw(key);
+  if (!v.is_boolean()) in.context().fail(in.at(key), "must be true or false, got " + input::jsonExcerpt(v));
+  plan.devices.simulation.timing.latch = v.get<bool>();
+}
+
+void readRtuBaud(const ObjectReader& in, const std::string& key, CampaignPlan& plan) {
+  int& baud = plan.devices.simulation.timing.rtu_baud;
+  baud = in.integer(key, baud, 0, 1000000);
+  if (baud != 0 && baud < 1200) in.context().fail(in.at(key), num(baud) + " is neither 0 (TCP) nor in [1200, 1000000]");
+}
+
+// A burst holds samples back from the reader: both its fields or neither, and shorter than its
+// period and than the world's lead (0.5 s; hal/sim_timing.h).
+void checkBursts(const ObjectReader& in, const CampaignPlan& plan) {
+  const SimTimingPlan& t = plan.devices.simulation.timing;
+  if ((t.burst_samples == 0) != (t.burst_period_s == 0.0)) {
+    in.context().fail(in.at("burst_samples"), "bursts need both burst_period_s > 0 and burst_samples > 0");
+  }
+  const double hold_s = t.burst_samples / plan.devices.imu.sample_rate_hz;
+  if (t.burst_samples > 0 && (hold_s > 0.5 || hold_s >= t.burst_period_s)) {
+    in.context().fail(in.at("burst_samples"), num(t.burst_samples) + " samples hold " + num(hold_s) +
+                                                  " s, more than 0.5 s or than burst_period_s " +
+                                                  num(t.burst_period_s));
+  }
+}
+
 }  // namespace nf::bench::plan_detail

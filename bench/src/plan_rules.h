@@ -50,10 +50,13 @@ void readAlgorithms(const ObjectReader& in, const std::string& key, CampaignPlan
 void readLimits(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
 void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
+void readLatch(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
+void readRtuBaud(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
 
 // --- Cross-field rules, each run after the last field it reads. ---
 
 void checkModbusUrlGiven(const ObjectReader& in, const CampaignPlan& plan);
+void checkBursts(const ObjectReader& in, const CampaignPlan& plan);
 void checkTurntableUrl(const ObjectReader& in, const CampaignPlan& plan);
 void checkFlipInsideFine(const ObjectReader& in, const CampaignPlan& plan);
 void checkWholeTurnInFine(const ObjectReader& in, const CampaignPlan& plan);

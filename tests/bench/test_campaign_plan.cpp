@@ -870,6 +870,13 @@ TEST(PlanFields, RangesAndDefaultsAreThoseTheReaderApplies) {
       if (f.path == "two_position.flip_time_s" || f.path == "two_position.flip_duration_s")
         doc["algorithms"] = {"fixed"};
       if (f.path == "rotation_rate_deg_s") doc["algorithms"] = {"continuous"};
+      // A burst needs both its fields, and holds back less than 0.5 s of samples.
+      const json::json_pointer can("/devices/simulation/timing/can");
+      if (f.path == "devices.simulation.timing.can.burst_period_s") doc[can / "burst_samples"] = v > 0.0 ? 1 : 0;
+      if (f.path == "devices.simulation.timing.can.burst_samples") {
+        doc[can / "burst_period_s"] = v > 0.0 ? 3600.0 : 0.0;
+        doc["devices"]["imu"]["sample_rate_hz"] = 10000.0;
+      }
       return doc;
     };
     const double step = f.kind == PlanFieldKind::kInteger ? 1.0 : std::max(1e-6, (r.hi - r.lo) * 1e-6);

@@ -119,12 +119,13 @@ TEST(StoreRefusal, NewerSchemaNamesBothVersions) {
   const std::string path = makeNfbenchFile(dir, "future.db");
   {
     SQLite::Database db(path, SQLite::OPEN_READWRITE);
-    db.exec("PRAGMA user_version = 7");
+    db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion + 1));
   }
   const auto before = snapshot(path);
   for (bool ro : {false, true}) {
     expectRefusal(tryOpen(path, {true, ro, 100}), StoreErrorKind::kSchemaTooNew, path,
-                  {"schema version 7", "newer than this nfbench's " + std::to_string(kSchemaVersion)});
+                  {"schema version " + std::to_string(kSchemaVersion + 1),
+                   "newer than this nfbench's " + std::to_string(kSchemaVersion)});
   }
   EXPECT_TRUE(snapshot(path) == before);
 }
