@@ -93,7 +93,8 @@ TEST(TimedTrials, TheTimingGateRefusesACostlyTrialWithItsShareInTheMessage) {
   EXPECT_EQ(o.result.status, RunStatus::kFailed);
   EXPECT_EQ(o.result.cause.kind, FailureKind::kGate);
   EXPECT_NE(o.result.cause.detail.find("gate timing failed"), std::string::npos) << o.result.cause.detail;
-  EXPECT_NE(o.result.cause.detail.find("(limit 50 %, gates.max_timing_share)"), std::string::npos) << o.result.cause.detail;
+  EXPECT_NE(o.result.cause.detail.find("(limit 50 %, gates.max_timing_share)"), std::string::npos)
+      << o.result.cause.detail;
   // The same lab, compensated, passes the same gate.
   const Outcome ok = runTimed(noLatch(0.020, 0.0), true, est::Algorithm::kContinuous, 10.0, 0.5);
   EXPECT_EQ(ok.result.status, RunStatus::kFinished) << ok.result.cause.detail;
