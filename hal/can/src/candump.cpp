@@ -1,8 +1,14 @@
 #include "nf/hal/can/candump.h"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
-#include <iostream>
 
 #include <fmt/format.h>
 
@@ -187,7 +193,7 @@ void CandumpWriter::flush() {
 
 CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path) {
   if (path == "-") {
-    in_ = &std::cin;
+    fd_ = STDIN_FILENO;
     return;
   }
   try {
@@ -195,29 +201,86 @@ CandumpReplayIo::CandumpReplayIo(const std::string& path) : path_(path) {
   } catch (const input::InputError& e) {
     throw HalError(HalErrorKind::kConfig, e.what());
   }
-  file_.open(path, std::ios::binary);
-  if (!file_) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
-  in_ = &file_;
+  // Non-blocking: opening a FIFO for reading would otherwise wait for its writer without limit.
+  fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd_ < 0) throw HalError(HalErrorKind::kSystem, "cannot open candump log " + path + ": " + std::strerror(errno));
+  owns_fd_ = true;
 }
 
-bool CandumpReplayIo::readLine(std::string& line) {
-  line.clear();
-  std::streambuf* buf = in_->rdbuf();
+CandumpReplayIo::~CandumpReplayIo() {
+  if (owns_fd_) ::close(fd_);
+}
+
+void CandumpReplayIo::refuseLongLine() const {
+  throw HalError(HalErrorKind::kProtocol, path_ + ":" + std::to_string(line_no_ + 1) + ": line longer than " +
+                                              std::to_string(kMaxCandumpLineBytes) + " bytes (not a candump log)");
+}
+
+CandumpReplayIo::Line CandumpReplayIo::readLine(std::string& line, double timeout_s) {
+  using Clock = std::chrono::steady_clock;
+  // Waits are cut into slices so that interrupt() is noticed (a poll on a pipe is not woken).
+  constexpr int kSliceMs = 100;
+  constexpr std::size_t kChunkBytes = 1 << 16;
+  const bool forever = timeout_s < 0;
+  const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                        std::chrono::duration<double>(forever ? 0 : timeout_s));
+  std::size_t searched = begin_;  // no newline before this
   for (;;) {
-    const int c = buf->sbumpc();
-    if (c == std::char_traits<char>::eof()) return !line.empty();
-    if (c == '\n') return true;
-    if (line.size() == kMaxCandumpLineBytes) {
-      throw HalError(HalErrorKind::kProtocol, path_ + ":" + std::to_string(line_no_ + 1) + ": line longer than " +
-                                                  std::to_string(kMaxCandumpLineBytes) + " bytes (not a candump log)");
+    const std::size_t newline = buffer_.find('\n', searched);
+    if (newline != std::string::npos) {
+      if (newline - begin_ > kMaxCandumpLineBytes) refuseLongLine();
+      line.assign(buffer_, begin_, newline - begin_);
+      begin_ = newline + 1;
+      return Line::kLine;
     }
-    line += static_cast<char>(c);
+    searched = buffer_.size();
+    if (searched - begin_ > kMaxCandumpLineBytes) refuseLongLine();
+    if (at_end_) {
+      if (begin_ == buffer_.size()) return Line::kEnd;
+      line.assign(buffer_, begin_, std::string::npos);  // a last line without its newline
+      begin_ = buffer_.size();
+      return Line::kLine;
+    }
+    if (interrupted_) return Line::kEnd;
+    // Only the unconsumed part is kept: the buffer holds at most one bounded line and a chunk.
+    buffer_.erase(0, begin_);
+    searched -= begin_;
+    begin_ = 0;
+    int wait_ms = kSliceMs;
+    if (!forever) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      wait_ms = static_cast<int>(std::clamp<long long>(left, 0, kSliceMs));
+    }
+    struct pollfd p {
+      fd_, POLLIN, 0
+    };
+    const int ready = ::poll(&p, 1, wait_ms);
+    if (ready < 0 && errno != EINTR) {
+      throw HalError(HalErrorKind::kSystem, "poll on candump log " + path_ + ": " + std::strerror(errno));
+    }
+    if (ready <= 0) {
+      if (!forever && Clock::now() >= deadline) return Line::kTimeout;
+      continue;
+    }
+    // Readable, or the writer hung up (POLLHUP): read() tells data from the end.
+    const std::size_t have = buffer_.size();
+    buffer_.resize(have + kChunkBytes);
+    const ssize_t n = ::read(fd_, &buffer_[have], kChunkBytes);
+    buffer_.resize(have + (n > 0 ? static_cast<std::size_t>(n) : 0));
+    if (n == 0) {
+      at_end_ = true;
+    } else if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+      throw HalError(HalErrorKind::kSystem, "read from candump log " + path_ + ": " + std::strerror(errno));
+    }
   }
 }
 
-IoStatus CandumpReplayIo::readFrame(struct can_frame& frame, double& rx_time_s, double /*timeout_s*/) {
+IoStatus CandumpReplayIo::readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) {
   std::string line;
-  while (readLine(line)) {
+  for (;;) {
+    const Line got = readLine(line, timeout_s);
+    if (got == Line::kTimeout) return IoStatus::kTimeout;
+    if (got == Line::kEnd) return IoStatus::kEndOfStream;
     ++line_no_;
     if (line.empty() || line[0] == '#') continue;  // blank lines and comments
     std::string iface, error;
@@ -226,7 +289,6 @@ IoStatus CandumpReplayIo::readFrame(struct can_frame& frame, double& rx_time_s, 
     }
     return IoStatus::kFrame;
   }
-  return IoStatus::kEndOfStream;
 }
 
 void CandumpReplayIo::writeFrame(const struct can_frame&) {

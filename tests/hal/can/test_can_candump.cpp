@@ -1,14 +1,17 @@
 // candump log lines (can-utils `candump -l` format), the writer, replay and recording.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <thread>
 
+#include "nf/hal/can/can_imu_source.h"
 #include "nf/hal/can/candump.h"
 #include "nf/hal/can/codec.h"
 #include "nf/hal/hal_error.h"
@@ -216,13 +219,96 @@ TEST(Candump, AFifoIsReadAsAStream) {
     CandumpReplayIo replay(path);
     struct can_frame f;
     double t;
+    // A pipe is waited on: a timeout of 0 would take only what the writer has already written.
     for (int i = 0; i < 100; ++i) {
-      ASSERT_EQ(replay.readFrame(f, t, 0.0), IoStatus::kFrame);
+      ASSERT_EQ(replay.readFrame(f, t, 10.0), IoStatus::kFrame);
       EXPECT_EQ(f.data[0], i);
     }
-    EXPECT_THROW(replay.readFrame(f, t, 0.0), HalError);
+    EXPECT_THROW(replay.readFrame(f, t, 10.0), HalError);
   }
   writer.join();
+  std::remove(path.c_str());
+}
+
+// Seconds since `start`, to show a read came back after its timeout and not much later.
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+TEST(Candump, AFifoWhoseWriterGoesSilentTimesOutAndGoesOnWhenItWritesAgain) {
+  // A FIFO writer that went silent used to hang the reader for ever, whatever the plan's
+  // read_timeout_s: every wait on the pipe now ends at the read's timeout, as on a silent bus.
+  const std::string path = tempPath("silent");
+  ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+  constexpr double kTimeout = 0.3;
+  {
+    // Opened before any writer: the open itself no longer waits for one.
+    const auto opened = std::chrono::steady_clock::now();
+    CandumpReplayIo replay(path);
+    EXPECT_LT(secondsSince(opened), kTimeout);
+    struct can_frame f;
+    double t;
+    auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kTimeout);  // no writer yet
+    EXPECT_GE(secondsSince(start), kTimeout);
+
+    const int w = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    ASSERT_GE(w, 0);
+    auto put = [w](const std::string& text) {
+      ASSERT_EQ(::write(w, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+    };
+    put(formatCandumpLine(frame(0x101, {1}), 1.0, "can0") + "\n");
+    ASSERT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kFrame);
+    EXPECT_EQ(f.data[0], 1);
+    start = std::chrono::steady_clock::now();
+    EXPECT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kTimeout);  // the writer is silent
+    const double waited = secondsSince(start);
+    EXPECT_GE(waited, kTimeout);
+    EXPECT_LT(waited, kTimeout + 5.0);  // bounded by its timeout, not by the writer
+
+    // Half a line, then silence: a timeout, and the half is kept for the rest.
+    const std::string line = formatCandumpLine(frame(0x102, {2, 3}), 2.0, "can0");
+    put(line.substr(0, 10));
+    EXPECT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kTimeout);
+    put(line.substr(10) + "\n");
+    ASSERT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kFrame);
+    EXPECT_EQ(f.can_id, 0x102u);
+    EXPECT_EQ(f.len, 2);
+    EXPECT_EQ(f.data[1], 3);
+    EXPECT_DOUBLE_EQ(t, 2.0);
+
+    // The writer closing its end is the end of the log.
+    ::close(w);
+    EXPECT_EQ(replay.readFrame(f, t, kTimeout), IoStatus::kEndOfStream);
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Candump, ASilentFifoIsAnImuTimeoutAndInterruptEndsAWaitWithoutOne) {
+  const std::string path = tempPath("silent-imu");
+  ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+  const int w = ::open(path.c_str(), O_RDWR | O_CLOEXEC);  // a writer that never writes
+  ASSERT_GE(w, 0);
+  {
+    CanImuSource source(std::make_unique<CandumpReplayIo>(path), 100.0);
+    est::ImuSample s;
+    const auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(source.read(s, 0.2), ReadStatus::kTimeout);
+    EXPECT_GE(secondsSince(start), 0.2);
+  }
+  {
+    // A read without a limit still ends when another thread interrupts the log.
+    CandumpReplayIo replay(path);
+    std::thread stopper([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      replay.interrupt();
+    });
+    struct can_frame f;
+    double t;
+    EXPECT_EQ(replay.readFrame(f, t, -1.0), IoStatus::kEndOfStream);
+    stopper.join();
+  }
+  ::close(w);
   std::remove(path.c_str());
 }
 

@@ -5,10 +5,10 @@
 // 8 extended; error frames 8 digits with CAN_ERR_FLAG), '#', data as hex pairs ("R" for a remote
 // frame, optionally followed by its DLC digit). Record a trial's bus traffic, replay it as an IMU
 // source. docs/can-imu-protocol.md §9.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
-#include <istream>
 #include <memory>
 #include <string>
 
@@ -44,26 +44,41 @@ class CandumpWriter {
 inline constexpr std::size_t kMaxCandumpLineBytes = 4096;
 
 /// Replays a candump log as a frame source: readFrame returns the logged frames with their logged
-/// times (as fast as read; timeouts never expire), then kEndOfStream. A malformed line, or one
-/// longer than kMaxCandumpLineBytes, throws HalError kProtocol "<path>:<line>: <reason>".
-/// writeFrame is refused (kConfig).
+/// times, then kEndOfStream. A malformed line, or one longer than kMaxCandumpLineBytes, throws
+/// HalError kProtocol "<path>:<line>: <reason>". writeFrame is refused (kConfig).
 ///
 /// `path` is a regular file within nf::input's data-file limit, a FIFO, or `-` for standard input
 /// (a pipe from `candump -L` or another program); a device node, a directory or a socket is
-/// refused with HalError kConfig before anything is read (docs/input-files.md).
+/// refused with HalError kConfig before anything is read (docs/input-files.md). A file is read as
+/// fast as it is asked for. A FIFO or a pipe is waited on for at most readFrame's timeout: a writer
+/// that goes silent (or has not opened the FIFO yet) gives kTimeout, as a silent bus does, and a
+/// line it left half written is kept for the next call; the end is the writer closing its end.
 class CandumpReplayIo : public FrameIo {
  public:
   explicit CandumpReplayIo(const std::string& path);
+  ~CandumpReplayIo() override;
+  CandumpReplayIo(const CandumpReplayIo&) = delete;
+  CandumpReplayIo& operator=(const CandumpReplayIo&) = delete;
   IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override;
   void writeFrame(const struct can_frame& frame) override;
+  /// A blocked or later readFrame returns kEndOfStream (another thread may call it).
+  void interrupt() override { interrupted_ = true; }
   std::string describe() const override { return "candump log " + (path_ == "-" ? std::string("stdin") : path_); }
 
  private:
-  bool readLine(std::string& line);  // false at the end; bounded by kMaxCandumpLineBytes
+  enum class Line { kLine, kTimeout, kEnd };
+  // The next line (without its newline) within timeout_s (< 0: no limit); bounded by
+  // kMaxCandumpLineBytes.
+  Line readLine(std::string& line, double timeout_s);
+  [[noreturn]] void refuseLongLine() const;
 
   std::string path_;
-  std::ifstream file_;
-  std::istream* in_ = nullptr;  // file_, or std::cin for `-`
+  int fd_ = -1;           // the log, or 0 for `-`
+  bool owns_fd_ = false;  // not standard input
+  std::string buffer_;    // read ahead; what is before begin_ is consumed
+  std::size_t begin_ = 0;
+  bool at_end_ = false;  // read() gave 0: the file or the writer's end is closed
+  std::atomic<bool> interrupted_{false};
   std::uint64_t line_no_ = 0;
 };
 
