@@ -361,13 +361,39 @@ void SampleAssembler::onStatus(std::uint32_t counter32) {
 }
 
 void SampleAssembler::renumber(std::uint64_t shift) {
-  // A multiple of 65536, so every slot keeps its place in the window (seq % kWindow).
+  // A multiple of 65536, so every slot keeps its place in the window (seq % kWindow). A shift back
+  // (mod 2^64) past sample 0, as ProfileDecoder::renumber meets it: after a bus-off the guess
+  // numbers the new epoch from the delivery point on, and a status may put its first samples
+  // before it. The delivery point used to wrap to 2^64 - n, after which every sample looked far
+  // older than it: thrown away as out of order until a false restart.
+  const auto back = static_cast<std::int64_t>(shift) < 0 ? std::uint64_t{0} - shift : std::uint64_t{0};
+  std::optional<std::uint64_t> first_pending;  // the lowest number not yet delivered or given up
   for (Slot& s : slots_) {
-    if (s.used) s.seq += shift;
+    if (!s.used) continue;
+    if (s.seq < back) {
+      // Numbered before sample 0: behind delivery for ever, given up.
+      if (s.complete && !s.delivered) {
+        ++integrity_.out_of_order_samples;
+        --complete_ahead_;
+      }
+      s = Slot{};
+      continue;
+    }
+    if (s.seq >= next_ && s.mask != 0) first_pending = std::min(first_pending.value_or(s.seq), s.seq);
+    s.seq += shift;
   }
-  newest_ += shift;
-  next_ += shift;
-  if (max_complete_) *max_complete_ += shift;
+  if (first_pending) *first_pending += shift;
+  newest_ = newest_ < back ? 0 : newest_ + shift;
+  if (next_ < back) {
+    // What the status numbers here is behind the old delivery point: resume at the epoch's own
+    // samples, every number below them accounted for already.
+    next_ = first_pending.value_or(newest_ + 1);
+  } else {
+    next_ += shift;
+  }
+  if (max_complete_) {
+    max_complete_ = *max_complete_ < back ? std::nullopt : std::optional<std::uint64_t>(*max_complete_ + shift);
+  }
 }
 
 void SampleAssembler::noteDuplicate(Slot& s) {

@@ -36,10 +36,13 @@ std::uint64_t SampleNumbering::nearestWithStatusLow(std::uint64_t ref, std::uint
 
 SampleNumbering::First SampleNumbering::begin(std::uint64_t counter) {
   First f;
-  if (early_status_) {
-    // The status came first: this sample follows the one it names.
-    const std::uint64_t named = nearestWithStatusLow(rejoin_from_.value_or(0), *early_status_);
-    f.seq = named + static_cast<std::uint64_t>(step(named, counter));
+  const std::uint64_t named = early_status_ ? nearestWithStatusLow(rejoin_from_.value_or(0), *early_status_) : 0;
+  const std::int64_t after_named = early_status_ ? step(named, counter) : 0;
+  if (early_status_ && (after_named >= 0 || named >= static_cast<std::uint64_t>(-after_named))) {
+    // The status came first: this sample follows the one it names. Unless that numbers it before
+    // sample 0 (the number wrapped to 2^64 - n, and the epoch's delivery with it): such a status
+    // is not believed for it, the sample is numbered as without one, and the next status says.
+    f.seq = named + static_cast<std::uint64_t>(after_named);
     numbered_ = true;
   } else if (rejoin_from_) {
     // After a bus-off: the first number at or after the delivery point with this counter, right

@@ -2,6 +2,8 @@
 nf_add_test(test_can_codec.cpp LABELS unit DEPS nf::hal_can nf::estimation)
 nf_add_test(test_can_assembler.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_resync.cpp LABELS unit DEPS nf::hal_can_sim)
+# The corpus of fuzz_can_frames, replayed through the fuzzer's body (fuzz_can_frames.h).
+target_compile_definitions(test_can_resync PRIVATE NF_CAN_FRAMES_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/can_frames")
 nf_add_test(test_can_fd_io.cpp LABELS unit threaded DEPS nf::hal_can)
 nf_add_test(test_can_slcan.cpp LABELS unit DEPS nf::hal_can)
 nf_add_test(test_can_candump.cpp LABELS unit DEPS nf::hal_can)
@@ -37,6 +39,7 @@ set_tests_properties(can_peer_candump can_peer_slcan_host can_peer_slcan_adapter
 # libFuzzer targets (needs clang: configure a separate build dir with CMAKE_CXX_COMPILER=clang++
 # and NF_BUILD_FUZZ=ON), on the real libraries, which that build instruments.
 if(NF_BUILD_FUZZ)
+  # The native receiver; its corpus (tests/fuzz/corpus/can_frames/) is replayed by test_can_resync.
   nf_add_fuzzer(fuzz_can_frames fuzz_can_frames.cpp DEPS nf::hal_can)
   # The DBC reader alone: nf::can_dbc and nf::input's file guard.
   nf_add_fuzzer(fuzz_dbc fuzz_dbc.cpp DEPS nf::can_dbc nf::input)

@@ -6,7 +6,9 @@
 #include <linux/can/error.h>
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,8 @@
 #include "nf/hal/can/sim_imu.h"
 #ifdef NF_NATIVE_PROFILE
 #include "nf/hal/can/profile_codec.h"
+#else
+#include "fuzz_can_frames.h"
 #endif
 
 namespace nf::hal::can {
@@ -253,6 +257,73 @@ TEST_F(ResyncTest, NumbersRunOnAcrossTheSixteenAndThirtyTwoBitWraps) {
   EXPECT_EQ(a_.integrity().dropped_samples, 0u);
 }
 
+// fuzz_profile_decoder's two hangs of the profile decoder, met by both receivers: a status after a
+// bus-off that numbers the new epoch's first samples behind the delivery point, and a status heard
+// first that would number the first sample before 0. The native assembler did not hang on them, but
+// its delivery point wrapped below sample 0 (or it delivered sample 2^64 - 1), and every sample
+// after that looked far older than it: thrown away as out of order until a false restart.
+TEST_F(ResyncTest, AStatusNumberingANewEpochBehindTheDeliveryPointResumesAtItsOwnSamples) {
+  SampleEncoder imu;
+  feed(stream(imu, 100, 200));
+  a_.push(errorFrame(CAN_ERR_BUSOFF), t_ += 0.001);
+  // The IMU restarted while its controller was off the bus: counters from 10 again, and the status
+  // after its second sample says they are 10 and 11, behind the delivery point (200).
+  SampleEncoder rebooted;
+  auto send = [&](std::uint64_t k) {
+    est::ImuSample s;
+    s.seq = k;
+    for (const auto& f : rebooted.encode(s)) a_.push(f, t_ += 0.001);
+    if (k == 11 || (k + 1) % 100 == 0) {
+      ImuStatusReport st;
+      st.sample_counter = static_cast<std::uint32_t>(k);
+      a_.push(rebooted.encodeStatus(st), t_ += 0.001);
+    }
+    drain();
+  };
+  for (std::uint64_t k = 10; k < 300; ++k) send(k);
+  a_.flush();
+  drain();
+  ASSERT_EQ(got_.size(), 100u + 290u);
+  for (std::size_t i = 0; i < 100; ++i) EXPECT_EQ(got_[i].seq, 100 + i);
+  for (std::size_t i = 100; i < got_.size(); ++i) {
+    EXPECT_EQ(got_[i].seq, 10 + (i - 100)) << i;
+    EXPECT_FALSE(got_[i].provisional) << i;
+  }
+  const ImuIntegrity& in = a_.integrity();
+  EXPECT_EQ(in.samples, 390u);
+  EXPECT_EQ(in.out_of_order_samples, 0u);
+  EXPECT_EQ(in.resyncs, 1u);  // the bus-off; the status behind it is no second one
+}
+
+TEST_F(ResyncTest, AStatusHeardFirstThatWouldNumberTheFirstSampleBeforeZeroIsNotBelieved) {
+  // The status names sample 0, and the first data after it has counter 0xFFFF: sample -1 by it.
+  SampleEncoder imu;
+  ImuStatusReport st;
+  st.sample_counter = 0;
+  a_.push(imu.encodeStatus(st), t_ += 0.001);
+  // More than half the 16-bit counter's period, where a number near 2^64 turned the steps back.
+  const std::uint64_t count = 40000;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    est::ImuSample s;
+    s.seq = (0xFFFF + k) & 0xFFFF;
+    for (const auto& f : imu.encode(s)) a_.push(f, t_ += 0.0001);
+    drain();
+  }
+  a_.flush();
+  drain();
+  ASSERT_EQ(got_.size(), count);
+  for (std::size_t i = 0; i < got_.size(); ++i) {
+    // Numbered by the 16-bit counter, provisional: the status that named a later sample is not
+    // believed for an earlier one, and no status came since.
+    ASSERT_EQ(got_[i].seq, 0xFFFF + i) << i;
+    EXPECT_TRUE(got_[i].provisional);
+  }
+  const ImuIntegrity& in = a_.integrity();
+  EXPECT_EQ(in.out_of_order_samples, 0u);
+  EXPECT_EQ(in.resyncs, 0u);
+  EXPECT_EQ(in.dropped_samples, 0u);
+}
+
 }  // namespace
 }  // namespace nf::hal::can
 
@@ -326,3 +397,26 @@ TEST(ResyncThroughALog, ASimulatedImuAtCounterOneMillionJoinedLate) {
 
 }  // namespace
 }  // namespace nf::hal::can
+
+#ifndef NF_NATIVE_PROFILE
+namespace nf::hal::can {
+namespace {
+
+// The corpus of fuzz_can_frames, replayed in every build through the fuzzer's own body: among its
+// files the native receiver's forms of fuzz_profile_decoder's two hangs (the tests above).
+TEST(NativeAssemblerFuzzCorpus, EveryFileIsAccountedFor) {
+  std::size_t files = 0;
+  for (const std::filesystem::directory_entry& entry : std::filesystem::directory_iterator(NF_CAN_FRAMES_CORPUS_DIR)) {
+    if (!entry.is_regular_file()) continue;
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto wrong = fuzz::runCanFrames(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    EXPECT_FALSE(wrong) << entry.path() << ": " << wrong.value_or("");
+    ++files;
+  }
+  EXPECT_GE(files, 2u);
+}
+
+}  // namespace
+}  // namespace nf::hal::can
+#endif
