@@ -1,7 +1,8 @@
 // nfbench db backup: a consistent copy of the bench's database while a campaign may be writing it
 // (docs/database.md "Copying a database"). Copying the .db file alone with cp can miss what is
 // still in the -wal file, and copying both while the runner writes can pair a .db and a -wal of
-// different moments.
+// different moments. nfbench db migrate: an older file brought to this build's schema in place,
+// after a backup of it as it was (docs/database.md "Migrations").
 #include <iostream>
 
 #include "commands.h"
@@ -30,6 +31,21 @@ void backup(const BackupArgs& args) {
             << " planned trial(s), schema version " << copy.schemaVersion() << "\n";
 }
 
+struct MigrateArgs {
+  std::string db;
+  std::string backup;
+};
+
+void migrate(const MigrateArgs& args) {
+  const db::MigrationOutcome m = db::Store::migrateFile(args.db, args.backup);
+  if (m.from == m.to) {
+    std::cout << args.db << ": schema version " << m.to << " already, nothing to do\n";
+    return;
+  }
+  std::cout << "migrated " << args.db << " from schema version " << m.from << " to " << m.to
+            << "; the file as it was is " << m.backup << "\n";
+}
+
 }  // namespace
 
 void addDbCommand(CLI::App& app) {
@@ -44,6 +60,19 @@ void addDbCommand(CLI::App& app) {
       "The copy is one consistent state of the database (SQLite's online backup API), in a single file\n"
       "without -wal or -shm beside it, and is checked like any database nfbench opens before it is named.");
   sub->callback([args] { backup(*args); });
+
+  auto margs = std::make_shared<MigrateArgs>();
+  CLI::App* mig = cmd->add_subcommand(
+      "migrate", "Upgrade an older database to this nfbench's schema in place, after a backup of it as it was");
+  mig->add_option("--db", margs->db, "The bench's SQLite database file")->required();
+  mig->add_option("--backup", margs->backup,
+                  "The backup of the file as it was: a new file (default FILE.schema-N.bak; never overwritten)");
+  mig->footer(
+      "The file is checked as every open checks it (a schema object nfbench does not create for its version is\n"
+      "refused before anything is written), copied whole to the backup, then migrated in one transaction.\n"
+      "Readers (report, the desktop app) read an older file without this, through a private migrated copy;\n"
+      "a writer (run, reprocess) migrates it itself.");
+  mig->callback([margs] { migrate(*margs); });
 }
 
 }  // namespace nf::app

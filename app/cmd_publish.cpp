@@ -42,18 +42,19 @@ void run(const PublishArgs& args) {
   db::OpenMode mode;
   mode.create_if_missing = false;
   mode.read_only = true;
-  db::Store local = [&] {
-    try {
-      return db::Store::open(args.db, mode);
-    } catch (const db::StoreError& e) {
-      if (e.kind() != db::StoreErrorKind::kNeedsMigration) throw;
-      throw std::runtime_error(std::string(e.what()) + " (add --migrate-local to migrate it first)");
-    }
-  }();
+  db::Store local = db::Store::open(args.db, mode);
   db::pg::PublishOptions options;
   options.raw = args.raw;
   if (!args.quiet) options.progress = [](const std::string& line) { std::cerr << "nfbench publish: " << line << "\n"; };
-  const db::pg::PublishSummary s = db::pg::publish(local, args.to, options);
+  const db::pg::PublishSummary s = [&] {
+    try {
+      return db::pg::publish(local, args.to, options);
+    } catch (const db::StoreError& e) {
+      // An older file, read through a migrated copy: the lab store takes the file's own rows.
+      if (e.kind() != db::StoreErrorKind::kNeedsMigration) throw;
+      throw std::runtime_error(std::string(e.what()) + " (or add --migrate-local)");
+    }
+  }();
   std::cout << "published " << args.db << " to " << shown << ": " << db::pg::describe(s, args.raw) << "\n";
 }
 

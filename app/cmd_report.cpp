@@ -138,6 +138,7 @@ void run(const ReportArgs& args) {
   // --plots stores the rendered Allan and convergence plots in the database's plots table.
   mode.read_only = args.plots.empty();
   db::Store store = db::Store::open(args.db, mode);
+  if (store.readsMigratedCopy()) std::cerr << "nfbench report: note: " << store.migratedCopyNotice() << "\n";
   if (selection) return runSelection(args, store);
   std::optional<db::RowId> id;
   if (args.campaign) id = *args.campaign;

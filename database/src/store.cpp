@@ -332,7 +332,64 @@ Store::Impl::~Impl() {
   }
 }
 
+namespace {
+
+// A private copy of the accepted older file `original`, brought to kSchemaVersion: SQLite's backup
+// API into a temporary database (the empty name: on disk under SQLite's temporary directory,
+// removed at close, mostly in the page cache), the copy's schema checked again (the file may have
+// changed since its check), then the migrations run on the copy. The file is only read.
+std::unique_ptr<Store::Impl> migratedCopy(std::unique_ptr<Store::Impl> original, const OpenMode& mode) {
+  const int from = original->version;
+  std::unique_ptr<Store::Impl> copy;
+  try {
+    copy = std::make_unique<Store::Impl>(original->path, false, false,
+                                         SQLite::Database("", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE),
+                                         mode.query_budget_ms);
+  } catch (const SQLite::Exception& e) {
+    throw detail::translate(e, original->path, "cannot make a private copy to migrate");
+  }
+  installGuards(*copy);
+  const std::string what = "cannot read it through a copy migrated from schema version " + std::to_string(from) +
+                           " to " + std::to_string(kSchemaVersion) + " (the file is left unchanged)";
+  sqlite3* dest = copy->db.getHandle();
+  sqlite3_backup* backup = sqlite3_backup_init(dest, "main", original->db.getHandle(), "main");
+  if (backup == nullptr) {
+    throw StoreError(kindOf(sqlite3_errcode(dest)),
+                     "database '" + original->path + "': " + what + ": " + sqlite3_errmsg(dest));
+  }
+  // All pages in one step: one read transaction on the file, so the copy is one state of it.
+  const int rc = sqlite3_backup_step(backup, -1);
+  sqlite3_backup_finish(backup);
+  if (rc != SQLITE_DONE) {
+    throw StoreError(kindOf(sqlite3_errcode(dest)),
+                     "database '" + original->path + "': " + what + ": " + sqlite3_errmsg(dest));
+  }
+  try {
+    const int copied = copy->db.execAndGet("PRAGMA user_version").getInt();
+    if (copied > kSchemaVersion) {
+      throw StoreError(StoreErrorKind::kSchemaTooNew, "database '" + original->path + "' has schema version " +
+                                                          std::to_string(copied) + ", newer than this nfbench's " +
+                                                          std::to_string(kSchemaVersion));
+    }
+    checkSchema(*copy, copied);
+    if (copied < kSchemaVersion) applyMigrations(*copy, copied);
+  } catch (const SQLite::Exception& e) {
+    throw copy->translate(e, what);
+  }
+  // Read-only from here: every write refuses, as on the file itself.
+  copy->read_only = true;
+  copy->version = from;
+  copy->original = std::move(original);
+  return copy;
+}
+
+}  // namespace
+
 Store Store::open(const std::string& path, OpenMode mode) {
+  return Store(openChecked(path, mode, true));
+}
+
+std::unique_ptr<Store::Impl> Store::openChecked(const std::string& path, const OpenMode& mode, bool copy_older) {
   const bool memory = path == ":memory:";
   const std::string dir = directoryOf(path);
   const std::string quoted = "database '" + path + "'";
@@ -444,13 +501,16 @@ Store Store::open(const std::string& path, OpenMode mode) {
       throw StoreError(StoreErrorKind::kSchemaTooNew, quoted + " has schema version " + std::to_string(version) +
                                                           ", newer than this nfbench's " +
                                                           std::to_string(kSchemaVersion) + ": use a newer nfbench");
-    } else if (version < kSchemaVersion && mode.read_only) {
-      throw StoreError(StoreErrorKind::kNeedsMigration, quoted + " has schema version " + std::to_string(version) +
-                                                            "; this nfbench would migrate it to " +
-                                                            std::to_string(kSchemaVersion) +
-                                                            " but it is opened read-only");
     } else {
+      // Before anything else, also before a copy is migrated: a file from someone else is refused
+      // at its own version.
       checkSchema(*impl, version);
+      if (version < kSchemaVersion && mode.read_only && copy_older) {
+        // A reader of an older file reads a migrated private copy: every reader sees one schema,
+        // and the file keeps its bytes (a writer migrates the file itself, below).
+        impl->version = version;
+        impl = migratedCopy(std::move(impl), mode);
+      }
     }
 
     impl->db.exec("PRAGMA foreign_keys = ON");
@@ -476,7 +536,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
         }
       }
     }
-    impl->version = impl->db.execAndGet("PRAGMA user_version").getInt();
+    if (!impl->original) impl->version = impl->db.execAndGet("PRAGMA user_version").getInt();
   } catch (const SQLite::Exception& e) {
     throw impl->translate(e, "cannot read its header");
   }
@@ -484,7 +544,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
   // checkpoint at the last close may run again.
   impl->accepted = true;
   if (!mode.read_only) sqlite3_db_config(impl->db.getHandle(), SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 0, nullptr);
-  return Store(std::move(impl));
+  return impl;
 }
 
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -500,6 +560,15 @@ bool Store::readOnly() const {
 }
 int Store::schemaVersion() const {
   return impl_->version;
+}
+bool Store::readsMigratedCopy() const {
+  return impl_->original != nullptr;
+}
+std::string Store::migratedCopyNotice() const {
+  if (!impl_->original) return "";
+  return "database '" + impl_->path + "' has schema version " + std::to_string(impl_->version) +
+         ": read through a private copy migrated to " + std::to_string(kSchemaVersion) +
+         ", the file left as it is (nfbench db migrate --db FILE upgrades it in place, with a backup)";
 }
 
 std::string Store::integrityCheck() const {
@@ -524,10 +593,13 @@ struct RawConnection {
 
 }  // namespace
 
-void Store::backupTo(const std::string& out_path) const {
-  const std::string quoted = "backup of database '" + impl_->path + "' to '" + out_path + "'";
+namespace {
+
+// The copy of Store::backupTo and of migrateFile's backup, from the connection `source` to the
+// file `source_path` is.
+void backupConnection(sqlite3* source, const std::string& source_path, const std::string& out_path) {
+  const std::string quoted = "backup of database '" + source_path + "' to '" + out_path + "'";
   if (out_path.empty()) throw StoreError(StoreErrorKind::kInvalidArgument, quoted + ": the file name is empty");
-  if (impl_->memory) throw StoreError(StoreErrorKind::kInvalidArgument, quoted + ": an in-memory database has no file");
   struct stat st {};
   if (::lstat(out_path.c_str(), &st) == 0) {
     throw StoreError(StoreErrorKind::kConflict,
@@ -546,8 +618,8 @@ void Store::backupTo(const std::string& out_path) const {
   if (fd < 0)
     throw StoreError(StoreErrorKind::kReadOnly, quoted + ": cannot create a temporary file: " + std::strerror(errno));
   // mkstemp makes it 0600: the copy gets the original's permissions instead, as cp would give.
-  struct stat source {};
-  if (::stat(impl_->path.c_str(), &source) == 0) ::fchmod(fd, source.st_mode & 0777);
+  struct stat mode {};
+  if (::stat(source_path.c_str(), &mode) == 0) ::fchmod(fd, mode.st_mode & 0777);
   ::close(fd);  // an empty file is an empty database to SQLite
   // Removes only the mkstemp name made just above (after link() the copy also has its own name).
   struct Unlink {
@@ -563,7 +635,7 @@ void Store::backupTo(const std::string& out_path) const {
     if (sqlite3_open_v2(plainName(tmp).c_str(), &dest.db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
       throw fail(dest.db, "cannot open the copy");
     }
-    sqlite3_backup* backup = sqlite3_backup_init(dest.db, "main", impl_->db.getHandle(), "main");
+    sqlite3_backup* backup = sqlite3_backup_init(dest.db, "main", source, "main");
     if (backup == nullptr) throw fail(dest.db, "cannot start the copy");
     // All pages in one step: one read transaction on the source, so the copy is one consistent
     // state even while a campaign commits (a reader does not block the WAL writer).
@@ -591,6 +663,50 @@ void Store::backupTo(const std::string& out_path) const {
     }
     throw StoreError(StoreErrorKind::kReadOnly, quoted + ": cannot name the copy: " + std::strerror(errno));
   }
+}
+
+}  // namespace
+
+void Store::backupTo(const std::string& out_path) const {
+  if (impl_->memory) {
+    throw StoreError(StoreErrorKind::kInvalidArgument, "backup of database '" + impl_->path + "' to '" + out_path +
+                                                           "': an in-memory database has no file");
+  }
+  // Of the file as it is: a migrated copy's original, at its own schema version.
+  const Impl& file = impl_->original ? *impl_->original : *impl_;
+  backupConnection(file.db.getHandle(), impl_->path, out_path);
+}
+
+MigrationOutcome Store::migrateFile(const std::string& path, const std::string& backup_path) {
+  OpenMode mode;
+  mode.create_if_missing = false;
+  mode.read_only = true;
+  MigrationOutcome out;
+  {
+    // Every check of a reader first, the schema trust check at the file's own version included.
+    const std::unique_ptr<Impl> file = openChecked(path, mode, false);
+    out.from = file->version;
+    out.to = file->version;
+    if (out.from == kSchemaVersion) return out;
+    const std::string quoted = "database '" + path + "'";
+    const std::string dir = directoryOf(path);
+    // Refused before the backup is written: a migration that cannot follow leaves no new file.
+    if (::access(path.c_str(), W_OK) != 0) {
+      throw StoreError(StoreErrorKind::kReadOnly,
+                       quoted + " is not writable (" + std::string(std::strerror(errno)) + "): cannot migrate it");
+    }
+    if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+      throw StoreError(StoreErrorKind::kReadOnly, quoted + ": directory '" + dir + "' is not writable (" +
+                                                      std::strerror(errno) + "): cannot migrate it");
+    }
+    out.backup = backup_path.empty() ? path + ".schema-" + std::to_string(out.from) + ".bak" : backup_path;
+    backupConnection(file->db.getHandle(), path, out.backup);
+  }
+  // The writer's open migrates the file in one transaction (and checks it again under its lock).
+  OpenMode writer;
+  writer.create_if_missing = false;
+  out.to = Store::open(path, writer).schemaVersion();
+  return out;
 }
 
 }  // namespace nf::db

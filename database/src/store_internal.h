@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -188,6 +189,9 @@ struct Store::Impl {
   bool memory;
   int version = 0;
   bool accepted = false;  ///< open() finished: the file passed every check
+  /// A read-only open of an older file: `db` is a private migrated copy, and this the file's own
+  /// connection, kept for backupTo (store.cpp, migratedCopy).
+  std::unique_ptr<Impl> original;
   // The query guard (installGuards in store.cpp): when the running statement began, and why the
   // progress handler stopped it, so the refusal can say so.
   std::chrono::milliseconds budget;

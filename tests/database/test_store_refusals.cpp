@@ -283,7 +283,9 @@ TEST(StoreRefusal, ReadOnlyDirectoryWhenWritingIsNeeded) {
   EXPECT_TRUE(snapshot(path) == before);
 }
 
-TEST(StoreRefusal, OlderSchemaReadOnlyNeedsMigration) {
+// An older file read read-only is read through a migrated copy (test_store_older.cpp); one that is
+// not what its version's nfbench created is refused at that version first, unchanged.
+TEST(StoreRefusal, AnOlderFileReadReadOnlyIsCheckedAtItsOwnVersionFirst) {
   ScratchDir dir;
   const std::string path = dir.file("v1.db");
   {
@@ -292,8 +294,8 @@ TEST(StoreRefusal, OlderSchemaReadOnlyNeedsMigration) {
         "PRAGMA application_id = 1313227313; CREATE TABLE campaigns (id INTEGER PRIMARY KEY); PRAGMA user_version = 1");
   }
   const auto before = snapshot(path);
-  expectRefusal(tryOpen(path, {false, true, 100}), StoreErrorKind::kNeedsMigration, path,
-                {"schema version 1", "opened read-only"});
+  expectRefusal(tryOpen(path, {false, true, 100}), StoreErrorKind::kNotNfbench, path,
+                {"schema object table \"campaigns\"", "schema version 1 (altered)"});
   EXPECT_TRUE(snapshot(path) == before);
 }
 

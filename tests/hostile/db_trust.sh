@@ -19,8 +19,8 @@ val() { python3 -c "import sqlite3, sys; print(sqlite3.connect(sys.argv[1]).exec
 "$NFBENCH" run --campaign "$plan" --db "$tmp/good.db" >/dev/null 2>"$tmp/err" || fail "tiny campaign: $(cat "$tmp/err")"
 error_before=$(val "$tmp/good.db" "select heading_error_deg from trials where status = 'finished'")
 
-# every_reader_refuses DB WORD...: report, reprocess, run --resume and publish --migrate-local all
-# refuse DB with one line holding every WORD, and leave it unchanged.
+# every_reader_refuses DB WORD...: report, reprocess, run --resume, publish --migrate-local, db backup
+# and db migrate all refuse DB with one line holding every WORD, and leave it unchanged.
 every_reader_refuses() {
   f=$1
   shift
@@ -30,6 +30,7 @@ every_reader_refuses() {
   expect_refusal "$f" "$@" -- run --campaign "$plan" --db "$f" --resume --quiet
   expect_refusal "$f" "$@" -- publish --db "$f" --migrate-local --to "$lab"
   expect_refusal "$f" "$@" -- db backup --db "$f" --out "$tmp/never.db"
+  expect_refusal "$f" "$@" -- db migrate --db "$f" --backup "$tmp/never.db"
   [ ! -e "$tmp/never.db" ] || fail "a backup of a refused file was written"
   [ "$(digest "$f")" = "$before" ] || fail "$f: a refused command changed the file"
 }

@@ -212,6 +212,14 @@ std::string describe(const PublishSummary& s, bool raw) {
 }
 
 PublishSummary publish(const Store& local, const std::string& conninfo, const PublishOptions& options) {
+  if (local.readsMigratedCopy()) {
+    // A copy migrated from before the global ids (schema 5) gives its rows new ones at every open,
+    // and would publish the same campaign again each time: the lab store takes the file's own rows.
+    throw StoreError(StoreErrorKind::kNeedsMigration,
+                     "database '" + local.path() + "' has schema version " + std::to_string(local.schemaVersion()) +
+                         "; publishing takes the file itself at version " + std::to_string(kSchemaVersion) +
+                         ", not a migrated copy: migrate it first (nfbench db migrate)");
+  }
   migrate(conninfo, options.network_timeout_s);
   auto conn = detail::connect(conninfo, options.network_timeout_s);
   PublishSummary summary;

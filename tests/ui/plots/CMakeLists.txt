@@ -3,7 +3,9 @@ set(ui_plots_env "QT_QPA_PLATFORM=offscreen;XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINA
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/xdg)
 add_executable(test_ui_plots test_ui_plots.cpp)
 target_link_libraries(test_ui_plots PRIVATE nf::ui_plots nf::bench_devices nlohmann_json::nlohmann_json Qt5::Test
-                                            GTest::gtest)
+                                            GTest::gtest SQLiteCpp)
+# Older databases written by the library's own migrations (tests/database/older_schema.h).
+target_include_directories(test_ui_plots PRIVATE ${PROJECT_SOURCE_DIR}/tests/database ${PROJECT_SOURCE_DIR}/database/src)
 target_compile_definitions(test_ui_plots PRIVATE NF_DEMO_PLAN="${PROJECT_SOURCE_DIR}/examples/demo-campaign.json"
                                                  NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
                                                  NF_NFBENCH="$<TARGET_FILE:nfbench>")

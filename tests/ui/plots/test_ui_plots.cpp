@@ -41,6 +41,7 @@
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
 #include "nf/ui/plots/results_panel.h"
+#include "older_schema.h"
 
 namespace {
 
@@ -459,6 +460,54 @@ TEST_F(PlotsCampaign, ResultsPanelRefusesAMissingDatabase) {
   EXPECT_FALSE(panel.setDatabase("/nonexistent/x.db"));
   EXPECT_EQ(spy.count(), 1);
   EXPECT_TRUE(panel.lastError().contains("/nonexistent/x.db")) << panel.lastError().toStdString();
+}
+
+// The Results tab on a database of every older schema version: shown through a private migrated
+// copy, said once (not again at a reopen), the same trials as the file migrated by a writer, and
+// the file's bytes as they were.
+TEST(ResultsPanel, AnOlderDatabaseIsShownThroughAMigratedCopySaidOnceAndKeepsItsBytes) {
+  QFile plan_file(NF_DEMO_PLAN);
+  ASSERT_TRUE(plan_file.open(QIODevice::ReadOnly));
+  const std::string plan_json = plan_file.readAll().toStdString();
+  for (int version = 1; version < nf::db::kSchemaVersion; ++version) {
+    SCOPED_TRACE("schema version " + std::to_string(version));
+    QTemporaryDir dir;
+    const QString path = dir.filePath("old.db");
+    nf::db::testing::writeAtSchemaVersion(path.toStdString(), version, plan_json, true);
+    auto bytes = [](const QString& p) {
+      QFile f(p);
+      return f.open(QIODevice::ReadOnly) ? f.readAll() : QByteArray();
+    };
+    const QByteArray before = bytes(path);
+    const QByteArray wal_before = bytes(path + "-wal");
+
+    nf::ui::ResultsPanel panel;
+    QSignalSpy notices(&panel, &nf::ui::ResultsPanel::noticeOccurred);
+    ASSERT_TRUE(panel.setDatabase(path)) << panel.lastError().toStdString();
+    ASSERT_EQ(notices.count(), 1);
+    const QString notice = notices.at(0).at(0).toString();
+    EXPECT_TRUE(notice.startsWith(
+        QString("database '%1' has schema version %2: read through a private copy").arg(path).arg(version)))
+        << notice.toStdString();
+    EXPECT_EQ(panel.actionText(), notice);
+    ASSERT_TRUE(panel.setDatabase(path));  // the window reopens its database after each run
+    EXPECT_EQ(notices.count(), 1);
+
+    // The same as the file migrated in place by a writer shows.
+    const QString migrated = dir.filePath("migrated.db");
+    ASSERT_TRUE(QFile::copy(path, migrated));
+    if (QFile::exists(path + "-wal")) {
+      ASSERT_TRUE(QFile::copy(path + "-wal", migrated + "-wal"));
+    }
+    const nf::db::Store writer = nf::db::Store::open(migrated.toStdString());
+    const nf::bench::StoredReport expected = nf::bench::loadStoredReport(writer);
+    EXPECT_EQ(panel.trialsModel()->rowCount(), static_cast<int>(expected.report.trials.size()));
+    EXPECT_EQ(panel.trialsModel()->rowCount(), 2);
+
+    panel.setDatabase(migrated);  // let go of the old file before reading it
+    EXPECT_EQ(bytes(path), before);
+    EXPECT_EQ(bytes(path + "-wal"), wal_before);
+  }
 }
 
 TEST_F(PlotsCampaign, RendererWritesFilesAndStoresPlotRows) {

@@ -277,7 +277,14 @@ bool ResultsPanel::setDatabase(const QString& path) {
     const QSignalBlocker block(impl_->source);
     impl_->source->setCurrentIndex(0);
   }
-  return showCampaign(0);
+  if (!showCampaign(0)) return false;
+  // An older file is read through a migrated copy: said once per file, not at every reopen (the
+  // window reopens its database after each run).
+  if (impl_->store->readsMigratedCopy() && impl_->copy_noticed != path) {
+    impl_->copy_noticed = path;
+    succeed(QString::fromStdString(impl_->store->migratedCopyNotice()));
+  }
+  return true;
 }
 
 void ResultsPanel::fillCampaignList(long long shown_id) {

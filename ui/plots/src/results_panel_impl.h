@@ -61,6 +61,7 @@ struct ResultsPanel::Impl {
   QSplitter* rms_split = nullptr;
   std::optional<db::Store> store;
   QString db_path;
+  QString copy_noticed;                               // the older file whose migrated copy the panel has said it reads
   std::shared_ptr<db::pg::LabReader> lab;             // set while the lab store is shown
   QFutureWatcher<LabOpening>* lab_opening = nullptr;  // set while a background open runs
   QString lab_uri;

@@ -4,8 +4,9 @@
 // Contract:
 // - Store::open() refuses, with a one-line StoreError naming the file and before anything is
 //   written, a file that is not SQLite, an SQLite file of another application, a schema newer than
-//   this build, a read-only file or directory when writing is needed, and an older schema opened
-//   read-only. An older schema opened writable is migrated forward in one transaction.
+//   this build, and a read-only file or directory when writing is needed. An older schema opened
+//   writable is migrated forward in one transaction; opened read-only, it is read through a private
+//   copy migrated in the same way, and the file itself is only read (readsMigratedCopy).
 // - Every write method is one transaction: it commits completely or leaves nothing. finishTrial()
 //   writes the result row, the 1 Hz series, the raw IMU chunks, the bus log and the events together,
 //   so after a crash a trial is either finished with all its data or still not finished.
@@ -41,7 +42,7 @@ enum class StoreErrorKind {
   kNotSqlite,        ///< not an SQLite database file (bad header / SQLITE_NOTADB)
   kNotNfbench,       ///< an SQLite database of another application
   kSchemaTooNew,     ///< user_version newer than kSchemaVersion
-  kNeedsMigration,   ///< older schema opened read-only
+  kNeedsMigration,   ///< an older schema where the file itself must be at this build's (publish)
   kReadOnly,         ///< writing needed but the file, its directory or the Store is read-only
   kBusy,             ///< locked by another connection beyond the busy timeout
   kCorrupt,          ///< integrity or chunk-check failure, SQLITE_CORRUPT
@@ -78,6 +79,13 @@ struct OpenMode {
 /// the short writes that record the stop (trial aborted, events) still go through.
 void setStopFlag(const std::atomic<bool>* flag);
 
+/// What Store::migrateFile did: `from` == `to` when the file was already current (no backup).
+struct MigrationOutcome {
+  int from = 0;
+  int to = 0;
+  std::string backup;  ///< the backup's path, "" when none was made
+};
+
 class Store : public ResultSource {
  public:
   /// Opens (or creates) the database at `path`; ":memory:" gives a private in-memory database.
@@ -93,6 +101,18 @@ class Store : public ResultSource {
   std::string label() const override { return path(); }
   bool readOnly() const;
   int schemaVersion() const;  ///< user_version of the open file (== kSchemaVersion when writable)
+  /// True when the file has an older schema and was opened read-only: what is read is a private
+  /// copy migrated to kSchemaVersion (schemaVersion() is still the file's), made at open.
+  bool readsMigratedCopy() const;
+  /// One line saying so, naming the file and both versions, for the reader to show once; "" when
+  /// the file is read as it is.
+  std::string migratedCopyNotice() const;
+  /// Brings the file at `path` to kSchemaVersion in place (`nfbench db migrate`): it is checked as
+  /// every open checks it (the schema trust check at its own version included), copied whole to
+  /// `backup_path` (default "PATH.schema-N.bak"; never overwritten, like backupTo) while still at
+  /// version N, then migrated in one transaction. A file already at kSchemaVersion is left alone,
+  /// with no backup. A file or directory that is not writable is refused before the backup.
+  static MigrationOutcome migrateFile(const std::string& path, const std::string& backup_path = "");
 
   // ---- campaigns ----
   RowId createCampaign(const NewCampaign& campaign);  ///< status 'planned'; devices stored
@@ -173,12 +193,16 @@ class Store : public ResultSource {
   /// API, one read transaction: safe while a campaign writes). Refuses a path that exists (never
   /// overwrites) or whose directory is not writable; the copy appears under its name only once
   /// complete, as one self-contained file (rollback journal mode, no -wal to carry along).
+  /// A Store reading a migrated copy backs up the file as it is, at its own schema version.
   void backupTo(const std::string& out_path) const;
 
   struct Impl;
 
  private:
   explicit Store(std::unique_ptr<Impl> impl);
+  // open() with the choice for an older file opened read-only: a migrated copy (every reader), or
+  // as it is (migrateFile's backup, which copies pages and reads no rows).
+  static std::unique_ptr<Impl> openChecked(const std::string& path, const OpenMode& mode, bool copy_older);
   std::unique_ptr<Impl> impl_;
 };
 
