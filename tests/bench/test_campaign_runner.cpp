@@ -20,28 +20,17 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/lab_link.h"
 #include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
+#include "small_campaign.h"
 
 namespace nf::bench {
 namespace {
 
-constexpr double kDeg = 0.017453292519943295;
+using units::kRadPerDeg;
 
 CampaignPlan smallPlan() {
-  CampaignPlan p;
-  p.name = "runner test";
-  p.azimuths_deg = {0.0, 90.0};
-  p.repeats = 1;
-  p.algorithms = {est::Algorithm::kFixed, est::Algorithm::kContinuousExt};
-  p.durations.settle_s = 1.0;
-  p.durations.coarse_s = 18.0;  // one turn at 20 deg/s
-  p.durations.fine_s = 20.0;
-  p.rotation_rate_deg_s = 20.0;
-  p.two_position.flip_time_s = 10.0;
-  p.two_position.flip_duration_s = 5.0;
-  p.max_attempts = 2;
-  p.bench.table_heading_deg = 30.0;
-  return campaignPlanFromJson(campaignPlanToJson(p));  // defaults filled in as a file would have them
+  return testing::smallPlan("runner test", {est::Algorithm::kFixed, est::Algorithm::kContinuousExt}, 2);
 }
 
 /// Fresh world per attempt (as the real simulated session), with scripted trouble.
@@ -51,8 +40,8 @@ class DirectSession : public DeviceSession {
   void beginTrial(const TrialSpec& spec, int attempt) override {
     ++begun;
     hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(1000 + spec.index * 10 + attempt);
-    c.table_heading = plan_.bench.table_heading_deg * kDeg;
-    if (spec.index == tilt_trial && attempt == 1) c.table_pitch = 5.0 * kDeg;
+    c.table_heading = plan_.bench.table_heading_deg * kRadPerDeg;
+    if (spec.index == tilt_trial && attempt == 1) c.table_pitch = 5.0 * kRadPerDeg;
     world_ = std::make_unique<hal::sim::SimWorld>(c);
     table_ = std::make_unique<testing::DirectSimTurntable>(*world_);
     imu_ = std::make_unique<testing::DirectSimImu>(*world_);
@@ -82,7 +71,7 @@ class DirectSession : public DeviceSession {
     return *table_;
   }
   hal::ImuSource& imu() override { return *imu_; }
-  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
+  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kRadPerDeg; }
   std::vector<db::DeviceIdentity> identities() const override { return {{"turntable", "direct"}, {"imu", "direct"}}; }
 
   int tilt_trial = -1;
@@ -212,7 +201,7 @@ TEST(CampaignRunner, ACappedHeadingPriorIsAStoredEvent) {
     plan.azimuths_deg = {0.0};
     plan.algorithms = {est::Algorithm::kFixed};
     est::Parameters params = est::Parameters::reference();
-    if (capped) params.imu.gyro.arw = 2.4 * kDeg / 60.0;  // 2.4 deg/√h in rad/√s
+    if (capped) params.imu.gyro.arw = 2.4 * kRadPerDeg / 60.0;  // 2.4 deg/√h in rad/√s
     plan.devices.simulation.parameters = parametersToJson(params);
     db::Store store = db::Store::open(":memory:");
     DirectSession session(plan);

@@ -20,7 +20,9 @@
 #include "direct_sim_devices.h"
 #include "nf/bench/campaign_session.h"
 #include "nf/bench/parameter_file.h"
+#include "nf/core/units.h"
 #include "nf/database/store.h"
+#include "small_campaign.h"
 
 namespace nf::bench {
 namespace {
@@ -28,22 +30,10 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-constexpr double kDeg = 0.017453292519943295;
+using units::kRadPerDeg;
 
 CampaignPlan smallPlan() {
-  CampaignPlan p;
-  p.name = "session test";
-  p.azimuths_deg = {0.0, 90.0};
-  p.repeats = 1;
-  p.algorithms = {est::Algorithm::kFixed};
-  p.durations.settle_s = 1.0;
-  p.durations.coarse_s = 18.0;
-  p.durations.fine_s = 20.0;
-  p.rotation_rate_deg_s = 20.0;
-  p.max_attempts = 1;
-  p.bench.table_heading_deg = 30.0;
-  p.devices.simulation.speed = 0.0;
-  return campaignPlanFromJson(campaignPlanToJson(p));  // defaults filled in as a file would have them
+  return testing::smallPlan("session test", {est::Algorithm::kFixed}, 1);
 }
 
 /// A directory of its own for the test's files, removed at the end.
@@ -94,7 +84,7 @@ class DirectDevices : public DeviceSession {
   void beginTrial(const TrialSpec& spec, int attempt) override {
     ++begun;
     hal::sim::SimWorldConfig c = hal::sim::SimWorldConfig::reference(2000 + spec.index * 10 + attempt);
-    c.table_heading = plan_.bench.table_heading_deg * kDeg;
+    c.table_heading = plan_.bench.table_heading_deg * kRadPerDeg;
     world_ = std::make_unique<hal::sim::SimWorld>(c);
     table_ = std::make_unique<testing::DirectSimTurntable>(*world_);
     imu_ = std::make_unique<testing::DirectSimImu>(*world_);
@@ -103,7 +93,7 @@ class DirectDevices : public DeviceSession {
   bool recover(StopCause&) override { return true; }
   hal::Turntable& turntable() override { return *table_; }
   hal::ImuSource& imu() override { return *imu_; }
-  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kDeg; }
+  std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kRadPerDeg; }
   std::vector<db::DeviceIdentity> identities() const override { return {{"turntable", "direct"}, {"imu", "direct"}}; }
 
   std::atomic<int> begun{0};
