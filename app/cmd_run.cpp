@@ -25,7 +25,7 @@ namespace {
 constexpr int kExitSomeFailed = 3;
 constexpr int kExitAborted = 4;
 constexpr int kExitPaused = 5;
-constexpr int kExitOwnedElsewhere = 6;
+// 6, kExitOwnedElsewhere: commands.h.
 
 // The running session, for the signal handlers: set while they are installed. Its controls are
 // lock-free atomic stores, which a handler may make.

@@ -1,20 +1,25 @@
 // nfbench turntable: jog a turntable from the shell over Modbus (the libmodbus driver, opened by
 // the device factory for the jog use).
 // It is a jog tool: it leaves the table doing what it was told when it exits (no stop on close,
-// watchdog left as the device has it); `nfbench turntable ... stop` stops it.
+// watchdog left as the device has it); `nfbench turntable ... stop` stops it. A command that moves
+// the table holds the table's lock in the bench's database while it runs (--db; the lock a
+// campaign takes, docs/bench.md "Ownership"), so it never drives a table a campaign drives.
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/build_info.h"
+#include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_factory.h"
+#include "nf/bench/turntable_lock.h"
 #include "nf/core/units.h"
 
 namespace nf::app {
@@ -23,6 +28,8 @@ namespace {
 struct TurntableArgs {
   std::string connect;
   std::string profile;
+  std::string db;
+  bool no_lock = false;
   int timeout_ms = 1000;
   double value = 0.0;
   bool wait = false;
@@ -32,7 +39,7 @@ struct TurntableArgs {
 using units::kDegPerRad;
 constexpr auto kWaitPoll = std::chrono::milliseconds(50);
 
-std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {
+bench::TurntableConfig tableConfig(const TurntableArgs& args) {
   if (args.connect.empty()) throw std::runtime_error("--connect URL is required");
   requireRange("--timeout-ms", args.timeout_ms, 1, 60000);
   bench::TurntableConfig config;
@@ -40,6 +47,28 @@ std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {
   config.url = args.connect;
   config.profile = args.profile;
   config.response_timeout_ms = args.timeout_ms;
+  return config;
+}
+
+// The table's lock for a command that moves it, held until the command returns; refused, before
+// anything is sent to the table, while another process (a campaign, another jog) holds it.
+std::optional<bench::JogLock> lockForJog(const TurntableArgs& args, const char* command) {
+  const bench::TurntableConfig config = tableConfig(args);
+  if (args.no_lock) return std::nullopt;
+  if (args.db.empty()) {
+    throw std::runtime_error(std::string(command) +
+                             " moves the table: give the bench's database with --db FILE, where a campaign "
+                             "driving this table holds its lock, or --no-lock");
+  }
+  try {
+    return std::optional<bench::JogLock>(std::in_place, args.db, config);
+  } catch (const bench::OwnedElsewhere& e) {
+    throw CommandExit(kExitOwnedElsewhere, std::string("error: ") + e.what());
+  }
+}
+
+std::unique_ptr<hal::Turntable> open(const TurntableArgs& args) {
+  const bench::TurntableConfig config = tableConfig(args);
   std::unique_ptr<hal::Turntable> table;
   inOperatorWords(bench::DeviceRole::kTurntable, "connect", [&] {
     table = bench::openTurntable(config, bench::TurntableUse::kJog);
@@ -87,6 +116,12 @@ void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
                   "register-map profile JSON (default: " + bench::docRef("docs/turntable-modbus.md") +
                       "'s map; others in " + std::string(bench::registerProfilesDir()) + ")");
   cmd->add_option("--timeout-ms", args.timeout_ms, "connect and response timeout")->capture_default_str();
+  CLI::Option* db = cmd->add_option(
+      "--db", args.db,
+      "the bench's database: move, rate, home and clear hold the table's lock there while they run, and are "
+      "refused while a campaign (or another jog) holds it");
+  cmd->add_flag("--no-lock", args.no_lock, "move, rate, home and clear without the table's lock (no database)")
+      ->excludes(db);
 }
 
 }  // namespace
@@ -101,7 +136,10 @@ void addTurntableCommand(CLI::App& app) {
   cmd->footer(
       "A device error is one line: what happened in operator words, then the driver's own message in parentheses "
       "(" +
-      bench::docRef("docs/desktop-app.md") + " \"Hardware messages\").");
+      bench::docRef("docs/desktop-app.md") +
+      " \"Hardware messages\").\nmove, rate, home and clear take the table's lock in --db (exit 6 while a campaign "
+      "or another jog holds it: " +
+      bench::docRef("docs/bench.md") + " \"Ownership\"); status, stop and estop never wait for it.");
 
   cmd->add_subcommand("status", "print position_deg,rate_deg_s,status,fault_code,... (CSV, one row)")
       ->callback(command("status read", [args] { printStatus(open(*args)->status()); }));
@@ -115,22 +153,30 @@ void addTurntableCommand(CLI::App& app) {
       m << "DEG = " << args->value << " is outside [0, 360)";
       throw std::runtime_error(m.str());
     }
+    const auto lock = lockForJog(*args, "move");
     auto table = open(*args);
     table->moveTo(args->value * units::kRadPerDeg);
     if (args->wait) waitInPosition(*table, args->wait_timeout_s);
   }));
   CLI::App* rate = cmd->add_subcommand("rate", "run at a signed rate [deg/s] until stopped");
   rate->add_option("DEG_S", args->value, "rate [deg/s]")->required();
-  rate->callback(command("run", [args] { open(*args)->runAtRate(args->value * units::kRadPerDeg); }));
+  rate->callback(command("run", [args] {
+    const auto lock = lockForJog(*args, "rate");
+    open(*args)->runAtRate(args->value * units::kRadPerDeg);
+  }));
   cmd->add_subcommand("stop", "decelerate to rest")->callback(command("stop", [args] { open(*args)->stop(); }));
   cmd->add_subcommand("estop", "emergency stop (latches until clear)")->callback(command("emergency stop", [args] {
     open(*args)->emergencyStop();
   }));
   cmd->add_subcommand("home", "move to 0 and set the homed flag")->callback(command("home", [args] {
+    const auto lock = lockForJog(*args, "home");
     open(*args)->home();
   }));
   cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")
-      ->callback(command("clear fault", [args] { open(*args)->clearFault(); }));
+      ->callback(command("clear fault", [args] {
+        const auto lock = lockForJog(*args, "clear");
+        open(*args)->clearFault();
+      }));
 }
 
 }  // namespace nf::app

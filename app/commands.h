@@ -18,6 +18,10 @@ class CommandExit : public std::runtime_error {
   int code_;
 };
 
+/// The exit code of a command refused because a campaign or device is owned by another live
+/// process (its lock in the database): nfbench run, and nfbench turntable's jog.
+inline constexpr int kExitOwnedElsewhere = 6;
+
 void addCovarianceCommand(CLI::App& app);
 void addBudgetCommand(CLI::App& app);
 void addSimulateImuCommand(CLI::App& app);

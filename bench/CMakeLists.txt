@@ -31,6 +31,7 @@ nf_add_library(bench
     src/campaign_design.cpp
     src/heading_prior.cpp
     src/lab_link.cpp
+    src/turntable_lock.cpp
   DEPS nf::core nf::estimation nf::input nf::hal nf::database nlohmann_json::nlohmann_json)
 
 # The PostgreSQL lab store behind bench's LabLink (nf/bench/lab_link.h): its own target so that

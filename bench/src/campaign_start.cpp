@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nf/bench/parameter_file.h"
+#include "nf/bench/turntable_lock.h"
 #include "nf/estimation/algorithm.h"
 #include "nf/input/json_input.h"
 
@@ -60,20 +61,28 @@ RunLocks::~RunLocks() {
   }
 }
 
+void RunLocks::name(db::RowId campaign) {
+  // Taken again by their holder: tryLock rewrites the row with the campaign.
+  for (const std::string& r : held_) (void)store_.tryLock(r, campaign);  // held: never refused
+}
+
 void RunLocks::lock(const std::string& resource, std::optional<db::RowId> campaign, const std::string& what) {
   std::optional<db::LockHolder> before;
   for (const db::LockHolder& h : store_.locks()) {
     if (h.resource == resource) before = h;
   }
   const std::string stale_why = before ? db::staleReason(*before) : std::string();
+  const db::LockHolder me = db::thisProcess();
+  const bool mine = before && before->pid == me.pid && before->process_start == me.process_start;
+  // This process's own hold (the desktop app's Hardware tab on the campaign's table) is kept as it
+  // is, and not released at the end of the run: the tab still holds the table then.
+  if (mine) return;
   if (const std::optional<db::LockHolder> holder = store_.tryLock(resource, campaign)) {
-    throw OwnedElsewhere(what + " is owned by another nfbench process (pid " + std::to_string(holder->pid) +
-                         " on host '" + holder->host + "' since " + holder->acquired_utc +
+    throw OwnedElsewhere(what + " is owned by another nfbench process (" + describeLockHolder(*holder) +
                          "): wait for it to end or stop it");
   }
   held_.push_back(resource);
-  const db::LockHolder me = db::thisProcess();
-  if (before && !(before->pid == me.pid && before->process_start == me.process_start) && log_) {
+  if (before && log_) {
     log_("took over the lock of " + what + " from pid " + std::to_string(before->pid) + " on host '" + before->host +
          "' (no longer running: " + (stale_why.empty() ? "released meanwhile" : stale_why) + ")");
   }
@@ -90,6 +99,7 @@ db::RowId openCampaign(const CampaignPlan& plan, const est::Parameters& params, 
       throw std::runtime_error("--resume: the database holds no unfinished campaign of this plan");
     }
     locks.lock("campaign:" + std::to_string(*id), *id, "campaign " + std::to_string(*id));
+    locks.name(*id);
     // Another process may have completed it while we looked for it.
     if (store.campaign(*id)->status == db::CampaignStatus::kCompleted) {
       throw std::runtime_error("--resume: campaign " + std::to_string(*id) + " has just been completed");
@@ -120,6 +130,7 @@ db::RowId openCampaign(const CampaignPlan& plan, const est::Parameters& params, 
   c.provenance.operator_name = plan.operator_name;
   const db::RowId id = store.createCampaign(c);
   locks.lock("campaign:" + std::to_string(id), id, "campaign " + std::to_string(id));
+  locks.name(id);
   std::vector<db::PlannedTrial> planned;
   for (const TrialSpec& s : specs) planned.push_back(plannedTrial(s));
   store.insertPlannedTrials(id, planned);

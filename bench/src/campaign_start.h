@@ -23,8 +23,12 @@ class RunLocks {
   RunLocks& operator=(const RunLocks&) = delete;
   ~RunLocks();
 
-  /// Takes the lock on `resource` or throws OwnedElsewhere naming its live holder.
+  /// Takes the lock on `resource` or throws OwnedElsewhere naming its live holder. A lock this
+  /// process holds already (not for this run) is left as it is, also at the end.
   void lock(const std::string& resource, std::optional<db::RowId> campaign, const std::string& what);
+  /// Records `campaign` on every lock held (the devices, locked before the campaign had its row),
+  /// so a jog refused by them names the campaign.
+  void name(db::RowId campaign);
 
  private:
   db::Store& store_;

@@ -1,4 +1,5 @@
 #include "nf/bench/device_session.h"
+#include "nf/bench/turntable_lock.h"
 
 #include <filesystem>
 
@@ -196,10 +197,8 @@ class HardwareSession : public DeviceSession {
   std::vector<std::string> exclusiveResources() const override {
     // Keyed on the device the address reaches, not on its spelling (hal/device_key.h): a second
     // campaign on "tcp://localhost:P" or "?unit=2" must not drive the table of "tcp://127.0.0.1:P".
-    std::vector<std::string> r;
-    for (const std::string& k : hal::modbusDeviceKeys(hal::ModbusUrl::parse(plan_.devices.turntable.url))) {
-      r.push_back("turntable:" + k);
-    }
+    // A jog takes the table's same names (turntable_lock.h).
+    std::vector<std::string> r = turntableLockResources(plan_.devices.turntable);
     const ImuConfig& c = plan_.devices.imu;
     // A replayed log can be read by any number of processes; a bus interface or serial port not.
     if (c.kind == ImuKind::kSocketCan) r.push_back("imu:socketcan:" + hal::canInterfaceKey(c.interface));

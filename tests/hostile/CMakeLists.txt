@@ -9,7 +9,7 @@ set(hostile_scripts_inputs json_depth special_files json_duplicates non_finite a
 
 # Simulated server, signals, locks, exit codes, replay, SLCAN, azimuths, --listen.
 set(hostile_scripts_devices run_signals run_lock run_exit_codes run_replay sim_turntable_listen sim_turntable_clients
-                            secrets slcan_link)
+                            secrets slcan_link jog_lock)
 
 # Someone else's database, special and URI-looking paths, the .db whole after every exit.
 set(hostile_scripts_database db_trust db_copy)

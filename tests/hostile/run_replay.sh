@@ -27,7 +27,8 @@ trap 'kill "$table" 2>/dev/null; rm -rf "$tmp"' EXIT INT TERM
 wait_for "$tmp/table.out" "listening on" 20 || fail "sim-turntable: $(cat "$tmp/table.err")"
 url="tcp://$(sed -n 's/^listening on //p' "$tmp/table.out")"
 # At the trials' azimuth before they start: a replay's phases then come from the log alone.
-"$NFBENCH" turntable --connect "$url" move 0 --wait >/dev/null 2>"$tmp/err" || fail "move 0: $(cat "$tmp/err")"
+# The jog holds the table's lock in the database of the runs that follow while it moves, then lets go.
+"$NFBENCH" turntable --connect "$url" --db "$tmp/full.db" move 0 --wait >/dev/null 2>"$tmp/err" || fail "move 0: $(cat "$tmp/err")"
 
 replay_plan() {
   plan "$1" "{\"devices\": {\"turntable\": {\"kind\": \"modbus\", \"url\": \"$url\"},

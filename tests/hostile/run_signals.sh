@@ -164,7 +164,7 @@ if wait_for "$tmp/latched.err" "suspended: turntable fault: watchdog" 30; then
   [ "$(q "$hw_db" "select status from campaigns")" = aborted ] || fail "latched fault: campaign not aborted"
   modbus "$port" clear || fail "could not clear the fault"
   # Back at the azimuth: the replayed log runs as fast as it is read, faster than a table moves.
-  "$NFBENCH" turntable --connect "tcp://127.0.0.1:$port" move 0 --wait >/dev/null 2>"$tmp/move.err" ||
+  "$NFBENCH" turntable --connect "tcp://127.0.0.1:$port" --db "$hw_db" move 0 --wait >/dev/null 2>"$tmp/move.err" ||
     fail "move 0: $(cat "$tmp/move.err")"
   "$NFBENCH" run --campaign "$tmp/hw.json" --db "$hw_db" --quiet --resume >"$tmp/latched.out" 2>"$tmp/latched.err" ||
     fail "latched fault: --resume exited $?: $(cat "$tmp/latched.err")"

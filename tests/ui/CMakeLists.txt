@@ -7,7 +7,10 @@ add_executable(test_gui test_gui.cpp)
 target_link_libraries(test_gui PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
 target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                             NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs"
-                                            NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+                                            NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+                                            NF_NFBENCH="$<TARGET_FILE:nfbench>")
+# The Hardware tab's turntable lock against another process's jog (nfbench turntable).
+add_dependencies(test_gui nfbench)
 nf_setup_target(test_gui)
 nf_label_test(test_gui gui)
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST

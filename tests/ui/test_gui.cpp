@@ -19,6 +19,7 @@
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QProcess>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QRegularExpression>
@@ -52,6 +53,7 @@
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
+#include "nf/bench/device_factory.h"
 #include "nf/bench/device_session.h"
 #include "nf/core/units.h"
 #include "nf/database/store.h"
@@ -1231,6 +1233,71 @@ TEST_F(GuiTest, ConnectingShowsItIsBusyNeverBlocksTheWindowAndAnUnreachableTable
             "turntable: " + hw->errorMessage()->sentence() + " (" + hw->errorMessage()->detail() + ")");
   // It was never connected: no "disconnected" line before the error.
   EXPECT_TRUE(std::none_of(lines.begin(), lines.end(), [](const auto& l) { return l.kind == "disconnect"; }));
+}
+
+// The Hardware tab holds the table's ownership lock in the window's database while it is connected
+// to a table on the bus (a real Modbus server here, the simulated rig's): another process's jog is
+// refused the table meanwhile, naming this one; Disconnect releases it; and a table another process
+// holds is refused at Connect, naming that process, with nothing sent to the table.
+TEST_F(GuiTest, TheHardwareTabHoldsTheTablesLockWhileConnectedAndIsRefusedATableAnotherProcessHolds) {
+  nf::bench::SimulatedRigConfig rc;
+  rc.imu = false;
+  rc.speed = 0.25;  // a quarter of wall time: the other process's move below lasts seconds
+  nf::bench::SimulatedRig rig(rc);
+  const QString url = QString("tcp://127.0.0.1:%1").arg(rig.serverPort());
+  const QString db = options_.db_path;
+  const std::string resource = "turntable:tcp:local:" + std::to_string(rig.serverPort());
+  auto holders = [&] {
+    nf::db::OpenMode m;
+    m.create_if_missing = false;
+    m.read_only = true;
+    return nf::db::Store::open(db.toStdString(), m).locks();
+  };
+  MainWindow window(options_);
+  nf::ui::HardwarePanel* hw = window.hardwarePanel();
+  hw->transportField()->setCurrentIndex(1);  // Modbus TCP
+  hw->hostField()->setText("127.0.0.1");
+  hw->portField()->setValue(rig.serverPort());
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(hw->isConnected(), 20000);
+  std::vector<nf::db::LockHolder> held = holders();
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_EQ(held[0].resource, resource);
+  EXPECT_EQ(held[0].pid, static_cast<std::int64_t>(getpid()));
+
+  QProcess jog;
+  jog.start(NF_NFBENCH, {"turntable", "--connect", url, "--db", db, "move", "10"});
+  ASSERT_TRUE(jog.waitForFinished(30000));
+  EXPECT_EQ(jog.exitCode(), 6);
+  const QString refusal = QString::fromUtf8(jog.readAllStandardError());
+  EXPECT_TRUE(refusal.contains(", test_gui; lock 'turntable:tcp:local:")) << refusal.toStdString();
+  EXPECT_TRUE(refusal.contains(QString("is held by another nfbench process (pid %1 on host").arg(getpid())))
+      << refusal.toStdString();
+  EXPECT_EQ(refusal.count('\n'), 1) << refusal.toStdString();
+  EXPECT_LT(std::abs(hw->lastStatus().angle_deg), 0.01);  // the refused move never reached the table
+
+  hw->connectButton()->click();  // Disconnect
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->isConnected(), 20000);
+  QTRY_VERIFY_WITH_TIMEOUT(holders().empty(), 10000);
+
+  // Another process holds the table now (a move it waits for): Connect is refused, naming it.
+  QProcess mover;
+  mover.start(NF_NFBENCH, {"turntable", "--connect", url, "--db", db, "move", "180", "--wait", "--wait-timeout", "60"});
+  QTRY_VERIFY_WITH_TIMEOUT(!holders().empty(), 20000);
+  EXPECT_EQ(holders()[0].pid, mover.processId());
+  hw->errorMessage()->clear();
+  hw->connectButton()->click();
+  QTRY_VERIFY_WITH_TIMEOUT(!hw->errorMessage()->isEmpty(), 20000);
+  EXPECT_FALSE(hw->isConnected());
+  const QString sentence = hw->errorMessage()->sentence();
+  EXPECT_TRUE(sentence.startsWith("turntable " + url)) << sentence.toStdString();
+  EXPECT_TRUE(sentence.contains(", nfbench; lock '" + QString::fromStdString(resource) + "' in " + db))
+      << sentence.toStdString();
+  EXPECT_TRUE(sentence.contains(QString("is held by another nfbench process (pid %1 on host").arg(mover.processId())))
+      << sentence.toStdString();
+  ASSERT_TRUE(mover.waitForFinished(60000));
+  EXPECT_EQ(mover.exitCode(), 0) << mover.readAllStandardError().toStdString();
+  EXPECT_TRUE(holders().empty());
 }
 
 // A command the table refuses for its latched e-stop: the operator's sentence, the Modbus exception

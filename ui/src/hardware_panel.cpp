@@ -543,7 +543,7 @@ void HardwarePanel::onConnectClicked() {
                                    ? QString("connecting...")
                                    : "connecting to " + QString::fromStdString(config.url) + "...");
     QMetaObject::invokeMethod(
-        controller_, [c = controller_, config] { c->connectTable(config); }, Qt::QueuedConnection);
+        controller_, [c = controller_, config, db = db_path_] { c->connectTable(config, db); }, Qt::QueuedConnection);
   }
 }
 

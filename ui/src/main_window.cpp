@@ -503,6 +503,7 @@ void MainWindow::showStoredEvents() {
 
 void MainWindow::setDatabasePath(const QString& path) {
   db_path_ = QFileInfo(path).absoluteFilePath();
+  hardware_->setDatabasePath(db_path_);  // the table's lock, at the next connect
   db_label_->setText("Database: " + db_path_);
   QSettings settings;
   settings.setValue(kLastDbKey, db_path_);

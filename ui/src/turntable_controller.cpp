@@ -98,10 +98,23 @@ void TurntableController::teardown() {
   }
   // The last owner tears down the driver (and a simulated rig: server, pacer, world, in order).
   table.reset();
+  jog_lock_.reset();  // after the stop: a campaign may take the table from here on
 }
 
-void TurntableController::connectTable(const bench::TurntableConfig& config) {
+void TurntableController::connectTable(const bench::TurntableConfig& config, const QString& lock_db) {
   teardown();
+  if (config.kind == bench::TurntableKind::kModbus && !lock_db.isEmpty()) {
+    try {
+      jog_lock_.emplace(lock_db.toStdString(), config);
+    } catch (const std::exception& e) {
+      // Not a device error: the table may be fine, and busy. Nothing was sent to it.
+      emit connectionChanged(false, QString());
+      DeviceMessage m;
+      m.sentence = QString::fromStdString(e.what());
+      emit error(m);
+      return;
+    }
+  }
   try {
     std::shared_ptr<hal::Turntable> table;
     if (config.kind == bench::TurntableKind::kSimulated) {

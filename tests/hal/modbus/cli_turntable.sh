@@ -10,17 +10,17 @@ head -1 "$tmp/s0.csv" | grep -q '^position_deg,rate_deg_s,status,fault_code' || 
 [ "$(field status "$tmp/s0.csv")" = 1 ] || fail "initial status bits $(field status "$tmp/s0.csv") != 1 (ready)"
 
 # 5 deg at 20 deg/s^2: a 1 s triangle and 0.5 s settle, in wall time at --speed 1.
-"$NFBENCH" turntable --connect "$url" move 5 --wait --wait-timeout 20 >"$tmp/s1.csv" || fail "move --wait exit $?"
+"$NFBENCH" turntable --connect "$url" --no-lock move 5 --wait --wait-timeout 20 >"$tmp/s1.csv" || fail "move --wait exit $?"
 near "$(field position_deg "$tmp/s1.csv")" 5 0.0001 || fail "after move: position $(field position_deg "$tmp/s1.csv")"
 [ "$(field command_ack "$tmp/s1.csv")" = 1 ] || fail "command_ack after move"
 
-"$NFBENCH" turntable --connect "$url" rate 10 || fail "rate exit $?"
+"$NFBENCH" turntable --connect "$url" --no-lock rate 10 || fail "rate exit $?"
 "$NFBENCH" turntable --connect "$url" estop || fail "estop exit $?"
 "$NFBENCH" turntable --connect "$url" status >"$tmp/s2.csv"
 [ "$(field fault_code "$tmp/s2.csv")" = 3 ] || fail "fault_code after estop: $(field fault_code "$tmp/s2.csv")"
 # bit4 fault + bit5 estop, whatever the motion bits
 [ $(( $(field status "$tmp/s2.csv") & 48 )) -eq 48 ] || fail "estop bits in $(field status "$tmp/s2.csv")"
-"$NFBENCH" turntable --connect "$url" move 1 2>"$tmp/err" && fail "move while e-stopped succeeded"
+"$NFBENCH" turntable --connect "$url" --no-lock move 1 2>"$tmp/err" && fail "move while e-stopped succeeded"
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "refusal is not one line"
 # The operator's sentence first, the driver's text after it in parentheses, on the one line.
 grep -q "^nfbench turntable: error: the turntable refused the move: the emergency stop is latched; clear the fault first (modbus: write single register 'command' (addr 0, unit 1): exception 4 server device failure: refused while fault 'emergency stop' is latched (clear it first))$" "$tmp/err" ||
@@ -40,7 +40,7 @@ grep -q "expected HOST:PORT" "$tmp/err" || fail "bad --listen: $(cat "$tmp/err")
 # RTU over a pty, with the CDAB profile on both ends.
 start_sim --rtu --profile "$NF_MODBUS_PROFILE_DIR/example-cdab.json"
 case "$sim_addr" in rtu:/dev/*) ;; *) fail "rtu address '$sim_addr'" ;; esac
-"$NFBENCH" turntable --connect "$sim_addr" --profile "$NF_MODBUS_PROFILE_DIR/example-cdab.json" rate -4.5 ||
+"$NFBENCH" turntable --connect "$sim_addr" --profile "$NF_MODBUS_PROFILE_DIR/example-cdab.json" --no-lock rate -4.5 ||
   fail "rtu rate exit $?"
 sleep 0.6  # 4.5 deg/s at 20 deg/s^2 is reached in 0.225 s
 "$NFBENCH" turntable --connect "$sim_addr" --profile "$NF_MODBUS_PROFILE_DIR/example-cdab.json" status >"$tmp/r.csv" ||

@@ -25,14 +25,14 @@ near "$(field position_deg "$tmp/s.csv")" 12.5 0 || fail "position_deg $(field p
 [ -z "$(writes)" ] || fail "status wrote registers: $(writes)"
 
 # 33.5f = 0x42060000 -> words 16902, 0 at 1-2, then command 1: targets first, command last.
-"$NFBENCH" turntable --connect "$url" move 33.5 || fail "move exit $?"
+"$NFBENCH" turntable --connect "$url" --no-lock move 33.5 || fail "move exit $?"
 [ "$(writes)" = "write 1 16902;write 2 0;write 0 1;" ] || fail "move writes: $(writes)"
 "$NFBENCH" turntable --connect "$url" status >"$tmp/s.csv"
 near "$(field position_deg "$tmp/s.csv")" 33.5 0 || fail "position after move $(field position_deg "$tmp/s.csv")"
 [ "$(field command_ack "$tmp/s.csv")" = 8 ] || fail "command_ack after move $(field command_ack "$tmp/s.csv")"
 
 # -2.25f = 0xC0100000 -> 49168, 0 at 3-4, command 2.
-"$NFBENCH" turntable --connect "$url" rate -2.25 || fail "rate exit $?"
+"$NFBENCH" turntable --connect "$url" --no-lock rate -2.25 || fail "rate exit $?"
 grep -q "write 3 49168;write 4 0;write 0 2;" <<<"$(writes)" || fail "rate writes: $(writes)"
 "$NFBENCH" turntable --connect "$url" status >"$tmp/s.csv"
 near "$(field rate_deg_s "$tmp/s.csv")" -2.25 0 || fail "rate_deg_s $(field rate_deg_s "$tmp/s.csv")"
@@ -43,7 +43,7 @@ grep -q "write 0 4;$" <<<"$(writes)" || fail "estop write: $(writes)"
 "$NFBENCH" turntable --connect "$url" status >"$tmp/s.csv"
 [ "$(field fault_code "$tmp/s.csv")" = 3 ] || fail "fault_code after estop $(field fault_code "$tmp/s.csv")"
 # The peer refuses a move while e-stopped with exception 4; our error says so on one line.
-"$NFBENCH" turntable --connect "$url" move 1 2>"$tmp/err" && fail "move accepted while e-stopped"
+"$NFBENCH" turntable --connect "$url" --no-lock move 1 2>"$tmp/err" && fail "move accepted while e-stopped"
 grep -q "exception 4 server device failure: refused while fault 'emergency stop' is latched" "$tmp/err" ||
   fail "refusal: $(cat "$tmp/err")"
 finish peer_modbus_serial

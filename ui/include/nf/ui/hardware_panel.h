@@ -54,6 +54,9 @@ class HardwarePanel : public QWidget {
   void showCampaignDevices(const nf::ui::ProgressInfo& info);
   const TableStatusInfo& lastStatus() const { return last_status_; }
   QString statusText() const;
+  /// The bench's database, where a connection to a table on the bus holds the table's ownership
+  /// lock (TurntableController::connectTable); from the next connect on.
+  void setDatabasePath(const QString& path) { db_path_ = path; }
 
   // For tests and the main window: the widgets an operator uses.
   QComboBox* transportField() const { return table_kind_; }
@@ -135,6 +138,7 @@ class HardwarePanel : public QWidget {
   bool alarm_ = false;            // the last status had the e-stop or fault bit
   DeviceMessage::Clears message_clears_ = DeviceMessage::Clears::kOnOperatorAction;  // of message_
   QString identity_;
+  QString db_path_;  // where the table's lock is held while connected
   int campaign_trial_ = -1;
   hal::ImuIntegrity imu_previous_;   // the counters at the last refresh (this monitor's or the campaign's)
   QElapsedTimer imu_trouble_clock_;  // since an IMU counter last grew

@@ -7,8 +7,10 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/bench/turntable_lock.h"
 #include "nf/hal/turntable.h"
 
 class QTimer;
@@ -52,8 +54,11 @@ class TurntableController : public QObject {
 
  public slots:
   /// The plan's turntable config: kSimulated is an in-process simulated table (its url unused),
-  /// kModbus the table at `url`; `profile` is the register map either way.
-  void connectTable(const nf::bench::TurntableConfig& config);
+  /// kModbus the table at `url`; `profile` is the register map either way. A kModbus table is
+  /// held with its ownership lock in the bench's database `lock_db` while connected (the lock a
+  /// campaign takes: docs/bench.md "Ownership"); a table another process drives is refused, the
+  /// message naming the holder. An empty `lock_db` (no database) takes no lock.
+  void connectTable(const nf::bench::TurntableConfig& config, const QString& lock_db = QString());
   void disconnectTable();
   void moveTo(double angle_deg);
   void runAtRate(double rate_deg_s);
@@ -78,6 +83,7 @@ class TurntableController : public QObject {
   // A simulated table keeps its rig alive through this pointer (aliasing), so an e-stop still in
   // flight on another thread never outlives the server it talks to.
   std::shared_ptr<hal::Turntable> table_;
+  std::optional<bench::JogLock> jog_lock_;  // held while connected to a table on the bus
   QTimer* poll_timer_ = nullptr;
   bool polling_ = true;
 };
