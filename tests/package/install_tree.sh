@@ -75,7 +75,7 @@ words=$(bash -c ". '$share/bash-completion/completions/nfbench'
   COMP_WORDS=(nfbench db ''); COMP_CWORD=2; _nfbench; echo \"\${COMPREPLY[*]}\"
   COMP_WORDS=(nfbench run --campaign demo --d); COMP_CWORD=4; _nfbench; echo \"\${COMPREPLY[*]}\"")
 [ "$words" = "--campaign --campaign-id
-backup
+backup migrate
 --db" ] || fail "completion offers: $(echo "$words" | tr '\n' '|')"
 
 # Examples by name from an empty directory: the given path first, then the examples directory.
