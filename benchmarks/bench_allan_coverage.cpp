@@ -12,9 +12,10 @@
 // over the records where the default fit resolved the term.
 //
 //   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X]
-//                        [--verbose] [--dump FILE]
+//                        [--verbose] [--dump FILE] [--bias]
 // --dump writes one CSV line per record and term (value, lo, hi and resolved at both confidences,
-// and the true-term-set fit's value and 68.3 % interval) for analyses beyond the tables.
+// and the true-term-set fit's value and 68.3 % interval) for analyses beyond the tables. --bias
+// runs only the analysis of an off-centre true-term-set fit (biasAnalysis) for the classes given.
 // Defaults: 100 records of 1e6 samples at 100 Hz per class (the short class: M/10). A CI-sized run:
 // --records 10 --samples 100000.
 #include <algorithm>
@@ -29,7 +30,10 @@
 
 #include "../tests/estimation/independent_noise.h"
 #include "nf/estimation/allan.h"
+#include "nf/estimation/allan_covariance.h"
 #include "nf/estimation/allan_fit.h"
+
+#include <Eigen/Dense>
 
 namespace {
 
@@ -119,6 +123,114 @@ void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
   }
 }
 
+/// --bias: where an off-centre estimate of the true term set comes from (docs/allan.md, "short
+/// MEMS N"). Per component of the class (each generated alone, same seeds), the mean σ̂² over the
+/// records against the closed form at each fitted τ, and what that deviation does to the GLS fit
+/// of the true terms under the *true* Σ (a linear estimator: its bias is the GLS of the mean
+/// deviation). Then, over records of the whole class, the z-scores of that fit without the
+/// constraint c ≥ 0 and with a negative K clamped at 0 (the others refitted, as NNLS does).
+void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64_t seed) {
+  std::vector<std::int64_t> ms;
+  for (std::int64_t m : perDecadeClusterSizes(n, 10))
+    if (static_cast<double>(n) / static_cast<double>(m) >= 16.0) ms.push_back(m);
+  const auto np = static_cast<Eigen::Index>(ms.size());
+  const NoiseSpec& full = nc.spec;
+  AvarModel truth;
+  truth.c_n = full.arw * full.arw;
+  truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * full.flicker_b * full.flicker_b;
+  truth.c_k = full.rrw * full.rrw / 3.0;
+  std::vector<int> cols;  // 0 N, 1 B, 2 K
+  if (truth.c_n > 0.0) cols.push_back(0);
+  if (truth.c_b > 0.0) cols.push_back(1);
+  if (truth.c_k > 0.0) cols.push_back(2);
+  const double truth_c[3] = {truth.c_n, truth.c_b, truth.c_k};
+  const char* col_names[3] = {"N", "B", "K"};
+  const auto nc_cols = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc_cols);
+  std::vector<double> tau(ms.size());
+  for (Eigen::Index i = 0; i < np; ++i) {
+    tau[static_cast<std::size_t>(i)] = static_cast<double>(ms[static_cast<std::size_t>(i)]) / full.rate_hz;
+    for (Eigen::Index k = 0; k < nc_cols; ++k) {
+      const double t = tau[static_cast<std::size_t>(i)];
+      design(i, k) = cols[static_cast<std::size_t>(k)] == 0 ? 1.0 / t : cols[static_cast<std::size_t>(k)] == 1 ? 1.0 : t;
+    }
+  }
+  Eigen::MatrixXd cov;
+  {
+    const std::vector<Point> c0 = deviation(nf::testing::generateNoise(full, n, seed), full.rate_hz, ms);
+    cov = avarCovariance(c0, n, truth);
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(cov);
+  const Eigen::MatrixXd a = llt.matrixL().solve(design);
+  const Eigen::MatrixXd f = (a.transpose() * a).inverse();
+  auto gls = [&](const Eigen::VectorXd& y) { return Eigen::VectorXd(f * a.transpose() * llt.matrixL().solve(y)); };
+  std::printf("bias analysis, %s, %lld samples, %d records, %lld fitted points\n", nc.name.c_str(),
+              static_cast<long long>(n), records, static_cast<long long>(np));
+  for (int comp = 0; comp < 3; ++comp) {
+    NoiseSpec one;
+    one.rate_hz = full.rate_hz;
+    if (comp == 0) one.arw = full.arw;
+    if (comp == 1) one.flicker_b = full.flicker_b;
+    if (comp == 2) one.rrw = full.rrw;
+    if (!(one.arw > 0.0 || one.flicker_b > 0.0 || one.rrw > 0.0)) continue;
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(np);
+    for (int r = 0; r < records; ++r) {
+      const std::vector<Point> c =
+          deviation(nf::testing::generateNoise(one, n, seed + 7919u * static_cast<std::uint64_t>(r)), full.rate_hz, ms);
+      for (Eigen::Index i = 0; i < np; ++i)
+        mean(i) += c[static_cast<std::size_t>(i)].deviation * c[static_cast<std::size_t>(i)].deviation / records;
+    }
+    Eigen::VectorXd dev(np);
+    std::printf("  %s alone: mean/closed form at tau =", col_names[comp]);
+    for (Eigen::Index i = 0; i < np; ++i) {
+      const double closed = nf::testing::closedFormAvar(one, tau[static_cast<std::size_t>(i)]);
+      dev(i) = mean(i) - closed;
+      if (i % 5 == 0 || i + 1 == np) std::printf(" %.3g s: %.4f", tau[static_cast<std::size_t>(i)], mean(i) / closed);
+    }
+    const Eigen::VectorXd b = gls(dev);
+    std::printf("\n    bias it gives the true-Σ GLS, in σ:");
+    for (Eigen::Index k = 0; k < nc_cols; ++k)
+      std::printf(" %s %+.3f", col_names[cols[static_cast<std::size_t>(k)]], b(k) / std::sqrt(f(k, k)));
+    std::printf("\n");
+  }
+  std::vector<double> z_free(static_cast<std::size_t>(nc_cols), 0.0), z2_free(z_free), z_clamped(z_free);
+  int clamped = 0;
+  const auto k_col = static_cast<Eigen::Index>(std::find(cols.begin(), cols.end(), 2) - cols.begin());
+  for (int r = 0; r < records; ++r) {
+    const std::vector<Point> c =
+        deviation(nf::testing::generateNoise(full, n, seed + 7919u * static_cast<std::uint64_t>(r)), full.rate_hz, ms);
+    Eigen::VectorXd y(np);
+    for (Eigen::Index i = 0; i < np; ++i) y(i) = c[static_cast<std::size_t>(i)].deviation * c[static_cast<std::size_t>(i)].deviation;
+    Eigen::VectorXd x = gls(y);
+    for (Eigen::Index k = 0; k < nc_cols; ++k) {
+      const double z = (x(k) - truth_c[cols[static_cast<std::size_t>(k)]]) / std::sqrt(f(k, k));
+      z_free[static_cast<std::size_t>(k)] += z / records;
+      z2_free[static_cast<std::size_t>(k)] += z * z / records;
+    }
+    if (k_col < nc_cols && x(k_col) < 0.0) {
+      ++clamped;
+      std::vector<Eigen::Index> keep;
+      for (Eigen::Index k = 0; k < nc_cols; ++k)
+        if (k != k_col) keep.push_back(k);
+      Eigen::MatrixXd a2(np, static_cast<Eigen::Index>(keep.size()));
+      for (std::size_t k = 0; k < keep.size(); ++k) a2.col(static_cast<Eigen::Index>(k)) = a.col(keep[k]);
+      const Eigen::VectorXd x2 = (a2.transpose() * a2).ldlt().solve(a2.transpose() * llt.matrixL().solve(y));
+      x.setZero();
+      for (std::size_t k = 0; k < keep.size(); ++k) x(keep[k]) = x2(static_cast<Eigen::Index>(k));
+    }
+    for (Eigen::Index k = 0; k < nc_cols; ++k)
+      z_clamped[static_cast<std::size_t>(k)] += (x(k) - truth_c[cols[static_cast<std::size_t>(k)]]) / std::sqrt(f(k, k)) / records;
+  }
+  std::printf("  whole class, true-Sigma GLS of the true terms (z mean, rms; se of a mean %.3f):", 1.0 / std::sqrt(records));
+  for (Eigen::Index k = 0; k < nc_cols; ++k)
+    std::printf(" %s %+.3f %.3f", col_names[cols[static_cast<std::size_t>(k)]], z_free[static_cast<std::size_t>(k)],
+                std::sqrt(z2_free[static_cast<std::size_t>(k)]));
+  std::printf("\n  with a negative K clamped at 0 (%d of %d records): z mean", clamped, records);
+  for (Eigen::Index k = 0; k < nc_cols; ++k)
+    std::printf(" %s %+.3f", col_names[cols[static_cast<std::size_t>(k)]], z_clamped[static_cast<std::size_t>(k)]);
+  std::printf("\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -128,6 +240,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   double penalty = 0.0;  // ModelFitOptions::term_penalty (0: its default)
   bool verbose = false;  // the fit's warnings per record on stderr
+  bool bias = false;     // --bias: the true-term-set analysis only
   std::string dump_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -138,6 +251,8 @@ int main(int argc, char** argv) {
       samples = std::atoll(argv[++i]);
     } else if (a == "--seed" && has_value) {
       seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--bias") {
+      bias = true;
     } else if (a == "--verbose") {
       verbose = true;
     } else if (a == "--dump" && has_value) {
@@ -149,7 +264,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose] "
-                   "[--dump FILE]\n",
+                   "[--dump FILE] [--bias]\n",
                    argv[0]);
       return 2;
     }
@@ -157,6 +272,13 @@ int main(int argc, char** argv) {
   if (records < 2 || samples < 10000) {
     std::fprintf(stderr, "bench_allan_coverage: --records must be >= 2 and --samples >= 10000\n");
     return 2;
+  }
+  if (bias) {
+    for (const NoiseClass& nc : classes()) {
+      if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
+      biasAnalysis(nc, static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor), records, seed);
+    }
+    return 0;
   }
   std::FILE* dump = nullptr;
   if (!dump_path.empty()) {

@@ -33,6 +33,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -63,27 +65,47 @@ std::string formatNumber(double v) {
 /// Markov term at τ_m = τ_first).
 constexpr double kMarkovSpan = 3.0;
 
-/// ln Φ(x), also far in the lower tail (Mills' ratio below −30, where erfc underflows).
-double logNormalCdf(double x) {
-  if (x > -30.0) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
-  return -0.5 * x * x - std::log(-x) - 0.5 * std::log(2.0 * 3.14159265358979323846);
-}
-
-/// The upper bound μ_U at confidence c of the mean of a unit normal observed at z and selected by
-/// z < a: Φ(z − μ_U)/Φ(a − μ_U) = 1 − c, the ratio falling monotonically in μ (bisection).
-double selectiveUpperBound(double z, double a, double confidence) {
-  // A term left out for another reason (the band, a misfit's demotion, the ramp's nested test)
-  // with z ≥ a was not selected by z < a: the plain one-sided bound.
-  if (!(z < a)) return std::max(0.0, z + std::sqrt(chiSquareQuantile(2.0 * confidence - 1.0, 1.0)));
-  const double target = std::log(1.0 - confidence);
-  auto excess = [&](double mu) { return logNormalCdf(z - mu) - logNormalCdf(a - mu) - target; };
-  double lo = z - 10.0, hi = std::max(z, a) + 10.0;
-  while (excess(hi) > 0.0) hi += 10.0;
-  for (int it = 0; it < 100 && hi - lo > 1e-10; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (excess(mid) > 0.0 ? lo : hi) = mid;
+/// z = ĉ_t/s_t of term t fitted without its constraint c_t ≥ 0, the other coefficients of `f`
+/// that are free (> 0) kept with it: the statistic of the one-dimensional selection event (the
+/// term is left out when z < a; NNLS clamps it at 0 for any z ≤ 0, which would hide how far below
+/// 0 the data put it). Under Σ = L Lᵀ, τ_m at f's.
+double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t, const Eigen::MatrixXd& l) {
+  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
   }
-  return std::max(0.0, 0.5 * (lo + hi));
+  if (t == kGM && !(f.markov_tau.value > 0.0)) return 0.0;
+  cols.push_back(t);
+  const auto np = static_cast<Eigen::Index>(range.size());
+  const auto nc = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc);
+  Eigen::VectorXd s2(np);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = range[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
+    s2(i) = p.deviation * p.deviation;
+  }
+  const auto lower = l.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(design);
+  const Eigen::VectorXd b = lower.solve(s2);
+  // Columns span ~16 decades: normalise before the normal equations.
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  for (Eigen::Index k = 0; k < nc; ++k)
+    if (!(scale(k) > 0.0)) return 0.0;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd normal = a.transpose() * a;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
+  const Eigen::VectorXd x = ldlt.solve(a.transpose() * b);
+  const Eigen::VectorXd e = Eigen::VectorXd::Unit(nc, nc - 1);
+  const double var = e.dot(ldlt.solve(e));
+  if (!(var > 0.0) || !std::isfinite(var)) return 0.0;
+  return x(nc - 1) / std::sqrt(var);
 }
 
 bool whiteLike(NoiseType n) {
@@ -450,54 +472,69 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
   {
-    // A resolved term's interval carries the uncertainty of the selection: its unconditional σ
-    // over the candidates, each weighted by exp(−Δscore/2) with the selection's own score
-    // (Buckland, Burnham & Augustin 1997; Burnham & Anderson 2002, §4.3.2):
-    //   s_u = Σ_k w_k sqrt(s_k² + (c_k − ĉ)²) / Σ_k w_k,
-    // with c_k = 0, s_k = 0 in a candidate without the term. The chosen model's σ alone held K in
-    // 19 of 27 FOG records at 95 % (K taking the place of a barely visible floor). The interval of
-    // the largest model spanned before instead widened every term by every allowed term it is
-    // collinear with, whatever the data said of it: N by 1.75× (Q's τ⁻² against N's τ⁻¹ over the
-    // first points), K by R's τ², so N covered 76–83 % at 68.3 % and K 85–87 %.
-    const double z = std::sqrt(chiSquareQuantile(base.confidence, 1.0)) * out.interval_scale;
+    // A resolved term's interval carries the uncertainty of the selection, in two parts.
+    // (1) Which model: the model-averaged tail-area interval (MATA, Turek & Fletcher 2012) over
+    // the candidates that hold the term, each weighted by exp(−Δscore/2) with the selection's own
+    // score (Burnham & Anderson 2002): a term that another term may stand in for (K for a barely
+    // visible floor in FOG records) takes that candidate's estimate into its interval. (2) That
+    // it was selected: in each candidate the term is there because its χ² drop z² = (ĉ/s)² beat
+    // its price a², so its tail is that of the normal truncated to z > a (Lee, Sun, Sun & Taylor
+    // 2016; the same rule as the unresolved bound's z < a). Without (2), B was resolved in FOG only
+    // where it came out high (16 of 38 resolved records held the truth at 68.3 %, z mean +1.4).
+    // Before, (1) was the unconditional σ of Buckland, Burnham & Augustin (1997), which counts
+    // each candidate without the term as an estimate 0: K's intervals came out 2–3× the spread of
+    // its estimates and covered 76–89 % at 68.3 %.
     struct Candidate {
       double score;
+      unsigned mask;
       NoiseFit fit;
     };
     std::vector<Candidate> candidates;
-    double best_score = kInfinity;
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
-      NoiseFit f = fitWith(range, options_for(mask, out.interval_scale), weighting_of(final_chol));
+      NoiseFit f = mask == best ? out.fit : fitWith(range, options_for(mask, 1.0), weighting_of(final_chol));
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
-      const double score = f.chi_square + cost_of(mask);
-      best_score = std::min(best_score, score);
-      candidates.push_back({score, std::move(f)});
+      candidates.push_back({f.chi_square + cost_of(mask), mask, std::move(f)});
     }
+    const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
     Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
                              &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-    for (std::size_t j = 0; j < allowed.size() && !candidates.empty(); ++j) {
+    for (std::size_t j = 0; j < allowed.size(); ++j) {
       if (!(best & (1u << j))) continue;
       const int t = allowed[j];
-      const double c_hat = coefficientFromTerm(t, mine[t]->value);
-      double weight_sum = 0.0, sd_sum = 0.0;
+      std::vector<SelectedEstimate> evidence;
+      bool unbounded = false;
       for (const Candidate& k : candidates) {
-        const double w = std::exp(-0.5 * (k.score - best_score));
+        if (!(k.mask & (1u << j))) continue;
         const Term& term = k.fit.*members[t];
-        double c = 0.0, sd = 0.0;
-        if (term.fitted && term.value > 0.0) {
-          c = coefficientFromTerm(t, term.value);
-          sd = std::isfinite(term.hi) ? (coefficientFromTerm(t, term.hi) - c) / z : kInfinity;
+        const double c = coefficientFromTerm(t, term.value);
+        if (!std::isfinite(term.hi)) {
+          unbounded = unbounded || k.mask == best;
+          continue;
         }
-        weight_sum += w;
-        sd_sum += w * std::sqrt(sd * sd + (c - c_hat) * (c - c_hat));
+        // σ without the misfit's widening (the fits are at scale 1), then widened by it.
+        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref * out.interval_scale;
+        if (!(sd > 0.0)) continue;
+        const unsigned without = k.mask & ~(1u << j);
+        const bool selected_by_z = !(required & (1u << j)) && without != 0;
+        const double a = selected_by_z ? std::sqrt(cost_of(k.mask) - cost_of(without)) : -kInfinity;
+        evidence.push_back({k.score, c, sd, a});  // the score, made a weight below
       }
-      const double sd_u = sd_sum / weight_sum;
-      mine[t]->lo = termFromCoefficient(t, std::max(0.0, c_hat - z * sd_u));
-      mine[t]->hi = std::isfinite(sd_u) ? termFromCoefficient(t, c_hat + z * sd_u) : kInfinity;
+      // Weights relative to the best candidate that holds the term (MATA renormalises over them).
+      double lowest = kInfinity;
+      for (const SelectedEstimate& e : evidence) lowest = std::min(lowest, e.weight);
+      for (SelectedEstimate& e : evidence) e.weight = std::exp(-0.5 * (e.weight - lowest));
+      if (unbounded) {
+        mine[t]->hi = kInfinity;
+        continue;
+      }
+      if (evidence.empty()) continue;
+      const Interval limits = selectiveAveragedInterval(evidence, base.confidence);
+      mine[t]->lo = termFromCoefficient(t, std::min(limits.lo, coefficientFromTerm(t, mine[t]->value)));
+      mine[t]->hi = termFromCoefficient(t, std::max(limits.hi, coefficientFromTerm(t, mine[t]->value)));
     }
     // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
     // column is in the normal matrix).
@@ -536,20 +573,23 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       //   Φ(z − U/s) / Φ(a − U/s) = 1 − c.
       // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
       // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
-      // coefficient takes z = 0 (its unconstrained z is below that, so the bound is conservative).
+      // coefficient takes the z of its unconstrained fit.
       const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
       const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
       const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
-      auto selective_hi = [&](const NoiseFit& f) {
+      auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
         const Term& term = f.*members[t];
         if (!std::isfinite(term.hi)) return kInfinity;
         const double c_hat = coefficientFromTerm(t, term.value);
         const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
         if (!(sd > 0.0)) return term.hi;
-        return termFromCoefficient(t, sd * selectiveUpperBound(c_hat / sd, a, base.confidence));
+        // A clamped coefficient: the z the data gave it without the constraint (z = 0 instead
+        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %).
+        const double z = c_hat > 0.0 ? c_hat / sd : std::min(0.0, unconstrainedZ(range, f, t, l) / out.interval_scale);
+        return termFromCoefficient(t, sd * selectiveUpperBound(z, a, base.confidence));
       };
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
-      bound.hi = selective_hi(with);
+      bound.hi = selective_hi(with, final_chol);
       // The bound is where the data would reject the term's value, and a noise term's value sets
       // the variance of the estimates it dominates: Σ is taken at the model with the term at its
       // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
@@ -562,7 +602,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           NoiseFit at = with;
           (at.*writable[t]).value = bound.hi;
           const Eigen::MatrixXd l = factor_of(at);
-          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)));
+          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)), l);
           const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
           bound.hi = std::max(bound.hi, next);
           if (settled) break;

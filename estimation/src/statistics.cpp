@@ -64,4 +64,69 @@ Interval rmsConfidenceFactors(int n, double confidence) {
   return {std::sqrt(n / chiSquareQuantile(1.0 - 0.5 * beta, n)), std::sqrt(n / chiSquareQuantile(0.5 * beta, n))};
 }
 
+double logNormalCdf(double x) {
+  if (x > -30.0) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
+  // Mills' ratio below −30, where erfc underflows.
+  return -0.5 * x * x - std::log(-x) - 0.5 * std::log(2.0 * 3.14159265358979323846);
+}
+
+double selectiveUpperBound(double z, double a, double confidence) {
+  if (!(confidence > 0.5 && confidence < 1.0))
+    throw std::invalid_argument("selectiveUpperBound: confidence must be in (0.5, 1)");
+  if (!(z < a)) return std::max(0.0, z + std::sqrt(chiSquareQuantile(2.0 * confidence - 1.0, 1.0)));
+  // The ratio Φ(z − μ)/Φ(a − μ) falls monotonically in μ: bisection.
+  const double target = std::log(1.0 - confidence);
+  auto excess = [&](double mu) { return logNormalCdf(z - mu) - logNormalCdf(a - mu) - target; };
+  double lo = z - 10.0, hi = std::max(z, a) + 10.0;
+  while (excess(hi) > 0.0) hi += 10.0;
+  for (int it = 0; it < 100 && hi - lo > 1e-10; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return std::max(0.0, 0.5 * (lo + hi));
+}
+
+namespace {
+
+/// P(Z ≤ z | Z > a) for Z ~ N(m, 1), decreasing in m; Φ(z − m) when z < a (not selected by z).
+double truncatedCdfAbove(double z, double a, double m) {
+  if (!(z >= a)) return 0.5 * std::erfc(-(z - m) / std::sqrt(2.0));
+  // 1 − S(z − m)/S(a − m), S(x) = Φ(−x), in logs for the far tail.
+  return -std::expm1(logNormalCdf(m - z) - logNormalCdf(m - a));
+}
+
+}  // namespace
+
+Interval selectiveAveragedInterval(const std::vector<SelectedEstimate>& candidates, double confidence) {
+  if (!(confidence > 0.0 && confidence < 1.0))
+    throw std::invalid_argument("selectiveAveragedInterval: confidence must be in (0, 1)");
+  double weight_sum = 0.0, span = 0.0;
+  for (const SelectedEstimate& e : candidates) {
+    if (!(e.weight >= 0.0 && e.s > 0.0 && std::isfinite(e.c) && std::isfinite(e.s)))
+      throw std::invalid_argument("selectiveAveragedInterval: need weight >= 0, finite c and s > 0");
+    weight_sum += e.weight;
+    span = std::max(span, std::abs(e.c) + 40.0 * e.s);
+  }
+  if (!(weight_sum > 0.0)) throw std::invalid_argument("selectiveAveragedInterval: no candidate with weight > 0");
+  auto mixture = [&](double theta) {
+    double f = 0.0;
+    for (const SelectedEstimate& e : candidates) f += e.weight * truncatedCdfAbove(e.c / e.s, e.a, theta / e.s);
+    return f / weight_sum;
+  };
+  // The mixture falls from 1 to 0 in θ; a limit far below the estimates (a selection just above
+  // its threshold) is found by widening the bracket.
+  auto solve = [&](double target) {
+    double lo = -span, hi = span;
+    for (int k = 0; k < 60 && mixture(lo) < target; ++k) lo *= 2.0;
+    for (int k = 0; k < 60 && mixture(hi) > target; ++k) hi *= 2.0;
+    for (int it = 0; it < 200 && hi - lo > 1e-13 * span; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (mixture(mid) > target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  };
+  const double alpha = 1.0 - confidence;
+  return {std::max(0.0, solve(1.0 - 0.5 * alpha)), solve(0.5 * alpha)};
+}
+
 }  // namespace nf::est

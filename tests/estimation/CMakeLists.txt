@@ -1,6 +1,6 @@
 set(deps nf::estimation)
 # "arithmetic": fixed-size Eigen numerics run for minutes (covariance propagation, filter Monte
-# Carlo, coarse-alignment statistics). They run in the plain build; .ci/run's ASan step leaves them
+# Carlo, coarse-alignment statistics, the Allan fit's Monte-Carlo statements). They run in the plain build; .ci/run's ASan step leaves them
 # out (by suite name), where at -O1 they took 20 of its 24 CPU-minutes and hold no buffers or
 # threads of their own.
 nf_add_test(test_rotation_earth.cpp LABELS unit DEPS ${deps})
@@ -13,6 +13,7 @@ nf_add_test(test_statistics.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan_fit.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_allan_model.cpp LABELS unit DEPS ${deps})
+nf_add_test(test_allan_model_mc.cpp LABELS unit arithmetic DEPS ${deps})
 nf_add_test(test_independent_noise.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_east_gyro.cpp LABELS unit arithmetic DEPS ${deps})
 nf_add_test(test_alignment_filter.cpp LABELS unit arithmetic DEPS ${deps})

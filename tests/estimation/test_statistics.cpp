@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -29,4 +31,95 @@ TEST(Statistics, RmsBandFactorsOfEstimationMd) {
   EXPECT_NEAR(thirty.lo, 0.80, 0.005);
   EXPECT_NEAR(thirty.hi, 1.34, 0.005);
   EXPECT_THROW(rmsConfidenceFactors(0), std::invalid_argument);
+}
+
+namespace {
+
+/// P(Z ≤ z | Z > a) for Z ~ N(m, 1) by the trapezoid rule on the density (independent of the
+/// erfc-based tails under test).
+double truncatedCdfByQuadrature(double z, double a, double m) {
+  auto integral = [&](double from, double to) {
+    constexpr int kSteps = 200000;
+    const double h = (to - from) / kSteps;
+    double sum = 0.0;
+    for (int i = 0; i <= kSteps; ++i) {
+      const double x = from + i * h;
+      sum += (i == 0 || i == kSteps ? 0.5 : 1.0) * std::exp(-0.5 * (x - m) * (x - m));
+    }
+    return sum * h;
+  };
+  const double top = std::max(z, m) + 12.0;
+  return integral(a, z) / integral(a, top);
+}
+
+}  // namespace
+
+TEST(SelectiveInference, OneCandidateNotSelectedByItsZIsTheNormalInterval) {
+  const double z = std::sqrt(chiSquareQuantile(0.683, 1.0));
+  const Interval i = selectiveAveragedInterval({{1.0, 3.0, 0.5, -1e300}}, 0.683);
+  EXPECT_NEAR(i.lo, 3.0 - z * 0.5, 1e-9);
+  EXPECT_NEAR(i.hi, 3.0 + z * 0.5, 1e-9);
+  // Two identical candidates are one.
+  const Interval two = selectiveAveragedInterval({{0.3, 3.0, 0.5, 2.0}, {0.7, 3.0, 0.5, 2.0}}, 0.95);
+  const Interval one = selectiveAveragedInterval({{1.0, 3.0, 0.5, 2.0}}, 0.95);
+  EXPECT_NEAR(two.lo, one.lo, 1e-9);
+  EXPECT_NEAR(two.hi, one.hi, 1e-9);
+  EXPECT_THROW(selectiveAveragedInterval({}, 0.95), std::invalid_argument);
+  EXPECT_THROW(selectiveAveragedInterval({{1.0, 1.0, 0.0, 0.0}}, 0.95), std::invalid_argument);
+}
+
+// The limits solve their definition, checked by quadrature of the truncated density.
+TEST(SelectiveInference, TruncatedLimitsSolveTheirDefinition) {
+  const double a = std::sqrt(chiSquareQuantile(0.99, 1.0));
+  for (double z : {2.7, 3.5, 6.0}) {
+    for (double c : {0.683, 0.95}) {
+      const Interval i = selectiveAveragedInterval({{1.0, z, 1.0, a}}, c);
+      ASSERT_GT(i.hi, i.lo);
+      EXPECT_NEAR(truncatedCdfByQuadrature(z, a, i.hi), 0.5 * (1.0 - c), 1e-5) << z << " " << c;
+      if (i.lo > 0.0) {
+        EXPECT_NEAR(truncatedCdfByQuadrature(z, a, i.lo), 1.0 - 0.5 * (1.0 - c), 1e-5) << z;
+      }
+    }
+  }
+  // Far above the threshold the truncation no longer matters.
+  const Interval far = selectiveAveragedInterval({{1.0, 40.0, 1.0, a}}, 0.95);
+  EXPECT_NEAR(far.lo, 40.0 - 1.959964, 1e-4);
+  EXPECT_NEAR(far.hi, 40.0 + 1.959964, 1e-4);
+}
+
+// What the intervals are for: among the draws that a selection kept (z > a, a term's χ² drop
+// beating its price), the conditional interval holds the mean at its confidence; the plain
+// z ± Φ⁻¹ does not (it is the resolved B of FOG records: held in 16 of 38 at 68.3 %). And among
+// those it left out (z < a), the selective upper bound holds the mean at its one-sided
+// confidence. Binomial bands at 4σ over the kept draws.
+TEST(SelectiveInference, SelectedDrawsAreCoveredAtTheirConfidence) {
+  const double a = std::sqrt(chiSquareQuantile(0.99, 1.0));
+  std::mt19937_64 engine(20261224);
+  std::normal_distribution<double> normal;
+  for (double mu : {1.5, 2.3, 3.0}) {
+    for (double c : {0.683, 0.95}) {
+      const double zc = std::sqrt(chiSquareQuantile(c, 1.0));
+      int kept = 0, covered = 0, plain = 0, left = 0, bounded = 0;
+      for (int i = 0; i < 8000; ++i) {
+        const double z = mu + normal(engine);
+        if (z > a) {
+          ++kept;
+          const Interval iv = selectiveAveragedInterval({{1.0, z, 1.0, a}}, c);
+          covered += iv.lo <= mu && mu <= iv.hi;
+          plain += z - zc <= mu && mu <= z + zc;
+        } else {
+          ++left;
+          bounded += mu <= selectiveUpperBound(z, a, c);
+        }
+      }
+      ASSERT_GT(kept, 300) << mu;
+      const double band = 4.0 * std::sqrt(c * (1.0 - c) / kept);
+      EXPECT_NEAR(static_cast<double>(covered) / kept, c, band) << "mu " << mu << " c " << c;
+      if (mu < 2.0 || c < 0.9) {
+        EXPECT_LT(static_cast<double>(plain) / kept, c - band) << "mu " << mu << " c " << c;
+      }
+      const double band_left = 4.0 * std::sqrt(c * (1.0 - c) / left);
+      EXPECT_NEAR(static_cast<double>(bounded) / left, c, band_left) << "mu " << mu << " c " << c;
+    }
+  }
 }
