@@ -32,6 +32,7 @@
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_covariance.h"
 #include "nf/estimation/allan_fit.h"
+#include "nf/estimation/statistics.h"
 
 #include <Eigen/Dense>
 
@@ -45,6 +46,7 @@ struct NoiseClass {
   NoiseSpec spec;  ///< rate unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s], σ_GM [deg/h]
   bool markov_required = false;
   double samples_factor = 1.0;
+  double ramp = 0.0;  ///< rate ramp R [deg/h/s], added to the generated rate (a deterministic term)
 };
 
 std::vector<NoiseClass> classes() {
@@ -76,6 +78,12 @@ std::vector<NoiseClass> classes() {
   short_rec.name = "short MEMS";
   short_rec.samples_factor = 0.1;
   c.push_back(short_rec);
+  // A ramp whose AVAR R²τ²/2 is 4× the RRW's at 300 s: resolved in most records, so that the
+  // cross term of ramp and noise (docs/allan.md) would show in R's coverage.
+  NoiseClass ramp = mems;
+  ramp.name = "MEMS + ramp";
+  ramp.ramp = 0.0314;
+  c.push_back(ramp);
   return c;
 }
 
@@ -152,7 +160,9 @@ void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64
     tau[static_cast<std::size_t>(i)] = static_cast<double>(ms[static_cast<std::size_t>(i)]) / full.rate_hz;
     for (Eigen::Index k = 0; k < nc_cols; ++k) {
       const double t = tau[static_cast<std::size_t>(i)];
-      design(i, k) = cols[static_cast<std::size_t>(k)] == 0 ? 1.0 / t : cols[static_cast<std::size_t>(k)] == 1 ? 1.0 : t;
+      design(i, k) = cols[static_cast<std::size_t>(k)] == 0   ? 1.0 / t
+                     : cols[static_cast<std::size_t>(k)] == 1 ? 1.0
+                                                              : t;
     }
   }
   Eigen::MatrixXd cov;
@@ -200,7 +210,8 @@ void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64
     const std::vector<Point> c =
         deviation(nf::testing::generateNoise(full, n, seed + 7919u * static_cast<std::uint64_t>(r)), full.rate_hz, ms);
     Eigen::VectorXd y(np);
-    for (Eigen::Index i = 0; i < np; ++i) y(i) = c[static_cast<std::size_t>(i)].deviation * c[static_cast<std::size_t>(i)].deviation;
+    for (Eigen::Index i = 0; i < np; ++i)
+      y(i) = c[static_cast<std::size_t>(i)].deviation * c[static_cast<std::size_t>(i)].deviation;
     Eigen::VectorXd x = gls(y);
     for (Eigen::Index k = 0; k < nc_cols; ++k) {
       const double z = (x(k) - truth_c[cols[static_cast<std::size_t>(k)]]) / std::sqrt(f(k, k));
@@ -219,9 +230,11 @@ void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64
       for (std::size_t k = 0; k < keep.size(); ++k) x(keep[k]) = x2(static_cast<Eigen::Index>(k));
     }
     for (Eigen::Index k = 0; k < nc_cols; ++k)
-      z_clamped[static_cast<std::size_t>(k)] += (x(k) - truth_c[cols[static_cast<std::size_t>(k)]]) / std::sqrt(f(k, k)) / records;
+      z_clamped[static_cast<std::size_t>(k)] +=
+          (x(k) - truth_c[cols[static_cast<std::size_t>(k)]]) / std::sqrt(f(k, k)) / records;
   }
-  std::printf("  whole class, true-Sigma GLS of the true terms (z mean, rms; se of a mean %.3f):", 1.0 / std::sqrt(records));
+  std::printf("  whole class, true-Sigma GLS of the true terms (z mean, rms; se of a mean %.3f):",
+              1.0 / std::sqrt(records));
   for (Eigen::Index k = 0; k < nc_cols; ++k)
     std::printf(" %s %+.3f %.3f", col_names[cols[static_cast<std::size_t>(k)]], z_free[static_cast<std::size_t>(k)],
                 std::sqrt(z2_free[static_cast<std::size_t>(k)]));
@@ -300,17 +313,22 @@ int main(int argc, char** argv) {
     const std::vector<std::int64_t> ms = perDecadeClusterSizes(n, 10);
     const char* names[] = {"N", "B", "K", "R", "sigma_GM", "tau_m", "Q"};
     const double truth[] = {nc.spec.arw, nc.spec.flicker_b, nc.spec.rrw,
-                            0.0,         nc.spec.gm_sigma,  nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
+                            nc.ramp,     nc.spec.gm_sigma,  nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
                             0.0};
     std::vector<TermStats> stats(7);
     // Estimate/truth of the true term set's fit: all records, and those where the term was resolved.
     std::vector<std::vector<double>> true_all(7), true_resolved(7), true_unresolved(7);
     std::vector<double> chi2;
     int misfits = 0;
+    // The issue's "done when": a model outside the curve's band without a misfit verdict, and a
+    // resolved B whose floor alone (σ = 0.6643 B) lies above what some fitted point allows (its
+    // EDF interval at 1 − 0.001/n, an independent check of the fit's own band).
+    int band_silent = 0, floor_above = 0;
     double fit_seconds = 0.0;
     for (int r = 0; r < records; ++r) {
-      const std::vector<double> y =
-          nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
+      std::vector<double> y = nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
+      for (std::size_t i = 0; i < y.size() && nc.ramp > 0.0; ++i)
+        y[i] += nc.ramp * static_cast<double>(i) / nc.spec.rate_hz;
       const std::vector<Point> curve = deviation(y, nc.spec.rate_hz, ms);
       ModelFitOptions o;
       o.terms.gauss_markov = nc.markov_required;
@@ -330,7 +348,8 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 7; ++k) tally(stats[static_cast<std::size_t>(k)], *t68[k], *t95[k], truth[k]);
       // The fit of the true term set over the same range, without any selection.
       FitOptions truth_terms;
-      truth_terms.quantization = truth_terms.rate_ramp = false;
+      truth_terms.quantization = false;
+      truth_terms.rate_ramp = nc.ramp > 0.0;
       truth_terms.white_rate = nc.spec.arw > 0.0;
       truth_terms.bias_instability = nc.spec.flicker_b > 0.0;
       truth_terms.rate_random_walk = nc.spec.rrw > 0.0;
@@ -359,6 +378,17 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "%s record %d: %s\n", nc.name.c_str(), r, w.c_str());
       chi2.push_back(f68.reduced_chi_square);
       misfits += f68.misfit;
+      band_silent += !f68.misfit && !f68.outside_band.empty();
+      if (f68.fit.bias_instability.resolved) {
+        const double floor = 0.66431 * f68.fit.bias_instability.value;
+        const double np = static_cast<double>(f68.last - f68.first + 1);
+        bool above = false;
+        for (std::size_t i = f68.first; i <= f68.last; ++i) {
+          const double nu = curve[i].edf;
+          above = above || floor > curve[i].deviation * std::sqrt(nu / nf::est::chiSquareQuantile(0.0005 / np, nu));
+        }
+        floor_above += above;
+      }
     }
     for (int k = 0; k < 7; ++k) {
       const TermStats& s = stats[static_cast<std::size_t>(k)];
@@ -392,14 +422,16 @@ int main(int argc, char** argv) {
       selection_lines.emplace_back(sel);
     }
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.3g | %.3g | %.3g | %.1f %% | %.3f |", nc.name.c_str(),
-                  static_cast<long long>(n), records, quantile(chi2, 0.5), quantile(chi2, 0.05), quantile(chi2, 0.95),
-                  100.0 * misfits / records, fit_seconds / records);
+    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.3g | %.3g | %.3g | %.1f %% | %d | %d | %.3f |",
+                  nc.name.c_str(), static_cast<long long>(n), records, quantile(chi2, 0.5), quantile(chi2, 0.05),
+                  quantile(chi2, 0.95), 100.0 * misfits / records, band_silent, floor_above, fit_seconds / records);
     chi_lines.emplace_back(line);
     std::fflush(stdout);
   }
-  std::printf("\n| class | samples | records | reduced chi2 median | 5 %% | 95 %% | misfit | fit [s] |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n| class | samples | records | reduced chi2 median | 5 %% | 95 %% | misfit | outside band, no misfit | "
+      "resolved B above the curve | fit [s] |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& l : chi_lines) std::printf("%s\n", l.c_str());
   std::printf("\n| class | term | resolved at 95 %% | of them covered | not resolved | bound holds truth |\n");
   std::printf("|---|---|---|---|---|---|\n");

@@ -15,6 +15,10 @@
 // tails: flicker's C falls as l⁻², Markov's as e^{−|l|τ0/τ_m}. In the tails all arguments have one
 // sign, and both have forms without cancellation (a series in the offsets over l for flicker, a
 // product of expm1 for Markov).
+//
+// A rate ramp R is deterministic: d_j = R τ² + e_j, and σ̂² = R²τ²/2 + (R/K) Σ_j e_j + Σ_j e_j²/(2τ²K).
+// The cross term has mean 0 and, for Gaussian e, no correlation with the quadratic part; it adds
+// R² Σ_l n(l) C(l) / (K1 K2), the same lag sum with C instead of C².
 
 #include <algorithm>
 #include <array>
@@ -63,8 +67,10 @@ double markovTail(double s) {
 
 class PairSum {
  public:
-  PairSum(const AvarModel& model, double tau0, std::int64_t m1, std::int64_t m2, std::int64_t k1, std::int64_t k2)
-      : model_(model), tau0_(tau0), m1_(m1), m2_(m2), k1_(k1), k2_(k2) {
+  /// linear: Σ_l n(l) C(l) (the ramp's cross term) instead of Σ_l n(l) C(l)².
+  PairSum(const AvarModel& model, double tau0, std::int64_t m1, std::int64_t m2, std::int64_t k1, std::int64_t k2,
+          bool linear = false)
+      : model_(model), tau0_(tau0), m1_(m1), m2_(m2), k1_(k1), k2_(k2), linear_(linear) {
     const std::array<double, 3> w = {1.0, -2.0, 1.0};
     int idx = 0;
     for (int p = 0; p < 3; ++p)
@@ -111,7 +117,7 @@ class PairSum {
       const auto b = static_cast<std::int64_t>(std::min(lmax, core_hi + static_cast<double>(reach)));
       for (std::int64_t l = a; l <= b; ++l) {
         const double c = covariance(static_cast<double>(l)) + quantization(l);
-        s += count(static_cast<double>(l)) * c * c;
+        s += count(static_cast<double>(l)) * kernel(c);
       }
       if (tails_) {
         s += tail(static_cast<double>(b) + 0.5, lmax + 0.5, core_hi, s);
@@ -137,7 +143,7 @@ class PairSum {
         if (seen || static_cast<double>(l) < lmin || static_cast<double>(l) > lmax) continue;
         const double c = covariance(static_cast<double>(l));
         const double cq = quantization(l);
-        s += count(static_cast<double>(l)) * ((c + cq) * (c + cq) - c * c);
+        s += count(static_cast<double>(l)) * (kernel(c + cq) - kernel(c));
       }
     }
     if (tails_) {
@@ -148,6 +154,8 @@ class PairSum {
   }
 
  private:
+  double kernel(double c) const { return linear_ ? c : c * c; }
+
   /// n(l): index pairs j ∈ [0, K1), j + l ∈ [0, K2), continued linearly between integers.
   double count(double l) const {
     const double n = std::min(static_cast<double>(k1_), static_cast<double>(k2_) - l) - std::max(0.0, -l);
@@ -217,7 +225,7 @@ class PairSum {
     for (std::size_t k = 0; k < kGlX.size(); ++k) {
       const double l = mid + half * kGlX[k];
       const double c = covariance(l);
-      s += kGlW[k] * count(l) * c * c;
+      s += kGlW[k] * count(l) * kernel(c);
     }
     return s * half;
   }
@@ -237,7 +245,8 @@ class PairSum {
       if (!right && kink < from && kink > to) to = kink;
       const double piece = right ? integrate(from, to) : integrate(to, from);
       s += piece;
-      if (piece < kTailTolerance * (so_far + s)) break;
+      // The linear sum's pieces may have either sign: compare magnitudes.
+      if (std::abs(piece) < kTailTolerance * std::abs(so_far + s)) break;
       from = to;
       width *= 2.0;
     }
@@ -251,6 +260,7 @@ class PairSum {
   std::array<double, kSeriesTerms> moments_{};
   double scale_t_ = 1.0, flicker_c_ = 0.0, umax_ = 0.0, gm_factor_ = 0.0, gm_beta_ = 0.0;
   bool tails_ = false;
+  bool linear_ = false;
 };
 
 }  // namespace
@@ -275,7 +285,16 @@ Eigen::MatrixXd avarCovariance(const std::vector<Point>& curve, std::int64_t num
       const double md1 = static_cast<double>(m1), md2 = static_cast<double>(m2);
       const double norm =
           2.0 * md1 * md1 * md2 * md2 * std::pow(tau0, 4) * static_cast<double>(k1) * static_cast<double>(k2);
-      cov(i, j) = cov(j, i) = s / norm;
+      double c = s / norm;
+      if (model.c_r > 0.0) {
+        // A ramp R: d_j = R τ² + e_j, so σ̂² holds the cross term (R/K) Σ_j e_j, uncorrelated with
+        // the quadratic part for Gaussian noise: R² Σ_l n(l) C(l) / (K1 K2), R² = 2 c_R. Σ_j e_j
+        // telescopes to the record's end blocks, so with an RRW it carries the rate's drift from
+        // start to end: without it, the ramp's intervals were 10× too narrow.
+        const double linear = PairSum(model, tau0, m1, m2, k1, k2, true).total();
+        c += 2.0 * model.c_r * linear / (static_cast<double>(k1) * static_cast<double>(k2));
+      }
+      cov(i, j) = cov(j, i) = c;
     }
   }
   return cov;

@@ -470,6 +470,7 @@ AvarModel avarModelOf(const NoiseFit& fit) {
   m.c_n = c(kN, fit.white_rate);
   m.c_b = c(kB, fit.bias_instability);
   m.c_k = c(kK, fit.rate_random_walk);
+  m.c_r = c(kR, fit.rate_ramp);
   m.c_gm = fit.markov_tau.value > 0.0 ? c(kGM, fit.markov_sigma) : 0.0;
   m.tau_m = fit.markov_tau.value > 0.0 ? fit.markov_tau.value : 1.0;
   return m;

@@ -497,7 +497,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
-      candidates.push_back({f.chi_square + cost_of(mask), mask, std::move(f)});
+      candidates.push_back({f.chi_square + cost_of(mask), mask, f});
     }
     const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
     Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
@@ -535,6 +535,34 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       const Interval limits = selectiveAveragedInterval(evidence, base.confidence);
       mine[t]->lo = termFromCoefficient(t, std::min(limits.lo, coefficientFromTerm(t, mine[t]->value)));
       mine[t]->hi = termFromCoefficient(t, std::max(limits.hi, coefficientFromTerm(t, mine[t]->value)));
+    }
+    // B and K substitute for each other over the long-τ end of a record (a floor against a rise):
+    // where the selection kept one and left the other out, the one kept carries the other's share
+    // (tactical FOG: resolved B held the truth in 15 of 37 records with K left out, 41 %, its
+    // estimate 1.16× what the fit with both gives; MEMS B in 27 of 59). Conditioning on the
+    // selection cannot mend that: it covers the chosen model's own coefficient, not the truth, when
+    // that model lacks a term the data did not rule out. So the interval of the one kept is its
+    // interval in the model with both, under that model's own Σ (extended to the chosen model's
+    // value if that lies outside); if the other comes out 0 there, the chosen model is that model.
+    if (!misfit && bit_k < allowed.size()) {
+      std::size_t bit_b = allowed.size();
+      for (std::size_t j = 0; j < allowed.size(); ++j)
+        if (allowed[j] == kB) bit_b = j;
+      for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}}) {
+        if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
+            (excluded & (1u << other)) || !fits_points(best | (1u << other)))
+          continue;
+        const FitOptions both = options_for(best | (1u << other), 1.0);
+        NoiseFit f = fitWith(range, both, weighting_of(final_chol));
+        if (!((f.*members[allowed[other]]).value > 0.0)) continue;
+        const Eigen::MatrixXd l = factor_of(f);
+        f = fitWith(range, both, weighting_of(l));
+        const Term& in_both = f.*members[allowed[kept]];
+        if (!((f.*members[allowed[other]]).value > 0.0) || !std::isfinite(in_both.hi)) continue;
+        Term& mine_t = *mine[allowed[kept]];
+        mine_t.lo = std::min(in_both.lo, mine_t.value);
+        mine_t.hi = std::max(in_both.hi, mine_t.value);
+      }
     }
     // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
     // column is in the normal matrix).

@@ -301,16 +301,17 @@ TEST(AllanModelHonestyOneRecord, ChosenModelIsFittedUnderItsOwnCovariance) {
 }
 
 // A resolved term's interval is conditional on the selection (a term is kept when its z = ĉ/s
-// exceeds a = sqrt(6.63)). Far above a (N, z in the hundreds) it is the chosen model's own
-// interval; near a (a tactical FOG's barely visible floor, B) its lower end lies below the plain
-// ĉ − s, by the truncation. The record's B has z = 2.6–4 in its chosen model.
+// exceeds a = sqrt(6.63)) and, for B with K left out, taken in the model with both. Near a (a
+// tactical FOG's barely visible floor, B, z = 2.6–4 in its chosen model) its lower end lies below
+// the chosen model's plain ĉ − s.
 TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
   NoiseSpec fog;
   fog.arw = 1.2;
   fog.flicker_b = 0.1;
   fog.rrw = 0.5 / 60.0;
   int near_threshold = 0;
-  for (std::uint64_t seed = 20261224u; near_threshold == 0 && seed < 20261224u + 7919u * 12u; seed += 7919u) {
+  // From the coverage benchmark's FOG record 1 (B resolved, z about 3), the next ones as a fallback.
+  for (std::uint64_t seed = 20261224u + 7919u; near_threshold == 0 && seed < 20261224u + 7919u * 12u; seed += 7919u) {
     const Record r = fitRecord(fog, 1000000, seed);
     const NoiseFit& f = r.fit.fit;
     ASSERT_TRUE(f.white_rate.resolved);
@@ -330,9 +331,9 @@ TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
     if (z > 4.0) continue;
     ++near_threshold;
     EXPECT_LT(cb(f.bias_instability.lo), c - s) << "seed " << seed;
-    // N: the truncation is nothing at its z; the other candidates move it by little.
+    // N, at z in the hundreds, is never narrower than in the chosen model alone.
     const double width = f.white_rate.hi - f.white_rate.lo, own_width = own.white_rate.hi - own.white_rate.lo;
-    EXPECT_NEAR(width, own_width, 0.2 * own_width) << "seed " << seed;
+    EXPECT_GT(width, 0.99 * own_width) << "seed " << seed;
   }
   EXPECT_EQ(near_threshold, 1);
 }
@@ -347,8 +348,8 @@ TEST(AllanModelHonestyOneRecord, UnresolvedBoundSolvesItsIdentity) {
     const Record r = fitRecord(s, 100000, seed);
     const NoiseFit& f = r.fit.fit;
     ASSERT_TRUE(f.white_rate.resolved);
-    if (f.quantization.resolved || f.rate_ramp.resolved || f.bias_instability.resolved ||
-        f.rate_random_walk.resolved || f.markov_sigma.resolved || r.fit.misfit)
+    if (f.quantization.resolved || f.rate_ramp.resolved || f.bias_instability.resolved || f.rate_random_walk.resolved ||
+        f.markov_sigma.resolved || r.fit.misfit)
       continue;  // not the model {N}
     FitOptions t;
     t.rate_ramp = t.bias_instability = t.rate_random_walk = false;

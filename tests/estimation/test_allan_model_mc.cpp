@@ -165,12 +165,13 @@ TEST(AllanModelHonesty, UnresolvedBoundIsOneSidedAtItsConfidence) {
 }
 
 // A resolved term's interval carries the selection's uncertainty in proportion to the evidence for
-// the other candidates (the weights exp(−Δscore/2)), not the interval of the largest model. There
-// Q's τ⁻², nearly collinear with N's τ⁻¹ over the first points, widened N whenever Q came out > 0
-// in the largest model (about half the records, by 1.4–2.5×), and N covered 76–83 % at 68.3 %.
-// Against the GLS fit of the true terms (N, B, K) on the same range, whose N has z-scores of rms
-// 1.0–1.1 over 100 records: mean width ratio < 1.2 over the coverage benchmark's first 16 short
-// MEMS records (1e5 samples; 1.08 now, 1.6 before).
+// the other candidates (the weights exp(−Δscore/2) of the model-averaged tail areas), not the
+// interval of the largest model. There Q's τ⁻², nearly collinear with N's τ⁻¹ over the first
+// points, widened N whenever Q came out > 0 in the largest model (about half the records, by
+// 1.4–2.5×), and N covered 76–83 % at 68.3 %. Against the GLS fit of the true terms (N, B, K) on
+// the same range, whose N has z-scores of rms 1.0–1.1 over 100 records: mean width ratio < 1.2
+// over the coverage benchmark's first 16 short MEMS records (1e5 samples; 1.6 with the largest
+// model's span).
 TEST(AllanModelHonesty, ArwIntervalIsNotWidenedByAnUnclaimedQuantization) {
   double sum = 0.0;
   int count = 0;

@@ -143,5 +143,51 @@ TEST(AllanCovariance, WhiteRateVarianceMatchesTheEdf) {
   }
 }
 
+// A rate ramp adds no variance of its own, but its cross term with the noise does (σ̂² holds
+// (R/K) Σ_j e_j, which telescopes to the record's end blocks: with an RRW, the rate's drift from
+// start to end). The scatter of σ̂² over 600 records of noise plus a ramp follows the covariance
+// with the cross term at every m; without it the long-τ variances are several times too small.
+TEST(AllanCovariance, RampCrossTermMatchesTheScatterOfIndependentRecords) {
+  NoiseSpec spec;
+  spec.arw = 1.0;
+  spec.flicker_b = 0.5;
+  spec.rrw = 0.3;
+  constexpr double kRamp = 1.0;  // [u/s]: R²τ²/2 about 5× the noise AVAR at the last point (2.56 s)
+  constexpr std::int64_t kSamples = 4096;
+  constexpr int kRecords = 600;
+  const std::vector<std::int64_t> ms = {1, 3, 8, 20, 50, 128, 256};
+  Eigen::MatrixXd x(kRecords, static_cast<Eigen::Index>(ms.size()));
+  std::vector<Point> curve;
+  for (int r = 0; r < kRecords; ++r) {
+    std::vector<double> y = generateNoise(spec, kSamples, 78000u + static_cast<std::uint64_t>(r));
+    for (std::size_t k = 0; k < y.size(); ++k) y[k] += kRamp * static_cast<double>(k) / spec.rate_hz;
+    curve = deviation(y, spec.rate_hz, ms);
+    for (std::size_t i = 0; i < ms.size(); ++i)
+      x(r, static_cast<Eigen::Index>(i)) = curve[i].deviation * curve[i].deviation;
+  }
+  const Eigen::RowVectorXd mean = x.colwise().mean();
+  const Eigen::MatrixXd centred = x.rowwise() - mean;
+  const Eigen::MatrixXd sample = centred.transpose() * centred / (kRecords - 1);
+  AvarModel model;
+  model.c_n = spec.arw * spec.arw;
+  model.c_b = 2.0 * std::log(2.0) / units::kPi * spec.flicker_b * spec.flicker_b;
+  model.c_k = spec.rrw * spec.rrw / 3.0;
+  const Eigen::MatrixXd without = avarCovariance(curve, kSamples, model);
+  model.c_r = 0.5 * kRamp * kRamp;
+  const Eigen::MatrixXd with = avarCovariance(curve, kSamples, model);
+  for (Eigen::Index i = 0; i < sample.rows(); ++i) {
+    const double kurtosis = centred.col(i).array().pow(4).mean() / std::pow(sample(i, i), 2);
+    const double rel = 4.0 * std::sqrt((kurtosis - 1.0) / kRecords);
+    EXPECT_NEAR(sample(i, i) / with(i, i), 1.0, rel) << "m = " << ms[static_cast<std::size_t>(i)];
+    if (i + 1 < sample.rows()) {
+      const double rho_s = sample(i, i + 1) / std::sqrt(sample(i, i) * sample(i + 1, i + 1));
+      const double rho_a = with(i, i + 1) / std::sqrt(with(i, i) * with(i + 1, i + 1));
+      EXPECT_NEAR(rho_s, rho_a, 4.0 / std::sqrt(kRecords)) << "m = " << ms[static_cast<std::size_t>(i)];
+    }
+  }
+  const auto last = sample.rows() - 1;
+  EXPECT_GT(sample(last, last) / without(last, last), 2.0);  // the cross term is what holds it
+}
+
 }  // namespace
 }  // namespace nf::est::allan

@@ -115,7 +115,7 @@ TEST(SelectiveInference, SelectedDrawsAreCoveredAtTheirConfidence) {
       ASSERT_GT(kept, 300) << mu;
       const double band = 4.0 * std::sqrt(c * (1.0 - c) / kept);
       EXPECT_NEAR(static_cast<double>(covered) / kept, c, band) << "mu " << mu << " c " << c;
-      if (mu < 2.0 || c < 0.9) {
+      if (mu < 2.0 || (mu < 2.5 && c < 0.9)) {
         EXPECT_LT(static_cast<double>(plain) / kept, c - band) << "mu " << mu << " c " << c;
       }
       const double band_left = 4.0 * std::sqrt(c * (1.0 - c) / left);

@@ -11,13 +11,15 @@
 
 namespace nf::est::allan {
 
-/// The stochastic part of the §12.3 model, as coefficients of σ²(τ): c_Q τ⁻² + c_N τ⁻¹ + c_B +
-/// c_K τ + c_GM g(τ; τ_m). A rate ramp is deterministic and adds no variance of its own.
+/// The §12.3 model, as coefficients of σ²(τ): c_Q τ⁻² + c_N τ⁻¹ + c_B + c_K τ + c_R τ² +
+/// c_GM g(τ; τ_m). A rate ramp is deterministic and adds no variance of its own, but its cross term
+/// with the noise does: R² Σ_l n(l) C(l)/(K1 K2), R² = 2 c_R (allan_covariance.cpp).
 struct AvarModel {
   double c_q = 0.0;
   double c_n = 0.0;
   double c_b = 0.0;
   double c_k = 0.0;
+  double c_r = 0.0;  ///< rate ramp, R²/2
   double c_gm = 0.0;
   double tau_m = 1.0;  ///< [s], used only when c_gm > 0
 };
