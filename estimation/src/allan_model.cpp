@@ -237,14 +237,20 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     if (allowed[j] == kR) bit_r = j;
   }
 
-  // Σ from a model: the stochastic terms of `f`, its σ² for the floor.
-  auto factor_of = [&](const NoiseFit& f) {
+  // Σ from a model: the stochastic terms of `f` and its ramp's cross term, its σ² for the floor.
+  // The shared Σ of the comparison (the reference below) leaves the cross term out: the largest
+  // model's free R follows the long-τ points up in records without a ramp, and its cross term then
+  // made those points look imprecise for every candidate (MEMS K resolved in 29 of 100 records
+  // instead of 41). A ramp is claimed by its own nested test under the null's Σ, which has none.
+  auto factor_of = [&](const NoiseFit& f, bool ramp_cross_term = true) {
     std::vector<double> avar(range.size());
     for (std::size_t i = 0; i < range.size(); ++i) {
       const double s = modelDeviation(f, range[i].tau);
       avar[i] = s > 0.0 ? s * s : range[i].deviation * range[i].deviation;
     }
-    return covarianceFactor(range, samples, avarModelOf(f), avar, options.relative_sigma_floor);
+    AvarModel model = avarModelOf(f);
+    if (!ramp_cross_term) model.c_r = 0.0;
+    return covarianceFactor(range, samples, model, avar, options.relative_sigma_floor);
   };
   auto weighting_of = [](const Eigen::MatrixXd& l) {
     Weighting w;
@@ -270,10 +276,10 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   NoiseFit reference = fitWith(range, options_for(largest, 1.0), start);
   Eigen::MatrixXd chol;
   for (int pass = 0; pass < 2; ++pass) {
-    chol = factor_of(reference);
+    chol = factor_of(reference, false);
     reference = fitWith(range, options_for(largest, 1.0), weighting_of(chol));
   }
-  chol = factor_of(reference);
+  chol = factor_of(reference, false);
   std::vector<double> reference_avar(range.size());
   for (std::size_t i = 0; i < range.size(); ++i) {
     const double s = modelDeviation(reference, range[i].tau);
@@ -548,7 +554,12 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       std::size_t bit_b = allowed.size();
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if (allowed[j] == kB) bit_b = j;
-      for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}}) {
+      // And a ramp kept with K left out is taken in the model with K, as its claim was tested (a
+      // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 95 of 100 and R came
+      // out 1.08× its truth, its interval holding it in 18 %). Not K with R: a K kept with R free
+      // is widened by R's τ² in every record whose R comes out > 0 (K covered 84–87 % so).
+      for (const auto& [kept, other] :
+           {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
         if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
             (excluded & (1u << other)) || !fits_points(best | (1u << other)))
           continue;

@@ -1,8 +1,9 @@
 set(deps nf::estimation)
 # "arithmetic": fixed-size Eigen numerics run for minutes (covariance propagation, filter Monte
-# Carlo, coarse-alignment statistics, the Allan fit's Monte-Carlo statements). They run in the plain build; .ci/run's ASan step leaves them
-# out (by suite name), where at -O1 they took 20 of its 24 CPU-minutes and hold no buffers or
-# threads of their own.
+# Carlo, coarse-alignment statistics, the Allan fit's Monte-Carlo statements). They run in the
+# plain build; .ci/run's ASan step leaves them out (by label), where at -O1 they took 20 of its 24
+# CPU-minutes and hold no buffers or threads of their own. test_allan_model keeps a one-record
+# test of each behaviour of test_allan_model_mc in the unit set.
 nf_add_test(test_rotation_earth.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_imu_simulator.cpp LABELS unit DEPS ${deps})
 nf_add_test(test_strapdown.cpp LABELS unit DEPS ${deps})
