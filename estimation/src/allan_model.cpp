@@ -558,8 +558,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 95 of 100 and R came
       // out 1.08× its truth, its interval holding it in 18 %). Not K with R: a K kept with R free
       // is widened by R's τ² in every record whose R comes out > 0 (K covered 84–87 % so).
-      for (const auto& [kept, other] :
-           {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
+      for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
         if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
             (excluded & (1u << other)) || !fits_points(best | (1u << other)))
           continue;
