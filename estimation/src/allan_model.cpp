@@ -555,8 +555,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if (allowed[j] == kB) bit_b = j;
       // And a ramp kept with K left out is taken in the model with K, as its claim was tested (a
-      // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 95 of 100 and R came
-      // out 1.08× its truth, its interval holding it in 18 %). Not K with R: a K kept with R free
+      // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 90 of 100 and R came
+      // out 1.05× its truth, its interval holding it in 27 %). Not K with R: a K kept with R free
       // is widened by R's τ² in every record whose R comes out > 0 (K covered 84–87 % so).
       for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
         if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
