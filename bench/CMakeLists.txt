@@ -15,6 +15,8 @@ nf_add_library(bench
     src/report_svg.cpp
     src/table_angle_tracker.cpp
     src/imu_clock.cpp
+    src/steady_rotation_fit.cpp
+    src/poll_latency.cpp
     src/trial_timing.cpp
     src/trial_procedure.cpp
     src/stop_cause.cpp

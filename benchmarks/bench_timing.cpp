@@ -3,7 +3,7 @@
 // Modbus latency and jitter, the IMU's clock off the host's, at several rotation rates; each
 // configuration with the polls placed on the IMU clock ("timed") and on the last sample read
 // ("uncompensated"), against the latched rig. Prints one table row per configuration.
-// Usage: bench_timing [--trials N] [--fine S] [--quick]   (run it under `nice -n 10`)
+// Usage: bench_timing [--trials N] [--fine S] [--quick] [--only TEXT]   (run it under `nice -n 10`)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +18,7 @@
 #include "nf/bench/device_session.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/core/units.h"
+#include "nf/estimation/statistics.h"
 
 namespace {
 
@@ -30,6 +31,9 @@ struct Lab {
   double jitter_ms;   // each leg's standard deviation
   double ppm;
   double rate_deg_s;
+  double spike_probability = 0.0;  // per request, one leg + spike_ms
+  double spike_ms = 0.0;
+  int rtu_baud = 0;  // 0: TCP
 };
 
 struct Stats {
@@ -39,7 +43,9 @@ struct Stats {
   int n = 0;
   int refused = 0;
   double cost_deg = 0.0;
+  double residual_deg = 0.0;
   double clock_ppm = 0.0;
+  double z_rms = 0.0;  // RMS of error / predicted σ (the timing's cost in it)
 };
 
 Stats run(const bench::CampaignPlan& base, const Lab& lab, bool place, int trials, nf::est::Algorithm algorithm) {
@@ -60,6 +66,9 @@ Stats run(const bench::CampaignPlan& base, const Lab& lab, bool place, int trial
     c.timing.request = {lab.latency_ms * 1e-3, lab.jitter_ms * 1e-3};
     c.timing.response = {lab.latency_ms * 1e-3, lab.jitter_ms * 1e-3};
     c.timing.imu_clock_offset_ppm = lab.ppm;
+    c.timing.spike_probability = lab.spike_probability;
+    c.timing.spike_s = lab.spike_ms * 1e-3;
+    c.timing.rtu_baud = lab.rtu_baud;
     c.timing.can_latency_s = 0.0002;
     c.timing.can_jitter_s = 0.001;
     bench::SimulatedRig rig(c);
@@ -81,6 +90,9 @@ Stats run(const bench::CampaignPlan& base, const Lab& lab, bool place, int trial
     const double predicted = bench::predictedHeadingSigma(s);
     if (r.timing.heading_cost_rad > 0.5 * predicted) ++st.refused;
     st.cost_deg += r.timing.heading_cost_rad * units::kDegPerRad;
+    st.residual_deg += r.timing.angle_residual_rad * units::kDegPerRad;
+    const double z = *r.heading_error / bench::predictedHeadingSigma(s, r);
+    st.z_rms += z * z;
     st.clock_ppm += r.timing.imu_clock_rate_error * 1e6;
   }
   if (st.n > 0) {
@@ -88,7 +100,9 @@ Stats run(const bench::CampaignPlan& base, const Lab& lab, bool place, int trial
     st.rms_deg = std::sqrt(sum_sq / st.n);
     st.sd_deg = st.n > 1 ? std::sqrt(std::max(0.0, (sum_sq - st.n * st.bias_deg * st.bias_deg) / (st.n - 1))) : 0.0;
     st.cost_deg /= st.n;
+    st.residual_deg /= st.n;
     st.clock_ppm /= st.n;
+    st.z_rms = std::sqrt(st.z_rms / st.n);
   }
   return st;
 }
@@ -99,10 +113,12 @@ int main(int argc, char** argv) {
   int trials = 12;
   double fine_s = 600.0;
   bool quick = false;
+  std::string only;  // run only the labs whose name contains this
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--trials" && i + 1 < argc) trials = std::atoi(argv[++i]);
     if (a == "--fine" && i + 1 < argc) fine_s = std::atof(argv[++i]);
+    if (a == "--only" && i + 1 < argc) only = argv[++i];
     if (a == "--quick") quick = true;
   }
   bench::CampaignPlan plan = bench::campaignPlanFromJson(
@@ -117,44 +133,66 @@ int main(int argc, char** argv) {
       {"no latch, 20 +- 5 ms, 50 ppm, 10 deg/s", false, 20.0, 5.0, 50.0, 10.0},
   };
   if (!quick) {
+    // The hardest first: jitter, then the high rate; the rest after.
+    labs.push_back({"no latch, 20 +- 15 ms, 50 ppm, 10 deg/s", false, 20.0, 15.0, 50.0, 10.0});
     labs.push_back({"no latch, 0 ms, 0 ppm, 10 deg/s", false, 0.0, 0.0, 0.0, 10.0});
     labs.push_back({"no latch, 50 +- 5 ms, 50 ppm, 10 deg/s", false, 50.0, 5.0, 50.0, 10.0});
-    labs.push_back({"no latch, 20 +- 15 ms, 50 ppm, 10 deg/s", false, 20.0, 15.0, 50.0, 10.0});
     labs.push_back({"no latch, 20 +- 5 ms, 100 ppm, 10 deg/s", false, 20.0, 5.0, 100.0, 10.0});
+    labs.push_back(
+        {"no latch, 20 +- 5 ms, 2 % spikes of 100 ms, 50 ppm, 10 deg/s", false, 20.0, 5.0, 50.0, 10.0, 0.02, 100.0});
+    labs.push_back(
+        {"no latch, RTU 19200 baud + 5 +- 2 ms, 50 ppm, 10 deg/s", false, 5.0, 2.0, 50.0, 10.0, 0.0, 0.0, 19200});
     labs.push_back({"latched, 45 deg/s", true, 20.0, 5.0, 50.0, 45.0});
     labs.push_back({"no latch, 20 +- 5 ms, 50 ppm, 45 deg/s", false, 20.0, 5.0, 50.0, 45.0});
+    labs.push_back({"no latch, 20 +- 15 ms, 100 ppm, 45 deg/s", false, 20.0, 15.0, 100.0, 45.0});
     labs.push_back({"latched, 5 deg/s", true, 20.0, 5.0, 50.0, 5.0});
     labs.push_back({"no latch, 20 +- 5 ms, 50 ppm, 5 deg/s", false, 20.0, 5.0, 50.0, 5.0});
+  }
+  // --only: the labs whose name holds the text, and the latched lab at each of their rates (the
+  // ratio column's reference).
+  if (!only.empty()) {
+    std::vector<Lab> kept;
+    for (const Lab& lab : labs) {
+      bool wanted = std::string(lab.name).find(only) != std::string::npos;
+      if (lab.latch) {
+        for (const Lab& other : labs) {
+          wanted = wanted || (!other.latch && other.rate_deg_s == lab.rate_deg_s &&
+                              std::string(other.name).find(only) != std::string::npos);
+        }
+      }
+      if (wanted) kept.push_back(lab);
+    }
+    labs = kept;
   }
   // Latched RMS per (rate, algorithm), for the ratio column: the same trial seeds draw the same
   // sensor noise, so the ratio compares like with like.
   std::map<std::pair<double, int>, double> latched_rms;
   std::printf(
       "| lab | algorithm | polls | n | bias deg (± s.e.) | RMS deg [90 %% band] | RMS / latched | cost deg | "
-      "clock ppm | refused at 50 %% |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+      "residual deg | clock ppm | RMS of error/σ [90 %% band] | refused at 50 %% |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Lab& lab : labs) {
     for (est::Algorithm a : {est::Algorithm::kContinuous, est::Algorithm::kContinuousExt}) {
       for (bool place : {true, false}) {
         if (lab.latch && !place) continue;
         const Stats st = run(plan, lab, place, trials, a);
-        // The RMS's 90 % band from chi-square with n degrees of freedom (Wilson-Hilferty).
-        const auto chi2 = [&](double z) {
-          const double n = st.n;
-          const double t = 1.0 - 2.0 / (9.0 * n) + z * std::sqrt(2.0 / (9.0 * n));
-          return n * t * t * t;
-        };
-        const double lo = st.rms_deg * std::sqrt(st.n / chi2(1.6449));
-        const double hi = st.rms_deg * std::sqrt(st.n / chi2(-1.6449));
+        // 90 % bands from chi-square with n degrees of freedom: of the RMS around its estimate, and
+        // of the RMS of error/σ were σ the trial's true spread (1 inside the band: σ covers).
+        const double n = st.n;
+        const double q_lo = est::chiSquareQuantile(0.05, n) / n;
+        const double q_hi = est::chiSquareQuantile(0.95, n) / n;
         const std::pair<double, int> key{lab.rate_deg_s, static_cast<int>(a)};
         if (lab.latch) latched_rms[key] = st.rms_deg;
         const auto base_it = latched_rms.find(key);
         const double ratio = base_it != latched_rms.end() ? st.rms_deg / base_it->second : std::nan("");
-        std::printf("| %s | %s | %s | %d | %+.4f ± %.4f | %.4f [%.4f, %.4f] | %.2f | %.4f | %.1f | %d/%d |\n", lab.name,
-                    std::string(est::algorithmName(a)).c_str(),
-                    lab.latch ? "latch" : (place ? "timed" : "uncompensated"), st.n, st.bias_deg,
-                    st.n > 0 ? st.sd_deg / std::sqrt(st.n) : 0.0, st.rms_deg, lo, hi, ratio, st.cost_deg, st.clock_ppm,
-                    st.refused, st.n);
+        std::printf(
+            "| %s | %s | %s | %d | %+.4f ± %.4f | %.4f [%.4f, %.4f] | %.2f | %.4f | %.4f | %.1f | %.2f [%.2f, %.2f] | "
+            "%d/%d |\n",
+            lab.name, std::string(est::algorithmName(a)).c_str(),
+            lab.latch ? "latch" : (place ? "timed" : "uncompensated"), st.n, st.bias_deg,
+            st.n > 0 ? st.sd_deg / std::sqrt(n) : 0.0, st.rms_deg, st.rms_deg / std::sqrt(q_hi),
+            st.rms_deg / std::sqrt(q_lo), ratio, st.cost_deg, st.residual_deg, st.clock_ppm, st.z_rms, std::sqrt(q_lo),
+            std::sqrt(q_hi), st.refused, st.n);
         std::fflush(stdout);
       }
     }

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "alignment_pipeline.h"
+#include "nf/bench/poll_latency.h"
 #include "nf/bench/table_angle_tracker.h"
 #include "nf/core/enum_names.h"
 #include "nf/core/units.h"
@@ -25,9 +26,12 @@ namespace {
 // Minimum IMU time between two status polls made only to cover new samples with a latch: short
 // while the procedure waits for the table (a move, a spin-up), long during the alignment, where
 // the table is at rest or at constant rate and the interpolation between latches is exact (the
-// two-position flip is the exception; there only the angle at rest afterwards matters).
+// two-position flip is the exception; there only the angle at rest afterwards matters); the long
+// gap is kSteadyPollGapS (poll_latency.h).
 constexpr double kWaitPollGapS = 0.1;
-constexpr double kAlignPollGapS = 2.0;
+// A flip has ended where the table is in position this close to its target [rad]: far above the
+// float32 register's 5e-7 rad, far below the half turn a stale status would show.
+constexpr double kAtTargetRad = 1e-3;
 
 using trial_detail::AlignmentPipeline;
 using trial_detail::coarseWhileRotating;
@@ -269,34 +273,40 @@ class LiveTrial {
     }
     if (!condition_seq_ && phase_ == Phase::kSpinUp && st.has(hal::status_bit::kAtRate)) condition_seq_ = at;
     // A spin-up or the flip during alignment: dense latches until the table is steady again, so
-    // the interpolated angle follows the acceleration.
-    if (motion_pending_ && (st.has(hal::status_bit::kAtRate) ||
-                            (st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving)))) {
+    // the interpolated angle follows the acceleration. Steady is the state the command asked for:
+    // at rate after a run, in position at the flip's target after a move. The first poll after
+    // the command may still show the table at rest in position (the controller read it before
+    // the command took effect); taken as steady, it ended the dense polls at once and the spin-up
+    // was interpolated over one 2-s gap.
+    if (motion_pending_ && (spinning_ ? st.has(hal::status_bit::kAtRate)
+                                      : st.has(hal::status_bit::kInPosition) && !st.has(hal::status_bit::kMoving) &&
+                                            std::abs(est::wrapPi(st.position - motion_target_)) < kAtTargetRad)) {
       motion_pending_ = false;
     }
     last_status_ = st;
   }
 
   // The latch where the table has one; else the poll at its round trip's middle on the IMU's
-  // clock (a live IMU's samples carry host times); else, for a replayed log, on the last sample.
+  // clock (a live IMU's samples carry host times), during steady rotation at the line fit's angle
+  // there; else, for a replayed log, on the last sample.
   void placePoll(const hal::TurntableStatus& st, double request_t, double response_t, std::uint64_t last_read_seq,
                  std::uint64_t& at) {
-    std::string method;
+    const bool steady_rotation = phase_ == Phase::kAlign && spinning_ && !motion_pending_;
     if (st.latch && s_.use_sync_latch) {
       tracker_.addLatch(st.latch->sync_counter, st.latch->position);
       at = tracker_.latestLatchSeq().value_or(last_read_seq);
-      method = "latch";
+      timing_.addPoll(request_t, response_t, "latch", st.position, steady_rotation, last_read_seq);
     } else if (s_.use_sync_latch && s_.place_polls_on_imu_clock && timing_.canPlace()) {
-      tracker_.addTimedPoll(timing_.placePoll(request_t, response_t), st.position);
+      const double placed = timing_.placePoll(request_t, response_t);
+      tracker_.addTimedPoll(
+          placed, timing_.addPoll(request_t, response_t, "timed", st.position, steady_rotation, last_read_seq));
       at = tracker_.latestLatchSeq().value_or(last_read_seq);
-      method = "timed";
     } else {
       tracker_.addPoll(last_read_seq, st.position);
       // A live IMU's first poll comes before its first sample, at rest: no method to speak of.
-      method = sampled_ ? "last-sample" : "";
+      timing_.addPoll(request_t, response_t, sampled_ ? "last-sample" : "", st.position, steady_rotation,
+                      last_read_seq);
     }
-    const bool steady_rotation = phase_ == Phase::kAlign && spinning_ && !motion_pending_;
-    timing_.addPoll(request_t, response_t, method, tracker_.latestAngle(), steady_rotation, last_read_seq);
   }
 
   // The timing's heading cost against the trial's predicted σ (TrialSettings::max_timing_share).
@@ -354,9 +364,9 @@ class LiveTrial {
       const bool uncovered = !covered || *covered < sample.seq;
       // Latches a quarter turn apart at most, so unwrapping between them stays unambiguous.
       const double quarter_turn_s =
-          rotates(s_.algorithm) ? 0.5 * units::kPi / std::abs(s_.rotation_rate) : kAlignPollGapS;
+          rotates(s_.algorithm) ? 0.5 * units::kPi / std::abs(s_.rotation_rate) : kSteadyPollGapS;
       const bool steady = phase_ == Phase::kAlign && !motion_pending_;
-      const double gap = steady ? std::min(kAlignPollGapS, quarter_turn_s) : kWaitPollGapS;
+      const double gap = steady ? std::min(kSteadyPollGapS, quarter_turn_s) : kWaitPollGapS;
       // 1e-9: sample times are multiples of 1/rate, and 0.1 s must mean 10 samples, not 11.
       if ((uncovered && sample.t - last_poll_t_ >= gap - 1e-9) || sample.t - last_poll_t_ >= s_.poll_interval_s) {
         poll(sample.seq);
@@ -538,6 +548,7 @@ class LiveTrial {
       const double target = est::wrapTwoPi(s_.azimuth + units::kPi);
       table_.moveTo(target);
       motion_pending_ = true;
+      motion_target_ = target;
       event("command", fmt::format("flip: move to {:.3f} deg", target * units::kDegPerRad));
     }
     if (flipped_ && motion_pending_ && pipeline_.fineElapsed() - flip_command_fine_t_ > s_.flip_duration_s + 1e-9) {
@@ -569,6 +580,7 @@ class LiveTrial {
   bool flipped_ = false;
   bool spinning_ = false;
   bool motion_pending_ = false;
+  double motion_target_ = 0.0;  // a move's target [rad], for motion_pending_
   std::uint64_t link_losses_start_ = 0;
   hal::ImuIntegrity integrity_start_;
   double flip_command_fine_t_ = 0.0;

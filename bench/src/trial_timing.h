@@ -1,13 +1,15 @@
 #pragma once
 // A trial's timing without a latch (docs/bench.md "Timing without a latch"): the IMU's clock
 // estimated from the samples' receive times, each status poll placed at its round trip's middle
-// on that clock, and the figures of TimingRecord. Private to bench/src (trial_procedure.cpp).
+// on that clock, during steady rotation at the line fit's angle there (SteadyRotationFit), and
+// the figures of TimingRecord. Private to bench/src (trial_procedure.cpp).
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "nf/bench/imu_clock.h"
+#include "nf/bench/steady_rotation_fit.h"
 #include "nf/bench/trial_procedure.h"
 #include "nf/estimation/imu_sample.h"
 
@@ -23,18 +25,27 @@ class TrialTiming {
   bool canPlace() const { return clock_.ready(); }
   /// The sample position (fractional seq) of a poll requested at t0 and answered at t1.
   double placePoll(double t0, double t1) const;
-  /// A poll's round trip and how its position was put on IMU time. `angle`: the unwrapped angle
-  /// it gave; `steady_rotation`: the table turns at constant rate (the angle-on-time model).
-  /// `last_read_seq`: the sample a poll without placement was put on.
-  void addPoll(double t0, double t1, const std::string& method, double angle, bool steady_rotation,
-               std::uint64_t last_read_seq);
+  /// A poll's round trip, the angle it read (`position` [rad], any turn) and how its position is
+  /// put on IMU time (`method`); `steady_rotation`: the table turns at constant rate (the
+  /// angle-on-time line). `last_read_seq`: the sample a poll without placement is put on. Returns
+  /// the angle for the poll's point: for a "timed" poll during steady rotation the line fit's at
+  /// its round trip's middle once three polls are in it, else `position`. A spike (a round trip
+  /// above 3 × the median so far) stays out of the fit and gets the line's angle.
+  double addPoll(double t0, double t1, const std::string& method, double position, bool steady_rotation,
+                 std::uint64_t last_read_seq);
   TimingRecord record(double rotation_rate) const;
 
  private:
   ImuClockEstimator clock_;
   std::vector<double> rtt_s_;
-  std::vector<double> steady_t_;
-  std::vector<double> steady_angle_;
+  double fitCost(const SteadyRotationFit& fit) const;
+
+  SteadyRotationFit fit_;        // the steady rotation under way
+  SteadyRotationFit ended_fit_;  // the last one that ended
+  double fit_last_angle_ = 0.0;  // the previous fitted poll's unwrapped angle
+  double fit_rtt_sum_ = 0.0;     // the fitted polls' round trips, for the residual they explain
+  double fit_rtt_sq_ = 0.0;
+  std::uint64_t fit_rtt_n_ = 0;
   double last_sample_delay_sum_ = 0.0;  // poll middle − host time of the sample it was put on
   std::uint64_t last_sample_polls_ = 0;
   std::string method_ = "latch";

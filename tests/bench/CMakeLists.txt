@@ -25,4 +25,5 @@ nf_add_test(test_operator_message.cpp LABELS unit DEPS nf::bench_devices nf::hal
 nf_add_test(test_device_urls.cpp LABELS unit DEPS nf::bench nf::hal_modbus nf::hal_can)
 nf_add_test(test_sim_timing_plan.cpp LABELS unit DEPS nf::bench_devices)
 nf_add_test(test_imu_clock.cpp LABELS unit DEPS nf::bench)
+nf_add_test(test_steady_rotation_fit.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_timed_trials.cpp LABELS unit threaded DEPS nf::bench_devices)
