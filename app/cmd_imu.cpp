@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "commands.h"
 #include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
+#include "nf/bench/imu_clock.h"
 #include "nf/bench/imu_file.h"
 #include "nf/core/units.h"
 #include "nf/hal/device_url.h"
@@ -138,9 +140,12 @@ constexpr const char* kMonitorHeader =
     "seq,t_s,gyro_x_deg_s,gyro_y_deg_s,gyro_z_deg_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,frames,samples,dropped,"
     "incomplete,duplicated,out_of_order,crc_errors,bad_dlc,rolling_counter_errors,unknown_frames,temperature_c,"
     "bit_flags,error_frames,bad_lines,resyncs,provisional_samples,seq_provisional,bad_values,mixed_samples,"
-    "counter_wrap_suspects";
+    "counter_wrap_suspects,imu_clock_ppm,imu_clock_resyncs";
 
-void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
+// The IMU's clock against the host's (bench::ImuClockEstimator, docs/bench.md "Timing without a
+// latch"): empty until two samples with host times have come (a replayed log older than a minute
+// has none).
+void printRow(const est::ImuSample& s, const hal::ImuSource& source, const bench::ImuClockEstimator& clock) {
   const hal::ImuIntegrity i = source.integrity();
   const auto status = source.lastStatus();
   std::ostringstream row;
@@ -154,7 +159,10 @@ void printRow(const est::ImuSample& s, const hal::ImuSource& source) {
   row << ",";
   if (status) row << status->bit_flags;
   row << "," << i.error_frames << "," << i.bad_lines << "," << i.resyncs << "," << i.provisional_samples << ","
-      << (s.seq_provisional ? 1 : 0) << "," << i.bad_values << "," << i.mixed_samples << "," << i.counter_wrap_suspects;
+      << (s.seq_provisional ? 1 : 0) << "," << i.bad_values << "," << i.mixed_samples << "," << i.counter_wrap_suspects
+      << ",";
+  if (clock.ready() && clock.spanS() > 0.0) row << std::setprecision(4) << std::fixed << clock.rateError() * 1e6;
+  row << "," << clock.resyncs();
   std::cout << row.str() << "\n" << std::flush;
 }
 
@@ -167,16 +175,20 @@ void monitor(const ImuArgs& args) {
   est::ImuSample s, last;
   std::uint64_t n = 0;
   bool printed_last = true;
+  bench::ImuClockEstimator clock(imu->sampleRate());
   while (args.count == 0 || n < args.count) {
     const hal::ReadStatus st = imu->read(s, args.timeout_s);
     if (st == hal::ReadStatus::kEndOfStream) break;
     if (st == hal::ReadStatus::kTimeout) throwSilent(args, *imu);
     ++n;
     last = s;
+    if (const std::optional<std::string> resync = clock.add(s.seq, s.host_t)) {
+      std::cerr << "nfbench imu: " << *resync << "\n";
+    }
     printed_last = n % every == 0;
-    if (printed_last) printRow(s, *imu);
+    if (printed_last) printRow(s, *imu, clock);
   }
-  if (n > 0 && !printed_last) printRow(last, *imu);  // the counters at the end
+  if (n > 0 && !printed_last) printRow(last, *imu, clock);  // the counters at the end
   std::cout << std::flush;
   requireSomeSample(args, *imu, n, opened);
   requireSamples(n, args, *imu);
@@ -299,7 +311,9 @@ void addImuCommand(CLI::App& app) {
   cmd->add_option("--count", args->count, "stop after this many samples (0: at the end of the stream)")
       ->capture_default_str();
 
-  CLI::App* mon = cmd->add_subcommand("monitor", "print decoded samples and the integrity counters (CSV)");
+  CLI::App* mon = cmd->add_subcommand(
+      "monitor",
+      "print decoded samples, the integrity counters and the IMU clock's rate error against the host's [ppm] (CSV)");
   mon->add_option("--every", args->every, "print every Nth sample (default: once per second of samples)");
   mon->callback([args] {
     requireRange("--timeout", args->timeout_s, 0.001, 3600.0);

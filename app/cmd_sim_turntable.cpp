@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
+#include "nf/bench/plan_file.h"
 #include "nf/hal/device_url.h"
 
 namespace nf::app {
@@ -21,6 +22,7 @@ struct SimTurntableArgs {
   double speed = 1.0;
   bool rtu = false;
   std::uint64_t seed = 1;
+  std::string plan;  // devices.simulation's timing (and seed) from a campaign plan
 };
 
 void run(const SimTurntableArgs& args) {
@@ -49,6 +51,13 @@ void run(const SimTurntableArgs& args) {
   rig.rtu = args.rtu;
   rig.register_profile = profile;
   rig.imu = false;
+  if (!args.plan.empty()) {
+    // The lab's timing as a campaign would simulate it (docs/campaign-plan.md "Timing"): the
+    // round trips are held on the wall, so `nfbench turntable latency` measures them.
+    const bench::PlanFile plan = bench::readPlanFile(args.plan);
+    rig.timing = bench::simulatedTiming(plan.plan.devices.simulation.timing);
+    rig.seed = plan.plan.devices.simulation.seed;
+  }
   bench::SimulatedRig simulated(rig);
   if (args.rtu) {
     std::cout << "listening on " << simulated.serverUrl() << std::endl;
@@ -73,6 +82,9 @@ void addSimTurntableCommand(CLI::App& app) {
   cmd->add_option("--speed", args->speed, "virtual time per wall time")->capture_default_str();
   cmd->add_flag("--rtu", args->rtu, "serve Modbus RTU on a new pseudo-terminal instead of TCP (its path is printed)");
   cmd->add_option("--seed", args->seed, "seed of the simulated IMU errors")->capture_default_str();
+  cmd->add_option("--plan", args->plan,
+                  "campaign plan whose devices.simulation (seed, timing: latency, jitter, spikes, no latch) the "
+                  "server simulates");
   cmd->callback([args] { run(*args); });
 }
 

@@ -11,10 +11,13 @@
 #include <sstream>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "cli_common.h"
 #include "commands.h"
 #include "nf/bench/build_info.h"
 #include "nf/bench/device_factory.h"
+#include "nf/bench/poll_latency.h"
 #include "nf/core/units.h"
 
 namespace nf::app {
@@ -27,6 +30,10 @@ struct TurntableArgs {
   double value = 0.0;
   bool wait = false;
   double wait_timeout_s = 60.0;
+  int count = 200;
+  double gap_ms = 20.0;
+  double rate_deg_s = 10.0;
+  double rotation_s = 600.0;
 };
 
 using units::kDegPerRad;
@@ -81,6 +88,30 @@ void waitInPosition(hal::Turntable& table, double timeout_s) {
   }
 }
 
+// The poll round trip the bench would see, and what it costs in heading at a rotation rate
+// (docs/bench.md "Timing without a latch"): for a lab deciding whether its table needs a latch.
+void latency(const TurntableArgs& args) {
+  requireRange("--count", args.count, 2, 100000);
+  requireRange("--gap-ms", args.gap_ms, 0.0, 10000.0);
+  requireRange("--rate-deg-s", args.rate_deg_s, -360.0, 360.0);
+  requireRange("--rotation-s", args.rotation_s, 1.0, 86400.0);
+  auto table = open(args);
+  const bench::RoundTripSummary rtt =
+      bench::summarizeRoundTrips(bench::measureRoundTrips(*table, args.count, args.gap_ms * 1e-3));
+  const auto fit_polls = static_cast<std::size_t>(std::floor(args.rotation_s / bench::kSteadyPollGapS)) + 1;
+  const bench::LatencyHeadingCost cost = bench::latencyHeadingCost(rtt, args.rate_deg_s * units::kRadPerDeg, fit_polls);
+  std::cout << fmt::format(
+      "polls {}, round trip median {:.2f} ms, p99 {:.2f} ms, jitter {:.2f} ms (standard deviation), min {:.2f} ms, "
+      "max {:.2f} ms, spikes {} (above {:g} x the median)\n",
+      rtt.polls, rtt.median_s * 1e3, rtt.p99_s * 1e3, rtt.jitter_s * 1e3, rtt.min_s * 1e3, rtt.max_s * 1e3, rtt.spikes,
+      bench::kRoundTripSpikeFactor);
+  std::cout << fmt::format(
+      "heading at {:g} deg/s without a latch: {:.4f} deg bias with polls on the last sample read, {:.4f} deg per "
+      "poll at its round trip's middle, {:.4f} deg with the line fit over a {:g}-s rotation ({} polls)\n",
+      args.rate_deg_s, cost.last_sample_rad * kDegPerRad, cost.per_poll_rad * kDegPerRad, cost.fitted_rad * kDegPerRad,
+      args.rotation_s, cost.fit_polls);
+}
+
 void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
   cmd->add_option("--connect", args.connect, "tcp://HOST:PORT or rtu:DEVICE?baud=N&parity=N&unit=1");
   cmd->add_option("--profile", args.profile,
@@ -93,8 +124,8 @@ void addConnectionOptions(CLI::App* cmd, TurntableArgs& args) {
 
 void addTurntableCommand(CLI::App& app) {
   auto args = std::make_shared<TurntableArgs>();
-  CLI::App* cmd =
-      app.add_subcommand("turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, home, clear");
+  CLI::App* cmd = app.add_subcommand(
+      "turntable", "Jog a turntable over Modbus: status, move, rate, stop, estop, home, clear, latency");
   cmd->require_subcommand(1);
   cmd->fallthrough();
   addConnectionOptions(cmd, *args);
@@ -129,6 +160,17 @@ void addTurntableCommand(CLI::App& app) {
   cmd->add_subcommand("home", "move to 0 and set the homed flag")->callback(command("home", [args] {
     open(*args)->home();
   }));
+  CLI::App* lat = cmd->add_subcommand(
+      "latency", "time the status poll's round trip (median, p99, jitter, spikes) and its cost in heading");
+  lat->add_option("--count", args->count, "status polls to time")->capture_default_str();
+  lat->add_option("--gap-ms", args->gap_ms, "pause between polls [ms]")->capture_default_str();
+  lat->add_option("--rate-deg-s", args->rate_deg_s, "rotation rate to cost the timing at [deg/s]")
+      ->capture_default_str();
+  lat->add_option("--rotation-s", args->rotation_s,
+                  "steady rotation the line fit spans [s] (polled every " +
+                      std::to_string(static_cast<int>(bench::kSteadyPollGapS)) + " s)")
+      ->capture_default_str();
+  lat->callback(command("status read", [args] { latency(*args); }));
   cmd->add_subcommand("clear", "clear a latched fault or e-stop (the table must be at rest)")
       ->callback(command("clear fault", [args] { open(*args)->clearFault(); }));
 }

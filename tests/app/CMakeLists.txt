@@ -9,9 +9,11 @@ endforeach()
 # The campaign through each shipped IMU profile (docs/imu-profiles.md).
 add_test(NAME cli_run_profiles COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run_profiles.sh)
 add_test(NAME cli_imu COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_imu.sh)
+# The IMU clock monitor against a log of known oscillator error (docs/bench.md "Timing without a latch").
+add_test(NAME cli_imu_clock COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_imu_clock.sh)
 # align with the lever-arm campaign's known mounting (docs/theory.md §6.6).
 add_test(NAME cli_align_mounting COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_align_mounting.sh)
-set_tests_properties(cli_run_profiles cli_imu cli_align_mounting PROPERTIES LABELS integration TIMEOUT 300
+set_tests_properties(cli_run_profiles cli_imu cli_imu_clock cli_align_mounting PROPERTIES LABELS integration TIMEOUT 300
                      ENVIRONMENT "${cli_test_env};NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # A grid of covariance analyses: minutes on a loaded 2-core machine (docs/design.md "Speed").
 add_test(NAME cli_design COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_design.sh)

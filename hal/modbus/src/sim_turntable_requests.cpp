@@ -4,6 +4,7 @@
 #include <modbus.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -128,8 +129,12 @@ bool SimTurntableServer::handle(int fd, const std::uint8_t* req, int length) {
   std::optional<double> sampled_at;
   if (needsLockstepPoint(profile_, function, first, n, req, length, off)) {
     if (!world_.awaitLockstepPoint(kLockstepWaitLimit)) ++lockstep_misses_;
-    if (world_.config().timing.enabled())
-      sampled_at = world_.beginRequest(rtuRequestBytes(length, off), rtuResponseBytes(function, n));
+    if (world_.config().timing.enabled()) {
+      double wall_delay_s = 0.0;
+      sampled_at = world_.beginRequest(rtuRequestBytes(length, off), rtuResponseBytes(function, n), &wall_delay_s);
+      // A paced world's round trip is real on the wall too (nfbench turntable latency times it).
+      if (wall_delay_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(wall_delay_s));
+    }
   }
 
   std::lock_guard<std::mutex> lock(mutex_);

@@ -264,7 +264,7 @@ double SimWorld::hostNow() const {
   return host_now_;
 }
 
-double SimWorld::beginRequest(std::size_t request_bytes, std::size_t response_bytes) {
+double SimWorld::beginRequest(std::size_t request_bytes, std::size_t response_bytes, double* wall_delay_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   const SimTimingConfig& t = config_.timing;
   const std::uint64_t n = requests_++;
@@ -281,6 +281,7 @@ double SimWorld::beginRequest(std::size_t request_bytes, std::size_t response_by
   }
   const double sampled = host_now_ + up;
   host_now_ = sampled + down;
+  if (wall_delay_s) *wall_delay_s = speed_ > 0.0 ? (up + down) / speed_ : 0.0;
   return sampled;
 }
 

@@ -9,7 +9,7 @@ endforeach()
 
 set(peer_env "NFBENCH=$<TARGET_FILE:nfbench>" "NF_MODBUS_PROFILE_DIR=${modbus_profile_dir}"
              "NF_MODBUS_SERIAL_DIR=${PROJECT_SOURCE_DIR}/tests/peers/modbus-serial")
-foreach(script peer_mbpoll peer_modbus_serial cli_turntable)
+foreach(script peer_mbpoll peer_modbus_serial cli_turntable cli_turntable_latency)
   add_test(NAME modbus_${script} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(modbus_${script} PROPERTIES LABELS integration ENVIRONMENT "${peer_env}"
                        TIMEOUT 120 SKIP_RETURN_CODE 77)

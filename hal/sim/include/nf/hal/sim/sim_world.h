@@ -105,7 +105,10 @@ class SimWorld {
   /// A request reaches the controller: draws its two legs (n-th request of the run), moves the
   /// host's clock to the end of the round trip and returns the true time at which the controller
   /// samples its encoder. Bytes: the RTU frames' sizes (serialisation, config.timing.rtu_baud).
-  double beginRequest(std::size_t request_bytes, std::size_t response_bytes);
+  /// `wall_delay_s`, when given, receives the wall time the server is to hold its reply so the
+  /// round trip is real for a client timing it on its own clock: the round trip over the speed
+  /// when paced, 0 at speed max (where only the modelled host clock sees it).
+  double beginRequest(std::size_t request_bytes, std::size_t response_bytes, double* wall_delay_s = nullptr);
   /// The table as the controller sees it at true time `time`: its angle then (from the samples'
   /// history, interpolated) and its flags and fault at the last sample end before it. A time beyond what the world has
   /// made is clamped to its newest state and counted (timingClamps).
