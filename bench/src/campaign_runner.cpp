@@ -479,6 +479,7 @@ TrialSettings trialSettings(const CampaignPlan& plan, const est::Parameters& par
   s.max_tilt = plan.gates.max_tilt_deg * units::kRadPerDeg;
   s.noise_ratio_max = plan.gates.noise_ratio_max;
   s.max_missing_samples = static_cast<std::uint64_t>(plan.gates.max_missing_samples);
+  s.max_timing_share = plan.gates.max_timing_share;
   s.converge_threshold = plan.converge_threshold_deg * units::kRadPerDeg;
   s.motion_timeout_s = plan.devices.turntable.move_timeout_s;
   s.imu_timeout_s = plan.devices.imu.read_timeout_s;

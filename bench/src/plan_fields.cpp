@@ -344,6 +344,7 @@ const std::vector<Field>& fields() {
     f.push_back(number("gates.max_tilt_deg", NF_AT(gates.max_tilt_deg), R{0.0, 90.0, true, false}));
     f.push_back(number("gates.noise_ratio_max", NF_AT(gates.noise_ratio_max), R{1.0, 1000.0}));
     f.push_back(integer("gates.max_missing_samples", NF_AT(gates.max_missing_samples), 0, 1000000));
+    f.push_back(number("gates.max_timing_share", NF_AT(gates.max_timing_share), R{0.0, 10.0}));
     f.push_back(custom("limits", NF_AT(limits), readLimits, [](const CampaignPlan& p, json& o, const std::string& key) {
                   json limits = json::object();
                   for (const auto& [a, lim] : p.limits) {

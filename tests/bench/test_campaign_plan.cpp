@@ -175,7 +175,8 @@ TEST(CampaignPlan, EveryNonDefaultChoiceRoundTrips) {
   doc["rotation_rate_deg_s"] = 6.0;
   doc["order"] = {{"mode", "shuffled"}, {"seed", 42}};
   doc["max_attempts"] = 1;
-  doc["gates"] = {{"max_tilt_deg", 0.5}, {"noise_ratio_max", 2.0}, {"max_missing_samples", 10}};
+  doc["gates"] = {
+      {"max_tilt_deg", 0.5}, {"noise_ratio_max", 2.0}, {"max_missing_samples", 10}, {"max_timing_share", 0.25}};
   doc["limits"] = {{"fixed", {{"pass_deg", 1.0}, {"marginal_deg", 1.0}}},
                    {"continuous-ext", {{"pass_deg", 0.05}, {"marginal_deg", 0.1}}}};
   doc["converge_threshold_deg"] = 0.05;
@@ -265,6 +266,7 @@ TEST(CampaignPlan, EveryMemberTakesPartInEquality) {
       {"gates.max_tilt_deg", [](CampaignPlan& p) { p.gates.max_tilt_deg = 2.0; }},
       {"gates.noise_ratio_max", [](CampaignPlan& p) { p.gates.noise_ratio_max = 2.0; }},
       {"gates.max_missing_samples", [](CampaignPlan& p) { p.gates.max_missing_samples = 1; }},
+      {"gates.max_timing_share", [](CampaignPlan& p) { p.gates.max_timing_share = 0.25; }},
       {"limits", [](CampaignPlan& p) { p.limits[Algorithm::kFixed].pass_deg = 0.5; }},
       {"converge_threshold_deg", [](CampaignPlan& p) { p.converge_threshold_deg = 1.0; }},
       {"publish_to", [](CampaignPlan& p) { p.publish_to = "postgresql://b@h/lab"; }},

@@ -31,9 +31,11 @@ void prepareStatements(pqxx::connection& c) {
             "derived_from_trial_id, tuning_json, started_utc, finished_utc, duration_s, final_heading_deg, "
             "heading_sigma_deg, reference_heading_deg, reference_source, heading_error_deg, converge_time_s, "
             "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, gaps, "
-            "bad_lines, max_gap_s, jitter_rms_s, gates_json, notes) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, "
-            "$10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23, $24, $25, $26, $27, $28, $29, "
-            "$30, $31, $32, $33) ON CONFLICT (uuid) DO NOTHING RETURNING id");
+            "bad_lines, max_gap_s, jitter_rms_s, gates_json, notes, timing_method, poll_rtt_median_ms, "
+            "poll_rtt_p99_ms, poll_rtt_jitter_ms, poll_spikes, imu_clock_ppm, imu_clock_resyncs, angle_residual_deg, "
+            "timing_cost_deg) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, "
+            "$18, $19, $20, $21, $22, $23, $24, $25, $26, $27, $28, $29, $30, $31, $32, $33, $34, $35, $36, $37, "
+            "$38, $39, $40, $41, $42) ON CONFLICT (uuid) DO NOTHING RETURNING id");
   c.prepare("series_insert",
             "INSERT INTO trial_series (trial_id, bench_id, t_s, heading_deg, sigma_deg) "
             "SELECT $1, $2, * FROM unnest($3::float8[], $4::float8[], $5::float8[])");
@@ -283,15 +285,18 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
           }
           const StoredResult& r = ft.result;
           const IntegrityCounters& ic = r.integrity;
+          const TimingColumns& tc = r.timing;
           pqxx::work w(*conn);
-          const pqxx::result ins =
-              w.exec_prepared("trial_insert", row.uuid, bench, lab_campaign, row.index, num(row.azimuth_deg),
-                              row.algorithm, row.repeat, row.attempts, derived_from, row.tuning_json, r.started_utc,
-                              r.finished_utc, num(r.duration_s), num(r.final_heading_deg), num(r.heading_sigma_deg),
-                              num(r.reference_heading_deg), std::string(toString(r.reference_source)),
-                              num(r.heading_error_deg), num(r.converge_time_s), num(r.predicted_sigma_deg), ic.frames,
-                              ic.samples, ic.dropped, ic.duplicated, ic.out_of_order, ic.crc_errors, ic.bad_dlc,
-                              ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json, r.notes);
+          const pqxx::result ins = w.exec_prepared(
+              "trial_insert", row.uuid, bench, lab_campaign, row.index, num(row.azimuth_deg), row.algorithm, row.repeat,
+              row.attempts, derived_from, row.tuning_json, r.started_utc, r.finished_utc, num(r.duration_s),
+              num(r.final_heading_deg), num(r.heading_sigma_deg), num(r.reference_heading_deg),
+              std::string(toString(r.reference_source)), num(r.heading_error_deg), num(r.converge_time_s),
+              num(r.predicted_sigma_deg), ic.frames, ic.samples, ic.dropped, ic.duplicated, ic.out_of_order,
+              ic.crc_errors, ic.bad_dlc, ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json,
+              r.notes, tc.method.empty() ? std::nullopt : std::optional<std::string>(tc.method),
+              num(tc.poll_rtt_median_ms), num(tc.poll_rtt_p99_ms), num(tc.poll_rtt_jitter_ms), tc.poll_spikes,
+              num(tc.imu_clock_ppm), tc.imu_clock_resyncs, num(tc.angle_residual_deg), num(tc.timing_cost_deg));
           if (ins.empty()) {
             // Another process published it since the list above was read.
             ++summary.trials_present;

@@ -41,7 +41,8 @@ constexpr const char* kTrialColumns =
     "tuning_json, uuid::text, started_utc, finished_utc, duration_s, final_heading_deg, heading_sigma_deg, "
     "reference_heading_deg, reference_source, heading_error_deg, converge_time_s, predicted_sigma_deg, frames, "
     "samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, gaps, bad_lines, max_gap_s, jitter_rms_s, "
-    "gates_json, notes FROM trials";
+    "gates_json, notes, timing_method, poll_rtt_median_ms, poll_rtt_p99_ms, poll_rtt_jitter_ms, poll_spikes, "
+    "imu_clock_ppm, imu_clock_resyncs, angle_residual_deg, timing_cost_deg FROM trials";
 
 void prepareStatements(pqxx::connection& c) {
   c.prepare("campaign", std::string(kCampaignColumns) + " WHERE id = $1");
@@ -129,6 +130,19 @@ FinishedTrial readTrial(const pqxx::row& r) {
   c.jitter_rms_s = toDouble(r[i++]);
   res.gates_json = toText(r[i++]);
   res.notes = toText(r[i++]);
+  TimingColumns& tc = res.timing;
+  tc.method = toText(r[i++]);
+  const auto opt_int = [&](const pqxx::field& f) {
+    return f.is_null() ? std::nullopt : std::optional<std::int64_t>(f.as<std::int64_t>());
+  };
+  tc.poll_rtt_median_ms = toOptDouble(r[i++]);
+  tc.poll_rtt_p99_ms = toOptDouble(r[i++]);
+  tc.poll_rtt_jitter_ms = toOptDouble(r[i++]);
+  tc.poll_spikes = opt_int(r[i++]);
+  tc.imu_clock_ppm = toOptDouble(r[i++]);
+  tc.imu_clock_resyncs = opt_int(r[i++]);
+  tc.angle_residual_deg = toOptDouble(r[i++]);
+  tc.timing_cost_deg = toOptDouble(r[i++]);
   return out;
 }
 

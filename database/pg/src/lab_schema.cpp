@@ -196,6 +196,19 @@ GRANT UPDATE (status) ON campaigns TO nfbench_bench;
 GRANT USAGE ON ALL SEQUENCES IN SCHEMA public TO nfbench_bench;
 GRANT SELECT ON schema_version TO nfbench_bench, nfbench_report;
 )sql",
+    // 1 -> 2. Each trial's timing without a latch (docs/bench.md "Timing without a latch"), as
+    // the bench's SQLite file keeps it: NULL for trials published before, or stored without it.
+    R"sql(
+ALTER TABLE trials ADD COLUMN timing_method text CHECK (timing_method IN ('latch', 'timed', 'last-sample'));
+ALTER TABLE trials ADD COLUMN poll_rtt_median_ms double precision;
+ALTER TABLE trials ADD COLUMN poll_rtt_p99_ms double precision;
+ALTER TABLE trials ADD COLUMN poll_rtt_jitter_ms double precision;
+ALTER TABLE trials ADD COLUMN poll_spikes bigint;
+ALTER TABLE trials ADD COLUMN imu_clock_ppm double precision;
+ALTER TABLE trials ADD COLUMN imu_clock_resyncs bigint;
+ALTER TABLE trials ADD COLUMN angle_residual_deg double precision;
+ALTER TABLE trials ADD COLUMN timing_cost_deg double precision;
+)sql",
 };
 
 // Serialises migrations of one lab store: two benches publishing to a fresh store at once must

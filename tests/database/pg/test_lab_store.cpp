@@ -81,6 +81,19 @@ BenchFile makeBenchFile(const std::string& path, const std::string& bench, const
       r.result.reference_heading_deg = planned[static_cast<std::size_t>(i)].azimuth_deg;
       r.result.heading_sigma_deg = sigma[i % 4] * (0.5 + 0.25 * normal(rng) * normal(rng));
       r.result.predicted_sigma_deg = sigma[i % 4] * (1.0 + 0.01 * normal(rng));
+      if (i % 2 == 1) {
+        // A trial without a latch: its timing record (the others keep none, as before schema 6).
+        TimingColumns& t = r.result.timing;
+        t.method = i % 4 == 1 ? "timed" : "last-sample";
+        t.poll_rtt_median_ms = 40.0 + normal(rng);
+        t.poll_rtt_p99_ms = 55.0 + normal(rng);
+        t.poll_rtt_jitter_ms = 7.0 + 0.1 * normal(rng);
+        t.poll_spikes = i;
+        t.imu_clock_ppm = 50.0 + 0.01 * normal(rng);
+        t.imu_clock_resyncs = i / 4;
+        t.angle_residual_deg = 0.05 + 0.001 * normal(rng);
+        t.timing_cost_deg = 0.01 + 0.001 * normal(rng);
+      }
       s.markRunning(r.trial_id, 1);
       s.finishTrial(r);
       f.series_points += 20;
@@ -145,8 +158,8 @@ TEST_F(LabStore, ANewerSchemaIsRefused) {
     pg::migrate(uri());
     FAIL() << "migrated a newer schema";
   } catch (const pg::LabError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "lab store '" + uri() + "' has schema version 99, newer than this nfbench's 1: use a newer nfbench");
+    EXPECT_EQ(std::string(e.what()), "lab store '" + uri() + "' has schema version 99, newer than this nfbench's " +
+                                         std::to_string(pg::kLabSchemaVersion) + ": use a newer nfbench");
   }
 }
 
@@ -210,8 +223,23 @@ TEST_F(LabStore, PublishingTwiceGivesEveryRowOnce) {
       EXPECT_EQ(theirs[i].result.converge_time_s, ours[i].result.converge_time_s);
       EXPECT_EQ(theirs[i].result.integrity.bad_lines, ours[i].result.integrity.bad_lines);
       EXPECT_EQ(theirs[i].result.gates_json, ours[i].result.gates_json);
+      // The timing record, column by column (absent stays absent).
+      const TimingColumns& a = theirs[i].result.timing;
+      const TimingColumns& b = ours[i].result.timing;
+      EXPECT_EQ(a.method, b.method);
+      EXPECT_EQ(a.poll_rtt_median_ms, b.poll_rtt_median_ms);
+      EXPECT_EQ(a.poll_rtt_p99_ms, b.poll_rtt_p99_ms);
+      EXPECT_EQ(a.poll_rtt_jitter_ms, b.poll_rtt_jitter_ms);
+      EXPECT_EQ(a.poll_spikes, b.poll_spikes);
+      EXPECT_EQ(a.imu_clock_ppm, b.imu_clock_ppm);
+      EXPECT_EQ(a.imu_clock_resyncs, b.imu_clock_resyncs);
+      EXPECT_EQ(a.angle_residual_deg, b.angle_residual_deg);
+      EXPECT_EQ(a.timing_cost_deg, b.timing_cost_deg);
     }
   }
+  // Half the original trials of each campaign carry a record (6 of 12), and it reached the store.
+  EXPECT_EQ(count("trials", "timing_method IS NOT NULL AND derived_from_trial_id IS NULL"), 12);
+  EXPECT_EQ(count("trials", "timing_method = 'timed' AND imu_clock_ppm > 49"), 6);
 }
 
 TEST_F(LabStore, AReprocessAfterPublishingIsANewRowAndTheOriginalStays) {

@@ -178,6 +178,8 @@ struct Gates {
   double max_tilt_deg = 1.0;     ///< coarse-alignment tilt of the table, (0, 90]
   double noise_ratio_max = 3.0;  ///< measured gyro noise / model ARW, [1, 1000]
   int max_missing_samples = 0;   ///< IMU sequence gaps tolerated per trial, [0, 1000000]
+  /// The timing's heading cost without a latch over the trial's predicted σ, [0, 10]; 0: no gate
+  double max_timing_share = 0.5;
   bool operator==(const Gates& o) const;
 };
 
