@@ -13,6 +13,8 @@ nf_add_library(ui
     src/imu_monitor.cpp
     include/nf/ui/hardware_panel.h
     src/hardware_panel.cpp
+    src/hardware_panel_imu.cpp
+    src/hardware_panel_campaign.cpp
     include/nf/ui/campaign_panel.h
     src/campaign_panel.cpp src/campaign_panel_run.cpp src/trial_queue_model.cpp
     include/nf/ui/live_panel.h

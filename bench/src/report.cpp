@@ -197,11 +197,7 @@ std::string statusOf(const Report& report, const TrialOutcome& t) {
 
 // --- Markdown / HTML tables share one description: header cells and rows of cells. ---
 
-struct Table {
-  std::vector<std::string> header;
-  std::vector<bool> numeric;  // right-aligned
-  std::vector<std::vector<std::string>> rows;
-};
+using Table = ReportTable;
 
 Table matrixTable(const Report& report, double ReportRow::*field) {
   Table t;
@@ -281,28 +277,6 @@ Table trialsTable(const Report& report) {
   return t;
 }
 
-// The trials whose table angle did not come from the latch: how it was timed and what that may
-// cost (docs/bench.md "Timing without a latch"). Empty when every trial had the latch.
-Table timingTable(const Report& report) {
-  Table t;
-  t.header = {"#",      "algorithm",       "method",  "poll round trip [ms]", "jitter [ms]", "p99 [ms]",
-              "spikes", "IMU clock [ppm]", "resyncs", "angle residual",       "timing cost"};
-  t.numeric = {true, false, false, true, true, true, true, true, true, true, true};
-  const auto opt = [](const std::optional<double>& v, int digits) {
-    return v ? cell(*v, digits) : std::string("\u2014");
-  };
-  for (const TrialOutcome& o : report.trials) {
-    const db::TimingColumns& c = o.timing;
-    if (c.method.empty() || c.method == "latch") continue;
-    t.rows.push_back({std::to_string(o.index + 1), name(o.algorithm), c.method, opt(c.poll_rtt_median_ms, 1),
-                      opt(c.poll_rtt_jitter_ms, 1), opt(c.poll_rtt_p99_ms, 1),
-                      c.poll_spikes ? std::to_string(*c.poll_spikes) : std::string("\u2014"), opt(c.imu_clock_ppm, 1),
-                      c.imu_clock_resyncs ? std::to_string(*c.imu_clock_resyncs) : std::string("\u2014"),
-                      opt(c.angle_residual_deg, 4), opt(c.timing_cost_deg, 4)});
-  }
-  return t;
-}
-
 Table trailTable(const Report& report) {
   Table t;
   t.header = {"time (UTC)", "trial", "kind", "event"};
@@ -353,6 +327,26 @@ std::string htmlTable(const Table& t) {
 }
 
 }  // namespace
+
+Table timingTable(const Report& report) {
+  Table t;
+  t.header = {"#",      "algorithm",       "method",  "poll round trip [ms]", "jitter [ms]", "p99 [ms]",
+              "spikes", "IMU clock [ppm]", "resyncs", "angle residual",       "timing cost"};
+  t.numeric = {true, false, false, true, true, true, true, true, true, true, true};
+  const auto opt = [](const std::optional<double>& v, int digits) {
+    return v ? cell(*v, digits) : std::string("\u2014");
+  };
+  for (const TrialOutcome& o : report.trials) {
+    const db::TimingColumns& c = o.timing;
+    if (c.method.empty() || c.method == "latch") continue;
+    t.rows.push_back({std::to_string(o.index + 1), name(o.algorithm), c.method, opt(c.poll_rtt_median_ms, 1),
+                      opt(c.poll_rtt_jitter_ms, 1), opt(c.poll_rtt_p99_ms, 1),
+                      c.poll_spikes ? std::to_string(*c.poll_spikes) : std::string("\u2014"), opt(c.imu_clock_ppm, 1),
+                      c.imu_clock_resyncs ? std::to_string(*c.imu_clock_resyncs) : std::string("\u2014"),
+                      opt(c.angle_residual_deg, 4), opt(c.timing_cost_deg, 4)});
+  }
+  return t;
+}
 
 constexpr EnumNames<OutcomeStatus, 4> kOutcomeStatusNames = {{{OutcomeStatus::kCompleted, "completed"},
                                                               {OutcomeStatus::kFailed, "failed"},

@@ -23,6 +23,16 @@ nf_label_test(test_gui_day gui)
 gtest_discover_tests(test_gui_day DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
 
+# Timing without a latch in the desktop app: the Latency button, the IMU clock, the Results tab's
+# timing records.
+add_executable(test_gui_timing test_gui_timing.cpp)
+target_link_libraries(test_gui_timing PRIVATE nf::ui nf::bench_lab nlohmann_json::nlohmann_json Qt5::Test GTest::gtest)
+target_compile_definitions(test_gui_timing PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+nf_setup_target(test_gui_timing)
+nf_label_test(test_gui_timing gui)
+gtest_discover_tests(test_gui_timing DISCOVERY_MODE PRE_TEST
+                     PROPERTIES LABELS "gui" TIMEOUT 180 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+
 # The lab store from the desktop app (Publish, the Results tab's lab store) against a real
 # PostgreSQL server; skipped with the reason without one.
 add_executable(test_gui_lab test_gui_lab.cpp)

@@ -1,8 +1,8 @@
-// The Hardware tab's widgets: the turntable's connection form, status and jog, the IMU monitor's
-// form and counters, and the campaign's devices while a run owns them, each box built by its own
-// builder. The device work is in TurntableController and ImuMonitor (their own threads and files);
-// what the panel asks them to open is the plan's own device config (bench::TurntableConfig,
-// bench::ImuConfig).
+// The Hardware tab's turntable: its connection form, status (with the poll's round trip, the
+// Latency button) and jog, and the tab's layout. The IMU box is in hardware_panel_imu.cpp, the
+// campaign's devices while a run owns them in hardware_panel_campaign.cpp. The device work is
+// TurntableController's and ImuMonitor's (their own threads); what the panel asks them to open is
+// the plan's own device config (bench::TurntableConfig, bench::ImuConfig).
 #include "nf/ui/hardware_panel.h"
 
 #include <QComboBox>
@@ -26,10 +26,12 @@
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrent>
 
+#include <cmath>
 #include <exception>
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
+#include "nf/bench/poll_latency.h"
 #include "nf/core/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/ui/detail_message.h"
@@ -38,15 +40,6 @@ namespace nf::ui {
 
 namespace {
 using nf::units::kDegPerRad;
-/// How often the IMU snapshot is shown.
-constexpr int kImuRefreshMs = 200;
-/// An IMU link warning stays this long after its counter last grew: long enough to be read, and
-/// then it is stale (the condition cleared).
-constexpr qint64 kImuTroubleHoldMs = 3000;
-// 10 Hz: as fast as a person reads a changing number.
-constexpr qint64 kCampaignRedrawMs = 100;
-/// Where the IMU profile chosen last is remembered.
-constexpr const char* kImuProfileKey = "hardware/imu_profile";
 // The table this bench connected to last: its transport and address come back at the next launch.
 constexpr const char* kTableTransportKey = "hardware/table_transport";
 constexpr const char* kTableHostKey = "hardware/table_host";
@@ -55,12 +48,10 @@ constexpr const char* kTableDeviceKey = "hardware/table_device";
 // The rows of the transport choice (and the pages of its address form), in this order.
 constexpr int kSimulatedTransport = 0;
 constexpr int kRtuTransport = 2;
-
-QString joined(const std::vector<bench::OperatorMessage>& messages, bool details) {
-  QStringList parts;
-  for (const bench::OperatorMessage& m : messages) parts << QString::fromStdString(details ? m.detail : m.sentence);
-  return parts.join("; ");
-}
+// The Latency button: polls timed, and the rotation its line fit is costed over (the paper's
+// 600-s fine alignment).
+constexpr int kLatencyPolls = 100;
+constexpr double kLatencyRotationS = 600.0;
 }  // namespace
 
 HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(parent) {
@@ -93,6 +84,7 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   updateJogButtons();
   connectTableControls();
   connectImuMonitor();
+  connectCampaignDevices();
 }
 
 QGroupBox* HardwarePanel::buildTableConnection(bool simulated_default) {
@@ -177,113 +169,6 @@ QGroupBox* HardwarePanel::buildTableConnection(bool simulated_default) {
   return table_box;
 }
 
-// The panel's own IMU monitor; a campaign opens its plan's IMU itself.
-QGroupBox* HardwarePanel::buildImuConnection() {
-  auto* imu_box = new QGroupBox("IMU connection");
-  auto* imu_form = new QFormLayout(imu_box);
-  // One line, and only the address field of the chosen source: at 1280x800 the
-  // three fields, a two-line note and a wrapped status did not fit beside the
-  // jog box and were cut off.
-  auto* imu_note = new QLabel(
-      "Monitors an IMU on its own; a campaign opens "
-      "its plan's IMU (disconnect first).");
-  imu_note->setWordWrap(true);
-  imu_note->setStyleSheet("color: #555555;");
-  imu_form->addRow(imu_note);
-  imu_kind_ = new QComboBox;
-  // The plan's IMU kinds by their plan names; the address stack below is in the same order.
-  for (bench::ImuKind k :
-       {bench::ImuKind::kSimulated, bench::ImuKind::kSocketCan, bench::ImuKind::kSlcan, bench::ImuKind::kCandump}) {
-    imu_kind_->addItem(QString::fromStdString(std::string(bench::imuKindName(k))), static_cast<int>(k));
-  }
-  imu_kind_->setCurrentIndex(0);
-  imu_interface_ = new QLineEdit("can0");
-  imu_interface_->setToolTip("SocketCAN interface, e.g. can0");
-  imu_port_ = new QLineEdit("/dev/ttyACM0");
-  imu_port_->setToolTip("SLCAN adapter: a serial port, or tcp://HOST:PORT");
-  imu_file_ = new QLineEdit;
-  imu_file_->setPlaceholderText("candump -l log to replay");
-  // Same order as imu_kind_'s items.
-  auto* imu_address = imu_address_ = new QStackedWidget;
-  imu_address->addWidget(new QLabel("in-process, CAN frames over a socketpair"));
-  imu_address->addWidget(imu_interface_);
-  imu_address->addWidget(imu_port_);
-  imu_address->addWidget(imu_file_);
-  imu_form->addRow("Source", imu_kind_);
-  imu_form->addRow("Address", imu_address);
-  imu_profile_ = new QLineEdit(QSettings().value(kImuProfileKey).toString());
-  imu_profile_->setPlaceholderText("native protocol (docs/can-imu-protocol.md)");
-  imu_profile_->setToolTip("An IMU profile (docs/imu-profiles.md): the IMU's CAN protocol through a DBC file");
-  imu_profile_button_ = new QPushButton("Choose...");
-  auto* imu_profile_row = new QHBoxLayout;
-  imu_profile_row->addWidget(imu_profile_, 1);
-  imu_profile_row->addWidget(imu_profile_button_);
-  imu_form->addRow("Profile", imu_profile_row);
-  imu_profile_error_ = new QLabel;
-  imu_profile_error_->setWordWrap(true);
-  imu_profile_error_->setStyleSheet("color: #b00020;");
-  imu_profile_error_->hide();
-  imu_form->addRow(imu_profile_error_);
-  connect(imu_profile_, &QLineEdit::editingFinished, this, [this] { checkImuProfile(true); });
-  connect(imu_profile_button_, &QPushButton::clicked, this, [this] {
-    const QString start = imu_profile_->text().trimmed();
-    const QString path = QFileDialog::getOpenFileName(this, "IMU profile", QFileInfo(start).path(),
-                                                      "IMU profiles (*.json);;All files (*)");
-    if (path.isEmpty()) return;
-    imu_profile_->setText(path);
-    checkImuProfile(true);
-  });
-  imu_connect_button_ = new QPushButton("Connect IMU");
-  // Opening a serial port or a TCP adapter may take a while (on the monitor's thread).
-  imu_busy_ = new QProgressBar;
-  imu_busy_->setRange(0, 0);
-  imu_busy_->setTextVisible(false);
-  imu_busy_->setMaximumWidth(80);
-  imu_busy_->setMaximumHeight(12);
-  imu_busy_->hide();
-  auto* imu_connect_row = new QHBoxLayout;
-  imu_connect_row->addWidget(imu_connect_button_, 1);
-  imu_connect_row->addWidget(imu_busy_);
-  imu_form->addRow(imu_connect_row);
-  imu_live_label_ = new QLabel("not connected");
-  imu_live_label_->setWordWrap(true);
-  imu_form->addRow(imu_live_label_);
-  imu_label_ = new QLabel("no IMU data yet");
-  imu_label_->setWordWrap(true);
-  imu_form->addRow(imu_label_);
-  imu_message_ = new DetailMessage;
-  imu_form->addRow(imu_message_);
-  auto update_imu_fields = [this] {
-    imu_address_->setCurrentIndex(imu_kind_->currentIndex());
-    const bench::ImuKind k = imuKind();
-    imu_interface_->setEnabled(k == bench::ImuKind::kSocketCan);
-    imu_port_->setEnabled(k == bench::ImuKind::kSlcan);
-    imu_file_->setEnabled(k == bench::ImuKind::kCandump);
-  };
-  connect(imu_kind_, &QComboBox::currentTextChanged, this, update_imu_fields);
-  update_imu_fields();
-  if (!imu_profile_->text().isEmpty()) checkImuProfile(false);  // a remembered file gone bad says so
-
-  return imu_box;
-}
-
-void HardwarePanel::connectImuMonitor() {
-  campaign_flush_ = new QTimer(this);
-  campaign_flush_->setSingleShot(true);
-  connect(campaign_flush_, &QTimer::timeout, this, [this] {
-    if (campaign_running_ && campaign_pending_) drawCampaignDevices(*campaign_pending_);
-  });
-  imu_timer_ = new QTimer(this);
-  imu_timer_->setInterval(kImuRefreshMs);
-  imu_ = new ImuMonitor(this);
-  connect(imu_, &ImuMonitor::openFailed, this, &HardwarePanel::onImuOpenFailed);
-  connect(imu_, &ImuMonitor::opened, this, [this](int session, const QString&) {
-    if (session == imu_->session()) imu_busy_->hide();
-  });
-  connect(imu_timer_, &QTimer::timeout, this, &HardwarePanel::refreshImu);
-  connect(imu_connect_button_, &QPushButton::clicked, this, &HardwarePanel::onImuConnectClicked);
-}
-
 void HardwarePanel::buildStatus() {
   status_box_ = new QGroupBox("Turntable status");
   auto* status_form = new QFormLayout(status_box_);
@@ -305,6 +190,45 @@ void HardwarePanel::buildStatus() {
   status_form->addRow("Rate", rate_label_);
   status_form->addRow("Status flags", flags_label_);
   status_form->addRow("Fault", fault_label_);
+  // The poll's round trip, what a table without a latch costs in heading (docs/bench.md "Timing
+  // without a latch"): as `nfbench turntable latency` measures it.
+  latency_button_ = new QPushButton("Latency");
+  latency_button_->setToolTip(QString("time %1 status polls back to back").arg(kLatencyPolls));
+  latency_label_ = new QLabel("-");
+  latency_label_->setWordWrap(true);
+  latency_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  auto* latency_row = new QHBoxLayout;
+  latency_row->addWidget(latency_button_, 0, Qt::AlignTop);
+  latency_row->addWidget(latency_label_, 1);
+  status_form->addRow("Poll", latency_row);
+}
+
+void HardwarePanel::onLatency(double median_s, double p99_s, double jitter_s, int spikes, int polls) {
+  latency_pending_ = false;
+  updateJogButtons();
+  bench::RoundTripSummary r;
+  r.median_s = median_s;
+  r.p99_s = p99_s;
+  r.jitter_s = jitter_s;
+  // The jog's rate when one is set, else the plan's default: what a rotating trial would turn at.
+  const double rate_deg_s = std::abs(rate_field_->value()) > 0.0 ? std::abs(rate_field_->value()) : 10.0;
+  const std::size_t fit_polls = static_cast<std::size_t>(kLatencyRotationS / bench::kSteadyPollGapS) + 1;
+  const bench::LatencyHeadingCost cost = bench::latencyHeadingCost(r, rate_deg_s / kDegPerRad, fit_polls);
+  latency_label_->setText(
+      QString("round trip median %1 ms, p99 %2 ms, jitter %3 ms, %4 spike(s) in %5 polls. Without a latch at %6 "
+              "deg/s: %7 deg bias on the last sample, %8 deg per poll at its middle, %9 deg with the line fit over "
+              "a %10-s rotation")
+          .arg(median_s * 1e3, 0, 'f', 2)
+          .arg(p99_s * 1e3, 0, 'f', 2)
+          .arg(jitter_s * 1e3, 0, 'f', 2)
+          .arg(spikes)
+          .arg(polls)
+          .arg(rate_deg_s, 0, 'g', 4)
+          .arg(cost.last_sample_rad * kDegPerRad, 0, 'f', 4)
+          .arg(cost.per_poll_rad * kDegPerRad, 0, 'f', 4)
+          .arg(cost.fitted_rad * kDegPerRad, 0, 'f', 4)
+          .arg(kLatencyRotationS, 0, 'f', 0));
+  emit eventLogged("info", "turntable poll latency: " + latency_label_->text());
 }
 
 QGroupBox* HardwarePanel::buildJog() {
@@ -378,7 +302,22 @@ void HardwarePanel::connectTableControls() {
   connect(estop_button_, &QPushButton::clicked, this, &HardwarePanel::emergencyStop);
   connect(controller_, &TurntableController::connectionChanged, this, &HardwarePanel::onConnectionChanged);
   connect(controller_, &TurntableController::status, this, &HardwarePanel::onStatus);
-  connect(controller_, &TurntableController::error, this, &HardwarePanel::showMessage);
+  connect(controller_, &TurntableController::error, this, [this](const DeviceMessage& m) {
+    showMessage(m);
+    if (latency_pending_) {
+      latency_pending_ = false;
+      latency_label_->setText("-");
+      updateJogButtons();
+    }
+  });
+  connect(controller_, &TurntableController::latencyMeasured, this, &HardwarePanel::onLatency);
+  connect(latency_button_, &QPushButton::clicked, this, [this] {
+    latency_pending_ = true;
+    latency_button_->setEnabled(false);
+    latency_label_->setText(QString("timing %1 polls...").arg(kLatencyPolls));
+    QMetaObject::invokeMethod(
+        controller_, [c = controller_] { c->measureLatency(kLatencyPolls); }, Qt::QueuedConnection);
+  });
 }
 
 void HardwarePanel::showMessage(const DeviceMessage& m) {
@@ -389,108 +328,6 @@ void HardwarePanel::showMessage(const DeviceMessage& m) {
 
 QLabel* HardwarePanel::errorLabel() const {
   return message_->sentenceLabel();
-}
-
-bool HardwarePanel::checkImuProfile(bool log) {
-  const QString path = imu_profile_->text().trimmed();
-  if (path.isEmpty()) {
-    imu_profile_loaded_.reset();
-    imu_profile_error_->hide();
-    QSettings().setValue(kImuProfileKey, QString());
-    return true;
-  }
-  // A file edited since it was loaded is read again at every connect.
-  bench::ImuConfig c;
-  c.profile = path.toStdString();
-  bench::ImuNames names;
-  names.profile = "IMU profile";
-  try {
-    imu_profile_loaded_ = bench::loadImuProfile(c, "", names);
-  } catch (const std::exception& e) {
-    // Once per error: leaving the field and then connecting would say it twice.
-    const QString line = QString::fromStdString(e.what());
-    const bool repeated = imu_profile_error_->isVisibleTo(this) && imu_profile_error_->text() == line;
-    imu_profile_loaded_.reset();
-    imu_profile_error_->setText(line);
-    imu_profile_error_->show();
-    if (log && !repeated) emit eventLogged("error", line);
-    return false;
-  }
-  imu_profile_error_->hide();
-  QSettings().setValue(kImuProfileKey, path);
-  return true;
-}
-
-void HardwarePanel::onImuConnectClicked() {
-  if (imu_->isActive()) {
-    imu_->close();
-    showImuIdle("not connected");
-    return;
-  }
-  bench::ImuConfig c;  // the SLCAN bit rate is the plan's default: the panel has no field for it
-  c.kind = imuKind();
-  c.interface = imu_interface_->text().trimmed().toStdString();
-  c.port = imu_port_->text().trimmed().toStdString();
-  c.file = imu_file_->text().trimmed().toStdString();
-  if (!checkImuProfile(true)) return;
-  // Opened on the monitor's thread (a serial port or a TCP adapter may take a
-  // while); a failure comes back as openFailed.
-  imu_->open(c, imu_profile_loaded_);
-  imu_message_->clear();
-  imu_previous_ = hal::ImuIntegrity{};
-  imu_live_label_->setText("connecting...");
-  imu_busy_->show();
-  imu_connect_button_->setText("Disconnect IMU");
-  imu_kind_->setEnabled(false);
-  imu_profile_->setEnabled(false);
-  imu_profile_button_->setEnabled(false);
-  imu_timer_->start();
-}
-
-void HardwarePanel::onImuOpenFailed(int session, const QString& sentence, const QString& detail) {
-  if (session != imu_->session()) return;  // an earlier open, already closed and replaced
-  imu_->close();
-  showImuIdle("not connected");
-  imu_message_->setMessage("cannot open the IMU: " + sentence, detail);
-  emit eventLogged("error", "IMU: cannot open: " + sentence + (detail.isEmpty() ? QString() : " (" + detail + ")"));
-}
-
-void HardwarePanel::showImuIdle(const QString& text) {
-  imu_busy_->hide();
-  imu_timer_->stop();
-  imu_connect_button_->setText("Connect IMU");
-  imu_live_label_->setText(text);
-  imu_kind_->setEnabled(true);
-  imu_profile_->setEnabled(true);
-  imu_profile_button_->setEnabled(true);
-}
-
-void HardwarePanel::refreshImu() {
-  const ImuSnapshot s = imu_->snapshot();
-  if (!s.open) return;  // still opening
-  // While a campaign runs the box shows the campaign's IMU; this monitor goes on reading.
-  if (campaign_running_) return;
-  if (!s.error.isEmpty()) {
-    if (imu_message_->sentence() != s.error) imu_message_->setMessage(s.error, s.error_detail);
-  } else {
-    showImuTrouble(imu_previous_, s.integrity);
-  }
-  imu_previous_ = s.integrity;
-  QString live = s.identity + QString(": t %1 s, gyro %2 %3 %4 deg/s, acc %5 %6 %7 m/s²")
-                                  .arg(s.t_s, 0, 'f', 2)
-                                  .arg(s.gyro_deg_s[0], 0, 'f', 4)
-                                  .arg(s.gyro_deg_s[1], 0, 'f', 4)
-                                  .arg(s.gyro_deg_s[2], 0, 'f', 4)
-                                  .arg(s.acc_m_s2[0], 0, 'f', 3)
-                                  .arg(s.acc_m_s2[1], 0, 'f', 3)
-                                  .arg(s.acc_m_s2[2], 0, 'f', 3);
-  if (s.ended) live += " (end of stream)";
-  imu_live_label_->setText(live);
-  showImuIntegrity(s.integrity, "this panel's IMU");
-}
-
-ImuSnapshot HardwarePanel::imuSnapshot() const {
-  return imu_->snapshot();
 }
 
 HardwarePanel::~HardwarePanel() {
@@ -525,8 +362,10 @@ bench::TurntableConfig HardwarePanel::tableConfig() const {
   return c;
 }
 
-bench::ImuKind HardwarePanel::imuKind() const {
-  return static_cast<bench::ImuKind>(imu_kind_->currentData().toInt());
+void HardwarePanel::setSimulatedTiming(const hal::sim::SimTimingConfig& timing) {
+  sim_timing_ = timing;
+  QMetaObject::invokeMethod(
+      controller_, [c = controller_, timing] { c->setSimulatedTiming(timing); }, Qt::QueuedConnection);
 }
 
 void HardwarePanel::onConnectClicked() {
@@ -624,89 +463,13 @@ void HardwarePanel::onStatus(const TableStatusInfo& info) {
   emit statusUpdated(info);
 }
 
-void HardwarePanel::showCampaignDevices(const ProgressInfo& info) {
-  if (!campaign_running_ || !info.devices.known) return;
-  // A new trial is drawn at once: its counters restart, and the change is the news.
-  if (info.index == campaign_trial_ && campaign_drawn_clock_.isValid() &&
-      campaign_drawn_clock_.elapsed() < kCampaignRedrawMs) {
-    campaign_pending_ = info;
-    if (!campaign_flush_->isActive()) {
-      campaign_flush_->start(static_cast<int>(kCampaignRedrawMs - campaign_drawn_clock_.elapsed()));
-    }
-    return;
-  }
-  drawCampaignDevices(info);
-}
-
-void HardwarePanel::drawCampaignDevices(const ProgressInfo& info) {
-  campaign_drawn_clock_.start();
-  campaign_pending_.reset();
-  const CampaignDevices& d = info.devices;
-  QString source = "the campaign's turntable (read-only): " + d.table_identity;
-  if (d.simulated) {
-    source +=
-        d.speed > 0.0 ? QString(", simulated at %1× wall time").arg(d.speed) : QString(", simulated at speed max");
-  }
-  if (!d.in_trial) source += " — between trials, as the last trial left it";
-  status_source_label_->setText(source);
-  if (d.has_table_status) showStatus(d.table);
-  imu_live_label_->setText(QString("the campaign's IMU: %1 at %2 Hz").arg(d.imu_identity).arg(d.imu_rate_hz));
-  showImuIntegrity(d.imu_integrity, QString("campaign trial %1").arg(info.index + 1));
-  if (info.index != campaign_trial_) {
-    // A new trial opens its own stream (its counters start at 0).
-    campaign_trial_ = info.index;
-    imu_previous_ = hal::ImuIntegrity{};
-  }
-  showImuTrouble(imu_previous_, d.imu_integrity);
-  imu_previous_ = d.imu_integrity;
-}
-
-void HardwarePanel::showImuTrouble(const hal::ImuIntegrity& before, const hal::ImuIntegrity& now) {
-  const std::vector<bench::OperatorMessage> trouble = bench::explainImuIntegrity(before, now);
-  if (!trouble.empty()) {
-    imu_message_->setMessage(joined(trouble, false), joined(trouble, true));
-    imu_trouble_clock_.start();
-  } else if (!imu_message_->isEmpty() && imu_trouble_clock_.isValid() &&
-             imu_trouble_clock_.elapsed() > kImuTroubleHoldMs) {
-    imu_message_->clear();
-    imu_trouble_clock_.invalidate();
-  }
-}
-
-void HardwarePanel::setCampaignRunning(bool running) {
-  if (running == campaign_running_) return;
-  campaign_running_ = running;
-  campaign_trial_ = -1;
-  campaign_flush_->stop();
-  campaign_pending_.reset();
-  campaign_drawn_clock_.invalidate();
-  QMetaObject::invokeMethod(
-      controller_, [c = controller_, running] { c->setPolling(!running); }, Qt::QueuedConnection);
-  imu_previous_ = hal::ImuIntegrity{};
-  if (running) {
-    status_box_->setTitle("Turntable status: the campaign's table");
-    status_source_label_->setText("the campaign's turntable (read-only): waiting for its first trial");
-    for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
-    imu_live_label_->setText("the campaign's IMU: waiting for its first trial");
-  } else {
-    // Back to the panel's own connection (the campaign's devices are closed now).
-    showOwnSource();
-    if (connected_) {
-      onStatus(last_status_);
-    } else {
-      for (QLabel* l : {angle_label_, rate_label_, flags_label_, fault_label_}) l->setText("-");
-    }
-    imu_live_label_->setText(imu_->isActive() ? QString("reading this panel's IMU...") : QString("not connected"));
-  }
-  updateJogButtons();
-}
-
 void HardwarePanel::updateJogButtons() {
   const bool jog = connected_ && !campaign_running_;
   move_button_->setEnabled(jog && !alarm_);
   run_button_->setEnabled(jog && !alarm_);
   clear_button_->setEnabled(jog && alarm_);
   stop_button_->setEnabled(connected_);  // stopping is always allowed
+  latency_button_->setEnabled(jog && !latency_pending_);
   const QString why = campaign_running_ ? QStringLiteral("a campaign owns the table while it runs")
                       : !connected_     ? QStringLiteral("connect the turntable first")
                       : alarm_          ? QStringLiteral("the table is faulted or e-stopped: clear the fault first")
@@ -745,25 +508,6 @@ void HardwarePanel::emergencyStop() {
                                            : "EMERGENCY STOP sent (this panel is not connected to a table)");
     message_clears_ = DeviceMessage::Clears::kOnOperatorAction;
   }
-}
-
-void HardwarePanel::showImuIntegrity(const hal::ImuIntegrity& i, const QString& source) {
-  imu_label_->setText(QString("%1: %2 samples, %3 frames, dropped %4, "
-                              "duplicated %5, out of order %6, incomplete %7, "
-                              "CRC errors %8, bad DLC %9, rolling counter %10, "
-                              "bad lines %11, max gap %12 s")
-                          .arg(source)
-                          .arg(i.samples)
-                          .arg(i.frames)
-                          .arg(i.dropped_samples)
-                          .arg(i.duplicated_samples)
-                          .arg(i.out_of_order_samples)
-                          .arg(i.incomplete_samples)
-                          .arg(i.crc_errors)
-                          .arg(i.bad_dlc)
-                          .arg(i.rolling_counter_errors)
-                          .arg(i.bad_lines)
-                          .arg(i.max_gap_s, 0, 'f', 3));
 }
 
 }  // namespace nf::ui

@@ -1,8 +1,10 @@
 #include "nf/ui/imu_monitor.h"
 
 #include <exception>
+#include <optional>
 
 #include "nf/bench/device_factory.h"
+#include "nf/bench/imu_clock.h"
 #include "nf/bench/operator_message.h"
 #include "nf/core/units.h"
 
@@ -23,7 +25,8 @@ ImuMonitor::~ImuMonitor() {
   close();
 }
 
-int ImuMonitor::open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile) {
+int ImuMonitor::open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile,
+                     const hal::sim::SimTimingConfig& sim_timing) {
   close();
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -31,12 +34,13 @@ int ImuMonitor::open(const bench::ImuConfig& config, std::shared_ptr<const hal::
   }
   running_.store(true);
   const int session = ++session_;
-  reader_ = std::thread([this, config, profile, session] { readLoop(config, profile, session); });
+  reader_ =
+      std::thread([this, config, profile, sim_timing, session] { readLoop(config, profile, sim_timing, session); });
   return session;
 }
 
 void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
-                          int session) {
+                          const hal::sim::SimTimingConfig& sim_timing, int session) {
   QString identity;
   std::unique_ptr<bench::SimulatedRig> rig;
   std::unique_ptr<bench::ImuLink> link;
@@ -51,6 +55,7 @@ void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<
       c.sample_rate_hz = rate_hz;
       c.serve_turntable = false;
       c.imu_profile = profile;
+      c.timing = sim_timing;
       rig = std::make_unique<bench::SimulatedRig>(c);
       imu = &rig->imu();
       identity = "simulated IMU (CAN frames over a socketpair)";
@@ -98,6 +103,7 @@ void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<
     reading_ = imu;
   }
   emit opened(session, identity);
+  bench::ImuClockEstimator clock(imu->sampleRate());
   while (running_.load()) {
     est::ImuSample sample;
     try {
@@ -109,6 +115,11 @@ void ImuMonitor::readLoop(const bench::ImuConfig& config, const std::shared_ptr<
         break;
       }
       if (status == hal::ReadStatus::kSample && sample.dt > 0) {
+        if (const std::optional<std::string> resync = clock.add(sample.seq, sample.host_t)) {
+          snapshot_.clock_resync = QString::fromStdString(*resync);
+        }
+        if (clock.ready() && clock.spanS() > 0.0) snapshot_.clock_ppm = clock.rateError() * 1e6;
+        snapshot_.clock_resyncs = clock.resyncs();
         snapshot_.t_s = sample.t;
         for (int i = 0; i < 3; ++i) {
           snapshot_.gyro_deg_s[i] = sample.dtheta[i] / sample.dt * kDegPerRad;

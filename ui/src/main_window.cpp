@@ -25,6 +25,7 @@
 #include <QtConcurrent/QtConcurrent>
 
 #include "nf/bench/build_info.h"
+#include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/database/store.h"
@@ -213,6 +214,12 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
           [this](const QString& action) { logOperatorAction(action); });
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::offerPlanToAnalysis);
+  // The Hardware tab's simulated devices rehearse the plan's lab: its latency, its IMU's clock.
+  connect(campaign_, &CampaignPanel::planChanged, this, [this] {
+    if (const std::optional<bench::CampaignPlan>& plan = campaign_->plan()) {
+      hardware_->setSimulatedTiming(bench::simulatedTiming(plan->devices.simulation.timing));
+    }
+  });
   connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
   connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,

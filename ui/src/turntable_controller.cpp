@@ -10,6 +10,7 @@
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
+#include "nf/bench/poll_latency.h"
 #include "nf/core/units.h"
 #include "nf/hal/device_url.h"
 #include "nf/hal/ignored_errors.h"
@@ -113,6 +114,7 @@ void TurntableController::connectTable(const bench::TurntableConfig& config) {
       rig.register_profile = bench::loadRegisterProfile(config, bench::TurntableUse::kPanel);
       rig.driver = bench::TurntableUse::kPanel;
       rig.imu = false;
+      rig.timing = sim_timing_;
       auto simulated = std::make_shared<bench::SimulatedRig>(rig);  // connects the driver
       table = std::shared_ptr<hal::Turntable>(simulated, &simulated->turntable());
     } else {
@@ -180,6 +182,17 @@ void TurntableController::stop() {
 void TurntableController::clearFault() {
   command("clear fault", [](hal::Turntable& t) { t.clearFault(); });
   poll();
+}
+
+void TurntableController::measureLatency(int count) {
+  command("status read", [&](hal::Turntable& t) {
+    const bench::RoundTripSummary r = bench::summarizeRoundTrips(bench::measureRoundTrips(t, count, 0.0));
+    emit latencyMeasured(r.median_s, r.p99_s, r.jitter_s, static_cast<int>(r.spikes), static_cast<int>(r.polls));
+  });
+}
+
+void TurntableController::setSimulatedTiming(const hal::sim::SimTimingConfig& timing) {
+  sim_timing_ = timing;
 }
 
 void TurntableController::setPolling(bool enabled) {

@@ -85,6 +85,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->rms = new QStandardItemModel(this);
   impl_->trials = new QStandardItemModel(this);
   impl_->trials->setSortRole(kValueRole);
+  impl_->timing = new QStandardItemModel(this);
   impl_->bars = new PlotWidget;
   impl_->convergence = new PlotWidget;
   impl_->azimuth = new PlotWidget;
@@ -120,6 +121,19 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   trials_view->verticalHeader()->hide();
   trials_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
 
+  // The trials' timing without a latch: the reports' table, a row per such trial.
+  auto* timing_tab = new QWidget;
+  auto* timing_layout = new QVBoxLayout(timing_tab);
+  impl_->timing_note = new QLabel;
+  impl_->timing_note->setWordWrap(true);
+  auto* timing_view = new QTableView;
+  timing_view->setModel(impl_->timing);
+  timing_view->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  timing_view->verticalHeader()->hide();
+  timing_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  timing_layout->addWidget(impl_->timing_note);
+  timing_layout->addWidget(timing_view, 1);
+
   auto* conv_tab = new QWidget;
   auto* conv_layout = new QVBoxLayout(conv_tab);
   auto* conv_bar = new QHBoxLayout;
@@ -137,6 +151,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   auto* tabs = new QTabWidget;
   tabs->addTab(rms_tab, tr("RMS per algorithm × azimuth"));
   tabs->addTab(trials_view, tr("Trials"));
+  tabs->addTab(timing_tab, tr("Timing"));
   tabs->addTab(conv_tab, tr("Convergence"));
   tabs->addTab(impl_->azimuth, tr("Error against azimuth"));
 
@@ -212,6 +227,10 @@ QStandardItemModel* ResultsPanel::rmsModel() const {
 }
 QStandardItemModel* ResultsPanel::trialsModel() const {
   return impl_->trials;
+}
+
+QStandardItemModel* ResultsPanel::timingModel() const {
+  return impl_->timing;
 }
 PlotWidget* ResultsPanel::barsPlot() const {
   return impl_->bars;
@@ -427,6 +446,7 @@ bool ResultsPanel::showCampaign(long long id) {
                                           : QStringLiteral("—"))});
   }
 
+  showTiming(r);
   buildRmsBars(*impl_->bars, r, impl_->log_scale->isChecked());
   buildHeadingErrorVsAzimuth(*impl_->azimuth, r);
   {
@@ -438,6 +458,36 @@ bool ResultsPanel::showCampaign(long long id) {
   impl_->last_error.clear();
   if (!impl_->lab) emit campaignShown(sr.campaign_id);
   return true;
+}
+
+void ResultsPanel::showTiming(const bench::Report& r) {
+  const bench::ReportTable t = bench::timingTable(r);
+  impl_->timing->clear();
+  // Two-line headers, as the Trials table's, so the columns fit the tab's width.
+  QStringList header;
+  for (const std::string& h : t.header) {
+    QString text = QString::fromStdString(h);
+    const int space = text.indexOf(' ');
+    if (space > 0 && text.size() > 8) text[space] = '\n';
+    header << text;
+  }
+  impl_->timing->setHorizontalHeaderLabels(header);
+  for (const std::vector<std::string>& row : t.rows) {
+    QList<QStandardItem*> items;
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      auto* item = new QStandardItem(QString::fromStdString(row[c]));
+      if (c < t.numeric.size() && t.numeric[c]) item->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+      items << item;
+    }
+    impl_->timing->appendRow(items);
+  }
+  impl_->timing_note->setText(
+      t.rows.empty() ? tr("Every trial of this campaign had the table's latch: its angle is on IMU time exactly, and "
+                          "there is no timing to show.")
+                     : tr("Trials whose table angle was put on IMU time without a latch (placed: at each poll's round "
+                          "trip middle, during steady rotation on the line through the polls; last-sample: on the "
+                          "sample read before the poll). Timing cost: the heading error the timing may add, 1σ, "
+                          "included in the predicted σ."));
 }
 
 void ResultsPanel::showConvergenceFor(int algorithm_row) {

@@ -95,6 +95,8 @@ struct ResultsPanel::Impl {
   QCheckBox* log_scale = nullptr;
   QStandardItemModel* rms = nullptr;
   QStandardItemModel* trials = nullptr;
+  QStandardItemModel* timing = nullptr;
+  QLabel* timing_note = nullptr;
   PlotWidget* bars = nullptr;
   PlotWidget* convergence = nullptr;
   PlotWidget* azimuth = nullptr;

@@ -160,6 +160,18 @@ std::vector<std::string> csvSummaryRows(const Report& report);
 /// final_heading_deg,reference_heading_deg,heading_error_deg,heading_sigma_deg,
 /// predicted_sigma_deg,converge_time_s,verdict`.
 std::string formatTrialsCsv(const Report& report);
+/// A table of the Markdown and HTML reports: header cells, which columns are numbers (right-aligned)
+/// and rows of cells as the reports print them.
+struct ReportTable {
+  std::vector<std::string> header;
+  std::vector<bool> numeric;
+  std::vector<std::vector<std::string>> rows;
+};
+/// The trials whose table angle did not come from the latch (docs/bench.md "Timing without a
+/// latch"): how each was timed, its poll round trip, the IMU clock, the angle's residual and the
+/// heading it may cost. No rows when every trial had the latch. The reports and the Results tab
+/// show this one table.
+ReportTable timingTable(const Report& report);
 /// Markdown: title, reference note, RMS table (rows algorithm, columns azimuth, then "all"; the
 /// paper's Fig. 7), mean-error table of the same shape, per-algorithm statistics, per-trial table.
 std::string formatMarkdown(const Report& report);

@@ -84,6 +84,14 @@ class HardwarePanel : public QWidget {
   QPushButton* imuProfileButton() const { return imu_profile_button_; }
   QLabel* imuProfileError() const { return imu_profile_error_; }
   QLabel* imuLiveLabel() const { return imu_live_label_; }
+  /// The IMU clock's rate error against the host's, of this panel's IMU (empty until known).
+  QLabel* imuClockLabel() const { return imu_clock_label_; }
+  /// The poll's round trip and its heading cost without a latch (the Latency button's readout).
+  QPushButton* latencyButton() const { return latency_button_; }
+  QLabel* latencyLabel() const { return latency_label_; }
+  /// The lab timing the panel's simulated table and IMU run (the loaded plan's
+  /// devices.simulation.timing), from their next connect.
+  void setSimulatedTiming(const hal::sim::SimTimingConfig& timing);
   /// The panel's IMU monitor state (nothing open: open == false).
   ImuSnapshot imuSnapshot() const;
 
@@ -103,12 +111,14 @@ class HardwarePanel : public QWidget {
   QGroupBox* buildJog();
   void connectTableControls();
   void connectImuMonitor();
+  void connectCampaignDevices();
   /// The transport form as the plan's turntable config; the IMU source as the plan's IMU kind.
   bench::TurntableConfig tableConfig() const;
   bench::ImuKind imuKind() const;
   void onConnectClicked();
   void onConnectionChanged(bool connected, const QString& identity);
   void onStatus(const TableStatusInfo& info);
+  void onLatency(double median_s, double p99_s, double jitter_s, int spikes, int polls);
   void onImuConnectClicked();
   void onImuOpenFailed(int session, const QString& sentence, const QString& detail);
   /// Loads the profile field's file: true when it is empty or valid (kept, and remembered in
@@ -172,6 +182,11 @@ class HardwarePanel : public QWidget {
   QLabel* fault_label_ = nullptr;
   QLabel* imu_label_ = nullptr;
   QLabel* imu_live_label_ = nullptr;
+  QLabel* imu_clock_label_ = nullptr;
+  QPushButton* latency_button_ = nullptr;
+  QLabel* latency_label_ = nullptr;
+  hal::sim::SimTimingConfig sim_timing_;
+  bool latency_pending_ = false;  // the controller is timing polls
   QPushButton* imu_connect_button_ = nullptr;
   QTimer* imu_timer_ = nullptr;
   ImuMonitor* imu_ = nullptr;

@@ -7,6 +7,8 @@
 #include <QString>
 
 #include <atomic>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -14,6 +16,7 @@
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/hal/imu_source.h"
+#include "nf/hal/sim_timing.h"
 
 namespace nf::hal::can {
 struct ImuProfile;
@@ -37,6 +40,11 @@ struct ImuSnapshot {
   double t_s = 0.0;
   double gyro_deg_s[3] = {0, 0, 0};
   double acc_m_s2[3] = {0, 0, 0};
+  /// The IMU clock's rate error against the host's [ppm] (bench::ImuClockEstimator); NaN until
+  /// two samples with host times have come (a replayed log older than a minute has none).
+  double clock_ppm = std::numeric_limits<double>::quiet_NaN();
+  std::uint64_t clock_resyncs = 0;
+  QString clock_resync;  ///< the last resync's message
 };
 
 /// Opens and reads the IMU on its own thread (every ImuSource call happens there) and keeps a
@@ -52,7 +60,9 @@ class ImuMonitor : public QObject {
   /// `config` as a plan gives the IMU (the campaign opens its own from the plan); `profile` is its
   /// protocol as an IMU profile (docs/imu-profiles.md), loaded and checked by the panel, or null:
   /// the native protocol. Its rate replaces config.sample_rate_hz; the simulated IMU speaks it too.
-  int open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile);
+  /// `sim_timing`: the simulated IMU's lab timing (its oscillator's ppm, receive jitter).
+  int open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile,
+           const hal::sim::SimTimingConfig& sim_timing = {});
   /// The number of the latest open(): a queued outcome of an earlier one is stale.
   int session() const { return session_; }
   /// Stops the reader (waking a blocked read) and closes the devices; waits for at most the read
@@ -69,7 +79,7 @@ class ImuMonitor : public QObject {
 
  private:
   void readLoop(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
-                int session);
+                const hal::sim::SimTimingConfig& sim_timing, int session);
 
   int session_ = 0;  // GUI thread only
   std::atomic<bool> running_{false};

@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "nf/bench/campaign_plan.h"
+#include "nf/hal/sim_timing.h"
 #include "nf/hal/turntable.h"
 
 class QTimer;
@@ -60,6 +61,13 @@ class TurntableController : public QObject {
   void stop();
   void clearFault();
   void poll();
+  /// Times `count` status polls back to back (bench::measureRoundTrips, on this thread, so the
+  /// regular poll waits meanwhile) and reports them with latencyMeasured; a failure is error().
+  void measureLatency(int count);
+  /// The lab timing the simulated table gets at its next connect (the plan's
+  /// devices.simulation.timing): its round trips are then held on the wall, as `nfbench
+  /// sim-turntable --plan` holds them.
+  void setSimulatedTiming(const nf::hal::sim::SimTimingConfig& timing);
   /// Off while a campaign runs: its table may be this one, and a second Modbus master polling it
   /// would interleave with the trial's requests; commands (Stop) still poll once after.
   void setPolling(bool enabled);
@@ -68,6 +76,8 @@ class TurntableController : public QObject {
   void connectionChanged(bool connected, const QString& identity);
   void status(const nf::ui::TableStatusInfo& info);
   void error(const nf::ui::DeviceMessage& message);
+  /// The round trips measureLatency timed [s].
+  void latencyMeasured(double median_s, double p99_s, double jitter_s, int spikes, int polls);
 
  private:
   template <typename F>
@@ -80,6 +90,7 @@ class TurntableController : public QObject {
   std::shared_ptr<hal::Turntable> table_;
   QTimer* poll_timer_ = nullptr;
   bool polling_ = true;
+  hal::sim::SimTimingConfig sim_timing_;
 };
 
 /// "ready moving estop" for the status bits, "-" for none.

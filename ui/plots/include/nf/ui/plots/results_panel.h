@@ -16,8 +16,9 @@ class QComboBox;
 class QStandardItemModel;
 
 namespace nf::bench {
+struct Report;
 struct StoredReport;
-}
+}  // namespace nf::bench
 
 namespace nf::ui {
 
@@ -36,6 +37,9 @@ class ResultsPanel : public QWidget {
   const bench::StoredReport* report() const;
   QStandardItemModel* rmsModel() const;     ///< rows algorithms, columns azimuths then "all"
   QStandardItemModel* trialsModel() const;  ///< one row per plan trial
+  /// One row per trial without the latch (bench::timingTable: method, poll round trip, IMU clock,
+  /// angle residual, heading cost); its tab says when every trial had the latch.
+  QStandardItemModel* timingModel() const;
   PlotWidget* barsPlot() const;
   PlotWidget* convergencePlot() const;
   PlotWidget* azimuthPlot() const;
@@ -87,6 +91,7 @@ class ResultsPanel : public QWidget {
   void fail(const QString& message);
   void succeed(const QString& message);
   void showConvergenceFor(int algorithm_row);
+  void showTiming(const nf::bench::Report& report);
   void fillCampaignList(long long shown_id);
   struct LabOpening;
   static LabOpening openLab(const QString& uri);
