@@ -215,11 +215,13 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::offerPlanToAnalysis);
   // The Hardware tab's simulated devices rehearse the plan's lab: its latency, its IMU's clock.
-  connect(campaign_, &CampaignPanel::planChanged, this, [this] {
+  const auto rehearse_plans_lab = [this] {
     if (const std::optional<bench::CampaignPlan>& plan = campaign_->plan()) {
       hardware_->setSimulatedTiming(bench::simulatedTiming(plan->devices.simulation.timing));
     }
-  });
+  };
+  connect(campaign_, &CampaignPanel::planChanged, this, rehearse_plans_lab);
+  rehearse_plans_lab();  // the plan loaded above, before this connection
   connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
   connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,

@@ -1,13 +1,14 @@
 #!/bin/bash
 # nfbench turntable latency against the simulated server with a lab's timing (its plan's
-# devices.simulation.timing, held on the wall at --speed 1): the known legs come back as the
-# measured round trip, and the heading figures are the rate times what was measured.
+# devices.simulation.timing, held on the wall at --speed 1; its latch registers kept, as the
+# default profile reads them): the known legs come back as the measured round trip, and the
+# heading figures are the rate times what was measured.
 . "$(dirname "$0")/lib_modbus.sh"
 
 # Request 8 ± 1 ms, response 12 ± 1 ms: a round trip of 20 ms, σ = √2 ms.
 cat >"$tmp/plan.json" <<'JSON'
 {"name": "latency", "azimuths_deg": [0],
- "devices": {"simulation": {"seed": 7, "timing": {"latch": false,
+ "devices": {"simulation": {"seed": 7, "timing": {
    "modbus": {"request_mean_ms": 8, "request_jitter_ms": 1, "response_mean_ms": 12, "response_jitter_ms": 1}}}}}
 JSON
 start_sim --speed 1 --plan "$tmp/plan.json"
