@@ -330,8 +330,8 @@ std::string htmlTable(const Table& t) {
 
 Table timingTable(const Report& report) {
   Table t;
-  t.header = {"#",      "algorithm",       "method",  "poll round trip [ms]", "jitter [ms]", "p99 [ms]",
-              "spikes", "IMU clock [ppm]", "resyncs", "angle residual",       "timing cost"};
+  t.header = {"#",      "algorithm",       "method",  "poll round trip [ms]", "jitter [ms]",      "p99 [ms]",
+              "spikes", "IMU clock [ppm]", "resyncs", "angle residual [deg]", "timing cost [deg]"};
   t.numeric = {true, false, false, true, true, true, true, true, true, true, true};
   const auto opt = [](const std::optional<double>& v, int digits) {
     return v ? cell(*v, digits) : std::string("\u2014");
