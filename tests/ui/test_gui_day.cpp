@@ -8,6 +8,7 @@
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDockWidget>
+#include <QFile>
 #include <QFileInfo>
 #include <QKeyEvent>
 #include <QLabel>
@@ -281,6 +282,51 @@ TEST_F(GuiTest, TheAnalysisFormStartsFromTheLoadedPlan) {
   EXPECT_DOUBLE_EQ(shown.schedule.duration, expected.schedule.duration);
   EXPECT_DOUBLE_EQ(shown.schedule.duration, 30.0);
   EXPECT_NEAR(shown.site.latitude, expected.site.latitude, 1e-9);
+}
+
+// Issue 24 item 4 as it was found: a database opened through File > Open database, campaigns run
+// in it, then an idle Ctrl+Q. The Results tab's read-only connection closed last, SQLite did not
+// checkpoint from it, and the .db alone was 4 KB with no tables. Now it holds every campaign.
+TEST_F(GuiTest, AfterOpenDatabaseTwoRunsAndAnIdleQuitTheDbAloneHoldsEveryCampaign) {
+  const QString opened = dir_.filePath("opened.db");
+  {
+    MainWindowOptions first = options_;
+    first.db_path = opened;
+    MainWindow window(first);
+    QSignalSpy ended(&window, &MainWindow::campaignEnded);
+    window.campaignPanel()->startButton()->click();
+    ASSERT_TRUE(ended.wait(60000));
+  }
+  {
+    MainWindow window(options_);  // another database first, as after a relaunch
+    window.show();
+    ASSERT_TRUE(window.openDatabase(opened));
+    QSignalSpy ended(&window, &MainWindow::campaignEnded);
+    for (int run = 0; run < 2; ++run) {
+      QTRY_VERIFY_WITH_TIMEOUT(window.campaignPanel()->startButton()->isEnabled(), 10000);
+      window.campaignPanel()->startButton()->click();
+      ASSERT_TRUE(ended.wait(60000));
+    }
+    EXPECT_TRUE(window.close());  // Ctrl+Q: idle, no unsaved edits
+  }
+  EXPECT_EQ(QFileInfo(opened + "-wal").exists() ? QFileInfo(opened + "-wal").size() : 0, 0);
+  const QString copy = dir_.filePath("copy-of-opened.db");
+  ASSERT_TRUE(QFile::copy(opened, copy));  // the .db ONLY
+  const nf::db::Store original = readStore(opened);
+  const nf::db::Store alone = readStore(copy);
+  ASSERT_EQ(original.campaigns().size(), 3u);
+  ASSERT_EQ(alone.campaigns().size(), original.campaigns().size());
+  for (const nf::db::CampaignRecord& c : original.campaigns()) {
+    SCOPED_TRACE("campaign " + std::to_string(c.id));
+    const auto want = original.trials(c.id);
+    const auto got = alone.trials(c.id);
+    ASSERT_EQ(got.size(), want.size());
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      EXPECT_EQ(got[i].status, want[i].status);
+      EXPECT_EQ(got[i].status, nf::db::TrialStatus::kFinished);
+    }
+    EXPECT_EQ(alone.events(c.id).size(), original.events(c.id).size());
+  }
 }
 
 TEST(MainWindowSize, TheFirstSizeFitsTheScreensAvailableArea) {

@@ -24,6 +24,8 @@
 #include <QToolButton>
 #include <QtConcurrent/QtConcurrent>
 
+#include <utility>
+
 #include "nf/bench/build_info.h"
 #include "nf/bench/operator_message.h"
 #include "nf/bench/resumable_campaigns.h"
@@ -214,7 +216,6 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::refreshResumable);
   connect(campaign_, &CampaignPanel::planChanged, this, &MainWindow::offerPlanToAnalysis);
   connect(campaign_->resumeChoice(), qOverload<int>(&QComboBox::activated), this, [this] { showResumeQueue(); });
-  connect(worker_, &BenchWorker::started, this, [this](qint64 id) { running_campaign_id_ = id; });
   connect(hardware_, &HardwarePanel::eventLogged, this,
           [this](const QString& kind, const QString& message) { event_log_->append(kind, message); });
   connect(worker_, &BenchWorker::eventStored, event_log_, &EventLogPanel::appendStored);
@@ -232,6 +233,7 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
   connect(worker_, &BenchWorker::logLine, this, [this](const QString& line) { statusBar()->showMessage(line, 10000); });
   connect(worker_, &BenchWorker::finished, this, &MainWindow::onFinished);
   connect(worker_, &BenchWorker::failed, this, [this](const bench::StopCause& cause) {
+    storeOperatorEvents(std::exchange(held_events_, {}), false);
     const QString message = QString::fromStdString(cause.detail);
     campaign_->onFailed(cause);
     syncRunActions();
@@ -255,6 +257,9 @@ MainWindow::~MainWindow() {
   worker_->requestAbort();
   worker_thread_->quit();
   worker_thread_->wait();
+  // The run's writer is closed: what the operator did meanwhile (the quit itself, a signal) goes in.
+  operator_writes_.waitForFinished();
+  storeOperatorEvents(std::exchange(held_events_, {}), true);
 }
 
 void MainWindow::buildActions() {
@@ -463,7 +468,8 @@ void MainWindow::closeEvent(QCloseEvent* event) {
       event->ignore();
       return;
     }
-    if (campaign_->isRunning()) event_log_->append("abort", "quit during the run: aborting the running trial");
+    // An operator's action like the others: the campaign's stored trail says who quit, and when.
+    if (campaign_->isRunning()) logOperatorAction("quit during the run: the running trial is aborted", "abort");
     statusBar()->showMessage("Stopping the campaign before quitting...");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
     worker_->requestAbort();
@@ -555,27 +561,53 @@ void MainWindow::emergencyStop() {
   BenchWorker* w = worker_;
   worker_estops_.addFuture(QtConcurrent::run([w] { w->emergencyStop(); }));
   statusBar()->showMessage("EMERGENCY STOP sent", 15000);
-  logOperatorAction("EMERGENCY STOP", true);
+  logOperatorAction("EMERGENCY STOP", "estop");
 }
 
-void MainWindow::logOperatorAction(const QString& action, bool alarm) {
+void MainWindow::logOperatorAction(const QString& action, const QString& kind) {
   QString who = operator_name_;
   if (who.isEmpty()) who = UnitUnderTestDialog::initialValues({}).operator_name;
   if (who.isEmpty()) who = "operator not entered";
   const QString line = QString("%1 (by %2)").arg(action, who);
-  event_log_->append(alarm ? "estop" : "operator", line);
-  if (!QFileInfo(db_path_).isFile()) return;
-  // Stored off the GUI thread: the running campaign's writer may hold the database for a moment,
-  // and the window (its F12 above all) must not wait on it. Stored with the campaign the table
-  // serves (the running one, else the latest): the events table belongs to campaigns, and an
-  // auditor reads a campaign's trail.
-  std::optional<db::RowId> running;
-  if (campaign_->isRunning() && running_campaign_id_ > 0) running = running_campaign_id_;
-  db::EventRecord e;
+  event_log_->append(kind, line);
+  // Stored with the campaign the table serves (the running one, else the latest): the events
+  // table belongs to campaigns, and an auditor reads a campaign's trail.
+  HeldEvent e;
+  e.campaign_id = campaign_->isRunning() ? running_campaign_id_ : 0;
   e.time_utc = db::nowUtc();
-  e.kind = alarm ? "estop" : "operator";
+  e.kind = kind.toStdString();
   e.message = line.toStdString();
+  if (campaign_->isRunning()) {
+    held_events_.push_back(std::move(e));
+    return;
+  }
+  storeOperatorEvents({std::move(e)}, false);
+}
+
+void MainWindow::storeOperatorEvents(std::vector<HeldEvent> events, bool wait) {
+  if (events.empty() || !QFileInfo(db_path_).isFile()) return;
   const std::string path = db_path_.toStdString();
+  auto store = [path, events = std::move(events)]() -> QString {
+    try {
+      db::OpenMode mode;
+      mode.create_if_missing = false;
+      db::Store store = db::Store::open(path, mode);
+      for (const HeldEvent& h : events) {
+        const std::optional<db::RowId> id = h.campaign_id > 0 ? h.campaign_id : store.latestCampaignId();
+        if (id) store.addEvent(*id, std::nullopt, db::EventRecord(h.time_utc, h.kind, h.message));
+      }
+      return {};
+    } catch (const std::exception& ex) {
+      return QString::fromStdString(path) + ": " + QString::fromUtf8(ex.what());
+    }
+  };
+  if (wait) {
+    // The window is closing: no event loop is left to hear of the write.
+    const QString error = store();
+    if (!error.isEmpty()) qWarning("nfbench-gui: the operator's actions are not stored: %s", qPrintable(error));
+    return;
+  }
+  // Off the GUI thread: the window (its F12 above all) never waits on the database.
   auto* watcher = new QFutureWatcher<QString>(this);
   connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher] {
     const QString error = watcher->result();
@@ -583,18 +615,9 @@ void MainWindow::logOperatorAction(const QString& action, bool alarm) {
     if (!error.isEmpty()) event_log_->append("error", "The operator's action is not stored: " + error);
     emit operatorActionStored(error.isEmpty());
   });
-  watcher->setFuture(QtConcurrent::run([path, running, e]() -> QString {
-    try {
-      db::OpenMode mode;
-      mode.create_if_missing = false;
-      db::Store store = db::Store::open(path, mode);
-      const std::optional<db::RowId> id = running ? running : store.latestCampaignId();
-      if (id) store.addEvent(*id, std::nullopt, e);
-      return {};
-    } catch (const std::exception& ex) {
-      return QString::fromStdString(path) + ": " + QString::fromUtf8(ex.what());
-    }
-  }));
+  const QFuture<QString> write = QtConcurrent::run(store);
+  watcher->setFuture(write);
+  operator_writes_.addFuture(write);
 }
 
 namespace {

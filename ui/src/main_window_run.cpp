@@ -9,6 +9,7 @@
 #include <QTabWidget>
 
 #include <map>
+#include <utility>
 
 #include "nf/bench/operator_message.h"
 #include "nf/bench/plan_file.h"
@@ -124,6 +125,11 @@ void MainWindow::startCampaign() {
     live_->setReference(reference, pass);
   }
   live_->clearTrial();
+  // The campaign the operator's actions during the run belong to: a resumed one's id is known now;
+  // a new one's when the runner has created it (0 until then: the database's latest, which it is).
+  // (BenchWorker::started carries the planned trial count, once taken for this id: the e-stop's
+  // line went to "campaign 4" and was refused, or to another campaign of that number.)
+  running_campaign_id_ = job.resume && job.campaign_id ? static_cast<qint64>(*job.campaign_id) : 0;
   campaign_->onStarted(job.resume);
   hardware_->setCampaignRunning(true);
   syncRunActions();
@@ -182,9 +188,12 @@ void MainWindow::showResumeQueue() {
 
 void MainWindow::shutDownForSignal(const QString& signal_name) {
   if (campaign_->isRunning()) {
-    event_log_->append("abort", signal_name +
-                                    " received: stopping the table and aborting the running trial; the "
-                                    "campaign stays resumable");
+    // Stored in the campaign's trail too: an auditor reads why the trial was aborted (a logout, a
+    // shutdown, a terminal closed), not only that it was.
+    logOperatorAction(signal_name +
+                          " received (a logout, a shutdown or a closed terminal): stopping the table "
+                          "and aborting the running trial; the campaign stays resumable",
+                      "abort");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
     worker_->requestAbort();
   }
@@ -195,6 +204,11 @@ void MainWindow::shutDownForSignal(const QString& signal_name) {
 void MainWindow::onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                             const std::shared_ptr<const bench::StoredReport>& report) {
   last_report_ = report;
+  // The run has let the database go: the operator's actions during it join its trail.
+  for (HeldEvent& e : held_events_) {
+    if (e.campaign_id == 0) e.campaign_id = campaign_id;
+  }
+  storeOperatorEvents(std::exchange(held_events_, {}), false);
   campaign_->onFinished(completed, stop, report);
   syncRunActions();
   refreshResumable();

@@ -12,6 +12,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
@@ -142,7 +143,9 @@ class MainWindow : public QMainWindow {
   /// An operator's action on the devices: the event log and the database (the running campaign's
   /// events, else the latest campaign's), with the operator's name.
   /// `alarm`: an e-stop, logged as kind `estop` (red); otherwise kind `operator`.
-  void logOperatorAction(const QString& action, bool alarm = false);
+  // Shown, and stored with the campaign the table serves, with the operator's name; `kind` is the
+  // stored event's ("operator", "estop", "abort").
+  void logOperatorAction(const QString& action, const QString& kind = "operator");
   void saveGeometryForScreen();
   void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
@@ -154,6 +157,17 @@ class MainWindow : public QMainWindow {
   // The e-stops sent to the worker off the GUI thread: waited for before the worker goes, which
   // they use.
   QFutureSynchronizer<void> worker_estops_;
+  // The operator's actions being stored: the destructor waits for them.
+  QFutureSynchronizer<QString> operator_writes_;
+  // The operator's actions during a run (an e-stop, an abort, a quit, a signal), stored once the
+  // run has let the database go: a trial's writer holds the write lock for seconds, and a second
+  // writer gave up after its busy timeout, so the e-stop's "by whom" was lost. Each keeps its time.
+  struct HeldEvent {
+    qint64 campaign_id = 0;  ///< 0: the database's latest campaign when stored
+    std::string time_utc, kind, message;
+  };
+  std::vector<HeldEvent> held_events_;
+  void storeOperatorEvents(std::vector<HeldEvent> events, bool wait);
   QTabWidget* tabs_ = nullptr;
   HardwarePanel* hardware_ = nullptr;
   CampaignPanel* campaign_ = nullptr;
