@@ -6,6 +6,7 @@
 
 #include <QApplication>
 #include <QDoubleSpinBox>
+#include <QFont>
 #include <QMessageBox>
 #include <QPushButton>
 #include <QSettings>
@@ -69,6 +70,22 @@ inline void onNextModal(F act) {
   });
   timer->start(20);
 }
+
+// The font an X desktop without a platform theme gives every widget (Qt's generic Unix theme:
+// "Sans Serif" 9 pt, DejaVu Sans at 13 px on Xvfb's 100 dpi): the font of the screens the layout is
+// made for. The offscreen platform has no theme and falls back to 12 pt (17 px), a third wider, so a
+// test of what fits on an X screen sets this one for its lifetime, whatever platform it runs on.
+class DesktopFont {
+ public:
+  explicit DesktopFont(const QFont& font) : saved_(QApplication::font()) { QApplication::setFont(font); }
+  ~DesktopFont() { QApplication::setFont(saved_); }
+  DesktopFont(const DesktopFont&) = delete;
+  DesktopFont& operator=(const DesktopFont&) = delete;
+  static QFont xDesktop() { return QFont("Sans Serif", 9); }
+
+ private:
+  QFont saved_;
+};
 
 inline bool tableIsEstopped(const nf::ui::HardwarePanel* hw) {
   return (hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 && hw->lastStatus().rate_deg_s == 0.0;

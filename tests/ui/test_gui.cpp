@@ -9,6 +9,7 @@
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDir>
+#include <QDockWidget>
 #include <QDoubleSpinBox>
 #include <QElapsedTimer>
 #include <QFile>
@@ -29,6 +30,7 @@
 #include <QStandardItemModel>
 #include <QStandardPaths>
 #include <QStatusBar>
+#include <QStyle>
 #include <QTabWidget>
 #include <QTableView>
 #include <QTableWidget>
@@ -162,7 +164,12 @@ TEST_F(GuiTest, BadFieldBlocksStartAndTheMessageNamesIt) {
   EXPECT_TRUE(panel->startButton()->isEnabled());
   EXPECT_FALSE(nf::ui::CampaignPanel::isMarkedInvalid(panel->repeatsField()));
 
-  QTest::keyClicks(panel->azimuthsField(), ", 400");  // "0, 90, 400"
+  ASSERT_EQ(panel->queue()->rowCount(), 4);
+  QTest::keyClicks(panel->azimuthsField(), ", 40");  // "0, 90, 40": valid, its trials are shown
+  ASSERT_EQ(panel->queue()->rowCount(), 6);
+  QTest::keyClicks(panel->azimuthsField(), "0");  // "0, 90, 400"
+  // No trial of the last valid plan stays on show: its 40° is not what is typed.
+  EXPECT_EQ(panel->queue()->rowCount(), 0);
   EXPECT_FALSE(panel->startButton()->isEnabled());
   EXPECT_EQ(panel->validationMessage(), "campaign.azimuths_deg[2]: 400 is outside [0, 360)");
   EXPECT_TRUE(nf::ui::CampaignPanel::isMarkedInvalid(panel->azimuthsField()));
@@ -404,10 +411,15 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   QSignalSpy ended(&window, &MainWindow::campaignEnded);
   panel->startButton()->click();
   const TrialQueueModel* queue = panel->queue();
-  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].status.startsWith("running: coarse"), 20000);
+  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].detail == "phase: coarse", 20000);
+  QSignalSpy stored_action(&window, &MainWindow::operatorActionStored);
   QTest::keyClick(window.tabs(), Qt::Key_F12);  // the operator's shortcut, whichever tab has focus
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
   EXPECT_FALSE(ended.at(0).at(0).toBool());
+  // Who pressed it is in the running campaign's stored trail, as for an e-stop between runs.
+  QTRY_VERIFY_WITH_TIMEOUT(stored_action.count() >= 1, 10000);
+  EXPECT_TRUE(stored_action.at(0).at(0).toBool())
+      << "the operator's e-stop was not stored: " << window.eventLog()->lines().back().message.toStdString();
   EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop"))
       << window.statusBar()->currentMessage().toStdString();
   // The runner's reason in operator words on the Campaign tab, its own text behind Details….
@@ -427,6 +439,10 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_EQ(stored.report.trials[0].status, nf::bench::OutcomeStatus::kAborted);
   EXPECT_EQ(queue->rows()[0].status, "aborted");
   for (const auto& t : stored.report.trials) EXPECT_NE(t.status, nf::bench::OutcomeStatus::kCompleted);
+  const auto events = store.events(*store.latestCampaignId());
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const nf::db::StoredEvent& e) {
+    return e.event.kind == "estop" && e.event.message.rfind("EMERGENCY STOP (by ", 0) == 0;
+  })) << "no stored line for the operator's e-stop";
   // A paced simulation keeps every live sample for display.
   window.livePanel()->drain();
   EXPECT_GT(window.livePanel()->samplesSeen(), 0u);
@@ -571,6 +587,12 @@ TEST_F(GuiTest, QuittingDuringARunAsksAndWhenConfirmedLeavesTheCampaignResumable
   EXPECT_EQ(trials[0].status, nf::db::TrialStatus::kAborted);
   EXPECT_NE(store.campaign(*id)->status, nf::db::CampaignStatus::kCompleted);
   EXPECT_EQ(store.pendingTrials(*id).size(), trials.size());  // all of it is still to run: resumable
+  // The quit is the operator's action: the campaign's stored trail says so, with the name.
+  const auto events = store.events(*id);
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const nf::db::StoredEvent& e) {
+    return e.event.kind == "abort" && e.event.message.find("quit during the run") != std::string::npos &&
+           e.event.message.find("(by ") != std::string::npos;
+  })) << "no stored line for the quit";
 }
 
 TEST_F(GuiTest, UnsavedPlanEditsAskBeforeQuitting) {
@@ -1047,76 +1069,195 @@ TEST_F(GuiTest, EveryFieldOfThePlansTableIsInTheFormWithItsRangeDefaultAndHelp) 
   EXPECT_EQ(shown, 13 + 4 * 2 + 2);  // the Plan box's 13 rows, 4 algorithms × 2 limits, the lab line
 }
 
-// At 1280x800 every table shows all its columns and rows without a horizontal scroll or a cut
-// header or cell, on every tab and on every sub-tab of Results; a long stop message wraps instead
-// of widening the window. (Not 1024x768 here: the offscreen platform's fonts make the window's
-// minimum 1191 px wide, where X's make it 976.)
-class NothingIsClipped : public GuiTest, public ::testing::WithParamInterface<QSize> {};
+// On each screen the window's first size (MainWindow::firstSize: the screen less the frame's and
+// the panels' share) holds the window's minimum in every state of a run, and there every table
+// shows all its columns and rows without a horizontal scroll or a cut header or cell, on every tab
+// and on every sub-tab of Results and Analysis; every label shows its whole text; a long stop
+// message wraps instead of widening the window. Measured with the font of an X desktop (the issue's
+// screens) at 1024x768 and 1280x800, and with the offscreen platform's wider one at 1920x1080, so
+// the widths are the widgets' own font metrics whatever platform the test runs on.
+struct Screen {
+  QSize size;
+  bool x_desktop_font;
+};
 
-TEST_P(NothingIsClipped, OnAnyTableAfterACampaign) {
-  const QSize size = GetParam();
-  MainWindow window(options_);
-  window.resize(size);
-  window.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
-  QSignalSpy ended(&window, &MainWindow::campaignEnded);
-  window.campaignPanel()->startButton()->click();
-  ASSERT_TRUE(ended.wait(60000));
-  QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
+class NothingIsClipped : public GuiTest, public ::testing::WithParamInterface<Screen> {};
 
-  auto fits = [](const std::string& what, QTableView* view, int stretch_column) {
-    QApplication::processEvents();
-    SCOPED_TRACE(what);
-    EXPECT_EQ(view->horizontalScrollBar()->maximum(), 0) << "columns wider than the view";
-    for (int c = 0; c < view->model()->columnCount(); ++c) {
-      if (c == stretch_column) continue;
-      EXPECT_GE(view->columnWidth(c), view->horizontalHeader()->sectionSizeHint(c)) << "header " << c << " cut";
-      // QAbstractItemView makes it public; QTableView re-declares it protected.
-      const int cells = static_cast<QAbstractItemView*>(view)->sizeHintForColumn(c);
-      EXPECT_GE(view->columnWidth(c), cells) << "cells of column " << c << " cut";
-    }
-    const int last = view->model()->rowCount() - 1;
-    if (last >= 0 && stretch_column < 0) {
-      const QRect r = view->visualRect(view->model()->index(last, 0));
-      EXPECT_LE(r.bottom(), view->viewport()->height()) << "last row cut";
-    }
-  };
-  window.tabs()->setCurrentWidget(window.campaignPanel());
-  fits("trial queue", window.campaignPanel()->queueView(), TrialQueueModel::kDetail);
+namespace {
 
-  window.tabs()->setCurrentWidget(window.resultsPanel());
-  for (QTabWidget* sub : window.resultsPanel()->findChildren<QTabWidget*>()) {
-    for (int t = 0; t < sub->count(); ++t) {
-      // The offscreen platform's font is wider than X's: there the Trials table's eleven columns
-      // take 1332 px of 1252 (under Xvfb they fit at 1280 since their headers have two lines).
-      if (sub->tabText(t) == "Trials") continue;
-      sub->setCurrentIndex(t);
-      QApplication::processEvents();
-      for (QTableView* v : sub->widget(t)->findChildren<QTableView*>()) {
-        if (v->isVisible()) fits("results: " + sub->tabText(t).toStdString(), v, -1);
-      }
-      if (auto* v = qobject_cast<QTableView*>(sub->widget(t))) fits("results: " + sub->tabText(t).toStdString(), v, -1);
+// Every column of `view` as wide as its header and its cells need; the stretched one at least as
+// wide as its header; with `all_rows`, the last row inside the viewport.
+void expectTableFits(const std::string& what, QTableView* view, int stretch_column, bool all_rows) {
+  QApplication::processEvents();
+  SCOPED_TRACE(what);
+  EXPECT_EQ(view->horizontalScrollBar()->maximum(), 0) << "columns wider than the view";
+  int used = 0;
+  for (int c = 0; c < view->model()->columnCount(); ++c) {
+    if (view->isColumnHidden(c)) continue;
+    used += view->columnWidth(c);
+    EXPECT_GE(view->columnWidth(c), view->horizontalHeader()->sectionSizeHint(c)) << "header " << c << " cut";
+    if (c == stretch_column) continue;
+    // QAbstractItemView makes it public; QTableView re-declares it protected.
+    const int cells = static_cast<QAbstractItemView*>(view)->sizeHintForColumn(c);
+    EXPECT_GE(view->columnWidth(c), cells) << "cells of column " << c << " cut";
+  }
+  // A column's width can exceed what the view shows (horizontal scroll bar turned off).
+  EXPECT_LE(used, view->viewport()->width()) << "the columns run past the view's right edge";
+  const int last = view->model()->rowCount() - 1;
+  if (all_rows && last >= 0) {
+    const QRect r = view->visualRect(view->model()->index(last, 0));
+    EXPECT_LE(r.bottom(), view->viewport()->height()) << "last row cut";
+  }
+}
+
+// The trial queue scrolls down (a day's campaign has dozens of trials), but shows at least three.
+void expectQueueFits(const std::string& what, QTableView* view) {
+  expectTableFits(what, view, TrialQueueModel::kDetail, false);
+  EXPECT_GE(view->viewport()->height(), 3 * view->verticalHeader()->defaultSectionSize()) << what << ": rows shown";
+  // With the vertical scroll bar of a queue longer than the view, too (the test's plan is short).
+  int used = 0;
+  for (int c = 0; c < view->model()->columnCount(); ++c) {
+    used += c == TrialQueueModel::kDetail ? view->horizontalHeader()->sectionSizeHint(c) : view->columnWidth(c);
+  }
+  const int bar = view->verticalScrollBar()->isVisible() ? 0 : view->style()->pixelMetric(QStyle::PM_ScrollBarExtent);
+  EXPECT_LE(used + bar, view->viewport()->width()) << what << ": the columns beside a vertical scroll bar";
+}
+
+// Every visible label of `tab` shows its whole text: a wrapped one is as tall as its text needs,
+// another as wide.
+void expectLabelsWhole(const std::string& what, QWidget* tab) {
+  QTest::qWait(20);  // the tab just shown is laid out
+  for (QLabel* label : tab->findChildren<QLabel*>()) {
+    if (!label->isVisible() || label->text().isEmpty() ||
+        label->sizePolicy().horizontalPolicy() == QSizePolicy::Ignored)
+      continue;
+    SCOPED_TRACE(what + ": " + label->text().left(60).toStdString());
+    if (label->wordWrap()) {
+      EXPECT_GE(label->height(), label->heightForWidth(label->width())) << "wrapped text cut at the bottom";
+    } else {
+      EXPECT_GE(label->width(), label->sizeHint().width()) << "text cut at the right";
     }
   }
-  window.tabs()->setCurrentWidget(window.analysisPanel());
-  fits("error budget", window.analysisPanel()->budgetView(), -1);
+}
 
-  window.tabs()->setCurrentWidget(window.campaignPanel());
+}  // namespace
+
+TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
+  const Screen screen = GetParam();
+  const nf_gui_test::DesktopFont font(screen.x_desktop_font ? nf_gui_test::DesktopFont::xDesktop()
+                                                            : QApplication::font());
+  MainWindow window(options_);
+  // The room the window has on that screen: what firstSize gives a window of no minimum.
+  const QSize room = MainWindow::firstSize(screen.size, QSize(0, 0));
+  window.resize(room);
+  window.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
+  auto fitsTheScreen = [&](const std::string& state) {
+    QApplication::processEvents();
+    SCOPED_TRACE(state);
+    const QSize minimum = window.minimumSizeHint().expandedTo(window.minimumSize());
+    // Which tab asks for the room, when one does.
+    std::string tabs;
+    for (int i = 0; i < window.tabs()->count(); ++i) {
+      const QSize m = window.tabs()->widget(i)->minimumSizeHint();
+      tabs += " " + window.tabs()->tabText(i).toStdString() + " " + std::to_string(m.width()) + "x" +
+              std::to_string(m.height());
+    }
+    EXPECT_LE(minimum.width(), room.width()) << "the window's minimum is wider than the screen has room for:" << tabs;
+    EXPECT_LE(minimum.height(), room.height())
+        << "the window's minimum is taller than the screen has room for:" << tabs;
+    EXPECT_EQ(window.size(), room) << "the window grew to " << window.width() << "x" << window.height();
+    // A day's trail is read in the docked log: at least four of its rows show (the issue found
+    // 1.5 at 1024x768, and the tabs' minimum left its splitter nothing to give).
+    const auto* log = window.eventDock()->findChild<QTableView*>();
+    ASSERT_NE(log, nullptr);
+    EXPECT_GE(log->viewport()->height(), 4 * log->verticalHeader()->defaultSectionSize()) << "the event log's rows";
+  };
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  window.tabs()->setCurrentWidget(panel);
+  fitsTheScreen("idle");
+  expectQueueFits("trial queue, idle", panel->queueView());
+  for (int i = 0; i < window.tabs()->count(); ++i) {
+    window.tabs()->setCurrentIndex(i);
+    expectLabelsWhole("idle: " + window.tabs()->tabText(i).toStdString(), window.tabs()->widget(i));
+  }
+
+  // Running, paced: the devices line says "speed 20× wall time" and the queue's rows their phase.
+  window.tabs()->setCurrentWidget(panel);
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  nf_gui_test::startPacedCampaign(window);
+  // The widest status a running trial shows, on a row the runner has not reached.
+  nf::ui::ProgressInfo widest;
+  widest.index = panel->queue()->rowCount() - 1;
+  widest.position = widest.total = panel->queue()->rowCount();
+  widest.attempt = 9;
+  widest.phase = "spin-up";
+  widest.trial_fraction = 1.0;
+  panel->queue()->onProgress(widest);
+  fitsTheScreen("running");
+  expectQueueFits("trial queue, running", panel->queueView());
+  expectLabelsWhole("running: campaign", panel);
+  window.tabs()->setCurrentWidget(window.livePanel());
+  expectLabelsWhole("running: live", window.livePanel());
+  window.tabs()->setCurrentWidget(window.hardwarePanel());
+  expectLabelsWhole("running: hardware", window.hardwarePanel());
+  fitsTheScreen("running, on the Hardware tab");
+  ASSERT_TRUE(ended.wait(120000));
+  QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
+
+  window.tabs()->setCurrentWidget(panel);
+  fitsTheScreen("completed");
+  expectQueueFits("trial queue, completed", panel->queueView());
+  for (QWidget* tab :
+       std::initializer_list<QWidget*>{window.resultsPanel(), window.allanPanel(), window.analysisPanel()}) {
+    window.tabs()->setCurrentWidget(tab);
+    const std::string name = window.tabs()->tabText(window.tabs()->currentIndex()).toStdString();
+    QList<QTabWidget*> subs = tab->findChildren<QTabWidget*>();
+    if (subs.isEmpty()) {
+      // The Allan tab's terms table shares a splitter with the plot, which the operator moves: its
+      // rows may scroll, its columns never.
+      const bool all_rows = tab != window.allanPanel();
+      for (QTableView* v : tab->findChildren<QTableView*>()) {
+        if (v->isVisible() && v->model() != nullptr) expectTableFits(name, v, -1, all_rows);
+      }
+    }
+    for (QTabWidget* sub : subs) {
+      for (int t = 0; t < sub->count(); ++t) {
+        sub->setCurrentIndex(t);
+        QApplication::processEvents();
+        const std::string what = name + ": " + sub->tabText(t).toStdString();
+        QList<QTableView*> views = sub->widget(t)->findChildren<QTableView*>();
+        if (auto* v = qobject_cast<QTableView*>(sub->widget(t))) views << v;
+        for (QTableView* v : views) {
+          // A long list (the Trials table of a day's campaign) scrolls down; its columns never.
+          if (v->isVisible() && v->model() != nullptr) expectTableFits(what, v, -1, sub->tabText(t) != "Trials");
+        }
+        expectLabelsWhole(what, sub->widget(t));
+      }
+    }
+    expectLabelsWhole(name, tab);
+  }
+  window.tabs()->setCurrentWidget(window.analysisPanel());
+  expectTableFits("error budget", window.analysisPanel()->budgetView(), -1, true);
+
+  window.tabs()->setCurrentWidget(panel);
   QString reason;
   for (int i = 0; i < 40; ++i) reason += "the turntable reported a device error and stopped ";
-  window.campaignPanel()->onFinished(
+  panel->onFinished(
       false,
       nf::bench::stopCause(nf::bench::FailureKind::kTurntable, nf::bench::DeviceRole::kTurntable, reason.toStdString()),
       nullptr);
-  QApplication::processEvents();
-  EXPECT_LE(window.minimumSizeHint().width(), size.width());
-  EXPECT_EQ(window.width(), size.width());
-  EXPECT_EQ(window.height(), size.height());
+  fitsTheScreen("stopped with a long reason");
+  expectLabelsWhole("stopped: campaign", panel);
 }
 
-INSTANTIATE_TEST_SUITE_P(GuiTest, NothingIsClipped, ::testing::Values(QSize(1280, 800)),
-                         [](const ::testing::TestParamInfo<QSize>& info) {
-                           return "At" + std::to_string(info.param.width()) + "x" + std::to_string(info.param.height());
+INSTANTIATE_TEST_SUITE_P(GuiTest, NothingIsClipped,
+                         ::testing::Values(Screen{QSize(1024, 768), true}, Screen{QSize(1280, 800), true},
+                                           Screen{QSize(1920, 1080), false}),
+                         [](const ::testing::TestParamInfo<Screen>& info) {
+                           return "At" + std::to_string(info.param.size.width()) + "x" +
+                                  std::to_string(info.param.size.height()) +
+                                  (info.param.x_desktop_font ? "WithTheXDesktopFont" : "WithTheOffscreenFont");
                          });
 
 // The Hardware tab at 1280x800 with both devices connected and streaming: every label shows its
@@ -1275,8 +1416,7 @@ TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItT
   QSignalSpy ended(&window, &MainWindow::campaignEnded);
   startPacedCampaign(window);
   const TrialQueueModel* queue = panel->queue();
-  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].status.startsWith("running: coarse") && hw->angleLabel()->text() != "-",
-                           20000);
+  QTRY_VERIFY_WITH_TIMEOUT(queue->rows()[0].detail == "phase: coarse" && hw->angleLabel()->text() != "-", 20000);
   EXPECT_TRUE(
       hw->statusSourceLabel()->text().startsWith("the campaign's turntable (read-only): modbus tcp://127.0.0.1:"))
       << hw->statusSourceLabel()->text().toStdString();

@@ -31,6 +31,7 @@
 #include <cmath>
 #include <functional>
 #include <sstream>
+#include <vector>
 
 #include "nf/bench/device_factory.h"
 #include "nf/bench/operator_message.h"
@@ -83,6 +84,29 @@ int decimalsFor(const std::string& unit) {
   if (unit == "s") return 1;
   if (unit == "deg") return 3;
   return 2;
+}
+
+// A spin box asks for the width of its range's ends, and the ranges are widened ten spans beyond
+// the plan's ("-3960.000 deg", a seed's 2147483647): the editor, and the queue beside it, were
+// then too wide for a 1024 px screen. As wide as the values a plan holds is enough: the same spin
+// box over ±9999 (a seed: nine digits), measured in its own font and style.
+int typicalSpinWidth(const QAbstractSpinBox* field) {
+  if (const auto* d = qobject_cast<const QDoubleSpinBox*>(field)) {
+    QDoubleSpinBox probe;
+    probe.setFont(d->font());
+    probe.setDecimals(d->decimals());
+    probe.setSuffix(d->suffix());
+    probe.setRange(-9999.0, 9999.0);
+    return std::min(field->sizeHint().width(), probe.sizeHint().width());
+  }
+  if (const auto* i = qobject_cast<const QSpinBox*>(field)) {
+    QSpinBox probe;
+    probe.setFont(i->font());
+    probe.setSuffix(i->suffix());
+    probe.setRange(0, 999999999);
+    return std::min(field->sizeHint().width(), probe.sizeHint().width());
+  }
+  return field->sizeHint().width();
 }
 
 nlohmann::json::json_pointer pointerTo(const std::string& path) {
@@ -239,6 +263,16 @@ std::shared_ptr<CampaignPanel::EditorField> CampaignPanel::makeField(const bench
       return nullptr;
   }
   if (e->inputs.empty()) e->inputs.push_back(e->widget);
+  if (auto* spin = qobject_cast<QAbstractSpinBox*>(e->widget)) spin->setMaximumWidth(typicalSpinWidth(spin));
+  // A line edit asks for 17 characters whatever it holds: no wider than the spin boxes beside it
+  // (a long list of azimuths scrolls inside it, its tooltip names the field).
+  if (auto* line = qobject_cast<QLineEdit*>(e->widget)) {
+    QDoubleSpinBox probe;
+    probe.setDecimals(3);
+    probe.setSuffix(" deg");
+    probe.setRange(-9999.0, 9999.0);
+    line->setMaximumWidth(std::max(line->minimumSizeHint().width(), probe.sizeHint().width()));
+  }
   const QString help = planFieldHelp(f.path);
   for (QWidget* input : e->inputs) input->setToolTip(help);
   return e;
@@ -411,17 +445,22 @@ void CampaignPanel::buildEditor() {
     // a run, whichever is wider, so nothing is elided; Detail takes the rest (its tooltip has all of
     // a long reason) and the columns fit the view at 1280x800 without a horizontal scroll.
     const QFontMetrics fm(queue_view_->font());
-    const std::pair<int, const char*> widest[] = {{TrialQueueModel::kIndex, "9999"},
-                                                  {TrialQueueModel::kAzimuth, "359.9"},
-                                                  {TrialQueueModel::kAlgorithm, "continuous-ext"},
-                                                  {TrialQueueModel::kRepeat, "99"},
-                                                  {TrialQueueModel::kStatus, "completed"},
-                                                  {TrialQueueModel::kAttempt, "9"},
-                                                  {TrialQueueModel::kError, "-179.9999"},
-                                                  {TrialQueueModel::kSigma, "99.9999"},
-                                                  {TrialQueueModel::kVerdict, "marginal"}};
-    for (const auto& [column, text] : widest) {
-      const int cell = fm.horizontalAdvance(QString::fromUtf8(text)) + 12;
+    const std::pair<int, std::vector<const char*>> widest[] = {
+        {TrialQueueModel::kIndex, {"9999"}},
+        {TrialQueueModel::kAzimuth, {"359.9"}},
+        {TrialQueueModel::kAlgorithm, {"continuous-ext"}},
+        {TrialQueueModel::kRepeat, {"99"}},
+        // Every status a row can show (TrialQueueModel::onProgress, onTrialDone, setReport).
+        {TrialQueueModel::kStatus,
+         {"pending", "running 100%", "paused", "suspended", "finished", "completed", "aborted", "failed"}},
+        {TrialQueueModel::kAttempt, {"9"}},
+        {TrialQueueModel::kError, {"-179.9999"}},
+        {TrialQueueModel::kSigma, {"99.9999"}},
+        {TrialQueueModel::kVerdict, {"marginal"}}};
+    for (const auto& [column, texts] : widest) {
+      int cell = 0;
+      // + the item delegate's margins (3 px a side and its focus frame's 1).
+      for (const char* text : texts) cell = std::max(cell, fm.horizontalAdvance(QString::fromUtf8(text)) + 8);
       queue_view_->setColumnWidth(column, std::max(cell, queue_view_->horizontalHeader()->sectionSizeHint(column)));
     }
   }
@@ -455,7 +494,9 @@ void CampaignPanel::buildEditor() {
   left_scroll->setWidgetResizable(true);
   left_scroll->setFrameShape(QFrame::NoFrame);
   left_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  left_scroll->setMinimumWidth(std::min(left_widget->sizeHint().width(), kEditorMaxWidth) + 20);
+  // The editor fits the tab's height on the screens it is laid out for (a test checks 1024x768),
+  // so no room is kept for a vertical scroll bar: the queue beside it needs those pixels.
+  left_scroll->setMinimumWidth(std::min(left_widget->sizeHint().width(), kEditorMaxWidth) + 4);
   left_scroll->setMaximumWidth(kEditorMaxWidth + 20);
   top->addWidget(left_scroll, 0);
   top->addLayout(right, 1);
@@ -597,6 +638,8 @@ void CampaignPanel::validate() {
     error_ = QString::fromStdString(message);
     bad_field_ = fieldForPath(bad_path);
     if (bad_field_ != nullptr) markInvalid(bad_field_, true);
+    // The last valid plan's trials would show values not being typed (40° while 400 is typed).
+    if (!running_) queue_->clear();
     validation_label_->setText("<span style='color:#c00000'><b>Cannot start:</b> " + error_.toHtmlEscaped() +
                                "</span>");
   } else {
@@ -699,7 +742,7 @@ void CampaignPanel::updateButtons() {
   abort_button_->setEnabled(running_);
   load_button_->setEnabled(!running_);
   resume_combo_->setEnabled(!running_);
-  // An invalid plan has no trials: the last valid plan's queue would show values not being typed.
+  // An invalid plan has no trials: the queue is empty, and says why.
   queue_view_->setEnabled(running_ || plan_.has_value());
   queue_view_->setToolTip(running_ || plan_ ? QString() : "The plan is invalid: its trials are shown once it is valid");
   // The running campaign is the plan as it was at Start: editing it mid-run would show a plan that

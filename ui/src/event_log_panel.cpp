@@ -8,6 +8,10 @@
 
 namespace nf::ui {
 
+namespace {
+constexpr int kMinimumRows = 4;
+}  // namespace
+
 EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   table_ = new QTableWidget(0, 3);
   table_->setObjectName("event_log");
@@ -23,10 +27,11 @@ EventLogPanel::EventLogPanel(QWidget* parent) : QWidget(parent) {
   // Compact rows and a short dock, so the tabs keep their room at 1280 x 800; the dock's splitter
   // enlarges it.
   table_->verticalHeader()->setDefaultSectionSize(table_->fontMetrics().height() + 6);
-  // A scroll area's own minimum is several rows; one line is enough for the dock to give way on a
-  // small screen (the tabs' minimum decides the window's).
+  // Four rows at least, whatever the screen: with one, the tabs took the rest of a 1024 x 768 or
+  // 1280 x 800 window and the splitter had nothing to give (the tabs' minimum is kept below what
+  // these screens leave them; a test checks both at the first window size).
   table_->setMinimumHeight(table_->horizontalHeader()->sizeHint().height() +
-                           table_->verticalHeader()->defaultSectionSize());
+                           kMinimumRows * table_->verticalHeader()->defaultSectionSize() + 2 * table_->frameWidth());
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   layout->addWidget(table_);

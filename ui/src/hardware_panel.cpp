@@ -77,13 +77,16 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   QGroupBox* jog_box = buildJog();
   message_ = new DetailMessage;
 
+  // What the operator does on the left (connect, jog), what the devices report on the right (the
+  // table's status, the IMU): with the IMU box under the jog the right column outgrew a 1024 x 768
+  // screen's tab during a campaign, where the IMU's lines wrap, and squeezed them.
   auto* left = new QVBoxLayout;
   left->addWidget(table_box);
-  left->addWidget(status_box_);
   left->addWidget(message_);
+  left->addWidget(jog_box);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
-  right->addWidget(jog_box);
+  right->addWidget(status_box_);
   right->addWidget(imu_box);
   right->addStretch(1);
   auto* top = new QHBoxLayout(this);
@@ -152,7 +155,17 @@ QGroupBox* HardwarePanel::buildTableConnection(bool simulated_default) {
     table_form->addRow(hint);
   }
   table_pages_->setCurrentIndex(table_kind_->currentIndex());
-  connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged), table_pages_, &QStackedWidget::setCurrentIndex);
+  // As tall as the transport shown: sized for the largest page (RTU's four rows) the box left a
+  // blank under the simulated table's one line, and squeezed the tab's wrapped labels at 1024x768.
+  auto fit_pages = [this](int shown) {
+    for (int i = 0; i < table_pages_->count(); ++i)
+      table_pages_->widget(i)->setSizePolicy(QSizePolicy::Preferred,
+                                             i == shown ? QSizePolicy::Preferred : QSizePolicy::Ignored);
+    table_pages_->setCurrentIndex(shown);
+    table_pages_->updateGeometry();
+  };
+  fit_pages(table_kind_->currentIndex());
+  connect(table_kind_, qOverload<int>(&QComboBox::currentIndexChanged), table_pages_, fit_pages);
   table_form->addRow(table_pages_);
   profile_ = new QLineEdit;
   profile_->setPlaceholderText("default register map (docs/turntable-modbus.md)");

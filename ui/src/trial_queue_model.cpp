@@ -20,6 +20,12 @@ void TrialQueueModel::setPlan(const bench::CampaignPlan& plan) {
   endResetModel();
 }
 
+void TrialQueueModel::clear() {
+  beginResetModel();
+  rows_.clear();
+  endResetModel();
+}
+
 void TrialQueueModel::resumePlan(const bench::CampaignPlan& plan) {
   const std::vector<bench::TrialSpec> specs = bench::planTrials(plan);
   bool same = specs.size() == rows_.size();
@@ -59,8 +65,16 @@ void TrialQueueModel::onProgress(const ProgressInfo& info) {
   if (r.paused) {
     // The runner holds before this trial: it has not started, so it keeps its attempt count.
     r.status = "paused";
+  } else if (info.state == bench::RunProgress::State::kSuspended) {
+    // The runner waits for the devices: why is the phase's text ("suspended: <why>").
+    r.status = "suspended";
+    r.detail = info.phase;
+    r.attempt = info.attempt;
   } else {
-    r.status = QString("running: %1 %2%").arg(info.phase).arg(100.0 * info.trial_fraction, 0, 'f', 0);
+    // The share done in Status, the phase in Detail: "running: spin-up 100%" did not fit the
+    // Status column beside the editor at 1024 px, and Detail, empty while a trial runs, has room.
+    r.status = QString("running %1%").arg(100.0 * info.trial_fraction, 0, 'f', 0);
+    r.detail = info.phase.isEmpty() ? QString() : "phase: " + info.phase;
     r.attempt = info.attempt;
   }
   changed(info.index);
@@ -165,8 +179,9 @@ QVariant TrialQueueModel::data(const QModelIndex& index, int role) const {
 QVariant TrialQueueModel::headerData(int section, Qt::Orientation orientation, int role) const {
   if (orientation != Qt::Horizontal || role != Qt::DisplayRole) return {};
   // Degrees as ° in the headers: with [deg] the columns did not fit beside the editor at 1280 px.
-  static const char* names[kColumns] = {"#",         "Az [°]", "Algorithm", "Rep",     "Status",
-                                        "Error [°]", "σ [°]",  "Verdict",   "Attempt", "Detail"};
+  // "Tries", not "Attempt": beside the editor at 1024 px the queue had no room for the longer word.
+  static const char* names[kColumns] = {"#",         "Az [°]", "Algorithm", "Rep",   "Status",
+                                        "Error [°]", "σ [°]",  "Verdict",   "Tries", "Detail"};
   return section >= 0 && section < kColumns ? QVariant(QString::fromUtf8(names[section])) : QVariant();
 }
 

@@ -251,6 +251,37 @@ TEST(PlotWidget, WaitingForDataUntilTheFirstSample) {
   EXPECT_TRUE(p.placeholderShown());
 }
 
+// The Live tab's "waiting for data" on a canvas narrower than its one line (a 1024 px screen): it
+// wraps inside the canvas. Qwt's own label ran past both edges, cut there.
+TEST(PlotWidget, AWaitingTextWiderThanTheCanvasWrapsInsideIt) {
+  PlotWidget p;
+  p.setGridVisible(false);
+  p.setLegendVisible(false);
+  p.setPlaceholderText("Waiting for data: the running trial's samples appear here");
+  p.addCurve("live");
+  p.resize(300, 200);
+  p.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&p));
+  p.replotNow();
+  QWidget* canvas = p.findChild<QWidget*>("plot_canvas");
+  ASSERT_NE(canvas, nullptr);
+  const QImage image = canvas->grab().toImage();
+  // The text's columns: grey pixels (the placeholder is drawn in rgb 120) inside the canvas frame.
+  int left = image.width(), right = -1;
+  for (int y = 2; y < image.height() - 2; ++y) {
+    for (int x = 2; x < image.width() - 2; ++x) {
+      const QColor c = image.pixelColor(x, y);
+      if (c.red() < 200 && std::abs(c.red() - c.green()) < 8 && std::abs(c.red() - c.blue()) < 8) {
+        left = std::min(left, x);
+        right = std::max(right, x);
+      }
+    }
+  }
+  ASSERT_GE(right, 0) << "no text drawn";
+  EXPECT_GT(left, 4) << "the text runs past the canvas's left edge";
+  EXPECT_LT(right, image.width() - 5) << "the text runs past the canvas's right edge";
+}
+
 // A report of 2 azimuths x 3 repeats x 4 algorithms whose trials all have the same error: drawn at
 // their azimuth they would be 3 x 4 points on one spot.
 nf::bench::Report sameErrorReport() {
@@ -826,6 +857,11 @@ TEST(AnalysisPanel, DesignShowsEachAlgorithmsBestSigmaAndTheShortestDurationMeet
   // The plot: one curve per algorithm over the two durations.
   ASSERT_EQ(panel.designPlot()->curveNames().size(), 4);
   for (const QString& name : panel.designPlot()->curveNames()) EXPECT_EQ(panel.designPlot()->sampleCount(name), 2);
+  // continuous and continuous-ext predict nearly the same σ: in the algorithms' order the second
+  // would be painted over the first and hide it; continuous goes over the wide translucent other.
+  const QStringList order = panel.designPlot()->drawOrder();
+  ASSERT_GE(order.indexOf("continuous-ext"), 0);
+  EXPECT_GT(order.indexOf("continuous"), order.indexOf("continuous-ext"));
   shot(panel, "analysis-design");
 }
 

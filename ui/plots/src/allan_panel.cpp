@@ -76,7 +76,8 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   // is empty (the plot gives way for it).
   impl_->warnings->setMinimumHeight(impl_->warnings->fontMetrics().lineSpacing() + 4);
   impl_->plot = new PlotWidget;
-  impl_->plot->setMinimumPlotHeight(300);
+  // The terms table under it and the tab within a 1024 x 768 screen's room.
+  impl_->plot->setMinimumPlotHeight(240);
   impl_->plot->setPlaceholderText(tr("No Allan curve yet: open a rate file, or run a campaign with east-gyro curves"));
   impl_->terms = new QStandardItemModel(this);
   auto* view = new QTableView;

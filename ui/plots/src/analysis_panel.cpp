@@ -181,7 +181,8 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   impl_->plot->setPlaceholderText(tr("Recompute runs the covariance analysis of these parameters"));
   // Plot and budget table share the tab's height at 1280x800: the legend goes beside the curves.
   impl_->plot->setLegendAtRight(true);
-  impl_->plot->setMinimumPlotHeight(260);
+  // 200, not 260: with the budget's eight rows the tab then still fits a 1024 x 768 screen.
+  impl_->plot->setMinimumPlotHeight(200);
   impl_->budget = new QStandardItemModel(this);
   auto* view = new QTableView;
   view->setModel(impl_->budget);
@@ -227,7 +228,7 @@ AnalysisPanel::AnalysisPanel(QWidget* parent) : QWidget(parent), impl_(std::make
   impl_->design_plot = new PlotWidget;
   impl_->design_plot->setPlaceholderText(tr("Design runs the covariance analysis over a grid of rates and durations"));
   impl_->design_plot->setLegendAtRight(true);
-  impl_->design_plot->setMinimumPlotHeight(260);
+  impl_->design_plot->setMinimumPlotHeight(200);
   impl_->design_table = new QStandardItemModel(this);
   auto* design_view = new QTableView;
   design_view->setModel(impl_->design_table);

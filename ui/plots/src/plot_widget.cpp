@@ -46,7 +46,7 @@ PlotWidget::PlotWidget(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->magnifier->setZoomOutKey(Qt::Key_unknown, Qt::NoModifier);
   canvas->setToolTip(tr("Drag: zoom · Ctrl+drag or middle drag: pan · wheel: zoom in/out · right click: reset"));
 
-  impl_->placeholder = new QwtPlotTextLabel;
+  impl_->placeholder = new plot_detail::WrappedTextLabel;
   impl_->placeholder->setZ(100);
   impl_->placeholder->attach(impl_->plot);
   impl_->placeholder->setVisible(false);

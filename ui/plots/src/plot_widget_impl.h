@@ -156,6 +156,14 @@ struct Curve {
   bool dirty = false;
 };
 
+// Qwt places a text label by its one-line size: on a canvas narrower than the text ("waiting for
+// data: ..." on the Live tab at 1024 px) it ran past both edges, cut, and never wrapped. The whole
+// canvas is its rectangle here, so the text wraps inside it, centred.
+class WrappedTextLabel final : public QwtPlotTextLabel {
+ public:
+  QRectF textRect(const QRectF& rect, const QSizeF& /*text_size*/) const override { return rect; }
+};
+
 }  // namespace plot_detail
 
 using namespace plot_detail;

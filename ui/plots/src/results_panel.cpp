@@ -96,6 +96,10 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->rms_view = rms_view;
   // Qwt's own minimum (axes, title, legend at their hints) would leave the table one row.
   impl_->bars->setMinimumHeight(220);
+  // Likewise the other pages' plots: a campaign's legend (a line per trial on the convergence plot)
+  // set the tab's minimum height, and the window's, beyond what a 1024 x 768 screen leaves it.
+  impl_->convergence->setMinimumPlotHeight(250);
+  impl_->azimuth->setMinimumPlotHeight(250);
   impl_->bars->setPlaceholderText(tr("No campaign in this database yet"));
   impl_->convergence->setPlaceholderText(tr("No completed trial to show"));
   impl_->azimuth->setPlaceholderText(tr("No completed trial to show"));
@@ -119,6 +123,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   trials_view->setSortingEnabled(true);
   trials_view->verticalHeader()->hide();
   trials_view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  impl_->trials_view = trials_view;
 
   auto* conv_tab = new QWidget;
   auto* conv_layout = new QVBoxLayout(conv_tab);
@@ -425,6 +430,14 @@ bool ResultsPanel::showCampaign(long long id) {
               t.converge_time_s ? QVariant(*t.converge_time_s) : QVariant(1e300)),
          cell(verdict != r.verdicts.end() ? QString::fromStdString(std::string(bench::verdictName(verdict->second)))
                                           : QStringLiteral("—"))});
+  }
+
+  // The database id is the trial number's tooltip, not a column: with it the eleven columns ran
+  // past a 1024 px window's right edge, and beside "trial" it was the number the issue found
+  // mistaken for the trial's (the model keeps it, for the exports and the sort).
+  impl_->trials_view->setColumnHidden(1, true);
+  for (int row = 0; row < impl_->trials->rowCount(); ++row) {
+    impl_->trials->item(row, 0)->setToolTip(tr("database id %1").arg(impl_->trials->item(row, 1)->text()));
   }
 
   buildRmsBars(*impl_->bars, r, impl_->log_scale->isChecked());

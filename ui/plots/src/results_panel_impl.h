@@ -58,6 +58,7 @@ struct ResultsPanel::LabOpening {
 
 struct ResultsPanel::Impl {
   QTableView* rms_view = nullptr;
+  QTableView* trials_view = nullptr;
   QSplitter* rms_split = nullptr;
   std::optional<db::Store> store;
   QString db_path;

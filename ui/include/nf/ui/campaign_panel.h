@@ -57,6 +57,8 @@ class TrialQueueModel : public QAbstractTableModel {
 
   using QAbstractTableModel::QAbstractTableModel;
   void setPlan(const bench::CampaignPlan& plan);
+  /// No rows: an invalid plan has no trials.
+  void clear();
   /// A resumed run: the completed trials keep their status, values, verdict and attempt count;
   /// the others go back to pending.
   void resumePlan(const bench::CampaignPlan& plan);
