@@ -77,16 +77,13 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   QGroupBox* jog_box = buildJog();
   message_ = new DetailMessage;
 
-  // What the operator does on the left (connect, jog), what the devices report on the right (the
-  // table's status, the IMU): with the IMU box under the jog the right column outgrew a 1024 x 768
-  // screen's tab during a campaign, where the IMU's lines wrap, and squeezed them.
   auto* left = new QVBoxLayout;
   left->addWidget(table_box);
+  left->addWidget(status_box_);
   left->addWidget(message_);
-  left->addWidget(jog_box);
   left->addStretch(1);
   auto* right = new QVBoxLayout;
-  right->addWidget(status_box_);
+  right->addWidget(jog_box);
   right->addWidget(imu_box);
   right->addStretch(1);
   auto* top = new QHBoxLayout(this);
@@ -197,9 +194,8 @@ QGroupBox* HardwarePanel::buildImuConnection() {
   // One line, and only the address field of the chosen source: at 1280x800 the
   // three fields, a two-line note and a wrapped status did not fit beside the
   // jog box and were cut off.
-  auto* imu_note = new QLabel(
-      "Monitors an IMU on its own; a campaign opens "
-      "its plan's IMU (disconnect first).");
+  // One line at 1024 px too: on two, beside the jog box, the tab's wrapped lines were squeezed.
+  auto* imu_note = new QLabel("Monitor only: a campaign opens its plan's own IMU (disconnect first).");
   imu_note->setWordWrap(true);
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
