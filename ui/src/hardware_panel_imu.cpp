@@ -50,9 +50,8 @@ QGroupBox* HardwarePanel::buildImuConnection() {
   // One line, and only the address field of the chosen source: at 1280x800 the
   // three fields, a two-line note and a wrapped status did not fit beside the
   // jog box and were cut off.
-  auto* imu_note = new QLabel(
-      "Monitors an IMU on its own; a campaign opens "
-      "its plan's IMU (disconnect first).");
+  // One line at 1024 px too: on two, beside the jog box, the tab's wrapped lines were squeezed.
+  auto* imu_note = new QLabel("Monitor only: a campaign opens its plan's own IMU (disconnect first).");
   imu_note->setWordWrap(true);
   imu_note->setStyleSheet("color: #555555;");
   imu_form->addRow(imu_note);
