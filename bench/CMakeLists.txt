@@ -9,6 +9,7 @@ nf_add_library(bench
     src/plan_file.cpp
     src/plan_fields.cpp
     src/plan_rules.cpp
+    src/plan_units.cpp
     src/plan_trials.cpp
     src/report.cpp
     src/output_text.cpp

@@ -15,22 +15,21 @@
 
 namespace nf::bench {
 
-StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id) {
-  StoredReport out;
-  if (!campaign_id) campaign_id = store.latestCampaignId();
-  if (!campaign_id) throw std::runtime_error(store.label() + ": the database holds no campaign yet");
-  const std::optional<db::CampaignRecord> campaign = store.campaign(*campaign_id);
-  if (!campaign) throw std::runtime_error(store.label() + ": no campaign " + std::to_string(*campaign_id));
-  out.campaign_id = *campaign_id;
-  const std::string source = store.label() + ": campaign " + std::to_string(*campaign_id) + " plan";
-  try {
-    out.plan = campaignPlanFromStoredJson(input::parseJson(campaign->plan_json, source), source);
-  } catch (const input::InputError& e) {
-    throw std::runtime_error(e.what());
-  }
+namespace {
 
+// One unit's report (or a single unit's, `unit` none): its trials scored against its own
+// reference (for mean-of-trials the mean of its own trials: each unit has its own mounting and
+// biases), the others counted as not completed, and the trail of its own and the campaign's events.
+Report unitReport(const db::ResultSource& store, const db::CampaignRecord& campaign, const CampaignPlan& plan,
+                  std::optional<db::CampaignUnit> unit) {
+  const db::RowId campaign_id = campaign.id;
+  const auto mine = [&](int row_unit) { return !unit || row_unit == unit->unit; };
+  std::vector<db::FinishedTrial> finished;
+  for (db::FinishedTrial& t : store.finishedTrials(campaign_id)) {
+    if (mine(t.row.unit)) finished.push_back(std::move(t));
+  }
   std::vector<TrialOutcome> outcomes;
-  for (const ScoredTrial& s : scoreTrials(store.finishedTrials(*campaign_id))) {
+  for (const ScoredTrial& s : scoreTrials(finished)) {
     TrialOutcome o;
     o.trial_id = std::to_string(s.trial.row.id);
     o.index = s.trial.row.index;
@@ -48,8 +47,9 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.timing = s.trial.result.timing;
     outcomes.push_back(o);
   }
-  for (const db::TrialRow& row : store.trials(*campaign_id)) {
-    if (row.status == db::TrialStatus::kFinished) continue;
+  const std::vector<db::TrialRow> rows = store.trials(campaign_id);
+  for (const db::TrialRow& row : rows) {
+    if (row.status == db::TrialStatus::kFinished || !mine(row.unit)) continue;
     TrialOutcome o;
     o.trial_id = std::to_string(row.id);
     o.index = row.index;
@@ -62,16 +62,18 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     o.attempts = row.attempts;
     outcomes.push_back(o);
   }
-  ReportInfo info = reportInfoFromPlan(out.plan);
-  info.campaign_id = *campaign_id;
-  info.nfbench_version = campaign->provenance.nfbench_version;
-  info.completed = campaign->status == db::CampaignStatus::kCompleted;
+  ReportInfo info = reportInfoFromPlan(plan);
+  if (unit) info.unit_under_test = {unit->model, unit->serial};
+  info.campaign_id = campaign_id;
+  info.nfbench_version = campaign.provenance.nfbench_version;
+  info.completed = campaign.status == db::CampaignStatus::kCompleted;
   std::map<db::RowId, int> number_of;
-  for (const db::TrialRow& row : store.trials(*campaign_id)) number_of[row.id] = row.index + 1;
+  for (const db::TrialRow& row : rows) number_of[row.id] = row.index + 1;
   // The kinds an auditor follows; routine trial starts, finishes and gates are in --events.
   static const std::set<std::string> trail_kinds = {"estop", "abort", "pause", "resume", "fault", "retry", "operator"};
-  for (const db::StoredEvent& e : store.events(*campaign_id)) {
+  for (const db::StoredEvent& e : store.events(campaign_id)) {
     if (trail_kinds.count(e.event.kind) == 0) continue;
+    if (unit && e.event.unit && *e.event.unit != unit->unit) continue;  // another unit's
     ReportInfo::TrailEvent t;
     t.time_utc = e.event.time_utc;
     if (e.trial_id) {
@@ -82,11 +84,76 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
     t.message = e.event.message;
     info.trail.push_back(std::move(t));
   }
-  out.report = computeReport(outcomes, out.plan.limits, info);
+  return computeReport(outcomes, plan.limits, info);
+}
+
+}  // namespace
+
+StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id,
+                              std::optional<int> unit) {
+  StoredReport out;
+  if (!campaign_id) campaign_id = store.latestCampaignId();
+  if (!campaign_id) throw std::runtime_error(store.label() + ": the database holds no campaign yet");
+  const std::optional<db::CampaignRecord> campaign = store.campaign(*campaign_id);
+  if (!campaign) throw std::runtime_error(store.label() + ": no campaign " + std::to_string(*campaign_id));
+  out.campaign_id = *campaign_id;
+  const std::string source = store.label() + ": campaign " + std::to_string(*campaign_id) + " plan";
+  try {
+    out.plan = campaignPlanFromStoredJson(input::parseJson(campaign->plan_json, source), source);
+  } catch (const input::InputError& e) {
+    throw std::runtime_error(e.what());
+  }
+  const bool completed = campaign->status == db::CampaignStatus::kCompleted;
+  if (campaign->units.empty()) {
+    if (unit && *unit != 0) {
+      throw std::runtime_error(store.label() + ": campaign " + std::to_string(*campaign_id) +
+                               " has one unit; there is no unit " + std::to_string(*unit + 1));
+    }
+    out.report = unitReport(store, *campaign, out.plan, std::nullopt);
+  } else {
+    const int chosen = unit.value_or(0);
+    if (chosen < 0 || chosen >= static_cast<int>(campaign->units.size())) {
+      throw std::runtime_error(store.label() + ": campaign " + std::to_string(*campaign_id) + " has " +
+                               std::to_string(campaign->units.size()) + " units; there is no unit " +
+                               std::to_string(chosen + 1));
+    }
+    for (const db::CampaignUnit& u : campaign->units) {
+      UnitReport r;
+      r.unit = u;
+      r.report = unitReport(store, *campaign, out.plan, u);
+      r.verdict = campaignVerdict(r.report, completed);
+      out.units.push_back(std::move(r));
+    }
+    out.report = out.units[static_cast<std::size_t>(chosen)].report;
+  }
   for (const db::AllanCurveRecord& c : store.allanCurves(*campaign_id)) {
     for (const db::AllanPoint& p : c.points) out.allan.push_back({c.dataset, p.tau_s, p.adev, p.adev_lo, p.adev_hi});
   }
   return out;
+}
+
+std::string formatUnitComparison(const StoredReport& report) {
+  if (report.units.empty()) return "";
+  std::ostringstream os;
+  constexpr int kUnitWidth = 22;
+  constexpr int kCellWidth = 26;
+  os << "Units compared: RMS heading error [deg] of all azimuths, n, and each unit's verdict\n";
+  os << std::left << std::setw(kUnitWidth) << "unit";
+  const std::vector<est::Algorithm>& algorithms = report.plan.algorithms;
+  for (est::Algorithm a : algorithms) os << std::setw(kCellWidth) << std::string(est::algorithmName(a));
+  os << "verdict\n";
+  for (const UnitReport& u : report.units) {
+    os << std::setw(kUnitWidth) << terminalText(fmt::format("{} {}", u.unit.unit + 1, u.unit.serial));
+    for (est::Algorithm a : algorithms) {
+      const ReportRow* all = findRow(u.report, a, std::nullopt);
+      os << std::setw(kCellWidth)
+         << (all && all->n > 0 ? fmt::format("{:.3f} [{:.3f},{:.3f}] {}", all->rms_deg, all->rms_lo_deg,
+                                             all->rms_hi_deg, all->n)
+                               : std::string("-"));
+    }
+    os << u.verdict.word << " (" << campaignVerdictCounts(u.verdict) << ")\n";
+  }
+  return os.str();
 }
 
 std::string formatRmsTable(const Report& report) {

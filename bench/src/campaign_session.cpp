@@ -92,6 +92,10 @@ void CampaignSession::setUnitUnderTest(const std::optional<std::string>& model,
   bench::setUnitUnderTest(file_.plan, model, serial, operator_name, "--uut-model/--uut-serial/--operator");
 }
 
+void CampaignSession::setUnitSerials(const std::vector<UnitUnderTest>& units) {
+  bench::setUnitSerials(file_.plan, units, "unit serials");
+}
+
 void CampaignSession::setSimulationSpeed(double speed) {
   file_.plan.devices.simulation.speed = speed;
 }

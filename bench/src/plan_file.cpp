@@ -52,6 +52,9 @@ void setUnitUnderTest(CampaignPlan& plan, const std::optional<std::string>& mode
     plan_detail::checkLabelLength(ctx, path, text);
     return text;
   };
+  if (hasUnits(plan) && (model || serial)) {
+    ctx.fail("campaign.unit_under_test", "this plan has units: each unit's serial and model are in units[]");
+  }
   CampaignPlan changed = plan;
   if (model) changed.unit_under_test.model = checked("campaign.unit_under_test.model", *model);
   if (serial) changed.unit_under_test.serial = checked("campaign.unit_under_test.serial", *serial);

@@ -52,6 +52,9 @@ void readBenchId(const ObjectReader& in, const std::string& key, CampaignPlan& p
 void readPublishTo(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
 void readLatch(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
 void readRtuBaud(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
+// plan_units.cpp
+void readUnits(const ObjectReader& in, const std::string& key, CampaignPlan& plan);
+void writeUnits(const CampaignPlan& plan, json& o, const std::string& key);
 
 // --- Cross-field rules, each run after the last field it reads. ---
 

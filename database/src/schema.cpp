@@ -241,6 +241,27 @@ ALTER TABLE trials ADD COLUMN angle_residual_deg REAL;
 ALTER TABLE trials ADD COLUMN timing_cost_deg REAL;
 PRAGMA user_version = 7;
 )sql",
+    // 7 -> 8: several units on one table (docs/database.md "Units"): a multi-unit campaign's units
+    // (position, serial, model; the serial indexed for a unit's history), each trial row a unit's
+    // (existing rows: unit 0, the single unit; the plan order is unique per unit), and the unit an
+    // event is about.
+    R"sql(
+CREATE TABLE campaign_units (
+  campaign_id INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
+  unit        INTEGER NOT NULL CHECK (unit >= 0),
+  serial      TEXT NOT NULL,
+  model       TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (campaign_id, unit),
+  UNIQUE (campaign_id, serial)
+);
+CREATE INDEX campaign_units_serial ON campaign_units(serial);
+ALTER TABLE trials ADD COLUMN unit INTEGER NOT NULL DEFAULT 0 CHECK (unit >= 0);
+DROP INDEX trials_plan_order;
+CREATE UNIQUE INDEX trials_plan_order ON trials(campaign_id, trial_index, unit)
+  WHERE derived_from_trial_id IS NULL;
+ALTER TABLE events ADD COLUMN unit INTEGER;
+PRAGMA user_version = 8;
+)sql",
 };
 
 }  // namespace nf::db::detail

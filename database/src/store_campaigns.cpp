@@ -31,10 +31,20 @@ CampaignRecord readCampaign(SQLite::Statement& st) {
   return c;
 }
 
+// (v8) A multi-unit campaign's units; also part of readDevices' job: the campaign's provenance.
+void readUnits(SQLite::Database& db, CampaignRecord& c) {
+  SQLite::Statement st(db, "SELECT unit, serial, model FROM campaign_units WHERE campaign_id = ? ORDER BY unit");
+  st.bind(1, static_cast<std::int64_t>(c.id));
+  while (st.executeStep()) {
+    c.units.push_back({st.getColumn(0).getInt(), text(st.getColumn(1)), text(st.getColumn(2))});
+  }
+}
+
 void readDevices(SQLite::Database& db, CampaignRecord& c) {
   SQLite::Statement st(db, "SELECT role, identity FROM devices WHERE campaign_id = ? ORDER BY id");
   st.bind(1, static_cast<std::int64_t>(c.id));
   while (st.executeStep()) c.provenance.devices.push_back({text(st.getColumn(0)), text(st.getColumn(1))});
+  readUnits(db, c);
 }
 
 void insertDevice(SQLite::Database& db, RowId campaign_id, const DeviceIdentity& d) {
@@ -73,6 +83,15 @@ RowId Store::createCampaign(const NewCampaign& c) {
     st.exec();
     const RowId id = impl_->db.getLastInsertRowid();
     for (const auto& d : c.provenance.devices) insertDevice(impl_->db, id, d);
+    SQLite::Statement unit(impl_->db, "INSERT INTO campaign_units (campaign_id, unit, serial, model) VALUES (?, ?, ?, ?)");
+    for (const CampaignUnit& u : c.units) {
+      unit.bind(1, static_cast<std::int64_t>(id));
+      unit.bind(2, u.unit);
+      unit.bind(3, u.serial);
+      unit.bind(4, u.model);
+      unit.exec();
+      unit.reset();
+    }
     tx.commit();
     return id;
   });

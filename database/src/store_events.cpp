@@ -19,7 +19,7 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
   return impl_->guarded("list events", [&] {
     SQLite::Statement st(impl_->db, std::string("SELECT id, campaign_id, trial_id, time_utc, kind, message, severity, "
                                                 "stop_detail, ") +
-                                        kStopCauseColumns + " FROM events WHERE campaign_id = ? ORDER BY id");
+                                        kStopCauseColumns + ", unit FROM events WHERE campaign_id = ? ORDER BY id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<StoredEvent> out;
     while (st.executeStep()) {
@@ -38,6 +38,9 @@ std::vector<StoredEvent> Store::events(RowId campaign_id) const {
       e.severity = *known;
       e.cause = readStopCause(st, 8, impl_->path, "events", rowIdAt(st, 0));
       if (e.cause) e.cause->detail = text(st.getColumn(7));
+      if (const std::optional<std::int64_t> unit = row.optInteger(8 + kStopCauseColumnCount)) {
+        e.unit = static_cast<int>(*unit);
+      }
       out.push_back({rowIdAt(st, 0), row.integer(1), row.optInteger(2), std::move(e)});
     }
     return out;

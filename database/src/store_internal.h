@@ -227,7 +227,7 @@ namespace detail {
 inline constexpr const char* kTrialColumns =
     "SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, attempts, "
     "last_error, derived_from_trial_id, tuning_json, uuid, stop_kind, stop_device, stop_hal_error, "
-    "stop_modbus_exception, stop_fault_code, stop_action, stop_unrecovered FROM trials";
+    "stop_modbus_exception, stop_fault_code, stop_action, stop_unrecovered, unit FROM trials";
 /// The stop-cause columns (v6) of trials and events, in the order bindStopCause and readStopCause use.
 inline constexpr const char* kStopCauseColumns =
     "stop_kind, stop_device, stop_hal_error, stop_modbus_exception, stop_fault_code, stop_action, stop_unrecovered";

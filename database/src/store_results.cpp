@@ -55,7 +55,7 @@ StoredResult readResult(SQLite::Statement& st, int first, const std::string& pat
   return r;
 }
 
-constexpr int kTrialColumnCount = 12 + kStopCauseColumnCount;
+constexpr int kTrialColumnCount = 13 + kStopCauseColumnCount;  // with unit (v8)
 
 // The trial whose raw data serves `trial_id`: itself, or the original of a derived row.
 RowId recordingOwner(Store::Impl& impl, RowId trial_id) {
@@ -76,10 +76,10 @@ std::vector<FinishedTrial> Store::finishedTrials(RowId campaign_id, bool include
     SQLite::Statement st(impl_->db,
                          std::string("SELECT id, campaign_id, trial_index, azimuth_deg, algorithm, repeat, "
                                      "status, attempts, last_error, derived_from_trial_id, tuning_json, uuid, ") +
-                             kStopCauseColumns + ", " + kResultColumns +
+                             kStopCauseColumns + ", unit, " + kResultColumns +
                              " FROM trials WHERE campaign_id = ? AND status = 'finished' AND "
                              "(? OR derived_from_trial_id IS NULL) "
-                             "ORDER BY trial_index, derived_from_trial_id IS NOT NULL, id");
+                             "ORDER BY trial_index, unit, derived_from_trial_id IS NOT NULL, id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, include_derived ? 1 : 0);
     std::vector<FinishedTrial> out;
@@ -231,7 +231,7 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
   return impl_->guarded("store derived result of trial " + std::to_string(original_trial_id), [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement find(impl_->db,
-                           "SELECT campaign_id, trial_index, azimuth_deg, repeat, derived_from_trial_id "
+                           "SELECT campaign_id, trial_index, azimuth_deg, repeat, derived_from_trial_id, unit "
                            "FROM trials WHERE id = ?");
     find.bind(1, static_cast<std::int64_t>(original_trial_id));
     if (!find.executeStep()) {
@@ -246,8 +246,8 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
     }
     SQLite::Statement ins(impl_->db,
                           "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, "
-                          "attempts, derived_from_trial_id, tuning_json, started_utc, uuid) "
-                          "VALUES (?, ?, ?, ?, ?, 'finished', 1, ?, ?, ?, ?)");
+                          "attempts, derived_from_trial_id, tuning_json, started_utc, uuid, unit) "
+                          "VALUES (?, ?, ?, ?, ?, 'finished', 1, ?, ?, ?, ?, ?)");
     ins.bind(1, original.integer(0));
     ins.bind(2, original.smallInteger(1));
     ins.bind(3, original.real(2));
@@ -257,6 +257,7 @@ RowId Store::insertDerivedResult(RowId original_trial_id, const DerivedResult& d
     ins.bind(7, d.tuning_json);
     ins.bind(8, nowUtc());
     ins.bind(9, newUuid());
+    ins.bind(10, original.smallInteger(5));  // a unit's trial is reprocessed as that unit's
     ins.exec();
     const RowId id = impl_->db.getLastInsertRowid();
     SQLite::Statement up(impl_->db, std::string("UPDATE trials SET ") + kResultAssignments + " WHERE id = ?");

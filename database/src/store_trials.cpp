@@ -31,6 +31,7 @@ TrialRow readTrial(SQLite::Statement& st, const std::string& path) {
   t.uuid = text(st.getColumn(11));
   t.stop_cause = readStopCause(st, 12, path, "trials", t.id);
   if (t.stop_cause) t.stop_cause->detail = t.last_error;
+  t.unit = row.smallInteger(12 + kStopCauseColumnCount);  // (v8), after the stop cause
   return t;
 }
 
@@ -145,7 +146,7 @@ void insertSeries(SQLite::Database& db, RowId trial_id, const std::vector<Series
 void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> trial_id, const EventRecord& e) {
   SQLite::Statement st(db, std::string("INSERT INTO events (campaign_id, trial_id, time_utc, kind, message, "
                                        "severity, stop_detail, ") +
-                               kStopCauseColumns + ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                               kStopCauseColumns + ", unit) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   st.bind(1, static_cast<std::int64_t>(campaign_id));
   bindOpt(st, 2, trial_id);
   st.bind(3, orNow(e.time_utc));
@@ -158,6 +159,7 @@ void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> t
     st.bind(7);
   }
   bindStopCause(st, 8, e.cause);
+  bindOpt(st, 8 + kStopCauseColumnCount, e.unit);
   st.exec();
 }
 
@@ -185,8 +187,8 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     impl_->requireCampaign(campaign_id);
     SQLite::Statement st(impl_->db,
-                         "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, uuid) "
-                         "VALUES (?, ?, ?, ?, ?, 'planned', ?)");
+                         "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, uuid, unit) "
+                         "VALUES (?, ?, ?, ?, ?, 'planned', ?, ?)");
     std::vector<RowId> ids;
     ids.reserve(trials.size());
     for (const auto& t : trials) {
@@ -196,12 +198,14 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
       st.bind(4, t.algorithm);
       st.bind(5, t.repeat);
       st.bind(6, newUuid());
+      st.bind(7, t.unit);
       try {
         st.exec();
       } catch (const SQLite::Exception& e) {
         if ((e.getErrorCode() & 0xFF) == SQLITE_CONSTRAINT) {
           throw StoreError(StoreErrorKind::kInvalidArgument, "campaign " + std::to_string(campaign_id) +
                                                                  ": trial index " + std::to_string(t.index) +
+                                                                 (t.unit != 0 ? " of unit " + std::to_string(t.unit) : "") +
                                                                  " is already planned");
         }
         throw;
@@ -365,7 +369,7 @@ std::vector<TrialRow> Store::pendingTrials(RowId campaign_id, int max_attempts) 
     SQLite::Statement st(impl_->db, std::string(kTrialColumns) +
                                         " WHERE campaign_id = ? AND derived_from_trial_id IS NULL AND "
                                         "(status IN ('planned', 'running', 'aborted') OR "
-                                        "(status = 'failed' AND attempts < ?)) ORDER BY trial_index");
+                                        "(status = 'failed' AND attempts < ?)) ORDER BY trial_index, unit");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     st.bind(2, max_attempts);
     std::vector<TrialRow> out;
@@ -378,7 +382,7 @@ std::vector<TrialRow> Store::trials(RowId campaign_id) const {
   return impl_->guarded("list trials", [&] {
     SQLite::Statement st(impl_->db, std::string(kTrialColumns) +
                                         " WHERE campaign_id = ? AND derived_from_trial_id IS NULL "
-                                        "ORDER BY trial_index");
+                                        "ORDER BY trial_index, unit");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<TrialRow> out;
     while (st.executeStep()) out.push_back(readTrial(st, impl_->path));

@@ -206,6 +206,36 @@ struct UnitUnderTest {
   bool operator==(const UnitUnderTest& o) const { return model == o.model && serial == o.serial; }
 };
 
+/// The most units one campaign tests at once (docs/campaign-plan.md "Several units").
+inline constexpr int kMaxUnits = 8;
+
+/// One unit of a multi-unit campaign (docs/campaign-plan.md "Several units"): who it is, how its
+/// IMU is reached, how it is mounted and, simulated, how it errs. After parsing every field is
+/// resolved: what the entry leaves out comes from the plan (devices.imu, mounting,
+/// devices.simulation), so a unit is complete on its own.
+struct UnitConfig {
+  std::string serial;  ///< required, 1..200 printable characters, unique in the plan
+  std::string model;   ///< 0..200 printable characters
+  /// The unit's IMU: devices.imu with the entry's `imu` fields (kind, interface, port, bitrate,
+  /// file, profile, warmup_s) over it; the sample rate and read timeout are always the plan's. A
+  /// simulated unit's `interface` names its simulated bus ("": the shared one); `bitrate` is its
+  /// bus's bit rate for every kind (default 1 Mbit/s, SLCAN: devices.imu.bitrate).
+  ImuConfig imu;
+  /// Added to every CAN identifier of the unit's protocol (its profile's or the native one), so
+  /// units of one model share a bus; [0, 0x1FFFFFFF], and the identifiers must stay in their format.
+  std::uint32_t id_offset = 0;
+  MountingConfig mounting;  ///< what the lab knows (default: the plan's `mounting`)
+  /// Simulation only, each defaulting to devices.simulation's: the seed of this unit's error draws
+  /// (default devices.simulation.seed + its position, so every unit draws independently and the
+  /// first one as a single-unit plan does), its true mounting and its error model.
+  std::uint64_t seed = 1;
+  std::array<double, 3> lever_arm_m{};
+  std::array<double, 3> misalignment_deg{};
+  std::string parameters_file;  ///< relative to the plan's directory
+  nlohmann::json parameters;    ///< inline parameter document, or null (then the plan's)
+  bool operator==(const UnitConfig& o) const;
+};
+
 struct CampaignPlan {
   int version = 1;          ///< format version, only 1
   std::string name;         ///< required, 1..200 characters
@@ -231,6 +261,9 @@ struct CampaignPlan {
   /// filled in), and any extra entries the file gave.
   std::map<est::Algorithm, AcceptanceLimits> limits;
   double converge_threshold_deg = 0.1;  ///< time to converge: |error| stays ≤ this, (0, 180]
+  /// Several units on the table (docs/campaign-plan.md "Several units"), 1..kMaxUnits entries;
+  /// empty: the single unit of devices.imu and unit_under_test, as before there were units.
+  std::vector<UnitConfig> units;
   /// The lab store to publish to after each trial, in the background (docs/lab-store.md); a
   /// postgresql:// URI without a password. Empty: no publishing while the campaign runs.
   std::string publish_to;
@@ -251,10 +284,22 @@ CampaignPlan loadCampaignPlan(const std::string& path);
 /// Every field, lab units; campaignPlanFromJson reads it back equal.
 nlohmann::json campaignPlanToJson(const CampaignPlan& plan);
 
+/// The units a campaign of this plan tests, in plan order: `units`, or for a plan without them
+/// the one unit of unit_under_test, devices.imu, mounting and devices.simulation.
+std::vector<UnitConfig> planUnits(const CampaignPlan& plan);
+/// Whether the plan has a `units` list (a multi-unit campaign, even of one entry).
+inline bool hasUnits(const CampaignPlan& plan) {
+  return !plan.units.empty();
+}
+
 /// The SI parameters of a trial of this plan: error model and tuning from the parameter file or
 /// inline document (or the reference set), site from `bench`, schedule from the plan's durations,
 /// two_position and rotation_rate_deg_s. `plan_dir` resolves a relative parameters_file.
 est::Parameters planParameters(const CampaignPlan& plan, const std::string& plan_dir = ".");
+
+/// The SI parameters of one unit's trials: planParameters with the unit's error model (its
+/// parameters or parameters_file, else the plan's) and its known mounting.
+est::Parameters unitParameters(const CampaignPlan& plan, const UnitConfig& unit, const std::string& plan_dir = ".");
 
 /// One trial of the plan.
 struct TrialSpec {

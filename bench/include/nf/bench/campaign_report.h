@@ -11,16 +11,33 @@
 
 namespace nf::bench {
 
+/// One unit of a multi-unit campaign, reported on its own (docs/reports.md "Several units").
+struct UnitReport {
+  db::CampaignUnit unit;  ///< position, serial, model
+  Report report;          ///< its trials only, scored against its own reference
+  CampaignVerdict verdict;
+};
+
 struct StoredReport {
   db::RowId campaign_id = 0;
   CampaignPlan plan;
+  /// A single unit's report; with several units, the chosen unit's (loadStoredReport's `unit`,
+  /// default the first).
   Report report;
   std::vector<AllanCurveRow> allan;
+  /// A multi-unit campaign's units, each with its own report and verdict, unit order; empty for a
+  /// single unit.
+  std::vector<UnitReport> units;
 };
 
 /// Throws std::runtime_error naming the campaign when it does not exist or its plan does not parse.
 /// `store` is the bench's SQLite file (db::Store) or the lab store (db::pg::LabReader).
-StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id = std::nullopt);
+/// `unit` (0-based, multi-unit campaigns) picks the unit `report` holds; out of range is refused.
+StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::RowId> campaign_id = std::nullopt,
+                              std::optional<int> unit = std::nullopt);
+/// A multi-unit campaign's units side by side (rows unit, columns algorithm: RMS of all azimuths,
+/// n, verdict counts and the unit's verdict), as fixed-width text; "" for a single unit.
+std::string formatUnitComparison(const StoredReport& report);
 
 /// The RMS table alone (rows algorithm, columns azimuth then all; RMS [95 % interval] in degrees),
 /// as fixed-width text for a terminal.

@@ -50,6 +50,26 @@ class DeviceSession {
   /// The log file the IMU replays, if it does: every trial replays it from its start (so a
   /// replayed trial is deterministic), and its end is the end of the data, not a device fault.
   virtual std::optional<std::string> replayedLog() const { return std::nullopt; }
+
+  // --- Several units on the table (docs/bench.md "Several units"); a single unit is unit 0. ---
+
+  /// The units whose IMUs each trial reads (the plan's units, or 1).
+  virtual int unitCount() const { return 1; }
+  /// Unit `unit`'s IMU during a trial (unit 0's is imu()); from the unit's own thread.
+  virtual hal::ImuSource& unitImu(int unit) {
+    (void)unit;
+    return imu();
+  }
+  /// Whether the units' trials share each status poll of the table (the n-th poll of every unit is
+  /// one request): true in the simulation, whose lockstep puts every unit's n-th poll at the same
+  /// sample; false on real devices, where each unit polls at its own IMU's time.
+  virtual bool sharesPolls() const { return false; }
+  /// Whether the table's sync latch counts this unit's samples (only one IMU can be wired to the
+  /// latch input: unit 0; every unit in the simulation, whose units share one clock).
+  virtual bool latchCountsUnit(int unit) const { return unit == 0; }
+  /// Unit `unit`'s trial has ended before the others': its IMU is read only to keep its bus
+  /// flowing from now on, and no longer paces the simulated world.
+  virtual void unitDone(int unit) { (void)unit; }
 };
 
 /// The campaign or a device is owned by another live process (its lock in the database): the run
@@ -57,6 +77,19 @@ class DeviceSession {
 class OwnedElsewhere : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// Where one unit of a multi-unit campaign is in the running trial (RunProgress::units).
+struct UnitProgress {
+  int unit = 0;  ///< 0-based position in the plan's units
+  std::string serial;
+  /// kWaiting: not in this attempt (finished before, or given up); kRunning: in the trial;
+  /// kFinished: its result is stored; kFailed: it failed alone (`detail` says why), the others go on.
+  enum class State { kWaiting, kRunning, kFinished, kFailed };
+  State state = State::kWaiting;
+  std::string phase;  ///< its trial's phase ("coarse", "fine") while running
+  double trial_fraction = 0.0;
+  std::string detail;  ///< kFailed: the one line of its failure
 };
 
 struct RunProgress {
@@ -71,6 +104,8 @@ struct RunProgress {
   State state = State::kTrial;
   std::string phase;    ///< "coarse", "fine", "suspended: <why>", "paused"
   double eta_s = -1.0;  ///< wall seconds to the end of the campaign; < 0: not known yet
+  /// A multi-unit campaign's units in the running trial, unit order; empty for a single unit.
+  std::vector<UnitProgress> units;
 };
 
 struct RunOptions {
@@ -85,12 +120,15 @@ struct RunOptions {
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
   std::function<void(const RunProgress&)> progress;
   std::function<void(const std::string&)> log;  ///< one-line notices: suspend, resume, retry
-  /// Every processed sample of the running trial (live plots); on the runner's thread.
+  /// Every processed sample of the running trial (live plots; LiveSample::unit says whose); on
+  /// the runner's thread, or with several units on the unit's own thread (one at a time per unit).
   std::function<void(const RunProgress&, const LiveSample&)> live;
   /// Every event as the runner stores it in the campaign's events table (time filled in), so a
-  /// display shows the same history `nfbench report --events` reads later; on the runner's thread.
+  /// display shows the same history `nfbench report --events` reads later (EventRecord::unit names
+  /// a unit's); on the runner's thread.
   std::function<void(const db::EventRecord&)> event;
-  /// Called after each trial ends (finished, failed or aborted), with its trial row id.
+  /// Called after each trial ends (finished, failed or aborted), with its trial row id; with
+  /// several units once per unit in the attempt (TrialResult::unit), on the runner's thread.
   std::function<void(db::RowId trial_id, const TrialResult& result)> trial_done;
   double suspend_poll_s = 0.5;     ///< wall time between recovery attempts
   double suspend_limit_s = 600.0;  ///< give up (campaign paused) after this long suspended
@@ -125,6 +163,14 @@ struct RunSummary {
   /// With the plan's publish_to: one line, what reached the lab store or why not (also an event).
   std::string publish_line;
   bool published_all = false;  ///< the last publish round ended with everything in the lab store
+  /// A multi-unit campaign's count per unit (unit order; empty for a single unit).
+  struct Unit {
+    int unit = 0;
+    std::string serial;
+    int finished_total = 0;
+    int failed_total = 0;  ///< set when completed
+  };
+  std::vector<Unit> units;
 };
 
 /// The settings of one trial of the plan (SI) with the filters' parameters.

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
@@ -58,6 +59,9 @@ class CampaignSession {
   /// part of the campaign (stored with its plan, so --resume with another unit is another plan).
   void setUnitUnderTest(const std::optional<std::string>& model, const std::optional<std::string>& serial,
                         const std::optional<std::string>& operator_name);
+  /// A multi-unit plan's serials and models, one per unit in plan order (setUnitSerials): the
+  /// desktop app's unit dialog. Part of the stored plan, as setUnitUnderTest's are.
+  void setUnitSerials(const std::vector<UnitUnderTest>& units);
   /// The simulated world's speed (0: max). Not part of the stored plan: a faster run of a campaign
   /// is the same campaign, and --resume finds it.
   void setSimulationSpeed(double speed);

@@ -4,6 +4,7 @@
 // session runs (campaign_session.h); loadCampaignPlan (campaign_plan.h) is written on it.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/estimation/parameters.h"
@@ -30,5 +31,12 @@ est::Parameters planFileParameters(const PlanFile& file);
 void setUnitUnderTest(CampaignPlan& plan, const std::optional<std::string>& model,
                       const std::optional<std::string>& serial, const std::optional<std::string>& operator_name,
                       const std::string& source);
+
+/// The serial (and model) of every unit of a multi-unit plan, given outside it (the desktop app's
+/// unit dialog, which asks each in turn): `units[i]` replaces units[i]'s serial and model, checked
+/// as the reader checks them (printable, at most 200 characters, serials unique and not empty),
+/// naming `campaign.units[i].serial`. `units` must hold one entry per unit of the plan. The plan
+/// is unchanged when one is refused.
+void setUnitSerials(CampaignPlan& plan, const std::vector<UnitUnderTest>& units, const std::string& source);
 
 }  // namespace nf::bench

@@ -112,6 +112,7 @@ enum class RunStatus { kFinished, kFailed, kAborted };
 const char* toString(RunStatus status);
 
 struct TrialResult {
+  int unit = 0;  ///< the unit whose result it is (several units: docs/bench.md "Several units")
   RunStatus status = RunStatus::kFailed;
   /// Why it did not finish (kind kNone when it did); its detail is the one-line reason.
   StopCause cause;
@@ -148,6 +149,7 @@ struct TrialResult {
 
 /// One processed IMU sample as a live display wants it (the desktop app's live trial plots).
 struct LiveSample {
+  int unit = 0;                                              ///< whose IMU (0: the single unit)
   double t_s = 0.0;                                          ///< IMU time since the trial's first sample
   const char* phase = "";                                    ///< "move", "settle", "spin-up", "coarse", "fine"
   Eigen::Vector3d gyro_rate = Eigen::Vector3d::Zero();       ///< dθ/dt [rad/s]

@@ -35,11 +35,22 @@ struct Provenance {
   std::string bench_id;       ///< (v5) the bench in a lab of benches; "" = the host name
 };
 
+/// (v8) One unit of a multi-unit campaign (docs/database.md "Units"): its position in the plan's
+/// `units` (the trials' `unit` column) and who it is. A single-unit campaign has none: its unit is
+/// the campaign's uut_model / uut_serial, unit 0.
+struct CampaignUnit {
+  int unit = 0;  ///< 0-based position in the plan's units
+  std::string serial;
+  std::string model;
+  bool operator==(const CampaignUnit& o) const { return unit == o.unit && serial == o.serial && model == o.model; }
+};
+
 struct NewCampaign {
   std::string name;             ///< optional label for lists
   std::string plan_json;        ///< the campaign plan, stored verbatim (must be valid JSON)
   std::string parameters_json;  ///< IMU/bench parameters in force (valid JSON; "{}" if none)
   Provenance provenance;
+  std::vector<CampaignUnit> units;  ///< (v8) a multi-unit campaign's units; empty: one unit
 };
 
 struct CampaignRecord {
@@ -49,6 +60,7 @@ struct CampaignRecord {
   std::string plan_json;
   std::string parameters_json;
   Provenance provenance;  ///< devices filled from the devices table
+  std::vector<CampaignUnit> units;  ///< (v8) a multi-unit campaign's units, unit order; empty: one unit
   std::string created_utc;
   CampaignStatus status = CampaignStatus::kPlanned;
 };
@@ -80,7 +92,8 @@ struct StoredStopCause {
 };
 
 struct PlannedTrial {
-  int index = 0;  ///< position in the plan's run order (unique per campaign)
+  int index = 0;  ///< position in the plan's run order (unique per campaign and unit)
+  int unit = 0;   ///< (v8) the unit whose trial it is (CampaignUnit::unit); 0 for a single unit
   double azimuth_deg = 0.0;
   std::string algorithm;  ///< fixed | two-position | continuous | continuous-ext
   int repeat = 0;
@@ -90,6 +103,9 @@ struct TrialRow {
   RowId id = 0;
   RowId campaign_id = 0;
   int index = 0;
+  /// (v8) the unit whose result the row holds: every unit of a multi-unit campaign has its own row
+  /// of each plan trial (its own status, attempts and result); 0 for a single unit and before v8
+  int unit = 0;
   double azimuth_deg = 0.0;
   std::string algorithm;
   int repeat = 0;
@@ -221,6 +237,9 @@ struct EventRecord {
   std::string message;
   EventSeverity severity = EventSeverity::kInfo;  ///< (v6)
   std::optional<StoredStopCause> cause;           ///< (v6) a trial's failure, a run's stop
+  /// (v8) the unit the event is about (CampaignUnit::unit) in a multi-unit campaign; none: the
+  /// campaign's or the table's, and every event of a single-unit campaign
+  std::optional<int> unit;
 };
 
 struct StoredEvent {

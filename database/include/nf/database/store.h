@@ -34,7 +34,7 @@ namespace nf::db {
 /// `PRAGMA application_id` of an nfbench database: "NFB1" in ASCII.
 inline constexpr std::int32_t kApplicationId = 0x4E464231;
 /// `PRAGMA user_version` this build writes; older files are migrated up to it.
-inline constexpr int kSchemaVersion = 7;
+inline constexpr int kSchemaVersion = 8;
 
 enum class StoreErrorKind {
   kNotFound,         ///< file missing and create_if_missing is false (or read-only)
