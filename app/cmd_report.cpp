@@ -91,6 +91,8 @@ std::string formatOneCampaign(const ReportArgs& args, const bench::StoredReport&
     return args.format == "csv" ? bench::formatEventsCsv(events, trial_index)
                                 : bench::formatEventsMarkdown(events, trial_index);
   }
+  // Several units: each unit's report, and in md and html their comparison first.
+  if (!stored.units.empty()) return bench::formatUnitsReport(stored, args.format, args.trials);
   if (args.format == "csv")
     return args.trials ? bench::formatTrialsCsv(stored.report) : bench::formatCsv(stored.report);
   if (args.format == "md") return bench::formatMarkdown(stored.report);

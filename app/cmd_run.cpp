@@ -154,13 +154,25 @@ void run(const RunArgs& args) {
   options.record_raw = !args.no_raw;
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_position = -1;
+  // Several units: how many are in the trial, and which failed in it.
+  const auto unitsLine = [](const bench::RunProgress& p) {
+    if (p.units.empty()) return std::string();
+    int running = 0;
+    std::string failed;
+    for (const bench::UnitProgress& u : p.units) {
+      if (u.state == bench::UnitProgress::State::kRunning) ++running;
+      if (u.state == bench::UnitProgress::State::kFailed) failed += " " + std::to_string(u.unit + 1);
+    }
+    return fmt::format("  units {} running{}", running, failed.empty() ? "" : ", failed:" + failed);
+  };
   options.progress = [&](const bench::RunProgress& p) {
     // Once a write to stderr failed (EPIPE from a closed pipe, EIO from a hung-up terminal), the
     // progress stops; the run goes on.
     if (args.quiet || !std::cerr) return;
     const std::string line = fmt::format("trial {} of {}  {:<14} az {:6.1f}  {:<8} {:3.0f}%  done {}  ETA {}",
                                          p.position, p.total, est::algorithmName(p.spec.algorithm), p.spec.azimuth_deg,
-                                         p.phase, 100.0 * p.trial_fraction, p.finished, clock(p.eta_s));
+                                         p.phase, 100.0 * p.trial_fraction, p.finished, clock(p.eta_s)) +
+                             unitsLine(p);
     if (tty) {
       std::cerr << "\r\033[K" << line << std::flush;
     } else if (p.position != last_position) {
@@ -196,7 +208,16 @@ void run(const RunArgs& args) {
             << summary.planned << " trials finished";
   if (summary.failed > 0) std::cout << ", " << summary.failed << " failed after all attempts";
   if (summary.retries > 0) std::cout << ", " << summary.retries << " retries";
-  std::cout << "\n" << bench::formatRmsTable(report.report);
+  if (report.units.empty()) {
+    std::cout << "\n" << bench::formatRmsTable(report.report);
+  } else {
+    // Several units: their comparison, then each unit's own table.
+    std::cout << "\n" << bench::formatUnitComparison(report);
+    for (const bench::UnitReport& u : report.units) {
+      std::cout << "\nunit " << u.unit.unit + 1 << " (" << bench::terminalText(u.unit.serial) << "): "
+                << bench::formatRmsTable(u.report);
+    }
+  }
   // The lab store never decides the exit code: the bench's file has every trial either way.
   if (!summary.publish_line.empty()) {
     (summary.published_all ? std::cout : std::cerr)

@@ -18,6 +18,7 @@ nf_add_library(bench
     src/imu_clock.cpp
     src/trial_timing.cpp
     src/trial_procedure.cpp
+    src/shared_table.cpp
     src/stop_cause.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp
@@ -48,7 +49,7 @@ nf_add_library(bench_lab
 # private: a user of the factory (the GUI) does not even get their include paths, so including a
 # driver header there fails to build.
 nf_add_library(bench_devices
-  SOURCES src/device_factory.cpp src/device_session.cpp src/campaign_session.cpp src/operator_message.cpp
+  SOURCES src/device_factory.cpp src/unit_buses.cpp src/device_session.cpp src/campaign_session.cpp src/operator_message.cpp
   DEPS nf::bench
   PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)
 

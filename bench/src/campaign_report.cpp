@@ -12,6 +12,7 @@
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/output_text.h"
 #include "nf/input/json_input.h"
+#include "report_svg.h"
 
 namespace nf::bench {
 
@@ -154,6 +155,100 @@ std::string formatUnitComparison(const StoredReport& report) {
     os << u.verdict.word << " (" << campaignVerdictCounts(u.verdict) << ")\n";
   }
   return os.str();
+}
+
+namespace {
+
+using report_detail::htmlText;
+
+std::string demoted(const std::string& markdown) {
+  std::istringstream in(markdown);
+  std::string out;
+  for (std::string line; std::getline(in, line);) out += (line.rfind('#', 0) == 0 ? "#" + line : line) + "\n";
+  return out;
+}
+
+std::string htmlBody(const std::string& page) {
+  const std::size_t open = page.find("<body>");
+  const std::size_t close = page.rfind("</body>");
+  if (open == std::string::npos || close == std::string::npos || close < open) return page;
+  return page.substr(open + 6, close - open - 6);
+}
+
+std::string cellOf(const Report& r, est::Algorithm a) {
+  const ReportRow* all = findRow(r, a, std::nullopt);
+  if (!all || all->n == 0) return "—";
+  return fmt::format("{:.3f} [{:.3f}, {:.3f}] (n {})", all->rms_deg, all->rms_lo_deg, all->rms_hi_deg, all->n);
+}
+
+}  // namespace
+
+std::string formatUnitsReport(const StoredReport& report, const std::string& format, bool trials) {
+  if (format == "csv") {
+    if (trials) {
+      std::string out;
+      for (const UnitReport& u : report.units) {
+        std::istringstream in(formatTrialsCsv(u.report));
+        std::string line;
+        std::getline(in, line);
+        if (out.empty()) out = line + ",uut_serial\n";
+        while (std::getline(in, line)) out += line + "," + csvField(u.unit.serial) + "\n";
+      }
+      return out;
+    }
+    std::string out = csvSummaryHeader() + "\n";
+    for (const UnitReport& u : report.units) {
+      for (const std::string& row : csvSummaryRows(u.report)) out += row + "\n";
+    }
+    return out;
+  }
+  const std::string& name = report.plan.name;
+  if (format == "md") {
+    std::ostringstream out;
+    out << "# Campaign report: " << markdownText(name) << " (" << report.units.size() << " units)\n\n";
+    out << "## Units compared\n\nRMS heading error [deg] of all azimuths with its 95 % interval, and each unit's "
+           "verdict.\n\n| unit | serial | model |";
+    for (est::Algorithm a : report.plan.algorithms) out << " " << est::algorithmName(a) << " |";
+    out << " verdict |\n|---|---|---|";
+    for (std::size_t i = 0; i < report.plan.algorithms.size(); ++i) out << "---|";
+    out << "---|\n";
+    for (const UnitReport& u : report.units) {
+      out << "| " << u.unit.unit + 1 << " | " << markdownText(u.unit.serial) << " | " << markdownText(u.unit.model)
+          << " |";
+      for (est::Algorithm a : report.plan.algorithms) out << " " << cellOf(u.report, a) << " |";
+      out << " " << u.verdict.word << " (" << campaignVerdictCounts(u.verdict) << ") |\n";
+    }
+    for (const UnitReport& u : report.units) {
+      out << "\n## Unit " << u.unit.unit + 1 << ": " << markdownText(u.unit.serial) << "\n\n"
+          << demoted(formatMarkdown(u.report));
+    }
+    return out.str();
+  }
+  std::ostringstream out;
+  const std::string title = "Campaign report: " + name + " (" + std::to_string(report.units.size()) + " units)";
+  out << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << htmlText(title)
+      << "</title>\n<style>\nbody{font-family:sans-serif;margin:2em;color:#222}\n"
+      << "table{border-collapse:collapse;margin:0.5em 0 1.5em}\n"
+      << "th,td{border:1px solid #bbb;padding:0.2em 0.5em}\nth{background:#eee}\ntd.num{text-align:right}\n"
+      << "svg{font-size:12px;font-family:sans-serif}\nsection.unit{border-top:2px solid #888;margin-top:2em}\n"
+      << "</style>\n</head>\n<body>\n<h1>" << htmlText(title) << "</h1>\n<h2>Units compared</h2>\n"
+      << "<p>RMS heading error [deg] of all azimuths with its 95 % interval, and each unit's verdict.</p>\n"
+      << "<table>\n<tr><th>unit</th><th>serial</th><th>model</th>";
+  for (est::Algorithm a : report.plan.algorithms) out << "<th>" << htmlText(std::string(est::algorithmName(a))) << "</th>";
+  out << "<th>verdict</th></tr>\n";
+  for (const UnitReport& u : report.units) {
+    out << "<tr><td class=\"num\">" << u.unit.unit + 1 << "</td><td>" << htmlText(u.unit.serial) << "</td><td>"
+        << htmlText(u.unit.model) << "</td>";
+    for (est::Algorithm a : report.plan.algorithms) out << "<td class=\"num\">" << htmlText(cellOf(u.report, a)) << "</td>";
+    out << "<td>" << htmlText(u.verdict.word + " (" + campaignVerdictCounts(u.verdict) + ")") << "</td></tr>\n";
+  }
+  out << "</table>\n";
+  for (const UnitReport& u : report.units) {
+    out << "<section class=\"unit\">\n<h2>Unit " << u.unit.unit + 1 << ": " << htmlText(u.unit.serial) << "</h2>\n"
+        << htmlBody(formatHtml(u.report, report.allan)) << "</section>\n";
+  }
+  out << "</body>\n</html>\n";
+  return out.str();
 }
 
 std::string formatRmsTable(const Report& report) {

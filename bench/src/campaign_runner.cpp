@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -90,7 +91,7 @@ class Runner {
     const std::string plan_json = lab ? lab->redactPlanJson(given) : given;
     summary_.campaign_id = run_detail::openCampaign(plan_, params_, specs_, plan_json, store_, devices_, options_,
                                                     locks_, [this](const std::string& line) { log(line); });
-    summary_.planned = static_cast<int>(specs_.size());
+    summary_.planned = static_cast<int>(specs_.size()) * (hasUnits(plan_) ? static_cast<int>(plan_.units.size()) : 1);
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
     event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
     publishing_.emplace(
@@ -100,12 +101,16 @@ class Runner {
 
     const std::vector<db::TrialRow> pending = store_.pendingTrials(summary_.campaign_id, plan_.max_attempts);
     summary_.finished_total = static_cast<int>(store_.finishedTrials(summary_.campaign_id).size());
-    to_run_ = static_cast<int>(pending.size());
     run_started_ = Clock::now();
-    for (const db::TrialRow& row : pending) {
-      const bool go_on = runOne(row);
-      publishing_->notices();
-      if (!go_on) break;
+    if (hasUnits(plan_)) {
+      runUnits(pending);
+    } else {
+      to_run_ = static_cast<int>(pending.size());
+      for (const db::TrialRow& row : pending) {
+        const bool go_on = runOne(row);
+        publishing_->notices();
+        if (!go_on) break;
+      }
     }
     finish();
     publishing_->finish(options_.publish_wait_s, summary_);
@@ -117,12 +122,14 @@ class Runner {
     if (options_.log) options_.log(line);
   }
   void event(std::optional<db::RowId> trial, const std::string& kind, const std::string& message,
-             db::EventSeverity severity = db::EventSeverity::kInfo, const StopCause* cause = nullptr) {
+             db::EventSeverity severity = db::EventSeverity::kInfo, const StopCause* cause = nullptr,
+             std::optional<int> unit = std::nullopt) {
     db::EventRecord e;
     e.time_utc = db::nowUtc();
     e.kind = kind;
     e.message = message;
     e.severity = severity;
+    e.unit = unit;
     if (cause != nullptr) e.cause = toStored(*cause);
     store_.addEvent(summary_.campaign_id, trial, e);
     if (options_.event) options_.event(e);
@@ -336,14 +343,307 @@ class Runner {
     }
   }
 
+  // --- Several units (docs/bench.md "Several units"). ---
+
+  std::string unitName(int unit) const {
+    return fmt::format("unit {} ({})", unit + 1, plan_.units[static_cast<std::size_t>(unit)].serial);
+  }
+
+  const est::Parameters& unitParams(int unit) const {
+    const auto u = static_cast<std::size_t>(unit);
+    return u < options_.unit_parameters.size() ? options_.unit_parameters[u] : params_;
+  }
+
+  /// A failure of the table, which every unit of the attempt shares (as opposed to a unit's own:
+  /// its gate, its IMU), after which the runner waits for the devices as with one unit.
+  static bool isTableTrouble(FailureKind kind) {
+    switch (kind) {
+      case FailureKind::kTurntable:
+      case FailureKind::kTurntableLinkLost:
+      case FailureKind::kMotionTimeout:
+      case FailureKind::kTurntableFault:
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  /// The pending rows by plan trial (every unit's row of a trial together), in plan order.
+  void runUnits(const std::vector<db::TrialRow>& pending) {
+    std::vector<std::vector<db::TrialRow>> groups;
+    for (const db::TrialRow& row : pending) {
+      if (groups.empty() || groups.back().front().index != row.index) groups.emplace_back();
+      groups.back().push_back(row);
+    }
+    to_run_ = static_cast<int>(groups.size());
+    unit_progress_.clear();
+    for (std::size_t i = 0; i < plan_.units.size(); ++i) {
+      UnitProgress u;
+      u.unit = static_cast<int>(i);
+      u.serial = plan_.units[i].serial;
+      unit_progress_.push_back(u);
+    }
+    for (const std::vector<db::TrialRow>& group : groups) {
+      const bool go_on = runGroup(group);
+      publishing_->notices();
+      if (!go_on) break;
+    }
+  }
+
+  void unitsProgress(const TrialSpec& spec, int attempt, double fraction, const std::string& phase,
+                     RunProgress::State state = RunProgress::State::kTrial) {
+    if (!options_.progress) return;
+    RunProgress p;
+    p.state = state;
+    p.position = spec.index + 1;
+    p.total = static_cast<int>(specs_.size());
+    p.finished = summary_.finished_total / static_cast<int>(plan_.units.size());  // trials, all units
+    p.spec = spec;
+    p.attempt = attempt;
+    p.trial_fraction = fraction;
+    p.phase = phase;
+    const double done = static_cast<double>(done_in_run_) + fraction;
+    if (done > 0.05) p.eta_s = seconds(Clock::now() - run_started_) / done * (static_cast<double>(to_run_) - done);
+    p.units = unit_progress_;
+    options_.progress(p);
+  }
+
+  /// Marks every row of `rows` not finished `how` (aborted) and stops the campaign as `stop` does.
+  bool stopUnitsRun(const std::vector<const db::TrialRow*>& rows, const StopCause& cause, bool paused) {
+    for (std::size_t i = 0; i + 1 < rows.size(); ++i) store_.markAborted(rows[i]->id, toStored(cause));
+    const std::optional<db::RowId> last = rows.empty() ? std::nullopt : std::optional<db::RowId>(rows.back()->id);
+    return paused ? stopPaused(last, cause) : stopAborted(last, cause);
+  }
+
+  /// Runs one plan trial for every unit whose row is pending, until each has finished or used its
+  /// attempts. A unit's own failure (its gate, its IMU) fails that unit alone: it is retried in the
+  /// trial's next attempt, with only the units that still need it on the table. A table failure
+  /// is every unit's: the runner suspends, pauses or aborts as with one unit. False: stop.
+  bool runGroup(const std::vector<db::TrialRow>& rows) {
+    const TrialSpec& spec = specOf(rows.front());
+    const std::size_t n_units = plan_.units.size();
+    std::vector<const db::TrialRow*> row_of(n_units, nullptr);
+    std::vector<int> attempts(n_units, 0);
+    for (const db::TrialRow& r : rows) {
+      row_of[static_cast<std::size_t>(r.unit)] = &r;
+      attempts[static_cast<std::size_t>(r.unit)] = r.attempts;
+    }
+    std::vector<bool> active(n_units, false);
+    for (const db::TrialRow& r : rows) active[static_cast<std::size_t>(r.unit)] = true;
+    const auto open_rows = [&] {
+      std::vector<const db::TrialRow*> out;
+      for (std::size_t u = 0; u < n_units; ++u) {
+        if (active[u]) out.push_back(row_of[u]);
+      }
+      return out;
+    };
+    while (true) {
+      if (!holdWhilePaused(spec) || set(options_.abort)) return stopUnitsRun(open_rows(), byOperator(), false);
+      std::vector<int> in_attempt(n_units, 0);
+      int attempt = 0;
+      for (std::size_t u = 0; u < n_units; ++u) {
+        UnitProgress& up = unit_progress_[u];
+        up.state = active[u] ? UnitProgress::State::kRunning : UnitProgress::State::kWaiting;
+        up.phase.clear();
+        up.trial_fraction = 0.0;
+        up.detail.clear();
+        if (!active[u]) continue;
+        const int a = ++attempts[u];
+        if (a > row_of[u]->attempts + 1) ++summary_.retries;
+        in_attempt[u] = a;
+        attempt = std::max(attempt, a);
+        store_.markRunning(row_of[u]->id, a);
+        event(row_of[u]->id, "trial", unitName(static_cast<int>(u)) + ": " + trialName(spec, a) + " started",
+              db::EventSeverity::kInfo, nullptr, static_cast<int>(u));
+      }
+      try {
+        devices_.beginUnitsTrial(spec, in_attempt);
+      } catch (const std::exception& e) {
+        const StopCause why = stopCause(FailureKind::kDevicesUnavailable, DeviceRole::kNone, e, e.what());
+        for (const db::TrialRow* r : open_rows()) store_.markFailed(r->id, toStored(why));
+        if (!afterUnitsSuspend(suspend(spec, attempt, why), open_rows())) return false;
+        giveUpExhausted(active, attempts, row_of);
+        if (open_rows().empty()) return true;
+        continue;
+      }
+      TrialScope scope(devices_);
+      std::vector<UnitTrial> trials;
+      std::vector<std::vector<db::EventRecord>> events(n_units);
+      std::mutex callbacks;  // the units' threads call back one at a time
+      for (std::size_t u = 0; u < n_units; ++u) {
+        if (!active[u]) continue;
+        UnitTrial t;
+        t.unit = static_cast<int>(u);
+        t.settings = trialSettings(plan_, unitParams(t.unit), spec);
+        t.settings.imu_warmup_s = plan_.units[u].imu.warmup_s;
+        t.settings.record_raw = options_.record_raw;
+        t.settings.reference_table_heading = reference();
+        t.settings.use_sync_latch = devices_.latchCountsUnit(t.unit);
+        t.imu = &devices_.unitImu(t.unit);
+        t.control.abort = options_.abort;
+        const int a = in_attempt[u];
+        t.control.progress = [this, &callbacks, &spec, u, a](double f, const char* phase) {
+          const std::lock_guard<std::mutex> lock(callbacks);
+          unit_progress_[u].trial_fraction = f;
+          unit_progress_[u].phase = phase;
+          // The trial's fraction is its slowest unit's still in it.
+          double slowest = 1.0;
+          for (const UnitProgress& p : unit_progress_) {
+            if (p.state == UnitProgress::State::kRunning) slowest = std::min(slowest, p.trial_fraction);
+          }
+          unitsProgress(spec, a, slowest, phase);
+        };
+        if (options_.live) {
+          RunProgress where;
+          where.position = spec.index + 1;
+          where.total = static_cast<int>(specs_.size());
+          where.spec = spec;
+          where.attempt = a;
+          t.control.live = [this, &callbacks, where](const LiveSample& l) {
+            const std::lock_guard<std::mutex> lock(callbacks);
+            options_.live(where, l);
+          };
+        }
+        t.control.event = [this, &callbacks, &events, u](const std::string& kind, const std::string& message) {
+          db::EventRecord e;
+          e.time_utc = db::nowUtc();
+          e.kind = kind == "fault" ? "fault" : "info";
+          e.message = unitName(static_cast<int>(u)) + ": " + kind + ": " + message;
+          e.severity = kind == "fault" ? db::EventSeverity::kAlarm : db::EventSeverity::kInfo;
+          e.unit = static_cast<int>(u);
+          const std::lock_guard<std::mutex> lock(callbacks);
+          events[u].push_back(e);
+          if (options_.event) options_.event(e);
+        };
+        trials.push_back(std::move(t));
+      }
+      UnitsTrialOptions how;
+      how.share_polls = devices_.sharesPolls();
+      how.unit_done = [this](int unit) { devices_.unitDone(unit); };
+      const std::string started = db::nowUtc();
+      std::vector<TrialResult> results = runUnitsTrial(trials, devices_.turntable(), how);
+      scope.end();
+      if (scope.failed()) log("trial " + std::to_string(spec.index + 1) + ": " + scope.error());
+      // Each unit's outcome, in unit order.
+      std::optional<StopCause> aborted;
+      std::optional<StopCause> estop;
+      std::optional<StopCause> table_trouble;
+      std::vector<std::size_t> failed;
+      for (std::size_t k = 0; k < trials.size(); ++k) {
+        const auto u = static_cast<std::size_t>(trials[k].unit);
+        TrialResult& result = results[k];
+        const db::TrialRow& row = *row_of[u];
+        UnitProgress& up = unit_progress_[u];
+        if (result.status == RunStatus::kFinished &&
+            commit(row, spec, trials[k].settings, started, result, events[u], &unitPredictions(trials[k].unit))) {
+          bool failing = false;
+          const std::string outcome = trialOutcome(spec, result, failing);
+          event(row.id, "trial", unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " finished: " + outcome,
+                failing ? db::EventSeverity::kAlarm : db::EventSeverity::kInfo, nullptr, trials[k].unit);
+          publishing_->trialStored();
+          if (options_.trial_done) options_.trial_done(row.id, result);
+          ++summary_.finished_now;
+          ++summary_.finished_total;
+          active[u] = false;
+          up.state = UnitProgress::State::kFinished;
+          up.trial_fraction = 1.0;
+          continue;
+        }
+        if (options_.trial_done) options_.trial_done(row.id, result);
+        for (const db::EventRecord& e : events[u]) store_.addEvent(summary_.campaign_id, row.id, e);
+        const StopCause& cause = result.cause;
+        up.state = UnitProgress::State::kFailed;
+        up.detail = cause.detail;
+        if (result.status == RunStatus::kAborted) {
+          if (!aborted) aborted = cause;
+          continue;
+        }
+        if (cause.kind == FailureKind::kEmergencyStop) {
+          if (!estop) estop = cause;
+          continue;
+        }
+        if (isTableTrouble(cause.kind) && !table_trouble) table_trouble = cause;
+        store_.markFailed(row.id, toStored(cause));
+        log(unitName(trials[k].unit) + ": trial " + std::to_string(spec.index + 1) + " attempt " +
+            std::to_string(in_attempt[u]) + " failed: " + cause.detail);
+        event(row.id, "trial", unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " failed: " + cause.detail,
+              db::EventSeverity::kAlarm, &cause, trials[k].unit);
+        failed.push_back(u);
+      }
+      unitsProgress(spec, attempt, 1.0, "attempt ended");
+      if (aborted) return stopUnitsRun(open_rows(), *aborted, false);
+      if (estop) {
+        StopCause paused = *estop;
+        paused.detail = "emergency stop: " + estop->detail +
+                        "; the table is stopped. Clear the e-stop, then resume the campaign";
+        return stopUnitsRun(open_rows(), paused, true);
+      }
+      if (table_trouble && !afterUnitsSuspend(suspend(spec, attempt, *table_trouble), open_rows())) return false;
+      giveUpExhausted(active, attempts, row_of);
+      if (open_rows().empty()) {
+        ++done_in_run_;
+        return true;
+      }
+      for (const std::size_t u : failed) {
+        if (!active[u]) continue;
+        event(row_of[u]->id, "retry",
+              unitName(static_cast<int>(u)) + ": retrying (attempt " + std::to_string(attempts[u] + 1) + " of " +
+                  std::to_string(plan_.max_attempts) + ")",
+              db::EventSeverity::kInfo, nullptr, static_cast<int>(u));
+      }
+    }
+  }
+
+  /// The prediction cache of a unit: shared by the units of one error model and mounting (a
+  /// prediction depends on them), which are most.
+  run_detail::PredictionCache& unitPredictions(int unit) {
+    const UnitConfig& me = plan_.units[static_cast<std::size_t>(unit)];
+    for (int u = 0; u < unit; ++u) {
+      const UnitConfig& other = plan_.units[static_cast<std::size_t>(u)];
+      if (other.parameters == me.parameters && other.parameters_file == me.parameters_file &&
+          other.mounting == me.mounting) {
+        return unitPredictions(u);
+      }
+    }
+    return unit_predictions_[unit];
+  }
+
+  /// Units whose attempts are used up are given up (the campaign goes on without them).
+  void giveUpExhausted(std::vector<bool>& active, const std::vector<int>& attempts,
+                       const std::vector<const db::TrialRow*>& row_of) {
+    for (std::size_t u = 0; u < active.size(); ++u) {
+      if (!active[u] || attempts[u] < plan_.max_attempts) continue;
+      active[u] = false;
+      ++summary_.failed;
+      event(row_of[u]->id, "trial",
+            unitName(static_cast<int>(u)) + ": trial " + std::to_string(row_of[u]->index + 1) + " given up after " +
+                std::to_string(attempts[u]) + " attempt(s)",
+            db::EventSeverity::kAlarm, nullptr, static_cast<int>(u));
+    }
+  }
+
+  bool afterUnitsSuspend(Suspend s, const std::vector<const db::TrialRow*>& rows) {
+    switch (s) {
+      case Suspend::kRecovered:
+        return true;
+      case Suspend::kAborted:
+        return stopUnitsRun(rows, byOperator(), false);
+      case Suspend::kGaveUp:
+        return stopUnitsRun(rows, summary_.stop, true);
+    }
+    return false;
+  }
+
   /// Stores a finished trial in one transaction. A store that fails turns the trial into an
   /// internal failure (nothing of it was committed), which the caller marks and retries.
   bool commit(const db::TrialRow& row, const TrialSpec& /*spec*/, const TrialSettings& settings,
-              const std::string& started, TrialResult& result, std::vector<db::EventRecord>& events) {
+              const std::string& started, TrialResult& result, std::vector<db::EventRecord>& events,
+              run_detail::PredictionCache* cache = nullptr) {
     db::TrialResultRecord record;
     try {
       record.trial_id = row.id;
-      record.result = record_detail::storedResult(plan_, result, predictions_.predicted(settings, result), started);
+      run_detail::PredictionCache& predictions = cache != nullptr ? *cache : predictions_;
+      record.result = record_detail::storedResult(plan_, result, predictions.predicted(settings, result), started);
       record.series = record_detail::seriesRows(result.series);
       record.raw_samples = std::move(result.raw);
       record.recording_format.sample_rate_hz = plan_.devices.imu.sample_rate_hz;
@@ -435,6 +735,15 @@ class Runner {
       if (r.status == db::TrialStatus::kFailed) ++summary_.failed_total;
     }
     summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
+    if (hasUnits(plan_)) {
+      for (std::size_t u = 0; u < plan_.units.size(); ++u) summary_.units.push_back({static_cast<int>(u), plan_.units[u].serial});
+      for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
+        if (r.unit < 0 || r.unit >= static_cast<int>(summary_.units.size())) continue;
+        RunSummary::Unit& u = summary_.units[static_cast<std::size_t>(r.unit)];
+        if (r.status == db::TrialStatus::kFinished) ++u.finished_total;
+        if (r.status == db::TrialStatus::kFailed) ++u.failed_total;
+      }
+    }
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kCompleted);
     event(std::nullopt, "info",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
@@ -460,6 +769,8 @@ class Runner {
   run_detail::RunLocks locks_;  // released first when the runner goes (declared last)
   int to_run_ = 0;
   int done_in_run_ = 0;
+  std::vector<UnitProgress> unit_progress_;  // several units: where each is in the running trial
+  std::map<int, run_detail::PredictionCache> unit_predictions_;
   Clock::time_point run_started_;
 };
 

@@ -27,8 +27,11 @@ class CampaignSession::WatchedDevices final : public DeviceSession {
   }
   void endTrial() override {
     owner_.setTrialTurntable(nullptr);
-    if (in_trial_ && owner_.observer_) owner_.observer_->trialEnding(inner_->imu());  // its devices still exist
+    if (in_trial_ && owner_.observer_) {
+      owner_.observer_->trialEnding(observed_unit_ ? inner_->unitImu(*observed_unit_) : inner_->imu());
+    }
     in_trial_ = false;
+    observed_unit_.reset();
     inner_->endTrial();
   }
   // Recovering, no trial holds the table: an e-stop aborts the run. The table is published again
@@ -45,8 +48,28 @@ class CampaignSession::WatchedDevices final : public DeviceSession {
   std::optional<db::BusLog> takeBusLog() override { return inner_->takeBusLog(); }
   std::vector<std::string> exclusiveResources() const override { return inner_->exclusiveResources(); }
   std::optional<std::string> replayedLog() const override { return inner_->replayedLog(); }
+  void beginUnitsTrial(const TrialSpec& spec, const std::vector<int>& attempts) override {
+    owner_.setTrialTurntable(nullptr);
+    in_trial_ = false;
+    inner_->beginUnitsTrial(spec, attempts);
+    owner_.setTrialTurntable(&inner_->turntable());
+    in_trial_ = true;
+    if (owner_.observer_) owner_.observer_->trialStarted(inner_->turntable(), inner_->unitImu(firstUnit(attempts)));
+    observed_unit_ = firstUnit(attempts);
+  }
+  int unitCount() const override { return inner_->unitCount(); }
+  hal::ImuSource& unitImu(int unit) override { return inner_->unitImu(unit); }
+  bool sharesPolls() const override { return inner_->sharesPolls(); }
+  bool latchCountsUnit(int unit) const override { return inner_->latchCountsUnit(unit); }
+  void unitDone(int unit) override { inner_->unitDone(unit); }
 
  private:
+  static int firstUnit(const std::vector<int>& attempts) {
+    for (std::size_t i = 0; i < attempts.size(); ++i) {
+      if (attempts[i] > 0) return static_cast<int>(i);
+    }
+    return 0;
+  }
   // The trial's turntable: every call goes to the session's, and each status it reads is observed.
   class ObservedTurntable final : public hal::Turntable {
    public:
@@ -79,10 +102,16 @@ class CampaignSession::WatchedDevices final : public DeviceSession {
   std::unique_ptr<DeviceSession> inner_;
   ObservedTurntable table_;
   bool in_trial_ = false;
+  std::optional<int> observed_unit_;  // several units: the unit the observer watches
 };
 
 CampaignSession::CampaignSession(PlanFile file)
-    : file_(std::move(file)), stored_speed_(file_.plan.devices.simulation.speed), params_(planFileParameters(file_)) {}
+    : file_(std::move(file)), stored_speed_(file_.plan.devices.simulation.speed), params_(planFileParameters(file_)) {
+  // Each unit's parameters, once (its own parameters_file read here, refused as the plan's is).
+  if (hasUnits(file_.plan)) {
+    for (const UnitConfig& u : file_.plan.units) unit_params_.push_back(unitParameters(file_.plan, u, file_.dir));
+  }
+}
 
 CampaignSession::~CampaignSession() = default;
 
@@ -135,6 +164,8 @@ std::string CampaignSession::storedPlanJson() const {
 }
 
 void CampaignSession::open(const std::string& db_path) {
+  // The units' buses before anything is created: a refused plan leaves no database behind.
+  checkUnitBuses(file_.plan, file_.dir, force_simulated_);
   db::Store store = db::Store::open(db_path);
   std::unique_ptr<DeviceSession> devices =
       openDeviceSession(file_.plan, params_, file_.dir, force_simulated_, device_options_);
@@ -151,6 +182,7 @@ RunSummary CampaignSession::run(RunOptions options) {
   options.abort = &abort_;
   options.pause = &pause_;
   options.plan_json = storedPlanJson();
+  options.unit_parameters = unit_params_;
   return runCampaign(file_.plan, params_, *store_, *devices_, options);
 }
 

@@ -44,8 +44,13 @@ void checkResumable(const db::Store& store, db::RowId id, const std::string& pla
   if (!same) throw std::runtime_error(which + ": the campaign was run with another plan than --campaign");
 }
 
-db::PlannedTrial plannedTrial(const TrialSpec& s) {
-  return {s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat};
+db::PlannedTrial plannedTrial(const TrialSpec& s, int unit) {
+  return {s.index, s.azimuth_deg, std::string(est::algorithmName(s.algorithm)), s.repeat, unit};
+}
+
+/// Every unit has its own row of each plan trial (a single unit: unit 0).
+int unitRows(const CampaignPlan& plan) {
+  return hasUnits(plan) ? static_cast<int>(plan.units.size()) : 1;
 }
 
 }  // namespace
@@ -100,9 +105,11 @@ db::RowId openCampaign(const CampaignPlan& plan, const est::Parameters& params, 
     std::vector<db::PlannedTrial> missing;
     const std::vector<db::TrialRow> existing = store.trials(*id);
     for (const TrialSpec& s : specs) {
-      bool found = false;
-      for (const db::TrialRow& r : existing) found |= r.index == s.index;
-      if (!found) missing.push_back(plannedTrial(s));
+      for (int unit = 0; unit < unitRows(plan); ++unit) {
+        bool found = false;
+        for (const db::TrialRow& r : existing) found |= r.index == s.index && r.unit == unit;
+        if (!found) missing.push_back(plannedTrial(s, unit));
+      }
     }
     if (!missing.empty()) store.insertPlannedTrials(*id, missing);
     return *id;
@@ -118,10 +125,17 @@ db::RowId openCampaign(const CampaignPlan& plan, const est::Parameters& params, 
   c.provenance.uut_model = plan.unit_under_test.model;
   c.provenance.uut_serial = plan.unit_under_test.serial;
   c.provenance.operator_name = plan.operator_name;
+  if (hasUnits(plan)) {
+    for (std::size_t i = 0; i < plan.units.size(); ++i) {
+      c.units.push_back({static_cast<int>(i), plan.units[i].serial, plan.units[i].model});
+    }
+  }
   const db::RowId id = store.createCampaign(c);
   locks.lock("campaign:" + std::to_string(id), id, "campaign " + std::to_string(id));
   std::vector<db::PlannedTrial> planned;
-  for (const TrialSpec& s : specs) planned.push_back(plannedTrial(s));
+  for (const TrialSpec& s : specs) {
+    for (int unit = 0; unit < unitRows(plan); ++unit) planned.push_back(plannedTrial(s, unit));
+  }
   store.insertPlannedTrials(id, planned);
   return id;
 }

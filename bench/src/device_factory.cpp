@@ -8,9 +8,12 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include <fmt/format.h>
 
 #include "nf/bench/parameter_file.h"
 #include "nf/core/units.h"
@@ -26,6 +29,7 @@
 #include "nf/hal/modbus/register_profile.h"
 #include "nf/hal/modbus/sim_turntable_server.h"
 #include "nf/hal/sim/sim_world.h"
+#include "unit_buses.h"
 
 namespace nf::bench {
 namespace {
@@ -110,9 +114,14 @@ class RigImuLink final : public ImuLink {
     const hal::ReadStatus s = inner_.read(sample, timeout_s);
     if (s == hal::ReadStatus::kSample && timed_world_ != nullptr)
       sample.host_t = timed_world_->noteReceived(sample.seq);
-    if (world_ != nullptr && s == hal::ReadStatus::kSample) world_->noteConsumed(sample.seq + 1);
+    if (world_ != nullptr && s == hal::ReadStatus::kSample && !detached_.load(std::memory_order_relaxed)) {
+      world_->noteConsumed(sample.seq + 1);
+    }
     return s;
   }
+  /// Several units: this unit's trial has ended; draining its bus must not move the lockstep
+  /// (which follows the furthest reader still in the trial).
+  void detach() { detached_.store(true); }
   double hostNow() const override { return timed_world_ != nullptr ? timed_world_->hostNow() : inner_.hostNow(); }
   hal::ImuIntegrity integrity() const override { return inner_.integrity(); }
   std::optional<hal::ImuStatusReport> lastStatus() const override { return inner_.lastStatus(); }
@@ -125,6 +134,7 @@ class RigImuLink final : public ImuLink {
   hal::can::FrameIo& rx_;
   hal::sim::SimWorld* world_;
   hal::sim::SimWorld* timed_world_;
+  std::atomic<bool> detached_{false};
 };
 
 /// Records what crosses a FrameIo into a candump log in memory.
@@ -205,6 +215,17 @@ SimFault parseSimFault(const std::string& text) {
   f.trial_index = static_cast<int>(number(1, "trial index"));
   f.at_s = number(2, "time [s]");
   if (expected == 4) f.duration_s = number(3, "stall [s]");
+  if (expected == 4 && parts.size() == 5) {
+    // imu-stall's unit (several units), 1-based as the screens number them.
+    const double unit = number(4, "unit");
+    if (unit < 1 || unit != std::floor(unit) || unit > kMaxUnits) {
+      throw ConfigError("--sim-fault '" + text + "': unit '" + parts[4] + "' is not one of 1.." +
+                            std::to_string(kMaxUnits),
+                        "--sim-fault");
+    }
+    f.unit = static_cast<int>(unit) - 1;
+    expected = 5;
+  }
   if (parts.size() != expected)
     throw ConfigError("--sim-fault '" + text + "': expected " + std::to_string(expected) + " fields", "--sim-fault");
   return f;
@@ -257,7 +278,7 @@ std::shared_ptr<const hal::can::ImuProfile> loadImuProfile(const ImuConfig& c, c
 }
 
 std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir, const ImuNames& names,
-                                 std::shared_ptr<const hal::can::ImuProfile> profile) {
+                                 std::shared_ptr<const hal::can::ImuProfile> profile, std::uint32_t id_offset) {
   if (!profile) profile = loadImuProfile(c, plan_dir, names);
   double rate = c.sample_rate_hz;
   if (rate == 0.0) rate = profile ? profile->sample_rate_hz : 100.0;
@@ -269,9 +290,12 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
   switch (c.kind) {
     case ImuKind::kSocketCan: {
       // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
-      auto socket =
-          hal::can::openSocketCan(c.interface, hal::can::SocketApi::system(),
-                                  profile ? hal::can::profileCanFilters(*profile) : hal::can::nativeCanFilters());
+      // A unit with an identifier offset (several units on one bus) passes exactly its own.
+      auto socket = hal::can::openSocketCan(
+          c.interface, hal::can::SocketApi::system(),
+          id_offset != 0 ? unit_detail::unitCanFilters(profile.get(), id_offset)
+          : profile      ? hal::can::profileCanFilters(*profile)
+                         : hal::can::nativeCanFilters());
       if (fd) socket->enableCanFd();
       io = std::move(socket);
       break;
@@ -289,7 +313,77 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
       throw ConfigError(names.source + ": a simulated IMU needs the simulated turntable (run with --sim)",
                         names.source);
   }
+  if (id_offset != 0) io = std::make_unique<unit_detail::OffsetFrameIo>(std::move(io), id_offset);
   return std::make_unique<OwnedImuLink>(std::move(io), std::move(profile), rate);
+}
+
+void checkUnitBuses(const CampaignPlan& plan, const std::string& plan_dir, bool force_simulated) {
+  if (!hasUnits(plan)) return;
+  const bool simulated = runsSimulated(plan, force_simulated);
+  struct OnBus {
+    std::size_t unit;
+    std::vector<struct can_filter> ids;  // on the bus, offset applied
+    double frames;
+  };
+  std::vector<std::pair<std::string, std::vector<OnBus>>> buses;
+  const double rate = plan.devices.imu.sample_rate_hz;
+  for (std::size_t i = 0; i < plan.units.size(); ++i) {
+    const UnitConfig& u = plan.units[i];
+    const std::string at = "campaign.units[" + std::to_string(i) + "].imu.";
+    ImuNames names;
+    names.profile = at + "profile";
+    names.rate = at + "profile";  // the profile's rate against the plan's: the unit's field is its profile
+    names.source = at + "kind";
+    const std::shared_ptr<const hal::can::ImuProfile> profile = loadImuProfile(u.imu, plan_dir, names);
+    std::vector<struct can_filter> ids = unit_detail::unitCanFilters(profile.get(), 0);
+    for (can_filter& f : ids) {
+      const bool extended = (f.can_id & CAN_EFF_FLAG) != 0;
+      const std::uint64_t top = extended ? CAN_EFF_MASK : CAN_SFF_MASK;
+      const std::uint64_t moved = static_cast<std::uint64_t>(f.can_id & top) + u.id_offset;
+      if (moved > top) {
+        throw ConfigError(fmt::format("{}id_offset: {:#x} moves identifier {:#x} beyond the {} range (at most {:#x})",
+                                      at, u.id_offset, f.can_id & top, extended ? "29-bit" : "11-bit", top),
+                          at + "id_offset");
+      }
+      f.can_id = (f.can_id & ~static_cast<canid_t>(top)) | static_cast<canid_t>(moved);
+    }
+    const std::string bus = simulated ? "simulated bus '" + u.imu.interface + "'"
+                            : u.imu.kind == ImuKind::kSocketCan ? "SocketCAN " + u.imu.interface
+                                                                : "SLCAN " + u.imu.port;
+    auto it = std::find_if(buses.begin(), buses.end(), [&](const auto& b) { return b.first == bus; });
+    if (it == buses.end()) {
+      buses.emplace_back(bus, std::vector<OnBus>{});
+      it = std::prev(buses.end());
+    }
+    for (const OnBus& other : it->second) {
+      for (const can_filter& a : ids) {
+        for (const can_filter& b : other.ids) {
+          if (a.can_id != b.can_id) continue;
+          throw ConfigError(fmt::format("{}id_offset: identifier {:#x} on the {} is also units[{}]'s (give this unit "
+                                        "another id_offset, or a bus of its own)",
+                                        at, a.can_id & CAN_EFF_MASK, bus, other.unit),
+                            at + "id_offset");
+        }
+      }
+    }
+    it->second.push_back({i, std::move(ids), unit_detail::framesPerSample(profile.get(), rate)});
+  }
+  for (const auto& [bus, units] : buses) {
+    const UnitConfig& first = plan.units[units.front().unit];
+    double frames = 0.0;
+    for (const OnBus& u : units) frames += u.frames;
+    const double bits_per_s = frames * rate * kBitsPerClassicFrame;
+    const double load = bits_per_s / first.imu.bitrate;
+    if (load <= kMaxBusLoad) continue;
+    const std::string at = "campaign.units[" + std::to_string(units.back().unit) + "].imu.";
+    throw ConfigError(
+        fmt::format("{}interface: the {} would be loaded {:.0f} % ({} unit(s), {:.2f} frames per sample in all, × {:g} "
+                    "Hz × {:g} bits = {:.0f} kbit/s of {:g} kbit/s; at most {:.0f} %): give units buses of their own "
+                    "(units[].imu.interface) or use CAN FD (a profile with longer frames)",
+                    at, bus, 100.0 * load, units.size(), frames, rate, kBitsPerClassicFrame, bits_per_s / 1000.0,
+                    first.imu.bitrate / 1000.0, 100.0 * kMaxBusLoad),
+        at + "interface");
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -306,6 +400,27 @@ struct SimulatedRig::Parts {
   std::unique_ptr<RigImuLink> link;
   std::atomic<bool> pacing{false};
   std::thread pacer;
+  // Several units: each bus (a socketpair written under one lock, read through a demux) and each
+  // unit's emulator, transport views, source and link (unit 0's are these too).
+  struct Bus {
+    std::string name;
+    std::vector<std::vector<struct can_filter>> filters;  // of its units, in their order on it
+    std::unique_ptr<hal::can::FdFrameIo> tx;
+    std::unique_ptr<hal::can::FdFrameIo> rx;
+    std::unique_ptr<unit_detail::LockedWriter> writer;
+    std::unique_ptr<unit_detail::BusDemux> demux;
+  };
+  struct Unit {
+    std::size_t bus = 0;
+    std::size_t on_bus = 0;  // its position among the bus's units
+    std::unique_ptr<unit_detail::OffsetFrameIo> out;
+    std::unique_ptr<unit_detail::OffsetFrameIo> in;
+    std::unique_ptr<hal::can::SimImu> sim_imu;
+    std::unique_ptr<hal::can::CanImuSource> source;
+    std::unique_ptr<RigImuLink> link;
+  };
+  std::vector<Bus> buses;
+  std::vector<Unit> units;
 
   ~Parts() {
     // Producers first (the emulator uses the world and the tx end; the pacer the world), with the
@@ -313,6 +428,19 @@ struct SimulatedRig::Parts {
     // never join. Then the consumer side, then the driver (it sends stop) before its server, and
     // the world last.
     if (world) world->setLockstep(0);
+    if (world) world->stopUnits();
+    for (Unit& u : units) {
+      if (u.sim_imu) u.sim_imu->stop();
+    }
+    for (Unit& u : units) u.sim_imu.reset();
+    for (Unit& u : units) {
+      u.link.reset();
+      u.source.reset();
+      u.in.reset();
+      u.out.reset();
+    }
+    units.clear();
+    buses.clear();
     if (sim_imu) sim_imu->stop();
     sim_imu.reset();
     pacing.store(false);
@@ -328,6 +456,120 @@ struct SimulatedRig::Parts {
   }
 };
 
+namespace {
+
+/// A turntable fault of the rig (an e-stop, a dropped link) fired from unit 0's emulator at its
+/// sample: the world's own clock. A drive fault is the server's to schedule.
+hal::can::SimImu::SampleFn withTableFaults(hal::can::SimImu::SampleFn next, const std::vector<SimFault>& faults,
+                                           hal::sim::SimWorld& world, hal::modbus::SimTurntableServer* server,
+                                           double rate) {
+  for (const SimFault& f : faults) {
+    if (f.kind == SimFault::Kind::kImuStall) continue;
+    if (server == nullptr) throw std::logic_error("SimulatedRig: a turntable fault needs the served turntable");
+    if (f.kind == SimFault::Kind::kDriveFault) {
+      server->scheduleDriveFault(f.at_s);
+      continue;
+    }
+    const auto at_seq = static_cast<std::uint64_t>(std::llround(f.at_s * rate));
+    const bool drop = f.kind == SimFault::Kind::kTurntableDrop;
+    hal::sim::SimWorld* w = &world;
+    next = [next, w, server, at_seq, drop] {
+      est::ImuSample s = next();
+      if (s.seq == at_seq) {
+        if (drop) {
+          server->dropConnections();
+        } else {
+          w->withTable([](hal::sim::TableModel& t) { t.emergencyStop(); });
+        }
+      }
+      return s;
+    };
+  }
+  return next;
+}
+
+}  // namespace
+
+void SimulatedRig::startUnits(Parts& p, const SimulatedRigConfig& config, const hal::sim::SimWorldConfig& c,
+                              std::uint64_t lockstep_window) {
+  // The buses, in the order their first unit names them.
+  for (std::size_t i = 0; i < config.units.size(); ++i) {
+    const SimulatedUnitConfig& u = config.units[i];
+    std::size_t b = 0;
+    while (b < p.buses.size() && p.buses[b].name != u.bus) ++b;
+    if (b == p.buses.size()) {
+      p.buses.emplace_back();
+      p.buses.back().name = u.bus;
+    }
+    Parts::Unit unit;
+    unit.bus = b;
+    unit.on_bus = p.buses[b].filters.size();
+    p.buses[b].filters.push_back(unit_detail::unitCanFilters(u.imu_profile.get(), u.id_offset));
+    p.units.push_back(std::move(unit));
+  }
+  for (Parts::Bus& bus : p.buses) {
+    int fds[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
+      throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
+    }
+    // The whole window of every unit on the bus, twice over (as the one IMU's rig).
+    const auto on_bus = static_cast<std::uint64_t>(bus.filters.size());
+    const int buffer_bytes = static_cast<int>(std::max<std::uint64_t>(65536, 2 * 7 * 16 * lockstep_window * on_bus));
+    ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
+    const std::string what = "simulated IMU bus " + (bus.name.empty() ? std::string("(shared)") : "'" + bus.name + "'");
+    bus.tx = std::make_unique<hal::can::FdFrameIo>(fds[0], what + " (socketpair)");
+    bus.rx = std::make_unique<hal::can::FdFrameIo>(fds[1], what + " (socketpair)");
+    bool fd = false;
+    for (std::size_t i = 0; i < config.units.size(); ++i) {
+      const SimulatedUnitConfig& u = config.units[i];
+      if (&p.buses[p.units[i].bus] == &bus && u.imu_profile && u.imu_profile->needsCanFd()) fd = true;
+    }
+    if (fd) {
+      bus.tx->enableCanFd();
+      bus.rx->enableCanFd();
+    }
+    bus.writer = std::make_unique<unit_detail::LockedWriter>(*bus.tx);
+    bus.demux = std::make_unique<unit_detail::BusDemux>(*bus.rx, bus.filters);
+  }
+  hal::sim::SimWorld& world = *p.world;
+  for (std::size_t i = 0; i < config.units.size(); ++i) {
+    const SimulatedUnitConfig& u = config.units[i];
+    Parts::Unit& unit = p.units[i];
+    Parts::Bus& bus = p.buses[unit.bus];
+    unit.out = std::make_unique<unit_detail::OffsetFrameIo>(*bus.writer, u.id_offset);
+    unit.in = std::make_unique<unit_detail::OffsetFrameIo>(bus.demux->view(unit.on_bus), u.id_offset);
+    hal::can::SimImuConfig imu_config;
+    imu_config.sample_rate = c.sample_rate;
+    imu_config.profile = u.imu_profile;
+    imu_config.samples_per_write = c.speed == 0.0 ? 16 : 1;
+    hal::can::SimImu::SampleFn next;
+    if (i == 0) {
+      if (c.speed == 0.0) imu_config.source_would_wait = [&world] { return world.producerWouldWait(); };
+      next = withTableFaults(hal::can::SimImu::fromWorld(world), config.faults, world, p.server.get(), c.sample_rate);
+    } else {
+      if (c.speed == 0.0) imu_config.source_would_wait = [&world, i] { return world.unitWouldWait(i); };
+      next = [&world, i] { return world.nextUnitSample(i); };
+    }
+    std::vector<SimFault> stalls = u.faults;
+    if (i == 0) stalls.insert(stalls.end(), config.faults.begin(), config.faults.end());
+    for (const SimFault& f : stalls) {
+      if (f.kind != SimFault::Kind::kImuStall) continue;
+      const auto at_seq = static_cast<std::uint64_t>(std::llround(f.at_s * c.sample_rate));
+      imu_config.faults.push_back({hal::can::FaultKind::kStallWall, at_seq, 0, f.duration_s, 0});
+    }
+    unit.sim_imu = std::make_unique<hal::can::SimImu>(*unit.out, next, imu_config);
+    if (u.imu_profile) {
+      unit.source = std::make_unique<hal::can::CanImuSource>(
+          *unit.in, std::make_unique<hal::can::ProfileDecoder>(*u.imu_profile), c.sample_rate);
+    } else {
+      unit.source = std::make_unique<hal::can::CanImuSource>(*unit.in, c.sample_rate);
+    }
+    unit.link = std::make_unique<RigImuLink>(*unit.source, *unit.in, c.speed == 0.0 ? &world : nullptr, nullptr);
+  }
+  if (c.speed == 0.0) world.setLockstep(lockstep_window);
+  for (Parts::Unit& unit : p.units) unit.sim_imu->start();
+}
+
 SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_unique<Parts>()) {
   Parts& p = *parts_;  // on a throw below, ~Parts tears down whatever was built
   hal::sim::SimWorldConfig c;
@@ -342,6 +584,28 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   c.seed = config.seed;
   c.speed = config.speed;
   c.timing = config.timing;
+  if (!config.units.empty()) {
+    if (!config.imu || config.record_bus_log) {
+      throw std::logic_error("SimulatedRig: several units need the IMU and no bus log");
+    }
+    const auto mounted = [](const SimulatedUnitConfig& u, hal::sim::SimUnitConfig& w) {
+      w.errors = u.errors;
+      w.lever_arm = Eigen::Vector3d(u.lever_arm_m.data());
+      w.mounting_misalignment = Eigen::Vector3d(u.misalignment_deg.data()) * kRadPerDeg;
+      w.seed = u.seed;
+    };
+    hal::sim::SimUnitConfig first;
+    mounted(config.units.front(), first);
+    c.errors = first.errors;
+    c.lever_arm = first.lever_arm;
+    c.mounting_misalignment = first.mounting_misalignment;
+    c.seed = first.seed;
+    for (std::size_t i = 1; i < config.units.size(); ++i) {
+      hal::sim::SimUnitConfig w;
+      mounted(config.units[i], w);
+      c.extra_units.push_back(w);
+    }
+  }
   p.world = std::make_unique<hal::sim::SimWorld>(c);
   const bool timed = c.timing.enabled();
   // Timed, the world must run further ahead of its reader: a poll asks for the encoder up to the
@@ -388,6 +652,10 @@ SimulatedRig::SimulatedRig(const SimulatedRigConfig& config) : parts_(std::make_
   // The driver connects before the IMU starts: its connect() must not wait for a lockstep whose
   // consumer is not reading yet.
   if (p.table) p.table->connect();
+  if (!config.units.empty()) {
+    startUnits(p, config, c, lockstep_window);
+    return;
+  }
 
   // A stream socketpair carrying struct can_frame records (FdFrameIo reassembles them and reads
   // ahead in blocks). A SEQPACKET pair queues only net.unix.max_dgram_qlen (10) records, so the
@@ -476,8 +744,26 @@ hal::Turntable& SimulatedRig::turntable() {
 }
 
 ImuLink& SimulatedRig::imu() {
+  if (!parts_->units.empty()) return *parts_->units.front().link;
   if (!parts_->link) throw std::logic_error("SimulatedRig: no IMU in this rig");
   return *parts_->link;
+}
+
+int SimulatedRig::imuCount() const {
+  return parts_->units.empty() ? 1 : static_cast<int>(parts_->units.size());
+}
+
+ImuLink& SimulatedRig::imu(int unit) {
+  if (parts_->units.empty()) {
+    if (unit != 0) throw std::out_of_range("SimulatedRig: one IMU, no unit " + std::to_string(unit));
+    return imu();
+  }
+  return *parts_->units.at(static_cast<std::size_t>(unit)).link;
+}
+
+void SimulatedRig::unitDone(int unit) {
+  if (parts_->units.empty()) return;
+  parts_->units.at(static_cast<std::size_t>(unit)).link->detach();
 }
 
 std::string SimulatedRig::serverUrl() const {

@@ -1,6 +1,10 @@
 #include "nf/bench/device_session.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "nf/bench/device_factory.h"
 #include "nf/core/units.h"
@@ -63,7 +67,68 @@ class SimulatedSession : public DeviceSession {
         params_(params),
         options_(options),
         profile_(loadRegisterProfile(plan.devices.turntable, TurntableUse::kTrial, plan_dir)),
-        imu_profile_(loadImuProfile(plan.devices.imu, plan_dir)) {}
+        imu_profile_(loadImuProfile(plan.devices.imu, plan_dir)) {
+    for (std::size_t i = 0; i < plan.units.size(); ++i) {
+      const UnitConfig& u = plan.units[i];
+      ImuNames names;
+      names.profile = names.rate = "campaign.units[" + std::to_string(i) + "].imu.profile";
+      unit_profiles_.push_back(loadImuProfile(u.imu, plan_dir, names));
+      unit_errors_.push_back(unitParameters(plan, u, plan_dir).imu);
+    }
+  }
+
+  int unitCount() const override { return hasUnits(plan_) ? static_cast<int>(plan_.units.size()) : 1; }
+
+  /// Only the units of this attempt are in the rig: rig unit j is plan unit in_rig_[j], each drawing
+  /// from its own seed for its own attempt, so a unit's trial is the same whoever else is on the table.
+  void beginUnitsTrial(const TrialSpec& spec, const std::vector<int>& attempts) override {
+    if (!hasUnits(plan_)) {
+      beginTrial(spec, attempts.empty() ? 1 : attempts.front());
+      return;
+    }
+    rig_.reset();
+    in_rig_.clear();
+    int first_attempt = 1;
+    for (std::size_t i = 0; i < attempts.size(); ++i) {
+      if (attempts[i] <= 0) continue;
+      if (in_rig_.empty()) first_attempt = attempts[i];
+      in_rig_.push_back(static_cast<int>(i));
+    }
+    SimulatedRigConfig c = simulatedRigConfig(plan_, params_, spec, first_attempt);
+    c.register_profile = profile_;
+    c.driver = TurntableUse::kTrial;
+    for (const int i : in_rig_) {
+      const UnitConfig& u = plan_.units[static_cast<std::size_t>(i)];
+      SimulatedUnitConfig s;
+      s.errors = unit_errors_[static_cast<std::size_t>(i)];
+      s.lever_arm_m = u.lever_arm_m;
+      s.misalignment_deg = u.misalignment_deg;
+      s.seed = trialSeed(u.seed, spec.index, attempts[static_cast<std::size_t>(i)]);
+      s.imu_profile = unit_profiles_[static_cast<std::size_t>(i)];
+      s.id_offset = u.id_offset;
+      s.bus = u.imu.interface;
+      for (const SimFault& f : options_.sim_faults) {
+        if (f.trial_index == spec.index && attempts[static_cast<std::size_t>(i)] == 1 &&
+            f.kind == SimFault::Kind::kImuStall && f.unit == i) {
+          s.faults.push_back(f);
+        }
+      }
+      c.units.push_back(std::move(s));
+    }
+    for (const SimFault& f : options_.sim_faults) {
+      if (f.trial_index == spec.index && first_attempt == 1 && f.kind != SimFault::Kind::kImuStall) c.faults.push_back(f);
+    }
+    rig_ = std::make_unique<SimulatedRig>(c);
+  }
+  hal::ImuSource& unitImu(int unit) override {
+    if (!hasUnits(plan_)) return imu();
+    return rig_->imu(rigUnit(unit));
+  }
+  bool sharesPolls() const override { return true; }
+  bool latchCountsUnit(int) const override { return true; }  // one world, one clock for all
+  void unitDone(int unit) override {
+    if (hasUnits(plan_) && rig_) rig_->unitDone(rigUnit(unit));
+  }
 
   void beginTrial(const TrialSpec& spec, int attempt) override {
     rig_.reset();
@@ -108,7 +173,24 @@ class SimulatedSession : public DeviceSession {
   hal::Turntable& turntable() override { return rig_->turntable(); }
   hal::ImuSource& imu() override { return rig_->imu(); }
   std::optional<double> truthTableHeading() const override { return plan_.bench.table_heading_deg * kRadPerDeg; }
+  std::vector<db::DeviceIdentity> unitIdentities() const {
+    std::vector<db::DeviceIdentity> out;
+    for (std::size_t i = 0; i < plan_.units.size(); ++i) {
+      const UnitConfig& u = plan_.units[i];
+      const auto& p = unit_profiles_[i];
+      out.push_back({"imu", fmt::format("unit {} ({}): simulated CAN IMU ({}, id offset {:#x}, bus '{}', {:g} Hz)", i + 1,
+                                        u.serial, p ? "profile " + p->name : std::string("docs/can-imu-protocol.md"),
+                                        u.id_offset, u.imu.interface, plan_.devices.imu.sample_rate_hz)});
+    }
+    return out;
+  }
   std::vector<db::DeviceIdentity> identities() const override {
+    if (hasUnits(plan_)) {
+      std::vector<db::DeviceIdentity> out = {
+          {"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_->name + ")"}};
+      for (db::DeviceIdentity& d : unitIdentities()) out.push_back(std::move(d));
+      return out;
+    }
     return {{"turntable", "simulated turntable (libmodbus server on loopback, profile " + profile_->name + ")"},
             {"imu", "simulated CAN IMU (" +
                         (imu_profile_ ? "profile " + imu_profile_->name : std::string("docs/can-imu-protocol.md")) +
@@ -131,6 +213,16 @@ class SimulatedSession : public DeviceSession {
   std::shared_ptr<const hal::can::ImuProfile> imu_profile_;
   std::unique_ptr<SimulatedRig> rig_;
   std::string bus_log_;
+  std::vector<std::shared_ptr<const hal::can::ImuProfile>> unit_profiles_;
+  std::vector<est::ImuErrorModel> unit_errors_;
+  std::vector<int> in_rig_;  // several units: the plan units of this attempt, in rig order
+
+  int rigUnit(int unit) const {
+    for (std::size_t j = 0; j < in_rig_.size(); ++j) {
+      if (in_rig_[j] == unit) return static_cast<int>(j);
+    }
+    throw std::logic_error("simulated session: unit " + std::to_string(unit + 1) + " is not in this attempt");
+  }
 };
 
 class HardwareSession : public DeviceSession {
@@ -142,6 +234,32 @@ class HardwareSession : public DeviceSession {
                         "campaign.devices.turntable.kind");
     }
     table_ = openTurntable(plan.devices.turntable, TurntableUse::kTrial, plan_dir);
+    for (std::size_t i = 0; i < plan.units.size(); ++i) {
+      ImuNames names;
+      names.profile = names.rate = "campaign.units[" + std::to_string(i) + "].imu.profile";
+      names.source = "campaign.units[" + std::to_string(i) + "].imu.kind";
+      unit_profiles_.push_back(loadImuProfile(plan.units[i].imu, plan_dir, names));
+    }
+    unit_imus_.resize(plan.units.size());
+  }
+
+  int unitCount() const override { return hasUnits(plan_) ? static_cast<int>(plan_.units.size()) : 1; }
+
+  void beginUnitsTrial(const TrialSpec& spec, const std::vector<int>& attempts) override {
+    if (!hasUnits(plan_)) {
+      beginTrial(spec, attempts.empty() ? 1 : attempts.front());
+      return;
+    }
+    if (!table_->isConnected()) table_->connect();
+    for (std::size_t i = 0; i < attempts.size() && i < unit_imus_.size(); ++i) {
+      if (attempts[i] > 0 && !unit_imus_[i]) unit_imus_[i] = openUnitImu(i);
+    }
+  }
+  hal::ImuSource& unitImu(int unit) override {
+    if (!hasUnits(plan_)) return imu();
+    auto& link = unit_imus_.at(static_cast<std::size_t>(unit));
+    if (!link) link = openUnitImu(static_cast<std::size_t>(unit));
+    return *link;
   }
 
   void beginTrial(const TrialSpec&, int) override {
@@ -159,6 +277,20 @@ class HardwareSession : public DeviceSession {
   bool recover(StopCause& why) override {
     try {
       if (!table_->isConnected()) table_->connect();
+      if (hasUnits(plan_)) {
+        // Several units: a unit's IMU fails that unit alone (its next attempt reopens it), so only
+        // the table decides whether the bench can go on.
+        const hal::TurntableStatus st = table_->status();
+        if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
+          const bool estop = st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop;
+          why = stopCause(
+              estop ? FailureKind::kEmergencyStop : FailureKind::kTurntableFault, DeviceRole::kTurntable,
+              std::string("turntable fault latched: ") + hal::toString(st.fault) + " (clear it on the controller)");
+          why.fault = st.fault;
+          return false;
+        }
+        return true;
+      }
       const hal::TurntableStatus st = table_->status();
       if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
         const bool estop = st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop;
@@ -189,8 +321,19 @@ class HardwareSession : public DeviceSession {
   }
 
   hal::Turntable& turntable() override { return *table_; }
-  hal::ImuSource& imu() override { return *imu_; }
+  hal::ImuSource& imu() override { return hasUnits(plan_) ? unitImu(0) : *imu_; }
   std::vector<db::DeviceIdentity> identities() const override {
+    if (hasUnits(plan_)) {
+      std::vector<db::DeviceIdentity> out = {{"turntable", table_->identity()}};
+      for (std::size_t i = 0; i < plan_.units.size(); ++i) {
+        const UnitConfig& u = plan_.units[i];
+        const std::string where =
+            u.imu.kind == ImuKind::kSocketCan ? "SocketCAN " + u.imu.interface : "SLCAN " + u.imu.port;
+        out.push_back({"imu", fmt::format("unit {} ({}): CAN IMU on {}, id offset {:#x}", i + 1, u.serial, where,
+                                          u.id_offset)});
+      }
+      return out;
+    }
     return {{"turntable", table_->identity()}, {"imu", imuDescription()}};
   }
   std::vector<std::string> exclusiveResources() const override {
@@ -205,6 +348,23 @@ class HardwareSession : public DeviceSession {
     if (c.kind == ImuKind::kSocketCan) r.push_back("imu:socketcan:" + hal::canInterfaceKey(c.interface));
     if (c.kind == ImuKind::kSlcan) {
       for (const std::string& k : hal::slcanDeviceKeys(hal::SlcanPort::parse(c.port))) r.push_back("imu:slcan:" + k);
+    }
+    if (hasUnits(plan_)) {
+      // Every unit's bus, once (units sharing a bus share its lock), instead of devices.imu's.
+      r.erase(std::remove_if(r.begin(), r.end(), [](const std::string& k) { return k.rfind("imu:", 0) == 0; }),
+              r.end());
+      for (const UnitConfig& u : plan_.units) {
+        std::vector<std::string> keys;
+        if (u.imu.kind == ImuKind::kSocketCan) keys.push_back("imu:socketcan:" + hal::canInterfaceKey(u.imu.interface));
+        if (u.imu.kind == ImuKind::kSlcan) {
+          for (const std::string& k : hal::slcanDeviceKeys(hal::SlcanPort::parse(u.imu.port))) {
+            keys.push_back("imu:slcan:" + k);
+          }
+        }
+        for (const std::string& k : keys) {
+          if (std::find(r.begin(), r.end(), k) == r.end()) r.push_back(k);
+        }
+      }
     }
     return r;
   }
@@ -230,6 +390,16 @@ class HardwareSession : public DeviceSession {
   std::shared_ptr<const hal::can::ImuProfile> imu_profile_;
   std::unique_ptr<hal::Turntable> table_;
   std::unique_ptr<ImuLink> imu_;
+  std::vector<std::shared_ptr<const hal::can::ImuProfile>> unit_profiles_;
+  std::vector<std::unique_ptr<ImuLink>> unit_imus_;
+
+  std::unique_ptr<ImuLink> openUnitImu(std::size_t i) {
+    const UnitConfig& u = plan_.units[i];
+    ImuNames names;
+    names.profile = names.rate = "campaign.units[" + std::to_string(i) + "].imu.profile";
+    names.source = "campaign.units[" + std::to_string(i) + "].imu.kind";
+    return openImu(u.imu, plan_dir_, names, unit_profiles_[i], u.id_offset);
+  }
 };
 
 }  // namespace

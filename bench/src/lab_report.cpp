@@ -60,7 +60,11 @@ std::vector<db::CampaignRecord> selectCampaigns(const db::ResultSource& source, 
   std::vector<db::CampaignRecord> out;
   for (db::CampaignRecord& c : source.campaigns()) {
     if (!selection.bench_id.empty() && c.provenance.bench_id != selection.bench_id) continue;
-    if (!selection.uut_serial.empty() && c.provenance.uut_serial != selection.uut_serial) continue;
+    // A multi-unit campaign is the unit's when one of its units has the serial.
+    const bool has_unit = c.provenance.uut_serial == selection.uut_serial ||
+                          std::any_of(c.units.begin(), c.units.end(),
+                                      [&](const db::CampaignUnit& u) { return u.serial == selection.uut_serial; });
+    if (!selection.uut_serial.empty() && !has_unit) continue;
     if (!selection.since.empty() && c.provenance.started_utc < selection.since) continue;
     out.push_back(std::move(c));
   }
@@ -75,15 +79,31 @@ std::vector<db::CampaignRecord> selectCampaigns(const db::ResultSource& source, 
 std::vector<CampaignReport> loadLabReport(const db::ResultSource& source, const CampaignSelection& selection) {
   std::vector<CampaignReport> out;
   for (db::CampaignRecord& c : selectCampaigns(source, selection)) {
-    StoredReport stored = loadStoredReport(source, c.id);
     // Row ids are each store's own: a trial is named by its global id, the same in every store.
     std::map<std::string, std::string> uuid_of;
     for (const db::TrialRow& t : source.trials(c.id)) uuid_of[std::to_string(t.id)] = t.uuid;
-    for (TrialOutcome& o : stored.report.trials) {
-      const auto it = uuid_of.find(o.trial_id);
-      if (it != uuid_of.end() && !it->second.empty()) o.trial_id = it->second;
+    const auto add = [&](db::CampaignRecord campaign, StoredReport stored) {
+      for (TrialOutcome& o : stored.report.trials) {
+        const auto it = uuid_of.find(o.trial_id);
+        if (it != uuid_of.end() && !it->second.empty()) o.trial_id = it->second;
+      }
+      out.push_back({std::move(campaign), std::move(stored)});
+    };
+    if (c.units.empty()) {
+      StoredReport stored = loadStoredReport(source, c.id);
+      add(std::move(c), std::move(stored));
+      continue;
     }
-    out.push_back({std::move(c), std::move(stored)});
+    // A multi-unit campaign is one campaign report per unit (the selected unit's alone), each
+    // with its unit as the unit under test, so a unit's history reads the same whichever table
+    // it was on.
+    for (const db::CampaignUnit& u : c.units) {
+      if (!selection.uut_serial.empty() && u.serial != selection.uut_serial) continue;
+      db::CampaignRecord mine = c;
+      mine.provenance.uut_serial = u.serial;
+      mine.provenance.uut_model = u.model;
+      add(std::move(mine), loadStoredReport(source, c.id, u.unit));
+    }
   }
   return out;
 }

@@ -17,6 +17,7 @@
 #include "nf/estimation/covariance_analysis.h"
 #include "nf/estimation/rotation.h"
 #include "nf/hal/hal_error.h"
+#include "shared_table.h"
 #include "trial_timing.h"
 
 namespace nf::bench {
@@ -89,10 +90,20 @@ struct TrialFailure {
 // is the backstop then.
 class TableTeardown {
  public:
-  TableTeardown(hal::Turntable& table, std::vector<std::string>& errors) : table_(table), errors_(errors) {}
+  TableTeardown(hal::Turntable& table, std::vector<std::string>& errors, const std::function<void(bool)>& leave)
+      : table_(table), errors_(errors), leave_(leave) {}
   TableTeardown(const TableTeardown&) = delete;
   TableTeardown& operator=(const TableTeardown&) = delete;
   ~TableTeardown() {
+    if (leave_) {
+      // A shared table (several units): the last unit to leave stops it.
+      try {
+        leave_(!stop_);
+      } catch (...) {
+        // The shared table keeps its own errors; nothing of this unit's outcome depends on it.
+      }
+      return;
+    }
     if (stop_) attempt("stop", [this] { table_.stop(); });
     if (heartbeat_) attempt("heartbeat off", [this] { table_.setHeartbeat(false); });
   }
@@ -122,14 +133,16 @@ class TableTeardown {
 
   hal::Turntable& table_;
   std::vector<std::string>& errors_;
+  const std::function<void(bool)>& leave_;
   bool stop_ = true;
   bool heartbeat_ = false;
 };
 
 class LiveTrial {
  public:
-  LiveTrial(const TrialSettings& s, hal::Turntable& table, hal::ImuSource& imu, const TrialControl& control)
-      : s_(s), table_(table), imu_(imu), control_(control), pipeline_(s), timing_(imu.sampleRate()) {}
+  LiveTrial(const TrialSettings& s, hal::Turntable& table, hal::ImuSource& imu, const TrialControl& control,
+            int unit = 0)
+      : s_(s), unit_(unit), table_(table), imu_(imu), control_(control), pipeline_(s), timing_(imu.sampleRate()) {}
 
   TrialResult run() {
     TrialResult r;
@@ -137,7 +150,7 @@ class LiveTrial {
     const hal::ImuIntegrity& integrity_start = integrity_start_;
     std::vector<std::string> teardown_errors;
     {
-      TableTeardown teardown(table_, teardown_errors);
+      TableTeardown teardown(table_, teardown_errors, control_.leave);
       try {
         link_losses_start_ = table_.linkLosses();
         const hal::TurntableStatus st = table_.status();
@@ -190,6 +203,7 @@ class LiveTrial {
     r.imu_start_t = first_t_;
     r.imu_end_t = last_t_;
     if (s_.record_raw) r.raw = std::move(raw_);
+    r.unit = unit_;
     return r;
   }
 
@@ -447,6 +461,7 @@ class LiveTrial {
         l.phase = "done";
         break;
     }
+    l.unit = unit_;
     l.gyro_rate = s.dtheta / s.dt;
     l.specific_force = s.dv / s.dt;
     l.table_angle = s.table_angle;
@@ -556,6 +571,7 @@ class LiveTrial {
   }
 
   const TrialSettings& s_;
+  int unit_ = 0;
   hal::Turntable& table_;
   hal::ImuSource& imu_;
   const TrialControl& control_;
@@ -600,6 +616,15 @@ TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::
   validate(settings);
   LiveTrial trial(settings, table, imu, control);
   return trial.run();
+}
+
+std::vector<TrialResult> runUnitsTrial(std::vector<UnitTrial>& units, hal::Turntable& table,
+                                       const UnitsTrialOptions& options) {
+  for (const UnitTrial& u : units) validate(u.settings);
+  return trial_detail::runSharedTable(units, table, options, [](UnitTrial& u, hal::Turntable& unit_table) {
+    LiveTrial trial(u.settings, unit_table, *u.imu, u.control, u.unit);
+    return trial.run();
+  });
 }
 
 TrialResult reprocessTrial(const TrialSettings& settings, const std::vector<est::ImuSample>& raw,

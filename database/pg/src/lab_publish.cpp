@@ -31,9 +31,12 @@ void prepareStatements(pqxx::connection& c) {
             "derived_from_trial_id, tuning_json, started_utc, finished_utc, duration_s, final_heading_deg, "
             "heading_sigma_deg, reference_heading_deg, reference_source, heading_error_deg, converge_time_s, "
             "predicted_sigma_deg, frames, samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, gaps, "
-            "bad_lines, max_gap_s, jitter_rms_s, gates_json, notes) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, "
+            "bad_lines, max_gap_s, jitter_rms_s, gates_json, notes, unit) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, "
             "$10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23, $24, $25, $26, $27, $28, $29, "
-            "$30, $31, $32, $33) ON CONFLICT (uuid) DO NOTHING RETURNING id");
+            "$30, $31, $32, $33, $34) ON CONFLICT (uuid) DO NOTHING RETURNING id");
+  c.prepare("unit_insert",
+            "INSERT INTO campaign_units (campaign_id, unit, bench_id, serial, model) VALUES ($1, $2, $3, $4, $5) "
+            "ON CONFLICT DO NOTHING");
   c.prepare("series_insert",
             "INSERT INTO trial_series (trial_id, bench_id, t_s, heading_deg, sigma_deg) "
             "SELECT $1, $2, * FROM unnest($3::float8[], $4::float8[], $5::float8[])");
@@ -45,8 +48,9 @@ void prepareStatements(pqxx::connection& c) {
             "INSERT INTO trial_bus_logs (trial_id, bench_id, format, data) VALUES ($1, $2, $3, $4) "
             "ON CONFLICT DO NOTHING");
   c.prepare("events_insert",
-            "INSERT INTO events (campaign_id, bench_id, source_id, trial_uuid, time_utc, kind, message) "
-            "SELECT $1, $2, * FROM unnest($3::bigint[], $4::uuid[], $5::text[], $6::text[], $7::text[]) "
+            "INSERT INTO events (campaign_id, bench_id, source_id, trial_uuid, time_utc, kind, message, unit) "
+            "SELECT $1, $2, * FROM unnest($3::bigint[], $4::uuid[], $5::text[], $6::text[], $7::text[], "
+            "$8::int[]) "
             "ON CONFLICT (campaign_id, source_id) DO NOTHING");
   c.prepare("curve_insert",
             "INSERT INTO allan_curves (campaign_id, source_id, bench_id, trial_uuid, dataset, unit) "
@@ -89,6 +93,7 @@ std::pair<RowId, bool> publishCampaign(pqxx::connection& c, const CampaignRecord
     for (const DeviceIdentity& d : rec.provenance.devices) {
       w.exec_prepared("device_insert", id, position++, bench, d.role, d.identity);
     }
+    for (const CampaignUnit& u : rec.units) w.exec_prepared("unit_insert", id, u.unit, bench, u.serial, u.model);
   } else {
     const pqxx::row found = w.exec_prepared1("campaign_find", rec.uuid);
     id = found[0].as<RowId>();
@@ -144,16 +149,17 @@ void publishCampaignData(pqxx::connection& c, const Store& local, const Campaign
   const std::vector<StoredEvent> events = local.events(rec.id);
   if (!events.empty()) {
     std::vector<std::int64_t> ids;
-    std::vector<std::optional<std::string>> trial_uuids, times, kinds, messages;
+    std::vector<std::optional<std::string>> trial_uuids, times, kinds, messages, units;
     for (const StoredEvent& e : events) {
       ids.push_back(e.id);
+      units.push_back(e.event.unit ? std::optional<std::string>(std::to_string(*e.event.unit)) : std::nullopt);
       trial_uuids.push_back(uuidOf(uuids, e.trial_id));
       times.emplace_back(e.event.time_utc);
       kinds.emplace_back(e.event.kind);
       messages.emplace_back(e.event.message);
     }
     const pqxx::result r = w.exec_prepared("events_insert", lab_campaign, bench, arrayOf(ids), arrayOf(trial_uuids),
-                                           arrayOf(times), arrayOf(kinds), arrayOf(messages));
+                                           arrayOf(times), arrayOf(kinds), arrayOf(messages), arrayOf(units));
     summary.events_new += static_cast<int>(r.affected_rows());
   }
   for (const AllanCurveRecord& curve : local.allanCurves(rec.id)) {
@@ -291,7 +297,8 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
                               num(r.reference_heading_deg), std::string(toString(r.reference_source)),
                               num(r.heading_error_deg), num(r.converge_time_s), num(r.predicted_sigma_deg), ic.frames,
                               ic.samples, ic.dropped, ic.duplicated, ic.out_of_order, ic.crc_errors, ic.bad_dlc,
-                              ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json, r.notes);
+                              ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json, r.notes,
+                              row.unit);
           if (ins.empty()) {
             // Another process published it since the list above was read.
             ++summary.trials_present;

@@ -41,7 +41,7 @@ constexpr const char* kTrialColumns =
     "tuning_json, uuid::text, started_utc, finished_utc, duration_s, final_heading_deg, heading_sigma_deg, "
     "reference_heading_deg, reference_source, heading_error_deg, converge_time_s, predicted_sigma_deg, frames, "
     "samples, dropped, duplicated, out_of_order, crc_errors, bad_dlc, gaps, bad_lines, max_gap_s, jitter_rms_s, "
-    "gates_json, notes FROM trials";
+    "gates_json, notes, unit FROM trials";
 
 void prepareStatements(pqxx::connection& c) {
   c.prepare("campaign", std::string(kCampaignColumns) + " WHERE id = $1");
@@ -51,9 +51,11 @@ void prepareStatements(pqxx::connection& c) {
   c.prepare("all_devices", "SELECT campaign_id, role, identity FROM devices ORDER BY campaign_id, position");
   c.prepare("trials", std::string(kTrialColumns) +
                           " WHERE campaign_id = $1 AND ($2 OR derived_from_trial_id IS NULL) "
-                          "ORDER BY trial_index, derived_from_trial_id IS NOT NULL, id");
+                          "ORDER BY trial_index, unit, derived_from_trial_id IS NOT NULL, id");
+  c.prepare("units", "SELECT unit, serial, model FROM campaign_units WHERE campaign_id = $1 ORDER BY unit");
+  c.prepare("all_units", "SELECT campaign_id, unit, serial, model FROM campaign_units ORDER BY campaign_id, unit");
   c.prepare("events",
-            "SELECT e.id, e.campaign_id, t.id, e.time_utc, e.kind, e.message FROM events e "
+            "SELECT e.id, e.campaign_id, t.id, e.time_utc, e.kind, e.message, e.unit FROM events e "
             "LEFT JOIN trials t ON t.uuid = e.trial_uuid WHERE e.campaign_id = $1 ORDER BY e.source_id");
   c.prepare("curves",
             "SELECT c.id, c.dataset, c.campaign_id, t.id, c.unit FROM allan_curves c "
@@ -129,6 +131,7 @@ FinishedTrial readTrial(const pqxx::row& r) {
   c.jitter_rms_s = toDouble(r[i++]);
   res.gates_json = toText(r[i++]);
   res.notes = toText(r[i++]);
+  t.unit = r[i++].as<int>();  // (lab schema 2)
   return out;
 }
 
@@ -182,6 +185,9 @@ std::optional<CampaignRecord> LabReader::campaign(RowId campaign_id) const {
                           for (const pqxx::row& d : w.exec_prepared("devices", campaign_id)) {
                             c.provenance.devices.push_back({toText(d[0]), toText(d[1])});
                           }
+                          for (const pqxx::row& u : w.exec_prepared("units", campaign_id)) {
+                            c.units.push_back({u[0].as<int>(), toText(u[1]), toText(u[2])});
+                          }
                           return c;
                         });
 }
@@ -197,6 +203,10 @@ std::vector<CampaignRecord> LabReader::campaigns() const {
     for (const pqxx::row& d : w.exec_prepared("all_devices")) {
       const auto it = at.find(d[0].as<RowId>());
       if (it != at.end()) out[it->second].provenance.devices.push_back({toText(d[1]), toText(d[2])});
+    }
+    for (const pqxx::row& u : w.exec_prepared("all_units")) {
+      const auto it = at.find(u[0].as<RowId>());
+      if (it != at.end()) out[it->second].units.push_back({u[1].as<int>(), toText(u[2]), toText(u[3])});
     }
     return out;
   });
@@ -235,6 +245,7 @@ std::vector<StoredEvent> LabReader::events(RowId campaign_id) const {
       e.time_utc = toText(r[3]);
       e.kind = toText(r[4]);
       e.message = toText(r[5]);
+      if (!r[6].is_null()) e.unit = r[6].as<int>();
       out.push_back({r[0].as<RowId>(), r[1].as<RowId>(), optId(r[2]), std::move(e)});
     }
     return out;

@@ -196,6 +196,27 @@ GRANT UPDATE (status) ON campaigns TO nfbench_bench;
 GRANT USAGE ON ALL SEQUENCES IN SCHEMA public TO nfbench_bench;
 GRANT SELECT ON schema_version TO nfbench_bench, nfbench_report;
 )sql",
+    // 1 -> 2: several units on one table (docs/lab-store.md "Units"): a multi-unit campaign's
+    // units (serial indexed, for a unit's history), the unit of each trial row (existing rows: 0,
+    // the single unit) and of each event; the same row-level security as every table.
+    R"sql(
+CREATE TABLE campaign_units (
+  campaign_id bigint NOT NULL REFERENCES campaigns (id),
+  unit        integer NOT NULL CHECK (unit >= 0),
+  bench_id    text NOT NULL,
+  serial      text NOT NULL,
+  model       text NOT NULL,
+  PRIMARY KEY (campaign_id, unit)
+);
+CREATE INDEX campaign_units_serial ON campaign_units (serial);
+ALTER TABLE trials ADD COLUMN unit integer NOT NULL DEFAULT 0 CHECK (unit >= 0);
+ALTER TABLE events ADD COLUMN unit integer;
+ALTER TABLE campaign_units ENABLE ROW LEVEL SECURITY;
+CREATE POLICY everyone_reads ON campaign_units FOR SELECT USING (true);
+CREATE POLICY bench_inserts_its_own ON campaign_units FOR INSERT TO nfbench_bench WITH CHECK (bench_id = current_user);
+GRANT SELECT, INSERT ON campaign_units TO nfbench_bench;
+GRANT SELECT ON campaign_units TO nfbench_report;
+)sql",
 };
 
 // Serialises migrations of one lab store: two benches publishing to a fresh store at once must

@@ -65,6 +65,83 @@ SimWorld::SimWorld(const SimWorldConfig& config)
   latch_.position = table_.state().position;
   knots_.reserve(64);
   if (timed_) history_.resize(kHistorySamples);
+  if (!config.extra_units.empty() && timed_) {
+    throw std::invalid_argument("SimWorld: further units need the ideal lab's timing (it models one bus queue)");
+  }
+  for (const SimUnitConfig& u : config.extra_units) {
+    SimWorldConfig unit = config;
+    unit.errors = u.errors;
+    unit.mounting_misalignment = u.mounting_misalignment;
+    unit.lever_arm = u.lever_arm;
+    units_.push_back({std::make_unique<est::ImuSimulator>(imuConfig(unit), u.seed), 0, false});
+  }
+}
+
+namespace {
+// A further unit's emulator is woken once per this many periods at speed max, not once per period
+// (a wake-up per sample and unit would cost more than the unit's sample).
+constexpr std::uint64_t kUnitBatch = 16;
+}  // namespace
+
+bool SimWorld::unitMayGoLocked(const Unit& u) const {
+  if (units_stopped_) return true;
+  if (u.next >= produced_) return false;
+  // Paced, or unit 0 waiting for its reader (the lockstep), or a server waiting for the lockstep
+  // point: take what there is. Else wait for a batch.
+  return speed_ > 0.0 || producer_waiting_.load() || lockstep_awaiters_ > 0 || produced_ - u.next >= kUnitBatch;
+}
+
+void SimWorld::trimTicksLocked() {
+  std::uint64_t oldest = produced_;
+  for (const Unit& u : units_) oldest = std::min(oldest, u.next);
+  while (ticks_base_ < oldest && !ticks_.empty()) {
+    ticks_.pop_front();
+    ++ticks_base_;
+  }
+}
+
+est::ImuSample SimWorld::nextUnitSample(std::size_t unit) {
+  if (unit == 0 || unit > units_.size()) throw std::out_of_range("SimWorld: no unit " + std::to_string(unit));
+  Unit& u = units_[unit - 1];
+  std::vector<AngleKnot> knots;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!unitMayGoLocked(u)) {
+      u.waiting = true;
+      ++unit_waiters_;
+      // Unit 0 stopping for its reader must see this unit's reader too: wake it to re-check.
+      units_cv_.wait(lock, [&] { return unitMayGoLocked(u); });
+      --unit_waiters_;
+      u.waiting = false;
+    }
+    if (units_stopped_ && u.next >= produced_) {
+      est::ImuSample none;
+      none.seq = std::numeric_limits<std::uint64_t>::max();
+      return none;
+    }
+    knots = ticks_[u.next - ticks_base_];
+  }
+  const est::ImuSample s = u.imu->nextDriven(knots.data(), knots.size());
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++u.next;
+    trimTicksLocked();
+  }
+  return s;
+}
+
+bool SimWorld::unitWouldWait(std::size_t unit) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (unit == 0 || unit > units_.size()) return false;
+  return !unitMayGoLocked(units_[unit - 1]);
+}
+
+void SimWorld::stopUnits() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    units_stopped_ = true;
+  }
+  units_cv_.notify_all();
 }
 
 double SimWorld::trueTimeOfCounter(double c) const {
@@ -165,6 +242,7 @@ bool SimWorld::awaitLockstepPoint(std::chrono::milliseconds timeout) {
   if (atLockstepPointLocked()) return true;
   ++lockstep_awaiters_;
   ++counters_.point_waits;
+  if (unit_waiters_ > 0) units_cv_.notify_all();
   // A producer pausing on the hysteresis must fill the window now.
   if (producer_waiting_ && !producerMustWaitLocked()) {
     ++counters_.producer_wakeups;
@@ -183,6 +261,9 @@ est::ImuSample SimWorld::nextSample() {
     std::unique_lock<std::mutex> lock(mutex_);
     if (!mayProduceLocked()) {
       producer_waiting_ = true;
+      // The further units take what there is before unit 0 waits (their readers may be the ones
+      // the lockstep waits for).
+      if (unit_waiters_ > 0) units_cv_.notify_all();
       ++counters_.producer_waits;
       producer_cv_.wait(lock, [this] { return mayProduceLocked(); });
       producer_waiting_ = false;
@@ -207,6 +288,14 @@ est::ImuSample SimWorld::nextSample() {
       knots_.back().t = t_end;
     }
     sample = imu_.nextDriven(knots_.data(), knots_.size());
+    if (!units_.empty()) {
+      ticks_.push_back(knots_);
+      if (unit_waiters_ > 0) {
+        bool wake = false;
+        for (const Unit& u : units_) wake |= u.waiting && produced_ + 1 - u.next >= (speed_ > 0.0 ? 1 : kUnitBatch);
+        if (wake) units_cv_.notify_all();
+      }
+    }
     if (timed_) {
       History& h = history_[sample.seq % kHistorySamples];
       h.seq = sample.seq;

@@ -39,6 +39,11 @@ StoredReport loadStoredReport(const db::ResultSource& store, std::optional<db::R
 /// n, verdict counts and the unit's verdict), as fixed-width text; "" for a single unit.
 std::string formatUnitComparison(const StoredReport& report);
 
+/// A multi-unit campaign's report in `format` ("csv", "md", "html"; docs/reports.md "Several
+/// units"): the units compared (md, html), then each unit's own report. CSV: every unit's summary
+/// rows (they carry its serial), or with `trials` its trials with a uut_serial column added.
+std::string formatUnitsReport(const StoredReport& report, const std::string& format, bool trials = false);
+
 /// The RMS table alone (rows algorithm, columns azimuth then all; RMS [95 % interval] in degrees),
 /// as fixed-width text for a terminal.
 std::string formatRmsTable(const Report& report);

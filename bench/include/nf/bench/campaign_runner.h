@@ -3,6 +3,7 @@
 // session, persists each finished trial in one transaction, reports progress, pauses, resumes and
 // aborts, suspends while a device is unhealthy, retries failed trials up to the plan's limit, and
 // resumes an interrupted campaign running exactly the trials not yet finished.
+#include <algorithm>
 #include <atomic>
 #include <functional>
 #include <map>
@@ -55,6 +56,13 @@ class DeviceSession {
 
   /// The units whose IMUs each trial reads (the plan's units, or 1).
   virtual int unitCount() const { return 1; }
+  /// Make the devices ready for a trial of several units: `attempts[u]` is unit u's attempt, 0 for
+  /// a unit not in it (finished before, or given up). Throws as beginTrial.
+  virtual void beginUnitsTrial(const TrialSpec& spec, const std::vector<int>& attempts) {
+    int attempt = 1;
+    for (const int a : attempts) attempt = std::max(attempt, a);
+    beginTrial(spec, attempt);
+  }
   /// Unit `unit`'s IMU during a trial (unit 0's is imu()); from the unit's own thread.
   virtual hal::ImuSource& unitImu(int unit) {
     (void)unit;
@@ -137,6 +145,9 @@ struct RunOptions {
   /// With the plan's publish_to: how long the run's end waits for the last background publish
   /// (then it stops it between two trials, which the publisher's 10 s network timeout bounds).
   double publish_wait_s = 30.0;
+  /// Several units: each unit's parameters (unitParameters: its error model and known mounting),
+  /// unit order; empty: the run's parameters for every unit.
+  std::vector<est::Parameters> unit_parameters;
 };
 
 /// How a run ended, for nfbench run's exit code (docs/bench.md "Exit codes").

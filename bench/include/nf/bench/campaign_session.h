@@ -116,6 +116,7 @@ class CampaignSession {
   PlanFile file_;
   double stored_speed_;  ///< the plan's own speed, which the stored plan keeps
   est::Parameters params_;
+  std::vector<est::Parameters> unit_params_;  // several units: each unit's (unitParameters)
   bool force_simulated_ = false;
   SessionOptions device_options_;
   std::optional<db::Store> store_;

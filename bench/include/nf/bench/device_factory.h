@@ -25,6 +25,9 @@ struct RegisterProfile;
 namespace nf::hal::can {
 struct ImuProfile;
 }
+namespace nf::hal::sim {
+struct SimWorldConfig;
+}
 
 namespace nf::bench {
 
@@ -37,8 +40,9 @@ struct SimFault {
   int trial_index = 0;
   double at_s = 0.0;
   double duration_s = 0.0;  ///< kImuStall: wall seconds without frames
+  int unit = 0;             ///< kImuStall with several units: whose IMU (0-based)
 };
-/// Parses "imu-stall:TRIAL:AT_S:WALL_S", "turntable-drop:TRIAL:AT_S", "estop:TRIAL:AT_S",
+/// Parses "imu-stall:TRIAL:AT_S:WALL_S[:UNIT]" (UNIT 1-based, several units), "turntable-drop:TRIAL:AT_S", "estop:TRIAL:AT_S",
 /// "drive-fault:TRIAL:AT_S"; throws ConfigError naming the part.
 SimFault parseSimFault(const std::string& text);
 
@@ -111,8 +115,33 @@ class ImuLink : public hal::ImuSource {
 /// lives in a SimulatedRig). `profile` null and `config.profile` set: loadImuProfile. A profile
 /// whose frames need CAN FD is refused on a transport that cannot carry them. Throws ConfigError /
 /// HalError with one line.
+/// `id_offset` (several units on a bus): the IMU's identifiers on the bus are its protocol's plus
+/// this; the receive filters pass those, and the source sees the protocol's.
 std::unique_ptr<ImuLink> openImu(const ImuConfig& config, const std::string& plan_dir = "", const ImuNames& names = {},
-                                 std::shared_ptr<const hal::can::ImuProfile> profile = nullptr);
+                                 std::shared_ptr<const hal::can::ImuProfile> profile = nullptr,
+                                 std::uint32_t id_offset = 0);
+
+/// A multi-unit plan's buses (docs/campaign-plan.md "Several units"): each unit's profile loaded
+/// (its sample rate must be the plan's), the identifiers of units on one bus disjoint and within
+/// their format, and each shared bus's classic-CAN load (units × frames per sample × rate × 130
+/// bits over its bit rate) at most kMaxBusLoad. `force_simulated` (--sim): every unit simulated.
+/// Throws ConfigError with one line naming the unit's field; nothing for a plan without units.
+void checkUnitBuses(const CampaignPlan& plan, const std::string& plan_dir, bool force_simulated = false);
+inline constexpr double kMaxBusLoad = 0.8;
+inline constexpr double kBitsPerClassicFrame = 130.0;  ///< an 8-byte classic frame with stuffing, about
+
+/// One simulated unit of a multi-unit rig (SimulatedRigConfig::units).
+struct SimulatedUnitConfig {
+  est::ImuErrorModel errors = est::Parameters::reference().imu;
+  std::array<double, 3> lever_arm_m{};       ///< its true mounting, as SimulatedRigConfig's
+  std::array<double, 3> misalignment_deg{};
+  std::uint64_t seed = 1;
+  std::shared_ptr<const hal::can::ImuProfile> imu_profile;  ///< null: the native protocol
+  std::uint32_t id_offset = 0;                              ///< added to its identifiers on the bus
+  std::string bus;  ///< units with the same name share one simulated bus (one socketpair)
+  /// Its IMU stalls (SimFault::kImuStall; the table's faults are the rig's `faults`).
+  std::vector<SimFault> faults;
+};
 
 /// The simulated devices of one world (hal/sim/), wired as the bench wires them: a libmodbus
 /// server on the world's table (TCP on loopback, or RTU on a pseudo-terminal), optionally a
@@ -152,6 +181,11 @@ struct SimulatedRigConfig {
   bool record_bus_log = false;                              ///< keep what crosses the bus as a candump log (takeBusLog)
   /// Fired in this rig (trial_index is the caller's business: pass the faults of this trial).
   std::vector<SimFault> faults;
+  /// Several units on the table (docs/bench.md "Several units"): every unit, unit 0 first, which
+  /// replace errors, lever_arm_m, misalignment_deg, seed and imu_profile above (unit 0's IMU is
+  /// the world's own, so a unit 0 of the same seed and mounting draws as a single-unit rig does).
+  /// Empty: the one IMU. Not with timing, record_bus_log or without the IMU.
+  std::vector<SimulatedUnitConfig> units;
 };
 
 /// Owns the world, the Modbus server, the driver, the IMU link and the emulator or pacer thread,
@@ -176,10 +210,17 @@ class SimulatedRig {
   int serverPort() const;          ///< TCP only: the bound port
   /// The candump log of the bus since the last call (record_bus_log), "" otherwise.
   std::string takeBusLog();
+  /// Several units: how many IMUs (1 without units), unit `unit`'s IMU (imu() is unit 0's), and
+  /// the end of a unit's reading: from then on its reads no longer move the world's lockstep.
+  int imuCount() const;
+  ImuLink& imu(int unit);
+  void unitDone(int unit);
 
  private:
   struct Parts;
   std::unique_ptr<Parts> parts_;
+  static void startUnits(Parts& p, const SimulatedRigConfig& config, const hal::sim::SimWorldConfig& world,
+                         std::uint64_t lockstep_window);
 };
 
 /// The plan's devices.simulation.timing in SI, for SimulatedRigConfig::timing.

@@ -170,6 +170,9 @@ struct TrialControl {
   std::function<void(const std::string& kind, const std::string& message)> event;
   /// Every processed sample, in order, on the trial's thread (keep it cheap; copy and return).
   std::function<void(const LiveSample&)> live;
+  /// Several units (runUnitsTrial): the table is shared, so the trial does not stop it or switch
+  /// its heartbeat off on its way out; it calls this instead (`finished`: it ended normally).
+  std::function<void(bool finished)> leave;
 };
 
 /// Runs one trial. Never throws once it has started: every failure, a device's or any other
@@ -178,6 +181,33 @@ struct TrialControl {
 /// std::invalid_argument for bad settings, before anything is sent.
 TrialResult runTrial(const TrialSettings& settings, hal::Turntable& table, hal::ImuSource& imu,
                      const TrialControl& control = {});
+
+/// One unit of a multi-unit trial (runUnitsTrial).
+struct UnitTrial {
+  int unit = 0;  ///< the result's TrialResult::unit
+  TrialSettings settings;
+  hal::ImuSource* imu = nullptr;
+  TrialControl control;  ///< its own; `leave` is runUnitsTrial's
+};
+
+struct UnitsTrialOptions {
+  /// Every unit's n-th status poll is one request, made by the first unit to get there (the
+  /// simulation's lockstep puts every unit's n-th poll at one sample); else each unit polls the
+  /// table itself at its own IMU's time (real devices), one request at a time.
+  bool share_polls = false;
+  /// Called on the unit's thread when its trial has ended; it then reads its IMU only to keep its
+  /// bus flowing until every unit has ended.
+  std::function<void(int unit)> unit_done;
+};
+
+/// Several units on one table (docs/bench.md "Several units"): every unit's trial runs on a thread
+/// of its own, each with its own pipeline, gates and result, on the one motion. The table's m-th
+/// command of the trial is sent once, by the first unit to reach it (the units' schedules are the
+/// same: a unit whose command differs fails with an internal error). A unit that fails (its gate,
+/// its IMU silent) leaves; the others go on. The table is stopped when no unit ended normally,
+/// and its heartbeat switched off, once every unit has left. Results in `units` order.
+std::vector<TrialResult> runUnitsTrial(std::vector<UnitTrial>& units, hal::Turntable& table,
+                                       const UnitsTrialOptions& options = {});
 
 /// Re-runs the fine alignment of a stored trial on its raw samples with another algorithm or
 /// tuning (the coarse result and fine start are recomputed the same way from the raw data).

@@ -93,10 +93,10 @@ struct StoredStopCause {
 
 struct PlannedTrial {
   int index = 0;  ///< position in the plan's run order (unique per campaign and unit)
-  int unit = 0;   ///< (v8) the unit whose trial it is (CampaignUnit::unit); 0 for a single unit
   double azimuth_deg = 0.0;
   std::string algorithm;  ///< fixed | two-position | continuous | continuous-ext
   int repeat = 0;
+  int unit = 0;  ///< (v8) the unit whose trial it is (CampaignUnit::unit); 0 for a single unit
 };
 
 struct TrialRow {

@@ -31,7 +31,7 @@
 namespace nf::db::pg {
 
 /// The version of the lab store's schema this build writes (table schema_version).
-inline constexpr int kLabSchemaVersion = 1;
+inline constexpr int kLabSchemaVersion = 2;
 
 class LabError : public std::runtime_error {
  public:

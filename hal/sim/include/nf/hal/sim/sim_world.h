@@ -18,6 +18,8 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <memory>
 #include <functional>
 #include <mutex>
 #include <vector>
@@ -40,6 +42,15 @@ struct LockstepCounters {
   std::uint64_t point_waits = 0;       ///< awaitLockstepPoint() calls that had to wait
 };
 
+/// A further IMU on the same table (several units, docs/bench.md "Several units"): its own error
+/// draws (seed), error model and true mounting; it feels the same table motion, sample for sample.
+struct SimUnitConfig {
+  est::ImuErrorModel errors;
+  Eigen::Vector3d mounting_misalignment = Eigen::Vector3d::Zero();
+  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();
+  std::uint64_t seed = 1;
+};
+
 struct SimWorldConfig {
   est::Site site;              ///< bench latitude and height
   est::ImuErrorModel errors;   ///< the IMU's true errors (zero => error-free)
@@ -56,6 +67,9 @@ struct SimWorldConfig {
   double speed = 0.0;  ///< 0: as fast as read; N > 0: N × wall time
   /// The lab's timing (latency, clocks, receive jitter); the default is the ideal lab.
   SimTimingConfig timing;
+  /// Units 1.. on the table (unit 0 is the IMU above); none: the one IMU, as before. Not with
+  /// timing (its receive times model one bus queue).
+  std::vector<SimUnitConfig> extra_units;
 
   /// The reference parameters' error model and site (docs/theory.md Table 1R).
   static SimWorldConfig reference(std::uint64_t seed = 1);
@@ -68,6 +82,17 @@ class SimWorld {
   /// Advance the clock by one IMU period and return the sample the IMU measured over it
   /// (table_angle = the true table angle at its end). At speed N, sleeps to keep pace.
   est::ImuSample nextSample();
+
+  /// Unit `unit`'s (>= 1) sample of the next period: the table motion of the period unit 0's
+  /// nextSample() made, measured by that unit's IMU (computed on the calling thread, outside the
+  /// lock). Waits while unit 0 has not made it; after stopUnits() returns a sample of seq
+  /// UINT64_MAX at once. One thread per unit.
+  est::ImuSample nextUnitSample(std::size_t unit);
+  /// True when nextUnitSample(unit) would wait now (its emulator flushes its batch first).
+  bool unitWouldWait(std::size_t unit) const;
+  /// Wakes and releases every thread waiting in nextUnitSample (teardown).
+  void stopUnits();
+  std::size_t unitCount() const { return 1 + config_.extra_units.size(); }
 
   /// Run `fn` on the table model under the world's lock (the Modbus server's commands and reads).
   template <typename Fn>
@@ -163,6 +188,21 @@ class SimWorld {
   double host_now_ = 0.0;
   std::uint64_t requests_ = 0;
   std::uint64_t timing_clamps_ = 0;
+  // Several units: the table motion of each period not yet measured by every further unit (its
+  // knots, by seq from ticks_base_), each unit's simulator and next period.
+  struct Unit {
+    std::unique_ptr<est::ImuSimulator> imu;
+    std::uint64_t next = 0;
+    bool waiting = false;
+  };
+  std::vector<Unit> units_;  // index unit - 1
+  std::deque<std::vector<AngleKnot>> ticks_;
+  std::uint64_t ticks_base_ = 0;
+  int unit_waiters_ = 0;
+  bool units_stopped_ = false;
+  std::condition_variable units_cv_;
+  bool unitMayGoLocked(const Unit& u) const;
+  void trimTicksLocked();
   double receiveTimeLocked(std::uint64_t seq, double true_end) const;
   double speed_;
   std::chrono::steady_clock::time_point pace_origin_wall_;
