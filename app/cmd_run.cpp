@@ -214,8 +214,8 @@ void run(const RunArgs& args) {
     // Several units: their comparison, then each unit's own table.
     std::cout << "\n" << bench::formatUnitComparison(report);
     for (const bench::UnitReport& u : report.units) {
-      std::cout << "\nunit " << u.unit.unit + 1 << " (" << bench::terminalText(u.unit.serial) << "): "
-                << bench::formatRmsTable(u.report);
+      std::cout << "\nunit " << u.unit.unit + 1 << " (" << bench::terminalText(u.unit.serial)
+                << "): " << bench::formatRmsTable(u.report);
     }
   }
   // The lab store never decides the exit code: the bench's file has every trial either way.
@@ -279,8 +279,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--bus-log", args->bus_log, "Store each trial's CAN traffic (candump -l) in the database");
   cmd->add_flag("--no-raw", args->no_raw, "Do not store raw IMU samples (no reprocessing, no Allan curves)");
   cmd->add_option("--sim-fault", args->sim_faults,
-                  "Inject a fault into the simulated devices: imu-stall:TRIAL:AT_S:WALL_S, turntable-drop:TRIAL:AT_S, "
-                  "estop:TRIAL:AT_S, drive-fault:TRIAL:AT_S (TRIAL = 0-based plan index)");
+                  "Inject a fault into the simulated devices: imu-stall:TRIAL:AT_S:WALL_S[:UNIT], "
+                  "turntable-drop:TRIAL:AT_S, estop:TRIAL:AT_S, drive-fault:TRIAL:AT_S (TRIAL = 0-based plan index; "
+                  "UNIT = 1-based unit of a plan with units, default 1)");
   cmd->callback([args] { run(*args); });
 }
 

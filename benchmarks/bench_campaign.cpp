@@ -5,21 +5,25 @@
 // trial, and the voluntary context switches (a thread blocked and gave up its CPU) per simulated
 // second: unlike the wall time, that count hardly depends on what else the machine runs, and it
 // shows what the world's lockstep costs (docs/bench.md "Speed").
+// A plan with units (examples/units-campaign.json: the same campaign with four units on the table)
+// runs every unit on the same motion; the table then counts the units' samples, and the load
+// average before and after says what else the machine ran (docs/bench.md "Several units").
 // Usage: bench_campaign [PLAN] [--trials N] (N: stop after N trials, for a quick look).
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_runner.h"
-#include "nf/bench/device_session.h"
+#include "nf/bench/campaign_session.h"
+#include "nf/bench/plan_file.h"
 #include "nf/database/store.h"
 
 namespace {
@@ -43,6 +47,15 @@ bool threadSchedstat(double& running_s, double& runqueue_s) {
   runqueue_s = 1e-9 * static_cast<double>(wait_ns);
   return ok;
 }
+// The 1-minute load average: what else the machine runs (a shared machine's other builds).
+double loadAverage() {
+  double load = -1.0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
+    std::fclose(f);
+  }
+  return load;
+}
 // Of all the process's threads (RUSAGE_SELF), voluntary: blocking waits, not preemption.
 long voluntarySwitches() {
   rusage u{};
@@ -63,45 +76,55 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    const nf::bench::CampaignPlan plan = nf::bench::loadCampaignPlan(plan_path);
-    const nf::est::Parameters params =
-        nf::bench::planParameters(plan, std::filesystem::path(plan_path).parent_path().string());
+    // The campaign session, as nfbench run: the plan read once, each unit's parameters, its buses.
+    auto session = std::make_unique<nf::bench::CampaignSession>(nf::bench::readPlanFile(plan_path));
+    session->setForceSimulated(true);
     const std::string db_path = (std::filesystem::temp_directory_path() / "nfbench-bench-campaign.db").string();
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
-    nf::db::Store store = nf::db::Store::open(db_path);
-    auto session = nf::bench::openDeviceSession(plan, params, ".", true);
-    std::atomic<bool> abort{false};
+    session->open(db_path);
     int started = 0;
     nf::bench::RunOptions options;
-    options.abort = &abort;
     options.progress = [&](const nf::bench::RunProgress& p) {
-      if (max_trials > 0 && p.finished >= max_trials) abort = true;
+      if (max_trials > 0 && p.finished >= max_trials) session->abort();
       started = p.position;
     };
+    const double load0 = loadAverage();
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = cpuSeconds();
     const long switches0 = voluntarySwitches();
     double run0 = 0.0, queue0 = 0.0;
     const bool have_sched = threadSchedstat(run0, queue0);
-    const nf::bench::RunSummary s = nf::bench::runCampaign(plan, params, store, *session, options);
+    const nf::bench::RunSummary s = session->run(options);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpuSeconds() - cpu0;
     const auto switches = static_cast<double>(voluntarySwitches() - switches0);
     double run1 = 0.0, queue1 = 0.0;
     const bool sched_ok = have_sched && threadSchedstat(run1, queue1);
+    const double load1 = loadAverage();
     double simulated = 0.0;
     std::size_t samples = 0;
-    for (const nf::db::FinishedTrial& t : store.finishedTrials(s.campaign_id)) {
-      simulated += t.result.duration_s;
-      samples += store.recordingInfo(t.row.id).samples;
+    int units = 1;
+    {
+      nf::db::OpenMode read;
+      read.read_only = true;
+      const nf::db::Store store = nf::db::Store::open(db_path, read);
+      // Simulated time is the table's: one unit's trials (unit 0), however many units measured it.
+      for (const nf::db::FinishedTrial& t : store.finishedTrials(s.campaign_id)) {
+        if (t.row.unit == 0) simulated += t.result.duration_s;
+        units = std::max(units, t.row.unit + 1);
+        samples += store.recordingInfo(t.row.id).samples;
+      }
     }
-    store = nf::db::Store::open(":memory:");  // close the file before measuring it
+    session.reset();  // close the file before measuring it
     const double bytes = static_cast<double>(std::filesystem::file_size(db_path));
     const int n = s.finished_total;
     std::printf("| measure | value |\n|---|---|\n");
     std::printf("| plan | %s |\n", plan_path.c_str());
-    std::printf("| trials finished | %d of %d |\n", n, s.planned);
-    std::printf("| simulated time | %.0f s (%.2f M samples) |\n", simulated, static_cast<double>(samples) * 1e-6);
+    std::printf("| units on the table | %d |\n", units);
+    std::printf("| trials finished (every unit's) | %d of %d |\n", n, s.planned);
+    std::printf("| load average (1 min) before, after | %.2f, %.2f |\n", load0, load1);
+    std::printf("| simulated table time | %.0f s (%.2f M samples of all units) |\n", simulated,
+                static_cast<double>(samples) * 1e-6);
     std::printf("| wall time | %.1f s |\n", wall);
     std::printf("| CPU time (all threads) | %.1f s |\n", cpu);
     std::printf("| simulated s per wall s | %.0f |\n", simulated / wall);

@@ -148,9 +148,9 @@ std::string formatUnitComparison(const StoredReport& report) {
     for (est::Algorithm a : algorithms) {
       const ReportRow* all = findRow(u.report, a, std::nullopt);
       os << std::setw(kCellWidth)
-         << (all && all->n > 0 ? fmt::format("{:.3f} [{:.3f},{:.3f}] {}", all->rms_deg, all->rms_lo_deg,
-                                             all->rms_hi_deg, all->n)
-                               : std::string("-"));
+         << (all && all->n > 0
+                 ? fmt::format("{:.3f} [{:.3f},{:.3f}] {}", all->rms_deg, all->rms_lo_deg, all->rms_hi_deg, all->n)
+                 : std::string("-"));
     }
     os << u.verdict.word << " (" << campaignVerdictCounts(u.verdict) << ")\n";
   }
@@ -234,12 +234,14 @@ std::string formatUnitsReport(const StoredReport& report, const std::string& for
       << "</style>\n</head>\n<body>\n<h1>" << htmlText(title) << "</h1>\n<h2>Units compared</h2>\n"
       << "<p>RMS heading error [deg] of all azimuths with its 95 % interval, and each unit's verdict.</p>\n"
       << "<table>\n<tr><th>unit</th><th>serial</th><th>model</th>";
-  for (est::Algorithm a : report.plan.algorithms) out << "<th>" << htmlText(std::string(est::algorithmName(a))) << "</th>";
+  for (est::Algorithm a : report.plan.algorithms)
+    out << "<th>" << htmlText(std::string(est::algorithmName(a))) << "</th>";
   out << "<th>verdict</th></tr>\n";
   for (const UnitReport& u : report.units) {
     out << "<tr><td class=\"num\">" << u.unit.unit + 1 << "</td><td>" << htmlText(u.unit.serial) << "</td><td>"
         << htmlText(u.unit.model) << "</td>";
-    for (est::Algorithm a : report.plan.algorithms) out << "<td class=\"num\">" << htmlText(cellOf(u.report, a)) << "</td>";
+    for (est::Algorithm a : report.plan.algorithms)
+      out << "<td class=\"num\">" << htmlText(cellOf(u.report, a)) << "</td>";
     out << "<td>" << htmlText(u.verdict.word + " (" + campaignVerdictCounts(u.verdict) + ")") << "</td></tr>\n";
   }
   out << "</table>\n";

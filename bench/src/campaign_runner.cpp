@@ -538,7 +538,8 @@ class Runner {
             commit(row, spec, trials[k].settings, started, result, events[u], &unitPredictions(trials[k].unit))) {
           bool failing = false;
           const std::string outcome = trialOutcome(spec, result, failing);
-          event(row.id, "trial", unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " finished: " + outcome,
+          event(row.id, "trial",
+                unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " finished: " + outcome,
                 failing ? db::EventSeverity::kAlarm : db::EventSeverity::kInfo, nullptr, trials[k].unit);
           publishing_->trialStored();
           if (options_.trial_done) options_.trial_done(row.id, result);
@@ -566,7 +567,8 @@ class Runner {
         store_.markFailed(row.id, toStored(cause));
         log(unitName(trials[k].unit) + ": trial " + std::to_string(spec.index + 1) + " attempt " +
             std::to_string(in_attempt[u]) + " failed: " + cause.detail);
-        event(row.id, "trial", unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " failed: " + cause.detail,
+        event(row.id, "trial",
+              unitName(trials[k].unit) + ": " + trialName(spec, in_attempt[u]) + " failed: " + cause.detail,
               db::EventSeverity::kAlarm, &cause, trials[k].unit);
         failed.push_back(u);
       }
@@ -574,8 +576,8 @@ class Runner {
       if (aborted) return stopUnitsRun(open_rows(), *aborted, false);
       if (estop) {
         StopCause paused = *estop;
-        paused.detail = "emergency stop: " + estop->detail +
-                        "; the table is stopped. Clear the e-stop, then resume the campaign";
+        paused.detail =
+            "emergency stop: " + estop->detail + "; the table is stopped. Clear the e-stop, then resume the campaign";
         return stopUnitsRun(open_rows(), paused, true);
       }
       if (table_trouble && !afterUnitsSuspend(suspend(spec, attempt, *table_trouble), open_rows())) return false;
@@ -736,7 +738,8 @@ class Runner {
     }
     summary_.outcome = summary_.failed_total > 0 ? RunOutcome::kSomeFailed : RunOutcome::kAllFinished;
     if (hasUnits(plan_)) {
-      for (std::size_t u = 0; u < plan_.units.size(); ++u) summary_.units.push_back({static_cast<int>(u), plan_.units[u].serial});
+      for (std::size_t u = 0; u < plan_.units.size(); ++u)
+        summary_.units.push_back({static_cast<int>(u), plan_.units[u].serial});
       for (const db::TrialRow& r : store_.trials(summary_.campaign_id)) {
         if (r.unit < 0 || r.unit >= static_cast<int>(summary_.units.size())) continue;
         RunSummary::Unit& u = summary_.units[static_cast<std::size_t>(r.unit)];

@@ -142,6 +142,11 @@ void CampaignSession::addSimFault(const std::string& text) {
                              "': the plan's devices are real; faults go into simulated "
                              "devices only (add --sim)");
   }
+  const int units = static_cast<int>(planUnits(plan).size());
+  if (f.unit >= units) {
+    throw std::runtime_error("--sim-fault '" + text + "': unit " + std::to_string(f.unit + 1) +
+                             " is beyond the plan's " + std::to_string(units) + " unit(s)");
+  }
   const std::size_t plan_trials = planTrials(plan).size();
   if (static_cast<std::size_t>(f.trial_index) >= plan_trials) {
     throw std::runtime_error("--sim-fault '" + text + "': trial " + std::to_string(f.trial_index) +

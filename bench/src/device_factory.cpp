@@ -219,9 +219,9 @@ SimFault parseSimFault(const std::string& text) {
     // imu-stall's unit (several units), 1-based as the screens number them.
     const double unit = number(4, "unit");
     if (unit < 1 || unit != std::floor(unit) || unit > kMaxUnits) {
-      throw ConfigError("--sim-fault '" + text + "': unit '" + parts[4] + "' is not one of 1.." +
-                            std::to_string(kMaxUnits),
-                        "--sim-fault");
+      throw ConfigError(
+          "--sim-fault '" + text + "': unit '" + parts[4] + "' is not one of 1.." + std::to_string(kMaxUnits),
+          "--sim-fault");
     }
     f.unit = static_cast<int>(unit) - 1;
     expected = 5;
@@ -291,11 +291,10 @@ std::unique_ptr<ImuLink> openImu(const ImuConfig& c, const std::string& plan_dir
     case ImuKind::kSocketCan: {
       // The native acceptance filter passes only 0x100..0x107; a profile's ids are its own.
       // A unit with an identifier offset (several units on one bus) passes exactly its own.
-      auto socket = hal::can::openSocketCan(
-          c.interface, hal::can::SocketApi::system(),
-          id_offset != 0 ? unit_detail::unitCanFilters(profile.get(), id_offset)
-          : profile      ? hal::can::profileCanFilters(*profile)
-                         : hal::can::nativeCanFilters());
+      auto socket = hal::can::openSocketCan(c.interface, hal::can::SocketApi::system(),
+                                            id_offset != 0 ? unit_detail::unitCanFilters(profile.get(), id_offset)
+                                            : profile      ? hal::can::profileCanFilters(*profile)
+                                                           : hal::can::nativeCanFilters());
       if (fd) socket->enableCanFd();
       io = std::move(socket);
       break;

@@ -116,7 +116,8 @@ class SimulatedSession : public DeviceSession {
       c.units.push_back(std::move(s));
     }
     for (const SimFault& f : options_.sim_faults) {
-      if (f.trial_index == spec.index && first_attempt == 1 && f.kind != SimFault::Kind::kImuStall) c.faults.push_back(f);
+      if (f.trial_index == spec.index && first_attempt == 1 && f.kind != SimFault::Kind::kImuStall)
+        c.faults.push_back(f);
     }
     rig_ = std::make_unique<SimulatedRig>(c);
   }
@@ -178,9 +179,10 @@ class SimulatedSession : public DeviceSession {
     for (std::size_t i = 0; i < plan_.units.size(); ++i) {
       const UnitConfig& u = plan_.units[i];
       const auto& p = unit_profiles_[i];
-      out.push_back({"imu", fmt::format("unit {} ({}): simulated CAN IMU ({}, id offset {:#x}, bus '{}', {:g} Hz)", i + 1,
-                                        u.serial, p ? "profile " + p->name : std::string("docs/can-imu-protocol.md"),
-                                        u.id_offset, u.imu.interface, plan_.devices.imu.sample_rate_hz)});
+      out.push_back(
+          {"imu", fmt::format("unit {} ({}): simulated CAN IMU ({}, id offset {:#x}, bus '{}', {:g} Hz)", i + 1,
+                              u.serial, p ? "profile " + p->name : std::string("docs/can-imu-protocol.md"), u.id_offset,
+                              u.imu.interface, plan_.devices.imu.sample_rate_hz)});
     }
     return out;
   }
@@ -329,8 +331,8 @@ class HardwareSession : public DeviceSession {
         const UnitConfig& u = plan_.units[i];
         const std::string where =
             u.imu.kind == ImuKind::kSocketCan ? "SocketCAN " + u.imu.interface : "SLCAN " + u.imu.port;
-        out.push_back({"imu", fmt::format("unit {} ({}): CAN IMU on {}, id offset {:#x}", i + 1, u.serial, where,
-                                          u.id_offset)});
+        out.push_back(
+            {"imu", fmt::format("unit {} ({}): CAN IMU on {}, id offset {:#x}", i + 1, u.serial, where, u.id_offset)});
       }
       return out;
     }

@@ -286,8 +286,9 @@ const std::vector<Field>& fields() {
     f.push_back(vector3("mounting.lever_arm_m", NF_AT(mounting.lever_arm_m), lever));
     f.push_back(vector3("mounting.misalignment_deg", NF_AT(mounting.misalignment_deg), misalignment));
 
-    f.push_back(custom("units", NF_AT(units), readUnits, writeUnits)
-                    .when([](const CampaignPlan& p) { return !p.units.empty(); }));
+    f.push_back(custom("units", NF_AT(units), readUnits, writeUnits).when([](const CampaignPlan& p) {
+      return !p.units.empty();
+    }));
     f.push_back(typed(custom("azimuths_deg", NF_AT(azimuths_deg), readAzimuths), PlanFieldKind::kNumberList,
                       R{0.0, 360.0, false, true})
                     .describe(PlanFieldGroup::kTrials, "Azimuths", "deg",

@@ -16,9 +16,9 @@
 namespace nf::bench {
 
 bool UnitConfig::operator==(const UnitConfig& o) const {
-  return serial == o.serial && model == o.model && imu == o.imu && id_offset == o.id_offset &&
-         mounting == o.mounting && seed == o.seed && lever_arm_m == o.lever_arm_m &&
-         misalignment_deg == o.misalignment_deg && parameters_file == o.parameters_file && parameters == o.parameters;
+  return serial == o.serial && model == o.model && imu == o.imu && id_offset == o.id_offset && mounting == o.mounting &&
+         seed == o.seed && lever_arm_m == o.lever_arm_m && misalignment_deg == o.misalignment_deg &&
+         parameters_file == o.parameters_file && parameters == o.parameters;
 }
 
 namespace plan_detail {
@@ -33,7 +33,8 @@ void readVector3(const ObjectReader& in, const std::string& key, const Range& ra
   if (!v.is_array() || v.size() != 3) {
     in.context().fail(in.at(key), "must be a list of 3 numbers (body x, y, z), got " + input::jsonExcerpt(v));
   }
-  for (std::size_t i = 0; i < 3; ++i) out[i] = in.checkedNumber(v[i], in.at(key) + "[" + std::to_string(i) + "]", range);
+  for (std::size_t i = 0; i < 3; ++i)
+    out[i] = in.checkedNumber(v[i], in.at(key) + "[" + std::to_string(i) + "]", range);
 }
 
 std::string label(const ObjectReader& in, const std::string& key, const std::string& fallback) {
@@ -93,7 +94,8 @@ void readUnitImu(const ObjectReader& entry, const CampaignPlan& plan, UnitConfig
 
 void readUnitParameters(const ObjectReader& in, UnitConfig& u, const SimulationConfig& base) {
   u.parameters_file = in.string("parameters_file", "");
-  if (in.has("parameters_file") && u.parameters_file.empty()) in.context().fail(in.at("parameters_file"), "must not be empty");
+  if (in.has("parameters_file") && u.parameters_file.empty())
+    in.context().fail(in.at("parameters_file"), "must not be empty");
   if (in.has("parameters")) {
     if (in.has("parameters_file"))
       in.context().fail(in.at("parameters"), "give either parameters or parameters_file, not both");
@@ -243,8 +245,8 @@ est::Parameters unitParameters(const CampaignPlan& plan, const UnitConfig& unit,
 void setUnitSerials(CampaignPlan& plan, const std::vector<UnitUnderTest>& units, const std::string& source) {
   const plan_detail::Context ctx(source);
   if (units.size() != plan.units.size()) {
-    ctx.fail("campaign.units", std::to_string(units.size()) + " serials given for " +
-                                   std::to_string(plan.units.size()) + " units");
+    ctx.fail("campaign.units",
+             std::to_string(units.size()) + " serials given for " + std::to_string(plan.units.size()) + " units");
   }
   CampaignPlan changed = plan;
   for (std::size_t i = 0; i < units.size(); ++i) {

@@ -17,6 +17,14 @@ namespace {
 nlohmann::json withoutUnit(nlohmann::json plan) {
   plan.erase("unit_under_test");
   plan.erase("operator");
+  // Several units: each unit's serial and model (its connection, mounting and seed stay: they are
+  // the campaign's).
+  if (plan.contains("units") && plan["units"].is_array()) {
+    for (nlohmann::json& u : plan["units"]) {
+      u.erase("serial");
+      u.erase("model");
+    }
+  }
   if (plan.contains("devices") && plan["devices"].contains("simulation")) plan["devices"]["simulation"].erase("speed");
   return plan;
 }
@@ -47,6 +55,11 @@ std::vector<ResumableCampaign> resumableCampaigns(const db::Store& store, const 
     r.finished = static_cast<int>(store.finishedTrials(c.id).size());
     r.uut_model = r.plan.unit_under_test.model;
     r.uut_serial = r.plan.unit_under_test.serial;
+    if (hasUnits(r.plan)) {
+      // Several units: their serials, in plan order.
+      r.uut_serial.clear();
+      for (const UnitConfig& u : r.plan.units) r.uut_serial += (r.uut_serial.empty() ? "" : ", ") + u.serial;
+    }
     r.operator_name = r.plan.operator_name;
     r.created_utc = c.created_utc;
     found.push_back(std::move(r));

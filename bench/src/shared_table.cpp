@@ -7,10 +7,10 @@
 #include "shared_table.h"
 
 #include <atomic>
-#include <condition_variable>
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -193,7 +193,8 @@ std::vector<TrialResult> runSharedTable(std::vector<UnitTrial>& units, hal::Turn
       results[i] = run(u, *views[i]);
     } catch (const std::exception& e) {
       results[i].status = RunStatus::kFailed;
-      results[i].cause = stopCause(FailureKind::kInternal, DeviceRole::kNone, std::string("internal error: ") + e.what());
+      results[i].cause =
+          stopCause(FailureKind::kInternal, DeviceRole::kNone, std::string("internal error: ") + e.what());
     }
     results[i].unit = u.unit;
     shared.leave(i, false);  // in case the trial never got to its teardown

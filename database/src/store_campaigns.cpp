@@ -83,7 +83,8 @@ RowId Store::createCampaign(const NewCampaign& c) {
     st.exec();
     const RowId id = impl_->db.getLastInsertRowid();
     for (const auto& d : c.provenance.devices) insertDevice(impl_->db, id, d);
-    SQLite::Statement unit(impl_->db, "INSERT INTO campaign_units (campaign_id, unit, serial, model) VALUES (?, ?, ?, ?)");
+    SQLite::Statement unit(impl_->db,
+                           "INSERT INTO campaign_units (campaign_id, unit, serial, model) VALUES (?, ?, ?, ?)");
     for (const CampaignUnit& u : c.units) {
       unit.bind(1, static_cast<std::int64_t>(id));
       unit.bind(2, u.unit);

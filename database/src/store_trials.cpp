@@ -159,7 +159,11 @@ void insertEvent(SQLite::Database& db, RowId campaign_id, std::optional<RowId> t
     st.bind(7);
   }
   bindStopCause(st, 8, e.cause);
-  bindOpt(st, 8 + kStopCauseColumnCount, e.unit);
+  if (e.unit) {
+    st.bind(8 + kStopCauseColumnCount, *e.unit);
+  } else {
+    st.bind(8 + kStopCauseColumnCount);
+  }
   st.exec();
 }
 
@@ -186,9 +190,10 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
   return impl_->guarded("insert planned trials", [&] {
     SQLite::Transaction tx(impl_->db, SQLite::TransactionBehavior::IMMEDIATE);
     impl_->requireCampaign(campaign_id);
-    SQLite::Statement st(impl_->db,
-                         "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, uuid, unit) "
-                         "VALUES (?, ?, ?, ?, ?, 'planned', ?, ?)");
+    SQLite::Statement st(
+        impl_->db,
+        "INSERT INTO trials (campaign_id, trial_index, azimuth_deg, algorithm, repeat, status, uuid, unit) "
+        "VALUES (?, ?, ?, ?, ?, 'planned', ?, ?)");
     std::vector<RowId> ids;
     ids.reserve(trials.size());
     for (const auto& t : trials) {
@@ -203,10 +208,9 @@ std::vector<RowId> Store::insertPlannedTrials(RowId campaign_id, const std::vect
         st.exec();
       } catch (const SQLite::Exception& e) {
         if ((e.getErrorCode() & 0xFF) == SQLITE_CONSTRAINT) {
-          throw StoreError(StoreErrorKind::kInvalidArgument, "campaign " + std::to_string(campaign_id) +
-                                                                 ": trial index " + std::to_string(t.index) +
-                                                                 (t.unit != 0 ? " of unit " + std::to_string(t.unit) : "") +
-                                                                 " is already planned");
+          throw StoreError(StoreErrorKind::kInvalidArgument,
+                           "campaign " + std::to_string(campaign_id) + ": trial index " + std::to_string(t.index) +
+                               (t.unit != 0 ? " of unit " + std::to_string(t.unit) : "") + " is already planned");
         }
         throw;
       }

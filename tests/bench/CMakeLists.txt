@@ -26,5 +26,5 @@ nf_add_test(test_device_urls.cpp LABELS unit DEPS nf::bench nf::hal_modbus nf::h
 nf_add_test(test_sim_timing_plan.cpp LABELS unit DEPS nf::bench_devices)
 nf_add_test(test_imu_clock.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_timed_trials.cpp LABELS unit threaded DEPS nf::bench_devices)
-nf_add_test(test_units.cpp LABELS integration threaded DEPS nf::bench_devices SQLiteCpp)
-target_compile_definitions(test_units PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_add_test(test_multi_unit.cpp LABELS integration threaded DEPS nf::bench_devices SQLiteCpp)
+target_compile_definitions(test_multi_unit PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

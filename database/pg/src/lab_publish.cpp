@@ -290,15 +290,14 @@ PublishSummary publish(const Store& local, const std::string& conninfo, const Pu
           const StoredResult& r = ft.result;
           const IntegrityCounters& ic = r.integrity;
           pqxx::work w(*conn);
-          const pqxx::result ins =
-              w.exec_prepared("trial_insert", row.uuid, bench, lab_campaign, row.index, num(row.azimuth_deg),
-                              row.algorithm, row.repeat, row.attempts, derived_from, row.tuning_json, r.started_utc,
-                              r.finished_utc, num(r.duration_s), num(r.final_heading_deg), num(r.heading_sigma_deg),
-                              num(r.reference_heading_deg), std::string(toString(r.reference_source)),
-                              num(r.heading_error_deg), num(r.converge_time_s), num(r.predicted_sigma_deg), ic.frames,
-                              ic.samples, ic.dropped, ic.duplicated, ic.out_of_order, ic.crc_errors, ic.bad_dlc,
-                              ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json, r.notes,
-                              row.unit);
+          const pqxx::result ins = w.exec_prepared(
+              "trial_insert", row.uuid, bench, lab_campaign, row.index, num(row.azimuth_deg), row.algorithm, row.repeat,
+              row.attempts, derived_from, row.tuning_json, r.started_utc, r.finished_utc, num(r.duration_s),
+              num(r.final_heading_deg), num(r.heading_sigma_deg), num(r.reference_heading_deg),
+              std::string(toString(r.reference_source)), num(r.heading_error_deg), num(r.converge_time_s),
+              num(r.predicted_sigma_deg), ic.frames, ic.samples, ic.dropped, ic.duplicated, ic.out_of_order,
+              ic.crc_errors, ic.bad_dlc, ic.gaps, ic.bad_lines, num(ic.max_gap_s), num(ic.jitter_rms_s), r.gates_json,
+              r.notes, row.unit);
           if (ins.empty()) {
             // Another process published it since the list above was read.
             ++summary.trials_present;

@@ -21,3 +21,10 @@ nf_add_test(test_lab_publish_to.cpp LABELS integration DEPS nf::database nf::db_
 add_dependencies(test_lab_publish_to nfbench)
 target_compile_definitions(test_lab_publish_to PRIVATE NF_NFBENCH="$<TARGET_FILE:nfbench>"
                                                        NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Several units on one table: a 4-unit simulated campaign into the bench's file and the lab store.
+nf_add_test(test_lab_units.cpp LABELS integration DEPS nf::database PkgConfig::PQXX nlohmann_json::nlohmann_json
+            TIMEOUT 600)
+add_dependencies(test_lab_units nfbench)
+target_compile_definitions(test_lab_units PRIVATE NF_NFBENCH="$<TARGET_FILE:nfbench>"
+                                                  NF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

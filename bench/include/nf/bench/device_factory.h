@@ -42,8 +42,8 @@ struct SimFault {
   double duration_s = 0.0;  ///< kImuStall: wall seconds without frames
   int unit = 0;             ///< kImuStall with several units: whose IMU (0-based)
 };
-/// Parses "imu-stall:TRIAL:AT_S:WALL_S[:UNIT]" (UNIT 1-based, several units), "turntable-drop:TRIAL:AT_S", "estop:TRIAL:AT_S",
-/// "drive-fault:TRIAL:AT_S"; throws ConfigError naming the part.
+/// Parses "imu-stall:TRIAL:AT_S:WALL_S[:UNIT]" (UNIT 1-based, several units), "turntable-drop:TRIAL:AT_S",
+/// "estop:TRIAL:AT_S", "drive-fault:TRIAL:AT_S"; throws ConfigError naming the part.
 SimFault parseSimFault(const std::string& text);
 
 /// What the table is opened for; each use has its own link policy.
@@ -133,7 +133,7 @@ inline constexpr double kBitsPerClassicFrame = 130.0;  ///< an 8-byte classic fr
 /// One simulated unit of a multi-unit rig (SimulatedRigConfig::units).
 struct SimulatedUnitConfig {
   est::ImuErrorModel errors = est::Parameters::reference().imu;
-  std::array<double, 3> lever_arm_m{};       ///< its true mounting, as SimulatedRigConfig's
+  std::array<double, 3> lever_arm_m{};  ///< its true mounting, as SimulatedRigConfig's
   std::array<double, 3> misalignment_deg{};
   std::uint64_t seed = 1;
   std::shared_ptr<const hal::can::ImuProfile> imu_profile;  ///< null: the native protocol

@@ -59,7 +59,7 @@ struct CampaignRecord {
   std::string name;
   std::string plan_json;
   std::string parameters_json;
-  Provenance provenance;  ///< devices filled from the devices table
+  Provenance provenance;            ///< devices filled from the devices table
   std::vector<CampaignUnit> units;  ///< (v8) a multi-unit campaign's units, unit order; empty: one unit
   std::string created_utc;
   CampaignStatus status = CampaignStatus::kPlanned;

@@ -214,9 +214,9 @@ TEST(UnitBuses, AUnitWhoseProfileRunsAtAnotherRateIsRefusedNamingItsProfile) {
   json doc = withUnits(2);
   doc["units"][1]["imu"] = {{"interface", "bus-b"}, {"profile", "imu-profiles/float-imu.json"}};
   const std::string e = busRefusal(doc);
-  EXPECT_EQ(e.rfind("campaign.units[1].imu.profile: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz",
-                    0),
-            0u)
+  EXPECT_EQ(
+      e.rfind("campaign.units[1].imu.profile: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz", 0),
+      0u)
       << e;
   EXPECT_EQ(e.find('\n'), std::string::npos);
 }
