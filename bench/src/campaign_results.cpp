@@ -50,7 +50,8 @@ int storeEastGyroAllan(const CampaignPlan& plan, const est::Parameters& params, 
   const std::vector<db::FinishedTrial> trials = store.finishedTrials(campaign_id);
   auto first = [&](const char* algorithm) -> const db::FinishedTrial* {
     for (const db::FinishedTrial& t : trials) {
-      if (t.row.algorithm == algorithm && store.recordingInfo(t.row.id).samples > 0) return &t;
+      // Several units: the first unit's (one curve pair per campaign; its parameters are the run's).
+      if (t.row.unit == 0 && t.row.algorithm == algorithm && store.recordingInfo(t.row.id).samples > 0) return &t;
     }
     return nullptr;
   };

@@ -520,6 +520,14 @@ class Runner {
       UnitsTrialOptions how;
       how.share_polls = devices_.sharesPolls();
       how.unit_done = [this](int unit) { devices_.unitDone(unit); };
+      how.unit_ended = [this, &callbacks, &spec, attempt](const TrialResult& r) {
+        const std::lock_guard<std::mutex> lock(callbacks);
+        UnitProgress& up = unit_progress_[static_cast<std::size_t>(r.unit)];
+        up.state = r.status == RunStatus::kFinished ? UnitProgress::State::kFinished : UnitProgress::State::kFailed;
+        up.detail = r.status == RunStatus::kFinished ? std::string() : r.cause.detail;
+        if (r.status == RunStatus::kFinished) up.trial_fraction = 1.0;
+        unitsProgress(spec, attempt, up.trial_fraction, up.phase);
+      };
       const std::string started = db::nowUtc();
       std::vector<TrialResult> results = runUnitsTrial(trials, devices_.turntable(), how);
       scope.end();

@@ -199,6 +199,11 @@ std::vector<TrialResult> runSharedTable(std::vector<UnitTrial>& units, hal::Turn
     results[i].unit = u.unit;
     shared.leave(i, false);  // in case the trial never got to its teardown
     try {
+      if (options.unit_ended) options.unit_ended(results[i]);
+    } catch (...) {
+      // A display's trouble; the result stands.
+    }
+    try {
       if (options.unit_done) options.unit_done(u.unit);
     } catch (...) {
       // The unit's outcome is decided; its drain below keeps the others' world moving.

@@ -124,6 +124,12 @@ BusDemux::BusDemux(hal::can::FrameIo& rx, std::vector<std::vector<struct can_fil
   for (std::size_t i = 0; i < filters_.size(); ++i) views_.push_back(std::make_unique<View>(*this, i));
 }
 
+BusDemux::~BusDemux() = default;
+
+hal::can::FrameIo& BusDemux::view(std::size_t unit) {
+  return *views_.at(unit);
+}
+
 void BusDemux::interrupt() {
   rx_.interrupt();
   {

@@ -73,11 +73,14 @@ class LockedWriter final : public hal::can::FrameIo {
 class BusDemux {
  public:
   BusDemux(hal::can::FrameIo& rx, std::vector<std::vector<struct can_filter>> filters);
+  ~BusDemux();
+  BusDemux(const BusDemux&) = delete;
+  BusDemux& operator=(const BusDemux&) = delete;
   hal::can::IoStatus read(std::size_t unit, struct canfd_frame& frame, double& rx_time_s, double timeout_s);
   void interrupt();
 
   /// Unit `unit`'s view of the bus (what its filters pass); lives as long as the demux.
-  hal::can::FrameIo& view(std::size_t unit) { return *views_.at(unit); }
+  hal::can::FrameIo& view(std::size_t unit);
 
  private:
   struct Item {

@@ -198,6 +198,9 @@ struct UnitsTrialOptions {
   /// Called on the unit's thread when its trial has ended; it then reads its IMU only to keep its
   /// bus flowing until every unit has ended.
   std::function<void(int unit)> unit_done;
+  /// Called on the unit's thread with its result as soon as its trial has ended (before the
+  /// others'), so a display can show a unit that failed alone while the others go on.
+  std::function<void(const TrialResult& result)> unit_ended;
 };
 
 /// Several units on one table (docs/bench.md "Several units"): every unit's trial runs on a thread
