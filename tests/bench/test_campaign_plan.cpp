@@ -543,7 +543,7 @@ TEST(CampaignPlan, BadFieldsNameTheirPathAndAllowedRange) {
        "two_position and rotation_rate_deg_s"},
       {"/azimuth", 0,
        "campaign.azimuth: unknown field (known: version, name, description, unit_under_test, operator, bench_id, "
-       "bench, devices, mounting, azimuths_deg, repeats, "
+       "bench, devices, mounting, units, azimuths_deg, repeats, "
        "algorithms, durations, two_position, rotation_rate_deg_s, order, max_attempts, gates, limits, "
        "converge_threshold_deg, publish_to)"},
   };
