@@ -604,14 +604,13 @@ class Runner {
     }
   }
 
-  /// The prediction cache of a unit: shared by the units of one error model and mounting (a
-  /// prediction depends on them), which are most.
+  /// The prediction cache of a unit: shared by the units of one error model (a prediction depends
+  /// on it, not on the mounting), which are most.
   run_detail::PredictionCache& unitPredictions(int unit) {
     const UnitConfig& me = plan_.units[static_cast<std::size_t>(unit)];
     for (int u = 0; u < unit; ++u) {
       const UnitConfig& other = plan_.units[static_cast<std::size_t>(u)];
-      if (other.parameters == me.parameters && other.parameters_file == me.parameters_file &&
-          other.mounting == me.mounting) {
+      if (other.parameters == me.parameters && other.parameters_file == me.parameters_file) {
         return unitPredictions(u);
       }
     }

@@ -399,19 +399,17 @@ struct SimulatedRig::Parts {
   std::unique_ptr<RigImuLink> link;
   std::atomic<bool> pacing{false};
   std::thread pacer;
-  // Several units: each bus (a socketpair written under one lock, read through a demux) and each
-  // unit's emulator, transport views, source and link (unit 0's are these too).
+  // Several units: each bus (a router handing every frame to the receiver its filters pass) and
+  // each unit's receiving socketpair, emulator, transport views, source and link.
   struct Bus {
     std::string name;
-    std::vector<std::vector<struct can_filter>> filters;  // of its units, in their order on it
-    std::unique_ptr<hal::can::FdFrameIo> tx;
-    std::unique_ptr<hal::can::FdFrameIo> rx;
-    std::unique_ptr<unit_detail::LockedWriter> writer;
-    std::unique_ptr<unit_detail::BusDemux> demux;
+    std::vector<std::size_t> units;  // its units, in order
+    std::unique_ptr<unit_detail::BusRouter> router;
   };
   struct Unit {
     std::size_t bus = 0;
-    std::size_t on_bus = 0;  // its position among the bus's units
+    std::unique_ptr<hal::can::FdFrameIo> tx;  // the bus's end of its receiver
+    std::unique_ptr<hal::can::FdFrameIo> rx;
     std::unique_ptr<unit_detail::OffsetFrameIo> out;
     std::unique_ptr<unit_detail::OffsetFrameIo> in;
     std::unique_ptr<hal::can::SimImu> sim_imu;
@@ -438,8 +436,8 @@ struct SimulatedRig::Parts {
       u.in.reset();
       u.out.reset();
     }
-    units.clear();
     buses.clear();
+    units.clear();
     if (sim_imu) sim_imu->stop();
     sim_imu.reset();
     pacing.store(false);
@@ -491,7 +489,8 @@ hal::can::SimImu::SampleFn withTableFaults(hal::can::SimImu::SampleFn next, cons
 
 void SimulatedRig::startUnits(Parts& p, const SimulatedRigConfig& config, const hal::sim::SimWorldConfig& c,
                               std::uint64_t lockstep_window) {
-  // The buses, in the order their first unit names them.
+  // Every unit receives on a socketpair of its own, sized as the one IMU's rig's; the buses, in
+  // the order their first unit names them, route each frame to the receiver its filters pass.
   for (std::size_t i = 0; i < config.units.size(); ++i) {
     const SimulatedUnitConfig& u = config.units[i];
     std::size_t b = 0;
@@ -500,43 +499,41 @@ void SimulatedRig::startUnits(Parts& p, const SimulatedRigConfig& config, const 
       p.buses.emplace_back();
       p.buses.back().name = u.bus;
     }
+    p.buses[b].units.push_back(i);
     Parts::Unit unit;
     unit.bus = b;
-    unit.on_bus = p.buses[b].filters.size();
-    p.buses[b].filters.push_back(unit_detail::unitCanFilters(u.imu_profile.get(), u.id_offset));
-    p.units.push_back(std::move(unit));
-  }
-  for (Parts::Bus& bus : p.buses) {
     int fds[2];
     if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) {
       throw hal::HalError(hal::HalErrorKind::kSystem, std::string("socketpair: ") + std::strerror(errno));
     }
-    // The whole window of every unit on the bus, twice over (as the one IMU's rig).
-    const auto on_bus = static_cast<std::uint64_t>(bus.filters.size());
-    const int buffer_bytes = static_cast<int>(std::max<std::uint64_t>(65536, 2 * 7 * 16 * lockstep_window * on_bus));
+    const int buffer_bytes = static_cast<int>(std::max<std::uint64_t>(65536, 2 * 7 * 16 * lockstep_window));
     ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
-    const std::string what = "simulated IMU bus " + (bus.name.empty() ? std::string("(shared)") : "'" + bus.name + "'");
-    bus.tx = std::make_unique<hal::can::FdFrameIo>(fds[0], what + " (socketpair)");
-    bus.rx = std::make_unique<hal::can::FdFrameIo>(fds[1], what + " (socketpair)");
-    bool fd = false;
-    for (std::size_t i = 0; i < config.units.size(); ++i) {
-      const SimulatedUnitConfig& u = config.units[i];
-      if (&p.buses[p.units[i].bus] == &bus && u.imu_profile && u.imu_profile->needsCanFd()) fd = true;
+    const std::string what = "simulated IMU bus " + (u.bus.empty() ? std::string("(shared)") : "'" + u.bus + "'") +
+                             ", unit " + std::to_string(i + 1) + "'s receiver (socketpair)";
+    unit.tx = std::make_unique<hal::can::FdFrameIo>(fds[0], what);
+    unit.rx = std::make_unique<hal::can::FdFrameIo>(fds[1], what);
+    if (u.imu_profile && u.imu_profile->needsCanFd()) {
+      unit.tx->enableCanFd();
+      unit.rx->enableCanFd();
     }
-    if (fd) {
-      bus.tx->enableCanFd();
-      bus.rx->enableCanFd();
+    p.units.push_back(std::move(unit));
+  }
+  for (Parts::Bus& bus : p.buses) {
+    std::vector<hal::can::FrameIo*> receivers;
+    std::vector<std::vector<struct can_filter>> filters;
+    for (const std::size_t i : bus.units) {
+      receivers.push_back(p.units[i].tx.get());
+      filters.push_back(unit_detail::unitCanFilters(config.units[i].imu_profile.get(), config.units[i].id_offset));
     }
-    bus.writer = std::make_unique<unit_detail::LockedWriter>(*bus.tx);
-    bus.demux = std::make_unique<unit_detail::BusDemux>(*bus.rx, bus.filters);
+    bus.router = std::make_unique<unit_detail::BusRouter>(std::move(receivers), std::move(filters));
   }
   hal::sim::SimWorld& world = *p.world;
   for (std::size_t i = 0; i < config.units.size(); ++i) {
     const SimulatedUnitConfig& u = config.units[i];
     Parts::Unit& unit = p.units[i];
     Parts::Bus& bus = p.buses[unit.bus];
-    unit.out = std::make_unique<unit_detail::OffsetFrameIo>(*bus.writer, u.id_offset);
-    unit.in = std::make_unique<unit_detail::OffsetFrameIo>(bus.demux->view(unit.on_bus), u.id_offset);
+    unit.out = std::make_unique<unit_detail::OffsetFrameIo>(bus.router->sender(), u.id_offset);
+    unit.in = std::make_unique<unit_detail::OffsetFrameIo>(*unit.rx, u.id_offset);
     hal::can::SimImuConfig imu_config;
     imu_config.sample_rate = c.sample_rate;
     imu_config.profile = u.imu_profile;

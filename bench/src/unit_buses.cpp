@@ -76,133 +76,83 @@ void OffsetFrameIo::writeFdFrames(const struct canfd_frame* frames, std::size_t 
   inner_.writeFdFrames(out.data(), out.size());
 }
 
-void LockedWriter::writeFrames(const struct can_frame* frames, std::size_t count) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  inner_.writeFrames(frames, count);
-}
-
-void LockedWriter::writeFdFrames(const struct canfd_frame* frames, std::size_t count) {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  inner_.writeFdFrames(frames, count);
-}
-
-class BusDemux::View final : public hal::can::FrameIo {
+class BusRouter::Sender final : public hal::can::FrameIo {
  public:
-  View(BusDemux& bus, std::size_t unit) : bus_(bus), unit_(unit) {}
-  IoStatus readFrame(struct can_frame& frame, double& rx_time_s, double timeout_s) override {
-    while (true) {
-      struct canfd_frame fd {};
-      const IoStatus s = bus_.read(unit_, fd, rx_time_s, timeout_s);
-      if (s != IoStatus::kFrame) return s;
-      if (fd.len > CAN_MAX_DLEN) continue;  // an FD frame does not exist for a classic reader
-      std::memset(&frame, 0, sizeof frame);
-      frame.can_id = fd.can_id;
-      frame.len = fd.len;
-      std::memcpy(frame.data, fd.data, fd.len);
-      return s;
+  explicit Sender(BusRouter& bus) : bus_(bus) {}
+  IoStatus readFrame(struct can_frame&, double&, double) override { return IoStatus::kEndOfStream; }
+  void writeFrame(const struct can_frame& frame) override { writeFrames(&frame, 1); }
+  void writeFrames(const struct can_frame* frames, std::size_t count) override {
+    std::vector<struct canfd_frame> fd(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      std::memset(&fd[i], 0, sizeof fd[i]);
+      fd[i].can_id = frames[i].can_id;
+      fd[i].len = frames[i].len;
+      std::memcpy(fd[i].data, frames[i].data, frames[i].len);
     }
+    bus_.route(fd.data(), count, false);
   }
-  IoStatus readFdFrame(struct canfd_frame& frame, double& rx_time_s, double timeout_s) override {
-    return bus_.read(unit_, frame, rx_time_s, timeout_s);
-  }
-  void writeFrame(const struct can_frame&) override {}
+  void writeFdFrames(const struct canfd_frame* frames, std::size_t count) override { bus_.route(frames, count, true); }
   void interrupt() override { bus_.interrupt(); }
-  std::string describe() const override { return bus_.rx_.describe(); }
-  std::uint64_t badInput() const override { return bus_.rx_.badInput(); }
+  std::string describe() const override { return "simulated shared CAN bus"; }
 
  private:
-  BusDemux& bus_;
-  std::size_t unit_;
+  BusRouter& bus_;
 };
 
-BusDemux::BusDemux(hal::can::FrameIo& rx, std::vector<std::vector<struct can_filter>> filters)
-    : rx_(rx),
-      filters_(std::move(filters)),
-      queues_(filters_.size()),
-      cvs_(filters_.size()),
-      waiting_(filters_.size(), false) {
-  for (std::size_t i = 0; i < filters_.size(); ++i) views_.push_back(std::make_unique<View>(*this, i));
+BusRouter::BusRouter(std::vector<hal::can::FrameIo*> receivers, std::vector<std::vector<struct can_filter>> filters)
+    : receivers_(std::move(receivers)), filters_(std::move(filters)), sender_(std::make_unique<Sender>(*this)) {
+  for (std::size_t i = 0; i < receivers_.size(); ++i) locks_.push_back(std::make_unique<std::mutex>());
 }
 
-BusDemux::~BusDemux() = default;
+BusRouter::~BusRouter() = default;
 
-hal::can::FrameIo& BusDemux::view(std::size_t unit) {
-  return *views_.at(unit);
+hal::can::FrameIo& BusRouter::sender() {
+  return *sender_;
 }
 
-void BusDemux::interrupt() {
-  rx_.interrupt();
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    ended_ = true;
-    handOver();
-  }
+void BusRouter::interrupt() {
+  for (hal::can::FrameIo* r : receivers_) r->interrupt();
 }
 
-IoStatus BusDemux::read(std::size_t unit, struct canfd_frame& frame, double& rx_time_s, double timeout_s) {
-  using Clock = std::chrono::steady_clock;
-  const Clock::time_point deadline =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
-  std::unique_lock<std::mutex> lock(mutex_);
-  std::deque<Item>& mine = queues_[unit];
-  while (true) {
-    if (!mine.empty()) {
-      frame = mine.front().frame;
-      rx_time_s = mine.front().t;
-      mine.pop_front();
-      return IoStatus::kFrame;
-    }
-    if (ended_) return IoStatus::kEndOfStream;
-    const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
-    if (timeout_s >= 0.0 && left <= 0.0) return IoStatus::kTimeout;
-    if (reading_) {
-      // Another unit reads the bus: it files this unit's frames and wakes it, or hands the
-      // reading over when it has its own.
-      waiting_[unit] = true;
-      if (timeout_s < 0.0) {
-        cvs_[unit].wait(lock);
-      } else {
-        cvs_[unit].wait_until(lock, deadline);
-      }
-      waiting_[unit] = false;
-      continue;
-    }
-    // This unit reads the bus for everyone until a frame of its own comes, or its time is up.
-    reading_ = true;
-    IoStatus s = IoStatus::kTimeout;
-    while (mine.empty() && !ended_) {
-      const double remaining = std::chrono::duration<double>(deadline - Clock::now()).count();
-      if (timeout_s >= 0.0 && remaining <= 0.0) break;
-      lock.unlock();
-      Item item{};
-      try {
-        s = rx_.readFdFrame(item.frame, item.t, timeout_s < 0.0 ? 0.05 : std::min(remaining, 0.05));
-      } catch (...) {
-        lock.lock();
-        reading_ = false;
-        handOver();
-        throw;
-      }
-      lock.lock();
-      if (s == IoStatus::kEndOfStream) ended_ = true;
-      if (s != IoStatus::kFrame || (item.frame.can_id & CAN_ERR_FLAG) != 0) continue;
-      for (std::size_t u = 0; u < filters_.size(); ++u) {
-        if (!passes(filters_[u], item.frame.can_id)) continue;
-        queues_[u].push_back(item);
-        if (u != unit && waiting_[u]) cvs_[u].notify_one();
+void BusRouter::route(const struct canfd_frame* frames, std::size_t count, bool fd) {
+  // A batch is one emulator's, so its frames mostly go to one receiver: write runs of them at once.
+  std::size_t begin = 0;
+  while (begin < count) {
+    std::size_t to = filters_.size();
+    for (std::size_t u = 0; u < filters_.size(); ++u) {
+      if (passes(filters_[u], frames[begin].can_id)) {
+        to = u;
         break;
       }
     }
-    reading_ = false;
-    handOver();
-  }
-}
-
-void BusDemux::handOver() {
-  // Under the lock: wake every unit that waits (its frames may have come meanwhile; one of those
-  // without becomes the next reader).
-  for (std::size_t u = 0; u < waiting_.size(); ++u) {
-    if (waiting_[u]) cvs_[u].notify_one();
+    std::size_t end = begin + 1;
+    while (end < count) {
+      std::size_t next = filters_.size();
+      for (std::size_t u = 0; u < filters_.size(); ++u) {
+        if (passes(filters_[u], frames[end].can_id)) {
+          next = u;
+          break;
+        }
+      }
+      if (next != to) break;
+      ++end;
+    }
+    if (to < filters_.size()) {
+      const std::lock_guard<std::mutex> lock(*locks_[to]);
+      if (fd) {
+        receivers_[to]->writeFdFrames(frames + begin, end - begin);
+      } else {
+        std::vector<struct can_frame> classic(end - begin);
+        for (std::size_t i = begin; i < end; ++i) {
+          std::memset(&classic[i - begin], 0, sizeof classic[i - begin]);
+          classic[i - begin].can_id = frames[i].can_id;
+          classic[i - begin].len = frames[i].len;
+          std::memcpy(classic[i - begin].data, frames[i].data, frames[i].len);
+        }
+        receivers_[to]->writeFrames(classic.data(), classic.size());
+      }
+    }
+    begin = end;
   }
 }
 

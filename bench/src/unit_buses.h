@@ -1,14 +1,12 @@
 #pragma once
 // Private to bench/src: several units' IMUs on CAN buses (docs/bench.md "Several units"). A unit's
 // identifiers are its protocol's plus its id_offset on the bus, and its own IMU source sees the
-// protocol's: OffsetFrameIo shifts them at the transport. Several units on one simulated bus share
-// one socketpair, written under one lock and read through BusDemux, which hands each unit the
-// frames its receive filters pass, as the kernel's filters do on a real SocketCAN bus.
+// protocol's: OffsetFrameIo shifts them at the transport. On a simulated bus several units share,
+// BusRouter hands each frame to the receiver whose filters pass it, as the controllers' receive
+// filters do on a real shared bus.
 #include <linux/can.h>
 
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -51,53 +49,31 @@ class OffsetFrameIo final : public hal::can::FrameIo {
   std::uint32_t offset_;
 };
 
-/// Serialises several writers of one transport (the units' emulators on a shared bus).
-class LockedWriter final : public hal::can::FrameIo {
+/// One simulated bus with several units on it: every frame a unit's emulator writes goes to the
+/// receiver of the unit whose receive filters pass it (as the controllers' filters do on a shared
+/// bus; a frame no filter passes is dropped), each receiver with its own transport. The bus's
+/// bandwidth is the plan's to check (checkUnitBuses); this models who receives what. Writers on
+/// any thread.
+class BusRouter {
  public:
-  explicit LockedWriter(hal::can::FrameIo& inner) : inner_(inner) {}
-  hal::can::IoStatus readFrame(struct can_frame&, double&, double) override { return hal::can::IoStatus::kEndOfStream; }
-  void writeFrame(const struct can_frame& frame) override { writeFrames(&frame, 1); }
-  void writeFrames(const struct can_frame* frames, std::size_t count) override;
-  void writeFdFrames(const struct canfd_frame* frames, std::size_t count) override;
-  void interrupt() override { inner_.interrupt(); }
-  std::string describe() const override { return inner_.describe(); }
-
- private:
-  hal::can::FrameIo& inner_;
-  std::mutex mutex_;
-};
-
-/// One bus read by several units: whichever unit needs a frame reads the transport and files
-/// every frame under the unit whose filters pass it (others are dropped, as a filter drops them).
-/// Any number of threads, one per unit.
-class BusDemux {
- public:
-  BusDemux(hal::can::FrameIo& rx, std::vector<std::vector<struct can_filter>> filters);
-  ~BusDemux();
-  BusDemux(const BusDemux&) = delete;
-  BusDemux& operator=(const BusDemux&) = delete;
-  hal::can::IoStatus read(std::size_t unit, struct canfd_frame& frame, double& rx_time_s, double timeout_s);
+  /// `receivers[u]` takes the frames `filters[u]` passes; both outlive the router.
+  BusRouter(std::vector<hal::can::FrameIo*> receivers, std::vector<std::vector<struct can_filter>> filters);
+  /// A unit's emulator's end of the bus; lives as long as the router.
+  hal::can::FrameIo& sender();
   void interrupt();
 
-  /// Unit `unit`'s view of the bus (what its filters pass); lives as long as the demux.
-  hal::can::FrameIo& view(std::size_t unit);
-
  private:
-  struct Item {
-    struct canfd_frame frame;
-    double t;
-  };
-  class View;
-  hal::can::FrameIo& rx_;
+  class Sender;
+  void route(const struct canfd_frame* frames, std::size_t count, bool fd);
+  std::vector<hal::can::FrameIo*> receivers_;
   std::vector<std::vector<struct can_filter>> filters_;
-  std::vector<std::deque<Item>> queues_;
-  std::vector<std::unique_ptr<View>> views_;
-  std::mutex mutex_;
-  std::vector<std::condition_variable> cvs_;  // one per unit: a frame filed for it, or the reading to take
-  std::vector<bool> waiting_;
-  bool reading_ = false;
-  void handOver();
-  bool ended_ = false;
+  std::vector<std::unique_ptr<std::mutex>> locks_;  // one writer at a time per receiver
+  std::unique_ptr<Sender> sender_;
+
+ public:
+  ~BusRouter();
+  BusRouter(const BusRouter&) = delete;
+  BusRouter& operator=(const BusRouter&) = delete;
 };
 
 }  // namespace nf::bench::unit_detail

@@ -80,7 +80,7 @@ SimWorld::SimWorld(const SimWorldConfig& config)
 namespace {
 // A further unit's emulator is woken once per this many periods at speed max, not once per period
 // (a wake-up per sample and unit would cost more than the unit's sample).
-constexpr std::uint64_t kUnitBatch = 16;
+constexpr std::uint64_t kUnitBatch = 32;
 }  // namespace
 
 bool SimWorld::unitMayGoLocked(const Unit& u) const {
