@@ -41,7 +41,9 @@ enum class PlanFieldGroup {
   kLab,       ///< the bench's place in a lab of benches: bench id, lab store
 };
 
-struct PlanFieldInfo {
+// The implicit move of the json member is noexcept; bugprone-exception-escape does not see through
+// its invariant assertion (as campaign_plan.h's SimulationConfig).
+struct PlanFieldInfo {  // NOLINT(bugprone-exception-escape)
   std::string path;  ///< from the document's root, as a refusal names it after "campaign.": "durations.fine_s"
   PlanFieldKind kind = PlanFieldKind::kOther;
   std::optional<PlanRange> range;    ///< kNumber, kInteger, kNumberList (each element)
