@@ -214,7 +214,7 @@ inline constexpr int kMaxUnits = 8;
 /// resolved: what the entry leaves out comes from the plan (devices.imu, mounting,
 /// devices.simulation), so a unit is complete on its own. (The implicit move of the json member
 /// is noexcept, as SimulationConfig's.)
-struct UnitConfig {  // NOLINT(bugprone-exception-escape)
+struct UnitConfig {    // NOLINT(bugprone-exception-escape)
   std::string serial;  ///< required, 1..200 printable characters, unique in the plan
   std::string model;   ///< 0..200 printable characters
   /// The unit's IMU: devices.imu with the entry's `imu` fields (kind, interface, port, bitrate,

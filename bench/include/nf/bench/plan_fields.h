@@ -44,7 +44,7 @@ enum class PlanFieldGroup {
 // The implicit move of the json member is noexcept; bugprone-exception-escape does not see through
 // its invariant assertion (as campaign_plan.h's SimulationConfig).
 struct PlanFieldInfo {  // NOLINT(bugprone-exception-escape)
-  std::string path;  ///< from the document's root, as a refusal names it after "campaign.": "durations.fine_s"
+  std::string path;     ///< from the document's root, as a refusal names it after "campaign.": "durations.fine_s"
   PlanFieldKind kind = PlanFieldKind::kOther;
   std::optional<PlanRange> range;    ///< kNumber, kInteger, kNumberList (each element)
   std::vector<std::string> choices;  ///< kChoice, kChoiceList
