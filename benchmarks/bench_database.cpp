@@ -100,7 +100,7 @@ void BM_FinishTrial(benchmark::State& state) {
   const std::string path = scratchFile("bench.db");
   {
     nf::db::Store store = nf::db::Store::open(path);
-    const auto campaign = store.createCampaign({"bench", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}});
+    const auto campaign = store.createCampaign({"bench", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}, {}});
     std::vector<nf::db::PlannedTrial> plan;
     for (int i = 0; i < 2000; ++i) plan.push_back({i, 0.0, "fixed", 0});
     const auto ids = store.insertPlannedTrials(campaign, plan);
@@ -128,7 +128,7 @@ void BM_ReadRecording(benchmark::State& state) {
   const std::string path = scratchFile("bench.db");
   {
     nf::db::Store store = nf::db::Store::open(path);
-    const auto campaign = store.createCampaign({"bench", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}});
+    const auto campaign = store.createCampaign({"bench", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}, {}});
     const auto id = store.insertPlannedTrials(campaign, {{0, 0.0, "fixed", 0}})[0];
     store.finishTrial(record(id));
     for (auto _ : state) benchmark::DoNotOptimize(store.readRecording(id).data());
@@ -145,7 +145,7 @@ void BM_PaperCampaign(benchmark::State& state) {
     const std::string path = scratchFile("campaign.db");
     {
       nf::db::Store store = nf::db::Store::open(path);
-      const auto campaign = store.createCampaign({"paper", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}});
+      const auto campaign = store.createCampaign({"paper", "{}", "{}", {"bench", "host", "", {}, "", "", "", ""}, {}});
       std::vector<nf::db::PlannedTrial> plan;
       for (int i = 0; i < 120; ++i) plan.push_back({i, 0.0, "fixed", 0});
       auto rec = record(0);
