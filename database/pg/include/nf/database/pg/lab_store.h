@@ -31,7 +31,7 @@
 namespace nf::db::pg {
 
 /// The version of the lab store's schema this build writes (table schema_version).
-inline constexpr int kLabSchemaVersion = 2;
+inline constexpr int kLabSchemaVersion = 3;
 
 class LabError : public std::runtime_error {
  public:
