@@ -127,7 +127,8 @@ TEST_F(LabStore, SchemaIsCreatedOnceAndVersioned) {
   const pqxx::result v = w.exec("SELECT version FROM schema_version ORDER BY version");
   ASSERT_EQ(v.size(), static_cast<std::size_t>(pg::kLabSchemaVersion));
   EXPECT_EQ(v[0][0].as<int>(), 1);
-  EXPECT_EQ(w.exec1("SELECT count(*) FROM pg_tables WHERE schemaname = 'public'")[0].as<int>(), 12);
+  // The eleven data tables of version 1, campaign_units of version 2, and schema_version.
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM pg_tables WHERE schemaname = 'public'")[0].as<int>(), 13);
   EXPECT_EQ(w.exec1("SELECT count(*) FROM pg_roles WHERE rolname IN ('nfbench_bench', 'nfbench_report')")[0].as<int>(),
             2);
   EXPECT_TRUE(w.exec1("SELECT relrowsecurity FROM pg_class WHERE relname = 'trials'")[0].as<bool>());
@@ -145,8 +146,8 @@ TEST_F(LabStore, ANewerSchemaIsRefused) {
     pg::migrate(uri());
     FAIL() << "migrated a newer schema";
   } catch (const pg::LabError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "lab store '" + uri() + "' has schema version 99, newer than this nfbench's 1: use a newer nfbench");
+    EXPECT_EQ(std::string(e.what()), "lab store '" + uri() + "' has schema version 99, newer than this nfbench's " +
+                                         std::to_string(pg::kLabSchemaVersion) + ": use a newer nfbench");
   }
 }
 
