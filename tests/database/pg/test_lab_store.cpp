@@ -140,7 +140,7 @@ TEST_F(LabStore, SchemaIsCreatedOnceAndVersioned) {
   const pqxx::result v = w.exec("SELECT version FROM schema_version ORDER BY version");
   ASSERT_EQ(v.size(), static_cast<std::size_t>(pg::kLabSchemaVersion));
   EXPECT_EQ(v[0][0].as<int>(), 1);
-  // The eleven data tables of version 1, campaign_units of version 2, and schema_version.
+  // The eleven data tables of version 1, campaign_units of version 3, and schema_version.
   EXPECT_EQ(w.exec1("SELECT count(*) FROM pg_tables WHERE schemaname = 'public'")[0].as<int>(), 13);
   EXPECT_EQ(w.exec1("SELECT count(*) FROM pg_roles WHERE rolname IN ('nfbench_bench', 'nfbench_report')")[0].as<int>(),
             2);
