@@ -152,7 +152,7 @@ constexpr const char* kEndlessTrials =
     "SELECT x AS id, 1 AS campaign_id, x AS trial_index, 0.0 AS azimuth_deg, 'fixed' AS algorithm, 0 AS repeat, "
     "'planned' AS status, 0 AS attempts, '' AS last_error, NULL AS derived_from_trial_id, '' AS tuning_json, "
     "'' AS uuid, NULL AS stop_kind, NULL AS stop_device, NULL AS stop_hal_error, NULL AS stop_modbus_exception, "
-    "NULL AS stop_fault_code, NULL AS stop_action, NULL AS stop_unrecovered FROM c WHERE length(x) < 0";
+    "NULL AS stop_fault_code, NULL AS stop_action, NULL AS stop_unrecovered, 0 AS unit FROM c WHERE length(x) < 0";
 
 // Runs f on another thread; false if it has not returned within `limit`. It is then left running,
 // so f holds what it uses by value (shared pointers), and the test has failed.

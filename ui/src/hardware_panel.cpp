@@ -17,6 +17,7 @@
 #include <QLineEdit>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSettings>
 #include <QSpinBox>
 #include <QStackedWidget>
@@ -77,9 +78,20 @@ HardwarePanel::HardwarePanel(bool simulated_default, QWidget* parent) : QWidget(
   right->addWidget(jog_box);
   right->addWidget(imu_box);
   right->addStretch(1);
-  auto* top = new QHBoxLayout(this);
+  // The two columns scroll inside the tab rather than set the window's minimum: with the latency
+  // and clock rows they stand a few pixels taller than a 1024x768 screen leaves the tab, and a
+  // window taller than its screen hides the status bar and the event log instead.
+  auto* content = new QWidget;
+  auto* top = new QHBoxLayout(content);
   top->addLayout(left, 1);
   top->addLayout(right, 1);
+  auto* scroll = new QScrollArea;
+  scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setWidgetResizable(true);
+  scroll->setWidget(content);
+  auto* outer = new QVBoxLayout(this);
+  outer->setContentsMargins(0, 0, 0, 0);
+  outer->addWidget(scroll);
 
   updateJogButtons();
   connectTableControls();
