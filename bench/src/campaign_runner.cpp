@@ -451,6 +451,7 @@ class Runner {
         const int a = ++attempts[u];
         if (a > row_of[u]->attempts + 1) ++summary_.retries;
         in_attempt[u] = a;
+        up.attempt = a;
         attempt = std::max(attempt, a);
         store_.markRunning(row_of[u]->id, a);
         event(row_of[u]->id, "trial", unitName(static_cast<int>(u)) + ": " + trialName(spec, a) + " started",

@@ -11,6 +11,7 @@ nf_add_library(ui_plots
     src/results_panel.cpp
     src/results_panel_lab.cpp
     src/results_panel_export.cpp
+    src/results_panel_units.cpp
     include/nf/ui/plots/action_line.h
     include/nf/ui/plots/allan_panel.h
     src/allan_panel.cpp

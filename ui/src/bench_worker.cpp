@@ -2,6 +2,7 @@
 
 #include <QMetaType>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 
@@ -38,6 +39,7 @@ ProgressInfo toInfo(const bench::RunProgress& p) {
   info.phase = QString::fromStdString(p.phase);
   info.trial_fraction = p.trial_fraction;
   info.eta_s = p.eta_s;
+  info.units = p.units;
   return info;
 }
 
@@ -135,72 +137,84 @@ bool BenchWorker::emergencyStop() {
   return false;
 }
 
-LiveBatch BenchWorker::takeLive() {
+std::vector<LiveBatch> BenchWorker::takeLive() {
   std::lock_guard<std::mutex> lock(live_mutex_);
-  LiveBatch out;
-  out.trial_label = live_.trial_label;
-  out.phase = live_.phase;
-  out.trial_index = live_.trial_index;
-  out.algorithm = live_.algorithm;
-  out.samples_seen = live_.samples_seen;
-  out.samples_kept = live_.samples_kept;
-  std::swap(out.t_s, live_.t_s);
-  std::swap(out.gyro_x, live_.gyro_x);
-  std::swap(out.gyro_y, live_.gyro_y);
-  std::swap(out.gyro_z, live_.gyro_z);
-  std::swap(out.acc_x, live_.acc_x);
-  std::swap(out.acc_y, live_.acc_y);
-  std::swap(out.acc_z, live_.acc_z);
-  std::swap(out.table_deg, live_.table_deg);
-  std::swap(out.est_t_s, live_.est_t_s);
-  std::swap(out.est_heading_deg, live_.est_heading_deg);
-  std::swap(out.est_sigma_deg, live_.est_sigma_deg);
+  std::vector<LiveBatch> out(live_.size());
+  for (std::size_t u = 0; u < live_.size(); ++u) {
+    LiveBatch& from = live_[u];
+    LiveBatch& to = out[u];
+    to.trial_label = from.trial_label;
+    to.phase = from.phase;
+    to.trial_index = from.trial_index;
+    to.algorithm = from.algorithm;
+    to.samples_seen = from.samples_seen;
+    to.samples_kept = from.samples_kept;
+    std::swap(to.t_s, from.t_s);
+    std::swap(to.gyro_x, from.gyro_x);
+    std::swap(to.gyro_y, from.gyro_y);
+    std::swap(to.gyro_z, from.gyro_z);
+    std::swap(to.acc_x, from.acc_x);
+    std::swap(to.acc_y, from.acc_y);
+    std::swap(to.acc_z, from.acc_z);
+    std::swap(to.table_deg, from.table_deg);
+    std::swap(to.est_t_s, from.est_t_s);
+    std::swap(to.est_heading_deg, from.est_heading_deg);
+    std::swap(to.est_sigma_deg, from.est_sigma_deg);
+  }
   return out;
 }
 
 void BenchWorker::addLive(const bench::RunProgress& p, const bench::LiveSample& s, bool keep_all) {
   std::lock_guard<std::mutex> lock(live_mutex_);
-  ++live_.samples_seen;
-  if (p.spec.index != live_.trial_index) {
+  // Each unit has its own buffer (the Live tab shows the unit the operator picked; every unit's
+  // trial is kept so a switch shows the picked one's whole trial).
+  const auto unit = static_cast<std::size_t>(std::max(0, s.unit));
+  if (unit >= live_.size()) {
+    live_.resize(unit + 1);
+    live_counter_.resize(unit + 1, 0);
+  }
+  LiveBatch& live = live_[unit];
+  ++live.samples_seen;
+  if (p.spec.index != live.trial_index) {
     // A new trial: the display starts over, so points of the old one still buffered go.
     LiveBatch fresh;
     fresh.trial_index = p.spec.index;
     fresh.algorithm = p.spec.algorithm;
-    fresh.samples_seen = live_.samples_seen;
-    fresh.samples_kept = live_.samples_kept;
-    live_ = std::move(fresh);
-    live_.trial_label = QString("trial %1 of %2: %3 at %4 deg (attempt %5)")
-                            .arg(p.position)
-                            .arg(p.total)
-                            .arg(QString::fromStdString(std::string(est::algorithmName(p.spec.algorithm))))
-                            .arg(p.spec.azimuth_deg, 0, 'f', 1)
-                            .arg(p.attempt);
-    live_counter_ = 0;
+    fresh.samples_seen = live.samples_seen;
+    fresh.samples_kept = live.samples_kept;
+    live = std::move(fresh);
+    live.trial_label = QString("trial %1 of %2: %3 at %4 deg (attempt %5)")
+                           .arg(p.position)
+                           .arg(p.total)
+                           .arg(QString::fromStdString(std::string(est::algorithmName(p.spec.algorithm))))
+                           .arg(p.spec.azimuth_deg, 0, 'f', 1)
+                           .arg(p.attempt);
+    live_counter_[unit] = 0;
   }
-  live_.phase = QString::fromLatin1(s.phase);
+  live.phase = QString::fromLatin1(s.phase);
   // Estimates are kept at every decimation step as well; at speed 1 nothing is dropped.
-  if (!keep_all && (live_counter_++ % kMaxSpeedDecimation) != 0) return;
-  ++live_.samples_kept;
-  live_.t_s.push_back(s.t_s);
-  live_.gyro_x.push_back(s.gyro_rate.x() * kDegPerRad);
-  live_.gyro_y.push_back(s.gyro_rate.y() * kDegPerRad);
-  live_.gyro_z.push_back(s.gyro_rate.z() * kDegPerRad);
-  live_.acc_x.push_back(s.specific_force.x());
-  live_.acc_y.push_back(s.specific_force.y());
-  live_.acc_z.push_back(s.specific_force.z());
-  live_.table_deg.push_back(s.table_angle * kDegPerRad);
+  if (!keep_all && (live_counter_[unit]++ % kMaxSpeedDecimation) != 0) return;
+  ++live.samples_kept;
+  live.t_s.push_back(s.t_s);
+  live.gyro_x.push_back(s.gyro_rate.x() * kDegPerRad);
+  live.gyro_y.push_back(s.gyro_rate.y() * kDegPerRad);
+  live.gyro_z.push_back(s.gyro_rate.z() * kDegPerRad);
+  live.acc_x.push_back(s.specific_force.x());
+  live.acc_y.push_back(s.specific_force.y());
+  live.acc_z.push_back(s.specific_force.z());
+  live.table_deg.push_back(s.table_angle * kDegPerRad);
   if (s.has_estimate) {
     double heading = std::fmod(s.table_heading * kDegPerRad, 360.0);
     if (heading < 0) heading += 360.0;
-    live_.est_t_s.push_back(s.t_s);
-    live_.est_heading_deg.push_back(heading);
-    live_.est_sigma_deg.push_back(s.heading_sigma * kDegPerRad);
+    live.est_t_s.push_back(s.t_s);
+    live.est_heading_deg.push_back(heading);
+    live.est_sigma_deg.push_back(s.heading_sigma * kDegPerRad);
   }
-  if (!keep_all && live_.t_s.size() > kMaxSpeedBufferedPoints) {
+  if (!keep_all && live.t_s.size() > kMaxSpeedBufferedPoints) {
     // The GUI has not drained for a while (busy): keep the newest half.
-    const std::size_t drop = live_.t_s.size() / 2;
-    for (auto* v : {&live_.t_s, &live_.gyro_x, &live_.gyro_y, &live_.gyro_z, &live_.acc_x, &live_.acc_y, &live_.acc_z,
-                    &live_.table_deg}) {
+    const std::size_t drop = live.t_s.size() / 2;
+    for (auto* v : {&live.t_s, &live.gyro_x, &live.gyro_y, &live.gyro_z, &live.acc_x, &live.acc_y, &live.acc_z,
+                    &live.table_deg}) {
       v->erase(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(drop));
     }
   }
@@ -214,7 +228,8 @@ void BenchWorker::run(const CampaignJob& job) {
   running_.store(true);
   {
     std::lock_guard<std::mutex> lock(live_mutex_);
-    live_ = LiveBatch{};
+    live_.assign(std::max<std::size_t>(1, bench::planUnits(job.plan.plan).size()), LiveBatch{});
+    live_counter_.assign(live_.size(), 0);
   }
   try {
     bench::CampaignSession session(job.plan);
@@ -241,12 +256,13 @@ void BenchWorker::run(const CampaignJob& job) {
     options.log = [&](const std::string& line) { emit logLine(QString::fromStdString(line)); };
     options.event = [&](const db::EventRecord& e) {
       emit eventStored(QString::fromStdString(e.time_utc), QString::fromStdString(e.kind),
-                       QString::fromStdString(e.message), e.severity == db::EventSeverity::kAlarm);
+                       QString::fromStdString(e.message), e.severity == db::EventSeverity::kAlarm, e.unit.value_or(-1));
     };
     options.live = [&](const bench::RunProgress& p, const bench::LiveSample& s) { addLive(p, s, keep_all); };
     options.trial_done = [&](db::RowId trial_id, const bench::TrialResult& r) {
       TrialDoneInfo info;
       info.index = last.spec.index;
+      info.unit = r.unit;
       info.trial_id = trial_id;
       info.status = QString::fromLatin1(bench::toString(r.status));
       info.has_error = r.heading_error.has_value();

@@ -425,6 +425,18 @@ void CampaignPanel::buildEditor() {
       queue_view_->setColumnWidth(column, std::max(cell, queue_view_->horizontalHeader()->sectionSizeHint(column)));
     }
   }
+  // Several units: each unit's state as a chip in Units; a single unit's queue has no such column.
+  queue_view_->setItemDelegateForColumn(TrialQueueModel::kUnits, new UnitStatesDelegate(queue_view_));
+  queue_view_->setColumnHidden(TrialQueueModel::kUnits, true);
+  connect(queue_, &QAbstractItemModel::modelReset, this, [this] {
+    const int units = queue_->unitCount();
+    queue_view_->setColumnHidden(TrialQueueModel::kUnits, units == 0);
+    if (units > 0) {
+      queue_view_->setColumnWidth(TrialQueueModel::kUnits,
+                                  std::max(UnitStatesDelegate::width(QFontMetrics(queue_view_->font()), units),
+                                           queue_view_->horizontalHeader()->sectionSizeHint(TrialQueueModel::kUnits)));
+    }
+  });
 
   auto* left_widget = new QWidget;
   left_widget->setMaximumWidth(kEditorMaxWidth);

@@ -118,7 +118,29 @@ void CampaignPanel::onFinished(bool completed, const bench::StopCause& stop,
     progress_label_->setText("<b>stopped</b> (Start resumes it):");
     stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   }
-  if (report) {
+  if (report && !report->units.empty()) {
+    // Several units: each has its own verdict (a unit that fails fails alone), worst colour first.
+    QStringList parts;
+    QStringList tips;
+    QString colour = "#008000";
+    for (const bench::UnitReport& u : report->units) {
+      const bench::CampaignVerdict& v = u.verdict;
+      const QString c = v.fail > 0 || !completed ? "#b00000" : v.marginal > 0 ? "#a06000" : "#008000";
+      if (c == "#b00000" || (c == "#a06000" && colour == "#008000")) colour = c;
+      const QString name = QString("unit %1 (%2)").arg(u.unit.unit + 1).arg(QString::fromStdString(u.unit.serial));
+      parts << QString("%1 <span style='color:%2'><b>%3</b></span>")
+                   .arg(name.toHtmlEscaped(), c, QString::fromStdString(v.word).toHtmlEscaped());
+      tips << name + ": " + QString::fromStdString(v.word) + " — " +
+                  QString::fromStdString(bench::campaignVerdictCounts(v));
+    }
+    banner_label_->setText(QString("<b>Campaign %1</b>, %2 units: %3")
+                               .arg(report->campaign_id)
+                               .arg(report->units.size())
+                               .arg(parts.join(" · ")));
+    banner_label_->setStyleSheet(QString("QLabel { border: 2px solid %1; padding: 4px; }").arg(colour));
+    banner_label_->setToolTip(tips.join("\n"));
+    banner_label_->show();
+  } else if (report) {
     const bench::CampaignVerdict v = bench::campaignVerdict(report->report, completed);
     const QString colour = v.fail > 0 || !completed ? "#b00000" : v.marginal > 0 ? "#a06000" : "#008000";
     // "Campaign 3: PASS" in bold, the counts after it: the same line every report carries.

@@ -40,8 +40,16 @@ void EventLogPanel::append(const QString& kind, const QString& message, const QD
   add(kind, message, time_utc, isAlarmKind(kind));
 }
 
-void EventLogPanel::add(const QString& kind, const QString& message, const QDateTime& time_utc, bool alarm) {
+void EventLogPanel::add(const QString& kind, const QString& text, const QDateTime& time_utc, bool alarm,
+                        std::optional<int> unit) {
   const QDateTime t = time_utc.isValid() ? time_utc : QDateTime::currentDateTimeUtc();
+  QString message = text;
+  if (unit) {
+    // A unit's line names its unit: the runner's own text starts with "unit N (serial): "; one
+    // that does not (an older nfbench's, another writer's) gets the number in front.
+    const QString prefix = QString("unit %1").arg(*unit + 1);
+    if (!message.startsWith(prefix + " ") && !message.startsWith(prefix + ":")) message = prefix + ": " + message;
+  }
   if (static_cast<int>(lines_.size()) >= kMaxLines) {
     lines_.erase(lines_.begin());
     table_->removeRow(0);
@@ -49,7 +57,7 @@ void EventLogPanel::add(const QString& kind, const QString& message, const QDate
   // The log follows its newest line unless the operator scrolled up to read an older one.
   const QScrollBar* bar = table_->verticalScrollBar();
   const bool follow = bar->value() >= bar->maximum() - 2;
-  lines_.push_back({t, kind, message, alarm});
+  lines_.push_back({t, kind, message, alarm, unit});
   const int row = table_->rowCount();
   table_->insertRow(row);
   // Local time for the operator (the clock on the lab's wall); the tooltip and the database keep UTC.
@@ -64,11 +72,12 @@ void EventLogPanel::add(const QString& kind, const QString& message, const QDate
   if (follow) table_->scrollToBottom();
 }
 
-void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm) {
+void EventLogPanel::appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm,
+                                 int unit) {
   QDateTime t = QDateTime::fromString(time_utc, Qt::ISODateWithMs);
   if (!t.isValid()) t = QDateTime::fromString(time_utc, Qt::ISODate);
   t.setTimeSpec(Qt::UTC);
-  add(kind, message, t, alarm);
+  add(kind, message, t, alarm, unit >= 0 ? std::optional<int>(unit) : std::nullopt);
 }
 
 void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
@@ -76,7 +85,8 @@ void EventLogPanel::showStored(const std::vector<db::StoredEvent>& events) {
   table_->setRowCount(0);
   for (const db::StoredEvent& e : events) {
     appendStored(QString::fromStdString(e.event.time_utc), QString::fromStdString(e.event.kind),
-                 QString::fromStdString(e.event.message), e.event.severity == db::EventSeverity::kAlarm);
+                 QString::fromStdString(e.event.message), e.event.severity == db::EventSeverity::kAlarm,
+                 e.event.unit.value_or(-1));
   }
   // A database's history opens at its newest line; after the layout, which a scroll before the
   // first show would not survive.

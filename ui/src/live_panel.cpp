@@ -1,5 +1,6 @@
 #include "nf/ui/live_panel.h"
 
+#include <QComboBox>
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
@@ -7,12 +8,37 @@
 #include <QTimer>
 #include <QVBoxLayout>
 
+#include <algorithm>
+
 #include "nf/ui/bench_worker.h"
 #include "nf/ui/plots/plot_widget.h"
 
 namespace nf::ui {
 
 namespace {
+using UnitState = bench::UnitProgress::State;
+
+QString stateWord(UnitState s) {
+  switch (s) {
+    case UnitState::kWaiting:
+      return QStringLiteral("waiting");
+    case UnitState::kRunning:
+      return QStringLiteral("running");
+    case UnitState::kFinished:
+      return QStringLiteral("finished");
+    case UnitState::kFailed:
+      return QStringLiteral("failed");
+  }
+  return {};
+}
+
+// The rolling window of a trace, as the plots' own (CurveOptions::max_points): trimmed in steps, so
+// an append does not move the whole vector.
+void trim(std::vector<double>& v) {
+  const auto limit = static_cast<std::size_t>(LivePanel::kRollingPoints);
+  if (v.size() > limit + limit / 8) v.erase(v.begin(), v.end() - static_cast<std::ptrdiff_t>(limit));
+}
+
 const QString kHeading = "heading of table zero";
 const QString kBand = "±1σ";
 const QColor kAxisColors[3] = {QColor(0xd6, 0x27, 0x28), QColor(0x2c, 0xa0, 0x2c), QColor(0x1f, 0x77, 0xb4)};
@@ -67,6 +93,30 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   header->addStretch(0);
   header->addWidget(counts_label_);
 
+  // Several units: which one the plots show, and where each is in the running trial.
+  unit_bar_ = new QWidget;
+  auto* unit_layout = new QHBoxLayout(unit_bar_);
+  unit_layout->setContentsMargins(0, 0, 0, 0);
+  unit_picker_ = new QComboBox;
+  unit_picker_->setObjectName("live_unit_picker");
+  unit_picker_->setToolTip("The unit whose running trial the plots and readouts show (every unit runs on the same motion)");
+  unit_state_ = new QLabel;
+  unit_state_->setObjectName("live_unit_state");
+  unit_state_->setTextFormat(Qt::RichText);
+  // A long failure reason gives way instead of widening the window (its whole text is the tooltip).
+  unit_state_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  auto* unit_caption = new QLabel("Unit:");
+  unit_caption->setBuddy(unit_picker_);
+  unit_layout->addWidget(unit_caption);
+  unit_layout->addWidget(unit_picker_);
+  unit_layout->addSpacing(12);
+  unit_layout->addWidget(unit_state_, 1);
+  unit_bar_->hide();
+  connect(unit_picker_, qOverload<int>(&QComboBox::activated), this, [this](int unit) {
+    showUnit(unit);
+    emit unitPicked(unit);
+  });
+
   heading_plot_ = makePlot("Heading estimate (fine alignment)", "heading [deg]");
   gyro_plot_ = makePlot("Gyro rates", "rate [deg/s]");
   acc_plot_ = makePlot("Specific force", "specific force [m/s²]");
@@ -102,6 +152,7 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
 
   auto* top = new QVBoxLayout(this);
   top->addLayout(header);
+  top->addWidget(unit_bar_);
   top->addWidget(pause_label_);
   top->addWidget(zoom_bar_);
   top->addLayout(grid, 1);
@@ -125,7 +176,7 @@ void LivePanel::setWorker(BenchWorker* worker) {
   }
 }
 
-void LivePanel::clearTrial() {
+void LivePanel::resetPlots(std::optional<est::Algorithm> algorithm) {
   for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->clear();
   CurveOptions band;
   band.style = CurveStyle::kBand;
@@ -140,10 +191,118 @@ void LivePanel::clearTrial() {
   table.color = QColor(0x55, 0x55, 0x55);
   table.max_points = kRollingPoints;
   table_plot_->addCurve("table angle", table);
-  est_t_.clear();
-  est_heading_.clear();
-  est_lo_.clear();
-  est_hi_.clear();
+  // The reference lines come with a trial (before one, the plots wait for data).
+  if (algorithm) drawReference(algorithm);
+}
+
+void LivePanel::clearTrial() {
+  for (Trace& t : traces_) t = Trace{};
+  resetPlots(std::nullopt);
+}
+
+void LivePanel::setUnits(const QStringList& names) {
+  {
+    const QSignalBlocker block(unit_picker_);
+    unit_picker_->clear();
+    unit_picker_->addItems(names);
+  }
+  traces_.assign(static_cast<std::size_t>(std::max(1, static_cast<int>(names.size()))), Trace{});
+  unit_progress_.clear();
+  shown_ = 0;
+  unit_bar_->setVisible(names.size() > 1);
+  resetPlots(std::nullopt);
+  updateUnitState();
+}
+
+void LivePanel::showUnit(int unit) {
+  if (unit < 0 || unit >= static_cast<int>(traces_.size())) return;
+  shown_ = unit;
+  if (unit_picker_->currentIndex() != unit) {
+    const QSignalBlocker block(unit_picker_);
+    unit_picker_->setCurrentIndex(unit);
+  }
+  drawShown();
+  updateUnitState();
+}
+
+void LivePanel::drawShown() {
+  const Trace& t = traces_[static_cast<std::size_t>(shown_)];
+  resetPlots(t.algorithm);
+  gyro_plot_->setData("gyro x", t.t, t.gyro_x);
+  gyro_plot_->setData("gyro y", t.t, t.gyro_y);
+  gyro_plot_->setData("gyro z", t.t, t.gyro_z);
+  acc_plot_->setData("acc x", t.t, t.acc_x);
+  acc_plot_->setData("acc y", t.t, t.acc_y);
+  acc_plot_->setData("acc z", t.t, t.acc_z);
+  table_plot_->setData("table angle", t.t, t.table);
+  if (!t.est_t.empty()) {
+    heading_plot_->setBand(kBand, t.est_t, t.est_lo, t.est_hi);
+    heading_plot_->setData(kHeading, t.est_t, t.est_heading);
+  }
+  showLabels(t);
+}
+
+void LivePanel::showLabels(const Trace& t) {
+  if (!t.label.isEmpty()) trial_label_->setText(t.label);
+  // While held the last samples of the finished trial still drain; the phase stays "paused".
+  if (!t.phase.isEmpty() && !held_) phase_label_->setText("phase: " + t.phase);
+  counts_label_->setText(QString("samples: %1 received, %2 plotted").arg(t.seen).arg(t.kept));
+}
+
+std::uint64_t LivePanel::samplesSeen() const {
+  return traces_[static_cast<std::size_t>(shown_)].seen;
+}
+
+std::uint64_t LivePanel::samplesShown() const {
+  return traces_[static_cast<std::size_t>(shown_)].kept;
+}
+
+void LivePanel::showProgress(const ProgressInfo& info) {
+  if (info.units.empty() && unit_progress_.empty()) return;
+  unit_progress_ = info.units;
+  updateUnitState();
+}
+
+QString LivePanel::unitStateText() const {
+  return unit_state_->text();
+}
+
+void LivePanel::updateUnitState() {
+  const auto shown = static_cast<std::size_t>(shown_);
+  if (shown >= unit_progress_.size()) {
+    unit_state_->setText(traces_.size() > 1 ? QStringLiteral("waiting for the first trial") : QString());
+    unit_state_->setToolTip(QString());
+    return;
+  }
+  const bench::UnitProgress& me = unit_progress_[shown];
+  QString mine = stateWord(me.state);
+  if (me.state == UnitState::kRunning) {
+    mine += QString(", %1 %2 %, attempt %3")
+                .arg(QString::fromStdString(me.phase))
+                .arg(100.0 * me.trial_fraction, 0, 'f', 0)
+                .arg(me.attempt);
+  }
+  if (me.state == UnitState::kFailed && !me.detail.empty()) mine += ": " + QString::fromStdString(me.detail);
+  std::map<UnitState, int> counts;
+  for (const bench::UnitProgress& u : unit_progress_) ++counts[u.state];
+  QStringList all;
+  for (const UnitState s : {UnitState::kRunning, UnitState::kFinished, UnitState::kFailed, UnitState::kWaiting}) {
+    if (counts[s] > 0) all << QString("%1 %2").arg(counts[s]).arg(stateWord(s));
+  }
+  const QString colour = me.state == UnitState::kFailed ? "#b00000" : me.state == UnitState::kFinished ? "#008000" : "";
+  const QString head = colour.isEmpty() ? mine.toHtmlEscaped()
+                                        : QString("<span style='color:%1'>%2</span>").arg(colour, mine.toHtmlEscaped());
+  unit_state_->setText(QString("<b>this trial:</b> %1 · all %2 units: %3")
+                           .arg(head)
+                           .arg(unit_progress_.size())
+                           .arg(all.join(", ").toHtmlEscaped()));
+  QStringList lines;
+  for (const bench::UnitProgress& u : unit_progress_) {
+    QString line = QString("unit %1 (%2): %3").arg(u.unit + 1).arg(QString::fromStdString(u.serial), stateWord(u.state));
+    if (u.state == UnitState::kFailed && !u.detail.empty()) line += ": " + QString::fromStdString(u.detail);
+    lines << line;
+  }
+  unit_state_->setToolTip(lines.join("\n"));
 }
 
 QString LivePanel::trialLabel() const {
@@ -169,22 +328,42 @@ void LivePanel::showPauseState(bool requested, bool held) {
 
 void LivePanel::drain() {
   if (worker_ == nullptr) return;
-  addBatch(worker_->takeLive());
+  const std::vector<LiveBatch> batches = worker_->takeLive();
+  for (std::size_t u = 0; u < batches.size(); ++u) addBatch(static_cast<int>(u), batches[u]);
 }
 
-void LivePanel::addBatch(const LiveBatch& b) {
-  if (b.trial_index != trial_index_ && b.trial_index >= 0) {
-    trial_index_ = b.trial_index;
-    clearTrial();
-    drawReference(b.algorithm);
+void LivePanel::addBatch(int unit, const LiveBatch& b) {
+  if (unit >= static_cast<int>(traces_.size())) traces_.resize(static_cast<std::size_t>(unit) + 1);
+  Trace& t = traces_[static_cast<std::size_t>(unit)];
+  const bool shown = unit == shown_;
+  if (b.trial_index != t.trial_index && b.trial_index >= 0) {
+    t = Trace{};
+    t.trial_index = b.trial_index;
+    t.algorithm = b.algorithm;
+    if (shown) resetPlots(b.algorithm);
   }
-  if (!b.trial_label.isEmpty()) trial_label_->setText(b.trial_label);
-  // While held the last samples of the finished trial still drain; the phase stays "paused".
-  if (!b.phase.isEmpty() && !held_) phase_label_->setText("phase: " + b.phase);
-  samples_seen_ = b.samples_seen;
-  samples_shown_ = b.samples_kept;
-  counts_label_->setText(QString("samples: %1 received, %2 plotted").arg(samples_seen_).arg(samples_shown_));
+  if (!b.trial_label.isEmpty()) t.label = b.trial_label;
+  if (!b.phase.isEmpty()) t.phase = b.phase;
+  t.seen = b.samples_seen;
+  t.kept = b.samples_kept;
+  if (shown) showLabels(t);
   if (b.empty()) return;
+  t.t.insert(t.t.end(), b.t_s.begin(), b.t_s.end());
+  t.gyro_x.insert(t.gyro_x.end(), b.gyro_x.begin(), b.gyro_x.end());
+  t.gyro_y.insert(t.gyro_y.end(), b.gyro_y.begin(), b.gyro_y.end());
+  t.gyro_z.insert(t.gyro_z.end(), b.gyro_z.begin(), b.gyro_z.end());
+  t.acc_x.insert(t.acc_x.end(), b.acc_x.begin(), b.acc_x.end());
+  t.acc_y.insert(t.acc_y.end(), b.acc_y.begin(), b.acc_y.end());
+  t.acc_z.insert(t.acc_z.end(), b.acc_z.begin(), b.acc_z.end());
+  t.table.insert(t.table.end(), b.table_deg.begin(), b.table_deg.end());
+  for (auto* v : {&t.t, &t.gyro_x, &t.gyro_y, &t.gyro_z, &t.acc_x, &t.acc_y, &t.acc_z, &t.table}) trim(*v);
+  for (std::size_t i = 0; i < b.est_t_s.size(); ++i) {
+    t.est_t.push_back(b.est_t_s[i]);
+    t.est_heading.push_back(b.est_heading_deg[i]);
+    t.est_lo.push_back(b.est_heading_deg[i] - b.est_sigma_deg[i]);
+    t.est_hi.push_back(b.est_heading_deg[i] + b.est_sigma_deg[i]);
+  }
+  if (!shown) return;
   for (std::size_t i = 0; i < b.t_s.size(); ++i) {
     gyro_plot_->append("gyro x", b.t_s[i], b.gyro_x[i]);
     gyro_plot_->append("gyro y", b.t_s[i], b.gyro_y[i]);
@@ -195,14 +374,8 @@ void LivePanel::addBatch(const LiveBatch& b) {
     table_plot_->append("table angle", b.t_s[i], b.table_deg[i]);
   }
   if (!b.est_t_s.empty()) {
-    for (std::size_t i = 0; i < b.est_t_s.size(); ++i) {
-      est_t_.push_back(b.est_t_s[i]);
-      est_heading_.push_back(b.est_heading_deg[i]);
-      est_lo_.push_back(b.est_heading_deg[i] - b.est_sigma_deg[i]);
-      est_hi_.push_back(b.est_heading_deg[i] + b.est_sigma_deg[i]);
-    }
-    heading_plot_->setBand(kBand, est_t_, est_lo_, est_hi_);
-    heading_plot_->setData(kHeading, est_t_, est_heading_);
+    heading_plot_->setBand(kBand, t.est_t, t.est_lo, t.est_hi);
+    heading_plot_->setData(kHeading, t.est_t, t.est_heading);
   }
 }
 

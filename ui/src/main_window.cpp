@@ -223,6 +223,9 @@ MainWindow::MainWindow(const MainWindowOptions& options, QWidget* parent) : QMai
 
   connect(worker_, &BenchWorker::started, campaign_, [this](qint64) { campaign_->onStarted(); });
   connect(worker_, &BenchWorker::progress, campaign_, &CampaignPanel::onProgress);
+  connect(worker_, &BenchWorker::progress, live_, &LivePanel::showProgress);
+  // The queue's columns show the unit the Live tab shows (several units).
+  connect(live_, &LivePanel::unitPicked, campaign_->queue(), &TrialQueueModel::setShownUnit);
   connect(worker_, &BenchWorker::progress, hardware_, &HardwarePanel::showCampaignDevices);
   connect(worker_, &BenchWorker::trialDone, campaign_, &CampaignPanel::onTrialDone);
   connect(worker_, &BenchWorker::trialDone, hardware_, [this](const TrialDoneInfo& info) {

@@ -11,6 +11,7 @@
 #include <map>
 
 #include "nf/bench/operator_message.h"
+#include "nf/bench/parameter_file.h"
 #include "nf/bench/plan_file.h"
 #include "nf/bench/resumable_campaigns.h"
 #include "nf/ui/bench_worker.h"
@@ -48,7 +49,10 @@ void MainWindow::startCampaign() {
                              job.plan.plan.devices.imu.kind == bench::ImuKind::kSimulated);
   using Prompt = MainWindowOptions::UnitPrompt;
   QString session_operator;
-  if (options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run)) {
+  const bool ask = options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run);
+  if (ask && bench::hasUnits(resume ? resume->plan : job.plan.plan)) {
+    if (!askUnits(job, resume, session_operator)) return;
+  } else if (ask) {
     const bench::CampaignPlan& shown = resume ? resume->plan : job.plan.plan;
     const UnitUnderTestInfo from_plan{QString::fromStdString(shown.unit_under_test.model),
                                       QString::fromStdString(shown.unit_under_test.serial),
@@ -124,7 +128,19 @@ void MainWindow::startCampaign() {
     live_->setReference(reference, pass);
   }
   live_->clearTrial();
+  {
+    // Several units: the Live tab's picker lists the run's units (the serials just entered); the
+    // queue and the Live tab show the same unit.
+    QStringList names;
+    if (bench::hasUnits(job.plan.plan)) {
+      for (const bench::UnitConfig& u : job.plan.plan.units)
+        names << QString("%1 · %2").arg(names.size() + 1).arg(QString::fromStdString(u.serial));
+    }
+    live_->setUnits(names);
+  }
   campaign_->onStarted(job.resume);
+  campaign_->queue()->setUnitNames(job.plan.plan);
+  campaign_->queue()->setShownUnit(live_->shownUnit());
   hardware_->setCampaignRunning(true);
   syncRunActions();
   tabs_->setCurrentWidget(live_);
@@ -132,6 +148,46 @@ void MainWindow::startCampaign() {
       job.resume ? QString("Resuming campaign %1...").arg(*job.campaign_id) : QString("Campaign started"), 5000);
   QMetaObject::invokeMethod(
       worker_, [w = worker_, job] { w->run(job); }, Qt::QueuedConnection);
+}
+
+bool MainWindow::askUnits(CampaignJob& job, std::optional<bench::ResumableCampaign>& resume,
+                          QString& session_operator) {
+  const bench::CampaignPlan& shown = resume ? resume->plan : job.plan.plan;
+  // The operator is whoever is at the bench now; the units are the plan's (a resumed campaign's
+  // own, read-only unless a new campaign is chosen).
+  QString operator_name = UnitUnderTestDialog::initialValues({}).operator_name;
+  if (operator_name.isEmpty()) operator_name = QString::fromStdString(shown.operator_name);
+  UnitUnderTestDialog dialog(shown.units, operator_name, this);
+  if (resume) dialog.setResuming(QString::fromStdString(bench::describeResumable(*resume)));
+  if (dialog.exec() != QDialog::Accepted) {
+    notify("info", "Start cancelled: the units under test were not entered");
+    return false;
+  }
+  session_operator = dialog.info().operator_name;
+  UnitUnderTestDialog::rememberOperator(session_operator);
+  if (resume && dialog.newCampaignChosen()) {
+    event_log_->append("info", QString("new campaign for other units: %1 stays unfinished")
+                                   .arg(QString::fromStdString(bench::describeResumable(*resume))));
+    resume.reset();
+  }
+  if (!resume) {
+    try {
+      bench::setUnitSerials(job.plan.plan, dialog.units(), "units under test");
+    } catch (const std::exception& e) {
+      notify("error", QString("Cannot start: %1").arg(QString::fromUtf8(e.what())));
+      return false;
+    }
+    job.plan.plan.operator_name = session_operator.toStdString();
+  }
+  QStringList units;
+  for (const bench::UnitConfig& u : (resume ? resume->plan : job.plan.plan).units) {
+    units << QString("unit %1 %2 (%3)")
+                 .arg(units.size() + 1)
+                 .arg(QString::fromStdString(u.serial),
+                      u.model.empty() ? QStringLiteral("model not given") : QString::fromStdString(u.model));
+  }
+  event_log_->append("info", QString("units under test: %1; operator %2").arg(units.join(", "), session_operator));
+  return true;
 }
 
 void MainWindow::offerPlanToAnalysis() {
@@ -202,6 +258,8 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const bench::Sto
   live_->drain();
   live_->showRunEnded(completed ? QStringLiteral("campaign completed") : QStringLiteral("campaign stopped"));
   showStoredCampaign(campaign_id);
+  // The Results tab opens on the unit the operator watched.
+  results_->showUnit(live_->shownUnit());
   if (report) {
     // The analysis tab predicts what this plan's trials should achieve (its parameters, in SI),
     // unless the operator is working on parameters of their own there.

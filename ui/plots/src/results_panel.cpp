@@ -139,12 +139,14 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   tabs->addTab(trials_view, tr("Trials"));
   tabs->addTab(conv_tab, tr("Convergence"));
   tabs->addTab(impl_->azimuth, tr("Error against azimuth"));
+  buildUnits(tabs);
 
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(top);
   // The title on a line of its own: beside the source, the filters and the campaign list it
   // would be cut to a few characters.
   layout->addWidget(impl_->title);
+  layout->addWidget(impl_->unit_bar);
   impl_->action = new ActionLine;
   layout->addWidget(impl_->action);
   layout->addWidget(tabs, 1);
@@ -303,6 +305,7 @@ void ResultsPanel::fillCampaignList(long long shown_id) {
             .arg(c.id)
             .arg(QString::fromStdString(c.name), dateOf(c.created_utc), QString::fromLatin1(db::toString(c.status)));
     if (!c.provenance.uut_serial.empty()) label += " — " + QString::fromStdString(c.provenance.uut_serial);
+    if (!c.units.empty()) label += " — " + tr("%1 units").arg(c.units.size());
     impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
     if (c.id == shown_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
   }
@@ -321,6 +324,7 @@ bool ResultsPanel::showCampaign(long long id) {
       const std::vector<db::CampaignRecord> selected = bench::selectCampaigns(*impl_->lab, impl_->selection());
       if (selected.empty()) {
         impl_->report.reset();
+        fillUnits();
         fillCampaignList(0);
         impl_->title->setText(tr("No campaign of this bench and unit in the lab store"));
         fail(tr("lab store '%1': no campaign matches the selection").arg(impl_->lab_uri));
@@ -329,8 +333,13 @@ bool ResultsPanel::showCampaign(long long id) {
       wanted = selected.back().id;
     }
     impl_->report.emplace(bench::loadStoredReport(*impl_->shown(), wanted));
+    // The same campaign again (a reload, a unit picked) keeps its unit; another starts at unit 1.
+    bench::StoredReport& loaded = *impl_->report;
+    if (loaded.campaign_id != impl_->shown_id || impl_->unit >= static_cast<int>(loaded.units.size())) impl_->unit = 0;
+    if (!loaded.units.empty()) loaded.report = loaded.units[static_cast<std::size_t>(impl_->unit)].report;
   } catch (const std::exception& e) {
     impl_->report.reset();
+    fillUnits();
     fail(QString::fromStdString(e.what()));
     return false;
   }
@@ -339,6 +348,7 @@ bool ResultsPanel::showCampaign(long long id) {
   impl_->shown_id = sr.campaign_id;
 
   fillCampaignList(sr.campaign_id);
+  fillUnits();
   impl_->title->setText(
       tr("%1 — %2 trials, reference: %3")
           .arg(QString::fromStdString(r.info.campaign_name))

@@ -22,7 +22,12 @@ bool ResultsPanel::exportReport(const QString& path) {
   }
   const QString suffix = QFileInfo(path).suffix().toLower();
   std::string text;
-  if (suffix == QLatin1String("csv")) {
+  const bool several = !impl_->report->units.empty();
+  if (several && (suffix == QLatin1String("csv") || suffix == QLatin1String("md") || suffix == QLatin1String("html") ||
+                  suffix == QLatin1String("htm"))) {
+    // Every unit's report and their comparison, as `nfbench report` writes a multi-unit campaign.
+    text = bench::formatUnitsReport(*impl_->report, suffix == QLatin1String("htm") ? "html" : suffix.toStdString());
+  } else if (suffix == QLatin1String("csv")) {
     text = bench::formatCsv(impl_->report->report);
   } else if (suffix == QLatin1String("md")) {
     text = bench::formatMarkdown(impl_->report->report);

@@ -85,6 +85,13 @@ struct ResultsPanel::Impl {
   }
   std::optional<bench::StoredReport> report;
   long long shown_id = 0;
+  int unit = 0;  // the shown unit of a multi-unit campaign
+  QWidget* unit_bar = nullptr;
+  QComboBox* unit_picker = nullptr;
+  QLabel* unit_verdict = nullptr;
+  QStandardItemModel* units = nullptr;
+  QTabWidget* tabs = nullptr;
+  int units_tab = -1;
   QString last_error;
 
   QLabel* title = nullptr;

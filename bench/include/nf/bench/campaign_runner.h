@@ -95,6 +95,7 @@ struct UnitProgress {
   /// kFinished: its result is stored; kFailed: it failed alone (`detail` says why), the others go on.
   enum class State { kWaiting, kRunning, kFinished, kFailed };
   State state = State::kWaiting;
+  int attempt = 0;    ///< its attempt at the running trial (units retried alone count their own)
   std::string phase;  ///< its trial's phase ("coarse", "fine") while running
   double trial_fraction = 0.0;
   std::string detail;  ///< kFailed: the one line of its failure

@@ -72,11 +72,15 @@ struct ProgressInfo {
   double trial_fraction = 0.0;
   double eta_s = -1.0;
   CampaignDevices devices;
+  /// A multi-unit campaign's units in the running trial (state, phase, attempt, failure), unit
+  /// order; empty for a single unit.
+  std::vector<bench::UnitProgress> units;
 };
 
 /// One finished (or failed/aborted) trial attempt as the queue shows it.
 struct TrialDoneInfo {
   int index = 0;
+  int unit = 0;  ///< whose result (several units: trialDone comes once per unit of the attempt)
   qint64 trial_id = 0;
   QString status;  ///< "finished", "failed", "aborted"
   bool has_error = false;
@@ -87,7 +91,7 @@ struct TrialDoneInfo {
   hal::ImuIntegrity integrity;
 };
 
-/// The live samples gathered since the last drain: columns of equal length, angles in degrees.
+/// One unit's live samples gathered since the last drain: columns of equal length, angles in degrees.
 struct LiveBatch {
   QString trial_label;  ///< "trial 3 of 8: fixed at 90.0 deg"; changes when a new trial starts
   QString phase;
@@ -95,7 +99,7 @@ struct LiveBatch {
   std::optional<est::Algorithm> algorithm;                                          ///< the running trial's
   std::vector<double> t_s, gyro_x, gyro_y, gyro_z, acc_x, acc_y, acc_z, table_deg;  ///< rates in deg/s, m/s²
   std::vector<double> est_t_s, est_heading_deg, est_sigma_deg;  ///< fine alignment (t since the trial's start)
-  std::uint64_t samples_seen = 0;  ///< every sample delivered by the runner since the run started
+  std::uint64_t samples_seen = 0;  ///< every sample of this unit delivered by the runner since the run started
   std::uint64_t samples_kept = 0;  ///< of which buffered for display
   bool empty() const { return t_s.empty() && est_t_s.empty(); }
 };
@@ -116,8 +120,9 @@ class BenchWorker : public QObject {
   /// running trial's turntable (the runner then pauses the campaign), or between trials aborts the
   /// run so no further trial moves the table. Returns false when no trial holds a turntable.
   bool emergencyStop();
-  /// GUI thread, from its drain timer: everything buffered since the previous call.
-  LiveBatch takeLive();
+  /// GUI thread, from its drain timer: everything buffered since the previous call, one batch per
+  /// unit (index: the unit; one for a single unit).
+  std::vector<LiveBatch> takeLive();
 
   /// At speed max one sample in this many is kept for display (all are counted); at a finite
   /// speed every sample is kept.
@@ -134,8 +139,9 @@ class BenchWorker : public QObject {
   void progress(const nf::ui::ProgressInfo& info);
   void logLine(const QString& line);
   /// An event the runner stored in the campaign's events table (ISO-8601 UTC time); `alarm`: its
-  /// severity is db::EventSeverity::kAlarm.
-  void eventStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm);
+  /// severity is db::EventSeverity::kAlarm; `unit`: the unit it is about (db::EventRecord::unit),
+  /// -1 for the campaign's or the table's.
+  void eventStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm, int unit);
   void trialDone(const nf::ui::TrialDoneInfo& info);
   /// The run ended (completed or stopped: why in `stop`); `report` is loadStoredReport of the campaign.
   void finished(qint64 campaign_id, bool completed, const nf::bench::StopCause& stop,
@@ -159,8 +165,8 @@ class BenchWorker : public QObject {
   bool abort_ = false;
 
   std::mutex live_mutex_;
-  LiveBatch live_;
-  int live_counter_ = 0;
+  std::vector<LiveBatch> live_;   // one per unit
+  std::vector<int> live_counter_;  // per unit: the decimation's count
 };
 
 }  // namespace nf::ui

@@ -6,6 +6,8 @@
 #include <QAbstractTableModel>
 #include <QElapsedTimer>
 #include <QString>
+#include <QStringList>
+#include <QStyledItemDelegate>
 #include <QWidget>
 
 #include <map>
@@ -38,14 +40,46 @@ namespace nf::ui {
 
 class DetailMessage;
 
-/// The plan's trials in run order and what became of each.
+/// The plan's trials in run order and what became of each. With several units every unit has its
+/// own outcome of each trial: the Units column shows each unit's state, and the other columns show
+/// the unit picked on the Live tab (setShownUnit).
 class TrialQueueModel : public QAbstractTableModel {
   Q_OBJECT
 
  public:
-  enum Column { kIndex, kAzimuth, kAlgorithm, kRepeat, kStatus, kError, kSigma, kVerdict, kAttempt, kDetail, kColumns };
+  enum Column {
+    kIndex,
+    kAzimuth,
+    kAlgorithm,
+    kRepeat,
+    kStatus,
+    kError,
+    kSigma,
+    kVerdict,
+    kAttempt,
+    kUnits,
+    kDetail,
+    kColumns
+  };
+  using UnitState = bench::UnitProgress::State;
+  /// The Units column: each unit's state (UnitState as int) as a QVariantList, unit order.
+  static constexpr int kUnitStatesRole = Qt::UserRole + 1;
+  /// The Units column: each running unit's share of the trial done (double), unit order.
+  static constexpr int kUnitFractionsRole = Qt::UserRole + 2;
+  /// One unit's outcome of a trial (several units).
+  struct UnitCell {
+    UnitState state = UnitState::kWaiting;  ///< waiting (pending or not in this attempt), running, finished, failed
+    QString status = "pending";
+    int attempt = 0;
+    double fraction = 0.0;  ///< running: its share of the trial done
+    std::optional<double> heading_error_deg;
+    std::optional<double> sigma_deg;
+    QString verdict;
+    QString detail;
+  };
   struct Row {
     bench::TrialSpec spec;
+    // With several units: the shown unit's (units[shownUnit()]), as the columns show them.
     QString status = "pending";
     int attempt = 0;
     std::optional<double> heading_error_deg;
@@ -53,6 +87,7 @@ class TrialQueueModel : public QAbstractTableModel {
     QString verdict;
     QString detail;
     bool paused = false;  ///< the runner holds before this trial
+    std::vector<UnitCell> units;  ///< several units: each unit's own; empty for a single unit
   };
 
   using QAbstractTableModel::QAbstractTableModel;
@@ -68,6 +103,13 @@ class TrialQueueModel : public QAbstractTableModel {
   /// The stored campaign's outcomes replace the live ones (the same numbers `nfbench report` gives).
   void setReport(const bench::StoredReport& report);
   const std::vector<Row>& rows() const { return rows_; }
+  /// The plan's units (0 for a plan without `units`), and the shown one.
+  int unitCount() const { return static_cast<int>(unit_names_.size()); }
+  QStringList unitNames() const { return unit_names_; }  ///< "1 · SN-A", as the pickers list them
+  int shownUnit() const { return shown_unit_; }
+  void setShownUnit(int unit);
+  /// The run's serials (the unit dialog's) for the same units as the plan's.
+  void setUnitNames(const bench::CampaignPlan& plan);
 
   int rowCount(const QModelIndex& parent = {}) const override;
   int columnCount(const QModelIndex& parent = {}) const override;
@@ -76,8 +118,29 @@ class TrialQueueModel : public QAbstractTableModel {
 
  private:
   void changed(int row);
+  void setUnitsOf(const bench::CampaignPlan& plan);
+  /// The row's columns from its shown unit's cell (several units).
+  void mirror(Row& r) const;
+  QString verdictOf(const Row& r, double heading_error_deg) const;
   std::vector<Row> rows_;
   std::map<est::Algorithm, bench::AcceptanceLimits> limits_;
+  QStringList unit_names_;
+  QStringList unit_serials_;
+  int shown_unit_ = 0;
+};
+
+/// Paints the queue's Units column: one numbered chip per unit, filled green when finished, red
+/// and struck through when failed, outlined blue and filled by its share when running, grey when
+/// waiting (the cell's tooltip says it in words).
+class UnitStatesDelegate : public QStyledItemDelegate {
+  Q_OBJECT
+
+ public:
+  using QStyledItemDelegate::QStyledItemDelegate;
+  void paint(QPainter* painter, const QStyleOptionViewItem& option, const QModelIndex& index) const override;
+  QSize sizeHint(const QStyleOptionViewItem& option, const QModelIndex& index) const override;
+  /// The column's width for `units` chips in `fm`.
+  static int width(const QFontMetrics& fm, int units);
 };
 
 class CampaignPanel : public QWidget {

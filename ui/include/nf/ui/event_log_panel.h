@@ -8,6 +8,7 @@
 #include <QString>
 #include <QWidget>
 
+#include <optional>
 #include <vector>
 
 #include "nf/database/records.h"
@@ -27,13 +28,17 @@ class EventLogPanel : public QWidget {
     QString kind;
     QString message;
     bool alarm = false;  ///< shown red
+    /// The unit of a multi-unit campaign the line is about (db::EventRecord::unit, 0-based); the
+    /// line's text names it ("unit 2 (SN-B): ..."). None: the campaign's, the table's, the window's.
+    std::optional<int> unit;
   };
   /// Appends one of the window's own lines; an invalid time is now. Its kind says whether it is an
   /// alarm (isAlarmKind).
   void append(const QString& kind, const QString& message, const QDateTime& time_utc = {});
   /// A line the runner stored: `time_utc` as the database stores it (ISO 8601); `alarm` its
-  /// severity (db::EventSeverity::kAlarm).
-  void appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm);
+  /// severity (db::EventSeverity::kAlarm); `unit` the unit it is about (< 0: none).
+  void appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm,
+                    int unit = -1);
   /// The window's own kinds that are alarms: `fault`, `estop`, `error`.
   static bool isAlarmKind(const QString& kind);
   /// Replaces the log with a stored campaign's history.
@@ -45,7 +50,8 @@ class EventLogPanel : public QWidget {
   static constexpr int kMaxLines = 20000;
 
  private:
-  void add(const QString& kind, const QString& message, const QDateTime& time_utc, bool alarm);
+  void add(const QString& kind, const QString& message, const QDateTime& time_utc, bool alarm,
+           std::optional<int> unit = std::nullopt);
 
   QTableWidget* table_ = nullptr;
   std::vector<Line> lines_;

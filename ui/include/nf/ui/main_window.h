@@ -11,10 +11,12 @@
 #include <QStringList>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
+#include "nf/bench/resumable_campaigns.h"
 #include "nf/bench/stop_cause.h"
 
 class QAction;
@@ -30,6 +32,7 @@ namespace nf::ui {
 class AllanPanel;
 class AnalysisPanel;
 class BenchWorker;
+struct CampaignJob;
 class CampaignPanel;
 class EventLogPanel;
 class ResultsPanel;
@@ -146,6 +149,9 @@ class MainWindow : public QMainWindow {
   void saveGeometryForScreen();
   void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
+  /// Several units: the unit dialog asks every unit's serial; they go into the job's plan (or the
+  /// resumed campaign keeps its own). False: cancelled or refused (said in the event log).
+  bool askUnits(CampaignJob& job, std::optional<bench::ResumableCampaign>& resume, QString& session_operator);
 
   MainWindowOptions options_;
   QString db_path_;

@@ -6,6 +6,8 @@
 // database is the window's (File > Open database); the panel has no Open of its own, so the tabs
 // never show two databases. Beside it, "Lab store…" opens the lab's PostgreSQL store read-only
 // (docs/lab-store.md) with bench and unit filters; the raw recordings stay on each bench's file.
+// A campaign of several units shows one unit at a time (the unit picker: its RMS table, trials,
+// plots and verdict) and the units side by side (the "Units compared" tab).
 #include <QString>
 #include <QWidget>
 
@@ -13,7 +15,9 @@
 
 class QCheckBox;
 class QComboBox;
+class QLabel;
 class QStandardItemModel;
+class QTabWidget;
 
 namespace nf::bench {
 struct StoredReport;
@@ -44,6 +48,15 @@ class ResultsPanel : public QWidget {
   QComboBox* sourceList() const;    ///< "This bench's database" | "Lab store…"
   QComboBox* benchFilter() const;   ///< lab store only: "all benches", then each bench id
   QComboBox* unitFilter() const;    ///< lab store only: "all units", then each serial
+  /// A multi-unit campaign: the unit shown ("1 · SN-A", plan order; hidden for a single unit),
+  /// the shown unit's verdict line, and the units compared (rows units, columns serial, model,
+  /// each algorithm's RMS of all azimuths, verdict; kValueRole of an RMS cell is rms_deg).
+  QComboBox* unitPicker() const;
+  QLabel* unitVerdictLabel() const;
+  QStandardItemModel* unitsModel() const;
+  QTabWidget* viewTabs() const;  ///< RMS, Trials, Convergence, Error against azimuth, Units compared
+  /// The shown unit (0-based; 0 for a single unit).
+  int shownUnit() const;
   bool showsLabStore() const;
   QString lastError() const;
   /// The line under the title: what the last export did, or the last error (empty before any).
@@ -73,6 +86,9 @@ class ResultsPanel : public QWidget {
   bool showCampaign(long long id);
   /// Re-reads the shown campaign (e.g. while or after it runs).
   void reload();
+  /// Shows unit `unit` (0-based) of the shown multi-unit campaign, as the picker does; false for
+  /// a unit it does not have.
+  bool showUnit(int unit);
 
  signals:
   void errorOccurred(const QString& message);
@@ -88,6 +104,9 @@ class ResultsPanel : public QWidget {
   void succeed(const QString& message);
   void showConvergenceFor(int algorithm_row);
   void fillCampaignList(long long shown_id);
+  /// The unit picker, the shown unit's verdict and the units compared (results_panel_units.cpp).
+  void fillUnits();
+  void buildUnits(QTabWidget* tabs);
   struct LabOpening;
   static LabOpening openLab(const QString& uri);
   bool showLab(const QString& uri, LabOpening opened);
