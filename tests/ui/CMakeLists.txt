@@ -23,6 +23,17 @@ nf_label_test(test_gui_day gui)
 gtest_discover_tests(test_gui_day DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
 
+# Several units on one table from the desktop app: a four-unit campaign from the window into the
+# store, the unit pickers, the unit dialog's scanner path, the units' event lines.
+add_executable(test_gui_units test_gui_units.cpp)
+target_link_libraries(test_gui_units PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
+target_compile_definitions(test_gui_units PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                                  NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+nf_setup_target(test_gui_units)
+nf_label_test(test_gui_units gui)
+gtest_discover_tests(test_gui_units DISCOVERY_MODE PRE_TEST
+                     PROPERTIES LABELS "gui" TIMEOUT 180 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+
 # The lab store from the desktop app (Publish, the Results tab's lab store) against a real
 # PostgreSQL server; skipped with the reason without one.
 add_executable(test_gui_lab test_gui_lab.cpp)

@@ -985,7 +985,8 @@ TEST_F(GuiTest, EveryFieldOfThePlansTableIsInTheFormWithItsRangeDefaultAndHelp) 
   panel.setPlan(defaults);
   const std::vector<std::string> kept_from_file = {"version",   "description", "unit_under_test.",
                                                    "operator",  "bench.",      "devices.",
-                                                   "mounting.", "gates.",      "converge_threshold_deg"};
+                                                   "mounting.", "gates.",      "converge_threshold_deg",
+                                                   "units"};
   int shown = 0;
   for (const nf::bench::PlanFieldInfo& f : nf::bench::planFields()) {
     SCOPED_TRACE(f.path);
@@ -1069,7 +1070,7 @@ TEST_P(NothingIsClipped, OnAnyTableAfterACampaign) {
     SCOPED_TRACE(what);
     EXPECT_EQ(view->horizontalScrollBar()->maximum(), 0) << "columns wider than the view";
     for (int c = 0; c < view->model()->columnCount(); ++c) {
-      if (c == stretch_column) continue;
+      if (c == stretch_column || view->isColumnHidden(c)) continue;
       EXPECT_GE(view->columnWidth(c), view->horizontalHeader()->sectionSizeHint(c)) << "header " << c << " cut";
       // QAbstractItemView makes it public; QTableView re-declares it protected.
       const int cells = static_cast<QAbstractItemView*>(view)->sizeHintForColumn(c);

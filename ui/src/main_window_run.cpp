@@ -21,6 +21,7 @@
 #include "nf/ui/live_panel.h"
 #include "nf/ui/main_window.h"
 #include "nf/ui/plots/analysis_panel.h"
+#include "nf/ui/plots/results_panel.h"
 #include "nf/ui/unit_dialog.h"
 #include "open_for_reading.h"
 
