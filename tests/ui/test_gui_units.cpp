@@ -91,8 +91,13 @@ class GuiUnits : public GuiTest {
       dialog_seen = true;
       [d] {
         ASSERT_EQ(d->unitCount(), 4);
+        // The offscreen platform has no window manager to activate the dialog (under X it is).
+        QApplication::setActiveWindow(d);
         ASSERT_TRUE(QTest::qWaitForWindowActive(d));
-        EXPECT_TRUE(d->serialField(0)->hasFocus());
+        EXPECT_TRUE(d->serialField(0)->hasFocus())
+            << (QApplication::focusWidget() ? QApplication::focusWidget()->objectName().toStdString() + " " +
+                                                  QApplication::focusWidget()->metaObject()->className()
+                                            : std::string("none"));
         for (int u = 0; u < 4; ++u) scan(QString("SCAN-%1").arg(u + 1));
       }();
       // Enter on the last unit's serial started the campaign; a dialog still open failed the test.
@@ -185,23 +190,30 @@ TEST_F(GuiUnits, AFourUnitCampaignRunFromTheWindowStoresEveryUnitsResults) {
   EXPECT_NE(headings[0], headings[1]);
 
   // Every stored event about a unit reached the event log with its unit, and names it.
-  std::vector<std::pair<int, QString>> stored_lines, shown_lines;
+  // (A unit's trial events are shown as they happen and stored with its result, so the units'
+  // lines interleave differently: the same lines, not the same order across units.)
+  using Lines = std::vector<std::pair<int, std::string>>;
+  Lines stored_lines, shown_lines;
   for (const nf::db::StoredEvent& e : store.events(stored.campaign_id)) {
-    if (e.event.unit) stored_lines.emplace_back(*e.event.unit, QString::fromStdString(e.event.message));
+    if (e.event.unit) stored_lines.emplace_back(*e.event.unit, e.event.message);
   }
   for (const nf::ui::EventLogPanel::Line& l : window.eventLog()->lines()) {
-    if (l.unit) shown_lines.emplace_back(*l.unit, l.message);
+    if (l.unit) shown_lines.emplace_back(*l.unit, l.message.toStdString());
   }
   EXPECT_GE(stored_lines.size(), 4u * trials * 2u);  // each unit's trial started and finished
-  EXPECT_EQ(shown_lines, stored_lines);
+  Lines sorted_stored = stored_lines, sorted_shown = shown_lines;
+  std::stable_sort(sorted_stored.begin(), sorted_stored.end());
+  std::stable_sort(sorted_shown.begin(), sorted_shown.end());
+  EXPECT_EQ(sorted_shown, sorted_stored);
   for (const auto& [unit, message] : shown_lines) {
-    EXPECT_TRUE(message.startsWith(QString("unit %1 (SCAN-%1)").arg(unit + 1))) << message.toStdString();
+    EXPECT_EQ(message.rfind("unit " + std::to_string(unit + 1) + " (SCAN-" + std::to_string(unit + 1) + ")", 0), 0u)
+        << message;
   }
-  // A new window shows the same history from the database.
+  // A new window shows the same history from the database, in its order.
   MainWindow again(options_);
-  std::vector<std::pair<int, QString>> history;
+  Lines history;
   for (const nf::ui::EventLogPanel::Line& l : again.eventLog()->lines()) {
-    if (l.unit) history.emplace_back(*l.unit, l.message);
+    if (l.unit) history.emplace_back(*l.unit, l.message.toStdString());
   }
   EXPECT_EQ(history, stored_lines);
 }
@@ -344,7 +356,7 @@ TEST_F(GuiUnits, APlanOfOneUnitShowsNoUnitPickerNorUnitsColumn) {
   EXPECT_TRUE(window.livePanel()->unitBar()->isHidden());
   nf::ui::ResultsPanel* results = window.resultsPanel();
   ASSERT_NE(results->report(), nullptr);
-  EXPECT_TRUE(results->unitPicker()->isHidden());
+  EXPECT_FALSE(results->unitPicker()->isVisibleTo(results));
   QTabWidget* tabs = results->viewTabs();
   ASSERT_EQ(tabs->count(), 5);
   EXPECT_FALSE(tabs->isTabVisible(4)) << "no comparison of units for one unit";
