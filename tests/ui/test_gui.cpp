@@ -983,10 +983,9 @@ TEST_F(GuiTest, EveryFieldOfThePlansTableIsInTheFormWithItsRangeDefaultAndHelp) 
   nf::ui::CampaignPanel panel;
   const nf::bench::CampaignPlan defaults = nf::bench::campaignPlanFromJson({{"name", "d"}, {"azimuths_deg", {0.0}}});
   panel.setPlan(defaults);
-  const std::vector<std::string> kept_from_file = {"version",   "description", "unit_under_test.",
-                                                   "operator",  "bench.",      "devices.",
-                                                   "mounting.", "gates.",      "converge_threshold_deg",
-                                                   "units"};
+  const std::vector<std::string> kept_from_file = {
+      "version",   "description", "unit_under_test.",       "operator", "bench.", "devices.",
+      "mounting.", "gates.",      "converge_threshold_deg", "units"};
   int shown = 0;
   for (const nf::bench::PlanFieldInfo& f : nf::bench::planFields()) {
     SCOPED_TRACE(f.path);

@@ -84,7 +84,8 @@ class GuiUnits : public GuiTest {
   void runFromTheWindow(MainWindow& window) {
     UnitUnderTestDialog::rememberOperator("A. Lab");
     window.campaignPanel()->setPlan(shortUnitsPlan());
-    ASSERT_TRUE(window.campaignPanel()->plan().has_value()) << window.campaignPanel()->validationMessage().toStdString();
+    ASSERT_TRUE(window.campaignPanel()->plan().has_value())
+        << window.campaignPanel()->validationMessage().toStdString();
     QSignalSpy ended(&window, &MainWindow::campaignEnded);
     bool dialog_seen = false;
     onNextModal<UnitUnderTestDialog>([&dialog_seen](UnitUnderTestDialog* d) {
@@ -122,7 +123,8 @@ TEST_F(GuiUnits, AFourUnitCampaignRunFromTheWindowStoresEveryUnitsResults) {
   const TrialQueueModel* queue = window.campaignPanel()->queue();
   QObject::connect(queue, &QAbstractItemModel::dataChanged, [&](const QModelIndex& from, const QModelIndex& to) {
     for (int row = from.row(); row <= to.row(); ++row) {
-      const QVariantList states = queue->index(row, TrialQueueModel::kUnits).data(TrialQueueModel::kUnitStatesRole).toList();
+      const QVariantList states =
+          queue->index(row, TrialQueueModel::kUnits).data(TrialQueueModel::kUnitStatesRole).toList();
       for (int u = 0; u < states.size(); ++u) seen.insert({u, states[u].toInt()});
     }
   });
@@ -145,7 +147,8 @@ TEST_F(GuiUnits, AFourUnitCampaignRunFromTheWindowStoresEveryUnitsResults) {
     ASSERT_LT(row.unit, 4);
     if (row.status == nf::db::TrialStatus::kFinished) ++finished[static_cast<std::size_t>(row.unit)];
   }
-  for (int u = 0; u < 4; ++u) EXPECT_EQ(finished[static_cast<std::size_t>(u)], static_cast<int>(trials)) << "unit " << u;
+  for (int u = 0; u < 4; ++u)
+    EXPECT_EQ(finished[static_cast<std::size_t>(u)], static_cast<int>(trials)) << "unit " << u;
   ASSERT_EQ(stored.units.size(), 4u);
 
   // The queue: each unit's state was running, then finished; each unit's columns are the store's.
@@ -160,7 +163,8 @@ TEST_F(GuiUnits, AFourUnitCampaignRunFromTheWindowStoresEveryUnitsResults) {
     ASSERT_EQ(r.trials.size(), trials);
     for (const nf::bench::TrialOutcome& t : r.trials) {
       SCOPED_TRACE("unit " + std::to_string(u) + " trial " + std::to_string(t.index));
-      const QVariantList states = q->index(t.index, TrialQueueModel::kUnits).data(TrialQueueModel::kUnitStatesRole).toList();
+      const QVariantList states =
+          q->index(t.index, TrialQueueModel::kUnits).data(TrialQueueModel::kUnitStatesRole).toList();
       ASSERT_EQ(states.size(), 4);
       EXPECT_EQ(states[u].toInt(), static_cast<int>(UnitState::kFinished));
       EXPECT_EQ(q->index(t.index, TrialQueueModel::kStatus).data().toString(), "completed");
@@ -249,10 +253,10 @@ TEST_F(GuiUnits, TheUnitPickerSwitchesWhatResultsShowsToThatUnitsStoredReport) {
     for (const nf::bench::ReportRow& row : r.rows) {
       const int line =
           static_cast<int>(std::find(r.algorithms.begin(), r.algorithms.end(), row.algorithm) - r.algorithms.begin());
-      const int column = row.azimuth_deg ? static_cast<int>(std::find(r.azimuths_deg.begin(), r.azimuths_deg.end(),
-                                                                      *row.azimuth_deg) -
-                                                            r.azimuths_deg.begin())
-                                         : static_cast<int>(r.azimuths_deg.size());
+      const int column =
+          row.azimuth_deg ? static_cast<int>(std::find(r.azimuths_deg.begin(), r.azimuths_deg.end(), *row.azimuth_deg) -
+                                             r.azimuths_deg.begin())
+                          : static_cast<int>(r.azimuths_deg.size());
       EXPECT_DOUBLE_EQ(rms->data(rms->index(line, column), nf::ui::ResultsPanel::kValueRole).toDouble(), row.rms_deg);
     }
     all_rms.push_back(nf::bench::findRow(r, r.algorithms.front(), std::nullopt)->rms_deg);
@@ -289,8 +293,7 @@ TEST_F(GuiUnits, TheUnitPickerSwitchesWhatResultsShowsToThatUnitsStoredReport) {
   ASSERT_TRUE(results->exportReport(md)) << results->lastError().toStdString();
   QFile f(md);
   ASSERT_TRUE(f.open(QIODevice::ReadOnly));
-  EXPECT_EQ(f.readAll().toStdString(),
-            nf::bench::formatUnitsReport(nf::bench::loadStoredReport(store, id), "md"));
+  EXPECT_EQ(f.readAll().toStdString(), nf::bench::formatUnitsReport(nf::bench::loadStoredReport(store, id), "md"));
 }
 
 TEST_F(GuiUnits, TheUnitDialogTakesEverySerialInTurnFromEnterAndRefusesADuplicateByItsField) {
@@ -309,9 +312,11 @@ TEST_F(GuiUnits, TheUnitDialogTakesEverySerialInTurnFromEnterAndRefusesADuplicat
   scan("SN-B");
   scan("SN-A");  // unit 3 scanned with unit 1's label
   EXPECT_TRUE(dialog.serialField(3)->hasFocus());
-  EXPECT_TRUE(dialog.problem().startsWith("Unit 3 serial: 'SN-A' is unit 1's serial too")) << dialog.problem().toStdString();
+  EXPECT_TRUE(dialog.problem().startsWith("Unit 3 serial: 'SN-A' is unit 1's serial too"))
+      << dialog.problem().toStdString();
   EXPECT_EQ(dialog.problemField(), dialog.serialField(2));
-  EXPECT_NE(dialog.serialField(2)->palette().color(QPalette::Base), dialog.serialField(3)->palette().color(QPalette::Base));
+  EXPECT_NE(dialog.serialField(2)->palette().color(QPalette::Base),
+            dialog.serialField(3)->palette().color(QPalette::Base));
   EXPECT_FALSE(dialog.buttons()->button(QDialogButtonBox::Ok)->isEnabled());
   EXPECT_TRUE(dialog.findChild<QLabel*>("unit_hint")->text().contains("Unit 3 serial"));
   scan("SN-D");
@@ -420,8 +425,12 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
   queue.onTrialDone(done);
   EXPECT_EQ(states(0), (std::vector<int>{F, R, X, R}));
   EXPECT_EQ(queue.index(0, TrialQueueModel::kDetail).data().toString(), failed.reason);
-  EXPECT_TRUE(queue.index(0, TrialQueueModel::kUnits).data(Qt::ToolTipRole).toString().contains(
-      QString("unit 3 (%1): failed: %2").arg(QString::fromStdString(plan.units[2].serial), failed.reason)));
+  EXPECT_TRUE(
+      queue.index(0, TrialQueueModel::kUnits)
+          .data(Qt::ToolTipRole)
+          .toString()
+          .contains(
+              QString("unit 3 (%1): failed: %2").arg(QString::fromStdString(plan.units[2].serial), failed.reason)));
   for (const int u : {1, 3}) {
     done.unit = u;
     queue.onTrialDone(done);

@@ -99,7 +99,8 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   unit_layout->setContentsMargins(0, 0, 0, 0);
   unit_picker_ = new QComboBox;
   unit_picker_->setObjectName("live_unit_picker");
-  unit_picker_->setToolTip("The unit whose running trial the plots and readouts show (every unit runs on the same motion)");
+  unit_picker_->setToolTip(
+      "The unit whose running trial the plots and readouts show (every unit runs on the same motion)");
   unit_state_ = new QLabel;
   unit_state_->setObjectName("live_unit_state");
   unit_state_->setTextFormat(Qt::RichText);
@@ -298,7 +299,8 @@ void LivePanel::updateUnitState() {
                            .arg(all.join(", ").toHtmlEscaped()));
   QStringList lines;
   for (const bench::UnitProgress& u : unit_progress_) {
-    QString line = QString("unit %1 (%2): %3").arg(u.unit + 1).arg(QString::fromStdString(u.serial), stateWord(u.state));
+    QString line =
+        QString("unit %1 (%2): %3").arg(u.unit + 1).arg(QString::fromStdString(u.serial), stateWord(u.state));
     if (u.state == UnitState::kFailed && !u.detail.empty()) line += ": " + QString::fromStdString(u.detail);
     lines << line;
   }

@@ -50,7 +50,8 @@ void MainWindow::startCampaign() {
                              job.plan.plan.devices.imu.kind == bench::ImuKind::kSimulated);
   using Prompt = MainWindowOptions::UnitPrompt;
   QString session_operator;
-  const bool ask = options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run);
+  const bool ask =
+      options_.unit_prompt == Prompt::kAlways || (options_.unit_prompt == Prompt::kRealRuns && !simulated_run);
   if (ask && bench::hasUnits(resume ? resume->plan : job.plan.plan)) {
     if (!askUnits(job, resume, session_operator)) return;
   } else if (ask) {

@@ -151,7 +151,8 @@ void TrialQueueModel::onProgress(const ProgressInfo& info) {
           c.state = UnitState::kRunning;
           c.fraction = u.trial_fraction;
           c.attempt = u.attempt;
-          c.status = QString("running: %1 %2%").arg(QString::fromStdString(u.phase)).arg(100.0 * u.trial_fraction, 0, 'f', 0);
+          c.status =
+              QString("running: %1 %2%").arg(QString::fromStdString(u.phase)).arg(100.0 * u.trial_fraction, 0, 'f', 0);
           break;
         case UnitState::kFailed:
           c.state = UnitState::kFailed;

@@ -233,7 +233,8 @@ void UnitUnderTestDialog::validate() {
     if (serial.isEmpty()) fail(serials_[i], name + ": required (type or scan it)");
     for (std::size_t j = 0; j < i && !serial.isEmpty(); ++j) {
       if (serials_[j]->text().trimmed() == serial) {
-        fail(serials_[i], QString("%1: '%2' is unit %3's serial too; every unit has its own").arg(name, serial).arg(j + 1));
+        fail(serials_[i],
+             QString("%1: '%2' is unit %3's serial too; every unit has its own").arg(name, serial).arg(j + 1));
       }
     }
   }
@@ -265,7 +266,8 @@ void UnitUnderTestDialog::validate() {
     problem_field_->setPalette(bad);
   }
   buttons_->button(QDialogButtonBox::Ok)->setEnabled(problem_.isEmpty());
-  hint_->setText(problem_.isEmpty() ? QString() : "<span style='color:#c00000'>" + problem_.toHtmlEscaped() + "</span>");
+  hint_->setText(problem_.isEmpty() ? QString()
+                                    : "<span style='color:#c00000'>" + problem_.toHtmlEscaped() + "</span>");
 }
 
 UnitUnderTestInfo UnitUnderTestDialog::info() const {

@@ -112,17 +112,18 @@ void ResultsPanel::fillUnits() {
   {
     const QSignalBlocker block(impl_->unit_picker);
     for (const bench::UnitReport& u : sr->units) {
-      impl_->unit_picker->addItem(QStringLiteral("%1 · %2").arg(u.unit.unit + 1).arg(QString::fromStdString(u.unit.serial)));
+      impl_->unit_picker->addItem(
+          QStringLiteral("%1 · %2").arg(u.unit.unit + 1).arg(QString::fromStdString(u.unit.serial)));
     }
     impl_->unit_picker->setCurrentIndex(impl_->unit);
   }
   const bench::UnitReport& me = sr->units[static_cast<std::size_t>(impl_->unit)];
   const QString head = QString::fromStdString(me.verdict.word);
   const QString counts = QString::fromStdString(bench::campaignVerdictCounts(me.verdict));
-  impl_->unit_verdict->setText(tr("model %1 · verdict <span style='color:%2'><b>%3</b></span> — %4")
-                                   .arg(me.unit.model.empty() ? tr("not given")
-                                                              : QString::fromStdString(me.unit.model).toHtmlEscaped(),
-                                        verdictColour(me.verdict), head.toHtmlEscaped(), counts.toHtmlEscaped()));
+  impl_->unit_verdict->setText(
+      tr("model %1 · verdict <span style='color:%2'><b>%3</b></span> — %4")
+          .arg(me.unit.model.empty() ? tr("not given") : QString::fromStdString(me.unit.model).toHtmlEscaped(),
+               verdictColour(me.verdict), head.toHtmlEscaped(), counts.toHtmlEscaped()));
   impl_->unit_verdict->setToolTip(
       tr("Unit %1 (%2): %3 — %4").arg(me.unit.unit + 1).arg(QString::fromStdString(me.unit.serial), head, counts));
 
@@ -147,10 +148,11 @@ void ResultsPanel::fillUnits() {
                           .arg(num(all->rms_deg), num(all->rms_lo_deg), num(all->rms_hi_deg))
                           .arg(all->n));
         cell->setData(all->rms_deg, kValueRole);
-        cell->setToolTip(tr("RMS heading error [deg] of unit %1's %2 trials of %3, all azimuths, with its 95 % interval")
-                             .arg(u.unit.unit + 1)
-                             .arg(all->n)
-                             .arg(algName(a)));
+        cell->setToolTip(
+            tr("RMS heading error [deg] of unit %1's %2 trials of %3, all azimuths, with its 95 % interval")
+                .arg(u.unit.unit + 1)
+                .arg(all->n)
+                .arg(algName(a)));
       } else {
         cell->setText(QStringLiteral("—"));
       }

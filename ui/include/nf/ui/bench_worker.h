@@ -165,7 +165,7 @@ class BenchWorker : public QObject {
   bool abort_ = false;
 
   std::mutex live_mutex_;
-  std::vector<LiveBatch> live_;   // one per unit
+  std::vector<LiveBatch> live_;    // one per unit
   std::vector<int> live_counter_;  // per unit: the decimation's count
 };
 

@@ -86,7 +86,7 @@ class TrialQueueModel : public QAbstractTableModel {
     std::optional<double> sigma_deg;
     QString verdict;
     QString detail;
-    bool paused = false;  ///< the runner holds before this trial
+    bool paused = false;          ///< the runner holds before this trial
     std::vector<UnitCell> units;  ///< several units: each unit's own; empty for a single unit
   };
 

@@ -37,8 +37,7 @@ class EventLogPanel : public QWidget {
   void append(const QString& kind, const QString& message, const QDateTime& time_utc = {});
   /// A line the runner stored: `time_utc` as the database stores it (ISO 8601); `alarm` its
   /// severity (db::EventSeverity::kAlarm); `unit` the unit it is about (< 0: none).
-  void appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm,
-                    int unit = -1);
+  void appendStored(const QString& time_utc, const QString& kind, const QString& message, bool alarm, int unit = -1);
   /// The window's own kinds that are alarms: `fault`, `estop`, `error`.
   static bool isAlarmKind(const QString& kind);
   /// Replaces the log with a stored campaign's history.
