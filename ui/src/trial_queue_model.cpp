@@ -1,8 +1,10 @@
 // The campaign tab's trial queue: one row per planned trial, filled from the runner's progress
 // and results (the campaign panel's widgets live in campaign_panel.cpp). With several units each
 // row holds every unit's own outcome (docs/desktop-app.md "Several units").
+#include <QApplication>
 #include <QPainter>
 #include <QPainterPath>
+#include <QStyle>
 
 #include <algorithm>
 #include <string>
@@ -390,11 +392,13 @@ QSize UnitStatesDelegate::sizeHint(const QStyleOptionViewItem& option, const QMo
 }
 
 void UnitStatesDelegate::paint(QPainter* painter, const QStyleOptionViewItem& option, const QModelIndex& index) const {
-  // The selection's background first, as every other cell has it.
+  // The selection's background first, as every other cell has it, without the cell's text (the
+  // chips say it; QStyledItemDelegate::paint would draw the text under them).
   QStyleOptionViewItem base = option;
   initStyleOption(&base, index);
   base.text.clear();
-  QStyledItemDelegate::paint(painter, base, index);
+  const QStyle* style = option.widget != nullptr ? option.widget->style() : QApplication::style();
+  style->drawPrimitive(QStyle::PE_PanelItemViewItem, &base, painter, option.widget);
   const QVariantList states = index.data(TrialQueueModel::kUnitStatesRole).toList();
   const QVariantList fractions = index.data(TrialQueueModel::kUnitFractionsRole).toList();
   const QFontMetrics& fm = option.fontMetrics;
