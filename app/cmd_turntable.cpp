@@ -21,8 +21,8 @@
 #include "nf/bench/build_info.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_factory.h"
-#include "nf/bench/turntable_lock.h"
 #include "nf/bench/poll_latency.h"
+#include "nf/bench/turntable_lock.h"
 #include "nf/core/units.h"
 
 namespace nf::app {
