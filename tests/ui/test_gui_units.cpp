@@ -193,6 +193,21 @@ TEST_F(GuiUnits, AFourUnitCampaignRunFromTheWindowStoresEveryUnitsResults) {
   // Independent error draws: the units' estimates of the last trial differ.
   EXPECT_NE(headings[0], headings[1]);
 
+  // The unit bars cost the window no height: no taller than the window of a single unit's run.
+  {
+    MainWindowOptions single = options_;
+    single.db_path = dir_.filePath("single.db");
+    single.unit_prompt = MainWindowOptions::UnitPrompt::kNever;
+    MainWindow one(single);
+    one.resize(1280, 800);
+    one.show();
+    QSignalSpy one_ended(&one, &MainWindow::campaignEnded);
+    one.campaignPanel()->startButton()->click();
+    ASSERT_TRUE(one_ended.wait(60000));
+    EXPECT_LE(window.minimumSizeHint().height(), one.minimumSizeHint().height());
+  }
+  EXPECT_EQ(window.height(), 800);
+
   // Every stored event about a unit reached the event log with its unit, and names it.
   // (A unit's trial events are shown as they happen and stored with its result, so the units'
   // lines interleave differently: the same lines, not the same order across units.)

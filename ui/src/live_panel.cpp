@@ -49,7 +49,7 @@ PlotWidget* makePlot(const QString& title, const QString& y_title) {
   p->setAxisTitles("trial time [s]", y_title);
   p->setGridVisible(true);
   p->setLegendVisible(true);
-  p->setMinimumSize(300, 200);
+  p->setMinimumSize(300, LivePanel::kPlotMinHeight);
   p->setPlaceholderText("Waiting for data: the running trial's samples appear here");
   return p;
 }
@@ -211,6 +211,10 @@ void LivePanel::setUnits(const QStringList& names) {
   unit_progress_.clear();
   shown_ = 0;
   unit_bar_->setVisible(names.size() > 1);
+  // The unit bar's line comes out of the plots' minimum: the Live tab's minimum height is the
+  // window's, and at 1280 x 800 one more line pushed the status bar off the screen.
+  const int bar = names.size() > 1 ? unit_bar_->sizeHint().height() / 2 + 2 : 0;
+  for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->setMinimumHeight(kPlotMinHeight - bar);
   resetPlots(std::nullopt);
   updateUnitState();
 }

@@ -145,8 +145,14 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   layout->addLayout(top);
   // The title on a line of its own: beside the source, the filters and the campaign list it
   // would be cut to a few characters.
-  layout->addWidget(impl_->title);
-  layout->addWidget(impl_->unit_bar);
+  {
+    // A multi-unit campaign's unit picker on the title's line: a line of its own made the window
+    // taller than a 1280 x 800 screen.
+    auto* title_row = new QHBoxLayout;
+    title_row->addWidget(impl_->title, 1);
+    title_row->addWidget(impl_->unit_bar, 1);
+    layout->addLayout(title_row);
+  }
   impl_->action = new ActionLine;
   layout->addWidget(impl_->action);
   layout->addWidget(tabs, 1);

@@ -35,6 +35,8 @@ class LivePanel : public QWidget {
   static constexpr int kDrainIntervalMs = 100;
   /// Points kept per rate curve (a rolling window: 100 Hz × 1000 s).
   static constexpr int kRollingPoints = 100000;
+  /// A plot's minimum height [px] (two rows of them make most of the window's minimum height).
+  static constexpr int kPlotMinHeight = 200;
 
   explicit LivePanel(QWidget* parent = nullptr);
   /// Starts draining `worker` (GUI thread); nullptr stops.
