@@ -687,13 +687,9 @@ class Runner {
       case FailureKind::kImuSilent:
       case FailureKind::kImu:
       case FailureKind::kImuEnded:
-      case FailureKind::kTurntable:
-      case FailureKind::kTurntableLinkLost:
-      case FailureKind::kMotionTimeout:
-      case FailureKind::kTurntableFault:
         return true;
       default:
-        return false;
+        return isTableTrouble(kind);
     }
   }
 

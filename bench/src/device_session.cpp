@@ -280,20 +280,6 @@ class HardwareSession : public DeviceSession {
   bool recover(StopCause& why) override {
     try {
       if (!table_->isConnected()) table_->connect();
-      if (hasUnits(plan_)) {
-        // Several units: a unit's IMU fails that unit alone (its next attempt reopens it), so only
-        // the table decides whether the bench can go on.
-        const hal::TurntableStatus st = table_->status();
-        if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
-          const bool estop = st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop;
-          why = stopCause(
-              estop ? FailureKind::kEmergencyStop : FailureKind::kTurntableFault, DeviceRole::kTurntable,
-              std::string("turntable fault latched: ") + hal::toString(st.fault) + " (clear it on the controller)");
-          why.fault = st.fault;
-          return false;
-        }
-        return true;
-      }
       const hal::TurntableStatus st = table_->status();
       if (st.has(hal::status_bit::kFault) || st.has(hal::status_bit::kEstop)) {
         const bool estop = st.has(hal::status_bit::kEstop) || st.fault == hal::TurntableFault::kEmergencyStop;
@@ -303,6 +289,9 @@ class HardwareSession : public DeviceSession {
         why.fault = st.fault;
         return false;
       }
+      // Several units: a unit's IMU fails that unit alone (its next attempt reopens it), so only
+      // the table decides whether the bench can go on.
+      if (hasUnits(plan_)) return true;
     } catch (const std::exception& e) {
       why = stopCause(FailureKind::kTurntable, DeviceRole::kTurntable, e, e.what());
       imu_.reset();
