@@ -378,8 +378,11 @@ TEST_F(GuiUnits, APlanOfOneUnitShowsNoUnitPickerNorUnitsColumn) {
   ASSERT_NE(results->report(), nullptr);
   EXPECT_FALSE(results->unitPicker()->isVisibleTo(results));
   QTabWidget* tabs = results->viewTabs();
-  ASSERT_EQ(tabs->count(), 5);
-  EXPECT_FALSE(tabs->isTabVisible(4)) << "no comparison of units for one unit";
+  int compared = -1;
+  for (int i = 0; i < tabs->count(); ++i)
+    if (tabs->tabText(i) == "Units compared") compared = i;
+  ASSERT_GE(compared, 0) << "the Results tab has no comparison of units";
+  EXPECT_FALSE(tabs->isTabVisible(compared)) << "no comparison of units for one unit";
   for (const nf::ui::EventLogPanel::Line& l : window.eventLog()->lines()) EXPECT_FALSE(l.unit.has_value());
   // The banner is the campaign's one verdict line, as before.
   EXPECT_TRUE(window.campaignPanel()->bannerLabel()->text().contains(

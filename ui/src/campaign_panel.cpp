@@ -440,6 +440,11 @@ void CampaignPanel::buildEditor() {
   queue_view_->setSelectionBehavior(QAbstractItemView::SelectRows);
   queue_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   queue_view_->verticalHeader()->setDefaultSectionSize(22);
+  // Three rows at the least, whatever else the column holds: a queue that shows fewer tells the
+  // operator nothing of what comes next (the header clamps the rows to its font, so ask it).
+  queue_view_->setMinimumHeight(queue_view_->horizontalHeader()->sizeHint().height() +
+                                3 * queue_view_->verticalHeader()->defaultSectionSize() +
+                                2 * queue_view_->frameWidth());
   {
     // Widths from the font: the header's own size hint or the widest value the column shows after
     // a run, whichever is wider, so nothing is elided; Detail takes the rest (its tooltip has all of
