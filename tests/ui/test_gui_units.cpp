@@ -402,9 +402,9 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
       out.push_back(v.toInt());
     return out;
   };
-  const int W = static_cast<int>(UnitState::kWaiting), R = static_cast<int>(UnitState::kRunning),
-            F = static_cast<int>(UnitState::kFinished), X = static_cast<int>(UnitState::kFailed);
-  EXPECT_EQ(states(0), (std::vector<int>{W, W, W, W}));
+  const int waiting = static_cast<int>(UnitState::kWaiting), running = static_cast<int>(UnitState::kRunning),
+            finished = static_cast<int>(UnitState::kFinished), failed_unit = static_cast<int>(UnitState::kFailed);
+  EXPECT_EQ(states(0), (std::vector<int>{waiting, waiting, waiting, waiting}));
   nf::ui::ProgressInfo p;
   p.index = 0;
   p.position = 1;
@@ -422,7 +422,7 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
     p.units.push_back(up);
   }
   queue.onProgress(p);
-  EXPECT_EQ(states(0), (std::vector<int>{R, R, R, R}));
+  EXPECT_EQ(states(0), (std::vector<int>{running, running, running, running}));
   EXPECT_EQ(queue.index(0, TrialQueueModel::kStatus).data().toString(), "running: fine 0%");
   queue.setShownUnit(2);
   EXPECT_EQ(queue.index(0, TrialQueueModel::kStatus).data().toString(), "running: fine 50%");
@@ -441,7 +441,7 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
   done.heading_error_deg = 0.5;
   done.heading_sigma_deg = 0.4;
   queue.onTrialDone(done);
-  EXPECT_EQ(states(0), (std::vector<int>{F, R, X, R}));
+  EXPECT_EQ(states(0), (std::vector<int>{finished, running, failed_unit, running}));
   EXPECT_EQ(queue.index(0, TrialQueueModel::kDetail).data().toString(), failed.reason);
   EXPECT_TRUE(
       queue.index(0, TrialQueueModel::kUnits)
@@ -453,7 +453,7 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
     done.unit = u;
     queue.onTrialDone(done);
   }
-  EXPECT_EQ(states(0), (std::vector<int>{F, F, X, F}));
+  EXPECT_EQ(states(0), (std::vector<int>{finished, finished, failed_unit, finished}));
   // The next attempt retries unit 3 alone: the others are not in it, and keep what they had.
   for (nf::bench::UnitProgress& up : p.units) {
     up.state = up.unit == 2 ? UnitState::kRunning : UnitState::kWaiting;
@@ -461,12 +461,12 @@ TEST(TrialQueueUnits, EachUnitsStateInTheRunningTrialFromProgressAndResults) {
   }
   p.attempt = 2;
   queue.onProgress(p);
-  EXPECT_EQ(states(0), (std::vector<int>{F, F, R, F}));
+  EXPECT_EQ(states(0), (std::vector<int>{finished, finished, running, finished}));
   EXPECT_EQ(queue.index(0, TrialQueueModel::kAttempt).data().toInt(), 2);
   queue.setShownUnit(0);
   EXPECT_EQ(queue.index(0, TrialQueueModel::kAttempt).data().toInt(), 1);
   EXPECT_EQ(queue.index(0, TrialQueueModel::kError).data(Qt::UserRole).toDouble(), 0.5);
-  EXPECT_EQ(states(1), (std::vector<int>{W, W, W, W})) << "the next trial is untouched";
+  EXPECT_EQ(states(1), (std::vector<int>{waiting, waiting, waiting, waiting})) << "the next trial is untouched";
 }
 
 }  // namespace
