@@ -23,7 +23,7 @@ libsqlite3-dev libsqlitecpp-dev zlib1g-dev
 libpq-dev libpqxx-dev postgresql
 python3
 mbpoll socat can-utils python3-can python3-canmatrix cmark-gfm sqlite3
-qtbase5-dev libqwt-qt5-dev libqt5svg5-dev
+qtbase5-dev libqwt-qt5-dev libqt5svg5-dev fonts-dejavu-core
 help2man dpkg-dev file
 "
 if [ "${1:-}" = "--ci" ]; then
