@@ -3,6 +3,9 @@
 // elsewhere: the locks and the campaign row (campaign_start.cpp), the trial (trial_procedure.cpp),
 // its row (trial_record.cpp), its prediction (trial_prediction.cpp), the lab store
 // (run_publishing.cpp) and the campaign's results (campaign_results.cpp).
+// Not split yet, at 818 lines: Runner is one class whose members share the run's state, and its
+// several-units path (runUnits, runGroup, afterUnitsSuspend) moves out only with the class in a
+// private header; that split is the next change to this file.
 #include "nf/bench/campaign_runner.h"
 
 #include <algorithm>

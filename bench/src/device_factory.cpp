@@ -1,3 +1,6 @@
+// The one factory for devices, from a plan's sections or a URL. Not split yet, at 802 lines: the
+// several-units bus checks (identifier overlap, bus load) are the part to move into a file of their
+// own, with the device keys they share; that split is the next change to this file.
 #include "nf/bench/device_factory.h"
 
 #include <sys/socket.h>
