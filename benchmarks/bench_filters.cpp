@@ -1,5 +1,5 @@
 // Filter throughput: IMU samples per second for each algorithm at a 100 Hz IMU with the Kalman
-// filter at 25 Hz (the target: >= 1e6 samples/s for continuous-ext on one core). The
+// filter at 25 Hz (the target: >= 1e6 samples/s for continuous-ext on one core). The
 // samples are simulated once, outside the timed loop, so only mechanization + filter are timed;
 // BM_Simulator times the simulator itself.
 #include <vector>

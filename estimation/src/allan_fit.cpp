@@ -18,7 +18,7 @@
 // σ² estimates of the current model (allan_covariance.h), NNLS of L⁻¹(Dc − s²) with Σ = LLᵀ; Σ is
 // recomputed from the new model and the fit repeated. Overlapping estimates at neighbouring τ
 // correlate at ~0.9: treated as independent, 45 points carry the information of a handful, the
-// intervals came out 2–3× too narrow and χ²/dof 0.1–0.4 (issue 23).
+// intervals came out 2–3× too narrow and χ²/dof 0.1–0.4.
 // For a searched τ_m the whole fit is repeated on a log grid of τ_m, and the best grid cell is
 // refined by golden-section search on ln τ_m (so an off-grid τ_m is recovered too).
 //

@@ -111,7 +111,7 @@ grep -q "^nfbench imu: error: the IMU's data could not be read: malformed frames
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
 
 # Nothing decodes (the native log read through the J1939 profile): a failure, with the frames that
-# came named by identifier (issue 22 item 20), instead of a header and exit 0.
+# came named by identifier, instead of a header and exit 0.
 if "$NFBENCH" imu --connect "candump:$tmp/native.log" --profile "$profile" monitor >"$tmp/none.csv" 2>"$tmp/err"; then
   fail "a log in which nothing decodes exited 0"
 fi

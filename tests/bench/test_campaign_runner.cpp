@@ -299,7 +299,7 @@ TEST(CampaignRunner, AnEmergencyStopPausesTheCampaignAndLeavesTheTrialToResume) 
 }
 
 TEST(CampaignRunner, AnAbortWhileSuspendedAbortsTheCampaignInsteadOfCompletingIt) {
-  // Issue 12 item 5: the abort ended the suspension, and the campaign was then marked completed
+  // Regression: the abort ended the suspension, and the campaign was then marked completed
   // with its trials unfinished.
   const CampaignPlan plan = smallPlan();
   db::Store store = db::Store::open(":memory:");

@@ -218,7 +218,7 @@ TEST(DeviceFactory, ImuConfigErrorsNameTheFieldOfThePlanOrTheOption) {
   EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR); }),
             "campaign.devices.imu.sample_rate_hz: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz");
   // Nor may the CLI's --rate differ: the decoder's dt and time stamps are the profile's, so another
-  // rate would be half applied (issue 22 item 20). Both values are named.
+  // rate would be half applied. Both values are named.
   EXPECT_EQ(messageOf([&] { openImu(imu, NF_EXAMPLES_DIR, cli); }),
             "--rate: 100 Hz, but the IMU profile imu-profiles/float-imu.json says 200 Hz");
   imu.sample_rate_hz = 200.0;

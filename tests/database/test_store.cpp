@@ -616,7 +616,7 @@ void insertLock(const std::string& path, const std::string& resource, std::int64
   st.exec();
 }
 
-// Issue 22 item 12: the holder is this machine's by its machine id and boot id, whatever the host
+// Regression: the holder is this machine's by its machine id and boot id, whatever the host
 // was called when it took the lock, so a crashed run's lock does not outlive a rename.
 TEST(Store, AStaleLockOfThisMachineIsTakenOverWhateverTheHostWasCalled) {
   const std::string boot = firstLine("/proc/sys/kernel/random/boot_id");

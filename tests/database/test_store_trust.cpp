@@ -1,4 +1,4 @@
-// Someone else's database file is never trusted (issue 22 items 3, 4, 10, 14, 16; issue 24 item 4):
+// Someone else's database file is never trusted:
 // the schema check names every object nfbench does not create, connections run no unsafe function
 // from the schema, a statement that never ends is stopped by its time budget or a stop signal,
 // special files and URI-looking names are not what SQLite would make of them, a damaged value is
@@ -100,7 +100,7 @@ TEST(StoreTrust, EveryObjectNfbenchDoesNotCreateIsRefusedByName) {
 }
 
 TEST(StoreTrust, ATriggerNeverFiresOnNfbenchsWrites) {
-  // The attack of issue 22 item 3: a trigger rewriting a finished trial's heading error on the
+  // The attack a probe found: a trigger rewriting a finished trial's heading error on the
   // next write (--resume marking another trial running).
   ScratchDir dir;
   const std::string path = benchFile(dir);

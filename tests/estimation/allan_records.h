@@ -2,7 +2,7 @@
 // Records of known noise fitted by fitNoiseModel, shared by test_allan_model (one record per
 // behaviour, label unit) and test_allan_model_mc (the Monte-Carlo statements, label arithmetic).
 // Records from the independent generator (independent_noise.h, checked against the closed forms
-// by test_independent_noise), OADEV at 10 points per decade as issue 23 measured, at 100 Hz. Rate
+// by test_independent_noise), OADEV at 10 points per decade as the acceptance runs measured, at 100 Hz. Rate
 // unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s].
 #include <cstdint>
 #include <vector>

@@ -65,7 +65,7 @@ std::map<double, CovariancePoint> analyze(FilterVariant v) {
 
 }  // namespace
 
-// The §13.1 table within the 5 % (filter-reported and true σ at 60, 120, 300, 600 s).
+// The §13.1 table within the acceptance's 5 % (filter-reported and true σ at 60, 120, 300, 600 s).
 TEST(CovarianceAnalysis, ReproducesEstimationTable13_1) {
   std::map<FilterVariant, std::map<double, CovariancePoint>> results;
   for (const Expected& e : kTable) {

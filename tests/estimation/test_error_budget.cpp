@@ -154,7 +154,7 @@ const double kOmega0 = kRef.schedule.rotation_rate;  // 10 deg/s
 // and durations that are not whole turns, where the sin/cos terms of App. B matter.
 const std::vector<double> kTimes = {7.2, 30.0, 100.0, 333.32, 600.0};
 
-// Acceptance criterion of the issue is 1 %; the discretisation error of mid-step A(t) at
+// The acceptance criterion is 1 %; the discretisation error of mid-step A(t) at
 // ω0 dt = 0.007 rad is ~1e-5, so a much tighter bound still cannot fail spuriously and does
 // catch dropped e^{−T/τ} or sin terms.
 constexpr double kPropagationTol = 2e-4;

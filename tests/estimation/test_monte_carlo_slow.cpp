@@ -1,4 +1,4 @@
-// The Monte-Carlo acceptance test (label `slow`): 100 fixed-seed closed-loop runs per
+// The Monte-Carlo acceptance test (label `slow`): 100 fixed-seed closed-loop runs per
 // algorithm, 600 s each, against docs/theory.md §13.2. Bands are the 95 % χ² interval of an RMS of
 // n zero-mean normal errors (§10). A 95 % band misses 5 % of the time by construction; the seeds
 // were fixed before the first run and are not to be changed to make a failure go away.

@@ -1,4 +1,4 @@
-# Hostile and unlucky inputs (issue 12): every case a probe found, replayed through the real CLI.
+# Hostile and unlucky inputs: every case a probe found, replayed through the real CLI.
 # One script per area, each sourcing lib.sh; a script is added by naming it in one of the lists
 # (two lists, so the two areas' owners do not edit the same lines). Each becomes hostile_<script>.
 set(hostile_env "NFBENCH=$<TARGET_FILE:nfbench>;NF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 9: align accepted time gaps silently (1 s of rows removed: 0.76 deg of error, a
+# Regression: align accepted time gaps silently (1 s of rows removed: 0.76 deg of error, a
 # 1000 s jump: -5.6 deg, both exit 0 with sigma unchanged). The time column is now held to the
 # file's rate_hz (docs/imu-file-format.md): a gap is an error naming the line, or with --allow-gaps
 # is counted and reported on stderr.

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 24 item 4: after a run, the .db file alone is the whole database. With a read-only reader
+# Regression: after a run, the .db file alone is the whole database. With a read-only reader
 # open during the run (the desktop app's results panel, a report), the runner's close was not the
 # last one, SQLite did not checkpoint, and the reader (which cannot) closed last: every campaign of
 # the run stayed in the -wal file, and a copy of the .db alone lost it. Now the writer checkpoints

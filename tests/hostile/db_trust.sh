@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 22 items 3, 4, 10, 14 and 16: a database file from someone else is not trusted.
+# Regression: a database file from someone else is not trusted.
 # - A trigger in the file fired on nfbench's own writes: `run --resume` rewrote a finished trial's
 #   heading error and `publish --migrate-local` sent it on. A view whose recursive CTE never ends
 #   hung every reader. Every command now refuses such a file before reading or writing anything,

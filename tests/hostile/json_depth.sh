@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 1: deeply nested JSON crashed every JSON reader (SIGSEGV building a message from
+# Regression: deeply nested JSON crashed every JSON reader (SIGSEGV building a message from
 # the value) and 50,000 levels printed a 100 kB message. Each reader now refuses nesting beyond
 # 32 levels before going deeper (docs/input-files.md), in one short line naming file and line.
 set -u

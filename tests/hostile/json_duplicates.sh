@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 13: a key given twice in one JSON object was accepted, the last one winning
+# Regression: a key given twice in one JSON object was accepted, the last one winning
 # ("repeats":1,"repeats":3 ran 24 trials; a second ARW moved the budget from 0.085 to 52.9 deg).
 # Every JSON reader now refuses it, naming the key's path and both lines.
 set -u

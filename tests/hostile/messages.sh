@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 15: messages that named neither file nor field reached the operator. Each now says
+# Regression: messages that named neither file nor field reached the operator. Each now says
 # which file (and field, line or option) in operator words, in one line. Where a database is
 # involved, a refused command leaves it byte for byte as it was, and a reader never creates one.
 set -u

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 14 (and item 15's "kalmanGain: ..." and "fitNoiseTerms: ..." messages): a result
+# Regression (and the "kalmanGain: ..." and "fitNoiseTerms: ..." messages once printed): a result
 # that is not a finite number is an error naming the input that made it so, never a NaN printed
 # with exit 0 (allan on a file holding one value of 1e308 printed -nan), nor a library's message.
 set -u

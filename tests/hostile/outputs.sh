@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 22 items 1, 2 and 9: files the CLI writes. `imu record FILE` and `simulate-imu --out`
+# Regression: files the CLI writes. `imu record FILE` and `simulate-imu --out`
 # deleted FILE on any error (an old recording, a symlink's target, a device node as root); an
 # output over an input (`report --db b.db --out b.db`) destroyed the database with exit 0; a
 # report on a full disk exited 0 with an empty file; `candump:/dev/zero` grew by 1 GB/s. Every

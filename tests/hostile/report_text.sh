@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 22 item 11: text from the plan and the database that the escaping missed. CSV cells
+# Regression: text from the plan and the database that the escaping missed. CSV cells
 # starting = + - @ were written for a spreadsheet to run as formulas; `![x](http://...)` images and
 # `javascript:` links passed into the Markdown report; a plan's name carried ESC and BEL to the
 # terminal. The CSV is read back with Python's csv module and the Markdown rendered with

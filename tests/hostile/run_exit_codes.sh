@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 items 7 and 16: `nfbench run` exits per outcome (docs/bench.md "Exit codes": 0 all
+# Regression: `nfbench run` exits per outcome (docs/bench.md "Exit codes": 0 all
 # finished, 3 some failed, 4 aborted, 5 paused, 6 owned elsewhere; 1 refused input, 2 usage), each
 # non-zero exit with one line; --sim-fault that could never fire and --campaign-id without
 # --resume are refused before anything is written.

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 6: a campaign is owned by one process at a time. A second `run --resume` of a
+# Regression: a campaign is owned by one process at a time. A second `run --resume` of a
 # campaign another live process runs is refused at once with one line naming the owner (exit 6)
 # and writes nothing; after the owner is killed (-9) its stale lock is taken over by the next
 # --resume, which finishes every trial exactly once; of two --resume started together exactly one
@@ -73,7 +73,7 @@ assert sum(a > 1 for a in attempts) <= 1 and max(attempts) <= 2, attempts
 assert db.execute("select count(*) from locks").fetchone()[0] == 0, "a lock left behind"
 PY
 
-# Issue 22 item 6: the table's lock is the endpoint, not its spelling. While one campaign drives
+# Regression: the table's lock is the endpoint, not its spelling. While one campaign drives
 # the table at tcp://127.0.0.1:PORT (a real server, nfbench sim-turntable; its IMU a FIFO whose
 # writer sends nothing, so the trial waits inside a 30 s read timeout), a campaign on any other
 # spelling of that table is refused (exit 6) and names the owner.

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 8: a candump log replayed through `run` as the IMU, against a Modbus turntable
+# Regression: a candump log replayed through `run` as the IMU, against a Modbus turntable
 # (nfbench sim-turntable). Every trial replays the log from its start, so the same log gives the
 # same result in every trial (it gave one finished trial with a 77.9 deg error and three "IMU
 # stream ended"); the end of the log is the end of the data, said once: the campaign is paused

@@ -1,9 +1,9 @@
 #!/bin/sh
-# Issue 12 item 5: SIGINT acts within a second in every state of the runner — a trial running, the
+# Regression: SIGINT acts within a second in every state of the runner — a trial running, the
 # IMU silent inside its read timeout, the runner suspended waiting for the devices — exits 4
 # (aborted) with one line, leaves the campaign aborted (never "completed" with trials unfinished),
 # and --resume then finishes every trial: nothing stored is lost.
-# Issue 22 item 7: SIGHUP and SIGTERM do the same as SIGINT mid-trial (the trial aborted, the
+# Regression: SIGHUP and SIGTERM do the same as SIGINT mid-trial (the trial aborted, the
 # campaign resumable), and a progress pipe closed by its reader (`| head -1`) neither kills the
 # run nor stops it: it runs to its end and exits with the campaign's code.
 set -u

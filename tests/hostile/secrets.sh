@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 22 item 5: a password in a connection string, in any form libpq accepts, never reaches a
+# Regression: a password in a connection string, in any form libpq accepts, never reaches a
 # terminal, a stored plan or an event; keyword/value connection strings are taken where the docs
 # say so. No PostgreSQL server is needed: nothing listens on the port the strings name.
 set -u

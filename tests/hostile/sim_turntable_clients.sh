@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 items 3 and 4: abusive clients of the simulated Modbus server (`nfbench sim-turntable`).
+# Regression: abusive clients of the simulated Modbus server (`nfbench sim-turntable`).
 # - 1,100 connections at once (it aborted at about 1,020: FD_SETSIZE in select): the excess is
 #   refused cleanly, the server lives on and serves again once they go.
 # - 8 slow clients (one byte every 0.4 s): the others are still answered at once, and the watchdog

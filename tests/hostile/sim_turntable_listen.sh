@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 12: `sim-turntable --listen HOST:PORT` resolves HOST (getaddrinfo) and binds and
+# Regression: `sim-turntable --listen HOST:PORT` resolves HOST (getaddrinfo) and binds and
 # prints what it names (localhost bound 255.255.255.255 and printed "listening on localhost");
 # a name that does not resolve is refused with one line naming it.
 set -u

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 22 item 13: over SLCAN, a link that delivers nothing usable is an error with its reason,
+# Regression: over SLCAN, a link that delivers nothing usable is an error with its reason,
 # never an empty success. A fake adapter on loopback TCP acknowledges the host's setup commands
 # (C, Sn, O) as a Lawicel adapter does, sends what the case says, then closes (or stays open).
 set -u

@@ -1,7 +1,7 @@
 #!/bin/sh
-# Issue 12 item 2 (and item 15's "basic_filebuf::underflow ... Is a directory", "DIR: 0 samples"):
-# /dev/zero or /dev/urandom as a plan, parameter or IMU file hung or ended in bad_alloc, a FIFO
-# blocked forever, a directory read as a generic library error. Every reader of an operator's file
+# Regression: /dev/zero or /dev/urandom as a plan, parameter or IMU file hung or ended in
+# bad_alloc, a FIFO blocked forever, a directory read as a generic library error (messages such as
+# "basic_filebuf::underflow ... Is a directory" and "DIR: 0 samples"). Every reader of an operator's file
 # now refuses a non-regular file, or one beyond its size limit (docs/input-files.md), before
 # reading it, in one line naming the file and what it was meant to be.
 set -u

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 12 item 16 (part A): what the database holds is not taken for what it is not. A NULL
+# Regression: what the database holds is not taken for what it is not. A NULL
 # heading error (a damaged or edited file) was reported as 0 with verdict pass; an unknown value
 # in a recording's encoding column was not checked. Now the NULL reads as "no heading error"
 # (verdict fail, left out of the statistics) and the encoding is refused, naming database, trial

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The profile decoder's multiplexed status (issue 22 item 19) against canmatrix, a DBC reader we
+"""The profile decoder's multiplexed status against canmatrix, a DBC reader we
 did not write: a vendor status message multiplexed into pages (temperature on page 0, BIT flags
 packed as the bits of one signal on page 1, an uptime on page 2,
 tests/hal/can/data/vendor-mux-imu.dbc) and the profile that maps them with bit and mask selectors

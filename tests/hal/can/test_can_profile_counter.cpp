@@ -1,5 +1,5 @@
-// The profile decoder where the counter, the status and the values cannot simply be believed
-// (issue 22, items 15 and 17-20): non-finite values, a narrow counter reconciled with receive
+// The profile decoder where the counter, the status and the values cannot simply be believed:
+// non-finite values, a narrow counter reconciled with receive
 // times, per-message counters, multiplexed status with packed flags, retransmissions without a
 // counter, unknown frames summarised, and the profile refusals that go with them. The DBCs and
 // profiles are written here; frames are built by hand from the DBC's layout where the point is

@@ -1,7 +1,7 @@
 // The driver against a misbehaving Modbus/TCP server of its own (a loopback socket answering with
 // crafted bytes): a reply trickled one byte at a time is bounded by the response timeout, and a
 // reply to another request (transaction id, protocol id, unit id, function code, byte count, a
-// write's echo) is refused. Issue 22 item 8.
+// write's echo) is refused.
 #include <gtest/gtest.h>
 
 #include <netinet/in.h>

@@ -390,7 +390,7 @@ int rawConnect(int port) {
 }
 
 TEST(SimTurntableServer, SlowClientsStallNeitherOtherClientsNorTheWatchdog) {
-  // Issue 12 item 4: 8 clients sending a read request one byte every 0.4 s held the server (it
+  // Regression: 8 clients sending a read request one byte every 0.4 s held the server (it
   // read each frame to its end) for everyone, and its watchdog with it: the fault came 15.7 s
   // after the controlling client died instead of after its 1 s timeout.
   RegisterProfile p = RegisterProfile::defaults();
@@ -453,7 +453,7 @@ TEST(SimTurntableServer, SlowClientsStallNeitherOtherClientsNorTheWatchdog) {
 }
 
 TEST(SimTurntableServer, ConnectionsBeyondItsClientLimitAreRefusedAndItServesOn) {
-  // Issue 12 item 3: about 1,020 connections aborted the server (FD_SETSIZE overflow in select).
+  // Regression: about 1,020 connections aborted the server (FD_SETSIZE overflow in select).
   rlimit lim{};
   getrlimit(RLIMIT_NOFILE, &lim);
   rlimit raised = lim;

@@ -278,7 +278,7 @@ struct CampaignPlan {
 /// Parse and validate. `source` (a file name, or empty) prefixes every error message.
 CampaignPlan campaignPlanFromJson(const nlohmann::json& doc, const std::string& source = "");
 /// A plan as a database stores it, for reports and reprocessing: the same reader, except that a
-/// control character in its text (which plans written before issue 22 could carry) is replaced by
+/// control character in its text (which older plans could carry) is replaced by
 /// `?` rather than refused, so an older database stays readable and its text stays inert.
 CampaignPlan campaignPlanFromStoredJson(const nlohmann::json& doc, const std::string& source = "");
 /// Read, parse and validate a file; also loads devices.simulation.parameters_file (relative to the

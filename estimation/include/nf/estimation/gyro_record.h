@@ -1,6 +1,6 @@
 #pragma once
 // One static gyro axis with the features real recordings show and the error model of §2 does not
-// (issue 14): flicker rate noise (bias instability), the output's band-limiting filter, a spectral
+// have: flicker rate noise (bias instability), the output's band-limiting filter, a spectral
 // line, heavy spikes and angle quantization. For testing the Allan noise-term fit against known
 // generating parameters. SI throughout (rad/s, rad, s, Hz).
 #include <cstdint>
