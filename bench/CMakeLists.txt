@@ -24,6 +24,7 @@ nf_add_library(bench
     src/stop_cause.cpp
     src/alignment_pipeline.cpp
     src/campaign_runner.cpp
+    src/campaign_runner_units.cpp
     src/campaign_start.cpp
     src/trial_prediction.cpp
     src/run_publishing.cpp
@@ -52,7 +53,7 @@ nf_add_library(bench_lab
 # private: a user of the factory (the GUI) does not even get their include paths, so including a
 # driver header there fails to build.
 nf_add_library(bench_devices
-  SOURCES src/device_factory.cpp src/unit_buses.cpp src/device_session.cpp src/campaign_session.cpp src/operator_message.cpp
+  SOURCES src/device_factory.cpp src/simulated_rig.cpp src/unit_bus_check.cpp src/unit_buses.cpp src/device_session.cpp src/campaign_session.cpp src/operator_message.cpp
   DEPS nf::bench
   PRIVATE_DEPS nf::hal_modbus_sim nf::hal_can_sim)
 
