@@ -1,6 +1,7 @@
 #pragma once
-// The small campaign of the runner's and the session's tests (test_campaign_runner.cpp,
-// test_campaign_session.cpp): two azimuths, one repeat, seconds long, at speed max.
+// The small campaign of the runner's, the session's and the several-units tests
+// (test_campaign_runner.cpp, test_campaign_session.cpp, test_multi_unit.cpp): two azimuths, one
+// repeat, seconds long, at speed max.
 #include <string>
 #include <vector>
 

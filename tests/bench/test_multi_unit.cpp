@@ -20,6 +20,7 @@
 #include "nf/bench/plan_file.h"
 #include "nf/bench/report.h"
 #include "nf/database/store.h"
+#include "small_campaign.h"
 
 namespace nf::bench {
 namespace {
@@ -46,19 +47,14 @@ class TempDir {
   fs::path path_;
 };
 
-// A short plan: two azimuths, the fixed filter and continuous-ext (at rest and rotating, so the
-// shared table's moves, spin-up and stop are all exercised).
+// The runner's small campaign (small_campaign.h) with the fixed filter and continuous-ext (at rest
+// and rotating, so the shared table's moves, spin-up and stop are all exercised), one attempt, and
+// the simulation's seed 7, from which the units' own seeds count.
 json basePlan() {
-  return json::parse(R"({
-    "name": "units test",
-    "azimuths_deg": [0, 90],
-    "algorithms": ["fixed", "continuous-ext"],
-    "durations": {"settle_s": 1, "coarse_s": 18, "fine_s": 20},
-    "rotation_rate_deg_s": 20,
-    "max_attempts": 1,
-    "bench": {"table_heading_deg": 30},
-    "devices": {"simulation": {"seed": 7}}
-  })");
+  json doc =
+      campaignPlanToJson(testing::smallPlan("units test", {est::Algorithm::kFixed, est::Algorithm::kContinuousExt}, 1));
+  doc["devices"]["simulation"]["seed"] = 7;
+  return doc;
 }
 
 json withUnits(int n) {
