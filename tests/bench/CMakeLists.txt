@@ -27,5 +27,7 @@ nf_add_test(test_sim_timing_plan.cpp LABELS unit DEPS nf::bench_devices)
 nf_add_test(test_imu_clock.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_steady_rotation_fit.cpp LABELS unit DEPS nf::bench)
 nf_add_test(test_timed_trials.cpp LABELS unit threaded DEPS nf::bench_devices)
-nf_add_test(test_multi_unit.cpp LABELS integration threaded DEPS nf::bench_devices SQLiteCpp)
+# In-process, seconds each like the session's tests, so "unit": the ThreadSanitizer run (label
+# threaded, not integration) then runs the several-units trials, one thread per unit.
+nf_add_test(test_multi_unit.cpp LABELS unit threaded DEPS nf::bench_devices SQLiteCpp)
 target_compile_definitions(test_multi_unit PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

@@ -1,14 +1,18 @@
 // Several units on one table (docs/bench.md "Several units"): the plan's units list and its
 // refusals, the buses' identifiers and load, every unit's own results bit for bit (run twice, and
 // against a single-unit run of the same seed and mounting), a silent unit failing alone, per-unit
-// reports, and an older database opening with its campaign as one unit.
+// reports, every callback naming its unit, and an older database opening with its campaign as one
+// unit.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <SQLiteCpp/SQLiteCpp.h>
@@ -319,6 +323,75 @@ TEST(Units, ASilentUnitFailsAloneAndTheOthersGoOn) {
   EXPECT_EQ(report.units[1].verdict.without_result, 1);
   EXPECT_EQ(report.units[0].verdict.without_result, 0);
   EXPECT_EQ(report.units[2].verdict.without_result, 0);
+}
+
+// Every callback of a several-units run, which the units' trials make from their own threads (the
+// ThreadSanitizer run, label threaded, checks they come one at a time): each live sample names a
+// unit of the plan, every unit's every trial is shown live, each progress report lists the units
+// in order, trial_done comes once for each stored row with that row's unit, and the events a
+// display receives are the events the store keeps.
+TEST(Units, EveryCallbackNamesItsUnitAndTheEventsShownAreTheEventsStored) {
+  TempDir dir;
+  json doc = withUnits(3);
+  doc["azimuths_deg"] = {0};
+  for (int i = 0; i < 3; ++i) doc["units"][i]["imu"] = {{"interface", "bus-" + std::to_string(i)}};
+  std::map<std::pair<int, int>, int> live;  // samples by (unit, trial index)
+  std::vector<db::EventRecord> shown;
+  std::vector<std::pair<db::RowId, int>> done;  // (trial row, unit)
+  int reports = 0;
+  std::vector<std::string> wrong;
+  RunOptions o = quickOptions();
+  o.live = [&](const RunProgress& where, const LiveSample& sample) {
+    if (sample.unit < 0 || sample.unit >= 3) wrong.push_back("live sample of unit " + std::to_string(sample.unit));
+    ++live[{sample.unit, where.spec.index}];
+  };
+  o.progress = [&](const RunProgress& p) {
+    ++reports;
+    if (p.units.size() != 3) wrong.push_back("progress with " + std::to_string(p.units.size()) + " units");
+    for (std::size_t u = 0; u < p.units.size(); ++u) {
+      if (p.units[u].unit != static_cast<int>(u)) wrong.push_back("progress unit " + std::to_string(p.units[u].unit));
+    }
+  };
+  o.event = [&](const db::EventRecord& e) { shown.push_back(e); };
+  o.trial_done = [&](db::RowId trial, const TrialResult& r) { done.emplace_back(trial, r.unit); };
+  CampaignSession session(PlanFile{campaignPlanFromJson(doc), NF_EXAMPLES_DIR, ""});
+  session.open(dir / "callbacks.db");
+  const RunSummary s = session.run(o);
+  ASSERT_TRUE(s.completed) << s.stop.detail;
+  EXPECT_EQ(wrong, std::vector<std::string>{});
+  EXPECT_GT(reports, 0);
+
+  db::Store store = db::Store::open(dir / "callbacks.db", db::OpenMode{false});
+  const db::RowId id = *store.latestCampaignId();
+  std::map<db::RowId, int> unit_of;
+  for (const db::TrialRow& r : store.trials(id)) unit_of[r.id] = r.unit;
+  ASSERT_EQ(unit_of.size(), 6u);  // 3 units × (1 azimuth × 2 algorithms)
+  std::map<db::RowId, int> times_done;
+  for (const auto& [trial, unit] : done) {
+    ASSERT_EQ(unit_of.count(trial), 1u) << "trial_done for row " << trial << ", not one of the campaign's";
+    EXPECT_EQ(unit, unit_of.at(trial)) << "row " << trial;
+    ++times_done[trial];
+  }
+  EXPECT_EQ(times_done.size(), unit_of.size());
+  for (const auto& [trial, n] : times_done) EXPECT_EQ(n, 1) << "row " << trial;
+  for (int u = 0; u < 3; ++u) {
+    for (int t = 0; t < 2; ++t) EXPECT_GT(live[std::make_pair(u, t)], 0) << "unit " << u << " trial " << t;
+  }
+  // What a display was told against what `nfbench report --events` reads: the same events (the
+  // units' own ones are stored with their trial, so the order across units may differ).
+  using Line = std::tuple<int, std::string, std::string, bool>;
+  const auto line = [](const db::EventRecord& e) {
+    return Line{e.unit.value_or(-1), e.kind, e.message, e.severity == db::EventSeverity::kAlarm};
+  };
+  std::vector<Line> told;
+  for (const db::EventRecord& e : shown) told.push_back(line(e));
+  std::vector<Line> kept;
+  for (const db::StoredEvent& e : store.events(id)) kept.push_back(line(e.event));
+  std::sort(told.begin(), told.end());
+  std::sort(kept.begin(), kept.end());
+  EXPECT_EQ(told, kept);
+  EXPECT_GT(std::count_if(kept.begin(), kept.end(), [](const Line& l) { return std::get<0>(l) == 2; }), 0)
+      << "no event names unit 3";
 }
 
 TEST(Units, TheReportHasEachUnitsOwnTablesAndTheirComparison) {

@@ -127,14 +127,17 @@ struct RunOptions {
       bench_id;  ///< the bench in a lab of benches (docs/lab-store.md); "" = the plan's bench_id, else the host name
   const std::atomic<bool>* abort = nullptr;  ///< SIGINT: stop the table, mark the trial aborted, return
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
+  /// progress, live and event: on the runner's thread, and with several units during a trial from
+  /// the units' own threads too, one call at a time (the runner holds one lock around each), so
+  /// they need no lock against each other; log and trial_done: on the runner's thread only.
   std::function<void(const RunProgress&)> progress;
   std::function<void(const std::string&)> log;  ///< one-line notices: suspend, resume, retry
   /// Every processed sample of the running trial (live plots; LiveSample::unit says whose); on
-  /// the runner's thread, or with several units on the unit's own thread (one at a time per unit).
+  /// the runner's thread, or with several units on the unit's own thread.
   std::function<void(const RunProgress&, const LiveSample&)> live;
   /// Every event as the runner stores it in the campaign's events table (time filled in), so a
   /// display shows the same history `nfbench report --events` reads later (EventRecord::unit names
-  /// a unit's); on the runner's thread.
+  /// a unit's); on the runner's thread, or a unit's own device events from the unit's thread.
   std::function<void(const db::EventRecord&)> event;
   /// Called after each trial ends (finished, failed or aborted), with its trial row id; with
   /// several units once per unit in the attempt (TrialResult::unit), on the runner's thread.
