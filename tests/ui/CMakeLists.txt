@@ -1,20 +1,25 @@
 set(CMAKE_AUTOMOC ON)
 add_subdirectory(plots)
 
-# The desktop app through its widgets, offscreen: its own main() makes the QApplication (and
-# defaults QT_QPA_PLATFORM=offscreen, so test discovery cannot fail on a headless machine).
-add_executable(test_gui test_gui.cpp)
-target_link_libraries(test_gui PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
-target_compile_definitions(test_gui PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                                            NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs"
-                                            NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
-                                            NF_NFBENCH="$<TARGET_FILE:nfbench>")
+# The desktop app through its widgets, offscreen, one executable per group of tests: the window and
+# a campaign run from it (test_gui), its Hardware tab and e-stop, its plan editor, its panels
+# without a window. Each has its own main() that makes the QApplication (and defaults
+# QT_QPA_PLATFORM=offscreen, so test discovery cannot fail on a headless machine).
+foreach(test test_gui test_gui_hardware test_gui_plan test_gui_panels)
+  add_executable(${test} ${test}.cpp)
+  target_link_libraries(${test} PRIVATE nf::ui nf::bench_lab Qt5::Test GTest::gtest)
+  target_compile_definitions(${test} PRIVATE NF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  nf_setup_target(${test})
+  nf_label_test(${test} gui)
+  gtest_discover_tests(${test} DISCOVERY_MODE PRE_TEST
+                       PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+endforeach()
+# The editor's tooltips against the plan's documentation.
+target_compile_definitions(test_gui_plan PRIVATE NF_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
+target_compile_definitions(test_gui_hardware PRIVATE NF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+                                                     NF_NFBENCH="$<TARGET_FILE:nfbench>")
 # The Hardware tab's turntable lock against another process's jog (nfbench turntable).
-add_dependencies(test_gui nfbench)
-nf_setup_target(test_gui)
-nf_label_test(test_gui gui)
-gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST
-                     PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+add_dependencies(test_gui_hardware nfbench)
 
 # The desktop app over a lab's day: relaunch and resume, nothing swapped under a run, the e-stop
 # key, the stored operator trail, the first size.
