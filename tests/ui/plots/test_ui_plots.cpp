@@ -1,21 +1,19 @@
-// GUI tests of nf::ui_plots, offscreen. A QApplication must exist before any widget, so this file
-// has its own main (docs/toolchain.md: gtest discovery runs the binary too, hence no work in statics).
+// GUI tests of nf::ui_plots, offscreen: the report plots, the Results panel and the renderer on a
+// stored campaign, the Allan panel. The plot widget: test_plot_widget.cpp; the Analysis tab:
+// test_analysis_panel.cpp. A QApplication must exist before any widget, so this file has its own
+// main (docs/toolchain.md: gtest discovery runs the binary too, hence no work in statics).
 #include <gtest/gtest.h>
 
 #include <QApplication>
-#include <QDir>
 #include <QFile>
 #include <QFileInfo>
 #include <QImage>
 #include <QLabel>
-#include <QMouseEvent>
 #include <QProcess>
 #include <QSignalSpy>
 #include <QStandardItemModel>
 #include <QTabWidget>
 #include <QTemporaryDir>
-#include <QTest>
-#include <QWheelEvent>
 
 #include <algorithm>
 #include <cmath>
@@ -30,258 +28,23 @@
 #include "nf/bench/campaign_report.h"
 #include "nf/bench/campaign_runner.h"
 #include "nf/bench/device_session.h"
-#include "nf/core/units.h"
 #include "nf/database/store.h"
 #include "nf/estimation/allan.h"
 #include "nf/estimation/allan_fit.h"
-#include "nf/estimation/covariance_analysis.h"
-#include "nf/estimation/error_budget.h"
 #include "nf/ui/plots/allan_panel.h"
-#include "nf/ui/plots/analysis_panel.h"
 #include "nf/ui/plots/plot_widget.h"
 #include "nf/ui/plots/report_plots.h"
 #include "nf/ui/plots/results_panel.h"
 #include "older_schema.h"
 
+#include "plot_test_support.h"
+
 namespace {
 
 using nf::ui::PlotWidget;
-
-// Pixels that differ from the corner (background) colour: a blank or one-colour image has none.
-int distinctColours(const QImage& image) {
-  QSet<QRgb> colours;
-  for (int y = 0; y < image.height(); y += 3)
-    for (int x = 0; x < image.width(); x += 3) colours.insert(image.pixel(x, y));
-  return colours.size();
-}
-
-QByteArray head(const QString& path, int n) {
-  QFile f(path);
-  if (!f.open(QIODevice::ReadOnly)) return {};
-  return f.read(n);
-}
-
-void fillDemo(PlotWidget& p) {
-  p.setTitle("demo");
-  p.setAxisTitles("time [s]", "heading error [deg]");
-  for (int i = 0; i < 50; ++i) p.append("a", i, std::sin(i * 0.2));
-  p.setBand("band", {0, 49}, {-0.5, -0.5}, {0.5, 0.5});
-}
-
-// Where screenshots for a human go (NF_UI_SHOTS_DIR); nothing is written when unset.
-void shot(QWidget& w, const QString& name) {
-  const char* dir = std::getenv("NF_UI_SHOTS_DIR");
-  if (!dir) return;
-  w.resize(1200, 800);
-  w.show();
-  QApplication::processEvents();
-  w.grab().save(QDir(dir).filePath(name + ".png"));
-}
-
-TEST(PlotWidget, AppendIsCoalescedIntoOneReplot) {
-  PlotWidget p;
-  const int before = p.replotCount();
-  for (int i = 0; i < 1000; ++i) p.append("live", i * 0.01, i);
-  // Nothing is repainted per sample: the timer has not fired yet.
-  EXPECT_EQ(p.replotCount(), before);
-  QTest::qWait(PlotWidget::kReplotIntervalMs * 3);
-  EXPECT_EQ(p.replotCount(), before + 1);
-  EXPECT_EQ(p.sampleCount("live"), 1000);
-}
-
-TEST(PlotWidget, RollingWindowKeepsTheNewestPoints) {
-  PlotWidget p;
-  nf::ui::CurveOptions o;
-  o.max_points = 100;
-  p.addCurve("live", o);
-  for (int i = 0; i < 1000; ++i) p.append("live", i, i);
-  p.replotNow();
-  EXPECT_EQ(p.sampleCount("live"), 100);
-}
-
-TEST(PlotWidget, PngHasTheRequestedSizeAndContent) {
-  QTemporaryDir dir;
-  PlotWidget p;
-  fillDemo(p);
-  const QString path = dir.filePath("a.png");
-  QString error;
-  ASSERT_TRUE(p.renderTo(path, QSize(640, 400), &error)) << error.toStdString();
-  QImage image(path);
-  ASSERT_FALSE(image.isNull());
-  EXPECT_EQ(image.width(), 640);
-  EXPECT_EQ(image.height(), 400);
-  EXPECT_GT(distinctColours(image), 3);
-}
-
-TEST(PlotWidget, SvgAndPdfStartWithTheirMagic) {
-  QTemporaryDir dir;
-  PlotWidget p;
-  fillDemo(p);
-  ASSERT_TRUE(p.renderTo(dir.filePath("a.svg"), QSize(640, 400)));
-  ASSERT_TRUE(p.renderTo(dir.filePath("a.pdf"), QSize(640, 400)));
-  const QByteArray svg = head(dir.filePath("a.svg"), 200);
-  EXPECT_TRUE(svg.startsWith("<?xml")) << svg.toStdString();
-  EXPECT_TRUE(svg.contains("<svg"));
-  EXPECT_TRUE(head(dir.filePath("a.pdf"), 5).startsWith("%PDF-"));
-  EXPECT_GT(QFileInfo(dir.filePath("a.pdf")).size(), 1000);
-}
-
-TEST(PlotWidget, UnknownFormatIsRefusedNamingTheFile) {
-  PlotWidget p;
-  QString error;
-  EXPECT_FALSE(p.renderTo("/tmp/x.bmpx", QSize(10, 10), &error));
-  EXPECT_EQ(error.toStdString(), "/tmp/x.bmpx: unknown plot format 'bmpx' (expected png, svg or pdf)");
-}
-
-// Points 0..100 s of a sine, autoscaled.
-void fillSine(PlotWidget& p) {
-  for (int i = 0; i <= 100; ++i) p.append("a", i, std::sin(i * 0.1));
-  p.replotNow();
-}
-
-QWidget* canvasOf(PlotWidget& p) {
-  return p.findChild<QWidget*>("plot_canvas");
-}
-
-TEST(PlotWidget, ZoomSetsTheIntervalAndResetReturnsToAutoscale) {
-  PlotWidget p;
-  p.resize(600, 400);
-  fillSine(p);
-  const nf::ui::AxisRange x0 = p.xInterval();
-  EXPECT_LE(x0.min, 0.0);
-  EXPECT_GE(x0.max, 100.0);
-  EXPECT_FALSE(p.isZoomed());
-  p.zoomTo({20.0, 40.0}, {-0.5, 0.5});
-  EXPECT_TRUE(p.isZoomed());
-  EXPECT_DOUBLE_EQ(p.xInterval().min, 20.0);
-  EXPECT_DOUBLE_EQ(p.xInterval().max, 40.0);
-  EXPECT_DOUBLE_EQ(p.yInterval().max, 0.5);
-  // Zoomed, new data does not move the view (the operator is reading it)...
-  p.append("a", 200, 0.0);
-  p.replotNow();
-  EXPECT_DOUBLE_EQ(p.xInterval().max, 40.0);
-  // ...and reset is autoscale again, not the interval autoscale had before the zoom.
-  p.resetView();
-  EXPECT_FALSE(p.isZoomed());
-  EXPECT_GE(p.xInterval().max, 200.0);
-  EXPECT_LE(p.xInterval().min, 0.0);
-}
-
-TEST(PlotWidget, ResetReturnsToTheBuildersFixedRange) {
-  PlotWidget p;
-  p.resize(600, 400);
-  fillSine(p);
-  p.setXRange(10.0, 60.0);
-  p.setYRange(-2.0, 2.0);
-  p.replotNow();
-  p.zoomTo({20.0, 30.0}, {0.0, 1.0});
-  EXPECT_DOUBLE_EQ(p.xInterval().max, 30.0);
-  p.resetView();
-  EXPECT_DOUBLE_EQ(p.xInterval().min, 10.0);
-  EXPECT_DOUBLE_EQ(p.xInterval().max, 60.0);
-  EXPECT_DOUBLE_EQ(p.yInterval().min, -2.0);
-  EXPECT_DOUBLE_EQ(p.yInterval().max, 2.0);
-}
-
-// The mouse paths: a left drag zooms to the dragged rectangle, a right click resets, the wheel magnifies.
-TEST(PlotWidget, MouseDragZoomsRightClickResetsWheelMagnifies) {
-  PlotWidget p;
-  p.resize(600, 400);
-  p.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&p));
-  fillSine(p);
-  QWidget* canvas = canvasOf(p);
-  ASSERT_NE(canvas, nullptr);
-  const nf::ui::AxisRange x0 = p.xInterval();
-  const QPoint a(canvas->width() / 4, canvas->height() / 4);
-  const QPoint b(canvas->width() / 2, canvas->height() / 2);
-  // QTest::mouseMove on a widget only moves the cursor (no event offscreen): the drag's moves are sent.
-  QTest::mousePress(canvas, Qt::LeftButton, Qt::NoModifier, a);
-  for (const QPoint& at : {(a + b) / 2, b}) {
-    QMouseEvent move(QEvent::MouseMove, at, canvas->mapToGlobal(at), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
-    QApplication::sendEvent(canvas, &move);
-  }
-  QTest::mouseRelease(canvas, Qt::LeftButton, Qt::NoModifier, b);
-  ASSERT_TRUE(p.isZoomed());
-  // A quarter to a half of the canvas width: a quarter of the x interval, starting a quarter in.
-  const double w = x0.max - x0.min;
-  EXPECT_NEAR(p.xInterval().min, x0.min + 0.25 * w, 0.02 * w);
-  EXPECT_NEAR(p.xInterval().max, x0.min + 0.5 * w, 0.02 * w);
-  QTest::mouseClick(canvas, Qt::RightButton, Qt::NoModifier, b);
-  EXPECT_FALSE(p.isZoomed());
-  EXPECT_DOUBLE_EQ(p.xInterval().min, x0.min);
-  EXPECT_DOUBLE_EQ(p.xInterval().max, x0.max);
-  QWheelEvent wheel(QPointF(b), QPointF(canvas->mapToGlobal(b)), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
-                    Qt::NoScrollPhase, false);
-  QApplication::sendEvent(canvas, &wheel);
-  EXPECT_TRUE(p.isZoomed());
-  EXPECT_LT(p.xInterval().max - p.xInterval().min, w);
-}
-
-TEST(PlotWidget, LinkedPlotsShareTheOperatorsTimeInterval) {
-  PlotWidget a, b, c;
-  for (PlotWidget* p : {&a, &b, &c}) {
-    p->resize(500, 300);
-    fillSine(*p);
-  }
-  c.append("a", 300, 0.0);  // c autoscales further out
-  c.replotNow();
-  a.linkXAxis(&b);
-  QSignalSpy b_changed(&b, &PlotWidget::viewChanged);
-  a.zoomTo({30.0, 50.0}, {-1.0, 1.0});
-  EXPECT_DOUBLE_EQ(b.xInterval().min, 30.0);
-  EXPECT_DOUBLE_EQ(b.xInterval().max, 50.0);
-  EXPECT_TRUE(b.isZoomed());
-  EXPECT_EQ(b_changed.count(), 1);
-  EXPECT_FALSE(c.isZoomed());  // not linked
-  b.resetView();               // either end resets both
-  EXPECT_FALSE(a.isZoomed());
-  EXPECT_GE(a.xInterval().max, 100.0);
-}
-
-TEST(PlotWidget, WaitingForDataUntilTheFirstSample) {
-  PlotWidget p;
-  p.setPlaceholderText("waiting for data");
-  p.addCurve("live");
-  p.replotNow();
-  EXPECT_TRUE(p.placeholderShown());
-  p.append("live", 0.0, 1.0);
-  p.replotNow();
-  EXPECT_FALSE(p.placeholderShown());
-  p.clear();
-  EXPECT_TRUE(p.placeholderShown());
-}
-
-// The Live tab's "waiting for data" on a canvas narrower than its one line (a 1024 px screen): it
-// wraps inside the canvas. Qwt's own label ran past both edges, cut there.
-TEST(PlotWidget, AWaitingTextWiderThanTheCanvasWrapsInsideIt) {
-  PlotWidget p;
-  p.setGridVisible(false);
-  p.setLegendVisible(false);
-  p.setPlaceholderText("Waiting for data: the running trial's samples appear here");
-  p.addCurve("live");
-  p.resize(300, 200);
-  p.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&p));
-  p.replotNow();
-  QWidget* canvas = p.findChild<QWidget*>("plot_canvas");
-  ASSERT_NE(canvas, nullptr);
-  const QImage image = canvas->grab().toImage();
-  // The text's columns: grey pixels (the placeholder is drawn in rgb 120) inside the canvas frame.
-  int left = image.width(), right = -1;
-  for (int y = 2; y < image.height() - 2; ++y) {
-    for (int x = 2; x < image.width() - 2; ++x) {
-      const QColor c = image.pixelColor(x, y);
-      if (c.red() < 200 && std::abs(c.red() - c.green()) < 8 && std::abs(c.red() - c.blue()) < 8) {
-        left = std::min(left, x);
-        right = std::max(right, x);
-      }
-    }
-  }
-  ASSERT_GE(right, 0) << "no text drawn";
-  EXPECT_GT(left, 4) << "the text runs past the canvas's left edge";
-  EXPECT_LT(right, image.width() - 5) << "the text runs past the canvas's right edge";
-}
+using nf_plot_test::distinctColours;
+using nf_plot_test::head;
+using nf_plot_test::shot;
 
 // A report of 2 azimuths x 3 repeats x 4 algorithms whose trials all have the same error: drawn at
 // their azimuth they would be 3 x 4 points on one spot.
@@ -621,23 +384,6 @@ TEST_F(PlotsCampaign, AllanPanelTrialEastGyroIsTheStoredBeforeCurve) {
   }
 }
 
-TEST(PlotWidget, AnEmptyLogAxisShowsOneDecadeNotQwtsFloorAndDataBringAutoscaleBack) {
-  nf::ui::PlotWidget plot;
-  plot.resize(400, 300);
-  plot.setLogX(true);
-  plot.setLogY(true);
-  plot.addCurve("adev", {});
-  plot.replotNow();
-  EXPECT_DOUBLE_EQ(plot.yInterval().min, 1.0);
-  EXPECT_DOUBLE_EQ(plot.yInterval().max, 10.0);
-  EXPECT_GE(plot.xInterval().min, 1.0);
-  for (double tau : {0.01, 0.1, 1.0, 10.0, 100.0}) plot.append("adev", tau, 1e-3 / std::sqrt(tau));
-  plot.replotNow();
-  EXPECT_LE(plot.xInterval().min, 0.01 * 1.0001);
-  EXPECT_GE(plot.xInterval().max, 100.0 * 0.9999);
-  EXPECT_LE(plot.yInterval().min, 1e-4 * 1.0001);
-}
-
 TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   // White rate noise of known N: σ_rate = N·sqrt(fs). N = 0.01 deg/√h = 0.6 (deg/h)·√s.
   const double fs = 100.0;
@@ -818,168 +564,6 @@ TEST(AllanPanel, SameTermsAsTheCliFromTheSameRecord) {
   EXPECT_GE(resolved, 2);  // at least N and K, which the record has
   EXPECT_NEAR(panel.fit().white_rate.value, 0.6, 0.05 * 0.6);
   EXPECT_TRUE(panel.fit().rate_random_walk.resolved);
-}
-
-TEST(AnalysisPanel, FormRoundTripsAndBudgetIsTheClosedForm) {
-  nf::ui::AnalysisPanel panel;
-  const nf::est::Parameters ref = nf::est::Parameters::reference();
-  const nf::est::Parameters shown = panel.parameters();
-  EXPECT_NEAR(shown.imu.gyro.arw, ref.imu.gyro.arw, 1e-5 * nf::units::kDegPerRootHour);
-  EXPECT_NEAR(shown.site.latitude, ref.site.latitude, 1e-4 * nf::units::kRadPerDeg);
-  EXPECT_DOUBLE_EQ(shown.schedule.duration, ref.schedule.duration);
-  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::analysisFinished);
-  panel.recompute();
-  EXPECT_TRUE(panel.busy());  // the covariance analysis is off the GUI thread
-  const nf::est::ErrorBudget budget = nf::est::azimuthErrorBudget(shown);
-  const auto lines = budget.lines();
-  ASSERT_EQ(panel.budgetModel()->rowCount(), static_cast<int>(lines.size()));
-  for (size_t i = 0; i < lines.size(); ++i) {
-    // Operator words on the row, never the budget's internal name; the name behind it.
-    const QStandardItem* source = panel.budgetModel()->item(static_cast<int>(i), 0);
-    EXPECT_EQ(source->data(Qt::UserRole).toString().toStdString(), lines[i].source);
-    EXPECT_EQ(source->text(), nf::ui::AnalysisPanel::budgetSourceLabel(lines[i].source));
-    EXPECT_FALSE(source->text().contains('_')) << source->text().toStdString();
-    if (lines[i].source == "arw") {
-      EXPECT_EQ(source->text(), "angle random walk");
-    }
-    EXPECT_DOUBLE_EQ(panel.budgetModel()->item(static_cast<int>(i), 1)->data(Qt::UserRole).toDouble(),
-                     nf::units::radToDeg(lines[i].static_sigma));
-  }
-  ASSERT_TRUE(done.wait(60000));
-  EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
-  EXPECT_EQ(panel.plot()->curveNames().size(), 8);  // reported + true for the 4 algorithms
-  // continuous and continuous-ext nearly coincide: continuous is drawn over the other.
-  const QStringList order = panel.plot()->drawOrder();
-  EXPECT_GT(order.indexOf("continuous reported"), order.indexOf("continuous-ext reported"));
-  EXPECT_GT(order.indexOf("continuous true"), order.indexOf("continuous-ext true"));
-  shot(panel, "analysis-panel");
-}
-
-TEST(AnalysisPanel, DesignShowsEachAlgorithmsBestSigmaAndTheShortestDurationMeetingTheTarget) {
-  nf::ui::AnalysisPanel panel;
-  nf::bench::DesignGridOptions grid;
-  grid.rates_deg_s = {10.0};
-  grid.max_fine_s = 120.0;
-  grid.step_s = 60.0;
-  panel.setDesignGrid(grid);
-  panel.setDesignTarget(0.5);
-  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::designFinished);
-  panel.runDesign();
-  EXPECT_TRUE(panel.designBusy());  // off the GUI thread
-  ASSERT_TRUE(done.wait(120000));
-  EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
-  const nf::bench::CampaignDesign& d = panel.lastDesign();
-  ASSERT_EQ(d.grid.size(), 8u);  // 4 algorithms x 2 durations, one rate
-  // A cell against an independent covariance run of exactly its schedule.
-  nf::est::Parameters p = panel.parameters();
-  p.schedule.duration = 120.0;
-  p.schedule.rotation_rate = 10.0 * nf::units::kRadPerDeg;
-  nf::est::CovarianceOptions o;
-  o.report_times = {120.0};
-  bool seen = false;
-  for (const nf::bench::DesignCell& c : d.grid) {
-    if (c.algorithm == nf::est::Algorithm::kContinuous && c.fine_s == 120.0) {
-      // The filter starts from the 60-s coarse alignment's predicted σ, as in a trial.
-      p.tuning.init_heading_sigma =
-          nf::bench::fineHeadingPrior(p, c.algorithm, grid.coarse_s, p.schedule.rotation_rate).sigma;
-      EXPECT_EQ(c.prior.sigma, p.tuning.init_heading_sigma);
-      const double direct_deg = nf::units::radToDeg(
-          nf::est::analyzeCovariance(nf::est::FilterVariant::kContinuous, p, o).back().true_heading_sigma);
-      EXPECT_NEAR(c.sigma_deg, direct_deg, 1e-9 * direct_deg);
-      seen = true;
-    }
-  }
-  EXPECT_TRUE(seen);
-  // The table: one row per algorithm, the shortest duration meeting 0.5 deg where there is one.
-  QStandardItemModel* t = panel.designModel();
-  ASSERT_EQ(t->rowCount(), 4);
-  for (int r = 0; r < 4; ++r) {
-    const nf::bench::DesignRecommendation& rec = d.recommendations[static_cast<size_t>(r)];
-    EXPECT_EQ(t->item(r, 0)->text().toStdString(), std::string(nf::est::algorithmName(rec.algorithm)));
-    if (rec.meets) {
-      EXPECT_DOUBLE_EQ(t->item(r, 1)->data(Qt::UserRole).toDouble(), rec.meets->fine_s);
-      EXPECT_LE(rec.meets->sigma_deg, 0.5);
-    } else {
-      EXPECT_EQ(t->item(r, 1)->text(), "not met");
-    }
-  }
-  // The plot: one curve per algorithm over the two durations.
-  ASSERT_EQ(panel.designPlot()->curveNames().size(), 4);
-  for (const QString& name : panel.designPlot()->curveNames()) EXPECT_EQ(panel.designPlot()->sampleCount(name), 2);
-  // continuous and continuous-ext predict nearly the same σ: in the algorithms' order the second
-  // would be painted over the first and hide it; continuous goes over the wide translucent other.
-  const QStringList order = panel.designPlot()->drawOrder();
-  ASSERT_GE(order.indexOf("continuous-ext"), 0);
-  EXPECT_GT(order.indexOf("continuous"), order.indexOf("continuous-ext"));
-  shot(panel, "analysis-design");
-}
-
-// A MEMS gyro (an ADIS16405's ARW 2.4 deg/sqrt(h) and B 25 deg/h) at 48.1°: the Design page says in
-// words that north cannot be found, for every algorithm.
-TEST(AnalysisPanel, DesignSaysWhenNorthCannotBeFound) {
-  nf::ui::AnalysisPanel panel;
-  nf::est::Parameters p = panel.parameters();
-  nf::bench::MeasuredGyroTerms terms;
-  terms.arw_deg_rt_h = 2.4;
-  terms.bias_instability_deg_h = 25.0;
-  terms.curve_minimum_tau_s = 100.0;
-  ASSERT_TRUE(panel.applyMeasuredGyro(terms, "ADIS16405 fit"));
-  // The fit has no turn-on bias: the page names the one it keeps.
-  bool named = false;
-  for (const QLabel* l : panel.findChildren<QLabel*>())
-    named |= l->text().contains("turn-on bias σ 0.1 deg/h is the form's");
-  EXPECT_TRUE(named);
-  p = panel.parameters();
-  p.site.latitude = 48.1 * nf::units::kRadPerDeg;
-  panel.setParameters(p);
-  nf::bench::DesignGridOptions grid;
-  grid.rates_deg_s = {10.0};
-  grid.max_fine_s = 120.0;
-  grid.step_s = 60.0;
-  panel.setDesignGrid(grid);
-  QSignalSpy done(&panel, &nf::ui::AnalysisPanel::designFinished);
-  panel.runDesign();
-  ASSERT_TRUE(done.wait(120000));
-  for (const nf::bench::DesignRecommendation& r : panel.lastDesign().recommendations) EXPECT_FALSE(r.north_findable);
-  // One line per reason, naming the algorithms it holds for: here one reason for all four.
-  QString said;
-  for (const QLabel* l : panel.findChildren<QLabel*>()) {
-    if (l->text().contains(QStringLiteral("north cannot be found with this gyro in <= 120 s"))) said = l->text();
-  }
-  EXPECT_TRUE(said.contains(QStringLiteral("fixed, two-position, continuous, continuous-ext: north cannot be found")))
-      << said.toStdString();
-  shot(panel, "analysis-design-no-north");
-}
-
-TEST(AnalysisPanel, AMeasuredGyroGoesOnTheFormAndAMissingFitSaysWhy) {
-  nf::ui::AnalysisPanel panel;
-  nf::bench::MeasuredGyroTerms terms;
-  terms.arw_deg_rt_h = 0.02;
-  terms.rrw_deg_h_rt_h = 0.4;
-  terms.bias_instability_deg_h = 0.05;
-  terms.curve_minimum_tau_s = 189.0;
-  ASSERT_TRUE(panel.applyMeasuredGyro(terms, "test data"));
-  EXPECT_TRUE(panel.isEdited());
-  const nf::est::GyroErrorModel g = panel.parameters().imu.gyro;
-  // The form rounds to its decimals (5 for ARW and RRW, 4 for sigma, 1 for tau).
-  EXPECT_NEAR(g.arw, 0.02 * nf::units::kDegPerRootHour, 1e-5 * nf::units::kDegPerRootHour);
-  EXPECT_NEAR(g.rrw, 0.4 * nf::units::kDegPerHourPerRootHour, 1e-5 * nf::units::kDegPerHourPerRootHour);
-  EXPECT_NEAR(g.markov_sigma, 0.664 / 0.6185 * 0.05 * nf::units::kDegPerHour, 1e-4 * nf::units::kDegPerHour);
-  EXPECT_NEAR(g.markov_tau, 100.0, 0.05);
-
-  QSignalSpy errors(&panel, &nf::ui::AnalysisPanel::errorOccurred);
-  panel.setMeasuredGyroProvider([](nf::bench::MeasuredGyroTerms&, QString&, QString& why) {
-    why = "Allan tab: no data loaded";
-    return false;
-  });
-  EXPECT_FALSE(panel.loadMeasuredGyro());
-  EXPECT_EQ(panel.lastError(), "Allan tab: no data loaded");
-  ASSERT_EQ(errors.count(), 1);
-
-  nf::bench::MeasuredGyroTerms no_arw = terms;
-  no_arw.arw_deg_rt_h = 0.0;
-  EXPECT_FALSE(panel.applyMeasuredGyro(no_arw, "bad data"));
-  EXPECT_TRUE(panel.lastError().contains("ARW")) << panel.lastError().toStdString();
 }
 
 }  // namespace
