@@ -613,7 +613,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   window.resize(room);
   window.show();
   ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
-  auto fitsTheScreen = [&](const std::string& state) {
+  auto fits_the_screen = [&](const std::string& state) {
     QApplication::processEvents();
     SCOPED_TRACE(state);
     const QSize minimum = window.minimumSizeHint().expandedTo(window.minimumSize());
@@ -636,7 +636,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   };
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   window.tabs()->setCurrentWidget(panel);
-  fitsTheScreen("idle");
+  fits_the_screen("idle");
   expectQueueFits("trial queue, idle", panel->queueView());
   for (int i = 0; i < window.tabs()->count(); ++i) {
     window.tabs()->setCurrentIndex(i);
@@ -655,7 +655,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   widest.phase = "spin-up";
   widest.trial_fraction = 1.0;
   panel->queue()->onProgress(widest);
-  fitsTheScreen("running");
+  fits_the_screen("running");
   expectQueueFits("trial queue, running", panel->queueView());
   expectLabelsWhole("running: campaign", panel);
   window.tabs()->setCurrentWidget(window.livePanel());
@@ -663,12 +663,12 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   // Not yet the Hardware tab's labels during a run: at 1024x768 (and at 1920x1080 with the
   // offscreen font) the campaign's IMU lines wrap and the IMU box beside the jog squeezes them.
   window.tabs()->setCurrentWidget(window.hardwarePanel());
-  fitsTheScreen("running, on the Hardware tab");
+  fits_the_screen("running, on the Hardware tab");
   ASSERT_TRUE(ended.wait(120000));
   QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
 
   window.tabs()->setCurrentWidget(panel);
-  fitsTheScreen("completed");
+  fits_the_screen("completed");
   expectQueueFits("trial queue, completed", panel->queueView());
   for (QWidget* tab :
        std::initializer_list<QWidget*>{window.resultsPanel(), window.allanPanel(), window.analysisPanel()}) {
@@ -709,7 +709,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
       false,
       nf::bench::stopCause(nf::bench::FailureKind::kTurntable, nf::bench::DeviceRole::kTurntable, reason.toStdString()),
       nullptr);
-  fitsTheScreen("stopped with a long reason");
+  fits_the_screen("stopped with a long reason");
   expectLabelsWhole("stopped: campaign", panel);
 }
 
