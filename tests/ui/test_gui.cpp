@@ -1201,10 +1201,19 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   expectLabelsWhole("running: campaign", panel);
   window.tabs()->setCurrentWidget(window.livePanel());
   expectLabelsWhole("running: live", window.livePanel());
-  // Not yet the Hardware tab's labels during a run: at 1024x768 (and at 1920x1080 with the
-  // offscreen font) the campaign's IMU lines wrap and the IMU box beside the jog squeezes them.
+  // The Hardware tab once the campaign's devices are drawn: at 1024x768 (and at 1920x1080 with the
+  // offscreen font) the campaign's IMU lines wrap, and before the tab scrolled the IMU box beside
+  // the jog squeezed them by 5-25 px.
   window.tabs()->setCurrentWidget(window.hardwarePanel());
+  const auto campaignImuLine = [&] {
+    for (QLabel* l : window.hardwarePanel()->findChildren<QLabel*>()) {
+      if (l->text().startsWith("the campaign's IMU: ") && !l->text().contains("waiting")) return true;
+    }
+    return false;
+  };
+  QTRY_VERIFY_WITH_TIMEOUT(campaignImuLine(), 20000);
   fitsTheScreen("running, on the Hardware tab");
+  expectLabelsWhole("running: hardware", window.hardwarePanel());
   ASSERT_TRUE(ended.wait(120000));
   QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
 
