@@ -1,6 +1,7 @@
 #include "nf/bench/campaign_report.h"
 
 #include <cmath>
+#include <algorithm>
 #include <iomanip>
 #include <map>
 #include <set>
@@ -71,7 +72,8 @@ Report unitReport(const db::ResultSource& store, const db::CampaignRecord& campa
   std::map<db::RowId, int> number_of;
   for (const db::TrialRow& row : rows) number_of[row.id] = row.index + 1;
   // The kinds an auditor follows; routine trial starts, finishes and gates are in --events.
-  static const std::set<std::string> trail_kinds = {"estop", "abort", "pause", "resume", "fault", "retry", "operator"};
+  static const std::set<std::string> trail_kinds = {"campaign", "estop", "abort", "pause",
+                                                    "resume",   "fault", "retry", "operator"};
   for (const db::StoredEvent& e : store.events(campaign_id)) {
     if (trail_kinds.count(e.event.kind) == 0) continue;
     if (unit && e.event.unit && *e.event.unit != unit->unit) continue;  // another unit's
@@ -85,6 +87,10 @@ Report unitReport(const db::ResultSource& store, const db::CampaignRecord& campa
     t.message = e.event.message;
     info.trail.push_back(std::move(t));
   }
+  // Oldest first by the time each happened: the desktop app stores an operator's action during a
+  // run (a quit, an e-stop) when the run lets go of the database, after the runner's own lines.
+  std::stable_sort(info.trail.begin(), info.trail.end(),
+                   [](const ReportInfo::TrailEvent& a, const ReportInfo::TrailEvent& b) { return a.time_utc < b.time_utc; });
   return computeReport(outcomes, plan.limits, info);
 }
 

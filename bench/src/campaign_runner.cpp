@@ -96,7 +96,8 @@ class Runner {
                                                     locks_, [this](const std::string& line) { log(line); });
     summary_.planned = static_cast<int>(specs_.size()) * (hasUnits(plan_) ? static_cast<int>(plan_.units.size()) : 1);
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kRunning);
-    event(std::nullopt, "info", options_.resume ? "campaign resumed" : "campaign started");
+    // Its own kind: the report's event trail shows where a campaign started, resumed and ended.
+    event(std::nullopt, "campaign", options_.resume ? "campaign resumed" : "campaign started");
     publishing_.emplace(
         plan_, lab, store_, summary_.campaign_id,
         [this](const std::string& kind, const std::string& message) { event(std::nullopt, kind, message); },
@@ -755,7 +756,7 @@ class Runner {
       }
     }
     store_.setCampaignStatus(summary_.campaign_id, db::CampaignStatus::kCompleted);
-    event(std::nullopt, "info",
+    event(std::nullopt, "campaign",
           "campaign completed: " + std::to_string(summary_.finished_total) + " of " + std::to_string(summary_.planned) +
               " trials finished");
     if (options_.store_allan && options_.record_raw) {

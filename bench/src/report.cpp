@@ -434,12 +434,16 @@ const ReportRow* findRow(const Report& report, est::Algorithm algorithm, std::op
 std::string csvSummaryHeader() {
   return "algorithm,azimuth_deg,n,rms_deg,rms_lo_deg,rms_hi_deg,mean_deg,std_deg,max_abs_deg,predicted_sigma_deg,"
          "reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,mean_converge_time_s,"
-         "rms_over_predicted,uut_model,uut_serial,operator";
+         "rms_over_predicted,uut_model,uut_serial,operator,campaign_verdict";
 }
 
 std::vector<std::string> csvSummaryRows(const Report& report) {
   const std::string unit = csvField(report.info.unit_under_test.model) + "," +
                            csvField(report.info.unit_under_test.serial) + "," + csvField(report.info.operator_name);
+  // The banner's word on every row (the counts are the rows' own n_pass ... columns), as the unit
+  // is: concatenated tables still say each campaign's verdict. Empty outside a stored campaign.
+  const std::string verdict =
+      report.info.campaign_id && report.info.completed ? campaignVerdict(report, *report.info.completed).word : "";
   std::vector<std::string> rows;
   for (const ReportRow& r : report.rows) {
     std::ostringstream out;
@@ -448,7 +452,8 @@ std::vector<std::string> csvSummaryRows(const Report& report) {
         << csvNumber(r.mean_deg) << "," << csvNumber(r.std_deg) << "," << csvNumber(r.max_abs_deg) << ","
         << csvNumber(r.predicted_sigma_deg) << "," << csvNumber(r.reported_sigma_deg) << "," << csvNumber(r.consistency)
         << "," << r.n_pass << "," << r.n_marginal << "," << r.n_fail << "," << r.n_not_completed << "," << r.n_converged
-        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "," << unit;
+        << "," << csvNumber(r.mean_converge_time_s) << "," << csvNumber(r.rms_over_predicted) << "," << unit << ","
+        << verdict;
     rows.push_back(out.str());
   }
   return rows;
@@ -460,18 +465,21 @@ std::string formatCsv(const Report& report) {
   return out;
 }
 
+// Numbered as the desktop app's queue and Results tab number them (trial and repeat from 1), with
+// the attempts; the database's own trial id last, under its own name, for a query or `reprocess`.
 std::string formatTrialsCsv(const Report& report) {
   std::ostringstream out;
-  out << "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
-         "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict\n";
+  out << "trial,algorithm,azimuth_deg,repeat,status,attempts,final_heading_deg,reference_heading_deg,"
+         "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict,db_trial_id\n";
   for (const TrialOutcome& t : report.trials) {
     const bool done = t.status == OutcomeStatus::kCompleted;
     const auto num = [&](double v) { return done ? csvNumber(v) : std::string(); };
-    out << t.index << "," << csvField(t.trial_id) << "," << name(t.algorithm) << "," << csvNumber(t.azimuth_deg) << ","
-        << t.repeat << "," << outcomeStatusName(t.status) << "," << num(t.final_heading_deg) << ","
-        << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << "," << num(t.heading_sigma_deg) << ","
-        << num(t.predicted_sigma_deg) << "," << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << ","
-        << (done ? statusOf(report, t) : "") << "\n";
+    out << t.index + 1 << "," << name(t.algorithm) << "," << csvNumber(t.azimuth_deg) << "," << t.repeat + 1 << ","
+        << outcomeStatusName(t.status) << "," << (t.attempts > 0 ? std::to_string(t.attempts) : std::string()) << ","
+        << num(t.final_heading_deg) << "," << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << ","
+        << num(t.heading_sigma_deg) << "," << num(t.predicted_sigma_deg) << ","
+        << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << ","
+        << (done ? statusOf(report, t) : "") << "," << csvField(t.trial_id) << "\n";
   }
   return out.str();
 }

@@ -39,10 +39,11 @@ assert len(rows) == len(stored), (len(rows), len(stored))
 for r, (time, idx, kind, message) in zip(rows, stored):
     assert (r["time_utc"], r["trial"], r["kind"], r["message"]) == (time, "" if idx is None else str(idx + 1), kind, message), (r, time, idx, kind, message)
 for t in csv.DictReader(open(sys.argv[3])):
-    mine = [r["message"] for r in rows if r["trial"] == str(int(t["index"]) + 1) and r["kind"] == "trial"]
-    name = "trial %d (" % (int(t["index"]) + 1)
-    assert any(m.startswith(name) and m.endswith(" started") for m in mine), (t["index"], mine)
-    assert any(m.startswith(name) and m.endswith("verdict " + t["verdict"]) for m in mine), (t["index"], t["verdict"], mine)
+    # --trials numbers trials as the events and the screen do, from 1.
+    mine = [r["message"] for r in rows if r["trial"] == t["trial"] and r["kind"] == "trial"]
+    name = "trial %s (" % t["trial"]
+    assert any(m.startswith(name) and m.endswith(" started") for m in mine), (t["trial"], mine)
+    assert any(m.startswith(name) and m.endswith("verdict " + t["verdict"]) for m in mine), (t["trial"], t["verdict"], mine)
 PY
 if "$NFBENCH" report --db "$tmp/bench.db" --events --format html 2>"$tmp/err"; then fail "--events --format html accepted"; fi
 grep -q -- "--events writes csv or md" "$tmp/err" || fail "--events html message: $(cat "$tmp/err")"
@@ -57,7 +58,7 @@ row = sqlite3.connect(sys.argv[1]).execute("SELECT uut_model, uut_serial, operat
 assert row == [("FOG-3000, rev B", "SN-0042", "A. Lab")], row
 PY
 "$NFBENCH" report --db "$tmp/uut.db" --format csv | tail -n +2 >"$tmp/uut.csv"
-[ "$(grep -c ',"FOG-3000, rev B",SN-0042,A. Lab$' "$tmp/uut.csv")" -eq "$(wc -l <"$tmp/uut.csv")" ] ||
+[ "$(grep -Ec ',"FOG-3000, rev B",SN-0042,A. Lab,[A-Z]+$' "$tmp/uut.csv")" -eq "$(wc -l <"$tmp/uut.csv")" ] ||
   fail "every CSV row names the unit: $(cat "$tmp/uut.csv")"
 "$NFBENCH" report --db "$tmp/uut.db" --format md | grep -qx 'Unit under test: FOG-3000, rev B, serial SN-0042. Operator: A. Lab.' ||
   fail "markdown names the unit: $("$NFBENCH" report --db "$tmp/uut.db" --format md | head -4)"
@@ -81,13 +82,13 @@ assert n == 8, n
 PY
 
 # Reprocess trial 3 (continuous at azimuth 0 in interleaved order, or whichever is continuous).
-trial=$("$NFBENCH" report --db "$tmp/bench.db" --format csv --trials | awk -F, '$3=="continuous" {print $2; exit}')
+trial=$("$NFBENCH" report --db "$tmp/bench.db" --format csv --trials | awk -F, '$2=="continuous" {print $14; exit}')
 "$NFBENCH" reprocess --db "$tmp/bench.db" --trial "$trial" --algorithm continuous-ext >"$tmp/rep.csv" 2>"$tmp/err" ||
   fail "reprocess exited $?: $(cat "$tmp/err")"
 grep -q "^$trial,[0-9]*,continuous-ext," "$tmp/rep.csv" || fail "reprocess output: $(cat "$tmp/rep.csv")"
 if "$NFBENCH" reprocess --db "$tmp/bench.db" --trial "$trial" --algorithm north 2>"$tmp/err"; then fail "bad algorithm accepted"; fi
 grep -q -- "--algorithm 'north'" "$tmp/err" || fail "bad algorithm message: $(cat "$tmp/err")"
-fixed=$("$NFBENCH" report --db "$tmp/bench.db" --format csv --trials | awk -F, '$3=="fixed" {print $2; exit}')
+fixed=$("$NFBENCH" report --db "$tmp/bench.db" --format csv --trials | awk -F, '$2=="fixed" {print $14; exit}')
 if "$NFBENCH" reprocess --db "$tmp/bench.db" --trial "$fixed" --algorithm continuous 2>"$tmp/err"; then
   fail "rotating algorithm on a static record accepted"
 fi

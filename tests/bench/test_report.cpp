@@ -209,8 +209,8 @@ TEST(Report, CsvHasTheArchitectureHeaderThenRowsWithAllForOverall) {
   EXPECT_EQ(csv[0].substr(0, contract.size() + 1), contract + ",");
   EXPECT_EQ(csv[0], contract +
                         ",reported_sigma_deg,consistency,n_pass,n_marginal,n_fail,n_not_completed,n_converged,"
-                        "mean_converge_time_s,rms_over_predicted,uut_model,uut_serial,operator");  // the documented
-                                                                                                   // extras, in order
+                        "mean_converge_time_s,rms_over_predicted,uut_model,uut_serial,operator,"
+                        "campaign_verdict");  // the documented extras, in order
   EXPECT_EQ(csv.size(), r.rows.size() + 1);
   const std::size_t columns = split(csv[0], ',').size();
   for (const std::string& line : csv) EXPECT_EQ(split(line, ',').size(), columns) << line;
@@ -235,17 +235,45 @@ TEST(Report, CsvHasTheArchitectureHeaderThenRowsWithAllForOverall) {
   EXPECT_EQ(aborted[3], "");
 }
 
-TEST(Report, TrialsCsvQuotesIdsAndLeavesUnfinishedValuesEmpty) {
+// The per-trial CSV numbers trials and repeats as the desktop app's queue and Results tab do (from
+// 1), gives each trial's attempts, and keeps the database id last under its own name.
+TEST(Report, TrialsCsvNumbersAsTheScreenQuotesIdsAndLeavesUnfinishedValuesEmpty) {
   std::vector<TrialOutcome> o = sample();
   o[1].trial_id = "run \"a\", 1";
+  o[1].attempts = 2;
+  o[6].attempts = 3;  // index 7, failed after all its attempts
   const Report r = computeReport(o, kLimits);
   const auto csv = lines(formatTrialsCsv(r));
   EXPECT_EQ(csv[0],
-            "index,trial_id,algorithm,azimuth_deg,repeat,status,final_heading_deg,reference_heading_deg,"
-            "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict");
+            "trial,algorithm,azimuth_deg,repeat,status,attempts,final_heading_deg,reference_heading_deg,"
+            "heading_error_deg,heading_sigma_deg,predicted_sigma_deg,converge_time_s,verdict,db_trial_id");
   ASSERT_EQ(csv.size(), 10u);
-  EXPECT_EQ(csv[1], "0,\"run \"\"a\"\", 1\",fixed,0,0,completed,100.3,100,0.3,0.1,0.2,100,marginal");
-  EXPECT_EQ(csv[8], "7,t7,fixed,60,0,failed,,,,,,,");
+  EXPECT_EQ(csv[1], "1,fixed,0,1,completed,2,100.3,100,0.3,0.1,0.2,100,marginal,\"run \"\"a\"\", 1\"");
+  EXPECT_EQ(csv[8], "8,fixed,60,1,failed,3,,,,,,,,t7");
+  EXPECT_EQ(csv[9], "9,continuous-ext,60,1,aborted,,,,,,,,,t8");  // never started: no attempts
+  // Each row's trial is the one the Markdown table (and the screen) gives the same trial.
+  for (std::size_t i = 0; i < r.trials.size(); ++i) {
+    const auto row = split(csv[i + 1], ',');
+    EXPECT_EQ(row[0], std::to_string(r.trials[i].index + 1));
+    EXPECT_EQ(row[3], std::to_string(r.trials[i].repeat + 1));
+  }
+}
+
+// A stored campaign's CSV summary rows carry its verdict banner's word; rows of outcomes without a
+// stored campaign leave it empty.
+TEST(Report, CsvSummaryRowsCarryTheStoredCampaignsVerdict) {
+  ReportInfo info;
+  info.campaign_id = 4;
+  info.completed = true;
+  const Report done = computeReport(sample(), kLimits, info);
+  const CampaignVerdict v = campaignVerdict(done, true);
+  ASSERT_EQ(v.word, "FAIL");  // sample() has errors beyond 0.35 deg
+  for (const std::string& row : csvSummaryRows(done)) EXPECT_EQ(row.substr(row.rfind(',') + 1), "FAIL") << row;
+  info.completed = false;
+  for (const std::string& row : csvSummaryRows(computeReport(sample(), kLimits, info))) {
+    EXPECT_EQ(row.substr(row.rfind(',') + 1), "STOPPED") << row;
+  }
+  for (const std::string& row : csvSummaryRows(computeReport(sample(), kLimits))) EXPECT_EQ(row.back(), ',') << row;
 }
 
 TEST(Report, TrialsCsvNumbersReadBackAsTheSameDouble) {
@@ -269,7 +297,7 @@ TEST(Report, EveryFormatNamesTheUnitUnderTestAndTheOperator) {
   const auto csv = lines(formatCsv(r));
   for (std::size_t i = 1; i < csv.size(); ++i) {
     // RFC 4180: the model's comma and quotes are quoted, so the row still ends in the three fields.
-    const std::string tail = ",\"FOG \"\"3000\"\", rev B\",SN-0042,A. <Lab>";
+    const std::string tail = ",\"FOG \"\"3000\"\", rev B\",SN-0042,A. <Lab>,";  // no stored campaign: no verdict
     ASSERT_GE(csv[i].size(), tail.size());
     EXPECT_EQ(csv[i].substr(csv[i].size() - tail.size()), tail) << csv[i];
   }

@@ -156,9 +156,10 @@ std::string formatCsv(const Report& report);
 /// here rather than splitting the text at newlines.
 std::string csvSummaryHeader();
 std::vector<std::string> csvSummaryRows(const Report& report);
-/// The per-trial table as CSV: `index,trial_id,algorithm,azimuth_deg,repeat,status,
+/// The per-trial table as CSV: `trial,algorithm,azimuth_deg,repeat,status,attempts,
 /// final_heading_deg,reference_heading_deg,heading_error_deg,heading_sigma_deg,
-/// predicted_sigma_deg,converge_time_s,verdict`.
+/// predicted_sigma_deg,converge_time_s,verdict,db_trial_id`; trial and repeat from 1, as the
+/// desktop app numbers them.
 std::string formatTrialsCsv(const Report& report);
 /// A table of the Markdown and HTML reports: header cells, which columns are numbers (right-aligned)
 /// and rows of cells as the reports print them.
