@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "nf/bench/rate_file.h"
 #include "nf/core/units.h"
 
@@ -136,6 +138,34 @@ AllanFit fitAllanCurve(const std::vector<est::allan::Point>& points, const est::
 std::string unfittableCurveText(std::size_t points) {
   return "No noise terms can be read from this curve: it has too few averaging times (" + std::to_string(points) +
          " points). A longer record gives a fit.";
+}
+
+std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
+  std::vector<std::string> notes;
+  if (model.first > 0) {
+    notes.push_back(fmt::format("The {} shortest averaging time{} left out of the fit: the curve does not fall there "
+                                "as white noise does (a filtered output, or a vibration).",
+                                model.first, model.first == 1 ? " is" : "s are"));
+  }
+  if (model.misfit) {
+    notes.push_back(
+        "The noise model does not follow this curve within its error bars: the ranges of the terms are "
+        "widened to cover the difference.");
+  }
+  for (const std::string& key : model.demoted) {
+    std::string label = key;
+    for (const DatasheetTerm& t : datasheetTerms(model, RateUnit::kDegPerHour)) {
+      if (key == t.key) label = t.label;
+    }
+    notes.push_back("This curve cannot tell the " + label + ": only an upper limit is given.");
+  }
+  if (model.record_too_short) {
+    notes.push_back(fmt::format("The record is too short for the rate random walk: the curve still falls at its "
+                                "longest averaging time ({:g} s), so only an upper limit is given. A longer record "
+                                "shows it.",
+                                model.tau_hi));
+  }
+  return notes;
 }
 
 const char* termStatusText(const DatasheetTerm& term) {

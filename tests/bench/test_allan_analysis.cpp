@@ -181,3 +181,38 @@ TEST(AllanAnalysis, ANonFiniteCurveOrTermIsRefusedNamingTheInput) {
   t.lo = std::nan("");
   EXPECT_THROW(requireFiniteTerms({t}, "big.csv"), std::runtime_error);
 }
+
+// Every condition a fit warns of has one line in the operator's words: what the curve shows and
+// what follows for the terms, without the fit's own vocabulary (tau =, chi-square, the keys); a
+// clean fit has none.
+TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
+  allan::ModelFit clean;
+  EXPECT_TRUE(allanFitNotes(clean).empty());
+
+  allan::ModelFit model;
+  model.fit.bias_instability = resolvedTerm(1e-6);
+  model.fit.bias_instability.resolved = false;
+  model.first = 2;
+  model.misfit = true;
+  model.demoted = {"bias_instability"};
+  model.record_too_short = true;
+  model.tau_hi = 12.5;
+  const std::vector<std::string> notes = allanFitNotes(model);
+  ASSERT_EQ(notes.size(), 4u);
+  EXPECT_NE(notes[0].find("2 shortest averaging times"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("does not follow this curve"), std::string::npos) << notes[1];
+  EXPECT_NE(notes[2].find("bias instability B"), std::string::npos) << notes[2];
+  EXPECT_NE(notes[3].find("too short for the rate random walk"), std::string::npos) << notes[3];
+  EXPECT_NE(notes[3].find("(12.5 s)"), std::string::npos) << notes[3];
+  for (const std::string& n : notes) {
+    for (const char* developer : {"tau =", "chi-square", "bias_instability", "rrw", "misfit:", "dof"}) {
+      EXPECT_EQ(n.find(developer), std::string::npos) << developer << " in: " << n;
+    }
+  }
+  model.first = 1;
+  model.misfit = false;
+  model.demoted.clear();
+  model.record_too_short = false;
+  ASSERT_EQ(allanFitNotes(model).size(), 1u);
+  EXPECT_NE(allanFitNotes(model)[0].find("The 1 shortest averaging time is left out"), std::string::npos);
+}

@@ -686,7 +686,22 @@ TEST(AllanPanel, SixtySecondsSaysRecordTooShortInsteadOfAnRrw) {
   panel.setRateData("60 s", rate, fs, nf::ui::AllanPanel::RateUnit::kDegPerHour);
   ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
   EXPECT_TRUE(panel.model().record_too_short);
-  EXPECT_TRUE(panel.warningText().contains("record too short")) << panel.warningText().toStdString();
+  // Operator words on the line, in the window's text colour (nothing here asks the operator to
+  // act); the fit's own warning behind it.
+  EXPECT_TRUE(panel.warningText().contains("The record is too short for the rate random walk"))
+      << panel.warningText().toStdString();
+  EXPECT_FALSE(panel.warningText().contains("tau =")) << panel.warningText().toStdString();
+  EXPECT_TRUE(panel.warningDetail().contains("record too short: the curve still falls at tau = "))
+      << panel.warningDetail().toStdString();
+  panel.show();
+  QLabel* line = nullptr;
+  for (QLabel* l : panel.findChildren<QLabel*>()) {
+    if (l->text() == panel.warningText()) line = l;
+  }
+  ASSERT_NE(line, nullptr);
+  line->ensurePolished();
+  EXPECT_EQ(line->palette().color(line->foregroundRole()), QApplication::palette(line).color(QPalette::WindowText))
+      << "the warning line is coloured " << line->palette().color(line->foregroundRole()).name().toStdString();
   const QStandardItemModel* t = panel.termsModel();
   bool rrw = false, chi2 = false;
   for (int r = 0; r < t->rowCount(); ++r) {

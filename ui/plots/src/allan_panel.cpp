@@ -68,7 +68,8 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->source = new QLabel(tr("No data loaded"));
   impl_->warnings = new QLabel;
   impl_->warnings->setWordWrap(true);
-  impl_->warnings->setStyleSheet(QStringLiteral("color: #b00000"));
+  // Information, in the window's text colour: red is for what the operator must act on, and
+  // nothing a fit says asks that (a short record, a model that does not follow the curve).
   // A long wrapped warning must not set the window's minimum height (the splitter gives it room;
   // its full text is also the tooltip).
   impl_->warnings->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
@@ -354,10 +355,13 @@ void AllanPanel::refit() {
     return;
   }
   const est::allan::ModelFit& model = impl_->fit.model;
+  // The operator's words on the line, the fit's own (the CLI's warnings) behind them.
+  QStringList notes;
+  for (const std::string& n : bench::allanFitNotes(model)) notes << QString::fromStdString(n);
   QStringList warn;
   for (const std::string& w : model.warnings) warn << QString::fromStdString(w);
-  impl_->warnings->setText(warn.join(QLatin1Char('\n')));
-  impl_->warnings->setToolTip(impl_->warnings->text());
+  impl_->warnings->setText(notes.join(QLatin1Char('\n')));
+  impl_->warnings->setToolTip(warn.join(QLatin1Char('\n')));
   auto cell = [](double v) {
     auto* i = new QStandardItem(QString::number(v, 'g', 4));
     i->setData(v, Qt::UserRole);

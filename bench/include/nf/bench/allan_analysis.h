@@ -99,6 +99,11 @@ AllanFit fitAllanCurve(const std::vector<est::allan::Point>& points, const est::
 /// The operator's words for a curve that gives no fit (its `points` averaging times); the fit's own
 /// reason goes behind them (a tooltip, the CLI's error).
 std::string unfittableCurveText(std::size_t points);
+/// What a fitted curve's warnings mean, in the operator's words, one line each: a record too short
+/// for rate random walk, the shortest averaging times left out, a model that does not follow the
+/// curve, a term the curve cannot tell. None asks the operator to act: the Allan tab shows them as
+/// information, with the fit's own warnings (ModelFit::warnings) behind them.
+std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model);
 /// The word for the reduced χ² of a model that does not fit its curve.
 inline constexpr const char* kMisfitText = "misfit";
 
