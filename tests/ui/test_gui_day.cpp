@@ -4,6 +4,8 @@
 // the auto-repeat, the operator's jog actions in the stored trail, and a first size that fits.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <QAction>
 #include <QComboBox>
 #include <QDialogButtonBox>
@@ -84,6 +86,9 @@ TEST_F(GuiTest, AfterARelaunchStartResumesTheStoppedCampaignFromTheDatabase) {
   ASSERT_TRUE(ended.wait(60000));
   EXPECT_TRUE(ended.at(0).at(0).toBool());
   // What the screen says once it is over: nothing of the run's last phase or notice.
+  EXPECT_EQ(window.livePanel()->phaseText(), "phase: campaign completed");
+  // ...and still, after the Live tab's drains (every 100 ms) that carry the worker's last phase.
+  QTest::qWait(500);
   EXPECT_EQ(window.livePanel()->phaseText(), "phase: campaign completed");
   const nf::db::Store store = readStore(options_.db_path);
   ASSERT_EQ(store.campaigns().size(), 1u) << "Start after a relaunch created a new campaign";
@@ -375,6 +380,32 @@ TEST_F(GuiTest, AZoomedLivePlotSaysSoAndFollowResumesAndTheHeadingPlotShowsItsRe
   EXPECT_FALSE(live->zoomBar()->isVisibleTo(live));
   for (const nf::ui::PlotWidget* p : {live->headingPlot(), live->gyroPlot(), live->accPlot(), live->tablePlot()})
     EXPECT_FALSE(p->isZoomed());
+  answerNextMessageBox(QMessageBox::Yes);
+  window.abortAction()->trigger();
+  ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));
+}
+
+// A table heading of 0 deg: the estimates on either side of north are drawn within half a turn of
+// the reference (359.9 deg is -0.1 deg there), not 360 deg apart across the plot.
+TEST_F(GuiTest, TheLiveHeadingNearNorthIsDrawnBesideItsReferenceNotATurnAway) {
+  MainWindow window(options_);
+  window.show();
+  nf::ui::CampaignPanel* panel = window.campaignPanel();
+  ASSERT_TRUE(panel->plan().has_value());
+  nf::bench::CampaignPlan north = *panel->plan();
+  north.bench.table_heading_deg = 0.0;
+  panel->setPlan(north);
+  QSignalSpy ended(&window, &MainWindow::campaignEnded);
+  startPacedCampaign(window);
+  nf::ui::LivePanel* live = window.livePanel();
+  QTRY_VERIFY_WITH_TIMEOUT((live->drain(), live->headingPlot()->points("heading of table zero").size() > 5), 30000);
+  const auto markers = live->headingPlot()->markers();
+  ASSERT_FALSE(markers.empty());
+  const double reference = markers[0].second;
+  EXPECT_NEAR(std::remainder(reference, 360.0), 0.0, 1e-9);
+  for (const QPointF& p : live->headingPlot()->points("heading of table zero")) {
+    EXPECT_LE(std::abs(p.y() - reference), 180.0) << "at t = " << p.x() << " s: " << p.y() << " deg";
+  }
   answerNextMessageBox(QMessageBox::Yes);
   window.abortAction()->trigger();
   ASSERT_TRUE(ended.count() == 1 || ended.wait(20000));

@@ -1,5 +1,7 @@
 #include "nf/ui/live_panel.h"
 
+#include <cmath>
+
 #include <QComboBox>
 #include <QGridLayout>
 #include <QHBoxLayout>
@@ -197,6 +199,7 @@ void LivePanel::resetPlots(std::optional<est::Algorithm> algorithm) {
 }
 
 void LivePanel::clearTrial() {
+  ended_ = false;
   for (Trace& t : traces_) t = Trace{};
   resetPlots(std::nullopt);
 }
@@ -250,7 +253,7 @@ void LivePanel::drawShown() {
 void LivePanel::showLabels(const Trace& t) {
   if (!t.label.isEmpty()) trial_label_->setText(t.label);
   // While held the last samples of the finished trial still drain; the phase stays "paused".
-  if (!t.phase.isEmpty() && !held_) phase_label_->setText("phase: " + t.phase);
+  if (!t.phase.isEmpty() && !held_ && !ended_) phase_label_->setText("phase: " + t.phase);
   counts_label_->setText(QString("samples: %1 received, %2 plotted").arg(t.seen).arg(t.kept));
 }
 
@@ -364,10 +367,14 @@ void LivePanel::addBatch(int unit, const LiveBatch& b) {
   t.table.insert(t.table.end(), b.table_deg.begin(), b.table_deg.end());
   for (auto* v : {&t.t, &t.gyro_x, &t.gyro_y, &t.gyro_z, &t.acc_x, &t.acc_y, &t.acc_z, &t.table}) trim(*v);
   for (std::size_t i = 0; i < b.est_t_s.size(); ++i) {
+    // Within half a turn of the reference: a table heading near 0 deg read 359.9 and 0.1 in turn,
+    // and the plot spanned -50..400 deg (seen under Xvfb with the four-unit example).
+    const double h = reference_deg_ ? *reference_deg_ + std::remainder(b.est_heading_deg[i] - *reference_deg_, 360.0)
+                                    : b.est_heading_deg[i];
     t.est_t.push_back(b.est_t_s[i]);
-    t.est_heading.push_back(b.est_heading_deg[i]);
-    t.est_lo.push_back(b.est_heading_deg[i] - b.est_sigma_deg[i]);
-    t.est_hi.push_back(b.est_heading_deg[i] + b.est_sigma_deg[i]);
+    t.est_heading.push_back(h);
+    t.est_lo.push_back(h - b.est_sigma_deg[i]);
+    t.est_hi.push_back(h + b.est_sigma_deg[i]);
   }
   if (!shown) return;
   for (std::size_t i = 0; i < b.t_s.size(); ++i) {
@@ -386,6 +393,7 @@ void LivePanel::addBatch(int unit, const LiveBatch& b) {
 }
 
 void LivePanel::showRunEnded(const QString& how) {
+  ended_ = true;
   phase_label_->setText("phase: " + how);
 }
 
@@ -407,9 +415,12 @@ void LivePanel::drawReference(std::optional<est::Algorithm> algorithm) {
   const auto it = pass_deg_.find(*algorithm);
   if (it == pass_deg_.end()) return;
   const QColor limit(0xd6, 0x27, 0x28, 160);
-  heading_plot_->addHorizontalMarker(*reference_deg_ + it->second, QString("pass +%1 deg").arg(it->second), limit);
+  // The limits' labels at the right, the reference's at the left: a tight limit's lines lie close
+  // to the reference's, and their labels overlapped it.
+  heading_plot_->addHorizontalMarker(*reference_deg_ + it->second, QString("pass +%1 deg").arg(it->second), limit,
+                                     Qt::AlignTop | Qt::AlignRight);
   heading_plot_->addHorizontalMarker(*reference_deg_ - it->second, QString("pass -%1 deg").arg(it->second), limit,
-                                     Qt::AlignBottom);
+                                     Qt::AlignBottom | Qt::AlignRight);
 }
 
 void LivePanel::updateZoomBar() {

@@ -159,7 +159,8 @@ void PlotWidget::addVerticalMarker(double x, const QString& label, const QColor&
 
 void PlotWidget::addHorizontalMarker(double y, const QString& label, const QColor& color, Qt::Alignment side) {
   auto* m = makeMarker(label, color, QwtPlotMarker::HLine);
-  m->setLabelAlignment(Qt::AlignLeft | (side & Qt::AlignBottom ? Qt::AlignBottom : Qt::AlignTop));
+  m->setLabelAlignment((side & Qt::AlignRight ? Qt::AlignRight : Qt::AlignLeft) |
+                       (side & Qt::AlignBottom ? Qt::AlignBottom : Qt::AlignTop));
   m->setYValue(y);
   m->attach(impl_->plot);
   impl_->markers.push_back(m);

@@ -126,6 +126,9 @@ class LivePanel : public QWidget {
   PlotWidget* acc_plot_ = nullptr;
   PlotWidget* table_plot_ = nullptr;
   bool held_ = false;
+  // The run is over: the worker's last phase ("fine") still comes with every drain, and must not
+  // overwrite "campaign completed" (seen under Xvfb a drain after the end).
+  bool ended_ = false;
   std::vector<Trace> traces_{1};  // one per unit
   int shown_ = 0;
 };

@@ -142,7 +142,8 @@ class PlotWidget : public QWidget {
   void setBarMarkers(const QString& name, const std::vector<std::vector<double>>& values,
                      const QColor& color = Qt::black, MarkerShape shape = MarkerShape::kHLine);
   // A vertical or horizontal reference line with a label (e.g. the true heading); the label sits
-  // above (AlignTop) or below (AlignBottom) a horizontal line, right of a vertical one.
+  // above (AlignTop) or below (AlignBottom) a horizontal line, at its left end (or AlignRight: its
+  // right end), right of a vertical one.
   void addVerticalMarker(double x, const QString& label, const QColor& color = Qt::darkGray);
   void addHorizontalMarker(double y, const QString& label, const QColor& color = Qt::darkGray,
                            Qt::Alignment side = Qt::AlignTop);
