@@ -247,7 +247,7 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
 namespace {
 
 // The sentence of the device condition a cause names, without the detail.
-std::string causeSentence(const StopCause& c) {
+std::string causeSentence(const StopCause& c, bool simulated_table) {
   // A device error: the HAL's kind decides, as on the Hardware tab.
   const auto device_error = [&c](DeviceRole device) {
     if (!c.hal_error) return std::string(genericSentence(device));
@@ -273,8 +273,15 @@ std::string causeSentence(const StopCause& c) {
       return "the turntable stopped the trial: " + faultSentence(c.fault) +
              "; clear the fault, then the campaign goes on";
     case FailureKind::kEmergencyStop:
-      return "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
-             "resumes the campaign";
+      // What clears it depends on the table: a simulated one is made anew by the next run, a real
+      // one keeps its latch until the operator clears it through a connection of their own (the
+      // Hardware tab shows "not connected" after a campaign's e-stop, so it must say to connect).
+      if (simulated_table) {
+        return "the emergency stop is latched and the table is stopped: Start resumes the campaign (its simulated "
+               "table starts without the fault)";
+      }
+      return "the emergency stop is latched and the table is stopped: on the Hardware tab connect the table, press "
+             "Clear fault and disconnect, then Start resumes the campaign";
     case FailureKind::kImuSilent:
       return imuSentence(HalErrorKind::kTimeout, {DeviceRole::kImu, "read"});
     case FailureKind::kImu:
@@ -308,9 +315,9 @@ bool isOwnWords(FailureKind kind) {
 
 }  // namespace
 
-OperatorMessage explainStopCause(const StopCause& cause) {
-  if (isOwnWords(cause.kind) && !cause.unrecovered) return said(causeSentence(cause), {});
-  std::string sentence = causeSentence(cause);
+OperatorMessage explainStopCause(const StopCause& cause, bool simulated_table) {
+  if (isOwnWords(cause.kind) && !cause.unrecovered) return said(causeSentence(cause, simulated_table), {});
+  std::string sentence = causeSentence(cause, simulated_table);
   if (cause.unrecovered) sentence = "the devices did not recover: " + sentence;
   return said(std::move(sentence), cause.detail);
 }

@@ -275,9 +275,15 @@ TEST(OperatorMessage, AClosedPortIsUnreachableAndASilentServerTimesOut) {
 TEST(OperatorMessage, TheRunnersCausesInOperatorWords) {
   const auto sentence = [](const StopCause& c) { return explainStopCause(c).sentence; };
   StopCause estop = stopCause(FailureKind::kEmergencyStop, DeviceRole::kTurntable, "emergency stop: latched");
+  // A real table keeps its latch: the Hardware tab, "not connected" after a campaign's e-stop, must
+  // be connected to clear it (and let go, or the campaign finds the table held).
   EXPECT_EQ(sentence(estop),
-            "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
-            "resumes the campaign");
+            "the emergency stop is latched and the table is stopped: on the Hardware tab connect the table, press "
+            "Clear fault and disconnect, then Start resumes the campaign");
+  // A simulated one is made anew by the next run: nothing to clear.
+  EXPECT_EQ(explainStopCause(estop, true).sentence,
+            "the emergency stop is latched and the table is stopped: Start resumes the campaign (its simulated table "
+            "starts without the fault)");
   StopCause fault = stopCause(FailureKind::kTurntableFault, DeviceRole::kTurntable, "turntable fault: x");
   fault.fault = TurntableFault::kFollowingError;
   EXPECT_EQ(sentence(fault),

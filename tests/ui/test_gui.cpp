@@ -425,9 +425,11 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop"))
       << window.statusBar()->currentMessage().toStdString();
   // The runner's reason in operator words on the Campaign tab, its own text behind Details….
+  // A simulated campaign's table is made anew by Start: no fault to clear on a tab that is not
+  // connected (the "clear the fault on the Hardware tab" beside "not connected").
   EXPECT_EQ(panel->stopMessage()->sentence(),
-            "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
-            "resumes the campaign");
+            "the emergency stop is latched and the table is stopped: Start resumes the campaign (its simulated table "
+            "starts without the fault)");
   EXPECT_TRUE(panel->stopMessage()->detail().startsWith("emergency stop: turntable emergency stop is latched"))
       << panel->stopMessage()->detail().toStdString();
   EXPECT_TRUE(window.statusBar()->currentMessage().contains(panel->stopMessage()->sentence()))
@@ -706,6 +708,26 @@ TEST_F(GuiTest, TheUnitUnderTestDialogRequiresTheSerialAndTheOperator) {
   EXPECT_EQ(initial.model, "plan model");
   EXPECT_EQ(initial.serial, "SN-0001");
   EXPECT_EQ(initial.operator_name, "B. Bench");
+}
+
+// Resuming a campaign stored without a serial (a simulated run that did not ask, resumed with
+// --ask-unit): the locked serial is the campaign's own, so only the operator is asked; under Xvfb
+// the dialog said "Required: the serial number" beside a field nobody could fill. A new campaign
+// for another unit needs its serial again.
+TEST_F(GuiTest, ACampaignStoredWithoutASerialCanBeResumedFromTheUnitDialog) {
+  nf::ui::UnitUnderTestDialog dialog({"", "", ""});
+  dialog.setResuming("campaign 1 (no serial, 3 of 8 trials finished, aborted)");
+  QPushButton* ok = dialog.buttons()->button(QDialogButtonBox::Ok);
+  EXPECT_TRUE(dialog.serialField()->isReadOnly());
+  EXPECT_FALSE(ok->isEnabled());  // the operator is still asked
+  dialog.operatorField()->setText("Grace");
+  EXPECT_TRUE(ok->isEnabled()) << "the campaign's own empty serial blocks its resume";
+  answerNextMessageBox(QMessageBox::Yes);
+  dialog.newCampaignButton()->click();
+  EXPECT_FALSE(dialog.serialField()->isReadOnly());
+  EXPECT_FALSE(ok->isEnabled()) << "a new campaign without a serial";
+  dialog.serialField()->setText("SN-7");
+  EXPECT_TRUE(ok->isEnabled());
 }
 
 TEST_F(GuiTest, TheUnitEnteredAtStartIsStoredWithTheCampaignAndShownInItsResults) {

@@ -706,6 +706,11 @@ void CampaignPanel::setForceSimulated(bool force) {
   showDevices();
 }
 
+bool CampaignPanel::tableSimulated() const {
+  return plan_ && (bench::runsSimulated(*plan_, force_simulated_) ||
+                   plan_->devices.turntable.kind == bench::TurntableKind::kSimulated);
+}
+
 QString CampaignPanel::devicesText() const {
   if (!plan_) return {};
   const bench::DevicesConfig& d = plan_->devices;

@@ -114,7 +114,7 @@ void CampaignPanel::onFinished(bool completed, const bench::StopCause& stop,
     stop_message_->clear();
   } else {
     // Why, in the operator's words; the runner's own reason (the driver's text) behind Details….
-    const bench::OperatorMessage why = bench::explainStopCause(stop);
+    const bench::OperatorMessage why = bench::explainStopCause(stop, tableSimulated());
     progress_label_->setText("<b>stopped</b> (Start resumes it):");
     stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   }
@@ -161,7 +161,7 @@ void CampaignPanel::onFailed(const bench::StopCause& cause) {
   running_ = false;
   paused_ = false;
   progress_label_->setText("<span style='color:#c00000'><b>Run refused:</b></span>");
-  const bench::OperatorMessage why = bench::explainStopCause(cause);
+  const bench::OperatorMessage why = bench::explainStopCause(cause, tableSimulated());
   stop_message_->setMessage(QString::fromStdString(why.sentence), QString::fromStdString(why.detail));
   updateButtons();
 }

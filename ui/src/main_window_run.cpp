@@ -290,7 +290,7 @@ void MainWindow::onFinished(qint64 campaign_id, bool completed, const bench::Sto
     statusBar()->showMessage(QString("Campaign %1 completed").arg(campaign_id), 15000);
   } else {
     // In operator words, the runner's reason after it (the event log keeps both).
-    const std::string why = bench::explainStopCause(stop).oneLine();
+    const std::string why = bench::explainStopCause(stop, campaign_->tableSimulated()).oneLine();
     notify("pause", QString("Campaign %1 stopped: %2").arg(campaign_id).arg(QString::fromStdString(why)), 15000);
   }
   emit campaignEnded(completed);

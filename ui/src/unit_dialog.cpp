@@ -133,6 +133,7 @@ void UnitUnderTestDialog::build(const QString& operator_name) {
     new_campaign_ = true;
     for (QLineEdit* f : models_) f->setReadOnly(false);
     for (QLineEdit* f : serials_) f->setReadOnly(false);
+    validate();
     new_campaign_button_->hide();
     resume_label_->setText(several_ ? "<b>A new campaign</b> starts from trial 1 for the units entered here."
                                     : "<b>A new campaign</b> starts from trial 1 for the unit entered here.");
@@ -205,6 +206,7 @@ void UnitUnderTestDialog::setResuming(const QString& description) {
   for (QLineEdit* f : serials_) f->setReadOnly(true);
   new_campaign_button_->show();
   buttons_->button(QDialogButtonBox::Ok)->setText("Resume the campaign");
+  validate();
   operator_->setFocus();
 }
 
@@ -213,7 +215,9 @@ void UnitUnderTestDialog::validate() {
   problem_field_ = nullptr;
   if (!several_) {
     QStringList missing;
-    if (serials_.front()->text().trimmed().isEmpty()) missing << "the serial number";
+    // Resuming, the serial is the campaign's own and locked: a campaign stored without one (a
+    // simulated run that did not ask) must still be resumable, not held by a field nobody may fill.
+    if (!serials_.front()->isReadOnly() && serials_.front()->text().trimmed().isEmpty()) missing << "the serial number";
     if (operator_->text().trimmed().isEmpty()) missing << "the operator";
     if (!missing.isEmpty()) problem_ = "Required: " + missing.join(" and ") + ".";
     buttons_->button(QDialogButtonBox::Ok)->setEnabled(missing.isEmpty());

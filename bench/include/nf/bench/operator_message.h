@@ -63,7 +63,8 @@ std::vector<OperatorMessage> explainImuIntegrity(const hal::ImuIntegrity& before
 /// A trial's failure or a campaign's stop in operator words, one switch on the cause's kind (and,
 /// for a device error, on the HAL's kind, exception code and fault), with the bench's one line as
 /// the detail. A cause that is already the bench's own words ("aborted by the operator") is the
-/// sentence, with no detail.
-OperatorMessage explainStopCause(const StopCause& cause);
+/// sentence, with no detail. `simulated_table`: the campaign ran on a simulated table, which the
+/// next run makes anew (an e-stop needs no clearing there).
+OperatorMessage explainStopCause(const StopCause& cause, bool simulated_table = false);
 
 }  // namespace nf::bench

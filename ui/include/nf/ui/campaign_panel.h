@@ -162,6 +162,8 @@ class CampaignPanel : public QWidget {
   bool isRunning() const { return running_; }
   /// --sim: the run uses the simulated pair whatever the plan's devices (the devices line says so).
   void setForceSimulated(bool force);
+  /// Whether the run's turntable is simulated (--sim, or the plan's): a stop's advice differs.
+  bool tableSimulated() const;
   /// The devices the run will use, one line ("Devices: simulated turntable and IMU, speed 20× ...").
   QString devicesText() const;
   /// The tooltip of the editor's field for a plan path ("campaign.repeats", "campaign.limits.fixed.pass_deg"):
