@@ -143,9 +143,10 @@ std::string unfittableCurveText(std::size_t points) {
 std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
   std::vector<std::string> notes;
   if (model.first > 0) {
-    notes.push_back(fmt::format("The {} shortest averaging time{} left out of the fit: the curve does not fall there "
-                                "as white noise does (a filtered output, or a vibration).",
-                                model.first, model.first == 1 ? " is" : "s are"));
+    notes.push_back(
+        fmt::format("The {} shortest averaging time{} left out of the fit: the curve does not fall there "
+                    "as white noise does (a filtered output, or a vibration).",
+                    model.first, model.first == 1 ? " is" : "s are"));
   }
   if (model.misfit) {
     notes.push_back(
@@ -160,10 +161,11 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
     notes.push_back("This curve cannot tell the " + label + ": only an upper limit is given.");
   }
   if (model.record_too_short) {
-    notes.push_back(fmt::format("The record is too short for the rate random walk: the curve still falls at its "
-                                "longest averaging time ({:g} s), so only an upper limit is given. A longer record "
-                                "shows it.",
-                                model.tau_hi));
+    // One line under the terms at 1024 px: the line's height is the first of the splitter's room.
+    notes.push_back(
+        fmt::format("The record is too short to show the rate random walk (the curve still falls at "
+                    "{:g} s): only an upper limit is given.",
+                    model.tau_hi));
   }
   return notes;
 }

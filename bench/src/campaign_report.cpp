@@ -1,7 +1,7 @@
 #include "nf/bench/campaign_report.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
 #include <map>
 #include <set>
@@ -89,8 +89,9 @@ Report unitReport(const db::ResultSource& store, const db::CampaignRecord& campa
   }
   // Oldest first by the time each happened: the desktop app stores an operator's action during a
   // run (a quit, an e-stop) when the run lets go of the database, after the runner's own lines.
-  std::stable_sort(info.trail.begin(), info.trail.end(),
-                   [](const ReportInfo::TrailEvent& a, const ReportInfo::TrailEvent& b) { return a.time_utc < b.time_utc; });
+  std::stable_sort(
+      info.trail.begin(), info.trail.end(),
+      [](const ReportInfo::TrailEvent& a, const ReportInfo::TrailEvent& b) { return a.time_utc < b.time_utc; });
   return computeReport(outcomes, plan.limits, info);
 }
 

@@ -478,8 +478,8 @@ std::string formatTrialsCsv(const Report& report) {
         << outcomeStatusName(t.status) << "," << (t.attempts > 0 ? std::to_string(t.attempts) : std::string()) << ","
         << num(t.final_heading_deg) << "," << num(t.reference_heading_deg) << "," << num(t.heading_error_deg) << ","
         << num(t.heading_sigma_deg) << "," << num(t.predicted_sigma_deg) << ","
-        << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << ","
-        << (done ? statusOf(report, t) : "") << "," << csvField(t.trial_id) << "\n";
+        << (done && t.converge_time_s ? csvNumber(*t.converge_time_s) : "") << "," << (done ? statusOf(report, t) : "")
+        << "," << csvField(t.trial_id) << "\n";
   }
   return out.str();
 }

@@ -202,8 +202,8 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   EXPECT_NE(notes[0].find("2 shortest averaging times"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("does not follow this curve"), std::string::npos) << notes[1];
   EXPECT_NE(notes[2].find("bias instability B"), std::string::npos) << notes[2];
-  EXPECT_NE(notes[3].find("too short for the rate random walk"), std::string::npos) << notes[3];
-  EXPECT_NE(notes[3].find("(12.5 s)"), std::string::npos) << notes[3];
+  EXPECT_NE(notes[3].find("too short to show the rate random walk"), std::string::npos) << notes[3];
+  EXPECT_NE(notes[3].find("still falls at 12.5 s)"), std::string::npos) << notes[3];
   for (const std::string& n : notes) {
     for (const char* developer : {"tau =", "chi-square", "bias_instability", "rrw", "misfit:", "dof"}) {
       EXPECT_EQ(n.find(developer), std::string::npos) << developer << " in: " << n;

@@ -301,6 +301,15 @@ TEST_F(GuiUnits, TheUnitPickerSwitchesWhatResultsShowsToThatUnitsStoredReport) {
                       .startsWith(QString::fromStdString(expected.units[static_cast<std::size_t>(v)].verdict.word)));
     }
   }
+  // The title and the picked unit's verdict line show whole beside the picker (with the offscreen
+  // font, a third wider than an X desktop's: as a 1024 px screen), where the verdict's counts and
+  // the title were cut off.
+  window.tabs()->setCurrentWidget(results);
+  QTest::qWait(50);
+  for (QLabel* l : results->findChildren<QLabel*>()) {
+    if (!l->isVisible() || l->text().isEmpty() || l->wordWrap()) continue;
+    EXPECT_GE(l->width(), l->sizeHint().width()) << "cut: " << l->text().toStdString();
+  }
   // The pick changed what is shown: the units' own errors are not all one number.
   EXPECT_GT(*std::max_element(all_rms.begin(), all_rms.end()) - *std::min_element(all_rms.begin(), all_rms.end()), 0.0);
   // Its exported report is the units' report (their comparison, then each unit's).

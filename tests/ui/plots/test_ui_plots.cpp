@@ -493,6 +493,24 @@ TEST_F(PlotsCampaign, ResultsPanelRefusesAMissingDatabase) {
   EXPECT_TRUE(panel.lastError().contains("/nonexistent/x.db")) << panel.lastError().toStdString();
 }
 
+// A database before its first run (a new file, or one the Hardware tab's lock created) is no
+// error: the title says there is no campaign yet, and nothing goes red in the event log.
+TEST(ResultsPanel, ADatabaseWithoutACampaignYetIsNoError) {
+  QTemporaryDir dir;
+  const QString path = dir.filePath("new.db");
+  { const nf::db::Store created = nf::db::Store::open(path.toStdString()); }
+  nf::ui::ResultsPanel panel;
+  QSignalSpy errors(&panel, &nf::ui::ResultsPanel::errorOccurred);
+  EXPECT_FALSE(panel.setDatabase(path));  // no campaign shown
+  EXPECT_EQ(errors.count(), 0) << errors.at(0).at(0).toString().toStdString();
+  EXPECT_TRUE(panel.lastError().isEmpty()) << panel.lastError().toStdString();
+  EXPECT_TRUE(panel.actionText().isEmpty()) << panel.actionText().toStdString();
+  bool said = false;
+  for (QLabel* l : panel.findChildren<QLabel*>())
+    said = said || l->text().startsWith("No campaign in this database yet");
+  EXPECT_TRUE(said);
+}
+
 // The Results tab on a database of every older schema version: shown through a private migrated
 // copy, said once (not again at a reopen), the same trials as the file migrated by a writer, and
 // the file's bytes as they were.
@@ -688,7 +706,7 @@ TEST(AllanPanel, SixtySecondsSaysRecordTooShortInsteadOfAnRrw) {
   EXPECT_TRUE(panel.model().record_too_short);
   // Operator words on the line, in the window's text colour (nothing here asks the operator to
   // act); the fit's own warning behind it.
-  EXPECT_TRUE(panel.warningText().contains("The record is too short for the rate random walk"))
+  EXPECT_TRUE(panel.warningText().contains("The record is too short to show the rate random walk"))
       << panel.warningText().toStdString();
   EXPECT_FALSE(panel.warningText().contains("tau =")) << panel.warningText().toStdString();
   EXPECT_TRUE(panel.warningDetail().contains("record too short: the curve still falls at tau = "))

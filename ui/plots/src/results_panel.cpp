@@ -170,7 +170,7 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
     // taller than a 1280 x 800 screen.
     auto* title_row = new QHBoxLayout;
     title_row->addWidget(impl_->title, 1);
-    title_row->addWidget(impl_->unit_bar, 1);
+    title_row->addWidget(impl_->unit_bar, 0);
     layout->addLayout(title_row);
   }
   impl_->action = new ActionLine;
@@ -369,6 +369,16 @@ bool ResultsPanel::showCampaign(long long id) {
       }
       wanted = selected.back().id;
     }
+    if (!impl_->lab && !wanted && !impl_->shown()->latestCampaignId()) {
+      // A new database before its first run: nothing to show, and nothing for the operator to
+      // act on (it was a red error in the event log at every launch on a fresh file).
+      impl_->report.reset();
+      fillUnits();
+      fillCampaignList(0);
+      impl_->title->setText(tr("No campaign in this database yet: the first run stores one here"));
+      impl_->last_error.clear();
+      return false;
+    }
     impl_->report.emplace(bench::loadStoredReport(*impl_->shown(), wanted));
     // The same campaign again (a reload, a unit picked) keeps its unit; another starts at unit 1.
     bench::StoredReport& loaded = *impl_->report;
@@ -386,16 +396,18 @@ bool ResultsPanel::showCampaign(long long id) {
 
   fillCampaignList(sr.campaign_id);
   fillUnits();
-  impl_->title->setText(
-      tr("%1 — %2 trials, reference: %3")
-          .arg(QString::fromStdString(r.info.campaign_name))
-          .arg(r.trials.size())
-          .arg(QString::fromUtf8(db::toString(r.info.reference))) +
-      (bench::unitUnderTestNote(r.info).empty() ? QString()
-                                                : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))) +
-      (impl_->lab ? tr("   Lab store %1 (read-only; raw recordings and the Allan tab: on the bench's file)")
-                        .arg(impl_->lab_uri)
-                  : QString()));
+  impl_->title->setText(tr("%1 — %2 trials, reference: %3")
+                            .arg(QString::fromStdString(r.info.campaign_name))
+                            .arg(r.trials.size())
+                            .arg(QString::fromUtf8(db::toString(r.info.reference))) +
+                        // Several units: the unit bar beside the title names the picked unit, its model and verdict.
+                        (bench::unitUnderTestNote(r.info).empty() || !sr.units.empty()
+                             ? QString()
+                             : "   " + QString::fromStdString(bench::unitUnderTestNote(r.info))) +
+                        (impl_->lab
+                             ? tr("   Lab store %1 (read-only; raw recordings and the Allan tab: on the bench's file)")
+                                   .arg(impl_->lab_uri)
+                             : QString()));
   impl_->title->setToolTip(impl_->title->text());
 
   // RMS table: the same cells as formatRmsTable (nfbench report).

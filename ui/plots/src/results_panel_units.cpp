@@ -42,7 +42,9 @@ void ResultsPanel::buildUnits(QTabWidget* tabs) {
   impl_->unit_verdict = new QLabel;
   impl_->unit_verdict->setObjectName("results_unit_verdict");
   impl_->unit_verdict->setTextFormat(Qt::RichText);
-  impl_->unit_verdict->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  // As wide as its text: beside the title at 1024 px (and at 1280 px with a long title) an ignored
+  // width cut the verdict's counts off (seen under Xvfb); the title gives way instead.
+  impl_->unit_verdict->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Preferred);
   auto* caption = new QLabel(tr("Showing unit:"));
   caption->setBuddy(impl_->unit_picker);
   bar->addWidget(caption);
