@@ -307,7 +307,7 @@ TEST(CampaignSession, PausesResumesAndAbortsThroughTheSession) {
   EXPECT_EQ(s.finished_now, 1);
   EXPECT_EQ(direct.begun.load(), 1);
   EXPECT_EQ(s.stop.detail, "aborted by the operator");
-  const std::vector<std::string> want = {"info", "pause", "resume", "trial", "trial", "abort"};
+  const std::vector<std::string> want = {"campaign", "pause", "resume", "trial", "trial", "abort"};
   EXPECT_EQ(events, want);
 }
 

@@ -176,16 +176,20 @@ TEST(LabReport, CsvKeepsAQuotedLineBreakInsideItsRow) {
   const std::size_t rows = reports[0].stored.report.rows.size() + reports[1].stored.report.rows.size();
   ASSERT_EQ(records.size(), 1 + rows);
   const std::vector<std::string>& header = records[0];
-  ASSERT_EQ(header.size(), 25u);
+  ASSERT_EQ(header.size(), 26u);
   EXPECT_EQ(header[0], "bench_id");
-  EXPECT_EQ(header.back(), "operator");
+  EXPECT_EQ(header[header.size() - 2], "operator");
+  EXPECT_EQ(header.back(), "campaign_verdict");
   for (std::size_t i = 1; i < records.size(); ++i) {
     const std::vector<std::string>& r = records[i];
     ASSERT_EQ(r.size(), header.size()) << i;
     const bool first = i <= reports[0].stored.report.rows.size();
     EXPECT_EQ(r[0], first ? "bench-a" : "bench-b") << i;
     EXPECT_EQ(r[1], reports[first ? 0 : 1].campaign.uuid) << i;
-    EXPECT_EQ(r.back(), first ? "night\nshift" : "") << i;
+    EXPECT_EQ(r[r.size() - 2], first ? "night\nshift" : "") << i;
+    const Report& report = reports[first ? 0 : 1].stored.report;
+    ASSERT_TRUE(report.info.completed.has_value());
+    EXPECT_EQ(r.back(), campaignVerdict(report, *report.info.completed).word) << i;
   }
 }
 
