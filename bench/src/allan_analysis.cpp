@@ -149,7 +149,7 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
                     model.first, model.first == 1 ? " is" : "s are"));
   }
   if (model.misfit) {
-    notes.push_back(
+    notes.emplace_back(
         "The noise model does not follow this curve within its error bars: the ranges of the terms are "
         "widened to cover the difference.");
   }

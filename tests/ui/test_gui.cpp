@@ -426,7 +426,7 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
       << window.statusBar()->currentMessage().toStdString();
   // The runner's reason in operator words on the Campaign tab, its own text behind Details….
   // A simulated campaign's table is made anew by Start: no fault to clear on a tab that is not
-  // connected (the "clear the fault on the Hardware tab" beside "not connected").
+  // connected ("clear the fault on the Hardware tab" beside "not connected", with Clear fault off).
   EXPECT_EQ(panel->stopMessage()->sentence(),
             "the emergency stop is latched and the table is stopped: Start resumes the campaign (its simulated table "
             "starts without the fault)");
@@ -1176,7 +1176,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   window.resize(room);
   window.show();
   ASSERT_TRUE(QTest::qWaitForWindowExposed(&window));
-  auto fitsTheScreen = [&](const std::string& state) {
+  auto fits_the_screen = [&](const std::string& state) {
     QApplication::processEvents();
     SCOPED_TRACE(state);
     const QSize minimum = window.minimumSizeHint().expandedTo(window.minimumSize());
@@ -1199,7 +1199,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   };
   nf::ui::CampaignPanel* panel = window.campaignPanel();
   window.tabs()->setCurrentWidget(panel);
-  fitsTheScreen("idle");
+  fits_the_screen("idle");
   expectQueueFits("trial queue, idle", panel->queueView());
   for (int i = 0; i < window.tabs()->count(); ++i) {
     window.tabs()->setCurrentIndex(i);
@@ -1218,7 +1218,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   widest.phase = "spin-up";
   widest.trial_fraction = 1.0;
   panel->queue()->onProgress(widest);
-  fitsTheScreen("running");
+  fits_the_screen("running");
   expectQueueFits("trial queue, running", panel->queueView());
   expectLabelsWhole("running: campaign", panel);
   window.tabs()->setCurrentWidget(window.livePanel());
@@ -1227,20 +1227,20 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   // offscreen font) the campaign's IMU lines wrap, and before the tab scrolled the IMU box beside
   // the jog squeezed them by 5-25 px.
   window.tabs()->setCurrentWidget(window.hardwarePanel());
-  const auto campaignImuLine = [&] {
+  const auto campaign_imu_line = [&] {
     for (QLabel* l : window.hardwarePanel()->findChildren<QLabel*>()) {
       if (l->text().startsWith("the campaign's IMU: ") && !l->text().contains("waiting")) return true;
     }
     return false;
   };
-  QTRY_VERIFY_WITH_TIMEOUT(campaignImuLine(), 20000);
-  fitsTheScreen("running, on the Hardware tab");
+  QTRY_VERIFY_WITH_TIMEOUT(campaign_imu_line(), 20000);
+  fits_the_screen("running, on the Hardware tab");
   expectLabelsWhole("running: hardware", window.hardwarePanel());
   ASSERT_TRUE(ended.wait(120000));
   QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
 
   window.tabs()->setCurrentWidget(panel);
-  fitsTheScreen("completed");
+  fits_the_screen("completed");
   expectQueueFits("trial queue, completed", panel->queueView());
   for (QWidget* tab :
        std::initializer_list<QWidget*>{window.resultsPanel(), window.allanPanel(), window.analysisPanel()}) {
@@ -1281,7 +1281,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
       false,
       nf::bench::stopCause(nf::bench::FailureKind::kTurntable, nf::bench::DeviceRole::kTurntable, reason.toStdString()),
       nullptr);
-  fitsTheScreen("stopped with a long reason");
+  fits_the_screen("stopped with a long reason");
   expectLabelsWhole("stopped: campaign", panel);
 }
 
