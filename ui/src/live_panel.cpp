@@ -131,19 +131,24 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   grid->addWidget(table_plot_, 0, 1);
   grid->addWidget(gyro_plot_, 1, 0);
   grid->addWidget(acc_plot_, 1, 1);
-  // A zoomed plot holds its view while data arrive beyond it; without a word it looks frozen.
+  // A zoomed plot holds its view while data arrive beyond it; without a word it looks frozen. On
+  // the header's line, not a line of its own: shown and hidden as a row, it took its height from
+  // the event log, which kept the loss after Follow (seen under Xvfb at 1024x768).
   zoom_bar_ = new QWidget;
   auto* zoom_layout = new QHBoxLayout(zoom_bar_);
   zoom_layout->setContentsMargins(0, 0, 0, 0);
-  auto* zoom_label = new QLabel("<b>Zoomed:</b> the plots hold this view while new data arrive");
+  auto* zoom_label = new QLabel("<b>Zoomed</b>");
+  zoom_label->setToolTip("The plots hold this view while new data arrive beyond it");
   follow_button_ = new QPushButton("Follow the data");
   follow_button_->setObjectName("follow_button");
   follow_button_->setToolTip(
       "Back to the full view that follows the running trial (a right click on a plot does it too)");
   zoom_layout->addWidget(zoom_label);
   zoom_layout->addWidget(follow_button_);
-  zoom_layout->addStretch(1);
+  // As tall as the header's text, so the line does not grow when it shows.
+  follow_button_->setMaximumHeight(trial_label_->sizeHint().height());
   zoom_bar_->hide();
+  header->insertWidget(1, zoom_bar_);
   connect(follow_button_, &QPushButton::clicked, this, [this] {
     // The plots are linked: resetting one resets the others' time axis; each resets its own y.
     for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->resetView();
@@ -157,7 +162,6 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   top->addLayout(header);
   top->addWidget(unit_bar_);
   top->addWidget(pause_label_);
-  top->addWidget(zoom_bar_);
   top->addLayout(grid, 1);
   // One trial time on all four: zoom or pan one and the others show the same seconds.
   for (PlotWidget* p : {gyro_plot_, acc_plot_, table_plot_}) heading_plot_->linkXAxis(p);
