@@ -322,6 +322,26 @@ TEST_F(GuiTest, TheUnitUnderTestDialogRequiresTheSerialAndTheOperator) {
   EXPECT_EQ(initial.operator_name, "B. Bench");
 }
 
+// Resuming a campaign stored without a serial (a simulated run that did not ask, resumed with
+// --ask-unit): the locked serial is the campaign's own, so only the operator is asked; under Xvfb
+// the dialog said "Required: the serial number" beside a field nobody could fill. A new campaign
+// for another unit needs its serial again.
+TEST_F(GuiTest, ACampaignStoredWithoutASerialCanBeResumedFromTheUnitDialog) {
+  nf::ui::UnitUnderTestDialog dialog({"", "", ""});
+  dialog.setResuming("campaign 1 (no serial, 3 of 8 trials finished, aborted)");
+  QPushButton* ok = dialog.buttons()->button(QDialogButtonBox::Ok);
+  EXPECT_TRUE(dialog.serialField()->isReadOnly());
+  EXPECT_FALSE(ok->isEnabled());  // the operator is still asked
+  dialog.operatorField()->setText("Grace");
+  EXPECT_TRUE(ok->isEnabled()) << "the campaign's own empty serial blocks its resume";
+  answerNextMessageBox(QMessageBox::Yes);
+  dialog.newCampaignButton()->click();
+  EXPECT_FALSE(dialog.serialField()->isReadOnly());
+  EXPECT_FALSE(ok->isEnabled()) << "a new campaign without a serial";
+  dialog.serialField()->setText("SN-7");
+  EXPECT_TRUE(ok->isEnabled());
+}
+
 TEST_F(GuiTest, TheUnitEnteredAtStartIsStoredWithTheCampaignAndShownInItsResults) {
   nf::ui::UnitUnderTestDialog::remember({"", "", ""});
   options_.unit_prompt = MainWindowOptions::UnitPrompt::kAlways;
@@ -660,10 +680,19 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
   expectLabelsWhole("running: campaign", panel);
   window.tabs()->setCurrentWidget(window.livePanel());
   expectLabelsWhole("running: live", window.livePanel());
-  // Not yet the Hardware tab's labels during a run: at 1024x768 (and at 1920x1080 with the
-  // offscreen font) the campaign's IMU lines wrap and the IMU box beside the jog squeezes them.
+  // The Hardware tab once the campaign's devices are drawn: at 1024x768 (and at 1920x1080 with the
+  // offscreen font) the campaign's IMU lines wrap, and before the tab scrolled the IMU box beside
+  // the jog squeezed them by 5-25 px.
   window.tabs()->setCurrentWidget(window.hardwarePanel());
+  const auto campaign_imu_line = [&] {
+    for (QLabel* l : window.hardwarePanel()->findChildren<QLabel*>()) {
+      if (l->text().startsWith("the campaign's IMU: ") && !l->text().contains("waiting")) return true;
+    }
+    return false;
+  };
+  QTRY_VERIFY_WITH_TIMEOUT(campaign_imu_line(), 20000);
   fits_the_screen("running, on the Hardware tab");
+  expectLabelsWhole("running: hardware", window.hardwarePanel());
   ASSERT_TRUE(ended.wait(120000));
   QTRY_VERIFY_WITH_TIMEOUT(!window.analysisPanel()->busy(), 60000);
 

@@ -231,9 +231,11 @@ TEST_F(GuiTest, EmergencyStopStopsARunningCampaign) {
   EXPECT_TRUE(window.statusBar()->currentMessage().contains("emergency stop"))
       << window.statusBar()->currentMessage().toStdString();
   // The runner's reason in operator words on the Campaign tab, its own text behind Details….
+  // A simulated campaign's table is made anew by Start: no fault to clear on a tab that is not
+  // connected ("clear the fault on the Hardware tab" beside "not connected", with Clear fault off).
   EXPECT_EQ(panel->stopMessage()->sentence(),
-            "the emergency stop is latched and the table is stopped: clear the fault on the Hardware tab, then Start "
-            "resumes the campaign");
+            "the emergency stop is latched and the table is stopped: Start resumes the campaign (its simulated table "
+            "starts without the fault)");
   EXPECT_TRUE(panel->stopMessage()->detail().startsWith("emergency stop: turntable emergency stop is latched"))
       << panel->stopMessage()->detail().toStdString();
   EXPECT_TRUE(window.statusBar()->currentMessage().contains(panel->stopMessage()->sentence()))

@@ -1,5 +1,7 @@
 #include "nf/ui/live_panel.h"
 
+#include <cmath>
+
 #include <QComboBox>
 #include <QGridLayout>
 #include <QHBoxLayout>
@@ -129,19 +131,24 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   grid->addWidget(table_plot_, 0, 1);
   grid->addWidget(gyro_plot_, 1, 0);
   grid->addWidget(acc_plot_, 1, 1);
-  // A zoomed plot holds its view while data arrive beyond it; without a word it looks frozen.
+  // A zoomed plot holds its view while data arrive beyond it; without a word it looks frozen. On
+  // the header's line, not a line of its own: shown and hidden as a row, it took its height from
+  // the event log, which kept the loss after Follow (seen under Xvfb at 1024x768).
   zoom_bar_ = new QWidget;
   auto* zoom_layout = new QHBoxLayout(zoom_bar_);
   zoom_layout->setContentsMargins(0, 0, 0, 0);
-  auto* zoom_label = new QLabel("<b>Zoomed:</b> the plots hold this view while new data arrive");
+  auto* zoom_label = new QLabel("<b>Zoomed</b>");
+  zoom_label->setToolTip("The plots hold this view while new data arrive beyond it");
   follow_button_ = new QPushButton("Follow the data");
   follow_button_->setObjectName("follow_button");
   follow_button_->setToolTip(
       "Back to the full view that follows the running trial (a right click on a plot does it too)");
   zoom_layout->addWidget(zoom_label);
   zoom_layout->addWidget(follow_button_);
-  zoom_layout->addStretch(1);
+  // As tall as the header's text, so the line does not grow when it shows.
+  follow_button_->setMaximumHeight(trial_label_->sizeHint().height());
   zoom_bar_->hide();
+  header->insertWidget(1, zoom_bar_);
   connect(follow_button_, &QPushButton::clicked, this, [this] {
     // The plots are linked: resetting one resets the others' time axis; each resets its own y.
     for (PlotWidget* p : {heading_plot_, gyro_plot_, acc_plot_, table_plot_}) p->resetView();
@@ -155,7 +162,6 @@ LivePanel::LivePanel(QWidget* parent) : QWidget(parent) {
   top->addLayout(header);
   top->addWidget(unit_bar_);
   top->addWidget(pause_label_);
-  top->addWidget(zoom_bar_);
   top->addLayout(grid, 1);
   // One trial time on all four: zoom or pan one and the others show the same seconds.
   for (PlotWidget* p : {gyro_plot_, acc_plot_, table_plot_}) heading_plot_->linkXAxis(p);
@@ -197,6 +203,7 @@ void LivePanel::resetPlots(std::optional<est::Algorithm> algorithm) {
 }
 
 void LivePanel::clearTrial() {
+  ended_ = false;
   for (Trace& t : traces_) t = Trace{};
   resetPlots(std::nullopt);
 }
@@ -250,7 +257,7 @@ void LivePanel::drawShown() {
 void LivePanel::showLabels(const Trace& t) {
   if (!t.label.isEmpty()) trial_label_->setText(t.label);
   // While held the last samples of the finished trial still drain; the phase stays "paused".
-  if (!t.phase.isEmpty() && !held_) phase_label_->setText("phase: " + t.phase);
+  if (!t.phase.isEmpty() && !held_ && !ended_) phase_label_->setText("phase: " + t.phase);
   counts_label_->setText(QString("samples: %1 received, %2 plotted").arg(t.seen).arg(t.kept));
 }
 
@@ -364,10 +371,14 @@ void LivePanel::addBatch(int unit, const LiveBatch& b) {
   t.table.insert(t.table.end(), b.table_deg.begin(), b.table_deg.end());
   for (auto* v : {&t.t, &t.gyro_x, &t.gyro_y, &t.gyro_z, &t.acc_x, &t.acc_y, &t.acc_z, &t.table}) trim(*v);
   for (std::size_t i = 0; i < b.est_t_s.size(); ++i) {
+    // Within half a turn of the reference: a table heading near 0 deg read 359.9 and 0.1 in turn,
+    // and the plot spanned -50..400 deg (seen under Xvfb with the four-unit example).
+    const double h = reference_deg_ ? *reference_deg_ + std::remainder(b.est_heading_deg[i] - *reference_deg_, 360.0)
+                                    : b.est_heading_deg[i];
     t.est_t.push_back(b.est_t_s[i]);
-    t.est_heading.push_back(b.est_heading_deg[i]);
-    t.est_lo.push_back(b.est_heading_deg[i] - b.est_sigma_deg[i]);
-    t.est_hi.push_back(b.est_heading_deg[i] + b.est_sigma_deg[i]);
+    t.est_heading.push_back(h);
+    t.est_lo.push_back(h - b.est_sigma_deg[i]);
+    t.est_hi.push_back(h + b.est_sigma_deg[i]);
   }
   if (!shown) return;
   for (std::size_t i = 0; i < b.t_s.size(); ++i) {
@@ -386,6 +397,7 @@ void LivePanel::addBatch(int unit, const LiveBatch& b) {
 }
 
 void LivePanel::showRunEnded(const QString& how) {
+  ended_ = true;
   phase_label_->setText("phase: " + how);
 }
 
@@ -407,9 +419,12 @@ void LivePanel::drawReference(std::optional<est::Algorithm> algorithm) {
   const auto it = pass_deg_.find(*algorithm);
   if (it == pass_deg_.end()) return;
   const QColor limit(0xd6, 0x27, 0x28, 160);
-  heading_plot_->addHorizontalMarker(*reference_deg_ + it->second, QString("pass +%1 deg").arg(it->second), limit);
+  // The limits' labels at the right, the reference's at the left: a tight limit's lines lie close
+  // to the reference's, and their labels overlapped it.
+  heading_plot_->addHorizontalMarker(*reference_deg_ + it->second, QString("pass +%1 deg").arg(it->second), limit,
+                                     Qt::AlignTop | Qt::AlignRight);
   heading_plot_->addHorizontalMarker(*reference_deg_ - it->second, QString("pass -%1 deg").arg(it->second), limit,
-                                     Qt::AlignBottom);
+                                     Qt::AlignBottom | Qt::AlignRight);
 }
 
 void LivePanel::updateZoomBar() {
