@@ -44,10 +44,10 @@ extern "C" void onPauseToggle(int) {
   }
 }
 
-extern "C" void onInterrupt(int) {
+extern "C" void onInterrupt(int signal_number) {
   // First signal: stop the table and mark the trial aborted (the campaign can be resumed). A
   // second one falls back to the default action, for an operator who must kill it now.
-  if (bench::CampaignSession* session = g_session.load()) session->abort();
+  if (bench::CampaignSession* session = g_session.load()) session->abort(signal_number);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   std::signal(SIGHUP, SIG_DFL);

@@ -43,18 +43,6 @@ QString userDataDir() {
   return base + "/nfbench";
 }
 
-const char* signalName(int signal_number) {
-  switch (signal_number) {
-    case SIGTERM:
-      return "SIGTERM";
-    case SIGHUP:
-      return "SIGHUP";
-    case SIGINT:
-      return "SIGINT";
-    default:
-      return "a signal";
-  }
-}
 }  // namespace
 
 // What can throw outside the parse (Qt's and the window's set-up) is a programming or
@@ -124,7 +112,7 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
     auto* notifier = new QSocketNotifier(signal_pipe[0], QSocketNotifier::Read, &window);
     QObject::connect(notifier, &QSocketNotifier::activated, &window, [&window] {
       char c = 0;
-      if (::read(signal_pipe[0], &c, 1) == 1) window.shutDownForSignal(QString::fromLatin1(signalName(c)));
+      if (::read(signal_pipe[0], &c, 1) == 1) window.shutDownForSignal(c);
     });
     struct sigaction action {};
     action.sa_handler = onSignal;

@@ -218,6 +218,7 @@ bool Runner::runOne(const db::TrialRow& row) {
     settings.move_only_when_needed = devices_.replayedLog().has_value();
     TrialControl control;
     control.abort = options_.abort;
+    control.abort_signal = options_.abort_signal;
     control.progress = [&](double f, const char* phase) { progress(spec, attempt, f, phase); };
     if (options_.live) {
       RunProgress where;
@@ -324,7 +325,7 @@ bool Runner::giveUp(db::RowId) {
 }
 
 StopCause Runner::byOperator() {
-  return stopCause(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator");
+  return abortCause(options_.abort_signal ? options_.abort_signal->load() : 0);
 }
 
 bool Runner::isDeviceTrouble(FailureKind kind) {

@@ -133,6 +133,7 @@ bool Runner::runGroup(const std::vector<db::TrialRow>& rows) {
       t.settings.use_sync_latch = devices_.latchCountsUnit(t.unit);
       t.imu = &devices_.unitImu(t.unit);
       t.control.abort = options_.abort;
+      t.control.abort_signal = options_.abort_signal;
       const int a = in_attempt[u];
       t.control.progress = [this, &callbacks, &spec, u, a](double f, const char* phase) {
         const std::lock_guard<std::mutex> lock(callbacks);

@@ -185,6 +185,7 @@ void CampaignSession::open(db::Store store, std::unique_ptr<DeviceSession> devic
 RunSummary CampaignSession::run(RunOptions options) {
   if (!store_ || !devices_) throw std::logic_error("CampaignSession::run before open");
   options.abort = &abort_;
+  options.abort_signal = &abort_signal_;
   options.pause = &pause_;
   options.plan_json = storedPlanJson();
   options.unit_parameters = unit_params_;

@@ -289,6 +289,8 @@ std::string causeSentence(const StopCause& c, bool simulated_table) {
     case FailureKind::kImuEnded:
       return "the IMU data ended: the replayed log ran out or the bus closed";
     case FailureKind::kAborted:
+      // A signal is not the operator: an auditor reads a logout's SIGHUP as such (abortCause).
+      if (!c.action.empty()) return "aborted by " + c.action + " sent to the program; the campaign stays resumable";
       return "aborted by the operator";
     case FailureKind::kInternal:
       return "the bench hit an internal error";

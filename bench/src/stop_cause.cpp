@@ -1,5 +1,6 @@
 #include "nf/bench/stop_cause.h"
 
+#include <csignal>
 #include <stdexcept>
 #include <utility>
 
@@ -27,6 +28,25 @@ StopCause stopCause(FailureKind kind, DeviceRole device, const std::exception& e
     if (hal_error->whileConnecting()) c.action = "connect";
   }
   return c;
+}
+
+std::string signalName(int signal_number) {
+  switch (signal_number) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return "signal " + std::to_string(signal_number);
+  }
+}
+
+StopCause abortCause(int signal_number) {
+  if (signal_number == 0) return stopCause(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator");
+  const std::string name = signalName(signal_number);
+  return stopCause(FailureKind::kAborted, DeviceRole::kNone, "aborted by " + name + " sent to the program", name);
 }
 
 namespace {

@@ -226,8 +226,8 @@ class LiveTrial {
   static TrialFailure failure(FailureKind kind, DeviceRole device, std::string detail, std::string action = {}) {
     return TrialFailure{stopCause(kind, device, std::move(detail), std::move(action))};
   }
-  static TrialFailure aborted() {
-    return failure(FailureKind::kAborted, DeviceRole::kOperator, "aborted by the operator");
+  TrialFailure aborted() const {
+    return TrialFailure{abortCause(control_.abort_signal ? control_.abort_signal->load() : 0)};
   }
 
   /// An IMU read whose device errors are named as the IMU's.

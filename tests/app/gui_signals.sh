@@ -65,6 +65,9 @@ for sig in TERM HUP INT; do
   grep -q "abort" "$tmp/$sig-events.csv" || fail "SIG$sig: no abort in the stored events: $(cat "$tmp/$sig-events.csv")"
   grep -q "SIG$sig received" "$tmp/$sig-events.csv" ||
     fail "SIG$sig: the stored trail does not say which signal stopped the run: $(cat "$tmp/$sig-events.csv")"
+  # The runner's own abort line (the trial's stored cause) names the signal too, not the operator.
+  grep -q "aborted by SIG$sig sent to the program" "$tmp/$sig-events.csv" ||
+    fail "SIG$sig: the abort's cause does not name the signal: $(cat "$tmp/$sig-events.csv")"
 
   # The relaunch resumes campaign 1: the same database ends with one campaign, completed.
   "$NFBENCH_GUI" --sim --campaign "$tmp/paced.json" --db "$db" --autostart --quit-when-done \

@@ -8,11 +8,13 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -309,6 +311,41 @@ TEST(CampaignSession, PausesResumesAndAbortsThroughTheSession) {
   EXPECT_EQ(s.stop.detail, "aborted by the operator");
   const std::vector<std::string> want = {"campaign", "pause", "resume", "trial", "trial", "abort"};
   EXPECT_EQ(events, want);
+}
+
+// A signal (a logout's SIGHUP) mid-trial is not the operator: the aborted trial, the run's stop and
+// the stored trail name the signal, so an auditor does not read "aborted by the operator".
+TEST(CampaignSession, ASignalsAbortNamesTheSignalNotTheOperator) {
+  const CampaignPlan plan = smallPlan();
+  CampaignSession session(PlanFile{plan, ".", ""});
+  session.open(db::Store::open(":memory:"), std::make_unique<DirectDevices>(plan));
+  std::mutex mutex;
+  std::vector<db::EventRecord> aborts;
+  std::optional<StopCause> trial_cause;
+  RunOptions o = quickOptions();
+  o.progress = [&](const RunProgress& p) {
+    if (p.trial_fraction > 0.2) session.abort(SIGHUP);
+  };
+  o.event = [&](const db::EventRecord& e) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (e.kind == "abort") aborts.push_back(e);
+  };
+  o.trial_done = [&](db::RowId, const TrialResult& r) { trial_cause = r.cause; };
+  const RunSummary s = session.run(o);
+  EXPECT_EQ(s.outcome, RunOutcome::kAborted) << s.stop.detail;
+  EXPECT_EQ(s.stop.kind, FailureKind::kAborted);
+  EXPECT_EQ(s.stop.action, "SIGHUP");
+  EXPECT_EQ(s.stop.device, DeviceRole::kNone) << "a signal is not the operator";
+  EXPECT_EQ(s.stop.detail, "aborted by SIGHUP sent to the program");
+  ASSERT_TRUE(trial_cause.has_value()) << "the trial never ended";
+  EXPECT_EQ(trial_cause->action, "SIGHUP");
+  EXPECT_EQ(trial_cause->detail, "aborted by SIGHUP sent to the program");
+  ASSERT_FALSE(aborts.empty());
+  ASSERT_TRUE(aborts.back().cause.has_value());
+  EXPECT_EQ(aborts.back().cause->action, "SIGHUP");
+  EXPECT_EQ(aborts.back().cause->device, "");
+  EXPECT_EQ(abortCause(SIGTERM).detail, "aborted by SIGTERM sent to the program");
+  EXPECT_EQ(abortCause(0).device, DeviceRole::kOperator);
 }
 
 // Records what the observer sees, and holds the run at the trial's kHoldAtRead-th table read (the

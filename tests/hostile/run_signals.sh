@@ -52,6 +52,9 @@ sigint_case() {
     [ "$(q "$db" "select count(*) from trials where status = 'aborted'")" = 1 ] ||
       fail "$name: trials $(q "$db" "select group_concat(status) from trials"), expected one aborted"
     [ "$(q "$db" "select count(*) from trials where status = 'running'")" = 0 ] || fail "$name: a trial left running"
+    # The stored cause names the signal, not the operator: a logout is not someone pressing Abort.
+    [ "$(q "$db" "select stop_action from trials where status = 'aborted'")" = "SIG$sig" ] ||
+      fail "$name: stored cause $(q "$db" "select stop_device, stop_action, last_error from trials where status = 'aborted'")"
   fi
   "$NFBENCH" run --campaign "$plan_file" --db "$db" --quiet --resume >"$tmp/$name.out" 2>"$tmp/$name.err" ||
     fail "$name: --resume exited $?: $(cat "$tmp/$name.err")"

@@ -90,7 +90,7 @@ class BenchWorker::Running {
   Running(BenchWorker& worker, bench::CampaignSession& session) : worker_(worker) {
     std::lock_guard<std::mutex> lock(worker_.session_mutex_);
     if (worker_.pause_) session.pause();
-    if (worker_.abort_) session.abort();
+    if (worker_.abort_) session.abort(worker_.abort_signal_);
     worker_.session_ = &session;
   }
   Running(const Running&) = delete;
@@ -123,10 +123,11 @@ void BenchWorker::setPaused(bool paused) {
   }
 }
 
-void BenchWorker::requestAbort() {
+void BenchWorker::requestAbort(int signal_number) {
   std::lock_guard<std::mutex> lock(session_mutex_);
+  if (!abort_) abort_signal_ = signal_number;
   abort_ = true;
-  if (session_) session_->abort();
+  if (session_) session_->abort(signal_number);
 }
 
 bool BenchWorker::emergencyStop() {
@@ -224,6 +225,7 @@ void BenchWorker::run(const CampaignJob& job) {
   {
     std::lock_guard<std::mutex> lock(session_mutex_);
     abort_ = false;
+    abort_signal_ = 0;
   }
   running_.store(true);
   {

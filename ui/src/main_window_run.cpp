@@ -244,7 +244,8 @@ void MainWindow::showResumeQueue() {
   }
 }
 
-void MainWindow::shutDownForSignal(const QString& signal_name) {
+void MainWindow::shutDownForSignal(int signal_number) {
+  const QString signal_name = QString::fromStdString(bench::signalName(signal_number));
   if (campaign_->isRunning()) {
     // Stored in the campaign's trail too: an auditor reads why the trial was aborted (a logout, a
     // shutdown, a terminal closed), not only that it was.
@@ -253,7 +254,7 @@ void MainWindow::shutDownForSignal(const QString& signal_name) {
                           "and aborting the running trial; the campaign stays resumable",
                       "abort");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
-    worker_->requestAbort();
+    worker_->requestAbort(signal_number);
   }
   saveGeometryForScreen();
   QApplication::exit(campaign_->isRunning() ? 1 : 0);

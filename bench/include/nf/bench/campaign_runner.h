@@ -126,6 +126,8 @@ struct RunOptions {
   std::string
       bench_id;  ///< the bench in a lab of benches (docs/lab-store.md); "" = the plan's bench_id, else the host name
   const std::atomic<bool>* abort = nullptr;  ///< SIGINT: stop the table, mark the trial aborted, return
+  /// Who raised abort: 0 the operator, else the signal's number (abortCause); read once abort is set.
+  const std::atomic<int>* abort_signal = nullptr;
   const std::atomic<bool>* pause = nullptr;  ///< hold before the next trial while set
   /// progress, live and event: on the runner's thread, and with several units during a trial from
   /// the units' own threads too, one call at a time (the runner holds one lock around each), so

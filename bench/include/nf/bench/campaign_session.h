@@ -95,9 +95,13 @@ class CampaignSession {
   void pause() { pause_.store(true); }
   void resume() { pause_.store(false); }
   bool paused() const { return pause_.load(); }
-  /// Stop the table, mark the running trial aborted, end the run (resumable). A lock-free store:
-  /// safe in a signal handler.
-  void abort() { abort_.store(true); }
+  /// Stop the table, mark the running trial aborted, end the run (resumable). signal_number: the
+  /// signal that asked (its name is stored as the cause, abortCause), 0 for the operator; the first
+  /// abort's asker is kept. Lock-free stores: safe in a signal handler.
+  void abort(int signal_number = 0) {
+    if (!abort_.load()) abort_signal_.store(signal_number);
+    abort_.store(true);
+  }
   /// The flag abort() sets, for the store's stop handler (db::setStopFlag).
   const std::atomic<bool>& abortFlag() const { return abort_; }
   /// E-stops the running trial's turntable; the runner then pauses the campaign ("emergency stop",
@@ -123,6 +127,8 @@ class CampaignSession {
   std::unique_ptr<WatchedDevices> devices_;
   DeviceObserver* observer_ = nullptr;
   std::atomic<bool> abort_{false};
+  std::atomic<int> abort_signal_{0};
+  static_assert(std::atomic<int>::is_always_lock_free);
   std::atomic<bool> pause_{false};
   // The running trial's turntable, for emergencyStop() from any thread: set on the run's thread
   // for exactly the time the trial holds it (a simulated session makes a fresh table per attempt,

@@ -98,6 +98,14 @@ StopCause stopCause(FailureKind kind, DeviceRole device, std::string detail, std
 /// and whether it ended a connect; any other exception gives the kind and detail only.
 StopCause stopCause(FailureKind kind, DeviceRole device, const std::exception& error, std::string detail);
 
+/// "SIGINT", "SIGTERM", "SIGHUP", else "signal N": how the stored trail and the logs name a signal.
+std::string signalName(int signal_number);
+
+/// An abort's cause. signal_number 0: the operator (Abort, F12 between trials, a quit); else the
+/// signal that stopped the program (a closed terminal's SIGHUP, a shutdown's SIGTERM, Ctrl-C), named
+/// in `action` ("SIGHUP") so the stored trail says which, not "the operator" for a logout.
+StopCause abortCause(int signal_number);
+
 /// The cause as the store's columns keep it, and back. fromStored throws std::runtime_error naming
 /// the column when a name is not one of this build's (a file written by a newer nfbench).
 db::StoredStopCause toStored(const StopCause& cause);

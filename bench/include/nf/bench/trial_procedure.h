@@ -162,7 +162,8 @@ struct LiveSample {
 };
 
 struct TrialControl {
-  const std::atomic<bool>* abort = nullptr;  ///< set from any thread: stop the table, mark aborted
+  const std::atomic<bool>* abort = nullptr;        ///< set from any thread: stop the table, mark aborted
+  const std::atomic<int>* abort_signal = nullptr;  ///< who set abort (RunOptions::abort_signal)
   /// Progress: fraction of the trial in [0, 1] and the phase name; called at most a few times per
   /// IMU second.
   std::function<void(double fraction, const char* phase)> progress;

@@ -112,9 +112,9 @@ class BenchWorker : public QObject {
   ~BenchWorker() override;
 
   /// Thread-safe: the running session's pause (held before the next trial; kept for the next run)
-  /// and abort (at once).
+  /// and abort (at once; signal_number as CampaignSession::abort: 0 the operator, else the signal).
   void setPaused(bool paused);
-  void requestAbort();
+  void requestAbort(int signal_number = 0);
   bool running() const { return running_.load(); }
   /// Any thread (never blocks on the worker): the running session's emergencyStop(): e-stops the
   /// running trial's turntable (the runner then pauses the campaign), or between trials aborts the
@@ -163,6 +163,7 @@ class BenchWorker : public QObject {
   bench::CampaignSession* session_ = nullptr;
   bool pause_ = false;
   bool abort_ = false;
+  int abort_signal_ = 0;
 
   std::mutex live_mutex_;
   std::vector<LiveBatch> live_;    // one per unit

@@ -101,8 +101,8 @@ class MainWindow : public QMainWindow {
   static QSize firstSize(const QSize& available, const QSize& minimum);
   /// SIGTERM, SIGHUP or SIGINT to the app (a logout, a shutdown): as the CLI does, the table is
   /// stopped, the running trial marked aborted and the campaign left resumable; then the app quits
-  /// without asking.
-  void shutDownForSignal(const QString& signal_name);
+  /// without asking. The trial's stored cause names the signal (bench::abortCause).
+  void shutDownForSignal(int signal_number);
   /// File > Save a copy of the database: one self-contained file (no -wal beside it) through
   /// SQLite's backup API, safe while a campaign writes; never over an existing file. Runs off the
   /// GUI thread; copyEnded says how it went (also in the event log).
