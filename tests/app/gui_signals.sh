@@ -65,6 +65,8 @@ for sig in TERM HUP INT; do
   grep -q "abort" "$tmp/$sig-events.csv" || fail "SIG$sig: no abort in the stored events: $(cat "$tmp/$sig-events.csv")"
   grep -q "SIG$sig received" "$tmp/$sig-events.csv" ||
     fail "SIG$sig: the stored trail does not say which signal stopped the run: $(cat "$tmp/$sig-events.csv")"
+  grep "SIG$sig received" "$tmp/$sig-events.csv" | grep -q "(by " &&
+    fail "SIG$sig: the signal's line is put on an operator: $(grep "SIG$sig received" "$tmp/$sig-events.csv")"
   # The runner's own abort line (the trial's stored cause) names the signal too, not the operator.
   grep -q "aborted by SIG$sig sent to the program" "$tmp/$sig-events.csv" ||
     fail "SIG$sig: the abort's cause does not name the signal: $(cat "$tmp/$sig-events.csv")"

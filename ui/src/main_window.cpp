@@ -580,8 +580,11 @@ void MainWindow::emergencyStop() {
 void MainWindow::logOperatorAction(const QString& action, const QString& kind) {
   QString who = operator_name_;
   if (who.isEmpty()) who = UnitUnderTestDialog::initialValues({}).operator_name;
-  if (who.isEmpty()) who = "operator not entered";
-  const QString line = QString("%1 (by %2)").arg(action, who);
+  if (who.isEmpty()) who = "an operator who gave no name";
+  logBenchAction(QString("%1 (by %2)").arg(action, who), kind);
+}
+
+void MainWindow::logBenchAction(const QString& line, const QString& kind) {
   event_log_->append(kind, line);
   // Stored with the campaign the table serves (the running one, else the latest): the events
   // table belongs to campaigns, and an auditor reads a campaign's trail.

@@ -249,10 +249,10 @@ void MainWindow::shutDownForSignal(int signal_number) {
   if (campaign_->isRunning()) {
     // Stored in the campaign's trail too: an auditor reads why the trial was aborted (a logout, a
     // shutdown, a terminal closed), not only that it was.
-    logOperatorAction(signal_name +
-                          " received (a logout, a shutdown or a closed terminal): stopping the table "
-                          "and aborting the running trial; the campaign stays resumable",
-                      "abort");
+    logBenchAction(signal_name +
+                       " received (a logout, a shutdown or a closed terminal): stopping the table "
+                       "and aborting the running trial; the campaign stays resumable",
+                   "abort");
     // The destructor waits for the worker, which stops the table and marks the trial aborted.
     worker_->requestAbort(signal_number);
   }

@@ -149,6 +149,9 @@ class MainWindow : public QMainWindow {
   // Shown, and stored with the campaign the table serves, with the operator's name; `kind` is the
   // stored event's ("operator", "estop", "abort").
   void logOperatorAction(const QString& action, const QString& kind = "operator");
+  /// What the program did on its own (a signal's stop), stored in the trail as the operator's
+  /// actions are, but without "(by …)": nobody at the bench asked for it.
+  void logBenchAction(const QString& line, const QString& kind);
   void saveGeometryForScreen();
   void onFinished(qint64 campaign_id, bool completed, const bench::StopCause& stop,
                   const std::shared_ptr<const bench::StoredReport>& report);
