@@ -324,7 +324,7 @@ bool Runner::giveUp(db::RowId) {
   return true;  // the campaign goes on
 }
 
-StopCause Runner::byOperator() {
+StopCause Runner::byOperator() const {
   return abortCause(options_.abort_signal ? options_.abort_signal->load() : 0);
 }
 

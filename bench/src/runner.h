@@ -108,7 +108,7 @@ class Runner {
               const std::string& started, TrialResult& result, std::vector<db::EventRecord>& events,
               PredictionCache* cache = nullptr);
   bool giveUp(db::RowId);
-  static StopCause byOperator();
+  StopCause byOperator() const;
   /// Whether the devices are suspect after this failure: the runner waits for them to recover.
   static bool isDeviceTrouble(FailureKind kind);
   bool stopAborted(std::optional<db::RowId> trial, const StopCause& cause);
