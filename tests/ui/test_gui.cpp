@@ -554,7 +554,7 @@ TEST_F(GuiTest, TheAnalysisTabKeepsTheOperatorsParametersWhenARunEnds) {
 // the panels' share) holds the window's minimum in every state of a run, and there every table
 // shows all its columns and rows without a horizontal scroll or a cut header or cell, on every tab
 // and on every sub-tab of Results and Analysis; every label shows its whole text; a long stop
-// message wraps instead of widening the window. Measured with the font of an X desktop (the issue's
+// message wraps instead of widening the window. Measured with the font of an X desktop (an operator's
 // screens) at 1024x768 and 1280x800, and with the offscreen platform's wider one at 1920x1080, so
 // the widths are the widgets' own font metrics whatever platform the test runs on.
 struct Screen {
@@ -648,7 +648,7 @@ TEST_P(NothingIsClipped, InEveryStateOfARunOnEveryTab) {
     EXPECT_LE(minimum.height(), room.height())
         << "the window's minimum is taller than the screen has room for:" << tabs;
     EXPECT_EQ(window.size(), room) << "the window grew to " << window.width() << "x" << window.height();
-    // A day's trail is read in the docked log: at least four of its rows show (the issue found
+    // A day's trail is read in the docked log: at least four of its rows show (a walk found
     // 1.5 at 1024x768, and the tabs' minimum left its splitter nothing to give).
     const auto* log = window.eventDock()->findChild<QTableView*>();
     ASSERT_NE(log, nullptr);

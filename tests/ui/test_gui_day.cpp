@@ -289,7 +289,7 @@ TEST_F(GuiTest, TheAnalysisFormStartsFromTheLoadedPlan) {
   EXPECT_NEAR(shown.site.latitude, expected.site.latitude, 1e-9);
 }
 
-// Issue 24 item 4 as it was found: a database opened through File > Open database, campaigns run
+// The case as it was found: a database opened through File > Open database, campaigns run
 // in it, then an idle Ctrl+Q. The Results tab's read-only connection closed last, SQLite did not
 // checkpoint from it, and the .db alone was 4 KB with no tables. Now it holds every campaign.
 TEST_F(GuiTest, AfterOpenDatabaseTwoRunsAndAnIdleQuitTheDbAloneHoldsEveryCampaign) {

@@ -487,8 +487,8 @@ bool ResultsPanel::showCampaign(long long id) {
   }
 
   // The database id is the trial number's tooltip, not a column: with it the eleven columns ran
-  // past a 1024 px window's right edge, and beside "trial" it was the number the issue found
-  // mistaken for the trial's (the model keeps it, for the exports and the sort).
+  // past a 1024 px window's right edge, and beside "trial" it was the number an operator
+  // mistook for the trial's (the model keeps it, for the exports and the sort).
   impl_->trials_view->setColumnHidden(1, true);
   for (int row = 0; row < impl_->trials->rowCount(); ++row) {
     impl_->trials->item(row, 0)->setToolTip(tr("database id %1").arg(impl_->trials->item(row, 1)->text()));
