@@ -13,6 +13,7 @@
 //
 //   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X]
 //                        [--verbose] [--dump FILE] [--bias]
+//                        [--covariance [--warmup F]]
 // --dump writes one CSV line per record and term (value, lo, hi and resolved at both confidences,
 // and the true-term-set fit's value and 68.3 % interval) for analyses beyond the tables. --bias
 // runs only the analysis of an off-centre true-term-set fit (biasAnalysis) for the classes given.
@@ -244,6 +245,113 @@ void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64
   std::printf("\n");
 }
 
+/// --covariance: the analytic covariance of the σ̂² at the true terms against the scatter of the
+/// generator's records, per τ pair (docs/allan.md, "B's σ"). Per fitted point: the sample variance
+/// over the analytic one, and the sample and analytic correlation with the points 1, 5 and 10
+/// further; then the variance of each coefficient of the true-term-set GLS under the analytic Σ
+/// over what that Σ predicts (the z rms²), and the same variance predicted by the sample
+/// covariance (wᵀ S w / wᵀ Σ w, the same ratio without the coefficients' own scatter). `warmup`
+/// generates (1 + warmup)·n samples and keeps the last n (a flicker record that does not start at
+/// rest).
+void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64_t seed, double warmup) {
+  std::vector<std::int64_t> ms;
+  for (std::int64_t m : perDecadeClusterSizes(n, 10))
+    if (static_cast<double>(n) / static_cast<double>(m) >= 16.0) ms.push_back(m);
+  const auto np = static_cast<Eigen::Index>(ms.size());
+  const NoiseSpec& spec = nc.spec;
+  AvarModel truth;
+  truth.c_n = spec.arw * spec.arw;
+  truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * spec.flicker_b * spec.flicker_b;
+  truth.c_k = spec.rrw * spec.rrw / 3.0;
+  truth.c_gm = spec.gm_sigma * spec.gm_sigma;
+  truth.tau_m = spec.gm_tau_s;
+  const auto extra = static_cast<std::int64_t>(warmup * static_cast<double>(n));
+  Eigen::MatrixXd x(records, np);
+  std::vector<Point> c;
+  for (int r = 0; r < records; ++r) {
+    std::vector<double> y = nf::testing::generateNoise(spec, n + extra, seed + 7919u * static_cast<std::uint64_t>(r));
+    y.erase(y.begin(), y.begin() + static_cast<std::ptrdiff_t>(extra));
+    c = deviation(y, spec.rate_hz, ms);
+    for (Eigen::Index i = 0; i < np; ++i)
+      x(r, i) = c[static_cast<std::size_t>(i)].deviation * c[static_cast<std::size_t>(i)].deviation;
+  }
+  const Eigen::RowVectorXd mean = x.colwise().mean();
+  const Eigen::MatrixXd centred = x.rowwise() - mean;
+  const Eigen::MatrixXd sample = centred.transpose() * centred / (records - 1);
+  const Eigen::MatrixXd cov = avarCovariance(c, n, truth);
+  std::printf("covariance analysis, %s, %lld samples (warm-up %lld), %d records, %lld points\n", nc.name.c_str(),
+              static_cast<long long>(n), static_cast<long long>(extra), records, static_cast<long long>(np));
+  std::printf("| tau [s] | mean/model | var ratio | rho+1 sample/model | rho+5 | rho+10 |\n|---|---|---|---|---|---|\n");
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const double tau = static_cast<double>(ms[static_cast<std::size_t>(i)]) / spec.rate_hz;
+    std::string rho;
+    for (Eigen::Index d : {1, 5, 10}) {
+      if (i + d >= np) {
+        rho += " | —";
+        continue;
+      }
+      const double rs = sample(i, i + d) / std::sqrt(sample(i, i) * sample(i + d, i + d));
+      const double ra = cov(i, i + d) / std::sqrt(cov(i, i) * cov(i + d, i + d));
+      char b[64];
+      std::snprintf(b, sizeof b, " | %.3f/%.3f", rs, ra);
+      rho += b;
+    }
+    double model_avar = truth.c_n / tau + truth.c_b + truth.c_k * tau;
+    if (truth.c_gm > 0.0) model_avar = nf::testing::closedFormAvar(spec, tau);
+    std::printf("| %.4g | %.4f | %.3f%s |\n", tau, mean(i) / model_avar, sample(i, i) / cov(i, i), rho.c_str());
+  }
+  // The true-term-set GLS (N, B, K; the Markov classes: N only with σ_GM's shape at the true τ_m).
+  std::vector<std::string> names;
+  std::vector<Eigen::VectorXd> cols;
+  std::vector<double> true_c;
+  Eigen::VectorXd tau(np);
+  for (Eigen::Index i = 0; i < np; ++i) tau(i) = static_cast<double>(ms[static_cast<std::size_t>(i)]) / spec.rate_hz;
+  if (truth.c_n > 0.0) {
+    names.emplace_back("N");
+    true_c.push_back(truth.c_n);
+    cols.emplace_back(tau.cwiseInverse());
+  }
+  if (truth.c_b > 0.0) {
+    names.emplace_back("B");
+    true_c.push_back(truth.c_b);
+    cols.emplace_back(Eigen::VectorXd::Ones(np));
+  }
+  if (truth.c_k > 0.0) {
+    names.emplace_back("K");
+    true_c.push_back(truth.c_k);
+    cols.emplace_back(tau);
+  }
+  if (truth.c_gm > 0.0) {
+    NoiseSpec unit;
+    unit.rate_hz = spec.rate_hz;
+    unit.gm_sigma = 1.0;
+    unit.gm_tau_s = spec.gm_tau_s;
+    Eigen::VectorXd g(np);
+    for (Eigen::Index i = 0; i < np; ++i) g(i) = nf::testing::closedFormAvar(unit, tau(i));
+    names.emplace_back("sigma_GM^2");
+    true_c.push_back(truth.c_gm);
+    cols.emplace_back(g);
+  }
+  Eigen::MatrixXd design(np, static_cast<Eigen::Index>(cols.size()));
+  for (std::size_t k = 0; k < cols.size(); ++k) design.col(static_cast<Eigen::Index>(k)) = cols[k];
+  const Eigen::MatrixXd ci = cov.inverse();
+  const Eigen::MatrixXd f = (design.transpose() * ci * design).inverse();
+  const Eigen::MatrixXd w = f * design.transpose() * ci;  // rows: the GLS weights of each coefficient
+  const Eigen::MatrixXd est = w * x.transpose();           // coefficients × records
+  std::printf("true-term-set GLS under the model's Sigma: var over predicted (sample of the estimates; by the "
+              "sample covariance)\n");
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    const Eigen::VectorXd e = est.row(kk).transpose();
+    const double m = e.mean();
+    const double v = (e.array() - m).square().sum() / (records - 1);
+    const double by_sample = (w.row(kk) * sample * w.row(kk).transpose())(0, 0);
+    std::printf("  %s: z mean %+.3f, var ratio %.3f (se %.3f), wSw/wCw %.3f\n", names[k].c_str(),
+                (m - true_c[k]) / std::sqrt(f(kk, kk)),
+                v / f(kk, kk), std::sqrt(2.0 / (records - 1)), by_sample / f(kk, kk));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -254,6 +362,8 @@ int main(int argc, char** argv) {
   double penalty = 0.0;  // ModelFitOptions::term_penalty (0: its default)
   bool verbose = false;  // the fit's warnings per record on stderr
   bool bias = false;     // --bias: the true-term-set analysis only
+  bool covariance = false;  // --covariance: the analytic Σ against the records' scatter
+  double warmup = 0.0;      // --warmup F: (1 + F)·n samples generated, the first F·n dropped
   std::string dump_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -266,6 +376,10 @@ int main(int argc, char** argv) {
       seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--bias") {
       bias = true;
+    } else if (a == "--covariance") {
+      covariance = true;
+    } else if (a == "--warmup" && has_value) {
+      warmup = std::atof(argv[++i]);
     } else if (a == "--verbose") {
       verbose = true;
     } else if (a == "--dump" && has_value) {
@@ -277,7 +391,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose] "
-                   "[--dump FILE] [--bias]\n",
+                   "[--dump FILE] [--bias] [--covariance [--warmup F]]\n",
                    argv[0]);
       return 2;
     }
@@ -285,6 +399,14 @@ int main(int argc, char** argv) {
   if (records < 2 || samples < 10000) {
     std::fprintf(stderr, "bench_allan_coverage: --records must be >= 2 and --samples >= 10000\n");
     return 2;
+  }
+  if (covariance) {
+    for (const NoiseClass& nc : classes()) {
+      if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
+      covarianceAnalysis(nc, static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor), records,
+                         seed, warmup);
+    }
+    return 0;
   }
   if (bias) {
     for (const NoiseClass& nc : classes()) {

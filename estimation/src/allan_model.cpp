@@ -521,8 +521,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           unbounded = unbounded || k.mask == best;
           continue;
         }
-        // σ without the misfit's widening (the fits are at scale 1), then widened by it.
-        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref * out.interval_scale;
+        // Under a misfit the candidates are fitted under the covariance with the model-error
+        // floor, which is the misfit's widening: scaling by interval_scale as well widened twice.
+        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref;
         if (!(sd > 0.0)) continue;
         const unsigned without = k.mask & ~(1u << j);
         const bool selected_by_z = !(required & (1u << j)) && without != 0;
@@ -550,6 +551,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     // that model lacks a term the data did not rule out. So the interval of the one kept is its
     // interval in the model with both, under that model's own Σ (extended to the chosen model's
     // value if that lies outside); if the other comes out 0 there, the chosen model is that model.
+    // The model in which the ramp's interval was taken (the chosen one, or the one with K, below).
+    std::pair<unsigned, NoiseFit> ramp_model{best, out.fit};
     if (!misfit && bit_k < allowed.size()) {
       std::size_t bit_b = allowed.size();
       for (std::size_t j = 0; j < allowed.size(); ++j)
@@ -572,6 +575,38 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         Term& mine_t = *mine[allowed[kept]];
         mine_t.lo = std::min(in_both.lo, mine_t.value);
         mine_t.hi = std::max(in_both.hi, mine_t.value);
+        if (allowed[kept] == kR) ramp_model = {best | (1u << other), f};
+      }
+    }
+    // A ramp's interval is taken with Σ at each of its ends, as an unresolved term's bound is: the
+    // ramp's cross term with the noise adds R² Σ_l n(l) C(l) / (K1 K2) to Σ, so the variance of
+    // the long-τ points grows with R itself, and Σ at the fitted R is too small for the upper end
+    // and too large for the lower. With Σ at the fitted R, the ramp's 95 % interval held its truth
+    // in 82 of 100 MEMS + ramp records (68.3 %: 59), missing where R came out low and its σ with
+    // it. Each end is the fixed point of e = ĉ(Σ_e) ± z s(Σ_e), the other terms at the fit's
+    // values: the boundary of the set of R0 that the test of R = R0 under Σ(R0) does not reject.
+    if (!misfit && bit_r < allowed.size() && (best & (1u << bit_r)) && mine[kR]->resolved &&
+        std::isfinite(mine[kR]->hi)) {
+      const FitOptions ramp_options = options_for(ramp_model.first, 1.0);
+      const double z = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
+      Term& ramp = *mine[kR];
+      for (const bool upper : {false, true}) {
+        double end = coefficientFromTerm(kR, upper ? ramp.hi : ramp.lo);
+        if (!upper && !(end > 0.0)) continue;  // a lower end at 0 stays there
+        for (int pass = 0; pass < 4; ++pass) {
+          NoiseFit at = ramp_model.second;
+          at.rate_ramp.value = termFromCoefficient(kR, end);
+          const NoiseFit g = fitWith(range, ramp_options, weighting_of(factor_of(at)));
+          const double c = coefficientFromTerm(kR, g.rate_ramp.value);
+          const double sd = (coefficientFromTerm(kR, g.rate_ramp.hi) - c) / z;
+          if (!(sd > 0.0) || !std::isfinite(sd)) break;
+          const double next = std::max(0.0, upper ? c + z * sd : c - z * sd);
+          const bool settled = std::abs(next - end) <= 0.005 * std::max(end, sd);
+          end = next;
+          if (settled) break;
+        }
+        const double v = coefficientFromTerm(kR, ramp.value);
+        (upper ? ramp.hi : ramp.lo) = termFromCoefficient(kR, upper ? std::max(end, v) : std::min(end, v));
       }
     }
     // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
@@ -612,7 +647,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
       // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
       // coefficient takes the z of its unconstrained fit.
-      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      // At scale 1: under a misfit final_chol carries the model-error floor, the misfit's widening.
+      const FitOptions with_t = options_for(best | (1u << j), 1.0);
       const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
       const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
       auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
@@ -622,8 +658,11 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
         if (!(sd > 0.0)) return term.hi;
         // A clamped coefficient: the z the data gave it without the constraint (z = 0 instead
-        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %).
-        const double z = c_hat > 0.0 ? c_hat / sd : std::min(0.0, unconstrainedZ(range, f, t, l) / out.interval_scale);
+        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %). Not under a
+        // misfit: there the model is rejected, and how far below 0 it puts a term measures the
+        // other terms' overshoot, not the term (the 50-s cycle's Markov bump put B's z so far
+        // below 0 that its bound was 0 under a 30 deg/h floor); the clamp's z = 0 stays.
+        const double z = c_hat > 0.0 ? c_hat / sd : misfit ? 0.0 : std::min(0.0, unconstrainedZ(range, f, t, l));
         return termFromCoefficient(t, sd * selectiveUpperBound(z, a, base.confidence));
       };
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));

@@ -217,6 +217,40 @@ TEST(AllanModel, ABumpTheModelCannotFollowIsFlagged) {
   EXPECT_FALSE(c.fit.warnings.empty());
 }
 
+// Under a misfit the intervals come from the covariance with the model-error floor, which is the
+// misfit's widening (about sqrt(χ²/dof)); they are not scaled by interval_scale on top of it, as
+// they were: N's interval on the band-limited record was then ~interval_scale (2.2) times that of
+// the chosen terms fitted under the same floor. The fixed-term fit below takes Σ from its own
+// terms rather than the largest model's, so the two agree only roughly; the band is the geometric
+// midpoint between once (1) and twice (interval_scale).
+TEST(AllanModel, AMisfitWidensTheIntervalsOnce) {
+  GyroRecordConfig g = adisLike();
+  g.lowpass_hz = 8.0;
+  const Case c = analyse(simulateGyroRecord(g, 12).rate);
+  ASSERT_TRUE(c.fit.misfit);
+  ASSERT_GT(c.fit.model_error, 0.0);
+  ASSERT_GT(c.fit.interval_scale, 1.5);  // else once and twice are too close to tell apart
+  const NoiseFit& f = c.fit.fit;
+  ASSERT_TRUE(f.white_rate.resolved);
+  FitOptions t;
+  t.quantization = f.quantization.resolved;
+  t.bias_instability = f.bias_instability.resolved;
+  t.rate_random_walk = f.rate_random_walk.resolved;
+  t.rate_ramp = f.rate_ramp.resolved;
+  t.gauss_markov = f.markov_sigma.resolved;
+  t.correlated = true;
+  t.num_samples = static_cast<std::int64_t>(c.deg_h.size());
+  t.relative_sigma_floor = c.fit.model_error;
+  const std::vector<Point> range(c.curve.begin() + static_cast<std::ptrdiff_t>(c.fit.first),
+                                 c.curve.begin() + static_cast<std::ptrdiff_t>(c.fit.last) + 1);
+  const NoiseFit floored = fitNoiseTerms(range, t);
+  const double ratio = (f.white_rate.hi - f.white_rate.lo) / (floored.white_rate.hi - floored.white_rate.lo);
+  std::printf("misfit: N half-width over the floored fixed-term fit's %.3f (interval_scale %.3f)\n", ratio,
+              c.fit.interval_scale);
+  EXPECT_LT(ratio, std::sqrt(c.fit.interval_scale));
+  EXPECT_GT(ratio, 1.0 / std::sqrt(c.fit.interval_scale));
+}
+
 TEST(AllanModel, SixtySecondsIsTooShortForRrw) {
   const Case c = analyse(simulateGyroRecord(adisLike(60.0), 18).rate);
   report("60 s", c);
