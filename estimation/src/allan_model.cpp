@@ -551,8 +551,6 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     // that model lacks a term the data did not rule out. So the interval of the one kept is its
     // interval in the model with both, under that model's own Σ (extended to the chosen model's
     // value if that lies outside); if the other comes out 0 there, the chosen model is that model.
-    // The model in which the ramp's interval was taken (the chosen one, or the one with K, below).
-    std::pair<unsigned, NoiseFit> ramp_model{best, out.fit};
     if (!misfit && bit_k < allowed.size()) {
       std::size_t bit_b = allowed.size();
       for (std::size_t j = 0; j < allowed.size(); ++j)
@@ -575,38 +573,6 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         Term& mine_t = *mine[allowed[kept]];
         mine_t.lo = std::min(in_both.lo, mine_t.value);
         mine_t.hi = std::max(in_both.hi, mine_t.value);
-        if (allowed[kept] == kR) ramp_model = {best | (1u << other), f};
-      }
-    }
-    // A ramp's interval is taken with Σ at each of its ends, as an unresolved term's bound is: the
-    // ramp's cross term with the noise adds R² Σ_l n(l) C(l) / (K1 K2) to Σ, so the variance of
-    // the long-τ points grows with R itself, and Σ at the fitted R is too small for the upper end
-    // and too large for the lower. With Σ at the fitted R, the ramp's 95 % interval held its truth
-    // in 82 of 100 MEMS + ramp records (68.3 %: 59), missing where R came out low and its σ with
-    // it. Each end is the fixed point of e = ĉ(Σ_e) ± z s(Σ_e), the other terms at the fit's
-    // values: the boundary of the set of R0 that the test of R = R0 under Σ(R0) does not reject.
-    if (!misfit && bit_r < allowed.size() && (best & (1u << bit_r)) && mine[kR]->resolved &&
-        std::isfinite(mine[kR]->hi)) {
-      const FitOptions ramp_options = options_for(ramp_model.first, 1.0);
-      const double z = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
-      Term& ramp = *mine[kR];
-      for (const bool upper : {false, true}) {
-        double end = coefficientFromTerm(kR, upper ? ramp.hi : ramp.lo);
-        if (!upper && !(end > 0.0)) continue;  // a lower end at 0 stays there
-        for (int pass = 0; pass < 4; ++pass) {
-          NoiseFit at = ramp_model.second;
-          at.rate_ramp.value = termFromCoefficient(kR, end);
-          const NoiseFit g = fitWith(range, ramp_options, weighting_of(factor_of(at)));
-          const double c = coefficientFromTerm(kR, g.rate_ramp.value);
-          const double sd = (coefficientFromTerm(kR, g.rate_ramp.hi) - c) / z;
-          if (!(sd > 0.0) || !std::isfinite(sd)) break;
-          const double next = std::max(0.0, upper ? c + z * sd : c - z * sd);
-          const bool settled = std::abs(next - end) <= 0.005 * std::max(end, sd);
-          end = next;
-          if (settled) break;
-        }
-        const double v = coefficientFromTerm(kR, ramp.value);
-        (upper ? ramp.hi : ramp.lo) = termFromCoefficient(kR, upper ? std::max(end, v) : std::min(end, v));
       }
     }
     // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its

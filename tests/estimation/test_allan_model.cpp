@@ -215,6 +215,12 @@ TEST(AllanModel, ABumpTheModelCannotFollowIsFlagged) {
   EXPECT_TRUE(c.fit.misfit);
   EXPECT_GT(c.fit.interval_scale, 1.0);
   EXPECT_FALSE(c.fit.warnings.empty());
+  // B left out under the misfit (the Markov term fitted to the cycle overshoots the floor): its
+  // bound is not 0, which the rejected model's negative extrapolation of B would make it.
+  const Term& b = c.fit.fit.bias_instability;
+  if (!b.resolved) {
+    EXPECT_GT(b.hi, 0.0);
+  }
 }
 
 // Under a misfit the intervals come from the covariance with the model-error floor, which is the
