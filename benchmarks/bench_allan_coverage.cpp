@@ -281,7 +281,8 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
   const Eigen::MatrixXd cov = avarCovariance(c, n, truth);
   std::printf("covariance analysis, %s, %lld samples (warm-up %lld), %d records, %lld points\n", nc.name.c_str(),
               static_cast<long long>(n), static_cast<long long>(extra), records, static_cast<long long>(np));
-  std::printf("| tau [s] | mean/model | var ratio | rho+1 sample/model | rho+5 | rho+10 |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| tau [s] | mean/model | var ratio | rho+1 sample/model | rho+5 | rho+10 |\n|---|---|---|---|---|---|\n");
   for (Eigen::Index i = 0; i < np; ++i) {
     const double tau = static_cast<double>(ms[static_cast<std::size_t>(i)]) / spec.rate_hz;
     std::string rho;
@@ -337,9 +338,10 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
   const Eigen::MatrixXd ci = cov.inverse();
   const Eigen::MatrixXd f = (design.transpose() * ci * design).inverse();
   const Eigen::MatrixXd w = f * design.transpose() * ci;  // rows: the GLS weights of each coefficient
-  const Eigen::MatrixXd est = w * x.transpose();           // coefficients × records
-  std::printf("true-term-set GLS under the model's Sigma: var over predicted (sample of the estimates; by the "
-              "sample covariance)\n");
+  const Eigen::MatrixXd est = w * x.transpose();          // coefficients × records
+  std::printf(
+      "true-term-set GLS under the model's Sigma: var over predicted (sample of the estimates; by the "
+      "sample covariance)\n");
   for (std::size_t k = 0; k < names.size(); ++k) {
     const auto kk = static_cast<Eigen::Index>(k);
     const Eigen::VectorXd e = est.row(kk).transpose();
@@ -347,8 +349,8 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
     const double v = (e.array() - m).square().sum() / (records - 1);
     const double by_sample = (w.row(kk) * sample * w.row(kk).transpose())(0, 0);
     std::printf("  %s: z mean %+.3f, var ratio %.3f (se %.3f), wSw/wCw %.3f\n", names[k].c_str(),
-                (m - true_c[k]) / std::sqrt(f(kk, kk)),
-                v / f(kk, kk), std::sqrt(2.0 / (records - 1)), by_sample / f(kk, kk));
+                (m - true_c[k]) / std::sqrt(f(kk, kk)), v / f(kk, kk), std::sqrt(2.0 / (records - 1)),
+                by_sample / f(kk, kk));
   }
 }
 
@@ -359,9 +361,9 @@ int main(int argc, char** argv) {
   std::int64_t samples = 1000000;
   std::uint64_t seed = 20261224;
   std::vector<std::string> only;
-  double penalty = 0.0;  // ModelFitOptions::term_penalty (0: its default)
-  bool verbose = false;  // the fit's warnings per record on stderr
-  bool bias = false;     // --bias: the true-term-set analysis only
+  double penalty = 0.0;     // ModelFitOptions::term_penalty (0: its default)
+  bool verbose = false;     // the fit's warnings per record on stderr
+  bool bias = false;        // --bias: the true-term-set analysis only
   bool covariance = false;  // --covariance: the analytic Σ against the records' scatter
   double warmup = 0.0;      // --warmup F: (1 + F)·n samples generated, the first F·n dropped
   std::string dump_path;
@@ -403,8 +405,8 @@ int main(int argc, char** argv) {
   if (covariance) {
     for (const NoiseClass& nc : classes()) {
       if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
-      covarianceAnalysis(nc, static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor), records,
-                         seed, warmup);
+      covarianceAnalysis(nc, static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor), records, seed,
+                         warmup);
     }
     return 0;
   }
