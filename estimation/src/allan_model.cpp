@@ -108,6 +108,46 @@ double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t,
   return x(nc - 1) / std::sqrt(var);
 }
 
+/// `f` with term t held at `value` and its other free coefficients (> 0) re-solved by GLS under
+/// Σ = L Lᵀ given it (a coefficient that comes out negative is set to 0), τ_m at f's: the model
+/// that follows the curve with t there.
+NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l) {
+  Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate, &NoiseFit::bias_instability,
+                                        &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
+  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
+  (f.*members[t]).value = value;
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
+  }
+  if (cols.empty()) return f;
+  const auto np = static_cast<Eigen::Index>(range.size());
+  const auto nc = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc);
+  Eigen::VectorXd rest(np);
+  const double c_t = coefficientFromTerm(t, value);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = range[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
+    rest(i) = p.deviation * p.deviation - c_t * basis(t, p.tau, tau_m);
+  }
+  const auto lower = l.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(design);
+  const Eigen::VectorXd b = lower.solve(rest);
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  for (Eigen::Index k = 0; k < nc; ++k)
+    if (!(scale(k) > 0.0)) return f;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::VectorXd x = (a.transpose() * a).ldlt().solve(a.transpose() * b).cwiseQuotient(scale);
+  for (Eigen::Index k = 0; k < nc; ++k) {
+    const int u = cols[static_cast<std::size_t>(k)];
+    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(k)));
+  }
+  return f;
+}
+
 bool whiteLike(NoiseType n) {
   return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
 }
@@ -656,6 +696,30 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
     *slots[t] = bound;
+  }
+  // A resolved ramp's variance is its cross term with the noise (docs/allan.md, "The covariance of
+  // the estimates"), which carries the rate's drift over the record and so scales with the RRW:
+  // with Σ at K's estimate, R is as precise as K is small, and where R takes the whole rise K comes
+  // out near 0 and R's interval shrinks to a few per cent (five of eight 95 % misses in 40 MEMS +
+  // ramp records). K is a nuisance parameter of R's Σ whose value the data leave open up to K's own
+  // upper end at the same confidence (its bound, or its interval's hi if resolved): R's interval
+  // is the union of those at each K in [0, K_hi] (the projection of the joint confidence set onto
+  // R), and as R's half-width grows with K that union is the interval at Σ of the model with both
+  // and K at K_hi, joined with the one already given.
+  if (!misfit && bit_r < allowed.size() && bit_k < allowed.size() && (best & (1u << bit_r)) &&
+      out.fit.rate_ramp.resolved && !(excluded & (1u << bit_k)) && fits_points(best | (1u << bit_k))) {
+    const double k_hi = std::max(out.fit.rate_random_walk.value, out.fit.rate_random_walk.hi);
+    if (std::isfinite(k_hi) && k_hi > 0.0) {
+      const FitOptions both = options_for(best | (1u << bit_k), 1.0);
+      NoiseFit at = fitWith(range, both, weighting_of(final_chol));
+      if (k_hi > at.rate_random_walk.value) at = heldAt(range, at, kK, k_hi, final_chol);
+      const Eigen::MatrixXd l = factor_of(at);
+      const Term r_at = fitWith(range, both, weighting_of(l)).rate_ramp;
+      if (std::isfinite(r_at.hi) && r_at.hi > 0.0) {
+        out.fit.rate_ramp.lo = std::min(out.fit.rate_ramp.lo, r_at.lo);
+        out.fit.rate_ramp.hi = std::max(out.fit.rate_ramp.hi, r_at.hi);
+      }
+    }
   }
   if (!out.fit.markov_sigma.resolved || !(out.fit.markov_sigma.value > 0.0)) out.fit.markov_tau = Term{};
   // A curve that never turns up has not shown the long-τ terms; say so rather than leave a bound

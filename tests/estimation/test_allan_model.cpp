@@ -420,6 +420,30 @@ TEST(AllanModelHonestyOneRecord, GaussMarkovBumpIsFittedAsGaussMarkov) {
   EXPECT_FALSE(r.fit.fit.bias_instability.resolved);
   EXPECT_FALSE(r.fit.fit.rate_random_walk.resolved);
 }
+
+// A ramp's variance is its cross term with the noise, which scales with the RRW. Where the ramp
+// takes the whole rise K comes out 0, and with Σ at that K the ramp's 95 % interval was ±5 % and
+// missed its truth (the coverage benchmark's MEMS + ramp record 31: [0.0368, 0.0406] deg/h/s
+// against 0.0314). K's own upper bound holds its truth, and R's interval, with Σ at a K the data
+// cannot exclude, holds R's.
+TEST(AllanModelHonestyOneRecord, RampIntervalCarriesTheRrwTheDataAllow) {
+  constexpr std::int64_t kSamples = 1000000;
+  constexpr double kRamp = 0.0314;  // deg/h/s; its AVAR R²τ²/2 is 4× the RRW's at 300 s
+  const NoiseSpec s = memsLike();
+  std::vector<double> y = nf::testing::generateNoise(s, kSamples, 20261224u + 7919u * 31u);
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] += kRamp * static_cast<double>(i) / s.rate_hz;
+  ModelFitOptions o;
+  o.num_samples = kSamples;
+  o.terms.confidence = 0.95;
+  const ModelFit fit = fitNoiseModel(deviation(y, s.rate_hz, perDecadeClusterSizes(kSamples, 10)), o);
+  ASSERT_FALSE(fit.misfit);
+  ASSERT_TRUE(fit.fit.rate_ramp.resolved);
+  ASSERT_FALSE(fit.fit.rate_random_walk.resolved);
+  EXPECT_GE(fit.fit.rate_random_walk.hi, s.rrw);
+  EXPECT_LE(fit.fit.rate_ramp.lo, kRamp);
+  EXPECT_GE(fit.fit.rate_ramp.hi, kRamp);
+}
+
 // A curve that dips far below a flat floor over a few points (the Xsens record: the model
 // 2.5–4× above the data at 200–500 s): B's floor alone, 0.664 B in ADEV, would lie above what
 // those points allow, so B is not resolved, its upper bound is what the dip allows, and the fit
