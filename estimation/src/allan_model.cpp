@@ -704,8 +704,10 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // ramp records). K is a nuisance parameter of R's Σ whose value the data leave open up to K's own
   // upper end at the same confidence (its bound, or its interval's hi if resolved): R's interval
   // is the union of those at each K in [0, K_hi] (the projection of the joint confidence set onto
-  // R), and as R's half-width grows with K that union is the interval at Σ of the model with both
-  // and K at K_hi, joined with the one already given.
+  // R), and as R's half-width grows with K that union is the interval at Σ of the model with both,
+  // K held at K_hi and the other terms re-solved given it, joined with the one already given. With
+  // R left at its fit instead, that model lies above the curve at long τ and its Σ is too large
+  // everywhere (R covered 99 % at 95 % of 200 records, its lower end 0 in half).
   if (!misfit && bit_r < allowed.size() && bit_k < allowed.size() && (best & (1u << bit_r)) &&
       out.fit.rate_ramp.resolved && !(excluded & (1u << bit_k)) && fits_points(best | (1u << bit_k))) {
     const double k_hi = std::max(out.fit.rate_random_walk.value, out.fit.rate_random_walk.hi);
