@@ -108,6 +108,46 @@ double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t,
   return x(nc - 1) / std::sqrt(var);
 }
 
+/// `f` with term t held at `value` and its other free coefficients (> 0) re-solved by GLS under
+/// Σ = L Lᵀ given it (a coefficient that comes out negative is set to 0), τ_m at f's: the model
+/// that follows the curve with t there.
+NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l) {
+  Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate, &NoiseFit::bias_instability,
+                                        &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
+  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
+  (f.*members[t]).value = value;
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
+  }
+  if (cols.empty()) return f;
+  const auto np = static_cast<Eigen::Index>(range.size());
+  const auto nc = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc);
+  Eigen::VectorXd rest(np);
+  const double c_t = coefficientFromTerm(t, value);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = range[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
+    rest(i) = p.deviation * p.deviation - c_t * basis(t, p.tau, tau_m);
+  }
+  const auto lower = l.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(design);
+  const Eigen::VectorXd b = lower.solve(rest);
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  for (Eigen::Index k = 0; k < nc; ++k)
+    if (!(scale(k) > 0.0)) return f;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::VectorXd x = (a.transpose() * a).ldlt().solve(a.transpose() * b).cwiseQuotient(scale);
+  for (Eigen::Index k = 0; k < nc; ++k) {
+    const int u = cols[static_cast<std::size_t>(k)];
+    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(k)));
+  }
+  return f;
+}
+
 bool whiteLike(NoiseType n) {
   return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
 }
@@ -521,8 +561,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           unbounded = unbounded || k.mask == best;
           continue;
         }
-        // σ without the misfit's widening (the fits are at scale 1), then widened by it.
-        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref * out.interval_scale;
+        // Under a misfit the candidates are fitted under the covariance with the model-error
+        // floor, which is the misfit's widening: scaling by interval_scale as well widened twice.
+        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref;
         if (!(sd > 0.0)) continue;
         const unsigned without = k.mask & ~(1u << j);
         const bool selected_by_z = !(required & (1u << j)) && without != 0;
@@ -612,7 +653,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
       // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
       // coefficient takes the z of its unconstrained fit.
-      const FitOptions with_t = options_for(best | (1u << j), out.interval_scale);
+      // At scale 1: under a misfit final_chol carries the model-error floor, the misfit's widening.
+      const FitOptions with_t = options_for(best | (1u << j), 1.0);
       const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
       const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
       auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
@@ -622,8 +664,11 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
         if (!(sd > 0.0)) return term.hi;
         // A clamped coefficient: the z the data gave it without the constraint (z = 0 instead
-        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %).
-        const double z = c_hat > 0.0 ? c_hat / sd : std::min(0.0, unconstrainedZ(range, f, t, l) / out.interval_scale);
+        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %). Not under a
+        // misfit: there the model is rejected, and how far below 0 it puts a term measures the
+        // other terms' overshoot, not the term (the 50-s cycle's Markov bump put B's z so far
+        // below 0 that its bound was 0 under a 30 deg/h floor); the clamp's z = 0 stays.
+        const double z = c_hat > 0.0 ? c_hat / sd : misfit ? 0.0 : std::min(0.0, unconstrainedZ(range, f, t, l));
         return termFromCoefficient(t, sd * selectiveUpperBound(z, a, base.confidence));
       };
       NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
@@ -651,6 +696,32 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
     *slots[t] = bound;
+  }
+  // A resolved ramp's variance is its cross term with the noise (docs/allan.md, "The covariance of
+  // the estimates"), which carries the rate's drift over the record and so scales with the RRW:
+  // with Σ at K's estimate, R is as precise as K is small, and where R takes the whole rise K comes
+  // out near 0 and R's interval shrinks to a few per cent (five of eight 95 % misses in 40 MEMS +
+  // ramp records). K is a nuisance parameter of R's Σ whose value the data leave open up to K's own
+  // upper end at the same confidence (its bound, or its interval's hi if resolved): R's interval
+  // is the union of those at each K in [0, K_hi] (the projection of the joint confidence set onto
+  // R), and as R's half-width grows with K that union is the interval at Σ of the model with both,
+  // K held at K_hi and the other terms re-solved given it, joined with the one already given. With
+  // R left at its fit instead, that model lies above the curve at long τ and its Σ is too large
+  // everywhere (R covered 99 % at 95 % of 200 records, its lower end 0 in half).
+  if (!misfit && bit_r < allowed.size() && bit_k < allowed.size() && (best & (1u << bit_r)) &&
+      out.fit.rate_ramp.resolved && !(excluded & (1u << bit_k)) && fits_points(best | (1u << bit_k))) {
+    const double k_hi = std::max(out.fit.rate_random_walk.value, out.fit.rate_random_walk.hi);
+    if (std::isfinite(k_hi) && k_hi > 0.0) {
+      const FitOptions both = options_for(best | (1u << bit_k), 1.0);
+      NoiseFit at = fitWith(range, both, weighting_of(final_chol));
+      if (k_hi > at.rate_random_walk.value) at = heldAt(range, at, kK, k_hi, final_chol);
+      const Eigen::MatrixXd l = factor_of(at);
+      const Term r_at = fitWith(range, both, weighting_of(l)).rate_ramp;
+      if (std::isfinite(r_at.hi) && r_at.hi > 0.0) {
+        out.fit.rate_ramp.lo = std::min(out.fit.rate_ramp.lo, r_at.lo);
+        out.fit.rate_ramp.hi = std::max(out.fit.rate_ramp.hi, r_at.hi);
+      }
+    }
   }
   if (!out.fit.markov_sigma.resolved || !(out.fit.markov_sigma.value > 0.0)) out.fit.markov_tau = Term{};
   // A curve that never turns up has not shown the long-τ terms; say so rather than leave a bound

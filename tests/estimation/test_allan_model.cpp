@@ -215,6 +215,46 @@ TEST(AllanModel, ABumpTheModelCannotFollowIsFlagged) {
   EXPECT_TRUE(c.fit.misfit);
   EXPECT_GT(c.fit.interval_scale, 1.0);
   EXPECT_FALSE(c.fit.warnings.empty());
+  // B left out under the misfit (the Markov term fitted to the cycle overshoots the floor): its
+  // bound is not 0, which the rejected model's negative extrapolation of B would make it.
+  const Term& b = c.fit.fit.bias_instability;
+  if (!b.resolved) {
+    EXPECT_GT(b.hi, 0.0);
+  }
+}
+
+// Under a misfit the intervals come from the covariance with the model-error floor, which is the
+// misfit's widening (about sqrt(χ²/dof)); they are not scaled by interval_scale on top of it, as
+// they were: N's interval on the band-limited record was then ~interval_scale (2.2) times that of
+// the chosen terms fitted under the same floor. The fixed-term fit below takes Σ from its own
+// terms rather than the largest model's, so the two agree only roughly; the band is the geometric
+// midpoint between once (1) and twice (interval_scale).
+TEST(AllanModel, AMisfitWidensTheIntervalsOnce) {
+  GyroRecordConfig g = adisLike();
+  g.lowpass_hz = 8.0;
+  const Case c = analyse(simulateGyroRecord(g, 12).rate);
+  ASSERT_TRUE(c.fit.misfit);
+  ASSERT_GT(c.fit.model_error, 0.0);
+  ASSERT_GT(c.fit.interval_scale, 1.5);  // else once and twice are too close to tell apart
+  const NoiseFit& f = c.fit.fit;
+  ASSERT_TRUE(f.white_rate.resolved);
+  FitOptions t;
+  t.quantization = f.quantization.resolved;
+  t.bias_instability = f.bias_instability.resolved;
+  t.rate_random_walk = f.rate_random_walk.resolved;
+  t.rate_ramp = f.rate_ramp.resolved;
+  t.gauss_markov = f.markov_sigma.resolved;
+  t.correlated = true;
+  t.num_samples = static_cast<std::int64_t>(c.deg_h.size());
+  t.relative_sigma_floor = c.fit.model_error;
+  const std::vector<Point> range(c.curve.begin() + static_cast<std::ptrdiff_t>(c.fit.first),
+                                 c.curve.begin() + static_cast<std::ptrdiff_t>(c.fit.last) + 1);
+  const NoiseFit floored = fitNoiseTerms(range, t);
+  const double ratio = (f.white_rate.hi - f.white_rate.lo) / (floored.white_rate.hi - floored.white_rate.lo);
+  std::printf("misfit: N half-width over the floored fixed-term fit's %.3f (interval_scale %.3f)\n", ratio,
+              c.fit.interval_scale);
+  EXPECT_LT(ratio, std::sqrt(c.fit.interval_scale));
+  EXPECT_GT(ratio, 1.0 / std::sqrt(c.fit.interval_scale));
 }
 
 TEST(AllanModel, SixtySecondsIsTooShortForRrw) {
@@ -380,6 +420,30 @@ TEST(AllanModelHonestyOneRecord, GaussMarkovBumpIsFittedAsGaussMarkov) {
   EXPECT_FALSE(r.fit.fit.bias_instability.resolved);
   EXPECT_FALSE(r.fit.fit.rate_random_walk.resolved);
 }
+
+// A ramp's variance is its cross term with the noise, which scales with the RRW. Where the ramp
+// takes the whole rise K comes out 0, and with Σ at that K the ramp's 95 % interval was ±5 % and
+// missed its truth (the coverage benchmark's MEMS + ramp record 31: [0.0368, 0.0406] deg/h/s
+// against 0.0314). K's own upper bound holds its truth, and R's interval, with Σ at a K the data
+// cannot exclude, holds R's.
+TEST(AllanModelHonestyOneRecord, RampIntervalCarriesTheRrwTheDataAllow) {
+  constexpr std::int64_t kSamples = 1000000;
+  constexpr double kRamp = 0.0314;  // deg/h/s; its AVAR R²τ²/2 is 4× the RRW's at 300 s
+  const NoiseSpec s = memsLike();
+  std::vector<double> y = nf::testing::generateNoise(s, kSamples, 20261224u + 7919u * 31u);
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] += kRamp * static_cast<double>(i) / s.rate_hz;
+  ModelFitOptions o;
+  o.num_samples = kSamples;
+  o.terms.confidence = 0.95;
+  const ModelFit fit = fitNoiseModel(deviation(y, s.rate_hz, perDecadeClusterSizes(kSamples, 10)), o);
+  ASSERT_FALSE(fit.misfit);
+  ASSERT_TRUE(fit.fit.rate_ramp.resolved);
+  ASSERT_FALSE(fit.fit.rate_random_walk.resolved);
+  EXPECT_GE(fit.fit.rate_random_walk.hi, s.rrw);
+  EXPECT_LE(fit.fit.rate_ramp.lo, kRamp);
+  EXPECT_GE(fit.fit.rate_ramp.hi, kRamp);
+}
+
 // A curve that dips far below a flat floor over a few points (the Xsens record: the model
 // 2.5–4× above the data at 200–500 s): B's floor alone, 0.664 B in ADEV, would lie above what
 // those points allow, so B is not resolved, its upper bound is what the dip allows, and the fit
