@@ -475,6 +475,7 @@ TEST_F(GuiTest, OneRunTellsOneStoryInTheQueueResultsAndBanner) {
   const QString item = results->campaignList()->currentText();
   EXPECT_TRUE(item.contains(QString::fromStdString(campaign.created_utc.substr(0, 10)))) << item.toStdString();
   EXPECT_TRUE(item.contains("completed")) << item.toStdString();
+  EXPECT_EQ(results->campaignList()->toolTip(), item) << "an elided entry has no whole text on hover";
 }
 
 TEST_F(GuiTest, PauseIsShownInTheQueueTheLiveTabAndTheEtaAndResumeKeepsEarlierTrials) {

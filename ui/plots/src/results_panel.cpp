@@ -51,6 +51,8 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->title->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
   impl_->campaigns = new QComboBox;
   impl_->campaigns->setMinimumContentsLength(24);
+  // At 1024 px the entry is elided ("completed – …"): the whole of it is the tooltip.
+  connect(impl_->campaigns, &QComboBox::currentTextChanged, impl_->campaigns, &QWidget::setToolTip);
   auto* reload = new QPushButton(tr("Reload"));
   reload->setToolTip(tr("Read the window's database again (File > Open database chooses it)"));
   auto* export_report = new QPushButton(tr("Export report…"));
@@ -333,6 +335,7 @@ void ResultsPanel::fillCampaignList(long long shown_id) {
       impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
       if (c.id == shown_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
     }
+    impl_->campaigns->setToolTip(impl_->campaigns->currentText());  // signals are blocked here
     return;
   }
   for (const db::CampaignRecord& c : impl_->store->campaigns()) {
@@ -346,6 +349,7 @@ void ResultsPanel::fillCampaignList(long long shown_id) {
     impl_->campaigns->addItem(label, static_cast<qlonglong>(c.id));
     if (c.id == shown_id) impl_->campaigns->setCurrentIndex(impl_->campaigns->count() - 1);
   }
+  impl_->campaigns->setToolTip(impl_->campaigns->currentText());
 }
 
 bool ResultsPanel::showCampaign(long long id) {
