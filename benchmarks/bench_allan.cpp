@@ -1,6 +1,6 @@
 // Allan deviation of 1e7 rate samples (rate random walk + white noise), docs/theory.md §12:
 // ~110 log-spaced τ (20 per decade) and the octave set, with per-τ noise identification and EDF.
-// And the noise-term fit of a 1e6-sample record (docs/allan.md, issue 23: ≤ 1 s wall): the fit
+// And the noise-term fit of a 1e6-sample record (docs/allan.md; its budget: ≤ 1 s wall): the fit
 // alone on its 10-per-decade curve, and curve plus fit.
 #include <benchmark/benchmark.h>
 

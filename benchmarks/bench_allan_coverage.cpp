@@ -444,7 +444,7 @@ int main(int argc, char** argv) {
     std::vector<std::vector<double>> true_all(7), true_resolved(7), true_unresolved(7);
     std::vector<double> chi2;
     int misfits = 0;
-    // The "done when": a model outside the curve's band without a misfit verdict, and a
+    // The two acceptance counts: a model outside the curve's band without a misfit verdict, and a
     // resolved B whose floor alone (σ = 0.6643 B) lies above what some fitted point allows (its
     // EDF interval at 1 − 0.001/n, an independent check of the fit's own band).
     int band_silent = 0, floor_above = 0;

@@ -1,4 +1,4 @@
-// fitNoiseModel on simulated records with the features of real gyros (issue 14): band-limited
+// fitNoiseModel on simulated records with the features of real gyros: band-limited
 // output, a spectral line, spikes, quantization, flicker, a bump the model cannot follow, a record
 // too short for RRW. Every figure is checked against an independent result: the generating
 // parameters, or the IEEE graphical reading computed here from its own curve (σ at exactly
@@ -90,7 +90,7 @@ void report(const char* name, const Case& c) {
   for (const std::string& w : c.fit.warnings) std::printf("    warning: %s\n", w.c_str());
 }
 
-/// The issue's acceptance: B within ±30 % of the graphical reading, and N within ±10 % of the 1-s
+/// The acceptance: B within ±30 % of the graphical reading, and N within ±10 % of the 1-s
 /// reading where that reading exists (IEEE 952 reads the −½ line at 1 s: the local slope there
 /// must be −½ ± 0.1; with a strong floor the curve at 1 s is not the ARW line).
 void expectAcceptance(const Case& c, const char* name) {
@@ -298,7 +298,7 @@ TEST(AllanModel, HugeEdfPointCannotDecideTheFit) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Issue 23: one record per behaviour that holds only with the covariance of the estimates; the
+// One record per behaviour that holds only with the covariance of the estimates; the
 // Monte-Carlo statements over many records are test_allan_model_mc (label arithmetic).
 
 using namespace records;
@@ -444,7 +444,7 @@ TEST(AllanModelHonestyOneRecord, RampIntervalCarriesTheRrwTheDataAllow) {
   EXPECT_GE(fit.fit.rate_ramp.hi, kRamp);
 }
 
-// A curve that dips far below a flat floor over a few points (the issue's Xsens record: the model
+// A curve that dips far below a flat floor over a few points (a real Xsens MTi-G record: the model
 // 2.5–4× above the data at 200–500 s): B's floor alone, 0.664 B in ADEV, would lie above what
 // those points allow, so B is not resolved, its upper bound is what the dip allows, and the fit
 // says misfit. Analytic N + B curve of a 1e6-sample record at 100 Hz, EDF of white rate.

@@ -1,4 +1,4 @@
-// The Monte-Carlo statements of issue 23 about fitNoiseModel (docs/allan.md "Noise-term fit"):
+// The Monte-Carlo statements about fitNoiseModel's honesty (docs/allan.md "Noise-term fit"):
 // over several records of known noise, what holds only with the covariance of the estimates and
 // the selective intervals. Label arithmetic (1–7 s each under load): the plain build runs them,
 // the ASan step leaves them out; test_allan_model holds a one-record test of each behaviour.
