@@ -1,6 +1,8 @@
 #pragma once
 // What the plot tests share (test_ui_plots.cpp, test_plot_widget.cpp, test_analysis_panel.cpp): an
-// image's distinct colours, a file's first bytes, and screenshots for a human.
+// image's distinct colours, a file's first bytes, screenshots for a human, and their main().
+#include <gtest/gtest.h>
+
 #include <QApplication>
 #include <QByteArray>
 #include <QDir>
@@ -36,6 +38,15 @@ inline void shot(QWidget& w, const QString& name) {
   w.show();
   QApplication::processEvents();
   w.grab().save(QDir(dir).filePath(name + ".png"));
+}
+
+/// Each plot test's main(): offscreen unless a display is asked for (test discovery cannot fail on
+/// a headless machine), one QApplication around the tests.
+inline int runPlotTests(int argc, char** argv) {
+  if (!std::getenv("QT_QPA_PLATFORM")) setenv("QT_QPA_PLATFORM", "offscreen", 1);
+  QApplication app(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
 }
 
 }  // namespace nf_plot_test

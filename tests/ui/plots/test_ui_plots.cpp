@@ -602,8 +602,5 @@ TEST(AllanPanel, SameTermsAsTheCliFromTheSameRecord) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (!std::getenv("QT_QPA_PLATFORM")) setenv("QT_QPA_PLATFORM", "offscreen", 1);
-  QApplication app(argc, argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
+  return nf_plot_test::runPlotTests(argc, argv);
 }
