@@ -17,9 +17,12 @@ RowId Store::addEvent(RowId campaign_id, std::optional<RowId> trial_id, const Ev
 
 std::vector<StoredEvent> Store::events(RowId campaign_id) const {
   return impl_->guarded("list events", [&] {
+    // Time order, not insertion order: the desktop app stores an operator's lines (a signal's, a
+    // quit's) after the run they caused ends, with their own earlier times.
     SQLite::Statement st(impl_->db, std::string("SELECT id, campaign_id, trial_id, time_utc, kind, message, severity, "
                                                 "stop_detail, ") +
-                                        kStopCauseColumns + ", unit FROM events WHERE campaign_id = ? ORDER BY id");
+                                        kStopCauseColumns +
+                                        ", unit FROM events WHERE campaign_id = ? ORDER BY time_utc, id");
     st.bind(1, static_cast<std::int64_t>(campaign_id));
     std::vector<StoredEvent> out;
     while (st.executeStep()) {

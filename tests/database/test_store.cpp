@@ -359,6 +359,23 @@ TEST(Store, FinishTrialIsAllOrNothing) {
   EXPECT_TRUE(s.integrityOk());
 }
 
+// An auditor reads the trail in the order things happened: a line stored late with its own earlier
+// time (the desktop app's held operator lines) comes before what it caused; equal times keep the
+// order they were stored in.
+TEST(Store, EventsComeInTimeOrderWhateverOrderTheyWereStoredIn) {
+  Store s = Store::open(":memory:");
+  const RowId c = s.createCampaign(testing::sampleCampaign());
+  s.addEvent(c, std::nullopt, {"2026-12-25T00:20:54.599Z", "abort", "aborted by SIGHUP sent to the program"});
+  s.addEvent(c, std::nullopt, {"2026-12-25T00:20:55.000Z", "campaign", "second at the same time"});
+  s.addEvent(c, std::nullopt, {"2026-12-25T00:20:54.597Z", "abort", "SIGHUP received"});
+  s.addEvent(c, std::nullopt, {"2026-12-25T00:20:55.000Z", "campaign", "third at the same time"});
+  std::vector<std::string> order;
+  for (const StoredEvent& e : s.events(c)) order.push_back(e.event.message);
+  const std::vector<std::string> want = {"SIGHUP received", "aborted by SIGHUP sent to the program",
+                                         "second at the same time", "third at the same time"};
+  EXPECT_EQ(order, want);
+}
+
 TEST(Store, ForeignKeysAreEnforced) {
   Store s = Store::open(":memory:");
   const RowId c = s.createCampaign(testing::sampleCampaign());
