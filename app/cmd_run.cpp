@@ -155,7 +155,7 @@ void run(const RunArgs& args) {
   const bool tty = isatty(STDERR_FILENO) != 0;
   int last_position = -1;
   // Several units: how many are in the trial, and which failed in it.
-  const auto unitsLine = [](const bench::RunProgress& p) {
+  const auto units_line = [](const bench::RunProgress& p) {
     if (p.units.empty()) return std::string();
     int running = 0;
     std::string failed;
@@ -172,7 +172,7 @@ void run(const RunArgs& args) {
     const std::string line = fmt::format("trial {} of {}  {:<14} az {:6.1f}  {:<8} {:3.0f}%  done {}  ETA {}",
                                          p.position, p.total, est::algorithmName(p.spec.algorithm), p.spec.azimuth_deg,
                                          p.phase, 100.0 * p.trial_fraction, p.finished, clock(p.eta_s)) +
-                             unitsLine(p);
+                             units_line(p);
     if (tty) {
       std::cerr << "\r\033[K" << line << std::flush;
     } else if (p.position != last_position) {

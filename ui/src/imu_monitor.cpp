@@ -25,7 +25,7 @@ ImuMonitor::~ImuMonitor() {
   close();
 }
 
-int ImuMonitor::open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile,
+int ImuMonitor::open(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
                      const hal::sim::SimTimingConfig& sim_timing) {
   close();
   {

@@ -61,7 +61,7 @@ class ImuMonitor : public QObject {
   /// protocol as an IMU profile (docs/imu-profiles.md), loaded and checked by the panel, or null:
   /// the native protocol. Its rate replaces config.sample_rate_hz; the simulated IMU speaks it too.
   /// `sim_timing`: the simulated IMU's lab timing (its oscillator's ppm, receive jitter).
-  int open(const bench::ImuConfig& config, std::shared_ptr<const hal::can::ImuProfile> profile,
+  int open(const bench::ImuConfig& config, const std::shared_ptr<const hal::can::ImuProfile>& profile,
            const hal::sim::SimTimingConfig& sim_timing = {});
   /// The number of the latest open(): a queued outcome of an earlier one is stale.
   int session() const { return session_; }
