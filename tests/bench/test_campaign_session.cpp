@@ -25,6 +25,7 @@
 #include "nf/core/units.h"
 #include "nf/database/store.h"
 #include "small_campaign.h"
+#include "temp_dir.h"
 
 namespace nf::bench {
 namespace {
@@ -37,26 +38,6 @@ using units::kRadPerDeg;
 CampaignPlan smallPlan() {
   return testing::smallPlan("session test", {est::Algorithm::kFixed}, 1);
 }
-
-/// A directory of its own for the test's files, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "nf-session-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
 
 void writeFile(const fs::path& path, const std::string& text) {
   std::ofstream(path) << text;
@@ -71,7 +52,7 @@ est::Parameters fileParameters() {
 }
 
 /// The plan file `plan.json` with its parameters_file `params.json` beside it.
-fs::path writePlanWithParameterFile(const TempDir& dir) {
+fs::path writePlanWithParameterFile(const testing::TempDir& dir) {
   CampaignPlan plan = smallPlan();
   plan.devices.simulation.parameters_file = "params.json";
   writeFile(dir / "params.json", parametersToJson(fileParameters()).dump(2));
@@ -131,7 +112,7 @@ TEST(PlanFile, RelativeNamesResolveAgainstThePlanFilesDirectory) {
   EXPECT_EQ(planDirOf(""), ".");
   EXPECT_EQ(planDirOf("lab/plans/plan.json"), "lab/plans");
   EXPECT_EQ(planDirOf("/abs/plan.json"), "/abs");
-  TempDir dir;
+  testing::TempDir dir;
   const fs::path path = writePlanWithParameterFile(dir);
   const PlanFile file = readPlanFile(path.string());
   EXPECT_EQ(file.dir, path.parent_path().string());
@@ -143,7 +124,7 @@ TEST(PlanFile, RelativeNamesResolveAgainstThePlanFilesDirectory) {
 // run still runs with its values (a runner that computed the parameters itself would fail to
 // read it, or, resolved against another directory, store the reference set).
 TEST(CampaignSession, ReadsThePlanAndItsParameterFileOnce) {
-  TempDir dir;
+  testing::TempDir dir;
   const fs::path path = writePlanWithParameterFile(dir);
   CampaignSession session(readPlanFile(path.string()));
   fs::remove(dir / "params.json");
@@ -164,7 +145,7 @@ TEST(CampaignSession, ReadsThePlanAndItsParameterFileOnce) {
 // A trial that fails on a device suspends the run until the devices recover; the simulated
 // session has no devices between trials, and the session must not ask it for a turntable then.
 TEST(CampaignSession, RecoversFromADeviceFaultOfTheSimulatedDevices) {
-  TempDir dir;
+  testing::TempDir dir;
   CampaignPlan plan = smallPlan();
   plan.max_attempts = 2;
   CampaignSession session(PlanFile{plan, ".", ""});
@@ -183,7 +164,7 @@ TEST(CampaignSession, RecoversFromADeviceFaultOfTheSimulatedDevices) {
 }
 
 TEST(CampaignSession, ABadParameterFileIsRefusedNamingThePlanAndTheField) {
-  TempDir dir;
+  testing::TempDir dir;
   const fs::path path = writePlanWithParameterFile(dir);
   fs::remove(dir / "params.json");
   try {

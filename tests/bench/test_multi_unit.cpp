@@ -25,31 +25,13 @@
 #include "nf/bench/report.h"
 #include "nf/database/store.h"
 #include "small_campaign.h"
+#include "temp_dir.h"
 
 namespace nf::bench {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "nf-units-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
 
 // The runner's small campaign (small_campaign.h) with the fixed filter and continuous-ext (at rest
 // and rotating, so the shared table's moves, spin-up and stop are all exercised), one attempt, and
@@ -255,7 +237,7 @@ TEST(UnitBuses, AnOverloadedSharedBusIsRefusedWithItsLoadAndWhatToDo) {
 // third unit, which draws from the plan's seed with its own mounting, gives exactly what a
 // single-unit campaign of that seed and mounting gives.
 TEST(Units, EveryUnitsResultsAreBitIdenticalAndAUnitEqualsItsSingleUnitRun) {
-  TempDir dir;
+  testing::TempDir dir;
   json doc = withUnits(4);
   for (int i = 0; i < 4; ++i) doc["units"][i]["imu"] = {{"id_offset", 16 * i}};
   const RunSummary a = runInto(doc, dir / "a.db");
@@ -287,7 +269,7 @@ TEST(Units, EveryUnitsResultsAreBitIdenticalAndAUnitEqualsItsSingleUnitRun) {
 // Unit 2's IMU goes silent in the first trial: that unit's trial fails (one attempt) with the IMU's
 // silence, the other units finish it, and every unit runs the second trial.
 TEST(Units, ASilentUnitFailsAloneAndTheOthersGoOn) {
-  TempDir dir;
+  testing::TempDir dir;
   json doc = withUnits(3);
   doc["devices"]["imu"]["read_timeout_s"] = 0.5;
   for (int i = 0; i < 3; ++i) doc["units"][i]["imu"] = {{"interface", "bus-" + std::to_string(i)}};
@@ -331,7 +313,7 @@ TEST(Units, ASilentUnitFailsAloneAndTheOthersGoOn) {
 // in order, trial_done comes once for each stored row with that row's unit, and the events a
 // display receives are the events the store keeps.
 TEST(Units, EveryCallbackNamesItsUnitAndTheEventsShownAreTheEventsStored) {
-  TempDir dir;
+  testing::TempDir dir;
   json doc = withUnits(3);
   doc["azimuths_deg"] = {0};
   for (int i = 0; i < 3; ++i) doc["units"][i]["imu"] = {{"interface", "bus-" + std::to_string(i)}};
@@ -395,7 +377,7 @@ TEST(Units, EveryCallbackNamesItsUnitAndTheEventsShownAreTheEventsStored) {
 }
 
 TEST(Units, TheReportHasEachUnitsOwnTablesAndTheirComparison) {
-  TempDir dir;
+  testing::TempDir dir;
   json doc = withUnits(2);
   doc["units"][1]["imu"] = {{"id_offset", 16}};
   doc["azimuths_deg"] = {0};
@@ -423,7 +405,7 @@ TEST(Units, TheReportHasEachUnitsOwnTablesAndTheirComparison) {
 // A database of the previous schema (7) opens, is migrated, and reports its campaign as before:
 // one unit, every trial unit 0.
 TEST(UnitsStore, ADatabaseOfThePreviousSchemaOpensAndReportsItsCampaignAsOneUnit) {
-  TempDir dir;
+  testing::TempDir dir;
   json doc = basePlan();
   doc["unit_under_test"] = {{"serial", "OLD-1"}};
   ASSERT_TRUE(runInto(doc, dir / "old.db").completed);

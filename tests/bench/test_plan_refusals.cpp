@@ -12,6 +12,7 @@
 #include "nf/bench/parameter_file.h"
 #include "nf/core/units.h"
 #include "plan_json.h"
+#include "temp_dir.h"
 
 namespace nf::bench {
 namespace {
@@ -28,26 +29,6 @@ std::string fieldOf(const json& doc) {
   }
   return "(accepted)";
 }
-
-// A scratch directory removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    path_ = std::filesystem::temp_directory_path() /
-            ("nf_plan_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const auto p = path_ / name;
-    std::ofstream(p) << text;
-    return p.string();
-  }
-
- private:
-  std::filesystem::path path_;
-};
 
 // --- the examples ---------------------------------------------------------------------------
 
@@ -216,7 +197,7 @@ TEST(CampaignPlan, MissingRequiredFieldsAndWrongTopLevel) {
 }
 
 TEST(CampaignPlan, FileErrorsNameTheFileAndLine) {
-  TempDir dir;
+  testing::TempDir dir;
   const std::string bad = dir.write("bad.json", "{\n  \"name\": \"x\",\n  \"azimuths_deg\": [0,,]\n}\n");
   try {
     loadCampaignPlan(bad);
@@ -230,7 +211,7 @@ TEST(CampaignPlan, FileErrorsNameTheFileAndLine) {
 // --- parameters ------------------------------------------------------------------------------
 
 TEST(CampaignPlan, ParametersFileIsRelativeToThePlanAndCheckedOnLoad) {
-  TempDir dir;
+  testing::TempDir dir;
   dir.write("params.json", R"({"gyro": {"arw_deg_rt_h": 0.02}, "site": {"latitude_deg": 10},
                                "schedule": {"duration_s": 400, "filter_dt_s": 0.02}})");
   json doc = minimal();
@@ -275,7 +256,7 @@ TEST(CampaignPlan, TheRefusedFieldRidesBesideTheMessage) {
   EXPECT_EQ(errorOf(doc).rfind("campaign.devices.simulation.parameters: gyro.arw_deg_rt_h = -1 is out of range", 0), 0U)
       << errorOf(doc);
   // Not about one field: a file that does not parse.
-  TempDir dir;
+  testing::TempDir dir;
   try {
     loadCampaignPlan(dir.write("bad.json", "{ \"name\": "));
     ADD_FAILURE() << "accepted";
