@@ -12,14 +12,18 @@
 // over the records where the default fit resolved the term.
 //
 //   bench_allan_coverage [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X]
-//                        [--verbose] [--dump FILE] [--bias]
+//                        [--verbose] [--dump FILE] [--curves DIR] [--bias]
 //                        [--covariance [--warmup F]]
 // --dump writes one CSV line per record and term (value, lo, hi and resolved at both confidences,
 // and the true-term-set fit's value and 68.3 % interval) for analyses beyond the tables. --bias
 // runs only the analysis of an off-centre true-term-set fit (biasAnalysis) for the classes given.
+// --curves keeps each class's generated OADEV curves in DIR (one file per class, seed and record
+// length) and reads them back on the next run, so that a change to the fit is measured on the
+// same records in a fraction of the time (generating 1e6 samples costs more than fitting them).
 // Defaults: 100 records of 1e6 samples at 100 Hz per class (the short class: M/10). A CI-sized run:
 // --records 10 --samples 100000.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -96,6 +100,48 @@ double quantile(std::vector<double> v, double p) {
   const double f = x - static_cast<double>(i);
   return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
 }
+
+/// --curves: the OADEV curves of one class, seed and record length, read from DIR when an earlier
+/// run wrote them, generated (and appended) otherwise. The file is raw Point structs, this build's
+/// layout: a cache for reruns on one machine, not an exchange format.
+class CurveCache {
+ public:
+  CurveCache(const std::string& dir, const std::string& class_name, std::uint64_t seed, std::int64_t n) {
+    if (dir.empty()) return;
+    std::string stem;
+    for (char ch : class_name) stem += std::isalnum(static_cast<unsigned char>(ch)) != 0 ? ch : '_';
+    path_ = dir + "/" + stem + "_" + std::to_string(seed) + "_" + std::to_string(n) + ".curves";
+    if (std::FILE* in = std::fopen(path_.c_str(), "rb")) {
+      std::uint64_t count = 0;
+      while (std::fread(&count, sizeof count, 1, in) == 1 && count > 0 && count < 10000) {
+        std::vector<Point> c(count);
+        if (std::fread(c.data(), sizeof(Point), count, in) != count) break;
+        curves_.push_back(std::move(c));
+      }
+      std::fclose(in);
+    }
+  }
+  template <class Generate>
+  std::vector<Point> curve(int record, Generate generate) {
+    const auto r = static_cast<std::size_t>(record);
+    if (r < curves_.size()) return curves_[r];
+    std::vector<Point> c = generate();
+    if (!path_.empty() && r == curves_.size()) {
+      curves_.push_back(c);
+      if (std::FILE* out = std::fopen(path_.c_str(), "ab")) {
+        const std::uint64_t count = c.size();
+        std::fwrite(&count, sizeof count, 1, out);
+        std::fwrite(c.data(), sizeof(Point), c.size(), out);
+        std::fclose(out);
+      }
+    }
+    return c;
+  }
+
+ private:
+  std::string path_;
+  std::vector<std::vector<Point>> curves_;
+};
 
 struct TermStats {
   std::vector<double> ratio, half_width;  ///< resolved records only
@@ -367,6 +413,7 @@ int main(int argc, char** argv) {
   bool covariance = false;  // --covariance: the analytic Σ against the records' scatter
   double warmup = 0.0;      // --warmup F: (1 + F)·n samples generated, the first F·n dropped
   std::string dump_path;
+  std::string curves_dir;  // --curves DIR: generated curves kept there and read back on a rerun
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -386,6 +433,8 @@ int main(int argc, char** argv) {
       verbose = true;
     } else if (a == "--dump" && has_value) {
       dump_path = argv[++i];
+    } else if (a == "--curves" && has_value) {
+      curves_dir = argv[++i];
     } else if (a == "--penalty" && has_value) {
       penalty = std::atof(argv[++i]);
     } else if (a == "--class" && has_value) {
@@ -393,7 +442,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose] "
-                   "[--dump FILE] [--bias] [--covariance [--warmup F]]\n",
+                   "[--dump FILE] [--curves DIR] [--bias] [--covariance [--warmup F]]\n",
                    argv[0]);
       return 2;
     }
@@ -449,11 +498,14 @@ int main(int argc, char** argv) {
     // EDF interval at 1 − 0.001/n, an independent check of the fit's own band).
     int band_silent = 0, floor_above = 0;
     double fit_seconds = 0.0;
+    CurveCache cache(curves_dir, nc.name, seed, n);
     for (int r = 0; r < records; ++r) {
-      std::vector<double> y = nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
-      for (std::size_t i = 0; i < y.size() && nc.ramp > 0.0; ++i)
-        y[i] += nc.ramp * static_cast<double>(i) / nc.spec.rate_hz;
-      const std::vector<Point> curve = deviation(y, nc.spec.rate_hz, ms);
+      const std::vector<Point> curve = cache.curve(r, [&] {
+        std::vector<double> y = nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
+        for (std::size_t i = 0; i < y.size() && nc.ramp > 0.0; ++i)
+          y[i] += nc.ramp * static_cast<double>(i) / nc.spec.rate_hz;
+        return deviation(y, nc.spec.rate_hz, ms);
+      });
       ModelFitOptions o;
       o.terms.gauss_markov = nc.markov_required;
       o.num_samples = n;
