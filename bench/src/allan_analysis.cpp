@@ -160,6 +160,14 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
     }
     notes.push_back("This curve cannot tell the " + label + ": only an upper limit is given.");
   }
+  // Only B and K get an interval that allows for a partner the selection left out.
+  for (const std::string& key : model.value_outside_interval) {
+    const bool rrw = key == "rrw";
+    notes.push_back(std::string("The ") + (rrw ? "rate random walk K" : "bias instability B") +
+                    " of the drawn model lies outside its range: this curve cannot tell the " +
+                    (rrw ? "rise from the bias instability's floor" : "floor from the rate random walk's rise") +
+                    ", and the range allows for both.");
+  }
   if (model.record_too_short) {
     // One line under the terms at 1024 px: the line's height is the first of the splitter's room.
     notes.push_back(

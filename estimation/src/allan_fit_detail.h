@@ -4,12 +4,15 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "nf/core/units.h"
 #include "nf/estimation/allan_covariance.h"
 #include "nf/estimation/allan_fit.h"
+#include "nf/estimation/statistics.h"
 
 namespace nf::est::allan::detail {
 
@@ -64,6 +67,56 @@ Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t n
                                  const std::vector<double>& model_avar, double relative_sigma_floor);
 
 void validateCurve(const std::vector<Point>& curve, const char* who, bool need_edf);
+
+/// fitNoiseModel's choice of a term subset as a function of the points (allan_selective.cpp), for
+/// intervals conditional on it: the candidates with their price and τ_m (a Markov term's, fixed
+/// at its fit to the observed points), the comparison's Σ = L Lᵀ, and the curve's band at each
+/// point as factors of its σ̂².
+struct SelectionRule {
+  std::vector<int> allowed;  ///< the term of each mask bit
+  std::vector<unsigned> masks;
+  std::vector<double> price;
+  std::vector<double> tau_m;
+  std::vector<double> band_lo_factor, band_hi_factor;
+  const Eigen::MatrixXd* chol_lower = nullptr;
+};
+
+/// The shifts u of the points σ̂² + u·v for which `rule` chooses `chosen`: ascending disjoint
+/// intervals within [−span, span], an end at ±span read as ±∞. Empty when the rule does not choose
+/// `chosen` at u = 0 (the choice was made by a step it does not model: a ramp test, a demotion).
+std::vector<Interval> selectionRegion(const std::vector<Point>& range, const SelectionRule& rule,
+                                      const Eigen::VectorXd& v, unsigned chosen, double span);
+
+/// The GLS estimate of term t's coefficient in the model of `terms` under Σ = L Lᵀ, without the
+/// constraint c ≥ 0, its σ, and the direction v (σ² at the points) that moves the estimate one for
+/// one and leaves the part of the points independent of it: v = Ση/(ηᵀΣη) for the estimate ηᵀy.
+/// sd = 0 when the model does not determine t.
+struct Contrast {
+  double estimate = 0.0;
+  double sd = 0.0;
+  Eigen::VectorXd direction;
+};
+Contrast glsContrast(const std::vector<Point>& range, const std::vector<int>& terms, double tau_m, int t,
+                     const Eigen::MatrixXd& chol_lower);
+
+/// The fixed point L = g(L) of a limit g(L) computed under Σ at the model with its term at L (the
+/// score rule), from `start` (the limit under Σ at the fit): plain passes until a step is within
+/// tolerance(L), and where two passes straddle the fixed point (they alternated between two
+/// values) bisection between them. At most 8 calls of g; where g fails, the last limit it gave
+/// (`start` if none).
+double scoreRuleFixedPoint(double start, const std::function<std::optional<double>(double)>& g,
+                           const std::function<double(double)>& tolerance);
+
+/// z = ĉ_t/s_t of term t fitted without its constraint c_t ≥ 0, the other coefficients of `f`
+/// that are free (> 0) kept with it: the statistic of the one-dimensional selection event (the
+/// term is left out when z < a; NNLS clamps it at 0 for any z ≤ 0, which would hide how far below
+/// 0 the data put it). Under Σ = L Lᵀ, τ_m at f's.
+double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t, const Eigen::MatrixXd& l);
+
+/// `f` with term t held at `value` and its other free coefficients (> 0) re-solved by GLS under
+/// Σ = L Lᵀ given it (a coefficient that comes out negative is set to 0), τ_m at f's: the model
+/// that follows the curve with t there.
+NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l);
 
 /// Samples of the record behind an OADEV curve: OADEV averages M + 1 − 2m squared differences.
 std::int64_t samplesOf(const std::vector<Point>& curve);

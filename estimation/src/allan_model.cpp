@@ -31,6 +31,8 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -64,89 +66,6 @@ std::string formatNumber(double v) {
 /// it) with a bend, and would take those terms' place (a 20-Hz line's tail fitted as N = 0 and a
 /// Markov term at τ_m = τ_first).
 constexpr double kMarkovSpan = 3.0;
-
-/// z = ĉ_t/s_t of term t fitted without its constraint c_t ≥ 0, the other coefficients of `f`
-/// that are free (> 0) kept with it: the statistic of the one-dimensional selection event (the
-/// term is left out when z < a; NNLS clamps it at 0 for any z ≤ 0, which would hide how far below
-/// 0 the data put it). Under Σ = L Lᵀ, τ_m at f's.
-double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t, const Eigen::MatrixXd& l) {
-  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
-  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
-  std::vector<int> cols;
-  for (int u = 0; u < kNumTerms; ++u) {
-    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
-    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
-    cols.push_back(u);
-  }
-  if (t == kGM && !(f.markov_tau.value > 0.0)) return 0.0;
-  cols.push_back(t);
-  const auto np = static_cast<Eigen::Index>(range.size());
-  const auto nc = static_cast<Eigen::Index>(cols.size());
-  Eigen::MatrixXd design(np, nc);
-  Eigen::VectorXd s2(np);
-  for (Eigen::Index i = 0; i < np; ++i) {
-    const Point& p = range[static_cast<std::size_t>(i)];
-    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
-    s2(i) = p.deviation * p.deviation;
-  }
-  const auto lower = l.triangularView<Eigen::Lower>();
-  Eigen::MatrixXd a = lower.solve(design);
-  const Eigen::VectorXd b = lower.solve(s2);
-  // Columns span ~16 decades: normalise before the normal equations.
-  const Eigen::VectorXd scale = a.colwise().norm().transpose();
-  for (Eigen::Index k = 0; k < nc; ++k)
-    if (!(scale(k) > 0.0)) return 0.0;
-  a = a * scale.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd normal = a.transpose() * a;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
-  const Eigen::VectorXd x = ldlt.solve(a.transpose() * b);
-  const Eigen::VectorXd e = Eigen::VectorXd::Unit(nc, nc - 1);
-  const double var = e.dot(ldlt.solve(e));
-  if (!(var > 0.0) || !std::isfinite(var)) return 0.0;
-  return x(nc - 1) / std::sqrt(var);
-}
-
-/// `f` with term t held at `value` and its other free coefficients (> 0) re-solved by GLS under
-/// Σ = L Lᵀ given it (a coefficient that comes out negative is set to 0), τ_m at f's: the model
-/// that follows the curve with t there.
-NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l) {
-  Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate, &NoiseFit::bias_instability,
-                                        &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
-  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
-  (f.*members[t]).value = value;
-  std::vector<int> cols;
-  for (int u = 0; u < kNumTerms; ++u) {
-    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
-    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
-    cols.push_back(u);
-  }
-  if (cols.empty()) return f;
-  const auto np = static_cast<Eigen::Index>(range.size());
-  const auto nc = static_cast<Eigen::Index>(cols.size());
-  Eigen::MatrixXd design(np, nc);
-  Eigen::VectorXd rest(np);
-  const double c_t = coefficientFromTerm(t, value);
-  for (Eigen::Index i = 0; i < np; ++i) {
-    const Point& p = range[static_cast<std::size_t>(i)];
-    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
-    rest(i) = p.deviation * p.deviation - c_t * basis(t, p.tau, tau_m);
-  }
-  const auto lower = l.triangularView<Eigen::Lower>();
-  Eigen::MatrixXd a = lower.solve(design);
-  const Eigen::VectorXd b = lower.solve(rest);
-  const Eigen::VectorXd scale = a.colwise().norm().transpose();
-  for (Eigen::Index k = 0; k < nc; ++k)
-    if (!(scale(k) > 0.0)) return f;
-  a = a * scale.cwiseInverse().asDiagonal();
-  const Eigen::VectorXd x = (a.transpose() * a).ldlt().solve(a.transpose() * b).cwiseQuotient(scale);
-  for (Eigen::Index k = 0; k < nc; ++k) {
-    const int u = cols[static_cast<std::size_t>(k)];
-    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(k)));
-  }
-  return f;
-}
 
 bool whiteLike(NoiseType n) {
   return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
@@ -345,6 +264,15 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     return outside;
   };
+  // Every candidate under the comparison's Σ: the selection is repeated (a ramp test, a demotion)
+  // and the conditional intervals need each candidate's τ_m.
+  std::map<unsigned, NoiseFit> at_chol;
+  auto fit_at_chol = [&](unsigned mask) -> const NoiseFit& {
+    auto it = at_chol.find(mask);
+    if (it == at_chol.end())
+      it = at_chol.emplace(mask, fitWith(range, options_for(mask, 1.0), weighting_of(chol))).first;
+    return it->second;
+  };
   auto select = [&](const Eigen::MatrixXd& l, unsigned excluded) {
     // The best score among the candidates that stay inside the curve's band; if none does, the
     // best score (and a misfit verdict below).
@@ -352,7 +280,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     double best_score = kInfinity, best_inside_score = kInfinity;
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
-      const NoiseFit f = fitWith(range, options_for(mask, 1.0), weighting_of(l));
+      const NoiseFit f = &l == &chol ? fit_at_chol(mask) : fitWith(range, options_for(mask, 1.0), weighting_of(l));
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
@@ -696,6 +624,132 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
     *slots[t] = bound;
+  }
+  // B and K conditional on the whole choice (docs/allan.md, "B and K: intervals conditional on
+  // the whole choice"): the term's coefficient in the chosen model with both, its GLS estimate a
+  // normal truncated to the shifts at which the selection chooses what it chose
+  // (allan_selective.cpp). The rules above held FOG B in 60 % and MEMS K in 82 % at 68.3 %; they
+  // stand under a misfit and where the rule does not reproduce the choice.
+  if (!misfit) {
+    SelectionRule rule;
+    rule.allowed = allowed;
+    rule.chol_lower = &chol;
+    for (std::size_t i = 0; i < range.size(); ++i) {
+      const double data = range[i].deviation * range[i].deviation;
+      rule.band_lo_factor.push_back(band_lo[i] / data);
+      rule.band_hi_factor.push_back(allowed_avar[i] / data);
+    }
+    auto masks_without = [&](unsigned left_out) {
+      rule.masks.clear();
+      rule.price.clear();
+      rule.tau_m.clear();
+      for (unsigned mask = 1; mask <= full; ++mask) {
+        if ((mask & required) != required || (mask & left_out) != 0 || !fits_points(mask)) continue;
+        rule.masks.push_back(mask);
+        rule.price.push_back(cost_of(mask));
+        const double tau_m = fit_at_chol(mask).markov_tau.value;
+        rule.tau_m.push_back(tau_m > 0.0 ? tau_m : 1.0);
+      }
+    };
+    masks_without(0);
+    std::size_t bit_b = allowed.size();
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (allowed[j] == kB) bit_b = j;
+    unsigned target = best;
+    if (bit_b < allowed.size()) target |= 1u << bit_b;
+    if (bit_k < allowed.size()) target |= 1u << bit_k;
+    std::vector<int> target_terms;
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if (target & (1u << j)) target_terms.push_back(allowed[j]);
+    const double tau_m = out.fit.markov_tau.value > 0.0 ? out.fit.markov_tau.value : 1.0;
+    struct Conditional {
+      double estimate, sd;
+      std::vector<Interval> support;
+    };
+    bool ramp_left_out = false;  // the choice was the ramp test's: the rule without R reproduces it
+    auto conditional = [&](int t, const Eigen::MatrixXd& l_dist) -> std::optional<Conditional> {
+      const Contrast c = glsContrast(range, target_terms, tau_m, t, l_dist);
+      if (!(c.sd > 0.0)) return std::nullopt;
+      std::vector<Interval> region = selectionRegion(range, rule, c.direction, best, 12.0 * c.sd);
+      if (region.empty() && !ramp_left_out && bit_r < allowed.size() && !(best & (1u << bit_r))) {
+        ramp_left_out = true;
+        masks_without(1u << bit_r);
+        region = selectionRegion(range, rule, c.direction, best, 12.0 * c.sd);
+      }
+      if (region.empty()) return std::nullopt;
+      for (Interval& i : region) {
+        i.lo += c.estimate;
+        i.hi += c.estimate;
+      }
+      return Conditional{c.estimate, c.sd, std::move(region)};
+    };
+    const double alpha = 1.0 - base.confidence;
+    if (fits_points(target)) {
+      const FitOptions target_options = options_for(target, 1.0);
+      const NoiseFit target_fit = fitWith(range, target_options, weighting_of(final_chol));
+      // The limit where the observed estimate's conditional CDF is p, under Σ at the model with
+      // the term at that limit and the others re-solved (the score rule): the fixed point
+      // L = g(L) of g(L), the limit under Σ at L, from Σ of the model with both. Guards
+      // (docs/allan.md): the term is held at no more than what the curve allows for it alone,
+      // where near a region's edge the passes ran away (a 95 % MEMS K bound 3e4 times its truth);
+      // and where two passes straddle the fixed point (a plain iteration alternated between two
+      // values) it is found by bisection between them.
+      auto limit = [&](int t, double p) -> std::optional<double> {
+        double allows = kInfinity;
+        for (std::size_t i = 0; i < range.size(); ++i)
+          allows = std::min(allows, allowed_avar[i] / basis(t, range[i].tau, tau_m));
+        double sd = 0.0;
+        auto limit_under = [&](const Eigen::MatrixXd& l) -> std::optional<double> {
+          const std::optional<Conditional> c = conditional(t, l);
+          if (!c) return std::nullopt;
+          sd = c->sd;
+          return std::clamp(truncatedNormalMeanAt(c->estimate, c->sd, c->support, p), 0.0, allows);
+        };
+        auto g = [&](double held) -> std::optional<double> {
+          return limit_under(factor_of(heldAt(range, target_fit, t, termFromCoefficient(t, held), final_chol)));
+        };
+        const std::optional<double> at = limit_under(factor_of(target_fit));
+        if (!at) return std::nullopt;
+        return scoreRuleFixedPoint(*at, g, [&](double held) { return 0.005 * std::max(held, sd); });
+      };
+      for (const std::size_t j : {bit_b, bit_k}) {
+        if (j >= allowed.size()) continue;
+        const int t = allowed[j];
+        Term& term = *slots[t];
+        if (best & (1u << j)) {
+          const std::optional<double> lo = limit(t, 1.0 - 0.5 * alpha);
+          const std::optional<double> hi = limit(t, 0.5 * alpha);
+          // An upper limit at 0: the points sit at the edge of the region where this choice is
+          // made, and given it they are unlikely for any θ ≥ 0 (at most α/2 of the records with
+          // θ ≥ 0; 5 of 101 resolved B and K of the FOG records at 68.3 %). [0, 0] would read as
+          // "resolved at 0", so the rules above stand there.
+          if (!lo || !hi || !(*hi > 0.0)) continue;
+          // The value stays the chosen model's, the model that follows the curve (with the
+          // conditional median instead, the model drawn left the curve's band in 28 % of FOG and
+          // MEMS fits); said when it lies outside the interval, rather than the interval stretched
+          // to it (that took MEMS B to 77.5 % at 68.3 %).
+          term.lo = termFromCoefficient(t, *lo);
+          term.hi = termFromCoefficient(t, *hi);
+          if (term.value < term.lo || term.value > term.hi) {
+            const std::size_t partner = j == bit_b ? bit_k : bit_b;
+            const bool partner_left_out = partner < allowed.size() && !(best & (1u << partner));
+            out.value_outside_interval.emplace_back(names[t]);
+            out.warnings.push_back(
+                std::string(names[t]) + " " + formatNumber(term.value) + " lies outside its interval [" +
+                formatNumber(term.lo) + ", " + formatNumber(term.hi) +
+                "]: the value is the chosen model's; the interval " +
+                (partner_left_out
+                     ? "also allows for " + std::string(names[allowed[partner]]) +
+                           ", which the selection left out but the data do not rule out"
+                     : std::string("allows for the selection, which took the term where it came out high")));
+          }
+          continue;
+        }
+        const std::optional<double> bound = limit(t, alpha);
+        if (!bound) continue;
+        term.hi = std::min(termFromCoefficient(t, *bound), curve_bound[static_cast<std::size_t>(t)]);
+      }
+    }
   }
   // A resolved ramp's variance is its cross term with the noise (docs/allan.md, "The covariance of
   // the estimates"), which carries the rate's drift over the record and so scales with the RRW:

@@ -129,4 +129,63 @@ Interval selectiveAveragedInterval(const std::vector<SelectedEstimate>& candidat
   return {std::max(0.0, solve(1.0 - 0.5 * alpha)), solve(0.5 * alpha)};
 }
 
+namespace {
+
+/// ln of the standard normal mass of [lo, hi], lo ≤ hi, also where both ends lie far in one tail
+/// (the differences of Φ there cancel to 0 in doubles): −∞ for an empty interval.
+double logNormalMass(double lo, double hi) {
+  if (!(hi > lo)) return -std::numeric_limits<double>::infinity();
+  if (lo > 0.0) return logNormalMass(-hi, -lo);  // the mirror, in the lower tail
+  const double log_hi = logNormalCdf(hi);
+  if (hi > 0.0) return std::log(0.5 * std::erfc(-hi / std::sqrt(2.0)) - 0.5 * std::erfc(-lo / std::sqrt(2.0)));
+  return log_hi + std::log1p(-std::exp(logNormalCdf(lo) - log_hi));
+}
+
+double logSumExp(const std::vector<double>& v) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (double x : v) top = std::max(top, x);
+  if (!std::isfinite(top)) return top;
+  double sum = 0.0;
+  for (double x : v) sum += std::exp(x - top);
+  return top + std::log(sum);
+}
+
+}  // namespace
+
+double truncatedNormalMeanAt(double x, double s, const std::vector<Interval>& support, double p) {
+  if (!(s > 0.0 && std::isfinite(s) && std::isfinite(x)))
+    throw std::invalid_argument("truncatedNormalMeanAt: need finite x and s > 0");
+  if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("truncatedNormalMeanAt: p must be in (0, 1)");
+  bool holds = false;
+  for (std::size_t k = 0; k < support.size(); ++k) {
+    if (!(support[k].lo <= support[k].hi) || (k > 0 && support[k].lo < support[k - 1].hi))
+      throw std::invalid_argument("truncatedNormalMeanAt: the support must be ascending disjoint intervals");
+    holds = holds || (support[k].lo <= x && x <= support[k].hi);
+  }
+  if (!holds) throw std::invalid_argument("truncatedNormalMeanAt: the support does not hold the observation");
+  // ln P(X ≤ x | X ∈ support) at mean μ.
+  auto log_cdf = [&](double mu) {
+    std::vector<double> below, all;
+    for (const Interval& i : support) {
+      const double lo = (i.lo - mu) / s, hi = (i.hi - mu) / s;
+      all.push_back(logNormalMass(lo, hi));
+      if (i.lo < x) below.push_back(logNormalMass(lo, (std::min(i.hi, x) - mu) / s));
+    }
+    return logSumExp(below) - logSumExp(all);
+  };
+  const double target = std::log(p);
+  // Bracket: the probability is 1 far below the support and 0 far above it.
+  double step = 4.0 * s, lo = x - step, hi = x + step;
+  for (int k = 0; k < 200 && !(log_cdf(lo) > target); ++k) lo -= (step *= 2.0);
+  step = 4.0 * s;
+  for (int k = 0; k < 200 && !(log_cdf(hi) < target); ++k) hi += (step *= 2.0);
+  for (int it = 0; it < 200 && hi - lo > 1e-12 * (std::abs(x) + s); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    const double f = log_cdf(mid);
+    // NaN: both masses underflowed at a mean far from the support; that side is the far side.
+    (f > target || (std::isnan(f) && mid < x) ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace nf::est

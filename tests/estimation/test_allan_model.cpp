@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "allan_records.h"
@@ -341,9 +342,9 @@ TEST(AllanModelHonestyOneRecord, ChosenModelIsFittedUnderItsOwnCovariance) {
 }
 
 // A resolved term's interval is conditional on the selection (a term is kept when its z = ĉ/s
-// exceeds a = sqrt(6.63)) and, for B with K left out, taken in the model with both. Near a (a
-// tactical FOG's barely visible floor, B, z = 2.6–4 in its chosen model) its lower end lies below
-// the chosen model's plain ĉ − s.
+// exceeds a = sqrt(6.63)) and, for B and K, on the whole choice with the coefficient taken in the
+// model with both. Near a (a tactical FOG's barely visible floor, B, z = 2.6–4 in its chosen
+// model) its lower end lies below the chosen model's plain ĉ − s.
 TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
   NoiseSpec fog;
   fog.arw = 1.2;
@@ -376,6 +377,31 @@ TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
     EXPECT_GT(width, 0.99 * own_width) << "seed " << seed;
   }
   EXPECT_EQ(near_threshold, 1);
+}
+
+// The coverage benchmark's FOG record 22: the selection kept B and left K out, and B's value (the
+// chosen model's, 0.138 deg/h) lies above its interval, which allows for the K the data do not
+// rule out. The fit says so rather than stretch the interval to the value (which held MEMS B in
+// 77.5 % of records at 68.3 %), and the interval holds the truth, 0.1.
+TEST(AllanModelHonestyOneRecord, AValueAboveItsConditionalIntervalIsSaid) {
+  NoiseSpec fog;
+  fog.arw = 1.2;
+  fog.flicker_b = 0.1;
+  fog.rrw = 0.5 / 60.0;
+  const Record r = fitRecord(fog, 1000000, 20261224u + 7919u * 22u);
+  ASSERT_FALSE(r.fit.misfit);
+  const Term& b = r.fit.fit.bias_instability;
+  ASSERT_TRUE(b.resolved);
+  ASSERT_FALSE(r.fit.fit.rate_random_walk.resolved);
+  EXPECT_GT(b.value, b.hi);
+  EXPECT_LE(b.lo, 0.1);
+  EXPECT_GE(b.hi, 0.1);
+  ASSERT_EQ(r.fit.value_outside_interval, std::vector<std::string>{"bias_instability"});
+  bool warned = false;
+  for (const std::string& w : r.fit.warnings)
+    warned = warned || (w.rfind("bias_instability", 0) == 0 && w.find("outside its interval") != std::string::npos &&
+                        w.find("rrw") != std::string::npos);
+  EXPECT_TRUE(warned);
 }
 
 // The bound of an unresolved term solves the truncated normal's identity (the MC file checks it

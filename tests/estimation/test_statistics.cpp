@@ -1,6 +1,9 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -122,4 +125,59 @@ TEST(SelectiveInference, SelectedDrawsAreCoveredAtTheirConfidence) {
       EXPECT_NEAR(static_cast<double>(bounded) / left, c, band_left) << "mu " << mu << " c " << c;
     }
   }
+}
+
+// A support of one interval below a is the one-dimensional selection of selectiveUpperBound, which
+// solves its equation in closed logs: the general inversion must agree with it, and with no
+// truncation at all it is the plain normal limit x − s·Φ⁻¹(p).
+TEST(SelectiveInference, TheGeneralTruncationAgreesWithItsOneSidedCase) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double z : {-2.0, 0.3, 2.0, 2.5}) {
+    for (double c : {0.683, 0.95}) {
+      const double a = 2.575;
+      const double expected = selectiveUpperBound(z, a, c);
+      const double got = truncatedNormalMeanAt(z, 1.0, {{-inf, a}}, 1.0 - c);
+      EXPECT_NEAR(std::max(0.0, got), expected, 1e-8) << z << " " << c;
+      // Scale: x and the support in units of s.
+      EXPECT_NEAR(std::max(0.0, truncatedNormalMeanAt(3.0 * z, 3.0, {{-inf, 3.0 * a}}, 1.0 - c)), 3.0 * expected, 3e-8);
+    }
+  }
+  // Φ⁻¹(0.975) = 1.959964.
+  EXPECT_NEAR(truncatedNormalMeanAt(1.0, 0.5, {{-inf, inf}}, 0.025), 1.0 + 0.5 * 1.959964, 1e-5);
+  EXPECT_NEAR(truncatedNormalMeanAt(1.0, 0.5, {{-inf, inf}}, 0.975), 1.0 - 0.5 * 1.959964, 1e-5);
+}
+
+// Coverage over a support of two pieces (the shape a selection between two partners gives): draws
+// of N(μ, 1) kept only when they fall in it, the two-sided interval from the limits at 1 − α/2 and
+// α/2 holds μ at its confidence, and the upper limit at 1 − c at its one-sided confidence, also
+// for a mean outside the support and an observation far in a tail of it. Binomial bands at 4σ.
+TEST(SelectiveInference, ATwoPieceSupportIsCoveredAtItsConfidence) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<Interval> support = {{-inf, -1.0}, {0.5, 1.5}};
+  std::mt19937_64 engine(777);
+  std::normal_distribution<double> normal;
+  for (double mu : {-3.0, 0.0, 1.0, 4.0}) {
+    for (double c : {0.683, 0.95}) {
+      int kept = 0, covered = 0, bounded = 0;
+      while (kept < 1500) {
+        const double x = mu + normal(engine);
+        if (!(x < -1.0 || (x >= 0.5 && x <= 1.5))) continue;
+        ++kept;
+        const double lo = truncatedNormalMeanAt(x, 1.0, support, 0.5 + 0.5 * c);
+        const double hi = truncatedNormalMeanAt(x, 1.0, support, 0.5 - 0.5 * c);
+        ASSERT_LT(lo, hi) << x;
+        covered += lo <= mu && mu <= hi;
+        bounded += mu <= truncatedNormalMeanAt(x, 1.0, support, 1.0 - c);
+      }
+      const double band = 4.0 * std::sqrt(c * (1.0 - c) / kept);
+      EXPECT_NEAR(static_cast<double>(covered) / kept, c, band) << "mu " << mu << " c " << c;
+      EXPECT_NEAR(static_cast<double>(bounded) / kept, c, band) << "mu " << mu << " c " << c;
+    }
+  }
+}
+
+TEST(SelectiveInference, ASupportThatMissesTheObservationIsRefused) {
+  EXPECT_THROW(truncatedNormalMeanAt(2.0, 1.0, {{0.0, 1.0}}, 0.5), std::invalid_argument);
+  EXPECT_THROW(truncatedNormalMeanAt(0.5, 1.0, {{0.0, 1.0}, {0.5, 2.0}}, 0.5), std::invalid_argument);
+  EXPECT_THROW(truncatedNormalMeanAt(0.5, 0.0, {{0.0, 1.0}}, 0.5), std::invalid_argument);
 }

@@ -117,7 +117,11 @@ struct ModelFit {
   /// Points where the model leaves the curve's simultaneous band (each point's EDF interval at
   /// 1 − misfit_p/n); any makes a misfit.
   std::vector<std::size_t> outside_band;
-  std::vector<std::string> demoted;   ///< terms the misfit or the curve's band made not resolved
+  std::vector<std::string> demoted;  ///< terms the misfit or the curve's band made not resolved
+  /// Resolved terms (B, K) whose value, the chosen model's, lies outside their interval: the
+  /// interval is conditional on the selection and allows for the partner the selection left out
+  /// (docs/allan.md), while the model that follows the curve gives the term the partner's share.
+  std::vector<std::string> value_outside_interval;
   bool record_too_short = false;      ///< no minimum inside the fitted range: RRW, ramp not resolved
   std::string short_tau_reason;       ///< why points were left out at short τ (empty: none)
   std::vector<std::string> warnings;  ///< one line each, for stderr and the GUI

@@ -47,4 +47,12 @@ struct SelectedEstimate {
 /// One candidate with a = −∞ gives c ± Φ⁻¹(1 − α/2) s.
 Interval selectiveAveragedInterval(const std::vector<SelectedEstimate>& candidates, double confidence);
 
+/// Selective inference for a selection of any shape along one direction (the polyhedral lemma of
+/// Lee, Sun, Sun & Taylor 2016, with the selection region found numerically): x ~ N(μ, s²) observed
+/// only because it fell in `support`, ascending disjoint intervals (ends may be ±∞) one of which
+/// holds x. Returns the μ at which P(X ≤ x | X ∈ support) = p; that probability falls in μ, so
+/// p = 1 − c gives a one-sided upper limit at confidence c and p = 1 − α/2, α/2 the two ends of a
+/// two-sided interval. A single interval (−∞, a) is selectiveUpperBound's case.
+double truncatedNormalMeanAt(double x, double s, const std::vector<Interval>& support, double p);
+
 }  // namespace nf::est

@@ -1,0 +1,261 @@
+// The Allan fit's choice of terms as a function of the points, for intervals that hold their
+// confidence given that choice (docs/allan.md, "B and K: intervals conditional on the whole
+// choice"), and the two GLS helpers of the selective bounds (a term's unconstrained z, a model
+// with one term held).
+//
+// With Σ fixed, a candidate's GLS coefficients are linear in the points and its χ² quadratic, so
+// along a line y + u·v in the space of the σ̂² every candidate is a few numbers: coefficients
+// b₀ + u·b₁, χ² q₀ + q₁u + q₂u², and its model at the points m₀ + u·m₁. The selection's choice at
+// any u is then a cheap evaluation, and the set of u at which it is the observed one is found on a
+// grid and refined by bisection. For a GLS estimate ηᵀy and v = Ση/(ηᵀΣη), the part of y that does
+// not move along v is independent of the estimate, so conditional on it and on the choice the
+// estimate is a normal truncated to that set (Lee, Sun, Sun & Taylor 2016, whose polyhedral lemma
+// this is with the region found numerically instead of from linear inequalities).
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "allan_fit_detail.h"
+
+namespace nf::est::allan::detail {
+
+namespace {
+
+/// One candidate along the line.
+struct CandidateLine {
+  unsigned mask = 0;
+  double price = 0.0;
+  Eigen::VectorXd b0, b1;
+  double q0 = 0.0, q1 = 0.0, q2 = 0.0;
+  Eigen::VectorXd m0, m1;
+};
+
+Eigen::MatrixXd designOf(const std::vector<Point>& range, const std::vector<int>& terms, double tau_m) {
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(range.size()), static_cast<Eigen::Index>(terms.size()));
+  for (std::size_t i = 0; i < range.size(); ++i)
+    for (std::size_t k = 0; k < terms.size(); ++k)
+      x(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = basis(terms[k], range[i].tau, tau_m);
+  return x;
+}
+
+Eigen::VectorXd avarOf(const std::vector<Point>& range) {
+  Eigen::VectorXd y(static_cast<Eigen::Index>(range.size()));
+  for (std::size_t i = 0; i < range.size(); ++i)
+    y(static_cast<Eigen::Index>(i)) = range[i].deviation * range[i].deviation;
+  return y;
+}
+
+}  // namespace
+
+std::vector<Interval> selectionRegion(const std::vector<Point>& range, const SelectionRule& rule,
+                                      const Eigen::VectorXd& v, unsigned chosen, double span) {
+  const auto lower = rule.chol_lower->triangularView<Eigen::Lower>();
+  const Eigen::VectorXd y0 = avarOf(range);
+  const Eigen::VectorXd w0 = lower.solve(y0), wv = lower.solve(v);
+  std::vector<CandidateLine> lines;
+  for (std::size_t c = 0; c < rule.masks.size(); ++c) {
+    std::vector<int> terms;
+    for (std::size_t j = 0; j < rule.allowed.size(); ++j)
+      if (rule.masks[c] & (1u << j)) terms.push_back(rule.allowed[j]);
+    const Eigen::MatrixXd x = designOf(range, terms, rule.tau_m[c]);
+    Eigen::MatrixXd a = lower.solve(x);
+    const Eigen::VectorXd scale = a.colwise().norm().transpose();
+    if ((scale.array() > 0.0).count() != scale.size()) continue;
+    a = a * scale.cwiseInverse().asDiagonal();
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+    CandidateLine l;
+    l.mask = rule.masks[c];
+    l.price = rule.price[c];
+    const Eigen::VectorXd s0 = qr.solve(w0), s1 = qr.solve(wv);
+    const Eigen::VectorXd r0 = w0 - a * s0, r1 = wv - a * s1;
+    l.b0 = s0.cwiseQuotient(scale);
+    l.b1 = s1.cwiseQuotient(scale);
+    l.q0 = r0.squaredNorm();
+    l.q1 = 2.0 * r0.dot(r1);
+    l.q2 = r1.squaredNorm();
+    l.m0 = x * l.b0;
+    l.m1 = x * l.b1;
+    lines.push_back(std::move(l));
+  }
+  // fitNoiseModel's `select`: the best score among the candidates whose coefficients are all > 0
+  // (one with a coefficient ≤ 0 is, under NNLS, the fit of a smaller candidate), and among them
+  // the best that stays inside the curve's band if any does.
+  const auto np = y0.size();
+  auto choice = [&](double u) {
+    unsigned best = 0, best_inside = 0;
+    double best_score = kInfinity, best_inside_score = kInfinity;
+    for (const CandidateLine& l : lines) {
+      if (((l.b0 + u * l.b1).array() <= 0.0).any()) continue;
+      const double score = l.q0 + u * (l.q1 + u * l.q2) + l.price;
+      if (score < best_score) {
+        best_score = score;
+        best = l.mask;
+      }
+      if (!(score < best_inside_score)) continue;
+      bool inside = true;
+      for (Eigen::Index i = 0; i < np && inside; ++i) {
+        const double data = y0(i) + u * v(i);
+        const double model = l.m0(i) + u * l.m1(i);
+        const auto ii = static_cast<std::size_t>(i);
+        inside = model >= data * rule.band_lo_factor[ii] && model <= data * rule.band_hi_factor[ii];
+      }
+      if (inside) {
+        best_inside_score = score;
+        best_inside = l.mask;
+      }
+    }
+    return best_inside != 0 ? best_inside : best;
+  };
+  if (choice(0.0) != chosen) return {};
+  // A grid of 241 shifts over ±span, its changes refined by bisection: a region narrower than a
+  // grid step (span/120) between two grid points of the same choice is missed, a mass of < 1 %
+  // of a σ at span = 12σ.
+  constexpr int kHalf = 120;
+  auto at = [&](int j) { return span * static_cast<double>(j - kHalf) / kHalf; };
+  auto edge = [&](double inside_u, double outside_u) {
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (inside_u + outside_u);
+      (choice(mid) == chosen ? inside_u : outside_u) = mid;
+    }
+    return 0.5 * (inside_u + outside_u);
+  };
+  std::vector<Interval> region;
+  bool open = choice(at(0)) == chosen;
+  double start = -kInfinity;
+  for (int j = 1; j <= 2 * kHalf; ++j) {
+    const bool in = j == kHalf || choice(at(j)) == chosen;
+    if (in && !open) start = edge(at(j), at(j - 1));
+    if (!in && open) region.push_back({start, edge(at(j - 1), at(j))});
+    open = in;
+  }
+  if (open) region.push_back({start, kInfinity});
+  return region;
+}
+
+Contrast glsContrast(const std::vector<Point>& range, const std::vector<int>& terms, double tau_m, int t,
+                     const Eigen::MatrixXd& chol_lower) {
+  const auto k = static_cast<Eigen::Index>(std::find(terms.begin(), terms.end(), t) - terms.begin());
+  const Eigen::MatrixXd x = designOf(range, terms, tau_m);
+  const auto lower = chol_lower.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(x);
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  Contrast out;
+  if (k >= x.cols() || (scale.array() > 0.0).count() != scale.size()) return out;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd g = (a.transpose() * a).inverse();
+  if (!(g(k, k) > 0.0) || !std::isfinite(g(k, k))) return out;
+  const Eigen::VectorXd coefficients = g * a.transpose() * lower.solve(avarOf(range));
+  out.estimate = coefficients(k) / scale(k);
+  out.sd = std::sqrt(g(k, k)) / scale(k);
+  // Σ η/(ηᵀΣη) = X G e_t / G_tt: a change of the points shaped like the model, t's coefficient
+  // moved by one and the others by their regression on it.
+  out.direction = (x * scale.cwiseInverse().asDiagonal()) * g.col(k) * (scale(k) / g(k, k));
+  return out;
+}
+
+double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t, const Eigen::MatrixXd& l) {
+  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
+  }
+  if (t == kGM && !(f.markov_tau.value > 0.0)) return 0.0;
+  cols.push_back(t);
+  const auto np = static_cast<Eigen::Index>(range.size());
+  const auto nc = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc);
+  Eigen::VectorXd s2(np);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = range[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
+    s2(i) = p.deviation * p.deviation;
+  }
+  const auto lower = l.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(design);
+  const Eigen::VectorXd b = lower.solve(s2);
+  // Columns span ~16 decades: normalise before the normal equations.
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  for (Eigen::Index k = 0; k < nc; ++k)
+    if (!(scale(k) > 0.0)) return 0.0;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd normal = a.transpose() * a;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
+  const Eigen::VectorXd x = ldlt.solve(a.transpose() * b);
+  const Eigen::VectorXd e = Eigen::VectorXd::Unit(nc, nc - 1);
+  const double var = e.dot(ldlt.solve(e));
+  if (!(var > 0.0) || !std::isfinite(var)) return 0.0;
+  return x(nc - 1) / std::sqrt(var);
+}
+
+NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l) {
+  Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate, &NoiseFit::bias_instability,
+                                        &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
+  const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
+  (f.*members[t]).value = value;
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
+  }
+  if (cols.empty()) return f;
+  const auto np = static_cast<Eigen::Index>(range.size());
+  const auto nc = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd design(np, nc);
+  Eigen::VectorXd rest(np);
+  const double c_t = coefficientFromTerm(t, value);
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const Point& p = range[static_cast<std::size_t>(i)];
+    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
+    rest(i) = p.deviation * p.deviation - c_t * basis(t, p.tau, tau_m);
+  }
+  const auto lower = l.triangularView<Eigen::Lower>();
+  Eigen::MatrixXd a = lower.solve(design);
+  const Eigen::VectorXd b = lower.solve(rest);
+  const Eigen::VectorXd scale = a.colwise().norm().transpose();
+  for (Eigen::Index k = 0; k < nc; ++k)
+    if (!(scale(k) > 0.0)) return f;
+  a = a * scale.cwiseInverse().asDiagonal();
+  const Eigen::VectorXd x = (a.transpose() * a).ldlt().solve(a.transpose() * b).cwiseQuotient(scale);
+  for (Eigen::Index k = 0; k < nc; ++k) {
+    const int u = cols[static_cast<std::size_t>(k)];
+    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(k)));
+  }
+  return f;
+}
+
+double scoreRuleFixedPoint(double start, const std::function<std::optional<double>(double)>& g,
+                           const std::function<double(double)>& tolerance) {
+  double held = start;
+  std::optional<double> next = g(held);
+  for (int pass = 0; pass < 3 && next; ++pass) {
+    if (std::abs(*next - held) <= tolerance(held)) return *next;
+    const std::optional<double> after = g(*next);
+    if (!after) return *next;
+    if ((*next > held) != (*after > *next)) {
+      // g(L) − L changes sign between `held` and `*next`: > 0 at `rising`, < 0 at `falling`.
+      double rising = *next > held ? held : *next, falling = *next > held ? *next : held;
+      for (int it = 0; it < 4; ++it) {
+        const double mid = 0.5 * (rising + falling);
+        const std::optional<double> gm = g(mid);
+        if (!gm) break;
+        (*gm > mid ? rising : falling) = mid;
+      }
+      return 0.5 * (rising + falling);
+    }
+    held = *next;
+    next = after;
+  }
+  return next ? *next : held;
+}
+
+}  // namespace nf::est::allan::detail
