@@ -669,7 +669,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     bool ramp_left_out = false;  // the choice was the ramp test's: the rule without R reproduces it
     auto conditional = [&](int t, const Eigen::MatrixXd& l_dist) -> std::optional<Conditional> {
       const Contrast c = glsContrast(range, target_terms, tau_m, t, l_dist);
-      if (!(c.sd > 0.0)) return std::nullopt;
+      if (!(c.sd > 0.0 && std::isfinite(c.sd) && std::isfinite(c.estimate))) return std::nullopt;
       std::vector<Interval> region = selectionRegion(range, rule, c.direction, best, 12.0 * c.sd);
       if (region.empty() && !ramp_left_out && bit_r < allowed.size() && !(best & (1u << bit_r))) {
         ramp_left_out = true;

@@ -10,6 +10,7 @@
 #include <QImage>
 #include <QLabel>
 #include <QProcess>
+#include <QScrollArea>
 #include <QSignalSpy>
 #include <QStandardItemModel>
 #include <QTabWidget>
@@ -23,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../../estimation/independent_noise.h"
 #include "nf/bench/campaign_design.h"
 #include "nf/bench/campaign_plan.h"
 #include "nf/bench/campaign_report.h"
@@ -436,6 +438,36 @@ TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
   panel2.setRateData("white", deg_s, fs, nf::ui::AllanPanel::RateUnit::kDegPerSecond);
   EXPECT_NEAR(panel2.fit().white_rate.value, fit.white_rate.value, 1e-9 * fit.white_rate.value);
   shot(panel, "allan-panel-white");
+}
+
+// A tactical FOG record whose fit has two notes of two lines each (B's value above its range, and
+// a record too short for the RRW): they sit beside the terms table, and at 1024 x 700 every line
+// of them shows whole. Under the table, in a one-line pane, they were cut through.
+TEST(AllanPanel, TwoLongNotesShowWholeBesideTheTerms) {
+  nf::testing::NoiseSpec fog;
+  fog.arw = 1.2;
+  fog.flicker_b = 0.1;
+  fog.rrw = 0.5 / 60.0;
+  const std::vector<double> rate = nf::testing::generateNoise(fog, 1000000, 20261224u + 7919u * 14u);
+  nf::ui::AllanPanel panel;
+  panel.resize(1024, 620);
+  panel.setRateData("fog", rate, 100.0, nf::ui::AllanPanel::RateUnit::kDegPerHour);
+  ASSERT_TRUE(panel.fitValid()) << panel.lastError().toStdString();
+  ASSERT_EQ(panel.model().value_outside_interval, std::vector<std::string>{"bias_instability"});
+  ASSERT_TRUE(panel.model().record_too_short);
+  panel.show();
+  QApplication::processEvents();
+  QLabel* line = nullptr;
+  for (QLabel* l : panel.findChildren<QLabel*>())
+    if (l->text() == panel.warningText()) line = l;
+  ASSERT_NE(line, nullptr);
+  EXPECT_TRUE(line->text().contains("lies outside its range")) << line->text().toStdString();
+  const auto* area = qobject_cast<QScrollArea*>(line->parentWidget()->parentWidget());
+  ASSERT_NE(area, nullptr);
+  EXPECT_GE(area->viewport()->height(), line->heightForWidth(area->viewport()->width()))
+      << "the notes need " << line->heightForWidth(area->viewport()->width()) << " px, their pane has "
+      << area->viewport()->height();
+  EXPECT_GE(line->width(), 300) << "beside the table the notes have the rest of the row";
 }
 
 TEST(AllanPanel, SixtySecondsSaysRecordTooShortInsteadOfAnRrw) {

@@ -9,12 +9,15 @@
 #include <QHeaderView>
 #include <QLabel>
 #include <QPushButton>
+#include <QScrollArea>
+#include <QScrollBar>
 #include <QSpinBox>
 #include <QSplitter>
 #include <QStandardItemModel>
 #include <QTableView>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -52,6 +55,9 @@ struct AllanPanel::Impl {
   bench::AllanFit fit;  // range, selection, misfit, readings: bench::fitAllanCurve, as nfbench allan --fit
   bool fit_valid = false;
   QLabel* warnings = nullptr;
+  QScrollArea* warnings_area = nullptr;
+  QSplitter* split = nullptr;
+  QTableView* terms_view = nullptr;
   QString fit_error;   // why the shown curve has no fit ("" when it has one)
   QString fit_detail;  // the fit's own reason behind fit_error (the warning line's tooltip)
   QString last_error;
@@ -68,14 +74,19 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   impl_->source = new QLabel(tr("No data loaded"));
   impl_->warnings = new QLabel;
   impl_->warnings->setWordWrap(true);
+  impl_->warnings->setAlignment(Qt::AlignLeft | Qt::AlignTop);
   // Information, in the window's text colour: red is for what the operator must act on, and
   // nothing a fit says asks that (a short record, a model that does not follow the curve).
-  // A long wrapped warning must not set the window's minimum height (the splitter gives it room;
-  // its full text is also the tooltip).
-  impl_->warnings->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
+  // The notes scroll rather than set the window's minimum height.
+  impl_->warnings_area = new QScrollArea;
+  impl_->warnings_area->setWidget(impl_->warnings);
+  impl_->warnings_area->setWidgetResizable(true);
+  impl_->warnings_area->setFrameShape(QFrame::NoFrame);
+  impl_->warnings_area->viewport()->setBackgroundRole(QPalette::Window);
+  impl_->warnings_area->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Ignored);
   // ...but its first line always shows: with no height at all the splitter hid why the terms table
   // is empty (the plot gives way for it).
-  impl_->warnings->setMinimumHeight(impl_->warnings->fontMetrics().lineSpacing() + 4);
+  impl_->warnings_area->setMinimumHeight(impl_->warnings->fontMetrics().lineSpacing() + 4);
   impl_->plot = new PlotWidget;
   // The terms table under it and the tab within a 1024 x 768 screen's room.
   impl_->plot->setMinimumPlotHeight(240);
@@ -86,10 +97,18 @@ AllanPanel::AllanPanel(QWidget* parent) : QWidget(parent), impl_(std::make_uniqu
   view->setEditTriggers(QAbstractItemView::NoEditTriggers);
   view->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   view->verticalHeader()->hide();
+  // The notes beside the terms table, in the room its five columns leave: under it they had a
+  // one-line pane at 1024 x 768, where two notes of two lines each were cut through.
+  impl_->terms_view = view;
+  auto* under_plot = new QWidget;
+  auto* beside = new QHBoxLayout(under_plot);
+  beside->setContentsMargins(0, 0, 0, 0);
+  beside->addWidget(view);
+  beside->addWidget(impl_->warnings_area, 1);
   auto* split = new QSplitter(Qt::Vertical);
+  impl_->split = split;
   split->addWidget(impl_->plot);
-  split->addWidget(view);
-  split->addWidget(impl_->warnings);
+  split->addWidget(under_plot);
   split->setStretchFactor(0, 3);
   // File input: the sample rate, unit and column of a rate record are not in the file itself.
   auto* bar = new QHBoxLayout;
@@ -273,6 +292,14 @@ bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id)
   return true;  // the curves are shown; whether they could be fitted is fitValid() and the warning line
 }
 
+void AllanPanel::fitNotesPane() {
+  // The table as wide as its columns (and its scroll bar), the notes take the rest of the row.
+  QTableView* view = impl_->terms_view;
+  view->resizeColumnsToContents();
+  view->setFixedWidth(view->horizontalHeader()->length() + 2 * view->frameWidth() +
+                      view->verticalScrollBar()->sizeHint().width());
+}
+
 void AllanPanel::setFitOptions(const est::allan::FitOptions& options) {
   impl_->options = options;
   refit();
@@ -352,6 +379,7 @@ void AllanPanel::refit() {
   if (!impl_->fit_valid) {
     impl_->warnings->setText(impl_->fit_error);
     impl_->warnings->setToolTip(impl_->fit_detail.isEmpty() ? impl_->fit_error : impl_->fit_detail);
+    fitNotesPane();
     return;
   }
   const est::allan::ModelFit& model = impl_->fit.model;
@@ -387,6 +415,7 @@ void AllanPanel::refit() {
        new QStandardItem(model.misfit ? QString::fromUtf8(bench::kMisfitText) : QStringLiteral("1"))});
   impl_->terms->appendRow({new QStandardItem(tr("fitted τ range")), cell(model.tau_lo), new QStandardItem(),
                            cell(model.tau_hi), new QStandardItem(QStringLiteral("s"))});
+  fitNotesPane();
 }
 
 bool AllanPanel::exportPlot(const QString& path) {
