@@ -89,6 +89,14 @@ std::vector<NoiseClass> classes() {
   ramp.name = "MEMS + ramp";
   ramp.ramp = 0.0314;
   c.push_back(ramp);
+  // Every long-τ term at once: the FOG's floor and rise with a Gauss–Markov bump between them
+  // (its peak, 0.62 σ_GM at 1.89 τ_m = 38 s, about the curve's level there), so that B, K and a
+  // Markov candidate compete in the selection the conditional intervals model.
+  NoiseClass fog_gm = fog;
+  fog_gm.name = "FOG + Markov";
+  fog_gm.spec.gm_sigma = 0.3;
+  fog_gm.spec.gm_tau_s = 20.0;
+  c.push_back(fog_gm);
   return c;
 }
 
