@@ -1,5 +1,5 @@
 // Covariance analysis against docs/theory.md §13.1 (the reference check's numbers), within the
-// issue's 5 %, plus structural checks that do not depend on those numbers.
+// 5 % the reference check allows, plus structural checks that do not depend on those numbers.
 #include <cmath>
 #include <map>
 #include <string>
