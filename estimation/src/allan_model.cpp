@@ -691,7 +691,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       // the term at that limit and the others re-solved (the score rule): the fixed point
       // L = g(L) of g(L), the limit under Σ at L, from Σ of the model with both. Guards
       // (docs/allan.md): the term is held at no more than what the curve allows for it alone,
-      // where near a region's edge the passes ran away (a 95 % MEMS K bound 3e4 times its truth);
+      // where near a region's edge the passes ran away (a 95 % MEMS K bound 1800 times its truth);
       // and where two passes straddle the fixed point (a plain iteration alternated between two
       // values) it is found by bisection between them.
       auto limit = [&](int t, double p) -> std::optional<double> {
