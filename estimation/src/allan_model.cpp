@@ -190,8 +190,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // claimed in 6 % of MEMS records was not its price but a comparison of non-nested models (a ramp
   // in the RRW's place): that is the nested test in `select`.
   auto cost_of = [&](unsigned mask) { return penalty * params_of(mask); };
-  std::size_t bit_k = allowed.size(), bit_r = allowed.size();
+  std::size_t bit_b = allowed.size(), bit_k = allowed.size(), bit_r = allowed.size();
   for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (allowed[j] == kB) bit_b = j;
     if (allowed[j] == kK) bit_k = j;
     if (allowed[j] == kR) bit_r = j;
   }
@@ -273,14 +274,14 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       it = at_chol.emplace(mask, fitWith(range, options_for(mask, 1.0), weighting_of(chol))).first;
     return it->second;
   };
-  auto select = [&](const Eigen::MatrixXd& l, unsigned excluded) {
+  auto select = [&](unsigned excluded) {
     // The best score among the candidates that stay inside the curve's band; if none does, the
     // best score (and a misfit verdict below).
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
-      const NoiseFit f = &l == &chol ? fit_at_chol(mask) : fitWith(range, options_for(mask, 1.0), weighting_of(l));
+      const NoiseFit& f = fit_at_chol(mask);
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
         if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
@@ -321,9 +322,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     return drop > penalty;
   };
   auto select_tested = [&](unsigned excluded) {
-    const unsigned b = select(chol, excluded);
+    const unsigned b = select(excluded);
     if (ramp_supported(b, excluded)) return b;
-    return select(chol, excluded | (1u << bit_r));
+    return select(excluded | (1u << bit_r));
   };
   unsigned best = select_tested(0);
   NoiseFit chosen = fitWith(range, options_for(best, 1.0), weighting_of(chol));
@@ -445,191 +446,16 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
   out.fit.chi_square = chosen.chi_square;  // under the estimates' covariance: the misfit measure
   out.fit.dof = chosen.dof;
-  {
-    // A resolved term's interval carries the uncertainty of the selection, in two parts.
-    // (1) Which model: the model-averaged tail-area interval (MATA, Turek & Fletcher 2012) over
-    // the candidates that hold the term, each weighted by exp(−Δscore/2) with the selection's own
-    // score (Burnham & Anderson 2002): a term that another term may stand in for (K for a barely
-    // visible floor in FOG records) takes that candidate's estimate into its interval. (2) That
-    // it was selected: in each candidate the term is there because its χ² drop z² = (ĉ/s)² beat
-    // its price a², so its tail is that of the normal truncated to z > a (Lee, Sun, Sun & Taylor
-    // 2016; the same rule as the unresolved bound's z < a). Without (2), B was resolved in FOG only
-    // where it came out high (16 of 38 resolved records held the truth at 68.3 %, z mean +1.4).
-    // Before, (1) was the unconditional σ of Buckland, Burnham & Augustin (1997), which counts
-    // each candidate without the term as an estimate 0: K's intervals came out 2–3× the spread of
-    // its estimates and covered 76–89 % at 68.3 %.
-    struct Candidate {
-      double score;
-      unsigned mask;
-      NoiseFit fit;
-    };
-    std::vector<Candidate> candidates;
-    for (unsigned mask = 1; mask <= full; ++mask) {
-      if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
-      NoiseFit f = mask == best ? out.fit : fitWith(range, options_for(mask, 1.0), weighting_of(final_chol));
-      bool all_free = true;
-      for (std::size_t j = 0; j < allowed.size(); ++j)
-        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
-      if (!all_free) continue;  // the same fit as a smaller subset
-      candidates.push_back({f.chi_square + cost_of(mask), mask, f});
-    }
-    const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
-    Term* mine[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
-                             &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-    for (std::size_t j = 0; j < allowed.size(); ++j) {
-      if (!(best & (1u << j))) continue;
-      const int t = allowed[j];
-      std::vector<SelectedEstimate> evidence;
-      bool unbounded = false;
-      for (const Candidate& k : candidates) {
-        if (!(k.mask & (1u << j))) continue;
-        const Term& term = k.fit.*members[t];
-        const double c = coefficientFromTerm(t, term.value);
-        if (!std::isfinite(term.hi)) {
-          unbounded = unbounded || k.mask == best;
-          continue;
-        }
-        // Under a misfit the candidates are fitted under the covariance with the model-error
-        // floor, which is the misfit's widening: scaling by interval_scale as well widened twice.
-        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref;
-        if (!(sd > 0.0)) continue;
-        const unsigned without = k.mask & ~(1u << j);
-        const bool selected_by_z = !(required & (1u << j)) && without != 0;
-        const double a = selected_by_z ? std::sqrt(cost_of(k.mask) - cost_of(without)) : -kInfinity;
-        evidence.push_back({k.score, c, sd, a});  // the score, made a weight below
-      }
-      // Weights relative to the best candidate that holds the term (MATA renormalises over them).
-      double lowest = kInfinity;
-      for (const SelectedEstimate& e : evidence) lowest = std::min(lowest, e.weight);
-      for (SelectedEstimate& e : evidence) e.weight = std::exp(-0.5 * (e.weight - lowest));
-      if (unbounded) {
-        mine[t]->hi = kInfinity;
-        continue;
-      }
-      if (evidence.empty()) continue;
-      const Interval limits = selectiveAveragedInterval(evidence, base.confidence);
-      mine[t]->lo = termFromCoefficient(t, std::min(limits.lo, coefficientFromTerm(t, mine[t]->value)));
-      mine[t]->hi = termFromCoefficient(t, std::max(limits.hi, coefficientFromTerm(t, mine[t]->value)));
-    }
-    // B and K substitute for each other over the long-τ end of a record (a floor against a rise):
-    // where the selection kept one and left the other out, the one kept carries the other's share
-    // (tactical FOG: resolved B held the truth in 15 of 37 records with K left out, 41 %, its
-    // estimate 1.16× what the fit with both gives; MEMS B in 27 of 59). Conditioning on the
-    // selection cannot mend that: it covers the chosen model's own coefficient, not the truth, when
-    // that model lacks a term the data did not rule out. So the interval of the one kept is its
-    // interval in the model with both, under that model's own Σ (extended to the chosen model's
-    // value if that lies outside); if the other comes out 0 there, the chosen model is that model.
-    if (!misfit && bit_k < allowed.size()) {
-      std::size_t bit_b = allowed.size();
-      for (std::size_t j = 0; j < allowed.size(); ++j)
-        if (allowed[j] == kB) bit_b = j;
-      // And a ramp kept with K left out is taken in the model with K, as its claim was tested (a
-      // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 90 of 100 and R came
-      // out 1.05× its truth, its interval holding it in 27 %). Not K with R: a K kept with R free
-      // is widened by R's τ² in every record whose R comes out > 0 (K covered 84–87 % so).
-      for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
-        if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
-            (excluded & (1u << other)) || !fits_points(best | (1u << other)))
-          continue;
-        const FitOptions both = options_for(best | (1u << other), 1.0);
-        NoiseFit f = fitWith(range, both, weighting_of(final_chol));
-        if (!((f.*members[allowed[other]]).value > 0.0)) continue;
-        const Eigen::MatrixXd l = factor_of(f);
-        f = fitWith(range, both, weighting_of(l));
-        const Term& in_both = f.*members[allowed[kept]];
-        if (!((f.*members[allowed[other]]).value > 0.0) || !std::isfinite(in_both.hi)) continue;
-        Term& mine_t = *mine[allowed[kept]];
-        mine_t.lo = std::min(in_both.lo, mine_t.value);
-        mine_t.hi = std::max(in_both.hi, mine_t.value);
-      }
-    }
-    // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
-    // column is in the normal matrix).
-  }
-  if (misfit) {
-    std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +
-                      formatNumber(out.misfit_threshold) + ", p = " + formatNumber(options.misfit_p) + ", " +
-                      std::to_string(chosen.dof) + " dof)";
-    if (!out.outside_band.empty())
-      why += ", model outside the curve's band at " + std::to_string(out.outside_band.size()) + " point(s) from " +
-             formatNumber(range[out.outside_band.front()].tau) + " s";
-    out.warnings.push_back("misfit: " + why + ": the noise model does not represent the curve; a model error of " +
-                           formatNumber(100.0 * out.model_error) + " % per point widens the intervals (about x" +
-                           formatNumber(out.interval_scale) + ")");
-  }
-  for (const std::string& d : out.demoted)
-    out.warnings.push_back(d + " not resolved: the curve does not support it (" +
-                           (misfit ? std::string("misfit") : std::string("above the curve's band")) +
-                           "); only an upper bound is given");
-
-  // Every allowed term left out: not resolved, with the bound of the chosen model plus that term.
-  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
-                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
-  for (std::size_t j = 0; j < allowed.size(); ++j) {
-    if (best & (1u << j)) continue;
-    const int t = allowed[j];
-    Term bound{};
-    bound.fitted = true;
-    bound.resolved = false;
-    if (params_of(best | (1u << j)) < np) {
-      // An upper bound is one-sided, and it is stated only where the selection left the term out,
-      // which it does when the term's z = ĉ/s in the chosen model plus the term is below
-      // a = sqrt(its price): the bound is conditional on that. Selective inference for a
-      // one-dimensional selection (Lee, Sun, Sun & Taylor 2016): the bound U is the mean at which
-      // the observed z is the (1 − c) quantile of the normal truncated to z < a,
-      //   Φ(z − U/s) / Φ(a − U/s) = 1 − c.
-      // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
-      // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
-      // coefficient takes the z of its unconstrained fit.
-      // At scale 1: under a misfit final_chol carries the model-error floor, the misfit's widening.
-      const FitOptions with_t = options_for(best | (1u << j), 1.0);
-      const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
-      const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
-      auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
-        const Term& term = f.*members[t];
-        if (!std::isfinite(term.hi)) return kInfinity;
-        const double c_hat = coefficientFromTerm(t, term.value);
-        const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
-        if (!(sd > 0.0)) return term.hi;
-        // A clamped coefficient: the z the data gave it without the constraint (z = 0 instead
-        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %). Not under a
-        // misfit: there the model is rejected, and how far below 0 it puts a term measures the
-        // other terms' overshoot, not the term (the 50-s cycle's Markov bump put B's z so far
-        // below 0 that its bound was 0 under a 30 deg/h floor); the clamp's z = 0 stays.
-        const double z = c_hat > 0.0 ? c_hat / sd : misfit ? 0.0 : std::min(0.0, unconstrainedZ(range, f, t, l));
-        return termFromCoefficient(t, sd * selectiveUpperBound(z, a, base.confidence));
-      };
-      NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
-      bound.hi = selective_hi(with, final_chol);
-      // The bound is where the data would reject the term's value, and a noise term's value sets
-      // the variance of the estimates it dominates: Σ is taken at the model with the term at its
-      // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
-      // which lacks it. With Σ from a model without K, the bound of an RRW that the selection did
-      // not take held its truth in 24 of 41 MEMS records at 95 %. A fixed point, a few passes (the
-      // bound grows with its own Σ, less than in proportion). The other terms keep their fit at
-      // the chosen model's Σ (with them re-fitted under the bound, Σ would be a little smaller).
-      if (!misfit && (t == kB || t == kK)) {
-        for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
-          NoiseFit at = with;
-          (at.*writable[t]).value = bound.hi;
-          const Eigen::MatrixXd l = factor_of(at);
-          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)), l);
-          const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
-          bound.hi = std::max(bound.hi, next);
-          if (settled) break;
-        }
-      }
-    } else {
-      bound.hi = kInfinity;
-    }
-    bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
-    *slots[t] = bound;
-  }
   // B and K conditional on the whole choice (docs/allan.md, "B and K: intervals conditional on
   // the whole choice"): the term's coefficient in the chosen model with both, its GLS estimate a
   // normal truncated to the shifts at which the selection chooses what it chose
   // (allan_selective.cpp). The rules above held FOG B in 60 % and MEMS K in 82 % at 68.3 %; they
-  // stand under a misfit and where the rule does not reproduce the choice.
+  // stand under a misfit and where the rule does not reproduce the choice; where it does, they are
+  // not computed for B and K.
+  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
+                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
+  std::array<bool, kNumTerms> conditioned{};
+  std::array<double, kNumTerms> conditional_bound{};
   if (!misfit) {
     SelectionRule rule;
     rule.allowed = allowed;
@@ -652,9 +478,6 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       }
     };
     masks_without(0);
-    std::size_t bit_b = allowed.size();
-    for (std::size_t j = 0; j < allowed.size(); ++j)
-      if (allowed[j] == kB) bit_b = j;
     unsigned target = best;
     if (bit_b < allowed.size()) target |= 1u << bit_b;
     if (bit_k < allowed.size()) target |= 1u << bit_k;
@@ -715,8 +538,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       for (const std::size_t j : {bit_b, bit_k}) {
         if (j >= allowed.size()) continue;
         const int t = allowed[j];
-        Term& term = *slots[t];
         if (best & (1u << j)) {
+          Term& term = *slots[t];
           const std::optional<double> lo = limit(t, 1.0 - 0.5 * alpha);
           const std::optional<double> hi = limit(t, 0.5 * alpha);
           // An upper limit at 0: the points sit at the edge of the region where this choice is
@@ -730,6 +553,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           // to it (that took MEMS B to 77.5 % at 68.3 %).
           term.lo = termFromCoefficient(t, *lo);
           term.hi = termFromCoefficient(t, *hi);
+          conditioned[static_cast<std::size_t>(t)] = true;
           if (term.value < term.lo || term.value > term.hi) {
             const std::size_t partner = j == bit_b ? bit_k : bit_b;
             const bool partner_left_out = partner < allowed.size() && !(best & (1u << partner));
@@ -747,9 +571,186 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         }
         const std::optional<double> bound = limit(t, alpha);
         if (!bound) continue;
-        term.hi = std::min(termFromCoefficient(t, *bound), curve_bound[static_cast<std::size_t>(t)]);
+        conditional_bound[static_cast<std::size_t>(t)] = termFromCoefficient(t, *bound);
+        conditioned[static_cast<std::size_t>(t)] = true;
       }
     }
+  }
+  {
+    // A resolved term's interval carries the uncertainty of the selection, in two parts.
+    // (1) Which model: the model-averaged tail-area interval (MATA, Turek & Fletcher 2012) over
+    // the candidates that hold the term, each weighted by exp(−Δscore/2) with the selection's own
+    // score (Burnham & Anderson 2002): a term that another term may stand in for (K for a barely
+    // visible floor in FOG records) takes that candidate's estimate into its interval. (2) That
+    // it was selected: in each candidate the term is there because its χ² drop z² = (ĉ/s)² beat
+    // its price a², so its tail is that of the normal truncated to z > a (Lee, Sun, Sun & Taylor
+    // 2016; the same rule as the unresolved bound's z < a). Without (2), B was resolved in FOG only
+    // where it came out high (16 of 38 resolved records held the truth at 68.3 %, z mean +1.4).
+    // Before, (1) was the unconditional σ of Buckland, Burnham & Augustin (1997), which counts
+    // each candidate without the term as an estimate 0: K's intervals came out 2–3× the spread of
+    // its estimates and covered 76–89 % at 68.3 %.
+    struct Candidate {
+      double score;
+      unsigned mask;
+      NoiseFit fit;
+    };
+    std::vector<Candidate> candidates;
+    for (unsigned mask = 1; mask <= full; ++mask) {
+      if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
+      NoiseFit f = mask == best ? out.fit : fitWith(range, options_for(mask, 1.0), weighting_of(final_chol));
+      bool all_free = true;
+      for (std::size_t j = 0; j < allowed.size(); ++j)
+        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+      if (!all_free) continue;  // the same fit as a smaller subset
+      candidates.push_back({f.chi_square + cost_of(mask), mask, f});
+    }
+    const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
+    for (std::size_t j = 0; j < allowed.size(); ++j) {
+      const int t = allowed[j];
+      if (!(best & (1u << j)) || conditioned[static_cast<std::size_t>(t)]) continue;
+      std::vector<SelectedEstimate> evidence;
+      bool unbounded = false;
+      for (const Candidate& k : candidates) {
+        if (!(k.mask & (1u << j))) continue;
+        const Term& term = k.fit.*members[t];
+        const double c = coefficientFromTerm(t, term.value);
+        if (!std::isfinite(term.hi)) {
+          unbounded = unbounded || k.mask == best;
+          continue;
+        }
+        // Under a misfit the candidates are fitted under the covariance with the model-error
+        // floor, which is the misfit's widening: scaling by interval_scale as well widened twice.
+        const double sd = (coefficientFromTerm(t, term.hi) - c) / z_ref;
+        if (!(sd > 0.0)) continue;
+        const unsigned without = k.mask & ~(1u << j);
+        const bool selected_by_z = !(required & (1u << j)) && without != 0;
+        const double a = selected_by_z ? std::sqrt(cost_of(k.mask) - cost_of(without)) : -kInfinity;
+        evidence.push_back({k.score, c, sd, a});  // the score, made a weight below
+      }
+      // Weights relative to the best candidate that holds the term (MATA renormalises over them).
+      double lowest = kInfinity;
+      for (const SelectedEstimate& e : evidence) lowest = std::min(lowest, e.weight);
+      for (SelectedEstimate& e : evidence) e.weight = std::exp(-0.5 * (e.weight - lowest));
+      if (unbounded) {
+        slots[t]->hi = kInfinity;
+        continue;
+      }
+      if (evidence.empty()) continue;
+      const Interval limits = selectiveAveragedInterval(evidence, base.confidence);
+      slots[t]->lo = termFromCoefficient(t, std::min(limits.lo, coefficientFromTerm(t, slots[t]->value)));
+      slots[t]->hi = termFromCoefficient(t, std::max(limits.hi, coefficientFromTerm(t, slots[t]->value)));
+    }
+    // B and K substitute for each other over the long-τ end of a record (a floor against a rise):
+    // where the selection kept one and left the other out, the one kept carries the other's share
+    // (tactical FOG: resolved B held the truth in 15 of 37 records with K left out, 41 %, its
+    // estimate 1.16× what the fit with both gives; MEMS B in 27 of 59). Conditioning on the
+    // selection cannot mend that: it covers the chosen model's own coefficient, not the truth, when
+    // that model lacks a term the data did not rule out. So the interval of the one kept is its
+    // interval in the model with both, under that model's own Σ (extended to the chosen model's
+    // value if that lies outside); if the other comes out 0 there, the chosen model is that model.
+    if (!misfit && bit_k < allowed.size()) {
+      // And a ramp kept with K left out is taken in the model with K, as its claim was tested (a
+      // ramp swamps the RRW's rise: in MEMS + ramp records K was left out in 90 of 100 and R came
+      // out 1.05× its truth, its interval holding it in 27 %). Not K with R: a K kept with R free
+      // is widened by R's τ² in every record whose R comes out > 0 (K covered 84–87 % so).
+      for (const auto& [kept, other] : {std::pair{bit_b, bit_k}, std::pair{bit_k, bit_b}, std::pair{bit_r, bit_k}}) {
+        if (kept >= allowed.size() || other >= allowed.size() || !(best & (1u << kept)) || (best & (1u << other)) ||
+            (excluded & (1u << other)) || !fits_points(best | (1u << other)) ||
+            conditioned[static_cast<std::size_t>(allowed[kept])])
+          continue;
+        const FitOptions both = options_for(best | (1u << other), 1.0);
+        NoiseFit f = fitWith(range, both, weighting_of(final_chol));
+        if (!((f.*members[allowed[other]]).value > 0.0)) continue;
+        const Eigen::MatrixXd l = factor_of(f);
+        f = fitWith(range, both, weighting_of(l));
+        const Term& in_both = f.*members[allowed[kept]];
+        if (!((f.*members[allowed[other]]).value > 0.0) || !std::isfinite(in_both.hi)) continue;
+        Term& mine_t = *slots[allowed[kept]];
+        mine_t.lo = std::min(in_both.lo, mine_t.value);
+        mine_t.hi = std::max(in_both.hi, mine_t.value);
+      }
+    }
+    // τ_m: its interval in the chosen model, which includes the coefficients' uncertainty (its
+    // column is in the normal matrix).
+  }
+  if (misfit) {
+    std::string why = "reduced chi-square " + formatNumber(out.reduced_chi_square) + " (threshold " +
+                      formatNumber(out.misfit_threshold) + ", p = " + formatNumber(options.misfit_p) + ", " +
+                      std::to_string(chosen.dof) + " dof)";
+    if (!out.outside_band.empty())
+      why += ", model outside the curve's band at " + std::to_string(out.outside_band.size()) + " point(s) from " +
+             formatNumber(range[out.outside_band.front()].tau) + " s";
+    out.warnings.push_back("misfit: " + why + ": the noise model does not represent the curve; a model error of " +
+                           formatNumber(100.0 * out.model_error) + " % per point widens the intervals (about x" +
+                           formatNumber(out.interval_scale) + ")");
+  }
+  for (const std::string& d : out.demoted)
+    out.warnings.push_back(d + " not resolved: the curve does not support it (" +
+                           (misfit ? std::string("misfit") : std::string("above the curve's band")) +
+                           "); only an upper bound is given");
+
+  // Every allowed term left out: not resolved, with the bound of the chosen model plus that term.
+  for (std::size_t j = 0; j < allowed.size(); ++j) {
+    if (best & (1u << j)) continue;
+    const int t = allowed[j];
+    Term bound{};
+    bound.fitted = true;
+    bound.resolved = false;
+    if (conditioned[static_cast<std::size_t>(t)]) {
+      bound.hi = conditional_bound[static_cast<std::size_t>(t)];
+    } else if (params_of(best | (1u << j)) < np) {
+      // An upper bound is one-sided, and it is stated only where the selection left the term out,
+      // which it does when the term's z = ĉ/s in the chosen model plus the term is below
+      // a = sqrt(its price): the bound is conditional on that. Selective inference for a
+      // one-dimensional selection (Lee, Sun, Sun & Taylor 2016): the bound U is the mean at which
+      // the observed z is the (1 − c) quantile of the normal truncated to z < a,
+      //   Φ(z − U/s) / Φ(a − U/s) = 1 − c.
+      // The plain one-sided ĉ + Φ⁻¹(c)·s held the truth in 38 % (FOG K) to 54 % (MEMS K) of the
+      // unresolved records at 68.3 %: they are the records where the term came out low. A clamped
+      // coefficient takes the z of its unconstrained fit.
+      // At scale 1: under a misfit final_chol carries the model-error floor, the misfit's widening.
+      const FitOptions with_t = options_for(best | (1u << j), 1.0);
+      const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
+      const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
+      auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
+        const Term& term = f.*members[t];
+        if (!std::isfinite(term.hi)) return kInfinity;
+        const double c_hat = coefficientFromTerm(t, term.value);
+        const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
+        if (!(sd > 0.0)) return term.hi;
+        // A clamped coefficient: the z the data gave it without the constraint (z = 0 instead
+        // made the bound hold K in 80 of 82 unresolved short MEMS records at 68.3 %). Not under a
+        // misfit: there the model is rejected, and how far below 0 it puts a term measures the
+        // other terms' overshoot, not the term (the 50-s cycle's Markov bump put B's z so far
+        // below 0 that its bound was 0 under a 30 deg/h floor); the clamp's z = 0 stays.
+        const double z = c_hat > 0.0 ? c_hat / sd : misfit ? 0.0 : std::min(0.0, unconstrainedZ(range, f, t, l));
+        return termFromCoefficient(t, sd * selectiveUpperBound(z, a, base.confidence));
+      };
+      NoiseFit with = fitWith(range, with_t, weighting_of(final_chol));
+      bound.hi = selective_hi(with, final_chol);
+      // The bound is where the data would reject the term's value, and a noise term's value sets
+      // the variance of the estimates it dominates: Σ is taken at the model with the term at its
+      // bound (the score interval's rule, as Wilson's for a proportion), not at the chosen model,
+      // which lacks it. With Σ from a model without K, the bound of an RRW that the selection did
+      // not take held its truth in 24 of 41 MEMS records at 95 %. A fixed point, a few passes (the
+      // bound grows with its own Σ, less than in proportion). The other terms keep their fit at
+      // the chosen model's Σ (with them re-fitted under the bound, Σ would be a little smaller).
+      if (!misfit && (t == kB || t == kK)) {
+        for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
+          NoiseFit at = with;
+          (at.*writable[t]).value = bound.hi;
+          const Eigen::MatrixXd l = factor_of(at);
+          const double next = selective_hi(fitWith(range, with_t, weighting_of(l)), l);
+          const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
+          bound.hi = std::max(bound.hi, next);
+          if (settled) break;
+        }
+      }
+    } else {
+      bound.hi = kInfinity;
+    }
+    bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
+    *slots[t] = bound;
   }
   // A resolved ramp's variance is its cross term with the noise (docs/allan.md, "The covariance of
   // the estimates"), which carries the rate's drift over the record and so scales with the RRW:
