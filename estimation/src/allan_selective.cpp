@@ -49,6 +49,35 @@ Eigen::VectorXd avarOf(const std::vector<Point>& range) {
   return y;
 }
 
+/// L⁻¹X with its columns scaled to unit norm (the columns span ~16 decades, beyond QR's and the
+/// normal equations' comfort), and the scales; empty when a column has no norm.
+struct Whitened {
+  Eigen::MatrixXd a;
+  Eigen::VectorXd scale;
+};
+std::optional<Whitened> whitened(const Eigen::TriangularView<const Eigen::MatrixXd, Eigen::Lower>& lower,
+                                 const Eigen::MatrixXd& x) {
+  Whitened w{lower.solve(x), {}};
+  w.scale = w.a.colwise().norm().transpose();
+  if ((w.scale.array() > 0.0).count() != w.scale.size()) return std::nullopt;
+  w.a = w.a * w.scale.cwiseInverse().asDiagonal();
+  return w;
+}
+
+/// The terms of `f` that are fitted and > 0 (a Markov term only with its τ_m), but `except`.
+std::vector<int> positiveTermsOf(const NoiseFit& f, int except) {
+  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+  std::vector<int> cols;
+  for (int u = 0; u < kNumTerms; ++u) {
+    if (u == except || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
+    cols.push_back(u);
+  }
+  return cols;
+}
+
 }  // namespace
 
 std::vector<Interval> selectionRegion(const std::vector<Point>& range, const SelectionRule& rule,
@@ -62,10 +91,10 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
     for (std::size_t j = 0; j < rule.allowed.size(); ++j)
       if (rule.masks[c] & (1u << j)) terms.push_back(rule.allowed[j]);
     const Eigen::MatrixXd x = designOf(range, terms, rule.tau_m[c]);
-    Eigen::MatrixXd a = lower.solve(x);
-    const Eigen::VectorXd scale = a.colwise().norm().transpose();
-    if ((scale.array() > 0.0).count() != scale.size()) continue;
-    a = a * scale.cwiseInverse().asDiagonal();
+    const std::optional<Whitened> w = whitened(lower, x);
+    if (!w) continue;
+    const Eigen::MatrixXd& a = w->a;
+    const Eigen::VectorXd& scale = w->scale;
     const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
     CandidateLine l;
     l.mask = rule.masks[c];
@@ -141,11 +170,11 @@ Contrast glsContrast(const std::vector<Point>& range, const std::vector<int>& te
   const auto k = static_cast<Eigen::Index>(std::find(terms.begin(), terms.end(), t) - terms.begin());
   const Eigen::MatrixXd x = designOf(range, terms, tau_m);
   const auto lower = chol_lower.triangularView<Eigen::Lower>();
-  Eigen::MatrixXd a = lower.solve(x);
-  const Eigen::VectorXd scale = a.colwise().norm().transpose();
   Contrast out;
-  if (k >= x.cols() || (scale.array() > 0.0).count() != scale.size()) return out;
-  a = a * scale.cwiseInverse().asDiagonal();
+  const std::optional<Whitened> w = whitened(lower, x);
+  if (k >= x.cols() || !w) return out;
+  const Eigen::MatrixXd& a = w->a;
+  const Eigen::VectorXd& scale = w->scale;
   const Eigen::MatrixXd g = (a.transpose() * a).inverse();
   if (!(g(k, k) > 0.0) || !std::isfinite(g(k, k))) return out;
   const Eigen::VectorXd coefficients = g * a.transpose() * lower.solve(avarOf(range));
@@ -158,38 +187,18 @@ Contrast glsContrast(const std::vector<Point>& range, const std::vector<int>& te
 }
 
 double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t, const Eigen::MatrixXd& l) {
-  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
   const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
-  std::vector<int> cols;
-  for (int u = 0; u < kNumTerms; ++u) {
-    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
-    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
-    cols.push_back(u);
-  }
+  std::vector<int> cols = positiveTermsOf(f, t);
   if (t == kGM && !(f.markov_tau.value > 0.0)) return 0.0;
   cols.push_back(t);
-  const auto np = static_cast<Eigen::Index>(range.size());
   const auto nc = static_cast<Eigen::Index>(cols.size());
-  Eigen::MatrixXd design(np, nc);
-  Eigen::VectorXd s2(np);
-  for (Eigen::Index i = 0; i < np; ++i) {
-    const Point& p = range[static_cast<std::size_t>(i)];
-    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
-    s2(i) = p.deviation * p.deviation;
-  }
   const auto lower = l.triangularView<Eigen::Lower>();
-  Eigen::MatrixXd a = lower.solve(design);
-  const Eigen::VectorXd b = lower.solve(s2);
-  // Columns span ~16 decades: normalise before the normal equations.
-  const Eigen::VectorXd scale = a.colwise().norm().transpose();
-  for (Eigen::Index k = 0; k < nc; ++k)
-    if (!(scale(k) > 0.0)) return 0.0;
-  a = a * scale.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd normal = a.transpose() * a;
+  const std::optional<Whitened> w = whitened(lower, designOf(range, cols, tau_m));
+  if (!w) return 0.0;
+  const Eigen::VectorXd b = lower.solve(avarOf(range));
+  const Eigen::MatrixXd normal = w->a.transpose() * w->a;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
-  const Eigen::VectorXd x = ldlt.solve(a.transpose() * b);
+  const Eigen::VectorXd x = ldlt.solve(w->a.transpose() * b);
   const Eigen::VectorXd e = Eigen::VectorXd::Unit(nc, nc - 1);
   const double var = e.dot(ldlt.solve(e));
   if (!(var > 0.0) || !std::isfinite(var)) return 0.0;
@@ -201,34 +210,18 @@ NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value
                                         &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
   const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
   (f.*members[t]).value = value;
-  std::vector<int> cols;
-  for (int u = 0; u < kNumTerms; ++u) {
-    if (u == t || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
-    if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
-    cols.push_back(u);
-  }
+  const std::vector<int> cols = positiveTermsOf(f, t);
   if (cols.empty()) return f;
-  const auto np = static_cast<Eigen::Index>(range.size());
-  const auto nc = static_cast<Eigen::Index>(cols.size());
-  Eigen::MatrixXd design(np, nc);
-  Eigen::VectorXd rest(np);
-  const double c_t = coefficientFromTerm(t, value);
-  for (Eigen::Index i = 0; i < np; ++i) {
-    const Point& p = range[static_cast<std::size_t>(i)];
-    for (Eigen::Index k = 0; k < nc; ++k) design(i, k) = basis(cols[static_cast<std::size_t>(k)], p.tau, tau_m);
-    rest(i) = p.deviation * p.deviation - c_t * basis(t, p.tau, tau_m);
-  }
   const auto lower = l.triangularView<Eigen::Lower>();
-  Eigen::MatrixXd a = lower.solve(design);
+  const std::optional<Whitened> w = whitened(lower, designOf(range, cols, tau_m));
+  if (!w) return f;
+  // The points less the held term's share.
+  const Eigen::VectorXd rest = avarOf(range) - coefficientFromTerm(t, value) * designOf(range, {t}, tau_m).col(0);
   const Eigen::VectorXd b = lower.solve(rest);
-  const Eigen::VectorXd scale = a.colwise().norm().transpose();
-  for (Eigen::Index k = 0; k < nc; ++k)
-    if (!(scale(k) > 0.0)) return f;
-  a = a * scale.cwiseInverse().asDiagonal();
-  const Eigen::VectorXd x = (a.transpose() * a).ldlt().solve(a.transpose() * b).cwiseQuotient(scale);
-  for (Eigen::Index k = 0; k < nc; ++k) {
-    const int u = cols[static_cast<std::size_t>(k)];
-    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(k)));
+  const Eigen::VectorXd x = (w->a.transpose() * w->a).ldlt().solve(w->a.transpose() * b).cwiseQuotient(w->scale);
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    const int u = cols[k];
+    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(static_cast<Eigen::Index>(k))));
   }
   return f;
 }

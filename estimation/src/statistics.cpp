@@ -136,8 +136,8 @@ namespace {
 double logNormalMass(double lo, double hi) {
   if (!(hi > lo)) return -std::numeric_limits<double>::infinity();
   if (lo > 0.0) return logNormalMass(-hi, -lo);  // the mirror, in the lower tail
-  const double log_hi = logNormalCdf(hi);
   if (hi > 0.0) return std::log(0.5 * std::erfc(-hi / std::sqrt(2.0)) - 0.5 * std::erfc(-lo / std::sqrt(2.0)));
+  const double log_hi = logNormalCdf(hi);
   return log_hi + std::log1p(-std::exp(logNormalCdf(lo) - log_hi));
 }
 
