@@ -186,6 +186,23 @@ void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
   }
 }
 
+/// The cluster sizes of the fit's long-τ limit for n samples (10 per decade, ≥ 16 clusters).
+std::vector<std::int64_t> fittedClusterSizes(std::int64_t n) {
+  std::vector<std::int64_t> ms;
+  for (std::int64_t m : perDecadeClusterSizes(n, 10))
+    if (static_cast<double>(n) / static_cast<double>(m) >= 16.0) ms.push_back(m);
+  return ms;
+}
+
+/// The AVAR coefficients of a class's white rate, flicker and RRW (no Markov term).
+AvarModel whiteFlickerRrwModel(const NoiseSpec& spec) {
+  AvarModel truth;
+  truth.c_n = spec.arw * spec.arw;
+  truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * spec.flicker_b * spec.flicker_b;
+  truth.c_k = spec.rrw * spec.rrw / 3.0;
+  return truth;
+}
+
 /// --bias: where an off-centre estimate of the true term set comes from (docs/allan.md, "short
 /// MEMS N"). Per component of the class (each generated alone, same seeds), the mean σ̂² over the
 /// records against the closed form at each fitted τ, and what that deviation does to the GLS fit
@@ -193,15 +210,10 @@ void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
 /// deviation). Then, over records of the whole class, the z-scores of that fit without the
 /// constraint c ≥ 0 and with a negative K clamped at 0 (the others refitted, as NNLS does).
 void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64_t seed) {
-  std::vector<std::int64_t> ms;
-  for (std::int64_t m : perDecadeClusterSizes(n, 10))
-    if (static_cast<double>(n) / static_cast<double>(m) >= 16.0) ms.push_back(m);
+  const std::vector<std::int64_t> ms = fittedClusterSizes(n);
   const auto np = static_cast<Eigen::Index>(ms.size());
   const NoiseSpec& full = nc.spec;
-  AvarModel truth;
-  truth.c_n = full.arw * full.arw;
-  truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * full.flicker_b * full.flicker_b;
-  truth.c_k = full.rrw * full.rrw / 3.0;
+  const AvarModel truth = whiteFlickerRrwModel(full);
   std::vector<int> cols;  // 0 N, 1 B, 2 K
   if (truth.c_n > 0.0) cols.push_back(0);
   if (truth.c_b > 0.0) cols.push_back(1);
@@ -308,15 +320,10 @@ void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64
 /// generates (1 + warmup)·n samples and keeps the last n (a flicker record that does not start at
 /// rest).
 void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64_t seed, double warmup) {
-  std::vector<std::int64_t> ms;
-  for (std::int64_t m : perDecadeClusterSizes(n, 10))
-    if (static_cast<double>(n) / static_cast<double>(m) >= 16.0) ms.push_back(m);
+  const std::vector<std::int64_t> ms = fittedClusterSizes(n);
   const auto np = static_cast<Eigen::Index>(ms.size());
   const NoiseSpec& spec = nc.spec;
-  AvarModel truth;
-  truth.c_n = spec.arw * spec.arw;
-  truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * spec.flicker_b * spec.flicker_b;
-  truth.c_k = spec.rrw * spec.rrw / 3.0;
+  AvarModel truth = whiteFlickerRrwModel(spec);
   truth.c_gm = spec.gm_sigma * spec.gm_sigma;
   truth.tau_m = spec.gm_tau_s;
   const auto extra = static_cast<std::int64_t>(warmup * static_cast<double>(n));

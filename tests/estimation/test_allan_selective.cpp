@@ -142,7 +142,7 @@ TEST(AllanSelective, TheRegionIsWhereTheSelectionChoosesTheSame) {
 
 // The contrast's direction moves its estimate one for one (ηᵀv = 1): the estimate of the points
 // shifted by u·v is the estimate + u, and its σ does not depend on the points.
-TEST(AllanSelective, TheContrastDirectionMovesOnlyItsEstimate) {
+TEST(AllanSelective, TheContrastDirectionMovesItsEstimateOneForOne) {
   const FogCase s = fogSetup();
   for (int t : {kB, kK}) {
     const Contrast c = glsContrast(s.range, {kN, kB, kK}, 1.0, t, s.chol);

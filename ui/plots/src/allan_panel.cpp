@@ -292,7 +292,7 @@ bool AllanPanel::loadStoredCurves(const QString& db_path, long long campaign_id)
   return true;  // the curves are shown; whether they could be fitted is fitValid() and the warning line
 }
 
-void AllanPanel::fitNotesPane() {
+void AllanPanel::fitTermsTableWidth() {
   // The table as wide as its columns (and its scroll bar), the notes take the rest of the row.
   QTableView* view = impl_->terms_view;
   view->resizeColumnsToContents();
@@ -379,7 +379,7 @@ void AllanPanel::refit() {
   if (!impl_->fit_valid) {
     impl_->warnings->setText(impl_->fit_error);
     impl_->warnings->setToolTip(impl_->fit_detail.isEmpty() ? impl_->fit_error : impl_->fit_detail);
-    fitNotesPane();
+    fitTermsTableWidth();
     return;
   }
   const est::allan::ModelFit& model = impl_->fit.model;
@@ -415,7 +415,7 @@ void AllanPanel::refit() {
        new QStandardItem(model.misfit ? QString::fromUtf8(bench::kMisfitText) : QStringLiteral("1"))});
   impl_->terms->appendRow({new QStandardItem(tr("fitted τ range")), cell(model.tau_lo), new QStandardItem(),
                            cell(model.tau_hi), new QStandardItem(QStringLiteral("s"))});
-  fitNotesPane();
+  fitTermsTableWidth();
 }
 
 bool AllanPanel::exportPlot(const QString& path) {

@@ -78,7 +78,7 @@ class AllanPanel : public QWidget {
  private:
   void refit();
   /// The terms table as wide as its columns, the notes beside it in the rest of the row.
-  void fitNotesPane();
+  void fitTermsTableWidth();
   void fail(const QString& message);
   void succeed(const QString& message);
   struct Impl;
