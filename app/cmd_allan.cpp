@@ -265,6 +265,7 @@ void run(const AllanArgs& args) {
     doc["fit_model_error"] = model.model_error;
     doc["fit_demoted"] = model.demoted;
     doc["fit_value_outside_interval"] = model.value_outside_interval;
+    doc["fit_markov_not_ruled_out"] = model.markov_not_ruled_out;
     doc["fit_tau_range_s"] = {model.tau_lo, model.tau_hi};
     doc["fit_record_too_short"] = model.record_too_short;
     doc["warnings"] = model.warnings;

@@ -153,20 +153,26 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
         "The noise model does not follow this curve within its error bars: the ranges of the terms are "
         "widened to cover the difference.");
   }
-  for (const std::string& key : model.demoted) {
-    std::string label = key;
+  auto label_of = [&](const std::string& key) {
     for (const DatasheetTerm& t : datasheetTerms(model, RateUnit::kDegPerHour)) {
-      if (key == t.key) label = t.label;
+      if (key == t.key) return std::string(t.label);
     }
-    notes.push_back("This curve cannot tell the " + label + ": only an upper limit is given.");
-  }
-  // Only B and K get an interval that allows for a partner the selection left out.
+    return key;
+  };
+  for (const std::string& key : model.demoted)
+    notes.push_back("This curve cannot tell the " + label_of(key) + ": only an upper limit is given.");
+  // The partner each term's interval allows for (allan_model.cpp): B's is K, the others' B.
   for (const std::string& key : model.value_outside_interval) {
-    const bool rrw = key == "rrw";
-    notes.push_back(std::string("The ") + (rrw ? "rate random walk K" : "bias instability B") +
-                    " of the drawn model lies outside its range: this curve cannot tell the " +
-                    (rrw ? "rise from the bias instability's floor" : "floor from the rate random walk's rise") +
-                    ", and the range allows for both.");
+    const char* cannot_tell = key == "bias_instability" ? "the floor from the rate random walk's rise"
+                              : key == "rrw"            ? "the rise from the bias instability's floor"
+                                                        : "a Gauss-Markov bump from the bias instability's floor";
+    notes.push_back("The " + label_of(key) + " of the drawn model lies outside its range: this curve cannot tell " +
+                    cannot_tell + ", and the range allows for both.");
+  }
+  if (model.markov_not_ruled_out) {
+    notes.emplace_back(
+        "A Gauss-Markov bump may hide between the floor and the rise: the fit leaves it out, but the ranges of "
+        "the bias instability, the rate random walk and the Gauss-Markov σ allow for it.");
   }
   if (model.record_too_short) {
     // One line under the terms at 1024 px: the line's height is the first of the splitter's room.

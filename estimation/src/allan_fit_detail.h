@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "nf/core/units.h"
@@ -117,6 +118,16 @@ double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t,
 /// Σ = L Lᵀ given it (a coefficient that comes out negative is set to 0), τ_m at f's: the model
 /// that follows the curve with t there.
 NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l);
+
+/// The points of a curve the noise model is fitted to, [first, last] (allan_range.cpp): long τ
+/// while at least min_clusters clusters (samples / m) remain (every point when samples is 0), short τ
+/// from where the curve looks like quantization or ARW; short_tau_reason says why points were left
+/// out there (empty when none were).
+struct FittedRange {
+  std::size_t first = 0, last = 0;
+  std::string short_tau_reason;
+};
+FittedRange fittedRange(const std::vector<Point>& curve, std::int64_t samples, double min_clusters);
 
 /// Samples of the record behind an OADEV curve: OADEV averages M + 1 − 2m squared differences.
 std::int64_t samplesOf(const std::vector<Point>& curve);

@@ -1,6 +1,6 @@
 #include "nf/estimation/allan_fit.h"
 
-// The fit a user gets (docs/allan.md "Noise-term fit"): the fitted τ range from the data, the
+// The fit a user gets (docs/allan.md "Noise-term fit"): over the fitted τ range (allan_range.cpp), the
 // covariance of the estimates, the term subset, the misfit verdict and what it demotes. The
 // fixed-model least squares it calls is allan_fit.cpp.
 //
@@ -49,14 +49,6 @@ using namespace detail;
 
 namespace {
 
-/// A leading segment fits the short-τ end of the model when its slope is between quantization's
-/// −1 and ARW's −½: band-limiting flattens the slope above −½, a spectral line makes it oscillate
-/// outside [−1, −½]. Above −½ the allowance is 3 standard errors of the measured slope (from the
-/// two points' EDF) plus kSlopeModelSlack; no term of the model flattens the curve at short τ, so
-/// a significant excess is the filter. Below −1 the allowance is kSlopeBelowQuantization.
-constexpr double kSlopeModelSlack = 0.02;
-constexpr double kSlopeBelowQuantization = 0.15;
-
 std::string formatNumber(double v) {
   return fmt::format("{:.3g}", v);
 }
@@ -66,10 +58,6 @@ std::string formatNumber(double v) {
 /// it) with a bend, and would take those terms' place (a 20-Hz line's tail fitted as N = 0 and a
 /// Markov term at τ_m = τ_first).
 constexpr double kMarkovSpan = 3.0;
-
-bool whiteLike(NoiseType n) {
-  return n == NoiseType::kWhitePhase || n == NoiseType::kFlickerPhase || n == NoiseType::kWhiteRate;
-}
 
 }  // namespace
 
@@ -81,49 +69,11 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   if (!(options.min_clusters >= 2.0)) throw std::invalid_argument("fitNoiseModel: min_clusters must be >= 2");
   if (!(options.misfit_p > 0.0 && options.misfit_p < 1.0))
     throw std::invalid_argument("fitNoiseModel: misfit_p must be in (0, 1)");
-  const std::size_t n = curve.size();
-
-  // Long τ: clusters = samples / m. OADEV averages N + 1 − 2m squared differences.
   const std::int64_t samples = options.num_samples > 0 ? options.num_samples : samplesOf(curve);
-  std::size_t last = n - 1;
-  // A curve without cluster sizes (read back from a stored report) has no record length to cut by.
-  while (samples > 0 && last > 0 &&
-         static_cast<double>(samples) / static_cast<double>(std::max<std::int64_t>(curve[last].m, 1)) <
-             options.min_clusters)
-    --last;
-
-  // Short τ: start at the first point from which two segments in a row look like Q/ARW and the
-  // noise identified there is white-like; search only well below the curve's minimum.
-  std::vector<double> slope(n > 1 ? n - 1 : 0);
-  for (std::size_t i = 0; i + 1 < n; ++i)
-    slope[i] = std::log(curve[i + 1].deviation / curve[i].deviation) / std::log(curve[i + 1].tau / curve[i].tau);
-  std::size_t k_min = 0;
-  for (std::size_t i = 1; i <= last; ++i)
-    if (curve[i].deviation < curve[k_min].deviation) k_min = i;
-  auto good = [&](std::size_t i) {
-    if (i + 2 > last) return false;
-    for (std::size_t j = i; j < i + 2; ++j) {
-      // σ of ln σ² is sqrt(2/edf), of ln σ half that.
-      const double se =
-          std::sqrt(0.5 / curve[j].edf + 0.5 / curve[j + 1].edf) / std::log(curve[j + 1].tau / curve[j].tau);
-      if (!(slope[j] >= -1.0 - kSlopeBelowQuantization && slope[j] <= -0.5 + kSlopeModelSlack + 3.0 * se)) return false;
-    }
-    return whiteLike(curve[i].noise);
-  };
-  std::size_t first = 0;
   ModelFit out;
-  if (!good(0)) {
-    for (std::size_t i = 1; i <= last && i < n / 2 && curve[i].tau <= curve[k_min].tau / 8.0; ++i) {
-      if (good(i)) {
-        first = i;
-        break;
-      }
-    }
-    if (first > 0)
-      out.short_tau_reason = std::to_string(first) + " short-tau point(s) left out: local slope " +
-                             formatNumber(slope[0]) + " at " + formatNumber(curve[0].tau) +
-                             " s is not the -1 .. -1/2 of quantization/ARW (band-limited output or a spectral line)";
-  }
+  const FittedRange fitted = fittedRange(curve, samples, options.min_clusters);
+  const std::size_t first = fitted.first, last = fitted.last;
+  out.short_tau_reason = fitted.short_tau_reason;
   std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
                            curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
   out.first = first;
@@ -190,11 +140,12 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // claimed in 6 % of MEMS records was not its price but a comparison of non-nested models (a ramp
   // in the RRW's place): that is the nested test in `select`.
   auto cost_of = [&](unsigned mask) { return penalty * params_of(mask); };
-  std::size_t bit_b = allowed.size(), bit_k = allowed.size(), bit_r = allowed.size();
+  std::size_t bit_b = allowed.size(), bit_k = allowed.size(), bit_r = allowed.size(), bit_gm = allowed.size();
   for (std::size_t j = 0; j < allowed.size(); ++j) {
     if (allowed[j] == kB) bit_b = j;
     if (allowed[j] == kK) bit_k = j;
     if (allowed[j] == kR) bit_r = j;
+    if (allowed[j] == kGM) bit_gm = j;
   }
 
   // Σ from a model: the stochastic terms of `f` and its ramp's cross term, its σ² for the floor.
@@ -535,8 +486,25 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         if (!at) return std::nullopt;
         return scoreRuleFixedPoint(*at, g, [&](double held) { return 0.005 * std::max(held, sd); });
       };
-      for (const std::size_t j : {bit_b, bit_k}) {
-        if (j >= allowed.size()) continue;
+      // The value stays the chosen model's, the model that follows the curve (with the conditional
+      // median instead, the model drawn left the curve's band in 28 % of FOG and MEMS fits); said
+      // when it lies outside the interval, rather than the interval stretched to it (that took
+      // MEMS B to 77.5 % at 68.3 %).
+      auto say_if_outside = [&](const char* name, const Term& term, std::size_t partner) {
+        if (term.value >= term.lo && term.value <= term.hi) return;
+        const bool partner_left_out = partner < allowed.size() && !(best & (1u << partner));
+        out.value_outside_interval.emplace_back(name);
+        out.warnings.push_back(
+            std::string(name) + " " + formatNumber(term.value) + " lies outside its interval [" +
+            formatNumber(term.lo) + ", " + formatNumber(term.hi) + "]: the value is the chosen model's; the interval " +
+            (partner_left_out ? "also allows for " + std::string(names[allowed[partner]]) +
+                                    ", which the selection left out but the data do not rule out"
+                              : std::string("allows for the selection, which took the term where it came out high")));
+      };
+      // σ_GM as B and K: a bump chosen without B takes the floor's share (FOG + Markov records:
+      // σ_GM 1.1 times its truth, its interval in the chosen model holding it in 25 % at 68.3 %).
+      for (const std::size_t j : {bit_b, bit_k, bit_gm}) {
+        if (j >= allowed.size() || (j == bit_gm && !(best & (1u << j)))) continue;
         const int t = allowed[j];
         if (best & (1u << j)) {
           Term& term = *slots[t];
@@ -547,25 +515,18 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           // θ ≥ 0; 5 of 101 resolved B and K of the FOG records at 68.3 %). [0, 0] would read as
           // "resolved at 0", so the rules above stand there.
           if (!lo || !hi || !(*hi > 0.0)) continue;
-          // The value stays the chosen model's, the model that follows the curve (with the
-          // conditional median instead, the model drawn left the curve's band in 28 % of FOG and
-          // MEMS fits); said when it lies outside the interval, rather than the interval stretched
-          // to it (that took MEMS B to 77.5 % at 68.3 %).
           term.lo = termFromCoefficient(t, *lo);
           term.hi = termFromCoefficient(t, *hi);
           conditioned[static_cast<std::size_t>(t)] = true;
-          if (term.value < term.lo || term.value > term.hi) {
-            const std::size_t partner = j == bit_b ? bit_k : bit_b;
-            const bool partner_left_out = partner < allowed.size() && !(best & (1u << partner));
-            out.value_outside_interval.emplace_back(names[t]);
-            out.warnings.push_back(
-                std::string(names[t]) + " " + formatNumber(term.value) + " lies outside its interval [" +
-                formatNumber(term.lo) + ", " + formatNumber(term.hi) +
-                "]: the value is the chosen model's; the interval " +
-                (partner_left_out
-                     ? "also allows for " + std::string(names[allowed[partner]]) +
-                           ", which the selection left out but the data do not rule out"
-                     : std::string("allows for the selection, which took the term where it came out high")));
+          const std::size_t partner = j == bit_b ? bit_k : bit_b;
+          say_if_outside(names[t], term, partner);
+          // τ_m is not linear in the points: its interval is the linearised one of the model
+          // with B and K, whose normal matrix holds the τ_m column (in the chosen model it held the
+          // truth in 44 % of those records at 68.3 %).
+          if (t == kGM && std::isfinite(target_fit.markov_tau.hi) && target_fit.markov_tau.hi > 0.0) {
+            out.fit.markov_tau.lo = target_fit.markov_tau.lo;
+            out.fit.markov_tau.hi = target_fit.markov_tau.hi;
+            say_if_outside("markov_tau", out.fit.markov_tau, partner);
           }
           continue;
         }
@@ -751,6 +712,46 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     }
     bound.hi = std::min(bound.hi, curve_bound[static_cast<std::size_t>(t)]);
     *slots[t] = bound;
+  }
+  // A Markov bump the selection left out but the data do not rule out. It is charged two
+  // parameters (σ_GM and its searched τ_m), and a bump between the floor and the rise at the
+  // curve's own level is seldom worth that: in FOG + Markov records the selection took it for B in
+  // half, with B 2.5 times its truth and its interval holding it in 1 of 53 at 95 %. The bump is
+  // tested as one term, against the chosen model with B and K free under that model's own Σ, at
+  // the price any single term pays: where its χ² drop beats that price, B's, K's and σ_GM's
+  // intervals are joined with those of the model with the bump (their linearised intervals, whose
+  // normal matrix holds the τ_m column). Without a bump this test passes in 1–3.5 % of records.
+  if (!misfit && bit_gm < allowed.size() && !(best & (1u << bit_gm)) && !(excluded & (1u << bit_gm))) {
+    unsigned without_bump = best;
+    for (const std::size_t j : {bit_b, bit_k})
+      if (j < allowed.size() && !(excluded & (1u << j))) without_bump |= 1u << j;
+    const unsigned with_bump = without_bump | (1u << bit_gm);
+    if (fits_points(with_bump)) {
+      Eigen::MatrixXd l0 = chol;
+      for (int pass = 0; pass < 2; ++pass)
+        l0 = factor_of(fitWith(range, options_for(without_bump, 1.0), weighting_of(l0)));
+      const double drop = fitWith(range, options_for(without_bump, 1.0), weighting_of(l0)).chi_square -
+                          fitWith(range, options_for(with_bump, 1.0), weighting_of(l0)).chi_square;
+      if (drop > penalty) {
+        NoiseFit bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(chol));
+        for (int pass = 0; pass < 2; ++pass)
+          bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(factor_of(bump)));
+        if (bump.markov_sigma.value > 0.0) {
+          for (const int t : {kB, kK, kGM}) {
+            const Term& in_bump = bump.*members[t];
+            if (!in_bump.fitted || !std::isfinite(in_bump.hi)) continue;
+            slots[t]->lo = std::min(slots[t]->lo, in_bump.lo);
+            slots[t]->hi = std::max(slots[t]->hi, in_bump.hi);
+          }
+          out.markov_not_ruled_out = true;
+          out.warnings.push_back(fmt::format(
+              "a Gauss-Markov bump is not ruled out (sigma {:.3g} at tau_m {:.3g} s; its chi-square drop {:.3g} "
+              "beats one term's price {:.3g} but not a searched tau_m's): the intervals of bias_instability, rrw "
+              "and markov_sigma allow for it",
+              bump.markov_sigma.value, bump.markov_tau.value, drop, penalty));
+        }
+      }
+    }
   }
   // A resolved ramp's variance is its cross term with the noise (docs/allan.md, "The covariance of
   // the estimates"), which carries the rate's drift over the record and so scales with the RRW:

@@ -197,17 +197,23 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   model.demoted = {"bias_instability"};
   model.record_too_short = true;
   model.tau_hi = 12.5;
-  model.value_outside_interval = {"rrw"};
+  model.value_outside_interval = {"rrw", "markov_sigma"};
+  model.fit.rate_random_walk = resolvedTerm(1e-7);  // a value outside its interval is a resolved term's
+  model.fit.markov_sigma = resolvedTerm(1e-6);
+  model.markov_not_ruled_out = true;
   const std::vector<std::string> notes = allanFitNotes(model);
-  ASSERT_EQ(notes.size(), 5u);
+  ASSERT_EQ(notes.size(), 7u);
   EXPECT_NE(notes[0].find("2 shortest averaging times"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("does not follow this curve"), std::string::npos) << notes[1];
   EXPECT_NE(notes[2].find("bias instability B"), std::string::npos) << notes[2];
   EXPECT_NE(notes[3].find("rate random walk K of the drawn model lies outside its range"), std::string::npos)
       << notes[3];
   EXPECT_NE(notes[3].find("bias instability's floor"), std::string::npos) << notes[3];
-  EXPECT_NE(notes[4].find("too short to show the rate random walk"), std::string::npos) << notes[4];
-  EXPECT_NE(notes[4].find("still falls at 12.5 s)"), std::string::npos) << notes[4];
+  EXPECT_NE(notes[4].find("Gauss-Markov σ of the drawn model lies outside its range"), std::string::npos) << notes[4];
+  EXPECT_NE(notes[4].find("bump from the bias instability's floor"), std::string::npos) << notes[4];
+  EXPECT_NE(notes[5].find("bump may hide between the floor and the rise"), std::string::npos) << notes[5];
+  EXPECT_NE(notes[6].find("too short to show the rate random walk"), std::string::npos) << notes[6];
+  EXPECT_NE(notes[6].find("still falls at 12.5 s)"), std::string::npos) << notes[6];
   for (const std::string& n : notes) {
     for (const char* developer : {"tau =", "chi-square", "bias_instability", "rrw", "misfit:", "dof"}) {
       EXPECT_EQ(n.find(developer), std::string::npos) << developer << " in: " << n;
@@ -218,6 +224,7 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   model.demoted.clear();
   model.record_too_short = false;
   model.value_outside_interval.clear();
+  model.markov_not_ruled_out = false;
   ASSERT_EQ(allanFitNotes(model).size(), 1u);
   EXPECT_NE(allanFitNotes(model)[0].find("The 1 shortest averaging time is left out"), std::string::npos);
 }

@@ -402,6 +402,61 @@ TEST(AllanModelHonestyOneRecord, AValueAboveItsConditionalIntervalIsSaid) {
     warned = warned || (w.rfind("bias_instability", 0) == 0 && w.find("outside its interval") != std::string::npos &&
                         w.find("rrw") != std::string::npos);
   EXPECT_TRUE(warned);
+  EXPECT_FALSE(r.fit.markov_not_ruled_out);
+}
+
+// The coverage benchmark's "FOG + Markov" records: the FOG of the record above with a
+// Gauss–Markov bump between its floor and its rise (σ_GM 0.3 deg/h, τ_m 20 s).
+NoiseSpec fogWithBump() {
+  NoiseSpec s;
+  s.arw = 1.2;
+  s.flicker_b = 0.1;
+  s.rrw = 0.5 / 60.0;
+  s.gm_sigma = 0.3;
+  s.gm_tau_s = 20.0;
+  return s;
+}
+
+// Record 1: the selection takes the bump for a floor, B 0.28 deg/h against a truth of 0.1; in the
+// chosen model B's interval was [0.26, 0.29]. The bump's χ² drop beats one term's price, so the
+// interval allows for it and holds the truth, and the fit says why.
+TEST(AllanModelHonestyOneRecord, ABumpTheSelectionLeftOutWidensTheFloor) {
+  const Record r = fitRecord(fogWithBump(), 1000000, 20261224u + 7919u * 1u);
+  ASSERT_FALSE(r.fit.misfit);
+  ASSERT_FALSE(r.fit.fit.markov_sigma.resolved);
+  const Term& b = r.fit.fit.bias_instability;
+  ASSERT_TRUE(b.resolved);
+  EXPECT_GT(b.value, 0.2);
+  EXPECT_LE(b.lo, 0.1);
+  EXPECT_GE(b.hi, 0.1);
+  EXPECT_GE(r.fit.fit.markov_sigma.hi, 0.3);
+  EXPECT_TRUE(r.fit.markov_not_ruled_out);
+  bool warned = false;
+  for (const std::string& w : r.fit.warnings)
+    warned = warned || w.find("Gauss-Markov bump is not ruled out") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+// Record 37: the selection takes the bump and leaves B out, so the bump takes the floor's share
+// (σ_GM 0.40 deg/h, τ_m 36 s). σ_GM's interval, conditional on the choice in the model with B and
+// K, and τ_m's, linearised in that model, hold the truths; in the chosen model they were
+// [0.354, 0.415] and [29.7, 43.9] s. The value stays the chosen model's, and the fit says it lies
+// outside.
+TEST(AllanModelHonestyOneRecord, ABumpChosenWithoutTheFloorIsIntervalledWithIt) {
+  const Record r = fitRecord(fogWithBump(), 1000000, 20261224u + 7919u * 37u);
+  ASSERT_FALSE(r.fit.misfit);
+  ASSERT_FALSE(r.fit.fit.bias_instability.resolved);
+  const Term& sigma = r.fit.fit.markov_sigma;
+  const Term& tau = r.fit.fit.markov_tau;
+  ASSERT_TRUE(sigma.resolved);
+  EXPECT_LE(sigma.lo, 0.3);
+  EXPECT_GE(sigma.hi, 0.3);
+  EXPECT_GT(sigma.value, sigma.hi);
+  EXPECT_LE(tau.lo, 20.0);
+  EXPECT_GE(tau.hi, 20.0);
+  EXPECT_NE(std::find(r.fit.value_outside_interval.begin(), r.fit.value_outside_interval.end(), "markov_sigma"),
+            r.fit.value_outside_interval.end());
+  EXPECT_FALSE(r.fit.markov_not_ruled_out);
 }
 
 // The bound of an unresolved term solves the truncated normal's identity (the MC file checks it

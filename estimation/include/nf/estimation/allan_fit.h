@@ -118,10 +118,14 @@ struct ModelFit {
   /// 1 − misfit_p/n); any makes a misfit.
   std::vector<std::size_t> outside_band;
   std::vector<std::string> demoted;  ///< terms the misfit or the curve's band made not resolved
-  /// Resolved terms (B, K) whose value, the chosen model's, lies outside their interval: the
-  /// interval is conditional on the selection and allows for the partner the selection left out
-  /// (docs/allan.md), while the model that follows the curve gives the term the partner's share.
+  /// Resolved terms (B, K, markov_sigma, markov_tau) whose value, the chosen model's, lies outside
+  /// their interval: the interval is conditional on the selection and allows for the partner the
+  /// selection left out (docs/allan.md), while the model that follows the curve gives the term the
+  /// partner's share.
   std::vector<std::string> value_outside_interval;
+  /// The selection left a Gauss–Markov term out, but its χ² drop beats one term's price: the
+  /// intervals of B, K and σ_GM allow for it (docs/allan.md).
+  bool markov_not_ruled_out = false;
   bool record_too_short = false;      ///< no minimum inside the fitted range: RRW, ramp not resolved
   std::string short_tau_reason;       ///< why points were left out at short τ (empty: none)
   std::vector<std::string> warnings;  ///< one line each, for stderr and the GUI
