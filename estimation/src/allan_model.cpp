@@ -746,8 +746,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           out.markov_not_ruled_out = true;
           out.warnings.push_back(fmt::format(
               "a Gauss-Markov bump is not ruled out (sigma {:.3g} at tau_m {:.3g} s; its chi-square drop {:.3g} "
-              "beats one term's price {:.3g} but not a searched tau_m's): the intervals of bias_instability, rrw "
-              "and markov_sigma allow for it",
+              "beats one term's price {:.3g}, not the two the selection charges a Markov term): the intervals of "
+              "bias_instability, rrw and markov_sigma allow for it",
               bump.markov_sigma.value, bump.markov_tau.value, drop, penalty));
         }
       }
