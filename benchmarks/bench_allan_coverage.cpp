@@ -54,50 +54,42 @@ struct NoiseClass {
   double ramp = 0.0;  ///< rate ramp R [deg/h/s], added to the generated rate (a deterministic term)
 };
 
+/// The generator's spec from datasheet units: N deg/√h, B deg/h, K deg/h/√h, σ_GM deg/h.
+NoiseSpec specOf(double arw_deg_rt_h, double b_deg_h, double rrw_deg_h_rt_h, double gm_sigma_deg_h = 0.0,
+                 double gm_tau_s = 1.0) {
+  NoiseSpec s;
+  s.arw = arw_deg_rt_h * 60.0;
+  s.flicker_b = b_deg_h;
+  s.rrw = rrw_deg_h_rt_h / 60.0;
+  s.gm_sigma = gm_sigma_deg_h;
+  s.gm_tau_s = gm_tau_s;
+  return s;
+}
+
 std::vector<NoiseClass> classes() {
-  std::vector<NoiseClass> c;
-  NoiseClass fog{"tactical FOG", {}};
-  fog.spec.arw = 0.02 * 60.0;  // 0.02 deg/√h
-  fog.spec.flicker_b = 0.1;
-  fog.spec.rrw = 0.5 / 60.0;  // 0.5 deg/h/√h
-  c.push_back(fog);
-  NoiseClass mems{"MEMS short flat", {}};
-  mems.spec.arw = 0.3 * 60.0;
-  mems.spec.flicker_b = 5.0;
-  mems.spec.rrw = 20.0 / 60.0;
-  c.push_back(mems);
-  NoiseClass gm{"GM-dominated", {}};
-  gm.spec.arw = 0.1 * 60.0;
-  gm.spec.gm_sigma = 2.0;
-  gm.spec.gm_tau_s = 30.0;
-  c.push_back(gm);
-  NoiseClass gm_markov = gm;
-  gm_markov.name = "GM-dominated --markov";
-  gm_markov.markov_required = true;
-  c.push_back(gm_markov);
-  NoiseClass no_k{"no RRW", {}};
-  no_k.spec.arw = 0.3 * 60.0;
-  no_k.spec.flicker_b = 5.0;
-  c.push_back(no_k);
-  NoiseClass short_rec = mems;
-  short_rec.name = "short MEMS";
-  short_rec.samples_factor = 0.1;
-  c.push_back(short_rec);
-  // A ramp whose AVAR R²τ²/2 is 4× the RRW's at 300 s: resolved in most records, so that the
-  // cross term of ramp and noise (docs/allan.md) would show in R's coverage.
-  NoiseClass ramp = mems;
-  ramp.name = "MEMS + ramp";
-  ramp.ramp = 0.0314;
-  c.push_back(ramp);
-  // Every long-τ term at once: the FOG's floor and rise with a Gauss–Markov bump between them
-  // (its peak, 0.62 σ_GM at 1.89 τ_m = 38 s, about the curve's level there), so that B, K and a
-  // Markov candidate compete in the selection the conditional intervals model.
-  NoiseClass fog_gm = fog;
-  fog_gm.name = "FOG + Markov";
-  fog_gm.spec.gm_sigma = 0.3;
-  fog_gm.spec.gm_tau_s = 20.0;
-  c.push_back(fog_gm);
-  return c;
+  const NoiseSpec fog = specOf(0.02, 0.1, 0.5), mems = specOf(0.3, 5.0, 20.0);
+  return {
+      {"tactical FOG", fog},
+      {"MEMS short flat", mems},
+      {"GM-dominated", specOf(0.1, 0.0, 0.0, 2.0, 30.0)},
+      {"GM-dominated --markov", specOf(0.1, 0.0, 0.0, 2.0, 30.0), true},
+      {"no RRW", specOf(0.3, 5.0, 0.0)},
+      {"short MEMS", mems, false, 0.1},
+      // A ramp whose AVAR R²τ²/2 is 4× the RRW's at 300 s: resolved in most records, so that the
+      // cross term of ramp and noise (docs/allan.md) would show in R's coverage.
+      {"MEMS + ramp", mems, false, 1.0, 0.0314},
+      // Every long-τ term at once: the FOG's floor and rise with a Gauss–Markov bump between them
+      // (its peak, 0.62 σ_GM at 1.89 τ_m = 38 s, about the curve's level there), so that B, K and
+      // a Markov candidate compete in the selection the conditional intervals model.
+      {"FOG + Markov", specOf(0.02, 0.1, 0.5, 0.3, 20.0)},
+      // Four more, added after the fit's rules were set (their first run is the table's): a MEMS
+      // bump at the curve's level (peak 6.2 deg/h at 9.5 s, where N alone gives 5.8), a
+      // navigation-grade FOG, the FOG at a tenth of the record, a bump above a floor and no rise.
+      {"MEMS + Markov", specOf(0.3, 5.0, 20.0, 10.0, 5.0)},
+      {"navigation FOG", specOf(0.002, 0.005, 0.05)},
+      {"short FOG", fog, false, 0.1},
+      {"Markov over a floor", specOf(0.3, 5.0, 0.0, 10.0, 20.0)},
+  };
 }
 
 double quantile(std::vector<double> v, double p) {
