@@ -40,6 +40,11 @@ json basePlan() {
   json doc =
       campaignPlanToJson(testing::smallPlan("units test", {est::Algorithm::kFixed, est::Algorithm::kContinuousExt}, 1));
   doc["devices"]["simulation"]["seed"] = 7;
+  // The IMU's read timeout is wall time. In one of three sanitizer runs beside other tests the
+  // four-unit run failed once, in 5.1 s against its usual 3.5 s, which a reader left 1 s (the
+  // default) without a sample would explain. These tests compare results, not timeouts; the
+  // silent unit's test sets its own.
+  doc["devices"]["imu"]["read_timeout_s"] = 10.0;
   return doc;
 }
 
