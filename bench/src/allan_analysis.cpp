@@ -1,11 +1,13 @@
 #include "nf/bench/allan_analysis.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <iterator>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -161,13 +163,24 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
   };
   for (const std::string& key : model.demoted)
     notes.push_back("This curve cannot tell the " + label_of(key) + ": only an upper limit is given.");
-  // The partner each term's interval allows for (allan_model.cpp): B's is K, the others' B.
+  // The partner each term's interval allows for (allan_model.cpp): B's is K, the others' B. Terms
+  // with the same partner share one line (σ_GM and τ_m of one bump).
+  std::vector<std::pair<std::string, std::vector<std::string>>> outside;  // what the curve cannot tell, labels
   for (const std::string& key : model.value_outside_interval) {
-    const char* cannot_tell = key == "bias_instability" ? "the floor from the rate random walk's rise"
-                              : key == "rrw"            ? "the rise from the bias instability's floor"
-                                                        : "a Gauss-Markov bump from the bias instability's floor";
-    notes.push_back("The " + label_of(key) + " of the drawn model lies outside its range: this curve cannot tell " +
-                    cannot_tell + ", and the range allows for both.");
+    const std::string cannot_tell = key == "bias_instability" ? "the floor from the rate random walk's rise"
+                                    : key == "rrw"            ? "the rise from the bias instability's floor"
+                                                              : "a Gauss-Markov bump from the bias instability's floor";
+    auto it = std::find_if(outside.begin(), outside.end(), [&](const auto& o) { return o.first == cannot_tell; });
+    if (it == outside.end()) it = outside.insert(outside.end(), {cannot_tell, {}});
+    it->second.push_back(label_of(key));
+  }
+  for (const auto& [cannot_tell, labels] : outside) {
+    const bool one = labels.size() == 1;
+    std::string which = labels.front();
+    for (std::size_t i = 1; i < labels.size(); ++i) which += (i + 1 == labels.size() ? " and " : ", ") + labels[i];
+    notes.push_back("The " + which + " of the drawn model " +
+                    (one ? "lies outside its range" : "lie outside their ranges") + ": this curve cannot tell " +
+                    cannot_tell + ", and the " + (one ? "range allows" : "ranges allow") + " for both.");
   }
   if (model.markov_not_ruled_out) {
     notes.emplace_back(

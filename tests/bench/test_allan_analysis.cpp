@@ -197,9 +197,10 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   model.demoted = {"bias_instability"};
   model.record_too_short = true;
   model.tau_hi = 12.5;
-  model.value_outside_interval = {"rrw", "markov_sigma"};
+  model.value_outside_interval = {"rrw", "markov_sigma", "markov_tau"};
   model.fit.rate_random_walk = resolvedTerm(1e-7);  // a value outside its interval is a resolved term's
   model.fit.markov_sigma = resolvedTerm(1e-6);
+  model.fit.markov_tau = resolvedTerm(30.0);
   model.markov_not_ruled_out = true;
   const std::vector<std::string> notes = allanFitNotes(model);
   ASSERT_EQ(notes.size(), 7u);
@@ -209,7 +210,10 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   EXPECT_NE(notes[3].find("rate random walk K of the drawn model lies outside its range"), std::string::npos)
       << notes[3];
   EXPECT_NE(notes[3].find("bias instability's floor"), std::string::npos) << notes[3];
-  EXPECT_NE(notes[4].find("Gauss-Markov σ of the drawn model lies outside its range"), std::string::npos) << notes[4];
+  // One bump's σ and τ share a line.
+  EXPECT_NE(notes[4].find("Gauss-Markov σ and Gauss-Markov τ of the drawn model lie outside their ranges"),
+            std::string::npos)
+      << notes[4];
   EXPECT_NE(notes[4].find("bump from the bias instability's floor"), std::string::npos) << notes[4];
   EXPECT_NE(notes[5].find("bump may hide between the floor and the rise"), std::string::npos) << notes[5];
   EXPECT_NE(notes[6].find("too short to show the rate random walk"), std::string::npos) << notes[6];
