@@ -266,6 +266,7 @@ void run(const AllanArgs& args) {
     doc["fit_demoted"] = model.demoted;
     doc["fit_value_outside_interval"] = model.value_outside_interval;
     doc["fit_markov_not_ruled_out"] = model.markov_not_ruled_out;
+    doc["fit_zero_bound"] = model.zero_bound;
     doc["fit_tau_range_s"] = {model.tau_lo, model.tau_hi};
     doc["fit_record_too_short"] = model.record_too_short;
     doc["warnings"] = model.warnings;

@@ -187,6 +187,10 @@ std::vector<std::string> allanFitNotes(const est::allan::ModelFit& model) {
         "A Gauss-Markov bump may hide between the floor and the rise: the fit leaves it out, but the ranges of "
         "the bias instability, the rate random walk and the Gauss-Markov σ allow for it.");
   }
+  for (const std::string& key : model.zero_bound)
+    notes.push_back("The " + label_of(key) +
+                    " has an upper limit of 0: the curve lies lower than even none of it makes likely. That does "
+                    "not show there is none, only that this record cannot see it.");
   if (model.record_too_short) {
     // One line under the terms at 1024 px: the line's height is the first of the splitter's room.
     notes.push_back(

@@ -786,6 +786,14 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   if (out.record_too_short)
     out.warnings.push_back("record too short: the curve still falls at tau = " + formatNumber(out.tau_hi) +
                            " s, so rate random walk is not resolved (only an upper bound)");
+  // A bound of 0 (no θ ≥ 0 makes the points likely; short FOG B, 68.3 %: 56 of 199) reads as "absent".
+  for (const int t : allowed) {
+    if (slots[t]->fitted && !slots[t]->resolved && slots[t]->hi == 0.0 && !(t == kK && out.record_too_short)) {
+      out.zero_bound.emplace_back(names[t]);
+      out.warnings.push_back(std::string(names[t]) + " upper bound 0: the points lie lower than even " + names[t] +
+                             " = 0 makes likely; that does not show it is absent, only that this record cannot see it");
+    }
+  }
   return out;
 }
 

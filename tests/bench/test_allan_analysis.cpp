@@ -202,8 +202,9 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   model.fit.markov_sigma = resolvedTerm(1e-6);
   model.fit.markov_tau = resolvedTerm(30.0);
   model.markov_not_ruled_out = true;
+  model.zero_bound = {"bias_instability"};
   const std::vector<std::string> notes = allanFitNotes(model);
-  ASSERT_EQ(notes.size(), 7u);
+  ASSERT_EQ(notes.size(), 8u);
   EXPECT_NE(notes[0].find("2 shortest averaging times"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("does not follow this curve"), std::string::npos) << notes[1];
   EXPECT_NE(notes[2].find("bias instability B"), std::string::npos) << notes[2];
@@ -216,8 +217,10 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
       << notes[4];
   EXPECT_NE(notes[4].find("bump from the bias instability's floor"), std::string::npos) << notes[4];
   EXPECT_NE(notes[5].find("bump may hide between the floor and the rise"), std::string::npos) << notes[5];
-  EXPECT_NE(notes[6].find("too short to show the rate random walk"), std::string::npos) << notes[6];
-  EXPECT_NE(notes[6].find("still falls at 12.5 s)"), std::string::npos) << notes[6];
+  EXPECT_NE(notes[6].find("bias instability B has an upper limit of 0"), std::string::npos) << notes[6];
+  EXPECT_NE(notes[6].find("does not show there is none"), std::string::npos) << notes[6];
+  EXPECT_NE(notes[7].find("too short to show the rate random walk"), std::string::npos) << notes[7];
+  EXPECT_NE(notes[7].find("still falls at 12.5 s)"), std::string::npos) << notes[7];
   for (const std::string& n : notes) {
     for (const char* developer : {"tau =", "chi-square", "bias_instability", "rrw", "misfit:", "dof"}) {
       EXPECT_EQ(n.find(developer), std::string::npos) << developer << " in: " << n;
@@ -229,6 +232,7 @@ TEST(AllanAnalysis, EveryFitWarningHasItsOwnOperatorLine) {
   model.record_too_short = false;
   model.value_outside_interval.clear();
   model.markov_not_ruled_out = false;
+  model.zero_bound.clear();
   ASSERT_EQ(allanFitNotes(model).size(), 1u);
   EXPECT_NE(allanFitNotes(model)[0].find("The 1 shortest averaging time is left out"), std::string::npos);
 }

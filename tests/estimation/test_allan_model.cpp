@@ -459,6 +459,31 @@ TEST(AllanModelHonestyOneRecord, ABumpChosenWithoutTheFloorIsIntervalledWithIt) 
   EXPECT_FALSE(r.fit.markov_not_ruled_out);
 }
 
+// The coverage benchmark's "short FOG" record 1 (the FOG at 1e5 samples): B is not resolved and
+// its 68.3 % bound is 0, since the points lie lower than even B = 0 makes likely; at 95 % the
+// bound is 0.21 deg/h. The fit says what a 0 means rather than leave it to read as "no floor".
+TEST(AllanModelHonestyOneRecord, ABoundOfZeroIsSaidNotToShowTheTermAbsent) {
+  NoiseSpec fog;
+  fog.arw = 1.2;
+  fog.flicker_b = 0.1;
+  fog.rrw = 0.5 / 60.0;
+  const Record r = fitRecord(fog, 100000, 20261224u + 7919u * 1u);
+  ASSERT_FALSE(r.fit.misfit);
+  const Term& b = r.fit.fit.bias_instability;
+  ASSERT_FALSE(b.resolved);
+  ASSERT_EQ(b.hi, 0.0);
+  EXPECT_NE(std::find(r.fit.zero_bound.begin(), r.fit.zero_bound.end(), "bias_instability"), r.fit.zero_bound.end());
+  bool warned = false;
+  for (const std::string& w : r.fit.warnings) warned = warned || w.rfind("bias_instability upper bound 0: ", 0) == 0;
+  EXPECT_TRUE(warned);
+  ModelFitOptions at95;
+  at95.terms.confidence = 0.95;
+  const Record r95 = fitRecord(fog, 100000, 20261224u + 7919u * 1u, at95);
+  EXPECT_GT(r95.fit.fit.bias_instability.hi, 0.0);
+  EXPECT_TRUE(std::find(r95.fit.zero_bound.begin(), r95.fit.zero_bound.end(), "bias_instability") ==
+              r95.fit.zero_bound.end());
+}
+
 // The bound of an unresolved term solves the truncated normal's identity (the MC file checks it
 // over three records at both confidences).
 TEST(AllanModelHonestyOneRecord, UnresolvedBoundSolvesItsIdentity) {

@@ -126,6 +126,9 @@ struct ModelFit {
   /// The selection left a Gauss–Markov term out, but its χ² drop beats one term's price: the
   /// intervals of B, K and σ_GM allow for it (docs/allan.md).
   bool markov_not_ruled_out = false;
+  /// Terms not resolved whose upper bound is exactly 0 (no value ≥ 0 makes the points as low as
+  /// they are likely): said, since a bound of 0 reads as "absent".
+  std::vector<std::string> zero_bound;
   bool record_too_short = false;      ///< no minimum inside the fitted range: RRW, ramp not resolved
   std::string short_tau_reason;       ///< why points were left out at short τ (empty: none)
   std::vector<std::string> warnings;  ///< one line each, for stderr and the GUI
