@@ -44,6 +44,7 @@
 namespace {
 
 using namespace nf::est::allan;
+using nf::testing::datasheetSpec;
 using nf::testing::NoiseSpec;
 
 struct NoiseClass {
@@ -54,26 +55,14 @@ struct NoiseClass {
   double ramp = 0.0;  ///< rate ramp R [deg/h/s], added to the generated rate (a deterministic term)
 };
 
-/// The generator's spec from datasheet units: N deg/√h, B deg/h, K deg/h/√h, σ_GM deg/h.
-NoiseSpec specOf(double arw_deg_rt_h, double b_deg_h, double rrw_deg_h_rt_h, double gm_sigma_deg_h = 0.0,
-                 double gm_tau_s = 1.0) {
-  NoiseSpec s;
-  s.arw = arw_deg_rt_h * 60.0;
-  s.flicker_b = b_deg_h;
-  s.rrw = rrw_deg_h_rt_h / 60.0;
-  s.gm_sigma = gm_sigma_deg_h;
-  s.gm_tau_s = gm_tau_s;
-  return s;
-}
-
 std::vector<NoiseClass> classes() {
-  const NoiseSpec fog = specOf(0.02, 0.1, 0.5), mems = specOf(0.3, 5.0, 20.0);
+  const NoiseSpec fog = datasheetSpec(0.02, 0.1, 0.5), mems = datasheetSpec(0.3, 5.0, 20.0);
   return {
       {"tactical FOG", fog},
       {"MEMS short flat", mems},
-      {"GM-dominated", specOf(0.1, 0.0, 0.0, 2.0, 30.0)},
-      {"GM-dominated --markov", specOf(0.1, 0.0, 0.0, 2.0, 30.0), true},
-      {"no RRW", specOf(0.3, 5.0, 0.0)},
+      {"GM-dominated", datasheetSpec(0.1, 0.0, 0.0, 2.0, 30.0)},
+      {"GM-dominated --markov", datasheetSpec(0.1, 0.0, 0.0, 2.0, 30.0), true},
+      {"no RRW", datasheetSpec(0.3, 5.0, 0.0)},
       {"short MEMS", mems, false, 0.1},
       // A ramp whose AVAR R²τ²/2 is 4× the RRW's at 300 s: resolved in most records, so that the
       // cross term of ramp and noise (docs/allan.md) would show in R's coverage.
@@ -81,14 +70,14 @@ std::vector<NoiseClass> classes() {
       // Every long-τ term at once: the FOG's floor and rise with a Gauss–Markov bump between them
       // (its peak, 0.62 σ_GM at 1.89 τ_m = 38 s, about the curve's level there), so that B, K and
       // a Markov candidate compete in the selection the conditional intervals model.
-      {"FOG + Markov", specOf(0.02, 0.1, 0.5, 0.3, 20.0)},
+      {"FOG + Markov", datasheetSpec(0.02, 0.1, 0.5, 0.3, 20.0)},
       // Four more, added after the fit's rules were set (their first run is the table's): a MEMS
       // bump at the curve's level (peak 6.2 deg/h at 9.5 s, where N alone gives 5.8), a
       // navigation-grade FOG, the FOG at a tenth of the record, a bump above a floor and no rise.
-      {"MEMS + Markov", specOf(0.3, 5.0, 20.0, 10.0, 5.0)},
-      {"navigation FOG", specOf(0.002, 0.005, 0.05)},
+      {"MEMS + Markov", datasheetSpec(0.3, 5.0, 20.0, 10.0, 5.0)},
+      {"navigation FOG", datasheetSpec(0.002, 0.005, 0.05)},
       {"short FOG", fog, false, 0.1},
-      {"Markov over a floor", specOf(0.3, 5.0, 0.0, 10.0, 20.0)},
+      {"Markov over a floor", datasheetSpec(0.3, 5.0, 0.0, 10.0, 20.0)},
   };
 }
 

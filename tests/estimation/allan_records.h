@@ -31,12 +31,14 @@ inline Record fitRecord(const NoiseSpec& spec, std::int64_t samples, std::uint64
   return r;
 }
 
-inline NoiseSpec memsLike() {  // N 0.3 deg/√h, B 5 deg/h, K 20 deg/h/√h
-  NoiseSpec s;
-  s.arw = 18.0;
-  s.flicker_b = 5.0;
-  s.rrw = 20.0 / 60.0;
-  return s;
+/// N 0.3 deg/√h, B 5 deg/h, K 20 deg/h/√h.
+inline NoiseSpec memsLike() {
+  return nf::testing::datasheetSpec(0.3, 5.0, 20.0);
+}
+
+/// N 0.02 deg/√h, B 0.1 deg/h, K 0.5 deg/h/√h.
+inline NoiseSpec tacticalFog() {
+  return nf::testing::datasheetSpec(0.02, 0.1, 0.5);
 }
 
 /// The fitted points of a record.

@@ -33,6 +33,18 @@ struct NoiseSpec {
   double gm_tau_s = 1.0;   ///< τ_m [s]
 };
 
+/// A spec in deg/h from datasheet units: N deg/√h, B deg/h, K deg/h/√h, σ_GM deg/h.
+inline NoiseSpec datasheetSpec(double arw_deg_rt_h, double b_deg_h, double rrw_deg_h_rt_h, double gm_sigma_deg_h = 0.0,
+                               double gm_tau_s = 1.0) {
+  NoiseSpec s;
+  s.arw = arw_deg_rt_h * 60.0;
+  s.flicker_b = b_deg_h;
+  s.rrw = rrw_deg_h_rt_h / 60.0;
+  s.gm_sigma = gm_sigma_deg_h;
+  s.gm_tau_s = gm_tau_s;
+  return s;
+}
+
 class IndependentNormal {
  public:
   explicit IndependentNormal(std::uint64_t seed) : engine_(seed) {}

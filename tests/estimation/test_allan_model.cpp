@@ -346,10 +346,7 @@ TEST(AllanModelHonestyOneRecord, ChosenModelIsFittedUnderItsOwnCovariance) {
 // model with both. Near a (a tactical FOG's barely visible floor, B, z = 2.6–4 in its chosen
 // model) its lower end lies below the chosen model's plain ĉ − s.
 TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
-  NoiseSpec fog;
-  fog.arw = 1.2;
-  fog.flicker_b = 0.1;
-  fog.rrw = 0.5 / 60.0;
+  const NoiseSpec fog = tacticalFog();
   int near_threshold = 0;
   // From the coverage benchmark's FOG record 1 (B resolved, z about 3), the next ones as a fallback.
   for (std::uint64_t seed = 20261224u + 7919u; near_threshold == 0 && seed < 20261224u + 7919u * 12u; seed += 7919u) {
@@ -384,10 +381,7 @@ TEST(AllanModelHonestyOneRecord, ResolvedIntervalIsConditionalOnTheSelection) {
 // rule out. The fit says so rather than stretch the interval to the value (which held MEMS B in
 // 77.5 % of records at 68.3 %), and the interval holds the truth, 0.1.
 TEST(AllanModelHonestyOneRecord, AValueAboveItsConditionalIntervalIsSaid) {
-  NoiseSpec fog;
-  fog.arw = 1.2;
-  fog.flicker_b = 0.1;
-  fog.rrw = 0.5 / 60.0;
+  const NoiseSpec fog = tacticalFog();
   const Record r = fitRecord(fog, 1000000, 20261224u + 7919u * 22u);
   ASSERT_FALSE(r.fit.misfit);
   const Term& b = r.fit.fit.bias_instability;
@@ -408,10 +402,7 @@ TEST(AllanModelHonestyOneRecord, AValueAboveItsConditionalIntervalIsSaid) {
 // The coverage benchmark's "FOG + Markov" records: the FOG of the record above with a
 // Gauss–Markov bump between its floor and its rise (σ_GM 0.3 deg/h, τ_m 20 s).
 NoiseSpec fogWithBump() {
-  NoiseSpec s;
-  s.arw = 1.2;
-  s.flicker_b = 0.1;
-  s.rrw = 0.5 / 60.0;
+  NoiseSpec s = tacticalFog();
   s.gm_sigma = 0.3;
   s.gm_tau_s = 20.0;
   return s;
@@ -463,10 +454,7 @@ TEST(AllanModelHonestyOneRecord, ABumpChosenWithoutTheFloorIsIntervalledWithIt) 
 // its 68.3 % bound is 0, since the points lie lower than even B = 0 makes likely; at 95 % the
 // bound is 0.21 deg/h. The fit says what a 0 means rather than leave it to read as "no floor".
 TEST(AllanModelHonestyOneRecord, ABoundOfZeroIsSaidNotToShowTheTermAbsent) {
-  NoiseSpec fog;
-  fog.arw = 1.2;
-  fog.flicker_b = 0.1;
-  fog.rrw = 0.5 / 60.0;
+  const NoiseSpec fog = tacticalFog();
   const Record r = fitRecord(fog, 100000, 20261224u + 7919u * 1u);
   ASSERT_FALSE(r.fit.misfit);
   const Term& b = r.fit.fit.bias_instability;
