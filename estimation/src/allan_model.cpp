@@ -260,17 +260,27 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // points there look precise, the rise significant, and the ramp stood in for the RRW in 6 % of
   // MEMS records (at twice a parameter's price, and with the drop tested nested under the shared
   // Σ, 5 %). Under the null's own Σ the drop is ½χ²(0) + ½χ²(1), so the penalty is a level-α test.
+  // Σ of a model's own fit: from the comparison's Σ, recomputed from the model's fit twice (as
+  // fitNoiseTerms does).
+  auto own_sigma = [&](unsigned mask) {
+    Eigen::MatrixXd l = chol;
+    for (int pass = 0; pass < 2; ++pass) l = factor_of(fitWith(range, options_for(mask, 1.0), weighting_of(l)));
+    return l;
+  };
+  // The χ² drop from `null` to `alt` (null plus terms) under the null's own Σ: the nested tests of
+  // a ramp and of a bump the selection left out.
+  auto nested_drop = [&](unsigned null, unsigned alt) {
+    const Eigen::MatrixXd l0 = own_sigma(null);
+    return fitWith(range, options_for(null, 1.0), weighting_of(l0)).chi_square -
+           fitWith(range, options_for(alt, 1.0), weighting_of(l0)).chi_square;
+  };
   auto ramp_supported = [&](unsigned mask, unsigned excluded) {
     if (bit_r >= allowed.size() || !(mask & (1u << bit_r))) return true;
     unsigned with_k = mask;
     if (bit_k < allowed.size() && !(excluded & (1u << bit_k))) with_k |= 1u << bit_k;
     const unsigned null = with_k & ~(1u << bit_r);
     if (null == 0 || !fits_points(with_k)) return true;
-    Eigen::MatrixXd l0 = chol;
-    for (int pass = 0; pass < 2; ++pass) l0 = factor_of(fitWith(range, options_for(null, 1.0), weighting_of(l0)));
-    const double drop = fitWith(range, options_for(null, 1.0), weighting_of(l0)).chi_square -
-                        fitWith(range, options_for(with_k, 1.0), weighting_of(l0)).chi_square;
-    return drop > penalty;
+    return nested_drop(null, with_k) > penalty;
   };
   auto select_tested = [&](unsigned excluded) {
     const unsigned b = select(excluded);
@@ -380,18 +390,13 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       chosen.dof > 0 ? chiSquareQuantile(1.0 - options.misfit_p, chosen.dof) / chosen.dof : kInfinity;
   out.misfit = misfit;
   out.interval_scale = chosen.dof > 0 && misfit ? std::sqrt(std::max(1.0, out.reduced_chi_square)) : 1.0;
-  // The chosen model's numbers come from its own Σ (recomputed from its fit twice, as
-  // fitNoiseTerms does). The shared Σ of the largest model serves the comparison only: its free K,
-  // R and Markov terms follow the long-τ fluctuations, so Σ is large where the points came out
-  // high, those points weigh less, and B came out low by 0.3 of its σ in the "no RRW" records
-  // (true Σ: −0.04 σ), which with the plug-in σ held the truth in 61 % / 90 % at 68.3 % / 95 %.
-  // Under a misfit the chosen model does not follow the curve and its own Σ would judge it by
-  // itself: the reference Σ and its model-error floor stay.
-  Eigen::MatrixXd own_chol = chol;
-  if (!misfit) {
-    for (int pass = 0; pass < 2; ++pass)
-      own_chol = factor_of(fitWith(range, options_for(best, 1.0), weighting_of(own_chol)));
-  }
+  // The chosen model's numbers come from its own Σ. The shared Σ of the largest model serves the
+  // comparison only: its free K, R and Markov terms follow the long-τ fluctuations, so Σ is large
+  // where the points came out high, those points weigh less, and B came out low by 0.3 of its σ in
+  // the "no RRW" records (true Σ: −0.04 σ), which with the plug-in σ held the truth in 61 % / 90 %
+  // at 68.3 % / 95 %. Under a misfit the chosen model does not follow the curve and its own Σ would
+  // judge it by itself: the reference Σ and its model-error floor stay.
+  const Eigen::MatrixXd own_chol = misfit ? chol : own_sigma(best);
   out.model_error = misfit ? model_error_for(best) : 0.0;
   const Eigen::MatrixXd final_chol = out.model_error > 0.0 ? floored(out.model_error) : own_chol;
   out.fit = fitWith(range, options_for(best, 1.0), weighting_of(final_chol));
@@ -727,15 +732,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       if (j < allowed.size() && !(excluded & (1u << j))) without_bump |= 1u << j;
     const unsigned with_bump = without_bump | (1u << bit_gm);
     if (fits_points(with_bump)) {
-      Eigen::MatrixXd l0 = chol;
-      for (int pass = 0; pass < 2; ++pass)
-        l0 = factor_of(fitWith(range, options_for(without_bump, 1.0), weighting_of(l0)));
-      const double drop = fitWith(range, options_for(without_bump, 1.0), weighting_of(l0)).chi_square -
-                          fitWith(range, options_for(with_bump, 1.0), weighting_of(l0)).chi_square;
+      const double drop = nested_drop(without_bump, with_bump);
       if (drop > penalty) {
-        NoiseFit bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(chol));
-        for (int pass = 0; pass < 2; ++pass)
-          bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(factor_of(bump)));
+        const NoiseFit bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(own_sigma(with_bump)));
         if (bump.markov_sigma.value > 0.0) {
           for (const int t : {kB, kK, kGM}) {
             const Term& in_bump = bump.*members[t];
