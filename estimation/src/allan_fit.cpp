@@ -427,8 +427,7 @@ NoiseFit fitWith(const std::vector<Point>& curve, const FitOptions& options, con
     if (lf.free[static_cast<std::size_t>(t)]) free_terms.push_back(t);
   const Eigen::VectorXd var = parameterVariances(jacobian(free_terms, tau_column));
 
-  Term* slots[kNumTerms] = {&fit.quantization,     &fit.white_rate, &fit.bias_instability,
-                            &fit.rate_random_walk, &fit.rate_ramp,  &fit.markov_sigma};
+  const auto slots = termsOf(fit);
   for (int t : terms) {
     Term& out = *slots[t];
     out.fitted = true;
@@ -544,8 +543,7 @@ NoiseFit fitNoiseTerms(const std::vector<Point>& curve, const FitOptions& option
 
 double modelDeviation(const NoiseFit& fit, double tau) {
   if (!(std::isfinite(tau) && tau > 0.0)) throw std::invalid_argument("modelDeviation: τ must be finite and > 0");
-  const Term* slots[kNumTerms] = {&fit.quantization,     &fit.white_rate, &fit.bias_instability,
-                                  &fit.rate_random_walk, &fit.rate_ramp,  &fit.markov_sigma};
+  const auto slots = termsOf(fit);
   double s2 = 0.0;
   for (int t = 0; t < kNumTerms; ++t) {
     if (!slots[t]->fitted) continue;

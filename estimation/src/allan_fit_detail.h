@@ -24,6 +24,23 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 enum TermIndex { kQ = 0, kN, kB, kK, kR, kGM, kNumTerms };
 
+/// The NoiseFit member of each TermIndex (kGM: σ_GM; its τ_m is NoiseFit::markov_tau).
+inline constexpr Term NoiseFit::*kTermMember[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
+                                                           &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
+                                                           &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
+
+/// Each term of `f`, by TermIndex.
+inline std::array<Term*, kNumTerms> termsOf(NoiseFit& f) {
+  std::array<Term*, kNumTerms> out{};
+  for (int t = 0; t < kNumTerms; ++t) out[static_cast<std::size_t>(t)] = &(f.*kTermMember[t]);
+  return out;
+}
+inline std::array<const Term*, kNumTerms> termsOf(const NoiseFit& f) {
+  std::array<const Term*, kNumTerms> out{};
+  for (int t = 0; t < kNumTerms; ++t) out[static_cast<std::size_t>(t)] = &(f.*kTermMember[t]);
+  return out;
+}
+
 double markovShape(double tau, double tau_m);
 double markovShapeDLogTau(double tau, double tau_m);
 double basis(int term, double tau, double tau_m);

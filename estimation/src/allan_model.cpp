@@ -124,12 +124,6 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       if (mask & (1u << j)) k += (allowed[j] == kGM && search_tau) ? 2 : 1;
     return k;
   };
-  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
-  Term NoiseFit::*writable[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                         &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                         &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
   const char* names[kNumTerms] = {"quantization", "arw", "bias_instability", "rrw", "rate_ramp", "markov_sigma"};
   const auto np = static_cast<int>(range.size());
   const unsigned full = (1u << allowed.size()) - 1u;
@@ -235,7 +229,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       const NoiseFit& f = fit_at_chol(mask);
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
-        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+        if ((mask & (1u << j)) && !((f.*kTermMember[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
       const double score = f.chi_square + cost_of(mask);
       if (score < best_score) {
@@ -345,7 +339,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       // points, and one that has grown to stand in for a missing term is the misfit's symptom.
       const int t = allowed[j];
       if (!(best & (1u << j)) || (required & (1u << j)) || t == kQ || t == kN) continue;
-      const double c = coefficientFromTerm(t, (chosen.*members[t]).value);
+      const double c = coefficientFromTerm(t, (chosen.*kTermMember[t]).value);
       double bound_c = kInfinity;
       for (std::size_t i = 0; i < range.size(); ++i)
         bound_c = std::min(bound_c, allowed_avar[i] / basis(t, range[i].tau, tau_m));
@@ -367,7 +361,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         const int t = allowed[j];
         bool dominant = false;
         for (const Point& p : range) {
-          const double mine = coefficientFromTerm(t, (chosen.*members[t]).value) * basis(t, p.tau, tau_m);
+          const double mine = coefficientFromTerm(t, (chosen.*kTermMember[t]).value) * basis(t, p.tau, tau_m);
           dominant = dominant || mine > 0.5 * std::pow(modelDeviation(chosen, p.tau), 2);
         }
         if (dominant) continue;
@@ -408,8 +402,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   // (allan_selective.cpp). The rules above held FOG B in 60 % and MEMS K in 82 % at 68.3 %; they
   // stand under a misfit and where the rule does not reproduce the choice; where it does, they are
   // not computed for B and K.
-  Term* slots[kNumTerms] = {&out.fit.quantization,     &out.fit.white_rate, &out.fit.bias_instability,
-                            &out.fit.rate_random_walk, &out.fit.rate_ramp,  &out.fit.markov_sigma};
+  const std::array<Term*, kNumTerms> slots = termsOf(out.fit);
   std::array<bool, kNumTerms> conditioned{};
   std::array<double, kNumTerms> conditional_bound{};
   if (!misfit) {
@@ -566,7 +559,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       NoiseFit f = mask == best ? out.fit : fitWith(range, options_for(mask, 1.0), weighting_of(final_chol));
       bool all_free = true;
       for (std::size_t j = 0; j < allowed.size(); ++j)
-        if ((mask & (1u << j)) && !((f.*members[allowed[j]]).value > 0.0)) all_free = false;
+        if ((mask & (1u << j)) && !((f.*kTermMember[allowed[j]]).value > 0.0)) all_free = false;
       if (!all_free) continue;  // the same fit as a smaller subset
       candidates.push_back({f.chi_square + cost_of(mask), mask, f});
     }
@@ -578,7 +571,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       bool unbounded = false;
       for (const Candidate& k : candidates) {
         if (!(k.mask & (1u << j))) continue;
-        const Term& term = k.fit.*members[t];
+        const Term& term = k.fit.*kTermMember[t];
         const double c = coefficientFromTerm(t, term.value);
         if (!std::isfinite(term.hi)) {
           unbounded = unbounded || k.mask == best;
@@ -626,11 +619,11 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
           continue;
         const FitOptions both = options_for(best | (1u << other), 1.0);
         NoiseFit f = fitWith(range, both, weighting_of(final_chol));
-        if (!((f.*members[allowed[other]]).value > 0.0)) continue;
+        if (!((f.*kTermMember[allowed[other]]).value > 0.0)) continue;
         const Eigen::MatrixXd l = factor_of(f);
         f = fitWith(range, both, weighting_of(l));
-        const Term& in_both = f.*members[allowed[kept]];
-        if (!((f.*members[allowed[other]]).value > 0.0) || !std::isfinite(in_both.hi)) continue;
+        const Term& in_both = f.*kTermMember[allowed[kept]];
+        if (!((f.*kTermMember[allowed[other]]).value > 0.0) || !std::isfinite(in_both.hi)) continue;
         Term& mine_t = *slots[allowed[kept]];
         mine_t.lo = std::min(in_both.lo, mine_t.value);
         mine_t.hi = std::max(in_both.hi, mine_t.value);
@@ -679,7 +672,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
       const double a = std::sqrt(cost_of(best | (1u << j)) - cost_of(best));
       auto selective_hi = [&](const NoiseFit& f, const Eigen::MatrixXd& l) {
-        const Term& term = f.*members[t];
+        const Term& term = f.*kTermMember[t];
         if (!std::isfinite(term.hi)) return kInfinity;
         const double c_hat = coefficientFromTerm(t, term.value);
         const double sd = (coefficientFromTerm(t, term.hi) - c_hat) / z_ref;
@@ -704,7 +697,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       if (!misfit && (t == kB || t == kK)) {
         for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
           NoiseFit at = with;
-          (at.*writable[t]).value = bound.hi;
+          (at.*kTermMember[t]).value = bound.hi;
           const Eigen::MatrixXd l = factor_of(at);
           const double next = selective_hi(fitWith(range, with_t, weighting_of(l)), l);
           const bool settled = std::abs(next - bound.hi) <= 0.005 * bound.hi;
@@ -737,7 +730,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
         const NoiseFit bump = fitWith(range, options_for(with_bump, 1.0), weighting_of(own_sigma(with_bump)));
         if (bump.markov_sigma.value > 0.0) {
           for (const int t : {kB, kK, kGM}) {
-            const Term& in_bump = bump.*members[t];
+            const Term& in_bump = bump.*kTermMember[t];
             if (!in_bump.fitted || !std::isfinite(in_bump.hi)) continue;
             slots[t]->lo = std::min(slots[t]->lo, in_bump.lo);
             slots[t]->hi = std::max(slots[t]->hi, in_bump.hi);

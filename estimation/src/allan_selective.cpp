@@ -66,12 +66,9 @@ std::optional<Whitened> whitened(const Eigen::TriangularView<const Eigen::Matrix
 
 /// The terms of `f` that are fitted and > 0 (a Markov term only with its τ_m), but `except`.
 std::vector<int> positiveTermsOf(const NoiseFit& f, int except) {
-  const Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate,
-                                              &NoiseFit::bias_instability, &NoiseFit::rate_random_walk,
-                                              &NoiseFit::rate_ramp,        &NoiseFit::markov_sigma};
   std::vector<int> cols;
   for (int u = 0; u < kNumTerms; ++u) {
-    if (u == except || !(f.*members[u]).fitted || !((f.*members[u]).value > 0.0)) continue;
+    if (u == except || !(f.*kTermMember[u]).fitted || !((f.*kTermMember[u]).value > 0.0)) continue;
     if (u == kGM && !(f.markov_tau.value > 0.0)) continue;
     cols.push_back(u);
   }
@@ -206,10 +203,8 @@ double unconstrainedZ(const std::vector<Point>& range, const NoiseFit& f, int t,
 }
 
 NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value, const Eigen::MatrixXd& l) {
-  Term NoiseFit::*members[kNumTerms] = {&NoiseFit::quantization,     &NoiseFit::white_rate, &NoiseFit::bias_instability,
-                                        &NoiseFit::rate_random_walk, &NoiseFit::rate_ramp,  &NoiseFit::markov_sigma};
   const double tau_m = f.markov_tau.value > 0.0 ? f.markov_tau.value : 1.0;
-  (f.*members[t]).value = value;
+  (f.*kTermMember[t]).value = value;
   const std::vector<int> cols = positiveTermsOf(f, t);
   if (cols.empty()) return f;
   const auto lower = l.triangularView<Eigen::Lower>();
@@ -221,7 +216,7 @@ NoiseFit heldAt(const std::vector<Point>& range, NoiseFit f, int t, double value
   const Eigen::VectorXd x = (w->a.transpose() * w->a).ldlt().solve(w->a.transpose() * b).cwiseQuotient(w->scale);
   for (std::size_t k = 0; k < cols.size(); ++k) {
     const int u = cols[k];
-    (f.*members[u]).value = termFromCoefficient(u, std::max(0.0, x(static_cast<Eigen::Index>(k))));
+    (f.*kTermMember[u]).value = termFromCoefficient(u, std::max(0.0, x(static_cast<Eigen::Index>(k))));
   }
   return f;
 }
