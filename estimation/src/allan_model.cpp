@@ -128,6 +128,12 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   const auto np = static_cast<int>(range.size());
   const unsigned full = (1u << allowed.size()) - 1u;
   auto fits_points = [&](unsigned mask) { return np - params_of(mask) - 1 > 0; };
+  // Every term of the subset came out > 0 in its fit `f` (else it is a smaller subset's fit).
+  auto all_positive = [&](unsigned mask, const NoiseFit& f) {
+    for (std::size_t j = 0; j < allowed.size(); ++j)
+      if ((mask & (1u << j)) && !((f.*kTermMember[allowed[j]]).value > 0.0)) return false;
+    return true;
+  };
   // The selection's price of a subset: the penalty per parameter. Every coefficient is one-sided
   // (c ≥ 0), so the χ² drop of a term whose truth is 0 is ½χ²(0) + ½χ²(1) and the penalty
   // χ²₁(1 − 2α) is a test at level α (6.63: α = 0.5 %); a ramp is no exception. What let a ramp be
@@ -227,10 +233,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
       const NoiseFit& f = fit_at_chol(mask);
-      bool all_free = true;
-      for (std::size_t j = 0; j < allowed.size(); ++j)
-        if ((mask & (1u << j)) && !((f.*kTermMember[allowed[j]]).value > 0.0)) all_free = false;
-      if (!all_free) continue;  // the same fit as a smaller subset
+      if (!all_positive(mask, f)) continue;  // the same fit as a smaller subset
       const double score = f.chi_square + cost_of(mask);
       if (score < best_score) {
         best_score = score;
@@ -557,10 +560,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     for (unsigned mask = 1; mask <= full; ++mask) {
       if ((mask & required) != required || (mask & excluded) != 0 || !fits_points(mask)) continue;
       NoiseFit f = mask == best ? out.fit : fitWith(range, options_for(mask, 1.0), weighting_of(final_chol));
-      bool all_free = true;
-      for (std::size_t j = 0; j < allowed.size(); ++j)
-        if ((mask & (1u << j)) && !((f.*kTermMember[allowed[j]]).value > 0.0)) all_free = false;
-      if (!all_free) continue;  // the same fit as a smaller subset
+      if (!all_positive(mask, f)) continue;  // the same fit as a smaller subset
       candidates.push_back({f.chi_square + cost_of(mask), mask, f});
     }
     const double z_ref = std::sqrt(chiSquareQuantile(base.confidence, 1.0));
