@@ -32,10 +32,7 @@ struct FogCase {
 /// tighter than the fit's, so that the band's preference decides some shifts: without it in the
 /// emulation, the region test fails).
 FogCase fogSetup() {
-  NoiseSpec fog;
-  fog.arw = 1.2;
-  fog.flicker_b = 0.1;
-  fog.rrw = 0.5 / 60.0;
+  const NoiseSpec fog = nf::testing::datasheetSpec(0.02, 0.1, 0.5);
   FogCase s;
   const std::vector<Point> curve =
       deviation(nf::testing::generateNoise(fog, kSamples, 4242), fog.rate_hz, perDecadeClusterSizes(kSamples, 10));

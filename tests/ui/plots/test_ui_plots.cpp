@@ -444,10 +444,7 @@ TEST(AllanPanel, FitOfWhiteNoiseEqualsEstimationAndRecoversTheArw) {
 // a record too short for the RRW): they sit beside the terms table, and at 1024 x 700 every line
 // of them shows whole. Under the table, in a one-line pane, they were cut through.
 TEST(AllanPanel, TwoLongNotesShowWholeBesideTheTerms) {
-  nf::testing::NoiseSpec fog;
-  fog.arw = 1.2;
-  fog.flicker_b = 0.1;
-  fog.rrw = 0.5 / 60.0;
+  const nf::testing::NoiseSpec fog = nf::testing::datasheetSpec(0.02, 0.1, 0.5);
   const std::vector<double> rate = nf::testing::generateNoise(fog, 1000000, 20261224u + 7919u * 14u);
   nf::ui::AllanPanel panel;
   panel.resize(1024, 620);
