@@ -135,6 +135,9 @@ class CurveCache {
 struct TermStats {
   std::vector<double> ratio, half_width;  ///< resolved records only
   int resolved = 0, covered68 = 0, covered95 = 0;
+  /// Records where the fit stated nothing about a term with a truth (τ_m where σ_GM is not
+  /// resolved): no claim, so no coverage, and the coverage is over the rest.
+  int unstated = 0;
   /// At 95 %: records resolved, and how many of them (and of the rest, by the upper bound) held the
   /// truth; a shortfall of the resolved ones is a selection effect, of the rest a bound too low.
   int resolved95 = 0, resolved95_covered = 0, bound95_covered = 0;
@@ -142,10 +145,11 @@ struct TermStats {
 
 void tally(TermStats& s, const Term& t68, const Term& t95, double truth) {
   if (!t68.fitted) {
-    // A term not among the fit's candidates (the τ_m of an unresolved Markov term): an absent
-    // term whose truth is 0 is covered, one with a truth is not.
+    // A term the fit says nothing about (the τ_m of an unresolved Markov term): whose truth is 0,
+    // covered; otherwise left out of its coverage, which is that of the statements made.
     s.covered68 += truth == 0.0;
     s.covered95 += truth == 0.0;
+    s.unstated += truth != 0.0;
     return;
   }
   if (t68.resolved) {
@@ -475,7 +479,7 @@ int main(int argc, char** argv) {
   }
   std::printf("| class | term | truth | median est/truth | spread/half-width | cov 68.3 %% | cov 95 %% | resolved |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::vector<std::string> chi_lines, split_lines, selection_lines;
+  std::vector<std::string> chi_lines, split_lines, selection_lines, unstated_lines;
   for (const NoiseClass& nc : classes()) {
     if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
     const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
@@ -568,11 +572,23 @@ int main(int argc, char** argv) {
                                 ? 0.5 * (quantile(s.ratio, 0.8413) - quantile(s.ratio, 0.1587)) * truth[k]
                                 : std::nan("");
       const double hw = quantile(s.half_width, 0.5);
+      const int stated = records - s.unstated;
+      auto coverage = [&](int covered) {
+        char cell[32] = "—";
+        if (stated > 0) std::snprintf(cell, sizeof cell, "%.1f %%", 100.0 * covered / stated);
+        return std::string(cell);
+      };
       std::printf(
-          "| %s | %s | %.4g | %s | %s | %.1f %% | %.1f %% | %.1f %% |\n", nc.name.c_str(), names[k], truth[k],
+          "| %s | %s | %.4g | %s | %s | %s | %s | %.1f %% |\n", nc.name.c_str(), names[k], truth[k],
           truth[k] > 0.0 && !s.ratio.empty() ? std::to_string(quantile(s.ratio, 0.5)).substr(0, 5).c_str() : "—",
           std::isfinite(spread) && hw > 0.0 ? std::to_string(spread / hw).substr(0, 4).c_str() : "—",
-          100.0 * s.covered68 / records, 100.0 * s.covered95 / records, 100.0 * s.resolved / records);
+          coverage(s.covered68).c_str(), coverage(s.covered95).c_str(), 100.0 * s.resolved / records);
+      if (s.unstated > 0) {
+        char note[256];
+        std::snprintf(note, sizeof note, "%s %s: no statement in %d of %d records, its coverage over the other %d",
+                      nc.name.c_str(), names[k], s.unstated, records, stated);
+        unstated_lines.emplace_back(note);
+      }
     }
     for (int k = 0; k < 7; ++k) {
       const TermStats& s = stats[static_cast<std::size_t>(k)];
@@ -600,6 +616,7 @@ int main(int argc, char** argv) {
     chi_lines.emplace_back(line);
     std::fflush(stdout);
   }
+  for (const std::string& l : unstated_lines) std::printf("%s\n", l.c_str());
   std::printf(
       "\n| class | samples | records | reduced chi2 median | 5 %% | 95 %% | misfit | outside band, no misfit | "
       "resolved B above the curve | fit [s] |\n");
