@@ -21,6 +21,9 @@ nf_add_library(estimation
     src/allan_fit.cpp
     src/allan_covariance.cpp
     src/allan_model.cpp
+    src/allan_model_search.cpp
+    src/allan_model_intervals.cpp
+    src/allan_model_bounds.cpp
     src/allan_range.cpp
     src/allan_selective.cpp
     src/allan_readings.cpp

@@ -3,7 +3,7 @@
 // Noise-term fit of an Allan-variance curve at a fixed term set, docs/theory.md §12.3: the model,
 // its non-negative least squares (independent points, or generalized least squares with the
 // covariance of the estimates), the τ_m search and the intervals, which share the weighted normal
-// matrix. Range, selection and misfit are in allan_model.cpp, the covariance in
+// matrix. Range, selection and misfit are in allan_model*.cpp, the covariance in
 // allan_covariance.cpp.
 //
 // Model (σ² in input units², τ in s):

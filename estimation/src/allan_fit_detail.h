@@ -1,6 +1,7 @@
 #pragma once
 // Internals shared by the Allan fit's files (allan_fit.cpp: the fixed-model least squares and its
-// intervals; allan_model.cpp: range, selection and misfit). Not installed; estimation/src only.
+// intervals; allan_model*.cpp: range, selection, misfit and the chosen model's intervals). Not
+// installed; estimation/src only.
 #include <Eigen/Core>
 
 #include <array>
