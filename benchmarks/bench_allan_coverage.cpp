@@ -49,11 +49,16 @@ using nf::testing::NoiseSpec;
 
 struct NoiseClass {
   std::string name;
-  NoiseSpec spec;  ///< rate unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s], σ_GM [deg/h]
+  NoiseSpec spec;  ///< rate unit deg/h: N [deg/h·√s], B [deg/h], K [deg/h/√s], σ_GM [deg/h], Q [deg/h·s]
   bool markov_required = false;
   double samples_factor = 1.0;
   double ramp = 0.0;  ///< rate ramp R [deg/h/s], added to the generated rate (a deterministic term)
 };
+
+NoiseSpec withQuantization(NoiseSpec spec, double q_deg_h_s) {
+  spec.quantization = q_deg_h_s;
+  return spec;
+}
 
 std::vector<NoiseClass> classes() {
   const NoiseSpec fog = datasheetSpec(0.02, 0.1, 0.5), mems = datasheetSpec(0.3, 5.0, 20.0);
@@ -78,6 +83,9 @@ std::vector<NoiseClass> classes() {
       {"navigation FOG", datasheetSpec(0.002, 0.005, 0.05)},
       {"short FOG", fog, false, 0.1},
       {"Markov over a floor", datasheetSpec(0.3, 5.0, 0.0, 10.0, 20.0)},
+      // Added later still, with a generator that can quantize: the MEMS class with Q = 2 arcsec
+      // (2 deg/h·s), which holds the curve below 0.04 s (at 0.01 s, 3Q²/τ² is 3.7 times N²/τ).
+      {"MEMS + quantization", withQuantization(mems, 2.0)},
   };
 }
 
@@ -179,12 +187,13 @@ std::vector<std::int64_t> fittedClusterSizes(std::int64_t n) {
   return ms;
 }
 
-/// The AVAR coefficients of a class's white rate, flicker and RRW (no Markov term).
-AvarModel whiteFlickerRrwModel(const NoiseSpec& spec) {
+/// The AVAR coefficients of a class's quantization, white rate, flicker and RRW (all but its Markov term).
+AvarModel nonMarkovModel(const NoiseSpec& spec) {
   AvarModel truth;
   truth.c_n = spec.arw * spec.arw;
   truth.c_b = 2.0 * std::log(2.0) / 3.14159265358979323846 * spec.flicker_b * spec.flicker_b;
   truth.c_k = spec.rrw * spec.rrw / 3.0;
+  truth.c_q = 3.0 * spec.quantization * spec.quantization;
   return truth;
 }
 
@@ -195,10 +204,15 @@ AvarModel whiteFlickerRrwModel(const NoiseSpec& spec) {
 /// deviation). Then, over records of the whole class, the z-scores of that fit without the
 /// constraint c ≥ 0 and with a negative K clamped at 0 (the others refitted, as NNLS does).
 void biasAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::uint64_t seed) {
+  if (nc.spec.quantization > 0.0) {
+    std::printf("bias analysis, %s: not built for a class with quantization (its design has N, B and K)\n",
+                nc.name.c_str());
+    return;
+  }
   const std::vector<std::int64_t> ms = fittedClusterSizes(n);
   const auto np = static_cast<Eigen::Index>(ms.size());
   const NoiseSpec& full = nc.spec;
-  const AvarModel truth = whiteFlickerRrwModel(full);
+  const AvarModel truth = nonMarkovModel(full);
   std::vector<int> cols;  // 0 N, 1 B, 2 K
   if (truth.c_n > 0.0) cols.push_back(0);
   if (truth.c_b > 0.0) cols.push_back(1);
@@ -308,7 +322,7 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
   const std::vector<std::int64_t> ms = fittedClusterSizes(n);
   const auto np = static_cast<Eigen::Index>(ms.size());
   const NoiseSpec& spec = nc.spec;
-  AvarModel truth = whiteFlickerRrwModel(spec);
+  AvarModel truth = nonMarkovModel(spec);
   truth.c_gm = spec.gm_sigma * spec.gm_sigma;
   truth.tau_m = spec.gm_tau_s;
   const auto extra = static_cast<std::int64_t>(warmup * static_cast<double>(n));
@@ -343,8 +357,7 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
       std::snprintf(b, sizeof b, " | %.3f/%.3f", rs, ra);
       rho += b;
     }
-    double model_avar = truth.c_n / tau + truth.c_b + truth.c_k * tau;
-    if (truth.c_gm > 0.0) model_avar = nf::testing::closedFormAvar(spec, tau);
+    const double model_avar = nf::testing::closedFormAvar(spec, tau);
     std::printf("| %.4g | %.4f | %.3f%s |\n", tau, mean(i) / model_avar, sample(i, i) / cov(i, i), rho.c_str());
   }
   // The true-term-set GLS (N, B, K; the Markov classes: N only with σ_GM's shape at the true τ_m).
@@ -353,6 +366,11 @@ void covarianceAnalysis(const NoiseClass& nc, std::int64_t n, int records, std::
   std::vector<double> true_c;
   Eigen::VectorXd tau(np);
   for (Eigen::Index i = 0; i < np; ++i) tau(i) = static_cast<double>(ms[static_cast<std::size_t>(i)]) / spec.rate_hz;
+  if (truth.c_q > 0.0) {
+    names.emplace_back("Q");
+    true_c.push_back(truth.c_q);
+    cols.emplace_back(tau.cwiseInverse().cwiseAbs2());
+  }
   if (truth.c_n > 0.0) {
     names.emplace_back("N");
     true_c.push_back(truth.c_n);
@@ -485,9 +503,10 @@ int main(int argc, char** argv) {
     const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
     const std::vector<std::int64_t> ms = perDecadeClusterSizes(n, 10);
     const char* names[] = {"N", "B", "K", "R", "sigma_GM", "tau_m", "Q"};
-    const double truth[] = {nc.spec.arw, nc.spec.flicker_b, nc.spec.rrw,
-                            nc.ramp,     nc.spec.gm_sigma,  nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
-                            0.0};
+    const double truth[] = {nc.spec.arw,         nc.spec.flicker_b,
+                            nc.spec.rrw,         nc.ramp,
+                            nc.spec.gm_sigma,    nc.spec.gm_sigma > 0.0 ? nc.spec.gm_tau_s : 0.0,
+                            nc.spec.quantization};
     std::vector<TermStats> stats(7);
     // Estimate/truth of the true term set's fit: all records, and those where the term was resolved.
     std::vector<std::vector<double>> true_all(7), true_resolved(7), true_unresolved(7);
@@ -524,7 +543,7 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 7; ++k) tally(stats[static_cast<std::size_t>(k)], *t68[k], *t95[k], truth[k]);
       // The fit of the true term set over the same range, without any selection.
       FitOptions truth_terms;
-      truth_terms.quantization = false;
+      truth_terms.quantization = nc.spec.quantization > 0.0;
       truth_terms.rate_ramp = nc.ramp > 0.0;
       truth_terms.white_rate = nc.spec.arw > 0.0;
       truth_terms.bias_instability = nc.spec.flicker_b > 0.0;

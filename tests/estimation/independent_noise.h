@@ -31,6 +31,9 @@ struct NoiseSpec {
   double rrw = 0.0;        ///< K [u/√s]
   double gm_sigma = 0.0;   ///< σ_GM [u]
   double gm_tau_s = 1.0;   ///< τ_m [s]
+  /// Q [u·s]: white angle noise of this σ per sample, so the rate carries its first difference
+  /// over τ0 (white phase, the quantizer's textbook model): AVAR 3Q²/τ² at every τ = mτ0.
+  double quantization = 0.0;
 };
 
 /// A spec in deg/h from datasheet units: N deg/√h, B deg/h, K deg/h/√h, σ_GM deg/h.
@@ -107,6 +110,8 @@ inline std::vector<double> generateNoise(const NoiseSpec& spec, std::int64_t n, 
   const double gm_step = spec.gm_sigma * std::sqrt(1.0 - a * a);
   double walk = 0.0;
   double gm = spec.gm_sigma * normal();
+  // Drawn only with a quantization, so that the records of a spec without one do not change.
+  double angle_error = spec.quantization > 0.0 ? spec.quantization * normal() : 0.0;
   for (double& v : y) {
     if (white > 0.0) v += white * normal();
     if (walk_step > 0.0) {
@@ -117,6 +122,11 @@ inline std::vector<double> generateNoise(const NoiseSpec& spec, std::int64_t n, 
       v += gm;
       gm = a * gm + gm_step * normal();
     }
+    if (spec.quantization > 0.0) {
+      const double next = spec.quantization * normal();
+      v += (next - angle_error) / tau0;
+      angle_error = next;
+    }
   }
   return y;
 }
@@ -125,7 +135,7 @@ inline std::vector<double> generateNoise(const NoiseSpec& spec, std::int64_t n, 
 inline double closedFormAvar(const NoiseSpec& spec, double tau) {
   const double ln2 = std::log(2.0);
   double s2 = spec.arw * spec.arw / tau + 2.0 * ln2 / nf::units::kPi * spec.flicker_b * spec.flicker_b +
-              spec.rrw * spec.rrw * tau / 3.0;
+              spec.rrw * spec.rrw * tau / 3.0 + 3.0 * spec.quantization * spec.quantization / (tau * tau);
   if (spec.gm_sigma > 0.0) {
     const double tm = spec.gm_tau_s;
     s2 += 2.0 * spec.gm_sigma * spec.gm_sigma * tm / tau *

@@ -54,16 +54,18 @@ Moments avarMoments(const NoiseSpec& spec, std::int64_t samples, int records, co
 // sequences depart from the continuous forms at the shortest τ: a sampled random walk of rate
 // (RRW, and Markov well below τ_m, whose rate walks with q = 2σ²/τ_m) adds q τ0²/(6τ), added to
 // the truth here (3 % at m = 4, where it was measured first); the Kasdin flicker sequence lies 5 %
-// above its floor at m = 4 and < 0.5 % from m = 16, where the comparison starts.
+// above its floor at m = 4 and < 0.5 % from m = 16, where the comparison starts. White phase
+// (quantization) has no such excess: its 3Q²/τ² is exact at every m.
 TEST(IndependentNoise, EachNoiseFollowsItsClosedFormAvar) {
   const std::vector<std::int64_t> ms = {16, 64, 256, 1024, 4096};
-  NoiseSpec white, flicker, walk, markov;
+  NoiseSpec white, flicker, walk, markov, quantized;
   white.arw = 2.0;
   flicker.flicker_b = 3.0;
   walk.rrw = 0.5;
   markov.gm_sigma = 1.5;
   markov.gm_tau_s = 5.0;
-  for (const NoiseSpec* spec : {&white, &flicker, &walk, &markov}) {
+  quantized.quantization = 0.4;
+  for (const NoiseSpec* spec : {&white, &flicker, &walk, &markov, &quantized}) {
     const Moments m = avarMoments(*spec, std::int64_t{1} << 17, 24, ms);
     for (std::size_t i = 0; i < ms.size(); ++i) {
       const double tau = static_cast<double>(ms[i]) / spec->rate_hz;
@@ -71,8 +73,8 @@ TEST(IndependentNoise, EachNoiseFollowsItsClosedFormAvar) {
       const double q = spec->rrw * spec->rrw + 2.0 * spec->gm_sigma * spec->gm_sigma / spec->gm_tau_s;
       const double truth = closedFormAvar(*spec, tau) + q * tau0 * tau0 / (6.0 * tau);
       EXPECT_NEAR(m.mean[i], truth, 4.0 * m.se[i] + 0.005 * truth)
-          << "arw " << spec->arw << " B " << spec->flicker_b << " K " << spec->rrw << " gm " << spec->gm_sigma
-          << " at tau " << tau;
+          << "arw " << spec->arw << " B " << spec->flicker_b << " K " << spec->rrw << " gm " << spec->gm_sigma << " Q "
+          << spec->quantization << " at tau " << tau;
     }
   }
 }
