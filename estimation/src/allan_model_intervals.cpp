@@ -81,6 +81,21 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
   if (s.fitsPoints(target)) {
     const FitOptions target_options = s.optionsFor(target);
     const NoiseFit target_fit = fitWith(s.range, target_options, weightingOf(chosen.final_chol));
+    // B's Σ at the RRW the data allow. Σ scales with the model's σ⁴, and where the long-τ points
+    // came out low the fitted K is low with them: Σ is then small where B's evidence lies, and
+    // B's limits with it. In 200 tactical FOG records (seed 20261224), the one-sided 95 % bound of
+    // B's GLS estimate held the truth in 95.0 % under the true Σ but in 92.0 % under Σ of the
+    // fitted model; with K at its upper end in that Σ, 94.5 % (and at 68.3 %: 63.5, 63.0 and
+    // 65.5 %). K is a nuisance parameter of B's Σ, as of a ramp's (allan_model_bounds.cpp). With
+    // the selection's truncation on top, this errs wide where K is weakly determined (the FOG's B
+    // held its truth in 75.5 / 97.5 % of the benchmark's records, against 70.5 / 92.0 % before).
+    const double k_hi = s.bit_k < s.allowed.size() && std::isfinite(target_fit.rate_random_walk.hi)
+                            ? std::max(target_fit.rate_random_walk.value, target_fit.rate_random_walk.hi)
+                            : 0.0;
+    auto sigma_for = [&](int t, NoiseFit m) {
+      if (t == kB && k_hi > m.rate_random_walk.value) m.rate_random_walk.value = k_hi;
+      return s.factorOf(m);
+    };
     // The limit where the observed estimate's conditional CDF is p, under Σ at the model with
     // the term at that limit and the others re-solved (the score rule): the fixed point
     // L = g(L) of g(L), the limit under Σ at L, from Σ of the model with both. Guards
@@ -100,9 +115,10 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
         return std::clamp(truncatedNormalMeanAt(c->estimate, c->sd, c->support, p), 0.0, allows);
       };
       auto g = [&](double held) -> std::optional<double> {
-        return limit_under(s.factorOf(heldAt(s.range, target_fit, t, termFromCoefficient(t, held), chosen.final_chol)));
+        return limit_under(
+            sigma_for(t, heldAt(s.range, target_fit, t, termFromCoefficient(t, held), chosen.final_chol)));
       };
-      const std::optional<double> at = limit_under(s.factorOf(target_fit));
+      const std::optional<double> at = limit_under(sigma_for(t, target_fit));
       if (!at) return std::nullopt;
       return scoreRuleFixedPoint(*at, g, [&](double held) { return 0.005 * std::max(held, sd); });
     };

@@ -399,6 +399,22 @@ TEST(AllanModelHonestyOneRecord, AValueAboveItsConditionalIntervalIsSaid) {
   EXPECT_FALSE(r.fit.markov_not_ruled_out);
 }
 
+// The coverage benchmark's FOG record 31 at 95 %: the selection left B out, and the long-τ points
+// came out low, K's estimate with them. With Σ at that K, B's bound was 0.089 deg/h, below the
+// truth 0.1; Σ takes K at the upper end of its interval (a nuisance parameter of B's Σ), and
+// the bound holds the truth.
+TEST(AllanModelHonestyOneRecord, AnUnresolvedFloorsBoundAllowsForTheRrwTheDataAllow) {
+  ModelFitOptions at95;
+  at95.terms.confidence = 0.95;
+  const Record r = fitRecord(tacticalFog(), 1000000, 20261224u + 7919u * 31u, at95);
+  ASSERT_FALSE(r.fit.misfit);
+  const Term& b = r.fit.fit.bias_instability;
+  ASSERT_FALSE(b.resolved);
+  EXPECT_GE(b.hi, 0.1);
+  // Not so far that it says nothing (0.132 here).
+  EXPECT_LT(b.hi, 0.2);
+}
+
 // The coverage benchmark's "FOG + Markov" records: the FOG of the record above with a
 // Gauss–Markov bump between its floor and its rise (σ_GM 0.3 deg/h, τ_m 20 s).
 NoiseSpec fogWithBump() {
