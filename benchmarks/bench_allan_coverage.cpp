@@ -103,11 +103,12 @@ double quantile(std::vector<double> v, double p) {
 /// layout: a cache for reruns on one machine, not an exchange format.
 class CurveCache {
  public:
-  CurveCache(const std::string& dir, const std::string& class_name, std::uint64_t seed, std::int64_t n) {
+  CurveCache(const std::string& dir, const std::string& class_name, std::uint64_t seed, std::int64_t n, bool octave) {
     if (dir.empty()) return;
     std::string stem;
     for (char ch : class_name) stem += std::isalnum(static_cast<unsigned char>(ch)) != 0 ? ch : '_';
-    path_ = dir + "/" + stem + "_" + std::to_string(seed) + "_" + std::to_string(n) + ".curves";
+    path_ =
+        dir + "/" + stem + "_" + std::to_string(seed) + "_" + std::to_string(n) + (octave ? "_octave" : "") + ".curves";
     if (std::FILE* in = std::fopen(path_.c_str(), "rb")) {
       std::uint64_t count = 0;
       while (std::fread(&count, sizeof count, 1, in) == 1 && count > 0 && count < 10000) {
@@ -429,6 +430,7 @@ int main(int argc, char** argv) {
   bool verbose = false;     // the fit's warnings per record on stderr
   bool bias = false;        // --bias: the true-term-set analysis only
   bool covariance = false;  // --covariance: the analytic Σ against the records' scatter
+  bool octave = false;      // --octave: curves on 2^k samples instead of 10 per decade
   double warmup = 0.0;      // --warmup F: (1 + F)·n samples generated, the first F·n dropped
   std::string dump_path;
   std::string curves_dir;  // --curves DIR: generated curves kept there and read back on a rerun
@@ -447,6 +449,8 @@ int main(int argc, char** argv) {
       covariance = true;
     } else if (a == "--warmup" && has_value) {
       warmup = std::atof(argv[++i]);
+    } else if (a == "--octave") {
+      octave = true;
     } else if (a == "--verbose") {
       verbose = true;
     } else if (a == "--dump" && has_value) {
@@ -459,8 +463,8 @@ int main(int argc, char** argv) {
       only.emplace_back(argv[++i]);
     } else {
       std::fprintf(stderr,
-                   "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--verbose] "
-                   "[--dump FILE] [--curves DIR] [--bias] [--covariance [--warmup F]]\n",
+                   "usage: %s [--records N] [--samples M] [--class NAME]... [--seed S] [--penalty X] [--octave] "
+                   "[--verbose] [--dump FILE] [--curves DIR] [--bias] [--covariance [--warmup F]]\n",
                    argv[0]);
       return 2;
     }
@@ -501,7 +505,8 @@ int main(int argc, char** argv) {
   for (const NoiseClass& nc : classes()) {
     if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
     const auto n = static_cast<std::int64_t>(static_cast<double>(samples) * nc.samples_factor);
-    const std::vector<std::int64_t> ms = perDecadeClusterSizes(n, 10);
+    // --octave: the GUI's default grid (2^k samples); else 10 per decade, the CLI's.
+    const std::vector<std::int64_t> ms = octave ? octaveClusterSizes(n) : perDecadeClusterSizes(n, 10);
     const char* names[] = {"N", "B", "K", "R", "sigma_GM", "tau_m", "Q"};
     const double truth[] = {nc.spec.arw,         nc.spec.flicker_b,
                             nc.spec.rrw,         nc.ramp,
@@ -517,7 +522,7 @@ int main(int argc, char** argv) {
     // EDF interval at 1 − 0.001/n, an independent check of the fit's own band).
     int band_silent = 0, floor_above = 0;
     double fit_seconds = 0.0;
-    CurveCache cache(curves_dir, nc.name, seed, n);
+    CurveCache cache(curves_dir, nc.name, seed, n, octave);
     for (int r = 0; r < records; ++r) {
       const std::vector<Point> curve = cache.curve(r, [&] {
         std::vector<double> y = nf::testing::generateNoise(nc.spec, n, seed + 7919u * static_cast<std::uint64_t>(r));
