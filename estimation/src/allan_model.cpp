@@ -34,6 +34,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "allan_fit_detail.h"
@@ -57,8 +58,8 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   const FittedRange fitted = fittedRange(curve, samples, options.min_clusters);
   const std::size_t first = fitted.first, last = fitted.last;
   out.short_tau_reason = fitted.short_tau_reason;
-  const std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
-                                 curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+  std::vector<Point> range(curve.begin() + static_cast<std::ptrdiff_t>(first),
+                           curve.begin() + static_cast<std::ptrdiff_t>(last) + 1);
   out.first = first;
   out.last = last;
   out.tau_lo = range.front().tau;
@@ -69,9 +70,9 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
   for (std::size_t i = 1; i < range.size(); ++i)
     if (range[i].deviation < range[r_min].deviation) r_min = i;
   const bool no_minimum = r_min + 1 >= range.size();
-  ModelSearch s(range, samples, options);
+  ModelSearch s(std::move(range), samples, options);
   unsigned best = s.selectTested(0);
-  NoiseFit chosen = s.fitUnder(best, s.chol);
+  NoiseFit chosen = s.fitAtChol(best);  // the selection fitted it under that Σ
 
   out.outside_band = s.bandCheck(chosen);
   bool misfit = s.misfitOf(chosen, out.outside_band);
@@ -92,9 +93,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
       const int t = s.allowed[j];
       if (!(best & (1u << j)) || (s.required & (1u << j)) || t == kQ || t == kN) continue;
       const double c = coefficientFromTerm(t, (chosen.*kTermMember[t]).value);
-      double bound_c = kInfinity;
-      for (std::size_t i = 0; i < s.range.size(); ++i)
-        bound_c = std::min(bound_c, s.allowed_avar[i] / basis(t, s.range[i].tau, tau_m));
+      const double bound_c = s.curveAllows(t, tau_m);
       if (c > bound_c) {
         curve_bound[static_cast<std::size_t>(t)] = termFromCoefficient(t, bound_c);
         drop |= 1u << j;
@@ -127,7 +126,7 @@ ModelFit fitNoiseModel(const std::vector<Point>& curve, const ModelFitOptions& o
     excluded |= drop;
     misfit = true;  // the model the curve chose left its band or could not be trusted
     best = s.selectTested(excluded);
-    chosen = s.fitUnder(best, s.chol);
+    chosen = s.fitAtChol(best);
     out.outside_band = s.bandCheck(chosen);
   }
 

@@ -75,6 +75,9 @@ class ModelSearch {
   }
   /// Σ from a model: the stochastic terms of `f` and its ramp's cross term, its σ² for the floor.
   Eigen::MatrixXd factorOf(const NoiseFit& f, bool ramp_cross_term = true) const;
+  /// The largest coefficient of term `t` alone (τ_m for a Markov term) that the curve's band
+  /// allows at every fitted point.
+  double curveAllows(int t, double tau_m) const;
   /// The fitted points outside the curve's band under `f`.
   std::vector<std::size_t> bandCheck(const NoiseFit& f) const;
   bool misfitOf(const NoiseFit& f, const std::vector<std::size_t>& outside) const;

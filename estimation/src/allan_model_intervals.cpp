@@ -104,9 +104,7 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
     // and where two passes straddle the fixed point (a plain iteration alternated between two
     // values) it is found by bisection between them.
     auto limit = [&](int t, double p) -> std::optional<double> {
-      double allows = kInfinity;
-      for (std::size_t i = 0; i < s.range.size(); ++i)
-        allows = std::min(allows, s.allowed_avar[i] / basis(t, s.range[i].tau, tau_m));
+      const double allows = s.curveAllows(t, tau_m);
       double sd = 0.0;
       auto limit_under = [&](const Eigen::MatrixXd& l) -> std::optional<double> {
         const std::optional<Conditional> c = conditional(t, l);

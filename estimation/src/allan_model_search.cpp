@@ -137,6 +137,13 @@ Eigen::MatrixXd ModelSearch::factorOf(const NoiseFit& f, bool ramp_cross_term) c
   return covarianceFactor(range, samples, model, avar, options.relative_sigma_floor);
 }
 
+double ModelSearch::curveAllows(int t, double tau_m) const {
+  double allows = kInfinity;
+  for (std::size_t i = 0; i < range.size(); ++i)
+    allows = std::min(allows, allowed_avar[i] / basis(t, range[i].tau, tau_m));
+  return allows;
+}
+
 std::vector<std::size_t> ModelSearch::bandCheck(const NoiseFit& f) const {
   std::vector<std::size_t> outside;
   for (std::size_t i = 0; i < range.size(); ++i) {
