@@ -473,6 +473,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_allan_coverage: --records must be >= 2 and --samples >= 10000\n");
     return 2;
   }
+  if (octave && (covariance || bias)) {
+    std::fprintf(stderr,
+                 "bench_allan_coverage: --octave is for the coverage run; --bias and --covariance use the "
+                 "fitted range at 10 per decade\n");
+    return 2;
+  }
   if (covariance) {
     for (const NoiseClass& nc : classes()) {
       if (!only.empty() && std::find(only.begin(), only.end(), nc.name) == only.end()) continue;
