@@ -91,6 +91,14 @@ void validateCurve(const std::vector<Point>& curve, const char* who, bool need_e
 /// intervals conditional on it: the candidates with their price and τ_m (a Markov term's, fixed
 /// at its fit to the observed points), the comparison's Σ = L Lᵀ, and the curve's band at each
 /// point as factors of its σ̂².
+/// The comparison's Σ and the curve's band are computed from the points, and move with them: along
+/// σ̂² + u·v, Σ(u) = LLᵀ + u·sigma_slope + u²·sigma_curvature, and each band factor (the band's
+/// end over the point's σ̂²) likewise (ModelSearch::movingAlong).
+struct MovingComparison {
+  Eigen::MatrixXd sigma_slope, sigma_curvature;
+  Eigen::VectorXd band_lo_slope, band_lo_curvature, band_hi_slope, band_hi_curvature;
+};
+
 struct SelectionRule {
   std::vector<int> allowed;  ///< the term of each mask bit
   std::vector<unsigned> masks;
@@ -98,6 +106,9 @@ struct SelectionRule {
   std::vector<double> tau_m;
   std::vector<double> band_lo_factor, band_hi_factor;
   const Eigen::MatrixXd* chol_lower = nullptr;
+  /// Where set, the edges of the region that holds u = 0 are found again with Σ and the band
+  /// moving along the line as they do when the selection is run on the shifted points.
+  const MovingComparison* moving = nullptr;
 };
 
 /// The shifts u of the points σ̂² + u·v for which `rule` chooses `chosen`: ascending disjoint

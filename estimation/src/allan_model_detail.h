@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -93,6 +94,11 @@ class ModelSearch {
   Eigen::MatrixXd floored(double f) const;
   /// The floor that brings the model's χ²/dof to 1 (0 where it is ≤ 1).
   double modelErrorFor(unsigned mask) const;
+  /// How the comparison's Σ and the band move when the points move to σ̂² + u·v: computed as the
+  /// constructor does at u = −h and +h, with its own at 0 (Σ is quadratic in the reference
+  /// model's coefficients, which follow the points), as slopes and curvatures in u. Empty where a
+  /// shifted point is not > 0.
+  std::optional<MovingComparison> movingAlong(const Eigen::VectorXd& v, double h) const;
 
  private:
   unsigned select(unsigned excluded);
@@ -100,6 +106,12 @@ class ModelSearch {
 
   std::map<unsigned, NoiseFit> at_chol_;
   Eigen::MatrixXd sigma_base_;
+  unsigned largest_ = 0;  ///< the reference model, whose Σ is the comparison's
+  /// The reference model's Σ factor and σ² at `points`.
+  void referenceOf(const std::vector<Point>& points, Eigen::MatrixXd& l, std::vector<double>& avar) const;
+  /// The band of `points` from the reference model's σ² there and Σ's factor.
+  void bandOf(const std::vector<Point>& points, const std::vector<double>& ref_avar, const Eigen::MatrixXd& l,
+              std::vector<double>& lo, std::vector<double>& hi) const;
 };
 
 /// The model the selection chose and the covariance its numbers come from.

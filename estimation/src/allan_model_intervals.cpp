@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -61,9 +62,19 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
     std::vector<Interval> support;
   };
   bool ramp_left_out = false;  // the choice was the ramp test's: the rule without R reproduces it
+  // How the comparison's Σ and band move along a term's line, once per term: the score rule's passes
+  // change the line's direction only through Σ of the distribution, and by little.
+  std::map<int, std::optional<MovingComparison>> moving;
   auto conditional = [&](int t, const Eigen::MatrixXd& l_dist) -> std::optional<Conditional> {
     const Contrast c = glsContrast(s.range, target_terms, tau_m, t, l_dist);
     if (!(c.sd > 0.0 && std::isfinite(c.sd) && std::isfinite(c.estimate))) return std::nullopt;
+    auto known = moving.find(t);
+    if (known == moving.end()) {
+      std::optional<MovingComparison> along = s.movingAlong(c.direction, 2.0 * c.sd);
+      if (!along) along = s.movingAlong(c.direction, 0.5 * c.sd);
+      known = moving.emplace(t, std::move(along)).first;
+    }
+    rule.moving = known->second ? &*known->second : nullptr;
     std::vector<Interval> region = selectionRegion(s.range, rule, c.direction, chosen.best, 12.0 * c.sd);
     if (region.empty() && !ramp_left_out && s.bit_r < s.allowed.size() && !(chosen.best & (1u << s.bit_r))) {
       ramp_left_out = true;

@@ -64,37 +64,47 @@ ModelSearch::ModelSearch(std::vector<Point> fitted_points, std::int64_t num_samp
   if (largest == 0)
     throw std::invalid_argument("fitNoiseModel: " + std::to_string(np) +
                                 " points in the fitted range cannot determine any term subset");
+  largest_ = largest;
+  referenceOf(range, chol, reference_avar);
+  sigma_base_ = chol * chol.transpose();
+  bandOf(range, reference_avar, chol, band_lo, allowed_avar);
+}
+
+// Σ from the largest model, fitted by GLS under its own Σ twice, from independent points (EDF
+// capped at a 5 % point, as the fit was before): a candidate's own Σ would judge it by itself (a
+// model without B or K predicts small variances at long τ and then calls the data there a misfit,
+// or the other way round), while the largest model follows the curve, and the variance of an
+// estimate is set by the curve's level and shape.
+void ModelSearch::referenceOf(const std::vector<Point>& points, Eigen::MatrixXd& l, std::vector<double>& avar) const {
   Weighting start;
   start.edf_cap = 2.0 / (0.05 * 0.05);
   start.markov_span = kMarkovSpan;
-  // Σ from the largest model, fitted by GLS under its own Σ twice: a candidate's own Σ would judge
-  // it by itself (a model without B or K predicts small variances at long τ and then calls the
-  // data there a misfit, or the other way round), while the largest model follows the curve, and
-  // the variance of an estimate is set by the curve's level and shape.
-  NoiseFit reference = fitWith(range, optionsFor(largest), start);
+  NoiseFit reference = fitWith(points, optionsFor(largest_), start);
   for (int pass = 0; pass < 2; ++pass) {
-    chol = factorOf(reference, false);
-    reference = fitUnder(largest, chol);
+    l = factorOf(reference, false);
+    reference = fitWith(points, optionsFor(largest_), weightingOf(l));
   }
-  chol = factorOf(reference, false);
-  reference_avar.resize(range.size());
-  for (std::size_t i = 0; i < range.size(); ++i) {
-    const double s = modelDeviation(reference, range[i].tau);
-    reference_avar[i] = s > 0.0 ? s * s : range[i].deviation * range[i].deviation;
+  l = factorOf(reference, false);
+  avar.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double s = modelDeviation(reference, points[i].tau);
+    avar[i] = s > 0.0 ? s * s : points[i].deviation * points[i].deviation;
   }
-  sigma_base_ = chol * chol.transpose();
+}
 
-  // The curve's band: the interval of the true σ² that each σ̂²_i allows at 1 − p/n (Bonferroni over
-  // the fitted points), χ² with the point's effective dof 2σ⁴/Σ_ii.
+// The curve's band: the interval of the true σ² that each σ̂²_i allows at 1 − p/n (Bonferroni over
+// the fitted points), χ² with the point's effective dof 2σ⁴/Σ_ii.
+void ModelSearch::bandOf(const std::vector<Point>& points, const std::vector<double>& ref_avar,
+                         const Eigen::MatrixXd& l, std::vector<double>& lo, std::vector<double>& hi) const {
   const double beta = options.misfit_p / np;
-  band_lo.resize(range.size());
-  allowed_avar.resize(range.size());
-  for (std::size_t i = 0; i < range.size(); ++i) {
-    const double sigma_ii = chol.row(static_cast<Eigen::Index>(i)).squaredNorm();
-    const double nu = std::max(1.0, 2.0 * reference_avar[i] * reference_avar[i] / sigma_ii);
-    const double data = range[i].deviation * range[i].deviation;
-    band_lo[i] = data * nu / chiSquareQuantile(1.0 - 0.5 * beta, nu);
-    allowed_avar[i] = data * nu / chiSquareQuantile(0.5 * beta, nu);
+  lo.resize(points.size());
+  hi.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double sigma_ii = l.row(static_cast<Eigen::Index>(i)).squaredNorm();
+    const double nu = std::max(1.0, 2.0 * ref_avar[i] * ref_avar[i] / sigma_ii);
+    const double data = points[i].deviation * points[i].deviation;
+    lo[i] = data * nu / chiSquareQuantile(1.0 - 0.5 * beta, nu);
+    hi[i] = data * nu / chiSquareQuantile(0.5 * beta, nu);
   }
 }
 
@@ -222,6 +232,54 @@ unsigned ModelSearch::selectTested(unsigned excluded) {
   const unsigned b = select(excluded);
   if (rampSupported(b, excluded)) return b;
   return select(excluded | (1u << bit_r));
+}
+
+std::optional<MovingComparison> ModelSearch::movingAlong(const Eigen::VectorXd& v, double h) const {
+  struct At {
+    Eigen::MatrixXd sigma;
+    Eigen::VectorXd band_lo, band_hi;  // over each shifted σ̂²
+  };
+  auto at = [&](double u) -> std::optional<At> {
+    std::vector<Point> shifted = range;
+    for (std::size_t i = 0; i < shifted.size(); ++i) {
+      const double avar = shifted[i].deviation * shifted[i].deviation + u * v(static_cast<Eigen::Index>(i));
+      if (!(avar > 0.0)) return std::nullopt;
+      shifted[i].deviation = std::sqrt(avar);
+    }
+    // As the constructor does on the shifted points (one pass from this Σ instead left Σ at the
+    // longest τ 15 % from it at a shift of one σ, and the region's edges up to 0.4 σ from the
+    // selection's own).
+    Eigen::MatrixXd l;
+    std::vector<double> ref_avar, lo, hi;
+    referenceOf(shifted, l, ref_avar);
+    bandOf(shifted, ref_avar, l, lo, hi);
+    At a{l * l.transpose(), Eigen::VectorXd(np), Eigen::VectorXd(np)};
+    for (std::size_t i = 0; i < shifted.size(); ++i) {
+      const double data = shifted[i].deviation * shifted[i].deviation;
+      a.band_lo(static_cast<Eigen::Index>(i)) = lo[i] / data;
+      a.band_hi(static_cast<Eigen::Index>(i)) = hi[i] / data;
+    }
+    return a;
+  };
+  if (!(h > 0.0)) return std::nullopt;
+  const std::optional<At> below = at(-h), above = at(h);
+  if (!below || !above) return std::nullopt;
+  At mid{sigma_base_, Eigen::VectorXd(np), Eigen::VectorXd(np)};  // the constructor's, at u = 0
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double data = range[i].deviation * range[i].deviation;
+    mid.band_lo(static_cast<Eigen::Index>(i)) = band_lo[i] / data;
+    mid.band_hi(static_cast<Eigen::Index>(i)) = allowed_avar[i] / data;
+  }
+  auto slope = [&](const auto& b, const auto& a) { return (a - b) / (2.0 * h); };
+  auto curvature = [&](const auto& b, const auto& m, const auto& a) { return (a + b - 2.0 * m) / (2.0 * h * h); };
+  MovingComparison mc;
+  mc.sigma_slope = slope(below->sigma, above->sigma);
+  mc.sigma_curvature = curvature(below->sigma, mid.sigma, above->sigma);
+  mc.band_lo_slope = slope(below->band_lo, above->band_lo);
+  mc.band_lo_curvature = curvature(below->band_lo, mid.band_lo, above->band_lo);
+  mc.band_hi_slope = slope(below->band_hi, above->band_hi);
+  mc.band_hi_curvature = curvature(below->band_hi, mid.band_hi, above->band_hi);
+  return mc;
 }
 
 // Under a misfit the model does not represent the curve, and the estimates' covariance alone

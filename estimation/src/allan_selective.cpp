@@ -17,6 +17,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "allan_fit_detail.h"
@@ -32,6 +33,7 @@ struct CandidateLine {
   Eigen::VectorXd b0, b1;
   double q0 = 0.0, q1 = 0.0, q2 = 0.0;
   Eigen::VectorXd m0, m1;
+  Eigen::MatrixXd x;  ///< the design, for the choice under Σ(u)
 };
 
 Eigen::MatrixXd designOf(const std::vector<Point>& range, const std::vector<int>& terms, double tau_m) {
@@ -75,6 +77,52 @@ std::vector<int> positiveTermsOf(const NoiseFit& f, int except) {
   return cols;
 }
 
+/// `region` (from the choice under a held Σ) with the edges of its interval that holds u = 0
+/// found again under `choice_at`: from each edge outwards in steps of span/48 while the choice
+/// stays, then by bisection; an interval the moved edge reaches joins it.
+std::vector<Interval> withHomeEdgesRefound(std::vector<Interval> region, double span, unsigned chosen,
+                                           const std::function<unsigned(double)>& choice_at) {
+  std::size_t home = region.size();
+  for (std::size_t k = 0; k < region.size(); ++k)
+    if (region[k].lo <= 0.0 && region[k].hi >= 0.0) home = k;
+  if (home == region.size()) return region;
+  const double step = span / 48.0;
+  auto refined = [&](double held_edge, double sign) {
+    if (!std::isfinite(held_edge)) return held_edge;
+    double inside = 0.0, outside = held_edge;
+    if (choice_at(held_edge + sign * 1e-3 * step) == chosen) {
+      inside = held_edge;
+      for (double u = held_edge + sign * step;; u += sign * step) {
+        if (std::abs(u) > span) return sign * kInfinity;
+        if (choice_at(u) != chosen) {
+          outside = u;
+          break;
+        }
+        inside = u;
+      }
+    }
+    for (int it = 0; it < 16; ++it) {
+      const double mid = 0.5 * (inside + outside);
+      (choice_at(mid) == chosen ? inside : outside) = mid;
+    }
+    return 0.5 * (inside + outside);
+  };
+  Interval mine{refined(region[home].lo, -1.0), refined(region[home].hi, +1.0)};
+  std::vector<Interval> out;
+  for (std::size_t k = 0; k < region.size(); ++k) {
+    if (k == home) continue;
+    if (region[k].hi < mine.lo || region[k].lo > mine.hi) {
+      out.push_back(region[k]);
+      continue;
+    }
+    mine.lo = std::min(mine.lo, region[k].lo);  // an interval the moved edge reached joins it
+    mine.hi = std::max(mine.hi, region[k].hi);
+  }
+  out.push_back(mine);
+  std::sort(out.begin(), out.end(), [](const Interval& a, const Interval& b) { return a.lo < b.lo; });
+  return out;
+}
+
 }  // namespace
 
 std::vector<Interval> selectionRegion(const std::vector<Point>& range, const SelectionRule& rule,
@@ -105,36 +153,50 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
     l.q2 = r1.squaredNorm();
     l.m0 = x * l.b0;
     l.m1 = x * l.b1;
+    l.x = x;
     lines.push_back(std::move(l));
   }
   // fitNoiseModel's `select`: the best score among the candidates whose coefficients are all > 0
   // (one with a coefficient ≤ 0 is, under NNLS, the fit of a smaller candidate), and among them
-  // the best that stays inside the curve's band if any does.
+  // the best that stays inside the curve's band if any does. `fitted(line, u)` gives a
+  // candidate's coefficients, model and score at u, or nothing.
   const auto np = y0.size();
-  auto choice = [&](double u) {
+  struct AtShift {
+    Eigen::VectorXd b, model;
+    double score = 0.0;
+  };
+  auto choose = [&](double u, const std::function<std::optional<AtShift>(const CandidateLine&)>& fitted,
+                    const Eigen::VectorXd* band_lo = nullptr, const Eigen::VectorXd* band_hi = nullptr) {
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
     for (const CandidateLine& l : lines) {
-      if (((l.b0 + u * l.b1).array() <= 0.0).any()) continue;
-      const double score = l.q0 + u * (l.q1 + u * l.q2) + l.price;
-      if (score < best_score) {
-        best_score = score;
+      const std::optional<AtShift> f = fitted(l);
+      if (!f || (f->b.array() <= 0.0).any()) continue;
+      if (f->score < best_score) {
+        best_score = f->score;
         best = l.mask;
       }
-      if (!(score < best_inside_score)) continue;
+      if (!(f->score < best_inside_score)) continue;
       bool inside = true;
       for (Eigen::Index i = 0; i < np && inside; ++i) {
         const double data = y0(i) + u * v(i);
-        const double model = l.m0(i) + u * l.m1(i);
         const auto ii = static_cast<std::size_t>(i);
-        inside = model >= data * rule.band_lo_factor[ii] && model <= data * rule.band_hi_factor[ii];
+        const double lo = band_lo != nullptr ? (*band_lo)(i) : rule.band_lo_factor[ii];
+        const double hi = band_hi != nullptr ? (*band_hi)(i) : rule.band_hi_factor[ii];
+        inside = f->model(i) >= data * lo && f->model(i) <= data * hi;
       }
       if (inside) {
-        best_inside_score = score;
+        best_inside_score = f->score;
         best_inside = l.mask;
       }
     }
     return best_inside != 0 ? best_inside : best;
+  };
+  // Under the fixed Σ every candidate's fit is linear in u and its χ² quadratic.
+  auto choice = [&](double u) {
+    return choose(u, [&](const CandidateLine& l) -> std::optional<AtShift> {
+      return AtShift{l.b0 + u * l.b1, l.m0 + u * l.m1, l.q0 + u * (l.q1 + u * l.q2) + l.price};
+    });
   };
   if (choice(0.0) != chosen) return {};
   // A grid of 241 shifts over ±span, its changes refined by bisection: a region narrower than a
@@ -159,7 +221,43 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
     open = in;
   }
   if (open) region.push_back({start, kInfinity});
-  return region;
+  if (rule.moving == nullptr) return region;
+
+  // The comparison's Σ is computed from the points, and moves with them: where the shift raises
+  // the long-τ points, the reference model's K and the variances there rise, and the choice turns
+  // later than under the Σ of u = 0. With Σ held, the region of the unresolved MEMS K records ended
+  // up to 1.5 σ short of where fitNoiseModel's own choice on the shifted points turns, and their
+  // bounds held the truth in 83 % at 68.3 %. The edges of the region that holds 0 are found again
+  // under Σ(u) and the band at u: from the held-Σ edge, outwards in steps while the choice stays,
+  // then by bisection.
+  const MovingComparison& mc = *rule.moving;
+  const Eigen::MatrixXd sigma0 = (*rule.chol_lower) * rule.chol_lower->transpose();
+  const Eigen::VectorXd band_lo0 = Eigen::Map<const Eigen::VectorXd>(rule.band_lo_factor.data(), np);
+  const Eigen::VectorXd band_hi0 = Eigen::Map<const Eigen::VectorXd>(rule.band_hi_factor.data(), np);
+  auto moving = [&](double u) -> unsigned {
+    const Eigen::LLT<Eigen::MatrixXd> llt(sigma0 + u * mc.sigma_slope + u * u * mc.sigma_curvature);
+    if (llt.info() != Eigen::Success) return 0;
+    const Eigen::MatrixXd l_u = llt.matrixL();
+    const auto lower_u = l_u.triangularView<Eigen::Lower>();
+    const Eigen::VectorXd y = y0 + u * v;
+    const Eigen::VectorXd w = lower_u.solve(y);
+    const Eigen::VectorXd band_lo = band_lo0 + u * mc.band_lo_slope + u * u * mc.band_lo_curvature;
+    const Eigen::VectorXd band_hi = band_hi0 + u * mc.band_hi_slope + u * u * mc.band_hi_curvature;
+    return choose(
+        u,
+        [&](const CandidateLine& l) -> std::optional<AtShift> {
+          const std::optional<Whitened> wx = whitened(lower_u, l.x);
+          if (!wx) return std::nullopt;
+          const Eigen::VectorXd s_u = wx->a.colPivHouseholderQr().solve(w);
+          AtShift f;
+          f.b = s_u.cwiseQuotient(wx->scale);
+          f.model = l.x * f.b;
+          f.score = (w - wx->a * s_u).squaredNorm() + l.price;
+          return f;
+        },
+        &band_lo, &band_hi);
+  };
+  return withHomeEdgesRefound(std::move(region), span, chosen, moving);
 }
 
 Contrast glsContrast(const std::vector<Point>& range, const std::vector<int>& terms, double tau_m, int t,

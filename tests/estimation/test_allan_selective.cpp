@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "../../estimation/src/allan_fit_detail.h"
+#include "../../estimation/src/allan_model_detail.h"
 #include "allan_records.h"
 
 namespace nf::est::allan {
@@ -135,6 +136,80 @@ TEST(AllanSelective, TheRegionIsWhereTheSelectionChoosesTheSame) {
   EXPECT_GT(checked, 60);
   EXPECT_GT(outside, 0);
   EXPECT_LT(outside, checked);
+}
+
+// The comparison's Σ and band are computed from the points, so the selection's own region along a
+// line ends where fitNoiseModel's search, rerun on the shifted points, turns: in this MEMS record
+// (K unresolved), at 2.37 σ of K's estimate, against 0.87 σ with Σ and band held (the gap that
+// made K's bounds hold their truth in 83 % of such records at 68.3 %). With both moving, the
+// region's upper end is within 0.1 σ of the rerun's (2.40 σ).
+TEST(AllanSelective, TheRegionEndsWhereTheSelectionRerunOnShiftedPointsTurns) {
+  constexpr std::int64_t kRecordSamples = 1000000;
+  const records::Record rec = records::fitRecord(records::memsLike(), kRecordSamples, 20261224u + 3u * 7919u);
+  const std::vector<Point> range = records::fittedRange(rec);
+  ModelFitOptions o;
+  o.num_samples = kRecordSamples;
+  ModelSearch s(range, kRecordSamples, o);
+  const unsigned best = s.selectTested(0);
+  ASSERT_LT(s.bit_k, s.allowed.size());
+  ASSERT_FALSE(best & (1u << s.bit_k)) << "the record was meant to leave K out";
+  const unsigned target = best | (1u << s.bit_b) | (1u << s.bit_k);
+  std::vector<int> terms;
+  for (std::size_t j = 0; j < s.allowed.size(); ++j)
+    if (target & (1u << j)) terms.push_back(s.allowed[j]);
+  const Eigen::MatrixXd own = s.ownSigma(best);
+  const Eigen::MatrixXd l_dist = s.factorOf(fitWith(range, s.optionsFor(target), weightingOf(own)));
+  const Contrast c = glsContrast(range, terms, 1.0, kK, l_dist);
+  ASSERT_GT(c.sd, 0.0);
+  SelectionRule rule;
+  rule.allowed = s.allowed;
+  rule.chol_lower = &s.chol;
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double data = range[i].deviation * range[i].deviation;
+    rule.band_lo_factor.push_back(s.band_lo[i] / data);
+    rule.band_hi_factor.push_back(s.allowed_avar[i] / data);
+  }
+  for (unsigned mask = 1; mask <= s.full; ++mask) {
+    if ((mask & s.required) != s.required || !s.fitsPoints(mask)) continue;
+    rule.masks.push_back(mask);
+    rule.price.push_back(s.costOf(mask));
+    const double tau_m = s.fitAtChol(mask).markov_tau.value;
+    rule.tau_m.push_back(tau_m > 0.0 ? tau_m : 1.0);
+  }
+  auto upper_end = [&](const std::vector<Interval>& region) {
+    for (const Interval& i : region)
+      if (i.lo <= 0.0 && i.hi >= 0.0) return i.hi / c.sd;
+    return std::nan("");
+  };
+  const double held = upper_end(selectionRegion(range, rule, c.direction, best, 12.0 * c.sd));
+  const std::optional<MovingComparison> moving = s.movingAlong(c.direction, 2.0 * c.sd);
+  ASSERT_TRUE(moving.has_value());
+  rule.moving = &*moving;
+  const double followed = upper_end(selectionRegion(range, rule, c.direction, best, 12.0 * c.sd));
+  auto rerun_chooses = [&](double u_sd) {
+    std::vector<Point> shifted = range;
+    for (std::size_t i = 0; i < shifted.size(); ++i)
+      shifted[i].deviation = std::sqrt(shifted[i].deviation * shifted[i].deviation +
+                                       u_sd * c.sd * c.direction(static_cast<Eigen::Index>(i)));
+    ModelSearch again(shifted, kRecordSamples, o);
+    return again.selectTested(0) == best;
+  };
+  double inside = 0.0, outside = 0.0;
+  for (double u = 0.25; u <= 6.0; u += 0.25) {
+    if (!rerun_chooses(u)) {
+      outside = u;
+      break;
+    }
+    inside = u;
+  }
+  ASSERT_GT(outside, 0.0) << "the rerun keeps the choice over 6 sigma";
+  for (int it = 0; it < 10; ++it) {
+    const double mid = 0.5 * (inside + outside);
+    (rerun_chooses(mid) ? inside : outside) = mid;
+  }
+  const double rerun = 0.5 * (inside + outside);
+  EXPECT_GT(std::abs(held - rerun), 0.3) << "held " << held << ", rerun " << rerun;
+  EXPECT_NEAR(followed, rerun, 0.1) << "held " << held;
 }
 
 // The contrast's direction moves its estimate one for one (ηᵀv = 1): the estimate of the points
