@@ -236,7 +236,7 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
   const Eigen::VectorXd band_hi0 = Eigen::Map<const Eigen::VectorXd>(rule.band_hi_factor.data(), np);
   auto moving = [&](double u) -> unsigned {
     const Eigen::LLT<Eigen::MatrixXd> llt(sigma0 + u * mc.sigma_slope + u * u * mc.sigma_curvature);
-    if (llt.info() != Eigen::Success) return 0;
+    if (llt.info() != Eigen::Success) return choice(u);  // Σ(u) left the PD cone: held Σ
     const Eigen::MatrixXd l_u = llt.matrixL();
     const auto lower_u = l_u.triangularView<Eigen::Lower>();
     const Eigen::VectorXd y = y0 + u * v;
