@@ -94,6 +94,9 @@ class ModelSearch {
   Eigen::MatrixXd floored(double f) const;
   /// The floor that brings the model's χ²/dof to 1 (0 where it is ≤ 1).
   double modelErrorFor(unsigned mask) const;
+  /// The search as a function of the points, for the conditional intervals: every candidate
+  /// without the `left_out` terms, with its price and τ_m, under the comparison's Σ and band.
+  SelectionRule selectionRule(unsigned left_out);
   /// How the comparison's Σ and the band move when the points move to σ̂² + u·v: computed as the
   /// constructor does at u = −h and +h, with its own at 0 (Σ is quadratic in the reference
   /// model's coefficients, which follow the points), as slopes and curvatures in u. Empty where a

@@ -29,27 +29,7 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
   ConditionalTerms done;
   if (chosen.misfit) return done;
   const std::array<Term*, kNumTerms> slots = termsOf(out.fit);
-  SelectionRule rule;
-  rule.allowed = s.allowed;
-  rule.chol_lower = &s.chol;
-  for (std::size_t i = 0; i < s.range.size(); ++i) {
-    const double data = s.range[i].deviation * s.range[i].deviation;
-    rule.band_lo_factor.push_back(s.band_lo[i] / data);
-    rule.band_hi_factor.push_back(s.allowed_avar[i] / data);
-  }
-  auto masks_without = [&](unsigned left_out) {
-    rule.masks.clear();
-    rule.price.clear();
-    rule.tau_m.clear();
-    for (unsigned mask = 1; mask <= s.full; ++mask) {
-      if ((mask & s.required) != s.required || (mask & left_out) != 0 || !s.fitsPoints(mask)) continue;
-      rule.masks.push_back(mask);
-      rule.price.push_back(s.costOf(mask));
-      const double tau_m = s.fitAtChol(mask).markov_tau.value;
-      rule.tau_m.push_back(tau_m > 0.0 ? tau_m : 1.0);
-    }
-  };
-  masks_without(0);
+  SelectionRule rule = s.selectionRule(0);
   unsigned target = chosen.best;
   if (s.bit_b < s.allowed.size()) target |= 1u << s.bit_b;
   if (s.bit_k < s.allowed.size()) target |= 1u << s.bit_k;
@@ -78,7 +58,9 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
     std::vector<Interval> region = selectionRegion(s.range, rule, c.direction, chosen.best, 12.0 * c.sd);
     if (region.empty() && !ramp_left_out && s.bit_r < s.allowed.size() && !(chosen.best & (1u << s.bit_r))) {
       ramp_left_out = true;
-      masks_without(1u << s.bit_r);
+      const MovingComparison* moving_now = rule.moving;
+      rule = s.selectionRule(1u << s.bit_r);
+      rule.moving = moving_now;
       region = selectionRegion(s.range, rule, c.direction, chosen.best, 12.0 * c.sd);
     }
     if (region.empty()) return std::nullopt;

@@ -234,6 +234,25 @@ unsigned ModelSearch::selectTested(unsigned excluded) {
   return select(excluded | (1u << bit_r));
 }
 
+SelectionRule ModelSearch::selectionRule(unsigned left_out) {
+  SelectionRule rule;
+  rule.allowed = allowed;
+  rule.chol_lower = &chol;
+  for (std::size_t i = 0; i < range.size(); ++i) {
+    const double data = range[i].deviation * range[i].deviation;
+    rule.band_lo_factor.push_back(band_lo[i] / data);
+    rule.band_hi_factor.push_back(allowed_avar[i] / data);
+  }
+  for (unsigned mask = 1; mask <= full; ++mask) {
+    if ((mask & required) != required || (mask & left_out) != 0 || !fitsPoints(mask)) continue;
+    rule.masks.push_back(mask);
+    rule.price.push_back(costOf(mask));
+    const double tau_m = fitAtChol(mask).markov_tau.value;
+    rule.tau_m.push_back(tau_m > 0.0 ? tau_m : 1.0);
+  }
+  return rule;
+}
+
 std::optional<MovingComparison> ModelSearch::movingAlong(const Eigen::VectorXd& v, double h) const {
   struct At {
     Eigen::MatrixXd sigma;

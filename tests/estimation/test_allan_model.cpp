@@ -537,7 +537,7 @@ TEST(AllanModelHonestyOneRecord, GaussMarkovBumpIsFittedAsGaussMarkov) {
 // against 0.0314). R's interval, with Σ at a K the data cannot exclude (K's own upper bound),
 // holds R's truth. That bound is 0.330 deg/h/√h here, just below K's truth of 0.333: one of the
 // 1 in 20 records a 95 % bound misses (it held before the selection region followed Σ; over the
-// benchmark's 200 MEMS + ramp records K holds its truth in 93.0 % at 95 %).
+// benchmark's 200 MEMS + ramp records K holds its truth in 93.5 % at 95 %).
 TEST(AllanModelHonestyOneRecord, RampIntervalCarriesTheRrwTheDataAllow) {
   constexpr std::int64_t kSamples = 1000000;
   constexpr double kRamp = 0.0314;  // deg/h/s; its AVAR R²τ²/2 is 4× the RRW's at 300 s

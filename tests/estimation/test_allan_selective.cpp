@@ -1,7 +1,8 @@
 // The Allan fit's selection as a function of the points (allan_selective.cpp): the region of shifts
 // along a direction at which the closed-form emulation chooses the observed term set, checked
-// against the selection itself (NNLS fits of every candidate at each shifted curve), and the GLS
-// contrast that the conditional intervals are built on.
+// against the selection itself (NNLS fits of every candidate at each shifted curve) and, with the
+// comparison's Σ and band moving, against fitNoiseModel's search rerun on the shifted points; and
+// the GLS contrast that the conditional intervals are built on.
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -161,21 +162,7 @@ TEST(AllanSelective, TheRegionEndsWhereTheSelectionRerunOnShiftedPointsTurns) {
   const Eigen::MatrixXd l_dist = s.factorOf(fitWith(range, s.optionsFor(target), weightingOf(own)));
   const Contrast c = glsContrast(range, terms, 1.0, kK, l_dist);
   ASSERT_GT(c.sd, 0.0);
-  SelectionRule rule;
-  rule.allowed = s.allowed;
-  rule.chol_lower = &s.chol;
-  for (std::size_t i = 0; i < range.size(); ++i) {
-    const double data = range[i].deviation * range[i].deviation;
-    rule.band_lo_factor.push_back(s.band_lo[i] / data);
-    rule.band_hi_factor.push_back(s.allowed_avar[i] / data);
-  }
-  for (unsigned mask = 1; mask <= s.full; ++mask) {
-    if ((mask & s.required) != s.required || !s.fitsPoints(mask)) continue;
-    rule.masks.push_back(mask);
-    rule.price.push_back(s.costOf(mask));
-    const double tau_m = s.fitAtChol(mask).markov_tau.value;
-    rule.tau_m.push_back(tau_m > 0.0 ? tau_m : 1.0);
-  }
+  SelectionRule rule = s.selectionRule(0);
   auto upper_end = [&](const std::vector<Interval>& region) {
     for (const Interval& i : region)
       if (i.lo <= 0.0 && i.hi >= 0.0) return i.hi / c.sd;
