@@ -87,10 +87,6 @@ Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t n
 
 void validateCurve(const std::vector<Point>& curve, const char* who, bool need_edf);
 
-/// fitNoiseModel's choice of a term subset as a function of the points (allan_selective.cpp), for
-/// intervals conditional on it: the candidates with their price and τ_m (a Markov term's, fixed
-/// at its fit to the observed points), the comparison's Σ = L Lᵀ, and the curve's band at each
-/// point as factors of its σ̂².
 /// The comparison's Σ and the curve's band are computed from the points, and move with them: along
 /// σ̂² + u·v, Σ(u) = LLᵀ + u·sigma_slope + u²·sigma_curvature, and each band factor (the band's
 /// end over the point's σ̂²) likewise (ModelSearch::movingAlong).
@@ -99,6 +95,10 @@ struct MovingComparison {
   Eigen::VectorXd band_lo_slope, band_lo_curvature, band_hi_slope, band_hi_curvature;
 };
 
+/// fitNoiseModel's choice of a term subset as a function of the points (allan_selective.cpp), for
+/// intervals conditional on it: the candidates with their price and τ_m (a Markov term's, fixed
+/// at its fit to the observed points), the comparison's Σ = L Lᵀ, and the curve's band at each
+/// point as factors of its σ̂².
 struct SelectionRule {
   std::vector<int> allowed;  ///< the term of each mask bit
   std::vector<unsigned> masks;

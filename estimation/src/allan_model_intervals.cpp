@@ -54,13 +54,13 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
       if (!along) along = s.movingAlong(c.direction, 0.5 * c.sd);
       known = moving.emplace(t, std::move(along)).first;
     }
-    rule.moving = known->second ? &*known->second : nullptr;
+    const MovingComparison* moving_along_t = known->second ? &*known->second : nullptr;
+    rule.moving = moving_along_t;
     std::vector<Interval> region = selectionRegion(s.range, rule, c.direction, chosen.best, 12.0 * c.sd);
     if (region.empty() && !ramp_left_out && s.bit_r < s.allowed.size() && !(chosen.best & (1u << s.bit_r))) {
       ramp_left_out = true;
-      const MovingComparison* moving_now = rule.moving;
       rule = s.selectionRule(1u << s.bit_r);
-      rule.moving = moving_now;
+      rule.moving = moving_along_t;
       region = selectionRegion(s.range, rule, c.direction, chosen.best, 12.0 * c.sd);
     }
     if (region.empty()) return std::nullopt;
@@ -81,7 +81,8 @@ ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& chosen,
     // fitted model; with K at its upper end in that Σ, 94.5 % (and at 68.3 %: 63.5, 63.0 and
     // 65.5 %). K is a nuisance parameter of B's Σ, as of a ramp's (allan_model_bounds.cpp). With
     // the selection's truncation on top, this errs wide where K is weakly determined (the FOG's B
-    // held its truth in 75.5 / 97.5 % of the benchmark's records, against 70.5 / 92.0 % before).
+    // held its truth in 74.5 / 97.5 % of the benchmark's records, against 70.5 / 92.0 % before;
+    // 67.0 / 92.5 % without it under an early version of the region that follows Σ).
     const double k_hi = s.bit_k < s.allowed.size() && std::isfinite(target_fit.rate_random_walk.hi)
                             ? std::max(target_fit.rate_random_walk.value, target_fit.rate_random_walk.hi)
                             : 0.0;

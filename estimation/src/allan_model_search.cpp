@@ -234,15 +234,25 @@ unsigned ModelSearch::selectTested(unsigned excluded) {
   return select(excluded | (1u << bit_r));
 }
 
+namespace {
+
+/// A band's end at each point over the point's σ̂².
+Eigen::VectorXd overEstimates(const std::vector<Point>& points, const std::vector<double>& band) {
+  Eigen::VectorXd factor(static_cast<Eigen::Index>(points.size()));
+  for (std::size_t i = 0; i < points.size(); ++i)
+    factor(static_cast<Eigen::Index>(i)) = band[i] / (points[i].deviation * points[i].deviation);
+  return factor;
+}
+
+}  // namespace
+
 SelectionRule ModelSearch::selectionRule(unsigned left_out) {
   SelectionRule rule;
   rule.allowed = allowed;
   rule.chol_lower = &chol;
-  for (std::size_t i = 0; i < range.size(); ++i) {
-    const double data = range[i].deviation * range[i].deviation;
-    rule.band_lo_factor.push_back(band_lo[i] / data);
-    rule.band_hi_factor.push_back(allowed_avar[i] / data);
-  }
+  const Eigen::VectorXd lo = overEstimates(range, band_lo), hi = overEstimates(range, allowed_avar);
+  rule.band_lo_factor.assign(lo.data(), lo.data() + lo.size());
+  rule.band_hi_factor.assign(hi.data(), hi.data() + hi.size());
   for (unsigned mask = 1; mask <= full; ++mask) {
     if ((mask & required) != required || (mask & left_out) != 0 || !fitsPoints(mask)) continue;
     rule.masks.push_back(mask);
@@ -272,23 +282,13 @@ std::optional<MovingComparison> ModelSearch::movingAlong(const Eigen::VectorXd& 
     std::vector<double> ref_avar, lo, hi;
     referenceOf(shifted, l, ref_avar);
     bandOf(shifted, ref_avar, l, lo, hi);
-    At a{l * l.transpose(), Eigen::VectorXd(np), Eigen::VectorXd(np)};
-    for (std::size_t i = 0; i < shifted.size(); ++i) {
-      const double data = shifted[i].deviation * shifted[i].deviation;
-      a.band_lo(static_cast<Eigen::Index>(i)) = lo[i] / data;
-      a.band_hi(static_cast<Eigen::Index>(i)) = hi[i] / data;
-    }
-    return a;
+    return At{l * l.transpose(), overEstimates(shifted, lo), overEstimates(shifted, hi)};
   };
   if (!(h > 0.0)) return std::nullopt;
   const std::optional<At> below = at(-h), above = at(h);
   if (!below || !above) return std::nullopt;
-  At mid{sigma_base_, Eigen::VectorXd(np), Eigen::VectorXd(np)};  // the constructor's, at u = 0
-  for (std::size_t i = 0; i < range.size(); ++i) {
-    const double data = range[i].deviation * range[i].deviation;
-    mid.band_lo(static_cast<Eigen::Index>(i)) = band_lo[i] / data;
-    mid.band_hi(static_cast<Eigen::Index>(i)) = allowed_avar[i] / data;
-  }
+  // The constructor's, at u = 0.
+  const At mid{sigma_base_, overEstimates(range, band_lo), overEstimates(range, allowed_avar)};
   auto slope = [&](const auto& b, const auto& a) { return (a - b) / (2.0 * h); };
   auto curvature = [&](const auto& b, const auto& m, const auto& a) { return (a + b - 2.0 * m) / (2.0 * h * h); };
   MovingComparison mc;

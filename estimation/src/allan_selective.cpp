@@ -158,35 +158,36 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
   }
   // fitNoiseModel's `select`: the best score among the candidates whose coefficients are all > 0
   // (one with a coefficient ≤ 0 is, under NNLS, the fit of a smaller candidate), and among them
-  // the best that stays inside the curve's band if any does. `fitted(line, u)` gives a
-  // candidate's coefficients, model and score at u, or nothing.
+  // the best that stays inside the curve's band if any does. `fitted(line, f)` puts a
+  // candidate's model and score at u into f, false where it has no fit or a coefficient ≤ 0; f is
+  // reused across the candidates, as this runs a few hundred times per region.
   const auto np = y0.size();
   struct AtShift {
-    Eigen::VectorXd b, model;
+    Eigen::VectorXd model;
     double score = 0.0;
   };
-  auto choose = [&](double u, const std::function<std::optional<AtShift>(const CandidateLine&)>& fitted,
-                    const Eigen::VectorXd* band_lo = nullptr, const Eigen::VectorXd* band_hi = nullptr) {
+  AtShift f;
+  auto choose = [&](double u, auto&& fitted, const Eigen::VectorXd* band_lo = nullptr,
+                    const Eigen::VectorXd* band_hi = nullptr) {
     unsigned best = 0, best_inside = 0;
     double best_score = kInfinity, best_inside_score = kInfinity;
     for (const CandidateLine& l : lines) {
-      const std::optional<AtShift> f = fitted(l);
-      if (!f || (f->b.array() <= 0.0).any()) continue;
-      if (f->score < best_score) {
-        best_score = f->score;
+      if (!fitted(l, f)) continue;
+      if (f.score < best_score) {
+        best_score = f.score;
         best = l.mask;
       }
-      if (!(f->score < best_inside_score)) continue;
+      if (!(f.score < best_inside_score)) continue;
       bool inside = true;
       for (Eigen::Index i = 0; i < np && inside; ++i) {
         const double data = y0(i) + u * v(i);
         const auto ii = static_cast<std::size_t>(i);
         const double lo = band_lo != nullptr ? (*band_lo)(i) : rule.band_lo_factor[ii];
         const double hi = band_hi != nullptr ? (*band_hi)(i) : rule.band_hi_factor[ii];
-        inside = f->model(i) >= data * lo && f->model(i) <= data * hi;
+        inside = f.model(i) >= data * lo && f.model(i) <= data * hi;
       }
       if (inside) {
-        best_inside_score = f->score;
+        best_inside_score = f.score;
         best_inside = l.mask;
       }
     }
@@ -194,8 +195,11 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
   };
   // Under the fixed Σ every candidate's fit is linear in u and its χ² quadratic.
   auto choice = [&](double u) {
-    return choose(u, [&](const CandidateLine& l) -> std::optional<AtShift> {
-      return AtShift{l.b0 + u * l.b1, l.m0 + u * l.m1, l.q0 + u * (l.q1 + u * l.q2) + l.price};
+    return choose(u, [&](const CandidateLine& l, AtShift& at) {
+      if (((l.b0 + u * l.b1).array() <= 0.0).any()) return false;
+      at.model = l.m0 + u * l.m1;
+      at.score = l.q0 + u * (l.q1 + u * l.q2) + l.price;
+      return true;
     });
   };
   if (choice(0.0) != chosen) return {};
@@ -245,15 +249,15 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
     const Eigen::VectorXd band_hi = band_hi0 + u * mc.band_hi_slope + u * u * mc.band_hi_curvature;
     return choose(
         u,
-        [&](const CandidateLine& l) -> std::optional<AtShift> {
+        [&](const CandidateLine& l, AtShift& at) {
           const std::optional<Whitened> wx = whitened(lower_u, l.x);
-          if (!wx) return std::nullopt;
+          if (!wx) return false;
           const Eigen::VectorXd s_u = wx->a.colPivHouseholderQr().solve(w);
-          AtShift f;
-          f.b = s_u.cwiseQuotient(wx->scale);
-          f.model = l.x * f.b;
-          f.score = (w - wx->a * s_u).squaredNorm() + l.price;
-          return f;
+          const Eigen::VectorXd b = s_u.cwiseQuotient(wx->scale);
+          if ((b.array() <= 0.0).any()) return false;
+          at.model = l.x * b;
+          at.score = (w - wx->a * s_u).squaredNorm() + l.price;
+          return true;
         },
         &band_lo, &band_hi);
   };
