@@ -131,7 +131,7 @@ struct ConditionalTerms {
   std::array<double, kNumTerms> bound{};
 };
 
-/// B, K and a chosen σ_GM conditional on the whole choice (nothing under a misfit).
+/// B, K and σ_GM, chosen or left out, conditional on the whole choice (nothing under a misfit).
 ConditionalTerms conditionalIntervals(ModelSearch& s, const ChosenModel& c, ModelFit& out);
 /// The other resolved terms: the model-averaged selective interval, and the partner rule of B and K.
 void averagedIntervals(ModelSearch& s, const ChosenModel& c, const ConditionalTerms& done, ModelFit& out);

@@ -466,6 +466,22 @@ TEST(AllanModelHonestyOneRecord, ABumpChosenWithoutTheFloorIsIntervalledWithIt) 
   EXPECT_FALSE(r.fit.markov_not_ruled_out);
 }
 
+// Record 84: the selection leaves the bump out and takes it for a floor (B 0.25 deg/h). σ_GM's
+// 95 % bound, conditional on the whole choice in the model with the bump, the floor and the rise,
+// holds the truth; the bound of its z in the chosen model plus the bump alone was 0.287 deg/h.
+TEST(AllanModelHonestyOneRecord, ABumpTheSelectionLeftOutIsBoundedGivenTheWholeChoice) {
+  ModelFitOptions at95;
+  at95.terms.confidence = 0.95;
+  const Record r = fitRecord(fogWithBump(), 1000000, 20261224u + 7919u * 84u, at95);
+  ASSERT_FALSE(r.fit.misfit);
+  ASSERT_TRUE(r.fit.fit.bias_instability.resolved);
+  const Term& sigma = r.fit.fit.markov_sigma;
+  ASSERT_FALSE(sigma.resolved);
+  EXPECT_GE(sigma.hi, 0.3);
+  // Not so far that it says nothing (0.39 here).
+  EXPECT_LT(sigma.hi, 0.6);
+}
+
 // The coverage benchmark's "short FOG" record 1 (the FOG at 1e5 samples): B is not resolved and
 // its 68.3 % bound is 0, since the points lie lower than even B = 0 makes likely; at 95 % the
 // bound is 0.21 deg/h. The fit says what a 0 means rather than leave it to read as "no floor".
