@@ -25,6 +25,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace nf::est::allan {
 namespace {
@@ -115,8 +116,11 @@ class PairSum {
       const std::int64_t reach = tails_ ? kDirectTail : 0;
       const auto a = static_cast<std::int64_t>(std::max(lmin, core_lo - static_cast<double>(reach)));
       const auto b = static_cast<std::int64_t>(std::min(lmax, core_hi + static_cast<double>(reach)));
+      // Inside the core every argument is an integer lag |l + u| ≤ 2(m1 + m2): each G once.
+      std::vector<double> g_at(static_cast<std::size_t>(2 * (m1_ + m2_)) + 1);
+      for (std::size_t k = 0; k < g_at.size(); ++k) g_at[k] = phaseCovariance(static_cast<double>(k) * tau0_);
       for (std::int64_t l = a; l <= b; ++l) {
-        const double c = covariance(static_cast<double>(l)) + quantization(l);
+        const double c = coreOrTailCovariance(l, g_at) + quantization(l);
         s += count(static_cast<double>(l)) * kernel(c);
       }
       if (tails_) {
@@ -170,17 +174,30 @@ class PairSum {
     return s * model_.c_q / 3.0;
   }
 
+  /// The generalized covariance of the phase at lag t ≥ 0, less what the second differences annihilate.
+  double phaseCovariance(double t) const {
+    double g = -0.5 * model_.c_n * t + 0.25 * model_.c_k * t * t * t;
+    if (model_.c_b > 0.0 && t > 0.0) g += flicker_c_ * t * t * std::log(t / scale_t_);
+    if (model_.c_gm > 0.0) g -= model_.c_gm * model_.tau_m * model_.tau_m * markovTail(t / model_.tau_m);
+    return g;
+  }
+
   /// C(l) of the continuous-lag noises (all but quantization), any l.
   double covariance(double l) const {
     const double core_lo = static_cast<double>(-2 * m2_), core_hi = static_cast<double>(2 * m1_);
     if (l >= core_hi || l <= core_lo) return tailCovariance(l);
     double s = 0.0;
+    for (std::size_t i = 0; i < 9; ++i) s += ab_[i] * phaseCovariance(std::abs((l + u_[i]) * tau0_));
+    return s;
+  }
+
+  /// covariance(l) at an integer lag, the core's G taken from `g_at` (G at |k| τ0).
+  double coreOrTailCovariance(std::int64_t l, const std::vector<double>& g_at) const {
+    if (l >= 2 * m1_ || l <= -2 * m2_) return tailCovariance(static_cast<double>(l));
+    double s = 0.0;
     for (std::size_t i = 0; i < 9; ++i) {
-      const double t = std::abs((l + u_[i]) * tau0_);
-      double g = -0.5 * model_.c_n * t + 0.25 * model_.c_k * t * t * t;
-      if (model_.c_b > 0.0 && t > 0.0) g += flicker_c_ * t * t * std::log(t / scale_t_);
-      if (model_.c_gm > 0.0) g -= model_.c_gm * model_.tau_m * model_.tau_m * markovTail(t / model_.tau_m);
-      s += ab_[i] * g;
+      const auto k = static_cast<std::int64_t>(static_cast<double>(l) + u_[i]);
+      s += ab_[i] * g_at[static_cast<std::size_t>(k < 0 ? -k : k)];
     }
     return s;
   }
