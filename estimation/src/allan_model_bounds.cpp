@@ -70,6 +70,8 @@ void unresolvedBounds(ModelSearch& s, const ChosenModel& chosen, const Condition
       // not take held its truth in 24 of 41 MEMS records at 95 %. A fixed point, a few passes (the
       // bound grows with its own Σ, less than in proportion). The other terms keep their fit at
       // the chosen model's Σ (with them re-fitted under the bound, Σ would be a little smaller).
+      // A bump's σ_GM too (this rule alone: FOG + Markov σ_GM left out held its truth in 91.3 % at
+      // 95 %, 89.3 % with Σ at the chosen model), where its conditional bound could not be had.
       if (!chosen.misfit && (t == kB || t == kK || t == kGM)) {
         for (int pass = 0; pass < 4 && std::isfinite(bound.hi) && bound.hi > 0.0; ++pass) {
           NoiseFit at = with;
