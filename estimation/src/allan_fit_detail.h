@@ -88,10 +88,10 @@ Eigen::MatrixXd covarianceFactor(const std::vector<Point>& curve, std::int64_t n
 void validateCurve(const std::vector<Point>& curve, const char* who, bool need_edf);
 
 /// The comparison's Σ and the curve's band are computed from the points, and move with them: along
-/// σ̂² + u·v, Σ(u) = LLᵀ + u·sigma_slope + u²·sigma_curvature, and each band factor (the band's
-/// end over the point's σ̂²) likewise (ModelSearch::movingAlong).
+/// σ̂² + u·v, Σ(u) = sigma + u·sigma_slope + u²·sigma_curvature (sigma = LLᵀ of the rule's factor),
+/// and each band factor (the band's end over the point's σ̂²) likewise (ModelSearch::movingAlong).
 struct MovingComparison {
-  Eigen::MatrixXd sigma_slope, sigma_curvature;
+  Eigen::MatrixXd sigma, sigma_slope, sigma_curvature;
   Eigen::VectorXd band_lo_slope, band_lo_curvature, band_hi_slope, band_hi_curvature;
 };
 

@@ -292,6 +292,7 @@ std::optional<MovingComparison> ModelSearch::movingAlong(const Eigen::VectorXd& 
   auto slope = [&](const auto& b, const auto& a) { return (a - b) / (2.0 * h); };
   auto curvature = [&](const auto& b, const auto& m, const auto& a) { return (a + b - 2.0 * m) / (2.0 * h * h); };
   MovingComparison mc;
+  mc.sigma = sigma_base_;
   mc.sigma_slope = slope(below->sigma, above->sigma);
   mc.sigma_curvature = curvature(below->sigma, mid.sigma, above->sigma);
   mc.band_lo_slope = slope(below->band_lo, above->band_lo);

@@ -235,11 +235,10 @@ std::vector<Interval> selectionRegion(const std::vector<Point>& range, const Sel
   // under Σ(u) and the band at u: from the held-Σ edge, outwards in steps while the choice stays,
   // then by bisection.
   const MovingComparison& mc = *rule.moving;
-  const Eigen::MatrixXd sigma0 = (*rule.chol_lower) * rule.chol_lower->transpose();
   const Eigen::VectorXd band_lo0 = Eigen::Map<const Eigen::VectorXd>(rule.band_lo_factor.data(), np);
   const Eigen::VectorXd band_hi0 = Eigen::Map<const Eigen::VectorXd>(rule.band_hi_factor.data(), np);
   auto moving = [&](double u) -> unsigned {
-    const Eigen::LLT<Eigen::MatrixXd> llt(sigma0 + u * mc.sigma_slope + u * u * mc.sigma_curvature);
+    const Eigen::LLT<Eigen::MatrixXd> llt(mc.sigma + u * mc.sigma_slope + u * u * mc.sigma_curvature);
     if (llt.info() != Eigen::Success) return choice(u);  // Σ(u) left the PD cone: held Σ
     const Eigen::MatrixXd l_u = llt.matrixL();
     const auto lower_u = l_u.triangularView<Eigen::Lower>();
