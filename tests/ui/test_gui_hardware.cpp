@@ -597,27 +597,33 @@ TEST_F(GuiTest, DuringACampaignTheHardwareTabShowsTheCampaignsDevicesAndAfterItT
 
 // At speed max the runner reports progress hundreds of times a second: the campaign's devices are
 // drawn at most at 10 Hz, the first report of a trial at once, and the last report of a burst when
-// the burst ends, so the display never stays behind.
+// the burst ends, so the display never stays behind. Each report is its own copy, as a queued
+// signal delivers it: the held one is the only owner of its strings when the burst is drawn (a draw
+// that read them after letting the report go crashed a fast run).
 TEST_F(GuiTest, ABurstOfCampaignProgressIsDrawnAtTenHertzAndEndsOnItsLastReport) {
   nf::ui::HardwarePanel hw(true);
   hw.setCampaignRunning(true);
-  nf::ui::ProgressInfo info;
-  info.devices.known = true;
-  info.devices.in_trial = true;
-  info.devices.has_table_status = true;
-  info.devices.table_identity = "simulated";
-  info.devices.imu_identity = "simulated";
-  info.devices.imu_rate_hz = 100.0;
-  const auto shown = [](double rad) { return QString("%1 deg").arg(rad * nf::units::kDegPerRad, 0, 'f', 3); };
-  for (int i = 0; i < 50; ++i) {
+  const auto report = [](int trial, int i) {
+    nf::ui::ProgressInfo info;
+    info.index = trial;
+    info.devices.known = true;
+    info.devices.in_trial = true;
+    info.devices.has_table_status = true;
+    info.devices.table_identity = QString("simulated table, report %1").arg(i);
+    info.devices.imu_identity = QString("simulated IMU, report %1").arg(i);
+    info.devices.imu_rate_hz = 100.0;
     info.devices.table.position = 0.01 * i;
-    hw.showCampaignDevices(info);
-  }
+    return info;
+  };
+  const auto shown = [](double rad) { return QString("%1 deg").arg(rad * nf::units::kDegPerRad, 0, 'f', 3); };
+  for (int i = 0; i < 50; ++i) hw.showCampaignDevices(report(0, i));
   EXPECT_EQ(hw.angleLabel()->text(), shown(0.0));  // the trial's first report; the rest are held
   QTRY_VERIFY_WITH_TIMEOUT(hw.angleLabel()->text() == shown(0.49), 2000);
-  info.index = 1;
-  info.devices.table.position = 1.0;
-  hw.showCampaignDevices(info);
+  EXPECT_EQ(hw.imuLiveLabel()->text().toStdString(), "the campaign's IMU: simulated IMU, report 49 at 100 Hz");
+  EXPECT_TRUE(hw.statusSourceLabel()->text().contains("simulated table, report 49"))
+      << hw.statusSourceLabel()->text().toStdString();
+  nf::ui::ProgressInfo next = report(1, 100);
+  hw.showCampaignDevices(next);
   EXPECT_EQ(hw.angleLabel()->text(), shown(1.0));  // a new trial at once
   EXPECT_TRUE(hw.imuIntegrityLabel()->text().startsWith("campaign trial 2"))
       << hw.imuIntegrityLabel()->text().toStdString();

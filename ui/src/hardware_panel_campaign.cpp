@@ -5,6 +5,9 @@
 #include <QLabel>
 #include <QTimer>
 
+#include <optional>
+#include <utility>
+
 #include "nf/ui/detail_message.h"
 #include "nf/ui/hardware_panel.h"
 
@@ -19,7 +22,11 @@ void HardwarePanel::connectCampaignDevices() {
   campaign_flush_ = new QTimer(this);
   campaign_flush_->setSingleShot(true);
   connect(campaign_flush_, &QTimer::timeout, this, [this] {
-    if (campaign_running_ && campaign_pending_) drawCampaignDevices(*campaign_pending_);
+    if (!campaign_running_ || !campaign_pending_) return;
+    // Taken out first: drawing clears the pending progress, which a reference into it would
+    // outlive (the table's identity read from freed memory, a crash at the end of a fast run).
+    const ProgressInfo pending = *std::exchange(campaign_pending_, std::nullopt);
+    drawCampaignDevices(pending);
   });
 }
 
