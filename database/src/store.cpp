@@ -173,6 +173,14 @@ void requireRegular(const std::string& path, const char* role) {
   }
 }
 
+void requireRegularIfPresent(const std::string& path, const char* role) {
+  try {
+    input::checkInputFileIfPresent(path, role, std::numeric_limits<std::uint64_t>::max());
+  } catch (const input::InputError& e) {
+    throw StoreError(StoreErrorKind::kNotSqlite, e.what());
+  }
+}
+
 std::atomic<const std::atomic<bool>*> g_stop_flag{nullptr};
 // How long a statement may go on once the stop flag is set: the few short writes that record a stop
 // (trial aborted, events) take milliseconds; only a hung statement is still running after this.
@@ -408,9 +416,11 @@ std::unique_ptr<Store::Impl> Store::openChecked(const std::string& path, const O
   struct stat st {};
   const bool present = !memory && ::stat(path.c_str(), &st) == 0;
   if (!memory) {
-    // SQLite opens these beside the database, and would block on a FIFO there just the same.
-    if (exists(path + "-wal")) requireRegular(path + "-wal", "the database's WAL file");
-    if (exists(path + "-shm")) requireRegular(path + "-shm", "the database's shared-memory file");
+    // SQLite opens these beside the database, and would block on a FIFO there just the same. Each
+    // in one look: a writer that closes its last connection deletes both files, and a reader
+    // that looked twice was refused a file that had only just gone.
+    requireRegularIfPresent(path + "-wal", "the database's WAL file");
+    requireRegularIfPresent(path + "-shm", "the database's shared-memory file");
   }
   if (!memory && !present) {
     if (mode.read_only || !mode.create_if_missing) {

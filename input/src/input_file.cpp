@@ -34,17 +34,36 @@ const char* kindOf(mode_t mode) {
 
 }  // namespace
 
-std::uint64_t checkInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
-  if (path.empty()) refuse(path, what, "the file name is empty");
-  // stat, not open: opening a FIFO blocks until a writer comes.
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) refuse(path, what, std::strerror(errno));
+namespace {
+std::uint64_t checkStat(const std::string& path, const std::string& what, const struct stat& st,
+                        std::uint64_t max_bytes) {
   if (!S_ISREG(st.st_mode)) refuse(path, what, std::string("it is ") + kindOf(st.st_mode) + ", not a regular file");
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > max_bytes) {
     refuse(path, what, "size " + std::to_string(size) + " bytes exceeds the limit of " + sizeText(max_bytes));
   }
   return size;
+}
+}  // namespace
+
+std::uint64_t checkInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
+  if (path.empty()) refuse(path, what, "the file name is empty");
+  // stat, not open: opening a FIFO blocks until a writer comes.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) refuse(path, what, std::strerror(errno));
+  return checkStat(path, what, st, max_bytes);
+}
+
+bool checkInputFileIfPresent(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
+  if (path.empty()) refuse(path, what, "the file name is empty");
+  // One stat: between two, the file may go (a writer deletes its WAL file as it closes).
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return false;
+    refuse(path, what, std::strerror(errno));
+  }
+  checkStat(path, what, st, max_bytes);
+  return true;
 }
 
 bool checkStreamInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {

@@ -2,7 +2,8 @@
 // the schema check names every object nfbench does not create, connections run no unsafe function
 // from the schema, a statement that never ends is stopped by its time budget or a stop signal,
 // special files and URI-looking names are not what SQLite would make of them, a damaged value is
-// not read as a number, and a writer's close leaves the .db whole on its own.
+// not read as a number, a writer's close leaves the .db whole on its own, and a reader is not
+// refused the sidecar files that a closing writer deletes.
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/SQLiteCpp.h>
@@ -334,6 +335,49 @@ TEST(StoreTrust, SpecialFilesAreRefusedBeforeTheyAreOpened) {
   ASSERT_EQ(::mkfifo((path + "-wal").c_str(), 0600), 0);
   EXPECT_EQ(refusalWithin(path, readOnly(), path + "-wal"),
             path + "-wal: cannot read the database's WAL file: it is a FIFO, not a regular file");
+}
+
+// A reader opening the file while a run lets it go (the Results tab at a campaign's end): the
+// writer's last close deletes the WAL and shared-memory files, and a reader that looked for each
+// twice, a stat to see it was there and another to check it, was refused "cannot read the
+// database's shared-memory file: No such file or directory" when it went in between (in 3 of 3
+// runs of this test before the fix).
+TEST(StoreTrust, AReaderIsNotRefusedTheFilesItsWriterDeletesAsItCloses) {
+  ScratchDir dir;
+  const std::string path = benchFile(dir);
+  std::atomic<bool> done{false};
+  std::atomic<bool> writer_failed{false};
+  std::atomic<int> closes{0};
+  std::string writer_error;  // read after the join
+  std::thread writer([&] {
+    try {
+      while (!done.load()) {
+        const Store s = Store::open(path);
+        ++closes;
+      }
+    } catch (const std::exception& e) {
+      writer_error = e.what();
+      writer_failed = true;
+    }
+  });
+  int reads = 0;
+  int refused = 0;
+  std::string first_refusal;
+  // Reads meet closes only while no reader holds the file, so many closes are needed.
+  constexpr int kCloses = 1000;
+  while ((reads < 200 || closes.load() < kCloses) && reads < 100000 && !writer_failed.load()) {
+    ++reads;
+    try {
+      const Store s = Store::open(path, readOnly());
+    } catch (const StoreError& e) {
+      if (refused++ == 0) first_refusal = e.what();
+    }
+  }
+  done = true;
+  writer.join();
+  EXPECT_EQ(writer_error, "");
+  EXPECT_GE(closes.load(), kCloses);
+  EXPECT_EQ(refused, 0) << "of " << reads << " reads, first: " << first_refusal;
 }
 
 TEST(StoreTrust, AUriLookingNameIsTheFileOfThatName) {

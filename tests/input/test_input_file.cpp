@@ -101,6 +101,28 @@ TEST_F(Scratch, AStreamingReaderMayTakeAFifoButNoDevice) {
   }
 }
 
+TEST_F(Scratch, AFileThatMayBeAbsentIsCheckedOnlyWhenThere) {
+  // A database's WAL file: absent is no error; there, it is checked as any input file.
+  EXPECT_FALSE(nf::input::checkInputFileIfPresent((dir_ / "missing").string(), "WAL file", 10));
+  EXPECT_TRUE(nf::input::checkInputFileIfPresent(write("w", "x"), "WAL file", 10));
+  const std::string fifo = (dir_ / "fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    nf::input::checkInputFileIfPresent(fifo, "WAL file", 10);
+    ADD_FAILURE() << "a FIFO accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), fifo + ": cannot read WAL file: it is a FIFO, not a regular file");
+  }
+  // A path through a regular file is no absence: it names nothing that could ever be there.
+  const std::string through = write("plain", "x") + "/w";
+  try {
+    nf::input::checkInputFileIfPresent(through, "WAL file", 10);
+    ADD_FAILURE() << "a path through a file accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), through + ": cannot read WAL file: Not a directory");
+  }
+}
+
 TEST(Excerpt, CutsLongTextWithoutSplittingUtf8OrKeepingNewlines) {
   EXPECT_EQ(excerpt("short"), "short");
   EXPECT_EQ(excerpt(std::string(100, 'a'), 10), "aaaaaaaaaa...");

@@ -27,6 +27,11 @@ inline constexpr std::uint64_t kMaxDataFileBytes = std::uint64_t{4} << 30;  // 4
 /// most `max_bytes`; returns its size. `what` names the file's role ("campaign plan").
 std::uint64_t checkInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes);
 
+/// checkInputFile for a file that may rightly be absent, in one look (a database's WAL file, which
+/// its writer deletes as it closes, perhaps while a reader checks it): false if there is no such
+/// file; a file that is there is checked as checkInputFile checks it.
+bool checkInputFileIfPresent(const std::string& path, const std::string& what, std::uint64_t max_bytes);
+
 /// checkInputFile for a reader that streams (candump logs): a FIFO is accepted as well and returns
 /// true (a pipe has no size to check; the reader bounds what it keeps, a line); a regular file
 /// returns false after the size check; anything else is refused in checkInputFile's words.
