@@ -17,10 +17,12 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <string>
 
 #include "nf/bench/lab_link_pg.h"
 #include "nf/hal/turntable.h"
 #include "nf/ui/campaign_panel.h"
+#include "nf/ui/event_log_panel.h"
 #include "nf/ui/hardware_panel.h"
 #include "nf/ui/main_window.h"
 
@@ -86,6 +88,15 @@ class DesktopFont {
  private:
   QFont saved_;
 };
+
+// The window's event log, one line per entry: what a failed expectation about a run prints, since
+// the log says why a run or a view of its results went wrong.
+inline std::string eventLogText(const MainWindow& window) {
+  std::string out;
+  for (const nf::ui::EventLogPanel::Line& l : window.eventLog()->lines())
+    out += "\n  [" + l.kind.toStdString() + "] " + l.message.toStdString();
+  return out;
+}
 
 inline bool tableIsEstopped(const nf::ui::HardwarePanel* hw) {
   return (hw->lastStatus().flags & nf::hal::status_bit::kEstop) != 0 && hw->lastStatus().rate_deg_s == 0.0;

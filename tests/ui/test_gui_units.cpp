@@ -380,11 +380,12 @@ TEST_F(GuiUnits, APlanOfOneUnitShowsNoUnitPickerNorUnitsColumn) {
   QSignalSpy ended(&window, &MainWindow::campaignEnded);
   window.campaignPanel()->startButton()->click();
   ASSERT_TRUE(ended.wait(60000));
+  ASSERT_TRUE(ended.at(0).at(0).toBool()) << eventLogText(window);
   EXPECT_TRUE(window.campaignPanel()->queueView()->isColumnHidden(TrialQueueModel::kUnits));
   EXPECT_EQ(window.campaignPanel()->queue()->unitCount(), 0);
   EXPECT_TRUE(window.livePanel()->unitBar()->isHidden());
   nf::ui::ResultsPanel* results = window.resultsPanel();
-  ASSERT_NE(results->report(), nullptr);
+  ASSERT_NE(results->report(), nullptr) << eventLogText(window);
   EXPECT_FALSE(results->unitPicker()->isVisibleTo(results));
   QTabWidget* tabs = results->viewTabs();
   int compared = -1;

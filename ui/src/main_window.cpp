@@ -267,6 +267,8 @@ MainWindow::~MainWindow() {
   // A campaign still running is aborted (its table stopped, the trial marked aborted) before the
   // thread ends, so the database is left resumable.
   worker_->requestAbort();
+  // The worker is deleted when its thread ends; the Live tab's drain timer outlives this body.
+  live_->setWorker(nullptr);
   worker_thread_->quit();
   worker_thread_->wait();
   // The run's writer is closed: what the operator did meanwhile (the quit itself, a signal) goes in.
