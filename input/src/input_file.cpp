@@ -32,11 +32,8 @@ const char* kindOf(mode_t mode) {
   throw InputError((path.empty() ? std::string("''") : path) + ": cannot read " + what + ": " + reason);
 }
 
-}  // namespace
-
-namespace {
-std::uint64_t checkStat(const std::string& path, const std::string& what, const struct stat& st,
-                        std::uint64_t max_bytes) {
+std::uint64_t checkRegularWithin(const std::string& path, const std::string& what, const struct stat& st,
+                                 std::uint64_t max_bytes) {
   if (!S_ISREG(st.st_mode)) refuse(path, what, std::string("it is ") + kindOf(st.st_mode) + ", not a regular file");
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > max_bytes) {
@@ -44,6 +41,7 @@ std::uint64_t checkStat(const std::string& path, const std::string& what, const 
   }
   return size;
 }
+
 }  // namespace
 
 std::uint64_t checkInputFile(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
@@ -51,7 +49,7 @@ std::uint64_t checkInputFile(const std::string& path, const std::string& what, s
   // stat, not open: opening a FIFO blocks until a writer comes.
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) refuse(path, what, std::strerror(errno));
-  return checkStat(path, what, st, max_bytes);
+  return checkRegularWithin(path, what, st, max_bytes);
 }
 
 bool checkInputFileIfPresent(const std::string& path, const std::string& what, std::uint64_t max_bytes) {
@@ -62,7 +60,7 @@ bool checkInputFileIfPresent(const std::string& path, const std::string& what, s
     if (errno == ENOENT) return false;
     refuse(path, what, std::strerror(errno));
   }
-  checkStat(path, what, st, max_bytes);
+  checkRegularWithin(path, what, st, max_bytes);
   return true;
 }
 
