@@ -622,8 +622,7 @@ TEST_F(GuiTest, ABurstOfCampaignProgressIsDrawnAtTenHertzAndEndsOnItsLastReport)
   EXPECT_EQ(hw.imuLiveLabel()->text().toStdString(), "the campaign's IMU: simulated IMU, report 49 at 100 Hz");
   EXPECT_TRUE(hw.statusSourceLabel()->text().contains("simulated table, report 49"))
       << hw.statusSourceLabel()->text().toStdString();
-  nf::ui::ProgressInfo next = report(1, 100);
-  hw.showCampaignDevices(next);
+  hw.showCampaignDevices(report(1, 100));
   EXPECT_EQ(hw.angleLabel()->text(), shown(1.0));  // a new trial at once
   EXPECT_TRUE(hw.imuIntegrityLabel()->text().startsWith("campaign trial 2"))
       << hw.imuIntegrityLabel()->text().toStdString();
